@@ -1,0 +1,55 @@
+# Raven: adaptive flight control of quadrotor swarms on Bullet + FCL.
+#
+# One static library per folder. The dependency graph is acyclic and written
+# out here so it can be read at a glance (see ../shared/docs/design.md):
+#
+#   raven_controllers : Eigen                      (pure control math)
+#   raven_formation   : Eigen                      (pure outer-loop math)
+#   raven_engine      : Eigen; Bullet, FCL private (world, collisions, logging)
+#   raven_vehicles    : raven_engine, raven_controllers
+#   raven_render      : raven_engine
+#   raven_worlds      : all of the above (+ yaml-cpp, nlohmann-json, NLopt)
+#   raven (worlds/cli): raven_worlds + CLI11
+cmake_minimum_required(VERSION 3.25)
+project(raven VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# No -march=native: Debian's FCL is built with 16-byte Eigen alignment.
+add_compile_options(-Wall -Wextra)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+# The double-precision Bullet build; find_package(Bullet) would give float.
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+find_package(fcl 0.7 REQUIRED CONFIG)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+
+# The build's git hash, recorded in every run summary.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE RAVEN_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE
+  ERROR_QUIET)
+if(NOT RAVEN_GIT_HASH)
+  set(RAVEN_GIT_HASH "unknown")
+endif()
+
+enable_testing()
+
+# Order follows the dependency graph above.
+add_subdirectory(controllers)
+add_subdirectory(formation)
+add_subdirectory(engine)
+add_subdirectory(vehicles)
+add_subdirectory(render)
+add_subdirectory(worlds)
+add_subdirectory(tests)

@@ -1,0 +1,1 @@
+# formation: placeholder library until its issue lands.

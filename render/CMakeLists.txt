@@ -1,0 +1,1 @@
+# render: placeholder library until its issue lands.

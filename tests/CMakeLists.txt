@@ -1,0 +1,17 @@
+# One GoogleTest executable per source file under test, registered with ctest.
+include(GoogleTest)
+
+# raven_add_test(NAME SOURCE LIBS...)
+function(raven_add_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "RAVEN_BIN=$<TARGET_FILE:raven>;RAVEN_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endfunction()
+
+foreach(dir controllers formation engine vehicles render worlds)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
