@@ -1,0 +1,338 @@
+#include "controllers/adaptive.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "controllers/internal/modifications.h"
+#include "controllers/linalg.h"
+
+namespace raven::control {
+namespace {
+
+std::string shape(const Eigen::MatrixXd& M) {
+  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
+}
+
+[[noreturn]] void bad(const std::string& field, const std::string& what, double value) {
+  std::ostringstream os;
+  os << "AdaptiveConfig." << field << " " << what << ", got " << value;
+  throw std::invalid_argument(os.str());
+}
+
+void nonneg(const char* field, double v) {
+  if (!(v >= 0) || !std::isfinite(v)) bad(field, "must be finite and >= 0", v);
+}
+void positive(const char* field, double v) {
+  if (!(v > 0) || !std::isfinite(v)) bad(field, "must be finite and > 0", v);
+}
+
+// Ring-buffer column of step j (zero column if j < 0 was never written).
+inline Eigen::Index slot(long j, Eigen::Index size) {
+  const long s = static_cast<long>(size);
+  return static_cast<Eigen::Index>(((j % s) + s) % s);
+}
+
+}  // namespace
+
+void AdaptiveConfig::validate() const {
+  nonneg("gamma_theta", gamma_theta);
+  if (!(gamma_past < 0) && !std::isfinite(gamma_past)) bad("gamma_past", "must be finite", gamma_past);
+  nonneg("gamma_Lambda", gamma_Lambda);
+  nonneg("gamma_c", gamma_c);
+  positive("lambda_f", lambda_f);
+  nonneg("rho_0", rho_0);
+  positive("gamma_0", gamma_0);
+  positive("epsilon_Lambda", epsilon_Lambda);
+  positive("Lambda_floor", Lambda_floor);
+  if (!(Lambda_floor < epsilon_Lambda)) bad("Lambda_floor", "must be < epsilon_Lambda", Lambda_floor);
+  nonneg("dead_zone", dead_zone);
+  nonneg("theta_max", theta_max);
+  positive("projection_epsilon", projection_epsilon);
+  if (Gamma_theta.size()) {
+    if (Gamma_theta.rows() != Gamma_theta.cols())
+      throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be square (N x N), got " +
+                                  shape(Gamma_theta));
+    const Eigen::MatrixXd off = Gamma_theta - Eigen::MatrixXd(Gamma_theta.diagonal().asDiagonal());
+    if (off.cwiseAbs().maxCoeff() > 0)
+      throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be diagonal (3.14)");
+    if (Gamma_theta.diagonal().minCoeff() < 0)
+      bad("Gamma_theta", "must have non-negative diagonal entries, min", Gamma_theta.diagonal().minCoeff());
+  }
+  if (Q_lyap.size() && Q_lyap.rows() != Q_lyap.cols())
+    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + shape(Q_lyap));
+  if (indirect && !(gamma_c > 0)) bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
+}
+
+const char* law_name(Law law) {
+  switch (law) {
+    case Law::Baseline: return "Baseline";
+    case Law::MRAC: return "MRAC";
+    case Law::APC: return "APC";
+    case Law::CMRAC: return "CMRAC";
+    case Law::BGF: return "BGF";
+    case Law::CAPC: return "CAPC";
+    case Law::TDR: return "TDR";
+  }
+  return "?";
+}
+
+Law law_from_name(const std::string& name) {
+  std::string s;
+  for (char c : name) s += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  for (Law l : {Law::Baseline, Law::MRAC, Law::APC, Law::CMRAC, Law::BGF, Law::CAPC, Law::TDR}) {
+    std::string n = law_name(l);
+    for (char& c : n) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (n == s) return l;
+  }
+  throw std::invalid_argument("unknown law '" + name + "' (Baseline, MRAC, APC, CMRAC, BGF, CAPC, TDR)");
+}
+
+AdaptiveConfig table41_config(Law law) {
+  AdaptiveConfig c;
+  c.name = law_name(law);
+  c.direct = law != Law::Baseline;
+  c.posicast = law == Law::APC || law == Law::CAPC || law == Law::TDR;
+  c.indirect = law == Law::CMRAC || law == Law::BGF || law == Law::CAPC || law == Law::TDR;
+  c.bgf = law == Law::BGF || law == Law::TDR;
+  if (c.indirect) c.gamma_c = 1.0;
+  return c;
+}
+
+AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
+                               const Eigen::MatrixXd& K_x, double dT) {
+  config.validate();
+  plant.validate();
+  AdaptiveModel M;
+  M.plant = plant;
+  M.n = plant.n();
+  M.m = plant.m();
+  M.q = plant.q();
+  M.dT = dT;
+  M.tau = plant.tau;
+  M.p = delay_steps(plant.tau, dT, "plant.tau");
+  M.lag = config.posicast ? M.p : 0;
+  if (K_x.rows() != M.m || K_x.cols() != M.n)
+    throw std::invalid_argument("K_x must be " + std::to_string(M.m) + "x" + std::to_string(M.n) +
+                                " (m x n), got " + shape(K_x));
+  M.K_x = K_x;
+  M.n_past = M.n + (config.regressor_reference ? M.q : 0) + (config.regressor_bias ? 1 : 0);
+  M.N = M.n_past + (config.posicast ? M.p * (M.m + M.q) : 0);
+  M.A_m = plant.A + plant.B * K_x;
+  if (M.A_m.eigenvalues().real().maxCoeff() >= 0)
+    throw std::invalid_argument("K_x does not stabilise the nominal plant: A + B K_x (3.11) is not Hurwitz");
+  M.Q_lyap = config.Q_lyap.size() ? config.Q_lyap : Eigen::MatrixXd::Identity(M.n, M.n);
+  if (M.Q_lyap.rows() != M.n)
+    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be " + std::to_string(M.n) + "x" +
+                                std::to_string(M.n) + ", got " + shape(M.Q_lyap));
+  if (Eigen::LLT<Eigen::MatrixXd>(M.Q_lyap).info() != Eigen::Success ||
+      (M.Q_lyap - M.Q_lyap.transpose()).norm() > 1e-12 * M.Q_lyap.norm())
+    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be symmetric positive definite");
+  M.P = solve_lyapunov(M.A_m, M.Q_lyap);
+  M.PB = M.P * plant.B;
+  const Zoh z = discretize_zoh(M.A_m, plant.B_c, dT);
+  M.Phi_m = z.Phi;
+  M.Gamma_m = z.Gamma;
+  const Eigen::MatrixXd BtB = plant.B.transpose() * plant.B;
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(BtB);
+  if (config.indirect && lu.rank() < M.m)
+    throw std::invalid_argument("plant.B must have full column rank for the indirect part (4.44)");
+  M.B_pinv = lu.rank() == M.m ? Eigen::MatrixXd(lu.solve(plant.B.transpose()))
+                               : Eigen::MatrixXd::Zero(M.m, M.n);
+  if (config.Gamma_theta.size()) {
+    if (config.Gamma_theta.rows() != M.N)
+      throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be " + std::to_string(M.N) + "x" +
+                                  std::to_string(M.N) + " (regressor length), got " + shape(config.Gamma_theta));
+    M.Gamma_theta = config.Gamma_theta.diagonal();
+  } else {
+    M.Gamma_theta = Eigen::VectorXd::Constant(M.N, config.gamma_theta);
+    const double gp = config.gamma_past < 0 ? config.gamma_theta : config.gamma_past;
+    M.Gamma_theta.tail(M.N - M.n_past).setConstant(gp);
+  }
+  M.filter_a = std::exp(-config.lambda_f * dT);
+  M.filter_b = 1.0 - (1.0 - M.filter_a) / (config.lambda_f * dT);
+  if (config.bgf) {
+    if (!(config.rho_0 * dT < 0.5)) bad("rho_0", "times dT must be < 0.5 (bound on Gamma)", config.rho_0);
+    const double g0 = std::sqrt(M.m * config.gamma_Lambda * config.gamma_Lambda + M.Gamma_theta.squaredNorm());
+    if (g0 > config.gamma_0 * (1 + 1e-12))
+      bad("gamma_0", "must be >= ||Gamma(0)||_F = " + std::to_string(g0), config.gamma_0);
+  }
+  return M;
+}
+
+AdaptiveState make_state(const AdaptiveConfig& config, const AdaptiveModel& M, const Eigen::VectorXd& x0) {
+  if (x0.size() != M.n)
+    throw std::invalid_argument("x0 must have n = " + std::to_string(M.n) + " entries, got " +
+                                std::to_string(x0.size()));
+  AdaptiveState s;
+  s.x_m = x0;
+  s.Lambda_hat = Eigen::VectorXd::Ones(M.m);
+  s.theta_hat = Eigen::MatrixXd::Zero(M.N, M.m);
+  if (config.bgf) {
+    s.Gamma = Eigen::MatrixXd::Zero(M.m + M.N, M.m + M.N);
+    s.Gamma.diagonal().head(M.m).setConstant(config.gamma_Lambda);
+    s.Gamma.diagonal().tail(M.N) = M.Gamma_theta;
+  }
+  s.x_f = x0;
+  s.u_f = Eigen::VectorXd::Zero(M.m);
+  s.r_f = Eigen::VectorXd::Zero(M.q);
+  s.phi_f = Eigen::VectorXd::Zero(M.N);
+  s.u_hist = Eigen::MatrixXd::Zero(M.m, M.p + 2);
+  s.r_hist = Eigen::MatrixXd::Zero(M.q, M.p + 2);
+  s.phi_hist = Eigen::MatrixXd::Zero(M.N, M.lag + 2);
+  s.x_prev = x0;
+  s.e = Eigen::VectorXd::Zero(M.n);
+  s.Y = Eigen::VectorXd::Zero(M.m);
+  s.e_Y = Eigen::VectorXd::Zero(M.m);
+  s.s_ = Eigen::VectorXd::Zero(M.m);
+  s.ubl_ = Eigen::VectorXd::Zero(M.m);
+  s.Yhat_ = Eigen::VectorXd::Zero(M.m);
+  s.wf_ = Eigen::VectorXd::Zero(M.m + M.N);
+  s.Gw_ = Eigen::VectorXd::Zero(M.m + M.N);
+  s.tmpn_ = Eigen::VectorXd::Zero(M.n);
+  s.G_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
+  s.D_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
+  return s;
+}
+
+void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
+            double dt, Eigen::Ref<Eigen::VectorXd> u) {
+  if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
+    throw std::invalid_argument("update: x, r, u must have n, q, m entries");
+  if (std::abs(dt - M.dT) > 1e-12 * M.dT) throw std::invalid_argument("update: dt must equal model.dT");
+  const long k = s.step;
+  const Eigen::Index n = M.n, m = M.m, q = M.q, p = M.p, N = M.N;
+  const Eigen::Index SU = p + 2, SP = M.lag + 2;
+
+  // Reference history: r_k now, r(t - tau) = r_{k-p}.
+  s.r_hist.col(slot(k, SU)) = r;
+
+  // Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28).
+  auto phi = s.phi_hist.col(slot(k, SP));
+  phi.head(n) = x;
+  Eigen::Index i = n;
+  if (cfg.regressor_reference) { phi.segment(i, q) = r; i += q; }
+  if (cfg.regressor_bias) phi(i++) = 1.0;
+  if (cfg.posicast) {
+    for (Eigen::Index j = 1; j <= p; ++j, i += m) phi.segment(i, m) = s.u_hist.col(slot(k - j, SU));
+    for (Eigen::Index j = 1; j <= p; ++j, i += q) phi.segment(i, q) = s.r_hist.col(slot(k - j, SU));
+  }
+
+  // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi).
+  s.ubl_.noalias() = M.K_x * x;
+  u = s.ubl_;
+  u.noalias() += s.theta_hat.transpose() * phi;
+  u.array() /= s.Lambda_hat.array();
+  s.u_hist.col(slot(k, SU)) = u;
+
+  const auto u_del = s.u_hist.col(slot(k - p, SU));        // u(t - tau)
+  const auto phi_lag = s.phi_hist.col(slot(k - M.lag, SP)); // phi(t - lag)
+
+  // Filters (4.40) advanced over [t_{k-1}, t_k]; state FOH, held signals ZOH.
+  const double a = M.filter_a, b = 1.0 - a;
+  if (cfg.indirect && k > 0) {
+    s.x_f = a * s.x_f + b * s.x_prev + M.filter_b * (x - s.x_prev);
+    s.u_f = a * s.u_f + b * s.u_hist.col(slot(k - 1 - p, SU));
+    s.r_f = a * s.r_f + b * s.r_hist.col(slot(k - 1 - p, SU));
+    const auto phi_old = s.phi_hist.col(slot(k - 1 - M.lag, SP));
+    s.phi_f = a * s.phi_f + b * phi_old;
+    s.phi_f.head(n) += M.filter_b * (phi_lag.head(n) - phi_old.head(n));
+  }
+
+  // Tracking error e = x - x_m (4.33), dead-zone (3.19).
+  s.e = x - s.x_m;
+  for (Eigen::Index j = 0; j < n; ++j) s.tmpn_(j) = internal::dead_zone(s.e(j), cfg.dead_zone);
+  if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
+  else s.s_.setZero();
+
+  // G = [diag(u(t-tau) e^T P B); phi(t-lag) e^T P B]  (4.35)
+  s.G_.setZero();
+  for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) = u_del(j) * s.s_(j);
+  s.G_.bottomRows(N).noalias() = phi_lag * s.s_.transpose();
+
+  if (cfg.indirect) {
+    // Y (4.44) and the predictor (4.45) with the current estimates.
+    s.tmpn_ = cfg.lambda_f * (x - s.x_f);
+    s.tmpn_.noalias() -= M.A_m * s.x_f;
+    s.tmpn_.noalias() -= M.plant.B_c * s.r_f;
+    s.Y.noalias() = M.B_pinv * s.tmpn_;
+    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
+    s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
+    s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    s.e_Y = s.Yhat_ - s.Y;
+    // - [diag(u_f e_Y^T); phi_f e_Y^T] gamma_c  (4.47)
+    for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) -= cfg.gamma_c * s.u_f(j) * s.e_Y(j);
+    for (Eigen::Index j = 0; j < m; ++j) s.G_.bottomRows(N).col(j) -= (cfg.gamma_c * s.e_Y(j)) * s.phi_f;
+  }
+
+  // D = Theta_dot in the (Lambda_hat, Psi_hat) convention: Gamma G (4.52).
+  if (cfg.bgf) {
+    s.D_.noalias() = s.Gamma * s.G_;
+  } else {
+    for (Eigen::Index j = 0; j < m; ++j) s.D_.row(j) = cfg.gamma_Lambda * s.G_.row(j);
+    s.D_.bottomRows(N) = M.Gamma_theta.asDiagonal() * s.G_.bottomRows(N);
+  }
+  // theta_hat = Psi_0 - Psi_hat, so theta_hat_dot = -Psi_hat_dot; projection (3.22) per column.
+  auto Dth = s.D_.bottomRows(N);
+  Dth = -Dth;
+  if (cfg.theta_max > 0)
+    for (Eigen::Index j = 0; j < m; ++j)
+      internal::project_column(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
+
+  // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
+  s.theta_hat.noalias() += dt * Dth;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    double l = s.Lambda_hat(j) + dt * (s.D_(j, j) + internal::lambda_push(s.Lambda_hat(j), cfg.epsilon_Lambda));
+    if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
+    s.Lambda_hat(j) = l;
+  }
+
+  // BGF (4.49)-(4.50): R = Gamma^{-1}, R+ = e^{-rho dT} R + gamma_c (1 - e^{-rho dT})/rho w w^T.
+  if (cfg.bgf) {
+    const double g2 = s.Gamma.squaredNorm();
+    s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);
+    const double af = std::exp(-s.rho * dt);
+    const double c = s.rho > 0 ? cfg.gamma_c * (1.0 - af) / s.rho : cfg.gamma_c * dt;
+    s.wf_.head(m) = s.u_f;
+    s.wf_.tail(N) = s.phi_f;
+    s.Gw_.noalias() = s.Gamma * s.wf_;
+    const double ca = c / af;
+    const double denom = 1.0 + ca * s.wf_.dot(s.Gw_);
+    s.Gamma.noalias() -= (ca / denom) * s.Gw_ * s.Gw_.transpose();
+    s.Gamma *= 1.0 / af;
+  }
+
+  // Reference model (4.33), exact ZOH with r(t - tau) held over the step.
+  s.tmpn_.noalias() = M.Phi_m * s.x_m;
+  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(slot(k - p, SU));
+  s.x_m = s.tmpn_;
+
+  s.x_prev = x;
+  s.step = k + 1;
+}
+
+Eigen::VectorXd update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+                       const Eigen::VectorXd& x, const Eigen::VectorXd& r, double dt) {
+  Eigen::VectorXd u(model.m);
+  update(config, model, state, x, r, dt, u);
+  return u;
+}
+
+Eigen::Index adaptive_state_count(const AdaptiveConfig& c, const AdaptiveModel& M) {
+  if (!c.direct && !c.indirect) return 0;
+  Eigen::Index count = M.n + M.m + M.N * M.m;  // x_m, Lambda_hat, theta_hat
+  if (c.indirect) count += M.n + M.m + M.q + M.N;  // x_f, u_f, r_f, phi_f
+  if (c.bgf) count += (M.m + M.N) * (M.m + M.N + 1) / 2;
+  return count;
+}
+
+Eigen::MatrixXd full_theta(const AdaptiveModel& M, const AdaptiveState& s) {
+  Eigen::MatrixXd Psi = -s.theta_hat;
+  Psi.topRows(M.n) -= M.K_x.transpose();
+  return Psi * s.Lambda_hat.cwiseInverse().asDiagonal();
+}
+
+}  // namespace raven::control

@@ -1,0 +1,145 @@
+// The composable adaptive law of thesis chapter 4.2 (and 3.2): an LQR baseline
+// with integral action (3.10) augmented by direct MRAC (3.12)-(3.14) in the
+// Lambda-hat / Lambda-theta form (4.35)-(4.37), with optional
+//   - adaptive posicast regressor, past inputs and references (4.25)-(4.37),
+//   - indirect / composite adaptation from the prediction error (4.38)-(4.47),
+//   - bounded-gain-forgetting time-varying gains (4.49)-(4.51),
+//   - dead-zone (3.19) and column-wise projection (3.20)-(3.22).
+// All seven rows of table 4.1 are presets (see table41_config()).
+//
+// Sign conventions. The control is
+//   u = Lambda_hat^{-1} (K_x x + theta_hat^T phi),                        (*)
+// which is (3.13) when Lambda_hat = I and is u = -Lambda_hat^{-1} Psi_hat^T phi
+// of (4.28)/(4.36) with Psi_hat = [-K_x^T; 0] - theta_hat (thesis "Lambda-theta^T",
+// transposed). So theta_hat is the adaptive *increment* over the baseline:
+// with every adaptation gain zero, theta_hat stays 0, Lambda_hat stays I and
+// (*) is exactly the baseline u = K_x x.
+//
+// Discrete-time method (controller step dT, all signals sampled and held):
+//   - reference model (4.33): exact ZOH discretisation of A_m, B_c r(t - tau);
+//   - adaptive ODEs for Lambda_hat, theta_hat: forward Euler;
+//   - filters (4.39)/(4.40): exact first-order discretisation, first-order hold
+//     for the (continuous) state, zero-order hold for inputs and references;
+//   - BGF gain (4.49): exact update of Gamma^{-1} over one held step, applied to
+//     Gamma by Sherman-Morrison, so Gamma stays symmetric positive definite.
+// update() does not allocate: all work buffers live in AdaptiveState.
+#pragma once
+
+#include <Eigen/Dense>
+#include <string>
+
+#include "controllers/plant.h"
+
+namespace raven::control {
+
+// Feature switches and free parameters. Units: x, u, r in the plant's units,
+// time in s. Gains multiply (regressor x error) products, so their units are
+// those of the estimate divided by (regressor * error * s).
+struct AdaptiveConfig {
+  std::string name = "law";        // label for reports
+  // --- features (table 4.1) ---
+  bool direct = true;              // direct adaptation from e = x - x_m (3.14)/(4.35)
+  bool posicast = false;           // APC regressor with p = tau/dT past u and r (4.28)
+  bool indirect = false;           // composite term from e_Y (4.44)-(4.47)
+  bool bgf = false;                // time-varying Gamma(t) (4.49)-(4.51)
+  bool regressor_reference = false;  // append r(t) to phi, as omega of (3.12)
+  bool regressor_bias = false;       // append 1 to phi, as omega of (3.12)
+  // --- gains ---
+  double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
+  double gamma_past = -1.0;        // Gamma_theta on the posicast past-u/r entries; < 0: same as gamma_theta
+  Eigen::MatrixXd Gamma_theta;     // optional N x N diagonal override of Gamma_theta (empty: use scalars)
+  double gamma_Lambda = 0.0;       // Gamma_Lambda = gamma_Lambda I (>= 0); 0 keeps Lambda_hat = I
+  Eigen::MatrixXd Q_lyap;          // n x n SPD Q of (4.58); empty: identity
+  double gamma_c = 0.0;            // indirect-part gain gamma_c of (4.47) (>= 0; > 0 if indirect)
+  double lambda_f = 10.0;          // 1/s, filter constant lambda_f of (4.39) (> 0)
+  double rho_0 = 0.0;              // 1/s, maximum forgetting rate of (4.50) (>= 0, rho_0 dT < 0.5)
+  double gamma_0 = 1.0;            // bound on ||Gamma(t)||_F of (4.50) (> 0, >= ||Gamma(0)||_F)
+  double epsilon_Lambda = 0.1;     // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
+  double Lambda_floor = 1e-3;      // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
+  double dead_zone = 0.0;          // dz of (3.19), per component of e (>= 0; 0: off)
+  double theta_max = 0.0;          // theta_j^max of (3.21) for each column of theta_hat (0: off)
+  double projection_epsilon = 0.1; // epsilon_j of (3.21) (> 0)
+
+  // Throws std::invalid_argument naming the field and value. Dimension checks
+  // against a plant happen in compile_adaptive().
+  void validate() const;
+};
+
+// The seven controllers of table 4.1 (gains left at zero: set them, or load tuned ones).
+enum class Law { Baseline, MRAC, APC, CMRAC, BGF, CAPC, TDR };
+const char* law_name(Law law);
+Law law_from_name(const std::string& name);  // case-insensitive; throws on unknown
+AdaptiveConfig table41_config(Law law);
+
+// Constant, compiled model: plant, baseline, reference model, P, layout.
+struct AdaptiveModel {
+  Eigen::Index n = 0, m = 0, q = 0;  // extended states, inputs, references
+  Eigen::Index p = 0;                // tau / dT
+  Eigen::Index lag = 0;              // regressor delay in steps (p with posicast, else 0)
+  Eigen::Index N = 0;                // regressor length
+  Eigen::Index n_past = 0;           // index of the first posicast entry in phi
+  double dT = 0, tau = 0;            // s
+  DelayedPlant plant;                // nominal (4.21)
+  Eigen::MatrixXd K_x;               // m x n baseline gain (3.10)
+  Eigen::MatrixXd A_m;               // n x n, A + B K_x (3.11)
+  Eigen::MatrixXd Q_lyap, P;         // n x n, (4.58)
+  Eigen::MatrixXd PB;                // n x m, P B
+  Eigen::MatrixXd Phi_m, Gamma_m;    // ZOH of the reference model (4.33)
+  Eigen::MatrixXd B_pinv;            // m x n, (B^T B)^{-1} B^T of (4.44)
+  Eigen::VectorXd Gamma_theta;       // N, diagonal of Gamma_theta
+  double filter_a = 0;               // e^{-lambda_f dT}
+  double filter_b = 0;               // FOH ramp term 1 - (1 - a)/(lambda_f dT)
+};
+
+// Builds the model; throws std::invalid_argument naming the bad field
+// (config.validate(), dimensions, tau not a multiple of dT, ...).
+AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
+                               const Eigen::MatrixXd& K_x, double dT);
+
+// Everything that changes: estimates, gains, filters, delay buffers, last errors.
+struct AdaptiveState {
+  long step = 0;                  // control steps taken
+  Eigen::VectorXd x_m;            // n, reference model state (4.33)
+  Eigen::VectorXd Lambda_hat;     // m, diagonal of Lambda_hat (4.36)
+  Eigen::MatrixXd theta_hat;      // N x m, adaptive increment, see (*) above
+  Eigen::MatrixXd Gamma;          // (m+N)^2, Gamma(t) of (4.49) (bgf only; else 0x0)
+  Eigen::VectorXd x_f, u_f, r_f, phi_f;  // filter states (4.40): x(t), u(t-tau), r(t-tau), phi(t-lag)
+  Eigen::MatrixXd u_hist;         // m x (p+2) ring of issued u
+  Eigen::MatrixXd r_hist;         // q x (p+2) ring of r
+  Eigen::MatrixXd phi_hist;       // N x (lag+2) ring of phi
+  Eigen::VectorXd x_prev;         // n, x at the previous step (FOH filter input)
+  // last-step diagnostics
+  Eigen::VectorXd e;              // n, x - x_m
+  Eigen::VectorXd Y, e_Y;         // m, (4.44) and e_Y = Y_hat - Y (indirect only)
+  double rho = 0;                 // forgetting factor (4.50) used
+  long floor_hits = 0;            // times the Lambda_floor guard acted
+  // scratch (preallocated so update() does not allocate)
+  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_;
+  Eigen::MatrixXd G_, D_;
+};
+
+// Initial state: x_m = x0, Lambda_hat = I, theta_hat = 0, Gamma(0) =
+// blockdiag(gamma_Lambda I, Gamma_theta), x_f = x0 (z(t0) = 0 of (4.42)).
+AdaptiveState make_state(const AdaptiveConfig& config, const AdaptiveModel& model,
+                         const Eigen::VectorXd& x0);
+
+// One control step at time t_k = step*dT: reads x_k (n, extended state) and
+// r_k (q), writes u_k (m) to `u`, and advances the law to t_{k+1}.
+// dt must equal model.dT. Does not allocate.
+void update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
+            double dt, Eigen::Ref<Eigen::VectorXd> u);
+
+// Allocating convenience overload.
+Eigen::VectorXd update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+                       const Eigen::VectorXd& x, const Eigen::VectorXd& r, double dt);
+
+// Number of adaptive differential equations integrated per step (table 4.4):
+// reference model n, Lambda_hat m, theta_hat N m, filters (indirect) n+m+q+N,
+// Gamma (bgf) (m+N)(m+N+1)/2 (symmetric).
+Eigen::Index adaptive_state_count(const AdaptiveConfig& config, const AdaptiveModel& model);
+
+// theta_hat as the full thesis estimate theta = Psi_hat Lambda_hat^{-1} (4.36), N x m.
+Eigen::MatrixXd full_theta(const AdaptiveModel& model, const AdaptiveState& state);
+
+}  // namespace raven::control
