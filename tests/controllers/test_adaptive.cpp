@@ -1,0 +1,245 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "controllers/adaptive.h"
+#include "controllers/linalg.h"
+#include "sim_helpers.h"
+
+namespace rc = raven::control;
+using rc::testing::Loop;
+using rc::testing::mat;
+
+namespace {
+const Eigen::MatrixXd kKx = mat({{-3.0}});
+rc::PlantTruth scalar_truth() { return {mat({{0.5}}), mat({{0.5}})}; }
+Eigen::VectorXd vec1(double v) { return Eigen::VectorXd::Constant(1, v); }
+double ref(double t) { return std::sin(t) + 0.5 * std::sin(2.3 * t + 0.4); }
+}  // namespace
+
+// MRAC (3.12)-(3.14) without delay: V = e^T P e + Lambda theta_tilde^2 / gamma (3.16)
+// must not increase (3.17), and e -> 0 (3.18).
+TEST(Mrac, ScalarConvergesWithNonIncreasingLyapunov) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  c.gamma_theta = 50.0;
+  const double dT = 1e-3;
+  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(1.0));
+  // Ideal increment: Lambda (K_x + theta + k_pert) = K_x -> theta* = K_x/Lambda - K_x - k_pert.
+  const double theta_star = -3.0 / 0.5 + 3.0 - 0.5;
+  const double P = loop.model.P(0, 0);
+  ASSERT_NEAR(P, 0.25, 1e-14);
+  auto V = [&] {
+    const double e = loop.plant.x(0) - loop.state.x_m(0);
+    const double th = loop.state.theta_hat(0, 0) - theta_star;
+    return P * e * e + 0.5 * th * th / c.gamma_theta;
+  };
+  const double V0 = V();
+  double Vprev = V0, max_increase = 0, early_err = 0, late_err = 0;
+  const int steps = 40000;
+  for (int k = 0; k < steps; ++k) {
+    loop.step(vec1(ref(k * dT)));
+    const double Vk = V();
+    max_increase = std::max(max_increase, Vk - Vprev);
+    Vprev = Vk;
+    const double e = std::abs(loop.plant.x(0) - loop.state.x_m(0));
+    if (k < 5000) early_err = std::max(early_err, e);
+    if (k >= steps - 5000) late_err = std::max(late_err, e);
+  }
+  // Discrete-time (ZOH, Euler) effects allow tiny per-step increases only.
+  EXPECT_LT(max_increase, 1e-5 * V0);  // a wrong sign gives O(dT) = 1e-3 per step
+  EXPECT_LT(Vprev, 0.5 * V0);
+  EXPECT_GT(early_err, 1e-2);
+  EXPECT_LT(late_err, 0.02 * early_err);
+}
+
+// Projection (3.20)-(3.22) keeps ||theta_hat_j|| within theta_max sqrt(1 + eps);
+// without it the estimate goes beyond (|theta*| = 3.5).
+TEST(Mrac, ProjectionBoundsEstimates) {
+  for (bool proj : {false, true}) {
+    rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+    c.gamma_theta = 20.0;
+    c.regressor_reference = true;
+    c.regressor_bias = true;
+    c.theta_max = proj ? 1.0 : 0.0;
+    c.projection_epsilon = 0.2;
+    Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+    double max_norm = 0;
+    for (int k = 0; k < 30000; ++k) {
+      loop.step(vec1(ref(k * 1e-3)));
+      ASSERT_TRUE(loop.state.theta_hat.allFinite());
+      max_norm = std::max(max_norm, loop.state.theta_hat.col(0).norm());
+    }
+    if (proj) EXPECT_LE(max_norm, 1.0 * std::sqrt(1.2) * 1.001);
+    else EXPECT_GT(max_norm, 1.5);
+  }
+}
+
+// Dead-zone (3.19): no adaptation in any step where |e_i| <= dz for all i.
+TEST(Mrac, DeadZoneStopsAdaptationInsideZone) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  c.gamma_theta = 5.0;
+  c.gamma_Lambda = 1.0;
+  c.dead_zone = 0.05;
+  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+  int inside = 0, outside_changed = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double e = loop.plant.x(0) - loop.state.x_m(0);
+    const Eigen::MatrixXd th = loop.state.theta_hat;
+    const Eigen::VectorXd la = loop.state.Lambda_hat;
+    loop.step(vec1(ref(k * 1e-3)));
+    if (std::abs(e) <= c.dead_zone) {
+      ++inside;
+      ASSERT_EQ(th, loop.state.theta_hat) << "step " << k;
+      ASSERT_EQ(la, loop.state.Lambda_hat) << "step " << k;
+    } else if (th != loop.state.theta_hat) {
+      ++outside_changed;
+    }
+  }
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(outside_changed, 100);
+}
+
+namespace {
+// Tracking RMS of x - x_m over the last quarter of a run on the delayed
+// integrator plant xdot = Lambda (u + k_pert x) + r(t - 0.3), K_x = -2.
+double delayed_rms(rc::Law law, double gamma, double gamma_past) {
+  rc::AdaptiveConfig c = rc::table41_config(law);
+  c.gamma_theta = gamma;
+  c.gamma_past = gamma_past;
+  const double dT = 0.01, tau = 0.3;
+  Loop loop(c, rc::testing::scalar_plant(tau, 0.0), scalar_truth(), mat({{-2.0}}), dT, vec1(0.0));
+  double sum = 0;
+  int cnt = 0;
+  const int steps = 6000;
+  for (int k = 0; k < steps; ++k) {
+    loop.step(vec1(ref(k * dT)));
+    if (!loop.plant.x.allFinite() || std::abs(loop.plant.x(0)) > 1e3) return INFINITY;
+    if (k >= 3 * steps / 4) {
+      const double e = loop.plant.x(0) - loop.state.x_m(0);
+      sum += e * e;
+      ++cnt;
+    }
+  }
+  return std::sqrt(sum / cnt);
+}
+}  // namespace
+
+// APC (4.25)-(4.37) on a delayed scalar plant tracks the delayed reference model
+// where MRAC with the same state gain does not. The 60 extra posicast entries
+// (30 past u, 30 past r) get their own, smaller gain: their regressor is ~60
+// times larger than x alone.
+TEST(Apc, TracksDelayedPlantWhereMracDoesNot) {
+  const double gamma = 10.0;
+  const double e_apc = delayed_rms(rc::Law::APC, gamma, 0.1);
+  const double e_mrac = delayed_rms(rc::Law::MRAC, gamma, 0.1);
+  EXPECT_LT(e_apc, 0.03);
+  EXPECT_GT(e_mrac, 5.0 * e_apc);
+}
+
+// CMRAC (4.38)-(4.47): with a persistently exciting reference the prediction
+// error e_Y tends to zero; without the indirect term (gamma_c ~ 0) it does not.
+namespace {
+void cmrac_prediction_errors(double gamma_c, double* early, double* late) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::CMRAC);
+  c.gamma_theta = 5.0;
+  c.gamma_Lambda = 5.0;
+  c.gamma_c = gamma_c;
+  c.lambda_f = 5.0;
+  const double dT = 1e-3;
+  Loop loop(c, rc::testing::scalar_plant(0.05), scalar_truth(), kKx, dT, vec1(0.0));
+  *early = *late = 0;
+  const int steps = 60000;
+  for (int k = 0; k < steps; ++k) {
+    loop.step(vec1(ref(k * dT)));
+    const double ey = std::abs(loop.state.e_Y(0));
+    if (k < 10000) *early = std::max(*early, ey);
+    if (k >= steps - 10000) *late = std::max(*late, ey);
+  }
+}
+}  // namespace
+
+TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
+  double early, late, early_d, late_d;
+  cmrac_prediction_errors(20.0, &early, &late);
+  cmrac_prediction_errors(1e-6, &early_d, &late_d);
+  EXPECT_GT(early, 1e-2);
+  EXPECT_LT(late, 0.05 * early);
+  EXPECT_LT(late, 0.1 * late_d);
+}
+
+// BGF (4.49)-(4.51): Gamma(t) stays symmetric positive definite and bounded by gamma_0.
+TEST(Bgf, GainStaysPositiveDefiniteAndBounded) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::BGF);
+  c.gamma_theta = 1.0;
+  c.gamma_Lambda = 1.0;
+  c.gamma_c = 50.0;
+  c.rho_0 = 5.0;
+  c.gamma_0 = 2.0;
+  c.regressor_reference = true;
+  const double dT = 1e-3;
+  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(0.0));
+  double min_eig = INFINITY, max_norm = 0, max_change = 0;
+  const Eigen::MatrixXd G0 = loop.state.Gamma;
+  for (int k = 0; k < 30000; ++k) {
+    loop.step(vec1(ref(k * dT)));
+    if (k % 10 == 0) {
+      const Eigen::MatrixXd& G = loop.state.Gamma;
+      ASSERT_LT((G - G.transpose()).norm(), 1e-9 * G.norm());
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (G + G.transpose()));
+      min_eig = std::min(min_eig, es.eigenvalues().minCoeff());
+      max_norm = std::max(max_norm, es.eigenvalues().maxCoeff());
+      max_change = std::max(max_change, (G - G0).norm());
+    }
+  }
+  EXPECT_GT(min_eig, 0.0);
+  EXPECT_LE(max_norm, c.gamma_0);
+  EXPECT_GT(max_change, 0.1);  // the gain did move
+}
+
+// Every table 4.1 law with all adaptation gains at zero is exactly the baseline u = K_x x.
+TEST(AllLaws, ZeroGainsReduceExactlyToBaseline) {
+  const Eigen::MatrixXd A_p = mat({{-1.0189, 0.9051}, {0.8223, -1.0774}});
+  const Eigen::MatrixXd B_p = mat({{-0.0022}, {-0.1756}});
+  const rc::DelayedPlant plant = rc::augment_output_integral(A_p, B_p, mat({{1.0, 0.0}}), 0.08);
+  const auto design = rc::lqr(plant.A, plant.B, Eigen::Vector3d(0, 0, 100).asDiagonal(),
+                              Eigen::MatrixXd::Identity(1, 1));
+  const rc::PlantTruth truth{mat({{0.5}}), mat({{-4.6839, -9.8197, 0.0}})};
+  for (rc::Law law : {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC, rc::Law::BGF,
+                      rc::Law::CAPC, rc::Law::TDR}) {
+    rc::AdaptiveConfig c = rc::table41_config(law);
+    c.regressor_reference = true;
+    c.regressor_bias = true;
+    c.gamma_c = 3.0;
+    c.rho_0 = 2.0;
+    Loop loop(c, plant, truth, design.K_x, 0.01, Eigen::Vector3d(0.01, 0.0, 0.0));
+    for (int k = 0; k < 2000; ++k) {
+      const Eigen::VectorXd x = loop.plant.x;
+      const Eigen::VectorXd u = loop.step(vec1(0.05 * std::sin(0.01 * k)));
+      const Eigen::VectorXd ubl = design.K_x * x;
+      ASSERT_EQ(u(0), ubl(0)) << rc::law_name(law) << " step " << k;
+    }
+  }
+}
+
+// The f(Lambda_hat) term (4.37) keeps Lambda_hat away from zero and the
+// estimates finite when the true effectiveness (0.05) is below epsilon (0.2),
+// with the numerical floor as the last guard.
+TEST(Mrac, LambdaSafeguardKeepsEstimateInvertible) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  c.gamma_theta = 1.0;
+  c.gamma_Lambda = 2.0;
+  c.epsilon_Lambda = 0.2;
+  Loop loop(c, rc::testing::scalar_plant(0.0), {mat({{0.05}}), mat({{0.0}})}, kKx, 1e-3, vec1(0.0));
+  double min_l = INFINITY;
+  for (int k = 0; k < 20000; ++k) {
+    loop.step(vec1(2.0 * ref(1e-3 * k)));
+    min_l = std::min(min_l, loop.state.Lambda_hat(0));
+    ASSERT_TRUE(loop.state.theta_hat.allFinite());
+    ASSERT_TRUE(loop.plant.x.allFinite());
+  }
+  EXPECT_LT(min_l, c.epsilon_Lambda);  // the estimate did head for the true 0.05
+  EXPECT_GE(min_l, c.Lambda_floor);    // and never crossed zero
+  // f(Lambda_hat) alone cannot guarantee this: u ~ 1/Lambda_hat makes the
+  // adaptive drive scale like f itself, so the numerical floor may act (see README).
+}
