@@ -1,0 +1,67 @@
+#include "engine/log.h"
+
+#include <cstdio>
+#include <cstring>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace raven::engine {
+
+CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns)
+    : path_(path), ncols_(columns.size()) {
+  out_.open(path_ + ".partial");
+  if (!out_) throw std::runtime_error("cannot write " + path_ + ".partial");
+  out_ << std::setprecision(9);
+  for (size_t i = 0; i < columns.size(); ++i) out_ << (i ? "," : "") << columns[i];
+  out_ << '\n';
+}
+
+CsvLog::~CsvLog() {
+  // An unclosed log stays as .partial: it is not a complete result.
+  if (!closed_) out_.close();
+}
+
+void CsvLog::row(const std::vector<double>& values) {
+  if (values.size() != ncols_)
+    throw std::logic_error("csv row has " + std::to_string(values.size()) + " values, header has " +
+                           std::to_string(ncols_));
+  for (size_t i = 0; i < values.size(); ++i) out_ << (i ? "," : "") << values[i];
+  out_ << '\n';
+  ++rows_;
+}
+
+void CsvLog::close() {
+  if (closed_) return;
+  out_.close();
+  if (!out_) throw std::runtime_error("error writing " + path_ + ".partial");
+  if (std::rename((path_ + ".partial").c_str(), path_.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + path_ + ".partial: " + std::strerror(errno));
+  closed_ = true;
+}
+
+void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".partial";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out << j.dump(2) << '\n';
+    if (!out) throw std::runtime_error("error writing " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + tmp + ": " + std::strerror(errno));
+}
+
+void StateHasher::add(double v) {
+  unsigned char b[sizeof(double)];
+  std::memcpy(b, &v, sizeof v);
+  for (unsigned char c : b) h_ = (h_ ^ c) * 1099511628211ULL;
+}
+
+std::string StateHasher::hex() const {
+  std::ostringstream s;
+  s << std::hex << std::setw(16) << std::setfill('0') << h_;
+  return s.str();
+}
+
+}  // namespace raven::engine

@@ -1,0 +1,154 @@
+#include "engine/physics_world.h"
+
+#include <stdexcept>
+
+#include <btBulletDynamicsCommon.h>
+
+namespace raven::engine {
+namespace {
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+Eigen::Vector3d FromBt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+
+std::unique_ptr<btCollisionShape> MakeShape(const ShapeSpec& s) {
+  switch (s.type) {
+    case ShapeType::kBox:
+      return std::make_unique<btBoxShape>(ToBt(0.5 * s.size_m));  // Bullet: half extents
+    case ShapeType::kCylinder:
+      return std::make_unique<btCylinderShapeZ>(btVector3(s.radius_m, s.radius_m, 0.5 * s.height_m));
+    case ShapeType::kSphere:
+      return std::make_unique<btSphereShape>(s.radius_m);
+    case ShapeType::kPlane:
+      return std::make_unique<btStaticPlaneShape>(ToBt(s.normal), s.offset_m);
+  }
+  throw std::logic_error("unknown shape type");
+}
+
+}  // namespace
+
+struct PhysicsWorld::Impl {
+  WorldConfig config;
+  btDefaultCollisionConfiguration collision_config;
+  btCollisionDispatcher dispatcher{&collision_config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btDefaultMotionState>> motion_states;
+  std::vector<std::unique_ptr<btRigidBody>> bodies;
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> v_before;  // velocities at the start of the step
+  std::vector<Contact> contacts;
+  long long steps = 0;
+
+  ~Impl() {
+    for (auto& b : bodies) world.removeRigidBody(b.get());
+  }
+  btRigidBody& body(BodyHandle h) const {
+    if (h.id < 0 || h.id >= static_cast<int>(bodies.size()))
+      throw std::out_of_range("invalid body handle " + std::to_string(h.id));
+    return *bodies[h.id];
+  }
+};
+
+PhysicsWorld::PhysicsWorld(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
+  impl_->config = config;
+  impl_->world.setGravity(btVector3(0, 0, -config.gravity_mps2));  // Bullet's default is -y, 10
+  // Order contact pairs so that runs with contacts stay deterministic.
+  impl_->world.getDispatchInfo().m_deterministicOverlappingPairs = true;
+}
+
+PhysicsWorld::~PhysicsWorld() = default;
+
+BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
+  if (def.mass_kg < 0) throw std::invalid_argument("body '" + def.name + "': negative mass");
+  auto shape = MakeShape(def.shape);
+  btTransform X;
+  X.setOrigin(ToBt(def.p_WB));
+  X.setRotation(btQuaternion(def.q_WB.x(), def.q_WB.y(), def.q_WB.z(), def.q_WB.w()));
+  auto ms = std::make_unique<btDefaultMotionState>(X);
+  btRigidBody::btRigidBodyConstructionInfo info(def.mass_kg, ms.get(), shape.get(),
+                                                ToBt(def.inertia_kgm2));
+  info.m_friction = impl_->config.friction;
+  info.m_restitution = impl_->config.restitution;
+  info.m_linearDamping = 0;
+  info.m_angularDamping = 0;
+  auto body = std::make_unique<btRigidBody>(info);
+  body->setActivationState(DISABLE_DEACTIVATION);  // sleeping bodies ignore forces
+  if (def.mass_kg > 0) {
+    body->setLinearVelocity(ToBt(def.v_WB_W));
+    body->setAngularVelocity(ToBt(def.w_WB_W));
+  }
+  const int id = static_cast<int>(impl_->bodies.size());
+  body->setUserIndex(id);
+  impl_->world.addRigidBody(body.get());
+  impl_->shapes.push_back(std::move(shape));
+  impl_->motion_states.push_back(std::move(ms));
+  impl_->bodies.push_back(std::move(body));
+  impl_->names.push_back(def.name);
+  impl_->v_before.emplace_back(Eigen::Vector3d::Zero());
+  return BodyHandle{id};
+}
+
+int PhysicsWorld::num_bodies() const { return static_cast<int>(impl_->bodies.size()); }
+const std::string& PhysicsWorld::name(BodyHandle b) const {
+  impl_->body(b);
+  return impl_->names[b.id];
+}
+
+void PhysicsWorld::apply_force_B(BodyHandle b, const Eigen::Vector3d& f_B, const Eigen::Vector3d& p_B) {
+  btRigidBody& body = impl_->body(b);
+  const btMatrix3x3& R = body.getWorldTransform().getBasis();
+  // Bullet wants both vectors in the world frame, relative to the COM.
+  body.applyForce(R * ToBt(f_B), R * ToBt(p_B));
+}
+
+void PhysicsWorld::apply_torque_B(BodyHandle b, const Eigen::Vector3d& tau_B) {
+  btRigidBody& body = impl_->body(b);
+  body.applyTorque(body.getWorldTransform().getBasis() * ToBt(tau_B));
+}
+
+void PhysicsWorld::step() {
+  for (size_t i = 0; i < impl_->bodies.size(); ++i)
+    impl_->v_before[i] = FromBt(impl_->bodies[i]->getLinearVelocity());
+  impl_->world.stepSimulation(impl_->config.dt_s, 0);  // exactly one step of dt
+  ++impl_->steps;
+
+  // Touching pairs, with the normal speed at which they approached.
+  impl_->contacts.clear();
+  const int n = impl_->dispatcher.getNumManifolds();
+  for (int i = 0; i < n; ++i) {
+    const btPersistentManifold* m = impl_->dispatcher.getManifoldByIndexInternal(i);
+    const int a = m->getBody0()->getUserIndex();
+    const int b = m->getBody1()->getUserIndex();
+    for (int k = 0; k < m->getNumContacts(); ++k) {
+      // Bullet keeps points within its contact threshold (a few cm) and its
+      // solver starts braking there, so the approach speed is read from the
+      // velocities before the first step that has the point.
+      const btManifoldPoint& pt = m->getContactPoint(k);
+      const Eigen::Vector3d nrm = FromBt(pt.m_normalWorldOnB);
+      const double speed = std::abs((impl_->v_before[a] - impl_->v_before[b]).dot(nrm));
+      impl_->contacts.push_back(Contact{BodyHandle{a}, BodyHandle{b}, FromBt(pt.getPositionWorldOnB()), speed});
+      break;  // one record per touching pair
+    }
+  }
+}
+
+BodyState PhysicsWorld::state(BodyHandle b) const {
+  const btRigidBody& body = impl_->body(b);
+  const btTransform& X = body.getWorldTransform();
+  const btQuaternion q = X.getRotation();
+  BodyState s;
+  s.p_WB = FromBt(X.getOrigin());
+  s.q_WB = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+  s.v_WB_W = FromBt(body.getLinearVelocity());
+  s.w_WB_W = FromBt(body.getAngularVelocity());
+  return s;
+}
+
+const std::vector<Contact>& PhysicsWorld::contacts() const { return impl_->contacts; }
+double PhysicsWorld::time_s() const { return impl_->steps * impl_->config.dt_s; }
+long long PhysicsWorld::step_count() const { return impl_->steps; }
+const WorldConfig& PhysicsWorld::config() const { return impl_->config; }
+
+}  // namespace raven::engine

@@ -1,0 +1,5 @@
+raven_add_test(test_physics_world test_physics_world.cpp raven_engine)
+raven_add_test(test_collision_world test_collision_world.cpp raven_engine)
+raven_add_test(test_delay_line test_delay_line.cpp raven_engine)
+raven_add_test(test_random test_random.cpp raven_engine)
+raven_add_test(test_log test_log.cpp raven_engine)

@@ -1,0 +1,144 @@
+// The real `raven` binary: malformed input gives one line and exit code 2.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Bin() {
+  const char* b = std::getenv("RAVEN_BIN");
+  return b ? b : "raven";
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Result RunRaven(const std::string& args) {
+  const std::string dir = testing::TempDir();
+  const std::string cmd = Bin() + " " + args + " >" + dir + "/cli_out.txt 2>" + dir + "/cli_err.txt";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(dir + "/cli_out.txt");
+  r.err = Slurp(dir + "/cli_err.txt");
+  return r;
+}
+
+std::string Write(const std::string& name, const std::string& text) {
+  const std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+int Lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+void ExpectOneLineError(const Result& r, const std::string& starts, const std::string& contains) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind(starts, 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
+}
+
+const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
+
+TEST(Cli, MissingFile) {
+  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + testing::TempDir() + "/x"), "/nonexistent/w.yaml: error:",
+                     "cannot open");
+}
+
+TEST(Cli, BrokenYaml) {
+  const std::string p = Write("broken.yaml", "vehicles:\n  - position: [0, 0, 1\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":", "invalid YAML");
+}
+
+TEST(Cli, UnknownKey) {
+  const std::string p = Write("unknown.yaml", "duration: 1\nvehicels: []\n");
+  ExpectOneLineError(RunRaven("run " + p + " --out " + testing::TempDir() + "/x"), p + ":2:1: error: vehicels: unknown key",
+                     "known:");
+}
+
+TEST(Cli, WrongType) {
+  const std::string p = Write("type.yaml", "duration: [1]\nvehicles:\n  - {}\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":1:11: error: duration: expected a number", "a list");
+}
+
+TEST(Cli, NegativeMass) {
+  const std::string p = Write("mass.yaml", "vehicles:\n  - mass: -0.5\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":2:11: error: vehicles.0.mass:", "> 0 kg");
+}
+
+TEST(Cli, LambdaOutsideUnitInterval) {
+  const std::string p = Write("lambda.yaml", "vehicles:\n  - {}\nfailures:\n  - {rotor: 1, lambda: 1.2, time: 1}\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":4:", "failures.0.lambda: lambda must be in (0, 1]");
+}
+
+TEST(Cli, RateNotAMultipleOfDt) {
+  const std::string p = Write("rate.yaml", "dt: 0.001\nrates: {controller: 333}\nvehicles:\n  - {}\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":2:21: error: rates.controller:", "whole divisor");
+}
+
+TEST(Cli, BadSetOverride) {
+  const std::string p = Write("good.yaml", kGood);
+  ExpectOneLineError(RunRaven("run " + p + " --set vehicles.0.mass=-2 --out " + testing::TempDir() + "/x"),
+                     "--set vehicles.0.mass: error:", "must be > 0");
+}
+
+TEST(Cli, BadOptionIsAUsageError) {
+  const Result r = RunRaven("run --bogus");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("raven: error:", 0), 0u) << r.err;
+}
+
+TEST(Cli, ErrorLeavesNoOutputLookingComplete) {
+  const std::string out = testing::TempDir() + "/no_output";
+  std::filesystem::remove_all(out);
+  const std::string p = Write("mass2.yaml", "vehicles:\n  - mass: -0.5\n");
+  EXPECT_EQ(RunRaven("run " + p + " --out " + out).code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out + "/summary.json"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/timeseries.csv"));
+}
+
+TEST(Cli, RunWritesTimeSeriesAndSummary) {
+  const std::string out = testing::TempDir() + "/good_run";
+  std::filesystem::remove_all(out);
+  const std::string p = Write("good2.yaml", kGood);
+  const Result r = RunRaven("run " + p + " --out " + out + " --seed 9 --set duration=0.3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = Slurp(out + "/summary.json");
+  EXPECT_NE(summary.find("\"seed\": 9"), std::string::npos);
+  EXPECT_NE(summary.find("\"build\""), std::string::npos);
+  EXPECT_NE(summary.find("\"source\": \"" + p + "\""), std::string::npos);
+  EXPECT_EQ(Lines(Slurp(out + "/timeseries.csv")), 1 + 31);  // header, t = 0, 30 rows at 100 Hz
+  EXPECT_NE(r.out.find("state hash"), std::string::npos);
+}
+
+TEST(Cli, HelpDescribesEveryCommand) {
+  const Result r = RunRaven("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* c : {"run", "validate"}) EXPECT_NE(r.out.find(c), std::string::npos);
+  const Result rr = RunRaven("run --help");
+  EXPECT_EQ(rr.code, 0);
+  for (const char* o : {"--out", "--seed", "--set"}) EXPECT_NE(rr.out.find(o), std::string::npos);
+}
+
+}  // namespace

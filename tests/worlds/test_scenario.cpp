@@ -1,0 +1,92 @@
+// Scenario parsing: defaults, overrides, and errors that name the field.
+#include "worlds/scenario.h"
+
+#include <gtest/gtest.h>
+
+namespace raven::worlds {
+namespace {
+
+const char* kMinimal = "vehicles:\n  - position: [0, 0, 1]\n";
+
+std::string ErrorOf(const std::string& yaml, const std::vector<std::string>& sets = {}) {
+  try {
+    ParseScenario(yaml, "w.yaml", sets);
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scenario, DefaultsForEverythingNotSet) {
+  const WorldSpec w = ParseScenario(kMinimal, "dir/minimal.yaml");
+  EXPECT_EQ(w.name, "minimal");
+  EXPECT_DOUBLE_EQ(w.dt_s, 1e-3);
+  EXPECT_DOUBLE_EQ(w.rates.sensor_hz, 100.0);
+  ASSERT_EQ(w.vehicles.size(), 1u);
+  EXPECT_EQ(w.vehicles[0].name, "q1");
+  EXPECT_EQ(w.vehicles[0].params.name, "draganflyer");
+  EXPECT_EQ(w.vehicles[0].controller.target_m, Eigen::Vector3d(0, 0, 1));  // holds where it starts
+  EXPECT_TRUE(w.room.walls);
+}
+
+TEST(Scenario, OverridesReplaceAndAddKeys) {
+  const WorldSpec w = ParseScenario(kMinimal, "w.yaml", {"duration=2", "vehicles.0.mass=0.6", "delay=0.04",
+                                                         "failures=[{rotor: 1, lambda: 0.2, time: 1}]"});
+  EXPECT_DOUBLE_EQ(w.duration_s, 2.0);
+  EXPECT_DOUBLE_EQ(w.vehicles[0].params.mass_kg, 0.6);
+  EXPECT_DOUBLE_EQ(w.delay_s, 0.04);
+  ASSERT_EQ(w.failures.size(), 1u);
+  EXPECT_EQ(w.failures[0].rotor, 0);
+  EXPECT_DOUBLE_EQ(w.failures[0].lambda, 0.2);
+}
+
+TEST(Scenario, UnknownKeyNamesFileLineColumnAndKnownKeys) {
+  const std::string e = ErrorOf("duration: 3\nvehicles:\n  - position: [0, 0, 1]\n    masss: 2\n");
+  EXPECT_EQ(e.rfind("w.yaml:4:5: error: vehicles.0.masss: unknown key 'masss'", 0), 0u) << e;
+  EXPECT_NE(e.find("mass"), std::string::npos);
+}
+
+TEST(Scenario, WrongTypeNamesTheField) {
+  const std::string e = ErrorOf("duration: long\nvehicles:\n  - {}\n");
+  EXPECT_EQ(e.rfind("w.yaml:1:11: error: duration: expected a number, got 'long'", 0), 0u) << e;
+  EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, 1]\n").find("vehicles.0.position: expected a list of 3 numbers"),
+            std::string::npos);
+}
+
+TEST(Scenario, OutOfRangeValuesAreRejected) {
+  EXPECT_NE(ErrorOf("vehicles:\n  - mass: -0.5\n").find("w.yaml:2:11: error: vehicles.0.mass: must be > 0 kg"),
+            std::string::npos)
+      << ErrorOf("vehicles:\n  - mass: -0.5\n");
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {lambda: 1.5}\n").find("failures.0.lambda: lambda must be in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {lambda: 0}\n").find("(0, 1]"), std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nrates:\n  sensor: 300\n").find("rates.sensor: rate 300"), std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\ndelay: 0.0405\n").find("delay: delay 0.0405"), std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {rotor: 5, lambda: 0.5}\n").find("failures.0.rotor"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {vehicle: q9, lambda: 0.5}\n").find("no vehicle 'q9'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("duration: 1\n").find("at least one vehicle"), std::string::npos);
+}
+
+TEST(Scenario, BrokenYamlGivesItsPosition) {
+  const std::string e = ErrorOf("vehicles:\n  - position: [0, 0, 1\n");
+  EXPECT_EQ(e.rfind("w.yaml:", 0), 0u);
+  EXPECT_NE(e.find("error: invalid YAML"), std::string::npos) << e;
+}
+
+TEST(Scenario, OverrideErrorsNameTheSet) {
+  EXPECT_EQ(ErrorOf(kMinimal, {"vehicles.0.mass=-1"}).rfind("--set vehicles.0.mass: error: vehicles.0.mass: must be > 0", 0), 0u)
+      << ErrorOf(kMinimal, {"vehicles.0.mass=-1"});
+  EXPECT_NE(ErrorOf(kMinimal, {"durationn=3"}).find("--set durationn: error: durationn: unknown key"), std::string::npos)
+      << ErrorOf(kMinimal, {"durationn=3"});
+  EXPECT_NE(ErrorOf(kMinimal, {"vehicles.3.mass=1"}).find("not an index"), std::string::npos);
+  EXPECT_NE(ErrorOf(kMinimal, {"nonsense"}).find("expected key=value"), std::string::npos);
+}
+
+TEST(Scenario, MissingFileIsAScenarioError) {
+  EXPECT_THROW(LoadScenario("/nonexistent/world.yaml"), ScenarioError);
+}
+
+}  // namespace
+}  // namespace raven::worlds

@@ -1,0 +1,82 @@
+// The quadrotor as a body in the physics world, its failures, its sensors
+// and the trivial hover loop that lets the skeleton fly before the real
+// inner loops (issue 4) exist.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "engine/physics_world.h"
+#include "engine/random.h"
+#include "vehicles/rotor.h"
+
+namespace raven::vehicles {
+
+// Body definition for the physics world: mass, principal inertia, a
+// collision box spanning the rotor tips, the given position and heading.
+engine::BodyDef MakeBodyDef(const QuadrotorParams& p, const std::string& name,
+                            const Eigen::Vector3d& p_WB, double yaw_rad);
+// Collision box of the vehicle (full sides) [m].
+engine::ShapeSpec CollisionShape(const QuadrotorParams& p);
+
+// Applies the rotor wrench (body frame) to the body.
+void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const RotorWrench& w,
+                 const RotorSetModel& m);
+
+// Loss of effectiveness: from `time_s` on (or from when the formation phase
+// crosses `phase_rad`, if set), rotor `rotor` (0-3, or -1 for all) of vehicle
+// `vehicle` keeps only `lambda` of its thrust.
+struct FailureSpec {
+  int vehicle = 0;
+  int rotor = -1;        // 0..3 (rotor 1..4 in scenario files), -1 = all
+  double lambda = 1.0;   // remaining effectiveness in (0, 1] [-]
+  double time_s = 0.0;   // onset time [s]
+  double phase_rad = std::numeric_limits<double>::quiet_NaN();  // onset phase [rad], NaN = by time
+};
+
+// Applies every failure of `vehicle` whose onset has passed to s.lambda.
+// Returns true if any failure is active.
+bool ApplyFailures(const std::vector<FailureSpec>& failures, int vehicle, double t_s, RotorSetState& s);
+
+// Roll, pitch, yaw (ZYX Euler angles) of q_WB [rad].
+Eigen::Vector3d EulerZYX(const Eigen::Quaterniond& q_WB);
+
+// What the motion-capture system reports of one vehicle.
+struct Measurement {
+  double t_s = 0.0;                                    // sample time [s]
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();       // position [m]
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();       // velocity [m/s]
+  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();       // roll, pitch, yaw [rad]
+  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();       // body rates [rad/s]
+};
+
+struct SensorNoise {
+  engine::NoiseConfig position;  // [m]
+  engine::NoiseConfig attitude;  // [rad]
+  engine::NoiseConfig velocity;  // [m/s]
+  engine::NoiseConfig rate;      // [rad/s]
+};
+
+Measurement Measure(const engine::BodyState& truth, double t_s, const SensorNoise& noise,
+                    engine::RandomStream& rng);
+
+// A cascaded PD hover loop on the linear model (3.2): position error ->
+// desired tilt and collective, attitude error -> U2, U3, U4. Only the
+// skeleton's stand-in for the real inner loops.
+struct HoverPdGains {
+  double kp_xy = 2.0, kd_xy = 2.5;      // [1/s^2], [1/s]
+  double kp_z = 6.0, kd_z = 4.0;        // [1/s^2], [1/s]
+  double kp_att = 60.0, kd_att = 12.0;  // [1/s^2], [1/s]
+  double kp_yaw = 8.0, kd_yaw = 4.0;    // [1/s^2], [1/s]
+  double max_tilt_rad = 0.35;           // [rad]
+};
+
+// U = (U1 [N], U2 [N], U3 [N], U4 [N m]) for the target position and yaw.
+Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& meas,
+             const Eigen::Vector3d& target_W, double target_yaw_rad);
+
+}  // namespace raven::vehicles

@@ -1,0 +1,45 @@
+// Physical parameters of a "+" quadrotor: rotor 1 on +x, 2 on +y, 3 on -x,
+// 4 on -y (thesis ch. 3 layout). Every number not in the thesis is documented
+// in vehicles/README.md with its source or reasoning.
+#pragma once
+
+#include <string>
+
+namespace raven::vehicles {
+
+struct QuadrotorParams {
+  std::string name = "draganflyer";
+  double mass_kg = 0.50;             // all-up mass with markers and battery [kg]
+  double Ixx_kgm2 = 5.0e-3;          // roll inertia [kg m^2]
+  double Iyy_kgm2 = 5.0e-3;          // pitch inertia [kg m^2]
+  double Izz_kgm2 = 9.0e-3;          // yaw inertia [kg m^2]
+  double arm_m = 0.23;               // centre to rotor hub, L in (3.1) [m]
+  double rotor_radius_m = 0.14;      // blade radius [m]
+  double thrust_to_weight = 2.0;     // 4 T_max / (m g) [-]
+  double drag_torque_ratio_m = 0.016;  // rotor drag torque / thrust, k_Q / k_T [m]
+  double rotor_inertia_kgm2 = 6.0e-5;  // J_R in (3.1), one rotor about its axis [kg m^2]
+  double motor_tau_s = 0.05;         // first-order motor lag time constant [s]
+  double hover_rotor_speed_radps = 500.0;  // rotor speed at hover thrust [rad/s]
+  double body_height_m = 0.08;       // height of the collision box [m]
+
+  // Derived quantities.
+  double max_thrust_N(double g) const { return thrust_to_weight * mass_kg * g / 4.0; }
+  // k_T in T = k_T Omega^2, fixed by the hover speed [N s^2].
+  double thrust_coeff(double g) const {
+    return mass_kg * g / 4.0 / (hover_rotor_speed_radps * hover_rotor_speed_radps);
+  }
+  // Half the tip-to-tip span: the collision box's half side [m].
+  double half_span_m() const { return arm_m + rotor_radius_m; }
+};
+
+// Built-in parameter sets: "draganflyer" (simulation default, T/W 2.0) and
+// "draganflyer_flight" (T/W 1.33, the flight vehicle of ch. 5). Throws
+// std::invalid_argument for an unknown name.
+QuadrotorParams BuiltinParams(const std::string& name);
+// Names accepted by BuiltinParams.
+const char* BuiltinParamNames();
+
+// Empty string if valid, else "field: reason" for the first bad field.
+std::string Validate(const QuadrotorParams& p);
+
+}  // namespace raven::vehicles

@@ -1,0 +1,21 @@
+# worlds: scenario schema and loader, the mission runner and the `raven`
+# command. Depends on everything above it.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/f16/CMakeLists.txt)
+  add_subdirectory(f16)
+endif()
+
+add_library(raven_worlds STATIC scenario.cpp simulation.cpp cli.cpp)
+target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(raven_worlds
+  PUBLIC raven_vehicles raven_engine nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp CLI11::CLI11)
+target_compile_definitions(raven_worlds PRIVATE RAVEN_GIT_HASH="${RAVEN_GIT_HASH}")
+if(TARGET raven_f16)
+  target_link_libraries(raven_worlds PRIVATE raven_f16)
+  target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_F16)
+endif()
+
+# The command; its main() is one call into raven_worlds.
+add_executable(raven cli/main.cpp)
+target_link_libraries(raven PRIVATE raven_worlds)
+set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

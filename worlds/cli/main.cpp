@@ -1,0 +1,3 @@
+#include "worlds/cli.h"
+
+int main(int argc, char** argv) { return raven::CliMain(argc, argv); }

@@ -1,0 +1,402 @@
+#include "worlds/scenario.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "engine/delay_line.h"
+#include "engine/schedule.h"
+
+namespace raven::worlds {
+namespace {
+
+// Where the fields came from: the file, plus the paths that --set replaced.
+struct Source {
+  std::string file;
+  std::set<std::string> overridden;
+};
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// A YAML node with its dotted path, so every error can name the field and
+// its place in the file (or the --set that gave it).
+class Field {
+ public:
+  Field(YAML::Node node, std::string path, const Source* src, YAML::Mark parent_mark)
+      : node_(std::move(node)), path_(std::move(path)), src_(src), parent_mark_(parent_mark) {}
+
+  const std::string& path() const { return path_; }
+  bool present() const { return node_.IsDefined() && !node_.IsNull(); }
+  const YAML::Node& node() const { return node_; }
+
+  std::string where() const {
+    for (std::string p = path_;; p = p.substr(0, p.rfind('.'))) {
+      if (src_->overridden.count(p)) return "--set " + p;
+      if (p.find('.') == std::string::npos) break;
+    }
+    const YAML::Mark m = present() ? node_.Mark() : parent_mark_;
+    if (m.line < 0) return src_->file;
+    return src_->file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+  }
+  [[noreturn]] void fail(const std::string& msg) const {
+    throw ScenarioError(where() + ": error: " + (path_.empty() ? "" : path_ + ": ") + msg);
+  }
+
+  Field operator[](const std::string& key) const {
+    const YAML::Node child = (present() && node_.IsMap()) ? node_[key] : YAML::Node(YAML::NodeType::Undefined);
+    return Field(child, path_.empty() ? key : path_ + "." + key, src_, Mark());
+  }
+  Field at(size_t i) const {
+    const YAML::Node child = (present() && node_.IsSequence()) ? node_[i] : YAML::Node(YAML::NodeType::Undefined);
+    return Field(child, path_ + "." + std::to_string(i), src_, Mark());
+  }
+  size_t size() const { return present() ? node_.size() : 0; }
+
+  void expect_map() const {
+    if (present() && !node_.IsMap()) fail("expected a mapping of keys, got " + Describe());
+  }
+  void expect_sequence() const {
+    if (present() && !node_.IsSequence()) fail("expected a list, got " + Describe());
+  }
+  // Fails on any key not in `known`.
+  void only_keys(const std::vector<std::string>& known) const {
+    expect_map();
+    if (!present()) return;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      bool ok = false;
+      for (const auto& k : known) ok = ok || k == key;
+      if (!ok) {
+        Field f(kv.first, path_.empty() ? key : path_ + "." + key, src_, Mark());
+        f.fail("unknown key '" + key + "' (known: " + Join(known) + ")");
+      }
+    }
+  }
+
+  double number(double def) const {
+    if (!present()) return def;
+    if (!node_.IsScalar()) fail("expected a number, got " + Describe());
+    double v;
+    try {
+      v = node_.as<double>();
+    } catch (const YAML::Exception&) {
+      fail("expected a number, got '" + node_.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail("expected a finite number, got '" + node_.Scalar() + "'");
+    return v;
+  }
+  double number(double def, double lo, double hi, const char* unit) const {
+    const double v = number(def);
+    if (v < lo || v > hi) fail("value " + Fmt(v) + " out of range [" + Fmt(lo) + ", " + Fmt(hi) + "] " + unit);
+    return v;
+  }
+  double positive(double def, const char* unit) const {
+    const double v = number(def);
+    if (!(v > 0)) fail("must be > 0 " + std::string(unit) + ", got " + Fmt(v));
+    return v;
+  }
+  long long integer(long long def, long long lo, long long hi) const {
+    if (!present()) return def;
+    long long v;
+    try {
+      v = node_.as<long long>();
+    } catch (const YAML::Exception&) {
+      fail("expected an integer, got " + Describe());
+    }
+    if (v < lo || v > hi) fail("value " + std::to_string(v) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+  bool boolean(bool def) const {
+    if (!present()) return def;
+    try {
+      return node_.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail("expected true or false, got " + Describe());
+    }
+  }
+  std::string string(const std::string& def) const {
+    if (!present()) return def;
+    if (!node_.IsScalar()) fail("expected a string, got " + Describe());
+    return node_.Scalar();
+  }
+  Eigen::VectorXd vector(const Eigen::VectorXd& def, int n) const {
+    if (!present()) return def;
+    if (!node_.IsSequence() || static_cast<int>(node_.size()) != n)
+      fail("expected a list of " + std::to_string(n) + " numbers, got " + Describe());
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = at(i).number(0.0);
+    return v;
+  }
+
+ private:
+  YAML::Mark Mark() const { return present() ? node_.Mark() : parent_mark_; }
+  static std::string Fmt(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  }
+  std::string Describe() const {
+    if (!present()) return "nothing";
+    if (node_.IsSequence()) return "a list";
+    if (node_.IsMap()) return "a mapping";
+    return "'" + node_.Scalar() + "'";
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  const Source* src_;
+  YAML::Mark parent_mark_;
+};
+
+// --set key=value: replace (or add) the node at a dotted path.
+void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
+  const size_t eq = kv.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError("--set " + kv + ": error: expected key=value (for example --set duration=2)");
+  const std::string path = kv.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(kv.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError("--set " + path + ": error: cannot parse value: " + e.msg);
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  // yaml-cpp nodes are handles: walking with operator[] on copies edits root.
+  std::vector<YAML::Node> chain{root};
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node cur = chain.back();
+    const std::string& p = parts[i];
+    if (cur.IsSequence()) {
+      char* end = nullptr;
+      const long idx = std::strtol(p.c_str(), &end, 10);
+      if (*end || idx < 0 || idx >= static_cast<long>(cur.size()))
+        throw ScenarioError("--set " + path + ": error: '" + p + "' is not an index of the list (0.." +
+                            std::to_string(static_cast<long>(cur.size()) - 1) + ")");
+      chain.push_back(cur[idx]);
+    } else {
+      if (!cur[p]) cur[p] = YAML::Node(YAML::NodeType::Map);
+      chain.push_back(cur[p]);
+    }
+  }
+  YAML::Node parent = chain.back();
+  const std::string& last = parts.back();
+  if (parent.IsSequence()) {
+    char* end = nullptr;
+    const long idx = std::strtol(last.c_str(), &end, 10);
+    if (*end || idx < 0 || idx >= static_cast<long>(parent.size()))
+      throw ScenarioError("--set " + path + ": error: '" + last + "' is not an index of the list");
+    parent[idx] = value;
+  } else {
+    parent[last] = value;
+  }
+  src.overridden.insert(path);
+}
+
+// Every parameter of a vehicle may be overridden by a key of its own.
+void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
+  p.mass_kg = v["mass"].number(p.mass_kg);
+  p.Ixx_kgm2 = v["Ixx"].number(p.Ixx_kgm2);
+  p.Iyy_kgm2 = v["Iyy"].number(p.Iyy_kgm2);
+  p.Izz_kgm2 = v["Izz"].number(p.Izz_kgm2);
+  p.arm_m = v["arm"].number(p.arm_m);
+  p.rotor_radius_m = v["rotor_radius"].number(p.rotor_radius_m);
+  p.thrust_to_weight = v["thrust_to_weight"].number(p.thrust_to_weight);
+  p.drag_torque_ratio_m = v["drag_torque_ratio"].number(p.drag_torque_ratio_m);
+  p.rotor_inertia_kgm2 = v["rotor_inertia"].number(p.rotor_inertia_kgm2);
+  p.motor_tau_s = v["motor_tau"].number(p.motor_tau_s);
+  p.hover_rotor_speed_radps = v["hover_rotor_speed"].number(p.hover_rotor_speed_radps);
+  p.body_height_m = v["body_height"].number(p.body_height_m);
+  const std::string bad = vehicles::Validate(p);
+  if (!bad.empty()) {
+    const std::string key = bad.substr(0, bad.find(':'));
+    (v[key].present() ? v[key] : v).fail(v[key].present() ? bad.substr(bad.find(':') + 2) : bad);
+  }
+}
+
+const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm", "rotor_radius",
+                                             "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
+                                             "motor_tau", "hover_rotor_speed", "body_height"};
+
+WorldSpec Parse(const Field& root) {
+  WorldSpec w;
+  if (!root.present()) root.fail("the scenario is empty");
+  root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "room", "obstacles", "rates", "noise",
+                  "crash", "vehicles", "failures", "outputs"});
+  w.name = root["name"].string("");
+  w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
+  w.duration_s = root["duration"].number(w.duration_s, 0.0, 1e6, "s");
+  w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));
+  w.gravity_mps2 = root["gravity"].number(w.gravity_mps2, 0.0, 100.0, "m/s^2");
+  w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");
+  if (engine::WholeSteps(w.delay_s, w.dt_s) < 0)
+    root["delay"].fail("delay " + Num(w.delay_s) + " s is not a whole multiple of dt = " + Num(w.dt_s) + " s");
+
+  const Field room = root["room"];
+  room.only_keys({"size", "walls"});
+  w.room.size_m = room["size"].vector(w.room.size_m, 3);
+  for (int i = 0; i < 3; ++i)
+    if (!(w.room.size_m[i] > 0)) room["size"].fail("every side must be > 0 m");
+  w.room.walls = room["walls"].boolean(w.room.walls);
+
+  const Field rates = root["rates"];
+  rates.only_keys({"sensor", "controller", "log", "collision"});
+  auto rate = [&](const char* key, double def) {
+    const double hz = rates[key].positive(def, "Hz");
+    if (engine::RateFromHz(hz, w.dt_s).period_steps < 0)
+      rates[key].fail("rate " + Num(hz) + " Hz is not a whole divisor of the physics rate 1/dt = " +
+                      Num(1.0 / w.dt_s) + " Hz");
+    return hz;
+  };
+  w.rates.sensor_hz = rate("sensor", w.rates.sensor_hz);
+  w.rates.controller_hz = rate("controller", w.rates.controller_hz);
+  w.rates.log_hz = rate("log", w.rates.log_hz);
+  w.rates.collision_hz = rate("collision", w.rates.collision_hz);
+
+  const Field noise = root["noise"];
+  noise.only_keys({"position", "attitude", "velocity", "rate", "position_bias", "attitude_bias"});
+  w.noise.position.sigma = noise["position"].number(0.0, 0.0, 10.0, "m");
+  w.noise.attitude.sigma = noise["attitude"].number(0.0, 0.0, 1.0, "rad");
+  w.noise.velocity.sigma = noise["velocity"].number(0.0, 0.0, 10.0, "m/s");
+  w.noise.rate.sigma = noise["rate"].number(0.0, 0.0, 10.0, "rad/s");
+  w.noise.position.bias = noise["position_bias"].number(0.0, -10.0, 10.0, "m");
+  w.noise.attitude.bias = noise["attitude_bias"].number(0.0, -1.0, 1.0, "rad");
+
+  const Field crash = root["crash"];
+  crash.only_keys({"speed", "tilt"});
+  w.crash.speed_mps = crash["speed"].positive(w.crash.speed_mps, "m/s");
+  w.crash.tilt_deg = crash["tilt"].number(w.crash.tilt_deg, 1.0, 180.0, "deg");
+
+  const Field obstacles = root["obstacles"];
+  obstacles.expect_sequence();
+  for (size_t i = 0; obstacles.present() && i < obstacles.size(); ++i) {
+    const Field o = obstacles.at(i);
+    o.only_keys({"name", "type", "position", "radius", "height", "size"});
+    ObstacleSpec s;
+    s.type = o["type"].string(s.type);
+    if (s.type != "pillar" && s.type != "box") o["type"].fail("unknown obstacle type '" + s.type + "' (known: pillar, box)");
+    s.name = o["name"].string(s.type + std::to_string(i));
+    s.position_m = o["position"].vector(s.position_m, 3);
+    s.radius_m = o["radius"].positive(s.radius_m, "m");
+    s.height_m = o["height"].positive(s.height_m, "m");
+    s.size_m = o["size"].vector(s.size_m, 3);
+    for (int k = 0; k < 3; ++k)
+      if (!(s.size_m[k] > 0)) o["size"].fail("every side must be > 0 m");
+    w.obstacles.push_back(s);
+  }
+
+  const Field vehicles = root["vehicles"];
+  vehicles.expect_sequence();
+  if (!vehicles.present() || vehicles.size() == 0) root.fail("vehicles: at least one vehicle is needed");
+  std::vector<std::string> vkeys = {"name", "params", "position", "yaw", "controller"};
+  vkeys.insert(vkeys.end(), kParamKeys.begin(), kParamKeys.end());
+  for (size_t i = 0; i < vehicles.size(); ++i) {
+    const Field v = vehicles.at(i);
+    if (!v.present() || !v.node().IsMap()) v.fail("expected a mapping of vehicle keys");
+    v.only_keys(vkeys);
+    VehicleSpec s;
+    s.name = v["name"].string("q" + std::to_string(i + 1));
+    const std::string set = v["params"].string("draganflyer");
+    try {
+      s.params = vehicles::BuiltinParams(set);
+    } catch (const std::invalid_argument& e) {
+      v["params"].fail(e.what());
+    }
+    ParseParams(v, s.params);
+    s.position_m = v["position"].vector(s.position_m, 3);
+    s.yaw_rad = v["yaw"].number(0.0, -10.0, 10.0, "rad");
+    const Field c = v["controller"];
+    c.only_keys({"type", "target", "yaw"});
+    s.controller.type = c["type"].string(s.controller.type);
+    if (s.controller.type != "hover_pd")
+      c["type"].fail("unknown controller '" + s.controller.type + "' (known: hover_pd)");
+    s.controller.target_set = c["target"].present();
+    s.controller.target_m = c["target"].vector(s.position_m, 3);
+    s.controller.target_yaw_rad = c["yaw"].number(s.yaw_rad, -10.0, 10.0, "rad");
+    for (const auto& other : w.vehicles)
+      if (other.name == s.name) v["name"].fail("duplicate vehicle name '" + s.name + "'");
+    w.vehicles.push_back(s);
+  }
+
+  const Field failures = root["failures"];
+  failures.expect_sequence();
+  for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
+    const Field f = failures.at(i);
+    f.only_keys({"vehicle", "rotor", "lambda", "time"});
+    vehicles::FailureSpec s;
+    // The vehicle by index or by name.
+    const Field fv = f["vehicle"];
+    s.vehicle = -1;
+    const std::string vname = fv.string("0");
+    for (size_t k = 0; k < w.vehicles.size(); ++k)
+      if (w.vehicles[k].name == vname || std::to_string(k) == vname) s.vehicle = static_cast<int>(k);
+    if (s.vehicle < 0) fv.fail("no vehicle '" + vname + "' (give an index 0.." + std::to_string(w.vehicles.size() - 1) + " or a name)");
+    const std::string rotor = f["rotor"].string("all");
+    if (rotor == "all") {
+      s.rotor = -1;
+    } else {
+      s.rotor = static_cast<int>(f["rotor"].integer(0, 1, 4)) - 1;  // scenario files count rotors from 1
+    }
+    s.lambda = f["lambda"].number(1.0);
+    if (!(s.lambda > 0 && s.lambda <= 1)) f["lambda"].fail("lambda must be in (0, 1], got " + f["lambda"].node().Scalar());
+    if (!f["lambda"].present()) f.fail("lambda is required (remaining effectiveness in (0, 1])");
+    s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
+    w.failures.push_back(s);
+  }
+
+  const Field out = root["outputs"];
+  out.only_keys({"timeseries", "summary"});
+  w.outputs.timeseries = out["timeseries"].boolean(true);
+  w.outputs.summary = out["summary"].boolean(true);
+  return w;
+}
+
+std::string Stem(const std::string& path) {
+  std::string s = path.substr(path.find_last_of('/') + 1);
+  const size_t dot = s.rfind('.');
+  return dot == std::string::npos ? s : s.substr(0, dot);
+}
+
+}  // namespace
+
+WorldSpec ParseScenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  Source src{source, {}};
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                        ": error: invalid YAML: " + e.msg);
+  }
+  if (root.IsNull() || !root.IsDefined()) root = YAML::Node(YAML::NodeType::Map);
+  if (!root.IsMap()) throw ScenarioError(source + ":1:1: error: expected a mapping of scenario keys at the top level");
+  for (const auto& kv : overrides) ApplyOverride(root, kv, src);
+  WorldSpec w = Parse(Field(root, "", &src, root.Mark()));
+  w.source = source;
+  if (w.name.empty()) w.name = Stem(source);
+  return w;
+}
+
+WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path + ": error: cannot open the scenario file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseScenario(ss.str(), path, overrides);
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,95 @@
+// The scenario: parsed from YAML into a WorldSpec (plain data with defaults
+// for everything), validated with errors that name file:line:col and the
+// field, then compiled into a running simulation by the runner.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vehicles/quadrotor.h"
+
+namespace raven::worlds {
+
+// A scenario problem; what() is one line "file:line:col: error: ...".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RoomSpec {
+  Eigen::Vector3d size_m{8.0, 8.0, 4.0};  // x, y extent centred on the origin; z height [m]
+  bool walls = true;                      // four walls at +-size/2
+};
+
+struct ObstacleSpec {
+  std::string name;
+  std::string type = "pillar";  // "pillar" (vertical cylinder on the floor) or "box"
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // pillar: base centre; box: centre [m]
+  double radius_m = 0.15;                                 // pillar [m]
+  double height_m = 3.0;                                  // pillar [m]
+  Eigen::Vector3d size_m = Eigen::Vector3d::Constant(0.5);  // box full sides [m]
+};
+
+struct RatesSpec {
+  double sensor_hz = 100.0;      // motion capture [Hz]
+  double controller_hz = 100.0;  // inner loop [Hz]
+  double log_hz = 100.0;         // time-series rows [Hz]
+  double collision_hz = 100.0;   // FCL separation queries [Hz]
+};
+
+struct CrashSpec {
+  double speed_mps = 2.0;   // a contact approached faster than this is a crash [m/s]
+  double tilt_deg = 80.0;   // tilt beyond this is a crash [deg]
+};
+
+struct ControllerSpec {
+  std::string type = "hover_pd";  // inner loop
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // position command [m]
+  bool target_set = false;        // false: hold the initial position
+  double target_yaw_rad = 0.0;    // heading command [rad]
+};
+
+struct VehicleSpec {
+  std::string name;
+  vehicles::QuadrotorParams params;
+  Eigen::Vector3d position_m{0.0, 0.0, 1.0};  // initial position [m]
+  double yaw_rad = 0.0;                       // initial heading [rad]
+  ControllerSpec controller;
+};
+
+struct OutputsSpec {
+  bool timeseries = true;  // write timeseries.csv
+  bool summary = true;     // write summary.json
+};
+
+struct WorldSpec {
+  std::string source = "<string>";  // file the spec came from
+  std::string name;                 // scenario name (file stem by default)
+  double duration_s = 10.0;         // simulated time [s]
+  double dt_s = 1e-3;               // physics step [s]
+  uint64_t seed = 1;                // run seed; every random stream derives from it
+  double gravity_mps2 = 9.81;       // [m/s^2]
+  double delay_s = 0.0;             // controller output -> actuator delay [s]
+  RoomSpec room;
+  std::vector<ObstacleSpec> obstacles;
+  RatesSpec rates;
+  vehicles::SensorNoise noise;
+  CrashSpec crash;
+  std::vector<VehicleSpec> vehicles;
+  std::vector<vehicles::FailureSpec> failures;
+  OutputsSpec outputs;
+};
+
+// Parses and validates YAML text. `source` names it in errors. `overrides`
+// are "dotted.path=value" strings applied to the YAML tree before parsing
+// (a list index is a number: vehicles.0.mass=0.6).
+WorldSpec ParseScenario(const std::string& yaml_text, const std::string& source,
+                        const std::vector<std::string>& overrides = {});
+// Reads and parses a file; a missing or unreadable file is a ScenarioError.
+WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace raven::worlds
