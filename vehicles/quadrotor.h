@@ -71,7 +71,7 @@ struct HoverPdGains {
   double kp_xy = 2.0, kd_xy = 2.5;      // [1/s^2], [1/s]
   double kp_z = 6.0, kd_z = 4.0;        // [1/s^2], [1/s]
   double kp_att = 60.0, kd_att = 12.0;  // [1/s^2], [1/s]
-  double kp_yaw = 8.0, kd_yaw = 4.0;    // [1/s^2], [1/s]
+  double kp_yaw = 4.0, kd_yaw = 2.0;    // [1/s^2], [1/s]; higher gains limit-cycle with 40 ms delay and the rotors' spin-up torque
   double max_tilt_rad = 0.35;           // [rad]
 };
 

@@ -90,5 +90,20 @@ TEST(Simulation, DelayShiftsTheMotorCommandsByExactlyTheDelay) {
   EXPECT_GT(delayed.rotor_state(0).thrust_N[0], hover + 1e-6);
 }
 
+TEST(Simulation, HoverWithFlightTestDelayAndNoiseStaysCalm) {
+  // 40 ms loop delay and motion-capture noise: the PD stand-in must not limit-cycle.
+  Simulation sim(ParseScenario("duration: 5\ndelay: 0.04\nnoise: {position: 0.001, attitude: 0.002}\n"
+                               "vehicles:\n  - position: [0, 0, 1]\n",
+                               "calm.yaml"));
+  double max_rate = 0.0, max_dev = 0.0;
+  for (int k = 0; k < 5000; ++k) {
+    sim.step();
+    max_rate = std::max(max_rate, sim.vehicle_state(0).w_WB_W.norm());
+    max_dev = std::max(max_dev, (sim.vehicle_state(0).p_WB - Eigen::Vector3d(0, 0, 1)).norm());
+  }
+  EXPECT_LT(max_rate, 0.2);
+  EXPECT_LT(max_dev, 0.02);
+}
+
 }  // namespace
 }  // namespace raven::worlds
