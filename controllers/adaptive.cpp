@@ -40,6 +40,7 @@ inline Eigen::Index slot(long j, Eigen::Index size) {
 void AdaptiveConfig::validate() const {
   nonneg("gamma_theta", gamma_theta);
   if (!(gamma_past < 0) && !std::isfinite(gamma_past)) bad("gamma_past", "must be finite", gamma_past);
+  if (!(gamma_past_r < 0) && !std::isfinite(gamma_past_r)) bad("gamma_past_r", "must be finite", gamma_past_r);
   nonneg("gamma_Lambda", gamma_Lambda);
   nonneg("gamma_c", gamma_c);
   positive("lambda_f", lambda_f);
@@ -149,7 +150,10 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   } else {
     M.Gamma_theta = Eigen::VectorXd::Constant(M.N, config.gamma_theta);
     const double gp = config.gamma_past < 0 ? config.gamma_theta : config.gamma_past;
-    M.Gamma_theta.tail(M.N - M.n_past).setConstant(gp);
+    const double gr = config.gamma_past_r < 0 ? gp : config.gamma_past_r;
+    const Eigen::Index n_u = config.posicast ? M.p * M.m : 0;
+    M.Gamma_theta.segment(M.n_past, n_u).setConstant(gp);
+    M.Gamma_theta.tail(M.N - M.n_past - n_u).setConstant(gr);
   }
   M.filter_a = std::exp(-config.lambda_f * dT);
   M.filter_b = 1.0 - (1.0 - M.filter_a) / (config.lambda_f * dT);

@@ -46,7 +46,8 @@ struct AdaptiveConfig {
   bool regressor_bias = false;       // append 1 to phi, as omega of (3.12)
   // --- gains ---
   double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
-  double gamma_past = -1.0;        // Gamma_theta on the posicast past-u/r entries; < 0: same as gamma_theta
+  double gamma_past = -1.0;        // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
+  double gamma_past_r = -1.0;      // Gamma_theta on the posicast past-r entries; < 0: same as gamma_past
   Eigen::MatrixXd Gamma_theta;     // optional N x N diagonal override of Gamma_theta (empty: use scalars)
   double gamma_Lambda = 0.0;       // Gamma_Lambda = gamma_Lambda I (>= 0); 0 keeps Lambda_hat = I
   Eigen::MatrixXd Q_lyap;          // n x n SPD Q of (4.58); empty: identity

@@ -142,7 +142,10 @@ std::vector<std::string> free_parameters(rc::Law law) {
   std::vector<std::string> p;
   if (!c.direct) return p;
   p = {"gamma_theta", "gamma_Lambda"};
-  if (c.posicast) p.push_back("gamma_past");
+  if (c.posicast) {
+    p.push_back("gamma_past");
+    p.push_back("gamma_past_r");
+  }
   if (c.indirect) {
     p.push_back("gamma_c");
     p.push_back("lambda_f");
@@ -159,6 +162,7 @@ std::pair<double, double> parameter_bounds(const std::string& name) {
   if (name == "gamma_theta") return {-2.0, 8.0};
   if (name == "gamma_Lambda") return {-4.0, 6.0};
   if (name == "gamma_past") return {-4.0, 6.0};
+  if (name == "gamma_past_r") return {-4.0, 8.0};
   if (name == "gamma_c") return {-4.0, 4.0};
   if (name == "lambda_f") return {-1.0, 2.0};                 // 0.1 .. 100 1/s
   if (name == "rho_0") return {-3.0, std::log10(40.0)};       // rho_0 dT < 0.5 at dT = 0.01
@@ -172,6 +176,7 @@ std::map<std::string, double> default_parameters(rc::Law law) {
     if (n == "gamma_theta") d[n] = 1e3;
     if (n == "gamma_Lambda") d[n] = 1.0;
     if (n == "gamma_past") d[n] = 1.0;
+    if (n == "gamma_past_r") d[n] = 1e3;
     if (n == "gamma_c") d[n] = 1.0;
     if (n == "lambda_f") d[n] = 10.0;
     if (n == "rho_0") d[n] = 1.0;
@@ -194,6 +199,7 @@ rc::AdaptiveConfig make_config(rc::Law law, const std::map<std::string, double>&
   c.gamma_theta = get("gamma_theta", c.gamma_theta);
   c.gamma_Lambda = get("gamma_Lambda", c.gamma_Lambda);
   c.gamma_past = get("gamma_past", c.gamma_past);
+  c.gamma_past_r = get("gamma_past_r", c.gamma_past_r);
   c.gamma_c = get("gamma_c", c.gamma_c);
   c.lambda_f = get("lambda_f", c.lambda_f);
   c.rho_0 = get("rho_0", c.rho_0);
@@ -258,21 +264,36 @@ TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
                 << c.topt->budget << " best J = " << c.best << "\n";
     return J;
   };
-  nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
-  o.set_lower_bounds(lb);
-  o.set_upper_bounds(ub);
-  o.set_min_objective(objective, &ctx);
-  o.set_maxeval(topt.budget);
-  o.set_initial_step(std::vector<double>(names.size(), 1.0));  // one decade
-  o.set_xtol_abs(1e-4);
-  double fmin = 0;
-  try {
-    o.optimize(x, fmin);
-  } catch (const nlopt::roundoff_limited&) {
-  } catch (const std::runtime_error&) {
-    // NLopt may throw on a failure; keep the best point it reports.
+  // Restarts from a fixed list of start points (gamma_theta shifted by whole
+  // decades) until the evaluation budget is spent; the best point wins.
+  const double kShifts[] = {0.0, 2.0, -2.0, 3.0, 1.0, -1.0, 4.0};
+  std::vector<double> best_x = x;
+  double best_f = std::numeric_limits<double>::infinity();
+  for (int s = 0; ctx.evals < topt.budget; ++s) {
+    std::vector<double> xs = x;
+    xs[0] = std::clamp(x[0] + kShifts[s % 7] + (s / 7) * 0.5, lb[0], ub[0]);
+    nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
+    o.set_lower_bounds(lb);
+    o.set_upper_bounds(ub);
+    o.set_min_objective(objective, &ctx);
+    o.set_maxeval(topt.budget - ctx.evals);
+    o.set_initial_step(std::vector<double>(names.size(), 1.0));  // one decade
+    o.set_xtol_abs(1e-3);
+    double f = 0;
+    try {
+      o.optimize(xs, f);
+    } catch (const std::exception&) {
+      // roundoff / failure: keep what NLopt reports
+    }
+    f = o.last_optimum_value();
+    if (f < best_f) {
+      best_f = f;
+      best_x = xs;
+    }
+    if (o.get_numevals() == 0) break;
   }
-  fmin = o.last_optimum_value();
+  x = best_x;
+  const double fmin = best_f;
   for (size_t i = 0; i < names.size(); ++i) res.params[names[i]] = std::pow(10.0, x[i]);
   res.J = fmin;
   res.evaluations = ctx.evals;

@@ -79,7 +79,7 @@ control::AdaptiveConfig make_config(control::Law law, const std::map<std::string
 std::map<std::string, double> default_parameters(control::Law law);
 
 struct TuneOptions {
-  int budget = 150;               // objective evaluations per law (fixed; NLopt maxeval)
+  int budget = 600;               // objective evaluations per law (fixed, shared by the restarts)
   bool verbose = true;            // print progress every 10 evaluations
 };
 struct TuneResult {

@@ -33,7 +33,7 @@ struct CommandOptions {
   double delay = -1.0;
   double dT = 0.01;
   double duration = 40.0;
-  int budget = 150;
+  int budget = 600;
   std::string out = "f16_out";
   std::string tuned;
 };
