@@ -28,8 +28,16 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
+// A folder of this test's own: ctest runs tests in parallel processes.
+std::string Dir() {
+  const std::string d = testing::TempDir() + "/raven_cli_" +
+                        testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::create_directories(d);
+  return d;
+}
+
 Result RunRaven(const std::string& args) {
-  const std::string dir = testing::TempDir();
+  const std::string dir = Dir();
   const std::string cmd = Bin() + " " + args + " >" + dir + "/cli_out.txt 2>" + dir + "/cli_err.txt";
   const int status = std::system(cmd.c_str());
   Result r;
@@ -40,7 +48,7 @@ Result RunRaven(const std::string& args) {
 }
 
 std::string Write(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + "/" + name;
+  const std::string path = Dir() + "/" + name;
   std::ofstream(path) << text;
   return path;
 }
@@ -61,7 +69,7 @@ void ExpectOneLineError(const Result& r, const std::string& starts, const std::s
 const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
 
 TEST(Cli, MissingFile) {
-  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + testing::TempDir() + "/x"), "/nonexistent/w.yaml: error:",
+  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + Dir() + "/x"), "/nonexistent/w.yaml: error:",
                      "cannot open");
 }
 
@@ -72,7 +80,7 @@ TEST(Cli, BrokenYaml) {
 
 TEST(Cli, UnknownKey) {
   const std::string p = Write("unknown.yaml", "duration: 1\nvehicels: []\n");
-  ExpectOneLineError(RunRaven("run " + p + " --out " + testing::TempDir() + "/x"), p + ":2:1: error: vehicels: unknown key",
+  ExpectOneLineError(RunRaven("run " + p + " --out " + Dir() + "/x"), p + ":2:1: error: vehicels: unknown key",
                      "known:");
 }
 
@@ -98,7 +106,7 @@ TEST(Cli, RateNotAMultipleOfDt) {
 
 TEST(Cli, BadSetOverride) {
   const std::string p = Write("good.yaml", kGood);
-  ExpectOneLineError(RunRaven("run " + p + " --set vehicles.0.mass=-2 --out " + testing::TempDir() + "/x"),
+  ExpectOneLineError(RunRaven("run " + p + " --set vehicles.0.mass=-2 --out " + Dir() + "/x"),
                      "--set vehicles.0.mass: error:", "must be > 0");
 }
 
@@ -110,7 +118,7 @@ TEST(Cli, BadOptionIsAUsageError) {
 }
 
 TEST(Cli, ErrorLeavesNoOutputLookingComplete) {
-  const std::string out = testing::TempDir() + "/no_output";
+  const std::string out = Dir() + "/no_output";
   std::filesystem::remove_all(out);
   const std::string p = Write("mass2.yaml", "vehicles:\n  - mass: -0.5\n");
   EXPECT_EQ(RunRaven("run " + p + " --out " + out).code, 2);
@@ -119,7 +127,7 @@ TEST(Cli, ErrorLeavesNoOutputLookingComplete) {
 }
 
 TEST(Cli, RunWritesTimeSeriesAndSummary) {
-  const std::string out = testing::TempDir() + "/good_run";
+  const std::string out = Dir() + "/good_run";
   std::filesystem::remove_all(out);
   const std::string p = Write("good2.yaml", kGood);
   const Result r = RunRaven("run " + p + " --out " + out + " --seed 9 --set duration=0.3");
