@@ -128,6 +128,39 @@ RunSummary run_lqr_star(const Benchmark& bench, const BenchmarkOptions& opt, boo
   return simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
 }
 
+std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range() {
+  Eigen::RowVectorXd lo = Eigen::RowVectorXd::Constant(3, 1e300), hi = Eigen::RowVectorXd::Constant(3, -1e300);
+  const double base[6] = {-1.0189, 0.9051, 0.8223, -1.0774, -0.0022, -0.1756};
+  for (int mask = 0; mask < 64; ++mask) {
+    double v[6];
+    for (int i = 0; i < 6; ++i) v[i] = base[i] + ((mask >> i) & 1 ? 5e-5 : -5e-5);
+    Eigen::MatrixXd A_p(2, 2), B_p(2, 1), C_p(1, 2);
+    A_p << v[0], v[1], v[2], v[3];
+    B_p << v[4], v[5];
+    C_p << 1.0, 0.0;
+    const auto P = rc::augment_output_integral(A_p, B_p, C_p, 0.0);
+    const auto d = rc::lqr(P.A, P.B, Eigen::Vector3d(0, 0, 100).asDiagonal(), Eigen::MatrixXd::Identity(1, 1));
+    lo = lo.cwiseMin(d.K_x.row(0));
+    hi = hi.cwiseMax(d.K_x.row(0));
+  }
+  return {lo, hi};
+}
+
+double critical_delay(bool lqr_star, double step, double max_delay, double duration) {
+  for (long i = 0; i * step <= max_delay + 1e-12; ++i) {
+    BenchmarkOptions opt;
+    opt.dT = step < 0.01 ? step : 0.01;
+    opt.delay = std::round(i * step / opt.dT) * opt.dT;
+    opt.duration = duration;
+    opt.diverge = 0.5;
+    const Benchmark b = make_benchmark(opt.delay);
+    const RunSummary r = lqr_star ? run_lqr_star(b, opt)
+                                  : run_law(b, opt, rc::table41_config(rc::Law::Baseline), b.lqr.K_x);
+    if (r.diverged) return opt.delay;
+  }
+  return -1.0;
+}
+
 Normalised normalise(const RunSummary& run, const RunSummary& ref) {
   Normalised n;
   n.e = run.e_norm / ref.e_norm;

@@ -69,6 +69,15 @@ struct Normalised {
 };
 Normalised normalise(const RunSummary& run, const RunSummary& lqr_star);
 
+// Range of the LQR K_x over all 2^6 corner roundings (+-5e-5) of the
+// four-digit A_p, B_p printed in (4.76): explains the gap to the thesis K_x.
+std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range();
+
+// Smallest delay on a grid of `step` s (up to `max_delay`) at which the fixed
+// gain `K_x` (lqr_star: on the true plant as designed) leaves the alpha command
+// unbounded: |alpha| > 0.5 rad within `duration` s. Returns < 0 if none.
+double critical_delay(bool lqr_star, double step = 0.01, double max_delay = 1.5, double duration = 120.0);
+
 // Free parameters of a table 4.1 law, in the order the tuner sees them.
 std::vector<std::string> free_parameters(control::Law law);
 // Builds the config of `law` from named parameter values (missing ones: defaults);

@@ -63,12 +63,17 @@ void print_design(const Benchmark& b) {
   const Eigen::RowVector3d mine = b.lqr.K_x.row(0);
   std::cout << "K_x (Raven) - K_x (thesis) = " << (mine - thesis) << " (relative "
             << (mine - thesis).norm() / thesis.norm() << ")\n"
-            << "CARE relative residual = " << b.lqr.care.relative_residual << "\n"
+            << "CARE relative residual = " << b.lqr.care.relative_residual << "\n";
+  const auto range = lqr_rounding_range();
+  std::cout << "K_x range over the +-5e-5 roundings of A_p, B_p in (4.76): [" << range.first << "] .. ["
+            << range.second << "]\n"
             << "A_m eigenvalues = " << b.lqr.A_m.eigenvalues().transpose() << "\n";
   const Eigen::MatrixXd P = rc::solve_lyapunov(b.lqr.A_m, Eigen::MatrixXd::Identity(3, 3));
   std::cout << "P (A_m^T P + P A_m = -I, (4.58)) =\n" << fmt(P) << "\n"
             << "Lyapunov relative residual = " << rc::lyapunov_residual(b.lqr.A_m, P, Eigen::MatrixXd::Identity(3, 3))
-            << "\nLQR* (true plant) K_x = " << b.lqr_star.K_x << "\n";
+            << "\nLQR* (true plant) K_x = " << b.lqr_star.K_x << "\n"
+            << "critical delay on the true plant (10 ms grid, |alpha| > 0.5 rad within 120 s): baseline "
+            << critical_delay(false) * 1000 << " ms, LQR* " << critical_delay(true) * 1000 << " ms\n";
 }
 
 void write_series(const std::string& path, const RunSummary& r) {
@@ -94,9 +99,10 @@ int run_table(const CommandOptions& o) {
   opt.delay = o.delay;
   opt.validate();
   const Benchmark bench = make_benchmark(opt.delay);
+  std::string tuned_path = o.tuned.empty() ? std::string(RAVEN_F16_TUNED_DIR) + "/" + tuned_name(opt.delay) : o.tuned;
+  if (!o.tune) read_tuned(tuned_path);  // fail early, before writing anything
   fs::create_directories(o.out);
   const RunSummary star = run_lqr_star(bench, opt, o.series);
-  std::string tuned_path = o.tuned.empty() ? std::string(RAVEN_F16_TUNED_DIR) + "/" + tuned_name(opt.delay) : o.tuned;
   if (o.tune) {
     TunedSet set;
     TuneOptions topt;
