@@ -1,5 +1,6 @@
 #include "worlds/f16/f16_command.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -216,6 +217,21 @@ int run_command(const CommandOptions& o) {
   return 0;
 }
 
+// A one-line validator: a finite number, > 0 (strict) or >= 0.
+CLI::Validator number_check(bool strict) {
+  return CLI::Validator(
+      [strict](std::string& in) -> std::string {
+        try {
+          size_t used = 0;
+          const double v = std::stod(in, &used);
+          if (used == in.size() && std::isfinite(v) && (strict ? v > 0 : v >= 0)) return {};
+        } catch (const std::exception&) {
+        }
+        return std::string("must be a number ") + (strict ? "> 0" : ">= 0") + ", got '" + in + "'";
+      },
+      strict ? "POSITIVE" : "NONNEGATIVE");
+}
+
 }  // namespace
 
 void add_command(CLI::App& app) {
@@ -223,7 +239,7 @@ void add_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("f16", "F-16 short-period time-delay benchmark (thesis 4.2.3, tables 4.2-4.3)");
   sub->add_flag("--design", opts->design, "print the LQR design: K_x vs the thesis, A_m eigenvalues, P");
   sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_check(false));
   sub->add_flag("--tune", opts->tune, "tune every law with NLopt first and write the tuned file to --out");
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")
       ->check(CLI::Range(1, 100000))
@@ -232,9 +248,9 @@ void add_command(CLI::App& app) {
   sub->add_option("--tuned", opts->tuned, "tuned-parameter JSON to read (default: worlds/f16/tuned/tauNNN.json)");
   sub->add_flag("--motivation", opts->motivation, "the 40 ms case: MRAC tuned at 0 ms, and with gains / 100");
   sub->add_flag("--series", opts->series, "also write every law's time series as CSV");
-  sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(number_check(true))->capture_default_str();
   sub->add_option("--duration", opts->duration, "simulated time per run in s")
-      ->check(CLI::PositiveNumber)
+      ->check(number_check(true))
       ->capture_default_str();
   sub->callback([opts] {
     int code = 0;
