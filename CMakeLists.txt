@@ -34,15 +34,6 @@ find_package(NLopt REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 
-# The build's git hash, recorded in every run summary.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE RAVEN_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE
-  ERROR_QUIET)
-if(NOT RAVEN_GIT_HASH)
-  set(RAVEN_GIT_HASH "unknown")
-endif()
-
 enable_testing()
 
 # Order follows the dependency graph above.

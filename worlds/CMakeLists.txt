@@ -4,12 +4,21 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/f16/CMakeLists.txt)
   add_subdirectory(f16)
 endif()
 
-add_library(raven_worlds STATIC scenario.cpp simulation.cpp cli.cpp)
+# The build's git hash, recorded in every run summary: regenerated on every
+# build, rewritten only when it changes.
+set(RAVEN_BUILD_HASH_CPP ${CMAKE_CURRENT_BINARY_DIR}/build_hash.cpp)
+add_custom_target(raven_build_hash
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${RAVEN_BUILD_HASH_CPP}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_hash.cmake
+  BYPRODUCTS ${RAVEN_BUILD_HASH_CPP}
+  COMMENT "Recording the build's git hash")
+
+add_library(raven_worlds STATIC scenario.cpp simulation.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
+add_dependencies(raven_worlds raven_build_hash)
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
   PUBLIC raven_vehicles raven_engine nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp CLI11::CLI11)
-target_compile_definitions(raven_worlds PRIVATE RAVEN_GIT_HASH="${RAVEN_GIT_HASH}")
 if(TARGET raven_f16)
   target_link_libraries(raven_worlds PRIVATE raven_f16)
   target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_F16)

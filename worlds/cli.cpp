@@ -51,7 +51,7 @@ int CliMain(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json.");
   run->add_option("world", world, "Scenario file (YAML), e.g. worlds/hover.yaml")->required();
   run->add_option("--out", out_dir, "Output folder (default: out/<scenario name>)");
-  run->add_option("--seed", seed, "Run seed (overrides the scenario's seed)")->check(CLI::NonNegativeNumber);
+  CLI::Option* seed_opt = run->add_option("--seed", seed, "Run seed, a whole number >= 0 (overrides the scenario's seed)");
   run->add_option("--set", sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
                                  "--set vehicles.0.mass=0.6 (repeatable)");
   run->add_flag("--quiet,-q", quiet, "No progress line");
@@ -99,7 +99,11 @@ int CliMain(int argc, char** argv) {
     }
     if (*run) {
       worlds::WorldSpec spec = worlds::LoadScenario(world, sets);
-      if (seed >= 0) spec.seed = static_cast<uint64_t>(seed);
+      if (seed_opt->count() > 0 && seed < 0) {
+        std::fprintf(stderr, "raven: error: --seed: must be a whole number >= 0, got %lld\n", seed);
+        return 2;
+      }
+      if (seed_opt->count() > 0) spec.seed = static_cast<uint64_t>(seed);
       if (out_dir.empty()) out_dir = DefaultOutDir(world);
       worlds::Simulation sim(spec);
       worlds::RunOptions opts;

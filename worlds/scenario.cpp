@@ -1,6 +1,7 @@
 #include "worlds/scenario.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -392,6 +393,9 @@ WorldSpec ParseScenario(const std::string& text, const std::string& source, cons
 }
 
 WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ScenarioError(path + ": error: is a folder, not a scenario file");
   std::ifstream in(path);
   if (!in) throw ScenarioError(path + ": error: cannot open the scenario file");
   std::stringstream ss;

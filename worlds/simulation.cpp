@@ -9,13 +9,7 @@
 
 #include "vehicles/quadrotor.h"
 
-#ifndef RAVEN_GIT_HASH
-#define RAVEN_GIT_HASH "unknown"
-#endif
-
 namespace raven::worlds {
-
-const char* BuildHash() { return RAVEN_GIT_HASH; }
 
 struct Simulation::Vehicle {
   const VehicleSpec* spec;
