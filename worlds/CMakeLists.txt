@@ -19,6 +19,12 @@ target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
   PUBLIC raven_vehicles raven_engine nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp CLI11::CLI11)
+# The render command (worlds/render_command.cpp) when the render library exists.
+if(TARGET raven_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp)
+  target_sources(raven_worlds PRIVATE render_command.cpp)
+  target_link_libraries(raven_worlds PUBLIC raven_render)
+  target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_RENDER)
+endif()
 if(TARGET raven_f16)
   target_link_libraries(raven_worlds PRIVATE raven_f16)
   target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_F16)

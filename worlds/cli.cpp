@@ -11,6 +11,9 @@
 #ifdef RAVEN_HAVE_F16
 #include "worlds/f16/f16_command.h"
 #endif
+#ifdef RAVEN_HAVE_RENDER
+#include "worlds/render_command.h"
+#endif
 
 namespace raven {
 namespace {
@@ -65,6 +68,9 @@ int CliMain(int argc, char** argv) {
 
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
+#endif
+#ifdef RAVEN_HAVE_RENDER
+  worlds::AddRenderCommand(app);
 #endif
 
   try {

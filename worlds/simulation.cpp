@@ -200,6 +200,8 @@ void Simulation::step() {
 
 engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->rotors; }
+bool Simulation::crashed(int i) const { return vehicles_.at(i)->crashed; }
+Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->spec->controller.target_m; }
 
 std::string Simulation::state_hash() const {
   engine::StateHasher h;
@@ -259,8 +261,10 @@ RunSummary Simulation::run(const RunOptions& opts) {
   const long long progress_every = std::max(1LL, total / 20);
   const bool tty = opts.progress && isatty(fileno(stderr));
   if (log) log->row(log_row());
+  if (opts.observer) opts.observer(*this);
   while (step_ < total) {
     step();
+    if (opts.observer) opts.observer(*this);
     if (log && log_rate_.due(step_)) log->row(log_row());
     if (tty && step_ % progress_every == 0)
       std::fprintf(stderr, "\r  %s: t = %.1f / %.1f s (%3.0f%%)", spec_.name.c_str(), time_s(), spec_.duration_s,

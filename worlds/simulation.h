@@ -55,8 +55,13 @@ struct RunSummary {
   nlohmann::json to_json() const;
 };
 
+class Simulation;
+
 struct RunOptions {
   std::string out_dir;          // empty: write nothing
+  // Called after every physics step (and once before the first), e.g. to
+  // render frames; it may read the simulation, never change it.
+  std::function<void(const Simulation&)> observer;
   bool progress = false;        // progress line on stderr
   std::string scenario_path;    // recorded in the summary
 };
@@ -79,6 +84,11 @@ class Simulation {
   std::string state_hash() const;
   const std::vector<Event>& events() const { return events_; }
   const std::vector<VehicleMetrics>& metrics() const { return metrics_; }
+  int num_vehicles() const { return static_cast<int>(vehicles_.size()); }
+  // True once vehicle i's flight has ended in a crash.
+  bool crashed(int i) const;
+  // Position command of vehicle i now [m].
+  Eigen::Vector3d command(int i) const;
   // Column names and the current row of the time series.
   std::vector<std::string> log_columns() const;
   std::vector<double> log_row() const;
