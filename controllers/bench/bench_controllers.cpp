@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <new>
 #include <random>
+#include <stdexcept>
+#include <utility>
 
 #include "controllers/adaptive.h"
 #include "controllers/linalg.h"
@@ -41,6 +43,7 @@ struct Setup {
 Setup make_setup(int n_ext, int m, int p, double dT) {
   const int q = m;
   const int n_p = n_ext - q;
+  if (n_p < q) throw std::invalid_argument("bench: need n - m >= m");
   std::mt19937 gen(42);
   std::normal_distribution<double> d;
   Eigen::MatrixXd A_p(n_p, n_p), B_p(n_p, m), C_p = Eigen::MatrixXd::Zero(q, n_p);
@@ -93,10 +96,10 @@ void BM_Update(benchmark::State& bs, rc::Law law, bool quad_regressor) {
   if (!state.theta_hat.allFinite()) bs.SkipWithError("estimates not finite");
 }
 
+// (n extended states, m inputs) with q = m outputs integrated; p = tau/dT.
 void Sizes(benchmark::internal::Benchmark* b) {
-  for (int n : {3, 8, 16})
-    for (int m : {1, 4})
-      for (int p : {0, 8, 25}) b->Args({n, m, p});
+  for (auto [n, m] : {std::pair{3, 1}, std::pair{8, 2}, std::pair{16, 4}})
+    for (int p : {0, 8, 25}) b->Args({n, m, p});
 }
 
 }  // namespace
