@@ -232,6 +232,16 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   u.array() /= s.Lambda_hat.array();
   s.u_hist.col(slot(k, SU)) = u;
 
+  if (!cfg.direct && !cfg.indirect) {  // Baseline: nothing adapts; keep x_m and e for diagnostics
+    s.e = x - s.x_m;
+    s.tmpn_.noalias() = M.Phi_m * s.x_m;
+    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(slot(k - p, SU));
+    s.x_m = s.tmpn_;
+    s.x_prev = x;
+    s.step = k + 1;
+    return;
+  }
+
   const auto u_del = s.u_hist.col(slot(k - p, SU));        // u(t - tau)
   const auto phi_lag = s.phi_hist.col(slot(k - M.lag, SP)); // phi(t - lag)
 

@@ -71,7 +71,10 @@ void BM_Update(benchmark::State& bs, rc::Law law, bool quad_regressor) {
   c.gamma_Lambda = 1e-6;
   c.gamma_c = 1e-3;
   c.rho_0 = 0.1;
-  c.gamma_0 = 1.0;
+  c.gamma_0 = 1e300;
+  // Open loop (synthetic x): keep Gamma(t) within 2x its tiny start so nothing grows.
+  const Eigen::Index N = rc::compile_adaptive(c, s.plant, s.K_x, dT).N;
+  c.gamma_0 = 2e-6 * std::sqrt(static_cast<double>(m + N));
   const rc::AdaptiveModel model = rc::compile_adaptive(c, s.plant, s.K_x, dT);
   rc::AdaptiveState state = rc::make_state(c, model, Eigen::VectorXd::Zero(n));
   // 256 pre-made measurement / reference samples.
