@@ -262,11 +262,6 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
   else s.s_.setZero();
 
-  // G = [diag(u(t-tau) e^T P B); phi(t-lag) e^T P B]  (4.35)
-  s.G_.setZero();
-  for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) = u_del(j) * s.s_(j);
-  s.G_.bottomRows(N).noalias() = phi_lag * s.s_.transpose();
-
   if (cfg.indirect) {
     // Y (4.44) and the predictor (4.45) with the current estimates.
     s.tmpn_ = cfg.lambda_f * (x - s.x_f);
@@ -277,21 +272,32 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
     s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
     s.e_Y = s.Yhat_ - s.Y;
-    // - [diag(u_f e_Y^T); phi_f e_Y^T] gamma_c  (4.47)
-    for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) -= cfg.gamma_c * s.u_f(j) * s.e_Y(j);
-    for (Eigen::Index j = 0; j < m; ++j) s.G_.bottomRows(N).col(j) -= (cfg.gamma_c * s.e_Y(j)) * s.phi_f;
   }
 
-  // D = Theta_dot in the (Lambda_hat, Psi_hat) convention: Gamma G (4.52).
-  if (cfg.bgf) {
-    s.D_.noalias() = s.Gamma * s.G_;
-  } else {
-    for (Eigen::Index j = 0; j < m; ++j) s.D_.row(j) = cfg.gamma_Lambda * s.G_.row(j);
-    s.D_.bottomRows(N) = M.Gamma_theta.asDiagonal() * s.G_.bottomRows(N);
-  }
-  // theta_hat = Psi_0 - Psi_hat, so theta_hat_dot = -Psi_hat_dot; projection (3.22) per column.
+  // D = [Lambda_hat_dot (diagonal, in rows 0..m-1); theta_hat_dot (rows m..)].
+  // In the (Lambda_hat, Psi_hat) convention the gradient is
+  // G = [diag(u(t-tau) e^T P B); phi(t-lag) e^T P B] (4.35)
+  //     - gamma_c [diag(u_f e_Y^T); phi_f e_Y^T]       (4.47),
+  // Theta_dot = Gamma G (4.52), and theta_hat_dot = -Psi_hat_dot since theta_hat = Psi_0 - Psi_hat.
   auto Dth = s.D_.bottomRows(N);
-  Dth = -Dth;
+  const double gc = cfg.indirect ? cfg.gamma_c : 0.0;
+  if (cfg.bgf) {
+    s.G_.topRows(m).setZero();
+    for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) = u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j);
+    for (Eigen::Index j = 0; j < m; ++j) {
+      s.G_.bottomRows(N).col(j) = s.s_(j) * phi_lag;
+      if (cfg.indirect) s.G_.bottomRows(N).col(j) -= (gc * s.e_Y(j)) * s.phi_f;
+    }
+    s.D_.noalias() = s.Gamma * s.G_;
+    Dth = -Dth;
+  } else {
+    for (Eigen::Index j = 0; j < m; ++j) {
+      s.D_(j, j) = cfg.gamma_Lambda * (u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j));
+      Dth.col(j) = (-s.s_(j)) * M.Gamma_theta.cwiseProduct(phi_lag);
+      if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
+    }
+  }
+  // Projection (3.22) per column of theta_hat.
   if (cfg.theta_max > 0)
     for (Eigen::Index j = 0; j < m; ++j)
       internal::project_column(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
