@@ -88,7 +88,7 @@ control::AdaptiveConfig make_config(control::Law law, const std::map<std::string
 std::map<std::string, double> default_parameters(control::Law law);
 
 struct TuneOptions {
-  int budget = 600;               // objective evaluations per law (fixed, shared by the restarts)
+  int budget = 1500;              // objective evaluations per law (fixed, shared by the restarts)
   bool verbose = true;            // print progress every 10 evaluations
 };
 struct TuneResult {

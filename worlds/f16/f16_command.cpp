@@ -34,7 +34,7 @@ struct CommandOptions {
   double delay = -1.0;
   double dT = 0.01;
   double duration = 40.0;
-  int budget = 600;
+  int budget = 1500;
   std::string out = "f16_out";
   std::string tuned;
 };
