@@ -1,1 +1,16 @@
-# render: placeholder library until its issue lands.
+# render: OSMesa off-screen renderer, PNG frames, ffmpeg video, gnuplot plots.
+# Reads plain scene/state data; depends on the engine only.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(PNG REQUIRED)
+
+add_library(raven_render STATIC
+  camera.cpp image.cpp renderer.cpp video.cpp plot.cpp internal/font.cpp)
+target_include_directories(raven_render PUBLIC ${CMAKE_SOURCE_DIR})
+# OSMesa exports the GL functions itself: never link libGL as well.
+target_link_libraries(raven_render
+  PUBLIC raven_engine Eigen3::Eigen
+  PRIVATE PkgConfig::OSMESA PNG::PNG)
+
+# Benchmark (not a test): simulate + render + encode frames per second.
+# Built with the worlds (it needs a simulation) from worlds/render_command.cpp's
+# `raven render --benchmark`; see render/README.md.

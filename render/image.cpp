@@ -1,0 +1,86 @@
+#include "render/image.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+
+#include "render/internal/font.h"
+
+namespace raven::render {
+
+void FillRect(Image& img, int x, int y, int w, int h, const Rgb& colour, float alpha) {
+  const int x0 = std::max(0, x), y0 = std::max(0, y);
+  const int x1 = std::min(img.width, x + w), y1 = std::min(img.height, y + h);
+  const float a = std::clamp(alpha, 0.0f, 1.0f);
+  uint8_t c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
+  for (int yy = y0; yy < y1; ++yy)
+    for (int xx = x0; xx < x1; ++xx) {
+      uint8_t* p = img.pixel(xx, yy);
+      for (int k = 0; k < 3; ++k) p[k] = static_cast<uint8_t>(p[k] + a * (c[k] - p[k]) + 0.5f);
+      p[3] = 255;
+    }
+}
+
+int TextWidth(const std::string& text, int scale) {
+  return static_cast<int>(text.size()) * (internal::kGlyphW + 1) * scale;
+}
+
+static void DrawGlyphs(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour) {
+  for (size_t i = 0; i < text.size(); ++i) {
+    const uint8_t* g = internal::Glyph(text[i]);
+    const int gx = x + static_cast<int>(i) * (internal::kGlyphW + 1) * scale;
+    for (int r = 0; r < internal::kGlyphH; ++r)
+      for (int c = 0; c < internal::kGlyphW; ++c)
+        if (g[r] & (1 << (internal::kGlyphW - 1 - c))) FillRect(img, gx + c * scale, y + r * scale, scale, scale, colour);
+  }
+}
+
+int DrawText(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour) {
+  const int s = std::max(1, scale / 2);
+  DrawGlyphs(img, x + s, y + s, text, scale, Rgb(0.0f, 0.0f, 0.0f));
+  DrawGlyphs(img, x, y, text, scale, colour);
+  return TextWidth(text, scale);
+}
+
+void WritePng(const std::string& path, const Image& img, int level) {
+  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info) {
+    png_destroy_write_struct(&png, &info);
+    throw std::runtime_error("libpng: out of memory");
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw std::runtime_error("libpng: error writing " + path);
+  }
+  png_init_io(png, f.get());
+  png_set_compression_level(png, std::clamp(level, 0, 9));
+  png_set_filter(png, 0, level <= 1 ? PNG_FILTER_SUB : PNG_ALL_FILTERS);
+  png_set_IHDR(png, info, img.width, img.height, 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < img.height; ++y) png_write_row(png, const_cast<uint8_t*>(img.pixel(0, y)));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+}
+
+Image ReadPng(const std::string& path) {
+  png_image im{};
+  im.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&im, path.c_str())) throw std::runtime_error("cannot read PNG " + path);
+  im.format = PNG_FORMAT_RGBA;
+  Image out(static_cast<int>(im.width), static_cast<int>(im.height));
+  if (!png_image_finish_read(&im, nullptr, out.rgba.data(), 0, nullptr)) {
+    png_image_free(&im);
+    throw std::runtime_error("cannot decode PNG " + path);
+  }
+  return out;
+}
+
+}  // namespace raven::render

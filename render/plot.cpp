@@ -1,0 +1,390 @@
+#include "render/plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace raven::render {
+
+namespace fs = std::filesystem;
+
+int Table::index(const std::string& name) const {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+Table ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  Table t;
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file");
+  {
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) {
+      while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
+      t.names.push_back(cell);
+    }
+  }
+  t.columns.assign(t.names.size(), {});
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line == "\r") continue;
+    std::stringstream ss(line);
+    std::string cell;
+    size_t c = 0;
+    while (std::getline(ss, cell, ',') && c < t.names.size()) t.columns[c++].push_back(std::strtod(cell.c_str(), nullptr));
+    if (c != t.names.size())
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(t.names.size()) +
+                               " columns, got " + std::to_string(c));
+  }
+  return t;
+}
+
+void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vector<double>& f_hz,
+                       std::vector<double>& amp) {
+  f_hz.clear();
+  amp.clear();
+  const size_t n = x.size();
+  if (n < 4) return;
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= n;
+  std::vector<double> w(n);
+  double wsum = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const double h = 0.5 - 0.5 * std::cos(2.0 * M_PI * i / (n - 1));
+    w[i] = (x[i] - mean) * h;
+    wsum += h;
+  }
+  // Direct DFT with a rotating phasor: n is a few thousand rows at most.
+  const size_t nf = n / 2 + 1;
+  for (size_t k = 1; k < nf; ++k) {
+    const double a = -2.0 * M_PI * k / n;
+    const double c1 = std::cos(a), s1 = std::sin(a);
+    double re = 0.0, im = 0.0, c = 1.0, s = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+      re += w[i] * c;
+      im += w[i] * s;
+      const double cn = c * c1 - s * s1;
+      s = c * s1 + s * c1;
+      c = cn;
+    }
+    f_hz.push_back(k * sample_hz / n);
+    amp.push_back(2.0 * std::hypot(re, im) / wsum);
+  }
+}
+
+namespace {
+
+const char* kVehicleColours[] = {"#3380ff", "#33cc4d", "#cc59e6", "#1acccc", "#ff9e1a", "#d9c726", "#8c8cff", "#99d973"};
+const char* kRotorColours[] = {"#e6194b", "#3cb44b", "#4363d8", "#f58231"};
+
+std::string VColour(int i) { return kVehicleColours[i % 8]; }
+
+struct Series {
+  std::string file;      // data file
+  int xcol = 0, ycol = 0;  // 0-based columns
+  double yscale = 1.0;
+  std::string expr;      // instead of a column: a constant or expression of x
+  std::string title;
+  std::string colour = "#000000";
+  bool dashed = false;
+  std::string points;    // "" = lines; else "every ::a::b" for markers
+  int pt = 7;
+};
+
+struct Panel {
+  std::string ylabel, xlabel = "t [s]", title;
+  std::vector<Series> series;
+  bool logy = false, equal_axes = false;
+  std::vector<std::string> setup;  // extra gnuplot commands
+};
+
+struct Figure {
+  std::string name, title;
+  std::vector<Panel> panels;
+  int cols = 1;
+};
+
+std::string Q(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string Num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
+}
+
+std::string Body(const Figure& f) {
+  std::ostringstream s;
+  const int rows = (static_cast<int>(f.panels.size()) + f.cols - 1) / f.cols;
+  s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << "\n";
+  for (const Panel& p : f.panels) {
+    s << "unset object\nunset logscale\nset size noratio\nset autoscale\n";
+    s << "set grid lw 0.5 lc rgb '#cccccc'\nset key top right box opaque font ',9'\n";
+    s << "set xlabel " << Q(p.xlabel) << "\nset ylabel " << Q(p.ylabel) << "\n";
+    s << "set title " << Q(p.title) << "\n";
+    if (p.logy) s << "set logscale y\nset format y '%.0e'\n"; else s << "set format y '%g'\n";
+    if (p.equal_axes) s << "set size ratio -1\n";
+    for (const auto& l : p.setup) s << l << "\n";
+    s << "plot ";
+    for (size_t i = 0; i < p.series.size(); ++i) {
+      const Series& r = p.series[i];
+      if (i) s << ", \\\n     ";
+      if (!r.expr.empty()) {
+        s << r.expr;
+      } else {
+        s << Q(r.file) << " skip 1 " << (r.points.empty() ? "" : r.points + " ") << "using (column(" << r.xcol + 1
+          << ")):(column(" << r.ycol + 1 << ")*" << Num(r.yscale) << ")";
+      }
+      if (r.points.empty())
+        s << " with lines lw 1.6 lc rgb " << Q(r.colour) << " dt " << (r.dashed ? 2 : 1);
+      else
+        s << " with points pt " << r.pt << " ps 1.6 lc rgb " << Q(r.colour);
+      s << " title " << (r.title.empty() ? std::string("''") : Q(r.title));
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  return s.str();
+}
+
+// Vehicle names: prefixes "NAME." of the columns, in order of appearance.
+std::vector<std::string> Vehicles(const Table& t) {
+  std::vector<std::string> v;
+  for (const auto& n : t.names) {
+    const size_t dot = n.find('.');
+    if (dot == std::string::npos) continue;
+    const std::string name = n.substr(0, dot);
+    bool seen = false;
+    for (const auto& x : v) seen = seen || x == name;
+    if (!seen) v.push_back(name);
+  }
+  return v;
+}
+
+}  // namespace
+
+PlotResult PlotRun(const PlotOptions& o) {
+  const fs::path run(o.run_dir);
+  const fs::path csv = run / "timeseries.csv";
+  if (!fs::exists(csv)) throw std::runtime_error(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
+  const Table t = ReadCsv(csv.string());
+  const int tc = t.index("t");
+  if (tc < 0) throw std::runtime_error(csv.string() + ": no 't' column");
+  if (t.rows() < 2) throw std::runtime_error(csv.string() + ": fewer than two rows");
+  const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
+  const std::string data = fs::absolute(csv).string();
+  const std::vector<std::string> veh = Vehicles(t);
+  PlotResult result;
+  std::vector<Figure> figs;
+  auto col = [&](const std::string& v, const std::string& q) { return t.index(v + "." + q); };
+
+  // Position and attitude against time, commands dashed (figs. 3-1, 3-2).
+  auto state_figure = [&](const std::string& name, const std::string& title,
+                          const std::vector<std::pair<std::string, std::string>>& qs, double scale) {
+    Figure f{name, title, {}, 1};
+    for (const auto& [q, label] : qs) {
+      Panel p;
+      p.ylabel = label;
+      for (size_t i = 0; i < veh.size(); ++i) {
+        const int c = col(veh[i], q);
+        if (c < 0) continue;
+        p.series.push_back({data, tc, c, scale, "", veh[i] + "." + q, VColour(static_cast<int>(i)), false, "", 7});
+        const int cc = col(veh[i], q + "_cmd");
+        if (cc >= 0)
+          p.series.push_back({data, tc, cc, scale, "", veh[i] + "." + q + "_cmd", VColour(static_cast<int>(i)), true, "", 7});
+      }
+      if (!p.series.empty()) f.panels.push_back(p);
+    }
+    if (f.panels.empty()) result.skipped.push_back(name + ": no columns"); else figs.push_back(f);
+  };
+  state_figure("position", "Position (commands dashed)", {{"x", "x [m]"}, {"y", "y [m]"}, {"z", "z [m]"}}, 1.0);
+  state_figure("attitude", "Attitude (commands dashed)",
+               {{"roll", "roll [deg]"}, {"pitch", "pitch [deg]"}, {"yaw", "yaw [deg]"}}, 180.0 / M_PI);
+
+  // Birds-eye trajectory with start and end marked (figs. 3-5, 6-9).
+  {
+    Figure f{"trajectory", "Trajectory seen from above", {}, 1};
+    Panel p;
+    p.xlabel = "x [m]";
+    p.ylabel = "y [m]";
+    p.equal_axes = true;
+    int obj = 1;
+    for (const PlotCircle& c : o.obstacles)
+      p.setup.push_back("set object " + std::to_string(obj++) + " circle at " + Num(c.centre_m.x()) + "," +
+                        Num(c.centre_m.y()) + " size " + Num(c.radius_m) +
+                        " fc rgb '#dcbd80' fs solid 0.8 border lc rgb '#8a6d3b' front");
+    if (o.room_m.x() > 0)
+      p.setup.push_back("set object " + std::to_string(obj++) + " rect from " + Num(-o.room_m.x() / 2) + "," +
+                        Num(-o.room_m.y() / 2) + " to " + Num(o.room_m.x() / 2) + "," + Num(o.room_m.y() / 2) +
+                        " fs empty border lc rgb '#888888' back");
+    const std::string last = std::to_string(t.rows() - 1);
+    for (size_t i = 0; i < veh.size(); ++i) {
+      const int cx = col(veh[i], "x"), cy = col(veh[i], "y");
+      if (cx < 0 || cy < 0) continue;
+      p.series.push_back({data, cx, cy, 1.0, "", veh[i], VColour(static_cast<int>(i)), false, "", 7});
+      const int cxc = col(veh[i], "x_cmd"), cyc = col(veh[i], "y_cmd");
+      if (cxc >= 0 && cyc >= 0)
+        p.series.push_back({data, cxc, cyc, 1.0, "", veh[i] + " command", VColour(static_cast<int>(i)), true, "", 7});
+      p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "start" : "", "#000000", false, "every ::0::0", 6});
+      p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "end" : "", "#000000", false, "every ::" + last + "::" + last, 2});
+    }
+    if (p.series.empty()) result.skipped.push_back("trajectory: no x, y columns");
+    else {
+      f.panels.push_back(p);
+      figs.push_back(f);
+    }
+  }
+
+  // Rotor thrusts, effective solid and commanded dashed, one panel per vehicle.
+  {
+    Figure f{"thrusts", "Rotor thrusts: effective (solid) and commanded at the motors (dashed)", {}, 1};
+    for (const auto& v : veh) {
+      Panel p;
+      p.ylabel = "thrust [N]";
+      p.title = v;
+      for (int k = 1; k <= 4; ++k) {
+        const int c = col(v, "T" + std::to_string(k)), cc = col(v, "T" + std::to_string(k) + "_cmd");
+        if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
+        if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "T" + std::to_string(k) + " cmd", kRotorColours[k - 1], true, "", 7});
+      }
+      if (!p.series.empty()) f.panels.push_back(p);
+    }
+    if (f.panels.empty()) result.skipped.push_back("thrusts: no T1..T4 columns"); else figs.push_back(f);
+  }
+
+  // Spectrum of the control inputs (figs. 3-8, 5-5): the commanded thrusts.
+  {
+    const std::vector<double>& tt = t.columns[tc];
+    const double dt = (tt.back() - tt.front()) / (tt.size() - 1);
+    Figure f{"thrust_spectrum", "Amplitude spectrum of the commanded rotor thrusts", {}, 1};
+    if (dt > 0) {
+      std::vector<std::string> names{"f"};
+      std::vector<std::vector<double>> cols;
+      std::vector<double> fr, amp;
+      for (const auto& v : veh) {
+        Panel p;
+        p.xlabel = "frequency [Hz]";
+        p.ylabel = "amplitude [N]";
+        p.title = v;
+        p.logy = true;
+        for (int k = 1; k <= 4; ++k) {
+          int c = col(v, "T" + std::to_string(k) + "_cmd");
+          if (c < 0) c = col(v, "T" + std::to_string(k));
+          if (c < 0) continue;
+          AmplitudeSpectrum(t.columns[c], 1.0 / dt, fr, amp);
+          if (fr.empty()) continue;
+          if (cols.empty()) cols.push_back(fr);
+          for (double& a : amp) a = std::max(a, 1e-12);
+          cols.push_back(amp);
+          names.push_back(t.names[c]);
+          p.series.push_back({(out / "thrust_spectrum.csv").string(), 0, static_cast<int>(cols.size()) - 1, 1.0, "",
+                              "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
+        }
+        if (!p.series.empty()) f.panels.push_back(p);
+      }
+      if (!cols.empty()) {
+        std::ofstream sp(out / "thrust_spectrum.csv");
+        for (size_t i = 0; i < names.size(); ++i) sp << (i ? "," : "") << names[i];
+        sp << "\n";
+        for (size_t r = 0; r < cols[0].size(); ++r) {
+          for (size_t i = 0; i < cols.size(); ++i) sp << (i ? "," : "") << Num(cols[i][r]);
+          sp << "\n";
+        }
+      }
+    }
+    if (f.panels.empty()) result.skipped.push_back("thrust_spectrum: no thrust columns"); else figs.push_back(f);
+  }
+
+  // Minimum separation d_min(t), collision threshold dashed (fig. 6-10).
+  {
+    Figure f{"separation", "Minimum separation", {}, 1};
+    Panel p;
+    p.ylabel = "d_min [m]";
+    int i = 0;
+    for (size_t c = 0; c < t.names.size(); ++c) {
+      const std::string& n = t.names[c];
+      const size_t dot = n.find('.');
+      const std::string q = dot == std::string::npos ? n : n.substr(dot + 1);
+      if (q.rfind("d_min", 0) != 0) continue;
+      p.series.push_back({data, tc, static_cast<int>(c), 1.0, "", n, VColour(i++), false, "", 7});
+    }
+    if (!p.series.empty() && o.collision_threshold_m > 0)
+      p.series.push_back({data, 0, 0, 1.0, Num(o.collision_threshold_m), "collision threshold", "#d62728", true, "", 7});
+    if (p.series.empty()) result.skipped.push_back("separation: no d_min columns");
+    else {
+      f.panels.push_back(p);
+      figs.push_back(f);
+    }
+  }
+
+  // Rotor effectiveness: the truth, and the estimate dashed where logged (fig. 5-3).
+  {
+    Figure f{"lambda", "Rotor effectiveness: truth (solid) and estimate (dashed)", {}, 1};
+    for (const auto& v : veh) {
+      Panel p;
+      p.ylabel = "lambda [-]";
+      p.title = v;
+      p.setup.push_back("set yrange [*:1.1]");
+      for (int k = 1; k <= 4; ++k) {
+        const int c = col(v, "lambda" + std::to_string(k)), ch = col(v, "lambda_hat" + std::to_string(k));
+        if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "lambda" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
+        if (ch >= 0) p.series.push_back({data, tc, ch, 1.0, "", "lambda_hat" + std::to_string(k), kRotorColours[k - 1], true, "", 7});
+      }
+      if (!p.series.empty()) f.panels.push_back(p);
+    }
+    if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);
+  }
+
+  // One gnuplot script per figure, each writing PNG (and SVG).
+  for (const Figure& f : figs) {
+    const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
+    const std::string body = Body(f);
+    const fs::path script = out / (f.name + ".gp");
+    {
+      std::ofstream s(script);
+      s << "# Generated by raven plot from " << data << "\n";
+      s << "set datafile separator ','\nset termoption noenhanced\n";
+      s << "set terminal pngcairo size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
+        << " noenhanced font 'Sans,11'\nset output " << Q((out / (f.name + ".png")).string()) << "\n"
+        << body;
+      if (o.svg)
+        s << "set terminal svg size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
+          << " dynamic noenhanced font 'Sans,12'\nset output " << Q((out / (f.name + ".svg")).string()) << "\n"
+          << body;
+      s << "unset output\n";
+    }
+    const fs::path log = out / (f.name + ".gnuplot.log");
+    const std::string cmd = o.gnuplot + " " + Q(script.string()) + " > " + Q(log.string()) + " 2>&1";
+    if (std::system(cmd.c_str()) != 0) {
+      std::ifstream in(log);
+      std::string line, first;
+      while (std::getline(in, line))
+        if (line.find("rror") != std::string::npos) { first = line; break; }
+      throw std::runtime_error("gnuplot failed on " + script.string() + (first.empty() ? "" : ": " + first));
+    }
+    fs::remove(log, ec);
+    result.files.push_back((out / (f.name + ".png")).string());
+    if (o.svg) result.files.push_back((out / (f.name + ".svg")).string());
+  }
+  return result;
+}
+
+}  // namespace raven::render

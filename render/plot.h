@@ -1,0 +1,55 @@
+// Per-run figures from a run's timeseries.csv, drawn by gnuplot (pngcairo and
+// svg terminals) from generated scripts. Generic on column names: a figure
+// appears when its columns exist, so later features just add columns.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace raven::render {
+
+struct PlotCircle {
+  Eigen::Vector2d centre_m = Eigen::Vector2d::Zero();  // [m]
+  double radius_m = 0.15;                               // [m]
+  std::string label;
+};
+
+struct PlotOptions {
+  std::string run_dir;             // holds timeseries.csv (and summary.json)
+  std::string out_dir;             // default: run_dir/plots
+  bool svg = true;                 // also write .svg next to each .png
+  int width = 1200, height = 900;  // PNG size [px]
+  // Drawn on the birds-eye trajectory when known (from the scenario).
+  std::vector<PlotCircle> obstacles;
+  Eigen::Vector2d room_m = Eigen::Vector2d::Zero();  // x, y extent; zero = unknown
+  double collision_threshold_m = 0.0;  // dashed on d_min plots if > 0 [m]
+  std::string gnuplot = "gnuplot";     // executable
+};
+
+struct PlotResult {
+  std::vector<std::string> files;    // written figures
+  std::vector<std::string> skipped;  // "figure: why" for figures without data
+};
+
+// A CSV table: header names and numeric columns.
+struct Table {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> columns;
+  int index(const std::string& name) const;  // -1 if absent
+  size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
+};
+// Reads a numeric CSV with one header line. Throws std::runtime_error.
+Table ReadCsv(const std::string& path);
+
+// Amplitude spectrum of a uniformly sampled signal (mean removed, Hann
+// window): frequencies [Hz] and one-sided amplitudes in the signal's unit.
+void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vector<double>& f_hz,
+                       std::vector<double>& amp);
+
+// Writes the figures; throws std::runtime_error if the CSV is missing or
+// gnuplot fails.
+PlotResult PlotRun(const PlotOptions& opts);
+
+}  // namespace raven::render

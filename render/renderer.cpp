@@ -1,0 +1,527 @@
+#define GL_GLEXT_PROTOTYPES 1
+#include "render/renderer.h"
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+namespace raven::render {
+
+Rgb VehiclePalette(int i) {
+  static const Rgb kColours[] = {
+      {0.20f, 0.50f, 1.00f},  // blue
+      {0.20f, 0.80f, 0.30f},  // green
+      {0.80f, 0.35f, 0.90f},  // violet
+      {0.10f, 0.80f, 0.85f},  // cyan
+      {1.00f, 0.62f, 0.10f},  // orange
+      {0.95f, 0.90f, 0.25f},  // yellow
+      {0.55f, 0.55f, 1.00f},  // lavender
+      {0.60f, 0.85f, 0.45f},  // lime
+  };
+  constexpr int n = sizeof(kColours) / sizeof(kColours[0]);
+  return kColours[((i % n) + n) % n];
+}
+
+std::array<Eigen::Vector3d, 4> PlusHubs(double arm_m) {
+  return {Eigen::Vector3d(arm_m, 0, 0), Eigen::Vector3d(0, arm_m, 0), Eigen::Vector3d(-arm_m, 0, 0),
+          Eigen::Vector3d(0, -arm_m, 0)};
+}
+
+namespace {
+
+constexpr int kSegments = 40;
+
+void Colour(const Rgb& c, float a = 1.0f) { glColor4f(c[0], c[1], c[2], a); }
+
+// Unit cylinder: radius 1, z in [0, 1], with caps.
+void EmitCylinder() {
+  glBegin(GL_QUAD_STRIP);
+  for (int i = 0; i <= kSegments; ++i) {
+    const double a = 2.0 * M_PI * i / kSegments, c = std::cos(a), s = std::sin(a);
+    glNormal3d(c, s, 0);
+    glVertex3d(c, s, 1);
+    glVertex3d(c, s, 0);
+  }
+  glEnd();
+  for (int cap = 0; cap < 2; ++cap) {
+    const double z = cap ? 1.0 : 0.0;
+    glBegin(GL_TRIANGLE_FAN);
+    glNormal3d(0, 0, cap ? 1 : -1);
+    glVertex3d(0, 0, z);
+    for (int i = 0; i <= kSegments; ++i) {
+      const double a = 2.0 * M_PI * (cap ? i : kSegments - i) / kSegments;
+      glVertex3d(std::cos(a), std::sin(a), z);
+    }
+    glEnd();
+  }
+}
+
+// Unit cube centred on the origin.
+void EmitCube() {
+  static const float n[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  glBegin(GL_QUADS);
+  for (int f = 0; f < 6; ++f) {
+    const Eigen::Vector3f N(n[f][0], n[f][1], n[f][2]);
+    // Two axes spanning the face, ordered counter-clockwise seen from outside.
+    Eigen::Vector3f u = (std::abs(N.z()) > 0.5f) ? Eigen::Vector3f(1, 0, 0) : Eigen::Vector3f(0, 0, 1);
+    Eigen::Vector3f v = N.cross(u);
+    glNormal3f(N.x(), N.y(), N.z());
+    const Eigen::Vector3f c = 0.5f * N;
+    const Eigen::Vector3f p[4] = {c - 0.5f * u - 0.5f * v, c + 0.5f * u - 0.5f * v, c + 0.5f * u + 0.5f * v,
+                                  c - 0.5f * u + 0.5f * v};
+    // Make the winding counter-clockwise about N.
+    const bool ccw = (p[1] - p[0]).cross(p[2] - p[1]).dot(N) > 0;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3f& q = p[ccw ? k : 3 - k];
+      glVertex3f(q.x(), q.y(), q.z());
+    }
+  }
+  glEnd();
+}
+
+void EmitCircle() {
+  glBegin(GL_LINE_LOOP);
+  for (int i = 0; i < kSegments; ++i) {
+    const double a = 2.0 * M_PI * i / kSegments;
+    glVertex3d(std::cos(a), std::sin(a), 0);
+  }
+  glEnd();
+}
+
+void EmitDisk() {
+  glBegin(GL_TRIANGLE_FAN);
+  glNormal3d(0, 0, 1);
+  glVertex3d(0, 0, 0);
+  for (int i = 0; i <= kSegments; ++i) {
+    const double a = 2.0 * M_PI * i / kSegments;
+    glVertex3d(std::cos(a), std::sin(a), 0);
+  }
+  glEnd();
+}
+
+Eigen::Matrix4d Pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.block<3, 3>(0, 0) = q.normalized().toRotationMatrix();
+  m.block<3, 1>(0, 3) = p;
+  return m;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  OSMesaContext ctx = nullptr;
+  std::vector<uint8_t> buffer;  // OSMesa's colour buffer, bottom row first
+  GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
+  int samples = 0;
+  GLuint list_cylinder = 0, list_cube = 0, list_circle = 0, list_disk = 0;
+  Image image;
+  int w = 0, h = 0;
+
+  void make_current() {
+    // Re-binding the buffer every frame would make Mesa rebuild its framebuffer.
+    if (OSMesaGetCurrentContext() == ctx) return;
+    if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h))
+      throw std::runtime_error("OSMesaMakeCurrent failed");
+  }
+};
+
+Renderer::Renderer(const RendererOptions& opts) : opts_(opts), impl_(std::make_unique<Impl>()) {
+  if (opts.width <= 0 || opts.height <= 0 || opts.width > 8192 || opts.height > 8192)
+    throw std::runtime_error("frame size must be between 1x1 and 8192x8192");
+  Impl& m = *impl_;
+  m.w = opts.width;
+  m.h = opts.height;
+  m.buffer.assign(static_cast<size_t>(m.w) * m.h * 4, 0);
+  m.image = Image(m.w, m.h);
+  m.ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  if (!m.ctx) throw std::runtime_error("OSMesaCreateContextExt failed (is libOSMesa installed?)");
+  if (!OSMesaMakeCurrent(m.ctx, m.buffer.data(), GL_UNSIGNED_BYTE, m.w, m.h))
+    throw std::runtime_error("OSMesaMakeCurrent failed");
+  OSMesaPixelStore(OSMESA_Y_UP, 1);  // row 0 is the bottom row, as GL has it
+
+  // A multisampled framebuffer, resolved into OSMesa's buffer after each frame.
+  if (opts.samples > 0) {
+    GLint max_samples = 0;
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    const int s = std::min<int>(opts.samples, max_samples);
+    if (s > 0) {
+      glGenFramebuffers(1, &m.fbo);
+      glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
+      glGenRenderbuffers(1, &m.colour_rb);
+      glBindRenderbuffer(GL_RENDERBUFFER, m.colour_rb);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, s, GL_RGBA8, m.w, m.h);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, m.colour_rb);
+      glGenRenderbuffers(1, &m.depth_rb);
+      glBindRenderbuffer(GL_RENDERBUFFER, m.depth_rb);
+      glRenderbufferStorageMultisample(GL_RENDERBUFFER, s, GL_DEPTH_COMPONENT24, m.w, m.h);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, m.depth_rb);
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE) {
+        glGetIntegerv(GL_SAMPLES, &m.samples);
+      } else {
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glDeleteFramebuffers(1, &m.fbo);
+        glDeleteRenderbuffers(1, &m.colour_rb);
+        glDeleteRenderbuffers(1, &m.depth_rb);
+        m.fbo = m.colour_rb = m.depth_rb = 0;
+        m.samples = 0;
+      }
+      glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    }
+  }
+
+  auto make_list = [](void (*emit)()) {
+    const GLuint l = glGenLists(1);
+    glNewList(l, GL_COMPILE);
+    emit();
+    glEndList();
+    return l;
+  };
+  m.list_cylinder = make_list(&EmitCylinder);
+  m.list_cube = make_list(&EmitCube);
+  m.list_circle = make_list(&EmitCircle);
+  m.list_disk = make_list(&EmitDisk);
+}
+
+Renderer::~Renderer() {
+  if (impl_ && impl_->ctx) OSMesaDestroyContext(impl_->ctx);
+}
+
+int Renderer::samples() const { return impl_->samples; }
+
+std::string Renderer::gl_renderer() const {
+  impl_->make_current();
+  const GLubyte* s = glGetString(GL_RENDERER);
+  return s ? reinterpret_cast<const char*>(s) : "";
+}
+
+namespace {
+
+struct Draw {
+  GLuint cylinder, cube, circle, disk;
+  void box(const Eigen::Vector3d& c, const Eigen::Vector3d& size) const {
+    glPushMatrix();
+    glTranslated(c.x(), c.y(), c.z());
+    glScaled(size.x(), size.y(), size.z());
+    glCallList(cube);
+    glPopMatrix();
+  }
+  // Vertical cylinder with its base centre at b.
+  void cyl(const Eigen::Vector3d& b, double r, double h) const {
+    glPushMatrix();
+    glTranslated(b.x(), b.y(), b.z());
+    glScaled(r, r, h);
+    glCallList(cylinder);
+    glPopMatrix();
+  }
+  void flat(GLuint list, const Eigen::Vector3d& c, double r) const {
+    glPushMatrix();
+    glTranslated(c.x(), c.y(), c.z());
+    glScaled(r, r, r);
+    glCallList(list);
+    glPopMatrix();
+  }
+};
+
+Rgb Lighten(const Rgb& c, float k) { return c + k * (Rgb::Ones() - c); }
+
+std::string Fixed(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+}  // namespace
+
+const Image& Renderer::render(const Scene& scene, const FrameState& state, const Camera& camera,
+                              const std::string& camera_label) {
+  Impl& m = *impl_;
+  const Palette& pal = opts_.palette;
+  m.make_current();
+  const Draw d{m.list_cylinder, m.list_cube, m.list_circle, m.list_disk};
+  const double px_scale = m.h / 720.0;  // line widths follow the frame height
+
+  glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
+  glViewport(0, 0, m.w, m.h);
+  glClearColor(pal.background[0], pal.background[1], pal.background[2], 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  if (m.samples > 0) glEnable(GL_MULTISAMPLE);
+  // Multisampling smooths lines too; GL_LINE_SMOOTH costs llvmpipe a slow path.
+  if (m.samples > 0) glDisable(GL_LINE_SMOOTH); else glEnable(GL_LINE_SMOOTH);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+
+  glMatrixMode(GL_PROJECTION);
+  const Eigen::Matrix4d P = camera.projection(static_cast<double>(m.w) / m.h);
+  glLoadMatrixd(P.data());
+  glMatrixMode(GL_MODELVIEW);
+  const Eigen::Matrix4d V = camera.view();
+  glLoadMatrixd(V.data());
+
+  // One key light from above and to the side (set in world coordinates) and a weak fill.
+  const GLfloat key_dir[4] = {0.35f, -0.25f, 1.0f, 0.0f};
+  const GLfloat fill_dir[4] = {-0.5f, 0.6f, 0.3f, 0.0f};
+  const GLfloat ambient[4] = {0.30f, 0.30f, 0.30f, 1.0f};
+  const GLfloat key[4] = {0.72f, 0.72f, 0.70f, 1.0f};
+  const GLfloat fill[4] = {0.18f, 0.18f, 0.20f, 1.0f};
+  const GLfloat zero[4] = {0, 0, 0, 1};
+  const GLfloat spec[4] = {0.25f, 0.25f, 0.25f, 1.0f};
+  glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
+  glLightfv(GL_LIGHT0, GL_POSITION, key_dir);
+  glLightfv(GL_LIGHT0, GL_DIFFUSE, key);
+  glLightfv(GL_LIGHT0, GL_SPECULAR, spec);
+  glLightfv(GL_LIGHT0, GL_AMBIENT, zero);
+  glLightfv(GL_LIGHT1, GL_POSITION, fill_dir);
+  glLightfv(GL_LIGHT1, GL_DIFFUSE, fill);
+  glLightfv(GL_LIGHT1, GL_SPECULAR, zero);
+  glLightfv(GL_LIGHT1, GL_AMBIENT, zero);
+  glEnable(GL_LIGHT0);
+  glEnable(GL_LIGHT1);
+  glEnable(GL_NORMALIZE);
+  glEnable(GL_COLOR_MATERIAL);
+  glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
+  glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, zero);
+  glShadeModel(GL_SMOOTH);
+
+  const Eigen::Vector3d R = scene.room_m;
+  const double hx = 0.5 * R.x(), hy = 0.5 * R.y();
+
+  // Floor, with a polygon offset so the grid lines lie cleanly on it.
+  glEnable(GL_LIGHTING);
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(1.0f, 1.0f);
+  Colour(pal.floor);
+  glBegin(GL_QUADS);
+  glNormal3d(0, 0, 1);
+  glVertex3d(-hx, -hy, 0);
+  glVertex3d(hx, -hy, 0);
+  glVertex3d(hx, hy, 0);
+  glVertex3d(-hx, hy, 0);
+  glEnd();
+  glDisable(GL_POLYGON_OFFSET_FILL);
+
+  glDisable(GL_LIGHTING);
+  for (int major = 0; major < 2; ++major) {
+    const double step = major ? 1.0 : 0.5;
+    glLineWidth(static_cast<float>((major ? 1.6 : 1.0) * px_scale));
+    Colour(major ? pal.grid : (0.5f * (pal.grid + pal.floor)).eval());
+    glBegin(GL_LINES);
+    for (double x = -std::floor(hx / step) * step; x <= hx + 1e-9; x += step) {
+      if (!major && std::abs(std::remainder(x, 1.0)) < 1e-9) continue;
+      glVertex3d(x, -hy, 0);
+      glVertex3d(x, hy, 0);
+    }
+    for (double y = -std::floor(hy / step) * step; y <= hy + 1e-9; y += step) {
+      if (!major && std::abs(std::remainder(y, 1.0)) < 1e-9) continue;
+      glVertex3d(-hx, y, 0);
+      glVertex3d(hx, y, 0);
+    }
+    glEnd();
+  }
+  glEnable(GL_LIGHTING);
+
+  // Walls: only those not behind the camera, so the room stays open to view.
+  if (scene.walls) {
+    const double t = 0.06;
+    const Eigen::Vector3d look = camera.target_W - camera.eye_W;
+    struct W {
+      Eigen::Vector3d n_in, c, size;
+    } walls[4] = {
+        {{1, 0, 0}, {-hx - t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
+        {{-1, 0, 0}, {hx + t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
+        {{0, 1, 0}, {0, -hy - t / 2, R.z() / 2}, {R.x(), t, R.z()}},
+        {{0, -1, 0}, {0, hy + t / 2, R.z() / 2}, {R.x(), t, R.z()}},
+    };
+    Colour(pal.wall);
+    for (const W& w : walls)
+      if (look.normalized().dot(w.n_in) <= 1e-6) d.box(w.c, w.size);
+  }
+
+  // Obstacles.
+  for (const ObstacleGeom& o : scene.obstacles) {
+    if (o.type == ObstacleGeom::Type::kPillar) {
+      Colour(pal.pillar);
+      d.cyl(o.position_m, o.radius_m, o.height_m);
+    } else {
+      Colour(pal.box);
+      d.box(o.position_m, o.size_m);
+    }
+  }
+
+  // Vehicles (opaque parts).
+  const size_t nv = std::min(scene.vehicles.size(), state.vehicles.size());
+  for (size_t i = 0; i < nv; ++i) {
+    const VehicleGeom& g = scene.vehicles[i];
+    const VehicleFrame& v = state.vehicles[i];
+    const Rgb base = v.crashed ? (0.45f * g.colour).eval() : g.colour;
+    glPushMatrix();
+    const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
+    glMultMatrixd(T.data());
+    const double bh = std::max(0.02, 0.6 * g.body_height_m);
+    const double bw = std::max(0.06, 0.6 * g.arm_m);
+    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, spec);
+    glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 40.0f);
+    Colour(base);
+    d.box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(bw, bw, bh));
+    Colour(0.75f * base);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d hub = g.hubs_B[k];
+      const Eigen::Vector3d mid = 0.5 * hub;
+      const double len = hub.norm();
+      const Eigen::Vector3d size = std::abs(hub.x()) > std::abs(hub.y()) ? Eigen::Vector3d(len, 0.022, 0.018)
+                                                                         : Eigen::Vector3d(0.022, len, 0.018);
+      d.box(mid, size);
+    }
+    // Motors; a failed rotor's motor and disk are red.
+    for (int k = 0; k < 4; ++k) {
+      const bool failed = v.lambda[k] < 1.0;
+      Colour(failed ? pal.failed_rotor : Rgb(0.18f, 0.18f, 0.2f));
+      d.cyl(g.hubs_B[k] - Eigen::Vector3d(0, 0, 0.01), 0.02, 0.04);
+    }
+    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, zero);
+    glPopMatrix();
+  }
+
+  // Translucent things: shadows, trails, command markers, rotor disks.
+  glEnable(GL_BLEND);
+  glDepthMask(GL_FALSE);
+  glDisable(GL_LIGHTING);
+  glDisable(GL_CULL_FACE);
+  for (size_t i = 0; i < nv; ++i) {
+    const VehicleGeom& g = scene.vehicles[i];
+    const VehicleFrame& v = state.vehicles[i];
+    // Shadow straight below.
+    if (v.p_W.z() > 0.01) {
+      Colour(Rgb(0, 0, 0), 0.35f);
+      d.flat(d.disk, Eigen::Vector3d(v.p_W.x(), v.p_W.y(), 0.002), g.arm_m + g.rotor_radius_m * 0.7);
+    }
+    // Trail, fading toward its oldest point.
+    if (v.trail_W.size() >= 2) {
+      glLineWidth(static_cast<float>(2.5 * px_scale));
+      glBegin(GL_LINE_STRIP);
+      const double n = static_cast<double>(v.trail_W.size() - 1);
+      for (size_t k = 0; k < v.trail_W.size(); ++k) {
+        Colour(Lighten(g.colour, 0.2f), static_cast<float>(0.9 * std::pow(k / n, 1.5)));
+        glVertex3d(v.trail_W[k].x(), v.trail_W[k].y(), v.trail_W[k].z());
+      }
+      glEnd();
+    }
+    // Commanded waypoint: a ring and a cross, with a drop line to the floor.
+    if (v.show_command) {
+      const Eigen::Vector3d c = v.command_W;
+      glLineWidth(static_cast<float>(2.0 * px_scale));
+      Colour(Lighten(g.colour, 0.5f), 0.95f);
+      d.flat(d.circle, c, 0.12);
+      const double s = 0.07;
+      glBegin(GL_LINES);
+      glVertex3d(c.x() - s, c.y(), c.z());
+      glVertex3d(c.x() + s, c.y(), c.z());
+      glVertex3d(c.x(), c.y() - s, c.z());
+      glVertex3d(c.x(), c.y() + s, c.z());
+      glVertex3d(c.x(), c.y(), c.z() - s);
+      glVertex3d(c.x(), c.y(), c.z() + s);
+      glEnd();
+      glLineWidth(static_cast<float>(1.0 * px_scale));
+      Colour(Lighten(g.colour, 0.5f), 0.35f);
+      glBegin(GL_LINES);
+      glVertex3d(c.x(), c.y(), c.z());
+      glVertex3d(c.x(), c.y(), 0.0);
+      glEnd();
+    }
+  }
+  // Rotor disks last, in the body frame.
+  glEnable(GL_LIGHTING);
+  for (size_t i = 0; i < nv; ++i) {
+    const VehicleGeom& g = scene.vehicles[i];
+    const VehicleFrame& v = state.vehicles[i];
+    const Rgb base = v.crashed ? (0.45f * g.colour).eval() : g.colour;
+    glPushMatrix();
+    const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
+    glMultMatrixd(T.data());
+    for (int k = 0; k < 4; ++k) {
+      const bool failed = v.lambda[k] < 1.0;
+      if (failed) Colour(pal.failed_rotor, 0.85f);
+      else Colour(Lighten(base, 0.35f), 0.45f);
+      d.flat(d.disk, g.hubs_B[k] + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
+    }
+    glPopMatrix();
+  }
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glDisable(GL_LIGHTING);
+
+  // Resolve the multisampled frame into OSMesa's buffer and read it top-down.
+  if (m.fbo) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, m.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    glBlitFramebuffer(0, 0, m.w, m.h, 0, 0, m.w, m.h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
+  glFinish();
+  const size_t row = static_cast<size_t>(m.w) * 4;
+  for (int y = 0; y < m.h; ++y)
+    std::memcpy(&m.image.rgba[static_cast<size_t>(y) * row], &m.buffer[static_cast<size_t>(m.h - 1 - y) * row], row);
+  for (size_t k = 3; k < m.image.rgba.size(); k += 4) m.image.rgba[k] = 255;
+
+  // Overlay: title and time top-left, legend top-right, event lines below the title.
+  if (opts_.overlay) {
+    const int s = std::max(1, static_cast<int>(std::lround(m.h / 360.0)));
+    const int lh = 10 * s, pad = 4 * s;
+    std::vector<std::string> left;
+    left.push_back(scene.title + "   t = " + Fixed(state.t_s, 2) + " s");
+    if (!camera_label.empty()) left.push_back("camera: " + camera_label);
+    for (const std::string& l : state.overlay) left.push_back(l);
+    int wmax = 0;
+    for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, s));
+    FillRect(m.image, 0, 0, wmax + 2 * pad, static_cast<int>(left.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
+    for (size_t k = 0; k < left.size(); ++k)
+      DrawText(m.image, pad, pad + static_cast<int>(k) * lh, left[k], s, pal.text);
+
+    std::vector<std::string> legend;
+    for (size_t i = 0; i < nv; ++i) {
+      std::string l = scene.vehicles[i].name;
+      const VehicleFrame& v = state.vehicles[i];
+      for (int k = 0; k < 4; ++k)
+        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " " + Fixed(v.lambda[k], 2);
+      if (v.crashed) l += "  CRASHED";
+      legend.push_back(l);
+    }
+    if (!legend.empty()) {
+      int lw = 0;
+      for (const auto& l : legend) lw = std::max(lw, TextWidth(l, s));
+      const int sw = 7 * s;  // swatch
+      const int bw = lw + sw + 3 * pad, x0 = m.w - bw;
+      FillRect(m.image, x0, 0, bw, static_cast<int>(legend.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
+      for (size_t i = 0; i < legend.size(); ++i) {
+        const int y = pad + static_cast<int>(i) * lh;
+        FillRect(m.image, x0 + pad, y, sw, sw, scene.vehicles[i].colour);
+        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], s, pal.text);
+      }
+    }
+  }
+  return m.image;
+}
+
+Image ComposeGrid(const std::vector<const Image*>& tiles, int cols) {
+  if (tiles.empty() || cols <= 0) return Image();
+  const int tw = tiles[0]->width, th = tiles[0]->height;
+  const int rows = (static_cast<int>(tiles.size()) + cols - 1) / cols;
+  Image out(tw * cols, th * rows);
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const int ox = static_cast<int>(i) % cols * tw, oy = static_cast<int>(i) / cols * th;
+    for (int y = 0; y < th && y < tiles[i]->height; ++y)
+      std::memcpy(out.pixel(ox, oy + y), tiles[i]->pixel(0, y), static_cast<size_t>(std::min(tw, tiles[i]->width)) * 4);
+  }
+  for (size_t k = 3; k < out.rgba.size(); k += 4) out.rgba[k] = 255;
+  return out;
+}
+
+}  // namespace raven::render

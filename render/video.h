@@ -1,0 +1,46 @@
+// Frames to H.264: raw RGBA piped into ffmpeg (libx264, yuv420p, plays in
+// browsers), no intermediate files.
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "render/image.h"
+
+namespace raven::render {
+
+// Full path of an executable found on PATH, or "" if none.
+std::string FindExecutable(const std::string& name);
+
+// Empty if width x height is a usable video size (positive, even), else why not.
+std::string ValidateVideoSize(int width, int height);
+
+struct VideoOptions {
+  int width = 1280, height = 720;  // [px], both even
+  double fps = 30.0;
+  int crf = 20;                    // x264 quality (lower is better)
+  std::string preset = "veryfast"; // x264 speed/size trade-off
+};
+
+class VideoEncoder {
+ public:
+  // Starts ffmpeg writing `path` (".partial" while open). Throws std::runtime_error.
+  VideoEncoder(const std::string& path, const VideoOptions& opts);
+  ~VideoEncoder();  // abandons an unfinished video
+  VideoEncoder(const VideoEncoder&) = delete;
+  VideoEncoder& operator=(const VideoEncoder&) = delete;
+
+  void write(const Image& frame);  // frame size must match the options
+  // Closes the pipe, waits for ffmpeg and renames the file into place.
+  // Throws std::runtime_error if ffmpeg failed.
+  void finish();
+  long long frames() const { return frames_; }
+
+ private:
+  std::string path_, partial_, log_;
+  VideoOptions opts_;
+  FILE* pipe_ = nullptr;
+  long long frames_ = 0;
+};
+
+}  // namespace raven::render
