@@ -1,0 +1,3 @@
+#include "vehicles/propwash.h"
+
+namespace raven::vehicles {}  // namespace raven::vehicles
