@@ -19,7 +19,7 @@ struct QuadrotorParams {
   double drag_torque_ratio_m = 0.016;  // rotor drag torque / thrust, k_Q / k_T [m]
   double rotor_inertia_kgm2 = 6.0e-5;  // J_R in (3.1), one rotor about its axis [kg m^2]
   double motor_tau_s = 0.05;         // first-order motor lag time constant [s]
-  double hover_rotor_speed_radps = 500.0;  // rotor speed at hover thrust [rad/s]
+  double hover_rotor_speed_radps = 250.0;  // rotor speed at hover thrust [rad/s]
   double body_height_m = 0.08;       // height of the collision box [m]
 
   // Derived quantities.

@@ -2,10 +2,13 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
 #include <iostream>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 
+#include "worlds/compare.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
 #ifdef RAVEN_HAVE_F16
@@ -31,6 +34,34 @@ void PrintSummary(const worlds::RunSummary& s, const std::string& out_dir) {
   for (const auto& e : s.events)
     std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());
   if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
+}
+
+void PrintDesign(const worlds::WorldSpec& spec, int i) {
+  const worlds::VehicleSpec& v = spec.vehicles[i];
+  vehicles::InnerLoopConfig cfg = v.controller.inner;
+  if (v.controller.type == "hover_pd") cfg.law = "baseline";
+  const vehicles::RotorSetModel rotors = vehicles::RotorSetModel::FromParams(v.params, spec.gravity_mps2);
+  const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
+                                 spec.noise.rate.sigma};
+  const vehicles::InnerLoopModel m =
+      vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, spec.delay_s, nl);
+  const Eigen::IOFormat fmt(4, 0, " ", "\n", "  [", "]");
+  std::printf("vehicle %s: inner loop %s, controller dT %.4f s, delay in the law %.3f s\n", v.name.c_str(),
+              cfg.law.c_str(), m.dT, m.model.tau);
+  std::printf("extended state x_t: [x vx y vy z vz phi p theta q psi r | Ix Iy Iz Ipsi]\n");
+  std::printf("LQR gains K_x (u = K_x x_t, rows dU1 U2 U3 U4):\n");
+  std::cout << m.model.K_x.format(fmt) << "\n";
+  const Eigen::VectorXcd eig = m.model.A_m.eigenvalues();
+  std::printf("reference model A_m eigenvalues (rad/s):\n");
+  for (Eigen::Index k = 0; k < eig.size(); ++k)
+    std::printf("  %9.4f %+9.4fi   (time constant %.3f s)\n", eig(k).real(), eig(k).imag(), -1.0 / eig(k).real());
+  const Eigen::VectorXd g323 = vehicles::Gains323(m.model, cfg.lambda_bar, cfg.r_max, 1e-3);
+  std::printf("(3.23) gains for Lambda_bar = %.2f, r_max = %.2f m (regressor [x_t, r, 1]):\n", cfg.lambda_bar, cfg.r_max);
+  std::cout << g323.transpose().format(fmt) << "\n";
+  std::printf("gains in use (Gamma_theta diagonal):\n");
+  std::cout << m.model.Gamma_theta.transpose().format(fmt) << "\n";
+  std::printf("dead-zone %.4g, theta_max %.4g, gamma_Lambda %.4g, gamma_c %.4g\n", m.law.dead_zone,
+              m.law.theta_max, m.law.gamma_Lambda, m.law.gamma_c);
 }
 
 std::string DefaultOutDir(const std::string& world) {
@@ -65,6 +96,31 @@ int CliMain(int argc, char** argv) {
   CLI::App* validate = app.add_subcommand("validate", "Check a scenario file without running it.");
   validate->add_option("world", vworld, "Scenario file (YAML)")->required();
   validate->add_option("--set", vsets, "Override a scenario key by dotted path (repeatable)");
+
+  // raven compare
+  std::string cworld, cinner = "baseline,mrac,cmrac", cout_dir;
+  std::vector<std::string> csets;
+  long long cseed = -1;
+  bool cquiet = false;
+  CLI::App* compare = app.add_subcommand("compare", "Fly a scenario once per inner loop and tabulate the figures side by side.");
+  compare->add_option("world", cworld, "Scenario file (YAML)")->required();
+  compare->add_option("--inner", cinner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr)")
+      ->capture_default_str();
+  compare->add_option("--out", cout_dir, "Output folder (default: out/<scenario>_compare): a folder per run, "
+                                         "compare.csv and compare.md");
+  CLI::Option* cseed_opt = compare->add_option("--seed", cseed, "Run seed for every run (overrides the scenario's)");
+  compare->add_option("--set", csets, "Override a scenario key in every run (repeatable)");
+  compare->add_flag("--quiet,-q", cquiet, "No progress lines");
+
+  // raven design
+  std::string dworld;
+  std::vector<std::string> dsets;
+  int dvehicle = 0;
+  CLI::App* design = app.add_subcommand(
+      "design", "Print a vehicle's inner-loop design: LQR gains (3.10), reference-model poles (3.11), (3.23) gains.");
+  design->add_option("world", dworld, "Scenario file (YAML)")->required();
+  design->add_option("--vehicle", dvehicle, "Vehicle index (default 0)");
+  design->add_option("--set", dsets, "Override a scenario key by dotted path (repeatable)");
 
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
@@ -101,6 +157,46 @@ int CliMain(int argc, char** argv) {
                   spec.vehicles.size(), spec.vehicles.size() == 1 ? "" : "s", spec.obstacles.size(),
                   spec.obstacles.size() == 1 ? "" : "s", spec.failures.size(), spec.failures.size() == 1 ? "" : "s",
                   spec.duration_s);
+      return 0;
+    }
+    if (*compare) {
+      worlds::CompareOptions co;
+      co.inner.clear();
+      std::stringstream ss(cinner);
+      for (std::string item; std::getline(ss, item, ',');) {
+        static const std::vector<std::string> known = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"};
+        if (std::find(known.begin(), known.end(), item) == known.end()) {
+          std::fprintf(stderr, "raven: error: --inner: unknown inner loop '%s' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)\n",
+                       item.c_str());
+          return 2;
+        }
+        co.inner.push_back(item);
+      }
+      if (co.inner.empty()) {
+        std::fprintf(stderr, "raven: error: --inner: give at least one inner loop\n");
+        return 2;
+      }
+      if (cseed_opt->count() > 0 && cseed < 0) {
+        std::fprintf(stderr, "raven: error: --seed: must be a whole number >= 0, got %lld\n", cseed);
+        return 2;
+      }
+      co.seed = cseed_opt->count() > 0 ? cseed : -1;
+      co.sets = csets;
+      co.progress = !cquiet;
+      co.out_dir = cout_dir.empty() ? DefaultOutDir(cworld) + "_compare" : cout_dir;
+      const worlds::CompareResult r = worlds::RunCompare(cworld, co);
+      std::printf("%s", worlds::CompareMarkdown(r).c_str());
+      std::printf("wrote %s/compare.csv, %s/compare.md and a folder per run\n", co.out_dir.c_str(), co.out_dir.c_str());
+      return 0;
+    }
+    if (*design) {
+      const worlds::WorldSpec spec = worlds::LoadScenario(dworld, dsets);
+      if (dvehicle < 0 || dvehicle >= static_cast<int>(spec.vehicles.size())) {
+        std::fprintf(stderr, "raven: error: --vehicle: no vehicle %d (the scenario has %zu)\n", dvehicle,
+                     spec.vehicles.size());
+        return 2;
+      }
+      PrintDesign(spec, dvehicle);
       return 0;
     }
     if (*run) {

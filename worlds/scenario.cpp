@@ -1,5 +1,6 @@
 #include "worlds/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -233,6 +234,33 @@ const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm",
                                              "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
                                              "motor_tau", "hover_rotor_speed", "body_height"};
 
+const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
+                                             "dead_zone_sigmas", "calibration", "known_delay", "lambda_bar", "r_max",
+                                             "Q", "R"};
+
+// The inner-loop gains, from a controller section or one of its tuning.<law>.
+void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
+    in.gain_scale = c["gain_scale"].number(in.gain_scale, 0.0, 1e6, "");
+    if (c["gamma"].present()) in.gamma = c["gamma"].vector(Eigen::VectorXd(), 21);
+    for (int k = 0; k < in.gamma.size(); ++k)
+      if (in.gamma[k] < 0) c["gamma"].fail("adaptive gains must be >= 0");
+    in.gamma_Lambda = c["gamma_Lambda"].number(in.gamma_Lambda, 0.0, 1e6, "");
+    in.gamma_c = c["gamma_c"].number(in.gamma_c, 0.0, 1e6, "");
+    in.lambda_f = c["lambda_f"].positive(in.lambda_f, "1/s");
+    in.theta_max = c["theta_max"].number(in.theta_max, 0.0, 1e9, "");
+    in.dead_zone_sigmas = c["dead_zone_sigmas"].number(in.dead_zone_sigmas, 0.0, 100.0, "");
+    in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 1e4, "s");
+    in.known_delay = c["known_delay"].boolean(in.known_delay);
+    in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
+    in.r_max = c["r_max"].positive(in.r_max, "m");
+    if (c["Q"].present()) in.Q = c["Q"].vector(Eigen::VectorXd(), 16);
+    if (c["R"].present()) in.R = c["R"].vector(Eigen::VectorXd(), 4);
+    for (int k = 0; k < in.Q.size(); ++k)
+      if (in.Q[k] < 0) c["Q"].fail("LQR state weights must be >= 0");
+    for (int k = 0; k < in.R.size(); ++k)
+      if (!(in.R[k] > 0)) c["R"].fail("LQR input weights must be > 0");
+}
+
 WorldSpec Parse(const Field& root) {
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
@@ -321,13 +349,42 @@ WorldSpec Parse(const Field& root) {
     s.position_m = v["position"].vector(s.position_m, 3);
     s.yaw_rad = v["yaw"].number(0.0, -10.0, 10.0, "rad");
     const Field c = v["controller"];
-    c.only_keys({"type", "target", "yaw"});
-    s.controller.type = c["type"].string(s.controller.type);
-    if (s.controller.type != "hover_pd")
-      c["type"].fail("unknown controller '" + s.controller.type + "' (known: hover_pd)");
-    s.controller.target_set = c["target"].present();
-    s.controller.target_m = c["target"].vector(s.position_m, 3);
-    s.controller.target_yaw_rad = c["yaw"].number(s.yaw_rad, -10.0, 10.0, "rad");
+    std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning"};
+    ckeys.insert(ckeys.end(), kInnerKeys.begin(), kInnerKeys.end());
+    c.only_keys(ckeys);
+    ControllerSpec& cs = s.controller;
+    cs.type = c["type"].string(cs.type);
+    static const std::vector<std::string> kTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
+                                                    "bgf", "capc", "tdr"};
+    if (std::find(kTypes.begin(), kTypes.end(), cs.type) == kTypes.end())
+      c["type"].fail("unknown controller '" + cs.type + "' (known: " + Join(kTypes) + ")");
+    cs.inner.law = cs.type;
+    cs.target_set = c["target"].present();
+    cs.target_m = c["target"].vector(s.position_m, 3);
+    cs.target_yaw_rad = c["yaw"].number(s.yaw_rad, -10.0, 10.0, "rad");
+    const Field cmds = c["commands"];
+    cmds.expect_sequence();
+    for (size_t k = 0; k < cmds.size(); ++k) {
+      const Field st = cmds.at(k);
+      st.only_keys({"time", "position", "yaw"});
+      CommandStep step;
+      step.time_s = st["time"].number(0.0, 0.0, 1e6, "s");
+      if (!st["position"].present()) st.fail("position is required");
+      step.position_m = st["position"].vector(cs.target_m, 3);
+      step.yaw_rad = st["yaw"].number(cs.commands.empty() ? cs.target_yaw_rad : cs.commands.back().yaw_rad, -10.0,
+                                      10.0, "rad");
+      if (!cs.commands.empty() && step.time_s < cs.commands.back().time_s)
+        st["time"].fail("command steps must be in time order");
+      cs.commands.push_back(step);
+    }
+    ParseInnerKeys(c, cs.inner);
+    // Per-law gains: controller.tuning.<law> applies when that law flies.
+    const Field tuning = c["tuning"];
+    tuning.only_keys(kTypes);
+    if (tuning[cs.type].present()) {
+      tuning[cs.type].only_keys(kInnerKeys);
+      ParseInnerKeys(tuning[cs.type], cs.inner);
+    }
     for (const auto& other : w.vehicles)
       if (other.name == s.name) v["name"].fail("duplicate vehicle name '" + s.name + "'");
     w.vehicles.push_back(s);

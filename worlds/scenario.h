@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "vehicles/inner_loop.h"
 #include "vehicles/quadrotor.h"
 
 namespace raven::worlds {
@@ -46,11 +47,20 @@ struct CrashSpec {
   double tilt_deg = 80.0;   // tilt beyond this is a crash [deg]
 };
 
+// A step in the command: from `time_s` on, fly to `position_m` at `yaw_rad`.
+struct CommandStep {
+  double time_s = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
 struct ControllerSpec {
-  std::string type = "hover_pd";  // inner loop
-  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // position command [m]
+  std::string type = "hover_pd";  // hover_pd, or an inner loop: baseline, mrac, cmrac, apc, bgf, capc, tdr
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // position command before any step [m]
   bool target_set = false;        // false: hold the initial position
   double target_yaw_rad = 0.0;    // heading command [rad]
+  std::vector<CommandStep> commands;  // piecewise-constant steps, in time order
+  vehicles::InnerLoopConfig inner;    // gains of the thesis's inner loops
 };
 
 struct VehicleSpec {

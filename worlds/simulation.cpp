@@ -22,8 +22,13 @@ struct Simulation::Vehicle {
   vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
   engine::DelayLine<vehicles::Vec4> delay;
   engine::RandomStream noise_rng;
+  std::unique_ptr<vehicles::InnerLoopModel> loop;  // the thesis's inner loop (null: hover_pd)
+  vehicles::InnerLoopState loop_state;
+  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();   // x, y, z [m], yaw [rad] now
+  std::vector<TraceSample> trace;                  // at the controller rate
   bool crashed = false;
   bool failure_reported = false;
+  bool fault_reported = false;
 
   Vehicle(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
       : spec(&s),
@@ -42,6 +47,15 @@ Eigen::Isometry3d Pose(const engine::BodyState& s) {
 }
 
 }  // namespace
+
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s) {
+  Eigen::Vector4d cmd(c.target_m.x(), c.target_m.y(), c.target_m.z(), c.target_yaw_rad);
+  for (const CommandStep& st : c.commands) {
+    if (st.time_s > t_s) break;
+    cmd << st.position_m, st.yaw_rad;
+  }
+  return cmd;
+}
 
 Simulation::Simulation(const WorldSpec& spec)
     : spec_(spec),
@@ -89,6 +103,22 @@ Simulation::Simulation(const WorldSpec& spec)
     v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec.gravity_mps2 / 4));
     v->command_N = v->rotors.thrust_N;
     v->meas = vehicles::Measure(world_.state(v->body), 0.0, spec.noise, v->noise_rng);
+    v->cmd = CommandAt(vs.controller, 0.0);
+    if (vs.controller.type != "hover_pd") {
+      const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma,
+                                     spec.noise.attitude.sigma, spec.noise.rate.sigma};
+      try {
+        v->loop = std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
+            vs.controller.inner, v->model, 1.0 / spec.rates.controller_hz, spec.delay_s, nl));
+      } catch (const std::invalid_argument& e) {
+        throw ScenarioError(spec.source + ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
+      }
+      const double c = std::cos(v->cmd[3]), sn = std::sin(v->cmd[3]);
+      const Eigen::Vector3d& p0 = vs.position_m;
+      v->loop_state = vehicles::MakeInnerLoopState(
+          *v->loop, Eigen::Vector4d(c * p0.x() + sn * p0.y(), -sn * p0.x() + c * p0.y(), p0.z(),
+                                    v->cmd[3] + std::remainder(vs.yaw_rad - v->cmd[3], 2 * M_PI)));
+    }
     VehicleMetrics m;
     m.name = vs.name;
     metrics_.push_back(m);
@@ -106,10 +136,32 @@ void Simulation::sense_and_control() {
   for (auto& v : vehicles_) {
     if (sensor_rate_.due(step_)) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
     if (controller_rate_.due(step_) && !v->crashed) {
-      const ControllerSpec& c = v->spec->controller;
-      const vehicles::Vec4 U = vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, c.target_m,
-                                                 c.target_yaw_rad);
-      v->command_N = vehicles::Mix(v->model, U);
+      v->cmd = CommandAt(v->spec->controller, t);
+      const vehicles::Vec4 U =
+          v->loop ? vehicles::UpdateInnerLoop(*v->loop, v->loop_state, v->meas, v->cmd, t)
+                  : vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, v->cmd.head<3>(), v->cmd[3]);
+      if (U.allFinite()) {
+        v->command_N = vehicles::Mix(v->model, U);
+      } else if (!v->fault_reported) {
+        // A law that diverged must not poison the physics: the motors hold
+        // the last finite command, and the fault is an event.
+        v->fault_reported = true;
+        events_.push_back(Event{t, v->spec->name, "controller_fault", "non-finite control output; holding the last command"});
+      }
+    }
+    if (controller_rate_.due(step_)) {
+      const engine::BodyState st = world_.state(v->body);
+      TraceSample ts;
+      ts.t = t;
+      ts.p = st.p_WB;
+      ts.rpy = vehicles::EulerZYX(st.q_WB);
+      ts.cmd = v->cmd;
+      ts.U = vehicles::Unmix(v->model, v->command_N);
+      const double Tmax = v->model.max_thrust_N;
+      ts.saturated = !v->crashed && (v->command_N.minCoeff() <= 1e-9 || v->command_N.maxCoeff() >= Tmax - 1e-9);
+      ts.lambda = v->rotors.lambda;
+      ts.lambda_hat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
+      v->trace.push_back(ts);
     }
   }
 }
@@ -191,7 +243,7 @@ void Simulation::step() {
   check_crashes();
   if (collision_rate_.due(step_)) query_separations();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const double e = (vehicles_[i]->spec->controller.target_m - world_.state(vehicles_[i]->body).p_WB).norm();
+    const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
     sq_error_sum_[i] += e * e;
   }
@@ -200,8 +252,17 @@ void Simulation::step() {
 
 engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->rotors; }
+const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->trace; }
 bool Simulation::crashed(int i) const { return vehicles_.at(i)->crashed; }
-Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->spec->controller.target_m; }
+Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->cmd.head<3>(); }
+double Simulation::health_estimate(int i) const {
+  const Vehicle& v = *vehicles_.at(i);
+  return v.loop ? vehicles::CollectiveHealthEstimate(*v.loop, v.loop_state) : 1.0;
+}
+Eigen::Vector4d Simulation::control_input(int i) const {
+  const Vehicle& v = *vehicles_.at(i);
+  return vehicles::Unmix(v.model, v.command_N);
+}
 
 std::string Simulation::state_hash() const {
   engine::StateHasher h;
@@ -222,7 +283,8 @@ std::vector<std::string> Simulation::log_columns() const {
     const std::string n = v->spec->name + ".";
     for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
                           "z_cmd", "T1", "T2", "T3", "T4", "T1_cmd", "T2_cmd", "T3_cmd", "T4_cmd", "lambda1",
-                          "lambda2", "lambda3", "lambda4", "crashed"})
+                          "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4", "e_model",
+                          "crashed"})
       c.push_back(n + f);
   }
   return c;
@@ -234,12 +296,16 @@ std::vector<double> Simulation::log_row() const {
     const engine::BodyState s = world_.state(v->body);
     const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
     const Eigen::Vector3d w = s.w_WB_B();
-    const Eigen::Vector3d& tgt = v->spec->controller.target_m;
+    const Eigen::Vector3d tgt = v->cmd.head<3>();
+    const vehicles::Vec4 U = vehicles::Unmix(v->model, v->command_N);
+    const double lhat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
+    const double e_model = v->loop && v->loop_state.law.e.size() ? v->loop_state.law.e.norm() : 0.0;
     const vehicles::Vec4 T = v->rotors.effective_thrust();
     for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
                      s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3],
                      v->applied_N[0], v->applied_N[1], v->applied_N[2], v->applied_N[3], v->rotors.lambda[0],
-                     v->rotors.lambda[1], v->rotors.lambda[2], v->rotors.lambda[3], v->crashed ? 1.0 : 0.0})
+                     v->rotors.lambda[1], v->rotors.lambda[2], v->rotors.lambda[3], lhat, U[0], U[1], U[2], U[3],
+                     e_model, v->crashed ? 1.0 : 0.0})
       r.push_back(x);
   }
   return r;
@@ -283,6 +349,7 @@ RunSummary Simulation::run(const RunOptions& opts) {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     metrics_[i].final_position_m = world_.state(vehicles_[i]->body).p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
+    metrics_[i].flight = ComputeMetrics(vehicles_[i]->trace);
   }
   s.vehicles = metrics_;
   s.events = events_;
@@ -315,6 +382,7 @@ nlohmann::json RunSummary::to_json() const {
     m["nearest_object"] = v.nearest_object;
     m["min_vehicle_separation_m"] = finite(v.min_vehicle_separation_m);
     m["final_position_m"] = {v.final_position_m.x(), v.final_position_m.y(), v.final_position_m.z()};
+    m["flight"] = ToJson(v.flight);
     j["vehicles"].push_back(m);
   }
   j["events"] = nlohmann::json::array();

@@ -18,6 +18,7 @@
 #include "engine/physics_world.h"
 #include "engine/random.h"
 #include "engine/schedule.h"
+#include "worlds/metrics.h"
 #include "worlds/scenario.h"
 
 namespace raven::worlds {
@@ -41,6 +42,7 @@ struct VehicleMetrics {
   std::string nearest_object;         // the object of min_separation
   double min_vehicle_separation_m = 1e300;  // to another vehicle [m]
   Eigen::Vector3d final_position_m = Eigen::Vector3d::Zero();
+  FlightMetrics flight;  // ch. 3/5 figures from the controller-rate trace
 };
 
 struct RunSummary {
@@ -89,6 +91,12 @@ class Simulation {
   bool crashed(int i) const;
   // Position command of vehicle i now [m].
   Eigen::Vector3d command(int i) const;
+  // The inner loop's collective health estimate (1 for loops without one).
+  double health_estimate(int i) const;
+  // (U1, U2, U3, U4) of the thrusts last commanded to vehicle i.
+  Eigen::Vector4d control_input(int i) const;
+  // Vehicle i's trace at the controller rate (for metrics and plots).
+  const std::vector<TraceSample>& trace(int i) const;
   // Column names and the current row of the time series.
   std::vector<std::string> log_columns() const;
   std::vector<double> log_row() const;
@@ -111,6 +119,9 @@ class Simulation {
   long long error_samples_ = 0;
   long long step_ = 0;
 };
+
+// The command (x, y, z [m], yaw [rad]) of a controller at time t.
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s);
 
 // Build identification (git hash) compiled into the binary.
 const char* BuildHash();

@@ -1,0 +1,216 @@
+#include "vehicles/inner_loop.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "controllers/linalg.h"
+#include "controllers/plant.h"
+
+namespace raven::vehicles {
+namespace {
+
+// Indices into x_p (3.2).
+enum : int { kX = 0, kVx, kY, kVy, kZ, kVz, kPhi, kP, kTheta, kQ, kPsi, kR };
+
+// Default LQR weights. Position and heading errors and their integrals carry
+// the weight; attitudes and rates are left to the closed loop. Chosen for a
+// closed loop of about 1.5-2 rad/s in x, y, z and psi, slow enough to keep
+// phase margin with a 40 ms loop delay and the 50 ms motor lag, which the
+// design model (3.2) does not contain.
+Eigen::VectorXd DefaultQ() {
+  Eigen::VectorXd q(kExtendedStates);
+  //   x    vx   y    vy   z    vz   phi  p     theta q     psi  r     Ix   Iy   Iz   Ipsi
+  q << 4.0, 1.0, 4.0, 1.0, 8.0, 2.0, 1.0, 0.05, 1.0, 0.05, 2.0, 0.05, 1.0, 1.0, 4.0, 0.5;
+  return q;
+}
+Eigen::VectorXd DefaultR() {
+  Eigen::VectorXd r(kInputs);
+  // dU1 [N], U2 [N], U3 [N], U4 [N m]: a 1 N collective change weighs like 1 m of error.
+  r << 1.0, 20.0, 20.0, 2000.0;
+  return r;
+}
+
+double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+}  // namespace
+
+HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
+  HoverModel h;
+  h.A_p = Eigen::MatrixXd::Zero(kDesignStates, kDesignStates);
+  h.B_p = Eigen::MatrixXd::Zero(kDesignStates, kInputs);
+  h.C_p = Eigen::MatrixXd::Zero(kInputs, kDesignStates);
+  for (int i : {kX, kY, kZ, kPhi, kTheta, kPsi}) h.A_p(i, i + 1) = 1.0;
+  h.A_p(kVx, kTheta) = g;   // x'' = g theta
+  h.A_p(kVy, kPhi) = -g;    // y'' = -g phi
+  h.B_p(kVz, 0) = 1.0 / p.mass_kg;          // z'' = dU1 / m
+  h.B_p(kP, 1) = p.arm_m / p.Ixx_kgm2;      // phi'' = L U2 / Ixx
+  h.B_p(kQ, 2) = p.arm_m / p.Iyy_kgm2;      // theta'' = L U3 / Iyy
+  h.B_p(kR, 3) = 1.0 / p.Izz_kgm2;          // psi'' = U4 / Izz
+  h.C_p(0, kX) = h.C_p(1, kY) = h.C_p(2, kZ) = h.C_p(3, kPsi) = 1.0;
+  return h;
+}
+
+Eigen::VectorXd Gains323(const control::AdaptiveModel& M, double lambda_bar, double r_max, double gamma0) {
+  const Eigen::Index n = M.n, m = M.m, q = M.q;
+  // theta_bar* of (3.24) for Lambda_bar = lambda_bar I, one column per input.
+  Eigen::MatrixXd theta(n + q + 1, m);
+  theta.topRows(n) = -(M.K_x / lambda_bar).transpose();
+  theta.middleRows(n, q) = Eigen::MatrixXd::Identity(q, m) / lambda_bar;
+  theta.bottomRows(1).setOnes();
+  const Eigen::VectorXd vartheta = theta.rowwise().sum();
+  // tau_min: the reference model's fastest time constant; p = ||B^T P||.
+  const Eigen::VectorXcd eig = M.A_m.eigenvalues();
+  double fastest = 0.0;
+  for (Eigen::Index i = 0; i < eig.size(); ++i) fastest = std::max(fastest, std::abs(eig(i).real()));
+  const double tau_min = 1.0 / fastest;
+  const double pnorm = (M.plant.B.transpose() * M.P).operatorNorm();
+  return (vartheta.cwiseAbs() / (tau_min * pnorm * r_max)).array() + gamma0;
+}
+
+InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
+                                const NoiseLevels& noise) {
+  InnerLoopModel im;
+  im.config = c;
+  im.rotors = rotors;
+  im.dT = dT;
+  const HoverModel h = LinearHoverModel(rotors.params, rotors.g_mps2);
+  const std::string law = c.law == "baseline" ? "Baseline" : c.law;
+  control::Law which;
+  try {
+    which = control::law_from_name(law);
+  } catch (const std::exception&) {
+    throw std::invalid_argument("controller.type: unknown inner loop '" + c.law +
+                                "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+  }
+  // MRAC as in ch. 3 knows nothing of the delay; the laws with a delay model
+  // (posicast, indirect) use the loop delay, as ch. 5 does with its 40 ms.
+  im.law = control::table41_config(which);
+  const bool delay_aware = im.law.posicast || im.law.indirect;
+  const double tau = (delay_aware && c.known_delay) ? delay_s : 0.0;
+  const control::DelayedPlant plant = control::augment_output_integral(h.A_p, h.B_p, h.C_p, tau);
+
+  const Eigen::VectorXd Q = c.Q.size() ? c.Q : DefaultQ();
+  const Eigen::VectorXd R = c.R.size() ? c.R : DefaultR();
+  if (Q.size() != kExtendedStates) throw std::invalid_argument("controller.Q: needs 16 entries");
+  if (R.size() != kInputs) throw std::invalid_argument("controller.R: needs 4 entries");
+  if (Q.minCoeff() < 0) throw std::invalid_argument("controller.Q: entries must be >= 0");
+  if (!(R.minCoeff() > 0)) throw std::invalid_argument("controller.R: entries must be > 0");
+  const control::LqrResult lqr = control::lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
+                                              Eigen::MatrixXd(R.asDiagonal()));
+
+  // The regressor of (3.12): [x_t, r, 1].
+  im.law.regressor_reference = true;
+  im.law.regressor_bias = true;
+  im.law.theta_max = c.theta_max;
+  im.law.gamma_c = c.gamma_c;
+  im.law.lambda_f = c.lambda_f;
+  im.law.gamma_Lambda = im.law.indirect ? c.gamma_Lambda : 0.0;
+  // Dead-zone (3.19) just above the noise (section 3.5).
+  const double sigma = std::max({noise.position, noise.velocity, noise.attitude, noise.rate});
+  im.law.dead_zone = c.dead_zone_sigmas * sigma;
+
+  // Compile once with unit gains to get P, then set (3.23) gains.
+  im.law.gamma_theta = 1.0;
+  im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
+  if (which == control::Law::Baseline) {
+    im.law.gamma_theta = 0.0;
+    im.law.gamma_Lambda = 0.0;
+    im.law.gamma_c = im.law.indirect ? im.law.gamma_c : 0.0;
+  } else {
+    Eigen::VectorXd gamma = c.gamma.size() ? c.gamma : Gains323(im.model, c.lambda_bar, c.r_max, 1e-3);
+    if (gamma.size() != im.model.N)
+      throw std::invalid_argument("controller.gamma: needs " + std::to_string(im.model.N) + " entries");
+    if (!c.gamma.size()) gamma *= c.gain_scale;
+    Eigen::VectorXd full = Eigen::VectorXd::Constant(im.model.N, 0.0);
+    full.head(gamma.size()) = gamma;
+    im.law.Gamma_theta = full.asDiagonal();
+  }
+  im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
+  return im;
+}
+
+InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d& y0) {
+  InnerLoopState s;
+  // Start in trim: hovering at rest at the output y0, with the integrators
+  // holding the values at which the baseline's output is zero, so a vehicle
+  // already in the air does not drop while they wind up. K_I of the 4x4
+  // integral block is invertible for a stabilising LQR design.
+  s.x = Eigen::VectorXd::Zero(kExtendedStates);
+  s.x(kX) = y0[0];
+  s.x(kY) = y0[1];
+  s.x(kZ) = y0[2];
+  s.x(kPsi) = y0[3];
+  const Eigen::MatrixXd K_p = m.model.K_x.leftCols(kDesignStates);
+  const Eigen::MatrixXd K_I = m.model.K_x.rightCols(4);
+  s.x.tail<4>() = K_I.fullPivLu().solve(-K_p * s.x.head(kDesignStates));
+  s.law = control::make_state(m.law, m.model, s.x);
+  return s;
+}
+
+Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
+                     const Eigen::Vector4d& cmd, double t_s) {
+  // Hover calibration (section 3.5): average the attitude over the first
+  // calibration_s of hover, then re-centre the errors on it.
+  const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
+  if (calibrating) {
+    s.trim_sum += Eigen::Vector3d(meas.rpy.x(), meas.rpy.y(), 0.0);
+    ++s.trim_samples;
+  } else if (m.config.calibration_s > 0 && !s.calibrated) {
+    if (s.trim_samples > 0) s.trim_rpy = s.trim_sum / static_cast<double>(s.trim_samples);
+    s.calibrated = true;
+  }
+
+  // The design state in the frame of the commanded heading.
+  const double c = std::cos(cmd[3]), sn = std::sin(cmd[3]);
+  const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
+  const Eigen::Vector2d p_h = RT * meas.p_W.head<2>();
+  const Eigen::Vector2d v_h = RT * meas.v_W.head<2>();
+  const Eigen::Vector2d cmd_h = RT * cmd.head<2>();
+  const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
+  Eigen::Vector4d y(p_h.x(), p_h.y(), meas.p_W.z(), psi);
+  const Eigen::Vector4d r(cmd_h.x(), cmd_h.y(), cmd[2], cmd[3]);
+
+  Eigen::VectorXd& x = s.x;
+  x(kX) = p_h.x();
+  x(kVx) = v_h.x();
+  x(kY) = p_h.y();
+  x(kVy) = v_h.y();
+  x(kZ) = meas.p_W.z();
+  x(kVz) = meas.v_W.z();
+  x(kPhi) = meas.rpy.x() - s.trim_rpy.x();
+  x(kP) = meas.w_B.x();
+  x(kTheta) = meas.rpy.y() - s.trim_rpy.y();
+  x(kQ) = meas.w_B.y();
+  x(kPsi) = psi;
+  x(kR) = meas.w_B.z();
+  // The integrated output error (3.6), e_y = y - r (3.5), forward Euler.
+  x.tail<4>() += m.dT * (y - r);
+
+  Eigen::Vector4d u;
+  if (calibrating) {
+    u = m.model.K_x * x;  // the baseline alone while the trim is measured
+  } else {
+    if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::make_state(m.law, m.model, x);
+    control::update(m.law, m.model, s.law, x, r, m.dT, u);
+  }
+  s.u = u;
+  const QuadrotorParams& p = m.rotors.params;
+  return Vec4(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], u[3]);
+}
+
+double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {
+  if (m.law.indirect || m.law.gamma_Lambda > 0) return s.law.Lambda_hat(0);
+  // MRAC: u_1 = K_1 x + theta_1^T phi ~ K_1 x / Lambda_11 on the collective's
+  // own states (z, vz, int e_z): least squares for 1/Lambda_11 - 1.
+  const Eigen::VectorXd k = m.model.K_x.row(0).transpose();
+  const Eigen::VectorXd th = s.law.theta_hat.col(0).head(m.model.n);
+  double num = 0, den = 0;
+  for (int i : {static_cast<int>(kZ), static_cast<int>(kVz), kDesignStates + 2}) {
+    num += th(i) * k(i);
+    den += k(i) * k(i);
+  }
+  const double c = den > 0 ? num / den : 0.0;
+  return 1.0 / (1.0 + c);
+}
+
+}  // namespace raven::vehicles

@@ -1,0 +1,96 @@
+// The thesis's inner loops on the quadrotor: the design model (3.2) with
+// integrated output errors (3.6)-(3.9), an LQR baseline (3.10), and any law
+// of the adaptive library (MRAC (3.12)-(3.15), CMRAC (5.1)-(5.3), APC, ...)
+// augmenting it. Outputs x, y, z, psi; inputs (dU1, U2, U3, U4).
+//
+// Extended state x_t (16), in the frame of the commanded heading:
+//   [x vx y vy z vz phi p theta q psi r | int e_x, int e_y, int e_z, int e_psi]
+// Regressor [x_t, r, 1]: 21 entries, 84 parameters for 4 inputs.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "controllers/adaptive.h"
+#include "vehicles/quadrotor.h"
+
+namespace raven::vehicles {
+
+constexpr int kDesignStates = 12;   // x_p of (3.2)
+constexpr int kExtendedStates = 16;  // x_t of (3.7)
+constexpr int kInputs = 4;
+
+// The linear hover model (3.2) of a vehicle: x_p' = A_p x_p + B_p u, y = C_p x_p.
+struct HoverModel {
+  Eigen::MatrixXd A_p, B_p, C_p;  // 12x12, 12x4, 4x12
+};
+HoverModel LinearHoverModel(const QuadrotorParams& p, double g_mps2);
+
+// Inner-loop configuration: the law, the LQR weights and the adaptive gains.
+struct InnerLoopConfig {
+  std::string law = "baseline";  // baseline, mrac, cmrac, apc, bgf, capc, tdr
+  // LQR weights on x_t (diagonal) and on u (diagonal).
+  Eigen::VectorXd Q = Eigen::VectorXd();  // 16; empty: defaults (inner_loop.cpp)
+  Eigen::VectorXd R = Eigen::VectorXd();  // 4; empty: defaults
+  // Adaptive gains on the regressor entries: empty = (3.23) times `gain_scale`.
+  Eigen::VectorXd gamma = Eigen::VectorXd();  // 21
+  double gain_scale = 1.0;        // multiplies the (3.23) gains [-]
+  double gamma_Lambda = 0.0;      // Lambda_hat gain (CMRAC family) [-]
+  double gamma_c = 1.0;           // indirect-part weight of (5.3) [-]
+  double lambda_f = 10.0;         // filter constant of (5.1) [1/s]
+  double theta_max = 50.0;        // projection bound per column (3.21) [-]
+  double dead_zone_sigmas = 4.0;  // dead-zone = this many noise sigmas per error component (3.19)
+  double calibration_s = 0.0;     // hover calibration of section 3.5 [s]; 0 = off
+  bool known_delay = true;        // laws with a delay model use the loop delay (ch. 5)
+  double lambda_bar = 0.2;        // worst effectiveness for (3.23) [-]
+  double r_max = 1.0;             // largest reference amplitude for (3.23) [m]
+};
+
+// Noise levels the dead-zone is sized from.
+struct NoiseLevels {
+  double position = 0, velocity = 0, attitude = 0, rate = 0;  // 1 sigma
+};
+
+// Constant part: the compiled law over the design model.
+struct InnerLoopModel {
+  InnerLoopConfig config;
+  control::AdaptiveConfig law;
+  control::AdaptiveModel model;
+  RotorSetModel rotors;
+  double dT = 0.01;
+};
+
+// Compiles; throws std::invalid_argument naming the bad field.
+InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double controller_dt_s,
+                                double loop_delay_s, const NoiseLevels& noise);
+
+// The (3.23) gains: |diag(vartheta)| / (tau_min p r_max) + Gamma_0, with
+// vartheta the row sums of theta_bar* (3.24) for Lambda = lambda_bar I.
+Eigen::VectorXd Gains323(const control::AdaptiveModel& m, double lambda_bar, double r_max, double gamma0);
+
+struct InnerLoopState {
+  control::AdaptiveState law;
+  Eigen::VectorXd x;               // 16, last extended state
+  Eigen::Vector4d u = Eigen::Vector4d::Zero();  // last output (dU1, U2, U3, U4)
+  Eigen::Vector3d trim_rpy = Eigen::Vector3d::Zero();  // calibrated hover attitude
+  Eigen::Vector3d trim_sum = Eigen::Vector3d::Zero();
+  long trim_samples = 0;
+  bool calibrated = false;
+};
+
+// State in trim at rest at output y0 = (x, y, z [m], psi [rad]), in the
+// frame of the commanded heading.
+InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d& y0);
+
+// One control step: measurement and command (x, y, z [m], psi [rad]) in,
+// U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
+Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
+                     const Eigen::Vector4d& command, double t_s);
+
+// Collective health Lambda_11 as the law sees it: Lambda_hat for the
+// CMRAC family, and for MRAC the implied estimate 1 / (1 + theta_z), from
+// the increment on the collective's response to its own reference.
+double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s);
+
+}  // namespace raven::vehicles
