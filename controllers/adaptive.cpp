@@ -242,7 +242,7 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     return;
   }
 
-  const auto u_del = s.u_hist.col(slot(k - p, SU));        // u(t - tau)
+  const auto u_del = s.u_hist.col(slot(k - M.lag, SU));    // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14)
   const auto phi_lag = s.phi_hist.col(slot(k - M.lag, SP)); // phi(t - lag)
 
   // Filters (4.40) advanced over [t_{k-1}, t_k]; state FOH, held signals ZOH.

@@ -138,7 +138,8 @@ TEST(Apc, TracksDelayedPlantWhereMracDoesNot) {
 }
 
 // CMRAC (4.38)-(4.47): with a persistently exciting reference the prediction
-// error e_Y tends to zero; without the indirect term (gamma_c ~ 0) it does not.
+// error e_Y tends to zero; without the indirect term (gamma_c ~ 0) it does not
+// (with these gains the direct-only law even diverges at this 50 ms delay).
 namespace {
 void cmrac_prediction_errors(double gamma_c, double* early, double* late) {
   rc::AdaptiveConfig c = rc::table41_config(rc::Law::CMRAC);
@@ -152,7 +153,8 @@ void cmrac_prediction_errors(double gamma_c, double* early, double* late) {
   const int steps = 60000;
   for (int k = 0; k < steps; ++k) {
     loop.step(vec1(ref(k * dT)));
-    const double ey = std::abs(loop.state.e_Y(0));
+    double ey = std::abs(loop.state.e_Y(0));
+    if (!std::isfinite(ey)) ey = INFINITY;  // a diverging run counts as not vanishing
     if (k < 10000) *early = std::max(*early, ey);
     if (k >= steps - 10000) *late = std::max(*late, ey);
   }
