@@ -1,0 +1,138 @@
+#include "formation/circle.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace raven::formation {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+
+[[noreturn]] void Bad(const std::string& field, const std::string& why) {
+  throw std::invalid_argument(field + ": " + why);
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+double Wrap(double a) {
+  // (-pi, pi]: pi maps to pi, -pi maps to pi.
+  double y = std::fmod(M_PI - a, kTwoPi);
+  if (y < 0.0) y += kTwoPi;
+  return M_PI - y;
+}
+
+double Phase(const Eigen::Vector3d& p_W) { return std::atan2(p_W.y(), p_W.x()); }
+
+Eigen::VectorXd PhaseFormationErrors(const Eigen::VectorXd& theta) {
+  const Eigen::Index N = theta.size();
+  if (N < 2) throw std::invalid_argument("PhaseFormationErrors: need at least 2 phases");
+  Eigen::VectorXd e(N);
+  for (Eigen::Index i = 0; i < N; ++i)
+    e[i] = Wrap(theta[i] - theta[(i + 1) % N] + kTwoPi / static_cast<double>(N));  // (6.10)
+  return e;
+}
+
+double PhaseBias(const Eigen::VectorXd& a, double chart) {
+  if (a.size() < 1) throw std::invalid_argument("PhaseBias: need at least one angle");
+  double lo = M_PI, hi = -M_PI;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const double d = Wrap(a[i] - chart);
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+  }
+  return Wrap(chart + 0.5 * (lo + hi));  // (6.14) as a min-max, see README
+}
+
+void CircleConfig::validate() const {
+  if (N < 2) Bad("N", "need at least 2 vehicles, got " + std::to_string(N));
+  if (!(radius_m > 0.0) || !std::isfinite(radius_m)) Bad("radius_m", "must be > 0, got " + Num(radius_m));
+  if (!std::isfinite(height_m)) Bad("height_m", "must be finite, got " + Num(height_m));
+  if (!std::isfinite(omega_radps)) Bad("omega_radps", "must be finite, got " + Num(omega_radps));
+  if (!(alpha > 0.0) || !std::isfinite(alpha)) Bad("alpha", "must be > 0, got " + Num(alpha));
+  if (!(beta >= 0.0) || !std::isfinite(beta)) Bad("beta", "must be >= 0, got " + Num(beta));
+  if (!(theta_max_rad >= 0.0) || !(theta_max_rad <= M_PI))
+    Bad("theta_max_rad", "must be in [0, pi], got " + Num(theta_max_rad));
+  if (Q.size() != 0 && Q.size() != N)
+    Bad("Q", "must be empty or have N = " + std::to_string(N) + " entries, got " + std::to_string(Q.size()));
+  for (Eigen::Index i = 0; i < Q.size(); ++i)
+    if (!(Q[i] >= 0.0) || !std::isfinite(Q[i]))
+      Bad("Q", "weight " + std::to_string(i) + " must be >= 0, got " + Num(Q[i]));
+}
+
+CircleState MakeCircleState(const CircleConfig& cfg, double eta0_s) {
+  cfg.validate();
+  CircleState s;
+  s.eta = eta0_s;
+  return s;
+}
+
+CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector<Eigen::Vector3d>& positions_W,
+                  double t_s, double dt_s) {
+  const int N = cfg.N;
+  if (static_cast<int>(positions_W.size()) != N)
+    throw std::invalid_argument("Step: positions_W has " + std::to_string(positions_W.size()) +
+                                " entries, N = " + std::to_string(N));
+  CircleOutput out;
+  if (!cfg.adaptive) state.eta = t_s;  // baseline: eta = t
+  out.eta = state.eta;
+
+  out.theta.resize(N);
+  Eigen::VectorXd theta_des(N);
+  for (int i = 0; i < N; ++i) {
+    out.theta[i] = Phase(positions_W[i]);
+    theta_des[i] = cfg.omega_radps * state.eta + kTwoPi * i / N;  // (6.9)
+  }
+  out.e_form = PhaseFormationErrors(out.theta);  // (6.10)
+
+  // Bias (6.13)-(6.14).
+  if (cfg.adaptive) {
+    if (cfg.bias_source == BiasSource::kSlotOffsets) {
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
+      out.theta_bias_raw = PhaseBias(d, state.theta_bias);
+    } else {
+      out.theta_bias_raw = 0.5 * (out.e_form.minCoeff() + out.e_form.maxCoeff());
+    }
+    out.theta_bias = std::clamp(out.theta_bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
+  }
+  state.theta_bias = out.theta_bias;
+
+  // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
+  out.theta_cmd.resize(N);
+  out.e_track.resize(N);
+  for (int i = 0; i < N; ++i) {
+    out.theta_cmd[i] = Wrap(out.theta_bias + theta_des[i]);
+    out.e_track[i] = Wrap(out.theta[i] - out.theta_cmd[i]);
+  }
+  out.cost = TrackingCost(out.e_track.transpose(), cfg.Q);
+  out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;
+
+  // Waypoints (6.8) with the slot's feed-forward velocity.
+  const double rate = cfg.omega_radps * (1.0 - out.g);
+  out.waypoints.resize(N);
+  for (int i = 0; i < N; ++i) {
+    const double c = std::cos(out.theta_cmd[i]), s = std::sin(out.theta_cmd[i]);
+    Waypoint& w = out.waypoints[i];
+    w.x_m = cfg.radius_m * c;
+    w.y_m = cfg.radius_m * s;
+    w.z_m = cfg.height_m;
+    w.psi_rad = 0.0;
+    w.vx_mps = -cfg.radius_m * s * rate;
+    w.vy_mps = cfg.radius_m * c * rate;
+  }
+
+  state.eta += (1.0 - out.g) * dt_s;  // (6.12)
+  return out;
+}
+
+}  // namespace raven::formation

@@ -1,0 +1,100 @@
+// The circle mission of thesis section 6.2.2: N vehicles circle the origin at
+// radius r and height h, heading psi = 0, angular rate omega, equally spaced.
+//
+//   waypoint_i = (r cos th_i,cmd, r sin th_i,cmd, h, 0)                  (6.8)
+//   th_i,des(eta) = omega eta + th_i,0,  th_i,0 = 2 pi i / N             (6.9)
+//   e_i,form = wrap(th_i - th_i+1 + 2 pi / N), ring                      (6.10)
+//   e_i,track = wrap(th_i - th_i,cmd)                                     (6.11)
+//   th_i,cmd = f + th_i,des(eta),  eta_dot = 1 - g(e_track)              (6.12)
+//   f = th_bias saturated at th_max                                       (6.13)
+//   th_bias = argmin_th max_i |d_i - th|  (min-max, see README)           (6.14)
+//   g = 0.5 [tanh(2 alpha (sum_i Q_i e_i,track^2 - beta)) + 1]            (6.15)
+//
+// Vehicles are indexed from 0 here, so vehicle 0 sits at phase 0. The
+// measured phase of a vehicle is atan2(y, x) of its position. All angles are
+// wrapped to (-pi, pi]. Baseline outer loop (adaptive = false): f = 0, g = 0.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "formation/waypoint_law.h"
+
+namespace raven::formation {
+
+// Wraps an angle to (-pi, pi].
+double Wrap(double angle_rad);
+
+// Measured phase of a position: atan2(y, x) [rad].
+double Phase(const Eigen::Vector3d& p_W);
+
+// Phase formation errors (6.10), wrapped: e_i = wrap(th_i - th_i+1 + 2 pi / N),
+// vehicle N-1 paired with vehicle 0. theta: measured phases [rad], size N >= 2.
+Eigen::VectorXd PhaseFormationErrors(const Eigen::VectorXd& theta_rad);
+
+// Min-max centre on the circle of the angles a (6.14): the c minimising
+// max_i |wrap(a_i - c)|, found in the chart centred on `chart_rad` (the
+// previous bias), so that angles straddling +-pi are handled: the result is
+// chart + midpoint of wrap(a_i - chart), wrapped. Exact when the angles span
+// less than pi around the chart; for wider spreads it is the min-max centre
+// of that chart.
+double PhaseBias(const Eigen::VectorXd& a_rad, double chart_rad = 0.0);
+
+// Constant parameters of the circle mission.
+struct CircleConfig {
+  int N = 4;                    // vehicles [-]
+  double radius_m = 1.5;        // circle radius r [m] (6.8)
+  double height_m = 1.0;        // height h [m] (6.8)
+  double omega_radps = 0.5;     // angular rate [rad/s] (6.9), > 0 counter-clockwise
+  bool adaptive = true;         // false: baseline outer loop, f = 0 and g = 0
+  double alpha = 50.0;          // sigmoid slope at g = 0.5 [1/rad^2] (6.15)
+  double beta = 0.04;           // cost sum Q_i e_i^2 at which g = 0.5 [rad^2] (6.15)
+  double theta_max_rad = M_PI;  // bound on |f| [rad] (6.13); pi as in the thesis
+  Eigen::VectorXd Q;            // per-vehicle weights, size N, or empty = all 1 (6.15)
+  // kSlotOffsets (default): min-max over each vehicle's phase offset from its
+  // unbiased slot; kFormationErrors: over the e_i,form of (6.10) literally.
+  BiasSource bias_source = BiasSource::kSlotOffsets;
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+};
+
+// Mutable state of the circle mission's outer loop.
+struct CircleState {
+  double eta = 0.0;         // temporal coordinate [s] (6.12)
+  double theta_bias = 0.0;  // last saturated bias f [rad]: chart for the next min-max (6.13)
+};
+
+// Initial state: eta = eta0_s (the mission's start time), no bias.
+CircleState MakeCircleState(const CircleConfig& cfg, double eta0_s = 0.0);
+
+// Commanded waypoint of one vehicle (6.8), world frame.
+struct Waypoint {
+  double x_m = 0.0, y_m = 0.0, z_m = 0.0;  // position [m]
+  double psi_rad = 0.0;                    // heading [rad]
+  double vx_mps = 0.0, vy_mps = 0.0;       // feed-forward velocity of the slot, omega (1 - g) r [m/s]
+};
+
+// One evaluation of the outer loop.
+struct CircleOutput {
+  Eigen::VectorXd theta_cmd;   // commanded phases th_i,cmd, wrapped [rad], size N (6.12)
+  std::vector<Waypoint> waypoints;  // size N (6.8)
+  Eigen::VectorXd theta;       // measured phases [rad], size N
+  Eigen::VectorXd e_form;      // phase formation errors [rad], size N (6.10)
+  Eigen::VectorXd e_track;     // tracking errors [rad], size N (6.11)
+  double theta_bias = 0.0;     // saturated bias f [rad] (6.13)
+  double theta_bias_raw = 0.0; // bias before saturation [rad] (6.14)
+  double cost = 0.0;           // sum_i Q_i e_i,track^2 [rad^2]
+  double g = 0.0;              // velocity shaping (6.15)
+  double eta = 0.0;            // eta used for these waypoints (before the advance) [s]
+};
+
+// Evaluates the outer loop for measured positions (size N, world frame, m) and
+// advances the state by dt_s. Adaptive: eta from the state, advanced by
+// (1 - g) dt. Baseline: eta = t_s (so the waypoints are exactly
+// th_i,des(t), eq. 6.9 with f = g = 0), and the state's eta becomes t_s + dt_s.
+CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector<Eigen::Vector3d>& positions_W,
+                  double t_s, double dt_s);
+
+}  // namespace raven::formation
