@@ -276,7 +276,7 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
 
   // D = [Lambda_hat_dot (diagonal, in rows 0..m-1); theta_hat_dot (rows m..)].
   // In the (Lambda_hat, Psi_hat) convention the gradient is
-  // G = [diag(u(t-tau) e^T P B); phi(t-lag) e^T P B] (4.35)
+  // G = [diag(u(t-lag) e^T P B); phi(t-lag) e^T P B] (4.35)
   //     - gamma_c [diag(u_f e_Y^T); phi_f e_Y^T]       (4.47),
   // Theta_dot = Gamma G (4.52), and theta_hat_dot = -Psi_hat_dot since theta_hat = Psi_0 - Psi_hat.
   auto Dth = s.D_.bottomRows(N);
