@@ -70,7 +70,12 @@ Camera PerspectiveCamera(const Scene& scene) {
 Camera FollowCamera(const Scene& scene, const Eigen::Vector3d& p_W) {
   Camera c;
   const Eigen::Vector3d r = scene.room_m;
-  Eigen::Vector3d eye = p_W + Eigen::Vector3d(-1.6, -1.6, 1.2);
+  // From the side away from the room's centre, so the room (and what is in
+  // its middle) is the backdrop instead of an obstruction.
+  Eigen::Vector2d out = p_W.head<2>();
+  if (out.norm() < 0.3) out = Eigen::Vector2d(-1.0, -1.0);
+  out.normalize();
+  Eigen::Vector3d eye = p_W + Eigen::Vector3d(1.8 * out.x(), 1.8 * out.y(), 1.0);
   eye.x() = std::clamp(eye.x(), -0.48 * r.x(), 0.48 * r.x());
   eye.y() = std::clamp(eye.y(), -0.48 * r.y(), 0.48 * r.y());
   eye.z() = std::clamp(eye.z(), 0.3, 0.97 * r.z());

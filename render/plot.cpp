@@ -133,7 +133,7 @@ std::string Body(const Figure& f) {
   const int rows = (static_cast<int>(f.panels.size()) + f.cols - 1) / f.cols;
   s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << "\n";
   for (const Panel& p : f.panels) {
-    s << "unset object\nunset logscale\nset size noratio\nset autoscale\n";
+    s << "unset object\nunset logscale\nset size noratio\nset autoscale\nset xrange [*:*]\nset yrange [*:*]\n";
     s << "set grid lw 0.5 lc rgb '#cccccc'\nset key top right box opaque font ',9'\n";
     s << "set xlabel " << Q(p.xlabel) << "\nset ylabel " << Q(p.ylabel) << "\n";
     s << "set title " << Q(p.title) << "\n";
@@ -235,6 +235,23 @@ PlotResult PlotRun(const PlotOptions& o) {
       p.setup.push_back("set object " + std::to_string(obj++) + " rect from " + Num(-o.room_m.x() / 2) + "," +
                         Num(-o.room_m.y() / 2) + " to " + Num(o.room_m.x() / 2) + "," + Num(o.room_m.y() / 2) +
                         " fs empty border lc rgb '#888888' back");
+    // Ranges that hold the paths, the commands and the obstacles, with a margin.
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    auto grow = [&](double x, double y, double r) {
+      x0 = std::min(x0, x - r), x1 = std::max(x1, x + r), y0 = std::min(y0, y - r), y1 = std::max(y1, y + r);
+    };
+    for (const PlotCircle& c : o.obstacles) grow(c.centre_m.x(), c.centre_m.y(), c.radius_m);
+    for (const auto& v : veh)
+      for (const std::string sfx : {"", "_cmd"}) {
+        const int cx = col(v, "x" + sfx), cy = col(v, "y" + sfx);
+        if (cx < 0 || cy < 0) continue;
+        for (size_t r = 0; r < t.rows(); ++r) grow(t.columns[cx][r], t.columns[cy][r], 0.0);
+      }
+    if (x1 >= x0) {
+      const double m = 0.1 * std::max({x1 - x0, y1 - y0, 0.5});
+      p.setup.push_back("set xrange [" + Num(x0 - m) + ":" + Num(x1 + m) + "]");
+      p.setup.push_back("set yrange [" + Num(y0 - m) + ":" + Num(y1 + m) + "]");
+    }
     const std::string last = std::to_string(t.rows() - 1);
     for (size_t i = 0; i < veh.size(); ++i) {
       const int cx = col(veh[i], "x"), cy = col(veh[i], "y");

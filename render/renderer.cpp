@@ -400,8 +400,8 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     const VehicleFrame& v = state.vehicles[i];
     // Shadow straight below.
     if (v.p_W.z() > 0.01) {
-      Colour(Rgb(0, 0, 0), 0.35f);
-      d.flat(d.disk, Eigen::Vector3d(v.p_W.x(), v.p_W.y(), 0.002), g.arm_m + g.rotor_radius_m * 0.7);
+      Colour(Rgb(0, 0, 0), 0.25f);
+      d.flat(d.disk, Eigen::Vector3d(v.p_W.x(), v.p_W.y(), 0.002), g.arm_m);
     }
     // Trail, fading toward its oldest point.
     if (v.trail_W.size() >= 2) {

@@ -1,0 +1,192 @@
+// `raven render` and `raven plot` end to end: the MP4 (ffprobe), PNG frames,
+// errors before simulating, figures.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "render/image.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Bin() {
+  const char* b = std::getenv("RAVEN_BIN");
+  return b ? b : "raven";
+}
+
+// A folder of its own per test, so parallel ctest runs share nothing.
+fs::path Dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path d = fs::temp_directory_path() / ("raven_render_" + std::string(info->name()) + "_" +
+                                                  std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+Result RunRaven(const std::string& args, const fs::path& dir, const std::string& env = "") {
+  const fs::path o = dir / "stdout.txt", e = dir / "stderr.txt";
+  const std::string cmd = env + " '" + Bin() + "' " + args + " > '" + o.string() + "' 2> '" + e.string() + "'";
+  const int rc = std::system(cmd.c_str());
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(o), slurp(e)};
+}
+
+std::string Capture(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  pclose(p);
+  return out;
+}
+
+fs::path World(const fs::path& dir, double duration, double dt = 0.001) {
+  const fs::path w = dir / "world.yaml";
+  std::ofstream f(w);
+  f << "name: render_test\nduration: " << duration << "\ndt: " << dt << "\n"
+    << "obstacles: [{type: pillar, position: [0, 0, 0], radius: 0.15, height: 3}]\n"
+    << "vehicles:\n  - {name: q1, position: [-1, 0, 1]}\n  - {name: q2, position: [1, 0.5, 1]}\n"
+    << "failures: [{vehicle: q1, rotor: 2, lambda: 0.5, time: 0.3}]\n";
+  return w;
+}
+
+int Lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {
+  const fs::path d = Dir();
+  for (const double dt : {0.001, 0.002}) {
+    const double duration = 1.0, fps = 30.0;
+    const fs::path mp4 = d / ("m" + std::to_string(static_cast<int>(dt * 1e3)) + ".mp4");
+    const Result r = RunRaven("render '" + World(d, duration, dt).string() + "' --out '" + mp4.string() +
+                             "' --size 320x240 --fps 30 --camera perspective -q",
+                         d);
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_TRUE(fs::exists(mp4));
+    EXPECT_FALSE(fs::exists(mp4.string() + ".partial"));
+    const std::string probe = Capture(
+        "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+        "stream=width,height,pix_fmt,codec_name,nb_read_frames -of default=noprint_wrappers=1 '" +
+        mp4.string() + "'");
+    EXPECT_NE(probe.find("codec_name=h264"), std::string::npos) << probe;
+    EXPECT_NE(probe.find("width=320"), std::string::npos) << probe;
+    EXPECT_NE(probe.find("height=240"), std::string::npos) << probe;
+    EXPECT_NE(probe.find("pix_fmt=yuv420p"), std::string::npos) << probe;
+    // One frame at t = 0 and one every 1/fps of simulated time, whatever dt.
+    const int expected = static_cast<int>(std::floor(duration * fps + 1e-9)) + 1;
+    EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(expected) + "\n"), std::string::npos)
+        << "dt " << dt << ": " << probe;
+  }
+}
+
+TEST(RenderCli, PngFramesMatchTheVideo) {
+  const fs::path d = Dir();
+  const Result r = RunRaven("render '" + World(d, 0.5).string() + "' --out '" + (d / "v.mp4").string() +
+                           "' --frames-dir '" + (d / "frames").string() + "' --size 160x120 --fps 20 -q",
+                       d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(d / "frames")) n += e.path().extension() == ".png";
+  EXPECT_EQ(n, 11);  // t = 0, 0.05, ..., 0.5
+  const raven::render::Image first = raven::render::ReadPng((d / "frames" / "frame_000000.png").string());
+  EXPECT_EQ(first.width, 160);
+  EXPECT_EQ(first.height, 120);
+  const raven::render::Image last = raven::render::ReadPng((d / "frames" / "frame_000010.png").string());
+  EXPECT_FALSE(first.rgba == last.rgba);  // time moved, at least the overlay changed
+}
+
+TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
+  const fs::path d = Dir();
+  const fs::path mp4 = d / "odd.mp4";
+  // A long mission: if it were simulated first the test would time out.
+  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + mp4.string() + "' --size 321x240", d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("raven: error: --size", 0), 0u) << r.err;
+  EXPECT_FALSE(fs::exists(mp4));
+}
+
+TEST(RenderCli, UnwritableOutputIsAnError) {
+  const fs::path d = Dir();
+  std::ofstream(d / "afile") << "x";
+  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("raven: error: --out", 0), 0u) << r.err;
+}
+
+TEST(RenderCli, MissingFfmpegIsAnError) {
+  const fs::path d = Dir();
+  fs::create_directories(d / "emptybin");
+  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
+                       "PATH='" + (d / "emptybin").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("ffmpeg"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "m.mp4"));
+}
+
+TEST(RenderCli, UnknownCameraIsAnError) {
+  const fs::path d = Dir();
+  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() +
+                           "' --camera follow:nobody",
+                       d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("nobody"), std::string::npos) << r.err;
+}
+
+TEST(RenderCli, BadScenarioIsAnError) {
+  const fs::path d = Dir();
+  std::ofstream(d / "bad.yaml") << "duration: -1\n";
+  const Result r = RunRaven("render '" + (d / "bad.yaml").string() + "' --out '" + (d / "m.mp4").string() + "'", d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("duration"), std::string::npos) << r.err;
+}
+
+TEST(PlotCli, FiguresFromARun) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  Result r = RunRaven("run '" + World(d, 1.0).string() + "' --out '" + run.string() + "' -q", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunRaven("plot '" + run.string() + "' --world '" + (d / "world.yaml").string() + "'", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const std::string f : {"position", "attitude", "trajectory", "thrusts", "thrust_spectrum", "lambda"}) {
+    const fs::path png = run / "plots" / (f + ".png");
+    ASSERT_TRUE(fs::exists(png)) << f << "\n" << r.out;
+    EXPECT_TRUE(fs::exists(run / "plots" / (f + ".svg"))) << f;
+    const raven::render::Image img = raven::render::ReadPng(png.string());
+    EXPECT_GT(img.width, 100);
+    // Not a blank page: some pixels are far from white.
+    int ink = 0;
+    for (size_t k = 0; k < img.rgba.size(); k += 4) ink += img.rgba[k] + img.rgba[k + 1] + img.rgba[k + 2] < 400;
+    EXPECT_GT(ink, 1000) << f;
+  }
+  // This run has no d_min columns: that figure is skipped, and says so.
+  EXPECT_NE(r.out.find("skipped separation"), std::string::npos) << r.out;
+  EXPECT_EQ(RunRaven("plot '" + (d / "nowhere").string() + "'", d).code, 2);
+}
+
+}  // namespace
