@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -363,6 +364,29 @@ TunedSet read_tuned(const std::string& path) {
     s[it.key()] = it.value().get<std::map<std::string, double>>();
   }
   return s;
+}
+
+std::string tuned_mismatch(const std::string& path, const BenchmarkOptions& opt) {
+  std::ifstream f(path);
+  nlohmann::json j;
+  try {
+    f >> j;
+  } catch (const std::exception&) {
+    return path + " is not valid JSON";
+  }
+  std::ostringstream os;
+  auto check = [&](const char* key, double want) {
+    if (!j.contains(key) || !j[key].is_number()) {
+      os << " " << key << " missing;";
+    } else if (std::abs(j[key].get<double>() - want) > 1e-9 * std::max(1.0, std::abs(want))) {
+      os << " " << key << " " << j[key].get<double>() << " (running " << want << ");";
+    }
+  };
+  check("delay", opt.delay);
+  check("dT", opt.dT);
+  check("duration", opt.duration);
+  const std::string m = os.str();
+  return m.empty() ? m : path + " was tuned with a different setup:" + m;
 }
 
 }  // namespace raven::f16

@@ -109,5 +109,7 @@ std::pair<double, double> parameter_bounds(const std::string& name);
 using TunedSet = std::map<std::string, std::map<std::string, double>>;
 void write_tuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget);
 TunedSet read_tuned(const std::string& path);
+// Empty if the file was tuned with opt's delay, dT and duration; else a description of the mismatch.
+std::string tuned_mismatch(const std::string& path, const BenchmarkOptions& opt);
 
 }  // namespace raven::f16

@@ -120,6 +120,7 @@ int run_table(const CommandOptions& o) {
     std::cerr << "wrote " << tuned_path << "\n";
   }
   const TunedSet tuned = read_tuned(tuned_path);  // tables always come from the file
+  if (const std::string m = tuned_mismatch(tuned_path, opt); !m.empty()) std::cerr << "warning: " << m << "\n";
   std::cout << "F-16, tau = " << opt.delay * 1000 << " ms, dT = " << opt.dT << " s, " << opt.duration
             << " s; parameters from " << tuned_path << "\n\n";
   std::ostringstream md, csv;
@@ -181,6 +182,7 @@ int run_motivation(const CommandOptions& o) {
     write_tuned(tuned_path, {{"MRAC", t.params}}, opt0, o.budget);
   }
   const TunedSet tuned = read_tuned(tuned_path);
+  if (const std::string m = tuned_mismatch(tuned_path, opt0); !m.empty()) std::cerr << "warning: " << m << "\n";
   if (!tuned.count("MRAC")) throw std::runtime_error(tuned_path + " has no MRAC entry");
   auto mrac = tuned.at("MRAC");
   auto low = mrac;
