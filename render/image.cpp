@@ -14,15 +14,17 @@ namespace raven::render {
 void FillRect(Image& img, int x, int y, int w, int h, const Rgb& colour, float alpha) {
   const int x0 = std::max(0, x), y0 = std::max(0, y);
   const int x1 = std::min(img.width, x + w), y1 = std::min(img.height, y + h);
-  const float a = std::clamp(alpha, 0.0f, 1.0f);
-  uint8_t c[3];
-  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
-  for (int yy = y0; yy < y1; ++yy)
-    for (int xx = x0; xx < x1; ++xx) {
-      uint8_t* p = img.pixel(xx, yy);
-      for (int k = 0; k < 3; ++k) p[k] = static_cast<uint8_t>(p[k] + a * (c[k] - p[k]) + 0.5f);
+  // Integer blending: overlays are drawn every frame.
+  const int a = static_cast<int>(std::clamp(alpha, 0.0f, 1.0f) * 256.0f + 0.5f);
+  int c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<int>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
+  for (int yy = y0; yy < y1; ++yy) {
+    uint8_t* p = img.pixel(x0, yy);
+    for (int xx = x0; xx < x1; ++xx, p += 4) {
+      for (int k = 0; k < 3; ++k) p[k] = static_cast<uint8_t>(p[k] + (((c[k] - p[k]) * a) >> 8));
       p[3] = 255;
     }
+  }
 }
 
 int TextWidth(const std::string& text, int scale) {
@@ -30,12 +32,21 @@ int TextWidth(const std::string& text, int scale) {
 }
 
 static void DrawGlyphs(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour) {
+  uint8_t c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
   for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == ' ') continue;
     const uint8_t* g = internal::Glyph(text[i]);
     const int gx = x + static_cast<int>(i) * (internal::kGlyphW + 1) * scale;
     for (int r = 0; r < internal::kGlyphH; ++r)
-      for (int c = 0; c < internal::kGlyphW; ++c)
-        if (g[r] & (1 << (internal::kGlyphW - 1 - c))) FillRect(img, gx + c * scale, y + r * scale, scale, scale, colour);
+      for (int col = 0; col < internal::kGlyphW; ++col) {
+        if (!(g[r] & (1 << (internal::kGlyphW - 1 - col)))) continue;
+        for (int yy = std::max(0, y + r * scale); yy < std::min(img.height, y + (r + 1) * scale); ++yy)
+          for (int xx = std::max(0, gx + col * scale); xx < std::min(img.width, gx + (col + 1) * scale); ++xx) {
+            uint8_t* p = img.pixel(xx, yy);
+            p[0] = c[0], p[1] = c[1], p[2] = c[2], p[3] = 255;
+          }
+      }
   }
 }
 

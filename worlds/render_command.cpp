@@ -87,7 +87,6 @@ std::string Fixed(double v, int d) {
 }  // namespace
 
 std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o) {
-  if (o.video_path.empty() && o.frames_dir.empty()) return "nothing to write: give --out FILE.mp4 or --frames-dir DIR";
   std::string bad = render::ValidateVideoSize(o.width, o.height);
   if (!bad.empty()) return "--size: " + bad;
   if (!(o.fps > 0.0) || o.fps > 240.0) return "--fps: must be in (0, 240], got " + Fixed(o.fps, 3);

@@ -40,7 +40,9 @@ render::Scene SceneFromSpec(const WorldSpec& spec);
 std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& opts);
 
 // Observer that renders a frame every 1/fps of simulated time and sends it
-// to ffmpeg and/or PNG files. It only reads the simulation.
+// to ffmpeg and/or PNG files (neither, if both paths are empty: then use the
+// Image that observe() returns, e.g. as one tile of render::ComposeGrid for
+// a 2x2 comparison stepped in lockstep). It only reads the simulation.
 //
 //   MissionRenderer mr(spec, ropts);            // throws std::runtime_error
 //   RunOptions run; run.observer = [&](const Simulation& s) { mr.observe(s); };
