@@ -1,0 +1,2 @@
+raven_add_test(test_waypoint_law test_waypoint_law.cpp raven_formation)
+raven_add_test(test_circle test_circle.cpp raven_formation)

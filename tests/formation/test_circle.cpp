@@ -1,0 +1,235 @@
+// Circle mission (6.8)-(6.15).
+#include "formation/circle.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace raven::formation {
+namespace {
+
+constexpr double kPi = M_PI;
+
+Eigen::Vector3d OnCircle(const CircleConfig& c, double phase) {
+  return {c.radius_m * std::cos(phase), c.radius_m * std::sin(phase), c.height_m};
+}
+
+// Vehicles on their unbiased slots at eta, each shifted by offsets[i] [rad].
+std::vector<Eigen::Vector3d> Slots(const CircleConfig& c, double eta, const std::vector<double>& offsets = {}) {
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 0; i < c.N; ++i)
+    p.push_back(OnCircle(c, c.omega_radps * eta + 2 * kPi * i / c.N + (offsets.empty() ? 0.0 : offsets[i])));
+  return p;
+}
+
+TEST(CircleAngles, WrapIsIntoMinusPiPi) {
+  EXPECT_DOUBLE_EQ(Wrap(kPi), kPi);
+  EXPECT_DOUBLE_EQ(Wrap(-kPi), kPi);
+  EXPECT_NEAR(Wrap(kPi + 0.1), -kPi + 0.1, 1e-12);
+  EXPECT_NEAR(Wrap(-kPi - 0.1), kPi - 0.1, 1e-12);
+  EXPECT_NEAR(Wrap(7 * kPi + 0.2), -kPi + 0.2, 1e-9);
+  EXPECT_NEAR(Wrap(-0.3), -0.3, 1e-15);
+  for (double a = -20.0; a < 20.0; a += 0.37) {
+    const double w = Wrap(a);
+    EXPECT_GT(w, -kPi);
+    EXPECT_LE(w, kPi);
+    EXPECT_NEAR(std::remainder(w - a, 2 * kPi), 0.0, 1e-9);
+  }
+}
+
+TEST(CircleAngles, FormationErrorsWrapAcrossPi) {
+  // Slots straddling the seam: phases pi - 0.05 and its neighbours.
+  CircleConfig c;
+  const double eta = (kPi - 0.05) / c.omega_radps;  // vehicle 0 at pi - 0.05
+  std::vector<double> th;
+  for (const auto& p : Slots(c, eta)) th.push_back(Phase(p));
+  const Eigen::VectorXd e = PhaseFormationErrors(Eigen::Map<Eigen::VectorXd>(th.data(), th.size()));
+  EXPECT_NEAR(e.norm(), 0.0, 1e-12);
+  Eigen::VectorXd t2 = Eigen::Map<Eigen::VectorXd>(th.data(), th.size());
+  t2[0] = Wrap(t2[0] + 0.1);  // vehicle 0 ahead by 0.1: crosses +pi to -pi + 0.05
+  const Eigen::VectorXd e2 = PhaseFormationErrors(t2);
+  EXPECT_NEAR(e2[0], 0.1, 1e-12);   // th_0 - th_1 + pi/2
+  EXPECT_NEAR(e2[3], -0.1, 1e-12);  // th_3 - th_0 + pi/2
+}
+
+TEST(CircleAngles, PhaseBiasIsTheMinMaxCentreAcrossTheSeam) {
+  Eigen::Vector2d a(kPi - 0.1, -kPi + 0.3);  // 0.4 rad apart across the seam
+  const double c = PhaseBias(a, kPi - 0.2);
+  EXPECT_NEAR(Wrap(c - (-kPi + 0.1)), 0.0, 1e-12);
+  // Naive midpoint of the raw numbers would be near 0, the far side.
+  EXPECT_GT(std::abs(c), 3.0);
+  Eigen::Vector3d b(0.2, -0.1, 0.5);
+  EXPECT_NEAR(PhaseBias(b), 0.2, 1e-15);
+}
+
+TEST(Circle, OnTheMarksNoBiasAndGVanishesForBetaAboveTheError) {
+  CircleConfig c;
+  CircleState s = MakeCircleState(c, 3.0);
+  const CircleOutput o = Step(c, s, Slots(c, 3.0), 3.0, 0.01);
+  EXPECT_NEAR(o.theta_bias, 0.0, 1e-12);
+  EXPECT_NEAR(o.e_form.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(o.e_track.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(o.g, 0.5 * (std::tanh(-2 * c.alpha * c.beta) + 1), 1e-12);
+  // g -> 0 as beta rises above the (zero) error.
+  double last = 1.0;
+  for (double beta : {0.01, 0.04, 0.1, 0.3}) {
+    CircleConfig cb = c;
+    cb.beta = beta;
+    CircleState sb = MakeCircleState(cb, 3.0);
+    const double g = Step(cb, sb, Slots(cb, 3.0), 3.0, 0.01).g;
+    EXPECT_LT(g, last);
+    last = g;
+  }
+  EXPECT_LT(last, 1e-12);
+}
+
+TEST(Circle, WaypointsAreOnTheCircleAtConstantHeading) {
+  CircleConfig c;
+  c.adaptive = false;
+  CircleState s = MakeCircleState(c);
+  const double t = 2.7;
+  const CircleOutput o = Step(c, s, Slots(c, 0.0), t, 0.01);
+  for (int i = 0; i < c.N; ++i) {
+    const double th = c.omega_radps * t + 2 * kPi * i / c.N;  // (6.9)
+    EXPECT_NEAR(Wrap(o.theta_cmd[i] - th), 0.0, 1e-12);
+    EXPECT_NEAR(o.waypoints[i].x_m, c.radius_m * std::cos(th), 1e-12);
+    EXPECT_NEAR(o.waypoints[i].y_m, c.radius_m * std::sin(th), 1e-12);
+    EXPECT_EQ(o.waypoints[i].z_m, c.height_m);
+    EXPECT_EQ(o.waypoints[i].psi_rad, 0.0);
+    EXPECT_NEAR(o.waypoints[i].vx_mps, -c.radius_m * c.omega_radps * std::sin(th), 1e-12);
+  }
+}
+
+TEST(Circle, BaselineHasNoBiasNoSlowdown) {
+  CircleConfig c;
+  c.adaptive = false;
+  CircleState s = MakeCircleState(c);
+  const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, -1.0, 0.0, 0.0}), 1.0, 0.01);
+  EXPECT_EQ(o.theta_bias, 0.0);
+  EXPECT_EQ(o.g, 0.0);
+  EXPECT_NEAR(o.e_track[1], -1.0, 1e-12);  // errors still reported
+  EXPECT_DOUBLE_EQ(s.eta, 1.01);
+}
+
+TEST(Circle, OneLaggingVehicleBiasShrinksTheLargestFormationError) {
+  CircleConfig c;
+  c.beta = 10.0;  // keep g ~ 0 so only the bias acts
+  CircleState s = MakeCircleState(c, 1.0);
+  const double delta = 0.4;
+  const auto p = Slots(c, 1.0, {0.0, 0.0, -delta, 0.0});
+  const CircleOutput o = Step(c, s, p, 1.0, 0.01);
+  EXPECT_NEAR(o.theta_bias, -delta / 2, 1e-12);
+  EXPECT_NEAR(o.e_track.cwiseAbs().maxCoeff(), delta / 2, 1e-12);
+  EXPECT_NEAR(o.e_form.cwiseAbs().maxCoeff(), delta, 1e-12);
+  // The healthy vehicles at their new commands: the largest formation error halves.
+  auto p2 = p;
+  for (int i : {0, 1, 3}) p2[i] = OnCircle(c, o.theta_cmd[i]);
+  CircleState s2 = s;
+  const CircleOutput o2 = Step(c, s2, p2, 1.01, 0.01);
+  EXPECT_NEAR(o2.e_form.cwiseAbs().maxCoeff(), delta / 2, 1e-9);
+  // Repeating, the formation converges onto the lagging vehicle's phase.
+  for (int k = 0; k < 40; ++k) {
+    const CircleOutput ok = Step(c, s2, p2, 0.0, 0.0);
+    for (int i : {0, 1, 3}) p2[i] = OnCircle(c, ok.theta_cmd[i]);
+  }
+  // ...i.e. onto the lagging vehicle's offset from its slot at the current eta.
+  const double offset = Wrap(Phase(p[2]) - (c.omega_radps * s2.eta + 2 * kPi * 2 / c.N));
+  EXPECT_NEAR(offset, -delta - c.omega_radps * (s2.eta - 1.0), 1e-12);
+  EXPECT_NEAR(s2.theta_bias, offset, 1e-6);
+  EXPECT_NEAR(PhaseFormationErrors(Eigen::Vector4d(Phase(p2[0]), Phase(p2[1]), Phase(p2[2]), Phase(p2[3])))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              0.0, 1e-6);
+}
+
+TEST(Circle, LiteralFormationErrorSourceIsZeroForASymmetricLag) {
+  CircleConfig c;
+  c.bias_source = BiasSource::kFormationErrors;
+  CircleState s = MakeCircleState(c, 1.0);
+  const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01);
+  EXPECT_NEAR(o.theta_bias, 0.0, 1e-12);  // e = (0, +0.4, -0.4, 0)
+  // Two lagging vehicles: e = (0, 0.4, -0.2, -0.2) -> midpoint 0.1.
+  CircleState s2 = MakeCircleState(c, 1.0);
+  const CircleOutput o2 = Step(c, s2, Slots(c, 1.0, {0.0, 0.0, -0.4, -0.2}), 1.0, 0.01);
+  EXPECT_NEAR(o2.theta_bias, 0.1, 1e-12);
+}
+
+TEST(Circle, BiasIsSaturatedAtThetaMax) {
+  CircleConfig c;
+  c.beta = 10.0;
+  c.theta_max_rad = 0.1;
+  CircleState s = MakeCircleState(c, 1.0);
+  const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, 0.0, -0.6, 0.0}), 1.0, 0.01);
+  EXPECT_NEAR(o.theta_bias_raw, -0.3, 1e-12);
+  EXPECT_NEAR(o.theta_bias, -0.1, 1e-12);  // (6.13)
+}
+
+TEST(Circle, EtaStopsAdvancingWhenTrackingIsPoor) {
+  CircleConfig c;
+  const double dt = 0.01;
+  CircleState good = MakeCircleState(c, 2.0);
+  Step(c, good, Slots(c, 2.0), 2.0, dt);
+  EXPECT_NEAR(good.eta - 2.0, dt, 1e-3 * dt);
+  // Two vehicles 1 rad off in opposite directions (the bias cannot absorb it).
+  CircleState bad = MakeCircleState(c, 2.0);
+  const CircleOutput o = Step(c, bad, Slots(c, 2.0, {1.0, 0.0, -1.0, 0.0}), 2.0, dt);
+  EXPECT_NEAR(o.cost, 2.0, 1e-12);
+  EXPECT_GT(o.g, 1.0 - 1e-12);
+  EXPECT_LT(bad.eta - 2.0, 1e-12 * dt);
+  for (const Waypoint& w : o.waypoints) EXPECT_LT(std::hypot(w.vx_mps, w.vy_mps), 1e-9);
+}
+
+TEST(Circle, GWeightsVehiclesByQ) {
+  CircleConfig c;
+  c.beta = 10.0;
+  c.Q = Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
+  CircleState s = MakeCircleState(c, 0.0);
+  // Vehicles 0 and 2 at +-0.3: bias 0, e_track = (0.3, 0, -0.3, 0); only vehicle 0 counts.
+  const CircleOutput o = Step(c, s, Slots(c, 0.0, {0.3, 0.0, -0.3, 0.0}), 0.0, 0.01);
+  EXPECT_NEAR(o.cost, 0.09, 1e-12);
+}
+
+TEST(Circle, BadConfigNamesTheField) {
+  auto expect_field = [](const CircleConfig& c, const std::string& field) {
+    try {
+      c.validate();
+      ADD_FAILURE() << "no error for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
+    }
+  };
+  const CircleConfig ok;
+  EXPECT_NO_THROW(ok.validate());
+  CircleConfig b = ok;
+  b.N = 1;
+  expect_field(b, "N");
+  b = ok;
+  b.radius_m = 0.0;
+  expect_field(b, "radius_m");
+  b = ok;
+  b.alpha = -2.0;
+  expect_field(b, "alpha");
+  b = ok;
+  b.beta = -0.1;
+  expect_field(b, "beta");
+  b = ok;
+  b.theta_max_rad = 4.0;
+  expect_field(b, "theta_max_rad");
+  b = ok;
+  b.omega_radps = NAN;
+  expect_field(b, "omega_radps");
+  b = ok;
+  b.Q = Eigen::VectorXd::Ones(3);
+  expect_field(b, "Q");
+  b = ok;
+  b.N = 0;
+  EXPECT_THROW(MakeCircleState(b), std::invalid_argument);
+  CircleState s = MakeCircleState(ok);
+  EXPECT_THROW(Step(ok, s, std::vector<Eigen::Vector3d>(3), 0.0, 0.01), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace raven::formation
