@@ -25,8 +25,8 @@ Eigen::VectorXd DefaultQ() {
 }
 Eigen::VectorXd DefaultR() {
   Eigen::VectorXd r(kInputs);
-  // dU1 [N], U2 [N], U3 [N], U4 [N m]: a 1 N collective change weighs like 1 m of error.
-  r << 1.0, 20.0, 20.0, 2000.0;
+  // dU1, U2, U3, u4 = U4 / c, all [N]: a 1 N collective change weighs like 1 m of error.
+  r << 1.0, 20.0, 20.0, 0.5;
   return r;
 }
 
@@ -45,8 +45,16 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
   h.B_p(kVz, 0) = 1.0 / p.mass_kg;          // z'' = dU1 / m
   h.B_p(kP, 1) = p.arm_m / p.Ixx_kgm2;      // phi'' = L U2 / Ixx
   h.B_p(kQ, 2) = p.arm_m / p.Iyy_kgm2;      // theta'' = L U3 / Iyy
-  h.B_p(kR, 3) = 1.0 / p.Izz_kgm2;          // psi'' = U4 / Izz
+  // The yaw input in thrust units, u4 = U4 / c (c = k_Q/k_T): a yaw command
+  // of 1 N is the differential thrust that makes it, so all four inputs and
+  // their adaptive gains share one scale (without it the yaw column adapts
+  // some 60 times faster than the others and limit-cycles).
+  h.B_p(kR, 3) = p.drag_torque_ratio_m / p.Izz_kgm2;  // psi'' = U4 / Izz
   h.C_p(0, kX) = h.C_p(1, kY) = h.C_p(2, kZ) = h.C_p(3, kPsi) = 1.0;
+  // The onboard rate damping is part of the plant the ground loop sees.
+  h.A_p(kP, kP) = -p.arm_m * p.onboard_rate_gain / p.Ixx_kgm2;
+  h.A_p(kQ, kQ) = -p.arm_m * p.onboard_rate_gain / p.Iyy_kgm2;
+  h.A_p(kR, kR) = -p.onboard_yaw_rate_gain / p.Izz_kgm2;
   return h;
 }
 
@@ -143,6 +151,10 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   const Eigen::MatrixXd K_p = m.model.K_x.leftCols(kDesignStates);
   const Eigen::MatrixXd K_I = m.model.K_x.rightCols(4);
   s.x.tail<4>() = K_I.fullPivLu().solve(-K_p * s.x.head(kDesignStates));
+  // The horizontal integrals in the world frame (the heading frame at rest is
+  // rotated by y0's heading psi0).
+  const double c = std::cos(y0[3]), sn = std::sin(y0[3]);
+  s.int_xy_W = Eigen::Matrix2d((Eigen::Matrix2d() << c, -sn, sn, c).finished()) * s.x.segment<2>(kDesignStates);
   s.law = control::make_state(m.law, m.model, s.x);
   return s;
 }
@@ -160,20 +172,23 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
     s.calibrated = true;
   }
 
-  // The design state in the frame of the commanded heading.
-  const double c = std::cos(cmd[3]), sn = std::sin(cmd[3]);
+  // The design state. Horizontal errors are taken relative to the command
+  // and expressed in the frame of the MEASURED heading, so that pitch and
+  // roll act along the axes they act on even when the heading drifts (after
+  // a single-rotor loss the drag torques no longer cancel and the yaw may
+  // not be holdable: physics-notes.md). The horizontal reference is then 0.
+  const double c = std::cos(meas.rpy.z()), sn = std::sin(meas.rpy.z());
   const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
-  const Eigen::Vector2d p_h = RT * meas.p_W.head<2>();
+  const Eigen::Vector2d e_W = meas.p_W.head<2>() - cmd.head<2>();
+  const Eigen::Vector2d e_h = RT * e_W;
   const Eigen::Vector2d v_h = RT * meas.v_W.head<2>();
-  const Eigen::Vector2d cmd_h = RT * cmd.head<2>();
   const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
-  Eigen::Vector4d y(p_h.x(), p_h.y(), meas.p_W.z(), psi);
-  const Eigen::Vector4d r(cmd_h.x(), cmd_h.y(), cmd[2], cmd[3]);
+  const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
 
   Eigen::VectorXd& x = s.x;
-  x(kX) = p_h.x();
+  x(kX) = e_h.x();
   x(kVx) = v_h.x();
-  x(kY) = p_h.y();
+  x(kY) = e_h.y();
   x(kVy) = v_h.y();
   x(kZ) = meas.p_W.z();
   x(kVz) = meas.v_W.z();
@@ -183,8 +198,13 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   x(kQ) = meas.w_B.y();
   x(kPsi) = psi;
   x(kR) = meas.w_B.z();
-  // The integrated output error (3.6), e_y = y - r (3.5), forward Euler.
-  x.tail<4>() += m.dT * (y - r);
+  // The integrated output error (3.6), e_y = y - r (3.5), forward Euler; the
+  // horizontal integrals accumulate in the world frame and are rotated like
+  // the errors.
+  s.int_xy_W += m.dT * e_W;
+  x.segment<2>(kDesignStates) = RT * s.int_xy_W;
+  x(kDesignStates + 2) += m.dT * (meas.p_W.z() - cmd[2]);
+  x(kDesignStates + 3) += m.dT * (psi - cmd[3]);
 
   Eigen::Vector4d u;
   if (calibrating) {
@@ -195,7 +215,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   }
   s.u = u;
   const QuadrotorParams& p = m.rotors.params;
-  return Vec4(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], u[3]);
+  return Vec4(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
 }
 
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {

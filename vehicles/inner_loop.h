@@ -72,6 +72,7 @@ Eigen::VectorXd Gains323(const control::AdaptiveModel& m, double lambda_bar, dou
 struct InnerLoopState {
   control::AdaptiveState law;
   Eigen::VectorXd x;               // 16, last extended state
+  Eigen::Vector2d int_xy_W = Eigen::Vector2d::Zero();  // horizontal error integrals, world frame [m s]
   Eigen::Vector4d u = Eigen::Vector4d::Zero();  // last output (dU1, U2, U3, U4)
   Eigen::Vector3d trim_rpy = Eigen::Vector3d::Zero();  // calibrated hover attitude
   Eigen::Vector3d trim_sum = Eigen::Vector3d::Zero();
@@ -79,8 +80,8 @@ struct InnerLoopState {
   bool calibrated = false;
 };
 
-// State in trim at rest at output y0 = (x, y, z [m], psi [rad]), in the
-// frame of the commanded heading.
+// State in trim at rest with y0 = (horizontal error to the command in the
+// heading frame x, y [m], altitude z [m], heading psi [rad]).
 InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d& y0);
 
 // One control step: measurement and command (x, y, z [m], psi [rad]) in,

@@ -21,6 +21,11 @@ struct QuadrotorParams {
   double motor_tau_s = 0.05;         // first-order motor lag time constant [s]
   double hover_rotor_speed_radps = 250.0;  // rotor speed at hover thrust [rad/s]
   double body_height_m = 0.08;       // height of the collision box [m]
+  // The onboard stability augmentation (section 3.4: the ground controller
+  // "augments an onboard rate feedback controller"): rate-gyro damping that
+  // runs on the vehicle at the physics rate, without the loop delay.
+  double onboard_rate_gain = 0.22;   // U2 -= k p, U3 -= k q [N per rad/s]
+  double onboard_yaw_rate_gain = 0.02;  // U4 -= k_r r [N m per rad/s]
 
   // Derived quantities.
   double max_thrust_N(double g) const { return thrust_to_weight * mass_kg * g / 4.0; }

@@ -58,6 +58,10 @@ RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const E
 Vec4 Unmix(const RotorSetModel& m, const Vec4& thrust_N);
 // Exact inverse of Unmix (may give thrusts outside [0, T_max]).
 Vec4 MixUnclamped(const RotorSetModel& m, const Vec4& U);
+// The onboard rate damping (QuadrotorParams::onboard_rate_gain): adds
+// -k (p, q) and -k_r r to the roll, pitch and yaw parts of thrusts T.
+Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& thrust_N, const Eigen::Vector3d& w_B);
+
 // Mix with saturation that never commands negative or excess thrust. Roll
 // and pitch keep priority, the collective is shifted to make room for them,
 // and yaw gets what is left.

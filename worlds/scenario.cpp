@@ -223,6 +223,8 @@ void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
   p.motor_tau_s = v["motor_tau"].number(p.motor_tau_s);
   p.hover_rotor_speed_radps = v["hover_rotor_speed"].number(p.hover_rotor_speed_radps);
   p.body_height_m = v["body_height"].number(p.body_height_m);
+  p.onboard_rate_gain = v["onboard_rate_gain"].number(p.onboard_rate_gain);
+  p.onboard_yaw_rate_gain = v["onboard_yaw_rate_gain"].number(p.onboard_yaw_rate_gain);
   const std::string bad = vehicles::Validate(p);
   if (!bad.empty()) {
     const std::string key = bad.substr(0, bad.find(':'));
@@ -232,7 +234,8 @@ void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
 
 const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm", "rotor_radius",
                                              "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
-                                             "motor_tau", "hover_rotor_speed", "body_height"};
+                                             "motor_tau", "hover_rotor_speed", "body_height", "onboard_rate_gain",
+                                             "onboard_yaw_rate_gain"};
 
 const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
                                              "dead_zone_sigmas", "calibration", "known_delay", "lambda_bar", "r_max",
@@ -366,9 +369,10 @@ WorldSpec Parse(const Field& root) {
     cmds.expect_sequence();
     for (size_t k = 0; k < cmds.size(); ++k) {
       const Field st = cmds.at(k);
-      st.only_keys({"time", "position", "yaw"});
+      st.only_keys({"time", "position", "yaw", "ramp"});
       CommandStep step;
       step.time_s = st["time"].number(0.0, 0.0, 1e6, "s");
+      step.ramp_s = st["ramp"].number(0.0, 0.0, 1e6, "s");
       if (!st["position"].present()) st.fail("position is required");
       step.position_m = st["position"].vector(cs.target_m, 3);
       step.yaw_rad = st["yaw"].number(cs.commands.empty() ? cs.target_yaw_rad : cs.commands.back().yaw_rad, -10.0,

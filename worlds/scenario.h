@@ -47,9 +47,11 @@ struct CrashSpec {
   double tilt_deg = 80.0;   // tilt beyond this is a crash [deg]
 };
 
-// A step in the command: from `time_s` on, fly to `position_m` at `yaw_rad`.
+// A step in the command: from `time_s` on, fly to `position_m` at `yaw_rad`,
+// moving the command there linearly over `ramp_s` (0: a step).
 struct CommandStep {
   double time_s = 0.0;
+  double ramp_s = 0.0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   double yaw_rad = 0.0;
 };

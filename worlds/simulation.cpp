@@ -52,7 +52,10 @@ Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s) {
   Eigen::Vector4d cmd(c.target_m.x(), c.target_m.y(), c.target_m.z(), c.target_yaw_rad);
   for (const CommandStep& st : c.commands) {
     if (st.time_s > t_s) break;
-    cmd << st.position_m, st.yaw_rad;
+    Eigen::Vector4d to;
+    to << st.position_m, st.yaw_rad;
+    const double frac = st.ramp_s > 0 ? std::min(1.0, (t_s - st.time_s) / st.ramp_s) : 1.0;
+    cmd += frac * (to - cmd);
   }
   return cmd;
 }
@@ -113,10 +116,10 @@ Simulation::Simulation(const WorldSpec& spec)
       } catch (const std::invalid_argument& e) {
         throw ScenarioError(spec.source + ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
       }
-      const double c = std::cos(v->cmd[3]), sn = std::sin(v->cmd[3]);
-      const Eigen::Vector3d& p0 = vs.position_m;
+      const double c = std::cos(vs.yaw_rad), sn = std::sin(vs.yaw_rad);
+      const Eigen::Vector3d e0 = vs.position_m - v->cmd.head<3>();
       v->loop_state = vehicles::MakeInnerLoopState(
-          *v->loop, Eigen::Vector4d(c * p0.x() + sn * p0.y(), -sn * p0.x() + c * p0.y(), p0.z(),
+          *v->loop, Eigen::Vector4d(c * e0.x() + sn * e0.y(), -sn * e0.x() + c * e0.y(), vs.position_m.z(),
                                     v->cmd[3] + std::remainder(vs.yaw_rad - v->cmd[3], 2 * M_PI)));
     }
     VehicleMetrics m;
@@ -235,6 +238,8 @@ void Simulation::step() {
     v.applied_N = v.delay.push(v.command_N);
     if (v.crashed) v.applied_N.setZero();
     const engine::BodyState s = world_.state(v.body);
+    // The onboard rate damping acts on the delayed command, undelayed itself.
+    if (!v.crashed) v.applied_N = vehicles::OnboardDamping(v.model, v.applied_N, s.w_WB_B());
     const vehicles::RotorWrench w = vehicles::StepRotors(v.model, v.applied_N, s.w_WB_B(), spec_.dt_s, v.rotors);
     vehicles::ApplyWrench(world_, v.body, w, v.model);
   }

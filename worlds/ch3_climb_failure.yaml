@@ -1,0 +1,22 @@
+# Thesis section 3.3, figs. 3-1 and 3-2: take off, climb to 5 m while
+# translating 1 m in x; 80% loss of effectiveness in one rotor (rotor 1, on
+# +x) at t = 15 s. Nonlinear dynamics and saturation; no delay, no noise.
+# Compare: raven compare worlds/ch3_climb_failure.yaml --inner baseline,mrac,cmrac
+name: ch3_climb_failure
+duration: 30
+room: {size: [10, 10, 8]}
+vehicles:
+  - name: q1
+    params: draganflyer          # T/W 2.0: an 80% single-rotor loss needs 1.67 (vehicles/README.md)
+    position: [0, 0, 0.04]       # resting on the floor
+    controller:
+      type: baseline
+      target: [0, 0, 0.04]
+      commands:
+        - {time: 1.0, position: [1.0, 0.0, 5.0], ramp: 8.0}   # about 0.6 m/s
+      r_max: 5.0                 # largest command for (3.23)
+      tuning:
+        mrac: {gain_scale: 0.1}
+        cmrac: {gain_scale: 0.1, gamma_Lambda: 0.1, gamma_c: 1.0}
+failures:
+  - {vehicle: q1, rotor: 1, lambda: 0.2, time: 15}
