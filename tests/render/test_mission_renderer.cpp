@@ -1,0 +1,93 @@
+// MissionRenderer as an observer: frames at k/fps of simulated time, and a
+// run that is rendered ends in exactly the state of one that is not.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "worlds/render_command.h"
+#include "worlds/scenario.h"
+#include "worlds/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+WorldSpec Spec(double dt) {
+  return ParseScenario(
+      "name: mr\nduration: 0.7\ndt: " + std::to_string(dt) +
+          "\nobstacles: [{type: pillar, position: [0, 0, 0], radius: 0.15, height: 3}]\n"
+          "vehicles:\n  - {name: a, position: [-1, 0, 1], controller: {type: hover_pd, target: [-0.5, 0.5, 1.3]}}\n"
+          "  - {name: b, position: [1, 0, 1]}\n"
+          "failures: [{vehicle: a, rotor: 3, lambda: 0.4, time: 0.2}]\n",
+      "<test>");
+}
+
+RenderOptions Tiles() {
+  RenderOptions o;  // no video, no PNGs: frames only come back from observe()
+  o.width = 160;
+  o.height = 120;
+  o.fps = 20.0;
+  return o;
+}
+
+TEST(MissionRenderer, FramesAtEveryPeriodOfSimulatedTimeWhateverDt) {
+  for (const double dt : {0.001, 0.0025}) {
+    const WorldSpec spec = Spec(dt);
+    MissionRenderer mr(spec, Tiles());
+    Simulation sim(spec);
+    std::vector<double> times;
+    RunOptions run;
+    run.observer = [&](const Simulation& s) {
+      if (mr.observe(s)) times.push_back(s.time_s());
+    };
+    sim.run(run);
+    mr.finish();
+    const int expected = static_cast<int>(std::floor(spec.duration_s * 20.0 + 1e-9)) + 1;
+    ASSERT_EQ(static_cast<int>(times.size()), expected) << "dt " << dt;
+    EXPECT_EQ(mr.frames(), expected);
+    for (size_t k = 0; k < times.size(); ++k) EXPECT_NEAR(times[k], k / 20.0, dt) << "frame " << k;
+  }
+}
+
+TEST(MissionRenderer, RenderingDoesNotChangeTheRun) {
+  const WorldSpec spec = Spec(0.001);
+  Simulation plain(spec);
+  plain.run();
+  Simulation watched(spec);
+  MissionRenderer mr(spec, Tiles());
+  RunOptions run;
+  run.observer = [&](const Simulation& s) { mr.observe(s); };
+  watched.run(run);
+  EXPECT_GT(mr.frames(), 0);
+  EXPECT_EQ(plain.state_hash(), watched.state_hash());
+}
+
+TEST(MissionRenderer, FrameStateFollowsTheSimulation) {
+  const WorldSpec spec = Spec(0.001);
+  MissionRenderer mr(spec, Tiles());
+  Simulation sim(spec);
+  for (int i = 0; i < 300; ++i) sim.step();  // past the failure at 0.2 s
+  const render::FrameState f = mr.frame_state(sim);
+  ASSERT_EQ(f.vehicles.size(), 2u);
+  EXPECT_EQ((f.vehicles[0].p_W - sim.vehicle_state(0).p_WB).norm(), 0.0);
+  EXPECT_LT(f.vehicles[0].lambda[2], 1.0);  // rotor 3 of vehicle a
+  EXPECT_EQ(f.vehicles[1].lambda.minCoeff(), 1.0);
+  EXPECT_EQ((f.vehicles[0].command_W - sim.command(0)).norm(), 0.0);
+  EXPECT_EQ(mr.scene().obstacles.size(), 1u);
+  EXPECT_FALSE(f.overlay.empty());  // the failure event
+}
+
+TEST(MissionRenderer, BadOptionsAreRefused) {
+  const WorldSpec spec = Spec(0.001);
+  RenderOptions o = Tiles();
+  o.width = 161;
+  EXPECT_NE(ValidateRenderOptions(spec, o), "");
+  EXPECT_THROW(MissionRenderer(spec, o), std::runtime_error);
+  o = Tiles();
+  o.camera = "follow:zz";
+  EXPECT_NE(ValidateRenderOptions(spec, o), "");
+  o.camera = "follow:b";
+  EXPECT_EQ(ValidateRenderOptions(spec, o), "");
+}
+
+}  // namespace
+}  // namespace raven::worlds
