@@ -61,9 +61,9 @@ Camera PerspectiveCamera(const Scene& scene) {
   Camera c;
   const Eigen::Vector3d r = scene.room_m;
   // Just inside the (-x, -y) corner, near the ceiling, looking at the middle.
-  c.eye_W = Eigen::Vector3d(-0.47 * r.x(), -0.47 * r.y(), 0.95 * r.z());
-  c.target_W = Eigen::Vector3d(0.08 * r.x(), 0.08 * r.y(), 0.15 * r.z());
-  c.fov_y_deg = 55.0;
+  c.eye_W = Eigen::Vector3d(-0.45 * r.x(), -0.45 * r.y(), 0.85 * r.z());
+  c.target_W = Eigen::Vector3d(0.05 * r.x(), 0.05 * r.y(), 0.1 * r.z());
+  c.fov_y_deg = 48.0;
   return c;
 }
 
