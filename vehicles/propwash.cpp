@@ -1,3 +1,167 @@
 #include "vehicles/propwash.h"
 
-namespace raven::vehicles {}  // namespace raven::vehicles
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace raven::vehicles {
+
+namespace {
+
+[[noreturn]] void Bad(const std::string& field, const std::string& why) {
+  throw std::invalid_argument(field + ": " + why);
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// Wake speed of src at offset s (downstream) and r (off axis), v_h given.
+double JetSpeed(const PropwashConfig& cfg, double R, double v_h, double s, double r) {
+  if (s <= 0.0 || v_h <= 0.0) return 0.0;  // nothing above the rotor plane
+  const double b = R + cfg.spreading_rate * s;
+  const double k = cfg.cutoff_widths;
+  const double x2 = (r * r) / (b * b);
+  if (x2 >= k * k) return 0.0;  // nothing beside the wake
+  const double growth = 0.5 * (1.0 + s / std::sqrt(s * s + R * R));  // v_h at the disk -> 2 v_h
+  const double u_c = (2.0 * R * v_h / b) * growth;                     // momentum flux = T
+  const double floor = std::exp(-k * k);
+  return u_c * (std::exp(-x2) - floor) / (1.0 - floor);
+}
+
+// Sample points on a disk: hub, then a ring at fraction * R.
+void DiskPoints(const PropwashConfig& cfg, const RotorDisk& d, std::vector<Eigen::Vector3d>& pts) {
+  pts.clear();
+  pts.push_back(d.p_W);
+  const int ring = cfg.disk_samples - 1;
+  if (ring <= 0) return;
+  const Eigen::Vector3d a = d.axis_W.normalized();
+  const Eigen::Vector3d ref = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d e1 = a.cross(ref).normalized(), e2 = a.cross(e1);
+  const double rr = cfg.sample_radius_fraction * d.radius_m;
+  for (int k = 0; k < ring; ++k) {
+    const double phi = 2.0 * M_PI * k / ring;
+    pts.push_back(d.p_W + rr * (std::cos(phi) * e1 + std::sin(phi) * e2));
+  }
+}
+
+}  // namespace
+
+void PropwashConfig::validate() const {
+  if (!(rho_kgpm3 > 0.0) || !std::isfinite(rho_kgpm3)) Bad("rho_kgpm3", "must be > 0, got " + Num(rho_kgpm3));
+  if (!(spreading_rate > 0.0) || !std::isfinite(spreading_rate))
+    Bad("spreading_rate", "must be > 0, got " + Num(spreading_rate));
+  if (!(cutoff_widths > 0.0) || !std::isfinite(cutoff_widths))
+    Bad("cutoff_widths", "must be > 0, got " + Num(cutoff_widths));
+  if (disk_samples < 1) Bad("disk_samples", "must be >= 1, got " + std::to_string(disk_samples));
+  if (!(sample_radius_fraction >= 0.0) || !(sample_radius_fraction <= 1.0))
+    Bad("sample_radius_fraction", "must be in [0, 1], got " + Num(sample_radius_fraction));
+}
+
+double InducedVelocity(double thrust_N, double radius_m, double rho) {
+  if (thrust_N <= 0.0 || radius_m <= 0.0) return 0.0;
+  return std::sqrt(thrust_N / (2.0 * rho * M_PI * radius_m * radius_m));
+}
+
+double WakeWidth(const PropwashConfig& cfg, double radius_m, double s_m) {
+  return radius_m + cfg.spreading_rate * std::max(0.0, s_m);
+}
+
+double WakeSpeed(const PropwashConfig& cfg, const RotorDisk& src, const Eigen::Vector3d& q_W) {
+  const Eigen::Vector3d a = src.axis_W.normalized();
+  const Eigen::Vector3d d = q_W - src.p_W;
+  const double s = -d.dot(a);
+  const double r = (d + s * a).norm();
+  return JetSpeed(cfg, src.radius_m, InducedVelocity(src.thrust_N, src.radius_m, cfg.rho_kgpm3), s, r);
+}
+
+Eigen::Vector3d WakeVelocityAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
+                               const Eigen::Vector3d& q_W, int exclude_vehicle) {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  for (const RotorDisk& src : rotors) {
+    if (src.vehicle == exclude_vehicle) continue;
+    v -= WakeSpeed(cfg, src, q_W) * src.axis_W.normalized();
+  }
+  return v;
+}
+
+Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+  const int n = static_cast<int>(rotors.size());
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+  if (!cfg.enabled) return w;
+  // Per source: unit axis and v_h, computed once.
+  std::vector<Eigen::Vector3d> axis(n);
+  std::vector<double> v_h(n);
+  for (int j = 0; j < n; ++j) {
+    axis[j] = rotors[j].axis_W.normalized();
+    v_h[j] = InducedVelocity(rotors[j].thrust_N, rotors[j].radius_m, cfg.rho_kgpm3);
+  }
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) {
+    const RotorDisk& dst = rotors[i];
+    const Eigen::Vector3d a_i = dst.axis_W.normalized();
+    bool sampled = false;
+    Eigen::VectorXd sum;  // per sample point: sum of squared axial inflows
+    for (int j = 0; j < n; ++j) {
+      const RotorDisk& src = rotors[j];
+      if (src.vehicle == dst.vehicle || v_h[j] <= 0.0) continue;
+      // Quick bound: every disk point has s <= s_hub + R_i and r >= r_hub - R_i.
+      const Eigen::Vector3d d = dst.p_W - src.p_W;
+      const double s_hub = -d.dot(axis[j]);
+      if (s_hub + dst.radius_m <= 0.0) continue;
+      const double r_hub = (d + s_hub * axis[j]).norm();
+      const double b_max = src.radius_m + cfg.spreading_rate * (s_hub + dst.radius_m);
+      if (r_hub - dst.radius_m >= cfg.cutoff_widths * b_max) continue;
+      const double cos_ij = axis[j].dot(a_i);  // wake along -a_j, inflow along -a_i
+      if (cos_ij <= 0.0) continue;
+      if (!sampled) {
+        DiskPoints(cfg, dst, pts);
+        sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pts.size()));
+        sampled = true;
+      }
+      for (size_t k = 0; k < pts.size(); ++k) {
+        const Eigen::Vector3d q = pts[k] - src.p_W;
+        const double s = -q.dot(axis[j]);
+        const double r = (q + s * axis[j]).norm();
+        const double u = cos_ij * JetSpeed(cfg, src.radius_m, v_h[j], s, r);
+        sum[static_cast<Eigen::Index>(k)] += u * u;
+      }
+    }
+    // Root-sum-square superposition of the wakes at each point (momentum
+    // fluxes add where wakes merge), then the mean over the disk.
+    if (sampled) w[i] = sum.cwiseSqrt().mean();
+  }
+  return w;
+}
+
+double ThrustFactor(double w, double v_h) {
+  if (!(w > 0.0) || !(v_h > 0.0)) return 1.0;
+  // x (x + y)^2 = 1 with x = v_i / v_h, y = w / v_h; f is increasing and
+  // convex for x > 0, so Newton from x = 1 (>= root) converges monotonically.
+  const double y = w / v_h;
+  double x = 1.0;
+  for (int it = 0; it < 60; ++it) {
+    const double f = x * (x + y) * (x + y) - 1.0;
+    const double df = (x + y) * (3.0 * x + y);
+    const double dx = f / df;
+    x -= dx;
+    if (std::abs(dx) <= 1e-14 * x) break;
+  }
+  return std::clamp(1.0 / (x + y), 0.0, 1.0);  // T'/T = v_h / (v_i + w)
+}
+
+std::vector<double> ThrustFactors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+  std::vector<double> f(rotors.size(), 1.0);
+  if (!cfg.enabled) return f;
+  const Eigen::VectorXd w = WakeSpeedAt(cfg, rotors);
+  for (size_t i = 0; i < rotors.size(); ++i)
+    f[i] = ThrustFactor(w[static_cast<Eigen::Index>(i)],
+                        InducedVelocity(rotors[i].thrust_N, rotors[i].radius_m, cfg.rho_kgpm3));
+  return f;
+}
+
+}  // namespace raven::vehicles

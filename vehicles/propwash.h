@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace raven::vehicles {
 
@@ -59,13 +60,16 @@ double WakeWidth(const PropwashConfig& cfg, double radius_m, double s_m);
 // Speed of one rotor's wake at q_W [m/s], >= 0, directed along -axis_W.
 double WakeSpeed(const PropwashConfig& cfg, const RotorDisk& src, const Eigen::Vector3d& q_W);
 
-// Summed wake velocity at q_W of every rotor not owned by exclude_vehicle [m/s], world frame.
+// Linearly summed wake velocity at q_W (a diagnostic for plots and tests;
+// the thrust model combines wakes root-sum-square, see WakeSpeedAt) of every rotor not owned by exclude_vehicle [m/s], world frame.
 Eigen::Vector3d WakeVelocityAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
                                const Eigen::Vector3d& q_W, int exclude_vehicle = -1);
 
 // Per rotor, the axial inflow w [m/s] from the wakes of all rotors of other
-// vehicles: the wake velocity's component along -axis, averaged over the
-// disk's sample points (negative components, i.e. up-wash, count as 0).
+// vehicles: at each of the disk's sample points the wakes' components along
+// the disk's -axis are combined root-sum-square (so merged wakes carry their
+// summed momentum flux, not double it), then averaged over the points.
+// Wakes blowing against the disk's axis (cos < 0) are ignored.
 Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors);
 
 // T'/T of a rotor with hover induced velocity v_h in an axial inflow w >= 0,
