@@ -81,7 +81,7 @@ BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
   }
   const int id = static_cast<int>(impl_->bodies.size());
   body->setUserIndex(id);
-  impl_->world.addRigidBody(body.get());
+  impl_->world.addRigidBody(body.get(), def.group, def.mask);
   impl_->shapes.push_back(std::move(shape));
   impl_->motion_states.push_back(std::move(ms));
   impl_->bodies.push_back(std::move(body));

@@ -41,6 +41,8 @@ struct BodyDef {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();       // orientation
   Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();               // velocity [m/s]
   Eigen::Vector3d w_WB_W = Eigen::Vector3d::Zero();               // angular velocity [rad/s]
+  int group = 1;   // collision group bits of this body
+  int mask = -1;   // groups it collides with (-1: all)
 };
 
 // Kinematic state of a body, world frame unless the name says _B.

@@ -44,7 +44,7 @@ RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const E
     spinup_torque -= m.spin[i] * JR * (speed - s.speed_radps[i]) / dt_s;
     s.speed_radps[i] = speed;
     spin_momentum += m.spin[i] * speed;
-    const double T = s.lambda[i] * s.thrust_N[i];
+    const double T = s.lambda[i] * s.wake[i] * s.thrust_N[i];
     w.f_B[i] = Eigen::Vector3d(0, 0, T);
     drag_torque -= m.spin[i] * c * T;  // reaction opposes the rotor's spin
   }

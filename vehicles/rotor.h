@@ -35,7 +35,8 @@ struct RotorSetState {
   Vec4 thrust_N = Vec4::Zero();      // healthy (pre-Lambda) thrust [N]
   Vec4 speed_radps = Vec4::Zero();   // rotor speeds [rad/s]
   Vec4 lambda = Vec4::Ones();        // loss of effectiveness, 1 = healthy
-  Vec4 effective_thrust() const { return lambda.cwiseProduct(thrust_N); }
+  Vec4 wake = Vec4::Ones();          // thrust factor from other vehicles' prop-wash, 1 = clean air
+  Vec4 effective_thrust() const { return lambda.cwiseProduct(wake).cwiseProduct(thrust_N); }
 };
 
 // Rotor state in equilibrium at the given (healthy) thrusts.

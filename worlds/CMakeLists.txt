@@ -17,7 +17,7 @@ add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.
 add_dependencies(raven_worlds raven_build_hash)
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
-  PUBLIC raven_vehicles raven_engine nlohmann_json::nlohmann_json
+  PUBLIC raven_vehicles raven_formation raven_engine nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp CLI11::CLI11)
 # The render command (worlds/render_command.cpp) when the render library exists.
 if(TARGET raven_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp)

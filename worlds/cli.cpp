@@ -108,6 +108,9 @@ int CliMain(int argc, char** argv) {
       ->capture_default_str();
   compare->add_option("--out", cout_dir, "Output folder (default: out/<scenario>_compare): a folder per run, "
                                          "compare.csv and compare.md");
+  std::string couter;
+  compare->add_option("--outer", couter, "Comma-separated outer loops for formation worlds (baseline, adaptive), "
+                                         "crossed with --inner");
   CLI::Option* cseed_opt = compare->add_option("--seed", cseed, "Run seed for every run (overrides the scenario's)");
   compare->add_option("--set", csets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", cquiet, "No progress lines");
@@ -179,6 +182,14 @@ int CliMain(int argc, char** argv) {
       if (cseed_opt->count() > 0 && cseed < 0) {
         std::fprintf(stderr, "raven: error: --seed: must be a whole number >= 0, got %lld\n", cseed);
         return 2;
+      }
+      std::stringstream so(couter);
+      for (std::string item; std::getline(so, item, ',');) {
+        if (item != "baseline" && item != "adaptive") {
+          std::fprintf(stderr, "raven: error: --outer: unknown outer loop '%s' (known: baseline, adaptive)\n", item.c_str());
+          return 2;
+        }
+        co.outer.push_back(item);
       }
       co.seed = cseed_opt->count() > 0 ? cseed : -1;
       co.sets = csets;

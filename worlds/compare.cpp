@@ -1,5 +1,6 @@
 #include "worlds/compare.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -54,16 +55,24 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
   CompareResult r;
   // Every variant is parsed and compiled first: bad input fails before any run.
   std::vector<WorldSpec> specs;
+  const std::vector<std::string> outers = opts.outer.empty() ? std::vector<std::string>{""} : opts.outer;
   for (const std::string& law : opts.inner) {
-    WorldSpec probe = LoadScenario(world, opts.sets);
-    std::vector<std::string> sets = opts.sets;
-    for (size_t i = 0; i < probe.vehicles.size(); ++i)
-      sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
-    WorldSpec spec = LoadScenario(world, sets);
-    if (opts.seed >= 0) spec.seed = static_cast<uint64_t>(opts.seed);
-    Simulation check(spec);  // compiles the inner loops: errors surface here
-    specs.push_back(spec);
-    r.labels.push_back(law);
+    for (const std::string& outer : outers) {
+      WorldSpec probe = LoadScenario(world, opts.sets);
+      std::vector<std::string> sets = opts.sets;
+      // A formation world lists one prototype vehicle or one per slot.
+      for (int i = 0; i < probe.listed_vehicles; ++i)
+        sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
+      if (!outer.empty()) {
+        if (!probe.formation.enabled) throw ScenarioError(world + ": error: --outer needs a scenario with a formation");
+        sets.push_back(std::string("formation.adaptive=") + (outer == "adaptive" ? "true" : "false"));
+      }
+      WorldSpec spec = LoadScenario(world, sets);
+      if (opts.seed >= 0) spec.seed = static_cast<uint64_t>(opts.seed);
+      Simulation check(spec);  // compiles the inner loops: errors surface here
+      specs.push_back(spec);
+      r.labels.push_back(outer.empty() ? law : law + "/" + outer);
+    }
   }
   r.scenario = specs.front().name;
   // The tabulated vehicle: the first one with a failure, else the first.
@@ -74,7 +83,11 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
     RunOptions ro;
     ro.progress = opts.progress;
     ro.scenario_path = world;
-    if (!opts.out_dir.empty()) ro.out_dir = opts.out_dir + "/" + r.labels[k];
+    if (!opts.out_dir.empty()) {
+      std::string sub = r.labels[k];
+      std::replace(sub.begin(), sub.end(), '/', '-');
+      ro.out_dir = opts.out_dir + "/" + sub;
+    }
     r.runs.push_back(sim.run(ro));
   }
   if (!opts.out_dir.empty()) {
@@ -85,7 +98,30 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
 }
 
 
+std::string SwarmMarkdown(const CompareResult& r) {
+  std::ostringstream o;
+  const RunSummary& ref = r.runs.front();
+  o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | formation error (norm.) | d_min [m] | "
+       "vehicle collisions | pillar collisions | failed vehicle crashed | collisions by class |\n";
+  o << "|---|---:|---:|---:|---:|---:|---|---|\n";
+  for (size_t k = 0; k < r.runs.size(); ++k) {
+    const SwarmMetrics& m = r.runs[k].swarm;
+    std::string classes;
+    for (const auto& [cls, n] : m.collisions) classes += (classes.empty() ? "" : ", ") + cls + " " + std::to_string(n);
+    const int fv = std::max(0, m.failed_vehicle);
+    o << "| " << r.labels[k] << " | " << Cell(m.tracking_error / ref.swarm.tracking_error) << " | "
+      << Cell(m.formation_error / ref.swarm.formation_error) << " | " << Cell(m.d_min_m) << " | "
+      << m.vehicle_collisions << " | " << m.obstacle_collisions << " | "
+      << (r.runs[k].vehicles[fv].crashed ? "yes" : "no") << " | " << (classes.empty() ? "-" : classes) << " |\n";
+  }
+  o << "\nNormalised by the first run (" << r.labels.front() << "): tracking error "
+    << Cell(ref.swarm.tracking_error) << " m s^0.5, formation error " << Cell(ref.swarm.formation_error)
+    << " rad s^0.5.\n";
+  return o.str();
+}
+
 std::string CompareMarkdown(const CompareResult& r) {
+  if (!r.runs.empty() && r.runs.front().swarm.enabled) return SwarmMarkdown(r);
   std::ostringstream o;
   o << "| " << r.scenario << " (" << r.runs.front().vehicles[r.vehicle].name << ") | unit |";
   for (const auto& l : r.labels) o << " " << l << " |";
@@ -102,6 +138,19 @@ std::string CompareMarkdown(const CompareResult& r) {
 
 std::string CompareCsv(const CompareResult& r) {
   std::ostringstream o;
+  if (!r.runs.empty() && r.runs.front().swarm.enabled) {
+    o << "run,tracking_error,formation_error,tracking_error_norm,formation_error_norm,d_min_m,vehicle_collisions,"
+         "obstacle_collisions,failed_crashed\n";
+    const SwarmMetrics& ref = r.runs.front().swarm;
+    for (size_t k = 0; k < r.runs.size(); ++k) {
+      const SwarmMetrics& m = r.runs[k].swarm;
+      o << r.labels[k] << "," << m.tracking_error << "," << m.formation_error << ","
+        << m.tracking_error / ref.tracking_error << "," << m.formation_error / ref.formation_error << ","
+        << m.d_min_m << "," << m.vehicle_collisions << "," << m.obstacle_collisions << ","
+        << (r.runs[k].vehicles[std::max(0, m.failed_vehicle)].crashed ? 1 : 0) << "\n";
+    }
+    return o.str();
+  }
   o << "figure,unit";
   for (const auto& l : r.labels) o << "," << l;
   o << "\n";

@@ -11,6 +11,7 @@ namespace raven::worlds {
 
 struct CompareOptions {
   std::vector<std::string> inner = {"baseline", "mrac", "cmrac"};  // laws to fly
+  std::vector<std::string> outer;  // "baseline", "adaptive": crossed with `inner` (formation worlds)
   std::vector<std::string> sets;   // --set overrides applied to every run
   std::string out_dir;             // one sub-folder per run, plus compare.csv / compare.md
   long long seed = -1;             // >= 0: override the scenario's seed

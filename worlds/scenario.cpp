@@ -268,7 +268,7 @@ WorldSpec Parse(const Field& root) {
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "room", "obstacles", "rates", "noise",
-                  "crash", "vehicles", "failures", "outputs"});
+                  "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs"});
   w.name = root["name"].string("");
   w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
   w.duration_s = root["duration"].number(w.duration_s, 0.0, 1e6, "s");
@@ -331,9 +331,50 @@ WorldSpec Parse(const Field& root) {
     w.obstacles.push_back(s);
   }
 
+  const Field form = root["formation"];
+  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
+                  "bias"});
+  if (form.present()) {
+    FormationSpec& fs = w.formation;
+    fs.enabled = true;
+    const std::string type = form["type"].string("circle");
+    if (type != "circle") form["type"].fail("unknown formation '" + type + "' (known: circle)");
+    formation::CircleConfig& c = fs.circle;
+    c.N = static_cast<int>(form["vehicles"].integer(c.N, 2, 64));
+    c.radius_m = form["radius"].positive(c.radius_m, "m");
+    c.height_m = form["height"].positive(c.height_m, "m");
+    c.omega_radps = form["omega"].number(c.omega_radps, -10.0, 10.0, "rad/s");
+    if (c.omega_radps == 0) form["omega"].fail("must not be 0");
+    c.adaptive = form["adaptive"].boolean(c.adaptive);
+    c.alpha = form["alpha"].positive(c.alpha, "1/rad^2");
+    c.beta = form["beta"].positive(c.beta, "rad^2");
+    c.theta_max_rad = form["theta_max"].number(c.theta_max_rad, 0.0, M_PI, "rad");
+    fs.start_s = form["start"].number(fs.start_s, 0.0, 1e6, "s");
+    // The bias from the formation errors of (6.10), which are blind to a lag
+    // common to all vehicles. The slot-offset variant would absorb the lag
+    // every vehicle has behind a moving command and so hold the formation
+    // still (seen here: nothing moves at the mission's start).
+    c.bias_source = form["bias"].string("formation_errors") == "slot_offsets" ? formation::BiasSource::kSlotOffsets
+                                                                             : formation::BiasSource::kFormationErrors;
+    if (form["bias"].present() && form["bias"].string("") != "slot_offsets" && form["bias"].string("") != "formation_errors")
+      form["bias"].fail("unknown bias source (known: formation_errors, slot_offsets)");
+    for (const auto& o : w.obstacles) {
+      const double clearance = c.radius_m - std::hypot(o.position_m.x(), o.position_m.y()) - o.radius_m -
+                               vehicles::QuadrotorParams{}.half_span_m();
+      if (o.type == "pillar" && clearance < 0)
+        form["radius"].fail("radius " + Num(c.radius_m) + " m puts the vehicles inside pillar '" + o.name +
+                            "' (needs at least " + Num(c.radius_m - clearance) + " m)");
+    }
+    if (c.height_m > w.room.size_m.z()) form["height"].fail("above the room's height");
+  }
+
   const Field vehicles = root["vehicles"];
   vehicles.expect_sequence();
-  if (!vehicles.present() || vehicles.size() == 0) root.fail("vehicles: at least one vehicle is needed");
+  if (w.formation.enabled && !vehicles.present()) {
+    // One default vehicle per slot: the list below fills them in.
+  } else if (!vehicles.present() || vehicles.size() == 0) {
+    root.fail("vehicles: at least one vehicle is needed");
+  }
   std::vector<std::string> vkeys = {"name", "params", "position", "yaw", "controller"};
   vkeys.insert(vkeys.end(), kParamKeys.begin(), kParamKeys.end());
   for (size_t i = 0; i < vehicles.size(); ++i) {
@@ -394,11 +435,41 @@ WorldSpec Parse(const Field& root) {
     w.vehicles.push_back(s);
   }
 
+  w.listed_vehicles = static_cast<int>(w.vehicles.size());
+  if (w.formation.enabled) {
+    const formation::CircleConfig& c = w.formation.circle;
+    // One listed vehicle is the prototype of every slot; otherwise one per slot.
+    if (vehicles.present() && w.vehicles.size() != 1 && static_cast<int>(w.vehicles.size()) != c.N)
+      form["vehicles"].fail("the formation has " + std::to_string(c.N) + " slots but the scenario lists " +
+                            std::to_string(w.vehicles.size()) + " vehicles (list one, as the prototype, or " +
+                            std::to_string(c.N) + ")");
+    // Vehicles start hovering on their slots: th_i,0 = 2 pi i / N (6.9).
+    VehicleSpec proto;
+    if (!w.vehicles.empty()) proto = w.vehicles.front();
+    for (int i = 0; i < c.N; ++i) {
+      if (static_cast<int>(w.vehicles.size()) <= i) {
+        VehicleSpec v = proto;
+        v.name = proto.name == "q1" ? "q" + std::to_string(i + 1) : proto.name + "_" + std::to_string(i + 1);
+        w.vehicles.push_back(v);
+      }
+      VehicleSpec& v = w.vehicles[i];
+      const double th = 2.0 * M_PI * i / c.N;
+      v.position_m = Eigen::Vector3d(c.radius_m * std::cos(th), c.radius_m * std::sin(th), c.height_m);
+      v.yaw_rad = 0.0;
+      v.controller.target_m = v.position_m;
+      v.controller.target_yaw_rad = 0.0;
+      if (v.controller.type == "hover_pd") {
+        v.controller.type = "baseline";
+        v.controller.inner.law = "baseline";
+      }
+    }
+  }
+
   const Field failures = root["failures"];
   failures.expect_sequence();
   for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
     const Field f = failures.at(i);
-    f.only_keys({"vehicle", "rotor", "lambda", "time"});
+    f.only_keys({"vehicle", "rotor", "lambda", "time", "phase"});
     vehicles::FailureSpec s;
     // The vehicle by index or by name.
     const Field fv = f["vehicle"];
@@ -417,8 +488,23 @@ WorldSpec Parse(const Field& root) {
     if (!(s.lambda > 0 && s.lambda <= 1)) f["lambda"].fail("lambda must be in (0, 1], got " + f["lambda"].node().Scalar());
     if (!f["lambda"].present()) f.fail("lambda is required (remaining effectiveness in (0, 1])");
     s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
+    if (f["phase"].present()) {
+      if (!w.formation.enabled) f["phase"].fail("a failure at a formation phase needs a formation");
+      if (f["time"].present()) f["phase"].fail("give either time or phase, not both");
+      s.phase_rad = f["phase"].number(0.0, -M_PI, M_PI, "rad");
+    }
     w.failures.push_back(s);
   }
+
+  const Field pw = root["propwash"];
+  pw.only_keys({"enabled", "spreading_rate", "cutoff_widths", "disk_samples"});
+  w.propwash.enabled = pw["enabled"].boolean(w.formation.enabled);
+  w.propwash.spreading_rate = pw["spreading_rate"].positive(w.propwash.spreading_rate, "");
+  w.propwash.cutoff_widths = pw["cutoff_widths"].positive(w.propwash.cutoff_widths, "");
+  w.propwash.disk_samples = static_cast<int>(pw["disk_samples"].integer(w.propwash.disk_samples, 1, 64));
+  const Field col = root["collisions"];
+  col.only_keys({"dynamics"});
+  w.collisions.dynamics = col["dynamics"].boolean(w.collisions.dynamics);
 
   const Field out = root["outputs"];
   out.only_keys({"timeseries", "summary"});

@@ -10,7 +10,9 @@
 
 #include <Eigen/Core>
 
+#include "formation/circle.h"
 #include "vehicles/inner_loop.h"
+#include "vehicles/propwash.h"
 #include "vehicles/quadrotor.h"
 
 namespace raven::worlds {
@@ -73,6 +75,17 @@ struct VehicleSpec {
   ControllerSpec controller;
 };
 
+// The circle-around-the-pillar mission of ch. 6 (formation/circle.h).
+struct FormationSpec {
+  bool enabled = false;
+  formation::CircleConfig circle;   // N, radius, height, omega, adaptive, alpha, beta, ...
+  double start_s = 2.0;             // the vehicles hover on their slots until then [s]
+};
+
+struct CollisionSpec {
+  bool dynamics = true;  // false: vehicles pass through each other and the obstacles (as the thesis's sims)
+};
+
 struct OutputsSpec {
   bool timeseries = true;  // write timeseries.csv
   bool summary = true;     // write summary.json
@@ -92,7 +105,11 @@ struct WorldSpec {
   vehicles::SensorNoise noise;
   CrashSpec crash;
   std::vector<VehicleSpec> vehicles;
+  int listed_vehicles = 0;          // entries of the file's vehicles list (a formation may add more)
   std::vector<vehicles::FailureSpec> failures;
+  FormationSpec formation;
+  vehicles::PropwashConfig propwash;
+  CollisionSpec collisions;
   OutputsSpec outputs;
 };
 

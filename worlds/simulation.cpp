@@ -1,6 +1,7 @@
 #include "worlds/simulation.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -68,31 +69,35 @@ Simulation::Simulation(const WorldSpec& spec)
       log_rate_(engine::RateFromHz(spec.rates.log_hz, spec.dt_s)),
       collision_rate_(engine::RateFromHz(spec.rates.collision_hz, spec.dt_s)) {
   // The room: floor, walls, obstacles, in both worlds.
-  auto add_static = [&](const std::string& name, const engine::ShapeSpec& shape, const Eigen::Vector3d& p) {
+  // Collision groups: 1 floor and walls, 2 vehicles, 4 obstacles. With
+  // collision dynamics off, vehicles touch only the floor and walls.
+  auto add_static = [&](const std::string& name, const engine::ShapeSpec& shape, const Eigen::Vector3d& p,
+                        int group) {
     engine::BodyDef d;
     d.name = name;
     d.shape = shape;
     d.p_WB = p;
+    d.group = group;
     static_bodies_.push_back(world_.add_body(d));
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     if (shape.type != engine::ShapeType::kPlane) X.translation() = p;
-    collision_.add(name, shape, X);
+    return collision_.add(name, shape, X);
   };
   using engine::ShapeSpec;
-  add_static("floor", ShapeSpec::Plane(Eigen::Vector3d::UnitZ(), 0.0), Eigen::Vector3d::Zero());
+  floor_id_ = add_static("floor", ShapeSpec::Plane(Eigen::Vector3d::UnitZ(), 0.0), Eigen::Vector3d::Zero(), 1);
   if (spec.room.walls) {
     const double hx = spec.room.size_m.x() / 2, hy = spec.room.size_m.y() / 2;
-    add_static("wall+x", ShapeSpec::Plane(-Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero());
-    add_static("wall-x", ShapeSpec::Plane(Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero());
-    add_static("wall+y", ShapeSpec::Plane(-Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero());
-    add_static("wall-y", ShapeSpec::Plane(Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero());
+    add_static("wall+x", ShapeSpec::Plane(-Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero(), 1);
+    add_static("wall-x", ShapeSpec::Plane(Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero(), 1);
+    add_static("wall+y", ShapeSpec::Plane(-Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero(), 1);
+    add_static("wall-y", ShapeSpec::Plane(Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero(), 1);
   }
   for (const auto& o : spec.obstacles) {
     if (o.type == "pillar")
-      add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
-                 o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2));
+      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
+                                         o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2), 4));
     else
-      add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m);
+      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
   }
 
   const int delay_steps = engine::WholeSteps(spec.delay_s, spec.dt_s);
@@ -100,7 +105,10 @@ Simulation::Simulation(const WorldSpec& spec)
   for (size_t i = 0; i < spec_.vehicles.size(); ++i) {
     const VehicleSpec& vs = spec_.vehicles[i];
     auto v = std::make_unique<Vehicle>(vs, spec_, delay_steps, static_cast<int>(i));
-    v->body = world_.add_body(vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad));
+    engine::BodyDef bd = vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad);
+    bd.group = 2;
+    bd.mask = spec_.collisions.dynamics ? -1 : 1;
+    v->body = world_.add_body(bd);
     v->collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), Pose(world_.state(v->body)));
     // Rotors start spinning at hover thrust, as a vehicle already in the air.
     v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec.gravity_mps2 / 4));
@@ -128,6 +136,19 @@ Simulation::Simulation(const WorldSpec& spec)
     vehicles_.push_back(std::move(v));
   }
   sq_error_sum_.assign(vehicles_.size(), 0.0);
+
+  // Failures at a formation phase wait, with an infinite onset time, until
+  // their vehicle's phase crosses theta_fail.
+  failures_ = spec_.failures;
+  for (auto& f : failures_)
+    if (!std::isnan(f.phase_rad)) f.time_s = INFINITY;
+  last_phase_.assign(vehicles_.size(), NAN);
+  swarm_.enabled = spec_.formation.enabled;
+  if (!spec_.failures.empty()) swarm_.failed_vehicle = spec_.failures.front().vehicle;
+  if (spec_.formation.enabled) {
+    spec_.formation.circle.validate();
+    circle_ = formation::MakeCircleState(spec_.formation.circle, 0.0);
+  }
 }
 
 Simulation::~Simulation() = default;
@@ -136,10 +157,14 @@ double Simulation::time_s() const { return step_ * spec_.dt_s; }
 
 void Simulation::sense_and_control() {
   const double t = time_s();
+  if (sensor_rate_.due(step_))
+    for (auto& v : vehicles_) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
+  if (controller_rate_.due(step_)) {
+    for (auto& v : vehicles_) v->cmd = CommandAt(v->spec->controller, t);
+    outer_loop();
+  }
   for (auto& v : vehicles_) {
-    if (sensor_rate_.due(step_)) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
     if (controller_rate_.due(step_) && !v->crashed) {
-      v->cmd = CommandAt(v->spec->controller, t);
       const vehicles::Vec4 U =
           v->loop ? vehicles::UpdateInnerLoop(*v->loop, v->loop_state, v->meas, v->cmd, t)
                   : vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, v->cmd.head<3>(), v->cmd[3]);
@@ -218,16 +243,51 @@ void Simulation::query_separations() {
       m.min_vehicle_separation_m = std::min(m.min_vehicle_separation_m, d);
     }
   }
+  // d_min(t) and collision events (onset of each touching pair).
+  const double t = time_s();
+  d_min_now_ = INFINITY;
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    for (size_t j = i + 1; j < vehicles_.size(); ++j) {
+      const double d = collision_.distance(vehicles_[i]->collision_id, vehicles_[j]->collision_id);
+      d_min_now_ = std::min(d_min_now_, d);
+    }
+  }
+  if (d_min_now_ < swarm_.d_min_m) {
+    swarm_.d_min_m = d_min_now_;
+    swarm_.d_min_time_s = t;
+  }
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const int a = vehicles_[i]->collision_id;
+    for (int o = 0; o < collision_.size(); ++o) {
+      if (o == a || o == floor_id_) continue;  // the floor is a landing, not a collision
+      bool is_vehicle = false, lower = false;
+      for (size_t j = 0; j < vehicles_.size(); ++j)
+        if (vehicles_[j]->collision_id == o) is_vehicle = true, lower = j < i;
+      if (is_vehicle && lower) continue;  // each vehicle pair once
+      const bool touching = collision_.distance(a, o) <= 0.0;
+      bool& was = touching_[{a, o}];
+      if (touching && !was) {
+        const std::string cls = collision_class(static_cast<int>(i), o);
+        ++swarm_.collisions[cls];
+        (is_vehicle ? swarm_.vehicle_collisions : swarm_.obstacle_collisions) += 1;
+        events_.push_back(Event{t, vehicles_[i]->spec->name, "collision", cls + " (" + collision_.name(o) + ")"});
+      }
+      was = touching;
+    }
+  }
 }
 
 void Simulation::step() {
   sense_and_control();
+  if (controller_rate_.due(step_)) trigger_phase_failures();
+  apply_propwash();
   const double t = time_s();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
-    const bool failed = vehicles::ApplyFailures(spec_.failures, static_cast<int>(i), t, v.rotors);
+    const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, v.rotors);
     if (failed && !v.failure_reported) {
       v.failure_reported = true;
+      if (static_cast<int>(i) == swarm_.failed_vehicle) swarm_.failure_time_s = t;
       char buf[96];
       std::snprintf(buf, sizeof buf, "effectiveness now [%.2f %.2f %.2f %.2f]", v.rotors.lambda[0],
                     v.rotors.lambda[1], v.rotors.lambda[2], v.rotors.lambda[3]);
@@ -251,8 +311,92 @@ void Simulation::step() {
     const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
     sq_error_sum_[i] += e * e;
+    if (swarm_.enabled) {
+      swarm_.tracking_error += e * e * spec_.dt_s;
+      if (static_cast<int>(i) == swarm_.failed_vehicle && vehicles_[i]->failure_reported)
+        swarm_.departure_radius_m = std::max(swarm_.departure_radius_m, e);
+    }
   }
   ++error_samples_;
+}
+
+void Simulation::outer_loop() {
+  if (!spec_.formation.enabled) return;
+  const FormationSpec& fs = spec_.formation;
+  const double t = time_s();
+  const double dt = 1.0 / spec_.rates.controller_hz;
+  if (t < fs.start_s) return;  // hovering on the slots until the mission starts
+  std::vector<Eigen::Vector3d> pos;
+  for (const auto& v : vehicles_) pos.push_back(v->meas.p_W);
+  circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt);
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const formation::Waypoint& w = circle_out_.waypoints[i];
+    vehicles_[i]->cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
+  }
+  // Table 6.2's formation error: integral of sum_i e_i,form^2.
+  swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
+}
+
+void Simulation::trigger_phase_failures() {
+  const double t = time_s();
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Eigen::Vector3d& p = vehicles_[i]->meas.p_W;
+    const double phase = std::atan2(p.y(), p.x());
+    for (auto& f : failures_) {
+      if (f.vehicle != static_cast<int>(i) || std::isnan(f.phase_rad) || t < spec_.formation.start_s) continue;
+      // Crossing theta_fail in the direction of motion (wrap-aware).
+      const double before = std::isnan(last_phase_[i]) ? NAN : std::remainder(last_phase_[i] - f.phase_rad, 2 * M_PI);
+      const double now = std::remainder(phase - f.phase_rad, 2 * M_PI);
+      const double dir = spec_.formation.circle.omega_radps > 0 ? 1.0 : -1.0;
+      if (!std::isnan(before) && dir * before < 0 && dir * now >= 0 && std::abs(now - before) < M_PI) {
+        f.time_s = t;
+        f.phase_rad = NAN;  // now an ordinary failure from t on
+      }
+    }
+    last_phase_[i] = phase;
+  }
+}
+
+void Simulation::apply_propwash() {
+  if (!spec_.propwash.enabled || vehicles_.size() < 2) return;
+  std::vector<vehicles::RotorDisk> disks;
+  disks.reserve(4 * vehicles_.size());
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Vehicle& v = *vehicles_[i];
+    const engine::BodyState s = world_.state(v.body);
+    const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
+    const vehicles::Vec4 T = v.rotors.lambda.cwiseProduct(v.rotors.thrust_N);
+    for (int k = 0; k < 4; ++k)
+      disks.push_back(vehicles::RotorDisk{s.p_WB + R * v.model.p_B[k], R.col(2), T[k],
+                                          v.model.params.rotor_radius_m, static_cast<int>(i)});
+  }
+  const std::vector<double> f = vehicles::ThrustFactors(spec_.propwash, disks);
+  for (size_t i = 0; i < vehicles_.size(); ++i)
+    for (int k = 0; k < 4; ++k) vehicles_[i]->rotors.wake[k] = f[4 * i + k];
+}
+
+std::string Simulation::collision_class(int a, int other_id) const {
+  // Classes relative to the failed vehicle (ch. 6): its leading and trailing
+  // neighbours in the direction of motion, the opposite ones, or an obstacle.
+  const int failed = swarm_.failed_vehicle;
+  std::string other;
+  int other_vehicle = -1;
+  for (size_t j = 0; j < vehicles_.size(); ++j)
+    if (vehicles_[j]->collision_id == other_id) other_vehicle = static_cast<int>(j);
+  if (other_vehicle < 0) {
+    if (other_id == floor_id_) other = "floor";
+    else if (std::find(obstacle_ids_.begin(), obstacle_ids_.end(), other_id) != obstacle_ids_.end()) other = "pillar";
+    else other = "wall";
+    return (failed < 0 || a == failed) ? other : "other-" + other;
+  }
+  if (failed < 0 || (a != failed && other_vehicle != failed)) return "other";
+  const int n = static_cast<int>(vehicles_.size());
+  const int b = (a == failed) ? other_vehicle : a;
+  const int ahead = ((b - failed) % n + n) % n;  // slots ahead in the direction of motion
+  const bool ccw = !spec_.formation.enabled || spec_.formation.circle.omega_radps > 0;
+  if (2 * ahead == n) return "opposite";
+  const bool leading = ccw ? (2 * ahead < n) : (2 * ahead > n);
+  return leading ? "leading" : "trailing";
 }
 
 engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
@@ -284,6 +428,11 @@ std::string Simulation::state_hash() const {
 
 std::vector<std::string> Simulation::log_columns() const {
   std::vector<std::string> c{"t"};
+  if (spec_.formation.enabled) {
+    c.push_back("d_min");
+    c.push_back("formation.g");
+    c.push_back("formation.bias");
+  }
   for (const auto& v : vehicles_) {
     const std::string n = v->spec->name + ".";
     for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
@@ -297,6 +446,11 @@ std::vector<std::string> Simulation::log_columns() const {
 
 std::vector<double> Simulation::log_row() const {
   std::vector<double> r{time_s()};
+  if (spec_.formation.enabled) {
+    r.push_back(std::isfinite(d_min_now_) ? d_min_now_ : NAN);
+    r.push_back(circle_out_.g);
+    r.push_back(circle_out_.theta_bias);
+  }
   for (const auto& v : vehicles_) {
     const engine::BodyState s = world_.state(v->body);
     const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
@@ -358,6 +512,9 @@ RunSummary Simulation::run(const RunOptions& opts) {
   }
   s.vehicles = metrics_;
   s.events = events_;
+  s.swarm = swarm_;
+  s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
+  s.swarm.formation_error = std::sqrt(swarm_.formation_error);
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (log) log->close();
   if (!opts.out_dir.empty() && spec_.outputs.summary) engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
@@ -389,6 +546,21 @@ nlohmann::json RunSummary::to_json() const {
     m["final_position_m"] = {v.final_position_m.x(), v.final_position_m.y(), v.final_position_m.z()};
     m["flight"] = ToJson(v.flight);
     j["vehicles"].push_back(m);
+  }
+  if (swarm.enabled) {
+    auto fin = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+    nlohmann::json sw;
+    sw["failed_vehicle"] = swarm.failed_vehicle;
+    sw["failure_time_s"] = fin(swarm.failure_time_s);
+    sw["tracking_error"] = swarm.tracking_error;
+    sw["formation_error"] = swarm.formation_error;
+    sw["d_min_m"] = fin(swarm.d_min_m);
+    sw["d_min_time_s"] = fin(swarm.d_min_time_s);
+    sw["departure_radius_m"] = swarm.departure_radius_m;
+    sw["vehicle_collisions"] = swarm.vehicle_collisions;
+    sw["obstacle_collisions"] = swarm.obstacle_collisions;
+    sw["collisions_by_class"] = swarm.collisions;
+    j["swarm"] = sw;
   }
   j["events"] = nlohmann::json::array();
   for (const auto& e : events)

@@ -5,7 +5,9 @@
 //   -> contacts (crash events) -> FCL separations (rate) -> log (rate)
 #pragma once
 
+#include <cmath>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +47,21 @@ struct VehicleMetrics {
   FlightMetrics flight;  // ch. 3/5 figures from the controller-rate trace
 };
 
+// Figures of a formation mission (ch. 6).
+struct SwarmMetrics {
+  bool enabled = false;
+  int failed_vehicle = -1;
+  double failure_time_s = NAN;
+  double tracking_error = 0.0;   // sqrt(sum_i integral |p_i - cmd_i|^2 dt) [m s^0.5] (table 6.1)
+  double formation_error = 0.0;  // sqrt(integral sum_i e_i,form^2 dt) [rad s^0.5] (table 6.2)
+  double d_min_m = INFINITY;     // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
+  double d_min_time_s = NAN;
+  double departure_radius_m = 0.0;  // failed vehicle's largest distance from its waypoint after the failure [m]
+  std::map<std::string, int> collisions;  // by class: leading, trailing, opposite, pillar, wall, floor, other
+  int vehicle_collisions = 0;    // vehicle-vehicle contacts (any pair)
+  int obstacle_collisions = 0;   // vehicle-obstacle contacts
+};
+
 struct RunSummary {
   std::string scenario, source, build;
   uint64_t seed = 0;
@@ -54,6 +71,7 @@ struct RunSummary {
   std::string state_hash;  // hash of every body's state at the end
   std::vector<VehicleMetrics> vehicles;
   std::vector<Event> events;
+  SwarmMetrics swarm;
   nlohmann::json to_json() const;
 };
 
@@ -95,6 +113,9 @@ class Simulation {
   double health_estimate(int i) const;
   // (U1, U2, U3, U4) of the thrusts last commanded to vehicle i.
   Eigen::Vector4d control_input(int i) const;
+  // The formation's last output (empty unless the scenario has a formation).
+  const formation::CircleOutput& formation_output() const { return circle_out_; }
+  const SwarmMetrics& swarm() const { return swarm_; }
   // Vehicle i's trace at the controller rate (for metrics and plots).
   const std::vector<TraceSample>& trace(int i) const;
   // Column names and the current row of the time series.
@@ -106,6 +127,10 @@ class Simulation {
   void sense_and_control();
   void check_crashes();
   void query_separations();
+  void outer_loop();
+  void trigger_phase_failures();
+  void apply_propwash();
+  std::string collision_class(int a, int b_collision_id) const;
 
   WorldSpec spec_;
   engine::PhysicsWorld world_;
@@ -118,6 +143,15 @@ class Simulation {
   std::vector<double> sq_error_sum_;
   long long error_samples_ = 0;
   long long step_ = 0;
+  std::vector<vehicles::FailureSpec> failures_;  // phase onsets become times when they trigger
+  std::vector<double> last_phase_;               // for phase-crossing detection
+  formation::CircleState circle_;
+  formation::CircleOutput circle_out_;
+  SwarmMetrics swarm_;
+  std::map<std::pair<int, int>, bool> touching_;  // collision pairs in contact now
+  double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]
+  std::vector<int> obstacle_ids_;                 // collision ids of obstacles
+  int floor_id_ = -1;
 };
 
 // The command (x, y, z [m], yaw [rad]) of a controller at time t.

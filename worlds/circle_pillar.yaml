@@ -1,0 +1,32 @@
+# Thesis section 6.3, tables 6.1-6.2, figs. 6-4 to 6-6: four quadrotors
+# circle a pillar counter-clockwise in formation; at theta_fail = -2.06 rad
+# vehicle q1 loses 75% of the thrust of its leftmost rotor (rotor 3, on -x:
+# the heading is held at 0, so -x is always the left as seen from +y... the
+# "leftmost" of fig. 6-4). Compare the four inner/outer combinations:
+#   raven compare worlds/circle_pillar.yaml --inner baseline,mrac --outer baseline,adaptive
+name: circle_pillar
+duration: 30
+room: {size: [8, 8, 4]}
+obstacles:
+  - {type: pillar, name: pillar, position: [0, 0, 0], radius: 0.15, height: 3.0}
+formation:
+  type: circle
+  vehicles: 4
+  radius: 1.5          # m: 0.98 m of clearance from the pillar, 1.38 m between neighbours
+  height: 1.0          # m
+  omega: 0.4           # rad/s: 0.6 m/s on the circle, a 16 s lap
+  adaptive: false      # the outer loop; raven compare --outer flips it
+  alpha: 50            # 1/rad^2, slope of g at 0.5 (6.15)
+  beta: 0.04           # rad^2: g = 0.5 when sum e_track^2 = 0.04 (0.2 rad on one vehicle)
+  start: 2.0           # s of hover on the slots before the mission
+propwash: {enabled: true}
+collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
+vehicles:
+  - params: draganflyer          # T/W 2.0: a 75% single-rotor loss needs 1.6
+    controller:
+      type: baseline
+      tuning:
+        mrac: {gain_scale: 0.03}
+        cmrac: {gain_scale: 0.03, gamma_Lambda: 0.01}
+failures:
+  - {vehicle: q1, rotor: 3, lambda: 0.25, phase: -2.06}
