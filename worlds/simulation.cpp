@@ -402,6 +402,10 @@ std::string Simulation::collision_class(int a, int other_id) const {
 engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->rotors; }
 const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->trace; }
+const vehicles::InnerLoopState* Simulation::inner_state(int i) const {
+  return vehicles_.at(i)->loop ? &vehicles_.at(i)->loop_state : nullptr;
+}
+const vehicles::InnerLoopModel* Simulation::inner_model(int i) const { return vehicles_.at(i)->loop.get(); }
 bool Simulation::crashed(int i) const { return vehicles_.at(i)->crashed; }
 Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->cmd.head<3>(); }
 double Simulation::health_estimate(int i) const {

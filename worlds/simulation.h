@@ -113,6 +113,9 @@ class Simulation {
   double health_estimate(int i) const;
   // (U1, U2, U3, U4) of the thrusts last commanded to vehicle i.
   Eigen::Vector4d control_input(int i) const;
+  // Vehicle i's inner-loop state, or null for the hover_pd stand-in.
+  const vehicles::InnerLoopState* inner_state(int i) const;
+  const vehicles::InnerLoopModel* inner_model(int i) const;
   // The formation's last output (empty unless the scenario has a formation).
   const formation::CircleOutput& formation_output() const { return circle_out_; }
   const SwarmMetrics& swarm() const { return swarm_; }

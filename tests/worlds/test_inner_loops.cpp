@@ -1,0 +1,99 @@
+// The thesis's inner loops flying the Bullet quadrotor: behaviour, not figures.
+#include <gtest/gtest.h>
+
+#include "worlds/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+WorldSpec Hover(const std::string& law, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> sets = {"vehicles.0.controller.type=" + law};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return ParseScenario("duration: 10\nvehicles:\n  - position: [0, 0, 1]\n    controller: {gain_scale: 0.01, gamma_Lambda: 0.01}\n",
+                       "hover.yaml", sets);
+}
+
+double ThetaNorm(const Simulation& sim) { return sim.inner_state(0)->law.theta_hat.norm(); }
+
+TEST(InnerLoops, StepsInEveryOutputConvergeWithoutSteadyStateError) {
+  Simulation sim(Hover("baseline", {"duration=25",
+                                    "vehicles.0.controller.commands=[{time: 1, position: [0.5, -0.4, 1.6], yaw: 0.3}]"}));
+  sim.run();
+  const engine::BodyState s = sim.vehicle_state(0);
+  EXPECT_LT((s.p_WB - Eigen::Vector3d(0.5, -0.4, 1.6)).norm(), 0.01);
+  EXPECT_NEAR(vehicles::EulerZYX(s.q_WB).z(), 0.3, 0.01);
+}
+
+TEST(InnerLoops, WithoutFailureAdaptiveLoopsHoverLikeTheBaseline) {
+  // Holding position with motion-capture noise: the adaptive part stays near
+  // zero and the paths match the baseline's.
+  const std::vector<std::string> noisy = {"noise.position=0.001", "noise.attitude=0.002"};
+  Simulation base(Hover("baseline", noisy));
+  base.run();
+  for (const char* law : {"mrac", "cmrac"}) {
+    Simulation ad(Hover(law, noisy));
+    ad.run();
+    double max_gap = 0.0;
+    for (size_t k = 0; k < ad.trace(0).size(); ++k) max_gap = std::max(max_gap, (ad.trace(0)[k].p - base.trace(0)[k].p).norm());
+    EXPECT_LT(max_gap, 0.005) << law;
+    EXPECT_LT(ThetaNorm(ad), 0.01 * ad.inner_model(0)->model.K_x.norm()) << law;
+  }
+}
+
+TEST(InnerLoops, OnAStepTheAdaptiveIncrementStaysSmall) {
+  const std::vector<std::string> cmd = {"vehicles.0.controller.commands=[{time: 1, position: [0.2, 0.0, 1.0]}]"};
+  for (const char* law : {"mrac", "cmrac"}) {
+    Simulation ad(Hover(law, cmd));
+    ad.run();
+    EXPECT_GT(ThetaNorm(ad), 0.0) << law;  // the unmodelled motor lag makes e non-zero: it adapts
+    EXPECT_LT(ThetaNorm(ad), 0.05 * ad.inner_model(0)->model.K_x.norm()) << law;
+    EXPECT_LT((ad.vehicle_state(0).p_WB - Eigen::Vector3d(0.2, 0, 1)).norm(), 0.02) << law;
+  }
+}
+
+TEST(InnerLoops, AdaptiveLoopRecoversAltitudeAfterCollectiveLossWithinProjection) {
+  for (const char* law : {"mrac", "cmrac"}) {
+    Simulation sim(Hover(law, {"duration=20", "failures=[{rotor: all, lambda: 0.75, time: 3}]"}));
+    sim.run();
+    EXPECT_NEAR(sim.vehicle_state(0).p_WB.z(), 1.0, 0.02) << law;
+    const auto& th = sim.inner_state(0)->law.theta_hat;
+    const double bound = sim.inner_model(0)->law.theta_max * std::sqrt(1.0 + sim.inner_model(0)->law.projection_epsilon);
+    for (int j = 0; j < th.cols(); ++j) EXPECT_LE(th.col(j).norm(), bound) << law << " column " << j;
+    EXPECT_FALSE(sim.crashed(0));
+  }
+}
+
+TEST(InnerLoops, CmracHealthEstimateMovesTowardTheTruth) {
+  Simulation sim(Hover("cmrac", {"duration=20", "failures=[{rotor: all, lambda: 0.75, time: 3}]",
+                                 "vehicles.0.controller.gamma_Lambda=0.1"}));
+  sim.run();
+  const double est = sim.health_estimate(0);
+  EXPECT_LT(est, 0.97);  // it has seen the loss
+  EXPECT_GT(est, 0.5);
+}
+
+TEST(InnerLoops, DeadZoneStopsParameterDriftUnderNoise) {
+  const std::vector<std::string> noisy = {"duration=60", "noise.position=0.002", "noise.attitude=0.004",
+                                          "vehicles.0.controller.gain_scale=0.03"};
+  std::vector<std::string> without = noisy;
+  without.push_back("vehicles.0.controller.dead_zone_sigmas=0");
+  Simulation with_dz(Hover("mrac", noisy)), no_dz(Hover("mrac", without));
+  with_dz.run();
+  no_dz.run();
+  EXPECT_LT(ThetaNorm(with_dz), 0.5 * ThetaNorm(no_dz));
+  EXPECT_GT(ThetaNorm(no_dz), 0.0);
+}
+
+TEST(InnerLoops, UnknownControllerIsAOneLineError) {
+  try {
+    ParseScenario("vehicles:\n  - controller: {type: pid}\n", "w.yaml");
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("w.yaml:2:24: error: vehicles.0.controller.type: unknown controller 'pid'", 0), 0u) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace raven::worlds

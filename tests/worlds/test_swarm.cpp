@@ -1,0 +1,115 @@
+// The formation mission in the world: phase failures, prop-wash, collisions, errors.
+#include <gtest/gtest.h>
+
+#include "worlds/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+const char* kCircle = R"(
+duration: 14
+obstacles:
+  - {type: pillar, name: pillar, position: [0, 0, 0], radius: 0.15, height: 3}
+formation: {type: circle, vehicles: 3, radius: 1.5, height: 1.0, omega: 0.4, start: 1.0}
+vehicles:
+  - controller: {type: baseline}
+failures:
+  - {vehicle: q1, rotor: 3, lambda: 0.5, phase: 1.2}
+)";
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    ParseScenario(yaml, "w.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
+  Simulation sim(ParseScenario(kCircle, "c.yaml", {"failures=[]"}));
+  ASSERT_EQ(sim.num_vehicles(), 3);
+  for (int i = 0; i < 3; ++i) {
+    const double th = 2 * M_PI * i / 3;
+    EXPECT_NEAR((sim.vehicle_state(i).p_WB - Eigen::Vector3d(1.5 * std::cos(th), 1.5 * std::sin(th), 1.0)).norm(), 0, 1e-12);
+  }
+  for (int k = 0; k < 6000; ++k) sim.step();
+  // After 5 s of mission at 0.4 rad/s the first vehicle has moved about 2 rad counter-clockwise.
+  const Eigen::Vector3d p = sim.vehicle_state(0).p_WB;
+  EXPECT_GT(std::atan2(p.y(), p.x()), 1.0);
+  EXPECT_NEAR(p.head<2>().norm(), 1.5, 0.2);
+}
+
+TEST(Swarm, FailureStartsWhenTheVehicleReachesThetaFail) {
+  Simulation sim(ParseScenario(kCircle, "c.yaml"));
+  const RunSummary s = sim.run();
+  double t_fail = -1;
+  for (const Event& e : s.events)
+    if (e.kind == "failure") t_fail = e.t_s;
+  ASSERT_GT(t_fail, 1.0);
+  // Where was q1 then? Its phase crossed 1.2 rad at that moment (trace at 100 Hz).
+  for (const TraceSample& ts : sim.trace(0)) {
+    if (std::abs(ts.t - t_fail) < 0.005) {
+      EXPECT_NEAR(std::atan2(ts.p.y(), ts.p.x()), 1.2, 0.02);
+    }
+    if (ts.t < t_fail - 0.01) {
+      EXPECT_EQ(ts.lambda, Eigen::Vector4d::Ones());
+    }
+    if (ts.t > t_fail + 0.01) {
+      EXPECT_EQ(ts.lambda[2], 0.5);
+    }
+  }
+}
+
+TEST(Swarm, PropWashPushesALowerVehicleDownOnlyWhenEnabled) {
+  const char* stack = "duration: 3\nvehicles:\n  - {name: top, position: [0, 0, 2.0]}\n"
+                      "  - {name: low, position: [0, 0, 1.4]}\nrates: {controller: 100}\n";
+  Simulation on(ParseScenario(stack, "s.yaml", {"propwash.enabled=true"}));
+  Simulation off(ParseScenario(stack, "s.yaml", {"propwash.enabled=false"}));
+  double min_on = 9, min_off = 9;
+  for (int k = 0; k < 3000; ++k) {
+    on.step();
+    off.step();
+    min_on = std::min(min_on, on.vehicle_state(1).p_WB.z());
+    min_off = std::min(min_off, off.vehicle_state(1).p_WB.z());
+  }
+  EXPECT_LT(min_on, 1.4 - 0.02);      // the lower vehicle sinks in the wake
+  EXPECT_GT(min_off, 1.4 - 1e-6);     // and holds without it
+  EXPECT_LT(on.rotor_state(1).wake.maxCoeff(), 1.0);
+  EXPECT_EQ(on.rotor_state(0).wake, Eigen::Vector4d::Ones());  // nothing above the top one
+}
+
+TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
+  Simulation sim(ParseScenario("duration: 0.5\ncollisions: {dynamics: false}\nvehicles:\n"
+                               "  - {name: a, position: [0, 0, 1]}\n  - {name: b, position: [0.3, 0, 1]}\n"
+                               "failures:\n  - {vehicle: a, rotor: 1, lambda: 0.5, time: 100}\n",
+                               "o.yaml"));
+  const RunSummary s = sim.run();
+  int n = 0;
+  for (const Event& e : s.events)
+    if (e.kind == "collision") ++n;
+  EXPECT_EQ(n, 1);  // onset only, not every step
+  EXPECT_EQ(s.swarm.enabled, false);
+  EXPECT_LT(s.vehicles[0].min_vehicle_separation_m, 0.0);
+}
+
+TEST(Swarm, BadFormationInputNamesTheField) {
+  const std::string base = "obstacles:\n  - {type: pillar, position: [0, 0, 0], radius: 0.15, height: 3}\n";
+  EXPECT_NE(ErrorOf(base + "formation: {vehicles: 1}\n").find("formation.vehicles: value 1 out of range"), std::string::npos)
+      << ErrorOf(base + "formation: {vehicles: 1}\n");
+  EXPECT_NE(ErrorOf(base + "formation: {radius: 0.3}\n").find("formation.radius: radius 0.3 m puts the vehicles inside pillar"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(base + "formation: {alpha: 0}\n").find("formation.alpha: must be > 0"), std::string::npos);
+  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: 0, rotor: 3, lambda: 0.5, phase: 4}\n")
+                .find("failures.0.phase: value 4 out of range"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: q9, rotor: 3, lambda: 0.5, phase: 1}\n").find("no vehicle 'q9'"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: 0, rotor: 7, lambda: 0.5, phase: 1}\n").find("failures.0.rotor"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles: [{}]\nfailures:\n  - {lambda: 0.5, phase: 1}\n").find("needs a formation"), std::string::npos);
+  EXPECT_EQ(ErrorOf(base + "formation: {alpha: 0}\n").rfind("w.yaml:3:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace raven::worlds
