@@ -14,7 +14,7 @@ vehicles:
       target: [0, 0, 1.0]
       calibration: 2.0           # section 3.5 hover calibration
       tuning:
-        mrac: {gain_scale: 0.03}   # from worlds/tools/sweep_inner_gains.sh
-        cmrac: {gain_scale: 0.03, gamma_Lambda: 0.01, gamma_c: 1.0}
+        mrac: {gain_scale: 0.01}   # from worlds/tools/sweep_inner_gains.sh
+        cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}   # gamma_Lambda 0.01 crashes here
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.50, time: 4}

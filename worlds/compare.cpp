@@ -102,8 +102,8 @@ std::string SwarmMarkdown(const CompareResult& r) {
   std::ostringstream o;
   const RunSummary& ref = r.runs.front();
   o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | formation error (norm.) | d_min [m] | "
-       "vehicle collisions | pillar collisions | failed vehicle crashed | collisions by class |\n";
-  o << "|---|---:|---:|---:|---:|---:|---|---|\n";
+       "departure radius [m] | vehicle collisions | obstacle collisions | failed vehicle crashed | collisions by class |\n";
+  o << "|---|---:|---:|---:|---:|---:|---:|---|---|\n";
   for (size_t k = 0; k < r.runs.size(); ++k) {
     const SwarmMetrics& m = r.runs[k].swarm;
     std::string classes;
@@ -111,6 +111,7 @@ std::string SwarmMarkdown(const CompareResult& r) {
     const int fv = std::max(0, m.failed_vehicle);
     o << "| " << r.labels[k] << " | " << Cell(m.tracking_error / ref.swarm.tracking_error) << " | "
       << Cell(m.formation_error / ref.swarm.formation_error) << " | " << Cell(m.d_min_m) << " | "
+      << Cell(m.departure_radius_m) << " | "
       << m.vehicle_collisions << " | " << m.obstacle_collisions << " | "
       << (r.runs[k].vehicles[fv].crashed ? "yes" : "no") << " | " << (classes.empty() ? "-" : classes) << " |\n";
   }

@@ -2,8 +2,9 @@
 # Grid over the adaptive inner loops' free gains for one scenario: the
 # (3.23) gain scale for MRAC, and the scale with gamma_Lambda for CMRAC.
 # Prints one line per point: law, gains, crashed, total error norm, altitude
-# drop, departure radius. The gains in worlds/ch*.yaml were chosen from this
-# grid as the lowest total error norm without a crash or controller fault.
+# drop, departure radius, health estimate. The gains in worlds/ch*.yaml were
+# chosen from this grid: the lowest total error norm without a crash or a
+# controller fault, and with a health estimate in (0.5, 1.2].
 # usage: worlds/tools/sweep_inner_gains.sh worlds/ch5_altitude_regulation.yaml
 set -euo pipefail
 world=$1
