@@ -15,8 +15,13 @@
 #include "worlds/f16/f16_command.h"
 #endif
 #ifdef RAVEN_HAVE_RENDER
+#include "render/renderer.h"
+#include "render/video.h"
 #include "worlds/render_command.h"
 #endif
+#include <climits>
+#include <cstdint>
+#include <memory>
 
 namespace raven {
 namespace {
@@ -89,6 +94,10 @@ int CliMain(int argc, char** argv) {
   run->add_option("--set", sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
                                  "--set vehicles.0.mass=0.6 (repeatable)");
   run->add_flag("--quiet,-q", quiet, "No progress line");
+  std::string rrender, rsize = "1280x720", rcamera;
+  run->add_option("--render", rrender, "Also render the run to this video (.mp4), as raven render does");
+  run->add_option("--size", rsize, "Video size WIDTHxHEIGHT (default 1280x720)");
+  run->add_option("--camera", rcamera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
 
   // raven validate
   std::string vworld;
@@ -114,6 +123,10 @@ int CliMain(int argc, char** argv) {
   CLI::Option* cseed_opt = compare->add_option("--seed", cseed, "Run seed for every run (overrides the scenario's)");
   compare->add_option("--set", csets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", cquiet, "No progress lines");
+  std::string crender, csize = "1280x720";
+  compare->add_option("--render", crender, "Also write one video with the runs side by side (2 columns), "
+                                           "synchronised in simulated time, e.g. compare.mp4");
+  compare->add_option("--size", csize, "Size of that video, WIDTHxHEIGHT (default 1280x720)");
 
   // raven design
   std::string dworld;
@@ -195,8 +208,75 @@ int CliMain(int argc, char** argv) {
       co.sets = csets;
       co.progress = !cquiet;
       co.out_dir = cout_dir.empty() ? DefaultOutDir(cworld) + "_compare" : cout_dir;
+#ifdef RAVEN_HAVE_RENDER
+      // One tile per run, kept in memory, composed into one video at the end.
+      std::vector<std::vector<render::Image>> tiles;
+      int W = 0, H = 0;
+      if (!crender.empty()) {
+        if (std::sscanf(csize.c_str(), "%dx%d", &W, &H) != 2 || W <= 0 || H <= 0 || W % 4 || H % 4) {
+          std::fprintf(stderr, "raven: error: --size: expected WIDTHxHEIGHT, both multiples of 4, got '%s'\n", csize.c_str());
+          return 2;
+        }
+        const size_t n = co.inner.size() * std::max<size_t>(1, co.outer.size());
+        tiles.resize(n);
+        auto renderers = std::make_shared<std::vector<std::unique_ptr<worlds::MissionRenderer>>>(n);
+        co.make_observer = [&tiles, renderers, W, H, n](size_t k, const worlds::WorldSpec& spec, const std::string& label) {
+          worlds::RenderOptions ro;
+          const int cols = n > 1 ? 2 : 1, rows = static_cast<int>((n + 1) / 2);
+          ro.width = W / cols;
+          ro.height = H / rows;
+          ro.width -= ro.width % 2;
+          ro.height -= ro.height % 2;
+          ro.overlay = {"RUN: " + label};
+          const std::string bad = worlds::ValidateRenderOptions(spec, ro);
+          if (!bad.empty()) throw std::runtime_error(bad);
+          (*renderers)[k] = std::make_unique<worlds::MissionRenderer>(spec, ro);
+          worlds::MissionRenderer* mr = (*renderers)[k].get();
+          std::vector<render::Image>* out = &tiles[k];
+          return std::function<void(const worlds::Simulation&)>([mr, out](const worlds::Simulation& sim) {
+            if (const render::Image* img = mr->observe(sim)) out->push_back(*img);
+          });
+        };
+      }
+#endif
       const worlds::CompareResult r = worlds::RunCompare(cworld, co);
       std::printf("%s", worlds::CompareMarkdown(r).c_str());
+#ifdef RAVEN_HAVE_RENDER
+      if (!crender.empty()) {
+        // Synchronised on the failure: each run's tiles start so that its
+        // failure falls on the same output frame (runs without one start at 0).
+        const double fps = worlds::RenderOptions{}.fps;
+        std::vector<size_t> shift(tiles.size(), 0);
+        long long first_fail = -1;
+        std::vector<long long> fail_frame(tiles.size(), -1);
+        for (size_t k = 0; k < tiles.size(); ++k)
+          for (const auto& e : r.runs[k].events)
+            if (e.kind == "failure" && fail_frame[k] < 0) fail_frame[k] = std::llround(e.t_s * fps);
+        for (long long f : fail_frame)
+          if (f >= 0 && (first_fail < 0 || f < first_fail)) first_fail = f;
+        for (size_t k = 0; k < tiles.size(); ++k)
+          if (fail_frame[k] >= 0) shift[k] = static_cast<size_t>(fail_frame[k] - first_fail);
+        size_t frames = SIZE_MAX;
+        for (size_t k = 0; k < tiles.size(); ++k)
+          frames = std::min(frames, tiles[k].size() > shift[k] ? tiles[k].size() - shift[k] : 0);
+        const int cols = tiles.size() > 1 ? 2 : 1;
+        std::vector<const render::Image*> first;
+        for (const auto& t : tiles) first.push_back(&t[0]);
+        const render::Image probe = render::ComposeGrid(first, cols);
+        render::VideoOptions vo;
+        vo.width = probe.width;
+        vo.height = probe.height;
+        render::VideoEncoder enc(crender, vo);
+        for (size_t f = 0; f < frames; ++f) {
+          std::vector<const render::Image*> row;
+          for (size_t k = 0; k < tiles.size(); ++k) row.push_back(&tiles[k][f + shift[k]]);
+          enc.write(render::ComposeGrid(row, cols));
+        }
+        enc.finish();
+        std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure)\n", crender.c_str(),
+                    frames, probe.width, probe.height);
+      }
+#endif
       std::printf("wrote %s/compare.csv, %s/compare.md and a folder per run\n", co.out_dir.c_str(), co.out_dir.c_str());
       return 0;
     }
@@ -223,7 +303,38 @@ int CliMain(int argc, char** argv) {
       opts.out_dir = out_dir;
       opts.progress = !quiet;
       opts.scenario_path = world;
+#ifdef RAVEN_HAVE_RENDER
+      std::unique_ptr<worlds::MissionRenderer> mr;
+      if (!rrender.empty()) {
+        worlds::RenderOptions ro;
+        ro.video_path = rrender;
+        if (std::sscanf(rsize.c_str(), "%dx%d", &ro.width, &ro.height) != 2) {
+          std::fprintf(stderr, "raven: error: --size: expected WIDTHxHEIGHT, got '%s'\n", rsize.c_str());
+          return 2;
+        }
+        if (!rcamera.empty()) ro.camera = rcamera;
+        else if (!spec.camera.empty()) ro.camera = spec.camera;
+        const std::string bad = worlds::ValidateRenderOptions(spec, ro);
+        if (!bad.empty()) {
+          std::fprintf(stderr, "raven: error: %s\n", bad.c_str());
+          return 2;
+        }
+        mr = std::make_unique<worlds::MissionRenderer>(spec, ro);
+        opts.observer = [&mr](const worlds::Simulation& s) { mr->observe(s); };
+      }
+#else
+      if (!rrender.empty()) {
+        std::fprintf(stderr, "raven: error: --render: this build has no renderer\n");
+        return 2;
+      }
+#endif
       const worlds::RunSummary s = sim.run(opts);
+#ifdef RAVEN_HAVE_RENDER
+      if (mr) {
+        mr->finish();
+        std::printf("wrote %s (%lld frames)\n", rrender.c_str(), mr->frames());
+      }
+#endif
       PrintSummary(s, out_dir);
       return 0;
     }

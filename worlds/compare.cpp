@@ -82,6 +82,7 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
     Simulation sim(specs[k]);
     RunOptions ro;
     ro.progress = opts.progress;
+    if (opts.make_observer) ro.observer = opts.make_observer(k, specs[k], r.labels[k]);
     ro.scenario_path = world;
     if (!opts.out_dir.empty()) {
       std::string sub = r.labels[k];

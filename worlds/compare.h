@@ -2,6 +2,7 @@
 // each run side by side (printed, and written as CSV and Markdown).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,9 @@ struct CompareOptions {
   std::string out_dir;             // one sub-folder per run, plus compare.csv / compare.md
   long long seed = -1;             // >= 0: override the scenario's seed
   bool progress = true;
+  // Optional: an observer per run (e.g. a renderer), made before the run starts.
+  std::function<std::function<void(const Simulation&)>(size_t run, const WorldSpec& spec, const std::string& label)>
+      make_observer;
 };
 
 struct CompareResult {

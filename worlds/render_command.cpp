@@ -213,7 +213,7 @@ WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& se
 }
 
 struct RenderArgs {
-  std::string world, out, size = "1280x720", camera = "birdseye", frames_dir;
+  std::string world, out, size = "1280x720", camera, frames_dir;
   double fps = 30.0, trail_s = 10.0;
   int samples = 4;
   std::vector<std::string> sets;
@@ -240,7 +240,7 @@ void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
   ro.width = std::stoi(m[1]);
   ro.height = std::stoi(m[2]);
   ro.fps = a.fps;
-  ro.camera = a.camera;
+  ro.camera = !a.camera.empty() ? a.camera : (!spec.camera.empty() ? spec.camera : "birdseye");
   ro.frames_dir = a.frames_dir;
   ro.trail_s = a.trail_s;
   ro.samples = a.samples;
@@ -330,7 +330,7 @@ void AddRenderCommand(CLI::App& app) {
   r->add_option("--out", ra->out, "Video file (.mp4); default out/<scenario>/mission.mp4");
   r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
   r->add_option("--fps", ra->fps, "Frames per second of simulated time (default 30)");
-  r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default birdseye)");
+  r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
   r->add_option("--frames-dir", ra->frames_dir, "Also write every frame as PNG into this folder");
   r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
   r->add_option("--msaa", ra->samples, "Multisample anti-aliasing samples, 0 = off (default 4)");

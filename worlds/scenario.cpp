@@ -268,8 +268,11 @@ WorldSpec Parse(const Field& root) {
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "room", "obstacles", "rates", "noise",
-                  "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs"});
+                  "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera"});
   w.name = root["name"].string("");
+  w.camera = root["camera"].string("");
+  if (!w.camera.empty() && w.camera != "birdseye" && w.camera != "perspective" && w.camera.rfind("follow:", 0) != 0)
+    root["camera"].fail("unknown camera '" + w.camera + "' (known: birdseye, perspective, follow:NAME)");
   w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
   w.duration_s = root["duration"].number(w.duration_s, 0.0, 1e6, "s");
   w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));

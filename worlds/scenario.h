@@ -105,7 +105,8 @@ struct WorldSpec {
   vehicles::SensorNoise noise;
   CrashSpec crash;
   std::vector<VehicleSpec> vehicles;
-  int listed_vehicles = 0;          // entries of the file's vehicles list (a formation may add more)
+  int listed_vehicles = 0;
+  std::string camera;               // default camera of videos: birdseye, perspective, follow:NAME ("" = birdseye)          // entries of the file's vehicles list (a formation may add more)
   std::vector<vehicles::FailureSpec> failures;
   FormationSpec formation;
   vehicles::PropwashConfig propwash;

@@ -140,10 +140,34 @@ TEST(Cli, RunWritesTimeSeriesAndSummary) {
   EXPECT_NE(r.out.find("state hash"), std::string::npos);
 }
 
+TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
+  const std::string out = Dir() + "/cmp";
+  const std::string p = Write("cmp.yaml", "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                                           "  - {rotor: all, lambda: 0.8, time: 1}\n");
+  const Result r = RunRaven("compare " + p + " -q --inner baseline,mrac --out " + out + " --render " + out +
+                            "/c.mp4 --size 320x240");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(Slurp(out + "/compare.md").find("| baseline | mrac |"), std::string::npos);
+  EXPECT_NE(Slurp(out + "/compare.csv").find("figure,unit,baseline,mrac"), std::string::npos);
+  // Both runs fail at t = 1 s: nothing to shift, 2 s at 30 fps plus the first frame.
+  const std::string probe = "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                            "stream=width,height,nb_read_frames -of csv=p=0 " + out + "/c.mp4 > " + out + "/probe.txt";
+  ASSERT_EQ(std::system(probe.c_str()), 0);
+  EXPECT_EQ(Slurp(out + "/probe.txt"), "320,240,61\n");
+}
+
+TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
+  const std::string p = Write("cmp2.yaml", kGood);
+  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"), "raven: error: --inner:", "unknown inner loop 'lqg'");
+  ExpectOneLineError(RunRaven("compare " + p + " --outer baseline,smart"), "raven: error: --outer:", "unknown outer loop");
+  ExpectOneLineError(RunRaven("compare " + p + " --outer adaptive --out " + Dir() + "/x"), p + ": error:", "needs a scenario with a formation");
+}
+
 TEST(Cli, HelpDescribesEveryCommand) {
   const Result r = RunRaven("--help");
   EXPECT_EQ(r.code, 0);
-  for (const char* c : {"run", "validate"}) EXPECT_NE(r.out.find(c), std::string::npos);
+  for (const char* c : {"run", "validate", "compare", "design", "render", "plot", "f16"})
+    EXPECT_NE(r.out.find(c), std::string::npos) << c;
   const Result rr = RunRaven("run --help");
   EXPECT_EQ(rr.code, 0);
   for (const char* o : {"--out", "--seed", "--set"}) EXPECT_NE(rr.out.find(o), std::string::npos);
