@@ -145,28 +145,10 @@ int CliMain(int argc, char** argv) {
   worlds::AddRenderCommand(app);
 #endif
 
+  // One handler for every command: bad input exits 2 with one line, a
+  // failure while running exits 1.
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::RuntimeError& e) {
-    return e.get_exit_code();  // a subcommand's callback failed; it has said why
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "raven: error: %s (see raven --help)\n", e.what());
-    return 2;
-  } catch (const worlds::ScenarioError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "raven: error: %s\n", e.what());
-    return 1;
-  }
-
-  try {
     if (*validate) {
       const worlds::WorldSpec spec = worlds::LoadScenario(vworld, vsets);
       std::printf("%s: ok (%zu vehicle%s, %zu obstacle%s, %zu failure%s, %.1f s)\n", vworld.c_str(),
@@ -338,6 +320,17 @@ int CliMain(int argc, char** argv) {
       PrintSummary(s, out_dir);
       return 0;
     }
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a subcommand's callback failed; it has said why
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "raven: error: %s (see raven --help)\n", e.what());
+    return 2;
   } catch (const worlds::ScenarioError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 2;
