@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <algorithm>
 #include <iostream>
 #include <sstream>
@@ -198,6 +199,19 @@ int CliMain(int argc, char** argv) {
         if (std::sscanf(csize.c_str(), "%dx%d", &W, &H) != 2 || W <= 0 || H <= 0 || W % 4 || H % 4) {
           std::fprintf(stderr, "raven: error: --size: expected WIDTHxHEIGHT, both multiples of 4, got '%s'\n", csize.c_str());
           return 2;
+        }
+        {
+          // The video's folder must be writable before any simulation time is spent.
+          const std::filesystem::path dirp = std::filesystem::path(crender).parent_path();
+          std::error_code ec;
+          if (!dirp.empty() && !std::filesystem::is_directory(dirp, ec)) std::filesystem::create_directories(dirp, ec);
+          std::ofstream probe(crender + ".partial");
+          if (!probe) {
+            std::fprintf(stderr, "raven: error: --render: cannot write %s\n", crender.c_str());
+            return 2;
+          }
+          probe.close();
+          std::filesystem::remove(crender + ".partial", ec);
         }
         const size_t n = co.inner.size() * std::max<size_t>(1, co.outer.size());
         tiles.resize(n);

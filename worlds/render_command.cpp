@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/camera.h"
+#include "render/plot_f16.h"
 #include "render/image.h"
 #include "render/plot.h"
 #include "render/video.h"
@@ -286,8 +287,21 @@ void RunPlot(const PlotArgs& a) {
   po.out_dir = a.out;
   po.svg = !a.no_svg;
   if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
+  // An F-16 benchmark folder (raven f16 --series --out DIR): figs. 4-6 to 4-10.
+  bool f16 = false;
+  if (fs::is_directory(a.run_dir))
+    for (const auto& e : fs::directory_iterator(a.run_dir))
+      f16 = f16 || e.path().filename().string().rfind("table_tau", 0) == 0;
+  if (f16 && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) {
+    try {
+      for (const auto& f : render::PlotF16(a.run_dir, a.out, !a.no_svg)) std::printf("wrote %s\n", f.c_str());
+    } catch (const std::exception& e) {
+      Fail(e.what(), 1);
+    }
+    return;
+  }
   if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
-    Fail(a.run_dir + ": no timeseries.csv here (give the folder a `raven run` wrote)", 2);
+    Fail(a.run_dir + ": no timeseries.csv here (give the folder a `raven run` or `raven f16` wrote)", 2);
   // The scenario (given, or recorded in summary.json) supplies the room and obstacles.
   std::string world = a.world;
   if (world.empty()) {

@@ -163,6 +163,28 @@ TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
   ExpectOneLineError(RunRaven("compare " + p + " --outer adaptive --out " + Dir() + "/x"), p + ": error:", "needs a scenario with a formation");
 }
 
+TEST(Cli, PlotDrawsTheF16Figures) {
+  const std::string out = Dir() + "/f16";
+  ASSERT_EQ(RunRaven("f16 --delay 0.08 --series --out " + out).code, 0);
+  const Result r = RunRaven("plot " + out + " --no-svg");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"alpha_tau080.png", "elevator_tau080.png", "cost_tau080.png"}) {
+    const std::string path = out + "/plots/" + f;
+    EXPECT_TRUE(std::filesystem::exists(path)) << path;
+    EXPECT_GT(std::filesystem::exists(path) ? std::filesystem::file_size(path) : 0, 10000u) << path;
+  }
+}
+
+TEST(Cli, CompareRenderToAnUnwritablePathFailsBeforeFlying) {
+  const std::string p = Write("cmp3.yaml", kGood);
+  // A regular file where the video's folder should be: unwritable even as root.
+  const std::string blocker = Write("not_a_folder", "x");
+  const Result r = RunRaven("compare " + p + " -q --inner baseline --out " + Dir() + "/c3 --render " + blocker + "/c.mp4");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(Dir() + "/c3/compare.md"));  // nothing was flown
+}
+
 TEST(Cli, HelpDescribesEveryCommand) {
   const Result r = RunRaven("--help");
   EXPECT_EQ(r.code, 0);
