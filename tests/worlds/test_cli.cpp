@@ -179,6 +179,7 @@ TEST(Cli, CompareRenderToAnUnwritablePathFailsBeforeFlying) {
   const std::string p = Write("cmp3.yaml", kGood);
   // A regular file where the video's folder should be: unwritable even as root.
   const std::string blocker = Write("not_a_folder", "x");
+  std::filesystem::remove_all(Dir() + "/c3");
   const Result r = RunRaven("compare " + p + " -q --inner baseline --out " + Dir() + "/c3 --render " + blocker + "/c.mp4");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
