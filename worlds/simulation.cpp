@@ -100,6 +100,7 @@ Simulation::Simulation(const WorldSpec& spec)
       obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
   }
 
+  num_static_ = collision_.size();  // the room and obstacles come first
   const int delay_steps = engine::WholeSteps(spec.delay_s, spec.dt_s);
   // Vehicles point into spec_ (this object's own copy), never into `spec`.
   for (size_t i = 0; i < spec_.vehicles.size(); ++i) {
@@ -230,50 +231,48 @@ void Simulation::check_crashes() {
 
 void Simulation::query_separations() {
   for (auto& v : vehicles_) collision_.set_pose(v->collision_id, Pose(world_.state(v->body)));
-  for (size_t i = 0; i < vehicles_.size(); ++i) {
+  const double t = time_s();
+  const size_t n = vehicles_.size();
+  // Nearest object of each vehicle through the broadphase.
+  for (size_t i = 0; i < n; ++i) {
     VehicleMetrics& m = metrics_[i];
     const engine::NearestResult r = collision_.nearest(vehicles_[i]->collision_id);
     if (r.other >= 0 && r.distance_m < m.min_separation_m) {
       m.min_separation_m = r.distance_m;
       m.nearest_object = collision_.name(r.other);
     }
-    for (size_t j = 0; j < vehicles_.size(); ++j) {
-      if (j == i) continue;
-      const double d = collision_.distance(vehicles_[i]->collision_id, vehicles_[j]->collision_id);
-      m.min_vehicle_separation_m = std::min(m.min_vehicle_separation_m, d);
-    }
   }
-  // d_min(t) and collision events (onset of each touching pair).
-  const double t = time_s();
+  // Every vehicle pair once: d_min(t), per-vehicle minima, contact onsets.
   d_min_now_ = INFINITY;
-  for (size_t i = 0; i < vehicles_.size(); ++i) {
-    for (size_t j = i + 1; j < vehicles_.size(); ++j) {
+  auto contact = [&](size_t i, int other, bool is_vehicle, double d) {
+    const int a = vehicles_[i]->collision_id;
+    bool& was = touching_[{a, other}];
+    const bool touching = d <= 0.0;
+    if (touching && !was) {
+      const std::string cls = collision_class(static_cast<int>(i), other);
+      ++swarm_.collisions[cls];
+      (is_vehicle ? swarm_.vehicle_collisions : swarm_.obstacle_collisions) += 1;
+      events_.push_back(Event{t, vehicles_[i]->spec->name, "collision", cls + " (" + collision_.name(other) + ")"});
+    }
+    was = touching;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
       const double d = collision_.distance(vehicles_[i]->collision_id, vehicles_[j]->collision_id);
       d_min_now_ = std::min(d_min_now_, d);
+      metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
+      metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
+      contact(i, vehicles_[j]->collision_id, true, d);
+    }
+    // Obstacles and walls (the floor is a landing, not a collision).
+    for (int o = 0; o < num_static_; ++o) {
+      if (o == floor_id_) continue;
+      contact(i, o, false, collision_.distance(vehicles_[i]->collision_id, o));
     }
   }
   if (d_min_now_ < swarm_.d_min_m) {
     swarm_.d_min_m = d_min_now_;
     swarm_.d_min_time_s = t;
-  }
-  for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const int a = vehicles_[i]->collision_id;
-    for (int o = 0; o < collision_.size(); ++o) {
-      if (o == a || o == floor_id_) continue;  // the floor is a landing, not a collision
-      bool is_vehicle = false, lower = false;
-      for (size_t j = 0; j < vehicles_.size(); ++j)
-        if (vehicles_[j]->collision_id == o) is_vehicle = true, lower = j < i;
-      if (is_vehicle && lower) continue;  // each vehicle pair once
-      const bool touching = collision_.distance(a, o) <= 0.0;
-      bool& was = touching_[{a, o}];
-      if (touching && !was) {
-        const std::string cls = collision_class(static_cast<int>(i), o);
-        ++swarm_.collisions[cls];
-        (is_vehicle ? swarm_.vehicle_collisions : swarm_.obstacle_collisions) += 1;
-        events_.push_back(Event{t, vehicles_[i]->spec->name, "collision", cls + " (" + collision_.name(o) + ")"});
-      }
-      was = touching;
-    }
   }
 }
 

@@ -155,6 +155,7 @@ class Simulation {
   double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]
   std::vector<int> obstacle_ids_;                 // collision ids of obstacles
   int floor_id_ = -1;
+  int num_static_ = 0;                            // collision ids below this are the room and obstacles
 };
 
 // The command (x, y, z [m], yaw [rad]) of a controller at time t.
