@@ -33,6 +33,17 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
+# Optional: Open MPI for `raven sweep` across machines (-DRAVEN_MPI=OFF to
+# build without it; the sweep then runs on one machine's cores).
+option(RAVEN_MPI "Build raven sweep with MPI when Open MPI is found" ON)
+set(RAVEN_HAVE_MPI OFF)
+if(RAVEN_MPI)
+  find_package(MPI QUIET COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(RAVEN_HAVE_MPI ON)
+  endif()
+endif()
+message(STATUS "raven sweep over MPI: ${RAVEN_HAVE_MPI}")
 
 enable_testing()
 

@@ -4,7 +4,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
 
 add_library(raven_render STATIC
-  camera.cpp image.cpp renderer.cpp video.cpp plot.cpp plot_f16.cpp internal/font.cpp)
+  camera.cpp image.cpp renderer.cpp video.cpp plot.cpp plot_f16.cpp plot_sweep.cpp internal/font.cpp)
 target_include_directories(raven_render PUBLIC ${CMAKE_SOURCE_DIR})
 # OSMesa exports the GL functions itself: never link libGL as well.
 target_link_libraries(raven_render

@@ -6,8 +6,11 @@ function(raven_add_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  # The source tree (scenario files) for tests that read them; RAVEN_SOURCE_DIR
+  # in the environment overrides it.
+  target_compile_definitions(${name} PRIVATE RAVEN_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "RAVEN_BIN=$<TARGET_FILE:raven>;RAVEN_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "RAVEN_BIN=$<TARGET_FILE:raven>")
 endfunction()
 
 foreach(dir controllers formation engine vehicles render worlds)

@@ -100,6 +100,42 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     axis[j] = rotors[j].axis_W.normalized();
     v_h[j] = InducedVelocity(rotors[j].thrust_N, rotors[j].radius_m, cfg.rho_kgpm3);
   }
+  // Broad phase: a sphere around each vehicle's disks. If the sphere lies
+  // wholly above source j's rotor plane, or beside its wake's cut-off even at
+  // the sphere's lowest point, no sample point of that vehicle can see the
+  // wake (s <= s_c + rho, r >= r_c - rho, and the width grows with s), so
+  // the pairs are skipped: the sums are exactly the same, found cheaper.
+  std::vector<int> group(n);
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i) {
+    const auto it = std::find(ids.begin(), ids.end(), rotors[i].vehicle);
+    group[i] = static_cast<int>(it - ids.begin());
+    if (it == ids.end()) ids.push_back(rotors[i].vehicle);
+  }
+  const int ng = static_cast<int>(ids.size());
+  std::vector<Eigen::Vector3d> centre(ng, Eigen::Vector3d::Zero());
+  std::vector<double> rho(ng, 0.0);
+  std::vector<int> count(ng, 0);
+  for (int i = 0; i < n; ++i) {
+    centre[group[i]] += rotors[i].p_W;
+    ++count[group[i]];
+  }
+  for (int g = 0; g < ng; ++g) centre[g] /= count[g];
+  for (int i = 0; i < n; ++i)
+    rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
+  std::vector<char> near(static_cast<size_t>(n) * ng, 0);
+  for (int j = 0; j < n; ++j) {
+    if (v_h[j] <= 0.0) continue;
+    for (int g = 0; g < ng; ++g) {
+      if (g == group[j]) continue;
+      const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
+      const double s_max = -d.dot(axis[j]) + rho[g];
+      if (s_max <= 0.0) continue;
+      const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
+      if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
+      near[static_cast<size_t>(j) * ng + g] = 1;
+    }
+  }
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {
     const RotorDisk& dst = rotors[i];
@@ -108,6 +144,7 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     Eigen::VectorXd sum;  // per sample point: sum of squared axial inflows
     for (int j = 0; j < n; ++j) {
       const RotorDisk& src = rotors[j];
+      if (!near[static_cast<size_t>(j) * ng + group[i]]) continue;
       if (src.vehicle == dst.vehicle || v_h[j] <= 0.0) continue;
       // Quick bound: every disk point has s <= s_hub + R_i and r >= r_hub - R_i.
       const Eigen::Vector3d d = dst.p_W - src.p_W;

@@ -13,7 +13,7 @@ add_custom_target(raven_build_hash
   BYPRODUCTS ${RAVEN_BUILD_HASH_CPP}
   COMMENT "Recording the build's git hash")
 
-add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
+add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp sweep.cpp sweep_command.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_worlds raven_build_hash)
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
@@ -24,6 +24,11 @@ if(TARGET raven_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp
   target_sources(raven_worlds PRIVATE render_command.cpp)
   target_link_libraries(raven_worlds PUBLIC raven_render)
   target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_RENDER)
+endif()
+# raven sweep spreads over MPI ranks when Open MPI is found (see worlds/SWEEP.md).
+if(RAVEN_HAVE_MPI)
+  target_link_libraries(raven_worlds PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_MPI)
 endif()
 if(TARGET raven_f16)
   target_link_libraries(raven_worlds PRIVATE raven_f16)

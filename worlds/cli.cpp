@@ -12,6 +12,7 @@
 #include "worlds/compare.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
+#include "worlds/sweep_command.h"
 #ifdef RAVEN_HAVE_F16
 #include "worlds/f16/f16_command.h"
 #endif
@@ -99,6 +100,10 @@ int CliMain(int argc, char** argv) {
   run->add_option("--render", rrender, "Also render the run to this video (.mp4), as raven render does");
   run->add_option("--size", rsize, "Video size WIDTHxHEIGHT (default 1280x720)");
   run->add_option("--camera", rcamera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
+  std::vector<std::string> sweep_point;
+  run->add_option("--sweep-point", sweep_point, "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "
+                                                "series, into --out, default DIR/points/INDEX) and check the row")
+      ->expected(2);
 
   // raven validate
   std::string vworld;
@@ -139,6 +144,7 @@ int CliMain(int argc, char** argv) {
   design->add_option("--vehicle", dvehicle, "Vehicle index (default 0)");
   design->add_option("--set", dsets, "Override a scenario key by dotted path (repeatable)");
 
+  worlds::AddSweepCommand(app);
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
 #endif
@@ -285,6 +291,14 @@ int CliMain(int argc, char** argv) {
       }
       PrintDesign(spec, dvehicle);
       return 0;
+    }
+    if (*run && !sweep_point.empty()) {
+      if (!sets.empty() || seed_opt->count() > 0) {
+        std::fprintf(stderr, "raven: error: --sweep-point: the sweep fixes the scenario and seed; drop --set and --seed\n");
+        return 2;
+      }
+      const std::string dir = sweep_point[0];
+      return worlds::RunSweepPoint(world, dir, sweep_point[1], out_dir.empty() ? dir + "/points/" + sweep_point[1] : out_dir);
     }
     if (*run) {
       worlds::WorldSpec spec = worlds::LoadScenario(world, sets);

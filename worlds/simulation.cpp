@@ -490,8 +490,19 @@ RunSummary Simulation::run(const RunOptions& opts) {
   const bool tty = opts.progress && isatty(fileno(stderr));
   if (log) log->row(log_row());
   if (opts.observer) opts.observer(*this);
+  double first_failure_s = NAN;
   while (step_ < total) {
     step();
+    if (opts.stop_after_failure_s >= 0) {
+      if (std::isnan(first_failure_s))
+        for (const auto& e : events_)
+          if (e.kind == "failure") {
+            first_failure_s = e.t_s;
+            break;
+          }
+      if (!std::isnan(first_failure_s) && time_s() >= first_failure_s + opts.stop_after_failure_s - 0.5 * spec_.dt_s)
+        break;
+    }
     if (opts.observer) opts.observer(*this);
     if (log && log_rate_.due(step_)) log->row(log_row());
     if (tty && step_ % progress_every == 0)

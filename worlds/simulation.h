@@ -84,6 +84,10 @@ struct RunOptions {
   std::function<void(const Simulation&)> observer;
   bool progress = false;        // progress line on stderr
   std::string scenario_path;    // recorded in the summary
+  // >= 0: end the run this long after the first failure takes effect (or at
+  // duration_s, whichever is first). Sweeps use it to fly only the failure
+  // and its recovery; a run without a failure flies its whole duration.
+  double stop_after_failure_s = -1.0;
 };
 
 class Simulation {

@@ -1,0 +1,325 @@
+// raven sweep: grid decoding, reproducibility however the work is split
+// (threads, MPI ranks, a kill and --resume), the regions table, the re-run of
+// one row, and the command's errors.
+#include "worlds/sweep.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+namespace fs = std::filesystem;
+using namespace raven::worlds;
+
+namespace {
+
+std::string Bin() {
+  const char* b = std::getenv("RAVEN_BIN");
+  return b ? b : "raven";
+}
+std::string Src() {
+  const char* s = std::getenv("RAVEN_SOURCE_DIR");
+  return s ? s : RAVEN_SOURCE_DIR_DEFAULT;
+}
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+std::string Dir() {
+  const std::string d = testing::TempDir() + "/raven_sweep_" +
+                        testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+Result Sh(const std::string& cmd, const std::string& dir) {
+  const int status = std::system((cmd + " >" + dir + "/out.txt 2>" + dir + "/err.txt").c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(dir + "/out.txt");
+  r.err = Slurp(dir + "/err.txt");
+  return r;
+}
+int Lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// A short version of the pillar mission: an 8 s lap, 2 s flown after the failure.
+const char* kGrid = " --theta-fail -3.14159:3.14159:4 --severity 0.5 --combos bi-bo,ai-ao --after-failure 2 "
+                    "--set formation.omega=0.8 -q --no-plot";
+std::string World() { return Src() + "/worlds/circle_pillar.yaml"; }
+
+}  // namespace
+
+TEST(SweepParse, ThetaRangeIsHalfOpenAndChecked) {
+  const std::vector<double> t = ParseThetaList("-3.14159:3.14159:360");
+  ASSERT_EQ(t.size(), 360u);
+  EXPECT_DOUBLE_EQ(t.front(), -3.14159);
+  EXPECT_NEAR(t[1] - t[0], 2 * 3.14159 / 360, 1e-12);
+  EXPECT_LT(t.back(), 3.14159);  // the end of a circle is its start
+  EXPECT_EQ(ParseThetaList("0.5,-1").size(), 2u);
+  for (const char* bad : {"1:0:0", "0:1:0", "0:1:2.5", "a:1:3", "0:1", "-4:0:3", "0,nan", ""}) {
+    try {
+      ParseThetaList(bad);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--theta-fail"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ParseSeverityList("1.0"), std::invalid_argument);
+  EXPECT_THROW(ParseSeverityList("-0.1"), std::invalid_argument);
+  EXPECT_EQ(ParseSeverityList("0.75, 0.8").size(), 2u);
+}
+
+TEST(SweepParse, CombosAndSetAxes) {
+  const auto all = ParseCombos("all");
+  ASSERT_EQ(all.size(), 4u);
+  EXPECT_EQ(all[0].inner, "baseline");
+  EXPECT_FALSE(all[0].adaptive_outer);
+  EXPECT_EQ(all[3].inner, "mrac");
+  EXPECT_TRUE(all[3].adaptive_outer);
+  EXPECT_EQ(ParseCombos("cmrac-ao")[0].inner, "cmrac");
+  EXPECT_THROW(ParseCombos("xx-bo"), std::invalid_argument);
+  EXPECT_THROW(ParseCombos("bi-xo"), std::invalid_argument);
+  EXPECT_THROW(ParseCombos("bi-bo,bi-bo"), std::invalid_argument);
+  const SweepAxis a = ParseSetAxis("noise.position=[0, 0.001],0.002");
+  EXPECT_EQ(a.key, "noise.position");
+  ASSERT_EQ(a.values.size(), 2u);
+  EXPECT_EQ(a.values[0], "[0, 0.001]");
+  EXPECT_THROW(ParseSetAxis("novalue"), std::invalid_argument);
+  EXPECT_THROW(ParseSetAxis("k=1,,2"), std::invalid_argument);
+}
+
+TEST(SweepGrid, EveryIndexDecodesToItsOwnPointAndSeedsIgnoreTheCombination) {
+  SweepDefinition d;
+  d.theta_rad = {-1, 0, 1};
+  d.severity = {0.5, 0.75};
+  d.combos = ParseCombos("all");
+  d.sets = {ParseSetAxis("delay=0,0.04")};
+  d.seeds = 2;
+  ASSERT_EQ(d.size(), 3 * 2 * 4 * 2 * 2);
+  std::set<std::vector<int>> seen;
+  for (long long i = 0; i < d.size(); ++i) {
+    const SweepPoint p = DecodePoint(d, i);
+    EXPECT_TRUE(seen.insert({p.theta, p.severity, p.combo, p.sets[0], p.seed_rep}).second) << i;
+    // The same point under another combination has the same seed...
+    const SweepPoint q = DecodePoint(d, i % 6 + (i / 24) * 24);  // combo 0, same theta/severity/set/seed
+    EXPECT_EQ(q.theta, p.theta);
+    EXPECT_EQ(q.severity, p.severity);
+    EXPECT_EQ(p.mission_seed, q.mission_seed) << i;
+  }
+  // ... and another theta or replicate another one.
+  EXPECT_NE(DecodePoint(d, 0).mission_seed, DecodePoint(d, 1).mission_seed);
+  EXPECT_NE(DecodePoint(d, 0).mission_seed, DecodePoint(d, 48).mission_seed);
+  EXPECT_THROW(DecodePoint(d, d.size()), std::out_of_range);
+  // A different sweep seed moves every mission seed.
+  SweepDefinition e = d;
+  e.seed = 2;
+  EXPECT_NE(DecodePoint(d, 5).mission_seed, DecodePoint(e, 5).mission_seed);
+}
+
+TEST(SweepRegions, SharesAndArcsIncludingOneThroughPlusMinusPi) {
+  SweepDefinition d;
+  d.theta_rad = ParseThetaList("-3.14159265358979:3.14159265358979:8");  // 45 deg apart
+  d.combos = ParseCombos("bi-bo");
+  const std::vector<std::string> cols = RunColumns(d);
+  auto col = [&](const std::string& n) { return std::find(cols.begin(), cols.end(), n) - cols.begin(); };
+  std::vector<SweepRow> rows;
+  // Collisions at samples 0, 1 (pillar) and 7 (trailing): one arc wrapping through +-pi; sample 4 failed.
+  for (int k = 0; k < 8; ++k) {
+    SweepRow r;
+    r.index = k;
+    r.fields.assign(cols.size(), "0");
+    r.fields[col("index")] = std::to_string(k);
+    char th[32];
+    std::snprintf(th, sizeof th, "%.10g", d.theta_rad[k]);  // as runs.csv writes it
+    r.fields[col("theta_fail_rad")] = th;
+    r.fields[col("severity")] = "";
+    r.fields[col("combo")] = "bi-bo";
+    r.fields[col("status")] = k == 4 ? "error" : "ok";
+    r.fields[col("reason")] = "";
+    r.fields[col("d_min_m")] = std::to_string(1.0 + k);
+    const bool pillar = k == 0 || k == 1, trailing = k == 7;
+    r.fields[col("c_pillar")] = pillar ? "1" : "0";
+    r.fields[col("c_trailing")] = trailing ? "2" : "0";
+    r.fields[col("collisions")] = pillar ? "1" : trailing ? "2" : "0";
+    rows.push_back(r);
+  }
+  const RegionTable t = ComputeRegions(d, rows);
+  ASSERT_EQ(t.json.size(), 1u);
+  const auto& g = t.json[0];
+  EXPECT_EQ(g["missions"], 8);
+  EXPECT_EQ(g["failed"], 1);
+  EXPECT_NEAR(g["classes"]["any"]["share"].get<double>(), 3.0 / 7.0, 1e-12);
+  EXPECT_NEAR(g["classes"]["pillar"]["share"].get<double>(), 2.0 / 7.0, 1e-12);
+  EXPECT_NEAR(g["classes"]["trailing"]["share"].get<double>(), 1.0 / 7.0, 1e-12);
+  const auto arcs = g["classes"]["any"]["arcs_rad"];
+  ASSERT_EQ(arcs.size(), 1u) << arcs.dump();
+  EXPECT_NEAR(arcs[0][0].get<double>(), d.theta_rad[7], 1e-9);  // starts at 135 deg...
+  EXPECT_NEAR(arcs[0][1].get<double>(), d.theta_rad[1], 1e-9);  // ... ends at -135 deg
+  EXPECT_EQ(g["classes"]["pillar"]["arcs_rad"].size(), 1u);
+  EXPECT_NE(t.markdown.find("| 8 (1 failed) |"), std::string::npos) << t.markdown;
+  EXPECT_NE(t.markdown.find("42.9%"), std::string::npos) << t.markdown;
+}
+
+TEST(SweepRun, AFailingMissionIsARowWithItsReason) {
+  SweepDefinition d;
+  d.world_path = "broken.yaml";
+  d.world_text = "duration: [1, 2]\n";
+  const SweepRow r = RunPoint(d, 0);
+  const auto cols = RunColumns(d);
+  const size_t st = std::find(cols.begin(), cols.end(), "status") - cols.begin();
+  ASSERT_EQ(r.fields.size(), cols.size());
+  EXPECT_EQ(r.fields[st], "error");
+  EXPECT_NE(r.fields[st + 1].find("broken.yaml:1:"), std::string::npos) << r.fields[st + 1];
+  EXPECT_NE(r.fields[st + 1].find("duration"), std::string::npos) << r.fields[st + 1];
+}
+
+TEST(SweepRun, OneAndTwoThreadsWriteTheSameRunsAndRegions) {
+  const std::string d = Dir();
+  const Result a = Sh(Bin() + " sweep " + World() + kGrid + " -j 1 --out " + d + "/j1", d);
+  ASSERT_EQ(a.code, 0) << a.err;
+  const Result b = Sh(Bin() + " sweep " + World() + kGrid + " -j 2 --out " + d + "/j2", d);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const std::string runs = Slurp(d + "/j1/runs.csv");
+  EXPECT_EQ(Lines(runs), 1 + 8);
+  EXPECT_EQ(runs, Slurp(d + "/j2/runs.csv"));
+  EXPECT_EQ(Slurp(d + "/j1/regions.csv"), Slurp(d + "/j2/regions.csv"));
+  EXPECT_EQ(Slurp(d + "/j1/regions.md"), Slurp(d + "/j2/regions.md"));
+  EXPECT_EQ(runs.find(",error,"), std::string::npos);
+  EXPECT_EQ(Lines(Slurp(d + "/j1/timing.csv")), 1 + 8);
+  // The table is printed at the end, and the missions fly only until 2 s after the failure.
+  EXPECT_NE(a.out.find("| 50% | ai-ao |"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("8 missions: 8 flown now"), std::string::npos) << a.out;
+}
+
+TEST(SweepRun, KilledHalfWayAndResumedGivesTheSameFiles) {
+  const std::string d = Dir();
+  const std::string grid = std::string(" --theta-fail -3.14159:3.14159:8 --severity 0.5 --combos bi-bo,ai-ao "
+                                       "--after-failure 2 --set formation.omega=0.8 -q --no-plot -j 1");
+  const Result full = Sh(Bin() + " sweep " + World() + grid + " --out " + d + "/full", d);
+  ASSERT_EQ(full.code, 0) << full.err;
+  // Start the same sweep, kill it (SIGKILL) once about half of its rows are in.
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = "exec " + Bin() + " sweep " + World() + grid + " --out " + d + "/cut > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  int rows = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+    rows = Lines(Slurp(d + "/cut/runs.journal")) - 1;
+    if (rows >= 8) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the sweep finished before it could be killed";
+  EXPECT_FALSE(fs::exists(d + "/cut/runs.csv"));
+  const int kept = Lines(Slurp(d + "/cut/runs.journal")) - 1;
+  EXPECT_GE(kept, 8);
+  EXPECT_LT(kept, 16);
+  // Without --resume the folder is refused; with it only the missing rows fly.
+  const Result again = Sh(Bin() + " sweep " + World() + grid + " --out " + d + "/cut", d);
+  EXPECT_EQ(again.code, 2);
+  EXPECT_NE(again.err.find("--resume"), std::string::npos) << again.err;
+  const Result res = Sh(Bin() + " sweep " + World() + grid + " --out " + d + "/cut --resume", d);
+  ASSERT_EQ(res.code, 0) << res.err;
+  EXPECT_NE(res.out.find(std::to_string(16 - kept) + " flown now, " + std::to_string(kept) + " from an earlier run"),
+            std::string::npos)
+      << res.out;
+  for (const char* f : {"runs.csv", "regions.csv", "regions.md"})
+    EXPECT_EQ(Slurp(d + "/full/" + f), Slurp(d + "/cut/" + f)) << f;
+  // A resume with another grid is refused.
+  const Result other = Sh(Bin() + " sweep " + World() + " --theta-fail 0,1 --out " + d + "/cut --resume -q", d);
+  EXPECT_EQ(other.code, 2);
+  EXPECT_NE(other.err.find("theta_fail_rad differs"), std::string::npos) << other.err;
+}
+
+TEST(SweepRun, OneRowReFliesAloneToTheSameRow) {
+  const std::string d = Dir();
+  ASSERT_EQ(Sh(Bin() + " sweep " + World() + kGrid + " --out " + d + "/s", d).code, 0);
+  const Result r = Sh(Bin() + " run " + World() + " --sweep-point " + d + "/s 5 --out " + d + "/p5", d);
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("identical to row 5 of the sweep"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d + "/p5/timeseries.csv"));
+  // The scenario changed since the sweep: refused, the sweep keeps its own copy.
+  std::ofstream(d + "/changed.yaml") << Slurp(World()) << "\n# changed\n";
+  const Result c = Sh(Bin() + " run " + d + "/changed.yaml --sweep-point " + d + "/s 5", d);
+  EXPECT_EQ(c.code, 2);
+  EXPECT_EQ(Lines(c.err), 1) << c.err;
+  EXPECT_NE(c.err.find("is not the scenario the sweep"), std::string::npos) << c.err;
+  const Result o = Sh(Bin() + " run " + World() + " --sweep-point " + d + "/s 99", d);
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("outside 0..7"), std::string::npos) << o.err;
+}
+
+TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
+  const std::string d = Dir();
+  std::ofstream(d + "/timed.yaml") << "formation: {type: circle, vehicles: 2}\nvehicles: [{controller: {type: baseline}}]\n"
+                                      "failures: [{vehicle: q1, rotor: 1, lambda: 0.5, time: 3}]\n";
+  std::ofstream(d + "/file") << "x";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {" --theta-fail 1:0:0", "--theta-fail"},
+      {" --theta-fail 0:1:0", "--theta-fail"},
+      {" --jobs 0", "--jobs"},
+      {" --severity 1.5", "--severity"},
+      {" --combos bi-xx", "--combos"},
+      {" --seeds 0", "--seeds"},
+      {" --set novalue", "--set"},
+      {" --set formation.radius=1,abc", "formation.radius"},
+      {" --after-failure -1", "--after-failure"},
+      {" --out " + d + "/file/sub", "--out"},
+      {" --bogus", "--bogus"},
+  };
+  for (const auto& [args, field] : cases) {
+    const Result r = Sh(Bin() + " sweep " + World() + " --theta-fail 0 -q" + args, d);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(field), std::string::npos) << args << "\n" << r.err;
+  }
+  const Result t = Sh(Bin() + " sweep " + d + "/timed.yaml --theta-fail 0 -q --out " + d + "/t", d);
+  EXPECT_EQ(t.code, 2) << t.err;
+  EXPECT_NE(t.err.find("--theta-fail needs the first failure at a phase"), std::string::npos) << t.err;
+  const Result m = Sh(Bin() + " sweep " + d + "/missing.yaml -q", d);
+  EXPECT_EQ(m.code, 2);
+  EXPECT_NE(m.err.find("missing.yaml"), std::string::npos) << m.err;
+}
+
+TEST(SweepMpi, TwoRanksWriteWhatOneThreadWrites) {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+#ifndef RAVEN_TEST_HAVE_MPI
+  GTEST_SKIP() << "built without MPI";
+#else
+  const std::string d = Dir();
+  ASSERT_EQ(Sh(Bin() + " sweep " + World() + kGrid + " -j 1 --out " + d + "/one", d).code, 0);
+  const Result r = Sh("mpirun --oversubscribe --allow-run-as-root -np 2 " + Bin() + " sweep " + World() + kGrid +
+                          " -j 1 --out " + d + "/mpi",
+                      d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_EQ(Slurp(d + "/one/runs.csv"), Slurp(d + "/mpi/runs.csv"));
+  EXPECT_EQ(Slurp(d + "/one/regions.md"), Slurp(d + "/mpi/regions.md"));
+  EXPECT_NE(Slurp(d + "/mpi/summary.json").find("\"ranks\": 2"), std::string::npos);
+#endif
+}
