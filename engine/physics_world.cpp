@@ -26,9 +26,19 @@ std::unique_ptr<btCollisionShape> MakeShape(const ShapeSpec& s) {
 
 }  // namespace
 
+// Bullet's default pools (4096 manifolds, 4096 algorithms) are allocated and
+// cleared for every world, a cost that shows in sweeps of short missions;
+// a mission has tens of bodies, and a full pool falls back to the heap.
+static btDefaultCollisionConstructionInfo SmallPools() {
+  btDefaultCollisionConstructionInfo cci;
+  cci.m_defaultMaxPersistentManifoldPoolSize = 256;
+  cci.m_defaultMaxCollisionAlgorithmPoolSize = 256;
+  return cci;
+}
+
 struct PhysicsWorld::Impl {
   WorldConfig config;
-  btDefaultCollisionConfiguration collision_config;
+  btDefaultCollisionConfiguration collision_config{SmallPools()};
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
@@ -62,10 +72,26 @@ PhysicsWorld::~PhysicsWorld() = default;
 
 BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
   if (def.mass_kg < 0) throw std::invalid_argument("body '" + def.name + "': negative mass");
-  auto shape = MakeShape(def.shape);
+  std::unique_ptr<btCollisionShape> shape;
   btTransform X;
   X.setOrigin(ToBt(def.p_WB));
   X.setRotation(btQuaternion(def.q_WB.x(), def.q_WB.y(), def.q_WB.z(), def.q_WB.w()));
+  if (def.shape.type == ShapeType::kPlane && def.mass_kg == 0) {
+    // A static half-space becomes a slab whose top face is the plane
+    // (kSlabHalfWidth m each way, 2 kSlabHalfDepth m deep). An infinite
+    // plane's bounding box overlaps every body, so Bullet would run a
+    // narrow-phase test against it for each body on every step; a slab's
+    // box overlaps only bodies near the surface. Contacts are the same
+    // within the slab's extent, which dwarfs any room.
+    constexpr double kSlabHalfWidth = 100.0, kSlabHalfDepth = 1.0;
+    const Eigen::Vector3d n = def.shape.normal.normalized();
+    shape = std::make_unique<btBoxShape>(btVector3(kSlabHalfWidth, kSlabHalfWidth, kSlabHalfDepth));
+    const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n);
+    X.setOrigin(ToBt(n * (def.shape.offset_m / def.shape.normal.norm() - kSlabHalfDepth)));
+    X.setRotation(btQuaternion(q.x(), q.y(), q.z(), q.w()));
+  } else {
+    shape = MakeShape(def.shape);
+  }
   auto ms = std::make_unique<btDefaultMotionState>(X);
   btRigidBody::btRigidBodyConstructionInfo info(def.mass_kg, ms.get(), shape.get(),
                                                 ToBt(def.inertia_kgm2));

@@ -43,7 +43,7 @@ std::vector<std::string> PlotRegions(const std::vector<RegionPanel>& panels, con
     s << "set terminal pngcairo size " << 640 * cols << ",720 noenhanced font 'Sans,11'\n";
     s << "set output " << Q(png) << "\n";
     s << "set multiplot layout 1," << cols
-      << " title 'Collisions by failure phase theta_fail (0 = +x, counter-clockwise; one ring per inner-outer loop pair)'\n";
+      << " title 'Collisions by failure phase theta_fail (0 = +x, counter-clockwise)'\n";
     for (const RegionPanel& p : panels) {
       const double R = p.rings.size() + 0.9;
       s << "reset\nset polar\nset angles radians\nset size square\nunset border\nunset xtics\nunset ytics\n"

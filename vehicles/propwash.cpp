@@ -93,9 +93,17 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   const int n = static_cast<int>(rotors.size());
   Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
   if (!cfg.enabled) return w;
+  // Scratch reused across calls (this runs every physics step); one set per
+  // thread, so concurrent simulations do not share it.
+  thread_local std::vector<Eigen::Vector3d> axis, centre;
+  thread_local std::vector<double> v_h, rho;
+  thread_local std::vector<int> group, ids, count;
+  thread_local std::vector<char> near;
+  axis.resize(n);
+  v_h.resize(n);
+  group.resize(n);
+  ids.clear();
   // Per source: unit axis and v_h, computed once.
-  std::vector<Eigen::Vector3d> axis(n);
-  std::vector<double> v_h(n);
   for (int j = 0; j < n; ++j) {
     axis[j] = rotors[j].axis_W.normalized();
     v_h[j] = InducedVelocity(rotors[j].thrust_N, rotors[j].radius_m, cfg.rho_kgpm3);
@@ -105,17 +113,15 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   // the sphere's lowest point, no sample point of that vehicle can see the
   // wake (s <= s_c + rho, r >= r_c - rho, and the width grows with s), so
   // the pairs are skipped: the sums are exactly the same, found cheaper.
-  std::vector<int> group(n);
-  std::vector<int> ids;
   for (int i = 0; i < n; ++i) {
     const auto it = std::find(ids.begin(), ids.end(), rotors[i].vehicle);
     group[i] = static_cast<int>(it - ids.begin());
     if (it == ids.end()) ids.push_back(rotors[i].vehicle);
   }
   const int ng = static_cast<int>(ids.size());
-  std::vector<Eigen::Vector3d> centre(ng, Eigen::Vector3d::Zero());
-  std::vector<double> rho(ng, 0.0);
-  std::vector<int> count(ng, 0);
+  centre.assign(ng, Eigen::Vector3d::Zero());
+  rho.assign(ng, 0.0);
+  count.assign(ng, 0);
   for (int i = 0; i < n; ++i) {
     centre[group[i]] += rotors[i].p_W;
     ++count[group[i]];
@@ -123,7 +129,8 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   for (int g = 0; g < ng; ++g) centre[g] /= count[g];
   for (int i = 0; i < n; ++i)
     rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
-  std::vector<char> near(static_cast<size_t>(n) * ng, 0);
+  near.assign(static_cast<size_t>(n) * ng, 0);
+  bool any_near = false;
   for (int j = 0; j < n; ++j) {
     if (v_h[j] <= 0.0) continue;
     for (int g = 0; g < ng; ++g) {
@@ -134,8 +141,10 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
       const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
       if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
       near[static_cast<size_t>(j) * ng + g] = 1;
+      any_near = true;
     }
   }
+  if (!any_near) return w;  // no vehicle in another's wake
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {
     const RotorDisk& dst = rotors[i];

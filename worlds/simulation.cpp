@@ -78,6 +78,7 @@ Simulation::Simulation(const WorldSpec& spec)
     d.shape = shape;
     d.p_WB = p;
     d.group = group;
+    d.mask = 2;  // vehicles only: static pairs would be tested every step for nothing
     static_bodies_.push_back(world_.add_body(d));
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     if (shape.type != engine::ShapeType::kPlane) X.translation() = p;
@@ -233,15 +234,15 @@ void Simulation::query_separations() {
   for (auto& v : vehicles_) collision_.set_pose(v->collision_id, Pose(world_.state(v->body)));
   const double t = time_s();
   const size_t n = vehicles_.size();
-  // Nearest object of each vehicle through the broadphase.
-  for (size_t i = 0; i < n; ++i) {
+  // Each vehicle's nearest object comes from the distances below (every
+  // vehicle pair once, and every static object), so nothing is computed twice.
+  auto nearest = [&](size_t i, int other, double d) {
     VehicleMetrics& m = metrics_[i];
-    const engine::NearestResult r = collision_.nearest(vehicles_[i]->collision_id);
-    if (r.other >= 0 && r.distance_m < m.min_separation_m) {
-      m.min_separation_m = r.distance_m;
-      m.nearest_object = collision_.name(r.other);
+    if (d < m.min_separation_m) {
+      m.min_separation_m = d;
+      m.nearest_object = collision_.name(other);
     }
-  }
+  };
   // Every vehicle pair once: d_min(t), per-vehicle minima, contact onsets.
   d_min_now_ = INFINITY;
   auto contact = [&](size_t i, int other, bool is_vehicle, double d) {
@@ -262,12 +263,15 @@ void Simulation::query_separations() {
       d_min_now_ = std::min(d_min_now_, d);
       metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
       metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
+      nearest(i, vehicles_[j]->collision_id, d);
+      nearest(j, vehicles_[i]->collision_id, d);
       contact(i, vehicles_[j]->collision_id, true, d);
     }
     // Obstacles and walls (the floor is a landing, not a collision).
     for (int o = 0; o < num_static_; ++o) {
-      if (o == floor_id_) continue;
-      contact(i, o, false, collision_.distance(vehicles_[i]->collision_id, o));
+      const double d = collision_.distance(vehicles_[i]->collision_id, o);
+      nearest(i, o, d);
+      if (o != floor_id_) contact(i, o, false, d);
     }
   }
   if (d_min_now_ < swarm_.d_min_m) {
