@@ -597,8 +597,8 @@ RegionTable ComputeRegions(const SweepDefinition& d, const std::vector<SweepRow>
   std::ostringstream md;
   md << "| severity | combo |";
   for (const auto& a : d.sets) md << " " << a.key << " |";
-  md << " missions | any collision | pillar | trailing | leading | opposite | other | failed vehicle down | min d_min m "
-        "| mean tracking err | mean formation err |\n|---|---|";
+  md << " missions | any collision | pillar | trailing | leading | opposite | other | wall | failed vehicle down "
+        "| min d_min m | mean tracking err | mean formation err |\n|---|---|";
   for (size_t s = 0; s < d.sets.size(); ++s) md << "---|";
   md << "---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::ostringstream arcs_md;
