@@ -2,7 +2,8 @@
 add_library(raven_controllers STATIC
   linalg.cpp
   plant.cpp
-  adaptive.cpp)
+  adaptive.cpp
+  analysis.cpp)
 target_include_directories(raven_controllers PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_controllers PUBLIC Eigen3::Eigen)
 

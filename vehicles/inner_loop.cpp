@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "controllers/analysis.h"
 #include "controllers/linalg.h"
 #include "controllers/plant.h"
 
@@ -59,20 +60,8 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
 }
 
 Eigen::VectorXd Gains323(const control::AdaptiveModel& M, double lambda_bar, double r_max, double gamma0) {
-  const Eigen::Index n = M.n, m = M.m, q = M.q;
-  // theta_bar* of (3.24) for Lambda_bar = lambda_bar I, one column per input.
-  Eigen::MatrixXd theta(n + q + 1, m);
-  theta.topRows(n) = -(M.K_x / lambda_bar).transpose();
-  theta.middleRows(n, q) = Eigen::MatrixXd::Identity(q, m) / lambda_bar;
-  theta.bottomRows(1).setOnes();
-  const Eigen::VectorXd vartheta = theta.rowwise().sum();
-  // tau_min: the reference model's fastest time constant; p = ||B^T P||.
-  const Eigen::VectorXcd eig = M.A_m.eigenvalues();
-  double fastest = 0.0;
-  for (Eigen::Index i = 0; i < eig.size(); ++i) fastest = std::max(fastest, std::abs(eig(i).real()));
-  const double tau_min = 1.0 / fastest;
-  const double pnorm = (M.plant.B.transpose() * M.P).operatorNorm();
-  return (vartheta.cwiseAbs() / (tau_min * pnorm * r_max)).array() + gamma0;
+  // (3.23)-(3.24) with Lambda_bar = lambda_bar I over the regressor [x_t, r, 1]; see controllers/analysis.h.
+  return control::gains_323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, true, true).gamma;
 }
 
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,

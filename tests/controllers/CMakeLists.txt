@@ -2,6 +2,7 @@
 raven_add_test(test_linalg test_linalg.cpp raven_controllers)
 raven_add_test(test_adaptive test_adaptive.cpp raven_controllers)
 raven_add_test(test_adaptive_config test_adaptive_config.cpp raven_controllers)
+raven_add_test(test_analysis test_analysis.cpp raven_controllers)
 if(TARGET raven_f16)
   raven_add_test(test_f16 test_f16.cpp raven_f16)
 endif()
