@@ -37,7 +37,7 @@ void InstabilityCriterion::validate() const {
   require_positive("criterion.bound", bound);
   require_positive("criterion.window_s", window_s);
   require_positive("criterion.growth", growth);
-  require_positive("criterion.persist", persist);
+  if (!(persist > 0)) bad("criterion.persist", "must be > 0 (+inf: rule off)", persist);
   require_nonneg("criterion.floor", floor);
 }
 
@@ -65,7 +65,7 @@ StabilityVerdict classify_trace(const std::vector<double>& trace, double dt, con
   for (long k = n - 2 * w; k < n - w; ++k) v.early = std::max(v.early, trace[k]);
   for (long k = n - w; k < n; ++k) v.late = std::max(v.late, trace[k]);
   const bool growing = v.late > c.floor && v.late >= c.growth * v.early;
-  const bool persisting = v.late > c.floor && v.late >= c.persist * v.first;
+  const bool persisting = std::isfinite(c.persist) && v.late > c.floor && v.late >= c.persist * v.first;
   v.unstable = growing || persisting;
   v.reason = std::string(growing ? "envelope not decaying" : persisting ? "envelope persisting" : "decaying") +
              " (late " + num(v.late) + ", early " + num(v.early) + ", first " + num(v.first) + ")";

@@ -48,7 +48,7 @@ struct InstabilityCriterion {
   double bound = 1.0;     // divergence bound on s (> 0), in the signal's units
   double window_s = 5.0;  // envelope window w in s (> 0); the run must last >= 2w
   double growth = 0.98;   // late/early ratio that counts as not decaying (> 0)
-  double persist = 1.0;   // late/first ratio that counts as not decaying (> 0)
+  double persist = 1.0;   // late/first ratio that counts as not decaying (> 0; +inf: rule off)
   double floor = 1e-9;    // envelopes at or below this count as decayed (>= 0)
   void validate() const;
 };

@@ -13,7 +13,8 @@ add_custom_target(raven_build_hash
   BYPRODUCTS ${RAVEN_BUILD_HASH_CPP}
   COMMENT "Recording the build's git hash")
 
-add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
+add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp cli.cpp analysis_command.cpp
+  ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_worlds raven_build_hash)
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
@@ -27,7 +28,8 @@ if(TARGET raven_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_command.cpp
 endif()
 if(TARGET raven_f16)
   target_link_libraries(raven_worlds PRIVATE raven_f16)
-  target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_F16)
+  target_compile_definitions(raven_worlds PRIVATE RAVEN_HAVE_F16
+    RAVEN_F16_TUNED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/f16/tuned")
 endif()
 
 # The command; its main() is one call into raven_worlds.

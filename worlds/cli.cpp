@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "worlds/analysis_command.h"
 #include "worlds/compare.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
@@ -142,6 +143,7 @@ int CliMain(int argc, char** argv) {
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
 #endif
+  worlds::add_analysis_commands(app);  // margin, df, gains
 #ifdef RAVEN_HAVE_RENDER
   worlds::AddRenderCommand(app);
 #endif

@@ -267,7 +267,7 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
 WorldSpec Parse(const Field& root) {
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
-  root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "room", "obstacles", "rates", "noise",
+  root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "design_delay", "room", "obstacles", "rates", "noise",
                   "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera"});
   w.name = root["name"].string("");
   w.camera = root["camera"].string("");
@@ -280,6 +280,13 @@ WorldSpec Parse(const Field& root) {
   w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");
   if (engine::WholeSteps(w.delay_s, w.dt_s) < 0)
     root["delay"].fail("delay " + Num(w.delay_s) + " s is not a whole multiple of dt = " + Num(w.dt_s) + " s");
+  // The controller's design delay when it differs from the true one (raven margin).
+  if (root["design_delay"].present()) {
+    w.design_delay_s = root["design_delay"].number(0.0, 0.0, 10.0, "s");
+    if (engine::WholeSteps(w.design_delay_s, w.dt_s) < 0)
+      root["design_delay"].fail("design_delay " + Num(w.design_delay_s) + " s is not a whole multiple of dt = " +
+                                Num(w.dt_s) + " s");
+  }
 
   const Field room = root["room"];
   room.only_keys({"size", "walls"});

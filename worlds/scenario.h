@@ -99,6 +99,7 @@ struct WorldSpec {
   uint64_t seed = 1;                // run seed; every random stream derives from it
   double gravity_mps2 = 9.81;       // [m/s^2]
   double delay_s = 0.0;             // controller output -> actuator delay [s]
+  double design_delay_s = -1.0;     // delay the inner loops are designed for [s]; < 0: delay_s (key design_delay)
   RoomSpec room;
   std::vector<ObstacleSpec> obstacles;
   RatesSpec rates;
@@ -119,6 +120,9 @@ struct WorldSpec {
 // (a list index is a number: vehicles.0.mass=0.6).
 WorldSpec ParseScenario(const std::string& yaml_text, const std::string& source,
                         const std::vector<std::string>& overrides = {});
+// The delay the inner loops are designed for: design_delay_s if set, else delay_s.
+inline double DesignDelay(const WorldSpec& w) { return w.design_delay_s >= 0 ? w.design_delay_s : w.delay_s; }
+
 // Reads and parses a file; a missing or unreadable file is a ScenarioError.
 WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 

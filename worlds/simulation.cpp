@@ -121,7 +121,7 @@ Simulation::Simulation(const WorldSpec& spec)
                                      spec.noise.attitude.sigma, spec.noise.rate.sigma};
       try {
         v->loop = std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
-            vs.controller.inner, v->model, 1.0 / spec.rates.controller_hz, spec.delay_s, nl));
+            vs.controller.inner, v->model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
       } catch (const std::invalid_argument& e) {
         throw ScenarioError(spec.source + ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
       }

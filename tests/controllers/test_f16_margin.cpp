@@ -1,0 +1,53 @@
+// The F-16 delay-margin runs (worlds/f16/f16_margin.h): the fractional-delay
+// loop reproduces the benchmark at the design delay, the (4.74) constraint
+// holds for a designed candidate, and bad inputs get clear errors.
+#include "worlds/f16/f16_margin.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+namespace f16 = raven::f16;
+namespace rc = raven::control;
+
+TEST(F16Margin, TrueDelayEqualToDesignReproducesTheBenchmark) {
+  const f16::Benchmark bench = f16::make_benchmark(0.08);
+  f16::BenchmarkOptions bo;
+  bo.delay = 0.08;
+  f16::MarginOptions mo;
+  for (rc::Law law : {rc::Law::Baseline, rc::Law::MRAC, rc::Law::TDR}) {
+    const rc::AdaptiveConfig cfg = f16::make_config(law, f16::default_parameters(law), bench, bo);
+    const f16::RunSummary ref = f16::run_law(bench, bo, cfg, bench.lqr.K_x);
+    const f16::MarginRun run = f16::run_true_delay(bench, cfg, bench.lqr.K_x, 0.08, mo);
+    if (ref.diverged) continue;  // the margin run keeps going past the table's bound
+    EXPECT_NEAR(run.summary.e_norm, ref.e_norm, 1e-9 * (1 + ref.e_norm)) << rc::law_name(law);
+    EXPECT_NEAR(run.summary.u_norm, ref.u_norm, 1e-9 * (1 + ref.u_norm)) << rc::law_name(law);
+  }
+}
+
+TEST(F16Margin, ConstraintGivesTheDesignMargin) {
+  const f16::Benchmark bench = f16::make_benchmark(0.08);
+  f16::BenchmarkOptions bo;
+  bo.delay = 0.08;
+  const rc::AdaptiveConfig cfg = f16::make_config(rc::Law::TDR, f16::default_parameters(rc::Law::TDR), bench, bo);
+  const rc::AdaptiveModel M = f16::compile_at(bench, cfg, 0.08, 0.01);
+  for (double td : {0.005, 0.03, 0.1}) {
+    const rc::AdaptiveConfig c = f16::constrain_to_margin(cfg, M, td, 8.0, 8.0);
+    const rc::AdaptiveModel Mc = f16::compile_at(bench, c, 0.08, 0.01);  // still a valid BGF setup
+    const double t = rc::theory_margin(rc::theory_input(c, Mc, 8.0, 8.0)).tau_star;
+    EXPECT_GE(t, td * (1 - 1e-9));
+    EXPECT_LE(c.gamma_0, cfg.gamma_0);
+  }
+  // A bound so large that even gamma_0 = 0 misses the design margin.
+  EXPECT_THROW(f16::constrain_to_margin(cfg, M, 0.1, 1e3, 8.0), std::invalid_argument);
+}
+
+TEST(F16Margin, BadTrueDelay) {
+  const f16::Benchmark bench = f16::make_benchmark(0.08);
+  const rc::AdaptiveConfig cfg = rc::table41_config(rc::Law::Baseline);
+  f16::MarginOptions mo;
+  EXPECT_THROW(f16::run_true_delay(bench, cfg, bench.lqr.K_x, -0.01, mo), std::invalid_argument);
+  mo.design_delay = 0.085;
+  EXPECT_THROW(f16::run_true_delay(bench, cfg, bench.lqr.K_x, 0.1, mo), std::invalid_argument);
+}

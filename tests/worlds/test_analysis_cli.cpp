@@ -1,0 +1,151 @@
+// raven margin / df / gains through the real binary: outputs, brackets and
+// one-line errors (exit code 2).
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Bin() {
+  const char* b = std::getenv("RAVEN_BIN");
+  return b ? b : "raven";
+}
+std::string Src() { return RAVEN_TEST_SOURCE_DIR; }
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Dir() {
+  const std::string d = testing::TempDir() + "/raven_analysis_cli_" +
+                        testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+Result RunRaven(const std::string& args) {
+  const std::string dir = Dir();
+  const std::string cmd = Bin() + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(dir + "/out.txt");
+  r.err = Slurp(dir + "/err.txt");
+  return r;
+}
+
+void ExpectOneLineError(const Result& r, const std::string& starts, const std::string& contains) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  int lines = 0;
+  for (char c : r.err) lines += c == '\n';
+  EXPECT_EQ(lines, 1) << r.err;
+  EXPECT_EQ(r.err.rfind(starts, 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
+}
+
+// Parses "stable at X ms, unstable at Y ms" from a margin report.
+bool Bracket(const std::string& out, double& lo, double& hi) {
+  const auto p = out.find("(stable at ");
+  if (p == std::string::npos) return false;
+  return std::sscanf(out.c_str() + p, "(stable at %lf ms, unstable at %lf ms)", &lo, &hi) == 2;
+}
+
+}  // namespace
+
+TEST(AnalysisCli, DfReportsNoLimitCycleAndInfiniteGainMargin) {
+  const Result r = RunRaven("df --am -4 --gamma 20 --sigma 1 --no-sim --out " + Dir() + "/df");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("limit cycle: none"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("gain margin: infinite"), std::string::npos) << r.out;
+  // Closed form: w_c^2 = (sqrt(a_m^4 + 4 gamma^2) - a_m^2) / 2, PM = atan(|a_m| / w_c).
+  const double wc = std::sqrt((std::sqrt(256.0 + 1600.0) - 16.0) / 2.0);
+  const double pm = std::atan(4.0 / wc) * 180.0 / 3.14159265358979323846;
+  const auto p = r.out.find("phase margin (worst case N = gamma): ");
+  ASSERT_NE(p, std::string::npos) << r.out;
+  double got = 0;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + p, "phase margin (worst case N = gamma): %lf", &got), 1);
+  EXPECT_NEAR(got, pm, 0.01);
+  EXPECT_TRUE(std::filesystem::exists(Dir() + "/df/fig4_5_nyquist.png"));
+  EXPECT_TRUE(std::filesystem::exists(Dir() + "/df/df.md"));
+}
+
+TEST(AnalysisCli, DfBadInputs) {
+  ExpectOneLineError(RunRaven("df --am 1 --no-sim --out " + Dir()), "raven: error: --am:", "must be < 0");
+  ExpectOneLineError(RunRaven("df --sigma -1 --no-sim --out " + Dir()), "raven: error: --sigma:", "> 0");
+  ExpectOneLineError(RunRaven("df --gammas 1,x --no-sim --out " + Dir()), "raven: error: --gammas:", "list");
+}
+
+TEST(AnalysisCli, MarginF16LqrStarBracket) {
+  const Result r = RunRaven("margin f16 --controller lqrstar --tolerance 0.005 --out " + Dir() + "/m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  double lo = 0, hi = 0;
+  ASSERT_TRUE(Bracket(r.out, lo, hi)) << r.out;
+  EXPECT_LT(lo, hi);
+  EXPECT_LE(hi - lo, 5.0 + 1e-9);
+  EXPECT_GT(lo, 80.0);  // LQR* is stable at the design delay
+  EXPECT_TRUE(std::filesystem::exists(Dir() + "/m/margin.md"));
+  EXPECT_TRUE(std::filesystem::exists(Dir() + "/m/probes.csv"));
+}
+
+TEST(AnalysisCli, MarginF16TdrReportsTheoryMargin) {
+  const Result r = RunRaven("margin f16 --controller tdr --tolerance 0.01 --omega-bound 10 --omega-f-bound 10 --out " +
+                            Dir() + "/m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("theory margin (4.74) with ||omega|| <= 10, ||omega_f|| <= 10 (stated)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("tau* = "), std::string::npos);
+}
+
+TEST(AnalysisCli, MarginBadInputs) {
+  ExpectOneLineError(RunRaven("margin f16 --controller nosuch --out " + Dir()), "raven: error: --controller:",
+                     "unknown law");
+  ExpectOneLineError(RunRaven("margin f16 --controller tdr --omega-bound -1 --out " + Dir()),
+                     "raven: error: --omega-bound:", "must be >= 0");
+  ExpectOneLineError(RunRaven("margin f16 --controller tdr --omega-f-bound -2 --out " + Dir()),
+                     "raven: error: --omega-f-bound:", "must be >= 0");
+  ExpectOneLineError(RunRaven("margin f16 --controller mrac --design-delay 0.085 --out " + Dir()),
+                     "raven: error: --design-delay:", "multiple");
+  ExpectOneLineError(RunRaven("margin /nonexistent/world.yaml --controller mrac"), "raven: error: PLANT_OR_WORLD:",
+                     "neither");
+}
+
+TEST(AnalysisCli, MarginOnAQuadrotorWorld) {
+  const Result r = RunRaven("margin " + Src() + "/worlds/margin_hover.yaml --controller baseline --duration 8 "
+                            "--tolerance 0.004 --out " + Dir() + "/w");
+  ASSERT_EQ(r.code, 0) << r.err;
+  double lo = 0, hi = 0;
+  ASSERT_TRUE(Bracket(r.out, lo, hi)) << r.out;
+  EXPECT_GE(lo, 40.0);  // stable at its design delay
+  EXPECT_LE(hi - lo, 4.0 + 1e-9);
+}
+
+TEST(AnalysisCli, DesignDelayIsValidated) {
+  ExpectOneLineError(RunRaven("validate " + Src() + "/worlds/margin_hover.yaml --set design_delay=0.0405"),
+                     "--set design_delay: error:", "not a whole multiple");
+}
+
+TEST(AnalysisCli, GainsPrintsEachIngredient) {
+  const Result r = RunRaven("gains f16");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* s : {"tau_min", "||B^T P||", "r_max = 0.1", "Gamma_0", "theta_bar*", "vartheta"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  const Result w = RunRaven("gains " + Src() + "/worlds/margin_hover.yaml");
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.out.find("vehicle q1"), std::string::npos) << w.out;
+  ExpectOneLineError(RunRaven("gains f16 --lambda-bar 0"), "raven: error: --lambda-bar:", "> 0");
+}
