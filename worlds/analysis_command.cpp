@@ -235,7 +235,7 @@ int margin_f16(const MarginArgs& a) {
 int margin_candidates(const MarginArgs& a) {
   const f16::MarginOptions opt = f16_options(a);
   const std::vector<double> designs_ms = parse_list("--designs", a.designs);
-  if (a.budget < 1) throw UsageError("--budget", "must be >= 1, got " + std::to_string(a.budget));
+  if (a.budget < 0) throw UsageError("--budget", "must be >= 0, got " + std::to_string(a.budget));
   const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
   f16::BenchmarkOptions bo;
   bo.delay = opt.design_delay;
@@ -263,8 +263,10 @@ int margin_candidates(const MarginArgs& a) {
        << (a.omega_bound >= 0 ? " (stated)" : " (measured on the tuned TDR of " + path + ": " +
                                                   num(nominal.omega_max) + ", " + num(nominal.omega_f_max) +
                                                   ", times " + num(a.omega_margin) + ")")
-       << "\n- each candidate: J (4.79) minimised at the design delay by NLopt LN_BOBYQA (" << a.budget
-       << " runs from the tuned TDR) with Gamma(0) and gamma_0 scaled down so that tau* (4.74) >= tau_design\n"
+       << (a.budget > 0 ? "\n- each candidate: J (4.79) minimised at the design delay by NLopt LN_BOBYQA (" +
+                              std::to_string(a.budget) + " runs from the tuned TDR)"
+                        : std::string("\n- each candidate: the tuned TDR as is (--budget 0)"))
+       << " with Gamma(0) and gamma_0 scaled down so that tau* (4.74) >= tau_design\n"
        << "- tau_crit: true delay increased by bisection (tolerance " << ms(opt.tolerance)
        << " ms), controller unchanged; unstable: |alpha - alpha_m| > " << opt.criterion.bound
        << " rad or a non-decaying envelope over the last " << opt.criterion.window_s << " s of "
@@ -648,7 +650,7 @@ void add_analysis_commands(CLI::App& app) {
   m->add_option("--omega-margin", ma->omega_margin, "Factor on the measured omega bounds")->capture_default_str();
   m->add_flag("--candidates", ma->candidates, "F-16: the 8 TDR candidates of 4.2.4 (figs. 4-13, 4-14)");
   m->add_option("--designs", ma->designs, "tau_design values of the candidates [ms]")->capture_default_str();
-  m->add_option("--budget", ma->budget, "Runs per candidate design")->capture_default_str();
+  m->add_option("--budget", ma->budget, "Runs per candidate design (0: the tuned TDR, only scaled)")->capture_default_str();
   m->add_option("--tau-goal", ma->tau_goal, "tau_goal of J2 (4.81) [s]")->capture_default_str();
   m->add_option("--set", ma->sets, "World: override a scenario key (repeatable)");
   m->add_option("--duration", ma->duration, "World: run length [s] (default: the scenario's)");

@@ -171,14 +171,16 @@ Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, d
   o.set_lower_bounds(lb);
   o.set_upper_bounds(ub);
   o.set_min_objective(objective, &ctx);
-  o.set_maxeval(budget);
+  o.set_maxeval(std::max(budget, 1));
   o.set_initial_step(std::vector<double>(names.size(), 1.0));
   o.set_xtol_abs(1e-3);
   double f = 0;
-  try {
-    o.optimize(x, f);
-  } catch (const std::exception&) {
-    // keep NLopt's best point
+  if (budget > 0) {  // budget 0: the start point as is (only scaled by the constraint)
+    try {
+      o.optimize(x, f);
+    } catch (const std::exception&) {
+      // keep NLopt's best point
+    }
   }
   Candidate cand;
   cand.tau_design = tau_design;

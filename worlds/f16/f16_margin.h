@@ -73,7 +73,8 @@ control::AdaptiveConfig constrain_to_margin(control::AdaptiveConfig c, const con
 
 // Minimises J (4.79) at the design delay under the constraint (NLopt
 // LN_BOBYQA on log10 parameters, `budget` runs, start at `start`), then
-// measures the nominal run and tau_crit.
+// measures the nominal run and tau_crit. budget 0: no tuning, the start
+// point scaled by the constraint (a one-parameter family in gamma_0).
 Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
                            const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
                            const MarginOptions& opt, int budget);
