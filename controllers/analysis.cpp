@@ -172,6 +172,45 @@ double first_order_delay_margin(double a, double k) {
   return std::acos(a / k) / std::sqrt(k * k - a * a);
 }
 
+double lti_delay_margin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K, double w_min,
+                        double w_max) {
+  const Eigen::Index n = A.rows();
+  if (n == 0 || A.cols() != n) throw std::invalid_argument("lti_delay_margin: A must be square and non-empty");
+  if (B.rows() != n || B.cols() != 1) throw std::invalid_argument("lti_delay_margin: B must be n x 1");
+  if (K.rows() != 1 || K.cols() != n) throw std::invalid_argument("lti_delay_margin: K must be 1 x n");
+  if (!(w_min > 0) || !(w_max > w_min)) throw std::invalid_argument("lti_delay_margin: need 0 < w_min < w_max");
+  if ((A + B * K).eigenvalues().real().maxCoeff() >= 0)
+    throw std::invalid_argument("lti_delay_margin: A + B K is not Hurwitz (unstable without delay)");
+  using C = std::complex<double>;
+  const Eigen::MatrixXcd Ac = A.cast<C>(), Bc = B.cast<C>(), Kc = K.cast<C>();
+  auto L = [&](double w) {
+    const Eigen::MatrixXcd M = C(0.0, w) * Eigen::MatrixXcd::Identity(n, n) - Ac;
+    return -(Kc * M.partialPivLu().solve(Bc))(0, 0);
+  };
+  double best = kInf;
+  const int steps = 20000;
+  double w_prev = w_min, m_prev = std::abs(L(w_min)) - 1.0;
+  for (int i = 1; i <= steps; ++i) {
+    const double w = w_min * std::pow(w_max / w_min, static_cast<double>(i) / steps);
+    const double m = std::abs(L(w)) - 1.0;
+    if ((m > 0) != (m_prev > 0)) {
+      double lo = w_prev, hi = w;
+      for (int it = 0; it < 100; ++it) {
+        const double mid = std::sqrt(lo * hi);
+        if ((std::abs(L(mid)) - 1.0 > 0) == (m_prev > 0)) lo = mid;
+        else hi = mid;
+      }
+      const double wc = std::sqrt(lo * hi);
+      double pm = kPi + std::arg(L(wc));  // phase lag a delay tau adds: w tau
+      pm = std::fmod(pm + 4 * kPi, 2 * kPi);
+      best = std::min(best, pm / wc);
+    }
+    w_prev = w;
+    m_prev = m;
+  }
+  return best;
+}
+
 // ---------------------------------------------------------------- theory margin (4.74)
 
 TheoryMargin theory_margin(const TheoryMarginInput& in) {

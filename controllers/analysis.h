@@ -122,6 +122,13 @@ class FractionalDelayLti {
 // otherwise tau* = acos(a / k) / sqrt(k^2 - a^2) (pi / (2k) when a = 0).
 double first_order_delay_margin(double a, double k);
 
+// Delay margin of the continuous LTI loop x' = A x + B u(t - tau), u = K x
+// (one input): the smallest PM / w over the gain crossovers |L(j w)| = 1 of
+// L(s) = -K (sI - A)^-1 B, searched on a log grid of w in [w_min, w_max]
+// (refined by bisection). +inf if |L| never crosses 1. A + B K must be Hurwitz.
+double lti_delay_margin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K,
+                        double w_min = 1e-4, double w_max = 1e4);
+
 // ---------------------------------------------------------------- theory margin (4.74)
 // Conditions under (4.74) for the TDR law with ||Gamma(t)|| <= gamma_0:
 //   (i)  Q - 2 tau (gamma_0^2 + 1) ||omega||^2 P B B^T P > 0

@@ -197,7 +197,8 @@ int margin_f16(const MarginArgs& a) {
       << "- run: alpha_command() for 40 s then zero command to " << opt.duration << " s\n"
       << "- unstable: |alpha - alpha_m| > " << opt.criterion.bound << " rad, or max |alpha - alpha_m| over the last "
       << opt.criterion.window_s << " s >= " << opt.criterion.growth << " x that over the "
-      << opt.criterion.window_s << " s before (and > " << opt.criterion.floor << " rad)\n"
+      << opt.criterion.window_s << " s before (and > " << opt.criterion.floor
+      << " rad); the rule against the first window is off\n"
       << "- bisection tolerance " << ms(opt.tolerance) << " ms, search up to " << ms(opt.max_delay) << " ms\n\n";
   const f16::MarginRun nominal = f16::run_true_delay(bench, cfg, K_x, opt.design_delay, opt, star);
   rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
@@ -209,6 +210,14 @@ int margin_f16(const MarginArgs& a) {
   else
     rep << "\ntau_crit not found: " << crit.note << "\n\n";
   print_probes(rep, crit);
+  if (!cfg.direct && !cfg.indirect) {  // a fixed linear loop: its Nyquist delay margin
+    const Eigen::MatrixXd B_true = bench.nominal.B * bench.truth.Lambda;
+    const Eigen::MatrixXd A_true = bench.nominal.A + B_true * bench.truth.K_pert;
+    rep << "\nfixed linear loop: continuous-time delay margin PM/w_c (Nyquist of -K_x (sI - A)^-1 B on the true "
+           "plant) = "
+        << ms(rc::lti_delay_margin(A_true, B_true, K_x)) << " ms; the sampled loop (ZOH, dT = " << opt.dT
+        << " s) loses about dT/2\n";
+  }
   if (cfg.bgf) {
     const double wb = a.omega_bound >= 0 ? a.omega_bound : a.omega_margin * nominal.omega_max;
     const double wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * nominal.omega_f_max;

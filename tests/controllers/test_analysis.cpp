@@ -135,6 +135,21 @@ TEST(FirstOrderLoop, ClosedFormMargin) {
   EXPECT_NE(error_of([] { rc::first_order_delay_margin(1.0, 0.5); }).find("k must be > a"), std::string::npos);
 }
 
+TEST(FirstOrderLoop, NyquistDelayMarginMatchesTheClosedForm) {
+  for (const auto& [a, k] : {std::pair{0.0, 2.0}, std::pair{-1.0, 2.0}, std::pair{0.5, 3.0}}) {
+    Eigen::MatrixXd A(1, 1), B(1, 1), K(1, 1);
+    A << a;
+    B << 1.0;
+    K << -k;
+    EXPECT_NEAR(rc::lti_delay_margin(A, B, K), rc::first_order_delay_margin(a, k), 1e-9) << a << " " << k;
+  }
+  Eigen::MatrixXd A(1, 1), B(1, 1), K(1, 1);
+  A << 1.0;
+  B << 1.0;
+  K << -0.5;
+  EXPECT_NE(error_of([&] { rc::lti_delay_margin(A, B, K); }).find("not Hurwitz"), std::string::npos);
+}
+
 TEST(FirstOrderLoop, BisectedCriticalDelayMatchesTheClosedForm) {
   // Expected error: the bisection tolerance, h/2 from sampling and holding,
   // and the criterion's own bias: decay rates slower than ln(growth)/w count

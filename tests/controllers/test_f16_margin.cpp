@@ -51,3 +51,19 @@ TEST(F16Margin, BadTrueDelay) {
   mo.design_delay = 0.085;
   EXPECT_THROW(f16::run_true_delay(bench, cfg, bench.lqr.K_x, 0.1, mo), std::invalid_argument);
 }
+
+TEST(F16Margin, LqrStarCriticalDelayMatchesItsNyquistMargin) {
+  // LQR* is a fixed linear loop: its tau_crit must be the continuous delay
+  // margin PM / w_c less about half a sample (ZOH), within the bisection
+  // tolerance and the criterion's bias.
+  const f16::Benchmark bench = f16::make_benchmark(0.08);
+  const Eigen::MatrixXd B_true = bench.nominal.B * bench.truth.Lambda;
+  const Eigen::MatrixXd A_true = bench.nominal.A + B_true * bench.truth.K_pert;
+  const double dm = rc::lti_delay_margin(A_true, B_true, bench.lqr_star.K_x);
+  f16::MarginOptions mo;
+  mo.tolerance = 0.002;
+  rc::AdaptiveConfig cfg = rc::table41_config(rc::Law::Baseline);
+  const rc::CriticalDelay c = f16::critical_delay_of(bench, cfg, bench.lqr_star.K_x, mo, true);
+  ASSERT_TRUE(c.found) << c.note;
+  EXPECT_NEAR(c.tau_crit, dm - mo.dT / 2, mo.tolerance + 0.003) << "Nyquist margin " << dm;
+}

@@ -101,9 +101,15 @@ MarginRun run_true_delay(const Benchmark& bench, const rc::AdaptiveConfig& confi
 rc::CriticalDelay critical_delay_of(const Benchmark& bench, const rc::AdaptiveConfig& config,
                                     const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star) {
   rc::BisectionOptions b;
-  // From no delay: first the design delay, then doubling (or bisection below it).
-  b.lo = 0.0;
-  b.hi = std::max(opt.design_delay, 0.02);
+  // Upwards from the design delay (4.2.4); if the loop is already unstable
+  // there, between 0 and the design delay.
+  if (!run_true_delay(bench, config, K_x, opt.design_delay, opt, lqr_star).verdict.unstable) {
+    b.lo = opt.design_delay;
+    b.hi = std::max(2.0 * opt.design_delay, opt.design_delay + 0.02);
+  } else {
+    b.lo = 0.0;
+    b.hi = std::max(opt.design_delay, 0.01);
+  }
   b.tolerance = opt.tolerance;
   b.max_delay = opt.max_delay;
   return rc::find_critical_delay(

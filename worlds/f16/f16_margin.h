@@ -6,6 +6,7 @@
 // tau* >= tau_design.
 #pragma once
 
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -20,9 +21,12 @@ struct MarginOptions {
   double design_delay = 0.08;  // s, the delay the controller is built for (a multiple of dT)
   double duration = 60.0;      // s: the 40 s command of alpha_command(), then 20 s of zero command
   // Unstable (controllers/analysis.h) on s = |alpha - alpha_m|: beyond 0.5 rad,
-  // or the envelope over [50, 60] s at least 0.98 x that over [40, 50] s or
-  // 1.0 x that over [0, 10] s (and above 1e-6 rad).
-  control::InstabilityCriterion criterion{0.5, 10.0, 0.98, 1.0, 1e-6};
+  // or the envelope over [50, 60] s at least 0.995 x that over [40, 50] s (and
+  // above 1e-6 rad). The rule against the first window is off: the command
+  // excites the loop after t = 1 s, and the baseline on the true plant is
+  // stable with a 58 s decay time (poles -0.017 +- 0.68i), which that rule
+  // would call unstable.
+  control::InstabilityCriterion criterion{0.5, 10.0, 0.995, std::numeric_limits<double>::infinity(), 1e-6};
   double tolerance = 0.002;    // s, bisection bracket width
   double max_delay = 2.0;      // s, give up above this
   void validate() const;       // throws std::invalid_argument naming the field
@@ -42,8 +46,9 @@ struct MarginRun {
 MarginRun run_true_delay(const Benchmark& bench, const control::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
                          double true_delay, const MarginOptions& opt, bool lqr_star = false);
 
-// tau_crit of `config` by bisection: 0 (must be stable), then the design
-// delay, doubled until unstable, then bisection to opt.tolerance.
+// tau_crit of `config` by bisection: upwards from the design delay (doubled
+// until unstable, then bisection to opt.tolerance); if the loop is unstable at
+// the design delay, bisection between 0 (must be stable) and it.
 control::CriticalDelay critical_delay_of(const Benchmark& bench, const control::AdaptiveConfig& config,
                                          const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star = false);
 
