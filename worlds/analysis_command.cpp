@@ -203,6 +203,9 @@ int margin_f16(const MarginArgs& a) {
   const f16::MarginRun nominal = f16::run_true_delay(bench, cfg, K_x, opt.design_delay, opt, star);
   rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
       << num(nominal.omega_max) << ", max ||omega_f|| = " << num(nominal.omega_f_max) << "\n";
+  const f16::MarginRun at_zero = f16::run_true_delay(bench, cfg, K_x, 0.0, opt, star);
+  rep << "run at true delay 0 (controller still built for " << ms(opt.design_delay)
+      << " ms): " << (at_zero.verdict.unstable ? "unstable" : "stable") << ", " << at_zero.verdict.reason << "\n";
   const rc::CriticalDelay crit = f16::critical_delay_of(bench, cfg, K_x, opt, star);
   if (crit.found)
     rep << "\n**tau_crit = " << ms(crit.tau_crit) << " ms** (stable at " << ms(crit.lo) << " ms, unstable at "

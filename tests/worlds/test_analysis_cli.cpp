@@ -1,5 +1,5 @@
 // raven margin / df / gains through the real binary: outputs, brackets and
-// one-line errors (exit code 2).
+// one-line errors (exit code 2); and the scenario key design_delay.
 #include <sys/wait.h>
 
 #include <cmath>
@@ -10,6 +10,9 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+
+#include "worlds/scenario.h"
+#include "worlds/simulation.h"
 
 namespace {
 
@@ -148,4 +151,21 @@ TEST(AnalysisCli, GainsPrintsEachIngredient) {
   ASSERT_EQ(w.code, 0) << w.err;
   EXPECT_NE(w.out.find("vehicle q1"), std::string::npos) << w.out;
   ExpectOneLineError(RunRaven("gains f16 --lambda-bar 0"), "raven: error: --lambda-bar:", "> 0");
+}
+
+// design_delay: the inner loop is compiled for it, the actuator delay line uses delay.
+TEST(AnalysisCli, DesignDelayDecouplesTheLawFromThePlant) {
+  const std::string yaml =
+      "duration: 1\ndelay: 0.06\ndesign_delay: 0.04\nvehicles:\n  - position: [0, 0, 1]\n"
+      "    controller: {type: cmrac, target: [0, 0, 1]}\n";
+  const raven::worlds::WorldSpec spec = raven::worlds::ParseScenario(yaml, "test");
+  EXPECT_DOUBLE_EQ(spec.delay_s, 0.06);
+  EXPECT_DOUBLE_EQ(raven::worlds::DesignDelay(spec), 0.04);
+  raven::worlds::Simulation sim(spec);
+  ASSERT_NE(sim.inner_model(0), nullptr);
+  EXPECT_DOUBLE_EQ(sim.inner_model(0)->model.tau, 0.04);  // CMRAC models the delay: the design one
+  const raven::worlds::WorldSpec same =
+      raven::worlds::ParseScenario("duration: 1\ndelay: 0.06\nvehicles:\n  - position: [0, 0, 1]\n"
+                                   "    controller: {type: cmrac, target: [0, 0, 1]}\n", "test");
+  EXPECT_DOUBLE_EQ(raven::worlds::DesignDelay(same), 0.06);  // default: the true delay
 }
