@@ -373,6 +373,31 @@ PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma) {
   return m;
 }
 
+DelayedLimitCycle pi_delayed_limit_cycle(double a_m, double gamma, double sigma, double tau) {
+  require_nonneg("tau", tau);
+  DelayedLimitCycle lc;
+  if (tau <= pi_loop_margins(a_m, gamma, sigma).delay_margin_s) return lc;  // validates a_m, gamma, sigma
+  double lo = 0.0, hi = gamma;  // delay margin(lo) > tau >= delay margin(hi)
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (mid > 0 && pi_loop_margins(a_m, mid, sigma).delay_margin_s > tau) lo = mid;
+    else if (mid > 0) hi = mid;
+    else break;
+  }
+  lc.exists = true;
+  lc.gain = 0.5 * (lo + hi);
+  lc.omega = pi_loop_margins(a_m, lc.gain, sigma).crossover_rad_s;
+  double alo = 0.5 * sigma, ahi = sigma;
+  while (describing_function(ahi, sigma, gamma) > lc.gain) ahi *= 2.0;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (alo + ahi);
+    if (mid > 0.5 * sigma && describing_function(mid, sigma, gamma) > lc.gain) alo = mid;
+    else ahi = mid;
+  }
+  lc.amplitude = 0.5 * (alo + ahi);
+  return lc;
+}
+
 void PiSystem::validate() const {
   if (!(a_m < 0) || !std::isfinite(a_m)) bad("a_m", "must be finite and < 0", a_m);
   require_positive("sigma", sigma);

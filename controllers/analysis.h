@@ -200,6 +200,17 @@ struct PiLoopMargins {
 // closed form w_c^2 = (sqrt(a_m^4 + 4 gamma^2) - a_m^2) / 2.
 PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma);
 
+// The describing-function prediction for the loop with a delay tau on u:
+// N(A) G(j w) e^{-j w tau} = -1. Since N(A) in (0, gamma] and the delay
+// margin of K G(s) falls with K, a limit cycle exists iff tau exceeds the
+// delay margin at K = gamma; then K is the gain whose delay margin is tau,
+// w its crossover, and A solves N(A) = K (the oscillation of x).
+struct DelayedLimitCycle {
+  bool exists = false;
+  double gain = 0, amplitude = 0, omega = 0;  // K, A, w
+};
+DelayedLimitCycle pi_delayed_limit_cycle(double a_m, double gamma, double sigma, double tau);
+
 // The scalar pi-function system (4.1)-(4.5) with a loop delay tau on u:
 //   x' = a_m x + theta pi((x - C)/sigma) + u(t - tau),  u = -theta_hat pi((x - C)/sigma) + b_m r,
 //   theta_hat' = gamma pi((x - C)/sigma) (x - x_m),      x_m' = a_m x_m + b_m r

@@ -534,6 +534,35 @@ int run_df(const DfArgs& a) {
     dat << g << ' ' << mg.phase_margin_deg << ' ' << 1000 * mg.delay_margin_s << ' ' << 1000 * sim << '\n';
   }
   dat.close();
+  // Beyond the margin: the describing function's limit cycle against the simulation.
+  if (!a.no_sim) {
+    rep << "\nBeyond the margin (gamma = " << a.gamma << "): the harmonic balance N(A) G(jw) e^{-jw tau} = -1 "
+           "against the simulated system (x(0) = 0.1 sigma; last quarter of 80 s: max |x|, frequency from zero "
+           "crossings):\n\n| tau (ms) | tau / margin | predicted A | simulated max abs(x) | predicted w (rad/s) | "
+           "simulated w (rad/s) |\n|---|---|---|---|---|---|\n";
+    rc::PiSystem sys;
+    sys.a_m = a.a_m;
+    sys.gamma = a.gamma;
+    sys.sigma = a.sigma;
+    sys.x0 = 0.1 * a.sigma;
+    for (double f : {1.1, 1.25, 1.5, 2.0, 3.0}) {
+      const double tau = f * m.delay_margin_s;
+      const rc::DelayedLimitCycle lc = rc::pi_delayed_limit_cycle(a.a_m, a.gamma, a.sigma, tau);
+      const double h = std::min(1e-3, 2 * 3.14159265358979 / lc.omega / 1000.0);
+      const double T = 80.0;
+      const auto run = rc::simulate_pi_system(sys, tau, T, h);
+      double peak = 0;
+      int crossings = 0;
+      const size_t from = run.x.size() * 3 / 4;
+      for (size_t i = from; i < run.x.size(); ++i) {
+        peak = std::max(peak, std::abs(run.x[i]));
+        if (i > from && (run.x[i] > 0) != (run.x[i - 1] > 0)) ++crossings;
+      }
+      const double w_sim = crossings / 2.0 / (T / 4.0) * 2 * 3.14159265358979;
+      rep << "| " << ms(tau) << " | " << f << " | " << num(lc.amplitude) << " | " << num(peak) << " | "
+          << num(lc.omega) << " | " << num(w_sim) << " |\n";
+    }
+  }
   // Nyquist data (fig. 4-5).
   std::ofstream ny(out / "nyquist_G.dat");
   for (int i = 0; i <= 2000; ++i) {

@@ -310,6 +310,24 @@ TEST(PiLoop, NoLimitCycleInfiniteGainMarginPhaseMarginShrinksWithGamma) {
   }
 }
 
+TEST(PiLoop, DelayedLimitCyclePrediction) {
+  const double a_m = -4.0, gamma = 20.0, sigma = 1.0;
+  const double lin = rc::pi_loop_margins(a_m, gamma, sigma).delay_margin_s;
+  EXPECT_FALSE(rc::pi_delayed_limit_cycle(a_m, gamma, sigma, 0.9 * lin).exists);
+  double prev_a = 0.5 * sigma;
+  for (double f : {1.2, 1.5, 2.0}) {
+    const auto lc = rc::pi_delayed_limit_cycle(a_m, gamma, sigma, f * lin);
+    ASSERT_TRUE(lc.exists);
+    // The harmonic balance: |K G(j w)| = 1 and the delay closes the phase to -180 deg.
+    const auto G = lc.gain * rc::pi_loop_G(a_m, lc.omega) * std::exp(std::complex<double>(0.0, -lc.omega * f * lin));
+    EXPECT_NEAR(G.real(), -1.0, 1e-6);
+    EXPECT_NEAR(G.imag(), 0.0, 1e-6);
+    EXPECT_NEAR(rc::describing_function(lc.amplitude, sigma, gamma), lc.gain, 1e-6 * gamma);
+    EXPECT_GT(lc.amplitude, prev_a);  // more delay, larger oscillation
+    prev_a = lc.amplitude;
+  }
+}
+
 TEST(PiSystem, SimulatedDelayMarginMatchesTheLinearLoop) {
   // Started inside the window (|x| < sigma/2) the pi-system is the linear loop
   // gamma e^{-s tau} / (s (s - a_m)); its delay margin PM / w_c must be what
