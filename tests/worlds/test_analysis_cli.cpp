@@ -169,3 +169,16 @@ TEST(AnalysisCli, DesignDelayDecouplesTheLawFromThePlant) {
                                    "    controller: {type: cmrac, target: [0, 0, 1]}\n", "test");
   EXPECT_DOUBLE_EQ(raven::worlds::DesignDelay(same), 0.06);  // default: the true delay
 }
+
+TEST(AnalysisCli, CandidatesReportUnreachableDesignsAndWriteTheFigures) {
+  // omega bound 100: condition (i) caps tau* near 4 ms even with gamma_0 = 0.
+  const Result r = RunRaven("margin f16 --candidates --designs 5,1 --budget 0 --omega-bound 100 --omega-f-bound 1 "
+                            "--out " + Dir() + "/c");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("| 1 | 5 | - |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("out of reach: condition (i) of (4.74)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| 2 | 1 | "), std::string::npos) << r.out;
+  for (const char* f : {"candidates.md", "candidates.csv", "fig4_13_j2.png", "fig4_14_margins.png"})
+    EXPECT_TRUE(std::filesystem::exists(Dir() + "/c/" + f)) << f;
+  ExpectOneLineError(RunRaven("margin f16 --candidates --budget -1 --out " + Dir()), "raven: error: --budget:", ">= 0");
+}
