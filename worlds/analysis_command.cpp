@@ -251,6 +251,7 @@ int margin_candidates(const MarginArgs& a) {
   const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
   f16::BenchmarkOptions bo;
   bo.delay = opt.design_delay;
+  bo.dT = opt.dT;
   const f16::RunSummary star = f16::run_lqr_star(bench, bo);
   const std::string path = tuned_path_for(a, opt.design_delay);
   f16::TunedSet set;
@@ -321,16 +322,14 @@ int margin_candidates(const MarginArgs& a) {
         << wfb << ',' << (c.bounds_held ? 1 : 0) << ',' << c.evaluations << '\n';
     dat << i << ' ' << dms << ' ' << 1000 * c.theory.tau_star << ' '
         << (c.crit.found ? 1000 * c.crit.tau_crit : NAN) << ' ' << j2 << ' ' << c.J << '\n';
-    std::ofstream(out / ("candidate_" + std::to_string(i) + ".json"))
-        << "{\"tau_design\": " << td << ", \"params\": {" << [&] {
-             std::ostringstream p;
-             bool first = true;
-             for (const auto& [k, v] : c.params) {
-               p << (first ? "" : ", ") << '"' << k << "\": " << std::setprecision(10) << v;
-               first = false;
-             }
-             return p.str();
-           }() << "}, \"gamma_0\": " << std::setprecision(10) << c.config.gamma_0 << "}\n";
+    // The candidate as a tuned-parameter file (the constrained gains), so that
+    // `raven margin f16 --controller tdr --tuned candidate_N.json` re-measures it.
+    std::map<std::string, double> p = c.params;
+    p["gamma_theta"] = c.config.gamma_theta;
+    p["gamma_Lambda"] = c.config.gamma_Lambda;
+    p["gamma_past"] = c.config.gamma_past;
+    p["gamma_past_r"] = c.config.gamma_past_r;
+    f16::write_tuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
   }
   dat.close();
   std::cout << md.str();

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -181,4 +183,31 @@ TEST(AnalysisCli, CandidatesReportUnreachableDesignsAndWriteTheFigures) {
   for (const char* f : {"candidates.md", "candidates.csv", "fig4_13_j2.png", "fig4_14_margins.png"})
     EXPECT_TRUE(std::filesystem::exists(Dir() + "/c/" + f)) << f;
   ExpectOneLineError(RunRaven("margin f16 --candidates --budget -1 --out " + Dir()), "raven: error: --budget:", ">= 0");
+}
+
+TEST(AnalysisCli, ACandidateFileReproducesItsMargins) {
+  const std::string d = Dir();
+  const std::string bounds = " --omega-bound 9 --omega-f-bound 9";
+  ASSERT_EQ(RunRaven("margin f16 --candidates --designs 30 --budget 0" + bounds + " --out " + d + "/c").code, 0);
+  std::ifstream csv(d + "/c/candidates.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  std::vector<double> v;
+  std::stringstream ss(row);
+  for (std::string f; std::getline(ss, f, ',');) v.push_back(std::atof(f.c_str()));
+  ASSERT_GE(v.size(), 10u) << row;
+  const Result r = RunRaven("margin f16 --controller tdr --tuned " + d + "/c/candidate_1.json" + bounds + " --out " +
+                            d + "/m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  double lo = 0, hi = 0;
+  ASSERT_TRUE(Bracket(r.out, lo, hi)) << r.out;
+  // The same runs: the same bracket, up to the report's 4 significant digits.
+  EXPECT_NEAR(lo, 1000 * v[8], 0.051);
+  EXPECT_NEAR(hi, 1000 * v[9], 0.051);
+  const auto p = r.out.find("**tau* = ");
+  ASSERT_NE(p, std::string::npos) << r.out;
+  double tau_star = 0;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + p, "**tau* = %lf ms", &tau_star), 1);
+  EXPECT_NEAR(tau_star, 30.0, 0.01);  // the design margin the candidate was built for
 }
