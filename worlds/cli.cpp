@@ -51,7 +51,7 @@ void PrintDesign(const worlds::WorldSpec& spec, int i) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
   const vehicles::InnerLoopModel m =
-      vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, spec.delay_s, nl);
+      vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, worlds::DesignDelay(spec), nl);
   const Eigen::IOFormat fmt(4, 0, " ", "\n", "  [", "]");
   std::printf("vehicle %s: inner loop %s, controller dT %.4f s, delay in the law %.3f s\n", v.name.c_str(),
               cfg.law.c_str(), m.dT, m.model.tau);
