@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "worlds/analysis_command.h"
 #include "worlds/compare.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
@@ -51,7 +52,7 @@ void PrintDesign(const worlds::WorldSpec& spec, int i) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
   const vehicles::InnerLoopModel m =
-      vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, spec.delay_s, nl);
+      vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, worlds::DesignDelay(spec), nl);
   const Eigen::IOFormat fmt(4, 0, " ", "\n", "  [", "]");
   std::printf("vehicle %s: inner loop %s, controller dT %.4f s, delay in the law %.3f s\n", v.name.c_str(),
               cfg.law.c_str(), m.dT, m.model.tau);
@@ -148,6 +149,7 @@ int CliMain(int argc, char** argv) {
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
 #endif
+  worlds::add_analysis_commands(app);  // margin, df, gains
 #ifdef RAVEN_HAVE_RENDER
   worlds::AddRenderCommand(app);
 #endif
