@@ -106,21 +106,39 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   const double sigma = std::max({noise.position, noise.velocity, noise.attitude, noise.rate});
   im.law.dead_zone = c.dead_zone_sigmas * sigma;
 
-  // Compile once with unit gains to get P, then set (3.23) gains.
+  // Compile once with unit gains to get P, then set (3.23) gains. (The BGF
+  // bound gamma_0 is set below, once Gamma(0) is known.)
   im.law.gamma_theta = 1.0;
+  if (im.law.bgf) im.law.gamma_0 = 1e300;
   im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
   if (which == control::Law::Baseline) {
     im.law.gamma_theta = 0.0;
     im.law.gamma_Lambda = 0.0;
     im.law.gamma_c = im.law.indirect ? im.law.gamma_c : 0.0;
   } else {
+    // (3.23) covers the regressor [x_t, r, 1] of (3.12). The posicast laws
+    // (APC, CAPC) append p = tau/dT past inputs (4.28), which (3.23) does not
+    // cover: they get the smallest of the (3.23) gains, the slowest
+    // adaptation of any entry. A user's `gamma` gives either the first part
+    // or every entry.
+    const Eigen::Index n_base = im.model.n_past > 0 ? im.model.n_past : im.model.N;
     Eigen::VectorXd gamma = c.gamma.size() ? c.gamma : Gains323(im.model, c.lambda_bar, c.r_max, 1e-3);
-    if (gamma.size() != im.model.N)
-      throw std::invalid_argument("controller.gamma: needs " + std::to_string(im.model.N) + " entries");
+    if (gamma.size() != n_base && gamma.size() != im.model.N)
+      throw std::invalid_argument("controller.gamma: needs " + std::to_string(n_base) +
+                                  (n_base != im.model.N ? " or " + std::to_string(im.model.N) : std::string()) +
+                                  " entries");
     if (!c.gamma.size()) gamma *= c.gain_scale;
-    Eigen::VectorXd full = Eigen::VectorXd::Constant(im.model.N, 0.0);
+    Eigen::VectorXd full = Eigen::VectorXd::Constant(im.model.N, gamma.head(std::min(gamma.size(), n_base)).minCoeff());
     full.head(gamma.size()) = gamma;
     im.law.Gamma_theta = full.asDiagonal();
+    // BGF and TDR bound ||Gamma(t)||_F by gamma_0 (4.50), which must be at
+    // least ||Gamma(0)||_F; twice that leaves Gamma room to grow, the F-16
+    // tuning's starting point (worlds/f16/f16.cpp, gamma_0_margin = 1).
+    if (im.law.bgf) {
+      const double g0 = std::sqrt(static_cast<double>(kInputs) * im.law.gamma_Lambda * im.law.gamma_Lambda +
+                                  im.law.Gamma_theta.squaredNorm());
+      im.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
+    }
   }
   im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
   return im;

@@ -16,5 +16,11 @@ vehicles:
       tuning:
         mrac: {gain_scale: 0.01}   # from worlds/tools/sweep_inner_gains.sh
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}   # gamma_Lambda 0.01 crashes here
+        # The other laws of table 4.1, checked at gain_scale 0.01 and 0.003 only
+        # (not the sweep script): APC and CAPC diverge at 0.01, BGF and TDR fly.
+        apc: {gain_scale: 0.003}
+        capc: {gain_scale: 0.003}
+        bgf: {gain_scale: 0.01}
+        tdr: {gain_scale: 0.01}
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.55, time: 4}

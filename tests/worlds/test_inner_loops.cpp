@@ -15,6 +15,28 @@ WorldSpec Hover(const std::string& law, const std::vector<std::string>& extra = 
 
 double ThetaNorm(const Simulation& sim) { return sim.inner_state(0)->law.theta_hat.norm(); }
 
+// Every law of table 4.1 compiles on the quadrotor's design model (3.2),
+// including the posicast laws' past-input entries and BGF/TDR's gamma_0
+// bound, and holds a hover without a controller fault.
+TEST(InnerLoops, EveryTable41LawCompilesAndHovers) {
+  for (const char* law : {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"}) {
+    // With a 40 ms loop delay the posicast laws carry p = 4 past inputs (4.28).
+    WorldSpec spec = Hover(law, {"vehicles.0.controller.gain_scale=0.003", "delay=0.04"});
+    Simulation sim(spec);
+    const RunSummary s = sim.run();
+    EXPECT_FALSE(s.vehicles[0].crashed) << law;
+    for (const auto& e : s.events) EXPECT_NE(e.kind, "controller_fault") << law << ": " << e.detail;
+    EXPECT_LT(s.vehicles[0].max_position_error_m, 0.05) << law;
+    ASSERT_NE(sim.inner_model(0), nullptr);
+    if (std::string(law) == "apc" || std::string(law) == "capc") {
+      const auto& M = sim.inner_model(0)->model;
+      ASSERT_GT(M.N, M.n_past) << law;
+      // The past-input entries adapt at the slowest of the (3.23) gains.
+      EXPECT_DOUBLE_EQ(M.Gamma_theta.tail(M.N - M.n_past).maxCoeff(), M.Gamma_theta.head(M.n_past).minCoeff()) << law;
+    }
+  }
+}
+
 TEST(InnerLoops, StepsInEveryOutputConvergeWithoutSteadyStateError) {
   Simulation sim(Hover("baseline", {"duration=25",
                                     "vehicles.0.controller.commands=[{time: 1, position: [0.5, -0.4, 1.6], yaw: 0.3}]"}));
