@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include "engine/delay_line.h"
@@ -50,7 +52,8 @@ class Field {
       if (p.find('.') == std::string::npos) break;
     }
     const YAML::Mark m = present() ? node_.Mark() : parent_mark_;
-    if (m.line < 0) return src_->file;
+    // A node without a place (an empty file's root) is at the file's start.
+    if (m.line < 0) return src_->file + ":1:1";
     return src_->file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
   }
   [[noreturn]] void fail(const std::string& msg) const {
@@ -73,12 +76,22 @@ class Field {
   void expect_sequence() const {
     if (present() && !node_.IsSequence()) fail("expected a list, got " + Describe());
   }
-  // Fails on any key not in `known`.
+  // Fails on any key not in `known`, on a key given twice, and on a key
+  // that is not a plain name (a list or a mapping used as a key).
   void only_keys(const std::vector<std::string>& known) const {
     expect_map();
     if (!present()) return;
+    std::set<std::string> seen;
     for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {
+        Field f(kv.first, path_, src_, Mark());
+        f.fail("a key must be a plain name, not a list or a mapping");
+      }
+      const std::string key = kv.first.Scalar();
+      if (!seen.insert(key).second) {
+        Field f(kv.first, path_.empty() ? key : path_ + "." + key, src_, Mark());
+        f.fail("duplicate key '" + key + "' (each key may appear once)");
+      }
       bool ok = false;
       for (const auto& k : known) ok = ok || k == key;
       if (!ok) {
@@ -178,6 +191,9 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
   std::vector<std::string> parts;
   std::stringstream ss(path);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  for (const std::string& p : parts)
+    if (p.empty()) throw ScenarioError("--set " + path + ": error: empty key in the dotted path");
+  if (parts.empty()) throw ScenarioError("--set " + path + ": error: expected key=value");
   // yaml-cpp nodes are handles: walking with operator[] on copies edits root.
   std::vector<YAML::Node> chain{root};
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
@@ -190,9 +206,12 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
         throw ScenarioError("--set " + path + ": error: '" + p + "' is not an index of the list (0.." +
                             std::to_string(static_cast<long>(cur.size()) - 1) + ")");
       chain.push_back(cur[idx]);
-    } else {
+    } else if (cur.IsMap() || cur.IsNull() || !cur.IsDefined()) {
       if (!cur[p]) cur[p] = YAML::Node(YAML::NodeType::Map);
       chain.push_back(cur[p]);
+    } else {
+      throw ScenarioError("--set " + path + ": error: '" + (i > 0 ? parts[i - 1] : std::string()) +
+                          "' is a single value, it has no key '" + p + "'");
     }
   }
   YAML::Node parent = chain.back();
@@ -203,8 +222,10 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
     if (*end || idx < 0 || idx >= static_cast<long>(parent.size()))
       throw ScenarioError("--set " + path + ": error: '" + last + "' is not an index of the list");
     parent[idx] = value;
-  } else {
+  } else if (parent.IsMap() || parent.IsNull() || !parent.IsDefined()) {
     parent[last] = value;
+  } else {
+    throw ScenarioError("--set " + path + ": error: the parent of '" + last + "' is a single value, not a mapping");
   }
   src.overridden.insert(path);
 }
@@ -268,7 +289,8 @@ WorldSpec Parse(const Field& root) {
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "room", "obstacles", "rates", "noise",
-                  "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera"});
+                  "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera",
+                  "inject"});
   w.name = root["name"].string("");
   w.camera = root["camera"].string("");
   if (!w.camera.empty() && w.camera != "birdseye" && w.camera != "perspective" && w.camera.rfind("follow:", 0) != 0)
@@ -331,6 +353,8 @@ WorldSpec Parse(const Field& root) {
     s.size_m = o["size"].vector(s.size_m, 3);
     for (int k = 0; k < 3; ++k)
       if (!(s.size_m[k] > 0)) o["size"].fail("every side must be > 0 m");
+    for (const auto& other : w.obstacles)
+      if (other.name == s.name) o["name"].fail("duplicate obstacle name '" + s.name + "'");
     w.obstacles.push_back(s);
   }
 
@@ -406,6 +430,7 @@ WorldSpec Parse(const Field& root) {
     if (std::find(kTypes.begin(), kTypes.end(), cs.type) == kTypes.end())
       c["type"].fail("unknown controller '" + cs.type + "' (known: " + Join(kTypes) + ")");
     cs.inner.law = cs.type;
+    cs.where = c.present() ? c.where() : v.where();
     cs.target_set = c["target"].present();
     cs.target_m = c["target"].vector(s.position_m, 3);
     cs.target_yaw_rad = c["yaw"].number(s.yaw_rad, -10.0, 10.0, "rad");
@@ -435,6 +460,8 @@ WorldSpec Parse(const Field& root) {
     }
     for (const auto& other : w.vehicles)
       if (other.name == s.name) v["name"].fail("duplicate vehicle name '" + s.name + "'");
+    for (const auto& o : w.obstacles)
+      if (o.name == s.name) v["name"].fail("vehicle name '" + s.name + "' is already an obstacle's name");
     w.vehicles.push_back(s);
   }
 
@@ -468,6 +495,14 @@ WorldSpec Parse(const Field& root) {
     }
   }
 
+  // A camera that follows a vehicle must name one (formation vehicles included).
+  if (w.camera.rfind("follow:", 0) == 0) {
+    const std::string who = w.camera.substr(7);
+    bool found = false;
+    for (const auto& v : w.vehicles) found = found || v.name == who;
+    if (!found) root["camera"].fail("no vehicle '" + who + "' to follow");
+  }
+
   const Field failures = root["failures"];
   failures.expect_sequence();
   for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
@@ -499,6 +534,29 @@ WorldSpec Parse(const Field& root) {
     w.failures.push_back(s);
   }
 
+  const Field inject = root["inject"];
+  inject.expect_sequence();
+  for (size_t i = 0; i < inject.size(); ++i) {
+    const Field f = inject.at(i);
+    if (!f.present() || !f.node().IsMap()) f.fail("expected a mapping {vehicle, time, into}");
+    f.only_keys({"vehicle", "time", "into"});
+    InjectSpec s;
+    const std::string vname = f["vehicle"].string("0");
+    s.vehicle = -1;
+    for (size_t k = 0; k < w.vehicles.size(); ++k)
+      if (w.vehicles[k].name == vname || std::to_string(k) == vname) s.vehicle = static_cast<int>(k);
+    if (s.vehicle < 0)
+      f["vehicle"].fail("no vehicle '" + vname + "' (give an index 0.." + std::to_string(w.vehicles.size() - 1) +
+                        " or a name)");
+    s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
+    s.into = f["into"].string("force");
+    if (s.into != "force" && s.into != "controller")
+      f["into"].fail("unknown target '" + s.into + "' (known: force, controller)");
+    if (s.into == "controller" && w.vehicles[s.vehicle].controller.type == "hover_pd")
+      f["into"].fail("vehicle '" + w.vehicles[s.vehicle].name + "' flies hover_pd, which has no adaptive law");
+    w.inject.push_back(s);
+  }
+
   const Field pw = root["propwash"];
   pw.only_keys({"enabled", "spreading_rate", "cutoff_widths", "disk_samples"});
   w.propwash.enabled = pw["enabled"].boolean(w.formation.enabled);
@@ -524,32 +582,126 @@ std::string Stem(const std::string& path) {
 
 }  // namespace
 
+std::string ContentHash(const std::string& text) {
+  uint64_t h = 1469598103934665603ULL;  // FNV-1a, 64 bits
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+namespace {
+
+// Error messages are one line of reasonable length whatever the input:
+// control characters quoted, a long scalar cut short.
+std::string OneLine(const std::string& msg) {
+  std::string out;
+  for (unsigned char c : msg) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c < 0x20 || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  constexpr size_t kMax = 400;
+  if (out.size() > kMax) out = out.substr(0, kMax) + "...";
+  return out;
+}
+
+WorldSpec ParseScenarioText(const std::string& text, const std::string& source,
+                            const std::vector<std::string>& overrides);
+
+}  // namespace
+
 WorldSpec ParseScenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  try {
+    return ParseScenarioText(text, source, overrides);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(OneLine(e.what()));
+  }
+}
+
+namespace {
+
+WorldSpec ParseScenarioText(const std::string& text, const std::string& source,
+                            const std::vector<std::string>& overrides) {
   Source src{source, {}};
+  auto at = [&](int line, int col) { return source + ":" + std::to_string(line + 1) + ":" + std::to_string(col + 1); };
+  // YAML is text: a control character other than tab, newline or carriage
+  // return (a NUL, say) means a binary file, not a typo.
+  {
+    int line = 0, col = 0;
+    for (unsigned char c : text) {
+      if (c < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", c);
+        throw ScenarioError(at(line, col) + ": error: binary data (byte " + hex + "), not a YAML scenario");
+      }
+      if (c == '\n') {
+        ++line;
+        col = 0;
+      } else {
+        ++col;
+      }
+    }
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                        ": error: invalid YAML: " + e.msg);
+  } catch (const YAML::DeepRecursion& e) {
+    throw ScenarioError(at(std::max(0, e.mark.line), std::max(0, e.mark.column)) +
+                        ": error: invalid YAML: nested too deeply (" + std::to_string(e.depth()) + " levels)");
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(at(std::max(0, e.mark.line), std::max(0, e.mark.column)) + ": error: invalid YAML: " + e.msg);
   }
   if (root.IsNull() || !root.IsDefined()) root = YAML::Node(YAML::NodeType::Map);
-  if (!root.IsMap()) throw ScenarioError(source + ":1:1: error: expected a mapping of scenario keys at the top level");
-  for (const auto& kv : overrides) ApplyOverride(root, kv, src);
-  WorldSpec w = Parse(Field(root, "", &src, root.Mark()));
+  if (!root.IsMap()) {
+    const YAML::Mark m = root.Mark();
+    throw ScenarioError(at(std::max(0, m.line), std::max(0, m.column)) +
+                        ": error: expected a mapping of scenario keys at the top level");
+  }
+  WorldSpec w;
+  // Any yaml-cpp exception a check below did not foresee still names a place.
+  try {
+    for (const auto& kv : overrides) ApplyOverride(root, kv, src);
+    w = Parse(Field(root, "", &src, root.Mark()));
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(at(std::max(0, e.mark.line), std::max(0, e.mark.column)) + ": error: " + e.msg);
+  }
   w.source = source;
+  w.text = text;
+  w.content_hash = ContentHash(text);
+  w.overrides = overrides;
   if (w.name.empty()) w.name = Stem(source);
   return w;
 }
 
+}  // namespace
+
 WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
-    throw ScenarioError(path + ": error: is a folder, not a scenario file");
-  std::ifstream in(path);
-  if (!in) throw ScenarioError(path + ": error: cannot open the scenario file");
+    throw ScenarioError(path + ":1:1: error: is a folder, not a scenario file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ":1:1: error: cannot open the scenario file");
+  // Scenario files are a few kB: a huge file is the wrong file, and is
+  // refused before it is read.
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxScenarioBytes)
+    throw ScenarioError(path + ":1:1: error: the file is " + std::to_string(size) + " bytes; a scenario file is at most " +
+                        std::to_string(kMaxScenarioBytes) + " bytes");
   std::stringstream ss;
   ss << in.rdbuf();
+  if (ss.str().size() > kMaxScenarioBytes)  // a pipe or a device has no size to ask
+    throw ScenarioError(path + ":1:1: error: more than " + std::to_string(kMaxScenarioBytes) +
+                        " bytes; a scenario file is at most that");
   return ParseScenario(ss.str(), path, overrides);
 }
 

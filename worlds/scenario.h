@@ -65,6 +65,7 @@ struct ControllerSpec {
   double target_yaw_rad = 0.0;    // heading command [rad]
   std::vector<CommandStep> commands;  // piecewise-constant steps, in time order
   vehicles::InnerLoopConfig inner;    // gains of the thesis's inner loops
+  std::string where;                  // "file:line:col" of the controller section, for errors found later
 };
 
 struct VehicleSpec {
@@ -91,8 +92,20 @@ struct OutputsSpec {
   bool summary = true;     // write summary.json
 };
 
+// Fault injection, for tests of the state watchdog (worlds/watchdog.h): at
+// `time_s`, a NaN goes into vehicle `vehicle`'s applied force ("force") or
+// into its adaptive law's parameters ("controller").
+struct InjectSpec {
+  int vehicle = 0;
+  double time_s = 0.0;
+  std::string into = "force";
+};
+
 struct WorldSpec {
   std::string source = "<string>";  // file the spec came from
+  std::string text;                 // the scenario's text as read (recorded in summaries, to reproduce a run)
+  std::string content_hash;         // FNV-1a 64 of `text`, 16 hex digits
+  std::vector<std::string> overrides;  // the --set key=value strings applied to it
   std::string name;                 // scenario name (file stem by default)
   double duration_s = 10.0;         // simulated time [s]
   double dt_s = 1e-3;               // physics step [s]
@@ -112,7 +125,14 @@ struct WorldSpec {
   vehicles::PropwashConfig propwash;
   CollisionSpec collisions;
   OutputsSpec outputs;
+  std::vector<InjectSpec> inject;   // testing aid: NaNs injected to exercise the watchdog
 };
+
+// Scenario files larger than this are refused unread [bytes].
+constexpr size_t kMaxScenarioBytes = 1 << 20;
+
+// FNV-1a 64 of a text, as 16 hex digits: a scenario's content hash.
+std::string ContentHash(const std::string& text);
 
 // Parses and validates YAML text. `source` names it in errors. `overrides`
 // are "dotted.path=value" strings applied to the YAML tree before parsing

@@ -69,7 +69,7 @@ void ExpectOneLineError(const Result& r, const std::string& starts, const std::s
 const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
 
 TEST(Cli, MissingFile) {
-  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + Dir() + "/x"), "/nonexistent/w.yaml: error:",
+  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + Dir() + "/x"), "/nonexistent/w.yaml:1:1: error:",
                      "cannot open");
 }
 

@@ -1,0 +1,3 @@
+# expect: vehicles.0.mass: duplicate key 'mass'
+vehicles:
+  - {mass: 0.5, mass: 0.6}

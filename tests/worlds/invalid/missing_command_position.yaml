@@ -1,0 +1,5 @@
+# expect: vehicles.0.controller.commands.0: position is required
+vehicles:
+  - controller:
+      commands:
+        - {time: 1}

@@ -1,0 +1,2 @@
+# expect: vehicles: at least one vehicle is needed
+duration: 1

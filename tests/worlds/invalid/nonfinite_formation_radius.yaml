@@ -1,0 +1,2 @@
+# expect: formation.radius: expected a finite number
+formation: {radius: .inf}

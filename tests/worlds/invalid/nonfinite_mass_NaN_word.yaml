@@ -1,0 +1,3 @@
+# expect: vehicles.0.mass: expected a number, got 'NaN'
+vehicles:
+  - mass: NaN

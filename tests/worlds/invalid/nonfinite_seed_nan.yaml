@@ -1,0 +1,4 @@
+# expect: seed: expected an integer
+seed: .nan
+vehicles:
+  - position: [0, 0, 1]

@@ -1,0 +1,3 @@
+# expect: vehicles.0.yaw: expected a finite number
+vehicles:
+  - yaw: +.inf

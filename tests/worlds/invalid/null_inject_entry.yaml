@@ -1,0 +1,5 @@
+# expect: inject.0: expected a mapping
+vehicles:
+  - position: [0, 0, 1]
+inject:
+  -

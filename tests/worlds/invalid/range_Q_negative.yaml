@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller.Q: LQR state weights must be >= 0
+vehicles:
+  - controller: {type: baseline, Q: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, -1]}

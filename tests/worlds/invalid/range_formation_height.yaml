@@ -1,0 +1,2 @@
+# expect: formation.height: above the room's height
+formation: {height: 9}

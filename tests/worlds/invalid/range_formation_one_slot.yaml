@@ -1,0 +1,2 @@
+# expect: formation.vehicles: value 1 out of range
+formation: {vehicles: 1}

@@ -1,0 +1,5 @@
+# expect: obstacles.0.radius: must be > 0
+obstacles:
+  - {type: pillar, radius: 0}
+vehicles:
+  - position: [0, 0, 1]

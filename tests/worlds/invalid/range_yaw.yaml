@@ -1,0 +1,3 @@
+# expect: vehicles.0.yaw: value 20 out of range
+vehicles:
+  - yaw: 20

@@ -1,0 +1,4 @@
+# expect: invalid YAML
+vehicles:
+  - position: [0, 0, 1]
+   mass: 0.5

@@ -1,0 +1,5 @@
+# expect: invalid YAML
+name: |x
+  hover
+vehicles:
+  - position: [0, 0, 1]

@@ -1,0 +1,5 @@
+# expect: invalid YAML
+vehicles:
+  - position: [0 0, 1]
+    mass: {a b: }
+}

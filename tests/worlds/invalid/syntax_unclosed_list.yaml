@@ -1,0 +1,3 @@
+# expect: invalid YAML
+vehicles:
+  - position: [0, 0, 1

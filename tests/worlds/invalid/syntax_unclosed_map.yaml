@@ -1,0 +1,2 @@
+# expect: invalid YAML
+vehicles: [{position: [0, 0, 1]

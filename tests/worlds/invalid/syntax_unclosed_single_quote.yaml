@@ -1,0 +1,4 @@
+# expect: vehicles: at least one vehicle is needed
+name: 'hover
+vehicles:
+  - position: [0, 0, 1]

@@ -1,0 +1,4 @@
+# expect: invalid YAML
+duration: *nope
+vehicles:
+  - position: [0, 0, 1]

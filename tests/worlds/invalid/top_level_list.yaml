@@ -1,0 +1,3 @@
+# expect: top level
+- duration: 1
+- vehicles: []

@@ -1,0 +1,2 @@
+# expect: top level
+just some words

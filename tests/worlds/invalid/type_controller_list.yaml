@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller: expected a mapping
+vehicles:
+  - controller: [baseline]

@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller.type: expected a string
+vehicles:
+  - controller: {type: [mrac]}

@@ -1,0 +1,4 @@
+# expect: crash.speed: expected a number
+vehicles:
+  - position: [0, 0, 1]
+crash: {speed: {max: 2}}

@@ -1,0 +1,2 @@
+# expect: formation.adaptive: expected true or false
+formation: {adaptive: sometimes}

@@ -1,0 +1,2 @@
+# expect: formation.vehicles: expected an integer
+formation: {vehicles: 3.5}

@@ -1,0 +1,3 @@
+# expect: vehicles.0.position: expected a list of 3 numbers
+vehicles:
+  - position: here

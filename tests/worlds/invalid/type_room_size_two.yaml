@@ -1,0 +1,4 @@
+# expect: room.size: expected a list of 3 numbers
+room: {size: [8, 8]}
+vehicles:
+  - position: [0, 0, 1]

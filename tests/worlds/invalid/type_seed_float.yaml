@@ -1,0 +1,4 @@
+# expect: seed: expected an integer
+seed: 1.5
+vehicles:
+  - position: [0, 0, 1]

@@ -1,0 +1,3 @@
+# expect: vehicles.0: expected a mapping
+vehicles:
+  - q1

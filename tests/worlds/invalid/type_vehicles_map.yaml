@@ -1,0 +1,2 @@
+# expect: vehicles: expected a list
+vehicles: {name: q1}

@@ -1,0 +1,2 @@
+# expect: vehicles: expected a list
+vehicles: q1

@@ -1,0 +1,2 @@
+# expect: formation.bias: unknown bias source
+formation: {bias: guesses}

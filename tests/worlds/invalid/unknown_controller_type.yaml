@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller.type: unknown controller 'lqg'
+vehicles:
+  - controller: {type: lqg}

@@ -1,0 +1,2 @@
+# expect: formation.speed: unknown key
+formation: {speed: 1}

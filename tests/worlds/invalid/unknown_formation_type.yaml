@@ -1,0 +1,2 @@
+# expect: formation.type: unknown formation 'line'
+formation: {type: line}

@@ -1,0 +1,5 @@
+# expect: inject.0.what: unknown key
+vehicles:
+  - position: [0, 0, 1]
+inject:
+  - {vehicle: q1, what: nan}

@@ -1,0 +1,3 @@
+# expect: vehicles.0.params: unknown parameter set
+vehicles:
+  - params: crazyflie

@@ -1,0 +1,4 @@
+# expect: rates.physics: unknown key
+rates: {physics: 1000}
+vehicles:
+  - position: [0, 0, 1]

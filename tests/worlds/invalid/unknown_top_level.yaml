@@ -1,0 +1,3 @@
+# expect: vehicels: unknown key 'vehicels'
+duration: 1
+vehicels: []

@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller.tuning.lqr: unknown key
+vehicles:
+  - controller: {type: mrac, tuning: {lqr: {gain_scale: 1}}}
