@@ -13,7 +13,7 @@ add_custom_target(raven_build_hash
   BYPRODUCTS ${RAVEN_BUILD_HASH_CPP}
   COMMENT "Recording the build's git hash")
 
-add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
+add_library(raven_worlds STATIC scenario.cpp simulation.cpp watchdog.cpp reproduce.cpp metrics.cpp compare.cpp cli.cpp ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_worlds raven_build_hash)
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "worlds/compare.h"
+#include "worlds/reproduce.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
 #ifdef RAVEN_HAVE_F16
@@ -23,6 +24,7 @@
 #include <climits>
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 namespace raven {
 namespace {
@@ -70,6 +72,18 @@ void PrintDesign(const worlds::WorldSpec& spec, int i) {
               m.law.theta_max, m.law.gamma_Lambda, m.law.gamma_c);
 }
 
+// Empty if files can be written in `dir` (created if need be), else why not.
+std::string CheckOutDir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    return "--out: cannot create folder '" + dir + "'" + (ec ? ": " + ec.message() : "");
+  const std::string probe = dir + "/.raven_write_test.partial";
+  if (!std::ofstream(probe)) return "--out: cannot write in folder '" + dir + "'";
+  std::filesystem::remove(probe, ec);
+  return "";
+}
+
 std::string DefaultOutDir(const std::string& world) {
   std::string stem = std::filesystem::path(world).stem().string();
   return "out/" + (stem.empty() ? std::string("run") : stem);
@@ -88,8 +102,11 @@ int CliMain(int argc, char** argv) {
   long long seed = -1;
   std::vector<std::string> sets;
   bool quiet = false;
-  CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json.");
-  run->add_option("world", world, "Scenario file (YAML), e.g. worlds/hover.yaml")->required();
+  CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json. "
+                                            "Exit 3 if the state watchdog finds a NaN, an infinity or a runaway "
+                                            "value (diagnosis in fault.json).");
+  run->add_option("world", world, "Scenario file (YAML), e.g. worlds/hover.yaml, or a run's summary.json "
+                                  "to run it again exactly")->required();
   run->add_option("--out", out_dir, "Output folder (default: out/<scenario name>)");
   CLI::Option* seed_opt = run->add_option("--seed", seed, "Run seed, a whole number >= 0 (overrides the scenario's seed)");
   run->add_option("--set", sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
@@ -149,9 +166,23 @@ int CliMain(int argc, char** argv) {
   // One handler for every command: bad input exits 2 with one line, a
   // failure while running exits 1.
   try {
+    // "raven flyy ...": name the unknown command rather than CLI11's "a subcommand is required".
+    if (argc > 1 && argv[1][0] != '-') {
+      std::string known;
+      bool found = false;
+      for (const CLI::App* c : app.get_subcommands({})) {
+        known += (known.empty() ? "" : ", ") + c->get_name();
+        found = found || c->check_name(argv[1]);
+      }
+      if (!found) {
+        std::fprintf(stderr, "raven: error: unknown command '%s' (known: %s)\n", argv[1], known.c_str());
+        return 2;
+      }
+    }
     app.parse(argc, argv);
     if (*validate) {
       const worlds::WorldSpec spec = worlds::LoadScenario(vworld, vsets);
+      const worlds::Simulation compiled(spec);  // the inner loops' designs can fail too
       std::printf("%s: ok (%zu vehicle%s, %zu obstacle%s, %zu failure%s, %.1f s)\n", vworld.c_str(),
                   spec.vehicles.size(), spec.vehicles.size() == 1 ? "" : "s", spec.obstacles.size(),
                   spec.obstacles.size() == 1 ? "" : "s", spec.failures.size(), spec.failures.size() == 1 ? "" : "s",
@@ -191,6 +222,10 @@ int CliMain(int argc, char** argv) {
       co.sets = csets;
       co.progress = !cquiet;
       co.out_dir = cout_dir.empty() ? DefaultOutDir(cworld) + "_compare" : cout_dir;
+      if (const std::string bad = CheckOutDir(co.out_dir); !bad.empty()) {
+        std::fprintf(stderr, "raven: error: %s\n", bad.c_str());
+        return 2;
+      }
 #ifdef RAVEN_HAVE_RENDER
       // One tile per run, kept in memory, composed into one video at the end.
       std::vector<std::vector<render::Image>> tiles;
@@ -287,18 +322,35 @@ int CliMain(int argc, char** argv) {
       return 0;
     }
     if (*run) {
-      worlds::WorldSpec spec = worlds::LoadScenario(world, sets);
+      // A summary.json: the recorded scenario, overrides and seed (plus any --set given now).
+      std::optional<worlds::RecordedRun> recorded;
+      if (worlds::IsRunSummary(world)) recorded = worlds::LoadRunSummary(world);
+      worlds::WorldSpec spec = recorded ? recorded->spec : worlds::LoadScenario(world, sets);
+      if (recorded && !sets.empty()) {
+        const uint64_t recorded_seed = spec.seed;
+        std::vector<std::string> all = spec.overrides;
+        all.insert(all.end(), sets.begin(), sets.end());
+        spec = worlds::ParseScenario(spec.text, world + " (scenario_text)", all);
+        spec.source = recorded->spec.source;
+        spec.name = recorded->spec.name;
+        spec.seed = recorded_seed;
+      }
       if (seed_opt->count() > 0 && seed < 0) {
         std::fprintf(stderr, "raven: error: --seed: must be a whole number >= 0, got %lld\n", seed);
         return 2;
       }
       if (seed_opt->count() > 0) spec.seed = static_cast<uint64_t>(seed);
       if (out_dir.empty()) out_dir = DefaultOutDir(world);
+      if (const std::string bad = CheckOutDir(out_dir); !bad.empty()) {
+        std::fprintf(stderr, "raven: error: %s\n", bad.c_str());
+        return 2;
+      }
       worlds::Simulation sim(spec);
       worlds::RunOptions opts;
       opts.out_dir = out_dir;
       opts.progress = !quiet;
-      opts.scenario_path = world;
+      opts.scenario_path = recorded ? spec.source : world;
+      opts.command.assign(argv, argv + argc);
 #ifdef RAVEN_HAVE_RENDER
       std::unique_ptr<worlds::MissionRenderer> mr;
       if (!rrender.empty()) {
@@ -332,6 +384,20 @@ int CliMain(int argc, char** argv) {
       }
 #endif
       PrintSummary(s, out_dir);
+      if (s.fault) {
+        std::fprintf(stderr, "raven: numerical fault: %s, seed %llu; last states in %s/fault.json\n",
+                     s.fault->describe().c_str(), static_cast<unsigned long long>(s.seed), out_dir.c_str());
+        return 3;
+      }
+      if (recorded && sets.empty() && seed_opt->count() == 0) {
+        if (s.state_hash != recorded->state_hash) {
+          std::fprintf(stderr, "raven: error: not reproduced: state hash %s, %s recorded %s (build %s, now %s)\n",
+                       s.state_hash.c_str(), world.c_str(), recorded->state_hash.c_str(), recorded->build.c_str(),
+                       s.build.c_str());
+          return 1;
+        }
+        std::printf("reproduced %s: same state hash %s\n", world.c_str(), s.state_hash.c_str());
+      }
       return 0;
     }
   } catch (const CLI::CallForHelp& e) {

@@ -286,6 +286,10 @@ void RunPlot(const PlotArgs& a) {
   po.run_dir = a.run_dir;
   po.out_dir = a.out;
   po.svg = !a.no_svg;
+  if (!a.out.empty()) {  // an unwritable --out is a usage error, found before any plotting
+    const std::string bad = CheckWritableDir(a.out, "--out");
+    if (!bad.empty()) Fail(bad, 2);
+  }
   if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
   // An F-16 benchmark folder (raven f16 --series --out DIR): figs. 4-6 to 4-10.
   bool f16 = false;

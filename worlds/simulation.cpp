@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 
 #include <unistd.h>
@@ -30,6 +31,8 @@ struct Simulation::Vehicle {
   bool crashed = false;
   bool failure_reported = false;
   bool fault_reported = false;
+  Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
+  bool force_injected = false;
 
   Vehicle(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
       : spec(&s),
@@ -123,7 +126,8 @@ Simulation::Simulation(const WorldSpec& spec)
         v->loop = std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
             vs.controller.inner, v->model, 1.0 / spec.rates.controller_hz, spec.delay_s, nl));
       } catch (const std::invalid_argument& e) {
-        throw ScenarioError(spec.source + ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
+        throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
+                            ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
       }
       const double c = std::cos(vs.yaw_rad), sn = std::sin(vs.yaw_rad);
       const Eigen::Vector3d e0 = vs.position_m - v->cmd.head<3>();
@@ -277,6 +281,7 @@ void Simulation::query_separations() {
 }
 
 void Simulation::step() {
+  ApplyInjections(*this);  // the scenario's `inject` entries due now (a testing aid)
   sense_and_control();
   if (controller_rate_.due(step_)) trigger_phase_failures();
   apply_propwash();
@@ -301,9 +306,15 @@ void Simulation::step() {
     if (!v.crashed) v.applied_N = vehicles::OnboardDamping(v.model, v.applied_N, s.w_WB_B());
     const vehicles::RotorWrench w = vehicles::StepRotors(v.model, v.applied_N, s.w_WB_B(), spec_.dt_s, v.rotors);
     vehicles::ApplyWrench(world_, v.body, w, v.model);
+    if (v.force_injected) {
+      world_.apply_force_B(v.body, v.injected_force_B, Eigen::Vector3d::Zero());
+      v.force_injected = false;
+    }
   }
   world_.step();
   ++step_;
+  // The watchdog: a non-finite or runaway state ends the mission at this step.
+  if ((fault_ = CheckState(*this))) return;
   check_crashes();
   if (collision_rate_.due(step_)) query_separations();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
@@ -398,6 +409,14 @@ std::string Simulation::collision_class(int a, int other_id) const {
   return leading ? "leading" : "trailing";
 }
 
+const vehicles::Vec4& Simulation::rotor_command(int i) const { return vehicles_.at(i)->command_N; }
+void Simulation::inject_force(int i, const Eigen::Vector3d& f_B) {
+  vehicles_.at(i)->injected_force_B = f_B;
+  vehicles_.at(i)->force_injected = true;
+}
+vehicles::InnerLoopState* Simulation::mutable_inner_state(int i) {
+  return vehicles_.at(i)->loop ? &vehicles_.at(i)->loop_state : nullptr;
+}
 engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->rotors; }
 const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->trace; }
@@ -481,6 +500,7 @@ RunSummary Simulation::run(const RunOptions& opts) {
     // Outputs of an earlier run in the same folder would look like this one's.
     std::filesystem::remove(opts.out_dir + "/summary.json");
     std::filesystem::remove(opts.out_dir + "/timeseries.csv");
+    std::filesystem::remove(opts.out_dir + "/fault.json");
     if (spec_.outputs.timeseries) log = std::make_unique<engine::CsvLog>(opts.out_dir + "/timeseries.csv", log_columns());
   }
   const long long total = engine::WholeSteps(spec_.duration_s, spec_.dt_s) >= 0
@@ -488,12 +508,23 @@ RunSummary Simulation::run(const RunOptions& opts) {
                               : static_cast<long long>(std::ceil(spec_.duration_s / spec_.dt_s));
   const long long progress_every = std::max(1LL, total / 20);
   const bool tty = opts.progress && isatty(fileno(stderr));
-  if (log) log->row(log_row());
+  // The last logged rows, for the diagnosis of a numerical fault.
+  std::deque<std::vector<double>> recent;
+  auto log_now = [&] {
+    recent.push_back(log_row());
+    if (recent.size() > kFaultRows) recent.pop_front();
+    if (log) log->row(recent.back());
+  };
+  log_now();
   if (opts.observer) opts.observer(*this);
   while (step_ < total) {
     step();
+    if (fault_) {  // the state at the fault is the last row of the time series
+      log_now();
+      break;
+    }
     if (opts.observer) opts.observer(*this);
-    if (log && log_rate_.due(step_)) log->row(log_row());
+    if (log_rate_.due(step_)) log_now();
     if (tty && step_ % progress_every == 0)
       std::fprintf(stderr, "\r  %s: t = %.1f / %.1f s (%3.0f%%)", spec_.name.c_str(), time_s(), spec_.duration_s,
                    100.0 * step_ / total);
@@ -505,6 +536,11 @@ RunSummary Simulation::run(const RunOptions& opts) {
   s.source = opts.scenario_path.empty() ? spec_.source : opts.scenario_path;
   s.build = BuildHash();
   s.seed = spec_.seed;
+  s.scenario_text = spec_.text;
+  s.scenario_hash = spec_.content_hash;
+  s.overrides = spec_.overrides;
+  s.command = opts.command;
+  s.fault = fault_;
   s.simulated_s = time_s();
   s.steps = step_;
   s.state_hash = state_hash();
@@ -521,6 +557,9 @@ RunSummary Simulation::run(const RunOptions& opts) {
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (log) log->close();
   if (!opts.out_dir.empty() && spec_.outputs.summary) engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
+  if (!opts.out_dir.empty() && fault_)
+    engine::WriteJsonAtomic(opts.out_dir + "/fault.json",
+                            FaultJson(*fault_, s, log_columns(), std::vector<std::vector<double>>(recent.begin(), recent.end())));
   return s;
 }
 
@@ -530,6 +569,11 @@ nlohmann::json RunSummary::to_json() const {
   j["source"] = source;
   j["build"] = build;
   j["seed"] = seed;
+  j["scenario_hash"] = scenario_hash;
+  j["overrides"] = overrides;
+  j["command"] = command;
+  j["status"] = fault ? "numerical_fault" : "ok";
+  if (fault) j["fault"] = FaultJson(*fault, *this, {}, {});
   j["simulated_s"] = simulated_s;
   j["steps"] = steps;
   j["wall_s"] = wall_s;
@@ -568,6 +612,7 @@ nlohmann::json RunSummary::to_json() const {
   j["events"] = nlohmann::json::array();
   for (const auto& e : events)
     j["events"].push_back({{"t_s", e.t_s}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});
+  j["scenario_text"] = scenario_text;  // what `raven run summary.json` reads back
   return j;
 }
 

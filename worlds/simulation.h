@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
 #include <nlohmann/json.hpp>
 
 #include "engine/collision_world.h"
@@ -22,6 +24,7 @@
 #include "engine/schedule.h"
 #include "worlds/metrics.h"
 #include "worlds/scenario.h"
+#include "worlds/watchdog.h"
 
 namespace raven::worlds {
 
@@ -65,6 +68,11 @@ struct SwarmMetrics {
 struct RunSummary {
   std::string scenario, source, build;
   uint64_t seed = 0;
+  // What reproduces the run (`raven run summary.json`): the scenario's text,
+  // its content hash, the --set overrides and the command line.
+  std::string scenario_text, scenario_hash;
+  std::vector<std::string> overrides, command;
+  std::optional<Fault> fault;  // set when the watchdog stopped the run
   double simulated_s = 0.0;
   long long steps = 0;
   double wall_s = 0.0;
@@ -84,6 +92,7 @@ struct RunOptions {
   std::function<void(const Simulation&)> observer;
   bool progress = false;        // progress line on stderr
   std::string scenario_path;    // recorded in the summary
+  std::vector<std::string> command;  // the command line, recorded in the summary
 };
 
 class Simulation {
@@ -103,6 +112,15 @@ class Simulation {
   // Hash of every dynamic body's state and every rotor's state.
   std::string state_hash() const;
   const std::vector<Event>& events() const { return events_; }
+  // The watchdog's fault, once a step produced one; the run stops there.
+  const std::optional<Fault>& fault() const { return fault_; }
+  // Rotor thrusts last commanded to vehicle i by its controller [N].
+  const vehicles::Vec4& rotor_command(int i) const;
+  // Fault injection (tests, and the scenario's `inject`): a force [N, body
+  // frame, at the centre of mass] added to vehicle i during the next step,
+  // and the inner-loop state to corrupt (null for hover_pd).
+  void inject_force(int i, const Eigen::Vector3d& f_B);
+  vehicles::InnerLoopState* mutable_inner_state(int i);
   const std::vector<VehicleMetrics>& metrics() const { return metrics_; }
   int num_vehicles() const { return static_cast<int>(vehicles_.size()); }
   // True once vehicle i's flight has ended in a crash.
@@ -156,6 +174,7 @@ class Simulation {
   std::vector<int> obstacle_ids_;                 // collision ids of obstacles
   int floor_id_ = -1;
   int num_static_ = 0;                            // collision ids below this are the room and obstacles
+  std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/watchdog.h)
 };
 
 // The command (x, y, z [m], yaw [rad]) of a controller at time t.

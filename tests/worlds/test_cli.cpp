@@ -197,3 +197,58 @@ TEST(Cli, HelpDescribesEveryCommand) {
 }
 
 }  // namespace
+
+namespace {
+
+// Command-line mistakes, command by command: exit code 2, one line that
+// says what is wrong with which option, and nothing flown.
+TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
+  const std::string w = Write("mistakes.yaml", kGood);
+  const std::string blocker = Write("blocker", "a file where a folder should be");
+  const std::string run_dir = Dir() + "/a_run";
+  ASSERT_EQ(RunRaven("run " + w + " -q --set duration=0.05 --out " + run_dir).code, 0);
+  struct Case {
+    std::string args, starts, says;
+  };
+  const std::vector<Case> cases = {
+      {"flyy " + w, "raven: error: unknown command 'flyy'", "known: run, validate"},
+      {"run", "raven: error:", "world is required"},
+      {"run " + w + " --bogus", "raven: error:", "--bogus"},
+      {"validate " + w + " --bogus", "raven: error:", "--bogus"},
+      {"compare " + w + " --bogus", "raven: error:", "--bogus"},
+      {"design " + w + " --bogus", "raven: error:", "--bogus"},
+      {"render " + w + " --bogus", "raven: error:", "--bogus"},
+      {"plot " + run_dir + " --bogus", "raven: error:", "--bogus"},
+      {"f16 --bogus", "raven", "--bogus"},
+      {"run " + w + " --seed abc", "raven: error:", "--seed"},
+      {"run " + w + " --seed -3", "raven: error: --seed:", ">= 0"},
+      {"compare " + w + " --seed -1", "raven: error: --seed:", ">= 0"},
+      {"compare " + w + " --inner ,", "raven: error: --inner:", "unknown inner loop"},
+      {"design " + w + " --vehicle 3", "raven: error: --vehicle:", "no vehicle 3"},
+      {"design " + w + " --vehicle x", "raven: error:", "--vehicle"},
+      {"render " + w + " --size 0x0", "raven: error: --size:", "positive"},
+      {"render " + w + " --fps 0", "raven: error: --fps:", "(0, 240]"},
+      {"render " + w + " --camera sideways", "raven: error: --camera:", "unknown camera"},
+      {"run " + w + " --camera follow:zz --render " + Dir() + "/v.mp4", "raven: error: --camera:", "'zz'"},
+      {"f16 --delay -1", "raven", "--delay: must be a number >= 0"},
+      {"f16 --delay abc", "raven", "--delay: must be a number >= 0"},
+      {"run " + w + " --set nonsense", "--set nonsense: error:", "key=value"},
+      {"run " + w + " --set duration.x=1", "--set duration.x: error:", "single value"},
+      {"plot " + Dir() + "/no_such_run", "raven: error:", "no timeseries.csv"},
+      // Output folders that cannot be written (a file stands where the folder should be).
+      {"run " + w + " -q --out " + blocker + "/sub", "raven: error: --out:", "cannot create folder"},
+      {"compare " + w + " -q --inner baseline --out " + blocker + "/sub", "raven: error: --out:", "cannot create folder"},
+      {"render " + w + " --out " + blocker + "/m.mp4", "raven: error: --out", "cannot create folder"},
+      {"plot " + run_dir + " --out " + blocker + "/sub", "raven: error: --out", "cannot create folder"},
+      {"f16 --delay 0.08 --out " + blocker + "/sub", "raven", "cannot create directories"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE("raven " + c.args);
+    const Result r = RunRaven(c.args);
+    ExpectOneLineError(r, c.starts, c.says);
+    EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(Dir() + "/v.mp4"));
+}
+
+}  // namespace

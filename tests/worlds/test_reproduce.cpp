@@ -1,0 +1,115 @@
+// Every summary.json records the build, the scenario's content hash and
+// text, the seed, the overrides and the command line; `raven run
+// summary.json` runs it again and checks the state hash.
+#include "worlds/reproduce.h"
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "worlds/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Dir() {
+  const std::string d = testing::TempDir() + "/raven_repro_" +
+                        testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+Result Raven(const std::string& args, const std::string& dir) {
+  const char* b = std::getenv("RAVEN_BIN");
+  const std::string cmd = std::string(b ? b : "raven") + " " + args + " >" + dir + "/o.txt 2>" + dir + "/e.txt";
+  const int st = std::system(cmd.c_str());
+  return Result{WIFEXITED(st) ? WEXITSTATUS(st) : -1, Slurp(dir + "/o.txt"), Slurp(dir + "/e.txt")};
+}
+
+const char* kWorld = "duration: 1\nnoise: {position: 0.002}\nvehicles:\n  - {position: [0, 0, 1], controller: {type: cmrac}}\n"
+                     "failures:\n  - {rotor: 2, lambda: 0.6, time: 0.2}\n";
+
+TEST(Reproduce, SummaryRecordsWhatMadeTheRun) {
+  const std::string d = Dir();
+  std::ofstream(d + "/w.yaml") << kWorld;
+  const Result r = Raven("run " + d + "/w.yaml -q --seed 5 --set duration=0.4 --out " + d + "/a", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(d + "/a/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["seed"], 5);
+  EXPECT_EQ(j["scenario_text"], kWorld);
+  EXPECT_EQ(j["scenario_hash"], ContentHash(kWorld));
+  EXPECT_EQ(j["overrides"], nlohmann::json::array({"duration=0.4"}));
+  EXPECT_EQ(j["build"], BuildHash());
+  EXPECT_EQ(j["status"], "ok");
+  ASSERT_TRUE(j["command"].is_array());
+  EXPECT_NE(j["command"].dump().find("--seed\",\"5\""), std::string::npos) << j["command"].dump();
+}
+
+TEST(Reproduce, RunFromTheSummaryAloneGivesTheSameStateHash) {
+  const std::string d = Dir();
+  std::ofstream(d + "/w.yaml") << kWorld;
+  ASSERT_EQ(Raven("run " + d + "/w.yaml -q --seed 5 --set duration=0.4 --out " + d + "/a", d).code, 0);
+  std::filesystem::remove(d + "/w.yaml");  // the summary alone
+  const Result r = Raven("run " + d + "/a/summary.json -q --out " + d + "/b", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reproduced " + d + "/a/summary.json: same state hash"), std::string::npos) << r.out;
+  std::ifstream ia(d + "/a/summary.json"), ib(d + "/b/summary.json");
+  const nlohmann::json a = nlohmann::json::parse(ia), b = nlohmann::json::parse(ib);
+  EXPECT_EQ(a["state_hash"], b["state_hash"]);
+  EXPECT_EQ(a["steps"], 400);
+  EXPECT_EQ(b["steps"], 400);
+  EXPECT_EQ(a["scenario_hash"], b["scenario_hash"]);
+  EXPECT_EQ(a["seed"], b["seed"]);
+  EXPECT_EQ(a["overrides"], b["overrides"]);
+}
+
+TEST(Reproduce, AChangedSummaryIsNotReproducedAndSaysSo) {
+  const std::string d = Dir();
+  std::ofstream(d + "/w.yaml") << kWorld;
+  ASSERT_EQ(Raven("run " + d + "/w.yaml -q --set duration=0.3 --out " + d + "/a", d).code, 0);
+  nlohmann::json j;
+  {
+    std::ifstream in(d + "/a/summary.json");
+    j = nlohmann::json::parse(in);
+  }
+  j["seed"] = 6;  // other noise draws: another trajectory
+  std::ofstream(d + "/edited.json") << j.dump(2);
+  const Result r = Raven("run " + d + "/edited.json -q --out " + d + "/b", d);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("not reproduced"), std::string::npos) << r.err;
+}
+
+TEST(Reproduce, NotASummaryIsABadInputLine) {
+  const std::string d = Dir();
+  std::ofstream(d + "/bad.json") << "{\"seed\": 1,\n \"scenario_text\": 3}";
+  const Result r = Raven("run " + d + "/bad.json -q --out " + d + "/b", d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err.rfind(d + "/bad.json:1:1: error: scenario_text:", 0), 0u) << r.err;
+  std::ofstream(d + "/broken.json") << "{\"seed\": 1,\n \"scenario_text\": ";
+  const Result r2 = Raven("run " + d + "/broken.json -q --out " + d + "/b", d);
+  EXPECT_EQ(r2.code, 2);
+  EXPECT_EQ(r2.err.rfind(d + "/broken.json:2:", 0), 0u) << r2.err;
+}
+
+}  // namespace
+}  // namespace raven::worlds

@@ -1,0 +1,146 @@
+// The state watchdog (worlds/watchdog.h): a NaN put into a controller's
+// state or into a force, or a runaway value, stops the run at that step with
+// a diagnosis naming the vehicle, the variable and the time; through the real
+// binary, exit code 3, fault.json and the time series kept.
+#include "worlds/watchdog.h"
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "worlds/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+const char* kOne = "duration: 1\nvehicles:\n  - {name: solo, position: [0, 0, 1], controller: {type: mrac}}\n";
+
+TEST(Watchdog, QuietOnAHealthyRun) {
+  Simulation sim(ParseScenario(kOne, "one.yaml", {"duration=0.5"}));
+  const RunSummary s = sim.run();
+  EXPECT_FALSE(s.fault.has_value());
+  EXPECT_EQ(s.steps, 500);
+}
+
+TEST(Watchdog, NanInAControllerStateStopsWithinOneStep) {
+  Simulation sim(ParseScenario(kOne, "one.yaml"));
+  for (int k = 0; k < 200; ++k) sim.step();
+  ASSERT_FALSE(sim.fault());
+  vehicles::InnerLoopState* s = sim.mutable_inner_state(0);
+  ASSERT_NE(s, nullptr);
+  ASSERT_GT(s->law.theta_hat.size(), 3);
+  s->law.theta_hat(3, 0) = NAN;
+  sim.step();
+  ASSERT_TRUE(sim.fault());
+  const Fault& f = *sim.fault();
+  EXPECT_EQ(f.vehicle, 0);
+  EXPECT_EQ(f.vehicle_name, "solo");
+  // The law's update in that step spread the NaN: the first entry is named.
+  EXPECT_EQ(f.variable.rfind("controller.theta_hat(", 0), 0u) << f.variable;
+  EXPECT_TRUE(std::isnan(f.value));
+  EXPECT_EQ(f.step, 201);
+  EXPECT_NEAR(f.t_s, 0.201, 1e-12);
+  EXPECT_EQ(f.describe(), "vehicle solo: " + f.variable + " = \"nan\" at t = 0.2010 s (step 201)");
+}
+
+TEST(Watchdog, NanInAForceStopsWithinOneStep) {
+  Simulation sim(ParseScenario(kOne, "one.yaml"));
+  for (int k = 0; k < 100; ++k) sim.step();
+  sim.inject_force(0, Eigen::Vector3d(0, 0, NAN));
+  sim.step();
+  ASSERT_TRUE(sim.fault());
+  EXPECT_EQ(sim.fault()->vehicle_name, "solo");
+  // The body state is checked first: the NaN force made the position NaN.
+  EXPECT_EQ(sim.fault()->variable.rfind("position.", 0), 0u) << sim.fault()->variable;
+  EXPECT_TRUE(std::isnan(sim.fault()->value));
+  EXPECT_EQ(sim.fault()->step, 101);
+}
+
+TEST(Watchdog, RunawayFiniteValueIsAFaultPastItsBound) {
+  Simulation sim(ParseScenario(kOne, "one.yaml"));
+  sim.step();
+  sim.inject_force(0, Eigen::Vector3d(0, 0, 1e8));  // 0.5 kg: 2e5 m/s (and 200 m) after one step of 1 ms
+  sim.step();
+  ASSERT_TRUE(sim.fault());
+  const Fault& f = *sim.fault();
+  EXPECT_EQ(f.variable, "velocity.z");
+  EXPECT_GT(f.value, WatchBounds{}.velocity_mps);
+  EXPECT_EQ(f.bound, WatchBounds{}.velocity_mps);
+}
+
+TEST(Watchdog, TheRunStopsAtTheFaultAndKeepsItsResults) {
+  const std::string dir = testing::TempDir() + "/raven_watchdog_run";
+  std::filesystem::remove_all(dir);
+  Simulation sim(ParseScenario(std::string(kOne) + "inject:\n  - {vehicle: solo, time: 0.3, into: controller}\n",
+                               "inj.yaml"));
+  RunOptions o;
+  o.out_dir = dir;
+  const RunSummary s = sim.run(o);
+  ASSERT_TRUE(s.fault.has_value());
+  EXPECT_EQ(s.steps, 301);  // stopped in the step after the injection at t = 0.3 s
+  EXPECT_EQ(s.fault->variable, "controller.theta_hat(0,0)");
+  EXPECT_TRUE(std::filesystem::exists(dir + "/timeseries.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/summary.json"));
+  std::ifstream in(dir + "/fault.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["vehicle"], "solo");
+  EXPECT_EQ(j["variable"], "controller.theta_hat(0,0)");
+  EXPECT_EQ(j["value"], "nan");
+  EXPECT_EQ(j["seed"], 1);
+  EXPECT_NEAR(j["t_s"].get<double>(), 0.301, 1e-12);
+  ASSERT_EQ(j["last_states"].size(), kFaultRows);
+  EXPECT_EQ(j["columns"].size(), j["last_states"].back().size());
+  EXPECT_NEAR(j["last_states"].back()[0].get<double>(), 0.301, 1e-12);  // the state at the fault comes last
+  EXPECT_NEAR(j["last_states"].front()[0].get<double>(), 0.301 - 0.001 - 0.01 * (kFaultRows - 2), 1e-9);
+}
+
+// Through the real binary.
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Result Raven(const std::string& args, const std::string& dir) {
+  const char* b = std::getenv("RAVEN_BIN");
+  const std::string cmd = std::string(b ? b : "raven") + " " + args + " >" + dir + "/o.txt 2>" + dir + "/e.txt";
+  const int st = std::system(cmd.c_str());
+  return Result{WIFEXITED(st) ? WEXITSTATUS(st) : -1, Slurp(dir + "/o.txt"), Slurp(dir + "/e.txt")};
+}
+
+TEST(Watchdog, CommandExitsThreeWithADiagnosisLine) {
+  const std::string dir = testing::TempDir() + "/raven_watchdog_cli";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string w = dir + "/nan_force.yaml";
+  std::ofstream(w) << kOne << "seed: 42\ninject:\n  - {vehicle: 0, time: 0.25, into: force}\n";
+  const Result r = Raven("run " + w + " -q --out " + dir + "/out", dir);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  for (const char* s : {"raven: numerical fault: vehicle solo: position.", "= \"nan\"", "t = 0.2510 s", "seed 42",
+                        "/out/fault.json"})
+    EXPECT_NE(r.err.find(s), std::string::npos) << s << " in " << r.err;
+  // The time series so far is kept, ending with the state at the fault.
+  const std::string csv = Slurp(dir + "/out/timeseries.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 26 + 1);  // header, t = 0 .. 0.25, the fault row
+  EXPECT_NE(csv.rfind("\n0.251,"), std::string::npos);
+  const std::string summary = Slurp(dir + "/out/summary.json");
+  EXPECT_NE(summary.find("\"status\": \"numerical_fault\""), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/out/fault.json"));
+}
+
+}  // namespace
+}  // namespace raven::worlds
