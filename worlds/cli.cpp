@@ -318,6 +318,7 @@ int CliMain(int argc, char** argv) {
                      spec.vehicles.size());
         return 2;
       }
+      const worlds::Simulation compiled(spec);  // a design without a solution is a located scenario error
       PrintDesign(spec, dvehicle);
       return 0;
     }

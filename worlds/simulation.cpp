@@ -125,7 +125,7 @@ Simulation::Simulation(const WorldSpec& spec)
       try {
         v->loop = std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
             vs.controller.inner, v->model, 1.0 / spec.rates.controller_hz, spec.delay_s, nl));
-      } catch (const std::invalid_argument& e) {
+      } catch (const std::exception& e) {  // bad gains, or a design that has no solution (solve_care)
         throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
                             ": error: vehicles." + std::to_string(i) + ".controller: " + e.what());
       }

@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller: solve_care
+vehicles:
+  - controller: {type: mrac, Q: [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]}

@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller: solve_
+vehicles:
+  - controller: {type: mrac, R: [1e-300, 1, 1, 1]}

@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller: solve_care
+vehicles:
+  - {mass: 1e-300, controller: {type: baseline}}
