@@ -22,6 +22,24 @@ endif()
 # No -march=native: Debian's FCL is built with 16-byte Eigen alignment.
 add_compile_options(-Wall -Wextra)
 
+# Reliability builds (RELIABILITY.md). RAVEN_SANITIZE: everything with
+# AddressSanitizer and UndefinedBehaviorSanitizer (g++ or clang); any report
+# aborts the test. RAVEN_FUZZ: the libFuzzer targets under tests/fuzz (clang
+# only), everything instrumented for them.
+option(RAVEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RAVEN_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(RAVEN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(RAVEN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RAVEN_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 # The double-precision Bullet build; find_package(Bullet) would give float.

@@ -15,3 +15,8 @@ foreach(dir controllers formation engine vehicles render worlds)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# libFuzzer targets (-DRAVEN_FUZZ=ON with clang): not tests, run by hand (RELIABILITY.md).
+if(RAVEN_FUZZ)
+  add_subdirectory(fuzz)
+endif()

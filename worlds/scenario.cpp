@@ -23,6 +23,10 @@ struct Source {
   std::set<std::string> overridden;
 };
 
+// A --set key as it appears in messages: cut short when very long, so the
+// message keeps its ": error: " (found by the fuzzer).
+std::string Clip(const std::string& s, size_t n = 80) { return s.size() > n ? s.substr(0, n) + "..." : s; }
+
 std::string Num(double v) {
   std::ostringstream s;
   s << v;
@@ -48,7 +52,7 @@ class Field {
 
   std::string where() const {
     for (std::string p = path_;; p = p.substr(0, p.rfind('.'))) {
-      if (src_->overridden.count(p)) return "--set " + p;
+      if (src_->overridden.count(p)) return "--set " + Clip(p);
       if (p.find('.') == std::string::npos) break;
     }
     const YAML::Mark m = present() ? node_.Mark() : parent_mark_;
@@ -180,20 +184,20 @@ class Field {
 void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
   const size_t eq = kv.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw ScenarioError("--set " + kv + ": error: expected key=value (for example --set duration=2)");
+    throw ScenarioError("--set " + Clip(kv) + ": error: expected key=value (for example --set duration=2)");
   const std::string path = kv.substr(0, eq);
   YAML::Node value;
   try {
     value = YAML::Load(kv.substr(eq + 1));
   } catch (const YAML::Exception& e) {
-    throw ScenarioError("--set " + path + ": error: cannot parse value: " + e.msg);
+    throw ScenarioError("--set " + Clip(path) + ": error: cannot parse value: " + e.msg);
   }
   std::vector<std::string> parts;
   std::stringstream ss(path);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
   for (const std::string& p : parts)
-    if (p.empty()) throw ScenarioError("--set " + path + ": error: empty key in the dotted path");
-  if (parts.empty()) throw ScenarioError("--set " + path + ": error: expected key=value");
+    if (p.empty()) throw ScenarioError("--set " + Clip(path) + ": error: empty key in the dotted path");
+  if (parts.empty()) throw ScenarioError("--set " + Clip(path) + ": error: expected key=value");
   // yaml-cpp nodes are handles: walking with operator[] on copies edits root.
   std::vector<YAML::Node> chain{root};
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
@@ -203,14 +207,14 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
       char* end = nullptr;
       const long idx = std::strtol(p.c_str(), &end, 10);
       if (*end || idx < 0 || idx >= static_cast<long>(cur.size()))
-        throw ScenarioError("--set " + path + ": error: '" + p + "' is not an index of the list (0.." +
+        throw ScenarioError("--set " + Clip(path) + ": error: '" + p + "' is not an index of the list (0.." +
                             std::to_string(static_cast<long>(cur.size()) - 1) + ")");
       chain.push_back(cur[idx]);
     } else if (cur.IsMap() || cur.IsNull() || !cur.IsDefined()) {
       if (!cur[p]) cur[p] = YAML::Node(YAML::NodeType::Map);
       chain.push_back(cur[p]);
     } else {
-      throw ScenarioError("--set " + path + ": error: '" + (i > 0 ? parts[i - 1] : std::string()) +
+      throw ScenarioError("--set " + Clip(path) + ": error: '" + (i > 0 ? parts[i - 1] : std::string()) +
                           "' is a single value, it has no key '" + p + "'");
     }
   }
@@ -220,12 +224,12 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
     char* end = nullptr;
     const long idx = std::strtol(last.c_str(), &end, 10);
     if (*end || idx < 0 || idx >= static_cast<long>(parent.size()))
-      throw ScenarioError("--set " + path + ": error: '" + last + "' is not an index of the list");
+      throw ScenarioError("--set " + Clip(path) + ": error: '" + last + "' is not an index of the list");
     parent[idx] = value;
   } else if (parent.IsMap() || parent.IsNull() || !parent.IsDefined()) {
     parent[last] = value;
   } else {
-    throw ScenarioError("--set " + path + ": error: the parent of '" + last + "' is a single value, not a mapping");
+    throw ScenarioError("--set " + Clip(path) + ": error: the parent of '" + last + "' is a single value, not a mapping");
   }
   src.overridden.insert(path);
 }
@@ -633,6 +637,11 @@ namespace {
 WorldSpec ParseScenarioText(const std::string& text, const std::string& source,
                             const std::vector<std::string>& overrides) {
   Source src{source, {}};
+  // An override with a control character (a NUL cuts a message short) is
+  // refused before it is read (found by the fuzzer).
+  for (const std::string& kv : overrides)
+    for (unsigned char c : kv)
+      if (c < 0x20 || c == 0x7f) throw ScenarioError("--set " + Clip(OneLine(kv)) + ": error: control character in the override");
   auto at = [&](int line, int col) { return source + ":" + std::to_string(line + 1) + ":" + std::to_string(col + 1); };
   // YAML is text: a control character other than tab, newline or carriage
   // return (a NUL, say) means a binary file, not a typo.
