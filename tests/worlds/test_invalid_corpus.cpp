@@ -30,7 +30,7 @@ std::string Bin() {
 
 std::string CorpusDir() {
   const char* s = std::getenv("RAVEN_SOURCE_DIR");
-  return std::string(s ? s : ".") + "/tests/worlds/invalid";
+  return std::string(s ? s : RAVEN_SOURCE_ROOT) + "/tests/worlds/invalid";
 }
 
 std::string Slurp(const std::string& path) {
