@@ -309,6 +309,15 @@ int CliMain(int argc, char** argv) {
       }
 #endif
       std::printf("wrote %s/compare.csv, %s/compare.md and a folder per run\n", co.out_dir.c_str(), co.out_dir.c_str());
+      // A run the watchdog stopped is a failed run of the comparison: one line each, exit 3.
+      int faults = 0;
+      for (size_t k = 0; k < r.runs.size(); ++k) {
+        if (!r.runs[k].fault) continue;
+        ++faults;
+        std::fprintf(stderr, "raven: numerical fault in run %s: %s, seed %llu; see its fault.json\n", r.labels[k].c_str(),
+                     r.runs[k].fault->describe().c_str(), static_cast<unsigned long long>(r.runs[k].seed));
+      }
+      if (faults > 0) return 3;
       return 0;
     }
     if (*design) {

@@ -148,6 +148,20 @@ TEST_P(CorpusCategory, EveryFileIsRejectedWithOneLocatedLine) {
 INSTANTIATE_TEST_SUITE_P(InvalidCorpus, CorpusCategory, testing::ValuesIn(kCategories),
                          [](const testing::TestParamInfo<std::string>& i) { return i.param; });
 
+// The positive control: the checks that reject the corpus accept every
+// built-in world.
+TEST(InvalidCorpus, EveryBuiltInWorldValidates) {
+  const char* s = std::getenv("RAVEN_SOURCE_DIR");
+  int worlds = 0;
+  for (const auto& e : fs::directory_iterator(std::string(s ? s : RAVEN_SOURCE_ROOT) + "/worlds")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++worlds;
+    const Result r = Raven("validate " + e.path().string());
+    EXPECT_EQ(r.code, 0) << e.path() << ": " << r.err;
+  }
+  EXPECT_GE(worlds, 5);
+}
+
 TEST(InvalidCorpus, EmptyFile) {
   const std::string f = Dir() + "/empty.yaml";
   std::ofstream(f).close();

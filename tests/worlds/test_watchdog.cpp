@@ -142,5 +142,21 @@ TEST(Watchdog, CommandExitsThreeWithADiagnosisLine) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/out/fault.json"));
 }
 
+TEST(Watchdog, CompareReportsEachFaultedRunAndExitsThree) {
+  const std::string dir = testing::TempDir() + "/raven_watchdog_compare";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string w = dir + "/nan_law.yaml";
+  std::ofstream(w) << "duration: 0.4\nvehicles:\n  - {name: solo, controller: {type: mrac}}\n"
+                   << "inject:\n  - {vehicle: 0, time: 0.2, into: controller}\n";
+  const Result r = Raven("compare " + w + " -q --inner mrac,cmrac --out " + dir + "/cmp", dir);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 2) << r.err;  // one line per faulted run
+  EXPECT_NE(r.err.find("raven: numerical fault in run mrac: vehicle solo: controller."), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("raven: numerical fault in run cmrac: vehicle solo: controller."), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/cmp/mrac/fault.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/cmp/compare.md"));  // the table is still written
+}
+
 }  // namespace
 }  // namespace raven::worlds
