@@ -29,7 +29,9 @@ add_compile_options(-Wall -Wextra)
 option(RAVEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RAVEN_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 if(RAVEN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # -O1 (after the build type's -O3): the usual level for ASan, and several
+  # times faster to compile the Eigen-heavy code.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(RAVEN_FUZZ)
