@@ -281,6 +281,7 @@ void Simulation::query_separations() {
 }
 
 void Simulation::step() {
+  if (fault_) return;      // the watchdog stopped this mission; its state is not physics any more
   ApplyInjections(*this);  // the scenario's `inject` entries due now (a testing aid)
   sense_and_control();
   if (controller_rate_.due(step_)) trigger_phase_failures();

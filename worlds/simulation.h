@@ -100,7 +100,7 @@ class Simulation {
   explicit Simulation(const WorldSpec& spec);
   ~Simulation();
 
-  // Advances one physics step.
+  // Advances one physics step (none once the watchdog has found a fault).
   void step();
   // Runs to spec.duration_s, writing outputs if opts.out_dir is set.
   RunSummary run(const RunOptions& opts = {});

@@ -61,6 +61,11 @@ TEST(Watchdog, NanInAForceStopsWithinOneStep) {
   EXPECT_EQ(sim.fault()->variable.rfind("position.", 0), 0u) << sim.fault()->variable;
   EXPECT_TRUE(std::isnan(sim.fault()->value));
   EXPECT_EQ(sim.fault()->step, 101);
+  // Stopped: further steps change nothing.
+  const std::string hash = sim.state_hash();
+  sim.step();
+  EXPECT_EQ(sim.state_hash(), hash);
+  EXPECT_NEAR(sim.time_s(), 0.101, 1e-12);
 }
 
 TEST(Watchdog, RunawayFiniteValueIsAFaultPastItsBound) {
