@@ -6,9 +6,10 @@ function(raven_add_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
-  # The source tree (scenario files) for tests that read them; RAVEN_SOURCE_DIR
-  # in the environment overrides it.
-  target_compile_definitions(${name} PRIVATE RAVEN_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
+  # The source root, for tests that read files from it (the ENVIRONMENT below
+  # reaches ctest with RAVEN_BIN only: gtest_discover_tests splits it at ';').
+  target_compile_definitions(${name} PRIVATE RAVEN_SOURCE_ROOT="${CMAKE_SOURCE_DIR}"
+                             RAVEN_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "RAVEN_BIN=$<TARGET_FILE:raven>")
 endfunction()
@@ -18,3 +19,8 @@ foreach(dir controllers formation engine vehicles render worlds)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# libFuzzer targets (-DRAVEN_FUZZ=ON with clang): not tests, run by hand (RELIABILITY.md).
+if(RAVEN_FUZZ)
+  add_subdirectory(fuzz)
+endif()
