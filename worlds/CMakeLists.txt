@@ -14,8 +14,11 @@ add_custom_target(raven_build_hash
   COMMENT "Recording the build's git hash")
 
 add_library(raven_worlds STATIC scenario.cpp simulation.cpp metrics.cpp compare.cpp sweep.cpp sweep_command.cpp cli.cpp
-  analysis_command.cpp ${RAVEN_BUILD_HASH_CPP})
+  analysis_command.cpp bench_command.cpp ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_worlds raven_build_hash)
+# raven bench reads its scenarios (circle_pillar.yaml, hover.yaml) from here unless --worlds says otherwise.
+set_source_files_properties(bench_command.cpp PROPERTIES
+  COMPILE_DEFINITIONS RAVEN_BENCH_WORLDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_include_directories(raven_worlds PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_worlds
   PUBLIC raven_vehicles raven_formation raven_engine nlohmann_json::nlohmann_json

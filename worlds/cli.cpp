@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "worlds/analysis_command.h"
+#include "worlds/bench_command.h"
 #include "worlds/compare.h"
 #include "worlds/scenario.h"
 #include "worlds/simulation.h"
@@ -146,6 +147,7 @@ int CliMain(int argc, char** argv) {
   design->add_option("--set", dsets, "Override a scenario key by dotted path (repeatable)");
 
   worlds::AddSweepCommand(app);
+  worlds::AddBenchCommand(app);
 #ifdef RAVEN_HAVE_F16
   f16::add_command(app);
 #endif

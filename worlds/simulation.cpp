@@ -40,6 +40,14 @@ struct Simulation::Vehicle {
 
 namespace {
 
+using Clock = std::chrono::steady_clock;
+// Adds the time since *t0 to `acc` and restarts *t0 (profiling only).
+inline void Lap(Clock::time_point* t0, double* acc) {
+  const Clock::time_point t1 = Clock::now();
+  *acc += std::chrono::duration<double>(t1 - *t0).count();
+  *t0 = t1;
+}
+
 Eigen::Isometry3d Pose(const engine::BodyState& s) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = s.q_WB.toRotationMatrix();
@@ -159,17 +167,25 @@ double Simulation::time_s() const { return step_ * spec_.dt_s; }
 
 void Simulation::sense_and_control() {
   const double t = time_s();
+  Clock::time_point t0;
+  if (profile_) t0 = Clock::now();
   if (sensor_rate_.due(step_))
     for (auto& v : vehicles_) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
+  if (profile_) Lap(&t0, &profile_->sensors_s);
   if (controller_rate_.due(step_)) {
     for (auto& v : vehicles_) v->cmd = CommandAt(v->spec->controller, t);
     outer_loop();
   }
+  if (profile_) Lap(&t0, &profile_->outer_loop_s);
   for (auto& v : vehicles_) {
     if (controller_rate_.due(step_) && !v->crashed) {
       const vehicles::Vec4 U =
           v->loop ? vehicles::UpdateInnerLoop(*v->loop, v->loop_state, v->meas, v->cmd, t)
                   : vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, v->cmd.head<3>(), v->cmd[3]);
+      if (profile_) {
+        Lap(&t0, &profile_->inner_law_s);
+        ++profile_->law_updates;
+      }
       if (U.allFinite()) {
         v->command_N = vehicles::Mix(v->model, U);
       } else if (!v->fault_reported) {
@@ -193,6 +209,7 @@ void Simulation::sense_and_control() {
       ts.lambda_hat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
       v->trace.push_back(ts);
     }
+    if (profile_) Lap(&t0, &profile_->mixer_trace_s);
   }
 }
 
@@ -282,8 +299,12 @@ void Simulation::query_separations() {
 
 void Simulation::step() {
   sense_and_control();
+  Clock::time_point t0;
+  if (profile_) t0 = Clock::now();
   if (controller_rate_.due(step_)) trigger_phase_failures();
+  if (profile_) Lap(&t0, &profile_->outer_loop_s);
   apply_propwash();
+  if (profile_) Lap(&t0, &profile_->propwash_s);
   const double t = time_s();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
@@ -306,10 +327,17 @@ void Simulation::step() {
     const vehicles::RotorWrench w = vehicles::StepRotors(v.model, v.applied_N, s.w_WB_B(), spec_.dt_s, v.rotors);
     vehicles::ApplyWrench(world_, v.body, w, v.model);
   }
+  if (profile_) Lap(&t0, &profile_->rotors_s);
   world_.step();
   ++step_;
+  if (profile_) Lap(&t0, &profile_->physics_s);
   check_crashes();
-  if (collision_rate_.due(step_)) query_separations();
+  if (profile_) Lap(&t0, &profile_->crashes_s);
+  if (collision_rate_.due(step_)) {
+    query_separations();
+    if (profile_) ++profile_->separation_queries;
+  }
+  if (profile_) Lap(&t0, &profile_->separations_s);
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
@@ -321,6 +349,10 @@ void Simulation::step() {
     }
   }
   ++error_samples_;
+  if (profile_) {
+    Lap(&t0, &profile_->metrics_s);
+    ++profile_->steps;
+  }
 }
 
 void Simulation::outer_loop() {

@@ -77,6 +77,25 @@ struct RunSummary {
 
 class Simulation;
 
+// Wall time spent in each part of Simulation::step(), accumulated while a
+// profile is attached (Simulation::set_profile; `raven bench` uses it).
+// Timing reads the clock only: it changes nothing a step computes.
+struct StepProfile {
+  double sensors_s = 0.0;      // sensor models (Measure), at the sensor rate
+  double outer_loop_s = 0.0;   // commands and the formation law, at the controller rate
+  double inner_law_s = 0.0;    // UpdateInnerLoop (or the hover PD), at the controller rate
+  double mixer_trace_s = 0.0;  // Mix, the controller-rate trace
+  double propwash_s = 0.0;     // rotor disks and ThrustFactors
+  double rotors_s = 0.0;       // failures, delay line, onboard damping, StepRotors, wrench to Bullet
+  double physics_s = 0.0;      // PhysicsWorld::step (Bullet)
+  double crashes_s = 0.0;      // contact and tilt checks
+  double separations_s = 0.0;  // FCL queries and collision events, at the collision rate
+  double metrics_s = 0.0;      // running tracking-error figures
+  long long steps = 0;
+  long long law_updates = 0;   // vehicle inner-loop updates
+  long long separation_queries = 0;
+};
+
 struct RunOptions {
   std::string out_dir;          // empty: write nothing
   // Called after every physics step (and once before the first), e.g. to
@@ -97,6 +116,8 @@ class Simulation {
 
   // Advances one physics step.
   void step();
+  // Accumulates the wall time of each part of step() into *p (null: off).
+  void set_profile(StepProfile* p) { profile_ = p; }
   // Runs to spec.duration_s, writing outputs if opts.out_dir is set.
   RunSummary run(const RunOptions& opts = {});
 
@@ -160,6 +181,7 @@ class Simulation {
   std::vector<int> obstacle_ids_;                 // collision ids of obstacles
   int floor_id_ = -1;
   int num_static_ = 0;                            // collision ids below this are the room and obstacles
+  StepProfile* profile_ = nullptr;
 };
 
 // The command (x, y, z [m], yaw [rad]) of a controller at time t.

@@ -12,3 +12,6 @@ endif()
 raven_add_test(test_analysis_cli test_analysis_cli.cpp raven_worlds)
 add_dependencies(test_analysis_cli raven)
 target_compile_definitions(test_analysis_cli PRIVATE RAVEN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# raven bench --quick: the CI smoke run of the performance harness (no timing thresholds).
+raven_add_test(test_bench test_bench.cpp raven_worlds)
+add_dependencies(test_bench raven)
