@@ -98,7 +98,6 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   thread_local std::vector<Eigen::Vector3d> axis, centre;
   thread_local std::vector<double> v_h, rho;
   thread_local std::vector<int> group, ids, count;
-  thread_local std::vector<char> near;
   axis.resize(n);
   v_h.resize(n);
   group.resize(n);
@@ -129,7 +128,10 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   for (int g = 0; g < ng; ++g) centre[g] /= count[g];
   for (int i = 0; i < n; ++i)
     rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
-  near.assign(static_cast<size_t>(n) * ng, 0);
+  // sources[g]: the source rotors j (ascending) whose wake may reach group g.
+  thread_local std::vector<std::vector<int>> sources;
+  sources.resize(ng);
+  for (auto& l : sources) l.clear();
   bool any_near = false;
   for (int j = 0; j < n; ++j) {
     if (v_h[j] <= 0.0) continue;
@@ -140,7 +142,7 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
       if (s_max <= 0.0) continue;
       const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
       if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
-      near[static_cast<size_t>(j) * ng + g] = 1;
+      sources[g].push_back(j);
       any_near = true;
     }
   }
@@ -151,9 +153,8 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     const Eigen::Vector3d a_i = dst.axis_W.normalized();
     bool sampled = false;
     Eigen::VectorXd sum;  // per sample point: sum of squared axial inflows
-    for (int j = 0; j < n; ++j) {
+    for (const int j : sources[group[i]]) {
       const RotorDisk& src = rotors[j];
-      if (!near[static_cast<size_t>(j) * ng + group[i]]) continue;
       if (src.vehicle == dst.vehicle || v_h[j] <= 0.0) continue;
       // Quick bound: every disk point has s <= s_hub + R_i and r >= r_hub - R_i.
       const Eigen::Vector3d d = dst.p_W - src.p_W;

@@ -17,6 +17,7 @@ struct Simulation::Vehicle {
   vehicles::RotorSetModel model;
   engine::BodyHandle body;
   int collision_id = -1;
+  double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
   vehicles::RotorSetState rotors;
   vehicles::Measurement meas;
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
@@ -120,6 +121,7 @@ Simulation::Simulation(const WorldSpec& spec)
     bd.mask = spec_.collisions.dynamics ? -1 : 1;
     v->body = world_.add_body(bd);
     v->collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), Pose(world_.state(v->body)));
+    v->bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
     // Rotors start spinning at hover thrust, as a vehicle already in the air.
     v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec.gravity_mps2 / 4));
     v->command_N = v->rotors.thrust_N;
@@ -248,9 +250,15 @@ void Simulation::check_crashes() {
 }
 
 void Simulation::query_separations() {
-  for (auto& v : vehicles_) collision_.set_pose(v->collision_id, Pose(world_.state(v->body)));
-  const double t = time_s();
   const size_t n = vehicles_.size();
+  thread_local std::vector<Eigen::Vector3d> centre;
+  centre.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Isometry3d X = Pose(world_.state(vehicles_[i]->body));
+    collision_.set_pose(vehicles_[i]->collision_id, X);
+    centre[i] = X.translation();
+  }
+  const double t = time_s();
   // Each vehicle's nearest object comes from the distances below (every
   // vehicle pair once, and every static object), so nothing is computed twice.
   auto nearest = [&](size_t i, int other, double d) {
@@ -260,8 +268,6 @@ void Simulation::query_separations() {
       m.nearest_object = collision_.name(other);
     }
   };
-  // Every vehicle pair once: d_min(t), per-vehicle minima, contact onsets.
-  d_min_now_ = INFINITY;
   auto contact = [&](size_t i, int other, bool is_vehicle, double d) {
     const int a = vehicles_[i]->collision_id;
     bool& was = touching_[{a, other}];
@@ -274,8 +280,44 @@ void Simulation::query_separations() {
     }
     was = touching;
   };
+  // Broad phase over the vehicle pairs: the distance between two vehicles is
+  // at least the distance of their centres less their bounding spheres'
+  // radii (`lb`). A pair whose bound is positive, that was not touching, and
+  // whose bound is no smaller than every minimum its distance could lower
+  // (d_min now, both vehicles' minima so far) cannot change any figure or
+  // event, so its FCL distance is not computed: the results are exactly
+  // those of the all-pairs loop, with O(N) FCL queries once the minima are
+  // known instead of N(N-1)/2. The bound is a few flops per pair. kSlack
+  // keeps FCL's own tolerance out of the comparison.
+  constexpr double kSlack = 1e-3;  // [m]
+  auto lower_bound = [&](size_t i, size_t j) {
+    return (centre[i] - centre[j]).norm() - vehicles_[i]->bound_radius_m - vehicles_[j]->bound_radius_m - kSlack;
+  };
+  // d_min(t) starts from the pair with the smallest bound (an exact
+  // distance, so an upper bound of the minimum that prunes from the start).
+  d_min_now_ = INFINITY;
+  {
+    double best = INFINITY;
+    size_t bi = 0, bj = 0;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j) {
+        const double lb = lower_bound(i, j);
+        if (lb < best) best = lb, bi = i, bj = j;
+      }
+    if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
+  }
+  auto was_touching = [&](int a, int b) {
+    const auto it = touching_.find({a, b});
+    return it != touching_.end() && it->second;
+  };
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
+      const double lb = lower_bound(i, j);
+      const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
+      if (lb > 0.0 && lb >= d_min_now_ && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
+          lb >= mi.min_separation_m && lb >= mj.min_separation_m &&
+          !was_touching(vehicles_[i]->collision_id, vehicles_[j]->collision_id))
+        continue;
       const double d = collision_.distance(vehicles_[i]->collision_id, vehicles_[j]->collision_id);
       d_min_now_ = std::min(d_min_now_, d);
       metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
