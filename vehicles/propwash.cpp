@@ -133,19 +133,57 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   sources.resize(ng);
   for (auto& l : sources) l.clear();
   bool any_near = false;
+  // Vehicle-level pre-test: when all of a source group's rotors share one
+  // axis a (a rigid vehicle's do), every hub lies within rho_h of its centre,
+  // so for every rotor j of h: s_max_j <= S = -D.a + rho_h + rho_g and
+  // r_min_j >= Rm = |D - (D.a) a| - rho_h - rho_g (D = c_g - c_h). If S <= 0,
+  // or Rm clears the widest cut-off at S, the per-rotor test below would skip
+  // every rotor of h for g, so it is not run: the same sources, found in
+  // O(vehicles^2) instead of O(rotors x vehicles). kSlack keeps rounding on
+  // the side of running the per-rotor test.
+  constexpr double kSlack = 1e-9;  // [m]
+  thread_local std::vector<std::vector<int>> members;
+  thread_local std::vector<Eigen::Vector3d> gaxis;
+  thread_local std::vector<double> gradius;
+  thread_local std::vector<char> gsame;
+  members.resize(ng);
+  for (auto& m : members) m.clear();
+  gaxis.assign(ng, Eigen::Vector3d::Zero());
+  gradius.assign(ng, 0.0);
+  gsame.assign(ng, 1);
   for (int j = 0; j < n; ++j) {
-    if (v_h[j] <= 0.0) continue;
+    const int h = group[j];
+    if (members[h].empty()) gaxis[h] = axis[j];
+    else if (axis[j] != gaxis[h]) gsame[h] = 0;
+    members[h].push_back(j);
+    gradius[h] = std::max(gradius[h], rotors[j].radius_m);
+  }
+  for (int h = 0; h < ng; ++h) {
     for (int g = 0; g < ng; ++g) {
-      if (g == group[j]) continue;
-      const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
-      const double s_max = -d.dot(axis[j]) + rho[g];
-      if (s_max <= 0.0) continue;
-      const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
-      if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
-      sources[g].push_back(j);
-      any_near = true;
+      if (g == h) continue;
+      if (gsame[h]) {
+        const Eigen::Vector3d D = centre[g] - centre[h];
+        const Eigen::Vector3d& a = gaxis[h];
+        const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
+        if (S <= 0.0) continue;
+        const double Rm = (D - D.dot(a) * a).norm() - rho[h] - rho[g] - kSlack;
+        if (Rm >= cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S)) continue;
+      }
+      for (const int j : members[h]) {
+        if (v_h[j] <= 0.0) continue;
+        const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
+        const double s_max = -d.dot(axis[j]) + rho[g];
+        if (s_max <= 0.0) continue;
+        const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
+        if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
+        sources[g].push_back(j);
+        any_near = true;
+      }
     }
   }
+  // Ascending source order, as the sums below were always taken.
+  for (auto& l : sources)
+    if (!std::is_sorted(l.begin(), l.end())) std::sort(l.begin(), l.end());
   if (!any_near) return w;  // no vehicle in another's wake
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {

@@ -306,6 +306,22 @@ void Simulation::query_separations() {
       }
     if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
   }
+  // Bounding spheres of the obstacles (radius 0: a plane, never pruned).
+  thread_local std::vector<Eigen::Vector3d> static_centre;
+  thread_local std::vector<double> static_radius;
+  static_centre.assign(num_static_, Eigen::Vector3d::Zero());
+  static_radius.assign(num_static_, 0.0);
+  for (size_t k = 0; k < spec_.obstacles.size() && k < obstacle_ids_.size(); ++k) {
+    const ObstacleSpec& o = spec_.obstacles[k];
+    const int id = obstacle_ids_[k];
+    if (o.type == "pillar") {
+      static_centre[id] = o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2);
+      static_radius[id] = std::hypot(o.radius_m, o.height_m / 2);
+    } else {
+      static_centre[id] = o.position_m;
+      static_radius[id] = 0.5 * o.size_m.norm();
+    }
+  }
   auto was_touching = [&](int a, int b) {
     const auto it = touching_.find({a, b});
     return it != touching_.end() && it->second;
@@ -326,8 +342,15 @@ void Simulation::query_separations() {
       nearest(j, vehicles_[i]->collision_id, d);
       contact(i, vehicles_[j]->collision_id, true, d);
     }
-    // Obstacles and walls (the floor is a landing, not a collision).
+    // Obstacles and walls (the floor is a landing, not a collision). An
+    // obstacle's distance is pruned as a pair's is (walls and floor are
+    // planes, answered analytically, and always computed).
     for (int o = 0; o < num_static_; ++o) {
+      if (static_radius[o] > 0.0) {
+        const double lb = (centre[i] - static_centre[o]).norm() - vehicles_[i]->bound_radius_m -
+                          static_radius[o] - kSlack;
+        if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(vehicles_[i]->collision_id, o)) continue;
+      }
       const double d = collision_.distance(vehicles_[i]->collision_id, o);
       nearest(i, o, d);
       if (o != floor_id_) contact(i, o, false, d);
