@@ -145,8 +145,9 @@ struct Bench {
 double CircleRadius(int n) { return n < 4 ? 1.5 : std::max(1.5, 0.69 / std::sin(M_PI / n)); }
 
 // The scenario generator: worlds/circle_pillar.yaml with N vehicles on a
-// circle that grows with N, in a room that holds it, without the failure
-// (every vehicle flies the whole mission). N = 1 is worlds/hover.yaml with
+// circle that grows with N (1.38 m between neighbours, 0.6 m/s along it),
+// in a room that holds it, without the failure (every vehicle flies the
+// whole mission). N = 1 is worlds/hover.yaml with
 // the baseline inner loop (a formation has at least 2 slots).
 WorldSpec MissionSpec(const Bench& b, int n, double duration_s, std::vector<std::string> extra = {}) {
   std::vector<std::string> sets;
@@ -161,6 +162,9 @@ WorldSpec MissionSpec(const Bench& b, int n, double duration_s, std::vector<std:
     char buf[96];
     sets = {"formation.vehicles=" + std::to_string(n), "failures=[]"};
     std::snprintf(buf, sizeof buf, "formation.radius=%.3f", r);
+    sets.push_back(buf);
+    // 0.6 m/s on the circle whatever its radius, as the pillar mission flies.
+    std::snprintf(buf, sizeof buf, "formation.omega=%.6f", 0.6 / r);
     sets.push_back(buf);
     std::snprintf(buf, sizeof buf, "room.size=[%.0f, %.0f, 4]", side, side);
     sets.push_back(buf);
@@ -360,7 +364,7 @@ SweepDefinition SmallGrid(const Bench& b, int phases) {
   d.world_path = b.worlds_dir + "/circle_pillar.yaml";
   d.world_text = b.read_world("circle_pillar.yaml");
   // Phases just ahead of the vehicle's start, so each failure comes early.
-  for (int k = 0; k < phases; ++k) d.theta_rad.push_back(-2.9 + 0.2 * k);
+  for (int k = 0; k < phases; ++k) d.theta_rad.push_back(std::remainder(-2.9 + 0.2 * k, 2 * M_PI));
   d.severity = {0.75};
   d.combos = ParseCombos("bi-bo,ai-ao");
   d.after_failure_s = b.quick ? 1.0 : 5.0;
@@ -377,7 +381,8 @@ SweepResult TimeSweep(const SweepDefinition& d, int jobs) {
   o.plots = false;
   const SweepResult r = RunSweep(d, o);
   fs::remove_all(dir);
-  if (r.failed) Fail("bench sweep: " + std::to_string(r.failed) + " mission(s) failed", 1);
+  // A failed mission is a row like any other (its time counts); the figure
+  // says how many there were.
   return r;
 }
 
@@ -388,15 +393,18 @@ void RunSweeps(Bench& b) {
   const int cores = Cores();
   for (int jobs : {1, cores}) {
     std::vector<double> rt;
+    long long failed = 0;
     const std::vector<double> mps = b.repeat([&] {
       const SweepResult r = TimeSweep(d, jobs);
       rt.push_back(r.simulated_s / r.wall_s);
+      failed = r.failed;
       return r.ran / r.wall_s;
     });
     rt.erase(rt.begin());
     const std::string label = std::to_string(d.size()) + " missions, " + std::to_string(jobs) + " thread" +
                               (jobs == 1 ? "" : "s");
-    const json ex = {{"missions", d.size()}, {"jobs", jobs}, {"after_failure_s", d.after_failure_s}};
+    const json ex = {{"missions", d.size()}, {"jobs", jobs}, {"after_failure_s", d.after_failure_s},
+                     {"failed_missions", failed}};
     b.add("sweep", "pillar grid, " + label, "missions/s", mps, ex);
     b.add("sweep", "pillar grid, " + label + ", simulated/wall", "x real time", rt, ex);
   }
@@ -416,9 +424,10 @@ void RunMemory(Bench& b) {
   for (int phases : {b.quick ? 2 : 4, b.quick ? 8 : 32}) {
     const SweepDefinition d = SmallGrid(b, phases);
     const bool reset = ResetPeakRss();
-    TimeSweep(d, Cores());
+    const SweepResult r = TimeSweep(d, Cores());
     b.add("memory", "peak RSS, sweep of " + std::to_string(d.size()) + " missions, all cores", "MB",
-          {StatusMb("VmHWM:")}, {{"peak_reset", reset}, {"missions", d.size()}});
+          {StatusMb("VmHWM:")},
+          {{"peak_reset", reset}, {"missions", d.size()}, {"failed_missions", r.failed}, {"failures", r.failures}});
   }
 }
 

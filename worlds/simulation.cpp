@@ -306,22 +306,33 @@ void Simulation::query_separations() {
       }
     if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
   }
-  // Bounding spheres of the obstacles (radius 0: a plane, never pruned).
-  thread_local std::vector<Eigen::Vector3d> static_centre;
+  // Bounding volumes of the obstacles, as a segment [lo, hi] swept by a
+  // radius: a pillar's axis and radius, a box's centre and half diagonal
+  // (radius 0: a plane, never pruned). A vehicle is at least the distance
+  // from its centre to the segment, less both radii, from the obstacle.
+  thread_local std::vector<Eigen::Vector3d> static_lo, static_hi;
   thread_local std::vector<double> static_radius;
-  static_centre.assign(num_static_, Eigen::Vector3d::Zero());
+  static_lo.assign(num_static_, Eigen::Vector3d::Zero());
+  static_hi.assign(num_static_, Eigen::Vector3d::Zero());
   static_radius.assign(num_static_, 0.0);
   for (size_t k = 0; k < spec_.obstacles.size() && k < obstacle_ids_.size(); ++k) {
     const ObstacleSpec& o = spec_.obstacles[k];
     const int id = obstacle_ids_[k];
     if (o.type == "pillar") {
-      static_centre[id] = o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2);
-      static_radius[id] = std::hypot(o.radius_m, o.height_m / 2);
+      static_lo[id] = o.position_m;
+      static_hi[id] = o.position_m + Eigen::Vector3d(0, 0, o.height_m);
+      static_radius[id] = o.radius_m;
     } else {
-      static_centre[id] = o.position_m;
+      static_lo[id] = static_hi[id] = o.position_m;
       static_radius[id] = 0.5 * o.size_m.norm();
     }
   }
+  auto segment_distance = [](const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const Eigen::Vector3d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    return (p - (a + u * ab)).norm();
+  };
   auto was_touching = [&](int a, int b) {
     const auto it = touching_.find({a, b});
     return it != touching_.end() && it->second;
@@ -347,7 +358,7 @@ void Simulation::query_separations() {
     // planes, answered analytically, and always computed).
     for (int o = 0; o < num_static_; ++o) {
       if (static_radius[o] > 0.0) {
-        const double lb = (centre[i] - static_centre[o]).norm() - vehicles_[i]->bound_radius_m -
+        const double lb = segment_distance(centre[i], static_lo[o], static_hi[o]) - vehicles_[i]->bound_radius_m -
                           static_radius[o] - kSlack;
         if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(vehicles_[i]->collision_id, o)) continue;
       }
