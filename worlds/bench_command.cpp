@@ -501,7 +501,7 @@ void RunPeers(Bench& b) {
 struct BenchArgs {
   bool quick = false;
   std::string out, only, worlds;
-  int reps = 0;
+  int reps = 3;
 };
 
 void RunBench(const BenchArgs& a) {
@@ -516,7 +516,7 @@ void RunBench(const BenchArgs& a) {
       only.push_back(s);
     }
   }
-  if (a.reps < 0 || a.reps > 100) Fail("--reps: must be between 1 and 100", 2);
+  if (a.reps < 1 || a.reps > 100) Fail("--reps: must be between 1 and 100", 2);
   if (!a.out.empty()) {
     const fs::path parent = fs::absolute(a.out).parent_path();
     std::error_code ec;
@@ -524,7 +524,7 @@ void RunBench(const BenchArgs& a) {
   }
   Bench b;
   b.quick = a.quick;
-  b.reps = a.reps > 0 ? a.reps : 3;
+  b.reps = a.reps;
   b.worlds_dir = a.worlds.empty() ? std::string(RAVEN_BENCH_WORLDS_DIR) : a.worlds;
   b.read_world("circle_pillar.yaml");
   b.read_world("hover.yaml");

@@ -96,6 +96,9 @@ TEST(Bench, BadOptionsExit2WithOneLine) {
   r = Sh(Bin() + " bench --quick --out " + dir + "/no/such/folder/b.json", dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.err.rfind("raven: error: --out:", 0), 0u) << r.err;
+  r = Sh(Bin() + " bench --quick --reps 0", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err.rfind("raven: error: --reps:", 0), 0u) << r.err;
   r = Sh(Bin() + " bench --quick --worlds " + dir + "/nowhere", dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.err.rfind("raven: error: --worlds:", 0), 0u) << r.err;
