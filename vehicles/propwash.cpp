@@ -113,6 +113,11 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   // wake (s <= s_c + rho, r >= r_c - rho, and the width grows with s), so
   // the pairs are skipped: the sums are exactly the same, found cheaper.
   for (int i = 0; i < n; ++i) {
+    // A vehicle's rotors usually come one after another: try the last group first.
+    if (!ids.empty() && ids.back() == rotors[i].vehicle) {
+      group[i] = static_cast<int>(ids.size()) - 1;
+      continue;
+    }
     const auto it = std::find(ids.begin(), ids.end(), rotors[i].vehicle);
     group[i] = static_cast<int>(it - ids.begin());
     if (it == ids.end()) ids.push_back(rotors[i].vehicle);
@@ -166,8 +171,9 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
         const Eigen::Vector3d& a = gaxis[h];
         const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
         if (S <= 0.0) continue;
-        const double Rm = (D - D.dot(a) * a).norm() - rho[h] - rho[g] - kSlack;
-        if (Rm >= cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S)) continue;
+        // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
+        const double T = cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
+        if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) continue;
       }
       for (const int j : members[h]) {
         if (v_h[j] <= 0.0) continue;
