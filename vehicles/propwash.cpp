@@ -98,7 +98,6 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   thread_local std::vector<Eigen::Vector3d> axis, centre;
   thread_local std::vector<double> v_h, rho;
   thread_local std::vector<int> group, ids, count;
-  thread_local std::vector<char> near;
   axis.resize(n);
   v_h.resize(n);
   group.resize(n);
@@ -114,6 +113,11 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   // wake (s <= s_c + rho, r >= r_c - rho, and the width grows with s), so
   // the pairs are skipped: the sums are exactly the same, found cheaper.
   for (int i = 0; i < n; ++i) {
+    // A vehicle's rotors usually come one after another: try the last group first.
+    if (!ids.empty() && ids.back() == rotors[i].vehicle) {
+      group[i] = static_cast<int>(ids.size()) - 1;
+      continue;
+    }
     const auto it = std::find(ids.begin(), ids.end(), rotors[i].vehicle);
     group[i] = static_cast<int>(it - ids.begin());
     if (it == ids.end()) ids.push_back(rotors[i].vehicle);
@@ -129,21 +133,63 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   for (int g = 0; g < ng; ++g) centre[g] /= count[g];
   for (int i = 0; i < n; ++i)
     rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
-  near.assign(static_cast<size_t>(n) * ng, 0);
+  // sources[g]: the source rotors j (ascending) whose wake may reach group g.
+  thread_local std::vector<std::vector<int>> sources;
+  sources.resize(ng);
+  for (auto& l : sources) l.clear();
   bool any_near = false;
+  // Vehicle-level pre-test: when all of a source group's rotors share one
+  // axis a (a rigid vehicle's do), every hub lies within rho_h of its centre,
+  // so for every rotor j of h: s_max_j <= S = -D.a + rho_h + rho_g and
+  // r_min_j >= Rm = |D - (D.a) a| - rho_h - rho_g (D = c_g - c_h). If S <= 0,
+  // or Rm clears the widest cut-off at S, the per-rotor test below would skip
+  // every rotor of h for g, so it is not run: the same sources, found in
+  // O(vehicles^2) instead of O(rotors x vehicles). kSlack keeps rounding on
+  // the side of running the per-rotor test.
+  constexpr double kSlack = 1e-9;  // [m]
+  thread_local std::vector<std::vector<int>> members;
+  thread_local std::vector<Eigen::Vector3d> gaxis;
+  thread_local std::vector<double> gradius;
+  thread_local std::vector<char> gsame;
+  members.resize(ng);
+  for (auto& m : members) m.clear();
+  gaxis.assign(ng, Eigen::Vector3d::Zero());
+  gradius.assign(ng, 0.0);
+  gsame.assign(ng, 1);
   for (int j = 0; j < n; ++j) {
-    if (v_h[j] <= 0.0) continue;
+    const int h = group[j];
+    if (members[h].empty()) gaxis[h] = axis[j];
+    else if (axis[j] != gaxis[h]) gsame[h] = 0;
+    members[h].push_back(j);
+    gradius[h] = std::max(gradius[h], rotors[j].radius_m);
+  }
+  for (int h = 0; h < ng; ++h) {
     for (int g = 0; g < ng; ++g) {
-      if (g == group[j]) continue;
-      const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
-      const double s_max = -d.dot(axis[j]) + rho[g];
-      if (s_max <= 0.0) continue;
-      const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
-      if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
-      near[static_cast<size_t>(j) * ng + g] = 1;
-      any_near = true;
+      if (g == h) continue;
+      if (gsame[h]) {
+        const Eigen::Vector3d D = centre[g] - centre[h];
+        const Eigen::Vector3d& a = gaxis[h];
+        const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
+        if (S <= 0.0) continue;
+        // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
+        const double T = cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
+        if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) continue;
+      }
+      for (const int j : members[h]) {
+        if (v_h[j] <= 0.0) continue;
+        const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
+        const double s_max = -d.dot(axis[j]) + rho[g];
+        if (s_max <= 0.0) continue;
+        const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
+        if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
+        sources[g].push_back(j);
+        any_near = true;
+      }
     }
   }
+  // Ascending source order, as the sums below were always taken.
+  for (auto& l : sources)
+    if (!std::is_sorted(l.begin(), l.end())) std::sort(l.begin(), l.end());
   if (!any_near) return w;  // no vehicle in another's wake
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {
@@ -151,9 +197,8 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     const Eigen::Vector3d a_i = dst.axis_W.normalized();
     bool sampled = false;
     Eigen::VectorXd sum;  // per sample point: sum of squared axial inflows
-    for (int j = 0; j < n; ++j) {
+    for (const int j : sources[group[i]]) {
       const RotorDisk& src = rotors[j];
-      if (!near[static_cast<size_t>(j) * ng + group[i]]) continue;
       if (src.vehicle == dst.vehicle || v_h[j] <= 0.0) continue;
       // Quick bound: every disk point has s <= s_hub + R_i and r >= r_hub - R_i.
       const Eigen::Vector3d d = dst.p_W - src.p_W;

@@ -18,6 +18,7 @@ struct Simulation::Vehicle {
   vehicles::RotorSetModel model;
   engine::BodyHandle body;
   int collision_id = -1;
+  double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
   vehicles::RotorSetState rotors;
   vehicles::Measurement meas;
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
@@ -42,6 +43,14 @@ struct Simulation::Vehicle {
 };
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+// Adds the time since *t0 to `acc` and restarts *t0 (profiling only).
+inline void Lap(Clock::time_point* t0, double* acc) {
+  const Clock::time_point t1 = Clock::now();
+  *acc += std::chrono::duration<double>(t1 - *t0).count();
+  *t0 = t1;
+}
 
 Eigen::Isometry3d Pose(const engine::BodyState& s) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -115,6 +124,7 @@ Simulation::Simulation(const WorldSpec& spec)
     bd.mask = spec_.collisions.dynamics ? -1 : 1;
     v->body = world_.add_body(bd);
     v->collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), Pose(world_.state(v->body)));
+    v->bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
     // Rotors start spinning at hover thrust, as a vehicle already in the air.
     v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec.gravity_mps2 / 4));
     v->command_N = v->rotors.thrust_N;
@@ -163,17 +173,25 @@ double Simulation::time_s() const { return step_ * spec_.dt_s; }
 
 void Simulation::sense_and_control() {
   const double t = time_s();
+  Clock::time_point t0;
+  if (profile_) t0 = Clock::now();
   if (sensor_rate_.due(step_))
     for (auto& v : vehicles_) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
+  if (profile_) Lap(&t0, &profile_->sensors_s);
   if (controller_rate_.due(step_)) {
     for (auto& v : vehicles_) v->cmd = CommandAt(v->spec->controller, t);
     outer_loop();
   }
+  if (profile_) Lap(&t0, &profile_->outer_loop_s);
   for (auto& v : vehicles_) {
     if (controller_rate_.due(step_) && !v->crashed) {
       const vehicles::Vec4 U =
           v->loop ? vehicles::UpdateInnerLoop(*v->loop, v->loop_state, v->meas, v->cmd, t)
                   : vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, v->cmd.head<3>(), v->cmd[3]);
+      if (profile_) {
+        Lap(&t0, &profile_->inner_law_s);
+        ++profile_->law_updates;
+      }
       if (U.allFinite()) {
         v->command_N = vehicles::Mix(v->model, U);
       } else if (!v->fault_reported) {
@@ -197,6 +215,7 @@ void Simulation::sense_and_control() {
       ts.lambda_hat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
       v->trace.push_back(ts);
     }
+    if (profile_) Lap(&t0, &profile_->mixer_trace_s);
   }
 }
 
@@ -235,9 +254,15 @@ void Simulation::check_crashes() {
 }
 
 void Simulation::query_separations() {
-  for (auto& v : vehicles_) collision_.set_pose(v->collision_id, Pose(world_.state(v->body)));
-  const double t = time_s();
   const size_t n = vehicles_.size();
+  thread_local std::vector<Eigen::Vector3d> centre;
+  centre.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Isometry3d X = Pose(world_.state(vehicles_[i]->body));
+    collision_.set_pose(vehicles_[i]->collision_id, X);
+    centre[i] = X.translation();
+  }
+  const double t = time_s();
   // Each vehicle's nearest object comes from the distances below (every
   // vehicle pair once, and every static object), so nothing is computed twice.
   auto nearest = [&](size_t i, int other, double d) {
@@ -247,8 +272,6 @@ void Simulation::query_separations() {
       m.nearest_object = collision_.name(other);
     }
   };
-  // Every vehicle pair once: d_min(t), per-vehicle minima, contact onsets.
-  d_min_now_ = INFINITY;
   auto contact = [&](size_t i, int other, bool is_vehicle, double d) {
     const int a = vehicles_[i]->collision_id;
     bool& was = touching_[{a, other}];
@@ -261,8 +284,71 @@ void Simulation::query_separations() {
     }
     was = touching;
   };
+  // Broad phase over the vehicle pairs: the distance between two vehicles is
+  // at least the distance of their centres less their bounding spheres'
+  // radii (`lb`). A pair whose bound is positive, that was not touching, and
+  // whose bound is no smaller than every minimum its distance could lower
+  // (d_min now, both vehicles' minima so far) cannot change any figure or
+  // event, so its FCL distance is not computed: the results are exactly
+  // those of the all-pairs loop, with O(N) FCL queries once the minima are
+  // known instead of N(N-1)/2. The bound is a few flops per pair. kSlack
+  // keeps FCL's own tolerance out of the comparison.
+  constexpr double kSlack = 1e-3;  // [m]
+  auto lower_bound = [&](size_t i, size_t j) {
+    return (centre[i] - centre[j]).norm() - vehicles_[i]->bound_radius_m - vehicles_[j]->bound_radius_m - kSlack;
+  };
+  // d_min(t) starts from the pair with the smallest bound (an exact
+  // distance, so an upper bound of the minimum that prunes from the start).
+  d_min_now_ = INFINITY;
+  {
+    double best = INFINITY;
+    size_t bi = 0, bj = 0;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j) {
+        const double lb = lower_bound(i, j);
+        if (lb < best) best = lb, bi = i, bj = j;
+      }
+    if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
+  }
+  // Bounding volumes of the obstacles, as a segment [lo, hi] swept by a
+  // radius: a pillar's axis and radius, a box's centre and half diagonal
+  // (radius 0: a plane, never pruned). A vehicle is at least the distance
+  // from its centre to the segment, less both radii, from the obstacle.
+  thread_local std::vector<Eigen::Vector3d> static_lo, static_hi;
+  thread_local std::vector<double> static_radius;
+  static_lo.assign(num_static_, Eigen::Vector3d::Zero());
+  static_hi.assign(num_static_, Eigen::Vector3d::Zero());
+  static_radius.assign(num_static_, 0.0);
+  for (size_t k = 0; k < spec_.obstacles.size() && k < obstacle_ids_.size(); ++k) {
+    const ObstacleSpec& o = spec_.obstacles[k];
+    const int id = obstacle_ids_[k];
+    if (o.type == "pillar") {
+      static_lo[id] = o.position_m;
+      static_hi[id] = o.position_m + Eigen::Vector3d(0, 0, o.height_m);
+      static_radius[id] = o.radius_m;
+    } else {
+      static_lo[id] = static_hi[id] = o.position_m;
+      static_radius[id] = 0.5 * o.size_m.norm();
+    }
+  }
+  auto segment_distance = [](const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const Eigen::Vector3d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    return (p - (a + u * ab)).norm();
+  };
+  auto was_touching = [&](int a, int b) {
+    const auto it = touching_.find({a, b});
+    return it != touching_.end() && it->second;
+  };
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
+      const double lb = lower_bound(i, j);
+      const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
+      if (lb > 0.0 && lb >= d_min_now_ && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
+          lb >= mi.min_separation_m && lb >= mj.min_separation_m &&
+          !was_touching(vehicles_[i]->collision_id, vehicles_[j]->collision_id))
+        continue;
       const double d = collision_.distance(vehicles_[i]->collision_id, vehicles_[j]->collision_id);
       d_min_now_ = std::min(d_min_now_, d);
       metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
@@ -271,8 +357,15 @@ void Simulation::query_separations() {
       nearest(j, vehicles_[i]->collision_id, d);
       contact(i, vehicles_[j]->collision_id, true, d);
     }
-    // Obstacles and walls (the floor is a landing, not a collision).
+    // Obstacles and walls (the floor is a landing, not a collision). An
+    // obstacle's distance is pruned as a pair's is (walls and floor are
+    // planes, answered analytically, and always computed).
     for (int o = 0; o < num_static_; ++o) {
+      if (static_radius[o] > 0.0) {
+        const double lb = segment_distance(centre[i], static_lo[o], static_hi[o]) - vehicles_[i]->bound_radius_m -
+                          static_radius[o] - kSlack;
+        if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(vehicles_[i]->collision_id, o)) continue;
+      }
       const double d = collision_.distance(vehicles_[i]->collision_id, o);
       nearest(i, o, d);
       if (o != floor_id_) contact(i, o, false, d);
@@ -288,8 +381,12 @@ void Simulation::step() {
   if (fault_) return;      // the watchdog stopped this mission; its state is not physics any more
   ApplyInjections(*this);  // the scenario's `inject` entries due now (a testing aid)
   sense_and_control();
+  Clock::time_point t0;
+  if (profile_) t0 = Clock::now();
   if (controller_rate_.due(step_)) trigger_phase_failures();
+  if (profile_) Lap(&t0, &profile_->outer_loop_s);
   apply_propwash();
+  if (profile_) Lap(&t0, &profile_->propwash_s);
   const double t = time_s();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
@@ -316,12 +413,19 @@ void Simulation::step() {
       v.force_injected = false;
     }
   }
+  if (profile_) Lap(&t0, &profile_->rotors_s);
   world_.step();
   ++step_;
+  if (profile_) Lap(&t0, &profile_->physics_s);
   // The watchdog: a non-finite or runaway state ends the mission at this step.
   if ((fault_ = CheckState(*this))) return;
   check_crashes();
-  if (collision_rate_.due(step_)) query_separations();
+  if (profile_) Lap(&t0, &profile_->crashes_s);
+  if (collision_rate_.due(step_)) {
+    query_separations();
+    if (profile_) ++profile_->separation_queries;
+  }
+  if (profile_) Lap(&t0, &profile_->separations_s);
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
@@ -333,6 +437,10 @@ void Simulation::step() {
     }
   }
   ++error_samples_;
+  if (profile_) {
+    Lap(&t0, &profile_->metrics_s);
+    ++profile_->steps;
+  }
 }
 
 void Simulation::outer_loop() {

@@ -20,3 +20,6 @@ raven_add_test(test_golden test_golden.cpp raven_worlds)
 raven_add_test(test_reproduce test_reproduce.cpp raven_worlds)
 add_dependencies(test_reproduce raven)
 raven_add_test(test_fuzz_regressions test_fuzz_regressions.cpp raven_worlds)
+# raven bench --quick: the CI smoke run of the performance harness (no timing thresholds).
+raven_add_test(test_bench test_bench.cpp raven_worlds)
+add_dependencies(test_bench raven)
