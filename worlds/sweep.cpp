@@ -392,8 +392,9 @@ SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& e
     for (const auto& kv : w.collisions) total += kv.second;
     // A state that left the finite numbers is a numerical failure, not a result.
     std::string bad;
+    if (s.fault) bad = s.fault->describe() + " (seed " + std::to_string(spec.seed) + ")";
     for (const auto& v : s.vehicles)
-      if (!v.final_position_m.allFinite()) bad = "vehicle " + v.name + " position is not finite at the end";
+      if (bad.empty() && !v.final_position_m.allFinite()) bad = "vehicle " + v.name + " position is not finite at the end";
     if (bad.empty() && (!std::isfinite(w.tracking_error) || !std::isfinite(w.formation_error)))
       bad = "tracking or formation error is not finite";
     const bool down = w.failed_vehicle >= 0 && s.vehicles[w.failed_vehicle].crashed;

@@ -323,3 +323,43 @@ TEST(SweepMpi, TwoRanksWriteWhatOneThreadWrites) {
   EXPECT_NE(Slurp(d + "/mpi/summary.json").find("\"ranks\": 2"), std::string::npos);
 #endif
 }
+
+TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
+  const std::string d = Dir();
+  // Two values of the scenario's `inject` key (a testing aid): none, and a NaN
+  // in q1's force at 3 s. Half the missions fault; the other half must not.
+  const Result r = Sh(Bin() + " sweep " + World() +
+                          " --theta-fail 0,1.5 --severity 0.5 --combos bi-bo --after-failure 2 "
+                          "--set formation.omega=0.8 --set 'inject=[],[{vehicle: q1, time: 3, into: force}]' "
+                          "-q --no-plot --out " + d + "/s",
+                      d);
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  const std::string runs = Slurp(d + "/s/runs.csv");
+  EXPECT_EQ(Lines(runs), 1 + 4);
+  int ok = 0, numerical = 0;
+  std::stringstream ss(runs);
+  std::string line;
+  std::getline(ss, line);
+  const std::vector<std::string> head = SplitCsvLine(line);
+  const size_t st = std::find(head.begin(), head.end(), "status") - head.begin();
+  const size_t inj = std::find(head.begin(), head.end(), "set:inject") - head.begin();
+  ASSERT_LT(inj, head.size());
+  while (std::getline(ss, line)) {
+    const std::vector<std::string> f = SplitCsvLine(line);
+    if (f[inj] == "[]") {
+      EXPECT_EQ(f[st], "ok") << line;
+      ++ok;
+    } else {
+      EXPECT_EQ(f[st], "numerical") << line;
+      EXPECT_NE(f[st + 1].find("vehicle q1"), std::string::npos) << f[st + 1];
+      EXPECT_NE(f[st + 1].find("seed"), std::string::npos) << f[st + 1];
+      ++numerical;
+    }
+  }
+  EXPECT_EQ(ok, 2);
+  EXPECT_EQ(numerical, 2);
+  // The summary lists them, and the regions count them as failed, not as safe.
+  EXPECT_NE(r.out.find("2 failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("failed mission"), std::string::npos) << r.out;
+  EXPECT_NE(Slurp(d + "/s/regions.md").find("(2 failed)"), std::string::npos);
+}
