@@ -314,7 +314,12 @@ TEST(SweepMpi, TwoRanksWriteWhatOneThreadWrites) {
 #else
   const std::string d = Dir();
   ASSERT_EQ(Sh(Bin() + " sweep " + World() + kGrid + " -j 1 --out " + d + "/one", d).code, 0);
-  const Result r = Sh("mpirun --oversubscribe --allow-run-as-root -np 2 " + Bin() + " sweep " + World() + kGrid +
+  // Open MPI does not free what MPI_Init allocates (in libmpi and in plug-ins
+  // it unloads), so LeakSanitizer would fail a sanitizer build's ranks for
+  // Open MPI's leaks: leak checking is off for the ranks, ASan's other checks
+  // stay on (the variable is ignored by builds without ASan).
+  const Result r = Sh("mpirun --oversubscribe --allow-run-as-root -x ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 "
+                      "-np 2 " + Bin() + " sweep " + World() + kGrid +
                           " -j 1 --out " + d + "/mpi",
                       d);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
