@@ -18,49 +18,16 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/worlds/run_raven.h"
+
 namespace fs = std::filesystem;
 using namespace raven::worlds;
 
+using namespace raven::testing_cli;
+
 namespace {
 
-std::string Bin() {
-  const char* b = std::getenv("RAVEN_BIN");
-  return b ? b : "raven";
-}
-std::string Src() {
-  const char* s = std::getenv("RAVEN_SOURCE_DIR");
-  return s ? s : RAVEN_SOURCE_DIR_DEFAULT;
-}
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-std::string Dir() {
-  const std::string d = testing::TempDir() + "/raven_sweep_" +
-                        testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-Result Sh(const std::string& cmd, const std::string& dir) {
-  const int status = std::system((cmd + " >" + dir + "/out.txt 2>" + dir + "/err.txt").c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(dir + "/out.txt");
-  r.err = Slurp(dir + "/err.txt");
-  return r;
-}
-int Lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+std::string Dir() { return raven::testing_cli::Dir("raven_sweep"); }
 
 // A short version of the pillar mission: an 8 s lap, 2 s flown after the failure.
 const char* kGrid = " --theta-fail -3.14159:3.14159:4 --severity 0.5 --combos bi-bo,ai-ao --after-failure 2 "
