@@ -85,18 +85,6 @@ std::vector<std::string> SplitTopLevel(const std::string& s) {
   return out;
 }
 
-uint64_t Fnv(const std::string& s) {
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
-  return h;
-}
-
-std::string Hex(uint64_t h) {
-  char b[24];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
-
 std::string FormatDuration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   const long long t = std::llround(s);
@@ -241,7 +229,7 @@ long long SweepDefinition::size() const {
   return n * std::max(1, seeds);
 }
 
-std::string SweepDefinition::world_hash() const { return Hex(Fnv(world_text)); }
+std::string SweepDefinition::world_hash() const { return ContentHash(world_text); }
 
 nlohmann::json SweepDefinition::to_json() const {
   nlohmann::json j;
