@@ -1,5 +1,7 @@
 #include "engine/log.h"
 
+#include <filesystem>
+
 #include <cstdio>
 #include <cstring>
 #include <iomanip>
@@ -40,16 +42,46 @@ void CsvLog::close() {
   closed_ = true;
 }
 
-void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) {
+void WriteTextAtomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".partial";
   {
-    std::ofstream out(tmp);
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << j.dump(2) << '\n';
+    out << text;
+    out.flush();
     if (!out) throw std::runtime_error("error writing " + tmp);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error("cannot rename " + tmp + ": " + std::strerror(errno));
+}
+
+void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) { WriteTextAtomic(path, j.dump(2) + "\n"); }
+
+std::string CheckWritableFile(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  if (p.filename().empty()) return what + ": '" + path + "' names a folder, not a file";
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) return what + ": '" + path + "' is a folder";
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  fs::create_directories(dir, ec);
+  if (ec) return what + ": cannot create folder '" + dir.string() + "' for '" + path + "': " + ec.message();
+  const std::string probe = path + ".partial";
+  {
+    std::ofstream f(probe, std::ios::binary);
+    if (!f) return what + ": cannot write '" + path + "'";
+  }
+  fs::remove(probe, ec);
+  return "";
+}
+
+std::string CheckWritableDir(const std::string& dir, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    return what + ": cannot create folder '" + dir + "'" + (ec ? ": " + ec.message() : "");
+  return CheckWritableFile((fs::path(dir) / ".raven_write_test").string(), what);
 }
 
 void StateHasher::add(double v) {

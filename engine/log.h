@@ -31,8 +31,18 @@ class CsvLog {
   bool closed_ = false;
 };
 
+// Writes `text` to `path` atomically: to `path`.partial, then renamed.
+// Throws std::runtime_error naming the file on failure.
+void WriteTextAtomic(const std::string& path, const std::string& text);
 // Writes `j` (pretty-printed) to `path` atomically.
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j);
+
+// Empty if a file can be created at `path` (its folder is created if need
+// be), else one line "WHAT: ..." saying why not. For checking output
+// paths before any simulation time is spent.
+std::string CheckWritableFile(const std::string& path, const std::string& what);
+// The same for a folder to write files in (created if need be).
+std::string CheckWritableDir(const std::string& dir, const std::string& what);
 
 // FNV-1a hash over raw bytes of doubles: the state hash of determinism tests.
 class StateHasher {

@@ -12,5 +12,5 @@ target_link_libraries(raven_render
   PRIVATE PkgConfig::OSMESA PNG::PNG)
 
 # Benchmark (not a test): simulate + render + encode frames per second.
-# Built with the worlds (it needs a simulation) from worlds/render_command.cpp's
+# Built with the worlds (it needs a simulation) from worlds/sim/mission_renderer.cpp's
 # `raven render --benchmark`; see render/README.md.

@@ -133,7 +133,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     im.law.Gamma_theta = full.asDiagonal();
     // BGF and TDR bound ||Gamma(t)||_F by gamma_0 (4.50), which must be at
     // least ||Gamma(0)||_F; twice that leaves Gamma room to grow, the F-16
-    // tuning's starting point (worlds/f16/f16.cpp, gamma_0_margin = 1).
+    // tuning's starting point (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
     if (im.law.bgf) {
       const double g0 = std::sqrt(static_cast<double>(kInputs) * im.law.gamma_Lambda * im.law.gamma_Lambda +
                                   im.law.Gamma_theta.squaredNorm());

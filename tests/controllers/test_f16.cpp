@@ -7,8 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "worlds/f16/f16.h"
-#include "worlds/f16/f16_command.h"
+#include "worlds/experiments/f16/f16.h"
+#include "worlds/cli/f16_command.h"
 
 namespace rf = raven::f16;
 namespace rc = raven::control;

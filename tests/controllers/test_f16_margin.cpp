@@ -1,7 +1,7 @@
-// The F-16 delay-margin runs (worlds/f16/f16_margin.h): the fractional-delay
+// The F-16 delay-margin runs (worlds/experiments/f16/f16_margin.h): the fractional-delay
 // loop reproduces the benchmark at the design delay, the (4.74) constraint
 // holds for a designed candidate, and bad inputs get clear errors.
-#include "worlds/f16/f16_margin.h"
+#include "worlds/experiments/f16/f16_margin.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -14,7 +14,7 @@
 #include <regex>
 #include <string>
 
-#include "worlds/scenario.h"
+#include "worlds/scenario/scenario.h"
 
 namespace raven::fuzz {
 

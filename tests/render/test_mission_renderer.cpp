@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "worlds/render_command.h"
-#include "worlds/scenario.h"
-#include "worlds/simulation.h"
+#include "worlds/sim/mission_renderer.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "worlds/scenario.h"
-#include "worlds/simulation.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/simulation.h"
 
 namespace {
 

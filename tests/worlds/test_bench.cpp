@@ -16,8 +16,8 @@
 #include "tests/worlds/run_raven.h"
 #include <nlohmann/json.hpp>
 
-#include "worlds/scenario.h"
-#include "worlds/simulation.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/simulation.h"
 
 namespace fs = std::filesystem;
 using namespace raven::worlds;

@@ -10,7 +10,7 @@
 // and why that is intended. Never update it to make an unexplained change pass.
 #include <gtest/gtest.h>
 
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

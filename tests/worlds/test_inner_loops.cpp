@@ -1,7 +1,7 @@
 // The thesis's inner loops flying the Bullet quadrotor: behaviour, not figures.
 #include <gtest/gtest.h>
 
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

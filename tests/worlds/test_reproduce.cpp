@@ -1,7 +1,7 @@
 // Every summary.json records the build, the scenario's content hash and
 // text, the seed, the overrides and the command line; `raven run
 // summary.json` runs it again and checks the state hash.
-#include "worlds/reproduce.h"
+#include "worlds/sim/reproduce.h"
 
 #include <sys/wait.h>
 
@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

@@ -1,5 +1,5 @@
 // Scenario parsing: defaults, overrides, and errors that name the field.
-#include "worlds/scenario.h"
+#include "worlds/scenario/scenario.h"
 
 #include <gtest/gtest.h>
 

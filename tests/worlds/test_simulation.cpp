@@ -1,5 +1,5 @@
 // The compiled world in closed loop: determinism, hover, crashes, separations.
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The formation mission in the world: phase failures, prop-wash, collisions, errors.
 #include <gtest/gtest.h>
 
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

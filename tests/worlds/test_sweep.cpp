@@ -1,7 +1,7 @@
 // raven sweep: grid decoding, reproducibility however the work is split
 // (threads, MPI ranks, a kill and --resume), the regions table, the re-run of
 // one row, and the command's errors.
-#include "worlds/sweep.h"
+#include "worlds/experiments/sweep.h"
 
 #include <signal.h>
 #include <sys/wait.h>

@@ -1,8 +1,8 @@
-// The state watchdog (worlds/watchdog.h): a NaN put into a controller's
+// The state watchdog (worlds/sim/watchdog.h): a NaN put into a controller's
 // state or into a force, or a runaway value, stops the run at that step with
 // a diagnosis naming the vehicle, the variable and the time; through the real
 // binary, exit code 3, fault.json and the time series kept.
-#include "worlds/watchdog.h"
+#include "worlds/sim/watchdog.h"
 
 #include <sys/wait.h>
 
@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "worlds/simulation.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 namespace {

@@ -1,3 +1,3 @@
-#include "worlds/cli.h"
+#include "worlds/cli/cli.h"
 
 int main(int argc, char** argv) { return raven::CliMain(argc, argv); }

@@ -1,0 +1,25 @@
+// `raven bench`: options of the performance harness (worlds/experiments/bench.h).
+#include "worlds/cli/commands.h"
+
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+#include "worlds/experiments/bench.h"
+
+namespace raven::worlds {
+
+void AddBenchCommand(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* s = app.add_subcommand(
+      "bench", "Performance harness: Bullet-only floor, the full mission step for 1-64 vehicles and their ratio, "
+               "per-part and per-law costs, a sweep on 1 thread and all cores, memory, rendering, peer workloads.");
+  s->add_flag("--quick", a->quick, "Small workloads (a smoke run for CI, under 30 s)");
+  s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file");
+  s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, laws, sweep, memory, render, peers");
+  s->add_option("--reps", a->reps, "Measured repetitions per figure after the warm-up (default 3)");
+  s->add_option("--worlds", a->worlds, "Folder with circle_pillar.yaml and hover.yaml (default: the source tree's worlds/)");
+  s->callback([a]() { RunBench(*a); });
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,27 @@
+// The `raven` command's subcommands, one file each in worlds/cli/. Each
+// Add*Command registers its options on the app; its callback runs the
+// experiment (worlds/experiments/) or the simulation (worlds/sim/) and, on
+// failure, prints one line and throws CLI::RuntimeError or CommandFailed
+// with the exit code. This folder is the only user of CLI11.
+#pragma once
+
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace raven::worlds {
+
+void AddRenderCommand(CLI::App& app);    // raven render, raven plot (render_command.cpp)
+void AddSweepCommand(CLI::App& app);     // raven sweep (sweep_command.cpp)
+void AddBenchCommand(CLI::App& app);     // raven bench (bench_command.cpp)
+void AddAnalysisCommands(CLI::App& app); // raven margin, df, gains (analysis_command.cpp)
+void AddF16Command(CLI::App& app);       // raven f16 (f16_command.cpp)
+
+// Re-flies row `index` of the sweep in `dir`, printing the row and whether
+// it matches the recorded one. `world` (may be empty) must be the sweep's
+// scenario, unchanged. Returns the exit code: 0 same row, 1 differs.
+int RunSweepPoint(const std::string& world, const std::string& dir, const std::string& index, const std::string& out_dir);
+
+}  // namespace raven::worlds

@@ -1,0 +1,199 @@
+#include "worlds/cli/commands.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "render/camera.h"
+#include "render/plot_f16.h"
+#include "render/image.h"
+#include "render/plot.h"
+#include "render/video.h"
+#include "engine/log.h"
+#include "worlds/sim/mission_renderer.h"
+#include "vehicles/rotor.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Loads the scenario or prints its one-line error and fails with exit code 2.
+WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& sets) {
+  try {
+    return LoadScenario(path, sets);
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    throw CLI::RuntimeError(2);
+  }
+}
+
+[[noreturn]] void Fail(const std::string& msg, int code) {
+  std::fprintf(stderr, "raven: error: %s\n", msg.c_str());
+  throw CLI::RuntimeError(code);
+}
+
+struct RenderArgs {
+  std::string world, out, size = "1280x720", camera, frames_dir;
+  double fps = 30.0, trail_s = 10.0;
+  int samples = 4;
+  std::vector<std::string> sets;
+  long long seed = -1;
+  bool quiet = false;
+};
+
+struct PlotArgs {
+  std::string run_dir, out, world;
+  std::vector<std::string> sets;
+  bool no_svg = false;
+};
+
+void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
+  WorldSpec spec = LoadOrFail(a.world, a.sets);
+  if (seed_opt->count() > 0) {
+    if (a.seed < 0) Fail("--seed: must be a whole number >= 0, got " + std::to_string(a.seed), 2);
+    spec.seed = static_cast<uint64_t>(a.seed);
+  }
+  RenderOptions ro;
+  std::smatch m;
+  static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
+  if (!std::regex_match(a.size, m, kSize)) Fail("--size: expected WIDTHxHEIGHT such as 1280x720, got '" + a.size + "'", 2);
+  ro.width = std::stoi(m[1]);
+  ro.height = std::stoi(m[2]);
+  ro.fps = a.fps;
+  ro.camera = !a.camera.empty() ? a.camera : (!spec.camera.empty() ? spec.camera : "birdseye");
+  ro.frames_dir = a.frames_dir;
+  ro.trail_s = a.trail_s;
+  ro.samples = a.samples;
+  ro.video_path = a.out.empty() && a.frames_dir.empty()
+                      ? "out/" + (fs::path(a.world).stem().empty() ? std::string("run") : fs::path(a.world).stem().string()) +
+                            "/mission.mp4"
+                      : a.out;
+  // Everything that can be checked is checked before any simulation time is spent.
+  const std::string bad = ValidateRenderOptions(spec, ro);
+  if (!bad.empty()) Fail(bad, 2);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<MissionRenderer> mr;
+  try {
+    mr = std::make_unique<MissionRenderer>(spec, ro);
+  } catch (const std::exception& e) {
+    Fail(e.what(), 1);
+  }
+  Simulation sim(spec);
+  RunOptions run;
+  run.progress = !a.quiet;
+  run.scenario_path = a.world;
+  run.observer = [&](const Simulation& s) { mr->observe(s); };
+  try {
+    sim.run(run);
+    mr->finish();
+  } catch (const std::exception& e) {
+    Fail(e.what(), 1);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("rendered %lld frames %dx%d (%s, %.4g fps of simulated time, %.1f s simulated)\n", mr->frames(), ro.width,
+              ro.height, ro.camera.c_str(), ro.fps, sim.time_s());
+  std::printf("wall %.2f s: simulate %.2f s, render %.2f s, encode/write %.2f s; %.1f frames/s\n", wall,
+              wall - mr->render_wall_s() - mr->output_wall_s(), mr->render_wall_s(), mr->output_wall_s(),
+              wall > 0 ? mr->frames() / wall : 0.0);
+  if (!ro.video_path.empty()) std::printf("wrote %s\n", ro.video_path.c_str());
+  if (!ro.frames_dir.empty()) std::printf("wrote %lld PNG frames to %s\n", mr->frames(), ro.frames_dir.c_str());
+}
+
+void RunPlot(const PlotArgs& a) {
+  render::PlotOptions po;
+  po.run_dir = a.run_dir;
+  po.out_dir = a.out;
+  po.svg = !a.no_svg;
+  if (!a.out.empty()) {  // an unwritable --out is a usage error, found before any plotting
+    const std::string bad = engine::CheckWritableDir(a.out, "--out");
+    if (!bad.empty()) Fail(bad, 2);
+  }
+  if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
+  // An F-16 benchmark folder (raven f16 --series --out DIR): figs. 4-6 to 4-10.
+  bool f16 = false;
+  if (fs::is_directory(a.run_dir))
+    for (const auto& e : fs::directory_iterator(a.run_dir))
+      f16 = f16 || e.path().filename().string().rfind("table_tau", 0) == 0;
+  if (f16 && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) {
+    try {
+      for (const auto& f : render::PlotF16(a.run_dir, a.out, !a.no_svg)) std::printf("wrote %s\n", f.c_str());
+    } catch (const std::exception& e) {
+      Fail(e.what(), 1);
+    }
+    return;
+  }
+  if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
+    Fail(a.run_dir + ": no timeseries.csv here (give the folder a `raven run` or `raven f16` wrote)", 2);
+  // The scenario (given, or recorded in summary.json) supplies the room and obstacles.
+  std::string world = a.world;
+  if (world.empty()) {
+    std::ifstream in(fs::path(a.run_dir) / "summary.json");
+    if (in) {
+      try {
+        const nlohmann::json j = nlohmann::json::parse(in);
+        if (j.contains("source") && j["source"].is_string() && fs::exists(j["source"].get<std::string>()))
+          world = j["source"].get<std::string>();
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  if (!world.empty()) {
+    const WorldSpec spec = LoadOrFail(world, a.sets);
+    po.room_m = spec.room.size_m.head<2>();
+    for (const ObstacleSpec& o : spec.obstacles) {
+      render::PlotCircle c;
+      c.centre_m = o.position_m.head<2>();
+      c.radius_m = o.type == "box" ? 0.5 * o.size_m.head<2>().norm() : o.radius_m;
+      c.label = o.name;
+      po.obstacles.push_back(c);
+    }
+  }
+  try {
+    const render::PlotResult r = render::PlotRun(po);
+    for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());
+    for (const auto& s : r.skipped) std::printf("skipped %s\n", s.c_str());
+  } catch (const std::exception& e) {
+    Fail(e.what(), 1);
+  }
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto ra = std::make_shared<RenderArgs>();
+  CLI::App* r = app.add_subcommand("render", "Simulate a scenario and render it to an MP4 video (and/or PNG frames).");
+  r->add_option("world", ra->world, "Scenario file (YAML)")->required();
+  r->add_option("--out", ra->out, "Video file (.mp4); default out/<scenario>/mission.mp4");
+  r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
+  r->add_option("--fps", ra->fps, "Frames per second of simulated time (default 30)");
+  r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
+  r->add_option("--frames-dir", ra->frames_dir, "Also write every frame as PNG into this folder");
+  r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
+  r->add_option("--msaa", ra->samples, "Multisample anti-aliasing samples, 0 = off (default 4)");
+  CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number >= 0");
+  r->add_option("--set", ra->sets, "Override a scenario key by dotted path (repeatable)");
+  r->add_flag("--quiet,-q", ra->quiet, "No progress line");
+  r->callback([ra, seed_opt]() { RunRender(*ra, seed_opt); });
+
+  auto pa = std::make_shared<PlotArgs>();
+  CLI::App* p = app.add_subcommand("plot", "Draw a run's figures (PNG and SVG) from its timeseries.csv with gnuplot.");
+  p->add_option("run_dir", pa->run_dir, "Folder written by raven run (holds timeseries.csv)")->required();
+  p->add_option("--out", pa->out, "Folder for the figures (default RUN_DIR/plots)");
+  p->add_option("--world", pa->world, "Scenario for room and obstacles (default: the one in summary.json)");
+  p->add_option("--set", pa->sets, "Scenario overrides, as for the run (repeatable)");
+  p->add_flag("--no-svg", pa->no_svg, "PNG only");
+  p->callback([pa]() { RunPlot(*pa); });
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,19 @@
+# raven_experiments: what is run over many missions or plants: the
+# inner/outer comparison, the theta_fail sweep, the performance harness,
+# the certification analyses (margin, df, gains) and the F-16 benchmark.
+add_subdirectory(f16)
+
+add_library(raven_experiments STATIC compare.cpp sweep.cpp bench.cpp analysis.cpp data_paths.cpp)
+target_include_directories(raven_experiments PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(raven_experiments
+  PUBLIC raven_sim raven_f16 raven_controllers
+  PRIVATE yaml-cpp)
+# Where the built-in worlds and the F-16's tuned parameters are read from
+# (data_paths.h).
+set_source_files_properties(data_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "RAVEN_WORLDS_DIR=\"${CMAKE_SOURCE_DIR}/worlds\";RAVEN_F16_TUNED_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/f16/tuned\"")
+# raven sweep spreads over MPI ranks when Open MPI is found (see worlds/SWEEP.md).
+if(RAVEN_HAVE_MPI)
+  target_link_libraries(raven_experiments PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(raven_experiments PRIVATE RAVEN_HAVE_MPI)
+endif()

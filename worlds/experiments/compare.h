@@ -1,0 +1,40 @@
+// `raven compare`: one scenario flown once per inner loop, the figures of
+// each run side by side (printed, and written as CSV and Markdown).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+
+struct CompareOptions {
+  std::vector<std::string> inner = {"baseline", "mrac", "cmrac"};  // laws to fly
+  std::vector<std::string> outer;  // "baseline", "adaptive": crossed with `inner` (formation worlds)
+  std::vector<std::string> sets;   // --set overrides applied to every run
+  std::string out_dir;             // one sub-folder per run, plus compare.csv / compare.md
+  long long seed = -1;             // >= 0: override the scenario's seed
+  bool progress = true;
+  // Optional: an observer per run (e.g. a renderer), made before the run starts.
+  std::function<std::function<void(const Simulation&)>(size_t run, const WorldSpec& spec, const std::string& label)>
+      make_observer;
+};
+
+struct CompareResult {
+  std::string scenario;
+  std::vector<std::string> labels;  // one per run
+  std::vector<RunSummary> runs;
+  int vehicle = 0;                  // the vehicle whose figures are tabulated
+};
+
+// Loads and validates every variant before flying any (a bad one fails
+// before simulation time is spent), then flies them in turn.
+CompareResult RunCompare(const std::string& world, const CompareOptions& opts);
+
+// The table as Markdown (rows: figures, columns: runs) and as CSV.
+std::string CompareMarkdown(const CompareResult& r);
+std::string CompareCsv(const CompareResult& r);
+
+}  // namespace raven::worlds

@@ -1,0 +1,392 @@
+#include "worlds/experiments/f16/f16.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <nlopt.hpp>
+
+namespace raven::f16 {
+namespace rc = raven::control;
+
+double alpha_command(double t) {
+  constexpr double kPi = 3.14159265358979323846;
+  if (t < 1.0) return 0.0;
+  if (t < 10.0) return 0.1;
+  if (t < 15.0) return 0.1 - 0.2 * (t - 10.0) / 5.0;
+  if (t < 22.0) return -0.1;
+  if (t < 30.0) return 0.05 + 0.05 * std::sin(2.0 * kPi * 0.2 * (t - 22.0));
+  return 0.0;
+}
+
+void BenchmarkOptions::validate() const {
+  if (!(dT > 0) || !std::isfinite(dT)) throw std::invalid_argument("dT must be > 0 s, got " + std::to_string(dT));
+  if (!(duration > dT) || !std::isfinite(duration))
+    throw std::invalid_argument("duration must be > dT, got " + std::to_string(duration));
+  if (!(diverge > 0)) throw std::invalid_argument("diverge must be > 0");
+  rc::delay_steps(delay, dT, "delay");
+}
+
+Benchmark make_benchmark(double delay) {
+  Benchmark b;
+  Eigen::MatrixXd A_p(2, 2), B_p(2, 1), C_p(1, 2);
+  A_p << -1.0189, 0.9051, 0.8223, -1.0774;  // (4.76)
+  B_p << -0.0022, -0.1756;                  // per degree of elevator
+  C_p << 1.0, 0.0;                          // output alpha
+  b.nominal = rc::augment_output_integral(A_p, B_p, C_p, delay);
+  b.truth.Lambda = Eigen::MatrixXd::Constant(1, 1, 0.5);  // (4.77)
+  b.truth.K_pert = Eigen::MatrixXd::Zero(1, 3);
+  b.truth.K_pert << -4.6839, -9.8197, 0.0;
+  b.Q_lqr = Eigen::Vector3d(0.0, 0.0, 100.0).asDiagonal();
+  b.R_lqr = Eigen::MatrixXd::Identity(1, 1);
+  b.lqr = rc::lqr(b.nominal.A, b.nominal.B, b.Q_lqr, b.R_lqr);
+  const Eigen::MatrixXd B_true = b.nominal.B * b.truth.Lambda;
+  const Eigen::MatrixXd A_true = b.nominal.A + B_true * b.truth.K_pert;
+  b.lqr_star = rc::lqr(A_true, B_true, b.Q_lqr, b.R_lqr);
+  return b;
+}
+
+namespace {
+
+RunSummary simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth, const BenchmarkOptions& opt,
+                    const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x, bool record) {
+  opt.validate();
+  rc::DelayedPlant plant = nominal;
+  plant.tau = opt.delay;
+  const rc::AdaptiveModel model = rc::compile_adaptive(config, plant, K_x, opt.dT);
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(plant.n());
+  rc::AdaptiveState state = rc::make_state(config, model, x0);
+  const rc::DelayedPlantSim sim(plant, truth, opt.dT);
+  rc::DelayedPlantSim::State ps = sim.initial_state(x0);
+  RunSummary out;
+  out.law = config.name;
+  const long steps = std::lround(opt.duration / opt.dT);
+  Eigen::VectorXd u(1), r(1);
+  double u_prev = 0, se = 0, sec = 0, su = 0, sdu = 0;
+  if (record) {
+    for (auto* v : {&out.series.t, &out.series.alpha, &out.series.alpha_cmd, &out.series.alpha_m, &out.series.q,
+                    &out.series.delta_e, &out.series.Lambda_hat})
+      v->reserve(steps);
+  }
+  for (long k = 0; k < steps; ++k) {
+    const double t = k * opt.dT;
+    r(0) = alpha_command(t);
+    const double alpha_m = state.x_m(0);  // reference model (4.33) at t_k, before the update advances it
+    rc::update(config, model, state, ps.x, r, opt.dT, u);
+    const double e = ps.x(0) - alpha_m;
+    se += e * e;
+    const double ec = ps.x(0) - r(0);
+    sec += ec * ec;
+    su += u(0) * u(0);
+    const double du = (u(0) - u_prev) / opt.dT;
+    sdu += du * du;
+    u_prev = u(0);
+    out.max_abs_u = std::max(out.max_abs_u, std::abs(u(0)));
+    if (record) {
+      out.series.t.push_back(t);
+      out.series.alpha.push_back(ps.x(0));
+      out.series.alpha_cmd.push_back(r(0));
+      out.series.alpha_m.push_back(alpha_m);
+      out.series.q.push_back(ps.x(1));
+      out.series.delta_e.push_back(u(0));
+      out.series.Lambda_hat.push_back(state.Lambda_hat(0));
+    }
+    sim.step(ps, u, r);
+    if (!ps.x.allFinite() || ps.x.head(2).cwiseAbs().maxCoeff() > opt.diverge || !u.allFinite()) {
+      out.diverged = true;
+      break;
+    }
+  }
+  out.e_norm = std::sqrt(se * opt.dT);
+  out.e_cmd_norm = std::sqrt(sec * opt.dT);
+  out.u_norm = std::sqrt(su * opt.dT);
+  out.du_norm = std::sqrt(sdu * opt.dT);
+  out.floor_hits = state.floor_hits;
+  return out;
+}
+
+}  // namespace
+
+RunSummary run_law(const Benchmark& bench, const BenchmarkOptions& opt, const rc::AdaptiveConfig& config,
+                   const Eigen::MatrixXd& K_x, bool record) {
+  return simulate(bench.nominal, bench.truth, opt, config, K_x, record);
+}
+
+RunSummary run_lqr_star(const Benchmark& bench, const BenchmarkOptions& opt, bool record) {
+  // LQR* knows the uncertainty: simulate its design on the true plant as "nominal".
+  rc::DelayedPlant truth_plant = bench.nominal;
+  truth_plant.B = bench.nominal.B * bench.truth.Lambda;
+  truth_plant.A = bench.nominal.A + truth_plant.B * bench.truth.K_pert;
+  rc::PlantTruth exact{Eigen::MatrixXd::Identity(1, 1), Eigen::MatrixXd::Zero(1, 3)};
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::Baseline);
+  c.name = "LQR*";
+  return simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
+}
+
+std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range() {
+  Eigen::RowVectorXd lo = Eigen::RowVectorXd::Constant(3, 1e300), hi = Eigen::RowVectorXd::Constant(3, -1e300);
+  const double base[6] = {-1.0189, 0.9051, 0.8223, -1.0774, -0.0022, -0.1756};
+  for (int mask = 0; mask < 64; ++mask) {
+    double v[6];
+    for (int i = 0; i < 6; ++i) v[i] = base[i] + ((mask >> i) & 1 ? 5e-5 : -5e-5);
+    Eigen::MatrixXd A_p(2, 2), B_p(2, 1), C_p(1, 2);
+    A_p << v[0], v[1], v[2], v[3];
+    B_p << v[4], v[5];
+    C_p << 1.0, 0.0;
+    const auto P = rc::augment_output_integral(A_p, B_p, C_p, 0.0);
+    const auto d = rc::lqr(P.A, P.B, Eigen::Vector3d(0, 0, 100).asDiagonal(), Eigen::MatrixXd::Identity(1, 1));
+    lo = lo.cwiseMin(d.K_x.row(0));
+    hi = hi.cwiseMax(d.K_x.row(0));
+  }
+  return {lo, hi};
+}
+
+double critical_delay(bool lqr_star, double step, double max_delay, double duration) {
+  for (long i = 0; i * step <= max_delay + 1e-12; ++i) {
+    BenchmarkOptions opt;
+    opt.dT = step < 0.01 ? step : 0.01;
+    opt.delay = std::round(i * step / opt.dT) * opt.dT;
+    opt.duration = duration;
+    opt.diverge = 0.5;
+    const Benchmark b = make_benchmark(opt.delay);
+    const RunSummary r = lqr_star ? run_lqr_star(b, opt)
+                                  : run_law(b, opt, rc::table41_config(rc::Law::Baseline), b.lqr.K_x);
+    if (r.diverged) return opt.delay;
+  }
+  return -1.0;
+}
+
+Normalised normalise(const RunSummary& run, const RunSummary& ref) {
+  Normalised n;
+  n.e = run.e_norm / ref.e_norm;
+  n.u = run.u_norm / ref.u_norm;
+  n.du = run.du_norm / ref.du_norm;
+  n.J = (n.e * n.e + n.u * n.u + n.du * n.du) / 3.0;  // (4.79)
+  return n;
+}
+
+std::vector<std::string> free_parameters(rc::Law law) {
+  const rc::AdaptiveConfig c = rc::table41_config(law);
+  std::vector<std::string> p;
+  if (!c.direct) return p;
+  p = {"gamma_theta", "gamma_Lambda"};
+  if (c.posicast) {
+    p.push_back("gamma_past");
+    p.push_back("gamma_past_r");
+  }
+  if (c.indirect) {
+    p.push_back("gamma_c");
+    p.push_back("lambda_f");
+  }
+  if (c.bgf) {
+    p.push_back("rho_0");
+    p.push_back("gamma_0_margin");
+  }
+  return p;
+}
+
+std::pair<double, double> parameter_bounds(const std::string& name) {
+  // log10 bounds.
+  if (name == "gamma_theta") return {-2.0, 8.0};
+  if (name == "gamma_Lambda") return {-4.0, 6.0};
+  if (name == "gamma_past") return {-4.0, 6.0};
+  if (name == "gamma_past_r") return {-4.0, 8.0};
+  if (name == "gamma_c") return {-4.0, 4.0};
+  if (name == "lambda_f") return {-1.0, 2.0};                 // 0.1 .. 100 1/s
+  if (name == "rho_0") return {-3.0, std::log10(40.0)};       // rho_0 dT < 0.5 at dT = 0.01
+  if (name == "gamma_0_margin") return {-2.0, 3.0};           // gamma_0 = ||Gamma(0)||_F (1 + margin)
+  throw std::invalid_argument("unknown parameter " + name);
+}
+
+std::map<std::string, double> default_parameters(rc::Law law) {
+  std::map<std::string, double> d;
+  for (const auto& n : free_parameters(law)) {
+    if (n == "gamma_theta") d[n] = 1e3;
+    if (n == "gamma_Lambda") d[n] = 1.0;
+    if (n == "gamma_past") d[n] = 1.0;
+    if (n == "gamma_past_r") d[n] = 1e3;
+    if (n == "gamma_c") d[n] = 1.0;
+    if (n == "lambda_f") d[n] = 10.0;
+    if (n == "rho_0") d[n] = 1.0;
+    if (n == "gamma_0_margin") d[n] = 1.0;
+  }
+  return d;
+}
+
+namespace {
+rc::AdaptiveConfig resolve_gamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt);
+}  // namespace
+
+rc::AdaptiveConfig make_config(rc::Law law, const std::map<std::string, double>& params, const Benchmark& bench,
+                               const BenchmarkOptions& opt) {
+  rc::AdaptiveConfig c = rc::table41_config(law);
+  auto get = [&](const char* n, double def) {
+    auto it = params.find(n);
+    return it == params.end() ? def : it->second;
+  };
+  c.gamma_theta = get("gamma_theta", c.gamma_theta);
+  c.gamma_Lambda = get("gamma_Lambda", c.gamma_Lambda);
+  c.gamma_past = get("gamma_past", c.gamma_past);
+  c.gamma_past_r = get("gamma_past_r", c.gamma_past_r);
+  c.gamma_c = get("gamma_c", c.gamma_c);
+  c.lambda_f = get("lambda_f", c.lambda_f);
+  c.rho_0 = get("rho_0", c.rho_0);
+  c.gamma_0 = get("gamma_0_margin", 1.0);  // resolved against ||Gamma(0)||_F below
+  return resolve_gamma0(c, bench, opt);
+}
+
+namespace {
+// gamma_0 = ||Gamma(0)||_F (1 + margin): Gamma(0) = blockdiag(gamma_Lambda, Gamma_theta).
+rc::AdaptiveConfig resolve_gamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt) {
+  if (!c.bgf) return c;
+  const double margin = c.gamma_0;
+  rc::DelayedPlant plant = bench.nominal;
+  plant.tau = opt.delay;
+  c.gamma_0 = 1e300;
+  const rc::AdaptiveModel M = rc::compile_adaptive(c, plant, bench.lqr.K_x, opt.dT);
+  const double g0 = std::sqrt(M.m * c.gamma_Lambda * c.gamma_Lambda + M.Gamma_theta.squaredNorm());
+  c.gamma_0 = g0 * (1.0 + margin);
+  return c;
+}
+}  // namespace
+
+TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
+                const TuneOptions& topt) {
+  const auto names = free_parameters(law);
+  TuneResult res;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (names.empty()) return res;
+  const auto start = default_parameters(law);
+  std::vector<double> x(names.size()), lb(names.size()), ub(names.size());
+  for (size_t i = 0; i < names.size(); ++i) {
+    std::tie(lb[i], ub[i]) = parameter_bounds(names[i]);
+    x[i] = std::clamp(std::log10(start.at(names[i])), lb[i], ub[i]);
+  }
+  struct Ctx {
+    const std::vector<std::string>* names;
+    rc::Law law;
+    const Benchmark* bench;
+    const BenchmarkOptions* opt;
+    const RunSummary* ref;
+    const TuneOptions* topt;
+    int evals = 0;
+    double best = std::numeric_limits<double>::infinity();
+  } ctx{&names, law, &bench, &opt, &lqr_star, &topt};
+  auto objective = [](unsigned n, const double* v, double*, void* data) -> double {
+    Ctx& c = *static_cast<Ctx*>(data);
+    std::map<std::string, double> p;
+    for (unsigned i = 0; i < n; ++i) p[(*c.names)[i]] = std::pow(10.0, v[i]);
+    double J;
+    try {
+      const auto cfg = make_config(c.law, p, *c.bench, *c.opt);
+      const RunSummary r = run_law(*c.bench, *c.opt, cfg, c.bench->lqr.K_x);
+      J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
+      if (!std::isfinite(J)) J = 1e6;
+    } catch (const std::exception&) {
+      J = 1e6;
+    }
+    ++c.evals;
+    c.best = std::min(c.best, J);
+    if (c.topt->verbose && c.evals % 10 == 0)
+      std::cerr << "  tune " << rc::law_name(c.law) << " tau=" << c.opt->delay << " eval " << c.evals << "/"
+                << c.topt->budget << " best J = " << c.best << "\n";
+    return J;
+  };
+  // Restarts from a fixed list of start points (gamma_theta shifted by whole
+  // decades) until the evaluation budget is spent; the best point wins.
+  const double kShifts[] = {0.0, 2.0, -2.0, 3.0, 1.0, -1.0, 4.0};
+  std::vector<double> best_x = x;
+  double best_f = std::numeric_limits<double>::infinity();
+  for (int s = 0; ctx.evals < topt.budget; ++s) {
+    std::vector<double> xs = x;
+    xs[0] = std::clamp(x[0] + kShifts[s % 7] + (s / 7) * 0.5, lb[0], ub[0]);
+    nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
+    o.set_lower_bounds(lb);
+    o.set_upper_bounds(ub);
+    o.set_min_objective(objective, &ctx);
+    o.set_maxeval(topt.budget - ctx.evals);
+    o.set_initial_step(std::vector<double>(names.size(), 1.0));  // one decade
+    o.set_xtol_abs(1e-3);
+    double f = 0;
+    try {
+      o.optimize(xs, f);
+    } catch (const std::exception&) {
+      // roundoff / failure: keep what NLopt reports
+    }
+    f = o.last_optimum_value();
+    if (f < best_f) {
+      best_f = f;
+      best_x = xs;
+    }
+    if (o.get_numevals() == 0) break;
+  }
+  x = best_x;
+  const double fmin = best_f;
+  for (size_t i = 0; i < names.size(); ++i) res.params[names[i]] = std::pow(10.0, x[i]);
+  res.J = fmin;
+  res.evaluations = ctx.evals;
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+void write_tuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget) {
+  nlohmann::json j;
+  j["delay"] = opt.delay;
+  j["dT"] = opt.dT;
+  j["duration"] = opt.duration;
+  j["budget"] = budget;
+  j["optimizer"] = "NLopt LN_BOBYQA on log10 parameters";
+  for (const auto& [law, params] : set) j["laws"][law] = params;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  f << std::setw(2) << j << "\n";
+}
+
+TunedSet read_tuned(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("cannot read tuned-parameter file " + path);
+  nlohmann::json j;
+  try {
+    f >> j;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  TunedSet s;
+  if (!j.contains("laws")) throw std::runtime_error(path + ": missing \"laws\"");
+  for (auto it = j["laws"].begin(); it != j["laws"].end(); ++it) {
+    rc::law_from_name(it.key());  // validates the name
+    s[it.key()] = it.value().get<std::map<std::string, double>>();
+  }
+  return s;
+}
+
+std::string tuned_mismatch(const std::string& path, const BenchmarkOptions& opt) {
+  std::ifstream f(path);
+  nlohmann::json j;
+  try {
+    f >> j;
+  } catch (const std::exception&) {
+    return path + " is not valid JSON";
+  }
+  std::ostringstream os;
+  auto check = [&](const char* key, double want) {
+    if (!j.contains(key) || !j[key].is_number()) {
+      os << " " << key << " missing;";
+    } else if (std::abs(j[key].get<double>() - want) > 1e-9 * std::max(1.0, std::abs(want))) {
+      os << " " << key << " " << j[key].get<double>() << " (running " << want << ");";
+    }
+  };
+  check("delay", opt.delay);
+  check("dT", opt.dT);
+  check("duration", opt.duration);
+  const std::string m = os.str();
+  return m.empty() ? m : path + " was tuned with a different setup:" + m;
+}
+
+}  // namespace raven::f16

@@ -1,0 +1,149 @@
+// The scenario: parsed from YAML into a WorldSpec (plain data with defaults
+// for everything), validated with errors that name file:line:col and the
+// field, then compiled into a running simulation by the runner.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "formation/circle.h"
+#include "vehicles/inner_loop.h"
+#include "vehicles/propwash.h"
+#include "vehicles/quadrotor.h"
+
+namespace raven::worlds {
+
+// A scenario problem; what() is one line "file:line:col: error: ...".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RoomSpec {
+  Eigen::Vector3d size_m{8.0, 8.0, 4.0};  // x, y extent centred on the origin; z height [m]
+  bool walls = true;                      // four walls at +-size/2
+};
+
+struct ObstacleSpec {
+  std::string name;
+  std::string type = "pillar";  // "pillar" (vertical cylinder on the floor) or "box"
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // pillar: base centre; box: centre [m]
+  double radius_m = 0.15;                                 // pillar [m]
+  double height_m = 3.0;                                  // pillar [m]
+  Eigen::Vector3d size_m = Eigen::Vector3d::Constant(0.5);  // box full sides [m]
+};
+
+struct RatesSpec {
+  double sensor_hz = 100.0;      // motion capture [Hz]
+  double controller_hz = 100.0;  // inner loop [Hz]
+  double log_hz = 100.0;         // time-series rows [Hz]
+  double collision_hz = 100.0;   // FCL separation queries [Hz]
+};
+
+struct CrashSpec {
+  double speed_mps = 2.0;   // a contact approached faster than this is a crash [m/s]
+  double tilt_deg = 80.0;   // tilt beyond this is a crash [deg]
+};
+
+// A step in the command: from `time_s` on, fly to `position_m` at `yaw_rad`,
+// moving the command there linearly over `ramp_s` (0: a step).
+struct CommandStep {
+  double time_s = 0.0;
+  double ramp_s = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+};
+
+struct ControllerSpec {
+  std::string type = "hover_pd";  // hover_pd, or an inner loop: baseline, mrac, cmrac, apc, bgf, capc, tdr
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // position command before any step [m]
+  bool target_set = false;        // false: hold the initial position
+  double target_yaw_rad = 0.0;    // heading command [rad]
+  std::vector<CommandStep> commands;  // piecewise-constant steps, in time order
+  vehicles::InnerLoopConfig inner;    // gains of the thesis's inner loops
+  std::string where;                  // "file:line:col" of the controller section, for errors found later
+};
+
+struct VehicleSpec {
+  std::string name;
+  vehicles::QuadrotorParams params;
+  Eigen::Vector3d position_m{0.0, 0.0, 1.0};  // initial position [m]
+  double yaw_rad = 0.0;                       // initial heading [rad]
+  ControllerSpec controller;
+};
+
+// The circle-around-the-pillar mission of ch. 6 (formation/circle.h).
+struct FormationSpec {
+  bool enabled = false;
+  formation::CircleConfig circle;   // N, radius, height, omega, adaptive, alpha, beta, ...
+  double start_s = 2.0;             // the vehicles hover on their slots until then [s]
+};
+
+struct CollisionSpec {
+  bool dynamics = true;  // false: vehicles pass through each other and the obstacles (as the thesis's sims)
+};
+
+struct OutputsSpec {
+  bool timeseries = true;  // write timeseries.csv
+  bool summary = true;     // write summary.json
+};
+
+// Fault injection, for tests of the state watchdog (worlds/sim/watchdog.h): at
+// `time_s`, a NaN goes into vehicle `vehicle`'s applied force ("force") or
+// into its adaptive law's parameters ("controller").
+struct InjectSpec {
+  int vehicle = 0;
+  double time_s = 0.0;
+  std::string into = "force";
+};
+
+struct WorldSpec {
+  std::string source = "<string>";  // file the spec came from
+  std::string text;                 // the scenario's text as read (recorded in summaries, to reproduce a run)
+  std::string content_hash;         // FNV-1a 64 of `text`, 16 hex digits
+  std::vector<std::string> overrides;  // the --set key=value strings applied to it
+  std::string name;                 // scenario name (file stem by default)
+  double duration_s = 10.0;         // simulated time [s]
+  double dt_s = 1e-3;               // physics step [s]
+  uint64_t seed = 1;                // run seed; every random stream derives from it
+  double gravity_mps2 = 9.81;       // [m/s^2]
+  double delay_s = 0.0;             // controller output -> actuator delay [s]
+  double design_delay_s = -1.0;     // delay the inner loops are designed for [s]; < 0: delay_s (key design_delay)
+  RoomSpec room;
+  std::vector<ObstacleSpec> obstacles;
+  RatesSpec rates;
+  vehicles::SensorNoise noise;
+  CrashSpec crash;
+  std::vector<VehicleSpec> vehicles;
+  int listed_vehicles = 0;
+  std::string camera;               // default camera of videos: birdseye, perspective, follow:NAME ("" = birdseye)          // entries of the file's vehicles list (a formation may add more)
+  std::vector<vehicles::FailureSpec> failures;
+  FormationSpec formation;
+  vehicles::PropwashConfig propwash;
+  CollisionSpec collisions;
+  OutputsSpec outputs;
+  std::vector<InjectSpec> inject;   // testing aid: NaNs injected to exercise the watchdog
+};
+
+// Scenario files larger than this are refused unread [bytes].
+constexpr size_t kMaxScenarioBytes = 1 << 20;
+
+// FNV-1a 64 of a text, as 16 hex digits: a scenario's content hash.
+std::string ContentHash(const std::string& text);
+
+// Parses and validates YAML text. `source` names it in errors. `overrides`
+// are "dotted.path=value" strings applied to the YAML tree before parsing
+// (a list index is a number: vehicles.0.mass=0.6).
+WorldSpec ParseScenario(const std::string& yaml_text, const std::string& source,
+                        const std::vector<std::string>& overrides = {});
+// The delay the inner loops are designed for: design_delay_s if set, else delay_s.
+inline double DesignDelay(const WorldSpec& w) { return w.design_delay_s >= 0 ? w.design_delay_s : w.delay_s; }
+
+// Reads and parses a file; a missing or unreadable file is a ScenarioError.
+WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace raven::worlds

@@ -1,0 +1,169 @@
+#include "worlds/sim/mission_renderer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+
+#include "render/camera.h"
+#include "render/image.h"
+#include "render/video.h"
+#include "engine/log.h"
+#include "vehicles/rotor.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+
+namespace fs = std::filesystem;
+
+render::Scene SceneFromSpec(const WorldSpec& spec) {
+  render::Scene s;
+  s.title = spec.name;
+  s.room_m = spec.room.size_m;
+  s.walls = spec.room.walls;
+  for (const ObstacleSpec& o : spec.obstacles) {
+    render::ObstacleGeom g;
+    g.type = o.type == "box" ? render::ObstacleGeom::Type::kBox : render::ObstacleGeom::Type::kPillar;
+    g.position_m = o.position_m;
+    g.radius_m = o.radius_m;
+    g.height_m = o.height_m;
+    g.size_m = o.size_m;
+    s.obstacles.push_back(g);
+  }
+  for (size_t i = 0; i < spec.vehicles.size(); ++i) {
+    const VehicleSpec& v = spec.vehicles[i];
+    render::VehicleGeom g;
+    g.name = v.name;
+    g.arm_m = v.params.arm_m;
+    g.rotor_radius_m = v.params.rotor_radius_m;
+    g.body_height_m = v.params.body_height_m;
+    g.colour = render::VehiclePalette(static_cast<int>(i));
+    const auto m = vehicles::RotorSetModel::FromParams(v.params, spec.gravity_mps2);
+    for (int k = 0; k < 4; ++k) g.hubs_B[k] = m.p_B[k];
+    s.vehicles.push_back(g);
+  }
+  return s;
+}
+
+namespace {
+
+std::string Fixed(double v, int d) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", d, v);
+  return b;
+}
+
+}  // namespace
+
+std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o) {
+  std::string bad = render::ValidateVideoSize(o.width, o.height);
+  if (!bad.empty()) return "--size: " + bad;
+  if (!(o.fps > 0.0) || o.fps > 240.0) return "--fps: must be in (0, 240], got " + Fixed(o.fps, 3);
+  bad = render::ValidateCameraName(SceneFromSpec(spec), o.camera);
+  if (!bad.empty()) return "--camera: " + bad;
+  if (!o.video_path.empty()) {
+    if (render::FindExecutable("ffmpeg").empty())
+      return "ffmpeg not found on PATH; it is needed for " + o.video_path + " (apt-get install ffmpeg)";
+    bad = engine::CheckWritableFile(o.video_path, "--out");
+    if (!bad.empty()) return bad;
+  }
+  if (!o.frames_dir.empty()) {
+    bad = engine::CheckWritableDir(o.frames_dir, "--frames-dir");
+    if (!bad.empty()) return bad;
+  }
+  return "";
+}
+
+struct MissionRenderer::Impl {
+  std::unique_ptr<render::Renderer> renderer;
+  std::unique_ptr<render::VideoEncoder> video;
+  std::vector<std::deque<std::pair<double, Eigen::Vector3d>>> trails;
+  long long next_frame = 0;  // index of the next frame due
+};
+
+MissionRenderer::MissionRenderer(const WorldSpec& spec, const RenderOptions& opts)
+    : impl_(std::make_unique<Impl>()), scene_(SceneFromSpec(spec)), opts_(opts) {
+  const std::string bad = ValidateRenderOptions(spec, opts);
+  if (!bad.empty()) throw std::runtime_error(bad);
+  render::RendererOptions ro;
+  ro.width = opts.width;
+  ro.height = opts.height;
+  ro.samples = opts.samples;
+  impl_->renderer = std::make_unique<render::Renderer>(ro);
+  impl_->trails.resize(scene_.vehicles.size());
+  if (!opts.video_path.empty()) {
+    render::VideoOptions vo;
+    vo.width = opts.width;
+    vo.height = opts.height;
+    vo.fps = opts.fps;
+    impl_->video = std::make_unique<render::VideoEncoder>(opts.video_path, vo);
+  }
+}
+
+MissionRenderer::~MissionRenderer() = default;
+
+render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
+  render::FrameState f;
+  const double t = sim.time_s();
+  f.t_s = t;
+  const int n = std::min<int>(sim.num_vehicles(), static_cast<int>(scene_.vehicles.size()));
+  for (int i = 0; i < n; ++i) {
+    render::VehicleFrame v;
+    const engine::BodyState b = sim.vehicle_state(i);
+    v.p_W = b.p_WB;
+    v.q_WB = b.q_WB;
+    v.lambda = sim.rotor_state(i).lambda;
+    v.command_W = sim.command(i);
+    v.crashed = sim.crashed(i);
+    auto& trail = impl_->trails[i];
+    if (trail.empty() || trail.back().first < t) trail.emplace_back(t, v.p_W);
+    while (!trail.empty() && trail.front().first < t - opts_.trail_s) trail.pop_front();
+    for (const auto& [ts, p] : trail) v.trail_W.push_back(p);
+    f.vehicles.push_back(std::move(v));
+  }
+  for (const auto& l : opts_.overlay) f.overlay.push_back(l);
+  // The latest events, newest last.
+  const auto& ev = sim.events();
+  const size_t first = ev.size() > 4 ? ev.size() - 4 : 0;
+  for (size_t k = first; k < ev.size(); ++k)
+    f.overlay.push_back(Fixed(ev[k].t_s, 2) + " s  " + ev[k].vehicle + "  " + ev[k].kind + ": " + ev[k].detail);
+  return f;
+}
+
+const render::Image* MissionRenderer::observe(const Simulation& sim) {
+  const double t = sim.time_s();
+  // Frame k is due at k / fps of simulated time, whatever the physics rate.
+  const double due = impl_->next_frame / opts_.fps;
+  if (t + 1e-9 < due) return nullptr;
+  impl_->next_frame = static_cast<long long>(std::floor(t * opts_.fps + 1e-6)) + 1;
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const render::FrameState f = frame_state(sim);
+  const render::Camera cam =
+      render::CameraByName(scene_, f, opts_.camera, static_cast<double>(opts_.width) / opts_.height);
+  const render::Image& img = impl_->renderer->render(scene_, f, cam, opts_.camera);
+  const auto t1 = Clock::now();
+  if (impl_->video) impl_->video->write(img);
+  if (!opts_.frames_dir.empty()) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%06lld.png", frames_);
+    render::WritePng((fs::path(opts_.frames_dir) / name).string(), img, 1);
+  }
+  const auto t2 = Clock::now();
+  render_s_ += std::chrono::duration<double>(t1 - t0).count();
+  output_s_ += std::chrono::duration<double>(t2 - t1).count();
+  ++frames_;
+  return &img;
+}
+
+void MissionRenderer::finish() {
+  if (!impl_->video) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  impl_->video->finish();
+  output_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  impl_->video.reset();
+}
+
+}  // namespace raven::worlds

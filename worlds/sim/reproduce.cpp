@@ -1,0 +1,63 @@
+#include "worlds/sim/reproduce.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace raven::worlds {
+
+bool IsRunSummary(const std::string& path) {
+  return path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+}
+
+RecordedRun LoadRunSummary(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ":1:1: error: cannot open the run summary");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Line and column of the byte where parsing stopped.
+    int line = 1, col = 1;
+    for (size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw ScenarioError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": error: invalid JSON");
+  }
+  auto need = [&](const char* key, bool ok) {
+    if (!j.is_object() || !j.contains(key) || !ok)
+      throw ScenarioError(path + ":1:1: error: " + key +
+                          ": missing or of the wrong type (is this a summary.json written by raven run?)");
+  };
+  need("scenario_text", j.is_object() && j.contains("scenario_text") && j["scenario_text"].is_string());
+  need("seed", j.contains("seed") && j["seed"].is_number_unsigned());
+  need("source", j.contains("source") && j["source"].is_string());
+  const bool has_overrides = j.contains("overrides") && j["overrides"].is_array();
+  need("overrides", has_overrides);
+  std::vector<std::string> overrides;
+  for (const auto& o : j["overrides"]) {
+    if (!o.is_string()) need("overrides", false);
+    overrides.push_back(o.get<std::string>());
+  }
+  RecordedRun r;
+  // Errors in the recorded scenario name the summary and the scenario's own lines.
+  r.spec = ParseScenario(j["scenario_text"].get<std::string>(), path + " (scenario_text)", overrides);
+  r.spec.source = j["source"].get<std::string>();
+  r.spec.seed = j["seed"].get<uint64_t>();
+  if (j.contains("scenario") && j["scenario"].is_string()) r.spec.name = j["scenario"].get<std::string>();
+  if (j.contains("state_hash") && j["state_hash"].is_string()) r.state_hash = j["state_hash"].get<std::string>();
+  if (j.contains("build") && j["build"].is_string()) r.build = j["build"].get<std::string>();
+  if (j.contains("steps") && j["steps"].is_number_integer()) r.steps = j["steps"].get<long long>();
+  return r;
+}
+
+}  // namespace raven::worlds

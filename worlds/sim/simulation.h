@@ -1,0 +1,216 @@
+// A compiled scenario: the constant world model (bodies, rotors, rates,
+// failures) and the mutable state of one run, stepped at a fixed dt.
+//
+//   sensors (rate, noise) -> inner loop (rate) -> delay line -> rotors -> Bullet
+//   -> contacts (crash events) -> FCL separations (rate) -> log (rate)
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/collision_world.h"
+#include "engine/delay_line.h"
+#include "engine/log.h"
+#include "engine/physics_world.h"
+#include "engine/random.h"
+#include "engine/schedule.h"
+#include "worlds/sim/metrics.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/watchdog.h"
+
+namespace raven::worlds {
+
+// Something that happened to a vehicle during a run.
+struct Event {
+  double t_s = 0.0;
+  std::string vehicle;
+  std::string kind;    // "crash", "collision", "failure"
+  std::string detail;  // human-readable cause
+};
+
+// Per-vehicle figures of a run.
+struct VehicleMetrics {
+  std::string name;
+  bool crashed = false;
+  double crash_time_s = -1.0;
+  double max_position_error_m = 0.0;  // |target - p| over the run [m]
+  double rms_position_error_m = 0.0;  // [m]
+  double min_separation_m = 1e300;    // to any other object (FCL, signed) [m]
+  std::string nearest_object;         // the object of min_separation
+  double min_vehicle_separation_m = 1e300;  // to another vehicle [m]
+  Eigen::Vector3d final_position_m = Eigen::Vector3d::Zero();
+  FlightMetrics flight;  // ch. 3/5 figures from the controller-rate trace
+};
+
+// Figures of a formation mission (ch. 6).
+struct SwarmMetrics {
+  bool enabled = false;
+  int failed_vehicle = -1;
+  double failure_time_s = NAN;
+  double tracking_error = 0.0;   // sqrt(sum_i integral |p_i - cmd_i|^2 dt) [m s^0.5] (table 6.1)
+  double formation_error = 0.0;  // sqrt(integral sum_i e_i,form^2 dt) [rad s^0.5] (table 6.2)
+  double d_min_m = INFINITY;     // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
+  double d_min_time_s = NAN;
+  double departure_radius_m = 0.0;  // failed vehicle's largest distance from its waypoint after the failure [m]
+  std::map<std::string, int> collisions;  // by class: leading, trailing, opposite, pillar, wall, floor, other
+  int vehicle_collisions = 0;    // vehicle-vehicle contacts (any pair)
+  int obstacle_collisions = 0;   // vehicle-obstacle contacts
+};
+
+struct RunSummary {
+  std::string scenario, source, build;
+  uint64_t seed = 0;
+  // What reproduces the run (`raven run summary.json`): the scenario's text,
+  // its content hash, the --set overrides and the command line.
+  std::string scenario_text, scenario_hash;
+  std::vector<std::string> overrides, command;
+  std::optional<Fault> fault;  // set when the watchdog stopped the run
+  double simulated_s = 0.0;
+  long long steps = 0;
+  double wall_s = 0.0;
+  std::string state_hash;  // hash of every body's state at the end
+  std::vector<VehicleMetrics> vehicles;
+  std::vector<Event> events;
+  SwarmMetrics swarm;
+  nlohmann::json to_json() const;
+};
+
+class Simulation;
+
+// Wall time spent in each part of Simulation::step(), accumulated while a
+// profile is attached (Simulation::set_profile; `raven bench` uses it).
+// Timing reads the clock only: it changes nothing a step computes.
+struct StepProfile {
+  double sensors_s = 0.0;      // sensor models (Measure), at the sensor rate
+  double outer_loop_s = 0.0;   // commands and the formation law, at the controller rate
+  double inner_law_s = 0.0;    // UpdateInnerLoop (or the hover PD), at the controller rate
+  double mixer_trace_s = 0.0;  // Mix, the controller-rate trace
+  double propwash_s = 0.0;     // rotor disks and ThrustFactors
+  double rotors_s = 0.0;       // failures, delay line, onboard damping, StepRotors, wrench to Bullet
+  double physics_s = 0.0;      // PhysicsWorld::step (Bullet)
+  double crashes_s = 0.0;      // contact and tilt checks
+  double separations_s = 0.0;  // FCL queries and collision events, at the collision rate
+  double metrics_s = 0.0;      // running tracking-error figures
+  long long steps = 0;
+  long long law_updates = 0;   // vehicle inner-loop updates
+  long long separation_queries = 0;
+};
+
+struct RunOptions {
+  std::string out_dir;          // empty: write nothing
+  // Called after every physics step (and once before the first), e.g. to
+  // render frames; it may read the simulation, never change it.
+  std::function<void(const Simulation&)> observer;
+  bool progress = false;        // progress line on stderr
+  std::string scenario_path;    // recorded in the summary
+  // >= 0: end the run this long after the first failure takes effect (or at
+  // duration_s, whichever is first). Sweeps use it to fly only the failure
+  // and its recovery; a run without a failure flies its whole duration.
+  double stop_after_failure_s = -1.0;
+  std::vector<std::string> command;  // the command line, recorded in the summary
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const WorldSpec& spec);
+  ~Simulation();
+
+  // Advances one physics step (none once the watchdog has found a fault).
+  void step();
+  // Accumulates the wall time of each part of step() into *p (null: off).
+  void set_profile(StepProfile* p) { profile_ = p; }
+  // Runs to spec.duration_s, writing outputs if opts.out_dir is set.
+  RunSummary run(const RunOptions& opts = {});
+
+  double time_s() const;
+  const WorldSpec& spec() const { return spec_; }
+  engine::BodyState vehicle_state(int i) const;
+  const vehicles::RotorSetState& rotor_state(int i) const;
+  // Hash of every dynamic body's state and every rotor's state.
+  std::string state_hash() const;
+  const std::vector<Event>& events() const { return events_; }
+  // The watchdog's fault, once a step produced one; the run stops there.
+  const std::optional<Fault>& fault() const { return fault_; }
+  // Rotor thrusts last commanded to vehicle i by its controller [N].
+  const vehicles::Vec4& rotor_command(int i) const;
+  // Fault injection (tests, and the scenario's `inject`): a force [N, body
+  // frame, at the centre of mass] added to vehicle i during the next step,
+  // and the inner-loop state to corrupt (null for hover_pd).
+  void inject_force(int i, const Eigen::Vector3d& f_B);
+  vehicles::InnerLoopState* mutable_inner_state(int i);
+  const std::vector<VehicleMetrics>& metrics() const { return metrics_; }
+  int num_vehicles() const { return static_cast<int>(vehicles_.size()); }
+  // True once vehicle i's flight has ended in a crash.
+  bool crashed(int i) const;
+  // Position command of vehicle i now [m].
+  Eigen::Vector3d command(int i) const;
+  // The inner loop's collective health estimate (1 for loops without one).
+  double health_estimate(int i) const;
+  // (U1, U2, U3, U4) of the thrusts last commanded to vehicle i.
+  Eigen::Vector4d control_input(int i) const;
+  // Vehicle i's inner-loop state, or null for the hover_pd stand-in.
+  const vehicles::InnerLoopState* inner_state(int i) const;
+  const vehicles::InnerLoopModel* inner_model(int i) const;
+  // The formation's last output (empty unless the scenario has a formation).
+  const formation::CircleOutput& formation_output() const { return circle_out_; }
+  const SwarmMetrics& swarm() const { return swarm_; }
+  // Vehicle i's trace at the controller rate (for metrics and plots).
+  const std::vector<TraceSample>& trace(int i) const;
+  // Column names and the current row of the time series.
+  std::vector<std::string> log_columns() const;
+  std::vector<double> log_row() const;
+
+ private:
+  struct Vehicle;
+  void sense_and_control();
+  void check_crashes();
+  void query_separations();
+  void outer_loop();
+  void trigger_phase_failures();
+  // The scenario's `inject` entries due now (a testing aid, worlds/sim/watchdog.h).
+  void apply_injections();
+  // The watchdog's reading of every vehicle: the first fault, if any.
+  std::optional<Fault> check_state() const;
+  void apply_propwash();
+  std::string collision_class(int a, int b_collision_id) const;
+
+  WorldSpec spec_;
+  engine::PhysicsWorld world_;
+  engine::CollisionWorld collision_;
+  engine::Rate sensor_rate_, controller_rate_, log_rate_, collision_rate_;
+  std::vector<std::unique_ptr<Vehicle>> vehicles_;
+  std::vector<engine::BodyHandle> static_bodies_;
+  std::vector<Event> events_;
+  std::vector<VehicleMetrics> metrics_;
+  std::vector<double> sq_error_sum_;
+  long long error_samples_ = 0;
+  long long step_ = 0;
+  std::vector<vehicles::FailureSpec> failures_;  // phase onsets become times when they trigger
+  std::vector<double> last_phase_;               // for phase-crossing detection
+  formation::CircleState circle_;
+  formation::CircleOutput circle_out_;
+  SwarmMetrics swarm_;
+  std::map<std::pair<int, int>, bool> touching_;  // collision pairs in contact now
+  double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]
+  std::vector<int> obstacle_ids_;                 // collision ids of obstacles
+  int floor_id_ = -1;
+  int num_static_ = 0;                            // collision ids below this are the room and obstacles
+  std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/sim/watchdog.h)
+  StepProfile* profile_ = nullptr;
+};
+
+// The command (x, y, z [m], yaw [rad]) of a controller at time t.
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s);
+
+// Build identification (git hash) compiled into the binary.
+const char* BuildHash();
+
+}  // namespace raven::worlds

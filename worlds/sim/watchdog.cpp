@@ -1,0 +1,102 @@
+#include "worlds/sim/watchdog.h"
+
+#include <cmath>
+#include <cstdio>
+
+
+namespace raven::worlds {
+namespace {
+
+// Records the first bad entry of a vector or matrix as name(i) / name(i,j).
+struct Checker {
+  std::optional<Fault>& out;
+  int vehicle;
+  const std::string& name;
+  double t_s;
+  long long step;
+
+  bool bad(double v, double bound) const { return !std::isfinite(v) || std::abs(v) > bound; }
+  void hit(const std::string& variable, double v, double bound) const {
+    Fault f;
+    f.vehicle = vehicle;
+    f.vehicle_name = name;
+    f.variable = variable;
+    f.value = v;
+    f.bound = std::isfinite(v) ? bound : INFINITY;
+    f.t_s = t_s;
+    f.step = step;
+    out = f;
+  }
+  // Named entries (x, y, z or T1..T4).
+  template <typename Vec>
+  bool named(const std::string& what, const Vec& v, const char* const* names, double bound) const {
+    for (int i = 0; i < v.size(); ++i)
+      if (bad(v[i], bound)) {
+        hit(what + "." + names[i], v[i], bound);
+        return true;
+      }
+    return false;
+  }
+  bool matrix(const std::string& what, const Eigen::MatrixXd& m, double bound) const {
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      for (Eigen::Index r = 0; r < m.rows(); ++r)
+        if (bad(m(r, c), bound)) {
+          hit(what + (m.cols() == 1 ? "(" + std::to_string(r) + ")"
+                                    : "(" + std::to_string(r) + "," + std::to_string(c) + ")"),
+              m(r, c), bound);
+          return true;
+        }
+    return false;
+  }
+};
+
+const char* const kXyz[] = {"x", "y", "z"};
+const char* const kXyzw[] = {"x", "y", "z", "w"};
+const char* const kRotors[] = {"T1", "T2", "T3", "T4"};
+
+}  // namespace
+
+std::string Fault::describe() const {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " at t = %.4f s (step %lld)", t_s, step);
+  std::string s = "vehicle " + vehicle_name + ": " + variable + " = " + NumberJson(value).dump();
+  if (std::isfinite(value)) {
+    char b[64];
+    std::snprintf(b, sizeof b, " beyond the bound %g", bound);
+    s += b;
+  }
+  return s + buf;
+}
+
+std::optional<Fault> CheckVehicle(int index, const std::string& name, const VehicleReading& v, double t_s,
+                                  long long step, const WatchBounds& b) {
+  std::optional<Fault> out;
+  const Checker c{out, index, name, t_s, step};
+  const engine::BodyState& s = v.body;
+  const vehicles::RotorSetState& r = v.rotors;
+  if (c.named("position", s.p_WB, kXyz, b.position_m) || c.named("velocity", s.v_WB_W, kXyz, b.velocity_mps) ||
+      c.named("angular_velocity", s.w_WB_W, kXyz, b.rate_radps) ||
+      c.named("attitude", s.q_WB.coeffs(), kXyzw, 1.5) ||
+      c.named("rotor_thrust", r.thrust_N, kRotors, b.thrust_N) ||
+      c.named("rotor_speed", r.speed_radps, kRotors, 10.0 * b.thrust_N) ||
+      c.named("rotor_command", v.rotor_command, kRotors, b.thrust_N))
+    return out;
+  const vehicles::InnerLoopState* ls = v.inner;
+  if (!ls) return out;
+  const control::AdaptiveState& a = ls->law;
+  const double p = b.parameter;
+  if (c.matrix("controller.theta_hat", a.theta_hat, p) || c.matrix("controller.Lambda_hat", a.Lambda_hat, p) ||
+      c.matrix("controller.x_m", a.x_m, p) || c.matrix("controller.Gamma", a.Gamma, p) ||
+      c.matrix("controller.x_f", a.x_f, p) || c.matrix("controller.u_f", a.u_f, p) ||
+      c.matrix("controller.r_f", a.r_f, p) || c.matrix("controller.phi_f", a.phi_f, p) ||
+      c.matrix("controller.x", ls->x, p) || c.matrix("controller.u", ls->u, p))
+    return out;
+  return out;
+}
+
+nlohmann::json NumberJson(double v) {
+  if (std::isfinite(v)) return v;
+  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,69 @@
+// The state watchdog. After every physics step it reads each vehicle's body
+// state, rotor state, rotor command and adaptive-law state; a NaN, an
+// infinity or a value past one of the bounds below is a numerical fault,
+// and the simulation stops at that step (Simulation::fault()); `raven run`
+// then writes fault.json next to the time series and exits with code 3.
+// The simulation hands each vehicle to CheckVehicle: this file knows
+// nothing of the simulation.
+//
+// Fault injection, to test the watchdog end to end: the scenario key
+// `inject` (a list of {vehicle, time, into: force | controller}) puts a NaN
+// into a vehicle's applied force or into its adaptive law's parameters at
+// that time. It is a testing aid, never part of a real mission.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/physics_world.h"
+#include "vehicles/inner_loop.h"
+#include "vehicles/rotor.h"
+
+namespace raven::worlds {
+
+// Logged rows kept for a fault's diagnosis (fault.json's "last_states").
+constexpr size_t kFaultRows = 20;
+
+// Bounds past which a value is a numerical fault, not physics (README.md,
+// "Numerical faults"). Each applies to the absolute value of every entry.
+struct WatchBounds {
+  double position_m = 1e3;    // position per axis (rooms are a few metres)
+  double velocity_mps = 1e3;  // linear velocity per axis
+  double rate_radps = 1e4;    // angular velocity per axis
+  double thrust_N = 1e4;      // rotor thrust (state and command) and rotor speed / 10 per rotor
+  double parameter = 1e9;     // any entry of an adaptive law's state (theta_hat, Lambda_hat, x_m, Gamma, filters)
+};
+
+struct Fault {
+  int vehicle = -1;          // index in the scenario's vehicle list
+  std::string vehicle_name;
+  std::string variable;      // e.g. "velocity.z", "rotor_command.T2", "controller.theta_hat(3,0)"
+  double value = 0.0;        // the offending value (NaN, +-inf or past the bound)
+  double bound = 0.0;        // the bound it broke (inf: it was not finite)
+  double t_s = 0.0;          // simulated time of the step that produced it [s]
+  long long step = 0;        // physics step
+  // One line: "vehicle q1: controller.theta_hat(0,0) = nan at t = 0.5 s (step 500)".
+  std::string describe() const;
+};
+
+// What the watchdog reads of one vehicle after a step.
+struct VehicleReading {
+  const engine::BodyState& body;
+  const vehicles::RotorSetState& rotors;
+  const vehicles::Vec4& rotor_command;       // thrusts last commanded by the controller [N]
+  const vehicles::InnerLoopState* inner;     // the adaptive law's state; null for hover_pd
+};
+
+// The first bad entry of vehicle `index` (named `name`) at time t_s, step
+// `step`, if any.
+std::optional<Fault> CheckVehicle(int index, const std::string& name, const VehicleReading& v, double t_s,
+                                  long long step, const WatchBounds& bounds = {});
+
+// A number as JSON: itself when finite, else the string "nan", "inf" or "-inf".
+nlohmann::json NumberJson(double v);
+
+}  // namespace raven::worlds
