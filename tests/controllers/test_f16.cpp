@@ -8,7 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "worlds/experiments/f16/f16.h"
-#include "worlds/cli/f16_command.h"
+#include "worlds/cli/commands.h"
 
 namespace rf = raven::f16;
 namespace rc = raven::control;
@@ -70,7 +70,7 @@ TEST(F16, TunerSpendsExactlyItsBudget) {
 namespace {
 int run_cli(std::vector<std::string> args) {
   CLI::App app{"test"};
-  rf::add_command(app);
+  raven::worlds::AddF16Command(app);
   std::vector<const char*> argv{"raven"};
   for (auto& a : args) argv.push_back(a.c_str());
   try {
