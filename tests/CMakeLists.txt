@@ -6,10 +6,9 @@ function(raven_add_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
-  # The source root, for tests that read files from it (the ENVIRONMENT below
-  # reaches ctest with RAVEN_BIN only: gtest_discover_tests splits it at ';').
-  target_compile_definitions(${name} PRIVATE RAVEN_SOURCE_ROOT="${CMAKE_SOURCE_DIR}"
-                             RAVEN_SOURCE_DIR_DEFAULT="${CMAKE_SOURCE_DIR}")
+  # The source root, the one way tests find files of the tree
+  # (tests/support/run_raven.h, Src()).
+  target_compile_definitions(${name} PRIVATE RAVEN_SOURCE_ROOT="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "RAVEN_BIN=$<TARGET_FILE:raven>")
 endfunction()

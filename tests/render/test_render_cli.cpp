@@ -11,43 +11,21 @@
 #include <string>
 
 #include "render/image.h"
+#include "tests/support/run_raven.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string Bin() {
-  const char* b = std::getenv("RAVEN_BIN");
-  return b ? b : "raven";
-}
+using raven::testing_cli::Bin;
+using raven::testing_cli::ExpectOneLineError;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::RunRaven;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
 
-// A folder of its own per test, so parallel ctest runs share nothing.
-fs::path Dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path d = fs::temp_directory_path() / ("raven_render_" + std::string(info->name()) + "_" +
-                                                  std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-Result RunRaven(const std::string& args, const fs::path& dir, const std::string& env = "") {
-  const fs::path o = dir / "stdout.txt", e = dir / "stderr.txt";
-  const std::string cmd = env + " '" + Bin() + "' " + args + " > '" + o.string() + "' 2> '" + e.string() + "'";
-  const int rc = std::system(cmd.c_str());
-  auto slurp = [](const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(o), slurp(e)};
-}
+fs::path Dir() { return raven::testing_cli::Dir("raven_render"); }
 
 std::string Capture(const std::string& cmd) {
   std::string out;
@@ -67,12 +45,6 @@ fs::path World(const fs::path& dir, double duration, double dt = 0.001) {
     << "vehicles:\n  - {name: q1, position: [-1, 0, 1]}\n  - {name: q2, position: [1, 0.5, 1]}\n"
     << "failures: [{vehicle: q1, rotor: 2, lambda: 0.5, time: 0.3}]\n";
   return w;
-}
-
-int Lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
 }
 
 TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {

@@ -15,53 +15,19 @@
 
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/simulation.h"
+#include "tests/support/run_raven.h"
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using raven::testing_cli::Bin;
+using raven::testing_cli::ExpectOneLineError;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
 
-std::string Bin() {
-  const char* b = std::getenv("RAVEN_BIN");
-  return b ? b : "raven";
-}
-std::string Src() { return RAVEN_TEST_SOURCE_DIR; }
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string Dir() {
-  const std::string d = testing::TempDir() + "/raven_analysis_cli_" +
-                        testing::UnitTest::GetInstance()->current_test_info()->name();
-  std::filesystem::create_directories(d);
-  return d;
-}
-
-Result RunRaven(const std::string& args) {
-  const std::string dir = Dir();
-  const std::string cmd = Bin() + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(dir + "/out.txt");
-  r.err = Slurp(dir + "/err.txt");
-  return r;
-}
-
-void ExpectOneLineError(const Result& r, const std::string& starts, const std::string& contains) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  int lines = 0;
-  for (char c : r.err) lines += c == '\n';
-  EXPECT_EQ(lines, 1) << r.err;
-  EXPECT_EQ(r.err.rfind(starts, 0), 0u) << r.err;
-  EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
-}
+std::string Dir() { return raven::testing_cli::Dir("raven_analysis_cli"); }
+Result RunRaven(const std::string& args) { return raven::testing_cli::RunRaven(args, Dir()); }
 
 // Parses "stable at X ms, unstable at Y ms" from a margin report.
 bool Bracket(const std::string& out, double& lo, double& hi) {

@@ -9,62 +9,21 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/run_raven.h"
+
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using raven::testing_cli::Bin;
+using raven::testing_cli::ExpectOneLineError;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
 
-std::string Bin() {
-  const char* b = std::getenv("RAVEN_BIN");
-  return b ? b : "raven";
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// A folder of this test's own: ctest runs tests in parallel processes.
-std::string Dir() {
-  const std::string d = testing::TempDir() + "/raven_cli_" +
-                        testing::UnitTest::GetInstance()->current_test_info()->name();
-  std::filesystem::create_directories(d);
-  return d;
-}
-
-Result RunRaven(const std::string& args) {
-  const std::string dir = Dir();
-  const std::string cmd = Bin() + " " + args + " >" + dir + "/cli_out.txt 2>" + dir + "/cli_err.txt";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(dir + "/cli_out.txt");
-  r.err = Slurp(dir + "/cli_err.txt");
-  return r;
-}
-
-std::string Write(const std::string& name, const std::string& text) {
-  const std::string path = Dir() + "/" + name;
-  std::ofstream(path) << text;
-  return path;
-}
-
-int Lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
-void ExpectOneLineError(const Result& r, const std::string& starts, const std::string& contains) {
-  EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
-  EXPECT_EQ(r.err.rfind(starts, 0), 0u) << r.err;
-  EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
-}
+// This test's own folder, and a command run in it.
+std::string Dir() { return raven::testing_cli::Dir("raven_cli"); }
+Result RunRaven(const std::string& args) { return raven::testing_cli::RunRaven(args, Dir()); }
+std::string Write(const std::string& name, const std::string& text) { return raven::testing_cli::Write(Dir(), name, text); }
 
 const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
 

@@ -14,8 +14,7 @@
 namespace {
 
 TEST(FuzzRegressions, EveryCrashTheFuzzerFoundIsFixed) {
-  const char* src = std::getenv("RAVEN_SOURCE_DIR");
-  const std::filesystem::path dir = std::filesystem::path(src ? src : RAVEN_SOURCE_ROOT) / "tests/fuzz/regressions";
+  const std::filesystem::path dir = std::filesystem::path(RAVEN_SOURCE_ROOT) / "tests/fuzz/regressions";
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.is_regular_file()) files.push_back(e.path());

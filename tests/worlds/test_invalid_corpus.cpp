@@ -19,47 +19,24 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/run_raven.h"
+
 namespace {
+
+using raven::testing_cli::Bin;
+using raven::testing_cli::ExpectOneLineError;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
+
+std::string Dir() { return raven::testing_cli::Dir("raven_corpus"); }
+Result Raven(const std::string& args) { return raven::testing_cli::RunRaven(args, Dir()); }
 
 namespace fs = std::filesystem;
 
-std::string Bin() {
-  const char* b = std::getenv("RAVEN_BIN");
-  return b ? b : "raven";
-}
-
 std::string CorpusDir() {
-  const char* s = std::getenv("RAVEN_SOURCE_DIR");
-  return std::string(s ? s : RAVEN_SOURCE_ROOT) + "/tests/worlds/invalid";
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string Dir() {
-  const std::string d = testing::TempDir() + "/raven_corpus_" +
-                        testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(d);
-  return d;
-}
-
-struct Result {
-  int code = -1;
-  std::string err;
-};
-
-Result Raven(const std::string& args) {
-  const std::string dir = Dir();
-  const std::string cmd = Bin() + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = Slurp(dir + "/err.txt");
-  return r;
+  return Src() + "/tests/worlds/invalid";
 }
 
 std::string RegexEscape(const std::string& s) {
@@ -151,9 +128,8 @@ INSTANTIATE_TEST_SUITE_P(InvalidCorpus, CorpusCategory, testing::ValuesIn(kCateg
 // The positive control: the checks that reject the corpus accept every
 // built-in world.
 TEST(InvalidCorpus, EveryBuiltInWorldValidates) {
-  const char* s = std::getenv("RAVEN_SOURCE_DIR");
   int worlds = 0;
-  for (const auto& e : fs::directory_iterator(std::string(s ? s : RAVEN_SOURCE_ROOT) + "/worlds")) {
+  for (const auto& e : fs::directory_iterator(Src() + "/worlds")) {
     if (e.path().extension() != ".yaml") continue;
     ++worlds;
     const Result r = Raven("validate " + e.path().string());

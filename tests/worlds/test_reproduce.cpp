@@ -14,36 +14,20 @@
 #include <nlohmann/json.hpp>
 
 #include "worlds/sim/simulation.h"
+#include "tests/support/run_raven.h"
 
 namespace raven::worlds {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using raven::testing_cli::Bin;
+using raven::testing_cli::ExpectOneLineError;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string Dir() {
-  const std::string d = testing::TempDir() + "/raven_repro_" +
-                        testing::UnitTest::GetInstance()->current_test_info()->name();
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
-
-Result Raven(const std::string& args, const std::string& dir) {
-  const char* b = std::getenv("RAVEN_BIN");
-  const std::string cmd = std::string(b ? b : "raven") + " " + args + " >" + dir + "/o.txt 2>" + dir + "/e.txt";
-  const int st = std::system(cmd.c_str());
-  return Result{WIFEXITED(st) ? WEXITSTATUS(st) : -1, Slurp(dir + "/o.txt"), Slurp(dir + "/e.txt")};
-}
+std::string Dir() { return raven::testing_cli::Dir("raven_repro"); }
+Result Raven(const std::string& args, const std::string& dir) { return raven::testing_cli::RunRaven(args, dir); }
 
 const char* kWorld = "duration: 1\nnoise: {position: 0.002}\nvehicles:\n  - {position: [0, 0, 1], controller: {type: cmrac}}\n"
                      "failures:\n  - {rotor: 2, lambda: 0.6, time: 0.2}\n";

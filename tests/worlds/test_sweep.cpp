@@ -18,12 +18,17 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/worlds/run_raven.h"
+#include "tests/support/run_raven.h"
 
 namespace fs = std::filesystem;
 using namespace raven::worlds;
 
-using namespace raven::testing_cli;
+using raven::testing_cli::Bin;
+using raven::testing_cli::Lines;
+using raven::testing_cli::Result;
+using raven::testing_cli::Sh;
+using raven::testing_cli::Slurp;
+using raven::testing_cli::Src;
 
 namespace {
 

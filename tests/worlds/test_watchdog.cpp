@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "worlds/sim/simulation.h"
+#include "tests/support/run_raven.h"
 
 namespace raven::worlds {
 namespace {
@@ -106,25 +107,9 @@ TEST(Watchdog, TheRunStopsAtTheFaultAndKeepsItsResults) {
   EXPECT_NEAR(j["last_states"].front()[0].get<double>(), 0.301 - 0.001 - 0.01 * (kFaultRows - 2), 1e-9);
 }
 
-// Through the real binary.
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-Result Raven(const std::string& args, const std::string& dir) {
-  const char* b = std::getenv("RAVEN_BIN");
-  const std::string cmd = std::string(b ? b : "raven") + " " + args + " >" + dir + "/o.txt 2>" + dir + "/e.txt";
-  const int st = std::system(cmd.c_str());
-  return Result{WIFEXITED(st) ? WEXITSTATUS(st) : -1, Slurp(dir + "/o.txt"), Slurp(dir + "/e.txt")};
-}
+using testing_cli::Result;
+using testing_cli::Slurp;
+Result Raven(const std::string& args, const std::string& dir) { return testing_cli::RunRaven(args, dir); }
 
 TEST(Watchdog, CommandExitsThreeWithADiagnosisLine) {
   const std::string dir = testing::TempDir() + "/raven_watchdog_cli";
