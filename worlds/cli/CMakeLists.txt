@@ -1,6 +1,7 @@
 # The `raven` command: one file per command over the libraries below, the
 # only user of CLI11. main() is one call into raven_cli.
-add_library(raven_cli STATIC cli.cpp sweep_command.cpp render_command.cpp bench_command.cpp
+add_library(raven_cli STATIC cli.cpp internal/common.cpp run_command.cpp validate_command.cpp
+  compare_command.cpp design_command.cpp sweep_command.cpp render_command.cpp bench_command.cpp
   analysis_command.cpp f16_command.cpp)
 target_include_directories(raven_cli PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_cli PUBLIC raven_experiments PRIVATE CLI11::CLI11)

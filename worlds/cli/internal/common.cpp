@@ -1,0 +1,50 @@
+#include "worlds/cli/internal/common.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+
+#include "engine/log.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds::cli {
+
+void Fail(const std::string& msg, int code) {
+  std::fprintf(stderr, "raven: error: %s\n", msg.c_str());
+  throw CLI::RuntimeError(code);
+}
+
+std::string CheckOutDir(const std::string& dir) { return engine::CheckWritableDir(dir, "--out"); }
+
+std::string DefaultOutDir(const std::string& world) {
+  std::string stem = std::filesystem::path(world).stem().string();
+  return "out/" + (stem.empty() ? std::string("run") : stem);
+}
+
+std::optional<uint64_t> GivenSeed(const CLI::Option& opt, long long seed) {
+  if (opt.count() == 0) return std::nullopt;
+  CheckSeed(seed);
+  return static_cast<uint64_t>(seed);
+}
+
+void CheckSeed(long long seed) {
+  if (seed < 0) Fail("--seed: must be a whole number >= 0, got " + std::to_string(seed), 2);
+}
+
+void PrintSummary(const RunSummary& s, const std::string& out_dir) {
+  std::printf("scenario %s  seed %llu  build %s\n", s.scenario.c_str(), static_cast<unsigned long long>(s.seed),
+              s.build.c_str());
+  std::printf("simulated %.2f s in %.2f s wall (%.1fx real time), %lld steps, state hash %s\n", s.simulated_s,
+              s.wall_s, s.wall_s > 0 ? s.simulated_s / s.wall_s : 0.0, s.steps, s.state_hash.c_str());
+  std::printf("%-10s %8s %10s %10s %12s  %s\n", "vehicle", "crashed", "max err m", "rms err m", "min sep m",
+              "nearest");
+  for (const auto& v : s.vehicles)
+    std::printf("%-10s %8s %10.4f %10.4f %12.4f  %s\n", v.name.c_str(), v.crashed ? "yes" : "no",
+                v.max_position_error_m, v.rms_position_error_m, v.min_separation_m, v.nearest_object.c_str());
+  for (const auto& e : s.events)
+    std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());
+  if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
+}
+
+}  // namespace raven::worlds::cli

@@ -1,0 +1,137 @@
+// `raven run`: fly one scenario (or a run's summary.json again, checking the
+// state hash), optionally render it; --sweep-point re-flies a sweep's row.
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "worlds/cli/commands.h"
+#include "worlds/cli/internal/common.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/mission_renderer.h"
+#include "worlds/sim/reproduce.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+using cli::Fail;
+
+struct RunArgs {
+  std::string world, out_dir;
+  long long seed = -1;
+  std::vector<std::string> sets;
+  bool quiet = false;
+  std::string render, size = "1280x720", camera;
+  std::vector<std::string> sweep_point;  // DIR INDEX
+  std::vector<std::string> command;      // the whole command line, recorded in summary.json
+};
+
+// --sweep-point DIR INDEX: the sweep fixes scenario and seed.
+void RunSweepPointCommand(const RunArgs& a, const CLI::Option& seed_opt) {
+  if (!a.sets.empty() || seed_opt.count() > 0)
+    Fail("--sweep-point: the sweep fixes the scenario and seed; drop --set and --seed", 2);
+  const std::string& dir = a.sweep_point[0];
+  const std::string out = a.out_dir.empty() ? dir + "/points/" + a.sweep_point[1] : a.out_dir;
+  if (const int code = RunSweepPoint(a.world, dir, a.sweep_point[1], out)) throw CLI::RuntimeError(code);
+}
+
+// The scenario to fly: from a YAML file, or the one a summary.json recorded
+// (its overrides and seed, plus any --set given now, on its scenario text).
+WorldSpec LoadRunSpec(const RunArgs& a, std::optional<RecordedRun>* recorded) {
+  if (IsRunSummary(a.world)) *recorded = LoadRunSummary(a.world);
+  WorldSpec spec = *recorded ? (*recorded)->spec : LoadScenario(a.world, a.sets);
+  if (*recorded && !a.sets.empty()) {
+    const uint64_t recorded_seed = spec.seed;
+    std::vector<std::string> all = spec.overrides;
+    all.insert(all.end(), a.sets.begin(), a.sets.end());
+    spec = ParseScenario(spec.text, a.world + " (scenario_text)", all);
+    spec.source = (*recorded)->spec.source;
+    spec.name = (*recorded)->spec.name;
+    spec.seed = recorded_seed;
+  }
+  return spec;
+}
+
+// The --render video's renderer, or null without --render; bad options fail with exit 2.
+std::unique_ptr<MissionRenderer> MakeRunRenderer(const RunArgs& a, const WorldSpec& spec) {
+  if (a.render.empty()) return nullptr;
+  RenderOptions ro;
+  ro.video_path = a.render;
+  if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
+    Fail("--size: expected WIDTHxHEIGHT, got '" + a.size + "'", 2);
+  if (!a.camera.empty()) ro.camera = a.camera;
+  else if (!spec.camera.empty()) ro.camera = spec.camera;
+  const std::string bad = ValidateRenderOptions(spec, ro);
+  if (!bad.empty()) Fail(bad, 2);
+  return std::make_unique<MissionRenderer>(spec, ro);
+}
+
+// A summary.json run again unchanged must end in the recorded state hash (else exit 1).
+void CheckReproduced(const std::string& world, const RunSummary& s, const RecordedRun& recorded) {
+  if (s.state_hash != recorded.state_hash) {
+    std::fprintf(stderr, "raven: error: not reproduced: state hash %s, %s recorded %s (build %s, now %s)\n",
+                 s.state_hash.c_str(), world.c_str(), recorded.state_hash.c_str(), recorded.build.c_str(),
+                 s.build.c_str());
+    throw CLI::RuntimeError(1);
+  }
+  std::printf("reproduced %s: same state hash %s\n", world.c_str(), s.state_hash.c_str());
+}
+
+void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
+  if (!a.sweep_point.empty()) return RunSweepPointCommand(a, seed_opt);
+  std::optional<RecordedRun> recorded;
+  WorldSpec spec = LoadRunSpec(a, &recorded);
+  if (const std::optional<uint64_t> seed = cli::GivenSeed(seed_opt, a.seed)) spec.seed = *seed;
+  const std::string out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) : a.out_dir;
+  if (const std::string bad = cli::CheckOutDir(out_dir); !bad.empty()) Fail(bad, 2);
+  Simulation sim(spec);
+  RunOptions opts;
+  opts.out_dir = out_dir;
+  opts.progress = !a.quiet;
+  opts.scenario_path = recorded ? spec.source : a.world;
+  opts.command = a.command;
+  const std::unique_ptr<MissionRenderer> mr = MakeRunRenderer(a, spec);
+  if (mr) opts.observer = [&mr](const Simulation& s) { mr->observe(s); };
+  const RunSummary s = sim.run(opts);
+  if (mr) {
+    mr->finish();
+    std::printf("wrote %s (%lld frames)\n", a.render.c_str(), mr->frames());
+  }
+  cli::PrintSummary(s, out_dir);
+  if (s.fault) {
+    std::fprintf(stderr, "raven: numerical fault: %s, seed %llu; last states in %s/fault.json\n",
+                 s.fault->describe().c_str(), static_cast<unsigned long long>(s.seed), out_dir.c_str());
+    throw CLI::RuntimeError(3);
+  }
+  if (recorded && a.sets.empty() && seed_opt.count() == 0) CheckReproduced(a.world, s, *recorded);
+}
+
+}  // namespace
+
+void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
+  auto a = std::make_shared<RunArgs>();
+  a->command = command;
+  CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json. "
+                                            "Exit 3 if the state watchdog finds a NaN, an infinity or a runaway "
+                                            "value (diagnosis in fault.json).");
+  run->add_option("world", a->world, "Scenario file (YAML), e.g. worlds/hover.yaml, or a run's summary.json "
+                                     "to run it again exactly")->required();
+  run->add_option("--out", a->out_dir, "Output folder (default: out/<scenario name>)");
+  CLI::Option* seed_opt = run->add_option("--seed", a->seed, "Run seed, a whole number >= 0 (overrides the scenario's seed)");
+  run->add_option("--set", a->sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
+                                    "--set vehicles.0.mass=0.6 (repeatable)");
+  run->add_flag("--quiet,-q", a->quiet, "No progress line");
+  run->add_option("--render", a->render, "Also render the run to this video (.mp4), as raven render does");
+  run->add_option("--size", a->size, "Video size WIDTHxHEIGHT (default 1280x720)");
+  run->add_option("--camera", a->camera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
+  run->add_option("--sweep-point", a->sweep_point, "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "
+                                                   "series, into --out, default DIR/points/INDEX) and check the row")
+      ->expected(2);
+  run->callback([a, seed_opt]() { RunRunCommand(*a, *seed_opt); });
+}
+
+}  // namespace raven::worlds

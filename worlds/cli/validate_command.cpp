@@ -1,0 +1,40 @@
+// `raven validate`: load and compile a scenario without flying it.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "worlds/cli/commands.h"
+#include "worlds/scenario/scenario.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+namespace {
+
+struct ValidateArgs {
+  std::string world;
+  std::vector<std::string> sets;
+};
+
+void RunValidateCommand(const ValidateArgs& a) {
+  const WorldSpec spec = LoadScenario(a.world, a.sets);
+  const Simulation compiled(spec);  // the inner loops' designs can fail too
+  std::printf("%s: ok (%zu vehicle%s, %zu obstacle%s, %zu failure%s, %.1f s)\n", a.world.c_str(),
+              spec.vehicles.size(), spec.vehicles.size() == 1 ? "" : "s", spec.obstacles.size(),
+              spec.obstacles.size() == 1 ? "" : "s", spec.failures.size(), spec.failures.size() == 1 ? "" : "s",
+              spec.duration_s);
+}
+
+}  // namespace
+
+void AddValidateCommand(CLI::App& app) {
+  auto a = std::make_shared<ValidateArgs>();
+  CLI::App* validate = app.add_subcommand("validate", "Check a scenario file without running it.");
+  validate->add_option("world", a->world, "Scenario file (YAML)")->required();
+  validate->add_option("--set", a->sets, "Override a scenario key by dotted path (repeatable)");
+  validate->callback([a]() { RunValidateCommand(*a); });
+}
+
+}  // namespace raven::worlds
