@@ -90,6 +90,37 @@ std::string num(double v) {
   return os.str();
 }
 
+// --tune: every law with free parameters tuned against LQR*, the set
+// written to --out; returns the file's path.
+std::string tune_all(const CommandOptions& o, const Benchmark& bench, const BenchmarkOptions& opt,
+                     const RunSummary& star) {
+  TunedSet set;
+  TuneOptions topt;
+  topt.budget = o.budget;
+  for (rc::Law law : kLaws) {
+    if (free_parameters(law).empty()) continue;
+    const TuneResult t = tune(law, bench, opt, star, topt);
+    std::cerr << "tuned " << rc::law_name(law) << ": J = " << t.J << " after " << t.evaluations << " evaluations ("
+              << num(t.seconds) << " s)\n";
+    set[rc::law_name(law)] = t.params;
+  }
+  const std::string tuned_path = (fs::path(o.out) / tuned_name(opt.delay)).string();
+  write_tuned(tuned_path, set, opt, o.budget);
+  std::cerr << "wrote " << tuned_path << "\n";
+  return tuned_path;
+}
+
+// The table's files in --out: table_tauNNN.md (with build and parameter file) and table_tauNNN.csv.
+void write_table(const CommandOptions& o, const BenchmarkOptions& opt, const std::string& tuned_path,
+                 const std::string& md, const std::string& csv) {
+  const std::string stem = "table_" + tuned_name(opt.delay).substr(0, 6);
+  std::ofstream(fs::path(o.out) / (stem + ".md")) << "F-16 benchmark, tau = " << opt.delay * 1000
+                                                    << " ms (normalised by LQR*, (4.80)); build " << worlds::BuildHash()
+                                                    << "; parameters " << tuned_path << "\n\n" << md;
+  std::ofstream(fs::path(o.out) / (stem + ".csv")) << csv;
+  std::cout << "\nwrote " << (fs::path(o.out) / (stem + ".md")).string() << " and .csv\n";
+}
+
 int run_table(const CommandOptions& o) {
   BenchmarkOptions opt;
   opt.dT = o.dT;
@@ -101,21 +132,7 @@ int run_table(const CommandOptions& o) {
   if (!o.tune) read_tuned(tuned_path);  // fail early, before writing anything
   fs::create_directories(o.out);
   const RunSummary star = run_lqr_star(bench, opt, o.series);
-  if (o.tune) {
-    TunedSet set;
-    TuneOptions topt;
-    topt.budget = o.budget;
-    for (rc::Law law : kLaws) {
-      if (free_parameters(law).empty()) continue;
-      const TuneResult t = tune(law, bench, opt, star, topt);
-      std::cerr << "tuned " << rc::law_name(law) << ": J = " << t.J << " after " << t.evaluations << " evaluations ("
-                << num(t.seconds) << " s)\n";
-      set[rc::law_name(law)] = t.params;
-    }
-    tuned_path = (fs::path(o.out) / tuned_name(opt.delay)).string();
-    write_tuned(tuned_path, set, opt, o.budget);
-    std::cerr << "wrote " << tuned_path << "\n";
-  }
+  if (o.tune) tuned_path = tune_all(o, bench, opt, star);
   const TunedSet tuned = read_tuned(tuned_path);  // tables always come from the file
   if (const std::string m = tuned_mismatch(tuned_path, opt); !m.empty()) std::cerr << "warning: " << m << "\n";
   std::cout << "F-16, tau = " << opt.delay * 1000 << " ms, dT = " << opt.dT << " s, " << opt.duration
@@ -148,12 +165,7 @@ int run_table(const CommandOptions& o) {
   row(star);
   if (o.series) write_series((fs::path(o.out) / ("series_LQRstar_" + tuned_name(opt.delay).substr(0, 6) + ".csv")).string(), star);
   std::cout << md.str();
-  const std::string stem = "table_" + tuned_name(opt.delay).substr(0, 6);
-  std::ofstream(fs::path(o.out) / (stem + ".md")) << "F-16 benchmark, tau = " << opt.delay * 1000
-                                                    << " ms (normalised by LQR*, (4.80)); build " << worlds::BuildHash()
-                                                    << "; parameters " << tuned_path << "\n\n" << md.str();
-  std::ofstream(fs::path(o.out) / (stem + ".csv")) << csv.str();
-  std::cout << "\nwrote " << (fs::path(o.out) / (stem + ".md")).string() << " and .csv\n";
+  write_table(o, opt, tuned_path, md.str(), csv.str());
   return 0;
 }
 

@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <regex>
 
 #include <CLI/CLI.hpp>
@@ -17,6 +18,7 @@
 #include "render/plot.h"
 #include "render/video.h"
 #include "engine/log.h"
+#include "worlds/cli/internal/common.h"
 #include "worlds/sim/mission_renderer.h"
 #include "vehicles/rotor.h"
 #include "worlds/sim/simulation.h"
@@ -27,6 +29,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using cli::Fail;
+
 // Loads the scenario or prints its one-line error and fails with exit code 2.
 WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& sets) {
   try {
@@ -35,11 +39,6 @@ WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& se
     std::fprintf(stderr, "%s\n", e.what());
     throw CLI::RuntimeError(2);
   }
-}
-
-[[noreturn]] void Fail(const std::string& msg, int code) {
-  std::fprintf(stderr, "raven: error: %s\n", msg.c_str());
-  throw CLI::RuntimeError(code);
 }
 
 struct RenderArgs {
@@ -57,12 +56,9 @@ struct PlotArgs {
   bool no_svg = false;
 };
 
-void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
-  WorldSpec spec = LoadOrFail(a.world, a.sets);
-  if (seed_opt->count() > 0) {
-    if (a.seed < 0) Fail("--seed: must be a whole number >= 0, got " + std::to_string(a.seed), 2);
-    spec.seed = static_cast<uint64_t>(a.seed);
-  }
+// The video's options from the command line; a bad one fails with exit 2
+// before any simulation time is spent.
+RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   RenderOptions ro;
   std::smatch m;
   static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
@@ -74,13 +70,27 @@ void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
   ro.frames_dir = a.frames_dir;
   ro.trail_s = a.trail_s;
   ro.samples = a.samples;
-  ro.video_path = a.out.empty() && a.frames_dir.empty()
-                      ? "out/" + (fs::path(a.world).stem().empty() ? std::string("run") : fs::path(a.world).stem().string()) +
-                            "/mission.mp4"
-                      : a.out;
-  // Everything that can be checked is checked before any simulation time is spent.
+  ro.video_path = a.out.empty() && a.frames_dir.empty() ? cli::DefaultOutDir(a.world) + "/mission.mp4" : a.out;
   const std::string bad = ValidateRenderOptions(spec, ro);
   if (!bad.empty()) Fail(bad, 2);
+  return ro;
+}
+
+// Frames, time split between simulating, rendering and writing, and the files written.
+void PrintRenderReport(const RenderOptions& ro, const MissionRenderer& mr, const Simulation& sim, double wall) {
+  std::printf("rendered %lld frames %dx%d (%s, %.4g fps of simulated time, %.1f s simulated)\n", mr.frames(), ro.width,
+              ro.height, ro.camera.c_str(), ro.fps, sim.time_s());
+  std::printf("wall %.2f s: simulate %.2f s, render %.2f s, encode/write %.2f s; %.1f frames/s\n", wall,
+              wall - mr.render_wall_s() - mr.output_wall_s(), mr.render_wall_s(), mr.output_wall_s(),
+              wall > 0 ? mr.frames() / wall : 0.0);
+  if (!ro.video_path.empty()) std::printf("wrote %s\n", ro.video_path.c_str());
+  if (!ro.frames_dir.empty()) std::printf("wrote %lld PNG frames to %s\n", mr.frames(), ro.frames_dir.c_str());
+}
+
+void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
+  WorldSpec spec = LoadOrFail(a.world, a.sets);
+  if (const std::optional<uint64_t> seed = cli::GivenSeed(*seed_opt, a.seed)) spec.seed = *seed;
+  const RenderOptions ro = RenderOptionsFor(a, spec);
 
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<MissionRenderer> mr;
@@ -101,13 +111,42 @@ void RunRender(const RenderArgs& a, const CLI::Option* seed_opt) {
     Fail(e.what(), 1);
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("rendered %lld frames %dx%d (%s, %.4g fps of simulated time, %.1f s simulated)\n", mr->frames(), ro.width,
-              ro.height, ro.camera.c_str(), ro.fps, sim.time_s());
-  std::printf("wall %.2f s: simulate %.2f s, render %.2f s, encode/write %.2f s; %.1f frames/s\n", wall,
-              wall - mr->render_wall_s() - mr->output_wall_s(), mr->render_wall_s(), mr->output_wall_s(),
-              wall > 0 ? mr->frames() / wall : 0.0);
-  if (!ro.video_path.empty()) std::printf("wrote %s\n", ro.video_path.c_str());
-  if (!ro.frames_dir.empty()) std::printf("wrote %lld PNG frames to %s\n", mr->frames(), ro.frames_dir.c_str());
+  PrintRenderReport(ro, *mr, sim, wall);
+}
+
+// An F-16 benchmark folder (raven f16 --series --out DIR) has table_tau* files.
+bool IsF16Folder(const std::string& dir) {
+  bool f16 = false;
+  if (fs::is_directory(dir))
+    for (const auto& e : fs::directory_iterator(dir))
+      f16 = f16 || e.path().filename().string().rfind("table_tau", 0) == 0;
+  return f16;
+}
+
+// The scenario summary.json in `run_dir` recorded, if that file still exists; else empty.
+std::string RecordedScenario(const std::string& run_dir) {
+  std::ifstream in(fs::path(run_dir) / "summary.json");
+  if (!in) return "";
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (j.contains("source") && j["source"].is_string() && fs::exists(j["source"].get<std::string>()))
+      return j["source"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  return "";
+}
+
+// The room and the obstacles (as circles seen from above) of the scenario.
+void AddScenarioShapes(const std::string& world, const std::vector<std::string>& sets, render::PlotOptions* po) {
+  const WorldSpec spec = LoadOrFail(world, sets);
+  po->room_m = spec.room.size_m.head<2>();
+  for (const ObstacleSpec& o : spec.obstacles) {
+    render::PlotCircle c;
+    c.centre_m = o.position_m.head<2>();
+    c.radius_m = o.type == "box" ? 0.5 * o.size_m.head<2>().norm() : o.radius_m;
+    c.label = o.name;
+    po->obstacles.push_back(c);
+  }
 }
 
 void RunPlot(const PlotArgs& a) {
@@ -116,16 +155,12 @@ void RunPlot(const PlotArgs& a) {
   po.out_dir = a.out;
   po.svg = !a.no_svg;
   if (!a.out.empty()) {  // an unwritable --out is a usage error, found before any plotting
-    const std::string bad = engine::CheckWritableDir(a.out, "--out");
+    const std::string bad = cli::CheckOutDir(a.out);
     if (!bad.empty()) Fail(bad, 2);
   }
   if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
-  // An F-16 benchmark folder (raven f16 --series --out DIR): figs. 4-6 to 4-10.
-  bool f16 = false;
-  if (fs::is_directory(a.run_dir))
-    for (const auto& e : fs::directory_iterator(a.run_dir))
-      f16 = f16 || e.path().filename().string().rfind("table_tau", 0) == 0;
-  if (f16 && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) {
+  // An F-16 benchmark folder: figs. 4-6 to 4-10.
+  if (IsF16Folder(a.run_dir) && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) {
     try {
       for (const auto& f : render::PlotF16(a.run_dir, a.out, !a.no_svg)) std::printf("wrote %s\n", f.c_str());
     } catch (const std::exception& e) {
@@ -136,29 +171,8 @@ void RunPlot(const PlotArgs& a) {
   if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
     Fail(a.run_dir + ": no timeseries.csv here (give the folder a `raven run` or `raven f16` wrote)", 2);
   // The scenario (given, or recorded in summary.json) supplies the room and obstacles.
-  std::string world = a.world;
-  if (world.empty()) {
-    std::ifstream in(fs::path(a.run_dir) / "summary.json");
-    if (in) {
-      try {
-        const nlohmann::json j = nlohmann::json::parse(in);
-        if (j.contains("source") && j["source"].is_string() && fs::exists(j["source"].get<std::string>()))
-          world = j["source"].get<std::string>();
-      } catch (const std::exception&) {
-      }
-    }
-  }
-  if (!world.empty()) {
-    const WorldSpec spec = LoadOrFail(world, a.sets);
-    po.room_m = spec.room.size_m.head<2>();
-    for (const ObstacleSpec& o : spec.obstacles) {
-      render::PlotCircle c;
-      c.centre_m = o.position_m.head<2>();
-      c.radius_m = o.type == "box" ? 0.5 * o.size_m.head<2>().norm() : o.radius_m;
-      c.label = o.name;
-      po.obstacles.push_back(c);
-    }
-  }
+  const std::string world = a.world.empty() ? RecordedScenario(a.run_dir) : a.world;
+  if (!world.empty()) AddScenarioShapes(world, a.sets, &po);
   try {
     const render::PlotResult r = render::PlotRun(po);
     for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());

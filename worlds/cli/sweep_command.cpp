@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "worlds/cli/internal/common.h"
 #include "worlds/experiments/sweep.h"
 
 namespace raven::worlds {
@@ -26,23 +27,24 @@ struct SweepArgs {
   bool resume = false, quiet = false, no_plot = false;
 };
 
-[[noreturn]] void Fail(const std::string& msg, int code) {
-  std::fprintf(stderr, "raven: error: %s\n", msg.c_str());
-  throw CLI::RuntimeError(code);
+using cli::Fail;
+
+// The scenario file's bytes, as the sweep records and hashes them.
+std::string ReadScenarioText(const std::string& world) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(world, ec)) Fail(world + ": is a folder, not a scenario file", 2);
+  std::ifstream in(world, std::ios::binary);
+  if (!in) Fail(world + ": cannot open the scenario file", 2);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
-void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
+// The grid's axes and seeds from the command line; a bad one fails with exit 2.
+SweepDefinition DefinitionFor(const SweepArgs& a, CLI::App* sub) {
   SweepDefinition d;
   d.world_path = a.world;
-  {
-    std::error_code ec;
-    if (std::filesystem::is_directory(a.world, ec)) Fail(a.world + ": is a folder, not a scenario file", 2);
-    std::ifstream in(a.world, std::ios::binary);
-    if (!in) Fail(a.world + ": cannot open the scenario file", 2);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    d.world_text = ss.str();
-  }
+  d.world_text = ReadScenarioText(a.world);
   try {
     if (!a.theta.empty()) d.theta_rad = ParseThetaList(a.theta);
     if (!a.severity.empty()) d.severity = ParseSeverityList(a.severity);
@@ -52,12 +54,33 @@ void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
     Fail(e.what(), 2);
   }
   if (a.seeds < 1) Fail("--seeds: must be at least 1, got " + std::to_string(a.seeds), 2);
-  if (a.seed < 0) Fail("--seed: must be a whole number >= 0, got " + std::to_string(a.seed), 2);
+  cli::CheckSeed(a.seed);
   if (sub->count("--jobs") && a.jobs < 1) Fail("--jobs: must be at least 1, got " + std::to_string(a.jobs), 2);
   if (!(a.after > 0)) Fail("--after-failure: must be > 0 s", 2);
   d.seeds = a.seeds;
   d.seed = static_cast<uint64_t>(a.seed);
   d.after_failure_s = a.after;
+  return d;
+}
+
+// Rank 0's report: the regions table, the mission counts and speed, the files written.
+void PrintSweepResult(const SweepResult& r, const std::string& out_dir) {
+  std::printf("%s\n", r.regions_md.c_str());
+  std::printf("%lld missions: %lld flown now, %lld from an earlier run, %lld failed\n", r.total, r.ran, r.reused,
+              r.failed);
+  if (r.ran > 0)
+    std::printf("%.1f s wall: %.2f missions/s, %.0fx real time (simulated %.0f s)\n", r.wall_s,
+                r.wall_s > 0 ? r.ran / r.wall_s : 0.0, r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0, r.simulated_s);
+  for (const auto& f : r.failures) std::printf("  failed mission %s\n", f.c_str());
+  std::printf("wrote %s/runs.csv, regions.csv, regions.md, timing.csv, summary.json", out_dir.c_str());
+  for (const auto& p : r.plot)
+    if (p.size() > 4 && p.substr(p.size() - 4) == ".png") std::printf(", %s", std::filesystem::path(p).filename().c_str());
+  std::printf("\n");
+  if (!r.plot_error.empty()) std::fprintf(stderr, "raven sweep: no figure: %s\n", r.plot_error.c_str());
+}
+
+void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
+  const SweepDefinition d = DefinitionFor(a, sub);
   SweepOptions o;
   o.out_dir = a.out.empty() ? "out/" + std::filesystem::path(a.world).stem().string() + "_sweep" : a.out;
   o.jobs = a.jobs;
@@ -73,23 +96,52 @@ void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
   } catch (const std::exception& e) {
     Fail(e.what(), 2);
   }
-  if (!r.is_rank0) {
-    if (r.status) throw CLI::RuntimeError(r.status);
-    return;
-  }
-  std::printf("%s\n", r.regions_md.c_str());
-  std::printf("%lld missions: %lld flown now, %lld from an earlier run, %lld failed\n", r.total, r.ran, r.reused,
-              r.failed);
-  if (r.ran > 0)
-    std::printf("%.1f s wall: %.2f missions/s, %.0fx real time (simulated %.0f s)\n", r.wall_s,
-                r.wall_s > 0 ? r.ran / r.wall_s : 0.0, r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0, r.simulated_s);
-  for (const auto& f : r.failures) std::printf("  failed mission %s\n", f.c_str());
-  std::printf("wrote %s/runs.csv, regions.csv, regions.md, timing.csv, summary.json", o.out_dir.c_str());
-  for (const auto& p : r.plot)
-    if (p.size() > 4 && p.substr(p.size() - 4) == ".png") std::printf(", %s", std::filesystem::path(p).filename().c_str());
-  std::printf("\n");
-  if (!r.plot_error.empty()) std::fprintf(stderr, "raven sweep: no figure: %s\n", r.plot_error.c_str());
+  if (r.is_rank0) PrintSweepResult(r, o.out_dir);
   if (r.status) throw CLI::RuntimeError(r.status);
+}
+
+// The sweep.json in `dir`; a given `world` must be the scenario it flew, byte for byte.
+SweepDefinition LoadPointDefinition(const std::string& world, const std::string& dir) {
+  std::ifstream in(dir + "/sweep.json");
+  if (!in) throw std::runtime_error("--sweep-point: " + dir + "/sweep.json is missing: not a sweep folder");
+  nlohmann::json j;
+  in >> j;
+  SweepDefinition d = SweepDefinition::FromJson(j);
+  if (!world.empty()) {
+    std::ifstream w(world, std::ios::binary);
+    std::stringstream ss;
+    ss << w.rdbuf();
+    if (!w) throw std::runtime_error(world + ": cannot open the scenario file");
+    SweepDefinition probe;
+    probe.world_text = ss.str();
+    if (probe.world_hash() != d.world_hash())
+      throw std::runtime_error("--sweep-point: " + world + " is not the scenario the sweep in " + dir +
+                               " flew (content hash " + probe.world_hash() + ", the sweep's " + d.world_hash() +
+                               "); the sweep keeps its own copy: leave out the scenario to use it");
+  }
+  return d;
+}
+
+// Prints the re-flown row beside the recorded one; the exit code: 0 same (or no row yet), 1 differs.
+int PrintPointRow(const SweepDefinition& d, const std::string& dir, long long index, const SweepRow& row,
+                  const std::vector<std::string>& recorded, const std::string& out_dir) {
+  const std::vector<std::string> cols = RunColumns(d);
+  std::printf("sweep point %lld of %s:\n", index, dir.c_str());
+  bool same = !recorded.empty();
+  for (size_t i = 0; i < cols.size(); ++i) {
+    const std::string& now = row.fields[i];
+    const std::string was = i < recorded.size() ? recorded[i] : "";
+    const bool diff = !recorded.empty() && now != was;
+    same = same && !diff;
+    std::printf("  %-20s %s%s\n", cols[i].c_str(), now.c_str(), diff ? ("   (recorded: " + was + ")").c_str() : "");
+  }
+  if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
+  if (recorded.empty()) {
+    std::printf("the sweep has no row %lld yet\n", index);
+    return 0;
+  }
+  std::printf(same ? "identical to row %lld of the sweep\n" : "DIFFERS from row %lld of the sweep\n", index);
+  return same ? 0 : 1;
 }
 
 }  // namespace
@@ -130,24 +182,7 @@ int RunSweepPoint(const std::string& world, const std::string& dir, const std::s
   SweepDefinition d;
   SweepRow row;
   try {
-    // The definition first: check the scenario before flying.
-    std::ifstream in(dir + "/sweep.json");
-    if (!in) throw std::runtime_error("--sweep-point: " + dir + "/sweep.json is missing: not a sweep folder");
-    nlohmann::json j;
-    in >> j;
-    d = SweepDefinition::FromJson(j);
-    if (!world.empty()) {
-      std::ifstream w(world, std::ios::binary);
-      std::stringstream ss;
-      ss << w.rdbuf();
-      if (!w) throw std::runtime_error(world + ": cannot open the scenario file");
-      SweepDefinition probe;
-      probe.world_text = ss.str();
-      if (probe.world_hash() != d.world_hash())
-        throw std::runtime_error("--sweep-point: " + world + " is not the scenario the sweep in " + dir +
-                                 " flew (content hash " + probe.world_hash() + ", the sweep's " + d.world_hash() +
-                                 "); the sweep keeps its own copy: leave out the scenario to use it");
-    }
+    d = LoadPointDefinition(world, dir);  // the definition first: check the scenario before flying
     row = RerunPoint(dir, index, out_dir, &recorded, &d);
   } catch (const nlohmann::json::exception& e) {
     std::fprintf(stderr, "raven: error: --sweep-point: %s/sweep.json: %s\n", dir.c_str(), e.what());
@@ -156,23 +191,7 @@ int RunSweepPoint(const std::string& world, const std::string& dir, const std::s
     std::fprintf(stderr, "raven: error: %s\n", e.what());
     return 2;
   }
-  const std::vector<std::string> cols = RunColumns(d);
-  std::printf("sweep point %lld of %s:\n", index, dir.c_str());
-  bool same = !recorded.empty();
-  for (size_t i = 0; i < cols.size(); ++i) {
-    const std::string& now = row.fields[i];
-    const std::string was = i < recorded.size() ? recorded[i] : "";
-    const bool diff = !recorded.empty() && now != was;
-    same = same && !diff;
-    std::printf("  %-20s %s%s\n", cols[i].c_str(), now.c_str(), diff ? ("   (recorded: " + was + ")").c_str() : "");
-  }
-  if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
-  if (recorded.empty()) {
-    std::printf("the sweep has no row %lld yet\n", index);
-    return 0;
-  }
-  std::printf(same ? "identical to row %lld of the sweep\n" : "DIFFERS from row %lld of the sweep\n", index);
-  return same ? 0 : 1;
+  return PrintPointRow(d, dir, index, row, recorded, out_dir);
 }
 
 }  // namespace raven::worlds
