@@ -543,6 +543,7 @@ WorldSpec Parse(const Field& root) {
       s.phase_rad = f["phase"].number(0.0, -M_PI, M_PI, "rad");
     }
     w.failures.push_back(s);
+    w.failure_time_where.push_back(f["time"].node().IsDefined() ? f["time"].where() : "");
   }
 
   const Field inject = root["inject"];

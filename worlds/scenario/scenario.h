@@ -122,6 +122,7 @@ struct WorldSpec {
   int listed_vehicles = 0;
   std::string camera;               // default camera of videos: birdseye, perspective, follow:NAME ("" = birdseye)          // entries of the file's vehicles list (a formation may add more)
   std::vector<vehicles::FailureSpec> failures;
+  std::vector<std::string> failure_time_where;  // per failure: file:line:col of its time key; "" when it has none
   FormationSpec formation;
   vehicles::PropwashConfig propwash;
   CollisionSpec collisions;
