@@ -3,11 +3,11 @@
 # the certification analyses (margin, df, gains) and the F-16 benchmark.
 add_subdirectory(f16)
 
-add_library(raven_experiments STATIC compare.cpp sweep.cpp bench.cpp analysis.cpp data_paths.cpp)
+add_library(raven_experiments STATIC compare.cpp sweep_grid.cpp sweep_rows.cpp sweep_point.cpp sweep_regions.cpp
+  sweep_runner.cpp bench.cpp analysis.cpp data_paths.cpp)
 target_include_directories(raven_experiments PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_experiments
-  PUBLIC raven_sim raven_f16 raven_controllers
-  PRIVATE yaml-cpp)
+  PUBLIC raven_sim raven_f16 raven_controllers)
 # Where the built-in worlds and the F-16's tuned parameters are read from
 # (data_paths.h).
 set_source_files_properties(data_paths.cpp PROPERTIES COMPILE_DEFINITIONS

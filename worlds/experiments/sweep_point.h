@@ -1,0 +1,24 @@
+// One grid point of a sweep (see sweep.h) flown as a mission: the row it
+// gives, and the re-run of a row of a sweep folder.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "worlds/experiments/sweep_rows.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+
+// Flies one grid point; never throws for a failing mission (its status and
+// reason say what happened). With extra.out_dir set the mission also writes
+// its time series and summary there (the row is the same).
+SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& extra = {});
+
+// Re-flies one row of a finished (or partial) sweep in folder `dir`; writes
+// its time series to out_dir if set. Returns the row; `recorded` gets the
+// sweep's row for that index if it has one (empty otherwise).
+SweepRow RerunPoint(const std::string& dir, long long index, const std::string& out_dir,
+                    std::vector<std::string>* recorded, SweepDefinition* def = nullptr);
+
+}  // namespace raven::worlds

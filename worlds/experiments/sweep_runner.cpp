@@ -1,0 +1,505 @@
+// The sweep's runner: rank 0 checks the folder and the grid and says
+// which indices are left; every rank flies its share on its threads; rank 0
+// journals each row as it arrives and writes the sweep's files at the end.
+#include "worlds/experiments/sweep_runner.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/log.h"
+#ifdef RAVEN_HAVE_MPI
+#include <mpi.h>
+#endif
+#include "worlds/experiments/internal/sweep_figure.h"
+#include "worlds/experiments/internal/sweep_format.h"
+#include "worlds/experiments/internal/sweep_journal.h"
+#include "worlds/experiments/sweep_point.h"
+#include "worlds/experiments/sweep_regions.h"
+
+namespace raven::worlds {
+namespace fs = std::filesystem;
+using engine::WriteTextAtomic;
+using internal::kJournalHeader;
+using internal::NumOr;
+namespace {
+
+int EnvInt(const char* name, int dflt) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return dflt;
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  return *end ? dflt : static_cast<int>(x);
+}
+
+std::string FormatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const long long t = std::llround(s);
+  char b[32];
+  if (t >= 3600) std::snprintf(b, sizeof b, "%lldh%02lldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60) std::snprintf(b, sizeof b, "%lldm%02llds", t / 60, t % 60);
+  else std::snprintf(b, sizeof b, "%llds", t);
+  return b;
+}
+
+class Progress {
+ public:
+  Progress(long long todo, bool on) : todo_(todo), on_(on), tty_(on && isatty(fileno(stderr))) {}
+  void update(long long done, bool force = false) {
+    if (!on_) return;
+    const double t = Elapsed();
+    if (!force && t - last_ < (tty_ ? 0.25 : 10.0)) return;
+    last_ = t;
+    last_done_ = done;
+    const double rate = t > 0 ? done / t : 0;
+    const double left = rate > 0 ? (todo_ - done) / rate : NAN;
+    const double pct = todo_ ? 100.0 * done / todo_ : 100.0;
+    if (tty_) {
+      const int w = 28, fill = static_cast<int>(w * done / std::max(1LL, todo_));
+      std::fprintf(stderr, "\r  sweep [%s%s] %lld/%lld %3.0f%%  %.1f missions/s  %s left   ",
+                   std::string(fill, '#').c_str(), std::string(w - fill, '.').c_str(), done, todo_, pct, rate,
+                   FormatDuration(left).c_str());
+    } else {
+      std::fprintf(stderr, "sweep: %lld/%lld missions (%.0f%%), %.1f missions/s, about %s left\n", done, todo_, pct, rate,
+                   FormatDuration(left).c_str());
+    }
+    std::fflush(stderr);
+  }
+  void finish(long long done) {
+    if (!on_) return;
+    if (done != last_done_ || tty_) update(done, true);
+    if (tty_) std::fprintf(stderr, "\n");
+  }
+  double Elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+ private:
+  long long todo_;
+  bool on_, tty_;
+  double last_ = -1e9;
+  long long last_done_ = -1;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+#ifdef RAVEN_HAVE_MPI
+constexpr int kTagRow = 11, kTagDone = 12;
+#endif
+
+// The ranks a sweep runs on: all of mpirun's when the build has MPI, else
+// one (rank 0 runs the whole sweep and the other ranks do nothing).
+class Ranks {
+ public:
+  Ranks() : env_ranks_(EnvInt("OMPI_COMM_WORLD_SIZE", EnvInt("PMI_SIZE", 1))) {
+#ifdef RAVEN_HAVE_MPI
+    if (env_ranks_ > 1) {
+      int inited = 0;
+      MPI_Initialized(&inited);
+      if (!inited) {
+        int provided = 0;
+        MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+      }
+      MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+      MPI_Comm_size(MPI_COMM_WORLD, &size_);
+      mpi_ = size_ > 1;
+    }
+#else
+    if (env_ranks_ > 1) {
+      if (EnvInt("OMPI_COMM_WORLD_RANK", EnvInt("PMI_RANK", 0)) != 0) {
+        idle_ = true;
+        return;
+      }
+      std::fprintf(stderr, "raven sweep: this build has no MPI; started under mpirun with %d ranks, rank 0 runs the whole "
+                           "sweep on this machine's cores and the other ranks exit\n", env_ranks_);
+    }
+#endif
+  }
+  Ranks(const Ranks&) = delete;
+  Ranks& operator=(const Ranks&) = delete;
+  ~Ranks() {
+#ifdef RAVEN_HAVE_MPI
+    int fin = 0;
+    MPI_Finalized(&fin);
+    if (env_ranks_ > 1 && !fin) MPI_Finalize();
+#endif
+  }
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool mpi() const { return mpi_; }    // more than one rank talking
+  bool idle() const { return idle_; }  // a rank with nothing to do (no MPI in this build)
+
+ private:
+  int env_ranks_;
+  int rank_ = 0, size_ = 1;
+  bool mpi_ = false, idle_ = false;
+};
+
+// What rank 0 starts from: the rows already done (--resume), the indices
+// left, and the journal open for appending.
+struct SweepStart {
+  std::vector<long long> pending;
+  std::map<long long, SweepRow> done;
+  FILE* journal = nullptr;
+  std::string abort_msg;        // why the sweep cannot start ("" if it can)
+  bool scenario_error = false;  // abort_msg is already "file:line:col: error: ..."
+};
+
+// --resume: the folder's sweep.json must hold the same grid and build.
+void CheckSameSweep(const std::string& dir, const std::string& def_path, const nlohmann::json& def) {
+  std::ifstream in(def_path);
+  nlohmann::json old;
+  try {
+    in >> old;
+  } catch (const std::exception&) {
+    throw std::runtime_error("--resume: " + def_path + " is missing or unreadable");
+  }
+  for (const char* k : {"world_hash", "theta_fail_rad", "severity", "combos", "sets", "seeds", "seed", "after_failure_s"})
+    if (old.value(k, nlohmann::json()) != def[k])
+      throw std::runtime_error(std::string("--resume: ") + k + " differs from the sweep in " + dir +
+                               " (see its sweep.json); give the same grid, or choose another --out");
+  if (old.value("build", "") != def["build"])
+    throw std::runtime_error("--resume: " + dir + " was started by build " + old.value("build", "?") +
+                             ", this is build " + BuildHash() + "; rows of two builds would be mixed");
+}
+
+// --theta-fail moves the first failure's phase: it must not be at a time.
+void CheckFirstFailureNotTimed(const SweepDefinition& d) {
+  if (d.theta_rad.empty()) return;
+  WorldSpec base;
+  try {
+    base = ParseScenario(d.world_text, d.world_path);
+  } catch (const ScenarioError&) {
+    return;  // the check of every point below reports why
+  }
+  if (!base.failure_time_where.empty() && !base.failure_time_where[0].empty())
+    throw ScenarioError(base.failure_time_where[0] +
+                        ": error: failures.0.time: --theta-fail needs the first failure at a phase; write "
+                        "phase: instead of time:");
+}
+
+// Every distinct point apart from theta is parsed and compiled now: a bad
+// --set value fails before any mission is flown.
+void CheckEveryPoint(const SweepDefinition& d) {
+  std::set<std::vector<int>> checked;
+  const long long stride = std::max<long long>(1, static_cast<long long>(d.theta_rad.size()));
+  for (long long i = 0; i < d.size(); i += stride) {
+    const SweepPoint p = DecodePoint(d, i);
+    std::vector<int> k{p.severity, p.combo};
+    k.insert(k.end(), p.sets.begin(), p.sets.end());
+    if (!checked.insert(k).second) continue;
+    const WorldSpec spec = PointSpec(d, p);
+    if (!d.theta_rad.empty() && (spec.failures.empty() || std::isnan(spec.failures[0].phase_rad)))
+      throw ScenarioError(d.world_path + ": error: failures: --theta-fail needs the first failure at a phase");
+    if (!d.severity.empty() && spec.failures.empty())
+      throw ScenarioError(d.world_path + ": error: failures: --severity needs a failure in the scenario");
+    if (!d.combos.empty() && !spec.formation.enabled)
+      throw ScenarioError(d.world_path + ": error: formation: --combos needs a scenario with a formation");
+    Simulation check(spec);
+  }
+}
+
+// Rank 0: checks the folder and the grid, starts or reopens the journal and
+// says which indices are left. Throws for a sweep that cannot start.
+void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* st) {
+  const std::string& dir = o.out_dir;
+  const std::string journal_path = dir + "/runs.journal";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) throw std::runtime_error("--out: cannot create the folder " + dir);
+  const bool has_journal = fs::exists(journal_path);
+  const std::string def_path = dir + "/sweep.json";
+  nlohmann::json def = d.to_json();
+  def["build"] = BuildHash();
+  if (has_journal && !o.resume)
+    throw std::runtime_error("--out: " + dir + " already holds a sweep; add --resume to finish it, or choose another --out");
+  if (o.resume && has_journal) CheckSameSweep(dir, def_path, def);
+  CheckFirstFailureNotTimed(d);
+  CheckEveryPoint(d);
+  if (o.resume && has_journal) {
+    internal::Journal j = internal::ReadJournal(journal_path, d);
+    for (auto& r : j.rows) st->done.emplace(r.index, std::move(r));
+    WriteTextAtomic(journal_path, j.text.empty() ? std::string(kJournalHeader) + "\n" : j.text);  // drops a torn line
+  } else {
+    engine::WriteJsonAtomic(def_path, def);
+    WriteTextAtomic(journal_path, std::string(kJournalHeader) + " " + d.world_hash() + "\n");
+  }
+  for (long long i = 0; i < d.size(); ++i)
+    if (!st->done.count(i)) st->pending.push_back(i);
+  st->journal = std::fopen(journal_path.c_str(), "ab");
+  if (!st->journal) throw std::runtime_error("--out: cannot append to " + journal_path);
+}
+
+// StartOnRank0 with its failure kept as a message, for the other ranks to hear of.
+SweepStart Start(const SweepDefinition& d, const SweepOptions& o) {
+  SweepStart st;
+  try {
+    StartOnRank0(d, o, &st);
+  } catch (const ScenarioError& e) {
+    st.abort_msg = e.what();
+    st.scenario_error = true;
+  } catch (const std::exception& e) {
+    st.abort_msg = e.what();
+    if (st.abort_msg.empty()) st.abort_msg = "sweep setup failed";
+  }
+  return st;
+}
+
+#ifdef RAVEN_HAVE_MPI
+// Rank 0 tells the others whether the sweep starts and which indices are
+// left. False on another rank when it does not start (rank 0 has the message).
+bool ShareStart(int rank, SweepStart* st) {
+  int bad = st->abort_msg.empty() ? 0 : 1;
+  MPI_Bcast(&bad, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (bad) return rank == 0;
+  long long n = static_cast<long long>(st->pending.size());
+  MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
+  st->pending.resize(n);
+  if (n) MPI_Bcast(st->pending.data(), static_cast<int>(n), MPI_LONG_LONG, 0, MPI_COMM_WORLD);
+  return true;
+}
+#endif
+
+// Threads per rank: --jobs, or the machine's cores shared among its ranks;
+// never more than the rank's share.
+int ThreadCount(const SweepOptions& o, int ranks, size_t share) {
+  int local_ranks = std::max(1, EnvInt("OMPI_COMM_WORLD_LOCAL_SIZE", 1));
+  if (ranks == 1) local_ranks = 1;
+  int jobs = o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / local_ranks);
+  return std::max(1, std::min<int>(jobs, std::max<size_t>(1, share)));
+}
+
+// The threads flying one rank's share of the grid; finished rows wait in a
+// queue for the rank's main thread.
+class Workers {
+ public:
+  Workers(const SweepDefinition& d, const std::vector<long long>& share, int jobs) : running_(jobs) {
+    for (int t = 0; t < jobs; ++t)
+      threads_.emplace_back([this, &d, &share] {
+        for (size_t k; (k = next_.fetch_add(1)) < share.size();) {
+          SweepRow r = RunPoint(d, share[k]);
+          std::lock_guard<std::mutex> lock(mu_);
+          queue_.push_back(std::move(r));
+          cv_.notify_one();
+        }
+        --running_;
+        cv_.notify_one();
+      });
+  }
+  Workers(const Workers&) = delete;
+  Workers& operator=(const Workers&) = delete;
+
+  // Waits up to `wait` for rows and moves them to `got`. True once every
+  // thread is done and every row taken.
+  bool Take(std::chrono::milliseconds wait, std::deque<SweepRow>* got) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, wait, [&] { return !queue_.empty() || running_ == 0; });
+    got->swap(queue_);
+    return running_ == 0 && queue_.empty();
+  }
+  void Join() {
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<SweepRow> queue_;
+  std::atomic<size_t> next_{0};
+  std::atomic<int> running_;
+  std::vector<std::thread> threads_;
+};
+
+// Rank 0's side of a finished row: it goes to the journal at once (a killed
+// sweep keeps it), then to the rows done.
+struct Recorder {
+  FILE* journal;
+  std::map<long long, SweepRow>* done;
+  Progress* progress;
+  size_t ncols;
+  long long arrived = 0;
+  double simulated_s = 0.0;
+
+  void Record(SweepRow r) {
+    const std::string line = internal::JournalLine(r);
+    std::fwrite(line.data(), 1, line.size(), journal);
+    std::fflush(journal);
+    simulated_s += NumOr(r.fields[ncols - 2], 0);
+    ++arrived;
+    (*done)[r.index] = std::move(r);
+    progress->update(arrived);
+  }
+};
+
+#ifdef RAVEN_HAVE_MPI
+// Rank 0: records the rows other ranks sent; returns how many ranks said
+// they are done.
+int ReceiveRows(const SweepDefinition& d, Recorder* rec) {
+  int remote_done = 0;
+  for (;;) {
+    int flag = 0;
+    MPI_Status st;
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+    if (!flag) break;
+    int len = 0;
+    MPI_Get_count(&st, MPI_CHAR, &len);
+    std::string buf(len, '\0');
+    MPI_Recv(buf.data(), len, MPI_CHAR, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    if (st.MPI_TAG == kTagDone) {
+      ++remote_done;
+    } else {
+      std::string line = buf;
+      while (!line.empty() && line.back() == '\n') line.pop_back();
+      rec->Record(internal::ParseJournalLine(line, rec->ncols, d.size(), "row from rank " + std::to_string(st.MPI_SOURCE)));
+    }
+  }
+  return remote_done;
+}
+#endif
+
+// Takes the rows as they finish until this rank's share (and, on rank 0,
+// every other rank's) is done: rank 0 records them, the others send them to it.
+void Collect(const SweepDefinition& d, const Ranks& ranks, Workers* workers, Recorder* rec) {
+  int remote_done = 0;
+  for (;;) {
+    std::deque<SweepRow> got;
+    const bool local_finished = workers->Take(std::chrono::milliseconds(ranks.size() > 1 ? 2 : 200), &got);
+    for (auto& r : got) {
+      if (ranks.rank() == 0) {
+        rec->Record(std::move(r));
+      } else {
+#ifdef RAVEN_HAVE_MPI
+        const std::string line = internal::JournalLine(r);
+        MPI_Send(line.data(), static_cast<int>(line.size()), MPI_CHAR, 0, kTagRow, MPI_COMM_WORLD);
+#endif
+      }
+    }
+#ifdef RAVEN_HAVE_MPI
+    if (ranks.mpi() && ranks.rank() == 0) remote_done += ReceiveRows(d, rec);
+    if (ranks.mpi() && ranks.rank() != 0 && local_finished) {
+      MPI_Send(nullptr, 0, MPI_CHAR, 0, kTagDone, MPI_COMM_WORLD);
+      break;
+    }
+#endif
+    if (local_finished && remote_done == ranks.size() - 1) break;
+  }
+}
+
+// summary.json: totals, speed and the regions.
+void WriteSummary(const SweepDefinition& d, const SweepResult& res, int ranks, int jobs, const RegionTable& reg,
+                  const std::string& path) {
+  nlohmann::json sj;
+  sj["build"] = BuildHash();
+  sj["world"] = d.world_path;
+  sj["world_hash"] = d.world_hash();
+  sj["missions"] = res.total;
+  sj["ran_now"] = res.ran;
+  sj["reused"] = res.reused;
+  sj["failed"] = res.failed;
+  sj["failures"] = res.failures;
+  sj["ranks"] = ranks;
+  sj["threads_per_rank"] = jobs;
+  sj["wall_s"] = res.wall_s;
+  sj["missions_per_s"] = res.wall_s > 0 ? res.ran / res.wall_s : 0.0;
+  sj["simulated_s"] = res.simulated_s;
+  sj["realtime_factor"] = res.wall_s > 0 ? res.simulated_s / res.wall_s : 0.0;
+  sj["regions"] = reg.json;
+  engine::WriteJsonAtomic(path, sj);
+}
+
+// Rank 0, at the end: every row sorted by index into runs.csv, timing.csv,
+// the regions, summary.json and the figure.
+void WriteOutputs(const SweepDefinition& d, const SweepOptions& o, const std::map<long long, SweepRow>& done,
+                  int ranks, int jobs, SweepResult* res) {
+  const std::string& dir = o.out_dir;
+  std::vector<SweepRow> rows;
+  rows.reserve(done.size());
+  for (auto& kv : done) rows.push_back(kv.second);
+  const internal::Cols c = internal::FindCols(RunColumns(d));
+  for (const auto& r : rows)
+    if (r.fields[c.status] != "ok") {
+      ++res->failed;
+      res->failures.push_back(std::to_string(r.index) + ": " + r.fields[c.status] + ": " + r.fields[c.status + 1]);
+    }
+  const internal::RunFiles files = internal::RunFilesText(d, rows);
+  WriteTextAtomic(dir + "/runs.csv", files.runs);
+  WriteTextAtomic(dir + "/timing.csv", files.timing);
+  const RegionTable reg = ComputeRegions(d, rows);
+  WriteTextAtomic(dir + "/regions.csv", reg.csv);
+  WriteTextAtomic(dir + "/regions.md", reg.markdown);
+  res->regions_md = reg.markdown;
+  WriteSummary(d, *res, ranks, jobs, reg, dir + "/summary.json");
+  if (o.plots && !d.theta_rad.empty()) {
+    try {
+      res->plot = internal::PlotRegionsFigure(d, rows, dir + "/regions.png");
+    } catch (const std::exception& e) {
+      res->plot_error = e.what();
+    }
+  }
+  res->status = res->failed ? 1 : 0;
+}
+
+}  // namespace
+
+SweepResult RunSweep(const SweepDefinition& d, const SweepOptions& o) {
+  SweepResult res;
+  const Ranks ranks;
+  if (ranks.idle()) {
+    res.is_rank0 = false;
+    return res;  // rank 0 runs the whole sweep
+  }
+  const int rank = ranks.rank();
+  res.is_rank0 = rank == 0;
+  res.total = d.size();
+  SweepStart st;
+  if (rank == 0) st = Start(d, o);
+#ifdef RAVEN_HAVE_MPI
+  if (ranks.mpi() && !ShareStart(rank, &st)) {
+    res.status = 2;
+    return res;
+  }
+#endif
+  if (!st.abort_msg.empty()) {
+    if (st.journal) std::fclose(st.journal);
+    if (st.scenario_error) throw ScenarioError(st.abort_msg);
+    throw std::runtime_error(st.abort_msg);
+  }
+  res.reused = static_cast<long long>(st.done.size());
+
+  // This rank's share: every ranks-th pending index.
+  std::vector<long long> share;
+  for (size_t k = rank; k < st.pending.size(); k += ranks.size()) share.push_back(st.pending[k]);
+  const int jobs = ThreadCount(o, ranks.size(), share.size());
+  Workers workers(d, share, jobs);
+  Progress progress(static_cast<long long>(st.pending.size()), o.progress && rank == 0);
+  Recorder rec{st.journal, &st.done, &progress, RunColumns(d).size()};
+  Collect(d, ranks, &workers, &rec);
+  workers.Join();
+  res.ran = rec.arrived;
+  res.simulated_s = rec.simulated_s;
+  progress.finish(rec.arrived);
+
+  if (rank == 0) {
+    std::fclose(st.journal);
+    res.wall_s = progress.Elapsed();
+    WriteOutputs(d, o, st.done, ranks.size(), jobs, &res);
+  }
+#ifdef RAVEN_HAVE_MPI
+  if (ranks.mpi()) MPI_Bcast(&res.status, 1, MPI_INT, 0, MPI_COMM_WORLD);
+#endif
+  return res;
+}
+
+}  // namespace raven::worlds
