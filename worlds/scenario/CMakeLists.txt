@@ -1,6 +1,10 @@
 # raven_scenario: WorldSpec (plain data with defaults), the YAML parser with
-# file:line:col errors, --set overrides, and the content hash.
-add_library(raven_scenario STATIC scenario.cpp)
+# file:line:col errors, --set overrides, and the content hash. Files by stage:
+# field (the located YAML reader), overrides, parse (the order of sections),
+# parse_world / parse_vehicles / parse_mission (the sections), validate
+# (checks across sections), load (files and the hash).
+add_library(raven_scenario STATIC
+  field.cpp overrides.cpp parse.cpp parse_world.cpp parse_vehicles.cpp parse_mission.cpp validate.cpp load.cpp)
 target_include_directories(raven_scenario PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(raven_scenario
   PUBLIC raven_vehicles raven_formation raven_engine

@@ -1,0 +1,130 @@
+// What the vehicles do and what happens to them: the formation mission, the
+// rotor failures, the watchdog's NaN injections, prop-wash, collisions and
+// the output files.
+#include <cmath>
+
+#include "worlds/scenario/internal/sections.h"
+
+namespace raven::worlds::scenario_internal {
+
+void ParseFormation(const Field& form, WorldSpec& w) {
+  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
+                  "bias"});
+  if (!form.present()) return;
+  FormationSpec& fs = w.formation;
+  fs.enabled = true;
+  const std::string type = form["type"].string("circle");
+  if (type != "circle") form["type"].fail("unknown formation '" + type + "' (known: circle)");
+  formation::CircleConfig& c = fs.circle;
+  c.N = static_cast<int>(form["vehicles"].integer(c.N, 2, 64));
+  c.radius_m = form["radius"].positive(c.radius_m, "m");
+  c.height_m = form["height"].positive(c.height_m, "m");
+  c.omega_radps = form["omega"].number(c.omega_radps, -10.0, 10.0, "rad/s");
+  if (c.omega_radps == 0) form["omega"].fail("must not be 0");
+  c.adaptive = form["adaptive"].boolean(c.adaptive);
+  c.alpha = form["alpha"].positive(c.alpha, "1/rad^2");
+  c.beta = form["beta"].positive(c.beta, "rad^2");
+  c.theta_max_rad = form["theta_max"].number(c.theta_max_rad, 0.0, M_PI, "rad");
+  fs.start_s = form["start"].number(fs.start_s, 0.0, 1e6, "s");
+  // The bias from the formation errors of (6.10), which are blind to a lag
+  // common to all vehicles. The slot-offset variant would absorb the lag
+  // every vehicle has behind a moving command and so hold the formation
+  // still (seen here: nothing moves at the mission's start).
+  c.bias_source = form["bias"].string("formation_errors") == "slot_offsets" ? formation::BiasSource::kSlotOffsets
+                                                                           : formation::BiasSource::kFormationErrors;
+  if (form["bias"].present() && form["bias"].string("") != "slot_offsets" && form["bias"].string("") != "formation_errors")
+    form["bias"].fail("unknown bias source (known: formation_errors, slot_offsets)");
+  CheckFormationFits(form, w);
+}
+
+void PlaceOnFormationSlots(const Field& root, WorldSpec& w) {
+  if (!w.formation.enabled) return;
+  CheckFormationVehicleCount(root, w);
+  const formation::CircleConfig& c = w.formation.circle;
+  // Vehicles start hovering on their slots: th_i,0 = 2 pi i / N (6.9).
+  VehicleSpec proto;
+  if (!w.vehicles.empty()) proto = w.vehicles.front();
+  for (int i = 0; i < c.N; ++i) {
+    if (static_cast<int>(w.vehicles.size()) <= i) {
+      VehicleSpec v = proto;
+      v.name = proto.name == "q1" ? "q" + std::to_string(i + 1) : proto.name + "_" + std::to_string(i + 1);
+      w.vehicles.push_back(v);
+    }
+    VehicleSpec& v = w.vehicles[i];
+    const double th = 2.0 * M_PI * i / c.N;
+    v.position_m = Eigen::Vector3d(c.radius_m * std::cos(th), c.radius_m * std::sin(th), c.height_m);
+    v.yaw_rad = 0.0;
+    v.controller.target_m = v.position_m;
+    v.controller.target_yaw_rad = 0.0;
+    // A formation vehicle flies an inner loop: hover_pd becomes the baseline.
+    if (v.controller.type == "hover_pd") {
+      v.controller.type = "baseline";
+      v.controller.inner.law = "baseline";
+    }
+  }
+}
+
+void ParseFailures(const Field& failures, WorldSpec& w) {
+  failures.expect_sequence();
+  for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
+    const Field f = failures.at(i);
+    f.only_keys({"vehicle", "rotor", "lambda", "time", "phase"});
+    vehicles::FailureSpec s;
+    s.vehicle = FindVehicle(f["vehicle"], w);
+    const std::string rotor = f["rotor"].string("all");
+    if (rotor == "all") {
+      s.rotor = -1;
+    } else {
+      s.rotor = static_cast<int>(f["rotor"].integer(0, 1, 4)) - 1;  // scenario files count rotors from 1
+    }
+    s.lambda = f["lambda"].number(1.0);
+    if (!(s.lambda > 0 && s.lambda <= 1)) f["lambda"].fail("lambda must be in (0, 1], got " + f["lambda"].node().Scalar());
+    if (!f["lambda"].present()) f.fail("lambda is required (remaining effectiveness in (0, 1])");
+    s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
+    if (f["phase"].present()) {
+      if (!w.formation.enabled) f["phase"].fail("a failure at a formation phase needs a formation");
+      if (f["time"].present()) f["phase"].fail("give either time or phase, not both");
+      s.phase_rad = f["phase"].number(0.0, -M_PI, M_PI, "rad");
+    }
+    w.failures.push_back(s);
+  }
+}
+
+void ParseInject(const Field& inject, WorldSpec& w) {
+  inject.expect_sequence();
+  for (size_t i = 0; i < inject.size(); ++i) {
+    const Field f = inject.at(i);
+    if (!f.present() || !f.node().IsMap()) f.fail("expected a mapping {vehicle, time, into}");
+    f.only_keys({"vehicle", "time", "into"});
+    InjectSpec s;
+    s.vehicle = FindVehicle(f["vehicle"], w);
+    s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
+    s.into = f["into"].string("force");
+    if (s.into != "force" && s.into != "controller")
+      f["into"].fail("unknown target '" + s.into + "' (known: force, controller)");
+    if (s.into == "controller" && w.vehicles[s.vehicle].controller.type == "hover_pd")
+      f["into"].fail("vehicle '" + w.vehicles[s.vehicle].name + "' flies hover_pd, which has no adaptive law");
+    w.inject.push_back(s);
+  }
+}
+
+void ParsePropwash(const Field& pw, bool formation_enabled, vehicles::PropwashConfig& p) {
+  pw.only_keys({"enabled", "spreading_rate", "cutoff_widths", "disk_samples"});
+  p.enabled = pw["enabled"].boolean(formation_enabled);
+  p.spreading_rate = pw["spreading_rate"].positive(p.spreading_rate, "");
+  p.cutoff_widths = pw["cutoff_widths"].positive(p.cutoff_widths, "");
+  p.disk_samples = static_cast<int>(pw["disk_samples"].integer(p.disk_samples, 1, 64));
+}
+
+void ParseCollisions(const Field& col, CollisionSpec& c) {
+  col.only_keys({"dynamics"});
+  c.dynamics = col["dynamics"].boolean(c.dynamics);
+}
+
+void ParseOutputs(const Field& out, OutputsSpec& o) {
+  out.only_keys({"timeseries", "summary"});
+  o.timeseries = out["timeseries"].boolean(true);
+  o.summary = out["summary"].boolean(true);
+}
+
+}  // namespace raven::worlds::scenario_internal

@@ -1,0 +1,154 @@
+// The vehicles list: each vehicle's parameters, initial pose and controller
+// (its law, target, command steps and per-law tuning).
+#include <algorithm>
+#include <stdexcept>
+
+#include "worlds/scenario/internal/sections.h"
+
+namespace raven::worlds::scenario_internal {
+namespace {
+
+const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm", "rotor_radius",
+                                             "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
+                                             "motor_tau", "hover_rotor_speed", "body_height", "onboard_rate_gain",
+                                             "onboard_yaw_rate_gain"};
+
+const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
+                                             "dead_zone_sigmas", "calibration", "known_delay", "lambda_bar", "r_max",
+                                             "Q", "R"};
+
+const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
+                                                   "bgf", "capc", "tdr"};
+
+// Every parameter of a vehicle may be overridden by a key of its own.
+void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
+  p.mass_kg = v["mass"].number(p.mass_kg);
+  p.Ixx_kgm2 = v["Ixx"].number(p.Ixx_kgm2);
+  p.Iyy_kgm2 = v["Iyy"].number(p.Iyy_kgm2);
+  p.Izz_kgm2 = v["Izz"].number(p.Izz_kgm2);
+  p.arm_m = v["arm"].number(p.arm_m);
+  p.rotor_radius_m = v["rotor_radius"].number(p.rotor_radius_m);
+  p.thrust_to_weight = v["thrust_to_weight"].number(p.thrust_to_weight);
+  p.drag_torque_ratio_m = v["drag_torque_ratio"].number(p.drag_torque_ratio_m);
+  p.rotor_inertia_kgm2 = v["rotor_inertia"].number(p.rotor_inertia_kgm2);
+  p.motor_tau_s = v["motor_tau"].number(p.motor_tau_s);
+  p.hover_rotor_speed_radps = v["hover_rotor_speed"].number(p.hover_rotor_speed_radps);
+  p.body_height_m = v["body_height"].number(p.body_height_m);
+  p.onboard_rate_gain = v["onboard_rate_gain"].number(p.onboard_rate_gain);
+  p.onboard_yaw_rate_gain = v["onboard_yaw_rate_gain"].number(p.onboard_yaw_rate_gain);
+  const std::string bad = vehicles::Validate(p);
+  if (!bad.empty()) {
+    const std::string key = bad.substr(0, bad.find(':'));
+    (v[key].present() ? v[key] : v).fail(v[key].present() ? bad.substr(bad.find(':') + 2) : bad);
+  }
+}
+
+// The inner-loop gains, from a controller section or one of its tuning.<law>.
+void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
+  in.gain_scale = c["gain_scale"].number(in.gain_scale, 0.0, 1e6, "");
+  if (c["gamma"].present()) in.gamma = c["gamma"].vector(Eigen::VectorXd(), 21);
+  for (int k = 0; k < in.gamma.size(); ++k)
+    if (in.gamma[k] < 0) c["gamma"].fail("adaptive gains must be >= 0");
+  in.gamma_Lambda = c["gamma_Lambda"].number(in.gamma_Lambda, 0.0, 1e6, "");
+  in.gamma_c = c["gamma_c"].number(in.gamma_c, 0.0, 1e6, "");
+  in.lambda_f = c["lambda_f"].positive(in.lambda_f, "1/s");
+  in.theta_max = c["theta_max"].number(in.theta_max, 0.0, 1e9, "");
+  in.dead_zone_sigmas = c["dead_zone_sigmas"].number(in.dead_zone_sigmas, 0.0, 100.0, "");
+  in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 1e4, "s");
+  in.known_delay = c["known_delay"].boolean(in.known_delay);
+  in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
+  in.r_max = c["r_max"].positive(in.r_max, "m");
+  if (c["Q"].present()) in.Q = c["Q"].vector(Eigen::VectorXd(), 16);
+  if (c["R"].present()) in.R = c["R"].vector(Eigen::VectorXd(), 4);
+  for (int k = 0; k < in.Q.size(); ++k)
+    if (in.Q[k] < 0) c["Q"].fail("LQR state weights must be >= 0");
+  for (int k = 0; k < in.R.size(); ++k)
+    if (!(in.R[k] > 0)) c["R"].fail("LQR input weights must be > 0");
+}
+
+// controller.commands: steps in time order, each yaw defaulting to the one before.
+void ParseCommands(const Field& cmds, ControllerSpec& cs) {
+  cmds.expect_sequence();
+  for (size_t k = 0; k < cmds.size(); ++k) {
+    const Field st = cmds.at(k);
+    st.only_keys({"time", "position", "yaw", "ramp"});
+    CommandStep step;
+    step.time_s = st["time"].number(0.0, 0.0, 1e6, "s");
+    step.ramp_s = st["ramp"].number(0.0, 0.0, 1e6, "s");
+    if (!st["position"].present()) st.fail("position is required");
+    step.position_m = st["position"].vector(cs.target_m, 3);
+    step.yaw_rad = st["yaw"].number(cs.commands.empty() ? cs.target_yaw_rad : cs.commands.back().yaw_rad, -10.0,
+                                    10.0, "rad");
+    if (!cs.commands.empty() && step.time_s < cs.commands.back().time_s)
+      st["time"].fail("command steps must be in time order");
+    cs.commands.push_back(step);
+  }
+}
+
+// A vehicle's controller section; the target defaults to the initial pose.
+void ParseController(const Field& v, VehicleSpec& s) {
+  const Field c = v["controller"];
+  std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning"};
+  ckeys.insert(ckeys.end(), kInnerKeys.begin(), kInnerKeys.end());
+  c.only_keys(ckeys);
+  ControllerSpec& cs = s.controller;
+  cs.type = c["type"].string(cs.type);
+  if (std::find(kControllerTypes.begin(), kControllerTypes.end(), cs.type) == kControllerTypes.end())
+    c["type"].fail("unknown controller '" + cs.type + "' (known: " + Join(kControllerTypes) + ")");
+  cs.inner.law = cs.type;
+  cs.where = c.present() ? c.where() : v.where();
+  cs.target_set = c["target"].present();
+  cs.target_m = c["target"].vector(s.position_m, 3);
+  cs.target_yaw_rad = c["yaw"].number(s.yaw_rad, -10.0, 10.0, "rad");
+  ParseCommands(c["commands"], cs);
+  ParseInnerKeys(c, cs.inner);
+  // Per-law gains: controller.tuning.<law> applies when that law flies.
+  const Field tuning = c["tuning"];
+  tuning.only_keys(kControllerTypes);
+  if (tuning[cs.type].present()) {
+    tuning[cs.type].only_keys(kInnerKeys);
+    ParseInnerKeys(tuning[cs.type], cs.inner);
+  }
+}
+
+// Entry i of the vehicles list.
+VehicleSpec ParseVehicle(const Field& v, size_t i) {
+  if (!v.present() || !v.node().IsMap()) v.fail("expected a mapping of vehicle keys");
+  std::vector<std::string> vkeys = {"name", "params", "position", "yaw", "controller"};
+  vkeys.insert(vkeys.end(), kParamKeys.begin(), kParamKeys.end());
+  v.only_keys(vkeys);
+  VehicleSpec s;
+  s.name = v["name"].string("q" + std::to_string(i + 1));
+  const std::string set = v["params"].string("draganflyer");
+  try {
+    s.params = vehicles::BuiltinParams(set);
+  } catch (const std::invalid_argument& e) {
+    v["params"].fail(e.what());
+  }
+  ParseParams(v, s.params);
+  s.position_m = v["position"].vector(s.position_m, 3);
+  s.yaw_rad = v["yaw"].number(0.0, -10.0, 10.0, "rad");
+  ParseController(v, s);
+  return s;
+}
+
+}  // namespace
+
+void ParseVehicles(const Field& root, WorldSpec& w) {
+  const Field vehicles = root["vehicles"];
+  vehicles.expect_sequence();
+  if (w.formation.enabled && !vehicles.present()) {
+    // One default vehicle per slot: PlaceOnFormationSlots fills them in.
+  } else if (!vehicles.present() || vehicles.size() == 0) {
+    root.fail("vehicles: at least one vehicle is needed");
+  }
+  for (size_t i = 0; i < vehicles.size(); ++i) {
+    const Field v = vehicles.at(i);
+    const VehicleSpec s = ParseVehicle(v, i);
+    CheckVehicleName(v, s, w);
+    w.vehicles.push_back(s);
+  }
+  w.listed_vehicles = static_cast<int>(w.vehicles.size());
+}
+
+}  // namespace raven::worlds::scenario_internal

@@ -1,0 +1,91 @@
+// The world around the vehicles: the top-level numbers, the room, the
+// rates, the sensor noise, the crash limits and the obstacles.
+#include "engine/delay_line.h"
+#include "engine/schedule.h"
+#include "worlds/scenario/internal/sections.h"
+
+namespace raven::worlds::scenario_internal {
+
+void ParseTopLevel(const Field& root, WorldSpec& w) {
+  w.name = root["name"].string("");
+  w.camera = root["camera"].string("");
+  if (!w.camera.empty() && w.camera != "birdseye" && w.camera != "perspective" && w.camera.rfind("follow:", 0) != 0)
+    root["camera"].fail("unknown camera '" + w.camera + "' (known: birdseye, perspective, follow:NAME)");
+  w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
+  w.duration_s = root["duration"].number(w.duration_s, 0.0, 1e6, "s");
+  w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));
+  w.gravity_mps2 = root["gravity"].number(w.gravity_mps2, 0.0, 100.0, "m/s^2");
+  w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");
+  if (engine::WholeSteps(w.delay_s, w.dt_s) < 0)
+    root["delay"].fail("delay " + Num(w.delay_s) + " s is not a whole multiple of dt = " + Num(w.dt_s) + " s");
+  // The controller's design delay when it differs from the true one (raven margin).
+  if (root["design_delay"].present()) {
+    w.design_delay_s = root["design_delay"].number(0.0, 0.0, 10.0, "s");
+    if (engine::WholeSteps(w.design_delay_s, w.dt_s) < 0)
+      root["design_delay"].fail("design_delay " + Num(w.design_delay_s) + " s is not a whole multiple of dt = " +
+                                Num(w.dt_s) + " s");
+  }
+}
+
+void ParseRoom(const Field& room, RoomSpec& r) {
+  room.only_keys({"size", "walls"});
+  r.size_m = room["size"].vector(r.size_m, 3);
+  for (int i = 0; i < 3; ++i)
+    if (!(r.size_m[i] > 0)) room["size"].fail("every side must be > 0 m");
+  r.walls = room["walls"].boolean(r.walls);
+}
+
+void ParseRates(const Field& rates, double dt_s, RatesSpec& r) {
+  rates.only_keys({"sensor", "controller", "log", "collision"});
+  // Every rate divides the physics rate: a sensor or controller tick falls on a step.
+  auto rate = [&](const char* key, double def) {
+    const double hz = rates[key].positive(def, "Hz");
+    if (engine::RateFromHz(hz, dt_s).period_steps < 0)
+      rates[key].fail("rate " + Num(hz) + " Hz is not a whole divisor of the physics rate 1/dt = " +
+                      Num(1.0 / dt_s) + " Hz");
+    return hz;
+  };
+  r.sensor_hz = rate("sensor", r.sensor_hz);
+  r.controller_hz = rate("controller", r.controller_hz);
+  r.log_hz = rate("log", r.log_hz);
+  r.collision_hz = rate("collision", r.collision_hz);
+}
+
+void ParseNoise(const Field& noise, vehicles::SensorNoise& n) {
+  noise.only_keys({"position", "attitude", "velocity", "rate", "position_bias", "attitude_bias"});
+  n.position.sigma = noise["position"].number(0.0, 0.0, 10.0, "m");
+  n.attitude.sigma = noise["attitude"].number(0.0, 0.0, 1.0, "rad");
+  n.velocity.sigma = noise["velocity"].number(0.0, 0.0, 10.0, "m/s");
+  n.rate.sigma = noise["rate"].number(0.0, 0.0, 10.0, "rad/s");
+  n.position.bias = noise["position_bias"].number(0.0, -10.0, 10.0, "m");
+  n.attitude.bias = noise["attitude_bias"].number(0.0, -1.0, 1.0, "rad");
+}
+
+void ParseCrash(const Field& crash, CrashSpec& c) {
+  crash.only_keys({"speed", "tilt"});
+  c.speed_mps = crash["speed"].positive(c.speed_mps, "m/s");
+  c.tilt_deg = crash["tilt"].number(c.tilt_deg, 1.0, 180.0, "deg");
+}
+
+void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out) {
+  obstacles.expect_sequence();
+  for (size_t i = 0; obstacles.present() && i < obstacles.size(); ++i) {
+    const Field o = obstacles.at(i);
+    o.only_keys({"name", "type", "position", "radius", "height", "size"});
+    ObstacleSpec s;
+    s.type = o["type"].string(s.type);
+    if (s.type != "pillar" && s.type != "box") o["type"].fail("unknown obstacle type '" + s.type + "' (known: pillar, box)");
+    s.name = o["name"].string(s.type + std::to_string(i));
+    s.position_m = o["position"].vector(s.position_m, 3);
+    s.radius_m = o["radius"].positive(s.radius_m, "m");
+    s.height_m = o["height"].positive(s.height_m, "m");
+    s.size_m = o["size"].vector(s.size_m, 3);
+    for (int k = 0; k < 3; ++k)
+      if (!(s.size_m[k] > 0)) o["size"].fail("every side must be > 0 m");
+    for (const auto& other : out)
+      if (other.name == s.name) o["name"].fail("duplicate obstacle name '" + s.name + "'");
+    out.push_back(s);
+  }
+}
+
+}  // namespace raven::worlds::scenario_internal
