@@ -33,28 +33,28 @@ struct UsageError : std::runtime_error {
   UsageError(const std::string& field, const std::string& what) : std::runtime_error(field + ": " + what) {}
 };
 
-std::string num(double v, int prec = 4) {
+std::string Num(double v, int prec = 4) {
   std::ostringstream os;
   os << std::setprecision(prec) << v;
   return os.str();
 }
-std::string ms(double s) { return std::isfinite(s) ? num(1000.0 * s, 4) : "inf"; }
+std::string Ms(double s) { return std::isfinite(s) ? Num(1000.0 * s, 4) : "inf"; }
 
-void run_gnuplot(const fs::path& script) {
+void RunGnuplot(const fs::path& script) {
   const std::string cmd = "gnuplot " + script.string() + " > " + script.string() + ".log 2>&1";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("gnuplot failed on " + script.string());
 }
 
-std::string lower(std::string s) {
+std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
 
-bool is_f16(const std::string& target) { return lower(target) == "f16"; }
+bool IsF16(const std::string& target) { return Lower(target) == "f16"; }
 
 // Wraps a command body: usage errors and bad input are one line and exit code 2.
 template <class F>
-void guarded(F&& body) {
+void Guarded(F&& body) {
   int code = 0;
   try {
     code = body();
@@ -74,16 +74,16 @@ void guarded(F&& body) {
   if (code != 0) throw CommandFailed(code);
 }
 
-void print_probes(std::ostream& os, const rc::CriticalDelay& c) {
+void PrintProbes(std::ostream& os, const rc::CriticalDelay& c) {
   os << "probes (true delay -> verdict):";
-  for (const auto& p : c.probes) os << " " << ms(p.tau) << (p.unstable ? "U" : "s");
+  for (const auto& p : c.probes) os << " " << Ms(p.tau) << (p.unstable ? "U" : "s");
   os << " (ms; U unstable, s stable)\n";
 }
 
 // ------------------------------------------------------------------ margin
 
 
-std::vector<double> parse_list(const std::string& field, const std::string& s) {
+std::vector<double> ParseList(const std::string& field, const std::string& s) {
   std::vector<double> out;
   std::stringstream ss(s);
   std::string item;
@@ -101,24 +101,24 @@ std::vector<double> parse_list(const std::string& field, const std::string& s) {
   return out;
 }
 
-void check_bounds(const MarginArgs& a) {
+void CheckBounds(const MarginArgs& a) {
   if (!std::isnan(a.omega_bound) && !(a.omega_bound >= 0 && std::isfinite(a.omega_bound)))
-    throw UsageError("--omega-bound", "must be >= 0, got " + num(a.omega_bound));
+    throw UsageError("--omega-bound", "must be >= 0, got " + Num(a.omega_bound));
   if (!std::isnan(a.omega_f_bound) && !(a.omega_f_bound >= 0 && std::isfinite(a.omega_f_bound)))
-    throw UsageError("--omega-f-bound", "must be >= 0, got " + num(a.omega_f_bound));
-  if (!(a.omega_margin >= 1)) throw UsageError("--omega-margin", "must be >= 1, got " + num(a.omega_margin));
-  if (!(a.tolerance > 0)) throw UsageError("--tolerance", "must be > 0 s, got " + num(a.tolerance));
-  if (!(a.tau_goal > 0)) throw UsageError("--tau-goal", "must be > 0 s, got " + num(a.tau_goal));
+    throw UsageError("--omega-f-bound", "must be >= 0, got " + Num(a.omega_f_bound));
+  if (!(a.omega_margin >= 1)) throw UsageError("--omega-margin", "must be >= 1, got " + Num(a.omega_margin));
+  if (!(a.tolerance > 0)) throw UsageError("--tolerance", "must be > 0 s, got " + Num(a.tolerance));
+  if (!(a.tau_goal > 0)) throw UsageError("--tau-goal", "must be > 0 s, got " + Num(a.tau_goal));
 }
 
-std::string tuned_path_for(const MarginArgs& a, double delay) {
+std::string TunedPathFor(const MarginArgs& a, double delay) {
   if (!a.tuned.empty()) return a.tuned;
   char buf[32];
   std::snprintf(buf, sizeof buf, "tau%03ld.json", std::lround(delay * 1000.0));
   return F16TunedDir() + "/" + buf;
 }
 
-f16::MarginOptions f16_options(const MarginArgs& a) {
+f16::MarginOptions F16Options(const MarginArgs& a) {
   f16::MarginOptions o;
   o.design_delay = a.design_delay < 0 ? 0.08 : a.design_delay;
   o.tolerance = a.tolerance;
@@ -129,79 +129,92 @@ f16::MarginOptions f16_options(const MarginArgs& a) {
     throw UsageError("--design-delay", e.what());
   }
   if (!(o.max_delay > o.design_delay))
-    throw UsageError("--max-delay", "must be > the design delay " + num(o.design_delay) + " s");
+    throw UsageError("--max-delay", "must be > the design delay " + Num(o.design_delay) + " s");
   return o;
 }
 
-int margin_f16(const MarginArgs& a) {
-  const f16::MarginOptions opt = f16_options(a);
-  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
+// The tuned parameters of the file, or a usage error naming --tuned.
+f16::TunedSet ReadTunedOrUsage(const std::string& path) {
+  try {
+    return f16::read_tuned(path);
+  } catch (const std::exception& e) {
+    throw UsageError("--tuned", e.what());
+  }
+}
+
+// The F-16 law under test: LQR* (no free parameters) or a law with its
+// tuned parameters; `source` says where they came from.
+struct F16Law {
+  rc::AdaptiveConfig cfg;
+  bool star = false;
+  std::string source = "no free parameters";
+};
+
+F16Law ResolveF16Law(const MarginArgs& a, const f16::Benchmark& bench, const f16::MarginOptions& opt) {
   f16::BenchmarkOptions bo;
   bo.delay = opt.design_delay;
-  const std::string law_name = lower(a.controller);
-  const bool star = law_name == "lqr*" || law_name == "lqrstar";
-  rc::AdaptiveConfig cfg;
-  std::string source = "no free parameters";
-  if (star) {
-    cfg = rc::table41_config(rc::Law::Baseline);
-    cfg.name = "LQR*";
-  } else {
-    rc::Law law;
-    try {
-      law = rc::law_from_name(a.controller);
-    } catch (const std::invalid_argument& e) {
-      throw UsageError("--controller", std::string(e.what()) + " or lqrstar");
-    }
-    std::map<std::string, double> params;
-    if (!f16::free_parameters(law).empty()) {
-      const std::string path = tuned_path_for(a, opt.design_delay);
-      f16::TunedSet set;
-      try {
-        set = f16::read_tuned(path);
-      } catch (const std::exception& e) {
-        throw UsageError("--tuned", e.what());
-      }
-      auto it = set.find(rc::law_name(law));
-      if (it == set.end()) throw UsageError("--tuned", path + " has no " + rc::law_name(law) + " entry");
-      params = it->second;
-      source = path;
-    }
-    cfg = f16::make_config(law, params, bench, bo);
+  const std::string law_name = Lower(a.controller);
+  F16Law l;
+  l.star = law_name == "lqr*" || law_name == "lqrstar";
+  if (l.star) {
+    l.cfg = rc::table41_config(rc::Law::Baseline);
+    l.cfg.name = "LQR*";
+    return l;
   }
-  const Eigen::MatrixXd K_x = star ? bench.lqr_star.K_x : bench.lqr.K_x;
-  const fs::path out = a.out.empty() ? fs::path("out/margin_f16_" + law_name) : fs::path(a.out);
-  fs::create_directories(out);
-  std::ostringstream rep;
-  rep << "# Critical delay: F-16 (4.75)-(4.77), controller " << cfg.name << "\n\n"
-      << "- controller designed for tau = " << ms(opt.design_delay) << " ms, dT = " << opt.dT
-      << " s; parameters: " << source << "\n"
+  rc::Law law;
+  try {
+    law = rc::law_from_name(a.controller);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError("--controller", std::string(e.what()) + " or lqrstar");
+  }
+  std::map<std::string, double> params;
+  if (!f16::free_parameters(law).empty()) {
+    const std::string path = TunedPathFor(a, opt.design_delay);
+    const f16::TunedSet set = ReadTunedOrUsage(path);
+    auto it = set.find(rc::law_name(law));
+    if (it == set.end()) throw UsageError("--tuned", path + " has no " + rc::law_name(law) + " entry");
+    params = it->second;
+    l.source = path;
+  }
+  l.cfg = f16::make_config(law, params, bench, bo);
+  return l;
+}
+
+// What the F-16 margin run does, as the report's opening lines.
+void WriteF16MarginHeader(std::ostream& rep, const F16Law& l, const f16::MarginOptions& opt) {
+  rep << "# Critical delay: F-16 (4.75)-(4.77), controller " << l.cfg.name << "\n\n"
+      << "- controller designed for tau = " << Ms(opt.design_delay) << " ms, dT = " << opt.dT
+      << " s; parameters: " << l.source << "\n"
       << "- true input delay increased with the controller unchanged (4.2.4); the integrator (4.78) keeps r(t - "
-      << ms(opt.design_delay) << " ms)\n"
+      << Ms(opt.design_delay) << " ms)\n"
       << "- run: alpha_command() for 40 s then zero command to " << opt.duration << " s\n"
       << "- unstable: |alpha - alpha_m| > " << opt.criterion.bound << " rad, or max |alpha - alpha_m| over the last "
       << opt.criterion.window_s << " s >= " << opt.criterion.growth << " x that over the "
       << opt.criterion.window_s << " s before (and > " << opt.criterion.floor
       << " rad); the rule against the first window is off\n"
-      << "- bisection tolerance " << ms(opt.tolerance) << " ms, search up to " << ms(opt.max_delay) << " ms\n\n";
-  const f16::MarginRun nominal = f16::run_true_delay(bench, cfg, K_x, opt.design_delay, opt, star);
-  rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
-      << num(nominal.omega_max) << ", max ||omega_f|| = " << num(nominal.omega_f_max) << "\n";
-  const f16::MarginRun at_zero = f16::run_true_delay(bench, cfg, K_x, 0.0, opt, star);
-  rep << "run at true delay 0 (controller still built for " << ms(opt.design_delay)
-      << " ms): " << (at_zero.verdict.unstable ? "unstable" : "stable") << ", " << at_zero.verdict.reason << "\n";
-  const rc::CriticalDelay crit = f16::critical_delay_of(bench, cfg, K_x, opt, star);
+      << "- bisection tolerance " << Ms(opt.tolerance) << " ms, search up to " << Ms(opt.max_delay) << " ms\n\n";
+}
+
+// tau_crit (or why it was not found) and the probes of the bisection.
+void ReportCriticalDelay(std::ostream& rep, const rc::CriticalDelay& crit) {
   if (crit.found)
-    rep << "\n**tau_crit = " << ms(crit.tau_crit) << " ms** (stable at " << ms(crit.lo) << " ms, unstable at "
-        << ms(crit.hi) << " ms)\n\n";
+    rep << "\n**tau_crit = " << Ms(crit.tau_crit) << " ms** (stable at " << Ms(crit.lo) << " ms, unstable at "
+        << Ms(crit.hi) << " ms)\n\n";
   else
     rep << "\ntau_crit not found: " << crit.note << "\n\n";
-  print_probes(rep, crit);
+  PrintProbes(rep, crit);
+}
+
+// The margins from theory: Nyquist for a fixed linear loop, (4.74) for BGF.
+void ReportTheoryMargins(std::ostream& rep, const MarginArgs& a, const f16::Benchmark& bench, const F16Law& l,
+                         const Eigen::MatrixXd& K_x, const f16::MarginRun& nominal, const f16::MarginOptions& opt) {
+  const rc::AdaptiveConfig& cfg = l.cfg;
   if (!cfg.direct && !cfg.indirect) {  // a fixed linear loop: its Nyquist delay margin
     const Eigen::MatrixXd B_true = bench.nominal.B * bench.truth.Lambda;
     const Eigen::MatrixXd A_true = bench.nominal.A + B_true * bench.truth.K_pert;
     rep << "\nfixed linear loop: continuous-time delay margin PM/w_c (Nyquist of -K_x (sI - A)^-1 B on the true "
            "plant) = "
-        << ms(rc::lti_delay_margin(A_true, B_true, K_x)) << " ms; the sampled loop (ZOH, dT = " << opt.dT
+        << Ms(rc::lti_delay_margin(A_true, B_true, K_x)) << " ms; the sampled loop (ZOH, dT = " << opt.dT
         << " s) loses about dT/2\n";
   }
   if (cfg.bgf) {
@@ -209,120 +222,142 @@ int margin_f16(const MarginArgs& a) {
     const double wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * nominal.omega_f_max;
     const rc::AdaptiveModel M = f16::compile_at(bench, cfg, opt.design_delay, opt.dT);
     const rc::TheoryMargin t = rc::theory_margin(rc::theory_input(cfg, M, wb, wfb));
-    rep << "\ntheory margin (4.74) with ||omega|| <= " << num(wb) << ", ||omega_f|| <= " << num(wfb)
-        << (a.omega_bound >= 0 ? " (stated)" : " (measured x " + num(a.omega_margin) + ")") << ", gamma_0 = "
-        << num(cfg.gamma_0) << ", gamma_c = " << num(cfg.gamma_c) << ": tau_i = " << ms(t.tau_i)
-        << " ms, tau_ii = " << ms(t.tau_ii) << " ms, **tau* = " << ms(t.tau_star) << " ms** (condition "
+    rep << "\ntheory margin (4.74) with ||omega|| <= " << Num(wb) << ", ||omega_f|| <= " << Num(wfb)
+        << (a.omega_bound >= 0 ? " (stated)" : " (measured x " + Num(a.omega_margin) + ")") << ", gamma_0 = "
+        << Num(cfg.gamma_0) << ", gamma_c = " << Num(cfg.gamma_c) << ": tau_i = " << Ms(t.tau_i)
+        << " ms, tau_ii = " << Ms(t.tau_ii) << " ms, **tau* = " << Ms(t.tau_star) << " ms** (condition "
         << (t.binding == 1 ? "i" : "ii") << " binds)\n";
   } else {
     rep << "\ntheory margin: (4.74) is the TDR law's (it needs the bound gamma_0 of BGF); not computed for "
         << cfg.name << "\n";
   }
-  std::cout << rep.str();
-  std::ofstream(out / "margin.md") << rep.str();
+}
+
+// Prints the report and writes it as margin.md, with the probes as probes.csv.
+void WriteMarginReport(const fs::path& out, const std::string& rep, const rc::CriticalDelay& crit) {
+  std::cout << rep;
+  std::ofstream(out / "margin.md") << rep;
   std::ofstream csv(out / "probes.csv");
   csv << "true_delay_s,unstable\n";
   for (const auto& p : crit.probes) csv << p.tau << ',' << (p.unstable ? 1 : 0) << '\n';
   std::cout << "wrote " << (out / "margin.md").string() << " and probes.csv\n";
+}
+
+int MarginF16(const MarginArgs& a) {
+  const f16::MarginOptions opt = F16Options(a);
+  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
+  const F16Law l = ResolveF16Law(a, bench, opt);
+  const Eigen::MatrixXd K_x = l.star ? bench.lqr_star.K_x : bench.lqr.K_x;
+  const fs::path out = a.out.empty() ? fs::path("out/margin_f16_" + Lower(a.controller)) : fs::path(a.out);
+  fs::create_directories(out);
+  std::ostringstream rep;
+  WriteF16MarginHeader(rep, l, opt);
+  const f16::MarginRun nominal = f16::run_true_delay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
+  rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
+      << Num(nominal.omega_max) << ", max ||omega_f|| = " << Num(nominal.omega_f_max) << "\n";
+  const f16::MarginRun at_zero = f16::run_true_delay(bench, l.cfg, K_x, 0.0, opt, l.star);
+  rep << "run at true delay 0 (controller still built for " << Ms(opt.design_delay)
+      << " ms): " << (at_zero.verdict.unstable ? "unstable" : "stable") << ", " << at_zero.verdict.reason << "\n";
+  const rc::CriticalDelay crit = f16::critical_delay_of(bench, l.cfg, K_x, opt, l.star);
+  ReportCriticalDelay(rep, crit);
+  ReportTheoryMargins(rep, a, bench, l, K_x, nominal, opt);
+  WriteMarginReport(out, rep.str(), crit);
   return 0;
 }
 
-int margin_candidates(const MarginArgs& a) {
-  const f16::MarginOptions opt = f16_options(a);
-  const std::vector<double> designs_ms = parse_list("--designs", a.designs);
-  if (a.budget < 0) throw UsageError("--budget", "must be >= 0, got " + std::to_string(a.budget));
-  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
-  f16::BenchmarkOptions bo;
-  bo.delay = opt.design_delay;
-  bo.dT = opt.dT;
-  const f16::RunSummary star = f16::run_lqr_star(bench, bo);
-  const std::string path = tuned_path_for(a, opt.design_delay);
-  f16::TunedSet set;
-  try {
-    set = f16::read_tuned(path);
-  } catch (const std::exception& e) {
-    throw UsageError("--tuned", e.what());
-  }
-  if (!set.count("TDR")) throw UsageError("--tuned", path + " has no TDR entry");
-  const auto start = set.at("TDR");
-  // Bounds: stated, or measured on the tuned TDR at the design delay times a margin.
+// ------------------------------------------------------- margin candidates
+
+// The omega bounds of the candidates: stated, or measured on the tuned TDR at
+// the design delay times a margin.
+struct OmegaBounds {
+  double wb = 0, wfb = 0;
+  f16::MarginRun nominal;
+};
+
+OmegaBounds CandidateBounds(const MarginArgs& a, const f16::Benchmark& bench, const f16::BenchmarkOptions& bo,
+                            const std::map<std::string, double>& start, const f16::MarginOptions& opt) {
+  OmegaBounds o;
   const rc::AdaptiveConfig tuned = f16::make_config(rc::Law::TDR, start, bench, bo);
-  const f16::MarginRun nominal = f16::run_true_delay(bench, tuned, bench.lqr.K_x, opt.design_delay, opt);
-  const double wb = a.omega_bound >= 0 ? a.omega_bound : a.omega_margin * nominal.omega_max;
-  const double wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * nominal.omega_f_max;
-  const fs::path out = a.out.empty() ? fs::path("out/margin_candidates") : fs::path(a.out);
-  fs::create_directories(out);
+  o.nominal = f16::run_true_delay(bench, tuned, bench.lqr.K_x, opt.design_delay, opt);
+  o.wb = a.omega_bound >= 0 ? a.omega_bound : a.omega_margin * o.nominal.omega_max;
+  o.wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * o.nominal.omega_f_max;
+  return o;
+}
+
+// What the candidates study does, as the report's opening lines.
+std::string CandidatesHeader(const MarginArgs& a, const f16::MarginOptions& opt, const std::string& path,
+                             const OmegaBounds& w) {
   std::ostringstream head;
   head << "# TDR candidates designed for tau_design (thesis 4.2.4, figs. 4-13, 4-14)\n\n"
-       << "- F-16 (4.75)-(4.77), design delay " << ms(opt.design_delay) << " ms, dT " << opt.dT << " s\n"
-       << "- omega bounds: ||omega|| <= " << num(wb) << ", ||omega_f|| <= " << num(wfb)
+       << "- F-16 (4.75)-(4.77), design delay " << Ms(opt.design_delay) << " ms, dT " << opt.dT << " s\n"
+       << "- omega bounds: ||omega|| <= " << Num(w.wb) << ", ||omega_f|| <= " << Num(w.wfb)
        << (a.omega_bound >= 0 ? " (stated)" : " (measured on the tuned TDR of " + path + ": " +
-                                                  num(nominal.omega_max) + ", " + num(nominal.omega_f_max) +
-                                                  ", times " + num(a.omega_margin) + ")")
+                                                  Num(w.nominal.omega_max) + ", " + Num(w.nominal.omega_f_max) +
+                                                  ", times " + Num(a.omega_margin) + ")")
        << (a.budget > 0 ? "\n- each candidate: J (4.79) minimised at the design delay by NLopt LN_BOBYQA (" +
                               std::to_string(a.budget) + " runs from the tuned TDR)"
                         : std::string("\n- each candidate: the tuned TDR as is (--budget 0)"))
        << " with Gamma(0) and gamma_0 scaled down so that tau* (4.74) >= tau_design\n"
-       << "- tau_crit: true delay increased by bisection (tolerance " << ms(opt.tolerance)
+       << "- tau_crit: true delay increased by bisection (tolerance " << Ms(opt.tolerance)
        << " ms), controller unchanged; unstable: |alpha - alpha_m| > " << opt.criterion.bound
        << " rad or a non-decaying envelope over the last " << opt.criterion.window_s << " s of "
        << opt.duration << " s\n"
-       << "- J2 (4.81) with tau_bar = tau* / tau_goal, tau_goal = " << ms(a.tau_goal) << " ms\n\n";
-  std::cout << head.str() << std::flush;
+       << "- J2 (4.81) with tau_bar = tau* / tau_goal, tau_goal = " << Ms(a.tau_goal) << " ms\n\n";
+  return head.str();
+}
+
+// The candidates' table (Markdown), rows (CSV), plot data and tuned files.
+struct CandidateTables {
   std::ostringstream md, csv;
-  md << "| # | tau_design (ms) | gamma_0 | gamma_c | tau* theory (ms) | tau_crit sim (ms) | bracket (ms) | J (4.79) | "
-        "J2 (4.81) | max omega | max omega_f | bounds held | nominal verdict |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  csv << "candidate,tau_design_s,gamma_0,gamma_c,tau_star_s,tau_i_s,tau_ii_s,tau_crit_s,tau_crit_lo_s,tau_crit_hi_s,"
-         "J,J2,e_bar,u_bar,du_bar,omega_max,omega_f_max,omega_bound,omega_f_bound,bounds_held,evaluations\n";
-  std::ofstream dat(out / "candidates.dat");
-  dat << "# i tau_design_ms tau_star_ms tau_crit_ms J2 J\n";
-  int i = 0;
-  for (double dms : designs_ms) {
-    ++i;
-    const double td = dms / 1000.0;
-    std::cerr << "candidate " << i << ": tau_design = " << dms << " ms ...\n";
-    f16::Candidate c;
-    try {
-      c = f16::design_candidate(bench, star, td, start, wb, wfb, opt, a.budget);
-    } catch (const std::invalid_argument& e) {
-      md << "| " << i << " | " << dms << " | - | - | - | - | - | - | - | - | - | - | infeasible: " << e.what()
-         << " |\n";
-      continue;
-    }
-    const double j2 = std::isfinite(c.J) ? rc::cost_j2(c.normalised.e, c.normalised.u, c.normalised.du,
-                                                        c.theory.tau_star, a.tau_goal)
-                                         : INFINITY;
-    md << "| " << i << " | " << dms << " | " << num(c.config.gamma_0) << " | " << num(c.config.gamma_c) << " | "
-       << ms(c.theory.tau_star) << " | " << (c.crit.found ? ms(c.crit.tau_crit) : "n/a") << " | "
-       << (c.crit.found ? ms(c.crit.lo) + "-" + ms(c.crit.hi) : c.crit.note) << " | " << num(c.J) << " | "
-       << num(j2) << " | " << num(c.nominal.omega_max) << " | " << num(c.nominal.omega_f_max) << " | "
+  std::ofstream dat;
+};
+
+void StartCandidateTables(CandidateTables& t, const fs::path& out) {
+  t.md << "| # | tau_design (ms) | gamma_0 | gamma_c | tau* theory (ms) | tau_crit sim (ms) | bracket (ms) | J (4.79) | "
+          "J2 (4.81) | max omega | max omega_f | bounds held | nominal verdict |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  t.csv << "candidate,tau_design_s,gamma_0,gamma_c,tau_star_s,tau_i_s,tau_ii_s,tau_crit_s,tau_crit_lo_s,tau_crit_hi_s,"
+           "J,J2,e_bar,u_bar,du_bar,omega_max,omega_f_max,omega_bound,omega_f_bound,bounds_held,evaluations\n";
+  t.dat.open(out / "candidates.dat");
+  t.dat << "# i tau_design_ms tau_star_ms tau_crit_ms J2 J\n";
+}
+
+// Candidate i's row in each table, and its tuned-parameter file.
+void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, const f16::Candidate& c,
+                  const MarginArgs& a, const OmegaBounds& w, const f16::BenchmarkOptions& bo) {
+  const double td = dms / 1000.0;
+  const double j2 = std::isfinite(c.J) ? rc::cost_j2(c.normalised.e, c.normalised.u, c.normalised.du,
+                                                      c.theory.tau_star, a.tau_goal)
+                                       : INFINITY;
+  t.md << "| " << i << " | " << dms << " | " << Num(c.config.gamma_0) << " | " << Num(c.config.gamma_c) << " | "
+       << Ms(c.theory.tau_star) << " | " << (c.crit.found ? Ms(c.crit.tau_crit) : "n/a") << " | "
+       << (c.crit.found ? Ms(c.crit.lo) + "-" + Ms(c.crit.hi) : c.crit.note) << " | " << Num(c.J) << " | "
+       << Num(j2) << " | " << Num(c.nominal.omega_max) << " | " << Num(c.nominal.omega_f_max) << " | "
        << (c.bounds_held ? "yes" : "no") << " | " << (c.nominal.verdict.unstable ? "unstable" : "stable") << " |\n";
-    csv << i << ',' << td << ',' << c.config.gamma_0 << ',' << c.config.gamma_c << ',' << c.theory.tau_star << ','
+  t.csv << i << ',' << td << ',' << c.config.gamma_0 << ',' << c.config.gamma_c << ',' << c.theory.tau_star << ','
         << c.theory.tau_i << ',' << c.theory.tau_ii << ',' << c.crit.tau_crit << ',' << c.crit.lo << ','
         << c.crit.hi << ',' << c.J << ',' << j2 << ',' << c.normalised.e << ',' << c.normalised.u << ','
-        << c.normalised.du << ',' << c.nominal.omega_max << ',' << c.nominal.omega_f_max << ',' << wb << ','
-        << wfb << ',' << (c.bounds_held ? 1 : 0) << ',' << c.evaluations << '\n';
-    dat << i << ' ' << dms << ' ' << 1000 * c.theory.tau_star << ' '
+        << c.normalised.du << ',' << c.nominal.omega_max << ',' << c.nominal.omega_f_max << ',' << w.wb << ','
+        << w.wfb << ',' << (c.bounds_held ? 1 : 0) << ',' << c.evaluations << '\n';
+  t.dat << i << ' ' << dms << ' ' << 1000 * c.theory.tau_star << ' '
         << (c.crit.found ? 1000 * c.crit.tau_crit : NAN) << ' ' << j2 << ' ' << c.J << '\n';
-    // The candidate as a tuned-parameter file (the constrained gains), so that
-    // `raven margin f16 --controller tdr --tuned candidate_N.json` re-measures it.
-    std::map<std::string, double> p = c.params;
-    p["gamma_theta"] = c.config.gamma_theta;
-    p["gamma_Lambda"] = c.config.gamma_Lambda;
-    p["gamma_past"] = c.config.gamma_past;
-    p["gamma_past_r"] = c.config.gamma_past_r;
-    f16::write_tuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
-  }
-  dat.close();
-  std::cout << md.str();
-  std::ofstream(out / "candidates.md") << head.str() << md.str();
-  std::ofstream(out / "candidates.csv") << csv.str();
+  // The candidate as a tuned-parameter file (the constrained gains), so that
+  // `raven margin f16 --controller tdr --tuned candidate_N.json` re-measures it.
+  std::map<std::string, double> p = c.params;
+  p["gamma_theta"] = c.config.gamma_theta;
+  p["gamma_Lambda"] = c.config.gamma_Lambda;
+  p["gamma_past"] = c.config.gamma_past;
+  p["gamma_past_r"] = c.config.gamma_past_r;
+  f16::write_tuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
+}
+
+// figs. 4-13 (J2 per candidate) and 4-14 (tau* against tau_crit), by gnuplot.
+void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginOptions& opt) {
   const fs::path gp = out / "figs.gp";
   std::ofstream(gp) << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
                     << "set output '" << (out / "fig4_13_j2.png").string() << "'\n"
-                    << "set title 'J2 (4.81) of the TDR candidates at " << ms(opt.design_delay)
-                    << " ms delay (tau_{goal} " << ms(a.tau_goal) << " ms)'\n"
+                    << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay)
+                    << " ms delay (tau_{goal} " << Ms(a.tau_goal) << " ms)'\n"
                     << "set xlabel 'tau_{design} (ms)'\nset ylabel 'J2'\nset logscale y\n"
                     << "plot '" << (out / "candidates.dat").string()
                     << "' using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
@@ -333,23 +368,98 @@ int margin_candidates(const MarginArgs& a) {
                     << "plot '" << (out / "candidates.dat").string()
                     << "' using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
                        "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
-  run_gnuplot(gp);
+  RunGnuplot(gp);
+}
+
+int MarginCandidates(const MarginArgs& a) {
+  const f16::MarginOptions opt = F16Options(a);
+  const std::vector<double> designs_ms = ParseList("--designs", a.designs);
+  if (a.budget < 0) throw UsageError("--budget", "must be >= 0, got " + std::to_string(a.budget));
+  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
+  f16::BenchmarkOptions bo;
+  bo.delay = opt.design_delay;
+  bo.dT = opt.dT;
+  const f16::RunSummary star = f16::run_lqr_star(bench, bo);
+  const std::string path = TunedPathFor(a, opt.design_delay);
+  const f16::TunedSet set = ReadTunedOrUsage(path);
+  if (!set.count("TDR")) throw UsageError("--tuned", path + " has no TDR entry");
+  const auto start = set.at("TDR");
+  const OmegaBounds w = CandidateBounds(a, bench, bo, start, opt);
+  const fs::path out = a.out.empty() ? fs::path("out/margin_candidates") : fs::path(a.out);
+  fs::create_directories(out);
+  const std::string head = CandidatesHeader(a, opt, path, w);
+  std::cout << head << std::flush;
+  CandidateTables t;
+  StartCandidateTables(t, out);
+  int i = 0;
+  for (double dms : designs_ms) {
+    ++i;
+    std::cerr << "candidate " << i << ": tau_design = " << dms << " ms ...\n";
+    f16::Candidate c;
+    try {
+      c = f16::design_candidate(bench, star, dms / 1000.0, start, w.wb, w.wfb, opt, a.budget);
+    } catch (const std::invalid_argument& e) {
+      t.md << "| " << i << " | " << dms << " | - | - | - | - | - | - | - | - | - | - | infeasible: " << e.what()
+           << " |\n";
+      continue;
+    }
+    AddCandidate(t, out, i, dms, c, a, w, bo);
+  }
+  t.dat.close();
+  std::cout << t.md.str();
+  std::ofstream(out / "candidates.md") << head << t.md.str();
+  std::ofstream(out / "candidates.csv") << t.csv.str();
+  PlotCandidates(out, a, opt);
   std::cout << "wrote " << (out / "candidates.md").string() << ", candidates.csv, fig4_13_j2.png, fig4_14_margins.png\n";
   return 0;
 }
 
+// ------------------------------------------------------------ margin world
+
+// The --set list of every probe: the scenario's own, every listed vehicle on
+// the law under test, its design delay and the run's duration.
+std::vector<std::string> WorldProbeSets(const MarginArgs& a, const WorldSpec& base, double design) {
+  std::vector<std::string> sets = a.sets;
+  for (int i = 0; i < base.listed_vehicles; ++i)
+    sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + Lower(a.controller));
+  sets.push_back("design_delay=" + Num(design, 12));
+  if (a.duration > 0) sets.push_back("duration=" + Num(a.duration, 12));
+  return sets;
+}
+
+// Stability of the world at true delay tau: the largest position error over
+// the vehicles, sampled every 10 ms (a crash is an infinite error).
+rc::StabilityVerdict WorldVerdict(const std::string& target, std::vector<std::string> sets, double tau,
+                                  const rc::InstabilityCriterion& crit) {
+  const double sample = 0.01;
+  sets.push_back("delay=" + Num(tau, 12));
+  WorldSpec spec = LoadScenario(target, sets);
+  Simulation sim(spec);
+  std::vector<double> trace;
+  const long steps = std::lround(spec.duration_s / spec.dt_s);
+  const long every = std::max(1L, std::lround(sample / spec.dt_s));
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    if ((k + 1) % every) continue;
+    double worst = 0;
+    for (int v = 0; v < sim.num_vehicles(); ++v) {
+      if (sim.crashed(v)) worst = INFINITY;
+      else worst = std::max(worst, (sim.vehicle_state(v).p_WB - sim.command(v)).norm());
+    }
+    trace.push_back(worst);
+    if (!std::isfinite(worst) || worst > crit.bound) break;
+  }
+  return rc::classify_trace(trace, every * spec.dt_s, crit);
+}
+
 // Quadrotor world: the true delay (key delay) is raised with every inner loop
 // designed for the scenario's delay (key design_delay).
-int margin_world(const MarginArgs& a) {
+int MarginWorld(const MarginArgs& a) {
   if (a.candidates) throw UsageError("--candidates", "the TDR candidates are an F-16 study (raven margin f16)");
   if (a.controller.empty()) throw UsageError("--controller", "give an inner loop (baseline, mrac, cmrac, apc, bgf, capc, tdr)");
   const WorldSpec base = LoadScenario(a.target, a.sets);
-  std::vector<std::string> sets = a.sets;
-  for (int i = 0; i < base.listed_vehicles; ++i)
-    sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + lower(a.controller));
   const double design = a.design_delay >= 0 ? a.design_delay : DesignDelay(base);
-  sets.push_back("design_delay=" + num(design, 12));
-  if (a.duration > 0) sets.push_back("duration=" + num(a.duration, 12));
+  const std::vector<std::string> sets = WorldProbeSets(a, base, design);
   const WorldSpec probe = LoadScenario(a.target, sets);
   { Simulation check(probe); }  // compiles the inner loops: errors surface here
   rc::InstabilityCriterion crit;
@@ -360,28 +470,6 @@ int margin_world(const MarginArgs& a) {
   // no reference, so the rule late >= first is off here.
   crit.persist = std::numeric_limits<double>::infinity();
   crit.validate();
-  const double sample = 0.01;
-  auto verdict = [&](double tau) {
-    std::vector<std::string> s = sets;
-    s.push_back("delay=" + num(tau, 12));
-    WorldSpec spec = LoadScenario(a.target, s);
-    Simulation sim(spec);
-    std::vector<double> trace;
-    const long steps = std::lround(spec.duration_s / spec.dt_s);
-    const long every = std::max(1L, std::lround(sample / spec.dt_s));
-    for (long k = 0; k < steps; ++k) {
-      sim.step();
-      if ((k + 1) % every) continue;
-      double worst = 0;
-      for (int v = 0; v < sim.num_vehicles(); ++v) {
-        if (sim.crashed(v)) worst = INFINITY;
-        else worst = std::max(worst, (sim.vehicle_state(v).p_WB - sim.command(v)).norm());
-      }
-      trace.push_back(worst);
-      if (!std::isfinite(worst) || worst > crit.bound) break;
-    }
-    return rc::classify_trace(trace, every * spec.dt_s, crit);
-  };
   rc::BisectionOptions b;
   b.lo = design;
   b.hi = std::max(2.0 * design, design + 0.02);
@@ -390,50 +478,41 @@ int margin_world(const MarginArgs& a) {
   b.quantum = probe.dt_s;
   std::ostringstream rep;
   rep << "# Critical delay: " << a.target << ", inner loop " << a.controller << "\n\n"
-      << "- inner loops designed for delay " << ms(design) << " ms (design_delay); true delay (delay) raised, on "
-      << "multiples of dt = " << ms(probe.dt_s) << " ms; " << probe.duration_s << " s per run\n"
+      << "- inner loops designed for delay " << Ms(design) << " ms (design_delay); true delay (delay) raised, on "
+      << "multiples of dt = " << Ms(probe.dt_s) << " ms; " << probe.duration_s << " s per run\n"
       << "- unstable: a crash, or the largest position error over the vehicles > " << crit.bound
       << " m, or its envelope over the last " << crit.window_s << " s >= " << crit.growth << " x that over the "
       << crit.window_s << " s before (and > " << crit.floor << " m); the rule against the first window is off\n"
-      << "- bisection tolerance " << ms(b.tolerance) << " ms, up to " << ms(b.max_delay) << " ms\n\n";
-  const rc::StabilityVerdict nominal = verdict(design);
+      << "- bisection tolerance " << Ms(b.tolerance) << " ms, up to " << Ms(b.max_delay) << " ms\n\n";
+  const rc::StabilityVerdict nominal = WorldVerdict(a.target, sets, design, crit);
   rep << "nominal run at the design delay: " << nominal.reason << "\n";
-  const rc::CriticalDelay c = rc::find_critical_delay([&](double t) { return verdict(t).unstable; }, b);
-  if (c.found)
-    rep << "\n**tau_crit = " << ms(c.tau_crit) << " ms** (stable at " << ms(c.lo) << " ms, unstable at " << ms(c.hi)
-        << " ms)\n\n";
-  else
-    rep << "\ntau_crit not found: " << c.note << "\n\n";
-  print_probes(rep, c);
+  const rc::CriticalDelay c =
+      rc::find_critical_delay([&](double t) { return WorldVerdict(a.target, sets, t, crit).unstable; }, b);
+  ReportCriticalDelay(rep, c);
   const fs::path out = a.out.empty() ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" +
-                                                lower(a.controller))
+                                                Lower(a.controller))
                                      : fs::path(a.out);
   fs::create_directories(out);
-  std::cout << rep.str();
-  std::ofstream(out / "margin.md") << rep.str();
-  std::ofstream csv(out / "probes.csv");
-  csv << "true_delay_s,unstable\n";
-  for (const auto& p : c.probes) csv << p.tau << ',' << (p.unstable ? 1 : 0) << '\n';
-  std::cout << "wrote " << (out / "margin.md").string() << " and probes.csv\n";
+  WriteMarginReport(out, rep.str(), c);
   return 0;
 }
 
-int run_margin(const MarginArgs& a) {
-  check_bounds(a);
-  if (is_f16(a.target)) {
-    if (a.candidates) return margin_candidates(a);
+int RunMargin(const MarginArgs& a) {
+  CheckBounds(a);
+  if (IsF16(a.target)) {
+    if (a.candidates) return MarginCandidates(a);
     if (a.controller.empty()) throw UsageError("--controller", "give a law (baseline, mrac, ..., tdr, lqrstar)");
-    return margin_f16(a);
+    return MarginF16(a);
   }
   if (!fs::exists(a.target))
     throw UsageError("PLANT_OR_WORLD", "'" + a.target + "' is neither a built-in plant (f16) nor a world file");
-  return margin_world(a);
+  return MarginWorld(a);
 }
 
 // ------------------------------------------------------------------ df
 
 
-double pi_critical_delay(double a_m, double gamma, double sigma, rc::CriticalDelay* detail = nullptr) {
+double PiCriticalDelay(double a_m, double gamma, double sigma, rc::CriticalDelay* detail = nullptr) {
   rc::PiSystem sys;
   sys.a_m = a_m;
   sys.gamma = gamma;
@@ -463,14 +542,15 @@ double pi_critical_delay(double a_m, double gamma, double sigma, rc::CriticalDel
   return r.found ? r.tau_crit : NAN;
 }
 
-int run_df(const DfArgs& a) {
-  if (!(a.a_m < 0) || !std::isfinite(a.a_m)) throw UsageError("--am", "must be < 0 (a stable reference model), got " + num(a.a_m));
-  if (!(a.gamma > 0) || !std::isfinite(a.gamma)) throw UsageError("--gamma", "must be > 0, got " + num(a.gamma));
-  if (!(a.sigma > 0) || !std::isfinite(a.sigma)) throw UsageError("--sigma", "must be > 0, got " + num(a.sigma));
-  const std::vector<double> gammas = parse_list("--gammas", a.gammas);
-  const fs::path out(a.out);
-  fs::create_directories(out);
-  std::ostringstream rep;
+void CheckDfArgs(const DfArgs& a) {
+  if (!(a.a_m < 0) || !std::isfinite(a.a_m)) throw UsageError("--am", "must be < 0 (a stable reference model), got " + Num(a.a_m));
+  if (!(a.gamma > 0) || !std::isfinite(a.gamma)) throw UsageError("--gamma", "must be > 0, got " + Num(a.gamma));
+  if (!(a.sigma > 0) || !std::isfinite(a.sigma)) throw UsageError("--sigma", "must be > 0, got " + Num(a.sigma));
+}
+
+// N(A) (4.15) against the simulated nonlinearity, and the approximate loop's
+// margins (4.16); returns those margins.
+rc::PiLoopMargins ReportDescribingFunction(std::ostream& rep, const DfArgs& a) {
   rep << "# Describing function of the single pi-function loop (thesis 4.1), a_m = " << a.a_m << ", gamma = "
       << a.gamma << ", sigma = " << a.sigma << "\n\n"
       << "N(A) (4.15) against b1/A of the simulated nonlinearity (figs. 4-3/4-4; 20000 midpoint steps per "
@@ -479,18 +559,24 @@ int run_df(const DfArgs& a) {
     const double A = r * a.sigma;
     const double n = rc::describing_function(A, a.sigma, a.gamma);
     const double s = rc::simulated_first_harmonic(A, a.sigma, a.gamma, 2.0) / A;
-    rep << "| " << num(A) << " | " << num(n, 6) << " | " << num(s, 6) << " | " << num(s - n, 2) << " |\n";
+    rep << "| " << Num(A) << " | " << Num(n, 6) << " | " << Num(s, 6) << " | " << Num(s - n, 2) << " |\n";
   }
   const rc::PiLoopMargins m = rc::pi_loop_margins(a.a_m, a.gamma, a.sigma);
-  rep << "\n-1/N(A) for A > sigma/2 covers (-inf, " << num(-1.0 / a.gamma) << "] on the negative real axis.\n"
+  rep << "\n-1/N(A) for A > sigma/2 covers (-inf, " << Num(-1.0 / a.gamma) << "] on the negative real axis.\n"
       << "G(jw) = 1/(jw (jw - a_m)) (4.16) phase crossover: "
-      << (std::isfinite(m.phase_crossover_rad_s) ? num(m.phase_crossover_rad_s) + " rad/s" : std::string("none"))
-      << "\nlimit cycle: " << (m.limit_cycle ? "yes, A = " + num(m.limit_cycle_amplitude) + " at " +
-                                                   num(m.limit_cycle_omega) + " rad/s"
+      << (std::isfinite(m.phase_crossover_rad_s) ? Num(m.phase_crossover_rad_s) + " rad/s" : std::string("none"))
+      << "\nlimit cycle: " << (m.limit_cycle ? "yes, A = " + Num(m.limit_cycle_amplitude) + " at " +
+                                                   Num(m.limit_cycle_omega) + " rad/s"
                                              : std::string("none (the curves do not meet)"))
-      << "\ngain margin: " << (std::isfinite(m.gain_margin) ? num(m.gain_margin) : std::string("infinite"))
-      << "\nphase margin (worst case N = gamma): " << num(m.phase_margin_deg) << " deg at " << num(m.crossover_rad_s)
-      << " rad/s, i.e. a delay margin of " << ms(m.delay_margin_s) << " ms for the approximate loop\n\n";
+      << "\ngain margin: " << (std::isfinite(m.gain_margin) ? Num(m.gain_margin) : std::string("infinite"))
+      << "\nphase margin (worst case N = gamma): " << Num(m.phase_margin_deg) << " deg at " << Num(m.crossover_rad_s)
+      << " rad/s, i.e. a delay margin of " << Ms(m.delay_margin_s) << " ms for the approximate loop\n\n";
+  return m;
+}
+
+// The margins for each gamma against the simulated critical delay; also margins.dat.
+void ReportMarginsOverGamma(std::ostream& rep, const DfArgs& a, const std::vector<double>& gammas,
+                            const fs::path& out) {
   rep << "Margins as gamma varies, against the critical delay of the simulated scalar system (4.1)-(4.5) (x(0) = "
          "0.1 sigma, r = 0, theta = 0; bisection on the same envelope criterion):\n\n"
       << "| gamma | crossover (rad/s) | phase margin (deg) | delay margin PM/w_c (ms) | simulated tau_crit (ms) |\n"
@@ -499,42 +585,45 @@ int run_df(const DfArgs& a) {
   dat << "# gamma pm_deg dm_ms sim_ms\n";
   for (double g : gammas) {
     const rc::PiLoopMargins mg = rc::pi_loop_margins(a.a_m, g, a.sigma);
-    const double sim = a.no_sim ? NAN : pi_critical_delay(a.a_m, g, a.sigma);
-    rep << "| " << num(g) << " | " << num(mg.crossover_rad_s) << " | " << num(mg.phase_margin_deg) << " | "
-        << ms(mg.delay_margin_s) << " | " << (std::isfinite(sim) ? ms(sim) : std::string("-")) << " |\n";
+    const double sim = a.no_sim ? NAN : PiCriticalDelay(a.a_m, g, a.sigma);
+    rep << "| " << Num(g) << " | " << Num(mg.crossover_rad_s) << " | " << Num(mg.phase_margin_deg) << " | "
+        << Ms(mg.delay_margin_s) << " | " << (std::isfinite(sim) ? Ms(sim) : std::string("-")) << " |\n";
     dat << g << ' ' << mg.phase_margin_deg << ' ' << 1000 * mg.delay_margin_s << ' ' << 1000 * sim << '\n';
   }
-  dat.close();
-  // Beyond the margin: the describing function's limit cycle against the simulation.
-  if (!a.no_sim) {
-    rep << "\nBeyond the margin (gamma = " << a.gamma << "): the harmonic balance N(A) G(jw) e^{-jw tau} = -1 "
-           "against the simulated system (x(0) = 0.1 sigma; last quarter of 80 s: max |x|, frequency from zero "
-           "crossings):\n\n| tau (ms) | tau / margin | predicted A | simulated max abs(x) | predicted w (rad/s) | "
-           "simulated w (rad/s) |\n|---|---|---|---|---|---|\n";
-    rc::PiSystem sys;
-    sys.a_m = a.a_m;
-    sys.gamma = a.gamma;
-    sys.sigma = a.sigma;
-    sys.x0 = 0.1 * a.sigma;
-    for (double f : {1.1, 1.25, 1.5, 2.0, 3.0}) {
-      const double tau = f * m.delay_margin_s;
-      const rc::DelayedLimitCycle lc = rc::pi_delayed_limit_cycle(a.a_m, a.gamma, a.sigma, tau);
-      const double h = std::min(1e-3, 2 * 3.14159265358979 / lc.omega / 1000.0);
-      const double T = 80.0;
-      const auto run = rc::simulate_pi_system(sys, tau, T, h);
-      double peak = 0;
-      int crossings = 0;
-      const size_t from = run.x.size() * 3 / 4;
-      for (size_t i = from; i < run.x.size(); ++i) {
-        peak = std::max(peak, std::abs(run.x[i]));
-        if (i > from && (run.x[i] > 0) != (run.x[i - 1] > 0)) ++crossings;
-      }
-      const double w_sim = crossings / 2.0 / (T / 4.0) * 2 * 3.14159265358979;
-      rep << "| " << ms(tau) << " | " << f << " | " << num(lc.amplitude) << " | " << num(peak) << " | "
-          << num(lc.omega) << " | " << num(w_sim) << " |\n";
+}
+
+// Beyond the margin: the describing function's limit cycle against the simulation.
+void ReportBeyondMargin(std::ostream& rep, const DfArgs& a, const rc::PiLoopMargins& m) {
+  rep << "\nBeyond the margin (gamma = " << a.gamma << "): the harmonic balance N(A) G(jw) e^{-jw tau} = -1 "
+         "against the simulated system (x(0) = 0.1 sigma; last quarter of 80 s: max |x|, frequency from zero "
+         "crossings):\n\n| tau (ms) | tau / margin | predicted A | simulated max abs(x) | predicted w (rad/s) | "
+         "simulated w (rad/s) |\n|---|---|---|---|---|---|\n";
+  rc::PiSystem sys;
+  sys.a_m = a.a_m;
+  sys.gamma = a.gamma;
+  sys.sigma = a.sigma;
+  sys.x0 = 0.1 * a.sigma;
+  for (double f : {1.1, 1.25, 1.5, 2.0, 3.0}) {
+    const double tau = f * m.delay_margin_s;
+    const rc::DelayedLimitCycle lc = rc::pi_delayed_limit_cycle(a.a_m, a.gamma, a.sigma, tau);
+    const double h = std::min(1e-3, 2 * 3.14159265358979 / lc.omega / 1000.0);
+    const double T = 80.0;
+    const auto run = rc::simulate_pi_system(sys, tau, T, h);
+    double peak = 0;
+    int crossings = 0;
+    const size_t from = run.x.size() * 3 / 4;
+    for (size_t i = from; i < run.x.size(); ++i) {
+      peak = std::max(peak, std::abs(run.x[i]));
+      if (i > from && (run.x[i] > 0) != (run.x[i - 1] > 0)) ++crossings;
     }
+    const double w_sim = crossings / 2.0 / (T / 4.0) * 2 * 3.14159265358979;
+    rep << "| " << Ms(tau) << " | " << f << " | " << Num(lc.amplitude) << " | " << Num(peak) << " | "
+        << Num(lc.omega) << " | " << Num(w_sim) << " |\n";
   }
-  // Nyquist data (fig. 4-5).
+}
+
+// Nyquist data (fig. 4-5): G(jw) over five decades and -1/N(A) for A > sigma/2.
+void WriteNyquistData(const fs::path& out, const DfArgs& a) {
   std::ofstream ny(out / "nyquist_G.dat");
   for (int i = 0; i <= 2000; ++i) {
     const double w = 1e-2 * std::pow(1e5, i / 2000.0);
@@ -547,7 +636,10 @@ int run_df(const DfArgs& a) {
     const double A = 0.5 * a.sigma * (1.0 + 0.002 * i * i / 4.0);
     nn << -1.0 / rc::describing_function(A, a.sigma, a.gamma) << " 0 " << A << '\n';
   }
-  nn.close();
+}
+
+// fig. 4-5 (Nyquist) and the margins against gamma, by gnuplot.
+void PlotDf(const fs::path& out, const DfArgs& a) {
   const double x0 = -4.0 / a.gamma, span = std::max(4.0 / a.gamma, 2.0 / (a.a_m * a.a_m));
   const fs::path gp = out / "df.gp";
   std::ofstream(gp) << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
@@ -568,7 +660,20 @@ int run_df(const DfArgs& a) {
                     << "' using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
                        "points pt 6 ps 2 title 'simulated tau_{crit} of (4.1)-(4.5)', '' using 1:2 axes x1y2 with "
                        "lines dt 2 title 'phase margin (right axis)'\n";
-  run_gnuplot(gp);
+  RunGnuplot(gp);
+}
+
+int RunDf(const DfArgs& a) {
+  CheckDfArgs(a);
+  const std::vector<double> gammas = ParseList("--gammas", a.gammas);
+  const fs::path out(a.out);
+  fs::create_directories(out);
+  std::ostringstream rep;
+  const rc::PiLoopMargins m = ReportDescribingFunction(rep, a);
+  ReportMarginsOverGamma(rep, a, gammas, out);
+  if (!a.no_sim) ReportBeyondMargin(rep, a, m);
+  WriteNyquistData(out, a);
+  PlotDf(out, a);
   std::cout << rep.str();
   std::ofstream(out / "df.md") << rep.str();
   std::cout << "\nwrote " << (out / "df.md").string() << ", fig4_5_nyquist.png, df_margins.png\n";
@@ -578,27 +683,27 @@ int run_df(const DfArgs& a) {
 // ------------------------------------------------------------------ gains
 
 
-void print_gains(std::ostream& os, const rc::AdaptiveModel& M, const rc::Gains323Result& g,
+void PrintGains(std::ostream& os, const rc::AdaptiveModel& M, const rc::Gains323Result& g,
                  const std::vector<std::string>& labels) {
   const Eigen::IOFormat fmt(5, 0, " ", "\n", "  [", "]");
   os << "K_x (u = K_x x, (3.10)):\n" << M.K_x.format(fmt) << "\n";
   os << "reference model A_m eigenvalues:";
-  for (auto l : M.A_m.eigenvalues()) os << " " << num(l.real()) << (l.imag() >= 0 ? "+" : "") << num(l.imag()) << "i";
-  os << "\ntau_min (smallest time constant of A_m) = " << num(g.tau_min) << " s\n"
-     << "p = ||B^T P||_2 (P from A_m^T P + P A_m = -Q (4.58)) = " << num(g.p_norm) << "\n"
-     << "r_max = " << num(g.r_max) << "\nGamma_0 = " << num(g.gamma0) << "\n"
+  for (auto l : M.A_m.eigenvalues()) os << " " << Num(l.real()) << (l.imag() >= 0 ? "+" : "") << Num(l.imag()) << "i";
+  os << "\ntau_min (smallest time constant of A_m) = " << Num(g.tau_min) << " s\n"
+     << "p = ||B^T P||_2 (P from A_m^T P + P A_m = -Q (4.58)) = " << Num(g.p_norm) << "\n"
+     << "r_max = " << Num(g.r_max) << "\nGamma_0 = " << Num(g.gamma0) << "\n"
      << "theta_bar* (3.24), one column per input:\n" << g.theta_bar.format(fmt) << "\n"
      << "regressor | vartheta (row sums) | Gamma (3.23)\n";
   for (Eigen::Index i = 0; i < g.gamma.size(); ++i)
     os << "  " << (i < static_cast<Eigen::Index>(labels.size()) ? labels[i] : "#" + std::to_string(i)) << " | "
-       << num(g.vartheta(i), 6) << " | " << num(g.gamma(i), 6) << "\n";
+       << Num(g.vartheta(i), 6) << " | " << Num(g.gamma(i), 6) << "\n";
 }
 
-int run_gains(const GainsArgs& a) {
-  if (!std::isnan(a.lambda_bar) && !(a.lambda_bar > 0)) throw UsageError("--lambda-bar", "must be > 0, got " + num(a.lambda_bar));
-  if (!std::isnan(a.r_max) && !(a.r_max > 0)) throw UsageError("--r-max", "must be > 0, got " + num(a.r_max));
-  if (!(a.gamma0 >= 0)) throw UsageError("--gamma0", "must be >= 0, got " + num(a.gamma0));
-  if (is_f16(a.target)) {
+int RunGains(const GainsArgs& a) {
+  if (!std::isnan(a.lambda_bar) && !(a.lambda_bar > 0)) throw UsageError("--lambda-bar", "must be > 0, got " + Num(a.lambda_bar));
+  if (!std::isnan(a.r_max) && !(a.r_max > 0)) throw UsageError("--r-max", "must be > 0, got " + Num(a.r_max));
+  if (!(a.gamma0 >= 0)) throw UsageError("--gamma0", "must be >= 0, got " + Num(a.gamma0));
+  if (IsF16(a.target)) {
     const f16::Benchmark bench = f16::make_benchmark(0.0);
     rc::AdaptiveConfig cfg = rc::table41_config(rc::Law::MRAC);
     cfg.gamma_theta = 1.0;
@@ -607,7 +712,7 @@ int run_gains(const GainsArgs& a) {
     const double rm = a.r_max > 0 ? a.r_max : 0.1;            // |alpha_cmd| <= 0.1 rad
     const auto g = rc::gains_323(M, Eigen::VectorXd::Constant(1, lb), rm, a.gamma0, false, false);
     std::cout << "(3.23) gains, F-16 (4.75)-(4.76) with LQR baseline; Lambda_bar = " << lb << " (4.77), regressor x\n";
-    print_gains(std::cout, M, g, {"alpha", "q", "e_yI"});
+    PrintGains(std::cout, M, g, {"alpha", "q", "e_yI"});
     return 0;
   }
   if (!fs::exists(a.target))
@@ -626,7 +731,7 @@ int run_gains(const GainsArgs& a) {
     const auto g = rc::gains_323(m.model, Eigen::VectorXd::Constant(m.model.m, lb), rm, a.gamma0, true, true);
     std::cout << "(3.23) gains, vehicle " << v.name << " (" << cfg.law << " regressor [x_t, r, 1]); Lambda_bar = "
               << lb << " I\n";
-    print_gains(std::cout, m.model, g,
+    PrintGains(std::cout, m.model, g,
                 {"x", "vx", "y", "vy", "z", "vz", "phi", "p", "theta", "q", "psi", "r", "Ix", "Iy", "Iz", "Ipsi",
                  "r_x", "r_y", "r_z", "r_psi", "1"});
     if (++shown == 1 && spec.vehicles.size() > 1) std::cout << "(further vehicles share the design unless their params differ)\n";
@@ -640,8 +745,8 @@ int run_gains(const GainsArgs& a) {
 
 // The commands' bodies: each prints its result (or one error line) and
 // throws CommandFailed with the exit code on failure.
-void RunMarginCommand(const MarginArgs& a) { guarded([&] { return run_margin(a); }); }
-void RunDfCommand(const DfArgs& a) { guarded([&] { return run_df(a); }); }
-void RunGainsCommand(const GainsArgs& a) { guarded([&] { return run_gains(a); }); }
+void RunMarginCommand(const MarginArgs& a) { Guarded([&] { return RunMargin(a); }); }
+void RunDfCommand(const DfArgs& a) { Guarded([&] { return RunDf(a); }); }
+void RunGainsCommand(const GainsArgs& a) { Guarded([&] { return RunGains(a); }); }
 
 }  // namespace raven::worlds
