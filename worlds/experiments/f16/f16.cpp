@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 #include <nlopt.hpp>
 
+#include "worlds/experiments/f16/search.h"
+
 namespace raven::f16 {
 namespace rc = raven::control;
 
@@ -256,6 +258,43 @@ rc::AdaptiveConfig resolve_gamma0(rc::AdaptiveConfig c, const Benchmark& bench, 
 }
 }  // namespace
 
+namespace {
+
+// What the tuner's objective needs, passed through NLopt's void*.
+struct TuneContext {
+  const std::vector<std::string>* names;
+  rc::Law law;
+  const Benchmark* bench;
+  const BenchmarkOptions* opt;
+  const RunSummary* ref;
+  const TuneOptions* topt;
+  int evals = 0;
+  double best = std::numeric_limits<double>::infinity();
+};
+
+// J (4.79) of the law at a point in log10; 1e6 for a diverged or failed run.
+double tune_objective(unsigned n, const double* v, double*, void* data) {
+  TuneContext& c = *static_cast<TuneContext*>(data);
+  const std::map<std::string, double> p = from_log10(*c.names, v, n);
+  double J;
+  try {
+    const auto cfg = make_config(c.law, p, *c.bench, *c.opt);
+    const RunSummary r = run_law(*c.bench, *c.opt, cfg, c.bench->lqr.K_x);
+    J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
+    if (!std::isfinite(J)) J = 1e6;
+  } catch (const std::exception&) {
+    J = 1e6;
+  }
+  ++c.evals;
+  c.best = std::min(c.best, J);
+  if (c.topt->verbose && c.evals % 10 == 0)
+    std::cerr << "  tune " << rc::law_name(c.law) << " tau=" << c.opt->delay << " eval " << c.evals << "/"
+              << c.topt->budget << " best J = " << c.best << "\n";
+  return J;
+}
+
+}  // namespace
+
 TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
                 const TuneOptions& topt) {
   const auto names = free_parameters(law);
@@ -263,56 +302,18 @@ TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
   const auto t0 = std::chrono::steady_clock::now();
   if (names.empty()) return res;
   const auto start = default_parameters(law);
-  std::vector<double> x(names.size()), lb(names.size()), ub(names.size());
-  for (size_t i = 0; i < names.size(); ++i) {
-    std::tie(lb[i], ub[i]) = parameter_bounds(names[i]);
-    x[i] = std::clamp(std::log10(start.at(names[i])), lb[i], ub[i]);
-  }
-  struct Ctx {
-    const std::vector<std::string>* names;
-    rc::Law law;
-    const Benchmark* bench;
-    const BenchmarkOptions* opt;
-    const RunSummary* ref;
-    const TuneOptions* topt;
-    int evals = 0;
-    double best = std::numeric_limits<double>::infinity();
-  } ctx{&names, law, &bench, &opt, &lqr_star, &topt};
-  auto objective = [](unsigned n, const double* v, double*, void* data) -> double {
-    Ctx& c = *static_cast<Ctx*>(data);
-    std::map<std::string, double> p;
-    for (unsigned i = 0; i < n; ++i) p[(*c.names)[i]] = std::pow(10.0, v[i]);
-    double J;
-    try {
-      const auto cfg = make_config(c.law, p, *c.bench, *c.opt);
-      const RunSummary r = run_law(*c.bench, *c.opt, cfg, c.bench->lqr.K_x);
-      J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
-      if (!std::isfinite(J)) J = 1e6;
-    } catch (const std::exception&) {
-      J = 1e6;
-    }
-    ++c.evals;
-    c.best = std::min(c.best, J);
-    if (c.topt->verbose && c.evals % 10 == 0)
-      std::cerr << "  tune " << rc::law_name(c.law) << " tau=" << c.opt->delay << " eval " << c.evals << "/"
-                << c.topt->budget << " best J = " << c.best << "\n";
-    return J;
-  };
+  const LogBox box = log_box(names, start, start);
+  TuneContext ctx{&names, law, &bench, &opt, &lqr_star, &topt};
   // Restarts from a fixed list of start points (gamma_theta shifted by whole
   // decades) until the evaluation budget is spent; the best point wins.
   const double kShifts[] = {0.0, 2.0, -2.0, 3.0, 1.0, -1.0, 4.0};
-  std::vector<double> best_x = x;
+  std::vector<double> best_x = box.x;
   double best_f = std::numeric_limits<double>::infinity();
   for (int s = 0; ctx.evals < topt.budget; ++s) {
-    std::vector<double> xs = x;
-    xs[0] = std::clamp(x[0] + kShifts[s % 7] + (s / 7) * 0.5, lb[0], ub[0]);
+    std::vector<double> xs = box.x;
+    xs[0] = std::clamp(box.x[0] + kShifts[s % 7] + (s / 7) * 0.5, box.lb[0], box.ub[0]);
     nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
-    o.set_lower_bounds(lb);
-    o.set_upper_bounds(ub);
-    o.set_min_objective(objective, &ctx);
-    o.set_maxeval(topt.budget - ctx.evals);
-    o.set_initial_step(std::vector<double>(names.size(), 1.0));  // one decade
-    o.set_xtol_abs(1e-3);
+    configure_bobyqa(o, box, tune_objective, &ctx, topt.budget - ctx.evals);
     double f = 0;
     try {
       o.optimize(xs, f);
@@ -326,10 +327,8 @@ TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
     }
     if (o.get_numevals() == 0) break;
   }
-  x = best_x;
-  const double fmin = best_f;
-  for (size_t i = 0; i < names.size(); ++i) res.params[names[i]] = std::pow(10.0, x[i]);
-  res.J = fmin;
+  res.params = from_log10(names, best_x.data(), names.size());
+  res.J = best_f;
   res.evaluations = ctx.evals;
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

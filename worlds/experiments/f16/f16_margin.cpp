@@ -8,6 +8,8 @@
 
 #include <nlopt.hpp>
 
+#include "worlds/experiments/f16/search.h"
+
 namespace raven::f16 {
 namespace rc = raven::control;
 
@@ -131,6 +133,63 @@ rc::AdaptiveConfig constrain_to_margin(rc::AdaptiveConfig c, const rc::AdaptiveM
   return c;
 }
 
+namespace {
+
+// A TDR config from named parameters, constrained to tau* >= tau_design at
+// the design delay (what each candidate's search evaluates).
+struct CandidateBuilder {
+  const Benchmark* bench;
+  const BenchmarkOptions* bo;
+  double tau_design, omega_bound, omega_f_bound;
+  rc::AdaptiveConfig operator()(const std::map<std::string, double>& p) const {
+    rc::AdaptiveConfig c = make_config(rc::Law::TDR, p, *bench, *bo);
+    const rc::AdaptiveModel M = compile_at(*bench, c, bo->delay, bo->dT);
+    return constrain_to_margin(c, M, tau_design, omega_bound, omega_f_bound);
+  }
+};
+
+// What the candidate's objective needs, passed through NLopt's void*.
+struct CandidateContext {
+  const std::vector<std::string>* names;
+  const CandidateBuilder* builder;
+  const Benchmark* bench;
+  const BenchmarkOptions* bo;
+  const RunSummary* ref;
+  int evals = 0;
+};
+
+// J (4.79) of the constrained config at a point in log10; 1e6 for a diverged or failed run.
+double candidate_objective(unsigned n, const double* v, double*, void* data) {
+  CandidateContext& c = *static_cast<CandidateContext*>(data);
+  const std::map<std::string, double> p = from_log10(*c.names, v, n);
+  ++c.evals;
+  try {
+    const rc::AdaptiveConfig cfg = (*c.builder)(p);
+    const RunSummary r = run_law(*c.bench, *c.bo, cfg, c.bench->lqr.K_x);
+    const double J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
+    return std::isfinite(J) ? J : 1e6;
+  } catch (const std::exception&) {
+    return 1e6;
+  }
+}
+
+// The candidate's margins and costs: tau* (4.74), J (4.79) on the table run,
+// the omega bounds on the nominal run, and tau_crit by bisection.
+void measure_candidate(Candidate& cand, const Benchmark& bench, const RunSummary& lqr_star,
+                       const BenchmarkOptions& bo, double omega_bound, double omega_f_bound,
+                       const MarginOptions& opt) {
+  const rc::AdaptiveModel M = compile_at(bench, cand.config, bo.delay, bo.dT);
+  cand.theory = rc::theory_margin(rc::theory_input(cand.config, M, omega_bound, omega_f_bound));
+  const RunSummary table = run_law(bench, bo, cand.config, bench.lqr.K_x);
+  cand.normalised = normalise(table, lqr_star);
+  cand.J = table.diverged ? std::numeric_limits<double>::infinity() : cand.normalised.J;
+  cand.nominal = run_true_delay(bench, cand.config, bench.lqr.K_x, opt.design_delay, opt);
+  cand.bounds_held = cand.nominal.omega_max <= omega_bound && cand.nominal.omega_f_max <= omega_f_bound;
+  cand.crit = critical_delay_of(bench, cand.config, bench.lqr.K_x, opt);
+}
+
+}  // namespace
+
 Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
                            const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
                            const MarginOptions& opt, int budget) {
@@ -140,68 +199,26 @@ Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, d
   bo.dT = opt.dT;
   bo.delay = opt.design_delay;
   bo.duration = 40.0;
-  auto build = [&](const std::map<std::string, double>& p) {
-    rc::AdaptiveConfig c = make_config(law, p, bench, bo);
-    const rc::AdaptiveModel M = compile_at(bench, c, bo.delay, bo.dT);
-    return constrain_to_margin(c, M, tau_design, omega_bound, omega_f_bound);
-  };
-  std::vector<double> x(names.size()), lb(names.size()), ub(names.size());
-  for (size_t i = 0; i < names.size(); ++i) {
-    std::tie(lb[i], ub[i]) = parameter_bounds(names[i]);
-    const auto it = start.find(names[i]);
-    x[i] = std::clamp(std::log10(it != start.end() ? it->second : default_parameters(law).at(names[i])), lb[i], ub[i]);
-  }
-  struct Ctx {
-    const std::vector<std::string>* names;
-    decltype(build)* builder;
-    const Benchmark* bench;
-    const BenchmarkOptions* bo;
-    const RunSummary* ref;
-    int evals = 0;
-  } ctx{&names, &build, &bench, &bo, &lqr_star};
-  auto objective = [](unsigned n, const double* v, double*, void* data) -> double {
-    Ctx& c = *static_cast<Ctx*>(data);
-    std::map<std::string, double> p;
-    for (unsigned i = 0; i < n; ++i) p[(*c.names)[i]] = std::pow(10.0, v[i]);
-    ++c.evals;
-    try {
-      const rc::AdaptiveConfig cfg = (*c.builder)(p);
-      const RunSummary r = run_law(*c.bench, *c.bo, cfg, c.bench->lqr.K_x);
-      const double J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
-      return std::isfinite(J) ? J : 1e6;
-    } catch (const std::exception&) {
-      return 1e6;
-    }
-  };
+  const CandidateBuilder build{&bench, &bo, tau_design, omega_bound, omega_f_bound};
+  LogBox box = log_box(names, start, default_parameters(law));
+  CandidateContext ctx{&names, &build, &bench, &bo, &lqr_star};
   nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
-  o.set_lower_bounds(lb);
-  o.set_upper_bounds(ub);
-  o.set_min_objective(objective, &ctx);
-  o.set_maxeval(std::max(budget, 1));
-  o.set_initial_step(std::vector<double>(names.size(), 1.0));
-  o.set_xtol_abs(1e-3);
+  configure_bobyqa(o, box, candidate_objective, &ctx, std::max(budget, 1));
   double f = 0;
   if (budget > 0) {  // budget 0: the start point as is (only scaled by the constraint)
     try {
-      o.optimize(x, f);
+      o.optimize(box.x, f);
     } catch (const std::exception&) {
       // keep NLopt's best point
     }
   }
   Candidate cand;
   cand.tau_design = tau_design;
-  for (size_t i = 0; i < names.size(); ++i) cand.params[names[i]] = std::pow(10.0, x[i]);
+  cand.params = from_log10(names, box.x.data(), names.size());
   cand.config = build(cand.params);
   cand.config.name = "TDR";
   cand.evaluations = ctx.evals;
-  const rc::AdaptiveModel M = compile_at(bench, cand.config, bo.delay, bo.dT);
-  cand.theory = rc::theory_margin(rc::theory_input(cand.config, M, omega_bound, omega_f_bound));
-  const RunSummary table = run_law(bench, bo, cand.config, bench.lqr.K_x);
-  cand.normalised = normalise(table, lqr_star);
-  cand.J = table.diverged ? std::numeric_limits<double>::infinity() : cand.normalised.J;
-  cand.nominal = run_true_delay(bench, cand.config, bench.lqr.K_x, opt.design_delay, opt);
-  cand.bounds_held = cand.nominal.omega_max <= omega_bound && cand.nominal.omega_f_max <= omega_f_bound;
-  cand.crit = critical_delay_of(bench, cand.config, bench.lqr.K_x, opt);
+  measure_candidate(cand, bench, lqr_star, bo, omega_bound, omega_f_bound, opt);
   return cand;
 }
 
