@@ -495,11 +495,10 @@ void RunPeers(Bench& b) {
 }
 
 
-}  // namespace
+const std::vector<std::string> kSections = {"physics", "mission", "parts", "laws", "sweep", "memory", "render", "peers"};
 
-void RunBench(const BenchArgs& a) {
-  static const std::vector<std::string> kSections = {"physics", "mission", "parts", "laws", "sweep",
-                                                     "memory",  "render",  "peers"};
+// --only's sections (none: all), --reps and --out's folder, or one error line.
+std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
   std::vector<std::string> only;
   if (!a.only.empty()) {
     std::stringstream ss(a.only);
@@ -515,26 +514,23 @@ void RunBench(const BenchArgs& a) {
     std::error_code ec;
     if (!fs::is_directory(parent, ec)) Fail("--out: folder " + parent.string() + " does not exist", 2);
   }
-  Bench b;
-  b.quick = a.quick;
-  b.reps = a.reps;
-  b.worlds_dir = a.worlds.empty() ? BuiltinWorldsDir() : a.worlds;
-  b.read_world("circle_pillar.yaml");
-  b.read_world("hover.yaml");
-  auto want = [&](const std::string& s) { return only.empty() || std::find(only.begin(), only.end(), s) != only.end(); };
+  return only;
+}
 
-  const std::time_t now = std::time(nullptr);
-  char date[32];
-  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
-  const std::string load0 = LoadText();
+// The run's first line (build, date, cores, load) and the table's head.
+void PrintBenchHeader(const BenchArgs& a, const Bench& b, const std::string& date, const std::string& load0) {
   std::printf("raven bench%s: build %s, %s, %d cores, load average %s; median of %d after a warm-up; one thread "
               "unless stated\n",
-              a.quick ? " --quick" : "", BuildHash(), date, Cores(), load0.c_str(), b.reps);
+              a.quick ? " --quick" : "", BuildHash(), date.c_str(), Cores(), load0.c_str(), b.reps);
   std::printf("| %-9s | %-58s | %12s | %12s | %12s | %-14s | %5s |\n", "section", "figure", "median", "min", "max",
               "unit", "load1");
   std::printf("|-----------|------------------------------------------------------------|--------------|-----"
               "---------|--------------|----------------|-------|\n");
-  const auto t0 = Clock::now();
+}
+
+// Runs the wanted sections in order; returns the wall time of each [s].
+json RunSections(Bench& b, const std::vector<std::string>& only) {
+  auto want = [&](const std::string& s) { return only.empty() || std::find(only.begin(), only.end(), s) != only.end(); };
   json section_s = json::object();
   auto section = [&](const std::string& name, const std::function<void()>& run, bool also = false) {
     if (!want(name) && !also) return;
@@ -553,13 +549,11 @@ void RunBench(const BenchArgs& a) {
   section("memory", [&] { RunMemory(b); });
   section("render", [&] { RunRender(b); });
   section("peers", [&] { RunPeers(b); });
-  const double wall = Seconds(t0);
-  std::printf("wall time per section:");
-  for (const auto& [k, v] : section_s.items()) std::printf(" %s %.1f s", k.c_str(), v.get<double>());
-  std::printf("\n");
-  const std::string load1 = LoadText();
+  return section_s;
+}
 
-  // The targets, each read off the figures above.
+// The targets, each read off the figures; printed, and returned for the JSON.
+json CheckTargets(const Bench& b) {
   json targets = json::array();
   auto target = [&](const std::string& name, const Figure* f, double goal, bool above) {
     if (!f) return;
@@ -570,43 +564,78 @@ void RunBench(const BenchArgs& a) {
     std::printf("target %-48s %10.4g (goal %s %g): %s\n", name.c_str(), v, above ? ">=" : "<=", goal,
                 met ? "met" : ("missed by a factor " + std::to_string(above ? goal / v : v / goal)).c_str());
   };
-  std::printf("load average at the end %s; %.1f s in all\n", load1.c_str(), wall);
   target("pillar mission, 4 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 300, true);
   target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.5, false);
   target("64 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, N=64 on the circle"), 10, true);
-  {
-    const Figure* m64 = nullptr;
-    for (const auto& f : b.figures)
-      if (f.section == "memory" && f.name.rfind("peak RSS, 64-vehicle", 0) == 0) m64 = &f;
-    target("peak RSS of a 64-vehicle mission [MB]", m64, 200, false);
-  }
+  const Figure* m64 = nullptr;
+  for (const auto& f : b.figures)
+    if (f.section == "memory" && f.name.rfind("peak RSS, 64-vehicle", 0) == 0) m64 = &f;
+  target("peak RSS of a 64-vehicle mission [MB]", m64, 200, false);
+  return targets;
+}
 
-  if (!a.out.empty()) {
-    json j;
-    j["raven_bench"] = 1;
-    j["build"] = BuildHash();
-    j["date"] = date;
-    j["quick"] = a.quick;
-    j["cores"] = Cores();
-    j["repetitions"] = b.reps;
-    j["loadavg_start"] = load0;
-    j["loadavg_end"] = load1;
-    j["wall_s"] = wall;
-    j["section_wall_s"] = section_s;
-    j["figures"] = json::array();
-    for (const auto& f : b.figures)
-      j["figures"].push_back({{"section", f.section}, {"name", f.name}, {"unit", f.unit}, {"median", f.median()},
-                              {"min", f.min()}, {"max", f.max()}, {"samples", f.samples}, {"load1", f.load1},
-                              {"params", f.extra}});
-    j["targets"] = targets;
-    j["skipped"] = b.skipped;
-    try {
-      engine::WriteJsonAtomic(a.out, j);
-    } catch (const std::exception&) {
-      Fail("--out: cannot write " + a.out, 1);
-    }
-    std::printf("wrote %s\n", a.out.c_str());
+// What --out's JSON records besides the figures: when, where and how long.
+struct BenchRun {
+  std::string date, load0, load1;
+  double wall = 0;
+  json section_s, targets;
+};
+
+void WriteBenchJson(const BenchArgs& a, const Bench& b, const BenchRun& r) {
+  json j;
+  j["raven_bench"] = 1;
+  j["build"] = BuildHash();
+  j["date"] = r.date;
+  j["quick"] = a.quick;
+  j["cores"] = Cores();
+  j["repetitions"] = b.reps;
+  j["loadavg_start"] = r.load0;
+  j["loadavg_end"] = r.load1;
+  j["wall_s"] = r.wall;
+  j["section_wall_s"] = r.section_s;
+  j["figures"] = json::array();
+  for (const auto& f : b.figures)
+    j["figures"].push_back({{"section", f.section}, {"name", f.name}, {"unit", f.unit}, {"median", f.median()},
+                            {"min", f.min()}, {"max", f.max()}, {"samples", f.samples}, {"load1", f.load1},
+                            {"params", f.extra}});
+  j["targets"] = r.targets;
+  j["skipped"] = b.skipped;
+  try {
+    engine::WriteJsonAtomic(a.out, j);
+  } catch (const std::exception&) {
+    Fail("--out: cannot write " + a.out, 1);
   }
+  std::printf("wrote %s\n", a.out.c_str());
+}
+
+}  // namespace
+
+void RunBench(const BenchArgs& a) {
+  const std::vector<std::string> only = CheckBenchArgs(a);
+  Bench b;
+  b.quick = a.quick;
+  b.reps = a.reps;
+  b.worlds_dir = a.worlds.empty() ? BuiltinWorldsDir() : a.worlds;
+  b.read_world("circle_pillar.yaml");
+  b.read_world("hover.yaml");
+
+  BenchRun r;
+  const std::time_t now = std::time(nullptr);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
+  r.date = date;
+  r.load0 = LoadText();
+  PrintBenchHeader(a, b, r.date, r.load0);
+  const auto t0 = Clock::now();
+  r.section_s = RunSections(b, only);
+  r.wall = Seconds(t0);
+  std::printf("wall time per section:");
+  for (const auto& [k, v] : r.section_s.items()) std::printf(" %s %.1f s", k.c_str(), v.get<double>());
+  std::printf("\n");
+  r.load1 = LoadText();
+  std::printf("load average at the end %s; %.1f s in all\n", r.load1.c_str(), r.wall);
+  r.targets = CheckTargets(b);
+  if (!a.out.empty()) WriteBenchJson(a, b, r);
 }
 
 

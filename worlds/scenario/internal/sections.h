@@ -20,12 +20,17 @@ void RefuseControlCharacters(const std::vector<std::string>& overrides);
 void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src);
 
 // parse_world.cpp: the world around the vehicles.
-// name, camera, dt, duration, seed, gravity, delay, design_delay.
+// The top-level numbers: name, camera, dt, duration, seed, gravity, delay, design_delay.
 void ParseTopLevel(const Field& root, WorldSpec& w);
+// room: its size (every side > 0) and walls.
 void ParseRoom(const Field& room, RoomSpec& r);
+// rates: each a whole divisor of the physics rate 1/dt.
 void ParseRates(const Field& rates, double dt_s, RatesSpec& r);
+// noise: the sensors' sigmas and biases.
 void ParseNoise(const Field& noise, vehicles::SensorNoise& n);
+// crash: the contact speed and tilt that end a vehicle's flight.
 void ParseCrash(const Field& crash, CrashSpec& c);
+// obstacles: pillars and boxes, each with a unique name.
 void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out);
 
 // parse_vehicles.cpp: the vehicles list, each with its controller, commands
@@ -33,14 +38,19 @@ void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out);
 void ParseVehicles(const Field& root, WorldSpec& w);
 
 // parse_mission.cpp: what the vehicles do and what happens to them.
-// formation, before the vehicles (their slots need it).
+// formation: the circle mission, read before the vehicles (their slots need it).
 void ParseFormation(const Field& form, WorldSpec& w);
 // After the vehicles: fills the formation's slots and puts every vehicle on its slot.
 void PlaceOnFormationSlots(const Field& root, WorldSpec& w);
+// failures: the rotor failure schedule (vehicle, rotor, lambda, at a time or a formation phase).
 void ParseFailures(const Field& failures, WorldSpec& w);
+// inject: the watchdog's NaN injections (a testing aid).
 void ParseInject(const Field& inject, WorldSpec& w);
+// propwash: on by default in a formation.
 void ParsePropwash(const Field& pw, bool formation_enabled, vehicles::PropwashConfig& p);
+// collisions: whether contacts have dynamics.
 void ParseCollisions(const Field& col, CollisionSpec& c);
+// outputs: which run files are written.
 void ParseOutputs(const Field& out, OutputsSpec& o);
 
 // validate.cpp: checks of one section against another.
