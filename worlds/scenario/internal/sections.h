@@ -1,0 +1,68 @@
+// The scenario parser's stages, one function per section of the file, in
+// the order Parse (parse.cpp) calls them: that order is the order in which
+// errors are found. Internal: included by worlds/scenario/*.cpp and tests only.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "worlds/scenario/internal/field.h"
+#include "worlds/scenario/scenario.h"
+
+namespace raven::worlds::scenario_internal {
+
+// overrides.cpp: --set key=value.
+// Refuses an override with a control character before it is read.
+void RefuseControlCharacters(const std::vector<std::string>& overrides);
+// Replaces (or adds) the node at a dotted path and records the path in `src`.
+void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src);
+
+// parse_world.cpp: the world around the vehicles.
+// The top-level numbers: name, camera, dt, duration, seed, gravity, delay, design_delay.
+void ParseTopLevel(const Field& root, WorldSpec& w);
+// room: its size (every side > 0) and walls.
+void ParseRoom(const Field& room, RoomSpec& r);
+// rates: each a whole divisor of the physics rate 1/dt.
+void ParseRates(const Field& rates, double dt_s, RatesSpec& r);
+// noise: the sensors' sigmas and biases.
+void ParseNoise(const Field& noise, vehicles::SensorNoise& n);
+// crash: the contact speed and tilt that end a vehicle's flight.
+void ParseCrash(const Field& crash, CrashSpec& c);
+// obstacles: pillars and boxes, each with a unique name.
+void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out);
+
+// parse_vehicles.cpp: the vehicles list, each with its controller, commands
+// and tuning; sets listed_vehicles.
+void ParseVehicles(const Field& root, WorldSpec& w);
+
+// parse_mission.cpp: what the vehicles do and what happens to them.
+// formation: the circle mission, read before the vehicles (their slots need it).
+void ParseFormation(const Field& form, WorldSpec& w);
+// After the vehicles: fills the formation's slots and puts every vehicle on its slot.
+void PlaceOnFormationSlots(const Field& root, WorldSpec& w);
+// failures: the rotor failure schedule (vehicle, rotor, lambda, at a time or a formation phase).
+void ParseFailures(const Field& failures, WorldSpec& w);
+// inject: the watchdog's NaN injections (a testing aid).
+void ParseInject(const Field& inject, WorldSpec& w);
+// propwash: on by default in a formation.
+void ParsePropwash(const Field& pw, bool formation_enabled, vehicles::PropwashConfig& p);
+// collisions: whether contacts have dynamics.
+void ParseCollisions(const Field& col, CollisionSpec& c);
+// outputs: which run files are written.
+void ParseOutputs(const Field& out, OutputsSpec& o);
+
+// validate.cpp: checks of one section against another.
+// The formation's circle clears every pillar and fits under the ceiling.
+void CheckFormationFits(const Field& form, const WorldSpec& w);
+// A vehicle's name is neither another vehicle's nor an obstacle's.
+void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w);
+// A formation lists one vehicle (the prototype) or one per slot.
+void CheckFormationVehicleCount(const Field& root, const WorldSpec& w);
+// A camera that follows a vehicle names one (formation vehicles included).
+void CheckCameraTarget(const Field& camera, const WorldSpec& w);
+// The vehicle a failure or an injection names, by index or by name.
+int FindVehicle(const Field& f, const WorldSpec& w);
+
+}  // namespace raven::worlds::scenario_internal
