@@ -27,20 +27,6 @@ void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const Rot
   world.apply_torque_B(body, w.tau_B);
 }
 
-bool ApplyFailures(const std::vector<FailureSpec>& failures, int vehicle, double t_s, RotorSetState& s) {
-  bool any = false;
-  s.lambda.setOnes();
-  for (const auto& f : failures) {
-    if (f.vehicle != vehicle || !std::isnan(f.phase_rad) || t_s < f.time_s) continue;
-    any = true;
-    if (f.rotor < 0)
-      s.lambda *= f.lambda;
-    else
-      s.lambda[f.rotor] *= f.lambda;
-  }
-  return any;
-}
-
 Eigen::Vector3d EulerZYX(const Eigen::Quaterniond& q) {
   const Eigen::Matrix3d R = q.toRotationMatrix();
   const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));

@@ -1,10 +1,9 @@
-// The quadrotor as a body in the physics world, its failures, its sensors
-// and the trivial hover loop that lets the skeleton fly before the real
-// inner loops (issue 4) exist.
+// The quadrotor as a body in the physics world, its sensors and the hover
+// PD loop (the stand-in controller of `hover_pd` vehicles). Its rotor
+// failures are in vehicles/failures.h.
 #pragma once
 
 #include <cmath>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -12,6 +11,7 @@
 
 #include "engine/physics_world.h"
 #include "engine/random.h"
+#include "vehicles/failures.h"  // FailureSpec, ApplyFailures (they lived here)
 #include "vehicles/rotor.h"
 
 namespace raven::vehicles {
@@ -26,21 +26,6 @@ engine::ShapeSpec CollisionShape(const QuadrotorParams& p);
 // Applies the rotor wrench (body frame) to the body.
 void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const RotorWrench& w,
                  const RotorSetModel& m);
-
-// Loss of effectiveness: from `time_s` on (or from when the formation phase
-// crosses `phase_rad`, if set), rotor `rotor` (0-3, or -1 for all) of vehicle
-// `vehicle` keeps only `lambda` of its thrust.
-struct FailureSpec {
-  int vehicle = 0;
-  int rotor = -1;        // 0..3 (rotor 1..4 in scenario files), -1 = all
-  double lambda = 1.0;   // remaining effectiveness in (0, 1] [-]
-  double time_s = 0.0;   // onset time [s]
-  double phase_rad = std::numeric_limits<double>::quiet_NaN();  // onset phase [rad], NaN = by time
-};
-
-// Applies every failure of `vehicle` whose onset has passed to s.lambda.
-// Returns true if any failure is active.
-bool ApplyFailures(const std::vector<FailureSpec>& failures, int vehicle, double t_s, RotorSetState& s);
 
 // Roll, pitch, yaw (ZYX Euler angles) of q_WB [rad].
 Eigen::Vector3d EulerZYX(const Eigen::Quaterniond& q_WB);
@@ -65,8 +50,8 @@ Measurement Measure(const engine::BodyState& truth, double t_s, const SensorNois
                     engine::RandomStream& rng);
 
 // A cascaded PD hover loop on the linear model (3.2): position error ->
-// desired tilt and collective, attitude error -> U2, U3, U4. Only the
-// skeleton's stand-in for the real inner loops.
+// desired tilt and collective, attitude error -> U2, U3, U4: the stand-in
+// controller of `hover_pd` vehicles, not one of the thesis's inner loops.
 struct HoverPdGains {
   double kp_xy = 2.0, kd_xy = 2.5;      // [1/s^2], [1/s]
   double kp_z = 6.0, kd_z = 4.0;        // [1/s^2], [1/s]

@@ -22,6 +22,7 @@
 #include "engine/physics_world.h"
 #include "engine/random.h"
 #include "engine/schedule.h"
+#include "vehicles/failures.h"
 #include "worlds/sim/metrics.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/watchdog.h"
@@ -169,18 +170,56 @@ class Simulation {
   std::vector<double> log_row() const;
 
  private:
-  struct Vehicle;
-  void sense_and_control();
-  void check_crashes();
-  void query_separations();
+  struct Vehicle;   // one vehicle's model and state (worlds/sim/internal/vehicle.h)
+  struct Recorder;  // the time series and the last rows of a run (outputs.cpp)
+  // A static object's bound for the separation broad phase: the segment
+  // [lo, hi] swept by radius_m (0: a plane, never pruned).
+  struct StaticBound {
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+    double radius_m = 0.0;
+  };
+
+  // compile.cpp: the world built from the spec.
+  int add_static(const std::string& name, const engine::ShapeSpec& shape, const Eigen::Vector3d& p, int group);
+  void add_room();
+  void bound_obstacles();
+  void add_vehicle(int i, int delay_steps);
+  void schedule_mission();
+  // control.cpp: sensors, commands, the formation, the inner loops.
+  void sense();
+  void update_commands();
   void outer_loop();
+  void control();
+  void record_traces();
+  // failures.cpp: when the scenario's failures take effect.
   void trigger_phase_failures();
-  // The scenario's `inject` entries due now (a testing aid, worlds/sim/watchdog.h).
-  void apply_injections();
-  // The watchdog's reading of every vehicle: the first fault, if any.
-  std::optional<Fault> check_state() const;
+  void apply_failures();
+  // rotors.cpp: prop-wash, the delay line, the rotors, the wrench on the body.
   void apply_propwash();
+  void drive_rotors();
+  // step.cpp: the scenario's `inject` entries due now (a testing aid,
+  // worlds/sim/watchdog.h), the watchdog's reading of every vehicle (the
+  // first fault, if any), and the running tracking-error figures.
+  void apply_injections();
+  std::optional<Fault> check_state() const;
+  void update_errors();
+  // crashes.cpp: contact and tilt checks.
+  void check_crashes();
+  // separations.cpp: FCL distances, minima and collision events.
+  void query_separations();
+  void update_collision_poses();
+  void seed_vehicle_minimum();
+  void separate_vehicles(size_t i, size_t j);
+  void separate_from_statics(size_t i);
+  double vehicle_pair_bound(size_t i, size_t j) const;
+  bool was_touching(int a, int b) const;
+  void record_nearest(size_t i, int other, double d);
+  void record_contact(size_t i, int other, bool is_vehicle, double d);
   std::string collision_class(int a, int b_collision_id) const;
+  // outputs.cpp: the run loop and its files.
+  void fly(const RunOptions& opts, Recorder& rec);
+  bool failure_window_over(const RunOptions& opts, double* first_failure_s) const;
+  RunSummary summarize(const RunOptions& opts);
 
   WorldSpec spec_;
   engine::PhysicsWorld world_;
@@ -193,14 +232,16 @@ class Simulation {
   std::vector<double> sq_error_sum_;
   long long error_samples_ = 0;
   long long step_ = 0;
-  std::vector<vehicles::FailureSpec> failures_;  // phase onsets become times when they trigger
-  std::vector<double> last_phase_;               // for phase-crossing detection
+  vehicles::FailureSchedule failures_;  // the specs as written and when each takes effect
+  std::vector<double> last_phase_;      // for phase-crossing detection
   formation::CircleState circle_;
   formation::CircleOutput circle_out_;
   SwarmMetrics swarm_;
   std::map<std::pair<int, int>, bool> touching_;  // collision pairs in contact now
   double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]
   std::vector<int> obstacle_ids_;                 // collision ids of obstacles
+  std::vector<StaticBound> static_bounds_;        // by collision id, below num_static_
+  std::vector<Eigen::Vector3d> centres_;          // vehicle positions at the last query [m]
   int floor_id_ = -1;
   int num_static_ = 0;                            // collision ids below this are the room and obstacles
   std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/sim/watchdog.h)

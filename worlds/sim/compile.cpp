@@ -1,0 +1,155 @@
+// Compile: the world built from a WorldSpec. The room and obstacles come
+// first (in Bullet and FCL), then the vehicles with their rotors, sensors
+// and inner loops, then the failure schedule and the formation.
+#include <cmath>
+#include <exception>
+
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+namespace {
+
+// The thesis's inner loop of vehicle `index`, designed for its rotors, the
+// controller rate, the design delay and the sensor noise.
+std::unique_ptr<vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
+                                                      const vehicles::RotorSetModel& model, size_t index) {
+  const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
+                                 spec.noise.rate.sigma};
+  try {
+    return std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
+        vs.controller.inner, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
+  } catch (const std::exception& e) {  // bad gains, or a design that has no solution (solve_care)
+    throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
+                        ": error: vehicles." + std::to_string(index) + ".controller: " + e.what());
+  }
+}
+
+// The inner loop's initial state: the start's offset from the command in the
+// heading frame, its height, and its yaw unwrapped next to the commanded one.
+vehicles::InnerLoopState StartLoop(const vehicles::InnerLoopModel& loop, const VehicleSpec& vs,
+                                   const Eigen::Vector4d& cmd) {
+  const double c = std::cos(vs.yaw_rad), sn = std::sin(vs.yaw_rad);
+  const Eigen::Vector3d e0 = vs.position_m - cmd.head<3>();
+  return vehicles::MakeInnerLoopState(
+      loop, Eigen::Vector4d(c * e0.x() + sn * e0.y(), -sn * e0.x() + c * e0.y(), vs.position_m.z(),
+                            cmd[3] + std::remainder(vs.yaw_rad - cmd[3], 2 * M_PI)));
+}
+
+}  // namespace
+
+Simulation::Simulation(const WorldSpec& spec)
+    : spec_(spec),
+      world_(engine::WorldConfig{spec.dt_s, spec.gravity_mps2}),
+      sensor_rate_(engine::RateFromHz(spec.rates.sensor_hz, spec.dt_s)),
+      controller_rate_(engine::RateFromHz(spec.rates.controller_hz, spec.dt_s)),
+      log_rate_(engine::RateFromHz(spec.rates.log_hz, spec.dt_s)),
+      collision_rate_(engine::RateFromHz(spec.rates.collision_hz, spec.dt_s)) {
+  add_room();
+  num_static_ = collision_.size();  // the room and obstacles come first
+  bound_obstacles();
+  const int delay_steps = engine::WholeSteps(spec_.delay_s, spec_.dt_s);
+  for (size_t i = 0; i < spec_.vehicles.size(); ++i) add_vehicle(static_cast<int>(i), delay_steps);
+  sq_error_sum_.assign(vehicles_.size(), 0.0);
+  centres_.resize(vehicles_.size());
+  schedule_mission();
+}
+
+// A static body in both worlds; returns its collision id.
+int Simulation::add_static(const std::string& name, const engine::ShapeSpec& shape, const Eigen::Vector3d& p,
+                           int group) {
+  engine::BodyDef d;
+  d.name = name;
+  d.shape = shape;
+  d.p_WB = p;
+  d.group = group;
+  d.mask = 2;  // vehicles only: static pairs would be tested every step for nothing
+  static_bodies_.push_back(world_.add_body(d));
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  if (shape.type != engine::ShapeType::kPlane) X.translation() = p;
+  return collision_.add(name, shape, X);
+}
+
+// The room: floor, walls, obstacles, in both worlds.
+// Collision groups: 1 floor and walls, 2 vehicles, 4 obstacles. With
+// collision dynamics off, vehicles touch only the floor and walls.
+void Simulation::add_room() {
+  using engine::ShapeSpec;
+  floor_id_ = add_static("floor", ShapeSpec::Plane(Eigen::Vector3d::UnitZ(), 0.0), Eigen::Vector3d::Zero(), 1);
+  if (spec_.room.walls) {
+    const double hx = spec_.room.size_m.x() / 2, hy = spec_.room.size_m.y() / 2;
+    add_static("wall+x", ShapeSpec::Plane(-Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero(), 1);
+    add_static("wall-x", ShapeSpec::Plane(Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero(), 1);
+    add_static("wall+y", ShapeSpec::Plane(-Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero(), 1);
+    add_static("wall-y", ShapeSpec::Plane(Eigen::Vector3d::UnitY(), -hy), Eigen::Vector3d::Zero(), 1);
+  }
+  for (const auto& o : spec_.obstacles) {
+    if (o.type == "pillar")
+      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
+                                         o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2), 4));
+    else
+      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
+  }
+}
+
+// Bounding volumes of the obstacles for the separation broad phase: a
+// pillar's axis and radius, a box's centre and half diagonal. A vehicle is
+// at least the distance from its centre to the segment, less both radii,
+// from the obstacle.
+void Simulation::bound_obstacles() {
+  static_bounds_.assign(num_static_, StaticBound{});
+  for (size_t k = 0; k < spec_.obstacles.size() && k < obstacle_ids_.size(); ++k) {
+    const ObstacleSpec& o = spec_.obstacles[k];
+    StaticBound& b = static_bounds_[obstacle_ids_[k]];
+    if (o.type == "pillar") {
+      b.lo = o.position_m;
+      b.hi = o.position_m + Eigen::Vector3d(0, 0, o.height_m);
+      b.radius_m = o.radius_m;
+    } else {
+      b.lo = b.hi = o.position_m;
+      b.radius_m = 0.5 * o.size_m.norm();
+    }
+  }
+}
+
+// Vehicle i: its body, collision shape, rotors at hover, first measurement
+// and command, and its inner loop. Vehicles point into spec_ (this object's
+// own copy), never into the constructor's argument.
+void Simulation::add_vehicle(int i, int delay_steps) {
+  const VehicleSpec& vs = spec_.vehicles[i];
+  auto v = std::make_unique<Vehicle>(vs, spec_, delay_steps, i);
+  engine::BodyDef bd = vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad);
+  bd.group = 2;
+  bd.mask = spec_.collisions.dynamics ? -1 : 1;
+  v->body = world_.add_body(bd);
+  v->collision_id =
+      collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(world_.state(v->body)));
+  v->bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
+  // Rotors start spinning at hover thrust, as a vehicle already in the air.
+  v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.gravity_mps2 / 4));
+  v->command_N = v->rotors.thrust_N;
+  v->meas = vehicles::Measure(world_.state(v->body), 0.0, spec_.noise, v->noise_rng);
+  v->cmd = CommandAt(vs.controller, 0.0);
+  if (vs.controller.type != "hover_pd") {
+    v->loop = CompileLoop(spec_, vs, v->model, i);
+    v->loop_state = StartLoop(*v->loop, vs, v->cmd);
+  }
+  VehicleMetrics m;
+  m.name = vs.name;
+  metrics_.push_back(m);
+  vehicles_.push_back(std::move(v));
+}
+
+// The failure schedule (phase failures wait until their vehicle's phase
+// crosses theta_fail) and the formation's initial state.
+void Simulation::schedule_mission() {
+  failures_ = vehicles::MakeFailureSchedule(spec_.failures);
+  last_phase_.assign(vehicles_.size(), NAN);
+  swarm_.enabled = spec_.formation.enabled;
+  if (!spec_.failures.empty()) swarm_.failed_vehicle = spec_.failures.front().vehicle;
+  if (spec_.formation.enabled) {
+    spec_.formation.circle.validate();
+    circle_ = formation::MakeCircleState(spec_.formation.circle, 0.0);
+  }
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,60 @@
+// One vehicle of a Simulation, shared by the simulation's stage files
+// (worlds/sim/*.cpp). Internal: included by worlds/sim/ only.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "engine/delay_line.h"
+#include "engine/physics_world.h"
+#include "engine/random.h"
+#include "vehicles/inner_loop.h"
+#include "vehicles/quadrotor.h"
+#include "worlds/sim/simulation.h"
+
+namespace raven::worlds {
+
+struct Simulation::Vehicle {
+  const VehicleSpec* spec;
+  vehicles::RotorSetModel model;
+  engine::BodyHandle body;
+  int collision_id = -1;
+  double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
+  vehicles::RotorSetState rotors;
+  vehicles::Measurement meas;
+  vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
+  vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
+  engine::DelayLine<vehicles::Vec4> delay;
+  engine::RandomStream noise_rng;
+  std::unique_ptr<vehicles::InnerLoopModel> loop;  // the thesis's inner loop (null: hover_pd)
+  vehicles::InnerLoopState loop_state;
+  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();   // x, y, z [m], yaw [rad] now
+  std::vector<TraceSample> trace;                  // at the controller rate
+  bool crashed = false;
+  bool failure_reported = false;
+  bool fault_reported = false;
+  Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
+  bool force_injected = false;
+
+  Vehicle(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
+      : spec(&s),
+        model(vehicles::RotorSetModel::FromParams(s.params, w.gravity_mps2)),
+        delay(delay_steps, vehicles::Vec4::Constant(s.params.mass_kg * w.gravity_mps2 / 4.0)),
+        noise_rng(w.seed, "sensor_noise/" + std::to_string(index)) {}
+};
+
+namespace internal {
+
+// The pose of a body as an isometry (for FCL).
+inline Eigen::Isometry3d Pose(const engine::BodyState& s) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = s.q_WB.toRotationMatrix();
+  X.translation() = s.p_WB;
+  return X;
+}
+
+}  // namespace internal
+}  // namespace raven::worlds

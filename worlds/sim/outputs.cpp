@@ -1,0 +1,268 @@
+// Outputs: the run loop (run()), the time series and its columns, the
+// state hash, summary.json (RunSummary::to_json) and the diagnosis of a
+// numerical fault (fault.json).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+
+#include <unistd.h>
+
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+namespace {
+
+// The diagnosis: the fault, the run's seed, scenario, content hash and
+// build, and (when given) the last logged rows under their column names.
+nlohmann::json FaultJson(const Fault& f, const RunSummary& run, const std::vector<std::string>& columns,
+                         const std::vector<std::vector<double>>& rows) {
+  nlohmann::json j;
+  j["vehicle"] = f.vehicle_name;
+  j["vehicle_index"] = f.vehicle;
+  j["variable"] = f.variable;
+  j["value"] = NumberJson(f.value);
+  j["bound"] = NumberJson(f.bound);
+  j["t_s"] = f.t_s;
+  j["step"] = f.step;
+  j["diagnosis"] = f.describe();
+  if (columns.empty()) return j;
+  j["seed"] = run.seed;
+  j["scenario"] = run.scenario;
+  j["source"] = run.source;
+  j["scenario_hash"] = run.scenario_hash;
+  j["build"] = run.build;
+  j["columns"] = columns;
+  nlohmann::json states = nlohmann::json::array();
+  for (const auto& r : rows) {
+    nlohmann::json row = nlohmann::json::array();
+    for (double v : r) row.push_back(NumberJson(v));
+    states.push_back(row);
+  }
+  j["last_states"] = states;  // the last logged rows, oldest first; the last is the state at the fault
+  return j;
+}
+
+}  // namespace
+
+// The time series of a run (when written) and its last rows, kept for the
+// diagnosis of a numerical fault.
+struct Simulation::Recorder {
+  std::unique_ptr<engine::CsvLog> log;
+  std::deque<std::vector<double>> recent;
+
+  // Records the simulation's current row.
+  void record(const Simulation& sim) {
+    recent.push_back(sim.log_row());
+    if (recent.size() > kFaultRows) recent.pop_front();
+    if (log) log->row(recent.back());
+  }
+};
+
+RunSummary Simulation::run(const RunOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Recorder rec;
+  if (!opts.out_dir.empty()) {
+    std::filesystem::create_directories(opts.out_dir);
+    // Outputs of an earlier run in the same folder would look like this one's.
+    std::filesystem::remove(opts.out_dir + "/summary.json");
+    std::filesystem::remove(opts.out_dir + "/timeseries.csv");
+    std::filesystem::remove(opts.out_dir + "/fault.json");
+    if (spec_.outputs.timeseries)
+      rec.log = std::make_unique<engine::CsvLog>(opts.out_dir + "/timeseries.csv", log_columns());
+  }
+  fly(opts, rec);
+  RunSummary s = summarize(opts);
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (rec.log) rec.log->close();
+  if (!opts.out_dir.empty() && spec_.outputs.summary) engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
+  if (!opts.out_dir.empty() && fault_)
+    engine::WriteJsonAtomic(opts.out_dir + "/fault.json",
+                            FaultJson(*fault_, s, log_columns(),
+                                      std::vector<std::vector<double>>(rec.recent.begin(), rec.recent.end())));
+  return s;
+}
+
+// Steps to the end of the run (its duration, a fault, or the end of the
+// window after the first failure), observing, logging and reporting progress.
+void Simulation::fly(const RunOptions& opts, Recorder& rec) {
+  const long long total = engine::WholeSteps(spec_.duration_s, spec_.dt_s) >= 0
+                              ? engine::WholeSteps(spec_.duration_s, spec_.dt_s)
+                              : static_cast<long long>(std::ceil(spec_.duration_s / spec_.dt_s));
+  const long long progress_every = std::max(1LL, total / 20);
+  const bool tty = opts.progress && isatty(fileno(stderr));
+  rec.record(*this);
+  if (opts.observer) opts.observer(*this);
+  double first_failure_s = NAN;
+  while (step_ < total) {
+    step();
+    if (fault_) {  // the state at the fault is the last row of the time series
+      rec.record(*this);
+      break;
+    }
+    if (failure_window_over(opts, &first_failure_s)) break;
+    if (opts.observer) opts.observer(*this);
+    if (log_rate_.due(step_)) rec.record(*this);
+    if (tty && step_ % progress_every == 0)
+      std::fprintf(stderr, "\r  %s: t = %.1f / %.1f s (%3.0f%%)", spec_.name.c_str(), time_s(), spec_.duration_s,
+                   100.0 * step_ / total);
+  }
+  if (tty) std::fprintf(stderr, "\n");
+}
+
+// True once opts.stop_after_failure_s (if set) has passed since the first
+// failure event, whose time is kept in *first_failure_s.
+bool Simulation::failure_window_over(const RunOptions& opts, double* first_failure_s) const {
+  if (opts.stop_after_failure_s < 0) return false;
+  if (std::isnan(*first_failure_s))
+    for (const auto& e : events_)
+      if (e.kind == "failure") {
+        *first_failure_s = e.t_s;
+        break;
+      }
+  return !std::isnan(*first_failure_s) &&
+         time_s() >= *first_failure_s + opts.stop_after_failure_s - 0.5 * spec_.dt_s;
+}
+
+// The run's summary: what reproduces it, where it ended, every vehicle's
+// figures, the events and the swarm's figures (wall time aside).
+RunSummary Simulation::summarize(const RunOptions& opts) {
+  RunSummary s;
+  s.scenario = spec_.name;
+  s.source = opts.scenario_path.empty() ? spec_.source : opts.scenario_path;
+  s.build = BuildHash();
+  s.seed = spec_.seed;
+  s.scenario_text = spec_.text;
+  s.scenario_hash = spec_.content_hash;
+  s.overrides = spec_.overrides;
+  s.command = opts.command;
+  s.fault = fault_;
+  s.simulated_s = time_s();
+  s.steps = step_;
+  s.state_hash = state_hash();
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    metrics_[i].final_position_m = world_.state(vehicles_[i]->body).p_WB;
+    metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
+    metrics_[i].flight = ComputeMetrics(vehicles_[i]->trace);
+  }
+  s.vehicles = metrics_;
+  s.events = events_;
+  s.swarm = swarm_;
+  s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
+  s.swarm.formation_error = std::sqrt(swarm_.formation_error);
+  return s;
+}
+
+std::string Simulation::state_hash() const {
+  engine::StateHasher h;
+  for (const auto& v : vehicles_) {
+    const engine::BodyState s = world_.state(v->body);
+    h.add_all(s.p_WB);
+    h.add_all(s.q_WB.coeffs());
+    h.add_all(s.v_WB_W);
+    h.add_all(s.w_WB_W);
+    h.add_all(v->rotors.thrust_N);
+  }
+  return h.hex();
+}
+
+std::vector<std::string> Simulation::log_columns() const {
+  std::vector<std::string> c{"t"};
+  if (spec_.formation.enabled) {
+    c.push_back("d_min");
+    c.push_back("formation.g");
+    c.push_back("formation.bias");
+  }
+  for (const auto& v : vehicles_) {
+    const std::string n = v->spec->name + ".";
+    for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
+                          "z_cmd", "T1", "T2", "T3", "T4", "T1_cmd", "T2_cmd", "T3_cmd", "T4_cmd", "lambda1",
+                          "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4", "e_model",
+                          "crashed"})
+      c.push_back(n + f);
+  }
+  return c;
+}
+
+std::vector<double> Simulation::log_row() const {
+  std::vector<double> r{time_s()};
+  if (spec_.formation.enabled) {
+    r.push_back(std::isfinite(d_min_now_) ? d_min_now_ : NAN);
+    r.push_back(circle_out_.g);
+    r.push_back(circle_out_.theta_bias);
+  }
+  for (const auto& v : vehicles_) {
+    const engine::BodyState s = world_.state(v->body);
+    const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
+    const Eigen::Vector3d w = s.w_WB_B();
+    const Eigen::Vector3d tgt = v->cmd.head<3>();
+    const vehicles::Vec4 U = vehicles::Unmix(v->model, v->command_N);
+    const double lhat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
+    const double e_model = v->loop && v->loop_state.law.e.size() ? v->loop_state.law.e.norm() : 0.0;
+    const vehicles::Vec4 T = v->rotors.effective_thrust();
+    for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
+                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3],
+                     v->applied_N[0], v->applied_N[1], v->applied_N[2], v->applied_N[3], v->rotors.lambda[0],
+                     v->rotors.lambda[1], v->rotors.lambda[2], v->rotors.lambda[3], lhat, U[0], U[1], U[2], U[3],
+                     e_model, v->crashed ? 1.0 : 0.0})
+      r.push_back(x);
+  }
+  return r;
+}
+
+nlohmann::json RunSummary::to_json() const {
+  nlohmann::json j;
+  j["scenario"] = scenario;
+  j["source"] = source;
+  j["build"] = build;
+  j["seed"] = seed;
+  j["scenario_hash"] = scenario_hash;
+  j["overrides"] = overrides;
+  j["command"] = command;
+  j["status"] = fault ? "numerical_fault" : "ok";
+  if (fault) j["fault"] = FaultJson(*fault, *this, {}, {});
+  j["simulated_s"] = simulated_s;
+  j["steps"] = steps;
+  j["wall_s"] = wall_s;
+  j["realtime_factor"] = wall_s > 0 ? simulated_s / wall_s : 0.0;
+  j["state_hash"] = state_hash;
+  auto finite = [](double x) { return std::isfinite(x) && std::abs(x) < 1e299 ? nlohmann::json(x) : nlohmann::json(); };
+  for (const auto& v : vehicles) {
+    nlohmann::json m;
+    m["name"] = v.name;
+    m["crashed"] = v.crashed;
+    m["crash_time_s"] = v.crashed ? nlohmann::json(v.crash_time_s) : nlohmann::json();
+    m["max_position_error_m"] = v.max_position_error_m;
+    m["rms_position_error_m"] = v.rms_position_error_m;
+    m["min_separation_m"] = finite(v.min_separation_m);
+    m["nearest_object"] = v.nearest_object;
+    m["min_vehicle_separation_m"] = finite(v.min_vehicle_separation_m);
+    m["final_position_m"] = {v.final_position_m.x(), v.final_position_m.y(), v.final_position_m.z()};
+    m["flight"] = ToJson(v.flight);
+    j["vehicles"].push_back(m);
+  }
+  if (swarm.enabled) {
+    auto fin = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+    nlohmann::json sw;
+    sw["failed_vehicle"] = swarm.failed_vehicle;
+    sw["failure_time_s"] = fin(swarm.failure_time_s);
+    sw["tracking_error"] = swarm.tracking_error;
+    sw["formation_error"] = swarm.formation_error;
+    sw["d_min_m"] = fin(swarm.d_min_m);
+    sw["d_min_time_s"] = fin(swarm.d_min_time_s);
+    sw["departure_radius_m"] = swarm.departure_radius_m;
+    sw["vehicle_collisions"] = swarm.vehicle_collisions;
+    sw["obstacle_collisions"] = swarm.obstacle_collisions;
+    sw["collisions_by_class"] = swarm.collisions;
+    j["swarm"] = sw;
+  }
+  j["events"] = nlohmann::json::array();
+  for (const auto& e : events)
+    j["events"].push_back({{"t_s", e.t_s}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});
+  j["scenario_text"] = scenario_text;  // what `raven run summary.json` reads back
+  return j;
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,163 @@
+// Separations: FCL distances from each vehicle to the other vehicles and to
+// the room and obstacles, at the collision rate. They give each vehicle's
+// nearest object and minimum separations, the swarm's d_min(t), and the
+// collision events, classed relative to the failed vehicle (ch. 6).
+//
+// Broad phase: the distance between two objects is at least the distance of
+// their bounding volumes. A pair whose bound is positive, that was not
+// touching, and whose bound is no smaller than every minimum its distance
+// could lower cannot change any figure or event, so its FCL distance is not
+// computed: the results are exactly those of the all-pairs loop, with O(N)
+// FCL queries once the minima are known instead of N(N-1)/2.
+#include <algorithm>
+#include <cmath>
+
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+namespace {
+
+constexpr double kSlack = 1e-3;  // [m] keeps FCL's own tolerance out of the broad phase's comparisons
+
+// Distance from p to the segment [a, b].
+double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + u * ab)).norm();
+}
+
+}  // namespace
+
+void Simulation::query_separations() {
+  update_collision_poses();
+  seed_vehicle_minimum();
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    for (size_t j = i + 1; j < vehicles_.size(); ++j) separate_vehicles(i, j);
+    separate_from_statics(i);
+  }
+  if (d_min_now_ < swarm_.d_min_m) {
+    swarm_.d_min_m = d_min_now_;
+    swarm_.d_min_time_s = time_s();
+  }
+}
+
+// The vehicles' collision shapes where their bodies are now.
+void Simulation::update_collision_poses() {
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Eigen::Isometry3d X = internal::Pose(world_.state(vehicles_[i]->body));
+    collision_.set_pose(vehicles_[i]->collision_id, X);
+    centres_[i] = X.translation();
+  }
+}
+
+// d_min(t) starts from the pair with the smallest bound (an exact distance,
+// so an upper bound of the minimum that prunes from the start).
+void Simulation::seed_vehicle_minimum() {
+  d_min_now_ = INFINITY;
+  double best = INFINITY;
+  size_t bi = 0, bj = 0;
+  for (size_t i = 0; i < vehicles_.size(); ++i)
+    for (size_t j = i + 1; j < vehicles_.size(); ++j) {
+      const double lb = vehicle_pair_bound(i, j);
+      if (lb < best) best = lb, bi = i, bj = j;
+    }
+  if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
+}
+
+// Lower bound of the distance between vehicles i and j: their centres'
+// distance less their bounding spheres' radii (a few flops).
+double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
+  return (centres_[i] - centres_[j]).norm() - vehicles_[i]->bound_radius_m - vehicles_[j]->bound_radius_m - kSlack;
+}
+
+// Vehicles i and j: pruned if no figure could change (d_min now, both
+// vehicles' minima so far), else their distance into every figure.
+void Simulation::separate_vehicles(size_t i, size_t j) {
+  const double lb = vehicle_pair_bound(i, j);
+  const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
+  const int a = vehicles_[i]->collision_id, b = vehicles_[j]->collision_id;
+  if (lb > 0.0 && lb >= d_min_now_ && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
+      lb >= mi.min_separation_m && lb >= mj.min_separation_m && !was_touching(a, b))
+    return;
+  const double d = collision_.distance(a, b);
+  d_min_now_ = std::min(d_min_now_, d);
+  metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
+  metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
+  record_nearest(i, b, d);
+  record_nearest(j, a, d);
+  record_contact(i, b, true, d);
+}
+
+// Vehicle i against the obstacles and walls (the floor is a landing, not a
+// collision). An obstacle's distance is pruned as a pair's is; walls and
+// floor are planes, answered analytically, and always computed.
+void Simulation::separate_from_statics(size_t i) {
+  const int a = vehicles_[i]->collision_id;
+  for (int o = 0; o < num_static_; ++o) {
+    const StaticBound& sb = static_bounds_[o];
+    if (sb.radius_m > 0.0) {
+      const double lb =
+          SegmentDistance(centres_[i], sb.lo, sb.hi) - vehicles_[i]->bound_radius_m - sb.radius_m - kSlack;
+      if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(a, o)) continue;
+    }
+    const double d = collision_.distance(a, o);
+    record_nearest(i, o, d);
+    if (o != floor_id_) record_contact(i, o, false, d);
+  }
+}
+
+bool Simulation::was_touching(int a, int b) const {
+  const auto it = touching_.find({a, b});
+  return it != touching_.end() && it->second;
+}
+
+// Vehicle i's nearest object, from the distances above (every vehicle pair
+// once, and every static object), so nothing is computed twice.
+void Simulation::record_nearest(size_t i, int other, double d) {
+  VehicleMetrics& m = metrics_[i];
+  if (d < m.min_separation_m) {
+    m.min_separation_m = d;
+    m.nearest_object = collision_.name(other);
+  }
+}
+
+// A collision event (and its class's count) when vehicle i starts touching
+// `other`.
+void Simulation::record_contact(size_t i, int other, bool is_vehicle, double d) {
+  bool& was = touching_[{vehicles_[i]->collision_id, other}];
+  const bool touching = d <= 0.0;
+  if (touching && !was) {
+    const std::string cls = collision_class(static_cast<int>(i), other);
+    ++swarm_.collisions[cls];
+    (is_vehicle ? swarm_.vehicle_collisions : swarm_.obstacle_collisions) += 1;
+    events_.push_back(Event{time_s(), vehicles_[i]->spec->name, "collision", cls + " (" + collision_.name(other) + ")"});
+  }
+  was = touching;
+}
+
+// Classes relative to the failed vehicle (ch. 6): its leading and trailing
+// neighbours in the direction of motion, the opposite ones, or an obstacle.
+std::string Simulation::collision_class(int a, int other_id) const {
+  const int failed = swarm_.failed_vehicle;
+  int other_vehicle = -1;
+  for (size_t j = 0; j < vehicles_.size(); ++j)
+    if (vehicles_[j]->collision_id == other_id) other_vehicle = static_cast<int>(j);
+  if (other_vehicle < 0) {
+    std::string other;
+    if (other_id == floor_id_) other = "floor";
+    else if (std::find(obstacle_ids_.begin(), obstacle_ids_.end(), other_id) != obstacle_ids_.end()) other = "pillar";
+    else other = "wall";
+    return (failed < 0 || a == failed) ? other : "other-" + other;
+  }
+  if (failed < 0 || (a != failed && other_vehicle != failed)) return "other";
+  const int n = static_cast<int>(vehicles_.size());
+  const int b = (a == failed) ? other_vehicle : a;
+  const int ahead = ((b - failed) % n + n) % n;  // slots ahead in the direction of motion
+  const bool ccw = !spec_.formation.enabled || spec_.formation.circle.omega_radps > 0;
+  if (2 * ahead == n) return "opposite";
+  const bool leading = ccw ? (2 * ahead < n) : (2 * ahead > n);
+  return leading ? "leading" : "trailing";
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,120 @@
+// Step: one physics step as a sequence of named stages, each in the file
+// named for it (control.cpp, failures.cpp, rotors.cpp, crashes.cpp,
+// separations.cpp); the watchdog, its test aid and the tracking-error
+// figures are here.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+namespace {
+
+// Laps of one step into a StepProfile (null: off). It reads the clock only:
+// it changes nothing a step computes.
+class StageTimer {
+ public:
+  explicit StageTimer(StepProfile* p) : p_(p) {
+    if (p_) t0_ = Clock::now();
+  }
+  // Adds the time since the last lap to p->*part.
+  void lap(double StepProfile::*part) {
+    if (!p_) return;
+    const Clock::time_point t1 = Clock::now();
+    p_->*part += std::chrono::duration<double>(t1 - t0_).count();
+    t0_ = t1;
+  }
+  // Counts one more p->*what.
+  void count(long long StepProfile::*what) {
+    if (p_) ++(p_->*what);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  StepProfile* p_;
+  Clock::time_point t0_;
+};
+
+}  // namespace
+
+void Simulation::step() {
+  if (fault_) return;  // the watchdog stopped this mission; its state is not physics any more
+  apply_injections();  // the scenario's `inject` entries due now (a testing aid)
+  StageTimer timer(profile_);
+  sense();
+  timer.lap(&StepProfile::sensors_s);
+  update_commands();
+  timer.lap(&StepProfile::outer_loop_s);
+  control();
+  timer.lap(&StepProfile::inner_law_s);
+  record_traces();
+  timer.lap(&StepProfile::mixer_trace_s);
+  if (controller_rate_.due(step_)) trigger_phase_failures();
+  timer.lap(&StepProfile::outer_loop_s);
+  apply_propwash();
+  timer.lap(&StepProfile::propwash_s);
+  apply_failures();
+  drive_rotors();
+  timer.lap(&StepProfile::rotors_s);
+  world_.step();
+  ++step_;
+  timer.lap(&StepProfile::physics_s);
+  // The watchdog: a non-finite or runaway state ends the mission at this step.
+  if ((fault_ = check_state())) return;
+  check_crashes();
+  timer.lap(&StepProfile::crashes_s);
+  if (collision_rate_.due(step_)) {
+    query_separations();
+    timer.count(&StepProfile::separation_queries);
+  }
+  timer.lap(&StepProfile::separations_s);
+  update_errors();
+  timer.lap(&StepProfile::metrics_s);
+  timer.count(&StepProfile::steps);
+}
+
+void Simulation::apply_injections() {
+  const WorldSpec& w = spec_;
+  if (w.inject.empty()) return;
+  const long long now = std::llround(time_s() / w.dt_s);
+  for (const InjectSpec& in : w.inject) {
+    if (std::llround(in.time_s / w.dt_s) != now) continue;
+    if (in.into == "force") {
+      inject_force(in.vehicle, Eigen::Vector3d(0.0, 0.0, NAN));
+    } else if (vehicles::InnerLoopState* s = mutable_inner_state(in.vehicle)) {
+      // An adaptive parameter if the law has any, else the reference model.
+      if (s->law.theta_hat.size() > 0) s->law.theta_hat(0, 0) = NAN;
+      else if (s->law.x_m.size() > 0) s->law.x_m[0] = NAN;
+      else s->u[0] = NAN;
+    }
+  }
+}
+
+std::optional<Fault> Simulation::check_state() const {
+  const long long step = std::llround(time_s() / spec_.dt_s);
+  for (int i = 0; i < num_vehicles(); ++i) {
+    const engine::BodyState body = vehicle_state(i);
+    const VehicleReading r{body, rotor_state(i), rotor_command(i), inner_state(i)};
+    if (auto f = CheckVehicle(i, spec_.vehicles[i].name, r, time_s(), step)) return f;
+  }
+  return std::nullopt;
+}
+
+// Each vehicle's distance from its command now, into the running figures
+// (and the swarm's tracking error and departure radius, ch. 6).
+void Simulation::update_errors() {
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
+    metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
+    sq_error_sum_[i] += e * e;
+    if (swarm_.enabled) {
+      swarm_.tracking_error += e * e * spec_.dt_s;
+      if (static_cast<int>(i) == swarm_.failed_vehicle && vehicles_[i]->failure_reported)
+        swarm_.departure_radius_m = std::max(swarm_.departure_radius_m, e);
+    }
+  }
+  ++error_samples_;
+}
+
+}  // namespace raven::worlds
