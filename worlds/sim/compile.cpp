@@ -11,12 +11,12 @@ namespace {
 
 // The thesis's inner loop of vehicle `index`, designed for its rotors, the
 // controller rate, the design delay and the sensor noise.
-std::unique_ptr<vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
+std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
                                                       const vehicles::RotorSetModel& model, size_t index) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
   try {
-    return std::make_unique<vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
+    return std::make_unique<const vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
         vs.controller.inner, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
   } catch (const std::exception& e) {  // bad gains, or a design that has no solution (solve_care)
     throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
@@ -116,27 +116,29 @@ void Simulation::bound_obstacles() {
 // own copy), never into the constructor's argument.
 void Simulation::add_vehicle(int i, int delay_steps) {
   const VehicleSpec& vs = spec_.vehicles[i];
-  auto v = std::make_unique<Vehicle>(vs, spec_, delay_steps, i);
+  VehicleModel m;
+  m.spec = &vs;
+  m.rotors = vehicles::RotorSetModel::FromParams(vs.params, spec_.gravity_mps2);
+  VehicleState s(vs, spec_, delay_steps, i);
   engine::BodyDef bd = vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad);
   bd.group = 2;
   bd.mask = spec_.collisions.dynamics ? -1 : 1;
-  v->body = world_.add_body(bd);
-  v->collision_id =
-      collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(world_.state(v->body)));
-  v->bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
+  m.body = world_.add_body(bd);
+  m.collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(world_.state(m.body)));
+  m.bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
   // Rotors start spinning at hover thrust, as a vehicle already in the air.
-  v->rotors = vehicles::SteadyRotors(v->model, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.gravity_mps2 / 4));
-  v->command_N = v->rotors.thrust_N;
-  v->meas = vehicles::Measure(world_.state(v->body), 0.0, spec_.noise, v->noise_rng);
-  v->cmd = CommandAt(vs.controller, 0.0);
+  s.rotors = vehicles::SteadyRotors(m.rotors, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.gravity_mps2 / 4));
+  s.command_N = s.rotors.thrust_N;
+  s.meas = vehicles::Measure(world_.state(m.body), 0.0, spec_.noise, s.noise_rng);
+  s.cmd = CommandAt(vs.controller, 0.0);
   if (vs.controller.type != "hover_pd") {
-    v->loop = CompileLoop(spec_, vs, v->model, i);
-    v->loop_state = StartLoop(*v->loop, vs, v->cmd);
+    m.loop = CompileLoop(spec_, vs, m.rotors, i);
+    s.loop = StartLoop(*m.loop, vs, s.cmd);
   }
-  VehicleMetrics m;
-  m.name = vs.name;
-  metrics_.push_back(m);
-  vehicles_.push_back(std::move(v));
+  VehicleMetrics metrics;
+  metrics.name = vs.name;
+  metrics_.push_back(metrics);
+  vehicles_.push_back(std::make_unique<Vehicle>(std::move(m), std::move(s)));
 }
 
 // The failure schedule (phase failures wait until their vehicle's phase

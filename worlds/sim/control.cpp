@@ -3,6 +3,7 @@
 // inner loops that turn them into rotor thrust commands, at their rates.
 #include <algorithm>
 
+#include "worlds/sim/internal/stage_timer.h"
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
@@ -23,7 +24,8 @@ Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s) {
 void Simulation::sense() {
   if (!sensor_rate_.due(step_)) return;
   const double t = time_s();
-  for (auto& v : vehicles_) v->meas = vehicles::Measure(world_.state(v->body), t, spec_.noise, v->noise_rng);
+  for (auto& v : vehicles_)
+    v->state.meas = vehicles::Measure(world_.state(v->model.body), t, spec_.noise, v->state.noise_rng);
 }
 
 // Every vehicle's command now, at the controller rate: its own, then the
@@ -31,7 +33,7 @@ void Simulation::sense() {
 void Simulation::update_commands() {
   if (!controller_rate_.due(step_)) return;
   const double t = time_s();
-  for (auto& v : vehicles_) v->cmd = CommandAt(v->spec->controller, t);
+  for (auto& v : vehicles_) v->state.cmd = CommandAt(v->model.spec->controller, t);
   outer_loop();
 }
 
@@ -43,11 +45,11 @@ void Simulation::outer_loop() {
   const double dt = 1.0 / spec_.rates.controller_hz;
   if (t < fs.start_s) return;  // hovering on the slots until the mission starts
   std::vector<Eigen::Vector3d> pos;
-  for (const auto& v : vehicles_) pos.push_back(v->meas.p_W);
+  for (const auto& v : vehicles_) pos.push_back(v->state.meas.p_W);
   circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt);
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const formation::Waypoint& w = circle_out_.waypoints[i];
-    vehicles_[i]->cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
+    vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
   }
   // Table 6.2's formation error: integral of sum_i e_i,form^2.
   swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
@@ -55,23 +57,28 @@ void Simulation::outer_loop() {
 
 // Every flying vehicle's inner loop (or the hover PD), mixed into rotor
 // thrust commands, at the controller rate.
-void Simulation::control() {
+void Simulation::control(internal::StageTimer& timer) {
   if (!controller_rate_.due(step_)) return;
   const double t = time_s();
   for (auto& v : vehicles_) {
-    if (v->crashed) continue;
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    if (s.crashed) continue;
     const vehicles::Vec4 U =
-        v->loop ? vehicles::UpdateInnerLoop(*v->loop, v->loop_state, v->meas, v->cmd, t)
-                : vehicles::HoverPd(v->model, vehicles::HoverPdGains{}, v->meas, v->cmd.head<3>(), v->cmd[3]);
-    if (profile_) ++profile_->law_updates;
+        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, t)
+               : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
+    timer.lap(&StepProfile::inner_law_s);
+    timer.count(&StepProfile::law_updates);
     if (U.allFinite()) {
-      v->command_N = vehicles::Mix(v->model, U);
-    } else if (!v->fault_reported) {
+      s.command_N = vehicles::Mix(m.rotors, U);
+    } else if (!s.fault_reported) {
       // A law that diverged must not poison the physics: the motors hold
       // the last finite command, and the fault is an event.
-      v->fault_reported = true;
-      events_.push_back(Event{t, v->spec->name, "controller_fault", "non-finite control output; holding the last command"});
+      s.fault_reported = true;
+      events_.push_back(
+          Event{t, m.spec->name, "controller_fault", "non-finite control output; holding the last command"});
     }
+    timer.lap(&StepProfile::mixer_trace_s);
   }
 }
 
@@ -80,18 +87,20 @@ void Simulation::record_traces() {
   if (!controller_rate_.due(step_)) return;
   const double t = time_s();
   for (auto& v : vehicles_) {
-    const engine::BodyState st = world_.state(v->body);
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    const engine::BodyState st = world_.state(m.body);
     TraceSample ts;
     ts.t = t;
     ts.p = st.p_WB;
     ts.rpy = vehicles::EulerZYX(st.q_WB);
-    ts.cmd = v->cmd;
-    ts.U = vehicles::Unmix(v->model, v->command_N);
-    const double Tmax = v->model.max_thrust_N;
-    ts.saturated = !v->crashed && (v->command_N.minCoeff() <= 1e-9 || v->command_N.maxCoeff() >= Tmax - 1e-9);
-    ts.lambda = v->rotors.lambda;
-    ts.lambda_hat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
-    v->trace.push_back(ts);
+    ts.cmd = s.cmd;
+    ts.U = vehicles::Unmix(m.rotors, s.command_N);
+    const double Tmax = m.rotors.max_thrust_N;
+    ts.saturated = !s.crashed && (s.command_N.minCoeff() <= 1e-9 || s.command_N.maxCoeff() >= Tmax - 1e-9);
+    ts.lambda = s.rotors.lambda;
+    ts.lambda_hat = m.loop ? vehicles::CollectiveHealthEstimate(*m.loop, s.loop) : 1.0;
+    s.trace.push_back(ts);
   }
 }
 

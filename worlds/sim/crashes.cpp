@@ -30,7 +30,7 @@ std::string ContactCause(const engine::PhysicsWorld& world, engine::BodyHandle b
 std::string TiltCause(const engine::BodyState& s, double limit_deg) {
   const double tilt_limit = limit_deg * M_PI / 180.0;
   const double tilt = std::acos(std::clamp((s.q_WB * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
-  if (!(tilt > tilt_limit)) return "";  // (a NaN tilt is no crash: the watchdog reports it)
+  if (!(tilt > tilt_limit)) return "";  // NaN too: the watchdog, not a crash, reports it
   char buf[96];
   std::snprintf(buf, sizeof buf, "tilt %.1f deg beyond %.1f deg", tilt * 180 / M_PI, limit_deg);
   return buf;
@@ -42,15 +42,15 @@ void Simulation::check_crashes() {
   const double t = time_s();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
-    if (v.crashed) continue;
-    std::string cause = ContactCause(world_, v.body, spec_.crash.speed_mps);
-    if (cause.empty()) cause = TiltCause(world_.state(v.body), spec_.crash.tilt_deg);
+    if (v.state.crashed) continue;
+    std::string cause = ContactCause(world_, v.model.body, spec_.crash.speed_mps);
+    if (cause.empty()) cause = TiltCause(world_.state(v.model.body), spec_.crash.tilt_deg);
     if (cause.empty()) continue;
-    v.crashed = true;  // the flight ends: motors off, the body stays in the world
-    v.command_N.setZero();
+    v.state.crashed = true;  // the flight ends: motors off, the body stays in the world
+    v.state.command_N.setZero();
     metrics_[i].crashed = true;
     metrics_[i].crash_time_s = t;
-    events_.push_back(Event{t, v.spec->name, "crash", cause});
+    events_.push_back(Event{t, v.model.spec->name, "crash", cause});
   }
 }
 

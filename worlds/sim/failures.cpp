@@ -15,7 +15,7 @@ void Simulation::trigger_phase_failures() {
   const double t = time_s();
   const double dir = spec_.formation.circle.omega_radps > 0 ? 1.0 : -1.0;
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const Eigen::Vector3d& p = vehicles_[i]->meas.p_W;
+    const Eigen::Vector3d& p = vehicles_[i]->state.meas.p_W;
     const double phase = std::atan2(p.y(), p.x());
     for (vehicles::ScheduledFailure& f : failures_) {
       if (f.spec.vehicle != static_cast<int>(i) || !f.status.pending || t < spec_.formation.start_s) continue;
@@ -34,15 +34,16 @@ void Simulation::trigger_phase_failures() {
 void Simulation::apply_failures() {
   const double t = time_s();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    Vehicle& v = *vehicles_[i];
-    const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, v.rotors);
-    if (!failed || v.failure_reported) continue;
-    v.failure_reported = true;
+    VehicleState& s = vehicles_[i]->state;
+    const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, s.rotors);
+    if (!failed || s.failure_reported) continue;
+    s.failure_reported = true;
     if (static_cast<int>(i) == swarm_.failed_vehicle) swarm_.failure_time_s = t;
+    const vehicles::Vec4& lambda = s.rotors.lambda;
     char buf[96];
-    std::snprintf(buf, sizeof buf, "effectiveness now [%.2f %.2f %.2f %.2f]", v.rotors.lambda[0], v.rotors.lambda[1],
-                  v.rotors.lambda[2], v.rotors.lambda[3]);
-    events_.push_back(Event{t, v.spec->name, "failure", buf});
+    std::snprintf(buf, sizeof buf, "effectiveness now [%.2f %.2f %.2f %.2f]", lambda[0], lambda[1], lambda[2],
+                  lambda[3]);
+    events_.push_back(Event{t, vehicles_[i]->model.spec->name, "failure", buf});
   }
 }
 

@@ -77,7 +77,8 @@ RunSummary Simulation::run(const RunOptions& opts) {
   RunSummary s = summarize(opts);
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (rec.log) rec.log->close();
-  if (!opts.out_dir.empty() && spec_.outputs.summary) engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
+  if (!opts.out_dir.empty() && spec_.outputs.summary)
+    engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
   if (!opts.out_dir.empty() && fault_)
     engine::WriteJsonAtomic(opts.out_dir + "/fault.json",
                             FaultJson(*fault_, s, log_columns(),
@@ -143,9 +144,9 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.steps = step_;
   s.state_hash = state_hash();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    metrics_[i].final_position_m = world_.state(vehicles_[i]->body).p_WB;
+    metrics_[i].final_position_m = world_.state(vehicles_[i]->model.body).p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
-    metrics_[i].flight = ComputeMetrics(vehicles_[i]->trace);
+    metrics_[i].flight = ComputeMetrics(vehicles_[i]->state.trace);
   }
   s.vehicles = metrics_;
   s.events = events_;
@@ -158,12 +159,12 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
 std::string Simulation::state_hash() const {
   engine::StateHasher h;
   for (const auto& v : vehicles_) {
-    const engine::BodyState s = world_.state(v->body);
+    const engine::BodyState s = world_.state(v->model.body);
     h.add_all(s.p_WB);
     h.add_all(s.q_WB.coeffs());
     h.add_all(s.v_WB_W);
     h.add_all(s.w_WB_W);
-    h.add_all(v->rotors.thrust_N);
+    h.add_all(v->state.rotors.thrust_N);
   }
   return h.hex();
 }
@@ -176,7 +177,7 @@ std::vector<std::string> Simulation::log_columns() const {
     c.push_back("formation.bias");
   }
   for (const auto& v : vehicles_) {
-    const std::string n = v->spec->name + ".";
+    const std::string n = v->model.spec->name + ".";
     for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
                           "z_cmd", "T1", "T2", "T3", "T4", "T1_cmd", "T2_cmd", "T3_cmd", "T4_cmd", "lambda1",
                           "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4", "e_model",
@@ -194,19 +195,22 @@ std::vector<double> Simulation::log_row() const {
     r.push_back(circle_out_.theta_bias);
   }
   for (const auto& v : vehicles_) {
-    const engine::BodyState s = world_.state(v->body);
+    const VehicleModel& m = v->model;
+    const VehicleState& vs = v->state;
+    const engine::BodyState s = world_.state(m.body);
     const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
     const Eigen::Vector3d w = s.w_WB_B();
-    const Eigen::Vector3d tgt = v->cmd.head<3>();
-    const vehicles::Vec4 U = vehicles::Unmix(v->model, v->command_N);
-    const double lhat = v->loop ? vehicles::CollectiveHealthEstimate(*v->loop, v->loop_state) : 1.0;
-    const double e_model = v->loop && v->loop_state.law.e.size() ? v->loop_state.law.e.norm() : 0.0;
-    const vehicles::Vec4 T = v->rotors.effective_thrust();
+    const Eigen::Vector3d tgt = vs.cmd.head<3>();
+    const vehicles::Vec4 U = vehicles::Unmix(m.rotors, vs.command_N);
+    const double lhat = m.loop ? vehicles::CollectiveHealthEstimate(*m.loop, vs.loop) : 1.0;
+    const double e_model = m.loop && vs.loop.law.e.size() ? vs.loop.law.e.norm() : 0.0;
+    const vehicles::Vec4 T = vs.rotors.effective_thrust();
+    const vehicles::Vec4& A = vs.applied_N;
+    const vehicles::Vec4& L = vs.rotors.lambda;
     for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
-                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3],
-                     v->applied_N[0], v->applied_N[1], v->applied_N[2], v->applied_N[3], v->rotors.lambda[0],
-                     v->rotors.lambda[1], v->rotors.lambda[2], v->rotors.lambda[3], lhat, U[0], U[1], U[2], U[3],
-                     e_model, v->crashed ? 1.0 : 0.0})
+                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3], A[0], A[1],
+                     A[2], A[3], L[0], L[1], L[2], L[3], lhat, U[0], U[1], U[2], U[3], e_model,
+                     vs.crashed ? 1.0 : 0.0})
       r.push_back(x);
   }
   return r;

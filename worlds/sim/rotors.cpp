@@ -11,34 +11,35 @@ void Simulation::apply_propwash() {
   disks.reserve(4 * vehicles_.size());
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const Vehicle& v = *vehicles_[i];
-    const engine::BodyState s = world_.state(v.body);
+    const engine::BodyState s = world_.state(v.model.body);
     const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
-    const vehicles::Vec4 T = v.rotors.lambda.cwiseProduct(v.rotors.thrust_N);
+    const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
     for (int k = 0; k < 4; ++k)
-      disks.push_back(vehicles::RotorDisk{s.p_WB + R * v.model.p_B[k], R.col(2), T[k],
-                                          v.model.params.rotor_radius_m, static_cast<int>(i)});
+      disks.push_back(vehicles::RotorDisk{s.p_WB + R * v.model.rotors.p_B[k], R.col(2), T[k],
+                                          v.model.rotors.params.rotor_radius_m, static_cast<int>(i)});
   }
   const std::vector<double> f = vehicles::ThrustFactors(spec_.propwash, disks);
   for (size_t i = 0; i < vehicles_.size(); ++i)
-    for (int k = 0; k < 4; ++k) vehicles_[i]->rotors.wake[k] = f[4 * i + k];
+    for (int k = 0; k < 4; ++k) vehicles_[i]->state.rotors.wake[k] = f[4 * i + k];
 }
 
 // The controller's output reaches the motors `delay` later; a crashed
 // vehicle's motors are off at once. The rotors' wrench (and an injected
 // force, for one step) acts on the body.
 void Simulation::drive_rotors() {
-  for (auto& vp : vehicles_) {
-    Vehicle& v = *vp;
-    v.applied_N = v.delay.push(v.command_N);
-    if (v.crashed) v.applied_N.setZero();
-    const engine::BodyState s = world_.state(v.body);
+  for (auto& v : vehicles_) {
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    s.applied_N = s.delay.push(s.command_N);
+    if (s.crashed) s.applied_N.setZero();
+    const engine::BodyState body = world_.state(m.body);
     // The onboard rate damping acts on the delayed command, undelayed itself.
-    if (!v.crashed) v.applied_N = vehicles::OnboardDamping(v.model, v.applied_N, s.w_WB_B());
-    const vehicles::RotorWrench w = vehicles::StepRotors(v.model, v.applied_N, s.w_WB_B(), spec_.dt_s, v.rotors);
-    vehicles::ApplyWrench(world_, v.body, w, v.model);
-    if (v.force_injected) {
-      world_.apply_force_B(v.body, v.injected_force_B, Eigen::Vector3d::Zero());
-      v.force_injected = false;
+    if (!s.crashed) s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B());
+    const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, body.w_WB_B(), spec_.dt_s, s.rotors);
+    vehicles::ApplyWrench(world_, m.body, w, m.rotors);
+    if (s.force_injected) {
+      world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
+      s.force_injected = false;
     }
   }
 }

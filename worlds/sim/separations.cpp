@@ -45,8 +45,8 @@ void Simulation::query_separations() {
 // The vehicles' collision shapes where their bodies are now.
 void Simulation::update_collision_poses() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const Eigen::Isometry3d X = internal::Pose(world_.state(vehicles_[i]->body));
-    collision_.set_pose(vehicles_[i]->collision_id, X);
+    const Eigen::Isometry3d X = internal::Pose(world_.state(vehicles_[i]->model.body));
+    collision_.set_pose(vehicles_[i]->model.collision_id, X);
     centres_[i] = X.translation();
   }
 }
@@ -62,13 +62,15 @@ void Simulation::seed_vehicle_minimum() {
       const double lb = vehicle_pair_bound(i, j);
       if (lb < best) best = lb, bi = i, bj = j;
     }
-  if (std::isfinite(best)) d_min_now_ = collision_.distance(vehicles_[bi]->collision_id, vehicles_[bj]->collision_id);
+  if (std::isfinite(best))
+    d_min_now_ = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
 }
 
 // Lower bound of the distance between vehicles i and j: their centres'
 // distance less their bounding spheres' radii (a few flops).
 double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
-  return (centres_[i] - centres_[j]).norm() - vehicles_[i]->bound_radius_m - vehicles_[j]->bound_radius_m - kSlack;
+  return (centres_[i] - centres_[j]).norm() - vehicles_[i]->model.bound_radius_m -
+         vehicles_[j]->model.bound_radius_m - kSlack;
 }
 
 // Vehicles i and j: pruned if no figure could change (d_min now, both
@@ -76,7 +78,7 @@ double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
 void Simulation::separate_vehicles(size_t i, size_t j) {
   const double lb = vehicle_pair_bound(i, j);
   const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
-  const int a = vehicles_[i]->collision_id, b = vehicles_[j]->collision_id;
+  const int a = vehicles_[i]->model.collision_id, b = vehicles_[j]->model.collision_id;
   if (lb > 0.0 && lb >= d_min_now_ && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
       lb >= mi.min_separation_m && lb >= mj.min_separation_m && !was_touching(a, b))
     return;
@@ -93,12 +95,12 @@ void Simulation::separate_vehicles(size_t i, size_t j) {
 // collision). An obstacle's distance is pruned as a pair's is; walls and
 // floor are planes, answered analytically, and always computed.
 void Simulation::separate_from_statics(size_t i) {
-  const int a = vehicles_[i]->collision_id;
+  const int a = vehicles_[i]->model.collision_id;
   for (int o = 0; o < num_static_; ++o) {
     const StaticBound& sb = static_bounds_[o];
     if (sb.radius_m > 0.0) {
       const double lb =
-          SegmentDistance(centres_[i], sb.lo, sb.hi) - vehicles_[i]->bound_radius_m - sb.radius_m - kSlack;
+          SegmentDistance(centres_[i], sb.lo, sb.hi) - vehicles_[i]->model.bound_radius_m - sb.radius_m - kSlack;
       if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(a, o)) continue;
     }
     const double d = collision_.distance(a, o);
@@ -125,13 +127,14 @@ void Simulation::record_nearest(size_t i, int other, double d) {
 // A collision event (and its class's count) when vehicle i starts touching
 // `other`.
 void Simulation::record_contact(size_t i, int other, bool is_vehicle, double d) {
-  bool& was = touching_[{vehicles_[i]->collision_id, other}];
+  bool& was = touching_[{vehicles_[i]->model.collision_id, other}];
   const bool touching = d <= 0.0;
   if (touching && !was) {
     const std::string cls = collision_class(static_cast<int>(i), other);
     ++swarm_.collisions[cls];
     (is_vehicle ? swarm_.vehicle_collisions : swarm_.obstacle_collisions) += 1;
-    events_.push_back(Event{time_s(), vehicles_[i]->spec->name, "collision", cls + " (" + collision_.name(other) + ")"});
+    const std::string detail = cls + " (" + collision_.name(other) + ")";
+    events_.push_back(Event{time_s(), vehicles_[i]->model.spec->name, "collision", detail});
   }
   was = touching;
 }
@@ -142,7 +145,7 @@ std::string Simulation::collision_class(int a, int other_id) const {
   const int failed = swarm_.failed_vehicle;
   int other_vehicle = -1;
   for (size_t j = 0; j < vehicles_.size(); ++j)
-    if (vehicles_[j]->collision_id == other_id) other_vehicle = static_cast<int>(j);
+    if (vehicles_[j]->model.collision_id == other_id) other_vehicle = static_cast<int>(j);
   if (other_vehicle < 0) {
     std::string other;
     if (other_id == floor_id_) other = "floor";

@@ -12,30 +12,30 @@ Simulation::~Simulation() = default;
 
 double Simulation::time_s() const { return step_ * spec_.dt_s; }
 
-const vehicles::Vec4& Simulation::rotor_command(int i) const { return vehicles_.at(i)->command_N; }
+const vehicles::Vec4& Simulation::rotor_command(int i) const { return vehicles_.at(i)->state.command_N; }
 void Simulation::inject_force(int i, const Eigen::Vector3d& f_B) {
-  vehicles_.at(i)->injected_force_B = f_B;
-  vehicles_.at(i)->force_injected = true;
+  vehicles_.at(i)->state.injected_force_B = f_B;
+  vehicles_.at(i)->state.force_injected = true;
 }
 vehicles::InnerLoopState* Simulation::mutable_inner_state(int i) {
-  return vehicles_.at(i)->loop ? &vehicles_.at(i)->loop_state : nullptr;
+  return vehicles_.at(i)->model.loop ? &vehicles_.at(i)->state.loop : nullptr;
 }
-engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->body); }
-const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->rotors; }
-const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->trace; }
+engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->model.body); }
+const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->state.rotors; }
+const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->state.trace; }
 const vehicles::InnerLoopState* Simulation::inner_state(int i) const {
-  return vehicles_.at(i)->loop ? &vehicles_.at(i)->loop_state : nullptr;
+  return vehicles_.at(i)->model.loop ? &vehicles_.at(i)->state.loop : nullptr;
 }
-const vehicles::InnerLoopModel* Simulation::inner_model(int i) const { return vehicles_.at(i)->loop.get(); }
-bool Simulation::crashed(int i) const { return vehicles_.at(i)->crashed; }
-Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->cmd.head<3>(); }
+const vehicles::InnerLoopModel* Simulation::inner_model(int i) const { return vehicles_.at(i)->model.loop.get(); }
+bool Simulation::crashed(int i) const { return vehicles_.at(i)->state.crashed; }
+Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->state.cmd.head<3>(); }
 double Simulation::health_estimate(int i) const {
   const Vehicle& v = *vehicles_.at(i);
-  return v.loop ? vehicles::CollectiveHealthEstimate(*v.loop, v.loop_state) : 1.0;
+  return v.model.loop ? vehicles::CollectiveHealthEstimate(*v.model.loop, v.state.loop) : 1.0;
 }
 Eigen::Vector4d Simulation::control_input(int i) const {
   const Vehicle& v = *vehicles_.at(i);
-  return vehicles::Unmix(v.model, v.command_N);
+  return vehicles::Unmix(v.model.rotors, v.state.command_N);
 }
 
 }  // namespace raven::worlds

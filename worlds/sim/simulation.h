@@ -3,6 +3,14 @@
 //
 //   sensors (rate, noise) -> inner loop (rate) -> delay line -> rotors -> Bullet
 //   -> contacts (crash events) -> FCL separations (rate) -> log (rate)
+//
+// Its sources are named by pipeline stage: compile.cpp builds the world from
+// the WorldSpec; step.cpp is the loop's body, Simulation::step(), a short
+// sequence of stages in control.cpp (sensors, commands, formation, inner
+// loops), failures.cpp (when a failure takes effect), rotors.cpp (prop-wash,
+// delay line, rotors), crashes.cpp and separations.cpp; outputs.cpp is the
+// run loop, run(), and its files. A vehicle's constant model and its
+// per-step state: internal/vehicle.h.
 #pragma once
 
 #include <cmath>
@@ -85,6 +93,9 @@ struct RunSummary {
 };
 
 class Simulation;
+namespace internal {
+class StageTimer;  // worlds/sim/internal/stage_timer.h
+}  // namespace internal
 
 // Wall time spent in each part of Simulation::step(), accumulated while a
 // profile is attached (Simulation::set_profile; `raven bench` uses it).
@@ -189,7 +200,7 @@ class Simulation {
   void sense();
   void update_commands();
   void outer_loop();
-  void control();
+  void control(internal::StageTimer& timer);
   void record_traces();
   // failures.cpp: when the scenario's failures take effect.
   void trigger_phase_failures();

@@ -3,51 +3,22 @@
 // separations.cpp); the watchdog, its test aid and the tracking-error
 // figures are here.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
+#include "worlds/sim/internal/stage_timer.h"
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
-namespace {
-
-// Laps of one step into a StepProfile (null: off). It reads the clock only:
-// it changes nothing a step computes.
-class StageTimer {
- public:
-  explicit StageTimer(StepProfile* p) : p_(p) {
-    if (p_) t0_ = Clock::now();
-  }
-  // Adds the time since the last lap to p->*part.
-  void lap(double StepProfile::*part) {
-    if (!p_) return;
-    const Clock::time_point t1 = Clock::now();
-    p_->*part += std::chrono::duration<double>(t1 - t0_).count();
-    t0_ = t1;
-  }
-  // Counts one more p->*what.
-  void count(long long StepProfile::*what) {
-    if (p_) ++(p_->*what);
-  }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  StepProfile* p_;
-  Clock::time_point t0_;
-};
-
-}  // namespace
 
 void Simulation::step() {
   if (fault_) return;  // the watchdog stopped this mission; its state is not physics any more
   apply_injections();  // the scenario's `inject` entries due now (a testing aid)
-  StageTimer timer(profile_);
+  internal::StageTimer timer(profile_);
   sense();
   timer.lap(&StepProfile::sensors_s);
   update_commands();
   timer.lap(&StepProfile::outer_loop_s);
-  control();
-  timer.lap(&StepProfile::inner_law_s);
+  control(timer);  // laps inner_law_s and mixer_trace_s
   record_traces();
   timer.lap(&StepProfile::mixer_trace_s);
   if (controller_rate_.due(step_)) trigger_phase_failures();
@@ -105,12 +76,12 @@ std::optional<Fault> Simulation::check_state() const {
 // (and the swarm's tracking error and departure radius, ch. 6).
 void Simulation::update_errors() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const double e = (vehicles_[i]->cmd.head<3>() - world_.state(vehicles_[i]->body).p_WB).norm();
+    const double e = (vehicles_[i]->state.cmd.head<3>() - world_.state(vehicles_[i]->model.body).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
     sq_error_sum_[i] += e * e;
     if (swarm_.enabled) {
       swarm_.tracking_error += e * e * spec_.dt_s;
-      if (static_cast<int>(i) == swarm_.failed_vehicle && vehicles_[i]->failure_reported)
+      if (static_cast<int>(i) == swarm_.failed_vehicle && vehicles_[i]->state.failure_reported)
         swarm_.departure_radius_m = std::max(swarm_.departure_radius_m, e);
     }
   }

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -17,20 +18,26 @@
 
 namespace raven::worlds {
 
-struct Simulation::Vehicle {
-  const VehicleSpec* spec;
-  vehicles::RotorSetModel model;
+// A vehicle's constant part, fixed when the world is compiled (as
+// controllers/ splits Config -> Model -> State, and MuJoCo mjModel/mjData).
+struct VehicleModel {
+  const VehicleSpec* spec = nullptr;  // points into the Simulation's own WorldSpec
+  vehicles::RotorSetModel rotors;
+  std::unique_ptr<const vehicles::InnerLoopModel> loop;  // the thesis's inner loop (null: hover_pd)
   engine::BodyHandle body;
   int collision_id = -1;
   double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
+};
+
+// What a step of the run changes.
+struct VehicleState {
   vehicles::RotorSetState rotors;
   vehicles::Measurement meas;
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
   vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
-  engine::DelayLine<vehicles::Vec4> delay;
+  engine::DelayLine<vehicles::Vec4> delay;            // the commands on their way to the motors
   engine::RandomStream noise_rng;
-  std::unique_ptr<vehicles::InnerLoopModel> loop;  // the thesis's inner loop (null: hover_pd)
-  vehicles::InnerLoopState loop_state;
+  vehicles::InnerLoopState loop;                   // the inner loop's state (unused for hover_pd)
   Eigen::Vector4d cmd = Eigen::Vector4d::Zero();   // x, y, z [m], yaw [rad] now
   std::vector<TraceSample> trace;                  // at the controller rate
   bool crashed = false;
@@ -39,11 +46,19 @@ struct Simulation::Vehicle {
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
 
-  Vehicle(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
-      : spec(&s),
-        model(vehicles::RotorSetModel::FromParams(s.params, w.gravity_mps2)),
-        delay(delay_steps, vehicles::Vec4::Constant(s.params.mass_kg * w.gravity_mps2 / 4.0)),
+  // The delay line full of hover thrust and vehicle `index`'s noise stream.
+  VehicleState(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
+      : delay(delay_steps, vehicles::Vec4::Constant(s.params.mass_kg * w.gravity_mps2 / 4.0)),
         noise_rng(w.seed, "sensor_noise/" + std::to_string(index)) {}
+};
+
+// One vehicle of the simulation: its model, never changed after compile,
+// and its state.
+struct Simulation::Vehicle {
+  const VehicleModel model;
+  VehicleState state;
+
+  Vehicle(VehicleModel m, VehicleState s) : model(std::move(m)), state(std::move(s)) {}
 };
 
 namespace internal {
