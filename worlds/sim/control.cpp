@@ -1,0 +1,107 @@
+// Sense and control: the motion-capture measurements, each vehicle's
+// command (its scenario's steps, or the formation's waypoint), and the
+// inner loops that turn them into rotor thrust commands, at their rates.
+#include <algorithm>
+
+#include "worlds/sim/internal/stage_timer.h"
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s) {
+  Eigen::Vector4d cmd(c.target_m.x(), c.target_m.y(), c.target_m.z(), c.target_yaw_rad);
+  for (const CommandStep& st : c.commands) {
+    if (st.time_s > t_s) break;
+    Eigen::Vector4d to;
+    to << st.position_m, st.yaw_rad;
+    const double frac = st.ramp_s > 0 ? std::min(1.0, (t_s - st.time_s) / st.ramp_s) : 1.0;
+    cmd += frac * (to - cmd);
+  }
+  return cmd;
+}
+
+// Every vehicle's measurement, at the sensor rate.
+void Simulation::sense() {
+  if (!sensor_rate_.due(step_)) return;
+  const double t = time_s();
+  for (auto& v : vehicles_)
+    v->state.meas = vehicles::Measure(world_.state(v->model.body), t, spec_.noise, v->state.noise_rng);
+}
+
+// Every vehicle's command now, at the controller rate: its own, then the
+// formation's where a formation flies.
+void Simulation::update_commands() {
+  if (!controller_rate_.due(step_)) return;
+  const double t = time_s();
+  for (auto& v : vehicles_) v->state.cmd = CommandAt(v->model.spec->controller, t);
+  outer_loop();
+}
+
+// The formation law (ch. 6): waypoints from the measured positions.
+void Simulation::outer_loop() {
+  if (!spec_.formation.enabled) return;
+  const FormationSpec& fs = spec_.formation;
+  const double t = time_s();
+  const double dt = 1.0 / spec_.rates.controller_hz;
+  if (t < fs.start_s) return;  // hovering on the slots until the mission starts
+  std::vector<Eigen::Vector3d> pos;
+  for (const auto& v : vehicles_) pos.push_back(v->state.meas.p_W);
+  circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt);
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const formation::Waypoint& w = circle_out_.waypoints[i];
+    vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
+  }
+  // Table 6.2's formation error: integral of sum_i e_i,form^2.
+  swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
+}
+
+// Every flying vehicle's inner loop (or the hover PD), mixed into rotor
+// thrust commands, at the controller rate.
+void Simulation::control(internal::StageTimer& timer) {
+  if (!controller_rate_.due(step_)) return;
+  const double t = time_s();
+  for (auto& v : vehicles_) {
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    if (s.crashed) continue;
+    const vehicles::Vec4 U =
+        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, t)
+               : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
+    timer.lap(&StepProfile::inner_law_s);
+    timer.count(&StepProfile::law_updates);
+    if (U.allFinite()) {
+      s.command_N = vehicles::Mix(m.rotors, U);
+    } else if (!s.fault_reported) {
+      // A law that diverged must not poison the physics: the motors hold
+      // the last finite command, and the fault is an event.
+      s.fault_reported = true;
+      events_.push_back(
+          Event{t, m.spec->name, "controller_fault", "non-finite control output; holding the last command"});
+    }
+    timer.lap(&StepProfile::mixer_trace_s);
+  }
+}
+
+// Every vehicle's trace sample, at the controller rate (metrics and plots).
+void Simulation::record_traces() {
+  if (!controller_rate_.due(step_)) return;
+  const double t = time_s();
+  for (auto& v : vehicles_) {
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    const engine::BodyState st = world_.state(m.body);
+    TraceSample ts;
+    ts.t = t;
+    ts.p = st.p_WB;
+    ts.rpy = vehicles::EulerZYX(st.q_WB);
+    ts.cmd = s.cmd;
+    ts.U = vehicles::Unmix(m.rotors, s.command_N);
+    const double Tmax = m.rotors.max_thrust_N;
+    ts.saturated = !s.crashed && (s.command_N.minCoeff() <= 1e-9 || s.command_N.maxCoeff() >= Tmax - 1e-9);
+    ts.lambda = s.rotors.lambda;
+    ts.lambda_hat = m.loop ? vehicles::CollectiveHealthEstimate(*m.loop, s.loop) : 1.0;
+    s.trace.push_back(ts);
+  }
+}
+
+}  // namespace raven::worlds

@@ -1,0 +1,47 @@
+// Rotors: prop-wash between vehicles, then for each vehicle the delay line,
+// the onboard rate damping, the rotor dynamics and the wrench on its body.
+#include "worlds/sim/internal/vehicle.h"
+
+namespace raven::worlds {
+
+// Each rotor's thrust factor in the wakes of the other vehicles' rotors.
+void Simulation::apply_propwash() {
+  if (!spec_.propwash.enabled || vehicles_.size() < 2) return;
+  std::vector<vehicles::RotorDisk> disks;
+  disks.reserve(4 * vehicles_.size());
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Vehicle& v = *vehicles_[i];
+    const engine::BodyState s = world_.state(v.model.body);
+    const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
+    const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
+    for (int k = 0; k < 4; ++k)
+      disks.push_back(vehicles::RotorDisk{s.p_WB + R * v.model.rotors.p_B[k], R.col(2), T[k],
+                                          v.model.rotors.params.rotor_radius_m, static_cast<int>(i)});
+  }
+  const std::vector<double> f = vehicles::ThrustFactors(spec_.propwash, disks);
+  for (size_t i = 0; i < vehicles_.size(); ++i)
+    for (int k = 0; k < 4; ++k) vehicles_[i]->state.rotors.wake[k] = f[4 * i + k];
+}
+
+// The controller's output reaches the motors `delay` later; a crashed
+// vehicle's motors are off at once. The rotors' wrench (and an injected
+// force, for one step) acts on the body.
+void Simulation::drive_rotors() {
+  for (auto& v : vehicles_) {
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    s.applied_N = s.delay.push(s.command_N);
+    if (s.crashed) s.applied_N.setZero();
+    const engine::BodyState body = world_.state(m.body);
+    // The onboard rate damping acts on the delayed command, undelayed itself.
+    if (!s.crashed) s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B());
+    const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, body.w_WB_B(), spec_.dt_s, s.rotors);
+    vehicles::ApplyWrench(world_, m.body, w, m.rotors);
+    if (s.force_injected) {
+      world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
+      s.force_injected = false;
+    }
+  }
+}
+
+}  // namespace raven::worlds
