@@ -8,8 +8,12 @@
 #   raven_engine      : Eigen; Bullet, FCL private (world, collisions, logging)
 #   raven_vehicles    : raven_engine, raven_controllers
 #   raven_render      : raven_engine
-#   raven_worlds      : all of the above (+ yaml-cpp, nlohmann-json, NLopt)
-#   raven (worlds/cli): raven_worlds + CLI11
+#   raven_scenario    : raven_vehicles, raven_formation, raven_engine (+ yaml-cpp)
+#   raven_sim         : raven_scenario, raven_render (+ nlohmann-json)
+#   raven_f16         : raven_controllers (+ NLopt)
+#   raven_experiments : raven_sim, raven_f16 (+ MPI)
+#   raven_cli, raven  : raven_experiments (+ CLI11)
+# (worlds/CMakeLists.txt and ARCHITECTURE.md draw it.)
 cmake_minimum_required(VERSION 3.25)
 project(raven VERSION 0.1.0 LANGUAGES CXX)
 

@@ -1,4 +1,5 @@
 #include "render/plot.h"
+#include "engine/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -122,11 +123,7 @@ std::string Q(const std::string& s) {
   return q + "'";
 }
 
-std::string Num(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
-}
+std::string Num(double v) { return engine::Significant(v, 9); }
 
 std::string Body(const Figure& f) {
   std::ostringstream s;

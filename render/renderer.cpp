@@ -1,5 +1,6 @@
 #define GL_GLEXT_PROTOTYPES 1
 #include "render/renderer.h"
+#include "engine/format.h"
 
 #include <GL/osmesa.h>
 #include <GL/gl.h>
@@ -230,11 +231,7 @@ struct Draw {
 
 Rgb Lighten(const Rgb& c, float k) { return c + k * (Rgb::Ones() - c); }
 
-std::string Fixed(double v, int digits) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+using engine::Fixed;
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/format.h"
 #include "controllers/analysis.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/experiments/command_error.h"
@@ -33,11 +34,7 @@ struct UsageError : std::runtime_error {
   UsageError(const std::string& field, const std::string& what) : std::runtime_error(field + ": " + what) {}
 };
 
-std::string Num(double v, int prec = 4) {
-  std::ostringstream os;
-  os << std::setprecision(prec) << v;
-  return os.str();
-}
+std::string Num(double v, int prec = 4) { return engine::Significant(v, prec); }
 std::string Ms(double s) { return std::isfinite(s) ? Num(1000.0 * s, 4) : "inf"; }
 
 void RunGnuplot(const fs::path& script) {

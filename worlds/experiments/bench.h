@@ -1,4 +1,4 @@
-// `raven bench`: the performance harness (issue 10, worlds/PERFORMANCE.md).
+// `raven bench`: the performance harness (worlds/PERFORMANCE.md).
 // Physics-only stepping of N free bodies (the floor a Bullet-based simulator
 // cannot beat), Raven's full mission step for N vehicles, their ratio, the
 // cost of each part of a step, every inner-loop law, a small sweep on one

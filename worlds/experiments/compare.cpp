@@ -1,5 +1,7 @@
 #include "worlds/experiments/compare.h"
 
+#include "engine/format.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

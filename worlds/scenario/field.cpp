@@ -4,17 +4,14 @@
 #include <cstdio>
 #include <sstream>
 
+#include "engine/format.h"
 #include "worlds/scenario/scenario.h"
 
 namespace raven::worlds::scenario_internal {
 
 std::string Clip(const std::string& s, size_t n) { return s.size() > n ? s.substr(0, n) + "..." : s; }
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+std::string Num(double v) { return engine::Significant(v, 6); }
 
 std::string Join(const std::vector<std::string>& v) {
   std::string s;

@@ -1,5 +1,7 @@
 #include "worlds/sim/metrics.h"
 
+#include "worlds/sim/watchdog.h"
+
 #include <cmath>
 #include <complex>
 
@@ -106,7 +108,7 @@ FlightMetrics ComputeMetrics(const std::vector<TraceSample>& tr, const MetricsOp
 }
 
 nlohmann::json ToJson(const FlightMetrics& m) {
-  auto v = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  auto v = [](double x) { return FigureJson(x); };  // the JSON policy of worlds/sim/watchdog.h
   return {{"failure_time_s", v(m.failure_time_s)},
           {"max_roll_after_failure_deg", v(m.max_roll_after_deg)},
           {"max_pitch_after_failure_deg", v(m.max_pitch_after_deg)},

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "engine/format.h"
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/video.h"
@@ -47,15 +48,7 @@ render::Scene SceneFromSpec(const WorldSpec& spec) {
   return s;
 }
 
-namespace {
-
-std::string Fixed(double v, int d) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", d, v);
-  return b;
-}
-
-}  // namespace
+using engine::Fixed;
 
 std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o) {
   std::string bad = render::ValidateVideoSize(o.width, o.height);

@@ -232,7 +232,6 @@ nlohmann::json RunSummary::to_json() const {
   j["wall_s"] = wall_s;
   j["realtime_factor"] = wall_s > 0 ? simulated_s / wall_s : 0.0;
   j["state_hash"] = state_hash;
-  auto finite = [](double x) { return std::isfinite(x) && std::abs(x) < 1e299 ? nlohmann::json(x) : nlohmann::json(); };
   for (const auto& v : vehicles) {
     nlohmann::json m;
     m["name"] = v.name;
@@ -240,22 +239,21 @@ nlohmann::json RunSummary::to_json() const {
     m["crash_time_s"] = v.crashed ? nlohmann::json(v.crash_time_s) : nlohmann::json();
     m["max_position_error_m"] = v.max_position_error_m;
     m["rms_position_error_m"] = v.rms_position_error_m;
-    m["min_separation_m"] = finite(v.min_separation_m);
+    m["min_separation_m"] = FigureJson(v.min_separation_m);
     m["nearest_object"] = v.nearest_object;
-    m["min_vehicle_separation_m"] = finite(v.min_vehicle_separation_m);
+    m["min_vehicle_separation_m"] = FigureJson(v.min_vehicle_separation_m);
     m["final_position_m"] = {v.final_position_m.x(), v.final_position_m.y(), v.final_position_m.z()};
     m["flight"] = ToJson(v.flight);
     j["vehicles"].push_back(m);
   }
   if (swarm.enabled) {
-    auto fin = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
     nlohmann::json sw;
     sw["failed_vehicle"] = swarm.failed_vehicle;
-    sw["failure_time_s"] = fin(swarm.failure_time_s);
+    sw["failure_time_s"] = FigureJson(swarm.failure_time_s);
     sw["tracking_error"] = swarm.tracking_error;
     sw["formation_error"] = swarm.formation_error;
-    sw["d_min_m"] = fin(swarm.d_min_m);
-    sw["d_min_time_s"] = fin(swarm.d_min_time_s);
+    sw["d_min_m"] = FigureJson(swarm.d_min_m);
+    sw["d_min_time_s"] = FigureJson(swarm.d_min_time_s);
     sw["departure_radius_m"] = swarm.departure_radius_m;
     sw["vehicle_collisions"] = swarm.vehicle_collisions;
     sw["obstacle_collisions"] = swarm.obstacle_collisions;

@@ -12,6 +12,7 @@
 // that time. It is a testing aid, never part of a real mission.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -63,7 +64,15 @@ struct VehicleReading {
 std::optional<Fault> CheckVehicle(int index, const std::string& name, const VehicleReading& v, double t_s,
                                   long long step, const WatchBounds& bounds = {});
 
-// A number as JSON: itself when finite, else the string "nan", "inf" or "-inf".
+// The one policy for numbers in the JSON files Raven writes:
+// - a figure of a run that does not exist (NaN: no failure, no crash; or
+//   the 1e300 of "never measured") is null: FigureJson;
+// - a value something actually computed, however wrong (fault.json's
+//   offending value and last states), is itself when finite, else the
+//   string "nan", "inf" or "-inf": NumberJson.
 nlohmann::json NumberJson(double v);
+inline nlohmann::json FigureJson(double v) {
+  return std::isfinite(v) && std::abs(v) < 1e299 ? nlohmann::json(v) : nlohmann::json();
+}
 
 }  // namespace raven::worlds

@@ -8,14 +8,14 @@
 #include <cstdlib>
 #include <string>
 
+#include "engine/format.h"
+
 namespace raven::worlds::internal {
 
 // A number as the sweep writes it; "" for a non-finite one.
 inline std::string Fmt(double x, const char* f = "%.10g") {
   if (!std::isfinite(x)) return "";
-  char b[48];
-  std::snprintf(b, sizeof b, f, x);
-  return b;
+  return engine::FormatNumber(x, f);
 }
 
 // `s` without leading and trailing white space.
