@@ -131,6 +131,11 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   if (Eigen::LLT<Eigen::MatrixXd>(M.Q_lyap).info() != Eigen::Success ||
       (M.Q_lyap - M.Q_lyap.transpose()).norm() > 1e-12 * M.Q_lyap.norm())
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be symmetric positive definite");
+  M.X_eq = -M.A_m.fullPivLu().solve(plant.B_c);
+  if (config.regressor_deviation &&
+      (K_x * M.X_eq).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, K_x.cwiseAbs().maxCoeff()))
+    throw std::invalid_argument(
+        "AdaptiveConfig.regressor_deviation needs K_x x_eq(r) = 0 (the equilibrium held with zero input)");
   M.P = solve_lyapunov(M.A_m, M.Q_lyap);
   M.PB = M.P * plant.B;
   const Zoh z = discretize_zoh(M.A_m, plant.B_c, dT);
@@ -217,6 +222,7 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   // Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28).
   auto phi = s.phi_hist.col(slot(k, SP));
   phi.head(n) = x;
+  if (cfg.regressor_deviation) phi.head(n).noalias() -= M.X_eq * r;
   Eigen::Index i = n;
   if (cfg.regressor_reference) { phi.segment(i, q) = r; i += q; }
   if (cfg.regressor_bias) phi(i++) = 1.0;

@@ -44,6 +44,12 @@ struct AdaptiveConfig {
   bool bgf = false;                // time-varying Gamma(t) (4.49)-(4.51)
   bool regressor_reference = false;  // append r(t) to phi, as omega of (3.12)
   bool regressor_bias = false;       // append 1 to phi, as omega of (3.12)
+  // phi starts with x - x_eq(r), the deviation from the reference model's
+  // equilibrium x_eq(r) = -A_m^{-1} B_c r, instead of x: adaptation then does
+  // not depend on where the commanded equilibrium is (an altitude, a
+  // heading), only on how far the plant is from it. Needs K_x x_eq(r) = 0
+  // (the baseline holds the equilibrium with zero input, as about hover).
+  bool regressor_deviation = false;
   // --- gains ---
   double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
   double gamma_past = -1.0;        // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
@@ -82,6 +88,7 @@ struct AdaptiveModel {
   double dT = 0, tau = 0;            // s
   DelayedPlant plant;                // nominal (4.21)
   Eigen::MatrixXd K_x;               // m x n baseline gain (3.10)
+  Eigen::MatrixXd X_eq;              // n x q, x_eq(r) = X_eq r = -A_m^{-1} B_c r (regressor_deviation)
   Eigen::MatrixXd A_m;               // n x n, A + B K_x (3.11)
   Eigen::MatrixXd Q_lyap, P;         // n x n, (4.58)
   Eigen::MatrixXd PB;                // n x m, P B

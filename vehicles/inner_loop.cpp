@@ -60,8 +60,8 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
 }
 
 Eigen::VectorXd Gains323(const control::AdaptiveModel& M, double lambda_bar, double r_max, double gamma0) {
-  // (3.23)-(3.24) with Lambda_bar = lambda_bar I over the regressor [x_t, r, 1]; see controllers/analysis.h.
-  return control::gains_323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, true, true).gamma;
+  // (3.23)-(3.24) with Lambda_bar = lambda_bar I over the regressor [x_t - x_eq(r), 1]; see controllers/analysis.h.
+  return control::gains_323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, false, true).gamma;
 }
 
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
@@ -95,8 +95,15 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   const control::LqrResult lqr = control::lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
                                               Eigen::MatrixXd(R.asDiagonal()));
 
-  // The regressor of (3.12): [x_t, r, 1].
-  im.law.regressor_reference = true;
+  // The regressor of (3.12) in deviation coordinates: [x_t - x_eq(r), 1].
+  // (3.12) writes [x_t, r, 1]; with absolute coordinates the altitude, its
+  // command and the altitude integrator (about -2 z at equilibrium) enter
+  // phi, so the effective adaptation rate grows with z^2 and a no-failure
+  // climb to 5 m diverges. About the reference model's equilibrium x_eq(r)
+  // the matching condition is the same (K_x x_eq(r) = 0 about hover) and the
+  // r entries carry nothing the deviation does not.
+  im.law.regressor_reference = false;
+  im.law.regressor_deviation = true;
   im.law.regressor_bias = true;
   im.law.theta_max = c.theta_max;
   im.law.gamma_c = c.gamma_c;

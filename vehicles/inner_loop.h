@@ -5,7 +5,8 @@
 //
 // Extended state x_t (16), in the frame of the commanded heading:
 //   [x vx y vy z vz phi p theta q psi r | int e_x, int e_y, int e_z, int e_psi]
-// Regressor [x_t, r, 1]: 21 entries, 84 parameters for 4 inputs.
+// Regressor [x_t - x_eq(r), 1] (3.12 in deviation coordinates): 17 entries,
+// 68 parameters for 4 inputs.
 #pragma once
 
 #include <string>
@@ -34,7 +35,7 @@ struct InnerLoopConfig {
   Eigen::VectorXd Q = Eigen::VectorXd();  // 16; empty: defaults (inner_loop.cpp)
   Eigen::VectorXd R = Eigen::VectorXd();  // 4; empty: defaults
   // Adaptive gains on the regressor entries: empty = (3.23) times `gain_scale`.
-  Eigen::VectorXd gamma = Eigen::VectorXd();  // 21
+  Eigen::VectorXd gamma = Eigen::VectorXd();  // 17 (regressor length)
   double gain_scale = 1.0;        // multiplies the (3.23) gains [-]
   double gamma_Lambda = 0.0;      // Lambda_hat gain (CMRAC family) [-]
   double gamma_c = 1.0;           // indirect-part weight of (5.3) [-]
@@ -66,7 +67,8 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
                                 double loop_delay_s, const NoiseLevels& noise);
 
 // The (3.23) gains: |diag(vartheta)| / (tau_min p r_max) + Gamma_0, with
-// vartheta the row sums of theta_bar* (3.24) for Lambda = lambda_bar I.
+// vartheta the row sums of theta_bar* (3.24) for Lambda = lambda_bar I, over
+// the regressor [x_t - x_eq(r), 1].
 Eigen::VectorXd Gains323(const control::AdaptiveModel& m, double lambda_bar, double r_max, double gamma0);
 
 struct InnerLoopState {
