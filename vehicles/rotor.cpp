@@ -77,26 +77,53 @@ Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& T, const Eigen::Vector3d
   return Mix(m, U);
 }
 
+// Allocation by rotor pair, with priorities roll/pitch > collective > yaw.
+//
+// The "+" layout splits into the pitch pair (rotors 1 and 3, on +-x) and the
+// roll pair (2 and 4, on +-y). Each pair carries a differential d (U3 = T3 -
+// T1, U2 = T2 - T4) and a sum S, and yaw is the difference of the sums,
+// U4 = c (S13 - S24). With T_i in [0, T_max] a pair whose differential is d
+// can carry any sum in [|d|, 2 T_max - |d|], independently of the other pair.
+// So, in order:
+//   1. the differentials, each clamped to [-T_max, T_max] only if it alone
+//      does not fit (attitude is what keeps the vehicle upright);
+//   2. the collective S13 + S24 = U1, clamped to the sum of the two pairs'
+//      ranges (lift is what keeps it in the air);
+//   3. yaw: the collective is split between the pairs as close to the
+//      requested S13 - S24 = U4 / c as the pair ranges allow.
+// Yaw goes first because it is the one axis a vehicle can live without:
+// holding yaw with one rotor at lambda of its thrust forces every rotor to
+// the same effective thrust m g / 4, which needs T/W >= 1/lambda (5.0 for an
+// 80% loss; see the project's physics notes); below that the vehicle can
+// carry its weight only by letting the drag torques go unbalanced, and spin. The previous mixer shifted the
+// collective uniformly per rotor, so once one rotor hit T_max total thrust
+// could not rise although the other pair had room; here the collective
+// moves to whichever pair has room, at the cost of yaw.
+//
+// When MixUnclamped(U) fits in [0, T_max] every step above is exact, and it
+// is returned as computed by MixUnclamped (bit for bit, so unsaturated
+// flight is unchanged by this allocator).
 Vec4 Mix(const RotorSetModel& m, const Vec4& U) {
   const double Tmax = m.max_thrust_N;
-  // Priorities: roll and pitch first, then collective, then yaw.
-  // 1. Roll/pitch differential thrusts, scaled down only if their spread
-  //    alone exceeds the thrust range.
-  Vec4 A = MixUnclamped(m, Vec4(0.0, U[1], U[2], 0.0));
-  const double spread = A.maxCoeff() - A.minCoeff();
-  if (spread > Tmax) A *= Tmax / spread;
-  // 2. Collective per rotor, shifted as little as needed to fit A.
-  const double c = std::clamp(U[0] / 4.0, -A.minCoeff(), Tmax - A.maxCoeff());
-  const Vec4 base = A + Vec4::Constant(c);
-  // 3. As much yaw as fits: each rotor bounds the scale s in [0, 1].
-  const Vec4 Y = MixUnclamped(m, Vec4(0.0, 0.0, 0.0, U[3]));
-  double s = 1.0;
-  for (int i = 0; i < 4; ++i) {
-    if (Y[i] > 0) s = std::min(s, (Tmax - base[i]) / Y[i]);
-    if (Y[i] < 0) s = std::min(s, -base[i] / Y[i]);
-  }
-  s = std::max(0.0, s);
-  return (base + s * Y).cwiseMax(0.0).cwiseMin(Tmax);
+  const Vec4 exact = MixUnclamped(m, U);
+  if (exact.minCoeff() >= 0.0 && exact.maxCoeff() <= Tmax) return exact;
+  const double c = m.params.drag_torque_ratio_m;
+  // 1. Differentials.
+  const double d13 = std::clamp(U[2], -Tmax, Tmax);  // T3 - T1
+  const double d24 = std::clamp(U[1], -Tmax, Tmax);  // T2 - T4
+  const double lo13 = std::abs(d13), hi13 = 2.0 * Tmax - lo13;
+  const double lo24 = std::abs(d24), hi24 = 2.0 * Tmax - lo24;
+  // 2. Collective.
+  const double S = std::clamp(U[0], lo13 + lo24, hi13 + hi24);
+  // 3. Yaw: S13 as near (S + U4/c) / 2 as both pairs' ranges allow
+  //    (S24 = S - S13 in [lo24, hi24]). The interval is not empty since S
+  //    lies in [lo13 + lo24, hi13 + hi24] (max then min, not std::clamp, so
+  //    that a rounding-level inversion of its ends is harmless).
+  const double D = c > 0 ? U[3] / c : 0.0;  // requested S13 - S24
+  const double S13 = std::min(std::max(0.5 * (S + D), std::max(lo13, S - hi24)), std::min(hi13, S - lo24));
+  const double S24 = S - S13;
+  const Vec4 T(0.5 * (S13 - d13), 0.5 * (S24 + d24), 0.5 * (S13 + d13), 0.5 * (S24 - d24));
+  return T.cwiseMax(0.0).cwiseMin(Tmax);  // rounding only
 }
 
 }  // namespace raven::vehicles

@@ -63,9 +63,11 @@ Vec4 MixUnclamped(const RotorSetModel& m, const Vec4& U);
 // -k (p, q) and -k_r r to the roll, pitch and yaw parts of thrusts T.
 Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& thrust_N, const Eigen::Vector3d& w_B);
 
-// Mix with saturation that never commands negative or excess thrust. Roll
-// and pitch keep priority, the collective is shifted to make room for them,
-// and yaw gets what is left.
+// Mix with saturation: thrusts always in [0, T_max], and exactly
+// MixUnclamped(U) whenever that fits. When it does not, the allocation is by
+// rotor pair (1-3 and 2-4) with priorities roll/pitch > collective > yaw:
+// yaw is given up first, so that a saturated rotor does not cap total thrust
+// while the other pair has room (see rotor.cpp).
 Vec4 Mix(const RotorSetModel& m, const Vec4& U);
 
 }  // namespace raven::vehicles

@@ -1,6 +1,9 @@
 // Rotor model and mixer.
 #include "vehicles/rotor.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "engine/random.h"
@@ -126,6 +129,121 @@ TEST(Mixer, RollAndPitchKeepPriorityOverCollectiveAndYaw) {
   EXPECT_NEAR(got[2], -0.8, 1e-12);
   EXPECT_LT(got[0], U[0]);
   EXPECT_LT(std::abs(got[3]), std::abs(U[3]));
+}
+
+TEST(Mixer, MixIsExactlyMixUnclampedWheneverThatFits) {
+  const RotorSetModel m = Model();
+  const double Tmax = m.max_thrust_N;
+  engine::RandomStream rng(13, "test");
+  int feasible = 0;
+  for (int k = 0; k < 5000; ++k) {
+    // Commands of thrusts inside the range, and some wider ones.
+    const Vec4 T(rng.uniform(0, Tmax), rng.uniform(0, Tmax), rng.uniform(0, Tmax), rng.uniform(0, Tmax));
+    const Vec4 U = k % 2 ? Unmix(m, T)
+                         : Vec4(rng.uniform(0, 4 * Tmax), rng.uniform(-Tmax, Tmax), rng.uniform(-Tmax, Tmax),
+                                rng.uniform(-0.05, 0.05));
+    const Vec4 exact = MixUnclamped(m, U);
+    if (exact.minCoeff() < 0.0 || exact.maxCoeff() > Tmax) continue;
+    ++feasible;
+    const Vec4 got = Mix(m, U);
+    for (int i = 0; i < 4; ++i) ASSERT_EQ(got[i], exact[i]) << "sample " << k << " rotor " << i;
+  }
+  EXPECT_GT(feasible, 2500);
+}
+
+TEST(Mixer, JustOutsideTheThrustRangeTheAllocationMeetsMixUnclamped) {
+  // The pair allocation (not the exact shortcut) at the edge of the range:
+  // continuous with the unsaturated mixer.
+  const RotorSetModel m = Model();
+  const double Tmax = m.max_thrust_N;
+  engine::RandomStream rng(14, "test");
+  for (int k = 0; k < 1000; ++k) {
+    Vec4 T(rng.uniform(0, Tmax), rng.uniform(0, Tmax), rng.uniform(0, Tmax), rng.uniform(0, Tmax));
+    T[k % 4] = k % 8 < 4 ? Tmax * (1 + 1e-9) : -1e-9;  // one rotor a hair outside
+    const Vec4 got = Mix(m, Unmix(m, T));
+    EXPECT_LT((got - T).cwiseAbs().maxCoeff(), 1e-8) << "sample " << k;
+  }
+}
+
+TEST(Mixer, WithOneRotorPinnedAtMaximumByPitchTheCollectiveStillRaisesTotalThrust) {
+  // A large nose-down pitch demand (as after a loss on rotor 1) pins rotor 1
+  // at T_max. The old mixer shifted every rotor by the same amount, so total
+  // thrust stopped at 4 (T_max - |U3| / 2); the pair allocator moves the
+  // extra collective to the roll pair, which has room, and lets yaw go.
+  const RotorSetModel m = Model();
+  const double Tmax = m.max_thrust_N, U3 = -2.0;
+  const Vec4 low = Mix(m, Vec4(6.0, 0.0, U3, 0.0));
+  const Vec4 high = Mix(m, Vec4(7.0, 0.0, U3, 0.0));
+  EXPECT_DOUBLE_EQ(low[0], Tmax);
+  EXPECT_DOUBLE_EQ(high[0], Tmax);
+  EXPECT_LT(4 * (Tmax - std::abs(U3) / 2), 6.0);  // the old mixer's ceiling, below both demands
+  EXPECT_NEAR(low.sum(), 6.0, 1e-12);
+  EXPECT_NEAR(high.sum(), 7.0, 1e-12);
+  EXPECT_NEAR(Unmix(m, high)[2], U3, 1e-12);
+  EXPECT_NE(Unmix(m, high)[3], 0.0);  // the yaw moment is what gave way
+  // Beyond what the pairs can carry, the most they can: 4 T_max - |U3|.
+  EXPECT_NEAR(Mix(m, Vec4(20.0, 0.0, U3, 0.0)).sum(), 4 * Tmax - std::abs(U3), 1e-12);
+  EXPECT_NEAR(Unmix(m, Mix(m, Vec4(20.0, 0.0, U3, 0.0)))[2], U3, 1e-12);
+}
+
+TEST(Mixer, RollAndPitchAreDeliveredExactlyWheneverEachFitsAlone) {
+  const RotorSetModel m = Model();
+  const double Tmax = m.max_thrust_N;
+  engine::RandomStream rng(15, "test");
+  for (int k = 0; k < 5000; ++k) {
+    const Vec4 U(rng.uniform(-2, 15), rng.uniform(-Tmax, Tmax), rng.uniform(-Tmax, Tmax), rng.uniform(-0.5, 0.5));
+    const Vec4 got = Unmix(m, Mix(m, U));
+    ASSERT_NEAR(got[1], U[1], 1e-12) << "sample " << k;
+    ASSERT_NEAR(got[2], U[2], 1e-12) << "sample " << k;
+  }
+  // One that does not fit alone is delivered at its limit, the other exactly.
+  const Vec4 got = Unmix(m, Mix(m, Vec4(5.0, -3 * Tmax, 0.7, 0.0)));
+  EXPECT_NEAR(got[1], -Tmax, 1e-12);
+  EXPECT_NEAR(got[2], 0.7, 1e-12);
+}
+
+TEST(Mixer, YawIsWhatGivesWayAndOnlyAsFarAsTheRotorLimitsForce) {
+  const RotorSetModel m = Model();
+  const double Tmax = m.max_thrust_N, tol = 1e-12;
+  engine::RandomStream rng(16, "test");
+  int yaw_short = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const double U2 = rng.uniform(-Tmax, Tmax), U3 = rng.uniform(-Tmax, Tmax);
+    const double lo = std::abs(U2) + std::abs(U3), hi = 4 * Tmax - lo;
+    const Vec4 U(rng.uniform(lo, hi), U2, U3, rng.uniform(-0.2, 0.2));
+    const Vec4 T = Mix(m, U);
+    const Vec4 got = Unmix(m, T);
+    // Attitude and lift are feasible here, so they are delivered exactly.
+    ASSERT_NEAR(got[0], U[0], 1e-12) << "sample " << k;
+    ASSERT_NEAR(got[1], U[1], 1e-12) << "sample " << k;
+    ASSERT_NEAR(got[2], U[2], 1e-12) << "sample " << k;
+    // Yaw falls short only where moving the collective between the pairs
+    // toward it would push a rotor past a limit.
+    if (got[3] < U[3] - 1e-12) {
+      ++yaw_short;
+      EXPECT_TRUE(std::max(T[0], T[2]) >= Tmax - tol || std::min(T[1], T[3]) <= tol) << "sample " << k;
+    } else if (got[3] > U[3] + 1e-12) {
+      ++yaw_short;
+      EXPECT_TRUE(std::min(T[0], T[2]) <= tol || std::max(T[1], T[3]) >= Tmax - tol) << "sample " << k;
+    }
+  }
+  EXPECT_GT(yaw_short, 500);  // the draw does saturate
+}
+
+TEST(Mixer, ThrustsStayWithinZeroAndMaximumForAnyCommand) {
+  for (const double c : {0.016, 0.0}) {
+    QuadrotorParams p;
+    p.drag_torque_ratio_m = c;
+    const RotorSetModel m = RotorSetModel::FromParams(p, 9.81);
+    engine::RandomStream rng(17, "test");
+    for (int k = 0; k < 5000; ++k) {
+      const double s = k % 3 == 0 ? 100.0 : 1.0;  // some far outside any range
+      const Vec4 U(s * rng.uniform(-5, 15), s * rng.uniform(-6, 6), s * rng.uniform(-6, 6), s * rng.uniform(-0.5, 0.5));
+      const Vec4 T = Mix(m, U);
+      ASSERT_GE(T.minCoeff(), 0.0) << "sample " << k;
+      ASSERT_LE(T.maxCoeff(), m.max_thrust_N) << "sample " << k;
+    }
+  }
 }
 
 }  // namespace
