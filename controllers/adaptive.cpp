@@ -297,13 +297,23 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
       if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
     }
   }
-  // Projection (3.22) per column of theta_hat.
+  // Projection (3.20)-(3.22) per column of theta_hat: the continuous-time scaling of the rate.
   if (cfg.theta_max > 0)
     for (Eigen::Index j = 0; j < m; ++j)
       internal::project_column(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
 
   // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
   s.theta_hat.noalias() += dt * Dth;
+  // (3.20)-(3.22) in discrete time: (3.20) bounds ||theta_hat_j|| by theta_max sqrt(1 + eps)
+  // only in continuous time; a finite Euler step crosses that ball, so a column that ends
+  // outside it is scaled back onto it (a Euclidean projection onto the convex ball). Columns
+  // inside are not touched: laws that never reach the bound are bit-identical to plain (3.20).
+  if (cfg.theta_max > 0)
+    for (Eigen::Index j = 0; j < m; ++j)
+      internal::clamp_column(s.theta_hat.col(j), cfg.theta_max, cfg.projection_epsilon);
+  // (4.37): in continuous time f -> +inf as Lambda_hat_ii -> 0 keeps it positive ("bounded
+  // away from 0"); a finite step can still cross zero, so the step is clamped after it at
+  // Lambda_floor (the thesis states no number for the bound; Lambda_floor is ours).
   for (Eigen::Index j = 0; j < m; ++j) {
     double l = s.Lambda_hat(j) + dt * (s.D_(j, j) + internal::lambda_push(s.Lambda_hat(j), cfg.epsilon_Lambda));
     if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
@@ -311,6 +321,10 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   }
 
   // BGF (4.49)-(4.50): R = Gamma^{-1}, R+ = e^{-rho dT} R + gamma_c (1 - e^{-rho dT})/rho w w^T.
+  // No clamp is needed for the bound ||Gamma||_F <= gamma_0 of (4.50): the rank-one term only
+  // lowers Gamma's eigenvalues, so ||Gamma+||_F^2 <= x e^{2 rho_0 dT (1 - x)} gamma_0^2 with
+  // x = ||Gamma||_F^2 / gamma_0^2 <= 1, which is <= gamma_0^2 because rho_0 dT < 0.5 (validated);
+  // beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow.
   if (cfg.bgf) {
     const double g2 = s.Gamma.squaredNorm();
     s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);

@@ -75,6 +75,119 @@ TEST(Mrac, ProjectionBoundsEstimates) {
   }
 }
 
+namespace {
+// A two-input law driven open loop: x is held at x_hold while the reference
+// model settles to 0, so e = x - x_m and the adaptive drive never stop.
+struct OpenLoop {
+  rc::AdaptiveConfig config;
+  rc::AdaptiveModel model;
+  rc::AdaptiveState state;
+  OpenLoop(const rc::AdaptiveConfig& c, double tau, double dT)
+      : config(c), model(make_model(c, tau, dT)), state(rc::make_state(c, model, Eigen::Vector2d::Zero())) {}
+  static rc::AdaptiveModel make_model(const rc::AdaptiveConfig& c, double tau, double dT) {
+    rc::DelayedPlant P;
+    P.A = mat({{-1.0, 0.5}, {0.0, -2.0}});
+    P.B = Eigen::MatrixXd::Identity(2, 2);
+    P.B_c = Eigen::MatrixXd::Identity(2, 2);
+    P.C = Eigen::MatrixXd::Identity(2, 2);
+    P.tau = tau;
+    return rc::compile_adaptive(c, P, -2.0 * Eigen::MatrixXd::Identity(2, 2), dT);
+  }
+  void step(int k) {
+    const Eigen::Vector2d x(1.0 + 0.3 * std::sin(0.05 * k), -0.5);
+    const Eigen::Vector2d r(0.2, 0.1 * std::cos(0.03 * k));
+    Eigen::VectorXd u(2);
+    rc::update(config, model, state, x, r, model.dT, u);
+  }
+};
+}  // namespace
+
+// Projection made correct in discrete time: with a huge adaptive gain and a
+// persistent error every forward-Euler step would cross the ball, and (3.20)
+// alone lets ||theta_hat_j|| grow without bound (the quadrotor's -1.48e9). After
+// every step every column stays within the bound (3.20) guarantees in continuous
+// time, theta_max sqrt(1 + eps), for the direct, posicast, composite and BGF laws.
+TEST(Projection, HugeGainKeepsEveryColumnWithinTheBoundAfterEveryStep) {
+  for (rc::Law law : {rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC, rc::Law::TDR}) {
+    rc::AdaptiveConfig c = rc::table41_config(law);
+    c.gamma_theta = 1e6;
+    c.gamma_Lambda = 0.0;
+    c.regressor_reference = true;
+    c.regressor_bias = true;
+    // Small enough that the posicast recurrence u_k <- theta_hat^T [u_{k-1..k-3}; ...] is a
+    // contraction (sqrt(6) * 0.21 < 1), so held x cannot make u diverge by itself.
+    c.theta_max = 0.2;
+    c.projection_epsilon = 0.1;
+    if (c.bgf) { c.rho_0 = 1.0; c.gamma_0 = 1e7; }
+    OpenLoop ol(c, 0.03, 0.01);
+    const double bound = c.theta_max * std::sqrt(1.0 + c.projection_epsilon);
+    double max_norm = 0;
+    for (int k = 0; k < 2000; ++k) {
+      ol.step(k);
+      for (Eigen::Index j = 0; j < ol.state.theta_hat.cols(); ++j) {
+        const double nj = ol.state.theta_hat.col(j).norm();
+        ASSERT_LE(nj, bound * (1 + 1e-12)) << rc::law_name(law) << " step " << k << " column " << j;
+        max_norm = std::max(max_norm, nj);
+      }
+    }
+    EXPECT_GT(max_norm, 0.999 * bound) << rc::law_name(law);  // the bound was reached: the guard acted
+  }
+}
+
+// A law that never reaches the bound is untouched by projection and its
+// discrete-time guard: with theta_max far above the estimates the trajectory is
+// bit for bit the plain forward-Euler one (theta_max = 0: no projection at all).
+TEST(Projection, LawFarInsideItsBoundIsBitIdenticalToPlainEuler) {
+  for (rc::Law law : {rc::Law::MRAC, rc::Law::CMRAC, rc::Law::TDR}) {
+    std::vector<Loop> loops;
+    for (double theta_max : {0.0, 1e3}) {
+      rc::AdaptiveConfig c = rc::table41_config(law);
+      c.gamma_theta = 20.0;
+      c.gamma_Lambda = 1.0;
+      c.regressor_reference = true;
+      c.regressor_bias = true;
+      c.theta_max = theta_max;
+      if (c.bgf) { c.rho_0 = 1.0; c.gamma_0 = 100.0; }
+      loops.emplace_back(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+    }
+    double moved = 0;
+    for (int k = 0; k < 5000; ++k) {
+      const Eigen::VectorXd u0 = loops[0].step(vec1(ref(k * 1e-3)));
+      const Eigen::VectorXd u1 = loops[1].step(vec1(ref(k * 1e-3)));
+      ASSERT_EQ(u0, u1) << rc::law_name(law) << " step " << k;
+      ASSERT_EQ(loops[0].state.theta_hat, loops[1].state.theta_hat) << rc::law_name(law) << " step " << k;
+      ASSERT_EQ(loops[0].state.Lambda_hat, loops[1].state.Lambda_hat) << rc::law_name(law) << " step " << k;
+      moved = std::max(moved, loops[1].state.theta_hat.norm());
+    }
+    EXPECT_GT(moved, 0.1) << rc::law_name(law);  // it did adapt
+    EXPECT_LT(moved, 10.0) << rc::law_name(law);  // far inside 1e3
+  }
+}
+
+// Inside the band 1 < ||theta||^2/theta_max^2 < 1 + eps the continuous (3.20)
+// scaling is kept as it is: each step is exactly theta + dT * Proj(theta, v).
+TEST(Projection, InsideTheBandTheStepIsTheContinuousProjectionEulerStep) {
+  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  c.gamma_theta = 20.0;
+  c.regressor_reference = true;
+  c.regressor_bias = true;
+  c.theta_max = 1.0;
+  c.projection_epsilon = 0.2;
+  const double dT = 1e-3;
+  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(1.0));
+  int in_band = 0;
+  for (int k = 0; k < 30000; ++k) {
+    const Eigen::MatrixXd before = loop.state.theta_hat;
+    loop.step(vec1(ref(k * dT)));
+    const Eigen::MatrixXd euler = before + dT * loop.state.D_.bottomRows(loop.model.N);
+    if (euler.col(0).norm() <= c.theta_max * std::sqrt(1 + c.projection_epsilon)) {
+      ASSERT_EQ(euler, loop.state.theta_hat) << "step " << k;
+      if (before.col(0).norm() > c.theta_max) ++in_band;
+    }
+  }
+  EXPECT_GT(in_band, 1000);  // (3.20) was acting
+}
+
 // Dead-zone (3.19): no adaptation in any step where |e_i| <= dz for all i.
 TEST(Mrac, DeadZoneStopsAdaptationInsideZone) {
   rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
