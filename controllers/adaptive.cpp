@@ -12,25 +12,25 @@
 namespace raven::control {
 namespace {
 
-std::string shape(const Eigen::MatrixXd& M) {
+std::string Shape(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
-[[noreturn]] void bad(const std::string& field, const std::string& what, double value) {
+[[noreturn]] void Bad(const std::string& field, const std::string& what, double value) {
   std::ostringstream os;
   os << "AdaptiveConfig." << field << " " << what << ", got " << value;
   throw std::invalid_argument(os.str());
 }
 
-void nonneg(const char* field, double v) {
-  if (!(v >= 0) || !std::isfinite(v)) bad(field, "must be finite and >= 0", v);
+void Nonneg(const char* field, double v) {
+  if (!(v >= 0) || !std::isfinite(v)) Bad(field, "must be finite and >= 0", v);
 }
-void positive(const char* field, double v) {
-  if (!(v > 0) || !std::isfinite(v)) bad(field, "must be finite and > 0", v);
+void Positive(const char* field, double v) {
+  if (!(v > 0) || !std::isfinite(v)) Bad(field, "must be finite and > 0", v);
 }
 
 // Ring-buffer column of step j (zero column if j < 0 was never written).
-inline Eigen::Index slot(long j, Eigen::Index size) {
+inline Eigen::Index Slot(long j, Eigen::Index size) {
   const long s = static_cast<long>(size);
   return static_cast<Eigen::Index>(((j % s) + s) % s);
 }
@@ -38,36 +38,36 @@ inline Eigen::Index slot(long j, Eigen::Index size) {
 }  // namespace
 
 void AdaptiveConfig::validate() const {
-  nonneg("gamma_theta", gamma_theta);
-  if (!(gamma_past < 0) && !std::isfinite(gamma_past)) bad("gamma_past", "must be finite", gamma_past);
-  if (!(gamma_past_r < 0) && !std::isfinite(gamma_past_r)) bad("gamma_past_r", "must be finite", gamma_past_r);
-  nonneg("gamma_Lambda", gamma_Lambda);
-  nonneg("gamma_c", gamma_c);
-  positive("lambda_f", lambda_f);
-  nonneg("rho_0", rho_0);
-  positive("gamma_0", gamma_0);
-  positive("epsilon_Lambda", epsilon_Lambda);
-  positive("Lambda_floor", Lambda_floor);
-  if (!(Lambda_floor < epsilon_Lambda)) bad("Lambda_floor", "must be < epsilon_Lambda", Lambda_floor);
-  nonneg("dead_zone", dead_zone);
-  nonneg("theta_max", theta_max);
-  positive("projection_epsilon", projection_epsilon);
+  Nonneg("gamma_theta", gamma_theta);
+  if (!(gamma_past < 0) && !std::isfinite(gamma_past)) Bad("gamma_past", "must be finite", gamma_past);
+  if (!(gamma_past_r < 0) && !std::isfinite(gamma_past_r)) Bad("gamma_past_r", "must be finite", gamma_past_r);
+  Nonneg("gamma_Lambda", gamma_Lambda);
+  Nonneg("gamma_c", gamma_c);
+  Positive("lambda_f", lambda_f);
+  Nonneg("rho_0", rho_0);
+  Positive("gamma_0", gamma_0);
+  Positive("epsilon_Lambda", epsilon_Lambda);
+  Positive("Lambda_floor", Lambda_floor);
+  if (!(Lambda_floor < epsilon_Lambda)) Bad("Lambda_floor", "must be < epsilon_Lambda", Lambda_floor);
+  Nonneg("dead_zone", dead_zone);
+  Nonneg("theta_max", theta_max);
+  Positive("projection_epsilon", projection_epsilon);
   if (Gamma_theta.size()) {
     if (Gamma_theta.rows() != Gamma_theta.cols())
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be square (N x N), got " +
-                                  shape(Gamma_theta));
+                                  Shape(Gamma_theta));
     const Eigen::MatrixXd off = Gamma_theta - Eigen::MatrixXd(Gamma_theta.diagonal().asDiagonal());
     if (off.cwiseAbs().maxCoeff() > 0)
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be diagonal (3.14)");
     if (Gamma_theta.diagonal().minCoeff() < 0)
-      bad("Gamma_theta", "must have non-negative diagonal entries, min", Gamma_theta.diagonal().minCoeff());
+      Bad("Gamma_theta", "must have non-negative diagonal entries, min", Gamma_theta.diagonal().minCoeff());
   }
   if (Q_lyap.size() && Q_lyap.rows() != Q_lyap.cols())
-    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + shape(Q_lyap));
-  if (indirect && !(gamma_c > 0)) bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
+    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + Shape(Q_lyap));
+  if (indirect && !(gamma_c > 0)) Bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
 }
 
-const char* law_name(Law law) {
+const char* LawName(Law law) {
   switch (law) {
     case Law::Baseline: return "Baseline";
     case Law::MRAC: return "MRAC";
@@ -80,20 +80,20 @@ const char* law_name(Law law) {
   return "?";
 }
 
-Law law_from_name(const std::string& name) {
+Law LawFromName(const std::string& name) {
   std::string s;
   for (char c : name) s += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   for (Law l : {Law::Baseline, Law::MRAC, Law::APC, Law::CMRAC, Law::BGF, Law::CAPC, Law::TDR}) {
-    std::string n = law_name(l);
+    std::string n = LawName(l);
     for (char& c : n) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     if (n == s) return l;
   }
   throw std::invalid_argument("unknown law '" + name + "' (Baseline, MRAC, APC, CMRAC, BGF, CAPC, TDR)");
 }
 
-AdaptiveConfig table41_config(Law law) {
+AdaptiveConfig Table41Config(Law law) {
   AdaptiveConfig c;
-  c.name = law_name(law);
+  c.name = LawName(law);
   c.direct = law != Law::Baseline;
   c.posicast = law == Law::APC || law == Law::CAPC || law == Law::TDR;
   c.indirect = law == Law::CMRAC || law == Law::BGF || law == Law::CAPC || law == Law::TDR;
@@ -102,7 +102,7 @@ AdaptiveConfig table41_config(Law law) {
   return c;
 }
 
-AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
+AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
                                const Eigen::MatrixXd& K_x, double dT) {
   config.validate();
   plant.validate();
@@ -113,11 +113,11 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   M.q = plant.q();
   M.dT = dT;
   M.tau = plant.tau;
-  M.p = delay_steps(plant.tau, dT, "plant.tau");
+  M.p = DelaySteps(plant.tau, dT, "plant.tau");
   M.lag = config.posicast ? M.p : 0;
   if (K_x.rows() != M.m || K_x.cols() != M.n)
     throw std::invalid_argument("K_x must be " + std::to_string(M.m) + "x" + std::to_string(M.n) +
-                                " (m x n), got " + shape(K_x));
+                                " (m x n), got " + Shape(K_x));
   M.K_x = K_x;
   M.n_past = M.n + (config.regressor_reference ? M.q : 0) + (config.regressor_bias ? 1 : 0);
   M.N = M.n_past + (config.posicast ? M.p * (M.m + M.q) : 0);
@@ -127,13 +127,13 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   M.Q_lyap = config.Q_lyap.size() ? config.Q_lyap : Eigen::MatrixXd::Identity(M.n, M.n);
   if (M.Q_lyap.rows() != M.n)
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be " + std::to_string(M.n) + "x" +
-                                std::to_string(M.n) + ", got " + shape(M.Q_lyap));
+                                std::to_string(M.n) + ", got " + Shape(M.Q_lyap));
   if (Eigen::LLT<Eigen::MatrixXd>(M.Q_lyap).info() != Eigen::Success ||
       (M.Q_lyap - M.Q_lyap.transpose()).norm() > 1e-12 * M.Q_lyap.norm())
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be symmetric positive definite");
-  M.P = solve_lyapunov(M.A_m, M.Q_lyap);
+  M.P = SolveLyapunov(M.A_m, M.Q_lyap);
   M.PB = M.P * plant.B;
-  const Zoh z = discretize_zoh(M.A_m, plant.B_c, dT);
+  const Zoh z = DiscretizeZoh(M.A_m, plant.B_c, dT);
   M.Phi_m = z.Phi;
   M.Gamma_m = z.Gamma;
   const Eigen::MatrixXd BtB = plant.B.transpose() * plant.B;
@@ -145,7 +145,7 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   if (config.Gamma_theta.size()) {
     if (config.Gamma_theta.rows() != M.N)
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be " + std::to_string(M.N) + "x" +
-                                  std::to_string(M.N) + " (regressor length), got " + shape(config.Gamma_theta));
+                                  std::to_string(M.N) + " (regressor length), got " + Shape(config.Gamma_theta));
     M.Gamma_theta = config.Gamma_theta.diagonal();
   } else {
     M.Gamma_theta = Eigen::VectorXd::Constant(M.N, config.gamma_theta);
@@ -158,15 +158,15 @@ AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant&
   M.filter_a = std::exp(-config.lambda_f * dT);
   M.filter_b = 1.0 - (1.0 - M.filter_a) / (config.lambda_f * dT);
   if (config.bgf) {
-    if (!(config.rho_0 * dT < 0.5)) bad("rho_0", "times dT must be < 0.5 (bound on Gamma)", config.rho_0);
+    if (!(config.rho_0 * dT < 0.5)) Bad("rho_0", "times dT must be < 0.5 (bound on Gamma)", config.rho_0);
     const double g0 = std::sqrt(M.m * config.gamma_Lambda * config.gamma_Lambda + M.Gamma_theta.squaredNorm());
     if (g0 > config.gamma_0 * (1 + 1e-12))
-      bad("gamma_0", "must be >= ||Gamma(0)||_F = " + std::to_string(g0), config.gamma_0);
+      Bad("gamma_0", "must be >= ||Gamma(0)||_F = " + std::to_string(g0), config.gamma_0);
   }
   return M;
 }
 
-AdaptiveState make_state(const AdaptiveConfig& config, const AdaptiveModel& M, const Eigen::VectorXd& x0) {
+AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, const Eigen::VectorXd& x0) {
   if (x0.size() != M.n)
     throw std::invalid_argument("x0 must have n = " + std::to_string(M.n) + " entries, got " +
                                 std::to_string(x0.size()));
@@ -201,7 +201,7 @@ AdaptiveState make_state(const AdaptiveConfig& config, const AdaptiveModel& M, c
   return s;
 }
 
-void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
             const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
             double dt, Eigen::Ref<Eigen::VectorXd> u) {
   if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
@@ -212,17 +212,17 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   const Eigen::Index SU = p + 2, SP = M.lag + 2;
 
   // Reference history: r_k now, r(t - tau) = r_{k-p}.
-  s.r_hist.col(slot(k, SU)) = r;
+  s.r_hist.col(Slot(k, SU)) = r;
 
   // Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28).
-  auto phi = s.phi_hist.col(slot(k, SP));
+  auto phi = s.phi_hist.col(Slot(k, SP));
   phi.head(n) = x;
   Eigen::Index i = n;
   if (cfg.regressor_reference) { phi.segment(i, q) = r; i += q; }
   if (cfg.regressor_bias) phi(i++) = 1.0;
   if (cfg.posicast) {
-    for (Eigen::Index j = 1; j <= p; ++j, i += m) phi.segment(i, m) = s.u_hist.col(slot(k - j, SU));
-    for (Eigen::Index j = 1; j <= p; ++j, i += q) phi.segment(i, q) = s.r_hist.col(slot(k - j, SU));
+    for (Eigen::Index j = 1; j <= p; ++j, i += m) phi.segment(i, m) = s.u_hist.col(Slot(k - j, SU));
+    for (Eigen::Index j = 1; j <= p; ++j, i += q) phi.segment(i, q) = s.r_hist.col(Slot(k - j, SU));
   }
 
   // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi).
@@ -230,35 +230,35 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   u = s.ubl_;
   u.noalias() += s.theta_hat.transpose() * phi;
   u.array() /= s.Lambda_hat.array();
-  s.u_hist.col(slot(k, SU)) = u;
+  s.u_hist.col(Slot(k, SU)) = u;
 
   if (!cfg.direct && !cfg.indirect) {  // Baseline: nothing adapts; keep x_m and e for diagnostics
     s.e = x - s.x_m;
     s.tmpn_.noalias() = M.Phi_m * s.x_m;
-    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(slot(k - p, SU));
+    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(k - p, SU));
     s.x_m = s.tmpn_;
     s.x_prev = x;
     s.step = k + 1;
     return;
   }
 
-  const auto u_del = s.u_hist.col(slot(k - M.lag, SU));    // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14)
-  const auto phi_lag = s.phi_hist.col(slot(k - M.lag, SP)); // phi(t - lag)
+  const auto u_del = s.u_hist.col(Slot(k - M.lag, SU));    // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14)
+  const auto phi_lag = s.phi_hist.col(Slot(k - M.lag, SP)); // phi(t - lag)
 
   // Filters (4.40) advanced over [t_{k-1}, t_k]; state FOH, held signals ZOH.
   const double a = M.filter_a, b = 1.0 - a;
   if (cfg.indirect && k > 0) {
     s.x_f = a * s.x_f + b * s.x_prev + M.filter_b * (x - s.x_prev);
-    s.u_f = a * s.u_f + b * s.u_hist.col(slot(k - 1 - p, SU));
-    s.r_f = a * s.r_f + b * s.r_hist.col(slot(k - 1 - p, SU));
-    const auto phi_old = s.phi_hist.col(slot(k - 1 - M.lag, SP));
+    s.u_f = a * s.u_f + b * s.u_hist.col(Slot(k - 1 - p, SU));
+    s.r_f = a * s.r_f + b * s.r_hist.col(Slot(k - 1 - p, SU));
+    const auto phi_old = s.phi_hist.col(Slot(k - 1 - M.lag, SP));
     s.phi_f = a * s.phi_f + b * phi_old;
     s.phi_f.head(n) += M.filter_b * (phi_lag.head(n) - phi_old.head(n));
   }
 
   // Tracking error e = x - x_m (4.33), dead-zone (3.19).
   s.e = x - s.x_m;
-  for (Eigen::Index j = 0; j < n; ++j) s.tmpn_(j) = internal::dead_zone(s.e(j), cfg.dead_zone);
+  for (Eigen::Index j = 0; j < n; ++j) s.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zone);
   if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
   else s.s_.setZero();
 
@@ -300,12 +300,12 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   // Projection (3.22) per column of theta_hat.
   if (cfg.theta_max > 0)
     for (Eigen::Index j = 0; j < m; ++j)
-      internal::project_column(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
+      internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
 
   // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
   s.theta_hat.noalias() += dt * Dth;
   for (Eigen::Index j = 0; j < m; ++j) {
-    double l = s.Lambda_hat(j) + dt * (s.D_(j, j) + internal::lambda_push(s.Lambda_hat(j), cfg.epsilon_Lambda));
+    double l = s.Lambda_hat(j) + dt * (s.D_(j, j) + internal::LambdaPush(s.Lambda_hat(j), cfg.epsilon_Lambda));
     if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
     s.Lambda_hat(j) = l;
   }
@@ -327,21 +327,21 @@ void update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
 
   // Reference model (4.33), exact ZOH with r(t - tau) held over the step.
   s.tmpn_.noalias() = M.Phi_m * s.x_m;
-  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(slot(k - p, SU));
+  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(k - p, SU));
   s.x_m = s.tmpn_;
 
   s.x_prev = x;
   s.step = k + 1;
 }
 
-Eigen::VectorXd update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
                        const Eigen::VectorXd& x, const Eigen::VectorXd& r, double dt) {
   Eigen::VectorXd u(model.m);
-  update(config, model, state, x, r, dt, u);
+  Update(config, model, state, x, r, dt, u);
   return u;
 }
 
-Eigen::Index adaptive_state_count(const AdaptiveConfig& c, const AdaptiveModel& M) {
+Eigen::Index AdaptiveStateCount(const AdaptiveConfig& c, const AdaptiveModel& M) {
   if (!c.direct && !c.indirect) return 0;
   Eigen::Index count = M.n + M.m + M.N * M.m;  // x_m, Lambda_hat, theta_hat
   if (c.indirect) count += M.n + M.m + M.q + M.N;  // x_f, u_f, r_f, phi_f
@@ -349,7 +349,7 @@ Eigen::Index adaptive_state_count(const AdaptiveConfig& c, const AdaptiveModel& 
   return count;
 }
 
-Eigen::MatrixXd full_theta(const AdaptiveModel& M, const AdaptiveState& s) {
+Eigen::MatrixXd FullTheta(const AdaptiveModel& M, const AdaptiveState& s) {
   Eigen::MatrixXd Psi = -s.theta_hat;
   Psi.topRows(M.n) -= M.K_x.transpose();
   return Psi * s.Lambda_hat.cwiseInverse().asDiagonal();

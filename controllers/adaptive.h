@@ -5,7 +5,7 @@
 //   - indirect / composite adaptation from the prediction error (4.38)-(4.47),
 //   - bounded-gain-forgetting time-varying gains (4.49)-(4.51),
 //   - dead-zone (3.19) and column-wise projection (3.20)-(3.22).
-// All seven rows of table 4.1 are presets (see table41_config()).
+// All seven rows of table 4.1 are presets (see Table41Config()).
 //
 // Sign conventions. The control is
 //   u = Lambda_hat^{-1} (K_x x + theta_hat^T phi),                        (*)
@@ -22,7 +22,7 @@
 //     for the (continuous) state, zero-order hold for inputs and references;
 //   - BGF gain (4.49): exact update of Gamma^{-1} over one held step, applied to
 //     Gamma by Sherman-Morrison, so Gamma stays symmetric positive definite.
-// update() does not allocate: all work buffers live in AdaptiveState.
+// Update() does not allocate: all work buffers live in AdaptiveState.
 #pragma once
 
 #include <Eigen/Dense>
@@ -62,15 +62,15 @@ struct AdaptiveConfig {
   double projection_epsilon = 0.1; // epsilon_j of (3.21) (> 0)
 
   // Throws std::invalid_argument naming the field and value. Dimension checks
-  // against a plant happen in compile_adaptive().
+  // against a plant happen in CompileAdaptive().
   void validate() const;
 };
 
 // The seven controllers of table 4.1 (gains left at zero: set them, or load tuned ones).
 enum class Law { Baseline, MRAC, APC, CMRAC, BGF, CAPC, TDR };
-const char* law_name(Law law);
-Law law_from_name(const std::string& name);  // case-insensitive; throws on unknown
-AdaptiveConfig table41_config(Law law);
+const char* LawName(Law law);
+Law LawFromName(const std::string& name);  // case-insensitive; throws on unknown
+AdaptiveConfig Table41Config(Law law);
 
 // Constant, compiled model: plant, baseline, reference model, P, layout.
 struct AdaptiveModel {
@@ -94,7 +94,7 @@ struct AdaptiveModel {
 
 // Builds the model; throws std::invalid_argument naming the bad field
 // (config.validate(), dimensions, tau not a multiple of dT, ...).
-AdaptiveModel compile_adaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
+AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
                                const Eigen::MatrixXd& K_x, double dT);
 
 // Everything that changes: estimates, gains, filters, delay buffers, last errors.
@@ -114,33 +114,33 @@ struct AdaptiveState {
   Eigen::VectorXd Y, e_Y;         // m, (4.44) and e_Y = Y_hat - Y (indirect only)
   double rho = 0;                 // forgetting factor (4.50) used
   long floor_hits = 0;            // times the Lambda_floor guard acted
-  // scratch (preallocated so update() does not allocate)
+  // scratch (preallocated so Update() does not allocate)
   Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_;
   Eigen::MatrixXd G_, D_;
 };
 
 // Initial state: x_m = x0, Lambda_hat = I, theta_hat = 0, Gamma(0) =
 // blockdiag(gamma_Lambda I, Gamma_theta), x_f = x0 (z(t0) = 0 of (4.42)).
-AdaptiveState make_state(const AdaptiveConfig& config, const AdaptiveModel& model,
+AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& model,
                          const Eigen::VectorXd& x0);
 
 // One control step at time t_k = step*dT: reads x_k (n, extended state) and
 // r_k (q), writes u_k (m) to `u`, and advances the law to t_{k+1}.
 // dt must equal model.dT. Does not allocate.
-void update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+void Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
             const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
             double dt, Eigen::Ref<Eigen::VectorXd> u);
 
 // Allocating convenience overload.
-Eigen::VectorXd update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
+Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
                        const Eigen::VectorXd& x, const Eigen::VectorXd& r, double dt);
 
 // Number of adaptive differential equations integrated per step (table 4.4):
 // reference model n, Lambda_hat m, theta_hat N m, filters (indirect) n+m+q+N,
 // Gamma (bgf) (m+N)(m+N+1)/2 (symmetric).
-Eigen::Index adaptive_state_count(const AdaptiveConfig& config, const AdaptiveModel& model);
+Eigen::Index AdaptiveStateCount(const AdaptiveConfig& config, const AdaptiveModel& model);
 
 // theta_hat as the full thesis estimate theta = Psi_hat Lambda_hat^{-1} (4.36), N x m.
-Eigen::MatrixXd full_theta(const AdaptiveModel& model, const AdaptiveState& state);
+Eigen::MatrixXd FullTheta(const AdaptiveModel& model, const AdaptiveState& state);
 
 }  // namespace raven::control

@@ -13,20 +13,20 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string num(double v) {
+std::string Num(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
 }
 
-[[noreturn]] void bad(const std::string& field, const std::string& what, double value) {
-  throw std::invalid_argument(field + " " + what + ", got " + num(value));
+[[noreturn]] void Bad(const std::string& field, const std::string& what, double value) {
+  throw std::invalid_argument(field + " " + what + ", got " + Num(value));
 }
-void require_positive(const char* field, double v) {
-  if (!(v > 0) || !std::isfinite(v)) bad(field, "must be finite and > 0", v);
+void RequirePositive(const char* field, double v) {
+  if (!(v > 0) || !std::isfinite(v)) Bad(field, "must be finite and > 0", v);
 }
-void require_nonneg(const char* field, double v) {
-  if (!(v >= 0) || !std::isfinite(v)) bad(field, "must be finite and >= 0", v);
+void RequireNonneg(const char* field, double v) {
+  if (!(v >= 0) || !std::isfinite(v)) Bad(field, "must be finite and >= 0", v);
 }
 
 }  // namespace
@@ -34,24 +34,24 @@ void require_nonneg(const char* field, double v) {
 // ---------------------------------------------------------------- instability
 
 void InstabilityCriterion::validate() const {
-  require_positive("criterion.bound", bound);
-  require_positive("criterion.window_s", window_s);
-  require_positive("criterion.growth", growth);
-  if (!(persist > 0)) bad("criterion.persist", "must be > 0 (+inf: rule off)", persist);
-  require_nonneg("criterion.floor", floor);
+  RequirePositive("criterion.bound", bound);
+  RequirePositive("criterion.window_s", window_s);
+  RequirePositive("criterion.growth", growth);
+  if (!(persist > 0)) Bad("criterion.persist", "must be > 0 (+inf: rule off)", persist);
+  RequireNonneg("criterion.floor", floor);
 }
 
-StabilityVerdict classify_trace(const std::vector<double>& trace, double dt, const InstabilityCriterion& c) {
+StabilityVerdict ClassifyTrace(const std::vector<double>& trace, double dt, const InstabilityCriterion& c) {
   c.validate();
-  require_positive("dt", dt);
+  RequirePositive("dt", dt);
   StabilityVerdict v;
   for (size_t k = 0; k < trace.size(); ++k) {
     const double s = trace[k];
     if (!std::isfinite(s) || s > c.bound) {
       v.unstable = true;
       v.peak = std::isfinite(s) ? s : kInf;
-      v.reason = "diverged (|signal| " + (std::isfinite(s) ? num(s) : std::string("not finite")) + " > bound " +
-                 num(c.bound) + " at t = " + num(k * dt) + " s)";
+      v.reason = "diverged (|signal| " + (std::isfinite(s) ? Num(s) : std::string("not finite")) + " > bound " +
+                 Num(c.bound) + " at t = " + Num(k * dt) + " s)";
       return v;
     }
     v.peak = std::max(v.peak, s);
@@ -59,8 +59,8 @@ StabilityVerdict classify_trace(const std::vector<double>& trace, double dt, con
   const long w = std::lround(c.window_s / dt);
   const long n = static_cast<long>(trace.size());
   if (n < 2 * w)
-    throw std::invalid_argument("run of " + num(n * dt) + " s is shorter than two envelope windows (2 x " +
-                                num(c.window_s) + " s)");
+    throw std::invalid_argument("run of " + Num(n * dt) + " s is shorter than two envelope windows (2 x " +
+                                Num(c.window_s) + " s)");
   for (long k = 0; k < std::max(1L, w / 4); ++k) v.first = std::max(v.first, trace[k]);
   for (long k = n - 2 * w; k < n - w; ++k) v.early = std::max(v.early, trace[k]);
   for (long k = n - w; k < n; ++k) v.late = std::max(v.late, trace[k]);
@@ -68,22 +68,22 @@ StabilityVerdict classify_trace(const std::vector<double>& trace, double dt, con
   const bool persisting = std::isfinite(c.persist) && v.late > c.floor && v.late >= c.persist * v.first;
   v.unstable = growing || persisting;
   v.reason = std::string(growing ? "envelope not decaying" : persisting ? "envelope persisting" : "decaying") +
-             " (late " + num(v.late) + ", early " + num(v.early) + ", first " + num(v.first) + ")";
+             " (late " + Num(v.late) + ", early " + Num(v.early) + ", first " + Num(v.first) + ")";
   return v;
 }
 
 // ---------------------------------------------------------------- bisection
 
 void BisectionOptions::validate() const {
-  require_nonneg("bisection.lo", lo);
-  if (!(hi > lo) || !std::isfinite(hi)) bad("bisection.hi", "must be finite and > lo = " + num(lo), hi);
-  require_positive("bisection.tolerance", tolerance);
+  RequireNonneg("bisection.lo", lo);
+  if (!(hi > lo) || !std::isfinite(hi)) Bad("bisection.hi", "must be finite and > lo = " + Num(lo), hi);
+  RequirePositive("bisection.tolerance", tolerance);
   if (!(max_delay >= hi) || !std::isfinite(max_delay))
-    bad("bisection.max_delay", "must be finite and >= hi = " + num(hi), max_delay);
-  require_nonneg("bisection.quantum", quantum);
+    Bad("bisection.max_delay", "must be finite and >= hi = " + Num(hi), max_delay);
+  RequireNonneg("bisection.quantum", quantum);
 }
 
-CriticalDelay find_critical_delay(const std::function<bool(double)>& unstable, const BisectionOptions& o) {
+CriticalDelay FindCriticalDelay(const std::function<bool(double)>& unstable, const BisectionOptions& o) {
   o.validate();
   CriticalDelay out;
   auto snap = [&](double t) { return o.quantum > 0 ? std::round(t / o.quantum) * o.quantum : t; };
@@ -95,14 +95,14 @@ CriticalDelay find_critical_delay(const std::function<bool(double)>& unstable, c
   double lo = snap(o.lo), hi = snap(o.hi);
   if (o.quantum > 0 && hi <= lo) hi = lo + o.quantum;
   if (probe(lo)) {
-    out.note = "unstable already at the lower delay " + num(lo) + " s";
+    out.note = "unstable already at the lower delay " + Num(lo) + " s";
     out.lo = out.hi = lo;
     return out;
   }
   while (!probe(hi)) {
     lo = hi;  // stable: a valid lower end
     if (hi >= o.max_delay) {
-      out.note = "stable up to max_delay " + num(o.max_delay) + " s";
+      out.note = "stable up to max_delay " + Num(o.max_delay) + " s";
       out.lo = out.hi = hi;
       return out;
     }
@@ -128,18 +128,18 @@ CriticalDelay find_critical_delay(const std::function<bool(double)>& unstable, c
 FractionalDelayLti::FractionalDelayLti(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double dT, double tau) {
   if (A.rows() == 0 || A.rows() != A.cols()) throw std::invalid_argument("A must be square and non-empty");
   if (B.rows() != A.rows() || B.cols() == 0) throw std::invalid_argument("B must have as many rows as A");
-  require_positive("dT", dT);
-  require_nonneg("tau", tau);
+  RequirePositive("dT", dT);
+  RequireNonneg("tau", tau);
   tau_ = tau;
   const double ratio = tau / dT;
   double pf = std::floor(ratio + 1e-9);
   double f = ratio - pf;
   if (f < 1e-9) f = 0.0;
   p_ = static_cast<Eigen::Index>(pf);
-  Phi_ = discretize_zoh(A, B, dT).Phi;
-  const Zoh late = discretize_zoh(A, B, (1.0 - f) * dT);
+  Phi_ = DiscretizeZoh(A, B, dT).Phi;
+  const Zoh late = DiscretizeZoh(A, B, (1.0 - f) * dT);
   G_late_ = late.Gamma;
-  if (f > 0) G_early_ = late.Phi * discretize_zoh(A, B, f * dT).Gamma;
+  if (f > 0) G_early_ = late.Phi * DiscretizeZoh(A, B, f * dT).Gamma;
   else G_early_ = Eigen::MatrixXd::Zero(A.rows(), B.cols());
   reset(Eigen::VectorXd::Zero(A.rows()));
 }
@@ -164,15 +164,15 @@ void FractionalDelayLti::step(const Eigen::Ref<const Eigen::VectorXd>& w) {
   ++k_;
 }
 
-double first_order_delay_margin(double a, double k) {
-  if (!std::isfinite(a)) bad("a", "must be finite", a);
-  if (!std::isfinite(k)) bad("k", "must be finite", k);
-  if (!(k > a)) bad("k", "must be > a = " + num(a) + " (else the loop is unstable without delay)", k);
+double FirstOrderDelayMargin(double a, double k) {
+  if (!std::isfinite(a)) Bad("a", "must be finite", a);
+  if (!std::isfinite(k)) Bad("k", "must be finite", k);
+  if (!(k > a)) Bad("k", "must be > a = " + Num(a) + " (else the loop is unstable without delay)", k);
   if (k <= std::abs(a)) return kInf;  // a < 0 and k <= -a: |k e^{-j w tau}| < |j w - a| for all w
   return std::acos(a / k) / std::sqrt(k * k - a * a);
 }
 
-double lti_delay_margin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K, double w_min,
+double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K, double w_min,
                         double w_max) {
   const Eigen::Index n = A.rows();
   if (n == 0 || A.cols() != n) throw std::invalid_argument("lti_delay_margin: A must be square and non-empty");
@@ -213,15 +213,15 @@ double lti_delay_margin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, cons
 
 // ---------------------------------------------------------------- theory margin (4.74)
 
-TheoryMargin theory_margin(const TheoryMarginInput& in) {
+TheoryMargin ComputeTheoryMargin(const TheoryMarginInput& in) {
   const Eigen::Index n = in.Q.rows();
   if (n == 0 || in.Q.cols() != n) throw std::invalid_argument("theory margin: Q must be square and non-empty");
   if (in.P.rows() != n || in.P.cols() != n) throw std::invalid_argument("theory margin: P must be n x n like Q");
   if (in.B.rows() != n || in.B.cols() == 0) throw std::invalid_argument("theory margin: B must be n x m");
-  require_nonneg("gamma_0", in.gamma_0);
-  require_nonneg("gamma_c", in.gamma_c);
-  require_nonneg("omega bound", in.omega_bound);
-  require_nonneg("omega_f bound", in.omega_f_bound);
+  RequireNonneg("gamma_0", in.gamma_0);
+  RequireNonneg("gamma_c", in.gamma_c);
+  RequireNonneg("omega bound", in.omega_bound);
+  RequireNonneg("omega_f bound", in.omega_f_bound);
   Eigen::LLT<Eigen::MatrixXd> llt(in.Q);
   if (llt.info() != Eigen::Success || (in.Q - in.Q.transpose()).norm() > 1e-12 * in.Q.norm())
     throw std::invalid_argument("theory margin: Q must be symmetric positive definite");
@@ -238,7 +238,7 @@ TheoryMargin theory_margin(const TheoryMarginInput& in) {
   return t;
 }
 
-TheoryMarginInput theory_input(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
+TheoryMarginInput TheoryInput(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
                                double omega_f_bound) {
   TheoryMarginInput in;
   in.Q = model.Q_lyap;
@@ -251,15 +251,15 @@ TheoryMarginInput theory_input(const AdaptiveConfig& config, const AdaptiveModel
   return in;
 }
 
-double gamma0_for_margin(const TheoryMarginInput& in, double tau_design) {
-  require_positive("tau_design", tau_design);
+double Gamma0ForMargin(const TheoryMarginInput& in, double tau_design) {
+  RequirePositive("tau_design", tau_design);
   TheoryMarginInput z = in;
   z.gamma_0 = 0.0;
-  const TheoryMargin t0 = theory_margin(z);  // validates
+  const TheoryMargin t0 = ComputeTheoryMargin(z);  // validates
   if (!(t0.tau_i > tau_design))
-    throw std::invalid_argument("tau_design " + num(tau_design) + " s is out of reach: condition (i) of (4.74) " +
-                                "caps tau* at " + num(t0.tau_i) + " s even with gamma_0 = 0 for omega bound " +
-                                num(in.omega_bound));
+    throw std::invalid_argument("tau_design " + Num(tau_design) + " s is out of reach: condition (i) of (4.74) " +
+                                "caps tau* at " + Num(t0.tau_i) + " s even with gamma_0 = 0 for omega bound " +
+                                Num(in.omega_bound));
   const double w2 = in.omega_bound * in.omega_bound;
   double g2 = w2 * t0.mu > 0 ? 1.0 / (2.0 * tau_design * w2 * t0.mu) - 1.0 : kInf;  // (i)
   const double c = in.gamma_c * in.omega_f_bound * in.omega_f_bound;
@@ -267,36 +267,36 @@ double gamma0_for_margin(const TheoryMarginInput& in, double tau_design) {
   return std::sqrt(g2);
 }
 
-double cost_j2(double e_bar, double u_bar, double du_bar, double tau, double tau_goal) {
-  require_positive("tau", tau);
-  require_positive("tau_goal", tau_goal);
+double CostJ2(double e_bar, double u_bar, double du_bar, double tau, double tau_goal) {
+  RequirePositive("tau", tau);
+  RequirePositive("tau_goal", tau_goal);
   const double tb = tau / tau_goal;
   return (e_bar * e_bar + u_bar * u_bar + du_bar * du_bar) / 3.0 + 1.0 / (tb * tb);
 }
 
 // ---------------------------------------------------------------- describing function
 
-double pi_function(double z) { return std::abs(z) <= 0.5 ? 1.0 : 0.0; }
+double PiFunction(double z) { return std::abs(z) <= 0.5 ? 1.0 : 0.0; }
 
-double describing_function(double A, double sigma, double gamma) {
-  require_positive("sigma", sigma);
-  require_nonneg("gamma", gamma);
+double DescribingFunction(double A, double sigma, double gamma) {
+  RequirePositive("sigma", sigma);
+  RequireNonneg("gamma", gamma);
   if (!std::isfinite(A) || !(A > 0.5 * sigma))
-    bad("A", "must be > sigma/2 = " + num(0.5 * sigma) +
+    Bad("A", "must be > sigma/2 = " + Num(0.5 * sigma) +
                  " for (4.15) (for A <= sigma/2 the pi-function is always 1 and the loop is linear)",
         A);
   const double s = 0.5 * sigma / A;
   return 2.0 * gamma / kPi * (std::asin(s) - s * std::sqrt(1.0 - s * s));
 }
 
-double simulated_first_harmonic(double A, double sigma, double gamma, double omega, int steps_per_period,
+double SimulatedFirstHarmonic(double A, double sigma, double gamma, double omega, int steps_per_period,
                                 int periods) {
-  require_positive("A", A);
-  require_positive("sigma", sigma);
-  require_nonneg("gamma", gamma);
-  require_positive("omega", omega);
-  if (steps_per_period < 16) bad("steps_per_period", "must be >= 16", steps_per_period);
-  if (periods < 1) bad("periods", "must be >= 1", periods);
+  RequirePositive("A", A);
+  RequirePositive("sigma", sigma);
+  RequireNonneg("gamma", gamma);
+  RequirePositive("omega", omega);
+  if (steps_per_period < 16) Bad("steps_per_period", "must be >= 16", steps_per_period);
+  if (periods < 1) Bad("periods", "must be >= 1", periods);
   const double dth = 2.0 * kPi / steps_per_period, dt = dth / omega;
   double w2 = 0.0, acc = 0.0;
   const long total = static_cast<long>(steps_per_period) * periods;
@@ -304,7 +304,7 @@ double simulated_first_harmonic(double A, double sigma, double gamma, double ome
   for (long k = 0; k < total; ++k) {
     const double th = (k + 0.5) * dth;  // midpoint of the step
     const double x = -A * std::sin(th);
-    const double gate = pi_function(x / sigma);
+    const double gate = PiFunction(x / sigma);
     const double w1 = gate * A * std::sin(th);
     const double w2_mid = w2 + 0.5 * dt * gamma * w1;  // w2 at the midpoint (w1 constant over the step)
     w2 += dt * gamma * w1;
@@ -318,10 +318,10 @@ std::complex<double> pi_loop_G(double a_m, double omega) {
   return 1.0 / (s * (s - a_m));
 }
 
-PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma) {
-  if (!(a_m < 0) || !std::isfinite(a_m)) bad("a_m", "must be finite and < 0 (a stable reference model)", a_m);
-  require_positive("gamma", gamma);
-  require_positive("sigma", sigma);
+PiLoopMargins ComputePiLoopMargins(double a_m, double gamma, double sigma) {
+  if (!(a_m < 0) || !std::isfinite(a_m)) Bad("a_m", "must be finite and < 0 (a stable reference model)", a_m);
+  RequirePositive("gamma", gamma);
+  RequirePositive("sigma", sigma);
   PiLoopMargins m;
   // Phase crossover: angle G(j w) = -180 deg, i.e. Im G = 0 with Re G < 0.
   const double w0 = 1e-4 * std::abs(a_m), w1 = 1e4 * std::abs(a_m);
@@ -350,10 +350,10 @@ PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma) {
     if (1.0 / g < gamma) {              // N(A) = 1/g has a solution A > sigma/2 (N decreases from gamma to 0)
       m.limit_cycle = true;
       double lo = 0.5 * sigma, hi = sigma;
-      while (describing_function(hi, sigma, gamma) > 1.0 / g) hi *= 2.0;
+      while (DescribingFunction(hi, sigma, gamma) > 1.0 / g) hi *= 2.0;
       for (int it = 0; it < 200; ++it) {
         const double mid = 0.5 * (lo + hi);
-        if (describing_function(mid, sigma, gamma) > 1.0 / g) lo = mid;
+        if (DescribingFunction(mid, sigma, gamma) > 1.0 / g) lo = mid;
         else hi = mid;
       }
       m.limit_cycle_amplitude = 0.5 * (lo + hi);
@@ -373,25 +373,25 @@ PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma) {
   return m;
 }
 
-DelayedLimitCycle pi_delayed_limit_cycle(double a_m, double gamma, double sigma, double tau) {
-  require_nonneg("tau", tau);
+DelayedLimitCycle PiDelayedLimitCycle(double a_m, double gamma, double sigma, double tau) {
+  RequireNonneg("tau", tau);
   DelayedLimitCycle lc;
-  if (tau <= pi_loop_margins(a_m, gamma, sigma).delay_margin_s) return lc;  // validates a_m, gamma, sigma
+  if (tau <= ComputePiLoopMargins(a_m, gamma, sigma).delay_margin_s) return lc;  // validates a_m, gamma, sigma
   double lo = 0.0, hi = gamma;  // delay margin(lo) > tau >= delay margin(hi)
   for (int it = 0; it < 200; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if (mid > 0 && pi_loop_margins(a_m, mid, sigma).delay_margin_s > tau) lo = mid;
+    if (mid > 0 && ComputePiLoopMargins(a_m, mid, sigma).delay_margin_s > tau) lo = mid;
     else if (mid > 0) hi = mid;
     else break;
   }
   lc.exists = true;
   lc.gain = 0.5 * (lo + hi);
-  lc.omega = pi_loop_margins(a_m, lc.gain, sigma).crossover_rad_s;
+  lc.omega = ComputePiLoopMargins(a_m, lc.gain, sigma).crossover_rad_s;
   double alo = 0.5 * sigma, ahi = sigma;
-  while (describing_function(ahi, sigma, gamma) > lc.gain) ahi *= 2.0;
+  while (DescribingFunction(ahi, sigma, gamma) > lc.gain) ahi *= 2.0;
   for (int it = 0; it < 200; ++it) {
     const double mid = 0.5 * (alo + ahi);
-    if (mid > 0.5 * sigma && describing_function(mid, sigma, gamma) > lc.gain) alo = mid;
+    if (mid > 0.5 * sigma && DescribingFunction(mid, sigma, gamma) > lc.gain) alo = mid;
     else ahi = mid;
   }
   lc.amplitude = 0.5 * (alo + ahi);
@@ -399,18 +399,18 @@ DelayedLimitCycle pi_delayed_limit_cycle(double a_m, double gamma, double sigma,
 }
 
 void PiSystem::validate() const {
-  if (!(a_m < 0) || !std::isfinite(a_m)) bad("a_m", "must be finite and < 0", a_m);
-  require_positive("sigma", sigma);
-  require_nonneg("gamma", gamma);
+  if (!(a_m < 0) || !std::isfinite(a_m)) Bad("a_m", "must be finite and < 0", a_m);
+  RequirePositive("sigma", sigma);
+  RequireNonneg("gamma", gamma);
   for (double v : {theta, C, b_m, x0, theta_hat0})
     if (!std::isfinite(v)) throw std::invalid_argument("pi system: parameters must be finite");
 }
 
-PiRun simulate_pi_system(const PiSystem& sys, double tau, double duration, double h) {
+PiRun SimulatePiSystem(const PiSystem& sys, double tau, double duration, double h) {
   sys.validate();
-  require_nonneg("tau", tau);
-  require_positive("duration", duration);
-  require_positive("h", h);
+  RequireNonneg("tau", tau);
+  RequirePositive("duration", duration);
+  RequirePositive("h", h);
   const long steps = std::lround(duration / h);
   PiRun run;
   run.t.reserve(steps + 1);
@@ -423,7 +423,7 @@ PiRun simulate_pi_system(const PiSystem& sys, double tau, double duration, doubl
   for (long k = 0; k <= steps; ++k) {
     const double t = k * h;
     const double r = sys.r ? sys.r(t) : 0.0;
-    const double gate = pi_function((x - sys.C) / sys.sigma);
+    const double gate = PiFunction((x - sys.C) / sys.sigma);
     const double u = -th * gate + sys.b_m * r;  // (4.4)
     run.t.push_back(t);
     run.x.push_back(x);
@@ -451,7 +451,7 @@ PiRun simulate_pi_system(const PiSystem& sys, double tau, double duration, doubl
 
 // ---------------------------------------------------------------- gains (3.23)
 
-Gains323Result gains_323(const AdaptiveModel& M, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
+Gains323Result Gains323(const AdaptiveModel& M, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
                          bool with_reference, bool with_bias) {
   const Eigen::Index n = M.n, m = M.m, q = M.q;
   if (lambda_bar.size() != m)
@@ -459,10 +459,10 @@ Gains323Result gains_323(const AdaptiveModel& M, const Eigen::VectorXd& lambda_b
                                 std::to_string(lambda_bar.size()));
   for (Eigen::Index i = 0; i < m; ++i) {
     if (!(lambda_bar(i) > 0) || !std::isfinite(lambda_bar(i)))
-      bad("lambda_bar", "entries must be finite and > 0 (worst-case effectiveness)", lambda_bar(i));
+      Bad("lambda_bar", "entries must be finite and > 0 (worst-case effectiveness)", lambda_bar(i));
   }
-  require_positive("r_max", r_max);
-  require_nonneg("Gamma_0", gamma0);
+  RequirePositive("r_max", r_max);
+  RequireNonneg("Gamma_0", gamma0);
   Gains323Result g;
   const Eigen::Index rows = n + (with_reference ? q : 0) + (with_bias ? 1 : 0);
   g.theta_bar = Eigen::MatrixXd::Zero(rows, m);

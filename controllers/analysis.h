@@ -63,7 +63,7 @@ struct StabilityVerdict {
 // dt: sample step of the trace (> 0). The trace may end early (a diverged run
 // stopped by the caller): then it must contain a sample beyond `bound` or a
 // non-finite one, else the envelopes are taken over what there is.
-StabilityVerdict classify_trace(const std::vector<double>& trace, double dt, const InstabilityCriterion& c);
+StabilityVerdict ClassifyTrace(const std::vector<double>& trace, double dt, const InstabilityCriterion& c);
 
 // ---------------------------------------------------------------- bisection
 struct BisectionOptions {
@@ -93,7 +93,7 @@ struct CriticalDelay {
 // checks lo (must be stable), grows hi by doubling until unstable, then
 // bisects. With a quantum, delays are rounded to its multiples and the
 // bracket is refined down to one quantum.
-CriticalDelay find_critical_delay(const std::function<bool(double)>& unstable, const BisectionOptions& options);
+CriticalDelay FindCriticalDelay(const std::function<bool(double)>& unstable, const BisectionOptions& options);
 
 // ---------------------------------------------------------------- delayed LTI plant
 // xdot = A x + B w(t - tau), w held constant over each step [k dT, (k+1) dT),
@@ -120,13 +120,13 @@ class FractionalDelayLti {
 // Delay margin of xdot = a x - k x(t - tau): the loop is stable at tau = 0 iff
 // k > a; for k <= |a| (a < 0) it is stable for every delay (returns +inf);
 // otherwise tau* = acos(a / k) / sqrt(k^2 - a^2) (pi / (2k) when a = 0).
-double first_order_delay_margin(double a, double k);
+double FirstOrderDelayMargin(double a, double k);
 
 // Delay margin of the continuous LTI loop x' = A x + B u(t - tau), u = K x
 // (one input): the smallest PM / w over the gain crossovers |L(j w)| = 1 of
 // L(s) = -K (sI - A)^-1 B, searched on a log grid of w in [w_min, w_max]
 // (refined by bisection). +inf if |L| never crosses 1. A + B K must be Hurwitz.
-double lti_delay_margin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K,
+double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K,
                         double w_min = 1e-4, double w_max = 1e4);
 
 // ---------------------------------------------------------------- theory margin (4.74)
@@ -153,24 +153,24 @@ struct TheoryMargin {
   double tau_star = 0;  // s, min of the two
   int binding = 0;      // 1 or 2: which condition sets tau*
 };
-TheoryMargin theory_margin(const TheoryMarginInput& in);
+TheoryMargin ComputeTheoryMargin(const TheoryMarginInput& in);
 // The input for a compiled law: Q, P, B from the model, gamma_0, gamma_c from the config.
-TheoryMarginInput theory_input(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
+TheoryMarginInput TheoryInput(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
                                double omega_f_bound);
 // Largest gamma_0 with tau* >= tau_design for the other inputs as given
 // (in.gamma_0 ignored); throws std::invalid_argument if even gamma_0 = 0
 // cannot reach tau_design (condition (i) with the stated omega bound).
-double gamma0_for_margin(const TheoryMarginInput& in, double tau_design);
+double Gamma0ForMargin(const TheoryMarginInput& in, double tau_design);
 
 // J2 of (4.81): (e^2 + u^2 + du^2)/3 + 1/(tau_bar)^2, tau_bar = tau / tau_goal.
-double cost_j2(double e_bar, double u_bar, double du_bar, double tau, double tau_goal);
+double CostJ2(double e_bar, double u_bar, double du_bar, double tau, double tau_goal);
 
 // ---------------------------------------------------------------- describing function (4.1)
 // pi(z) of (4.2): 1 for |z| <= 0.5, else 0.
-double pi_function(double z);
+double PiFunction(double z);
 // N(A) of (4.15): (2 gamma / pi) [asin(s/A) - (s/A) sqrt(1 - (s/A)^2)], s = sigma/2.
 // Requires sigma > 0, gamma >= 0 and A > sigma/2 (below, the loop is linear with gain gamma).
-double describing_function(double A, double sigma, double gamma);
+double DescribingFunction(double A, double sigma, double gamma);
 
 // The nonlinearity of figs. 4-3/4-4 simulated for the input A sin(omega t)
 // (x = -A sin(omega t)): w1 = pi(x/sigma) A sin, w2 = gamma int w1 dt,
@@ -179,7 +179,7 @@ double describing_function(double A, double sigma, double gamma);
 // coefficient b1 of w4 over the last period, computed by parts as
 // b1 = -(omega/pi) int_0^{2 pi} w3 cos(theta) d theta, which keeps the
 // impulses of w4 at the window edges (4.13). N = b1 / A.
-double simulated_first_harmonic(double A, double sigma, double gamma, double omega, int steps_per_period = 20000,
+double SimulatedFirstHarmonic(double A, double sigma, double gamma, double omega, int steps_per_period = 20000,
                                 int periods = 3);
 
 // G(j omega) of (4.16).
@@ -198,7 +198,7 @@ struct PiLoopMargins {
 // The phase crossover is searched numerically on a log grid of omega in
 // [1e-4, 1e4] |a_m| rad/s (refined by bisection); the gain crossover is the
 // closed form w_c^2 = (sqrt(a_m^4 + 4 gamma^2) - a_m^2) / 2.
-PiLoopMargins pi_loop_margins(double a_m, double gamma, double sigma);
+PiLoopMargins ComputePiLoopMargins(double a_m, double gamma, double sigma);
 
 // The describing-function prediction for the loop with a delay tau on u:
 // N(A) G(j w) e^{-j w tau} = -1. Since N(A) in (0, gamma] and the delay
@@ -209,7 +209,7 @@ struct DelayedLimitCycle {
   bool exists = false;
   double gain = 0, amplitude = 0, omega = 0;  // K, A, w
 };
-DelayedLimitCycle pi_delayed_limit_cycle(double a_m, double gamma, double sigma, double tau);
+DelayedLimitCycle PiDelayedLimitCycle(double a_m, double gamma, double sigma, double tau);
 
 // The scalar pi-function system (4.1)-(4.5) with a loop delay tau on u:
 //   x' = a_m x + theta pi((x - C)/sigma) + u(t - tau),  u = -theta_hat pi((x - C)/sigma) + b_m r,
@@ -225,7 +225,7 @@ struct PiSystem {
 struct PiRun {
   std::vector<double> t, x, x_m, theta_hat, u;
 };
-PiRun simulate_pi_system(const PiSystem& sys, double tau, double duration, double h = 1e-3);
+PiRun SimulatePiSystem(const PiSystem& sys, double tau, double duration, double h = 1e-3);
 
 // ---------------------------------------------------------------- gains (3.23)
 // Gamma = |diag(vartheta)| / (tau_min p r_max) + Gamma_0 (3.23): vartheta the
@@ -241,7 +241,7 @@ struct Gains323Result {
 };
 // lambda_bar: m diagonal entries of Lambda_bar (> 0); r_max > 0; gamma0 >= 0;
 // with_reference / with_bias: whether the regressor carries r and 1 after x.
-Gains323Result gains_323(const AdaptiveModel& model, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
+Gains323Result Gains323(const AdaptiveModel& model, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
                          bool with_reference, bool with_bias);
 
 }  // namespace raven::control

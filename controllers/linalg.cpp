@@ -10,29 +10,29 @@
 namespace raven::control {
 namespace {
 
-void require_square(const Eigen::MatrixXd& M, const char* name) {
+void RequireSquare(const Eigen::MatrixXd& M, const char* name) {
   if (M.rows() != M.cols() || M.rows() == 0)
     throw std::invalid_argument(std::string(name) + " must be square and non-empty, got " +
                                 std::to_string(M.rows()) + "x" + std::to_string(M.cols()));
 }
 
-void require_shape(const Eigen::MatrixXd& M, Eigen::Index r, Eigen::Index c, const char* name) {
+void RequireShape(const Eigen::MatrixXd& M, Eigen::Index r, Eigen::Index c, const char* name) {
   if (M.rows() != r || M.cols() != c)
     throw std::invalid_argument(std::string(name) + " must be " + std::to_string(r) + "x" +
                                 std::to_string(c) + ", got " + std::to_string(M.rows()) + "x" +
                                 std::to_string(M.cols()));
 }
 
-Eigen::MatrixXd riccati_map(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G,
+Eigen::MatrixXd RiccatiMap(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G,
                             const Eigen::MatrixXd& Q, const Eigen::MatrixXd& X) {
   return A.transpose() * X + X * A - X * G * X + Q;
 }
 
 }  // namespace
 
-Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q) {
-  require_square(A, "A");
-  require_shape(Q, A.rows(), A.rows(), "Q");
+Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q) {
+  RequireSquare(A, "A");
+  RequireShape(Q, A.rows(), A.rows(), "Q");
   const Eigen::Index n = A.rows();
   // Bartels-Stewart: A = U T U^H, Y = U^H X U solves T^H Y + Y T = -U^H Q U.
   Eigen::ComplexSchur<Eigen::MatrixXd> schur(A);
@@ -55,32 +55,32 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   return 0.5 * (X + X.transpose());
 }
 
-double lyapunov_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
+double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
                          const Eigen::MatrixXd& Q) {
   const double num = (A.transpose() * X + X * A + Q).norm();
   const double den = 2.0 * A.norm() * X.norm() + Q.norm();
   return den > 0 ? num / den : num;
 }
 
-double care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                      const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                      const Eigen::MatrixXd& X) {
   const Eigen::MatrixXd G = B * R.ldlt().solve(B.transpose());
-  const double num = riccati_map(A, G, Q, X).norm();
+  const double num = RiccatiMap(A, G, Q, X).norm();
   const double den = 2.0 * A.norm() * X.norm() + (X * G * X).norm() + Q.norm();
   return den > 0 ? num / den : num;
 }
 
-Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                            const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                            const CareOptions& options, CareSummary* summary) {
-  require_square(A, "A");
+  RequireSquare(A, "A");
   const Eigen::Index n = A.rows();
   if (B.rows() != n || B.cols() == 0)
     throw std::invalid_argument("B must have " + std::to_string(n) + " rows and >= 1 column, got " +
                                 std::to_string(B.rows()) + "x" + std::to_string(B.cols()));
-  require_shape(Q, n, n, "Q");
-  require_shape(R, B.cols(), B.cols(), "R");
+  RequireShape(Q, n, n, "Q");
+  RequireShape(R, B.cols(), B.cols(), "R");
   Eigen::LLT<Eigen::MatrixXd> Rllt(R);
   if (Rllt.info() != Eigen::Success) throw std::invalid_argument("R must be symmetric positive definite");
   const Eigen::MatrixXd G = B * Rllt.solve(B.transpose());
@@ -112,13 +112,13 @@ Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 
   // Newton-Kleinman refinement in correction form:
   // (A - G X)^T D + D (A - G X) + Ric(X) = 0, X <- X + D.
-  double res = care_residual(A, B, Q, R, X);
+  double res = CareResidual(A, B, Q, R, X);
   for (int k = 0; k < options.max_newton_refinements && res > options.residual_tolerance; ++k) {
     const Eigen::MatrixXd Ak = A - G * X;
-    Eigen::MatrixXd D = solve_lyapunov(Ak, riccati_map(A, G, Q, X));
+    Eigen::MatrixXd D = SolveLyapunov(Ak, RiccatiMap(A, G, Q, X));
     Eigen::MatrixXd Xn = X + D;
     Xn = 0.5 * (Xn + Xn.transpose());
-    const double resn = care_residual(A, B, Q, R, Xn);
+    const double resn = CareResidual(A, B, Q, R, Xn);
     if (!(resn < res)) break;
     X = std::move(Xn);
     res = resn;
@@ -132,17 +132,17 @@ Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   return X;
 }
 
-LqrResult lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
               const Eigen::MatrixXd& R) {
   LqrResult out;
-  out.X = solve_care(A, B, Q, R, {}, &out.care);
+  out.X = SolveCare(A, B, Q, R, {}, &out.care);
   out.K_x = -R.ldlt().solve(B.transpose() * out.X);
   out.A_m = A + B * out.K_x;
   return out;
 }
 
-Zoh discretize_zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, double dt) {
-  require_square(A, "A");
+Zoh DiscretizeZoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, double dt) {
+  RequireSquare(A, "A");
   if (G.rows() != A.rows()) throw std::invalid_argument("G must have as many rows as A");
   if (!(dt > 0)) throw std::invalid_argument("dt must be > 0");
   const Eigen::Index n = A.rows(), k = G.cols();

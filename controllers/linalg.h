@@ -11,10 +11,10 @@ namespace raven::control {
 // on the complex Schur form of A. A must have no pair of eigenvalues with
 // lambda_i + conj(lambda_j) = 0 (e.g. A Hurwitz); throws std::invalid_argument
 // on non-square or mismatched inputs and std::runtime_error if singular.
-Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q);
+Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q);
 
 // Relative residual ||A^T X + X A + Q||_F / (2||A||_F||X||_F + ||Q||_F).
-double lyapunov_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
+double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
                          const Eigen::MatrixXd& Q);
 
 struct CareOptions {
@@ -27,19 +27,19 @@ struct CareOptions {
 struct CareSummary {
   int sign_iterations = 0;       // iterations taken by the sign function
   int newton_refinements = 0;    // Newton-Kleinman steps taken
-  double relative_residual = 0;  // care_residual() of the returned X
+  double relative_residual = 0;  // CareResidual() of the returned X
 };
 
 // Solves A^T X + X A - X B R^{-1} B^T X + Q = 0 for the stabilising X = X^T >= 0:
 // matrix sign function of the Hamiltonian (determinant scaling), then
 // Newton-Kleinman refinement. Requires (A,B) stabilisable and no Hamiltonian
 // eigenvalue on the imaginary axis; throws std::runtime_error otherwise.
-Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                            const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                            const CareOptions& options = {}, CareSummary* summary = nullptr);
 
 // Relative residual ||Ric(X)||_F / (2||A||_F||X||_F + ||X B R^-1 B^T X||_F + ||Q||_F).
-double care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                      const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                      const Eigen::MatrixXd& X);
 
@@ -50,7 +50,7 @@ struct LqrResult {
   Eigen::MatrixXd A_m;  // n x n closed loop A + B K_x (3.11)
   CareSummary care;     // solver report
 };
-LqrResult lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
               const Eigen::MatrixXd& R);
 
 // Exact zero-order-hold discretisation over dt of xdot = A x + G w:
@@ -59,6 +59,6 @@ struct Zoh {
   Eigen::MatrixXd Phi;    // n x n
   Eigen::MatrixXd Gamma;  // n x k
 };
-Zoh discretize_zoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, double dt);
+Zoh DiscretizeZoh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, double dt);
 
 }  // namespace raven::control

@@ -9,31 +9,31 @@
 
 namespace raven::control {
 namespace {
-std::string shape(const Eigen::MatrixXd& M) {
+std::string Shape(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 }  // namespace
 
 void DelayedPlant::validate() const {
   if (A.rows() == 0 || A.rows() != A.cols())
-    throw std::invalid_argument("plant.A must be square and non-empty, got " + shape(A));
+    throw std::invalid_argument("plant.A must be square and non-empty, got " + Shape(A));
   if (B.rows() != A.rows() || B.cols() == 0)
-    throw std::invalid_argument("plant.B must be " + std::to_string(A.rows()) + "xm, got " + shape(B));
+    throw std::invalid_argument("plant.B must be " + std::to_string(A.rows()) + "xm, got " + Shape(B));
   if (B_c.rows() != A.rows())
-    throw std::invalid_argument("plant.B_c must have " + std::to_string(A.rows()) + " rows, got " + shape(B_c));
+    throw std::invalid_argument("plant.B_c must have " + std::to_string(A.rows()) + " rows, got " + Shape(B_c));
   if (C.cols() != A.rows() || C.rows() != B_c.cols())
     throw std::invalid_argument("plant.C must be " + std::to_string(B_c.cols()) + "x" +
-                                std::to_string(A.rows()) + ", got " + shape(C));
+                                std::to_string(A.rows()) + ", got " + Shape(C));
   if (!(tau >= 0) || !std::isfinite(tau))
     throw std::invalid_argument("plant.tau must be >= 0, got " + std::to_string(tau));
 }
 
-DelayedPlant augment_output_integral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
+DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
                                      const Eigen::MatrixXd& C_p, double tau) {
   const Eigen::Index np = A_p.rows(), m = B_p.cols(), q = C_p.rows();
   if (A_p.cols() != np || B_p.rows() != np || C_p.cols() != np)
-    throw std::invalid_argument("augment_output_integral: A_p " + shape(A_p) + ", B_p " + shape(B_p) +
-                                ", C_p " + shape(C_p) + " are inconsistent");
+    throw std::invalid_argument("augment_output_integral: A_p " + Shape(A_p) + ", B_p " + Shape(B_p) +
+                                ", C_p " + Shape(C_p) + " are inconsistent");
   DelayedPlant P;
   P.A = Eigen::MatrixXd::Zero(np + q, np + q);
   P.A.topLeftCorner(np, np) = A_p;
@@ -49,7 +49,7 @@ DelayedPlant augment_output_integral(const Eigen::MatrixXd& A_p, const Eigen::Ma
   return P;
 }
 
-Eigen::Index delay_steps(double tau, double dT, const char* field) {
+Eigen::Index DelaySteps(double tau, double dT, const char* field) {
   if (!(dT > 0) || !std::isfinite(dT))
     throw std::invalid_argument(std::string("dT must be > 0, got ") + std::to_string(dT));
   if (!(tau >= 0) || !std::isfinite(tau))
@@ -70,17 +70,17 @@ DelayedPlantSim::DelayedPlantSim(const DelayedPlant& nominal, const PlantTruth& 
   const Eigen::Index n = nominal.n(), m = nominal.m(), q = nominal.q();
   if (truth.Lambda.rows() != m || truth.Lambda.cols() != m)
     throw std::invalid_argument("truth.Lambda must be " + std::to_string(m) + "x" + std::to_string(m) +
-                                ", got " + shape(truth.Lambda));
+                                ", got " + Shape(truth.Lambda));
   Eigen::MatrixXd Kp = truth.K_pert.size() ? truth.K_pert : Eigen::MatrixXd::Zero(m, n);
   if (Kp.rows() != m || Kp.cols() != n)
     throw std::invalid_argument("truth.K_pert must be " + std::to_string(m) + "x" + std::to_string(n) +
-                                ", got " + shape(Kp));
-  p_ = ::raven::control::delay_steps(nominal.tau, dT, "plant.tau");
+                                ", got " + Shape(Kp));
+  p_ = ::raven::control::DelaySteps(nominal.tau, dT, "plant.tau");
   B_true_ = nominal.B * truth.Lambda;
   A_true_ = nominal.A + B_true_ * Kp;
   Eigen::MatrixXd G(n, m + q);
   G << B_true_, nominal.B_c;
-  const Zoh z = discretize_zoh(A_true_, G, dT);
+  const Zoh z = DiscretizeZoh(A_true_, G, dT);
   Phi_ = z.Phi;
   Gu_ = z.Gamma.leftCols(m);
   Gr_ = z.Gamma.rightCols(q);

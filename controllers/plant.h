@@ -25,7 +25,7 @@ struct DelayedPlant {
 // Augments xdot_p = A_p x_p + B_p Lambda u(t - tau), y = C_p x_p with the
 // integrated output error e_yI' = y - r(t - tau): A = [A_p 0; C_p 0],
 // B = [B_p; 0], B_c = [0; -I], C = [C_p 0] (4.20)-(4.23).
-DelayedPlant augment_output_integral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
+DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
                                      const Eigen::MatrixXd& C_p, double tau);
 
 // The true (uncertain) plant for simulation:
@@ -62,6 +62,6 @@ class DelayedPlantSim {
 
 // tau / dT as an integer; throws std::invalid_argument naming `field` unless tau
 // is a non-negative multiple of dT (relative tolerance 1e-9).
-Eigen::Index delay_steps(double tau, double dT, const char* field = "tau");
+Eigen::Index DelaySteps(double tau, double dT, const char* field = "tau");
 
 }  // namespace raven::control

@@ -61,7 +61,7 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
 
 Eigen::VectorXd Gains323(const control::AdaptiveModel& M, double lambda_bar, double r_max, double gamma0) {
   // (3.23)-(3.24) with Lambda_bar = lambda_bar I over the regressor [x_t, r, 1]; see controllers/analysis.h.
-  return control::gains_323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, true, true).gamma;
+  return control::Gains323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, true, true).gamma;
 }
 
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
@@ -74,17 +74,17 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   const std::string law = c.law == "baseline" ? "Baseline" : c.law;
   control::Law which;
   try {
-    which = control::law_from_name(law);
+    which = control::LawFromName(law);
   } catch (const std::exception&) {
     throw std::invalid_argument("controller.type: unknown inner loop '" + c.law +
                                 "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)");
   }
   // MRAC as in ch. 3 knows nothing of the delay; the laws with a delay model
   // (posicast, indirect) use the loop delay, as ch. 5 does with its 40 ms.
-  im.law = control::table41_config(which);
+  im.law = control::Table41Config(which);
   const bool delay_aware = im.law.posicast || im.law.indirect;
   const double tau = (delay_aware && c.known_delay) ? delay_s : 0.0;
-  const control::DelayedPlant plant = control::augment_output_integral(h.A_p, h.B_p, h.C_p, tau);
+  const control::DelayedPlant plant = control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, tau);
 
   const Eigen::VectorXd Q = c.Q.size() ? c.Q : DefaultQ();
   const Eigen::VectorXd R = c.R.size() ? c.R : DefaultR();
@@ -92,7 +92,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   if (R.size() != kInputs) throw std::invalid_argument("controller.R: needs 4 entries");
   if (Q.minCoeff() < 0) throw std::invalid_argument("controller.Q: entries must be >= 0");
   if (!(R.minCoeff() > 0)) throw std::invalid_argument("controller.R: entries must be > 0");
-  const control::LqrResult lqr = control::lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
+  const control::LqrResult lqr = control::Lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
                                               Eigen::MatrixXd(R.asDiagonal()));
 
   // The regressor of (3.12): [x_t, r, 1].
@@ -110,7 +110,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // bound gamma_0 is set below, once Gamma(0) is known.)
   im.law.gamma_theta = 1.0;
   if (im.law.bgf) im.law.gamma_0 = 1e300;
-  im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
+  im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
   if (which == control::Law::Baseline) {
     im.law.gamma_theta = 0.0;
     im.law.gamma_Lambda = 0.0;
@@ -140,7 +140,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
       im.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
     }
   }
-  im.model = control::compile_adaptive(im.law, plant, lqr.K_x, dT);
+  im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
   return im;
 }
 
@@ -162,7 +162,7 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   // rotated by y0's heading psi0).
   const double c = std::cos(y0[3]), sn = std::sin(y0[3]);
   s.int_xy_W = Eigen::Matrix2d((Eigen::Matrix2d() << c, -sn, sn, c).finished()) * s.x.segment<2>(kDesignStates);
-  s.law = control::make_state(m.law, m.model, s.x);
+  s.law = control::MakeState(m.law, m.model, s.x);
   return s;
 }
 
@@ -217,8 +217,8 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   if (calibrating) {
     u = m.model.K_x * x;  // the baseline alone while the trim is measured
   } else {
-    if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::make_state(m.law, m.model, x);
-    control::update(m.law, m.model, s.law, x, r, m.dT, u);
+    if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::MakeState(m.law, m.model, x);
+    control::Update(m.law, m.model, s.law, x, r, m.dT, u);
   }
   s.u = u;
   const QuadrotorParams& p = m.rotors.params;

@@ -40,7 +40,7 @@ struct Setup {
   Eigen::MatrixXd K_x;
 };
 
-Setup make_setup(int n_ext, int m, int p, double dT) {
+Setup MakeSetup(int n_ext, int m, int p, double dT) {
   const int q = m;
   const int n_p = n_ext - q;
   if (n_p < q) throw std::invalid_argument("bench: need n - m >= m");
@@ -53,8 +53,8 @@ Setup make_setup(int n_ext, int m, int p, double dT) {
     for (int j = 0; j < m; ++j) B_p(i, j) = d(gen);
   for (int i = 0; i < q; ++i) C_p(i, i) = 1.0;
   Setup s;
-  s.plant = rc::augment_output_integral(A_p, B_p, C_p, p * dT);
-  const auto design = rc::lqr(s.plant.A, s.plant.B, Eigen::MatrixXd::Identity(n_ext, n_ext),
+  s.plant = rc::AugmentOutputIntegral(A_p, B_p, C_p, p * dT);
+  const auto design = rc::Lqr(s.plant.A, s.plant.B, Eigen::MatrixXd::Identity(n_ext, n_ext),
                               Eigen::MatrixXd::Identity(m, m));
   s.K_x = design.K_x;
   return s;
@@ -63,8 +63,8 @@ Setup make_setup(int n_ext, int m, int p, double dT) {
 void BM_Update(benchmark::State& bs, rc::Law law, bool quad_regressor) {
   const int n = static_cast<int>(bs.range(0)), m = static_cast<int>(bs.range(1)), p = static_cast<int>(bs.range(2));
   const double dT = 0.01;
-  const Setup s = make_setup(n, m, p, dT);
-  rc::AdaptiveConfig c = rc::table41_config(law);
+  const Setup s = MakeSetup(n, m, p, dT);
+  rc::AdaptiveConfig c = rc::Table41Config(law);
   c.regressor_reference = quad_regressor;
   c.regressor_bias = quad_regressor;
   c.gamma_theta = 1e-6;
@@ -73,10 +73,10 @@ void BM_Update(benchmark::State& bs, rc::Law law, bool quad_regressor) {
   c.rho_0 = 0.1;
   c.gamma_0 = 1e300;
   // Open loop (synthetic x): keep Gamma(t) within 2x its tiny start so nothing grows.
-  const Eigen::Index N = rc::compile_adaptive(c, s.plant, s.K_x, dT).N;
+  const Eigen::Index N = rc::CompileAdaptive(c, s.plant, s.K_x, dT).N;
   c.gamma_0 = 2e-6 * std::sqrt(static_cast<double>(m + N));
-  const rc::AdaptiveModel model = rc::compile_adaptive(c, s.plant, s.K_x, dT);
-  rc::AdaptiveState state = rc::make_state(c, model, Eigen::VectorXd::Zero(n));
+  const rc::AdaptiveModel model = rc::CompileAdaptive(c, s.plant, s.K_x, dT);
+  rc::AdaptiveState state = rc::MakeState(c, model, Eigen::VectorXd::Zero(n));
   // 256 pre-made measurement / reference samples.
   std::vector<Eigen::VectorXd> xs, rs;
   for (int k = 0; k < 256; ++k) {
@@ -87,14 +87,14 @@ void BM_Update(benchmark::State& bs, rc::Law law, bool quad_regressor) {
   long k = 0;
   const long allocs0 = g_allocs.load();
   for (auto _ : bs) {
-    rc::update(c, model, state, xs[k & 255], rs[k & 255], dT, u);
+    rc::Update(c, model, state, xs[k & 255], rs[k & 255], dT, u);
     benchmark::DoNotOptimize(u.data());
     ++k;
   }
   const long allocs = g_allocs.load() - allocs0;
   bs.counters["N"] = static_cast<double>(model.N);
   bs.counters["params"] = static_cast<double>(model.N * model.m + model.m);
-  bs.counters["adaptive_states"] = static_cast<double>(rc::adaptive_state_count(c, model));
+  bs.counters["adaptive_states"] = static_cast<double>(rc::AdaptiveStateCount(c, model));
   bs.counters["allocs_per_update"] = k ? static_cast<double>(allocs) / k : 0.0;
   if (!state.theta_hat.allFinite()) bs.SkipWithError("estimates not finite");
 }

@@ -17,20 +17,20 @@ struct Loop {
   Loop(const AdaptiveConfig& c, const DelayedPlant& nominal, const PlantTruth& truth,
        const Eigen::MatrixXd& K_x, double dT, const Eigen::VectorXd& x0)
       : config(c),
-        model(compile_adaptive(c, nominal, K_x, dT)),
-        state(make_state(c, model, x0)),
+        model(CompileAdaptive(c, nominal, K_x, dT)),
+        state(MakeState(c, model, x0)),
         sim(nominal, truth, dT),
         plant(sim.initial_state(x0)) {}
   // One step with reference r; returns the control issued.
   Eigen::VectorXd step(const Eigen::VectorXd& r) {
     Eigen::VectorXd u(model.m);
-    update(config, model, state, plant.x, r, model.dT, u);
+    Update(config, model, state, plant.x, r, model.dT, u);
     sim.step(plant, u, r);
     return u;
   }
 };
 
-inline Eigen::MatrixXd mat(std::initializer_list<std::initializer_list<double>> rows) {
+inline Eigen::MatrixXd Mat(std::initializer_list<std::initializer_list<double>> rows) {
   Eigen::MatrixXd M(rows.size(), rows.begin()->size());
   Eigen::Index i = 0;
   for (auto& r : rows) {
@@ -42,12 +42,12 @@ inline Eigen::MatrixXd mat(std::initializer_list<std::initializer_list<double>> 
 }
 
 // Scalar plant xdot = a x + Lambda (u + k_pert x) + r(t - tau).
-inline DelayedPlant scalar_plant(double tau, double a = 1.0) {
+inline DelayedPlant ScalarPlant(double tau, double a = 1.0) {
   DelayedPlant P;
-  P.A = mat({{a}});
-  P.B = mat({{1.0}});
-  P.B_c = mat({{1.0}});
-  P.C = mat({{1.0}});
+  P.A = Mat({{a}});
+  P.B = Mat({{1.0}});
+  P.B_c = Mat({{1.0}});
+  P.C = Mat({{1.0}});
   P.tau = tau;
   return P;
 }

@@ -9,22 +9,22 @@
 
 namespace rc = raven::control;
 using rc::testing::Loop;
-using rc::testing::mat;
+using rc::testing::Mat;
 
 namespace {
-const Eigen::MatrixXd kKx = mat({{-3.0}});
-rc::PlantTruth scalar_truth() { return {mat({{0.5}}), mat({{0.5}})}; }
-Eigen::VectorXd vec1(double v) { return Eigen::VectorXd::Constant(1, v); }
-double ref(double t) { return std::sin(t) + 0.5 * std::sin(2.3 * t + 0.4); }
+const Eigen::MatrixXd kKx = Mat({{-3.0}});
+rc::PlantTruth ScalarTruth() { return {Mat({{0.5}}), Mat({{0.5}})}; }
+Eigen::VectorXd Vec1(double v) { return Eigen::VectorXd::Constant(1, v); }
+double Ref(double t) { return std::sin(t) + 0.5 * std::sin(2.3 * t + 0.4); }
 }  // namespace
 
 // MRAC (3.12)-(3.14) without delay: V = e^T P e + Lambda theta_tilde^2 / gamma (3.16)
 // must not increase (3.17), and e -> 0 (3.18).
 TEST(Mrac, ScalarConvergesWithNonIncreasingLyapunov) {
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
   c.gamma_theta = 50.0;
   const double dT = 1e-3;
-  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(1.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, dT, Vec1(1.0));
   // Ideal increment: Lambda (K_x + theta + k_pert) = K_x -> theta* = K_x/Lambda - K_x - k_pert.
   const double theta_star = -3.0 / 0.5 + 3.0 - 0.5;
   const double P = loop.model.P(0, 0);
@@ -38,7 +38,7 @@ TEST(Mrac, ScalarConvergesWithNonIncreasingLyapunov) {
   double Vprev = V0, max_increase = 0, early_err = 0, late_err = 0;
   const int steps = 40000;
   for (int k = 0; k < steps; ++k) {
-    loop.step(vec1(ref(k * dT)));
+    loop.step(Vec1(Ref(k * dT)));
     const double Vk = V();
     max_increase = std::max(max_increase, Vk - Vprev);
     Vprev = Vk;
@@ -57,16 +57,16 @@ TEST(Mrac, ScalarConvergesWithNonIncreasingLyapunov) {
 // without it the estimate goes beyond (|theta*| = 3.5).
 TEST(Mrac, ProjectionBoundsEstimates) {
   for (bool proj : {false, true}) {
-    rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+    rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
     c.gamma_theta = 20.0;
     c.regressor_reference = true;
     c.regressor_bias = true;
     c.theta_max = proj ? 1.0 : 0.0;
     c.projection_epsilon = 0.2;
-    Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+    Loop loop(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, 1e-3, Vec1(1.0));
     double max_norm = 0;
     for (int k = 0; k < 30000; ++k) {
-      loop.step(vec1(ref(k * 1e-3)));
+      loop.step(Vec1(Ref(k * 1e-3)));
       ASSERT_TRUE(loop.state.theta_hat.allFinite());
       max_norm = std::max(max_norm, loop.state.theta_hat.col(0).norm());
     }
@@ -77,17 +77,17 @@ TEST(Mrac, ProjectionBoundsEstimates) {
 
 // Dead-zone (3.19): no adaptation in any step where |e_i| <= dz for all i.
 TEST(Mrac, DeadZoneStopsAdaptationInsideZone) {
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
   c.gamma_theta = 5.0;
   c.gamma_Lambda = 1.0;
   c.dead_zone = 0.05;
-  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, 1e-3, Vec1(1.0));
   int inside = 0, outside_changed = 0;
   for (int k = 0; k < 20000; ++k) {
     const double e = loop.plant.x(0) - loop.state.x_m(0);
     const Eigen::MatrixXd th = loop.state.theta_hat;
     const Eigen::VectorXd la = loop.state.Lambda_hat;
-    loop.step(vec1(ref(k * 1e-3)));
+    loop.step(Vec1(Ref(k * 1e-3)));
     if (std::abs(e) <= c.dead_zone) {
       ++inside;
       ASSERT_EQ(th, loop.state.theta_hat) << "step " << k;
@@ -103,17 +103,17 @@ TEST(Mrac, DeadZoneStopsAdaptationInsideZone) {
 namespace {
 // Tracking RMS of x - x_m over the last quarter of a run on the delayed
 // integrator plant xdot = Lambda (u + k_pert x) + r(t - 0.3), K_x = -2.
-double delayed_rms(rc::Law law, double gamma, double gamma_past) {
-  rc::AdaptiveConfig c = rc::table41_config(law);
+double DelayedRms(rc::Law law, double gamma, double gamma_past) {
+  rc::AdaptiveConfig c = rc::Table41Config(law);
   c.gamma_theta = gamma;
   c.gamma_past = gamma_past;
   const double dT = 0.01, tau = 0.3;
-  Loop loop(c, rc::testing::scalar_plant(tau, 0.0), scalar_truth(), mat({{-2.0}}), dT, vec1(0.0));
+  Loop loop(c, rc::testing::ScalarPlant(tau, 0.0), ScalarTruth(), Mat({{-2.0}}), dT, Vec1(0.0));
   double sum = 0;
   int cnt = 0;
   const int steps = 6000;
   for (int k = 0; k < steps; ++k) {
-    loop.step(vec1(ref(k * dT)));
+    loop.step(Vec1(Ref(k * dT)));
     if (!loop.plant.x.allFinite() || std::abs(loop.plant.x(0)) > 1e3) return INFINITY;
     if (k >= 3 * steps / 4) {
       const double e = loop.plant.x(0) - loop.state.x_m(0);
@@ -131,8 +131,8 @@ double delayed_rms(rc::Law law, double gamma, double gamma_past) {
 // times larger than x alone.
 TEST(Apc, TracksDelayedPlantWhereMracDoesNot) {
   const double gamma = 10.0;
-  const double e_apc = delayed_rms(rc::Law::APC, gamma, 0.1);
-  const double e_mrac = delayed_rms(rc::Law::MRAC, gamma, 0.1);
+  const double e_apc = DelayedRms(rc::Law::APC, gamma, 0.1);
+  const double e_mrac = DelayedRms(rc::Law::MRAC, gamma, 0.1);
   EXPECT_LT(e_apc, 0.03);
   EXPECT_GT(e_mrac, 5.0 * e_apc);
 }
@@ -141,18 +141,18 @@ TEST(Apc, TracksDelayedPlantWhereMracDoesNot) {
 // error e_Y tends to zero; without the indirect term (gamma_c ~ 0) it does not
 // (with these gains the direct-only law even diverges at this 50 ms delay).
 namespace {
-void cmrac_prediction_errors(double gamma_c, double* early, double* late) {
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::CMRAC);
+void CmracPredictionErrors(double gamma_c, double* early, double* late) {
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::CMRAC);
   c.gamma_theta = 5.0;
   c.gamma_Lambda = 5.0;
   c.gamma_c = gamma_c;
   c.lambda_f = 5.0;
   const double dT = 1e-3;
-  Loop loop(c, rc::testing::scalar_plant(0.05), scalar_truth(), kKx, dT, vec1(0.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.05), ScalarTruth(), kKx, dT, Vec1(0.0));
   *early = *late = 0;
   const int steps = 60000;
   for (int k = 0; k < steps; ++k) {
-    loop.step(vec1(ref(k * dT)));
+    loop.step(Vec1(Ref(k * dT)));
     double ey = std::abs(loop.state.e_Y(0));
     if (!std::isfinite(ey)) ey = INFINITY;  // a diverging run counts as not vanishing
     if (k < 10000) *early = std::max(*early, ey);
@@ -163,8 +163,8 @@ void cmrac_prediction_errors(double gamma_c, double* early, double* late) {
 
 TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
   double early, late, early_d, late_d;
-  cmrac_prediction_errors(20.0, &early, &late);
-  cmrac_prediction_errors(1e-6, &early_d, &late_d);
+  CmracPredictionErrors(20.0, &early, &late);
+  CmracPredictionErrors(1e-6, &early_d, &late_d);
   EXPECT_GT(early, 1e-2);
   EXPECT_LT(late, 0.05 * early);
   EXPECT_LT(late, 0.1 * late_d);
@@ -172,7 +172,7 @@ TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
 
 // BGF (4.49)-(4.51): Gamma(t) stays symmetric positive definite and bounded by gamma_0.
 TEST(Bgf, GainStaysPositiveDefiniteAndBounded) {
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::BGF);
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::BGF);
   c.gamma_theta = 1.0;
   c.gamma_Lambda = 1.0;
   c.gamma_c = 50.0;
@@ -180,11 +180,11 @@ TEST(Bgf, GainStaysPositiveDefiniteAndBounded) {
   c.gamma_0 = 2.0;
   c.regressor_reference = true;
   const double dT = 1e-3;
-  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(0.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, dT, Vec1(0.0));
   double min_eig = INFINITY, max_norm = 0, max_change = 0;
   const Eigen::MatrixXd G0 = loop.state.Gamma;
   for (int k = 0; k < 30000; ++k) {
-    loop.step(vec1(ref(k * dT)));
+    loop.step(Vec1(Ref(k * dT)));
     if (k % 10 == 0) {
       const Eigen::MatrixXd& G = loop.state.Gamma;
       ASSERT_LT((G - G.transpose()).norm(), 1e-9 * G.norm());
@@ -201,15 +201,15 @@ TEST(Bgf, GainStaysPositiveDefiniteAndBounded) {
 
 // Every table 4.1 law with all adaptation gains at zero is exactly the baseline u = K_x x.
 TEST(AllLaws, ZeroGainsReduceExactlyToBaseline) {
-  const Eigen::MatrixXd A_p = mat({{-1.0189, 0.9051}, {0.8223, -1.0774}});
-  const Eigen::MatrixXd B_p = mat({{-0.0022}, {-0.1756}});
-  const rc::DelayedPlant plant = rc::augment_output_integral(A_p, B_p, mat({{1.0, 0.0}}), 0.08);
-  const auto design = rc::lqr(plant.A, plant.B, Eigen::Vector3d(0, 0, 100).asDiagonal(),
+  const Eigen::MatrixXd A_p = Mat({{-1.0189, 0.9051}, {0.8223, -1.0774}});
+  const Eigen::MatrixXd B_p = Mat({{-0.0022}, {-0.1756}});
+  const rc::DelayedPlant plant = rc::AugmentOutputIntegral(A_p, B_p, Mat({{1.0, 0.0}}), 0.08);
+  const auto design = rc::Lqr(plant.A, plant.B, Eigen::Vector3d(0, 0, 100).asDiagonal(),
                               Eigen::MatrixXd::Identity(1, 1));
-  const rc::PlantTruth truth{mat({{0.5}}), mat({{-4.6839, -9.8197, 0.0}})};
+  const rc::PlantTruth truth{Mat({{0.5}}), Mat({{-4.6839, -9.8197, 0.0}})};
   for (rc::Law law : {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC, rc::Law::BGF,
                       rc::Law::CAPC, rc::Law::TDR}) {
-    rc::AdaptiveConfig c = rc::table41_config(law);
+    rc::AdaptiveConfig c = rc::Table41Config(law);
     c.regressor_reference = true;
     c.regressor_bias = true;
     c.gamma_c = 3.0;
@@ -217,9 +217,9 @@ TEST(AllLaws, ZeroGainsReduceExactlyToBaseline) {
     Loop loop(c, plant, truth, design.K_x, 0.01, Eigen::Vector3d(0.01, 0.0, 0.0));
     for (int k = 0; k < 2000; ++k) {
       const Eigen::VectorXd x = loop.plant.x;
-      const Eigen::VectorXd u = loop.step(vec1(0.05 * std::sin(0.01 * k)));
+      const Eigen::VectorXd u = loop.step(Vec1(0.05 * std::sin(0.01 * k)));
       const Eigen::VectorXd ubl = design.K_x * x;
-      ASSERT_EQ(u(0), ubl(0)) << rc::law_name(law) << " step " << k;
+      ASSERT_EQ(u(0), ubl(0)) << rc::LawName(law) << " step " << k;
     }
   }
 }
@@ -228,14 +228,14 @@ TEST(AllLaws, ZeroGainsReduceExactlyToBaseline) {
 // estimates finite when the true effectiveness (0.05) is below epsilon (0.2),
 // with the numerical floor as the last guard.
 TEST(Mrac, LambdaSafeguardKeepsEstimateInvertible) {
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::MRAC);
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
   c.gamma_theta = 1.0;
   c.gamma_Lambda = 2.0;
   c.epsilon_Lambda = 0.2;
-  Loop loop(c, rc::testing::scalar_plant(0.0), {mat({{0.05}}), mat({{0.0}})}, kKx, 1e-3, vec1(0.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.0), {Mat({{0.05}}), Mat({{0.0}})}, kKx, 1e-3, Vec1(0.0));
   double min_l = INFINITY;
   for (int k = 0; k < 20000; ++k) {
-    loop.step(vec1(2.0 * ref(1e-3 * k)));
+    loop.step(Vec1(2.0 * Ref(1e-3 * k)));
     min_l = std::min(min_l, loop.state.Lambda_hat(0));
     ASSERT_TRUE(loop.state.theta_hat.allFinite());
     ASSERT_TRUE(loop.plant.x.allFinite());

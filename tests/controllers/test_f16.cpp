@@ -16,8 +16,8 @@ namespace rc = raven::control;
 TEST(F16, CommandIsBoundedAndTimeVarying) {
   double lo = 1, hi = -1;
   for (double t = 0; t < 40; t += 0.01) {
-    lo = std::min(lo, rf::alpha_command(t));
-    hi = std::max(hi, rf::alpha_command(t));
+    lo = std::min(lo, rf::AlphaCommand(t));
+    hi = std::max(hi, rf::AlphaCommand(t));
   }
   EXPECT_LE(hi, 0.1 + 1e-12);
   EXPECT_GE(lo, -0.1 - 1e-12);
@@ -39,36 +39,36 @@ TEST(F16, TunedFileRoundTrips) {
   const std::string path = (std::filesystem::temp_directory_path() / "raven_f16_tuned_test.json").string();
   rf::TunedSet set{{"MRAC", {{"gamma_theta", 1234.5}, {"gamma_Lambda", 0.25}}},
                    {"TDR", {{"rho_0", 2.0}, {"gamma_c", 7.0}}}};
-  rf::write_tuned(path, set, rf::BenchmarkOptions{}, 10);
-  EXPECT_EQ(rf::read_tuned(path), set);
+  rf::WriteTuned(path, set, rf::BenchmarkOptions{}, 10);
+  EXPECT_EQ(rf::ReadTuned(path), set);
   std::remove(path.c_str());
-  EXPECT_THROW(rf::read_tuned(path), std::runtime_error);
+  EXPECT_THROW(rf::ReadTuned(path), std::runtime_error);
 }
 
 TEST(F16, BgfConfigBoundCoversInitialGain) {
-  const rf::Benchmark b = rf::make_benchmark(0.08);
+  const rf::Benchmark b = rf::MakeBenchmark(0.08);
   rf::BenchmarkOptions o;
-  const auto c = rf::make_config(rc::Law::TDR, {{"gamma_theta", 100.0}, {"gamma_0_margin", 0.5}}, b, o);
+  const auto c = rf::MakeConfig(rc::Law::TDR, {{"gamma_theta", 100.0}, {"gamma_0_margin", 0.5}}, b, o);
   rc::DelayedPlant p = b.nominal;
-  EXPECT_NO_THROW(rc::compile_adaptive(c, p, b.lqr.K_x, o.dT));
+  EXPECT_NO_THROW(rc::CompileAdaptive(c, p, b.lqr.K_x, o.dT));
   EXPECT_GT(c.gamma_0, 100.0);
 }
 
 TEST(F16, TunerSpendsExactlyItsBudget) {
   rf::BenchmarkOptions o;
   o.duration = 5.0;
-  const rf::Benchmark b = rf::make_benchmark(o.delay);
-  const rf::RunSummary star = rf::run_lqr_star(b, o);
+  const rf::Benchmark b = rf::MakeBenchmark(o.delay);
+  const rf::RunSummary star = rf::RunLqrStar(b, o);
   rf::TuneOptions t;
   t.budget = 25;
   t.verbose = false;
-  const rf::TuneResult r = rf::tune(rc::Law::MRAC, b, o, star, t);
+  const rf::TuneResult r = rf::Tune(rc::Law::MRAC, b, o, star, t);
   EXPECT_EQ(r.evaluations, 25);
   EXPECT_TRUE(std::isfinite(r.J));
 }
 
 namespace {
-int run_cli(std::vector<std::string> args) {
+int RunCli(std::vector<std::string> args) {
   CLI::App app{"test"};
   raven::worlds::AddF16Command(app);
   std::vector<const char*> argv{"raven"};
@@ -83,9 +83,9 @@ int run_cli(std::vector<std::string> args) {
 }  // namespace
 
 TEST(F16, BadCommandLineGivesNonZeroExit) {
-  EXPECT_NE(run_cli({"f16", "--delay", "0.085"}), 0);  // not a multiple of dT
-  EXPECT_NE(run_cli({"f16", "--delay", "-1"}), 0);
-  EXPECT_NE(run_cli({"f16", "--delay", "abc"}), 0);
-  EXPECT_NE(run_cli({"f16"}), 0);  // nothing to do
-  EXPECT_NE(run_cli({"f16", "--delay", "0.08", "--tuned", "/nonexistent/file.json"}), 0);
+  EXPECT_NE(RunCli({"f16", "--delay", "0.085"}), 0);  // not a multiple of dT
+  EXPECT_NE(RunCli({"f16", "--delay", "-1"}), 0);
+  EXPECT_NE(RunCli({"f16", "--delay", "abc"}), 0);
+  EXPECT_NE(RunCli({"f16"}), 0);  // nothing to do
+  EXPECT_NE(RunCli({"f16", "--delay", "0.08", "--tuned", "/nonexistent/file.json"}), 0);
 }

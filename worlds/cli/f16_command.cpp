@@ -39,21 +39,21 @@ struct CommandOptions {
 const rc::Law kLaws[] = {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC,
                          rc::Law::BGF,      rc::Law::CAPC, rc::Law::TDR};
 
-std::string tuned_name(double delay) {
+std::string TunedName(double delay) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "tau%03ld.json", std::lround(delay * 1000.0));
   return buf;
 }
 
-std::string fmt(const Eigen::MatrixXd& M) {
+std::string Fmt(const Eigen::MatrixXd& M) {
   std::ostringstream os;
   os << std::setprecision(6) << M;
   return os.str();
 }
 
-void print_design(const Benchmark& b) {
+void PrintDesign(const Benchmark& b) {
   std::cout << "F-16 short period (4.75)-(4.76) with integrated alpha error (4.78)\n"
-            << "A =\n" << fmt(b.nominal.A) << "\nB =\n" << fmt(b.nominal.B) << "\n"
+            << "A =\n" << Fmt(b.nominal.A) << "\nB =\n" << Fmt(b.nominal.B) << "\n"
             << "LQR Q = diag(0, 0, 100), R = 1; u = K_x x (3.10)\n"
             << "K_x (Raven)  = " << std::setprecision(6) << b.lqr.K_x << "\n"
             << "K_x (thesis) = 10.8786 6.0589 10\n";
@@ -62,19 +62,19 @@ void print_design(const Benchmark& b) {
   std::cout << "K_x (Raven) - K_x (thesis) = " << (mine - thesis) << " (relative "
             << (mine - thesis).norm() / thesis.norm() << ")\n"
             << "CARE relative residual = " << b.lqr.care.relative_residual << "\n";
-  const auto range = lqr_rounding_range();
+  const auto range = LqrRoundingRange();
   std::cout << "K_x range over the +-5e-5 roundings of A_p, B_p in (4.76): [" << range.first << "] .. ["
             << range.second << "]\n"
             << "A_m eigenvalues = " << b.lqr.A_m.eigenvalues().transpose() << "\n";
-  const Eigen::MatrixXd P = rc::solve_lyapunov(b.lqr.A_m, Eigen::MatrixXd::Identity(3, 3));
-  std::cout << "P (A_m^T P + P A_m = -I, (4.58)) =\n" << fmt(P) << "\n"
-            << "Lyapunov relative residual = " << rc::lyapunov_residual(b.lqr.A_m, P, Eigen::MatrixXd::Identity(3, 3))
+  const Eigen::MatrixXd P = rc::SolveLyapunov(b.lqr.A_m, Eigen::MatrixXd::Identity(3, 3));
+  std::cout << "P (A_m^T P + P A_m = -I, (4.58)) =\n" << Fmt(P) << "\n"
+            << "Lyapunov relative residual = " << rc::LyapunovResidual(b.lqr.A_m, P, Eigen::MatrixXd::Identity(3, 3))
             << "\nLQR* (true plant) K_x = " << b.lqr_star.K_x << "\n"
             << "critical delay on the true plant (10 ms grid, |alpha| > 0.5 rad within 120 s): baseline "
-            << critical_delay(false) * 1000 << " ms, LQR* " << critical_delay(true) * 1000 << " ms\n";
+            << CriticalDelay(false) * 1000 << " ms, LQR* " << CriticalDelay(true) * 1000 << " ms\n";
 }
 
-void write_series(const std::string& path, const RunSummary& r) {
+void WriteSeries(const std::string& path, const RunSummary& r) {
   std::ofstream f(path);
   if (!f) throw std::runtime_error("cannot write " + path);
   f << "t,alpha_cmd,alpha,alpha_m,q,delta_e,Lambda_hat\n";
@@ -84,7 +84,7 @@ void write_series(const std::string& path, const RunSummary& r) {
       << s.delta_e[i] << ',' << s.Lambda_hat[i] << '\n';
 }
 
-std::string num(double v) {
+std::string Num(double v) {
   std::ostringstream os;
   os << std::setprecision(3) << v;
   return os.str();
@@ -92,28 +92,28 @@ std::string num(double v) {
 
 // --tune: every law with free parameters tuned against LQR*, the set
 // written to --out; returns the file's path.
-std::string tune_all(const CommandOptions& o, const Benchmark& bench, const BenchmarkOptions& opt,
+std::string TuneAll(const CommandOptions& o, const Benchmark& bench, const BenchmarkOptions& opt,
                      const RunSummary& star) {
   TunedSet set;
   TuneOptions topt;
   topt.budget = o.budget;
   for (rc::Law law : kLaws) {
-    if (free_parameters(law).empty()) continue;
-    const TuneResult t = tune(law, bench, opt, star, topt);
-    std::cerr << "tuned " << rc::law_name(law) << ": J = " << t.J << " after " << t.evaluations << " evaluations ("
-              << num(t.seconds) << " s)\n";
-    set[rc::law_name(law)] = t.params;
+    if (FreeParameters(law).empty()) continue;
+    const TuneResult t = Tune(law, bench, opt, star, topt);
+    std::cerr << "tuned " << rc::LawName(law) << ": J = " << t.J << " after " << t.evaluations << " evaluations ("
+              << Num(t.seconds) << " s)\n";
+    set[rc::LawName(law)] = t.params;
   }
-  const std::string tuned_path = (fs::path(o.out) / tuned_name(opt.delay)).string();
-  write_tuned(tuned_path, set, opt, o.budget);
+  const std::string tuned_path = (fs::path(o.out) / TunedName(opt.delay)).string();
+  WriteTuned(tuned_path, set, opt, o.budget);
   std::cerr << "wrote " << tuned_path << "\n";
   return tuned_path;
 }
 
 // The table's files in --out: table_tauNNN.md (with build and parameter file) and table_tauNNN.csv.
-void write_table(const CommandOptions& o, const BenchmarkOptions& opt, const std::string& tuned_path,
+void WriteTable(const CommandOptions& o, const BenchmarkOptions& opt, const std::string& tuned_path,
                  const std::string& md, const std::string& csv) {
-  const std::string stem = "table_" + tuned_name(opt.delay).substr(0, 6);
+  const std::string stem = "table_" + TunedName(opt.delay).substr(0, 6);
   std::ofstream(fs::path(o.out) / (stem + ".md")) << "F-16 benchmark, tau = " << opt.delay * 1000
                                                     << " ms (normalised by LQR*, (4.80)); build " << worlds::BuildHash()
                                                     << "; parameters " << tuned_path << "\n\n" << md;
@@ -121,20 +121,20 @@ void write_table(const CommandOptions& o, const BenchmarkOptions& opt, const std
   std::cout << "\nwrote " << (fs::path(o.out) / (stem + ".md")).string() << " and .csv\n";
 }
 
-int run_table(const CommandOptions& o) {
+int RunTable(const CommandOptions& o) {
   BenchmarkOptions opt;
   opt.dT = o.dT;
   opt.duration = o.duration;
   opt.delay = o.delay;
   opt.validate();
-  const Benchmark bench = make_benchmark(opt.delay);
-  std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + tuned_name(opt.delay) : o.tuned;
-  if (!o.tune) read_tuned(tuned_path);  // fail early, before writing anything
+  const Benchmark bench = MakeBenchmark(opt.delay);
+  std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(opt.delay) : o.tuned;
+  if (!o.tune) ReadTuned(tuned_path);  // fail early, before writing anything
   fs::create_directories(o.out);
-  const RunSummary star = run_lqr_star(bench, opt, o.series);
-  if (o.tune) tuned_path = tune_all(o, bench, opt, star);
-  const TunedSet tuned = read_tuned(tuned_path);  // tables always come from the file
-  if (const std::string m = tuned_mismatch(tuned_path, opt); !m.empty()) std::cerr << "warning: " << m << "\n";
+  const RunSummary star = RunLqrStar(bench, opt, o.series);
+  if (o.tune) tuned_path = TuneAll(o, bench, opt, star);
+  const TunedSet tuned = ReadTuned(tuned_path);  // tables always come from the file
+  if (const std::string m = TunedMismatch(tuned_path, opt); !m.empty()) std::cerr << "warning: " << m << "\n";
   std::cout << "F-16, tau = " << opt.delay * 1000 << " ms, dT = " << opt.dT << " s, " << opt.duration
             << " s; parameters from " << tuned_path << "\n\n";
   std::ostringstream md, csv;
@@ -142,8 +142,8 @@ int run_table(const CommandOptions& o) {
   csv << "law,delay_s,e_bar,delta_e_bar,delta_e_dot_bar,J,diverged,e_norm,e_cmd_norm,e_cmd_bar,u_norm,du_norm,"
          "max_abs_u_deg,lambda_floor_hits\n";
   auto row = [&](const RunSummary& r) {
-    const Normalised n = normalise(r, star);
-    md << "| " << r.law << " | " << num(n.e) << " | " << num(n.u) << " | " << num(n.du) << " | " << num(n.J) << " | "
+    const Normalised n = Normalise(r, star);
+    md << "| " << r.law << " | " << Num(n.e) << " | " << Num(n.u) << " | " << Num(n.du) << " | " << Num(n.J) << " | "
        << (r.diverged ? "yes" : "no") << " |\n";
     csv << r.law << ',' << opt.delay << ',' << n.e << ',' << n.u << ',' << n.du << ',' << n.J << ','
         << (r.diverged ? 1 : 0) << ',' << r.e_norm << ',' << r.e_cmd_norm << ',' << r.e_cmd_norm / star.e_cmd_norm
@@ -152,24 +152,24 @@ int run_table(const CommandOptions& o) {
   };
   for (rc::Law law : kLaws) {
     std::map<std::string, double> params;
-    auto it = tuned.find(rc::law_name(law));
+    auto it = tuned.find(rc::LawName(law));
     if (it != tuned.end()) params = it->second;
-    else if (!free_parameters(law).empty())
-      std::cerr << "warning: " << rc::law_name(law) << " not in " << tuned_path << "; using defaults\n";
-    const auto cfg = make_config(law, params, bench, opt);
-    const RunSummary r = run_law(bench, opt, cfg, bench.lqr.K_x, o.series);
+    else if (!FreeParameters(law).empty())
+      std::cerr << "warning: " << rc::LawName(law) << " not in " << tuned_path << "; using defaults\n";
+    const auto cfg = MakeConfig(law, params, bench, opt);
+    const RunSummary r = RunLaw(bench, opt, cfg, bench.lqr.K_x, o.series);
     row(r);
-    if (o.series) write_series((fs::path(o.out) / ("series_" + std::string(rc::law_name(law)) + "_" +
-                                                   tuned_name(opt.delay).substr(0, 6) + ".csv")).string(), r);
+    if (o.series) WriteSeries((fs::path(o.out) / ("series_" + std::string(rc::LawName(law)) + "_" +
+                                                   TunedName(opt.delay).substr(0, 6) + ".csv")).string(), r);
   }
   row(star);
-  if (o.series) write_series((fs::path(o.out) / ("series_LQRstar_" + tuned_name(opt.delay).substr(0, 6) + ".csv")).string(), star);
+  if (o.series) WriteSeries((fs::path(o.out) / ("series_LQRstar_" + TunedName(opt.delay).substr(0, 6) + ".csv")).string(), star);
   std::cout << md.str();
-  write_table(o, opt, tuned_path, md.str(), csv.str());
+  WriteTable(o, opt, tuned_path, md.str(), csv.str());
   return 0;
 }
 
-int run_motivation(const CommandOptions& o) {
+int RunMotivation(const CommandOptions& o) {
   BenchmarkOptions opt0;
   opt0.dT = o.dT;
   opt0.duration = o.duration;
@@ -179,19 +179,19 @@ int run_motivation(const CommandOptions& o) {
   opt0.validate();
   opt40.validate();
   fs::create_directories(o.out);
-  const Benchmark b0 = make_benchmark(0.0), b40 = make_benchmark(0.04);
-  const RunSummary star0 = run_lqr_star(b0, opt0), star40 = run_lqr_star(b40, opt40);
-  std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + tuned_name(0.0) : o.tuned;
+  const Benchmark b0 = MakeBenchmark(0.0), b40 = MakeBenchmark(0.04);
+  const RunSummary star0 = RunLqrStar(b0, opt0), star40 = RunLqrStar(b40, opt40);
+  std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(0.0) : o.tuned;
   if (o.tune) {
     TuneOptions topt;
     topt.budget = o.budget;
-    const TuneResult t = tune(rc::Law::MRAC, b0, opt0, star0, topt);
+    const TuneResult t = Tune(rc::Law::MRAC, b0, opt0, star0, topt);
     std::cerr << "tuned MRAC at tau = 0: J = " << t.J << " after " << t.evaluations << " evaluations\n";
-    tuned_path = (fs::path(o.out) / tuned_name(0.0)).string();
-    write_tuned(tuned_path, {{"MRAC", t.params}}, opt0, o.budget);
+    tuned_path = (fs::path(o.out) / TunedName(0.0)).string();
+    WriteTuned(tuned_path, {{"MRAC", t.params}}, opt0, o.budget);
   }
-  const TunedSet tuned = read_tuned(tuned_path);
-  if (const std::string m = tuned_mismatch(tuned_path, opt0); !m.empty()) std::cerr << "warning: " << m << "\n";
+  const TunedSet tuned = ReadTuned(tuned_path);
+  if (const std::string m = TunedMismatch(tuned_path, opt0); !m.empty()) std::cerr << "warning: " << m << "\n";
   if (!tuned.count("MRAC")) throw std::runtime_error(tuned_path + " has no MRAC entry");
   auto mrac = tuned.at("MRAC");
   auto low = mrac;
@@ -203,33 +203,33 @@ int run_motivation(const CommandOptions& o) {
     const RunSummary* star;
   };
   std::vector<Case> cases;
-  cases.push_back({"LQR_tau0", run_law(b0, opt0, rc::table41_config(rc::Law::Baseline), b0.lqr.K_x, true), &star0});
-  cases.push_back({"MRAC_tau0", run_law(b0, opt0, make_config(rc::Law::MRAC, mrac, b0, opt0), b0.lqr.K_x, true), &star0});
-  cases.push_back({"MRAC_tau40", run_law(b40, opt40, make_config(rc::Law::MRAC, mrac, b40, opt40), b40.lqr.K_x, true), &star40});
-  cases.push_back({"MRAC_low_gain_tau40", run_law(b40, opt40, make_config(rc::Law::MRAC, low, b40, opt40), b40.lqr.K_x, true), &star40});
+  cases.push_back({"LQR_tau0", RunLaw(b0, opt0, rc::Table41Config(rc::Law::Baseline), b0.lqr.K_x, true), &star0});
+  cases.push_back({"MRAC_tau0", RunLaw(b0, opt0, MakeConfig(rc::Law::MRAC, mrac, b0, opt0), b0.lqr.K_x, true), &star0});
+  cases.push_back({"MRAC_tau40", RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, mrac, b40, opt40), b40.lqr.K_x, true), &star40});
+  cases.push_back({"MRAC_low_gain_tau40", RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, low, b40, opt40), b40.lqr.K_x, true), &star40});
   std::cout << "40 ms motivational case (figs. 4-6..4-8); MRAC gains from " << tuned_path << "\n\n"
             << "| case | e_bar | delta_e_bar | delta_e_dot_bar | max abs delta_e (deg) | diverged |\n|---|---|---|---|---|---|\n";
   for (const auto& c : cases) {
-    const Normalised n = normalise(c.run, *c.star);
-    std::cout << "| " << c.name << " | " << num(n.e) << " | " << num(n.u) << " | " << num(n.du) << " | "
-              << num(c.run.max_abs_u) << " | " << (c.run.diverged ? "yes" : "no") << " |\n";
-    write_series((fs::path(o.out) / ("motivation_" + c.name + ".csv")).string(), c.run);
+    const Normalised n = Normalise(c.run, *c.star);
+    std::cout << "| " << c.name << " | " << Num(n.e) << " | " << Num(n.u) << " | " << Num(n.du) << " | "
+              << Num(c.run.max_abs_u) << " | " << (c.run.diverged ? "yes" : "no") << " |\n";
+    WriteSeries((fs::path(o.out) / ("motivation_" + c.name + ".csv")).string(), c.run);
   }
   std::cout << "\n(normalised by LQR* at the same delay); series in " << o.out << "/motivation_*.csv\n";
   return 0;
 }
 
-int run_command(const CommandOptions& o) {
+int RunCommand(const CommandOptions& o) {
   if (!o.design && !o.motivation && o.delay < 0)
     throw std::invalid_argument("nothing to do: give --design, --delay SECONDS or --motivation");
-  if (o.design) print_design(make_benchmark(0.0));
-  if (o.motivation) run_motivation(o);
-  if (o.delay >= 0) run_table(o);
+  if (o.design) PrintDesign(MakeBenchmark(0.0));
+  if (o.motivation) RunMotivation(o);
+  if (o.delay >= 0) RunTable(o);
   return 0;
 }
 
 // A one-line validator: a finite number, > 0 (strict) or >= 0.
-CLI::Validator number_check(bool strict) {
+CLI::Validator NumberCheck(bool strict) {
   return CLI::Validator(
       [strict](std::string& in) -> std::string {
         try {
@@ -255,7 +255,7 @@ void AddF16Command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("f16", "F-16 short-period time-delay benchmark (thesis 4.2.3, tables 4.2-4.3)");
   sub->add_flag("--design", opts->design, "print the LQR design: K_x vs the thesis, A_m eigenvalues, P");
   sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it")
-      ->check(number_check(false));
+      ->check(NumberCheck(false));
   sub->add_flag("--tune", opts->tune, "tune every law with NLopt first and write the tuned file to --out");
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")
       ->check(CLI::Range(1, 100000))
@@ -264,14 +264,14 @@ void AddF16Command(CLI::App& app) {
   sub->add_option("--tuned", opts->tuned, "tuned-parameter JSON to read (default: worlds/experiments/f16/tuned/tauNNN.json)");
   sub->add_flag("--motivation", opts->motivation, "the 40 ms case: MRAC tuned at 0 ms, and with gains / 100");
   sub->add_flag("--series", opts->series, "also write every law's time series as CSV");
-  sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(number_check(true))->capture_default_str();
+  sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(NumberCheck(true))->capture_default_str();
   sub->add_option("--duration", opts->duration, "simulated time per run in s")
-      ->check(number_check(true))
+      ->check(NumberCheck(true))
       ->capture_default_str();
   sub->callback([opts] {
     int code = 0;
     try {
-      code = run_command(*opts);
+      code = RunCommand(*opts);
     } catch (const std::exception& e) {
       std::cerr << "raven f16: error: " << e.what() << "\n";
       code = 2;

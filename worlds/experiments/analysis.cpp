@@ -124,7 +124,7 @@ f16::MarginOptions F16Options(const MarginArgs& a) {
   o.tolerance = a.tolerance;
   o.max_delay = a.max_delay;
   try {
-    rc::delay_steps(o.design_delay, o.dT, "design delay");
+    rc::DelaySteps(o.design_delay, o.dT, "design delay");
   } catch (const std::invalid_argument& e) {
     throw UsageError("--design-delay", e.what());
   }
@@ -136,7 +136,7 @@ f16::MarginOptions F16Options(const MarginArgs& a) {
 // The tuned parameters of the file, or a usage error naming --tuned.
 f16::TunedSet ReadTunedOrUsage(const std::string& path) {
   try {
-    return f16::read_tuned(path);
+    return f16::ReadTuned(path);
   } catch (const std::exception& e) {
     throw UsageError("--tuned", e.what());
   }
@@ -157,26 +157,26 @@ F16Law ResolveF16Law(const MarginArgs& a, const f16::Benchmark& bench, const f16
   F16Law l;
   l.star = law_name == "lqr*" || law_name == "lqrstar";
   if (l.star) {
-    l.cfg = rc::table41_config(rc::Law::Baseline);
+    l.cfg = rc::Table41Config(rc::Law::Baseline);
     l.cfg.name = "LQR*";
     return l;
   }
   rc::Law law;
   try {
-    law = rc::law_from_name(a.controller);
+    law = rc::LawFromName(a.controller);
   } catch (const std::invalid_argument& e) {
     throw UsageError("--controller", std::string(e.what()) + " or lqrstar");
   }
   std::map<std::string, double> params;
-  if (!f16::free_parameters(law).empty()) {
+  if (!f16::FreeParameters(law).empty()) {
     const std::string path = TunedPathFor(a, opt.design_delay);
     const f16::TunedSet set = ReadTunedOrUsage(path);
-    auto it = set.find(rc::law_name(law));
-    if (it == set.end()) throw UsageError("--tuned", path + " has no " + rc::law_name(law) + " entry");
+    auto it = set.find(rc::LawName(law));
+    if (it == set.end()) throw UsageError("--tuned", path + " has no " + rc::LawName(law) + " entry");
     params = it->second;
     l.source = path;
   }
-  l.cfg = f16::make_config(law, params, bench, bo);
+  l.cfg = f16::MakeConfig(law, params, bench, bo);
   return l;
 }
 
@@ -214,14 +214,14 @@ void ReportTheoryMargins(std::ostream& rep, const MarginArgs& a, const f16::Benc
     const Eigen::MatrixXd A_true = bench.nominal.A + B_true * bench.truth.K_pert;
     rep << "\nfixed linear loop: continuous-time delay margin PM/w_c (Nyquist of -K_x (sI - A)^-1 B on the true "
            "plant) = "
-        << Ms(rc::lti_delay_margin(A_true, B_true, K_x)) << " ms; the sampled loop (ZOH, dT = " << opt.dT
+        << Ms(rc::LtiDelayMargin(A_true, B_true, K_x)) << " ms; the sampled loop (ZOH, dT = " << opt.dT
         << " s) loses about dT/2\n";
   }
   if (cfg.bgf) {
     const double wb = a.omega_bound >= 0 ? a.omega_bound : a.omega_margin * nominal.omega_max;
     const double wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * nominal.omega_f_max;
-    const rc::AdaptiveModel M = f16::compile_at(bench, cfg, opt.design_delay, opt.dT);
-    const rc::TheoryMargin t = rc::theory_margin(rc::theory_input(cfg, M, wb, wfb));
+    const rc::AdaptiveModel M = f16::CompileAt(bench, cfg, opt.design_delay, opt.dT);
+    const rc::TheoryMargin t = rc::ComputeTheoryMargin(rc::TheoryInput(cfg, M, wb, wfb));
     rep << "\ntheory margin (4.74) with ||omega|| <= " << Num(wb) << ", ||omega_f|| <= " << Num(wfb)
         << (a.omega_bound >= 0 ? " (stated)" : " (measured x " + Num(a.omega_margin) + ")") << ", gamma_0 = "
         << Num(cfg.gamma_0) << ", gamma_c = " << Num(cfg.gamma_c) << ": tau_i = " << Ms(t.tau_i)
@@ -245,20 +245,20 @@ void WriteMarginReport(const fs::path& out, const std::string& rep, const rc::Cr
 
 int MarginF16(const MarginArgs& a) {
   const f16::MarginOptions opt = F16Options(a);
-  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
+  const f16::Benchmark bench = f16::MakeBenchmark(opt.design_delay);
   const F16Law l = ResolveF16Law(a, bench, opt);
   const Eigen::MatrixXd K_x = l.star ? bench.lqr_star.K_x : bench.lqr.K_x;
   const fs::path out = a.out.empty() ? fs::path("out/margin_f16_" + Lower(a.controller)) : fs::path(a.out);
   fs::create_directories(out);
   std::ostringstream rep;
   WriteF16MarginHeader(rep, l, opt);
-  const f16::MarginRun nominal = f16::run_true_delay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
+  const f16::MarginRun nominal = f16::RunTrueDelay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
   rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
       << Num(nominal.omega_max) << ", max ||omega_f|| = " << Num(nominal.omega_f_max) << "\n";
-  const f16::MarginRun at_zero = f16::run_true_delay(bench, l.cfg, K_x, 0.0, opt, l.star);
+  const f16::MarginRun at_zero = f16::RunTrueDelay(bench, l.cfg, K_x, 0.0, opt, l.star);
   rep << "run at true delay 0 (controller still built for " << Ms(opt.design_delay)
       << " ms): " << (at_zero.verdict.unstable ? "unstable" : "stable") << ", " << at_zero.verdict.reason << "\n";
-  const rc::CriticalDelay crit = f16::critical_delay_of(bench, l.cfg, K_x, opt, l.star);
+  const rc::CriticalDelay crit = f16::CriticalDelayOf(bench, l.cfg, K_x, opt, l.star);
   ReportCriticalDelay(rep, crit);
   ReportTheoryMargins(rep, a, bench, l, K_x, nominal, opt);
   WriteMarginReport(out, rep.str(), crit);
@@ -277,8 +277,8 @@ struct OmegaBounds {
 OmegaBounds CandidateBounds(const MarginArgs& a, const f16::Benchmark& bench, const f16::BenchmarkOptions& bo,
                             const std::map<std::string, double>& start, const f16::MarginOptions& opt) {
   OmegaBounds o;
-  const rc::AdaptiveConfig tuned = f16::make_config(rc::Law::TDR, start, bench, bo);
-  o.nominal = f16::run_true_delay(bench, tuned, bench.lqr.K_x, opt.design_delay, opt);
+  const rc::AdaptiveConfig tuned = f16::MakeConfig(rc::Law::TDR, start, bench, bo);
+  o.nominal = f16::RunTrueDelay(bench, tuned, bench.lqr.K_x, opt.design_delay, opt);
   o.wb = a.omega_bound >= 0 ? a.omega_bound : a.omega_margin * o.nominal.omega_max;
   o.wfb = a.omega_f_bound >= 0 ? a.omega_f_bound : a.omega_margin * o.nominal.omega_f_max;
   return o;
@@ -326,7 +326,7 @@ void StartCandidateTables(CandidateTables& t, const fs::path& out) {
 void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, const f16::Candidate& c,
                   const MarginArgs& a, const OmegaBounds& w, const f16::BenchmarkOptions& bo) {
   const double td = dms / 1000.0;
-  const double j2 = std::isfinite(c.J) ? rc::cost_j2(c.normalised.e, c.normalised.u, c.normalised.du,
+  const double j2 = std::isfinite(c.J) ? rc::CostJ2(c.normalised.e, c.normalised.u, c.normalised.du,
                                                       c.theory.tau_star, a.tau_goal)
                                        : INFINITY;
   t.md << "| " << i << " | " << dms << " | " << Num(c.config.gamma_0) << " | " << Num(c.config.gamma_c) << " | "
@@ -348,7 +348,7 @@ void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, co
   p["gamma_Lambda"] = c.config.gamma_Lambda;
   p["gamma_past"] = c.config.gamma_past;
   p["gamma_past_r"] = c.config.gamma_past_r;
-  f16::write_tuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
+  f16::WriteTuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
 }
 
 // figs. 4-13 (J2 per candidate) and 4-14 (tau* against tau_crit), by gnuplot.
@@ -375,11 +375,11 @@ int MarginCandidates(const MarginArgs& a) {
   const f16::MarginOptions opt = F16Options(a);
   const std::vector<double> designs_ms = ParseList("--designs", a.designs);
   if (a.budget < 0) throw UsageError("--budget", "must be >= 0, got " + std::to_string(a.budget));
-  const f16::Benchmark bench = f16::make_benchmark(opt.design_delay);
+  const f16::Benchmark bench = f16::MakeBenchmark(opt.design_delay);
   f16::BenchmarkOptions bo;
   bo.delay = opt.design_delay;
   bo.dT = opt.dT;
-  const f16::RunSummary star = f16::run_lqr_star(bench, bo);
+  const f16::RunSummary star = f16::RunLqrStar(bench, bo);
   const std::string path = TunedPathFor(a, opt.design_delay);
   const f16::TunedSet set = ReadTunedOrUsage(path);
   if (!set.count("TDR")) throw UsageError("--tuned", path + " has no TDR entry");
@@ -397,7 +397,7 @@ int MarginCandidates(const MarginArgs& a) {
     std::cerr << "candidate " << i << ": tau_design = " << dms << " ms ...\n";
     f16::Candidate c;
     try {
-      c = f16::design_candidate(bench, star, dms / 1000.0, start, w.wb, w.wfb, opt, a.budget);
+      c = f16::DesignCandidate(bench, star, dms / 1000.0, start, w.wb, w.wfb, opt, a.budget);
     } catch (const std::invalid_argument& e) {
       t.md << "| " << i << " | " << dms << " | - | - | - | - | - | - | - | - | - | - | infeasible: " << e.what()
            << " |\n";
@@ -449,7 +449,7 @@ rc::StabilityVerdict WorldVerdict(const std::string& target, std::vector<std::st
     trace.push_back(worst);
     if (!std::isfinite(worst) || worst > crit.bound) break;
   }
-  return rc::classify_trace(trace, every * spec.dt_s, crit);
+  return rc::ClassifyTrace(trace, every * spec.dt_s, crit);
 }
 
 // Quadrotor world: the true delay (key delay) is raised with every inner loop
@@ -487,7 +487,7 @@ int MarginWorld(const MarginArgs& a) {
   const rc::StabilityVerdict nominal = WorldVerdict(a.target, sets, design, crit);
   rep << "nominal run at the design delay: " << nominal.reason << "\n";
   const rc::CriticalDelay c =
-      rc::find_critical_delay([&](double t) { return WorldVerdict(a.target, sets, t, crit).unstable; }, b);
+      rc::FindCriticalDelay([&](double t) { return WorldVerdict(a.target, sets, t, crit).unstable; }, b);
   ReportCriticalDelay(rep, c);
   const fs::path out = a.out.empty() ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" +
                                                 Lower(a.controller))
@@ -518,26 +518,26 @@ double PiCriticalDelay(double a_m, double gamma, double sigma, rc::CriticalDelay
   sys.gamma = gamma;
   sys.sigma = sigma;
   sys.x0 = 0.1 * sigma;
-  const double lin = rc::pi_loop_margins(a_m, gamma, sigma).delay_margin_s;
+  const double lin = rc::ComputePiLoopMargins(a_m, gamma, sigma).delay_margin_s;
   // Enough periods of the crossover oscillation for the envelope test.
-  const double period = 2 * 3.14159265358979 / rc::pi_loop_margins(a_m, gamma, sigma).crossover_rad_s;
+  const double period = 2 * 3.14159265358979 / rc::ComputePiLoopMargins(a_m, gamma, sigma).crossover_rad_s;
   const double h = std::min(1e-3, period / 1000.0);
   rc::InstabilityCriterion c;
   c.bound = 1e3 * sigma;
   c.window_s = std::max(8.0, 6 * period);
   const double duration = 4 * c.window_s;
   auto unstable = [&](double tau) {
-    const auto run = rc::simulate_pi_system(sys, tau, duration, h);
+    const auto run = rc::SimulatePiSystem(sys, tau, duration, h);
     std::vector<double> e(run.x.size());
     for (size_t i = 0; i < e.size(); ++i) e[i] = std::abs(run.x[i] - run.x_m[i]);
-    return rc::classify_trace(e, h, c).unstable;
+    return rc::ClassifyTrace(e, h, c).unstable;
   };
   rc::BisectionOptions b;
   b.lo = 0;
   b.hi = std::max(lin * 0.5, 1e-3);
   b.tolerance = std::max(2 * h, 0.005 * lin);
   b.max_delay = 100.0;
-  const auto r = rc::find_critical_delay(unstable, b);
+  const auto r = rc::FindCriticalDelay(unstable, b);
   if (detail) *detail = r;
   return r.found ? r.tau_crit : NAN;
 }
@@ -557,11 +557,11 @@ rc::PiLoopMargins ReportDescribingFunction(std::ostream& rep, const DfArgs& a) {
          "period, omega = 2 rad/s):\n\n| A | N(A) (4.15) | simulated b1/A | difference |\n|---|---|---|---|\n";
   for (double r : {0.51, 0.6, 0.75, 1.0, 1.5, 2.0, 4.0, 10.0}) {
     const double A = r * a.sigma;
-    const double n = rc::describing_function(A, a.sigma, a.gamma);
-    const double s = rc::simulated_first_harmonic(A, a.sigma, a.gamma, 2.0) / A;
+    const double n = rc::DescribingFunction(A, a.sigma, a.gamma);
+    const double s = rc::SimulatedFirstHarmonic(A, a.sigma, a.gamma, 2.0) / A;
     rep << "| " << Num(A) << " | " << Num(n, 6) << " | " << Num(s, 6) << " | " << Num(s - n, 2) << " |\n";
   }
-  const rc::PiLoopMargins m = rc::pi_loop_margins(a.a_m, a.gamma, a.sigma);
+  const rc::PiLoopMargins m = rc::ComputePiLoopMargins(a.a_m, a.gamma, a.sigma);
   rep << "\n-1/N(A) for A > sigma/2 covers (-inf, " << Num(-1.0 / a.gamma) << "] on the negative real axis.\n"
       << "G(jw) = 1/(jw (jw - a_m)) (4.16) phase crossover: "
       << (std::isfinite(m.phase_crossover_rad_s) ? Num(m.phase_crossover_rad_s) + " rad/s" : std::string("none"))
@@ -584,7 +584,7 @@ void ReportMarginsOverGamma(std::ostream& rep, const DfArgs& a, const std::vecto
   std::ofstream dat(out / "margins.dat");
   dat << "# gamma pm_deg dm_ms sim_ms\n";
   for (double g : gammas) {
-    const rc::PiLoopMargins mg = rc::pi_loop_margins(a.a_m, g, a.sigma);
+    const rc::PiLoopMargins mg = rc::ComputePiLoopMargins(a.a_m, g, a.sigma);
     const double sim = a.no_sim ? NAN : PiCriticalDelay(a.a_m, g, a.sigma);
     rep << "| " << Num(g) << " | " << Num(mg.crossover_rad_s) << " | " << Num(mg.phase_margin_deg) << " | "
         << Ms(mg.delay_margin_s) << " | " << (std::isfinite(sim) ? Ms(sim) : std::string("-")) << " |\n";
@@ -605,10 +605,10 @@ void ReportBeyondMargin(std::ostream& rep, const DfArgs& a, const rc::PiLoopMarg
   sys.x0 = 0.1 * a.sigma;
   for (double f : {1.1, 1.25, 1.5, 2.0, 3.0}) {
     const double tau = f * m.delay_margin_s;
-    const rc::DelayedLimitCycle lc = rc::pi_delayed_limit_cycle(a.a_m, a.gamma, a.sigma, tau);
+    const rc::DelayedLimitCycle lc = rc::PiDelayedLimitCycle(a.a_m, a.gamma, a.sigma, tau);
     const double h = std::min(1e-3, 2 * 3.14159265358979 / lc.omega / 1000.0);
     const double T = 80.0;
-    const auto run = rc::simulate_pi_system(sys, tau, T, h);
+    const auto run = rc::SimulatePiSystem(sys, tau, T, h);
     double peak = 0;
     int crossings = 0;
     const size_t from = run.x.size() * 3 / 4;
@@ -634,7 +634,7 @@ void WriteNyquistData(const fs::path& out, const DfArgs& a) {
   std::ofstream nn(out / "nyquist_N.dat");
   for (int i = 1; i <= 400; ++i) {
     const double A = 0.5 * a.sigma * (1.0 + 0.002 * i * i / 4.0);
-    nn << -1.0 / rc::describing_function(A, a.sigma, a.gamma) << " 0 " << A << '\n';
+    nn << -1.0 / rc::DescribingFunction(A, a.sigma, a.gamma) << " 0 " << A << '\n';
   }
 }
 
@@ -704,13 +704,13 @@ int RunGains(const GainsArgs& a) {
   if (!std::isnan(a.r_max) && !(a.r_max > 0)) throw UsageError("--r-max", "must be > 0, got " + Num(a.r_max));
   if (!(a.gamma0 >= 0)) throw UsageError("--gamma0", "must be >= 0, got " + Num(a.gamma0));
   if (IsF16(a.target)) {
-    const f16::Benchmark bench = f16::make_benchmark(0.0);
-    rc::AdaptiveConfig cfg = rc::table41_config(rc::Law::MRAC);
+    const f16::Benchmark bench = f16::MakeBenchmark(0.0);
+    rc::AdaptiveConfig cfg = rc::Table41Config(rc::Law::MRAC);
     cfg.gamma_theta = 1.0;
-    const rc::AdaptiveModel M = rc::compile_adaptive(cfg, bench.nominal, bench.lqr.K_x, 0.01);
+    const rc::AdaptiveModel M = rc::CompileAdaptive(cfg, bench.nominal, bench.lqr.K_x, 0.01);
     const double lb = a.lambda_bar > 0 ? a.lambda_bar : 0.5;  // (4.77)
     const double rm = a.r_max > 0 ? a.r_max : 0.1;            // |alpha_cmd| <= 0.1 rad
-    const auto g = rc::gains_323(M, Eigen::VectorXd::Constant(1, lb), rm, a.gamma0, false, false);
+    const auto g = rc::Gains323(M, Eigen::VectorXd::Constant(1, lb), rm, a.gamma0, false, false);
     std::cout << "(3.23) gains, F-16 (4.75)-(4.76) with LQR baseline; Lambda_bar = " << lb << " (4.77), regressor x\n";
     PrintGains(std::cout, M, g, {"alpha", "q", "e_yI"});
     return 0;
@@ -728,7 +728,7 @@ int RunGains(const GainsArgs& a) {
         vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, DesignDelay(spec), {});
     const double lb = a.lambda_bar > 0 ? a.lambda_bar : cfg.lambda_bar;
     const double rm = a.r_max > 0 ? a.r_max : cfg.r_max;
-    const auto g = rc::gains_323(m.model, Eigen::VectorXd::Constant(m.model.m, lb), rm, a.gamma0, true, true);
+    const auto g = rc::Gains323(m.model, Eigen::VectorXd::Constant(m.model.m, lb), rm, a.gamma0, true, true);
     std::cout << "(3.23) gains, vehicle " << v.name << " (" << cfg.law << " regressor [x_t, r, 1]); Lambda_bar = "
               << lb << " I\n";
     PrintGains(std::cout, m.model, g,

@@ -18,7 +18,7 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
   try {
     return std::make_unique<const vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
         vs.controller.inner, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
-  } catch (const std::exception& e) {  // bad gains, or a design that has no solution (solve_care)
+  } catch (const std::exception& e) {  // bad gains, or a design that has no solution (SolveCare)
     throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
                         ": error: vehicles." + std::to_string(index) + ".controller: " + e.what());
   }

@@ -17,7 +17,7 @@
 namespace raven::f16 {
 namespace rc = raven::control;
 
-double alpha_command(double t) {
+double AlphaCommand(double t) {
   constexpr double kPi = 3.14159265358979323846;
   if (t < 1.0) return 0.0;
   if (t < 10.0) return 0.1;
@@ -32,38 +32,38 @@ void BenchmarkOptions::validate() const {
   if (!(duration > dT) || !std::isfinite(duration))
     throw std::invalid_argument("duration must be > dT, got " + std::to_string(duration));
   if (!(diverge > 0)) throw std::invalid_argument("diverge must be > 0");
-  rc::delay_steps(delay, dT, "delay");
+  rc::DelaySteps(delay, dT, "delay");
 }
 
-Benchmark make_benchmark(double delay) {
+Benchmark MakeBenchmark(double delay) {
   Benchmark b;
   Eigen::MatrixXd A_p(2, 2), B_p(2, 1), C_p(1, 2);
   A_p << -1.0189, 0.9051, 0.8223, -1.0774;  // (4.76)
   B_p << -0.0022, -0.1756;                  // per degree of elevator
   C_p << 1.0, 0.0;                          // output alpha
-  b.nominal = rc::augment_output_integral(A_p, B_p, C_p, delay);
+  b.nominal = rc::AugmentOutputIntegral(A_p, B_p, C_p, delay);
   b.truth.Lambda = Eigen::MatrixXd::Constant(1, 1, 0.5);  // (4.77)
   b.truth.K_pert = Eigen::MatrixXd::Zero(1, 3);
   b.truth.K_pert << -4.6839, -9.8197, 0.0;
   b.Q_lqr = Eigen::Vector3d(0.0, 0.0, 100.0).asDiagonal();
   b.R_lqr = Eigen::MatrixXd::Identity(1, 1);
-  b.lqr = rc::lqr(b.nominal.A, b.nominal.B, b.Q_lqr, b.R_lqr);
+  b.lqr = rc::Lqr(b.nominal.A, b.nominal.B, b.Q_lqr, b.R_lqr);
   const Eigen::MatrixXd B_true = b.nominal.B * b.truth.Lambda;
   const Eigen::MatrixXd A_true = b.nominal.A + B_true * b.truth.K_pert;
-  b.lqr_star = rc::lqr(A_true, B_true, b.Q_lqr, b.R_lqr);
+  b.lqr_star = rc::Lqr(A_true, B_true, b.Q_lqr, b.R_lqr);
   return b;
 }
 
 namespace {
 
-RunSummary simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth, const BenchmarkOptions& opt,
+RunSummary Simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth, const BenchmarkOptions& opt,
                     const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x, bool record) {
   opt.validate();
   rc::DelayedPlant plant = nominal;
   plant.tau = opt.delay;
-  const rc::AdaptiveModel model = rc::compile_adaptive(config, plant, K_x, opt.dT);
+  const rc::AdaptiveModel model = rc::CompileAdaptive(config, plant, K_x, opt.dT);
   const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(plant.n());
-  rc::AdaptiveState state = rc::make_state(config, model, x0);
+  rc::AdaptiveState state = rc::MakeState(config, model, x0);
   const rc::DelayedPlantSim sim(plant, truth, opt.dT);
   rc::DelayedPlantSim::State ps = sim.initial_state(x0);
   RunSummary out;
@@ -78,9 +78,9 @@ RunSummary simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth
   }
   for (long k = 0; k < steps; ++k) {
     const double t = k * opt.dT;
-    r(0) = alpha_command(t);
+    r(0) = AlphaCommand(t);
     const double alpha_m = state.x_m(0);  // reference model (4.33) at t_k, before the update advances it
-    rc::update(config, model, state, ps.x, r, opt.dT, u);
+    rc::Update(config, model, state, ps.x, r, opt.dT, u);
     const double e = ps.x(0) - alpha_m;
     se += e * e;
     const double ec = ps.x(0) - r(0);
@@ -115,23 +115,23 @@ RunSummary simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth
 
 }  // namespace
 
-RunSummary run_law(const Benchmark& bench, const BenchmarkOptions& opt, const rc::AdaptiveConfig& config,
+RunSummary RunLaw(const Benchmark& bench, const BenchmarkOptions& opt, const rc::AdaptiveConfig& config,
                    const Eigen::MatrixXd& K_x, bool record) {
-  return simulate(bench.nominal, bench.truth, opt, config, K_x, record);
+  return Simulate(bench.nominal, bench.truth, opt, config, K_x, record);
 }
 
-RunSummary run_lqr_star(const Benchmark& bench, const BenchmarkOptions& opt, bool record) {
+RunSummary RunLqrStar(const Benchmark& bench, const BenchmarkOptions& opt, bool record) {
   // LQR* knows the uncertainty: simulate its design on the true plant as "nominal".
   rc::DelayedPlant truth_plant = bench.nominal;
   truth_plant.B = bench.nominal.B * bench.truth.Lambda;
   truth_plant.A = bench.nominal.A + truth_plant.B * bench.truth.K_pert;
   rc::PlantTruth exact{Eigen::MatrixXd::Identity(1, 1), Eigen::MatrixXd::Zero(1, 3)};
-  rc::AdaptiveConfig c = rc::table41_config(rc::Law::Baseline);
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::Baseline);
   c.name = "LQR*";
-  return simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
+  return Simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
 }
 
-std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range() {
+std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> LqrRoundingRange() {
   Eigen::RowVectorXd lo = Eigen::RowVectorXd::Constant(3, 1e300), hi = Eigen::RowVectorXd::Constant(3, -1e300);
   const double base[6] = {-1.0189, 0.9051, 0.8223, -1.0774, -0.0022, -0.1756};
   for (int mask = 0; mask < 64; ++mask) {
@@ -141,30 +141,30 @@ std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range() {
     A_p << v[0], v[1], v[2], v[3];
     B_p << v[4], v[5];
     C_p << 1.0, 0.0;
-    const auto P = rc::augment_output_integral(A_p, B_p, C_p, 0.0);
-    const auto d = rc::lqr(P.A, P.B, Eigen::Vector3d(0, 0, 100).asDiagonal(), Eigen::MatrixXd::Identity(1, 1));
+    const auto P = rc::AugmentOutputIntegral(A_p, B_p, C_p, 0.0);
+    const auto d = rc::Lqr(P.A, P.B, Eigen::Vector3d(0, 0, 100).asDiagonal(), Eigen::MatrixXd::Identity(1, 1));
     lo = lo.cwiseMin(d.K_x.row(0));
     hi = hi.cwiseMax(d.K_x.row(0));
   }
   return {lo, hi};
 }
 
-double critical_delay(bool lqr_star, double step, double max_delay, double duration) {
+double CriticalDelay(bool lqr_star, double step, double max_delay, double duration) {
   for (long i = 0; i * step <= max_delay + 1e-12; ++i) {
     BenchmarkOptions opt;
     opt.dT = step < 0.01 ? step : 0.01;
     opt.delay = std::round(i * step / opt.dT) * opt.dT;
     opt.duration = duration;
     opt.diverge = 0.5;
-    const Benchmark b = make_benchmark(opt.delay);
-    const RunSummary r = lqr_star ? run_lqr_star(b, opt)
-                                  : run_law(b, opt, rc::table41_config(rc::Law::Baseline), b.lqr.K_x);
+    const Benchmark b = MakeBenchmark(opt.delay);
+    const RunSummary r = lqr_star ? RunLqrStar(b, opt)
+                                  : RunLaw(b, opt, rc::Table41Config(rc::Law::Baseline), b.lqr.K_x);
     if (r.diverged) return opt.delay;
   }
   return -1.0;
 }
 
-Normalised normalise(const RunSummary& run, const RunSummary& ref) {
+Normalised Normalise(const RunSummary& run, const RunSummary& ref) {
   Normalised n;
   n.e = run.e_norm / ref.e_norm;
   n.u = run.u_norm / ref.u_norm;
@@ -173,8 +173,8 @@ Normalised normalise(const RunSummary& run, const RunSummary& ref) {
   return n;
 }
 
-std::vector<std::string> free_parameters(rc::Law law) {
-  const rc::AdaptiveConfig c = rc::table41_config(law);
+std::vector<std::string> FreeParameters(rc::Law law) {
+  const rc::AdaptiveConfig c = rc::Table41Config(law);
   std::vector<std::string> p;
   if (!c.direct) return p;
   p = {"gamma_theta", "gamma_Lambda"};
@@ -193,7 +193,7 @@ std::vector<std::string> free_parameters(rc::Law law) {
   return p;
 }
 
-std::pair<double, double> parameter_bounds(const std::string& name) {
+std::pair<double, double> ParameterBounds(const std::string& name) {
   // log10 bounds.
   if (name == "gamma_theta") return {-2.0, 8.0};
   if (name == "gamma_Lambda") return {-4.0, 6.0};
@@ -206,9 +206,9 @@ std::pair<double, double> parameter_bounds(const std::string& name) {
   throw std::invalid_argument("unknown parameter " + name);
 }
 
-std::map<std::string, double> default_parameters(rc::Law law) {
+std::map<std::string, double> DefaultParameters(rc::Law law) {
   std::map<std::string, double> d;
-  for (const auto& n : free_parameters(law)) {
+  for (const auto& n : FreeParameters(law)) {
     if (n == "gamma_theta") d[n] = 1e3;
     if (n == "gamma_Lambda") d[n] = 1.0;
     if (n == "gamma_past") d[n] = 1.0;
@@ -222,12 +222,12 @@ std::map<std::string, double> default_parameters(rc::Law law) {
 }
 
 namespace {
-rc::AdaptiveConfig resolve_gamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt);
+rc::AdaptiveConfig ResolveGamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt);
 }  // namespace
 
-rc::AdaptiveConfig make_config(rc::Law law, const std::map<std::string, double>& params, const Benchmark& bench,
+rc::AdaptiveConfig MakeConfig(rc::Law law, const std::map<std::string, double>& params, const Benchmark& bench,
                                const BenchmarkOptions& opt) {
-  rc::AdaptiveConfig c = rc::table41_config(law);
+  rc::AdaptiveConfig c = rc::Table41Config(law);
   auto get = [&](const char* n, double def) {
     auto it = params.find(n);
     return it == params.end() ? def : it->second;
@@ -240,18 +240,18 @@ rc::AdaptiveConfig make_config(rc::Law law, const std::map<std::string, double>&
   c.lambda_f = get("lambda_f", c.lambda_f);
   c.rho_0 = get("rho_0", c.rho_0);
   c.gamma_0 = get("gamma_0_margin", 1.0);  // resolved against ||Gamma(0)||_F below
-  return resolve_gamma0(c, bench, opt);
+  return ResolveGamma0(c, bench, opt);
 }
 
 namespace {
 // gamma_0 = ||Gamma(0)||_F (1 + margin): Gamma(0) = blockdiag(gamma_Lambda, Gamma_theta).
-rc::AdaptiveConfig resolve_gamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt) {
+rc::AdaptiveConfig ResolveGamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt) {
   if (!c.bgf) return c;
   const double margin = c.gamma_0;
   rc::DelayedPlant plant = bench.nominal;
   plant.tau = opt.delay;
   c.gamma_0 = 1e300;
-  const rc::AdaptiveModel M = rc::compile_adaptive(c, plant, bench.lqr.K_x, opt.dT);
+  const rc::AdaptiveModel M = rc::CompileAdaptive(c, plant, bench.lqr.K_x, opt.dT);
   const double g0 = std::sqrt(M.m * c.gamma_Lambda * c.gamma_Lambda + M.Gamma_theta.squaredNorm());
   c.gamma_0 = g0 * (1.0 + margin);
   return c;
@@ -273,14 +273,14 @@ struct TuneContext {
 };
 
 // J (4.79) of the law at a point in log10; 1e6 for a diverged or failed run.
-double tune_objective(unsigned n, const double* v, double*, void* data) {
+double TuneObjective(unsigned n, const double* v, double*, void* data) {
   TuneContext& c = *static_cast<TuneContext*>(data);
-  const std::map<std::string, double> p = from_log10(*c.names, v, n);
+  const std::map<std::string, double> p = FromLog10(*c.names, v, n);
   double J;
   try {
-    const auto cfg = make_config(c.law, p, *c.bench, *c.opt);
-    const RunSummary r = run_law(*c.bench, *c.opt, cfg, c.bench->lqr.K_x);
-    J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
+    const auto cfg = MakeConfig(c.law, p, *c.bench, *c.opt);
+    const RunSummary r = RunLaw(*c.bench, *c.opt, cfg, c.bench->lqr.K_x);
+    J = r.diverged ? 1e6 : Normalise(r, *c.ref).J;
     if (!std::isfinite(J)) J = 1e6;
   } catch (const std::exception&) {
     J = 1e6;
@@ -288,21 +288,21 @@ double tune_objective(unsigned n, const double* v, double*, void* data) {
   ++c.evals;
   c.best = std::min(c.best, J);
   if (c.topt->verbose && c.evals % 10 == 0)
-    std::cerr << "  tune " << rc::law_name(c.law) << " tau=" << c.opt->delay << " eval " << c.evals << "/"
+    std::cerr << "  tune " << rc::LawName(c.law) << " tau=" << c.opt->delay << " eval " << c.evals << "/"
               << c.topt->budget << " best J = " << c.best << "\n";
   return J;
 }
 
 }  // namespace
 
-TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
+TuneResult Tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
                 const TuneOptions& topt) {
-  const auto names = free_parameters(law);
+  const auto names = FreeParameters(law);
   TuneResult res;
   const auto t0 = std::chrono::steady_clock::now();
   if (names.empty()) return res;
-  const auto start = default_parameters(law);
-  const LogBox box = log_box(names, start, start);
+  const auto start = DefaultParameters(law);
+  const LogBox box = MakeLogBox(names, start, start);
   TuneContext ctx{&names, law, &bench, &opt, &lqr_star, &topt};
   // Restarts from a fixed list of start points (gamma_theta shifted by whole
   // decades) until the evaluation budget is spent; the best point wins.
@@ -313,7 +313,7 @@ TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
     std::vector<double> xs = box.x;
     xs[0] = std::clamp(box.x[0] + kShifts[s % 7] + (s / 7) * 0.5, box.lb[0], box.ub[0]);
     nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
-    configure_bobyqa(o, box, tune_objective, &ctx, topt.budget - ctx.evals);
+    ConfigureBobyqa(o, box, TuneObjective, &ctx, topt.budget - ctx.evals);
     double f = 0;
     try {
       o.optimize(xs, f);
@@ -327,14 +327,14 @@ TuneResult tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
     }
     if (o.get_numevals() == 0) break;
   }
-  res.params = from_log10(names, best_x.data(), names.size());
+  res.params = FromLog10(names, best_x.data(), names.size());
   res.J = best_f;
   res.evaluations = ctx.evals;
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 
-void write_tuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget) {
+void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget) {
   nlohmann::json j;
   j["delay"] = opt.delay;
   j["dT"] = opt.dT;
@@ -347,7 +347,7 @@ void write_tuned(const std::string& path, const TunedSet& set, const BenchmarkOp
   f << std::setw(2) << j << "\n";
 }
 
-TunedSet read_tuned(const std::string& path) {
+TunedSet ReadTuned(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw std::runtime_error("cannot read tuned-parameter file " + path);
   nlohmann::json j;
@@ -359,13 +359,13 @@ TunedSet read_tuned(const std::string& path) {
   TunedSet s;
   if (!j.contains("laws")) throw std::runtime_error(path + ": missing \"laws\"");
   for (auto it = j["laws"].begin(); it != j["laws"].end(); ++it) {
-    rc::law_from_name(it.key());  // validates the name
+    rc::LawFromName(it.key());  // validates the name
     s[it.key()] = it.value().get<std::map<std::string, double>>();
   }
   return s;
 }
 
-std::string tuned_mismatch(const std::string& path, const BenchmarkOptions& opt) {
+std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt) {
   std::ifstream f(path);
   nlohmann::json j;
   try {

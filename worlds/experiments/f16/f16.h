@@ -19,7 +19,7 @@ namespace raven::f16 {
 // The alpha command (rad) at time t (s): steps, a ramp and a sinusoid, bounded by 0.1 rad.
 //   [0,1) 0 | [1,10) 0.1 | [10,15) ramp 0.1 -> -0.1 | [15,22) -0.1 |
 //   [22,30) 0.05 + 0.05 sin(2 pi 0.2 (t-22)) | [30,inf) 0.
-double alpha_command(double t);
+double AlphaCommand(double t);
 
 struct BenchmarkOptions {
   double dT = 0.01;        // s, controller (and simulation) step; every delay must be a multiple
@@ -37,7 +37,7 @@ struct Benchmark {
   control::LqrResult lqr_star;     // same weights on the true plant (LQR*)
   Eigen::MatrixXd Q_lqr, R_lqr;
 };
-Benchmark make_benchmark(double delay);
+Benchmark MakeBenchmark(double delay);
 
 // Time series of one run (filled only when requested).
 struct Series {
@@ -57,35 +57,35 @@ struct RunSummary {
 };
 
 // Simulates one law (config) with baseline gain K_x on the true delayed plant.
-RunSummary run_law(const Benchmark& bench, const BenchmarkOptions& opt, const control::AdaptiveConfig& config,
+RunSummary RunLaw(const Benchmark& bench, const BenchmarkOptions& opt, const control::AdaptiveConfig& config,
                    const Eigen::MatrixXd& K_x, bool record = false);
 
 // LQR*: the baseline designed with perfect knowledge of the uncertainty.
-RunSummary run_lqr_star(const Benchmark& bench, const BenchmarkOptions& opt, bool record = false);
+RunSummary RunLqrStar(const Benchmark& bench, const BenchmarkOptions& opt, bool record = false);
 
 // Normalised figures (4.80) and cost (4.79) against LQR*.
 struct Normalised {
   double e = 0, u = 0, du = 0, J = 0;
 };
-Normalised normalise(const RunSummary& run, const RunSummary& lqr_star);
+Normalised Normalise(const RunSummary& run, const RunSummary& lqr_star);
 
 // Range of the LQR K_x over all 2^6 corner roundings (+-5e-5) of the
 // four-digit A_p, B_p printed in (4.76): explains the gap to the thesis K_x.
-std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> lqr_rounding_range();
+std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> LqrRoundingRange();
 
 // Smallest delay on a grid of `step` s (up to `max_delay`) at which the fixed
 // gain `K_x` (lqr_star: on the true plant as designed) leaves the alpha command
 // unbounded: |alpha| > 0.5 rad within `duration` s. Returns < 0 if none.
-double critical_delay(bool lqr_star, double step = 0.01, double max_delay = 1.5, double duration = 120.0);
+double CriticalDelay(bool lqr_star, double step = 0.01, double max_delay = 1.5, double duration = 120.0);
 
 // Free parameters of a table 4.1 law, in the order the tuner sees them.
-std::vector<std::string> free_parameters(control::Law law);
+std::vector<std::string> FreeParameters(control::Law law);
 // Builds the config of `law` from named parameter values (missing ones: defaults);
 // gamma_0 = ||Gamma(0)||_F (1 + gamma_0_margin) is resolved against the regressor at opt.delay.
-control::AdaptiveConfig make_config(control::Law law, const std::map<std::string, double>& params,
+control::AdaptiveConfig MakeConfig(control::Law law, const std::map<std::string, double>& params,
                                     const Benchmark& bench, const BenchmarkOptions& opt);
 // Default start point of the tuner for each parameter (also used when no tuned file exists).
-std::map<std::string, double> default_parameters(control::Law law);
+std::map<std::string, double> DefaultParameters(control::Law law);
 
 struct TuneOptions {
   int budget = 1500;              // objective evaluations per law (fixed, shared by the restarts)
@@ -98,18 +98,18 @@ struct TuneResult {
   double seconds = 0;
 };
 // Minimises J (4.79) of `law` at opt.delay with NLopt LN_BOBYQA on log10 of
-// each parameter within documented bounds (see parameter_bounds()).
-TuneResult tune(control::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
+// each parameter within documented bounds (see ParameterBounds()).
+TuneResult Tune(control::Law law, const Benchmark& bench, const BenchmarkOptions& opt, const RunSummary& lqr_star,
                 const TuneOptions& topt);
 // log10 bounds of each parameter.
-std::pair<double, double> parameter_bounds(const std::string& name);
+std::pair<double, double> ParameterBounds(const std::string& name);
 
 // Tuned-parameter files: {"delay": s, "dT": s, "duration": s, "budget": n,
 // "laws": {"MRAC": {"gamma_theta": ..., ...}, ...}}.
 using TunedSet = std::map<std::string, std::map<std::string, double>>;
-void write_tuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget);
-TunedSet read_tuned(const std::string& path);
+void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget);
+TunedSet ReadTuned(const std::string& path);
 // Empty if the file was tuned with opt's delay, dT and duration; else a description of the mismatch.
-std::string tuned_mismatch(const std::string& path, const BenchmarkOptions& opt);
+std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt);
 
 }  // namespace raven::f16

@@ -15,7 +15,7 @@ namespace rc = raven::control;
 
 void MarginOptions::validate() const {
   if (!(dT > 0) || !std::isfinite(dT)) throw std::invalid_argument("dT must be > 0 s, got " + std::to_string(dT));
-  rc::delay_steps(design_delay, dT, "design delay");
+  rc::DelaySteps(design_delay, dT, "design delay");
   criterion.validate();
   if (!(duration >= 2 * criterion.window_s))
     throw std::invalid_argument("duration must be >= two envelope windows, got " + std::to_string(duration));
@@ -24,13 +24,13 @@ void MarginOptions::validate() const {
     throw std::invalid_argument("max delay must be > the design delay, got " + std::to_string(max_delay));
 }
 
-rc::AdaptiveModel compile_at(const Benchmark& bench, const rc::AdaptiveConfig& config, double delay, double dT) {
+rc::AdaptiveModel CompileAt(const Benchmark& bench, const rc::AdaptiveConfig& config, double delay, double dT) {
   rc::DelayedPlant plant = bench.nominal;
   plant.tau = delay;
-  return rc::compile_adaptive(config, plant, bench.lqr.K_x, dT);
+  return rc::CompileAdaptive(config, plant, bench.lqr.K_x, dT);
 }
 
-MarginRun run_true_delay(const Benchmark& bench, const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
+MarginRun RunTrueDelay(const Benchmark& bench, const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
                          double true_delay, const MarginOptions& opt, bool lqr_star) {
   opt.validate();
   if (!(true_delay >= 0) || !std::isfinite(true_delay))
@@ -40,13 +40,13 @@ MarginRun run_true_delay(const Benchmark& bench, const rc::AdaptiveConfig& confi
   design.tau = opt.design_delay;
   const Eigen::MatrixXd B_true = bench.nominal.B * bench.truth.Lambda;
   const Eigen::MatrixXd A_true = bench.nominal.A + B_true * bench.truth.K_pert;
-  if (lqr_star) {  // LQR* knows the uncertainty (as run_lqr_star)
+  if (lqr_star) {  // LQR* knows the uncertainty (as RunLqrStar)
     design.A = A_true;
     design.B = B_true;
   }
-  const rc::AdaptiveModel model = rc::compile_adaptive(config, design, K_x, opt.dT);
+  const rc::AdaptiveModel model = rc::CompileAdaptive(config, design, K_x, opt.dT);
   const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(design.n());
-  rc::AdaptiveState st = rc::make_state(config, model, x0);
+  rc::AdaptiveState st = rc::MakeState(config, model, x0);
   // Linear plant: x = x_u + x_r, the response to u(t - true_delay) and to the
   // integrator's r(t - design_delay) (4.78), each an exact ZOH.
   rc::FractionalDelayLti plant_u(A_true, B_true, opt.dT, true_delay);
@@ -62,9 +62,9 @@ MarginRun run_true_delay(const Benchmark& bench, const rc::AdaptiveConfig& confi
   double u_prev = 0, se = 0, sec = 0, su = 0, sdu = 0;
   for (long k = 0; k < steps; ++k) {
     const double t = k * opt.dT;
-    r(0) = alpha_command(t);
+    r(0) = AlphaCommand(t);
     const double alpha_m = st.x_m(0);
-    rc::update(config, model, st, x, r, opt.dT, u);
+    rc::Update(config, model, st, x, r, opt.dT, u);
     const double e = x(0) - alpha_m;
     trace.push_back(std::abs(e));
     // ||omega(t - lag)|| of the regressor [u; phi] that Gamma (4.49) multiplies.
@@ -96,16 +96,16 @@ MarginRun run_true_delay(const Benchmark& bench, const rc::AdaptiveConfig& confi
   out.summary.u_norm = std::sqrt(su * opt.dT);
   out.summary.du_norm = std::sqrt(sdu * opt.dT);
   out.summary.floor_hits = st.floor_hits;
-  out.verdict = rc::classify_trace(trace, opt.dT, opt.criterion);
+  out.verdict = rc::ClassifyTrace(trace, opt.dT, opt.criterion);
   return out;
 }
 
-rc::CriticalDelay critical_delay_of(const Benchmark& bench, const rc::AdaptiveConfig& config,
+rc::CriticalDelay CriticalDelayOf(const Benchmark& bench, const rc::AdaptiveConfig& config,
                                     const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star) {
   rc::BisectionOptions b;
   // Upwards from the design delay (4.2.4); if the loop is already unstable
   // there, between 0 and the design delay.
-  if (!run_true_delay(bench, config, K_x, opt.design_delay, opt, lqr_star).verdict.unstable) {
+  if (!RunTrueDelay(bench, config, K_x, opt.design_delay, opt, lqr_star).verdict.unstable) {
     b.lo = opt.design_delay;
     b.hi = std::max(2.0 * opt.design_delay, opt.design_delay + 0.02);
   } else {
@@ -114,14 +114,14 @@ rc::CriticalDelay critical_delay_of(const Benchmark& bench, const rc::AdaptiveCo
   }
   b.tolerance = opt.tolerance;
   b.max_delay = opt.max_delay;
-  return rc::find_critical_delay(
-      [&](double tau) { return run_true_delay(bench, config, K_x, tau, opt, lqr_star).verdict.unstable; }, b);
+  return rc::FindCriticalDelay(
+      [&](double tau) { return RunTrueDelay(bench, config, K_x, tau, opt, lqr_star).verdict.unstable; }, b);
 }
 
-rc::AdaptiveConfig constrain_to_margin(rc::AdaptiveConfig c, const rc::AdaptiveModel& model, double tau_design,
+rc::AdaptiveConfig ConstrainToMargin(rc::AdaptiveConfig c, const rc::AdaptiveModel& model, double tau_design,
                                        double omega_bound, double omega_f_bound) {
-  const rc::TheoryMarginInput in = rc::theory_input(c, model, omega_bound, omega_f_bound);
-  const double g0_max = rc::gamma0_for_margin(in, tau_design);
+  const rc::TheoryMarginInput in = rc::TheoryInput(c, model, omega_bound, omega_f_bound);
+  const double g0_max = rc::Gamma0ForMargin(in, tau_design);
   if (c.gamma_0 > g0_max) {
     const double s = g0_max / c.gamma_0;
     c.gamma_theta *= s;
@@ -142,9 +142,9 @@ struct CandidateBuilder {
   const BenchmarkOptions* bo;
   double tau_design, omega_bound, omega_f_bound;
   rc::AdaptiveConfig operator()(const std::map<std::string, double>& p) const {
-    rc::AdaptiveConfig c = make_config(rc::Law::TDR, p, *bench, *bo);
-    const rc::AdaptiveModel M = compile_at(*bench, c, bo->delay, bo->dT);
-    return constrain_to_margin(c, M, tau_design, omega_bound, omega_f_bound);
+    rc::AdaptiveConfig c = MakeConfig(rc::Law::TDR, p, *bench, *bo);
+    const rc::AdaptiveModel M = CompileAt(*bench, c, bo->delay, bo->dT);
+    return ConstrainToMargin(c, M, tau_design, omega_bound, omega_f_bound);
   }
 };
 
@@ -159,14 +159,14 @@ struct CandidateContext {
 };
 
 // J (4.79) of the constrained config at a point in log10; 1e6 for a diverged or failed run.
-double candidate_objective(unsigned n, const double* v, double*, void* data) {
+double CandidateObjective(unsigned n, const double* v, double*, void* data) {
   CandidateContext& c = *static_cast<CandidateContext*>(data);
-  const std::map<std::string, double> p = from_log10(*c.names, v, n);
+  const std::map<std::string, double> p = FromLog10(*c.names, v, n);
   ++c.evals;
   try {
     const rc::AdaptiveConfig cfg = (*c.builder)(p);
-    const RunSummary r = run_law(*c.bench, *c.bo, cfg, c.bench->lqr.K_x);
-    const double J = r.diverged ? 1e6 : normalise(r, *c.ref).J;
+    const RunSummary r = RunLaw(*c.bench, *c.bo, cfg, c.bench->lqr.K_x);
+    const double J = r.diverged ? 1e6 : Normalise(r, *c.ref).J;
     return std::isfinite(J) ? J : 1e6;
   } catch (const std::exception&) {
     return 1e6;
@@ -175,35 +175,35 @@ double candidate_objective(unsigned n, const double* v, double*, void* data) {
 
 // The candidate's margins and costs: tau* (4.74), J (4.79) on the table run,
 // the omega bounds on the nominal run, and tau_crit by bisection.
-void measure_candidate(Candidate& cand, const Benchmark& bench, const RunSummary& lqr_star,
+void MeasureCandidate(Candidate& cand, const Benchmark& bench, const RunSummary& lqr_star,
                        const BenchmarkOptions& bo, double omega_bound, double omega_f_bound,
                        const MarginOptions& opt) {
-  const rc::AdaptiveModel M = compile_at(bench, cand.config, bo.delay, bo.dT);
-  cand.theory = rc::theory_margin(rc::theory_input(cand.config, M, omega_bound, omega_f_bound));
-  const RunSummary table = run_law(bench, bo, cand.config, bench.lqr.K_x);
-  cand.normalised = normalise(table, lqr_star);
+  const rc::AdaptiveModel M = CompileAt(bench, cand.config, bo.delay, bo.dT);
+  cand.theory = rc::ComputeTheoryMargin(rc::TheoryInput(cand.config, M, omega_bound, omega_f_bound));
+  const RunSummary table = RunLaw(bench, bo, cand.config, bench.lqr.K_x);
+  cand.normalised = Normalise(table, lqr_star);
   cand.J = table.diverged ? std::numeric_limits<double>::infinity() : cand.normalised.J;
-  cand.nominal = run_true_delay(bench, cand.config, bench.lqr.K_x, opt.design_delay, opt);
+  cand.nominal = RunTrueDelay(bench, cand.config, bench.lqr.K_x, opt.design_delay, opt);
   cand.bounds_held = cand.nominal.omega_max <= omega_bound && cand.nominal.omega_f_max <= omega_f_bound;
-  cand.crit = critical_delay_of(bench, cand.config, bench.lqr.K_x, opt);
+  cand.crit = CriticalDelayOf(bench, cand.config, bench.lqr.K_x, opt);
 }
 
 }  // namespace
 
-Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
+Candidate DesignCandidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
                            const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
                            const MarginOptions& opt, int budget) {
   const rc::Law law = rc::Law::TDR;
-  const auto names = free_parameters(law);
+  const auto names = FreeParameters(law);
   BenchmarkOptions bo;
   bo.dT = opt.dT;
   bo.delay = opt.design_delay;
   bo.duration = 40.0;
   const CandidateBuilder build{&bench, &bo, tau_design, omega_bound, omega_f_bound};
-  LogBox box = log_box(names, start, default_parameters(law));
+  LogBox box = MakeLogBox(names, start, DefaultParameters(law));
   CandidateContext ctx{&names, &build, &bench, &bo, &lqr_star};
   nlopt::opt o(nlopt::LN_BOBYQA, static_cast<unsigned>(names.size()));
-  configure_bobyqa(o, box, candidate_objective, &ctx, std::max(budget, 1));
+  ConfigureBobyqa(o, box, CandidateObjective, &ctx, std::max(budget, 1));
   double f = 0;
   if (budget > 0) {  // budget 0: the start point as is (only scaled by the constraint)
     try {
@@ -214,11 +214,11 @@ Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, d
   }
   Candidate cand;
   cand.tau_design = tau_design;
-  cand.params = from_log10(names, box.x.data(), names.size());
+  cand.params = FromLog10(names, box.x.data(), names.size());
   cand.config = build(cand.params);
   cand.config.name = "TDR";
   cand.evaluations = ctx.evals;
-  measure_candidate(cand, bench, lqr_star, bo, omega_bound, omega_f_bound, opt);
+  MeasureCandidate(cand, bench, lqr_star, bo, omega_bound, omega_f_bound, opt);
   return cand;
 }
 

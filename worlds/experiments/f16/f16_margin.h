@@ -19,7 +19,7 @@ namespace raven::f16 {
 struct MarginOptions {
   double dT = 0.01;            // s, controller and simulation step
   double design_delay = 0.08;  // s, the delay the controller is built for (a multiple of dT)
-  double duration = 60.0;      // s: the 40 s command of alpha_command(), then 20 s of zero command
+  double duration = 60.0;      // s: the 40 s command of AlphaCommand(), then 20 s of zero command
   // Unstable (controllers/analysis.h) on s = |alpha - alpha_m|: beyond 0.5 rad,
   // or the envelope over [50, 60] s at least 0.995 x that over [40, 50] s (and
   // above 1e-6 rad). The rule against the first window is off: the command
@@ -43,20 +43,20 @@ struct MarginRun {
 // opt.design_delay; the true plant (4.77) with input delay `true_delay`
 // (any value >= 0, exact ZOH with a fractional delay); the integrator (4.78)
 // keeps r(t - design_delay). lqr_star: the LQR* design on the true plant.
-MarginRun run_true_delay(const Benchmark& bench, const control::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
+MarginRun RunTrueDelay(const Benchmark& bench, const control::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
                          double true_delay, const MarginOptions& opt, bool lqr_star = false);
 
 // tau_crit of `config` by bisection: upwards from the design delay (doubled
 // until unstable, then bisection to opt.tolerance); if the loop is unstable at
 // the design delay, bisection between 0 (must be stable) and it.
-control::CriticalDelay critical_delay_of(const Benchmark& bench, const control::AdaptiveConfig& config,
+control::CriticalDelay CriticalDelayOf(const Benchmark& bench, const control::AdaptiveConfig& config,
                                          const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star = false);
 
 // The compiled model of `config` at the design delay (for P, B, Gamma(0)).
-control::AdaptiveModel compile_at(const Benchmark& bench, const control::AdaptiveConfig& config, double delay,
+control::AdaptiveModel CompileAt(const Benchmark& bench, const control::AdaptiveConfig& config, double delay,
                                   double dT);
 
-// A TDR candidate for tau_design: parameters (free_parameters(TDR)) are
+// A TDR candidate for tau_design: parameters (FreeParameters(TDR)) are
 // shrunk so that tau* (4.74) >= tau_design for the stated bounds.
 struct Candidate {
   double tau_design = 0;               // s
@@ -73,14 +73,14 @@ struct Candidate {
 
 // Enforces tau* >= tau_design: scales Gamma(0) (gamma_theta, gamma_Lambda,
 // gamma_past, gamma_past_r) and gamma_0 by one factor s <= 1.
-control::AdaptiveConfig constrain_to_margin(control::AdaptiveConfig c, const control::AdaptiveModel& model,
+control::AdaptiveConfig ConstrainToMargin(control::AdaptiveConfig c, const control::AdaptiveModel& model,
                                             double tau_design, double omega_bound, double omega_f_bound);
 
 // Minimises J (4.79) at the design delay under the constraint (NLopt
 // LN_BOBYQA on log10 parameters, `budget` runs, start at `start`), then
 // measures the nominal run and tau_crit. budget 0: no tuning, the start
 // point scaled by the constraint (a one-parameter family in gamma_0).
-Candidate design_candidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
+Candidate DesignCandidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
                            const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
                            const MarginOptions& opt, int budget);
 

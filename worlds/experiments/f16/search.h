@@ -1,6 +1,6 @@
 // The parameter search shared by the tuner (f16.cpp) and the margin
 // candidates (f16_margin.cpp): NLopt LN_BOBYQA on log10 of each free
-// parameter within parameter_bounds(). Internal to raven_f16.
+// parameter within ParameterBounds(). Internal to raven_f16.
 #pragma once
 
 #include <algorithm>
@@ -23,14 +23,14 @@ struct LogBox {
 
 // The box of `names` with the start point taken from `start` (else
 // `defaults`), clamped into the box.
-inline LogBox log_box(const std::vector<std::string>& names, const std::map<std::string, double>& start,
+inline LogBox MakeLogBox(const std::vector<std::string>& names, const std::map<std::string, double>& start,
                       const std::map<std::string, double>& defaults) {
   LogBox b;
   b.x.resize(names.size());
   b.lb.resize(names.size());
   b.ub.resize(names.size());
   for (size_t i = 0; i < names.size(); ++i) {
-    std::tie(b.lb[i], b.ub[i]) = parameter_bounds(names[i]);
+    std::tie(b.lb[i], b.ub[i]) = ParameterBounds(names[i]);
     const auto it = start.find(names[i]);
     b.x[i] = std::clamp(std::log10(it != start.end() ? it->second : defaults.at(names[i])), b.lb[i], b.ub[i]);
   }
@@ -38,7 +38,7 @@ inline LogBox log_box(const std::vector<std::string>& names, const std::map<std:
 }
 
 // Parameter values from a point in log10.
-inline std::map<std::string, double> from_log10(const std::vector<std::string>& names, const double* v, size_t n) {
+inline std::map<std::string, double> FromLog10(const std::vector<std::string>& names, const double* v, size_t n) {
   std::map<std::string, double> p;
   for (size_t i = 0; i < n; ++i) p[names[i]] = std::pow(10.0, v[i]);
   return p;
@@ -46,7 +46,7 @@ inline std::map<std::string, double> from_log10(const std::vector<std::string>& 
 
 // Sets an LN_BOBYQA optimiser's box, objective and evaluation budget; the
 // first step is one decade, the x tolerance 1e-3 decades.
-inline void configure_bobyqa(nlopt::opt& o, const LogBox& box, nlopt::func objective, void* data, int max_evaluations) {
+inline void ConfigureBobyqa(nlopt::opt& o, const LogBox& box, nlopt::func objective, void* data, int max_evaluations) {
   o.set_lower_bounds(box.lb);
   o.set_upper_bounds(box.ub);
   o.set_min_objective(objective, data);
