@@ -14,20 +14,27 @@ namespace {
 enum : int { kX = 0, kVx, kY, kVy, kZ, kVz, kPhi, kP, kTheta, kQ, kPsi, kR };
 
 // Default LQR weights. Position and heading errors and their integrals carry
-// the weight; attitudes and rates are left to the closed loop. Chosen for a
-// closed loop of about 1.5-2 rad/s in x, y, z and psi, slow enough to keep
-// phase margin with a 40 ms loop delay and the 50 ms motor lag, which the
-// design model (3.2) does not contain.
-Eigen::VectorXd DefaultQ() {
+// the weight. With a loop delay (the flight tests' 40 ms), attitudes and
+// rates are left to the closed loop and the onboard stabilisation: a closed
+// loop of about 1.5-2 rad/s in x, y, z and psi, slow enough to keep phase
+// margin with the delay and the 50 ms motor lag, which the design model
+// (3.2) does not contain. Without a delay (the thesis's simulations) the
+// attitude loop is made stiff enough to carry a failed rotor's bias: an 80%
+// loss on one rotor of a 0.5 kg vehicle needs about 0.98 N of pitch input,
+// which the delay weights (K_theta = 1.9 N/rad) reach only 0.5 rad off
+// level; these give 9.5 N/rad.
+Eigen::VectorXd DefaultQ(bool delayed) {
   Eigen::VectorXd q(kExtendedStates);
   //   x    vx   y    vy   z    vz   phi  p     theta q     psi  r     Ix   Iy   Iz   Ipsi
   q << 4.0, 1.0, 4.0, 1.0, 8.0, 2.0, 1.0, 0.05, 1.0, 0.05, 2.0, 0.05, 1.0, 1.0, 4.0, 0.5;
+  if (!delayed) q(kPhi) = q(kTheta) = 100.0, q(kP) = q(kQ) = 1.0;
   return q;
 }
-Eigen::VectorXd DefaultR() {
+Eigen::VectorXd DefaultR(bool delayed) {
   Eigen::VectorXd r(kInputs);
   // dU1, U2, U3, u4 = U4 / c, all [N]: a 1 N collective change weighs like 1 m of error.
   r << 1.0, 20.0, 20.0, 0.5;
+  if (!delayed) r(1) = r(2) = 2.0;
   return r;
 }
 
@@ -56,6 +63,8 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
   h.A_p(kP, kP) = -p.arm_m * p.onboard_rate_gain / p.Ixx_kgm2;
   h.A_p(kQ, kQ) = -p.arm_m * p.onboard_rate_gain / p.Iyy_kgm2;
   h.A_p(kR, kR) = -p.onboard_yaw_rate_gain / p.Izz_kgm2;
+  h.A_p(kP, kPhi) = -p.arm_m * p.onboard_attitude_gain / p.Ixx_kgm2;
+  h.A_p(kQ, kTheta) = -p.arm_m * p.onboard_attitude_gain / p.Iyy_kgm2;
   return h;
 }
 
@@ -86,8 +95,8 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   const double tau = (delay_aware && c.known_delay) ? delay_s : 0.0;
   const control::DelayedPlant plant = control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, tau);
 
-  const Eigen::VectorXd Q = c.Q.size() ? c.Q : DefaultQ();
-  const Eigen::VectorXd R = c.R.size() ? c.R : DefaultR();
+  const Eigen::VectorXd Q = c.Q.size() ? c.Q : DefaultQ(delay_s > 0);
+  const Eigen::VectorXd R = c.R.size() ? c.R : DefaultR(delay_s > 0);
   if (Q.size() != kExtendedStates) throw std::invalid_argument("controller.Q: needs 16 entries");
   if (R.size() != kInputs) throw std::invalid_argument("controller.R: needs 4 entries");
   if (Q.minCoeff() < 0) throw std::invalid_argument("controller.Q: entries must be >= 0");

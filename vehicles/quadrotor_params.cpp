@@ -37,6 +37,8 @@ std::string Validate(const QuadrotorParams& p) {
   if (!pos(p.hover_rotor_speed_radps)) return "hover_rotor_speed: must be > 0 rad/s";
   if (!pos(p.body_height_m)) return "body_height: must be > 0 m";
   if (!(std::isfinite(p.onboard_rate_gain) && p.onboard_rate_gain >= 0)) return "onboard_rate_gain: must be >= 0";
+  if (!(std::isfinite(p.onboard_attitude_gain) && p.onboard_attitude_gain >= 0))
+    return "onboard_attitude_gain: must be >= 0";
   if (!(std::isfinite(p.onboard_yaw_rate_gain) && p.onboard_yaw_rate_gain >= 0))
     return "onboard_yaw_rate_gain: must be >= 0";
   return "";

@@ -26,6 +26,13 @@ struct QuadrotorParams {
   // runs on the vehicle at the physics rate, without the loop delay.
   double onboard_rate_gain = 0.22;   // U2 -= k p, U3 -= k q [N per rad/s]
   double onboard_yaw_rate_gain = 0.02;  // U4 -= k_r r [N m per rad/s]
+  // Onboard attitude stiffness about level, at the physics rate from the
+  // vehicle's own attitude (no radio delay, no motion capture): U2 -= k phi,
+  // U3 -= k theta. The ground loop's design model includes it
+  // (vehicles/INNER_LOOPS.md). 3 N/rad: with the 40 ms ground loop it cuts
+  // the 45% hover failure's pitch excursion from 28.6 to 20.9 deg; 6 N/rad
+  // loses that loop (measured, INNER_LOOPS.md). 0: rate damping only.
+  double onboard_attitude_gain = 3.0;  // [N per rad]
 
   // Derived quantities.
   double max_thrust_N(double g) const { return thrust_to_weight * mass_kg * g / 4.0; }

@@ -67,12 +67,14 @@ Vec4 MixUnclamped(const RotorSetModel& m, const Vec4& U) {
               U[0] / 4 - U[1] / 2 - y);
 }
 
-Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& T, const Eigen::Vector3d& w_B) {
+Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& T, const Eigen::Vector3d& w_B, double roll_rad,
+                    double pitch_rad) {
   const double k = m.params.onboard_rate_gain, kr = m.params.onboard_yaw_rate_gain;
-  if (k == 0 && kr == 0) return T;
+  const double ka = m.params.onboard_attitude_gain;
+  if (k == 0 && kr == 0 && ka == 0) return T;
   Vec4 U = Unmix(m, T);
-  U[1] -= k * w_B.x();
-  U[2] -= k * w_B.y();
+  U[1] -= k * w_B.x() + ka * roll_rad;
+  U[2] -= k * w_B.y() + ka * pitch_rad;
   U[3] -= kr * w_B.z();
   return Mix(m, U);
 }

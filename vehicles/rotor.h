@@ -61,7 +61,10 @@ Vec4 Unmix(const RotorSetModel& m, const Vec4& thrust_N);
 Vec4 MixUnclamped(const RotorSetModel& m, const Vec4& U);
 // The onboard rate damping (QuadrotorParams::onboard_rate_gain): adds
 // -k (p, q) and -k_r r to the roll, pitch and yaw parts of thrusts T.
-Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& thrust_N, const Eigen::Vector3d& w_B);
+// With the onboard attitude stiffness (onboard_attitude_gain), also adds
+// -k_a (roll, pitch) [rad] to the roll and pitch parts.
+Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& thrust_N, const Eigen::Vector3d& w_B,
+                    double roll_rad = 0.0, double pitch_rad = 0.0);
 
 // Mix with saturation: thrusts always in [0, T_max], and exactly
 // MixUnclamped(U) whenever that fits. When it does not, the allocation is by

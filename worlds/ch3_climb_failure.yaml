@@ -7,7 +7,12 @@ duration: 30
 room: {size: [10, 10, 8]}
 vehicles:
   - name: q1
-    params: draganflyer          # T/W 2.0: an 80% single-rotor loss needs 1.67 (vehicles/README.md)
+    params: draganflyer
+    # An 80% loss on one rotor: carrying the weight needs T/W >= 4/(2 + 2*0.2)
+    # = 1.67, holding yaw as well needs 1/0.2 = 5.0 (physics-notes.md). 5.5
+    # leaves 10% margin; at the preset's 2.0 the vehicle must give up yaw and
+    # spins (vehicles/INNER_LOOPS.md).
+    thrust_to_weight: 5.5
     position: [0, 0, 0.04]       # resting on the floor
     controller:
       type: baseline
@@ -16,7 +21,7 @@ vehicles:
         - {time: 1.0, position: [1.0, 0.0, 5.0], ramp: 8.0}   # about 0.6 m/s
       r_max: 5.0                 # largest command for (3.23)
       tuning:
-        mrac: {gain_scale: 0.1}
-        cmrac: {gain_scale: 0.1, gamma_Lambda: 0.1, gamma_c: 1.0}
+        mrac: {gain_scale: 0.01}
+        cmrac: {gain_scale: 0.01, gamma_Lambda: 0.01, gamma_c: 1.0}
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.2, time: 15}

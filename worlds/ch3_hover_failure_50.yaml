@@ -7,14 +7,17 @@ delay: 0.04
 noise: {position: 0.001, attitude: 0.002}
 vehicles:
   - name: q1
-    params: draganflyer          # T/W 2.0: with the flight vehicle's 1.33 no loop here survives (vehicles/INNER_LOOPS.md)
+    params: draganflyer
+    # Holding yaw with one rotor at 0.5 of its thrust needs T/W >= 1/0.5 = 2.00
+    # (physics-notes.md); 2.5 leaves margin. The flight vehicle's 1.33 cannot.
+    thrust_to_weight: 2.5
     position: [0, 0, 1.0]
     controller:
       type: baseline
       target: [0, 0, 1.0]
       calibration: 2.0           # section 3.5 hover calibration
       tuning:
-        mrac: {gain_scale: 0.01}   # from worlds/tools/sweep_inner_gains.sh
+        mrac: {gain_scale: 0.03}   # 0.1 loses the 45% case (vehicles/INNER_LOOPS.md)
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}   # gamma_Lambda 0.01 crashes here
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.50, time: 4}

@@ -22,11 +22,15 @@ formation:
 propwash: {enabled: true}
 collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
 vehicles:
-  - params: draganflyer          # T/W 2.0: a 75% single-rotor loss needs 1.6
+  - params: draganflyer
+    # 75% on one rotor: holding yaw needs T/W >= 1/0.25 = 4.0 (80%, sweep's
+    # other severity: 5.0); 4.5 covers 75% with margin. At 80% the vehicle
+    # can carry its weight only by giving up yaw (worlds/SWEEP.md).
+    thrust_to_weight: 4.5
     controller:
       type: baseline
       tuning:
-        mrac: {gain_scale: 0.03}
-        cmrac: {gain_scale: 0.03, gamma_Lambda: 0.01}
+        mrac: {gain_scale: 0.01}
+        cmrac: {gain_scale: 0.01, gamma_Lambda: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.25, phase: -2.06}

@@ -23,11 +23,13 @@ formation:
 propwash: {enabled: true}
 collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
 vehicles:
-  - params: draganflyer          # T/W 2.0: a 75% single-rotor loss needs 1.6
+  - params: draganflyer
+    # 50% on one rotor: holding yaw needs T/W >= 1/0.5 = 2.0 (physics-notes.md); 2.5 leaves margin.
+    thrust_to_weight: 2.5
     controller:
       type: baseline
       tuning:
-        mrac: {gain_scale: 0.01}   # with the 40 ms delay 0.03 crashes (as in ch5_altitude_regulation)
+        mrac: {gain_scale: 0.03}   # with the 40 ms delay; 0.1 loses the hover failure (vehicles/INNER_LOOPS.md)
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.5, phase: -0.79}

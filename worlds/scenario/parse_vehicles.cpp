@@ -11,7 +11,7 @@ namespace {
 const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm", "rotor_radius",
                                              "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
                                              "motor_tau", "hover_rotor_speed", "body_height", "onboard_rate_gain",
-                                             "onboard_yaw_rate_gain"};
+                                             "onboard_yaw_rate_gain", "onboard_attitude_gain"};
 
 const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
                                              "dead_zone_sigmas", "calibration", "known_delay", "lambda_bar", "r_max",
@@ -36,6 +36,7 @@ void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
   p.body_height_m = v["body_height"].number(p.body_height_m);
   p.onboard_rate_gain = v["onboard_rate_gain"].number(p.onboard_rate_gain);
   p.onboard_yaw_rate_gain = v["onboard_yaw_rate_gain"].number(p.onboard_yaw_rate_gain);
+  p.onboard_attitude_gain = v["onboard_attitude_gain"].number(p.onboard_attitude_gain);
   const std::string bad = vehicles::Validate(p);
   if (!bad.empty()) {
     const std::string key = bad.substr(0, bad.find(':'));

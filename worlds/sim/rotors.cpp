@@ -33,8 +33,18 @@ void Simulation::drive_rotors() {
     s.applied_N = s.delay.push(s.command_N);
     if (s.crashed) s.applied_N.setZero();
     const engine::BodyState body = world_.state(m.body);
-    // The onboard rate damping acts on the delayed command, undelayed itself.
-    if (!s.crashed) s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B());
+    // The onboard stabilisation (rate damping, attitude stiffness) acts on
+    // the delayed command, undelayed itself, from the vehicle's own gyros
+    // and attitude.
+    if (!s.crashed) {
+      double roll = 0.0, pitch = 0.0;
+      if (m.rotors.params.onboard_attitude_gain > 0) {
+        const Eigen::Vector3d rpy = vehicles::EulerZYX(body.q_WB);
+        roll = rpy.x();
+        pitch = rpy.y();
+      }
+      s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B(), roll, pitch);
+    }
     const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, body.w_WB_B(), spec_.dt_s, s.rotors);
     vehicles::ApplyWrench(world_, m.body, w, m.rotors);
     if (s.force_injected) {
