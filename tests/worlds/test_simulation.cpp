@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace raven::worlds {
 namespace {
 
@@ -56,10 +59,15 @@ TEST(Simulation, FallingVehicleCrashesAsAnEventNotAnAbort) {
                                "fall.yaml"));
   const RunSummary s = sim.run();
   ASSERT_TRUE(s.vehicles[0].crashed);
-  ASSERT_EQ(s.events.size(), 2u);
+  ASSERT_EQ(s.events.size(), 3u);
   EXPECT_EQ(s.events[0].kind, "failure");
   EXPECT_EQ(s.events[1].kind, "crash");
   EXPECT_NE(s.events[1].detail.find("floor"), std::string::npos) << s.events[1].detail;
+  // A crash is down, at the crash.
+  EXPECT_EQ(s.events[2].kind, "down");
+  EXPECT_EQ(s.events[2].detail.rfind("crashed: hit", 0), 0u) << s.events[2].detail;
+  EXPECT_TRUE(s.vehicles[0].down);
+  EXPECT_EQ(s.vehicles[0].down_time_s, s.vehicles[0].crash_time_s);
   EXPECT_GT(s.vehicles[0].crash_time_s, 0.5);
   EXPECT_EQ(s.steps, 3000);  // the run went on to its end
   EXPECT_LT(sim.vehicle_state(0).p_WB.z(), 0.1);  // lying on the floor, not through it
@@ -72,6 +80,84 @@ TEST(Simulation, GentleLandingIsNotACrash) {
   const RunSummary s = sim.run();
   EXPECT_FALSE(s.vehicles[0].crashed);
   EXPECT_LT(sim.vehicle_state(0).p_WB.z(), 0.06);
+}
+
+// Hover at 1 m, then the motors cut to 5% at 1 s. crash.speed is raised so
+// that the fall to the floor is a contact slower than the crash speed: the
+// vehicle comes down without crashing and rests there, commanded at 1 m.
+const char* kMotorsCut = "duration: 6\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                         "  - {rotor: all, lambda: 0.05, time: 1}\n";
+
+TEST(Simulation, VehicleWhoseMotorsAreCutIsDownAfterTheFailureThoughItDidNotCrash) {
+  Simulation sim(ParseScenario(kMotorsCut, "cut.yaml"));
+  const RunSummary s = sim.run();
+  const VehicleMetrics& v = s.vehicles[0];
+  EXPECT_FALSE(v.crashed);
+  ASSERT_TRUE(v.down);
+  EXPECT_TRUE(sim.down(0));
+  // It falls for about 0.45 s, then the rest begins; down_time is its start.
+  EXPECT_GT(v.down_time_s, 1.0);
+  EXPECT_LT(v.down_time_s, 2.0);
+  const nlohmann::json j = s.to_json();
+  EXPECT_EQ(j["vehicles"][0]["down"], true);
+  EXPECT_EQ(j["vehicles"][0]["crashed"], false);
+  EXPECT_DOUBLE_EQ(j["vehicles"][0]["down_time_s"].get<double>(), v.down_time_s);
+  int downs = 0;
+  for (const Event& e : s.events) {
+    if (e.kind != "down") continue;
+    ++downs;
+    EXPECT_DOUBLE_EQ(e.t_s, v.down_time_s);
+    EXPECT_EQ(e.detail.rfind("resting on the floor at z = ", 0), 0u) << e.detail;
+  }
+  EXPECT_EQ(downs, 1);
+  // The events stay in time order: the failure, then the down.
+  for (size_t k = 1; k < s.events.size(); ++k) EXPECT_LE(s.events[k - 1].t_s, s.events[k].t_s);
+  // The time series: down is 0 until the rest is confirmed, then 1.
+  const std::vector<std::string> cols = sim.log_columns();
+  const auto at = std::find(cols.begin(), cols.end(), "q1.down");
+  ASSERT_NE(at, cols.end());
+  EXPECT_EQ(*(at - 1), "q1.crashed");
+  EXPECT_EQ(sim.log_row()[at - cols.begin()], 1.0);
+}
+
+TEST(Simulation, VehicleOnTheFloorWaitingForItsClimbIsNotDown) {
+  // On the floor (box bottom at 0) with its command there for 3 s, then a climb to 1 m.
+  Simulation sim(ParseScenario("duration: 6\nvehicles:\n  - position: [0, 0, 0.04]\n    controller:\n"
+                               "      target: [0, 0, 0.04]\n      commands:\n        - {time: 3, position: [0, 0, 1]}\n",
+                               "wait.yaml"));
+  const RunSummary s = sim.run();
+  EXPECT_FALSE(s.vehicles[0].down);
+  EXPECT_FALSE(s.vehicles[0].crashed);
+  EXPECT_GT(sim.vehicle_state(0).p_WB.z(), 0.8);  // it did climb
+  for (const Event& e : s.events) EXPECT_NE(e.kind, "down") << e.detail;
+}
+
+TEST(Simulation, AfterFailureFiguresAreAbsentForADownVehicleAndPresentForOneThatRecovers) {
+  Simulation cut(ParseScenario(kMotorsCut, "cut.yaml"));
+  const RunSummary down = cut.run();
+  const FlightMetrics& f = down.vehicles[0].flight;
+  ASSERT_TRUE(down.vehicles[0].down);
+  EXPECT_NEAR(f.failure_time_s, 1.0, 0.011);
+  for (double x : {f.max_roll_after_deg, f.max_pitch_after_deg, f.departure_radius_m, f.return_time_s,
+                   f.altitude_drop_m, f.error_transient, f.error_after, f.power_10hz})
+    EXPECT_TRUE(std::isnan(x)) << x;
+  EXPECT_TRUE(std::isfinite(f.error_before));  // before the failure it flew: that figure stays
+  EXPECT_EQ(f.absent_reason.rfind("vehicle down at ", 0), 0u) << f.absent_reason;
+  const nlohmann::json j = ToJson(f);
+  EXPECT_TRUE(j["departure_radius_m"].is_null());
+  EXPECT_TRUE(j["altitude_drop_m"].is_null());
+  EXPECT_EQ(j["absent_reason"], f.absent_reason);
+
+  // A 20% collective loss the hover loop carries: every figure is there.
+  Simulation mild(ParseScenario(kMotorsCut, "cut.yaml", {"failures.0.lambda=0.8"}));
+  const RunSummary up = mild.run();
+  const FlightMetrics& g = up.vehicles[0].flight;
+  EXPECT_FALSE(up.vehicles[0].down);
+  for (double x : {g.max_roll_after_deg, g.max_pitch_after_deg, g.departure_radius_m, g.altitude_drop_m,
+                   g.error_before, g.error_transient})
+    EXPECT_TRUE(std::isfinite(x)) << x;
+  EXPECT_TRUE(g.absent_reason.empty()) << g.absent_reason;
+  EXPECT_TRUE(ToJson(g)["absent_reason"].is_null());
 }
 
 TEST(Simulation, DelayShiftsTheMotorCommandsByExactlyTheDelay) {

@@ -1,6 +1,11 @@
 // Crashes: a vehicle's flight ends when it hits something faster than the
 // crash speed or tilts beyond the crash angle; its motors go off and its
 // body stays in the world.
+//
+// Down: a vehicle whose flight ended in a crash, or one that came down to
+// the floor without crashing (a contact slower than crash.speed, e.g. motors
+// too weak to hold it up) and stays there while its command asks it to fly.
+// Once down, a vehicle stays down for the rest of the run.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +13,27 @@
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
+
+// The thresholds of "down" (resting on the floor under a flight command).
+//
+// kDownHeightM: the collision box's bottom (z - body_height/2) within this of
+// the floor. A vehicle resting on the floor has its bottom at about 0 (the
+// default world's failed vehicle rests at z = 0.04-0.07 m with a 0.08 m box:
+// bottom at 0.00-0.03 m); 0.10 m leaves room for a tilted rest on an arm or
+// a vehicle skidding along the floor, and is far below any flight altitude
+// of the built-in worlds (0.5 m and up).
+constexpr double kDownHeightM = 0.10;
+// kDownHoldS: how long it must stay that low. A vehicle that touches or
+// bounces off the floor and climbs away within a second is still flying;
+// one that stays a full second while commanded above kDownCommandM is not.
+// At the controller rate (100 Hz) this is 100 samples.
+constexpr double kDownHoldS = 1.0;
+// kDownCommandM: the position command must be above this for the rest to
+// count. A vehicle that starts on the floor waiting for its climb command,
+// or one commanded to land, is not down; 0.30 m is well above the box's
+// half-height and below every flight altitude of the built-in worlds.
+constexpr double kDownCommandM = 0.30;
+
 namespace {
 
 // "hit <what> at <speed> m/s" for the first contact of `body` faster than
@@ -51,6 +77,46 @@ void Simulation::check_crashes() {
     metrics_[i].crashed = true;
     metrics_[i].crash_time_s = t;
     events_.push_back(Event{t, v.model.spec->name, "crash", cause});
+  }
+}
+
+void Simulation::check_down() {
+  const double t = time_s();
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    Vehicle& v = *vehicles_[i];
+    VehicleState& s = v.state;
+    if (s.down) continue;
+    double since = NAN;
+    std::string detail;
+    if (s.crashed) {
+      since = metrics_[i].crash_time_s;
+      for (auto it = events_.rbegin(); it != events_.rend(); ++it)
+        if (it->kind == "crash" && it->vehicle == v.model.spec->name) {
+          detail = "crashed: " + it->detail;
+          break;
+        }
+    } else {
+      const double z = world_.state(v.model.body).p_WB.z();
+      const bool low = z - 0.5 * v.model.spec->params.body_height_m < kDownHeightM && s.cmd.z() > kDownCommandM;
+      if (!low) {
+        s.low_since_s = NAN;
+        continue;
+      }
+      if (std::isnan(s.low_since_s)) s.low_since_s = t;
+      if (t - s.low_since_s < kDownHoldS - 0.5 * spec_.dt_s) continue;
+      since = s.low_since_s;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "resting on the floor at z = %.3f m (command z = %.2f m) for %.1f s", z,
+                    s.cmd.z(), kDownHoldS);
+      detail = buf;
+    }
+    s.down = true;
+    metrics_[i].down = true;
+    metrics_[i].down_time_s = since;
+    // The event at the moment it became down, in time order among the others.
+    const auto at = std::upper_bound(events_.begin(), events_.end(), since,
+                                     [](double x, const Event& e) { return x < e.t_s; });
+    events_.insert(at, Event{since, v.model.spec->name, "down", detail});
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
+#include <initializer_list>
 
 namespace raven::worlds {
 namespace {
@@ -25,7 +27,7 @@ double ErrorNorm(const std::vector<TraceSample>& tr, double t0, double t1) {
 
 }  // namespace
 
-FlightMetrics ComputeMetrics(const std::vector<TraceSample>& tr, const MetricsOptions& o) {
+FlightMetrics ComputeMetrics(const std::vector<TraceSample>& tr, const MetricsOptions& o, const FlightEnd& end) {
   FlightMetrics m;
   if (tr.size() < 2) return m;
   const double t_end = tr.back().t + (tr[1].t - tr[0].t);
@@ -104,6 +106,29 @@ FlightMetrics ComputeMetrics(const std::vector<TraceSample>& tr, const MetricsOp
   if (n_down) m.rise_down_s = down_rise / n_down;
   if (n_up_os) m.overshoot_up_pct = up_os / n_up_os;
   if (n_down_os) m.overshoot_down_pct = down_os / n_down_os;
+
+  // Figures whose window ends after the vehicle went down, or after a
+  // fault, are a wreck's (or a broken state's): absent, and why.
+  if (!std::isnan(m.failure_time_s) && (!std::isnan(end.down_s) || !std::isnan(end.fault_s))) {
+    const bool fault_first = !std::isnan(end.fault_s) && !(end.down_s <= end.fault_s);
+    const double cut = fault_first ? end.fault_s : end.down_s;
+    const double tf = m.failure_time_s;
+    bool any = false;
+    auto drop = [&](double window_end, std::initializer_list<double*> figures) {
+      if (!(cut < window_end)) return;
+      for (double* f : figures) *f = NAN;
+      any = true;
+    };
+    drop(tf, {&m.error_before});
+    drop(tf + o.transient_s, {&m.error_transient, &m.power_10hz});
+    drop(INFINITY, {&m.max_roll_after_deg, &m.max_pitch_after_deg, &m.departure_radius_m, &m.return_time_s,
+                    &m.altitude_drop_m, &m.error_after});
+    if (any) {
+      char b[80];
+      std::snprintf(b, sizeof b, "%s at %.2f s", fault_first ? "numerical fault" : "vehicle down", cut);
+      m.absent_reason = b;
+    }
+  }
   return m;
 }
 
@@ -126,7 +151,8 @@ nlohmann::json ToJson(const FlightMetrics& m) {
           {"time_at_actuator_limits_s", v(m.saturated_s)},
           {"control_power_10hz", v(m.power_10hz)},
           {"lambda_hat_final", v(m.lambda_hat_final)},
-          {"lambda_true_final", v(m.lambda_true_final)}};
+          {"lambda_true_final", v(m.lambda_true_final)},
+          {"absent_reason", m.absent_reason.empty() ? nlohmann::json() : nlohmann::json(m.absent_reason)}};
 }
 
 }  // namespace raven::worlds

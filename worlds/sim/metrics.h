@@ -30,7 +30,21 @@ struct MetricsOptions {
   double spectrum_hz = 10.0;      // frequency of the control-power figure (fig. 5-5) [Hz]
 };
 
-// Figures of one vehicle; NaN where a figure does not apply (no failure, no step).
+// Where a flight stopped being a flight: the vehicle down (crashed, or on the
+// floor under a flight command: worlds/sim/crashes.cpp) or the run stopped
+// by a numerical fault (worlds/sim/watchdog.h). NaN: it did not happen.
+struct FlightEnd {
+  double down_s = NAN;
+  double fault_s = NAN;
+};
+
+// Figures of one vehicle; NaN where a figure does not apply (no failure, no
+// step) or is absent: a figure over a window [a, b) is not computed on a
+// wreck, so it is NaN when the vehicle went down, or the run faulted, before
+// b. The windows: "before" [0, t_fail); "transient" and the 10 Hz power
+// [t_fail, t_fail + transient_s); everything else after the failure (max
+// roll/pitch, departure radius, return time, altitude drop, error after)
+// runs to the end of the mission. absent_reason says why.
 struct FlightMetrics {
   double failure_time_s = NAN;
   double max_roll_after_deg = NAN, max_pitch_after_deg = NAN;  // |angle| after the failure
@@ -45,9 +59,13 @@ struct FlightMetrics {
   double power_10hz = NAN;           // sum over U1..U4 of |DFT|^2 / N at spectrum_hz, after the failure
   double lambda_hat_final = NAN;     // the law's collective health at the end
   double lambda_true_final = NAN;    // the truth: mean of the four rotors' Lambda
+  // Why figures are absent: "vehicle down at 16.40 s", "numerical fault at
+  // 14.72 s"; "" when none is.
+  std::string absent_reason;
 };
 
-FlightMetrics ComputeMetrics(const std::vector<TraceSample>& trace, const MetricsOptions& opts = {});
+FlightMetrics ComputeMetrics(const std::vector<TraceSample>& trace, const MetricsOptions& opts = {},
+                             const FlightEnd& end = {});
 nlohmann::json ToJson(const FlightMetrics& m);
 
 }  // namespace raven::worlds

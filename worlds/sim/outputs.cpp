@@ -146,13 +146,28 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     metrics_[i].final_position_m = world_.state(vehicles_[i]->model.body).p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
-    metrics_[i].flight = ComputeMetrics(vehicles_[i]->state.trace);
+    metrics_[i].flight = ComputeMetrics(vehicles_[i]->state.trace, {},
+                                        FlightEnd{metrics_[i].down_time_s, fault_ ? fault_->t_s : NAN});
   }
   s.vehicles = metrics_;
   s.events = events_;
   s.swarm = swarm_;
   s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
   s.swarm.formation_error = std::sqrt(swarm_.formation_error);
+  // The failed vehicle's departure radius runs to the end of the mission: a
+  // wreck's or a faulted run's is absent (as FlightMetrics, metrics.h).
+  if (s.swarm.enabled && s.swarm.failed_vehicle >= 0) {
+    const VehicleMetrics& fv = metrics_[s.swarm.failed_vehicle];
+    s.swarm.failed_vehicle_down = fv.down;
+    s.swarm.failed_vehicle_down_time_s = fv.down_time_s;
+    char b[80] = "";
+    if (fault_) std::snprintf(b, sizeof b, "numerical fault at %.2f s", fault_->t_s);
+    else if (fv.down) std::snprintf(b, sizeof b, "vehicle down at %.2f s", fv.down_time_s);
+    if (b[0]) {
+      s.swarm.departure_radius_m = NAN;
+      s.swarm.departure_absent_reason = b;
+    }
+  }
   return s;
 }
 
@@ -169,6 +184,11 @@ std::string Simulation::state_hash() const {
   return h.hex();
 }
 
+// The time series' columns. T1..T4: effective thrust (lambda * T);
+// T1_applied..T4_applied: the thrust command reaching the motors after the
+// delay line; x_cmd..z_cmd: the position command. `down` is 1 from the step
+// the rest was confirmed (kDownHoldS after it began; the summary's
+// down_time_s and the `down` event give its start).
 std::vector<std::string> Simulation::log_columns() const {
   std::vector<std::string> c{"t"};
   if (spec_.formation.enabled) {
@@ -179,9 +199,9 @@ std::vector<std::string> Simulation::log_columns() const {
   for (const auto& v : vehicles_) {
     const std::string n = v->model.spec->name + ".";
     for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
-                          "z_cmd", "T1", "T2", "T3", "T4", "T1_cmd", "T2_cmd", "T3_cmd", "T4_cmd", "lambda1",
-                          "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4", "e_model",
-                          "crashed"})
+                          "z_cmd", "T1", "T2", "T3", "T4", "T1_applied", "T2_applied", "T3_applied", "T4_applied",
+                          "lambda1", "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4",
+                          "e_model", "crashed", "down"})
       c.push_back(n + f);
   }
   return c;
@@ -210,7 +230,7 @@ std::vector<double> Simulation::log_row() const {
     for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
                      s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3], A[0], A[1],
                      A[2], A[3], L[0], L[1], L[2], L[3], lhat, U[0], U[1], U[2], U[3], e_model,
-                     vs.crashed ? 1.0 : 0.0})
+                     vs.crashed ? 1.0 : 0.0, vs.down ? 1.0 : 0.0})
       r.push_back(x);
   }
   return r;
@@ -237,6 +257,8 @@ nlohmann::json RunSummary::to_json() const {
     m["name"] = v.name;
     m["crashed"] = v.crashed;
     m["crash_time_s"] = v.crashed ? nlohmann::json(v.crash_time_s) : nlohmann::json();
+    m["down"] = v.down;
+    m["down_time_s"] = v.down ? FigureJson(v.down_time_s) : nlohmann::json();
     m["max_position_error_m"] = v.max_position_error_m;
     m["rms_position_error_m"] = v.rms_position_error_m;
     m["min_separation_m"] = FigureJson(v.min_separation_m);
@@ -254,7 +276,12 @@ nlohmann::json RunSummary::to_json() const {
     sw["formation_error"] = swarm.formation_error;
     sw["d_min_m"] = FigureJson(swarm.d_min_m);
     sw["d_min_time_s"] = FigureJson(swarm.d_min_time_s);
-    sw["departure_radius_m"] = swarm.departure_radius_m;
+    sw["departure_radius_m"] = FigureJson(swarm.departure_radius_m);
+    sw["departure_radius_absent_reason"] =
+        swarm.departure_absent_reason.empty() ? nlohmann::json() : nlohmann::json(swarm.departure_absent_reason);
+    sw["failed_vehicle_down"] = swarm.failed_vehicle_down;
+    sw["failed_vehicle_down_time_s"] =
+        swarm.failed_vehicle_down ? FigureJson(swarm.failed_vehicle_down_time_s) : nlohmann::json();
     sw["vehicle_collisions"] = swarm.vehicle_collisions;
     sw["obstacle_collisions"] = swarm.obstacle_collisions;
     sw["collisions_by_class"] = swarm.collisions;

@@ -41,7 +41,7 @@ namespace raven::worlds {
 struct Event {
   double t_s = 0.0;
   std::string vehicle;
-  std::string kind;    // "crash", "collision", "failure"
+  std::string kind;    // "crash", "collision", "failure", "down" (worlds/sim/crashes.cpp)
   std::string detail;  // human-readable cause
 };
 
@@ -50,6 +50,11 @@ struct VehicleMetrics {
   std::string name;
   bool crashed = false;
   double crash_time_s = -1.0;
+  // Down: the flight ended in a crash, or the vehicle came down to the floor
+  // and stayed there while commanded to fly (worlds/sim/crashes.cpp,
+  // kDownHeightM and kDownHoldS). Crashed implies down.
+  bool down = false;
+  double down_time_s = NAN;  // when it became down (the crash, or the start of the rest) [s]
   double max_position_error_m = 0.0;  // |target - p| over the run [m]
   double rms_position_error_m = 0.0;  // [m]
   double min_separation_m = 1e300;    // to any other object (FCL, signed) [m]
@@ -69,6 +74,10 @@ struct SwarmMetrics {
   double d_min_m = INFINITY;     // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
   double d_min_time_s = NAN;
   double departure_radius_m = 0.0;  // failed vehicle's largest distance from its waypoint after the failure [m]
+                                    // (NaN when the vehicle went down or the run faulted: not a wreck's figure)
+  std::string departure_absent_reason;  // why departure_radius_m is absent ("" if present)
+  bool failed_vehicle_down = false;     // the failed vehicle is down (crashed or resting on the floor)
+  double failed_vehicle_down_time_s = NAN;
   std::map<std::string, int> collisions;  // by class: leading, trailing, opposite, pillar, wall, floor, other
   int vehicle_collisions = 0;    // vehicle-vehicle contacts (any pair)
   int obstacle_collisions = 0;   // vehicle-obstacle contacts
@@ -162,6 +171,9 @@ class Simulation {
   int num_vehicles() const { return static_cast<int>(vehicles_.size()); }
   // True once vehicle i's flight has ended in a crash.
   bool crashed(int i) const;
+  // True once vehicle i is down: crashed, or resting on the floor for
+  // kDownHoldS while commanded to fly (worlds/sim/crashes.cpp).
+  bool down(int i) const;
   // Position command of vehicle i now [m].
   Eigen::Vector3d command(int i) const;
   // The inner loop's collective health estimate (1 for loops without one).
@@ -214,8 +226,9 @@ class Simulation {
   void apply_injections();
   std::optional<Fault> check_state() const;
   void update_errors();
-  // crashes.cpp: contact and tilt checks.
+  // crashes.cpp: contact and tilt checks, and whether a vehicle is down.
   void check_crashes();
+  void check_down();
   // separations.cpp: FCL distances, minima and collision events.
   void query_separations();
   void update_collision_poses();

@@ -34,6 +34,7 @@ void Simulation::step() {
   // The watchdog: a non-finite or runaway state ends the mission at this step.
   if ((fault_ = check_state())) return;
   check_crashes();
+  check_down();
   timer.lap(&StepProfile::crashes_s);
   if (collision_rate_.due(step_)) {
     query_separations();

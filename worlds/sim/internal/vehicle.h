@@ -41,6 +41,8 @@ struct VehicleState {
   Eigen::Vector4d cmd = Eigen::Vector4d::Zero();   // x, y, z [m], yaw [rad] now
   std::vector<TraceSample> trace;                  // at the controller rate
   bool crashed = false;
+  bool down = false;           // crashed, or resting on the floor while commanded to fly (crashes.cpp)
+  double low_since_s = NAN;    // start of the current stretch on the floor under a flight command [s]
   bool failure_reported = false;
   bool fault_reported = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
