@@ -269,26 +269,26 @@ PlotResult PlotRun(const PlotOptions& o) {
 
   // Rotor thrusts, effective solid and commanded dashed, one panel per vehicle.
   {
-    Figure f{"thrusts", "Rotor thrusts: effective (solid) and commanded at the motors (dashed)", {}, 1};
+    Figure f{"thrusts", "Rotor thrusts: effective (solid) and applied at the motors after the delay (dashed)", {}, 1};
     for (const auto& v : veh) {
       Panel p;
       p.ylabel = "thrust [N]";
       p.title = v;
       for (int k = 1; k <= 4; ++k) {
-        const int c = col(v, "T" + std::to_string(k)), cc = col(v, "T" + std::to_string(k) + "_cmd");
+        const int c = col(v, "T" + std::to_string(k)), cc = col(v, "T" + std::to_string(k) + "_applied");
         if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
-        if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "T" + std::to_string(k) + " cmd", kRotorColours[k - 1], true, "", 7});
+        if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "T" + std::to_string(k) + " applied", kRotorColours[k - 1], true, "", 7});
       }
       if (!p.series.empty()) f.panels.push_back(p);
     }
     if (f.panels.empty()) result.skipped.push_back("thrusts: no T1..T4 columns"); else figs.push_back(f);
   }
 
-  // Spectrum of the control inputs (figs. 3-8, 5-5): the commanded thrusts.
+  // Spectrum of the control inputs (figs. 3-8, 5-5): the thrusts applied at the motors.
   {
     const std::vector<double>& tt = t.columns[tc];
     const double dt = (tt.back() - tt.front()) / (tt.size() - 1);
-    Figure f{"thrust_spectrum", "Amplitude spectrum of the commanded rotor thrusts", {}, 1};
+    Figure f{"thrust_spectrum", "Amplitude spectrum of the rotor thrusts applied at the motors", {}, 1};
     if (dt > 0) {
       std::vector<std::string> names{"f"};
       std::vector<std::vector<double>> cols;
@@ -300,7 +300,7 @@ PlotResult PlotRun(const PlotOptions& o) {
         p.title = v;
         p.logy = true;
         for (int k = 1; k <= 4; ++k) {
-          int c = col(v, "T" + std::to_string(k) + "_cmd");
+          int c = col(v, "T" + std::to_string(k) + "_applied");
           if (c < 0) c = col(v, "T" + std::to_string(k));
           if (c < 0) continue;
           AmplitudeSpectrum(t.columns[c], 1.0 / dt, fr, amp);
