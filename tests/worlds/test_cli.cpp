@@ -115,6 +115,41 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
   EXPECT_EQ(Slurp(out + "/probe.txt"), "320,240,61\n");
 }
 
+TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {
+  const std::string out = Dir() + "/cmp_fault";
+  // A NaN put into the inner loop at 1.5 s: the watchdog stops both runs there.
+  const std::string p = Write("cmp_fault.yaml", "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                                                 "  - {rotor: all, lambda: 0.8, time: 1}\ninject:\n"
+                                                 "  - {vehicle: 0, time: 1.5, into: force}\n");
+  const Result r = RunRaven("compare " + p + " -q --inner baseline,mrac --out " + out);
+  EXPECT_EQ(r.code, 3) << r.err;
+  const std::string md = Slurp(out + "/compare.md");
+  EXPECT_NE(md.find("| down | 0/1 | fault | fault |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| max roll after failure | deg | fault | fault |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| error norm before failure | m s^0.5 | fault | fault |"), std::string::npos) << md;
+  EXPECT_NE(md.find("\nmrac: numerical fault, the run stopped at 1.5"), std::string::npos) << md;
+  EXPECT_NE(r.out.find(md), std::string::npos);  // what is printed is the table
+  const std::string csv = Slurp(out + "/compare.csv");
+  EXPECT_NE(csv.find("departure radius,m,fault,fault\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\nnote,-,\"numerical fault at 1.5"), std::string::npos) << csv;
+}
+
+TEST(Cli, RunPrintsWhetherEachVehicleIsDown) {
+  const std::string p = Write("cut.yaml", "duration: 4\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\n"
+                                          "failures:\n  - {rotor: all, lambda: 0.05, time: 1}\n");
+  const Result r = RunRaven("run " + p + " -q --out " + Dir() + "/cut");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(" crashed       down "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" down     resting on the floor at z = "), std::string::npos) << r.out;
+  const std::string ts = Slurp(Dir() + "/cut/timeseries.csv");
+  const std::string header = ts.substr(0, ts.find('\n'));
+  EXPECT_NE(header.find(",q1.T1_applied,"), std::string::npos) << header;
+  EXPECT_EQ(header.find("T1_cmd"), std::string::npos) << header;
+  EXPECT_NE(header.find(",q1.crashed,q1.down"), std::string::npos) << header;
+  const std::string summary = Slurp(Dir() + "/cut/summary.json");
+  EXPECT_NE(summary.find("\"down\": true"), std::string::npos);
+}
+
 TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
   const std::string p = Write("cmp2.yaml", kGood);
   ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"), "raven: error: --inner:", "unknown inner loop 'lqg'");

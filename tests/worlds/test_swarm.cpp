@@ -1,6 +1,8 @@
 // The formation mission in the world: phase failures, prop-wash, collisions, errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
@@ -91,6 +93,25 @@ TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
   EXPECT_EQ(n, 1);  // onset only, not every step
   EXPECT_EQ(s.swarm.enabled, false);
   EXPECT_LT(s.vehicles[0].min_vehicle_separation_m, 0.0);
+}
+
+TEST(Swarm, FailedVehicleOnTheFloorIsDownAndHasNoDepartureRadius) {
+  // q1's motors cut to 5% at theta_fail; a fall slower than crash.speed: it rests on the floor.
+  Simulation sim(ParseScenario(kCircle, "c.yaml",
+                               {"duration=8", "crash.speed=8", "failures.0.rotor=all", "failures.0.lambda=0.05"}));
+  const RunSummary s = sim.run();
+  ASSERT_TRUE(std::isfinite(s.swarm.failure_time_s));
+  EXPECT_TRUE(s.swarm.failed_vehicle_down);
+  EXPECT_TRUE(s.vehicles[0].down);
+  EXPECT_GT(s.swarm.failed_vehicle_down_time_s, s.swarm.failure_time_s);
+  EXPECT_TRUE(std::isnan(s.swarm.departure_radius_m));
+  EXPECT_EQ(s.swarm.departure_absent_reason.rfind("vehicle down at ", 0), 0u) << s.swarm.departure_absent_reason;
+  const nlohmann::json j = s.to_json();
+  EXPECT_TRUE(j["swarm"]["departure_radius_m"].is_null());
+  EXPECT_EQ(j["swarm"]["failed_vehicle_down"], true);
+  // The others fly on.
+  EXPECT_FALSE(s.vehicles[1].down);
+  EXPECT_FALSE(s.vehicles[2].down);
 }
 
 TEST(Swarm, BadFormationInputNamesTheField) {

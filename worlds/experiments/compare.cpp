@@ -23,6 +23,8 @@ const FlightMetrics& F(const RunSummary& s, int v) { return s.vehicles[v].flight
 const std::vector<Row>& Rows() {
   static const std::vector<Row> rows = {
       {"crashed", "0/1", [](const RunSummary& s, int v) { return s.vehicles[v].crashed ? 1.0 : 0.0; }},
+      {"down", "0/1", [](const RunSummary& s, int v) { return s.vehicles[v].down ? 1.0 : 0.0; }},
+      {"down at", "s", [](const RunSummary& s, int v) { return s.vehicles[v].down ? s.vehicles[v].down_time_s : NAN; }},
       {"max roll after failure", "deg", [](const RunSummary& s, int v) { return F(s, v).max_roll_after_deg; }},
       {"max pitch after failure", "deg", [](const RunSummary& s, int v) { return F(s, v).max_pitch_after_deg; }},
       {"departure radius", "m", [](const RunSummary& s, int v) { return F(s, v).departure_radius_m; }},
@@ -49,6 +51,51 @@ std::string Cell(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", x);
   return b;
+}
+
+// A figure of run `run`: "fault" for a run the watchdog stopped (its partial
+// figures are not results and must never read as the best row).
+std::string FigureCell(const RunSummary& run, double x) { return run.fault ? "fault" : Cell(x); }
+
+// The lines under a table: which runs a fault stopped, and why; which
+// figures are absent because a vehicle went down.
+std::string Notes(const CompareResult& r) {
+  std::string o;
+  for (size_t k = 0; k < r.runs.size(); ++k) {
+    const RunSummary& s = r.runs[k];
+    if (s.fault)
+      o += "\n" + r.labels[k] + ": numerical fault, the run stopped at " + Cell(s.fault->t_s) + " s: " +
+           s.fault->describe() + "; its figures are not results (see its fault.json).\n";
+  }
+  return o;
+}
+
+// The first run the watchdog did not stop (the normalisation of the swarm
+// table), or the first run if all faulted.
+const RunSummary& Reference(const CompareResult& r, std::string* label) {
+  for (size_t k = 0; k < r.runs.size(); ++k)
+    if (!r.runs[k].fault) {
+      *label = r.labels[k];
+      return r.runs[k];
+    }
+  *label = r.labels.front();
+  return r.runs.front();
+}
+
+// A CSV number as the stream writes it, empty when absent.
+std::string Num(double x) {
+  if (!std::isfinite(x)) return "";
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
+// A CSV field, quoted when it holds a comma or a quote.
+std::string Quoted(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+  return q + "\"";
 }
 
 }  // namespace
@@ -103,24 +150,36 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
 
 std::string SwarmMarkdown(const CompareResult& r) {
   std::ostringstream o;
-  const RunSummary& ref = r.runs.front();
+  std::string ref_label;
+  const RunSummary& ref = Reference(r, &ref_label);
   o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | formation error (norm.) | d_min [m] | "
-       "departure radius [m] | vehicle collisions | obstacle collisions | failed vehicle crashed | collisions by class |\n";
-  o << "|---|---:|---:|---:|---:|---:|---:|---|---|\n";
+       "departure radius [m] | vehicle collisions | obstacle collisions | failed vehicle crashed | "
+       "failed vehicle down | down at [s] | collisions by class |\n";
+  o << "|---|---:|---:|---:|---:|---:|---:|---|---|---:|---|\n";
+  std::string absent;
   for (size_t k = 0; k < r.runs.size(); ++k) {
-    const SwarmMetrics& m = r.runs[k].swarm;
+    const RunSummary& run = r.runs[k];
+    const SwarmMetrics& m = run.swarm;
     std::string classes;
     for (const auto& [cls, n] : m.collisions) classes += (classes.empty() ? "" : ", ") + cls + " " + std::to_string(n);
     const int fv = std::max(0, m.failed_vehicle);
-    o << "| " << r.labels[k] << " | " << Cell(m.tracking_error / ref.swarm.tracking_error) << " | "
-      << Cell(m.formation_error / ref.swarm.formation_error) << " | " << Cell(m.d_min_m) << " | "
-      << Cell(m.departure_radius_m) << " | "
-      << m.vehicle_collisions << " | " << m.obstacle_collisions << " | "
-      << (r.runs[k].vehicles[fv].crashed ? "yes" : "no") << " | " << (classes.empty() ? "-" : classes) << " |\n";
+    const VehicleMetrics& v = run.vehicles[fv];
+    auto yes = [&](bool b) { return run.fault ? std::string("fault") : std::string(b ? "yes" : "no"); };
+    o << "| " << r.labels[k] << " | " << FigureCell(run, m.tracking_error / ref.swarm.tracking_error) << " | "
+      << FigureCell(run, m.formation_error / ref.swarm.formation_error) << " | " << FigureCell(run, m.d_min_m) << " | "
+      << FigureCell(run, m.departure_radius_m) << " | "
+      << (run.fault ? "fault" : std::to_string(m.vehicle_collisions)) << " | "
+      << (run.fault ? "fault" : std::to_string(m.obstacle_collisions)) << " | " << yes(v.crashed) << " | "
+      << yes(v.down) << " | " << FigureCell(run, v.down ? v.down_time_s : NAN) << " | "
+      << (run.fault ? "fault" : classes.empty() ? "-" : classes) << " |\n";
+    if (!run.fault && !m.departure_absent_reason.empty())
+      absent += "\n" + r.labels[k] + ": departure radius absent (" + m.departure_absent_reason + ").";
   }
-  o << "\nNormalised by the first run (" << r.labels.front() << "): tracking error "
+  o << "\nNormalised by the first run without a fault (" << ref_label << "): tracking error "
     << Cell(ref.swarm.tracking_error) << " m s^0.5, formation error " << Cell(ref.swarm.formation_error)
     << " rad s^0.5.\n";
+  if (!absent.empty()) o << absent << "\n";
+  o << Notes(r);
   return o.str();
 }
 
@@ -134,24 +193,41 @@ std::string CompareMarkdown(const CompareResult& r) {
   o << "\n";
   for (const Row& row : Rows()) {
     o << "| " << row.name << " | " << row.unit << " |";
-    for (const auto& run : r.runs) o << " " << Cell(row.get(run, r.vehicle)) << " |";
+    for (const auto& run : r.runs) o << " " << FigureCell(run, row.get(run, r.vehicle)) << " |";
     o << "\n";
   }
+  for (size_t k = 0; k < r.runs.size(); ++k) {
+    const FlightMetrics& f = r.runs[k].vehicles[r.vehicle].flight;
+    if (!r.runs[k].fault && !f.absent_reason.empty())
+      o << "\n" << r.labels[k] << ": figures after the failure absent (" << f.absent_reason << ").\n";
+  }
+  o << Notes(r);
   return o.str();
 }
 
 std::string CompareCsv(const CompareResult& r) {
   std::ostringstream o;
   if (!r.runs.empty() && r.runs.front().swarm.enabled) {
-    o << "run,tracking_error,formation_error,tracking_error_norm,formation_error_norm,d_min_m,vehicle_collisions,"
-         "obstacle_collisions,failed_crashed\n";
-    const SwarmMetrics& ref = r.runs.front().swarm;
+    o << "run,status,tracking_error,formation_error,tracking_error_norm,formation_error_norm,d_min_m,"
+         "departure_radius_m,vehicle_collisions,obstacle_collisions,failed_crashed,failed_down,failed_down_s,note\n";
+    std::string ref_label;
+    const SwarmMetrics& ref = Reference(r, &ref_label).swarm;
     for (size_t k = 0; k < r.runs.size(); ++k) {
-      const SwarmMetrics& m = r.runs[k].swarm;
-      o << r.labels[k] << "," << m.tracking_error << "," << m.formation_error << ","
-        << m.tracking_error / ref.tracking_error << "," << m.formation_error / ref.formation_error << ","
-        << m.d_min_m << "," << m.vehicle_collisions << "," << m.obstacle_collisions << ","
-        << (r.runs[k].vehicles[std::max(0, m.failed_vehicle)].crashed ? 1 : 0) << "\n";
+      const RunSummary& run = r.runs[k];
+      const SwarmMetrics& m = run.swarm;
+      const VehicleMetrics& v = run.vehicles[std::max(0, m.failed_vehicle)];
+      o << r.labels[k] << "," << (run.fault ? "fault" : "ok");
+      if (run.fault) {
+        for (int c = 0; c < 11; ++c) o << ",fault";
+        o << "," << Quoted("numerical fault at " + Cell(run.fault->t_s) + " s: " + run.fault->describe()) << "\n";
+        continue;
+      }
+      o << "," << m.tracking_error << "," << m.formation_error << "," << m.tracking_error / ref.tracking_error << ","
+        << m.formation_error / ref.formation_error << "," << Num(m.d_min_m) << "," << Num(m.departure_radius_m)
+        << "," << m.vehicle_collisions << "," << m.obstacle_collisions << "," << (v.crashed ? 1 : 0) << ","
+        << (v.down ? 1 : 0) << "," << Num(v.down ? v.down_time_s : NAN) << ","
+        << Quoted(m.departure_absent_reason.empty() ? "" : "departure radius absent: " + m.departure_absent_reason)
+        << "\n";
     }
     return o.str();
   }
@@ -160,13 +236,18 @@ std::string CompareCsv(const CompareResult& r) {
   o << "\n";
   for (const Row& row : Rows()) {
     o << row.name << "," << row.unit;
-    for (const auto& run : r.runs) {
-      const double x = row.get(run, r.vehicle);
-      o << ",";
-      if (std::isfinite(x)) o << x;
-    }
+    for (const auto& run : r.runs) o << "," << (run.fault ? "fault" : Num(row.get(run, r.vehicle)));
     o << "\n";
   }
+  // Why figures are absent, per run: the fault, or the vehicle down.
+  o << "note,-";
+  for (const auto& run : r.runs) {
+    const FlightMetrics& f = run.vehicles[r.vehicle].flight;
+    o << ","
+      << Quoted(run.fault ? "numerical fault at " + Cell(run.fault->t_s) + " s: " + run.fault->describe()
+                          : f.absent_reason.empty() ? "" : "after-failure figures absent: " + f.absent_reason);
+  }
+  o << "\n";
   return o.str();
 }
 

@@ -37,11 +37,15 @@ void PrintSummary(const RunSummary& s, const std::string& out_dir) {
               s.build.c_str());
   std::printf("simulated %.2f s in %.2f s wall (%.1fx real time), %lld steps, state hash %s\n", s.simulated_s,
               s.wall_s, s.wall_s > 0 ? s.simulated_s / s.wall_s : 0.0, s.steps, s.state_hash.c_str());
-  std::printf("%-10s %8s %10s %10s %12s  %s\n", "vehicle", "crashed", "max err m", "rms err m", "min sep m",
-              "nearest");
-  for (const auto& v : s.vehicles)
-    std::printf("%-10s %8s %10.4f %10.4f %12.4f  %s\n", v.name.c_str(), v.crashed ? "yes" : "no",
+  // down: crashed, or resting on the floor under a flight command (worlds/sim/crashes.cpp), with its time.
+  std::printf("%-10s %8s %10s %10s %10s %12s  %s\n", "vehicle", "crashed", "down", "max err m", "rms err m",
+              "min sep m", "nearest");
+  for (const auto& v : s.vehicles) {
+    char down[32] = "no";
+    if (v.down) std::snprintf(down, sizeof down, "%.2f s", v.down_time_s);
+    std::printf("%-10s %8s %10s %10.4f %10.4f %12.4f  %s\n", v.name.c_str(), v.crashed ? "yes" : "no", down,
                 v.max_position_error_m, v.rms_position_error_m, v.min_separation_m, v.nearest_object.c_str());
+  }
   for (const auto& e : s.events)
     std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());
   if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
