@@ -330,6 +330,12 @@ TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
       EXPECT_EQ(f[st], "numerical") << line;
       EXPECT_NE(f[st + 1].find("vehicle q1"), std::string::npos) << f[st + 1];
       EXPECT_NE(f[st + 1].find("seed"), std::string::npos) << f[st + 1];
+      // Its partial figures are not results: empty, never numbers that could read as a safe mission.
+      for (const char* c : {"failed_vehicle_down", "collisions", "d_min_m", "tracking_error", "departure_radius_m"}) {
+        const size_t k = std::find(head.begin(), head.end(), c) - head.begin();
+        ASSERT_LT(k, head.size()) << c;
+        EXPECT_EQ(f[k], "") << c << ": " << line;
+      }
       ++numerical;
     }
   }

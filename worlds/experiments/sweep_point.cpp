@@ -66,11 +66,21 @@ void AppendOutcome(const RunSummary& s, uint64_t seed, std::vector<std::string>*
   int total = 0;
   for (const auto& kv : w.collisions) total += kv.second;
   const std::string bad = NumericalFault(s, seed);
-  const bool down = w.failed_vehicle >= 0 && s.vehicles[w.failed_vehicle].crashed;
+  // Down: crashed, or resting on the floor under a flight command
+  // (worlds/sim/crashes.cpp), not only the crash flag.
+  const bool down = w.failed_vehicle >= 0 && s.vehicles[w.failed_vehicle].down;
   std::vector<std::string>& f = *out;
   f.push_back(bad.empty() ? "ok" : "numerical");
   f.push_back(bad);
   f.push_back(Fmt(w.failure_time_s));
+  if (!bad.empty()) {
+    // A mission the watchdog stopped has no figures: its partial counts and
+    // errors would read as results. Where it stopped and its hash remain.
+    for (int k = 0; k < 16; ++k) f.push_back("");
+    f.push_back(Fmt(s.simulated_s));
+    f.push_back(s.state_hash);
+    return;
+  }
   f.push_back(down ? "1" : "0");
   f.push_back(std::to_string(total));
   f.push_back(std::to_string(w.vehicle_collisions));
