@@ -62,9 +62,13 @@ Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s
   const double U1 = p.mass_kg * (m.g_mps2 + az) / tilt;
   const double U2 = p.Ixx_kgm2 / p.arm_m * (k.kp_att * (roll_d - s.rpy.x()) - k.kd_att * s.w_B.x());
   const double U3 = p.Iyy_kgm2 / p.arm_m * (k.kp_att * (pitch_d - s.rpy.y()) - k.kd_att * s.w_B.y());
+  // The stand-in was designed without the onboard attitude stiffness
+  // (QuadrotorParams::onboard_attitude_gain): it cancels it from its own
+  // attitude measurement, so that it flies as before.
+  const double ka = p.onboard_attitude_gain;
   const double eyaw = std::remainder(target_yaw - s.rpy.z(), 2.0 * M_PI);
   const double U4 = p.Izz_kgm2 * (k.kp_yaw * eyaw - k.kd_yaw * s.w_B.z());
-  return Vec4(U1, U2, U3, U4);
+  return Vec4(U1, U2 + ka * s.rpy.x(), U3 + ka * s.rpy.y(), U4);
 }
 
 }  // namespace raven::vehicles

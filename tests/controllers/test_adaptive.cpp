@@ -86,7 +86,7 @@ struct OpenLoop {
       : config(c), model(MakeModel(c, tau, dT)), state(rc::MakeState(c, model, Eigen::Vector2d::Zero())) {}
   static rc::AdaptiveModel MakeModel(const rc::AdaptiveConfig& c, double tau, double dT) {
     rc::DelayedPlant P;
-    P.A = mat({{-1.0, 0.5}, {0.0, -2.0}});
+    P.A = Mat({{-1.0, 0.5}, {0.0, -2.0}});
     P.B = Eigen::MatrixXd::Identity(2, 2);
     P.B_c = Eigen::MatrixXd::Identity(2, 2);
     P.C = Eigen::MatrixXd::Identity(2, 2);
@@ -126,11 +126,11 @@ TEST(Projection, HugeGainKeepsEveryColumnWithinTheBoundAfterEveryStep) {
       ol.step(k);
       for (Eigen::Index j = 0; j < ol.state.theta_hat.cols(); ++j) {
         const double nj = ol.state.theta_hat.col(j).norm();
-        ASSERT_LE(nj, bound * (1 + 1e-12)) << rc::law_name(law) << " step " << k << " column " << j;
+        ASSERT_LE(nj, bound * (1 + 1e-12)) << rc::LawName(law) << " step " << k << " column " << j;
         max_norm = std::max(max_norm, nj);
       }
     }
-    EXPECT_GT(max_norm, 0.999 * bound) << rc::law_name(law);  // the bound was reached: the guard acted
+    EXPECT_GT(max_norm, 0.999 * bound) << rc::LawName(law);  // the bound was reached: the guard acted
   }
 }
 
@@ -148,19 +148,19 @@ TEST(Projection, LawFarInsideItsBoundIsBitIdenticalToPlainEuler) {
       c.regressor_bias = true;
       c.theta_max = theta_max;
       if (c.bgf) { c.rho_0 = 1.0; c.gamma_0 = 100.0; }
-      loops.emplace_back(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, 1e-3, vec1(1.0));
+      loops.emplace_back(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, 1e-3, Vec1(1.0));
     }
     double moved = 0;
     for (int k = 0; k < 5000; ++k) {
-      const Eigen::VectorXd u0 = loops[0].step(vec1(ref(k * 1e-3)));
-      const Eigen::VectorXd u1 = loops[1].step(vec1(ref(k * 1e-3)));
-      ASSERT_EQ(u0, u1) << rc::law_name(law) << " step " << k;
-      ASSERT_EQ(loops[0].state.theta_hat, loops[1].state.theta_hat) << rc::law_name(law) << " step " << k;
-      ASSERT_EQ(loops[0].state.Lambda_hat, loops[1].state.Lambda_hat) << rc::law_name(law) << " step " << k;
+      const Eigen::VectorXd u0 = loops[0].step(Vec1(Ref(k * 1e-3)));
+      const Eigen::VectorXd u1 = loops[1].step(Vec1(Ref(k * 1e-3)));
+      ASSERT_EQ(u0, u1) << rc::LawName(law) << " step " << k;
+      ASSERT_EQ(loops[0].state.theta_hat, loops[1].state.theta_hat) << rc::LawName(law) << " step " << k;
+      ASSERT_EQ(loops[0].state.Lambda_hat, loops[1].state.Lambda_hat) << rc::LawName(law) << " step " << k;
       moved = std::max(moved, loops[1].state.theta_hat.norm());
     }
-    EXPECT_GT(moved, 0.1) << rc::law_name(law);  // it did adapt
-    EXPECT_LT(moved, 10.0) << rc::law_name(law);  // far inside 1e3
+    EXPECT_GT(moved, 0.1) << rc::LawName(law);  // it did adapt
+    EXPECT_LT(moved, 10.0) << rc::LawName(law);  // far inside 1e3
   }
 }
 
@@ -174,11 +174,11 @@ TEST(Projection, InsideTheBandTheStepIsTheContinuousProjectionEulerStep) {
   c.theta_max = 1.0;
   c.projection_epsilon = 0.2;
   const double dT = 1e-3;
-  Loop loop(c, rc::testing::scalar_plant(0.0), scalar_truth(), kKx, dT, vec1(1.0));
+  Loop loop(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, dT, Vec1(1.0));
   int in_band = 0;
   for (int k = 0; k < 30000; ++k) {
     const Eigen::MatrixXd before = loop.state.theta_hat;
-    loop.step(vec1(ref(k * dT)));
+    loop.step(Vec1(Ref(k * dT)));
     const Eigen::MatrixXd euler = before + dT * loop.state.D_.bottomRows(loop.model.N);
     if (euler.col(0).norm() <= c.theta_max * std::sqrt(1 + c.projection_epsilon)) {
       ASSERT_EQ(euler, loop.state.theta_hat) << "step " << k;

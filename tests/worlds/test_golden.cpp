@@ -39,7 +39,13 @@ constexpr int kSteps = 1500;
 // Bullet slab rather than a plane (box-on-box contact), whose static bodies
 // collide with vehicles only, and whose (3.23) gains are computed by
 // controllers/analysis (last-bit differences in the MRAC gains).
-constexpr const char* kGoldenHash = "a222c943cf1c0562";
+// Re-recorded 2026-12-16 (issue 14) for named model changes, each of which
+// moves it: the allocator gives up yaw before lift by rotor pair (the scene's
+// 90% collective loss saturates), the projection holds theta_hat on its ball
+// in discrete time (two healthy vehicles reach the bound at 1.16-1.27 s), the
+// onboard attitude stiffness (3 N/rad), the delay-free default LQR weights,
+// and the deviation regressor [x_t - x_eq(r), 1].
+constexpr const char* kGoldenHash = "0f0e5a7eced73d0f";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

@@ -62,6 +62,32 @@ TEST(InnerLoops, WithoutFailureAdaptiveLoopsHoverLikeTheBaseline) {
   }
 }
 
+// With no uncertainty the adaptive loop should reproduce the baseline (issue
+// 14): on the chapter 3 climb to 5 m and 1 m in x, with no failure, MRAC's
+// and CMRAC's position errors stay within 1.25x the baseline's. With the
+// regressor in absolute coordinates (3.12) MRAC crashed during this climb.
+TEST(InnerLoops, WithNoFailureAdaptiveLoopsTrackTheClimbLikeTheBaseline) {
+  const std::string climb =
+      "duration: 12\nroom: {size: [10, 10, 8]}\nvehicles:\n  - position: [0, 0, 0.04]\n"
+      "    thrust_to_weight: 5.5\n"
+      "    controller: {type: baseline, target: [0, 0, 0.04], r_max: 5.0, gain_scale: 0.01, gamma_Lambda: 0.01,\n"
+      "                 commands: [{time: 1.0, position: [1.0, 0.0, 5.0], ramp: 8.0}]}\n";
+  auto fly = [&](const std::string& law) {
+    Simulation sim(ParseScenario(climb, "climb.yaml", {"vehicles.0.controller.type=" + law}));
+    return sim.run();
+  };
+  const RunSummary base = fly("baseline");
+  ASSERT_FALSE(base.vehicles[0].crashed);
+  for (const char* law : {"mrac", "cmrac"}) {
+    const RunSummary s = fly(law);
+    ASSERT_FALSE(s.fault) << law << ": " << s.fault->describe();
+    EXPECT_FALSE(s.vehicles[0].crashed) << law;
+    EXPECT_LE(s.vehicles[0].rms_position_error_m, 1.25 * base.vehicles[0].rms_position_error_m) << law;
+    EXPECT_LE(s.vehicles[0].max_position_error_m, 1.25 * base.vehicles[0].max_position_error_m) << law;
+    EXPECT_GT(s.vehicles[0].final_position_m.z(), 4.5) << law;
+  }
+}
+
 TEST(InnerLoops, OnAStepTheAdaptiveIncrementStaysSmall) {
   const std::vector<std::string> cmd = {"vehicles.0.controller.commands=[{time: 1, position: [0.2, 0.0, 1.0]}]"};
   for (const char* law : {"mrac", "cmrac"}) {

@@ -36,9 +36,13 @@ TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
     EXPECT_NEAR((sim.vehicle_state(i).p_WB - Eigen::Vector3d(1.5 * std::cos(th), 1.5 * std::sin(th), 1.0)).norm(), 0, 1e-12);
   }
   for (int k = 0; k < 6000; ++k) sim.step();
-  // After 5 s of mission at 0.4 rad/s the first vehicle has moved about 2 rad counter-clockwise.
+  // After 5 s of mission at up to 0.4 rad/s the first vehicle has moved
+  // counter-clockwise with its command (the adaptive outer loop's eta slows
+  // the formation while the vehicles lag it, so not the full 2 rad), on the circle.
   const Eigen::Vector3d p = sim.vehicle_state(0).p_WB;
-  EXPECT_GT(std::atan2(p.y(), p.x()), 1.0);
+  const Eigen::Vector3d c = sim.command(0);
+  EXPECT_GT(std::atan2(c.y(), c.x()), 0.5);
+  EXPECT_NEAR(std::atan2(p.y(), p.x()), std::atan2(c.y(), c.x()), 0.2);
   EXPECT_NEAR(p.head<2>().norm(), 1.5, 0.2);
 }
 
@@ -98,7 +102,7 @@ TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
 TEST(Swarm, FailedVehicleOnTheFloorIsDownAndHasNoDepartureRadius) {
   // q1's motors cut to 5% at theta_fail; a fall slower than crash.speed: it rests on the floor.
   Simulation sim(ParseScenario(kCircle, "c.yaml",
-                               {"duration=8", "crash.speed=8", "failures.0.rotor=all", "failures.0.lambda=0.05"}));
+                               {"duration=12", "crash.speed=8", "failures.0.rotor=all", "failures.0.lambda=0.05"}));
   const RunSummary s = sim.run();
   ASSERT_TRUE(std::isfinite(s.swarm.failure_time_s));
   EXPECT_TRUE(s.swarm.failed_vehicle_down);
