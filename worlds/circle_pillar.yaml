@@ -23,10 +23,11 @@ propwash: {enabled: true}
 collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
 vehicles:
   - params: draganflyer
-    # 75% on one rotor: holding yaw needs T/W >= 1/0.25 = 4.0 (80%, sweep's
-    # other severity: 5.0); 4.5 covers 75% with margin. At 80% the vehicle
-    # can carry its weight only by giving up yaw (worlds/SWEEP.md).
-    thrust_to_weight: 4.5
+    # 75% on one rotor: holding yaw needs T/W >= 1/0.25 = 4.0; 80% (the
+    # thesis's other sweep, fig. 6-6) needs 5.0. 5.5 covers both with margin
+    # (worlds/SWEEP.md); at 75% the failed rotor does not saturate, so 4.5
+    # and 5.5 fly the same.
+    thrust_to_weight: 5.5
     controller:
       type: baseline
       tuning:
