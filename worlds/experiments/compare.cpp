@@ -48,9 +48,7 @@ const std::vector<Row>& Rows() {
 
 std::string Cell(double x) {
   if (!std::isfinite(x)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", x);
-  return b;
+  return engine::Significant(x, 4);
 }
 
 // A figure of run `run`: "fault" for a run the watchdog stopped (its partial
