@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "engine/format.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/sim/simulation.h"
 
@@ -84,11 +85,7 @@ void WriteSeries(const std::string& path, const RunSummary& r) {
       << s.delta_e[i] << ',' << s.Lambda_hat[i] << '\n';
 }
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os << std::setprecision(3) << v;
-  return os.str();
-}
+std::string Num(double v) { return engine::Significant(v, 3); }
 
 // --tune: every law with free parameters tuned against LQR*, the set
 // written to --out; returns the file's path.

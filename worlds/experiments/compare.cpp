@@ -83,9 +83,7 @@ const RunSummary& Reference(const CompareResult& r, std::string* label) {
 // A CSV number as the stream writes it, empty when absent.
 std::string Num(double x) {
   if (!std::isfinite(x)) return "";
-  std::ostringstream o;
-  o << x;
-  return o.str();
+  return engine::Significant(x, 6);  // what the stream wrote
 }
 
 // A CSV field, quoted when it holds a comma or a quote.
