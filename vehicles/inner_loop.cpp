@@ -157,6 +157,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     }
   }
   im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
+  im.pause_steps = 1 + static_cast<int>(std::ceil(delay_s / dT - 1e-9));
   return im;
 }
 
@@ -234,11 +235,27 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
     u = m.model.K_x * x;  // the baseline alone while the trim is measured
   } else {
     if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::MakeState(m.law, m.model, x);
+    const bool pausing = m.config.pause_when_saturated && s.paused > 0;
+    if (pausing) {
+      s.theta_saved = s.law.theta_hat;
+      s.Lambda_saved = s.law.Lambda_hat;
+    }
     control::Update(m.law, m.model, s.law, x, r, m.dT, u);
+    if (pausing) {  // a command of the last pause_steps was cut: keep the estimates
+      s.law.theta_hat = s.theta_saved;
+      s.law.Lambda_hat = s.Lambda_saved;
+      --s.paused;
+      ++s.paused_steps;
+    }
   }
   s.u = u;
   const QuadrotorParams& p = m.rotors.params;
-  return Vec4(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
+  const Vec4 U(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
+  // Saturation as the allocator will meet it: a rotor outside [0, T_max] in
+  // the unclamped mix means the command is cut (vehicles::Mix).
+  const Vec4 T = MixUnclamped(m.rotors, U);
+  if (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N) s.paused = m.pause_steps;
+  return U;
 }
 
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {

@@ -46,6 +46,10 @@ struct InnerLoopConfig {
   bool known_delay = true;        // laws with a delay model use the loop delay (ch. 5)
   double lambda_bar = 0.2;        // worst effectiveness for (3.23) [-]
   double r_max = 1.0;             // largest reference amplitude for (3.23) [m]
+  // Adaptation pauses while the allocator cuts the command, and for the
+  // loop delay after it: the estimates do not learn from errors the
+  // saturated actuators could not correct (thesis section 7).
+  bool pause_when_saturated = true;
 };
 
 // Noise levels the dead-zone is sized from.
@@ -60,6 +64,7 @@ struct InnerLoopModel {
   control::AdaptiveModel model;
   RotorSetModel rotors;
   double dT = 0.01;
+  int pause_steps = 1;  // controller steps adaptation stays paused after a saturated command
 };
 
 // Compiles; throws std::invalid_argument naming the bad field.
@@ -80,6 +85,10 @@ struct InnerLoopState {
   Eigen::Vector3d trim_sum = Eigen::Vector3d::Zero();
   long trim_samples = 0;
   bool calibrated = false;
+  int paused = 0;                  // controller steps of paused adaptation left
+  long paused_steps = 0;           // steps the adaptation was paused, over the run
+  Eigen::MatrixXd theta_saved;     // estimates before this step's update (pause)
+  Eigen::VectorXd Lambda_saved;
 };
 
 // State in trim at rest with y0 = (horizontal error to the command in the

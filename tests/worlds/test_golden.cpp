@@ -44,8 +44,9 @@ constexpr int kSteps = 1500;
 // 90% collective loss saturates), the projection holds theta_hat on its ball
 // in discrete time (two healthy vehicles reach the bound at 1.16-1.27 s), the
 // onboard attitude stiffness (3 N/rad), the delay-free default LQR weights,
-// and the deviation regressor [x_t - x_eq(r), 1].
-constexpr const char* kGoldenHash = "0f0e5a7eced73d0f";
+// the deviation regressor [x_t - x_eq(r), 1], and adaptation paused while
+// the allocator cuts the command.
+constexpr const char* kGoldenHash = "36e505efc98d4ed9";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

@@ -1,6 +1,7 @@
 // The thesis's inner loops flying the Bullet quadrotor: behaviour, not figures.
 #include <gtest/gtest.h>
 
+#include "vehicles/inner_loop.h"
 #include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
@@ -86,6 +87,36 @@ TEST(InnerLoops, WithNoFailureAdaptiveLoopsTrackTheClimbLikeTheBaseline) {
     EXPECT_LE(s.vehicles[0].max_position_error_m, 1.25 * base.vehicles[0].max_position_error_m) << law;
     EXPECT_GT(s.vehicles[0].final_position_m.z(), 4.5) << law;
   }
+}
+
+// Adaptation does not learn from errors the saturated actuators could not
+// correct: while the allocator cuts the command (and for the loop delay
+// after it) theta_hat and Lambda_hat keep their values; with the pause
+// switched off the same errors move them.
+TEST(InnerLoops, AdaptationPausesWhileTheAllocatorCutsTheCommand) {
+  auto run = [](bool pause) {
+    vehicles::InnerLoopConfig c;
+    c.law = "mrac";
+    c.gain_scale = 0.01;
+    c.pause_when_saturated = pause;
+    const vehicles::RotorSetModel rotors = vehicles::RotorSetModel::FromParams(vehicles::QuadrotorParams{}, 9.81);
+    const vehicles::InnerLoopModel m = vehicles::CompileInnerLoop(c, rotors, 0.01, 0.04, {});
+    vehicles::InnerLoopState s = vehicles::MakeInnerLoopState(m, Eigen::Vector4d(0, 0, 1, 0));
+    vehicles::Measurement meas;
+    meas.p_W = Eigen::Vector3d(0, 0, 1);
+    // A command 20 m away: every output saturates the mix.
+    const Eigen::Vector4d far(20.0, 0.0, 1.0, 0.0);
+    vehicles::UpdateInnerLoop(m, s, meas, far, 0.0);
+    const Eigen::MatrixXd before = s.law.theta_hat;
+    for (int k = 1; k <= 3; ++k) vehicles::UpdateInnerLoop(m, s, meas, far, 0.01 * k);
+    return std::make_pair((s.law.theta_hat - before).norm(), s.paused_steps);
+  };
+  const auto [moved_paused, paused_steps] = run(true);
+  const auto [moved_free, free_steps] = run(false);
+  EXPECT_EQ(moved_paused, 0.0);
+  EXPECT_EQ(paused_steps, 3);
+  EXPECT_GT(moved_free, 0.0);
+  EXPECT_EQ(free_steps, 0);
 }
 
 TEST(InnerLoops, OnAStepTheAdaptiveIncrementStaysSmall) {
