@@ -17,15 +17,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::ExpectOneLineError;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::RunRaven;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
-fs::path Dir() { return raven::testing_cli::Dir("raven_render"); }
+fs::path Dir() { return raven::testing_cli::TestDir("raven_render"); }
 
 std::string Capture(const std::string& cmd) {
   std::string out;
@@ -52,7 +46,7 @@ TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {
   for (const double dt : {0.001, 0.002}) {
     const double duration = 1.0, fps = 30.0;
     const fs::path mp4 = d / ("m" + std::to_string(static_cast<int>(dt * 1e3)) + ".mp4");
-    const Result r = RunRaven("render '" + World(d, duration, dt).string() + "' --out '" + mp4.string() +
+    const Result r = RunIn("render '" + World(d, duration, dt).string() + "' --out '" + mp4.string() +
                              "' --size 320x240 --fps 30 --camera perspective -q",
                          d);
     ASSERT_EQ(r.code, 0) << r.err;
@@ -75,7 +69,7 @@ TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {
 
 TEST(RenderCli, PngFramesMatchTheVideo) {
   const fs::path d = Dir();
-  const Result r = RunRaven("render '" + World(d, 0.5).string() + "' --out '" + (d / "v.mp4").string() +
+  const Result r = RunIn("render '" + World(d, 0.5).string() + "' --out '" + (d / "v.mp4").string() +
                            "' --frames-dir '" + (d / "frames").string() + "' --size 160x120 --fps 20 -q",
                        d);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -93,7 +87,7 @@ TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
   const fs::path d = Dir();
   const fs::path mp4 = d / "odd.mp4";
   // A long mission: if it were simulated first the test would time out.
-  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + mp4.string() + "' --size 321x240", d);
+  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + mp4.string() + "' --size 321x240", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("raven: error: --size", 0), 0u) << r.err;
@@ -103,7 +97,7 @@ TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
 TEST(RenderCli, UnwritableOutputIsAnError) {
   const fs::path d = Dir();
   std::ofstream(d / "afile") << "x";
-  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
+  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("raven: error: --out", 0), 0u) << r.err;
@@ -112,7 +106,7 @@ TEST(RenderCli, UnwritableOutputIsAnError) {
 TEST(RenderCli, MissingFfmpegIsAnError) {
   const fs::path d = Dir();
   fs::create_directories(d / "emptybin");
-  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
+  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
                        "PATH='" + (d / "emptybin").string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
@@ -122,7 +116,7 @@ TEST(RenderCli, MissingFfmpegIsAnError) {
 
 TEST(RenderCli, UnknownCameraIsAnError) {
   const fs::path d = Dir();
-  const Result r = RunRaven("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() +
+  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() +
                            "' --camera follow:nobody",
                        d);
   EXPECT_EQ(r.code, 2);
@@ -132,7 +126,7 @@ TEST(RenderCli, UnknownCameraIsAnError) {
 TEST(RenderCli, BadScenarioIsAnError) {
   const fs::path d = Dir();
   std::ofstream(d / "bad.yaml") << "duration: -1\n";
-  const Result r = RunRaven("render '" + (d / "bad.yaml").string() + "' --out '" + (d / "m.mp4").string() + "'", d);
+  const Result r = RunIn("render '" + (d / "bad.yaml").string() + "' --out '" + (d / "m.mp4").string() + "'", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("duration"), std::string::npos) << r.err;
@@ -141,9 +135,9 @@ TEST(RenderCli, BadScenarioIsAnError) {
 TEST(PlotCli, FiguresFromARun) {
   const fs::path d = Dir();
   const fs::path run = d / "run";
-  Result r = RunRaven("run '" + World(d, 1.0).string() + "' --out '" + run.string() + "' -q", d);
+  Result r = RunIn("run '" + World(d, 1.0).string() + "' --out '" + run.string() + "' -q", d);
   ASSERT_EQ(r.code, 0) << r.err;
-  r = RunRaven("plot '" + run.string() + "' --world '" + (d / "world.yaml").string() + "'", d);
+  r = RunIn("plot '" + run.string() + "' --world '" + (d / "world.yaml").string() + "'", d);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const std::string f : {"position", "attitude", "trajectory", "thrusts", "thrust_spectrum", "lambda"}) {
     const fs::path png = run / "plots" / (f + ".png");
@@ -158,7 +152,7 @@ TEST(PlotCli, FiguresFromARun) {
   }
   // This run has no d_min columns: that figure is skipped, and says so.
   EXPECT_NE(r.out.find("skipped separation"), std::string::npos) << r.out;
-  EXPECT_EQ(RunRaven("plot '" + (d / "nowhere").string() + "'", d).code, 2);
+  EXPECT_EQ(RunIn("plot '" + (d / "nowhere").string() + "'", d).code, 2);
 }
 
 }  // namespace

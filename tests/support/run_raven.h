@@ -37,9 +37,9 @@ inline int Lines(const std::string& s) {
   for (char c : s) n += c == '\n';
   return n;
 }
-// The running test's own folder (ctest runs tests in parallel processes),
+// The running test's own folder (files wrap it as their own Dir()) (ctest runs tests in parallel processes),
 // emptied the first time this process asks for it, kept after that.
-inline std::string Dir(const std::string& prefix = "raven") {
+inline std::string TestDir(const std::string& prefix = "raven") {
   const std::string d = ::testing::TempDir() + "/" + prefix + "_" +
                         ::testing::UnitTest::GetInstance()->current_test_info()->name();
   static std::set<std::string> emptied;
@@ -48,7 +48,7 @@ inline std::string Dir(const std::string& prefix = "raven") {
   return d;
 }
 // Writes `text` to dir/name and returns the path.
-inline std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
+inline std::string WriteIn(const std::string& dir, const std::string& name, const std::string& text) {
   const std::string path = dir + "/" + name;
   std::ofstream(path) << text;
   return path;
@@ -67,7 +67,7 @@ inline Result Sh(const std::string& cmd, const std::string& dir) {
   return r;
 }
 // Runs the binary with `args` (a shell fragment), `env` assignments first.
-inline Result RunRaven(const std::string& args, const std::string& dir, const std::string& env = "") {
+inline Result RunIn(const std::string& args, const std::string& dir, const std::string& env = "") {
   return Sh(env + (env.empty() ? "" : " ") + "'" + Bin() + "' " + args, dir);
 }
 // A bad-input rejection: exit 2 and one line that starts with `starts` and

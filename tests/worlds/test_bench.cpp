@@ -22,16 +22,11 @@
 namespace fs = std::filesystem;
 using namespace raven::worlds;
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::Sh;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
 namespace {
 
-std::string Dir() { return raven::testing_cli::Dir("raven_bench"); }
+std::string Dir() { return raven::testing_cli::TestDir("raven_bench"); }
 
 }  // namespace
 

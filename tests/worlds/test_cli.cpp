@@ -13,17 +13,12 @@
 
 namespace {
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::ExpectOneLineError;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
 // This test's own folder, and a command run in it.
-std::string Dir() { return raven::testing_cli::Dir("raven_cli"); }
-Result RunRaven(const std::string& args) { return raven::testing_cli::RunRaven(args, Dir()); }
-std::string Write(const std::string& name, const std::string& text) { return raven::testing_cli::Write(Dir(), name, text); }
+std::string Dir() { return raven::testing_cli::TestDir("raven_cli"); }
+Result RunRaven(const std::string& args) { return raven::testing_cli::RunIn(args, Dir()); }
+std::string Write(const std::string& name, const std::string& text) { return raven::testing_cli::WriteIn(Dir(), name, text); }
 
 const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
 

@@ -23,15 +23,10 @@
 
 namespace {
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::ExpectOneLineError;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
-std::string Dir() { return raven::testing_cli::Dir("raven_corpus"); }
-Result Raven(const std::string& args) { return raven::testing_cli::RunRaven(args, Dir()); }
+std::string Dir() { return raven::testing_cli::TestDir("raven_corpus"); }
+Result Raven(const std::string& args) { return raven::testing_cli::RunIn(args, Dir()); }
 
 namespace fs = std::filesystem;
 

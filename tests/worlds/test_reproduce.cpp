@@ -19,15 +19,10 @@
 namespace raven::worlds {
 namespace {
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::ExpectOneLineError;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
-std::string Dir() { return raven::testing_cli::Dir("raven_repro"); }
-Result Raven(const std::string& args, const std::string& dir) { return raven::testing_cli::RunRaven(args, dir); }
+std::string Dir() { return raven::testing_cli::TestDir("raven_repro"); }
+Result Raven(const std::string& args, const std::string& dir) { return raven::testing_cli::RunIn(args, dir); }
 
 const char* kWorld = "duration: 1\nnoise: {position: 0.002}\nvehicles:\n  - {position: [0, 0, 1], controller: {type: cmrac}}\n"
                      "failures:\n  - {rotor: 2, lambda: 0.6, time: 0.2}\n";

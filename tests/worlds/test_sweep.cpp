@@ -23,16 +23,11 @@
 namespace fs = std::filesystem;
 using namespace raven::worlds;
 
-using raven::testing_cli::Bin;
-using raven::testing_cli::Lines;
-using raven::testing_cli::Result;
-using raven::testing_cli::Sh;
-using raven::testing_cli::Slurp;
-using raven::testing_cli::Src;
+using namespace raven::testing_cli;
 
 namespace {
 
-std::string Dir() { return raven::testing_cli::Dir("raven_sweep"); }
+std::string Dir() { return raven::testing_cli::TestDir("raven_sweep"); }
 
 // A short version of the pillar mission: an 8 s lap, 2 s flown after the failure.
 const char* kGrid = " --theta-fail -3.14159:3.14159:4 --severity 0.5 --combos bi-bo,ai-ao --after-failure 2 "

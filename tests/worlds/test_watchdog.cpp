@@ -107,9 +107,8 @@ TEST(Watchdog, TheRunStopsAtTheFaultAndKeepsItsResults) {
   EXPECT_NEAR(j["last_states"].front()[0].get<double>(), 0.301 - 0.001 - 0.01 * (kFaultRows - 2), 1e-9);
 }
 
-using testing_cli::Result;
-using testing_cli::Slurp;
-Result Raven(const std::string& args, const std::string& dir) { return testing_cli::RunRaven(args, dir); }
+using namespace testing_cli;
+Result Raven(const std::string& args, const std::string& dir) { return testing_cli::RunIn(args, dir); }
 
 TEST(Watchdog, CommandExitsThreeWithADiagnosisLine) {
   const std::string dir = testing::TempDir() + "/raven_watchdog_cli";
