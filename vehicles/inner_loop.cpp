@@ -184,7 +184,7 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
 }
 
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
-                     const Eigen::Vector4d& cmd, double t_s) {
+                     const Eigen::Vector4d& cmd, const Eigen::Vector2d& cmd_v_W, double t_s) {
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -201,11 +201,17 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // roll act along the axes they act on even when the heading drifts (after
   // a single-rotor loss the drag torques no longer cancel and the yaw may
   // not be holdable: physics-notes.md). The horizontal reference is then 0.
+  // The velocities are taken relative to the command's, so that e_h' = v_h
+  // and a vehicle that follows a moving waypoint sits at the design state's
+  // equilibrium, where the reference model (horizontal reference 0) is: with
+  // absolute velocities a vehicle flying the circle at 0.6 m/s carries a
+  // persistent model error e = x - x_m that the adaptation learns as a bias.
   const double c = std::cos(meas.rpy.z()), sn = std::sin(meas.rpy.z());
   const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
   const Eigen::Vector2d e_W = meas.p_W.head<2>() - cmd.head<2>();
   const Eigen::Vector2d e_h = RT * e_W;
-  const Eigen::Vector2d v_h = RT * meas.v_W.head<2>();
+  const Eigen::Vector2d v_h =
+      RT * (m.config.command_velocity ? Eigen::Vector2d(meas.v_W.head<2>() - cmd_v_W) : Eigen::Vector2d(meas.v_W.head<2>()));
   const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
   const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
 

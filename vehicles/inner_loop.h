@@ -44,6 +44,12 @@ struct InnerLoopConfig {
   double dead_zone_sigmas = 4.0;  // dead-zone = this many noise sigmas per error component (3.19)
   double calibration_s = 0.0;     // hover calibration of section 3.5 [s]; 0 = off
   bool known_delay = true;        // laws with a delay model use the loop delay (ch. 5)
+  // The horizontal velocities of the design state relative to the command's
+  // velocity (a moving waypoint's), so that the states, which are errors to
+  // the command, and the reference model, whose horizontal reference is 0,
+  // are in one frame (issue 14, cause 5). false: absolute velocities, as the
+  // waypoint-only commands of (6.8) give them.
+  bool command_velocity = true;
   double lambda_bar = 0.2;        // worst effectiveness for (3.23) [-]
   double r_max = 1.0;             // largest reference amplitude for (3.23) [m]
   // Adaptation pauses while the allocator cuts the command, and for the
@@ -95,10 +101,11 @@ struct InnerLoopState {
 // heading frame x, y [m], altitude z [m], heading psi [rad]).
 InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d& y0);
 
-// One control step: measurement and command (x, y, z [m], psi [rad]) in,
-// U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
+// One control step: measurement, command (x, y, z [m], psi [rad]) and the
+// command's horizontal velocity (world frame [m/s]; zero for a fixed point)
+// in, U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
-                     const Eigen::Vector4d& command, double t_s);
+                     const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s);
 
 // Collective health Lambda_11 as the law sees it: Lambda_hat for the
 // CMRAC family, and for MRAC the implied estimate 1 / (1 + theta_z), from

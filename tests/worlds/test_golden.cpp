@@ -45,8 +45,11 @@ constexpr int kSteps = 1500;
 // in discrete time (two healthy vehicles reach the bound at 1.16-1.27 s), the
 // onboard attitude stiffness (3 N/rad), the delay-free default LQR weights,
 // the deviation regressor [x_t - x_eq(r), 1], and adaptation paused while
-// the allocator cuts the command.
-constexpr const char* kGoldenHash = "36e505efc98d4ed9";
+// the allocator cuts the command. Re-recorded again the same day (issue 14,
+// cause 5): the inner loops' horizontal velocities are relative to the
+// formation slot's velocity (InnerLoopConfig::command_velocity), which moves
+// every vehicle of the scene once the circle starts at 0.5 s.
+constexpr const char* kGoldenHash = "f3d18e8ef9e9ffd8";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

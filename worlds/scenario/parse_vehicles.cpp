@@ -14,7 +14,7 @@ const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm",
                                              "onboard_yaw_rate_gain", "onboard_attitude_gain"};
 
 const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
-                                             "dead_zone_sigmas", "calibration", "known_delay", "lambda_bar", "r_max",
+                                             "dead_zone_sigmas", "calibration", "known_delay", "command_velocity", "lambda_bar", "r_max",
                                              "Q", "R"};
 
 const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
@@ -57,6 +57,7 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.dead_zone_sigmas = c["dead_zone_sigmas"].number(in.dead_zone_sigmas, 0.0, 100.0, "");
   in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 1e4, "s");
   in.known_delay = c["known_delay"].boolean(in.known_delay);
+  in.command_velocity = c["command_velocity"].boolean(in.command_velocity);
   in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
   in.r_max = c["r_max"].positive(in.r_max, "m");
   if (c["Q"].present()) in.Q = c["Q"].vector(Eigen::VectorXd(), 16);

@@ -130,7 +130,7 @@ void Simulation::add_vehicle(int i, int delay_steps) {
   s.rotors = vehicles::SteadyRotors(m.rotors, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.gravity_mps2 / 4));
   s.command_N = s.rotors.thrust_N;
   s.meas = vehicles::Measure(world_.state(m.body), 0.0, spec_.noise, s.noise_rng);
-  s.cmd = CommandAt(vs.controller, 0.0);
+  s.cmd = CommandAt(vs.controller, 0.0, &s.cmd_v_W);
   if (vs.controller.type != "hover_pd") {
     m.loop = CompileLoop(spec_, vs, m.rotors, i);
     s.loop = StartLoop(*m.loop, vs, s.cmd);

@@ -8,15 +8,21 @@
 
 namespace raven::worlds {
 
-Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s) {
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* velocity_W) {
   Eigen::Vector4d cmd(c.target_m.x(), c.target_m.y(), c.target_m.z(), c.target_yaw_rad);
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();
   for (const CommandStep& st : c.commands) {
     if (st.time_s > t_s) break;
     Eigen::Vector4d to;
     to << st.position_m, st.yaw_rad;
+    const bool ramping = st.ramp_s > 0 && t_s - st.time_s < st.ramp_s;
     const double frac = st.ramp_s > 0 ? std::min(1.0, (t_s - st.time_s) / st.ramp_s) : 1.0;
+    // d/dt of cmd + frac (to - cmd): the ramp's rate while it runs (a later
+    // step replaces the command, and with it the velocity).
+    v = ramping ? Eigen::Vector2d((1.0 - frac) * v + (to - cmd).head<2>() / st.ramp_s) : Eigen::Vector2d((1.0 - frac) * v);
     cmd += frac * (to - cmd);
   }
+  if (velocity_W) *velocity_W = v;
   return cmd;
 }
 
@@ -33,7 +39,7 @@ void Simulation::sense() {
 void Simulation::update_commands() {
   if (!controller_rate_.due(step_)) return;
   const double t = time_s();
-  for (auto& v : vehicles_) v->state.cmd = CommandAt(v->model.spec->controller, t);
+  for (auto& v : vehicles_) v->state.cmd = CommandAt(v->model.spec->controller, t, &v->state.cmd_v_W);
   outer_loop();
 }
 
@@ -50,6 +56,7 @@ void Simulation::outer_loop() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const formation::Waypoint& w = circle_out_.waypoints[i];
     vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
+    vehicles_[i]->state.cmd_v_W = Eigen::Vector2d(w.vx_mps, w.vy_mps);
   }
   // Table 6.2's formation error: integral of sum_i e_i,form^2.
   swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
@@ -65,7 +72,7 @@ void Simulation::control(internal::StageTimer& timer) {
     VehicleState& s = v->state;
     if (s.crashed) continue;
     const vehicles::Vec4 U =
-        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, t)
+        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_v_W, t)
                : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
     timer.lap(&StepProfile::inner_law_s);
     timer.count(&StepProfile::law_updates);
