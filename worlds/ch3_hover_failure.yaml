@@ -17,13 +17,14 @@ vehicles:
       target: [0, 0, 1.0]
       calibration: 2.0           # section 3.5 hover calibration
       tuning:
-        mrac: {gain_scale: 0.03}   # 0.1 loses the 45% case (vehicles/INNER_LOOPS.md)
+        # Fractions of the (3.23) gains: of the values of the grid 1, 0.3, 0.1, ... that fly
+        # this world with both neighbours flying it too, the one with the lowest error norm
+        # (worlds/tools/gain_fraction.py; the table is in vehicles/INNER_LOOPS.md).
+        mrac: {gain_scale: 0.01}
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}   # gamma_Lambda 0.01 crashes here
-        # The other laws of table 4.1, checked at gain_scale 0.01 and 0.003 only
-        # (not the sweep script): APC and CAPC diverge at 0.01, BGF and TDR fly.
-        apc: {gain_scale: 0.003}
-        capc: {gain_scale: 0.003}
-        bgf: {gain_scale: 0.01}
+        apc: {gain_scale: 0.03}
+        bgf: {gain_scale: 0.03}
+        capc: {gain_scale: 0.03}
         tdr: {gain_scale: 0.01}
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.55, time: 4}

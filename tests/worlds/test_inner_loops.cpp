@@ -64,29 +64,117 @@ TEST(InnerLoops, WithoutFailureAdaptiveLoopsHoverLikeTheBaseline) {
 }
 
 // With no uncertainty the adaptive loop should reproduce the baseline (issue
-// 14): on the chapter 3 climb to 5 m and 1 m in x, with no failure, MRAC's
-// and CMRAC's position errors stay within 1.25x the baseline's. With the
-// regressor in absolute coordinates (3.12) MRAC crashed during this climb.
+// 14): on the chapter 3 climb to 5 m and 1 m in x (ch3_climb_failure.yaml
+// with its failure removed, at the world's gains), every law of table 4.1
+// flies the whole climb, and MRAC's and CMRAC's position errors stay within
+// 1.25x the baseline's. With the regressor in absolute coordinates (3.12)
+// MRAC crashed during this climb.
 TEST(InnerLoops, WithNoFailureAdaptiveLoopsTrackTheClimbLikeTheBaseline) {
-  const std::string climb =
-      "duration: 12\nroom: {size: [10, 10, 8]}\nvehicles:\n  - position: [0, 0, 0.04]\n"
-      "    thrust_to_weight: 5.5\n"
-      "    controller: {type: baseline, target: [0, 0, 0.04], r_max: 5.0, gain_scale: 0.01, gamma_Lambda: 0.01,\n"
-      "                 commands: [{time: 1.0, position: [1.0, 0.0, 5.0], ramp: 8.0}]}\n";
   auto fly = [&](const std::string& law) {
-    Simulation sim(ParseScenario(climb, "climb.yaml", {"vehicles.0.controller.type=" + law}));
+    Simulation sim(LoadScenario(std::string(RAVEN_SOURCE_ROOT) + "/worlds/ch3_climb_failure.yaml",
+                                {"failures=[]", "vehicles.0.controller.type=" + law}));
     return sim.run();
   };
   const RunSummary base = fly("baseline");
-  ASSERT_FALSE(base.vehicles[0].crashed);
-  for (const char* law : {"mrac", "cmrac"}) {
+  ASSERT_FALSE(base.vehicles[0].down);
+  for (const char* law : {"mrac", "cmrac", "apc", "bgf", "capc", "tdr"}) {
     const RunSummary s = fly(law);
     ASSERT_FALSE(s.fault) << law << ": " << s.fault->describe();
-    EXPECT_FALSE(s.vehicles[0].crashed) << law;
+    EXPECT_FALSE(s.vehicles[0].down) << law;
+    EXPECT_GT(s.vehicles[0].final_position_m.z(), 4.5) << law;
+    if (std::string(law) != "mrac" && std::string(law) != "cmrac") continue;
     EXPECT_LE(s.vehicles[0].rms_position_error_m, 1.25 * base.vehicles[0].rms_position_error_m) << law;
     EXPECT_LE(s.vehicles[0].max_position_error_m, 1.25 * base.vehicles[0].max_position_error_m) << law;
-    EXPECT_GT(s.vehicles[0].final_position_m.z(), 4.5) << law;
   }
+}
+
+// Issue 14: every law of table 4.1, at the gains each built-in world sets
+// (worlds/tools/gain_fraction.py's rule), flies every built-in world with
+// every outer loop: no numerical fault and no vehicle down, with the world's
+// failures and without them.
+TEST(InnerLoops, EveryLawFliesEveryBuiltInWorld) {
+  const std::string dir = std::string(RAVEN_SOURCE_ROOT) + "/worlds/";
+  for (const char* world : {"ch3_climb_failure", "ch3_hover_failure", "ch3_hover_failure_50",
+                            "ch5_altitude_regulation", "ch5_altitude_steps", "circle_pillar",
+                            "circle_pillar_flight", "default", "hover", "margin_hover"}) {
+    const WorldSpec probe = LoadScenario(dir + world + ".yaml");
+    const std::vector<std::string> outers =
+        probe.formation.enabled ? std::vector<std::string>{"false", "true"} : std::vector<std::string>{""};
+    for (const char* law : {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"}) {
+      for (const std::string& outer : outers) {
+        for (bool failures : {true, false}) {
+          std::vector<std::string> sets = {"vehicles.0.controller.type=" + std::string(law)};
+          if (!outer.empty()) sets.push_back("formation.adaptive=" + outer);
+          if (!failures) sets.push_back("failures=[]");
+          Simulation sim(LoadScenario(dir + world + ".yaml", sets));
+          const RunSummary s = sim.run();
+          const std::string what = std::string(world) + " " + law + (outer.empty() ? "" : " adaptive outer " + outer) +
+                                   (failures ? "" : " without failures");
+          ASSERT_FALSE(s.fault) << what << ": " << s.fault->describe();
+          for (const auto& v : s.vehicles) EXPECT_FALSE(v.down) << what << ": " << v.name;
+        }
+      }
+    }
+  }
+}
+
+// A ramp's command velocity is its rate while it runs, and zero on a step
+// and once the ramp has arrived.
+TEST(InnerLoops, CommandVelocityIsTheRampsRate) {
+  const WorldSpec spec = ParseScenario(
+      "vehicles:\n  - position: [0, 0, 1]\n    controller: {type: baseline, commands: [{time: 1, position: [3, -1.5, 1], "
+      "ramp: 5}, {time: 8, position: [0, 0, 1]}]}\n",
+      "ramp.yaml");
+  Eigen::Vector2d v;
+  CommandAt(spec.vehicles[0].controller, 0.5, &v);
+  EXPECT_EQ(v, Eigen::Vector2d::Zero());
+  const Eigen::Vector4d mid = CommandAt(spec.vehicles[0].controller, 3.5, &v);
+  EXPECT_NEAR(mid.x(), 1.5, 1e-12);
+  EXPECT_NEAR(v.x(), 0.6, 1e-12);
+  EXPECT_NEAR(v.y(), -0.3, 1e-12);
+  CommandAt(spec.vehicles[0].controller, 7.0, &v);
+  EXPECT_EQ(v, Eigen::Vector2d::Zero());
+  CommandAt(spec.vehicles[0].controller, 9.0, &v);
+  EXPECT_EQ(v, Eigen::Vector2d::Zero());
+}
+
+// Issue 14, cause 5: the design state's horizontal entries are errors to the
+// command, and the reference model's horizontal reference is 0, so on a
+// command moving at 0.6 m/s the velocities must be relative to the
+// command's too. Then the vehicle following the ramp is at the design
+// state's equilibrium: the baseline does not lag, and MRAC's model error
+// e = x - x_m and its adaptive increment stay small. With absolute
+// velocities (command_velocity: false) both carry the 0.6 m/s as an error.
+TEST(InnerLoops, OnAMovingCommandTheStatesAndTheReferenceModelShareAFrame) {
+  auto fly = [](const std::string& law, bool command_velocity, double* e_mean) {
+    Simulation sim(ParseScenario(
+        "duration: 14\nroom: {size: [12, 12, 4]}\nvehicles:\n  - position: [-3, 0, 1]\n"
+        "    controller: {gain_scale: 0.01, commands: [{time: 1, position: [3, 0, 1], ramp: 10}]}\n",
+        "ramp.yaml",
+        {"vehicles.0.controller.type=" + law,
+         std::string("vehicles.0.controller.command_velocity=") + (command_velocity ? "true" : "false")}));
+    double lag = 0.0, e_sum = 0.0;
+    int n = 0;
+    while (sim.time_s() < 14.0 - 1e-9) {
+      sim.step();
+      const double t = sim.time_s();
+      if (t < 6.0 || t > 11.0) continue;  // the ramp's steady part
+      const engine::BodyState st = sim.vehicle_state(0);
+      const Eigen::Vector4d cmd = CommandAt(sim.spec().vehicles[0].controller, t);
+      lag = std::max(lag, std::abs(st.p_WB.x() - cmd.x()));
+      e_sum += sim.inner_state(0)->law.e.norm();
+      ++n;
+    }
+    if (e_mean) *e_mean = e_sum / n;
+    return lag;
+  };
+  double e_rel = 0, e_abs = 0;
+  const double lag_rel = fly("baseline", true, nullptr), lag_abs = fly("baseline", false, nullptr);
+  EXPECT_LT(lag_rel, 0.05);
+  EXPECT_LT(lag_rel, 0.5 * lag_abs);  // absolute: the 0.6 m/s is damped as an error, a lag the integrator works off
+  fly("mrac", true, &e_rel);
+  fly("mrac", false, &e_abs);
+  EXPECT_LT(e_rel, 0.2 * e_abs);
 }
 
 // Adaptation does not learn from errors the saturated actuators could not
@@ -106,9 +194,9 @@ TEST(InnerLoops, AdaptationPausesWhileTheAllocatorCutsTheCommand) {
     meas.p_W = Eigen::Vector3d(0, 0, 1);
     // A command 20 m away: every output saturates the mix.
     const Eigen::Vector4d far(20.0, 0.0, 1.0, 0.0);
-    vehicles::UpdateInnerLoop(m, s, meas, far, 0.0);
+    vehicles::UpdateInnerLoop(m, s, meas, far, Eigen::Vector2d::Zero(), 0.0);
     const Eigen::MatrixXd before = s.law.theta_hat;
-    for (int k = 1; k <= 3; ++k) vehicles::UpdateInnerLoop(m, s, meas, far, 0.01 * k);
+    for (int k = 1; k <= 3; ++k) vehicles::UpdateInnerLoop(m, s, meas, far, Eigen::Vector2d::Zero(), 0.01 * k);
     return std::make_pair((s.law.theta_hat - before).norm(), s.paused_steps);
   };
   const auto [moved_paused, paused_steps] = run(true);

@@ -9,8 +9,11 @@ A table in a Markdown file is generated when it sits between
 
 The text after "generated:" is a `raven` command line (without the binary,
 `--out` and `-q`, which this script adds). The block is replaced by the
-command's compare.md, so a document's tables are always what the binary
-it was regenerated with prints. Run from the repository root after a build:
+command's compare.md (a `sweep` command's regions.md), so a document's
+tables are always what the binary it was regenerated with prints. A block
+`<!-- generated: script worlds/tools/X.py ARGS -->` is replaced by what that
+script prints to stdout, run with `--raven BIN` added. Run from the
+repository root after a build:
 
     python3 worlds/tools/regenerate_tables.py                 # the default documents
     python3 worlds/tools/regenerate_tables.py --check         # exit 1 if any table would change
@@ -24,17 +27,25 @@ import subprocess
 import sys
 import tempfile
 
-DEFAULT_DOCS = ["vehicles/INNER_LOOPS.md", "worlds/SWARM.md"]
+DEFAULT_DOCS = ["vehicles/INNER_LOOPS.md", "worlds/SWARM.md", "worlds/SWEEP.md"]
 BLOCK = re.compile(r"(<!-- generated: (?P<cmd>.+?) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
 
 
 def run_table(binary, cmd):
-    with tempfile.TemporaryDirectory() as out:
-        args = [binary] + shlex.split(cmd) + ["-q", "--out", out]
+    words = shlex.split(cmd)
+    if words[0] == "script":
+        args = [sys.executable] + words[1:] + ["--raven", binary]
         done = subprocess.run(args, capture_output=True, text=True)
-        table = pathlib.Path(out, "compare.md")
+        if done.returncode != 0:
+            sys.exit(f"regenerate_tables: `{' '.join(args)}` failed (exit {done.returncode}): {done.stderr.strip()}")
+        return done.stdout
+    with tempfile.TemporaryDirectory() as out:
+        args = [binary] + words + ["-q", "--out", out]
+        done = subprocess.run(args, capture_output=True, text=True)
+        name = "regions.md" if words[0] == "sweep" else "compare.md"
+        table = pathlib.Path(out, name)
         if not table.exists():
-            sys.exit(f"regenerate_tables: `{' '.join(args)}` wrote no compare.md (exit {done.returncode}): "
+            sys.exit(f"regenerate_tables: `{' '.join(args)}` wrote no {name} (exit {done.returncode}): "
                      f"{done.stderr.strip()}")
         text = table.read_text()
         # A run the watchdog stopped is part of the result: keep its line with the table.
