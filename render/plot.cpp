@@ -117,6 +117,12 @@ struct Figure {
   int cols = 1;
 };
 
+// A moment marked on every panel against time: a vertical line and its label.
+struct TimeMark {
+  double t_s = 0;
+  std::string label;
+};
+
 std::string Q(const std::string& s) {
   std::string q = "'";
   for (char c : s) q += (c == '\'') ? std::string("''") : std::string(1, c);
@@ -125,18 +131,23 @@ std::string Q(const std::string& s) {
 
 std::string Num(double v) { return engine::Significant(v, 9); }
 
-std::string Body(const Figure& f) {
+std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
   std::ostringstream s;
   const int rows = (static_cast<int>(f.panels.size()) + f.cols - 1) / f.cols;
   s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << "\n";
   for (const Panel& p : f.panels) {
-    s << "unset object\nunset logscale\nset size noratio\nset autoscale\nset xrange [*:*]\nset yrange [*:*]\n";
+    s << "unset object\nunset arrow\nunset label\nunset logscale\nset size noratio\nset autoscale\nset xrange [*:*]\nset yrange [*:*]\n";
     s << "set grid lw 0.5 lc rgb '#cccccc'\nset key top right box opaque font ',9'\n";
     s << "set xlabel " << Q(p.xlabel) << "\nset ylabel " << Q(p.ylabel) << "\n";
     s << "set title " << Q(p.title) << "\n";
     if (p.logy) s << "set logscale y\nset format y '%.0e'\n"; else s << "set format y '%g'\n";
     if (p.equal_axes) s << "set size ratio -1\n";
     for (const auto& l : p.setup) s << l << "\n";
+    if (p.xlabel == "t [s]")
+      for (const TimeMark& m : marks)
+        s << "set arrow from " << Num(m.t_s) << ", graph 0 to " << Num(m.t_s)
+          << ", graph 1 nohead dt 3 lw 1.5 lc rgb '#aa0000'\nset label " << Q(m.label) << " at " << Num(m.t_s)
+          << ", graph 0.96 offset 0.5,0 tc rgb '#aa0000' font ',9'\n";
     s << "plot ";
     for (size_t i = 0; i < p.series.size(); ++i) {
       const Series& r = p.series[i];
@@ -367,10 +378,23 @@ PlotResult PlotRun(const PlotOptions& o) {
     if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);
   }
 
+  // Where a vehicle went down (its `down` column turns 1): marked on every
+  // panel against time, so no figure reads a wreck as a flight.
+  std::vector<TimeMark> marks;
+  for (const auto& v : veh) {
+    const int dc = col(v, "down");
+    if (dc < 0) continue;
+    for (size_t k = 0; k < t.rows(); ++k)
+      if (t.columns[dc][k] > 0.5) {
+        marks.push_back({t.columns[tc][k], v + " down"});
+        break;
+      }
+  }
+
   // One gnuplot script per figure, each writing PNG (and SVG).
   for (const Figure& f : figs) {
     const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
-    const std::string body = Body(f);
+    const std::string body = Body(f, marks);
     const fs::path script = out / (f.name + ".gp");
     {
       std::ofstream s(script);

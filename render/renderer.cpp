@@ -358,7 +358,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   for (size_t i = 0; i < nv; ++i) {
     const VehicleGeom& g = scene.vehicles[i];
     const VehicleFrame& v = state.vehicles[i];
-    const Rgb base = v.crashed ? (0.45f * g.colour).eval() : g.colour;
+    const Rgb base = (v.crashed || v.down) ? (0.45f * g.colour).eval() : g.colour;
     glPushMatrix();
     const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
     glMultMatrixd(T.data());
@@ -439,7 +439,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   for (size_t i = 0; i < nv; ++i) {
     const VehicleGeom& g = scene.vehicles[i];
     const VehicleFrame& v = state.vehicles[i];
-    const Rgb base = v.crashed ? (0.45f * g.colour).eval() : g.colour;
+    const Rgb base = (v.crashed || v.down) ? (0.45f * g.colour).eval() : g.colour;
     glPushMatrix();
     const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
     glMultMatrixd(T.data());
@@ -489,6 +489,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       for (int k = 0; k < 4; ++k)
         if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " " + Fixed(v.lambda[k], 2);
       if (v.crashed) l += "  CRASHED";
+      else if (v.down) l += "  DOWN";
       legend.push_back(l);
     }
     if (!legend.empty()) {

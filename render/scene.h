@@ -49,6 +49,7 @@ struct VehicleFrame {
   Eigen::Vector3d command_W = Eigen::Vector3d::Zero();     // commanded waypoint [m]
   bool show_command = true;
   bool crashed = false;
+  bool down = false;  // crashed, or resting on the floor after losing altitude (worlds/sim/crashes.cpp)
   std::vector<Eigen::Vector3d> trail_W;                    // oldest first [m]; fades toward the oldest
 };
 

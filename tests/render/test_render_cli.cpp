@@ -153,6 +153,30 @@ TEST(PlotCli, FiguresFromARun) {
   // This run has no d_min columns: that figure is skipped, and says so.
   EXPECT_NE(r.out.find("skipped separation"), std::string::npos) << r.out;
   EXPECT_EQ(RunIn("plot '" + (d / "nowhere").string() + "'", d).code, 2);
+  // Nothing went down: no time figure carries a "down" mark.
+  EXPECT_EQ(Slurp((run / "plots" / "position.gp").string()).find(" down'"), std::string::npos);
+}
+
+// Issue 14: a vehicle that went down is marked, at the time it did, on every
+// figure against time, so no plot reads a wreck as a flight.
+TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  const fs::path w = d / "world.yaml";
+  {
+    std::ofstream f(w);
+    f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1]}\n"
+      << "failures: [{vehicle: q1, rotor: all, lambda: 0.1, time: 0.2}]\n";
+  }
+  Result r = RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunIn("plot '" + run.string() + "'", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const std::string f : {"position", "attitude", "thrusts", "lambda"}) {
+    const std::string gp = Slurp((run / "plots" / (f + ".gp")).string());
+    EXPECT_NE(gp.find("set label 'q1 down'"), std::string::npos) << f;
+    EXPECT_NE(gp.find("set arrow from "), std::string::npos) << f;
+  }
 }
 
 }  // namespace

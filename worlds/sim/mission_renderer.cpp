@@ -110,6 +110,7 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
     v.lambda = sim.rotor_state(i).lambda;
     v.command_W = sim.command(i);
     v.crashed = sim.crashed(i);
+    v.down = sim.down(i);
     auto& trail = impl_->trails[i];
     if (trail.empty() || trail.back().first < t) trail.emplace_back(t, v.p_W);
     while (!trail.empty() && trail.front().first < t - opts_.trail_s) trail.pop_front();
