@@ -260,7 +260,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // Saturation as the allocator will meet it: a rotor outside [0, T_max] in
   // the unclamped mix means the command is cut (vehicles::Mix).
   const Vec4 T = MixUnclamped(m.rotors, U);
-  if (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N) s.paused = m.pause_steps;
+  if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
   return U;
 }
 

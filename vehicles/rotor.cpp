@@ -30,7 +30,7 @@ RotorSetState SteadyRotors(const RotorSetModel& m, const Vec4& thrust_N) {
 RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const Eigen::Vector3d& w_B,
                        double dt_s, RotorSetState& s) {
   const double tau = m.params.motor_tau_s;
-  const double alpha = tau > 0 ? 1.0 - std::exp(-dt_s / tau) : 1.0;  // exact first-order step
+  const double alpha = (tau > 0 && m.motor_lag) ? 1.0 - std::exp(-dt_s / tau) : 1.0;  // exact first-order step
   RotorWrench w;
   double spin_momentum = 0.0;  // sum of signed rotor speeds, Omega_R of (3.1) [rad/s]
   double spinup_torque = 0.0;  // reaction of the rotors' angular acceleration [N m]
@@ -38,9 +38,9 @@ RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const E
   const double JR = m.params.rotor_inertia_kgm2;
   double drag_torque = 0.0;
   for (int i = 0; i < 4; ++i) {
-    const double cmd = std::clamp(thrust_cmd_N[i], 0.0, m.max_thrust_N);
+    const double cmd = m.saturation ? std::clamp(thrust_cmd_N[i], 0.0, m.max_thrust_N) : thrust_cmd_N[i];
     s.thrust_N[i] += alpha * (cmd - s.thrust_N[i]);
-    const double speed = std::sqrt(s.thrust_N[i] / m.thrust_coeff);
+    const double speed = std::sqrt(std::max(0.0, s.thrust_N[i]) / m.thrust_coeff);
     spinup_torque -= m.spin[i] * JR * (speed - s.speed_radps[i]) / dt_s;
     s.speed_radps[i] = speed;
     spin_momentum += m.spin[i] * speed;
@@ -108,7 +108,7 @@ Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& T, const Eigen::Vector3d
 Vec4 Mix(const RotorSetModel& m, const Vec4& U) {
   const double Tmax = m.max_thrust_N;
   const Vec4 exact = MixUnclamped(m, U);
-  if (exact.minCoeff() >= 0.0 && exact.maxCoeff() <= Tmax) return exact;
+  if (!m.saturation || (exact.minCoeff() >= 0.0 && exact.maxCoeff() <= Tmax)) return exact;
   const double c = m.params.drag_torque_ratio_m;
   // 1. Differentials.
   const double d13 = std::clamp(U[2], -Tmax, Tmax);  // T3 - T1

@@ -1,3 +1,4 @@
 raven_add_test(test_rotor test_rotor.cpp raven_vehicles)
 raven_add_test(test_quadrotor test_quadrotor.cpp raven_vehicles)
 raven_add_test(test_propwash test_propwash.cpp raven_vehicles)
+raven_add_test(test_dynamics test_dynamics.cpp raven_vehicles)
