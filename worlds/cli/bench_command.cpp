@@ -16,7 +16,7 @@ void AddBenchCommand(CLI::App& app) {
                "per-part and per-law costs, a sweep on 1 thread and all cores, memory, rendering, peer workloads.");
   s->add_flag("--quick", a->quick, "Small workloads (a smoke run for CI, under 30 s)");
   s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file");
-  s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, laws, sweep, memory, render, peers");
+  s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, laws, dynamics, sweep, memory, render, peers");
   s->add_option("--reps", a->reps, "Measured repetitions per figure after the warm-up (default 3)");
   s->add_option("--worlds", a->worlds, "Folder with circle_pillar.yaml and hover.yaml (default: the source tree's worlds/)");
   s->callback([a]() { RunBench(*a); });

@@ -495,7 +495,7 @@ void RunPeers(Bench& b) {
 }
 
 
-const std::vector<std::string> kSections = {"physics", "mission", "parts", "laws", "sweep", "memory", "render", "peers"};
+const std::vector<std::string> kSections = {"physics", "mission", "parts", "laws", "dynamics", "sweep", "memory", "render", "peers"};
 
 // --only's sections (none: all), --reps and --out's folder, or one error line.
 std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
@@ -504,7 +504,7 @@ std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
     std::stringstream ss(a.only);
     for (std::string s; std::getline(ss, s, ',');) {
       if (std::find(kSections.begin(), kSections.end(), s) == kSections.end())
-        Fail("--only: unknown section '" + s + "' (physics, mission, parts, laws, sweep, memory, render, peers)", 2);
+        Fail("--only: unknown section '" + s + "' (physics, mission, parts, laws, dynamics, sweep, memory, render, peers)", 2);
       only.push_back(s);
     }
   }
@@ -528,6 +528,21 @@ void PrintBenchHeader(const BenchArgs& a, const Bench& b, const std::string& dat
               "---------|--------------|----------------|-------|\n");
 }
 
+// The cost of each dynamics (vehicles/dynamics.h): the full step of the
+// four-vehicle circle mission under bullet, nonlinear and linear, per
+// vehicle step.
+void RunDynamics(Bench& b) {
+  for (vehicles::Dynamics d : {vehicles::Dynamics::Bullet, vehicles::Dynamics::Nonlinear, vehicles::Dynamics::Linear}) {
+    const int n = 4;
+    const WorldSpec spec = MissionSpec(b, n, b.quick ? 1.0 : 15.0, {std::string("dynamics=") + vehicles::DynamicsName(d)});
+    const std::vector<double> sps = b.repeat([&] { return TimeMission(spec).steps_per_s; });
+    std::vector<double> us;
+    for (double s : sps) us.push_back(1e6 / (s * n));
+    b.add("dynamics", std::string("full step per vehicle, ") + vehicles::DynamicsName(d) + ", N=4 on the circle",
+          "us/veh-step", us, {{"N", n}, {"dynamics", vehicles::DynamicsName(d)}, {"simulated_s", spec.duration_s}});
+  }
+}
+
 // Runs the wanted sections in order; returns the wall time of each [s].
 json RunSections(Bench& b, const std::vector<std::string>& only) {
   auto want = [&](const std::string& s) { return only.empty() || std::find(only.begin(), only.end(), s) != only.end(); };
@@ -545,6 +560,7 @@ json RunSections(Bench& b, const std::vector<std::string>& only) {
     RunParts(b, 64);
   });
   section("laws", [&] { RunLaws(b); });
+  section("dynamics", [&] { RunDynamics(b); });
   section("sweep", [&] { RunSweeps(b); });
   section("memory", [&] { RunMemory(b); });
   section("render", [&] { RunRender(b); });

@@ -64,8 +64,9 @@ WorldSpec Parse(const Field& root) {
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "design_delay", "room", "obstacles", "rates",
                   "noise", "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera",
-                  "inject"});
+                  "inject", "dynamics", "actuators"});
   ParseTopLevel(root, w);
+  ParseDynamics(root, w);
   ParseRoom(root["room"], w.room);
   ParseRates(root["rates"], w.dt_s, w.rates);
   ParseNoise(root["noise"], w.noise);

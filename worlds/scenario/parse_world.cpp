@@ -27,6 +27,21 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
   }
 }
 
+// dynamics: bullet | nonlinear | linear, and the actuators that go with it.
+void ParseDynamics(const Field& root, WorldSpec& w) {
+  const std::string d = root["dynamics"].string("bullet");
+  try {
+    w.dynamics = vehicles::DynamicsFromName(d);
+  } catch (const std::invalid_argument& e) {
+    root["dynamics"].fail(e.what());
+  }
+  const Field a = root["actuators"];
+  a.only_keys({"saturation", "motor_lag"});
+  const bool thesis_linear = w.dynamics == vehicles::Dynamics::Linear;
+  w.actuators.saturation = a["saturation"].boolean(!thesis_linear);
+  w.actuators.motor_lag = a["motor_lag"].boolean(!thesis_linear);
+}
+
 void ParseRoom(const Field& room, RoomSpec& r) {
   room.only_keys({"size", "walls"});
   r.size_m = room["size"].vector(r.size_m, 3);

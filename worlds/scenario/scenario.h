@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "formation/circle.h"
+#include "vehicles/dynamics.h"
 #include "vehicles/inner_loop.h"
 #include "vehicles/propwash.h"
 #include "vehicles/quadrotor.h"
@@ -87,6 +88,14 @@ struct CollisionSpec {
   bool dynamics = true;  // false: vehicles pass through each other and the obstacles (as the thesis's sims)
 };
 
+// The actuators (key actuators): the allocator's and motors' thrust limits
+// and the motors' lag. Defaults: both on, except under dynamics: linear
+// (the thesis's chapter 6 model (3.2) has neither).
+struct ActuatorSpec {
+  bool saturation = true;
+  bool motor_lag = true;
+};
+
 struct OutputsSpec {
   bool timeseries = true;  // write timeseries.csv
   bool summary = true;     // write summary.json
@@ -126,6 +135,9 @@ struct WorldSpec {
   FormationSpec formation;
   vehicles::PropwashConfig propwash;
   CollisionSpec collisions;
+  // How the vehicles' states are propagated (key dynamics; vehicles/dynamics.h).
+  vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
+  ActuatorSpec actuators;
   OutputsSpec outputs;
   std::vector<InjectSpec> inject;   // testing aid: NaNs injected to exercise the watchdog
 };

@@ -119,17 +119,25 @@ void Simulation::add_vehicle(int i, int delay_steps) {
   VehicleModel m;
   m.spec = &vs;
   m.rotors = vehicles::RotorSetModel::FromParams(vs.params, spec_.gravity_mps2);
+  m.rotors.saturation = spec_.actuators.saturation;
+  m.rotors.motor_lag = spec_.actuators.motor_lag;
+  m.dynamics = spec_.dynamics;
   VehicleState s(vs, spec_, delay_steps, i);
-  engine::BodyDef bd = vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad);
-  bd.group = 2;
-  bd.mask = spec_.collisions.dynamics ? -1 : 1;
-  m.body = world_.add_body(bd);
-  m.collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(world_.state(m.body)));
+  if (m.dynamics == vehicles::Dynamics::Bullet) {
+    engine::BodyDef bd = vehicles::MakeBodyDef(vs.params, vs.name, vs.position_m, vs.yaw_rad);
+    bd.group = 2;
+    bd.mask = spec_.collisions.dynamics ? -1 : 1;
+    m.body = world_.add_body(bd);
+  }
+  s.body_model = vehicles::MakeModelState(vs.position_m, vs.yaw_rad);
+  const engine::BodyState start = m.dynamics == vehicles::Dynamics::Bullet ? world_.state(m.body)
+                                                                           : vehicles::ToBodyState(s.body_model);
+  m.collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(start));
   m.bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
   // Rotors start spinning at hover thrust, as a vehicle already in the air.
   s.rotors = vehicles::SteadyRotors(m.rotors, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.gravity_mps2 / 4));
   s.command_N = s.rotors.thrust_N;
-  s.meas = vehicles::Measure(world_.state(m.body), 0.0, spec_.noise, s.noise_rng);
+  s.meas = vehicles::Measure(start, 0.0, spec_.noise, s.noise_rng);
   s.cmd = CommandAt(vs.controller, 0.0, &s.cmd_v_W);
   if (vs.controller.type != "hover_pd") {
     m.loop = CompileLoop(spec_, vs, m.rotors, i);

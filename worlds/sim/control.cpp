@@ -31,7 +31,7 @@ void Simulation::sense() {
   if (!sensor_rate_.due(step_)) return;
   const double t = time_s();
   for (auto& v : vehicles_)
-    v->state.meas = vehicles::Measure(world_.state(v->model.body), t, spec_.noise, v->state.noise_rng);
+    v->state.meas = vehicles::Measure(v->body_state(world_), t, spec_.noise, v->state.noise_rng);
 }
 
 // Every vehicle's command now, at the controller rate: its own, then the
@@ -96,7 +96,7 @@ void Simulation::record_traces() {
   for (auto& v : vehicles_) {
     const VehicleModel& m = v->model;
     VehicleState& s = v->state;
-    const engine::BodyState st = world_.state(m.body);
+    const engine::BodyState st = v->body_state(world_);
     TraceSample ts;
     ts.t = t;
     ts.p = st.p_WB;

@@ -69,8 +69,15 @@ void Simulation::check_crashes() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
     if (v.state.crashed) continue;
-    std::string cause = ContactCause(world_, v.model.body, spec_.crash.speed_mps);
-    if (cause.empty()) cause = TiltCause(world_.state(v.model.body), spec_.crash.tilt_deg);
+    std::string cause;
+    if (v.model.dynamics == vehicles::Dynamics::Bullet) {
+      cause = ContactCause(world_, v.model.body, spec_.crash.speed_mps);
+    } else if (v.state.floor_impact_mps > spec_.crash.speed_mps) {  // the models' floor (vehicles/dynamics.h)
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "hit floor at %.2f m/s", v.state.floor_impact_mps);
+      cause = buf;
+    }
+    if (cause.empty()) cause = TiltCause(v.body_state(world_), spec_.crash.tilt_deg);
     if (cause.empty()) continue;
     v.state.crashed = true;  // the flight ends: motors off, the body stays in the world
     v.state.command_N.setZero();
@@ -96,7 +103,7 @@ void Simulation::check_down() {
           break;
         }
     } else {
-      const double z = world_.state(v.model.body).p_WB.z();
+      const double z = v.body_state(world_).p_WB.z();
       const bool low = z - 0.5 * v.model.spec->params.body_height_m < kDownHeightM && s.cmd.z() > kDownCommandM;
       if (!low) {
         s.low_since_s = NAN;

@@ -118,6 +118,9 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
     f.vehicles.push_back(std::move(v));
   }
   for (const auto& l : opts_.overlay) f.overlay.push_back(l);
+  // Under the thesis's models the frame says so (bullet is the default).
+  if (sim.spec().dynamics != vehicles::Dynamics::Bullet)
+    f.overlay.push_back(std::string("dynamics: ") + vehicles::DynamicsName(sim.spec().dynamics));
   // The latest events, newest last.
   const auto& ev = sim.events();
   const size_t first = ev.size() > 4 ? ev.size() - 4 : 0;

@@ -132,6 +132,7 @@ bool Simulation::failure_window_over(const RunOptions& opts, double* first_failu
 RunSummary Simulation::summarize(const RunOptions& opts) {
   RunSummary s;
   s.scenario = spec_.name;
+  s.dynamics = vehicles::DynamicsName(spec_.dynamics);
   s.source = opts.scenario_path.empty() ? spec_.source : opts.scenario_path;
   s.build = BuildHash();
   s.seed = spec_.seed;
@@ -144,7 +145,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.steps = step_;
   s.state_hash = state_hash();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    metrics_[i].final_position_m = world_.state(vehicles_[i]->model.body).p_WB;
+    metrics_[i].final_position_m = vehicles_[i]->body_state(world_).p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
     metrics_[i].flight = ComputeMetrics(vehicles_[i]->state.trace, {},
                                         FlightEnd{metrics_[i].down_time_s, fault_ ? fault_->t_s : NAN});
@@ -174,7 +175,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
 std::string Simulation::state_hash() const {
   engine::StateHasher h;
   for (const auto& v : vehicles_) {
-    const engine::BodyState s = world_.state(v->model.body);
+    const engine::BodyState s = v->body_state(world_);
     h.add_all(s.p_WB);
     h.add_all(s.q_WB.coeffs());
     h.add_all(s.v_WB_W);
@@ -217,7 +218,7 @@ std::vector<double> Simulation::log_row() const {
   for (const auto& v : vehicles_) {
     const VehicleModel& m = v->model;
     const VehicleState& vs = v->state;
-    const engine::BodyState s = world_.state(m.body);
+    const engine::BodyState s = v->body_state(world_);
     const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
     const Eigen::Vector3d w = s.w_WB_B();
     const Eigen::Vector3d tgt = vs.cmd.head<3>();
@@ -239,6 +240,7 @@ std::vector<double> Simulation::log_row() const {
 nlohmann::json RunSummary::to_json() const {
   nlohmann::json j;
   j["scenario"] = scenario;
+  j["dynamics"] = dynamics;
   j["source"] = source;
   j["build"] = build;
   j["seed"] = seed;

@@ -11,7 +11,7 @@ void Simulation::apply_propwash() {
   disks.reserve(4 * vehicles_.size());
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const Vehicle& v = *vehicles_[i];
-    const engine::BodyState s = world_.state(v.model.body);
+    const engine::BodyState s = v.body_state(world_);
     const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
     const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
     for (int k = 0; k < 4; ++k)
@@ -32,7 +32,7 @@ void Simulation::drive_rotors() {
     VehicleState& s = v->state;
     s.applied_N = s.delay.push(s.command_N);
     if (s.crashed) s.applied_N.setZero();
-    const engine::BodyState body = world_.state(m.body);
+    const engine::BodyState body = v->body_state(world_);
     // The onboard stabilisation (rate damping, attitude stiffness) acts on
     // the delayed command, undelayed itself, from the vehicle's own gyros
     // and attitude.
@@ -46,11 +46,31 @@ void Simulation::drive_rotors() {
       s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B(), roll, pitch);
     }
     const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, body.w_WB_B(), spec_.dt_s, s.rotors);
-    vehicles::ApplyWrench(world_, m.body, w, m.rotors);
-    if (s.force_injected) {
-      world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
-      s.force_injected = false;
+    if (m.dynamics == vehicles::Dynamics::Bullet) {
+      vehicles::ApplyWrench(world_, m.body, w, m.rotors);
+      if (s.force_injected) world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
+    } else {
+      // The model's step (propagate_models, after the physics step) takes it.
+      s.wrench = vehicles::Resultant(m.rotors, w, m.dynamics == vehicles::Dynamics::Nonlinear);
+      s.extra_force_W = s.force_injected ? Eigen::Vector3d(body.q_WB * s.injected_force_B) : Eigen::Vector3d::Zero();
     }
+    s.force_injected = false;
+  }
+}
+
+// Under nonlinear and linear dynamics each vehicle's state advances by its
+// model over the step, with the wrench of drive_rotors() held; the floor
+// stops it (vehicles/dynamics.h). Bullet's vehicles moved in world_.step().
+void Simulation::propagate_models() {
+  for (auto& v : vehicles_) {
+    const VehicleModel& m = v->model;
+    VehicleState& s = v->state;
+    if (m.dynamics == vehicles::Dynamics::Bullet) continue;
+    if (m.dynamics == vehicles::Dynamics::Nonlinear)
+      vehicles::StepNonlinear(m.spec->params, spec_.gravity_mps2, s.wrench, s.extra_force_W, spec_.dt_s, s.body_model);
+    else
+      vehicles::StepLinear(m.spec->params, spec_.gravity_mps2, s.wrench, s.extra_force_W, spec_.dt_s, s.body_model);
+    s.floor_impact_mps = vehicles::StopAtFloor(0.5 * m.spec->params.body_height_m, s.body_model);
   }
 }
 

@@ -20,7 +20,7 @@ void Simulation::inject_force(int i, const Eigen::Vector3d& f_B) {
 vehicles::InnerLoopState* Simulation::mutable_inner_state(int i) {
   return vehicles_.at(i)->model.loop ? &vehicles_.at(i)->state.loop : nullptr;
 }
-engine::BodyState Simulation::vehicle_state(int i) const { return world_.state(vehicles_.at(i)->model.body); }
+engine::BodyState Simulation::vehicle_state(int i) const { return vehicles_.at(i)->body_state(world_); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->state.rotors; }
 const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->state.trace; }
 const vehicles::InnerLoopState* Simulation::inner_state(int i) const {

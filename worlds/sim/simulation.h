@@ -85,6 +85,7 @@ struct SwarmMetrics {
 
 struct RunSummary {
   std::string scenario, source, build;
+  std::string dynamics = "bullet";  // how the vehicles were propagated (vehicles/dynamics.h)
   uint64_t seed = 0;
   // What reproduces the run (`raven run summary.json`): the scenario's text,
   // its content hash, the --set overrides and the command line.
@@ -220,6 +221,7 @@ class Simulation {
   // rotors.cpp: prop-wash, the delay line, the rotors, the wrench on the body.
   void apply_propwash();
   void drive_rotors();
+  void propagate_models();
   // step.cpp: the scenario's `inject` entries due now (a testing aid,
   // worlds/sim/watchdog.h), the watchdog's reading of every vehicle (the
   // first fault, if any), and the running tracking-error figures.

@@ -29,6 +29,7 @@ void Simulation::step() {
   drive_rotors();
   timer.lap(&StepProfile::rotors_s);
   world_.step();
+  propagate_models();
   ++step_;
   timer.lap(&StepProfile::physics_s);
   // The watchdog: a non-finite or runaway state ends the mission at this step.
@@ -77,7 +78,7 @@ std::optional<Fault> Simulation::check_state() const {
 // (and the swarm's tracking error and departure radius, ch. 6).
 void Simulation::update_errors() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const double e = (vehicles_[i]->state.cmd.head<3>() - world_.state(vehicles_[i]->model.body).p_WB).norm();
+    const double e = (vehicles_[i]->state.cmd.head<3>() - vehicles_[i]->body_state(world_).p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
     sq_error_sum_[i] += e * e;
     if (swarm_.enabled) {

@@ -22,6 +22,7 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src);
 // parse_world.cpp: the world around the vehicles.
 // The top-level numbers: name, camera, dt, duration, seed, gravity, delay, design_delay.
 void ParseTopLevel(const Field& root, WorldSpec& w);
+void ParseDynamics(const Field& root, WorldSpec& w);
 // room: its size (every side > 0) and walls.
 void ParseRoom(const Field& room, RoomSpec& r);
 // rates: each a whole divisor of the physics rate 1/dt.

@@ -12,6 +12,7 @@
 #include "engine/delay_line.h"
 #include "engine/physics_world.h"
 #include "engine/random.h"
+#include "vehicles/dynamics.h"
 #include "vehicles/inner_loop.h"
 #include "vehicles/quadrotor.h"
 #include "worlds/sim/simulation.h"
@@ -24,7 +25,8 @@ struct VehicleModel {
   const VehicleSpec* spec = nullptr;  // points into the Simulation's own WorldSpec
   vehicles::RotorSetModel rotors;
   std::unique_ptr<const vehicles::InnerLoopModel> loop;  // the thesis's inner loop (null: hover_pd)
-  engine::BodyHandle body;
+  vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
+  engine::BodyHandle body;  // its Bullet body (bullet dynamics only; else invalid)
   int collision_id = -1;
   double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
 };
@@ -48,6 +50,13 @@ struct VehicleState {
   bool fault_reported = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
+  // Under nonlinear and linear dynamics (vehicles/dynamics.h): the state the
+  // model propagates, the rotors' wrench of this step, and the speed of a
+  // touch-down on the floor in the last step (0: none).
+  vehicles::ModelState body_model;
+  vehicles::BodyWrench wrench;
+  Eigen::Vector3d extra_force_W = Eigen::Vector3d::Zero();
+  double floor_impact_mps = 0.0;
 
   // The delay line full of hover thrust and vehicle `index`'s noise stream.
   VehicleState(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
@@ -62,6 +71,13 @@ struct Simulation::Vehicle {
   VehicleState state;
 
   Vehicle(VehicleModel m, VehicleState s) : model(std::move(m)), state(std::move(s)) {}
+
+  // Its rigid-body state under any dynamics: Bullet's body, or the model's
+  // state as a rigid body's.
+  engine::BodyState body_state(const engine::PhysicsWorld& world) const {
+    return model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
+                                                        : vehicles::ToBodyState(state.body_model);
+  }
 };
 
 namespace internal {
