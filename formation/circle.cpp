@@ -100,6 +100,15 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
       Eigen::VectorXd d(N);
       for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
       out.theta_bias_raw = PhaseBias(d, state.theta_bias);
+    } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
+      // (6.4) over the phase offsets from the unbiased slots, less the
+      // formation's common offset (their median): the min-max centre of
+      // wrap(d_i - median d), the common lag behind the moving slots removed.
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
+      const double m = MedianColumn(d.transpose())[0];
+      for (int i = 0; i < N; ++i) d[i] = Wrap(d[i] - m);
+      out.theta_bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
     } else {
       out.theta_bias_raw = 0.5 * (out.e_form.minCoeff() + out.e_form.maxCoeff());
     }

@@ -144,8 +144,8 @@ WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, co
   out.X_bias = Eigen::VectorXd::Zero(cfg.n);
   out.f = Eigen::VectorXd::Zero(cfg.n);
   if (cfg.adaptive) {
-    const Eigen::MatrixXd src = cfg.bias_source == BiasSource::kSlotOffsets ? Eigen::MatrixXd(X - X_des)
-                                                                             : out.e_form;
+    Eigen::MatrixXd src = cfg.bias_source == BiasSource::kFormationErrors ? out.e_form : Eigen::MatrixXd(X - X_des);
+    if (cfg.bias_source == BiasSource::kRelativeOffsets) src.colwise() -= MedianColumn(src);
     out.X_bias = Bias(src, cfg.bias_norm);  // (6.4)
     out.f = Saturate(out.X_bias, cfg.X_max);  // (6.5)
   }
@@ -155,6 +155,18 @@ WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, co
   out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;  // (6.7)
   state.eta += (1.0 - out.g) * dt_s;  // (6.1)
   return out;
+}
+
+Eigen::VectorXd MedianColumn(const Eigen::MatrixXd& D) {
+  Eigen::VectorXd m(D.rows());
+  std::vector<double> row(static_cast<size_t>(D.cols()));
+  for (Eigen::Index r = 0; r < D.rows(); ++r) {
+    for (Eigen::Index c = 0; c < D.cols(); ++c) row[static_cast<size_t>(c)] = D(r, c);
+    std::sort(row.begin(), row.end());
+    const size_t n = row.size();
+    m[r] = n == 0 ? 0.0 : (n % 2 ? row[n / 2] : 0.5 * (row[n / 2 - 1] + row[n / 2]));
+  }
+  return m;
 }
 
 }  // namespace raven::formation

@@ -31,7 +31,17 @@ enum class BiasSource {
   // The neighbour formation errors e_i,form of (6.3), read literally. On a
   // ring they sum to zero, so a single lagging vehicle gives a zero bias.
   kFormationErrors,
+  // Each vehicle's offset from its unbiased slot relative to the formation's
+  // common offset, d_i - median_j d_j (per component). What every vehicle
+  // shares (the tracking lag behind a moving command) gives no bias, so the
+  // formation neither stalls nor drifts; one vehicle delta behind its slot
+  // gives f = -delta/2 (N >= 3): the others' commands move back toward it, as the
+  // flight test of section 6.4 describes. See README.
+  kRelativeOffsets,
 };
+
+// Per-row median of the columns of D (n x N): the formation's common offset.
+Eigen::VectorXd MedianColumn(const Eigen::MatrixXd& D);
 
 // Formation errors between ring neighbours, (6.2)-(6.3): column i is
 // (X_i - X_i+1) - (X_i,des - X_i+1,des), and column N-1 pairs with column 0.

@@ -157,6 +157,33 @@ TEST(Circle, LiteralFormationErrorSourceIsZeroForASymmetricLag) {
   EXPECT_NEAR(o2.theta_bias, 0.1, 1e-12);
 }
 
+// Issue 21, item 1: the scenario default reads (6.4) over the offsets from
+// the slots less the formation's common offset. A lag every vehicle shares
+// gives no bias (the formation neither stalls nor drifts); one vehicle
+// behind its slot moves every command back toward it by half its lag, so
+// the vehicle trailing it yields: its command moves clockwise, behind its
+// unbiased slot, as in the thesis's flight test (section 6.4).
+TEST(Circle, RelativeOffsetBiasYieldsToOneLaggingVehicleAndIgnoresACommonLag) {
+  CircleConfig c;
+  c.N = 4;
+  c.bias_source = BiasSource::kRelativeOffsets;
+  CircleState common = MakeCircleState(c, 1.0);
+  const CircleOutput o0 = Step(c, common, Slots(c, 1.0, {-0.2, -0.2, -0.2, -0.2}), 1.0, 0.01);
+  EXPECT_NEAR(o0.theta_bias, 0.0, 1e-12);
+  CircleState s = MakeCircleState(c, 1.0);
+  const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01);
+  EXPECT_NEAR(o.theta_bias, -0.2, 1e-12);
+  // Vehicle 1 trails vehicle 2 (counter-clockwise motion): its command is
+  // now behind (clockwise of) its unbiased slot.
+  const double slot1 = c.omega_radps * 1.0 + 2 * M_PI * 1 / 4;
+  EXPECT_LT(Wrap(o.theta_cmd[1] - slot1), -0.19);
+  // The literal reading gives no bias for the same lag.
+  CircleConfig lit = c;
+  lit.bias_source = BiasSource::kFormationErrors;
+  CircleState sl = MakeCircleState(lit, 1.0);
+  EXPECT_NEAR(Step(lit, sl, Slots(lit, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01).theta_bias, 0.0, 1e-12);
+}
+
 TEST(Circle, BiasIsSaturatedAtThetaMax) {
   CircleConfig c;
   c.beta = 10.0;

@@ -48,8 +48,11 @@ constexpr int kSteps = 1500;
 // the allocator cuts the command. Re-recorded again the same day (issue 14,
 // cause 5): the inner loops' horizontal velocities are relative to the
 // formation slot's velocity (InnerLoopConfig::command_velocity), which moves
-// every vehicle of the scene once the circle starts at 0.5 s.
-constexpr const char* kGoldenHash = "f3d18e8ef9e9ffd8";
+// every vehicle of the scene once the circle starts at 0.5 s. And again
+// (issue 21, item 1): the scene's adaptive outer loop takes its bias (6.4)
+// from the offsets from the slots less their median (formation.bias:
+// relative_offsets), which moves the healthy vehicles once q1 falls.
+constexpr const char* kGoldenHash = "35340d63bb8d7fe7";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "worlds/sim/simulation.h"
 
@@ -26,6 +27,31 @@ std::string ErrorOf(const std::string& yaml) {
     return e.what();
   }
   return "";
+}
+
+// Issue 21, item 1: in the flight-test world (section 6.4) with the adaptive
+// outer loop, after q1's failure the vehicle trailing it (q3, a third of a
+// lap behind) yields: its commanded waypoint moves clockwise for a while.
+// Under the literal reading of (6.4) over e_form the bias is zero while one
+// vehicle is off its slot, so its command only advances or stops, but for
+// the small back-steps a second vehicle's offset gives.
+TEST(Swarm, TheVehicleTrailingAFailedOneYieldsUnderTheDefaultBias) {
+  auto backward_rad = [](const std::string& bias) {
+    Simulation sim(LoadScenario(std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml",
+                                {"formation.adaptive=true", "formation.bias=" + bias, "duration=24"}));
+    double prev = NAN, backward = 0.0;
+    while (sim.time_s() < 24.0 - 1e-9) {
+      sim.step();
+      const Eigen::Vector3d c = sim.command(2);
+      const double ph = std::atan2(c.y(), c.x());
+      if (!std::isnan(prev)) backward += std::max(0.0, -std::remainder(ph - prev, 2 * M_PI));
+      prev = ph;
+    }
+    return backward;
+  };
+  const double yield = backward_rad("relative_offsets"), literal = backward_rad("formation_errors");
+  EXPECT_GT(yield, 0.3);              // rad of clockwise travel of the command: about half a metre of arc
+  EXPECT_LT(literal, 0.25 * yield);   // the literal bias is zero for one vehicle off its slot; two off move it a little
 }
 
 TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {

@@ -26,14 +26,19 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   c.beta = form["beta"].positive(c.beta, "rad^2");
   c.theta_max_rad = form["theta_max"].number(c.theta_max_rad, 0.0, M_PI, "rad");
   fs.start_s = form["start"].number(fs.start_s, 0.0, 1e6, "s");
-  // The bias from the formation errors of (6.10), which are blind to a lag
-  // common to all vehicles. The slot-offset variant would absorb the lag
-  // every vehicle has behind a moving command and so hold the formation
-  // still (seen here: nothing moves at the mission's start).
-  c.bias_source = form["bias"].string("formation_errors") == "slot_offsets" ? formation::BiasSource::kSlotOffsets
-                                                                           : formation::BiasSource::kFormationErrors;
-  if (form["bias"].present() && form["bias"].string("") != "slot_offsets" && form["bias"].string("") != "formation_errors")
-    form["bias"].fail("unknown bias source (known: formation_errors, slot_offsets)");
+  // What the bias (6.4) is the min-max centre of (formation/README.md):
+  // relative_offsets (default): each vehicle's offset from its slot less the
+  // formation's common offset, so that one vehicle off its slot moves the
+  // others' commands toward it (the flight test of section 6.4) while a lag
+  // every vehicle shares neither stalls nor drifts the formation;
+  // formation_errors: the e_i,form of (6.10) literally (zero for one vehicle
+  // off its slot); slot_offsets: the offsets themselves (a common lag feeds
+  // back into the commands: the formation drifts off its schedule).
+  const std::string bias = form["bias"].string("relative_offsets");
+  if (bias == "relative_offsets") c.bias_source = formation::BiasSource::kRelativeOffsets;
+  else if (bias == "formation_errors") c.bias_source = formation::BiasSource::kFormationErrors;
+  else if (bias == "slot_offsets") c.bias_source = formation::BiasSource::kSlotOffsets;
+  else form["bias"].fail("unknown bias source '" + bias + "' (known: relative_offsets, formation_errors, slot_offsets)");
   CheckFormationFits(form, w);
 }
 
