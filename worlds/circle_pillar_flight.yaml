@@ -35,8 +35,8 @@ vehicles:
         mrac: {gain_scale: 0.01}
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.01}
         apc: {gain_scale: 0.01}
-        bgf: {gain_scale: 0.01}
+        bgf: {gain_scale: 0.03}
         capc: {gain_scale: 0.01}
-        tdr: {gain_scale: 0.03}
+        tdr: {gain_scale: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.5, phase: -0.79}
