@@ -266,14 +266,26 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
 
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {
   if (m.law.indirect || m.law.gamma_Lambda > 0) return s.law.Lambda_hat(0);
-  // MRAC: u_1 = K_1 x + theta_1^T phi ~ K_1 x / Lambda_11 on the collective's
-  // own states (z, vz, int e_z): least squares for 1/Lambda_11 - 1.
+  // MRAC: with the collective's effectiveness Lambda_11 the vehicle gets
+  // Lambda_11 (m g + u_1); matching the baseline's closed loop m g + K_1 x
+  // needs u_1 = K_1 x + c (K_1 x + m g), c = 1/Lambda_11 - 1: the ideal
+  // increment is theta_1* = c [K_1 on the states; m g on the bias entry 1 of
+  // the regressor]. Least squares of theta_hat's collective column on that
+  // direction, over the collective's own states (z, vz, int e_z) and the
+  // bias entry, where a collective loss mostly shows (issue 21, item 7;
+  // before, the bias entry was left out and a loss the bias had learnt read
+  // as no loss).
   const Eigen::VectorXd k = m.model.K_x.row(0).transpose();
-  const Eigen::VectorXd th = s.law.theta_hat.col(0).head(m.model.n);
+  const Eigen::VectorXd th = s.law.theta_hat.col(0);
   double num = 0, den = 0;
   for (int i : {static_cast<int>(kZ), static_cast<int>(kVz), kDesignStates + 2}) {
     num += th(i) * k(i);
     den += k(i) * k(i);
+  }
+  if (m.law.regressor_bias && !m.law.regressor_reference && th.size() > m.model.n) {
+    const double mg = m.rotors.params.mass_kg * m.rotors.g_mps2;
+    num += th(m.model.n) * mg;  // the bias entry follows the n state entries
+    den += mg * mg;
   }
   const double c = den > 0 ? num / den : 0.0;
   return 1.0 / (1.0 + c);

@@ -108,8 +108,9 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
                      const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s);
 
 // Collective health Lambda_11 as the law sees it: Lambda_hat for the
-// CMRAC family, and for MRAC the implied estimate 1 / (1 + theta_z), from
-// the increment on the collective's response to its own reference.
+// CMRAC family, and for MRAC the implied estimate 1 / (1 + c), c the least-
+// squares ratio of theta_hat's collective column to its ideal direction
+// [K_1 on z, vz, int e_z; m g on the bias entry] (inner_loop.cpp).
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s);
 
 }  // namespace raven::vehicles

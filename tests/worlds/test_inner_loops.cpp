@@ -239,6 +239,28 @@ TEST(InnerLoops, CmracHealthEstimateMovesTowardTheTruth) {
   EXPECT_GT(est, 0.5);
 }
 
+// Issue 21, item 7: MRAC's implied health reads the bias entry, where a
+// collective loss mostly shows. The ideal increment for Lambda_11 = 0.75 is
+// c [K_1; m g] with c = 1/0.75 - 1, which reads as exactly 0.75; the same
+// loss learnt by the bias entry alone reads as a loss (it read as none when
+// the bias entry was left out).
+TEST(InnerLoops, MracHealthEstimateReadsTheBiasEntry) {
+  Simulation sim(Hover("mrac"));
+  const vehicles::InnerLoopModel& m = *sim.inner_model(0);
+  vehicles::InnerLoopState s = *sim.inner_state(0);
+  const double c = 1.0 / 0.75 - 1.0, mg = m.rotors.params.mass_kg * m.rotors.g_mps2;
+  const Eigen::Index n = m.model.n;
+  s.law.theta_hat.setZero();
+  for (int i : {4, 5, 14}) s.law.theta_hat(i, 0) = c * m.model.K_x(0, i);  // z, vz, int e_z
+  s.law.theta_hat(n, 0) = c * mg;
+  EXPECT_NEAR(vehicles::CollectiveHealthEstimate(m, s), 0.75, 1e-12);
+  s.law.theta_hat.setZero();
+  s.law.theta_hat(n, 0) = c * mg;
+  const double bias_only = vehicles::CollectiveHealthEstimate(m, s);
+  EXPECT_LT(bias_only, 0.9);
+  EXPECT_GT(bias_only, 0.75);
+}
+
 TEST(InnerLoops, DeadZoneStopsParameterDriftUnderNoise) {
   const std::vector<std::string> noisy = {"duration=60", "noise.position=0.002", "noise.attitude=0.004",
                                           "vehicles.0.controller.gain_scale=0.03"};
