@@ -65,6 +65,12 @@ void AdaptiveConfig::validate() const {
   if (Q_lyap.size() && Q_lyap.rows() != Q_lyap.cols())
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + Shape(Q_lyap));
   if (indirect && !(gamma_c > 0)) Bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
+  if (bilinear && (!indirect || bgf))
+    throw std::invalid_argument(
+        "AdaptiveConfig.bilinear (the ch. 5 CMRAC (5.1)-(5.3)) needs indirect on and bgf off");
+  for (Eigen::Index j = 0; j < dead_zones.size(); ++j)
+    if (!(dead_zones(j) >= 0) || !std::isfinite(dead_zones(j)))
+      Bad("dead_zones[" + std::to_string(j) + "]", "must be finite and >= 0", dead_zones(j));
 }
 
 const char* LawName(Law law) {
@@ -124,6 +130,9 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   M.A_m = plant.A + plant.B * K_x;
   if (M.A_m.eigenvalues().real().maxCoeff() >= 0)
     throw std::invalid_argument("K_x does not stabilise the nominal plant: A + B K_x (3.11) is not Hurwitz");
+  if (config.dead_zones.size() && config.dead_zones.size() != M.n)
+    throw std::invalid_argument("AdaptiveConfig.dead_zones must have n = " + std::to_string(M.n) +
+                                " entries, got " + std::to_string(config.dead_zones.size()));
   M.Q_lyap = config.Q_lyap.size() ? config.Q_lyap : Eigen::MatrixXd::Identity(M.n, M.n);
   if (M.Q_lyap.rows() != M.n)
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be " + std::to_string(M.n) + "x" +
@@ -201,6 +210,7 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
   s.wf_ = Eigen::VectorXd::Zero(M.m + M.N);
   s.Gw_ = Eigen::VectorXd::Zero(M.m + M.N);
   s.tmpn_ = Eigen::VectorXd::Zero(M.n);
+  s.v_ = Eigen::VectorXd::Zero(M.m);
   s.G_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
   s.D_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
   return s;
@@ -231,17 +241,18 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     for (Eigen::Index j = 1; j <= p; ++j, i += q) phi.segment(i, q) = s.r_hist.col(Slot(k - j, SU));
   }
 
-  // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi).
+  // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi); the ch. 5 CMRAC
+  // (bilinear) leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13).
   s.ubl_.noalias() = M.K_x * x;
   u = s.ubl_;
   u.noalias() += s.theta_hat.transpose() * phi;
-  u.array() /= s.Lambda_hat.array();
+  if (!cfg.bilinear) u.array() /= s.Lambda_hat.array();
   s.u_hist.col(Slot(k, SU)) = u;
 
   if (!cfg.direct && !cfg.indirect) {  // Baseline: nothing adapts; keep x_m and e for diagnostics
     s.e = x - s.x_m;
     s.tmpn_.noalias() = M.Phi_m * s.x_m;
-    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(k - p, SU));
+    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - p : k, SU));
     s.x_m = s.tmpn_;
     s.x_prev = x;
     s.step = k + 1;
@@ -264,7 +275,8 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
 
   // Tracking error e = x - x_m (4.33), dead-zone (3.19).
   s.e = x - s.x_m;
-  for (Eigen::Index j = 0; j < n; ++j) s.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zone);
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zones.size() ? cfg.dead_zones(j) : cfg.dead_zone);
   if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
   else s.s_.setZero();
 
@@ -274,9 +286,19 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     s.tmpn_.noalias() -= M.A_m * s.x_f;
     s.tmpn_.noalias() -= M.plant.B_c * s.r_f;
     s.Y.noalias() = M.B_pinv * s.tmpn_;
-    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
-    s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
-    s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    if (cfg.bilinear) {
+      // (5.2): Y_hat = Lambda_hat (u_f(t - tau) + theta^T omega_f) with the thesis's
+      // theta^T omega = -(K_x x + theta_hat^T phi) of (4.28): the filtered input
+      // less the filtered control the current estimates would issue, times Lambda_hat.
+      s.v_ = s.u_f;
+      s.v_.noalias() -= M.K_x * s.phi_f.head(n);
+      s.v_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+      s.Yhat_ = s.Lambda_hat.cwiseProduct(s.v_);
+    } else {  // (4.45): Lambda_hat u_f + Psi_hat^T phi_f, linear in the estimates
+      s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
+      s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
+      s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    }
     s.e_Y = s.Yhat_ - s.Y;
   }
 
@@ -285,6 +307,13 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   // G = [diag(u(t-lag) e^T P B); phi(t-lag) e^T P B] (4.35)
   //     - gamma_c [diag(u_f e_Y^T); phi_f e_Y^T]       (4.47),
   // Theta_dot = Gamma G (4.52), and theta_hat_dot = -Psi_hat_dot since theta_hat = Psi_0 - Psi_hat.
+  // The ch. 5 CMRAC (bilinear) shares the theta_hat row: (5.3) prints
+  // theta_dot = Gamma_theta (omega e^T P B - omega_f gamma_c e_Y^T), the signs of chapter 4's
+  // theta (u = -theta^T phi, (4.28), (4.35)); in (3.13)'s convention u = K_x x + theta_hat^T omega,
+  // where (3.14) has -Gamma omega e^T P B, the Lyapunov analysis (V = e^T P e + tr(theta_tilde^T
+  // Gamma^-1 theta_tilde Lambda)) needs both terms with the opposite sign, which is what runs:
+  // theta_hat_dot = -Gamma_theta (phi e^T P B - gamma_c phi_f e_Y^T). Read with (3.13)'s sign,
+  // the direct term of (5.3) as printed is positive feedback on e.
   auto Dth = s.D_.bottomRows(N);
   const double gc = cfg.indirect ? cfg.gamma_c : 0.0;
   if (cfg.bgf) {
@@ -298,7 +327,11 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     Dth = -Dth;
   } else {
     for (Eigen::Index j = 0; j < m; ++j) {
-      s.D_(j, j) = cfg.gamma_Lambda * (u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j));
+      // (5.3): Lambda_hat_dot = -Gamma_Lambda (u_f + theta^T omega_f) gamma_c e_Y, the
+      // prediction error alone (the thesis's theta^T omega_f = -(K_x x_f + theta_hat^T phi_f)).
+      // (4.47): Gamma_Lambda (u(t - lag) e^T P B - u_f gamma_c e_Y).
+      s.D_(j, j) = cfg.bilinear ? -cfg.gamma_Lambda * gc * s.v_(j) * s.e_Y(j)
+                                : cfg.gamma_Lambda * (u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j));
       Dth.col(j) = (-s.s_(j)) * M.Gamma_theta.cwiseProduct(phi_lag);
       if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
     }
@@ -345,9 +378,10 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     s.Gamma *= 1.0 / af;
   }
 
-  // Reference model (4.33), exact ZOH with r(t - tau) held over the step.
+  // Reference model (4.33), exact ZOH with r(t - tau) held over the step; or
+  // (3.11) with r(t) (reference_delayed false).
   s.tmpn_.noalias() = M.Phi_m * s.x_m;
-  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(k - p, SU));
+  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - p : k, SU));
   s.x_m = s.tmpn_;
 
   s.x_prev = x;

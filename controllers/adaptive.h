@@ -50,6 +50,20 @@ struct AdaptiveConfig {
   // heading), only on how far the plant is from it. Needs K_x x_eq(r) = 0
   // (the baseline holds the equilibrium with zero input, as about hover).
   bool regressor_deviation = false;
+  // Chapter 5's CMRAC (5.1)-(5.3) in place of chapter 4's (4.45)-(4.47), for
+  // the indirect laws without BGF: Lambda_hat stays out of the control,
+  // u = K_x x + theta_hat^T phi (3.13); the predictor is bilinear,
+  // Y_hat = Lambda_hat (u_f(t - tau) - K_x x_f - theta_hat^T phi_f) (5.2), which
+  // is the thesis's Lambda_hat (u_f + theta^T omega_f) with its theta = -(K_x +
+  // theta_hat) (the sign convention of (4.28), see below); and Lambda_hat learns
+  // from the prediction error alone,
+  // Lambda_hat_dot = -Gamma_Lambda gamma_c (u_f - K_x x_f - theta_hat^T phi_f) e_Y (5.3),
+  // with the same f(Lambda_hat) of (4.37) keeping it positive. false: (4.45)-(4.47).
+  bool bilinear = false;
+  // The reference model's command: r(t - tau) as (4.33) (true), or r(t) as
+  // (3.11) (false), which section 5.1 names for the direct part of ch. 5's
+  // CMRAC. Irrelevant when tau = 0.
+  bool reference_delayed = true;
   // --- gains ---
   double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
   double gamma_past = -1.0;        // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
@@ -64,6 +78,7 @@ struct AdaptiveConfig {
   double epsilon_Lambda = 0.1;     // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
   double Lambda_floor = 1e-3;      // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
   double dead_zone = 0.0;          // dz of (3.19), per component of e (>= 0; 0: off)
+  Eigen::VectorXd dead_zones;      // n per-component dz of (3.19) (>= 0); empty: dead_zone for every one
   double theta_max = 0.0;          // theta_j^max of (3.21) for each column of theta_hat (0: off)
   double projection_epsilon = 0.1; // epsilon_j of (3.21) (> 0)
 
@@ -122,7 +137,7 @@ struct AdaptiveState {
   double rho = 0;                 // forgetting factor (4.50) used
   long floor_hits = 0;            // times the Lambda_floor guard acted
   // scratch (preallocated so Update() does not allocate)
-  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_;
+  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_, v_;
   Eigen::MatrixXd G_, D_;
 };
 

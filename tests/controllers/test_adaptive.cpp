@@ -283,6 +283,87 @@ TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
   EXPECT_LT(late, 0.1 * late_d);
 }
 
+// Issue 21, item 2: the ch. 5 CMRAC (5.1)-(5.3). On a recorded step: the
+// control leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13); the
+// predictor is the bilinear (5.2), Y_hat = Lambda_hat (u_f - K_x x_f -
+// theta_hat^T phi_f); and Lambda_hat moves by -Gamma_Lambda gamma_c (that
+// factor) e_Y alone. Chapter 4's form (4.45)-(4.47) divides u by Lambda_hat
+// and predicts Lambda_hat u_f - (K_x x_f + theta_hat^T phi_f).
+TEST(Cmrac5, OnARecordedStepTheControlAndPredictorAreThoseOf313And52) {
+  for (bool bilinear : {true, false}) {
+    rc::AdaptiveConfig c = rc::Table41Config(rc::Law::CMRAC);
+    c.bilinear = bilinear;
+    c.gamma_theta = 5.0;
+    c.gamma_Lambda = 2.0;
+    c.gamma_c = 3.0;
+    const double dT = 1e-3;
+    Loop loop(c, rc::testing::ScalarPlant(0.02), ScalarTruth(), kKx, dT, Vec1(0.2));
+    for (int k = 0; k < 3000; ++k) loop.step(Vec1(Ref(k * dT)));
+    const rc::AdaptiveState before = loop.state;
+    ASSERT_GT(std::abs(before.Lambda_hat(0) - 1.0), 1e-3) << "Lambda_hat has not moved; the check would be empty";
+    const Eigen::VectorXd x = loop.plant.x, r = Vec1(Ref(3000 * dT));
+    rc::AdaptiveState s = before;
+    const Eigen::VectorXd u = rc::Update(c, loop.model, s, x, r, dT);
+    const double phi = x(0), kx = kKx(0, 0), th = before.theta_hat(0, 0), L = before.Lambda_hat(0);
+    const double u_expect = bilinear ? kx * phi + th * phi : (kx * phi + th * phi) / L;
+    EXPECT_NEAR(u(0), u_expect, 1e-12 * std::max(1.0, std::abs(u_expect))) << bilinear;
+    const double v = s.u_f(0) - kx * s.phi_f(0) - th * s.phi_f(0);
+    const double yhat = bilinear ? L * v : L * s.u_f(0) - kx * s.phi_f(0) - th * s.phi_f(0);
+    EXPECT_NEAR(s.e_Y(0) + s.Y(0), yhat, 1e-12) << bilinear;
+    if (bilinear) {  // (5.3): no direct term in Lambda_hat's update
+      EXPECT_NEAR(s.Lambda_hat(0) - L, -dT * c.gamma_Lambda * c.gamma_c * v * s.e_Y(0), 1e-15);
+    }
+  }
+}
+
+// (5.3) "reduces to (3.14)" when gamma_c = 0: the ch. 5 CMRAC's direct part is
+// MRAC's, with (3.14)'s sign (the one ScalarConvergesWithNonIncreasingLyapunov
+// checks), and its Lambda_hat, which learns from e_Y alone, stays put.
+TEST(Cmrac5, WithoutTheIndirectPartItIsMrac314) {
+  rc::AdaptiveConfig m = rc::Table41Config(rc::Law::MRAC);
+  m.gamma_theta = 50.0;
+  rc::AdaptiveConfig c = rc::Table41Config(rc::Law::CMRAC);
+  c.bilinear = true;
+  c.gamma_theta = 50.0;
+  c.gamma_Lambda = 1.0;
+  c.gamma_c = 1e-300;  // > 0 (validated) but no part of any sum
+  const double dT = 1e-3;
+  Loop a(m, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, dT, Vec1(1.0));
+  Loop b(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, dT, Vec1(1.0));
+  double gap = 0, moved = 0;
+  for (int k = 0; k < 20000; ++k) {
+    a.step(Vec1(Ref(k * dT)));
+    b.step(Vec1(Ref(k * dT)));
+    gap = std::max(gap, std::abs(a.state.theta_hat(0, 0) - b.state.theta_hat(0, 0)));
+    moved = std::max(moved, std::abs(a.state.theta_hat(0, 0)));
+  }
+  EXPECT_GT(moved, 0.5);
+  EXPECT_LT(gap, 1e-12 * moved);
+  EXPECT_EQ(b.state.Lambda_hat(0), 1.0);
+}
+
+// Issue 21, item 3: the reference model of (4.33) takes r(t - tau), that of
+// (3.11) r(t). After a step in r at t_k the delayed model stays at rest for
+// p = tau/dT steps, the undelayed one moves at once.
+TEST(ReferenceModel, TheDelayedModelWaitsTauTheUndelayedOneDoesNot) {
+  for (bool delayed : {true, false}) {
+    rc::AdaptiveConfig c = rc::Table41Config(rc::Law::CMRAC);
+    c.bilinear = true;
+    c.gamma_theta = 1.0;
+    c.reference_delayed = delayed;
+    const double dT = 0.01;
+    const rc::AdaptiveModel M = rc::CompileAdaptive(c, rc::testing::ScalarPlant(0.05), kKx, dT);
+    ASSERT_EQ(M.p, 5);
+    rc::AdaptiveState s = rc::MakeState(c, M, Vec1(0.0));
+    int first_move = -1;
+    for (int k = 0; k < 20 && first_move < 0; ++k) {
+      rc::Update(c, M, s, Vec1(0.0), Vec1(1.0), dT);  // r steps to 1 at k = 0
+      if (s.x_m.norm() > 0) first_move = k;
+    }
+    EXPECT_EQ(first_move, delayed ? 5 : 0) << delayed;
+  }
+}
+
 // BGF (4.49)-(4.51): Gamma(t) stays symmetric positive definite and bounded by gamma_0.
 TEST(Bgf, GainStaysPositiveDefiniteAndBounded) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::BGF);
