@@ -1,11 +1,14 @@
 #include "vehicles/inner_loop.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <stdexcept>
 
 #include "controllers/analysis.h"
 #include "controllers/linalg.h"
 #include "controllers/plant.h"
+#include "engine/random.h"
 
 namespace raven::vehicles {
 namespace {
@@ -73,6 +76,38 @@ Eigen::VectorXd Gains323(const control::AdaptiveModel& M, double lambda_bar, dou
   return control::Gains323(M, Eigen::VectorXd::Constant(M.m, lambda_bar), r_max, gamma0, false, true).gamma;
 }
 
+Eigen::VectorXd MeasureHoverErrorNoise(const HoverModel& h, const Eigen::MatrixXd& K_x, double dT, double delay_s,
+                                       const NoiseLevels& noise, double duration_s) {
+  using Vec12 = Eigen::Matrix<double, kDesignStates, 1>;
+  using Vec16 = Eigen::Matrix<double, kExtendedStates, 1>;
+  const double sig[kDesignStates] = {noise.position, noise.velocity, noise.position, noise.velocity,
+                                     noise.position, noise.velocity, noise.attitude, noise.rate,
+                                     noise.attitude, noise.rate,     noise.attitude, noise.rate};
+  Vec16 peak = Vec16::Zero();
+  if (*std::max_element(sig, sig + kDesignStates) <= 0) return peak;  // no noise, no wander
+  const control::Zoh z = control::DiscretizeZoh(h.A_p, h.B_p, dT);
+  const Eigen::Matrix<double, kDesignStates, kDesignStates> Phi = z.Phi;
+  const Eigen::Matrix<double, kDesignStates, kInputs> Gam = z.Gamma;
+  const Eigen::Matrix<double, kInputs, kExtendedStates> K = K_x;
+  const Eigen::Matrix<double, kInputs, kDesignStates> C = h.C_p;
+  const int p = static_cast<int>(std::lround(delay_s / dT));
+  const long steps = static_cast<long>(std::lround(duration_s / dT));
+  engine::RandomStream rng(0, "dead_zone_hover");
+  Vec12 x_p = Vec12::Zero();  // true deviation from hover
+  Vec16 x = Vec16::Zero();    // the loop's measured x_t
+  std::vector<Vec4> u_hist(static_cast<size_t>(p + 1), Vec4::Zero());
+  for (long k = 0; k < steps; ++k) {
+    for (int i = 0; i < kDesignStates; ++i) x(i) = x_p(i) + (sig[i] > 0 ? sig[i] * rng.gaussian() : 0.0);
+    // The integrated output errors (3.6) from the measured outputs, as UpdateInnerLoop does.
+    x.tail<4>() += dT * (C * x.head<kDesignStates>());
+    peak = peak.cwiseMax(x.cwiseAbs());
+    u_hist[static_cast<size_t>(k % (p + 1))] = K * x;
+    const Vec4 u = u_hist[static_cast<size_t>((k + 1) % (p + 1))];  // issued p steps ago (zero before)
+    x_p = Phi * x_p + Gam * u;
+  }
+  return peak;
+}
+
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
                                 const NoiseLevels& noise) {
   InnerLoopModel im;
@@ -92,6 +127,25 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // (posicast, indirect) use the loop delay, as ch. 5 does with its 40 ms.
   im.law = control::Table41Config(which);
   const bool delay_aware = im.law.posicast || im.law.indirect;
+  if (c.cmrac_form != "ch5" && c.cmrac_form != "ch4")
+    throw std::invalid_argument("controller.cmrac_form: '" + c.cmrac_form + "' is not ch5 or ch4");
+  if (c.reference_model != "auto" && c.reference_model != "delayed" && c.reference_model != "undelayed")
+    throw std::invalid_argument("controller.reference_model: '" + c.reference_model +
+                                "' is not auto, delayed or undelayed");
+  if (c.dead_zone != "measured" && c.dead_zone != "uniform")
+    throw std::invalid_argument("controller.dead_zone: '" + c.dead_zone + "' is not measured or uniform");
+  // Chapter 5's CMRAC is (5.1)-(5.3), not chapter 4's (4.45)-(4.47) (issue 21, item 2).
+  im.law.bilinear = which == control::Law::CMRAC && c.cmrac_form == "ch5";
+  // Section 5.1: "the direct adaptive controller described in section 3.2 uses
+  // the error between the plant state, given by (3.7), and the reference
+  // model, given by (3.11)": the ch. 5 CMRAC's direct part is judged against
+  // the undelayed model, as MRAC is (issue 21, item 3); the delay stays in
+  // its predictor, u_f(t - tau) of (5.2), in either cmrac_form. The chapter-4
+  // laws keep (4.33). Under (4.33) the vehicle's integrators still integrate
+  // y - r(t), the model's y_m - r(t - tau): after a step the two differ by up
+  // to Delta_r tau while the model's lags (vehicles/INNER_LOOPS.md).
+  im.law.reference_delayed =
+      c.reference_model == "auto" ? which != control::Law::CMRAC : c.reference_model == "delayed";
   const double tau = (delay_aware && c.known_delay) ? delay_s : 0.0;
   const control::DelayedPlant plant = control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, tau);
 
@@ -121,6 +175,18 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // Dead-zone (3.19) just above the noise (section 3.5).
   const double sigma = std::max({noise.position, noise.velocity, noise.attitude, noise.rate});
   im.law.dead_zone = c.dead_zone_sigmas * sigma;
+  if (c.dead_zone == "measured") {
+    // Per component, from three minutes of noise-only hover of the design
+    // loop (section 3.5 used "several minutes worth of flight data"): the
+    // positions, velocities, angles, rates and integrals each get their own.
+    if (!(c.dead_zone_margin >= 1.0) || !std::isfinite(c.dead_zone_margin))
+      throw std::invalid_argument("controller.dead_zone_margin: must be >= 1 (just larger than the noise), got " +
+                                  std::to_string(c.dead_zone_margin));
+    if (c.dead_zone_noise.size() && c.dead_zone_noise.size() != kExtendedStates)
+      throw std::invalid_argument("controller.dead_zone_noise: needs 16 entries");
+    im.law.dead_zones = c.dead_zone_margin * (c.dead_zone_noise.size() ? c.dead_zone_noise
+                                                                       : MeasureHoverErrorNoise(h, lqr.K_x, dT, delay_s, noise, 180.0));
+  }
 
   // Compile once with unit gains to get P, then set (3.23) gains. (The BGF
   // bound gamma_0 is set below, once Gamma(0) is known.)

@@ -41,7 +41,33 @@ struct InnerLoopConfig {
   double gamma_c = 1.0;           // indirect-part weight of (5.3) [-]
   double lambda_f = 10.0;         // filter constant of (5.1) [1/s]
   double theta_max = 50.0;        // projection bound per column (3.21) [-]
-  double dead_zone_sigmas = 4.0;  // dead-zone = this many noise sigmas per error component (3.19)
+  // Dead-zone (3.19), "just larger than the maximum noise value present" in
+  // each error (section 3.5): `measured` sizes each of the 16 components at
+  // dead_zone_margin times the largest |e_j| of a noise-only hover of the
+  // design model's closed loop (MeasureHoverErrorNoise); `uniform` puts one
+  // value, dead_zone_sigmas times the largest noise sigma, on all of them.
+  // The hover's largest errors come from dead_zone_noise when it is set.
+  std::string dead_zone = "measured";
+  double dead_zone_margin = 1.4;   // measured: dead-zone / largest hover error per component [-]
+  // measured: the largest |e_j| of a flown no-failure hover, per component
+  // (16; the simulator flies it: worlds/sim/hover_noise.cpp). Empty: the
+  // design model's closed loop stands in (MeasureHoverErrorNoise).
+  Eigen::VectorXd dead_zone_noise;
+  double dead_zone_sigmas = 4.0;  // uniform: dead-zone = this many sigmas of the largest noise level [-]
+  // CMRAC's form: `ch5`, (5.1)-(5.3) (Lambda_hat out of the control, the
+  // bilinear predictor (5.2), Lambda_hat learning from e_Y alone), or `ch4`,
+  // (4.45)-(4.47) (u = Lambda_hat^-1 (...), linear predictor). Only cmrac.
+  // Default ch4: measured, the ch. 5 form's Lambda_hat cannot read the loss
+  // (its regressor u_f(t - tau) - K_x x_f - theta_hat^T omega_f is the
+  // difference between the issued input and the one the estimates would
+  // issue now, zero in a steady state), while fig. 5-3 reports CMRAC's
+  // estimate approaching the true health (vehicles/INNER_LOOPS.md).
+  std::string cmrac_form = "ch4";
+  // The reference model of the laws with a delay model: `delayed`, r(t - tau)
+  // as (4.33); `undelayed`, r(t) as (3.11); `auto`, (3.11) for CMRAC (section
+  // 5.1 names it for the direct part of the quadrotor's CMRAC, as for MRAC)
+  // and (4.33) for the chapter-4 laws (APC, CAPC, BGF, TDR).
+  std::string reference_model = "auto";
   double calibration_s = 0.0;     // hover calibration of section 3.5 [s]; 0 = off
   bool known_delay = true;        // laws with a delay model use the loop delay (ch. 5)
   // The horizontal velocities of the design state relative to the command's
@@ -76,6 +102,15 @@ struct InnerLoopModel {
 // Compiles; throws std::invalid_argument naming the bad field.
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double controller_dt_s,
                                 double loop_delay_s, const NoiseLevels& noise);
+
+// The largest |e_j| of each of the 16 error components e = x_t - x_m over
+// `duration_s` of a hover without failure, sensor noise (the white part of
+// `noise`) on the measured design states, the baseline K_x in the loop
+// behind `delay_s`: the design model (3.2) with its integrators (3.7), exact
+// zero-order hold at dT, a fixed random stream. The reference model sits at
+// the hover equilibrium, so e is the measured state's wander about it.
+Eigen::VectorXd MeasureHoverErrorNoise(const HoverModel& h, const Eigen::MatrixXd& K_x, double dT, double delay_s,
+                                       const NoiseLevels& noise, double duration_s);
 
 // The (3.23) gains: |diag(vartheta)| / (tau_min p r_max) + Gamma_0, with
 // vartheta the row sums of theta_bar* (3.24) for Lambda = lambda_bar I, over

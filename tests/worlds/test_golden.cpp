@@ -51,8 +51,12 @@ constexpr int kSteps = 1500;
 // every vehicle of the scene once the circle starts at 0.5 s. And again
 // (issue 21, item 1): the scene's adaptive outer loop takes its bias (6.4)
 // from the offsets from the slots less their median (formation.bias:
-// relative_offsets), which moves the healthy vehicles once q1 falls.
-constexpr const char* kGoldenHash = "35340d63bb8d7fe7";
+// relative_offsets), which moves the healthy vehicles once q1 falls. And
+// again (issue 21, item 4): each of the 16 dead-zones (3.19) is sized from
+// the vehicle's own no-failure hover (controller.dead_zone: measured) instead
+// of one 4-sigma value for all; with dead_zone: uniform the scene still
+// hashes to the previous 35340d63bb8d7fe7.
+constexpr const char* kGoldenHash = "f040f2961aea36db";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

@@ -265,12 +265,108 @@ TEST(InnerLoops, DeadZoneStopsParameterDriftUnderNoise) {
   const std::vector<std::string> noisy = {"duration=60", "noise.position=0.002", "noise.attitude=0.004",
                                           "vehicles.0.controller.gain_scale=0.03"};
   std::vector<std::string> without = noisy;
+  without.push_back("vehicles.0.controller.dead_zone=uniform");
   without.push_back("vehicles.0.controller.dead_zone_sigmas=0");
   Simulation with_dz(Hover("mrac", noisy)), no_dz(Hover("mrac", without));
   with_dz.run();
   no_dz.run();
   EXPECT_LT(ThetaNorm(with_dz), 0.5 * ThetaNorm(no_dz));
   EXPECT_GT(ThetaNorm(no_dz), 0.0);
+}
+
+// Issue 21, item 4: (3.19) sizes each dead-zone "just larger than the maximum
+// noise value present" in that error. Flown on the Bullet vehicle with the
+// flight tests' noise and delay (ch5_altitude_regulation without its
+// failure, several minutes as section 3.5 took), each component's largest
+// |e_j - mean e_j| (positions, velocities, angles, rates, integrals alike) is below its
+// dead-zone, and the dead-zone is below twice it; the uniform reading puts
+// 4 sigma of the largest noise on all sixteen.
+TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
+  const WorldSpec spec = ParseScenario(
+      "duration: 305\ndelay: 0.04\nnoise: {position: 0.001, attitude: 0.002}\n"
+      "vehicles:\n  - params: draganflyer_flight\n    position: [0, 0, 1.1]\n"
+      "    controller: {type: baseline, calibration: 2.0}\n",
+      "hover_noise.yaml", {"seed=7"});
+  // The dead-zones an adaptive loop of this vehicle gets (from the simulator's own hover).
+  const Eigen::VectorXd dz = Simulation(ParseScenario(spec.text, "hover_noise.yaml",
+                                                      {"vehicles.0.controller.type=mrac"}))
+                                 .inner_model(0)
+                                 ->law.dead_zones;
+  // An independent flight (another seed) of the baseline, as long as the one that sized them.
+  Simulation sim(spec);
+  ASSERT_EQ(dz.size(), 16);
+  std::vector<Eigen::VectorXd> rec;
+  long k = 0;
+  while (sim.time_s() < spec.duration_s) {
+    sim.step();
+    if (++k % 10 == 0 && sim.time_s() > 5.0) rec.push_back(sim.inner_state(0)->law.e);
+  }
+  ASSERT_FALSE(sim.crashed(0));
+  // The noise: each component's largest deviation from its mean over the
+  // flight (a constant offset is a model error for the bias entry to learn).
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(16), peak = Eigen::VectorXd::Zero(16);
+  for (const auto& e : rec) mean += e / static_cast<double>(rec.size());
+  for (const auto& e : rec) peak = peak.cwiseMax((e - mean).cwiseAbs());
+  const char* names[16] = {"x", "vx", "y", "vy", "z", "vz", "phi", "p", "theta", "q", "psi", "r",
+                           "int e_x", "int e_y", "int e_z", "int e_psi"};
+  for (int j = 0; j < 12; ++j) {
+    EXPECT_GT(peak(j), 0.0) << names[j];
+    EXPECT_GT(dz(j), peak(j)) << names[j];
+    EXPECT_LT(dz(j), 2.0 * peak(j)) << names[j];
+  }
+  // The integrated errors wander slowly: over five 300 s flights their
+  // largest deviation ranged over 2.8-8.6 standard deviations (the design
+  // states' over 3.2-5.4), so one flight's maximum is "the maximum noise"
+  // only to within a factor of about 3 (vehicles/INNER_LOOPS.md).
+  for (int j = 12; j < 16; ++j) {
+    EXPECT_GT(dz(j), peak(j) / 3.0) << names[j];
+    EXPECT_LT(dz(j), 3.0 * peak(j)) << names[j];
+  }
+  // The components differ by more than a factor of 10: one value cannot be
+  // just above the noise of each.
+  EXPECT_GT(dz.maxCoeff(), 10.0 * dz.minCoeff());
+}
+
+// Issue 21, item 2: the quadrotor's CMRAC in the form of ch. 5, on a step
+// recorded after a collective loss: u = K_x x + theta_hat^T phi (3.13), and
+// the predictor is the bilinear (5.2).
+TEST(InnerLoops, Ch5CmracPredictorIsTheBilinear52OnARecordedStep) {
+  Simulation sim(Hover("cmrac", {"duration=6", "failures=[{rotor: all, lambda: 0.75, time: 3}]",
+                                 "vehicles.0.controller.gamma_Lambda=0.1", "vehicles.0.controller.cmrac_form=ch5"}));
+  sim.run();
+  const vehicles::InnerLoopModel& m = *sim.inner_model(0);
+  ASSERT_TRUE(m.law.bilinear);
+  EXPECT_FALSE(m.law.reference_delayed) << "reference_model auto: (3.11) for CMRAC";
+  control::AdaptiveState s = sim.inner_state(0)->law;
+  const control::AdaptiveState before = s;
+  ASSERT_GT(std::abs(before.Lambda_hat(0) - 1.0), 1e-6);
+  const Eigen::VectorXd x = sim.inner_state(0)->x;
+  const Eigen::Vector4d r(0, 0, 1, 0);
+  Eigen::VectorXd phi(m.model.N);
+  phi.head(m.model.n) = x - m.model.X_eq * r;
+  phi(m.model.n) = 1.0;
+  const Eigen::VectorXd u = control::Update(m.law, m.model, s, x, r, m.dT);
+  const Eigen::VectorXd u_expect = m.model.K_x * x + before.theta_hat.transpose() * phi;
+  EXPECT_LT((u - u_expect).norm(), 1e-9 * (1 + u_expect.norm()));
+  const Eigen::VectorXd v =
+      s.u_f - m.model.K_x * s.phi_f.head(m.model.n) - before.theta_hat.transpose() * s.phi_f;
+  const Eigen::VectorXd yhat = before.Lambda_hat.cwiseProduct(v);
+  EXPECT_LT((s.e_Y + s.Y - yhat).norm(), 1e-9 * (1 + yhat.norm()));
+}
+
+TEST(InnerLoops, UnknownReadingIsAOneLineError) {
+  for (const char* key : {"cmrac_form", "reference_model", "dead_zone"}) {
+    try {
+      ParseScenario("vehicles:\n  - controller: {type: cmrac}\n", "w.yaml",
+                    {std::string("vehicles.0.controller.") + key + "=ch6"});
+      FAIL() << "no error for " << key;
+    } catch (const ScenarioError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(std::string("vehicles.0.controller.") + key + ": unknown value 'ch6' (known: "),
+                std::string::npos) << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
 }
 
 TEST(InnerLoops, UnknownControllerIsAOneLineError) {

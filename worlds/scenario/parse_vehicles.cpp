@@ -14,7 +14,7 @@ const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm",
                                              "onboard_yaw_rate_gain", "onboard_attitude_gain"};
 
 const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
-                                             "dead_zone_sigmas", "calibration", "known_delay", "command_velocity", "lambda_bar", "r_max",
+                                             "dead_zone", "dead_zone_margin", "dead_zone_sigmas", "cmrac_form", "reference_model", "calibration", "known_delay", "command_velocity", "lambda_bar", "r_max",
                                              "Q", "R"};
 
 const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
@@ -55,6 +55,16 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.lambda_f = c["lambda_f"].positive(in.lambda_f, "1/s");
   in.theta_max = c["theta_max"].number(in.theta_max, 0.0, 1e9, "");
   in.dead_zone_sigmas = c["dead_zone_sigmas"].number(in.dead_zone_sigmas, 0.0, 100.0, "");
+  in.dead_zone_margin = c["dead_zone_margin"].number(in.dead_zone_margin, 1.0, 100.0, "");
+  auto choice = [&c](const char* key, const std::string& def, const std::vector<std::string>& known) {
+    const std::string v = c[key].string(def);
+    if (std::find(known.begin(), known.end(), v) == known.end())
+      c[key].fail("unknown value '" + v + "' (known: " + Join(known) + ")");
+    return v;
+  };
+  in.dead_zone = choice("dead_zone", in.dead_zone, {"measured", "uniform"});
+  in.cmrac_form = choice("cmrac_form", in.cmrac_form, {"ch5", "ch4"});
+  in.reference_model = choice("reference_model", in.reference_model, {"auto", "delayed", "undelayed"});
   in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 1e4, "s");
   in.known_delay = c["known_delay"].boolean(in.known_delay);
   in.command_velocity = c["command_velocity"].boolean(in.command_velocity);

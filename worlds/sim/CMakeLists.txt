@@ -12,7 +12,7 @@ add_custom_target(raven_build_hash
   COMMENT "Recording the build's git hash")
 
 add_library(raven_sim STATIC simulation.cpp compile.cpp step.cpp control.cpp failures.cpp rotors.cpp
-  crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp mission_renderer.cpp
+  crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp mission_renderer.cpp hover_noise.cpp
   ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_sim raven_build_hash)
 target_include_directories(raven_sim PUBLIC ${CMAKE_SOURCE_DIR})

@@ -16,8 +16,13 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
   try {
-    return std::make_unique<const vehicles::InnerLoopModel>(vehicles::CompileInnerLoop(
-        vs.controller.inner, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
+    vehicles::InnerLoopConfig cfg = vs.controller.inner;
+    // (3.19) per component from the vehicle's own hover (section 3.5); the
+    // baseline does not adapt and needs none.
+    if (cfg.dead_zone == "measured" && cfg.law != "baseline" && cfg.dead_zone_noise.size() == 0)
+      cfg.dead_zone_noise = HoverErrorNoise(spec, vs);
+    return std::make_unique<const vehicles::InnerLoopModel>(
+        vehicles::CompileInnerLoop(cfg, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
   } catch (const std::exception& e) {  // bad gains, or a design that has no solution (SolveCare)
     throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
                         ": error: vehicles." + std::to_string(index) + ".controller: " + e.what());

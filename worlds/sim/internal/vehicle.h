@@ -91,4 +91,12 @@ inline Eigen::Isometry3d Pose(const engine::BodyState& s) {
 }
 
 }  // namespace internal
+// The largest |e_j - mean(e_j)| over a record of inner-loop errors e.
+Eigen::VectorXd NoisePeak(const std::vector<Eigen::VectorXd>& e);
+
+// The largest |e_j - mean(e_j)| of each inner-loop error component in a no-failure hover
+// of vehicle `v` alone, flown under world `w`'s physics, noise and delay
+// (worlds/sim/hover_noise.cpp); cached per distinct vehicle and loop.
+Eigen::VectorXd HoverErrorNoise(const WorldSpec& w, const VehicleSpec& v);
+
 }  // namespace raven::worlds
