@@ -176,9 +176,11 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   const double sigma = std::max({noise.position, noise.velocity, noise.attitude, noise.rate});
   im.law.dead_zone = c.dead_zone_sigmas * sigma;
   if (c.dead_zone == "measured") {
-    // Per component, from three minutes of noise-only hover of the design
-    // loop (section 3.5 used "several minutes worth of flight data"): the
-    // positions, velocities, angles, rates and integrals each get their own.
+    // Per component (section 3.5 used "several minutes worth of flight
+    // data"): the positions, velocities, angles, rates and integrals each get
+    // their own, from the hover the simulator flew (dead_zone_noise), or else
+    // from 180 s of the design model's loop, which has no motor lag and
+    // underestimates the flown rates' noise (vehicles/INNER_LOOPS.md).
     if (!(c.dead_zone_margin >= 1.0) || !std::isfinite(c.dead_zone_margin))
       throw std::invalid_argument("controller.dead_zone_margin: must be >= 1 (just larger than the noise), got " +
                                   std::to_string(c.dead_zone_margin));
