@@ -52,6 +52,13 @@ void AdaptiveConfig::validate() const {
   Nonneg("dead_zone", dead_zone);
   Nonneg("theta_max", theta_max);
   Positive("projection_epsilon", projection_epsilon);
+  Positive("power_tolerance", power_tolerance);
+  if (!(power_tolerance < 1e-3)) Bad("power_tolerance", "must be < 1e-3", power_tolerance);
+  if (power_max_iterations < 1) Bad("power_max_iterations", "must be >= 1", power_max_iterations);
+  if (forgetting_norm != ForgettingNorm::Spectral && forgetting_norm != ForgettingNorm::Frobenius)
+    Bad("forgetting_norm", "must be Spectral or Frobenius", static_cast<int>(forgetting_norm));
+  if (projection_form != ProjectionForm::GammaWeighted && projection_form != ProjectionForm::Plain)
+    Bad("projection_form", "must be GammaWeighted or Plain", static_cast<int>(projection_form));
   if (Gamma_theta.size()) {
     if (Gamma_theta.rows() != Gamma_theta.cols())
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be square (N x N), got " +
@@ -65,6 +72,13 @@ void AdaptiveConfig::validate() const {
   if (Q_lyap.size() && Q_lyap.rows() != Q_lyap.cols())
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + Shape(Q_lyap));
   if (indirect && !(gamma_c > 0)) Bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
+}
+
+const char* ForgettingNormName(ForgettingNorm n) {
+  return n == ForgettingNorm::Spectral ? "spectral" : n == ForgettingNorm::Frobenius ? "frobenius" : "?";
+}
+const char* ProjectionFormName(ProjectionForm f) {
+  return f == ProjectionForm::GammaWeighted ? "gamma-weighted" : f == ProjectionForm::Plain ? "plain" : "?";
 }
 
 const char* LawName(Law law) {
@@ -114,7 +128,9 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   M.dT = dT;
   M.tau = plant.tau;
   M.p = DelaySteps(plant.tau, dT, "plant.tau");
-  M.lag = config.posicast ? M.p : 0;
+  // (4.35): the posicast laws adapt with u(t - tau), phi(t - tau); the others
+  // with u(t), phi(t) as (3.14) unless delayed_regressor asks for (4.35)'s t - tau.
+  M.lag = (config.posicast || config.delayed_regressor) ? M.p : 0;
   if (K_x.rows() != M.m || K_x.cols() != M.n)
     throw std::invalid_argument("K_x must be " + std::to_string(M.m) + "x" + std::to_string(M.n) +
                                 " (m x n), got " + Shape(K_x));
@@ -164,11 +180,23 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   M.filter_b = 1.0 - (1.0 - M.filter_a) / (config.lambda_f * dT);
   if (config.bgf) {
     if (!(config.rho_0 * dT < 0.5)) Bad("rho_0", "times dT must be < 0.5 (bound on Gamma)", config.rho_0);
-    const double g0 = std::sqrt(M.m * config.gamma_Lambda * config.gamma_Lambda + M.Gamma_theta.squaredNorm());
+    // (4.50) needs gamma_0 >= ||Gamma(0)|| in the norm rho uses.
+    const double g0 = InitialGainNorm(config, M);
     if (g0 > config.gamma_0 * (1 + 1e-12))
-      Bad("gamma_0", "must be >= ||Gamma(0)||_F = " + std::to_string(g0), config.gamma_0);
+      Bad("gamma_0",
+          std::string("must be >= ||Gamma(0)||_") + (config.forgetting_norm == ForgettingNorm::Spectral ? "2" : "F") +
+              " = " + std::to_string(g0),
+          config.gamma_0);
   }
   return M;
+}
+
+double InitialGainNorm(const AdaptiveConfig& config, const AdaptiveModel& M) {
+  // Gamma(0) = blockdiag(gamma_Lambda I_m, diag(Gamma_theta)) is diagonal and PSD:
+  // spectral norm = largest entry, Frobenius norm = root of the sum of squares.
+  if (config.forgetting_norm == ForgettingNorm::Spectral)
+    return std::max(M.m > 0 ? config.gamma_Lambda : 0.0, M.N > 0 ? M.Gamma_theta.maxCoeff() : 0.0);
+  return std::sqrt(M.m * config.gamma_Lambda * config.gamma_Lambda + M.Gamma_theta.squaredNorm());
 }
 
 AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, const Eigen::VectorXd& x0) {
@@ -183,6 +211,18 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
     s.Gamma = Eigen::MatrixXd::Zero(M.m + M.N, M.m + M.N);
     s.Gamma.diagonal().head(M.m).setConstant(config.gamma_Lambda);
     s.Gamma.diagonal().tail(M.N) = M.Gamma_theta;
+    // Power-iteration vectors (Spectral): a fixed mixing vector with every entry
+    // in [0.5, 1.5) (golden-ratio sequence, deterministic), and the start v = mix.
+    const Eigen::Index nG = M.m + M.N;
+    s.power_mix_.resize(nG);
+    for (Eigen::Index i = 0; i < nG; ++i) {
+      const double g = 0.6180339887498949 * static_cast<double>(i + 1);
+      s.power_mix_(i) = 0.5 + (g - std::floor(g));
+    }
+    s.power_mix_.normalize();
+    s.power_v_ = s.power_mix_;
+    s.power_V_ = Eigen::MatrixXd::Zero(nG, std::min<Eigen::Index>(internal::kLanczosBasis, nG));
+    s.gamma_norm = InitialGainNorm(config, M);
   }
   s.x_f = x0;
   s.u_f = Eigen::VectorXd::Zero(M.m);
@@ -201,6 +241,7 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
   s.wf_ = Eigen::VectorXd::Zero(M.m + M.N);
   s.Gw_ = Eigen::VectorXd::Zero(M.m + M.N);
   s.tmpn_ = Eigen::VectorXd::Zero(M.n);
+  s.pw_ = Eigen::VectorXd::Zero(config.bgf ? M.m + M.N : 0);
   s.G_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
   s.D_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
   return s;
@@ -304,9 +345,21 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     }
   }
   // Projection (3.20)-(3.22) per column of theta_hat: the continuous-time scaling of the rate.
+  // Dth.col(j) is Gamma y_j. GammaWeighted (default): Proj_Gamma of Lavretsky & Wise, with
+  // g = Gamma_theta theta_j (the theta block of Gamma(t) with bgf; exact Lyapunov safety
+  // then needs the Lambda-theta coupling of Gamma(t) to be zero, as (4.49)'s blockdiag
+  // writes it); Plain: (3.20) on Gamma y unweighted. See internal/modifications.h.
   if (cfg.theta_max > 0)
-    for (Eigen::Index j = 0; j < m; ++j)
-      internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (cfg.projection_form == ProjectionForm::Plain) {
+        internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
+        continue;
+      }
+      auto g = s.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
+      if (cfg.bgf) g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
+      else g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
+      internal::ProjectColumnGamma(s.theta_hat.col(j), Dth.col(j), g, cfg.theta_max, cfg.projection_epsilon);
+    }
 
   // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
   s.theta_hat.noalias() += dt * Dth;
@@ -327,12 +380,33 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   }
 
   // BGF (4.49)-(4.50): R = Gamma^{-1}, R+ = e^{-rho dT} R + gamma_c (1 - e^{-rho dT})/rho w w^T.
-  // No clamp is needed for the bound ||Gamma||_F <= gamma_0 of (4.50): the rank-one term only
-  // lowers Gamma's eigenvalues, so ||Gamma+||_F^2 <= x e^{2 rho_0 dT (1 - x)} gamma_0^2 with
-  // x = ||Gamma||_F^2 / gamma_0^2 <= 1, which is <= gamma_0^2 because rho_0 dT < 0.5 (validated);
-  // beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow.
+  // ||Gamma^T Gamma|| of (4.50) is read per cfg.forgetting_norm:
+  //   Spectral (default): the induced 2-norm the thesis writes, ||Gamma^T Gamma||_2 =
+  //     lambda_max(Gamma)^2 for SPD Gamma; lambda_max by warm-started Lanczos (SpdLambdaMax);
+  //   Frobenius: ||Gamma||_F^2 (>= lambda_max^2, so forgetting stops earlier).
+  // Bound ||Gamma|| <= gamma_0 without a clamp, for either norm |.|: the rank-one term
+  // only lowers Gamma (Gamma+ <= Gamma e^{rho dT} in the Loewner order, so every
+  // eigenvalue and hence |Gamma| grows by at most e^{rho dT}). With x = |Gamma| / gamma_0
+  // <= 1, |Gamma+| / gamma_0 <= h(x) = x e^{c (1 - x^2)}, c = rho_0 dT; h'(x) =
+  // e^{c(1-x^2)} (1 - 2 c x^2) > 0 on [0, 1] when c < 0.5 (validated), so h(x) <= h(1) = 1.
+  // Beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow. With the Lanczos
+  // estimate mu <= lambda_max (relative error delta, see SpdLambdaMax), so rho may be
+  // too large by 2 rho_0 delta and the bound holds to gamma_0 (1 + 2 rho_0 dT delta) per step
+  // at worst; delta <= power_tolerance once the Lanczos residual test is met.
   if (cfg.bgf) {
-    const double g2 = s.Gamma.squaredNorm();
+    double g2;
+    if (cfg.forgetting_norm == ForgettingNorm::Frobenius) {
+      g2 = s.Gamma.squaredNorm();
+      s.gamma_norm = std::sqrt(g2);
+    } else {
+      // Warm start, with a small fixed mixture so no direction's component underflows
+      // to zero (a direction that later becomes dominant is then still found).
+      s.power_v_ += 1e-4 * s.power_mix_;
+      s.power_v_.normalize();
+      s.gamma_norm = internal::SpdLambdaMax(s.Gamma, s.power_v_, s.power_V_, s.pw_, cfg.power_tolerance,
+                                            cfg.power_max_iterations, &s.power_iterations);
+      g2 = s.gamma_norm * s.gamma_norm;
+    }
     s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);
     const double af = std::exp(-s.rho * dt);
     const double c = s.rho > 0 ? cfg.gamma_c * (1.0 - af) / s.rho : cfg.gamma_c * dt;

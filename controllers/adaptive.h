@@ -32,6 +32,19 @@
 
 namespace raven::control {
 
+// Which norm ||Gamma^T Gamma|| of (4.50) is read as (see AdaptiveConfig::forgetting_norm).
+enum class ForgettingNorm {
+  Spectral,   // induced 2-norm: ||Gamma^T Gamma||_2 = lambda_max(Gamma)^2 for SPD Gamma (the thesis' ||.||)
+  Frobenius,  // ||Gamma||_F^2 = sum of lambda_i^2 >= lambda_max^2 (earlier Raven reading; forgets less)
+};
+// Which form the projection (3.20)-(3.22) of theta_hat_dot takes (see AdaptiveConfig::projection_form).
+enum class ProjectionForm {
+  GammaWeighted,  // Proj_Gamma(theta, y) = Gamma y - f Gamma grad_f grad_f^T Gamma y / (grad_f^T Gamma grad_f)
+  Plain,          // (3.20) applied to v = Gamma y with unweighted grad_f grad_f^T / ||grad_f||^2
+};
+const char* ForgettingNormName(ForgettingNorm n);
+const char* ProjectionFormName(ProjectionForm f);
+
 // Feature switches and free parameters. Units: x, u, r in the plant's units,
 // time in s. Gains multiply (regressor x error) products, so their units are
 // those of the estimate divided by (regressor * error * s).
@@ -50,6 +63,13 @@ struct AdaptiveConfig {
   // heading), only on how far the plant is from it. Needs K_x x_eq(r) = 0
   // (the baseline holds the equilibrium with zero input, as about hover).
   bool regressor_deviation = false;
+  // Regressor delay of the non-posicast laws (MRAC, CMRAC, BGF). (4.35)-(4.36)
+  // and (4.47) write u(t - tau), phi(t - tau) for every law; (3.14), the
+  // chapter-3 MRAC that knows no delay, has u(t), phi(t). false (default, the
+  // quadrotor's behaviour): lag 0 without posicast; true: lag p = tau/dT, as
+  // (4.35) prints. Posicast laws always use lag p. The F-16 benchmark sets
+  // this (worlds/experiments/f16, F16Readings::delayed_regressor).
+  bool delayed_regressor = false;
   // --- gains ---
   double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
   double gamma_past = -1.0;        // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
@@ -60,12 +80,20 @@ struct AdaptiveConfig {
   double gamma_c = 0.0;            // indirect-part gain gamma_c of (4.47) (>= 0; > 0 if indirect)
   double lambda_f = 10.0;          // 1/s, filter constant lambda_f of (4.39) (> 0)
   double rho_0 = 0.0;              // 1/s, maximum forgetting rate of (4.50) (>= 0, rho_0 dT < 0.5)
-  double gamma_0 = 1.0;            // bound on ||Gamma(t)||_F of (4.50) (> 0, >= ||Gamma(0)||_F)
+  double gamma_0 = 1.0;            // bound on ||Gamma(t)|| of (4.50) (> 0, >= ||Gamma(0)||, norm below)
+  // ||Gamma^T Gamma|| of (4.50): Spectral (default, the induced norm the thesis
+  // writes) or Frobenius (||Gamma||_F^2). gamma_0 is validated in the same norm.
+  ForgettingNorm forgetting_norm = ForgettingNorm::Spectral;
+  double power_tolerance = 1e-10;  // relative Ritz residual ||Gamma y - mu y|| / mu ending the Lanczos iteration for lambda_max (> 0, < 1e-3)
+  int power_max_iterations = 200;  // cap per step on products with Gamma in that iteration (>= 1)
   double epsilon_Lambda = 0.1;     // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
   double Lambda_floor = 1e-3;      // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
   double dead_zone = 0.0;          // dz of (3.19), per component of e (>= 0; 0: off)
   double theta_max = 0.0;          // theta_j^max of (3.21) for each column of theta_hat (0: off)
   double projection_epsilon = 0.1; // epsilon_j of (3.21) (> 0)
+  // Form of the projection: GammaWeighted (default, Lyapunov-safe for any SPD
+  // Gamma, Lavretsky & Wise) or Plain (the unweighted (3.20) applied to Gamma y).
+  ProjectionForm projection_form = ProjectionForm::GammaWeighted;
 
   // Throws std::invalid_argument naming the field and value. Dimension checks
   // against a plant happen in CompileAdaptive().
@@ -82,7 +110,7 @@ AdaptiveConfig Table41Config(Law law);
 struct AdaptiveModel {
   Eigen::Index n = 0, m = 0, q = 0;  // extended states, inputs, references
   Eigen::Index p = 0;                // tau / dT
-  Eigen::Index lag = 0;              // regressor delay in steps (p with posicast, else 0)
+  Eigen::Index lag = 0;              // regressor delay in steps (p with posicast or delayed_regressor, else 0)
   Eigen::Index N = 0;                // regressor length
   Eigen::Index n_past = 0;           // index of the first posicast entry in phi
   double dT = 0, tau = 0;            // s
@@ -120,9 +148,14 @@ struct AdaptiveState {
   Eigen::VectorXd e;              // n, x - x_m
   Eigen::VectorXd Y, e_Y;         // m, (4.44) and e_Y = Y_hat - Y (indirect only)
   double rho = 0;                 // forgetting factor (4.50) used
+  double gamma_norm = 0;          // ||Gamma|| in config.forgetting_norm, of the current Gamma (bgf only)
+  Eigen::VectorXd power_v_;       // m+N, warm-started unit eigenvector estimate of lambda_max(Gamma) (Spectral)
+  Eigen::VectorXd power_mix_;     // m+N, fixed unit vector with no zero entry, mixed into power_v_ each step
+  Eigen::MatrixXd power_V_;       // (m+N) x 12, Lanczos basis (workspace)
+  int power_iterations = 0;       // products with Gamma in the last step's Lanczos iteration (diagnostic)
   long floor_hits = 0;            // times the Lambda_floor guard acted
   // scratch (preallocated so Update() does not allocate)
-  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_;
+  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_, pw_;
   Eigen::MatrixXd G_, D_;
 };
 
@@ -141,6 +174,10 @@ void Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveSt
 // Allocating convenience overload.
 Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
                        const Eigen::VectorXd& x, const Eigen::VectorXd& r, double dt);
+
+// ||Gamma(0)|| in config.forgetting_norm, Gamma(0) = blockdiag(gamma_Lambda I_m,
+// diag(model.Gamma_theta)): the least admissible gamma_0 of (4.50).
+double InitialGainNorm(const AdaptiveConfig& config, const AdaptiveModel& model);
 
 // Number of adaptive differential equations integrated per step (table 4.4):
 // reference model n, Lambda_hat m, theta_hat N m, filters (indirect) n+m+q+N,

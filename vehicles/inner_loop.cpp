@@ -147,12 +147,16 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     Eigen::VectorXd full = Eigen::VectorXd::Constant(im.model.N, gamma.head(std::min(gamma.size(), n_base)).minCoeff());
     full.head(gamma.size()) = gamma;
     im.law.Gamma_theta = full.asDiagonal();
-    // BGF and TDR bound ||Gamma(t)||_F by gamma_0 (4.50), which must be at
-    // least ||Gamma(0)||_F; twice that leaves Gamma room to grow, the F-16
-    // tuning's starting point (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
+    // BGF and TDR bound ||Gamma(t)|| by gamma_0 (4.50), which must be at
+    // least ||Gamma(0)|| in the norm the law's rho uses (forgetting_norm);
+    // twice that leaves Gamma room to grow, the F-16 tuning's starting point
+    // (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
     if (im.law.bgf) {
-      const double g0 = std::sqrt(static_cast<double>(kInputs) * im.law.gamma_Lambda * im.law.gamma_Lambda +
-                                  im.law.Gamma_theta.squaredNorm());
+      const double g0 =
+          im.law.forgetting_norm == control::ForgettingNorm::Spectral
+              ? std::max(im.law.gamma_Lambda, im.law.Gamma_theta.diagonal().maxCoeff())
+              : std::sqrt(static_cast<double>(kInputs) * im.law.gamma_Lambda * im.law.gamma_Lambda +
+                          im.law.Gamma_theta.squaredNorm());
       im.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
     }
   }

@@ -35,7 +35,18 @@ struct CommandOptions {
   int budget = 1500;
   std::string out = "f16_out";
   std::string tuned;
+  // Readings (issue 21; defaults are BenchmarkOptions' own, see worlds/f16/RESULTS.md).
+  std::string forgetting_norm = rc::ForgettingNormName(BenchmarkOptions{}.forgetting_norm);
+  std::string regressor = BenchmarkOptions{}.delayed_regressor ? "delayed" : "current";
+  std::string lqr_error = LqrErrorName(BenchmarkOptions{}.lqr_error);
 };
+
+// The readings of CommandOptions into the benchmark options.
+void ApplyReadings(const CommandOptions& o, BenchmarkOptions& opt) {
+  opt.forgetting_norm = o.forgetting_norm == "frobenius" ? rc::ForgettingNorm::Frobenius : rc::ForgettingNorm::Spectral;
+  opt.delayed_regressor = o.regressor == "delayed";
+  opt.lqr_error = o.lqr_error == "reference" ? LqrError::Reference : LqrError::Own;
+}
 
 const rc::Law kLaws[] = {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC,
                          rc::Law::BGF,      rc::Law::CAPC, rc::Law::TDR};
@@ -123,6 +134,7 @@ int RunTable(const CommandOptions& o) {
   opt.dT = o.dT;
   opt.duration = o.duration;
   opt.delay = o.delay;
+  ApplyReadings(o, opt);
   opt.validate();
   const Benchmark bench = MakeBenchmark(opt.delay);
   std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(opt.delay) : o.tuned;
@@ -133,7 +145,10 @@ int RunTable(const CommandOptions& o) {
   const TunedSet tuned = ReadTuned(tuned_path);  // tables always come from the file
   if (const std::string m = TunedMismatch(tuned_path, opt); !m.empty()) std::cerr << "warning: " << m << "\n";
   std::cout << "F-16, tau = " << opt.delay * 1000 << " ms, dT = " << opt.dT << " s, " << opt.duration
-            << " s; parameters from " << tuned_path << "\n\n";
+            << " s; parameters from " << tuned_path << "\nreadings: forgetting norm "
+            << rc::ForgettingNormName(opt.forgetting_norm) << ", regressor of MRAC/CMRAC/BGF "
+            << (opt.delayed_regressor ? "delayed" : "current") << ", LQR* error " << LqrErrorName(opt.lqr_error)
+            << "\n\n";
   std::ostringstream md, csv;
   md << "| law | e_bar | delta_e_bar | delta_e_dot_bar | J | diverged |\n|---|---|---|---|---|---|\n";
   csv << "law,delay_s,e_bar,delta_e_bar,delta_e_dot_bar,J,diverged,e_norm,e_cmd_norm,e_cmd_bar,u_norm,du_norm,"
@@ -171,6 +186,7 @@ int RunMotivation(const CommandOptions& o) {
   opt0.dT = o.dT;
   opt0.duration = o.duration;
   opt0.delay = 0.0;
+  ApplyReadings(o, opt0);
   BenchmarkOptions opt40 = opt0;
   opt40.delay = 0.04;
   opt0.validate();
@@ -261,6 +277,18 @@ void AddF16Command(CLI::App& app) {
   sub->add_option("--tuned", opts->tuned, "tuned-parameter JSON to read (default: worlds/experiments/f16/tuned/tauNNN.json)");
   sub->add_flag("--motivation", opts->motivation, "the 40 ms case: MRAC tuned at 0 ms, and with gains / 100");
   sub->add_flag("--series", opts->series, "also write every law's time series as CSV");
+  sub->add_option("--forgetting-norm", opts->forgetting_norm,
+                  "||Gamma^T Gamma|| of (4.50): spectral (induced norm) or frobenius (||Gamma||_F^2)")
+      ->check(CLI::IsMember({"spectral", "frobenius"}))
+      ->capture_default_str();
+  sub->add_option("--regressor", opts->regressor,
+                  "MRAC/CMRAC/BGF adapt with u, phi at t - tau as (4.35) (delayed) or at t (current)")
+      ->check(CLI::IsMember({"delayed", "current"}))
+      ->capture_default_str();
+  sub->add_option("--lqr-error", opts->lqr_error,
+                  "e_LQR* of (4.80) against the nominal reference model (reference) or LQR*'s own closed loop (own)")
+      ->check(CLI::IsMember({"reference", "own"}))
+      ->capture_default_str();
   sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(NumberCheck(true))->capture_default_str();
   sub->add_option("--duration", opts->duration, "simulated time per run in s")
       ->check(NumberCheck(true))

@@ -27,6 +27,10 @@ double AlphaCommand(double t) {
   return 0.0;
 }
 
+const char* LqrErrorName(LqrError e) {
+  return e == LqrError::Reference ? "reference" : e == LqrError::Own ? "own" : "?";
+}
+
 void BenchmarkOptions::validate() const {
   if (!(dT > 0) || !std::isfinite(dT)) throw std::invalid_argument("dT must be > 0 s, got " + std::to_string(dT));
   if (!(duration > dT) || !std::isfinite(duration))
@@ -56,8 +60,11 @@ Benchmark MakeBenchmark(double delay) {
 
 namespace {
 
+// ref: if given, the tracking error is measured against this reference model
+// (ZOH of A_m, B_c, driven by r(t - tau)) instead of the law's own x_m.
 RunSummary Simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth, const BenchmarkOptions& opt,
-                    const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x, bool record) {
+                    const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x, bool record,
+                    const rc::Zoh* ref = nullptr) {
   opt.validate();
   rc::DelayedPlant plant = nominal;
   plant.tau = opt.delay;
@@ -69,7 +76,8 @@ RunSummary Simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth
   RunSummary out;
   out.law = config.name;
   const long steps = std::lround(opt.duration / opt.dT);
-  Eigen::VectorXd u(1), r(1);
+  Eigen::VectorXd u(1), r(1), r_del(1);
+  Eigen::VectorXd x_ref = x0, x_ref_next = x0;
   double u_prev = 0, se = 0, sec = 0, su = 0, sdu = 0;
   if (record) {
     for (auto* v : {&out.series.t, &out.series.alpha, &out.series.alpha_cmd, &out.series.alpha_m, &out.series.q,
@@ -79,8 +87,15 @@ RunSummary Simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth
   for (long k = 0; k < steps; ++k) {
     const double t = k * opt.dT;
     r(0) = AlphaCommand(t);
-    const double alpha_m = state.x_m(0);  // reference model (4.33) at t_k, before the update advances it
+    // reference model (4.33) at t_k, before the update advances it
+    const double alpha_m = ref ? x_ref(0) : state.x_m(0);
     rc::Update(config, model, state, ps.x, r, opt.dT, u);
+    if (ref) {
+      r_del(0) = AlphaCommand(t - opt.delay);  // r(t - tau), 0 before the command starts
+      x_ref_next.noalias() = ref->Phi * x_ref;
+      x_ref_next.noalias() += ref->Gamma * r_del;
+      x_ref = x_ref_next;
+    }
     const double e = ps.x(0) - alpha_m;
     se += e * e;
     const double ec = ps.x(0) - r(0);
@@ -128,7 +143,11 @@ RunSummary RunLqrStar(const Benchmark& bench, const BenchmarkOptions& opt, bool 
   rc::PlantTruth exact{Eigen::MatrixXd::Identity(1, 1), Eigen::MatrixXd::Zero(1, 3)};
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::Baseline);
   c.name = "LQR*";
-  return Simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
+  // e_LQR* of (4.80): against LQR*'s own closed loop (Own: its law's x_m, A + B K* with
+  // r(t - tau)), or against the nominal reference model (4.33) the adaptive laws' e uses.
+  if (opt.lqr_error == LqrError::Own) return Simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record);
+  const rc::Zoh ref = rc::DiscretizeZoh(bench.lqr.A_m, bench.nominal.B_c, opt.dT);
+  return Simulate(truth_plant, exact, opt, c, bench.lqr_star.K_x, record, &ref);
 }
 
 std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> LqrRoundingRange() {
@@ -239,12 +258,15 @@ rc::AdaptiveConfig MakeConfig(rc::Law law, const std::map<std::string, double>& 
   c.gamma_c = get("gamma_c", c.gamma_c);
   c.lambda_f = get("lambda_f", c.lambda_f);
   c.rho_0 = get("rho_0", c.rho_0);
-  c.gamma_0 = get("gamma_0_margin", 1.0);  // resolved against ||Gamma(0)||_F below
+  c.forgetting_norm = opt.forgetting_norm;      // (4.50)'s norm
+  c.delayed_regressor = opt.delayed_regressor;  // (4.35)'s t - tau for MRAC, CMRAC, BGF
+  c.gamma_0 = get("gamma_0_margin", 1.0);  // resolved against ||Gamma(0)|| below
   return ResolveGamma0(c, bench, opt);
 }
 
 namespace {
-// gamma_0 = ||Gamma(0)||_F (1 + margin): Gamma(0) = blockdiag(gamma_Lambda, Gamma_theta).
+// gamma_0 = ||Gamma(0)|| (1 + margin): Gamma(0) = blockdiag(gamma_Lambda, Gamma_theta), in the
+// norm the law's (4.50) uses (c.forgetting_norm).
 rc::AdaptiveConfig ResolveGamma0(rc::AdaptiveConfig c, const Benchmark& bench, const BenchmarkOptions& opt) {
   if (!c.bgf) return c;
   const double margin = c.gamma_0;
@@ -252,7 +274,7 @@ rc::AdaptiveConfig ResolveGamma0(rc::AdaptiveConfig c, const Benchmark& bench, c
   plant.tau = opt.delay;
   c.gamma_0 = 1e300;
   const rc::AdaptiveModel M = rc::CompileAdaptive(c, plant, bench.lqr.K_x, opt.dT);
-  const double g0 = std::sqrt(M.m * c.gamma_Lambda * c.gamma_Lambda + M.Gamma_theta.squaredNorm());
+  const double g0 = rc::InitialGainNorm(c, M);
   c.gamma_0 = g0 * (1.0 + margin);
   return c;
 }
@@ -341,6 +363,9 @@ void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOpt
   j["duration"] = opt.duration;
   j["budget"] = budget;
   j["optimizer"] = "NLopt LN_BOBYQA on log10 parameters";
+  j["readings"]["forgetting_norm"] = rc::ForgettingNormName(opt.forgetting_norm);
+  j["readings"]["delayed_regressor"] = opt.delayed_regressor;
+  j["readings"]["lqr_error"] = LqrErrorName(opt.lqr_error);
   for (const auto& [law, params] : set) j["laws"][law] = params;
   std::ofstream f(path);
   if (!f) throw std::runtime_error("cannot write " + path);
@@ -384,6 +409,17 @@ std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt) 
   check("delay", opt.delay);
   check("dT", opt.dT);
   check("duration", opt.duration);
+  // Files from before the readings were recorded were tuned with Frobenius, u(t), Own.
+  const nlohmann::json rd = j.contains("readings") ? j["readings"] : nlohmann::json::object();
+  auto reading = [&](const char* key, const std::string& old_value, const std::string& want) {
+    std::string have = old_value;
+    if (rd.contains(key)) have = rd[key].is_boolean() ? (rd[key].get<bool>() ? "true" : "false")
+                                                      : rd[key].get<std::string>();
+    if (have != want) os << " " << key << " " << have << " (running " << want << ");";
+  };
+  reading("forgetting_norm", "frobenius", rc::ForgettingNormName(opt.forgetting_norm));
+  reading("delayed_regressor", "false", opt.delayed_regressor ? "true" : "false");
+  reading("lqr_error", "own", LqrErrorName(opt.lqr_error));
   const std::string m = os.str();
   return m.empty() ? m : path + " was tuned with a different setup:" + m;
 }

@@ -21,11 +21,23 @@ namespace raven::f16 {
 //   [22,30) 0.05 + 0.05 sin(2 pi 0.2 (t-22)) | [30,inf) 0.
 double AlphaCommand(double t);
 
+// What LQR*'s tracking error e_LQR* of (4.80) is measured against.
+enum class LqrError {
+  Reference,  // the nominal reference model (4.33) the adaptive laws follow (x_m of A_m = A + B K_x)
+  Own,        // LQR*'s own closed loop A + B K* with r(t - tau): only the delay's effect remains
+};
+const char* LqrErrorName(LqrError e);
+
 struct BenchmarkOptions {
   double dT = 0.01;        // s, controller (and simulation) step; every delay must be a multiple
   double duration = 40.0;  // s, simulated time per run
   double delay = 0.08;     // s, input delay tau
   double diverge = 10.0;   // rad (or rad/s), |state| beyond which a run is declared diverged
+  // Readings of the thesis that change tables 4.2-4.3 (issue 21; worlds/f16/RESULTS.md):
+  // (4.50)'s ||Gamma^T Gamma||, the regressor delay of MRAC/CMRAC/BGF (4.35), and e_LQR* (4.80).
+  control::ForgettingNorm forgetting_norm = control::ForgettingNorm::Spectral;
+  bool delayed_regressor = true;  // MRAC, CMRAC, BGF adapt with u(t - tau), phi(t - tau) as (4.35)
+  LqrError lqr_error = LqrError::Own;
   void validate() const;   // throws std::invalid_argument naming the field
 };
 
@@ -81,7 +93,7 @@ double CriticalDelay(bool lqr_star, double step = 0.01, double max_delay = 1.5, 
 // Free parameters of a table 4.1 law, in the order the tuner sees them.
 std::vector<std::string> FreeParameters(control::Law law);
 // Builds the config of `law` from named parameter values (missing ones: defaults);
-// gamma_0 = ||Gamma(0)||_F (1 + gamma_0_margin) is resolved against the regressor at opt.delay.
+// gamma_0 = ||Gamma(0)|| (1 + gamma_0_margin), in opt.forgetting_norm, is resolved against the regressor at opt.delay.
 control::AdaptiveConfig MakeConfig(control::Law law, const std::map<std::string, double>& params,
                                     const Benchmark& bench, const BenchmarkOptions& opt);
 // Default start point of the tuner for each parameter (also used when no tuned file exists).
@@ -105,11 +117,12 @@ TuneResult Tune(control::Law law, const Benchmark& bench, const BenchmarkOptions
 std::pair<double, double> ParameterBounds(const std::string& name);
 
 // Tuned-parameter files: {"delay": s, "dT": s, "duration": s, "budget": n,
+// "readings": {"forgetting_norm": "spectral", "delayed_regressor": true, "lqr_error": "own"},
 // "laws": {"MRAC": {"gamma_theta": ..., ...}, ...}}.
 using TunedSet = std::map<std::string, std::map<std::string, double>>;
 void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget);
 TunedSet ReadTuned(const std::string& path);
-// Empty if the file was tuned with opt's delay, dT and duration; else a description of the mismatch.
+// Empty if the file was tuned with opt's delay, dT, duration and readings; else a description of the mismatch.
 std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt);
 
 }  // namespace raven::f16
