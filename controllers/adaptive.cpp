@@ -392,7 +392,8 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   // Beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow. With the Lanczos
   // estimate mu <= lambda_max (relative error delta, see SpdLambdaMax), so rho may be
   // too large by 2 rho_0 delta and the bound holds to gamma_0 (1 + 2 rho_0 dT delta) per step
-  // at worst; delta <= power_tolerance once the Lanczos residual test is met.
+  // at worst; delta <= power_tolerance + (lambda_1 - lambda_2)/lambda_1 once the Lanczos
+  // residual test is met (SpdLambdaMax).
   if (cfg.bgf) {
     double g2;
     if (cfg.forgetting_norm == ForgettingNorm::Frobenius) {

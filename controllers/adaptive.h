@@ -84,8 +84,8 @@ struct AdaptiveConfig {
   // ||Gamma^T Gamma|| of (4.50): Spectral (default, the induced norm the thesis
   // writes) or Frobenius (||Gamma||_F^2). gamma_0 is validated in the same norm.
   ForgettingNorm forgetting_norm = ForgettingNorm::Spectral;
-  double power_tolerance = 1e-10;  // relative Ritz residual ||Gamma y - mu y|| / mu ending the Lanczos iteration for lambda_max (> 0, < 1e-3)
-  int power_max_iterations = 200;  // cap per step on products with Gamma in that iteration (>= 1)
+  double power_tolerance = 1e-8;   // relative Ritz residual ||Gamma y - mu y|| / mu ending the Lanczos iteration for lambda_max (> 0, < 1e-3)
+  int power_max_iterations = 24;   // cap per step on products with Gamma in that iteration (>= 1); the warm start carries on
   double epsilon_Lambda = 0.1;     // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
   double Lambda_floor = 1e-3;      // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
   double dead_zone = 0.0;          // dz of (3.19), per component of e (>= 0; 0: off)

@@ -71,10 +71,12 @@ inline void ProjectColumnGamma(const Theta& theta, V&& v, const G& Gtheta, doubl
 // are workspace. Each restart builds a Krylov basis of up to kLanczosBasis vectors
 // from v, takes the largest Ritz value theta of the tridiagonal T and its Ritz
 // vector; it ends when the Ritz residual ||G y - theta y|| = beta_k |s_k| <= tol theta
-// or after max_matvec products with G. theta never exceeds lambda_max, and for
-// symmetric G an eigenvalue lies within the residual of theta, so at convergence
-// lambda_max - theta <= tol theta (the Krylov space holds the warm start, which has
-// a component along the top eigenvector). Plain power iteration converges like
+// (checked after 1, 2, 4 and 8 products and at the end of a basis, so a converged
+// warm start costs 1-2 products) or
+// after max_matvec products with G. theta never exceeds lambda_max, and for
+// symmetric G an eigenvalue lies within the residual of theta; with the warm start
+// along the top eigenvector that is lambda_max or, in a cluster, one of its
+// neighbours: lambda_max - theta <= tol theta + (lambda_1 - lambda_2). Plain power iteration converges like
 // (lambda_2/lambda_1)^{2k}, far too slowly for the clustered spectra of BGF's
 // Gamma(t) (Gamma(0) = gamma_theta I, split by rank-one updates); Lanczos like
 // exp(-4k sqrt(gap / lambda_1)). No heap allocation (fixed-capacity T).
@@ -105,6 +107,15 @@ inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int
       beta(j) = w.norm();
       k = j + 1;
       if (!(beta(j) > 1e-14 * std::max(std::abs(alpha(j)), 1e-300))) { invariant = true; beta(j) = 0.0; break; }
+      // Early exit (a converged warm start needs 1-2 products): the Ritz residual of the
+      // current basis, from the small tridiagonal T_k (O(k^2), no product with G).
+      if (k == 1) {
+        if (beta(0) <= tol * std::abs(alpha(0))) break;
+      } else if (k == 2 || k == 4 || k == 8) {  // the small eigensolve is not free: check at 2, 4, 8
+        SmallVec d = alpha.head(k), e = beta.head(k - 1);
+        es.computeFromTridiagonal(d, e, Eigen::ComputeEigenvectors);
+        if (std::abs(beta(j) * es.eigenvectors()(k - 1, k - 1)) <= tol * std::abs(es.eigenvalues()(k - 1))) break;
+      }
       if (j + 1 < K) V.col(j + 1) = w / beta(j);
       if (count >= max_matvec) break;
     }

@@ -106,7 +106,7 @@ TEST(PowerIteration, MatchesSelfAdjointEigenSolverOnRandomSpd) {
 
 // Along a BGF run (a 2-input plant, 7 + 2 adaptive gains, forgetting on) the
 // warm-started Lanczos tracks lambda_max(Gamma) at every step within the
-// documented bound, mostly in one pass per step, and the spectral bound
+// documented bound (tol, plus the spacing of the top pair when it is smaller), mostly in one pass per step, and the spectral bound
 // lambda_max(Gamma) <= gamma_0 of (4.50) holds to that bound while it is reached.
 TEST(Bgf, PowerIterationTracksLambdaMaxAlongARun) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::TDR);
@@ -120,19 +120,23 @@ TEST(Bgf, PowerIterationTracksLambdaMaxAlongARun) {
   c.gamma_0 = 4.0;
   ASSERT_EQ(c.forgetting_norm, rc::ForgettingNorm::Spectral);  // the default
   OpenLoop2 ol(c, 0.02, 0.01);
-  double max_err = 0, max_ratio = 0, iterations = 0;
+  double max_err = 0, max_excess = -1, max_ratio = 0, iterations = 0;
   const int steps = 4000;
   for (int k = 0; k < steps; ++k) {
     const Eigen::MatrixXd before = ol.state.Gamma;
     ol.step(k);
-    const double exact = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(before).eigenvalues().maxCoeff();
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(before).eigenvalues();
+    const double exact = ev(ev.size() - 1);
+    // Documented bound: tol, plus the spacing lambda_1 - lambda_2 when they are closer than that.
+    max_excess = std::max(max_excess, (exact - ol.state.gamma_norm) / exact - (exact - ev(ev.size() - 2)) / exact);
     max_err = std::max(max_err, std::abs(ol.state.gamma_norm - exact) / exact);
     iterations += ol.state.power_iterations;
     const double after = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(ol.state.Gamma).eigenvalues().maxCoeff();
     max_ratio = std::max(max_ratio, after / c.gamma_0);
   }
-  EXPECT_LE(max_err, c.power_tolerance);
-  EXPECT_LT(iterations / steps, 13.0);  // warm start: mostly one Lanczos pass per step
+  EXPECT_LE(max_excess, c.power_tolerance);
+  EXPECT_LE(max_err, 1e-6);  // and in absolute terms: accurate wherever the top pair is apart
+  EXPECT_LT(iterations / steps, 4.0);  // warm start: the early exit ends most steps in 1-3 products
   EXPECT_GT(max_ratio, 0.9);            // the bound was approached: forgetting acted
   EXPECT_LE(max_ratio, 1.0 + 2 * c.rho_0 * c.power_tolerance + 1e-12);
 }
