@@ -24,7 +24,7 @@ vehicles:
         cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}   # gamma_Lambda 0.01 crashes here
         apc: {gain_scale: 0.01}
         bgf: {gain_scale: 0.01}
-        capc: {gain_scale: 0.01}
-        tdr: {gain_scale: 0.01}
+        capc: {gain_scale: 0.03}
+        tdr: {gain_scale: 0.03}
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.50, time: 4}

@@ -17,11 +17,11 @@ vehicles:
         # Fractions of the (3.23) gains: of the values of the grid 1, 0.3, 0.1, ... that fly
         # this world with both neighbours flying it too, the one with the lowest error norm
         # (worlds/tools/gain_fraction.py; the table is in vehicles/INNER_LOOPS.md).
-        mrac: {gain_scale: 0.1}
-        cmrac: {gain_scale: 0.1, gamma_Lambda: 0.01, gamma_c: 1.0}
-        apc: {gain_scale: 0.03}
+        mrac: {gain_scale: 0.3}
+        cmrac: {gain_scale: 0.3, gamma_Lambda: 0.01, gamma_c: 1.0}
+        apc: {gain_scale: 0.3}
         bgf: {gain_scale: 0.3}
-        capc: {gain_scale: 0.1}
+        capc: {gain_scale: 0.3}
         tdr: {gain_scale: 0.3}
 failures:
   - {vehicle: q1, rotor: all, lambda: 0.75, time: 4}

@@ -35,7 +35,7 @@ vehicles:
         mrac: {gain_scale: 0.003}
         cmrac: {gain_scale: 0.003, gamma_Lambda: 0.01, gamma_c: 1.0}
         apc: {gain_scale: 0.003}
-        bgf: {gain_scale: 0.003}
+        bgf: {gain_scale: 0.3}
         capc: {gain_scale: 0.003}
         tdr: {gain_scale: 0.1}
 failures:
