@@ -368,11 +368,17 @@ PlotResult PlotRun(const PlotOptions& o) {
       p.ylabel = "lambda [-]";
       p.title = v;
       p.setup.push_back("set yrange [*:1.1]");
+      p.setup.push_back("set offsets 0, 0, 0, graph 0.05");  // the lowest truth off the frame's edge
       for (int k = 1; k <= 4; ++k) {
         const int c = col(v, "lambda" + std::to_string(k)), ch = col(v, "lambda_hat" + std::to_string(k));
         if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "lambda" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
         if (ch >= 0) p.series.push_back({data, tc, ch, 1.0, "", "lambda_hat" + std::to_string(k), kRotorColours[k - 1], true, "", 7});
       }
+      // The inner loop's collective health estimate Lambda_hat_11 (CMRAC's
+      // Lambda_hat, MRAC's implied one; 1 for loops without one), dashed:
+      // fig. 5-3's curve, against the truth of the rotors above.
+      const int cc = col(v, "lambda_hat");
+      if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "collective estimate (lambda_hat)", "#000000", true, "", 7});
       if (!p.series.empty()) f.panels.push_back(p);
     }
     if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);

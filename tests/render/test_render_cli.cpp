@@ -157,6 +157,27 @@ TEST(PlotCli, FiguresFromARun) {
   EXPECT_EQ(Slurp((run / "plots" / "position.gp").string()).find(" down'"), std::string::npos);
 }
 
+// Issue 18: the health estimate the time series logs (one lambda_hat per
+// vehicle) is drawn, dashed, beside the rotors' truth (fig. 5-3).
+TEST(PlotCli, TheHealthEstimateIsDrawnBesideTheTruth) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  const fs::path w = d / "world.yaml";
+  {
+    std::ofstream f(w);
+    f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1], controller: {type: cmrac, gamma_Lambda: 0.1}}\n"
+      << "failures: [{vehicle: q1, rotor: all, lambda: 0.75, time: 0.5}]\n";
+  }
+  Result r = RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_NE(Slurp((run / "timeseries.csv").string()).find("q1.lambda_hat"), std::string::npos);
+  r = RunIn("plot '" + run.string() + "' --no-svg", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string gp = Slurp((run / "plots" / "lambda.gp").string());
+  EXPECT_NE(gp.find("collective estimate (lambda_hat)"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("title 'lambda1'"), std::string::npos) << gp;
+}
+
 // Issue 14: a vehicle that went down is marked, at the time it did, on every
 // figure against time, so no plot reads a wreck as a flight.
 TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
