@@ -224,7 +224,9 @@ PlotResult PlotRun(const PlotOptions& o) {
     if (f.panels.empty()) result.skipped.push_back(name + ": no columns"); else figs.push_back(f);
   };
   state_figure("position", "Position (commands dashed)", {{"x", "x [m]"}, {"y", "y [m]"}, {"z", "z [m]"}}, 1.0);
-  state_figure("attitude", "Attitude (commands dashed)",
+  // The thesis's loops command position and heading only: roll and pitch
+  // follow from the LQR (3.10), so only the yaw panel has a dashed command.
+  state_figure("attitude", "Attitude (heading command dashed; no roll or pitch command exists)",
                {{"roll", "roll [deg]"}, {"pitch", "pitch [deg]"}, {"yaw", "yaw [deg]"}}, 180.0 / M_PI);
 
   // Birds-eye trajectory with start and end marked (figs. 3-5, 6-9).

@@ -158,8 +158,9 @@ TEST(PlotCli, FiguresFromARun) {
 }
 
 // Issue 18: the health estimate the time series logs (one lambda_hat per
-// vehicle) is drawn, dashed, beside the rotors' truth (fig. 5-3).
-TEST(PlotCli, TheHealthEstimateIsDrawnBesideTheTruth) {
+// vehicle) is drawn, dashed, beside the rotors' truth (fig. 5-3), and the
+// attitude figure's dashed command is the heading's, the only one there is.
+TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
   const fs::path d = Dir();
   const fs::path run = d / "run";
   const fs::path w = d / "world.yaml";
@@ -176,6 +177,10 @@ TEST(PlotCli, TheHealthEstimateIsDrawnBesideTheTruth) {
   const std::string gp = Slurp((run / "plots" / "lambda.gp").string());
   EXPECT_NE(gp.find("collective estimate (lambda_hat)"), std::string::npos) << gp;
   EXPECT_NE(gp.find("title 'lambda1'"), std::string::npos) << gp;
+  // The attitude figure draws the heading command it says it draws.
+  const std::string att = Slurp((run / "plots" / "attitude.gp").string());
+  EXPECT_NE(att.find("heading command dashed"), std::string::npos) << att;
+  EXPECT_NE(att.find("q1.yaw_cmd"), std::string::npos) << att;
 }
 
 // Issue 14: a vehicle that went down is marked, at the time it did, on every

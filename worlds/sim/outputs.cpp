@@ -187,7 +187,8 @@ std::string Simulation::state_hash() const {
 
 // The time series' columns. T1..T4: effective thrust (lambda * T);
 // T1_applied..T4_applied: the thrust command reaching the motors after the
-// delay line; x_cmd..z_cmd: the position command. `down` is 1 from the step
+// delay line; x_cmd..z_cmd: the position command; yaw_cmd: the heading
+// command [rad] (the inner loops set no roll or pitch command). `down` is 1 from the step
 // the rest was confirmed (kDownHoldS after it began; the summary's
 // down_time_s and the `down` event give its start).
 std::vector<std::string> Simulation::log_columns() const {
@@ -200,7 +201,7 @@ std::vector<std::string> Simulation::log_columns() const {
   for (const auto& v : vehicles_) {
     const std::string n = v->model.spec->name + ".";
     for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
-                          "z_cmd", "T1", "T2", "T3", "T4", "T1_applied", "T2_applied", "T3_applied", "T4_applied",
+                          "z_cmd", "yaw_cmd", "T1", "T2", "T3", "T4", "T1_applied", "T2_applied", "T3_applied", "T4_applied",
                           "lambda1", "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4",
                           "e_model", "crashed", "down"})
       c.push_back(n + f);
@@ -229,7 +230,7 @@ std::vector<double> Simulation::log_row() const {
     const vehicles::Vec4& A = vs.applied_N;
     const vehicles::Vec4& L = vs.rotors.lambda;
     for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
-                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), T[0], T[1], T[2], T[3], A[0], A[1],
+                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), vs.cmd[3], T[0], T[1], T[2], T[3], A[0], A[1],
                      A[2], A[3], L[0], L[1], L[2], L[3], lhat, U[0], U[1], U[2], U[3], e_model,
                      vs.crashed ? 1.0 : 0.0, vs.down ? 1.0 : 0.0})
       r.push_back(x);
