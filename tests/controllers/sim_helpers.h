@@ -41,6 +41,17 @@ inline Eigen::MatrixXd Mat(std::initializer_list<std::initializer_list<double>> 
   return M;
 }
 
+// Two-input plant of the open-loop law tests: a stable, coupled A, B = B_c = C = I.
+inline DelayedPlant TwoInputPlant(double tau) {
+  DelayedPlant P;
+  P.A = Mat({{-1.0, 0.5}, {0.0, -2.0}});
+  P.B = Eigen::MatrixXd::Identity(2, 2);
+  P.B_c = Eigen::MatrixXd::Identity(2, 2);
+  P.C = Eigen::MatrixXd::Identity(2, 2);
+  P.tau = tau;
+  return P;
+}
+
 // Scalar plant xdot = a x + Lambda (u + k_pert x) + r(t - tau).
 inline DelayedPlant ScalarPlant(double tau, double a = 1.0) {
   DelayedPlant P;

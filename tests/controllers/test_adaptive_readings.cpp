@@ -51,13 +51,7 @@ struct OpenLoop2 {
   OpenLoop2(const rc::AdaptiveConfig& c, double tau, double dT)
       : config(c), model(Make(c, tau, dT)), state(rc::MakeState(c, model, Eigen::Vector2d::Zero())) {}
   static rc::AdaptiveModel Make(const rc::AdaptiveConfig& c, double tau, double dT) {
-    rc::DelayedPlant P;
-    P.A = Mat({{-1.0, 0.5}, {0.0, -2.0}});
-    P.B = Eigen::MatrixXd::Identity(2, 2);
-    P.B_c = Eigen::MatrixXd::Identity(2, 2);
-    P.C = Eigen::MatrixXd::Identity(2, 2);
-    P.tau = tau;
-    return rc::CompileAdaptive(c, P, -2.0 * Eigen::MatrixXd::Identity(2, 2), dT);
+    return rc::CompileAdaptive(c, rc::testing::TwoInputPlant(tau), -2.0 * Eigen::MatrixXd::Identity(2, 2), dT);
   }
   void step(int k) {
     const Eigen::Vector2d x(1.0 + 0.3 * std::sin(0.05 * k), -0.5 + 0.2 * std::cos(0.011 * k));

@@ -157,19 +157,28 @@ TEST(PlotCli, FiguresFromARun) {
   EXPECT_EQ(Slurp((run / "plots" / "position.gp").string()).find(" down'"), std::string::npos);
 }
 
+// Runs a 3 s world of one vehicle q1 hovering at 1 m with `controller` (a
+// flow mapping, or "" for the default) and a loss of every rotor to `lambda`
+// at `time`, into `run`.
+Result RunOneVehicle(const fs::path& d, const fs::path& run, const std::string& controller, double lambda,
+                     double time) {
+  const fs::path w = d / "world.yaml";
+  {
+    std::ofstream f(w);
+    f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1]"
+      << (controller.empty() ? "" : ", controller: " + controller) << "}\n"
+      << "failures: [{vehicle: q1, rotor: all, lambda: " << lambda << ", time: " << time << "}]\n";
+  }
+  return RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
+}
+
 // Issue 18: the health estimate the time series logs (one lambda_hat per
 // vehicle) is drawn, dashed, beside the rotors' truth (fig. 5-3), and the
 // attitude figure's dashed command is the heading's, the only one there is.
 TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
   const fs::path d = Dir();
   const fs::path run = d / "run";
-  const fs::path w = d / "world.yaml";
-  {
-    std::ofstream f(w);
-    f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1], controller: {type: cmrac, gamma_Lambda: 0.1}}\n"
-      << "failures: [{vehicle: q1, rotor: all, lambda: 0.75, time: 0.5}]\n";
-  }
-  Result r = RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
+  Result r = RunOneVehicle(d, run, "{type: cmrac, gamma_Lambda: 0.1}", 0.75, 0.5);
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_NE(Slurp((run / "timeseries.csv").string()).find("q1.lambda_hat"), std::string::npos);
   r = RunIn("plot '" + run.string() + "' --no-svg", d);
@@ -188,13 +197,7 @@ TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
 TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
   const fs::path d = Dir();
   const fs::path run = d / "run";
-  const fs::path w = d / "world.yaml";
-  {
-    std::ofstream f(w);
-    f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1]}\n"
-      << "failures: [{vehicle: q1, rotor: all, lambda: 0.1, time: 0.2}]\n";
-  }
-  Result r = RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
+  Result r = RunOneVehicle(d, run, "", 0.1, 0.2);
   ASSERT_EQ(r.code, 0) << r.err;
   r = RunIn("plot '" + run.string() + "'", d);
   ASSERT_EQ(r.code, 0) << r.err;
