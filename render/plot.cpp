@@ -1,5 +1,6 @@
 #include "render/plot.h"
 #include "engine/format.h"
+#include "render/scene.h"
 
 #include <algorithm>
 #include <cmath>
@@ -87,10 +88,17 @@ void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vect
 
 namespace {
 
-const char* kVehicleColours[] = {"#3380ff", "#33cc4d", "#cc59e6", "#1acccc", "#ff9e1a", "#d9c726", "#8c8cff", "#99d973"};
 const char* kRotorColours[] = {"#e6194b", "#3cb44b", "#4363d8", "#f58231"};
 
-std::string VColour(int i) { return kVehicleColours[i % 8]; }
+// Vehicle i's colour: the videos' (VehiclePalette), so q2 is the same green
+// in the plots and in the mission video.
+std::string VColour(int i) {
+  const Rgb c = VehiclePalette(i);
+  char b[8];
+  auto byte = [](float x) { return static_cast<int>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255.0f)); };
+  std::snprintf(b, sizeof b, "#%02x%02x%02x", byte(c.x()), byte(c.y()), byte(c.z()));
+  return b;
+}
 
 struct Series {
   std::string file;      // data file
@@ -121,11 +129,21 @@ struct Figure {
 struct TimeMark {
   double t_s = 0;
   std::string label;
+  std::string colour = "#aa0000";
+  int vehicle = -1;  // column prefix index, -1 = none
+  std::string kind;
 };
 
+// A gnuplot string literal. Single quotes take everything literally except a
+// doubled quote; a line break would end the command, so control characters
+// (which only labels can carry: paths with them are refused) become spaces.
 std::string Q(const std::string& s) {
   std::string q = "'";
-  for (char c : s) q += (c == '\'') ? std::string("''") : std::string(1, c);
+  for (char c : s) {
+    if (c == '\'') q += "''";
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) q += ' ';
+    else q += c;
+  }
   return q + "'";
 }
 
@@ -134,7 +152,7 @@ std::string Num(double v) { return engine::Significant(v, 9); }
 std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
   std::ostringstream s;
   const int rows = (static_cast<int>(f.panels.size()) + f.cols - 1) / f.cols;
-  s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << "\n";
+  s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << " font ',12'\n";
   for (const Panel& p : f.panels) {
     s << "unset object\nunset arrow\nunset label\nunset logscale\nset size noratio\nset autoscale\nset xrange [*:*]\nset yrange [*:*]\n";
     s << "set grid lw 0.5 lc rgb '#cccccc'\nset key top right box opaque font ',9'\n";
@@ -144,10 +162,13 @@ std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
     if (p.equal_axes) s << "set size ratio -1\n";
     for (const auto& l : p.setup) s << l << "\n";
     if (p.xlabel == "t [s]")
-      for (const TimeMark& m : marks)
-        s << "set arrow from " << Num(m.t_s) << ", graph 0 to " << Num(m.t_s)
-          << ", graph 1 nohead dt 3 lw 1.5 lc rgb '#aa0000'\nset label " << Q(m.label) << " at " << Num(m.t_s)
-          << ", graph 0.96 offset 0.5,0 tc rgb '#aa0000' font ',9'\n";
+      for (size_t k = 0; k < marks.size(); ++k) {
+        const TimeMark& m = marks[k];
+        // Labels stepped down the panel so that close marks stay readable.
+        s << "set arrow from " << Num(m.t_s) << ", graph 0 to " << Num(m.t_s) << ", graph 1 nohead dt 3 lw 1.5 lc rgb "
+          << Q(m.colour) << "\nset label " << Q(m.label) << " at " << Num(m.t_s) << ", graph "
+          << Num(0.95 - 0.065 * (k % 5)) << " offset 0.5,0 tc rgb " << Q(m.colour) << " font ',9' front\n";
+      }
     s << "plot ";
     for (size_t i = 0; i < p.series.size(); ++i) {
       const Series& r = p.series[i];
@@ -170,13 +191,16 @@ std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
   return s.str();
 }
 
-// Vehicle names: prefixes "NAME." of the columns, in order of appearance.
+// Vehicle names: prefixes "NAME." of the columns that have a NAME.x, in order
+// of appearance (so "formation.g" is not a vehicle, and vehicle i here is
+// vehicle i of the simulation and of its video).
 std::vector<std::string> Vehicles(const Table& t) {
   std::vector<std::string> v;
   for (const auto& n : t.names) {
     const size_t dot = n.find('.');
     if (dot == std::string::npos) continue;
     const std::string name = n.substr(0, dot);
+    if (t.index(name + ".x") < 0) continue;
     bool seen = false;
     for (const auto& x : v) seen = seen || x == name;
     if (!seen) v.push_back(name);
@@ -186,7 +210,56 @@ std::vector<std::string> Vehicles(const Table& t) {
 
 }  // namespace
 
+// The marks of the time plots: the summary's events when given, else what the
+// time series shows (a rotor's lambda first below 1, crashed and down turning
+// 1). One mark per vehicle and kind within half a second, at most 12.
+std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vector<std::string>& veh) {
+  static const std::map<std::string, std::string> kColour = {
+      {"failure", "#cc0000"}, {"crash", "#000000"}, {"down", "#7f4f24"}, {"collision", "#e67e00"}};
+  std::vector<TimeMark> marks;
+  auto add = [&](double t_s, const std::string& v, const std::string& kind, const std::string& detail) {
+    const auto c = kColour.find(kind);
+    if (c == kColour.end() || !std::isfinite(t_s)) return;  // other events (controller faults, ...) are not drawn
+    for (const TimeMark& m : marks)
+      if (m.kind == kind && m.label.rfind(v + " ", 0) == 0 && std::abs(m.t_s - t_s) < 0.5) return;
+    if (marks.size() >= 12) return;
+    int vi = -1;
+    for (size_t i = 0; i < veh.size(); ++i)
+      if (veh[i] == v) vi = static_cast<int>(i);
+    std::string label = (v.empty() ? "" : v + " ") + kind;
+    if (kind == "collision" && !detail.empty()) label += " " + detail.substr(0, detail.find(' '));
+    marks.push_back({t_s, label, c->second, vi, kind});
+  };
+  const int tc = t.index("t");
+  if (!o.events.empty()) {
+    for (const PlotEvent& e : o.events) add(e.t_s, e.vehicle, e.kind, e.detail);
+  } else {
+    for (const auto& v : veh) {
+      auto first = [&](const std::string& q, auto pred) {
+        const int c = t.index(v + "." + q);
+        if (c >= 0)
+          for (size_t k = 0; k < t.rows(); ++k)
+            if (pred(t.columns[c][k])) return t.columns[tc][k];
+        return static_cast<double>(NAN);
+      };
+      double fail = NAN;
+      for (int r = 1; r <= 4; ++r) fail = std::fmin(fail, first("lambda" + std::to_string(r), [](double x) { return x < 1.0; }));
+      add(fail, v, "failure", "");
+      add(first("crashed", [](double x) { return x > 0.5; }), v, "crash", "");
+      add(first("down", [](double x) { return x > 0.5; }), v, "down", "");
+    }
+  }
+  std::sort(marks.begin(), marks.end(), [](const TimeMark& a, const TimeMark& b) { return a.t_s < b.t_s; });
+  return marks;
+}
+
 PlotResult PlotRun(const PlotOptions& o) {
+  for (const std::string& p : {o.run_dir, o.out_dir})
+    for (char c : p)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+        throw std::runtime_error("the path '" + std::string(p.begin(), std::find_if(p.begin(), p.end(), [](char x) {
+                                   return static_cast<unsigned char>(x) < 0x20 || x == 0x7f;
+                                 })) + "...' holds a control character (a line break or a tab); plots need a plain path");
   const fs::path run(o.run_dir);
   const fs::path csv = run / "timeseries.csv";
   if (!fs::exists(csv)) throw std::runtime_error(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
@@ -202,6 +275,7 @@ PlotResult PlotRun(const PlotOptions& o) {
   const std::vector<std::string> veh = Vehicles(t);
   PlotResult result;
   std::vector<Figure> figs;
+  const std::vector<TimeMark> marks = Marks(o, t, veh);
   auto col = [&](const std::string& v, const std::string& q) { return t.index(v + "." + q); };
 
   // Position and attitude against time, commands dashed (figs. 3-1, 3-2).
@@ -273,6 +347,19 @@ PlotResult PlotRun(const PlotOptions& o) {
       p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "start" : "", "#000000", false, "every ::0::0", 6});
       p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "end" : "", "#000000", false, "every ::" + last + "::" + last, 2});
     }
+    // Where each marked event happened (the row at or after its time), in its colour.
+    std::map<std::string, bool> titled;
+    for (const TimeMark& m : marks) {
+      if (m.vehicle < 0) continue;
+      const int cx = col(veh[m.vehicle], "x"), cy = col(veh[m.vehicle], "y");
+      if (cx < 0 || cy < 0) continue;
+      const std::vector<double>& tt = t.columns[tc];
+      const size_t row = std::min<size_t>(std::lower_bound(tt.begin(), tt.end(), m.t_s - 1e-9) - tt.begin(), t.rows() - 1);
+      const std::string r = std::to_string(row);
+      const int pt = m.kind == "failure" ? 3 : m.kind == "collision" ? 8 : m.kind == "crash" ? 5 : 9;
+      p.series.push_back({data, cx, cy, 1.0, "", titled[m.kind] ? "" : m.kind, m.colour, false, "every ::" + r + "::" + r, pt});
+      titled[m.kind] = true;
+    }
     if (p.series.empty()) result.skipped.push_back("trajectory: no x, y columns");
     else {
       f.panels.push_back(p);
@@ -340,21 +427,25 @@ PlotResult PlotRun(const PlotOptions& o) {
     if (f.panels.empty()) result.skipped.push_back("thrust_spectrum: no thrust columns"); else figs.push_back(f);
   }
 
-  // Minimum separation d_min(t), collision threshold dashed (fig. 6-10).
+  // Minimum separation d_min(t) (fig. 6-10). Raven's d_min is FCL's distance
+  // between the vehicles' collision boxes, so contact is d_min = 0, drawn
+  // dashed; the thesis plots centre distance against the vehicle diameter.
   {
-    Figure f{"separation", "Minimum separation", {}, 1};
+    Figure f{"separation", "Minimum separation between vehicle hulls (contact at 0)", {}, 1};
     Panel p;
     p.ylabel = "d_min [m]";
+    p.setup.push_back("set offsets 0, 0, graph 0.06, graph 0.05");  // the contact line off the frame's edge
     int i = 0;
     for (size_t c = 0; c < t.names.size(); ++c) {
       const std::string& n = t.names[c];
       const size_t dot = n.find('.');
       const std::string q = dot == std::string::npos ? n : n.substr(dot + 1);
       if (q.rfind("d_min", 0) != 0) continue;
-      p.series.push_back({data, tc, static_cast<int>(c), 1.0, "", n, VColour(i++), false, "", 7});
+      const char* kPairColours[] = {"#000000", "#555555", "#999999"};
+      p.series.push_back({data, tc, static_cast<int>(c), 1.0, "", n + " (closest pair)", kPairColours[i++ % 3], false, "", 7});
     }
-    if (!p.series.empty() && o.collision_threshold_m > 0)
-      p.series.push_back({data, 0, 0, 1.0, Num(o.collision_threshold_m), "collision threshold", "#d62728", true, "", 7});
+    if (!p.series.empty())
+      p.series.push_back({data, 0, 0, 1.0, "0", "contact: hulls touch (d_min = 0)", "#d62728", true, "", 7});
     if (p.series.empty()) result.skipped.push_back("separation: no d_min columns");
     else {
       f.panels.push_back(p);
@@ -386,23 +477,12 @@ PlotResult PlotRun(const PlotOptions& o) {
     if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);
   }
 
-  // Where a vehicle went down (its `down` column turns 1): marked on every
-  // panel against time, so no figure reads a wreck as a flight.
-  std::vector<TimeMark> marks;
-  for (const auto& v : veh) {
-    const int dc = col(v, "down");
-    if (dc < 0) continue;
-    for (size_t k = 0; k < t.rows(); ++k)
-      if (t.columns[dc][k] > 0.5) {
-        marks.push_back({t.columns[tc][k], v + " down"});
-        break;
-      }
-  }
-
   // One gnuplot script per figure, each writing PNG (and SVG).
   for (const Figure& f : figs) {
     const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
-    const std::string body = Body(f, marks);
+    Figure titled = f;
+    if (!o.run_label.empty()) titled.title += "  |  " + o.run_label;
+    const std::string body = Body(titled, marks);
     const fs::path script = out / (f.name + ".gp");
     {
       std::ofstream s(script);

@@ -16,6 +16,13 @@ struct PlotCircle {
   std::string label;
 };
 
+// A moment of the run (summary.json's events): kind "failure", "crash",
+// "down", "collision", ...; marked on every plot against time.
+struct PlotEvent {
+  double t_s = 0.0;
+  std::string vehicle, kind, detail;
+};
+
 struct PlotOptions {
   std::string run_dir;             // holds timeseries.csv (and summary.json)
   std::string out_dir;             // default: run_dir/plots
@@ -24,7 +31,13 @@ struct PlotOptions {
   // Drawn on the birds-eye trajectory when known (from the scenario).
   std::vector<PlotCircle> obstacles;
   Eigen::Vector2d room_m = Eigen::Vector2d::Zero();  // x, y extent; zero = unknown
-  double collision_threshold_m = 0.0;  // dashed on d_min plots if > 0 [m]
+  // Put in every figure's title: which run this is (scenario, inner/outer
+  // loops, seed), e.g. "default: inner mrac, outer adaptive, seed 1".
+  std::string run_label;
+  // Marked on the time plots (and where the vehicle was, on the trajectory).
+  // Empty: failures, crashes and down are read off the time series' lambda,
+  // crashed and down columns (collisions need the summary).
+  std::vector<PlotEvent> events;
   std::string gnuplot = "gnuplot";     // executable
 };
 

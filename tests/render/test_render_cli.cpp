@@ -11,6 +11,8 @@
 #include <string>
 
 #include "render/image.h"
+#include "render/plot.h"
+#include "render/scene.h"
 #include "tests/support/run_raven.h"
 
 namespace fs = std::filesystem;
@@ -206,6 +208,106 @@ TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
     EXPECT_NE(gp.find("set label 'q1 down'"), std::string::npos) << f;
     EXPECT_NE(gp.find("set arrow from "), std::string::npos) << f;
   }
+}
+
+
+// The label of the `title 'NAME'` series of a gnuplot script: its colour.
+std::string ColourOf(const std::string& gp, const std::string& title) {
+  const size_t at = gp.find("title '" + title + "'");
+  if (at == std::string::npos) return "";
+  const size_t lc = gp.rfind("lc rgb '", at);
+  return lc == std::string::npos ? "" : gp.substr(lc + 8, 7);
+}
+
+// The hex colour of the videos' vehicle i.
+std::string VideoColour(int i) {
+  const raven::render::Rgb c = raven::render::VehiclePalette(i);
+  char b[8];
+  std::snprintf(b, sizeof b, "#%02x%02x%02x", static_cast<int>(std::lround(c.x() * 255)),
+                static_cast<int>(std::lround(c.y() * 255)), static_cast<int>(std::lround(c.z() * 255)));
+  return b;
+}
+
+// Issue 18: every figure against time marks the failure where it happened,
+// every figure's title names the run and its loops, and the trajectory marks
+// where the failure was; from the summary's events, and from the time series
+// alone when the summary is gone.
+TEST(PlotCli, EveryTimeFigureMarksTheFailureAndNamesTheRun) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  Result r = RunIn("run '" + World(d, 1.0).string() + "' --out '" + run.string() + "' -q --seed 7", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunIn("plot '" + run.string() + "' --no-svg", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto failure_at = [](const std::string& gp) {
+    const std::string key = "set label 'q1 failure' at ";
+    const size_t at = gp.find(key);
+    return at == std::string::npos ? NAN : std::strtod(gp.c_str() + at + key.size(), nullptr);
+  };
+  for (const std::string f : {"position", "attitude", "thrusts", "lambda"}) {
+    const std::string gp = Slurp((run / "plots" / (f + ".gp")).string());
+    // World() fails q1's rotor 2 at 0.3 s: the mark is there, within a step.
+    EXPECT_NEAR(failure_at(gp), 0.3, 0.011) << f << "\n" << gp;
+    EXPECT_NE(gp.find("|  render_test: inner hover_pd, seed 7'"), std::string::npos) << f << "\n" << gp;
+  }
+  const std::string traj = Slurp((run / "plots" / "trajectory.gp").string());
+  EXPECT_NE(traj.find("title 'failure'"), std::string::npos) << traj;
+  // Without summary.json the marks come from the lambda columns.
+  fs::remove(run / "summary.json");
+  r = RunIn("plot '" + run.string() + "' --no-svg --out '" + (d / "bare").string() + "'", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(failure_at(Slurp((d / "bare" / "position.gp").string())), 0.3, 0.011);
+}
+
+// Issue 18: a vehicle has the same colour in the plots as in the videos
+// (formation worlds too, whose time series has formation.* columns), and
+// the separation figure draws where the hulls touch.
+TEST(PlotCli, VehiclesHaveTheirVideoColoursAndSeparationShowsContact) {
+  const fs::path d = Dir();
+  const fs::path run = d / "formation";
+  Result r = RunIn("run '" + std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml' --set duration=3 --out '" +
+                       run.string() + "' -q",
+                   d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunIn("plot '" + run.string() + "' --no-svg", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string pos = Slurp((run / "plots" / "position.gp").string());
+  for (int i = 0; i < 3; ++i) {
+    const std::string q = "q" + std::to_string(i + 1);
+    EXPECT_EQ(ColourOf(pos, q + ".x"), VideoColour(i)) << q;
+    EXPECT_EQ(ColourOf(Slurp((run / "plots" / "trajectory.gp").string()), q), VideoColour(i)) << q;
+  }
+  const std::string sep = Slurp((run / "plots" / "separation.gp").string());
+  EXPECT_NE(sep.find(" 0 with lines"), std::string::npos) << sep;
+  EXPECT_NE(sep.find("title 'contact: hulls touch (d_min = 0)'"), std::string::npos) << sep;
+  EXPECT_NE(sep.find("inner baseline, outer baseline"), std::string::npos) << sep;
+}
+
+// Issue 16, item 1: no string reaches gnuplot as code. A folder whose name
+// holds a line break is refused with one line; a label with one (a run's
+// title) is drawn as text, and nothing runs.
+TEST(PlotCli, ALineBreakInAPathOrATitleNeverRunsAsCode) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  ASSERT_EQ(RunIn("run '" + World(d, 0.5).string() + "' --out '" + run.string() + "' -q", d).code, 0);
+  const fs::path pwned = d / "PWNED";
+  fs::remove(pwned);
+  raven::render::PlotOptions o;
+  o.run_dir = run.string();
+  o.svg = false;
+  o.out_dir = (d / ("pl\nsystem('touch " + pwned.string() + "')\n#")).string();
+  try {
+    raven::render::PlotRun(o);
+    ADD_FAILURE() << "a path with a line break was plotted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("control character"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+  o.out_dir = (d / "plain").string();
+  o.run_label = "x'\nsystem('touch " + pwned.string() + "')\n#";
+  EXPECT_NO_THROW(raven::render::PlotRun(o));
+  EXPECT_TRUE(fs::exists(d / "plain" / "position.png"));
+  EXPECT_FALSE(fs::exists(pwned));
 }
 
 }  // namespace

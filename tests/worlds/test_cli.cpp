@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "tests/support/run_raven.h"
 
 namespace {
@@ -108,6 +110,13 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
                             "stream=width,height,nb_read_frames -of csv=p=0 " + out + "/c.mp4 > " + out + "/probe.txt";
   ASSERT_EQ(std::system(probe.c_str()), 0);
   EXPECT_EQ(Slurp(out + "/probe.txt"), "320,240,61\n");
+  // Issue 18: every run's summary records the command that made it and the loop it flew.
+  std::string js = Slurp(out + "/mrac/summary.json");
+  js.erase(std::remove_if(js.begin(), js.end(), [](char c) { return c == ' ' || c == '\n'; }), js.end());
+  EXPECT_NE(js.find("\"command\":[\""), std::string::npos) << js.substr(0, 400);
+  EXPECT_NE(js.find("\"compare\",\"" + p + "\""), std::string::npos) << js.substr(0, 400);
+  EXPECT_NE(js.find("\"inner_loop\":\"mrac\""), std::string::npos) << js.substr(0, 400);
+  EXPECT_NE(js.find("\"outer_loop\":null"), std::string::npos) << js.substr(0, 400);
 }
 
 TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {

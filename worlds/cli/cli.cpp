@@ -37,7 +37,7 @@ int CliMain(int argc, char** argv) {
   // The order here is the order of `raven --help`.
   worlds::AddRunCommand(app, std::vector<std::string>(argv, argv + argc));
   worlds::AddValidateCommand(app);
-  worlds::AddCompareCommand(app);
+  worlds::AddCompareCommand(app, std::vector<std::string>(argv, argv + argc));
   worlds::AddDesignCommand(app);
   worlds::AddSweepCommand(app);
   worlds::AddBenchCommand(app);

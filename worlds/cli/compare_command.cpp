@@ -36,6 +36,7 @@ struct CompareArgs {
   long long seed = -1;
   bool quiet = false;
   std::string render, size = "1280x720";
+  std::vector<std::string> command;  // argv, recorded in every run's summary.json
 };
 
 // --inner: a comma list of known inner loops, at least one.
@@ -153,6 +154,7 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
   co.seed = seeded ? a.seed : -1;
   co.sets = a.sets;
   co.progress = !a.quiet;
+  co.command = a.command;
   co.out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) + "_compare" : a.out_dir;
   if (const std::string bad = cli::CheckOutDir(co.out_dir); !bad.empty()) Fail(bad, 2);
   Tiles tiles;  // kept in memory, composed into one video at the end
@@ -166,8 +168,9 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
 
 }  // namespace
 
-void AddCompareCommand(CLI::App& app) {
+void AddCompareCommand(CLI::App& app, const std::vector<std::string>& command) {
   auto a = std::make_shared<CompareArgs>();
+  a->command = command;
   CLI::App* compare = app.add_subcommand("compare", "Fly a scenario once per inner loop and tabulate the figures side by side.");
   compare->add_option("world", a->world, "Scenario file (YAML)")->required();
   compare->add_option("--inner", a->inner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr)")

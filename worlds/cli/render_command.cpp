@@ -136,6 +136,36 @@ std::string RecordedScenario(const std::string& run_dir) {
   return "";
 }
 
+// What summary.json in `run_dir` says of the run, for the figures: which run
+// it is (scenario, loops, seed) and its events. Nothing when it is absent or
+// unreadable (the time series alone still plots).
+void AddRunInfo(const std::string& run_dir, render::PlotOptions* po) {
+  std::ifstream in(fs::path(run_dir) / "summary.json");
+  if (!in) return;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    std::string label = j.value("scenario", std::string());
+    std::string loops;
+    if (j.contains("inner_loop") && j["inner_loop"].is_string()) loops = "inner " + j["inner_loop"].get<std::string>();
+    if (j.contains("outer_loop") && j["outer_loop"].is_string())
+      loops += (loops.empty() ? "" : ", ") + std::string("outer ") + j["outer_loop"].get<std::string>();
+    if (!loops.empty()) label += (label.empty() ? "" : ": ") + loops;
+    if (j.contains("seed") && j["seed"].is_number_unsigned())
+      label += (label.empty() ? "" : ", ") + std::string("seed ") + std::to_string(j["seed"].get<unsigned long long>());
+    if (j.value("status", std::string("ok")) != "ok") label += " (" + j["status"].get<std::string>() + ")";
+    po->run_label = label;
+    if (j.contains("events") && j["events"].is_array())
+      for (const auto& e : j["events"]) {
+        if (!e.is_object() || !e.contains("t_s") || !e["t_s"].is_number()) continue;
+        po->events.push_back({e["t_s"].get<double>(), e.value("vehicle", std::string()), e.value("kind", std::string()),
+                              e.value("detail", std::string())});
+      }
+  } catch (const std::exception&) {
+    po->run_label.clear();
+    po->events.clear();
+  }
+}
+
 // The room and the obstacles (as circles seen from above) of the scenario.
 void AddScenarioShapes(const std::string& world, const std::vector<std::string>& sets, render::PlotOptions* po) {
   const WorldSpec spec = LoadOrFail(world, sets);
@@ -173,6 +203,7 @@ void RunPlot(const PlotArgs& a) {
   // The scenario (given, or recorded in summary.json) supplies the room and obstacles.
   const std::string world = a.world.empty() ? RecordedScenario(a.run_dir) : a.world;
   if (!world.empty()) AddScenarioShapes(world, a.sets, &po);
+  AddRunInfo(a.run_dir, &po);
   try {
     const render::PlotResult r = render::PlotRun(po);
     for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());

@@ -132,6 +132,7 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
     ro.progress = opts.progress;
     if (opts.make_observer) ro.observer = opts.make_observer(k, specs[k], r.labels[k]);
     ro.scenario_path = world;
+    ro.command = opts.command;
     if (!opts.out_dir.empty()) {
       std::string sub = r.labels[k];
       std::replace(sub.begin(), sub.end(), '/', '-');

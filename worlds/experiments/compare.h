@@ -16,6 +16,7 @@ struct CompareOptions {
   std::vector<std::string> sets;   // --set overrides applied to every run
   std::string out_dir;             // one sub-folder per run, plus compare.csv / compare.md
   long long seed = -1;             // >= 0: override the scenario's seed
+  std::vector<std::string> command;  // the command line, recorded in every run's summary.json
   bool progress = true;
   // Optional: an observer per run (e.g. a renderer), made before the run starts.
   std::function<std::function<void(const Simulation&)>(size_t run, const WorldSpec& spec, const std::string& label)>

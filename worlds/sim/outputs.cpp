@@ -140,6 +140,18 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.scenario_hash = spec_.content_hash;
   s.overrides = spec_.overrides;
   s.command = opts.command;
+  {
+    bool same = true;
+    for (const auto& v : spec_.vehicles) same = same && v.controller.type == spec_.vehicles.front().controller.type;
+    for (const auto& v : spec_.vehicles) {
+      if (same) {
+        s.inner_loop = v.controller.type;
+        break;
+      }
+      s.inner_loop += (s.inner_loop.empty() ? "" : ",") + v.name + ":" + v.controller.type;
+    }
+    if (spec_.formation.enabled) s.outer_loop = spec_.formation.circle.adaptive ? "adaptive" : "baseline";
+  }
   s.fault = fault_;
   s.simulated_s = time_s();
   s.steps = step_;
@@ -248,6 +260,8 @@ nlohmann::json RunSummary::to_json() const {
   j["scenario_hash"] = scenario_hash;
   j["overrides"] = overrides;
   j["command"] = command;
+  j["inner_loop"] = inner_loop;
+  j["outer_loop"] = outer_loop.empty() ? nlohmann::json() : nlohmann::json(outer_loop);
   j["status"] = fault ? "numerical_fault" : "ok";
   if (fault) j["fault"] = FaultJson(*fault, *this, {}, {});
   j["simulated_s"] = simulated_s;

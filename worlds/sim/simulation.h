@@ -91,6 +91,10 @@ struct RunSummary {
   // its content hash, the --set overrides and the command line.
   std::string scenario_text, scenario_hash;
   std::vector<std::string> overrides, command;
+  // The loops flown: the inner loop of every vehicle (one name when all fly
+  // the same, else "q1:mrac,q2:baseline"), and the formation's outer loop
+  // ("adaptive" or "baseline"; "" without a formation).
+  std::string inner_loop, outer_loop;
   std::optional<Fault> fault;  // set when the watchdog stopped the run
   double simulated_s = 0.0;
   long long steps = 0;
