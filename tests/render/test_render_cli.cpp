@@ -12,6 +12,7 @@
 
 #include "render/image.h"
 #include "render/plot.h"
+#include "render/plot_sweep.h"
 #include "render/scene.h"
 #include "tests/support/run_raven.h"
 
@@ -308,6 +309,40 @@ TEST(PlotCli, ALineBreakInAPathOrATitleNeverRunsAsCode) {
   EXPECT_NO_THROW(raven::render::PlotRun(o));
   EXPECT_TRUE(fs::exists(d / "plain" / "position.png"));
   EXPECT_FALSE(fs::exists(pwned));
+}
+
+// Issue 18: regions.png in the style of figs. 6-5/6-6: every ring says its
+// pair and collision share, each class has its colour (the same legend in
+// every panel, present or not), the failed vehicle down is an open mark apart
+// from the filled collisions, and the marks are large enough to see.
+TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
+  const fs::path d = Dir();
+  raven::render::RegionPanel a{"75% loss", {}}, b{"80% loss", {}};
+  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}, {-1.9, "trailing"}, {-1.8, "trailing"}, {0.5, "failed vehicle down"}}, 4, 3});
+  a.rings.push_back({"ai-ao", {}, 4, 0});
+  b.rings = a.rings;
+  b.rings[1].marks = {{1.0, "pillar"}};
+  b.rings[1].collided = 1;
+  const std::string png = (d / "regions.png").string();
+  const std::vector<std::string> files = raven::render::PlotRegions({a, b}, png);
+  ASSERT_EQ(files.size(), 2u);
+  const std::string gp = Slurp(files[1]);
+  EXPECT_NE(gp.find("'bi-bo 75%'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("'ai-ao 0%'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("'ai-ao 25%'"), std::string::npos) << gp;
+  // Both panels list all seven classes.
+  size_t legend = 0;
+  for (size_t at = gp.find("title 'opposite'"); at != std::string::npos; at = gp.find("title 'opposite'", at + 1)) ++legend;
+  EXPECT_EQ(legend, 2u) << gp;
+  // Down: open circles (pt 6); collisions filled (pt 7); all at ps > 1.
+  EXPECT_NE(gp.find("pt 6 ps 1.3 lc rgb '#7f7f7f' title 'failed vehicle down'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("pt 7 ps 1.3 lc rgb '#d62728' title 'trailing'"), std::string::npos) << gp;
+  // The trailing marks are drawn, in their red, in the picture.
+  const raven::render::Image img = raven::render::ReadPng(png);
+  int red = 0;
+  for (size_t k = 0; k < img.rgba.size(); k += 4)
+    red += std::abs(img.rgba[k] - 0xd6) < 12 && std::abs(img.rgba[k + 1] - 0x27) < 12 && std::abs(img.rgba[k + 2] - 0x28) < 12;
+  EXPECT_GT(red, 3 * 2 * 40) << "three trailing marks in each panel, some 40+ pixels each";
 }
 
 }  // namespace

@@ -292,6 +292,9 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
                                                                            {"other", c.other}, {"wall", c.wall},
                                                                            {"failed vehicle down", c.down}})
       if (NumOr(f[col], 0) > 0) p.rings[ring].marks.push_back({th, cls});
+    // The share printed by the ring is regions.md's "any collision".
+    ++p.rings[ring].missions;
+    p.rings[ring].collided += NumOr(f[c.collisions], 0) > 0;
   }
   return render::PlotRegions(panels, png);
 }
