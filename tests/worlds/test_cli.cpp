@@ -104,7 +104,18 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
                             "/c.mp4 --size 320x240");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(Slurp(out + "/compare.md").find("| baseline | mrac |"), std::string::npos);
-  EXPECT_NE(Slurp(out + "/compare.csv").find("figure,unit,baseline,mrac"), std::string::npos);
+  // Issue 18: compare.csv is tidy, one row per run and figure with its unit.
+  const std::string csv = Slurp(out + "/compare.csv");
+  EXPECT_EQ(csv.rfind("run,inner,outer,vehicle,figure,value,unit,status,note\n", 0), 0u) << csv;
+  EXPECT_NE(csv.find("\nmrac,mrac,,q1,crashed,0,0/1,ok,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\nbaseline,baseline,,q1,down at,,s,absent,not down\n"), std::string::npos) << csv;
+  size_t rows = 0;
+  for (char c : csv) rows += c == '\n';
+  std::istringstream md(Slurp(out + "/compare.md"));
+  size_t md_rows = 0;  // table lines, the header and its rule included
+  for (std::string line; std::getline(md, line);) md_rows += line.rfind("| ", 0) == 0 || line.rfind("|-", 0) == 0;
+  ASSERT_GT(md_rows, 2u);
+  EXPECT_EQ(rows, 1 + 2 * (md_rows - 2)) << "every figure of the Markdown table, once per run";
   // Both runs fail at t = 1 s: nothing to shift, 2 s at 30 fps plus the first frame.
   const std::string probe = "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
                             "stream=width,height,nb_read_frames -of csv=p=0 " + out + "/c.mp4 > " + out + "/probe.txt";
@@ -117,6 +128,22 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
   EXPECT_NE(js.find("\"compare\",\"" + p + "\""), std::string::npos) << js.substr(0, 400);
   EXPECT_NE(js.find("\"inner_loop\":\"mrac\""), std::string::npos) << js.substr(0, 400);
   EXPECT_NE(js.find("\"outer_loop\":null"), std::string::npos) << js.substr(0, 400);
+}
+
+// Issue 18: a formation world's compare.csv has the single-vehicle shape:
+// the same header, a row per run and figure, the loops in their columns.
+TEST(Cli, CompareCsvOfAFormationHasTheSameTidyShape) {
+  const std::string out = Dir() + "/cmp_swarm";
+  const Result r = RunRaven("compare " + std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml -q --set duration=3 "
+                            "--inner baseline --outer baseline,adaptive --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = Slurp(out + "/compare.csv");
+  EXPECT_EQ(csv.rfind("run,inner,outer,vehicle,figure,value,unit,status,note\n", 0), 0u) << csv;
+  EXPECT_NE(csv.find("\nbaseline/adaptive,baseline,adaptive,,formation error (norm.),"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",d_min,"), std::string::npos) << csv;
+  // No failure within 3 s: the departure radius is absent, and says why.
+  EXPECT_NE(csv.find("\nbaseline/baseline,baseline,baseline,q1,departure radius,,m,absent,no failure by the end (3.00 s)\n"), std::string::npos)
+      << csv;
 }
 
 TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {
@@ -134,8 +161,8 @@ TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {
   EXPECT_NE(md.find("\nmrac: numerical fault, the run stopped at 1.5"), std::string::npos) << md;
   EXPECT_NE(r.out.find(md), std::string::npos);  // what is printed is the table
   const std::string csv = Slurp(out + "/compare.csv");
-  EXPECT_NE(csv.find("departure radius,m,fault,fault\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find("\nnote,-,\"numerical fault at 1.5"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\nmrac,mrac,,q1,departure radius,,m,fault,\"numerical fault at 1.5"), std::string::npos) << csv;
+  EXPECT_EQ(csv.find(",ok,"), std::string::npos) << "a faulted run has no figure: " << csv;
 }
 
 TEST(Cli, RunPrintsWhetherEachVehicleIsDown) {

@@ -119,7 +119,7 @@ TEST(SweepRegions, SharesAndArcsIncludingOneThroughPlusMinusPi) {
     char th[32];
     std::snprintf(th, sizeof th, "%.10g", d.theta_rad[k]);  // as runs.csv writes it
     r.fields[col("theta_fail_rad")] = th;
-    r.fields[col("severity")] = "";
+    r.fields[col("loss")] = "";
     r.fields[col("combo")] = "bi-bo";
     r.fields[col("status")] = k == 4 ? "error" : "ok";
     r.fields[col("reason")] = "";
@@ -251,7 +251,8 @@ TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
       {" --theta-fail 1:0:0", "--theta-fail"},
       {" --theta-fail 0:1:0", "--theta-fail"},
       {" --jobs 0", "--jobs"},
-      {" --severity 1.5", "--severity"},
+      {" --severity 1.5", "--loss"},
+      {" --loss 1.5", "--loss: 1.5 is not a loss fraction"},
       {" --combos bi-xx", "--combos"},
       {" --seeds 0", "--seeds"},
       {" --set novalue", "--set"},

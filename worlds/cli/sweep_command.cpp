@@ -154,7 +154,9 @@ void AddSweepCommand(CLI::App& app) {
   s->add_option("world", a->world, "Scenario file (YAML) with a formation and a failure at a phase")->required();
   s->add_option("--theta-fail", a->theta, "Failure phases [rad]: START:STOP:COUNT (COUNT points over [START, STOP)) "
                                           "or a comma list, e.g. -3.14159:3.14159:360");
-  s->add_option("--severity", a->severity, "Loss fractions of the failed rotor(s), e.g. 0.75,0.80 (0.75 = 75% loss)");
+  s->add_option("--loss,--severity", a->severity,
+                "Thrust lost by the failed rotor(s), fractions, e.g. 0.75,0.80: 0.75 is a 75% loss, leaving "
+                "lambda = 0.25 (a scenario's failures.lambda is what remains); --severity is the old name");
   s->add_option("--combos", a->combos, "Inner-outer pairs: all, or a list of bi-bo, bi-ao, ai-bo, ai-ao "
                                        "(ai = mrac; or name the law: cmrac-ao)");
   s->add_option("--set", a->sets, "A scenario key crossed with the grid: key=v1,v2,... (repeatable)");

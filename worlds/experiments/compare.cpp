@@ -3,6 +3,7 @@
 #include "engine/format.h"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -48,6 +49,7 @@ const std::vector<Row>& Rows() {
 
 std::string Cell(double x) {
   if (!std::isfinite(x)) return "-";
+  if (std::abs(x) < 1e-12) return "0";  // a difference of equal numbers (-4.44e-16) reads as what it is
   return engine::Significant(x, 4);
 }
 
@@ -205,49 +207,69 @@ std::string CompareMarkdown(const CompareResult& r) {
   return o.str();
 }
 
+// Tidy: one row per run and figure, the same shape for every world.
+// Columns: run, inner, outer (the loops flown; outer empty without a
+// formation), vehicle (whose figure; empty for the swarm's), figure (the
+// names of compare.md), value (empty when absent), unit, status (ok; fault:
+// the watchdog stopped the run, its figures are not results; absent: the
+// figure does not exist for this run, the note says why), note.
 std::string CompareCsv(const CompareResult& r) {
   std::ostringstream o;
+  o << "run,inner,outer,vehicle,figure,value,unit,status,note\n";
+  auto row = [&](size_t k, const std::string& vehicle, const std::string& figure, double x, const std::string& unit,
+                 const std::string& absent_reason) {
+    const RunSummary& run = r.runs[k];
+    std::string status = "ok", note;
+    if (run.fault) {
+      status = "fault";
+      note = "numerical fault at " + Cell(run.fault->t_s) + " s: " + run.fault->describe();
+    } else if (!std::isfinite(x)) {
+      status = "absent";
+      note = absent_reason;
+    }
+    o << Quoted(r.labels[k]) << "," << Quoted(run.inner_loop) << "," << Quoted(run.outer_loop) << ","
+      << Quoted(vehicle) << "," << Quoted(figure) << "," << (run.fault ? "" : Num(x)) << "," << Quoted(unit) << ","
+      << status << "," << Quoted(note) << "\n";
+  };
   if (!r.runs.empty() && r.runs.front().swarm.enabled) {
-    o << "run,status,tracking_error,formation_error,tracking_error_norm,formation_error_norm,d_min_m,"
-         "departure_radius_m,vehicle_collisions,obstacle_collisions,failed_crashed,failed_down,failed_down_s,note\n";
     std::string ref_label;
     const SwarmMetrics& ref = Reference(r, &ref_label).swarm;
+    std::set<std::string> classes;  // every class any run saw, so each run has a row of each
+    for (const RunSummary& run : r.runs)
+      for (const auto& [cls, n] : run.swarm.collisions) classes.insert(cls);
     for (size_t k = 0; k < r.runs.size(); ++k) {
       const RunSummary& run = r.runs[k];
       const SwarmMetrics& m = run.swarm;
       const VehicleMetrics& v = run.vehicles[std::max(0, m.failed_vehicle)];
-      o << r.labels[k] << "," << (run.fault ? "fault" : "ok");
-      if (run.fault) {
-        for (int c = 0; c < 11; ++c) o << ",fault";
-        o << "," << Quoted("numerical fault at " + Cell(run.fault->t_s) + " s: " + run.fault->describe()) << "\n";
-        continue;
-      }
-      o << "," << m.tracking_error << "," << m.formation_error << "," << m.tracking_error / ref.tracking_error << ","
-        << m.formation_error / ref.formation_error << "," << Num(m.d_min_m) << "," << Num(m.departure_radius_m)
-        << "," << m.vehicle_collisions << "," << m.obstacle_collisions << "," << (v.crashed ? 1 : 0) << ","
-        << (v.down ? 1 : 0) << "," << Num(v.down ? v.down_time_s : NAN) << ","
-        << Quoted(m.departure_absent_reason.empty() ? "" : "departure radius absent: " + m.departure_absent_reason)
-        << "\n";
+      const std::string fv = m.failed_vehicle >= 0 ? v.name : "";
+      const std::string no_ref = "normalised by " + ref_label + ", which has none";
+      row(k, "", "tracking error", m.tracking_error, "m s^0.5", "");
+      row(k, "", "tracking error (norm.)", m.tracking_error / ref.tracking_error, "-", no_ref);
+      row(k, "", "formation error", m.formation_error, "rad s^0.5", "");
+      row(k, "", "formation error (norm.)", m.formation_error / ref.formation_error, "-", no_ref);
+      row(k, "", "d_min", m.d_min_m, "m", "no vehicle pair was measured");
+      row(k, fv, "departure radius", m.departure_radius_m, "m",
+          m.departure_absent_reason.empty() ? "no failure" : m.departure_absent_reason);
+      row(k, "", "vehicle collisions", m.vehicle_collisions, "count", "");
+      row(k, "", "obstacle collisions", m.obstacle_collisions, "count", "");
+      for (const std::string& cls : classes)
+        row(k, "", "collisions: " + cls, m.collisions.count(cls) ? m.collisions.at(cls) : 0, "count", "");
+      row(k, fv, "failed vehicle crashed", v.crashed ? 1 : 0, "0/1", "");
+      row(k, fv, "failed vehicle down", v.down ? 1 : 0, "0/1", "");
+      row(k, fv, "down at", v.down ? v.down_time_s : NAN, "s", "not down");
     }
     return o.str();
   }
-  o << "figure,unit";
-  for (const auto& l : r.labels) o << "," << l;
-  o << "\n";
-  for (const Row& row : Rows()) {
-    o << row.name << "," << row.unit;
-    for (const auto& run : r.runs) o << "," << (run.fault ? "fault" : Num(row.get(run, r.vehicle)));
-    o << "\n";
+  for (size_t k = 0; k < r.runs.size(); ++k) {
+    const RunSummary& run = r.runs[k];
+    const VehicleMetrics& v = run.vehicles[r.vehicle];
+    for (const Row& figure : Rows()) {
+      const std::string why = std::string(figure.name) == "down at" ? "not down"
+                              : v.flight.absent_reason.empty() ? "not defined for this run"
+                                                               : v.flight.absent_reason;
+      row(k, v.name, figure.name, figure.get(run, r.vehicle), figure.unit, why);
+    }
   }
-  // Why figures are absent, per run: the fault, or the vehicle down.
-  o << "note,-";
-  for (const auto& run : r.runs) {
-    const FlightMetrics& f = run.vehicles[r.vehicle].flight;
-    o << ","
-      << Quoted(run.fault ? "numerical fault at " + Cell(run.fault->t_s) + " s: " + run.fault->describe()
-                          : f.absent_reason.empty() ? "" : "after-failure figures absent: " + f.absent_reason);
-  }
-  o << "\n";
   return o.str();
 }
 

@@ -95,10 +95,11 @@ std::vector<double> ParseThetaList(const std::string& text) {
 std::vector<double> ParseSeverityList(const std::string& text) {
   std::vector<double> v;
   for (const std::string& p : SplitTopLevel(text)) {
-    const double s = ParseNumber(p, "--severity");
+    const double s = ParseNumber(p, "--loss");
     if (!(s >= 0.0 && s < 1.0))
-      throw std::invalid_argument("--severity: " + Trim(p) +
-                                  " is not a loss fraction in [0, 1) (0.75 is a 75% loss; 1 would leave no rotor)");
+      throw std::invalid_argument("--loss: " + Trim(p) +
+                                  " is not a loss fraction in [0, 1) (0.75 is a 75% loss, leaving lambda = 0.25; "
+                                  "1 would leave no rotor)");
     v.push_back(s);
   }
   return v;

@@ -164,7 +164,7 @@ class ArcFinder {
 };
 
 std::string CsvHeader(const SweepDefinition& d) {
-  std::vector<std::string> head{"severity", "combo"};
+  std::vector<std::string> head{"loss", "combo"};
   for (const auto& a : d.sets) head.push_back("set:" + a.key);
   for (const char* h : {"class", "missions", "failed", "hits", "share", "arcs_rad"}) head.push_back(h);
   return CsvLine(head) + "\n";
@@ -172,7 +172,7 @@ std::string CsvHeader(const SweepDefinition& d) {
 
 std::string MarkdownHeader(const SweepDefinition& d) {
   std::ostringstream md;
-  md << "| severity | combo |";
+  md << "| loss (lambda left) | combo |";
   for (const auto& a : d.sets) md << " " << a.key << " |";
   md << " missions | any collision | pillar | trailing | leading | opposite | other | wall | failed vehicle down "
         "| min d_min m | mean tracking err | mean formation err |\n|---|---|";
@@ -213,8 +213,9 @@ void AddClass(const SweepDefinition& d, const GroupKey& key, const Group& g, siz
   if (k == 0) {
     if (a.empty()) out->arcs_md << " none";
     for (size_t i = 0; i < a.size(); ++i)
-      out->arcs_md << (i ? "," : "") << " [" << Fmt(a[i].first * 180 / M_PI, "%.0f") << ", "
-                   << Fmt(a[i].second * 180 / M_PI, "%.0f") << "] deg";
+      out->arcs_md << (i ? "," : "") << " [" << Fmt(a[i].first, "%.3f") << ", " << Fmt(a[i].second, "%.3f")
+                   << "] rad (" << Fmt(a[i].first * 180 / M_PI, "%.0f") << " to "
+                   << Fmt(a[i].second * 180 / M_PI, "%.0f") << " deg)";
     out->arcs_md << "\n";
   }
 }
@@ -231,7 +232,7 @@ void AddGroup(const SweepDefinition& d, const std::vector<RegionClass>& classes,
   std::string label = (key[0].empty() ? std::string() : LossPercent(key[0]) + "% loss, ") + key[1];
   for (size_t s = 0; s < d.sets.size(); ++s) label += ", " + d.sets[s].key + "=" + key[2 + s];
   std::ostringstream& md = out->md;
-  md << "| " << (key[0].empty() ? "-" : LossPercent(key[0]) + "%") << " | " << (key[1].empty() ? "-" : key[1]) << " |";
+  md << "| " << (key[0].empty() ? "-" : LossPercent(key[0]) + "% (" + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + ")") << " | " << (key[1].empty() ? "-" : key[1]) << " |";
   for (size_t s = 0; s < d.sets.size(); ++s) md << " " << key[2 + s] << " |";
   md << " " << g.missions << (g.failed ? " (" + std::to_string(g.failed) + " failed)" : "") << " |";
   out->arcs_md << "- " << label << ":";
@@ -274,7 +275,8 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
     for (int s : c.sets) key.push_back(f[s]);
     if (!panel_of.count(key)) {
       render::RegionPanel p;
-      p.title = key[0].empty() ? std::string("scenario's failure") : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss";
+      p.title = key[0].empty() ? std::string("scenario's failure")
+                               : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + " left)";
       for (size_t s = 0; s < d.sets.size(); ++s) p.title += ", " + d.sets[s].key + " = " + key[1 + s];
       for (const auto& cb : d.combos) p.rings.push_back(render::RegionRing{cb.label, {}});
       if (d.combos.empty()) p.rings.push_back(render::RegionRing{"scenario", {}});

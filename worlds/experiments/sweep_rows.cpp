@@ -15,7 +15,7 @@
 namespace raven::worlds {
 
 std::vector<std::string> RunColumns(const SweepDefinition& d) {
-  std::vector<std::string> c{"index", "theta_fail_rad", "severity", "combo"};
+  std::vector<std::string> c{"index", "theta_fail_rad", "loss", "combo"};
   for (const auto& a : d.sets) c.push_back("set:" + a.key);
   for (const char* n : {"seed_rep", "seed", "status", "reason", "failure_time_s", "failed_vehicle_down", "collisions",
                         "vehicle_collisions", "obstacle_collisions", "c_pillar", "c_trailing", "c_leading",
@@ -81,7 +81,7 @@ Cols FindCols(const std::vector<std::string>& names) {
     const auto it = std::find(names.begin(), names.end(), n);
     return it == names.end() ? -1 : static_cast<int>(it - names.begin());
   };
-  Cols c{at("theta_fail_rad"), at("severity"), at("combo"), at("seed_rep"), at("status"), at("failed_vehicle_down"),
+  Cols c{at("theta_fail_rad"), at("loss"), at("combo"), at("seed_rep"), at("status"), at("failed_vehicle_down"),
          at("collisions"), at("c_pillar"), at("c_trailing"), at("c_leading"), at("c_opposite"), at("c_other"),
          at("c_wall"), at("d_min_m"), at("tracking_error"), at("formation_error"), {}};
   for (size_t i = 0; i < names.size(); ++i)

@@ -204,7 +204,7 @@ void CheckEveryPoint(const SweepDefinition& d) {
     if (!d.theta_rad.empty() && (spec.failures.empty() || std::isnan(spec.failures[0].phase_rad)))
       throw ScenarioError(d.world_path + ": error: failures: --theta-fail needs the first failure at a phase");
     if (!d.severity.empty() && spec.failures.empty())
-      throw ScenarioError(d.world_path + ": error: failures: --severity needs a failure in the scenario");
+      throw ScenarioError(d.world_path + ": error: failures: --loss needs a failure in the scenario");
     if (!d.combos.empty() && !spec.formation.enabled)
       throw ScenarioError(d.world_path + ": error: formation: --combos needs a scenario with a formation");
     Simulation check(spec);

@@ -176,6 +176,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
     char b[80] = "";
     if (fault_) std::snprintf(b, sizeof b, "numerical fault at %.2f s", fault_->t_s);
     else if (fv.down) std::snprintf(b, sizeof b, "vehicle down at %.2f s", fv.down_time_s);
+    else if (std::isnan(swarm_.failure_time_s)) std::snprintf(b, sizeof b, "no failure by the end (%.2f s)", time_s());
     if (b[0]) {
       s.swarm.departure_radius_m = NAN;
       s.swarm.departure_absent_reason = b;
@@ -264,10 +265,10 @@ nlohmann::json RunSummary::to_json() const {
   j["outer_loop"] = outer_loop.empty() ? nlohmann::json() : nlohmann::json(outer_loop);
   j["status"] = fault ? "numerical_fault" : "ok";
   if (fault) j["fault"] = FaultJson(*fault, *this, {}, {});
-  j["simulated_s"] = simulated_s;
+  j["simulated_s"] = Tidy(simulated_s);
   j["steps"] = steps;
-  j["wall_s"] = wall_s;
-  j["realtime_factor"] = wall_s > 0 ? simulated_s / wall_s : 0.0;
+  j["wall_s"] = Tidy(wall_s);
+  j["realtime_factor"] = wall_s > 0 ? Tidy(simulated_s / wall_s) : 0.0;
   j["state_hash"] = state_hash;
   for (const auto& v : vehicles) {
     nlohmann::json m;
@@ -276,12 +277,12 @@ nlohmann::json RunSummary::to_json() const {
     m["crash_time_s"] = v.crashed ? nlohmann::json(v.crash_time_s) : nlohmann::json();
     m["down"] = v.down;
     m["down_time_s"] = v.down ? FigureJson(v.down_time_s) : nlohmann::json();
-    m["max_position_error_m"] = v.max_position_error_m;
-    m["rms_position_error_m"] = v.rms_position_error_m;
+    m["max_position_error_m"] = Tidy(v.max_position_error_m);
+    m["rms_position_error_m"] = Tidy(v.rms_position_error_m);
     m["min_separation_m"] = FigureJson(v.min_separation_m);
     m["nearest_object"] = v.nearest_object;
     m["min_vehicle_separation_m"] = FigureJson(v.min_vehicle_separation_m);
-    m["final_position_m"] = {v.final_position_m.x(), v.final_position_m.y(), v.final_position_m.z()};
+    m["final_position_m"] = {Tidy(v.final_position_m.x()), Tidy(v.final_position_m.y()), Tidy(v.final_position_m.z())};
     m["flight"] = ToJson(v.flight);
     j["vehicles"].push_back(m);
   }
@@ -289,8 +290,8 @@ nlohmann::json RunSummary::to_json() const {
     nlohmann::json sw;
     sw["failed_vehicle"] = swarm.failed_vehicle;
     sw["failure_time_s"] = FigureJson(swarm.failure_time_s);
-    sw["tracking_error"] = swarm.tracking_error;
-    sw["formation_error"] = swarm.formation_error;
+    sw["tracking_error"] = Tidy(swarm.tracking_error);
+    sw["formation_error"] = Tidy(swarm.formation_error);
     sw["d_min_m"] = FigureJson(swarm.d_min_m);
     sw["d_min_time_s"] = FigureJson(swarm.d_min_time_s);
     sw["departure_radius_m"] = FigureJson(swarm.departure_radius_m);
@@ -306,7 +307,7 @@ nlohmann::json RunSummary::to_json() const {
   }
   j["events"] = nlohmann::json::array();
   for (const auto& e : events)
-    j["events"].push_back({{"t_s", e.t_s}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});
+    j["events"].push_back({{"t_s", Tidy(e.t_s)}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});
   j["scenario_text"] = scenario_text;  // what `raven run summary.json` reads back
   return j;
 }

@@ -14,6 +14,8 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,9 +72,18 @@ std::optional<Fault> CheckVehicle(int index, const std::string& name, const Vehi
 // - a value something actually computed, however wrong (fault.json's
 //   offending value and last states), is itself when finite, else the
 //   string "nan", "inf" or "-inf": NumberJson.
+// - a figure is written to 15 significant digits, so that a time summed
+//   step by step reads 5.79, not 5.790000000000001 (the 16th and 17th
+//   digits are the float noise of the sum, not information): Tidy.
 nlohmann::json NumberJson(double v);
+inline double Tidy(double v) {
+  if (!std::isfinite(v)) return v;
+  char b[32];
+  std::snprintf(b, sizeof b, "%.15g", v);
+  return std::strtod(b, nullptr);
+}
 inline nlohmann::json FigureJson(double v) {
-  return std::isfinite(v) && std::abs(v) < 1e299 ? nlohmann::json(v) : nlohmann::json();
+  return std::isfinite(v) && std::abs(v) < 1e299 ? nlohmann::json(Tidy(v)) : nlohmann::json();
 }
 
 }  // namespace raven::worlds
