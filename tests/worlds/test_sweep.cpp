@@ -145,6 +145,8 @@ TEST(SweepRegions, SharesAndArcsIncludingOneThroughPlusMinusPi) {
   EXPECT_EQ(g["classes"]["pillar"]["arcs_rad"].size(), 1u);
   EXPECT_NE(t.markdown.find("| 8 (1 failed) |"), std::string::npos) << t.markdown;
   EXPECT_NE(t.markdown.find("42.9%"), std::string::npos) << t.markdown;
+  // The arcs in the unit --theta-fail takes (rad), degrees beside them.
+  EXPECT_NE(t.markdown.find("bi-bo: [2.356, -2.356] rad (135 to -135 deg)"), std::string::npos) << t.markdown;
 }
 
 TEST(SweepRun, AFailingMissionIsARowWithItsReason) {
@@ -174,7 +176,7 @@ TEST(SweepRun, OneAndTwoThreadsWriteTheSameRunsAndRegions) {
   EXPECT_EQ(runs.find(",error,"), std::string::npos);
   EXPECT_EQ(Lines(Slurp(d + "/j1/timing.csv")), 1 + 8);
   // The table is printed at the end, and the missions fly only until 2 s after the failure.
-  EXPECT_NE(a.out.find("| 50% | ai-ao |"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("| 50% (0.50) | ai-ao |"), std::string::npos) << a.out;
   EXPECT_NE(a.out.find("8 missions: 8 flown now"), std::string::npos) << a.out;
 }
 
