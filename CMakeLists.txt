@@ -71,9 +71,15 @@ message(STATUS "raven sweep over MPI: ${RAVEN_HAVE_MPI}")
 
 enable_testing()
 
+# raven_library() and the install layout (cmake/RavenInstall.cmake).
+include(cmake/RavenInstall.cmake)
+
 # Order follows the dependency graph above.
 foreach(dir controllers formation engine vehicles render worlds tests)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# cmake --install: the command, libraries, headers, data and find_package(Raven).
+raven_install_package()

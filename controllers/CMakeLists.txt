@@ -4,7 +4,7 @@ add_library(raven_controllers STATIC
   plant.cpp
   adaptive.cpp
   analysis.cpp)
-target_include_directories(raven_controllers PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_controllers)
 target_link_libraries(raven_controllers PUBLIC Eigen3::Eigen)
 
 # Table 4.4: update cost per law (Google Benchmark; not a ctest test).

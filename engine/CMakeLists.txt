@@ -3,7 +3,7 @@
 add_library(raven_engine STATIC
   shapes.cpp physics_world.cpp collision_world.cpp delay_line.cpp
   random.cpp log.cpp schedule.cpp)
-target_include_directories(raven_engine PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_engine)
 target_link_libraries(raven_engine
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::BULLET fcl)

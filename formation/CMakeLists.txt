@@ -3,5 +3,5 @@
 add_library(raven_formation STATIC
   waypoint_law.cpp
   circle.cpp)
-target_include_directories(raven_formation PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_formation)
 target_link_libraries(raven_formation PUBLIC Eigen3::Eigen)

@@ -5,7 +5,7 @@ find_package(PNG REQUIRED)
 
 add_library(raven_render STATIC
   camera.cpp image.cpp renderer.cpp video.cpp plot.cpp plot_f16.cpp plot_sweep.cpp internal/font.cpp)
-target_include_directories(raven_render PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_render)
 # OSMesa exports the GL functions itself: never link libGL as well.
 target_link_libraries(raven_render
   PUBLIC raven_engine Eigen3::Eigen

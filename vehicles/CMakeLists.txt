@@ -1,7 +1,7 @@
 # vehicles: quadrotor parameters, rotor model, mixer, failures, sensors and
 # inner-loop glue. Depends on engine and controllers.
 add_library(raven_vehicles STATIC quadrotor_params.cpp rotor.cpp quadrotor.cpp failures.cpp inner_loop.cpp propwash.cpp dynamics.cpp)
-target_include_directories(raven_vehicles PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_vehicles)
 target_link_libraries(raven_vehicles PUBLIC raven_engine)
 if(TARGET raven_controllers)
   target_link_libraries(raven_vehicles PUBLIC raven_controllers)

@@ -18,7 +18,8 @@ void AddBenchCommand(CLI::App& app) {
   s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file");
   s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, laws, dynamics, sweep, memory, render, peers");
   s->add_option("--reps", a->reps, "Measured repetitions per figure after the warm-up (default 3)");
-  s->add_option("--worlds", a->worlds, "Folder with circle_pillar.yaml and hover.yaml (default: the source tree's worlds/)");
+  s->add_option("--worlds", a->worlds,
+                "Folder with circle_pillar.yaml and hover.yaml (default: worlds/ of the data folder, raven --version)");
   s->callback([a]() { RunBench(*a); });
 }
 

@@ -8,6 +8,7 @@
 
 #include "worlds/cli/commands.h"
 #include "worlds/experiments/command_error.h"
+#include "worlds/experiments/data_paths.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/simulation.h"
 
@@ -33,7 +34,12 @@ bool KnownCommand(const CLI::App& app, int argc, char** argv) {
 int CliMain(int argc, char** argv) {
   CLI::App app{"Raven: adaptive flight control of quadrotor swarms on Bullet and FCL.", "raven"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("raven 0.1.0 (build ") + worlds::BuildHash() + ")");
+  // The second line: the data folder in use and the rule that found it (worlds/experiments/data_paths.h).
+  app.set_version_flag("--version", [] {
+    return std::string("raven 0.1.0 (build ") + worlds::BuildHash() + ")\n" + worlds::DescribeDataDir();
+  });
+  app.footer("Data (built-in worlds, F-16 tuned parameters): $RAVEN_DATA_DIR, else ../share/raven beside the "
+             "executable (installed), else the source tree of a build tree; raven --version names it.");
   // The order here is the order of `raven --help`.
   worlds::AddRunCommand(app, std::vector<std::string>(argv, argv + argc));
   worlds::AddValidateCommand(app);

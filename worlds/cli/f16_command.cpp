@@ -274,7 +274,9 @@ void AddF16Command(CLI::App& app) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_option("--out", opts->out, "output directory")->capture_default_str();
-  sub->add_option("--tuned", opts->tuned, "tuned-parameter JSON to read (default: worlds/experiments/f16/tuned/tauNNN.json)");
+  sub->add_option("--tuned", opts->tuned,
+                  "tuned-parameter JSON to read (default: worlds/experiments/f16/tuned/tauNNN.json in the data folder, "
+                  "see raven --version)");
   sub->add_flag("--motivation", opts->motivation, "the 40 ms case: MRAC tuned at 0 ms, and with gains / 100");
   sub->add_flag("--series", opts->series, "also write every law's time series as CSV");
   sub->add_option("--forgetting-norm", opts->forgetting_norm,

@@ -5,13 +5,14 @@ add_subdirectory(f16)
 
 add_library(raven_experiments STATIC compare.cpp sweep_grid.cpp sweep_rows.cpp sweep_point.cpp sweep_regions.cpp
   sweep_runner.cpp bench.cpp analysis.cpp data_paths.cpp)
-target_include_directories(raven_experiments PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_experiments)
 target_link_libraries(raven_experiments
   PUBLIC raven_sim raven_f16 raven_controllers)
-# Where the built-in worlds and the F-16's tuned parameters are read from
-# (data_paths.h).
+# Where the built-in worlds and the F-16's tuned parameters are read from is
+# found at run time (data_paths.h); only the installed layout is compiled in,
+# as a path relative to the binary (cmake/RavenInstall.cmake), never a source path.
 set_source_files_properties(data_paths.cpp PROPERTIES COMPILE_DEFINITIONS
-  "RAVEN_WORLDS_DIR=\"${CMAKE_SOURCE_DIR}/worlds\";RAVEN_F16_TUNED_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/f16/tuned\"")
+  "RAVEN_BIN_TO_DATA=\"${RAVEN_BIN_TO_DATA}\"")
 # raven sweep spreads over MPI ranks when Open MPI is found (see worlds/SWEEP.md).
 if(RAVEN_HAVE_MPI)
   target_link_libraries(raven_experiments PRIVATE MPI::MPI_CXX)

@@ -5,7 +5,7 @@
 # (checks across sections), load (files and the hash).
 add_library(raven_scenario STATIC
   field.cpp overrides.cpp parse.cpp parse_world.cpp parse_vehicles.cpp parse_mission.cpp validate.cpp load.cpp)
-target_include_directories(raven_scenario PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_scenario)
 target_link_libraries(raven_scenario
   PUBLIC raven_vehicles raven_formation raven_engine
   PRIVATE yaml-cpp)

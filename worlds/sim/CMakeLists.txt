@@ -15,6 +15,6 @@ add_library(raven_sim STATIC simulation.cpp compile.cpp step.cpp control.cpp fai
   crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp mission_renderer.cpp hover_noise.cpp
   ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_sim raven_build_hash)
-target_include_directories(raven_sim PUBLIC ${CMAKE_SOURCE_DIR})
+raven_library(raven_sim)
 target_link_libraries(raven_sim
   PUBLIC raven_scenario raven_render nlohmann_json::nlohmann_json)
