@@ -16,6 +16,43 @@ namespace fs = std::filesystem;
 using namespace raven::testing_cli;
 
 std::string Dir() { return TestDir("raven_cli_usage"); }
+Result RunRaven(const std::string& args) { return RunIn(args, Dir()); }
+
+const char* kWorld = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
+
+TEST(CliUsage, MistypedCommandsAndOptionsGetTheirNearestNames) {
+  const std::string w = WriteIn(Dir(), "w.yaml", kWorld);
+  const std::string out = Dir() + "/flown";
+  struct Case {
+    std::string args, says;
+  };
+  const std::vector<Case> cases = {
+      {"compre " + w, "raven: error: unknown command 'compre'; did you mean 'compare'?"},
+      {"rnu " + w, "raven: error: unknown command 'rnu'; did you mean 'run'?"},
+      {"run " + w + " --seeed 3 --out " + out,
+       "raven: error: unknown option '--seeed' for 'raven run'; did you mean '--seed'?"},
+      {"run " + w + " --seeed=3 --out " + out, "did you mean '--seed'?"},
+      {"run " + w + " -q --rendr v.mp4 --out " + out, "did you mean '--render'?"},
+      {"compare " + w + " --iner baseline --out " + out,
+       "unknown option '--iner' for 'raven compare'; did you mean '--inner'?"},
+      {"sweep " + w + " --theta 0 --out " + out, "did you mean '--theta-fail'?"},
+      {"sweep " + w + " --seedz 2 --out " + out, "did you mean '--seeds' or '--seed'?"},
+      {"f16 --dealy 0.08 --out " + out, "unknown option '--dealy' for 'raven f16'; did you mean '--delay'?"},
+      {"margin f16 --controler tdr --out " + out, "did you mean '--controller'?"},
+      {"--verison", "unknown option '--verison' for 'raven'; did you mean '--version'?"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE("raven " + c.args);
+    const Result r = RunRaven(c.args);
+    ExpectOneLineError(r, "raven: error:", c.says);
+  }
+  EXPECT_FALSE(fs::exists(out));  // nothing was flown
+  // Nothing near: the known names, or the command's help.
+  ExpectOneLineError(RunRaven("flyy " + w), "raven: error: unknown command 'flyy'", "(known: run, validate");
+  const Result far = RunRaven("run " + w + " --bogus --out " + out);
+  ExpectOneLineError(far, "raven: error: unknown option '--bogus' for 'raven run'", "(see raven run --help)");
+  EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;
+}
 
 // The build tree's raven finds the source tree's data (raven-data-dir.txt
 // beside it), RAVEN_DATA_DIR before that, and says which in --version.
