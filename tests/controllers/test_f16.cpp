@@ -86,7 +86,7 @@ TEST(F16, BadCommandLineGivesNonZeroExit) {
   EXPECT_NE(RunCli({"f16", "--delay", "0.085"}), 0);  // not a multiple of dT
   EXPECT_NE(RunCli({"f16", "--delay", "-1"}), 0);
   EXPECT_NE(RunCli({"f16", "--delay", "abc"}), 0);
-  EXPECT_NE(RunCli({"f16"}), 0);  // nothing to do
+  EXPECT_NE(RunCli({"f16", "--tuned", "x.json"}), 0);  // no --delay: two tables, and one tuned file is for one delay
   EXPECT_NE(RunCli({"f16", "--delay", "0.08", "--tuned", "/nonexistent/file.json"}), 0);
   EXPECT_NE(RunCli({"f16", "--delay", "0.08", "--lqr-error", "mine"}), 0);
   EXPECT_NE(RunCli({"f16", "--delay", "0.08", "--forgetting-norm", "nuclear"}), 0);

@@ -54,6 +54,42 @@ TEST(CliUsage, MistypedCommandsAndOptionsGetTheirNearestNames) {
   EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;
 }
 
+// Without --delay, --design or --motivation: the tables at the thesis's
+// delays (80 ms, table 4.2; 250 ms, table 4.3), each as --delay gives it.
+TEST(CliUsage, F16WithNoOptionRunsTheThesisTables) {
+  const std::string d = Dir();
+  const Result r = RunRaven("f16 --out " + d + "/both");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.out.find("nothing to do"), std::string::npos);
+  EXPECT_NE(r.out.find("tau = 80 ms"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tau = 250 ms"), std::string::npos) << r.out;
+  for (const char* delay : {"0.08", "0.25"}) {
+    const std::string one = d + "/one_" + delay;
+    ASSERT_EQ(RunRaven("f16 --delay " + std::string(delay) + " --out " + one).code, 0) << delay;
+    for (const auto& e : fs::directory_iterator(one)) {
+      const std::string name = e.path().filename().string();
+      ASSERT_TRUE(fs::exists(d + "/both/" + name)) << name;
+      EXPECT_EQ(Slurp(d + "/both/" + name), Slurp(e.path().string())) << name;
+    }
+  }
+  // One tuned file is for one delay.
+  ExpectOneLineError(RunRaven("f16 --tuned " + d + "/x.json --out " + d + "/t"),
+                     "raven f16: error: --tuned:", "give --delay");
+}
+
+// --design alone prints the design, no error after it, and flies no table.
+TEST(CliUsage, F16DesignPrintsTheDesignAndNothingElse) {
+  const std::string out = Dir() + "/design";
+  const Result r = RunRaven("f16 --design --out " + out);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("K_x (Raven)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("A_m eigenvalues"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("| law |"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out + "/table_tau080.md"));
+}
+
 // The build tree's raven finds the source tree's data (raven-data-dir.txt
 // beside it), RAVEN_DATA_DIR before that, and says which in --version.
 TEST(CliUsage, TheBuildTreeReadsTheSourceTreesData) {

@@ -232,12 +232,22 @@ int RunMotivation(const CommandOptions& o) {
   return 0;
 }
 
+// The delays of the thesis's tables 4.2 and 4.3, run when no --delay (nor --design or --motivation) is given.
+const double kThesisDelays[] = {0.08, 0.25};
+
 int RunCommand(const CommandOptions& o) {
-  if (!o.design && !o.motivation && o.delay < 0)
-    throw std::invalid_argument("nothing to do: give --design, --delay SECONDS or --motivation");
   if (o.design) PrintDesign(MakeBenchmark(0.0));
   if (o.motivation) RunMotivation(o);
   if (o.delay >= 0) RunTable(o);
+  if (o.design || o.motivation || o.delay >= 0) return 0;
+  if (!o.tuned.empty()) throw std::invalid_argument("--tuned: a tuned file is for one delay; give --delay with it");
+  std::cout << "no --delay: the thesis's tables, tau = 80 ms (table 4.2) and 250 ms (table 4.3)\n\n";
+  for (const double delay : kThesisDelays) {
+    CommandOptions at = o;
+    at.delay = delay;
+    RunTable(at);
+    std::cout << "\n";
+  }
   return 0;
 }
 
@@ -267,7 +277,8 @@ void AddF16Command(CLI::App& app) {
   auto opts = std::make_shared<CommandOptions>();
   CLI::App* sub = app.add_subcommand("f16", "F-16 short-period time-delay benchmark (thesis 4.2.3, tables 4.2-4.3)");
   sub->add_flag("--design", opts->design, "print the LQR design: K_x vs the thesis, A_m eigenvalues, P");
-  sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it")
+  sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it "
+                                          "(default, without --design or --motivation: 0.08 and 0.25, tables 4.2-4.3)")
       ->check(NumberCheck(false));
   sub->add_flag("--tune", opts->tune, "tune every law with NLopt first and write the tuned file to --out");
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")
