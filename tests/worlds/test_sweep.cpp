@@ -274,6 +274,63 @@ TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
   EXPECT_NE(m.err.find("missing.yaml"), std::string::npos) << m.err;
 }
 
+// A scenario the sweep cannot fly is named for what it lacks (before: an
+// override of the grid failed first, "failures: expected a list"), in one
+// line, and nothing is written.
+TEST(SweepCli, AWorldWithoutAFormationOrAFailureIsToldSo) {
+  const std::string d = Dir();
+  for (const std::string& args : {std::string(" --theta-fail 0"), std::string(""), std::string(" --severity 0.5")}) {
+    SCOPED_TRACE(args);
+    const Result r = Sh(Bin() + " sweep " + Src() + "/worlds/hover.yaml -q --out " + d + "/hover" + args, d);
+    ExpectOneLineError(r, Src() + "/worlds/hover.yaml: error: formation:", "this scenario has no formation");
+    EXPECT_EQ(r.err.find("expected a list"), std::string::npos) << r.err;
+  }
+  std::ofstream(d + "/no_failure.yaml") << "formation: {type: circle, vehicles: 2}\n"
+                                           "vehicles: [{controller: {type: baseline}}]\n";
+  for (const std::string& opt : {std::string("--theta-fail 0"), std::string("--severity 0.5")}) {
+    SCOPED_TRACE(opt);
+    const Result r = Sh(Bin() + " sweep " + d + "/no_failure.yaml -q " + opt + " --out " + d + "/nf", d);
+    ExpectOneLineError(r, d + "/no_failure.yaml: error: failures:", "this scenario has no failure");
+    EXPECT_NE(r.err.find(opt.substr(0, opt.find(' '))), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(d + "/hover"));
+  EXPECT_FALSE(fs::exists(d + "/nf"));
+}
+
+// Before flying, the sweep says what its grid is; an axis not given says what
+// the scenario gives it (without --theta-fail: its own failure phase, one mission).
+TEST(SweepCli, SaysWhatGridItFliesAndWhatItFliesWithoutThetaFail) {
+  const std::string d = Dir();
+  const WorldSpec spec = LoadScenario(World());
+  ASSERT_FALSE(spec.failures.empty());
+  const std::string common = " --after-failure 2 --set formation.omega=0.8 -q --no-plot -j 1";
+  const Result own = Sh(Bin() + " sweep " + World() + common + " --out " + d + "/own", d);
+  ASSERT_EQ(own.code, 0) << own.err;
+  const std::string line = own.out.substr(0, own.out.find('\n'));
+  EXPECT_EQ(line.rfind("grid: theta_fail: the scenario's own failure phase", 0), 0u) << own.out;
+  EXPECT_NE(line.find("no --theta-fail"), std::string::npos) << line;
+  EXPECT_NE(line.find("severity: the scenario's"), std::string::npos) << line;
+  EXPECT_NE(line.find("loops: the scenario's own"), std::string::npos) << line;
+  EXPECT_NE(line.find("= 1 mission"), std::string::npos) << line;
+  double phase = 0;
+  const size_t at = line.find("failure phase, ");
+  ASSERT_NE(at, std::string::npos) << line;
+  ASSERT_EQ(std::sscanf(line.c_str() + at, "failure phase, %lf rad", &phase), 1) << line;
+  EXPECT_NEAR(phase, spec.failures[0].phase_rad, 1e-5);  // the phase the scenario file gives
+  // ... and flies exactly that: one row.
+  const std::string runs = Slurp(d + "/own/runs.csv");
+  EXPECT_EQ(Lines(runs), 2) << runs;
+  // A grid given: each axis as given, and the count it makes.
+  const std::string axes = " --theta-fail 0,1 --combos bi-bo,ai-ao --seeds 2";
+  const Result grid = Sh(Bin() + " sweep " + World() + common + axes + " --out " + d + "/grid", d);
+  ASSERT_EQ(grid.code, 0) << grid.err;
+  const std::string g = grid.out.substr(0, grid.out.find('\n'));
+  EXPECT_EQ(g.rfind("grid: theta_fail 2 values", 0), 0u) << g;
+  EXPECT_NE(g.find("loops bi-bo, ai-ao"), std::string::npos) << g;
+  EXPECT_NE(g.find("2 seeds = 8 missions"), std::string::npos) << g;
+  EXPECT_EQ(Lines(Slurp(d + "/grid/runs.csv")), 1 + 8);
+}
+
 TEST(SweepMpi, TwoRanksWriteWhatOneThreadWrites) {
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
 #ifndef RAVEN_TEST_HAVE_MPI

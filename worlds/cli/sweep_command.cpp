@@ -87,6 +87,11 @@ void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
   o.resume = a.resume;
   o.progress = !a.quiet;
   o.plots = !a.no_plot;
+  // What is flown, axis by axis (an axis not given says what the scenario gives it).
+  o.on_start = [&d] {
+    std::printf("%s\n", DescribeGrid(d).c_str());
+    std::fflush(stdout);
+  };
   SweepResult r;
   try {
     r = RunSweep(d, o);
@@ -153,7 +158,8 @@ void AddSweepCommand(CLI::App& app) {
                "map where collisions happen (figs. 6-5, 6-6). Resumable; runs on all cores and under mpirun.");
   s->add_option("world", a->world, "Scenario file (YAML) with a formation and a failure at a phase")->required();
   s->add_option("--theta-fail", a->theta, "Failure phases [rad]: START:STOP:COUNT (COUNT points over [START, STOP)) "
-                                          "or a comma list, e.g. -3.14159:3.14159:360");
+                                          "or a comma list, e.g. -3.14159:3.14159:360 (default: the scenario's own "
+                                          "failure phase only; the grid is printed first)");
   s->add_option("--severity", a->severity, "Loss fractions of the failed rotor(s), e.g. 0.75,0.80 (0.75 = 75% loss)");
   s->add_option("--combos", a->combos, "Inner-outer pairs: all, or a list of bi-bo, bi-ao, ai-bo, ai-ao "
                                        "(ai = mrac; or name the law: cmrac-ao)");

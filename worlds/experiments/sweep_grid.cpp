@@ -246,4 +246,47 @@ WorldSpec PointSpec(const SweepDefinition& d, const SweepPoint& p) {
   return spec;
 }
 
+// ---------------------------------------------------------------- description
+
+std::string DescribeGrid(const SweepDefinition& d) {
+  WorldSpec base;
+  bool parsed = true;
+  try {
+    base = ParseScenario(d.world_text, d.world_path);
+  } catch (const ScenarioError&) {
+    parsed = false;  // the checks before flying report why
+  }
+  const vehicles::FailureSpec* first = parsed && !base.failures.empty() ? &base.failures[0] : nullptr;
+  auto join = [](const std::vector<std::string>& v, const char* sep) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+    return s;
+  };
+  std::vector<std::string> axes;
+  if (!d.theta_rad.empty()) {
+    const auto [lo, hi] = std::minmax_element(d.theta_rad.begin(), d.theta_rad.end());
+    axes.push_back("theta_fail " + std::to_string(d.theta_rad.size()) + " value" +
+                   (d.theta_rad.size() > 1 ? "s in [" + Fmt(*lo, "%.6g") + ", " + Fmt(*hi, "%.6g") + "] rad"
+                                           : " " + Fmt(*lo, "%.6g") + " rad"));
+  } else {
+    std::string own = "the scenario's own failure";
+    if (first && !std::isnan(first->phase_rad)) own += " phase, " + Fmt(first->phase_rad, "%.6g") + " rad";
+    else if (first) own += " time, " + Fmt(first->time_s, "%.6g") + " s";
+    else if (parsed) own = "no failure in the scenario";
+    axes.push_back("theta_fail: " + own + " (no --theta-fail; figs. 6-5/6-6 use -3.14159:3.14159:360)");
+  }
+  std::vector<std::string> v;
+  for (double x : d.severity) v.push_back(Fmt(x, "%.6g"));
+  axes.push_back(!d.severity.empty() ? "severity " + join(v, ", ")
+                 : first ? "severity: the scenario's, loss " + Fmt(1.0 - first->lambda, "%.6g")
+                         : "severity: the scenario's");
+  v.clear();
+  for (const auto& c : d.combos) v.push_back(c.label);
+  axes.push_back(!d.combos.empty() ? "loops " + join(v, ", ") : "loops: the scenario's own");
+  for (const auto& a : d.sets) axes.push_back(a.key + " " + join(a.values, ", "));
+  axes.push_back(std::to_string(d.seeds) + (d.seeds == 1 ? " seed" : " seeds"));
+  const long long n = d.size();
+  return "grid: " + join(axes, " x ") + " = " + std::to_string(n) + (n == 1 ? " mission" : " missions");
+}
+
 }  // namespace raven::worlds

@@ -60,6 +60,11 @@ SweepPoint DecodePoint(const SweepDefinition& d, long long index);
 // ScenarioError for a point the scenario rejects.
 WorldSpec PointSpec(const SweepDefinition& d, const SweepPoint& p);
 
+// One line saying what the sweep flies, axis by axis, and how many missions:
+// an axis left out says what the scenario itself gives it (e.g. its own
+// failure phase when there is no --theta-fail).
+std::string DescribeGrid(const SweepDefinition& d);
+
 // Parsers for the command line; each throws std::invalid_argument with a
 // message naming the option.
 std::vector<double> ParseThetaList(const std::string& text);     // "a:b:n" or "v1,v2,..."

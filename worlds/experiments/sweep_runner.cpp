@@ -175,6 +175,37 @@ void CheckSameSweep(const std::string& dir, const std::string& def_path, const n
                              ", this is build " + BuildHash() + "; rows of two builds would be mixed");
 }
 
+// Whether a --set axis of the sweep sets `key` or a key under it.
+bool SetsKey(const SweepDefinition& d, const std::string& key) {
+  for (const auto& a : d.sets)
+    if (a.key == key || a.key.rfind(key + ".", 0) == 0) return true;
+  return false;
+}
+
+// The scenario as written: a sweep flies a formation mission, and an axis
+// that moves the first failure needs one. Said before any override of the
+// grid fails on what is missing (a failure's phase set in a scenario without
+// failures would read "failures: expected a list").
+void CheckSweepableWorld(const SweepDefinition& d) {
+  WorldSpec base;
+  try {
+    base = ParseScenario(d.world_text, d.world_path);
+  } catch (const ScenarioError&) {
+    return;  // the check of every point reports why
+  }
+  if (!base.formation.enabled && !SetsKey(d, "formation"))
+    throw ScenarioError(d.world_path + ": error: formation: this scenario has no formation; raven sweep flies the "
+                        "formation missions of ch. 6 (fly it with raven run or raven compare)");
+  if (base.failures.empty() && !SetsKey(d, "failures")) {
+    if (!d.theta_rad.empty())
+      throw ScenarioError(d.world_path + ": error: failures: this scenario has no failure; --theta-fail moves "
+                          "the first failure's phase");
+    if (!d.severity.empty())
+      throw ScenarioError(d.world_path + ": error: failures: this scenario has no failure; --severity sets the "
+                          "first failure's loss");
+  }
+}
+
 // --theta-fail moves the first failure's phase: it must not be at a time.
 void CheckFirstFailureNotTimed(const SweepDefinition& d) {
   if (d.theta_rad.empty()) return;
@@ -216,6 +247,7 @@ void CheckEveryPoint(const SweepDefinition& d) {
 void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* st) {
   const std::string& dir = o.out_dir;
   const std::string journal_path = dir + "/runs.journal";
+  CheckSweepableWorld(d);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw std::runtime_error("--out: cannot create the folder " + dir);
@@ -477,6 +509,7 @@ SweepResult RunSweep(const SweepDefinition& d, const SweepOptions& o) {
     throw std::runtime_error(st.abort_msg);
   }
   res.reused = static_cast<long long>(st.done.size());
+  if (rank == 0 && o.on_start) o.on_start();
 
   // This rank's share: every ranks-th pending index.
   std::vector<long long> share;

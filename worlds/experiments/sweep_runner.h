@@ -19,6 +19,8 @@ struct SweepOptions {
   bool plots = true;       // regions.png (gnuplot) when available
   // Called on rank 0 for every finished row (tests use it to stop a sweep).
   std::function<void(const SweepRow&)> on_row;
+  // Called on rank 0 once the grid is checked, before any mission flies.
+  std::function<void()> on_start;
 };
 
 // What a sweep did (rank 0 has the totals; other ranks only is_rank0 and status).
