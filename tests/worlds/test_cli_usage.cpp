@@ -54,6 +54,37 @@ TEST(CliUsage, MistypedCommandsAndOptionsGetTheirNearestNames) {
   EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;
 }
 
+TEST(CliUsage, OutputFilesNamedForAnotherFormatAreRefused) {
+  const std::string w = WriteIn(Dir(), "w.yaml", kWorld);
+  const std::string d = Dir();
+  struct Case {
+    std::string args, file, says;
+  };
+  const std::vector<Case> cases = {
+      {"render " + w + " --out " + d + "/x.avi", "x.avi", "raven: error: --out: '" + d + "/x.avi': the video is MP4"},
+      {"render " + w + " --out " + d + "/x", "x", "so the name must end in .mp4 (e.g. '" + d + "/x.mp4')"},
+      {"run " + w + " -q --render " + d + "/x.gif --out " + d + "/run", "x.gif",
+       "raven: error: --render: '" + d + "/x.gif'"},
+      {"compare " + w + " -q --inner baseline --render " + d + "/x.mkv --out " + d + "/cmp", "x.mkv",
+       "so the name must end in .mp4"},
+      {"bench --quick --only physics --out " + d + "/b.txt", "b.txt",
+       "raven: error: --out: '" + d + "/b.txt': the figures are written as JSON"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE("raven " + c.args);
+    ExpectOneLineError(RunRaven(c.args), "raven: error:", c.says);
+    EXPECT_FALSE(fs::exists(d + "/" + c.file));
+  }
+  EXPECT_FALSE(fs::exists(d + "/x.mp4"));
+  EXPECT_FALSE(fs::exists(d + "/run"));  // refused before anything is flown
+  EXPECT_FALSE(fs::exists(d + "/cmp"));
+  // Any case of the right extension is the right extension.
+  const Result ok =
+      RunRaven("run " + w + " -q --set duration=0.1 --render " + d + "/v.MP4 --size 64x48 --out " + d + "/ok");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(d + "/v.MP4"));
+}
+
 // Without --delay, --design or --motivation: the tables at the thesis's
 // delays (80 ms, table 4.2; 250 ms, table 4.3), each as --delay gives it.
 TEST(CliUsage, F16WithNoOptionRunsTheThesisTables) {

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "worlds/cli/internal/common.h"
 #include "worlds/experiments/bench.h"
 
 namespace raven::worlds {
@@ -15,12 +16,16 @@ void AddBenchCommand(CLI::App& app) {
       "bench", "Performance harness: Bullet-only floor, the full mission step for 1-64 vehicles and their ratio, "
                "per-part and per-law costs, a sweep on 1 thread and all cores, memory, rendering, peer workloads.");
   s->add_flag("--quick", a->quick, "Small workloads (a smoke run for CI, under 30 s)");
-  s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file");
+  s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file "
+                                "(a name ending in .json; another extension is refused)");
   s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, laws, dynamics, sweep, memory, render, peers");
   s->add_option("--reps", a->reps, "Measured repetitions per figure after the warm-up (default 3)");
   s->add_option("--worlds", a->worlds,
                 "Folder with circle_pillar.yaml and hover.yaml (default: worlds/ of the data folder, raven --version)");
-  s->callback([a]() { RunBench(*a); });
+  s->callback([a]() {
+    if (!a->out.empty()) cli::CheckExtension(a->out, ".json", "--out", "the figures are written as JSON");
+    RunBench(*a);
+  });
 }
 
 }  // namespace raven::worlds

@@ -146,6 +146,7 @@ void ReportFaults(const CompareResult& r) {
 }
 
 void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
+  if (!a.render.empty()) cli::CheckVideoName(a.render, "--render");
   CompareOptions co;
   co.inner = ParseInnerLoops(a.inner);
   const bool seeded = cli::GivenSeed(seed_opt, a.seed).has_value();
@@ -180,7 +181,8 @@ void AddCompareCommand(CLI::App& app) {
   compare->add_option("--set", a->sets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", a->quiet, "No progress lines");
   compare->add_option("--render", a->render, "Also write one video with the runs side by side (2 columns), "
-                                             "synchronised in simulated time, e.g. compare.mp4");
+                                             "synchronised in simulated time: MP4 (H.264), a name ending in "
+                                             ".mp4 such as compare.mp4 (another extension is refused)");
   compare->add_option("--size", a->size, "Size of that video, WIDTHxHEIGHT (default 1280x720)");
   compare->callback([a, seed_opt]() { RunCompareCommand(*a, *seed_opt); });
 }

@@ -60,6 +60,7 @@ struct PlotArgs {
 // before any simulation time is spent.
 RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   RenderOptions ro;
+  if (!a.out.empty()) cli::CheckVideoName(a.out, "--out");
   std::smatch m;
   static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
   if (!std::regex_match(a.size, m, kSize)) Fail("--size: expected WIDTHxHEIGHT such as 1280x720, got '" + a.size + "'", 2);
@@ -188,7 +189,8 @@ void AddRenderCommand(CLI::App& app) {
   auto ra = std::make_shared<RenderArgs>();
   CLI::App* r = app.add_subcommand("render", "Simulate a scenario and render it to an MP4 video (and/or PNG frames).");
   r->add_option("world", ra->world, "Scenario file (YAML)")->required();
-  r->add_option("--out", ra->out, "Video file (.mp4); default out/<scenario>/mission.mp4");
+  r->add_option("--out", ra->out, "Video file, MP4 (H.264): a name ending in .mp4 (another extension is refused); "
+                                 "default out/<scenario>/mission.mp4");
   r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
   r->add_option("--fps", ra->fps, "Frames per second of simulated time (default 30)");
   r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");

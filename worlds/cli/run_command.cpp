@@ -83,6 +83,7 @@ void CheckReproduced(const std::string& world, const RunSummary& s, const Record
 
 void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
   if (!a.sweep_point.empty()) return RunSweepPointCommand(a, seed_opt);
+  if (!a.render.empty()) cli::CheckVideoName(a.render, "--render");
   std::optional<RecordedRun> recorded;
   WorldSpec spec = LoadRunSpec(a, &recorded);
   if (const std::optional<uint64_t> seed = cli::GivenSeed(seed_opt, a.seed)) spec.seed = *seed;
@@ -125,7 +126,8 @@ void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
   run->add_option("--set", a->sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
                                     "--set vehicles.0.mass=0.6 (repeatable)");
   run->add_flag("--quiet,-q", a->quiet, "No progress line");
-  run->add_option("--render", a->render, "Also render the run to this video (.mp4), as raven render does");
+  run->add_option("--render", a->render, "Also render the run to this video, MP4 (H.264): a name ending in .mp4 "
+                                          "(another extension is refused), as raven render does");
   run->add_option("--size", a->size, "Video size WIDTHxHEIGHT (default 1280x720)");
   run->add_option("--camera", a->camera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
   run->add_option("--sweep-point", a->sweep_point, "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "

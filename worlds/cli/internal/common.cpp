@@ -1,5 +1,6 @@
 #include "worlds/cli/internal/common.h"
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 
@@ -16,6 +17,19 @@ void Fail(const std::string& msg, int code) {
 }
 
 std::string CheckOutDir(const std::string& dir) { return engine::CheckWritableDir(dir, "--out"); }
+
+void CheckExtension(const std::string& path, const std::string& ext, const std::string& option,
+                    const std::string& format) {
+  std::string have = std::filesystem::path(path).extension().string();
+  for (char& c : have) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (have == ext) return;
+  const std::string fixed = std::filesystem::path(path).replace_extension(ext).string();
+  Fail(option + ": '" + path + "': " + format + ", so the name must end in " + ext + " (e.g. '" + fixed + "')", 2);
+}
+
+void CheckVideoName(const std::string& path, const std::string& option) {
+  CheckExtension(path, ".mp4", option, "the video is MP4 (H.264)");
+}
 
 std::string DefaultOutDir(const std::string& world) {
   std::string stem = std::filesystem::path(world).stem().string();

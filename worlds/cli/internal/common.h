@@ -23,6 +23,15 @@ namespace raven::worlds::cli {
 // Empty if files can be written in `dir` (created if need be), else why not.
 std::string CheckOutDir(const std::string& dir);
 
+// Fails with exit 2 unless `path` (given to `option`) ends in `ext` (".mp4",
+// any case): a file is written in one format only, and a name that says
+// another (x.avi, x.gif) is refused rather than silently holding MP4.
+// `format` says what is written, e.g. "the video is MP4 (H.264)".
+void CheckExtension(const std::string& path, const std::string& ext, const std::string& option,
+                    const std::string& format);
+// CheckExtension for a video (render/video.h writes MP4 only).
+void CheckVideoName(const std::string& path, const std::string& option);
+
 // out/<the scenario file's stem>, or out/run when it has none.
 std::string DefaultOutDir(const std::string& world);
 
