@@ -5,12 +5,11 @@
 //
 // "The source tree moved away", shown without moving it: the installed binary
 // holds no path of the source or build tree; it is moved to another prefix
-// after installing and still finds its data there; and once its data is taken
-// out of the prefix it fails to find any, although the source tree and the
-// build tree are still where they were. Had it any way back to them, that
-// last run would succeed.
-#include <gtest/gtest.h>
-
+// after installing and still finds its data there; once its data is taken out
+// of the prefix it fails to find any, although the source tree and the build
+// tree are still where they were (had it any way back to them, that run would
+// succeed); and, where a private mount namespace is allowed, it runs with the
+// source tree hidden under an empty tmpfs for that one process.
 #include <algorithm>
 #include <filesystem>
 #include <set>
@@ -149,6 +148,26 @@ TEST(Install, TheInstalledRavenNeverFallsBackOnTheSourceTree) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_EQ(Lines(bad.err), 1) << bad.err;
   EXPECT_NE(bad.err.find("RAVEN_DATA_DIR=" + d + " is not a Raven data folder"), std::string::npos) << bad.err;
+}
+
+// Where the system allows a private mount namespace (unshare -m, as root),
+// the source tree itself is made unreachable for one run: an empty tmpfs over
+// it (and over the build tree), seen by that process alone.
+TEST(Install, TheInstalledRavenRunsWithTheSourceTreeHidden) {
+  const std::string d = Dir(), p = d + "/prefix";
+  if (Sh("unshare -m true", d).code != 0) GTEST_SKIP() << "no private mount namespace here (unshare -m)";
+  ASSERT_NO_FATAL_FAILURE(InstallInto(p));
+  std::string hide = "mount -t tmpfs none " + Q(Src());
+  if (BuildDir().rfind(Src() + "/", 0) != 0) hide += "\nmount -t tmpfs none " + Q(BuildDir());
+  const std::string run = "cd " + Q(d) + " && env -u RAVEN_DATA_DIR " + Q(Exe(p)) + " f16 --delay 0.08 --out " +
+                          Q(d + "/f16") + " && test ! -e " + Q(Src() + "/worlds");
+  const std::string script = WriteIn(d, "hidden.sh", "set -e\n" + hide + "\n" + run + "\n");
+  const Result r = Sh("unshare -m sh " + Q(script), d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("parameters from " + Data(p) + "/worlds/experiments/f16/tuned/tau080.json"), std::string::npos)
+      << r.out;
+  EXPECT_TRUE(fs::exists(d + "/f16/table_tau080.md"));
+  EXPECT_TRUE(fs::is_directory(Src() + "/worlds"));  // hidden from that run only
 }
 
 // A project of its own: find_package(Raven) with the prefix on
