@@ -47,23 +47,26 @@ nlohmann::json FaultJson(const Fault& f, const RunSummary& run, const std::vecto
 
 }  // namespace
 
-// The time series of a run (when written) and its last rows, kept for the
-// diagnosis of a numerical fault.
+// The time series of a run (when written, or handed to RunOptions::on_row)
+// and its last rows, kept for the diagnosis of a numerical fault.
 struct Simulation::Recorder {
   std::unique_ptr<engine::CsvLog> log;
   std::deque<std::vector<double>> recent;
+  const std::function<void(const std::vector<double>&)>* on_row = nullptr;
 
   // Records the simulation's current row.
   void record(const Simulation& sim) {
     recent.push_back(sim.log_row());
     if (recent.size() > kFaultRows) recent.pop_front();
     if (log) log->row(recent.back());
+    if (on_row && *on_row) (*on_row)(recent.back());
   }
 };
 
 RunSummary Simulation::run(const RunOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
   Recorder rec;
+  rec.on_row = &opts.on_row;
   if (!opts.out_dir.empty()) {
     std::filesystem::create_directories(opts.out_dir);
     // Outputs of an earlier run in the same folder would look like this one's.

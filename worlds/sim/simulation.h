@@ -138,6 +138,10 @@ struct RunOptions {
   // and its recovery; a run without a failure flies its whole duration.
   double stop_after_failure_s = -1.0;
   std::vector<std::string> command;  // the command line, recorded in the summary
+  // Called with every row of the time series (log_columns() order: the rows
+  // timeseries.csv gets, whether or not it is written), e.g. to keep the
+  // series in memory (the Python module). Like the observer, it reads only.
+  std::function<void(const std::vector<double>& row)> on_row;
 };
 
 class Simulation {
