@@ -13,6 +13,7 @@
 #   raven_f16         : raven_controllers (+ NLopt)
 #   raven_experiments : raven_sim, raven_f16 (+ MPI)
 #   raven_cli, raven  : raven_experiments (+ CLI11)
+#   raven_python      : raven_experiments (+ pybind11, Python 3, numpy; optional: the `raven` Python module)
 # (worlds/CMakeLists.txt and ARCHITECTURE.md draw it.)
 cmake_minimum_required(VERSION 3.25)
 project(raven VERSION 0.1.0 LANGUAGES CXX)
