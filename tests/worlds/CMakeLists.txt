@@ -24,3 +24,20 @@ raven_add_test(test_fuzz_regressions test_fuzz_regressions.cpp raven_experiments
 # raven bench --quick: the CI smoke run of the performance harness (no timing thresholds).
 raven_add_test(test_bench test_bench.cpp raven_experiments)
 add_dependencies(test_bench raven)
+# The raven Python module (worlds/python/), when it is built: test_python.py
+# run by its Python with the module's build folder on PYTHONPATH, one ctest
+# per test class (Python.Run, Python.Errors, ...). They compare with the
+# `raven` binary's outputs for the same scenario and seed.
+if(TARGET raven_python)
+  if(RAVEN_PYTHON_HAS_PANDAS)
+    foreach(cls Run Errors Compare Sweep Readme Interrupt)
+      add_test(NAME Python.${cls}
+               COMMAND ${Python3_EXECUTABLE} -m unittest -v test_python.${cls}
+               WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+      set_tests_properties(Python.${cls} PROPERTIES ENVIRONMENT
+        "PYTHONPATH=$<TARGET_FILE_DIR:raven_python>/..;RAVEN_BIN=$<TARGET_FILE:raven>;RAVEN_SOURCE_ROOT=${CMAKE_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+    endforeach()
+  else()
+    message(STATUS "raven Python module: its tests need pandas (apt-get install python3-pandas); not registered")
+  endif()
+endif()

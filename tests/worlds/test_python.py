@@ -1,0 +1,419 @@
+"""Tests of the raven Python module (worlds/python/).
+
+ctest runs one class each (Python.Run, Python.Errors, Python.Compare,
+Python.Sweep, Python.Readme, Python.Interrupt) with the module's build folder on
+PYTHONPATH, RAVEN_BIN the `raven` binary and RAVEN_SOURCE_ROOT the tree.
+What the module gives is checked against what the binary writes for the
+same scenario, overrides and seed: the same libraries must give the same
+figures, to the last digit the files carry.
+"""
+
+import csv
+import io
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import unittest
+
+import numpy as np
+import pandas as pd
+
+import raven
+
+ROOT = os.environ["RAVEN_SOURCE_ROOT"]
+RAVEN_BIN = os.environ["RAVEN_BIN"]
+
+# Summary keys that differ between two flights of one run: the wall time and
+# the command line (the binary records its own; the module none).
+VOLATILE = ("wall_s", "realtime_factor", "command")
+
+
+def world(name):
+    return os.path.join(ROOT, "worlds", name)
+
+
+def cli(*args):
+    """Runs the raven binary; returns the finished process (text output)."""
+    return subprocess.run([RAVEN_BIN, *args], capture_output=True, text=True, timeout=600)
+
+
+def start_cli(*args):
+    """Starts the raven binary in the background (it flies while Python does)."""
+    return subprocess.Popen([RAVEN_BIN, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(proc):
+    out, err = proc.communicate(timeout=600)
+    if proc.returncode != 0:
+        raise AssertionError(f"raven exited {proc.returncode}: {err}")
+    return out
+
+
+def stable(summary):
+    return {k: v for k, v in summary.items() if k not in VOLATILE}
+
+
+def read_json(path):
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def read_text(path):
+    with open(path, encoding="utf-8") as f:
+        return f.read()
+
+
+def csv_cell(x):
+    """A number as timeseries.csv writes it (C++ ostream, precision 9: %.9g)."""
+    return "nan" if math.isnan(x) else "%.9g" % x
+
+
+class Run(unittest.TestCase):
+    """A scenario loaded, flown and read back: the time series and the summary."""
+
+    @classmethod
+    def setUpClass(cls):
+        # The whole default world (30 s, three vehicles, the failure), flown
+        # by the module and, at the same time, by `raven run` with the same seed.
+        cls.tmp = tempfile.TemporaryDirectory(prefix="raven_py_run_")
+        cls.cli_out = os.path.join(cls.tmp.name, "cli")
+        cls.seed = 5
+        proc = start_cli("run", world("default.yaml"), "--seed", str(cls.seed), "--out", cls.cli_out, "-q")
+        cls.scenario = raven.load(world("default.yaml"), seed=cls.seed)
+        cls.flown = cls.scenario.run()
+        finish(proc)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def cli_rows(self):
+        with open(os.path.join(self.cli_out, "timeseries.csv"), encoding="utf-8") as f:
+            return list(csv.reader(f))
+
+    def test_the_default_world_gives_a_dataframe_with_the_time_series_columns_and_rows(self):
+        df = self.flown.dataframe()
+        self.assertIsInstance(df, pd.DataFrame)
+        rows = self.cli_rows()
+        self.assertEqual(list(df.columns), rows[0])
+        self.assertEqual(len(df), len(rows) - 1)
+        # One row at t = 0 and one per log period over the whole duration.
+        self.assertEqual(len(df), round(self.scenario.duration_s * self.scenario.log_hz) + 1)
+        self.assertEqual(df["t"].iloc[-1], self.flown.summary["simulated_s"])
+        self.assertIn("d_min", df.columns)  # a formation world
+        for v in self.scenario.vehicles:
+            self.assertIn(v + ".lambda_hat", df.columns)
+
+    def test_every_value_is_the_command_lines_for_the_same_seed(self):
+        rows = self.cli_rows()
+        values = self.flown.array
+        self.assertEqual(values.shape, (len(rows) - 1, len(rows[0])))
+        mismatches = [(r, c, rows[r + 1][c], csv_cell(values[r, c]))
+                      for r in range(values.shape[0]) for c in range(values.shape[1])
+                      if rows[r + 1][c].replace("-nan", "nan") != csv_cell(values[r, c])]
+        self.assertEqual(mismatches[:5], [])
+
+    def test_the_summary_is_the_command_lines_summary_json(self):
+        cli_summary = read_json(os.path.join(self.cli_out, "summary.json"))
+        self.assertIsInstance(self.flown.summary, dict)
+        self.assertEqual(stable(self.flown.summary), stable(cli_summary))
+        self.assertEqual(self.flown.state_hash, cli_summary["state_hash"])
+        self.assertEqual(self.flown.summary["seed"], self.seed)
+        self.assertTrue(self.flown.ok)
+        # The swarm's figures of tables 6.1-6.4 are there.
+        self.assertEqual(self.flown.summary["swarm"]["tracking_error"], cli_summary["swarm"]["tracking_error"])
+
+    def test_the_time_series_as_numpy_arrays(self):
+        ts = self.flown.timeseries
+        self.assertEqual(list(ts), self.flown.columns)
+        df = self.flown.dataframe()
+        for name in ("t", "d_min", self.scenario.vehicles[0] + ".z"):
+            self.assertIsInstance(ts[name], np.ndarray)
+            self.assertEqual(ts[name].dtype, np.float64)
+            np.testing.assert_array_equal(ts[name], df[name].to_numpy())
+        pd.testing.assert_frame_equal(raven.to_dataframe(self.flown), df)
+
+    def test_overrides_take_effect_as_the_command_lines_set(self):
+        sets = ["duration=3", "vehicles.0.controller.type=mrac"]
+        proc = start_cli("run", world("default.yaml"), "--seed", "2", *sum([["--set", s] for s in sets], []),
+                         "--out", os.path.join(self.tmp.name, "set"), "-q")
+        as_dict = raven.run(world("default.yaml"), set={"duration": 3, "vehicles.0.controller.type": "mrac"}, seed=2)
+        as_list = raven.run(world("default.yaml"), set=sets, seed=2)
+        finish(proc)
+        cli_summary = read_json(os.path.join(self.tmp.name, "set", "summary.json"))
+        self.assertEqual(as_dict.summary["overrides"], sets)
+        self.assertEqual(as_dict.summary["simulated_s"], 3)
+        self.assertEqual(len(as_dict.dataframe()), round(3 * self.scenario.log_hz) + 1)
+        self.assertEqual(as_dict.state_hash, as_list.state_hash)
+        self.assertEqual(stable(as_dict.summary), stable(cli_summary))
+        # The controller override changed the flight: not the baseline's (once
+        # the circle starts at 2 s; MRAC's dead-zone holds it still in the hover).
+        baseline = raven.run(world("default.yaml"), set={"duration": 3}, seed=2)
+        self.assertNotEqual(baseline.state_hash, as_dict.state_hash)
+
+    def test_the_seed_is_the_runs(self):
+        a = raven.run(world("default.yaml"), set={"duration": 1}, seed=11)
+        b = raven.run(world("default.yaml"), set={"duration": 1}, seed=12)
+        self.assertEqual((a.summary["seed"], b.summary["seed"]), (11, 12))
+        self.assertNotEqual(a.state_hash, b.state_hash)  # the world has sensor noise
+        again = raven.run(world("default.yaml"), set={"duration": 1}, seed=11)
+        self.assertEqual(a.state_hash, again.state_hash)
+        np.testing.assert_array_equal(a.array, again.array)
+
+    def test_values_are_written_as_yaml(self):
+        s = raven.load(world("default.yaml"), set={"collisions.dynamics": True, "room.size": [9, 9, 4.5],
+                                                   "duration": 2})
+        self.assertEqual(s.overrides, ["collisions.dynamics=true", "room.size=[9, 9, 4.5]", "duration=2"])
+        self.assertEqual(s.duration_s, 2)
+
+    def test_a_scenario_from_text_flies_as_the_file_does(self):
+        text = read_text(world("hover.yaml"))
+        from_text = raven.loads(text, source="hover-text.yaml", set={"duration": 1})
+        from_file = raven.run(world("hover.yaml"), set={"duration": 1})
+        self.assertEqual(from_text.source, "hover-text.yaml")
+        self.assertEqual(from_text.run().state_hash, from_file.state_hash)
+
+    def test_a_run_the_watchdog_stops_is_a_summary_not_an_exception(self):
+        sets = {"duration": 1, "inject": [{"vehicle": 0, "time": 0.25, "into": "force"}]}
+        out = os.path.join(self.tmp.name, "fault")
+        p = cli("run", world("hover.yaml"), "--set", "duration=1", "--set",
+                "inject=[{vehicle: 0, time: 0.25, into: force}]", "--out", out, "-q")
+        self.assertEqual(p.returncode, 3, p.stderr)  # the command line's exit code for a fault
+        r = raven.run(world("hover.yaml"), set=sets)
+        self.assertFalse(r.ok)
+        self.assertEqual(r.summary["status"], "numerical_fault")
+        self.assertEqual(stable(r.summary), stable(read_json(os.path.join(out, "summary.json"))))
+        # The time series ends with the row at the fault.
+        self.assertEqual(r.array[-1, 0], r.summary["simulated_s"])
+        self.assertLess(r.summary["simulated_s"], 1)
+
+    def test_out_writes_the_files_raven_run_writes(self):
+        out = os.path.join(self.tmp.name, "py_out")
+        r = raven.run(world("hover.yaml"), set={"duration": 1}, out=out)
+        self.assertEqual(stable(read_json(os.path.join(out, "summary.json"))), stable(r.summary))
+        with open(os.path.join(out, "timeseries.csv"), encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        self.assertEqual(rows[0], r.columns)
+        self.assertEqual(len(rows) - 1, r.array.shape[0])
+
+
+class Errors(unittest.TestCase):
+    """Bad input raises a Python exception with the command line's one line; the interpreter lives on."""
+
+    def cli_error(self, *args):
+        p = cli(*args)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        lines = p.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, p.stderr)
+        return lines[0]
+
+    def test_a_bad_key_raises_the_located_message(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "bad.yaml")
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(read_text(world("hover.yaml")) + "\nduratoin: 3\n")
+            expected = self.cli_error("validate", path)
+            with self.assertRaises(raven.ScenarioError) as e:
+                raven.load(path)
+        self.assertIsInstance(e.exception, ValueError)
+        self.assertEqual(str(e.exception), expected)
+        self.assertRegex(str(e.exception), r"^.*bad\.yaml:\d+:\d+: error: .*duratoin")
+
+    def test_a_bad_override_raises_the_command_lines_message(self):
+        for key, value in (("formation.radius", -1), ("vehicles.7.mass", 1), ("duration", "[1, 2")):
+            with self.subTest(key=key):
+                expected = self.cli_error("validate", world("default.yaml"), "--set", f"{key}={value}")
+                with self.assertRaises(raven.ScenarioError) as e:
+                    raven.load(world("default.yaml"), set={key: value})
+                self.assertEqual(str(e.exception), expected)
+
+    def test_a_missing_file_raises(self):
+        path = os.path.join(ROOT, "worlds", "no_such_world.yaml")
+        expected = self.cli_error("validate", path)
+        for call in (lambda: raven.load(path), lambda: raven.compare(path), lambda: raven.sweep(path)):
+            with self.assertRaises(raven.ScenarioError) as e:
+                call()
+            self.assertEqual(str(e.exception), expected)
+
+    def test_bad_arguments_raise_value_errors(self):
+        default = world("default.yaml")
+        # The sweep's axes are read by the command line's parsers, with their messages.
+        expected = self.cli_error("sweep", world("circle_pillar.yaml"), "--theta-fail", "1:2", "--out",
+                                  os.path.join(tempfile.gettempdir(), "raven_py_never"))
+        with self.assertRaises(ValueError) as e:
+            raven.sweep(world("circle_pillar.yaml"), theta_fail="1:2")
+        self.assertEqual("raven: error: " + str(e.exception), expected)
+        with self.assertRaisesRegex(ValueError, "outer: unknown outer loop 'sideways'"):
+            raven.compare(default, inner=["baseline"], outer=["sideways"])
+        with self.assertRaisesRegex(ValueError, "seed: must be a whole number >= 0"):
+            raven.load(default, seed=-1)
+        with self.assertRaises(TypeError):
+            raven.load(default, seed=1.5)
+        with self.assertRaises(ValueError):
+            raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.0], jobs=-1)
+
+    def test_an_unknown_inner_loop_raises_a_scenario_error(self):
+        with self.assertRaises(raven.ScenarioError) as e:
+            raven.compare(world("hover.yaml"), inner=["baseline", "pid"])
+        self.assertIn("pid", str(e.exception))
+        self.assertEqual(len(str(e.exception).splitlines()), 1)
+        # Nothing was flown, and the interpreter is fine: the next call works.
+        self.assertTrue(raven.run(world("hover.yaml"), set={"duration": 0.5}).ok)
+
+
+class Compare(unittest.TestCase):
+    """raven.compare gives the table `raven compare` writes, as a DataFrame."""
+
+    def compare_both(self, name, inner, outer, sets, seed):
+        with tempfile.TemporaryDirectory(prefix="raven_py_compare_") as tmp:
+            args = ["compare", world(name), "--inner", ",".join(inner), "--seed", str(seed), "--out", tmp, "-q"]
+            if outer:
+                args += ["--outer", ",".join(outer)]
+            for k, v in sets.items():
+                args += ["--set", f"{k}={v}"]
+            proc = start_cli(*args)
+            c = raven.compare(world(name), inner=inner, outer=outer, set=sets, seed=seed)
+            finish(proc)
+            files = {f: read_text(os.path.join(tmp, f)) for f in ("compare.csv", "compare.md")}
+            summaries = {label: read_json(os.path.join(tmp, label.replace("/", "-"), "summary.json"))
+                         for label in c.labels}
+        return c, files, summaries
+
+    def test_the_four_combinations_of_the_pillar_mission(self):
+        inner, outer = ["baseline", "mrac"], ["baseline", "adaptive"]
+        c, files, summaries = self.compare_both("default.yaml", inner, outer, {"duration": 6}, seed=4)
+        table = c.table
+        self.assertIsInstance(table, pd.DataFrame)
+        self.assertEqual(len(table), len(inner) * len(outer))
+        self.assertEqual(list(table.index), [f"{i}/{o}" for i in inner for o in outer])
+        self.assertEqual(c.labels, list(table.index))
+        header = files["compare.csv"].splitlines()[0].split(",")
+        self.assertEqual(["run"] + list(table.columns), header)
+        self.assertEqual(c.csv, files["compare.csv"])
+        self.assertEqual(c.markdown, files["compare.md"])
+        cli_table = pd.read_csv(io.StringIO(files["compare.csv"]), index_col="run")
+        cli_table["note"] = cli_table["note"].fillna("")
+        pd.testing.assert_frame_equal(table, cli_table)
+        for label in c.labels:
+            self.assertEqual(stable(c.summaries[label]), stable(summaries[label]))
+        # The normalisation: the first run's errors are the unit.
+        self.assertEqual(table["tracking_error_norm"].iloc[0], 1)
+        self.assertEqual(table["tracking_error"].dtype, np.float64)
+
+    def test_a_single_vehicle_world_tabulates_one_row_per_figure(self):
+        inner = ["baseline", "mrac"]
+        c, files, _ = self.compare_both("ch3_hover_failure.yaml", inner, [], {"duration": 4}, seed=1)
+        table = c.table
+        self.assertEqual(list(table.columns), ["unit"] + inner)
+        body = [line for line in files["compare.csv"].splitlines()[1:] if not line.startswith("note,")]
+        self.assertEqual(list(table.index), [line.split(",")[0] for line in body])
+        self.assertEqual(c.csv, files["compare.csv"])
+        for label in inner:
+            self.assertEqual(table[label].dtype, np.float64)
+        self.assertEqual(set(table.attrs["notes"]), set(inner))
+        cli_table = pd.read_csv(io.StringIO("\n".join(files["compare.csv"].splitlines()[:-1]) + "\n"),
+                                index_col="figure")
+        pd.testing.assert_frame_equal(table, cli_table, check_dtype=False)
+
+
+class Sweep(unittest.TestCase):
+    """raven.sweep gives the rows `raven sweep` writes to runs.csv, as a DataFrame."""
+
+    def test_the_rows_are_the_command_lines(self):
+        thetas, combos = [-2.06, -1.5], ["bi-bo", "ai-ao"]
+        with tempfile.TemporaryDirectory(prefix="raven_py_sweep_") as tmp:
+            cli_out = os.path.join(tmp, "cli")
+            proc = start_cli("sweep", world("circle_pillar.yaml"), "--theta-fail", ",".join(map(str, thetas)),
+                             "--combos", ",".join(combos), "--after-failure", "1", "--set", "delay=0,0.01",
+                             "--jobs", "1", "--no-plot", "-q", "--out", cli_out)
+            s = raven.sweep(world("circle_pillar.yaml"), theta_fail=np.array(thetas), combos=combos,
+                            set={"delay": [0, 0.01]}, after_failure=1, jobs=1)
+            finish(proc)
+            runs_csv = read_text(os.path.join(cli_out, "runs.csv"))
+            regions_csv = read_text(os.path.join(cli_out, "regions.csv"))
+            cli_rows = pd.read_csv(os.path.join(cli_out, "runs.csv"),
+                                   dtype={"combo": str, "status": str, "reason": str, "state_hash": str})
+        self.assertIsNone(s.out)
+        self.assertEqual(s.runs_csv, runs_csv)
+        self.assertEqual(s.regions_csv, regions_csv)
+        rows = s.rows
+        self.assertIsInstance(rows, pd.DataFrame)
+        self.assertEqual(len(rows), len(thetas) * len(combos) * 2)
+        self.assertEqual((s.total, s.ran, s.failed), (len(rows), len(rows), 0))
+        self.assertEqual(list(rows.columns), runs_csv.splitlines()[0].split(","))
+        self.assertEqual(list(rows["index"]), list(range(len(rows))))
+        pd.testing.assert_frame_equal(rows, cli_rows)
+        self.assertEqual(sorted(set(rows["combo"])), sorted(combos))
+        self.assertEqual(sorted(set(rows["set:delay"])), [0, 0.01])
+        self.assertEqual(set(rows["status"]), {"ok"})
+        self.assertIsInstance(s.regions, pd.DataFrame)
+        self.assertGreater(len(s.regions), 0)
+
+    def test_a_sweep_in_a_folder_resumes(self):
+        with tempfile.TemporaryDirectory(prefix="raven_py_sweep_") as tmp:
+            args = dict(theta_fail=[-2.06], combos="bi-bo", after_failure=0.5, jobs=1, out=tmp)
+            first = raven.sweep(world("circle_pillar.yaml"), **args)
+            again = raven.sweep(world("circle_pillar.yaml"), resume=True, **args)
+            self.assertTrue(os.path.exists(os.path.join(tmp, "runs.csv")))
+        self.assertEqual((first.ran, again.ran, again.reused), (1, 0, 1))
+        pd.testing.assert_frame_equal(first.rows, again.rows)
+        self.assertEqual(again.out, tmp)
+
+
+class Readme(unittest.TestCase):
+    """The README's example runs from the source root and prints `raven compare`'s table."""
+
+    def test_the_example_prints_the_command_lines_table(self):
+        readme = read_text(os.path.join(ROOT, "README.md"))
+        section = readme[readme.index("\n## Python\n"):]
+        code = section[section.index("```python\n") + len("```python\n"):]
+        code = code[:code.index("```")]
+        self.assertLessEqual(len(code.strip().splitlines()), 10)
+        with tempfile.TemporaryDirectory(prefix="raven_py_readme_") as tmp:
+            proc = start_cli("compare", world("default.yaml"), "--inner", "baseline,mrac", "--outer",
+                             "baseline,adaptive", "--out", tmp, "-q")
+            example = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                                     timeout=600)
+            finish(proc)
+            cli_table = pd.read_csv(os.path.join(tmp, "compare.csv"), index_col="run")
+        self.assertEqual(example.returncode, 0, example.stderr)
+        columns = ["tracking_error_norm", "formation_error_norm", "d_min_m", "departure_radius_m",
+                   "vehicle_collisions", "obstacle_collisions"]
+        expected = cli_table[columns].round(3).to_string()
+        self.assertEqual(example.stdout.splitlines()[:len(cli_table) + 2], expected.splitlines())
+
+
+class Interrupt(unittest.TestCase):
+    """Ctrl-C stops a run with KeyboardInterrupt, and the interpreter carries on."""
+
+    def test_ctrl_c_stops_a_long_run(self):
+        script = textwrap.dedent(f"""
+            import raven, sys
+            try:
+                print("flying", flush=True)
+                raven.run({world("default.yaml")!r}, set={{"duration": 3600}})
+                print("finished")
+            except KeyboardInterrupt:
+                print("interrupted")
+            print("still alive:", raven.run({world("hover.yaml")!r}, set={{"duration": 0.2}}).ok)
+        """)
+        p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.assertEqual(p.stdout.readline().strip(), "flying")
+        try:
+            p.wait(timeout=1.0)  # the run goes on: it has an hour to fly
+        except subprocess.TimeoutExpired:
+            pass
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+        self.assertEqual(p.returncode, 0, err)
+        self.assertEqual(out.split(), ["interrupted", "still", "alive:", "True"])
+
+
+if __name__ == "__main__":
+    unittest.main()
