@@ -15,6 +15,12 @@ if(NOT RAVEN_PYTHON)
   message(STATUS "raven Python module: not built (RAVEN_PYTHON=OFF)")
   return()
 endif()
+# An instrumented module would need the sanitizers' runtime preloaded into
+# the interpreter: the reliability builds (RELIABILITY.md) go without it.
+if(RAVEN_SANITIZE OR RAVEN_FUZZ)
+  message(STATUS "raven Python module: not built (RAVEN_SANITIZE or RAVEN_FUZZ)")
+  return()
+endif()
 
 # Whether `exe` imports `module`.
 function(raven_python_imports exe module result)
