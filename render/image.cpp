@@ -7,7 +7,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "render/internal/font.h"
+#include "render/internal/text.h"
 
 namespace raven::render {
 
@@ -27,34 +27,61 @@ void FillRect(Image& img, int x, int y, int w, int h, const Rgb& colour, float a
   }
 }
 
-int TextWidth(const std::string& text, int scale) {
-  return static_cast<int>(text.size()) * (internal::kGlyphW + 1) * scale;
+int TextWidth(const std::string& text, int px) {
+  int w = 0;
+  for (const char32_t c : internal::DecodeUtf8(text)) w += internal::Glyph(c, px).advance;
+  return w;
 }
 
-static void DrawGlyphs(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour) {
-  uint8_t c[3];
-  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
-  for (size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == ' ') continue;
-    const uint8_t* g = internal::Glyph(text[i]);
-    const int gx = x + static_cast<int>(i) * (internal::kGlyphW + 1) * scale;
-    for (int r = 0; r < internal::kGlyphH; ++r)
-      for (int col = 0; col < internal::kGlyphW; ++col) {
-        if (!(g[r] & (1 << (internal::kGlyphW - 1 - col)))) continue;
-        for (int yy = std::max(0, y + r * scale); yy < std::min(img.height, y + (r + 1) * scale); ++yy)
-          for (int xx = std::max(0, gx + col * scale); xx < std::min(img.width, gx + (col + 1) * scale); ++xx) {
-            uint8_t* p = img.pixel(xx, yy);
-            p[0] = c[0], p[1] = c[1], p[2] = c[2], p[3] = 255;
-          }
-      }
+int TextHeight(int px) { return internal::Metrics(px).line_height; }
+
+std::string FontFile() { return internal::FontFile(); }
+
+std::string CheckFont() {
+  try {
+    internal::Metrics(12);
+    return "";
+  } catch (const std::exception& e) {
+    return e.what();
   }
 }
 
-int DrawText(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour) {
-  const int s = std::max(1, scale / 2);
-  DrawGlyphs(img, x + s, y + s, text, scale, Rgb(0.0f, 0.0f, 0.0f));
-  DrawGlyphs(img, x, y, text, scale, colour);
-  return TextWidth(text, scale);
+// Blends the glyphs' coverage (times `opacity`, 0..256) in `colour` into the image.
+static void DrawGlyphs(Image& img, int x, int baseline, const std::vector<char32_t>& text, int px, const int c[3],
+                       int opacity) {
+  int pen = x;
+  for (const char32_t ch : text) {
+    const internal::GlyphBitmap& g = internal::Glyph(ch, px);
+    const int gx = pen + g.left, gy = baseline - g.top;
+    for (int r = 0; r < g.rows; ++r) {
+      const int yy = gy + r;
+      if (yy < 0 || yy >= img.height) continue;
+      for (int col = 0; col < g.width; ++col) {
+        const int xx = gx + col;
+        if (xx < 0 || xx >= img.width) continue;
+        const int a = (g.coverage[static_cast<size_t>(r) * g.width + col] * opacity) >> 8;
+        if (a == 0) continue;
+        uint8_t* p = img.pixel(xx, yy);
+        for (int k = 0; k < 3; ++k) p[k] = static_cast<uint8_t>(p[k] + (((c[k] - p[k]) * a + 127) / 255));
+        p[3] = 255;
+      }
+    }
+    pen += g.advance;
+  }
+}
+
+int DrawText(Image& img, int x, int y, const std::string& text, int px, const Rgb& colour, bool shadow) {
+  const std::vector<char32_t> cps = internal::DecodeUtf8(text);
+  const int baseline = y + internal::Metrics(px).ascender;
+  if (shadow) {
+    const int dark[3] = {0, 0, 0};
+    const int s = std::max(1, px / 14);
+    DrawGlyphs(img, x + s, baseline + s, cps, px, dark, 200);
+  }
+  int c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<int>(std::clamp(colour[k], 0.0f, 1.0f) * 255.0f + 0.5f);
+  DrawGlyphs(img, x, baseline, cps, px, c, 256);
+  return TextWidth(text, px);
 }
 
 void WritePng(const std::string& path, const Image& img, int level) {

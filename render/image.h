@@ -1,5 +1,5 @@
 // An RGBA8 image, rows top to bottom, and what is done to images after
-// rendering: text and boxes for overlays, PNG files.
+// rendering: text (FreeType) and boxes for overlays, PNG files.
 #pragma once
 
 #include <cstdint>
@@ -22,12 +22,21 @@ struct Image {
 
 // Blends a filled rectangle (alpha 0..1) into the image, clipped.
 void FillRect(Image& img, int x, int y, int w, int h, const Rgb& colour, float alpha = 1.0f);
-// Draws text with the built-in 5x7 font, each font pixel `scale` pixels,
-// top-left corner at (x, y), with a one-pixel dark shadow. Returns the width.
-int DrawText(Image& img, int x, int y, const std::string& text, int scale, const Rgb& colour);
-// Width and height of text drawn at `scale` [px].
-int TextWidth(const std::string& text, int scale);
-inline int TextHeight(int scale) { return 7 * scale; }
+// Text, drawn with FreeType from DejaVu Sans (render/internal/text.cpp),
+// anti-aliased, UTF-8. `px` is the font's pixel size (its em); (x, y) is the
+// top-left corner of the line box. With `shadow` a dark copy one pixel or so
+// down and right keeps it readable on any background. Returns the width [px].
+// Throws std::runtime_error if the font cannot be found or loaded.
+int DrawText(Image& img, int x, int y, const std::string& text, int px, const Rgb& colour, bool shadow = true);
+// Width of a line of text [px], and the height of a line (baseline to baseline) at `px`.
+int TextWidth(const std::string& text, int px);
+int TextHeight(int px);
+// The font file text is drawn with (see internal/text.h: $RAVEN_FONT, the
+// configured DejaVu Sans, the usual places); throws std::runtime_error
+// naming the paths tried.
+std::string FontFile();
+// "" if text can be drawn (the font is found and loads), else one line saying why.
+std::string CheckFont();
 
 // Writes a PNG (zlib level 0..9; 1 is fast). Throws std::runtime_error.
 void WritePng(const std::string& path, const Image& img, int level = 1);

@@ -235,6 +235,8 @@ using engine::Fixed;
 
 }  // namespace
 
+int OverlayFontPx(int height) { return std::max(11, static_cast<int>(std::lround(height / 40.0))); }
+
 const Image& Renderer::render(const Scene& scene, const FrameState& state, const Camera& camera,
                               const std::string& camera_label) {
   Impl& m = *impl_;
@@ -470,38 +472,38 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
 
   // Overlay: title and time top-left, legend top-right, event lines below the title.
   if (opts_.overlay) {
-    const int s = std::max(1, static_cast<int>(std::lround(m.h / 360.0)));
-    const int lh = 10 * s, pad = 4 * s;
+    const int px = OverlayFontPx(m.h);
+    const int lh = TextHeight(px), pad = std::max(3, px / 3);
     std::vector<std::string> left;
     left.push_back(scene.title + "   t = " + Fixed(state.t_s, 2) + " s");
     if (!camera_label.empty()) left.push_back("camera: " + camera_label);
     for (const std::string& l : state.overlay) left.push_back(l);
     int wmax = 0;
-    for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, s));
+    for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, px));
     FillRect(m.image, 0, 0, wmax + 2 * pad, static_cast<int>(left.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
     for (size_t k = 0; k < left.size(); ++k)
-      DrawText(m.image, pad, pad + static_cast<int>(k) * lh, left[k], s, pal.text);
+      DrawText(m.image, pad, pad + static_cast<int>(k) * lh, left[k], px, pal.text);
 
     std::vector<std::string> legend;
     for (size_t i = 0; i < nv; ++i) {
       std::string l = scene.vehicles[i].name;
       const VehicleFrame& v = state.vehicles[i];
       for (int k = 0; k < 4; ++k)
-        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " " + Fixed(v.lambda[k], 2);
-      if (v.crashed) l += "  CRASHED";
-      else if (v.down) l += "  DOWN";
+        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " \u03bb " + Fixed(v.lambda[k], 2);
+      if (v.crashed) l += "  crashed";
+      else if (v.down) l += "  down";
       legend.push_back(l);
     }
     if (!legend.empty()) {
       int lw = 0;
-      for (const auto& l : legend) lw = std::max(lw, TextWidth(l, s));
-      const int sw = 7 * s;  // swatch
+      for (const auto& l : legend) lw = std::max(lw, TextWidth(l, px));
+      const int sw = std::max(6, px * 2 / 3);  // swatch
       const int bw = lw + sw + 3 * pad, x0 = m.w - bw;
       FillRect(m.image, x0, 0, bw, static_cast<int>(legend.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
       for (size_t i = 0; i < legend.size(); ++i) {
         const int y = pad + static_cast<int>(i) * lh;
-        FillRect(m.image, x0 + pad, y, sw, sw, scene.vehicles[i].colour);
-        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], s, pal.text);
+        FillRect(m.image, x0 + pad, y + (lh - sw) / 2, sw, sw, scene.vehicles[i].colour);
+        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], px, pal.text);
       }
     }
   }

@@ -45,4 +45,7 @@ class Renderer {
 // Tiles equally sized images into a grid, `cols` per row, row-major.
 Image ComposeGrid(const std::vector<const Image*>& tiles, int cols);
 
+// The overlay's font size [px] on a frame `height` pixels high.
+int OverlayFontPx(int height);
+
 }  // namespace raven::render

@@ -132,6 +132,16 @@ TEST(RenderCli, BadScenarioIsAnError) {
   EXPECT_NE(r.err.find("duration"), std::string::npos) << r.err;
 }
 
+// The font is found robustly or named in one clear line.
+TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
+  const fs::path d = Dir();
+  const std::string bogus = (d / "no_such_font.ttf").string();
+  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
+                         "RAVEN_FONT='" + bogus + "'");
+  ExpectOneLineError(r, "raven: error: font not found", bogus);
+  EXPECT_FALSE(fs::exists(d / "m.mp4"));
+}
+
 TEST(PlotCli, FiguresFromARun) {
   const fs::path d = Dir();
   const fs::path run = d / "run";

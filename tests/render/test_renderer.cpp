@@ -2,10 +2,14 @@
 // renderer uses (render::ProjectToPixel).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <set>
+#include <thread>
 
 #include "render/camera.h"
+#include "render/image.h"
 #include "render/renderer.h"
 
 namespace raven::render {
@@ -187,9 +191,121 @@ TEST(Renderer, OverlayDrawsText) {
   const Image a = plain.render(s, f, cam);
   const Image b = text.render(s, f, cam, "birdseye");
   int bright = 0;
-  for (int y = 0; y < 12; ++y)
+  for (int y = 0; y < 20; ++y)
     for (int x = 0; x < 60; ++x) bright += b.pixel(x, y)[0] > 220 && a.pixel(x, y)[0] < 200;
   EXPECT_GT(bright, 20);
+}
+
+// Text on a uniform image: which pixels it changed, and how many levels of
+// grey it left there.
+struct Ink {
+  int changed = 0, full = 0, partial = 0;
+  int x0 = 1 << 30, x1 = -1, y0 = 1 << 30, y1 = -1;  // bounding box of the changed pixels
+};
+Ink InkOf(const Image& img, uint8_t background) {
+  Ink k;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const uint8_t v = img.pixel(x, y)[1];
+      if (v == background) continue;
+      ++k.changed;
+      (v == 255 ? k.full : k.partial) += 1;
+      k.x0 = std::min(k.x0, x), k.x1 = std::max(k.x1, x), k.y0 = std::min(k.y0, y), k.y1 = std::max(k.y1, y);
+    }
+  return k;
+}
+
+Image Uniform(int w, int h, uint8_t v) {
+  Image img(w, h);
+  for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = (i % 4 == 3) ? 255 : v;
+  return img;
+}
+
+// Issue 18: text comes from FreeType (DejaVu Sans), anti-aliased, in mixed
+// case: a lower-case glyph is not its capital, and units read "m/s".
+TEST(Text, AntiAliasedMixedCaseWithinItsBox) {
+  const int px = 18;
+  Image lower = Uniform(200, 40, 128), upper = Uniform(200, 40, 128);
+  const int wl = DrawText(lower, 10, 5, "6.80 m/s", px, Rgb(1, 1, 1), false);
+  const int wu = DrawText(upper, 10, 5, "6.80 M/S", px, Rgb(1, 1, 1), false);
+  EXPECT_FALSE(lower.rgba == upper.rgba);
+  EXPECT_GT(wu, 0);
+  EXPECT_NE(TextWidth("s", px), TextWidth("S", px));  // proportional: s is narrower than S
+  EXPECT_EQ(wl, TextWidth("6.80 m/s", px));
+  const Ink k = InkOf(lower, 128);
+  EXPECT_GT(k.full, 0);
+  // Anti-aliased: edges in between the text and the background, many levels of them.
+  EXPECT_GT(k.partial, k.full / 4) << k.partial << " partial, " << k.full << " full";
+  std::set<uint8_t> levels;
+  for (size_t i = 1; i < lower.rgba.size(); i += 4) levels.insert(lower.rgba[i]);
+  EXPECT_GT(levels.size(), 16u);
+  // Inside the box the layout reserves: [x, x + width) by one line height.
+  EXPECT_GE(k.x0, 10);
+  EXPECT_LT(k.x1, 10 + wl);
+  EXPECT_GE(k.y0, 5);
+  EXPECT_LT(k.y1, 5 + TextHeight(px));
+  // Lower case is lower: the x-height of "s" is below the cap height of "S".
+  Image s1 = Uniform(40, 40, 0), s2 = Uniform(40, 40, 0);
+  DrawText(s1, 5, 5, "s", px, Rgb(1, 1, 1), false);
+  DrawText(s2, 5, 5, "S", px, Rgb(1, 1, 1), false);
+  EXPECT_GT(InkOf(s1, 0).y0, InkOf(s2, 0).y0);
+  EXPECT_FALSE(s1.rgba == s2.rgba);
+  // Larger sizes draw larger text.
+  EXPECT_GT(TextWidth("6.80 m/s", 2 * px), wl);
+  EXPECT_GT(TextHeight(2 * px), TextHeight(px));
+}
+
+TEST(Text, UnicodeGlyphsAreDrawn) {
+  Image img = Uniform(60, 40, 0);
+  DrawText(img, 5, 5, "\u03bb", 20, Rgb(1, 1, 1), false);  // lambda, as the legend writes it
+  EXPECT_GT(InkOf(img, 0).changed, 10);
+}
+
+// A font that is not there is one clear error naming the path.
+TEST(Text, MissingFontIsAClearErrorNamingThePath) {
+  ASSERT_EQ(CheckFont(), "");
+  EXPECT_NE(FontFile().find(".ttf"), std::string::npos) << FontFile();
+  const std::string bogus = "/nonexistent/raven/NoSuchFont.ttf";
+  ::setenv("RAVEN_FONT", bogus.c_str(), 1);
+  std::string error, check;
+  try {
+    FontFile();
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // A thread that has not drawn text yet loads the font afresh.
+  std::thread([&check] { check = CheckFont(); }).join();
+  ::unsetenv("RAVEN_FONT");
+  EXPECT_NE(error.find(bogus), std::string::npos) << error;
+  EXPECT_NE(check.find(bogus), std::string::npos) << check;
+  EXPECT_EQ(check.find('\n'), std::string::npos) << check;
+}
+
+// The overlay's text is anti-aliased and mixed case.
+TEST(Renderer, OverlayTextIsAntiAliasedAndMixedCase) {
+  Scene s = Room();
+  s.room_m = Eigen::Vector3d(1, 1, 1);  // a small room: the overlay lies on the plain background
+  s.walls = false;
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(true));
+  FrameState lower, upper;
+  lower.overlay = {"6.80 m/s"};
+  upper.overlay = {"6.80 M/S"};
+  const Image a = r.render(s, lower, cam);
+  const Image b = r.render(s, upper, cam);
+  EXPECT_FALSE(a.rgba == b.rgba);
+  Renderer plain(Opts(false));
+  const Image bg = plain.render(s, lower, cam);
+  // In the overlay's band (the title line and the extra line), the changed
+  // pixels take many levels of grey: anti-aliased edges, box and text.
+  const int band = 3 * TextHeight(OverlayFontPx(kH));
+  std::set<int> levels;
+  int changed = 0;
+  for (int y = 0; y < band; ++y)
+    for (int x = 0; x < kW / 2; ++x)
+      if (a.pixel(x, y)[1] != bg.pixel(x, y)[1]) ++changed, levels.insert(a.pixel(x, y)[1]);
+  EXPECT_GT(changed, 100);
+  EXPECT_GT(levels.size(), 16u);
 }
 
 TEST(Renderer, Multisampled) {

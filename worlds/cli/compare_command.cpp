@@ -81,7 +81,7 @@ void RecordTiles(const CompareArgs& a, CompareOptions* co, Tiles* tiles) {
     ro.height = H / rows;
     ro.width -= ro.width % 2;
     ro.height -= ro.height % 2;
-    ro.overlay = {"RUN: " + label};
+    ro.overlay = {"run: " + label};
     const std::string bad = ValidateRenderOptions(spec, ro);
     if (!bad.empty()) throw std::runtime_error(bad);
     (*renderers)[k] = std::make_unique<MissionRenderer>(spec, ro);

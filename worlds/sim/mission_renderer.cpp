@@ -66,6 +66,8 @@ std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o)
     bad = engine::CheckWritableDir(o.frames_dir, "--frames-dir");
     if (!bad.empty()) return bad;
   }
+  bad = render::CheckFont();
+  if (!bad.empty()) return bad;
   return "";
 }
 
