@@ -37,6 +37,8 @@ std::array<Eigen::Vector3d, 4> PlusHubs(double arm_m) {
 namespace {
 
 constexpr int kSegments = 40;
+// The key light's direction (toward the light), in world coordinates.
+const Eigen::Vector3d kKeyLight(0.35, -0.25, 1.0);
 
 void Colour(const Rgb& c, float a = 1.0f) { glColor4f(c[0], c[1], c[2], a); }
 
@@ -233,7 +235,68 @@ Rgb Lighten(const Rgb& c, float k) { return c + k * (Rgb::Ones() - c); }
 
 using engine::Fixed;
 
+// The planar projection onto the floor plane z = z0 along the key light.
+Eigen::Matrix4d ShadowMatrix(double z0) {
+  const Eigen::Vector3d& L = kKeyLight;
+  Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
+  S(0, 2) = -L.x() / L.z();
+  S(0, 3) = L.x() / L.z() * z0;
+  S(1, 2) = -L.y() / L.z();
+  S(1, 3) = L.y() / L.z() * z0;
+  S(2, 2) = 0.0;
+  S(2, 3) = z0;
+  return S;
+}
+
+// How far the vehicle reaches from its centre: hub plus rotor [m].
+double Reach(const VehicleGeom& g) {
+  double r = 0.0;
+  for (const auto& h : g.hubs_B) r = std::max(r, h.head<2>().norm());
+  return r + g.rotor_radius_m;
+}
+
+// The body, arms and rotor disks as flat shapes (for the drop shadow).
+void EmitSilhouette(const Draw& d, const VehicleGeom& g) {
+  const double bh = std::max(0.02, 0.6 * g.body_height_m);
+  const double bw = std::max(0.06, 0.6 * g.arm_m);
+  d.box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(bw, bw, bh));
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d hub = g.hubs_B[k];
+    const double len = hub.norm();
+    const Eigen::Vector3d size = std::abs(hub.x()) > std::abs(hub.y()) ? Eigen::Vector3d(len, 0.022, 0.018)
+                                                                       : Eigen::Vector3d(0.022, len, 0.018);
+    d.box(0.5 * hub, size);
+    d.flat(d.disk, hub + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
+  }
+}
+
 }  // namespace
+
+Eigen::Vector3d ShadowOnFloor(const Eigen::Vector3d& p_W) {
+  const Eigen::Vector4d q = ShadowMatrix(0.0) * p_W.homogeneous();
+  return q.head<3>();
+}
+
+double AltitudeM(const VehicleGeom& g, const VehicleFrame& v) {
+  return std::max(0.0, v.p_W.z() - 0.5 * g.body_height_m);
+}
+
+std::string AltitudeLabel(const VehicleGeom& g, const VehicleFrame& v) {
+  std::string l = g.name + " " + Fixed(AltitudeM(g, v), 1) + " m";
+  if (v.crashed) l += " crashed";
+  else if (v.down) l += " down";
+  return l;
+}
+
+double ScaleBarM(double px_per_m, int width) {
+  static const double kSteps[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100};
+  constexpr int n = sizeof(kSteps) / sizeof(kSteps[0]);
+  int k = 6;  // 1 m
+  const double min_px = 24.0, max_px = std::max(min_px, width / 4.0);
+  while (k + 1 < n && kSteps[k] * px_per_m < min_px) ++k;
+  while (k > 0 && kSteps[k] * px_per_m > max_px) --k;
+  return kSteps[k];
+}
 
 int OverlayFontPx(int height) { return std::max(11, static_cast<int>(std::lround(height / 40.0))); }
 
@@ -266,7 +329,8 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   glLoadMatrixd(V.data());
 
   // One key light from above and to the side (set in world coordinates) and a weak fill.
-  const GLfloat key_dir[4] = {0.35f, -0.25f, 1.0f, 0.0f};
+  const GLfloat key_dir[4] = {static_cast<GLfloat>(kKeyLight.x()), static_cast<GLfloat>(kKeyLight.y()),
+                              static_cast<GLfloat>(kKeyLight.z()), 0.0f};
   const GLfloat fill_dir[4] = {-0.5f, 0.6f, 0.3f, 0.0f};
   const GLfloat ambient[4] = {0.30f, 0.30f, 0.30f, 1.0f};
   const GLfloat key[4] = {0.72f, 0.72f, 0.70f, 1.0f};
@@ -389,7 +453,40 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     glPopMatrix();
   }
 
-  // Translucent things: shadows, trails, command markers, rotor disks.
+  // Drop shadows: each vehicle flattened onto the floor along the key light,
+  // so a shadow lies further from its vehicle the higher it flies and right
+  // under one on the floor. Every shadow fragment lies in the one plane
+  // z = 3 mm: with GL_LESS and depth writes on, a floor pixel is darkened
+  // once however the shadows (and a vehicle's own parts) overlap. Clipped to
+  // the floor.
+  {
+    const Eigen::Matrix4d S = ShadowMatrix(0.003);
+    const GLdouble planes[4][4] = {{1, 0, 0, hx}, {-1, 0, 0, hx}, {0, 1, 0, hy}, {0, -1, 0, hy}};
+    for (int k = 0; k < 4; ++k) {
+      glClipPlane(GL_CLIP_PLANE0 + k, planes[k]);
+      glEnable(GL_CLIP_PLANE0 + k);
+    }
+    glDisable(GL_LIGHTING);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_BLEND);
+    glDepthFunc(GL_LESS);
+    Colour(pal.shadow, 0.38f);
+    for (size_t i = 0; i < nv; ++i) {
+      glPushMatrix();
+      glMultMatrixd(S.data());
+      const Eigen::Matrix4d T = Pose(state.vehicles[i].p_W, state.vehicles[i].q_WB);
+      glMultMatrixd(T.data());
+      EmitSilhouette(d, scene.vehicles[i]);
+      glPopMatrix();
+    }
+    glDepthFunc(GL_LEQUAL);
+    for (int k = 0; k < 4; ++k) glDisable(GL_CLIP_PLANE0 + k);
+    glDisable(GL_BLEND);
+    glEnable(GL_CULL_FACE);
+    glEnable(GL_LIGHTING);
+  }
+
+  // Translucent things: trails, command markers, rotor disks.
   glEnable(GL_BLEND);
   glDepthMask(GL_FALSE);
   glDisable(GL_LIGHTING);
@@ -397,11 +494,6 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   for (size_t i = 0; i < nv; ++i) {
     const VehicleGeom& g = scene.vehicles[i];
     const VehicleFrame& v = state.vehicles[i];
-    // Shadow straight below.
-    if (v.p_W.z() > 0.01) {
-      Colour(Rgb(0, 0, 0), 0.25f);
-      d.flat(d.disk, Eigen::Vector3d(v.p_W.x(), v.p_W.y(), 0.002), g.arm_m);
-    }
     // Trail, fading toward its oldest point.
     if (v.trail_W.size() >= 2) {
       glLineWidth(static_cast<float>(2.5 * px_scale));
@@ -453,9 +545,54 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     }
     glPopMatrix();
   }
+  glDisable(GL_LIGHTING);
+
+  // Over everything (no depth test), so nothing hides them: a ring and cross
+  // where a collision or a crash happened, fading, and a cross over each
+  // vehicle that is down.
+  glDisable(GL_DEPTH_TEST);
+  const float mark_w = static_cast<float>(std::max(2.0, 3.0 * px_scale));
+  glLineWidth(mark_w);
+  for (const ContactMark& k : state.contacts) {
+    const float a = std::clamp(k.strength, 0.0f, 1.0f);
+    if (a <= 0.0f) continue;
+    const Eigen::Vector3d& c = k.p_W;
+    Colour(pal.contact, 0.2f * a);
+    d.flat(d.disk, c, kContactRingM);
+    Colour(pal.contact, a);
+    glLineWidth(1.5f * mark_w);
+    d.flat(d.circle, c, kContactRingM);
+    glLineWidth(mark_w);
+    const double q = 0.5 * kContactRingM;
+    glBegin(GL_LINES);
+    glVertex3d(c.x() - q, c.y() - q, c.z());
+    glVertex3d(c.x() + q, c.y() + q, c.z());
+    glVertex3d(c.x() - q, c.y() + q, c.z());
+    glVertex3d(c.x() + q, c.y() - q, c.z());
+    glEnd();
+  }
+  // The cross: light on a dark outline, to read on red rotors as on the floor.
+  for (int pass = 0; pass < 2; ++pass) {
+    glLineWidth(pass == 0 ? 2.0f * mark_w : mark_w);
+    if (pass == 0) Colour(Rgb(0, 0, 0), 0.8f);
+    else Colour(pal.text, 1.0f);
+    glBegin(GL_LINES);
+    for (size_t i = 0; i < nv; ++i) {
+      const VehicleFrame& v = state.vehicles[i];
+      if (!v.down && !v.crashed) continue;
+      const double r = 0.8 * Reach(scene.vehicles[i]) / std::sqrt(2.0);
+      const Eigen::Vector3d c = v.p_W + Eigen::Vector3d(0, 0, 0.05);
+      glVertex3d(c.x() - r, c.y() - r, c.z());
+      glVertex3d(c.x() + r, c.y() + r, c.z());
+      glVertex3d(c.x() - r, c.y() + r, c.z());
+      glVertex3d(c.x() + r, c.y() - r, c.z());
+    }
+    glEnd();
+  }
+  glLineWidth(mark_w);
+  glEnable(GL_DEPTH_TEST);
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
-  glDisable(GL_LIGHTING);
 
   // Resolve the multisampled frame into OSMesa's buffer and read it top-down.
   if (m.fbo) {
@@ -470,26 +607,69 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     std::memcpy(&m.image.rgba[static_cast<size_t>(y) * row], &m.buffer[static_cast<size_t>(m.h - 1 - y) * row], row);
   for (size_t k = 3; k < m.image.rgba.size(); k += 4) m.image.rgba[k] = 255;
 
-  // Overlay: title and time top-left, legend top-right, event lines below the title.
+  // Overlay: a label with name and altitude beside each vehicle, a scale bar
+  // in top-down views (bottom left), title and time top-left with the event
+  // lines below, the legend top-right (bottom-right when the frame is too
+  // narrow for both side by side). Everything is kept `margin` inside the
+  // frame, so tiles composed side by side do not run into each other.
   if (opts_.overlay) {
     const int px = OverlayFontPx(m.h);
-    const int lh = TextHeight(px), pad = std::max(3, px / 3);
+    const int lh = TextHeight(px), pad = std::max(3, px / 3), margin = std::max(6, px / 2);
+    const Eigen::Vector3d right = (camera.target_W - camera.eye_W).cross(camera.up_W).normalized();
+
+    const int lpx = std::max(10, px * 4 / 5), llh = TextHeight(lpx);
+    for (size_t i = 0; i < nv; ++i) {
+      const VehicleGeom& g = scene.vehicles[i];
+      const VehicleFrame& v = state.vehicles[i];
+      const auto c = ProjectToPixel(camera, v.p_W, m.w, m.h);
+      const auto e = ProjectToPixel(camera, v.p_W + Reach(g) * right, m.w, m.h);
+      if (!c || !e) continue;
+      const std::string label = AltitudeLabel(g, v);
+      const int tw = TextWidth(label, lpx);
+      int x = static_cast<int>(std::lround(e->x())) + pad;
+      if (x + tw > m.w - margin) x = static_cast<int>(std::lround(2.0 * c->x() - e->x())) - pad - tw;
+      const int y = static_cast<int>(std::lround(c->y())) - llh / 2;
+      FillRect(m.image, x - 2, y, tw + 4, llh, Rgb(0, 0, 0), 0.40f);
+      DrawText(m.image, x, y, label, lpx, (v.down || v.crashed) ? pal.alert : Lighten(g.colour, 0.45f).eval());
+    }
+
+    if (camera.orthographic) {
+      const auto a = ProjectToPixel(camera, camera.target_W, m.w, m.h);
+      const auto b = ProjectToPixel(camera, camera.target_W + right, m.w, m.h);
+      if (a && b) {
+        const double ppm = (*b - *a).norm();
+        const double len_m = ScaleBarM(ppm, m.w);
+        const int len = static_cast<int>(std::lround(len_m * ppm)), th = std::max(2, px / 6);
+        const std::string label = engine::Significant(len_m, 3) + " m";
+        const int tw = TextWidth(label, px);
+        const int x0 = margin + pad, ybar = m.h - margin - pad - th;
+        const int top = ybar - 2 * th - lh;
+        FillRect(m.image, margin, top - pad, std::max(len, tw) + 2 * pad, ybar + th + pad - (top - pad), Rgb(0, 0, 0),
+                 0.45f);
+        FillRect(m.image, x0, ybar, len, th, pal.text);
+        FillRect(m.image, x0, ybar - 2 * th, th, 3 * th, pal.text);
+        FillRect(m.image, x0 + len - th, ybar - 2 * th, th, 3 * th, pal.text);
+        DrawText(m.image, x0 + (len - tw) / 2, top, label, px, pal.text);
+      }
+    }
+
     std::vector<std::string> left;
     left.push_back(scene.title + "   t = " + Fixed(state.t_s, 2) + " s");
     if (!camera_label.empty()) left.push_back("camera: " + camera_label);
     for (const std::string& l : state.overlay) left.push_back(l);
     int wmax = 0;
     for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, px));
-    FillRect(m.image, 0, 0, wmax + 2 * pad, static_cast<int>(left.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
+    const int left_w = wmax + 2 * pad;
+    FillRect(m.image, margin, margin, left_w, static_cast<int>(left.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
     for (size_t k = 0; k < left.size(); ++k)
-      DrawText(m.image, pad, pad + static_cast<int>(k) * lh, left[k], px, pal.text);
+      DrawText(m.image, margin + pad, margin + pad + static_cast<int>(k) * lh, left[k], px, pal.text);
 
     std::vector<std::string> legend;
     for (size_t i = 0; i < nv; ++i) {
       std::string l = scene.vehicles[i].name;
       const VehicleFrame& v = state.vehicles[i];
       for (int k = 0; k < 4; ++k)
-        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " \u03bb " + Fixed(v.lambda[k], 2);
+        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " λ " + Fixed(v.lambda[k], 2);
       if (v.crashed) l += "  crashed";
       else if (v.down) l += "  down";
       legend.push_back(l);
@@ -498,19 +678,23 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       int lw = 0;
       for (const auto& l : legend) lw = std::max(lw, TextWidth(l, px));
       const int sw = std::max(6, px * 2 / 3);  // swatch
-      const int bw = lw + sw + 3 * pad, x0 = m.w - bw;
-      FillRect(m.image, x0, 0, bw, static_cast<int>(legend.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
+      const int bw = lw + sw + 3 * pad, bh = static_cast<int>(legend.size()) * lh + 2 * pad;
+      const int x0 = m.w - margin - bw;
+      // Side by side with the title block if there is room, else at the bottom.
+      const int y0 = x0 >= margin + left_w + 2 * pad ? margin : m.h - margin - bh;
+      FillRect(m.image, x0, y0, bw, bh, Rgb(0, 0, 0), 0.45f);
       for (size_t i = 0; i < legend.size(); ++i) {
-        const int y = pad + static_cast<int>(i) * lh;
+        const int y = y0 + pad + static_cast<int>(i) * lh;
         FillRect(m.image, x0 + pad, y + (lh - sw) / 2, sw, sw, scene.vehicles[i].colour);
-        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], px, pal.text);
+        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], px, (state.vehicles[i].down || state.vehicles[i].crashed)
+                                                               ? pal.alert : pal.text);
       }
     }
   }
   return m.image;
 }
 
-Image ComposeGrid(const std::vector<const Image*>& tiles, int cols) {
+Image ComposeGrid(const std::vector<const Image*>& tiles, int cols, int border) {
   if (tiles.empty() || cols <= 0) return Image();
   const int tw = tiles[0]->width, th = tiles[0]->height;
   const int rows = (static_cast<int>(tiles.size()) + cols - 1) / cols;
@@ -521,6 +705,11 @@ Image ComposeGrid(const std::vector<const Image*>& tiles, int cols) {
       std::memcpy(out.pixel(ox, oy + y), tiles[i]->pixel(0, y), static_cast<size_t>(std::min(tw, tiles[i]->width)) * 4);
   }
   for (size_t k = 3; k < out.rgba.size(); k += 4) out.rgba[k] = 255;
+  if (border > 0) {
+    const Rgb line(0.78f, 0.80f, 0.84f);
+    for (int c = 1; c < cols; ++c) FillRect(out, c * tw - border / 2, 0, border, out.height, line);
+    for (int r = 1; r < rows; ++r) FillRect(out, 0, r * th - border / 2, out.width, border, line);
+  }
   return out;
 }
 

@@ -42,10 +42,30 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
-// Tiles equally sized images into a grid, `cols` per row, row-major.
-Image ComposeGrid(const std::vector<const Image*>& tiles, int cols);
+// Tiles equally sized images into a grid, `cols` per row, row-major. With
+// `border` > 0, a line that many pixels wide (over the tiles' edges, so the
+// size stays cols x rows tiles) separates neighbouring tiles.
+Image ComposeGrid(const std::vector<const Image*>& tiles, int cols, int border = 0);
+
+// The radius of the ring that marks a collision or crash [m]: larger than a
+// quadrotor, so the ring shows around a vehicle that crashed where it stands.
+constexpr double kContactRingM = 0.5;
 
 // The overlay's font size [px] on a frame `height` pixels high.
 int OverlayFontPx(int height);
+
+// Where the drop shadow of the point p_W falls on the floor: along the key
+// light, so it lies further from the vehicle the higher the vehicle flies
+// (the altitude cue of the top-down view).
+Eigen::Vector3d ShadowOnFloor(const Eigen::Vector3d& p_W);
+
+// A vehicle's height above the floor: the bottom of its body [m], >= 0.
+double AltitudeM(const VehicleGeom& g, const VehicleFrame& v);
+// The label drawn beside a vehicle: "q2 1.0 m", or "q2 0.0 m down".
+std::string AltitudeLabel(const VehicleGeom& g, const VehicleFrame& v);
+
+// The scale bar of orthographic (top-down) views: its length [m] for a view
+// showing `px_per_m` pixels per metre (1 m unless that is too short or too long).
+double ScaleBarM(double px_per_m, int width);
 
 }  // namespace raven::render

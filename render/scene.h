@@ -53,10 +53,18 @@ struct VehicleFrame {
   std::vector<Eigen::Vector3d> trail_W;                    // oldest first [m]; fades toward the oldest
 };
 
+// A collision or crash, drawn where it happened (a ring and a cross) for a
+// while after it.
+struct ContactMark {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // the contact point [m]
+  float strength = 1.0f;                          // 1 at the contact, fading toward 0
+};
+
 // One moment.
 struct FrameState {
   double t_s = 0.0;
   std::vector<VehicleFrame> vehicles;      // parallel to Scene::vehicles
+  std::vector<ContactMark> contacts;       // recent collisions and crashes
   std::vector<std::string> overlay;        // extra text lines (events etc.), top-left under the title
 };
 
@@ -69,6 +77,9 @@ struct Palette {
   Rgb pillar{0.86f, 0.74f, 0.50f};   // sand
   Rgb box{0.70f, 0.62f, 0.48f};
   Rgb failed_rotor{0.95f, 0.08f, 0.06f};
+  Rgb contact{1.00f, 0.10f, 0.08f};  // collision and crash marks
+  Rgb alert{1.00f, 0.42f, 0.36f};    // text of a vehicle that is down
+  Rgb shadow{0.0f, 0.0f, 0.0f};      // drop shadows on the floor (translucent)
   Rgb text{0.95f, 0.95f, 0.95f};
 };
 

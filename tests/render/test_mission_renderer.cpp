@@ -89,5 +89,48 @@ TEST(MissionRenderer, BadOptionsAreRefused) {
   EXPECT_EQ(ValidateRenderOptions(spec, o), "");
 }
 
+// Issue 18: a collision is marked in the scene where it happened, for
+// kContactHoldS and then fading over kContactFadeS.
+TEST(MissionRenderer, ACollisionIsMarkedWhereItHappened) {
+  // Vehicle a flies through the pillar (collision dynamics off: it passes, the collision is counted).
+  const WorldSpec spec = ParseScenario(
+      "name: hit\nduration: 8\ncollisions: {dynamics: false}\n"
+      "obstacles: [{type: pillar, name: column, position: [0, 0, 0], radius: 0.2, height: 3}]\n"
+      "vehicles:\n  - {name: a, position: [-1.2, 0, 1], controller: {type: hover_pd, target: [1.2, 0, 1]}}\n",
+      "<test>");
+  MissionRenderer mr(spec, Tiles());
+  Simulation sim(spec);
+  double hit_s = -1.0;
+  std::vector<render::ContactMark> at_hit, later, faded;
+  RunOptions run;
+  run.observer = [&](const Simulation& s) {
+    mr.observe(s);
+    if (hit_s < 0)
+      for (const Event& e : s.events())
+        if (e.kind == "collision") {
+          hit_s = e.t_s;
+          at_hit = mr.frame_state(s).contacts;
+        }
+    if (hit_s >= 0 && later.empty() && s.time_s() >= hit_s + kContactHoldS + 0.5 * kContactFadeS)
+      later = mr.frame_state(s).contacts;
+    if (hit_s >= 0 && s.time_s() >= hit_s + kContactHoldS + kContactFadeS + 0.1) faded = mr.frame_state(s).contacts;
+  };
+  sim.run(run);
+  ASSERT_GE(hit_s, 0.0) << "no collision: the test world must fly through the pillar";
+  ASSERT_LT(hit_s + kContactHoldS + kContactFadeS + 0.1, spec.duration_s);
+  ASSERT_EQ(at_hit.size(), 1u);
+  // On the pillar's surface (the point nearest the vehicle), at full strength.
+  EXPECT_NEAR(at_hit[0].p_W.head<2>().norm(), spec.obstacles[0].radius_m, 1e-9);
+  EXPECT_GT(at_hit[0].p_W.z(), 0.0);
+  EXPECT_LT(at_hit[0].p_W.z(), spec.obstacles[0].height_m);
+  EXPECT_EQ(at_hit[0].strength, 1.0f);
+  // Fading, at the same place; then gone.
+  ASSERT_EQ(later.size(), 1u);
+  EXPECT_EQ((later[0].p_W - at_hit[0].p_W).norm(), 0.0);
+  EXPECT_LT(later[0].strength, 1.0f);
+  EXPECT_GT(later[0].strength, 0.0f);
+  EXPECT_TRUE(faded.empty());
+}
+
 }  // namespace
 }  // namespace raven::worlds

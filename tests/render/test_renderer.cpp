@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <set>
 #include <thread>
 
+#include "engine/format.h"
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/renderer.h"
@@ -63,6 +65,17 @@ Eigen::Vector3f At(const Image& img, const Eigen::Vector2d& px) {
   EXPECT_TRUE(x >= 0 && x < img.width && y >= 0 && y < img.height) << "pixel " << x << "," << y << " off the image";
   const uint8_t* p = img.pixel(std::clamp(x, 0, img.width - 1), std::clamp(y, 0, img.height - 1));
   return Eigen::Vector3f(p[0], p[1], p[2]) / 255.0f;
+}
+
+// The pixel nearest to colour `c` among px and its eight neighbours (thin lines).
+Eigen::Vector3f NearestColour(const Image& img, const Eigen::Vector2d& px, const Rgb& c) {
+  Eigen::Vector3f best = At(img, px);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const Eigen::Vector3f q = At(img, px + Eigen::Vector2d(dx, dy));
+      if ((q - c).norm() < (best - c).norm()) best = q;
+    }
+  return best;
 }
 
 // Colours agree in hue when their directions in RGB space agree (lighting scales them).
@@ -306,6 +319,162 @@ TEST(Renderer, OverlayTextIsAntiAliasedAndMixedCase) {
       if (a.pixel(x, y)[1] != bg.pixel(x, y)[1]) ++changed, levels.insert(a.pixel(x, y)[1]);
   EXPECT_GT(changed, 100);
   EXPECT_GT(levels.size(), 16u);
+}
+
+// Issue 18: the top-down view tells a vehicle on the floor from one in the
+// air: its drop shadow falls away from it along the light by its altitude,
+// its label gives the altitude, and a vehicle that is down is crossed out.
+TEST(Renderer, AGroundedVehicleLooksUnlikeAnAirborneOne) {
+  const Scene s = WithPillarAndVehicle();
+  const VehicleGeom& g = s.vehicles[0];
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(false));
+  const Image empty = r.render(s, FrameState{}, cam);
+  const double bottom = 0.5 * g.body_height_m;
+  for (const double alt : {1.0, 2.0}) {
+    const Eigen::Vector3d p(-2.0, -2.0, alt + bottom);
+    FrameState f = VehicleAt(p, 1.0);
+    f.vehicles[0].show_command = false;
+    const Image img = r.render(s, f, cam);
+    EXPECT_NEAR(AltitudeM(g, f.vehicles[0]), alt, 1e-12);
+    // The shadow of the body's centre lies beside the vehicle, the further the higher.
+    const Eigen::Vector3d sh = ShadowOnFloor(p);
+    EXPECT_GT((sh - p).head<2>().norm(), 0.4 * alt);
+    const Eigen::Vector2d px = Px(cam, Eigen::Vector3d(sh.x(), sh.y(), 0.0));
+    const Eigen::Vector3f in_shadow = At(img, px), floor = At(empty, px);
+    EXPECT_LT(in_shadow.norm(), 0.8f * floor.norm()) << "altitude " << alt;
+    EXPECT_LT(ChromaDistance(in_shadow, floor), 0.1) << "a shadow darkens the floor, it does not colour it";
+  }
+  // On the floor: the shadow is right under it, so no floor beside it darkens,
+  // and the vehicle is crossed out (an X over it in the alert colour).
+  const Eigen::Vector3d air(-2.0, -2.0, 1.0 + bottom), ground(-2.0, -2.0, bottom);
+  FrameState f = VehicleAt(ground, 1.0);
+  f.vehicles[0].show_command = false;
+  f.vehicles[0].down = true;
+  const Image down = r.render(s, f, cam);
+  const Eigen::Vector3d sh = ShadowOnFloor(air);
+  const Eigen::Vector2d px = Px(cam, Eigen::Vector3d(sh.x(), sh.y(), 0.0));
+  EXPECT_EQ((At(down, px) - At(empty, px)).norm(), 0.0f);
+  EXPECT_NEAR(AltitudeM(g, f.vehicles[0]), 0.0, 1e-12);
+  // Along the X's diagonal, past the body, is the cross's light colour.
+  const double reach = g.hubs_B[0].norm() + g.rotor_radius_m;
+  const Eigen::Vector3d on_x = ground + Eigen::Vector3d(0.35 * reach, 0.35 * reach, 0.1);
+  const Eigen::Vector3f x_colour = NearestColour(down, Px(cam, on_x), Palette{}.text);
+  EXPECT_GT(x_colour.minCoeff(), 0.75f) << x_colour.transpose();
+  FrameState flying = VehicleAt(air, 1.0);
+  flying.vehicles[0].show_command = false;
+  const Image up = r.render(s, flying, cam);
+  const Eigen::Vector3d on_x_air = air + Eigen::Vector3d(0.35 * reach, 0.35 * reach, 0.1);
+  const Eigen::Vector3f no_x = NearestColour(up, Px(cam, on_x_air), Palette{}.text);
+  EXPECT_LT(no_x.minCoeff(), 0.6f) << no_x.transpose();
+  // The labels say it: altitude, and down.
+  EXPECT_EQ(AltitudeLabel(g, f.vehicles[0]).find(engine::Fixed(0.0, 1) + " m"), g.name.size() + 1);
+  EXPECT_NE(AltitudeLabel(g, f.vehicles[0]).find("down"), std::string::npos);
+  EXPECT_EQ(AltitudeLabel(g, flying.vehicles[0]).find("down"), std::string::npos);
+  // ... beside the vehicle, in the picture: the labelled frames differ where the label is.
+  Renderer labelled(Opts(true));
+  const Image la = labelled.render(s, flying, cam), lg = labelled.render(s, f, cam);
+  const Eigen::Vector2d right = Px(cam, ground + Eigen::Vector3d(reach, 0, 0));
+  int differ = 0;
+  for (int y = static_cast<int>(right.y()) - 6; y < static_cast<int>(right.y()) + 6; ++y)
+    for (int x = static_cast<int>(right.x()); x < std::min(kW, static_cast<int>(right.x()) + 60); ++x)
+      differ += la.pixel(x, y)[0] != lg.pixel(x, y)[0];
+  EXPECT_GT(differ, 20);
+}
+
+// A collision is marked where it happened: a red ring and cross, fading.
+TEST(Renderer, ContactMarkIsDrawnWhereItHappened) {
+  const Scene s = Room();
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(false));
+  const Image empty = r.render(s, FrameState{}, cam);
+  FrameState f;
+  ContactMark m;
+  m.p_W = Eigen::Vector3d(1.5, -1.0, 1.0);
+  f.contacts.push_back(m);
+  const Image marked = r.render(s, f, cam);
+  // On the ring and at the cross's centre: red.
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(m.p_W + Eigen::Vector3d(kContactRingM, 0, 0)), m.p_W}) {
+    const Eigen::Vector3f c = NearestColour(marked, Px(cam, q), Palette{}.contact);
+    EXPECT_LT(ChromaDistance(c, Palette{}.contact), 0.15) << c.transpose();
+  }
+  // Far from it, nothing changed; faded out, nothing at all.
+  const Eigen::Vector2d away = Px(cam, Eigen::Vector3d(-2, 2, 0));
+  EXPECT_EQ((At(marked, away) - At(empty, away)).norm(), 0.0f);
+  f.contacts[0].strength = 0.0f;
+  EXPECT_TRUE(r.render(s, f, cam).rgba == empty.rgba);
+  // Half faded: between the two.
+  f.contacts[0].strength = 0.5f;
+  const Eigen::Vector2d ring = Px(cam, m.p_W + Eigen::Vector3d(kContactRingM, 0, 0));
+  const Eigen::Vector3f half = At(r.render(s, f, cam), ring);
+  EXPECT_LT((half - At(empty, ring)).norm(), (At(marked, ring) - At(empty, ring)).norm());
+  EXPECT_GT((half - At(empty, ring)).norm(), 0.05f);
+}
+
+// The longest horizontal run of pixels of exactly this colour in rows [y0, y1).
+int LongestRun(const Image& img, const Rgb& colour, int y0, int y1) {
+  uint8_t c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(colour[k] * 255.0f + 0.5f);
+  int best = 0;
+  for (int y = std::max(0, y0); y < std::min(img.height, y1); ++y) {
+    int run = 0;
+    for (int x = 0; x < img.width; ++x) {
+      const uint8_t* p = img.pixel(x, y);
+      run = (p[0] == c[0] && p[1] == c[1] && p[2] == c[2]) ? run + 1 : 0;
+      best = std::max(best, run);
+    }
+  }
+  return best;
+}
+
+// The top-down view has a scale bar as long as its label says, at the
+// camera's own scale; the perspective view has none.
+TEST(Renderer, ScaleBarInTheTopDownView) {
+  const Scene s = WithPillarAndVehicle();
+  Renderer r(Opts(true));
+  const Camera top = BirdseyeCamera(s, double(kW) / kH);
+  const double ppm = (Px(top, Eigen::Vector3d(1, 0, 0)) - Px(top, Eigen::Vector3d(0, 0, 0))).norm();
+  const double len_m = ScaleBarM(ppm, kW);
+  EXPECT_GE(len_m * ppm, 24.0);
+  EXPECT_LE(len_m * ppm, kW / 4.0);
+  const Image img = r.render(s, FrameState{}, top, "birdseye");
+  const int bottom = kH / 5;
+  EXPECT_NEAR(LongestRun(img, Palette{}.text, kH - bottom, kH), len_m * ppm, 1.0);
+  const Image persp = r.render(s, FrameState{}, PerspectiveCamera(s), "perspective");
+  EXPECT_LT(LongestRun(persp, Palette{}.text, kH - bottom, kH), 0.5 * len_m * ppm);
+  // Scales in 1-2-5 steps, 1 m where that fits.
+  EXPECT_EQ(ScaleBarM(100.0, 1280), 1.0);
+  EXPECT_LT(ScaleBarM(1000.0, 1280), 1.0);
+  EXPECT_GT(ScaleBarM(10.0, 1280), 1.0);
+}
+
+// Tiles side by side: a border between them, and no overlay text reaching
+// a tile's edge, so one tile's legend never runs into the next one's title.
+TEST(Renderer, ComposedTilesKeepTheirTextApart) {
+  const Scene s = WithPillarAndVehicle();
+  FrameState f = VehicleAt(Eigen::Vector3d(-2.0, -1.0, 1.0), 0.5);
+  f.overlay = {"run: baseline/adaptive", "16.42 s  q1  collision: other-pillar (pillar)"};
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer text(Opts(true)), plain(Opts(false));
+  const Image a = text.render(s, f, cam, "birdseye");
+  const Image bare = plain.render(s, f, cam);
+  for (int y = 0; y < kH; ++y) {  // the outermost columns and rows are the scene's
+    ASSERT_EQ(std::memcmp(a.pixel(0, y), bare.pixel(0, y), 4), 0) << "left edge, row " << y;
+    ASSERT_EQ(std::memcmp(a.pixel(kW - 1, y), bare.pixel(kW - 1, y), 4), 0) << "right edge, row " << y;
+  }
+  for (int x = 0; x < kW; ++x) ASSERT_EQ(std::memcmp(a.pixel(x, 0), bare.pixel(x, 0), 4), 0) << "top edge";
+  const Image grid = ComposeGrid({&a, &a}, 2, 2);
+  ASSERT_EQ(grid.width, 2 * kW);
+  const uint8_t* seam = grid.pixel(kW, kH / 2);
+  for (int y = 0; y < kH; ++y) {
+    EXPECT_EQ(std::memcmp(grid.pixel(kW - 1, y), seam, 3), 0) << y;
+    EXPECT_EQ(std::memcmp(grid.pixel(kW, y), seam, 3), 0) << y;
+  }
+  EXPECT_NE(std::memcmp(grid.pixel(kW - 2, 0), seam, 3), 0);  // the tile itself beside it
+  // Without a border the grid is the tiles exactly.
+  const Image plain_grid = ComposeGrid({&a, &bare}, 2);
+  EXPECT_EQ(std::memcmp(plain_grid.pixel(kW - 1, 5), a.pixel(kW - 1, 5), 4), 0);
+  EXPECT_EQ(std::memcmp(plain_grid.pixel(kW, 5), bare.pixel(0, 5), 4), 0);
 }
 
 TEST(Renderer, Multisampled) {

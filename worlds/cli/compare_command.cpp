@@ -123,10 +123,11 @@ void WriteCompareVideo(const std::string& path, const Tiles& tiles, const Compar
   vo.width = probe.width;
   vo.height = probe.height;
   render::VideoEncoder enc(path, vo);
+  const int border = std::max(2, 2 * (probe.height / 720));
   for (size_t f = 0; f < frames; ++f) {
     std::vector<const render::Image*> row;
     for (size_t k = 0; k < tiles.size(); ++k) row.push_back(&tiles[k][f + shift[k]]);
-    enc.write(render::ComposeGrid(row, cols));
+    enc.write(render::ComposeGrid(row, cols, tiles.size() > 1 ? border : 0));
   }
   enc.finish();
   std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure)\n", path.c_str(), frames,

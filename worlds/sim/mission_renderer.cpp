@@ -1,5 +1,6 @@
 #include "worlds/sim/mission_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -76,7 +77,43 @@ struct MissionRenderer::Impl {
   std::unique_ptr<render::VideoEncoder> video;
   std::vector<std::deque<std::pair<double, Eigen::Vector3d>>> trails;
   long long next_frame = 0;  // index of the next frame due
+  // Collisions and crashes: where and when, and how many of the run's events were seen.
+  std::vector<std::pair<double, Eigen::Vector3d>> contacts;
+  size_t events_seen = 0, contacts_seen = 0;
+  std::vector<std::string> obstacle_names;  // parallel to the scene's obstacles
 };
+
+namespace {
+
+bool IsContact(const Event& e) { return e.kind == "collision" || e.kind == "crash"; }
+
+// The other body an event names: "... (NAME)" for a collision, "hit NAME at ..." for a crash.
+std::string OtherBody(const Event& e) {
+  if (e.kind == "collision") {
+    const size_t open = e.detail.rfind('('), close = e.detail.rfind(')');
+    if (open != std::string::npos && close != std::string::npos && close > open)
+      return e.detail.substr(open + 1, close - open - 1);
+  } else if (e.detail.rfind("hit ", 0) == 0) {
+    const size_t at = e.detail.rfind(" at ");
+    if (at != std::string::npos && at > 4) return e.detail.substr(4, at - 4);
+  }
+  return "";
+}
+
+// The point of the obstacle's surface nearest p [m] (p itself inside it).
+Eigen::Vector3d NearestOn(const render::ObstacleGeom& o, const Eigen::Vector3d& p) {
+  if (o.type == render::ObstacleGeom::Type::kBox) {
+    const Eigen::Vector3d lo = o.position_m - 0.5 * o.size_m, hi = o.position_m + 0.5 * o.size_m;
+    return p.cwiseMax(lo).cwiseMin(hi);
+  }
+  Eigen::Vector3d q = p;
+  q.z() = std::clamp(p.z(), o.position_m.z(), o.position_m.z() + o.height_m);
+  const Eigen::Vector2d r = p.head<2>() - o.position_m.head<2>();
+  if (r.norm() > o.radius_m) q.head<2>() = o.position_m.head<2>() + o.radius_m * r.normalized();
+  return q;
+}
+
+}  // namespace
 
 MissionRenderer::MissionRenderer(const WorldSpec& spec, const RenderOptions& opts)
     : impl_(std::make_unique<Impl>()), scene_(SceneFromSpec(spec)), opts_(opts) {
@@ -88,6 +125,7 @@ MissionRenderer::MissionRenderer(const WorldSpec& spec, const RenderOptions& opt
   ro.samples = opts.samples;
   impl_->renderer = std::make_unique<render::Renderer>(ro);
   impl_->trails.resize(scene_.vehicles.size());
+  for (const ObstacleSpec& o : spec.obstacles) impl_->obstacle_names.push_back(o.name);
   if (!opts.video_path.empty()) {
     render::VideoOptions vo;
     vo.width = opts.width;
@@ -99,10 +137,56 @@ MissionRenderer::MissionRenderer(const WorldSpec& spec, const RenderOptions& opt
 
 MissionRenderer::~MissionRenderer() = default;
 
+void MissionRenderer::sample_trails(const Simulation& sim) {
+  const double t = sim.time_s();
+  const int n = std::min<int>(sim.num_vehicles(), static_cast<int>(scene_.vehicles.size()));
+  for (int i = 0; i < n; ++i) {
+    auto& trail = impl_->trails[i];
+    if (trail.empty() || trail.back().first < t) trail.emplace_back(t, sim.vehicle_state(i).p_WB);
+    while (!trail.empty() && trail.front().first < t - opts_.trail_s) trail.pop_front();
+  }
+}
+
+// The contact point of each new collision or crash: between the two
+// vehicles, on the obstacle's surface nearest the vehicle, on the wall or
+// the floor; where the vehicle is for a crash by tilt. Collision and crash
+// events are only ever appended ("down" events are inserted back in time),
+// so the ones not yet seen are the last ones of their kinds.
+void MissionRenderer::note_contacts(const Simulation& sim) {
+  const auto& ev = sim.events();
+  if (ev.size() == impl_->events_seen) return;
+  impl_->events_seen = ev.size();
+  size_t count = 0;
+  for (const Event& e : ev) {
+    if (!IsContact(e) || count++ < impl_->contacts_seen) continue;
+    int i = -1;
+    for (size_t k = 0; k < scene_.vehicles.size(); ++k)
+      if (scene_.vehicles[k].name == e.vehicle) i = static_cast<int>(k);
+    if (i < 0 || i >= sim.num_vehicles()) continue;
+    const Eigen::Vector3d p = sim.vehicle_state(i).p_WB;
+    const std::string other = OtherBody(e);
+    const double hx = 0.5 * scene_.room_m.x(), hy = 0.5 * scene_.room_m.y();
+    Eigen::Vector3d c = p;
+    if (other == "floor") c.z() = 0.0;
+    else if (other == "wall+x") c.x() = hx;
+    else if (other == "wall-x") c.x() = -hx;
+    else if (other == "wall+y") c.y() = hy;
+    else if (other == "wall-y") c.y() = -hy;
+    for (size_t k = 0; k < scene_.vehicles.size() && static_cast<int>(k) < sim.num_vehicles(); ++k)
+      if (scene_.vehicles[k].name == other) c = 0.5 * (p + sim.vehicle_state(static_cast<int>(k)).p_WB);
+    for (size_t k = 0; k < impl_->obstacle_names.size() && k < scene_.obstacles.size(); ++k)
+      if (impl_->obstacle_names[k] == other) c = NearestOn(scene_.obstacles[k], p);
+    impl_->contacts.emplace_back(e.t_s, c);
+  }
+  impl_->contacts_seen = count;
+}
+
 render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
   render::FrameState f;
   const double t = sim.time_s();
   f.t_s = t;
+  sample_trails(sim);
+  note_contacts(sim);
   const int n = std::min<int>(sim.num_vehicles(), static_cast<int>(scene_.vehicles.size()));
   for (int i = 0; i < n; ++i) {
     render::VehicleFrame v;
@@ -113,11 +197,16 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
     v.command_W = sim.command(i);
     v.crashed = sim.crashed(i);
     v.down = sim.down(i);
-    auto& trail = impl_->trails[i];
-    if (trail.empty() || trail.back().first < t) trail.emplace_back(t, v.p_W);
-    while (!trail.empty() && trail.front().first < t - opts_.trail_s) trail.pop_front();
-    for (const auto& [ts, p] : trail) v.trail_W.push_back(p);
+    for (const auto& [ts, p] : impl_->trails[i]) v.trail_W.push_back(p);
     f.vehicles.push_back(std::move(v));
+  }
+  for (const auto& [tc, p] : impl_->contacts) {
+    const double age = t - tc;
+    if (age < -1e-9 || age > kContactHoldS + kContactFadeS) continue;
+    render::ContactMark k;
+    k.p_W = p;
+    k.strength = static_cast<float>(age <= kContactHoldS ? 1.0 : 1.0 - (age - kContactHoldS) / kContactFadeS);
+    f.contacts.push_back(k);
   }
   for (const auto& l : opts_.overlay) f.overlay.push_back(l);
   // Under the thesis's models the frame says so (bullet is the default).
@@ -134,6 +223,7 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
 const render::Image* MissionRenderer::observe(const Simulation& sim) {
   const double t = sim.time_s();
   // Frame k is due at k / fps of simulated time, whatever the physics rate.
+  note_contacts(sim);
   const double due = impl_->next_frame / opts_.fps;
   if (t + 1e-9 < due) return nullptr;
   impl_->next_frame = static_cast<long long>(std::floor(t * opts_.fps + 1e-6)) + 1;

@@ -27,6 +27,10 @@ struct RenderOptions {
   std::vector<std::string> overlay;  // extra overlay lines (e.g. combination, theta_fail)
 };
 
+// How long a collision or crash stays marked in the scene: fully for
+// kContactHoldS, then fading out over kContactFadeS [s of simulated time].
+constexpr double kContactHoldS = 3.0, kContactFadeS = 2.0;
+
 // The static scene of a scenario: room, walls, obstacles, vehicle geometry and colours.
 render::Scene SceneFromSpec(const WorldSpec& spec);
 
@@ -48,7 +52,9 @@ class MissionRenderer {
  public:
   MissionRenderer(const WorldSpec& spec, const RenderOptions& opts);
   ~MissionRenderer();
-  // Renders if a frame is due at sim.time_s(); returns that frame, else nullptr.
+  // Renders if a frame is due at sim.time_s(); returns that frame, else
+  // nullptr. Call it after every step: it also notes where collisions and
+  // crashes happen.
   const render::Image* observe(const Simulation& sim);
   // Flushes and closes the video (the file appears under its final name).
   void finish();
@@ -62,6 +68,11 @@ class MissionRenderer {
 
  private:
   struct Impl;
+  // The trails' sample at this moment (at every frame time, rendered or not).
+  void sample_trails(const Simulation& sim);
+  // New collisions and crashes since the last call, marked where they happened.
+  void note_contacts(const Simulation& sim);
+
   std::unique_ptr<Impl> impl_;
   render::Scene scene_;
   RenderOptions opts_;
