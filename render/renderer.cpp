@@ -713,4 +713,13 @@ Image ComposeGrid(const std::vector<const Image*>& tiles, int cols, int border) 
   return out;
 }
 
+void MarkHeld(Image& tile, const std::string& text) {
+  FillRect(tile, 0, 0, tile.width, tile.height, Rgb(0, 0, 0), 0.40f);
+  const int px = OverlayFontPx(tile.height) * 3 / 2;
+  const int tw = TextWidth(text, px), th = TextHeight(px), pad = px / 2;
+  const int x = (tile.width - tw) / 2, y = (tile.height - th) / 2;
+  FillRect(tile, x - pad, y - pad, tw + 2 * pad, th + 2 * pad, Rgb(0, 0, 0), 0.65f);
+  DrawText(tile, x, y, text, px, Palette{}.text);
+}
+
 }  // namespace raven::render

@@ -47,6 +47,10 @@ class Renderer {
 // size stays cols x rows tiles) separates neighbouring tiles.
 Image ComposeGrid(const std::vector<const Image*>& tiles, int cols, int border = 0);
 
+// Marks a tile whose run has ended and which now holds its last frame:
+// dimmed, with `text` (e.g. "ended at 29.40 s") in a box across its middle.
+void MarkHeld(Image& tile, const std::string& text);
+
 // The radius of the ring that marks a collision or crash [m]: larger than a
 // quadrotor, so the ring shows around a vehicle that crashed where it stands.
 constexpr double kContactRingM = 0.5;

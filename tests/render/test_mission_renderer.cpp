@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "worlds/experiments/compare.h"
 #include "worlds/sim/mission_renderer.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/simulation.h"
@@ -130,6 +131,54 @@ TEST(MissionRenderer, ACollisionIsMarkedWhereItHappened) {
   EXPECT_LT(later[0].strength, 1.0f);
   EXPECT_GT(later[0].strength, 0.0f);
   EXPECT_TRUE(faded.empty());
+}
+
+// Issue 18: every panel of the compare video plays to its own end, then
+// holds its last tile; failures stay aligned.
+TEST(CompareVideo, EveryPanelPlaysToItsOwnEndThenHolds) {
+  const double fps = 30.0;
+  CompareResult r;
+  // Run 0 fails first; run 1 later (so it is shifted and, as long, ends
+  // first); run 2 has no failure and is shorter.
+  const std::vector<double> fail_s = {1.0, 1.5, -1.0}, end_s = {3.0, 3.0, 2.0};
+  std::vector<size_t> tiles;
+  for (size_t k = 0; k < fail_s.size(); ++k) {
+    RunSummary s;
+    s.simulated_s = end_s[k];
+    if (fail_s[k] >= 0) s.events.push_back(Event{fail_s[k], "q1", "failure", ""});
+    r.runs.push_back(s);
+    r.labels.push_back("run" + std::to_string(k));
+    tiles.push_back(static_cast<size_t>(std::floor(end_s[k] * fps + 1e-9)) + 1);
+  }
+  const CompareVideoPlan p = PlanCompareVideo(r, tiles, fps);
+  ASSERT_EQ(p.shift.size(), tiles.size());
+  // The video lasts until the last panel's end: the longest of tiles less shift.
+  size_t longest = 0;
+  for (size_t k = 0; k < tiles.size(); ++k) longest = std::max(longest, tiles[k] - p.shift[k]);
+  EXPECT_EQ(p.frames, longest);
+  EXPECT_GT(p.shift[1], 0u);
+  EXPECT_GT(p.frames, tiles[1] - p.shift[1]);  // the shifted run ends before the video does
+  for (size_t k = 0; k < tiles.size(); ++k) {
+    SCOPED_TRACE("run " + std::to_string(k));
+    size_t expect = p.shift[k], shown = 0;
+    for (size_t f = 0; f < p.frames; ++f) {
+      bool held = false;
+      const size_t i = p.tile(k, f, &held);
+      if (!held) {  // in order, each tile once, up to the last
+        EXPECT_EQ(i, expect) << "frame " << f;
+        ++expect, ++shown;
+      } else {  // then the last tile, held, to the end
+        EXPECT_EQ(i, tiles[k] - 1) << "frame " << f;
+        EXPECT_EQ(expect, tiles[k]) << "held before its end, frame " << f;
+      }
+    }
+    EXPECT_EQ(shown, tiles[k] - p.shift[k]);  // its own end is reached
+  }
+  // The failures fall on the same output frame.
+  const long long f0 = std::llround(fail_s[0] * fps) - static_cast<long long>(p.shift[0]);
+  const long long f1 = std::llround(fail_s[1] * fps) - static_cast<long long>(p.shift[1]);
+  EXPECT_EQ(f0, f1);
+  EXPECT_EQ(p.shift[2], 0u);  // no failure: from t = 0
 }
 
 }  // namespace

@@ -142,6 +142,41 @@ TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
   EXPECT_FALSE(fs::exists(d / "m.mp4"));
 }
 
+// Issue 18: in `raven compare --render` every panel plays to its own end.
+// The failure is at a phase of the formation, which the two inner loops
+// reach at slightly different times: the later run is shifted to align the
+// failures, and its panel ends first, then holds. The video lasts until the
+// last panel's end, which each run's summary gives.
+TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
+  const fs::path d = Dir();
+  const fs::path out = d / "cmp", mp4 = d / "c.mp4";
+  const Result r = RunIn("compare '" + Src() + "/worlds/default.yaml' -q --inner baseline,mrac --set duration=5 "
+                         "--set failures.0.phase=1.0 --out '" + out.string() + "' --render '" + mp4.string() +
+                             "' --size 320x120",
+                         d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double fps = 30.0;
+  std::vector<long long> tiles, fail;
+  for (const std::string run : {"baseline", "mrac"}) {
+    const std::string j = Slurp((out / run / "summary.json").string());
+    const size_t sim = j.find("\"simulated_s\": ");
+    ASSERT_NE(sim, std::string::npos) << j;
+    tiles.push_back(static_cast<long long>(std::floor(std::stod(j.substr(sim + 15)) * fps + 1e-9)) + 1);
+    const size_t k = j.find("\"kind\": \"failure\"");
+    ASSERT_NE(k, std::string::npos) << run;
+    const size_t t = j.find("\"t_s\": ", k);
+    fail.push_back(std::llround(std::stod(j.substr(t + 7)) * fps));
+  }
+  const long long first_fail = std::min(fail[0], fail[1]);
+  const long long own_end0 = tiles[0] - (fail[0] - first_fail), own_end1 = tiles[1] - (fail[1] - first_fail);
+  ASSERT_NE(own_end0, own_end1) << "the runs fail on the same frame: nothing is shifted, so this world no longer "
+                                   "tells playing to the own end from stopping at the first end";
+  const std::string probe = Capture("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                    "stream=nb_read_frames -of default=noprint_wrappers=1 '" + mp4.string() + "'");
+  EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(std::max(own_end0, own_end1)) + "\n"), std::string::npos)
+      << probe << "own ends " << own_end0 << ", " << own_end1;
+}
+
 TEST(PlotCli, FiguresFromARun) {
   const fs::path d = Dir();
   const fs::path run = d / "run";

@@ -477,6 +477,28 @@ TEST(Renderer, ComposedTilesKeepTheirTextApart) {
   EXPECT_EQ(std::memcmp(plain_grid.pixel(kW, 5), bare.pixel(0, 5), 4), 0);
 }
 
+// A held tile (its run has ended) is dimmed and says so across its middle.
+TEST(Renderer, HeldTileIsDimmedAndMarked) {
+  const Scene s = WithPillarAndVehicle();
+  Renderer r(Opts(true));
+  const Image last = r.render(s, VehicleAt(Eigen::Vector3d(-2.0, -1.0, 1.0), 0.5), BirdseyeCamera(s, double(kW) / kH));
+  Image held = last;
+  MarkHeld(held, "ended at 29.40 s");
+  int darker = 0, brighter = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const int d = held.pixel(x, y)[1] - last.pixel(x, y)[1];
+      darker += d < 0;
+      // Bright text only in the middle band.
+      if (d > 0) {
+        ++brighter;
+        EXPECT_LT(std::abs(y - kH / 2), TextHeight(OverlayFontPx(kH) * 3 / 2)) << x << "," << y;
+      }
+    }
+  EXPECT_GT(darker, kW * kH / 2);
+  EXPECT_GT(brighter, 50);
+}
+
 TEST(Renderer, Multisampled) {
   Renderer r(Opts());
   EXPECT_GT(r.samples(), 1) << r.gl_renderer();

@@ -15,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "engine/format.h"
 #include "engine/log.h"
 #include "render/renderer.h"
 #include "render/video.h"
@@ -93,29 +94,22 @@ void RecordTiles(const CompareArgs& a, CompareOptions* co, Tiles* tiles) {
   };
 }
 
-// Tiles each run skips so that its first failure falls on the same output
-// frame as the earliest one (runs without a failure start at 0).
-std::vector<size_t> FailureShifts(const CompareResult& r, size_t runs, double fps) {
-  std::vector<size_t> shift(runs, 0);
-  long long first_fail = -1;
-  std::vector<long long> fail_frame(runs, -1);
-  for (size_t k = 0; k < runs; ++k)
-    for (const auto& e : r.runs[k].events)
-      if (e.kind == "failure" && fail_frame[k] < 0) fail_frame[k] = std::llround(e.t_s * fps);
-  for (long long f : fail_frame)
-    if (f >= 0 && (first_fail < 0 || f < first_fail)) first_fail = f;
-  for (size_t k = 0; k < runs; ++k)
-    if (fail_frame[k] >= 0) shift[k] = static_cast<size_t>(fail_frame[k] - first_fail);
-  return shift;
-}
-
-// Composes the runs' tiles two columns wide, synchronised on the failure, into the video at `path`.
+// Composes the runs' tiles two columns wide, synchronised on the failure,
+// into the video at `path`. Every panel plays to its own end (a crash late in
+// one run is shown even if another run's tiles run out first), then holds
+// its last frame, dimmed and marked "ended at T s", until the longest ends.
 void WriteCompareVideo(const std::string& path, const Tiles& tiles, const CompareResult& r) {
-  const std::vector<size_t> shift = FailureShifts(r, tiles.size(), RenderOptions{}.fps);
-  size_t frames = SIZE_MAX;
-  for (size_t k = 0; k < tiles.size(); ++k)
-    frames = std::min(frames, tiles[k].size() > shift[k] ? tiles[k].size() - shift[k] : 0);
+  std::vector<size_t> counts;
+  for (const auto& t : tiles) counts.push_back(t.size());
+  const CompareVideoPlan plan = PlanCompareVideo(r, counts, RenderOptions{}.fps);
+  const size_t frames = plan.frames;
   const int cols = tiles.size() > 1 ? 2 : 1;
+  // The held last frame of each run.
+  std::vector<render::Image> held(tiles.size());
+  for (size_t k = 0; k < tiles.size(); ++k) {
+    held[k] = tiles[k].back();
+    render::MarkHeld(held[k], "ended at " + engine::Fixed(r.runs[k].simulated_s, 2) + " s");
+  }
   std::vector<const render::Image*> first;
   for (const auto& t : tiles) first.push_back(&t[0]);
   const render::Image probe = render::ComposeGrid(first, cols);
@@ -126,12 +120,17 @@ void WriteCompareVideo(const std::string& path, const Tiles& tiles, const Compar
   const int border = std::max(2, 2 * (probe.height / 720));
   for (size_t f = 0; f < frames; ++f) {
     std::vector<const render::Image*> row;
-    for (size_t k = 0; k < tiles.size(); ++k) row.push_back(&tiles[k][f + shift[k]]);
+    for (size_t k = 0; k < tiles.size(); ++k) {
+      bool ended = false;
+      const size_t i = plan.tile(k, f, &ended);
+      row.push_back(ended ? &held[k] : &tiles[k][i]);
+    }
     enc.write(render::ComposeGrid(row, cols, tiles.size() > 1 ? border : 0));
   }
   enc.finish();
-  std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure)\n", path.c_str(), frames,
-              probe.width, probe.height);
+  std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure; each plays to its own "
+              "end)\n",
+              path.c_str(), frames, probe.width, probe.height);
 }
 
 // A run the watchdog stopped is a failed run of the comparison: one line each, exit 3.
@@ -181,7 +180,8 @@ void AddCompareCommand(CLI::App& app) {
   compare->add_option("--set", a->sets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", a->quiet, "No progress lines");
   compare->add_option("--render", a->render, "Also write one video with the runs side by side (2 columns), "
-                                             "synchronised in simulated time, e.g. compare.mp4");
+                                             "synchronised on the failure, e.g. compare.mp4; each panel plays "
+                                             "to its own end, then holds its last frame marked 'ended at T s'");
   compare->add_option("--size", a->size, "Size of that video, WIDTHxHEIGHT (default 1280x720)");
   compare->callback([a, seed_opt]() { RunCompareCommand(*a, *seed_opt); });
 }

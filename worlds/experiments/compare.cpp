@@ -146,6 +146,31 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
   return r;
 }
 
+CompareVideoPlan PlanCompareVideo(const CompareResult& r, const std::vector<size_t>& tiles, double fps) {
+  CompareVideoPlan p;
+  const size_t runs = std::min(tiles.size(), r.runs.size());
+  p.tiles.assign(tiles.begin(), tiles.begin() + static_cast<long>(runs));
+  p.shift.assign(runs, 0);
+  std::vector<long long> fail_frame(runs, -1);
+  long long first_fail = -1;
+  for (size_t k = 0; k < runs; ++k)
+    for (const auto& e : r.runs[k].events)
+      if (e.kind == "failure" && fail_frame[k] < 0) fail_frame[k] = std::llround(e.t_s * fps);
+  for (long long f : fail_frame)
+    if (f >= 0 && (first_fail < 0 || f < first_fail)) first_fail = f;
+  for (size_t k = 0; k < runs; ++k) {
+    if (fail_frame[k] >= 0) p.shift[k] = static_cast<size_t>(fail_frame[k] - first_fail);
+    // Until the last run ends, not the first (each plays to its own end).
+    p.frames = std::max(p.frames, p.tiles[k] > p.shift[k] ? p.tiles[k] - p.shift[k] : 0);
+  }
+  return p;
+}
+
+size_t CompareVideoPlan::tile(size_t k, size_t f, bool* held) const {
+  const size_t i = f + shift[k];
+  *held = i >= tiles[k];  // past its last tile
+  return tiles[k] == 0 ? 0 : std::min(i, tiles[k] - 1);
+}
 
 std::string SwarmMarkdown(const CompareResult& r) {
   std::ostringstream o;

@@ -33,6 +33,21 @@ struct CompareResult {
 // before simulation time is spent), then flies them in turn.
 CompareResult RunCompare(const std::string& world, const CompareOptions& opts);
 
+// The frames of `raven compare --render`'s video. Run k rendered
+// `tiles[k]` frames (one every 1/fps of simulated time from t = 0, up to
+// the end of its run). Each run skips `shift[k]` tiles at its start, so that
+// its first failure falls on the same output frame as the earliest one (a
+// run without a failure skips none). Every run then plays to its own end
+// and holds its last tile, marked as ended, until the last run has ended.
+struct CompareVideoPlan {
+  std::vector<size_t> tiles, shift;
+  size_t frames = 0;  // output frames
+  // The tile of run k shown at output frame f; *held tells whether the run
+  // has ended by then (the tile is then its last, held).
+  size_t tile(size_t k, size_t f, bool* held) const;
+};
+CompareVideoPlan PlanCompareVideo(const CompareResult& r, const std::vector<size_t>& tiles, double fps);
+
 // The table as Markdown (rows: figures, columns: runs) and as CSV.
 std::string CompareMarkdown(const CompareResult& r);
 std::string CompareCsv(const CompareResult& r);
