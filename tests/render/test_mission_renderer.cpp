@@ -90,6 +90,56 @@ TEST(MissionRenderer, BadOptionsAreRefused) {
   EXPECT_EQ(ValidateRenderOptions(spec, o), "");
 }
 
+// Issue 18: --from T skips the frames before T; the run is still simulated
+// from 0 (the same end state), and the trails of the first frame reach back
+// before T.
+TEST(MissionRenderer, FromSkipsOnlyTheFramesBeforeIt) {
+  const WorldSpec spec = Spec(0.001);
+  RenderOptions o = Tiles();
+  o.from_s = 0.33;
+  MissionRenderer mr(spec, o);
+  Simulation sim(spec);
+  std::vector<double> times;
+  size_t first_trail = 0;
+  RunOptions run;
+  run.observer = [&](const Simulation& s) {
+    if (mr.observe(s)) {
+      if (times.empty()) first_trail = mr.frame_state(s).vehicles[0].trail_W.size();
+      times.push_back(s.time_s());
+    }
+  };
+  sim.run(run);
+  mr.finish();
+  const long long first = static_cast<long long>(std::ceil(o.from_s * o.fps - 1e-9));
+  const long long last = static_cast<long long>(std::floor(spec.duration_s * o.fps + 1e-9));
+  ASSERT_EQ(static_cast<long long>(times.size()), last - first + 1);
+  EXPECT_EQ(mr.frames(), last - first + 1);
+  EXPECT_NEAR(times.front(), first / o.fps, spec.dt_s);
+  EXPECT_NEAR(mr.first_frame_s(), first / o.fps, spec.dt_s);
+  EXPECT_GE(times.front(), o.from_s);
+  EXPECT_GT(first_trail, 1u);  // samples from before from_s
+  Simulation plain(spec);
+  plain.run();
+  EXPECT_EQ(plain.state_hash(), sim.state_hash());
+}
+
+TEST(MissionRenderer, FromOutsideTheRunIsRefused) {
+  const WorldSpec spec = Spec(0.001);
+  for (const double bad : {-0.1, spec.duration_s, spec.duration_s + 1.0, std::nan("")}) {
+    EXPECT_NE(ValidateRenderFrom(spec, bad, 20.0), "") << bad;
+    RenderOptions o = Tiles();
+    o.from_s = bad;
+    EXPECT_EQ(ValidateRenderOptions(spec, o).rfind("--from: ", 0), 0u) << ValidateRenderOptions(spec, o);
+    EXPECT_THROW(MissionRenderer(spec, o), std::runtime_error);
+  }
+  // Below the duration but after the last frame: no frame to show.
+  // At 1 fps: half a period after the last frame (t = 0 for a 0.7 s run).
+  const double after_last = std::floor(spec.duration_s) + 0.5;
+  ASSERT_LT(after_last, spec.duration_s);
+  EXPECT_NE(ValidateRenderFrom(spec, after_last, 1.0), "");
+  for (const double good : {0.0, 0.35, spec.duration_s - 0.01}) EXPECT_EQ(ValidateRenderFrom(spec, good, 100.0), "") << good;
+}
+
 // Issue 18: a collision is marked in the scene where it happened, for
 // kContactHoldS and then fading over kContactFadeS.
 TEST(MissionRenderer, ACollisionIsMarkedWhereItHappened) {

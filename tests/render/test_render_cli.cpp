@@ -132,6 +132,57 @@ TEST(RenderCli, BadScenarioIsAnError) {
   EXPECT_NE(r.err.find("duration"), std::string::npos) << r.err;
 }
 
+// Issue 18: --from T starts the video at T (the run is still flown from 0):
+// the frames from the first one at or after T to the end, and no earlier.
+TEST(RenderCli, FromStartsTheVideoAtItsTime) {
+  const fs::path d = Dir();
+  const double duration = 1.0, fps = 30.0, from = 0.55;
+  const fs::path mp4 = d / "from.mp4";
+  const Result r = RunIn("render '" + World(d, duration).string() + "' --out '" + mp4.string() + "' --frames-dir '" +
+                             (d / "frames").string() + "' --size 160x120 --fps 30 --from 0.55 -q",
+                         d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const long long first = static_cast<long long>(std::ceil(from * fps - 1e-9));
+  const long long expected = static_cast<long long>(std::floor(duration * fps + 1e-9)) - first + 1;
+  const std::string probe = Capture("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                    "stream=nb_read_frames -of default=noprint_wrappers=1 '" + mp4.string() + "'");
+  EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(expected) + "\n"), std::string::npos) << probe;
+  int pngs = 0;
+  for (const auto& e : fs::directory_iterator(d / "frames")) pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, expected);
+  // The first frame's time, as printed.
+  const size_t at = r.out.find("frames from t = ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double t0 = std::stod(r.out.substr(at + 16));
+  EXPECT_NEAR(t0, first / fps, 0.0015) << r.out;
+  EXPECT_GE(t0, from);
+  // `raven run --render --render-from` does the same.
+  const fs::path run_mp4 = d / "run.mp4";
+  const Result rr = RunIn("run '" + World(d, duration).string() + "' --out '" + (d / "run").string() + "' --render '" +
+                              run_mp4.string() + "' --size 160x120 --render-from 0.55 -q",
+                          d);
+  ASSERT_EQ(rr.code, 0) << rr.err;
+  EXPECT_NE(rr.out.find("(" + std::to_string(expected) + " frames)"), std::string::npos) << rr.out;
+}
+
+TEST(RenderCli, FromOutsideTheRunIsAOneLineError) {
+  const fs::path d = Dir();
+  // A long mission: if it were simulated first the test would time out.
+  const std::string w = World(d, 100000).string();
+  for (const std::string from : {"-1", "100000", "2e5", "nan"}) {
+    SCOPED_TRACE("--from " + from);
+    const Result r = RunIn("render '" + w + "' --out '" + (d / "m.mp4").string() + "' --from " + from, d);
+    ExpectOneLineError(r, "raven: error: --from", "duration");
+  }
+  EXPECT_FALSE(fs::exists(d / "m.mp4"));
+  ExpectOneLineError(RunIn("run '" + w + "' --out '" + (d / "run").string() + "' --render '" + (d / "r.mp4").string() +
+                               "' --render-from -2",
+                           d),
+                     "raven: error: --render-from", "duration");
+  ExpectOneLineError(RunIn("run '" + w + "' --out '" + (d / "run").string() + "' --render-from 2", d),
+                     "raven: error: --render-from", "--render");
+}
+
 // The font is found robustly or named in one clear line.
 TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
   const fs::path d = Dir();

@@ -43,7 +43,7 @@ WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& se
 
 struct RenderArgs {
   std::string world, out, size = "1280x720", camera, frames_dir;
-  double fps = 30.0, trail_s = 10.0;
+  double fps = 30.0, trail_s = 10.0, from_s = 0.0;
   int samples = 4;
   std::vector<std::string> sets;
   long long seed = -1;
@@ -70,6 +70,7 @@ RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   ro.frames_dir = a.frames_dir;
   ro.trail_s = a.trail_s;
   ro.samples = a.samples;
+  ro.from_s = a.from_s;
   ro.video_path = a.out.empty() && a.frames_dir.empty() ? cli::DefaultOutDir(a.world) + "/mission.mp4" : a.out;
   const std::string bad = ValidateRenderOptions(spec, ro);
   if (!bad.empty()) Fail(bad, 2);
@@ -80,6 +81,8 @@ RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
 void PrintRenderReport(const RenderOptions& ro, const MissionRenderer& mr, const Simulation& sim, double wall) {
   std::printf("rendered %lld frames %dx%d (%s, %.4g fps of simulated time, %.1f s simulated)\n", mr.frames(), ro.width,
               ro.height, ro.camera.c_str(), ro.fps, sim.time_s());
+  if (mr.frames() > 0)
+    std::printf("frames from t = %.3f s to t = %.3f s\n", mr.first_frame_s(), mr.last_frame_s());
   std::printf("wall %.2f s: simulate %.2f s, render %.2f s, encode/write %.2f s; %.1f frames/s\n", wall,
               wall - mr.render_wall_s() - mr.output_wall_s(), mr.render_wall_s(), mr.output_wall_s(),
               wall > 0 ? mr.frames() / wall : 0.0);
@@ -193,6 +196,8 @@ void AddRenderCommand(CLI::App& app) {
   r->add_option("--fps", ra->fps, "Frames per second of simulated time (default 30)");
   r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
   r->add_option("--frames-dir", ra->frames_dir, "Also write every frame as PNG into this folder");
+  r->add_option("--from", ra->from_s, "Start the video at this simulated time [s] (default 0): the run is still "
+                                     "simulated from 0, the frames before are skipped");
   r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
   r->add_option("--msaa", ra->samples, "Multisample anti-aliasing samples, 0 = off (default 4)");
   CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number >= 0");

@@ -26,6 +26,7 @@ struct RunArgs {
   std::vector<std::string> sets;
   bool quiet = false;
   std::string render, size = "1280x720", camera;
+  double render_from_s = 0.0;
   std::vector<std::string> sweep_point;  // DIR INDEX
   std::vector<std::string> command;      // the whole command line, recorded in summary.json
 };
@@ -58,13 +59,19 @@ WorldSpec LoadRunSpec(const RunArgs& a, std::optional<RecordedRun>* recorded) {
 
 // The --render video's renderer, or null without --render; bad options fail with exit 2.
 std::unique_ptr<MissionRenderer> MakeRunRenderer(const RunArgs& a, const WorldSpec& spec) {
-  if (a.render.empty()) return nullptr;
+  if (a.render.empty()) {
+    if (a.render_from_s != 0.0) Fail("--render-from: give the video with --render", 2);
+    return nullptr;
+  }
   RenderOptions ro;
   ro.video_path = a.render;
   if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
     Fail("--size: expected WIDTHxHEIGHT, got '" + a.size + "'", 2);
   if (!a.camera.empty()) ro.camera = a.camera;
   else if (!spec.camera.empty()) ro.camera = spec.camera;
+  if (const std::string from = ValidateRenderFrom(spec, a.render_from_s, ro.fps); !from.empty())
+    Fail("--render-from: " + from, 2);
+  ro.from_s = a.render_from_s;
   const std::string bad = ValidateRenderOptions(spec, ro);
   if (!bad.empty()) Fail(bad, 2);
   return std::make_unique<MissionRenderer>(spec, ro);
@@ -128,6 +135,8 @@ void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
   run->add_option("--render", a->render, "Also render the run to this video (.mp4), as raven render does");
   run->add_option("--size", a->size, "Video size WIDTHxHEIGHT (default 1280x720)");
   run->add_option("--camera", a->camera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
+  run->add_option("--render-from", a->render_from_s, "Start that video at this simulated time [s] (default 0), as "
+                                                     "raven render --from does");
   run->add_option("--sweep-point", a->sweep_point, "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "
                                                    "series, into --out, default DIR/points/INDEX) and check the row")
       ->expected(2);

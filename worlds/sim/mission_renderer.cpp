@@ -67,8 +67,23 @@ std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o)
     bad = engine::CheckWritableDir(o.frames_dir, "--frames-dir");
     if (!bad.empty()) return bad;
   }
+  bad = ValidateRenderFrom(spec, o.from_s, o.fps);
+  if (!bad.empty()) return "--from: " + bad;
   bad = render::CheckFont();
   if (!bad.empty()) return bad;
+  return "";
+}
+
+std::string ValidateRenderFrom(const WorldSpec& spec, double from_s, double fps) {
+  const double d = spec.duration_s;
+  if (!std::isfinite(from_s) || from_s < 0.0 || from_s >= d)
+    return "must be at least 0 and below the duration (" + engine::Significant(d, 6) + " s), got " +
+           engine::Significant(from_s, 6);
+  // The first frame at or after from_s must come before the end.
+  const double first = std::ceil(from_s * fps - 1e-6) / fps;
+  if (first > d + 1e-9)
+    return engine::Significant(from_s, 6) + " s leaves no frame: at " + engine::Significant(fps, 4) +
+           " fps the last one is at " + Fixed(std::floor(d * fps + 1e-9) / fps, 3) + " s";
   return "";
 }
 
@@ -227,6 +242,11 @@ const render::Image* MissionRenderer::observe(const Simulation& sim) {
   const double due = impl_->next_frame / opts_.fps;
   if (t + 1e-9 < due) return nullptr;
   impl_->next_frame = static_cast<long long>(std::floor(t * opts_.fps + 1e-6)) + 1;
+  // Before --from: the trails still grow, so the first frame shows them whole.
+  if (t + 1e-9 < opts_.from_s) {
+    sample_trails(sim);
+    return nullptr;
+  }
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const render::FrameState f = frame_state(sim);
@@ -244,6 +264,8 @@ const render::Image* MissionRenderer::observe(const Simulation& sim) {
   render_s_ += std::chrono::duration<double>(t1 - t0).count();
   output_s_ += std::chrono::duration<double>(t2 - t1).count();
   ++frames_;
+  if (std::isnan(first_frame_s_)) first_frame_s_ = t;
+  last_frame_s_ = t;
   return &img;
 }
 

@@ -4,6 +4,7 @@
 // options before any simulation time is spent.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +25,8 @@ struct RenderOptions {
   std::string camera = "birdseye";   // birdseye, perspective, follow:NAME
   double trail_s = 10.0;             // trail length [s of simulated time]
   int samples = 4;                   // multisample anti-aliasing
+  double from_s = 0.0;               // first frame at or after this simulated time [s]; the run is
+                                     // still simulated from 0, only the earlier frames are skipped
   std::vector<std::string> overlay;  // extra overlay lines (e.g. combination, theta_fail)
 };
 
@@ -38,6 +41,10 @@ render::Scene SceneFromSpec(const WorldSpec& spec);
 // not writable, unknown camera), or "" if the options are usable. Creates
 // missing output folders. Meant to run before any simulation time is spent.
 std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& opts);
+// Why `from_s` is not a usable start of the recording (negative, not below
+// the duration, or after the last frame at `fps`), or "". Without the
+// option's name, which the caller puts in front.
+std::string ValidateRenderFrom(const WorldSpec& spec, double from_s, double fps);
 
 // Observer that renders a frame every 1/fps of simulated time and sends it
 // to ffmpeg and/or PNG files (neither, if both paths are empty: then use the
@@ -52,14 +59,17 @@ class MissionRenderer {
  public:
   MissionRenderer(const WorldSpec& spec, const RenderOptions& opts);
   ~MissionRenderer();
-  // Renders if a frame is due at sim.time_s(); returns that frame, else
-  // nullptr. Call it after every step: it also notes where collisions and
-  // crashes happen.
+  // Renders if a frame is due at sim.time_s() (and it is not before
+  // from_s); returns that frame, else nullptr. Call it after every step: it
+  // also notes where collisions and crashes happen.
   const render::Image* observe(const Simulation& sim);
   // Flushes and closes the video (the file appears under its final name).
   void finish();
 
   long long frames() const { return frames_; }
+  // Simulated time of the first and the last frame rendered [s] (NaN before any).
+  double first_frame_s() const { return first_frame_s_; }
+  double last_frame_s() const { return last_frame_s_; }
   double render_wall_s() const { return render_s_; }  // drawing and reading back [s]
   double output_wall_s() const { return output_s_; }  // piping to ffmpeg and writing PNGs [s]
   // The state that a frame at this moment shows (for tests and composites).
@@ -77,6 +87,7 @@ class MissionRenderer {
   render::Scene scene_;
   RenderOptions opts_;
   long long frames_ = 0;
+  double first_frame_s_ = NAN, last_frame_s_ = NAN;
   double render_s_ = 0.0, output_s_ = 0.0;
 };
 
