@@ -2,10 +2,16 @@
 // renderer uses (render::ProjectToPixel).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <set>
+#include <thread>
 
+#include "engine/format.h"
 #include "render/camera.h"
+#include "render/image.h"
 #include "render/renderer.h"
 
 namespace raven::render {
@@ -59,6 +65,17 @@ Eigen::Vector3f At(const Image& img, const Eigen::Vector2d& px) {
   EXPECT_TRUE(x >= 0 && x < img.width && y >= 0 && y < img.height) << "pixel " << x << "," << y << " off the image";
   const uint8_t* p = img.pixel(std::clamp(x, 0, img.width - 1), std::clamp(y, 0, img.height - 1));
   return Eigen::Vector3f(p[0], p[1], p[2]) / 255.0f;
+}
+
+// The pixel nearest to colour `c` among px and its eight neighbours (thin lines).
+Eigen::Vector3f NearestColour(const Image& img, const Eigen::Vector2d& px, const Rgb& c) {
+  Eigen::Vector3f best = At(img, px);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const Eigen::Vector3f q = At(img, px + Eigen::Vector2d(dx, dy));
+      if ((q - c).norm() < (best - c).norm()) best = q;
+    }
+  return best;
 }
 
 // Colours agree in hue when their directions in RGB space agree (lighting scales them).
@@ -187,9 +204,299 @@ TEST(Renderer, OverlayDrawsText) {
   const Image a = plain.render(s, f, cam);
   const Image b = text.render(s, f, cam, "birdseye");
   int bright = 0;
-  for (int y = 0; y < 12; ++y)
+  for (int y = 0; y < 20; ++y)
     for (int x = 0; x < 60; ++x) bright += b.pixel(x, y)[0] > 220 && a.pixel(x, y)[0] < 200;
   EXPECT_GT(bright, 20);
+}
+
+// Text on a uniform image: which pixels it changed, and how many levels of
+// grey it left there.
+struct Ink {
+  int changed = 0, full = 0, partial = 0;
+  int x0 = 1 << 30, x1 = -1, y0 = 1 << 30, y1 = -1;  // bounding box of the changed pixels
+};
+Ink InkOf(const Image& img, uint8_t background) {
+  Ink k;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const uint8_t v = img.pixel(x, y)[1];
+      if (v == background) continue;
+      ++k.changed;
+      (v == 255 ? k.full : k.partial) += 1;
+      k.x0 = std::min(k.x0, x), k.x1 = std::max(k.x1, x), k.y0 = std::min(k.y0, y), k.y1 = std::max(k.y1, y);
+    }
+  return k;
+}
+
+Image Uniform(int w, int h, uint8_t v) {
+  Image img(w, h);
+  for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = (i % 4 == 3) ? 255 : v;
+  return img;
+}
+
+// Issue 18: text comes from FreeType (DejaVu Sans), anti-aliased, in mixed
+// case: a lower-case glyph is not its capital, and units read "m/s".
+TEST(Text, AntiAliasedMixedCaseWithinItsBox) {
+  const int px = 18;
+  Image lower = Uniform(200, 40, 128), upper = Uniform(200, 40, 128);
+  const int wl = DrawText(lower, 10, 5, "6.80 m/s", px, Rgb(1, 1, 1), false);
+  const int wu = DrawText(upper, 10, 5, "6.80 M/S", px, Rgb(1, 1, 1), false);
+  EXPECT_FALSE(lower.rgba == upper.rgba);
+  EXPECT_GT(wu, 0);
+  EXPECT_NE(TextWidth("s", px), TextWidth("S", px));  // proportional: s is narrower than S
+  EXPECT_EQ(wl, TextWidth("6.80 m/s", px));
+  const Ink k = InkOf(lower, 128);
+  EXPECT_GT(k.full, 0);
+  // Anti-aliased: edges in between the text and the background, many levels of them.
+  EXPECT_GT(k.partial, k.full / 4) << k.partial << " partial, " << k.full << " full";
+  std::set<uint8_t> levels;
+  for (size_t i = 1; i < lower.rgba.size(); i += 4) levels.insert(lower.rgba[i]);
+  EXPECT_GT(levels.size(), 16u);
+  // Inside the box the layout reserves: [x, x + width) by one line height.
+  EXPECT_GE(k.x0, 10);
+  EXPECT_LT(k.x1, 10 + wl);
+  EXPECT_GE(k.y0, 5);
+  EXPECT_LT(k.y1, 5 + TextHeight(px));
+  // Lower case is lower: the x-height of "s" is below the cap height of "S".
+  Image s1 = Uniform(40, 40, 0), s2 = Uniform(40, 40, 0);
+  DrawText(s1, 5, 5, "s", px, Rgb(1, 1, 1), false);
+  DrawText(s2, 5, 5, "S", px, Rgb(1, 1, 1), false);
+  EXPECT_GT(InkOf(s1, 0).y0, InkOf(s2, 0).y0);
+  EXPECT_FALSE(s1.rgba == s2.rgba);
+  // Larger sizes draw larger text.
+  EXPECT_GT(TextWidth("6.80 m/s", 2 * px), wl);
+  EXPECT_GT(TextHeight(2 * px), TextHeight(px));
+}
+
+TEST(Text, UnicodeGlyphsAreDrawn) {
+  Image img = Uniform(60, 40, 0);
+  DrawText(img, 5, 5, "\u03bb", 20, Rgb(1, 1, 1), false);  // lambda, as the legend writes it
+  EXPECT_GT(InkOf(img, 0).changed, 10);
+}
+
+// A font that is not there is one clear error naming the path.
+TEST(Text, MissingFontIsAClearErrorNamingThePath) {
+  ASSERT_EQ(CheckFont(), "");
+  EXPECT_NE(FontFile().find(".ttf"), std::string::npos) << FontFile();
+  const std::string bogus = "/nonexistent/raven/NoSuchFont.ttf";
+  ::setenv("RAVEN_FONT", bogus.c_str(), 1);
+  std::string error, check;
+  try {
+    FontFile();
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // A thread that has not drawn text yet loads the font afresh.
+  std::thread([&check] { check = CheckFont(); }).join();
+  ::unsetenv("RAVEN_FONT");
+  EXPECT_NE(error.find(bogus), std::string::npos) << error;
+  EXPECT_NE(check.find(bogus), std::string::npos) << check;
+  EXPECT_EQ(check.find('\n'), std::string::npos) << check;
+}
+
+// The overlay's text is anti-aliased and mixed case.
+TEST(Renderer, OverlayTextIsAntiAliasedAndMixedCase) {
+  Scene s = Room();
+  s.room_m = Eigen::Vector3d(1, 1, 1);  // a small room: the overlay lies on the plain background
+  s.walls = false;
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(true));
+  FrameState lower, upper;
+  lower.overlay = {"6.80 m/s"};
+  upper.overlay = {"6.80 M/S"};
+  const Image a = r.render(s, lower, cam);
+  const Image b = r.render(s, upper, cam);
+  EXPECT_FALSE(a.rgba == b.rgba);
+  Renderer plain(Opts(false));
+  const Image bg = plain.render(s, lower, cam);
+  // In the overlay's band (the title line and the extra line), the changed
+  // pixels take many levels of grey: anti-aliased edges, box and text.
+  const int band = 3 * TextHeight(OverlayFontPx(kH));
+  std::set<int> levels;
+  int changed = 0;
+  for (int y = 0; y < band; ++y)
+    for (int x = 0; x < kW / 2; ++x)
+      if (a.pixel(x, y)[1] != bg.pixel(x, y)[1]) ++changed, levels.insert(a.pixel(x, y)[1]);
+  EXPECT_GT(changed, 100);
+  EXPECT_GT(levels.size(), 16u);
+}
+
+// Issue 18: the top-down view tells a vehicle on the floor from one in the
+// air: its drop shadow falls away from it along the light by its altitude,
+// its label gives the altitude, and a vehicle that is down is crossed out.
+TEST(Renderer, AGroundedVehicleLooksUnlikeAnAirborneOne) {
+  const Scene s = WithPillarAndVehicle();
+  const VehicleGeom& g = s.vehicles[0];
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(false));
+  const Image empty = r.render(s, FrameState{}, cam);
+  const double bottom = 0.5 * g.body_height_m;
+  for (const double alt : {1.0, 2.0}) {
+    const Eigen::Vector3d p(-2.0, -2.0, alt + bottom);
+    FrameState f = VehicleAt(p, 1.0);
+    f.vehicles[0].show_command = false;
+    const Image img = r.render(s, f, cam);
+    EXPECT_NEAR(AltitudeM(g, f.vehicles[0]), alt, 1e-12);
+    // The shadow of the body's centre lies beside the vehicle, the further the higher.
+    const Eigen::Vector3d sh = ShadowOnFloor(p);
+    EXPECT_GT((sh - p).head<2>().norm(), 0.4 * alt);
+    const Eigen::Vector2d px = Px(cam, Eigen::Vector3d(sh.x(), sh.y(), 0.0));
+    const Eigen::Vector3f in_shadow = At(img, px), floor = At(empty, px);
+    EXPECT_LT(in_shadow.norm(), 0.8f * floor.norm()) << "altitude " << alt;
+    EXPECT_LT(ChromaDistance(in_shadow, floor), 0.1) << "a shadow darkens the floor, it does not colour it";
+  }
+  // On the floor: the shadow is right under it, so no floor beside it darkens,
+  // and the vehicle is crossed out (an X over it in the alert colour).
+  const Eigen::Vector3d air(-2.0, -2.0, 1.0 + bottom), ground(-2.0, -2.0, bottom);
+  FrameState f = VehicleAt(ground, 1.0);
+  f.vehicles[0].show_command = false;
+  f.vehicles[0].down = true;
+  const Image down = r.render(s, f, cam);
+  const Eigen::Vector3d sh = ShadowOnFloor(air);
+  const Eigen::Vector2d px = Px(cam, Eigen::Vector3d(sh.x(), sh.y(), 0.0));
+  EXPECT_EQ((At(down, px) - At(empty, px)).norm(), 0.0f);
+  EXPECT_NEAR(AltitudeM(g, f.vehicles[0]), 0.0, 1e-12);
+  // Along the X's diagonal, past the body, is the cross's light colour.
+  const double reach = g.hubs_B[0].norm() + g.rotor_radius_m;
+  const Eigen::Vector3d on_x = ground + Eigen::Vector3d(0.35 * reach, 0.35 * reach, 0.1);
+  const Eigen::Vector3f x_colour = NearestColour(down, Px(cam, on_x), Palette{}.text);
+  EXPECT_GT(x_colour.minCoeff(), 0.75f) << x_colour.transpose();
+  FrameState flying = VehicleAt(air, 1.0);
+  flying.vehicles[0].show_command = false;
+  const Image up = r.render(s, flying, cam);
+  const Eigen::Vector3d on_x_air = air + Eigen::Vector3d(0.35 * reach, 0.35 * reach, 0.1);
+  const Eigen::Vector3f no_x = NearestColour(up, Px(cam, on_x_air), Palette{}.text);
+  EXPECT_LT(no_x.minCoeff(), 0.6f) << no_x.transpose();
+  // The labels say it: altitude, and down.
+  EXPECT_EQ(AltitudeLabel(g, f.vehicles[0]).find(engine::Fixed(0.0, 1) + " m"), g.name.size() + 1);
+  EXPECT_NE(AltitudeLabel(g, f.vehicles[0]).find("down"), std::string::npos);
+  EXPECT_EQ(AltitudeLabel(g, flying.vehicles[0]).find("down"), std::string::npos);
+  // ... beside the vehicle, in the picture: the labelled frames differ where the label is.
+  Renderer labelled(Opts(true));
+  const Image la = labelled.render(s, flying, cam), lg = labelled.render(s, f, cam);
+  const Eigen::Vector2d right = Px(cam, ground + Eigen::Vector3d(reach, 0, 0));
+  int differ = 0;
+  for (int y = static_cast<int>(right.y()) - 6; y < static_cast<int>(right.y()) + 6; ++y)
+    for (int x = static_cast<int>(right.x()); x < std::min(kW, static_cast<int>(right.x()) + 60); ++x)
+      differ += la.pixel(x, y)[0] != lg.pixel(x, y)[0];
+  EXPECT_GT(differ, 20);
+}
+
+// A collision is marked where it happened: a red ring and cross, fading.
+TEST(Renderer, ContactMarkIsDrawnWhereItHappened) {
+  const Scene s = Room();
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer r(Opts(false));
+  const Image empty = r.render(s, FrameState{}, cam);
+  FrameState f;
+  ContactMark m;
+  m.p_W = Eigen::Vector3d(1.5, -1.0, 1.0);
+  f.contacts.push_back(m);
+  const Image marked = r.render(s, f, cam);
+  // On the ring and at the cross's centre: red.
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(m.p_W + Eigen::Vector3d(kContactRingM, 0, 0)), m.p_W}) {
+    const Eigen::Vector3f c = NearestColour(marked, Px(cam, q), Palette{}.contact);
+    EXPECT_LT(ChromaDistance(c, Palette{}.contact), 0.15) << c.transpose();
+  }
+  // Far from it, nothing changed; faded out, nothing at all.
+  const Eigen::Vector2d away = Px(cam, Eigen::Vector3d(-2, 2, 0));
+  EXPECT_EQ((At(marked, away) - At(empty, away)).norm(), 0.0f);
+  f.contacts[0].strength = 0.0f;
+  EXPECT_TRUE(r.render(s, f, cam).rgba == empty.rgba);
+  // Half faded: between the two.
+  f.contacts[0].strength = 0.5f;
+  const Eigen::Vector2d ring = Px(cam, m.p_W + Eigen::Vector3d(kContactRingM, 0, 0));
+  const Eigen::Vector3f half = At(r.render(s, f, cam), ring);
+  EXPECT_LT((half - At(empty, ring)).norm(), (At(marked, ring) - At(empty, ring)).norm());
+  EXPECT_GT((half - At(empty, ring)).norm(), 0.05f);
+}
+
+// The longest horizontal run of pixels of exactly this colour in rows [y0, y1).
+int LongestRun(const Image& img, const Rgb& colour, int y0, int y1) {
+  uint8_t c[3];
+  for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(colour[k] * 255.0f + 0.5f);
+  int best = 0;
+  for (int y = std::max(0, y0); y < std::min(img.height, y1); ++y) {
+    int run = 0;
+    for (int x = 0; x < img.width; ++x) {
+      const uint8_t* p = img.pixel(x, y);
+      run = (p[0] == c[0] && p[1] == c[1] && p[2] == c[2]) ? run + 1 : 0;
+      best = std::max(best, run);
+    }
+  }
+  return best;
+}
+
+// The top-down view has a scale bar as long as its label says, at the
+// camera's own scale; the perspective view has none.
+TEST(Renderer, ScaleBarInTheTopDownView) {
+  const Scene s = WithPillarAndVehicle();
+  Renderer r(Opts(true));
+  const Camera top = BirdseyeCamera(s, double(kW) / kH);
+  const double ppm = (Px(top, Eigen::Vector3d(1, 0, 0)) - Px(top, Eigen::Vector3d(0, 0, 0))).norm();
+  const double len_m = ScaleBarM(ppm, kW);
+  EXPECT_GE(len_m * ppm, 24.0);
+  EXPECT_LE(len_m * ppm, kW / 4.0);
+  const Image img = r.render(s, FrameState{}, top, "birdseye");
+  const int bottom = kH / 5;
+  EXPECT_NEAR(LongestRun(img, Palette{}.text, kH - bottom, kH), len_m * ppm, 1.0);
+  const Image persp = r.render(s, FrameState{}, PerspectiveCamera(s), "perspective");
+  EXPECT_LT(LongestRun(persp, Palette{}.text, kH - bottom, kH), 0.5 * len_m * ppm);
+  // Scales in 1-2-5 steps, 1 m where that fits.
+  EXPECT_EQ(ScaleBarM(100.0, 1280), 1.0);
+  EXPECT_LT(ScaleBarM(1000.0, 1280), 1.0);
+  EXPECT_GT(ScaleBarM(10.0, 1280), 1.0);
+}
+
+// Tiles side by side: a border between them, and no overlay text reaching
+// a tile's edge, so one tile's legend never runs into the next one's title.
+TEST(Renderer, ComposedTilesKeepTheirTextApart) {
+  const Scene s = WithPillarAndVehicle();
+  FrameState f = VehicleAt(Eigen::Vector3d(-2.0, -1.0, 1.0), 0.5);
+  f.overlay = {"run: baseline/adaptive", "16.42 s  q1  collision: other-pillar (pillar)"};
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer text(Opts(true)), plain(Opts(false));
+  const Image a = text.render(s, f, cam, "birdseye");
+  const Image bare = plain.render(s, f, cam);
+  for (int y = 0; y < kH; ++y) {  // the outermost columns and rows are the scene's
+    ASSERT_EQ(std::memcmp(a.pixel(0, y), bare.pixel(0, y), 4), 0) << "left edge, row " << y;
+    ASSERT_EQ(std::memcmp(a.pixel(kW - 1, y), bare.pixel(kW - 1, y), 4), 0) << "right edge, row " << y;
+  }
+  for (int x = 0; x < kW; ++x) ASSERT_EQ(std::memcmp(a.pixel(x, 0), bare.pixel(x, 0), 4), 0) << "top edge";
+  const Image grid = ComposeGrid({&a, &a}, 2, 2);
+  ASSERT_EQ(grid.width, 2 * kW);
+  const uint8_t* seam = grid.pixel(kW, kH / 2);
+  for (int y = 0; y < kH; ++y) {
+    EXPECT_EQ(std::memcmp(grid.pixel(kW - 1, y), seam, 3), 0) << y;
+    EXPECT_EQ(std::memcmp(grid.pixel(kW, y), seam, 3), 0) << y;
+  }
+  EXPECT_NE(std::memcmp(grid.pixel(kW - 2, 0), seam, 3), 0);  // the tile itself beside it
+  // Without a border the grid is the tiles exactly.
+  const Image plain_grid = ComposeGrid({&a, &bare}, 2);
+  EXPECT_EQ(std::memcmp(plain_grid.pixel(kW - 1, 5), a.pixel(kW - 1, 5), 4), 0);
+  EXPECT_EQ(std::memcmp(plain_grid.pixel(kW, 5), bare.pixel(0, 5), 4), 0);
+}
+
+// A held tile (its run has ended) is dimmed and says so across its middle.
+TEST(Renderer, HeldTileIsDimmedAndMarked) {
+  const Scene s = WithPillarAndVehicle();
+  Renderer r(Opts(true));
+  const Image last = r.render(s, VehicleAt(Eigen::Vector3d(-2.0, -1.0, 1.0), 0.5), BirdseyeCamera(s, double(kW) / kH));
+  Image held = last;
+  MarkHeld(held, "ended at 29.40 s");
+  int darker = 0, brighter = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const int d = held.pixel(x, y)[1] - last.pixel(x, y)[1];
+      darker += d < 0;
+      // Bright text only in the middle band.
+      if (d > 0) {
+        ++brighter;
+        EXPECT_LT(std::abs(y - kH / 2), TextHeight(OverlayFontPx(kH) * 3 / 2)) << x << "," << y;
+      }
+    }
+  EXPECT_GT(darker, kW * kH / 2);
+  EXPECT_GT(brighter, 50);
 }
 
 TEST(Renderer, Multisampled) {
