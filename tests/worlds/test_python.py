@@ -257,6 +257,9 @@ class Errors(unittest.TestCase):
             raven.load(default, seed=1.5)
         with self.assertRaises(ValueError):
             raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.0], jobs=-1)
+        # The loss axis has one name at a time (severity is the old one).
+        with self.assertRaisesRegex(ValueError, "loss= or its old name severity="):
+            raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.0], loss=[0.5], severity=[0.5])
 
     def test_an_unknown_inner_loop_raises_a_scenario_error(self):
         with self.assertRaises(raven.ScenarioError) as e:
@@ -285,41 +288,49 @@ class Compare(unittest.TestCase):
                          for label in c.labels}
         return c, files, summaries
 
+    def read_cli_csv(self, text):
+        return pd.read_csv(io.StringIO(text), keep_default_na=False, na_values={"value": [""]},
+                           dtype={c: str for c in ("run", "inner", "outer", "vehicle", "figure", "unit", "status", "note")})
+
     def test_the_four_combinations_of_the_pillar_mission(self):
         inner, outer = ["baseline", "mrac"], ["baseline", "adaptive"]
         c, files, summaries = self.compare_both("default.yaml", inner, outer, {"duration": 6}, seed=4)
-        table = c.table
-        self.assertIsInstance(table, pd.DataFrame)
-        self.assertEqual(len(table), len(inner) * len(outer))
-        self.assertEqual(list(table.index), [f"{i}/{o}" for i in inner for o in outer])
-        self.assertEqual(c.labels, list(table.index))
-        header = files["compare.csv"].splitlines()[0].split(",")
-        self.assertEqual(["run"] + list(table.columns), header)
         self.assertEqual(c.csv, files["compare.csv"])
         self.assertEqual(c.markdown, files["compare.md"])
-        cli_table = pd.read_csv(io.StringIO(files["compare.csv"]), index_col="run")
-        cli_table["note"] = cli_table["note"].fillna("")
-        pd.testing.assert_frame_equal(table, cli_table)
+        table = c.table
+        self.assertIsInstance(table, pd.DataFrame)
+        self.assertEqual(list(table.columns), files["compare.csv"].splitlines()[0].split(","))
+        self.assertEqual(len(table), len(files["compare.csv"].splitlines()) - 1)
+        pd.testing.assert_frame_equal(table, self.read_cli_csv(files["compare.csv"]))
+        self.assertEqual(table["value"].dtype, np.float64)
+        self.assertEqual(list(dict.fromkeys(table["run"])), [f"{i}/{o}" for i in inner for o in outer])
+        self.assertEqual(set(table["outer"]), set(outer))
         for label in c.labels:
             self.assertEqual(stable(c.summaries[label]), stable(summaries[label]))
-        # The normalisation: the first run's errors are the unit.
-        self.assertEqual(table["tracking_error_norm"].iloc[0], 1)
-        self.assertEqual(table["tracking_error"].dtype, np.float64)
+        # compare.md's layout: a row per run, a column per figure; the first run's errors are the unit.
+        wide = c.wide()
+        self.assertEqual(list(wide.index), c.labels)
+        self.assertEqual(wide["tracking error (norm.)"].iloc[0], 1)
+        self.assertEqual(wide["d_min"].dtype, np.float64)
+        for label in c.labels:
+            self.assertAlmostEqual(wide.loc[label, "d_min"], summaries[label]["swarm"]["d_min_m"], places=5)
 
-    def test_a_single_vehicle_world_tabulates_one_row_per_figure(self):
+    def test_a_single_vehicle_world_has_the_same_tidy_shape(self):
         inner = ["baseline", "mrac"]
         c, files, _ = self.compare_both("ch3_hover_failure.yaml", inner, [], {"duration": 4}, seed=1)
-        table = c.table
-        self.assertEqual(list(table.columns), ["unit"] + inner)
-        body = [line for line in files["compare.csv"].splitlines()[1:] if not line.startswith("note,")]
-        self.assertEqual(list(table.index), [line.split(",")[0] for line in body])
         self.assertEqual(c.csv, files["compare.csv"])
-        for label in inner:
-            self.assertEqual(table[label].dtype, np.float64)
-        self.assertEqual(set(table.attrs["notes"]), set(inner))
-        cli_table = pd.read_csv(io.StringIO("\n".join(files["compare.csv"].splitlines()[:-1]) + "\n"),
-                                index_col="figure")
-        pd.testing.assert_frame_equal(table, cli_table, check_dtype=False)
+        table = c.table
+        self.assertEqual(list(table.columns), ["run", "inner", "outer", "vehicle", "figure", "value", "unit",
+                                               "status", "note"])
+        pd.testing.assert_frame_equal(table, self.read_cli_csv(files["compare.csv"]))
+        self.assertEqual(set(table["outer"]), {""})
+        # A figure the run does not have is NaN with a reason, not a number.
+        absent = table[table["status"] == "absent"]
+        self.assertTrue(absent["value"].isna().all())
+        self.assertTrue((absent["note"] != "").all())
+        wide = c.wide()
+        self.assertEqual(list(wide.index), inner)
+        self.assertEqual(list(wide.columns), list(dict.fromkeys(table["figure"])))
 
 
 class Sweep(unittest.TestCase):
@@ -381,12 +392,13 @@ class Readme(unittest.TestCase):
             example = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                                      timeout=600)
             finish(proc)
-            cli_table = pd.read_csv(os.path.join(tmp, "compare.csv"), index_col="run")
+            cli = pd.read_csv(os.path.join(tmp, "compare.csv"), keep_default_na=False, na_values={"value": [""]})
         self.assertEqual(example.returncode, 0, example.stderr)
-        columns = ["tracking_error_norm", "formation_error_norm", "d_min_m", "departure_radius_m",
-                   "vehicle_collisions", "obstacle_collisions"]
-        expected = cli_table[columns].round(3).to_string()
-        self.assertEqual(example.stdout.splitlines()[:len(cli_table) + 2], expected.splitlines())
+        columns = ["tracking error (norm.)", "formation error (norm.)", "d_min", "departure radius",
+                   "vehicle collisions", "obstacle collisions"]
+        runs = list(dict.fromkeys(cli["run"]))
+        expected = cli.pivot(index="run", columns="figure", values="value").loc[runs, columns].round(3).to_string()
+        self.assertEqual(example.stdout.splitlines()[:len(expected.splitlines())], expected.splitlines())
 
 
 class Interrupt(unittest.TestCase):

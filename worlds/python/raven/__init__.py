@@ -9,7 +9,7 @@ seed a run gives the same time series, summary and state hash.
     run.dataframe()          # the time series (timeseries.csv's columns)
     run.summary["swarm"]     # summary.json, as a dict
     raven.compare("worlds/default.yaml", inner=["baseline", "mrac"],
-                  outer=["baseline", "adaptive"]).table
+                  outer=["baseline", "adaptive"]).wide()
 
 Overrides (``set=``) are ``raven run --set``'s: a dict ``{"vehicles.0.mass":
 0.6}`` (values written as YAML: True -> true, lists -> [a, b]) or a list of
@@ -199,14 +199,16 @@ def run(path, set=None, seed=None, out=None, progress=False):
 class Comparison:
     """A scenario flown once per inner (and outer) loop, as ``raven compare`` flies it.
 
-    ``table`` is compare.csv as a DataFrame: for a formation world one row
-    per run (index ``run``, e.g. ``"mrac/adaptive"``; tables 6.1-6.4's
-    ``tracking_error_norm``, ``formation_error_norm``, ``d_min_m``, ...); for
-    a single-vehicle world one row per figure (index ``figure``, a ``unit``
-    column and one column per run), its notes in ``table.attrs["notes"]``.
-    A run the watchdog stopped reads NaN (its ``status`` or note says
-    ``fault``). ``markdown`` is the table ``raven compare`` prints, ``csv``
-    compare.csv's text, ``summaries`` each run's summary.json by label.
+    ``table`` is compare.csv as a DataFrame, tidy and of one shape for every
+    world: a row per run and figure, columns ``run`` (e.g.
+    ``"mrac/adaptive"``), ``inner``, ``outer``, ``vehicle``, ``figure``
+    (compare.md's names: ``"tracking error (norm.)"``, ``"d_min"``, ...),
+    ``value`` (float, NaN when absent), ``unit``, ``status`` (``ok``;
+    ``fault``: the watchdog stopped the run, its figures are not results;
+    ``absent``: the note says why) and ``note``. ``wide()`` pivots it to
+    compare.md's layout, a row per run and a column per figure.
+    ``markdown`` is the table ``raven compare`` prints, ``csv`` compare.csv's
+    text, ``summaries`` each run's summary.json by label.
     """
 
     def __init__(self, result):
@@ -219,35 +221,25 @@ class Comparison:
 
     @property
     def table(self):
-        """The comparison table as a pandas DataFrame (see the class)."""
+        """compare.csv as a pandas DataFrame (see the class)."""
         if self._table is None:
-            self._table = _compare_table(self.csv)
+            self._table = read_compare_csv(io.StringIO(self.csv))
         return self._table
+
+    def wide(self):
+        """The table with a row per run (in flying order) and a column per figure (in compare.csv's order)."""
+        t = self.table
+        figures = list(dict.fromkeys(t["figure"]))
+        return t.pivot(index="run", columns="figure", values="value").loc[self.labels, figures]
 
     def __repr__(self):
         return f"<raven.Comparison {self.scenario}: {', '.join(self.labels)}>"
 
 
-def _compare_table(text):
-    pd = _pandas()
-    lines = text.splitlines()
-    header = lines[0].split(",")
-    if header[0] == "run":  # a formation world: one row per run
-        numeric = [c for c in header if c not in ("run", "status", "note")]
-        table = pd.read_csv(io.StringIO(text), index_col="run", na_values={c: ["fault"] for c in numeric})
-        table["note"] = table["note"].fillna("")
-        return table
-    # A single-vehicle world: one row per figure, then a row of notes.
-    body = [line for line in lines if not line.startswith("note,")]
-    notes = [line for line in lines if line.startswith("note,")]
-    labels = header[2:]
-    table = pd.read_csv(io.StringIO("\n".join(body) + "\n"), index_col="figure",
-                        na_values={c: ["fault"] for c in labels})
-    if notes:
-        import csv
-        row = next(csv.reader([notes[0]]))
-        table.attrs["notes"] = dict(zip(labels, row[2:]))
-    return table
+def read_compare_csv(path_or_buffer):
+    """Reads a compare.csv (``raven compare``'s, or ``Comparison.csv``) into the tidy DataFrame of ``Comparison.table``."""
+    text = {c: str for c in ("run", "inner", "outer", "vehicle", "figure", "unit", "status", "note")}
+    return _pandas().read_csv(path_or_buffer, dtype=text, keep_default_na=False, na_values={"value": [""]})
 
 
 def compare(path, inner=("baseline", "mrac", "cmrac"), outer=(), set=None, seed=None, out=None, progress=False):
@@ -257,7 +249,7 @@ def compare(path, inner=("baseline", "mrac", "cmrac"), outer=(), set=None, seed=
     or a comma string). ``outer``: for formation worlds, baseline and/or
     adaptive. ``set``, ``seed``: applied to every run (see :func:`load`).
     ``out``: also write compare.csv, compare.md and a folder per run there.
-    Returns a :class:`Comparison`; ``.table`` is the DataFrame.
+    Returns a :class:`Comparison`; ``.table`` is the tidy DataFrame, ``.wide()`` compare.md's layout.
     """
     if isinstance(inner, str):
         inner = inner.split(",")
@@ -272,7 +264,7 @@ class Sweep:
     """A sweep flown as ``raven sweep`` flies it.
 
     ``rows``: runs.csv as a DataFrame (one row per mission, sorted by
-    index); ``regions``: regions.csv (per severity, combination and --set
+    index); ``regions``: regions.csv (per loss, combination and --set
     value, the share of theta_fail with each class of collision, figs. 6-5
     and 6-6); ``regions_markdown``: the table ``raven sweep`` prints.
     ``total``, ``ran``, ``reused``, ``failed`` count missions, ``failures``
@@ -345,12 +337,14 @@ def _set_axes(set):
     return list(set)
 
 
-def sweep(path, theta_fail=None, severity=None, combos=None, set=None, seeds=1, seed=1, after_failure=10.0, jobs=0,
-          out=None, resume=False, progress=False, plot=False):
+def sweep(path, theta_fail=None, loss=None, combos=None, set=None, seeds=1, seed=1, after_failure=10.0, jobs=0,
+          out=None, resume=False, progress=False, plot=False, severity=None):
     """Flies a scenario over a grid, as ``raven sweep`` does; returns a :class:`Sweep`.
 
     ``theta_fail``: failure phases [rad], numbers or the command line's
-    ``"START:STOP:COUNT"``; ``severity``: loss fractions (0.75 = 75% loss);
+    ``"START:STOP:COUNT"``; ``loss``: the thrust the failed rotor(s) lose,
+    fractions (0.75: a 75% loss, lambda = 0.25 left; ``severity`` is its old
+    name, as the command line's ``--severity``);
     ``combos``: inner-outer pairs (``"all"`` or e.g. ``["bi-bo", "ai-ao"]``);
     ``set``: scenario keys crossed with the grid, ``{"key": [v1, v2]}`` or
     ``["key=v1,v2"]``; ``seeds``: replicates per point; ``seed``: the
@@ -362,7 +356,11 @@ def sweep(path, theta_fail=None, severity=None, combos=None, set=None, seeds=1, 
     """
     if isinstance(combos, (list, tuple)):
         combos = ",".join(combos)
-    args = (_axis_text(theta_fail, "theta_fail"), _axis_text(severity, "severity"), combos or "", _set_axes(set),
+    if severity is not None:
+        if loss is not None:
+            raise ValueError("raven: give loss= or its old name severity=, not both")
+        loss = severity
+    args = (_axis_text(theta_fail, "theta_fail"), _axis_text(loss, "loss"), combos or "", _set_axes(set),
             int(seeds), int(seed), float(after_failure), int(jobs))
 
     def fly(folder):
