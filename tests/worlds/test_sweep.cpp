@@ -282,7 +282,7 @@ TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
 // line, and nothing is written.
 TEST(SweepCli, AWorldWithoutAFormationOrAFailureIsToldSo) {
   const std::string d = Dir();
-  for (const std::string& args : {std::string(" --theta-fail 0"), std::string(""), std::string(" --severity 0.5")}) {
+  for (const std::string& args : {std::string(" --theta-fail 0"), std::string(""), std::string(" --loss 0.5")}) {
     SCOPED_TRACE(args);
     const Result r = Sh(Bin() + " sweep " + Src() + "/worlds/hover.yaml -q --out " + d + "/hover" + args, d);
     ExpectOneLineError(r, Src() + "/worlds/hover.yaml: error: formation:", "this scenario has no formation");
@@ -290,7 +290,7 @@ TEST(SweepCli, AWorldWithoutAFormationOrAFailureIsToldSo) {
   }
   std::ofstream(d + "/no_failure.yaml") << "formation: {type: circle, vehicles: 2}\n"
                                            "vehicles: [{controller: {type: baseline}}]\n";
-  for (const std::string& opt : {std::string("--theta-fail 0"), std::string("--severity 0.5")}) {
+  for (const std::string& opt : {std::string("--theta-fail 0"), std::string("--loss 0.5")}) {
     SCOPED_TRACE(opt);
     const Result r = Sh(Bin() + " sweep " + d + "/no_failure.yaml -q " + opt + " --out " + d + "/nf", d);
     ExpectOneLineError(r, d + "/no_failure.yaml: error: failures:", "this scenario has no failure");
