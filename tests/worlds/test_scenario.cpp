@@ -53,6 +53,26 @@ TEST(Scenario, WrongTypeNamesTheField) {
             std::string::npos);
 }
 
+// Issue 18: a vehicle's name heads CSV columns and names files, so it is a
+// letter then letters, digits, '_' or '-'; anything else is one located line.
+TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
+  EXPECT_EQ(ErrorOf("vehicles:\n  - {name: q1}\n  - {name: lead-2_b}\n"), "");
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"'a,b'", "may hold only letters"},   {"a b", "may hold only letters"}, {"\"x\\ny\"", "'x\\x0ay' may hold only"},
+      {"a/b", "may hold only letters"},   {"1q", "must start with a letter"}, {"\"\"", "'' is empty"},
+      {"formation", "taken by the formation's columns"}, {std::string(33, 'q'), "longer than 32"}};
+  for (const auto& [name, why] : bad) {
+    const std::string e = ErrorOf("vehicles:\n  - {name: " + name + "}\n");
+    EXPECT_EQ(e.rfind("w.yaml:2:12: error: vehicles.0.name: vehicle name ", 0), 0u) << name << ": " << e;
+    EXPECT_NE(e.find(why), std::string::npos) << name << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+  const std::string o = ErrorOf("obstacles: [{name: 'pil lar'}]\nvehicles: [{}]\n");
+  EXPECT_NE(o.find("obstacles.0.name: obstacle name 'pil lar' may hold only letters"), std::string::npos) << o;
+  // Through --set too.
+  EXPECT_NE(ErrorOf(kMinimal, {"vehicles.0.name=a;b"}).find("vehicle name 'a;b' may hold only"), std::string::npos);
+}
+
 TEST(Scenario, OutOfRangeValuesAreRejected) {
   EXPECT_NE(ErrorOf("vehicles:\n  - mass: -0.5\n").find("w.yaml:2:11: error: vehicles.0.mass: must be > 0 kg"),
             std::string::npos)

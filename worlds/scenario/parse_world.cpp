@@ -91,6 +91,7 @@ void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out) {
     s.type = o["type"].string(s.type);
     if (s.type != "pillar" && s.type != "box") o["type"].fail("unknown obstacle type '" + s.type + "' (known: pillar, box)");
     s.name = o["name"].string(s.type + std::to_string(i));
+    if (const std::string bad = BadName(s.name); !bad.empty()) o["name"].fail("obstacle name " + bad);
     s.position_m = o["position"].vector(s.position_m, 3);
     s.radius_m = o["radius"].positive(s.radius_m, "m");
     s.height_m = o["height"].positive(s.height_m, "m");

@@ -1,6 +1,8 @@
 // Checks of one section against another: names that must be unique across
 // vehicles and obstacles, a formation that fits the room and its pillars,
 // and references to vehicles by index or name.
+#include <cctype>
+#include <cstdio>
 #include <cmath>
 
 #include "worlds/scenario/internal/sections.h"
@@ -19,7 +21,30 @@ void CheckFormationFits(const Field& form, const WorldSpec& w) {
   if (c.height_m > w.room.size_m.z()) form["height"].fail("above the room's height");
 }
 
+// A name that heads time-series columns (NAME.x) and names files: a letter,
+// then letters, digits, '_' or '-', at most 32 characters. Returns what is
+// wrong with it ("" if nothing), the name shown with control characters as
+// \xNN so that the error stays one line.
+std::string BadName(const std::string& name) {
+  std::string shown;
+  for (char c : name) {
+    char b[8];
+    std::snprintf(b, sizeof b, "\\x%02x", static_cast<unsigned char>(c));
+    shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? std::string(b) : std::string(1, c);
+  }
+  const std::string head = "'" + shown + "' ";
+  if (name.empty()) return "'' is empty";
+  if (name.size() > 32) return head + "is longer than 32 characters";
+  if (!std::isalpha(static_cast<unsigned char>(name[0]))) return head + "must start with a letter";
+  for (char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-')
+      return head + "may hold only letters, digits, '_' and '-' (it heads CSV columns and names files)";
+  if (name == "formation") return head + "is taken by the formation's columns (formation.g)";
+  return "";
+}
+
 void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w) {
+  if (const std::string bad = BadName(s.name); !bad.empty()) v["name"].fail("vehicle name " + bad);
   for (const auto& other : w.vehicles)
     if (other.name == s.name) v["name"].fail("duplicate vehicle name '" + s.name + "'");
   for (const auto& o : w.obstacles)

@@ -59,6 +59,8 @@ void ParseOutputs(const Field& out, OutputsSpec& o);
 void CheckFormationFits(const Field& form, const WorldSpec& w);
 // A vehicle's name is neither another vehicle's nor an obstacle's.
 void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w);
+// What is wrong with a vehicle or obstacle name ("" if nothing): see validate.cpp.
+std::string BadName(const std::string& name);
 // A formation lists one vehicle (the prototype) or one per slot.
 void CheckFormationVehicleCount(const Field& root, const WorldSpec& w);
 // A camera that follows a vehicle names one (formation vehicles included).
