@@ -2,7 +2,10 @@
 #include "engine/format.h"
 #include "render/scene.h"
 
+#include <unsupported/Eigen/FFT>
+
 #include <algorithm>
+#include <complex>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -61,28 +64,26 @@ void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vect
   double mean = 0.0;
   for (double v : x) mean += v;
   mean /= n;
-  std::vector<double> w(n);
+  // Hann-windowed, zero-padded to a power of two (the time series' row
+  // counts are often prime, 3001 say, where an FFT is no faster than the
+  // direct sum): the padding samples the same spectrum on a finer grid, and
+  // a sinusoid's peak still reads its amplitude, 2|X|/sum(w).
+  size_t m = 1;
+  while (m < n) m *= 2;
+  std::vector<double> w(m, 0.0);
   double wsum = 0.0;
   for (size_t i = 0; i < n; ++i) {
     const double h = 0.5 - 0.5 * std::cos(2.0 * M_PI * i / (n - 1));
     w[i] = (x[i] - mean) * h;
     wsum += h;
   }
-  // Direct DFT with a rotating phasor: n is a few thousand rows at most.
-  const size_t nf = n / 2 + 1;
-  for (size_t k = 1; k < nf; ++k) {
-    const double a = -2.0 * M_PI * k / n;
-    const double c1 = std::cos(a), s1 = std::sin(a);
-    double re = 0.0, im = 0.0, c = 1.0, s = 0.0;
-    for (size_t i = 0; i < n; ++i) {
-      re += w[i] * c;
-      im += w[i] * s;
-      const double cn = c * c1 - s * s1;
-      s = c * s1 + s * c1;
-      c = cn;
-    }
-    f_hz.push_back(k * sample_hz / n);
-    amp.push_back(2.0 * std::hypot(re, im) / wsum);
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<std::complex<double>> X;
+  fft.fwd(X, w);
+  for (size_t k = 1; k < m / 2 + 1 && k < X.size(); ++k) {
+    f_hz.push_back(k * sample_hz / m);
+    amp.push_back(2.0 * std::abs(X[k]) / wsum);
   }
 }
 

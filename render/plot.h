@@ -57,7 +57,8 @@ struct Table {
 Table ReadCsv(const std::string& path);
 
 // Amplitude spectrum of a uniformly sampled signal (mean removed, Hann
-// window): frequencies [Hz] and one-sided amplitudes in the signal's unit.
+// window, zero-padded to a power of two; Eigen's FFT): frequencies [Hz] and
+// one-sided amplitudes in the signal's unit.
 void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vector<double>& f_hz,
                        std::vector<double>& amp);
 

@@ -2,6 +2,7 @@
 // errors before simulating, figures.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -439,6 +440,30 @@ TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   for (size_t k = 0; k < img.rgba.size(); k += 4)
     red += std::abs(img.rgba[k] - 0xd6) < 12 && std::abs(img.rgba[k + 1] - 0x27) < 12 && std::abs(img.rgba[k + 2] - 0x28) < 12;
   EXPECT_GT(red, 3 * 2 * 40) << "three trailing marks in each panel, some 40+ pixels each";
+}
+
+// Issue 18: the thrust spectrum by FFT. A sinusoid reads its frequency and
+// amplitude at its peak (on a prime number of samples, as the time series'
+// 3001 rows), and a constant has no spectrum.
+TEST(PlotSpectrum, ASinusoidReadsItsFrequencyAndAmplitude) {
+  const double fs = 100.0, a0 = 0.7;
+  std::vector<double> f, amp, x(3001);
+  // On a bin of the padded grid (4096 points: 300 * fs / 4096 = 7.32 Hz) the
+  // peak is the amplitude; between two bins the Hann window's scalloping
+  // lowers it, by at most 9% at half a bin on this grid.
+  for (const auto& [f0, tol] : std::vector<std::pair<double, double>>{{300 * fs / 4096, 1e-3}, {300.5 * fs / 4096, 0.09}}) {
+    for (size_t i = 0; i < x.size(); ++i) x[i] = 2.0 + a0 * std::sin(2 * M_PI * f0 * i / fs);
+    raven::render::AmplitudeSpectrum(x, fs, f, amp);
+    ASSERT_FALSE(f.empty());
+    EXPECT_NEAR(f.back(), fs / 2, 1e-9);
+    const size_t k = std::max_element(amp.begin(), amp.end()) - amp.begin();
+    EXPECT_NEAR(f[k], f0, f[1] - f[0]);
+    EXPECT_LE(amp[k], a0 * (1 + 1e-3)) << f0;
+    EXPECT_GE(amp[k], a0 * (1 - tol)) << f0;
+  }
+  std::vector<double> c(3001, 4.2);
+  raven::render::AmplitudeSpectrum(c, fs, f, amp);
+  EXPECT_LT(*std::max_element(amp.begin(), amp.end()), 1e-12);
 }
 
 }  // namespace
