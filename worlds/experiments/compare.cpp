@@ -1,6 +1,7 @@
 #include "worlds/experiments/compare.h"
 
 #include "engine/format.h"
+#include "worlds/experiments/sweep_rows.h"
 
 #include <algorithm>
 #include <set>
@@ -88,13 +89,6 @@ std::string Num(double x) {
   return engine::Significant(x, 6);  // what the stream wrote
 }
 
-// A CSV field, quoted when it holds a comma or a quote.
-std::string Quoted(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
-  return q + "\"";
-}
 
 }  // namespace
 
@@ -252,9 +246,9 @@ std::string CompareCsv(const CompareResult& r) {
       status = "absent";
       note = absent_reason;
     }
-    o << Quoted(r.labels[k]) << "," << Quoted(run.inner_loop) << "," << Quoted(run.outer_loop) << ","
-      << Quoted(vehicle) << "," << Quoted(figure) << "," << (run.fault ? "" : Num(x)) << "," << Quoted(unit) << ","
-      << status << "," << Quoted(note) << "\n";
+    o << CsvLine({r.labels[k], run.inner_loop, run.outer_loop, vehicle, figure, run.fault ? "" : Num(x), unit, status,
+                  note})
+      << "\n";
   };
   if (!r.runs.empty() && r.runs.front().swarm.enabled) {
     std::string ref_label;
