@@ -1,5 +1,6 @@
 #include "render/plot.h"
 #include "engine/format.h"
+#include "render/process.h"
 #include "render/scene.h"
 
 #include <unsupported/Eigen/FFT>
@@ -135,18 +136,7 @@ struct TimeMark {
   std::string kind;
 };
 
-// A gnuplot string literal. Single quotes take everything literally except a
-// doubled quote; a line break would end the command, so control characters
-// (which only labels can carry: paths with them are refused) become spaces.
-std::string Q(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) {
-    if (c == '\'') q += "''";
-    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) q += ' ';
-    else q += c;
-  }
-  return q + "'";
-}
+std::string Q(const std::string& s) { return GnuplotString(s); }
 
 std::string Num(double v) { return engine::Significant(v, 9); }
 
@@ -255,12 +245,8 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
 }
 
 PlotResult PlotRun(const PlotOptions& o) {
-  for (const std::string& p : {o.run_dir, o.out_dir})
-    for (char c : p)
-      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-        throw std::runtime_error("the path '" + std::string(p.begin(), std::find_if(p.begin(), p.end(), [](char x) {
-                                   return static_cast<unsigned char>(x) < 0x20 || x == 0x7f;
-                                 })) + "...' holds a control character (a line break or a tab); plots need a plain path");
+  CheckPlainPath(o.run_dir);
+  CheckPlainPath(o.out_dir);
   const fs::path run(o.run_dir);
   const fs::path csv = run / "timeseries.csv";
   if (!fs::exists(csv)) throw std::runtime_error(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
@@ -498,16 +484,7 @@ PlotResult PlotRun(const PlotOptions& o) {
           << body;
       s << "unset output\n";
     }
-    const fs::path log = out / (f.name + ".gnuplot.log");
-    const std::string cmd = o.gnuplot + " " + Q(script.string()) + " > " + Q(log.string()) + " 2>&1";
-    if (std::system(cmd.c_str()) != 0) {
-      std::ifstream in(log);
-      std::string line, first;
-      while (std::getline(in, line))
-        if (line.find("rror") != std::string::npos) { first = line; break; }
-      throw std::runtime_error("gnuplot failed on " + script.string() + (first.empty() ? "" : ": " + first));
-    }
-    fs::remove(log, ec);
+    RunGnuplotScript(o.gnuplot, script.string());
     result.files.push_back((out / (f.name + ".png")).string());
     if (o.svg) result.files.push_back((out / (f.name + ".svg")).string());
   }

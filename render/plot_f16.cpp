@@ -8,19 +8,16 @@
 #include <stdexcept>
 
 #include "render/plot.h"
+#include "render/process.h"
 
 namespace raven::render {
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
+std::string Q(const std::string& s) { return GnuplotString(s); }
 
-void RunScript(const std::string& gnuplot, const fs::path& script) {
-  const fs::path log = fs::path(script).replace_extension(".log");
-  const std::string cmd = gnuplot + " " + Q(script.string()) + " > " + Q(log.string()) + " 2>&1";
-  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("gnuplot failed on " + script.string() + " (see " + log.string() + ")");
-}
+void RunScript(const std::string& gnuplot, const fs::path& script) { RunGnuplotScript(gnuplot, script.string()); }
 
 // One script per terminal: PNG, then SVG.
 std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, const std::string& name, bool svg,
@@ -29,6 +26,7 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
   for (const bool as_svg : {false, true}) {
     if (as_svg && !svg) continue;
     const fs::path file = out / (name + (as_svg ? ".svg" : ".png"));
+    CheckPlainPath(file.string());
     const fs::path script = out / (name + (as_svg ? ".svg.gp" : ".gp"));
     std::ofstream s(script);
     s << (as_svg ? "set terminal svg size " : "set terminal pngcairo size ") << w << "," << h

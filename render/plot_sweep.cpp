@@ -1,4 +1,5 @@
 #include "render/plot_sweep.h"
+#include "render/process.h"
 
 #include <cstdlib>
 #include <filesystem>
@@ -11,11 +12,7 @@
 namespace raven::render {
 namespace {
 
-std::string Q(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += (c == '\'') ? std::string("''") : std::string(1, c);
-  return out + "'";
-}
+std::string Q(const std::string& s) { return GnuplotString(s); }
 
 // Colour, marker and radial offset (within a ring) of each class, in the
 // legend's order. The failed vehicle down is not a collision: an open grey
@@ -45,6 +42,7 @@ std::vector<std::string> PlotRegions(const std::vector<RegionPanel>& panels, con
                                      const std::string& gnuplot) {
   namespace fs = std::filesystem;
   if (panels.empty()) throw std::runtime_error("no sweep panels to plot");
+  CheckPlainPath(png);
   const std::string script = fs::path(png).replace_extension(".gp").string();
   const int cols = static_cast<int>(panels.size());
   {
@@ -119,20 +117,7 @@ std::vector<std::string> PlotRegions(const std::vector<RegionPanel>& panels, con
     }
     s << "unset multiplot\nunset output\n";
   }
-  const std::string log = script + ".log";
-  const std::string cmd = gnuplot + " " + Q(script) + " > " + Q(log) + " 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
-    std::ifstream in(log);
-    std::string line, first;
-    while (std::getline(in, line))
-      if (line.find("rror") != std::string::npos || line.find("not found") != std::string::npos) {
-        first = line;
-        break;
-      }
-    throw std::runtime_error("gnuplot failed on " + script + (first.empty() ? "" : ": " + first));
-  }
-  std::error_code ec;
-  fs::remove(log, ec);
+  RunGnuplotScript(gnuplot, script);
   return {png, script};
 }
 

@@ -1,4 +1,5 @@
 #include "render/video.h"
+#include "render/process.h"
 
 #include <unistd.h>
 
@@ -34,11 +35,6 @@ std::string ValidateVideoSize(int width, int height) {
   return "";
 }
 
-static std::string Quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : path_(path), opts_(opts) {
   const std::string bad = ValidateVideoSize(opts.width, opts.height);
@@ -49,19 +45,25 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   log_ = path + ".ffmpeg.log";
   char fps[32];
   std::snprintf(fps, sizeof fps, "%.6g", opts.fps);
-  const std::string cmd = Quote(ffmpeg) + " -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgba -s " +
-                          std::to_string(opts.width) + "x" + std::to_string(opts.height) + " -r " + fps +
-                          " -i - -c:v libx264 -preset " + opts.preset + " -crf " + std::to_string(opts.crf) +
-                          " -pix_fmt yuv420p -movflags +faststart -f mp4 " + Quote(partial_) + " 2> " +
-                          Quote(log_);
+  // An argument vector, no shell (render/process.h): the file names are data.
+  const std::vector<std::string> argv = {ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
+                                         "-pix_fmt", "rgba", "-s",
+                                         std::to_string(opts.width) + "x" + std::to_string(opts.height), "-r", fps,
+                                         "-i", "-", "-c:v", "libx264", "-preset", opts.preset, "-crf",
+                                         std::to_string(opts.crf), "-pix_fmt", "yuv420p", "-movflags", "+faststart",
+                                         "-f", "mp4", partial_};
   std::signal(SIGPIPE, SIG_IGN);  // a dead ffmpeg is an error from fwrite, not a silent exit
-  pipe_ = popen(cmd.c_str(), "w");
-  if (!pipe_) throw std::runtime_error("cannot start ffmpeg");
+  child_ = StartProcess(argv, log_, true);
+  pipe_ = child_.in;
+  if (!pipe_) {
+    WaitProcess(child_);
+    throw std::runtime_error("cannot start ffmpeg");
+  }
 }
 
 VideoEncoder::~VideoEncoder() {
   if (pipe_) {
-    pclose(pipe_);
+    WaitProcess(child_);
     std::error_code ec;
     std::filesystem::remove(partial_, ec);
   }
@@ -78,7 +80,7 @@ void VideoEncoder::write(const Image& frame) {
 
 void VideoEncoder::finish() {
   if (!pipe_) return;
-  const int rc = pclose(pipe_);
+  const int rc = WaitProcess(child_);
   pipe_ = nullptr;
   std::error_code ec;
   if (rc != 0) {

@@ -2,6 +2,7 @@
 // browsers), no intermediate files.
 #pragma once
 
+#include "render/process.h"
 #include <cstdio>
 #include <string>
 
@@ -39,7 +40,8 @@ class VideoEncoder {
  private:
   std::string path_, partial_, log_;
   VideoOptions opts_;
-  FILE* pipe_ = nullptr;
+  ChildProcess child_;      // ffmpeg, started with an argument vector
+  FILE* pipe_ = nullptr;    // child_.in
   long long frames_ = 0;
 };
 

@@ -466,4 +466,34 @@ TEST(PlotSpectrum, ASinusoidReadsItsFrequencyAndAmplitude) {
   EXPECT_LT(*std::max_element(amp.begin(), amp.end()), 1e-12);
 }
 
+// Issue 16, item 1, end to end: the reproducer's folder name (a line break,
+// a gnuplot system() call, a comment) given to run, plot and sweep never runs
+// as code: plot and sweep refuse it in one line, and the video (ffmpeg,
+// started without a shell) takes a name full of shell syntax as a name.
+TEST(PlotCli, TheReproducersFolderNameRunsNothing) {
+  const fs::path d = Dir();
+  const fs::path pwned = d / "PWNED";
+  fs::remove(pwned);
+  const std::string D = (d / ("pl2\nsystem(\"touch " + pwned.string() + "\")\n#")).string();
+  Result r = RunIn("run '" + World(d, 0.5).string() + "' --out '" + D + "' -q", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunIn("plot '" + D + "' --no-svg", d);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("control character"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  r = RunIn("sweep '" + std::string(RAVEN_SOURCE_ROOT) + "/worlds/circle_pillar.yaml' --theta-fail 0 --after-failure 1 "
+            "-q -j 1 --out '" + D + "sweep'", d);
+  EXPECT_FALSE(fs::exists(pwned)) << r.out << r.err;
+  // A shell's syntax in a video's name is only a name.
+  const fs::path video = d / "a'b $(touch PWNED); `touch PWNED`.mp4";
+  std::string quoted = "'";  // the test's own shell must not run it either
+  for (char c : video.string()) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  quoted += "'";
+  r = RunIn("render '" + World(d, 0.2).string() + "' --size 160x120 -q --out " + quoted, d);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(video)) << r.out << r.err;
+  EXPECT_FALSE(fs::exists(pwned));
+  EXPECT_FALSE(fs::exists(d / "PWNED"));
+}
+
 }  // namespace

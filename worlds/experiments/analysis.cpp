@@ -23,6 +23,8 @@
 #include "worlds/experiments/f16/f16_margin.h"
 
 
+#include "render/process.h"
+
 namespace raven::worlds {
 namespace rc = raven::control;
 namespace fs = std::filesystem;
@@ -37,9 +39,12 @@ struct UsageError : std::runtime_error {
 std::string Num(double v, int prec = 4) { return engine::Significant(v, prec); }
 std::string Ms(double s) { return std::isfinite(s) ? Num(1000.0 * s, 4) : "inf"; }
 
-void RunGnuplot(const fs::path& script) {
-  const std::string cmd = "gnuplot " + script.string() + " > " + script.string() + ".log 2>&1";
-  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("gnuplot failed on " + script.string());
+void RunGnuplot(const fs::path& script) { render::RunGnuplotScript("gnuplot", script.string()); }
+
+// A path in a gnuplot script: refused if it holds a control character, quoted.
+std::string GpPath(const fs::path& p) {
+  render::CheckPlainPath(p.string());
+  return render::GnuplotString(p.string());
 }
 
 std::string Lower(std::string s) {
@@ -352,18 +357,18 @@ void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, co
 void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginOptions& opt) {
   const fs::path gp = out / "figs.gp";
   std::ofstream(gp) << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
-                    << "set output '" << (out / "fig4_13_j2.png").string() << "'\n"
+                    << "set output " << GpPath(out / "fig4_13_j2.png") << "\n"
                     << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay)
                     << " ms delay (tau_{goal} " << Ms(a.tau_goal) << " ms)'\n"
                     << "set xlabel 'tau_{design} (ms)'\nset ylabel 'J2'\nset logscale y\n"
-                    << "plot '" << (out / "candidates.dat").string()
-                    << "' using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
+                    << "plot " << GpPath(out / "candidates.dat")
+                    << " using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
                        "'J (4.79)'\n"
-                    << "unset logscale y\nset output '" << (out / "fig4_14_margins.png").string() << "'\n"
+                    << "unset logscale y\nset output " << GpPath(out / "fig4_14_margins.png") << "\n"
                     << "set title 'Theory-based tau* (4.74) and simulated tau_{crit} per candidate'\n"
                     << "set xlabel 'candidate'\nset ylabel 'delay margin (ms)'\nset xtics 1\n"
-                    << "plot '" << (out / "candidates.dat").string()
-                    << "' using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
+                    << "plot " << GpPath(out / "candidates.dat")
+                    << " using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
                        "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
   RunGnuplot(gp);
 }
@@ -640,21 +645,21 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
   const double x0 = -4.0 / a.gamma, span = std::max(4.0 / a.gamma, 2.0 / (a.a_m * a.a_m));
   const fs::path gp = out / "df.gp";
   std::ofstream(gp) << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
-                    << "set output '" << (out / "fig4_5_nyquist.png").string() << "'\n"
+                    << "set output " << GpPath(out / "fig4_5_nyquist.png") << "\n"
                     << "set title 'Nyquist: G(jw) = 1/(jw(jw - a_m)) and -1/N(A), a_m = " << a.a_m << ", gamma = "
                     << a.gamma << "'\nset xlabel 'Re'\nset ylabel 'Im'\n"
                     << "set xrange [" << std::min(x0, -span) << ":" << 0.3 * span << "]\nset yrange [" << -span
                     << ":" << 0.3 * span << "]\n"
-                    << "plot '" << (out / "nyquist_G.dat").string() << "' using 1:2 with lines lw 2 title 'G(jw), w > 0', '"
-                    << (out / "nyquist_G.dat").string() << "' using 1:(-$2) with lines dt 2 title 'G(-jw)', '"
-                    << (out / "nyquist_N.dat").string()
-                    << "' using 1:2 with lines lw 4 title '-1/N(A), A > sigma/2'\n"
-                    << "set output '" << (out / "df_margins.png").string() << "'\nset key top right\n"
+                    << "plot " << GpPath(out / "nyquist_G.dat") << " using 1:2 with lines lw 2 title 'G(jw), w > 0', "
+                    << GpPath(out / "nyquist_G.dat") << " using 1:(-$2) with lines dt 2 title 'G(-jw)', "
+                    << GpPath(out / "nyquist_N.dat")
+                    << " using 1:2 with lines lw 4 title '-1/N(A), A > sigma/2'\n"
+                    << "set output " << GpPath(out / "df_margins.png") << "\nset key top right\n"
                     << "set title 'Approximate loop: phase and delay margins vs gamma (a_m = " << a.a_m << ")'\n"
                     << "set xlabel 'gamma'\nset logscale xy\nset xrange [*:*]\nset yrange [*:*]\n"
                     << "set ylabel 'delay margin (ms)'\nset y2label 'phase margin (deg)'\nset y2tics\nset y2range [0:90]\n"
-                    << "plot '" << (out / "margins.dat").string()
-                    << "' using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
+                    << "plot " << GpPath(out / "margins.dat")
+                    << " using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
                        "points pt 6 ps 2 title 'simulated tau_{crit} of (4.1)-(4.5)', '' using 1:2 axes x1y2 with "
                        "lines dt 2 title 'phase margin (right axis)'\n";
   RunGnuplot(gp);
