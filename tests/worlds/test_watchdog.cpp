@@ -81,6 +81,34 @@ TEST(Watchdog, RunawayFiniteValueIsAFaultPastItsBound) {
   EXPECT_EQ(f.bound, WatchBounds{}.velocity_mps);
 }
 
+// Issue 16, item 8: a command past the position bound (hover_pd flown to
+// 1e300 m: its output is infinite) is a fault at once, not a run that ends
+// "ok" with infinite error figures; and a non-finite control output, however
+// it arose, is a fault naming the output.
+TEST(Watchdog, ACommandPastTheBoundAndANonFiniteControlOutputAreFaults) {
+  Simulation sim(ParseScenario("duration: 1\nvehicles:\n  - {name: pd, position: [0, 0, 1], "
+                               "controller: {type: hover_pd, target: [1e300, 0, 1]}}\n",
+                               "pd.yaml"));
+  const RunSummary s = sim.run();
+  ASSERT_TRUE(s.fault.has_value());
+  EXPECT_EQ(s.fault->variable, "command.x");
+  EXPECT_EQ(s.fault->bound, WatchBounds{}.position_m);
+  EXPECT_LT(s.steps, 20);  // within the first controller period or two
+  const engine::BodyState body{};
+  vehicles::RotorSetState rotors;
+  rotors.thrust_N.setZero();
+  rotors.speed_radps.setZero();
+  const vehicles::Vec4 thrusts = vehicles::Vec4::Zero();
+  vehicles::Vec4 U(1.0, 0.0, NAN, 0.0);
+  const Eigen::Vector4d cmd(0, 0, 1, 0);
+  const std::optional<Fault> f = CheckVehicle(0, "pd", {body, rotors, thrusts, nullptr, U, cmd}, 0.5, 500);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->variable, "control_output.U3");
+  EXPECT_TRUE(std::isnan(f->value));
+  U(2) = 0.0;
+  EXPECT_FALSE(CheckVehicle(0, "pd", {body, rotors, thrusts, nullptr, U, cmd}, 0.5, 500).has_value());
+}
+
 TEST(Watchdog, TheRunStopsAtTheFaultAndKeepsItsResults) {
   const std::string dir = testing::TempDir() + "/raven_watchdog_run";
   std::filesystem::remove_all(dir);

@@ -76,11 +76,13 @@ void Simulation::control(internal::StageTimer& timer) {
                : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
     timer.lap(&StepProfile::inner_law_s);
     timer.count(&StepProfile::law_updates);
+    s.control_U = U;
     if (U.allFinite()) {
       s.command_N = vehicles::Mix(m.rotors, U);
     } else if (!s.fault_reported) {
       // A law that diverged must not poison the physics: the motors hold
-      // the last finite command, and the fault is an event.
+      // the last finite command, the fault is an event, and the watchdog
+      // stops the run at this step (control_output, watchdog.h).
       s.fault_reported = true;
       events_.push_back(
           Event{t, m.spec->name, "controller_fault", "non-finite control output; holding the last command"});

@@ -68,7 +68,8 @@ std::optional<Fault> Simulation::check_state() const {
   const long long step = std::llround(time_s() / spec_.dt_s);
   for (int i = 0; i < num_vehicles(); ++i) {
     const engine::BodyState body = vehicle_state(i);
-    const VehicleReading r{body, rotor_state(i), rotor_command(i), inner_state(i)};
+    const VehicleState& vs = vehicles_[i]->state;
+    const VehicleReading r{body, rotor_state(i), rotor_command(i), inner_state(i), vs.control_U, vs.cmd};
     if (auto f = CheckVehicle(i, spec_.vehicles[i].name, r, time_s(), step)) return f;
   }
   return std::nullopt;

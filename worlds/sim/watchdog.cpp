@@ -53,6 +53,8 @@ struct Checker {
 const char* const kXyz[] = {"x", "y", "z"};
 const char* const kXyzw[] = {"x", "y", "z", "w"};
 const char* const kRotors[] = {"T1", "T2", "T3", "T4"};
+const char* const kOutputs[] = {"U1", "U2", "U3", "U4"};
+const char* const kCommand[] = {"x", "y", "z", "yaw"};
 
 }  // namespace
 
@@ -81,8 +83,15 @@ std::optional<Fault> CheckVehicle(int index, const std::string& name, const Vehi
       c.named("rotor_speed", r.speed_radps, kRotors, 10.0 * b.thrust_N) ||
       c.named("rotor_command", v.rotor_command, kRotors, b.thrust_N))
     return out;
+  // The law's state before its output, so that a diverged law is named by the
+  // parameter that diverged; then the output (hover_pd's too) and the command.
+  auto output_and_command = [&] {
+    c.named("control_output", v.control_output, kOutputs, 4.0 * b.thrust_N) ||
+        c.named("command", v.command, kCommand, b.position_m);
+    return out;
+  };
   const vehicles::InnerLoopState* ls = v.inner;
-  if (!ls) return out;
+  if (!ls) return output_and_command();
   const control::AdaptiveState& a = ls->law;
   const double p = b.parameter;
   if (c.matrix("controller.theta_hat", a.theta_hat, p) || c.matrix("controller.Lambda_hat", a.Lambda_hat, p) ||
@@ -91,7 +100,7 @@ std::optional<Fault> CheckVehicle(int index, const std::string& name, const Vehi
       c.matrix("controller.r_f", a.r_f, p) || c.matrix("controller.phi_f", a.phi_f, p) ||
       c.matrix("controller.x", ls->x, p) || c.matrix("controller.u", ls->u, p))
     return out;
-  return out;
+  return output_and_command();
 }
 
 nlohmann::json NumberJson(double v) {

@@ -59,6 +59,12 @@ struct VehicleReading {
   const vehicles::RotorSetState& rotors;
   const vehicles::Vec4& rotor_command;       // thrusts last commanded by the controller [N]
   const vehicles::InnerLoopState* inner;     // the adaptive law's state; null for hover_pd
+  // The controller's last output U1..U4 (collective thrust and torques, before
+  // mixing; hover_pd's too) and the command it flew to (x, y, z, yaw): a
+  // non-finite output or a command past the position bound is a fault, not
+  // an event a run ends "ok" with.
+  const vehicles::Vec4& control_output;
+  const Eigen::Vector4d& command;
 };
 
 // The first bad entry of vehicle `index` (named `name`) at time t_s, step

@@ -36,6 +36,7 @@ struct VehicleState {
   vehicles::RotorSetState rotors;
   vehicles::Measurement meas;
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
+  vehicles::Vec4 control_U = vehicles::Vec4::Zero();  // that output before mixing, finite or not (the watchdog reads it)
   vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
   engine::DelayLine<vehicles::Vec4> delay;            // the commands on their way to the motors
   engine::RandomStream noise_rng;
