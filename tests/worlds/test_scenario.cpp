@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 namespace raven::worlds {
 namespace {
 
@@ -71,6 +73,31 @@ TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
   EXPECT_NE(o.find("obstacles.0.name: obstacle name 'pil lar' may hold only letters"), std::string::npos) << o;
   // Through --set too.
   EXPECT_NE(ErrorOf(kMinimal, {"vehicles.0.name=a;b"}).find("vehicle name 'a;b' may hold only"), std::string::npos);
+}
+
+// Issue 16, item 6: a device or a pipe that never ends is read no further
+// than the size limit (before: until bad_alloc), and a binary file is named.
+TEST(Scenario, AnEndlessOrBinaryFileIsRefusedWithoutReadingItAll) {
+  for (const std::string dev : {"/dev/zero", "/dev/urandom"}) {
+    try {
+      LoadScenario(dev);
+      ADD_FAILURE() << dev << " loaded";
+    } catch (const ScenarioError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(dev + ":1:1: error: more than " + std::to_string(kMaxScenarioBytes) + " bytes", 0), 0u) << m;
+    }
+  }
+  const std::string bin = ::testing::TempDir() + "/binary.yaml";
+  {
+    std::ofstream f(bin, std::ios::binary);
+    f << "name: x\n" << std::string(3, '\0');
+  }
+  try {
+    LoadScenario(bin);
+    ADD_FAILURE() << "a binary file loaded";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("binary data (byte 0x00)"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Scenario, OutOfRangeValuesAreRejected) {

@@ -280,6 +280,21 @@ TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
 // A scenario the sweep cannot fly is named for what it lacks (before: an
 // override of the grid failed first, "failures: expected a list"), in one
 // line, and nothing is written.
+// Issue 16, items 6-7: the sweep reads its scenario through the loader that
+// validate and run use, so a file they refuse (too large, endless) it refuses
+// with the same located line, before any folder is made.
+TEST(SweepCli, ReadsItsScenarioWithTheLoadersLimits) {
+  const std::string d = Dir();
+  std::ofstream(d + "/big.yaml") << "name: big\n# " << std::string(2 * kMaxScenarioBytes, 'x') << "\n";
+  for (const std::string& f : {d + "/big.yaml", std::string("/dev/zero")}) {
+    SCOPED_TRACE(f);
+    const Result r = Sh(Bin() + " sweep " + f + " -q --theta-fail 0 --out " + d + "/big", d);
+    ExpectOneLineError(r, f + ":1:1: error:", "a scenario file is at most");
+    EXPECT_EQ(Sh(Bin() + " validate " + f, d).err, r.err);
+  }
+  EXPECT_FALSE(fs::exists(d + "/big"));
+}
+
 TEST(SweepCli, AWorldWithoutAFormationOrAFailureIsToldSo) {
   const std::string d = Dir();
   for (const std::string& args : {std::string(" --theta-fail 0"), std::string(""), std::string(" --loss 0.5")}) {

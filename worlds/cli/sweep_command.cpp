@@ -30,15 +30,9 @@ struct SweepArgs {
 using cli::Fail;
 
 // The scenario file's bytes, as the sweep records and hashes them.
-std::string ReadScenarioText(const std::string& world) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(world, ec)) Fail(world + ": is a folder, not a scenario file", 2);
-  std::ifstream in(world, std::ios::binary);
-  if (!in) Fail(world + ": cannot open the scenario file", 2);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+// The scenario's loader reads it (the same limits as validate and run).
+// A ScenarioError ("path:1:1: error: ...") is printed as it is, exit 2.
+std::string ReadScenarioText(const std::string& world) { return ReadScenarioFile(world); }
 
 // The grid's axes and seeds from the command line; a bad one fails with exit 2.
 SweepDefinition DefinitionFor(const SweepArgs& a, CLI::App* sub) {

@@ -19,7 +19,7 @@ std::string ContentHash(const std::string& text) {
   return buf;
 }
 
-WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+std::string ReadScenarioFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw ScenarioError(path + ":1:1: error: is a folder, not a scenario file");
@@ -31,12 +31,22 @@ WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& 
   if (!ec && size > kMaxScenarioBytes)
     throw ScenarioError(path + ":1:1: error: the file is " + std::to_string(size) + " bytes; a scenario file is at most " +
                         std::to_string(kMaxScenarioBytes) + " bytes");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (ss.str().size() > kMaxScenarioBytes)  // a pipe or a device has no size to ask
+  // A pipe or a device (/dev/zero, /dev/urandom) has no size to ask: read at
+  // most one byte past the limit, never until memory runs out.
+  std::string text;
+  char buf[1 << 16];
+  while (in && text.size() <= kMaxScenarioBytes) {
+    in.read(buf, sizeof buf);
+    text.append(buf, static_cast<size_t>(in.gcount()));
+  }
+  if (text.size() > kMaxScenarioBytes)
     throw ScenarioError(path + ":1:1: error: more than " + std::to_string(kMaxScenarioBytes) +
                         " bytes; a scenario file is at most that");
-  return ParseScenario(ss.str(), path, overrides);
+  return text;
+}
+
+WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  return ParseScenario(ReadScenarioFile(path), path, overrides);
 }
 
 }  // namespace raven::worlds

@@ -158,5 +158,10 @@ inline double DesignDelay(const WorldSpec& w) { return w.design_delay_s >= 0 ? w
 
 // Reads and parses a file; a missing or unreadable file is a ScenarioError.
 WorldSpec LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+// A scenario file's text as LoadScenario reads it: a regular file or a pipe,
+// at most kMaxScenarioBytes (read no further; binary bytes are the parser's
+// located error); else a
+// ScenarioError "path:1:1: error: ...".
+std::string ReadScenarioFile(const std::string& path);
 
 }  // namespace raven::worlds
