@@ -1,6 +1,13 @@
 #include "engine/log.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <filesystem>
+#include <mutex>
+#include <set>
 
 #include <cstdio>
 #include <cstring>
@@ -10,49 +17,128 @@
 
 namespace raven::engine {
 
+namespace {
+
+std::string Why(int err) { return std::strerror(err); }
+
+}  // namespace
+
+void WriteAll(int fd, const char* data, size_t n, const std::string& name) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, data, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      throw WriteError("cannot write " + name + ": " + Why(errno));
+    }
+    if (w == 0) throw WriteError("cannot write " + name + ": short write");
+    data += w;
+    n -= static_cast<size_t>(w);
+  }
+}
+
+AtomicFile::AtomicFile(const std::string& path) : path_(path), tmp_(path + ".partial") {
+  // A stale temporary (or a link planted there) goes; the new one is created,
+  // never opened through whatever was at that name.
+  if (::unlink(tmp_.c_str()) != 0 && errno != ENOENT && errno != EISDIR && errno != EPERM)
+    throw WriteError("cannot write " + path_ + ": cannot remove " + tmp_ + ": " + Why(errno));
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw WriteError("cannot write " + path_ + ": cannot create " + tmp_ + ": " + Why(errno));
+}
+
+AtomicFile::~AtomicFile() {
+  if (fd_ >= 0) ::close(fd_);  // not committed: stays as .partial
+}
+
+void AtomicFile::write(const char* data, size_t n) {
+  if (fd_ < 0) throw std::logic_error("AtomicFile::write after commit: " + path_);
+  WriteAll(fd_, data, n, path_);
+}
+
+void AtomicFile::commit() {
+  if (fd_ < 0) throw std::logic_error("AtomicFile::commit twice: " + path_);
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw WriteError("cannot write " + path_ + ": " + Why(errno));
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
+    throw WriteError("cannot write " + path_ + ": cannot rename " + tmp_ + ": " + Why(errno));
+}
+
+std::string LockOutputDir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  static std::mutex mu;
+  static std::set<std::string> held;  // the folders this process holds; their descriptors stay open
+  std::error_code ec;
+  fs::path key = fs::weakly_canonical(fs::path(dir), ec);
+  if (ec) key = fs::absolute(fs::path(dir), ec);
+  const std::lock_guard<std::mutex> lock(mu);
+  if (held.count(key.string())) return "";
+  const std::string path = (fs::path(dir) / ".raven.lock").string();
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) return "cannot lock " + dir + ": " + path + ": " + Why(errno);
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    std::string pid;
+    if (err == EWOULDBLOCK) {
+      char b[32] = {};
+      const ssize_t n = ::pread(fd, b, sizeof b - 1, 0);
+      for (ssize_t i = 0; i < n && b[i] >= '0' && b[i] <= '9'; ++i) pid += b[i];
+    }
+    ::close(fd);
+    if (err != EWOULDBLOCK) return "cannot lock " + dir + ": " + path + ": " + Why(err);
+    return dir + " is being written by another raven (pid " + (pid.empty() ? "unknown" : pid) + ")";
+  }
+  // The pid is for the refusal's message only: on a full disk the lock holds without it.
+  const std::string me = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) == 0 && ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size()))
+    (void)::ftruncate(fd, 0);
+  held.insert(key.string());
+  return "";
+}
+
 CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns)
-    : path_(path), ncols_(columns.size()) {
-  out_.open(path_ + ".partial");
-  if (!out_) throw std::runtime_error("cannot write " + path_ + ".partial");
-  out_ << std::setprecision(9);
-  for (size_t i = 0; i < columns.size(); ++i) out_ << (i ? "," : "") << columns[i];
-  out_ << '\n';
+    : path_(path), file_(path), ncols_(columns.size()) {
+  buf_ << std::setprecision(9);
+  for (size_t i = 0; i < columns.size(); ++i) buf_ << (i ? "," : "") << columns[i];
+  buf_ << '\n';
 }
 
 CsvLog::~CsvLog() {
-  // An unclosed log stays as .partial: it is not a complete result.
-  if (!closed_) out_.close();
+  // An unclosed log stays as .partial, with every row it was given: not a complete result.
+  if (!closed_) {
+    try {
+      spill();
+    } catch (const std::exception&) {
+    }
+  }
+}
+
+void CsvLog::spill() {
+  const std::string s = buf_.str();
+  buf_.str("");
+  file_.write(s);
 }
 
 void CsvLog::row(const std::vector<double>& values) {
   if (values.size() != ncols_)
     throw std::logic_error("csv row has " + std::to_string(values.size()) + " values, header has " +
                            std::to_string(ncols_));
-  for (size_t i = 0; i < values.size(); ++i) out_ << (i ? "," : "") << values[i];
-  out_ << '\n';
+  for (size_t i = 0; i < values.size(); ++i) buf_ << (i ? "," : "") << values[i];
+  buf_ << '\n';
   ++rows_;
+  if (buf_.tellp() > (1 << 16)) spill();
 }
 
 void CsvLog::close() {
   if (closed_) return;
-  out_.close();
-  if (!out_) throw std::runtime_error("error writing " + path_ + ".partial");
-  if (std::rename((path_ + ".partial").c_str(), path_.c_str()) != 0)
-    throw std::runtime_error("cannot rename " + path_ + ".partial: " + std::strerror(errno));
   closed_ = true;
+  spill();
+  file_.commit();
 }
 
 void WriteTextAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("error writing " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("cannot rename " + tmp + ": " + std::strerror(errno));
+  AtomicFile f(path);
+  f.write(text);
+  f.commit();
 }
 
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) { WriteTextAtomic(path, j.dump(2) + "\n"); }
@@ -66,12 +152,12 @@ std::string CheckWritableFile(const std::string& path, const std::string& what) 
   const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
   fs::create_directories(dir, ec);
   if (ec) return what + ": cannot create folder '" + dir.string() + "' for '" + path + "': " + ec.message();
-  const std::string probe = path + ".partial";
-  {
-    std::ofstream f(probe, std::ios::binary);
-    if (!f) return what + ": cannot write '" + path + "'";
+  try {
+    AtomicFile probe(path);  // created afresh at path.partial, never through a link there
+  } catch (const std::exception&) {
+    return what + ": cannot write '" + path + "'";
   }
-  fs::remove(probe, ec);
+  fs::remove(path + ".partial", ec);
   return "";
 }
 

@@ -1,7 +1,14 @@
 #include "engine/log.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -28,6 +35,115 @@ TEST(CsvLog, PartialUntilClosedThenComplete) {
   std::getline(in, row);
   EXPECT_EQ(header, "t,x");
   EXPECT_EQ(row, "0,1.5");
+}
+
+namespace fs = std::filesystem;
+
+std::string Read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A fresh folder for one test.
+std::string Fresh(const std::string& name) {
+  const std::string dir = testing::TempDir() + "/raven_log_" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Issue 16, item 2: a symbolic link planted at a temporary name is removed,
+// never written through; the final name becomes a regular file in the folder.
+TEST(AtomicFile, ALinkAtTheTemporaryNameIsNeverWrittenThrough) {
+  const std::string dir = Fresh("link"), outside = Fresh("link_outside") + "/victim";
+  std::ofstream(outside) << "keep me";
+  const std::string path = dir + "/summary.json";
+  fs::create_symlink(outside, path + ".partial");
+  WriteTextAtomic(path, "new text");
+  EXPECT_EQ(Read(outside), "keep me");
+  EXPECT_FALSE(fs::is_symlink(path));
+  EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(path)));
+  EXPECT_EQ(Read(path), "new text");
+  EXPECT_FALSE(fs::exists(fs::symlink_status(path + ".partial")));
+  // A link at the final name is replaced by the rename, not written through.
+  fs::remove(path);
+  fs::create_symlink(outside, path);
+  WriteTextAtomic(path, "again");
+  EXPECT_EQ(Read(outside), "keep me");
+  EXPECT_FALSE(fs::is_symlink(path));
+  EXPECT_EQ(Read(path), "again");
+  // The time series too.
+  const std::string csv = dir + "/timeseries.csv";
+  fs::create_symlink(outside, csv + ".partial");
+  {
+    CsvLog log(csv, {"t"});
+    log.row({0.5});
+    log.close();
+  }
+  EXPECT_EQ(Read(outside), "keep me");
+  EXPECT_EQ(Read(csv), "t\n0.5\n");
+}
+
+// The --out probe (.raven_write_test.partial) does not truncate a link's target.
+TEST(AtomicFile, TheWritableFolderProbeDoesNotTruncateALinkTarget) {
+  const std::string dir = Fresh("probe"), outside = Fresh("probe_outside") + "/victim";
+  std::ofstream(outside) << "keep me";
+  fs::create_symlink(outside, dir + "/.raven_write_test.partial");
+  EXPECT_EQ(CheckWritableDir(dir, "--out"), "");
+  EXPECT_EQ(Read(outside), "keep me");
+  EXPECT_FALSE(fs::exists(fs::symlink_status(dir + "/.raven_write_test.partial")));
+}
+
+// Issue 16, item 5: a write the system refuses (here /dev/full's ENOSPC,
+// what a full disk returns) is an error naming the file, not a silent loss.
+TEST(AtomicFile, AFullDeviceIsAnErrorNamingTheFile) {
+  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) GTEST_SKIP() << "/dev/full: " << std::strerror(errno);
+  const std::string text(100000, 'x');
+  try {
+    WriteAll(fd, text.data(), text.size(), "out/compare.md");
+    ADD_FAILURE() << "a write to /dev/full succeeded";
+  } catch (const WriteError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what, std::string("cannot write out/compare.md: ") + std::strerror(ENOSPC));
+  }
+  ::close(fd);
+}
+
+// An AtomicFile not committed leaves only its .partial, never the final name.
+TEST(AtomicFile, NothingUnderTheFinalNameUntilCommitted) {
+  const std::string dir = Fresh("commit");
+  const std::string path = dir + "/compare.csv";
+  {
+    AtomicFile f(path);
+    f.write("a,b\n");
+    EXPECT_FALSE(fs::exists(path));
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_EQ(Read(path + ".partial"), "a,b\n");
+  AtomicFile g(path);  // a stale .partial is replaced
+  g.write("c\n");
+  g.commit();
+  EXPECT_EQ(Read(path), "c\n");
+  EXPECT_FALSE(fs::exists(path + ".partial"));
+}
+
+// Issue 16, item 4: one writer per folder. This process takes the lock, and
+// again without harm; the lock file names its pid. (A second process being
+// refused is tested on the binary: tests/worlds/test_cli.cpp.)
+TEST(LockOutputDir, HeldByThisProcessAndNamingItsPid) {
+  const std::string dir = Fresh("lock");
+  ASSERT_EQ(LockOutputDir(dir), "");
+  EXPECT_EQ(LockOutputDir(dir), "");
+  EXPECT_EQ(Read(dir + "/.raven.lock"), std::to_string(::getpid()) + "\n");
+  // Held: another open file description cannot take it.
+  const int fd = ::open((dir + "/.raven.lock").c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  EXPECT_NE(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  EXPECT_EQ(errno, EWOULDBLOCK);
+  ::close(fd);
 }
 
 TEST(StateHasher, DependsOnEveryBit) {
