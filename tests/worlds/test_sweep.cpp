@@ -18,6 +18,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/log.h"
 #include "tests/support/run_raven.h"
 
 namespace fs = std::filesystem;
@@ -224,6 +225,27 @@ TEST(SweepRun, KilledHalfWayAndResumedGivesTheSameFiles) {
   const Result other = Sh(Bin() + " sweep " + World() + " --theta-fail 0,1 --out " + d + "/cut --resume -q", d);
   EXPECT_EQ(other.code, 2);
   EXPECT_NE(other.err.find("theta_fail_rad differs"), std::string::npos) << other.err;
+}
+
+// Issue 16, item 4: one writer per folder. While a raven holds the folder
+// (this test process, by the same lock), a second sweep and a --resume are
+// refused, exit 2, one line naming the folder and the holder's pid, and the
+// journal is left as it was.
+TEST(SweepRun, ASecondSweepOrAResumeBesideARunningOneIsRefused) {
+  const std::string d = Dir(), out = d + "/busy";
+  fs::create_directories(out);
+  ASSERT_EQ(raven::engine::LockOutputDir(out), "");
+  const std::string journal = "a journal another sweep is appending to\n";
+  std::ofstream(out + "/runs.journal") << journal;
+  const std::string line =
+      "raven: error: " + out + " is being written by another raven (pid " + std::to_string(::getpid()) + ")\n";
+  for (const char* extra : {"", " --resume"}) {
+    const Result r = Sh(Bin() + " sweep " + World() + kGrid + " --out " + out + extra, d);
+    EXPECT_EQ(r.code, 2) << extra << ": " << r.err;
+    EXPECT_EQ(r.err, line) << extra;
+    EXPECT_EQ(Slurp(out + "/runs.journal"), journal) << extra;
+    EXPECT_FALSE(fs::exists(out + "/sweep.json")) << extra;
+  }
 }
 
 TEST(SweepRun, OneRowReFliesAloneToTheSameRow) {

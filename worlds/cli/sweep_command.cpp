@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "engine/log.h"
 #include "worlds/cli/internal/common.h"
 #include "worlds/experiments/sweep.h"
 
@@ -98,6 +99,8 @@ void RunSweepCommand(const SweepArgs& a, CLI::App* sub) {
   } catch (const ScenarioError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     throw CLI::RuntimeError(2);
+  } catch (const engine::WriteError& e) {
+    Fail(e.what(), 1);  // a file not written (a full disk): a failure while running
   } catch (const std::exception& e) {
     Fail(e.what(), 2);
   }
@@ -195,6 +198,9 @@ int RunSweepPoint(const std::string& world, const std::string& dir, const std::s
   } catch (const nlohmann::json::exception& e) {
     std::fprintf(stderr, "raven: error: --sweep-point: %s/sweep.json: %s\n", dir.c_str(), e.what());
     return 2;
+  } catch (const engine::WriteError& e) {
+    std::fprintf(stderr, "raven: error: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "raven: error: %s\n", e.what());
     return 2;

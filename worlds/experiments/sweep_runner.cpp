@@ -6,12 +6,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -251,6 +253,8 @@ void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* s
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw std::runtime_error("--out: cannot create the folder " + dir);
+  // One writer per folder: a second sweep, or a --resume beside a running one, is refused here.
+  if (const std::string busy = engine::LockOutputDir(dir); !busy.empty()) throw std::runtime_error(busy);
   const bool has_journal = fs::exists(journal_path);
   const std::string def_path = dir + "/sweep.json";
   nlohmann::json def = d.to_json();
@@ -363,11 +367,13 @@ struct Recorder {
   size_t ncols;
   long long arrived = 0;
   double simulated_s = 0.0;
+  std::string journal_error = {};  // the first failed append (a full disk): the rows stay in memory
 
   void Record(SweepRow r) {
     const std::string line = internal::JournalLine(r);
-    std::fwrite(line.data(), 1, line.size(), journal);
-    std::fflush(journal);
+    if ((std::fwrite(line.data(), 1, line.size(), journal) != line.size() || std::fflush(journal) != 0) &&
+        journal_error.empty())
+      journal_error = std::string("cannot write the journal runs.journal: ") + std::strerror(errno);
     simulated_s += NumOr(r.fields[ncols - 2], 0);
     ++arrived;
     (*done)[r.index] = std::move(r);
@@ -525,9 +531,12 @@ SweepResult RunSweep(const SweepDefinition& d, const SweepOptions& o) {
   progress.finish(rec.arrived);
 
   if (rank == 0) {
-    std::fclose(st.journal);
+    if (std::fclose(st.journal) != 0 && rec.journal_error.empty())
+      rec.journal_error = std::string("cannot write the journal runs.journal: ") + std::strerror(errno);
     res.wall_s = progress.Elapsed();
+    // The rows flown are written out even when the journal failed; then the failure is reported.
     WriteOutputs(d, o, st.done, ranks.size(), jobs, &res);
+    if (!rec.journal_error.empty()) throw engine::WriteError(o.out_dir + ": " + rec.journal_error);
   }
 #ifdef RAVEN_HAVE_MPI
   if (ranks.mpi()) MPI_Bcast(&res.status, 1, MPI_INT, 0, MPI_COMM_WORLD);

@@ -16,7 +16,10 @@ void Fail(const std::string& msg, int code) {
   throw CLI::RuntimeError(code);
 }
 
-std::string CheckOutDir(const std::string& dir) { return engine::CheckWritableDir(dir, "--out"); }
+std::string CheckOutDir(const std::string& dir) {
+  const std::string bad = engine::CheckWritableDir(dir, "--out");
+  return bad.empty() ? engine::LockOutputDir(dir) : bad;
+}
 
 void CheckExtension(const std::string& path, const std::string& ext, const std::string& option,
                     const std::string& format) {

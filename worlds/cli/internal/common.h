@@ -20,7 +20,9 @@ namespace raven::worlds::cli {
 // Prints "raven: error: <msg>" on stderr and throws CLI::RuntimeError(code).
 [[noreturn]] void Fail(const std::string& msg, int code);
 
-// Empty if files can be written in `dir` (created if need be), else why not.
+// Empty if files can be written in `dir` (created if need be) and this
+// process now holds its lock (engine::LockOutputDir: one writer per folder),
+// else why not.
 std::string CheckOutDir(const std::string& dir);
 
 // Fails with exit 2 unless `path` (given to `option`) ends in `ext` (".mp4",
