@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/log.h"
 #include "render/plot.h"
 
 namespace raven::render {
@@ -30,11 +31,11 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
     if (as_svg && !svg) continue;
     const fs::path file = out / (name + (as_svg ? ".svg" : ".png"));
     const fs::path script = out / (name + (as_svg ? ".svg.gp" : ".gp"));
-    std::ofstream s(script);
+    std::ostringstream s;
     s << (as_svg ? "set terminal svg size " : "set terminal pngcairo size ") << w << "," << h
       << " font 'sans,10'\nset output " << Q(file.string()) << "\nset datafile separator ','\n"
       << "set key top right\nset grid\n" << body;
-    s.close();
+    engine::WriteTextAtomic(script.string(), s.str());
     RunScript(gnuplot, script);
     files.push_back(file.string());
   }
@@ -97,9 +98,9 @@ std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_
     const int jcol = table.index("J");
     if (jcol >= 0) {
       const fs::path data = out / ("cost_tau" + tau + ".dat");
-      std::ofstream d(data);
+      std::ostringstream d;
       for (size_t i = 0; i < laws.size() && i < table.rows(); ++i) d << i << "," << laws[i] << "," << table.columns[jcol][i] << "\n";
-      d.close();
+      engine::WriteTextAtomic(data.string(), d.str());
       std::ostringstream b;
       b << "set title " << Q("Cost J normalised by LQR*, tau = " + delay_ms) << "\nset style fill solid 0.7\n"
         << "set boxwidth 0.6\nset logscale y\nset ylabel 'J'\nset yrange [0.5:*]\nunset key\n"

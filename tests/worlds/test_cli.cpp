@@ -1,5 +1,6 @@
 // The real `raven` binary: malformed input gives one line and exit code 2.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 
 #include <algorithm>
 
+#include "engine/log.h"
 #include "tests/support/run_raven.h"
 
 namespace {
@@ -277,3 +279,103 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------- issue 16: writing outputs
+
+namespace {
+
+// The test process's own pid, as a second raven would name the writer.
+std::string Pid() { return std::to_string(::getpid()); }
+
+// True if `cmd` can run in a private mount namespace (unshare -rm), where a
+// small tmpfs stands for a full disk.
+bool CanMountTmpfs(const std::string& dir) {
+  const std::string probe = dir + "/mnt_probe";
+  std::filesystem::create_directories(probe);
+  return std::system(("unshare -rm sh -c 'mount -t tmpfs -o size=64k none \"" + probe + "\"' >/dev/null 2>&1").c_str()) == 0;
+}
+
+// Runs `args` in a private mount namespace with a tmpfs at `mnt` filled to the last byte first.
+Result RunOnFullDisk(const std::string& mnt, const std::string& args) {
+  std::filesystem::create_directories(mnt);
+  const std::string sh = "mount -t tmpfs -o size=256k none '" + mnt + "' && (dd if=/dev/zero of='" + mnt +
+                         "/fill' bs=4096 2>/dev/null; true) && '" + Bin() + "' " + args + "; echo \\$? > '" + mnt +
+                         "/../rc.txt'; ls -a '" + mnt + "' '" + mnt + "'/* > '" + mnt + "/../ls.txt' 2>&1; true";
+  Result r = Sh("unshare -rm sh -c \"" + sh + "\"", Dir());
+  r.code = std::atoi(Slurp(mnt + "/../rc.txt").c_str());
+  return r;
+}
+
+}  // namespace
+
+// Item 2: links planted at temporary names are never written through.
+TEST(Cli, LinksAtTemporaryNamesAreNotFollowed) {
+  const std::string out = Dir() + "/sl", victim = Dir() + "/victim.txt", probe_victim = Dir() + "/probe_victim.txt";
+  std::filesystem::create_directories(out);
+  std::ofstream(victim) << "keep me";
+  std::ofstream(probe_victim) << "keep me too";
+  std::filesystem::create_symlink(victim, out + "/summary.json.partial");
+  std::filesystem::create_symlink(victim, out + "/timeseries.csv.partial");
+  std::filesystem::create_symlink(probe_victim, out + "/.raven_write_test.partial");
+  const Result r = RunRaven("run " + Write("sl.yaml", kGood) + " -q --out " + out + " --set duration=0.3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(Slurp(victim), "keep me");
+  EXPECT_EQ(Slurp(probe_victim), "keep me too");
+  for (const char* f : {"/summary.json", "/timeseries.csv"}) {
+    EXPECT_FALSE(std::filesystem::is_symlink(out + f)) << f;
+    EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::symlink_status(out + f))) << f;
+  }
+  EXPECT_NE(Slurp(out + "/summary.json").find("\"state_hash\""), std::string::npos);
+}
+
+// Item 4: while a raven holds an output folder (here this test process, by
+// the same lock), a second writer is refused with one line naming the
+// folder and the holder's pid, exit 2, and writes nothing there.
+TEST(Cli, ASecondWriterOfAnOutputFolderIsRefused) {
+  const std::string out = Dir() + "/held";
+  std::filesystem::create_directories(out);
+  ASSERT_EQ(raven::engine::LockOutputDir(out), "");
+  const std::string p = Write("held.yaml", kGood);
+  const std::string line = "raven: error: " + out + " is being written by another raven (pid " + Pid() + ")\n";
+  for (const std::string& cmd : {"run " + p + " -q --out " + out, "compare " + p + " -q --out " + out}) {
+    const Result r = RunRaven(cmd);
+    EXPECT_EQ(r.code, 2) << cmd << ": " << r.err;
+    EXPECT_EQ(r.err, line) << cmd;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out + "/summary.json"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/timeseries.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/compare.md"));
+  // Released (this process gone), the folder is writable again: a run holds it only while it runs.
+  const std::string free_out = Dir() + "/free";
+  ASSERT_EQ(RunRaven("run " + p + " -q --out " + free_out + " --set duration=0.2").code, 0);
+  ASSERT_EQ(RunRaven("run " + p + " -q --out " + free_out + " --set duration=0.2").code, 0);
+}
+
+// Item 5: a full disk is exit 1 and one line naming the file, and no file
+// is left under its final name (tmpfs in a private mount namespace; skipped
+// where unshare -rm is not allowed).
+TEST(Cli, AFullDiskIsExitOneNamingTheFileAndLeavesNoFinalNamedFile) {
+  if (!CanMountTmpfs(Dir())) GTEST_SKIP() << "unshare -rm with a tmpfs mount is not allowed here";
+  const std::string p = Write("full.yaml", kGood);
+  {
+    const std::string mnt = Dir() + "/full_run/m";
+    const Result r = RunOnFullDisk(mnt, "run " + p + " -q --out " + mnt + "/run --set duration=0.3");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err, "raven: error: cannot write " + mnt + "/run/timeseries.csv: No space left on device\n");
+    const std::string ls = Slurp(mnt + "/../ls.txt");
+    EXPECT_EQ(ls.find("timeseries.csv\n"), std::string::npos) << ls;
+    EXPECT_EQ(ls.find("summary.json\n"), std::string::npos) << ls;
+  }
+  {
+    // The runs write nothing of their own: compare.md is the first file written.
+    const std::string mnt = Dir() + "/full_compare/m";
+    const Result r = RunOnFullDisk(mnt, "compare " + p + " -q --inner baseline,mrac --out " + mnt +
+                                            "/c --set outputs.timeseries=false --set outputs.summary=false");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err, "raven: error: cannot write " + mnt + "/c/compare.md: No space left on device\n");
+    const std::string ls = Slurp(mnt + "/../ls.txt");
+    EXPECT_EQ(ls.find("compare.md\n"), std::string::npos) << ls;
+    EXPECT_EQ(ls.find("compare.csv\n"), std::string::npos) << ls;
+    EXPECT_NE(ls.find("compare.md.partial\n"), std::string::npos) << ls;
+  }
+}

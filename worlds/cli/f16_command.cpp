@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/format.h"
+#include "engine/log.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/sim/simulation.h"
 
@@ -87,13 +88,13 @@ void PrintDesign(const Benchmark& b) {
 }
 
 void WriteSeries(const std::string& path, const RunSummary& r) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
+  std::ostringstream f;
   f << "t,alpha_cmd,alpha,alpha_m,q,delta_e,Lambda_hat\n";
   const auto& s = r.series;
   for (size_t i = 0; i < s.t.size(); ++i)
     f << s.t[i] << ',' << s.alpha_cmd[i] << ',' << s.alpha[i] << ',' << s.alpha_m[i] << ',' << s.q[i] << ','
       << s.delta_e[i] << ',' << s.Lambda_hat[i] << '\n';
+  engine::WriteTextAtomic(path, f.str());
 }
 
 std::string Num(double v) { return engine::Significant(v, 3); }
@@ -122,10 +123,11 @@ std::string TuneAll(const CommandOptions& o, const Benchmark& bench, const Bench
 void WriteTable(const CommandOptions& o, const BenchmarkOptions& opt, const std::string& tuned_path,
                  const std::string& md, const std::string& csv) {
   const std::string stem = "table_" + TunedName(opt.delay).substr(0, 6);
-  std::ofstream(fs::path(o.out) / (stem + ".md")) << "F-16 benchmark, tau = " << opt.delay * 1000
-                                                    << " ms (normalised by LQR*, (4.80)); build " << worlds::BuildHash()
-                                                    << "; parameters " << tuned_path << "\n\n" << md;
-  std::ofstream(fs::path(o.out) / (stem + ".csv")) << csv;
+  std::ostringstream head;
+  head << "F-16 benchmark, tau = " << opt.delay * 1000 << " ms (normalised by LQR*, (4.80)); build "
+       << worlds::BuildHash() << "; parameters " << tuned_path << "\n\n";
+  engine::WriteTextAtomic((fs::path(o.out) / (stem + ".md")).string(), head.str() + md);
+  engine::WriteTextAtomic((fs::path(o.out) / (stem + ".csv")).string(), csv);
   std::cout << "\nwrote " << (fs::path(o.out) / (stem + ".md")).string() << " and .csv\n";
 }
 

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "engine/format.h"
+#include "engine/log.h"
 #include "controllers/analysis.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/experiments/command_error.h"
@@ -233,10 +234,11 @@ void ReportTheoryMargins(std::ostream& rep, const MarginArgs& a, const f16::Benc
 // Prints the report and writes it as margin.md, with the probes as probes.csv.
 void WriteMarginReport(const fs::path& out, const std::string& rep, const rc::CriticalDelay& crit) {
   std::cout << rep;
-  std::ofstream(out / "margin.md") << rep;
-  std::ofstream csv(out / "probes.csv");
+  engine::WriteTextAtomic((out / "margin.md").string(), rep);
+  std::ostringstream csv;
   csv << "true_delay_s,unstable\n";
   for (const auto& p : crit.probes) csv << p.tau << ',' << (p.unstable ? 1 : 0) << '\n';
+  engine::WriteTextAtomic((out / "probes.csv").string(), csv.str());
   std::cout << "wrote " << (out / "margin.md").string() << " and probes.csv\n";
 }
 
@@ -305,17 +307,15 @@ std::string CandidatesHeader(const MarginArgs& a, const f16::MarginOptions& opt,
 
 // The candidates' table (Markdown), rows (CSV), plot data and tuned files.
 struct CandidateTables {
-  std::ostringstream md, csv;
-  std::ofstream dat;
+  std::ostringstream md, csv, dat;  // written (write-then-rename) when complete
 };
 
-void StartCandidateTables(CandidateTables& t, const fs::path& out) {
+void StartCandidateTables(CandidateTables& t) {
   t.md << "| # | tau_design (ms) | gamma_0 | gamma_c | tau* theory (ms) | tau_crit sim (ms) | bracket (ms) | J (4.79) | "
           "J2 (4.81) | max omega | max omega_f | bounds held | nominal verdict |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   t.csv << "candidate,tau_design_s,gamma_0,gamma_c,tau_star_s,tau_i_s,tau_ii_s,tau_crit_s,tau_crit_lo_s,tau_crit_hi_s,"
            "J,J2,e_bar,u_bar,du_bar,omega_max,omega_f_max,omega_bound,omega_f_bound,bounds_held,evaluations\n";
-  t.dat.open(out / "candidates.dat");
   t.dat << "# i tau_design_ms tau_star_ms tau_crit_ms J2 J\n";
 }
 
@@ -351,7 +351,8 @@ void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, co
 // figs. 4-13 (J2 per candidate) and 4-14 (tau* against tau_crit), by gnuplot.
 void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginOptions& opt) {
   const fs::path gp = out / "figs.gp";
-  std::ofstream(gp) << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
+  std::ostringstream script;
+  script << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
                     << "set output '" << (out / "fig4_13_j2.png").string() << "'\n"
                     << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay)
                     << " ms delay (tau_{goal} " << Ms(a.tau_goal) << " ms)'\n"
@@ -365,6 +366,7 @@ void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginO
                     << "plot '" << (out / "candidates.dat").string()
                     << "' using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
                        "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
+  engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
 }
 
@@ -387,7 +389,7 @@ int MarginCandidates(const MarginArgs& a) {
   const std::string head = CandidatesHeader(a, opt, path, w);
   std::cout << head << std::flush;
   CandidateTables t;
-  StartCandidateTables(t, out);
+  StartCandidateTables(t);
   int i = 0;
   for (double dms : designs_ms) {
     ++i;
@@ -402,10 +404,10 @@ int MarginCandidates(const MarginArgs& a) {
     }
     AddCandidate(t, out, i, dms, c, a, w, bo);
   }
-  t.dat.close();
+  engine::WriteTextAtomic((out / "candidates.dat").string(), t.dat.str());
   std::cout << t.md.str();
-  std::ofstream(out / "candidates.md") << head << t.md.str();
-  std::ofstream(out / "candidates.csv") << t.csv.str();
+  engine::WriteTextAtomic((out / "candidates.md").string(), head + t.md.str());
+  engine::WriteTextAtomic((out / "candidates.csv").string(), t.csv.str());
   PlotCandidates(out, a, opt);
   std::cout << "wrote " << (out / "candidates.md").string() << ", candidates.csv, fig4_13_j2.png, fig4_14_margins.png\n";
   return 0;
@@ -578,7 +580,7 @@ void ReportMarginsOverGamma(std::ostream& rep, const DfArgs& a, const std::vecto
          "0.1 sigma, r = 0, theta = 0; bisection on the same envelope criterion):\n\n"
       << "| gamma | crossover (rad/s) | phase margin (deg) | delay margin PM/w_c (ms) | simulated tau_crit (ms) |\n"
       << "|---|---|---|---|---|\n";
-  std::ofstream dat(out / "margins.dat");
+  std::ostringstream dat;
   dat << "# gamma pm_deg dm_ms sim_ms\n";
   for (double g : gammas) {
     const rc::PiLoopMargins mg = rc::ComputePiLoopMargins(a.a_m, g, a.sigma);
@@ -587,6 +589,7 @@ void ReportMarginsOverGamma(std::ostream& rep, const DfArgs& a, const std::vecto
         << Ms(mg.delay_margin_s) << " | " << (std::isfinite(sim) ? Ms(sim) : std::string("-")) << " |\n";
     dat << g << ' ' << mg.phase_margin_deg << ' ' << 1000 * mg.delay_margin_s << ' ' << 1000 * sim << '\n';
   }
+  engine::WriteTextAtomic((out / "margins.dat").string(), dat.str());
 }
 
 // Beyond the margin: the describing function's limit cycle against the simulation.
@@ -621,25 +624,27 @@ void ReportBeyondMargin(std::ostream& rep, const DfArgs& a, const rc::PiLoopMarg
 
 // Nyquist data (fig. 4-5): G(jw) over five decades and -1/N(A) for A > sigma/2.
 void WriteNyquistData(const fs::path& out, const DfArgs& a) {
-  std::ofstream ny(out / "nyquist_G.dat");
+  std::ostringstream ny;
   for (int i = 0; i <= 2000; ++i) {
     const double w = 1e-2 * std::pow(1e5, i / 2000.0);
     const auto G = rc::pi_loop_G(a.a_m, w);
     ny << G.real() << ' ' << G.imag() << ' ' << w << '\n';
   }
-  ny.close();
-  std::ofstream nn(out / "nyquist_N.dat");
+  engine::WriteTextAtomic((out / "nyquist_G.dat").string(), ny.str());
+  std::ostringstream nn;
   for (int i = 1; i <= 400; ++i) {
     const double A = 0.5 * a.sigma * (1.0 + 0.002 * i * i / 4.0);
     nn << -1.0 / rc::DescribingFunction(A, a.sigma, a.gamma) << " 0 " << A << '\n';
   }
+  engine::WriteTextAtomic((out / "nyquist_N.dat").string(), nn.str());
 }
 
 // fig. 4-5 (Nyquist) and the margins against gamma, by gnuplot.
 void PlotDf(const fs::path& out, const DfArgs& a) {
   const double x0 = -4.0 / a.gamma, span = std::max(4.0 / a.gamma, 2.0 / (a.a_m * a.a_m));
   const fs::path gp = out / "df.gp";
-  std::ofstream(gp) << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
+  std::ostringstream script;
+  script << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
                     << "set output '" << (out / "fig4_5_nyquist.png").string() << "'\n"
                     << "set title 'Nyquist: G(jw) = 1/(jw(jw - a_m)) and -1/N(A), a_m = " << a.a_m << ", gamma = "
                     << a.gamma << "'\nset xlabel 'Re'\nset ylabel 'Im'\n"
@@ -657,6 +662,7 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
                     << "' using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
                        "points pt 6 ps 2 title 'simulated tau_{crit} of (4.1)-(4.5)', '' using 1:2 axes x1y2 with "
                        "lines dt 2 title 'phase margin (right axis)'\n";
+  engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
 }
 
@@ -672,7 +678,7 @@ int RunDf(const DfArgs& a) {
   WriteNyquistData(out, a);
   PlotDf(out, a);
   std::cout << rep.str();
-  std::ofstream(out / "df.md") << rep.str();
+  engine::WriteTextAtomic((out / "df.md").string(), rep.str());
   std::cout << "\nwrote " << (out / "df.md").string() << ", fig4_5_nyquist.png, df_margins.png\n";
   return 0;
 }

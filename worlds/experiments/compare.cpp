@@ -1,6 +1,7 @@
 #include "worlds/experiments/compare.h"
 
 #include "engine/format.h"
+#include "engine/log.h"
 #include "worlds/experiments/sweep_rows.h"
 
 #include <algorithm>
@@ -137,8 +138,8 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
     r.runs.push_back(sim.run(ro));
   }
   if (!opts.out_dir.empty()) {
-    std::ofstream(opts.out_dir + "/compare.md") << CompareMarkdown(r);
-    std::ofstream(opts.out_dir + "/compare.csv") << CompareCsv(r);
+    engine::WriteTextAtomic(opts.out_dir + "/compare.md", CompareMarkdown(r));
+    engine::WriteTextAtomic(opts.out_dir + "/compare.csv", CompareCsv(r));
   }
   return r;
 }
