@@ -135,6 +135,12 @@ std::vector<std::string> PlotRegions(const std::vector<RegionPanel>& panels, con
     engine::WriteTextAtomic(script, s.str());
   }
   const std::string log = script + ".log";
+  {
+    // gnuplot and the shell open these names as they find them: an entry already there (a link included) goes first.
+    std::error_code rm;
+    fs::remove(png + ".partial", rm);
+    fs::remove(log, rm);
+  }
   const std::string cmd = gnuplot + " " + Q(script) + " > " + Q(log) + " 2>&1";
   if (std::system(cmd.c_str()) != 0) {
     std::ifstream in(log);

@@ -47,6 +47,11 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   if (ffmpeg.empty()) throw std::runtime_error("ffmpeg not found on PATH (install the ffmpeg package)");
   partial_ = path + ".partial";
   log_ = path + ".ffmpeg.log";
+  // ffmpeg and the shell open these names as they find them: an entry already
+  // there (a link planted at a temporary name included) is removed first, never written through.
+  std::error_code ec;
+  std::filesystem::remove(partial_, ec);
+  std::filesystem::remove(log_, ec);
   char fps[32];
   std::snprintf(fps, sizeof fps, "%.6g", opts.fps);
   const std::string cmd = Quote(ffmpeg) + " -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgba -s " +

@@ -442,6 +442,22 @@ TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   EXPECT_GT(red, 3 * 2 * 40) << "three trailing marks in each panel, some 40+ pixels each";
 }
 
+// Issue 16, item 2: a link planted at regions.png.partial (gnuplot's
+// temporary) is removed, not written through; the figure is renamed into place.
+TEST(PlotSweep, ALinkAtTheFiguresTemporaryNameIsNotWrittenThrough) {
+  const fs::path d = Dir();
+  const std::string victim = (d / "victim.txt").string(), png = (d / "regions.png").string();
+  std::ofstream(victim) << "keep me";
+  fs::create_symlink(victim, png + ".partial");
+  raven::render::RegionPanel a{"75% loss", {}};
+  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}}, 1, 1});
+  ASSERT_NO_THROW(raven::render::PlotRegions({a}, png));
+  EXPECT_EQ(Slurp(victim), "keep me");
+  EXPECT_FALSE(fs::exists(fs::symlink_status(png + ".partial")));
+  EXPECT_FALSE(fs::is_symlink(png));
+  EXPECT_GT(raven::render::ReadPng(png).width, 0);
+}
+
 // Issue 18: the thrust spectrum by FFT. A sinusoid reads its frequency and
 // amplitude at its peak (on a prime number of samples, as the time series'
 // 3001 rows), and a constant has no spectrum.
