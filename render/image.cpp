@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
+#include "engine/log.h"
 #include "render/internal/text.h"
 
 namespace raven::render {
@@ -84,9 +86,18 @@ int DrawText(Image& img, int x, int y, const std::string& text, int px, const Rg
   return TextWidth(text, px);
 }
 
+namespace {
+
+// libpng's output: appended to a string, written to the file when complete.
+void AppendPng(png_structp png, png_bytep data, png_size_t n) {
+  static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<const char*>(data), n);
+}
+void NoFlush(png_structp) {}
+
+}  // namespace
+
 void WritePng(const std::string& path, const Image& img, int level) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!f) throw std::runtime_error("cannot write " + path);
+  std::string bytes;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info) {
@@ -97,7 +108,7 @@ void WritePng(const std::string& path, const Image& img, int level) {
     png_destroy_write_struct(&png, &info);
     throw std::runtime_error("libpng: error writing " + path);
   }
-  png_init_io(png, f.get());
+  png_set_write_fn(png, &bytes, &AppendPng, &NoFlush);
   png_set_compression_level(png, std::clamp(level, 0, 9));
   png_set_filter(png, 0, level <= 1 ? PNG_FILTER_SUB : PNG_ALL_FILTERS);
   png_set_IHDR(png, info, img.width, img.height, 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
@@ -106,6 +117,7 @@ void WritePng(const std::string& path, const Image& img, int level) {
   for (int y = 0; y < img.height; ++y) png_write_row(png, const_cast<uint8_t*>(img.pixel(0, y)));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
+  engine::WriteTextAtomic(path, bytes);  // write-then-rename, every write checked
 }
 
 Image ReadPng(const std::string& path) {

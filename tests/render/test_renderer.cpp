@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <set>
 #include <thread>
 
@@ -506,3 +509,28 @@ TEST(Renderer, Multisampled) {
 
 }  // namespace
 }  // namespace raven::render
+
+// Issue 16, items 2 and 5: a PNG goes through the one output writer: a
+// link planted at its temporary name is not written through, and the file
+// read back is the image written.
+TEST(Png, WrittenThroughTheAtomicWriterNotThroughALink) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::path(::testing::TempDir()) / "raven_png_link";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string png = (d / "frame.png").string(), victim = (d / "victim.txt").string();
+  std::ofstream(victim) << "keep me";
+  fs::create_symlink(victim, png + ".partial");
+  raven::render::Image img(7, 5);
+  for (size_t k = 0; k < img.rgba.size(); ++k) img.rgba[k] = static_cast<uint8_t>(k * 37);
+  raven::render::WritePng(png, img);
+  std::ifstream in(victim);
+  std::string kept;
+  std::getline(in, kept);
+  EXPECT_EQ(kept, "keep me");
+  EXPECT_FALSE(fs::exists(fs::symlink_status(png + ".partial")));
+  const raven::render::Image back = raven::render::ReadPng(png);
+  EXPECT_EQ(back.width, img.width);
+  EXPECT_EQ(back.height, img.height);
+  EXPECT_TRUE(back.rgba == img.rgba);
+}
