@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "engine/log.h"
+#include "render/internal/figure_file.h"
 #include "render/plot.h"
 
 namespace raven::render {
@@ -33,10 +34,11 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
     const fs::path script = out / (name + (as_svg ? ".svg.gp" : ".gp"));
     std::ostringstream s;
     s << (as_svg ? "set terminal svg size " : "set terminal pngcairo size ") << w << "," << h
-      << " font 'sans,10'\nset output " << Q(file.string()) << "\nset datafile separator ','\n"
+      << " font 'sans,10'\nset output " << Q(internal::FigureTemp(file.string())) << "\nset datafile separator ','\n"
       << "set key top right\nset grid\n" << body;
     engine::WriteTextAtomic(script.string(), s.str());
     RunScript(gnuplot, script);
+    internal::CommitFigure(file.string());
     files.push_back(file.string());
   }
   return files;

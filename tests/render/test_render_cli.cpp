@@ -408,6 +408,28 @@ TEST(PlotCli, ALineBreakInAPathOrATitleNeverRunsAsCode) {
   EXPECT_FALSE(fs::exists(pwned));
 }
 
+// Issue 16, item 2: raven plot's figures are drawn to FILE.partial and
+// renamed: a link planted at that name is removed, its target untouched.
+TEST(PlotCli, ALinkAtAFiguresTemporaryNameIsNotWrittenThrough) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run", plots = d / "plots";
+  ASSERT_EQ(RunIn("run '" + World(d, 0.5).string() + "' --out '" + run.string() + "' -q", d).code, 0);
+  fs::create_directories(plots);
+  const std::string victim = (d / "victim.txt").string();
+  std::ofstream(victim) << "keep me";
+  for (const char* f : {"position.png.partial", "position.svg.partial"}) fs::create_symlink(victim, plots / f);
+  raven::render::PlotOptions o;
+  o.run_dir = run.string();
+  o.out_dir = plots.string();
+  ASSERT_NO_THROW(raven::render::PlotRun(o));
+  EXPECT_EQ(Slurp(victim), "keep me");
+  for (const char* f : {"position.png", "position.svg"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(plots / f))) << f;
+    EXPECT_FALSE(fs::exists(fs::symlink_status(plots / (std::string(f) + ".partial")))) << f;
+  }
+  EXPECT_GT(raven::render::ReadPng((plots / "position.png").string()).width, 0);
+}
+
 // Issue 18: regions.png in the style of figs. 6-5/6-6: every ring says its
 // pair and collision share, each class has its colour (the same legend in
 // every panel, present or not), the failed vehicle down is an open mark apart
