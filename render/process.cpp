@@ -30,7 +30,10 @@ ChildProcess StartProcess(const std::vector<std::string>& argv, const std::strin
     }
     posix_spawn_file_actions_adddup2(&fa, fds[0], 0);
   }
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  // The log is created afresh: an entry already at its name (a link
+  // included) is removed first and never written through.
+  unlink(log.c_str());
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   ChildProcess c;
   const int rc = argv[0].find('/') == std::string::npos

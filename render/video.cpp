@@ -43,6 +43,11 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   if (ffmpeg.empty()) throw std::runtime_error("ffmpeg not found on PATH (install the ffmpeg package)");
   partial_ = path + ".partial";
   log_ = path + ".ffmpeg.log";
+  // ffmpeg opens the video as it finds it: an entry already
+  // there (a link planted at a temporary name included) is removed first, never written through.
+  std::error_code ec;
+  std::filesystem::remove(partial_, ec);
+  std::filesystem::remove(log_, ec);
   char fps[32];
   std::snprintf(fps, sizeof fps, "%.6g", opts.fps);
   // An argument vector, no shell (render/process.h): the file names are data.
