@@ -100,6 +100,16 @@ TEST(Scenario, AnEndlessOrBinaryFileIsRefusedWithoutReadingItAll) {
   }
 }
 
+// Issue 16, item 7: what follows a '---' or '...' is not silently ignored.
+TEST(Scenario, ASecondYamlDocumentIsAnErrorNotIgnored) {
+  for (const std::string sep : {"---\n", "...\n"}) {
+    const std::string e = ErrorOf(std::string(kMinimal) + sep + "duration: 5\n");
+    EXPECT_EQ(e.rfind("w.yaml:4:1: error: a second YAML document", 0), 0u) << sep << e;
+  }
+  // A document marker at the start, and one closing the file, are still one document.
+  EXPECT_EQ(ErrorOf("---\n" + std::string(kMinimal) + "...\n"), "");
+}
+
 TEST(Scenario, OutOfRangeValuesAreRejected) {
   EXPECT_NE(ErrorOf("vehicles:\n  - mass: -0.5\n").find("w.yaml:2:11: error: vehicles.0.mass: must be > 0 kg"),
             std::string::npos)

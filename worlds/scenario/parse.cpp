@@ -41,7 +41,17 @@ void RefuseBinary(const std::string& text, const std::string& source) {
 YAML::Node LoadYaml(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    // Every document: one after a '---' or '...' would otherwise be ignored
+    // without a word (issue 16, item 7); a scenario file is one document.
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (!docs.empty()) root = docs.front();
+    for (size_t k = 1; k < docs.size(); ++k)
+      if (docs[k].IsDefined() && !docs[k].IsNull()) {
+        const YAML::Mark m = docs[k].Mark();
+        throw ScenarioError(At(source, std::max(0, m.line), std::max(0, m.column)) +
+                            ": error: a second YAML document (after '---' or '...'): a scenario file is one "
+                            "document, and the rest would be ignored");
+      }
   } catch (const YAML::DeepRecursion& e) {
     throw ScenarioError(At(source, std::max(0, e.mark.line), std::max(0, e.mark.column)) +
                         ": error: invalid YAML: nested too deeply (" + std::to_string(e.depth()) + " levels)");
