@@ -183,6 +183,21 @@ TEST(Cli, RunPrintsWhetherEachVehicleIsDown) {
   EXPECT_NE(summary.find("\"down\": true"), std::string::npos);
 }
 
+// Issue 16, item 7: a delay the posicast-type laws cannot be designed on
+// (not whole controller steps) is the delay key's error, located there, in
+// validate as in compare; not the controller section's.
+TEST(Cli, ADelayTheLawCannotBeDesignedOnPointsAtTheDelay) {
+  const std::string p = Write("d5.yaml", "duration: 1\ndelay: 0.005\nvehicles:\n  - {controller: {type: apc}}\n");
+  ExpectOneLineError(RunRaven("validate " + p), p + ":2:8: error: delay: 0.005 s",
+                     "not a whole number of controller steps (0.01 s at rates.controller 100 Hz)");
+  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,cmrac -q --out " + Dir() + "/d5"), p + ":2:8: error: delay:",
+                     "vehicles.0.controller (cmrac)");
+  const std::string q = Write("d6.yaml", "duration: 1\ndelay: 0.04\ndesign_delay: 0.015\nvehicles:\n  - {controller: {type: tdr}}\n");
+  ExpectOneLineError(RunRaven("validate " + q), q + ":3:15: error: design_delay: 0.015 s", "(tdr)");
+  // The baseline does not use the delay in its design: the same file is fine for it.
+  EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=baseline").code, 0);
+}
+
 TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
   const std::string p = Write("cmp2.yaml", kGood);
   ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"), "raven: error: --inner:", "unknown inner loop 'lqg'");

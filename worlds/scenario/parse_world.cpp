@@ -16,11 +16,13 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
   w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));
   w.gravity_mps2 = root["gravity"].number(w.gravity_mps2, 0.0, 100.0, "m/s^2");
   w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");
+  if (root["delay"].present()) w.design_delay_where = root["delay"].where();
   if (engine::WholeSteps(w.delay_s, w.dt_s) < 0)
     root["delay"].fail("delay " + Num(w.delay_s) + " s is not a whole multiple of dt = " + Num(w.dt_s) + " s");
   // The controller's design delay when it differs from the true one (raven margin).
   if (root["design_delay"].present()) {
     w.design_delay_s = root["design_delay"].number(0.0, 0.0, 10.0, "s");
+    w.design_delay_where = root["design_delay"].where();
     if (engine::WholeSteps(w.design_delay_s, w.dt_s) < 0)
       root["design_delay"].fail("design_delay " + Num(w.design_delay_s) + " s is not a whole multiple of dt = " +
                                 Num(w.dt_s) + " s");

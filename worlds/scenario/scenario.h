@@ -122,6 +122,9 @@ struct WorldSpec {
   double gravity_mps2 = 9.81;       // [m/s^2]
   double delay_s = 0.0;             // controller output -> actuator delay [s]
   double design_delay_s = -1.0;     // delay the inner loops are designed for [s]; < 0: delay_s (key design_delay)
+  // "file:line:col" of the key that sets the design delay (design_delay, else
+  // delay; "" when neither is written), for errors the design finds later.
+  std::string design_delay_where;
   RoomSpec room;
   std::vector<ObstacleSpec> obstacles;
   RatesSpec rates;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 
+#include "engine/format.h"
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
@@ -24,6 +25,17 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
     return std::make_unique<const vehicles::InnerLoopModel>(
         vehicles::CompileInnerLoop(cfg, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
   } catch (const std::exception& e) {  // bad gains, or a design that has no solution (SolveCare)
+    // A delay the law cannot be designed for is the delay key's error, not
+    // the controller's: (4.33)'s tau must be whole controller steps.
+    const std::string what = e.what();
+    if (what.rfind("plant.tau", 0) == 0 && !spec.design_delay_where.empty()) {
+      const bool design = spec.design_delay_s >= 0.0;
+      throw ScenarioError(spec.design_delay_where + ": error: " + (design ? "design_delay" : "delay") + ": " +
+                          engine::Significant(DesignDelay(spec), 6) + " s is not a whole number of controller steps (" +
+                          engine::Significant(1.0 / spec.rates.controller_hz, 6) + " s at rates.controller " +
+                          engine::Significant(spec.rates.controller_hz, 6) + " Hz), which vehicles." + std::to_string(index) +
+                          ".controller (" + vs.controller.inner.law + ") is designed on");
+    }
     throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
                         ": error: vehicles." + std::to_string(index) + ".controller: " + e.what());
   }
