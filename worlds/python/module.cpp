@@ -156,19 +156,6 @@ CompareOutput Compare(const std::string& world, const std::vector<std::string>& 
   return out;
 }
 
-// The scenario file's bytes, as the sweep records and hashes them (it checks
-// each grid point's scenario, not the file alone); a folder or a file that
-// cannot be read is a ScenarioError, as LoadScenario says it.
-std::string ReadScenarioBytes(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw ScenarioError(path + ":1:1: error: is a folder, not a scenario file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ":1:1: error: cannot open the scenario file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // A sweep's definition from the command line's texts, parsed by the same
 // parsers (a bad one is a ValueError with the option's message).
@@ -177,7 +164,7 @@ SweepDefinition SweepDefinitionFor(const std::string& world, const std::string& 
                                    long long seed, double after_failure_s) {
   SweepDefinition d;
   d.world_path = world;
-  d.world_text = ReadScenarioBytes(world);
+  d.world_text = ReadScenarioFile(world);  // the loader's own reading, limits included
   if (!theta.empty()) d.theta_rad = ParseThetaList(theta);
   if (!severity.empty()) d.severity = ParseSeverityList(severity);
   if (!combos.empty()) d.combos = ParseCombos(combos);
