@@ -1,6 +1,7 @@
 // `raven render` and `raven plot` end to end: the MP4 (ffprobe), PNG frames,
 // errors before simulating, figures.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
@@ -230,6 +231,31 @@ TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
                                     "stream=nb_read_frames -of default=noprint_wrappers=1 '" + mp4.string() + "'");
   EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(std::max(own_end0, own_end1)) + "\n"), std::string::npos)
       << probe << "own ends " << own_end0 << ", " << own_end1;
+}
+
+// Issue 16 item 6: `raven compare --render` streams its frames (each run is
+// flown again in lockstep with the others and every output frame goes to
+// ffmpeg as it is composed), so its peak memory does not grow with the
+// mission's length. Before, every tile of every run was kept until the end:
+// about 7 MB more per simulated second at this size, 55 MB more for the
+// longer mission. Peak resident memory (not a timing) of the largest child
+// so far, read after the short mission and again after the long one.
+TEST(CompareCli, RenderMemoryDoesNotGrowWithMissionLength) {
+  const fs::path d = Dir();
+  auto peak_after = [&](double duration, const std::string& name) {
+    const Result r = RunIn("compare '" + Src() + "/worlds/default.yaml' -q --inner baseline,mrac --set duration=" +
+                               std::to_string(duration) + " --out '" + (d / name).string() + "' --render '" +
+                               (d / (name + ".mp4")).string() + "' --size 320x180",
+                           d);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(d / (name + ".mp4"))) << r.out;
+    rusage ru{};
+    getrusage(RUSAGE_CHILDREN, &ru);
+    return static_cast<double>(ru.ru_maxrss) / 1024.0;  // [MB]
+  };
+  const double short_mb = peak_after(2.0, "short");
+  const double long_mb = peak_after(10.0, "long");
+  EXPECT_LT(long_mb - short_mb, 20.0) << "peak " << short_mb << " MB for 2 s, " << long_mb << " MB for 10 s";
 }
 
 TEST(PlotCli, FiguresFromARun) {

@@ -29,7 +29,6 @@ namespace raven::worlds {
 namespace {
 
 using cli::Fail;
-using Tiles = std::vector<std::vector<render::Image>>;  // per run, its frames in order
 
 struct CompareArgs {
   std::string world, inner = "baseline,mrac,cmrac", out_dir, outer;
@@ -66,17 +65,26 @@ std::vector<std::string> ParseOuterLoops(const std::string& list) {
   return outer;
 }
 
+// What the video of a comparison needs from each run: its scenario (as
+// flown) and its tile's render options. Filled while the runs fly; the video
+// is rendered afterwards by flying each run again (see WriteCompareVideo).
+struct VideoRuns {
+  std::vector<WorldSpec> specs;
+  std::vector<RenderOptions> opts;
+};
+
 // Checks --size and --render before any simulation time is spent, then has
-// run k render its tiles (one grid cell of the video) into (*tiles)[k].
-void RecordTiles(const CompareArgs& a, CompareOptions* co, Tiles* tiles) {
+// run k check and keep its tile's render options (one grid cell of the video)
+// in *v when it starts. Nothing is rendered while the runs fly.
+void PrepareVideo(const CompareArgs& a, CompareOptions* co, const std::shared_ptr<VideoRuns>& v) {
   int W = 0, H = 0;
   if (std::sscanf(a.size.c_str(), "%dx%d", &W, &H) != 2 || W <= 0 || H <= 0 || W % 4 || H % 4)
     Fail("--size: expected WIDTHxHEIGHT, both multiples of 4, got '" + a.size + "'", 2);
   if (const std::string bad = engine::CheckWritableFile(a.render, "--render"); !bad.empty()) Fail(bad, 2);
   const size_t n = co->inner.size() * std::max<size_t>(1, co->outer.size());
-  tiles->resize(n);
-  auto renderers = std::make_shared<std::vector<std::unique_ptr<MissionRenderer>>>(n);
-  co->make_observer = [tiles, renderers, W, H, n](size_t k, const WorldSpec& spec, const std::string& label) {
+  v->specs.resize(n);
+  v->opts.resize(n);
+  co->make_observer = [v, W, H, n](size_t k, const WorldSpec& spec, const std::string& label) {
     RenderOptions ro;
     const int cols = n > 1 ? 2 : 1, rows = static_cast<int>((n + 1) / 2);
     ro.width = W / cols;
@@ -86,52 +94,111 @@ void RecordTiles(const CompareArgs& a, CompareOptions* co, Tiles* tiles) {
     ro.overlay = {"run: " + label};
     const std::string bad = ValidateRenderOptions(spec, ro);
     if (!bad.empty()) throw std::runtime_error(bad);
-    (*renderers)[k] = std::make_unique<MissionRenderer>(spec, ro);
-    MissionRenderer* mr = (*renderers)[k].get();
-    std::vector<render::Image>* out = &(*tiles)[k];
-    return std::function<void(const Simulation&)>([mr, out](const Simulation& sim) {
-      if (const render::Image* img = mr->observe(sim)) out->push_back(*img);
-    });
+    v->specs[k] = spec;
+    v->opts[k] = ro;
+    return std::function<void(const Simulation&)>();  // no observer: the first flight renders nothing
   };
 }
 
-// Composes the runs' tiles two columns wide, synchronised on the failure,
-// into the video at `path`. Every panel plays to its own end (a crash late in
-// one run is shown even if another run's tiles run out first), then holds
-// its last frame, dimmed and marked "ended at T s", until the longest ends.
-void WriteCompareVideo(const std::string& path, const Tiles& tiles, const CompareResult& r) {
-  std::vector<size_t> counts;
-  for (const auto& t : tiles) counts.push_back(t.size());
-  const CompareVideoPlan plan = PlanCompareVideo(r, counts, RenderOptions{}.fps);
-  const size_t frames = plan.frames;
-  const int cols = tiles.size() > 1 ? 2 : 1;
-  // The held last frame of each run.
-  std::vector<render::Image> held(tiles.size());
-  for (size_t k = 0; k < tiles.size(); ++k) {
-    held[k] = tiles[k].back();
-    render::MarkHeld(held[k], "ended at " + engine::Fixed(r.runs[k].simulated_s, 2) + " s");
-  }
-  std::vector<const render::Image*> first;
-  for (const auto& t : tiles) first.push_back(&t[0]);
-  const render::Image probe = render::ComposeGrid(first, cols);
-  render::VideoOptions vo;
-  vo.width = probe.width;
-  vo.height = probe.height;
-  render::VideoEncoder enc(path, vo);
-  const int border = std::max(2, 2 * (probe.height / 720));
-  for (size_t f = 0; f < frames; ++f) {
-    std::vector<const render::Image*> row;
-    for (size_t k = 0; k < tiles.size(); ++k) {
-      bool ended = false;
-      const size_t i = plan.tile(k, f, &ended);
-      row.push_back(ended ? &held[k] : &tiles[k][i]);
+// One run flown again for the video, a tile at a time.
+struct Replay {
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<MissionRenderer> mr;
+  double end_s = 0.0;                    // where the first flight ended
+  const render::Image* last = nullptr;   // its latest tile (the renderer's, valid until the next)
+  bool ended = false;
+  render::Image held;                    // the last tile, marked as ended
+
+  // Steps until the next tile is rendered (true) or the run has reached
+  // where its first flight ended (false), observing as Simulation::run does.
+  bool Next() {
+    const long long before = mr->frames();
+    while (mr->frames() == before) {
+      if (sim->fault() || sim->time_s() >= end_s - 0.5 * sim->spec().dt_s) return false;
+      sim->step();
+      if (sim->fault()) return false;  // run() observes no step that faulted
+      if (const render::Image* img = mr->observe(*sim)) last = img;
     }
-    enc.write(render::ComposeGrid(row, cols, tiles.size() > 1 ? border : 0));
+    return true;
   }
-  enc.finish();
+};
+
+// Writes the video at `path`: the runs' tiles two columns wide, synchronised
+// on the failure. Every panel plays to its own end (a crash late in one run is
+// shown even if another run's tiles run out first), then holds its last
+// frame, dimmed and marked "ended at T s", until the longest ends.
+//
+// The tiles are streamed, not kept: each run is flown again (the same
+// scenario and seed give the same flight; its final state hash is checked
+// against the first flight's) in lockstep with the others, and each output
+// frame is composed and sent to ffmpeg as soon as its tiles are drawn, so
+// memory does not grow with the mission's length. A run whose failure comes
+// later than the earliest run's starts drawing at the frame that lines the
+// failures up (RenderOptions::from_s), its trails still grown from t = 0.
+void WriteCompareVideo(const std::string& path, const VideoRuns& v, const CompareResult& r, bool progress) {
+  const size_t n = v.specs.size();
+  const double fps = RenderOptions{}.fps;
+  std::vector<size_t> expected(n);  // tiles from t = 0 to each run's end, one every 1/fps
+  for (size_t k = 0; k < n; ++k)
+    expected[k] = static_cast<size_t>(std::floor(r.runs[k].simulated_s * fps + 1e-6)) + 1;
+  const CompareVideoPlan plan = PlanCompareVideo(r, expected, fps);
+  std::vector<Replay> runs(n);
+  for (size_t k = 0; k < n; ++k) {
+    RenderOptions ro = v.opts[k];
+    ro.fps = fps;
+    ro.from_s = static_cast<double>(plan.shift[k]) / fps;
+    runs[k].sim = std::make_unique<Simulation>(v.specs[k]);
+    runs[k].mr = std::make_unique<MissionRenderer>(v.specs[k], ro);
+    runs[k].end_s = r.runs[k].simulated_s;
+    if (const render::Image* img = runs[k].mr->observe(*runs[k].sim)) runs[k].last = img;  // as run() does before the first step
+  }
+  const int cols = n > 1 ? 2 : 1;
+  std::unique_ptr<render::VideoEncoder> enc;
+  int border = 0, width = 0, height = 0;
+  size_t frames = 0;
+  for (;; ++frames) {
+    bool any = false;
+    for (size_t k = 0; k < n; ++k) {
+      Replay& run = runs[k];
+      if (run.ended) continue;
+      // Frame 0 of a run was drawn by the observe() before its first step
+      // (unless it starts later, from_s); every later frame needs the next tile.
+      const bool have = frames == 0 && run.mr->frames() == 1 ? true : run.Next();
+      if (have) {
+        any = true;
+        continue;
+      }
+      run.ended = true;
+      if (!run.last) throw std::runtime_error("compare --render: run " + r.labels[k] + " drew no frame");
+      run.held = *run.last;
+      render::MarkHeld(run.held, "ended at " + engine::Fixed(r.runs[k].simulated_s, 2) + " s");
+      if (run.sim->state_hash() != r.runs[k].state_hash)
+        throw std::runtime_error("compare --render: run " + r.labels[k] + " flown again for the video ended in state " +
+                                 run.sim->state_hash() + ", not " + r.runs[k].state_hash +
+                                 " as it did the first time; the video would not show the tabulated run");
+    }
+    if (!any) break;
+    std::vector<const render::Image*> tiles;
+    for (const Replay& run : runs) tiles.push_back(run.ended ? &run.held : run.last);
+    if (!enc) {
+      const render::Image probe = render::ComposeGrid(tiles, cols);
+      width = probe.width;
+      height = probe.height;
+      border = n > 1 ? std::max(2, 2 * (height / 720)) : 0;
+      render::VideoOptions vo;
+      vo.width = width;
+      vo.height = height;
+      enc = std::make_unique<render::VideoEncoder>(path, vo);
+    }
+    enc->write(render::ComposeGrid(tiles, cols, border));
+    if (progress && frames % 150 == 0)
+      std::fprintf(stderr, "compare: video frame %zu of about %zu\n", frames, plan.frames);
+  }
+  if (!enc) throw std::runtime_error("compare --render: no frame to write");
+  enc->finish();
   std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure; each plays to its own "
               "end)\n",
-              path.c_str(), frames, probe.width, probe.height);
+              path.c_str(), frames, width, height);
 }
 
 // A run the watchdog stopped is a failed run of the comparison: one line each, exit 3.
@@ -158,11 +225,11 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
   co.command = a.command;
   co.out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) + "_compare" : a.out_dir;
   if (const std::string bad = cli::CheckOutDir(co.out_dir); !bad.empty()) Fail(bad, 2);
-  Tiles tiles;  // kept in memory, composed into one video at the end
-  if (!a.render.empty()) RecordTiles(a, &co, &tiles);
+  auto video = std::make_shared<VideoRuns>();
+  if (!a.render.empty()) PrepareVideo(a, &co, video);
   const CompareResult r = RunCompare(a.world, co);
   std::printf("%s", CompareMarkdown(r).c_str());
-  if (!a.render.empty()) WriteCompareVideo(a.render, tiles, r);
+  if (!a.render.empty()) WriteCompareVideo(a.render, *video, r, !a.quiet);
   std::printf("wrote %s/compare.csv, %s/compare.md and a folder per run\n", co.out_dir.c_str(), co.out_dir.c_str());
   ReportFaults(r);
 }
