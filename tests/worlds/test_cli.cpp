@@ -198,6 +198,24 @@ TEST(Cli, ADelayTheLawCannotBeDesignedOnPointsAtTheDelay) {
   EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=baseline").code, 0);
 }
 
+// Issue 16 item 6: the posicast-type laws' regressor holds every input and
+// reference of the last tau / dT steps, so their design grows with the square
+// of the design delay (TDR with delay: 10 took 1.1 GB in validate). Past 100
+// controller steps it is refused at the key, before anything is designed; a
+// long true delay with a short design_delay is still a design, and MRAC,
+// which is not designed on the delay, flies any delay.
+TEST(Cli, APosicastDesignDelayPastItsLimitIsRefusedBeforeTheDesign) {
+  const std::string p = Write("d10.yaml", "duration: 1\ndelay: 10\nvehicles:\n  - {controller: {type: tdr}}\n");
+  const Result r = RunRaven("validate " + p);
+  ExpectOneLineError(r, p + ":2:8: error: delay: 10 s is 1000 controller steps",
+                     "vehicles.0.controller (tdr) is designed on at most 100");
+  ExpectOneLineError(RunRaven("validate " + p + " --set rates.controller=50 --set vehicles.0.controller.type=capc"),
+                     p + ":2:8: error: delay: 10 s is 500 controller steps", "at most 100 (2 s at rates.controller 50 Hz)");
+  EXPECT_EQ(RunRaven("validate " + p + " --set design_delay=0.04").code, 0);
+  EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=mrac").code, 0);
+  EXPECT_EQ(RunRaven("validate " + p + " --set delay=1").code, 0);  // exactly 100 steps
+}
+
 TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
   const std::string p = Write("cmp2.yaml", kGood);
   ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"), "raven: error: --inner:", "unknown inner loop 'lqg'");

@@ -10,12 +10,36 @@
 namespace raven::worlds {
 namespace {
 
+// The longest design delay of the posicast-type laws, in controller steps
+// (1 s at the flight tests' 100 Hz; the thesis designs on 40 ms).
+constexpr int kMaxPosicastSteps = 100;
+
 // The thesis's inner loop of vehicle `index`, designed for its rotors, the
 // controller rate, the design delay and the sensor noise.
 std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
                                                       const vehicles::RotorSetModel& model, size_t index) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
+  // The posicast-type laws (4.33) carry the last tau / dT inputs and
+  // references in their regressor, so their adaptation gain Gamma grows with
+  // the square of the design delay in controller steps (issue 16 item 6: a
+  // 10 s delay took 1.1 GB and seconds to design). Past kMaxPosicastSteps the
+  // design is refused before anything is allocated.
+  const std::string& law = vs.controller.inner.law;
+  if ((law == "apc" || law == "capc" || law == "tdr") && vs.controller.inner.known_delay) {
+    const double steps = DesignDelay(spec) * spec.rates.controller_hz;
+    if (steps > kMaxPosicastSteps + 1e-9) {
+      const bool design = spec.design_delay_s >= 0.0;
+      const std::string where = spec.design_delay_where.empty() ? spec.source + ":1:1" : spec.design_delay_where;
+      throw ScenarioError(where + ": error: " + (design ? "design_delay" : "delay") + ": " +
+                          engine::Significant(DesignDelay(spec), 6) + " s is " + engine::Significant(steps, 6) +
+                          " controller steps; vehicles." + std::to_string(index) + ".controller (" + law +
+                          ") is designed on at most " + std::to_string(kMaxPosicastSteps) + " (" +
+                          engine::Significant(kMaxPosicastSteps / spec.rates.controller_hz, 6) +
+                          " s at rates.controller " + engine::Significant(spec.rates.controller_hz, 6) +
+                          " Hz); a longer true delay can be flown with a shorter design_delay");
+    }
+  }
   try {
     vehicles::InnerLoopConfig cfg = vs.controller.inner;
     // (3.19) per component from the vehicle's own hover (section 3.5); the
