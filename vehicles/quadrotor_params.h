@@ -52,6 +52,11 @@ QuadrotorParams BuiltinParams(const std::string& name);
 const char* BuiltinParamNames();
 
 // Empty string if valid, else "field: reason" for the first bad field.
+// The most thrust a rotor may make [N]: the watchdog's bound on rotor
+// thrust and commands (worlds/sim/watchdog.h), and the loader's limit on a
+// vehicle's thrust_to_weight x mass x gravity / 4 (a tonne-class quadrotor
+// with thrust_to_weight 2 under Earth's gravity makes about 4900 N a rotor).
+constexpr double kMaxRotorThrustN = 1e4;
 std::string Validate(const QuadrotorParams& p);
 
 }  // namespace raven::vehicles

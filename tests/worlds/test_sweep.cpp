@@ -317,6 +317,28 @@ TEST(SweepCli, ReadsItsScenarioWithTheLoadersLimits) {
   EXPECT_FALSE(fs::exists(d + "/big"));
 }
 
+// Issue 16 item 6: a grid past the 10 million missions one sweep flies is
+// one line before anything is allocated or made (before, a 1e9-mission grid
+// allocated 8 GB of indices and left a folder that "already holds a sweep"),
+// and a product of axes past any integer does not overflow into a small one.
+TEST(SweepCli, AGridTooLargeToFlyIsRefusedBeforeAnythingIsMade) {
+  const std::string d = Dir(), w = Src() + "/worlds/circle_pillar.yaml";
+  std::string seeds = "1";
+  for (int k = 2; k <= 28; ++k) seeds += "," + std::to_string(k);
+  Result r = Sh(Bin() + " sweep " + w + " -q --theta-fail -3:3:1000000 --loss 0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9 "
+                "--combos all --set seed=" + seeds + " --out " + d + "/huge", d);
+  ExpectOneLineError(r, "raven: error: grid: 1008000000 missions", "more than the 10000000 one sweep flies");
+  EXPECT_FALSE(fs::exists(d + "/huge"));
+  std::string axes;  // 2^8 values on each of 8 axes: 2^64 missions
+  for (const char* key : {"seed", "duration", "gravity", "name", "camera", "propwash.enabled", "dt", "delay"}) {
+    axes += std::string(" --set ") + key + "=";
+    for (int k = 1; k <= 256; ++k) axes += (k > 1 ? "," : "") + std::to_string(k);
+  }
+  r = Sh(Bin() + " sweep " + w + " -q --theta-fail 0" + axes + " --out " + d + "/overflow", d);
+  ExpectOneLineError(r, "raven: error: grid: too many missions", "more than the 10000000");
+  EXPECT_FALSE(fs::exists(d + "/overflow"));
+}
+
 TEST(SweepCli, AWorldWithoutAFormationOrAFailureIsToldSo) {
   const std::string d = Dir();
   for (const std::string& args : {std::string(" --theta-fail 0"), std::string(""), std::string(" --loss 0.5")}) {

@@ -2,6 +2,7 @@
 // its JSON, the decoding of an index and the scenario of one point.
 #include "worlds/experiments/sweep_grid.h"
 
+#include <limits>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -154,8 +155,14 @@ long long SweepDefinition::size() const {
   long long n = std::max<size_t>(1, theta_rad.size());
   n *= std::max<size_t>(1, severity.size());
   n *= std::max<size_t>(1, combos.size());
-  for (const auto& a : sets) n *= static_cast<long long>(a.values.size());
-  return n * std::max(1, seeds);
+  // Saturating: a grid past any sweep's size reads as the largest number,
+  // which StartOnRank0 refuses (kMaxSweepMissions) instead of overflowing.
+  for (const auto& a : sets)
+    n = a.values.empty() || n <= std::numeric_limits<long long>::max() / static_cast<long long>(a.values.size())
+            ? n * static_cast<long long>(a.values.size())
+            : std::numeric_limits<long long>::max();
+  const long long k = std::max(1, seeds);
+  return n <= std::numeric_limits<long long>::max() / k ? n * k : std::numeric_limits<long long>::max();
 }
 
 std::string SweepDefinition::world_hash() const { return ContentHash(world_text); }

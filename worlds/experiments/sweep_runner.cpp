@@ -17,6 +17,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -39,6 +40,10 @@ using engine::WriteTextAtomic;
 using internal::kJournalHeader;
 using internal::NumOr;
 namespace {
+
+// The most missions one sweep flies (its journal, indices and rows in memory
+// stay in the hundreds of megabytes): 10 million, about ten days at 2 cores.
+constexpr long long kMaxSweepMissions = 10'000'000;
 
 int EnvInt(const char* name, int dflt) {
   const char* v = std::getenv(name);
@@ -249,6 +254,15 @@ void CheckEveryPoint(const SweepDefinition& d) {
 void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* st) {
   const std::string& dir = o.out_dir;
   const std::string journal_path = dir + "/runs.journal";
+  // Before the folder, the journal or the list of indices exists (issue 16
+  // item 6: a 1e9-mission grid allocated 8 GB of indices, then left a folder
+  // that "already holds a sweep").
+  if (d.size() > kMaxSweepMissions)
+    throw std::runtime_error(
+        "grid: " + (d.size() == std::numeric_limits<long long>::max() ? std::string("too many")
+                                                                     : std::to_string(d.size())) +
+        " missions, more than the " + std::to_string(kMaxSweepMissions) +
+        " one sweep flies; split it into several sweeps (each with its own --out)");
   CheckSweepableWorld(d);
   std::error_code ec;
   fs::create_directories(dir, ec);

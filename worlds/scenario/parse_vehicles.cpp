@@ -116,10 +116,19 @@ void ParseController(const Field& v, VehicleSpec& s) {
   ParseInnerKeys(c, cs.inner);
   // Per-law gains: controller.tuning.<law> applies when that law flies.
   const Field tuning = c["tuning"];
+  // Every law's section is checked, not only the one flown now: `compare
+  // --inner` and `sweep --set` fly the others from the same file, and
+  // validate must accept exactly what they accept (issue 16 item 7).
   tuning.only_keys(kControllerTypes);
-  if (tuning[cs.type].present()) {
-    tuning[cs.type].only_keys(kInnerKeys);
-    ParseInnerKeys(tuning[cs.type], cs.inner);
+  for (const std::string& law : kControllerTypes) {
+    if (!tuning[law].present()) continue;
+    tuning[law].only_keys(kInnerKeys);
+    if (law == cs.type) {
+      ParseInnerKeys(tuning[law], cs.inner);
+    } else {
+      vehicles::InnerLoopConfig scratch = cs.inner;
+      ParseInnerKeys(tuning[law], scratch);
+    }
   }
 }
 
@@ -144,6 +153,26 @@ VehicleSpec ParseVehicle(const Field& v, size_t i) {
   return s;
 }
 
+// A vehicle whose rotors could make more thrust than the watchdog allows a
+// rotor (vehicles::kMaxRotorThrustN) is refused here, naming the key that
+// made it so: before, `mass: 1e6` validated and then faulted at step 1.
+void CheckRotorThrust(const Field& root, const Field& v, const VehicleSpec& s, const WorldSpec& w) {
+  const vehicles::QuadrotorParams& p = s.params;
+  const double max_rotor_N = p.thrust_to_weight * p.mass_kg * w.gravity_mps2 / 4.0;
+  if (max_rotor_N <= vehicles::kMaxRotorThrustN) return;
+  const char* keys[] = {"mass", "thrust_to_weight"};
+  Field at = v["params"].present() ? v["params"] : root["gravity"].present() ? root["gravity"] : v;
+  for (const char* k : keys)
+    if (v[k].present()) {
+      at = v[k];
+      break;
+    }
+  at.fail("each rotor could make " + Num(max_rotor_N) + " N (thrust_to_weight " + Num(p.thrust_to_weight) +
+          " x mass " + Num(p.mass_kg) + " kg x gravity " + Num(w.gravity_mps2) + " m/s^2 / 4), more than the " +
+          Num(vehicles::kMaxRotorThrustN) + " N a rotor may make (the watchdog's bound): Raven's vehicles are "
+          "quadrotors of up to about a tonne");
+}
+
 }  // namespace
 
 void ParseVehicles(const Field& root, WorldSpec& w) {
@@ -158,6 +187,7 @@ void ParseVehicles(const Field& root, WorldSpec& w) {
     const Field v = vehicles.at(i);
     const VehicleSpec s = ParseVehicle(v, i);
     CheckVehicleName(v, s, w);
+    CheckRotorThrust(root, v, s, w);
     w.vehicles.push_back(s);
   }
   w.listed_vehicles = static_cast<int>(w.vehicles.size());

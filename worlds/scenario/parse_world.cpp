@@ -12,7 +12,9 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
   if (!w.camera.empty() && w.camera != "birdseye" && w.camera != "perspective" && w.camera.rfind("follow:", 0) != 0)
     root["camera"].fail("unknown camera '" + w.camera + "' (known: birdseye, perspective, follow:NAME)");
   w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
-  w.duration_s = root["duration"].number(w.duration_s, 0.0, 1e6, "s");
+  // At most an hour of flight (a quadrotor battery lasts about 20 min): the
+  // time series of a longer mission would be gigabytes (issue 16 item 6).
+  w.duration_s = root["duration"].number(w.duration_s, 0.0, 3600.0, "s");
   w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));
   w.gravity_mps2 = root["gravity"].number(w.gravity_mps2, 0.0, 100.0, "m/s^2");
   w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");

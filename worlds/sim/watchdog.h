@@ -24,6 +24,7 @@
 
 #include "engine/physics_world.h"
 #include "vehicles/inner_loop.h"
+#include "vehicles/quadrotor_params.h"
 #include "vehicles/rotor.h"
 
 namespace raven::worlds {
@@ -37,7 +38,7 @@ struct WatchBounds {
   double position_m = 1e3;    // position per axis (rooms are a few metres)
   double velocity_mps = 1e3;  // linear velocity per axis
   double rate_radps = 1e4;    // angular velocity per axis
-  double thrust_N = 1e4;      // rotor thrust (state and command) and rotor speed / 10 per rotor
+  double thrust_N = vehicles::kMaxRotorThrustN;  // rotor thrust (state and command) and rotor speed / 10 per rotor
   double parameter = 1e9;     // any entry of an adaptive law's state (theta_hat, Lambda_hat, x_m, Gamma, filters)
 };
 

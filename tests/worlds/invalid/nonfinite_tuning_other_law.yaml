@@ -1,0 +1,3 @@
+# expect: vehicles.0.controller.tuning.tdr.lambda_f:
+vehicles:
+  - controller: {type: mrac, tuning: {tdr: {lambda_f: .nan}}}
