@@ -106,8 +106,8 @@ void ParseInject(const Field& inject, WorldSpec& w) {
     s.vehicle = FindVehicle(f["vehicle"], w);
     s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
     s.into = f["into"].string("force");
-    if (s.into != "force" && s.into != "controller")
-      f["into"].fail("unknown target '" + s.into + "' (known: force, controller)");
+    if (s.into != "force" && s.into != "controller" && s.into != "abort")
+      f["into"].fail("unknown target '" + s.into + "' (known: force, controller, abort)");
     if (s.into == "controller" && w.vehicles[s.vehicle].controller.type == "hover_pd")
       f["into"].fail("vehicle '" + w.vehicles[s.vehicle].name + "' flies hover_pd, which has no adaptive law");
     w.inject.push_back(s);

@@ -103,7 +103,9 @@ struct OutputsSpec {
 
 // Fault injection, for tests of the state watchdog (worlds/sim/watchdog.h): at
 // `time_s`, a NaN goes into vehicle `vehicle`'s applied force ("force") or
-// into its adaptive law's parameters ("controller").
+// into its adaptive law's parameters ("controller"), or the process calls
+// std::abort() ("abort": a mission that kills its process, for the tests of
+// raven sweep's isolation of its missions).
 struct InjectSpec {
   int vehicle = 0;
   double time_s = 0.0;

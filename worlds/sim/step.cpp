@@ -4,6 +4,8 @@
 // figures are here.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "worlds/sim/internal/stage_timer.h"
 #include "worlds/sim/internal/vehicle.h"
@@ -53,6 +55,13 @@ void Simulation::apply_injections() {
   const long long now = std::llround(time_s() / w.dt_s);
   for (const InjectSpec& in : w.inject) {
     if (std::llround(in.time_s / w.dt_s) != now) continue;
+    if (in.into == "abort") {
+      // The process dies here, as a library's failed assertion would kill it
+      // (tests of raven sweep's isolation of its missions).
+      std::fprintf(stderr, "raven: inject: abort at t = %g s (a testing aid)\n", time_s());
+      std::fflush(stderr);
+      std::abort();
+    }
     if (in.into == "force") {
       inject_force(in.vehicle, Eigen::Vector3d(0.0, 0.0, NAN));
     } else if (vehicles::InnerLoopState* s = mutable_inner_state(in.vehicle)) {

@@ -7,9 +7,10 @@
 // nothing of the simulation.
 //
 // Fault injection, to test the watchdog end to end: the scenario key
-// `inject` (a list of {vehicle, time, into: force | controller}) puts a NaN
-// into a vehicle's applied force or into its adaptive law's parameters at
-// that time. It is a testing aid, never part of a real mission.
+// `inject` (a list of {vehicle, time, into: force | controller | abort}) puts
+// a NaN into a vehicle's applied force or into its adaptive law's parameters
+// at that time, or (abort) calls std::abort() then, as a library's failed
+// assertion would. It is a testing aid, never part of a real mission.
 #pragma once
 
 #include <cmath>
