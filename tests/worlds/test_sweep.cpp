@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +18,7 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/log.h"
 #include "tests/support/run_raven.h"
@@ -437,4 +439,85 @@ TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
   EXPECT_NE(r.out.find("2 failed"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("failed mission"), std::string::npos) << r.out;
   EXPECT_NE(Slurp(d + "/s/regions.md").find("(2 failed)"), std::string::npos);
+}
+
+// Issue 16, item 3: a mission that kills its process (here the testing aid
+// `inject: into: abort`, std::abort() at 3 s, as a library's failed assertion
+// would) is an error row naming the signal, with its seed, and the sweep
+// flies every other mission, exits 1 and says how many aborted; what the
+// dying mission wrote to stderr is in its reason, not on the terminal; a
+// --resume of the folder completes it; nothing is written outside the folder.
+TEST(SweepRun, AMissionThatAbortsItsProcessIsAnErrorRowAndTheSweepFinishes) {
+  const std::string d = Dir(), work = d + "/cwd";
+  fs::create_directories(work);
+  const std::string grid = " --theta-fail 0,1.5 --severity 0.5 --combos bi-bo --after-failure 1 "
+                           "--set formation.omega=0.8 --set 'inject=[],[{vehicle: q1, time: 3, into: abort}]' "
+                           "-q --no-plot -j 2 --out s";
+  const Result r = Sh("cd '" + work + "' && " + Bin() + " sweep " + World() + grid, d);
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  // Nothing but the sweep's folder in the working directory (no core file).
+  std::set<std::string> made;
+  for (const auto& e : fs::directory_iterator(work)) made.insert(e.path().filename().string());
+  EXPECT_EQ(made, std::set<std::string>{"s"});
+  const std::string dir = work + "/s";
+  std::ifstream def_in(dir + "/sweep.json");
+  nlohmann::json j;
+  def_in >> j;
+  const SweepDefinition def = SweepDefinition::FromJson(j);
+  const std::string runs = Slurp(dir + "/runs.csv");
+  ASSERT_EQ(Lines(runs), 1 + 4) << runs;
+  std::stringstream ss(runs);
+  std::string line;
+  std::getline(ss, line);
+  const std::vector<std::string> head = SplitCsvLine(line);
+  auto col = [&](const std::string& n) {
+    const size_t k = std::find(head.begin(), head.end(), n) - head.begin();
+    EXPECT_LT(k, head.size()) << n;
+    return k;
+  };
+  const size_t st = col("status"), inj = col("set:inject"), idx = col("index"), seed = col("seed");
+  int ok = 0, aborted = 0;
+  while (std::getline(ss, line)) {
+    const std::vector<std::string> f = SplitCsvLine(line);
+    ASSERT_EQ(f.size(), head.size()) << line;
+    if (f[inj] == "[]") {
+      EXPECT_EQ(f[st], "ok") << line;
+      ++ok;
+      continue;
+    }
+    ++aborted;
+    EXPECT_EQ(f[st], "error") << line;
+    EXPECT_EQ(f[st + 1].rfind("mission aborted its process: SIGABRT", 0), 0u) << f[st + 1];
+    EXPECT_NE(f[st + 1].find("inject: abort at t = 3"), std::string::npos) << f[st + 1];  // its last line on stderr
+    EXPECT_EQ(f[seed], std::to_string(DecodePoint(def, std::stoll(f[idx])).mission_seed)) << line;
+  }
+  EXPECT_EQ(ok, 2);
+  EXPECT_EQ(aborted, 2);
+  EXPECT_NE(r.err.find("2 missions aborted their process"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("inject: abort at"), std::string::npos) << r.err;  // not on the terminal
+  EXPECT_NE(r.out.find("2 failed"), std::string::npos) << r.out;
+  EXPECT_NE(Slurp(dir + "/summary.json").find("\"aborted\": 2"), std::string::npos);
+  // The journal holds every row, the aborted ones too. Drop the ok rows from
+  // it (as a sweep killed before they were in): --resume flies exactly those,
+  // keeps the aborted rows (error rows are not re-flown) and writes the same runs.csv.
+  const std::string journal = Slurp(dir + "/runs.journal");
+  ASSERT_EQ(Lines(journal), 1 + 4) << journal;
+  std::stringstream js(journal);
+  std::string kept;
+  std::getline(js, line);
+  kept += line + "\n";
+  while (std::getline(js, line))
+    if (line.find("mission aborted its process") != std::string::npos) kept += line + "\n";
+  ASSERT_EQ(Lines(kept), 1 + 2);
+  fs::remove(dir + "/runs.csv");
+  std::ofstream(dir + "/runs.journal", std::ios::trunc) << kept;
+  const Result res = Sh("cd '" + work + "' && " + Bin() + " sweep " + World() + grid + " --resume", d);
+  EXPECT_EQ(res.code, 1) << res.out << res.err;
+  EXPECT_NE(res.out.find("2 flown now, 2 from an earlier run, 2 failed"), std::string::npos) << res.out;
+  EXPECT_EQ(Slurp(dir + "/runs.csv"), runs);
+  // Once complete, a --resume flies nothing and says the same.
+  const Result again = Sh("cd '" + work + "' && " + Bin() + " sweep " + World() + grid + " --resume", d);
+  EXPECT_EQ(again.code, 1) << again.err;
+  EXPECT_NE(again.out.find("0 flown now, 4 from an earlier run, 2 failed"), std::string::npos) << again.out;
+  EXPECT_EQ(Slurp(dir + "/runs.csv"), runs);
 }

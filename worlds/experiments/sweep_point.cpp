@@ -122,13 +122,21 @@ SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& e
     const RunSummary s = sim.run(ro);
     AppendOutcome(s, spec.seed, &f);
   } catch (const std::exception& e) {
-    f.push_back("error");
-    std::string why = e.what();
-    std::replace(why.begin(), why.end(), '\n', ' ');
-    f.push_back(why);
+    row = ErrorRow(d, index, e.what());
   }
   f.resize(n_fixed);
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return row;
+}
+
+SweepRow ErrorRow(const SweepDefinition& d, long long index, std::string why) {
+  SweepRow row;
+  row.index = index;
+  row.fields = CoordinateFields(d, DecodePoint(d, index));
+  std::replace(why.begin(), why.end(), '\n', ' ');
+  row.fields.push_back("error");
+  row.fields.push_back(why);
+  row.fields.resize(RunColumns(d).size());
   return row;
 }
 

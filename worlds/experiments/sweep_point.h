@@ -15,6 +15,10 @@ namespace raven::worlds {
 // its time series and summary there (the row is the same).
 SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& extra = {});
 
+// The row of a mission that gave no outcome: its coordinates and seeds,
+// status "error" and `why` (newlines made spaces) as its reason.
+SweepRow ErrorRow(const SweepDefinition& d, long long index, std::string why);
+
 // Re-flies one row of a finished (or partial) sweep in folder `dir`; writes
 // its time series to out_dir if set. Returns the row; `recorded` gets the
 // sweep's row for that index if it has one (empty otherwise).

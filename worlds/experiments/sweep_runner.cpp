@@ -1,16 +1,22 @@
 // The sweep's runner: rank 0 checks the folder and the grid and says
-// which indices are left; every rank flies its share on its threads; rank 0
-// journals each row as it arrives and writes the sweep's files at the end.
+// which indices are left; every rank flies its share in forked worker
+// processes (a mission that kills its process loses only its own row); rank
+// 0 journals each row as it arrives and writes the sweep's files at the end.
 #include "worlds/experiments/sweep_runner.h"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 #include <algorithm>
 #include <cerrno>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -18,7 +24,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -308,8 +313,8 @@ bool ShareStart(int rank, SweepStart* st) {
 }
 #endif
 
-// Threads per rank: --jobs, or the machine's cores shared among its ranks;
-// never more than the rank's share.
+// Worker processes per rank: --jobs, or the machine's cores shared among its
+// ranks; never more than the rank's share.
 int ThreadCount(const SweepOptions& o, int ranks, size_t share) {
   int local_ranks = std::max(1, EnvInt("OMPI_COMM_WORLD_LOCAL_SIZE", 1));
   if (ranks == 1) local_ranks = 1;
@@ -317,45 +322,323 @@ int ThreadCount(const SweepOptions& o, int ranks, size_t share) {
   return std::max(1, std::min<int>(jobs, std::max<size_t>(1, share)));
 }
 
-// The threads flying one rank's share of the grid; finished rows wait in a
-// queue for the rank's main thread.
+// How the reason of a mission that killed its process starts.
+constexpr const char* kAbortedReason = "mission aborted its process: ";
+
+// The name of a signal ("SIGABRT"), or "signal N".
+std::string SignalName(int sig) {
+  switch (sig) {
+    case SIGABRT: return "SIGABRT";
+    case SIGSEGV: return "SIGSEGV";
+    case SIGBUS: return "SIGBUS";
+    case SIGFPE: return "SIGFPE";
+    case SIGILL: return "SIGILL";
+    case SIGKILL: return "SIGKILL";
+    case SIGTERM: return "SIGTERM";
+    case SIGPIPE: return "SIGPIPE";
+    case SIGTRAP: return "SIGTRAP";
+    default: return "signal " + std::to_string(sig);
+  }
+}
+
+// A line another process wrote, fit for a row's reason: control characters
+// shown as '?', at most 300 characters.
+std::string OneLine(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (out.size() >= 300) {
+      out += "...";
+      break;
+    }
+    out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+  }
+  return out;
+}
+
+bool WriteAll(int fd, const void* p, size_t n) {
+  const char* b = static_cast<const char*>(p);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, b, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    b += w;
+    n -= static_cast<size_t>(w);
+  }
+  return true;
+}
+
+bool ReadAll(int fd, void* p, size_t n) {
+  char* b = static_cast<char*>(p);
+  while (n > 0) {
+    const ssize_t r = ::read(fd, b, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    b += r;
+    n -= static_cast<size_t>(r);
+  }
+  return true;
+}
+
+// Closes every descriptor from 3 up but `a` and `b` (a forked worker keeps
+// its two pipes and its stdio, not the parent's journal, lock or other pipes).
+void CloseAllFdsBut(int a, int b) {
+  const unsigned lo = static_cast<unsigned>(std::min(a, b)), hi = static_cast<unsigned>(std::max(a, b));
+  auto close_range_or_loop = [](unsigned first, unsigned last) {
+    if (first > last) return;
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
+    if (::close_range(first, last, 0) == 0) return;
+#endif
+    const long max = std::min<long>(sysconf(_SC_OPEN_MAX) > 0 ? sysconf(_SC_OPEN_MAX) : 65536, 65536);
+    for (long fd = first; fd < max && fd <= static_cast<long>(last); ++fd) ::close(static_cast<int>(fd));
+  };
+  close_range_or_loop(3, lo - 1);
+  close_range_or_loop(lo + 1, hi - 1);
+  close_range_or_loop(hi + 1, ~0U);
+}
+
+// A forked worker: reads an index (8 bytes) from `task`, flies it, writes
+// its journal line to `result`; leaves (with _exit: no destructor or
+// handler of the parent's runs in it) when the parent closes `task`.
+[[noreturn]] void WorkerMain(const SweepDefinition& d, int task, int result) {
+  for (long long index; ReadAll(task, &index, sizeof index);) {
+    const std::string line = internal::JournalLine(RunPoint(d, index));
+    if (!WriteAll(result, line.data(), line.size())) break;
+  }
+  ::_exit(0);
+}
+
+// The processes flying one rank's share of the grid, one mission at a time
+// each. A mission runs in a forked child, so one that kills its process (a
+// library's failed assertion: std::abort, a segfault) loses only its own
+// row: the child's death is that row, status "error", the signal and the
+// last line the child wrote to stderr as its reason; a new child takes the
+// next mission. The parent stays single-threaded (forking again is safe)
+// and reads the rows back from the children's pipes. What the children write
+// to stderr (FCL's messages) is not shown: the last lines of an aborted
+// mission go into its reason, the rest is counted in one line at the end.
 class Workers {
  public:
-  Workers(const SweepDefinition& d, const std::vector<long long>& share, int jobs) : running_(jobs) {
-    for (int t = 0; t < jobs; ++t)
-      threads_.emplace_back([this, &d, &share] {
-        for (size_t k; (k = next_.fetch_add(1)) < share.size();) {
-          SweepRow r = RunPoint(d, share[k]);
-          std::lock_guard<std::mutex> lock(mu_);
-          queue_.push_back(std::move(r));
-          cv_.notify_one();
-        }
-        --running_;
-        cv_.notify_one();
-      });
+  Workers(const SweepDefinition& d, const std::vector<long long>& share, int jobs)
+      : d_(d), share_(share), ncols_(RunColumns(d).size()) {
+    struct sigaction ign = {};
+    ign.sa_handler = SIG_IGN;
+    sigemptyset(&ign.sa_mask);
+    sigaction(SIGPIPE, &ign, &old_pipe_);  // a dead child's pipe is an error return, not a signal
+    children_.resize(std::min<size_t>(jobs, share.size()));
+    for (auto& c : children_) {
+      Spawn(&c);
+      Dispatch(&c);
+    }
   }
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;
+  ~Workers() {
+    for (auto& c : children_)
+      if (c.pid > 0) ::kill(c.pid, SIGKILL);
+    Join();
+  }
 
   // Waits up to `wait` for rows and moves them to `got`. True once every
-  // thread is done and every row taken.
+  // index of the share has its row.
   bool Take(std::chrono::milliseconds wait, std::deque<SweepRow>* got) {
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_for(lock, wait, [&] { return !queue_.empty() || running_ == 0; });
-    got->swap(queue_);
-    return running_ == 0 && queue_.empty();
-  }
-  void Join() {
-    for (auto& t : threads_) t.join();
+    if (Finished()) return true;
+    std::vector<pollfd> fds;
+    for (const auto& c : children_) {
+      if (c.pid <= 0) continue;
+      if (c.err >= 0) fds.push_back(pollfd{c.err, POLLIN, 0});
+      fds.push_back(pollfd{c.result, POLLIN, 0});
+    }
+    if (::poll(fds.data(), fds.size(), static_cast<int>(wait.count())) <= 0) return Finished();
+    auto ready = [&](int fd) {
+      for (const auto& p : fds)
+        if (p.fd == fd) return (p.revents & (POLLIN | POLLHUP | POLLERR)) != 0;
+      return false;
+    };
+    // Each child's stderr before its rows: what it wrote during a mission is there before the row is.
+    for (auto& c : children_)
+      if (c.pid > 0 && c.err >= 0 && ready(c.err)) ReadErr(&c);
+    for (auto& c : children_)
+      if (c.pid > 0 && ready(c.result)) ReadResult(&c, got);
+    return Finished();
   }
 
+  // Lets the children go (they leave at the end of their task pipe) and reaps them.
+  void Join() {
+    for (auto& c : children_) {
+      if (c.pid <= 0) continue;
+      CloseFds(&c);
+      int status = 0;
+      while (::waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      c.pid = -1;
+    }
+    if (!restored_) sigaction(SIGPIPE, &old_pipe_, nullptr);
+    restored_ = true;
+  }
+
+  long long aborted() const { return aborted_; }
+  long long noisy_missions() const { return noisy_missions_; }
+  long long noisy_lines() const { return noisy_lines_; }
+  const std::string& noisy_example() const { return noisy_example_; }
+
  private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<SweepRow> queue_;
-  std::atomic<size_t> next_{0};
-  std::atomic<int> running_;
-  std::vector<std::thread> threads_;
+  struct Child {
+    pid_t pid = -1;
+    int task = -1, result = -1, err = -1;
+    long long index = -1;  // the mission it is flying (-1: none)
+    std::chrono::steady_clock::time_point t0;
+    std::string rbuf, ebuf;          // partial lines read
+    std::deque<std::string> last;    // its last lines on stderr in this mission
+    long long lines = 0;             // lines on stderr in this mission
+  };
+
+  bool Finished() const {
+    if (next_ < share_.size()) return false;
+    for (const auto& c : children_)
+      if (c.pid > 0 && c.index >= 0) return false;
+    return true;
+  }
+
+  void Spawn(Child* c) {
+    int task[2], res[2], err[2];
+    if (::pipe2(task, O_CLOEXEC) != 0 || ::pipe2(res, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0)
+      throw std::runtime_error(std::string("raven sweep: cannot make a worker's pipes: ") + std::strerror(errno));
+    std::fflush(stdout);  // nothing buffered is written twice
+    std::fflush(stderr);
+    const pid_t parent = ::getpid();
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error(std::string("raven sweep: cannot start a worker: ") + std::strerror(errno));
+    if (pid == 0) {
+      sigaction(SIGPIPE, &old_pipe_, nullptr);
+#ifdef __linux__
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed sweep takes its workers with it
+      if (::getppid() != parent) ::_exit(0);
+#endif
+      ::dup2(err[1], STDOUT_FILENO);
+      ::dup2(err[1], STDERR_FILENO);
+      std::setvbuf(stdout, nullptr, _IOLBF, 0);
+      CloseAllFdsBut(task[0], res[1]);
+      WorkerMain(d_, task[0], res[1]);
+    }
+    (void)parent;
+    ::close(task[0]);
+    ::close(res[1]);
+    ::close(err[1]);
+    c->pid = pid;
+    c->task = task[1];
+    c->result = res[0];
+    c->err = err[0];
+    c->index = -1;
+    c->rbuf.clear();
+    c->ebuf.clear();
+    c->last.clear();
+    c->lines = 0;
+  }
+
+  // The next index to child c (none left: it stays idle).
+  void Dispatch(Child* c) {
+    if (next_ >= share_.size()) return;
+    c->index = share_[next_++];
+    c->t0 = std::chrono::steady_clock::now();
+    c->last.clear();
+    c->lines = 0;
+    (void)WriteAll(c->task, &c->index, sizeof c->index);  // a dead child: its pipe's end says so
+  }
+
+  void ReadErr(Child* c) {
+    char buf[4096];
+    const ssize_t n = ::read(c->err, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) return;
+    if (n <= 0) {
+      ::close(c->err);
+      c->err = -1;
+      return;
+    }
+    c->ebuf.append(buf, static_cast<size_t>(n));
+    for (size_t nl; (nl = c->ebuf.find('\n')) != std::string::npos;) {
+      std::string line = c->ebuf.substr(0, nl);
+      c->ebuf.erase(0, nl + 1);
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.empty()) continue;
+      ++c->lines;
+      c->last.push_back(std::move(line));
+      if (c->last.size() > 3) c->last.pop_front();
+    }
+    if (c->ebuf.size() > 65536) c->ebuf.erase(0, c->ebuf.size() - 4096);  // a line without end
+  }
+
+  void ReadResult(Child* c, std::deque<SweepRow>* got) {
+    char buf[65536];
+    const ssize_t n = ::read(c->result, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) return;
+    if (n <= 0) return Died(c, got);
+    c->rbuf.append(buf, static_cast<size_t>(n));
+    for (size_t nl; (nl = c->rbuf.find('\n')) != std::string::npos;) {
+      const std::string line = c->rbuf.substr(0, nl);
+      c->rbuf.erase(0, nl + 1);
+      SweepRow r = internal::ParseJournalLine(line, ncols_, d_.size(), "a row from a sweep worker");
+      if (r.index != c->index)
+        throw std::logic_error("raven sweep: a worker sent row " + std::to_string(r.index) + " for mission " +
+                               std::to_string(c->index));
+      if (c->lines > 0) {
+        if (noisy_missions_++ == 0) noisy_example_ = "mission " + std::to_string(r.index) + ": " + OneLine(c->last.back());
+        noisy_lines_ += c->lines;
+      }
+      got->push_back(std::move(r));
+      c->index = -1;
+      Dispatch(c);
+    }
+  }
+
+  // Child c's result pipe ended: it died (or left). Its mission, if it was
+  // flying one, is an error row; a new child takes over if missions are left.
+  void Died(Child* c, std::deque<SweepRow>* got) {
+    while (c->err >= 0) ReadErr(c);  // its last words: the writer is gone, so this ends
+    if (!c->ebuf.empty()) {
+      c->last.push_back(c->ebuf);
+      if (c->last.size() > 3) c->last.pop_front();
+    }
+    CloseFds(c);
+    int status = 0;
+    pid_t w;
+    while ((w = ::waitpid(c->pid, &status, 0)) < 0 && errno == EINTR) {
+    }
+    c->pid = -1;
+    if (c->index >= 0) {
+      std::string why = kAbortedReason;
+      if (w < 0) why += "it ended, status unknown";
+      else if (WIFSIGNALED(status)) why += SignalName(WTERMSIG(status));
+      else why += "exit code " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+      if (!c->last.empty()) why += "; its last line on stderr: " + OneLine(c->last.back());
+      SweepRow r = ErrorRow(d_, c->index, why);
+      r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c->t0).count();
+      got->push_back(std::move(r));
+      ++aborted_;
+      c->index = -1;
+    }
+    if (next_ < share_.size()) {
+      Spawn(c);
+      Dispatch(c);
+    }
+  }
+
+  static void CloseFds(Child* c) {
+    for (int* fd : {&c->task, &c->result, &c->err})
+      if (*fd >= 0) {
+        ::close(*fd);
+        *fd = -1;
+      }
+  }
+
+  const SweepDefinition& d_;
+  const std::vector<long long>& share_;
+  size_t ncols_;
+  size_t next_ = 0;
+  std::vector<Child> children_;
+  struct sigaction old_pipe_ = {};
+  bool restored_ = false;
+  long long aborted_ = 0, noisy_missions_ = 0, noisy_lines_ = 0;
+  std::string noisy_example_;
 };
 
 // Rank 0's side of a finished row: it goes to the journal at once (a killed
@@ -365,7 +648,9 @@ struct Recorder {
   std::map<long long, SweepRow>* done;
   Progress* progress;
   size_t ncols;
+  int status_col;
   long long arrived = 0;
+  long long aborted = 0;  // rows of missions that killed their process (Workers)
   double simulated_s = 0.0;
   std::string journal_error = {};  // the first failed append (a full disk): the rows stay in memory
 
@@ -376,6 +661,7 @@ struct Recorder {
       journal_error = std::string("cannot write the journal runs.journal: ") + std::strerror(errno);
     simulated_s += NumOr(r.fields[ncols - 2], 0);
     ++arrived;
+    if (r.fields[status_col] == "error" && r.fields[status_col + 1].rfind(kAbortedReason, 0) == 0) ++aborted;
     (*done)[r.index] = std::move(r);
     progress->update(arrived);
   }
@@ -447,8 +733,9 @@ void WriteSummary(const SweepDefinition& d, const SweepResult& res, int ranks, i
   sj["reused"] = res.reused;
   sj["failed"] = res.failed;
   sj["failures"] = res.failures;
+  sj["aborted"] = res.aborted;  // missions that killed their process, flown now (rows with status error)
   sj["ranks"] = ranks;
-  sj["threads_per_rank"] = jobs;
+  sj["threads_per_rank"] = jobs;  // worker processes per rank (the key's name is older)
   sj["wall_s"] = res.wall_s;
   sj["missions_per_s"] = res.wall_s > 0 ? res.ran / res.wall_s : 0.0;
   sj["simulated_s"] = res.simulated_s;
@@ -523,12 +810,22 @@ SweepResult RunSweep(const SweepDefinition& d, const SweepOptions& o) {
   const int jobs = ThreadCount(o, ranks.size(), share.size());
   Workers workers(d, share, jobs);
   Progress progress(static_cast<long long>(st.pending.size()), o.progress && rank == 0);
-  Recorder rec{st.journal, &st.done, &progress, RunColumns(d).size()};
+  Recorder rec{st.journal, &st.done, &progress, RunColumns(d).size(), internal::FindCols(RunColumns(d)).status};
   Collect(d, ranks, &workers, &rec);
   workers.Join();
   res.ran = rec.arrived;
   res.simulated_s = rec.simulated_s;
+  res.aborted = rec.aborted;
   progress.finish(rec.arrived);
+  if (workers.noisy_missions() > 0)
+    std::fprintf(stderr, "raven sweep: %lld mission%s wrote %lld line%s on stderr, not shown (%s)\n",
+                 workers.noisy_missions(), workers.noisy_missions() == 1 ? "" : "s", workers.noisy_lines(),
+                 workers.noisy_lines() == 1 ? "" : "s", workers.noisy_example().c_str());
+  if (rank == 0 && rec.aborted > 0)
+    std::fprintf(stderr, "raven sweep: %lld mission%s aborted %s process; %s error rows with the reason, the "
+                         "sweep flew the others\n",
+                 rec.aborted, rec.aborted == 1 ? "" : "s", rec.aborted == 1 ? "its" : "their",
+                 rec.aborted == 1 ? "it is an" : "they are");
 
   if (rank == 0) {
     if (std::fclose(st.journal) != 0 && rec.journal_error.empty())

@@ -13,7 +13,7 @@ namespace raven::worlds {
 // How a sweep is run (none of it changes a row).
 struct SweepOptions {
   std::string out_dir;
-  int jobs = 0;            // threads; 0: all cores (divided among the MPI ranks of a machine)
+  int jobs = 0;            // worker processes; 0: all cores (divided among the MPI ranks of a machine)
   bool resume = false;
   bool progress = true;
   bool plots = true;       // regions.png (gnuplot) when available
@@ -26,6 +26,7 @@ struct SweepOptions {
 // What a sweep did (rank 0 has the totals; other ranks only is_rank0 and status).
 struct SweepResult {
   long long total = 0, ran = 0, reused = 0, failed = 0;
+  long long aborted = 0;     // of the missions flown now, those that killed their process (error rows)
   double wall_s = 0.0;
   double simulated_s = 0.0;  // of the missions this call ran
   std::vector<std::string> failures;  // "index: reason"
