@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <string>
+#include <vector>
 
 namespace raven::worlds {
 namespace {
@@ -143,6 +145,43 @@ TEST(Scenario, OverrideErrorsNameTheSet) {
 
 TEST(Scenario, MissingFileIsAScenarioError) {
   EXPECT_THROW(LoadScenario("/nonexistent/world.yaml"), ScenarioError);
+}
+
+
+// Issue 16, item 3: geometry FCL's distance queries cannot measure is refused
+// where it is written. A pillar far larger than the room (FCL's EPA aborted
+// the process on the vehicle inside it), a room larger than the queries'
+// precision, and formation slots that start the vehicles inside one another
+// (EPA failed on the overlapping boxes); the limits themselves are accepted.
+TEST(Scenario, GeometryTheCollisionQueriesCannotMeasureIsRefused) {
+  const std::string pillar = "obstacles:\n  - {type: pillar, position: [0, 0, 0], radius: 1e5, height: 3}\n";
+  std::string e = ErrorOf(pillar + kMinimal);
+  EXPECT_EQ(e.rfind("w.yaml:2:", 0), 0u) << e;
+  EXPECT_NE(e.find("error: obstacles.0.radius: pillar 'pillar0' of radius 100000 m"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not fit inside the 8 x 8 m room"), std::string::npos) << e;
+  e = ErrorOf("obstacles:\n  - {type: box, position: [3.6, 0, 0], size: [1, 1, 1]}\n" + std::string(kMinimal));
+  EXPECT_NE(e.find("error: obstacles.0.position: box"), std::string::npos) << e;
+  // A pillar that touches the walls from inside, and a room of the largest side, are accepted.
+  EXPECT_EQ(ErrorOf("obstacles:\n  - {type: pillar, position: [3, 0, 0], radius: 1, height: 3}\n" +
+                    std::string(kMinimal)),
+            "");
+  EXPECT_EQ(ErrorOf(kMinimal, {"room.size=[1000, 1000, 4]"}), "");
+  e = ErrorOf(kMinimal, {"room.size=[1000.5, 8, 4]"});
+  EXPECT_NE(e.find("room.size: every side must be at most 1000 m"), std::string::npos) << e;
+  // The formation: 64 slots on a 1.5 m circle are 0.15 m apart, the vehicles 0.74 m across.
+  const std::string form = "formation: {vehicles: 4, radius: 1.5}\nvehicles: [{}]\n";
+  EXPECT_EQ(ErrorOf(form), "");
+  e = ErrorOf(form, {"formation.vehicles=64"});
+  EXPECT_NE(e.find("formation.vehicles: 64 vehicles on a 1.5 m circle start inside one another"), std::string::npos)
+      << e;
+  // The radius it names is enough, and a little less is not.
+  const size_t at = e.find("at least ");
+  ASSERT_NE(at, std::string::npos) << e;
+  const double r = std::stod(e.substr(at + 9));
+  EXPECT_GT(r, 1.5);
+  const std::string room = "room.size=[" + std::to_string(2 * r + 2) + ", " + std::to_string(2 * r + 2) + ", 4]";
+  EXPECT_EQ(ErrorOf(form, {"formation.vehicles=64", "formation.radius=" + std::to_string(r), room}), "");
+  EXPECT_NE(ErrorOf(form, {"formation.vehicles=64", "formation.radius=" + std::to_string(0.95 * r), room}), "");
 }
 
 }  // namespace

@@ -82,9 +82,11 @@ WorldSpec Parse(const Field& root) {
   ParseNoise(root["noise"], w.noise);
   ParseCrash(root["crash"], w.crash);
   ParseObstacles(root["obstacles"], w.obstacles);
+  CheckObstaclesFitRoom(root["obstacles"], w);
   ParseFormation(root["formation"], w);
   ParseVehicles(root, w);
   PlaceOnFormationSlots(root, w);
+  CheckFormationSlotsApart(root["formation"], w);
   CheckCameraTarget(root["camera"], w);
   ParseFailures(root["failures"], w);
   ParseInject(root["inject"], w);

@@ -49,6 +49,10 @@ void ParseRoom(const Field& room, RoomSpec& r) {
   r.size_m = room["size"].vector(r.size_m, 3);
   for (int i = 0; i < 3; ++i)
     if (!(r.size_m[i] > 0)) room["size"].fail("every side must be > 0 m");
+  for (int i = 0; i < 3; ++i)
+    if (r.size_m[i] > kMaxRoomSide_m)
+      room["size"].fail("every side must be at most " + Num(kMaxRoomSide_m) + " m (the collision queries lose "
+                        "their precision on obstacles far larger than the vehicles)");
   r.walls = room["walls"].boolean(r.walls);
 }
 

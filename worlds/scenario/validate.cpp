@@ -21,6 +21,56 @@ void CheckFormationFits(const Field& form, const WorldSpec& w) {
   if (c.height_m > w.room.size_m.z()) form["height"].fail("above the room's height");
 }
 
+// FCL's distance queries (engine/collision_world.cpp: GJK/EPA in libccd)
+// fail on geometry far from the vehicles' scale: inside a pillar of radius
+// 1e4 m EPA trips an assertion and kills the process. The room bounds the
+// world: every obstacle stands inside it, and no side is over kMaxRoomSide_m.
+void CheckObstaclesFitRoom(const Field& obstacles, const WorldSpec& w) {
+  const double hx = w.room.size_m.x() / 2, hy = w.room.size_m.y() / 2;
+  const std::string room = Num(w.room.size_m.x()) + " x " + Num(w.room.size_m.y()) + " m";
+  for (size_t i = 0; i < w.obstacles.size(); ++i) {
+    const ObstacleSpec& o = w.obstacles[i];
+    const bool pillar = o.type == "pillar";
+    const double ex = pillar ? o.radius_m : o.size_m.x() / 2, ey = pillar ? o.radius_m : o.size_m.y() / 2;
+    if (std::abs(o.position_m.x()) + ex <= hx && std::abs(o.position_m.y()) + ey <= hy) continue;
+    const Field f = obstacles.at(i);
+    const bool too_big = ex > hx || ey > hy;
+    const std::string what = (pillar ? "pillar '" + o.name + "' of radius " + Num(o.radius_m) + " m"
+                                     : "box '" + o.name + "' of " + Num(o.size_m.x()) + " x " + Num(o.size_m.y()) +
+                                           " m") +
+                             " at [" + Num(o.position_m.x()) + ", " + Num(o.position_m.y()) + "]";
+    const std::string why = " does not fit inside the " + room +
+                            " room centred on the origin; an obstacle must stand inside the room (room.size), "
+                            "where the collision queries are reliable";
+    (too_big ? f[pillar ? "radius" : "size"] : f["position"]).fail(what + why);
+  }
+}
+
+// Vehicles on the formation's slots must not start inside one another:
+// FCL's EPA cannot measure two coincident or deeply overlapping boxes (a
+// 20-line error, or with collision dynamics an assertion that aborts). The
+// collision boxes (yaw 0 on the slots, vehicles/quadrotor.cpp) overlap when
+// both horizontal offsets are below the sum of the half spans.
+void CheckFormationSlotsApart(const Field& form, const WorldSpec& w) {
+  if (!w.formation.enabled) return;
+  const double R = w.formation.circle.radius_m;
+  double worst = 0;  // the largest ratio of needed to actual separation
+  for (size_t i = 0; i < w.vehicles.size(); ++i)
+    for (size_t j = i + 1; j < w.vehicles.size(); ++j) {
+      const Eigen::Vector3d dp = w.vehicles[j].position_m - w.vehicles[i].position_m;
+      const double reach = w.vehicles[i].params.half_span_m() + w.vehicles[j].params.half_span_m();
+      const double apart = std::max(std::abs(dp.x()), std::abs(dp.y()));
+      if (apart <= reach) worst = std::max(worst, apart > 0 ? reach / apart : INFINITY);
+    }
+  if (worst == 0) return;
+  const double span = 2 * w.vehicles[0].params.half_span_m();
+  const double chord = 2 * R * std::sin(M_PI / static_cast<double>(w.vehicles.size()));
+  form["vehicles"].fail(std::to_string(w.vehicles.size()) + " vehicles on a " + Num(R) +
+                        " m circle start inside one another (neighbouring slots " + Num(chord) +
+                        " m apart, a vehicle " + Num(span) + " m across), which the collision queries cannot "
+                        "measure: give formation.radius at least " + Num(R * worst * 1.01) + " m, or fewer vehicles");
+}
+
 // A name that heads time-series columns (NAME.x) and names files: a letter,
 // then letters, digits, '_' or '-', at most 32 characters. Returns what is
 // wrong with it ("" if nothing), the name shown with control characters as

@@ -13,6 +13,9 @@
 
 namespace raven::worlds::scenario_internal {
 
+// The largest side of a room [m] (CheckObstaclesFitRoom: FCL fails on obstacles far larger than the vehicles).
+constexpr double kMaxRoomSide_m = 1000.0;
+
 // overrides.cpp: --set key=value.
 // Refuses an override with a control character before it is read.
 void RefuseControlCharacters(const std::vector<std::string>& overrides);
@@ -57,6 +60,10 @@ void ParseOutputs(const Field& out, OutputsSpec& o);
 // validate.cpp: checks of one section against another.
 // The formation's circle clears every pillar and fits under the ceiling.
 void CheckFormationFits(const Field& form, const WorldSpec& w);
+// Every obstacle inside the room (FCL fails on obstacles far larger than the vehicles).
+void CheckObstaclesFitRoom(const Field& obstacles, const WorldSpec& w);
+// The formation's vehicles do not start inside one another (FCL cannot measure that).
+void CheckFormationSlotsApart(const Field& form, const WorldSpec& w);
 // A vehicle's name is neither another vehicle's nor an obstacle's.
 void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w);
 // What is wrong with a vehicle or obstacle name ("" if nothing): see validate.cpp.
