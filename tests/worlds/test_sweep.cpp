@@ -521,3 +521,30 @@ TEST(SweepRun, AMissionThatAbortsItsProcessIsAnErrorRowAndTheSweepFinishes) {
   EXPECT_NE(again.out.find("0 flown now, 4 from an earlier run, 2 failed"), std::string::npos) << again.out;
   EXPECT_EQ(Slurp(dir + "/runs.csv"), runs);
 }
+
+// Issue 16, item 3, the reproducers: a pillar of radius 1e5 m (FCL's EPA
+// aborted the process, exit 134) and 64 vehicles on the pillar's 1.5 m circle
+// (with collision dynamics an EPA assertion, exit 134; without, FCL's
+// 20-line error and exit 1) are refused before anything flies: exit 2, one
+// located line naming the field, by run and by a sweep with them on an axis.
+TEST(SweepCli, GeometryTheCollisionQueriesCannotMeasureIsRefusedBeforeFlying) {
+  const std::string d = Dir();
+  const std::string big = WriteIn(d, "big_pillar.yaml", Slurp(Src() + "/worlds/hover.yaml") +
+                                                         "obstacles:\n  - {type: pillar, position: [0, 0, 0], "
+                                                         "radius: 1e5, height: 3}\n");
+  const Result p = Sh(Bin() + " run " + big + " --set duration=0.5 --out " + d + "/p", d);
+  ExpectOneLineError(p, big + ":", "error: obstacles.0.radius: pillar 'pillar0' of radius 100000 m");
+  for (const char* dyn : {"true", "false"}) {
+    SCOPED_TRACE(dyn);
+    const std::string sets = std::string(" --set formation.vehicles=64 --set collisions.dynamics=") + dyn;
+    const Result r = Sh(Bin() + " run " + World() + sets + " --set duration=0.5 --out " + d + "/r", d);
+    ExpectOneLineError(r, "--set formation.vehicles: error: formation.vehicles: 64 vehicles on a 1.5 m circle",
+                       "start inside one another");
+    EXPECT_FALSE(fs::exists(d + "/r/timeseries.csv"));
+  }
+  const Result s = Sh(Bin() + " sweep " + World() + " --theta-fail 0 --after-failure 1 -q --no-plot "
+                          "--set formation.vehicles=4,64 --set collisions.dynamics=true --out " + d + "/s",
+                      d);
+  ExpectOneLineError(s, "--set formation.vehicles: error: formation.vehicles: 64 vehicles", "inside one another");
+  EXPECT_FALSE(fs::exists(d + "/s/runs.journal"));
+}
