@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #ifdef __linux__
@@ -514,6 +515,10 @@ class Workers {
       ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed sweep takes its workers with it
       if (::getppid() != parent) ::_exit(0);
 #endif
+      // No core file per aborted mission in the working directory (nothing outside --out):
+      // re-fly the row with raven run --sweep-point to debug it.
+      const struct rlimit no_core = {0, 0};
+      ::setrlimit(RLIMIT_CORE, &no_core);
       ::dup2(err[1], STDOUT_FILENO);
       ::dup2(err[1], STDERR_FILENO);
       std::setvbuf(stdout, nullptr, _IOLBF, 0);
