@@ -165,7 +165,7 @@ void AddSweepCommand(CLI::App& app) {
   s->add_option("--set", a->sets, "A scenario key crossed with the grid: key=v1,v2,... (repeatable)");
   s->add_option("--seeds", a->seeds, "Seed replicates per grid point (default 1)");
   s->add_option("--seed", a->seed, "The sweep's seed; each mission's comes from it and the point (default 1)");
-  s->add_option("--jobs,-j", a->jobs, "Threads (default: all cores, shared among the MPI ranks of a machine)");
+  s->add_option("--jobs,-j", a->jobs, "Worker processes, one mission each at a time (default: all cores, shared among the MPI ranks of a machine)");
   s->add_option("--out", a->out, "Output folder (default out/<scenario>_sweep)");
   s->add_option("--after-failure", a->after, "Seconds flown after the failure (default 10; the mission ends "
                                              "earlier at the scenario's duration)");
