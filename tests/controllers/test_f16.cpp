@@ -1,3 +1,4 @@
+#include <fstream>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -39,7 +40,7 @@ TEST(F16, TunedFileRoundTrips) {
   const std::string path = (std::filesystem::temp_directory_path() / "raven_f16_tuned_test.json").string();
   rf::TunedSet set{{"MRAC", {{"gamma_theta", 1234.5}, {"gamma_Lambda", 0.25}}},
                    {"TDR", {{"rho_0", 2.0}, {"gamma_c", 7.0}}}};
-  rf::WriteTuned(path, set, rf::BenchmarkOptions{}, 10);
+  std::ofstream(path) << rf::TunedJson(set, rf::BenchmarkOptions{}, 10);
   EXPECT_EQ(rf::ReadTuned(path), set);
   std::remove(path.c_str());
   EXPECT_THROW(rf::ReadTuned(path), std::runtime_error);
@@ -128,7 +129,7 @@ TEST(F16, LqrErrorReadingsMeasureAgainstTheirReferenceModels) {
 TEST(F16, TunedFileMismatchNamesTheReadings) {
   const std::string path = (std::filesystem::temp_directory_path() / "raven_f16_readings_test.json").string();
   rf::BenchmarkOptions o;
-  rf::WriteTuned(path, {{"MRAC", {{"gamma_theta", 1.0}}}}, o, 10);
+  std::ofstream(path) << rf::TunedJson({{"MRAC", {{"gamma_theta", 1.0}}}}, o, 10);
   EXPECT_EQ(rf::TunedMismatch(path, o), "");
   rf::BenchmarkOptions other = o;
   other.forgetting_norm = rc::ForgettingNorm::Frobenius;

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import time
 import unittest
 
 import numpy as np
@@ -201,6 +202,24 @@ class Run(unittest.TestCase):
             rows = list(csv.reader(f))
         self.assertEqual(rows[0], r.columns)
         self.assertEqual(len(rows) - 1, r.array.shape[0])
+
+    def test_a_folder_another_raven_is_writing_is_refused(self):
+        """Issue 16 item 4: one writer per output folder, from Python as from the command line."""
+        out = os.path.join(self.tmp.name, "py_busy")
+        proc = start_cli("run", world("circle_pillar.yaml"), "-q", "--set", "duration=30", "--out", out)
+        try:
+            lock = os.path.join(out, ".raven.lock")
+            for _ in range(600):  # the other raven takes the lock before it flies
+                if os.path.exists(lock) and open(lock, encoding="utf-8").read().strip():
+                    break
+                time.sleep(0.01)
+            with self.assertRaisesRegex(RuntimeError, "is being written by another raven"):
+                raven.run(world("hover.yaml"), set={"duration": 1}, out=out)
+            with self.assertRaisesRegex(RuntimeError, "is being written by another raven"):
+                raven.compare(world("hover.yaml"), inner=["baseline"], set={"duration": 1}, out=out)
+        finally:
+            proc.kill()
+            proc.wait()
 
 
 class Errors(unittest.TestCase):

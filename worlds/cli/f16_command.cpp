@@ -114,7 +114,7 @@ std::string TuneAll(const CommandOptions& o, const Benchmark& bench, const Bench
     set[rc::LawName(law)] = t.params;
   }
   const std::string tuned_path = (fs::path(o.out) / TunedName(opt.delay)).string();
-  WriteTuned(tuned_path, set, opt, o.budget);
+  engine::WriteTextAtomic(tuned_path, TunedJson(set, opt, o.budget));
   std::cerr << "wrote " << tuned_path << "\n";
   return tuned_path;
 }
@@ -203,7 +203,7 @@ int RunMotivation(const CommandOptions& o) {
     const TuneResult t = Tune(rc::Law::MRAC, b0, opt0, star0, topt);
     std::cerr << "tuned MRAC at tau = 0: J = " << t.J << " after " << t.evaluations << " evaluations\n";
     tuned_path = (fs::path(o.out) / TunedName(0.0)).string();
-    WriteTuned(tuned_path, {{"MRAC", t.params}}, opt0, o.budget);
+    engine::WriteTextAtomic(tuned_path, TunedJson({{"MRAC", t.params}}, opt0, o.budget));
   }
   const TunedSet tuned = ReadTuned(tuned_path);
   if (const std::string m = TunedMismatch(tuned_path, opt0); !m.empty()) std::cerr << "warning: " << m << "\n";

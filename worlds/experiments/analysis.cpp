@@ -350,7 +350,7 @@ void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, co
   p["gamma_Lambda"] = c.config.gamma_Lambda;
   p["gamma_past"] = c.config.gamma_past;
   p["gamma_past_r"] = c.config.gamma_past_r;
-  f16::WriteTuned((out / ("candidate_" + std::to_string(i) + ".json")).string(), {{"TDR", p}}, bo, a.budget);
+  engine::WriteTextAtomic((out / ("candidate_" + std::to_string(i) + ".json")).string(), f16::TunedJson({{"TDR", p}}, bo, a.budget));
 }
 
 // figs. 4-13 (J2 per candidate) and 4-14 (tau* against tau_crit), by gnuplot.

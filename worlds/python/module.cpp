@@ -27,6 +27,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "engine/log.h"
 #include "worlds/experiments/compare.h"
 #include "worlds/experiments/sweep.h"
 #include "worlds/scenario/scenario.h"
@@ -91,7 +92,18 @@ struct RunOutput {
   std::string summary_json;
 };
 
+// One writer per output folder, as on the command line (issue 16 item 4):
+// the folder is made writable and locked for the interpreter's life, or the
+// run is refused before it flies (RuntimeError, the command line's words).
+void TakeOutDir(const std::string& out_dir) {
+  if (out_dir.empty()) return;
+  std::string bad = engine::CheckWritableDir(out_dir, "out");
+  if (bad.empty()) bad = engine::LockOutputDir(out_dir);
+  if (!bad.empty()) throw std::runtime_error(bad);
+}
+
 RunOutput RunSpec(const WorldSpec& spec, const std::string& out_dir, bool progress) {
+  TakeOutDir(out_dir);
   struct Flown {
     std::vector<std::string> columns;
     std::vector<double> values;
@@ -142,6 +154,7 @@ CompareOutput Compare(const std::string& world, const std::vector<std::string>& 
   co.outer = outer;
   co.sets = sets;
   co.seed = seed ? *seed : -1;
+  TakeOutDir(out_dir);
   co.out_dir = out_dir;
   co.progress = progress;
   co.make_observer = [](size_t, const WorldSpec&, const std::string&) { return InterruptCheck(); };

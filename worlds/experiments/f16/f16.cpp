@@ -356,7 +356,7 @@ TuneResult Tune(rc::Law law, const Benchmark& bench, const BenchmarkOptions& opt
   return res;
 }
 
-void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget) {
+std::string TunedJson(const TunedSet& set, const BenchmarkOptions& opt, int budget) {
   nlohmann::json j;
   j["delay"] = opt.delay;
   j["dT"] = opt.dT;
@@ -367,9 +367,7 @@ void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOpt
   j["readings"]["delayed_regressor"] = opt.delayed_regressor;
   j["readings"]["lqr_error"] = LqrErrorName(opt.lqr_error);
   for (const auto& [law, params] : set) j["laws"][law] = params;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << std::setw(2) << j << "\n";
+  return j.dump(2) + "\n";
 }
 
 TunedSet ReadTuned(const std::string& path) {

@@ -120,7 +120,9 @@ std::pair<double, double> ParameterBounds(const std::string& name);
 // "readings": {"forgetting_norm": "spectral", "delayed_regressor": true, "lqr_error": "own"},
 // "laws": {"MRAC": {"gamma_theta": ..., ...}, ...}}.
 using TunedSet = std::map<std::string, std::map<std::string, double>>;
-void WriteTuned(const std::string& path, const TunedSet& set, const BenchmarkOptions& opt, int budget);
+// The file's text. The library writes no files itself (it links the control
+// library alone); callers write it with engine::WriteTextAtomic.
+std::string TunedJson(const TunedSet& set, const BenchmarkOptions& opt, int budget);
 TunedSet ReadTuned(const std::string& path);
 // Empty if the file was tuned with opt's delay, dT, duration and readings; else a description of the mismatch.
 std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt);
