@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <sstream>
+
+#include "vehicles/quadrotor_params.h"
 
 namespace raven::worlds {
 namespace {
@@ -139,6 +143,78 @@ TEST(Scenario, OverrideErrorsNameTheSet) {
       << ErrorOf(kMinimal, {"durationn=3"});
   EXPECT_NE(ErrorOf(kMinimal, {"vehicles.3.mass=1"}).find("not an index"), std::string::npos);
   EXPECT_NE(ErrorOf(kMinimal, {"nonsense"}).find("expected key=value"), std::string::npos);
+}
+
+// Issue 16, item 10: an override without a value (--set duration=, or
+// null) is an error, not the default in place of the file's value.
+TEST(Scenario, AnOverrideWithoutAValueIsAnErrorNotTheDefault) {
+  const std::string file = "duration: 0.7\nvehicles:\n  - position: [0, 0, 1]\n";
+  for (const std::string kv : {"duration=", "duration= ", "duration=~", "duration=null", "vehicles.0.mass="}) {
+    const std::string key = kv.substr(0, kv.find('='));
+    const std::string e = ErrorOf(file, {kv});
+    EXPECT_EQ(e.rfind("--set " + key + ": error: ", 0), 0u) << kv << ": " << e;
+    EXPECT_NE(e.find("value"), std::string::npos) << e;
+  }
+  // A value is still a value: an empty list, false, 0, a quoted empty string reach their keys' checks.
+  EXPECT_EQ(ErrorOf(file, {"failures=[]", "outputs.timeseries=false"}), "");
+  EXPECT_NE(ErrorOf(file, {"duration=abc"}).find("--set duration: error: duration: expected a number"), std::string::npos);
+}
+
+// Issue 16, item 10: an error in a mapping a --set made on its way to its
+// key (newkey in newkey.sub=1) names that --set, not the file's first line.
+TEST(Scenario, AnErrorInWhatAnOverrideMadeNamesTheOverride) {
+  EXPECT_EQ(ErrorOf(kMinimal, {"newkey.sub=1"}).rfind("--set newkey.sub: error: newkey: unknown key 'newkey'", 0), 0u)
+      << ErrorOf(kMinimal, {"newkey.sub=1"});
+  EXPECT_EQ(ErrorOf(kMinimal, {"vehicles.0.foo.bar=1"}).rfind("--set vehicles.0.foo.bar: error: vehicles.0.foo: unknown key", 0), 0u)
+      << ErrorOf(kMinimal, {"vehicles.0.foo.bar=1"});
+  // failures.0.time on a file without failures makes a mapping where a list belongs.
+  EXPECT_EQ(ErrorOf(kMinimal, {"failures.0.time=1"}).rfind("--set failures.0.time: error: failures: expected a list", 0), 0u)
+      << ErrorOf(kMinimal, {"failures.0.time=1"});
+  // What the file itself says is still located in the file.
+  EXPECT_EQ(ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"}).rfind("w.yaml:1:8: error: room.sise:", 0), 0u)
+      << ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"});
+}
+
+// Issue 16, item 10: a vehicle is referred to by index or by name; names
+// start with a letter (and may not hold ',' or a newline, which would break
+// timeseries.csv), so a number is always an index, never a name.
+TEST(Scenario, AVehicleNumberIsAnIndexBecauseNoNameIsANumber) {
+  const std::string two = "vehicles:\n  - {name: a, position: [0, 0, 1]}\n  - {name: b, position: [1, 0, 1]}\n";
+  for (const std::string v : {"1", "\"1\"", "b"}) {
+    const WorldSpec w = ParseScenario(two + "failures:\n  - {vehicle: " + v + ", rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml");
+    ASSERT_EQ(w.failures.size(), 1u);
+    EXPECT_EQ(w.failures[0].vehicle, 1) << v;
+  }
+  for (const std::string name : {"1", "\"1\"", "\"01\""})
+    EXPECT_NE(ErrorOf("vehicles:\n  - {name: " + name + "}\n").find("must start with a letter"), std::string::npos) << name;
+  EXPECT_NE(ErrorOf(two + "failures:\n  - {vehicle: 2, lambda: 0.5, time: 1}\n").find("no vehicle '2'"), std::string::npos);
+}
+
+// Issue 16, item 10: the formation's circle must miss every pillar, grown
+// by a vehicle's half span; a pillar off the circle (in a room's corner) is
+// no obstacle to it, and one on it is refused with the radii that clear it.
+TEST(Scenario, APillarIsRefusedOnlyOnTheCircleWithTheRadiiThatClearIt) {
+  const double half_span = vehicles::QuadrotorParams{}.half_span_m(), r = 0.2;
+  auto world = [&](double x, double y, double radius) {
+    return "room: {size: [8, 8, 4]}\nobstacles:\n  - {type: pillar, name: p, position: [" + std::to_string(x) + ", " +
+           std::to_string(y) + ", 0], radius: " + std::to_string(r) + ", height: 3}\nformation: {vehicles: 4, radius: " +
+           std::to_string(radius) + "}\n";
+  };
+  EXPECT_EQ(ErrorOf(world(3.5, 3.5, 1.5)), "");  // in a corner, far outside the circle
+  EXPECT_EQ(ErrorOf(world(0, 0, 1.5)), "");      // at the centre, well inside it
+  const double d = std::hypot(1.2, 1.0);         // on the circle of radius 1.5
+  const std::string e = ErrorOf(world(1.2, 1.0, 1.5));
+  EXPECT_NE(e.find("formation.radius: radius 1.5 m puts the vehicles inside pillar 'p'"), std::string::npos) << e;
+  auto shown = [](double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  };
+  EXPECT_NE(e.find("needs at least " + shown(d + r + half_span) + " m, or at most " + shown(d - r - half_span) + " m"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(ErrorOf(world(1.2, 1.0, d - r - half_span - 0.01)), "");  // inside the pillar's ring, clear of it
+  EXPECT_EQ(ErrorOf(world(1.2, 1.0, d + r + half_span + 0.01)), "");  // outside it
 }
 
 TEST(Scenario, MissingFileIsAScenarioError) {

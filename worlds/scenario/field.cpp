@@ -40,6 +40,7 @@ std::string OneLine(const std::string& msg) {
 std::string Field::where() const {
   for (std::string p = path_;; p = p.substr(0, p.rfind('.'))) {
     if (src_->overridden.count(p)) return "--set " + Clip(p);
+    if (const auto made = src_->made.find(p); made != src_->made.end()) return "--set " + Clip(made->second);
     if (p.find('.') == std::string::npos) break;
   }
   const YAML::Mark m = present() ? node_.Mark() : parent_mark_;

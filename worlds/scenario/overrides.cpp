@@ -19,13 +19,18 @@ std::vector<std::string> SplitPath(const std::string& path) {
   return parts;
 }
 
-// The node that holds the path's last part, made (as mappings) where missing.
-YAML::Node WalkToParent(YAML::Node& root, const std::string& path, const std::vector<std::string>& parts) {
+// The node that holds the path's last part, made (as mappings) where
+// missing; what it made is recorded in src.made, so that an error found in
+// it names this --set, not the file.
+YAML::Node WalkToParent(YAML::Node& root, const std::string& path, const std::vector<std::string>& parts,
+                        Source& src) {
   // yaml-cpp nodes are handles: walking with operator[] on copies edits root.
   std::vector<YAML::Node> chain{root};
+  std::string walked;  // the dotted path of parts[0..i]
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
     YAML::Node cur = chain.back();
     const std::string& p = parts[i];
+    walked += (i == 0 ? "" : ".") + p;
     if (cur.IsSequence()) {
       char* end = nullptr;
       const long idx = std::strtol(p.c_str(), &end, 10);
@@ -34,7 +39,10 @@ YAML::Node WalkToParent(YAML::Node& root, const std::string& path, const std::ve
                             std::to_string(static_cast<long>(cur.size()) - 1) + ")");
       chain.push_back(cur[idx]);
     } else if (cur.IsMap() || cur.IsNull() || !cur.IsDefined()) {
-      if (!cur[p]) cur[p] = YAML::Node(YAML::NodeType::Map);
+      if (!cur[p]) {
+        cur[p] = YAML::Node(YAML::NodeType::Map);
+        src.made.emplace(walked, path);
+      }
       chain.push_back(cur[p]);
     } else {
       throw ScenarioError("--set " + Clip(path) + ": error: '" + (i > 0 ? parts[i - 1] : std::string()) +
@@ -66,7 +74,15 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
     throw ScenarioError("--set " + Clip(path) + ": error: cannot parse value: " + e.msg);
   }
   const std::vector<std::string> parts = SplitPath(path);
-  YAML::Node parent = WalkToParent(root, path, parts);
+  // No value (--set duration=, or null) would drop the file's value for the
+  // default without a word: the override must give one.
+  if (value.IsNull()) {
+    const bool empty = kv.find_first_not_of(" \t", eq + 1) == std::string::npos;
+    throw ScenarioError("--set " + Clip(path) + ": error: " +
+                        (empty ? std::string("no value after '='") : "'" + Clip(kv.substr(eq + 1)) + "' is YAML's null, not a value") +
+                        ": give the key a value; a null one would drop the file's for the default without a word");
+  }
+  YAML::Node parent = WalkToParent(root, path, parts, src);
   const std::string& last = parts.back();
   if (parent.IsSequence()) {
     char* end = nullptr;

@@ -103,7 +103,7 @@ std::string Stem(const std::string& path) {
 
 WorldSpec ParseScenarioText(const std::string& text, const std::string& source,
                             const std::vector<std::string>& overrides) {
-  Source src{source, {}};
+  Source src{source, {}, {}};
   scenario_internal::RefuseControlCharacters(overrides);
   RefuseBinary(text, source);
   YAML::Node root = LoadYaml(text, source);

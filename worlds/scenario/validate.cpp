@@ -12,11 +12,18 @@ namespace raven::worlds::scenario_internal {
 void CheckFormationFits(const Field& form, const WorldSpec& w) {
   const formation::CircleConfig& c = w.formation.circle;
   for (const auto& o : w.obstacles) {
-    const double clearance = c.radius_m - std::hypot(o.position_m.x(), o.position_m.y()) - o.radius_m -
-                             vehicles::QuadrotorParams{}.half_span_m();
-    if (o.type == "pillar" && clearance < 0)
+    if (o.type != "pillar") continue;
+    // The circle (about the origin) misses the pillar, grown by a vehicle's
+    // half span, if it passes outside it (radius >= far) or, for a pillar
+    // away from the centre, inside it (radius <= near): the pillar may be
+    // anywhere, in a room's corner as at the centre.
+    const double d = std::hypot(o.position_m.x(), o.position_m.y());
+    const double reach = o.radius_m + vehicles::QuadrotorParams{}.half_span_m();
+    const double near = d - reach, far = d + reach;
+    if (c.radius_m < far && c.radius_m > near)
       form["radius"].fail("radius " + Num(c.radius_m) + " m puts the vehicles inside pillar '" + o.name +
-                          "' (needs at least " + Num(c.radius_m - clearance) + " m)");
+                          "' (needs at least " + Num(far) + " m" + (near > 0 ? ", or at most " + Num(near) + " m" : "") +
+                          ")");
   }
   if (c.height_m > w.room.size_m.z()) form["height"].fail("above the room's height");
 }
@@ -67,6 +74,9 @@ void CheckCameraTarget(const Field& camera, const WorldSpec& w) {
   if (!found) camera.fail("no vehicle '" + who + "' to follow");
 }
 
+// A vehicle by name or by index from 0. A name starts with a letter
+// (BadName), so a number ("1" quoted or not) is always an index: no name
+// can be taken for one (README, "A vehicle is referred to").
 int FindVehicle(const Field& f, const WorldSpec& w) {
   int index = -1;
   const std::string vname = f.string("0");

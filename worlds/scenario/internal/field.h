@@ -3,6 +3,7 @@
 // that gave it). Internal: included by worlds/scenario/*.cpp and tests only.
 #pragma once
 
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -12,10 +13,13 @@
 
 namespace raven::worlds::scenario_internal {
 
-// Where the fields came from: the file, plus the paths that --set replaced.
+// Where the fields came from: the file, plus the paths that --set replaced,
+// and the mappings a --set made on its way to its key (a.b=1 without an `a`
+// in the file makes `a`), by path, with the --set key that made them.
 struct Source {
   std::string file;
   std::set<std::string> overridden;
+  std::map<std::string, std::string> made;
 };
 
 // A --set key as it appears in messages: cut short when very long, so the
