@@ -269,7 +269,28 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
       {"design " + w + " --vehicle 3", "raven: error: --vehicle:", "no vehicle 3"},
       {"design " + w + " --vehicle x", "raven: error:", "--vehicle"},
       {"render " + w + " --size 0x0", "raven: error: --size:", "positive"},
-      {"render " + w + " --fps 0", "raven: error: --fps:", "(0, 240]"},
+      {"render " + w + " --fps 0", "raven: error: --fps:", "[1, 240]"},
+      // Issue 16, item 10: rates, sizes, seeds and delays out of any sane range.
+      {"render " + w + " --fps 1e-300", "raven: error: --fps:", "[1, 240]"},
+      {"render " + w + " --fps 0.5", "raven: error: --fps:", "[1, 240]"},
+      {"render " + w + " --size 99999x2", "raven: error: --size:", "at most 8192x8192"},
+      {"run " + w + " --render " + Dir() + "/v.mp4 --size 1280x720x", "raven: error: --size:", "WIDTHxHEIGHT"},
+      {"run " + w + " --render " + Dir() + "/v.mp4 --size 99999999999x720", "raven: error: --size:", "WIDTHxHEIGHT"},
+      {"compare " + w + " --render " + Dir() + "/v.mp4 --size 99999999999x4", "raven: error: --size:", "WIDTHxHEIGHT"},
+      {"run " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most 9223372036854775807"},
+      {"run " + w + " --seed 9223372036854775808", "raven: error: --seed:", "at most 9223372036854775807"},
+      {"run " + w + " --seed 1.5", "raven: error: --seed:", "whole number"},
+      {"compare " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most"},
+      {"render " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most"},
+      {"sweep " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most"},
+      {"compare " + w + " --inner baseline,baseline", "raven: error: --inner: 'baseline' is listed twice", "folder"},
+      {"compare " + w + " --inner baseline --outer adaptive,adaptive", "raven: error: --outer: 'adaptive' is listed twice",
+       "folder"},
+      {"f16 --delay 1e300", "raven", "--delay: must be a number >= 0 and at most 1.5 s"},
+      {"f16 --delay 1.6", "raven", "--delay: must be a number >= 0 and at most 1.5 s"},
+      {"run " + w + " --set duration=", "--set duration: error:", "no value after '='"},
+      {"run " + w + " --set duration=null", "--set duration: error:", "null, not a value"},
+      {"run " + w + " --set newkey.sub=1", "--set newkey.sub: error: newkey:", "unknown key 'newkey'"},
       {"render " + w + " --camera sideways", "raven: error: --camera:", "unknown camera"},
       {"run " + w + " --camera follow:zz --render " + Dir() + "/v.mp4", "raven: error: --camera:", "'zz'"},
       {"f16 --delay -1", "raven", "--delay: must be a number >= 0"},
@@ -291,6 +312,74 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
   }
   EXPECT_FALSE(std::filesystem::exists(Dir() + "/v.mp4"));
+  EXPECT_FALSE(std::filesystem::exists(Dir() + "/baseline"));  // compare --inner baseline,baseline flew nothing
+}
+
+// Issue 16, item 9: the run's closing line names the files it wrote, and
+// only those; outputs.timeseries: false writes no time series.
+TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
+  const std::string p = Write("outputs.yaml", kGood);
+  struct Case {
+    std::string sets;
+    bool timeseries, summary;
+  };
+  for (const Case& c : {Case{"", true, true}, Case{" --set outputs.timeseries=false", false, true},
+                        Case{" --set outputs.summary=false", true, false},
+                        Case{" --set outputs.timeseries=false --set outputs.summary=false", false, false}}) {
+    SCOPED_TRACE(c.sets);
+    const std::string out = Dir() + "/outputs" + std::to_string(c.timeseries) + std::to_string(c.summary);
+    const Result r = RunRaven("run " + p + " -q --out " + out + c.sets);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(std::filesystem::exists(out + "/timeseries.csv"), c.timeseries);
+    EXPECT_EQ(std::filesystem::exists(out + "/summary.json"), c.summary);
+    EXPECT_EQ(r.out.find("timeseries.csv") != std::string::npos, c.timeseries) << r.out;
+    EXPECT_EQ(r.out.find("summary.json") != std::string::npos, c.summary) << r.out;
+    EXPECT_EQ(r.out.find("wrote") != std::string::npos, c.timeseries || c.summary) << r.out;
+  }
+}
+
+// Issue 16, item 9: a fault at the first step leaves figures never
+// measured; they print as "-", never as the 1e300 that stands for them.
+TEST(Cli, AFaultAtTheFirstStepPrintsNoMeaninglessFigure) {
+  const std::string p = Write("fault1.yaml", "duration: 1\nvehicles:\n  - position: [0, 0, 1]\ninject:\n"
+                                             "  - {vehicle: 0, time: 0, into: force}\n");
+  const Result r = RunRaven("run " + p + " -q --out " + Dir() + "/fault1");
+  EXPECT_EQ(r.code, 3) << r.err;
+  std::istringstream lines(r.out);
+  std::string row;
+  for (std::string l; std::getline(lines, l);)
+    if (l.rfind("q1 ", 0) == 0) row = l;
+  ASSERT_FALSE(row.empty()) << r.out;
+  EXPECT_LT(row.size(), 100u) << row;
+  std::istringstream cells(row);
+  std::vector<std::string> cell;
+  for (std::string c; cells >> c;) cell.push_back(c);
+  ASSERT_EQ(cell.size(), 7u) << row;  // vehicle crashed down max-err rms-err min-sep nearest
+  EXPECT_EQ(cell[5], "-") << row;
+  EXPECT_EQ(cell[6], "-") << row;
+  EXPECT_NE(r.out.find("fault.json"), std::string::npos) << r.out;
+}
+
+// Issue 16, item 9: re-flying a sweep's row into a folder that cannot be
+// written is one line and exit 2 before flying (before: "wrote" and
+// "DIFFERS"); into the sweep's own folder, whose summary.json it would
+// replace, likewise.
+TEST(Cli, ASweepPointIntoAnUnwritableOrTheSweepsFolderIsRefusedBeforeFlying) {
+  const std::string s = Dir() + "/sweep";
+  const std::string world = std::string(RAVEN_SOURCE_ROOT) + "/worlds/circle_pillar.yaml";
+  ASSERT_EQ(RunRaven("sweep " + world + " --theta-fail 0 --severity 0.5 --combos bi-bo --after-failure 0.5 "
+                     "--set formation.omega=0.8 -q --no-plot --out " + s).code, 0);
+  const std::string sweep_summary = Slurp(s + "/summary.json");
+  ASSERT_FALSE(sweep_summary.empty());
+  const std::string blocker = Write("sweep_blocker", "a file where a folder should be");
+  const Result r = RunRaven("run " + world + " --sweep-point " + s + " 0 --out " + blocker + "/sub");
+  ExpectOneLineError(r, "raven: error: --out:", "cannot create folder");
+  EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("DIFFERS"), std::string::npos) << r.out;
+  const Result own = RunRaven("run " + world + " --sweep-point " + s + " 0 --out " + s);
+  ExpectOneLineError(own, "raven: error: --out:", "the sweep being re-flown");
+  EXPECT_EQ(Slurp(s + "/summary.json"), sweep_summary);
+  EXPECT_FALSE(std::filesystem::exists(s + "/timeseries.csv"));
 }
 
 }  // namespace

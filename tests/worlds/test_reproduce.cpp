@@ -78,6 +78,59 @@ TEST(Reproduce, AChangedSummaryIsNotReproducedAndSaysSo) {
   EXPECT_NE(r.err.find("not reproduced"), std::string::npos) << r.err;
 }
 
+// Issue 16, item 9: the run being reproduced lives in its folder; a
+// reproduction into that folder would replace (and, killed, lose) the
+// recorded summary. It is refused before anything is removed or flown.
+TEST(Reproduce, AReproductionIntoTheSummarysOwnFolderIsRefusedAndTheSummaryKept) {
+  const std::string d = Dir();
+  std::ofstream(d + "/w.yaml") << kWorld;
+  ASSERT_EQ(Raven("run " + d + "/w.yaml -q --set duration=0.3 --out " + d + "/a", d).code, 0);
+  const std::string summary = Slurp(d + "/a/summary.json"), series = Slurp(d + "/a/timeseries.csv");
+  ASSERT_FALSE(summary.empty());
+  // The same folder however it is spelled: as given, relative, with a trailing slash.
+  for (const std::string& cmd : std::vector<std::string>{"run " + d + "/a/summary.json -q --out " + d + "/a",
+                                                         "run a/summary.json -q --out ./a/", "run summary.json -q --out ."}) {
+    SCOPED_TRACE(cmd);
+    const std::string in = cmd.find("run summary.json") == 0 ? d + "/a" : d;  // where the command runs
+    const Result r = Sh("cd '" + in + "' && '" + Bin() + "' " + cmd, d);
+    ExpectOneLineError(r, "raven: error: --out:", "the run being reproduced");
+    EXPECT_NE(r.err.find("give another --out"), std::string::npos) << r.err;
+    EXPECT_EQ(Slurp(d + "/a/summary.json"), summary);
+    EXPECT_EQ(Slurp(d + "/a/timeseries.csv"), series);
+  }
+  // Another folder is fine, and reproduces.
+  const Result ok = Raven("run " + d + "/a/summary.json -q --out " + d + "/a/again", d);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("reproduced"), std::string::npos) << ok.out;
+}
+
+// Issue 16, item 9: a summary whose scenario text was edited (a comment
+// only) is not the run it reports: a located line, exit 2, nothing flown.
+TEST(Reproduce, AnEditedScenarioTextIsRefusedAgainstItsRecordedHash) {
+  const std::string d = Dir();
+  std::ofstream(d + "/w.yaml") << kWorld;
+  ASSERT_EQ(Raven("run " + d + "/w.yaml -q --set duration=0.3 --out " + d + "/a", d).code, 0);
+  nlohmann::json j;
+  {
+    std::ifstream in(d + "/a/summary.json");
+    j = nlohmann::json::parse(in);
+  }
+  const std::string recorded_hash = j["scenario_hash"];
+  j["scenario_text"] = "# only a comment\n" + j["scenario_text"].get<std::string>();
+  std::ofstream(d + "/edited.json") << j.dump(2);
+  const Result r = Raven("run " + d + "/edited.json -q --out " + d + "/b", d);
+  ExpectOneLineError(r, d + "/edited.json:", "error: scenario_text: its content hash is " +
+                                                 ContentHash(j["scenario_text"].get<std::string>()));
+  EXPECT_NE(r.err.find("scenario_hash '" + recorded_hash + "'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d + "/b"));
+  // A summary without the hash cannot be checked: it is not one raven run wrote.
+  j.erase("scenario_hash");
+  std::ofstream(d + "/nohash.json") << j.dump(2);
+  ExpectOneLineError(Raven("run " + d + "/nohash.json -q --out " + d + "/b", d), d + "/nohash.json:1:1: error: scenario_hash:",
+                     "missing");
+  EXPECT_FALSE(std::filesystem::exists(d + "/b"));
+}
+
 TEST(Reproduce, NotASummaryIsABadInputLine) {
   const std::string d = Dir();
   std::ofstream(d + "/bad.json") << "{\"seed\": 1,\n \"scenario_text\": 3}";

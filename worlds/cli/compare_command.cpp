@@ -34,7 +34,7 @@ using Tiles = std::vector<std::vector<render::Image>>;  // per run, its frames i
 struct CompareArgs {
   std::string world, inner = "baseline,mrac,cmrac", out_dir, outer;
   std::vector<std::string> sets;
-  long long seed = -1;
+  std::string seed;  // --seed, parsed by cli::ParseSeed
   bool quiet = false;
   std::string render, size = "1280x720";
   std::vector<std::string> command;  // argv, recorded in every run's summary.json
@@ -48,6 +48,9 @@ std::vector<std::string> ParseInnerLoops(const std::string& list) {
   for (std::string item; std::getline(ss, item, ',');) {
     if (std::find(known.begin(), known.end(), item) == known.end())
       Fail("--inner: unknown inner loop '" + item + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)", 2);
+    // Each run has its folder, named for its loop: one loop twice would write both runs into one.
+    if (std::find(inner.begin(), inner.end(), item) != inner.end())
+      Fail("--inner: '" + item + "' is listed twice (each loop is flown once, into a folder named for it)", 2);
     inner.push_back(item);
   }
   if (inner.empty()) Fail("--inner: give at least one inner loop", 2);
@@ -61,6 +64,8 @@ std::vector<std::string> ParseOuterLoops(const std::string& list) {
   for (std::string item; std::getline(so, item, ',');) {
     if (item != "baseline" && item != "adaptive")
       Fail("--outer: unknown outer loop '" + item + "' (known: baseline, adaptive)", 2);
+    if (std::find(outer.begin(), outer.end(), item) != outer.end())
+      Fail("--outer: '" + item + "' is listed twice (each loop is flown once, into a folder named for it)", 2);
     outer.push_back(item);
   }
   return outer;
@@ -70,8 +75,9 @@ std::vector<std::string> ParseOuterLoops(const std::string& list) {
 // run k render its tiles (one grid cell of the video) into (*tiles)[k].
 void RecordTiles(const CompareArgs& a, CompareOptions* co, Tiles* tiles) {
   int W = 0, H = 0;
-  if (std::sscanf(a.size.c_str(), "%dx%d", &W, &H) != 2 || W <= 0 || H <= 0 || W % 4 || H % 4)
-    Fail("--size: expected WIDTHxHEIGHT, both multiples of 4, got '" + a.size + "'", 2);
+  cli::ParseSize(a.size, "--size", &W, &H);
+  if (W <= 0 || H <= 0 || W % 4 || H % 4 || W > 8192 || H > 8192)
+    Fail("--size: expected WIDTHxHEIGHT, both multiples of 4 from 4 to 8192, got '" + a.size + "'", 2);
   if (const std::string bad = engine::CheckWritableFile(a.render, "--render"); !bad.empty()) Fail(bad, 2);
   const size_t n = co->inner.size() * std::max<size_t>(1, co->outer.size());
   tiles->resize(n);
@@ -150,16 +156,16 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
   if (!a.render.empty()) cli::CheckVideoName(a.render, "--render");
   CompareOptions co;
   co.inner = ParseInnerLoops(a.inner);
-  const bool seeded = cli::GivenSeed(seed_opt, a.seed).has_value();
+  const std::optional<uint64_t> seed = cli::GivenSeed(seed_opt, a.seed);
   co.outer = ParseOuterLoops(a.outer);
-  co.seed = seeded ? a.seed : -1;
+  co.seed = seed ? static_cast<long long>(*seed) : -1;  // at most kMaxSeed: a long long
   co.sets = a.sets;
   co.progress = !a.quiet;
   co.command = a.command;
   co.out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) + "_compare" : a.out_dir;
-  if (const std::string bad = cli::CheckOutDir(co.out_dir); !bad.empty()) Fail(bad, 2);
   Tiles tiles;  // kept in memory, composed into one video at the end
-  if (!a.render.empty()) RecordTiles(a, &co, &tiles);
+  if (!a.render.empty()) RecordTiles(a, &co, &tiles);  // its options checked before the output folder is made
+  if (const std::string bad = cli::CheckOutDir(co.out_dir); !bad.empty()) Fail(bad, 2);
   const CompareResult r = RunCompare(a.world, co);
   std::printf("%s", CompareMarkdown(r).c_str());
   if (!a.render.empty()) WriteCompareVideo(a.render, tiles, r);
@@ -180,7 +186,7 @@ void AddCompareCommand(CLI::App& app, const std::vector<std::string>& command) {
                                            "compare.csv and compare.md");
   compare->add_option("--outer", a->outer, "Comma-separated outer loops for formation worlds (baseline, adaptive), "
                                            "crossed with --inner");
-  CLI::Option* seed_opt = compare->add_option("--seed", a->seed, "Run seed for every run (overrides the scenario's)");
+  CLI::Option* seed_opt = compare->add_option("--seed", a->seed, "Run seed for every run, 0 to 2^63-1 (overrides the scenario's)");
   compare->add_option("--set", a->sets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", a->quiet, "No progress lines");
   compare->add_option("--render", a->render, "Also write one video with the runs side by side (2 columns), "

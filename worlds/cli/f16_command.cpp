@@ -253,17 +253,21 @@ int RunCommand(const CommandOptions& o) {
   return 0;
 }
 
-// A one-line validator: a finite number, > 0 (strict) or >= 0.
-CLI::Validator NumberCheck(bool strict) {
+// A one-line validator: a finite number, > 0 (strict) or >= 0, and at most
+// `max` `unit` when one is given.
+CLI::Validator NumberCheck(bool strict, double max = INFINITY, const char* unit = "") {
   return CLI::Validator(
-      [strict](std::string& in) -> std::string {
+      [strict, max, unit](std::string& in) -> std::string {
         try {
           size_t used = 0;
           const double v = std::stod(in, &used);
-          if (used == in.size() && std::isfinite(v) && (strict ? v > 0 : v >= 0)) return {};
+          if (used == in.size() && std::isfinite(v) && (strict ? v > 0 : v >= 0) && v <= max) return {};
         } catch (const std::exception&) {
         }
-        return std::string("must be a number ") + (strict ? "> 0" : ">= 0") + ", got '" + in + "'";
+        std::string shown = in.size() > 40 ? in.substr(0, 40) + "..." : in;
+        return std::string("must be a number ") + (strict ? "> 0" : ">= 0") +
+               (std::isfinite(max) ? " and at most " + engine::Significant(max, 6) + " " + unit : std::string()) +
+               ", got '" + shown + "'";
       },
       strict ? "POSITIVE" : "NONNEGATIVE");
 }
@@ -280,8 +284,9 @@ void AddF16Command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("f16", "F-16 short-period time-delay benchmark (thesis 4.2.3, tables 4.2-4.3)");
   sub->add_flag("--design", opts->design, "print the LQR design: K_x vs the thesis, A_m eigenvalues, P");
   sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it "
-                                          "(default, without --design or --motivation: 0.08 and 0.25, tables 4.2-4.3)")
-      ->check(NumberCheck(false));
+                                          "(default, without --design or --motivation: 0.08 and 0.25, tables 4.2-4.3); "
+                                          "at most 1.5 s")
+      ->check(NumberCheck(false, kMaxDelayS, "s (the longest delay the benchmark is flown at)"));
   sub->add_flag("--tune", opts->tune, "tune every law with NLopt first and write the tuned file to --out");
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")
       ->check(CLI::Range(1, 100000))

@@ -46,7 +46,7 @@ struct RenderArgs {
   double fps = 30.0, trail_s = 10.0, from_s = 0.0;
   int samples = 4;
   std::vector<std::string> sets;
-  long long seed = -1;
+  std::string seed;  // --seed, parsed by cli::ParseSeed
   bool quiet = false;
 };
 
@@ -61,11 +61,7 @@ struct PlotArgs {
 RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   RenderOptions ro;
   if (!a.out.empty()) cli::CheckVideoName(a.out, "--out");
-  std::smatch m;
-  static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
-  if (!std::regex_match(a.size, m, kSize)) Fail("--size: expected WIDTHxHEIGHT such as 1280x720, got '" + a.size + "'", 2);
-  ro.width = std::stoi(m[1]);
-  ro.height = std::stoi(m[2]);
+  cli::ParseSize(a.size, "--size", &ro.width, &ro.height);
   ro.fps = a.fps;
   ro.camera = !a.camera.empty() ? a.camera : (!spec.camera.empty() ? spec.camera : "birdseye");
   ro.frames_dir = a.frames_dir;
@@ -226,14 +222,14 @@ void AddRenderCommand(CLI::App& app) {
   r->add_option("--out", ra->out, "Video file, MP4 (H.264): a name ending in .mp4 (another extension is refused); "
                                  "default out/<scenario>/mission.mp4");
   r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
-  r->add_option("--fps", ra->fps, "Frames per second of simulated time (default 30)");
+  r->add_option("--fps", ra->fps, "Frames per second of simulated time, 1 to 240 (default 30)");
   r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
   r->add_option("--frames-dir", ra->frames_dir, "Also write every frame as PNG into this folder");
   r->add_option("--from", ra->from_s, "Start the video at this simulated time [s] (default 0): the run is still "
                                      "simulated from 0, the frames before are skipped");
   r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
   r->add_option("--msaa", ra->samples, "Multisample anti-aliasing samples, 0 = off (default 4)");
-  CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number >= 0");
+  CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number from 0 to 2^63-1");
   r->add_option("--set", ra->sets, "Override a scenario key by dotted path (repeatable)");
   r->add_flag("--quiet,-q", ra->quiet, "No progress line");
   r->callback([ra, seed_opt]() { RunRender(*ra, seed_opt); });

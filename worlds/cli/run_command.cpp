@@ -22,7 +22,7 @@ using cli::Fail;
 
 struct RunArgs {
   std::string world, out_dir;
-  long long seed = -1;
+  std::string seed;  // --seed, parsed by cli::ParseSeed
   std::vector<std::string> sets;
   bool quiet = false;
   std::string render, size = "1280x720", camera;
@@ -37,6 +37,8 @@ void RunSweepPointCommand(const RunArgs& a, const CLI::Option& seed_opt) {
     Fail("--sweep-point: the sweep fixes the scenario and seed; drop --set and --seed", 2);
   const std::string& dir = a.sweep_point[0];
   const std::string out = a.out_dir.empty() ? dir + "/points/" + a.sweep_point[1] : a.out_dir;
+  cli::RefuseInputsFolder(out, dir + "/sweep.json",
+                          "the sweep being re-flown, whose summary.json this run's would replace");
   if (const int code = RunSweepPoint(a.world, dir, a.sweep_point[1], out)) throw CLI::RuntimeError(code);
 }
 
@@ -57,16 +59,16 @@ WorldSpec LoadRunSpec(const RunArgs& a, std::optional<RecordedRun>* recorded) {
   return spec;
 }
 
-// The --render video's renderer, or null without --render; bad options fail with exit 2.
-std::unique_ptr<MissionRenderer> MakeRunRenderer(const RunArgs& a, const WorldSpec& spec) {
+// The --render video's options (none without --render); bad options fail
+// with exit 2, before the output folder is made.
+std::optional<RenderOptions> RunRenderOptions(const RunArgs& a, const WorldSpec& spec) {
   if (a.render.empty()) {
     if (a.render_from_s != 0.0) Fail("--render-from: give the video with --render", 2);
-    return nullptr;
+    return std::nullopt;
   }
   RenderOptions ro;
   ro.video_path = a.render;
-  if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
-    Fail("--size: expected WIDTHxHEIGHT, got '" + a.size + "'", 2);
+  cli::ParseSize(a.size, "--size", &ro.width, &ro.height);
   if (!a.camera.empty()) ro.camera = a.camera;
   else if (!spec.camera.empty()) ro.camera = spec.camera;
   if (const std::string from = ValidateRenderFrom(spec, a.render_from_s, ro.fps); !from.empty())
@@ -74,7 +76,7 @@ std::unique_ptr<MissionRenderer> MakeRunRenderer(const RunArgs& a, const WorldSp
   ro.from_s = a.render_from_s;
   const std::string bad = ValidateRenderOptions(spec, ro);
   if (!bad.empty()) Fail(bad, 2);
-  return std::make_unique<MissionRenderer>(spec, ro);
+  return ro;
 }
 
 // A summary.json run again unchanged must end in the recorded state hash (else exit 1).
@@ -95,6 +97,9 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
   WorldSpec spec = LoadRunSpec(a, &recorded);
   if (const std::optional<uint64_t> seed = cli::GivenSeed(seed_opt, a.seed)) spec.seed = *seed;
   const std::string out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) : a.out_dir;
+  if (recorded)
+    cli::RefuseInputsFolder(out_dir, a.world, "the run being reproduced, which this run's summary.json would replace");
+  const std::optional<RenderOptions> render = RunRenderOptions(a, spec);
   if (const std::string bad = cli::CheckOutDir(out_dir); !bad.empty()) Fail(bad, 2);
   Simulation sim(spec);
   RunOptions opts;
@@ -102,7 +107,7 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
   opts.progress = !a.quiet;
   opts.scenario_path = recorded ? spec.source : a.world;
   opts.command = a.command;
-  const std::unique_ptr<MissionRenderer> mr = MakeRunRenderer(a, spec);
+  const std::unique_ptr<MissionRenderer> mr = render ? std::make_unique<MissionRenderer>(spec, *render) : nullptr;
   if (mr) opts.observer = [&mr](const Simulation& s) { mr->observe(s); };
   const RunSummary s = sim.run(opts);
   if (mr) {
@@ -129,7 +134,7 @@ void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
   run->add_option("world", a->world, "Scenario file (YAML), e.g. worlds/hover.yaml, or a run's summary.json "
                                      "to run it again exactly")->required();
   run->add_option("--out", a->out_dir, "Output folder (default: out/<scenario name>)");
-  CLI::Option* seed_opt = run->add_option("--seed", a->seed, "Run seed, a whole number >= 0 (overrides the scenario's seed)");
+  CLI::Option* seed_opt = run->add_option("--seed", a->seed, "Run seed, a whole number from 0 to 2^63-1 (overrides the scenario's seed)");
   run->add_option("--set", a->sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
                                     "--set vehicles.0.mass=0.6 (repeatable)");
   run->add_flag("--quiet,-q", a->quiet, "No progress line");

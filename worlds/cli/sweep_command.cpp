@@ -22,7 +22,7 @@ struct SweepArgs {
   std::string world, theta, severity, combos, out;
   std::vector<std::string> sets;
   int seeds = 1;
-  long long seed = 1;
+  std::string seed = "1";  // --seed, parsed by cli::ParseSeed
   int jobs = 0;
   double after = 10.0;
   bool resume = false, quiet = false, no_plot = false;
@@ -49,11 +49,11 @@ SweepDefinition DefinitionFor(const SweepArgs& a, CLI::App* sub) {
     Fail(e.what(), 2);
   }
   if (a.seeds < 1) Fail("--seeds: must be at least 1, got " + std::to_string(a.seeds), 2);
-  cli::CheckSeed(a.seed);
+  const uint64_t seed = cli::ParseSeed(a.seed);
   if (sub->count("--jobs") && a.jobs < 1) Fail("--jobs: must be at least 1, got " + std::to_string(a.jobs), 2);
   if (!(a.after > 0)) Fail("--after-failure: must be > 0 s", 2);
   d.seeds = a.seeds;
-  d.seed = static_cast<uint64_t>(a.seed);
+  d.seed = seed;
   d.after_failure_s = a.after;
   return d;
 }
@@ -164,7 +164,7 @@ void AddSweepCommand(CLI::App& app) {
                                        "(ai = mrac; or name the law: cmrac-ao)");
   s->add_option("--set", a->sets, "A scenario key crossed with the grid: key=v1,v2,... (repeatable)");
   s->add_option("--seeds", a->seeds, "Seed replicates per grid point (default 1)");
-  s->add_option("--seed", a->seed, "The sweep's seed; each mission's comes from it and the point (default 1)");
+  s->add_option("--seed", a->seed, "The sweep's seed, 0 to 2^63-1; each mission's comes from it and the point (default 1)");
   s->add_option("--jobs,-j", a->jobs, "Threads (default: all cores, shared among the MPI ranks of a machine)");
   s->add_option("--out", a->out, "Output folder (default out/<scenario>_sweep)");
   s->add_option("--after-failure", a->after, "Seconds flown after the failure (default 10; the mission ends "
@@ -188,6 +188,14 @@ int RunSweepPoint(const std::string& world, const std::string& dir, const std::s
   SweepRow row;
   try {
     d = LoadPointDefinition(world, dir);  // the definition first: check the scenario before flying
+    if (index >= d.size())
+      throw std::runtime_error("--sweep-point: index " + std::to_string(index) + " is outside 0.." +
+                               std::to_string(d.size() - 1));
+    // An output folder that cannot be written is found before flying, not reported as a differing row.
+    if (const std::string bad = cli::CheckOutDir(out_dir); !bad.empty()) {
+      std::fprintf(stderr, "raven: error: %s\n", bad.c_str());
+      return 2;
+    }
     row = RerunPoint(dir, index, out_dir, &recorded, &d);
   } catch (const nlohmann::json::exception& e) {
     std::fprintf(stderr, "raven: error: --sweep-point: %s/sweep.json: %s\n", dir.c_str(), e.what());

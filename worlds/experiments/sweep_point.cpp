@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/log.h"
 #include "worlds/experiments/internal/sweep_format.h"
 #include "worlds/experiments/internal/sweep_journal.h"
 
@@ -121,6 +122,8 @@ SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& e
     ro.scenario_path = d.world_path;
     const RunSummary s = sim.run(ro);
     AppendOutcome(s, spec.seed, &f);
+  } catch (const engine::WriteError&) {
+    throw;  // an output not written (extra.out_dir) is the command's failure, not the mission's row
   } catch (const std::exception& e) {
     f.push_back("error");
     std::string why = e.what();

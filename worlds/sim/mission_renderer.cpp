@@ -54,7 +54,10 @@ using engine::Fixed;
 std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o) {
   std::string bad = render::ValidateVideoSize(o.width, o.height);
   if (!bad.empty()) return "--size: " + bad;
-  if (!(o.fps > 0.0) || o.fps > 240.0) return "--fps: must be in (0, 240], got " + Fixed(o.fps, 3);
+  // At least one frame a second of simulated time (a slower video is a few
+  // stills, and ffmpeg refuses a rate near 0), at most 240.
+  if (!(o.fps >= 1.0) || o.fps > 240.0)
+    return "--fps: must be in [1, 240] frames per second, got " + engine::Significant(o.fps, 6);
   bad = render::ValidateCameraName(SceneFromSpec(spec), o.camera);
   if (!bad.empty()) return "--camera: " + bad;
   if (!o.video_path.empty()) {

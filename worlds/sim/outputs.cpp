@@ -79,13 +79,20 @@ RunSummary Simulation::run(const RunOptions& opts) {
   fly(opts, rec);
   RunSummary s = summarize(opts);
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (rec.log) rec.log->close();
-  if (!opts.out_dir.empty() && spec_.outputs.summary)
+  if (rec.log) {
+    rec.log->close();
+    s.files.push_back("timeseries.csv");
+  }
+  if (!opts.out_dir.empty() && spec_.outputs.summary) {
     engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
-  if (!opts.out_dir.empty() && fault_)
+    s.files.push_back("summary.json");
+  }
+  if (!opts.out_dir.empty() && fault_) {
     engine::WriteJsonAtomic(opts.out_dir + "/fault.json",
                             FaultJson(*fault_, s, log_columns(),
                                       std::vector<std::vector<double>>(rec.recent.begin(), rec.recent.end())));
+    s.files.push_back("fault.json");
+  }
   return s;
 }
 

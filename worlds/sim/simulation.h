@@ -103,6 +103,9 @@ struct RunSummary {
   std::vector<VehicleMetrics> vehicles;
   std::vector<Event> events;
   SwarmMetrics swarm;
+  // The files run() wrote into RunOptions::out_dir, by name, in the order
+  // written (only what outputs asked for, and fault.json after a fault).
+  std::vector<std::string> files;
   nlohmann::json to_json() const;
 };
 

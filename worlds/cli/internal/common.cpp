@@ -3,11 +3,13 @@
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 
 #include <CLI/CLI.hpp>
 
 #include "engine/log.h"
 #include "worlds/sim/simulation.h"
+#include "worlds/sim/watchdog.h"
 
 namespace raven::worlds::cli {
 
@@ -19,6 +21,14 @@ void Fail(const std::string& msg, int code) {
 std::string CheckOutDir(const std::string& dir) {
   const std::string bad = engine::CheckWritableDir(dir, "--out");
   return bad.empty() ? engine::LockOutputDir(dir) : bad;
+}
+
+void RefuseInputsFolder(const std::string& out_dir, const std::string& input, const std::string& what) {
+  std::filesystem::path folder = std::filesystem::path(input).parent_path();
+  if (folder.empty()) folder = ".";
+  std::error_code ec;
+  if (!std::filesystem::equivalent(out_dir, folder, ec) || ec) return;  // not the same folder (or --out not there yet)
+  Fail("--out: " + out_dir + " is the folder of " + input + ", " + what + "; give another --out", 2);
 }
 
 void CheckExtension(const std::string& path, const std::string& ext, const std::string& option,
@@ -34,20 +44,52 @@ void CheckVideoName(const std::string& path, const std::string& option) {
   CheckExtension(path, ".mp4", option, "the video is MP4 (H.264)");
 }
 
+void ParseSize(const std::string& text, const std::string& option, int* width, int* height) {
+  std::smatch m;
+  static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
+  if (!std::regex_match(text, m, kSize))
+    Fail(option + ": expected WIDTHxHEIGHT such as 1280x720, got '" + (text.size() > 40 ? text.substr(0, 40) + "..." : text) +
+             "'",
+         2);
+  *width = std::stoi(m[1]);
+  *height = std::stoi(m[2]);
+}
+
 std::string DefaultOutDir(const std::string& world) {
   std::string stem = std::filesystem::path(world).stem().string();
   return "out/" + (stem.empty() ? std::string("run") : stem);
 }
 
-std::optional<uint64_t> GivenSeed(const CLI::Option& opt, long long seed) {
+std::optional<uint64_t> GivenSeed(const CLI::Option& opt, const std::string& seed) {
   if (opt.count() == 0) return std::nullopt;
-  CheckSeed(seed);
-  return static_cast<uint64_t>(seed);
+  return ParseSeed(seed);
 }
 
-void CheckSeed(long long seed) {
-  if (seed < 0) Fail("--seed: must be a whole number >= 0, got " + std::to_string(seed), 2);
+uint64_t ParseSeed(const std::string& text) {
+  bool digits = !text.empty() && text.size() <= 19;  // kMaxSeed has 19 digits
+  for (char c : text) digits = digits && c >= '0' && c <= '9';
+  const uint64_t v = digits ? std::stoull(text) : 0;
+  if (!digits || v > kMaxSeed)
+    Fail("--seed: must be a whole number >= 0 and at most " + std::to_string(kMaxSeed) + ", got '" +
+             (text.size() > 40 ? text.substr(0, 40) + "..." : text) + "'",
+         2);
+  return v;
 }
+
+namespace {
+
+// A figure of the table, `width` wide with 4 decimals; "-" where the run has
+// none (never measured, as after a fault at the first step, or not a
+// number): the policy of FigureJson (worlds/sim/watchdog.h), which writes
+// null there.
+std::string Figure(double v, int width) {
+  char b[64];
+  if (FigureJson(v).is_null()) std::snprintf(b, sizeof b, "%*s", width, "-");
+  else std::snprintf(b, sizeof b, "%*.4f", width, v);
+  return b;
+}
+
+}  // namespace
 
 void PrintSummary(const RunSummary& s, const std::string& out_dir) {
   std::printf("scenario %s  seed %llu  build %s\n", s.scenario.c_str(), static_cast<unsigned long long>(s.seed),
@@ -60,12 +102,18 @@ void PrintSummary(const RunSummary& s, const std::string& out_dir) {
   for (const auto& v : s.vehicles) {
     char down[32] = "no";
     if (v.down) std::snprintf(down, sizeof down, "%.2f s", v.down_time_s);
-    std::printf("%-10s %8s %10s %10.4f %10.4f %12.4f  %s\n", v.name.c_str(), v.crashed ? "yes" : "no", down,
-                v.max_position_error_m, v.rms_position_error_m, v.min_separation_m, v.nearest_object.c_str());
+    const bool measured = !FigureJson(v.min_separation_m).is_null();
+    std::printf("%-10s %8s %10s %s %s %s  %s\n", v.name.c_str(), v.crashed ? "yes" : "no", down,
+                Figure(v.max_position_error_m, 10).c_str(), Figure(v.rms_position_error_m, 10).c_str(),
+                Figure(v.min_separation_m, 12).c_str(), measured ? v.nearest_object.c_str() : "-");
   }
   for (const auto& e : s.events)
     std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());
-  if (!out_dir.empty()) std::printf("wrote %s/timeseries.csv and %s/summary.json\n", out_dir.c_str(), out_dir.c_str());
+  // What the run wrote, and only that (outputs.timeseries / outputs.summary may be false).
+  std::string wrote;
+  for (size_t i = 0; i < s.files.size(); ++i)
+    wrote += (i == 0 ? "" : i + 1 == s.files.size() ? " and " : ", ") + out_dir + "/" + s.files[i];
+  if (!out_dir.empty() && !wrote.empty()) std::printf("wrote %s\n", wrote.c_str());
 }
 
 }  // namespace raven::worlds::cli

@@ -25,6 +25,12 @@ namespace raven::worlds::cli {
 // else why not.
 std::string CheckOutDir(const std::string& dir);
 
+// Fails with exit 2 if `out_dir` is the folder that holds `input` (what a
+// run reads: the summary.json it reproduces, the sweep it re-flies), whose
+// files there (that summary.json) the run's outputs would replace; `what`
+// says what `input` is and what would replace it.
+void RefuseInputsFolder(const std::string& out_dir, const std::string& input, const std::string& what);
+
 // Fails with exit 2 unless `path` (given to `option`) ends in `ext` (".mp4",
 // any case): a file is written in one format only, and a name that says
 // another (x.avi, x.gif) is refused rather than silently holding MP4.
@@ -34,14 +40,25 @@ void CheckExtension(const std::string& path, const std::string& ext, const std::
 // CheckExtension for a video (render/video.h writes MP4 only).
 void CheckVideoName(const std::string& path, const std::string& option);
 
+// WIDTHxHEIGHT given to `option` (--size) as two whole numbers of at most 5
+// digits each (their bounds are render::ValidateVideoSize's); anything else
+// ("1280x720x", "-2x4", a number too long for an int) fails with exit 2.
+void ParseSize(const std::string& text, const std::string& option, int* width, int* height);
+
 // out/<the scenario file's stem>, or out/run when it has none.
 std::string DefaultOutDir(const std::string& world);
 
-// The --seed a command was given, if it was; a negative one fails with exit 2.
-std::optional<uint64_t> GivenSeed(const CLI::Option& opt, long long seed);
+// The largest seed a command line takes: the largest signed 64-bit whole
+// number, the range of the sweep's mission seeds (worlds/experiments/sweep_grid.cpp).
+inline constexpr uint64_t kMaxSeed = 9223372036854775807ULL;
 
-// Fails with exit 2 unless `seed` is a whole number >= 0.
-void CheckSeed(long long seed);
+// The --seed a command was given (as text), if it was; see ParseSeed.
+std::optional<uint64_t> GivenSeed(const CLI::Option& opt, const std::string& seed);
+
+// `text` as a seed: a whole number in [0, kMaxSeed], digits only; anything
+// else (a sign, a fraction, a number out of that range, which would
+// otherwise be clamped without a word) fails with exit 2, one line.
+uint64_t ParseSeed(const std::string& text);
 
 // The run's table on stdout: timing, state hash, one row per vehicle, events.
 void PrintSummary(const RunSummary& s, const std::string& out_dir);

@@ -36,6 +36,11 @@ void BenchmarkOptions::validate() const {
   if (!(duration > dT) || !std::isfinite(duration))
     throw std::invalid_argument("duration must be > dT, got " + std::to_string(duration));
   if (!(diverge > 0)) throw std::invalid_argument("diverge must be > 0");
+  if (!(delay <= kMaxDelayS)) {
+    std::ostringstream os;
+    os << "delay must be at most " << kMaxDelayS << " s, got " << delay;
+    throw std::invalid_argument(os.str());
+  }
   rc::DelaySteps(delay, dT, "delay");
 }
 

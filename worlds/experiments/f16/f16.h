@@ -28,6 +28,12 @@ enum class LqrError {
 };
 const char* LqrErrorName(LqrError e);
 
+// The longest input delay the benchmark is flown at [s]: the top of
+// CriticalDelay's search, past the fixed gains' critical delays (120 ms
+// baseline, 700 ms LQR*; worlds/f16/RESULTS.md); the thesis's tables are at
+// 0.08 and 0.25 s.
+inline constexpr double kMaxDelayS = 1.5;
+
 struct BenchmarkOptions {
   double dT = 0.01;        // s, controller (and simulation) step; every delay must be a multiple
   double duration = 40.0;  // s, simulated time per run
@@ -88,7 +94,7 @@ std::pair<Eigen::RowVectorXd, Eigen::RowVectorXd> LqrRoundingRange();
 // Smallest delay on a grid of `step` s (up to `max_delay`) at which the fixed
 // gain `K_x` (lqr_star: on the true plant as designed) leaves the alpha command
 // unbounded: |alpha| > 0.5 rad within `duration` s. Returns < 0 if none.
-double CriticalDelay(bool lqr_star, double step = 0.01, double max_delay = 1.5, double duration = 120.0);
+double CriticalDelay(bool lqr_star, double step = 0.01, double max_delay = kMaxDelayS, double duration = 120.0);
 
 // Free parameters of a table 4.1 law, in the order the tuner sees them.
 std::vector<std::string> FreeParameters(control::Law law);
