@@ -36,26 +36,23 @@ constexpr double kDownCommandM = 0.30;
 
 namespace {
 
-// "hit <what> at <speed> m/s" for the first contact of `body` faster than
-// speed_mps, or "".
-std::string ContactCause(const engine::PhysicsWorld& world, engine::BodyHandle body, double speed_mps) {
-  for (const auto& c : world.contacts()) {
-    if (!(c.a == body) && !(c.b == body)) continue;
-    if (c.approach_speed_mps > speed_mps) {
-      const engine::BodyHandle other = (c.a == body) ? c.b : c.a;
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "hit %s at %.2f m/s", world.name(other).c_str(), c.approach_speed_mps);
-      return buf;
-    }
-  }
-  return "";
+// "hit <what> at <speed> m/s" for contact c as seen from `body`.
+std::string ContactCause(const engine::PhysicsWorld& world, const engine::Contact& c, engine::BodyHandle body) {
+  const engine::BodyHandle other = (c.a == body) ? c.b : c.a;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "hit %s at %.2f m/s", world.name(other).c_str(), c.approach_speed_mps);
+  return buf;
 }
 
 // "tilt <angle> deg beyond <limit> deg" if the body's z axis is tilted
-// beyond limit_deg from the vertical, or "".
-std::string TiltCause(const engine::BodyState& s, double limit_deg) {
+// beyond limit_deg from the vertical, or "". cos_clear: a cosine above which
+// the tilt is surely within the limit (NAN: none), so that the arc cosine is
+// taken only near or beyond the limit.
+std::string TiltCause(const engine::BodyState& s, double limit_deg, double cos_clear) {
   const double tilt_limit = limit_deg * M_PI / 180.0;
-  const double tilt = std::acos(std::clamp((s.q_WB * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
+  const double z = (s.q_WB * Eigen::Vector3d::UnitZ()).z();
+  if (z > cos_clear) return "";  // never true for NaN: the test below decides as before
+  const double tilt = std::acos(std::clamp(z, -1.0, 1.0));
   if (!(tilt > tilt_limit)) return "";  // NaN too: the watchdog, not a crash, reports it
   char buf[96];
   std::snprintf(buf, sizeof buf, "tilt %.1f deg beyond %.1f deg", tilt * 180 / M_PI, limit_deg);
@@ -66,18 +63,39 @@ std::string TiltCause(const engine::BodyState& s, double limit_deg) {
 
 void Simulation::check_crashes() {
   const double t = time_s();
+  // Each body's first contact faster than the crash speed, in the order of
+  // world_.contacts(): one pass over the contacts instead of one per vehicle.
+  const std::vector<engine::Contact>& contacts = world_.contacts();
+  if (!contacts.empty()) {
+    first_fast_contact_.assign(world_.num_bodies(), -1);
+    for (size_t k = 0; k < contacts.size(); ++k) {
+      const engine::Contact& c = contacts[k];
+      if (!(c.approach_speed_mps > spec_.crash.speed_mps)) continue;
+      for (const engine::BodyHandle h : {c.a, c.b})
+        if (h.valid() && h.id < world_.num_bodies() && first_fast_contact_[h.id] < 0)
+          first_fast_contact_[h.id] = static_cast<int>(k);
+    }
+  }
+  // cos(limit) with a margin far above the rounding of cos and acos: a body
+  // whose z axis has a larger vertical component is within the limit, and
+  // TiltCause returns "" for it without the arc cosine, as it would with it.
+  const double tilt_limit = spec_.crash.tilt_deg * M_PI / 180.0;
+  const double cos_clear = (tilt_limit >= 0.0 && tilt_limit < 3.0) ? std::cos(tilt_limit) + 1e-9 : NAN;
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = *vehicles_[i];
     if (v.state.crashed) continue;
     std::string cause;
     if (v.model.dynamics == vehicles::Dynamics::Bullet) {
-      cause = ContactCause(world_, v.model.body, spec_.crash.speed_mps);
+      const int id = v.model.body.id;
+      if (!contacts.empty() && id >= 0 && id < static_cast<int>(first_fast_contact_.size()) &&
+          first_fast_contact_[id] >= 0)
+        cause = ContactCause(world_, contacts[first_fast_contact_[id]], v.model.body);
     } else if (v.state.floor_impact_mps > spec_.crash.speed_mps) {  // the models' floor (vehicles/dynamics.h)
       char buf[96];
       std::snprintf(buf, sizeof buf, "hit floor at %.2f m/s", v.state.floor_impact_mps);
       cause = buf;
     }
-    if (cause.empty()) cause = TiltCause(v.body_state(world_), spec_.crash.tilt_deg);
+    if (cause.empty()) cause = TiltCause(v.body_state(world_), spec_.crash.tilt_deg, cos_clear);
     if (cause.empty()) continue;
     v.state.crashed = true;  // the flight ends: motors off, the body stays in the world
     v.state.command_N.setZero();

@@ -278,6 +278,7 @@ class Simulation {
   std::vector<Eigen::Vector3d> centres_;          // vehicle positions at the last query [m]
   int floor_id_ = -1;
   int num_static_ = 0;                            // collision ids below this are the room and obstacles
+  std::vector<int> first_fast_contact_;           // check_crashes' scratch: per body, its first fast contact (-1: none)
   std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/sim/watchdog.h)
   StepProfile* profile_ = nullptr;
 };

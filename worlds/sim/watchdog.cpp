@@ -1,13 +1,17 @@
 #include "worlds/sim/watchdog.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 
 namespace raven::worlds {
 namespace {
 
 // Records the first bad entry of a vector or matrix as name(i) / name(i,j).
+// The names are C strings: a std::string is built only for a fault, never
+// for the check itself (this runs for every vehicle after every physics step).
 struct Checker {
   std::optional<Fault>& out;
   int vehicle;
@@ -15,7 +19,17 @@ struct Checker {
   double t_s;
   long long step;
 
-  bool bad(double v, double bound) const { return !std::isfinite(v) || std::abs(v) > bound; }
+  static bool bad(double v, double bound) { return !std::isfinite(v) || std::abs(v) > bound; }
+  // True when no entry of p[0..n) is bad: |v| <= bound and finite for all
+  // of them (NaN fails the comparison, an infinity fails the DBL_MAX clamp),
+  // without a branch per entry. It decides exactly as bad() does, so the
+  // per-entry search below runs only to name a fault.
+  static bool all_good(const double* p, Eigen::Index n, double bound) {
+    const double lim = std::min(bound, std::numeric_limits<double>::max());
+    bool ok = true;
+    for (Eigen::Index i = 0; i < n; ++i) ok &= (std::abs(p[i]) <= lim);
+    return ok;
+  }
   void hit(const std::string& variable, double v, double bound) const {
     Fault f;
     f.vehicle = vehicle;
@@ -29,15 +43,19 @@ struct Checker {
   }
   // Named entries (x, y, z or T1..T4).
   template <typename Vec>
-  bool named(const std::string& what, const Vec& v, const char* const* names, double bound) const {
+  bool named(const char* what, const Vec& v, const char* const* names, double bound) const {
     for (int i = 0; i < v.size(); ++i)
       if (bad(v[i], bound)) {
-        hit(what + "." + names[i], v[i], bound);
+        hit(std::string(what) + "." + names[i], v[i], bound);
         return true;
       }
     return false;
   }
-  bool matrix(const std::string& what, const Eigen::MatrixXd& m, double bound) const {
+  // Any dense Eigen object (a vector is read in place, not copied into a MatrixXd).
+  template <typename Mat>
+  bool matrix(const char* what, const Mat& m, double bound) const {
+    static_assert(!(Mat::Flags & Eigen::RowMajorBit), "column-major storage: data() in (r, c) order below");
+    if (all_good(m.data(), m.size(), bound)) return false;  // contiguous: data() holds every entry
     for (Eigen::Index c = 0; c < m.cols(); ++c)
       for (Eigen::Index r = 0; r < m.rows(); ++r)
         if (bad(m(r, c), bound)) {
