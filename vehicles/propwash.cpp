@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/plane_grid.h"
+
 namespace raven::vehicles {
 
 namespace {
@@ -89,15 +91,37 @@ Eigen::Vector3d WakeVelocityAt(const PropwashConfig& cfg, const std::vector<Roto
   return v;
 }
 
-Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+namespace {
+
+// Scratch reused across calls (this runs every physics step); one set per
+// thread, so concurrent simulations do not share it.
+struct WakeScratch {
+  std::vector<Eigen::Vector3d> axis, centre, gaxis;
+  std::vector<double> v_h, rho, gradius, reach;
+  std::vector<int> group, ids, count;
+  std::vector<char> gsame;
+  std::vector<std::vector<int>> members, sources;
+  engine::PlaneGrid grid;
+};
+
+WakeScratch& Scratch() {
+  thread_local WakeScratch s;
+  return s;
+}
+
+// The broad phase of WakeSpeedAt: per rotor its unit axis, v_h and vehicle
+// group; per group the source rotors (ascending) whose wake may reach its
+// disks. all_pairs: every pair of groups through the vehicle-level test (the
+// reference), else only those the spatial filter leaves. True if any group
+// has a source.
+bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, bool all_pairs, WakeScratch& sc) {
   const int n = static_cast<int>(rotors.size());
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
-  if (!cfg.enabled) return w;
-  // Scratch reused across calls (this runs every physics step); one set per
-  // thread, so concurrent simulations do not share it.
-  thread_local std::vector<Eigen::Vector3d> axis, centre;
-  thread_local std::vector<double> v_h, rho;
-  thread_local std::vector<int> group, ids, count;
+  auto &axis = sc.axis, &centre = sc.centre, &gaxis = sc.gaxis;
+  auto &v_h = sc.v_h, &rho = sc.rho, &gradius = sc.gradius, &reach = sc.reach;
+  auto &group = sc.group, &ids = sc.ids, &count = sc.count;
+  auto& gsame = sc.gsame;
+  auto &members = sc.members, &sources = sc.sources;
+  auto& grid = sc.grid;
   axis.resize(n);
   v_h.resize(n);
   group.resize(n);
@@ -134,7 +158,6 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   for (int i = 0; i < n; ++i)
     rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
   // sources[g]: the source rotors j (ascending) whose wake may reach group g.
-  thread_local std::vector<std::vector<int>> sources;
   sources.resize(ng);
   for (auto& l : sources) l.clear();
   bool any_near = false;
@@ -147,10 +170,6 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   // O(vehicles^2) instead of O(rotors x vehicles). kSlack keeps rounding on
   // the side of running the per-rotor test.
   constexpr double kSlack = 1e-9;  // [m]
-  thread_local std::vector<std::vector<int>> members;
-  thread_local std::vector<Eigen::Vector3d> gaxis;
-  thread_local std::vector<double> gradius;
-  thread_local std::vector<char> gsame;
   members.resize(ng);
   for (auto& m : members) m.clear();
   gaxis.assign(ng, Eigen::Vector3d::Zero());
@@ -163,33 +182,94 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     members[h].push_back(j);
     gradius[h] = std::max(gradius[h], rotors[j].radius_m);
   }
-  for (int h = 0; h < ng; ++h) {
-    for (int g = 0; g < ng; ++g) {
-      if (g == h) continue;
-      if (gsame[h]) {
-        const Eigen::Vector3d D = centre[g] - centre[h];
-        const Eigen::Vector3d& a = gaxis[h];
-        const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
-        if (S <= 0.0) continue;
-        // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
-        const double T = cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
-        if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) continue;
-      }
-      for (const int j : members[h]) {
-        if (v_h[j] <= 0.0) continue;
-        const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
-        const double s_max = -d.dot(axis[j]) + rho[g];
-        if (s_max <= 0.0) continue;
-        const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
-        if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
-        sources[g].push_back(j);
-        any_near = true;
-      }
+  // Spatial filter over the vehicle-level pre-test, so that a source group
+  // is tested only against the groups horizontally near it: O(vehicles)
+  // pairs instead of O(vehicles^2). For a rigid source group h (axis a,
+  // a_z > B = k S_r) the pre-test passes only if S > 0 and |D_perp| < T,
+  // where with u = -D.a, c0 = rho_h + rho_max + slack, B = k S_r and
+  // A = k gradius_h + (B + 1) c0: S = u + c0 > 0 and T <= A + B u. Then
+  // u > -c0, and for u >= 0, u a_z = -D_z + D_perp.z < (c_h.z - z_min) + A
+  // + B u, so u < U = (c_h.z - z_min + A) / (a_z - B); hence |D| <
+  // max(U, c0) (1 + B) + A = reach_h, which bounds the horizontal distance.
+  // Groups beyond reach_h fail the pre-test, so skipping them skips no
+  // source: the lists below are those of the all-pairs loop (tests/vehicles/
+  // test_propwash.cpp checks this on random configurations).
+  double z_min = INFINITY, rho_max = 0.0;
+  for (int g = 0; g < ng; ++g) {
+    z_min = std::min(z_min, centre[g].z());
+    rho_max = std::max(rho_max, rho[g]);
+  }
+  reach.assign(ng, INFINITY);
+  const double B = cfg.cutoff_widths * cfg.spreading_rate;
+  double cell = INFINITY;
+  for (int h = 0; h < ng && !all_pairs; ++h) {
+    const double a_z = gaxis[h].z();
+    if (!gsame[h] || !(a_z - B > 1e-3)) continue;  // tilted past the cone's half-angle (or mixed axes): all groups
+    const double c0 = rho[h] + rho_max + kSlack;
+    const double A = cfg.cutoff_widths * gradius[h] + (B + 1.0) * c0;
+    const double U = std::max((centre[h].z() - z_min + A) / (a_z - B), c0);
+    reach[h] = (U * (1.0 + B) + A) * (1.0 + 1e-9) + 1e-6;  // margin over the rounding of the pre-test
+    cell = std::min(cell, reach[h]);
+  }
+  if (std::isfinite(cell)) grid.build(centre, cell);
+  auto test_pair = [&](int h, int g) {
+    if (g == h) return;
+    if (gsame[h]) {
+      const Eigen::Vector3d D = centre[g] - centre[h];
+      const Eigen::Vector3d& a = gaxis[h];
+      const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
+      if (S <= 0.0) return;
+      // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
+      const double T = cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
+      if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) return;
     }
+    for (const int j : members[h]) {
+      if (v_h[j] <= 0.0) continue;
+      const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
+      const double s_max = -d.dot(axis[j]) + rho[g];
+      if (s_max <= 0.0) continue;
+      const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
+      if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
+      sources[g].push_back(j);
+      any_near = true;
+    }
+  };
+  for (int h = 0; h < ng; ++h) {
+    // A group none of whose rotors blows (v_h = 0: motors off) is no source.
+    bool blows = false;
+    for (const int j : members[h]) blows = blows || v_h[j] > 0.0;
+    if (!blows) continue;
+    // For each g, sources[g] receives h's rotors in ascending h, then j,
+    // whatever order the groups g are visited in.
+    if (std::isfinite(reach[h])) grid.for_each_near(centre[h], reach[h], [&](int g) { test_pair(h, g); });
+    else
+      for (int g = 0; g < ng; ++g) test_pair(h, g);
   }
   // Ascending source order, as the sums below were always taken.
   for (auto& l : sources)
     if (!std::is_sorted(l.begin(), l.end())) std::sort(l.begin(), l.end());
+  return any_near;
+}
+
+}  // namespace
+
+std::vector<std::vector<int>> WakeSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
+                                          bool all_pairs) {
+  WakeScratch& sc = Scratch();
+  FindSources(cfg, rotors, all_pairs, sc);
+  return sc.sources;
+}
+
+Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+  const int n = static_cast<int>(rotors.size());
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+  if (!cfg.enabled) return w;
+  WakeScratch& sc = Scratch();
+  const bool any_near = FindSources(cfg, rotors, false, sc);
+  const auto& axis = sc.axis;
+  const auto& group = sc.group;
+  const auto& v_h = sc.v_h;
+  const auto& sources = sc.sources;
   if (!any_near) return w;  // no vehicle in another's wake
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {

@@ -72,6 +72,15 @@ Eigen::Vector3d WakeVelocityAt(const PropwashConfig& cfg, const std::vector<Roto
 // Wakes blowing against the disk's axis (cos < 0) are ignored.
 Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors);
 
+// WakeSpeedAt's broad phase: for each vehicle (in the order its rotors
+// first appear in `rotors`), the source rotors of other vehicles, ascending,
+// whose wake may reach its disks; the sums run over these only. all_pairs:
+// every pair of vehicles goes through the vehicle-level test (the reference
+// the spatial filter must match exactly), else only the pairs a horizontal
+// grid leaves (O(vehicles) for a formation). For tests and diagnostics.
+std::vector<std::vector<int>> WakeSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
+                                          bool all_pairs = false);
+
 // T'/T of a rotor with hover induced velocity v_h in an axial inflow w >= 0,
 // constant shaft power (momentum theory in climb): in (0, 1], 1 at w = 0.
 double ThrustFactor(double w_mps, double v_h_mps);

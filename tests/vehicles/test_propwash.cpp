@@ -1,7 +1,9 @@
 // Prop-wash: round-jet wake of a rotor and the thrust it costs a lower rotor.
 #include "vehicles/propwash.h"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -209,6 +211,44 @@ TEST(Propwash, HubOnlySamplingAndBadConfig) {
   b = PropwashConfig{};
   b.cutoff_widths = 0.0;
   expect_field(b, "cutoff_widths");
+}
+
+
+// The spatial filter of WakeSpeedAt's broad phase (a horizontal grid with a
+// reach per source vehicle) must leave exactly the sources of the all-pairs
+// vehicle-level test: formations, stacks, wide and tight spreads, tilted
+// and upside-down vehicles, motors off, mixed rotor radii, interleaved rotors.
+TEST(Propwash, SpatialFilterFindsTheSameSourcesAsAllPairs) {
+  std::mt19937_64 rng(1717);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const PropwashConfig cfg;
+  int with_sources = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int nv = 2 + static_cast<int>(u(rng) * 70);
+    const double spread = trial % 4 == 0 ? 1.0 : trial % 4 == 1 ? 5.0 : trial % 4 == 2 ? 20.0 : 60.0;
+    const double height = trial % 3 == 0 ? 0.2 : trial % 3 == 1 ? 3.0 : 15.0;
+    std::vector<RotorDisk> rotors;
+    for (int v = 0; v < nv; ++v) {
+      Eigen::Vector3d c(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5), height * u(rng));
+      if (v > 0 && u(rng) < 0.3) {  // stacked over or under an earlier vehicle
+        c.head<2>() = rotors[4 * static_cast<int>(u(rng) * v)].p_W.head<2>() + 0.3 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
+      }
+      const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);  // some past 70 deg, some upside down
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
+      const Eigen::Matrix3d R = q.toRotationMatrix();
+      const double arm = 0.1 + 0.3 * u(rng), radius = 0.05 + 0.2 * u(rng);
+      const bool off = u(rng) < 0.1;
+      const Eigen::Vector3d arms[4] = {{arm, 0, 0}, {0, arm, 0}, {-arm, 0, 0}, {0, -arm, 0}};
+      for (int k = 0; k < 4; ++k)
+        rotors.push_back(RotorDisk{c + R * arms[k], R.col(2), off ? 0.0 : 1.0 + 5.0 * u(rng), radius, v});
+    }
+    if (trial % 10 == 9) std::shuffle(rotors.begin(), rotors.end(), rng);  // a vehicle's rotors not together
+    const auto filtered = WakeSources(cfg, rotors), all = WakeSources(cfg, rotors, true);
+    ASSERT_EQ(filtered, all) << "trial " << trial << ", " << nv << " vehicles";
+    for (const auto& l : all) with_sources += !l.empty();
+  }
+  EXPECT_GT(with_sources, 400);  // the configurations do put vehicles in others' wakes
 }
 
 }  // namespace
