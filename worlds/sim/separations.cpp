@@ -8,7 +8,10 @@
 // touching, and whose bound is no smaller than every minimum its distance
 // could lower cannot change any figure or event, so its FCL distance is not
 // computed: the results are exactly those of the all-pairs loop, with O(N)
-// FCL queries once the minima are known instead of N(N-1)/2.
+// FCL queries once the minima are known instead of N(N-1)/2. The bounds
+// themselves are taken only for the pairs a horizontal grid of the centres
+// (engine::PlaneGrid) leaves, so the broad phase is O(N) too
+// (collect_pair_candidates, seed_vehicle_minimum).
 #include <algorithm>
 #include <cmath>
 
@@ -32,8 +35,13 @@ double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const
 void Simulation::query_separations() {
   update_collision_poses();
   seed_vehicle_minimum();
+  collect_pair_candidates();
+  // The all-pairs loop's order (i, then j > i, then i's statics), over the
+  // pairs the broad phase leaves: every other pair would be pruned below.
+  size_t k = 0;
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    for (size_t j = i + 1; j < vehicles_.size(); ++j) separate_vehicles(i, j);
+    for (; k < pair_candidates_.size() && pair_candidates_[k].first == i; ++k)
+      separate_vehicles(i, pair_candidates_[k].second);
     separate_from_statics(i);
   }
   if (d_min_now_ < swarm_.d_min_m) {
@@ -51,19 +59,81 @@ void Simulation::update_collision_poses() {
   }
 }
 
+namespace {
+// Margin of the grid's reach over the exact bounds [m]: far above the
+// rounding of centre differences and norms in a room of metres.
+constexpr double kGridMargin = 1e-6;
+}  // namespace
+
 // d_min(t) starts from the pair with the smallest bound (an exact distance,
-// so an upper bound of the minimum that prunes from the start).
+// so an upper bound of the minimum that prunes from the start): the first
+// such pair in (i, j) order, as the all-pairs loop found it, found through a
+// horizontal grid of the centres. A pair the grid does not visit is more
+// than `reach` apart, so its bound exceeds reach - 2 r_max - slack; once the
+// best visited bound is below that, no unvisited pair can be smaller or
+// equal, else the reach doubles (and finally covers every pair).
 void Simulation::seed_vehicle_minimum() {
   d_min_now_ = INFINITY;
-  double best = INFINITY;
-  size_t bi = 0, bj = 0;
-  for (size_t i = 0; i < vehicles_.size(); ++i)
-    for (size_t j = i + 1; j < vehicles_.size(); ++j) {
-      const double lb = vehicle_pair_bound(i, j);
-      if (lb < best) best = lb, bi = i, bj = j;
+  const size_t n = vehicles_.size();
+  if (n < 2) return;
+  double r_max = 0.0, lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
+  for (size_t i = 0; i < n; ++i) {
+    r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
+    lo_x = std::min(lo_x, centres_[i].x()), hi_x = std::max(hi_x, centres_[i].x());
+    lo_y = std::min(lo_y, centres_[i].y()), hi_y = std::max(hi_y, centres_[i].y());
+  }
+  // About one vehicle per cell: the spacing of n points spread over their box.
+  const double spacing = std::sqrt((hi_x - lo_x) * (hi_y - lo_y) / n) + (hi_x - lo_x + hi_y - lo_y) / n;
+  double reach = std::max(2.0 * r_max + kSlack, spacing);
+  pair_grid_.build(centres_, reach);
+  for (int pass = 0;; ++pass) {
+    if (pass == 4 || !std::isfinite(reach)) reach = INFINITY;  // every pair
+    double best = INFINITY;
+    size_t bi = 0, bj = 0;
+    for (size_t i = 0; i < n; ++i)
+      pair_grid_.for_each_near(centres_[i], reach, [&](int jj) {
+        const size_t j = static_cast<size_t>(jj);
+        if (j <= i) return;
+        const double lb = vehicle_pair_bound(i, j);
+        if (lb < best || (lb == best && (i < bi || (i == bi && j < bj)))) best = lb, bi = i, bj = j;
+      });
+    if (reach == INFINITY || best < reach - 2.0 * r_max - kSlack - kGridMargin) {
+      if (std::isfinite(best))
+        d_min_now_ = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
+      return;
     }
-  if (std::isfinite(best))
-    d_min_now_ = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
+    reach *= 2.0;
+  }
+}
+
+// The vehicle pairs separate_vehicles() may not prune, in (i, j) order: a
+// pair is pruned when its bound is positive and no smaller than d_min now
+// and each vehicle's minima, and it was not touching. Those values only fall
+// during a query, so a pair whose bound is positive and at least d_min (as
+// seeded) and both vehicles' minima at the start is pruned whenever it
+// comes; such a pair has centres at least max(d_min, M_i, M_j, 0) + r_i +
+// r_j + slack apart (M: the larger of a vehicle's two minima). The grid
+// visits, from each vehicle i, every vehicle within max(d_min, M_i, 0) +
+// r_i + r_max + slack (and a margin), so each pair that may not be pruned
+// is visited from one of its two ends; the pairs touching now are added.
+void Simulation::collect_pair_candidates() {
+  pair_candidates_.clear();
+  const size_t n = vehicles_.size();
+  if (n < 2) return;
+  double r_max = 0.0;
+  for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
+  for (size_t i = 0; i < n; ++i) {
+    const VehicleMetrics& m = metrics_[i];
+    const double M = std::max({d_min_now_, m.min_vehicle_separation_m, m.min_separation_m, 0.0});
+    const double reach = M + vehicles_[i]->model.bound_radius_m + r_max + kSlack + kGridMargin;
+    pair_grid_.for_each_near(centres_[i], reach, [&](int jj) {
+      const size_t j = static_cast<size_t>(jj);
+      if (j != i) pair_candidates_.emplace_back(std::min(i, j), std::max(i, j));
+    });
+  }
+  for (const auto& p : touching_vehicles_) pair_candidates_.push_back(p);
+  std::sort(pair_candidates_.begin(), pair_candidates_.end());
+  pair_candidates_.erase(std::unique(pair_candidates_.begin(), pair_candidates_.end()), pair_candidates_.end());
 }
 
 // Lower bound of the distance between vehicles i and j: their centres'
@@ -89,6 +159,8 @@ void Simulation::separate_vehicles(size_t i, size_t j) {
   record_nearest(i, b, d);
   record_nearest(j, a, d);
   record_contact(i, b, true, d);
+  if (d <= 0.0) touching_vehicles_.insert({i, j});  // as touching_[{a, b}], for collect_pair_candidates
+  else touching_vehicles_.erase({i, j});
 }
 
 // Vehicle i against the obstacles and walls (the floor is a landing, not a

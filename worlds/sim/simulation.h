@@ -16,6 +16,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@
 #include "engine/delay_line.h"
 #include "engine/log.h"
 #include "engine/physics_world.h"
+#include "engine/plane_grid.h"
 #include "engine/random.h"
 #include "engine/schedule.h"
 #include "vehicles/failures.h"
@@ -243,6 +245,7 @@ class Simulation {
   void query_separations();
   void update_collision_poses();
   void seed_vehicle_minimum();
+  void collect_pair_candidates();
   void separate_vehicles(size_t i, size_t j);
   void separate_from_statics(size_t i);
   double vehicle_pair_bound(size_t i, size_t j) const;
@@ -276,6 +279,9 @@ class Simulation {
   std::vector<int> obstacle_ids_;                 // collision ids of obstacles
   std::vector<StaticBound> static_bounds_;        // by collision id, below num_static_
   std::vector<Eigen::Vector3d> centres_;          // vehicle positions at the last query [m]
+  std::set<std::pair<size_t, size_t>> touching_vehicles_;  // vehicle pairs (i < j) in contact now
+  engine::PlaneGrid pair_grid_;                   // query_separations' broad phase over centres_
+  std::vector<std::pair<size_t, size_t>> pair_candidates_;  // its scratch: the pairs (i < j) it leaves
   int floor_id_ = -1;
   int num_static_ = 0;                            // collision ids below this are the room and obstacles
   std::vector<int> first_fast_contact_;           // check_crashes' scratch: per body, its first fast contact (-1: none)
