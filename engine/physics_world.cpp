@@ -48,11 +48,26 @@ struct PhysicsWorld::Impl {
   std::vector<std::unique_ptr<btRigidBody>> bodies;
   std::vector<std::string> names;
   std::vector<Eigen::Vector3d> v_before;  // velocities at the start of the step
+  // Each body's state as state() returns it, read off Bullet once per step
+  // (callers read a vehicle's state several times a step; the quaternion
+  // from the basis is the costly part). Static bodies never move: read once.
+  std::vector<BodyState> states;
+  std::vector<int> dynamic_ids;
   std::vector<Contact> contacts;
   long long steps = 0;
 
   ~Impl() {
     for (auto& b : bodies) world.removeRigidBody(b.get());
+  }
+  static BodyState Read(const btRigidBody& body) {
+    const btTransform& X = body.getWorldTransform();
+    const btQuaternion q = X.getRotation();
+    BodyState s;
+    s.p_WB = FromBt(X.getOrigin());
+    s.q_WB = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+    s.v_WB_W = FromBt(body.getLinearVelocity());
+    s.w_WB_W = FromBt(body.getAngularVelocity());
+    return s;
   }
   btRigidBody& body(BodyHandle h) const {
     if (h.id < 0 || h.id >= static_cast<int>(bodies.size()))
@@ -113,6 +128,8 @@ BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
   impl_->bodies.push_back(std::move(body));
   impl_->names.push_back(def.name);
   impl_->v_before.emplace_back(Eigen::Vector3d::Zero());
+  impl_->states.push_back(Impl::Read(*impl_->bodies.back()));
+  if (def.mass_kg > 0) impl_->dynamic_ids.push_back(id);
   return BodyHandle{id};
 }
 
@@ -139,6 +156,7 @@ void PhysicsWorld::step() {
     impl_->v_before[i] = FromBt(impl_->bodies[i]->getLinearVelocity());
   impl_->world.stepSimulation(impl_->config.dt_s, 0);  // exactly one step of dt
   ++impl_->steps;
+  for (const int id : impl_->dynamic_ids) impl_->states[id] = Impl::Read(*impl_->bodies[id]);
 
   // Touching pairs, with the normal speed at which they approached.
   impl_->contacts.clear();
@@ -161,15 +179,8 @@ void PhysicsWorld::step() {
 }
 
 BodyState PhysicsWorld::state(BodyHandle b) const {
-  const btRigidBody& body = impl_->body(b);
-  const btTransform& X = body.getWorldTransform();
-  const btQuaternion q = X.getRotation();
-  BodyState s;
-  s.p_WB = FromBt(X.getOrigin());
-  s.q_WB = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
-  s.v_WB_W = FromBt(body.getLinearVelocity());
-  s.w_WB_W = FromBt(body.getAngularVelocity());
-  return s;
+  impl_->body(b);  // throws for an invalid handle
+  return impl_->states[b.id];
 }
 
 const std::vector<Contact>& PhysicsWorld::contacts() const { return impl_->contacts; }
