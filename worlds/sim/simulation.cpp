@@ -18,7 +18,9 @@ void Simulation::inject_force(int i, const Eigen::Vector3d& f_B) {
   vehicles_.at(i)->state.force_injected = true;
 }
 vehicles::InnerLoopState* Simulation::mutable_inner_state(int i) {
-  return vehicles_.at(i)->model.loop ? &vehicles_.at(i)->state.loop : nullptr;
+  if (!vehicles_.at(i)->model.loop) return nullptr;
+  vehicles_[i]->state.law_exposed = true;  // it may change at any time from now: the watchdog checks it every step
+  return &vehicles_[i]->state.loop;
 }
 engine::BodyState Simulation::vehicle_state(int i) const { return vehicles_.at(i)->body_state(world_); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->state.rotors; }

@@ -68,9 +68,15 @@ std::optional<Fault> Simulation::check_state() const {
   const long long step = std::llround(time_s() / spec_.dt_s);
   for (int i = 0; i < num_vehicles(); ++i) {
     const engine::BodyState body = vehicle_state(i);
-    const VehicleState& vs = vehicles_[i]->state;
-    const VehicleReading r{body, rotor_state(i), rotor_command(i), inner_state(i), vs.control_U, vs.cmd};
+    VehicleState& vs = vehicles_[i]->state;  // the law_good memo only (internal/vehicle.h)
+    // A law state found good and not written since (the law runs at the
+    // controller rate) is good again: read as hover_pd's absent state, which
+    // CheckVehicle treats exactly as a law state without a bad entry.
+    const bool law_known_good = vs.law_good && !vs.law_exposed;
+    const VehicleReading r{body, rotor_state(i), rotor_command(i), law_known_good ? nullptr : inner_state(i),
+                           vs.control_U, vs.cmd};
     if (auto f = CheckVehicle(i, spec_.vehicles[i].name, r, time_s(), step)) return f;
+    vs.law_good = true;
   }
   return std::nullopt;
 }

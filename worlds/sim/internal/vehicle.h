@@ -49,6 +49,13 @@ struct VehicleState {
   double low_since_s = NAN;    // start of the current stretch on the floor under a flight command [s]
   bool failure_reported = false;
   bool fault_reported = false;
+  // The watchdog's memo of the inner loop's state (step.cpp, check_state):
+  // law_good once a check found it good, cleared whenever the law runs
+  // (control.cpp); law_exposed once mutable_inner_state() handed it out, after
+  // which it is checked every step. While law_good and not exposed, the
+  // state is the one already found good, so the check of it is skipped.
+  bool law_good = false;
+  bool law_exposed = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
   // Under nonlinear and linear dynamics (vehicles/dynamics.h): the state the
