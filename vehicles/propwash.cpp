@@ -202,7 +202,9 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
   reach.assign(ng, INFINITY);
   const double B = cfg.cutoff_widths * cfg.spreading_rate;
   double cell = INFINITY;
-  for (int h = 0; h < ng && !all_pairs; ++h) {
+  // A few vehicles test every pair faster than a grid is built.
+  constexpr int kGridMinVehicles = 12;
+  for (int h = 0; h < ng && !all_pairs && ng >= kGridMinVehicles; ++h) {
     const double a_z = gaxis[h].z();
     if (!gsame[h] || !(a_z - B > 1e-3)) continue;  // tilted past the cone's half-angle (or mixed axes): all groups
     const double c0 = rho[h] + rho_max + kSlack;

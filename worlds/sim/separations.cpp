@@ -63,6 +63,8 @@ namespace {
 // Margin of the grid's reach over the exact bounds [m]: far above the
 // rounding of centre differences and norms in a room of metres.
 constexpr double kGridMargin = 1e-6;
+// Below this many vehicles the grid is one cell (every pair, as cheap).
+constexpr size_t kGridMinVehicles = 12;
 }  // namespace
 
 // d_min(t) starts from the pair with the smallest bound (an exact distance,
@@ -85,7 +87,8 @@ void Simulation::seed_vehicle_minimum() {
   // About one vehicle per cell: the spacing of n points spread over their box.
   const double spacing = std::sqrt((hi_x - lo_x) * (hi_y - lo_y) / n) + (hi_x - lo_x + hi_y - lo_y) / n;
   double reach = std::max(2.0 * r_max + kSlack, spacing);
-  pair_grid_.build(centres_, reach);
+  pair_grid_.build(centres_, n < kGridMinVehicles ? INFINITY : reach);  // a few vehicles: one cell, every pair
+  if (pair_grid_.cells() == 1) reach = INFINITY;  // one cell answers every pair at once
   for (int pass = 0;; ++pass) {
     if (pass == 4 || !std::isfinite(reach)) reach = INFINITY;  // every pair
     double best = INFINITY;
