@@ -189,7 +189,10 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
   // where with u = -D.a, c0 = rho_h + rho_max + slack, B = k S_r and
   // A = k gradius_h + (B + 1) c0: S = u + c0 > 0 and T <= A + B u. Then
   // u > -c0, and for u >= 0, u a_z = -D_z + D_perp.z < (c_h.z - z_min) + A
-  // + B u, so u < U = (c_h.z - z_min + A) / (a_z - B); hence |D| <
+  // + B u, so u < U = (c_h.z - z_min + A) / (a_z - B); tighter, as D_perp
+  // is normal to a, |D_perp.z| <= |D_perp| sin(tilt) = |D_perp| s_t, so u <
+  // U = (c_h.z - z_min + A s_t) / (a_z - B s_t) (a level vehicle's wake
+  // reaches only the vehicles below it, and beside it within c0); hence |D| <
   // max(U, c0) (1 + B) + A = reach_h, which bounds the horizontal distance.
   // Groups beyond reach_h fail the pre-test, so skipping them skips no
   // source: the lists below are those of the all-pairs loop (tests/vehicles/
@@ -209,7 +212,10 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
     if (!gsame[h] || !(a_z - B > 1e-3)) continue;  // tilted past the cone's half-angle (or mixed axes): all groups
     const double c0 = rho[h] + rho_max + kSlack;
     const double A = cfg.cutoff_widths * gradius[h] + (B + 1.0) * c0;
-    const double U = std::max((centre[h].z() - z_min + A) / (a_z - B), c0);
+    // |D_perp.z| <= |D_perp| sin(tilt), as D_perp is normal to a (s_t: sin(tilt), rounded up).
+    const double s_t = std::sqrt(std::max(0.0, 1.0 - a_z * a_z)) + 1e-7;
+    if (!(a_z - B * s_t > 1e-3)) continue;
+    const double U = std::max((centre[h].z() - z_min + A * s_t) / (a_z - B * s_t), c0);
     reach[h] = (U * (1.0 + B) + A) * (1.0 + 1e-9) + 1e-6;  // margin over the rounding of the pre-test
     cell = std::min(cell, reach[h]);
   }
