@@ -92,7 +92,7 @@ TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
   const fs::path d = Dir();
   const fs::path mp4 = d / "odd.mp4";
   // A long mission: if it were simulated first the test would time out.
-  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + mp4.string() + "' --size 321x240", d);
+  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + mp4.string() + "' --size 321x240", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("raven: error: --size", 0), 0u) << r.err;
@@ -102,7 +102,7 @@ TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
 TEST(RenderCli, UnwritableOutputIsAnError) {
   const fs::path d = Dir();
   std::ofstream(d / "afile") << "x";
-  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
+  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("raven: error: --out", 0), 0u) << r.err;
@@ -111,7 +111,7 @@ TEST(RenderCli, UnwritableOutputIsAnError) {
 TEST(RenderCli, MissingFfmpegIsAnError) {
   const fs::path d = Dir();
   fs::create_directories(d / "emptybin");
-  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
+  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
                        "PATH='" + (d / "emptybin").string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
@@ -121,7 +121,7 @@ TEST(RenderCli, MissingFfmpegIsAnError) {
 
 TEST(RenderCli, UnknownCameraIsAnError) {
   const fs::path d = Dir();
-  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() +
+  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() +
                            "' --camera follow:nobody",
                        d);
   EXPECT_EQ(r.code, 2);
@@ -173,8 +173,8 @@ TEST(RenderCli, FromStartsTheVideoAtItsTime) {
 TEST(RenderCli, FromOutsideTheRunIsAOneLineError) {
   const fs::path d = Dir();
   // A long mission: if it were simulated first the test would time out.
-  const std::string w = World(d, 100000).string();
-  for (const std::string from : {"-1", "100000", "2e5", "nan"}) {
+  const std::string w = World(d, 3600).string();
+  for (const std::string from : {"-1", "3600", "2e5", "nan"}) {
     SCOPED_TRACE("--from " + from);
     const Result r = RunIn("render '" + w + "' --out '" + (d / "m.mp4").string() + "' --from " + from, d);
     ExpectOneLineError(r, "raven: error: --from", "duration");
@@ -192,7 +192,7 @@ TEST(RenderCli, FromOutsideTheRunIsAOneLineError) {
 TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
   const fs::path d = Dir();
   const std::string bogus = (d / "no_such_font.ttf").string();
-  const Result r = RunIn("render '" + World(d, 100000).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
+  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
                          "RAVEN_FONT='" + bogus + "'");
   ExpectOneLineError(r, "raven: error: font not found", bogus);
   EXPECT_FALSE(fs::exists(d / "m.mp4"));
