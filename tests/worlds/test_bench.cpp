@@ -56,7 +56,7 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
   }
   for (const char* s : {"physics", "mission", "ratio", "parts", "laws", "sweep", "memory", "peers"})
     EXPECT_TRUE(sections.count(s)) << s;
-  EXPECT_EQ(j["targets"].size(), 4u);
+  EXPECT_EQ(j["targets"].size(), 5u);  // issue 17's four and the 64-vehicle memory
   for (const auto& t : j["targets"]) EXPECT_TRUE(t["met"].is_boolean());
 }
 

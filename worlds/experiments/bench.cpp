@@ -580,9 +580,11 @@ json CheckTargets(const Bench& b) {
     std::printf("target %-48s %10.4g (goal %s %g): %s\n", name.c_str(), v, above ? ">=" : "<=", goal,
                 met ? "met" : ("missed by a factor " + std::to_string(above ? goal / v : v / goal)).c_str());
   };
-  target("pillar mission, 4 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 300, true);
-  target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.5, false);
-  target("64 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, N=64 on the circle"), 10, true);
+  // Issue 17's (issue 10's were 300x, 1.5 and 10x).
+  target("pillar mission, 4 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 350, true);
+  target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.3, false);
+  target("full step / physics-only step, 64 vehicles", b.find("ratio", "full step / physics-only step, N=64"), 1.5, false);
+  target("64 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, N=64 on the circle"), 25, true);
   const Figure* m64 = nullptr;
   for (const auto& f : b.figures)
     if (f.section == "memory" && f.name.rfind("peak RSS, 64-vehicle", 0) == 0) m64 = &f;
