@@ -62,15 +62,16 @@ TEST(Reproduce, RunFromTheSummaryAloneGivesTheSameStateHash) {
   EXPECT_EQ(a["overrides"], b["overrides"]);
 }
 
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
 TEST(Reproduce, AChangedSummaryIsNotReproducedAndSaysSo) {
   const std::string d = Dir();
   std::ofstream(d + "/w.yaml") << kWorld;
   ASSERT_EQ(Raven("run " + d + "/w.yaml -q --set duration=0.3 --out " + d + "/a", d).code, 0);
-  nlohmann::json j;
-  {
-    std::ifstream in(d + "/a/summary.json");
-    j = nlohmann::json::parse(in);
-  }
+  nlohmann::json j = ReadJson(d + "/a/summary.json");
   j["seed"] = 6;  // other noise draws: another trajectory
   std::ofstream(d + "/edited.json") << j.dump(2);
   const Result r = Raven("run " + d + "/edited.json -q --out " + d + "/b", d);
@@ -110,11 +111,7 @@ TEST(Reproduce, AnEditedScenarioTextIsRefusedAgainstItsRecordedHash) {
   const std::string d = Dir();
   std::ofstream(d + "/w.yaml") << kWorld;
   ASSERT_EQ(Raven("run " + d + "/w.yaml -q --set duration=0.3 --out " + d + "/a", d).code, 0);
-  nlohmann::json j;
-  {
-    std::ifstream in(d + "/a/summary.json");
-    j = nlohmann::json::parse(in);
-  }
+  nlohmann::json j = ReadJson(d + "/a/summary.json");
   const std::string recorded_hash = j["scenario_hash"];
   j["scenario_text"] = "# only a comment\n" + j["scenario_text"].get<std::string>();
   std::ofstream(d + "/edited.json") << j.dump(2);

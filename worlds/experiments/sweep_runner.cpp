@@ -370,16 +370,14 @@ std::string OneLine(const std::string& s) {
   return out;
 }
 
+// engine::WriteAll over a pipe: false when the other end is gone.
 bool WriteAll(int fd, const void* p, size_t n) {
-  const char* b = static_cast<const char*>(p);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, b, n);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return false;
-    b += w;
-    n -= static_cast<size_t>(w);
+  try {
+    engine::WriteAll(fd, static_cast<const char*>(p), n, "the worker pipe");
+    return true;
+  } catch (const engine::WriteError&) {
+    return false;
   }
-  return true;
 }
 
 bool ReadAll(int fd, void* p, size_t n) {
