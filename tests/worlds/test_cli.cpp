@@ -501,3 +501,58 @@ TEST(Cli, AFullDiskIsExitOneNamingTheFileAndLeavesNoFinalNamedFile) {
     EXPECT_NE(ls.find("compare.md.partial\n"), std::string::npos) << ls;
   }
 }
+
+namespace {
+using namespace raven::testing_cli;
+
+std::string StateHash(const std::string& summary) {
+  const std::string s = Slurp(summary);
+  const size_t at = s.find("\"state_hash\": \"");
+  return at == std::string::npos ? "" : s.substr(at + 15, 16);
+}
+
+// Issue 16: the no-failure hover that sizes the dead-zones (3.19) is kept on
+// disk (engine/disk_cache.h), so `validate` and `run` of an adaptive law in
+// a new process do not fly it again. A run from the cache is the run that
+// computed it, bit for bit; the cache is really read (an edited value changes
+// the flight); RAVEN_CACHE_DIR=off computes and stores nothing.
+TEST(HoverCache, ARunFromTheCacheIsTheRunThatComputedIt) {
+  const std::string dir = TestDir("raven_hovercache"), cache = dir + "/cache";
+  const std::string args = "run '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac --set duration=8 -q --out '" + dir;
+  const std::string env = "RAVEN_CACHE_DIR='" + cache + "'";
+  ASSERT_EQ(RunIn(args + "/cold'", dir, env).code, 0) << Slurp(dir + "/err.txt");
+  std::vector<std::filesystem::path> entries;
+  for (const auto& f : std::filesystem::directory_iterator(cache)) entries.push_back(f.path());
+  ASSERT_EQ(entries.size(), 1u) << "one distinct vehicle, one hover";
+  EXPECT_EQ(entries[0].filename().string().rfind("hover-noise-", 0), 0u) << entries[0];
+  ASSERT_EQ(RunIn(args + "/warm'", dir, env).code, 0);
+  ASSERT_EQ(RunIn(args + "/off'", dir, "RAVEN_CACHE_DIR=off").code, 0);
+  const std::string cold = StateHash(dir + "/cold/summary.json");
+  ASSERT_EQ(cold.size(), 16u);
+  EXPECT_EQ(StateHash(dir + "/warm/summary.json"), cold);
+  EXPECT_EQ(StateHash(dir + "/off/summary.json"), cold);
+  // validate reads it too, and says the same.
+  const Result v = RunIn("validate '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac", dir, env);
+  EXPECT_EQ(v.code, 0) << v.err;
+
+  // An edited value is used as it is: proof that the warm run read the file.
+  std::string text = Slurp(entries[0].string());
+  const size_t at = text.find("\"value\":\"");
+  ASSERT_NE(at, std::string::npos) << text;
+  const size_t end = text.find('"', at + 9);
+  std::string zones;
+  for (int i = 0; i < 16; ++i) zones += std::string(i ? "," : "") + "0x1p+2";
+  text.replace(at + 9, end - at - 9, zones);
+  std::ofstream(entries[0], std::ios::trunc) << text;
+  ASSERT_EQ(RunIn(args + "/edited'", dir, env).code, 0);
+  EXPECT_NE(StateHash(dir + "/edited/summary.json"), cold);
+}
+
+TEST(HoverCache, OffStoresNothing) {
+  const std::string dir = TestDir("raven_hovercache");
+  const Result r = RunIn("validate '" + Src() + "/worlds/hover.yaml' --set vehicles.0.controller.type=cmrac", dir,
+                         "RAVEN_CACHE_DIR=off HOME='" + dir + "/home' XDG_CACHE_HOME=");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/home")) << "off means off, also for the default folder";
+}
+}  // namespace

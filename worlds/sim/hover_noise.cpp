@@ -6,8 +6,11 @@
 // records the largest deviation of each of the 16 error components
 // e_j = (x_t - x_m)_j from its mean once the start has settled. The result depends only on the
 // vehicle and the loop, not on the mission, so it is computed once per
-// process for each distinct vehicle and loop (a sweep pays it once).
+// process for each distinct vehicle and loop (a sweep pays it once), and
+// kept in the cache on disk (engine/disk_cache.h) for the next process of
+// the same build.
 #include <cmath>
+#include <cstdlib>
 #include <iomanip>
 #include <map>
 #include <mutex>
@@ -15,6 +18,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/disk_cache.h"
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
@@ -84,6 +88,30 @@ Eigen::VectorXd Fly(const WorldSpec& w, const VehicleSpec& v) {
   return NoisePeak(rec);
 }
 
+// The peaks written exactly (hexfloat), for the cache on disk.
+std::string Encode(const Eigen::VectorXd& peak) {
+  std::ostringstream os;
+  os << std::hexfloat;
+  for (Eigen::Index i = 0; i < peak.size(); ++i) os << (i ? "," : "") << peak[i];
+  return os.str();
+}
+
+// Empty unless `text` is a list of finite, non-negative numbers.
+Eigen::VectorXd Decode(const std::string& text) {
+  std::vector<double> x;
+  const char* p = text.c_str();
+  while (*p) {
+    char* end = nullptr;
+    const double d = std::strtod(p, &end);
+    if (end == p || !std::isfinite(d) || d < 0) return {};
+    x.push_back(d);
+    p = end;
+    if (*p == ',') ++p;
+    else if (*p) return {};
+  }
+  return Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+}
+
 }  // namespace
 
 Eigen::VectorXd NoisePeak(const std::vector<Eigen::VectorXd>& e) {
@@ -108,7 +136,13 @@ Eigen::VectorXd HoverErrorNoise(const WorldSpec& w, const VehicleSpec& v) {
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
   }
-  Eigen::VectorXd peak = Fly(w, v);
+  Eigen::VectorXd peak;
+  if (auto hit = engine::CacheLoad("hover-noise", key, reinterpret_cast<const void*>(&HoverErrorNoise)))
+    peak = Decode(*hit);
+  if (peak.size() == 0) {
+    peak = Fly(w, v);
+    engine::CacheStore("hover-noise", key, reinterpret_cast<const void*>(&HoverErrorNoise), Encode(peak));
+  }
   std::lock_guard<std::mutex> lock(mu);
   cache.emplace(key, peak);
   return peak;

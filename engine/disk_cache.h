@@ -1,0 +1,38 @@
+#pragma once
+// A small cache on disk for results that are exact functions of their inputs
+// and of the code that computes them, and costly to redo (the no-failure
+// hover that sizes the dead-zones is 303 simulated seconds, about 1 s of CPU
+// per distinct vehicle, in every process that designs an adaptive law).
+//
+// An entry is valid only for the same key and the same code: the ELF build
+// id of the binary that holds the computing function (any change to Raven's
+// code gives a new one), Bullet's version and the C library's version (libm
+// rounds the transcendental functions the physics uses). A binary without a
+// build id caches nothing. Values are stored as text the caller makes exact
+// (hexfloat), so a cached result is bit for bit the computed one.
+//
+// The folder is $RAVEN_CACHE_DIR, else $XDG_CACHE_HOME/raven, else
+// $HOME/.cache/raven; RAVEN_CACHE_DIR=off (or empty) turns the cache off.
+// The cache is optional: a folder that cannot be made, a file that cannot be
+// read or written, a corrupt, foreign (another user's) or linked entry is a
+// miss, never an error. Entries are written atomically, so two processes
+// that compute the same entry at once both leave a whole file.
+#include <optional>
+#include <string>
+
+namespace raven::engine {
+
+// The cache folder, or "" when the cache is off.
+std::string CacheDir();
+
+// The identity of the code at `function` (see above), or "" if unknown.
+std::string CodeIdentity(const void* function);
+
+// The value stored under (kind, key) by the code at `function`, if any.
+// `kind` names the file family ("hover-noise"); letters, digits and '-'.
+std::optional<std::string> CacheLoad(const std::string& kind, const std::string& key, const void* function);
+
+// Stores `value` under (kind, key); silently does nothing on any failure.
+void CacheStore(const std::string& kind, const std::string& key, const void* function, const std::string& value);
+
+}  // namespace raven::engine
