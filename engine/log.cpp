@@ -1,5 +1,7 @@
 #include "engine/log.h"
 
+#include <charconv>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -97,9 +99,8 @@ std::string LockOutputDir(const std::string& dir) {
 
 CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns)
     : path_(path), file_(path), ncols_(columns.size()) {
-  buf_ << std::setprecision(9);
-  for (size_t i = 0; i < columns.size(); ++i) buf_ << (i ? "," : "") << columns[i];
-  buf_ << '\n';
+  for (size_t i = 0; i < columns.size(); ++i) (buf_ += i ? "," : "") += columns[i];
+  buf_ += '\n';
 }
 
 CsvLog::~CsvLog() {
@@ -113,19 +114,26 @@ CsvLog::~CsvLog() {
 }
 
 void CsvLog::spill() {
-  const std::string s = buf_.str();
-  buf_.str("");
-  file_.write(s);
+  file_.write(buf_);
+  buf_.clear();
 }
 
 void CsvLog::row(const std::vector<double>& values) {
   if (values.size() != ncols_)
     throw std::logic_error("csv row has " + std::to_string(values.size()) + " values, header has " +
                            std::to_string(ncols_));
-  for (size_t i = 0; i < values.size(); ++i) buf_ << (i ? "," : "") << values[i];
-  buf_ << '\n';
+  // Each value as printf's %.9g writes it (std::to_chars with a precision
+  // is specified so), the form the stream with setprecision(9) wrote; about
+  // a tenth of the stream's cost, which was 40% of a 4-vehicle `raven run`.
+  char num[32];
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (i) buf_ += ',';
+    const std::to_chars_result r = std::to_chars(num, num + sizeof num, values[i], std::chars_format::general, 9);
+    buf_.append(num, r.ptr);
+  }
+  buf_ += '\n';
   ++rows_;
-  if (buf_.tellp() > (1 << 16)) spill();
+  if (buf_.size() > (1 << 16)) spill();
 }
 
 void CsvLog::close() {

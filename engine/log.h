@@ -73,7 +73,7 @@ class CsvLog {
   void spill();  // buf_ to the file
   std::string path_;
   AtomicFile file_;
-  std::ostringstream buf_;
+  std::string buf_;  // rows not yet written
   size_t ncols_ = 0;
   size_t rows_ = 0;
   bool closed_ = false;

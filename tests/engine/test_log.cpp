@@ -5,6 +5,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -154,6 +157,48 @@ TEST(StateHasher, DependsOnEveryBit) {
   EXPECT_EQ(a.value(), b.value());
   EXPECT_NE(a.value(), c.value());
   EXPECT_EQ(a.hex().size(), 16u);
+}
+
+}  // namespace
+}  // namespace raven::engine
+
+namespace raven::engine {
+namespace {
+
+// The time series' numbers are printf's %.9g, whatever formats them (the
+// stream with setprecision(9) before, std::to_chars now): the files of runs
+// before and after the change compare byte for byte.
+TEST(CsvLog, ValuesAreWrittenAsPrintfWritesThemWithNineDigits) {
+  const std::string dir = testing::TempDir() + "/raven_log_printf";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/v.csv";
+  std::vector<double> v = {0.0, -0.0, 1.0, -1.5, 0.1, 1.0 / 3.0, 9.18485099e-17, 123456789.0, 1234567890.0,
+                           1e-310, -4.9e-324, 1.7976931348623157e308, INFINITY, -INFINITY, NAN, -NAN, 1e21, 1e-5,
+                           0.0001, 999999999.5, 4.905, 1.22625};
+  uint64_t x = 88172645463325252ull;  // xorshift: doubles from random bit patterns
+  for (int i = 0; i < 2000; ++i) {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    double d;
+    std::memcpy(&d, &x, sizeof d);
+    v.push_back(d);
+  }
+  {
+    CsvLog log(path, {"x"});
+    for (double d : v) log.row({d});
+    log.close();
+  }
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  ASSERT_EQ(line, "x");
+  for (double d : v) {
+    ASSERT_TRUE(std::getline(in, line));
+    char want[64];
+    std::snprintf(want, sizeof want, "%.9g", d);
+    EXPECT_EQ(line, want);
+  }
 }
 
 }  // namespace
