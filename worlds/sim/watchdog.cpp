@@ -44,6 +44,7 @@ struct Checker {
   // Named entries (x, y, z or T1..T4).
   template <typename Vec>
   bool named(const char* what, const Vec& v, const char* const* names, double bound) const {
+    if (all_good(v.data(), v.size(), bound)) return false;  // contiguous fixed-size vectors
     for (int i = 0; i < v.size(); ++i)
       if (bad(v[i], bound)) {
         hit(std::string(what) + "." + names[i], v[i], bound);
