@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "engine/plane_grid.h"
 
@@ -45,10 +47,19 @@ void DiskPoints(const PropwashConfig& cfg, const RotorDisk& d, std::vector<Eigen
   const Eigen::Vector3d ref = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d e1 = a.cross(ref).normalized(), e2 = a.cross(e1);
   const double rr = cfg.sample_radius_fraction * d.radius_m;
-  for (int k = 0; k < ring; ++k) {
-    const double phi = 2.0 * M_PI * k / ring;
-    pts.push_back(d.p_W + rr * (std::cos(phi) * e1 + std::sin(phi) * e2));
+  // The ring's angles are the same on every disk: their cosines and sines
+  // once per ring size, not once per disk and step (the same values).
+  thread_local int cached_ring = -1;
+  thread_local std::vector<std::pair<double, double>> trig;
+  if (cached_ring != ring) {
+    trig.clear();
+    for (int k = 0; k < ring; ++k) {
+      const double phi = 2.0 * M_PI * k / ring;
+      trig.emplace_back(std::cos(phi), std::sin(phi));
+    }
+    cached_ring = ring;
   }
+  for (const auto& [c, sn] : trig) pts.push_back(d.p_W + rr * (c * e1 + sn * e2));
 }
 
 }  // namespace
@@ -280,11 +291,11 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   const auto& sources = sc.sources;
   if (!any_near) return w;  // no vehicle in another's wake
   std::vector<Eigen::Vector3d> pts;
+  Eigen::VectorXd sum;  // per sample point of the disk: sum of squared axial inflows
   for (int i = 0; i < n; ++i) {
     const RotorDisk& dst = rotors[i];
     const Eigen::Vector3d a_i = dst.axis_W.normalized();
     bool sampled = false;
-    Eigen::VectorXd sum;  // per sample point: sum of squared axial inflows
     for (const int j : sources[group[i]]) {
       const RotorDisk& src = rotors[j];
       if (src.vehicle == dst.vehicle || v_h[j] <= 0.0) continue;
@@ -299,7 +310,7 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
       if (cos_ij <= 0.0) continue;
       if (!sampled) {
         DiskPoints(cfg, dst, pts);
-        sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(pts.size()));
+        sum.setZero(static_cast<Eigen::Index>(pts.size()));  // no allocation once sized
         sampled = true;
       }
       for (size_t k = 0; k < pts.size(); ++k) {
