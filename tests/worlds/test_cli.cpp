@@ -321,7 +321,11 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
       {"compare " + w + " -q --inner baseline --out " + blocker + "/sub", "raven: error: --out:", "cannot create folder"},
       {"render " + w + " --out " + blocker + "/m.mp4", "raven: error: --out", "cannot create folder"},
       {"plot " + run_dir + " --out " + blocker + "/sub", "raven: error: --out", "cannot create folder"},
-      {"f16 --delay 0.08 --out " + blocker + "/sub", "raven", "cannot create directories"},
+      {"f16 --delay 0.08 --out " + blocker + "/sub", "raven f16: error: --out:", "cannot create folder"},
+      // Bounded work for the F-16 benchmark too.
+      {"f16 --delay 0.08 --dt 1", "raven", "--dt: must be a number > 0 and at most 0.1 s"},
+      {"f16 --delay 0.08 --duration 1e9", "raven", "--duration: must be a number > 0 and at most 3600 s"},
+      {"f16 --delay 0.08 --dt 1e-9", "raven f16: error: --duration 40 s at --dt 1e-09 s", "at most 1e+07"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE("raven " + c.args);
@@ -467,6 +471,11 @@ TEST(Cli, ASecondWriterOfAnOutputFolderIsRefused) {
   EXPECT_FALSE(std::filesystem::exists(out + "/summary.json"));
   EXPECT_FALSE(std::filesystem::exists(out + "/timeseries.csv"));
   EXPECT_FALSE(std::filesystem::exists(out + "/compare.md"));
+  // The F-16 benchmark's folder too (its tables and tuned files).
+  const Result f = RunRaven("f16 --delay 0.08 --out " + out);
+  EXPECT_EQ(f.code, 2) << f.err;
+  EXPECT_EQ(f.err, "raven f16: error: " + out + " is being written by another raven (pid " + Pid() + ")\n");
+  EXPECT_FALSE(std::filesystem::exists(out + "/table_tau080.md"));
   // Released (this process gone), the folder is writable again: a run holds it only while it runs.
   const std::string free_out = Dir() + "/free";
   ASSERT_EQ(RunRaven("run " + p + " -q --out " + free_out + " --set duration=0.2").code, 0);

@@ -64,7 +64,7 @@ TEST(Scenario, WrongTypeNamesTheField) {
 // Issue 18: a vehicle's name heads CSV columns and names files, so it is a
 // letter then letters, digits, '_' or '-'; anything else is one located line.
 TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
-  EXPECT_EQ(ErrorOf("vehicles:\n  - {name: q1}\n  - {name: lead-2_b}\n"), "");
+  EXPECT_EQ(ErrorOf("vehicles:\n  - {name: q1}\n  - {name: lead-2_b, position: [2, 0, 1]}\n"), "");
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"'a,b'", "may hold only letters"},   {"a b", "may hold only letters"}, {"\"x\\ny\"", "'x\\x0ay' may hold only"},
       {"a/b", "may hold only letters"},   {"1q", "must start with a letter"}, {"\"\"", "'' is empty"},

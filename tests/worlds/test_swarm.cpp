@@ -112,8 +112,12 @@ TEST(Swarm, PropWashPushesALowerVehicleDownOnlyWhenEnabled) {
 }
 
 TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
-  Simulation sim(ParseScenario("duration: 0.5\ncollisions: {dynamics: false}\nvehicles:\n"
-                               "  - {name: a, position: [0, 0, 1]}\n  - {name: b, position: [0.3, 0, 1]}\n"
+  // b flies into a and stays there, 0.3 m from its centre (contact dynamics
+  // off, so they overlap). They may not start inside one another: the
+  // scenario refuses that (issue 16), so the overlap begins in flight.
+  Simulation sim(ParseScenario("duration: 4\ncollisions: {dynamics: false}\nvehicles:\n"
+                               "  - {name: a, position: [0, 0, 1]}\n"
+                               "  - {name: b, position: [1.2, 0, 1], controller: {type: hover_pd, target: [0.3, 0, 1]}}\n"
                                "failures:\n  - {vehicle: a, rotor: 1, lambda: 0.5, time: 100}\n",
                                "o.yaml"));
   const RunSummary s = sim.run();

@@ -13,6 +13,7 @@
 
 #include "engine/format.h"
 #include "engine/log.h"
+#include "worlds/cli/internal/common.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/sim/simulation.h"
 
@@ -24,6 +25,11 @@ namespace rc = raven::control;
 namespace fs = std::filesystem;
 
 namespace {
+
+namespace cli = raven::worlds::cli;
+
+// The most steps one run of the benchmark takes (40 s at 10 ms is 4000).
+constexpr double kMaxSteps = 1e7;
 
 struct CommandOptions {
   bool design = false;
@@ -141,7 +147,8 @@ int RunTable(const CommandOptions& o) {
   const Benchmark bench = MakeBenchmark(opt.delay);
   std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(opt.delay) : o.tuned;
   if (!o.tune) ReadTuned(tuned_path);  // fail early, before writing anything
-  fs::create_directories(o.out);
+  // One writer per folder, as every other command (issue 16 item 4).
+  if (const std::string bad = cli::CheckOutDir(o.out); !bad.empty()) throw std::invalid_argument(bad);
   const RunSummary star = RunLqrStar(bench, opt, o.series);
   if (o.tune) tuned_path = TuneAll(o, bench, opt, star);
   const TunedSet tuned = ReadTuned(tuned_path);  // tables always come from the file
@@ -193,7 +200,8 @@ int RunMotivation(const CommandOptions& o) {
   opt40.delay = 0.04;
   opt0.validate();
   opt40.validate();
-  fs::create_directories(o.out);
+  // One writer per folder, as every other command (issue 16 item 4).
+  if (const std::string bad = cli::CheckOutDir(o.out); !bad.empty()) throw std::invalid_argument(bad);
   const Benchmark b0 = MakeBenchmark(0.0), b40 = MakeBenchmark(0.04);
   const RunSummary star0 = RunLqrStar(b0, opt0), star40 = RunLqrStar(b40, opt40);
   std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(0.0) : o.tuned;
@@ -238,6 +246,12 @@ int RunMotivation(const CommandOptions& o) {
 const double kThesisDelays[] = {0.08, 0.25};
 
 int RunCommand(const CommandOptions& o) {
+  // Bounded work (issue 16 item 6): each run steps duration / dT times.
+  const double steps = o.duration / o.dT;
+  if (steps > kMaxSteps)
+    throw std::invalid_argument("--duration " + engine::Significant(o.duration, 6) + " s at --dt " +
+                                engine::Significant(o.dT, 6) + " s is " + engine::Significant(steps, 3) +
+                                " steps per run; at most " + engine::Significant(kMaxSteps, 3));
   if (o.design) PrintDesign(MakeBenchmark(0.0));
   if (o.motivation) RunMotivation(o);
   if (o.delay >= 0) RunTable(o);
@@ -309,9 +323,11 @@ void AddF16Command(CLI::App& app) {
                   "e_LQR* of (4.80) against the nominal reference model (reference) or LQR*'s own closed loop (own)")
       ->check(CLI::IsMember({"reference", "own"}))
       ->capture_default_str();
-  sub->add_option("--dt", opts->dT, "controller and simulation step in s")->check(NumberCheck(true))->capture_default_str();
-  sub->add_option("--duration", opts->duration, "simulated time per run in s")
-      ->check(NumberCheck(true))
+  sub->add_option("--dt", opts->dT, "controller and simulation step in s; at most 0.1")
+      ->check(NumberCheck(true, 0.1, "s (the short period's time constants are about 0.5 s)"))
+      ->capture_default_str();
+  sub->add_option("--duration", opts->duration, "simulated time per run in s; at most 3600")
+      ->check(NumberCheck(true, 3600.0, "s (as a scenario's duration)"))
       ->capture_default_str();
   sub->callback([opts] {
     int code = 0;

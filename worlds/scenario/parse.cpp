@@ -87,6 +87,7 @@ WorldSpec Parse(const Field& root) {
   ParseVehicles(root, w);
   PlaceOnFormationSlots(root, w);
   CheckFormationSlotsApart(root["formation"], w);
+  CheckListedVehiclesApart(root["vehicles"], w);
   CheckCameraTarget(root["camera"], w);
   ParseFailures(root["failures"], w);
   ParseInject(root["inject"], w);

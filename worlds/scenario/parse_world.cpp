@@ -1,5 +1,7 @@
 // The world around the vehicles: the top-level numbers, the room, the
 // rates, the sensor noise, the crash limits and the obstacles.
+#include <limits>
+
 #include "engine/delay_line.h"
 #include "engine/schedule.h"
 #include "worlds/scenario/internal/sections.h"
@@ -15,7 +17,9 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
   // At most an hour of flight (a quadrotor battery lasts about 20 min): the
   // time series of a longer mission would be gigabytes (issue 16 item 6).
   w.duration_s = root["duration"].number(w.duration_s, 0.0, 3600.0, "s");
-  w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, (1LL << 62)));
+  if (!(w.duration_s > 0.0)) root["duration"].fail("must be more than 0 s (a mission of no steps flies nothing)");
+  // The range --seed takes (worlds/cli/internal/common.h, kMaxSeed).
+  w.seed = static_cast<uint64_t>(root["seed"].integer(1, 0, std::numeric_limits<long long>::max()));
   w.gravity_mps2 = root["gravity"].number(w.gravity_mps2, 0.0, 100.0, "m/s^2");
   w.delay_s = root["delay"].number(w.delay_s, 0.0, 10.0, "s");
   if (root["delay"].present()) w.design_delay_where = root["delay"].where();

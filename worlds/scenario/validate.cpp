@@ -78,6 +78,25 @@ void CheckFormationSlotsApart(const Field& form, const WorldSpec& w) {
                         "measure: give formation.radius at least " + Num(R * worst * 1.01) + " m, or fewer vehicles");
 }
 
+// The same for vehicles listed by hand (no formation): two whose collision
+// boxes (yaw 0 taken for both; a quarter turn changes nothing for the
+// square span) overlap in all three axes start inside one another.
+void CheckListedVehiclesApart(const Field& vehicles, const WorldSpec& w) {
+  if (w.formation.enabled) return;
+  for (size_t j = 1; j < w.vehicles.size(); ++j)
+    for (size_t i = 0; i < j; ++i) {
+      const VehicleSpec &a = w.vehicles[i], &b = w.vehicles[j];
+      const Eigen::Vector3d dp = b.position_m - a.position_m;
+      const double reach = a.params.half_span_m() + b.params.half_span_m();
+      const double tall = 0.5 * (a.params.body_height_m + b.params.body_height_m);
+      if (std::max(std::abs(dp.x()), std::abs(dp.y())) < reach && std::abs(dp.z()) < tall)
+        vehicles.at(j)["position"].fail("vehicle '" + b.name + "' starts inside vehicle '" + a.name + "' (" +
+                                        Num(dp.norm()) + " m apart, each " + Num(2 * b.params.half_span_m()) +
+                                        " m across), which the collision queries cannot measure; start them at least " +
+                                        Num(reach) + " m apart horizontally or " + Num(tall) + " m vertically");
+    }
+}
+
 // A name that heads time-series columns (NAME.x) and names files: a letter,
 // then letters, digits, '_' or '-', at most 32 characters. Returns what is
 // wrong with it ("" if nothing), the name shown with control characters as

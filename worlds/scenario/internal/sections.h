@@ -64,6 +64,8 @@ void CheckFormationFits(const Field& form, const WorldSpec& w);
 void CheckObstaclesFitRoom(const Field& obstacles, const WorldSpec& w);
 // The formation's vehicles do not start inside one another (FCL cannot measure that).
 void CheckFormationSlotsApart(const Field& form, const WorldSpec& w);
+// Nor do vehicles listed by hand.
+void CheckListedVehiclesApart(const Field& vehicles, const WorldSpec& w);
 // A vehicle's name is neither another vehicle's nor an obstacle's.
 void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w);
 // What is wrong with a vehicle or obstacle name ("" if nothing): see validate.cpp.
