@@ -42,6 +42,26 @@ const Eigen::Vector3d kKeyLight(0.35, -0.25, 1.0);
 
 void Colour(const Rgb& c, float a = 1.0f) { glColor4f(c[0], c[1], c[2], a); }
 
+// Which surface each pixel shows, kept in the alpha channel for the edge
+// filter (AntiAliasing::kFxaa): it smooths only where the id changes, i.e.
+// on the outlines of surfaces, never along lines (already drawn smooth) or
+// inside a surface. An opaque surface carries its id as its colour's alpha
+// (blending is off for it); a translucent one writes it through the
+// constant blend colour (glBlendFuncSeparate below), its colour keeping its
+// own alpha; lines leave alpha alone (glColorMask). The RGB of a frame is
+// the same with or without the ids. Ids run 1..255 and wrap; 0 is the
+// background.
+struct SurfaceIds {
+  int last = 0;
+  float next() {
+    last = last % 255 + 1;
+    return last / 255.0f;
+  }
+  // For the translucent surface drawn next.
+  void next_blended() { glBlendColor(0.0f, 0.0f, 0.0f, next()); }
+};
+void LinesKeepIds(bool keep) { glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, keep ? GL_FALSE : GL_TRUE); }
+
 // Unit cylinder: radius 1, z in [0, 1], with caps.
 void EmitCylinder() {
   glBegin(GL_QUAD_STRIP);
@@ -122,6 +142,7 @@ struct Renderer::Impl {
   std::vector<uint8_t> buffer;  // OSMesa's colour buffer, bottom row first
   GLuint fbo = 0, colour_rb = 0, depth_rb = 0;
   int samples = 0;
+  int filter_threads = 1;  // for the FXAA filter: the cores this process may use
   GLuint list_cylinder = 0, list_cube = 0, list_circle = 0, list_disk = 0;
   Image image;
   int w = 0, h = 0;
@@ -142,6 +163,7 @@ Renderer::Renderer(const RendererOptions& opts) : opts_(opts), impl_(std::make_u
   m.h = opts.height;
   m.buffer.assign(static_cast<size_t>(m.w) * m.h * 4, 0);
   m.image = Image(m.w, m.h);
+  m.filter_threads = CoresAvailable();
   m.ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
   if (!m.ctx) throw std::runtime_error("OSMesaCreateContextExt failed (is libOSMesa installed?)");
   if (!OSMesaMakeCurrent(m.ctx, m.buffer.data(), GL_UNSIGNED_BYTE, m.w, m.h))
@@ -149,7 +171,7 @@ Renderer::Renderer(const RendererOptions& opts) : opts_(opts), impl_(std::make_u
   OSMesaPixelStore(OSMESA_Y_UP, 1);  // row 0 is the bottom row, as GL has it
 
   // A multisampled framebuffer, resolved into OSMesa's buffer after each frame.
-  if (opts.samples > 0) {
+  if (opts.aa == AntiAliasing::kMsaa && opts.samples > 0) {
     GLint max_samples = 0;
     glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
     const int s = std::min<int>(opts.samples, max_samples);
@@ -310,7 +332,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
 
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
   glViewport(0, 0, m.w, m.h);
-  glClearColor(pal.background[0], pal.background[1], pal.background[2], 1.0f);
+  glClearColor(pal.background[0], pal.background[1], pal.background[2], 0.0f);  // id 0
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LEQUAL);
@@ -319,7 +341,8 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   if (m.samples > 0) glEnable(GL_MULTISAMPLE);
   // Multisampling smooths lines too; GL_LINE_SMOOTH costs llvmpipe a slow path.
   if (m.samples > 0) glDisable(GL_LINE_SMOOTH); else glEnable(GL_LINE_SMOOTH);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_CONSTANT_ALPHA, GL_ZERO);
+  SurfaceIds ids;
 
   glMatrixMode(GL_PROJECTION);
   const Eigen::Matrix4d P = camera.projection(static_cast<double>(m.w) / m.h);
@@ -361,7 +384,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   glEnable(GL_LIGHTING);
   glEnable(GL_POLYGON_OFFSET_FILL);
   glPolygonOffset(1.0f, 1.0f);
-  Colour(pal.floor);
+  Colour(pal.floor, ids.next());
   glBegin(GL_QUADS);
   glNormal3d(0, 0, 1);
   glVertex3d(-hx, -hy, 0);
@@ -371,7 +394,13 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   glEnd();
   glDisable(GL_POLYGON_OFFSET_FILL);
 
+  // With one sample per pixel the lines are drawn smooth, which needs
+  // blending: without it their coverage is written opaque and they come out
+  // about a pixel wider than they are (alpha is 1 otherwise, so blending
+  // changes nothing under multisampling).
   glDisable(GL_LIGHTING);
+  glEnable(GL_BLEND);
+  LinesKeepIds(true);
   for (int major = 0; major < 2; ++major) {
     const double step = major ? 1.0 : 0.5;
     glLineWidth(static_cast<float>((major ? 1.6 : 1.0) * px_scale));
@@ -389,6 +418,8 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     }
     glEnd();
   }
+  LinesKeepIds(false);
+  glDisable(GL_BLEND);
   glEnable(GL_LIGHTING);
 
   // Walls: only those not behind the camera, so the room stays open to view.
@@ -403,18 +434,20 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
         {{0, 1, 0}, {0, -hy - t / 2, R.z() / 2}, {R.x(), t, R.z()}},
         {{0, -1, 0}, {0, hy + t / 2, R.z() / 2}, {R.x(), t, R.z()}},
     };
-    Colour(pal.wall);
     for (const W& w : walls)
-      if (look.normalized().dot(w.n_in) <= 1e-6) d.box(w.c, w.size);
+      if (look.normalized().dot(w.n_in) <= 1e-6) {
+        Colour(pal.wall, ids.next());
+        d.box(w.c, w.size);
+      }
   }
 
   // Obstacles.
   for (const ObstacleGeom& o : scene.obstacles) {
     if (o.type == ObstacleGeom::Type::kPillar) {
-      Colour(pal.pillar);
+      Colour(pal.pillar, ids.next());
       d.cyl(o.position_m, o.radius_m, o.height_m);
     } else {
-      Colour(pal.box);
+      Colour(pal.box, ids.next());
       d.box(o.position_m, o.size_m);
     }
   }
@@ -432,9 +465,9 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     const double bw = std::max(0.06, 0.6 * g.arm_m);
     glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, spec);
     glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 40.0f);
-    Colour(base);
+    Colour(base, ids.next());
     d.box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(bw, bw, bh));
-    Colour(0.75f * base);
+    Colour(0.75f * base, ids.next());
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d hub = g.hubs_B[k];
       const Eigen::Vector3d mid = 0.5 * hub;
@@ -446,7 +479,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     // Motors; a failed rotor's motor and disk are red.
     for (int k = 0; k < 4; ++k) {
       const bool failed = v.lambda[k] < 1.0;
-      Colour(failed ? pal.failed_rotor : Rgb(0.18f, 0.18f, 0.2f));
+      Colour(failed ? pal.failed_rotor : Rgb(0.18f, 0.18f, 0.2f), ids.next());
       d.cyl(g.hubs_B[k] - Eigen::Vector3d(0, 0, 0.01), 0.02, 0.04);
     }
     glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, zero);
@@ -471,6 +504,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     glEnable(GL_BLEND);
     glDepthFunc(GL_LESS);
     Colour(pal.shadow, 0.38f);
+    ids.next_blended();  // one for all shadows: they darken the floor once where they overlap
     for (size_t i = 0; i < nv; ++i) {
       glPushMatrix();
       glMultMatrixd(S.data());
@@ -491,6 +525,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   glDepthMask(GL_FALSE);
   glDisable(GL_LIGHTING);
   glDisable(GL_CULL_FACE);
+  LinesKeepIds(true);
   for (size_t i = 0; i < nv; ++i) {
     const VehicleGeom& g = scene.vehicles[i];
     const VehicleFrame& v = state.vehicles[i];
@@ -529,6 +564,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     }
   }
   // Rotor disks last, in the body frame.
+  LinesKeepIds(false);
   glEnable(GL_LIGHTING);
   for (size_t i = 0; i < nv; ++i) {
     const VehicleGeom& g = scene.vehicles[i];
@@ -541,6 +577,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       const bool failed = v.lambda[k] < 1.0;
       if (failed) Colour(pal.failed_rotor, 0.85f);
       else Colour(Lighten(base, 0.35f), 0.45f);
+      ids.next_blended();
       d.flat(d.disk, g.hubs_B[k] + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
     }
     glPopMatrix();
@@ -558,7 +595,9 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     if (a <= 0.0f) continue;
     const Eigen::Vector3d& c = k.p_W;
     Colour(pal.contact, 0.2f * a);
+    ids.next_blended();
     d.flat(d.disk, c, kContactRingM);
+    LinesKeepIds(true);
     Colour(pal.contact, a);
     glLineWidth(1.5f * mark_w);
     d.flat(d.circle, c, kContactRingM);
@@ -570,8 +609,10 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     glVertex3d(c.x() - q, c.y() + q, c.z());
     glVertex3d(c.x() + q, c.y() - q, c.z());
     glEnd();
+    LinesKeepIds(false);
   }
   // The cross: light on a dark outline, to read on red rotors as on the floor.
+  LinesKeepIds(true);
   for (int pass = 0; pass < 2; ++pass) {
     glLineWidth(pass == 0 ? 2.0f * mark_w : mark_w);
     if (pass == 0) Colour(Rgb(0, 0, 0), 0.8f);
@@ -589,6 +630,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
     }
     glEnd();
   }
+  LinesKeepIds(false);
   glLineWidth(mark_w);
   glEnable(GL_DEPTH_TEST);
   glDepthMask(GL_TRUE);
@@ -603,9 +645,16 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   }
   glFinish();
   const size_t row = static_cast<size_t>(m.w) * 4;
-  for (int y = 0; y < m.h; ++y)
-    std::memcpy(&m.image.rgba[static_cast<size_t>(y) * row], &m.buffer[static_cast<size_t>(m.h - 1 - y) * row], row);
-  for (size_t k = 3; k < m.image.rgba.size(); k += 4) m.image.rgba[k] = 255;
+  if (opts_.aa == AntiAliasing::kFxaa) {
+    // The edge filter on the 3-D scene, reading OSMesa's bottom-up buffer
+    // top down; the overlay text is drawn afterwards and stays crisp.
+    FxaaFilter(&m.buffer[static_cast<size_t>(m.h - 1) * row], -static_cast<std::ptrdiff_t>(row), m.image.rgba.data(),
+               static_cast<std::ptrdiff_t>(row), m.w, m.h, m.filter_threads, /*alpha_ids=*/true);
+  } else {
+    for (int y = 0; y < m.h; ++y)
+      std::memcpy(&m.image.rgba[static_cast<size_t>(y) * row], &m.buffer[static_cast<size_t>(m.h - 1 - y) * row], row);
+    for (size_t k = 3; k < m.image.rgba.size(); k += 4) m.image.rgba[k] = 255;
+  }
 
   // Overlay: a label with name and altitude beside each vehicle, a scale bar
   // in top-down views (bottom left), title and time top-left with the event

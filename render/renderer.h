@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "render/antialias.h"
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/scene.h"
@@ -14,7 +15,8 @@ namespace raven::render {
 
 struct RendererOptions {
   int width = 1280, height = 720;  // [px]
-  int samples = 4;                 // multisample anti-aliasing; 0 = off
+  AntiAliasing aa = AntiAliasing::kFxaa;  // render/antialias.h
+  int samples = 4;                 // multisamples with AntiAliasing::kMsaa (llvmpipe gives 4)
   bool overlay = true;             // title, time, legend, FrameState::overlay lines
   Palette palette;
 };

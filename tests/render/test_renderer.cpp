@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "engine/format.h"
+#include "render/antialias.h"
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/renderer.h"
@@ -503,9 +504,148 @@ TEST(Renderer, HeldTileIsDimmedAndMarked) {
 }
 
 TEST(Renderer, Multisampled) {
-  Renderer r(Opts());
+  RendererOptions o = Opts();
+  o.aa = AntiAliasing::kMsaa;
+  Renderer r(o);
   EXPECT_GT(r.samples(), 1) << r.gl_renderer();
+  // The default is the edge filter, which needs no multisampled framebuffer.
+  EXPECT_EQ(Renderer(Opts()).samples(), 0);
 }
+
+// Issue 17: the edge filter (AntiAliasing::kFxaa).
+
+RendererOptions WithAa(AntiAliasing aa, int scale = 1) {
+  RendererOptions o = Opts();
+  o.aa = aa;
+  o.width = scale * kW;
+  o.height = scale * kH;
+  return o;
+}
+
+// A scene of slanted outlines: the pillar and three tilted vehicles, one with a failed (red) rotor, seen in perspective.
+struct EdgeScene {
+  Scene scene = WithPillarAndVehicle();
+  FrameState state;
+  Camera camera = PerspectiveCamera(scene);
+  EdgeScene() {
+    scene.walls = false;
+    for (int i = 1; i < 3; ++i) {
+      VehicleGeom v = scene.vehicles[0];
+      v.name = "q" + std::to_string(i + 1);
+      v.colour = VehiclePalette(i);
+      scene.vehicles.push_back(v);
+    }
+    const Eigen::Vector3d at[3] = {{-1.0, -0.5, 1.2}, {0.3, -1.2, 0.8}, {-0.2, 0.9, 1.5}};
+    for (int i = 0; i < 3; ++i) {
+      VehicleFrame v;
+      v.p_W = at[i];
+      v.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(0.4 + 0.5 * i, Eigen::Vector3d(1, 2, 0.5).normalized()));
+      v.lambda[0] = i == 0 ? 0.5 : 1.0;
+      v.show_command = false;
+      state.vehicles.push_back(v);
+    }
+  }
+};
+
+TEST(Fxaa, BringsTheEdgesOfARenderedSceneCloserToASupersampledReference) {
+  const EdgeScene e;
+  // The reference: 3x the size with 4x multisampling, averaged down (36 samples a pixel).
+  Renderer big(WithAa(AntiAliasing::kMsaa, 3));
+  const Image ref = Downsample(big.render(e.scene, e.state, e.camera), 3);
+  Renderer off(WithAa(AntiAliasing::kOff)), fxaa(WithAa(AntiAliasing::kFxaa));
+  const Image a = off.render(e.scene, e.state, e.camera), b = fxaa.render(e.scene, e.state, e.camera);
+  const EdgeError ea = EdgeErrorAgainst(ref, a), eb = EdgeErrorAgainst(ref, b);
+  EXPECT_GT(ea.edge_pixels, 500);
+  EXPECT_LT(eb.mean_abs, ea.mean_abs) << "off " << ea.mean_abs << ", fxaa " << eb.mean_abs;
+  // It smooths: some pixels change, far fewer than there are.
+  long long changed = 0;
+  for (size_t k = 0; k < a.rgba.size(); k += 4) changed += std::memcmp(&a.rgba[k], &b.rgba[k], 3) != 0;
+  EXPECT_GT(changed, 50);
+  EXPECT_LT(changed, kW * kH / 10);
+}
+
+TEST(Fxaa, AnImageOfOneColourIsUnchanged) {
+  Image img(64, 48);
+  for (size_t k = 0; k < img.rgba.size(); k += 4) {
+    img.rgba[k] = 200;
+    img.rgba[k + 1] = 40;
+    img.rgba[k + 2] = 90;
+    img.rgba[k + 3] = 255;
+  }
+  EXPECT_TRUE(Fxaa(img).rgba == img.rgba);
+  EXPECT_TRUE(Fxaa(img, 3).rgba == img.rgba);
+  EXPECT_TRUE(Fxaa(img, 1, /*alpha_ids=*/true).rgba == img.rgba);
+}
+
+TEST(Fxaa, ASteppedEdgeIsSmoothedAndTheThreadsAgree) {
+  // A dark-light edge rising one pixel every 8 columns: aliased steps.
+  Image img(96, 64);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      uint8_t* p = img.pixel(x, y);
+      const uint8_t v = y >= 24 + x / 8 ? 220 : 30;
+      p[0] = p[1] = p[2] = v;
+      p[3] = 255;
+    }
+  const Image one = Fxaa(img, 1);
+  int between = 0;
+  for (size_t k = 0; k < one.rgba.size(); k += 4) between += one.rgba[k] > 40 && one.rgba[k] < 210;
+  EXPECT_GT(between, 40);  // values between the two sides along the edge
+  EXPECT_TRUE(Fxaa(img, 4).rgba == one.rgba);
+}
+
+TEST(Fxaa, LinesAndTheOverlayTextAreLeftAsDrawn) {
+  // An empty room seen from above: the floor and its grid lines (drawn
+  // smooth) are one surface, so inside the floor nothing is filtered.
+  Scene s = Room();
+  s.walls = false;
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer off(WithAa(AntiAliasing::kOff)), fxaa(WithAa(AntiAliasing::kFxaa));
+  const Image a = off.render(s, FrameState{}, cam), b = fxaa.render(s, FrameState{}, cam);
+  const auto lo = ProjectToPixel(cam, Eigen::Vector3d(-3.9, 3.9, 0), kW, kH);
+  const auto hi = ProjectToPixel(cam, Eigen::Vector3d(3.9, -3.9, 0), kW, kH);
+  ASSERT_TRUE(lo && hi);
+  int grid = 0;
+  for (int y = static_cast<int>(lo->y()) + 1; y < static_cast<int>(hi->y()); ++y)
+    for (int x = static_cast<int>(lo->x()) + 1; x < static_cast<int>(hi->x()); ++x) {
+      ASSERT_EQ(std::memcmp(a.pixel(x, y), b.pixel(x, y), 4), 0) << x << "," << y;
+      grid += std::memcmp(a.pixel(x, y), a.pixel(static_cast<int>(lo->x()) + 3, static_cast<int>(lo->y()) + 3), 3) != 0;
+    }
+  EXPECT_GT(grid, 1000);  // the grid lines are there
+  // The text is drawn after the filter: the title over the background is
+  // the same pixels with and without it.
+  RendererOptions ot = WithAa(AntiAliasing::kOff), ft = WithAa(AntiAliasing::kFxaa);
+  ot.overlay = ft.overlay = true;
+  Renderer off_text(ot), fxaa_text(ft);
+  const Image c = off_text.render(s, FrameState{}, cam), d = fxaa_text.render(s, FrameState{}, cam);
+  const int box_h = 2 * TextHeight(OverlayFontPx(kH));
+  const auto floor_edge = ProjectToPixel(cam, Eigen::Vector3d(-4.0, 0, 0), kW, kH);
+  ASSERT_TRUE(floor_edge);
+  int lit = 0;
+  for (int y = 0; y < box_h; ++y)
+    for (int x = 0; x < static_cast<int>(floor_edge->x()) - 2; ++x) {
+      ASSERT_EQ(std::memcmp(c.pixel(x, y), d.pixel(x, y), 4), 0) << x << "," << y;
+      lit += c.pixel(x, y)[1] > 200;
+    }
+  EXPECT_GT(lit, 20);  // the title is in that band
+}
+
+TEST(AntiAliasingName, ParsesTheModesAndNamesThem) {
+  AntiAliasing m = AntiAliasing::kOff;
+  int n = 0;
+  EXPECT_EQ(ParseAntiAliasing("fxaa", &m, &n), "");
+  EXPECT_EQ(m, AntiAliasing::kFxaa);
+  EXPECT_EQ(ParseAntiAliasing("msaa4", &m, &n), "");
+  EXPECT_EQ(m, AntiAliasing::kMsaa);
+  EXPECT_EQ(n, 4);
+  EXPECT_EQ(AntiAliasingName(m, n), "msaa4");
+  EXPECT_EQ(ParseAntiAliasing("off", &m, &n), "");
+  EXPECT_EQ(m, AntiAliasing::kOff);
+  for (const char* bad : {"", "FXAA", "msaa3", "msaa4x", "smaa"})
+    EXPECT_NE(ParseAntiAliasing(bad, &m, &n).find("must be off, fxaa, msaa4"), std::string::npos) << bad;
+}
+
+TEST(AntiAliasingName, CoresAvailableIsAtLeastOne) { EXPECT_GE(CoresAvailable(), 1); }
 
 }  // namespace
 }  // namespace raven::render

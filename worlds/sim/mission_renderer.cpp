@@ -140,6 +140,7 @@ MissionRenderer::MissionRenderer(const WorldSpec& spec, const RenderOptions& opt
   render::RendererOptions ro;
   ro.width = opts.width;
   ro.height = opts.height;
+  ro.aa = opts.aa;
   ro.samples = opts.samples;
   impl_->renderer = std::make_unique<render::Renderer>(ro);
   impl_->trails.resize(scene_.vehicles.size());

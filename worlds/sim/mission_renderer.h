@@ -24,7 +24,8 @@ struct RenderOptions {
   double fps = 30.0;                 // frames per second of simulated time
   std::string camera = "birdseye";   // birdseye, perspective, follow:NAME
   double trail_s = 10.0;             // trail length [s of simulated time]
-  int samples = 4;                   // multisample anti-aliasing
+  render::AntiAliasing aa = render::AntiAliasing::kFxaa;  // off, fxaa (edge filter), msaa
+  int samples = 4;                   // multisamples with AntiAliasing::kMsaa
   double from_s = 0.0;               // first frame at or after this simulated time [s]; the run is
                                      // still simulated from 0, only the earlier frames are skipped
   std::vector<std::string> overlay;  // extra overlay lines (e.g. combination, theta_fail)
