@@ -119,6 +119,38 @@ TEST(RenderCli, MissingFfmpegIsAnError) {
   EXPECT_FALSE(fs::exists(d / "m.mp4"));
 }
 
+// Issue 17: --aa picks the anti-aliasing; --msaa N is kept as --aa msaaN
+// (0: off). A bad value is one line and exit 2, before simulating.
+TEST(RenderCli, BadAntiAliasingIsAOneLineErrorBeforeSimulating) {
+  const fs::path d = Dir();
+  const std::string w = "render '" + World(d, 3600).string() + "' --out '" + (d / "a.mp4").string() + "' ";
+  ExpectOneLineError(RunIn(w + "--aa smaa", d), "raven: error: --aa: ", "must be off, fxaa, msaa4");
+  ExpectOneLineError(RunIn(w + "--aa msaa3", d), "raven: error: --aa: ", "got 'msaa3'");
+  ExpectOneLineError(RunIn(w + "--aa fxaa --msaa 4", d), "raven: error: --aa and --msaa", "one of them");
+  ExpectOneLineError(RunIn(w + "--msaa -1", d), "raven: error: --msaa: ", "got -1");
+  EXPECT_FALSE(fs::exists(d / "a.mp4"));
+}
+
+TEST(RenderCli, AntiAliasingModesAndTheOldMsaaOption) {
+  const fs::path d = Dir();
+  const std::string w = World(d, 0.1).string();
+  auto frame = [&](const std::string& name, const std::string& opts) {
+    const fs::path dir = d / name;
+    const Result r = RunIn("render '" + w + "' --frames-dir '" + dir.string() + "' --size 320x240 --fps 10 "
+                           "--camera perspective -q " + opts, d);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return raven::render::ReadPng((dir / "frame_000001.png").string()).rgba;
+  };
+  const auto fxaa = frame("default", ""), fxaa2 = frame("fxaa", "--aa fxaa");
+  const auto off = frame("off", "--aa off"), off0 = frame("msaa0", "--msaa 0");
+  const auto msaa = frame("msaa4", "--aa msaa4"), msaa4 = frame("msaa", "--msaa 4");
+  EXPECT_TRUE(fxaa == fxaa2);  // fxaa is the default
+  EXPECT_TRUE(off == off0);
+  EXPECT_TRUE(msaa == msaa4);
+  EXPECT_FALSE(fxaa == off);
+  EXPECT_FALSE(fxaa == msaa);
+}
+
 TEST(RenderCli, UnknownCameraIsAnError) {
   const fs::path d = Dir();
   const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() +

@@ -44,7 +44,9 @@ WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& se
 struct RenderArgs {
   std::string world, out, size = "1280x720", camera, frames_dir;
   double fps = 30.0, trail_s = 10.0, from_s = 0.0;
-  int samples = 4;
+  std::string aa;   // --aa: off, fxaa, msaa4 ...; "" = the default (fxaa)
+  int msaa = 4;     // --msaa N (kept): N > 0 is --aa msaaN, 0 is --aa off
+  bool msaa_given = false;
   std::vector<std::string> sets;
   std::string seed;  // --seed, parsed by cli::ParseSeed
   bool quiet = false;
@@ -66,7 +68,15 @@ RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   ro.camera = !a.camera.empty() ? a.camera : (!spec.camera.empty() ? spec.camera : "birdseye");
   ro.frames_dir = a.frames_dir;
   ro.trail_s = a.trail_s;
-  ro.samples = a.samples;
+  if (!a.aa.empty() && a.msaa_given) Fail("--aa and --msaa: give one of them (--msaa N is --aa msaaN, --msaa 0 is --aa off)", 2);
+  if (!a.aa.empty()) {
+    const std::string bad = render::ParseAntiAliasing(a.aa, &ro.aa, &ro.samples);
+    if (!bad.empty()) Fail("--aa: " + bad, 2);
+  } else if (a.msaa_given) {
+    if (a.msaa < 0 || a.msaa > 64) Fail("--msaa: must be 0 (off) or a number of samples up to 64, got " + std::to_string(a.msaa), 2);
+    ro.aa = a.msaa == 0 ? render::AntiAliasing::kOff : render::AntiAliasing::kMsaa;
+    ro.samples = a.msaa;
+  }
   ro.from_s = a.from_s;
   ro.video_path = a.out.empty() && a.frames_dir.empty() ? cli::DefaultOutDir(a.world) + "/mission.mp4" : a.out;
   const std::string bad = ValidateRenderOptions(spec, ro);
@@ -228,11 +238,17 @@ void AddRenderCommand(CLI::App& app) {
   r->add_option("--from", ra->from_s, "Start the video at this simulated time [s] (default 0): the run is still "
                                      "simulated from 0, the frames before are skipped");
   r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
-  r->add_option("--msaa", ra->samples, "Multisample anti-aliasing samples, 0 = off (default 4)");
+  r->add_option("--aa", ra->aa, "Anti-aliasing: fxaa (edge filter, default), msaa4 (4x multisampling, slower), "
+                               "off");
+  CLI::Option* msaa_opt =
+      r->add_option("--msaa", ra->msaa, "Multisample anti-aliasing samples: N is --aa msaaN, 0 is --aa off");
   CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number from 0 to 2^63-1");
   r->add_option("--set", ra->sets, "Override a scenario key by dotted path (repeatable)");
   r->add_flag("--quiet,-q", ra->quiet, "No progress line");
-  r->callback([ra, seed_opt]() { RunRender(*ra, seed_opt); });
+  r->callback([ra, seed_opt, msaa_opt]() {
+    ra->msaa_given = msaa_opt->count() > 0;
+    RunRender(*ra, seed_opt);
+  });
 
   auto pa = std::make_shared<PlotArgs>();
   CLI::App* p = app.add_subcommand("plot", "Draw a run's figures (PNG and SVG) from its timeseries.csv with gnuplot.");

@@ -18,3 +18,10 @@ add_dependencies(raven_sim raven_build_hash)
 raven_library(raven_sim)
 target_link_libraries(raven_sim
   PUBLIC raven_scenario raven_render nlohmann_json::nlohmann_json)
+
+# Benchmark (not a test): quality (edge error against a supersampled
+# reference) and render cost of the anti-aliasing modes on frames of
+# render/bench/mission60.yaml; see render/README.md.
+add_executable(raven_aa_quality ${PROJECT_SOURCE_DIR}/render/bench/aa_quality.cpp)
+target_link_libraries(raven_aa_quality PRIVATE raven_sim)
+target_compile_definitions(raven_aa_quality PRIVATE RAVEN_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
