@@ -147,26 +147,40 @@ void FilterPixel(const Frame& f, int x, int y, uint8_t* out) {
   for (int c = 0; c < 3; ++c) out[c] = static_cast<uint8_t>(std::lround(a[c] + off * (b[c] - a[c])));
 }
 
+// A pixel read as one 32-bit word: where its alpha byte lies in it.
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+constexpr uint32_t kAlpha = 0x000000FFu;
+#else
+constexpr uint32_t kAlpha = 0xFF000000u;
+#endif
+
 void FilterRows(const Frame& f, int y0, int y1) {
   const size_t row = static_cast<size_t>(f.w) * 4;
+  std::vector<uint32_t> m(f.w), n(f.w), s(f.w);
+  std::vector<uint8_t> on_edge(f.w);
+  auto load = [&](std::vector<uint32_t>& v, int y) { std::memcpy(v.data(), f.src + y * f.src_stride, row); };
   for (int y = y0; y < y1; ++y) {
     uint8_t* d = f.dst + y * f.dst_stride;
-    std::memcpy(d, f.src + y * f.src_stride, row);
-    for (size_t k = 3; k < row; k += 4) d[k] = 255;
+    load(m, y);
+    // The copy, alpha 255 (loops over whole pixels, which the compiler vectorises).
+    for (int x = 0; x < f.w; ++x) m[x] |= kAlpha;
+    std::memcpy(d, m.data(), row);
     if (y == 0 || y == f.h - 1 || f.w < 3) continue;
     if (!f.ids) {
       for (int x = 1; x < f.w - 1; ++x) FilterPixel(f, x, y, d + 4 * x);
       continue;
     }
-    // Only where the surface changes (a loop the compiler vectorises).
-    const uint8_t* am = f.src + y * f.src_stride + 3;
-    const uint8_t* an = am - f.src_stride;
-    const uint8_t* as = am + f.src_stride;
+    // Only where the surface (the id in alpha) changes.
+    load(m, y);
+    load(n, y - 1);
+    load(s, y + 1);
     for (int x = 1; x < f.w - 1; ++x) {
-      const uint8_t a = am[4 * x];
-      if ((a != an[4 * x]) | (a != as[4 * x]) | (a != am[4 * x - 4]) | (a != am[4 * x + 4]))
-        FilterPixel(f, x, y, d + 4 * x);
+      const uint32_t a = m[x] & kAlpha;
+      on_edge[x] = ((n[x] & kAlpha) != a) | ((s[x] & kAlpha) != a) | ((m[x - 1] & kAlpha) != a) |
+                   ((m[x + 1] & kAlpha) != a);
     }
+    for (int x = 1; x < f.w - 1; ++x)
+      if (on_edge[x]) FilterPixel(f, x, y, d + 4 * x);
   }
 }
 
