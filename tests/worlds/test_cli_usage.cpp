@@ -100,6 +100,7 @@ TEST(CliUsage, F16WithNoOptionRunsTheThesisTables) {
     ASSERT_EQ(RunRaven("f16 --delay " + std::string(delay) + " --out " + one).code, 0) << delay;
     for (const auto& e : fs::directory_iterator(one)) {
       const std::string name = e.path().filename().string();
+      if (name == ".raven.lock") continue;  // the folder's lock holds the writer's pid
       ASSERT_TRUE(fs::exists(d + "/both/" + name)) << name;
       EXPECT_EQ(Slurp(d + "/both/" + name), Slurp(e.path().string())) << name;
     }
