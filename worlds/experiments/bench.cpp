@@ -2,21 +2,26 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
+#include "engine/disk_cache.h"
 #include "engine/log.h"
 #include "engine/physics_world.h"
 #include "worlds/experiments/command_error.h"
@@ -494,8 +499,253 @@ void RunPeers(Bench& b) {
         b.repeat([&] { return PhysicsStepsPerSecond(4, steps, false); }), {{"N", 4}, {"steps", steps}});
 }
 
+// ------------------------------------------------ a sweep mission's setup
 
-const std::vector<std::string> kSections = {"physics", "mission", "parts", "laws", "dynamics", "sweep", "memory", "render", "peers"};
+// The thesis's two sweeps as one grid (issue 17's table): circle_pillar.yaml,
+// 360 failure phases x {75%, 80%} loss x the 4 inner/outer pairs = 2880
+// missions, each flown until 10 s after its failure. `phases` < 360 spreads
+// fewer phases over the same circle (the --quick stand-in).
+SweepDefinition ThesisGrid(const Bench& b, int phases) {
+  SweepDefinition d;
+  d.world_path = b.worlds_dir + "/circle_pillar.yaml";
+  d.world_text = b.read_world("circle_pillar.yaml");
+  d.theta_rad = ParseThetaList("-3.14159:3.14159:" + std::to_string(phases));
+  d.severity = ParseSeverityList("0.75,0.8");
+  d.combos = ParseCombos("all");
+  d.after_failure_s = 10.0;
+  return d;
+}
+
+// What a sweep mission pays before its first step, part by part, against its
+// flight: missions spread evenly over the thesis grid, each set up and flown
+// as a sweep worker does (RunPoint: PointSpec, Simulation, run to 10 s after
+// the failure). The first mission with an adaptive law is also the process's
+// first look-up of the dead-zones' hover noise (the in-process table is empty
+// unless an earlier section designed an adaptive law: this section runs
+// before `laws`), as a sweep worker's first adaptive mission is: from the
+// disk cache, or flown (about 1 s) if the cache is cold or off.
+// The latest change to an entry of the disk cache's folder (min() if
+// none); an entry changed by a look-up means the look-up missed, flew, stored.
+fs::file_time_type LatestCacheWrite() {
+  fs::file_time_type latest = fs::file_time_type::min();
+  const std::string dir = engine::CacheDir();
+  std::error_code ec;
+  if (dir.empty()) return latest;
+  for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+    latest = std::max(latest, it->last_write_time(ec));
+  return latest;
+}
+
+void RunSetup(Bench& b) {
+  const SweepDefinition d = ThesisGrid(b, 360);
+  const int k = b.quick ? 4 : 16;
+  std::printf("| setup     | %d missions of the 2880 (phases, both losses, the 4 pairs), each set up and flown as a "
+              "sweep worker does\n", k);
+  std::vector<double> parse, build, room, rest, flight, share, noise;
+  std::map<std::string, std::vector<double>> loops;  // per mission, by inner law
+  double first_noise = NAN;
+  long long first_index = -1;
+  const bool cache_on = !engine::CacheDir().empty();
+  bool stored = false;  // the first look-up wrote the disk cache: it missed and flew the hover
+  for (int m = 0; m < k; ++m) {
+    // Spread over the phases, both losses and the 4 pairs (DecodePoint: phase, loss, pair, fastest first).
+    const long long theta = (113LL * m) % 360, severity = (m / 4) % 2, combo = m % 4;
+    const long long index = theta + 360 * (severity + 2 * combo);
+    const SweepPoint p = DecodePoint(d, index);
+    auto t0 = Clock::now();
+    const WorldSpec spec = PointSpec(d, p);
+    const double parse_s = Seconds(t0);
+    SetupProfile sp;
+    const fs::file_time_type cache_before = first_index < 0 ? LatestCacheWrite() : fs::file_time_type::min();
+    t0 = Clock::now();
+    Simulation sim(spec, &sp);
+    double build_s = Seconds(t0);
+    RunOptions ro;
+    ro.stop_after_failure_s = d.after_failure_s;
+    ro.scenario_path = d.world_path;
+    t0 = Clock::now();
+    sim.run(ro);
+    const double flight_s = Seconds(t0);
+    if (sp.hover_noise_s > 0 && first_index < 0) {
+      // The process's first look-up (disk cache, or the hover flown): once per
+      // worker, not per mission; reported on its own, left out of the rest.
+      first_noise = sp.hover_noise_s;
+      first_index = index;
+      build_s -= sp.hover_noise_s;
+      stored = LatestCacheWrite() > cache_before;
+    } else if (sp.hover_noise_s > 0) {
+      noise.push_back(1e3 * sp.hover_noise_s);
+    }
+    parse.push_back(1e3 * parse_s);
+    build.push_back(1e3 * build_s);
+    room.push_back(1e3 * sp.room_s);
+    loops[spec.vehicles.front().controller.inner.law].push_back(1e3 * sp.loops_s);
+    rest.push_back(1e3 * (build_s - sp.room_s - sp.loops_s - (first_index == index ? 0.0 : sp.hover_noise_s)));
+    flight.push_back(1e3 * flight_s);
+    share.push_back(100.0 * (parse_s + build_s) / (parse_s + build_s + flight_s));
+  }
+  const json ex = {{"missions_sampled", k}, {"grid_missions", d.size()}, {"after_failure_s", d.after_failure_s},
+                   {"vehicles", 4}};
+  b.add("setup", "parse: PointSpec (YAML + grid overrides)", "ms/mission", parse, ex);
+  b.add("setup", "construction: Simulation(spec), all of it", "ms/mission", build, ex);
+  b.add("setup", "  room: floor, walls, pillar in Bullet and FCL", "ms/mission", room, ex);
+  for (const auto& [law, v] : loops)
+    b.add("setup", "  inner loops: 4 x " + law + " (CARE, Lyapunov, matrices)", "ms/mission", v, ex);
+  if (!noise.empty()) b.add("setup", "  dead-zone hover noise, in-process table", "ms/mission", noise, ex);
+  b.add("setup", "  rest: Bullet world, bodies, FCL shapes, rotors, schedule", "ms/mission", rest, ex);
+  b.add("setup", "flight: steps to 10 s after the failure, summary", "ms/mission", flight, ex);
+  b.add("setup", "setup share of a mission: (parse + construction) / all", "%", share, ex);
+  if (first_index >= 0) {
+    const char* source = !cache_on ? "flown (disk cache off)" : stored ? "flown (disk cache cold)" : "disk cache";
+    b.add("setup", std::string("dead-zone hover noise, first in a process: ") + source, "ms", {1e3 * first_noise},
+          {{"grid_index", first_index}, {"source", source}});
+  }
+}
+
+// ----------------------------------------- child processes of this binary
+
+// This executable, to run its own commands as child processes.
+std::string SelfExe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : p.string();
+}
+
+// Runs this binary with `args` and waits; its stdout goes to `log` (its
+// stderr, the command's progress, to the terminal). Returns the exit status
+// (-1: it did not start or was killed) and its wall time in *wall_s.
+int RunSelf(const std::vector<std::string>& args, const std::string& log, double* wall_s) {
+  const std::string exe = SelfExe();
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const auto t0 = Clock::now();
+  const pid_t pid = ::fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) ::dup2(fd, STDOUT_FILENO);
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  *wall_s = Seconds(t0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A fresh temporary folder of this bench run.
+fs::path TempDir(const std::string& what) {
+  const fs::path dir = fs::temp_directory_path() / ("raven_bench_" + what + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Issue 17's first row: the thesis's two sweeps, 2880 missions on all cores,
+// the command a user types (a child process: its start, the grid, the
+// workers, regions.png). Minutes: one measured run, no warm-up. --quick
+// flies 4 of the 360 phases (32 missions) and extrapolates.
+void RunSweep2880(Bench& b) {
+  const int phases = b.quick ? 4 : 360;
+  const SweepDefinition d = ThesisGrid(b, phases);
+  const int jobs = Cores();
+  const fs::path dir = TempDir("sweep2880");
+  const std::vector<std::string> args = {"sweep", d.world_path, "--theta-fail",
+                                         "-3.14159:3.14159:" + std::to_string(phases), "--loss", "0.75,0.8",
+                                         "--combos", "all", "--jobs", std::to_string(jobs), "--after-failure", "10",
+                                         "--out", (dir / "sweep").string()};
+  std::string cmd = "raven";
+  for (const auto& a : args) cmd += " " + a;
+  std::printf("| sweep2880 | running %lld missions on %d workers (%s): progress below\n", d.size(), jobs,
+              b.quick ? "--quick: 4 of the 360 phases" : "a few minutes");
+  std::fflush(stdout);
+  double wall = 0;
+  const int code = RunSelf(args, (dir / "stdout.txt").string(), &wall);
+  json sj;
+  try {
+    std::ifstream in(dir / "sweep" / "summary.json");
+    in >> sj;
+  } catch (const std::exception&) {
+    sj = json();
+  }
+  fs::remove_all(dir);
+  if (code != 0 || !sj.is_object() || !sj.contains("ran_now")) {
+    std::printf("| sweep2880 | skipped: `%s` exited with %d\n", cmd.c_str(), code);
+    b.skipped.push_back("sweep2880: the sweep exited with " + std::to_string(code));
+    return;
+  }
+  const long long ran = sj["ran_now"].get<long long>();
+  const json ex = {{"missions", ran}, {"jobs", jobs}, {"after_failure_s", 10}, {"phases", phases},
+                   {"failed_missions", sj.value("failed", 0LL)}, {"sweep_wall_s", sj.value("wall_s", 0.0)},
+                   {"command", cmd}, {"extrapolated", b.quick}};
+  const std::string label = std::to_string(ran) + " missions, " + std::to_string(jobs) + " workers";
+  b.add("sweep2880", "thesis grid, " + label + ", command wall", "s", {wall}, ex);
+  b.add("sweep2880", "thesis grid, " + label, "missions/s", {ran / wall}, ex);
+  b.add("sweep2880", "thesis grid, " + label + ", fixed cost (command wall - sweep's)", "s",
+        {std::max(1e-9, wall - sj.value("wall_s", wall))}, ex);
+  // The extrapolation scales the missions' own time (the sweep's wall_s) and
+  // keeps the command's fixed cost (start, grid, regions.png) once.
+  const double missions_s = sj.value("wall_s", wall);
+  if (b.quick)
+    b.add("sweep2880", "thesis grid, 2880 missions, extrapolated from " + std::to_string(ran), "s",
+          {(wall - missions_s) + 2880.0 * missions_s / ran}, ex);
+}
+
+// Issue 17's `raven plot` row: the figures of a 30 s, 3-vehicle run
+// (default.yaml, the flight-test mission), drawn by gnuplot; each a child
+// process, as the user runs it (--quick: one, without the warm-up).
+void RunPlot(Bench& b) {
+  if (render::FindExecutable("gnuplot").empty()) {
+    std::printf("| plot      | skipped: gnuplot is not on PATH\n");
+    b.skipped.push_back("plot: gnuplot is not on PATH");
+    return;
+  }
+  const std::string world = b.worlds_dir + "/default.yaml";
+  b.read_world("default.yaml");
+  const fs::path dir = TempDir("plot");
+  double wall = 0;
+  const std::string run_dir = (dir / "run").string();
+  const int code = RunSelf({"run", world, "--set", "duration=30", "--out", run_dir, "-q"},
+                           (dir / "run.txt").string(), &wall);
+  if (code != 0) {
+    fs::remove_all(dir);
+    std::printf("| plot      | skipped: raven run %s exited with %d\n", world.c_str(), code);
+    b.skipped.push_back("plot: raven run exited with " + std::to_string(code));
+    return;
+  }
+  int files = 0, failed = 0;
+  auto once = [&] {
+    const fs::path out = dir / "plots";
+    fs::remove_all(out);
+    double w = 0;
+    if (RunSelf({"plot", run_dir, "--out", out.string()}, (dir / "plot.txt").string(), &w) != 0) ++failed;
+    files = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec))
+      if (e.path().extension() == ".png" || e.path().extension() == ".svg") ++files;
+    return w;
+  };
+  // --quick: one plot, no warm-up (each is seconds of gnuplot).
+  const std::vector<double> s = b.quick ? std::vector<double>{once()} : b.repeat(once);
+  fs::remove_all(dir);
+  if (failed) {
+    std::printf("| plot      | skipped: raven plot failed %d times\n", failed);
+    b.skipped.push_back("plot: raven plot failed");
+    return;
+  }
+  b.add("plot", "raven plot of a 30 s, 3-vehicle run (default.yaml)", "s", s,
+        {{"simulated_s", 30}, {"vehicles", 3}, {"files", files}, {"world", "default.yaml"}});
+}
+
+const std::vector<std::string> kSections = {"physics", "mission", "parts", "setup", "laws", "dynamics", "sweep",
+                                            "memory", "render", "peers", "sweep2880", "plot"};
+// The sections a run without --only leaves out under --quick (minutes of work, or child processes).
+const std::vector<std::string> kFullOnly = {"sweep2880", "plot"};
 
 // --only's sections (none: all), --reps and --out's folder, or one error line.
 std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
@@ -504,7 +754,9 @@ std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
     std::stringstream ss(a.only);
     for (std::string s; std::getline(ss, s, ',');) {
       if (std::find(kSections.begin(), kSections.end(), s) == kSections.end())
-        Fail("--only: unknown section '" + s + "' (physics, mission, parts, laws, dynamics, sweep, memory, render, peers)", 2);
+        Fail("--only: unknown section '" + s +
+                 "' (physics, mission, parts, setup, laws, dynamics, sweep, memory, render, peers, sweep2880, plot)",
+             2);
       only.push_back(s);
     }
   }
@@ -545,7 +797,11 @@ void RunDynamics(Bench& b) {
 
 // Runs the wanted sections in order; returns the wall time of each [s].
 json RunSections(Bench& b, const std::vector<std::string>& only) {
-  auto want = [&](const std::string& s) { return only.empty() || std::find(only.begin(), only.end(), s) != only.end(); };
+  auto want = [&](const std::string& s) {
+    if (only.empty())
+      return !(b.quick && std::find(kFullOnly.begin(), kFullOnly.end(), s) != kFullOnly.end());
+    return std::find(only.begin(), only.end(), s) != only.end();
+  };
   json section_s = json::object();
   auto section = [&](const std::string& name, const std::function<void()>& run, bool also = false) {
     if (!want(name) && !also) return;
@@ -559,12 +815,15 @@ json RunSections(Bench& b, const std::vector<std::string>& only) {
     RunParts(b, 4);
     RunParts(b, 64);
   });
+  section("setup", [&] { RunSetup(b); });  // before laws: its first adaptive mission finds the hover table empty
   section("laws", [&] { RunLaws(b); });
   section("dynamics", [&] { RunDynamics(b); });
   section("sweep", [&] { RunSweeps(b); });
   section("memory", [&] { RunMemory(b); });
   section("render", [&] { RunRender(b); });
   section("peers", [&] { RunPeers(b); });
+  section("plot", [&] { RunPlot(b); });
+  section("sweep2880", [&] { RunSweep2880(b); });
   return section_s;
 }
 
@@ -589,6 +848,14 @@ json CheckTargets(const Bench& b) {
   for (const auto& f : b.figures)
     if (f.section == "memory" && f.name.rfind("peak RSS, 64-vehicle", 0) == 0) m64 = &f;
   target("peak RSS of a 64-vehicle mission [MB]", m64, 200, false);
+  const Figure* sweep = nullptr;
+  for (const auto& f : b.figures)
+    if (f.section == "sweep2880" && f.name.find(b.quick ? ", extrapolated from " : ", command wall") != std::string::npos)
+      sweep = &f;  // the whole command's wall time; under --quick its extrapolation to 2880
+  target(b.quick ? "sweep of 2880 missions, all cores [s] (extrapolated)" : "sweep of 2880 missions, all cores [s]",
+         sweep, 120, false);
+  target("raven plot, 30 s, 3 vehicles [s]", b.find("plot", "raven plot of a 30 s, 3-vehicle run (default.yaml)"), 2,
+         false);
   return targets;
 }
 

@@ -1,6 +1,7 @@
 // Compile: the world built from a WorldSpec. The room and obstacles come
 // first (in Bullet and FCL), then the vehicles with their rotors, sensors
 // and inner loops, then the failure schedule and the formation.
+#include <chrono>
 #include <cmath>
 #include <exception>
 
@@ -10,6 +11,11 @@
 namespace raven::worlds {
 namespace {
 
+// Seconds since t0 added to *acc (null: nothing; the clock is read anyway, it changes nothing built).
+void AddSince(double* acc, std::chrono::steady_clock::time_point t0) {
+  if (acc) *acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 // The longest design delay of the posicast-type laws, in controller steps
 // (1 s at the flight tests' 100 Hz; the thesis designs on 40 ms).
 constexpr int kMaxPosicastSteps = 100;
@@ -17,7 +23,8 @@ constexpr int kMaxPosicastSteps = 100;
 // The thesis's inner loop of vehicle `index`, designed for its rotors, the
 // controller rate, the design delay and the sensor noise.
 std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
-                                                      const vehicles::RotorSetModel& model, size_t index) {
+                                                      const vehicles::RotorSetModel& model, size_t index,
+                                                      SetupProfile* setup) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma};
   // The posicast-type laws (4.33) carry the last tau / dT inputs and
@@ -44,10 +51,19 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
     vehicles::InnerLoopConfig cfg = vs.controller.inner;
     // (3.19) per component from the vehicle's own hover (section 3.5); the
     // baseline does not adapt and needs none.
-    if (cfg.dead_zone == "measured" && cfg.law != "baseline" && cfg.dead_zone_noise.size() == 0)
+    if (cfg.dead_zone == "measured" && cfg.law != "baseline" && cfg.dead_zone_noise.size() == 0) {
+      const auto t0 = std::chrono::steady_clock::now();
       cfg.dead_zone_noise = HoverErrorNoise(spec, vs);
-    return std::make_unique<const vehicles::InnerLoopModel>(
+      AddSince(setup ? &setup->hover_noise_s : nullptr, t0);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto loop = std::make_unique<const vehicles::InnerLoopModel>(
         vehicles::CompileInnerLoop(cfg, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
+    if (setup) {
+      AddSince(&setup->loops_s, t0);
+      ++setup->loops;
+    }
+    return loop;
   } catch (const std::exception& e) {  // bad gains, or a design that has no solution (SolveCare)
     // A delay the law cannot be designed for is the delay key's error, not
     // the controller's: (4.33)'s tau must be whole controller steps.
@@ -78,18 +94,22 @@ vehicles::InnerLoopState StartLoop(const vehicles::InnerLoopModel& loop, const V
 
 }  // namespace
 
-Simulation::Simulation(const WorldSpec& spec)
+Simulation::Simulation(const WorldSpec& spec, SetupProfile* setup)
     : spec_(spec),
       world_(engine::WorldConfig{spec.dt_s, spec.gravity_mps2}),
       sensor_rate_(engine::RateFromHz(spec.rates.sensor_hz, spec.dt_s)),
       controller_rate_(engine::RateFromHz(spec.rates.controller_hz, spec.dt_s)),
       log_rate_(engine::RateFromHz(spec.rates.log_hz, spec.dt_s)),
       collision_rate_(engine::RateFromHz(spec.rates.collision_hz, spec.dt_s)) {
+  auto t0 = std::chrono::steady_clock::now();
   add_room();
   num_static_ = collision_.size();  // the room and obstacles come first
   bound_obstacles();
+  AddSince(setup ? &setup->room_s : nullptr, t0);
+  t0 = std::chrono::steady_clock::now();
   const int delay_steps = engine::WholeSteps(spec_.delay_s, spec_.dt_s);
-  for (size_t i = 0; i < spec_.vehicles.size(); ++i) add_vehicle(static_cast<int>(i), delay_steps);
+  for (size_t i = 0; i < spec_.vehicles.size(); ++i) add_vehicle(static_cast<int>(i), delay_steps, setup);
+  AddSince(setup ? &setup->vehicles_s : nullptr, t0);
   sq_error_sum_.assign(vehicles_.size(), 0.0);
   centres_.resize(vehicles_.size());
   schedule_mission();
@@ -155,7 +175,7 @@ void Simulation::bound_obstacles() {
 // Vehicle i: its body, collision shape, rotors at hover, first measurement
 // and command, and its inner loop. Vehicles point into spec_ (this object's
 // own copy), never into the constructor's argument.
-void Simulation::add_vehicle(int i, int delay_steps) {
+void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
   const VehicleSpec& vs = spec_.vehicles[i];
   VehicleModel m;
   m.spec = &vs;
@@ -181,7 +201,7 @@ void Simulation::add_vehicle(int i, int delay_steps) {
   s.meas = vehicles::Measure(start, 0.0, spec_.noise, s.noise_rng);
   s.cmd = CommandAt(vs.controller, 0.0, &s.cmd_v_W);
   if (vs.controller.type != "hover_pd") {
-    m.loop = CompileLoop(spec_, vs, m.rotors, i);
+    m.loop = CompileLoop(spec_, vs, m.rotors, i, setup);
     s.loop = StartLoop(*m.loop, vs, s.cmd);
   }
   VehicleMetrics metrics;

@@ -135,6 +135,20 @@ struct StepProfile {
   long long separation_queries = 0;
 };
 
+// Wall time of the parts of building a simulation from its spec, filled by
+// Simulation(spec, &setup) (`raven bench`'s "setup" section: what each
+// mission of a sweep pays before its first step). The rest of the
+// construction (Bullet's world, each vehicle's body, FCL shape, rotors and
+// first measurement, the failure schedule) is the constructor's wall time
+// less these. Timing reads the clock only: it changes nothing built.
+struct SetupProfile {
+  double room_s = 0.0;         // floor, walls and obstacles in Bullet and FCL, their bounds
+  double vehicles_s = 0.0;     // add_vehicle for every vehicle, all of it (includes the next two)
+  double hover_noise_s = 0.0;  // HoverErrorNoise: the dead-zones' hover (from memory, the disk cache, or flown)
+  double loops_s = 0.0;        // CompileInnerLoop: CARE, Lyapunov and the law's matrices
+  int loops = 0;               // inner loops compiled
+};
+
 struct RunOptions {
   std::string out_dir;          // empty: write nothing
   // Called after every physics step (and once before the first), e.g. to
@@ -155,7 +169,8 @@ struct RunOptions {
 
 class Simulation {
  public:
-  explicit Simulation(const WorldSpec& spec);
+  // `setup` (null: off) receives the wall time of the construction's parts.
+  explicit Simulation(const WorldSpec& spec, SetupProfile* setup = nullptr);
   ~Simulation();
 
   // Advances one physics step (none once the watchdog has found a fault).
@@ -220,7 +235,7 @@ class Simulation {
   int add_static(const std::string& name, const engine::ShapeSpec& shape, const Eigen::Vector3d& p, int group);
   void add_room();
   void bound_obstacles();
-  void add_vehicle(int i, int delay_steps);
+  void add_vehicle(int i, int delay_steps, SetupProfile* setup);
   void schedule_mission();
   // control.cpp: sensors, commands, the formation, the inner loops.
   void sense();
