@@ -126,7 +126,7 @@ TEST(Bench, SweepOf2880AndPlotPrintTheirTargets) {
       EXPECT_TRUE(f["params"]["extrapolated"].get<bool>()) << name;
       EXPECT_NE(f["params"]["command"].get<std::string>().find("--loss 0.75,0.8 --combos all"), std::string::npos);
     }
-  EXPECT_EQ(sweep_figures, 4);  // command wall, missions/s, fixed cost, the extrapolation
+  EXPECT_EQ(sweep_figures, 5);  // command wall, missions/s, x real time, fixed cost, the extrapolation
   std::map<std::string, nlohmann::json> target;
   for (const auto& t : j["targets"]) target[t["target"].get<std::string>()] = t;
   ASSERT_TRUE(target.count("sweep of 2880 missions, all cores [s] (extrapolated)")) << j["targets"].dump();

@@ -662,7 +662,7 @@ void RunSweep2880(Bench& b) {
   std::string cmd = "raven";
   for (const auto& a : args) cmd += " " + a;
   std::printf("| sweep2880 | running %lld missions on %d workers (%s): progress below\n", d.size(), jobs,
-              b.quick ? "--quick: 4 of the 360 phases" : "a few minutes");
+              b.quick ? "--quick: 4 of the 360 phases" : "minutes");
   std::fflush(stdout);
   double wall = 0;
   const int code = RunSelf(args, (dir / "stdout.txt").string(), &wall);
@@ -686,6 +686,10 @@ void RunSweep2880(Bench& b) {
   const std::string label = std::to_string(ran) + " missions, " + std::to_string(jobs) + " workers";
   b.add("sweep2880", "thesis grid, " + label + ", command wall", "s", {wall}, ex);
   b.add("sweep2880", "thesis grid, " + label, "missions/s", {ran / wall}, ex);
+  // Simulated over wall seconds of the missions (the sweep's own figure): the
+  // real-time factor the whole machine reaches on this grid.
+  b.add("sweep2880", "thesis grid, " + label + ", simulated/wall", "x real time",
+        {sj.value("realtime_factor", 0.0)}, ex);
   b.add("sweep2880", "thesis grid, " + label + ", fixed cost (command wall - sweep's)", "s",
         {std::max(1e-9, wall - sj.value("wall_s", wall))}, ex);
   // The extrapolation scales the missions' own time (the sweep's wall_s) and
