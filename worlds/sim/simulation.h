@@ -140,7 +140,8 @@ struct StepProfile {
 // mission of a sweep pays before its first step). The rest of the
 // construction (Bullet's world, each vehicle's body, FCL shape, rotors and
 // first measurement, the failure schedule) is the constructor's wall time
-// less these. Timing reads the clock only: it changes nothing built.
+// less room_s, loops_s and hover_noise_s. Timing reads the clock only: it
+// changes nothing built.
 struct SetupProfile {
   double room_s = 0.0;         // floor, walls and obstacles in Bullet and FCL, their bounds
   double vehicles_s = 0.0;     // add_vehicle for every vehicle, all of it (includes the next two)
