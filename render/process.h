@@ -41,5 +41,10 @@ void CheckPlainPath(const std::string& path);
 // Runs `gnuplot script` with its output in `script`.log; throws with the
 // first error line gnuplot printed when it fails, else removes the log.
 void RunGnuplotScript(const std::string& gnuplot, const std::string& script);
+// Runs every script, at most `jobs` gnuplot processes at once, and waits
+// for all of them: per script "" when it drew, else the one line
+// RunGnuplotScript would throw. A figure is one process: independent
+// figures draw side by side on the cores.
+std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts, int jobs);
 
 }  // namespace raven::render

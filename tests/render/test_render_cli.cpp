@@ -593,3 +593,35 @@ TEST(PlotCli, TheReproducersFolderNameRunsNothing) {
 }
 
 }  // namespace
+
+// Issue 17: the figures draw at once, one gnuplot per core. One that fails
+// (here a gnuplot that refuses the thrusts figure) is the error, named by its
+// script, and every other figure is drawn and kept, as when they ran one by one.
+TEST(PlotCli, AFigureThatFailsIsTheErrorAndTheOthersAreKept) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  ASSERT_EQ(RunIn("run '" + World(d, 0.5).string() + "' --out '" + run.string() + "' -q", d).code, 0);
+  const fs::path fake = d / "gnuplot_but_thrusts";
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\ncase \"$1\" in *thrusts.gp) echo 'line 1: error: refused by the test' >&2; exit 1;; esac\n"
+         "exec gnuplot \"$@\"\n";
+  }
+  fs::permissions(fake, fs::perms::owner_all);
+  raven::render::PlotOptions o;
+  o.run_dir = run.string();
+  o.out_dir = (d / "plots").string();
+  o.svg = false;
+  o.gnuplot = fake.string();
+  try {
+    raven::render::PlotRun(o);
+    ADD_FAILURE() << "a failed figure was not reported";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("gnuplot failed on " + (d / "plots" / "thrusts.gp").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("refused by the test"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(d / "plots" / "thrusts.png"));
+  for (const char* f : {"position.png", "attitude.png", "trajectory.png"})
+    EXPECT_TRUE(fs::exists(d / "plots" / f)) << f;
+}
