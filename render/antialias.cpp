@@ -1,7 +1,5 @@
 #include "render/antialias.h"
 
-#include <sched.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -258,13 +256,6 @@ EdgeError EdgeErrorAgainst(const Image& ref, const Image& img, int edge_step) {
   r.mean_abs_all = n > 0 ? sum_all / n : 0.0;
   r.edge_share = n > 0 ? r.edge_pixels / n : 0.0;
   return r;
-}
-
-int CoresAvailable() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof(set), &set) == 0) return std::max(1, CPU_COUNT(&set));
-  return static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
 }
 
 }  // namespace raven::render

@@ -61,8 +61,4 @@ struct EdgeError {
 };
 EdgeError EdgeErrorAgainst(const Image& reference, const Image& img, int edge_step = 24);
 
-// The cores this process may run on: its CPU affinity mask
-// (sched_getaffinity; what `nproc` prints), at least 1.
-int CoresAvailable();
-
 }  // namespace raven::render

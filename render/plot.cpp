@@ -1,7 +1,7 @@
 #include "render/plot.h"
 #include "engine/format.h"
 #include "render/process.h"
-#include "render/antialias.h"
+#include "engine/cores.h"
 #include "engine/log.h"
 #include "render/internal/figure_file.h"
 #include "render/scene.h"
@@ -537,7 +537,7 @@ PlotResult PlotRun(const PlotOptions& o) {
   }
   // The figures draw at once, one gnuplot per core; each one drawn is kept
   // even when another fails, and the first failure is then the error.
-  const std::vector<std::string> errors = RunGnuplotScripts(o.gnuplot, scripts, CoresAvailable());
+  const std::vector<std::string> errors = RunGnuplotScripts(o.gnuplot, scripts, engine::CoresAvailable());
   std::string failure;
   for (size_t i = 0; i < figs.size(); ++i) {
     if (!errors[i].empty()) {

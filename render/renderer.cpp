@@ -1,5 +1,6 @@
 #define GL_GLEXT_PROTOTYPES 1
 #include "render/renderer.h"
+#include "engine/cores.h"
 #include "engine/format.h"
 
 #include <GL/osmesa.h>
@@ -163,7 +164,7 @@ Renderer::Renderer(const RendererOptions& opts) : opts_(opts), impl_(std::make_u
   m.h = opts.height;
   m.buffer.assign(static_cast<size_t>(m.w) * m.h * 4, 0);
   m.image = Image(m.w, m.h);
-  m.filter_threads = CoresAvailable();
+  m.filter_threads = engine::CoresAvailable();
   m.ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
   if (!m.ctx) throw std::runtime_error("OSMesaCreateContextExt failed (is libOSMesa installed?)");
   if (!OSMesaMakeCurrent(m.ctx, m.buffer.data(), GL_UNSIGNED_BYTE, m.w, m.h))

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "render/antialias.h"
+#include "engine/cores.h"
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/renderer.h"
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
     if (std::fscanf(f, "%lf %lf %lf", &l1, &l5, &l15) == 3) std::printf("%.2f %.2f %.2f", l1, l5, l15);
     std::fclose(f);
   }
-  std::printf(", %d cores available\n", render::CoresAvailable());
+  std::printf(", %d cores available\n", engine::CoresAvailable());
 
   const std::vector<Mode> modes = {{"off", render::AntiAliasing::kOff},
                                    {"fxaa", render::AntiAliasing::kFxaa},

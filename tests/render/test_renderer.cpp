@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "engine/format.h"
+#include "engine/cores.h"
 #include "render/antialias.h"
 #include "render/camera.h"
 #include "render/image.h"
@@ -645,7 +646,7 @@ TEST(AntiAliasingName, ParsesTheModesAndNamesThem) {
     EXPECT_NE(ParseAntiAliasing(bad, &m, &n).find("must be off, fxaa, msaa4"), std::string::npos) << bad;
 }
 
-TEST(AntiAliasingName, CoresAvailableIsAtLeastOne) { EXPECT_GE(CoresAvailable(), 1); }
+TEST(AntiAliasingName, CoresAvailableIsAtLeastOne) { EXPECT_GE(engine::CoresAvailable(), 1); }
 
 }  // namespace
 }  // namespace raven::render

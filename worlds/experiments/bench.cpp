@@ -1,4 +1,5 @@
 #include "worlds/experiments/bench.h"
+#include "engine/cores.h"
 
 #include <algorithm>
 #include <chrono>
@@ -391,7 +392,7 @@ SweepResult TimeSweep(const SweepDefinition& d, int jobs) {
   return r;
 }
 
-int Cores() { return std::max(1u, std::thread::hardware_concurrency()); }
+int Cores() { return engine::CoresAvailable(); }
 
 void RunSweeps(Bench& b) {
   const SweepDefinition d = SmallGrid(b, b.quick ? 2 : 4);

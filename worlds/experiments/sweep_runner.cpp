@@ -3,6 +3,7 @@
 // processes (a mission that kills its process loses only its own row); rank
 // 0 journals each row as it arrives and writes the sweep's files at the end.
 #include "worlds/experiments/sweep_runner.h"
+#include "engine/cores.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -333,7 +334,7 @@ bool ShareStart(int rank, SweepStart* st) {
 int ThreadCount(const SweepOptions& o, int ranks, size_t share) {
   int local_ranks = std::max(1, EnvInt("OMPI_COMM_WORLD_LOCAL_SIZE", 1));
   if (ranks == 1) local_ranks = 1;
-  int jobs = o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / local_ranks);
+  int jobs = o.jobs > 0 ? o.jobs : std::max(1, engine::CoresAvailable() / local_ranks);
   return std::max(1, std::min<int>(jobs, std::max<size_t>(1, share)));
 }
 
