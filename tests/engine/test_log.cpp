@@ -169,9 +169,7 @@ namespace {
 // stream with setprecision(9) before, std::to_chars now): the files of runs
 // before and after the change compare byte for byte.
 TEST(CsvLog, ValuesAreWrittenAsPrintfWritesThemWithNineDigits) {
-  const std::string dir = testing::TempDir() + "/raven_log_printf";
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/v.csv";
+  const std::string path = Fresh("printf") + "/v.csv";
   std::vector<double> v = {0.0, -0.0, 1.0, -1.5, 0.1, 1.0 / 3.0, 9.18485099e-17, 123456789.0, 1234567890.0,
                            1e-310, -4.9e-324, 1.7976931348623157e308, INFINITY, -INFINITY, NAN, -NAN, 1e21, 1e-5,
                            0.0001, 999999999.5, 4.905, 1.22625};
