@@ -24,6 +24,35 @@ std::unique_ptr<btCollisionShape> MakeShape(const ShapeSpec& s) {
   throw std::logic_error("unknown shape type");
 }
 
+// Bullet's discrete world without two pieces of work whose results Raven
+// never uses (Bullet 3.24's own functions, less the no-ops; each body's
+// trajectory is bit for bit the base class's):
+// - createPredictiveContacts predicts every body's next transform for
+//   continuous collision detection, which acts only for a body with a CCD
+//   motion threshold. Raven sets none (BodyDef has no such field), so all that
+//   is left is resetting each body's hit fraction.
+// - predictUnconstraintMotion damps each velocity by pow(1 - damping, dt)
+//   before predicting the transform. Raven's bodies have no damping, and
+//   pow(1, dt) is exactly 1, so a body without damping skips it.
+class DynamicsWorld final : public btDiscreteDynamicsWorld {
+ public:
+  using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+
+ protected:
+  void createPredictiveContacts(btScalar) override {
+    releasePredictiveContacts();
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) m_nonStaticRigidBodies[i]->setHitFraction(1);
+  }
+  void predictUnconstraintMotion(btScalar dt) override {
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (body->isStaticOrKinematicObject()) continue;
+      if (body->getLinearDamping() != 0 || body->getAngularDamping() != 0) body->applyDamping(dt);
+      body->predictIntegratedTransform(dt, body->getInterpolationWorldTransform());
+    }
+  }
+};
+
 }  // namespace
 
 // Bullet's default pools (4096 manifolds, 4096 algorithms) are allocated and
@@ -42,9 +71,8 @@ struct PhysicsWorld::Impl {
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  DynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
-  std::vector<std::unique_ptr<btDefaultMotionState>> motion_states;
   std::vector<std::unique_ptr<btRigidBody>> bodies;
   std::vector<std::string> names;
   std::vector<Eigen::Vector3d> v_before;  // velocities at the start of the step
@@ -81,6 +109,7 @@ PhysicsWorld::PhysicsWorld(const WorldConfig& config) : impl_(std::make_unique<I
   impl_->world.setGravity(btVector3(0, 0, -config.gravity_mps2));  // Bullet's default is -y, 10
   // Order contact pairs so that runs with contacts stay deterministic.
   impl_->world.getDispatchInfo().m_deterministicOverlappingPairs = true;
+  impl_->world.setForceUpdateAllAabbs(false);  // static bodies never move (add_body)
 }
 
 PhysicsWorld::~PhysicsWorld() = default;
@@ -107,16 +136,23 @@ BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
   } else {
     shape = MakeShape(def.shape);
   }
-  auto ms = std::make_unique<btDefaultMotionState>(X);
-  btRigidBody::btRigidBodyConstructionInfo info(def.mass_kg, ms.get(), shape.get(),
-                                                ToBt(def.inertia_kgm2));
+  // No motion state: Raven reads each body's transform off the body, and a
+  // motion state would cost Bullet an interpolated transform per body and step.
+  btRigidBody::btRigidBodyConstructionInfo info(def.mass_kg, nullptr, shape.get(), ToBt(def.inertia_kgm2));
+  info.m_startWorldTransform = X;
   info.m_friction = impl_->config.friction;
   info.m_restitution = impl_->config.restitution;
   info.m_linearDamping = 0;
   info.m_angularDamping = 0;
   auto body = std::make_unique<btRigidBody>(info);
-  body->setActivationState(DISABLE_DEACTIVATION);  // sleeping bodies ignore forces
   if (def.mass_kg > 0) {
+    // Sleeping bodies ignore forces, so a moving body never sleeps. A static
+    // body is left to Bullet, which puts it to sleep in addRigidBody: its
+    // bounding box is then never recomputed (setForceUpdateAllAabbs(false)),
+    // where a body kept awake had its box recomputed and re-inserted every
+    // step although it never moves. Contacts are unchanged: a pair is tested
+    // whenever one of its bodies is awake.
+    body->setActivationState(DISABLE_DEACTIVATION);
     body->setLinearVelocity(ToBt(def.v_WB_W));
     body->setAngularVelocity(ToBt(def.w_WB_W));
   }
@@ -124,7 +160,6 @@ BodyHandle PhysicsWorld::add_body(const BodyDef& def) {
   body->setUserIndex(id);
   impl_->world.addRigidBody(body.get(), def.group, def.mask);
   impl_->shapes.push_back(std::move(shape));
-  impl_->motion_states.push_back(std::move(ms));
   impl_->bodies.push_back(std::move(body));
   impl_->names.push_back(def.name);
   impl_->v_before.emplace_back(Eigen::Vector3d::Zero());

@@ -5,3 +5,6 @@ raven_add_test(test_random test_random.cpp raven_engine)
 raven_add_test(test_log test_log.cpp raven_engine)
 raven_add_test(test_plane_grid test_plane_grid.cpp raven_engine)
 raven_add_test(test_disk_cache test_disk_cache.cpp raven_engine)
+# Checks PhysicsWorld against Bullet's own discrete world, so it sees Bullet.
+raven_add_test(test_physics_world_bullet test_physics_world_bullet.cpp raven_engine)
+target_link_libraries(test_physics_world_bullet PRIVATE PkgConfig::BULLET)
