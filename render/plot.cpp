@@ -19,6 +19,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace raven::render {
 
@@ -142,9 +143,6 @@ struct TimeMark {
 
 std::string Q(const std::string& s) { return GnuplotString(s); }
 
-// The name of the datablock that holds a figure's columns of the time series.
-const std::string kBlock = "$data";
-
 std::string Num(double v) { return engine::Significant(v, 9); }
 
 std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
@@ -174,11 +172,15 @@ std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
       if (!r.expr.empty()) {
         s << r.expr;
       } else {
-        // The figure's own columns of the time series, inlined in the script
-        // ($data, see PlotRun), or a file of its own (the spectrum) with its header.
-        s << (r.file == kBlock ? kBlock + " " : Q(r.file) + " skip 1 ") << (r.points.empty() ? "" : r.points + " ")
-          << "using (column(" << r.xcol + 1
-          << ")):(column(" << r.ycol + 1 << ")*" << Num(r.yscale) << ")";
+        // The series' own columns, inlined in the script as a datablock ($s0,
+        // see PlotRun), or a file with its header.
+        s << (r.file.rfind('$', 0) == 0 ? r.file + " " : Q(r.file) + " skip 1 ") << (r.points.empty() ? "" : r.points + " ")
+          << "using " << r.xcol + 1 << ":";
+        // A plain column when unscaled: gnuplot evaluates an expression per
+        // point, which cost as much as reading it. It draws the same: a nan,
+        // inf or empty field breaks the line either way.
+        if (r.yscale == 1.0) s << r.ycol + 1;
+        else s << "(column(" << r.ycol + 1 << ")*" << Num(r.yscale) << ")";
       }
       if (r.points.empty())
         s << " with lines lw 1.6 lc rgb " << Q(r.colour) << " dt " << (r.dashed ? 2 : 1);
@@ -382,13 +384,17 @@ PlotResult PlotRun(const PlotOptions& o) {
   }
 
   // Spectrum of the control inputs (figs. 3-8, 5-5): the thrusts applied at the motors.
+  const std::string spectrum_file = (out / "thrust_spectrum.csv").string();
+  std::vector<std::string> spectrum_names;
+  std::vector<std::vector<double>> spectrum_cols;
   {
     const std::vector<double>& tt = t.columns[tc];
     const double dt = (tt.back() - tt.front()) / (tt.size() - 1);
     Figure f{"thrust_spectrum", "Amplitude spectrum of the rotor thrusts applied at the motors", {}, 1};
     if (dt > 0) {
-      std::vector<std::string> names{"f"};
-      std::vector<std::vector<double>> cols;
+      std::vector<std::string>& names = spectrum_names;
+      std::vector<std::vector<double>>& cols = spectrum_cols;
+      names = {"f"};
       std::vector<double> fr, amp;
       for (const auto& v : veh) {
         Panel p;
@@ -406,7 +412,7 @@ PlotResult PlotRun(const PlotOptions& o) {
           for (double& a : amp) a = std::max(a, 1e-12);
           cols.push_back(amp);
           names.push_back(t.names[c]);
-          p.series.push_back({(out / "thrust_spectrum.csv").string(), 0, static_cast<int>(cols.size()) - 1, 1.0, "",
+          p.series.push_back({spectrum_file, 0, static_cast<int>(cols.size()) - 1, 1.0, "",
                               "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
         }
         if (!p.series.empty()) f.panels.push_back(p);
@@ -419,7 +425,7 @@ PlotResult PlotRun(const PlotOptions& o) {
           for (size_t i = 0; i < cols.size(); ++i) sp << (i ? "," : "") << Num(cols[i][r]);
           sp << "\n";
         }
-        engine::WriteTextAtomic((out / "thrust_spectrum.csv").string(), sp.str());
+        engine::WriteTextAtomic(spectrum_file, sp.str());
       }
     }
     if (f.panels.empty()) result.skipped.push_back("thrust_spectrum: no thrust columns"); else figs.push_back(f);
@@ -481,42 +487,61 @@ PlotResult PlotRun(const PlotOptions& o) {
     const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
     Figure titled = f;
     if (!o.run_label.empty()) titled.title += "  |  " + o.run_label;
-    // gnuplot reads a data file once per plotted series: a figure of 18
-    // series read the whole time series (3 vehicles: 111 columns) 36 times
-    // for its PNG and SVG, most of raven plot's time. The columns the figure
-    // draws are written once into the script as a datablock instead, as the
-    // file has them (%.9g of the same doubles), so the script stands alone.
-    std::vector<int> used;  // time-series columns, in order of first use
-    auto slot = [&](int c) {
-      const auto it = std::find(used.begin(), used.end(), c);
-      if (it != used.end()) return static_cast<int>(it - used.begin());
-      used.push_back(c);
-      return static_cast<int>(used.size()) - 1;
+    // gnuplot reads a data file once per plotted series, and splits every
+    // field of each row it reads: a figure of 24 series over one block of
+    // its 25 columns split 1.8 million fields, most of raven plot's time.
+    // Each series' two columns are written once into the script as a
+    // datablock of their own ($s0, $s1, ...), as the files have them (%.9g
+    // of the same doubles), so the script stands alone and gnuplot splits
+    // two fields per row and series. A series drawn in PNG and SVG, or twice
+    // (markers on a line), reads the same block. A scaled series (degrees)
+    // holds y times the scale as gnuplot would have multiplied it (the same
+    // doubles: the scale as the script wrote it), written exactly (shortest
+    // round trip), so that gnuplot evaluates no expression per point.
+    std::vector<std::tuple<const std::vector<std::vector<double>>*, int, int, double>> blocks;  // (columns, x, y, scale)
+    std::string block;
+    char num[32];
+    auto append = [&](double v) {
+      const std::to_chars_result tc_r = std::to_chars(num, num + sizeof num, v, std::chars_format::general, 9);
+      block.append(num, tc_r.ptr);
     };
     for (Panel& p : titled.panels)
-      for (Series& r : p.series)
-        if (r.expr.empty() && r.file == data) {
-          r.file = kBlock;
-          r.xcol = slot(r.xcol);
-          r.ycol = slot(r.ycol);
+      for (Series& r : p.series) {
+        if (!r.expr.empty()) continue;
+        const std::vector<std::vector<double>>* cols = r.file == data ? &t.columns
+                                                       : r.file == spectrum_file ? &spectrum_cols
+                                                                                 : nullptr;
+        if (!cols) continue;
+        const auto key = std::make_tuple(cols, r.xcol, r.ycol, r.yscale);
+        auto it = std::find(blocks.begin(), blocks.end(), key);
+        const size_t k = static_cast<size_t>(it - blocks.begin());
+        const std::string name = "$s" + std::to_string(k);
+        if (it == blocks.end()) {
+          blocks.push_back(key);
+          const std::vector<double>& x = (*cols)[static_cast<size_t>(r.xcol)];
+          const std::vector<double>& y = (*cols)[static_cast<size_t>(r.ycol)];
+          const std::vector<std::string>& names = cols == &t.columns ? t.names : spectrum_names;
+          block += "# " + name + ": " + names[static_cast<size_t>(r.xcol)] + ", " + names[static_cast<size_t>(r.ycol)] +
+                   (r.yscale == 1.0 ? "" : " times " + Num(r.yscale)) + " of " + r.file + "\n" + name + " << EOD\n";
+          const double scale = std::strtod(Num(r.yscale).c_str(), nullptr);
+          for (size_t row = 0; row < x.size(); ++row) {
+            append(x[row]);
+            block += ',';
+            if (r.yscale == 1.0) {
+              append(y[row]);
+            } else {
+              const std::to_chars_result tc_r = std::to_chars(num, num + sizeof num, y[row] * scale);
+              block.append(num, tc_r.ptr);
+            }
+            block += '\n';
+          }
+          block += "EOD\n";
         }
-    std::string block;
-    if (!used.empty()) {
-      block = "# " + kBlock + ": the columns";
-      for (const int c : used) block += " " + t.names[c];
-      block += " of " + data + "\n" + kBlock + " << EOD\n";
-      char num[32];
-      for (size_t row = 0; row < t.rows(); ++row) {
-        for (size_t k = 0; k < used.size(); ++k) {
-          if (k) block += ',';
-          const std::to_chars_result tc_r =
-              std::to_chars(num, num + sizeof num, t.columns[used[k]][row], std::chars_format::general, 9);
-          block.append(num, tc_r.ptr);
-        }
-        block += '\n';
+        r.file = name;
+        r.xcol = 0;
+        r.ycol = 1;
+        r.yscale = 1.0;
       }
-      block += "EOD\n";
-    }
     const std::string body = Body(titled, marks);
     const fs::path script = out / (f.name + ".gp");
     {
