@@ -113,6 +113,8 @@ struct WakeScratch {
   std::vector<char> gsame;
   std::vector<std::vector<int>> members, sources;
   engine::PlaneGrid grid;
+  Eigen::VectorXd w, sum;             // WakeSpeedInto's result and per-point sums
+  std::vector<Eigen::Vector3d> pts;   // a disk's sample points
 };
 
 WakeScratch& Scratch() {
@@ -279,19 +281,23 @@ std::vector<std::vector<int>> WakeSources(const PropwashConfig& cfg, const std::
   return sc.sources;
 }
 
-Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+namespace {
+
+// WakeSpeedAt into sc.w (no allocation once sized); false when no rotor is
+// in another vehicle's wake (all of sc.w zero).
+bool WakeSpeedInto(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, WakeScratch& sc) {
   const int n = static_cast<int>(rotors.size());
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
-  if (!cfg.enabled) return w;
-  WakeScratch& sc = Scratch();
+  Eigen::VectorXd& w = sc.w;
+  w.setZero(n);
+  if (!cfg.enabled) return false;
   const bool any_near = FindSources(cfg, rotors, false, sc);
   const auto& axis = sc.axis;
   const auto& group = sc.group;
   const auto& v_h = sc.v_h;
   const auto& sources = sc.sources;
-  if (!any_near) return w;  // no vehicle in another's wake
-  std::vector<Eigen::Vector3d> pts;
-  Eigen::VectorXd sum;  // per sample point of the disk: sum of squared axial inflows
+  if (!any_near) return false;  // no vehicle in another's wake
+  std::vector<Eigen::Vector3d>& pts = sc.pts;
+  Eigen::VectorXd& sum = sc.sum;  // per sample point of the disk: sum of squared axial inflows
   for (int i = 0; i < n; ++i) {
     const RotorDisk& dst = rotors[i];
     const Eigen::Vector3d a_i = dst.axis_W.normalized();
@@ -325,7 +331,15 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
     // fluxes add where wakes merge), then the mean over the disk.
     if (sampled) w[i] = sum.cwiseSqrt().mean();
   }
-  return w;
+  return true;
+}
+
+}  // namespace
+
+Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
+  WakeScratch& sc = Scratch();
+  WakeSpeedInto(cfg, rotors, sc);
+  return sc.w;
 }
 
 double ThrustFactor(double w, double v_h) {
@@ -344,13 +358,21 @@ double ThrustFactor(double w, double v_h) {
   return std::clamp(1.0 / (x + y), 0.0, 1.0);  // T'/T = v_h / (v_i + w)
 }
 
+void ThrustFactors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, std::vector<double>& f) {
+  f.assign(rotors.size(), 1.0);
+  if (!cfg.enabled) return;
+  WakeScratch& sc = Scratch();
+  if (!WakeSpeedInto(cfg, rotors, sc)) return;  // no inflow anywhere: every factor is 1
+  for (size_t i = 0; i < rotors.size(); ++i) {
+    const double w = sc.w[static_cast<Eigen::Index>(i)];
+    // ThrustFactor is 1 without inflow, whatever v_h.
+    if (w > 0.0) f[i] = ThrustFactor(w, InducedVelocity(rotors[i].thrust_N, rotors[i].radius_m, cfg.rho_kgpm3));
+  }
+}
+
 std::vector<double> ThrustFactors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors) {
-  std::vector<double> f(rotors.size(), 1.0);
-  if (!cfg.enabled) return f;
-  const Eigen::VectorXd w = WakeSpeedAt(cfg, rotors);
-  for (size_t i = 0; i < rotors.size(); ++i)
-    f[i] = ThrustFactor(w[static_cast<Eigen::Index>(i)],
-                        InducedVelocity(rotors[i].thrust_N, rotors[i].radius_m, cfg.rho_kgpm3));
+  std::vector<double> f;
+  ThrustFactors(cfg, rotors, f);
   return f;
 }
 

@@ -90,5 +90,8 @@ double ThrustFactor(double w_mps, double v_h_mps);
 // (source rotor below the lower disk, or the disk beyond cutoff widths) are
 // skipped before any exponential is evaluated.
 std::vector<double> ThrustFactors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors);
+// The same into f (resized; no allocation once sized), as a simulation's
+// every step calls it.
+void ThrustFactors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, std::vector<double>& f);
 
 }  // namespace raven::vehicles

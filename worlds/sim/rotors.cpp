@@ -7,8 +7,11 @@ namespace raven::worlds {
 // Each rotor's thrust factor in the wakes of the other vehicles' rotors.
 void Simulation::apply_propwash() {
   if (!spec_.propwash.enabled || vehicles_.size() < 2) return;
-  std::vector<vehicles::RotorDisk> disks;
-  disks.reserve(4 * vehicles_.size());
+  // Reused from step to step (one set per thread: sweeps fly missions on
+  // several), so the step allocates nothing here.
+  thread_local std::vector<vehicles::RotorDisk> disks;
+  thread_local std::vector<double> f;
+  disks.clear();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const Vehicle& v = *vehicles_[i];
     const engine::BodyState s = v.body_state(world_);
@@ -18,7 +21,7 @@ void Simulation::apply_propwash() {
       disks.push_back(vehicles::RotorDisk{s.p_WB + R * v.model.rotors.p_B[k], R.col(2), T[k],
                                           v.model.rotors.params.rotor_radius_m, static_cast<int>(i)});
   }
-  const std::vector<double> f = vehicles::ThrustFactors(spec_.propwash, disks);
+  vehicles::ThrustFactors(spec_.propwash, disks, f);
   for (size_t i = 0; i < vehicles_.size(); ++i)
     for (int k = 0; k < 4; ++k) vehicles_[i]->state.rotors.wake[k] = f[4 * i + k];
 }
