@@ -2,6 +2,7 @@
 # See formation/README.md.
 add_library(raven_formation STATIC
   waypoint_law.cpp
-  circle.cpp)
+  circle.cpp
+  health.cpp)
 raven_library(raven_formation)
 target_link_libraries(raven_formation PUBLIC Eigen3::Eigen)

@@ -1,2 +1,3 @@
 raven_add_test(test_waypoint_law test_waypoint_law.cpp raven_formation)
 raven_add_test(test_circle test_circle.cpp raven_formation)
+raven_add_test(test_health test_health.cpp raven_formation)

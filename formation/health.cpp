@@ -1,0 +1,59 @@
+#include "formation/health.h"
+
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace raven::formation {
+namespace {
+
+[[noreturn]] void Bad(const std::string& field, const std::string& why) {
+  throw std::invalid_argument(field + ": " + why);
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+void HealthConfig::validate() const {
+  if (!(degraded_below > 0.0) || !(degraded_below < 1.0))
+    Bad("degraded_below", "must be in (0, 1), got " + Num(degraded_below));
+  if (!(healthy_above > degraded_below) || !(healthy_above <= 1.0))
+    Bad("healthy_above", "must be in (degraded_below = " + Num(degraded_below) + ", 1], got " + Num(healthy_above));
+  if (!(dwell_s >= 0.0) || !std::isfinite(dwell_s)) Bad("dwell_s", "must be >= 0 and finite, got " + Num(dwell_s));
+  if (!(clear_dwell_s >= 0.0) || !std::isfinite(clear_dwell_s))
+    Bad("clear_dwell_s", "must be >= 0 and finite, got " + Num(clear_dwell_s));
+}
+
+std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s,
+                                           double lambda_hat) {
+  if (!std::isfinite(lambda_hat)) {  // no evidence: both runs start again
+    s.below_since_s = s.above_since_s = NAN;
+    return std::nullopt;
+  }
+  // The current runs of samples on each side of the band.
+  if (lambda_hat < cfg.degraded_below) {
+    if (std::isnan(s.below_since_s)) s.below_since_s = t_s;
+  } else {
+    s.below_since_s = NAN;
+  }
+  if (lambda_hat > cfg.healthy_above) {
+    if (std::isnan(s.above_since_s)) s.above_since_s = t_s;
+  } else {
+    s.above_since_s = NAN;
+  }
+  const double since = s.degraded ? s.above_since_s : s.below_since_s;
+  const double dwell = s.degraded ? cfg.clear_dwell_s : cfg.dwell_s;
+  // kSlack: sample times are sums of steps, so a dwell of 0.5 s at 100 Hz
+  // completes at the 51st sample, not one later for a rounding.
+  constexpr double kSlack = 1e-9;  // [s]
+  if (std::isnan(since) || t_s - since < dwell - kSlack) return std::nullopt;
+  s.degraded = !s.degraded;
+  return HealthDecision{t_s, s.degraded, lambda_hat, since};
+}
+
+}  // namespace raven::formation
