@@ -74,7 +74,7 @@ WorldSpec Parse(const Field& root) {
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "design_delay", "room", "obstacles", "rates",
                   "noise", "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera",
-                  "inject", "dynamics", "actuators"});
+                  "inject", "dynamics", "actuators", "health"});
   ParseTopLevel(root, w);
   ParseDynamics(root, w);
   ParseRoom(root["room"], w.room);
@@ -94,6 +94,7 @@ WorldSpec Parse(const Field& root) {
   ParsePropwash(root["propwash"], w.formation.enabled, w.propwash);
   ParseCollisions(root["collisions"], w.collisions);
   ParseOutputs(root["outputs"], w.outputs);
+  ParseHealth(root["health"], w.health);
   return w;
 }
 

@@ -127,6 +127,25 @@ void ParseCollisions(const Field& col, CollisionSpec& c) {
   c.dynamics = col["dynamics"].boolean(c.dynamics);
 }
 
+void ParseHealth(const Field& health, HealthSpec& h) {
+  health.expect_map();
+  health.only_keys({"degraded_below", "healthy_above", "dwell", "clear_dwell"});
+  h.enabled = health.present();
+  formation::HealthConfig& m = h.monitor;
+  const Field below = health["degraded_below"], above = health["healthy_above"];
+  m.degraded_below = below.number(m.degraded_below, 0.0, 1.0, "");
+  if (!(m.degraded_below > 0.0 && m.degraded_below < 1.0))
+    below.fail("must be more than 0 and less than 1 (an estimate of the collective effectiveness), got " +
+               Num(m.degraded_below));
+  m.healthy_above = above.number(m.healthy_above, 0.0, 1.0, "");
+  if (!(m.healthy_above > m.degraded_below))
+    above.fail("must be above degraded_below (" + Num(m.degraded_below) + "): the band between them is the hysteresis, got " +
+               Num(m.healthy_above));
+  m.dwell_s = health["dwell"].number(m.dwell_s, 0.0, 3600.0, "s");
+  m.clear_dwell_s = health["clear_dwell"].number(m.clear_dwell_s, 0.0, 3600.0, "s");
+  m.validate();  // the library's own check: cannot fail after the ones above
+}
+
 void ParseOutputs(const Field& out, OutputsSpec& o) {
   out.only_keys({"timeseries", "summary"});
   o.timeseries = out["timeseries"].boolean(true);

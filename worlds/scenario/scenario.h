@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "formation/circle.h"
+#include "formation/health.h"
 #include "vehicles/dynamics.h"
 #include "vehicles/inner_loop.h"
 #include "vehicles/propwash.h"
@@ -84,6 +85,14 @@ struct FormationSpec {
   double start_s = 2.0;             // the vehicles hover on their slots until then [s]
 };
 
+// The health monitor (key health, issue 20; formation/health.h): each
+// vehicle's decision healthy / degraded from its inner loop's collective
+// health estimate. Absent: off, and a run's outputs are as before.
+struct HealthSpec {
+  bool enabled = false;
+  formation::HealthConfig monitor;
+};
+
 struct CollisionSpec {
   bool dynamics = true;  // false: vehicles pass through each other and the obstacles (as the thesis's sims)
 };
@@ -140,6 +149,7 @@ struct WorldSpec {
   FormationSpec formation;
   vehicles::PropwashConfig propwash;
   CollisionSpec collisions;
+  HealthSpec health;
   // How the vehicles' states are propagated (key dynamics; vehicles/dynamics.h).
   vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
   ActuatorSpec actuators;

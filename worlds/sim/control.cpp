@@ -2,6 +2,7 @@
 // command (its scenario's steps, or the formation's waypoint), and the
 // inner loops that turn them into rotor thrust commands, at their rates.
 #include <algorithm>
+#include <cstdio>
 
 #include "worlds/sim/internal/stage_timer.h"
 #include "worlds/sim/internal/vehicle.h"
@@ -111,6 +112,21 @@ void Simulation::record_traces() {
     ts.lambda = s.rotors.lambda;
     ts.lambda_hat = m.loop ? vehicles::CollectiveHealthEstimate(*m.loop, s.loop) : 1.0;
     s.trace.push_back(ts);
+    // The health monitor (key health; formation/health.h) reads the same
+    // estimate at the same rate; each change of its decision is an event.
+    if (spec_.health.enabled) {
+      const formation::HealthConfig& hc = spec_.health.monitor;
+      if (const auto d = formation::UpdateHealth(hc, s.health, t, ts.lambda_hat)) {
+        char buf[160];
+        if (d->degraded)
+          std::snprintf(buf, sizeof buf, "degraded: lambda_hat %.4f, below %g since t = %.2f s", d->lambda_hat,
+                        hc.degraded_below, d->since_s);
+        else
+          std::snprintf(buf, sizeof buf, "healthy again: lambda_hat %.4f, above %g since t = %.2f s", d->lambda_hat,
+                        hc.healthy_above, d->since_s);
+        events_.push_back(Event{t, m.spec->name, "health", buf});
+      }
+    }
   }
 }
 

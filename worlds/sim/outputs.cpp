@@ -175,6 +175,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.vehicles = metrics_;
   s.events = events_;
   s.swarm = swarm_;
+  if (spec_.health.enabled) s.health = spec_.health.monitor;
   s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
   s.swarm.formation_error = std::sqrt(swarm_.formation_error);
   // The failed vehicle's departure radius runs to the end of the mission: a
@@ -261,6 +262,48 @@ std::vector<double> Simulation::log_row() const {
   return r;
 }
 
+namespace {
+
+// The health monitor's figures, from the run's events: per vehicle its first
+// failure, its first degraded decision, the delay between the two (a
+// decision at or after the failure), and its false detections (degraded
+// decisions before any failure of that vehicle).
+nlohmann::json HealthJson(const formation::HealthConfig& hc, const std::vector<VehicleMetrics>& vehicles,
+                          const std::vector<Event>& events) {
+  nlohmann::json h;
+  h["monitor"] = {{"degraded_below", hc.degraded_below},
+                  {"healthy_above", hc.healthy_above},
+                  {"dwell_s", hc.dwell_s},
+                  {"clear_dwell_s", hc.clear_dwell_s}};
+  h["vehicles"] = nlohmann::json::array();
+  int false_total = 0;
+  for (const VehicleMetrics& v : vehicles) {
+    double failure = NAN, first = NAN, detected = NAN;
+    int decisions = 0, false_detections = 0;
+    for (const Event& e : events) {
+      if (e.vehicle != v.name) continue;
+      if (e.kind == "failure" && std::isnan(failure)) failure = e.t_s;
+      if (e.kind != "health" || e.detail.rfind("degraded", 0) != 0) continue;
+      ++decisions;
+      if (std::isnan(first)) first = e.t_s;
+      if (std::isnan(failure)) ++false_detections;
+      else if (std::isnan(detected)) detected = e.t_s;
+    }
+    false_total += false_detections;
+    auto fig = [](double x) { return std::isnan(x) ? nlohmann::json() : nlohmann::json(Tidy(x)); };
+    h["vehicles"].push_back({{"name", v.name},
+                             {"failure_time_s", fig(failure)},
+                             {"first_degraded_s", fig(first)},
+                             {"detection_delay_s", fig(detected - failure)},
+                             {"degraded_decisions", decisions},
+                             {"false_detections", false_detections}});
+  }
+  h["false_detections"] = false_total;
+  return h;
+}
+
+}  // namespace
+
 nlohmann::json RunSummary::to_json() const {
   nlohmann::json j;
   j["scenario"] = scenario;
@@ -315,6 +358,7 @@ nlohmann::json RunSummary::to_json() const {
     sw["collisions_by_class"] = swarm.collisions;
     j["swarm"] = sw;
   }
+  if (health) j["health"] = HealthJson(*health, vehicles, events);
   j["events"] = nlohmann::json::array();
   for (const auto& e : events)
     j["events"].push_back({{"t_s", Tidy(e.t_s)}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});

@@ -43,7 +43,7 @@ namespace raven::worlds {
 struct Event {
   double t_s = 0.0;
   std::string vehicle;
-  std::string kind;    // "crash", "collision", "failure", "down" (worlds/sim/crashes.cpp)
+  std::string kind;    // "crash", "collision", "failure", "down" (worlds/sim/crashes.cpp), "health" (control.cpp)
   std::string detail;  // human-readable cause
 };
 
@@ -105,6 +105,10 @@ struct RunSummary {
   std::vector<VehicleMetrics> vehicles;
   std::vector<Event> events;
   SwarmMetrics swarm;
+  // The health monitor's settings when the scenario has `health:` (the
+  // summary then gains "health": each vehicle's first degraded decision,
+  // its delay after the vehicle's failure, and the false detections).
+  std::optional<formation::HealthConfig> health;
   // The files run() wrote into RunOptions::out_dir, by name, in the order
   // written (only what outputs asked for, and fault.json after a fault).
   std::vector<std::string> files;

@@ -54,6 +54,8 @@ void ParseInject(const Field& inject, WorldSpec& w);
 void ParsePropwash(const Field& pw, bool formation_enabled, vehicles::PropwashConfig& p);
 // collisions: whether contacts have dynamics.
 void ParseCollisions(const Field& col, CollisionSpec& c);
+// health: the monitor's thresholds and dwells; present (even `{}`) turns it on.
+void ParseHealth(const Field& health, HealthSpec& h);
 // outputs: which run files are written.
 void ParseOutputs(const Field& out, OutputsSpec& o);
 

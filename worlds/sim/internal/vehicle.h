@@ -12,6 +12,7 @@
 #include "engine/delay_line.h"
 #include "engine/physics_world.h"
 #include "engine/random.h"
+#include "formation/health.h"
 #include "vehicles/dynamics.h"
 #include "vehicles/inner_loop.h"
 #include "vehicles/quadrotor.h"
@@ -38,6 +39,7 @@ struct VehicleState {
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
   vehicles::Vec4 control_U = vehicles::Vec4::Zero();  // that output before mixing, finite or not (the watchdog reads it)
   vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
+  formation::HealthState health;                      // the health monitor's (key health)
   engine::DelayLine<vehicles::Vec4> delay;            // the commands on their way to the motors
   engine::RandomStream noise_rng;
   vehicles::InnerLoopState loop;                   // the inner loop's state (unused for hover_pd)
