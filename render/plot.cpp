@@ -218,7 +218,8 @@ std::vector<std::string> Vehicles(const Table& t) {
 // 1). One mark per vehicle and kind within half a second, at most 12.
 std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vector<std::string>& veh) {
   static const std::map<std::string, std::string> kColour = {
-      {"failure", "#cc0000"}, {"crash", "#000000"}, {"down", "#7f4f24"}, {"collision", "#e67e00"}};
+      {"failure", "#cc0000"}, {"crash", "#000000"}, {"down", "#7f4f24"}, {"collision", "#e67e00"},
+      {"health", "#6a3d9a"}};  // the health monitor's decisions (scenario key health)
   std::vector<TimeMark> marks;
   auto add = [&](double t_s, const std::string& v, const std::string& kind, const std::string& detail) {
     const auto c = kColour.find(kind);
@@ -231,6 +232,7 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
       if (veh[i] == v) vi = static_cast<int>(i);
     std::string label = (v.empty() ? "" : v + " ") + kind;
     if (kind == "collision" && !detail.empty()) label += " " + detail.substr(0, detail.find(' '));
+    if (kind == "health") label = (v.empty() ? "" : v + " ") + (detail.rfind("degraded", 0) == 0 ? "degraded" : "healthy");
     marks.push_back({t_s, label, c->second, vi, kind});
   };
   const int tc = t.index("t");
@@ -476,6 +478,12 @@ PlotResult PlotRun(const PlotOptions& o) {
       // fig. 5-3's curve, against the truth of the rotors above.
       const int cc = col(v, "lambda_hat");
       if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "collective estimate (lambda_hat)", "#000000", true, "", 7});
+      // The health monitor's band (scenario key health), when the run had one:
+      // the estimate's crossings of these decide (with the dwell) the marks.
+      if (cc >= 0 && std::isfinite(o.health_degraded_below))
+        p.series.push_back({data, 0, 0, 1.0, Num(o.health_degraded_below), "health: degraded below", "#6a3d9a", true, "", 7});
+      if (cc >= 0 && std::isfinite(o.health_healthy_above))
+        p.series.push_back({data, 0, 0, 1.0, Num(o.health_healthy_above), "health: healthy above", "#b39ddb", true, "", 7});
       if (!p.series.empty()) f.panels.push_back(p);
     }
     if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);

@@ -3,6 +3,7 @@
 // appears when its columns exist, so later features just add columns.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,9 @@ struct PlotOptions {
   // Empty: failures, crashes and down are read off the time series' lambda,
   // crashed and down columns (collisions need the summary).
   std::vector<PlotEvent> events;
+  // The health monitor's thresholds (summary.json "health"), drawn on the
+  // lambda figure; NaN when the run had no monitor.
+  double health_degraded_below = NAN, health_healthy_above = NAN;
   std::string gnuplot = "gnuplot";     // executable
 };
 

@@ -319,13 +319,14 @@ TEST(PlotCli, FiguresFromARun) {
 // flow mapping, or "" for the default) and a loss of every rotor to `lambda`
 // at `time`, into `run`.
 Result RunOneVehicle(const fs::path& d, const fs::path& run, const std::string& controller, double lambda,
-                     double time) {
+                     double time, const std::string& extra = "") {
   const fs::path w = d / "world.yaml";
   {
     std::ofstream f(w);
     f << "duration: 3\nvehicles:\n  - {name: q1, position: [0, 0, 1]"
       << (controller.empty() ? "" : ", controller: " + controller) << "}\n"
-      << "failures: [{vehicle: q1, rotor: all, lambda: " << lambda << ", time: " << time << "}]\n";
+      << "failures: [{vehicle: q1, rotor: all, lambda: " << lambda << ", time: " << time << "}]\n"
+      << extra;
   }
   return RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
 }
@@ -348,6 +349,30 @@ TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
   const std::string att = Slurp((run / "plots" / "attitude.gp").string());
   EXPECT_NE(att.find("heading command dashed"), std::string::npos) << att;
   EXPECT_NE(att.find("q1.yaw_cmd"), std::string::npos) << att;
+}
+
+// Issue 20: a run with the health monitor draws its band on the lambda
+// figure, and its decision as a mark on every figure against time.
+TEST(PlotCli, TheHealthMonitorsBandAndDecisionAreDrawn) {
+  const fs::path d = Dir();
+  const fs::path run = d / "run";
+  Result r = RunOneVehicle(d, run, "{type: cmrac, gamma_Lambda: 1.0}", 0.5, 0.5, "health: {}\n");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string summary = Slurp((run / "summary.json").string());
+  ASSERT_NE(summary.find("\"kind\": \"health\""), std::string::npos) << "no decision in 3 s: " << summary;
+  r = RunIn("plot '" + run.string() + "' --no-svg", d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string gp = Slurp((run / "plots" / "lambda.gp").string());
+  EXPECT_NE(gp.find("0.95 with lines"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("title 'health: degraded below'"), std::string::npos);
+  EXPECT_NE(gp.find("title 'health: healthy above'"), std::string::npos);
+  for (const std::string f : {"lambda", "position", "attitude", "thrusts"})
+    EXPECT_NE(Slurp((run / "plots" / (f + ".gp")).string()).find("q1 degraded"), std::string::npos) << f;
+  // Without the monitor neither is drawn.
+  const fs::path plain = d / "plain";
+  ASSERT_EQ(RunOneVehicle(d, plain, "{type: cmrac, gamma_Lambda: 0.1}", 0.75, 0.5).code, 0);
+  ASSERT_EQ(RunIn("plot '" + plain.string() + "' --no-svg", d).code, 0);
+  EXPECT_EQ(Slurp((plain / "plots" / "lambda.gp").string()).find("health:"), std::string::npos);
 }
 
 // Issue 14: a vehicle that went down is marked, at the time it did, on every

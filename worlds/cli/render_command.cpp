@@ -170,9 +170,15 @@ void AddRunInfo(const std::string& run_dir, render::PlotOptions* po) {
         po->events.push_back({e["t_s"].get<double>(), e.value("vehicle", std::string()), e.value("kind", std::string()),
                               e.value("detail", std::string())});
       }
+    if (j.contains("health") && j["health"].is_object() && j["health"].contains("monitor")) {
+      const nlohmann::json& m = j["health"]["monitor"];
+      if (m.value("degraded_below", nlohmann::json()).is_number()) po->health_degraded_below = m["degraded_below"].get<double>();
+      if (m.value("healthy_above", nlohmann::json()).is_number()) po->health_healthy_above = m["healthy_above"].get<double>();
+    }
   } catch (const std::exception&) {
     po->run_label.clear();
     po->events.clear();
+    po->health_degraded_below = po->health_healthy_above = NAN;
   }
 }
 
