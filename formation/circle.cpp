@@ -1,4 +1,5 @@
 #include "formation/circle.h"
+#include "formation/internal/bad_field.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,15 +13,8 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * M_PI;
 
-[[noreturn]] void Bad(const std::string& field, const std::string& why) {
-  throw std::invalid_argument(field + ": " + why);
-}
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+using internal::Bad;
+using internal::Num;
 
 }  // namespace
 

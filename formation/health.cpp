@@ -1,23 +1,13 @@
 #include "formation/health.h"
+#include "formation/internal/bad_field.h"
 
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 
 namespace raven::formation {
-namespace {
-
-[[noreturn]] void Bad(const std::string& field, const std::string& why) {
-  throw std::invalid_argument(field + ": " + why);
-}
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-}  // namespace
+using internal::Bad;
+using internal::Num;
 
 void HealthConfig::validate() const {
   if (!(degraded_below > 0.0) || !(degraded_below < 1.0))

@@ -1,4 +1,5 @@
 #include "formation/waypoint_law.h"
+#include "formation/internal/bad_field.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +12,9 @@
 
 namespace raven::formation {
 
-namespace {
+using internal::Bad;
 
-[[noreturn]] void Bad(const std::string& field, const std::string& why) {
-  throw std::invalid_argument(field + ": " + why);
-}
+namespace {
 
 // Smallest ball through the points pts[idx] with its centre in their affine
 // hull (the circumball). False if the points are affinely dependent.
