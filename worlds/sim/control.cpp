@@ -97,10 +97,11 @@ void Simulation::control(internal::StageTimer& timer) {
 void Simulation::record_traces() {
   if (!controller_rate_.due(step_)) return;
   const double t = time_s();
-  for (auto& v : vehicles_) {
-    const VehicleModel& m = v->model;
-    VehicleState& s = v->state;
-    const engine::BodyState st = v->body_state(world_);
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    Vehicle& v = *vehicles_[i];
+    const VehicleModel& m = v.model;
+    VehicleState& s = v.state;
+    const engine::BodyState st = v.body_state(world_);
     TraceSample ts;
     ts.t = t;
     ts.p = st.p_WB;
@@ -117,6 +118,13 @@ void Simulation::record_traces() {
     if (spec_.health.enabled) {
       const formation::HealthConfig& hc = spec_.health.monitor;
       if (const auto d = formation::UpdateHealth(hc, s.health, t, ts.lambda_hat)) {
+        VehicleMetrics& vm = metrics_[i];
+        if (d->degraded) {
+          ++vm.degraded_decisions;
+          if (std::isnan(vm.first_degraded_s)) vm.first_degraded_s = t;
+          if (!s.failure_reported) ++vm.false_detections;
+          else if (std::isnan(vm.detection_delay_s)) vm.detection_delay_s = t - s.failure_time_s;
+        }
         char buf[160];
         if (d->degraded)
           std::snprintf(buf, sizeof buf, "degraded: lambda_hat %.4f, below %g since t = %.2f s", d->lambda_hat,

@@ -38,6 +38,7 @@ void Simulation::apply_failures() {
     const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, s.rotors);
     if (!failed || s.failure_reported) continue;
     s.failure_reported = true;
+    s.failure_time_s = t;
     if (static_cast<int>(i) == swarm_.failed_vehicle) swarm_.failure_time_s = t;
     const vehicles::Vec4& lambda = s.rotors.lambda;
     char buf[96];

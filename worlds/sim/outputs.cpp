@@ -264,10 +264,8 @@ std::vector<double> Simulation::log_row() const {
 
 namespace {
 
-// The health monitor's figures, from the run's events: per vehicle its first
-// failure, its first degraded decision, the delay between the two (a
-// decision at or after the failure), and its false detections (degraded
-// decisions before any failure of that vehicle).
+// The health monitor's figures: its settings, and per vehicle its first
+// failure (from the events), its decisions (worlds/sim/control.cpp).
 nlohmann::json HealthJson(const formation::HealthConfig& hc, const std::vector<VehicleMetrics>& vehicles,
                           const std::vector<Event>& events) {
   nlohmann::json h;
@@ -277,26 +275,21 @@ nlohmann::json HealthJson(const formation::HealthConfig& hc, const std::vector<V
                   {"clear_dwell_s", hc.clear_dwell_s}};
   h["vehicles"] = nlohmann::json::array();
   int false_total = 0;
+  auto fig = [](double x) { return std::isnan(x) ? nlohmann::json() : nlohmann::json(Tidy(x)); };
   for (const VehicleMetrics& v : vehicles) {
-    double failure = NAN, first = NAN, detected = NAN;
-    int decisions = 0, false_detections = 0;
-    for (const Event& e : events) {
-      if (e.vehicle != v.name) continue;
-      if (e.kind == "failure" && std::isnan(failure)) failure = e.t_s;
-      if (e.kind != "health" || e.detail.rfind("degraded", 0) != 0) continue;
-      ++decisions;
-      if (std::isnan(first)) first = e.t_s;
-      if (std::isnan(failure)) ++false_detections;
-      else if (std::isnan(detected)) detected = e.t_s;
-    }
-    false_total += false_detections;
-    auto fig = [](double x) { return std::isnan(x) ? nlohmann::json() : nlohmann::json(Tidy(x)); };
+    double failure = NAN;
+    for (const Event& e : events)
+      if (e.vehicle == v.name && e.kind == "failure") {
+        failure = e.t_s;
+        break;
+      }
+    false_total += v.false_detections;
     h["vehicles"].push_back({{"name", v.name},
                              {"failure_time_s", fig(failure)},
-                             {"first_degraded_s", fig(first)},
-                             {"detection_delay_s", fig(detected - failure)},
-                             {"degraded_decisions", decisions},
-                             {"false_detections", false_detections}});
+                             {"first_degraded_s", fig(v.first_degraded_s)},
+                             {"detection_delay_s", fig(v.detection_delay_s)},
+                             {"degraded_decisions", v.degraded_decisions},
+                             {"false_detections", v.false_detections}});
   }
   h["false_detections"] = false_total;
   return h;

@@ -64,6 +64,11 @@ struct VehicleMetrics {
   double min_vehicle_separation_m = 1e300;  // to another vehicle [m]
   Eigen::Vector3d final_position_m = Eigen::Vector3d::Zero();
   FlightMetrics flight;  // ch. 3/5 figures from the controller-rate trace
+  // The health monitor's decisions (scenario key health; else none).
+  int degraded_decisions = 0;
+  int false_detections = 0;          // degraded decisions before any failure of this vehicle
+  double first_degraded_s = NAN;     // the first degraded decision [s]
+  double detection_delay_s = NAN;    // the first one at or after its failure, less the failure's time [s]
 };
 
 // Figures of a formation mission (ch. 6).
