@@ -3,6 +3,7 @@
 // way wherever they come from.
 #pragma once
 
+#include <charconv>
 #include <cstdio>
 #include <string>
 
@@ -25,6 +26,15 @@ inline std::string Significant(double v, int digits) {
   char b[64];
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
+}
+// Significant(v, digits) appended to `out`, without a temporary string: the
+// text printf's %.*g writes (std::to_chars with a precision is specified
+// so), at a tenth of its cost, for the files written a number at a time
+// (timeseries.csv, plot scripts' datablocks).
+inline void AppendSignificant(std::string& out, double v, int digits) {
+  char b[64];
+  const std::to_chars_result r = std::to_chars(b, b + sizeof b, v, std::chars_format::general, digits);
+  out.append(b, r.ptr);
 }
 
 }  // namespace raven::engine

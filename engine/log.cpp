@@ -1,4 +1,5 @@
 #include "engine/log.h"
+#include "engine/format.h"
 
 #include <charconv>
 
@@ -122,14 +123,12 @@ void CsvLog::row(const std::vector<double>& values) {
   if (values.size() != ncols_)
     throw std::logic_error("csv row has " + std::to_string(values.size()) + " values, header has " +
                            std::to_string(ncols_));
-  // Each value as printf's %.9g writes it (std::to_chars with a precision
-  // is specified so), the form the stream with setprecision(9) wrote; about
-  // a tenth of the stream's cost, which was 40% of a 4-vehicle `raven run`.
-  char num[32];
+  // Each value as printf's %.9g writes it, the form the stream with
+  // setprecision(9) wrote; about a tenth of the stream's cost, which was
+  // 40% of a 4-vehicle `raven run`.
   for (size_t i = 0; i < values.size(); ++i) {
     if (i) buf_ += ',';
-    const std::to_chars_result r = std::to_chars(num, num + sizeof num, values[i], std::chars_format::general, 9);
-    buf_.append(num, r.ptr);
+    AppendSignificant(buf_, values[i], 9);
   }
   buf_ += '\n';
   ++rows_;

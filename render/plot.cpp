@@ -509,10 +509,7 @@ PlotResult PlotRun(const PlotOptions& o) {
     std::vector<std::tuple<const std::vector<std::vector<double>>*, int, int, double>> blocks;  // (columns, x, y, scale)
     std::string block;
     char num[32];
-    auto append = [&](double v) {
-      const std::to_chars_result tc_r = std::to_chars(num, num + sizeof num, v, std::chars_format::general, 9);
-      block.append(num, tc_r.ptr);
-    };
+    auto append = [&](double v) { engine::AppendSignificant(block, v, 9); };
     for (Panel& p : titled.panels)
       for (Series& r : p.series) {
         if (!r.expr.empty()) continue;
