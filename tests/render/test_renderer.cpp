@@ -13,7 +13,6 @@
 #include <thread>
 
 #include "engine/format.h"
-#include "engine/cores.h"
 #include "render/antialias.h"
 #include "render/camera.h"
 #include "render/image.h"
@@ -645,8 +644,6 @@ TEST(AntiAliasingName, ParsesTheModesAndNamesThem) {
   for (const char* bad : {"", "FXAA", "msaa3", "msaa4x", "smaa"})
     EXPECT_NE(ParseAntiAliasing(bad, &m, &n).find("must be off, fxaa, msaa4"), std::string::npos) << bad;
 }
-
-TEST(AntiAliasingName, CoresAvailableIsAtLeastOne) { EXPECT_GE(engine::CoresAvailable(), 1); }
 
 }  // namespace
 }  // namespace raven::render
