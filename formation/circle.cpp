@@ -70,41 +70,95 @@ CircleState MakeCircleState(const CircleConfig& cfg, double eta0_s) {
   return s;
 }
 
+void CircleSlots::validate(int N) const {
+  if (phase_rad.size() != 0 && phase_rad.size() != N)
+    Bad("slots.phase_rad", "must be empty or have N = " + std::to_string(N) + " entries, got " +
+                               std::to_string(phase_rad.size()));
+  for (Eigen::Index i = 0; i < phase_rad.size(); ++i)
+    if (!std::isfinite(phase_rad[i])) Bad("slots.phase_rad", "entry " + std::to_string(i) + " is not finite");
+  if (radius_m.size() != 0 && radius_m.size() != N)
+    Bad("slots.radius_m", "must be empty or have N = " + std::to_string(N) + " entries, got " +
+                              std::to_string(radius_m.size()));
+  for (Eigen::Index i = 0; i < radius_m.size(); ++i)
+    if (!(radius_m[i] > 0.0) || !std::isfinite(radius_m[i]))
+      Bad("slots.radius_m", "entry " + std::to_string(i) + " must be > 0, got " + Num(radius_m[i]));
+  if (!active.empty() && static_cast<int>(active.size()) != N)
+    Bad("slots.active", "must be empty or have N = " + std::to_string(N) + " entries, got " +
+                            std::to_string(active.size()));
+  if (!active.empty() && std::none_of(active.begin(), active.end(), [](char a) { return a != 0; }))
+    Bad("slots.active", "no vehicle is active");
+  if (!(rate > 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in (0, 1], got " + Num(rate));
+}
+
 CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector<Eigen::Vector3d>& positions_W,
-                  double t_s, double dt_s) {
+                  double t_s, double dt_s, const CircleSlots* slots) {
   const int N = cfg.N;
   if (static_cast<int>(positions_W.size()) != N)
     throw std::invalid_argument("Step: positions_W has " + std::to_string(positions_W.size()) +
                                 " entries, N = " + std::to_string(N));
+  static const CircleSlots kAsWritten;
+  const CircleSlots& sl = slots ? *slots : kAsWritten;
+  if (slots) sl.validate(N);
+  const bool custom_phase = sl.phase_rad.size() != 0;
+  const bool all_active = sl.active.empty() || std::all_of(sl.active.begin(), sl.active.end(),
+                                                           [](char a) { return a != 0; });
+  auto on = [&](int i) { return sl.active.empty() || sl.active[i] != 0; };
+
   CircleOutput out;
-  if (!cfg.adaptive) state.eta = t_s;  // baseline: eta = t
+  if (!cfg.adaptive) state.eta = t_s - state.lag_s;  // baseline: eta = t (less any slowing)
   out.eta = state.eta;
 
   out.theta.resize(N);
   Eigen::VectorXd theta_des(N);
   for (int i = 0; i < N; ++i) {
     out.theta[i] = Phase(positions_W[i]);
-    theta_des[i] = cfg.omega_radps * state.eta + kTwoPi * i / N;  // (6.9)
+    theta_des[i] = cfg.omega_radps * state.eta + (custom_phase ? sl.phase_rad[i] : kTwoPi * i / N);  // (6.9)
   }
-  out.e_form = PhaseFormationErrors(out.theta);  // (6.10)
+  if (!custom_phase && all_active) {
+    out.e_form = PhaseFormationErrors(out.theta);  // (6.10)
+  } else {
+    // (6.10) over the ring of active vehicles, each pair against its slots'
+    // own phase difference (2 pi / N for the equal slots).
+    out.e_form = Eigen::VectorXd::Zero(N);
+    std::vector<int> ring;
+    for (int i = 0; i < N; ++i)
+      if (on(i)) ring.push_back(i);
+    if (ring.size() >= 2)
+      for (size_t k = 0; k < ring.size(); ++k) {
+        const int i = ring[k], j = ring[(k + 1) % ring.size()];
+        out.e_form[i] = Wrap(out.theta[i] - out.theta[j] - (theta_des[i] - theta_des[j]));
+      }
+  }
+
+  // The rows the bias and the cost read: the active vehicles.
+  auto active_rows = [&](const Eigen::VectorXd& v) {
+    if (all_active) return v;
+    Eigen::VectorXd r(N);
+    Eigen::Index n = 0;
+    for (int i = 0; i < N; ++i)
+      if (on(i)) r[n++] = v[i];
+    return Eigen::VectorXd(r.head(n));
+  };
 
   // Bias (6.13)-(6.14).
   if (cfg.adaptive) {
     if (cfg.bias_source == BiasSource::kSlotOffsets) {
       Eigen::VectorXd d(N);
       for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
-      out.theta_bias_raw = PhaseBias(d, state.theta_bias);
+      out.theta_bias_raw = PhaseBias(active_rows(d), state.theta_bias);
     } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
       // (6.4) over the phase offsets from the unbiased slots, less the
       // formation's common offset (their median): the min-max centre of
       // wrap(d_i - median d), the common lag behind the moving slots removed.
       Eigen::VectorXd d(N);
       for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
+      d = active_rows(d);
       const double m = MedianColumn(d.transpose())[0];
-      for (int i = 0; i < N; ++i) d[i] = Wrap(d[i] - m);
+      for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = Wrap(d[i] - m);
       out.theta_bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
     } else {
-      out.theta_bias_raw = 0.5 * (out.e_form.minCoeff() + out.e_form.maxCoeff());
+      const Eigen::VectorXd e = active_rows(out.e_form);
+      out.theta_bias_raw = 0.5 * (e.minCoeff() + e.maxCoeff());
     }
     out.theta_bias = std::clamp(out.theta_bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
   }
@@ -117,24 +171,31 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
     out.theta_cmd[i] = Wrap(out.theta_bias + theta_des[i]);
     out.e_track[i] = Wrap(out.theta[i] - out.theta_cmd[i]);
   }
-  out.cost = TrackingCost(out.e_track.transpose(), cfg.Q);
+  if (all_active) {
+    out.cost = TrackingCost(out.e_track.transpose(), cfg.Q);
+  } else {
+    Eigen::VectorXd q = cfg.Q.size() ? cfg.Q : Eigen::VectorXd::Ones(N);
+    out.cost = TrackingCost(active_rows(out.e_track).transpose(), active_rows(q));
+  }
   out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;
 
   // Waypoints (6.8) with the slot's feed-forward velocity.
-  const double rate = cfg.omega_radps * (1.0 - out.g);
+  const double rate = sl.rate * cfg.omega_radps * (1.0 - out.g);
   out.waypoints.resize(N);
   for (int i = 0; i < N; ++i) {
     const double c = std::cos(out.theta_cmd[i]), s = std::sin(out.theta_cmd[i]);
+    const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
     Waypoint& w = out.waypoints[i];
-    w.x_m = cfg.radius_m * c;
-    w.y_m = cfg.radius_m * s;
+    w.x_m = r * c;
+    w.y_m = r * s;
     w.z_m = cfg.height_m;
     w.psi_rad = 0.0;
-    w.vx_mps = -cfg.radius_m * s * rate;
-    w.vy_mps = cfg.radius_m * c * rate;
+    w.vx_mps = -r * s * rate;
+    w.vy_mps = r * c * rate;
   }
 
-  state.eta += (1.0 - out.g) * dt_s;  // (6.12)
+  state.eta += sl.rate * (1.0 - out.g) * dt_s;  // (6.12)
+  if (!cfg.adaptive) state.lag_s += (1.0 - sl.rate) * dt_s;
   return out;
 }
 

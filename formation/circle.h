@@ -60,10 +60,34 @@ struct CircleConfig {
   void validate() const;
 };
 
+// What a mission manager (formation/mission.h) may change from one step to
+// the next. Step without it (nullptr) flies (6.8)-(6.15) exactly as written;
+// a default-constructed CircleSlots flies them bit for bit the same.
+struct CircleSlots {
+  // th_i,0 of (6.9), size N; empty: 2 pi i / N. The ring's formation errors
+  // (6.10) then compare each pair's phase difference with its slots' own.
+  Eigen::VectorXd phase_rad;
+  // Each slot's radius [m], size N; empty: radius_m for every slot.
+  Eigen::VectorXd radius_m;
+  // The vehicles the law flies, size N (non-zero: flown); empty: all. An
+  // inactive vehicle's phase is in neither the bias (6.14) nor the cost
+  // (6.15), and the ring of (6.10) closes over it (its e_form is 0). Its
+  // waypoint is still its slot's; the caller may fly it elsewhere.
+  std::vector<char> active;
+  // The mission's time scale: eta_dot = rate (1 - g) (adaptive), eta_dot =
+  // rate (baseline); the feed-forward velocity scales with it. In (0, 1].
+  double rate = 1.0;
+
+  // Throws std::invalid_argument naming the first bad field (sizes against
+  // N, finite phases, radii > 0, at least one active vehicle, rate in (0, 1]).
+  void validate(int N) const;
+};
+
 // Mutable state of the circle mission's outer loop.
 struct CircleState {
   double eta = 0.0;         // temporal coordinate [s] (6.12)
   double theta_bias = 0.0;  // last saturated bias f [rad]: chart for the next min-max (6.13)
+  double lag_s = 0.0;       // baseline only: how far eta has fallen behind t under rate < 1 [s]
 };
 
 // Initial state: eta = eta0_s (the mission's start time), no bias.
@@ -94,7 +118,10 @@ struct CircleOutput {
 // advances the state by dt_s. Adaptive: eta from the state, advanced by
 // (1 - g) dt. Baseline: eta = t_s (so the waypoints are exactly
 // th_i,des(t), eq. 6.9 with f = g = 0), and the state's eta becomes t_s + dt_s.
+// With slots (a mission manager's changes, above): eta advanced by
+// rate (1 - g) dt; baseline eta = t_s - lag_s, and lag_s grows by
+// (1 - rate) dt.
 CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector<Eigen::Vector3d>& positions_W,
-                  double t_s, double dt_s);
+                  double t_s, double dt_s, const CircleSlots* slots = nullptr);
 
 }  // namespace raven::formation

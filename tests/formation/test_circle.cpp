@@ -258,5 +258,115 @@ TEST(Circle, BadConfigNamesTheField) {
   EXPECT_THROW(Step(ok, s, std::vector<Eigen::Vector3d>(3), 0.0, 0.01), std::invalid_argument);
 }
 
+// ---- CircleSlots: what a mission manager changes (formation/mission.h) ----
+
+// Bit for bit: an outer loop flown with default slots is the law as written.
+TEST(CircleSlotsTest, DefaultSlotsFlyTheLawAsWrittenBitForBit) {
+  for (bool adaptive : {true, false})
+    for (BiasSource src : {BiasSource::kSlotOffsets, BiasSource::kRelativeOffsets, BiasSource::kFormationErrors}) {
+      CircleConfig c;
+      c.adaptive = adaptive;
+      c.bias_source = src;
+      CircleState a = MakeCircleState(c, 0.0), b = a;
+      const CircleSlots dflt;
+      for (int k = 0; k < 300; ++k) {
+        const double t = 0.01 * k;
+        const auto p = Slots(c, 0.9 * t, {0.3 * std::sin(t), -0.2 * t, 0.1, 0.05 * std::cos(3 * t)});
+        const CircleOutput oa = Step(c, a, p, t, 0.01), ob = Step(c, b, p, t, 0.01, &dflt);
+        ASSERT_EQ(oa.theta_bias, ob.theta_bias) << k;
+        ASSERT_EQ(oa.g, ob.g) << k;
+        for (int i = 0; i < c.N; ++i) {
+          ASSERT_EQ(oa.waypoints[i].x_m, ob.waypoints[i].x_m) << k;
+          ASSERT_EQ(oa.waypoints[i].vy_mps, ob.waypoints[i].vy_mps) << k;
+          ASSERT_EQ(oa.e_form[i], ob.e_form[i]) << k;
+        }
+        ASSERT_EQ(a.eta, b.eta) << k;
+      }
+    }
+}
+
+TEST(CircleSlotsTest, UnequalSlotsAreTheirOwnFormation) {
+  CircleConfig c;
+  CircleSlots sl;
+  sl.phase_rad = Eigen::Vector4d(0.0, 2.0, 3.0, 4.5);
+  sl.radius_m = Eigen::Vector4d(1.5, 2.0, 1.5, 1.5);
+  CircleState s = MakeCircleState(c, 1.0);
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 0; i < 4; ++i) p.push_back(OnCircle(c, c.omega_radps * 1.0 + sl.phase_rad[i]));
+  const CircleOutput o = Step(c, s, p, 1.0, 0.01, &sl);
+  EXPECT_NEAR(o.e_form.norm(), 0.0, 1e-12);  // on the new slots: in formation
+  EXPECT_NEAR(o.theta_bias, 0.0, 1e-12);
+  EXPECT_NEAR(std::hypot(o.waypoints[1].x_m, o.waypoints[1].y_m), 2.0, 1e-12);  // its own radius
+  EXPECT_NEAR(Wrap(std::atan2(o.waypoints[2].y_m, o.waypoints[2].x_m) - (c.omega_radps + 3.0)), 0.0, 1e-12);
+  // On the equal slots instead, the same vehicles are out of formation.
+  CircleState s2 = MakeCircleState(c, 1.0);
+  EXPECT_GT(Step(c, s2, p, 1.0, 0.01).e_form.norm(), 0.5);
+}
+
+TEST(CircleSlotsTest, AnInactiveVehicleIsInNeitherTheBiasNorTheCost) {
+  CircleConfig c;
+  c.beta = 10.0;
+  CircleSlots sl;
+  sl.active = {1, 0, 1, 1};
+  CircleState s = MakeCircleState(c, 1.0), ref = s;
+  // Vehicle 1 far behind its slot: with it inactive the others feel nothing.
+  const auto p = Slots(c, 1.0, {0.0, -1.2, 0.0, 0.0});
+  const CircleOutput o = Step(c, s, p, 1.0, 0.01, &sl);
+  EXPECT_NEAR(o.theta_bias, 0.0, 1e-12);
+  EXPECT_NEAR(o.cost, 0.0, 1e-12);
+  EXPECT_EQ(o.e_form[1], 0.0);
+  EXPECT_NEAR(o.e_form[0], 0.0, 1e-12);  // 0 pairs with 2 across the gap, against their slots
+  // Active, the same vehicle pulls the bias and the cost.
+  const CircleOutput r = Step(c, ref, p, 1.0, 0.01);
+  EXPECT_LT(r.theta_bias, -0.3);
+  EXPECT_GT(r.cost, 0.5);
+}
+
+TEST(CircleSlotsTest, RateScalesTheMissionsClockInBothOuterLoops) {
+  for (bool adaptive : {true, false}) {
+    CircleConfig c;
+    c.adaptive = adaptive;
+    c.beta = 10.0;  // g about 0: the advance is the rate alone
+    CircleSlots half;
+    half.rate = 0.5;
+    CircleState s = MakeCircleState(c, 0.0);
+    CircleOutput o;
+    for (int k = 0; k < 100; ++k) o = Step(c, s, Slots(c, s.eta), 0.01 * k, 0.01, &half);
+    EXPECT_NEAR(s.eta, 0.5, 1e-6) << adaptive;  // 1 s at half rate
+    EXPECT_NEAR(std::hypot(o.waypoints[0].vx_mps, o.waypoints[0].vy_mps), 0.5 * c.omega_radps * c.radius_m, 1e-6);
+    if (!adaptive) {
+      EXPECT_NEAR(s.lag_s, 0.5, 1e-12);
+      // Back at full rate the baseline's clock runs with t again, 0.5 s behind.
+      o = Step(c, s, Slots(c, 0.5), 1.0, 0.01);
+      EXPECT_NEAR(o.eta, 0.5, 1e-12);
+    }
+  }
+}
+
+TEST(CircleSlotsTest, BadSlotsNameTheField) {
+  CircleConfig c;
+  CircleState s = MakeCircleState(c);
+  auto expect_field = [&](const CircleSlots& sl, const std::string& field) {
+    try {
+      Step(c, s, Slots(c, 0.0), 0.0, 0.01, &sl);
+      ADD_FAILURE() << "no error for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
+    }
+  };
+  CircleSlots b;
+  b.phase_rad = Eigen::Vector3d::Zero();
+  expect_field(b, "slots.phase_rad");
+  b = CircleSlots{};
+  b.radius_m = Eigen::Vector4d(1, 1, 0, 1);
+  expect_field(b, "slots.radius_m");
+  b = CircleSlots{};
+  b.active = {0, 0, 0, 0};
+  expect_field(b, "slots.active");
+  b = CircleSlots{};
+  b.rate = 0.0;
+  expect_field(b, "slots.rate");
+}
+
 }  // namespace
 }  // namespace raven::formation
