@@ -17,21 +17,27 @@ void HealthConfig::validate() const {
   if (!(dwell_s >= 0.0) || !std::isfinite(dwell_s)) Bad("dwell_s", "must be >= 0 and finite, got " + Num(dwell_s));
   if (!(clear_dwell_s >= 0.0) || !std::isfinite(clear_dwell_s))
     Bad("clear_dwell_s", "must be >= 0 and finite, got " + Num(clear_dwell_s));
+  if (!(track_error_above_m > 0.0))
+    Bad("track_error_above_m", "must be > 0 (infinite: off), got " + Num(track_error_above_m));
+  if (!(track_error_healthy_m > 0.0) || !(track_error_healthy_m <= track_error_above_m))
+    Bad("track_error_healthy_m", "must be in (0, track_error_above_m = " + Num(track_error_above_m) + "], got " +
+                                     Num(track_error_healthy_m));
 }
 
 std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s,
-                                           double lambda_hat) {
-  if (!std::isfinite(lambda_hat)) {  // no evidence: both runs start again
+                                           double lambda_hat, double track_error_m) {
+  if (!std::isfinite(lambda_hat) || !std::isfinite(track_error_m)) {  // no evidence: both runs start again
     s.below_since_s = s.above_since_s = NAN;
     return std::nullopt;
   }
   // The current runs of samples on each side of the band.
-  if (lambda_hat < cfg.degraded_below) {
+  const bool off_track = track_error_m > cfg.track_error_above_m;
+  if (lambda_hat < cfg.degraded_below || off_track) {
     if (std::isnan(s.below_since_s)) s.below_since_s = t_s;
   } else {
     s.below_since_s = NAN;
   }
-  if (lambda_hat > cfg.healthy_above) {
+  if (lambda_hat > cfg.healthy_above && track_error_m < cfg.track_error_healthy_m) {
     if (std::isnan(s.above_since_s)) s.above_since_s = t_s;
   } else {
     s.above_since_s = NAN;
@@ -43,7 +49,7 @@ std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState&
   constexpr double kSlack = 1e-9;  // [s]
   if (std::isnan(since) || t_s - since < dwell - kSlack) return std::nullopt;
   s.degraded = !s.degraded;
-  return HealthDecision{t_s, s.degraded, lambda_hat, since};
+  return HealthDecision{t_s, s.degraded, lambda_hat, since, track_error_m, s.degraded && off_track};
 }
 
 }  // namespace raven::formation

@@ -8,10 +8,18 @@
 // estimate, 1 for a loop without one; vehicles::CollectiveHealthEstimate),
 // sampled at the controller rate, a decision: healthy or degraded.
 //
-//   healthy -> degraded: lambda_hat < degraded_below at every sample for
-//                        dwell_s (from the first sample below it)
-//   degraded -> healthy: lambda_hat > healthy_above at every sample for
+//   healthy -> degraded: lambda_hat < degraded_below, or the tracking error
+//                        > track_error_above_m, at every sample for dwell_s
+//                        (from the first such sample)
+//   degraded -> healthy: lambda_hat > healthy_above and the tracking error
+//                        < track_error_healthy_m at every sample for
 //                        clear_dwell_s
+//
+// The tracking error (the distance of the vehicle from its command) is the
+// second input: a loss the law does not read as lost collective
+// effectiveness (one rotor's loss shows mostly in roll, pitch and yaw) still
+// shows as a vehicle off its command. Off by default (both thresholds
+// infinite).
 //
 // The band between the two thresholds is hysteresis: an estimate settling
 // inside it keeps the last decision. The dwell keeps a transient (a gust, a
@@ -36,9 +44,12 @@ struct HealthConfig {
   double healthy_above = 0.97;   // lambda_hat over which it is healthy again [-]
   double dwell_s = 0.5;          // how long below before the decision [s]
   double clear_dwell_s = 2.0;    // how long above before it is cleared [s]
+  double track_error_above_m = INFINITY;    // tracking error over which a vehicle is degraded [m]
+  double track_error_healthy_m = INFINITY;  // tracking error under which it may be healthy again [m]
 
   // Throws std::invalid_argument naming the first bad field:
-  // 0 < degraded_below < healthy_above <= 1, dwells finite and >= 0.
+  // 0 < degraded_below < healthy_above <= 1, dwells finite and >= 0,
+  // 0 < track_error_healthy_m <= track_error_above_m.
   void validate() const;
 };
 
@@ -56,11 +67,16 @@ struct HealthDecision {
   bool degraded = false;     // the new decision
   double lambda_hat = 1.0;   // the estimate at that sample
   double since_s = 0.0;      // when the run of samples that decided began [s]
+  double track_error_m = 0.0;  // the tracking error at that sample [m]
+  // A degraded decision: whether the tracking error was over its threshold
+  // at the deciding sample (else the estimate alone decided).
+  bool by_track_error = false;
 };
 
-// One sample of lambda_hat at time t_s (non-decreasing from call to call).
-// Returns the decision when it changes at this sample, else nothing.
+// One sample of lambda_hat, and of the tracking error [m], at time t_s
+// (non-decreasing from call to call). Returns the decision when it changes
+// at this sample, else nothing. A non-finite input is no evidence either way.
 std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s,
-                                           double lambda_hat);
+                                           double lambda_hat, double track_error_m = 0.0);
 
 }  // namespace raven::formation

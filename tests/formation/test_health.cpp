@@ -130,6 +130,59 @@ TEST(Health, BadConfigurationsNameTheirField) {
   c = HealthConfig{};
   c.clear_dwell_s = -1;
   EXPECT_EQ(message(c).rfind("clear_dwell_s: must be >= 0 and finite", 0), 0u) << message(c);
+  c = HealthConfig{};
+  c.track_error_above_m = 0.0;
+  EXPECT_EQ(message(c).rfind("track_error_above_m: must be > 0", 0), 0u) << message(c);
+  c = HealthConfig{};
+  c.track_error_above_m = 0.3;  // the healthy threshold (infinite) above it
+  EXPECT_EQ(message(c).rfind("track_error_healthy_m: must be in (0, track_error_above_m = 0.3]", 0), 0u)
+      << message(c);
+}
+
+// Feeds a healthy estimate and the tracking error e(t) at kRate.
+std::vector<HealthDecision> FeedTrack(const HealthConfig& cfg, const std::function<double(double)>& e, double t_end) {
+  HealthState s;
+  std::vector<HealthDecision> d;
+  for (long k = 0; k <= std::lround(t_end * kRate); ++k) {
+    const double t = k / kRate;
+    if (auto x = UpdateHealth(cfg, s, t, 1.0, e(t))) d.push_back(*x);
+  }
+  return d;
+}
+
+TEST(Health, AVehicleOffItsCommandIsDegradedEvenWithAHealthyEstimate) {
+  HealthConfig cfg;
+  cfg.track_error_above_m = 0.3;
+  cfg.track_error_healthy_m = 0.15;
+  // 0.4 m off from 4 s to 9 s, then 0.2 m (inside the band) to 14 s, then 0.05 m.
+  const auto d = FeedTrack(cfg, [](double t) { return t < 4 ? 0.05 : t < 9 ? 0.4 : t < 14 ? 0.2 : 0.05; }, 30.0);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_TRUE(d[0].degraded);
+  EXPECT_TRUE(d[0].by_track_error);
+  EXPECT_NEAR(d[0].t_s, 4.5, 1e-9);  // the dwell from the first sample over 0.3 m
+  EXPECT_NEAR(d[0].track_error_m, 0.4, 1e-12);
+  EXPECT_FALSE(d[1].degraded);  // only once under 0.15 m for the clear dwell
+  EXPECT_NEAR(d[1].t_s, 16.0, 1e-9);
+  // Off (the default), the same error decides nothing.
+  EXPECT_TRUE(FeedTrack(HealthConfig{}, [](double t) { return t < 4 ? 0.05 : 0.4; }, 30.0).empty());
+}
+
+TEST(Health, AnEstimateBackUpIsNotHealthyWhileTheVehicleIsStillOffItsCommand) {
+  HealthConfig cfg;
+  cfg.track_error_above_m = 0.3;
+  cfg.track_error_healthy_m = 0.15;
+  HealthState s;
+  std::vector<HealthDecision> d;
+  for (long k = 0; k <= 3000; ++k) {
+    const double t = k / kRate;
+    const double lambda = t < 5 || t > 8 ? 1.0 : 0.8;  // a loss the estimate reports from 5 s to 8 s
+    const double e = t < 5 ? 0.05 : t < 20 ? 0.25 : 0.05;  // off its command (inside the band) until 20 s
+    if (auto x = UpdateHealth(cfg, s, t, lambda, e)) d.push_back(*x);
+  }
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_FALSE(d[0].by_track_error);  // the estimate decided
+  EXPECT_NEAR(d[0].t_s, 5.5, 1e-9);
+  EXPECT_NEAR(d[1].t_s, 22.0, 1e-9);  // cleared only 2 s after the error fell under 0.15 m
 }
 
 }  // namespace

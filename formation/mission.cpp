@@ -1,0 +1,266 @@
+#include "formation/mission.h"
+#include "formation/internal/bad_field.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace raven::formation {
+
+namespace {
+
+using internal::Bad;
+using internal::Num;
+
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr double kSlack = 1e-9;  // [s] sample times are sums of steps (as health.cpp)
+
+std::string Name(int i) { return "vehicle " + std::to_string(i); }
+
+Eigen::VectorXd EqualPhases(int N) {
+  Eigen::VectorXd p(N);
+  for (int i = 0; i < N; ++i) p[i] = kTwoPi * i / N;  // (6.9)
+  return p;
+}
+
+// The slots now: where the transition from `from` to `to` begun at t0 is.
+void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen::VectorXd& phase,
+              Eigen::VectorXd& radius) {
+  if (std::isnan(s.respace_t0_s)) {
+    phase = s.phase_to;
+    radius = s.radius_to;
+    return;
+  }
+  const double x = std::clamp((t_s - s.respace_t0_s) / cfg.respace_s, 0.0, 1.0);
+  const double w = x * x * (3.0 - 2.0 * x);  // smoothstep: no step in the command's rate
+  phase.resize(s.N);
+  for (int i = 0; i < s.N; ++i) phase[i] = s.phase_from[i] + w * Wrap(s.phase_to[i] - s.phase_from[i]);
+  radius = s.radius_from + w * (s.radius_to - s.radius_from);
+}
+
+// A point `d` metres along from -> corner -> landing, and the horizontal
+// velocity of a command moving along it at `speed`.
+Waypoint AlongWayOut(const Retirement& r, double d, double speed) {
+  Waypoint w;
+  const Eigen::Vector3d a = r.corner - r.from, b = r.landing - r.corner;
+  const double la = a.norm(), lb = b.norm();
+  Eigen::Vector3d p, v = Eigen::Vector3d::Zero();
+  if (d < la) {
+    p = r.from + a * (d / la);
+    v = a * (speed / la);
+  } else if (d < la + lb) {
+    p = r.corner + b * ((d - la) / lb);
+    v = b * (speed / lb);
+  } else {
+    p = r.landing;
+  }
+  w.x_m = p.x();
+  w.y_m = p.y();
+  w.z_m = p.z();
+  w.psi_rad = 0.0;
+  w.vx_mps = v.x();
+  w.vy_mps = v.y();
+  return w;
+}
+
+}  // namespace
+
+std::optional<MissionPolicy> ParseMissionPolicy(const std::string& n) {
+  if (n == "none") return MissionPolicy::kNone;
+  if (n == "widen") return MissionPolicy::kWiden;
+  if (n == "retire") return MissionPolicy::kRetire;
+  if (n == "slow") return MissionPolicy::kSlow;
+  return std::nullopt;
+}
+
+const char* MissionPolicyName(MissionPolicy p) {
+  switch (p) {
+    case MissionPolicy::kWiden: return "widen";
+    case MissionPolicy::kRetire: return "retire";
+    case MissionPolicy::kSlow: return "slow";
+    default: return "none";
+  }
+}
+
+void MissionConfig::validate() const {
+  if (!(widen_gap > 1.0) || !std::isfinite(widen_gap)) Bad("widen_gap", "must be > 1, got " + Num(widen_gap));
+  if (!(widen_radius_m >= 0.0) || !std::isfinite(widen_radius_m))
+    Bad("widen_radius_m", "must be >= 0, got " + Num(widen_radius_m));
+  if (!(respace_s > 0.0) || !std::isfinite(respace_s)) Bad("respace_s", "must be > 0, got " + Num(respace_s));
+  if (!(slow_rate > 0.0) || !(slow_rate < 1.0)) Bad("slow_rate", "must be in (0, 1), got " + Num(slow_rate));
+  if (!(track_ok_m > 0.0) || !std::isfinite(track_ok_m)) Bad("track_ok_m", "must be > 0, got " + Num(track_ok_m));
+  if (!(resume_dwell_s >= 0.0) || !std::isfinite(resume_dwell_s))
+    Bad("resume_dwell_s", "must be >= 0, got " + Num(resume_dwell_s));
+  if (!(land_offset_m > 0.0) || !std::isfinite(land_offset_m))
+    Bad("land_offset_m", "must be > 0, got " + Num(land_offset_m));
+  if (!(land_speed_mps > 0.0) || !std::isfinite(land_speed_mps))
+    Bad("land_speed_mps", "must be > 0, got " + Num(land_speed_mps));
+  if (!std::isfinite(land_height_m)) Bad("land_height_m", "must be finite, got " + Num(land_height_m));
+}
+
+MissionState MakeMissionState(const MissionConfig& cfg, const CircleConfig& circle) {
+  cfg.validate();
+  circle.validate();
+  MissionState s;
+  s.N = circle.N;
+  s.degraded.assign(s.N, 0);
+  s.retired.assign(s.N, 0);
+  s.way_out.resize(s.N);
+  s.phase_from = s.phase_to = EqualPhases(s.N);
+  s.radius_from = s.radius_to = Eigen::VectorXd::Constant(s.N, circle.radius_m);
+  s.waiting_for.assign(s.N, 0);
+  s.tracking_since_s.assign(s.N, NAN);
+  return s;
+}
+
+Eigen::VectorXd TargetPhases(const MissionConfig& cfg, int N, const std::vector<char>& degraded,
+                             const std::vector<char>& retired, const Eigen::VectorXd& current) {
+  std::vector<int> active;
+  for (int i = 0; i < N; ++i)
+    if (!retired[i]) active.push_back(i);
+  const bool any_retired = static_cast<int>(active.size()) < N;
+  int anchor = -1;
+  for (int i : active)
+    if (degraded[i]) {
+      anchor = i;
+      break;
+    }
+  if (!any_retired && anchor < 0) return EqualPhases(N);
+  Eigen::VectorXd p = current;
+  if (any_retired) {
+    // N_active equal slots in ring order, shifted by the min-max of the moves.
+    const int M = static_cast<int>(active.size());
+    Eigen::VectorXd d(M);
+    for (int k = 0; k < M; ++k) d[k] = Wrap(current[active[k]] - kTwoPi * k / M);
+    const double c = PhaseBias(d, d[0]);
+    for (int k = 0; k < M; ++k) p[active[k]] = c + kTwoPi * k / M;
+    return p;
+  }
+  // widen: gap k joins vehicle k to k + 1; wider next to a degraded vehicle.
+  Eigen::VectorXd gap(N);
+  for (int k = 0; k < N; ++k) gap[k] = degraded[k] || degraded[(k + 1) % N] ? cfg.widen_gap : 1.0;
+  const double total = gap.sum();
+  double acc = 0.0;
+  for (int m = 0; m < N; ++m) {
+    const int i = (anchor + m) % N;
+    p[i] = current[anchor] + kTwoPi * acc / total;
+    acc += gap[i];
+  }
+  return p;
+}
+
+MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
+                            const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
+                            const std::vector<Eigen::Vector3d>& commanded) {
+  const int N = s.N;
+  if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N ||
+      static_cast<int>(commanded.size()) != N)
+    throw std::invalid_argument("UpdateMission: inputs must have N = " + std::to_string(N) + " entries");
+  MissionOutput out;
+  out.override_wp.assign(N, std::nullopt);
+  if (cfg.policy == MissionPolicy::kNone) return out;
+
+  Eigen::VectorXd phase, radius;
+  SlotsNow(cfg, s, t_s, phase, radius);
+  bool respace = false;
+  char buf[200];
+  for (int i = 0; i < N; ++i) {
+    if ((degraded[i] != 0) == (s.degraded[i] != 0)) continue;
+    s.degraded[i] = degraded[i] ? 1 : 0;
+    if (s.retired[i]) continue;  // a retired vehicle does not come back
+    switch (cfg.policy) {
+      case MissionPolicy::kWiden:
+        respace = true;
+        if (degraded[i])
+          std::snprintf(buf, sizeof buf, "widen: the gaps beside %s to %gx, its slot %g m out; re-spacing over %g s",
+                        Name(i).c_str(), cfg.widen_gap, cfg.widen_radius_m, cfg.respace_s);
+        else
+          std::snprintf(buf, sizeof buf, "equal: %s healthy again; back to equal slots over %g s", Name(i).c_str(),
+                        cfg.respace_s);
+        out.actions.push_back({t_s, i, degraded[i] ? "widen" : "equal", buf});
+        break;
+      case MissionPolicy::kRetire: {
+        if (!degraded[i]) break;
+        const int left = static_cast<int>(std::count(s.retired.begin(), s.retired.end(), 0)) - 1;
+        if (left < 1) {
+          out.actions.push_back({t_s, i, "keep", "keep: the last vehicle of the formation stays in it"});
+          break;
+        }
+        s.retired[i] = 1;
+        Retirement& r = s.way_out[i];
+        r.t0_s = t_s;
+        r.from = commanded[i];
+        const double th = std::atan2(r.from.y(), r.from.x());
+        const double R = circle.radius_m + cfg.land_offset_m;
+        r.landing = Eigen::Vector3d(R * std::cos(th), R * std::sin(th), cfg.land_height_m);
+        r.corner = Eigen::Vector3d(r.landing.x(), r.landing.y(), r.from.z());
+        respace = true;
+        std::snprintf(buf, sizeof buf,
+                      "retire: %s to land at (%.2f, %.2f, %.2f) m; the formation re-spaces to %d over %g s",
+                      Name(i).c_str(), r.landing.x(), r.landing.y(), r.landing.z(), left, cfg.respace_s);
+        out.actions.push_back({t_s, i, "retire", buf});
+        break;
+      }
+      case MissionPolicy::kSlow:
+        s.waiting_for[i] = degraded[i] ? 1 : 0;
+        s.tracking_since_s[i] = NAN;
+        if (degraded[i] && !s.slowing) {
+          s.slowing = true;
+          std::snprintf(buf, sizeof buf, "slow: the formation at %gx until %s is within %g m of its command for %g s",
+                        cfg.slow_rate, Name(i).c_str(), cfg.track_ok_m, cfg.resume_dwell_s);
+          out.actions.push_back({t_s, i, "slow", buf});
+        }
+        break;
+      default:
+        break;
+    }
+  }
+  if (respace) {
+    s.phase_from = phase;
+    s.radius_from = radius;
+    s.phase_to = TargetPhases(cfg, N, s.degraded, s.retired, phase);
+    s.radius_to = Eigen::VectorXd::Constant(N, circle.radius_m);
+    if (cfg.policy == MissionPolicy::kWiden)
+      for (int i = 0; i < N; ++i)
+        if (s.degraded[i]) s.radius_to[i] += cfg.widen_radius_m;
+    s.respace_t0_s = t_s;
+    SlotsNow(cfg, s, t_s, phase, radius);
+  }
+
+  if (cfg.policy == MissionPolicy::kSlow && s.slowing) {
+    bool waiting = false;
+    for (int i = 0; i < N; ++i) {
+      if (!s.waiting_for[i]) continue;
+      if (track_error_m[i] < cfg.track_ok_m) {
+        if (std::isnan(s.tracking_since_s[i])) s.tracking_since_s[i] = t_s;
+        if (t_s - s.tracking_since_s[i] >= cfg.resume_dwell_s - kSlack) s.waiting_for[i] = 0;
+      } else {
+        s.tracking_since_s[i] = NAN;
+      }
+      waiting = waiting || s.waiting_for[i];
+    }
+    if (!waiting) {
+      s.slowing = false;
+      out.actions.push_back({t_s, -1, "resume", "resume: every degraded vehicle tracks again; full speed"});
+    }
+  }
+  out.slots.rate = s.slowing ? cfg.slow_rate : 1.0;
+
+  // The slots: only once the manager has moved one, so that a mission with a
+  // policy but no decision flies the law as written, bit for bit.
+  if (!std::isnan(s.respace_t0_s)) {
+    out.slots.phase_rad = phase;
+    out.slots.radius_m = radius;
+  }
+  if (std::any_of(s.retired.begin(), s.retired.end(), [](char r) { return r != 0; })) {
+    out.slots.active.resize(N);
+    for (int i = 0; i < N; ++i) {
+      out.slots.active[i] = s.retired[i] ? 0 : 1;
+      if (s.retired[i])
+        out.override_wp[i] = AlongWayOut(s.way_out[i], cfg.land_speed_mps * (t_s - s.way_out[i].t0_s), cfg.land_speed_mps);
+    }
+  }
+  return out;
+}
+
+}  // namespace raven::formation

@@ -1,0 +1,119 @@
+// The health-aware mission manager (issue 20; thesis section 7.2: the
+// health estimate "passed to the mission manager, allowing it to decide
+// which vehicles can perform certain tasks or which vehicles need to come in
+// for repairs"). It reads each vehicle's health decision (formation/health.h)
+// and tracking error, and changes the circle mission (formation/circle.h)
+// through CircleSlots, by the policy the scenario chooses:
+//
+//   none    the mission as written (today's behaviour).
+//   widen   the gaps on either side of a degraded vehicle grow to
+//           widen_gap times a healthy pair's gap; the degraded vehicle keeps
+//           its slot's phase (it is the one least able to manoeuvre) and the
+//           others re-space around it; its slot's radius grows by
+//           widen_radius_m (clearance from the pillar at the centre). When it
+//           is healthy again the equal slots return.
+//   retire  the degraded vehicle leaves the circle: its command moves at
+//           land_speed_mps straight out from its phase at the decision to
+//           land_offset_m outside the circle, then down to land_height_m;
+//           the law stops flying it (CircleSlots::active) and the others
+//           re-space to N - 1 equal slots, each moved as little as possible
+//           (the min-max shift). A retired vehicle does not come back.
+//   slow    the whole formation runs at slow_rate of its speed from the
+//           degraded decision until the degraded vehicle has been within
+//           track_ok_m of its command for resume_dwell_s; then full speed.
+//
+// Slot changes are never steps: each slot moves from where it was to where
+// it is going over respace_s, on a smoothstep (zero rate at both ends).
+// Everything is a pure function of the state the caller owns.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "formation/circle.h"
+
+namespace raven::formation {
+
+enum class MissionPolicy { kNone, kWiden, kRetire, kSlow };
+
+// "none", "widen", "retire", "slow"; nullopt for anything else.
+std::optional<MissionPolicy> ParseMissionPolicy(const std::string& name);
+const char* MissionPolicyName(MissionPolicy p);
+
+struct MissionConfig {
+  MissionPolicy policy = MissionPolicy::kNone;
+  double widen_gap = 2.0;        // widen: a gap next to a degraded vehicle, in healthy gaps [-] (> 1)
+  double widen_radius_m = 0.0;   // widen: how far the degraded vehicle's slot moves out [m] (>= 0)
+  double respace_s = 4.0;        // widen, retire: how long a slot takes to move [s] (> 0)
+  double slow_rate = 0.5;        // slow: the formation's speed while it waits [-] in (0, 1)
+  double track_ok_m = 0.15;      // slow: within this of its command a vehicle tracks again [m] (> 0)
+  double resume_dwell_s = 1.0;   // slow: for this long before full speed [s] (>= 0)
+  double land_offset_m = 1.0;    // retire: the landing point's distance outside the circle [m] (> 0)
+  double land_speed_mps = 0.3;   // retire: the speed of the retiring vehicle's command [m/s] (> 0)
+  double land_height_m = 0.0;    // retire: the landing point's height (its command) [m]
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+};
+
+// One retiring (or retired) vehicle's way out.
+struct Retirement {
+  double t0_s = 0.0;                        // the decision [s]
+  Eigen::Vector3d from = Eigen::Vector3d::Zero();   // its commanded position then [m]
+  Eigen::Vector3d corner = Eigen::Vector3d::Zero(); // above the landing point, at the height of `from` [m]
+  Eigen::Vector3d landing = Eigen::Vector3d::Zero();  // the landing point [m]
+};
+
+struct MissionState {
+  int N = 0;
+  std::vector<char> degraded;   // the last health decision seen, per vehicle
+  std::vector<char> retired;    // per vehicle
+  std::vector<Retirement> way_out;  // per vehicle (meaningful where retired)
+  // The slots' transition: from (phase, radius) at t0 to the targets.
+  Eigen::VectorXd phase_from, phase_to, radius_from, radius_to;
+  double respace_t0_s = NAN;    // NaN: no transition has begun
+  // slow: the vehicles the formation waits for, and since when each tracks.
+  std::vector<char> waiting_for;
+  std::vector<double> tracking_since_s;
+  bool slowing = false;
+};
+
+MissionState MakeMissionState(const MissionConfig& cfg, const CircleConfig& circle);
+
+// A decision of the manager, for the events and the video.
+struct MissionAction {
+  double t_s = 0.0;
+  int vehicle = -1;    // the vehicle it is about (-1: the formation)
+  std::string what;    // "widen", "retire", "slow", "resume", "equal"
+  std::string detail;  // one line for a reader
+};
+
+struct MissionOutput {
+  CircleSlots slots;   // what the circle's Step flies now
+  // Per vehicle: a command that replaces the circle's waypoint (a retiring
+  // vehicle's way out), else nullopt.
+  std::vector<std::optional<Waypoint>> override_wp;
+  std::vector<MissionAction> actions;  // decisions taken at this step
+};
+
+// One step of the manager at time t_s (non-decreasing), before the circle's
+// Step: degraded (per vehicle, the health monitor's decision now),
+// track_error_m (per vehicle, distance from its command [m]) and commanded
+// (per vehicle, its last command [m], where a retiring vehicle starts from).
+MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
+                            const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
+                            const std::vector<Eigen::Vector3d>& commanded);
+
+// The slot phases the manager aims for (exposed for the tests): equal
+// slots 2 pi i / N when nothing is degraded and nothing retired; widen:
+// gaps next to a degraded vehicle widen_gap times a healthy gap, the first
+// degraded vehicle's phase kept; retire: the active vehicles on equal slots
+// 2 pi / N_active apart, shifted to move the farthest one least from
+// `current` (its phases now).
+Eigen::VectorXd TargetPhases(const MissionConfig& cfg, int N, const std::vector<char>& degraded,
+                             const std::vector<char>& retired, const Eigen::VectorXd& current);
+
+}  // namespace raven::formation

@@ -1,0 +1,285 @@
+// The health-aware mission manager (formation/mission.h): each policy's
+// geometry (slots, landing point, re-spacing), its timing, and its errors.
+#include "formation/mission.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace raven::formation {
+namespace {
+
+constexpr double kPi = M_PI;
+constexpr double kDt = 0.01;
+
+struct Flight {
+  MissionConfig cfg;
+  CircleConfig circle;
+  MissionState s;
+  std::vector<char> degraded;
+  Eigen::VectorXd err;
+  std::vector<Eigen::Vector3d> cmd;
+  Flight(MissionPolicy p, int N = 4) {
+    cfg.policy = p;
+    circle.N = N;
+    s = MakeMissionState(cfg, circle);
+    degraded.assign(N, 0);
+    err = Eigen::VectorXd::Zero(N);
+    for (int i = 0; i < N; ++i)
+      cmd.emplace_back(circle.radius_m * std::cos(2 * kPi * i / N), circle.radius_m * std::sin(2 * kPi * i / N),
+                       circle.height_m);
+  }
+  MissionOutput at(double t) { return UpdateMission(cfg, circle, s, t, degraded, err, cmd); }
+};
+
+// The gap from vehicle i's slot to vehicle j's, counter-clockwise, in (0, 2 pi).
+double Gap(const Eigen::VectorXd& p, int i, int j) {
+  const double g = std::fmod(p[j] - p[i], 2 * kPi);
+  return g < 0 ? g + 2 * kPi : g;
+}
+
+TEST(MissionPolicyNames, RoundTrip) {
+  for (const char* n : {"none", "widen", "retire", "slow"}) {
+    const auto p = ParseMissionPolicy(n);
+    ASSERT_TRUE(p.has_value()) << n;
+    EXPECT_STREQ(MissionPolicyName(*p), n);
+  }
+  EXPECT_FALSE(ParseMissionPolicy("Widen").has_value());
+  EXPECT_FALSE(ParseMissionPolicy("").has_value());
+}
+
+TEST(Mission, NoneChangesNothingWhateverTheDecisions) {
+  Flight f(MissionPolicy::kNone);
+  f.degraded[1] = 1;
+  f.err[1] = 2.0;
+  const MissionOutput o = f.at(5.0);
+  EXPECT_TRUE(o.actions.empty());
+  EXPECT_EQ(o.slots.phase_rad.size(), 0);
+  EXPECT_TRUE(o.slots.active.empty());
+  EXPECT_EQ(o.slots.rate, 1.0);
+  for (const auto& w : o.override_wp) EXPECT_FALSE(w.has_value());
+}
+
+TEST(Mission, APolicyWithoutADecisionFliesTheLawAsWritten) {
+  for (MissionPolicy p : {MissionPolicy::kWiden, MissionPolicy::kRetire, MissionPolicy::kSlow}) {
+    Flight f(p);
+    for (int k = 0; k < 500; ++k) {
+      f.err[2] = 0.5 * std::sin(0.1 * k);  // tracking errors alone decide nothing here
+      const MissionOutput o = f.at(k * kDt);
+      ASSERT_TRUE(o.actions.empty());
+      ASSERT_EQ(o.slots.phase_rad.size(), 0);
+      ASSERT_EQ(o.slots.radius_m.size(), 0);
+      ASSERT_TRUE(o.slots.active.empty());
+      ASSERT_EQ(o.slots.rate, 1.0);
+    }
+  }
+}
+
+TEST(Mission, WidenGivesTheDegradedVehicleWiderGapsAndKeepsItsSlot) {
+  Flight f(MissionPolicy::kWiden);
+  f.cfg.widen_radius_m = 0.4;
+  f.at(0.0);
+  f.degraded[1] = 1;
+  const MissionOutput o0 = f.at(10.0);
+  ASSERT_EQ(o0.actions.size(), 1u);
+  EXPECT_EQ(o0.actions[0].what, "widen");
+  EXPECT_EQ(o0.actions[0].vehicle, 1);
+  // At the decision the slots have not moved yet: no step in any command.
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(Wrap(o0.slots.phase_rad[i] - 2 * kPi * i / 4), 0.0, 1e-12) << i;
+  MissionOutput o;
+  for (double t = 10.0; t <= 10.0 + f.cfg.respace_s + 1e-9; t += kDt) o = f.at(t);
+  const Eigen::VectorXd& p = o.slots.phase_rad;
+  EXPECT_NEAR(Wrap(p[1] - kPi / 2), 0.0, 1e-12);  // its own slot kept
+  const double healthy = Gap(p, 2, 3);
+  EXPECT_NEAR(Gap(p, 3, 0), healthy, 1e-9);
+  EXPECT_NEAR(Gap(p, 0, 1), f.cfg.widen_gap * healthy, 1e-9);
+  EXPECT_NEAR(Gap(p, 1, 2), f.cfg.widen_gap * healthy, 1e-9);
+  EXPECT_NEAR(Gap(p, 0, 1) + Gap(p, 1, 2) + Gap(p, 2, 3) + Gap(p, 3, 0), 2 * kPi, 1e-9);
+  EXPECT_NEAR(o.slots.radius_m[1], f.circle.radius_m + 0.4, 1e-12);
+  EXPECT_NEAR(o.slots.radius_m[0], f.circle.radius_m, 1e-12);
+  // Healthy again: back to the equal slots, over the same time.
+  f.degraded[1] = 0;
+  const MissionOutput back = f.at(20.0);
+  ASSERT_EQ(back.actions.size(), 1u);
+  EXPECT_EQ(back.actions[0].what, "equal");
+  for (double t = 20.0; t <= 20.0 + f.cfg.respace_s + 1e-9; t += kDt) o = f.at(t);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(Wrap(o.slots.phase_rad[i] - 2 * kPi * i / 4), 0.0, 1e-9) << i;
+    EXPECT_NEAR(o.slots.radius_m[i], f.circle.radius_m, 1e-12) << i;
+  }
+}
+
+TEST(Mission, SlotsMoveSmoothlyWithNoStepInTheirRate) {
+  Flight f(MissionPolicy::kWiden);
+  f.at(0.0);
+  f.degraded[0] = 1;
+  Eigen::VectorXd prev = f.at(1.0).slots.phase_rad, prev_rate = Eigen::VectorXd::Zero(4);
+  double max_jump = 0.0, max_rate_change = 0.0;
+  for (double t = 1.0 + kDt; t < 1.0 + f.cfg.respace_s + 1.0; t += kDt) {
+    const Eigen::VectorXd p = f.at(t).slots.phase_rad;
+    const Eigen::VectorXd rate = (p - prev) / kDt;
+    max_jump = std::max(max_jump, (p - prev).cwiseAbs().maxCoeff());
+    max_rate_change = std::max(max_rate_change, (rate - prev_rate).cwiseAbs().maxCoeff());
+    prev = p;
+    prev_rate = rate;
+  }
+  // Vehicles 1 and 3 move farthest, pi/6 each (from pi/2 to 2 pi/3, from
+  // 3 pi/2 to 4 pi/3); a smoothstep over respace_s moves a slot at most 1.5x
+  // its mean rate, and its rate changes by O(dt) from step to step.
+  EXPECT_GT(max_jump, 1.5 * (kPi / 6) / f.cfg.respace_s * kDt * 0.99);
+  EXPECT_LT(max_jump, 1.5 * (kPi / 6) / f.cfg.respace_s * kDt * 1.01);
+  EXPECT_LT(max_rate_change, 0.01);
+}
+
+TEST(Mission, RetireSendsTheVehicleOutAndDownAndReSpacesTheOthers) {
+  Flight f(MissionPolicy::kRetire);
+  f.at(0.0);
+  f.degraded[1] = 1;  // q1 at phase pi/2
+  const MissionOutput o0 = f.at(10.0);
+  ASSERT_EQ(o0.actions.size(), 1u);
+  EXPECT_EQ(o0.actions[0].what, "retire");
+  ASSERT_EQ(o0.slots.active.size(), 4u);
+  EXPECT_EQ(o0.slots.active[1], 0);
+  EXPECT_EQ(o0.slots.active[0] + o0.slots.active[2] + o0.slots.active[3], 3);
+  // Its way out: from its command, straight out to land_offset beyond the circle, then down.
+  ASSERT_TRUE(o0.override_wp[1].has_value());
+  EXPECT_NEAR(o0.override_wp[1]->x_m, f.cmd[1].x(), 1e-12);
+  EXPECT_NEAR(o0.override_wp[1]->y_m, f.cmd[1].y(), 1e-12);
+  EXPECT_NEAR(o0.override_wp[1]->vy_mps, f.cfg.land_speed_mps, 1e-12);  // outward along +y
+  const double out_s = f.cfg.land_offset_m / f.cfg.land_speed_mps;
+  const double down_s = (f.circle.height_m - f.cfg.land_height_m) / f.cfg.land_speed_mps;
+  const auto wp = [&](double t) { return *f.at(t).override_wp[1]; };
+  const Waypoint corner = wp(10.0 + out_s + 1e-9);
+  EXPECT_NEAR(corner.y_m, f.circle.radius_m + f.cfg.land_offset_m, 1e-6);
+  EXPECT_NEAR(corner.z_m, f.circle.height_m, 1e-6);
+  const Waypoint landed = wp(10.0 + out_s + down_s + 1.0);
+  EXPECT_NEAR(landed.x_m, 0.0, 1e-12);
+  EXPECT_NEAR(landed.y_m, f.circle.radius_m + f.cfg.land_offset_m, 1e-12);
+  EXPECT_NEAR(landed.z_m, f.cfg.land_height_m, 1e-12);
+  EXPECT_EQ(landed.vx_mps, 0.0);
+  EXPECT_EQ(landed.vy_mps, 0.0);
+  // The others on three equal slots, the farthest moved least: pi/6 each
+  // for q0 and q2, q3 (opposite the gap) not at all.
+  const MissionOutput o = f.at(30.0);
+  const Eigen::VectorXd& p = o.slots.phase_rad;
+  EXPECT_NEAR(Gap(p, 2, 3), 2 * kPi / 3, 1e-9);
+  EXPECT_NEAR(Gap(p, 3, 0), 2 * kPi / 3, 1e-9);
+  EXPECT_NEAR(Gap(p, 0, 2), 2 * kPi / 3, 1e-9);
+  EXPECT_NEAR(Wrap(p[3] - 3 * kPi / 2), 0.0, 1e-9);
+  EXPECT_NEAR(std::abs(Wrap(p[0] - 0.0)), kPi / 6, 1e-9);
+  EXPECT_NEAR(std::abs(Wrap(p[2] - kPi)), kPi / 6, 1e-9);
+  // The landing point is clear of every slot of the circle by the offset.
+  for (double a = 0; a < 2 * kPi; a += 0.01)
+    EXPECT_GE(std::hypot(landed.x_m - f.circle.radius_m * std::cos(a), landed.y_m - f.circle.radius_m * std::sin(a)),
+              f.cfg.land_offset_m - 1e-9);
+  // Healthy again, a retired vehicle stays retired.
+  f.degraded[1] = 0;
+  const MissionOutput later = f.at(40.0);
+  EXPECT_TRUE(later.actions.empty());
+  EXPECT_EQ(later.slots.active[1], 0);
+}
+
+TEST(Mission, TheLastVehicleOfTheFormationIsNotRetired) {
+  Flight f(MissionPolicy::kRetire, 2);
+  f.at(0.0);
+  f.degraded = {1, 1};
+  const MissionOutput o = f.at(1.0);
+  ASSERT_EQ(o.actions.size(), 2u);
+  EXPECT_EQ(o.actions[0].what, "retire");
+  EXPECT_EQ(o.actions[1].what, "keep");
+  EXPECT_EQ(o.slots.active[1], 1);
+}
+
+TEST(Mission, SlowWaitsUntilTheDegradedVehicleTracksForTheDwell) {
+  Flight f(MissionPolicy::kSlow);
+  f.at(0.0);
+  f.degraded[2] = 1;
+  f.err[2] = 0.6;
+  const MissionOutput o = f.at(5.0);
+  ASSERT_EQ(o.actions.size(), 1u);
+  EXPECT_EQ(o.actions[0].what, "slow");
+  EXPECT_EQ(o.slots.rate, f.cfg.slow_rate);
+  // Back within track_ok from 8 s, but off again at 8.5 s: the dwell restarts.
+  double resumed = NAN;
+  for (double t = 5.0 + kDt; t < 15.0 && std::isnan(resumed); t += kDt) {
+    f.err[2] = t < 8.0 ? 0.6 : (t > 8.495 && t < 8.605) ? 0.3 : 0.05;
+    const MissionOutput m = f.at(t);
+    if (!m.actions.empty()) {
+      EXPECT_EQ(m.actions[0].what, "resume");
+      EXPECT_EQ(m.slots.rate, 1.0);
+      resumed = t;
+    } else {
+      EXPECT_EQ(m.slots.rate, f.cfg.slow_rate) << t;
+    }
+  }
+  EXPECT_NEAR(resumed, 8.61 + f.cfg.resume_dwell_s, 1e-6);
+  // Still degraded but tracking: no second slowing for the same decision.
+  f.err[2] = 0.6;
+  EXPECT_EQ(f.at(20.0).slots.rate, 1.0);
+}
+
+TEST(Mission, WidenedSlotsAreAFormationForTheCircleLaw) {
+  Flight f(MissionPolicy::kWiden);
+  f.circle.adaptive = true;
+  f.at(0.0);
+  f.degraded[3] = 1;
+  MissionOutput o;
+  for (double t = 1.0; t < 6.0; t += kDt) o = f.at(t);
+  CircleState cs = MakeCircleState(f.circle, 2.0);
+  std::vector<Eigen::Vector3d> pos;
+  for (int i = 0; i < 4; ++i) {
+    const double a = f.circle.omega_radps * 2.0 + o.slots.phase_rad[i];
+    pos.emplace_back(o.slots.radius_m[i] * std::cos(a), o.slots.radius_m[i] * std::sin(a), 1.0);
+  }
+  const CircleOutput c = Step(f.circle, cs, pos, 2.0, kDt, &o.slots);
+  EXPECT_NEAR(c.e_form.norm(), 0.0, 1e-9);
+  EXPECT_NEAR(c.e_track.norm(), 0.0, 1e-9);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(c.waypoints[i].x_m, pos[i].x(), 1e-9);
+}
+
+TEST(Mission, BadConfigurationsNameTheirField) {
+  auto expect_field = [](MissionConfig c, const std::string& field) {
+    try {
+      c.validate();
+      ADD_FAILURE() << "no error for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
+    }
+  };
+  EXPECT_NO_THROW(MissionConfig{}.validate());
+  MissionConfig c;
+  c.widen_gap = 1.0;
+  expect_field(c, "widen_gap");
+  c = {};
+  c.widen_radius_m = -0.1;
+  expect_field(c, "widen_radius_m");
+  c = {};
+  c.respace_s = 0.0;
+  expect_field(c, "respace_s");
+  c = {};
+  c.slow_rate = 1.0;
+  expect_field(c, "slow_rate");
+  c = {};
+  c.track_ok_m = NAN;
+  expect_field(c, "track_ok_m");
+  c = {};
+  c.resume_dwell_s = -1.0;
+  expect_field(c, "resume_dwell_s");
+  c = {};
+  c.land_offset_m = 0.0;
+  expect_field(c, "land_offset_m");
+  c = {};
+  c.land_speed_mps = INFINITY;
+  expect_field(c, "land_speed_mps");
+  c = {};
+  c.land_height_m = NAN;
+  expect_field(c, "land_height_m");
+  Flight f(MissionPolicy::kWiden);
+  EXPECT_THROW(UpdateMission(f.cfg, f.circle, f.s, 0.0, {0, 0}, f.err, f.cmd), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace raven::formation
