@@ -3,6 +3,7 @@
 add_library(raven_formation STATIC
   waypoint_law.cpp
   circle.cpp
+  communication.cpp
   health.cpp)
 raven_library(raven_formation)
 target_link_libraries(raven_formation PUBLIC Eigen3::Eigen)

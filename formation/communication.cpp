@@ -1,0 +1,304 @@
+#include "formation/communication.h"
+#include "formation/internal/bad_field.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace raven::formation {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr double kDeliverySlack_s = 1e-9;  // a message due now is delivered now despite rounding
+constexpr double kMaxDelay_s = 10.0;
+
+using internal::Bad;
+using internal::Num;
+
+// [0, 1) from the top 53 bits of one draw: the same figures with any
+// standard library (std::uniform_real_distribution's are the library's own).
+double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// What one vehicle's law computes from the phases it knows. The arithmetic
+// is circle.cpp's Step, operation for operation, over the rows `known`
+// instead of the active ones: with every active vehicle known it is Step's.
+struct View {
+  Eigen::VectorXd theta_des, e_form, theta_cmd, e_track;
+  double bias_raw = 0.0, bias = 0.0, cost = 0.0, g = 0.0;
+};
+
+Eigen::VectorXd ThetaDes(const CircleConfig& cfg, const CircleSlots& sl, double eta) {
+  const int N = cfg.N;
+  const bool custom_phase = sl.phase_rad.size() != 0;
+  Eigen::VectorXd theta_des(N);
+  for (int i = 0; i < N; ++i)
+    theta_des[i] = cfg.omega_radps * eta + (custom_phase ? sl.phase_rad[i] : kTwoPi * i / N);  // (6.9)
+  return theta_des;
+}
+
+bool AllOf(const std::vector<char>& known) {
+  return std::all_of(known.begin(), known.end(), [](char k) { return k != 0; });
+}
+
+// (6.10) over the ring of the known vehicles, as Step over the active ones.
+Eigen::VectorXd FormErrors(const Eigen::VectorXd& theta, const Eigen::VectorXd& theta_des,
+                           const std::vector<char>& known, bool custom_phase) {
+  const int N = static_cast<int>(theta.size());
+  if (!custom_phase && AllOf(known)) return PhaseFormationErrors(theta);
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
+  std::vector<int> ring;
+  for (int i = 0; i < N; ++i)
+    if (known[i]) ring.push_back(i);
+  if (ring.size() >= 2)
+    for (size_t k = 0; k < ring.size(); ++k) {
+      const int i = ring[k], j = ring[(k + 1) % ring.size()];
+      e[i] = Wrap(theta[i] - theta[j] - (theta_des[i] - theta_des[j]));
+    }
+  return e;
+}
+
+View Evaluate(const CircleConfig& cfg, const CircleSlots& sl, const Eigen::VectorXd& theta,
+              const std::vector<char>& known, double eta, double chart) {
+  const int N = cfg.N;
+  const bool all_known = AllOf(known);
+  const bool any_known = std::any_of(known.begin(), known.end(), [](char k) { return k != 0; });
+  View v;
+  v.theta_des = ThetaDes(cfg, sl, eta);
+  v.e_form = FormErrors(theta, v.theta_des, known, sl.phase_rad.size() != 0);
+
+  auto rows = [&](const Eigen::VectorXd& x) {
+    if (all_known) return x;
+    Eigen::VectorXd r(N);
+    Eigen::Index n = 0;
+    for (int i = 0; i < N; ++i)
+      if (known[i]) r[n++] = x[i];
+    return Eigen::VectorXd(r.head(n));
+  };
+
+  // Bias (6.13)-(6.14); with nobody known, the last one.
+  if (cfg.adaptive && !any_known) {
+    v.bias_raw = v.bias = chart;
+  } else if (cfg.adaptive) {
+    if (cfg.bias_source == BiasSource::kSlotOffsets) {
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
+      v.bias_raw = PhaseBias(rows(d), chart);
+    } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
+      d = rows(d);
+      const double m = MedianColumn(d.transpose())[0];
+      for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = Wrap(d[i] - m);
+      v.bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
+    } else {
+      const Eigen::VectorXd e = rows(v.e_form);
+      v.bias_raw = 0.5 * (e.minCoeff() + e.maxCoeff());
+    }
+    v.bias = std::clamp(v.bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
+  }
+
+  // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
+  v.theta_cmd.resize(N);
+  v.e_track.resize(N);
+  for (int i = 0; i < N; ++i) {
+    v.theta_cmd[i] = Wrap(v.bias + v.theta_des[i]);
+    v.e_track[i] = Wrap(theta[i] - v.theta_cmd[i]);
+  }
+  if (all_known) {
+    v.cost = TrackingCost(v.e_track.transpose(), cfg.Q);
+  } else {
+    Eigen::VectorXd q = cfg.Q.size() ? cfg.Q : Eigen::VectorXd::Ones(N);
+    v.cost = TrackingCost(rows(v.e_track).transpose(), rows(q));
+  }
+  v.g = cfg.adaptive ? Sigmoid(v.cost, cfg.alpha, cfg.beta) : 0.0;
+  return v;
+}
+
+}  // namespace
+
+void CommConfig::validate() const {
+  if (graph != CommGraph::kAll && graph != CommGraph::kRing && graph != CommGraph::kRange)
+    Bad("comm.graph", "unknown graph " + std::to_string(static_cast<int>(graph)));
+  if (graph == CommGraph::kRange && !(range_m > 0.0))
+    Bad("comm.range_m", "must be > 0, got " + Num(range_m));
+  if (!(delay_s >= 0.0) || !(delay_s <= kMaxDelay_s))
+    Bad("comm.delay_s", "must be in [0, " + Num(kMaxDelay_s) + "], got " + Num(delay_s));
+  if (!(drop_rate >= 0.0) || !(drop_rate < 1.0)) Bad("comm.drop_rate", "must be in [0, 1), got " + Num(drop_rate));
+}
+
+bool IsAllToAll(const CommConfig& comm) {
+  return comm.graph == CommGraph::kAll && comm.delay_s == 0.0 && comm.drop_rate == 0.0;
+}
+
+CommState MakeCommState(const CircleConfig& cfg, const CommConfig& comm, double eta0_s) {
+  cfg.validate();
+  comm.validate();
+  CommState st;
+  st.N = cfg.N;
+  const size_t pairs = static_cast<size_t>(cfg.N) * static_cast<size_t>(cfg.N);
+  st.vehicle.assign(static_cast<size_t>(cfg.N), MakeCircleState(cfg, eta0_s));
+  st.in_flight.assign(pairs, {});
+  st.latest.assign(pairs, {});
+  st.has_latest.assign(pairs, 0);
+  return st;
+}
+
+std::vector<char> CommLinks(const CommConfig& comm, const std::vector<Eigen::Vector3d>& positions_W,
+                            const std::vector<char>& active) {
+  const int N = static_cast<int>(positions_W.size());
+  if (!active.empty() && static_cast<int>(active.size()) != N)
+    throw std::invalid_argument("CommLinks: active has " + std::to_string(active.size()) +
+                                " entries, positions_W " + std::to_string(N));
+  auto on = [&](int i) { return active.empty() || active[i] != 0; };
+  std::vector<char> links(static_cast<size_t>(N) * static_cast<size_t>(N), 0);
+  for (int i = 0; i < N; ++i) {
+    if (comm.graph == CommGraph::kRing) {
+      // The nearest active vehicle on either side of i, cyclically.
+      for (int step : {-1, 1})
+        for (int k = 1; k < N; ++k) {
+          const int j = ((i + step * k) % N + N) % N;
+          if (on(j)) {
+            links[static_cast<size_t>(i * N + j)] = 1;
+            break;
+          }
+        }
+      continue;
+    }
+    for (int j = 0; j < N; ++j) {
+      if (j == i || !on(j)) continue;
+      if (comm.graph == CommGraph::kAll || (positions_W[i] - positions_W[j]).norm() <= comm.range_m)
+        links[static_cast<size_t>(i * N + j)] = 1;
+    }
+  }
+  return links;
+}
+
+CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommState& st,
+                       const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s,
+                       std::mt19937_64& rng, const CircleSlots* slots) {
+  const int N = cfg.N;
+  if (static_cast<int>(positions_W.size()) != N)
+    throw std::invalid_argument("StepLimited: positions_W has " + std::to_string(positions_W.size()) +
+                                " entries, N = " + std::to_string(N));
+  const size_t pairs = static_cast<size_t>(N) * static_cast<size_t>(N);
+  if (st.N != N || st.vehicle.size() != static_cast<size_t>(N) || st.in_flight.size() != pairs ||
+      st.latest.size() != pairs || st.has_latest.size() != pairs)
+    throw std::invalid_argument("StepLimited: state is not for N = " + std::to_string(N) +
+                                " (make it with MakeCommState)");
+  comm.validate();
+  static const CircleSlots kAsWritten;
+  const CircleSlots& sl = slots ? *slots : kAsWritten;
+  if (slots) sl.validate(N);
+  auto on = [&](int i) { return sl.active.empty() || sl.active[i] != 0; };
+  auto pair = [N](int receiver, int sender) { return static_cast<size_t>(receiver * N + sender); };
+
+  Eigen::VectorXd theta(N);
+  for (int i = 0; i < N; ++i) theta[i] = Phase(positions_W[i]);
+
+  // Sends, sender by sender, receivers in index order (the order of the drop draws).
+  const std::vector<char> links = CommLinks(comm, positions_W, sl.active);
+  for (int j = 0; j < N; ++j) {
+    if (!on(j)) continue;
+    for (int i = 0; i < N; ++i) {
+      if (!links[pair(i, j)]) continue;
+      ++st.sent;
+      if (comm.drop_rate > 0.0 && Uniform01(rng) < comm.drop_rate) {
+        ++st.dropped;
+        continue;
+      }
+      st.in_flight[pair(i, j)].push_back({theta[j], t_s});
+    }
+  }
+  // Deliveries: each pair's queue in the order sent.
+  for (size_t p = 0; p < pairs; ++p) {
+    auto& q = st.in_flight[p];
+    while (!q.empty() && t_s >= q.front().t_sent_s + comm.delay_s - kDeliverySlack_s) {
+      st.latest[p] = q.front();
+      st.has_latest[p] = 1;
+      q.pop_front();
+    }
+  }
+
+  CommOutput out;
+  CircleOutput& law = out.law;
+  out.eta.resize(N);
+  out.bias.resize(N);
+  out.bias_raw.resize(N);
+  out.cost.resize(N);
+  out.g.resize(N);
+  out.heard.resize(N);
+  out.max_age_s.resize(N);
+  out.known = Eigen::MatrixXi::Zero(N, N);
+  law.theta = theta;
+  law.theta_cmd.resize(N);
+  law.e_track.resize(N);
+  law.waypoints.resize(N);
+
+  std::vector<char> known(static_cast<size_t>(N));
+  Eigen::VectorXd view_theta(N);
+  for (int i = 0; i < N; ++i) {
+    CircleState& s = st.vehicle[static_cast<size_t>(i)];
+    if (!cfg.adaptive) s.eta = t_s - s.lag_s;  // baseline: eta = t (less any slowing), as Step
+    int heard = 0;
+    double max_age = 0.0;
+    for (int j = 0; j < N; ++j) {
+      if (j == i) {
+        known[j] = on(i);
+        view_theta[j] = theta[i];
+      } else {
+        known[j] = on(j) && st.has_latest[pair(i, j)];
+        view_theta[j] = known[j] ? st.latest[pair(i, j)].theta_rad : 0.0;
+        if (known[j]) {
+          ++heard;
+          max_age = std::max(max_age, t_s - st.latest[pair(i, j)].t_sent_s);
+        }
+      }
+      out.known(i, j) = known[j];
+    }
+    const View v = Evaluate(cfg, sl, view_theta, known, s.eta, s.theta_bias);
+    s.theta_bias = v.bias;
+
+    out.eta[i] = s.eta;
+    out.bias[i] = v.bias;
+    out.bias_raw[i] = v.bias_raw;
+    out.cost[i] = v.cost;
+    out.g[i] = v.g;
+    out.heard[i] = heard;
+    out.max_age_s[i] = max_age;
+    law.theta_cmd[i] = v.theta_cmd[i];
+    law.e_track[i] = Wrap(theta[i] - law.theta_cmd[i]);
+
+    // Waypoint (6.8) with the slot's feed-forward velocity, as Step.
+    const double rate = sl.rate * cfg.omega_radps * (1.0 - v.g);
+    const double c = std::cos(law.theta_cmd[i]), sn = std::sin(law.theta_cmd[i]);
+    const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
+    Waypoint& w = law.waypoints[static_cast<size_t>(i)];
+    w.x_m = r * c;
+    w.y_m = r * sn;
+    w.z_m = cfg.height_m;
+    w.psi_rad = 0.0;
+    w.vx_mps = -r * sn * rate;
+    w.vy_mps = r * c * rate;
+
+    s.eta += sl.rate * (1.0 - v.g) * dt_s;  // (6.12)
+    if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;
+  }
+
+  // The formation's figures: e_form from the true phases over the active
+  // ring, at the reporting vehicle's eta; its scalars.
+  int rep = 0;
+  while (!on(rep)) ++rep;  // slots.validate: at least one is active
+  std::vector<char> active(static_cast<size_t>(N));
+  for (int i = 0; i < N; ++i) active[i] = on(i);
+  law.e_form = FormErrors(theta, ThetaDes(cfg, sl, out.eta[rep]), active, sl.phase_rad.size() != 0);
+  law.theta_bias = out.bias[rep];
+  law.theta_bias_raw = out.bias_raw[rep];
+  law.cost = out.cost[rep];
+  law.g = out.g[rep];
+  law.eta = out.eta[rep];
+  return out;
+}
+
+}  // namespace raven::formation
