@@ -1,3 +1,4 @@
 raven_add_test(test_waypoint_law test_waypoint_law.cpp raven_formation)
 raven_add_test(test_circle test_circle.cpp raven_formation)
 raven_add_test(test_health test_health.cpp raven_formation)
+raven_add_test(test_communication test_communication.cpp raven_formation)
