@@ -15,8 +15,6 @@ using internal::Num;
 constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kSlack = 1e-9;  // [s] sample times are sums of steps (as health.cpp)
 
-std::string Name(int i) { return "vehicle " + std::to_string(i); }
-
 Eigen::VectorXd EqualPhases(int N) {
   Eigen::VectorXd p(N);
   for (int i = 0; i < N; ++i) p[i] = kTwoPi * i / N;  // (6.9)
@@ -38,28 +36,15 @@ void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen
   radius = s.radius_from + w * (s.radius_to - s.radius_from);
 }
 
-// A point `d` metres along from -> corner -> landing, and the horizontal
-// velocity of a command moving along it at `speed`.
-Waypoint AlongWayOut(const Retirement& r, double d, double speed) {
+// A retired vehicle's descent: straight down from `from` at `speed`.
+Waypoint Descent(const Retirement& r, double t_s, double speed) {
   Waypoint w;
-  const Eigen::Vector3d a = r.corner - r.from, b = r.landing - r.corner;
-  const double la = a.norm(), lb = b.norm();
-  Eigen::Vector3d p, v = Eigen::Vector3d::Zero();
-  if (d < la) {
-    p = r.from + a * (d / la);
-    v = a * (speed / la);
-  } else if (d < la + lb) {
-    p = r.corner + b * ((d - la) / lb);
-    v = b * (speed / lb);
-  } else {
-    p = r.landing;
-  }
-  w.x_m = p.x();
-  w.y_m = p.y();
-  w.z_m = p.z();
+  const double d = speed * (t_s - r.descent_t0_s);
+  const double drop = r.from.z() - r.landing.z();
+  w.x_m = r.from.x();
+  w.y_m = r.from.y();
+  w.z_m = d < drop ? r.from.z() - d : r.landing.z();
   w.psi_rad = 0.0;
-  w.vx_mps = v.x();
-  w.vy_mps = v.y();
   return w;
 }
 
@@ -172,11 +157,10 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
       case MissionPolicy::kWiden:
         respace = true;
         if (degraded[i])
-          std::snprintf(buf, sizeof buf, "widen: the gaps beside %s to %gx, its slot %g m out; re-spacing over %g s",
-                        Name(i).c_str(), cfg.widen_gap, cfg.widen_radius_m, cfg.respace_s);
+          std::snprintf(buf, sizeof buf, "widen: the gaps beside it to %gx, its slot %g m out; re-spacing over %g s",
+                        cfg.widen_gap, cfg.widen_radius_m, cfg.respace_s);
         else
-          std::snprintf(buf, sizeof buf, "equal: %s healthy again; back to equal slots over %g s", Name(i).c_str(),
-                        cfg.respace_s);
+          std::snprintf(buf, sizeof buf, "equal: healthy again; back to equal slots over %g s", cfg.respace_s);
         out.actions.push_back({t_s, i, degraded[i] ? "widen" : "equal", buf});
         break;
       case MissionPolicy::kRetire: {
@@ -187,17 +171,13 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
           break;
         }
         s.retired[i] = 1;
-        Retirement& r = s.way_out[i];
-        r.t0_s = t_s;
-        r.from = commanded[i];
-        const double th = std::atan2(r.from.y(), r.from.x());
-        const double R = circle.radius_m + cfg.land_offset_m;
-        r.landing = Eigen::Vector3d(R * std::cos(th), R * std::sin(th), cfg.land_height_m);
-        r.corner = Eigen::Vector3d(r.landing.x(), r.landing.y(), r.from.z());
+        s.way_out[i] = Retirement{};
+        s.way_out[i].t0_s = t_s;
         respace = true;
         std::snprintf(buf, sizeof buf,
-                      "retire: %s to land at (%.2f, %.2f, %.2f) m; the formation re-spaces to %d over %g s",
-                      Name(i).c_str(), r.landing.x(), r.landing.y(), r.landing.z(), left, cfg.respace_s);
+                      "retire: out of the formation, in its gap to %g m outside the circle, then down to %g m; "
+                      "the others re-space to %d over %g s",
+                      cfg.land_offset_m, cfg.land_height_m, left, cfg.respace_s);
         out.actions.push_back({t_s, i, "retire", buf});
         break;
       }
@@ -206,8 +186,8 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
         s.tracking_since_s[i] = NAN;
         if (degraded[i] && !s.slowing) {
           s.slowing = true;
-          std::snprintf(buf, sizeof buf, "slow: the formation at %gx until %s is within %g m of its command for %g s",
-                        cfg.slow_rate, Name(i).c_str(), cfg.track_ok_m, cfg.resume_dwell_s);
+          std::snprintf(buf, sizeof buf, "slow: the formation at %gx until this vehicle is within %g m of its command for %g s",
+                        cfg.slow_rate, cfg.track_ok_m, cfg.resume_dwell_s);
           out.actions.push_back({t_s, i, "slow", buf});
         }
         break;
@@ -254,10 +234,24 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
   }
   if (std::any_of(s.retired.begin(), s.retired.end(), [](char r) { return r != 0; })) {
     out.slots.active.resize(N);
+    if (out.slots.radius_m.size() == 0) out.slots.radius_m = radius;
     for (int i = 0; i < N; ++i) {
       out.slots.active[i] = s.retired[i] ? 0 : 1;
-      if (s.retired[i])
-        out.override_wp[i] = AlongWayOut(s.way_out[i], cfg.land_speed_mps * (t_s - s.way_out[i].t0_s), cfg.land_speed_mps);
+      if (!s.retired[i]) continue;
+      Retirement& r = s.way_out[i];
+      const double out_m = cfg.land_speed_mps * (t_s - r.t0_s);
+      if (!r.descending && out_m >= cfg.land_offset_m - 1e-12) {
+        // Out beyond the circle: the command stops where it is and goes down.
+        r.descending = true;
+        r.descent_t0_s = t_s;
+        r.from = commanded[i];
+        r.landing = Eigen::Vector3d(r.from.x(), r.from.y(), cfg.land_height_m);
+        std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre",
+                      r.landing.x(), r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
+        out.actions.push_back({t_s, i, "land", buf});
+      }
+      if (r.descending) out.override_wp[i] = Descent(r, t_s, cfg.land_speed_mps);
+      else out.slots.radius_m[i] = radius[i] + out_m;  // in its gap, on the way out
     }
   }
   return out;

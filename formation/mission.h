@@ -12,12 +12,16 @@
 //           others re-space around it; its slot's radius grows by
 //           widen_radius_m (clearance from the pillar at the centre). When it
 //           is healthy again the equal slots return.
-//   retire  the degraded vehicle leaves the circle: its command moves at
-//           land_speed_mps straight out from its phase at the decision to
-//           land_offset_m outside the circle, then down to land_height_m;
-//           the law stops flying it (CircleSlots::active) and the others
-//           re-space to N - 1 equal slots, each moved as little as possible
-//           (the min-max shift). A retired vehicle does not come back.
+//   retire  the degraded vehicle leaves the circle: the law stops flying it
+//           (CircleSlots::active) and the others re-space to N - 1 equal
+//           slots, each moved as little as possible (the min-max shift),
+//           which leaves its slot in the middle of the widest gap. It flies
+//           on with that slot, in the gap, while the slot's radius grows at
+//           land_speed_mps to land_offset_m outside the circle (so the
+//           others never sweep through where it is); there its command stops
+//           and goes straight down to land_height_m at land_speed_mps. The
+//           landing point is land_offset_m outside the circle, clear of every
+//           slot on it. A retired vehicle does not come back.
 //   slow    the whole formation runs at slow_rate of its speed from the
 //           degraded decision until the degraded vehicle has been within
 //           track_ok_m of its command for resume_dwell_s; then full speed.
@@ -45,13 +49,13 @@ const char* MissionPolicyName(MissionPolicy p);
 
 struct MissionConfig {
   MissionPolicy policy = MissionPolicy::kNone;
-  double widen_gap = 2.0;        // widen: a gap next to a degraded vehicle, in healthy gaps [-] (> 1)
+  double widen_gap = 1.5;        // widen: a gap next to a degraded vehicle, in healthy gaps [-] (> 1)
   double widen_radius_m = 0.0;   // widen: how far the degraded vehicle's slot moves out [m] (>= 0)
   double respace_s = 4.0;        // widen, retire: how long a slot takes to move [s] (> 0)
   double slow_rate = 0.5;        // slow: the formation's speed while it waits [-] in (0, 1)
   double track_ok_m = 0.15;      // slow: within this of its command a vehicle tracks again [m] (> 0)
   double resume_dwell_s = 1.0;   // slow: for this long before full speed [s] (>= 0)
-  double land_offset_m = 1.0;    // retire: the landing point's distance outside the circle [m] (> 0)
+  double land_offset_m = 1.5;    // retire: the landing point's distance outside the circle [m] (> 0)
   double land_speed_mps = 0.3;   // retire: the speed of the retiring vehicle's command [m/s] (> 0)
   double land_height_m = 0.0;    // retire: the landing point's height (its command) [m]
 
@@ -61,10 +65,11 @@ struct MissionConfig {
 
 // One retiring (or retired) vehicle's way out.
 struct Retirement {
-  double t0_s = 0.0;                        // the decision [s]
-  Eigen::Vector3d from = Eigen::Vector3d::Zero();   // its commanded position then [m]
-  Eigen::Vector3d corner = Eigen::Vector3d::Zero(); // above the landing point, at the height of `from` [m]
-  Eigen::Vector3d landing = Eigen::Vector3d::Zero();  // the landing point [m]
+  double t0_s = 0.0;           // the decision [s]
+  bool descending = false;     // out beyond the circle: going down
+  double descent_t0_s = NAN;   // when it began to go down [s]
+  Eigen::Vector3d from = Eigen::Vector3d::Zero();     // its command then [m]
+  Eigen::Vector3d landing = Eigen::Vector3d::Zero();  // below `from`, at land_height_m [m]
 };
 
 struct MissionState {
@@ -87,14 +92,14 @@ MissionState MakeMissionState(const MissionConfig& cfg, const CircleConfig& circ
 struct MissionAction {
   double t_s = 0.0;
   int vehicle = -1;    // the vehicle it is about (-1: the formation)
-  std::string what;    // "widen", "retire", "slow", "resume", "equal"
+  std::string what;    // "widen", "equal", "retire", "land", "keep", "slow", "resume"
   std::string detail;  // one line for a reader
 };
 
 struct MissionOutput {
   CircleSlots slots;   // what the circle's Step flies now
-  // Per vehicle: a command that replaces the circle's waypoint (a retiring
-  // vehicle's way out), else nullopt.
+  // Per vehicle: a command that replaces the circle's waypoint (a retired
+  // vehicle's descent), else nullopt.
   std::vector<std::optional<Waypoint>> override_wp;
   std::vector<MissionAction> actions;  // decisions taken at this step
 };
@@ -102,7 +107,8 @@ struct MissionOutput {
 // One step of the manager at time t_s (non-decreasing), before the circle's
 // Step: degraded (per vehicle, the health monitor's decision now),
 // track_error_m (per vehicle, distance from its command [m]) and commanded
-// (per vehicle, its last command [m], where a retiring vehicle starts from).
+// (per vehicle, its last command [m]: where a retired vehicle's descent
+// starts).
 MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
                             const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
                             const std::vector<Eigen::Vector3d>& commanded);

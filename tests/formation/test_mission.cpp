@@ -114,6 +114,7 @@ TEST(Mission, WidenGivesTheDegradedVehicleWiderGapsAndKeepsItsSlot) {
 
 TEST(Mission, SlotsMoveSmoothlyWithNoStepInTheirRate) {
   Flight f(MissionPolicy::kWiden);
+  f.cfg.widen_gap = 2.0;
   f.at(0.0);
   f.degraded[0] = 1;
   Eigen::VectorXd prev = f.at(1.0).slots.phase_rad, prev_rate = Eigen::VectorXd::Zero(4);
@@ -134,36 +135,27 @@ TEST(Mission, SlotsMoveSmoothlyWithNoStepInTheirRate) {
   EXPECT_LT(max_rate_change, 0.01);
 }
 
-TEST(Mission, RetireSendsTheVehicleOutAndDownAndReSpacesTheOthers) {
+TEST(Mission, RetireSendsTheVehicleOutInItsGapThenDownAndReSpacesTheOthers) {
   Flight f(MissionPolicy::kRetire);
+  f.cfg.respace_s = 2.0;  // the others are on their new slots before it is out
   f.at(0.0);
-  f.degraded[1] = 1;  // q1 at phase pi/2
+  f.degraded[1] = 1;  // vehicle 1 at phase pi/2
   const MissionOutput o0 = f.at(10.0);
   ASSERT_EQ(o0.actions.size(), 1u);
   EXPECT_EQ(o0.actions[0].what, "retire");
   ASSERT_EQ(o0.slots.active.size(), 4u);
   EXPECT_EQ(o0.slots.active[1], 0);
   EXPECT_EQ(o0.slots.active[0] + o0.slots.active[2] + o0.slots.active[3], 3);
-  // Its way out: from its command, straight out to land_offset beyond the circle, then down.
-  ASSERT_TRUE(o0.override_wp[1].has_value());
-  EXPECT_NEAR(o0.override_wp[1]->x_m, f.cmd[1].x(), 1e-12);
-  EXPECT_NEAR(o0.override_wp[1]->y_m, f.cmd[1].y(), 1e-12);
-  EXPECT_NEAR(o0.override_wp[1]->vy_mps, f.cfg.land_speed_mps, 1e-12);  // outward along +y
+  // On the way out the circle flies it, in its slot, at a growing radius.
   const double out_s = f.cfg.land_offset_m / f.cfg.land_speed_mps;
-  const double down_s = (f.circle.height_m - f.cfg.land_height_m) / f.cfg.land_speed_mps;
-  const auto wp = [&](double t) { return *f.at(t).override_wp[1]; };
-  const Waypoint corner = wp(10.0 + out_s + 1e-9);
-  EXPECT_NEAR(corner.y_m, f.circle.radius_m + f.cfg.land_offset_m, 1e-6);
-  EXPECT_NEAR(corner.z_m, f.circle.height_m, 1e-6);
-  const Waypoint landed = wp(10.0 + out_s + down_s + 1.0);
-  EXPECT_NEAR(landed.x_m, 0.0, 1e-12);
-  EXPECT_NEAR(landed.y_m, f.circle.radius_m + f.cfg.land_offset_m, 1e-12);
-  EXPECT_NEAR(landed.z_m, f.cfg.land_height_m, 1e-12);
-  EXPECT_EQ(landed.vx_mps, 0.0);
-  EXPECT_EQ(landed.vy_mps, 0.0);
-  // The others on three equal slots, the farthest moved least: pi/6 each
-  // for q0 and q2, q3 (opposite the gap) not at all.
-  const MissionOutput o = f.at(30.0);
+  MissionOutput mid = f.at(10.0 + 0.5 * out_s);
+  EXPECT_FALSE(mid.override_wp[1].has_value());
+  EXPECT_NEAR(mid.slots.radius_m[1], f.circle.radius_m + 0.5 * f.cfg.land_offset_m, 1e-9);
+  EXPECT_NEAR(mid.slots.radius_m[0], f.circle.radius_m, 1e-12);
+  // Its slot stays in the middle of the widest gap: the others re-space to
+  // three equal slots, the farthest moved least (pi/6 each for vehicles 0
+  // and 2, vehicle 3 opposite the gap not at all).
+  const MissionOutput o = f.at(10.0 + f.cfg.respace_s);
   const Eigen::VectorXd& p = o.slots.phase_rad;
   EXPECT_NEAR(Gap(p, 2, 3), 2 * kPi / 3, 1e-9);
   EXPECT_NEAR(Gap(p, 3, 0), 2 * kPi / 3, 1e-9);
@@ -171,13 +163,29 @@ TEST(Mission, RetireSendsTheVehicleOutAndDownAndReSpacesTheOthers) {
   EXPECT_NEAR(Wrap(p[3] - 3 * kPi / 2), 0.0, 1e-9);
   EXPECT_NEAR(std::abs(Wrap(p[0] - 0.0)), kPi / 6, 1e-9);
   EXPECT_NEAR(std::abs(Wrap(p[2] - kPi)), kPi / 6, 1e-9);
-  // The landing point is clear of every slot of the circle by the offset.
-  for (double a = 0; a < 2 * kPi; a += 0.01)
-    EXPECT_GE(std::hypot(landed.x_m - f.circle.radius_m * std::cos(a), landed.y_m - f.circle.radius_m * std::sin(a)),
-              f.cfg.land_offset_m - 1e-9);
+  EXPECT_NEAR(Gap(p, 0, 1), kPi / 3, 1e-9);  // 60 degrees to either neighbour
+  EXPECT_NEAR(Gap(p, 1, 2), kPi / 3, 1e-9);
+  // Out beyond the circle: it stops where its last command was and goes
+  // straight down.
+  f.cmd[1] = Eigen::Vector3d(-0.4, 2.47, 1.0);  // the circle's last waypoint for it
+  MissionOutput land;
+  double t = 10.0 + f.cfg.respace_s;
+  while (!land.override_wp.size() || !land.override_wp[1]) land = f.at(t += kDt);
+  EXPECT_NEAR(t, 10.0 + out_s, kDt + 1e-9);
+  ASSERT_EQ(land.actions.size(), 1u);
+  EXPECT_EQ(land.actions[0].what, "land");
+  const auto wp = [&](double tt) { return *f.at(tt).override_wp[1]; };
+  const Waypoint half = wp(t + 0.5 * (1.0 - f.cfg.land_height_m) / f.cfg.land_speed_mps);
+  EXPECT_NEAR(half.x_m, -0.4, 1e-12);
+  EXPECT_NEAR(half.y_m, 2.47, 1e-12);
+  EXPECT_NEAR(half.z_m, 0.5 * (1.0 + f.cfg.land_height_m), 1e-9);
+  const Waypoint landed = wp(t + 10.0);
+  EXPECT_NEAR(landed.z_m, f.cfg.land_height_m, 1e-12);
+  EXPECT_EQ(landed.vx_mps, 0.0);
+  EXPECT_EQ(landed.vy_mps, 0.0);
   // Healthy again, a retired vehicle stays retired.
   f.degraded[1] = 0;
-  const MissionOutput later = f.at(40.0);
+  const MissionOutput later = f.at(t + 20.0);
   EXPECT_TRUE(later.actions.empty());
   EXPECT_EQ(later.slots.active[1], 0);
 }

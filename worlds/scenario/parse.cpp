@@ -74,7 +74,7 @@ WorldSpec Parse(const Field& root) {
   if (!root.present()) root.fail("the scenario is empty");
   root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "design_delay", "room", "obstacles", "rates",
                   "noise", "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera",
-                  "inject", "dynamics", "actuators", "health"});
+                  "inject", "dynamics", "actuators", "health", "mission"});
   ParseTopLevel(root, w);
   ParseDynamics(root, w);
   ParseRoom(root["room"], w.room);
@@ -95,6 +95,7 @@ WorldSpec Parse(const Field& root) {
   ParseCollisions(root["collisions"], w.collisions);
   ParseOutputs(root["outputs"], w.outputs);
   ParseHealth(root["health"], w.health);
+  ParseMission(root["mission"], w);
   return w;
 }
 

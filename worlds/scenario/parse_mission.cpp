@@ -7,9 +7,45 @@
 
 namespace raven::worlds::scenario_internal {
 
+namespace {
+
+// formation.communication: all (default), ring, or a mapping
+// {graph: all|ring|range, range: R, delay: s, drop: p}; {range: R} alone is
+// the range graph.
+void ParseCommunication(const Field& comm, formation::CommConfig& c) {
+  if (!comm.present()) return;
+  auto graph_of = [](const Field& f, const std::string& name) {
+    if (name == "all") return formation::CommGraph::kAll;
+    if (name == "ring") return formation::CommGraph::kRing;
+    if (name == "range") return formation::CommGraph::kRange;
+    f.fail("unknown communication graph '" + name + "' (known: all, ring, range)");
+  };
+  if (!comm.node().IsMap()) {
+    const std::string name = comm.string("all");
+    c.graph = graph_of(comm, name);
+    if (c.graph == formation::CommGraph::kRange)
+      comm.fail("range needs its distance: communication: {range: R} (metres)");
+    return;
+  }
+  comm.only_keys({"graph", "range", "delay", "drop"});
+  const Field range = comm["range"];
+  c.graph = graph_of(comm["graph"], comm["graph"].string(range.present() ? "range" : "all"));
+  if (c.graph == formation::CommGraph::kRange) {
+    if (!range.present()) comm["graph"].fail("range needs its distance: communication: {range: R} (metres)");
+    c.range_m = range.positive(1.0, "m");
+  } else if (range.present()) {
+    range.fail("a range only applies to graph: range");
+  }
+  c.delay_s = comm["delay"].number(0.0, 0.0, 10.0, "s");
+  c.drop_rate = comm["drop"].number(0.0, 0.0, 0.99, "");
+  c.validate();  // the library's own check: cannot fail after the ones above
+}
+
+}  // namespace
+
 void ParseFormation(const Field& form, WorldSpec& w) {
   form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
-                  "bias"});
+                  "bias", "communication"});
   if (!form.present()) return;
   FormationSpec& fs = w.formation;
   fs.enabled = true;
@@ -39,6 +75,7 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   else if (bias == "formation_errors") c.bias_source = formation::BiasSource::kFormationErrors;
   else if (bias == "slot_offsets") c.bias_source = formation::BiasSource::kSlotOffsets;
   else form["bias"].fail("unknown bias source '" + bias + "' (known: relative_offsets, formation_errors, slot_offsets)");
+  ParseCommunication(form["communication"], fs.comm);
   CheckFormationFits(form, w);
 }
 
@@ -129,7 +166,8 @@ void ParseCollisions(const Field& col, CollisionSpec& c) {
 
 void ParseHealth(const Field& health, HealthSpec& h) {
   health.expect_map();
-  health.only_keys({"degraded_below", "healthy_above", "dwell", "clear_dwell"});
+  health.only_keys({"degraded_below", "healthy_above", "dwell", "clear_dwell", "track_error_above",
+                    "track_error_healthy"});
   h.enabled = health.present();
   formation::HealthConfig& m = h.monitor;
   const Field below = health["degraded_below"], above = health["healthy_above"];
@@ -143,7 +181,55 @@ void ParseHealth(const Field& health, HealthSpec& h) {
                Num(m.healthy_above));
   m.dwell_s = health["dwell"].number(m.dwell_s, 0.0, 3600.0, "s");
   m.clear_dwell_s = health["clear_dwell"].number(m.clear_dwell_s, 0.0, 3600.0, "s");
+  // The tracking error as a second input (off when absent); the healthy
+  // threshold defaults to half the degraded one.
+  const Field te = health["track_error_above"], th = health["track_error_healthy"];
+  if (th.present() && !te.present()) th.fail("needs track_error_above (the threshold it is the hysteresis of)");
+  if (te.present()) {
+    m.track_error_above_m = te.positive(0.3, "m");
+    m.track_error_healthy_m = th.positive(0.5 * m.track_error_above_m, "m");
+    if (!(m.track_error_healthy_m <= m.track_error_above_m))
+      th.fail("must be at most track_error_above (" + Num(m.track_error_above_m) + " m), got " +
+              Num(m.track_error_healthy_m));
+  }
   m.validate();  // the library's own check: cannot fail after the ones above
+}
+
+void ParseMission(const Field& mission, WorldSpec& w) {
+  mission.expect_map();
+  mission.only_keys({"policy", "widen_gap", "widen_radius", "respace", "slow_rate", "track_ok", "resume_dwell",
+                     "land_offset", "land_speed", "land_height"});
+  formation::MissionConfig& m = w.mission.manager;
+  const Field policy = mission["policy"];
+  const std::string name = policy.string("none");
+  const auto p = formation::ParseMissionPolicy(name);
+  if (!p) policy.fail("unknown policy '" + name + "' (known: none, widen, retire, slow)");
+  m.policy = *p;
+  m.widen_gap = mission["widen_gap"].number(m.widen_gap, 1.0, 100.0, "");
+  if (!(m.widen_gap > 1.0)) mission["widen_gap"].fail("must be more than 1 (a healthy gap is 1)");
+  m.widen_radius_m = mission["widen_radius"].number(m.widen_radius_m, 0.0, 100.0, "m");
+  m.respace_s = mission["respace"].positive(m.respace_s, "s");
+  m.slow_rate = mission["slow_rate"].number(m.slow_rate, 0.0, 1.0, "");
+  if (!(m.slow_rate > 0.0 && m.slow_rate < 1.0))
+    mission["slow_rate"].fail("must be more than 0 and less than 1 (a fraction of the formation's speed), got " +
+                              Num(m.slow_rate));
+  m.track_ok_m = mission["track_ok"].positive(m.track_ok_m, "m");
+  m.resume_dwell_s = mission["resume_dwell"].number(m.resume_dwell_s, 0.0, 3600.0, "s");
+  m.land_offset_m = mission["land_offset"].positive(m.land_offset_m, "m");
+  m.land_speed_mps = mission["land_speed"].positive(m.land_speed_mps, "m/s");
+  m.land_height_m = mission["land_height"].number(m.land_height_m, 0.0, 100.0, "m");
+  m.validate();  // the library's own check: cannot fail after the ones above
+  if (m.policy == formation::MissionPolicy::kNone) return;
+  if (!w.formation.enabled) policy.fail("a mission policy acts on a formation; this scenario has none");
+  if (m.policy == formation::MissionPolicy::kRetire) {
+    // The landing points lie land_offset outside the circle: inside the room.
+    const double R = w.formation.circle.radius_m + m.land_offset_m;
+    const double half = 0.5 * std::min(w.room.size_m.x(), w.room.size_m.y());
+    if (R >= half)
+      mission["land_offset"].fail("the landing points " + Num(R) + " m from the centre are outside the room (half " +
+                                  Num(half) + " m)");
+  }
+  w.health.enabled = true;  // the decisions the policy acts on
 }
 
 void ParseOutputs(const Field& out, OutputsSpec& o) {

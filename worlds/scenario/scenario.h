@@ -11,7 +11,9 @@
 #include <Eigen/Core>
 
 #include "formation/circle.h"
+#include "formation/communication.h"
 #include "formation/health.h"
+#include "formation/mission.h"
 #include "vehicles/dynamics.h"
 #include "vehicles/inner_loop.h"
 #include "vehicles/propwash.h"
@@ -83,6 +85,16 @@ struct FormationSpec {
   bool enabled = false;
   formation::CircleConfig circle;   // N, radius, height, omega, adaptive, alpha, beta, ...
   double start_s = 2.0;             // the vehicles hover on their slots until then [s]
+  // What each vehicle's outer loop hears (key formation.communication,
+  // issue 20; formation/communication.h). Default all-to-all: the law as
+  // the thesis writes it.
+  formation::CommConfig comm;
+};
+
+// The health-aware mission manager (key mission, issue 20;
+// formation/mission.h). Policy none (the default): the mission as written.
+struct MissionSpec {
+  formation::MissionConfig manager;
 };
 
 // The health monitor (key health, issue 20; formation/health.h): each
@@ -150,6 +162,7 @@ struct WorldSpec {
   vehicles::PropwashConfig propwash;
   CollisionSpec collisions;
   HealthSpec health;
+  MissionSpec mission;
   // How the vehicles' states are propagated (key dynamics; vehicles/dynamics.h).
   vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
   ActuatorSpec actuators;

@@ -220,6 +220,15 @@ void Simulation::schedule_mission() {
   if (spec_.formation.enabled) {
     spec_.formation.circle.validate();
     circle_ = formation::MakeCircleState(spec_.formation.circle, 0.0);
+    if (spec_.mission.manager.policy != formation::MissionPolicy::kNone)
+      mission_ = formation::MakeMissionState(spec_.mission.manager, spec_.formation.circle);
+    comm_limited_ = !formation::IsAllToAll(spec_.formation.comm);
+    if (comm_limited_) {
+      comm_ = formation::MakeCommState(spec_.formation.circle, spec_.formation.comm, 0.0);
+      comm_rng_.seed(engine::StreamSeed(spec_.seed, "comm_drop"));
+      comm_heard_sum_.assign(vehicles_.size(), 0.0);
+      comm_max_age_s_.assign(vehicles_.size(), 0.0);
+    }
   }
 }
 

@@ -44,22 +44,67 @@ void Simulation::update_commands() {
   outer_loop();
 }
 
-// The formation law (ch. 6): waypoints from the measured positions.
+// The formation law (ch. 6): waypoints from the measured positions, as the
+// mission manager (key mission) changes the slots, and as each vehicle hears
+// the others (key formation.communication).
 void Simulation::outer_loop() {
   if (!spec_.formation.enabled) return;
   const FormationSpec& fs = spec_.formation;
   const double t = time_s();
   const double dt = 1.0 / spec_.rates.controller_hz;
   if (t < fs.start_s) return;  // hovering on the slots until the mission starts
+  const size_t N = vehicles_.size();
   std::vector<Eigen::Vector3d> pos;
   for (const auto& v : vehicles_) pos.push_back(v->state.meas.p_W);
-  circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt);
-  for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const formation::Waypoint& w = circle_out_.waypoints[i];
+
+  formation::CircleSlots slots;
+  const formation::CircleSlots* changed = nullptr;  // none: the law as written
+  std::vector<std::optional<formation::Waypoint>> instead;
+  if (spec_.mission.manager.policy != formation::MissionPolicy::kNone) {
+    std::vector<char> degraded(N);
+    Eigen::VectorXd err(N);
+    std::vector<Eigen::Vector3d> commanded(N);
+    for (size_t i = 0; i < N; ++i) {
+      const VehicleState& s = vehicles_[i]->state;
+      degraded[i] = s.health.degraded ? 1 : 0;
+      err[i] = s.track_error_m;
+      // Its last waypoint (where a retiring vehicle's way out starts).
+      commanded[i] = circle_out_.waypoints.size() == N
+                         ? Eigen::Vector3d(circle_out_.waypoints[i].x_m, circle_out_.waypoints[i].y_m,
+                                           circle_out_.waypoints[i].z_m)
+                         : pos[i];
+    }
+    formation::MissionOutput mo =
+        formation::UpdateMission(spec_.mission.manager, fs.circle, mission_, t, degraded, err, commanded);
+    for (formation::MissionAction& a : mo.actions) {
+      events_.push_back(
+          Event{t, a.vehicle >= 0 ? vehicles_[a.vehicle]->model.spec->name : "formation", "mission", a.detail});
+      mission_actions_.push_back(std::move(a));
+    }
+    slots = std::move(mo.slots);
+    changed = &slots;
+    instead = std::move(mo.override_wp);
+    if (slots.rate < 1.0) slowed_s_ += dt;
+  }
+  if (comm_limited_) {
+    formation::CommOutput co =
+        formation::StepLimited(fs.circle, fs.comm, comm_, pos, t - fs.start_s, dt, comm_rng_, changed);
+    circle_out_ = std::move(co.law);
+    ++comm_samples_;
+    for (size_t i = 0; i < N; ++i) {
+      comm_heard_sum_[i] += co.heard[i];
+      comm_max_age_s_[i] = std::max(comm_max_age_s_[i], co.max_age_s[i]);
+    }
+  } else {
+    circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt, changed);
+  }
+  for (size_t i = 0; i < N; ++i) {
+    const formation::Waypoint& w = i < instead.size() && instead[i] ? *instead[i] : circle_out_.waypoints[i];
     vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
     vehicles_[i]->state.cmd_v_W = Eigen::Vector2d(w.vx_mps, w.vy_mps);
   }
-  // Table 6.2's formation error: integral of sum_i e_i,form^2.
+  // Table 6.2's formation error: integral of sum_i e_i,form^2 (over the
+  // vehicles the law flies: a retired vehicle's is 0).
   swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
 }
 
@@ -114,10 +159,12 @@ void Simulation::record_traces() {
     ts.lambda_hat = m.loop ? vehicles::CollectiveHealthEstimate(*m.loop, s.loop) : 1.0;
     s.trace.push_back(ts);
     // The health monitor (key health; formation/health.h) reads the same
-    // estimate at the same rate; each change of its decision is an event.
+    // estimate at the same rate, and the tracking error from the measured
+    // position (what the vehicle knows); each change of its decision is an event.
     if (spec_.health.enabled) {
       const formation::HealthConfig& hc = spec_.health.monitor;
-      if (const auto d = formation::UpdateHealth(hc, s.health, t, ts.lambda_hat)) {
+      s.track_error_m = (s.meas.p_W - s.cmd.head<3>()).norm();
+      if (const auto d = formation::UpdateHealth(hc, s.health, t, ts.lambda_hat, s.track_error_m)) {
         VehicleMetrics& vm = metrics_[i];
         if (d->degraded) {
           ++vm.degraded_decisions;
@@ -126,7 +173,10 @@ void Simulation::record_traces() {
           else if (std::isnan(vm.detection_delay_s)) vm.detection_delay_s = t - s.failure_time_s;
         }
         char buf[160];
-        if (d->degraded)
+        if (d->degraded && d->by_track_error)
+          std::snprintf(buf, sizeof buf, "degraded: tracking error %.3f m, over %g m since t = %.2f s (lambda_hat %.4f)",
+                        d->track_error_m, hc.track_error_above_m, d->since_s, d->lambda_hat);
+        else if (d->degraded)
           std::snprintf(buf, sizeof buf, "degraded: lambda_hat %.4f, below %g since t = %.2f s", d->lambda_hat,
                         hc.degraded_below, d->since_s);
         else

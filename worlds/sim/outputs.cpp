@@ -176,6 +176,38 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.events = events_;
   s.swarm = swarm_;
   if (spec_.health.enabled) s.health = spec_.health.monitor;
+  if (spec_.formation.enabled && spec_.mission.manager.policy != formation::MissionPolicy::kNone) {
+    const formation::MissionConfig& mc = spec_.mission.manager;
+    nlohmann::json m;
+    m["policy"] = formation::MissionPolicyName(mc.policy);
+    m["decisions"] = nlohmann::json::array();
+    for (const formation::MissionAction& a : mission_actions_)
+      m["decisions"].push_back({{"t_s", Tidy(a.t_s)},
+                                {"vehicle", a.vehicle >= 0 ? spec_.vehicles[a.vehicle].name : "formation"},
+                                {"action", a.what}});
+    m["retired"] = nlohmann::json::array();
+    for (size_t i = 0; i < vehicles_.size(); ++i)
+      if (mission_.retired.size() == vehicles_.size() && mission_.retired[i])
+        m["retired"].push_back({{"name", spec_.vehicles[i].name}, {"t_s", Tidy(mission_.way_out[i].t0_s)}});
+    m["slowed_s"] = Tidy(slowed_s_);
+    s.mission = m;
+  }
+  if (comm_limited_) {
+    const formation::CommConfig& cc = spec_.formation.comm;
+    nlohmann::json c;
+    c["graph"] = cc.graph == formation::CommGraph::kAll ? "all" : cc.graph == formation::CommGraph::kRing ? "ring" : "range";
+    if (cc.graph == formation::CommGraph::kRange) c["range_m"] = cc.range_m;
+    c["delay_s"] = cc.delay_s;
+    c["drop_rate"] = cc.drop_rate;
+    c["messages_sent"] = comm_.sent;
+    c["messages_dropped"] = comm_.dropped;
+    c["vehicles"] = nlohmann::json::array();
+    for (size_t i = 0; i < vehicles_.size(); ++i)
+      c["vehicles"].push_back({{"name", spec_.vehicles[i].name},
+                               {"others_heard_mean", Tidy(comm_samples_ ? comm_heard_sum_[i] / comm_samples_ : 0.0)},
+                               {"oldest_message_s", Tidy(comm_max_age_s_[i])}});
+    s.communication = c;
+  }
   s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
   s.swarm.formation_error = std::sqrt(swarm_.formation_error);
   // The failed vehicle's departure radius runs to the end of the mission: a
@@ -273,6 +305,10 @@ nlohmann::json HealthJson(const formation::HealthConfig& hc, const std::vector<V
                   {"healthy_above", hc.healthy_above},
                   {"dwell_s", hc.dwell_s},
                   {"clear_dwell_s", hc.clear_dwell_s}};
+  if (std::isfinite(hc.track_error_above_m)) {
+    h["monitor"]["track_error_above_m"] = hc.track_error_above_m;
+    h["monitor"]["track_error_healthy_m"] = hc.track_error_healthy_m;
+  }
   h["vehicles"] = nlohmann::json::array();
   int false_total = 0;
   auto fig = [](double x) { return std::isnan(x) ? nlohmann::json() : nlohmann::json(Tidy(x)); };
@@ -352,6 +388,8 @@ nlohmann::json RunSummary::to_json() const {
     j["swarm"] = sw;
   }
   if (health) j["health"] = HealthJson(*health, vehicles, events);
+  if (!mission.is_null()) j["mission"] = mission;
+  if (!communication.is_null()) j["communication"] = communication;
   j["events"] = nlohmann::json::array();
   for (const auto& e : events)
     j["events"].push_back({{"t_s", Tidy(e.t_s)}, {"vehicle", e.vehicle}, {"kind", e.kind}, {"detail", e.detail}});

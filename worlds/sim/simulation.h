@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <optional>
+#include <random>
 
 #include <nlohmann/json.hpp>
 
@@ -114,6 +115,10 @@ struct RunSummary {
   // summary then gains "health": each vehicle's first degraded decision,
   // its delay after the vehicle's failure, and the false detections).
   std::optional<formation::HealthConfig> health;
+  // The mission manager's figures when a policy other than none flies
+  // (policy, decisions, retired vehicles, time slowed), and what each
+  // vehicle heard under limited communication; null otherwise.
+  nlohmann::json mission, communication;
   // The files run() wrote into RunOptions::out_dir, by name, in the order
   // written (only what outputs asked for, and fault.json after a fault).
   std::vector<std::string> files;
@@ -301,6 +306,14 @@ class Simulation {
   std::vector<double> last_phase_;      // for phase-crossing detection
   formation::CircleState circle_;
   formation::CircleOutput circle_out_;
+  formation::MissionState mission_;          // key mission (formation/mission.h)
+  std::vector<formation::MissionAction> mission_actions_;
+  double slowed_s_ = 0.0;                    // time the formation flew at slow_rate [s]
+  bool comm_limited_ = false;                // formation.communication other than all-to-all
+  formation::CommState comm_;                // then each vehicle's outer loop and the links
+  std::mt19937_64 comm_rng_;                 // the links' drops (stream "comm_drop")
+  std::vector<double> comm_heard_sum_, comm_max_age_s_;  // per vehicle: others known, summed; oldest message used
+  long long comm_samples_ = 0;
   SwarmMetrics swarm_;
   std::map<std::pair<int, int>, bool> touching_;  // collision pairs in contact now
   double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]

@@ -56,6 +56,10 @@ void ParsePropwash(const Field& pw, bool formation_enabled, vehicles::PropwashCo
 void ParseCollisions(const Field& col, CollisionSpec& c);
 // health: the monitor's thresholds and dwells; present (even `{}`) turns it on.
 void ParseHealth(const Field& health, HealthSpec& h);
+// After ParseFormation and ParseHealth: a policy other than none needs a
+// formation, and turns the health monitor on (with its defaults) if the
+// scenario has no health key.
+void ParseMission(const Field& mission, WorldSpec& w);
 // outputs: which run files are written.
 void ParseOutputs(const Field& out, OutputsSpec& o);
 

@@ -51,6 +51,7 @@ struct VehicleState {
   double low_since_s = NAN;    // start of the current stretch on the floor under a flight command [s]
   bool failure_reported = false;
   double failure_time_s = NAN;  // when failure_reported became true [s]
+  double track_error_m = 0.0;   // |measured position - command| at the last trace sample [m]
   bool fault_reported = false;
   // The watchdog's memo of the inner loop's state (step.cpp, check_state):
   // law_good once a check found it good, cleared whenever the law runs
