@@ -82,6 +82,12 @@ void CircleSlots::validate(int N) const {
   for (Eigen::Index i = 0; i < radius_m.size(); ++i)
     if (!(radius_m[i] > 0.0) || !std::isfinite(radius_m[i]))
       Bad("slots.radius_m", "entry " + std::to_string(i) + " must be > 0, got " + Num(radius_m[i]));
+  for (const Eigen::VectorXd* v : {&phase_rate_radps, &radius_rate_mps}) {
+    const char* name = v == &phase_rate_radps ? "slots.phase_rate_radps" : "slots.radius_rate_mps";
+    if (v->size() != 0 && v->size() != N)
+      Bad(name, "must be empty or have N = " + std::to_string(N) + " entries, got " + std::to_string(v->size()));
+    if (!v->allFinite()) Bad(name, "not finite");
+  }
   if (!active.empty() && static_cast<int>(active.size()) != N)
     Bad("slots.active", "must be empty or have N = " + std::to_string(N) + " entries, got " +
                             std::to_string(active.size()));
@@ -190,8 +196,15 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
     w.y_m = r * s;
     w.z_m = cfg.height_m;
     w.psi_rad = 0.0;
-    w.vx_mps = -r * s * rate;
-    w.vy_mps = r * c * rate;
+    if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
+      w.vx_mps = -r * s * rate;
+      w.vy_mps = r * c * rate;
+    } else {  // the slot's own motion too
+      const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
+      const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
+      w.vx_mps = -r * s * dth + c * dr;
+      w.vy_mps = r * c * dth + s * dr;
+    }
   }
 
   state.eta += sl.rate * (1.0 - out.g) * dt_s;  // (6.12)

@@ -69,6 +69,10 @@ struct CircleSlots {
   Eigen::VectorXd phase_rad;
   // Each slot's radius [m], size N; empty: radius_m for every slot.
   Eigen::VectorXd radius_m;
+  // How fast each slot's phase [rad/s] and radius [m/s] are being moved,
+  // size N or empty (= 0): added to the waypoint's feed-forward velocity, so
+  // that a vehicle following a moving slot is not left behind it.
+  Eigen::VectorXd phase_rate_radps, radius_rate_mps;
   // The vehicles the law flies, size N (non-zero: flown); empty: all. An
   // inactive vehicle's phase is in neither the bias (6.14) nor the cost
   // (6.15), and the ring of (6.10) closes over it (its e_form is 0). Its
@@ -79,7 +83,8 @@ struct CircleSlots {
   double rate = 1.0;
 
   // Throws std::invalid_argument naming the first bad field (sizes against
-  // N, finite phases, radii > 0, at least one active vehicle, rate in (0, 1]).
+  // N, finite phases and rates, radii > 0, at least one active vehicle,
+  // rate in (0, 1]).
   void validate(int N) const;
 };
 

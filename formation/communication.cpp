@@ -208,7 +208,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
         ++st.dropped;
         continue;
       }
-      st.in_flight[pair(i, j)].push_back({theta[j], t_s});
+      st.in_flight[pair(i, j)].push_back({theta[j], t_s, st.vehicle[static_cast<size_t>(j)].eta});
     }
   }
   // Deliveries: each pair's queue in the order sent.
@@ -238,6 +238,21 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
 
   std::vector<char> known(static_cast<size_t>(N));
   Eigen::VectorXd view_theta(N);
+  // eta consensus (header): each vehicle's eta is the least it hears, from
+  // the etas all vehicles held at this step's sends.
+  if (cfg.adaptive && comm.eta_consensus) {
+    std::vector<double> eta_now(static_cast<size_t>(N));
+    for (int i = 0; i < N; ++i) {
+      double e = st.vehicle[static_cast<size_t>(i)].eta;
+      for (int j = 0; j < N; ++j) {
+        if (j == i || !on(j) || !st.has_latest[pair(i, j)]) continue;
+        const CommMessage& m = st.latest[pair(i, j)];
+        e = std::min(e, m.eta_s + sl.rate * (t_s - m.t_sent_s));
+      }
+      eta_now[static_cast<size_t>(i)] = e;
+    }
+    for (int i = 0; i < N; ++i) st.vehicle[static_cast<size_t>(i)].eta = eta_now[static_cast<size_t>(i)];
+  }
   for (int i = 0; i < N; ++i) {
     CircleState& s = st.vehicle[static_cast<size_t>(i)];
     if (!cfg.adaptive) s.eta = t_s - s.lag_s;  // baseline: eta = t (less any slowing), as Step
@@ -279,8 +294,15 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     w.y_m = r * sn;
     w.z_m = cfg.height_m;
     w.psi_rad = 0.0;
-    w.vx_mps = -r * sn * rate;
-    w.vy_mps = r * c * rate;
+    if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
+      w.vx_mps = -r * sn * rate;
+      w.vy_mps = r * c * rate;
+    } else {  // the slot's own motion too, as Step
+      const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
+      const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
+      w.vx_mps = -r * sn * dth + c * dr;
+      w.vy_mps = r * c * dth + sn * dr;
+    }
 
     s.eta += sl.rate * (1.0 - v.g) * dt_s;  // (6.12)
     if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;

@@ -13,6 +13,19 @@
 //   cost_i = sum_{j in K_i} Q_j wrap(th_j - wrap(f_i + th_j,des))^2   (6.15)
 //   g_i = sigmoid(cost_i),  eta_i += rate (1 - g_i) dt                (6.12)
 //
+// The centralised law has one eta, which slows for everyone when anyone
+// lags. Run per vehicle, each eta_i slows only where its vehicle hears the
+// lag, and the etas drift apart for good (the bias absorbs the difference
+// until it passes pi, then the formation comes apart: in the first sweeps,
+// a ring without consensus collided in 64-78% of the pillar missions with
+// an MRAC inner loop against 0% all-to-all). So by default (eta_consensus)
+// a message also carries its sender's eta, and before its law each vehicle
+// takes
+//   eta_i = min(eta_i, min_{j in K_i} (eta_j + rate age_j))
+// (the formation waits for its slowest member, as the single eta does; a
+// message's eta is aged at full rate). With all-to-all links the etas are
+// all equal and the min is eta_i itself, bit for bit.
+//
 // Every step each active vehicle sends its measured phase; a message is
 // dropped with probability drop_rate and delivered delay_s after it was sent.
 // All-to-all with no delay and no drop is the centralised law bit for bit.
@@ -43,6 +56,7 @@ struct CommConfig {
   double range_m = INFINITY;  // kRange: the radio's range [m], > 0
   double delay_s = 0.0;       // from send to delivery [s], in [0, 10]
   double drop_rate = 0.0;     // probability that one (sender, receiver) message is lost, in [0, 1)
+  bool eta_consensus = true;  // each vehicle takes the least eta it hears (above); false: its own only
 
   // Throws std::invalid_argument naming the first bad field ("comm.delay_s: ...").
   void validate() const;
@@ -55,6 +69,7 @@ bool IsAllToAll(const CommConfig& comm);
 struct CommMessage {
   double theta_rad = 0.0;  // atan2(y, x) of the sender's measured position [rad]
   double t_sent_s = 0.0;   // [s]
+  double eta_s = 0.0;      // the sender's eta when it sent [s]
 };
 
 // The state of the whole formation's outer loops and of the links between

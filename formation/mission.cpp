@@ -22,8 +22,11 @@ Eigen::VectorXd EqualPhases(int N) {
 }
 
 // The slots now: where the transition from `from` to `to` begun at t0 is.
+// And how fast they move (phase_rate [rad/s], radius_rate [m/s]).
 void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen::VectorXd& phase,
-              Eigen::VectorXd& radius) {
+              Eigen::VectorXd& radius, Eigen::VectorXd* phase_rate = nullptr, Eigen::VectorXd* radius_rate = nullptr) {
+  if (phase_rate) *phase_rate = Eigen::VectorXd::Zero(s.N);
+  if (radius_rate) *radius_rate = Eigen::VectorXd::Zero(s.N);
   if (std::isnan(s.respace_t0_s)) {
     phase = s.phase_to;
     radius = s.radius_to;
@@ -31,9 +34,15 @@ void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen
   }
   const double x = std::clamp((t_s - s.respace_t0_s) / cfg.respace_s, 0.0, 1.0);
   const double w = x * x * (3.0 - 2.0 * x);  // smoothstep: no step in the command's rate
+  const double dw = 6.0 * x * (1.0 - x) / cfg.respace_s;  // its rate [1/s]
   phase.resize(s.N);
-  for (int i = 0; i < s.N; ++i) phase[i] = s.phase_from[i] + w * Wrap(s.phase_to[i] - s.phase_from[i]);
+  for (int i = 0; i < s.N; ++i) {
+    const double move = Wrap(s.phase_to[i] - s.phase_from[i]);
+    phase[i] = s.phase_from[i] + w * move;
+    if (phase_rate) (*phase_rate)[i] = dw * move;
+  }
   radius = s.radius_from + w * (s.radius_to - s.radius_from);
+  if (radius_rate) *radius_rate = dw * (s.radius_to - s.radius_from);
 }
 
 // A retired vehicle's descent: straight down from `from` at `speed`.
@@ -145,7 +154,7 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
   out.override_wp.assign(N, std::nullopt);
   if (cfg.policy == MissionPolicy::kNone) return out;
 
-  Eigen::VectorXd phase, radius;
+  Eigen::VectorXd phase, radius, phase_rate, radius_rate;
   SlotsNow(cfg, s, t_s, phase, radius);
   bool respace = false;
   char buf[200];
@@ -204,8 +213,8 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
       for (int i = 0; i < N; ++i)
         if (s.degraded[i]) s.radius_to[i] += cfg.widen_radius_m;
     s.respace_t0_s = t_s;
-    SlotsNow(cfg, s, t_s, phase, radius);
   }
+  SlotsNow(cfg, s, t_s, phase, radius, &phase_rate, &radius_rate);
 
   if (cfg.policy == MissionPolicy::kSlow && s.slowing) {
     bool waiting = false;
@@ -231,10 +240,13 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
   if (!std::isnan(s.respace_t0_s)) {
     out.slots.phase_rad = phase;
     out.slots.radius_m = radius;
+    out.slots.phase_rate_radps = phase_rate;
+    out.slots.radius_rate_mps = radius_rate;
   }
   if (std::any_of(s.retired.begin(), s.retired.end(), [](char r) { return r != 0; })) {
     out.slots.active.resize(N);
     if (out.slots.radius_m.size() == 0) out.slots.radius_m = radius;
+    if (out.slots.radius_rate_mps.size() == 0) out.slots.radius_rate_mps = radius_rate;
     for (int i = 0; i < N; ++i) {
       out.slots.active[i] = s.retired[i] ? 0 : 1;
       if (!s.retired[i]) continue;
@@ -251,7 +263,10 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
         out.actions.push_back({t_s, i, "land", buf});
       }
       if (r.descending) out.override_wp[i] = Descent(r, t_s, cfg.land_speed_mps);
-      else out.slots.radius_m[i] = radius[i] + out_m;  // in its gap, on the way out
+      else {  // in its gap, on the way out
+        out.slots.radius_m[i] = radius[i] + out_m;
+        out.slots.radius_rate_mps[i] += cfg.land_speed_mps;
+      }
     }
   }
   return out;

@@ -61,6 +61,10 @@ TEST(CommAllToAll, IsTheCentralisedLawBitForBit) {
   all.active = {1, 0, 1, 1};
   all.rate = 0.5;
   variants.push_back({"all three", true, all});
+  CircleSlots moving = custom;  // slots being moved by a mission manager
+  moving.phase_rate_radps = Eigen::Vector4d(0.0, 0.05, -0.02, 0.0);
+  moving.radius_rate_mps = Eigen::Vector4d(0.0, 0.0, 0.3, 0.0);
+  variants.push_back({"moving slots", true, moving});
 
   const CommConfig comm;  // all-to-all
   ASSERT_TRUE(IsAllToAll(comm));
@@ -337,6 +341,40 @@ TEST(CommRing, OnlyTheNeighboursOfALaggingVehicleRespondAtFirst) {
   CircleState a = MakeCircleState(c, eta0), b = a;
   const CircleOutput ca = Step(c, a, calm, eta0, 0.01), cb = Step(c, b, lag, eta0, 0.01);
   EXPECT_GT(std::abs(Wrap(cb.theta_cmd[3] - ca.theta_cmd[3])), 0.1);
+}
+
+// Without consensus the etas of a ring drift apart for good once one
+// vehicle lags; with it (the default) they stay together: the formation
+// waits for its slowest member, as the centralised law's single eta does.
+TEST(CommRing, EtaConsensusKeepsTheRingsClocksTogether) {
+  CircleConfig c;
+  c.N = 6;
+  c.bias_source = BiasSource::kRelativeOffsets;
+  auto spread = [&](bool consensus) {
+    CommConfig comm;
+    comm.graph = CommGraph::kRing;
+    comm.eta_consensus = consensus;
+    std::mt19937_64 rng(3);
+    CommState st = MakeCommState(c, comm, 0.0);
+    // Vehicle 0 lags 0.6 rad behind its slot for 5 s, the others on their
+    // slots by vehicle 3's clock (the far side), then all back on the slots.
+    for (int k = 0; k < 1000; ++k) {
+      const double t = 0.01 * k;
+      const double eta = st.vehicle[3].eta;
+      std::vector<double> off(6, 0.0);
+      if (t < 5.0) off[0] = -0.6;
+      StepLimited(c, comm, st, Around(c, EqualSlots(6), eta, off), t, 0.01, rng);
+    }
+    double lo = INFINITY, hi = -INFINITY;
+    for (const CircleState& v : st.vehicle) {
+      lo = std::min(lo, v.eta);
+      hi = std::max(hi, v.eta);
+    }
+    return hi - lo;
+  };
+  const double apart = spread(false), together = spread(true);
+  EXPECT_GT(apart, 1.0);        // seconds of the mission's clock between vehicles
+  EXPECT_LT(together, 0.05);    // a hop per step: within a few steps of each other
 }
 
 TEST(CommBaseline, TheBaselineOuterLoopNeedsNobody) {

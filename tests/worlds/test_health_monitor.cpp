@@ -94,5 +94,47 @@ TEST(HealthMonitor, NeverDecidesWithoutAFailure_default) { NeverInNoFailureMissi
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_hover) { NeverInNoFailureMissions("hover.yaml"); }
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_margin_hover) { NeverInNoFailureMissions("margin_hover.yaml"); }
 
+// worlds/health_aware.yaml with its own monitor (the tracking error on at
+// 0.3 m) and its retire policy: no decision and no mission action without a
+// failure, for every inner loop (the baseline too: the tracking error is
+// what can find it degraded), both outer loops and 10 seeds.
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_health_aware) {
+  for (const std::string law : {"baseline", "mrac", "cmrac"})
+    for (const char* outer : {"false", "true"})
+      for (int seed = 1; seed <= 10; ++seed) {
+        const std::vector<std::string> o{"failures=[]", "seed=" + std::to_string(seed),
+                                         "vehicles.0.controller.type=" + law,
+                                         std::string("formation.adaptive=") + outer};
+        for (const Event& e : Fly(LoadScenario(World("health_aware.yaml"), o)))
+          EXPECT_TRUE(e.kind != "health" && e.kind != "mission")
+              << law << " outer adaptive " << outer << " seed " << seed << ": " << e.vehicle << " " << e.detail;
+      }
+}
+
+// And with the failure, the baseline inner loop (whose estimate is 1) is
+// found degraded by its tracking error, within 2 s, and retired.
+TEST(HealthMonitor, TheTrackingErrorFindsABaselineVehicleThatLostARotor) {
+  const std::vector<Event> events =
+      Fly(LoadScenario(World("health_aware.yaml"), {"vehicles.0.controller.type=baseline"}));
+  double failure = NAN;
+  std::vector<Event> health, mission;
+  for (const Event& e : events) {
+    if (e.kind == "failure") failure = e.t_s;
+    if (e.kind == "health") health.push_back(e);
+    if (e.kind == "mission") mission.push_back(e);
+  }
+  ASSERT_FALSE(std::isnan(failure));
+  ASSERT_GE(health.size(), 1u);
+  EXPECT_EQ(health[0].vehicle, "q1");
+  EXPECT_EQ(health[0].detail.rfind("degraded: tracking error", 0), 0u) << health[0].detail;
+  EXPECT_NE(health[0].detail.find("lambda_hat 1.0000"), std::string::npos) << health[0].detail;
+  EXPECT_GT(health[0].t_s, failure + 0.5);
+  EXPECT_LT(health[0].t_s, failure + 2.0);
+  ASSERT_GE(mission.size(), 1u);
+  EXPECT_EQ(mission[0].vehicle, "q1");
+  EXPECT_EQ(mission[0].detail.rfind("retire:", 0), 0u);
+  for (const Event& e : health) EXPECT_EQ(e.vehicle, "q1") << e.detail;  // no other vehicle decided
+}
+
 }  // namespace
 }  // namespace raven::worlds

@@ -27,7 +27,7 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
       comm.fail("range needs its distance: communication: {range: R} (metres)");
     return;
   }
-  comm.only_keys({"graph", "range", "delay", "drop"});
+  comm.only_keys({"graph", "range", "delay", "drop", "consensus"});
   const Field range = comm["range"];
   c.graph = graph_of(comm["graph"], comm["graph"].string(range.present() ? "range" : "all"));
   if (c.graph == formation::CommGraph::kRange) {
@@ -38,6 +38,12 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
   }
   c.delay_s = comm["delay"].number(0.0, 0.0, 10.0, "s");
   c.drop_rate = comm["drop"].number(0.0, 0.0, 0.99, "");
+  // consensus: min (default): each vehicle's eta is the least it hears
+  // (formation/communication.h); none: its own only.
+  const std::string consensus = comm["consensus"].string("min");
+  if (consensus != "min" && consensus != "none")
+    comm["consensus"].fail("unknown consensus '" + consensus + "' (known: min, none)");
+  c.eta_consensus = consensus == "min";
   c.validate();  // the library's own check: cannot fail after the ones above
 }
 

@@ -172,13 +172,16 @@ void Simulation::record_traces() {
           if (!s.failure_reported) ++vm.false_detections;
           else if (std::isnan(vm.detection_delay_s)) vm.detection_delay_s = t - s.failure_time_s;
         }
-        char buf[160];
+        char buf[200];
         if (d->degraded && d->by_track_error)
           std::snprintf(buf, sizeof buf, "degraded: tracking error %.3f m, over %g m since t = %.2f s (lambda_hat %.4f)",
                         d->track_error_m, hc.track_error_above_m, d->since_s, d->lambda_hat);
         else if (d->degraded)
           std::snprintf(buf, sizeof buf, "degraded: lambda_hat %.4f, below %g since t = %.2f s", d->lambda_hat,
                         hc.degraded_below, d->since_s);
+        else if (std::isfinite(hc.track_error_above_m))
+          std::snprintf(buf, sizeof buf, "healthy again: lambda_hat %.4f above %g and tracking error %.3f m under %g m since t = %.2f s",
+                        d->lambda_hat, hc.healthy_above, d->track_error_m, hc.track_error_healthy_m, d->since_s);
         else
           std::snprintf(buf, sizeof buf, "healthy again: lambda_hat %.4f, above %g since t = %.2f s", d->lambda_hat,
                         hc.healthy_above, d->since_s);

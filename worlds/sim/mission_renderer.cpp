@@ -231,6 +231,22 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
   // Under the thesis's models the frame says so (bullet is the default).
   if (sim.spec().dynamics != vehicles::Dynamics::Bullet)
     f.overlay.push_back(std::string("dynamics: ") + vehicles::DynamicsName(sim.spec().dynamics));
+  // The health monitor's decisions and the mission manager's policy, while
+  // they are on: which vehicles are degraded or retired now.
+  if (sim.spec().health.enabled) {
+    std::string line = "health:";
+    bool any = false;
+    for (int i = 0; i < n; ++i)
+      if (sim.degraded(i) || sim.retired(i)) {
+        line += std::string(any ? ", " : " ") + sim.spec().vehicles[i].name +
+                (sim.retired(i) ? " retired" : " degraded");
+        any = true;
+      }
+    if (!any) line += " all healthy";
+    const formation::MissionPolicy p = sim.spec().mission.manager.policy;
+    if (p != formation::MissionPolicy::kNone) line += std::string("   mission policy: ") + formation::MissionPolicyName(p);
+    f.overlay.push_back(line);
+  }
   // The latest events, newest last.
   const auto& ev = sim.events();
   const size_t first = ev.size() > 4 ? ev.size() - 4 : 0;

@@ -31,6 +31,10 @@ const vehicles::InnerLoopState* Simulation::inner_state(int i) const {
 const vehicles::InnerLoopModel* Simulation::inner_model(int i) const { return vehicles_.at(i)->model.loop.get(); }
 bool Simulation::crashed(int i) const { return vehicles_.at(i)->state.crashed; }
 bool Simulation::down(int i) const { return vehicles_.at(i)->state.down; }
+bool Simulation::degraded(int i) const { return vehicles_.at(i)->state.health.degraded; }
+bool Simulation::retired(int i) const {
+  return i >= 0 && static_cast<size_t>(i) < mission_.retired.size() && mission_.retired[i] != 0;
+}
 Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->state.cmd.head<3>(); }
 double Simulation::health_estimate(int i) const {
   const Vehicle& v = *vehicles_.at(i);

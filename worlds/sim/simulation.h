@@ -222,6 +222,10 @@ class Simulation {
   Eigen::Vector3d command(int i) const;
   // The inner loop's collective health estimate (1 for loops without one).
   double health_estimate(int i) const;
+  // The health monitor's decision for vehicle i now (false without `health`).
+  bool degraded(int i) const;
+  // True once the mission manager has retired vehicle i (policy retire).
+  bool retired(int i) const;
   // (U1, U2, U3, U4) of the thrusts last commanded to vehicle i.
   Eigen::Vector4d control_input(int i) const;
   // Vehicle i's inner-loop state, or null for the hover_pd stand-in.
