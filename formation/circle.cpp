@@ -96,6 +96,27 @@ void CircleSlots::validate(int N) const {
   if (!(rate > 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in (0, 1], got " + Num(rate));
 }
 
+Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& sl, int i, double theta_cmd, double g) {
+  const double rate = sl.rate * cfg.omega_radps * (1.0 - g);
+  const double c = std::cos(theta_cmd), s = std::sin(theta_cmd);
+  const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
+  Waypoint w;
+  w.x_m = r * c;
+  w.y_m = r * s;
+  w.z_m = cfg.height_m;
+  w.psi_rad = 0.0;
+  if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
+    w.vx_mps = -r * s * rate;
+    w.vy_mps = r * c * rate;
+  } else {  // the slot's own motion too
+    const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
+    const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
+    w.vx_mps = -r * s * dth + c * dr;
+    w.vy_mps = r * c * dth + s * dr;
+  }
+  return w;
+}
+
 CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector<Eigen::Vector3d>& positions_W,
                   double t_s, double dt_s, const CircleSlots* slots) {
   const int N = cfg.N;
@@ -186,26 +207,8 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
   out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;
 
   // Waypoints (6.8) with the slot's feed-forward velocity.
-  const double rate = sl.rate * cfg.omega_radps * (1.0 - out.g);
   out.waypoints.resize(N);
-  for (int i = 0; i < N; ++i) {
-    const double c = std::cos(out.theta_cmd[i]), s = std::sin(out.theta_cmd[i]);
-    const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
-    Waypoint& w = out.waypoints[i];
-    w.x_m = r * c;
-    w.y_m = r * s;
-    w.z_m = cfg.height_m;
-    w.psi_rad = 0.0;
-    if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
-      w.vx_mps = -r * s * rate;
-      w.vy_mps = r * c * rate;
-    } else {  // the slot's own motion too
-      const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
-      const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
-      w.vx_mps = -r * s * dth + c * dr;
-      w.vy_mps = r * c * dth + s * dr;
-    }
-  }
+  for (int i = 0; i < N; ++i) out.waypoints[i] = SlotWaypoint(cfg, sl, i, out.theta_cmd[i], out.g);
 
   state.eta += sl.rate * (1.0 - out.g) * dt_s;  // (6.12)
   if (!cfg.adaptive) state.lag_s += (1.0 - sl.rate) * dt_s;

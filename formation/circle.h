@@ -119,6 +119,11 @@ struct CircleOutput {
   double eta = 0.0;            // eta used for these waypoints (before the advance) [s]
 };
 
+// The waypoint (6.8) of vehicle i at the commanded phase theta_cmd, with the
+// slot's feed-forward velocity: rate omega (1 - g) tangent to the circle,
+// plus the slot's own motion when the slots give it.
+Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& slots, int i, double theta_cmd_rad, double g);
+
 // Evaluates the outer loop for measured positions (size N, world frame, m) and
 // advances the state by dt_s. Adaptive: eta from the state, advanced by
 // (1 - g) dt. Baseline: eta = t_s (so the waypoints are exactly

@@ -126,6 +126,11 @@ void CommConfig::validate() const {
   if (!(delay_s >= 0.0) || !(delay_s <= kMaxDelay_s))
     Bad("comm.delay_s", "must be in [0, " + Num(kMaxDelay_s) + "], got " + Num(delay_s));
   if (!(drop_rate >= 0.0) || !(drop_rate < 1.0)) Bad("comm.drop_rate", "must be in [0, 1), got " + Num(drop_rate));
+  if (!(forget_s > 0.0)) Bad("comm.forget_s", "must be > 0, got " + Num(forget_s));
+}
+
+const char* CommGraphName(CommGraph g) {
+  return g == CommGraph::kAll ? "all" : g == CommGraph::kRing ? "ring" : "range";
 }
 
 bool IsAllToAll(const CommConfig& comm) {
@@ -236,6 +241,12 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
   law.e_track.resize(N);
   law.waypoints.resize(N);
 
+  // What receiver i still knows of sender j: its latest message, unless
+  // older than the delay plus forget_s.
+  auto fresh = [&](int i, int j) {
+    return st.has_latest[pair(i, j)] &&
+           t_s - st.latest[pair(i, j)].t_sent_s <= comm.delay_s + comm.forget_s + kDeliverySlack_s;
+  };
   std::vector<char> known(static_cast<size_t>(N));
   Eigen::VectorXd view_theta(N);
   // eta consensus (header): each vehicle's eta is the least it hears, from
@@ -245,7 +256,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     for (int i = 0; i < N; ++i) {
       double e = st.vehicle[static_cast<size_t>(i)].eta;
       for (int j = 0; j < N; ++j) {
-        if (j == i || !on(j) || !st.has_latest[pair(i, j)]) continue;
+        if (j == i || !on(j) || !fresh(i, j)) continue;
         const CommMessage& m = st.latest[pair(i, j)];
         e = std::min(e, m.eta_s + sl.rate * (t_s - m.t_sent_s));
       }
@@ -263,7 +274,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
         known[j] = on(i);
         view_theta[j] = theta[i];
       } else {
-        known[j] = on(j) && st.has_latest[pair(i, j)];
+        known[j] = on(j) && fresh(i, j);
         view_theta[j] = known[j] ? st.latest[pair(i, j)].theta_rad : 0.0;
         if (known[j]) {
           ++heard;
@@ -286,23 +297,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     law.e_track[i] = Wrap(theta[i] - law.theta_cmd[i]);
 
     // Waypoint (6.8) with the slot's feed-forward velocity, as Step.
-    const double rate = sl.rate * cfg.omega_radps * (1.0 - v.g);
-    const double c = std::cos(law.theta_cmd[i]), sn = std::sin(law.theta_cmd[i]);
-    const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
-    Waypoint& w = law.waypoints[static_cast<size_t>(i)];
-    w.x_m = r * c;
-    w.y_m = r * sn;
-    w.z_m = cfg.height_m;
-    w.psi_rad = 0.0;
-    if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
-      w.vx_mps = -r * sn * rate;
-      w.vy_mps = r * c * rate;
-    } else {  // the slot's own motion too, as Step
-      const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
-      const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
-      w.vx_mps = -r * sn * dth + c * dr;
-      w.vy_mps = r * c * dth + sn * dr;
-    }
+    law.waypoints[static_cast<size_t>(i)] = SlotWaypoint(cfg, sl, i, law.theta_cmd[i], v.g);
 
     s.eta += sl.rate * (1.0 - v.g) * dt_s;  // (6.12)
     if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;

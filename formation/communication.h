@@ -57,6 +57,11 @@ struct CommConfig {
   double delay_s = 0.0;       // from send to delivery [s], in [0, 10]
   double drop_rate = 0.0;     // probability that one (sender, receiver) message is lost, in [0, 1)
   bool eta_consensus = true;  // each vehicle takes the least eta it hears (above); false: its own only
+  // A sender whose latest message is older than delay_s + forget_s is no
+  // longer known (out of range, or its messages lost): its phase would be
+  // stale while its slot moves on. 0.2 s is 20 steps at 100 Hz: at a drop
+  // rate of 0.5, 20 losses in a row happen once in a million. > 0.
+  double forget_s = 0.2;
 
   // Throws std::invalid_argument naming the first bad field ("comm.delay_s: ...").
   void validate() const;
@@ -64,6 +69,9 @@ struct CommConfig {
 
 // kAll with no delay and no drop: the centralised law's assumption.
 bool IsAllToAll(const CommConfig& comm);
+
+// "all", "ring", "range".
+const char* CommGraphName(CommGraph g);
 
 // One message: the sender's measured phase and when it was measured.
 struct CommMessage {

@@ -49,7 +49,9 @@ std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState&
   constexpr double kSlack = 1e-9;  // [s]
   if (std::isnan(since) || t_s - since < dwell - kSlack) return std::nullopt;
   s.degraded = !s.degraded;
-  return HealthDecision{t_s, s.degraded, lambda_hat, since, track_error_m, s.degraded && off_track};
+  // by_track_error: the tracking error decided (the estimate was not below its threshold).
+  return HealthDecision{t_s, s.degraded, lambda_hat, since, track_error_m,
+                        s.degraded && off_track && !(lambda_hat < cfg.degraded_below)};
 }
 
 }  // namespace raven::formation

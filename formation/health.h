@@ -68,8 +68,9 @@ struct HealthDecision {
   double lambda_hat = 1.0;   // the estimate at that sample
   double since_s = 0.0;      // when the run of samples that decided began [s]
   double track_error_m = 0.0;  // the tracking error at that sample [m]
-  // A degraded decision: whether the tracking error was over its threshold
-  // at the deciding sample (else the estimate alone decided).
+  // A degraded decision: the tracking error was over its threshold at the
+  // deciding sample and the estimate was not under its own (else the
+  // estimate decided, with or without the tracking error).
   bool by_track_error = false;
 };
 

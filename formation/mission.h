@@ -7,9 +7,9 @@
 //
 //   none    the mission as written (today's behaviour).
 //   widen   the gaps on either side of a degraded vehicle grow to
-//           widen_gap times a healthy pair's gap; the degraded vehicle keeps
-//           its slot's phase (it is the one least able to manoeuvre) and the
-//           others re-space around it; its slot's radius grows by
+//           widen_gap times a healthy pair's gap; the degraded vehicle (the
+//           first by index, if several) keeps its slot's phase (it is the one
+//           least able to manoeuvre) and the others re-space around it; its slot's radius grows by
 //           widen_radius_m (clearance from the pillar at the centre). When it
 //           is healthy again the equal slots return.
 //   retire  the degraded vehicle leaves the circle: the law stops flying it

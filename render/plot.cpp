@@ -219,7 +219,8 @@ std::vector<std::string> Vehicles(const Table& t) {
 std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vector<std::string>& veh) {
   static const std::map<std::string, std::string> kColour = {
       {"failure", "#cc0000"}, {"crash", "#000000"}, {"down", "#7f4f24"}, {"collision", "#e67e00"},
-      {"health", "#6a3d9a"}};  // the health monitor's decisions (scenario key health)
+      {"health", "#6a3d9a"},    // the health monitor's decisions (scenario key health)
+      {"mission", "#1f78b4"}};  // the mission manager's (key mission): retire, land, widen, slow, resume, ...
   std::vector<TimeMark> marks;
   auto add = [&](double t_s, const std::string& v, const std::string& kind, const std::string& detail) {
     const auto c = kColour.find(kind);
@@ -233,6 +234,7 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
     std::string label = (v.empty() ? "" : v + " ") + kind;
     if (kind == "collision" && !detail.empty()) label += " " + detail.substr(0, detail.find(' '));
     if (kind == "health") label = (v.empty() ? "" : v + " ") + (detail.rfind("degraded", 0) == 0 ? "degraded" : "healthy");
+    if (kind == "mission") label = (v.empty() ? "" : v + " ") + detail.substr(0, detail.find(':'));  // "q1 retire"
     marks.push_back({t_s, label, c->second, vi, kind});
   };
   const int tc = t.index("t");

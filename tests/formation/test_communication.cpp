@@ -377,6 +377,32 @@ TEST(CommRing, EtaConsensusKeepsTheRingsClocksTogether) {
   EXPECT_LT(together, 0.05);    // a hop per step: within a few steps of each other
 }
 
+// A sender not heard from for delay + forget_s is no longer known: its last
+// phase would be stale while its slot moves on.
+TEST(CommRange, ASenderOutOfRangeIsForgottenAfterForget) {
+  CircleConfig c;
+  CommConfig comm;
+  comm.graph = CommGraph::kRange;
+  comm.range_m = 2.2;  // the neighbours (2.12 m) and not the vehicle opposite (3 m)
+  comm.forget_s = 0.05;
+  std::mt19937_64 rng(1);
+  CommState st = MakeCommState(c, comm, 0.0);
+  auto pos = Around(c, EqualSlots(4), 0.0);
+  CommOutput o = StepLimited(c, comm, st, pos, 0.0, 0.01, rng);
+  EXPECT_EQ(o.known(0, 1), 1);
+  EXPECT_EQ(o.known(0, 2), 0);
+  // Vehicle 1 flies 3 m out of everyone's range: still known for forget_s
+  // (its last message), then not.
+  pos[1] = Eigen::Vector3d(0.0, 5.0, 1.0);
+  int last_known = -1;
+  for (int k = 1; k <= 10; ++k) {
+    o = StepLimited(c, comm, st, pos, 0.01 * k, 0.01, rng);
+    if (o.known(0, 1)) last_known = k;
+  }
+  EXPECT_EQ(last_known, 5);  // the message of t = 0 is 0.05 s old at k = 5
+  EXPECT_EQ(o.heard[0], 1);  // vehicle 3 only
+}
+
 TEST(CommBaseline, TheBaselineOuterLoopNeedsNobody) {
   CircleConfig c;
   c.adaptive = false;
@@ -435,6 +461,11 @@ TEST(CommConfigTest, BadFieldsNameTheField) {
     CommConfig b;
     b.drop_rate = q;
     expect_field(b, "comm.drop_rate");
+  }
+  for (double f : {0.0, -1.0, double(NAN)}) {
+    CommConfig b;
+    b.forget_s = f;
+    expect_field(b, "comm.forget_s");
   }
   CommConfig b;
   b.drop_rate = 2.0;

@@ -18,13 +18,11 @@ std::string World(const std::string& name) { return std::string(RAVEN_SOURCE_ROO
 
 // The pillar mission, MRAC on every vehicle (its estimate decides q1's
 // 75% loss 0.9 s after the failure), the given outer loop and overrides.
-nlohmann::json Fly(std::vector<std::string> o, bool adaptive_outer = true, Simulation** keep = nullptr) {
+nlohmann::json Fly(std::vector<std::string> o, bool adaptive_outer = true) {
   o.push_back("vehicles.0.controller.type=mrac");
   o.push_back(std::string("formation.adaptive=") + (adaptive_outer ? "true" : "false"));
-  static std::unique_ptr<Simulation> last;
-  last = std::make_unique<Simulation>(LoadScenario(World("circle_pillar.yaml"), o));
-  const nlohmann::json j = last->run(RunOptions{}).to_json();
-  if (keep) *keep = last.get();
+  Simulation sim(LoadScenario(World("circle_pillar.yaml"), o));
+  const nlohmann::json j = sim.run(RunOptions{}).to_json();
   EXPECT_EQ(j["status"], "ok");
   return j;
 }
@@ -53,8 +51,7 @@ TEST(MissionManager, APolicyThatDecidesNothingFliesTodaysMissionBitForBit) {
 }
 
 TEST(MissionManager, RetireLandsTheDegradedVehicleOutsideTheCircleAndReSpacesTheOthers) {
-  Simulation* sim = nullptr;
-  const nlohmann::json j = Fly({"mission.policy=retire"}, true, &sim);
+  const nlohmann::json j = Fly({"mission.policy=retire"});
   const auto health = Events(j, "health");
   const auto mission = Events(j, "mission");
   ASSERT_EQ(health.size(), 1u);
@@ -122,7 +119,11 @@ TEST(MissionManager, SlowHoldsTheFormationBackUntilTheDegradedVehicleTracks) {
   EXPECT_NEAR(behind, 0.4 * slowed / 2, 0.05);
 }
 
-TEST(Communication, AllToAllIsTodaysLawBitForBit) {
+// The key as written selects the centralised law (formation::IsAllToAll):
+// the same flight, bit for bit, and no communication block. That the
+// per-vehicle law with all-to-all links is the centralised law bit for bit
+// is CommAllToAll.IsTheCentralisedLawBitForBit (tests/formation).
+TEST(Communication, AllToAllLinksFlyTodaysMissionBitForBit) {
   const std::string plain = Fly({})["state_hash"];
   const nlohmann::json j = Fly({"formation.communication=all"});
   EXPECT_EQ(j["state_hash"], plain);

@@ -14,6 +14,7 @@ namespace {
 // the range graph.
 void ParseCommunication(const Field& comm, formation::CommConfig& c) {
   if (!comm.present()) return;
+  static const char* kRangeNeedsDistance = "range needs its distance: communication: {range: R} (metres)";
   auto graph_of = [](const Field& f, const std::string& name) {
     if (name == "all") return formation::CommGraph::kAll;
     if (name == "ring") return formation::CommGraph::kRing;
@@ -24,14 +25,14 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
     const std::string name = comm.string("all");
     c.graph = graph_of(comm, name);
     if (c.graph == formation::CommGraph::kRange)
-      comm.fail("range needs its distance: communication: {range: R} (metres)");
+      comm.fail(kRangeNeedsDistance);
     return;
   }
-  comm.only_keys({"graph", "range", "delay", "drop", "consensus"});
+  comm.only_keys({"graph", "range", "delay", "drop", "consensus", "forget"});
   const Field range = comm["range"];
   c.graph = graph_of(comm["graph"], comm["graph"].string(range.present() ? "range" : "all"));
   if (c.graph == formation::CommGraph::kRange) {
-    if (!range.present()) comm["graph"].fail("range needs its distance: communication: {range: R} (metres)");
+    if (!range.present()) comm["graph"].fail(kRangeNeedsDistance);
     c.range_m = range.positive(1.0, "m");
   } else if (range.present()) {
     range.fail("a range only applies to graph: range");
@@ -44,6 +45,9 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
   if (consensus != "min" && consensus != "none")
     comm["consensus"].fail("unknown consensus '" + consensus + "' (known: min, none)");
   c.eta_consensus = consensus == "min";
+  // forget: a sender not heard from for this long (beyond the delay) is
+  // no longer known (out of range, or its messages lost).
+  c.forget_s = comm["forget"].positive(c.forget_s, "s");
   c.validate();  // the library's own check: cannot fail after the ones above
 }
 
@@ -227,6 +231,16 @@ void ParseMission(const Field& mission, WorldSpec& w) {
   m.validate();  // the library's own check: cannot fail after the ones above
   if (m.policy == formation::MissionPolicy::kNone) return;
   if (!w.formation.enabled) policy.fail("a mission policy acts on a formation; this scenario has none");
+  if (!(m.land_height_m < w.formation.circle.height_m))
+    mission["land_height"].fail("must be below the formation's height (" + Num(w.formation.circle.height_m) +
+                                " m): the retired vehicle goes down to it, got " + Num(m.land_height_m));
+  if (m.policy == formation::MissionPolicy::kWiden && m.widen_radius_m > 0.0) {
+    const double R = w.formation.circle.radius_m + m.widen_radius_m;
+    const double half = 0.5 * std::min(w.room.size_m.x(), w.room.size_m.y());
+    if (R >= half)
+      mission["widen_radius"].fail("a widened slot " + Num(R) + " m from the centre is outside the room (half " +
+                                   Num(half) + " m)");
+  }
   if (m.policy == formation::MissionPolicy::kRetire) {
     // The landing points lie land_offset outside the circle: inside the room.
     const double R = w.formation.circle.radius_m + m.land_offset_m;

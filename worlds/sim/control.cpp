@@ -85,6 +85,7 @@ void Simulation::outer_loop() {
     changed = &slots;
     instead = std::move(mo.override_wp);
     if (slots.rate < 1.0) slowed_s_ += dt;
+    mission_rate_ = slots.rate;
   }
   if (comm_limited_) {
     formation::CommOutput co =

@@ -195,10 +195,12 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   if (comm_limited_) {
     const formation::CommConfig& cc = spec_.formation.comm;
     nlohmann::json c;
-    c["graph"] = cc.graph == formation::CommGraph::kAll ? "all" : cc.graph == formation::CommGraph::kRing ? "ring" : "range";
+    c["graph"] = formation::CommGraphName(cc.graph);
     if (cc.graph == formation::CommGraph::kRange) c["range_m"] = cc.range_m;
     c["delay_s"] = cc.delay_s;
     c["drop_rate"] = cc.drop_rate;
+    c["eta_consensus"] = cc.eta_consensus;
+    c["forget_s"] = cc.forget_s;
     c["messages_sent"] = comm_.sent;
     c["messages_dropped"] = comm_.dropped;
     c["vehicles"] = nlohmann::json::array();
@@ -262,6 +264,14 @@ std::vector<std::string> Simulation::log_columns() const {
                           "e_model", "crashed", "down"})
       c.push_back(n + f);
   }
+  // The health monitor and the mission manager (issue 20), when on: each
+  // vehicle's decision (1 degraded), its tracking error as the monitor read
+  // it [m], 1 once retired; the formation's time scale (mission.slow).
+  if (spec_.health.enabled) {
+    for (const auto& v : vehicles_)
+      for (const char* f : {"degraded", "track_error", "retired"}) c.push_back(v->model.spec->name + "." + f);
+    if (spec_.formation.enabled) c.push_back("formation.rate");
+  }
   return c;
 }
 
@@ -290,6 +300,15 @@ std::vector<double> Simulation::log_row() const {
                      A[2], A[3], L[0], L[1], L[2], L[3], lhat, U[0], U[1], U[2], U[3], e_model,
                      vs.crashed ? 1.0 : 0.0, vs.down ? 1.0 : 0.0})
       r.push_back(x);
+  }
+  if (spec_.health.enabled) {
+    for (size_t i = 0; i < vehicles_.size(); ++i) {
+      const VehicleState& vs = vehicles_[i]->state;
+      r.push_back(vs.health.degraded ? 1.0 : 0.0);
+      r.push_back(vs.track_error_m);
+      r.push_back(retired(static_cast<int>(i)) ? 1.0 : 0.0);
+    }
+    if (spec_.formation.enabled) r.push_back(mission_rate_);
   }
   return r;
 }

@@ -313,6 +313,7 @@ class Simulation {
   formation::MissionState mission_;          // key mission (formation/mission.h)
   std::vector<formation::MissionAction> mission_actions_;
   double slowed_s_ = 0.0;                    // time the formation flew at slow_rate [s]
+  double mission_rate_ = 1.0;                // the formation's time scale now (CircleSlots::rate)
   bool comm_limited_ = false;                // formation.communication other than all-to-all
   formation::CommState comm_;                // then each vehicle's outer loop and the links
   std::mt19937_64 comm_rng_;                 // the links' drops (stream "comm_drop")

@@ -1,0 +1,3 @@
+# expect: formation.communication.forget: must be > 0
+# A sender forgotten at once would never be heard (issue 20).
+formation: {vehicles: 4, communication: {graph: ring, forget: 0}}
