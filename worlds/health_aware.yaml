@@ -52,6 +52,10 @@ vehicles:
     thrust_to_weight: 5.5   # as circle_pillar.yaml (worlds/SWEEP.md)
     controller:
       type: baseline
+      # circle_pillar.yaml's fractions, not this world's own by the rule of
+      # vehicles/INNER_LOOPS.md: the policies are compared on the same inner
+      # loops as the mission without a manager (the table there says why
+      # the rule would choose less here).
       tuning:
         mrac: {gain_scale: 0.1}
         cmrac: {gain_scale: 0.03, gamma_Lambda: 0.01}
