@@ -96,7 +96,7 @@ TEST(InnerLoops, EveryLawFliesEveryBuiltInWorld) {
   const std::string dir = std::string(RAVEN_SOURCE_ROOT) + "/worlds/";
   for (const char* world : {"ch3_climb_failure", "ch3_hover_failure", "ch3_hover_failure_50",
                             "ch5_altitude_regulation", "ch5_altitude_steps", "circle_pillar",
-                            "circle_pillar_flight", "default", "hover", "margin_hover"}) {
+                            "circle_pillar_flight", "default", "health_aware", "hover", "margin_hover"}) {
     const WorldSpec probe = LoadScenario(dir + world + ".yaml");
     const std::vector<std::string> outers =
         probe.formation.enabled ? std::vector<std::string>{"false", "true"} : std::vector<std::string>{""};
