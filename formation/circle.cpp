@@ -1,4 +1,5 @@
 #include "formation/circle.h"
+#include "formation/internal/circle_law.h"
 #include "formation/internal/bad_field.h"
 
 #include <algorithm>
@@ -46,6 +47,97 @@ double PhaseBias(const Eigen::VectorXd& a, double chart) {
   }
   return Wrap(chart + 0.5 * (lo + hi));  // (6.14) as a min-max, see README
 }
+
+namespace internal {
+
+Eigen::VectorXd ThetaDes(const CircleConfig& cfg, const CircleSlots& sl, double eta) {
+  const int N = cfg.N;
+  const bool custom_phase = sl.phase_rad.size() != 0;
+  Eigen::VectorXd theta_des(N);
+  for (int i = 0; i < N; ++i)
+    theta_des[i] = cfg.omega_radps * eta + (custom_phase ? sl.phase_rad[i] : kTwoPi * i / N);  // (6.9)
+  return theta_des;
+}
+
+static bool AllOf(const std::vector<char>& known) {
+  return std::all_of(known.begin(), known.end(), [](char k) { return k != 0; });
+}
+
+// (6.10) over the ring of the known vehicles, as Step over the active ones.
+Eigen::VectorXd RingFormErrors(const Eigen::VectorXd& theta, const Eigen::VectorXd& theta_des,
+                           const std::vector<char>& known, bool custom_phase) {
+  const int N = static_cast<int>(theta.size());
+  if (!custom_phase && AllOf(known)) return PhaseFormationErrors(theta);
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
+  std::vector<int> ring;
+  for (int i = 0; i < N; ++i)
+    if (known[i]) ring.push_back(i);
+  if (ring.size() >= 2)
+    for (size_t k = 0; k < ring.size(); ++k) {
+      const int i = ring[k], j = ring[(k + 1) % ring.size()];
+      e[i] = Wrap(theta[i] - theta[j] - (theta_des[i] - theta_des[j]));
+    }
+  return e;
+}
+
+CircleView EvaluateCircle(const CircleConfig& cfg, const CircleSlots& sl, const Eigen::VectorXd& theta,
+              const std::vector<char>& known, double eta, double chart) {
+  const int N = cfg.N;
+  const bool all_known = AllOf(known);
+  const bool any_known = std::any_of(known.begin(), known.end(), [](char k) { return k != 0; });
+  CircleView v;
+  v.theta_des = ThetaDes(cfg, sl, eta);
+  v.e_form = RingFormErrors(theta, v.theta_des, known, sl.phase_rad.size() != 0);
+
+  auto rows = [&](const Eigen::VectorXd& x) {
+    if (all_known) return x;
+    Eigen::VectorXd r(N);
+    Eigen::Index n = 0;
+    for (int i = 0; i < N; ++i)
+      if (known[i]) r[n++] = x[i];
+    return Eigen::VectorXd(r.head(n));
+  };
+
+  // Bias (6.13)-(6.14); with nobody known, the last one.
+  if (cfg.adaptive && !any_known) {
+    v.bias_raw = v.bias = chart;
+  } else if (cfg.adaptive) {
+    if (cfg.bias_source == BiasSource::kSlotOffsets) {
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
+      v.bias_raw = PhaseBias(rows(d), chart);
+    } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
+      Eigen::VectorXd d(N);
+      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
+      d = rows(d);
+      const double m = MedianColumn(d.transpose())[0];
+      for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = Wrap(d[i] - m);
+      v.bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
+    } else {
+      const Eigen::VectorXd e = rows(v.e_form);
+      v.bias_raw = 0.5 * (e.minCoeff() + e.maxCoeff());
+    }
+    v.bias = std::clamp(v.bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
+  }
+
+  // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
+  v.theta_cmd.resize(N);
+  v.e_track.resize(N);
+  for (int i = 0; i < N; ++i) {
+    v.theta_cmd[i] = Wrap(v.bias + v.theta_des[i]);
+    v.e_track[i] = Wrap(theta[i] - v.theta_cmd[i]);
+  }
+  if (all_known) {
+    v.cost = TrackingCost(v.e_track.transpose(), cfg.Q);
+  } else {
+    Eigen::VectorXd q = cfg.Q.size() ? cfg.Q : Eigen::VectorXd::Ones(N);
+    v.cost = TrackingCost(rows(v.e_track).transpose(), rows(q));
+  }
+  v.g = cfg.adaptive ? Sigmoid(v.cost, cfg.alpha, cfg.beta) : 0.0;
+  return v;
+}
+
+}  // namespace internal
 
 void CircleConfig::validate() const {
   if (N < 2) Bad("N", "need at least 2 vehicles, got " + std::to_string(N));
@@ -126,85 +218,25 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
   static const CircleSlots kAsWritten;
   const CircleSlots& sl = slots ? *slots : kAsWritten;
   if (slots) sl.validate(N);
-  const bool custom_phase = sl.phase_rad.size() != 0;
-  const bool all_active = sl.active.empty() || std::all_of(sl.active.begin(), sl.active.end(),
-                                                           [](char a) { return a != 0; });
-  auto on = [&](int i) { return sl.active.empty() || sl.active[i] != 0; };
-
   CircleOutput out;
   if (!cfg.adaptive) state.eta = t_s - state.lag_s;  // baseline: eta = t (less any slowing)
   out.eta = state.eta;
 
   out.theta.resize(N);
-  Eigen::VectorXd theta_des(N);
-  for (int i = 0; i < N; ++i) {
-    out.theta[i] = Phase(positions_W[i]);
-    theta_des[i] = cfg.omega_radps * state.eta + (custom_phase ? sl.phase_rad[i] : kTwoPi * i / N);  // (6.9)
-  }
-  if (!custom_phase && all_active) {
-    out.e_form = PhaseFormationErrors(out.theta);  // (6.10)
-  } else {
-    // (6.10) over the ring of active vehicles, each pair against its slots'
-    // own phase difference (2 pi / N for the equal slots).
-    out.e_form = Eigen::VectorXd::Zero(N);
-    std::vector<int> ring;
-    for (int i = 0; i < N; ++i)
-      if (on(i)) ring.push_back(i);
-    if (ring.size() >= 2)
-      for (size_t k = 0; k < ring.size(); ++k) {
-        const int i = ring[k], j = ring[(k + 1) % ring.size()];
-        out.e_form[i] = Wrap(out.theta[i] - out.theta[j] - (theta_des[i] - theta_des[j]));
-      }
-  }
-
-  // The rows the bias and the cost read: the active vehicles.
-  auto active_rows = [&](const Eigen::VectorXd& v) {
-    if (all_active) return v;
-    Eigen::VectorXd r(N);
-    Eigen::Index n = 0;
-    for (int i = 0; i < N; ++i)
-      if (on(i)) r[n++] = v[i];
-    return Eigen::VectorXd(r.head(n));
-  };
-
-  // Bias (6.13)-(6.14).
-  if (cfg.adaptive) {
-    if (cfg.bias_source == BiasSource::kSlotOffsets) {
-      Eigen::VectorXd d(N);
-      for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
-      out.theta_bias_raw = PhaseBias(active_rows(d), state.theta_bias);
-    } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
-      // (6.4) over the phase offsets from the unbiased slots, less the
-      // formation's common offset (their median): the min-max centre of
-      // wrap(d_i - median d), the common lag behind the moving slots removed.
-      Eigen::VectorXd d(N);
-      for (int i = 0; i < N; ++i) d[i] = Wrap(out.theta[i] - theta_des[i]);
-      d = active_rows(d);
-      const double m = MedianColumn(d.transpose())[0];
-      for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = Wrap(d[i] - m);
-      out.theta_bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
-    } else {
-      const Eigen::VectorXd e = active_rows(out.e_form);
-      out.theta_bias_raw = 0.5 * (e.minCoeff() + e.maxCoeff());
-    }
-    out.theta_bias = std::clamp(out.theta_bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
-  }
+  for (int i = 0; i < N; ++i) out.theta[i] = Phase(positions_W[i]);
+  // (6.9)-(6.15) over the active vehicles: the one evaluation StepLimited
+  // (formation/communication.cpp) runs per vehicle over what it has heard.
+  std::vector<char> active(static_cast<size_t>(N));
+  for (int i = 0; i < N; ++i) active[i] = sl.active.empty() || sl.active[i] != 0;
+  const internal::CircleView v = internal::EvaluateCircle(cfg, sl, out.theta, active, state.eta, state.theta_bias);
+  out.e_form = v.e_form;
+  out.theta_bias_raw = v.bias_raw;
+  out.theta_bias = v.bias;
   state.theta_bias = out.theta_bias;
-
-  // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
-  out.theta_cmd.resize(N);
-  out.e_track.resize(N);
-  for (int i = 0; i < N; ++i) {
-    out.theta_cmd[i] = Wrap(out.theta_bias + theta_des[i]);
-    out.e_track[i] = Wrap(out.theta[i] - out.theta_cmd[i]);
-  }
-  if (all_active) {
-    out.cost = TrackingCost(out.e_track.transpose(), cfg.Q);
-  } else {
-    Eigen::VectorXd q = cfg.Q.size() ? cfg.Q : Eigen::VectorXd::Ones(N);
-    out.cost = TrackingCost(active_rows(out.e_track).transpose(), active_rows(q));
-  }
-  out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;
+  out.theta_cmd = v.theta_cmd;
+  out.e_track = v.e_track;
+  out.cost = v.cost;
+  out.g = v.g;
 
   // Waypoints (6.8) with the slot's feed-forward velocity.
   out.waypoints.resize(N);

@@ -1,4 +1,5 @@
 #include "formation/communication.h"
+#include "formation/internal/circle_law.h"
 #include "formation/internal/bad_field.h"
 
 #include <algorithm>
@@ -10,7 +11,6 @@ namespace raven::formation {
 
 namespace {
 
-constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kDeliverySlack_s = 1e-9;  // a message due now is delivered now despite rounding
 constexpr double kMaxDelay_s = 10.0;
 
@@ -20,101 +20,6 @@ using internal::Num;
 // [0, 1) from the top 53 bits of one draw: the same figures with any
 // standard library (std::uniform_real_distribution's are the library's own).
 double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-// What one vehicle's law computes from the phases it knows. The arithmetic
-// is circle.cpp's Step, operation for operation, over the rows `known`
-// instead of the active ones: with every active vehicle known it is Step's.
-struct View {
-  Eigen::VectorXd theta_des, e_form, theta_cmd, e_track;
-  double bias_raw = 0.0, bias = 0.0, cost = 0.0, g = 0.0;
-};
-
-Eigen::VectorXd ThetaDes(const CircleConfig& cfg, const CircleSlots& sl, double eta) {
-  const int N = cfg.N;
-  const bool custom_phase = sl.phase_rad.size() != 0;
-  Eigen::VectorXd theta_des(N);
-  for (int i = 0; i < N; ++i)
-    theta_des[i] = cfg.omega_radps * eta + (custom_phase ? sl.phase_rad[i] : kTwoPi * i / N);  // (6.9)
-  return theta_des;
-}
-
-bool AllOf(const std::vector<char>& known) {
-  return std::all_of(known.begin(), known.end(), [](char k) { return k != 0; });
-}
-
-// (6.10) over the ring of the known vehicles, as Step over the active ones.
-Eigen::VectorXd FormErrors(const Eigen::VectorXd& theta, const Eigen::VectorXd& theta_des,
-                           const std::vector<char>& known, bool custom_phase) {
-  const int N = static_cast<int>(theta.size());
-  if (!custom_phase && AllOf(known)) return PhaseFormationErrors(theta);
-  Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
-  std::vector<int> ring;
-  for (int i = 0; i < N; ++i)
-    if (known[i]) ring.push_back(i);
-  if (ring.size() >= 2)
-    for (size_t k = 0; k < ring.size(); ++k) {
-      const int i = ring[k], j = ring[(k + 1) % ring.size()];
-      e[i] = Wrap(theta[i] - theta[j] - (theta_des[i] - theta_des[j]));
-    }
-  return e;
-}
-
-View Evaluate(const CircleConfig& cfg, const CircleSlots& sl, const Eigen::VectorXd& theta,
-              const std::vector<char>& known, double eta, double chart) {
-  const int N = cfg.N;
-  const bool all_known = AllOf(known);
-  const bool any_known = std::any_of(known.begin(), known.end(), [](char k) { return k != 0; });
-  View v;
-  v.theta_des = ThetaDes(cfg, sl, eta);
-  v.e_form = FormErrors(theta, v.theta_des, known, sl.phase_rad.size() != 0);
-
-  auto rows = [&](const Eigen::VectorXd& x) {
-    if (all_known) return x;
-    Eigen::VectorXd r(N);
-    Eigen::Index n = 0;
-    for (int i = 0; i < N; ++i)
-      if (known[i]) r[n++] = x[i];
-    return Eigen::VectorXd(r.head(n));
-  };
-
-  // Bias (6.13)-(6.14); with nobody known, the last one.
-  if (cfg.adaptive && !any_known) {
-    v.bias_raw = v.bias = chart;
-  } else if (cfg.adaptive) {
-    if (cfg.bias_source == BiasSource::kSlotOffsets) {
-      Eigen::VectorXd d(N);
-      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
-      v.bias_raw = PhaseBias(rows(d), chart);
-    } else if (cfg.bias_source == BiasSource::kRelativeOffsets) {
-      Eigen::VectorXd d(N);
-      for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
-      d = rows(d);
-      const double m = MedianColumn(d.transpose())[0];
-      for (Eigen::Index i = 0; i < d.size(); ++i) d[i] = Wrap(d[i] - m);
-      v.bias_raw = 0.5 * (d.minCoeff() + d.maxCoeff());
-    } else {
-      const Eigen::VectorXd e = rows(v.e_form);
-      v.bias_raw = 0.5 * (e.minCoeff() + e.maxCoeff());
-    }
-    v.bias = std::clamp(v.bias_raw, -cfg.theta_max_rad, cfg.theta_max_rad);
-  }
-
-  // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
-  v.theta_cmd.resize(N);
-  v.e_track.resize(N);
-  for (int i = 0; i < N; ++i) {
-    v.theta_cmd[i] = Wrap(v.bias + v.theta_des[i]);
-    v.e_track[i] = Wrap(theta[i] - v.theta_cmd[i]);
-  }
-  if (all_known) {
-    v.cost = TrackingCost(v.e_track.transpose(), cfg.Q);
-  } else {
-    Eigen::VectorXd q = cfg.Q.size() ? cfg.Q : Eigen::VectorXd::Ones(N);
-    v.cost = TrackingCost(rows(v.e_track).transpose(), rows(q));
-  }
-  v.g = cfg.adaptive ? Sigmoid(v.cost, cfg.alpha, cfg.beta) : 0.0;
-  return v;
-}
 
 }  // namespace
 
@@ -283,7 +188,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
       }
       out.known(i, j) = known[j];
     }
-    const View v = Evaluate(cfg, sl, view_theta, known, s.eta, s.theta_bias);
+    const internal::CircleView v = internal::EvaluateCircle(cfg, sl, view_theta, known, s.eta, s.theta_bias);
     s.theta_bias = v.bias;
 
     out.eta[i] = s.eta;
@@ -309,7 +214,8 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
   while (!on(rep)) ++rep;  // slots.validate: at least one is active
   std::vector<char> active(static_cast<size_t>(N));
   for (int i = 0; i < N; ++i) active[i] = on(i);
-  law.e_form = FormErrors(theta, ThetaDes(cfg, sl, out.eta[rep]), active, sl.phase_rad.size() != 0);
+  law.e_form = internal::RingFormErrors(theta, internal::ThetaDes(cfg, sl, out.eta[rep]), active,
+                                        sl.phase_rad.size() != 0);
   law.theta_bias = out.bias[rep];
   law.theta_bias_raw = out.bias_raw[rep];
   law.cost = out.cost[rep];
