@@ -34,11 +34,51 @@ std::unique_ptr<btCollisionShape> MakeShape(const ShapeSpec& s) {
 // - predictUnconstraintMotion damps each velocity by pow(1 - damping, dt)
 //   before predicting the transform. Raven's bodies have no damping, and
 //   pow(1, dt) is exactly 1, so a body without damping skips it.
+//
+// And one shortcut, for the steps in which nothing touches (a mission's usual
+// step: vehicles in the air). With no joint, no predictive contact and no
+// contact point in any manifold, Bullet's island building and sequential-
+// impulse solver have nothing to solve: all they do is integrate each
+// body's forces into its velocity (btSequentialImpulseConstraintSolver's
+// initSolverBody, convertBodies and writeBackBodies). The shortcut does that
+// integration with the same operations in the same order, and skips the
+// islands, whose only reader is the solver (the next step that has a contact
+// builds them afresh). Counted in free_steps().
 class DynamicsWorld final : public btDiscreteDynamicsWorld {
  public:
   using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;
+  long long free_steps = 0;
 
  protected:
+  void calculateSimulationIslands() override {
+    free_ = NothingToSolve();
+    if (!free_) btDiscreteDynamicsWorld::calculateSimulationIslands();
+  }
+  void solveConstraints(btContactSolverInfo& info) override {
+    if (!free_) {
+      btDiscreteDynamicsWorld::solveConstraints(info);
+      return;
+    }
+    ++free_steps;
+    const btScalar dt = info.m_timeStep;
+    const btVector3 zero(0, 0, 0);  // the solver's velocity change, added as the solver adds it
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      btVector3 impulse = body->getTotalForce() * body->getInvMass() * dt;
+      btVector3 turn = body->getTotalTorque() * body->getInvInertiaTensorWorld() * dt;
+      if (body->getInvMass()) {
+        const int flags = body->getFlags();
+        if (flags & BT_ENABLE_GYROSCOPIC_FORCE_EXPLICIT)
+          turn -= body->computeGyroscopicForceExplicit(info.m_maxGyroscopicForce) *
+                  body->getInvInertiaTensorWorld() * dt;
+        if (flags & BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_WORLD) turn += body->computeGyroscopicImpulseImplicit_World(dt);
+        if (flags & BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY) turn += body->computeGyroscopicImpulseImplicit_Body(dt);
+      }
+      body->setLinearVelocity((body->getLinearVelocity() + zero) + impulse);
+      body->setAngularVelocity((body->getAngularVelocity() + zero) + turn);
+    }
+  }
+
   void createPredictiveContacts(btScalar) override {
     releasePredictiveContacts();
     for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) m_nonStaticRigidBodies[i]->setHitFraction(1);
@@ -50,6 +90,22 @@ class DynamicsWorld final : public btDiscreteDynamicsWorld {
       if (body->getLinearDamping() != 0 || body->getAngularDamping() != 0) body->applyDamping(dt);
       body->predictIntegratedTransform(dt, body->getInterpolationWorldTransform());
     }
+  }
+
+ private:
+  bool free_ = false;
+  // Whether the solver would only integrate forces this step. Every moving
+  // body must be awake (Raven's never sleep), as the solver skips sleeping
+  // islands; a manifold without points gives the solver no row.
+  bool NothingToSolve() const {
+    if (m_constraints.size() != 0 || m_predictiveManifolds.size() != 0) return false;
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      const btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (body->isStaticOrKinematicObject() || body->getActivationState() != DISABLE_DEACTIVATION) return false;
+    }
+    for (int i = 0; i < m_dispatcher1->getNumManifolds(); ++i)
+      if (m_dispatcher1->getManifoldByIndexInternal(i)->getNumContacts() != 0) return false;
+    return true;
   }
 };
 
@@ -221,6 +277,7 @@ BodyState PhysicsWorld::state(BodyHandle b) const {
 const std::vector<Contact>& PhysicsWorld::contacts() const { return impl_->contacts; }
 double PhysicsWorld::time_s() const { return impl_->steps * impl_->config.dt_s; }
 long long PhysicsWorld::step_count() const { return impl_->steps; }
+long long PhysicsWorld::free_steps() const { return impl_->world.free_steps; }
 const WorldConfig& PhysicsWorld::config() const { return impl_->config; }
 
 }  // namespace raven::engine

@@ -85,6 +85,9 @@ class PhysicsWorld {
   const std::vector<Contact>& contacts() const;
   double time_s() const;
   long long step_count() const;
+  // Steps in which nothing touched, integrated without Bullet's solver
+  // (bit for bit as with it; physics_world.cpp).
+  long long free_steps() const;
   const WorldConfig& config() const;
 
  private:

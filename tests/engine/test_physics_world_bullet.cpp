@@ -1,6 +1,7 @@
 // PhysicsWorld runs Bullet's discrete world with its static bodies asleep,
 // without motion states, and with two of Bullet's per-step functions
-// replaced by their parts whose results Raven uses (engine/physics_world.cpp).
+// replaced by their parts whose results Raven uses, and the solver skipped in
+// steps where nothing touches (engine/physics_world.cpp).
 // That is an optimisation only if every body still moves bit for bit as in
 // Bullet's own world as Bullet's documentation builds it: this test flies
 // the same scene, with contacts, through both and compares every bit.
@@ -29,6 +30,7 @@ const Eigen::Vector3d kHalf(0.15, 0.15, 0.05);
 struct Final {
   std::vector<btVector3> p, v, w;
   std::vector<btQuaternion> q;
+  long long free_steps = 0;  // Raven's world: steps integrated without Bullet's solver
 };
 
 Final Raven() {
@@ -68,6 +70,7 @@ Final Raven() {
     f.w.emplace_back(s.w_WB_W.x(), s.w_WB_W.y(), s.w_WB_W.z());
     f.q.emplace_back(s.q_WB.x(), s.q_WB.y(), s.q_WB.z(), s.q_WB.w());
   }
+  f.free_steps = w.free_steps();
   return f;
 }
 
@@ -147,6 +150,10 @@ TEST(PhysicsWorldBullet, EveryBodyMovesBitForBitAsInBulletsOwnWorld) {
   // The scene is worth comparing only if boxes met the floor, the wall and
   // one another: the pushes stack them against the wall, then lift them.
   EXPECT_GT(touching, 0);
+  // Both of PhysicsWorld's paths flew: the boxes fall free (spinning, so the
+  // gyroscopic term is in it) before they land, then touch to the end.
+  EXPECT_GT(a.free_steps, 100);
+  EXPECT_LT(a.free_steps, kSteps - 100);
 }
 
 }  // namespace
