@@ -75,6 +75,27 @@ const char* const kRotors[] = {"T1", "T2", "T3", "T4"};
 const char* const kOutputs[] = {"U1", "U2", "U3", "U4"};
 const char* const kCommand[] = {"x", "y", "z", "yaw"};
 
+// Whether CheckVehicle would find nothing: each check's first line (its
+// all_good), for every vector it reads, with no branch between them. The
+// checks themselves then run only for a reading one of them will report,
+// so they decide as before, and a good reading (every step of every flight)
+// costs one pass over its numbers.
+bool AllGood(const VehicleReading& v, const WatchBounds& b) {
+  auto ok = [](const auto& x, double bound) { return Checker::all_good(x.data(), x.size(), bound); };
+  const engine::BodyState& s = v.body;
+  bool g = ok(s.p_WB, b.position_m) & ok(s.v_WB_W, b.velocity_mps) & ok(s.w_WB_W, b.rate_radps) &
+           ok(s.q_WB.coeffs(), 1.5) & ok(v.rotors.thrust_N, b.thrust_N) &
+           ok(v.rotors.speed_radps, 10.0 * b.thrust_N) & ok(v.rotor_command, b.thrust_N) &
+           ok(v.control_output, 4.0 * b.thrust_N) & ok(v.command, b.position_m);
+  if (const vehicles::InnerLoopState* ls = v.inner) {
+    const control::AdaptiveState& a = ls->law;
+    const double p = b.parameter;
+    g &= ok(a.theta_hat, p) & ok(a.Lambda_hat, p) & ok(a.x_m, p) & ok(a.Gamma, p) & ok(a.x_f, p) & ok(a.u_f, p) &
+         ok(a.r_f, p) & ok(a.phi_f, p) & ok(ls->x, p) & ok(ls->u, p);
+  }
+  return g;
+}
+
 }  // namespace
 
 std::string Fault::describe() const {
@@ -91,6 +112,7 @@ std::string Fault::describe() const {
 
 std::optional<Fault> CheckVehicle(int index, const std::string& name, const VehicleReading& v, double t_s,
                                   long long step, const WatchBounds& b) {
+  if (AllGood(v, b)) return std::nullopt;
   std::optional<Fault> out;
   const Checker c{out, index, name, t_s, step};
   const engine::BodyState& s = v.body;
