@@ -1,10 +1,13 @@
-// Frames to H.264: raw RGBA piped into ffmpeg (libx264, yuv420p, plays in
-// browsers), no intermediate files.
+// Frames to H.264: each RGBA frame converted here to YUV 4:2:0 and piped
+// raw into ffmpeg (libx264, yuv420p, plays in browsers), no intermediate
+// files.
 #pragma once
 
 #include "render/process.h"
 #include <cstdio>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "render/image.h"
 
@@ -22,6 +25,17 @@ struct VideoOptions {
   int crf = 20;                    // x264 quality (lower is better)
   std::string preset = "veryfast"; // x264 speed/size trade-off
 };
+
+// A frame as the encoder is given it: the Y plane (width x height), then the
+// U and V planes (width/2 x height/2 each), BT.601 limited range as
+// ffmpeg's own RGB-to-YUV conversion gives it (and as the video is tagged),
+// each chroma sample from the mean of its 2 x 2 pixels. Alpha is ignored.
+// width and height must be even. Resizes *out to width * height * 3 / 2.
+// Four columns at a time with SSE2 where the compiler targets it;
+// RgbaToI420Scalar is the same arithmetic one pixel at a time (the
+// reference the tests compare it with).
+void RgbaToI420(const Image& frame, std::vector<uint8_t>* out);
+void RgbaToI420Scalar(const Image& frame, std::vector<uint8_t>* out);
 
 class VideoEncoder {
  public:
@@ -43,6 +57,7 @@ class VideoEncoder {
   ChildProcess child_;      // ffmpeg, started with an argument vector
   FILE* pipe_ = nullptr;    // child_.in
   long long frames_ = 0;
+  std::vector<uint8_t> yuv_;  // the frame being written, as RgbaToI420 gives it
 };
 
 }  // namespace raven::render
