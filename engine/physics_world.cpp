@@ -42,8 +42,11 @@ std::unique_ptr<btCollisionShape> MakeShape(const ShapeSpec& s) {
 // body's forces into its velocity (btSequentialImpulseConstraintSolver's
 // initSolverBody, convertBodies and writeBackBodies). The shortcut does that
 // integration with the same operations in the same order, and skips the
-// islands, whose only reader is the solver (the next step that has a contact
-// builds them afresh). Counted in free_steps().
+// islands. Their tags are read only by the solver (the next step that has a
+// contact builds them afresh); building them also puts islands to sleep and
+// wakes bodies touching a kinematic one, which cannot happen when every
+// moving body is kept awake (DISABLE_DEACTIVATION) and none is kinematic,
+// as NothingToSolve() requires. Counted in free_steps().
 class DynamicsWorld final : public btDiscreteDynamicsWorld {
  public:
   using btDiscreteDynamicsWorld::btDiscreteDynamicsWorld;

@@ -168,12 +168,18 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   // An argument vector, no shell (render/process.h): the file names are data.
   // The frames arrive as YUV 4:2:0 already (RgbaToI420): ffmpeg converts
   // nothing, and the pipe carries 1.5 bytes a pixel instead of 4.
+  // Both sides say what the samples are (the input too, so that no ffmpeg
+  // that negotiates colour between its stages converts them): BT.601's
+  // matrix in studio range, chroma sited at the centre of its 2 x 2 pixels,
+  // and the renderer's sRGB primaries and transfer.
   const std::vector<std::string> argv = {ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-                                         "-pix_fmt", "yuv420p", "-s",
-                                         std::to_string(opts.width) + "x" + std::to_string(opts.height), "-r", fps,
-                                         "-i", "-", "-c:v", "libx264", "-preset", opts.preset, "-crf",
+                                         "-pix_fmt", "yuv420p", "-color_range", "tv", "-colorspace", "smpte170m",
+                                         "-s", std::to_string(opts.width) + "x" + std::to_string(opts.height),
+                                         "-r", fps, "-i", "-", "-c:v", "libx264", "-preset", opts.preset, "-crf",
                                          std::to_string(opts.crf), "-pix_fmt", "yuv420p", "-colorspace", "smpte170m",
-                                         "-color_range", "tv", "-movflags", "+faststart", "-f", "mp4", partial_};
+                                         "-color_range", "tv", "-color_primaries", "bt709", "-color_trc",
+                                         "iec61966-2-1", "-chroma_sample_location", "center", "-movflags",
+                                         "+faststart", "-f", "mp4", partial_};
   std::signal(SIGPIPE, SIG_IGN);  // a dead ffmpeg is an error from fwrite, not a silent exit
   child_ = StartProcess(argv, log_, true);
   pipe_ = child_.in;

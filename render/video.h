@@ -27,9 +27,10 @@ struct VideoOptions {
 };
 
 // A frame as the encoder is given it: the Y plane (width x height), then the
-// U and V planes (width/2 x height/2 each), BT.601 limited range as
-// ffmpeg's own RGB-to-YUV conversion gives it (and as the video is tagged),
-// each chroma sample from the mean of its 2 x 2 pixels. Alpha is ignored.
+// U and V planes (width/2 x height/2 each), BT.601's matrix in studio
+// range (the one ffmpeg's own RGB-to-YUV conversion uses; the video is
+// tagged so), each chroma sample the mean of its 2 x 2 pixels (tagged
+// centre-sited). Alpha is ignored.
 // width and height must be even. Resizes *out to width * height * 3 / 2.
 // Four columns at a time with SSE2 where the compiler targets it;
 // RgbaToI420Scalar is the same arithmetic one pixel at a time (the

@@ -31,6 +31,7 @@ struct Final {
   std::vector<btVector3> p, v, w;
   std::vector<btQuaternion> q;
   long long free_steps = 0;  // Raven's world: steps integrated without Bullet's solver
+  long long free_after_contact = 0;  // of them, after the first step with a contact
 };
 
 Final Raven() {
@@ -58,9 +59,11 @@ Final Raven() {
     d.group = 2;
     b.push_back(w.add_body(d));
   }
+  long long free_at_first_contact = -1;
   for (int k = 0; k < kSteps; ++k) {
     for (int i = 0; i < kBoxes; ++i) w.apply_force_B(b[i], Force(i, k), kPoint);
     w.step();
+    if (free_at_first_contact < 0 && !w.contacts().empty()) free_at_first_contact = w.free_steps();
   }
   Final f;
   for (const BodyHandle& h : b) {
@@ -71,6 +74,7 @@ Final Raven() {
     f.q.emplace_back(s.q_WB.x(), s.q_WB.y(), s.q_WB.z(), s.q_WB.w());
   }
   f.free_steps = w.free_steps();
+  f.free_after_contact = free_at_first_contact < 0 ? 0 : f.free_steps - free_at_first_contact;
   return f;
 }
 
@@ -154,6 +158,9 @@ TEST(PhysicsWorldBullet, EveryBodyMovesBitForBitAsInBulletsOwnWorld) {
   // gyroscopic term is in it) before they land, then touch to the end.
   EXPECT_GT(a.free_steps, 100);
   EXPECT_LT(a.free_steps, kSteps - 100);
+  // And free again after touching (the last pushes lift the boxes off), so
+  // whatever Bullet's islands and solver leave behind is flown through too.
+  EXPECT_GT(a.free_after_contact, 10);
 }
 
 }  // namespace
