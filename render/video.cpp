@@ -87,9 +87,10 @@ inline uint32_t Bytes(__m128i s, int round, int shift, int offset) {
 }
 #endif
 
-}  // namespace
-
-void RgbaToI420(const Image& f, std::vector<uint8_t>* out) {
+// Both conversions: the rows in pairs, four columns at a time with SSE2
+// when `simd` (and the compiler targets it), the rest one pixel at a time.
+void Convert(const Image& f, std::vector<uint8_t>* out, bool simd) {
+  (void)simd;  // without SSE2 both are the scalar loop
   const int w = f.width, h = f.height;
   if (w <= 0 || h <= 0 || w % 2 || h % 2 || f.rgba.size() != static_cast<size_t>(w) * h * 4)
     throw std::invalid_argument("RgbaToI420: the frame must be RGBA with even, positive sides");
@@ -106,50 +107,43 @@ void RgbaToI420(const Image& f, std::vector<uint8_t>* out) {
     uint8_t* v = V + static_cast<size_t>(r / 2) * (w / 2);
     int c = 0;
 #if defined(__SSE2__)
-    // Four columns of both rows at a time, with the scalar formulas' exact
-    // integer arithmetic (tests/render/test_video.cpp compares the two).
-    const __m128i zero = _mm_setzero_si128();
-    const __m128i ky = _mm_setr_epi16(66, 129, 25, 0, 66, 129, 25, 0);
-    const __m128i ku = _mm_setr_epi16(-38, -74, 112, 0, -38, -74, 112, 0);
-    const __m128i kv = _mm_setr_epi16(112, -94, -18, 0, 112, -94, -18, 0);
-    for (; c + 4 <= w; c += 4) {
-      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p0 + 4 * c));
-      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p1 + 4 * c));
-      const __m128i a01 = _mm_unpacklo_epi8(a, zero), a23 = _mm_unpackhi_epi8(a, zero);
-      const __m128i b01 = _mm_unpacklo_epi8(b, zero), b23 = _mm_unpackhi_epi8(b, zero);
-      const uint32_t ya = Bytes(_mm_unpacklo_epi64(Dot2(a01, ky), Dot2(a23, ky)), 128, 8, 16);
-      const uint32_t yb = Bytes(_mm_unpacklo_epi64(Dot2(b01, ky), Dot2(b23, ky)), 128, 8, 16);
-      std::memcpy(y0 + c, &ya, 4);
-      std::memcpy(y1 + c, &yb, 4);
-      // 2 x 2 sums: the two rows added, then each pixel pair's halves.
-      const __m128i s01 = _mm_add_epi16(a01, b01), s23 = _mm_add_epi16(a23, b23);
-      const __m128i q = _mm_unpacklo_epi64(_mm_add_epi16(s01, _mm_srli_si128(s01, 8)),
-                                           _mm_add_epi16(s23, _mm_srli_si128(s23, 8)));
-      const uint32_t us = Bytes(Dot2(q, ku), 512, 10, 128), vs = Bytes(Dot2(q, kv), 512, 10, 128);
-      u[c / 2] = static_cast<uint8_t>(us);
-      u[c / 2 + 1] = static_cast<uint8_t>(us >> 8);
-      v[c / 2] = static_cast<uint8_t>(vs);
-      v[c / 2 + 1] = static_cast<uint8_t>(vs >> 8);
+    if (simd) {
+      // Four columns of both rows at a time, with the scalar formulas' exact
+      // integer arithmetic (tests/render/test_video.cpp compares the two).
+      const __m128i zero = _mm_setzero_si128();
+      const __m128i ky = _mm_setr_epi16(66, 129, 25, 0, 66, 129, 25, 0);
+      const __m128i ku = _mm_setr_epi16(-38, -74, 112, 0, -38, -74, 112, 0);
+      const __m128i kv = _mm_setr_epi16(112, -94, -18, 0, 112, -94, -18, 0);
+      for (; c + 4 <= w; c += 4) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p0 + 4 * c));
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p1 + 4 * c));
+        const __m128i a01 = _mm_unpacklo_epi8(a, zero), a23 = _mm_unpackhi_epi8(a, zero);
+        const __m128i b01 = _mm_unpacklo_epi8(b, zero), b23 = _mm_unpackhi_epi8(b, zero);
+        const uint32_t ya = Bytes(_mm_unpacklo_epi64(Dot2(a01, ky), Dot2(a23, ky)), 128, 8, 16);
+        const uint32_t yb = Bytes(_mm_unpacklo_epi64(Dot2(b01, ky), Dot2(b23, ky)), 128, 8, 16);
+        std::memcpy(y0 + c, &ya, 4);
+        std::memcpy(y1 + c, &yb, 4);
+        // 2 x 2 sums: the two rows added, then each pixel pair's halves.
+        const __m128i s01 = _mm_add_epi16(a01, b01), s23 = _mm_add_epi16(a23, b23);
+        const __m128i q = _mm_unpacklo_epi64(_mm_add_epi16(s01, _mm_srli_si128(s01, 8)),
+                                             _mm_add_epi16(s23, _mm_srli_si128(s23, 8)));
+        const uint32_t us = Bytes(Dot2(q, ku), 512, 10, 128), vs = Bytes(Dot2(q, kv), 512, 10, 128);
+        u[c / 2] = static_cast<uint8_t>(us);
+        u[c / 2 + 1] = static_cast<uint8_t>(us >> 8);
+        v[c / 2] = static_cast<uint8_t>(vs);
+        v[c / 2 + 1] = static_cast<uint8_t>(vs >> 8);
+      }
     }
 #endif
     PairScalar(p0, p1, y0, y1, u, v, c, w);
   }
 }
 
-void RgbaToI420Scalar(const Image& f, std::vector<uint8_t>* out) {
-  const int w = f.width, h = f.height;
-  if (w <= 0 || h <= 0 || w % 2 || h % 2 || f.rgba.size() != static_cast<size_t>(w) * h * 4)
-    throw std::invalid_argument("RgbaToI420: the frame must be RGBA with even, positive sides");
-  out->resize(static_cast<size_t>(w) * h * 3 / 2);
-  uint8_t* Y = out->data();
-  uint8_t* U = Y + static_cast<size_t>(w) * h;
-  uint8_t* V = U + static_cast<size_t>(w / 2) * (h / 2);
-  for (int r = 0; r < h; r += 2) {
-    const uint8_t* p0 = f.rgba.data() + static_cast<size_t>(r) * w * 4;
-    PairScalar(p0, p0 + static_cast<size_t>(w) * 4, Y + static_cast<size_t>(r) * w, Y + static_cast<size_t>(r + 1) * w,
-               U + static_cast<size_t>(r / 2) * (w / 2), V + static_cast<size_t>(r / 2) * (w / 2), 0, w);
-  }
-}
+}  // namespace
+
+void RgbaToI420(const Image& f, std::vector<uint8_t>* out) { Convert(f, out, true); }
+void RgbaToI420Scalar(const Image& f, std::vector<uint8_t>* out) { Convert(f, out, false); }
+
 
 VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : path_(path), opts_(opts) {
   const std::string bad = ValidateVideoSize(opts.width, opts.height);
