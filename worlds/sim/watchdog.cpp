@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <type_traits>
 
 
 namespace raven::worlds {
@@ -75,25 +76,34 @@ const char* const kRotors[] = {"T1", "T2", "T3", "T4"};
 const char* const kOutputs[] = {"U1", "U2", "U3", "U4"};
 const char* const kCommand[] = {"x", "y", "z", "yaw"};
 
-// Whether CheckVehicle would find nothing: each check's first line (its
-// all_good), for every vector it reads, with no branch between them. The
-// checks themselves then run only for a reading one of them will report,
-// so they decide as before, and a good reading (every step of every flight)
-// costs one pass over its numbers.
-bool AllGood(const VehicleReading& v, const WatchBounds& b) {
-  auto ok = [](const auto& x, double bound) { return Checker::all_good(x.data(), x.size(), bound); };
+// Every vector the watchdog reads, with its bound, in the order a fault is
+// named: the body and rotors, then the law's state (so that a diverged law
+// is named by the parameter that diverged), then the output (hover_pd's
+// too) and the command. check(what, x, entry names, bound) returns true to
+// stop; the entry names are for fixed-size vectors, null for the law's.
+template <typename Check>
+void ForEachChecked(const VehicleReading& v, const WatchBounds& b, Check&& check) {
   const engine::BodyState& s = v.body;
-  bool g = ok(s.p_WB, b.position_m) & ok(s.v_WB_W, b.velocity_mps) & ok(s.w_WB_W, b.rate_radps) &
-           ok(s.q_WB.coeffs(), 1.5) & ok(v.rotors.thrust_N, b.thrust_N) &
-           ok(v.rotors.speed_radps, 10.0 * b.thrust_N) & ok(v.rotor_command, b.thrust_N) &
-           ok(v.control_output, 4.0 * b.thrust_N) & ok(v.command, b.position_m);
+  const vehicles::RotorSetState& r = v.rotors;
+  if (check("position", s.p_WB, kXyz, b.position_m) || check("velocity", s.v_WB_W, kXyz, b.velocity_mps) ||
+      check("angular_velocity", s.w_WB_W, kXyz, b.rate_radps) || check("attitude", s.q_WB.coeffs(), kXyzw, 1.5) ||
+      check("rotor_thrust", r.thrust_N, kRotors, b.thrust_N) ||
+      check("rotor_speed", r.speed_radps, kRotors, 10.0 * b.thrust_N) ||
+      check("rotor_command", v.rotor_command, kRotors, b.thrust_N))
+    return;
   if (const vehicles::InnerLoopState* ls = v.inner) {
     const control::AdaptiveState& a = ls->law;
     const double p = b.parameter;
-    g &= ok(a.theta_hat, p) & ok(a.Lambda_hat, p) & ok(a.x_m, p) & ok(a.Gamma, p) & ok(a.x_f, p) & ok(a.u_f, p) &
-         ok(a.r_f, p) & ok(a.phi_f, p) & ok(ls->x, p) & ok(ls->u, p);
+    const char* const* none = nullptr;
+    if (check("controller.theta_hat", a.theta_hat, none, p) || check("controller.Lambda_hat", a.Lambda_hat, none, p) ||
+        check("controller.x_m", a.x_m, none, p) || check("controller.Gamma", a.Gamma, none, p) ||
+        check("controller.x_f", a.x_f, none, p) || check("controller.u_f", a.u_f, none, p) ||
+        check("controller.r_f", a.r_f, none, p) || check("controller.phi_f", a.phi_f, none, p) ||
+        check("controller.x", ls->x, none, p) || check("controller.u", ls->u, none, p))
+      return;
   }
-  return g;
+  check("control_output", v.control_output, kOutputs, 4.0 * b.thrust_N) ||
+      check("command", v.command, kCommand, b.position_m);
 }
 
 }  // namespace
@@ -112,36 +122,24 @@ std::string Fault::describe() const {
 
 std::optional<Fault> CheckVehicle(int index, const std::string& name, const VehicleReading& v, double t_s,
                                   long long step, const WatchBounds& b) {
-  if (AllGood(v, b)) return std::nullopt;
+  // First whether every number is good: each check's own first line
+  // (all_good) over the same list, with no branch between them. A good
+  // reading (every step of every flight) costs that one pass; only a reading
+  // a check will report is searched for the entry to name.
+  bool good = true;
+  ForEachChecked(v, b, [&](const char*, const auto& x, const char* const*, double bound) {
+    good &= Checker::all_good(x.data(), x.size(), bound);
+    return false;
+  });
+  if (good) return std::nullopt;
   std::optional<Fault> out;
   const Checker c{out, index, name, t_s, step};
-  const engine::BodyState& s = v.body;
-  const vehicles::RotorSetState& r = v.rotors;
-  if (c.named("position", s.p_WB, kXyz, b.position_m) || c.named("velocity", s.v_WB_W, kXyz, b.velocity_mps) ||
-      c.named("angular_velocity", s.w_WB_W, kXyz, b.rate_radps) ||
-      c.named("attitude", s.q_WB.coeffs(), kXyzw, 1.5) ||
-      c.named("rotor_thrust", r.thrust_N, kRotors, b.thrust_N) ||
-      c.named("rotor_speed", r.speed_radps, kRotors, 10.0 * b.thrust_N) ||
-      c.named("rotor_command", v.rotor_command, kRotors, b.thrust_N))
-    return out;
-  // The law's state before its output, so that a diverged law is named by the
-  // parameter that diverged; then the output (hover_pd's too) and the command.
-  auto output_and_command = [&] {
-    c.named("control_output", v.control_output, kOutputs, 4.0 * b.thrust_N) ||
-        c.named("command", v.command, kCommand, b.position_m);
-    return out;
-  };
-  const vehicles::InnerLoopState* ls = v.inner;
-  if (!ls) return output_and_command();
-  const control::AdaptiveState& a = ls->law;
-  const double p = b.parameter;
-  if (c.matrix("controller.theta_hat", a.theta_hat, p) || c.matrix("controller.Lambda_hat", a.Lambda_hat, p) ||
-      c.matrix("controller.x_m", a.x_m, p) || c.matrix("controller.Gamma", a.Gamma, p) ||
-      c.matrix("controller.x_f", a.x_f, p) || c.matrix("controller.u_f", a.u_f, p) ||
-      c.matrix("controller.r_f", a.r_f, p) || c.matrix("controller.phi_f", a.phi_f, p) ||
-      c.matrix("controller.x", ls->x, p) || c.matrix("controller.u", ls->u, p))
-    return out;
-  return output_and_command();
+  ForEachChecked(v, b, [&](const char* what, const auto& x, const char* const* names, double bound) {
+    using X = std::decay_t<decltype(x)>;
+    if constexpr (X::SizeAtCompileTime != Eigen::Dynamic) return c.named(what, x, names, bound);
+    else return c.matrix(what, x, bound);
+  });
+  return out;
 }
 
 nlohmann::json NumberJson(double v) {
