@@ -185,7 +185,7 @@ void CircleSlots::validate(int N) const {
                             std::to_string(active.size()));
   if (!active.empty() && std::none_of(active.begin(), active.end(), [](char a) { return a != 0; }))
     Bad("slots.active", "no vehicle is active");
-  if (!(rate > 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in (0, 1], got " + Num(rate));
+  if (!(rate >= 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in [0, 1], got " + Num(rate));
 }
 
 Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& sl, int i, double theta_cmd, double g) {

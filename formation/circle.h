@@ -79,12 +79,12 @@ struct CircleSlots {
   // waypoint is still its slot's; the caller may fly it elsewhere.
   std::vector<char> active;
   // The mission's time scale: eta_dot = rate (1 - g) (adaptive), eta_dot =
-  // rate (baseline); the feed-forward velocity scales with it. In (0, 1].
+  // rate (baseline); the feed-forward velocity scales with it. In [0, 1].
   double rate = 1.0;
 
   // Throws std::invalid_argument naming the first bad field (sizes against
   // N, finite phases and rates, radii > 0, at least one active vehicle,
-  // rate in (0, 1]).
+  // rate in [0, 1]).
   void validate(int N) const;
 };
 

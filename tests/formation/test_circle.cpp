@@ -364,7 +364,7 @@ TEST(CircleSlotsTest, BadSlotsNameTheField) {
   b.active = {0, 0, 0, 0};
   expect_field(b, "slots.active");
   b = CircleSlots{};
-  b.rate = 0.0;
+  b.rate = -0.1;  // 0 is the start ramp's first step; below it is refused
   expect_field(b, "slots.rate");
 }
 

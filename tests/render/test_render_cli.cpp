@@ -239,7 +239,7 @@ TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
   const fs::path d = Dir();
   const fs::path out = d / "cmp", mp4 = d / "c.mp4";
   const Result r = RunIn("compare '" + Src() + "/worlds/default.yaml' -q --inner baseline,mrac --set duration=5 "
-                         "--set failures.0.phase=1.0 --out '" + out.string() + "' --render '" + mp4.string() +
+                         "--set formation.ramp=0 --set failures.0.phase=1.0 --out '" + out.string() + "' --render '" + mp4.string() +
                              "' --size 320x120",
                          d);
   ASSERT_EQ(r.code, 0) << r.err;

@@ -54,7 +54,7 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
 }  // namespace
 
 void ParseFormation(const Field& form, WorldSpec& w) {
-  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
+  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start", "ramp",
                   "bias", "communication"});
   if (!form.present()) return;
   FormationSpec& fs = w.formation;
@@ -72,6 +72,7 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   c.beta = form["beta"].positive(c.beta, "rad^2");
   c.theta_max_rad = form["theta_max"].number(c.theta_max_rad, 0.0, M_PI, "rad");
   fs.start_s = form["start"].number(fs.start_s, 0.0, 1e6, "s");
+  fs.ramp_s = form["ramp"].number(fs.ramp_s, 0.0, 1e6, "s");
   // What the bias (6.4) is the min-max centre of (formation/README.md):
   // relative_offsets (default): each vehicle's offset from its slot less the
   // formation's common offset, so that one vehicle off its slot moves the

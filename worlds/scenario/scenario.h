@@ -85,6 +85,13 @@ struct FormationSpec {
   bool enabled = false;
   formation::CircleConfig circle;   // N, radius, height, omega, adaptive, alpha, beta, ...
   double start_s = 2.0;             // the vehicles hover on their slots until then [s]
+  // The mission's rate rises from 0 to 1 over this long after the start, as
+  // a smoothstep 3u^2 - 2u^3 (u = time since the start / ramp_s), so the
+  // slots' velocity (omega r, 0.6 m/s in the flight test) is ramped, not
+  // stepped: a peak acceleration of 1.5 omega r / ramp_s, 0.3 m/s^2 or 1.8
+  // deg of tilt for the flight test's slots at 3 s. 0: a step, as (6.9)
+  // is written. [s]
+  double ramp_s = 3.0;
   // What each vehicle's outer loop hears (key formation.communication,
   // issue 20; formation/communication.h). Default all-to-all: the law as
   // the thesis writes it.

@@ -87,6 +87,16 @@ void Simulation::outer_loop() {
     if (slots.rate < 1.0) slowed_s_ += dt;
     mission_rate_ = slots.rate;
   }
+  // The start's ramp: the mission's rate rises from 0 to 1 (FormationSpec::ramp_s).
+  const double since = t - fs.start_s;
+  if (fs.ramp_s > 0 && since < fs.ramp_s) {
+    if (!changed) {
+      slots = formation::CircleSlots{};
+      changed = &slots;
+    }
+    const double u = since / fs.ramp_s;
+    slots.rate *= u * u * (3.0 - 2.0 * u);
+  }
   if (comm_limited_) {
     formation::CommOutput co =
         formation::StepLimited(fs.circle, fs.comm, comm_, pos, t - fs.start_s, dt, comm_rng_, changed);
