@@ -259,9 +259,10 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
 
 void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
             const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
-            double dt, Eigen::Ref<Eigen::VectorXd> u) {
+            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback) {
   if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
     throw std::invalid_argument("update: x, r, u must have n, q, m entries");
+  if (x_feedback && x_feedback->size() != M.n) throw std::invalid_argument("update: x_feedback must have n entries");
   if (std::abs(dt - M.dT) > 1e-12 * M.dT) throw std::invalid_argument("update: dt must equal model.dT");
   const long k = s.step;
   const Eigen::Index n = M.n, m = M.m, q = M.q, p = M.p, N = M.N;
@@ -284,7 +285,10 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
 
   // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi); the ch. 5 CMRAC
   // (bilinear) leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13).
-  s.ubl_.noalias() = M.K_x * x;
+  if (x_feedback)
+    s.ubl_.noalias() = M.K_x * *x_feedback;
+  else
+    s.ubl_.noalias() = M.K_x * x;
   u = s.ubl_;
   u.noalias() += s.theta_hat.transpose() * phi;
   if (!cfg.bilinear) u.array() /= s.Lambda_hat.array();

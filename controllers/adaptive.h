@@ -182,9 +182,13 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& model
 // One control step at time t_k = step*dT: reads x_k (n, extended state) and
 // r_k (q), writes u_k (m) to `u`, and advances the law to t_{k+1}.
 // dt must equal model.dT. Does not allocate.
+// x_feedback (n, optional): the state the baseline gain acts on, u = K_x
+// x_feedback + theta_hat^T phi(x); null: x. A loop that predicts its state
+// over the input delay passes the prediction x(t + tau) here, and the
+// measured x(t), which the errors, the regressor and the estimators read.
 void Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
             const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
-            double dt, Eigen::Ref<Eigen::VectorXd> u);
+            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback = nullptr);
 
 // Allocating convenience overload.
 Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,

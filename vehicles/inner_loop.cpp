@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 #include <stdexcept>
 
@@ -9,6 +10,7 @@
 #include "controllers/linalg.h"
 #include "controllers/plant.h"
 #include "engine/random.h"
+#include "vehicles/gain_rule.h"
 
 namespace raven::vehicles {
 namespace {
@@ -41,9 +43,119 @@ Eigen::VectorXd DefaultR(bool delayed) {
   return r;
 }
 
+// The predictor's LQR weights (PredictorDesignPlant's states; w unweighted).
+// Position, velocity and their integrals weighted five, two and ten times
+// DefaultQ's: with the delay compensated the position loop can be faster,
+// and a failed rotor's bias is carried sooner (a 0.3 N pitch bias moves the
+// draganflyer 0.28 m where DefaultQ(true) on the measured state lets it go
+// 0.36 m; vehicles/INNER_LOOPS.md, "The predictor"). The attitude: with a
+// loop delay, angles 3 and rates 1 against inputs 10, so that every mode of
+// the closed loop, the onboard attitude loop behind the motor lag included,
+// has a damping ratio of at least 0.5 (2.4 Hz at 0.55 for the draganflyer,
+// whose onboard stiffness alone rings at 2.0 Hz with 0.14 through the 50 ms
+// lag) and the loop stays stable at twice the delay; without one, angles
+// 100 against inputs 2 (DefaultQ(false)'s stiffness, K_theta about 9 N/rad,
+// which carries an 80% loss on one rotor), damping 0.66.
+Eigen::VectorXd PredictorQ(int n_w, bool delayed) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(kExtendedStates + n_w);
+  const double ang = delayed ? 3.0 : 100.0;
+  //                          x     vx   y     vy   z    vz   phi  p    theta q    psi  r     Ix    Iy    Iz   Ipsi
+  q.head(kExtendedStates) << 20.0, 2.0, 20.0, 2.0, 8.0, 2.0, ang, 1.0, ang, 1.0, 2.0, 0.05, 10.0, 10.0, 4.0, 0.5;
+  return q;
+}
+Eigen::VectorXd PredictorR(bool delayed) {
+  Eigen::VectorXd r(kInputs);
+  const double att = delayed ? 10.0 : 2.0;
+  r << 1.0, att, att, 0.5;
+  return r;
+}
+
 double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
+// Phi^k.
+Eigen::MatrixXd Power(const Eigen::MatrixXd& Phi, int k) {
+  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(Phi.rows(), Phi.cols());
+  for (int i = 0; i < k; ++i) P = Phi * P;
+  return P;
+}
+
 }  // namespace
+
+Eigen::MatrixXd OnboardGain(const QuadrotorParams& p) {
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(kInputs, kDesignStates);
+  K(1, kP) = K(2, kQ) = p.onboard_rate_gain;        // U2 -= k p, U3 -= k q [N per rad/s]
+  K(1, kPhi) = K(2, kTheta) = p.onboard_attitude_gain;  // U2 -= k phi, U3 -= k theta [N per rad]
+  // U4 -= k_r r [N m per rad/s], in the yaw input's thrust units u4 = U4 / c.
+  K(3, kR) = p.drag_torque_ratio_m > 0 ? p.onboard_yaw_rate_gain / p.drag_torque_ratio_m : 0.0;
+  return K;
+}
+
+control::DelayedPlant PredictorDesignPlant(const RotorSetModel& rotors) {
+  const QuadrotorParams& p = rotors.params;
+  const HoverModel h = LinearHoverModel(p, rotors.g_mps2);
+  const bool lag = rotors.motor_lag && p.motor_tau_s > 0;
+  if (!lag) return control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, 0.0);
+  const Eigen::MatrixXd K_onb = OnboardGain(p);
+  const Eigen::MatrixXd A_rb = h.A_p + h.B_p * K_onb;  // the onboard terms taken out of (3.2)'s A
+  const int n = kExtendedStates + kMotorStates;
+  const int w = kExtendedStates;  // first motor state
+  control::DelayedPlant d;
+  d.A = Eigen::MatrixXd::Zero(n, n);
+  d.B = Eigen::MatrixXd::Zero(n, kInputs);
+  d.B_c = Eigen::MatrixXd::Zero(n, kInputs);
+  d.C = Eigen::MatrixXd::Zero(kInputs, n);
+  d.A.topLeftCorner(kDesignStates, kDesignStates) = A_rb;
+  d.A.block(0, w, kDesignStates, kMotorStates) = h.B_p;
+  d.A.block(kDesignStates, 0, kInputs, kDesignStates) = h.C_p;
+  const double a = 1.0 / p.motor_tau_s;
+  d.A.block(w, 0, kMotorStates, kDesignStates) = -a * K_onb;
+  d.A.block(w, w, kMotorStates, kMotorStates) = -a * Eigen::MatrixXd::Identity(kMotorStates, kMotorStates);
+  d.B.block(w, 0, kMotorStates, kInputs) = a * Eigen::MatrixXd::Identity(kMotorStates, kInputs);
+  d.B_c.block(kDesignStates, 0, kInputs, kInputs) = -Eigen::MatrixXd::Identity(kInputs, kInputs);
+  d.C.leftCols(kDesignStates) = h.C_p;
+  d.tau = 0.0;
+  return d;
+}
+
+Eigen::VectorXcd DesignClosedLoopPoles(const InnerLoopModel& m) {
+  const Eigen::Index n = m.model.n;
+  if (!m.predictive) {
+    // The laws on the measured state: the closed loop with the delay as
+    // buffered input on the design model of CompileInnerLoop (the ZOH of
+    // its continuous plant), u_k = K_x x_k.
+    const control::Zoh z = control::DiscretizeZoh(m.model.plant.A, m.model.plant.B, m.dT);
+    const int p = static_cast<int>(std::lround(m.delay_s / m.dT));
+    const Eigen::Index N = n + kInputs * p;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
+    A.topLeftCorner(n, n) = z.Phi;
+    if (p == 0) {
+      A.topLeftCorner(n, n) += z.Gamma * m.model.K_x;
+    } else {
+      // buffer slots j = 1..p hold u_(k-j); the plant takes u_(k-p).
+      A.block(0, n + kInputs * (p - 1), n, kInputs) = z.Gamma;
+      A.block(n, 0, kInputs, n) = m.model.K_x;
+      for (int j = 2; j <= p; ++j)
+        A.block(n + kInputs * (j - 1), n + kInputs * (j - 2), kInputs, kInputs).setIdentity();
+    }
+    return A.eigenvalues();
+  }
+  const int p = m.p;
+  const Eigen::Index N = n + kInputs * p;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
+  A.topLeftCorner(n, n) = m.Phi;
+  if (p == 0) {
+    A.topLeftCorner(n, n) += m.Gam * m.model.K_x;
+    return A.eigenvalues();
+  }
+  // Slot j = 1..p holds u_(k-j); u_k = K (Phi^p x_k + sum_j Phi^(j-1) Gam u_(k-j)).
+  auto slot = [&](int j) { return n + kInputs * (j - 1); };
+  A.block(0, slot(p), n, kInputs) = m.Gam;
+  A.block(slot(1), 0, kInputs, n) = m.model.K_x * m.Phi_p;
+  for (int j = 1; j <= p; ++j)  // G_u's column block p - j multiplies u_(k-j)
+    A.block(slot(1), slot(j), kInputs, kInputs) += m.model.K_x * m.G_u.middleCols(kInputs * (p - j), kInputs);
+  for (int j = 2; j <= p; ++j) A.block(slot(j), slot(j - 1), kInputs, kInputs).setIdentity();
+  return A.eigenvalues();
+}
 
 HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
   HoverModel h;
@@ -108,6 +220,49 @@ Eigen::VectorXd MeasureHoverErrorNoise(const HoverModel& h, const Eigen::MatrixX
   return peak;
 }
 
+namespace {
+
+// MeasureHoverErrorNoise for the predictor's loop: the design plant itself
+// (motor lag included) behind the loop delay, noise on the measured x_p,
+// the integrals from the measured outputs, the motors' state from the
+// model, the LQR on the prediction; the peaks of the measured state's
+// components, the law's error to a reference model at rest.
+Eigen::VectorXd PredictedHoverErrorNoise(const InnerLoopModel& m, const NoiseLevels& noise, double duration_s) {
+  const double sig[kDesignStates] = {noise.position, noise.velocity, noise.position, noise.velocity,
+                                     noise.position, noise.velocity, noise.attitude, noise.rate,
+                                     noise.attitude, noise.rate,     noise.attitude, noise.rate};
+  const Eigen::Index n = m.Phi.rows();
+  Eigen::VectorXd peak = Eigen::VectorXd::Zero(n);
+  if (*std::max_element(sig, sig + kDesignStates) <= 0) return peak;
+  const int p = m.p;
+  const Eigen::MatrixXd C = m.model.plant.C.leftCols(kDesignStates);
+  engine::RandomStream rng(0, "dead_zone_hover");
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);  // true state
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(n);  // the loop's: measured x_p, own integrals, modelled w
+  Eigen::MatrixXd buf = Eigen::MatrixXd::Zero(kInputs, p + 1);
+  const long steps = static_cast<long>(std::lround(duration_s / m.dT));
+  for (long k = 0; k < steps; ++k) {
+    for (int i = 0; i < kDesignStates; ++i) z(i) = x(i) + (sig[i] > 0 ? sig[i] * rng.gaussian() : 0.0);
+    z.segment<4>(kDesignStates) += m.dT * (C * z.head(kDesignStates));
+    Eigen::VectorXd xh = m.Phi_p * z;
+    for (int i = 0; i < p; ++i) xh += m.G_u.middleCols(kInputs * i, kInputs) * buf.col((k - p + i + (p + 1)) % (p + 1));
+    peak = peak.cwiseMax(z.cwiseAbs());  // the law's error reads the measured state
+    buf.col(k % (p + 1)) = m.model.K_x * xh;
+    const Eigen::Vector4d u_now = buf.col((k + 1) % (p + 1));  // u_(k-p), at the motors now
+    if (m.n_w) {
+      const Eigen::VectorXd zn = m.Phi * z + m.Gam * u_now;
+      z.tail(m.n_w) = zn.tail(m.n_w);
+    }
+    // The true plant: the design plant, its integrals the loop's own.
+    const Eigen::VectorXd xi = x.segment<4>(kDesignStates);
+    x = m.Phi * x + m.Gam * u_now;
+    x.segment<4>(kDesignStates) = xi;
+  }
+  return peak;
+}
+
+}  // namespace
+
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
                                 const NoiseLevels& noise) {
   InnerLoopModel im;
@@ -146,17 +301,66 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // to Delta_r tau while the model's lags (vehicles/INNER_LOOPS.md).
   im.law.reference_delayed =
       c.reference_model == "auto" ? which != control::Law::CMRAC : c.reference_model == "delayed";
-  const double tau = (delay_aware && c.known_delay) ? delay_s : 0.0;
-  const control::DelayedPlant plant = control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, tau);
+  // The predictor covers the delay the loop is told of (known_delay); with
+  // none there is nothing to predict, and the loop is the LQR on the
+  // measured state of (3.2).
+  // A law with a delay model is designed on whole controller steps (its
+  // delay must be one); for the others the predictor covers the whole steps
+  // of the delay, the remainder under one step left to the loop's margin.
+  const double known_s = c.known_delay ? delay_s : 0.0;
+  const double pred_delay_s =
+      delay_aware ? known_s : std::floor(known_s / dT + 1e-9) * dT;
+  im.predictive = c.predictor && pred_delay_s > 0;
+  im.delay_s = im.predictive ? pred_delay_s : delay_s;
+  const double tau = (!im.predictive && delay_aware && c.known_delay) ? delay_s : 0.0;
+  control::DelayedPlant plant =
+      im.predictive ? PredictorDesignPlant(rotors) : control::AugmentOutputIntegral(h.A_p, h.B_p, h.C_p, tau);
+  if (im.predictive) {
+    // The laws read the measured state, which follows the predicted one's
+    // undelayed closed loop tau later: the plant with its input delay, the
+    // reference model driven by r(t - tau) (4.33), each error paired with
+    // the regressor of the input that made it, phi(t - tau) (4.35), and the
+    // baseline gain on the prediction (control::Update's x_feedback).
+    plant.tau = pred_delay_s;
+    im.law.reference_delayed = c.reference_model != "undelayed";
+    im.law.delayed_regressor = true;
+  }
+  const Eigen::Index n = plant.n();
+  im.n_w = static_cast<int>(n - kExtendedStates);
 
-  const Eigen::VectorXd Q = c.Q.size() ? c.Q : DefaultQ(delay_s > 0);
-  const Eigen::VectorXd R = c.R.size() ? c.R : DefaultR(delay_s > 0);
-  if (Q.size() != kExtendedStates) throw std::invalid_argument("controller.Q: needs 16 entries");
+  Eigen::VectorXd Q = c.Q.size() ? c.Q : im.predictive ? PredictorQ(im.n_w, im.delay_s > 0) : DefaultQ(delay_s > 0);
+  const Eigen::VectorXd R = c.R.size() ? c.R : im.predictive ? PredictorR(im.delay_s > 0) : DefaultR(delay_s > 0);
+  if (c.Q.size() && c.Q.size() != kExtendedStates) throw std::invalid_argument("controller.Q: needs 16 entries");
   if (R.size() != kInputs) throw std::invalid_argument("controller.R: needs 4 entries");
   if (Q.minCoeff() < 0) throw std::invalid_argument("controller.Q: entries must be >= 0");
   if (!(R.minCoeff() > 0)) throw std::invalid_argument("controller.R: entries must be > 0");
+  if (Q.size() < n) {  // a user's 16 weights; the motor states unweighted
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(n);
+    q.head(Q.size()) = Q;
+    Q = q;
+  }
   const control::LqrResult lqr = control::Lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
                                               Eigen::MatrixXd(R.asDiagonal()));
+  if (im.predictive) {
+    // x(t + tau) from x(t) and the inputs issued in the last tau, over one
+    // ZOH step of the design plant; the command held over the delay.
+    im.p = static_cast<int>(control::DelaySteps(pred_delay_s, dT, "plant.tau"));
+    Eigen::MatrixXd G(n, 2 * kInputs);
+    G << plant.B, plant.B_c;
+    const control::Zoh z = control::DiscretizeZoh(plant.A, G, dT);
+    im.Phi = z.Phi;
+    im.Gam = z.Gamma.leftCols(kInputs);
+    im.Gam_r = z.Gamma.rightCols(kInputs);
+    im.Phi_p = Power(im.Phi, im.p);
+    im.G_u = Eigen::MatrixXd::Zero(n, kInputs * im.p);
+    im.G_r = Eigen::MatrixXd::Zero(n, kInputs);
+    Eigen::MatrixXd Pk = Eigen::MatrixXd::Identity(n, n);  // Phi^i
+    for (int i = 0; i < im.p; ++i) {
+      im.G_u.middleCols(kInputs * (im.p - 1 - i), kInputs) = Pk * im.Gam;
+      im.G_r += Pk * im.Gam_r;
+      Pk = im.Phi * Pk;
+    }
+  }
 
   // The regressor of (3.12) in deviation coordinates: [x_t - x_eq(r), 1].
   // (3.12) writes [x_t, r, 1]; with absolute coordinates the altitude, its
@@ -184,12 +388,30 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     if (!(c.dead_zone_margin >= 1.0) || !std::isfinite(c.dead_zone_margin))
       throw std::invalid_argument("controller.dead_zone_margin: must be >= 1 (just larger than the noise), got " +
                                   std::to_string(c.dead_zone_margin));
-    if (c.dead_zone_noise.size() && c.dead_zone_noise.size() != kExtendedStates)
-      throw std::invalid_argument("controller.dead_zone_noise: needs 16 entries");
-    im.law.dead_zones = c.dead_zone_margin * (c.dead_zone_noise.size() ? c.dead_zone_noise
-                                                                       : MeasureHoverErrorNoise(h, lqr.K_x, dT, delay_s, noise, 180.0));
+    if (c.dead_zone_noise.size() && c.dead_zone_noise.size() != n)
+      throw std::invalid_argument("controller.dead_zone_noise: needs " + std::to_string(n) + " entries");
+    if (c.dead_zone_noise.size()) {
+      im.law.dead_zones = c.dead_zone_margin * c.dead_zone_noise;
+    } else if (im.predictive) {
+      InnerLoopModel probe = im;
+      probe.model.K_x = lqr.K_x;
+      probe.model.plant = plant;
+      im.law.dead_zones = c.dead_zone_margin * PredictedHoverErrorNoise(probe, noise, 180.0);
+    } else {
+      im.law.dead_zones = c.dead_zone_margin * MeasureHoverErrorNoise(h, lqr.K_x, dT, delay_s, noise, 180.0);
+    }
   }
 
+  if (im.n_w) {
+    // The motors' modelled state carries the law's own commands, not the
+    // plant's response to them: its error to the reference model is the
+    // loop's effort against a disturbance, which the law must not learn as
+    // one. Its components are kept out of the adaptation (an infinite
+    // dead-zone: (3.19) zeroes them).
+    if (im.law.dead_zones.size() == 0) im.law.dead_zones = Eigen::VectorXd::Constant(n, im.law.dead_zone);
+    im.law.dead_zones.tail(im.n_w).setConstant(std::numeric_limits<double>::max());
+  }
+  im.pause_steps = 1 + static_cast<int>(std::ceil(delay_s / dT - 1e-9));
   // Compile once with unit gains to get P, then set (3.23) gains. (The BGF
   // bound gamma_0 is set below, once Gamma(0) is known.)
   im.law.gamma_theta = 1.0;
@@ -206,30 +428,47 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     // adaptation of any entry. A user's `gamma` gives either the first part
     // or every entry.
     const Eigen::Index n_base = im.model.n_past > 0 ? im.model.n_past : im.model.N;
-    Eigen::VectorXd gamma = c.gamma.size() ? c.gamma : Gains323(im.model, c.lambda_bar, c.r_max, 1e-3);
+    const Eigen::VectorXd gamma = c.gamma.size() ? c.gamma : Gains323(im.model, c.lambda_bar, c.r_max, 1e-3);
     if (gamma.size() != n_base && gamma.size() != im.model.N)
       throw std::invalid_argument("controller.gamma: needs " + std::to_string(n_base) +
                                   (n_base != im.model.N ? " or " + std::to_string(im.model.N) : std::string()) +
                                   " entries");
-    if (!c.gamma.size()) gamma *= c.gain_scale;
-    Eigen::VectorXd full = Eigen::VectorXd::Constant(im.model.N, gamma.head(std::min(gamma.size(), n_base)).minCoeff());
-    full.head(gamma.size()) = gamma;
-    im.law.Gamma_theta = full.asDiagonal();
-    // BGF and TDR bound ||Gamma(t)|| by gamma_0 (4.50), which must be at
-    // least ||Gamma(0)|| in the norm the law's rho uses (forgetting_norm);
-    // twice that leaves Gamma room to grow, the F-16 tuning's starting point
-    // (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
-    if (im.law.bgf) {
-      const double g0 =
-          im.law.forgetting_norm == control::ForgettingNorm::Spectral
-              ? std::max(im.law.gamma_Lambda, im.law.Gamma_theta.diagonal().maxCoeff())
-              : std::sqrt(static_cast<double>(kInputs) * im.law.gamma_Lambda * im.law.gamma_Lambda +
-                          im.law.Gamma_theta.squaredNorm());
-      im.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
+    auto set_gains = [&](InnerLoopModel& t, double scale) {
+      const Eigen::VectorXd gs = gamma * scale;
+      Eigen::VectorXd full = Eigen::VectorXd::Constant(t.model.N, gs.head(std::min(gs.size(), n_base)).minCoeff());
+      full.head(gs.size()) = gs;
+      t.law.Gamma_theta = full.asDiagonal();
+      // BGF and TDR bound ||Gamma(t)|| by gamma_0 (4.50), which must be at
+      // least ||Gamma(0)|| in the norm the law's rho uses (forgetting_norm);
+      // twice that leaves Gamma room to grow, the F-16 tuning's starting point
+      // (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
+      if (t.law.bgf) {
+        const double g0 =
+            t.law.forgetting_norm == control::ForgettingNorm::Spectral
+                ? std::max(t.law.gamma_Lambda, t.law.Gamma_theta.diagonal().maxCoeff())
+                : std::sqrt(static_cast<double>(kInputs) * t.law.gamma_Lambda * t.law.gamma_Lambda +
+                            t.law.Gamma_theta.squaredNorm());
+        t.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
+      }
+    };
+    double scale = 1.0;
+    if (!c.gamma.size()) {
+      if (c.gain_rule) {  // vehicles/gain_rule.h
+        InnerLoopModel full = im;
+        set_gains(full, 1.0);
+        full.model = control::CompileAdaptive(full.law, plant, lqr.K_x, dT);
+        const GainRuleResult rr = SafeGainFraction(full, noise);
+        im.gain_fraction = rr.fraction;
+        im.gain_rule_why = rr.why;
+        im.gain_test_delay_s = rr.test_delay_s;
+        im.gain_test_lambda = rr.test_lambda;
+        scale = rr.fraction;
+      }
+      scale *= c.gain_scale;
     }
+    set_gains(im, scale);
   }
   im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
-  im.pause_steps = 1 + static_cast<int>(std::ceil(delay_s / dT - 1e-9));
   return im;
 }
 
@@ -245,15 +484,50 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   s.x(kZ) = y0[2];
   s.x(kPsi) = y0[3];
   const Eigen::MatrixXd K_p = m.model.K_x.leftCols(kDesignStates);
-  const Eigen::MatrixXd K_I = m.model.K_x.rightCols(4);
+  const Eigen::MatrixXd K_I = m.model.K_x.middleCols(kDesignStates, 4);
   s.x.tail<4>() = K_I.fullPivLu().solve(-K_p * s.x.head(kDesignStates));
   // The horizontal integrals in the world frame (the heading frame at rest is
   // rotated by y0's heading psi0).
   const double c = std::cos(y0[3]), sn = std::sin(y0[3]);
   s.int_xy_W = Eigen::Matrix2d((Eigen::Matrix2d() << c, -sn, sn, c).finished()) * s.x.segment<2>(kDesignStates);
-  s.law = control::MakeState(m.law, m.model, s.x);
+  // The motors in trim (w = 0) and nothing issued yet beyond trim.
+  s.x_law = Eigen::VectorXd::Zero(m.model.n);
+  s.x_law.head(kExtendedStates) = s.x;
+  s.z = s.x_law;
+  s.u_buf = Eigen::MatrixXd::Zero(kInputs, m.p + 1);
+  s.law = control::MakeState(m.law, m.model, s.x_law);
   return s;
 }
+
+namespace {
+
+// The predictor: x(t + tau) = Phi^p x(t) + sum Phi^(p-1-i) Gam u_(k-p+i)
+// + G_r r, x(t) the measured x_t with the motors' modelled state.
+void Predict(const InnerLoopModel& m, InnerLoopState& s, const Eigen::Vector4d& r) {
+  s.x_law.noalias() = m.Phi_p * (m.n_w ? s.z : s.x);
+  const long P = m.p + 1;
+  for (int i = 0; i < m.p; ++i)
+    s.x_law.noalias() += m.G_u.middleCols(kInputs * i, kInputs) * s.u_buf.col((s.k - m.p + i + P) % P);
+  s.x_law.noalias() += m.G_r * r;
+}
+
+// After the step's command U: the buffer takes the input the motors will
+// make (after the allocator's limits), and the motors' modelled state
+// advances by the input that reaches them now, u_(k-p).
+void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Eigen::Vector4d& r) {
+  const QuadrotorParams& p = m.rotors.params;
+  const Vec4 Ua = m.rotors.saturation ? Unmix(m.rotors, Mix(m.rotors, U)) : U;
+  const double c = p.drag_torque_ratio_m;
+  const long P = m.p + 1;
+  s.u_buf.col(s.k % P) = Eigen::Vector4d(Ua[0] - p.mass_kg * m.rotors.g_mps2, Ua[1], Ua[2], c > 0 ? Ua[3] / c : 0.0);
+  if (m.n_w) {
+    const Eigen::Vector4d u_now = s.u_buf.col((s.k + 1) % P);  // u_(k-p)
+    s.w_hat = m.Phi.bottomRows(m.n_w) * s.z + m.Gam.bottomRows(m.n_w) * u_now + m.Gam_r.bottomRows(m.n_w) * r;
+  }
+  ++s.k;
+}
+
+}  // namespace
 
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
                      const Eigen::Vector4d& cmd, const Eigen::Vector2d& cmd_v_W, double t_s) {
@@ -308,17 +582,26 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   x(kDesignStates + 2) += m.dT * (meas.p_W.z() - cmd[2]);
   x(kDesignStates + 3) += m.dT * (psi - cmd[3]);
 
+  // The law reads the measured state (with the motors' modelled state when
+  // they lag); with the predictor the baseline gain acts on x(t + tau).
+  if (m.n_w) {
+    s.z.head(kExtendedStates) = x;
+    s.z.tail(m.n_w) = s.w_hat;
+  }
+  const Eigen::VectorXd& xm = m.n_w ? s.z : x;
+  if (m.predictive) Predict(m, s, r);
+  const Eigen::VectorXd* xf = m.predictive ? &s.x_law : nullptr;
   Eigen::Vector4d u;
   if (calibrating) {
-    u = m.model.K_x * x;  // the baseline alone while the trim is measured
+    u = m.model.K_x * (xf ? *xf : xm);  // the baseline alone while the trim is measured
   } else {
-    if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::MakeState(m.law, m.model, x);
+    if (m.config.calibration_s > 0 && s.law.step == 0) s.law = control::MakeState(m.law, m.model, xm);
     const bool pausing = m.config.pause_when_saturated && s.paused > 0;
     if (pausing) {
       s.theta_saved = s.law.theta_hat;
       s.Lambda_saved = s.law.Lambda_hat;
     }
-    control::Update(m.law, m.model, s.law, x, r, m.dT, u);
+    control::Update(m.law, m.model, s.law, xm, r, m.dT, u, xf);
     if (pausing) {  // a command of the last pause_steps was cut: keep the estimates
       s.law.theta_hat = s.theta_saved;
       s.law.Lambda_hat = s.Lambda_saved;
@@ -333,6 +616,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // the unclamped mix means the command is cut (vehicles::Mix).
   const Vec4 T = MixUnclamped(m.rotors, U);
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
+  if (m.predictive) Advance(m, s, U, r);
   return U;
 }
 

@@ -5,8 +5,12 @@
 //
 // Extended state x_t (16), in the frame of the commanded heading:
 //   [x vx y vy z vz phi p theta q psi r | int e_x, int e_y, int e_z, int e_psi]
-// Regressor [x_t - x_eq(r), 1] (3.12 in deviation coordinates): 17 entries,
-// 68 parameters for 4 inputs.
+// With the predictor (InnerLoopConfig::predictor, the default) the design
+// model also carries the motors' first-order lag: four more states w, the
+// input the rotors make now (dU1, U2, U3, u4), appended after x_t (20 in
+// all), and the laws act on the state predicted one loop delay ahead.
+// Regressor [x - x_eq(r), 1] (3.12 in deviation coordinates): 17 entries
+// (21 with the predictor), 68 (84) parameters for 4 inputs.
 #pragma once
 
 #include <string>
@@ -21,12 +25,27 @@ namespace raven::vehicles {
 constexpr int kDesignStates = 12;   // x_p of (3.2)
 constexpr int kExtendedStates = 16;  // x_t of (3.7)
 constexpr int kInputs = 4;
+constexpr int kMotorStates = 4;     // w, the lagged input, with the predictor
 
 // The linear hover model (3.2) of a vehicle: x_p' = A_p x_p + B_p u, y = C_p x_p.
 struct HoverModel {
   Eigen::MatrixXd A_p, B_p, C_p;  // 12x12, 12x4, 4x12
 };
 HoverModel LinearHoverModel(const QuadrotorParams& p, double g_mps2);
+
+// The onboard stabilisation as a feedback on x_p in the design inputs'
+// units: v = u - K_onb x_p (rate damping and attitude stiffness, section 3.4).
+Eigen::MatrixXd OnboardGain(const QuadrotorParams& p);
+
+// The plant the predictor's loop is designed on: the rigid body (3.2), the
+// integrated output errors (3.6), and, when the motors lag, the lag itself
+// with the onboard stabilisation ahead of it (it acts on the delayed
+// command, undelayed, as the vehicle does):
+//   x_p' = A_rb x_p + B_p w,  e_I' = C_p x_p - r,  w' = (u(t - tau) - K_onb x_p - w) / tau_m.
+// Without the lag, w is the input itself: the 16 states of (3.7) with the
+// onboard terms in A, as LinearHoverModel. Returned with tau = 0: the
+// predictor, not the law, carries the loop delay.
+control::DelayedPlant PredictorDesignPlant(const RotorSetModel& rotors);
 
 // Inner-loop configuration: the law, the LQR weights and the adaptive gains.
 struct InnerLoopConfig {
@@ -36,7 +55,12 @@ struct InnerLoopConfig {
   Eigen::VectorXd R = Eigen::VectorXd();  // 4; empty: defaults
   // Adaptive gains on the regressor entries: empty = (3.23) times `gain_scale`.
   Eigen::VectorXd gamma = Eigen::VectorXd();  // 17 (regressor length)
-  double gain_scale = 1.0;        // multiplies the (3.23) gains [-]
+  // The default gains (no `gamma`): gain_rule (vehicles/gain_rule.h) picks
+  // the largest fraction of (3.23) that keeps the loop stable at twice the
+  // world's delay; gain_scale multiplies it. gain_rule false: (3.23) times
+  // gain_scale.
+  bool gain_rule = true;
+  double gain_scale = 1.0;        // multiplies the default gains [-]
   double gamma_Lambda = 0.0;      // Lambda_hat gain (CMRAC family) [-]
   double gamma_c = 1.0;           // indirect-part weight of (5.3) [-]
   double lambda_f = 10.0;         // filter constant of (5.1) [1/s]
@@ -82,6 +106,16 @@ struct InnerLoopConfig {
   // loop delay after it: the estimates do not learn from errors the
   // saturated actuators could not correct (thesis section 7).
   bool pause_when_saturated = true;
+  // The loop delay compensated by a state predictor (finite-spectrum
+  // assignment, Manitius & Olbrot 1979; in discrete time the LQR of the
+  // delay-augmented model, whose optimal gain acts on the state predicted
+  // one delay ahead from the buffered inputs): the LQR (3.10) and the laws
+  // are designed on the undelayed plant with the motor lag
+  // (PredictorDesignPlant), and act on x(t + tau) predicted from the
+  // measured x(t), the motors' modelled state and the inputs issued in the
+  // last tau. false: the laws on the measured state, the delay in the laws
+  // with a delay model (APC, CAPC, BGF, TDR, CMRAC's predictor) only.
+  bool predictor = true;
 };
 
 // Noise levels the dead-zone is sized from.
@@ -97,7 +131,27 @@ struct InnerLoopModel {
   RotorSetModel rotors;
   double dT = 0.01;
   int pause_steps = 1;  // controller steps adaptation stays paused after a saturated command
+  // The predictor (config.predictor): n = 16 + n_w design states.
+  // The gain rule's result (gain_rule): the fraction of (3.23) carried
+  // (before gain_scale), the test flights' true delay and failed rotor, and
+  // why the next larger fraction was refused ("" when none was).
+  double gain_fraction = 1.0;
+  std::string gain_rule_why;
+  double gain_test_delay_s = 0.0, gain_test_lambda = 1.0;
+  bool predictive = false;
+  int n_w = 0;          // motor-lag states (4 when the motors lag, else 0)
+  int p = 0;            // loop delay in controller steps
+  double delay_s = 0.0; // the loop delay the loop is designed for [s]
+  Eigen::MatrixXd Phi, Gam, Gam_r;  // one controller step of the design plant (ZOH): x+ = Phi x + Gam u + Gam_r r
+  Eigen::MatrixXd Phi_p;            // Phi^p
+  Eigen::MatrixXd G_u;              // n x 4p: [Phi^(p-1) Gam, ..., Gam], on u_(k-p), ..., u_(k-1)
+  Eigen::MatrixXd G_r;              // n x 4: sum_i Phi^i Gam_r, the command held over the delay
 };
+
+// The closed loop of the design plant with the loop delay in it: the LQR
+// on the predicted state, the delay as p steps of buffered input. Its
+// discrete eigenvalues z (n + 4p of them; the delay buffer's sit at 0).
+Eigen::VectorXcd DesignClosedLoopPoles(const InnerLoopModel& m);
 
 // Compiles; throws std::invalid_argument naming the bad field.
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double controller_dt_s,
@@ -119,7 +173,12 @@ Eigen::VectorXd Gains323(const control::AdaptiveModel& m, double lambda_bar, dou
 
 struct InnerLoopState {
   control::AdaptiveState law;
-  Eigen::VectorXd x;               // 16, last extended state
+  Eigen::VectorXd x;               // 16, last extended state, measured
+  Eigen::VectorXd z;               // n, the measured x with the motors' modelled state (n_w = 4)
+  Eigen::VectorXd x_law;           // n, the state the baseline gain acted on (the prediction)
+  Eigen::Vector4d w_hat = Eigen::Vector4d::Zero();  // the motors' modelled input (n_w = 4)
+  Eigen::MatrixXd u_buf;           // 4 x (p+1), inputs issued, as the motors will make them
+  long k = 0;                      // control steps taken
   Eigen::Vector2d int_xy_W = Eigen::Vector2d::Zero();  // horizontal error integrals, world frame [m s]
   Eigen::Vector4d u = Eigen::Vector4d::Zero();  // last output (dU1, U2, U3, U4)
   Eigen::Vector3d trim_rpy = Eigen::Vector3d::Zero();  // calibrated hover attitude

@@ -31,14 +31,15 @@ vehicles:
     controller:
       type: baseline
       tuning:
-        # Fractions of the (3.23) gains: of the values of the grid 1, 0.3, 0.1, ... that fly
-        # this world with both neighbours flying it too, the one with the lowest error norm
-        # (worlds/tools/gain_fraction.py; the table is in vehicles/INNER_LOOPS.md).
-        mrac: {gain_scale: 0.1}
-        cmrac: {gain_scale: 0.03, gamma_Lambda: 0.01}
-        apc: {gain_scale: 0.1}
-        bgf: {gain_scale: 0.3}
-        capc: {gain_scale: 0.03}
-        tdr: {gain_scale: 0.3}
+        # This world has no loop delay, and the gain rule (vehicles/gain_rule.h),
+        # whose test plant flies it at this world's own conditions, allows more than
+        # the flown Bullet vehicles carry (vehicles/INNER_LOOPS.md, "The gain rule"):
+        # the fractions of (3.23) searched for it stay, the rule off.
+        mrac: {gain_rule: false, gain_scale: 0.1}
+        cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
+        apc: {gain_rule: false, gain_scale: 0.1}
+        bgf: {gain_rule: false, gain_scale: 0.3}
+        capc: {gain_rule: false, gain_scale: 0.03}
+        tdr: {gain_rule: false, gain_scale: 0.3}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.25, phase: -2.06}

@@ -29,14 +29,8 @@ vehicles:
     controller:
       type: baseline
       tuning:
-        # Fractions of the (3.23) gains: of the values of the grid 1, 0.3, 0.1, ... that fly
-        # this world with both neighbours flying it too, the one with the lowest error norm
-        # (worlds/tools/gain_fraction.py; the table is in vehicles/INNER_LOOPS.md).
-        mrac: {gain_scale: 0.01}
-        cmrac: {gain_scale: 0.01, gamma_Lambda: 0.01}
-        apc: {gain_scale: 0.01}
-        bgf: {gain_scale: 0.03}
-        capc: {gain_scale: 0.01}
-        tdr: {gain_scale: 0.01}
+        # gamma_Lambda, the health estimate's gain, is not part of (3.23) and is
+        # not set by the gain rule (vehicles/gain_rule.h): 0 by default (no estimate).
+        cmrac: {gamma_Lambda: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.5, phase: -0.79}

@@ -16,12 +16,3 @@ vehicles:
       type: baseline
       target: [0, 0, 1.0]
       calibration: 2.0
-      tuning:
-        # The (3.23) fractions of ch3_hover_failure, whose vehicle and loops these are
-        # (worlds/tools/gain_fraction.py; the table is in vehicles/INNER_LOOPS.md).
-        mrac: {gain_scale: 0.03}
-        cmrac: {gain_scale: 0.01, gamma_Lambda: 0.0, gamma_c: 1.0}
-        apc: {gain_scale: 0.03}
-        bgf: {gain_scale: 0.03}
-        capc: {gain_scale: 0.01}
-        tdr: {gain_scale: 0.01}

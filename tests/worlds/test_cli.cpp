@@ -530,8 +530,9 @@ TEST(HoverCache, ARunFromTheCacheIsTheRunThatComputedIt) {
   const std::string args = "run '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac --set duration=8 -q --out '" + dir;
   const std::string env = "RAVEN_CACHE_DIR='" + cache + "'";
   ASSERT_EQ(RunIn(args + "/cold'", dir, env).code, 0) << Slurp(dir + "/err.txt");
-  std::vector<std::filesystem::path> entries;
-  for (const auto& f : std::filesystem::directory_iterator(cache)) entries.push_back(f.path());
+  std::vector<std::filesystem::path> entries;  // the hovers (the gain rule's results sit beside them)
+  for (const auto& f : std::filesystem::directory_iterator(cache))
+    if (f.path().filename().string().rfind("gain-rule-", 0) != 0) entries.push_back(f.path());
   ASSERT_EQ(entries.size(), 1u) << "one distinct vehicle, one hover";
   EXPECT_EQ(entries[0].filename().string().rfind("hover-noise-", 0), 0u) << entries[0];
   ASSERT_EQ(RunIn(args + "/warm'", dir, env).code, 0);
@@ -549,8 +550,9 @@ TEST(HoverCache, ARunFromTheCacheIsTheRunThatComputedIt) {
   const size_t at = text.find("\"value\":\"");
   ASSERT_NE(at, std::string::npos) << text;
   const size_t end = text.find('"', at + 9);
-  std::string zones;
-  for (int i = 0; i < 16; ++i) zones += std::string(i ? "," : "") + "0x1p+2";
+  std::string zones;  // one per error component: x_t's 16 and the predictor's four motor states
+  const size_t n = static_cast<size_t>(std::count(text.begin() + at, text.begin() + end, ',')) + 1;
+  for (size_t i = 0; i < n; ++i) zones += std::string(i ? "," : "") + "0x1p+2";
   text.replace(at + 9, end - at - 9, zones);
   std::ofstream(entries[0], std::ios::trunc) << text;
   ASSERT_EQ(RunIn(args + "/edited'", dir, env).code, 0);

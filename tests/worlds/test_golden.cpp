@@ -34,29 +34,9 @@ collisions: {dynamics: true}
 )";
 
 constexpr int kSteps = 1500;
-// Recorded on 2026-12-13 (branch issue9, the commit adding this test) as
-// c7178a5a2020e557; re-recorded at the merge with main, whose floor is a
-// Bullet slab rather than a plane (box-on-box contact), whose static bodies
-// collide with vehicles only, and whose (3.23) gains are computed by
-// controllers/analysis (last-bit differences in the MRAC gains).
-// Re-recorded 2026-12-16 (issue 14) for named model changes, each of which
-// moves it: the allocator gives up yaw before lift by rotor pair (the scene's
-// 90% collective loss saturates), the projection holds theta_hat on its ball
-// in discrete time (two healthy vehicles reach the bound at 1.16-1.27 s), the
-// onboard attitude stiffness (3 N/rad), the delay-free default LQR weights,
-// the deviation regressor [x_t - x_eq(r), 1], and adaptation paused while
-// the allocator cuts the command. Re-recorded again the same day (issue 14,
-// cause 5): the inner loops' horizontal velocities are relative to the
-// formation slot's velocity (InnerLoopConfig::command_velocity), which moves
-// every vehicle of the scene once the circle starts at 0.5 s. And again
-// (issue 21, item 1): the scene's adaptive outer loop takes its bias (6.4)
-// from the offsets from the slots less their median (formation.bias:
-// relative_offsets), which moves the healthy vehicles once q1 falls. And
-// again (issue 21, item 4): each of the 16 dead-zones (3.19) is sized from
-// the vehicle's own no-failure hover (controller.dead_zone: measured) instead
-// of one 4-sigma value for all; with dead_zone: uniform the scene still
-// hashes to the previous 35340d63bb8d7fe7.
-constexpr const char* kGoldenHash = "f040f2961aea36db";
+// The scene's hash. How to re-record it is at the top of this file; the
+// commit that does says which model change moved it.
+constexpr const char* kGoldenHash = "f5e25a580bb71a0a";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");
@@ -75,6 +55,18 @@ TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   EXPECT_TRUE(floor_contact);
   for (int i = 1; i < 4; ++i) EXPECT_FALSE(sim.crashed(i)) << i;
   EXPECT_EQ(sim.state_hash(), kGoldenHash) << "the canonical scene's results changed; see the top of this file";
+}
+
+// The loop without the predictor and the gain rule, and the formation's
+// start as a step, is the loop as it was before either existed: the scene
+// flown so still ends in the hash recorded then.
+TEST(Golden, WithoutThePredictorTheGainRuleAndTheRampTheSceneIsAsBefore) {
+  const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml",
+                                       {"vehicles.0.controller.predictor=false", "vehicles.0.controller.gain_rule=false",
+                                        "formation.ramp=0"});
+  Simulation sim(spec);
+  for (int k = 0; k < kSteps; ++k) sim.step();
+  EXPECT_EQ(sim.state_hash(), "f040f2961aea36db");
 }
 
 TEST(Golden, TheHashIsTheSameTwice) {

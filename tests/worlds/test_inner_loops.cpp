@@ -1,4 +1,6 @@
 // The thesis's inner loops flying the Bullet quadrotor: behaviour, not figures.
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "vehicles/inner_loop.h"
@@ -180,7 +182,9 @@ TEST(InnerLoops, OnAMovingCommandTheStatesAndTheReferenceModelShareAFrame) {
 // Adaptation does not learn from errors the saturated actuators could not
 // correct: while the allocator cuts the command (and for the loop delay
 // after it) theta_hat and Lambda_hat keep their values; with the pause
-// switched off the same errors move them.
+// switched off the same errors move them (once the loop delay has passed:
+// with the predictor each error is paired with the regressor of the input
+// that made it, one delay earlier).
 TEST(InnerLoops, AdaptationPausesWhileTheAllocatorCutsTheCommand) {
   auto run = [](bool pause) {
     vehicles::InnerLoopConfig c;
@@ -196,13 +200,13 @@ TEST(InnerLoops, AdaptationPausesWhileTheAllocatorCutsTheCommand) {
     const Eigen::Vector4d far(20.0, 0.0, 1.0, 0.0);
     vehicles::UpdateInnerLoop(m, s, meas, far, Eigen::Vector2d::Zero(), 0.0);
     const Eigen::MatrixXd before = s.law.theta_hat;
-    for (int k = 1; k <= 3; ++k) vehicles::UpdateInnerLoop(m, s, meas, far, Eigen::Vector2d::Zero(), 0.01 * k);
+    for (int k = 1; k <= 8; ++k) vehicles::UpdateInnerLoop(m, s, meas, far, Eigen::Vector2d::Zero(), 0.01 * k);
     return std::make_pair((s.law.theta_hat - before).norm(), s.paused_steps);
   };
   const auto [moved_paused, paused_steps] = run(true);
   const auto [moved_free, free_steps] = run(false);
   EXPECT_EQ(moved_paused, 0.0);
-  EXPECT_EQ(paused_steps, 3);
+  EXPECT_EQ(paused_steps, 8);
   EXPECT_GT(moved_free, 0.0);
   EXPECT_EQ(free_steps, 0);
 }
@@ -294,7 +298,10 @@ TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
                                  ->law.dead_zones;
   // An independent flight (another seed) of the baseline, as long as the one that sized them.
   Simulation sim(spec);
-  ASSERT_EQ(dz.size(), 16);
+  // With the predictor the motors' four modelled states follow x_t; the law
+  // does not adapt on them (their dead-zones are the largest double).
+  ASSERT_EQ(dz.size(), 20);
+  for (int j = 16; j < 20; ++j) EXPECT_EQ(dz(j), std::numeric_limits<double>::max()) << j;
   std::vector<Eigen::VectorXd> rec;
   long k = 0;
   while (sim.time_s() < spec.duration_s) {
@@ -305,8 +312,8 @@ TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
   // The noise: each component's largest deviation from its mean over the
   // flight (a constant offset is a model error for the bias entry to learn).
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(16), peak = Eigen::VectorXd::Zero(16);
-  for (const auto& e : rec) mean += e / static_cast<double>(rec.size());
-  for (const auto& e : rec) peak = peak.cwiseMax((e - mean).cwiseAbs());
+  for (const auto& e : rec) mean += e.head(16) / static_cast<double>(rec.size());
+  for (const auto& e : rec) peak = peak.cwiseMax((e.head(16) - mean).cwiseAbs());
   const char* names[16] = {"x", "vx", "y", "vy", "z", "vz", "phi", "p", "theta", "q", "psi", "r",
                            "int e_x", "int e_y", "int e_z", "int e_psi"};
   for (int j = 0; j < 12; ++j) {

@@ -13,8 +13,8 @@ const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm",
                                              "motor_tau", "hover_rotor_speed", "body_height", "onboard_rate_gain",
                                              "onboard_yaw_rate_gain", "onboard_attitude_gain"};
 
-const std::vector<std::string> kInnerKeys = {"gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
-                                             "dead_zone", "dead_zone_margin", "dead_zone_sigmas", "cmrac_form", "reference_model", "calibration", "known_delay", "command_velocity", "lambda_bar", "r_max",
+const std::vector<std::string> kInnerKeys = {"gain_rule", "gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
+                                             "dead_zone", "dead_zone_margin", "dead_zone_sigmas", "cmrac_form", "reference_model", "calibration", "known_delay", "predictor", "command_velocity", "lambda_bar", "r_max",
                                              "Q", "R"};
 
 const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
@@ -46,6 +46,7 @@ void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
 
 // The inner-loop gains, from a controller section or one of its tuning.<law>.
 void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
+  in.gain_rule = c["gain_rule"].boolean(in.gain_rule);
   in.gain_scale = c["gain_scale"].number(in.gain_scale, 0.0, 1e6, "");
   if (c["gamma"].present()) in.gamma = c["gamma"].vector(Eigen::VectorXd(), 21);
   for (int k = 0; k < in.gamma.size(); ++k)
@@ -67,6 +68,7 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.reference_model = choice("reference_model", in.reference_model, {"auto", "delayed", "undelayed"});
   in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 1e4, "s");
   in.known_delay = c["known_delay"].boolean(in.known_delay);
+  in.predictor = c["predictor"].boolean(in.predictor);
   in.command_velocity = c["command_velocity"].boolean(in.command_velocity);
   in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
   in.r_max = c["r_max"].positive(in.r_max, "m");

@@ -46,7 +46,7 @@ std::string Key(const WorldSpec& w, const VehicleSpec& v) {
   for (Eigen::Index i = 0; i < c.Q.size(); ++i) os << c.Q[i] << ',';
   os << ';';
   for (Eigen::Index i = 0; i < c.R.size(); ++i) os << c.R[i] << ',';
-  os << ';' << c.calibration_s << ',' << c.command_velocity;
+  os << ';' << c.calibration_s << ',' << c.command_velocity << ',' << c.predictor;
   return os.str();
 }
 

@@ -1,0 +1,205 @@
+#include "vehicles/gain_rule.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <functional>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+#include "controllers/linalg.h"
+#include "engine/disk_cache.h"
+#include "engine/random.h"
+
+namespace raven::vehicles {
+namespace {
+
+enum : int { kX = 0, kVx, kY, kVy, kZ, kVz, kPhi, kP, kTheta, kQ, kPsi, kR };
+
+constexpr double kGrid[] = {1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001};
+constexpr double kFailAtS = 1.0;      // the failure case's onset, and the start of the first error window [s]
+constexpr double kDurationS = 16.0;   // each test flight [s]
+constexpr double kWindowS = 4.0;      // the error windows compared [s]
+constexpr double kMaxTiltRad = 0.5;   // beyond it the linear plant says nothing
+constexpr double kMaxOffsetM = 10.0;  // from the command: diverged
+constexpr double kGrowth = 2.0;       // late RMS error over early RMS error that counts as growing
+constexpr double kHoverZ = 1.0;       // the test's altitude [m]
+constexpr double kStepM = 0.1;        // the command step in x, y and z [m]
+
+// Everything the rule's answer depends on, written exactly.
+std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
+  std::ostringstream os;
+  os << std::hexfloat;
+  const InnerLoopConfig& c = m.config;
+  const QuadrotorParams& p = m.rotors.params;
+  os << c.law << ',' << c.cmrac_form << ',' << c.reference_model << ',' << c.dead_zone << ',' << c.known_delay
+     << c.command_velocity << c.pause_when_saturated << c.predictor << ',' << c.calibration_s << ',';
+  for (double d : {c.gamma_Lambda, c.gamma_c, c.lambda_f, c.theta_max, c.lambda_bar, c.r_max, c.dead_zone_margin,
+                   c.dead_zone_sigmas})
+    os << d << ',';
+  for (double d : {p.mass_kg, p.Ixx_kgm2, p.Iyy_kgm2, p.Izz_kgm2, p.arm_m, p.rotor_radius_m, p.thrust_to_weight,
+                   p.drag_torque_ratio_m, p.rotor_inertia_kgm2, p.motor_tau_s, p.hover_rotor_speed_radps,
+                   p.body_height_m, p.onboard_rate_gain, p.onboard_yaw_rate_gain, p.onboard_attitude_gain})
+    os << d << ',';
+  os << m.rotors.g_mps2 << ',' << m.rotors.saturation << m.rotors.motor_lag << ',' << m.dT << ',' << m.delay_s << ',';
+  for (double d : {n.position, n.velocity, n.attitude, n.rate}) os << d << ',';
+  auto vec = [&os](const Eigen::MatrixXd& v) {
+    for (Eigen::Index i = 0; i < v.size(); ++i) os << v(i) << ',';
+    os << ';';
+  };
+  vec(m.model.K_x);
+  vec(m.model.Gamma_theta);
+  vec(m.law.dead_zones);
+  os << m.law.dead_zone;
+  return os.str();
+}
+
+// The loop with its adaptive gains scaled by f (BGF's bound with them).
+InnerLoopModel Scaled(const InnerLoopModel& full, double f) {
+  InnerLoopModel m = full;
+  m.law.Gamma_theta = full.law.Gamma_theta * f;
+  if (m.law.bgf) {  // twice ||Gamma(0)||, as CompileInnerLoop sets it
+    m.law.gamma_0 = 1e300;
+    m.model = control::CompileAdaptive(m.law, full.model.plant, full.model.K_x, full.dT);
+    m.law.gamma_0 = 2.0 * std::max(control::InitialGainNorm(m.law, m.model), 1e-12);
+  }
+  m.model = control::CompileAdaptive(m.law, full.model.plant, full.model.K_x, full.dT);
+  return m;
+}
+
+}  // namespace
+
+std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, double lambda,
+                           double duration_s) {
+  const QuadrotorParams& P = m.rotors.params;
+  const double g = m.rotors.g_mps2, mg = P.mass_kg * g, c = P.drag_torque_ratio_m;
+  const HoverModel h = LinearHoverModel(P, g);
+  const Eigen::MatrixXd A_rb = h.A_p + h.B_p * OnboardGain(P);  // the rigid body alone: the onboard loop runs below
+  const int sub = std::max(1, static_cast<int>(std::lround(m.dT / 1e-3)));
+  const double dt = m.dT / sub;
+  const control::Zoh z = control::DiscretizeZoh(A_rb, h.B_p, dt);
+  const int pd = static_cast<int>(std::lround(true_delay_s / dt));
+  const double alpha = (m.rotors.motor_lag && P.motor_tau_s > 0) ? 1.0 - std::exp(-dt / P.motor_tau_s) : 1.0;
+  engine::RandomStream rng(0x5afe, "gain_rule");
+  const double sig[kDesignStates] = {noise.position, noise.velocity, noise.position, noise.velocity,
+                                     noise.position, noise.velocity, noise.attitude, noise.rate,
+                                     noise.attitude, noise.rate,     noise.attitude, noise.rate};
+
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(kDesignStates);
+  x(kZ) = kHoverZ;
+  Vec4 T = Vec4::Constant(mg / 4.0);  // rotor thrusts, healthy (before lambda)
+  std::vector<Vec4> ring(static_cast<size_t>(pd + 1), T);
+  // The excitation: a command step of kStepM in x, y and z at kFailAtS (the
+  // adaptation must meet a reference change, not only the noise).
+  const Eigen::Vector4d cmd0(0.0, 0.0, kHoverZ, 0.0), cmd1(kStepM, kStepM, kHoverZ + kStepM, 0.0);
+  InnerLoopState s = MakeInnerLoopState(m, Eigen::Vector4d(0.0, 0.0, kHoverZ, 0.0));
+  const long steps = std::lround(duration_s / m.dT);
+  double early = 0.0, late = 0.0;
+  long n_early = 0, n_late = 0, tick = 0;
+  for (long k = 0; k < steps; ++k) {
+    const double t = k * m.dT;
+    Measurement meas;
+    meas.t_s = t;
+    Eigen::VectorXd y = x;
+    for (int i = 0; i < kDesignStates; ++i)
+      if (sig[i] > 0) y(i) += sig[i] * rng.gaussian();
+    meas.p_W = Eigen::Vector3d(y(kX), y(kY), y(kZ));
+    meas.v_W = Eigen::Vector3d(y(kVx), y(kVy), y(kVz));
+    meas.rpy = Eigen::Vector3d(y(kPhi), y(kTheta), y(kPsi));
+    meas.w_B = Eigen::Vector3d(y(kP), y(kQ), y(kR));
+    const Eigen::Vector4d& cmd = t >= kFailAtS ? cmd1 : cmd0;
+    const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, Eigen::Vector2d::Zero(), t);
+    if (!U.allFinite()) return "non-finite command";
+    const Vec4 T_cmd = Mix(m.rotors, U);
+    const Vec4 lam = t >= kFailAtS ? Vec4(lambda, 1.0, 1.0, 1.0) : Vec4::Ones();
+    for (int j = 0; j < sub; ++j, ++tick) {
+      ring[static_cast<size_t>(tick % (pd + 1))] = T_cmd;
+      const Vec4 T_del = ring[static_cast<size_t>((tick + 1) % (pd + 1))];  // issued pd physics steps ago
+      Vec4 T_on = OnboardDamping(m.rotors, T_del, Eigen::Vector3d(x(kP), x(kQ), x(kR)), x(kPhi), x(kTheta));
+      if (m.rotors.saturation) T_on = T_on.cwiseMax(0.0).cwiseMin(m.rotors.max_thrust_N);
+      T += alpha * (T_on - T);
+      const Vec4 Ue = Unmix(m.rotors, lam.cwiseProduct(T));
+      const Eigen::Vector4d u(Ue[0] - mg, Ue[1], Ue[2], c > 0 ? Ue[3] / c : 0.0);
+      x = z.Phi * x + z.Gamma * u;
+    }
+    if (!x.allFinite()) return "non-finite state";
+    if (std::max(std::abs(x(kPhi)), std::abs(x(kTheta))) > kMaxTiltRad) return "tilt beyond 0.5 rad";
+    if (Eigen::Vector3d(x(kX) - cmd[0], x(kY) - cmd[1], x(kZ) - cmd[2]).norm() > kMaxOffsetM)
+      return "more than 10 m off its command";
+    const double e2 = s.law.e.size() ? s.law.e.squaredNorm() : 0.0;
+    if (t >= kFailAtS && t < kFailAtS + kWindowS) early += e2, ++n_early;
+    if (t >= duration_s - kWindowS) late += e2, ++n_late;
+  }
+  const double rms_early = std::sqrt(early / std::max(1L, n_early)), rms_late = std::sqrt(late / std::max(1L, n_late));
+  // The error after the step must not grow; after a failure it holds the
+  // integrators' new trim, and the bounds above judge it.
+  if (lambda == 1.0 && rms_late > kGrowth * rms_early + 1e-6) return "model-following error growing";
+  return "";
+}
+
+GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& noise) {
+  static std::mutex mu;
+  static std::map<std::string, GainRuleResult> cache;
+  const std::string key = Key(full, noise);
+  {
+    const std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  GainRuleResult r;
+  // The key is long (it holds the gains and dead-zones); the cache on disk
+  // takes its hash, the text stored beside the result checks it.
+  const std::string disk_key = std::to_string(std::hash<std::string>{}(key));
+  const void* code = reinterpret_cast<const void*>(&SafeGainFraction);
+  if (auto hit = engine::CacheLoad("gain-rule", disk_key, code)) {
+    std::istringstream is(*hit);
+    std::string k, f, d, l;
+    if (std::getline(is, k) && k == key && std::getline(is, f) && std::getline(is, d) && std::getline(is, l)) {
+      r.fraction = std::strtod(f.c_str(), nullptr);
+      r.test_delay_s = std::strtod(d.c_str(), nullptr);
+      r.test_lambda = std::strtod(l.c_str(), nullptr);
+      std::getline(is, r.why);
+      const std::lock_guard<std::mutex> lock(mu);
+      cache.emplace(key, r);
+      return r;
+    }
+  }
+  r.test_delay_s = 2.0 * full.delay_s;
+  const double tw = full.rotors.params.thrust_to_weight;
+  r.test_lambda = std::clamp(1.25 / tw, full.config.lambda_bar, 0.9);
+  r.fraction = 0.0;
+  // The failure case judges the adaptation only where the loop without it
+  // (the baseline, a vanishing fraction) flies it; where it does not, the
+  // failure is beyond this test's linear plant and only the no-failure case
+  // decides.
+  const bool failure_case =
+      FlyDesignPlant(Scaled(full, 1e-9), noise, r.test_delay_s, r.test_lambda, kDurationS).empty();
+  if (!failure_case) r.test_lambda = 1.0;
+  for (double f : kGrid) {
+    const InnerLoopModel m = Scaled(full, f);
+    std::string why = FlyDesignPlant(m, noise, r.test_delay_s, 1.0, kDurationS);
+    if (why.empty() && failure_case) why = FlyDesignPlant(m, noise, r.test_delay_s, r.test_lambda, kDurationS);
+    if (why.empty()) {
+      r.fraction = f;
+      break;
+    }
+    std::ostringstream os;
+    os << "at " << f << " of (3.23): " << why;
+    r.why = os.str();
+  }
+  if (r.fraction == 0.0) {  // none flew: the smallest, adaptation all but off
+    r.fraction = kGrid[std::size(kGrid) - 1];
+    r.why = "no fraction passed; " + r.why;
+  }
+  {
+    std::ostringstream os;
+    os << std::hexfloat << key << '\n' << r.fraction << '\n' << r.test_delay_s << '\n' << r.test_lambda << '\n' << r.why;
+    engine::CacheStore("gain-rule", disk_key, code, os.str());
+  }
+  const std::lock_guard<std::mutex> lock(mu);
+  cache.emplace(key, r);
+  return r;
+}
+
+}  // namespace raven::vehicles

@@ -1,0 +1,51 @@
+// The default adaptive gains: the largest fraction of the (3.23) gains whose
+// loop keeps a time-delay margin of the world's own delay.
+//
+// (3.23) sizes the gains for the undelayed design model; under a loop delay
+// the same gains can ring or diverge (thesis section 4.1: adaptation lowers
+// the time-delay margin as the gain grows). So a law without user gains
+// (InnerLoopConfig::gain_rule, the default) carries the largest fraction f of
+// the grid 1, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001 of (3.23) whose loop, flown
+// on the design plant of the vehicle (vehicles/inner_loop.h: the rigid body
+// (3.2), the onboard stabilisation, the motor lag, the allocator's thrust
+// limits) with the world's sensor noise and controller rate, stays stable
+// when the true loop delay is twice the world's (the simulated critical
+// delay of section 4.2.4 at least 2 tau; with no delay in the world, the
+// loop as it flies: the loop without a predictor is designed stiff there and
+// has no delay margin to test), after a command step of 0.1 m in x, y and z, both without a failure and after the most severe
+// single-rotor loss the vehicle can hold its heading through at that
+// thrust-to-weight (lambda = 1.25 / (T/W), within [lambda_bar, 0.9]); the
+// failure case only where the loop without adaptation flies it (elsewhere
+// it is beyond the linear plant, and test_lambda is reported as 1).
+// `gain_scale` multiplies the rule's result.
+//
+// "Stable" is measured, not assumed: no non-finite value, roll and pitch
+// within 0.5 rad (beyond it the linear model says nothing), position within
+// 10 m of the command (not diverged), and, without a failure, the
+// model-following error's RMS over the last 4 s at most twice that of 1-5 s
+// (the step's error does not grow).
+#pragma once
+
+#include <string>
+
+#include "vehicles/inner_loop.h"
+
+namespace raven::vehicles {
+
+struct GainRuleResult {
+  double fraction = 1.0;    // of the (3.23) gains
+  double test_delay_s = 0;  // the true delay it was flown at
+  double test_lambda = 1;   // the failed rotor's effectiveness in the failure case (1: not flown)
+  std::string why;          // the first test the next larger fraction failed, or "" (1 passes)
+};
+
+// The rule for a compiled loop whose Gamma_theta is the full (3.23) gains
+// (its adaptive gains are scaled by the candidates). Cached per process by
+// everything the result depends on.
+GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& noise);
+
+// One candidate flown: "" when stable, else why not (the tests above).
+std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, double lambda,
+                           double duration_s);
+
+}  // namespace raven::vehicles
