@@ -1,19 +1,23 @@
 # Raven: adaptive flight control of quadrotor swarms on Bullet + FCL.
 #
 # One static library per folder. The dependency graph is acyclic and written
-# out here so it can be read at a glance (see ../shared/docs/design.md):
+# out here so it can be read at a glance (see ../shared/docs/design.md); each
+# line is a target's target_link_libraries, PUBLIC unless marked private:
 #
-#   raven_controllers : Eigen                      (pure control math)
-#   raven_formation   : Eigen                      (pure outer-loop math)
-#   raven_engine      : Eigen; Bullet, FCL private (world, collisions, logging)
-#   raven_vehicles    : raven_engine, raven_controllers
-#   raven_render      : raven_engine
-#   raven_scenario    : raven_vehicles, raven_formation, raven_engine (+ yaml-cpp)
-#   raven_sim         : raven_scenario, raven_render (+ nlohmann-json)
-#   raven_f16         : raven_controllers (+ NLopt)
-#   raven_experiments : raven_sim, raven_f16 (+ MPI)
-#   raven_cli, raven  : raven_experiments (+ CLI11)
-#   raven_python      : raven_experiments (+ pybind11, Python 3, numpy; optional: the `raven` Python module)
+#   raven_controllers    : Eigen                                  (pure control math)
+#   raven_formation      : Eigen                                  (pure outer-loop math)
+#   raven_engine         : Eigen, nlohmann-json; private Bullet, FCL (world, collisions, logging)
+#   raven_vehicles       : raven_engine, raven_controllers
+#   raven_render         : raven_engine, Eigen; private OSMesa, libpng, FreeType
+#   raven_scenario       : raven_vehicles, raven_formation, raven_engine; private yaml-cpp
+#   raven_sim            : raven_scenario, nlohmann-json          (never draws)
+#   raven_mission_render : raven_sim, raven_render                (a simulation meets the renderer)
+#   raven_f16            : raven_controllers; private NLopt, nlohmann-json
+#   raven_experiments    : raven_sim, raven_f16, raven_controllers;
+#                          private raven_mission_render, raven_render (+ MPI)
+#   raven_cli            : raven_experiments; private raven_mission_render, raven_render, CLI11
+#   raven                : raven_cli
+#   raven_python         : raven_experiments (+ pybind11, Python 3, numpy; optional: the `raven` Python module)
 # (worlds/CMakeLists.txt and ARCHITECTURE.md draw it.)
 cmake_minimum_required(VERSION 3.25)
 project(raven VERSION 0.1.0 LANGUAGES CXX)

@@ -30,6 +30,7 @@ if(RAVEN_FONT_FILE)
   set_property(SOURCE internal/text.cpp APPEND PROPERTY COMPILE_DEFINITIONS "RAVEN_FONT_FILE=\"${RAVEN_FONT_FILE}\"")
 endif()
 
-# Benchmark (not a test): simulate + render + encode frames per second.
-# Built with the worlds (it needs a simulation) from worlds/sim/mission_renderer.cpp's
-# `raven render --benchmark`; see render/README.md.
+# The benchmarks of render/bench/ (not tests; render/README.md): render_bench.sh
+# times `raven render` on mission60.yaml. The anti-aliasing quality bench flies
+# that mission, so it is built with the mission renderer
+# (worlds/mission_render/bench/aa_quality.cpp); nothing here needs a simulation.

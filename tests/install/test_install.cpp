@@ -64,11 +64,13 @@ TEST(Install, LaysOutTheCommandLibrariesHeadersWorldsAndTunedParameters) {
   ASSERT_NO_FATAL_FAILURE(InstallInto(p));
   EXPECT_TRUE(fs::is_regular_file(Exe(p)));
   for (const char* lib : {"raven_controllers", "raven_formation", "raven_engine", "raven_vehicles", "raven_render",
-                          "raven_scenario", "raven_sim", "raven_f16", "raven_experiments", "raven_cli"})
+                          "raven_scenario", "raven_sim", "raven_mission_render", "raven_f16", "raven_experiments",
+                          "raven_cli"})
     EXPECT_TRUE(fs::is_regular_file(p + "/" RAVEN_INSTALL_LIBDIR "/lib" + std::string(lib) + ".a")) << lib;
   // Headers under the paths they are included by; internal/ ones and f16's search.h (NLopt) stay out.
   for (const char* folder : {"controllers", "formation", "engine", "vehicles", "render", "worlds/scenario",
-                             "worlds/sim", "worlds/experiments", "worlds/experiments/f16", "worlds/cli"})
+                             "worlds/sim", "worlds/mission_render", "worlds/experiments", "worlds/experiments/f16",
+                             "worlds/cli"})
     for (const std::string& h : PublicHeaders(folder)) {
       const bool private_header = h == "worlds/experiments/f16/search.h";
       EXPECT_EQ(fs::is_regular_file(p + "/include/" + h), !private_header) << h;

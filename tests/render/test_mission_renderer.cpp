@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "worlds/experiments/compare.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/simulation.h"
 

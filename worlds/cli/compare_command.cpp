@@ -22,7 +22,7 @@
 #include "worlds/cli/commands.h"
 #include "worlds/cli/internal/common.h"
 #include "worlds/experiments/compare.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 #include "worlds/sim/simulation.h"
 
 namespace raven::worlds {

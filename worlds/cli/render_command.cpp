@@ -19,7 +19,7 @@
 #include "render/video.h"
 #include "engine/log.h"
 #include "worlds/cli/internal/common.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 #include "vehicles/rotor.h"
 #include "worlds/sim/simulation.h"
 

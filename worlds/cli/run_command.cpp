@@ -11,7 +11,7 @@
 #include "worlds/cli/commands.h"
 #include "worlds/cli/internal/common.h"
 #include "worlds/scenario/scenario.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 #include "worlds/sim/reproduce.h"
 #include "worlds/sim/simulation.h"
 

@@ -6,8 +6,11 @@ add_subdirectory(f16)
 add_library(raven_experiments STATIC compare.cpp sweep_grid.cpp sweep_rows.cpp sweep_point.cpp sweep_regions.cpp
   sweep_runner.cpp bench.cpp analysis.cpp data_paths.cpp)
 raven_library(raven_experiments)
+# Their headers name simulations only; the figures of a sweep (plot_sweep),
+# gnuplot runs and the videos of `raven bench` are inside the .cpp files.
 target_link_libraries(raven_experiments
-  PUBLIC raven_sim raven_f16 raven_controllers)
+  PUBLIC raven_sim raven_f16 raven_controllers
+  PRIVATE raven_mission_render raven_render)
 # Where the built-in worlds and the F-16's tuned parameters are read from is
 # found at run time (data_paths.h); only the installed layout is compiled in,
 # as a path relative to the binary (cmake/RavenInstall.cmake), never a source path.

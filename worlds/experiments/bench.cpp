@@ -33,7 +33,7 @@
 #include "worlds/sim/simulation.h"
 #include "worlds/experiments/sweep.h"
 #include "render/video.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 
 namespace raven::worlds {
 namespace {

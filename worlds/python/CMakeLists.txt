@@ -71,7 +71,7 @@ target_link_libraries(raven_python PRIVATE raven_experiments)
 # The static libraries linked into the module are compiled as position-
 # independent code (for every user of them: the results stay bit-identical,
 # the golden test checks it).
-set_target_properties(raven_experiments raven_f16 raven_sim raven_scenario raven_render raven_vehicles
+set_target_properties(raven_experiments raven_f16 raven_mission_render raven_sim raven_scenario raven_render raven_vehicles
                       raven_engine raven_formation raven_controllers PROPERTIES POSITION_INDEPENDENT_CODE ON)
 configure_file(raven/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/raven/__init__.py COPYONLY)
 

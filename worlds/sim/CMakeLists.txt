@@ -1,6 +1,7 @@
 # raven_sim: a compiled scenario stepped at a fixed dt (simulation.h), the
-# state watchdog, flight metrics, run outputs and their reproduction, and
-# the observer that renders a mission while it flies.
+# state watchdog, flight metrics, run outputs and their reproduction. It
+# never draws: the observer that renders a mission while it flies is
+# raven_mission_render (../mission_render/).
 
 # The build's git hash, recorded in every run summary: regenerated on every
 # build, rewritten only when it changes.
@@ -12,16 +13,10 @@ add_custom_target(raven_build_hash
   COMMENT "Recording the build's git hash")
 
 add_library(raven_sim STATIC simulation.cpp compile.cpp step.cpp control.cpp failures.cpp rotors.cpp
-  crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp mission_renderer.cpp hover_noise.cpp
+  crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp hover_noise.cpp
   ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_sim raven_build_hash)
 raven_library(raven_sim)
 target_link_libraries(raven_sim
-  PUBLIC raven_scenario raven_render nlohmann_json::nlohmann_json)
+  PUBLIC raven_scenario nlohmann_json::nlohmann_json)
 
-# Benchmark (not a test): quality (edge error against a supersampled
-# reference) and render cost of the anti-aliasing modes on frames of
-# render/bench/mission60.yaml; see render/README.md.
-add_executable(raven_aa_quality ${PROJECT_SOURCE_DIR}/render/bench/aa_quality.cpp)
-target_link_libraries(raven_aa_quality PRIVATE raven_sim)
-target_compile_definitions(raven_aa_quality PRIVATE RAVEN_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

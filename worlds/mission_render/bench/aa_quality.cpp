@@ -10,7 +10,7 @@
 // simulation and encoding excluded). With OUT_DIR, also writes one frame
 // per camera and mode, with the overlay, as PNG.
 //
-//   build/worlds/sim/raven_aa_quality [WORLD.yaml] [OUT_DIR] [--size 1280x720]
+//   build/worlds/mission_render/raven_aa_quality [WORLD.yaml] [OUT_DIR] [--size 1280x720]
 #include <time.h>
 
 #include <chrono>
@@ -26,7 +26,7 @@
 #include "render/camera.h"
 #include "render/image.h"
 #include "render/renderer.h"
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 #include "worlds/sim/simulation.h"
 
 using namespace raven;

@@ -1,4 +1,4 @@
-#include "worlds/sim/mission_renderer.h"
+#include "worlds/mission_render/mission_renderer.h"
 
 #include <algorithm>
 #include <chrono>
