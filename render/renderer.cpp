@@ -154,6 +154,9 @@ struct Renderer::Impl {
     if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h))
       throw std::runtime_error("OSMesaMakeCurrent failed");
   }
+  // The first and the last pass of a frame (Renderer::render).
+  void begin_frame(const Palette& pal, const Camera& camera) const;
+  void read_back(AntiAliasing aa);
 };
 
 Renderer::Renderer(const RendererOptions& opts) : opts_(opts), impl_(std::make_unique<Impl>()) {
@@ -323,89 +326,86 @@ double ScaleBarM(double px_per_m, int width) {
 
 int OverlayFontPx(int height) { return std::max(11, static_cast<int>(std::lround(height / 40.0))); }
 
-const Image& Renderer::render(const Scene& scene, const FrameState& state, const Camera& camera,
-                              const std::string& camera_label) {
-  Impl& m = *impl_;
-  const Palette& pal = opts_.palette;
-  m.make_current();
-  const Draw d{m.list_cylinder, m.list_cube, m.list_circle, m.list_disk};
-  const double px_scale = m.h / 720.0;  // line widths follow the frame height
+namespace {
 
-  glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
-  glViewport(0, 0, m.w, m.h);
-  glClearColor(pal.background[0], pal.background[1], pal.background[2], 0.0f);  // id 0
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
-  if (m.samples > 0) glEnable(GL_MULTISAMPLE);
-  // Multisampling smooths lines too; GL_LINE_SMOOTH costs llvmpipe a slow path.
-  if (m.samples > 0) glDisable(GL_LINE_SMOOTH); else glEnable(GL_LINE_SMOOTH);
-  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_CONSTANT_ALPHA, GL_ZERO);
-  SurfaceIds ids;
+// The specular colour of the vehicles' bodies, and black (no light of a kind).
+const GLfloat kSpecular[4] = {0.25f, 0.25f, 0.25f, 1.0f};
+const GLfloat kBlack[4] = {0, 0, 0, 1};
 
-  glMatrixMode(GL_PROJECTION);
-  const Eigen::Matrix4d P = camera.projection(static_cast<double>(m.w) / m.h);
-  glLoadMatrixd(P.data());
-  glMatrixMode(GL_MODELVIEW);
-  const Eigen::Matrix4d V = camera.view();
-  glLoadMatrixd(V.data());
+// What the passes of one frame read, and the surface ids they hand out.
+struct Pass {
+  const Scene& scene;
+  const FrameState& state;
+  const Camera& camera;
+  const Palette& pal;
+  const Draw& d;
+  SurfaceIds& ids;
+  double px_scale;  // line widths follow the frame height
+  size_t nv;        // vehicles with both a geometry and a frame
+  double hx, hy;    // half the room's x and y extent [m]
+};
 
-  // One key light from above and to the side (set in world coordinates) and a weak fill.
+// A vehicle's colour, darkened when it is down or crashed.
+Rgb BaseColour(const VehicleGeom& g, const VehicleFrame& v) {
+  return (v.crashed || v.down) ? (0.45f * g.colour).eval() : g.colour;
+}
+
+// One key light from above and to the side (set in world coordinates) and a weak fill.
+void SetUpLights() {
   const GLfloat key_dir[4] = {static_cast<GLfloat>(kKeyLight.x()), static_cast<GLfloat>(kKeyLight.y()),
                               static_cast<GLfloat>(kKeyLight.z()), 0.0f};
   const GLfloat fill_dir[4] = {-0.5f, 0.6f, 0.3f, 0.0f};
   const GLfloat ambient[4] = {0.30f, 0.30f, 0.30f, 1.0f};
   const GLfloat key[4] = {0.72f, 0.72f, 0.70f, 1.0f};
   const GLfloat fill[4] = {0.18f, 0.18f, 0.20f, 1.0f};
-  const GLfloat zero[4] = {0, 0, 0, 1};
-  const GLfloat spec[4] = {0.25f, 0.25f, 0.25f, 1.0f};
   glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
   glLightfv(GL_LIGHT0, GL_POSITION, key_dir);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, key);
-  glLightfv(GL_LIGHT0, GL_SPECULAR, spec);
-  glLightfv(GL_LIGHT0, GL_AMBIENT, zero);
+  glLightfv(GL_LIGHT0, GL_SPECULAR, kSpecular);
+  glLightfv(GL_LIGHT0, GL_AMBIENT, kBlack);
   glLightfv(GL_LIGHT1, GL_POSITION, fill_dir);
   glLightfv(GL_LIGHT1, GL_DIFFUSE, fill);
-  glLightfv(GL_LIGHT1, GL_SPECULAR, zero);
-  glLightfv(GL_LIGHT1, GL_AMBIENT, zero);
+  glLightfv(GL_LIGHT1, GL_SPECULAR, kBlack);
+  glLightfv(GL_LIGHT1, GL_AMBIENT, kBlack);
   glEnable(GL_LIGHT0);
   glEnable(GL_LIGHT1);
   glEnable(GL_NORMALIZE);
   glEnable(GL_COLOR_MATERIAL);
   glColorMaterial(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE);
-  glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, zero);
+  glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, kBlack);
   glShadeModel(GL_SMOOTH);
+}
 
-  const Eigen::Vector3d R = scene.room_m;
-  const double hx = 0.5 * R.x(), hy = 0.5 * R.y();
-
-  // Floor, with a polygon offset so the grid lines lie cleanly on it.
+// Floor, with a polygon offset so the grid lines lie cleanly on it.
+void DrawFloor(const Pass& p) {
   glEnable(GL_LIGHTING);
   glEnable(GL_POLYGON_OFFSET_FILL);
   glPolygonOffset(1.0f, 1.0f);
-  Colour(pal.floor, ids.next());
+  Colour(p.pal.floor, p.ids.next());
   glBegin(GL_QUADS);
   glNormal3d(0, 0, 1);
-  glVertex3d(-hx, -hy, 0);
-  glVertex3d(hx, -hy, 0);
-  glVertex3d(hx, hy, 0);
-  glVertex3d(-hx, hy, 0);
+  glVertex3d(-p.hx, -p.hy, 0);
+  glVertex3d(p.hx, -p.hy, 0);
+  glVertex3d(p.hx, p.hy, 0);
+  glVertex3d(-p.hx, p.hy, 0);
   glEnd();
   glDisable(GL_POLYGON_OFFSET_FILL);
+}
 
-  // With one sample per pixel the lines are drawn smooth, which needs
-  // blending: without it their coverage is written opaque and they come out
-  // about a pixel wider than they are (alpha is 1 otherwise, so blending
-  // changes nothing under multisampling).
+// The floor grid, every 0.5 m and stronger every 1 m. With one sample per
+// pixel the lines are drawn smooth, which needs blending: without it their
+// coverage is written opaque and they come out about a pixel wider than
+// they are (alpha is 1 otherwise, so blending changes nothing under
+// multisampling).
+void DrawGrid(const Pass& p) {
+  const double hx = p.hx, hy = p.hy;
   glDisable(GL_LIGHTING);
   glEnable(GL_BLEND);
   LinesKeepIds(true);
   for (int major = 0; major < 2; ++major) {
     const double step = major ? 1.0 : 0.5;
-    glLineWidth(static_cast<float>((major ? 1.6 : 1.0) * px_scale));
-    Colour(major ? pal.grid : (0.5f * (pal.grid + pal.floor)).eval());
+    glLineWidth(static_cast<float>((major ? 1.6 : 1.0) * p.px_scale));
+    Colour(major ? p.pal.grid : (0.5f * (p.pal.grid + p.pal.floor)).eval());
     glBegin(GL_LINES);
     for (double x = -std::floor(hx / step) * step; x <= hx + 1e-9; x += step) {
       if (!major && std::abs(std::remainder(x, 1.0)) < 1e-9) continue;
@@ -422,117 +422,125 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   LinesKeepIds(false);
   glDisable(GL_BLEND);
   glEnable(GL_LIGHTING);
+}
 
-  // Walls: only those not behind the camera, so the room stays open to view.
-  if (scene.walls) {
-    const double t = 0.06;
-    const Eigen::Vector3d look = camera.target_W - camera.eye_W;
-    struct W {
-      Eigen::Vector3d n_in, c, size;
-    } walls[4] = {
-        {{1, 0, 0}, {-hx - t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
-        {{-1, 0, 0}, {hx + t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
-        {{0, 1, 0}, {0, -hy - t / 2, R.z() / 2}, {R.x(), t, R.z()}},
-        {{0, -1, 0}, {0, hy + t / 2, R.z() / 2}, {R.x(), t, R.z()}},
-    };
-    for (const W& w : walls)
-      if (look.normalized().dot(w.n_in) <= 1e-6) {
-        Colour(pal.wall, ids.next());
-        d.box(w.c, w.size);
-      }
-  }
+// Walls: only those not behind the camera, so the room stays open to view.
+void DrawWalls(const Pass& p) {
+  if (!p.scene.walls) return;
+  const Eigen::Vector3d R = p.scene.room_m;
+  const double hx = p.hx, hy = p.hy;
+  const double t = 0.06;
+  const Eigen::Vector3d look = p.camera.target_W - p.camera.eye_W;
+  struct W {
+    Eigen::Vector3d n_in, c, size;
+  } walls[4] = {
+      {{1, 0, 0}, {-hx - t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
+      {{-1, 0, 0}, {hx + t / 2, 0, R.z() / 2}, {t, R.y() + 2 * t, R.z()}},
+      {{0, 1, 0}, {0, -hy - t / 2, R.z() / 2}, {R.x(), t, R.z()}},
+      {{0, -1, 0}, {0, hy + t / 2, R.z() / 2}, {R.x(), t, R.z()}},
+  };
+  for (const W& w : walls)
+    if (look.normalized().dot(w.n_in) <= 1e-6) {
+      Colour(p.pal.wall, p.ids.next());
+      p.d.box(w.c, w.size);
+    }
+}
 
-  // Obstacles.
-  for (const ObstacleGeom& o : scene.obstacles) {
+void DrawObstacles(const Pass& p) {
+  for (const ObstacleGeom& o : p.scene.obstacles) {
     if (o.type == ObstacleGeom::Type::kPillar) {
-      Colour(pal.pillar, ids.next());
-      d.cyl(o.position_m, o.radius_m, o.height_m);
+      Colour(p.pal.pillar, p.ids.next());
+      p.d.cyl(o.position_m, o.radius_m, o.height_m);
     } else {
-      Colour(pal.box, ids.next());
-      d.box(o.position_m, o.size_m);
+      Colour(p.pal.box, p.ids.next());
+      p.d.box(o.position_m, o.size_m);
     }
   }
+}
 
-  // Vehicles (opaque parts).
-  const size_t nv = std::min(scene.vehicles.size(), state.vehicles.size());
-  for (size_t i = 0; i < nv; ++i) {
-    const VehicleGeom& g = scene.vehicles[i];
-    const VehicleFrame& v = state.vehicles[i];
-    const Rgb base = (v.crashed || v.down) ? (0.45f * g.colour).eval() : g.colour;
+// The opaque parts of the vehicles: body, arms, motors (a failed rotor's motor is red).
+void DrawVehicleBodies(const Pass& p) {
+  for (size_t i = 0; i < p.nv; ++i) {
+    const VehicleGeom& g = p.scene.vehicles[i];
+    const VehicleFrame& v = p.state.vehicles[i];
+    const Rgb base = BaseColour(g, v);
     glPushMatrix();
     const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
     glMultMatrixd(T.data());
     const double bh = std::max(0.02, 0.6 * g.body_height_m);
     const double bw = std::max(0.06, 0.6 * g.arm_m);
-    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, spec);
+    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, kSpecular);
     glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS, 40.0f);
-    Colour(base, ids.next());
-    d.box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(bw, bw, bh));
-    Colour(0.75f * base, ids.next());
+    Colour(base, p.ids.next());
+    p.d.box(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(bw, bw, bh));
+    Colour(0.75f * base, p.ids.next());
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d hub = g.hubs_B[k];
       const Eigen::Vector3d mid = 0.5 * hub;
       const double len = hub.norm();
       const Eigen::Vector3d size = std::abs(hub.x()) > std::abs(hub.y()) ? Eigen::Vector3d(len, 0.022, 0.018)
                                                                          : Eigen::Vector3d(0.022, len, 0.018);
-      d.box(mid, size);
+      p.d.box(mid, size);
     }
-    // Motors; a failed rotor's motor and disk are red.
     for (int k = 0; k < 4; ++k) {
       const bool failed = v.lambda[k] < 1.0;
-      Colour(failed ? pal.failed_rotor : Rgb(0.18f, 0.18f, 0.2f), ids.next());
-      d.cyl(g.hubs_B[k] - Eigen::Vector3d(0, 0, 0.01), 0.02, 0.04);
+      Colour(failed ? p.pal.failed_rotor : Rgb(0.18f, 0.18f, 0.2f), p.ids.next());
+      p.d.cyl(g.hubs_B[k] - Eigen::Vector3d(0, 0, 0.01), 0.02, 0.04);
     }
-    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, zero);
+    glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, kBlack);
     glPopMatrix();
   }
+}
 
-  // Drop shadows: each vehicle flattened onto the floor along the key light,
-  // so a shadow lies further from its vehicle the higher it flies and right
-  // under one on the floor. Every shadow fragment lies in the one plane
-  // z = 3 mm: with GL_LESS and depth writes on, a floor pixel is darkened
-  // once however the shadows (and a vehicle's own parts) overlap. Clipped to
-  // the floor.
-  {
-    const Eigen::Matrix4d S = ShadowMatrix(0.003);
-    const GLdouble planes[4][4] = {{1, 0, 0, hx}, {-1, 0, 0, hx}, {0, 1, 0, hy}, {0, -1, 0, hy}};
-    for (int k = 0; k < 4; ++k) {
-      glClipPlane(GL_CLIP_PLANE0 + k, planes[k]);
-      glEnable(GL_CLIP_PLANE0 + k);
-    }
-    glDisable(GL_LIGHTING);
-    glDisable(GL_CULL_FACE);
-    glEnable(GL_BLEND);
-    glDepthFunc(GL_LESS);
-    Colour(pal.shadow, 0.38f);
-    ids.next_blended();  // one for all shadows: they darken the floor once where they overlap
-    for (size_t i = 0; i < nv; ++i) {
-      glPushMatrix();
-      glMultMatrixd(S.data());
-      const Eigen::Matrix4d T = Pose(state.vehicles[i].p_W, state.vehicles[i].q_WB);
-      glMultMatrixd(T.data());
-      EmitSilhouette(d, scene.vehicles[i]);
-      glPopMatrix();
-    }
-    glDepthFunc(GL_LEQUAL);
-    for (int k = 0; k < 4; ++k) glDisable(GL_CLIP_PLANE0 + k);
-    glDisable(GL_BLEND);
-    glEnable(GL_CULL_FACE);
-    glEnable(GL_LIGHTING);
+// Drop shadows: each vehicle flattened onto the floor along the key light,
+// so a shadow lies further from its vehicle the higher it flies and right
+// under one on the floor. Every shadow fragment lies in the one plane
+// z = 3 mm: with GL_LESS and depth writes on, a floor pixel is darkened
+// once however the shadows (and a vehicle's own parts) overlap. Clipped to
+// the floor.
+void DrawShadows(const Pass& p) {
+  const Eigen::Matrix4d S = ShadowMatrix(0.003);
+  const GLdouble planes[4][4] = {{1, 0, 0, p.hx}, {-1, 0, 0, p.hx}, {0, 1, 0, p.hy}, {0, -1, 0, p.hy}};
+  for (int k = 0; k < 4; ++k) {
+    glClipPlane(GL_CLIP_PLANE0 + k, planes[k]);
+    glEnable(GL_CLIP_PLANE0 + k);
   }
+  glDisable(GL_LIGHTING);
+  glDisable(GL_CULL_FACE);
+  glEnable(GL_BLEND);
+  glDepthFunc(GL_LESS);
+  Colour(p.pal.shadow, 0.38f);
+  p.ids.next_blended();  // one for all shadows: they darken the floor once where they overlap
+  for (size_t i = 0; i < p.nv; ++i) {
+    glPushMatrix();
+    glMultMatrixd(S.data());
+    const Eigen::Matrix4d T = Pose(p.state.vehicles[i].p_W, p.state.vehicles[i].q_WB);
+    glMultMatrixd(T.data());
+    EmitSilhouette(p.d, p.scene.vehicles[i]);
+    glPopMatrix();
+  }
+  glDepthFunc(GL_LEQUAL);
+  for (int k = 0; k < 4; ++k) glDisable(GL_CLIP_PLANE0 + k);
+  glDisable(GL_BLEND);
+  glEnable(GL_CULL_FACE);
+  glEnable(GL_LIGHTING);
+}
 
-  // Translucent things: trails, command markers, rotor disks.
+// The first translucent things: each vehicle's trail, fading toward its
+// oldest point, and its commanded waypoint (a ring and a cross, with a drop
+// line to the floor). Leaves blending on, depth writes, lighting and culling
+// off for the translucent passes after it.
+void DrawTrailsAndCommands(const Pass& p) {
   glEnable(GL_BLEND);
   glDepthMask(GL_FALSE);
   glDisable(GL_LIGHTING);
   glDisable(GL_CULL_FACE);
   LinesKeepIds(true);
-  for (size_t i = 0; i < nv; ++i) {
-    const VehicleGeom& g = scene.vehicles[i];
-    const VehicleFrame& v = state.vehicles[i];
-    // Trail, fading toward its oldest point.
+  for (size_t i = 0; i < p.nv; ++i) {
+    const VehicleGeom& g = p.scene.vehicles[i];
+    const VehicleFrame& v = p.state.vehicles[i];
     if (v.trail_W.size() >= 2) {
-      glLineWidth(static_cast<float>(2.5 * px_scale));
+      glLineWidth(static_cast<float>(2.5 * p.px_scale));
       glBegin(GL_LINE_STRIP);
       const double n = static_cast<double>(v.trail_W.size() - 1);
       for (size_t k = 0; k < v.trail_W.size(); ++k) {
@@ -541,12 +549,11 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       }
       glEnd();
     }
-    // Commanded waypoint: a ring and a cross, with a drop line to the floor.
     if (v.show_command) {
       const Eigen::Vector3d c = v.command_W;
-      glLineWidth(static_cast<float>(2.0 * px_scale));
+      glLineWidth(static_cast<float>(2.0 * p.px_scale));
       Colour(Lighten(g.colour, 0.5f), 0.95f);
-      d.flat(d.circle, c, 0.12);
+      p.d.flat(p.d.circle, c, 0.12);
       const double s = 0.07;
       glBegin(GL_LINES);
       glVertex3d(c.x() - s, c.y(), c.z());
@@ -556,7 +563,7 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       glVertex3d(c.x(), c.y(), c.z() - s);
       glVertex3d(c.x(), c.y(), c.z() + s);
       glEnd();
-      glLineWidth(static_cast<float>(1.0 * px_scale));
+      glLineWidth(static_cast<float>(1.0 * p.px_scale));
       Colour(Lighten(g.colour, 0.5f), 0.35f);
       glBegin(GL_LINES);
       glVertex3d(c.x(), c.y(), c.z());
@@ -564,44 +571,50 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
       glEnd();
     }
   }
-  // Rotor disks last, in the body frame.
   LinesKeepIds(false);
+}
+
+// Rotor disks, translucent and lit, in the body frame; a failed rotor's is red.
+void DrawRotorDisks(const Pass& p) {
   glEnable(GL_LIGHTING);
-  for (size_t i = 0; i < nv; ++i) {
-    const VehicleGeom& g = scene.vehicles[i];
-    const VehicleFrame& v = state.vehicles[i];
-    const Rgb base = (v.crashed || v.down) ? (0.45f * g.colour).eval() : g.colour;
+  for (size_t i = 0; i < p.nv; ++i) {
+    const VehicleGeom& g = p.scene.vehicles[i];
+    const VehicleFrame& v = p.state.vehicles[i];
+    const Rgb base = BaseColour(g, v);
     glPushMatrix();
     const Eigen::Matrix4d T = Pose(v.p_W, v.q_WB);
     glMultMatrixd(T.data());
     for (int k = 0; k < 4; ++k) {
       const bool failed = v.lambda[k] < 1.0;
-      if (failed) Colour(pal.failed_rotor, 0.85f);
+      if (failed) Colour(p.pal.failed_rotor, 0.85f);
       else Colour(Lighten(base, 0.35f), 0.45f);
-      ids.next_blended();
-      d.flat(d.disk, g.hubs_B[k] + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
+      p.ids.next_blended();
+      p.d.flat(p.d.disk, g.hubs_B[k] + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
     }
     glPopMatrix();
   }
   glDisable(GL_LIGHTING);
+}
 
-  // Over everything (no depth test), so nothing hides them: a ring and cross
-  // where a collision or a crash happened, fading, and a cross over each
-  // vehicle that is down.
+// Over everything (no depth test), so nothing hides them: a ring and cross
+// where a collision or a crash happened, fading, and a cross over each
+// vehicle that is down. Ends the translucent passes: depth test and writes
+// back on, blending off.
+void DrawMarks(const Pass& p) {
   glDisable(GL_DEPTH_TEST);
-  const float mark_w = static_cast<float>(std::max(2.0, 3.0 * px_scale));
+  const float mark_w = static_cast<float>(std::max(2.0, 3.0 * p.px_scale));
   glLineWidth(mark_w);
-  for (const ContactMark& k : state.contacts) {
+  for (const ContactMark& k : p.state.contacts) {
     const float a = std::clamp(k.strength, 0.0f, 1.0f);
     if (a <= 0.0f) continue;
     const Eigen::Vector3d& c = k.p_W;
-    Colour(pal.contact, 0.2f * a);
-    ids.next_blended();
-    d.flat(d.disk, c, kContactRingM);
+    Colour(p.pal.contact, 0.2f * a);
+    p.ids.next_blended();
+    p.d.flat(p.d.disk, c, kContactRingM);
     LinesKeepIds(true);
-    Colour(pal.contact, a);
+    Colour(p.pal.contact, a);
     glLineWidth(1.5f * mark_w);
-    d.flat(d.circle, c, kContactRingM);
+    p.d.flat(p.d.circle, c, kContactRingM);
     glLineWidth(mark_w);
     const double q = 0.5 * kContactRingM;
     glBegin(GL_LINES);
@@ -617,12 +630,12 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   for (int pass = 0; pass < 2; ++pass) {
     glLineWidth(pass == 0 ? 2.0f * mark_w : mark_w);
     if (pass == 0) Colour(Rgb(0, 0, 0), 0.8f);
-    else Colour(pal.text, 1.0f);
+    else Colour(p.pal.text, 1.0f);
     glBegin(GL_LINES);
-    for (size_t i = 0; i < nv; ++i) {
-      const VehicleFrame& v = state.vehicles[i];
+    for (size_t i = 0; i < p.nv; ++i) {
+      const VehicleFrame& v = p.state.vehicles[i];
       if (!v.down && !v.crashed) continue;
-      const double r = 0.8 * Reach(scene.vehicles[i]) / std::sqrt(2.0);
+      const double r = 0.8 * Reach(p.scene.vehicles[i]) / std::sqrt(2.0);
       const Eigen::Vector3d c = v.p_W + Eigen::Vector3d(0, 0, 0.05);
       glVertex3d(c.x() - r, c.y() - r, c.z());
       glVertex3d(c.x() + r, c.y() + r, c.z());
@@ -636,111 +649,197 @@ const Image& Renderer::render(const Scene& scene, const FrameState& state, const
   glEnable(GL_DEPTH_TEST);
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
+}
 
-  // Resolve the multisampled frame into OSMesa's buffer and read it top-down.
-  if (m.fbo) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, m.fbo);
+// The sizes of the overlay: font, line height, padding, the margin kept
+// inside the frame (so tiles composed side by side do not run into each
+// other), and the camera's right in the world.
+struct Overlay {
+  int px, lh, pad, margin;
+  Eigen::Vector3d right;
+};
+
+// A label with name and altitude beside each vehicle.
+void DrawVehicleLabels(Image& img, const Pass& p, const Overlay& o) {
+  const int lpx = std::max(10, o.px * 4 / 5), llh = TextHeight(lpx);
+  for (size_t i = 0; i < p.nv; ++i) {
+    const VehicleGeom& g = p.scene.vehicles[i];
+    const VehicleFrame& v = p.state.vehicles[i];
+    const auto c = ProjectToPixel(p.camera, v.p_W, img.width, img.height);
+    const auto e = ProjectToPixel(p.camera, v.p_W + Reach(g) * o.right, img.width, img.height);
+    if (!c || !e) continue;
+    const std::string label = AltitudeLabel(g, v);
+    const int tw = TextWidth(label, lpx);
+    int x = static_cast<int>(std::lround(e->x())) + o.pad;
+    if (x + tw > img.width - o.margin) x = static_cast<int>(std::lround(2.0 * c->x() - e->x())) - o.pad - tw;
+    const int y = static_cast<int>(std::lround(c->y())) - llh / 2;
+    FillRect(img, x - 2, y, tw + 4, llh, Rgb(0, 0, 0), 0.40f);
+    DrawText(img, x, y, label, lpx, (v.down || v.crashed) ? p.pal.alert : Lighten(g.colour, 0.45f).eval());
+  }
+}
+
+// A scale bar, bottom left, in top-down (orthographic) views.
+void DrawScaleBar(Image& img, const Pass& p, const Overlay& o) {
+  if (!p.camera.orthographic) return;
+  const auto a = ProjectToPixel(p.camera, p.camera.target_W, img.width, img.height);
+  const auto b = ProjectToPixel(p.camera, p.camera.target_W + o.right, img.width, img.height);
+  if (!a || !b) return;
+  const int px = o.px, lh = o.lh, pad = o.pad, margin = o.margin;
+  const double ppm = (*b - *a).norm();
+  const double len_m = ScaleBarM(ppm, img.width);
+  const int len = static_cast<int>(std::lround(len_m * ppm)), th = std::max(2, px / 6);
+  const std::string label = engine::Significant(len_m, 3) + " m";
+  const int tw = TextWidth(label, px);
+  const int x0 = margin + pad, ybar = img.height - margin - pad - th;
+  const int top = ybar - 2 * th - lh;
+  FillRect(img, margin, top - pad, std::max(len, tw) + 2 * pad, ybar + th + pad - (top - pad), Rgb(0, 0, 0), 0.45f);
+  FillRect(img, x0, ybar, len, th, p.pal.text);
+  FillRect(img, x0, ybar - 2 * th, th, 3 * th, p.pal.text);
+  FillRect(img, x0 + len - th, ybar - 2 * th, th, 3 * th, p.pal.text);
+  DrawText(img, x0 + (len - tw) / 2, top, label, px, p.pal.text);
+}
+
+// Title and time top-left, the camera and the event lines below; returns the
+// block's width.
+int DrawTitleBlock(Image& img, const Pass& p, const Overlay& o, const std::string& camera_label) {
+  std::vector<std::string> left;
+  left.push_back(p.scene.title + "   t = " + Fixed(p.state.t_s, 2) + " s");
+  if (!camera_label.empty()) left.push_back("camera: " + camera_label);
+  for (const std::string& l : p.state.overlay) left.push_back(l);
+  int wmax = 0;
+  for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, o.px));
+  const int left_w = wmax + 2 * o.pad;
+  FillRect(img, o.margin, o.margin, left_w, static_cast<int>(left.size()) * o.lh + 2 * o.pad, Rgb(0, 0, 0), 0.45f);
+  for (size_t k = 0; k < left.size(); ++k)
+    DrawText(img, o.margin + o.pad, o.margin + o.pad + static_cast<int>(k) * o.lh, left[k], o.px, p.pal.text);
+  return left_w;
+}
+
+// The legend (colour, name, failed rotors' λ, down or crashed) top-right,
+// or bottom-right when the frame is too narrow for it beside the title
+// block of width left_w.
+void DrawLegend(Image& img, const Pass& p, const Overlay& o, int left_w) {
+  const int px = o.px, lh = o.lh, pad = o.pad, margin = o.margin;
+  std::vector<std::string> legend;
+  for (size_t i = 0; i < p.nv; ++i) {
+    std::string l = p.scene.vehicles[i].name;
+    const VehicleFrame& v = p.state.vehicles[i];
+    for (int k = 0; k < 4; ++k)
+      if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " λ " + Fixed(v.lambda[k], 2);
+    if (v.crashed) l += "  crashed";
+    else if (v.down) l += "  down";
+    legend.push_back(l);
+  }
+  if (legend.empty()) return;
+  int lw = 0;
+  for (const auto& l : legend) lw = std::max(lw, TextWidth(l, px));
+  const int sw = std::max(6, px * 2 / 3);  // swatch
+  const int bw = lw + sw + 3 * pad, bh = static_cast<int>(legend.size()) * lh + 2 * pad;
+  const int x0 = img.width - margin - bw;
+  const int y0 = x0 >= margin + left_w + 2 * pad ? margin : img.height - margin - bh;
+  FillRect(img, x0, y0, bw, bh, Rgb(0, 0, 0), 0.45f);
+  for (size_t i = 0; i < legend.size(); ++i) {
+    const int y = y0 + pad + static_cast<int>(i) * lh;
+    FillRect(img, x0 + pad, y + (lh - sw) / 2, sw, sw, p.scene.vehicles[i].colour);
+    DrawText(img, x0 + 2 * pad + sw, y, legend[i], px,
+             (p.state.vehicles[i].down || p.state.vehicles[i].crashed) ? p.pal.alert : p.pal.text);
+  }
+}
+
+// The text drawn over the filtered frame: vehicle labels, scale bar, title
+// block and legend.
+void DrawOverlay(Image& img, const Pass& p, const std::string& camera_label) {
+  const int px = OverlayFontPx(img.height);
+  const Overlay o{px, TextHeight(px), std::max(3, px / 3), std::max(6, px / 2),
+                  (p.camera.target_W - p.camera.eye_W).cross(p.camera.up_W).normalized()};
+  DrawVehicleLabels(img, p, o);
+  DrawScaleBar(img, p, o);
+  const int left_w = DrawTitleBlock(img, p, o, camera_label);
+  DrawLegend(img, p, o, left_w);
+}
+
+}  // namespace
+
+// Clears the frame, sets the state every pass starts from, and loads the
+// camera's projection and view.
+void Renderer::Impl::begin_frame(const Palette& pal, const Camera& camera) const {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glViewport(0, 0, w, h);
+  glClearColor(pal.background[0], pal.background[1], pal.background[2], 0.0f);  // id 0
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  if (samples > 0) glEnable(GL_MULTISAMPLE);
+  // Multisampling smooths lines too; GL_LINE_SMOOTH costs llvmpipe a slow path.
+  if (samples > 0) glDisable(GL_LINE_SMOOTH); else glEnable(GL_LINE_SMOOTH);
+  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_CONSTANT_ALPHA, GL_ZERO);
+
+  glMatrixMode(GL_PROJECTION);
+  const Eigen::Matrix4d P = camera.projection(static_cast<double>(w) / h);
+  glLoadMatrixd(P.data());
+  glMatrixMode(GL_MODELVIEW);
+  const Eigen::Matrix4d V = camera.view();
+  glLoadMatrixd(V.data());
+}
+
+// Resolves the multisampled frame into OSMesa's buffer and reads it top-down
+// into `image`, through the edge filter under AntiAliasing::kFxaa.
+void Renderer::Impl::read_back(AntiAliasing aa) {
+  if (fbo) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-    glBlitFramebuffer(0, 0, m.w, m.h, 0, 0, m.w, m.h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
   }
   glFinish();
-  const size_t row = static_cast<size_t>(m.w) * 4;
-  if (opts_.aa == AntiAliasing::kFxaa) {
+  const size_t row = static_cast<size_t>(w) * 4;
+  if (aa == AntiAliasing::kFxaa) {
     // The edge filter on the 3-D scene, reading OSMesa's bottom-up buffer
     // top down; the overlay text is drawn afterwards and stays crisp.
-    FxaaFilter(&m.buffer[static_cast<size_t>(m.h - 1) * row], -static_cast<std::ptrdiff_t>(row), m.image.rgba.data(),
-               static_cast<std::ptrdiff_t>(row), m.w, m.h, m.filter_threads, /*alpha_ids=*/true);
+    FxaaFilter(&buffer[static_cast<size_t>(h - 1) * row], -static_cast<std::ptrdiff_t>(row), image.rgba.data(),
+               static_cast<std::ptrdiff_t>(row), w, h, filter_threads, /*alpha_ids=*/true);
   } else {
-    for (int y = 0; y < m.h; ++y)
-      std::memcpy(&m.image.rgba[static_cast<size_t>(y) * row], &m.buffer[static_cast<size_t>(m.h - 1 - y) * row], row);
-    for (size_t k = 3; k < m.image.rgba.size(); k += 4) m.image.rgba[k] = 255;
+    for (int y = 0; y < h; ++y)
+      std::memcpy(&image.rgba[static_cast<size_t>(y) * row], &buffer[static_cast<size_t>(h - 1 - y) * row], row);
+    for (size_t k = 3; k < image.rgba.size(); k += 4) image.rgba[k] = 255;
   }
+}
 
-  // Overlay: a label with name and altitude beside each vehicle, a scale bar
-  // in top-down views (bottom left), title and time top-left with the event
-  // lines below, the legend top-right (bottom-right when the frame is too
-  // narrow for both side by side). Everything is kept `margin` inside the
-  // frame, so tiles composed side by side do not run into each other.
-  if (opts_.overlay) {
-    const int px = OverlayFontPx(m.h);
-    const int lh = TextHeight(px), pad = std::max(3, px / 3), margin = std::max(6, px / 2);
-    const Eigen::Vector3d right = (camera.target_W - camera.eye_W).cross(camera.up_W).normalized();
+// A frame, pass by pass: the opaque scene, the drop shadows, the translucent
+// things, the marks over everything, then the image read back (and
+// filtered) and the overlay text drawn on it.
+const Image& Renderer::render(const Scene& scene, const FrameState& state, const Camera& camera,
+                              const std::string& camera_label) {
+  Impl& m = *impl_;
+  m.make_current();
+  const Draw d{m.list_cylinder, m.list_cube, m.list_circle, m.list_disk};
+  SurfaceIds ids;
+  Pass p{scene,
+         state,
+         camera,
+         opts_.palette,
+         d,
+         ids,
+         m.h / 720.0,
+         std::min(scene.vehicles.size(), state.vehicles.size()),
+         0.5 * scene.room_m.x(),
+         0.5 * scene.room_m.y()};
 
-    const int lpx = std::max(10, px * 4 / 5), llh = TextHeight(lpx);
-    for (size_t i = 0; i < nv; ++i) {
-      const VehicleGeom& g = scene.vehicles[i];
-      const VehicleFrame& v = state.vehicles[i];
-      const auto c = ProjectToPixel(camera, v.p_W, m.w, m.h);
-      const auto e = ProjectToPixel(camera, v.p_W + Reach(g) * right, m.w, m.h);
-      if (!c || !e) continue;
-      const std::string label = AltitudeLabel(g, v);
-      const int tw = TextWidth(label, lpx);
-      int x = static_cast<int>(std::lround(e->x())) + pad;
-      if (x + tw > m.w - margin) x = static_cast<int>(std::lround(2.0 * c->x() - e->x())) - pad - tw;
-      const int y = static_cast<int>(std::lround(c->y())) - llh / 2;
-      FillRect(m.image, x - 2, y, tw + 4, llh, Rgb(0, 0, 0), 0.40f);
-      DrawText(m.image, x, y, label, lpx, (v.down || v.crashed) ? pal.alert : Lighten(g.colour, 0.45f).eval());
-    }
-
-    if (camera.orthographic) {
-      const auto a = ProjectToPixel(camera, camera.target_W, m.w, m.h);
-      const auto b = ProjectToPixel(camera, camera.target_W + right, m.w, m.h);
-      if (a && b) {
-        const double ppm = (*b - *a).norm();
-        const double len_m = ScaleBarM(ppm, m.w);
-        const int len = static_cast<int>(std::lround(len_m * ppm)), th = std::max(2, px / 6);
-        const std::string label = engine::Significant(len_m, 3) + " m";
-        const int tw = TextWidth(label, px);
-        const int x0 = margin + pad, ybar = m.h - margin - pad - th;
-        const int top = ybar - 2 * th - lh;
-        FillRect(m.image, margin, top - pad, std::max(len, tw) + 2 * pad, ybar + th + pad - (top - pad), Rgb(0, 0, 0),
-                 0.45f);
-        FillRect(m.image, x0, ybar, len, th, pal.text);
-        FillRect(m.image, x0, ybar - 2 * th, th, 3 * th, pal.text);
-        FillRect(m.image, x0 + len - th, ybar - 2 * th, th, 3 * th, pal.text);
-        DrawText(m.image, x0 + (len - tw) / 2, top, label, px, pal.text);
-      }
-    }
-
-    std::vector<std::string> left;
-    left.push_back(scene.title + "   t = " + Fixed(state.t_s, 2) + " s");
-    if (!camera_label.empty()) left.push_back("camera: " + camera_label);
-    for (const std::string& l : state.overlay) left.push_back(l);
-    int wmax = 0;
-    for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, px));
-    const int left_w = wmax + 2 * pad;
-    FillRect(m.image, margin, margin, left_w, static_cast<int>(left.size()) * lh + 2 * pad, Rgb(0, 0, 0), 0.45f);
-    for (size_t k = 0; k < left.size(); ++k)
-      DrawText(m.image, margin + pad, margin + pad + static_cast<int>(k) * lh, left[k], px, pal.text);
-
-    std::vector<std::string> legend;
-    for (size_t i = 0; i < nv; ++i) {
-      std::string l = scene.vehicles[i].name;
-      const VehicleFrame& v = state.vehicles[i];
-      for (int k = 0; k < 4; ++k)
-        if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " λ " + Fixed(v.lambda[k], 2);
-      if (v.crashed) l += "  crashed";
-      else if (v.down) l += "  down";
-      legend.push_back(l);
-    }
-    if (!legend.empty()) {
-      int lw = 0;
-      for (const auto& l : legend) lw = std::max(lw, TextWidth(l, px));
-      const int sw = std::max(6, px * 2 / 3);  // swatch
-      const int bw = lw + sw + 3 * pad, bh = static_cast<int>(legend.size()) * lh + 2 * pad;
-      const int x0 = m.w - margin - bw;
-      // Side by side with the title block if there is room, else at the bottom.
-      const int y0 = x0 >= margin + left_w + 2 * pad ? margin : m.h - margin - bh;
-      FillRect(m.image, x0, y0, bw, bh, Rgb(0, 0, 0), 0.45f);
-      for (size_t i = 0; i < legend.size(); ++i) {
-        const int y = y0 + pad + static_cast<int>(i) * lh;
-        FillRect(m.image, x0 + pad, y + (lh - sw) / 2, sw, sw, scene.vehicles[i].colour);
-        DrawText(m.image, x0 + 2 * pad + sw, y, legend[i], px, (state.vehicles[i].down || state.vehicles[i].crashed)
-                                                               ? pal.alert : pal.text);
-      }
-    }
-  }
+  m.begin_frame(p.pal, camera);
+  SetUpLights();
+  DrawFloor(p);
+  DrawGrid(p);
+  DrawWalls(p);
+  DrawObstacles(p);
+  DrawVehicleBodies(p);
+  DrawShadows(p);
+  DrawTrailsAndCommands(p);
+  DrawRotorDisks(p);
+  DrawMarks(p);
+  m.read_back(opts_.aa);
+  if (opts_.overlay) DrawOverlay(m.image, p, camera_label);
   return m.image;
 }
 
