@@ -260,6 +260,336 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
   return marks;
 }
 
+namespace {
+
+// What the figures of one run read: the options, the time series, its time
+// column and file, the vehicles and the marked moments.
+struct Run {
+  const PlotOptions& o;
+  const Table& t;
+  int tc;                        // the time column
+  std::string data;              // timeseries.csv, absolute
+  std::vector<std::string> veh;  // vehicle names, in the simulation's order
+  std::vector<TimeMark> marks;
+  int col(const std::string& v, const std::string& q) const { return t.index(v + "." + q); }
+};
+
+// The figures drawn, in order, and "figure: why" for each left out.
+struct Figures {
+  std::vector<Figure> figs;
+  std::vector<std::string>& skipped;
+  void add(const Figure& f, const std::string& why_not) {
+    if (f.panels.empty()) skipped.push_back(why_not); else figs.push_back(f);
+  }
+};
+
+// The amplitude spectra of the thrusts, written beside the figures.
+struct Spectrum {
+  std::string file;
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> cols;
+};
+
+// Position or attitude against time, commands dashed (figs. 3-1, 3-2): one
+// panel per quantity q (label), each scaled by `scale`.
+void StateFigure(const Run& r, Figures& out, const std::string& name, const std::string& title,
+                 const std::vector<std::pair<std::string, std::string>>& qs, double scale) {
+  Figure f{name, title, {}, 1};
+  for (const auto& [q, label] : qs) {
+    Panel p;
+    p.ylabel = label;
+    for (size_t i = 0; i < r.veh.size(); ++i) {
+      const int c = r.col(r.veh[i], q);
+      if (c < 0) continue;
+      p.series.push_back({r.data, r.tc, c, scale, "", r.veh[i] + "." + q, VColour(static_cast<int>(i)), false, "", 7});
+      const int cc = r.col(r.veh[i], q + "_cmd");
+      if (cc >= 0)
+        p.series.push_back(
+            {r.data, r.tc, cc, scale, "", r.veh[i] + "." + q + "_cmd", VColour(static_cast<int>(i)), true, "", 7});
+    }
+    if (!p.series.empty()) f.panels.push_back(p);
+  }
+  out.add(f, name + ": no columns");
+}
+
+// The trajectory panel's obstacles and room, and x and y ranges that hold
+// the paths, the commands and the obstacles, with a margin.
+void TrajectorySetup(const Run& r, Panel& p) {
+  const PlotOptions& o = r.o;
+  int obj = 1;
+  for (const PlotCircle& c : o.obstacles)
+    p.setup.push_back("set object " + std::to_string(obj++) + " circle at " + Num(c.centre_m.x()) + "," +
+                      Num(c.centre_m.y()) + " size " + Num(c.radius_m) +
+                      " fc rgb '#dcbd80' fs solid 0.8 border lc rgb '#8a6d3b' front");
+  if (o.room_m.x() > 0)
+    p.setup.push_back("set object " + std::to_string(obj++) + " rect from " + Num(-o.room_m.x() / 2) + "," +
+                      Num(-o.room_m.y() / 2) + " to " + Num(o.room_m.x() / 2) + "," + Num(o.room_m.y() / 2) +
+                      " fs empty border lc rgb '#888888' back");
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  auto grow = [&](double x, double y, double rad) {
+    x0 = std::min(x0, x - rad), x1 = std::max(x1, x + rad), y0 = std::min(y0, y - rad), y1 = std::max(y1, y + rad);
+  };
+  for (const PlotCircle& c : o.obstacles) grow(c.centre_m.x(), c.centre_m.y(), c.radius_m);
+  for (const auto& v : r.veh)
+    for (const std::string sfx : {"", "_cmd"}) {
+      const int cx = r.col(v, "x" + sfx), cy = r.col(v, "y" + sfx);
+      if (cx < 0 || cy < 0) continue;
+      for (size_t row = 0; row < r.t.rows(); ++row) grow(r.t.columns[cx][row], r.t.columns[cy][row], 0.0);
+    }
+  if (x1 >= x0) {
+    const double m = 0.1 * std::max({x1 - x0, y1 - y0, 0.5});
+    p.setup.push_back("set xrange [" + Num(x0 - m) + ":" + Num(x1 + m) + "]");
+    p.setup.push_back("set yrange [" + Num(y0 - m) + ":" + Num(y1 + m) + "]");
+  }
+}
+
+// Birds-eye trajectory with start and end marked (figs. 3-5, 6-9), and
+// where each marked event happened.
+void TrajectoryFigure(const Run& r, Figures& out) {
+  Figure f{"trajectory", "Trajectory seen from above", {}, 1};
+  Panel p;
+  p.xlabel = "x [m]";
+  p.ylabel = "y [m]";
+  p.equal_axes = true;
+  TrajectorySetup(r, p);
+  const std::string last = std::to_string(r.t.rows() - 1);
+  for (size_t i = 0; i < r.veh.size(); ++i) {
+    const int cx = r.col(r.veh[i], "x"), cy = r.col(r.veh[i], "y");
+    if (cx < 0 || cy < 0) continue;
+    p.series.push_back({r.data, cx, cy, 1.0, "", r.veh[i], VColour(static_cast<int>(i)), false, "", 7});
+    const int cxc = r.col(r.veh[i], "x_cmd"), cyc = r.col(r.veh[i], "y_cmd");
+    if (cxc >= 0 && cyc >= 0)
+      p.series.push_back({r.data, cxc, cyc, 1.0, "", r.veh[i] + " command", VColour(static_cast<int>(i)), true, "", 7});
+    p.series.push_back({r.data, cx, cy, 1.0, "", i == 0 ? "start" : "", "#000000", false, "every ::0::0", 6});
+    p.series.push_back(
+        {r.data, cx, cy, 1.0, "", i == 0 ? "end" : "", "#000000", false, "every ::" + last + "::" + last, 2});
+  }
+  // Where each marked event happened (the row at or after its time), in its colour.
+  std::map<std::string, bool> titled;
+  for (const TimeMark& m : r.marks) {
+    if (m.vehicle < 0) continue;
+    const int cx = r.col(r.veh[m.vehicle], "x"), cy = r.col(r.veh[m.vehicle], "y");
+    if (cx < 0 || cy < 0) continue;
+    const std::vector<double>& tt = r.t.columns[r.tc];
+    const size_t row =
+        std::min<size_t>(std::lower_bound(tt.begin(), tt.end(), m.t_s - 1e-9) - tt.begin(), r.t.rows() - 1);
+    const std::string rs = std::to_string(row);
+    const int pt = m.kind == "failure" ? 3 : m.kind == "collision" ? 8 : m.kind == "crash" ? 5 : 9;
+    p.series.push_back(
+        {r.data, cx, cy, 1.0, "", titled[m.kind] ? "" : m.kind, m.colour, false, "every ::" + rs + "::" + rs, pt});
+    titled[m.kind] = true;
+  }
+  if (!p.series.empty()) f.panels.push_back(p);
+  out.add(f, "trajectory: no x, y columns");
+}
+
+// Rotor thrusts, effective solid and commanded dashed, one panel per vehicle.
+void ThrustsFigure(const Run& r, Figures& out) {
+  Figure f{"thrusts", "Rotor thrusts: effective (solid) and applied at the motors after the delay (dashed)", {}, 1};
+  for (const auto& v : r.veh) {
+    Panel p;
+    p.ylabel = "thrust [N]";
+    p.title = v;
+    for (int k = 1; k <= 4; ++k) {
+      const std::string tk = "T" + std::to_string(k);
+      const int c = r.col(v, tk), cc = r.col(v, tk + "_applied");
+      if (c >= 0) p.series.push_back({r.data, r.tc, c, 1.0, "", tk, kRotorColours[k - 1], false, "", 7});
+      if (cc >= 0) p.series.push_back({r.data, r.tc, cc, 1.0, "", tk + " applied", kRotorColours[k - 1], true, "", 7});
+    }
+    if (!p.series.empty()) f.panels.push_back(p);
+  }
+  out.add(f, "thrusts: no T1..T4 columns");
+}
+
+// Spectrum of the control inputs (figs. 3-8, 5-5): the thrusts applied at
+// the motors, one panel per vehicle. Writes the spectra to sp.file.
+void ThrustSpectrumFigure(const Run& r, Figures& out, Spectrum& sp) {
+  const std::vector<double>& tt = r.t.columns[r.tc];
+  const double dt = (tt.back() - tt.front()) / (tt.size() - 1);
+  Figure f{"thrust_spectrum", "Amplitude spectrum of the rotor thrusts applied at the motors", {}, 1};
+  if (dt > 0) {
+    std::vector<std::string>& names = sp.names;
+    std::vector<std::vector<double>>& cols = sp.cols;
+    names = {"f"};
+    std::vector<double> fr, amp;
+    for (const auto& v : r.veh) {
+      Panel p;
+      p.xlabel = "frequency [Hz]";
+      p.ylabel = "amplitude [N]";
+      p.title = v;
+      p.logy = true;
+      for (int k = 1; k <= 4; ++k) {
+        int c = r.col(v, "T" + std::to_string(k) + "_applied");
+        if (c < 0) c = r.col(v, "T" + std::to_string(k));
+        if (c < 0) continue;
+        AmplitudeSpectrum(r.t.columns[c], 1.0 / dt, fr, amp);
+        if (fr.empty()) continue;
+        if (cols.empty()) cols.push_back(fr);
+        for (double& a : amp) a = std::max(a, 1e-12);
+        cols.push_back(amp);
+        names.push_back(r.t.names[c]);
+        p.series.push_back({sp.file, 0, static_cast<int>(cols.size()) - 1, 1.0, "", "T" + std::to_string(k),
+                            kRotorColours[k - 1], false, "", 7});
+      }
+      if (!p.series.empty()) f.panels.push_back(p);
+    }
+    if (!cols.empty()) {
+      std::ostringstream s;
+      for (size_t i = 0; i < names.size(); ++i) s << (i ? "," : "") << names[i];
+      s << "\n";
+      for (size_t row = 0; row < cols[0].size(); ++row) {
+        for (size_t i = 0; i < cols.size(); ++i) s << (i ? "," : "") << Num(cols[i][row]);
+        s << "\n";
+      }
+      engine::WriteTextAtomic(sp.file, s.str());
+    }
+  }
+  out.add(f, "thrust_spectrum: no thrust columns");
+}
+
+// Minimum separation d_min(t) (fig. 6-10). Raven's d_min is FCL's distance
+// between the vehicles' collision boxes, so contact is d_min = 0, drawn
+// dashed; the thesis plots centre distance against the vehicle diameter.
+void SeparationFigure(const Run& r, Figures& out) {
+  Figure f{"separation", "Minimum separation between vehicle hulls (contact at 0)", {}, 1};
+  Panel p;
+  p.ylabel = "d_min [m]";
+  p.setup.push_back("set offsets 0, 0, graph 0.06, graph 0.05");  // the contact line off the frame's edge
+  int i = 0;
+  for (size_t c = 0; c < r.t.names.size(); ++c) {
+    const std::string& n = r.t.names[c];
+    const size_t dot = n.find('.');
+    const std::string q = dot == std::string::npos ? n : n.substr(dot + 1);
+    if (q.rfind("d_min", 0) != 0) continue;
+    const char* kPairColours[] = {"#000000", "#555555", "#999999"};
+    p.series.push_back(
+        {r.data, r.tc, static_cast<int>(c), 1.0, "", n + " (closest pair)", kPairColours[i++ % 3], false, "", 7});
+  }
+  if (!p.series.empty())
+    p.series.push_back({r.data, 0, 0, 1.0, "0", "contact: hulls touch (d_min = 0)", "#d62728", true, "", 7});
+  if (!p.series.empty()) f.panels.push_back(p);
+  out.add(f, "separation: no d_min columns");
+}
+
+// Rotor effectiveness: the truth, and the estimate dashed where logged (fig. 5-3).
+void LambdaFigure(const Run& r, Figures& out) {
+  const PlotOptions& o = r.o;
+  Figure f{"lambda", "Rotor effectiveness: truth (solid) and estimate (dashed)", {}, 1};
+  for (const auto& v : r.veh) {
+    Panel p;
+    p.ylabel = "lambda [-]";
+    p.title = v;
+    p.setup.push_back("set yrange [*:1.1]");
+    p.setup.push_back("set offsets 0, 0, 0, graph 0.05");  // the lowest truth off the frame's edge
+    for (int k = 1; k <= 4; ++k) {
+      const std::string lk = "lambda" + std::to_string(k), hk = "lambda_hat" + std::to_string(k);
+      const int c = r.col(v, lk), ch = r.col(v, hk);
+      if (c >= 0) p.series.push_back({r.data, r.tc, c, 1.0, "", lk, kRotorColours[k - 1], false, "", 7});
+      if (ch >= 0) p.series.push_back({r.data, r.tc, ch, 1.0, "", hk, kRotorColours[k - 1], true, "", 7});
+    }
+    // The inner loop's collective health estimate Lambda_hat_11 (CMRAC's
+    // Lambda_hat, MRAC's implied one; 1 for loops without one), dashed:
+    // fig. 5-3's curve, against the truth of the rotors above.
+    const int cc = r.col(v, "lambda_hat");
+    if (cc >= 0)
+      p.series.push_back({r.data, r.tc, cc, 1.0, "", "collective estimate (lambda_hat)", "#000000", true, "", 7});
+    // The health monitor's band (scenario key health), when the run had one:
+    // the estimate's crossings of these decide (with the dwell) the marks.
+    if (cc >= 0 && std::isfinite(o.health_degraded_below))
+      p.series.push_back(
+          {r.data, 0, 0, 1.0, Num(o.health_degraded_below), "health: degraded below", "#6a3d9a", true, "", 7});
+    if (cc >= 0 && std::isfinite(o.health_healthy_above))
+      p.series.push_back(
+          {r.data, 0, 0, 1.0, Num(o.health_healthy_above), "health: healthy above", "#b39ddb", true, "", 7});
+    if (!p.series.empty()) f.panels.push_back(p);
+  }
+  out.add(f, "lambda: no lambda columns");
+}
+
+// gnuplot reads a data file once per plotted series, and splits every field
+// of each row it reads: a figure of 24 series over one block of its 25
+// columns split 1.8 million fields, most of raven plot's time. Each series'
+// two columns are written once into the script as a datablock of their own
+// ($s0, $s1, ...), as the files have them (%.9g of the same doubles), so the
+// script stands alone and gnuplot splits two fields per row and series. A
+// series drawn in PNG and SVG, or twice (markers on a line), reads the same
+// block. A scaled series (degrees) holds y times the scale as gnuplot would
+// have multiplied it (the same doubles: the scale as the script wrote it),
+// written exactly (shortest round trip), so that gnuplot evaluates no
+// expression per point. Points f's series at the blocks; returns them.
+std::string InlineData(Figure& f, const Run& r, const Spectrum& sp) {
+  std::vector<std::tuple<const std::vector<std::vector<double>>*, int, int, double>> blocks;  // (columns, x, y, scale)
+  std::string block;
+  char num[32];
+  auto append = [&](double v) { engine::AppendSignificant(block, v, 9); };
+  for (Panel& p : f.panels)
+    for (Series& s : p.series) {
+      if (!s.expr.empty()) continue;
+      const std::vector<std::vector<double>>* cols = s.file == r.data ? &r.t.columns
+                                                     : s.file == sp.file ? &sp.cols
+                                                                         : nullptr;
+      if (!cols) continue;
+      const auto key = std::make_tuple(cols, s.xcol, s.ycol, s.yscale);
+      auto it = std::find(blocks.begin(), blocks.end(), key);
+      const size_t k = static_cast<size_t>(it - blocks.begin());
+      const std::string name = "$s" + std::to_string(k);
+      if (it == blocks.end()) {
+        blocks.push_back(key);
+        const std::vector<double>& x = (*cols)[static_cast<size_t>(s.xcol)];
+        const std::vector<double>& y = (*cols)[static_cast<size_t>(s.ycol)];
+        const std::vector<std::string>& names = cols == &r.t.columns ? r.t.names : sp.names;
+        block += "# " + name + ": " + names[static_cast<size_t>(s.xcol)] + ", " + names[static_cast<size_t>(s.ycol)] +
+                 (s.yscale == 1.0 ? "" : " times " + Num(s.yscale)) + " of " + s.file + "\n" + name + " << EOD\n";
+        const double scale = std::strtod(Num(s.yscale).c_str(), nullptr);
+        for (size_t row = 0; row < x.size(); ++row) {
+          append(x[row]);
+          block += ',';
+          if (s.yscale == 1.0) {
+            append(y[row]);
+          } else {
+            const std::to_chars_result tc_r = std::to_chars(num, num + sizeof num, y[row] * scale);
+            block.append(num, tc_r.ptr);
+          }
+          block += '\n';
+        }
+        block += "EOD\n";
+      }
+      s.file = name;
+      s.xcol = 0;
+      s.ycol = 1;
+      s.yscale = 1.0;
+    }
+  return block;
+}
+
+// Writes figure f's gnuplot script into `out`, drawing PNG (and SVG) into
+// temporary files that CommitFigure renames; returns the script's path.
+std::string WriteScript(const Figure& f, const Run& r, const Spectrum& sp, const fs::path& out) {
+  const PlotOptions& o = r.o;
+  const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
+  Figure titled = f;
+  if (!o.run_label.empty()) titled.title += "  |  " + o.run_label;
+  const std::string block = InlineData(titled, r, sp);
+  const std::string body = Body(titled, r.marks);
+  const fs::path script = out / (f.name + ".gp");
+  std::ostringstream s;
+  s << "# Generated by raven plot from " << r.data << "\n";
+  s << "set datafile separator ','\nset termoption noenhanced\n" << block;
+  s << "set terminal pngcairo size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
+    << " noenhanced font 'Sans,11'\nset output " << Q(internal::FigureTemp((out / (f.name + ".png")).string())) << "\n"
+    << body;
+  if (o.svg)
+    s << "set terminal svg size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
+      << " dynamic noenhanced font 'Sans,12'\nset output "
+      << Q(internal::FigureTemp((out / (f.name + ".svg")).string())) << "\n"
+      << body;
+  s << "unset output\n";
+  engine::WriteTextAtomic(script.string(), s.str());
+  return script.string();
+}
+
+}  // namespace
+
 PlotResult PlotRun(const PlotOptions& o) {
   CheckPlainPath(o.run_dir);
   CheckPlainPath(o.out_dir);
@@ -274,301 +604,31 @@ PlotResult PlotRun(const PlotOptions& o) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
-  const std::string data = fs::absolute(csv).string();
   const std::vector<std::string> veh = Vehicles(t);
+  const Run r{o, t, tc, fs::absolute(csv).string(), veh, Marks(o, t, veh)};
   PlotResult result;
-  std::vector<Figure> figs;
-  const std::vector<TimeMark> marks = Marks(o, t, veh);
-  auto col = [&](const std::string& v, const std::string& q) { return t.index(v + "." + q); };
 
-  // Position and attitude against time, commands dashed (figs. 3-1, 3-2).
-  auto state_figure = [&](const std::string& name, const std::string& title,
-                          const std::vector<std::pair<std::string, std::string>>& qs, double scale) {
-    Figure f{name, title, {}, 1};
-    for (const auto& [q, label] : qs) {
-      Panel p;
-      p.ylabel = label;
-      for (size_t i = 0; i < veh.size(); ++i) {
-        const int c = col(veh[i], q);
-        if (c < 0) continue;
-        p.series.push_back({data, tc, c, scale, "", veh[i] + "." + q, VColour(static_cast<int>(i)), false, "", 7});
-        const int cc = col(veh[i], q + "_cmd");
-        if (cc >= 0)
-          p.series.push_back({data, tc, cc, scale, "", veh[i] + "." + q + "_cmd", VColour(static_cast<int>(i)), true, "", 7});
-      }
-      if (!p.series.empty()) f.panels.push_back(p);
-    }
-    if (f.panels.empty()) result.skipped.push_back(name + ": no columns"); else figs.push_back(f);
-  };
-  state_figure("position", "Position (commands dashed)", {{"x", "x [m]"}, {"y", "y [m]"}, {"z", "z [m]"}}, 1.0);
+  // The figures, in order.
+  Figures figures{{}, result.skipped};
+  StateFigure(r, figures, "position", "Position (commands dashed)", {{"x", "x [m]"}, {"y", "y [m]"}, {"z", "z [m]"}},
+              1.0);
   // The thesis's loops command position and heading only: roll and pitch
   // follow from the LQR (3.10), so only the yaw panel has a dashed command.
-  state_figure("attitude", "Attitude (heading command dashed; no roll or pitch command exists)",
-               {{"roll", "roll [deg]"}, {"pitch", "pitch [deg]"}, {"yaw", "yaw [deg]"}}, 180.0 / M_PI);
+  StateFigure(r, figures, "attitude", "Attitude (heading command dashed; no roll or pitch command exists)",
+              {{"roll", "roll [deg]"}, {"pitch", "pitch [deg]"}, {"yaw", "yaw [deg]"}}, 180.0 / M_PI);
+  TrajectoryFigure(r, figures);
+  ThrustsFigure(r, figures);
+  Spectrum spectrum{(out / "thrust_spectrum.csv").string(), {}, {}};
+  ThrustSpectrumFigure(r, figures, spectrum);
+  SeparationFigure(r, figures);
+  LambdaFigure(r, figures);
+  const std::vector<Figure>& figs = figures.figs;
 
-  // Birds-eye trajectory with start and end marked (figs. 3-5, 6-9).
-  {
-    Figure f{"trajectory", "Trajectory seen from above", {}, 1};
-    Panel p;
-    p.xlabel = "x [m]";
-    p.ylabel = "y [m]";
-    p.equal_axes = true;
-    int obj = 1;
-    for (const PlotCircle& c : o.obstacles)
-      p.setup.push_back("set object " + std::to_string(obj++) + " circle at " + Num(c.centre_m.x()) + "," +
-                        Num(c.centre_m.y()) + " size " + Num(c.radius_m) +
-                        " fc rgb '#dcbd80' fs solid 0.8 border lc rgb '#8a6d3b' front");
-    if (o.room_m.x() > 0)
-      p.setup.push_back("set object " + std::to_string(obj++) + " rect from " + Num(-o.room_m.x() / 2) + "," +
-                        Num(-o.room_m.y() / 2) + " to " + Num(o.room_m.x() / 2) + "," + Num(o.room_m.y() / 2) +
-                        " fs empty border lc rgb '#888888' back");
-    // Ranges that hold the paths, the commands and the obstacles, with a margin.
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    auto grow = [&](double x, double y, double r) {
-      x0 = std::min(x0, x - r), x1 = std::max(x1, x + r), y0 = std::min(y0, y - r), y1 = std::max(y1, y + r);
-    };
-    for (const PlotCircle& c : o.obstacles) grow(c.centre_m.x(), c.centre_m.y(), c.radius_m);
-    for (const auto& v : veh)
-      for (const std::string sfx : {"", "_cmd"}) {
-        const int cx = col(v, "x" + sfx), cy = col(v, "y" + sfx);
-        if (cx < 0 || cy < 0) continue;
-        for (size_t r = 0; r < t.rows(); ++r) grow(t.columns[cx][r], t.columns[cy][r], 0.0);
-      }
-    if (x1 >= x0) {
-      const double m = 0.1 * std::max({x1 - x0, y1 - y0, 0.5});
-      p.setup.push_back("set xrange [" + Num(x0 - m) + ":" + Num(x1 + m) + "]");
-      p.setup.push_back("set yrange [" + Num(y0 - m) + ":" + Num(y1 + m) + "]");
-    }
-    const std::string last = std::to_string(t.rows() - 1);
-    for (size_t i = 0; i < veh.size(); ++i) {
-      const int cx = col(veh[i], "x"), cy = col(veh[i], "y");
-      if (cx < 0 || cy < 0) continue;
-      p.series.push_back({data, cx, cy, 1.0, "", veh[i], VColour(static_cast<int>(i)), false, "", 7});
-      const int cxc = col(veh[i], "x_cmd"), cyc = col(veh[i], "y_cmd");
-      if (cxc >= 0 && cyc >= 0)
-        p.series.push_back({data, cxc, cyc, 1.0, "", veh[i] + " command", VColour(static_cast<int>(i)), true, "", 7});
-      p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "start" : "", "#000000", false, "every ::0::0", 6});
-      p.series.push_back({data, cx, cy, 1.0, "", i == 0 ? "end" : "", "#000000", false, "every ::" + last + "::" + last, 2});
-    }
-    // Where each marked event happened (the row at or after its time), in its colour.
-    std::map<std::string, bool> titled;
-    for (const TimeMark& m : marks) {
-      if (m.vehicle < 0) continue;
-      const int cx = col(veh[m.vehicle], "x"), cy = col(veh[m.vehicle], "y");
-      if (cx < 0 || cy < 0) continue;
-      const std::vector<double>& tt = t.columns[tc];
-      const size_t row = std::min<size_t>(std::lower_bound(tt.begin(), tt.end(), m.t_s - 1e-9) - tt.begin(), t.rows() - 1);
-      const std::string r = std::to_string(row);
-      const int pt = m.kind == "failure" ? 3 : m.kind == "collision" ? 8 : m.kind == "crash" ? 5 : 9;
-      p.series.push_back({data, cx, cy, 1.0, "", titled[m.kind] ? "" : m.kind, m.colour, false, "every ::" + r + "::" + r, pt});
-      titled[m.kind] = true;
-    }
-    if (p.series.empty()) result.skipped.push_back("trajectory: no x, y columns");
-    else {
-      f.panels.push_back(p);
-      figs.push_back(f);
-    }
-  }
-
-  // Rotor thrusts, effective solid and commanded dashed, one panel per vehicle.
-  {
-    Figure f{"thrusts", "Rotor thrusts: effective (solid) and applied at the motors after the delay (dashed)", {}, 1};
-    for (const auto& v : veh) {
-      Panel p;
-      p.ylabel = "thrust [N]";
-      p.title = v;
-      for (int k = 1; k <= 4; ++k) {
-        const int c = col(v, "T" + std::to_string(k)), cc = col(v, "T" + std::to_string(k) + "_applied");
-        if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
-        if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "T" + std::to_string(k) + " applied", kRotorColours[k - 1], true, "", 7});
-      }
-      if (!p.series.empty()) f.panels.push_back(p);
-    }
-    if (f.panels.empty()) result.skipped.push_back("thrusts: no T1..T4 columns"); else figs.push_back(f);
-  }
-
-  // Spectrum of the control inputs (figs. 3-8, 5-5): the thrusts applied at the motors.
-  const std::string spectrum_file = (out / "thrust_spectrum.csv").string();
-  std::vector<std::string> spectrum_names;
-  std::vector<std::vector<double>> spectrum_cols;
-  {
-    const std::vector<double>& tt = t.columns[tc];
-    const double dt = (tt.back() - tt.front()) / (tt.size() - 1);
-    Figure f{"thrust_spectrum", "Amplitude spectrum of the rotor thrusts applied at the motors", {}, 1};
-    if (dt > 0) {
-      std::vector<std::string>& names = spectrum_names;
-      std::vector<std::vector<double>>& cols = spectrum_cols;
-      names = {"f"};
-      std::vector<double> fr, amp;
-      for (const auto& v : veh) {
-        Panel p;
-        p.xlabel = "frequency [Hz]";
-        p.ylabel = "amplitude [N]";
-        p.title = v;
-        p.logy = true;
-        for (int k = 1; k <= 4; ++k) {
-          int c = col(v, "T" + std::to_string(k) + "_applied");
-          if (c < 0) c = col(v, "T" + std::to_string(k));
-          if (c < 0) continue;
-          AmplitudeSpectrum(t.columns[c], 1.0 / dt, fr, amp);
-          if (fr.empty()) continue;
-          if (cols.empty()) cols.push_back(fr);
-          for (double& a : amp) a = std::max(a, 1e-12);
-          cols.push_back(amp);
-          names.push_back(t.names[c]);
-          p.series.push_back({spectrum_file, 0, static_cast<int>(cols.size()) - 1, 1.0, "",
-                              "T" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
-        }
-        if (!p.series.empty()) f.panels.push_back(p);
-      }
-      if (!cols.empty()) {
-        std::ostringstream sp;
-        for (size_t i = 0; i < names.size(); ++i) sp << (i ? "," : "") << names[i];
-        sp << "\n";
-        for (size_t r = 0; r < cols[0].size(); ++r) {
-          for (size_t i = 0; i < cols.size(); ++i) sp << (i ? "," : "") << Num(cols[i][r]);
-          sp << "\n";
-        }
-        engine::WriteTextAtomic(spectrum_file, sp.str());
-      }
-    }
-    if (f.panels.empty()) result.skipped.push_back("thrust_spectrum: no thrust columns"); else figs.push_back(f);
-  }
-
-  // Minimum separation d_min(t) (fig. 6-10). Raven's d_min is FCL's distance
-  // between the vehicles' collision boxes, so contact is d_min = 0, drawn
-  // dashed; the thesis plots centre distance against the vehicle diameter.
-  {
-    Figure f{"separation", "Minimum separation between vehicle hulls (contact at 0)", {}, 1};
-    Panel p;
-    p.ylabel = "d_min [m]";
-    p.setup.push_back("set offsets 0, 0, graph 0.06, graph 0.05");  // the contact line off the frame's edge
-    int i = 0;
-    for (size_t c = 0; c < t.names.size(); ++c) {
-      const std::string& n = t.names[c];
-      const size_t dot = n.find('.');
-      const std::string q = dot == std::string::npos ? n : n.substr(dot + 1);
-      if (q.rfind("d_min", 0) != 0) continue;
-      const char* kPairColours[] = {"#000000", "#555555", "#999999"};
-      p.series.push_back({data, tc, static_cast<int>(c), 1.0, "", n + " (closest pair)", kPairColours[i++ % 3], false, "", 7});
-    }
-    if (!p.series.empty())
-      p.series.push_back({data, 0, 0, 1.0, "0", "contact: hulls touch (d_min = 0)", "#d62728", true, "", 7});
-    if (p.series.empty()) result.skipped.push_back("separation: no d_min columns");
-    else {
-      f.panels.push_back(p);
-      figs.push_back(f);
-    }
-  }
-
-  // Rotor effectiveness: the truth, and the estimate dashed where logged (fig. 5-3).
-  {
-    Figure f{"lambda", "Rotor effectiveness: truth (solid) and estimate (dashed)", {}, 1};
-    for (const auto& v : veh) {
-      Panel p;
-      p.ylabel = "lambda [-]";
-      p.title = v;
-      p.setup.push_back("set yrange [*:1.1]");
-      p.setup.push_back("set offsets 0, 0, 0, graph 0.05");  // the lowest truth off the frame's edge
-      for (int k = 1; k <= 4; ++k) {
-        const int c = col(v, "lambda" + std::to_string(k)), ch = col(v, "lambda_hat" + std::to_string(k));
-        if (c >= 0) p.series.push_back({data, tc, c, 1.0, "", "lambda" + std::to_string(k), kRotorColours[k - 1], false, "", 7});
-        if (ch >= 0) p.series.push_back({data, tc, ch, 1.0, "", "lambda_hat" + std::to_string(k), kRotorColours[k - 1], true, "", 7});
-      }
-      // The inner loop's collective health estimate Lambda_hat_11 (CMRAC's
-      // Lambda_hat, MRAC's implied one; 1 for loops without one), dashed:
-      // fig. 5-3's curve, against the truth of the rotors above.
-      const int cc = col(v, "lambda_hat");
-      if (cc >= 0) p.series.push_back({data, tc, cc, 1.0, "", "collective estimate (lambda_hat)", "#000000", true, "", 7});
-      // The health monitor's band (scenario key health), when the run had one:
-      // the estimate's crossings of these decide (with the dwell) the marks.
-      if (cc >= 0 && std::isfinite(o.health_degraded_below))
-        p.series.push_back({data, 0, 0, 1.0, Num(o.health_degraded_below), "health: degraded below", "#6a3d9a", true, "", 7});
-      if (cc >= 0 && std::isfinite(o.health_healthy_above))
-        p.series.push_back({data, 0, 0, 1.0, Num(o.health_healthy_above), "health: healthy above", "#b39ddb", true, "", 7});
-      if (!p.series.empty()) f.panels.push_back(p);
-    }
-    if (f.panels.empty()) result.skipped.push_back("lambda: no lambda columns"); else figs.push_back(f);
-  }
-
-  // One gnuplot script per figure, each writing PNG (and SVG).
+  // One gnuplot script per figure, each writing PNG (and SVG). The figures
+  // draw at once, one gnuplot per core; each one drawn is kept even when
+  // another fails, and the first failure is then the error.
   std::vector<std::string> scripts;
-  for (const Figure& f : figs) {
-    const int h = std::max(o.height, static_cast<int>(f.panels.size()) * 260);
-    Figure titled = f;
-    if (!o.run_label.empty()) titled.title += "  |  " + o.run_label;
-    // gnuplot reads a data file once per plotted series, and splits every
-    // field of each row it reads: a figure of 24 series over one block of
-    // its 25 columns split 1.8 million fields, most of raven plot's time.
-    // Each series' two columns are written once into the script as a
-    // datablock of their own ($s0, $s1, ...), as the files have them (%.9g
-    // of the same doubles), so the script stands alone and gnuplot splits
-    // two fields per row and series. A series drawn in PNG and SVG, or twice
-    // (markers on a line), reads the same block. A scaled series (degrees)
-    // holds y times the scale as gnuplot would have multiplied it (the same
-    // doubles: the scale as the script wrote it), written exactly (shortest
-    // round trip), so that gnuplot evaluates no expression per point.
-    std::vector<std::tuple<const std::vector<std::vector<double>>*, int, int, double>> blocks;  // (columns, x, y, scale)
-    std::string block;
-    char num[32];
-    auto append = [&](double v) { engine::AppendSignificant(block, v, 9); };
-    for (Panel& p : titled.panels)
-      for (Series& r : p.series) {
-        if (!r.expr.empty()) continue;
-        const std::vector<std::vector<double>>* cols = r.file == data ? &t.columns
-                                                       : r.file == spectrum_file ? &spectrum_cols
-                                                                                 : nullptr;
-        if (!cols) continue;
-        const auto key = std::make_tuple(cols, r.xcol, r.ycol, r.yscale);
-        auto it = std::find(blocks.begin(), blocks.end(), key);
-        const size_t k = static_cast<size_t>(it - blocks.begin());
-        const std::string name = "$s" + std::to_string(k);
-        if (it == blocks.end()) {
-          blocks.push_back(key);
-          const std::vector<double>& x = (*cols)[static_cast<size_t>(r.xcol)];
-          const std::vector<double>& y = (*cols)[static_cast<size_t>(r.ycol)];
-          const std::vector<std::string>& names = cols == &t.columns ? t.names : spectrum_names;
-          block += "# " + name + ": " + names[static_cast<size_t>(r.xcol)] + ", " + names[static_cast<size_t>(r.ycol)] +
-                   (r.yscale == 1.0 ? "" : " times " + Num(r.yscale)) + " of " + r.file + "\n" + name + " << EOD\n";
-          const double scale = std::strtod(Num(r.yscale).c_str(), nullptr);
-          for (size_t row = 0; row < x.size(); ++row) {
-            append(x[row]);
-            block += ',';
-            if (r.yscale == 1.0) {
-              append(y[row]);
-            } else {
-              const std::to_chars_result tc_r = std::to_chars(num, num + sizeof num, y[row] * scale);
-              block.append(num, tc_r.ptr);
-            }
-            block += '\n';
-          }
-          block += "EOD\n";
-        }
-        r.file = name;
-        r.xcol = 0;
-        r.ycol = 1;
-        r.yscale = 1.0;
-      }
-    const std::string body = Body(titled, marks);
-    const fs::path script = out / (f.name + ".gp");
-    {
-      std::ostringstream s;
-      s << "# Generated by raven plot from " << data << "\n";
-      s << "set datafile separator ','\nset termoption noenhanced\n" << block;
-      s << "set terminal pngcairo size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
-        << " noenhanced font 'Sans,11'\nset output " << Q(internal::FigureTemp((out / (f.name + ".png")).string())) << "\n"
-        << body;
-      if (o.svg)
-        s << "set terminal svg size " << o.width << "," << (f.panels.size() > 3 ? h : o.height)
-          << " dynamic noenhanced font 'Sans,12'\nset output " << Q(internal::FigureTemp((out / (f.name + ".svg")).string())) << "\n"
-          << body;
-      s << "unset output\n";
-      engine::WriteTextAtomic(script.string(), s.str());
-    }
-    scripts.push_back(script.string());
-  }
-  // The figures draw at once, one gnuplot per core; each one drawn is kept
-  // even when another fails, and the first failure is then the error.
+  for (const Figure& f : figs) scripts.push_back(WriteScript(f, r, spectrum, out));
   const std::vector<std::string> errors = RunGnuplotScripts(o.gnuplot, scripts, engine::CoresAvailable());
   std::string failure;
   for (size_t i = 0; i < figs.size(); ++i) {
