@@ -1,6 +1,6 @@
 #include "render/plot.h"
 #include "engine/format.h"
-#include "render/process.h"
+#include "render/gnuplot.h"
 #include "engine/cores.h"
 #include "engine/log.h"
 #include "render/internal/figure_file.h"

@@ -10,7 +10,7 @@
 #include "engine/log.h"
 #include "render/internal/figure_file.h"
 #include "render/plot.h"
-#include "render/process.h"
+#include "render/gnuplot.h"
 
 namespace raven::render {
 namespace fs = std::filesystem;

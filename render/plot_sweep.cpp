@@ -1,5 +1,5 @@
 #include "render/plot_sweep.h"
-#include "render/process.h"
+#include "render/gnuplot.h"
 
 #include <cstdlib>
 #include <filesystem>

@@ -1,5 +1,5 @@
 #include "render/video.h"
-#include "render/process.h"
+#include "engine/process.h"
 
 #include <unistd.h>
 
@@ -159,7 +159,7 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   std::filesystem::remove(log_, ec);
   char fps[32];
   std::snprintf(fps, sizeof fps, "%.6g", opts.fps);
-  // An argument vector, no shell (render/process.h): the file names are data.
+  // An argument vector, no shell (engine/process.h): the file names are data.
   // The frames arrive as YUV 4:2:0 already (RgbaToI420): ffmpeg converts
   // nothing, and the pipe carries 1.5 bytes a pixel instead of 4.
   // Both sides say what the samples are (the input too, so that no ffmpeg
@@ -175,17 +175,17 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
                                          "iec61966-2-1", "-chroma_sample_location", "center", "-movflags",
                                          "+faststart", "-f", "mp4", partial_};
   std::signal(SIGPIPE, SIG_IGN);  // a dead ffmpeg is an error from fwrite, not a silent exit
-  child_ = StartProcess(argv, log_, true);
+  child_ = engine::StartProcess(argv, log_, true);
   pipe_ = child_.in;
   if (!pipe_) {
-    WaitProcess(child_);
+    engine::WaitProcess(child_);
     throw std::runtime_error("cannot start ffmpeg");
   }
 }
 
 VideoEncoder::~VideoEncoder() {
   if (pipe_) {
-    WaitProcess(child_);
+    engine::WaitProcess(child_);
     std::error_code ec;
     std::filesystem::remove(partial_, ec);
   }
@@ -203,7 +203,7 @@ void VideoEncoder::write(const Image& frame) {
 
 void VideoEncoder::finish() {
   if (!pipe_) return;
-  const int rc = WaitProcess(child_);
+  const int rc = engine::WaitProcess(child_);
   pipe_ = nullptr;
   std::error_code ec;
   if (rc != 0) {

@@ -3,12 +3,12 @@
 // files.
 #pragma once
 
-#include "render/process.h"
 #include <cstdio>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "engine/process.h"
 #include "render/image.h"
 
 namespace raven::render {
@@ -55,8 +55,8 @@ class VideoEncoder {
  private:
   std::string path_, partial_, log_;
   VideoOptions opts_;
-  ChildProcess child_;      // ffmpeg, started with an argument vector
-  FILE* pipe_ = nullptr;    // child_.in
+  engine::ChildProcess child_;  // ffmpeg, started with an argument vector
+  FILE* pipe_ = nullptr;        // child_.in
   long long frames_ = 0;
   std::vector<uint8_t> yuv_;  // the frame being written, as RgbaToI420 gives it
 };

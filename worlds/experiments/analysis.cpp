@@ -24,7 +24,7 @@
 #include "worlds/experiments/f16/f16_margin.h"
 
 
-#include "render/process.h"
+#include "render/gnuplot.h"
 
 namespace raven::worlds {
 namespace rc = raven::control;

@@ -1,33 +1,12 @@
-// Child processes started with an argument vector, never through a shell:
-// no file name or label can reach an interpreter as code (issue 16, item 1).
-// gnuplot for the figures, ffmpeg for the videos.
+// gnuplot for the figures (plot.h, plot_f16.h, plot_sweep.h, and the
+// analyses of worlds/experiments): its string literals, the paths it can be
+// given, and its runs, one child process per script (engine/process.h).
 #pragma once
 
-#include <cstdio>
 #include <string>
 #include <vector>
 
-#include <sys/types.h>
-
 namespace raven::render {
-
-struct ChildProcess {
-  pid_t pid = -1;
-  FILE* in = nullptr;  // the child's stdin, when asked for
-};
-
-// Starts argv[0] (looked up on PATH when it has no '/') with arguments
-// argv[1..]; its stdout and stderr go to `log` (created or truncated). With
-// `stdin_pipe`, `in` writes the child's stdin. Throws std::runtime_error
-// naming the program when it cannot be started.
-ChildProcess StartProcess(const std::vector<std::string>& argv, const std::string& log, bool stdin_pipe);
-
-// Closes the child's stdin (if open) and waits for it: its exit status, or
-// 128 + the signal that ended it.
-int WaitProcess(ChildProcess& child);
-
-// StartProcess then WaitProcess.
-int RunProcess(const std::vector<std::string>& argv, const std::string& log);
 
 // A gnuplot string literal in single quotes: a quote doubled, and control
 // characters (a line break would end the command) as spaces. For labels;
