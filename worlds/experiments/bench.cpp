@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -16,7 +15,6 @@
 #include <thread>
 #include <vector>
 
-#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,6 +23,7 @@
 #include "engine/disk_cache.h"
 #include "engine/log.h"
 #include "engine/physics_world.h"
+#include "engine/process.h"
 #include "worlds/experiments/command_error.h"
 #include "worlds/experiments/data_paths.h"
 #include "vehicles/quadrotor.h"
@@ -616,27 +615,20 @@ std::string SelfExe() {
 // stderr, the command's progress, to the terminal). Returns the exit status
 // (-1: it did not start or was killed) and its wall time in *wall_s.
 int RunSelf(const std::vector<std::string>& args, const std::string& log, double* wall_s) {
-  const std::string exe = SelfExe();
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(exe.c_str()));
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  std::fflush(stdout);
+  std::vector<std::string> argv = {SelfExe()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::fflush(stdout);  // what this process printed comes before the child's progress
   std::fflush(stderr);
   const auto t0 = Clock::now();
-  const pid_t pid = ::fork();
-  if (pid < 0) return -1;
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) ::dup2(fd, STDOUT_FILENO);
-    ::execv(exe.c_str(), argv.data());
-    ::_exit(127);
+  engine::ChildProcess child;
+  try {
+    child = engine::StartProcess(argv, log, false, engine::ChildStderr::kInherited);
+  } catch (const std::exception&) {
+    return -1;
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  const int status = engine::WaitProcessStatus(child);
   *wall_s = Seconds(t0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // A fresh temporary folder of this bench run.
