@@ -1,7 +1,7 @@
 # Raven: adaptive flight control of quadrotor swarms on Bullet + FCL.
 #
 # One static library per folder. The dependency graph is acyclic and written
-# out here so it can be read at a glance (see ../shared/docs/design.md):
+# out here so it can be read at a glance (ARCHITECTURE.md, "House habits"):
 #
 #   raven_controllers : Eigen                      (pure control math)
 #   raven_formation   : Eigen                      (pure outer-loop math)

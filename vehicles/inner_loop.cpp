@@ -272,7 +272,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // and expressed in the frame of the MEASURED heading, so that pitch and
   // roll act along the axes they act on even when the heading drifts (after
   // a single-rotor loss the drag torques no longer cancel and the yaw may
-  // not be holdable: physics-notes.md). The horizontal reference is then 0.
+  // not be holdable: vehicles/PHYSICS.md). The horizontal reference is then 0.
   // The velocities are taken relative to the command's, so that e_h' = v_h
   // and a vehicle that follows a moving waypoint sits at the design state's
   // equilibrium, where the reference model (horizontal reference 0) is: with

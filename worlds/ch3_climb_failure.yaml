@@ -9,7 +9,7 @@ vehicles:
   - name: q1
     params: draganflyer
     # An 80% loss on one rotor: carrying the weight needs T/W >= 4/(2 + 2*0.2)
-    # = 1.67, holding yaw as well needs 1/0.2 = 5.0 (physics-notes.md). 5.5
+    # = 1.67, holding yaw as well needs 1/0.2 = 5.0 (vehicles/PHYSICS.md). 5.5
     # leaves 10% margin; at the preset's 2.0 the vehicle must give up yaw and
     # spins (vehicles/INNER_LOOPS.md).
     thrust_to_weight: 5.5

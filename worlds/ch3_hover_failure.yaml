@@ -9,7 +9,7 @@ vehicles:
   - name: q1
     params: draganflyer
     # Holding yaw with one rotor at 0.55 of its thrust needs T/W >= 1/0.55 = 1.82
-    # (physics-notes.md); 2.5 leaves margin. The flight vehicle's 1.33 cannot.
+    # (vehicles/PHYSICS.md); 2.5 leaves margin. The flight vehicle's 1.33 cannot.
     thrust_to_weight: 2.5
     position: [0, 0, 1.0]
     controller:

@@ -24,7 +24,7 @@ propwash: {enabled: true}
 collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
 vehicles:
   - params: draganflyer
-    # 50% on one rotor: holding yaw needs T/W >= 1/0.5 = 2.0 (physics-notes.md); 2.5 leaves margin.
+    # 50% on one rotor: holding yaw needs T/W >= 1/0.5 = 2.0 (vehicles/PHYSICS.md); 2.5 leaves margin.
     thrust_to_weight: 2.5
     controller:
       type: baseline

@@ -471,8 +471,8 @@ void RunRender(Bench& b) {
   }
 }
 
-// The workloads of ../shared/docs/peers.md's rows (the ratios are read off
-// in worlds/PERFORMANCE.md; no peer figure is in this program).
+// The workloads of the peers' rows of worlds/PERFORMANCE.md ("Peers, side by
+// side": the peers' figures and the ratios are there; none is in this program).
 void RunPeers(Bench& b) {
   const double t60 = b.quick ? 2.0 : 60.0;
   auto row = [&](const std::string& name, const WorldSpec& spec) {

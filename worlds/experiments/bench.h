@@ -4,7 +4,7 @@
 // cost of each part of a step, what a sweep mission pays before its first
 // step (parse, inner-loop design, hover noise, worlds), every inner-loop law,
 // a small sweep on one thread and on all cores, resident memory, rendering
-// with encoding, the workloads of the peers in ../shared/docs/peers.md, and
+// with encoding, the workloads of the peers in worlds/PERFORMANCE.md, and
 // (full run only, child processes of this binary) issue 17's sweep of 2880
 // missions on all cores and `raven plot` of a 30 s, 3-vehicle run. Every figure is the
 // median of several repetitions after a warm-up, with min and max; the

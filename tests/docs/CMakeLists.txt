@@ -1,0 +1,1 @@
+raven_add_test(test_doc_paths test_doc_paths.cpp)
