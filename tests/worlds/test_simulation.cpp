@@ -191,5 +191,43 @@ TEST(Simulation, HoverWithFlightTestDelayAndNoiseStaysCalm) {
   EXPECT_LT(max_dev, 0.02);
 }
 
+// The room has walls but no ceiling: a vehicle that climbs above room.size z
+// (or passes where a wall is not) has left the room, one event per vehicle,
+// in summary.json; a flight that stays inside records nothing new.
+TEST(Simulation, AVehicleAboveTheCeilingOrPastAMissingWallHasLeftTheRoom) {
+  Simulation up(ParseScenario("duration: 4\nroom: {size: [8, 8, 2]}\nvehicles:\n  - position: [0, 0, 1]\n"
+                              "    controller: {target: [0, 0, 2.6]}\n",
+                              "ceiling.yaml"));
+  const RunSummary s = up.run();
+  ASSERT_TRUE(s.vehicles[0].left_room);
+  EXPECT_GT(s.vehicles[0].left_room_time_s, 0.0);
+  int left = 0;
+  for (const Event& e : s.events)
+    if (e.kind == "left_room") {
+      ++left;
+      EXPECT_EQ(e.detail.rfind("left the room above the ceiling at [", 0), 0u) << e.detail;
+      EXPECT_EQ(e.t_s, s.vehicles[0].left_room_time_s);
+    }
+  EXPECT_EQ(left, 1);
+  const nlohmann::json j = s.to_json();
+  EXPECT_EQ(j["vehicles"][0]["left_room"], true);
+  EXPECT_EQ(j["vehicles"][0]["left_room_time_s"].get<double>(), s.vehicles[0].left_room_time_s);
+
+  Simulation out(ParseScenario("duration: 5\nroom: {size: [4, 4, 4], walls: false}\nvehicles:\n  - position: [0, 0, 1]\n"
+                               "    controller: {target: [2.8, 0, 1]}\n",
+                               "nowalls.yaml"));
+  const RunSummary o = out.run();
+  ASSERT_TRUE(o.vehicles[0].left_room);
+  bool past = false;
+  for (const Event& e : o.events) past = past || (e.kind == "left_room" && e.detail.find("past a wall") != std::string::npos);
+  EXPECT_TRUE(past);
+
+  Simulation stay(ParseScenario("duration: 2\nvehicles:\n  - position: [0, 0, 1]\n", "stay.yaml"));
+  const RunSummary k = stay.run();
+  EXPECT_FALSE(k.vehicles[0].left_room);
+  for (const Event& e : k.events) EXPECT_NE(e.kind, "left_room");
+  EXPECT_EQ(k.to_json()["vehicles"][0]["left_room_time_s"], nullptr);
+}
+
 }  // namespace
 }  // namespace raven::worlds

@@ -6,6 +6,9 @@
 // the floor without crashing (a contact slower than crash.speed, e.g. motors
 // too weak to hold it up) and stays there while its command asks it to fly.
 // Once down, a vehicle stays down for the rest of the run.
+//
+// Left the room: a vehicle whose centre is outside the room's box (above
+// its height, which no ceiling enforces, or past a wall's plane), once.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -142,6 +145,32 @@ void Simulation::check_down() {
     const auto at = std::upper_bound(events_.begin(), events_.end(), since,
                                      [](double x, const Event& e) { return x < e.t_s; });
     events_.insert(at, Event{since, v.model.spec->name, "down", detail});
+  }
+}
+
+// The room (room.size, centred on the origin, from the floor up) has walls
+// but no ceiling: a vehicle that climbs away, or passes a wall that is not
+// there, flies on in empty space. The first step its centre is outside the
+// room's box it has left the room: one "left_room" event, once per vehicle.
+void Simulation::check_room() {
+  const Eigen::Vector3d& size = spec_.room.size_m;
+  const double hx = 0.5 * size.x(), hy = 0.5 * size.y(), top = size.z();
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    if (metrics_[i].left_room) continue;
+    const Vehicle& v = *vehicles_[i];
+    const Eigen::Vector3d p = v.body_state(world_).p_WB;
+    const char* where = p.z() > top                               ? "above the ceiling"
+                        : std::abs(p.x()) > hx || std::abs(p.y()) > hy ? "past a wall"
+                                                                       : nullptr;
+    if (!where) continue;  // a NaN is the watchdog's, not a departure
+    const double t = time_s();
+    metrics_[i].left_room = true;
+    metrics_[i].left_room_time_s = t;
+    ++swarm_.vehicles_left_room;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "left the room %s at [%.2f, %.2f, %.2f] m (room %g x %g x %g m)", where, p.x(),
+                  p.y(), p.z(), size.x(), size.y(), size.z());
+    events_.push_back(Event{t, v.model.spec->name, "left_room", buf});
   }
 }
 

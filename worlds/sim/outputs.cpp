@@ -378,6 +378,8 @@ nlohmann::json RunSummary::to_json() const {
     m["crash_time_s"] = v.crashed ? nlohmann::json(v.crash_time_s) : nlohmann::json();
     m["down"] = v.down;
     m["down_time_s"] = v.down ? FigureJson(v.down_time_s) : nlohmann::json();
+    m["left_room"] = v.left_room;
+    m["left_room_time_s"] = v.left_room ? FigureJson(v.left_room_time_s) : nlohmann::json();
     m["max_position_error_m"] = Tidy(v.max_position_error_m);
     m["rms_position_error_m"] = Tidy(v.rms_position_error_m);
     m["min_separation_m"] = FigureJson(v.min_separation_m);
@@ -403,6 +405,7 @@ nlohmann::json RunSummary::to_json() const {
         swarm.failed_vehicle_down ? FigureJson(swarm.failed_vehicle_down_time_s) : nlohmann::json();
     sw["vehicle_collisions"] = swarm.vehicle_collisions;
     sw["obstacle_collisions"] = swarm.obstacle_collisions;
+    sw["vehicles_left_room"] = swarm.vehicles_left_room;
     sw["collisions_by_class"] = swarm.collisions;
     j["swarm"] = sw;
   }

@@ -44,7 +44,7 @@ namespace raven::worlds {
 struct Event {
   double t_s = 0.0;
   std::string vehicle;
-  std::string kind;    // "crash", "collision", "failure", "down" (worlds/sim/crashes.cpp), "health" (control.cpp)
+  std::string kind;    // "crash", "collision", "failure", "down", "left_room" (worlds/sim/crashes.cpp), "health" (control.cpp)
   std::string detail;  // human-readable cause
 };
 
@@ -58,6 +58,11 @@ struct VehicleMetrics {
   // kDownHeightM and kDownHoldS). Crashed implies down.
   bool down = false;
   double down_time_s = NAN;  // when it became down (the crash, or the start of the rest) [s]
+  // Left the room: its centre went above the ceiling (room.size z: the room
+  // has walls but no ceiling) or past a wall (a room without walls, or a
+  // body through one), at left_room_time_s (worlds/sim/crashes.cpp).
+  bool left_room = false;
+  double left_room_time_s = NAN;  // [s]
   double max_position_error_m = 0.0;  // |target - p| over the run [m]
   double rms_position_error_m = 0.0;  // [m]
   double min_separation_m = 1e300;    // to any other object (FCL, signed) [m]
@@ -89,6 +94,7 @@ struct SwarmMetrics {
   std::map<std::string, int> collisions;  // by class: leading, trailing, opposite, pillar, wall, floor, other
   int vehicle_collisions = 0;    // vehicle-vehicle contacts (any pair)
   int obstacle_collisions = 0;   // vehicle-obstacle contacts
+  int vehicles_left_room = 0;    // vehicles that left the room (VehicleMetrics::left_room)
 };
 
 struct RunSummary {
@@ -278,6 +284,7 @@ class Simulation {
   // crashes.cpp: contact and tilt checks, and whether a vehicle is down.
   void check_crashes();
   void check_down();
+  void check_room();
   // separations.cpp: FCL distances, minima and collision events.
   void query_separations();
   void update_collision_poses();

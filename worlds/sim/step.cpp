@@ -38,6 +38,7 @@ void Simulation::step() {
   if ((fault_ = check_state())) return;
   check_crashes();
   check_down();
+  check_room();
   timer.lap(&StepProfile::crashes_s);
   if (collision_rate_.due(step_)) {
     query_separations();
