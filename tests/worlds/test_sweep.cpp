@@ -106,6 +106,39 @@ TEST(SweepGrid, EveryIndexDecodesToItsOwnPointAndSeedsIgnoreTheCombination) {
   EXPECT_NE(DecodePoint(d, 5).mission_seed, DecodePoint(e, 5).mission_seed);
 }
 
+// Without --loss the grid flies the scenario's own failure: the table says
+// which loss that is (and the lambda it leaves), not "-".
+TEST(SweepRegions, TheScenariosOwnLossIsShownWhenTheGridHasNoLossAxis) {
+  SweepDefinition d;
+  d.world_path = "own.yaml";
+  d.world_text = "formation: {vehicles: 3}\nvehicles: [{params: draganflyer, thrust_to_weight: 2.5}]\n"
+                 "failures:\n  - {vehicle: 0, rotor: 3, loss: 0.5, phase: -0.79}\n";
+  d.theta_rad = ParseThetaList("-1:1:2");
+  d.combos = ParseCombos("bi-bo");
+  EXPECT_EQ(ScenarioLossText(d), "0.5");
+  const std::vector<std::string> cols = RunColumns(d);
+  auto col = [&](const std::string& n) { return std::find(cols.begin(), cols.end(), n) - cols.begin(); };
+  std::vector<SweepRow> rows;
+  for (int k = 0; k < 2; ++k) {
+    SweepRow r;
+    r.index = k;
+    r.fields.assign(cols.size(), "0");
+    r.fields[col("index")] = std::to_string(k);
+    r.fields[col("theta_fail_rad")] = k ? "1" : "-1";
+    r.fields[col("loss")] = "";
+    r.fields[col("combo")] = "bi-bo";
+    r.fields[col("status")] = "ok";
+    r.fields[col("reason")] = "";
+    rows.push_back(r);
+  }
+  const RegionTable t = ComputeRegions(d, rows);
+  EXPECT_NE(t.markdown.find("| 50% (0.50), the scenario's | bi-bo |"), std::string::npos) << t.markdown;
+  // With a --loss axis the row's own loss, as before.
+  d.severity = {0.75};
+  for (auto& r : rows) r.fields[col("loss")] = "0.75";
+  EXPECT_NE(ComputeRegions(d, rows).markdown.find("| 75% (0.25) | bi-bo |"), std::string::npos);
+}
+
 TEST(SweepRegions, SharesAndArcsIncludingOneThroughPlusMinusPi) {
   SweepDefinition d;
   d.theta_rad = ParseThetaList("-3.14159265358979:3.14159265358979:8");  // 45 deg apart

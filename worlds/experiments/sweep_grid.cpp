@@ -256,6 +256,15 @@ WorldSpec PointSpec(const SweepDefinition& d, const SweepPoint& p) {
 
 // ---------------------------------------------------------------- description
 
+std::string ScenarioLossText(const SweepDefinition& d) {
+  try {
+    const WorldSpec base = ParseScenario(d.world_text, d.world_path);
+    return base.failures.empty() ? "" : Fmt(1.0 - base.failures[0].lambda, "%.17g");
+  } catch (const ScenarioError&) {
+    return "";
+  }
+}
+
 std::string DescribeGrid(const SweepDefinition& d) {
   WorldSpec base;
   bool parsed = true;

@@ -59,6 +59,9 @@ SweepPoint DecodePoint(const SweepDefinition& d, long long index);
 // The scenario of one grid point (overrides applied, seed set). Throws
 // ScenarioError for a point the scenario rejects.
 WorldSpec PointSpec(const SweepDefinition& d, const SweepPoint& p);
+// The loss (1 - lambda) of the scenario's first failure as text ("%.17g"),
+// what a grid without --loss flies; "" when it has none or does not parse.
+std::string ScenarioLossText(const SweepDefinition& d);
 
 // One line saying what the sweep flies, axis by axis, and how many missions:
 // an axis left out says what the scenario itself gives it (e.g. its own

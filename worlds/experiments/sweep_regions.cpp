@@ -14,6 +14,7 @@
 #include "worlds/experiments/internal/sweep_figure.h"
 #include "worlds/experiments/internal/sweep_format.h"
 #include "worlds/experiments/internal/sweep_journal.h"
+#include "worlds/experiments/sweep_grid.h"
 
 namespace raven::worlds {
 using internal::Cols;
@@ -184,6 +185,7 @@ std::string MarkdownHeader(const SweepDefinition& d) {
 // The table as it is written, group by group.
 struct RegionText {
   RegionTable t;
+  std::string scenario_loss;  // the scenario's own loss, shown where the grid has no --loss ("" if none)
   std::ostringstream md, arcs_md;
 };
 
@@ -232,7 +234,13 @@ void AddGroup(const SweepDefinition& d, const std::vector<RegionClass>& classes,
   std::string label = (key[0].empty() ? std::string() : LossPercent(key[0]) + "% loss, ") + key[1];
   for (size_t s = 0; s < d.sets.size(); ++s) label += ", " + d.sets[s].key + "=" + key[2 + s];
   std::ostringstream& md = out->md;
-  md << "| " << (key[0].empty() ? "-" : LossPercent(key[0]) + "% (" + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + ")") << " | " << (key[1].empty() ? "-" : key[1]) << " |";
+  // The loss and the lambda it leaves; without --loss the scenario's own, said so.
+  const std::string loss = key[0].empty() ? out->scenario_loss : key[0];
+  md << "| "
+     << (loss.empty() ? "-"
+                      : LossPercent(loss) + "% (" + Fmt(1.0 - NumOr(loss, 0), "%.2f") + ")" +
+                            (key[0].empty() ? ", the scenario's" : ""))
+     << " | " << (key[1].empty() ? "-" : key[1]) << " |";
   for (size_t s = 0; s < d.sets.size(); ++s) md << " " << key[2 + s] << " |";
   md << " " << g.missions << (g.failed ? " (" + std::to_string(g.failed) + " failed)" : "") << " |";
   out->arcs_md << "- " << label << ":";
@@ -252,6 +260,7 @@ RegionTable ComputeRegions(const SweepDefinition& d, const std::vector<SweepRow>
   SortInGridOrder(d, &groups.order);
   const ArcFinder arcs(d);
   RegionText out;
+  if (d.severity.empty()) out.scenario_loss = ScenarioLossText(d);
   out.t.csv = CsvHeader(d);
   out.md << MarkdownHeader(d);
   out.t.json = nlohmann::json::array();
@@ -269,13 +278,16 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
   const Cols c = internal::FindCols(RunColumns(d));
   std::vector<render::RegionPanel> panels;
   std::map<std::vector<std::string>, size_t> panel_of;
+  const std::string own = d.severity.empty() ? ScenarioLossText(d) : "";
   for (const SweepRow& r : rows) {
     const auto& f = r.fields;
     std::vector<std::string> key{f[c.severity]};
     for (int s : c.sets) key.push_back(f[s]);
     if (!panel_of.count(key)) {
       render::RegionPanel p;
-      p.title = key[0].empty() ? std::string("scenario's failure")
+      p.title = key[0].empty() ? (own.empty() ? std::string("scenario's failure")
+                                              : "scenario's failure, " + Fmt(100 * NumOr(own, 0), "%.0f") +
+                                                    "% loss (lambda = " + Fmt(1.0 - NumOr(own, 0), "%.2f") + " left)")
                                : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + " left)";
       for (size_t s = 0; s < d.sets.size(); ++s) p.title += ", " + d.sets[s].key + " = " + key[1 + s];
       for (const auto& cb : d.combos) p.rings.push_back(render::RegionRing{cb.label, {}});
