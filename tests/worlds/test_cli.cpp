@@ -57,6 +57,29 @@ TEST(Cli, LambdaOutsideUnitInterval) {
   ExpectOneLineError(RunRaven("validate " + p), p + ":4:", "failures.0.lambda: lambda must be in (0, 1]");
 }
 
+// A warning (WorldSpec::warnings) is one located line on stderr; validate and
+// run still succeed. validate lists each failure with both lambda and loss.
+TEST(Cli, AFailureThatCannotHoldYawIsALocatedWarningNotAnError) {
+  const std::string p = Write("yaw.yaml", "duration: 0.3\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                                          "  - {rotor: 3, loss: 0.6, time: 0.1}\n");
+  const std::string warning = p + ":5:22: warning: failures.0.loss: rotor 3 of vehicle 'q1' left with lambda 0.4";
+  const Result v = RunRaven("validate " + p);
+  EXPECT_EQ(v.code, 0) << v.err;
+  EXPECT_EQ(v.err.rfind(warning, 0), 0u) << v.err;
+  EXPECT_NE(v.err.find("it will not hold its heading and will spin up (yaw is not held"), std::string::npos) << v.err;
+  EXPECT_EQ(Lines(v.err), 1) << v.err;
+  EXPECT_NE(v.out.find("failure 0: q1 rotor 3: lambda 0.4 left (loss 0.6) at t = 0.1 s"), std::string::npos) << v.out;
+  const Result r = RunRaven("run " + p + " -q --out " + Dir() + "/yaw");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.rfind(warning, 0), 0u) << r.err;
+  // The failure event names both.
+  EXPECT_NE(r.out.find("effectiveness now [1.00 1.00 0.40 1.00], loss [0.00 0.00 0.60 0.00]"), std::string::npos) << r.out;
+  // A vehicle strong enough: nothing on stderr.
+  const Result ok = RunRaven("validate " + p + " --set vehicles.0.thrust_to_weight=3");
+  EXPECT_EQ(ok.code, 0);
+  EXPECT_EQ(ok.err, "");
+}
+
 TEST(Cli, RateNotAMultipleOfDt) {
   const std::string p = Write("rate.yaml", "dt: 0.001\nrates: {controller: 333}\nvehicles:\n  - {}\n");
   ExpectOneLineError(RunRaven("validate " + p), p + ":2:21: error: rates.controller:", "whole divisor");

@@ -262,3 +262,125 @@ TEST(Scenario, GeometryTheCollisionQueriesCannotMeasureIsRefused) {
 
 }  // namespace
 }  // namespace raven::worlds
+
+// The checks of failures, start positions and warnings (worlds/scenario/validate.cpp).
+namespace raven::worlds {
+namespace {
+
+const char* kOne = "duration: 10\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n";
+
+TEST(ScenarioChecks, AFailureAfterTheEndIsAnErrorUnlessADurationOverrideCutItOff) {
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 12}\n")
+                .find("w.yaml:5:35: error: failures.0.time: the failure at 12 s is after the run's end (duration 10 s)"),
+            std::string::npos);
+  // At the end exactly, or within: fine.
+  EXPECT_EQ(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 10}\n"), "");
+  // A --set of the failure's time past the end is the user's own contradiction: an error.
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 5}\n", {"failures.0.time=11"})
+                .find("--set failures.0.time: error: failures.0.time: the failure at 11 s is after the run's end"),
+            std::string::npos);
+  // A --set shortening the run (to look at its start) only warns: the failure will not happen.
+  const WorldSpec w = ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 5}\n", "w.yaml", {"duration=2"});
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind("w.yaml:5:35: warning: failures.0.time: the failure at 5 s is after the run's end "
+                                "(duration 2 s): it will never happen", 0),
+            0u)
+      << w.warnings[0];
+}
+
+TEST(ScenarioChecks, AFailureNeedsATimeOrAPhase) {
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5}\n")
+                .find("w.yaml:5:5: error: failures.0: a failure needs its onset: time: T (s), or phase: theta_fail"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 0}\n"), "");  // t = 0 said aloud is fine
+}
+
+TEST(ScenarioChecks, LossIsWhatLambdaLeavesOut) {
+  const WorldSpec a = ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, time: 1}\n", "w.yaml");
+  ASSERT_EQ(a.failures.size(), 1u);
+  EXPECT_DOUBLE_EQ(a.failures[0].lambda, 0.25);
+  // Both, agreeing: fine, and lambda is taken as written.
+  const WorldSpec b = ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, lambda: 0.25, time: 1}\n", "w.yaml");
+  EXPECT_EQ(b.failures[0].lambda, 0.25);
+  // Both, disagreeing: an error at loss.
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: 0.5, lambda: 0.25, time: 1}\n")
+                .find("failures.0.loss: loss 0.5 and lambda 0.25 disagree"),
+            std::string::npos);
+  // A --set of one replaces the file's other (raven sweep --loss sets failures.0.lambda).
+  const WorldSpec c = ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, time: 1}\n", "w.yaml",
+                                    {"failures.0.lambda=0.5"});
+  EXPECT_EQ(c.failures[0].lambda, 0.5);
+  const WorldSpec d = ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml",
+                                    {"failures.0.loss=0.2"});
+  EXPECT_DOUBLE_EQ(d.failures[0].lambda, 0.8);
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: 1, time: 1}\n").find("failures.0.loss: loss must be in [0, 1)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: -0.1, time: 1}\n").find("failures.0.loss"), std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, time: 1}\n").find("failures.0: lambda is required"),
+            std::string::npos);
+}
+
+TEST(ScenarioChecks, ASingleRotorLossBelowOneOverLambdaWarnsThatYawIsNotHeld) {
+  // The preset's thrust-to-weight 2.0: lambda 0.4 needs 2.5 to hold the heading.
+  const WorldSpec w = ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.4, time: 1}\n", "w.yaml");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  const std::string& m = w.warnings[0];
+  EXPECT_EQ(m.rfind("w.yaml:5:24: warning: failures.0.lambda: rotor 3 of vehicle 'q1' left with lambda 0.4 (loss 0.6) "
+                    "needs thrust_to_weight >= 1/lambda = 2.5 to hold its heading, and the vehicle has 2: it will not "
+                    "hold its heading and will spin up (yaw is not held",
+                    0),
+            0u)
+      << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos);
+  // Written as a loss, the warning names loss.
+  const WorldSpec l = ParseScenario(std::string(kOne) + "  - {rotor: 3, loss: 0.6, time: 1}\n", "w.yaml");
+  ASSERT_EQ(l.warnings.size(), 1u);
+  EXPECT_NE(l.warnings[0].find("warning: failures.0.loss:"), std::string::npos) << l.warnings[0];
+  // Enough thrust: 1/0.5 = 2.0 is held exactly by the preset; a stronger vehicle holds 0.4.
+  EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.5, time: 1}\n", "w.yaml").warnings.empty());
+  EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.4, time: 1}\n", "w.yaml",
+                            {"vehicles.0.thrust_to_weight=2.6"})
+                  .warnings.empty());
+  // Two failures of one rotor multiply: 0.8 x 0.5 = 0.4.
+  EXPECT_EQ(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.8, time: 1}\n  - {rotor: 3, lambda: 0.5, time: 2}\n",
+                          "w.yaml")
+                .warnings.size(),
+            1u);
+  // A collective loss leaves the drag torques balanced; without saturation (the linear model) no limit applies.
+  EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: all, lambda: 0.6, time: 1}\n", "w.yaml").warnings.empty());
+  EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.4, time: 1}\n", "w.yaml", {"dynamics=linear"})
+                  .warnings.empty());
+}
+
+TEST(ScenarioChecks, VehiclesStartInsideTheRoomAndOutsideObstacles) {
+  EXPECT_NE(ErrorOf("vehicles:\n  - position: [3.9, 0, 1]\n")
+                .find("w.yaml:2:15: error: vehicles.0.position: vehicle 'q1' at [3.9, 0, 1], 0.74 m across, does not fit "
+                      "inside the 8 x 8 x 4 m room"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, -3.7, 1]\n").find("vehicles.0.position"), std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, 0, 4.5]\n").find("starts above the room's ceiling (4 m, room.size)"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, 0, -0.5]\n").find("starts below the floor"), std::string::npos);
+  EXPECT_NE(ErrorOf("room: {size: [4, 4, 2]}\nvehicles:\n  - position: [0, 0, 1]\n  - position: [1.7, 0, 1]\n")
+                .find("vehicles.1.position: vehicle 'q2' at [1.7, 0, 1]"),
+            std::string::npos);
+  const std::string pillar = "obstacles:\n  - {type: pillar, name: p1, position: [1, 0, 0], radius: 0.15, height: 3}\n";
+  EXPECT_NE(ErrorOf(pillar + "vehicles:\n  - position: [1.3, 0, 1]\n")
+                .find("vehicles.0.position: vehicle 'q1' at [1.3, 0, 1] starts inside pillar 'p1'"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf(pillar + "vehicles:\n  - position: [1.6, 0, 1]\n"), "");   // beside it
+  EXPECT_EQ(ErrorOf(pillar + "vehicles:\n  - position: [1.3, 0, 3.5]\n"), "");  // above it
+  EXPECT_NE(ErrorOf("obstacles:\n  - {type: box, name: crate, position: [2, 2, 0.5], size: [1, 1, 1]}\n"
+                    "vehicles:\n  - position: [2, 1.2, 0.6]\n")
+                .find("starts inside box 'crate'"),
+            std::string::npos);
+  // A formation's slots: its radius is named.
+  EXPECT_NE(ErrorOf("formation: {vehicles: 3, radius: 3.8, height: 1}\nvehicles:\n  - {params: draganflyer}\n")
+                .find("error: formation.radius: vehicle 'q1' at [3.8, 0, 1], 0.74 m across, does not fit inside the 8 x 8 x "
+                      "4 m room centred on the origin (room.size): its slot is 3.8 m from the centre"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("formation: {vehicles: 3, radius: 3.5, height: 1}\nvehicles:\n  - {params: draganflyer}\n"), "");
+}
+
+}  // namespace
+}  // namespace raven::worlds

@@ -95,6 +95,7 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
   if (!a.render.empty()) cli::CheckVideoName(a.render, "--render");
   std::optional<RecordedRun> recorded;
   WorldSpec spec = LoadRunSpec(a, &recorded);
+  cli::PrintWarnings(spec);
   if (const std::optional<uint64_t> seed = cli::GivenSeed(seed_opt, a.seed)) spec.seed = *seed;
   const std::string out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) : a.out_dir;
   if (recorded)

@@ -53,6 +53,12 @@ void Field::fail(const std::string& msg) const {
   throw ScenarioError(where() + ": error: " + (path_.empty() ? "" : path_ + ": ") + msg);
 }
 
+std::string Field::warning(const std::string& msg) const {
+  return OneLine(where() + ": warning: " + (path_.empty() ? "" : path_ + ": ") + msg);
+}
+
+bool Field::overridden() const { return src_->overridden.count(path_) > 0; }
+
 Field Field::operator[](const std::string& key) const {
   const YAML::Node child = (present() && node_.IsMap()) ? node_[key] : YAML::Node(YAML::NodeType::Undefined);
   return Field(child, path_.empty() ? key : path_ + "." + key, src_, Mark());

@@ -88,8 +88,10 @@ WorldSpec Parse(const Field& root) {
   PlaceOnFormationSlots(root, w);
   CheckFormationSlotsApart(root["formation"], w);
   CheckListedVehiclesApart(root["vehicles"], w);
+  CheckVehiclesStartInRoom(root, w);
   CheckCameraTarget(root["camera"], w);
   ParseFailures(root["failures"], w);
+  CheckFailuresWithinRun(root, w);
   ParseInject(root["inject"], w);
   ParsePropwash(root["propwash"], w.formation.enabled, w.propwash);
   ParseCollisions(root["collisions"], w.collisions);

@@ -51,6 +51,31 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
   c.validate();  // the library's own check: cannot fail after the ones above
 }
 
+// A failure's size: `lambda`, what the rotor keeps, in (0, 1], or `loss`,
+// what it loses, in [0, 1) (raven sweep's --loss): lambda = 1 - loss. Both
+// may be given if they agree; a --set of one replaces the file's other.
+double FailureLambda(const Field& f) {
+  const Field lam = f["lambda"], loss = f["loss"];
+  if (!lam.present() && !loss.present())
+    f.fail("lambda is required (remaining effectiveness in (0, 1]; or loss, the fraction lost, in [0, 1))");
+  double lambda = NAN;
+  if (lam.present()) {
+    lambda = lam.number(1.0);
+    if (!(lambda > 0 && lambda <= 1)) lam.fail("lambda must be in (0, 1], got " + lam.node().Scalar());
+  }
+  if (loss.present()) {
+    const double l = loss.number(0.0);
+    if (!(l >= 0 && l < 1))
+      loss.fail("loss must be in [0, 1) (0.75: a 75% loss, leaving lambda = 0.25), got " + loss.node().Scalar());
+    if (!lam.present() || (loss.overridden() && !lam.overridden())) return 1.0 - l;
+    if (lam.overridden() && !loss.overridden()) return lambda;
+    if (std::abs(lambda - (1.0 - l)) > 1e-9)
+      loss.fail("loss " + Num(l) + " and lambda " + Num(lambda) + " disagree: lambda is what the rotor keeps, loss what it "
+                "loses (loss = 1 - lambda = " + Num(1.0 - lambda) + "); give one of them");
+  }
+  return lambda;
+}
+
 }  // namespace
 
 void ParseFormation(const Field& form, WorldSpec& w) {
@@ -120,7 +145,7 @@ void ParseFailures(const Field& failures, WorldSpec& w) {
   failures.expect_sequence();
   for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
     const Field f = failures.at(i);
-    f.only_keys({"vehicle", "rotor", "lambda", "time", "phase"});
+    f.only_keys({"vehicle", "rotor", "lambda", "loss", "time", "phase"});
     vehicles::FailureSpec s;
     s.vehicle = FindVehicle(f["vehicle"], w);
     const std::string rotor = f["rotor"].string("all");
@@ -129,18 +154,20 @@ void ParseFailures(const Field& failures, WorldSpec& w) {
     } else {
       s.rotor = static_cast<int>(f["rotor"].integer(0, 1, 4)) - 1;  // scenario files count rotors from 1
     }
-    s.lambda = f["lambda"].number(1.0);
-    if (!(s.lambda > 0 && s.lambda <= 1)) f["lambda"].fail("lambda must be in (0, 1], got " + f["lambda"].node().Scalar());
-    if (!f["lambda"].present()) f.fail("lambda is required (remaining effectiveness in (0, 1])");
+    s.lambda = FailureLambda(f);
     s.time_s = f["time"].number(0.0, 0.0, 1e6, "s");
     if (f["phase"].present()) {
       if (!w.formation.enabled) f["phase"].fail("a failure at a formation phase needs a formation");
       if (f["time"].present()) f["phase"].fail("give either time or phase, not both");
       s.phase_rad = f["phase"].number(0.0, -M_PI, M_PI, "rad");
+    } else if (!f["time"].present()) {
+      // Without an onset it would take effect at t = 0, before anything flies.
+      f.fail("a failure needs its onset: time: T (s), or phase: theta_fail (rad) in a formation");
     }
     w.failures.push_back(s);
     w.failure_time_where.push_back(f["time"].node().IsDefined() ? f["time"].where() : "");
   }
+  CheckFailuresHoldYaw(failures, w);
 }
 
 void ParseInject(const Field& inject, WorldSpec& w) {

@@ -168,6 +168,11 @@ struct WorldSpec {
   ActuatorSpec actuators;
   OutputsSpec outputs;
   std::vector<InjectSpec> inject;   // testing aid: NaNs injected to exercise the watchdog
+  // What the scenario asks for that it may, but that will not fly as it
+  // reads (a failure that leaves a rotor unable to hold the heading), each
+  // one line "file:line:col: warning: field: ...". `raven validate` and
+  // `raven run` print them to stderr; they never stop a run.
+  std::vector<std::string> warnings;
 };
 
 // Scenario files larger than this are refused unread [bytes].

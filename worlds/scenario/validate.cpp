@@ -97,6 +97,94 @@ void CheckListedVehiclesApart(const Field& vehicles, const WorldSpec& w) {
     }
 }
 
+// Every vehicle starts inside the room and outside every obstacle: one that
+// starts outside the walls or above the ceiling has left the room before it
+// flies (worlds/sim/crashes.cpp), one inside a pillar or box starts in a
+// contact the collision queries cannot measure. A formation's vehicles sit
+// on its slots (formation.radius about the origin, formation.height), so the
+// formation's keys are named; listed vehicles name their position.
+void CheckVehiclesStartInRoom(const Field& root, const WorldSpec& w) {
+  const double hx = w.room.size_m.x() / 2, hy = w.room.size_m.y() / 2, top = w.room.size_m.z();
+  const std::string room = Num(w.room.size_m.x()) + " x " + Num(w.room.size_m.y()) + " x " + Num(top) + " m";
+  for (size_t i = 0; i < w.vehicles.size(); ++i) {
+    const VehicleSpec& v = w.vehicles[i];
+    const Eigen::Vector3d& p = v.position_m;
+    const double span = v.params.half_span_m(), half_h = 0.5 * v.params.body_height_m;
+    const std::string at = "vehicle '" + v.name + "' at [" + Num(p.x()) + ", " + Num(p.y()) + ", " + Num(p.z()) + "]";
+    // The field that put it there: the formation's radius (or height), or the vehicle's position.
+    const bool slot = w.formation.enabled;
+    const Field here = slot ? root["formation"]["radius"] : root["vehicles"].at(i)["position"];
+    if (std::abs(p.x()) + span > hx || std::abs(p.y()) + span > hy)
+      here.fail(at + ", " + Num(2 * span) + " m across, does not fit inside the " + room +
+                " room centred on the origin (room.size)" +
+                (slot ? ": its slot is " + Num(w.formation.circle.radius_m) + " m from the centre" : ""));
+    if (p.z() + half_h > top || p.z() < 0)
+      (slot ? root["formation"]["height"] : here)
+          .fail(at + " starts " + (p.z() < 0 ? "below the floor" : "above the room's ceiling (" + Num(top) + " m, room.size)"));
+    for (const ObstacleSpec& o : w.obstacles) {
+      bool inside;
+      if (o.type == "pillar") {
+        const double d = std::hypot(p.x() - o.position_m.x(), p.y() - o.position_m.y());
+        inside = d < o.radius_m + span && p.z() - half_h < o.position_m.z() + o.height_m;
+      } else {
+        const Eigen::Vector3d d = (p - o.position_m).cwiseAbs();
+        inside = d.x() < 0.5 * o.size_m.x() + span && d.y() < 0.5 * o.size_m.y() + span &&
+                 d.z() < 0.5 * o.size_m.z() + half_h;
+      }
+      if (inside)
+        here.fail(at + " starts inside " + o.type + " '" + o.name + "' (a vehicle reaches " + Num(span) +
+                  " m from its centre), a contact the collision queries cannot measure");
+    }
+  }
+}
+
+// A failure at a time after the run's end would never happen: an error when
+// the scenario says so itself, a warning when only a --set of the duration
+// cut the run short of it (shortening a run to look at its start is common).
+void CheckFailuresWithinRun(const Field& root, WorldSpec& w) {
+  const Field failures = root["failures"];
+  for (size_t i = 0; i < w.failures.size() && i < failures.size(); ++i) {
+    const vehicles::FailureSpec& f = w.failures[i];
+    const Field time = failures.at(i)["time"];
+    if (!time.present() || !(f.time_s > w.duration_s)) continue;
+    const std::string msg = "the failure at " + Num(f.time_s) + " s is after the run's end (duration " +
+                            Num(w.duration_s) + " s): it will never happen";
+    if (root["duration"].overridden() && !time.overridden()) w.warnings.push_back(time.warning(msg));
+    else time.fail(msg + "; give a time within the run, or a longer duration");
+  }
+}
+
+// A single-rotor failure the vehicle can fly only by giving up its heading
+// (vehicles/PHYSICS.md): holding roll, pitch and yaw needs every rotor at
+// m g / 4 of effective thrust, so the rotor left with lambda (the product of
+// the failures of that rotor so far) needs lambda T_max >= m g / 4, that is
+// thrust_to_weight >= 1 / lambda. Below it the drag torques cannot cancel
+// and the vehicle spins up. A warning, not an error: such a failure is a
+// legitimate experiment. Without rotor saturation (the linear model of
+// ch. 6) no thrust limit applies and nothing is said.
+void CheckFailuresHoldYaw(const Field& failures, WorldSpec& w) {
+  if (!w.actuators.saturation) return;
+  for (size_t i = 0; i < w.failures.size(); ++i) {
+    const vehicles::FailureSpec& f = w.failures[i];
+    if (f.rotor < 0) continue;  // a collective loss leaves the torques balanced
+    double lambda = 1.0;
+    for (size_t k = 0; k <= i; ++k)
+      if (w.failures[k].vehicle == f.vehicle && (w.failures[k].rotor == f.rotor || w.failures[k].rotor < 0))
+        lambda *= w.failures[k].lambda;
+    const VehicleSpec& v = w.vehicles[f.vehicle];
+    const double tw = v.params.thrust_to_weight;
+    if (tw * lambda >= 1.0) continue;
+    const bool lift = tw * (2.0 + 2.0 * lambda) < 4.0;  // nor can it carry its weight level
+    const Field here = failures.at(i)[failures.at(i)["loss"].present() && !failures.at(i)["lambda"].present() ? "loss" : "lambda"];
+    w.warnings.push_back(here.warning(
+        "rotor " + std::to_string(f.rotor + 1) + " of vehicle '" + v.name + "' left with lambda " + Num(lambda) +
+        " (loss " + Num(1.0 - lambda) + ") needs thrust_to_weight >= 1/lambda = " + Num(1.0 / lambda) +
+        " to hold its heading, and the vehicle has " + Num(tw) + ": it will not hold its heading and will spin up "
+        "(yaw is not held" + (lift ? "; below " + Num(4.0 / (2.0 + 2.0 * lambda)) + " it cannot carry its weight level either" : "") +
+        "; vehicles/PHYSICS.md)"));
+  }
+}
+
 // A name that heads time-series columns (NAME.x) and names files: a letter,
 // then letters, digits, '_' or '-', at most 32 characters. Returns what is
 // wrong with it ("" if nothing), the name shown with control characters as

@@ -41,9 +41,10 @@ void Simulation::apply_failures() {
     s.failure_time_s = t;
     if (static_cast<int>(i) == swarm_.failed_vehicle) swarm_.failure_time_s = t;
     const vehicles::Vec4& lambda = s.rotors.lambda;
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "effectiveness now [%.2f %.2f %.2f %.2f]", lambda[0], lambda[1], lambda[2],
-                  lambda[3]);
+    // Both names of a failure's size: lambda, what each rotor keeps, and the loss, 1 - lambda.
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "effectiveness now [%.2f %.2f %.2f %.2f], loss [%.2f %.2f %.2f %.2f]", lambda[0],
+                  lambda[1], lambda[2], lambda[3], 1 - lambda[0], 1 - lambda[1], 1 - lambda[2], 1 - lambda[3]);
     events_.push_back(Event{t, vehicles_[i]->model.spec->name, "failure", buf});
   }
 }

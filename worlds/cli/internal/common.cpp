@@ -1,6 +1,7 @@
 #include "worlds/cli/internal/common.h"
 
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <regex>
@@ -90,6 +91,22 @@ std::string Figure(double v, int width) {
 }
 
 }  // namespace
+
+void PrintWarnings(const WorldSpec& spec) {
+  for (const std::string& w : spec.warnings) std::fprintf(stderr, "%s\n", w.c_str());
+}
+
+std::string DescribeFailure(const WorldSpec& spec, size_t i) {
+  const vehicles::FailureSpec& f = spec.failures[i];
+  char b[200];
+  const std::string who = spec.vehicles[f.vehicle].name + (f.rotor < 0 ? " all rotors" : " rotor " + std::to_string(f.rotor + 1));
+  if (std::isnan(f.phase_rad))
+    std::snprintf(b, sizeof b, "%s: lambda %g left (loss %g) at t = %g s", who.c_str(), f.lambda, 1 - f.lambda, f.time_s);
+  else
+    std::snprintf(b, sizeof b, "%s: lambda %g left (loss %g) at formation phase %g rad", who.c_str(), f.lambda,
+                  1 - f.lambda, f.phase_rad);
+  return b;
+}
 
 void PrintSummary(const RunSummary& s, const std::string& out_dir) {
   std::printf("scenario %s  seed %llu  build %s\n", s.scenario.c_str(), static_cast<unsigned long long>(s.seed),

@@ -13,6 +13,7 @@ class Option;
 
 namespace raven::worlds {
 struct RunSummary;
+struct WorldSpec;
 }
 
 namespace raven::worlds::cli {
@@ -59,6 +60,12 @@ std::optional<uint64_t> GivenSeed(const CLI::Option& opt, const std::string& see
 // else (a sign, a fraction, a number out of that range, which would
 // otherwise be clamped without a word) fails with exit 2, one line.
 uint64_t ParseSeed(const std::string& text);
+
+// The scenario's warnings (WorldSpec::warnings), one line each on stderr.
+void PrintWarnings(const WorldSpec& spec);
+
+// One failure as `validate` shows it: "q1 rotor 3: lambda 0.5 left (loss 0.5) at t = 5 s".
+std::string DescribeFailure(const WorldSpec& spec, size_t i);
 
 // The run's table on stdout: timing, state hash, one row per vehicle, events.
 void PrintSummary(const RunSummary& s, const std::string& out_dir);

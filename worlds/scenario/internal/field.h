@@ -51,6 +51,10 @@ class Field {
   std::string where() const;
   // Throws ScenarioError "where: error: path: msg".
   [[noreturn]] void fail(const std::string& msg) const;
+  // "where: warning: path: msg", one line: for WorldSpec::warnings.
+  std::string warning(const std::string& msg) const;
+  // Replaced by a --set of this very path (not of a section above it).
+  bool overridden() const;
 
   // A key of a mapping (absent when this is not a mapping).
   Field operator[](const std::string& key) const;

@@ -46,7 +46,8 @@ void ParseVehicles(const Field& root, WorldSpec& w);
 void ParseFormation(const Field& form, WorldSpec& w);
 // After the vehicles: fills the formation's slots and puts every vehicle on its slot.
 void PlaceOnFormationSlots(const Field& root, WorldSpec& w);
-// failures: the rotor failure schedule (vehicle, rotor, lambda, at a time or a formation phase).
+// failures: the rotor failure schedule (vehicle, rotor, lambda or loss, at a time within the run or a
+// formation phase), then CheckFailuresHoldYaw's warnings.
 void ParseFailures(const Field& failures, WorldSpec& w);
 // inject: the watchdog's NaN injections (a testing aid).
 void ParseInject(const Field& inject, WorldSpec& w);
@@ -72,6 +73,12 @@ void CheckObstaclesFitRoom(const Field& obstacles, const WorldSpec& w);
 void CheckFormationSlotsApart(const Field& form, const WorldSpec& w);
 // Nor do vehicles listed by hand.
 void CheckListedVehiclesApart(const Field& vehicles, const WorldSpec& w);
+// Every vehicle starts inside the room (walls and ceiling) and outside every obstacle.
+void CheckVehiclesStartInRoom(const Field& root, const WorldSpec& w);
+// A failure's time within the run's duration (a warning when a --set of the duration cut it off).
+void CheckFailuresWithinRun(const Field& root, WorldSpec& w);
+// A warning for each single-rotor failure that leaves thrust_to_weight < 1/lambda (yaw cannot be held).
+void CheckFailuresHoldYaw(const Field& failures, WorldSpec& w);
 // A vehicle's name is neither another vehicle's nor an obstacle's.
 void CheckVehicleName(const Field& v, const VehicleSpec& s, const WorldSpec& w);
 // What is wrong with a vehicle or obstacle name ("" if nothing): see validate.cpp.
