@@ -41,8 +41,9 @@ fs::path World(const fs::path& dir, double duration, double dt = 0.001) {
   std::ofstream f(w);
   f << "name: render_test\nduration: " << duration << "\ndt: " << dt << "\n"
     << "obstacles: [{type: pillar, position: [0, 0, 0], radius: 0.15, height: 3}]\n"
-    << "vehicles:\n  - {name: q1, position: [-1, 0, 1]}\n  - {name: q2, position: [1, 0.5, 1]}\n"
-    << "failures: [{vehicle: q1, rotor: 2, lambda: 0.5, time: 0.3}]\n";
+    << "vehicles:\n  - {name: q1, position: [-1, 0, 1]}\n  - {name: q2, position: [1, 0.5, 1]}\n";
+  // The failure at 0.3 s, in a world that lasts that long (one after the end is refused).
+  if (duration >= 0.3) f << "failures: [{vehicle: q1, rotor: 2, lambda: 0.5, time: 0.3}]\n";
   return w;
 }
 

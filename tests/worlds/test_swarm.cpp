@@ -115,10 +115,12 @@ TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
   // b flies into a and stays there, 0.3 m from its centre (contact dynamics
   // off, so they overlap). They may not start inside one another: the
   // scenario refuses that (issue 16), so the overlap begins in flight.
+  // a is the failed vehicle the classes are relative to; its failure (at the
+  // end, and keeping all its thrust) changes no flight.
   Simulation sim(ParseScenario("duration: 4\ncollisions: {dynamics: false}\nvehicles:\n"
                                "  - {name: a, position: [0, 0, 1]}\n"
                                "  - {name: b, position: [1.2, 0, 1], controller: {type: hover_pd, target: [0.3, 0, 1]}}\n"
-                               "failures:\n  - {vehicle: a, rotor: 1, lambda: 0.5, time: 100}\n",
+                               "failures:\n  - {vehicle: a, rotor: 1, lambda: 1, time: 4}\n",
                                "o.yaml"));
   const RunSummary s = sim.run();
   int n = 0;
