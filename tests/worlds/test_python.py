@@ -173,6 +173,13 @@ class Run(unittest.TestCase):
         self.assertEqual(s.overrides, ["collisions.dynamics=true", "room.size=[9, 9, 4.5]", "duration=2"])
         self.assertEqual(s.duration_s, 2)
 
+    def test_warnings_are_the_validators(self):
+        yaw = "duration: 1\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n  - {rotor: 3, loss: 0.6, time: 0.5}\n"
+        s = raven.loads(yaw, source="yaw.yaml")
+        self.assertEqual(len(s.warnings), 1)
+        self.assertTrue(s.warnings[0].startswith("yaw.yaml:5:22: warning: failures.0.loss:"), s.warnings[0])
+        self.assertEqual(raven.load(world("default.yaml")).warnings, [])
+
     def test_a_scenario_from_text_flies_as_the_file_does(self):
         text = read_text(world("hover.yaml"))
         from_text = raven.loads(text, source="hover-text.yaml", set={"duration": 1})

@@ -228,6 +228,8 @@ void BindScenario(py::module_& m) {
       .def_readonly("text", &WorldSpec::text, "The scenario's YAML as read (before overrides).")
       .def_readonly("content_hash", &WorldSpec::content_hash)
       .def_readonly("overrides", &WorldSpec::overrides, "The key=value overrides applied, in order.")
+      .def_readonly("warnings", &WorldSpec::warnings,
+                    "What will not fly as it reads, one 'file:line:col: warning: field: ...' line each (raven validate's).")
       .def_readonly("duration_s", &WorldSpec::duration_s)
       .def_readonly("dt_s", &WorldSpec::dt_s)
       .def_property_readonly("seed", [](const WorldSpec& w) { return w.seed; })

@@ -153,6 +153,8 @@ class Scenario:
     text = property(lambda self: self._spec.text, doc="Its YAML as read (before overrides).")
     content_hash = property(lambda self: self._spec.content_hash, doc="FNV-1a 64 of its text.")
     overrides = property(lambda self: list(self._spec.overrides), doc="The key=value overrides applied, in order.")
+    warnings = property(lambda self: list(self._spec.warnings),
+                        doc="What will not fly as it reads: 'file:line:col: warning: field: ...' lines, as raven validate prints.")
     seed = property(lambda self: self._spec.seed, doc="The run seed.")
     duration_s = property(lambda self: self._spec.duration_s, doc="Simulated time [s].")
     dt_s = property(lambda self: self._spec.dt_s, doc="Physics step [s].")
