@@ -357,7 +357,7 @@ def down_detail(summary, name):
 
 
 def left_room(ts_path, names, room):
-    """{vehicle: first time outside the room box} from a time series."""
+    """{vehicle: (first time outside the room's box, which side)} from a time series."""
     hx, hy, H = room[0] / 2, room[1] / 2, room[2]
     out = {}
     if not os.path.exists(ts_path):
@@ -375,8 +375,10 @@ def left_room(ts_path, names, room):
                     x, y, z = float(row[ix]), float(row[iy]), float(row[iz])
                 except ValueError:
                     continue
-                if not (abs(x) <= hx and abs(y) <= hy and 0.0 <= z <= H):
-                    out[n] = float(row[0])
+                where = ("above the ceiling" if z > H else "below the floor" if z < 0.0
+                         else "beyond a wall" if abs(x) > hx or abs(y) > hy else "")
+                if where:
+                    out[n] = (float(row[0]), where)
     return out
 
 
@@ -419,7 +421,7 @@ def classify(w, summary, ts_path):
             row["healthy_down"].append(v["name"])
             row["healthy_down_detail"].append("%s%s: %s at %s s" % (v["name"], before, detail, since))
     out = left_room(ts_path, names, w["room"])
-    row["left_room"] = ["%s at %.2f s" % (n, out[n]) for n in names if n in out]
+    row["left_room"] = ["%s %s at %.2f s" % (n, out[n][1], out[n][0]) for n in names if n in out]
     sw = summary.get("swarm") or {}
     if sw:
         row["collisions"] = int(sw.get("vehicle_collisions", 0)) + int(sw.get("obstacle_collisions", 0))
@@ -600,6 +602,9 @@ def main():
           "Flown in %.0f s of wall time with %d jobs (%.1f s a world on average, all 7 inner loops x outer loops)." % (
               elapsed, a.jobs, sum(walls.values()) / max(1, count)), "",
           tab, "",
+          "Faults: %d runs stopped by the watchdog, %d runs whose raven process died (status `aborted` in runs.csv, "
+          "with its last words)." % (sum(r["status"] == "numerical_fault" for r in rows),
+                                      sum(r["status"] == "aborted" for r in rows)), "",
           "`ok`: no fault, nobody down, nobody out of the room. `healthy down`: runs with a vehicle without a "
           "failure down; `left room`: runs with a vehicle's centre outside the room's box (ceiling included); "
           "`failed down`: runs whose failed vehicle went down, counted by reason (yaw: T/W*lambda < 1; weight: "
