@@ -25,8 +25,9 @@ adaptive), through `raven compare`, and classifies every run:
   collisions    runs with a vehicle-vehicle or vehicle-obstacle contact
                 (the worlds let vehicles pass through each other and the
                 pillar, as the thesis's simulations do, so a contact is
-                counted, not flown; floor and wall contacts are a down or
-                a crash and show there)
+                counted, not flown; floor and wall contacts are not
+                counted here: a fast one is a crash and shows as down, and
+                runs.csv lists every contact class with its count)
 
 The flags are not exclusive (a run can have a healthy vehicle down and one
 out of the room); `ok` is a run with none of them. Collisions do not make a
@@ -424,9 +425,10 @@ def classify(w, summary, ts_path):
     row["left_room"] = ["%s %s at %.2f s" % (n, out[n][1], out[n][0]) for n in names if n in out]
     sw = summary.get("swarm") or {}
     if sw:
-        row["collisions"] = int(sw.get("vehicle_collisions", 0)) + int(sw.get("obstacle_collisions", 0))
-        row["collision_classes"] = " ".join("%s:%d" % (k, c) for k, c in sorted((sw.get("collisions_by_class") or {}).items())
-                                            if c and k not in ("wall", "floor"))
+        # obstacle_collisions counts walls too; a wall or floor touch is not a collision here (see the docstring)
+        by_class = sw.get("collisions_by_class") or {}
+        row["collisions"] = sum(int(c) for k, c in by_class.items() if k not in ("wall", "floor"))
+        row["collision_classes"] = " ".join("%s:%d" % (k, c) for k, c in sorted(by_class.items()) if c)
     else:
         row["collisions"] = sum(1 for e in summary.get("events", []) if e.get("kind") == "collision"
                                 and not any(s in e.get("detail", "") for s in ("floor", "wall")))
