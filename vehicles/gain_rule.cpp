@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -18,7 +19,7 @@ namespace {
 
 enum : int { kX = 0, kVx, kY, kVy, kZ, kVz, kPhi, kP, kTheta, kQ, kPsi, kR };
 
-constexpr double kGrid[] = {1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001};
+constexpr double kGrid[] = {1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001, 3e-4, 1e-4};
 constexpr double kFailAtS = 1.0;      // the failure case's onset, and the start of the first error window [s]
 constexpr double kDurationS = 16.0;   // each test flight [s]
 constexpr double kWindowS = 4.0;      // the error windows compared [s]
@@ -71,7 +72,7 @@ InnerLoopModel Scaled(const InnerLoopModel& full, double f) {
 
 }  // namespace
 
-std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, double lambda,
+std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, const Vec4& lambda,
                            double duration_s) {
   const QuadrotorParams& P = m.rotors.params;
   const double g = m.rotors.g_mps2, mg = P.mass_kg * g, c = P.drag_torque_ratio_m;
@@ -113,7 +114,7 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
     const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, Eigen::Vector2d::Zero(), t);
     if (!U.allFinite()) return "non-finite command";
     const Vec4 T_cmd = Mix(m.rotors, U);
-    const Vec4 lam = t >= kFailAtS ? Vec4(lambda, 1.0, 1.0, 1.0) : Vec4::Ones();
+    const Vec4 lam = t >= kFailAtS ? lambda : Vec4::Ones();
     for (int j = 0; j < sub; ++j, ++tick) {
       ring[static_cast<size_t>(tick % (pd + 1))] = T_cmd;
       const Vec4 T_del = ring[static_cast<size_t>((tick + 1) % (pd + 1))];  // issued pd physics steps ago
@@ -135,7 +136,7 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
   const double rms_early = std::sqrt(early / std::max(1L, n_early)), rms_late = std::sqrt(late / std::max(1L, n_late));
   // The error after the step must not grow; after a failure it holds the
   // integrators' new trim, and the bounds above judge it.
-  if (lambda == 1.0 && rms_late > kGrowth * rms_early + 1e-6) return "model-following error growing";
+  if (lambda.minCoeff() == 1.0 && rms_late > kGrowth * rms_early + 1e-6) return "model-following error growing";
   return "";
 }
 
@@ -154,11 +155,13 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
   const void* code = reinterpret_cast<const void*>(&SafeGainFraction);
   if (auto hit = engine::CacheLoad("gain-rule", disk_key, code)) {
     std::istringstream is(*hit);
-    std::string k, f, d, l;
-    if (std::getline(is, k) && k == key && std::getline(is, f) && std::getline(is, d) && std::getline(is, l)) {
+    std::string k, f, d, l, c;
+    if (std::getline(is, k) && k == key && std::getline(is, f) && std::getline(is, d) && std::getline(is, l) &&
+        std::getline(is, c)) {
       r.fraction = std::strtod(f.c_str(), nullptr);
       r.test_delay_s = std::strtod(d.c_str(), nullptr);
       r.test_lambda = std::strtod(l.c_str(), nullptr);
+      r.test_collective = std::strtod(c.c_str(), nullptr);
       std::getline(is, r.why);
       const std::lock_guard<std::mutex> lock(mu);
       cache.emplace(key, r);
@@ -167,19 +170,33 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
   }
   r.test_delay_s = 2.0 * full.delay_s;
   const double tw = full.rotors.params.thrust_to_weight;
-  r.test_lambda = std::clamp(1.25 / tw, full.config.lambda_bar, 0.9);
-  r.fraction = 0.0;
-  // The failure case judges the adaptation only where the loop without it
-  // (the baseline, a vanishing fraction) flies it; where it does not, the
-  // failure is beyond this test's linear plant and only the no-failure case
-  // decides.
-  const bool failure_case =
-      FlyDesignPlant(Scaled(full, 1e-9), noise, r.test_delay_s, r.test_lambda, kDurationS).empty();
-  if (!failure_case) r.test_lambda = 1.0;
+  // The failure cases: one rotor at the most severe loss the vehicle holds
+  // its heading through (lambda = 1.25 / (T/W)), and every rotor at the
+  // most severe collective loss it still hovers through with margin (the
+  // same 1.25 / (T/W)), each halved toward 1 (at most three times) until
+  // the loop without adaptation (a vanishing fraction) flies it: a loss the
+  // baseline does not fly on this linear plant judges nothing of the
+  // adaptation. A case none of whose losses the baseline flies is left out.
+  const double worst = std::clamp(1.25 / tw, full.config.lambda_bar, 0.9);
+  const InnerLoopModel base = Scaled(full, 1e-9);
+  auto flown_by_baseline = [&](bool one_rotor) -> std::optional<Vec4> {
+    double lam = worst;
+    for (int i = 0; i < 4; ++i, lam = 0.5 * (1.0 + lam)) {
+      const Vec4 l = one_rotor ? Vec4(lam, 1.0, 1.0, 1.0) : Vec4::Constant(lam);
+      if (FlyDesignPlant(base, noise, r.test_delay_s, l, kDurationS).empty()) return l;
+    }
+    return std::nullopt;
+  };
+  std::vector<Vec4> cases = {Vec4::Ones()};
+  r.test_lambda = 1.0;
+  if (auto l = flown_by_baseline(true)) cases.push_back(*l), r.test_lambda = (*l)[0];
+  if (auto l = flown_by_baseline(false)) cases.push_back(*l), r.test_collective = (*l)[0];
+  r.fraction = -1.0;
   for (double f : kGrid) {
     const InnerLoopModel m = Scaled(full, f);
-    std::string why = FlyDesignPlant(m, noise, r.test_delay_s, 1.0, kDurationS);
-    if (why.empty() && failure_case) why = FlyDesignPlant(m, noise, r.test_delay_s, r.test_lambda, kDurationS);
+    std::string why;
+    for (const Vec4& l : cases)
+      if (why.empty()) why = FlyDesignPlant(m, noise, r.test_delay_s, l, kDurationS);
     if (why.empty()) {
       r.fraction = f;
       break;
@@ -188,13 +205,13 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
     os << "at " << f << " of (3.23): " << why;
     r.why = os.str();
   }
-  if (r.fraction == 0.0) {  // none flew: the smallest, adaptation all but off
-    r.fraction = kGrid[std::size(kGrid) - 1];
-    r.why = "no fraction passed; " + r.why;
+  if (r.fraction < 0.0) {  // none flew: no adaptation is the safe default
+    r.fraction = 0.0;
+    r.why = "no fraction passed, adaptation off; " + r.why;
   }
   {
     std::ostringstream os;
-    os << std::hexfloat << key << '\n' << r.fraction << '\n' << r.test_delay_s << '\n' << r.test_lambda << '\n' << r.why;
+    os << std::hexfloat << key << '\n' << r.fraction << '\n' << r.test_delay_s << '\n' << r.test_lambda << '\n' << r.test_collective << '\n' << r.why;
     engine::CacheStore("gain-rule", disk_key, code, os.str());
   }
   const std::lock_guard<std::mutex> lock(mu);

@@ -5,7 +5,7 @@
 // the same gains can ring or diverge (thesis section 4.1: adaptation lowers
 // the time-delay margin as the gain grows). So a law without user gains
 // (InnerLoopConfig::gain_rule, the default) carries the largest fraction f of
-// the grid 1, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001 of (3.23) whose loop, flown
+// the grid 1, 0.3, 0.1, ..., 0.0001 of (3.23) whose loop, flown
 // on the design plant of the vehicle (vehicles/inner_loop.h: the rigid body
 // (3.2), the onboard stabilisation, the motor lag, the allocator's thrust
 // limits) with the world's sensor noise and controller rate, stays stable
@@ -14,9 +14,11 @@
 // loop as it flies: the loop without a predictor is designed stiff there and
 // has no delay margin to test), after a command step of 0.1 m in x, y and z, both without a failure and after the most severe
 // single-rotor loss the vehicle can hold its heading through at that
-// thrust-to-weight (lambda = 1.25 / (T/W), within [lambda_bar, 0.9]); the
-// failure case only where the loop without adaptation flies it (elsewhere
-// it is beyond the linear plant, and test_lambda is reported as 1).
+// thrust-to-weight (lambda = 1.25 / (T/W), within [lambda_bar, 0.9]), and
+// after a collective loss of the same lambda on every rotor; each failure
+// halved toward 1 until the loop without adaptation flies it (a loss the
+// baseline does not fly on this plant tells nothing of the adaptation).
+// None passing, the adaptation is off (fraction 0: the law is its baseline).
 // `gain_scale` multiplies the rule's result.
 //
 // "Stable" is measured, not assumed: no non-finite value, roll and pitch
@@ -35,7 +37,8 @@ namespace raven::vehicles {
 struct GainRuleResult {
   double fraction = 1.0;    // of the (3.23) gains
   double test_delay_s = 0;  // the true delay it was flown at
-  double test_lambda = 1;   // the failed rotor's effectiveness in the failure case (1: not flown)
+  double test_lambda = 1;   // the failed rotor's effectiveness in the one-rotor case (1: not flown)
+  double test_collective = 1;  // every rotor's in the collective case (1: not flown)
   std::string why;          // the first test the next larger fraction failed, or "" (1 passes)
 };
 
@@ -45,7 +48,8 @@ struct GainRuleResult {
 GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& noise);
 
 // One candidate flown: "" when stable, else why not (the tests above).
-std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, double lambda,
+// lambda: each rotor's effectiveness from the failure's onset on.
+std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, const Vec4& lambda,
                            double duration_s);
 
 }  // namespace raven::vehicles

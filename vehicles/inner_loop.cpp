@@ -462,6 +462,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
         im.gain_rule_why = rr.why;
         im.gain_test_delay_s = rr.test_delay_s;
         im.gain_test_lambda = rr.test_lambda;
+        im.gain_test_collective = rr.test_collective;
         scale = rr.fraction;
       }
       scale *= c.gain_scale;

@@ -133,11 +133,12 @@ struct InnerLoopModel {
   int pause_steps = 1;  // controller steps adaptation stays paused after a saturated command
   // The predictor (config.predictor): n = 16 + n_w design states.
   // The gain rule's result (gain_rule): the fraction of (3.23) carried
-  // (before gain_scale), the test flights' true delay and failed rotor, and
+  // (before gain_scale), the test flights' true delay, failed rotor and
+  // collective loss (1: that case not flown), and
   // why the next larger fraction was refused ("" when none was).
   double gain_fraction = 1.0;
   std::string gain_rule_why;
-  double gain_test_delay_s = 0.0, gain_test_lambda = 1.0;
+  double gain_test_delay_s = 0.0, gain_test_lambda = 1.0, gain_test_collective = 1.0;
   bool predictive = false;
   int n_w = 0;          // motor-lag states (4 when the motors lag, else 0)
   int p = 0;            // loop delay in controller steps

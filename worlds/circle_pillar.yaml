@@ -31,10 +31,11 @@ vehicles:
     controller:
       type: baseline
       tuning:
-        # This world has no loop delay, and the gain rule (vehicles/gain_rule.h),
-        # whose test plant flies it at this world's own conditions, allows more than
-        # the flown Bullet vehicles carry (vehicles/INNER_LOOPS.md, "The gain rule"):
-        # the fractions of (3.23) searched for it stay, the rule off.
+        # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
+        # BGF's and TDR's failed vehicle goes down at 18.7 s (as it does here with the fractions
+        # below since the start ramp), and MRAC's and APC's is kept off the pillar; the fractions
+        # searched for this world stay, the rule off, so that the sweeps of worlds/SWEEP.md and
+        # health_aware.yaml compare on the same loops (vehicles/INNER_LOOPS.md, "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}
         cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
         apc: {gain_rule: false, gain_scale: 0.1}

@@ -57,10 +57,10 @@ vehicles:
       # loops as the mission without a manager (the table there says why
       # the rule would choose less here).
       tuning:
-        # This world has no loop delay, and the gain rule (vehicles/gain_rule.h),
-        # whose test plant flies it at this world's own conditions, allows more than
-        # the flown Bullet vehicles carry (vehicles/INNER_LOOPS.md, "The gain rule"):
-        # the fractions of (3.23) searched for it stay, the rule off.
+        # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
+        # BGF's and TDR's failed vehicle goes down at 18.8-19.4 s; with circle_pillar.yaml's
+        # searched fractions below, the rule off, every law flies it, and the policies are
+        # compared on circle_pillar's loops (vehicles/INNER_LOOPS.md, "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}
         cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
         apc: {gain_rule: false, gain_scale: 0.1}

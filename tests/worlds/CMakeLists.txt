@@ -50,9 +50,7 @@ endif()
 # worlds of seed 1 flown with every inner loop at its default gains and both
 # outer loops; it fails if a run faults, a vehicle without a failure goes
 # down, or a vehicle leaves the room (the failed vehicle going down is
-# reported, not a failure). Disabled: the adaptive laws' default gains bring
-# healthy vehicles down on such worlds; it is enabled, with the check
-# unchanged, once the default gains are safe.
+# reported, not a failure).
 if(NOT Python3_EXECUTABLE)
   find_package(Python3 QUIET COMPONENTS Interpreter)
 endif()
@@ -60,5 +58,5 @@ if(Python3_EXECUTABLE)
   add_test(NAME Battery.Subset
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/worlds/tools/battery.py --subset 6 --seed 1 --check
                    --jobs 2 --raven $<TARGET_FILE:raven> --out ${CMAKE_CURRENT_BINARY_DIR}/battery)
-  set_tests_properties(Battery.Subset PROPERTIES DISABLED TRUE ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  set_tests_properties(Battery.Subset PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
