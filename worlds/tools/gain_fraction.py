@@ -2,14 +2,17 @@
 """Which fraction of the (3.23) adaptive gains each built-in world carries.
 
 For every world and adaptive law, flies the world with the law's gain_scale
-(the factor on the (3.23) gains, vehicles/inner_loop.h) set to each value of
+(the factor on the default gains, vehicles/inner_loop.h: the gain rule's
+fraction of (3.23) where the rule is on, as in every world with a loop
+delay; (3.23) itself where a world turns it off) set to each value of
 a grid and reports, per value, whether every vehicle flew the whole mission:
 `ok`, `down` (a vehicle crashed or ended on the floor) or `fault` (the run
 stopped on a numerical fault). Formation worlds are flown with both outer
 loops; a value is `ok` only if both fly. The world's other tuning keys
 (gamma_Lambda, gamma_c, ...) are kept.
 
-The rule the built-in worlds follow: of the grid values that fly and whose
+The search the built-in worlds once followed, shown as "search", a measure
+now of the margin the default leaves: of the grid values that fly and whose
 neighbours on both sides of the grid fly too (the ends of the grid have no
 neighbour and are not chosen), so that the setting is a factor of about 3
 inside what the world carries in either direction (the failure phases,
@@ -17,7 +20,7 @@ seeds and severities one run does not fly get that margin), a world sets
 the one with the lowest error norm: the vehicles' total error norms
 (sqrt of the integral of |x - x_cmd|^2) summed over the outer loops. Each
 cell shows that norm after its verdict. "carries" is the largest value with
-every value from it down to the setting `ok`; "rule" is the setting;
+every value from it down to the setting `ok`; "search" is that setting;
 "world" is what the world file sets (1 when it sets nothing).
 
 vehicles/INNER_LOOPS.md ("Which fraction of (3.23) each world carries")
@@ -67,7 +70,7 @@ def fly(raven, world, law, scale, outer, tmp):
 
 def world_setting(world, law):
     with open(world) as f:
-        m = re.search(r"^\s+%s:\s*\{gain_scale:\s*([0-9.eE+-]+)" % law, f.read(), re.M)
+        m = re.search(r"^\s+%s:\s*\{[^}]*gain_scale:\s*([0-9.eE+-]+)" % law, f.read(), re.M)
     return float(m.group(1)) if m else 1.0
 
 
@@ -103,7 +106,7 @@ def main():
                 for g in grid:
                     for o in outers:
                         jobs[(w, law, g, o)] = pool.submit(fly, a.raven, w, law, g, o, tmp)
-        print("| world | law | " + " | ".join("%g" % g for g in grid) + " | carries | rule | world |")
+        print("| world | law | " + " | ".join("%g" % g for g in grid) + " | carries | search | world |")
         print("|---|---|" + "---|" * len(grid) + "---:|---:|---:|")
         for w in worlds:
             outers = ["baseline", "adaptive"] if is_formation(w) else [None]
