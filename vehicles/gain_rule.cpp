@@ -45,7 +45,7 @@ std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
                    p.body_height_m, p.onboard_rate_gain, p.onboard_yaw_rate_gain, p.onboard_attitude_gain})
     os << d << ',';
   os << m.rotors.g_mps2 << ',' << m.rotors.saturation << m.rotors.motor_lag << ',' << m.dT << ',' << m.delay_s << ',';
-  for (double d : {n.position, n.velocity, n.attitude, n.rate}) os << d << ',';
+  for (double d : {n.position, n.velocity, n.attitude, n.rate, n.sample_s}) os << d << ',';
   auto vec = [&os](const Eigen::MatrixXd& v) {
     for (Eigen::Index i = 0; i < v.size(); ++i) os << v(i) << ',';
     os << ';';
@@ -97,11 +97,15 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
   const Eigen::Vector4d cmd0(0.0, 0.0, kHoverZ, 0.0), cmd1(kStepM, kStepM, kHoverZ + kStepM, 0.0);
   InnerLoopState s = MakeInnerLoopState(m, Eigen::Vector4d(0.0, 0.0, kHoverZ, 0.0));
   const long steps = std::lround(duration_s / m.dT);
+  // The motion capture's samples, held between them at the world's period
+  // (at least every step).
+  const long hold = std::max(1L, std::lround(noise.sample_s / m.dT));
+  Measurement meas;
   double early = 0.0, late = 0.0;
   long n_early = 0, n_late = 0, tick = 0;
   for (long k = 0; k < steps; ++k) {
     const double t = k * m.dT;
-    Measurement meas;
+    if (k % hold == 0) {
     meas.t_s = t;
     Eigen::VectorXd y = x;
     for (int i = 0; i < kDesignStates; ++i)
@@ -110,6 +114,7 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
     meas.v_W = Eigen::Vector3d(y(kVx), y(kVy), y(kVz));
     meas.rpy = Eigen::Vector3d(y(kPhi), y(kTheta), y(kPsi));
     meas.w_B = Eigen::Vector3d(y(kP), y(kQ), y(kR));
+    }
     const Eigen::Vector4d& cmd = t >= kFailAtS ? cmd1 : cmd0;
     const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, Eigen::Vector2d::Zero(), t);
     if (!U.allFinite()) return "non-finite command";

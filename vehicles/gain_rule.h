@@ -10,9 +10,8 @@
 // (3.2), the onboard stabilisation, the motor lag, the allocator's thrust
 // limits) with the world's sensor noise and controller rate, stays stable
 // when the true loop delay is twice the world's (the simulated critical
-// delay of section 4.2.4 at least 2 tau; with no delay in the world, the
-// loop as it flies: the loop without a predictor is designed stiff there and
-// has no delay margin to test), after a command step of 0.1 m in x, y and z, both without a failure and after the most severe
+// delay of section 4.2.4 at least 2 tau), its motion capture sampled at the
+// world's rate and held between samples, after a command step of 0.1 m in x, y and z, both without a failure and after the most severe
 // single-rotor loss the vehicle can hold its heading through at that
 // thrust-to-weight (lambda = 1.25 / (T/W), within [lambda_bar, 0.9]), and
 // after a collective loss of the same lambda on every rotor; each failure

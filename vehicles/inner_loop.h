@@ -118,9 +118,10 @@ struct InnerLoopConfig {
   bool predictor = true;
 };
 
-// Noise levels the dead-zone is sized from.
+// Noise levels the dead-zone is sized from, and how often they are sampled.
 struct NoiseLevels {
   double position = 0, velocity = 0, attitude = 0, rate = 0;  // 1 sigma
+  double sample_s = 0;  // the motion capture's period [s]; 0: every controller step (the gain rule's test)
 };
 
 // Constant part: the compiled law over the design model.

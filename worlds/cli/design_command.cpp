@@ -31,7 +31,7 @@ void PrintDesign(const WorldSpec& spec, int i) {
   if (v.controller.type == "hover_pd") cfg.law = "baseline";
   const vehicles::RotorSetModel rotors = vehicles::RotorSetModel::FromParams(v.params, spec.gravity_mps2);
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
-                                 spec.noise.rate.sigma};
+                                 spec.noise.rate.sigma, 1.0 / spec.rates.sensor_hz};
   const vehicles::InnerLoopModel m =
       vehicles::CompileInnerLoop(cfg, rotors, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl);
   const Eigen::IOFormat fmt(4, 0, " ", "\n", "  [", "]");

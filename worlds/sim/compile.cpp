@@ -26,7 +26,7 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
                                                       const vehicles::RotorSetModel& model, size_t index,
                                                       SetupProfile* setup) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
-                                 spec.noise.rate.sigma};
+                                 spec.noise.rate.sigma, 1.0 / spec.rates.sensor_hz};
   // The posicast-type laws (4.33) carry the last tau / dT inputs and
   // references in their regressor, so their adaptation gain Gamma grows with
   // the square of the design delay in controller steps (issue 16 item 6: a
