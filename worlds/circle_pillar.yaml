@@ -19,6 +19,8 @@ formation:
   alpha: 50            # 1/rad^2, slope of g at 0.5 (6.15)
   beta: 0.04           # rad^2: g = 0.5 when sum e_track^2 = 0.04 (0.2 rad on one vehicle)
   start: 2.0           # s of hover on the slots before the mission
+  ramp: 0             # the slots start at omega r at once, as (6.9) is written: the thesis's
+                      # simulation, whose vehicle (T/W 5.5, no delay) carries the step
 propwash: {enabled: true}
 collisions: {dynamics: false}   # as the thesis's sims: vehicles pass through, events are counted
 vehicles:
@@ -32,10 +34,10 @@ vehicles:
       type: baseline
       tuning:
         # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
-        # BGF's and TDR's failed vehicle goes down at 18.7 s (as it does here with the fractions
-        # below since the start ramp), and MRAC's and APC's is kept off the pillar; the fractions
-        # searched for this world stay, the rule off, so that the sweeps of worlds/SWEEP.md and
-        # health_aware.yaml compare on the same loops (vehicles/INNER_LOOPS.md, "The gain rule").
+        # CMRAC's and CAPC's failed vehicle goes down at 11-12 s and healthy ones hit the walls;
+        # the fractions searched for this world stay, the rule off, so that the sweeps of
+        # worlds/SWEEP.md and health_aware.yaml compare on the same loops (vehicles/INNER_LOOPS.md,
+        # "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}
         cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
         apc: {gain_rule: false, gain_scale: 0.1}

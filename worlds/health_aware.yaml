@@ -30,6 +30,8 @@ formation:
   alpha: 50
   beta: 0.04
   start: 2.0
+  ramp: 0             # the slots start at omega r at once, as (6.9) is written: the thesis's
+                      # simulation, whose vehicle (T/W 5.5, no delay) carries the step
   communication: {graph: all}   # or ring, or {range: R, delay: s, drop: p} (formation/communication.h)
 health:
   degraded_below: 0.95
@@ -58,9 +60,9 @@ vehicles:
       # the rule would choose less here).
       tuning:
         # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
-        # BGF's and TDR's failed vehicle goes down at 18.8-19.4 s; with circle_pillar.yaml's
-        # searched fractions below, the rule off, every law flies it, and the policies are
-        # compared on circle_pillar's loops (vehicles/INNER_LOOPS.md, "The gain rule").
+        # CMRAC's and CAPC's failed vehicle goes down at 11-12 s and healthy ones hit the walls;
+        # with circle_pillar.yaml's searched fractions below, the rule off, every law flies it,
+        # and the policies are compared on circle_pillar's loops (vehicles/INNER_LOOPS.md, "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}
         cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
         apc: {gain_rule: false, gain_scale: 0.1}
