@@ -145,7 +145,7 @@ TEST(DocPaths, PatternFindsCitations) {
   };
   EXPECT_EQ(first("see `../../elsewhere/design.md`)"), "../../elsewhere/design.md");
   EXPECT_EQ(first("(vehicles/PHYSICS.md: holding"), "vehicles/PHYSICS.md");
-  EXPECT_EQ(first("# needs T/W >= 2 (physics-notes.md); 2.5"), "physics-notes.md");
+  EXPECT_EQ(first("# needs T/W >= 2 (missing-notes.md); 2.5"), "missing-notes.md");
   EXPECT_EQ(first("from /home/x/seed.txt (tables"), "/home/x/seed.txt");
   EXPECT_EQ(first("#include \"controllers/adaptive.h\""), "controllers/adaptive.h");
   EXPECT_EQ(first("no path here, just text."), "");
