@@ -72,13 +72,6 @@ Eigen::VectorXd PredictorR(bool delayed) {
 
 double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
-// Phi^k.
-Eigen::MatrixXd Power(const Eigen::MatrixXd& Phi, int k) {
-  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(Phi.rows(), Phi.cols());
-  for (int i = 0; i < k; ++i) P = Phi * P;
-  return P;
-}
-
 }  // namespace
 
 Eigen::MatrixXd OnboardGain(const QuadrotorParams& p) {
@@ -118,41 +111,34 @@ control::DelayedPlant PredictorDesignPlant(const RotorSetModel& rotors) {
 }
 
 Eigen::VectorXcd DesignClosedLoopPoles(const InnerLoopModel& m) {
+  // x_(k+1) = Phi x_k + Gam u_(k-p), u_k = K_x x_k + sum_j K_j u_(k-j) over
+  // the buffer slots j = 1..p (u_(k-j)). With the predictor K_x = K Phi^p
+  // and K_j = K Phi^(j-1) Gam; without it the design model's ZOH, K_j = 0.
   const Eigen::Index n = m.model.n;
-  if (!m.predictive) {
-    // The laws on the measured state: the closed loop with the delay as
-    // buffered input on the design model of CompileInnerLoop (the ZOH of
-    // its continuous plant), u_k = K_x x_k.
+  const int p = m.predictive ? m.p : static_cast<int>(std::lround(m.delay_s / m.dT));
+  Eigen::MatrixXd Phi, Gam, K_x = m.model.K_x;
+  if (m.predictive) {
+    Phi = m.Phi;
+    Gam = m.Gam;
+    K_x = m.model.K_x * m.Phi_p;
+  } else {
     const control::Zoh z = control::DiscretizeZoh(m.model.plant.A, m.model.plant.B, m.dT);
-    const int p = static_cast<int>(std::lround(m.delay_s / m.dT));
-    const Eigen::Index N = n + kInputs * p;
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
-    A.topLeftCorner(n, n) = z.Phi;
-    if (p == 0) {
-      A.topLeftCorner(n, n) += z.Gamma * m.model.K_x;
-    } else {
-      // buffer slots j = 1..p hold u_(k-j); the plant takes u_(k-p).
-      A.block(0, n + kInputs * (p - 1), n, kInputs) = z.Gamma;
-      A.block(n, 0, kInputs, n) = m.model.K_x;
-      for (int j = 2; j <= p; ++j)
-        A.block(n + kInputs * (j - 1), n + kInputs * (j - 2), kInputs, kInputs).setIdentity();
-    }
-    return A.eigenvalues();
+    Phi = z.Phi;
+    Gam = z.Gamma;
   }
-  const int p = m.p;
   const Eigen::Index N = n + kInputs * p;
+  auto slot = [&](int j) { return n + kInputs * (j - 1); };
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(N, N);
-  A.topLeftCorner(n, n) = m.Phi;
+  A.topLeftCorner(n, n) = Phi;
   if (p == 0) {
-    A.topLeftCorner(n, n) += m.Gam * m.model.K_x;
+    A.topLeftCorner(n, n) += Gam * K_x;
     return A.eigenvalues();
   }
-  // Slot j = 1..p holds u_(k-j); u_k = K (Phi^p x_k + sum_j Phi^(j-1) Gam u_(k-j)).
-  auto slot = [&](int j) { return n + kInputs * (j - 1); };
-  A.block(0, slot(p), n, kInputs) = m.Gam;
-  A.block(slot(1), 0, kInputs, n) = m.model.K_x * m.Phi_p;
-  for (int j = 1; j <= p; ++j)  // G_u's column block p - j multiplies u_(k-j)
-    A.block(slot(1), slot(j), kInputs, kInputs) += m.model.K_x * m.G_u.middleCols(kInputs * (p - j), kInputs);
+  A.block(0, slot(p), n, kInputs) = Gam;
+  A.block(slot(1), 0, kInputs, n) = K_x;
+  if (m.predictive)
+    for (int j = 1; j <= p; ++j)  // G_u's column block p - j multiplies u_(k-j)
+      A.block(slot(1), slot(j), kInputs, kInputs) = m.model.K_x * m.G_u.middleCols(kInputs * (p - j), kInputs);
   for (int j = 2; j <= p; ++j) A.block(slot(j), slot(j - 1), kInputs, kInputs).setIdentity();
   return A.eigenvalues();
 }
@@ -289,12 +275,12 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
                                 "' is not auto, delayed or undelayed");
   if (c.dead_zone != "measured" && c.dead_zone != "uniform")
     throw std::invalid_argument("controller.dead_zone: '" + c.dead_zone + "' is not measured or uniform");
-  // Chapter 5's CMRAC is (5.1)-(5.3), not chapter 4's (4.45)-(4.47) (issue 21, item 2).
+  // Chapter 5's CMRAC is (5.1)-(5.3), not chapter 4's (4.45)-(4.47).
   im.law.bilinear = which == control::Law::CMRAC && c.cmrac_form == "ch5";
   // Section 5.1: "the direct adaptive controller described in section 3.2 uses
   // the error between the plant state, given by (3.7), and the reference
   // model, given by (3.11)": the ch. 5 CMRAC's direct part is judged against
-  // the undelayed model, as MRAC is (issue 21, item 3); the delay stays in
+  // the undelayed model, as MRAC is; the delay stays in
   // its predictor, u_f(t - tau) of (5.2), in either cmrac_form. The chapter-4
   // laws keep (4.33). Under (4.33) the vehicle's integrators still integrate
   // y - r(t), the model's y_m - r(t - tau): after a step the two differ by up
@@ -351,7 +337,6 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     im.Phi = z.Phi;
     im.Gam = z.Gamma.leftCols(kInputs);
     im.Gam_r = z.Gamma.rightCols(kInputs);
-    im.Phi_p = Power(im.Phi, im.p);
     im.G_u = Eigen::MatrixXd::Zero(n, kInputs * im.p);
     im.G_r = Eigen::MatrixXd::Zero(n, kInputs);
     Eigen::MatrixXd Pk = Eigen::MatrixXd::Identity(n, n);  // Phi^i
@@ -360,6 +345,7 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
       im.G_r += Pk * im.Gam_r;
       Pk = im.Phi * Pk;
     }
+    im.Phi_p = Pk;
   }
 
   // The regressor of (3.12) in deviation coordinates: [x_t - x_eq(r), 1].
@@ -629,9 +615,8 @@ double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s
   // increment is theta_1* = c [K_1 on the states; m g on the bias entry 1 of
   // the regressor]. Least squares of theta_hat's collective column on that
   // direction, over the collective's own states (z, vz, int e_z) and the
-  // bias entry, where a collective loss mostly shows (issue 21, item 7;
-  // before, the bias entry was left out and a loss the bias had learnt read
-  // as no loss).
+  // bias entry, where a collective loss mostly shows (without it a loss the
+  // bias had learnt would read as no loss).
   const Eigen::VectorXd k = m.model.K_x.row(0).transpose();
   const Eigen::VectorXd th = s.law.theta_hat.col(0);
   double num = 0, den = 0;
