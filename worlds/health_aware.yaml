@@ -1,4 +1,4 @@
-# Issue 20, beyond the thesis (section 7.2): a health-aware swarm. The
+# Beyond the thesis (section 7.2): a health-aware swarm. The
 # pillar mission of chapter 6 (worlds/circle_pillar.yaml: four quadrotors,
 # q1 loses 75% of rotor 3 at theta_fail = -2.06 rad), with a mission
 # manager that reads each vehicle's health and acts on it:

@@ -120,7 +120,7 @@ void ParseController(const Field& v, VehicleSpec& s) {
   const Field tuning = c["tuning"];
   // Every law's section is checked, not only the one flown now: `compare
   // --inner` and `sweep --set` fly the others from the same file, and
-  // validate must accept exactly what they accept (issue 16 item 7).
+  // validate must accept exactly what they accept.
   tuning.only_keys(kControllerTypes);
   for (const std::string& law : kControllerTypes) {
     if (!tuning[law].present()) continue;

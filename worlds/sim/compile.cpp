@@ -29,8 +29,8 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
                                  spec.noise.rate.sigma, 1.0 / spec.rates.sensor_hz};
   // The posicast-type laws (4.33) carry the last tau / dT inputs and
   // references in their regressor, so their adaptation gain Gamma grows with
-  // the square of the design delay in controller steps (issue 16 item 6: a
-  // 10 s delay took 1.1 GB and seconds to design). Past kMaxPosicastSteps the
+  // the square of the design delay in controller steps (a 10 s
+  // delay would take 1.1 GB and seconds to design). Past kMaxPosicastSteps the
   // design is refused before anything is allocated.
   const std::string& law = vs.controller.inner.law;
   if ((law == "apc" || law == "capc" || law == "tdr") && vs.controller.inner.known_delay) {

@@ -1,4 +1,4 @@
-// The dead-zone's flight data (issue 21, item 4): section 3.5 sized each
+// The dead-zone's flight data: section 3.5 sized each
 // dead-zone (3.19) "just larger than the maximum noise value present" from
 // "several minutes worth of flight data" in hover. Raven flies that hover:
 // the vehicle alone, under the world's dynamics, actuators, rates, sensor
