@@ -45,14 +45,53 @@ void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen
   if (radius_rate) *radius_rate = dw * (s.radius_to - s.radius_from);
 }
 
-// A retired vehicle's descent: straight down from `from` at `speed`.
-Waypoint Descent(const Retirement& r, double t_s, double speed) {
+// A smoothstep change over `ramp` [s] begun tau [s] ago: its fraction
+// S = 3 x^2 - 2 x^3, x = tau / ramp clamped to [0, 1] (ramp 0: a step).
+double Smoothstep(double tau, double ramp) {
+  if (ramp <= 0.0) return tau >= 0.0 ? 1.0 : 0.0;
+  if (tau <= 0.0) return 0.0;
+  if (tau >= ramp) return 1.0;
+  const double x = tau / ramp;
+  return x * x * (3.0 - 2.0 * x);
+}
+
+// The integral of Smoothstep over [0, tau] [s]: ramp (x^3 - x^4 / 2), then
+// tau - ramp / 2 (ramp 0: tau).
+double SmoothstepIntegral(double tau, double ramp) {
+  if (tau <= 0.0) return 0.0;
+  if (ramp <= 0.0) return tau;
+  if (tau >= ramp) return tau - 0.5 * ramp;
+  const double x = tau / ramp;
+  return ramp * x * x * x * (1.0 - 0.5 * x);
+}
+
+// The formation's speed now: the smoothstep from rate_from to rate_to.
+double RateNow(const MissionConfig& cfg, const MissionState& s, double t_s) {
+  if (std::isnan(s.rate_t0_s)) return s.rate_to;
+  const double S = Smoothstep(t_s - s.rate_t0_s, cfg.ramp_s);
+  return S >= 1.0 ? s.rate_to : s.rate_from + (s.rate_to - s.rate_from) * S;
+}
+
+// A retired vehicle's stop and descent, tau after it began: the horizontal
+// velocity v0 ramps down to rest over ramp_s (so the command comes to rest
+// v0 ramp_s / 2 beyond `from`), and the height goes down to the landing's
+// at `speed`, rest to rest, the speed rising and falling by smoothsteps
+// over ramp_s (shorter for a drop shorter than speed ramp_s).
+Waypoint Descent(const MissionConfig& cfg, const Retirement& r, double t_s) {
   Waypoint w;
-  const double d = speed * (t_s - r.descent_t0_s);
+  const double tau = t_s - r.descent_t0_s;
+  const double T = cfg.ramp_s, speed = cfg.land_speed_mps;
+  const Eigen::Vector2d stop = r.v0 * (tau - SmoothstepIntegral(tau, T));
+  const double slowing = 1.0 - Smoothstep(tau, T);
+  w.x_m = r.from.x() + stop.x();
+  w.y_m = r.from.y() + stop.y();
+  w.vx_mps = r.v0.x() * slowing;
+  w.vy_mps = r.v0.y() * slowing;
   const double drop = r.from.z() - r.landing.z();
-  w.x_m = r.from.x();
-  w.y_m = r.from.y();
-  w.z_m = d < drop ? r.from.z() - d : r.landing.z();
+  const double Td = drop > 0.0 ? std::min(T, drop / speed) : 0.0;
+  const double total = drop > 0.0 ? drop / speed + Td : 0.0;
+  w.z_m = tau < total ? r.from.z() - speed * (SmoothstepIntegral(tau, Td) - SmoothstepIntegral(tau - (total - Td), Td))
+                      : r.landing.z();
   w.psi_rad = 0.0;
   return w;
 }
@@ -90,6 +129,7 @@ void MissionConfig::validate() const {
   if (!(land_speed_mps > 0.0) || !std::isfinite(land_speed_mps))
     Bad("land_speed_mps", "must be > 0, got " + Num(land_speed_mps));
   if (!std::isfinite(land_height_m)) Bad("land_height_m", "must be finite, got " + Num(land_height_m));
+  if (!(ramp_s >= 0.0) || !std::isfinite(ramp_s)) Bad("ramp_s", "must be >= 0, got " + Num(ramp_s));
 }
 
 MissionState MakeMissionState(const MissionConfig& cfg, const CircleConfig& circle) {
@@ -145,10 +185,12 @@ Eigen::VectorXd TargetPhases(const MissionConfig& cfg, int N, const std::vector<
 
 MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
                             const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
-                            const std::vector<Eigen::Vector3d>& commanded) {
+                            const std::vector<Eigen::Vector3d>& commanded,
+                            const std::vector<Eigen::Vector2d>& commanded_velocity) {
   const int N = s.N;
   if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N ||
-      static_cast<int>(commanded.size()) != N)
+      static_cast<int>(commanded.size()) != N ||
+      (!commanded_velocity.empty() && static_cast<int>(commanded_velocity.size()) != N))
     throw std::invalid_argument("UpdateMission: inputs must have N = " + std::to_string(N) + " entries");
   MissionOutput out;
   out.override_wp.assign(N, std::nullopt);
@@ -233,7 +275,13 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
       out.actions.push_back({t_s, -1, "resume", "resume: every degraded vehicle tracks again; full speed"});
     }
   }
-  out.slots.rate = s.slowing ? cfg.slow_rate : 1.0;
+  const double target_rate = s.slowing ? cfg.slow_rate : 1.0;
+  if (target_rate != s.rate_to) {
+    s.rate_from = RateNow(cfg, s, t_s);
+    s.rate_to = target_rate;
+    s.rate_t0_s = t_s;
+  }
+  out.slots.rate = RateNow(cfg, s, t_s);
 
   // The slots: only once the manager has moved one, so that a mission with a
   // policy but no decision flies the law as written, bit for bit.
@@ -251,21 +299,30 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
       out.slots.active[i] = s.retired[i] ? 0 : 1;
       if (!s.retired[i]) continue;
       Retirement& r = s.way_out[i];
-      const double out_m = cfg.land_speed_mps * (t_s - r.t0_s);
-      if (!r.descending && out_m >= cfg.land_offset_m - 1e-12) {
-        // Out beyond the circle: the command stops where it is and goes down.
+      // Its way out: land_speed outward, reached by a smoothstep over ramp_s.
+      const double out_m = cfg.land_speed_mps * SmoothstepIntegral(t_s - r.t0_s, cfg.ramp_s);
+      // Where its command would come to rest if it stopped now (the stop
+      // carries it v ramp_s / 2 on): it stops once that is land_offset
+      // outside the circle (with steps, once it is there itself).
+      const Eigen::Vector2d v_now = commanded_velocity.empty() ? Eigen::Vector2d::Zero() : commanded_velocity[i];
+      const Eigen::Vector2d rest = commanded[i].head<2>() + 0.5 * cfg.ramp_s * v_now;
+      const bool far_enough = cfg.ramp_s > 0.0 ? rest.norm() >= circle.radius_m + cfg.land_offset_m - 1e-12
+                                               : out_m >= cfg.land_offset_m - 1e-12;
+      if (!r.descending && far_enough) {
+        // Out beyond the circle: the command ramps to rest and goes down.
         r.descending = true;
         r.descent_t0_s = t_s;
         r.from = commanded[i];
-        r.landing = Eigen::Vector3d(r.from.x(), r.from.y(), cfg.land_height_m);
+        r.v0 = v_now;
+        r.landing = Eigen::Vector3d(rest.x(), rest.y(), cfg.land_height_m);
         std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre",
                       r.landing.x(), r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
         out.actions.push_back({t_s, i, "land", buf});
       }
-      if (r.descending) out.override_wp[i] = Descent(r, t_s, cfg.land_speed_mps);
+      if (r.descending) out.override_wp[i] = Descent(cfg, r, t_s);
       else {  // in its gap, on the way out
         out.slots.radius_m[i] = radius[i] + out_m;
-        out.slots.radius_rate_mps[i] += cfg.land_speed_mps;
+        out.slots.radius_rate_mps[i] += cfg.land_speed_mps * Smoothstep(t_s - r.t0_s, cfg.ramp_s);
       }
     }
   }

@@ -58,6 +58,16 @@ struct MissionConfig {
   double land_offset_m = 1.5;    // retire: the landing point's distance outside the circle [m] (> 0)
   double land_speed_mps = 0.3;   // retire: the speed of the retiring vehicle's command [m/s] (> 0)
   double land_height_m = 0.0;    // retire: the landing point's height (its command) [m]
+  // Every speed change the manager makes (slow, resume, a retiring vehicle's
+  // way out, its stop and its descent) is a smoothstep over ramp_s, not a
+  // step [s] (>= 0; 0: a step). A smoothstep change dv over T asks for a
+  // peak acceleration of 1.5 dv / T. 3 s, as the formation start's ramp: at
+  // the flight test's omega 0.4 rad/s on 1.5 m, slow and resume (0.3 m/s)
+  // and the way out (0.3 m/s) ask for 0.15 m/s^2; the largest change, a
+  // retiring vehicle's stop 1.5 m outside the circle (omega 3 m tangential
+  // and 0.3 m/s outward, 1.24 m/s), for 0.62 m/s^2, a tilt of
+  // atan(0.62 / g) = 3.6 deg.
+  double ramp_s = 3.0;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -69,7 +79,10 @@ struct Retirement {
   bool descending = false;     // out beyond the circle: going down
   double descent_t0_s = NAN;   // when it began to go down [s]
   Eigen::Vector3d from = Eigen::Vector3d::Zero();     // its command then [m]
-  Eigen::Vector3d landing = Eigen::Vector3d::Zero();  // below `from`, at land_height_m [m]
+  Eigen::Vector2d v0 = Eigen::Vector2d::Zero();        // its command's horizontal velocity then [m/s]
+  // Where the command comes to rest, land_offset_m outside the circle:
+  // `from` plus the stop's v0 ramp_s / 2, at land_height_m [m].
+  Eigen::Vector3d landing = Eigen::Vector3d::Zero();
 };
 
 struct MissionState {
@@ -84,6 +97,9 @@ struct MissionState {
   std::vector<char> waiting_for;
   std::vector<double> tracking_since_s;
   bool slowing = false;
+  // The formation's speed: a smoothstep from rate_from to rate_to begun at
+  // rate_t0_s (NaN: none yet, rate_to).
+  double rate_from = 1.0, rate_to = 1.0, rate_t0_s = NAN;
 };
 
 MissionState MakeMissionState(const MissionConfig& cfg, const CircleConfig& circle);
@@ -106,12 +122,14 @@ struct MissionOutput {
 
 // One step of the manager at time t_s (non-decreasing), before the circle's
 // Step: degraded (per vehicle, the health monitor's decision now),
-// track_error_m (per vehicle, distance from its command [m]) and commanded
-// (per vehicle, its last command [m]: where a retired vehicle's descent
-// starts).
+// track_error_m (per vehicle, distance from its command [m]), commanded
+// (per vehicle, its last command [m]: where a retired vehicle's stop
+// starts) and commanded_velocity (per vehicle, that command's horizontal
+// velocity [m/s], from which the stop ramps down; empty: at rest).
 MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
                             const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
-                            const std::vector<Eigen::Vector3d>& commanded);
+                            const std::vector<Eigen::Vector3d>& commanded,
+                            const std::vector<Eigen::Vector2d>& commanded_velocity = {});
 
 // The slot phases the manager aims for (exposed for the tests): equal
 // slots 2 pi i / N when nothing is degraded and nothing retired; widen:

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@ struct Flight {
   std::vector<char> degraded;
   Eigen::VectorXd err;
   std::vector<Eigen::Vector3d> cmd;
+  std::vector<Eigen::Vector2d> vel;  // the commands' horizontal velocity (empty: at rest)
   Flight(MissionPolicy p, int N = 4) {
     cfg.policy = p;
     circle.N = N;
@@ -32,7 +34,7 @@ struct Flight {
       cmd.emplace_back(circle.radius_m * std::cos(2 * kPi * i / N), circle.radius_m * std::sin(2 * kPi * i / N),
                        circle.height_m);
   }
-  MissionOutput at(double t) { return UpdateMission(cfg, circle, s, t, degraded, err, cmd); }
+  MissionOutput at(double t) { return UpdateMission(cfg, circle, s, t, degraded, err, cmd, vel); }
 };
 
 // The gap from vehicle i's slot to vehicle j's, counter-clockwise, in (0, 2 pi).
@@ -135,8 +137,11 @@ TEST(Mission, SlotsMoveSmoothlyWithNoStepInTheirRate) {
   EXPECT_LT(max_rate_change, 0.01);
 }
 
+// The policies' decisions and geometry with the manager's speed changes
+// as steps (ramp 0); the ramps are checked on their own below.
 TEST(Mission, RetireSendsTheVehicleOutInItsGapThenDownAndReSpacesTheOthers) {
   Flight f(MissionPolicy::kRetire);
+  f.cfg.ramp_s = 0.0;
   f.cfg.respace_s = 2.0;  // the others are on their new slots before it is out
   f.at(0.0);
   f.degraded[1] = 1;  // vehicle 1 at phase pi/2
@@ -203,6 +208,7 @@ TEST(Mission, TheLastVehicleOfTheFormationIsNotRetired) {
 
 TEST(Mission, SlowWaitsUntilTheDegradedVehicleTracksForTheDwell) {
   Flight f(MissionPolicy::kSlow);
+  f.cfg.ramp_s = 0.0;
   f.at(0.0);
   f.degraded[2] = 1;
   f.err[2] = 0.6;
@@ -227,6 +233,94 @@ TEST(Mission, SlowWaitsUntilTheDegradedVehicleTracksForTheDwell) {
   // Still degraded but tracking: no second slowing for the same decision.
   f.err[2] = 0.6;
   EXPECT_EQ(f.at(20.0).slots.rate, 1.0);
+}
+
+// Slow and resume change the formation's speed by a smoothstep over ramp_s:
+// no step larger than the smoothstep's peak slope allows, the slow speed
+// reached ramp_s after the decision, and full speed ramp_s after resume.
+TEST(Mission, SlowAndResumeRampTheFormationsSpeed) {
+  Flight f(MissionPolicy::kSlow);
+  ASSERT_GT(f.cfg.ramp_s, 0.0);
+  const double T = f.cfg.ramp_s, drop = 1.0 - f.cfg.slow_rate;
+  const double max_step = 1.5 * drop / T * kDt * 1.001;
+  f.at(0.0);
+  f.degraded[2] = 1;
+  f.err[2] = 0.6;
+  double last = f.at(5.0).slots.rate, resumed = NAN, biggest = 0.0;
+  EXPECT_LT(1.0 - last, max_step);
+  for (double t = 5.0 + kDt; t < 30.0; t += kDt) {
+    f.err[2] = t < 9.0 ? 0.6 : 0.05;
+    const MissionOutput m = f.at(t);
+    if (!m.actions.empty() && m.actions[0].what == "resume") resumed = t;
+    biggest = std::max(biggest, std::abs(m.slots.rate - last));
+    last = m.slots.rate;
+    if (t > 5.0 + T + 1e-9 && t < 9.0) EXPECT_EQ(m.slots.rate, f.cfg.slow_rate) << t;
+    if (!std::isnan(resumed) && t > resumed + T + 1e-9) EXPECT_EQ(m.slots.rate, 1.0) << t;
+  }
+  EXPECT_FALSE(std::isnan(resumed));
+  EXPECT_LE(biggest, max_step);
+  EXPECT_GT(biggest, 0.5 * max_step);
+}
+
+// A retiring vehicle's way out, its stop above the landing point and its
+// descent, each ramped: its outward speed rises to land_speed by a
+// smoothstep; its command's horizontal velocity falls from where it was to
+// rest over ramp_s, coming to rest at the announced landing point,
+// land_offset outside the circle; it goes down rest to rest, never faster
+// than land_speed.
+TEST(Mission, RetireRampsTheWayOutTheStopAndTheDescent) {
+  Flight f(MissionPolicy::kRetire);
+  const double T = f.cfg.ramp_s, v = f.cfg.land_speed_mps;
+  f.at(0.0);
+  f.degraded[1] = 1;  // vehicle 1 at phase pi/2: its slot on +y
+  f.vel.assign(4, Eigen::Vector2d::Zero());
+  f.at(10.0);
+  double last_rate = 0.0, last_radius = f.circle.radius_m, biggest = 0.0;
+  MissionOutput o;
+  double t = 10.0;
+  for (;;) {
+    o = f.at(t += kDt);
+    if (o.override_wp[1]) break;
+    const double rate = o.slots.radius_rate_mps[1];
+    biggest = std::max(biggest, std::abs(rate - last_rate));
+    EXPECT_NEAR((o.slots.radius_m[1] - last_radius) / kDt, 0.5 * (rate + last_rate), 0.01 * v) << t;
+    last_rate = rate;
+    last_radius = o.slots.radius_m[1];
+    // As the circle flies its slot (radially out; the slot's turning left out).
+    f.cmd[1] = Eigen::Vector3d(0.0, o.slots.radius_m[1], f.circle.height_m);
+    f.vel[1] = Eigen::Vector2d(0.0, rate);
+    ASSERT_LT(t, 100.0);
+  }
+  EXPECT_LE(biggest, 1.5 * v / T * kDt * 1.001);
+  EXPECT_NEAR(last_rate, v, 1e-12);
+  ASSERT_EQ(o.actions.size(), 1u);
+  EXPECT_EQ(o.actions[0].what, "land");
+  const Eigen::Vector2d v0 = f.vel[1];
+  const Eigen::Vector2d rest = f.cmd[1].head<2>() + 0.5 * T * v0;
+  EXPECT_NEAR(rest.norm(), f.circle.radius_m + f.cfg.land_offset_m, v * kDt);
+  char where[64];
+  std::snprintf(where, sizeof where, "(%.2f, %.2f)", rest.x(), rest.y());
+  EXPECT_NE(o.actions[0].detail.find(where), std::string::npos) << o.actions[0].detail;
+  const Waypoint first = *o.override_wp[1];
+  EXPECT_NEAR(first.vy_mps, v0.y(), 1e-12);
+  Waypoint prev = first;
+  double max_dv = 0.0, max_vz = 0.0;
+  for (double tt = t + kDt; tt < t + 30.0; tt += kDt) {
+    const Waypoint w = *f.at(tt).override_wp[1];
+    // The command's position moves at the velocity it carries.
+    EXPECT_NEAR((w.y_m - prev.y_m) / kDt, 0.5 * (w.vy_mps + prev.vy_mps), 1e-3) << tt;
+    max_dv = std::max(max_dv, std::hypot(w.vx_mps - prev.vx_mps, w.vy_mps - prev.vy_mps));
+    max_vz = std::max(max_vz, (prev.z_m - w.z_m) / kDt);
+    EXPECT_LE(w.z_m, prev.z_m + 1e-12) << tt;
+    prev = w;
+  }
+  EXPECT_LE(max_dv, 1.5 * v0.norm() / T * kDt * 1.001);
+  EXPECT_LE(max_vz, v * (1.0 + 1e-9));
+  EXPECT_NEAR(prev.x_m, rest.x(), 1e-12);
+  EXPECT_NEAR(prev.y_m, rest.y(), 1e-12);
+  EXPECT_EQ(prev.z_m, f.cfg.land_height_m);
+  EXPECT_EQ(prev.vx_mps, 0.0);
+  EXPECT_EQ(prev.vy_mps, 0.0);
 }
 
 TEST(Mission, WidenedSlotsAreAFormationForTheCircleLaw) {

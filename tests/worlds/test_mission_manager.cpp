@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -51,7 +52,8 @@ TEST(MissionManager, APolicyThatDecidesNothingFliesTodaysMissionBitForBit) {
 }
 
 TEST(MissionManager, RetireLandsTheDegradedVehicleOutsideTheCircleAndReSpacesTheOthers) {
-  const nlohmann::json j = Fly({"mission.policy=retire"});
+  // 5 s longer than the world's run: time for the ramped way out and descent.
+  const nlohmann::json j = Fly({"mission.policy=retire", "duration=35"});
   const auto health = Events(j, "health");
   const auto mission = Events(j, "mission");
   ASSERT_EQ(health.size(), 1u);
@@ -62,11 +64,16 @@ TEST(MissionManager, RetireLandsTheDegradedVehicleOutsideTheCircleAndReSpacesThe
   EXPECT_EQ(mission[1]["detail"].get<std::string>().rfind("land:", 0), 0u);
   EXPECT_GE(mission[0]["t_s"].get<double>(), health[0]["t_s"].get<double>());
   ASSERT_EQ(j["mission"]["retired"].size(), 1u);
-  // q1 on the floor 1.5 m outside the 1.5 m circle, landed (not down: it
-  // was commanded there), and no vehicle crashed or down.
+  // q1 on the floor at the landing point the event announces, at least
+  // 1.5 m outside the 1.5 m circle (its command ramps to rest beyond where
+  // it stopped), landed (not down: it was commanded there), and no vehicle
+  // crashed or down.
+  double lx = NAN, ly = NAN;
+  ASSERT_EQ(std::sscanf(mission[1]["detail"].get<std::string>().c_str(), "land: going down at (%lf, %lf)", &lx, &ly), 2);
+  EXPECT_GE(std::hypot(lx, ly), 3.0 - 1e-2);
   const nlohmann::json& q1 = j["vehicles"][0];
-  const double r = std::hypot(q1["final_position_m"][0].get<double>(), q1["final_position_m"][1].get<double>());
-  EXPECT_NEAR(r, 3.0, 0.1);
+  EXPECT_NEAR(q1["final_position_m"][0].get<double>(), lx, 0.1);
+  EXPECT_NEAR(q1["final_position_m"][1].get<double>(), ly, 0.1);
   EXPECT_LT(q1["final_position_m"][2].get<double>(), 0.1);
   for (const auto& v : j["vehicles"]) {
     EXPECT_FALSE(v["down"].get<bool>()) << v["name"];
@@ -107,16 +114,20 @@ TEST(MissionManager, SlowHoldsTheFormationBackUntilTheDegradedVehicleTracks) {
   ASSERT_EQ(mission.size(), 2u);
   EXPECT_EQ(mission[0]["detail"].get<std::string>().rfind("slow:", 0), 0u);
   EXPECT_EQ(mission[1]["detail"].get<std::string>().rfind("resume:", 0), 0u);
-  const double slowed = j["mission"]["slowed_s"].get<double>();
-  EXPECT_NEAR(slowed, mission[1]["t_s"].get<double>() - mission[0]["t_s"].get<double>(), 0.02);
-  // At half speed for `slowed` seconds the formation ends behind the plain
-  // mission's by omega slowed / 2 (omega 0.4 rad/s): compare q3's phase.
+  // Below full speed from the decision until the ramp back up after resume.
+  const double waited = mission[1]["t_s"].get<double>() - mission[0]["t_s"].get<double>();
+  const double ramp = 3.0;  // formation::MissionConfig::ramp_s, the default
+  EXPECT_NEAR(j["mission"]["slowed_s"].get<double>(), waited + ramp, 0.02);
+  // The two smoothsteps are symmetric, so the mission's clock loses what a
+  // step to half speed for `waited` seconds loses: the formation ends
+  // behind the plain mission's by omega waited / 2 (omega 0.4 rad/s):
+  // compare q3's phase.
   auto phase = [](const nlohmann::json& s) {
     const nlohmann::json& p = s["vehicles"][2]["final_position_m"];
     return std::atan2(p[1].get<double>(), p[0].get<double>());
   };
   const double behind = std::remainder(phase(plain) - phase(j), 2 * M_PI);
-  EXPECT_NEAR(behind, 0.4 * slowed / 2, 0.05);
+  EXPECT_NEAR(behind, 0.4 * waited / 2, 0.05);
 }
 
 // The key as written selects the centralised law (formation::IsAllToAll):

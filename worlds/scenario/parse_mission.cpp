@@ -236,7 +236,7 @@ void ParseHealth(const Field& health, HealthSpec& h) {
 void ParseMission(const Field& mission, WorldSpec& w) {
   mission.expect_map();
   mission.only_keys({"policy", "widen_gap", "widen_radius", "respace", "slow_rate", "track_ok", "resume_dwell",
-                     "land_offset", "land_speed", "land_height"});
+                     "land_offset", "land_speed", "land_height", "ramp"});
   formation::MissionConfig& m = w.mission.manager;
   const Field policy = mission["policy"];
   const std::string name = policy.string("none");
@@ -256,6 +256,7 @@ void ParseMission(const Field& mission, WorldSpec& w) {
   m.land_offset_m = mission["land_offset"].positive(m.land_offset_m, "m");
   m.land_speed_mps = mission["land_speed"].positive(m.land_speed_mps, "m/s");
   m.land_height_m = mission["land_height"].number(m.land_height_m, 0.0, 100.0, "m");
+  m.ramp_s = mission["ramp"].number(m.ramp_s, 0.0, 3600.0, "s");
   m.validate();  // the library's own check: cannot fail after the ones above
   if (m.policy == formation::MissionPolicy::kNone) return;
   if (!w.formation.enabled) policy.fail("a mission policy acts on a formation; this scenario has none");

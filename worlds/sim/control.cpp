@@ -64,6 +64,7 @@ void Simulation::outer_loop() {
     std::vector<char> degraded(N);
     Eigen::VectorXd err(N);
     std::vector<Eigen::Vector3d> commanded(N);
+    std::vector<Eigen::Vector2d> commanded_v(N, Eigen::Vector2d::Zero());
     for (size_t i = 0; i < N; ++i) {
       const VehicleState& s = vehicles_[i]->state;
       degraded[i] = s.health.degraded ? 1 : 0;
@@ -73,9 +74,11 @@ void Simulation::outer_loop() {
                          ? Eigen::Vector3d(circle_out_.waypoints[i].x_m, circle_out_.waypoints[i].y_m,
                                            circle_out_.waypoints[i].z_m)
                          : pos[i];
+      if (circle_out_.waypoints.size() == N)
+        commanded_v[i] = Eigen::Vector2d(circle_out_.waypoints[i].vx_mps, circle_out_.waypoints[i].vy_mps);
     }
     formation::MissionOutput mo =
-        formation::UpdateMission(spec_.mission.manager, fs.circle, mission_, t, degraded, err, commanded);
+        formation::UpdateMission(spec_.mission.manager, fs.circle, mission_, t, degraded, err, commanded, commanded_v);
     for (formation::MissionAction& a : mo.actions) {
       events_.push_back(
           Event{t, a.vehicle >= 0 ? vehicles_[a.vehicle]->model.spec->name : "formation", "mission", a.detail});
