@@ -27,7 +27,7 @@ constexpr double kMaxTiltRad = 0.5;   // beyond it the linear plant says nothing
 constexpr double kMaxOffsetM = 10.0;  // from the command: diverged
 constexpr double kGrowth = 2.0;       // late RMS error over early RMS error that counts as growing
 constexpr double kHoverZ = 1.0;       // the test's altitude [m]
-constexpr double kStepM = 0.1;        // the command step in x, y and z [m]
+constexpr double kStepOfRmax = 0.1;   // the command step in x, y and z, of r_max [-]
 
 // Everything the rule's answer depends on, written exactly.
 std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
@@ -92,9 +92,11 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
   x(kZ) = kHoverZ;
   Vec4 T = Vec4::Constant(mg / 4.0);  // rotor thrusts, healthy (before lambda)
   std::vector<Vec4> ring(static_cast<size_t>(pd + 1), T);
-  // The excitation: a command step of kStepM in x, y and z at kFailAtS (the
-  // adaptation must meet a reference change, not only the noise).
-  const Eigen::Vector4d cmd0(0.0, 0.0, kHoverZ, 0.0), cmd1(kStepM, kStepM, kHoverZ + kStepM, 0.0);
+  // The excitation: a command step of a tenth of r_max in x, y and z at
+  // kFailAtS (the adaptation must meet a reference change, not only the
+  // noise).
+  const double step = kStepOfRmax * m.config.r_max;
+  const Eigen::Vector4d cmd0(0.0, 0.0, kHoverZ, 0.0), cmd1(step, step, kHoverZ + step, 0.0);
   InnerLoopState s = MakeInnerLoopState(m, Eigen::Vector4d(0.0, 0.0, kHoverZ, 0.0));
   const long steps = std::lround(duration_s / m.dT);
   // The motion capture's samples, held between them at the world's period

@@ -11,7 +11,12 @@
 // limits) with the world's sensor noise and controller rate, stays stable
 // when the true loop delay is twice the world's (the simulated critical
 // delay of section 4.2.4 at least 2 tau), its motion capture sampled at the
-// world's rate and held between samples, after a command step of 0.1 m in x, y and z, both without a failure and after the most severe
+// world's rate and held between samples, after a command step in x, y and
+// z of a tenth of r_max (the largest reference amplitude (3.23) sizes the
+// gains for: 0.1 m at the default 1 m; the adaptation's rate grows with
+// the error times the regressor, both of which grow with the command, so a
+// world that declares larger commands is tested with a larger step), both
+// without a failure and after the most severe
 // single-rotor loss the vehicle can hold its heading through at that
 // thrust-to-weight (lambda = 1.25 / (T/W), within [lambda_bar, 0.9]), and
 // after a collective loss of the same lambda on every rotor; each failure

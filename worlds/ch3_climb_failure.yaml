@@ -21,15 +21,9 @@ vehicles:
         - {time: 1.0, position: [1.0, 0.0, 5.0], ramp: 8.0}   # about 0.6 m/s
       r_max: 5.0                 # largest command for (3.23)
       tuning:
-        # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
-        # CMRAC and CAPC go down during the climb, before the failure (0.3 of (3.23): the
-        # rule's 0.1 m test step does not excite what the 5 m climb does), so the fractions
-        # searched for this world stay, the rule off (vehicles/INNER_LOOPS.md, "The gain rule").
-        mrac: {gain_rule: false, gain_scale: 0.3}
-        cmrac: {gain_rule: false, gain_scale: 0.1, gamma_Lambda: 0.01, gamma_c: 1.0}
-        apc: {gain_rule: false, gain_scale: 0.3}
-        bgf: {gain_rule: false, gain_scale: 0.3}
-        capc: {gain_rule: false, gain_scale: 0.1}
-        tdr: {gain_rule: false, gain_scale: 0.3}
+        # gamma_Lambda, the health estimate's gain, and gamma_c are not part of (3.23)
+        # and not set by the gain rule (vehicles/gain_rule.h): 0 by default (no estimate).
+        # The rule's test step is r_max / 10 = 0.5 m here (r_max above).
+        cmrac: {gamma_Lambda: 0.01, gamma_c: 1.0}
 failures:
   - {vehicle: q1, rotor: 1, lambda: 0.2, time: 15}

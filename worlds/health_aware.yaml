@@ -59,10 +59,17 @@ vehicles:
       # loops as the mission without a manager (the table there says why
       # the rule would choose less here).
       tuning:
-        # This world has no loop delay. Under the gain rule's defaults (vehicles/gain_rule.h)
-        # CMRAC's and CAPC's failed vehicle goes down at 11-12 s and healthy ones hit the walls;
-        # with circle_pillar.yaml's searched fractions below, the rule off, every law flies it,
-        # and the policies are compared on circle_pillar's loops (vehicles/INNER_LOOPS.md, "The gain rule").
+        # This world has no loop delay and starts the mission with the thesis's step
+        # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
+        # CMRAC and CAPC (0.3 of (3.23)) take every vehicle through the ceiling at 9-11 s,
+        # before the failure: the step's model-following error (0.87 just after it) drives
+        # their estimates into a burst 6 s later; with the default
+        # 3 s ramp they fly the mission at the rule's gains. BGF and TDR fly this world at
+        # the rule's 1 of (3.23) (retire takes the failed vehicle out of the formation), not
+        # circle_pillar's mission (circle_pillar.yaml says why). So the fractions searched
+        # for circle_pillar stay, the rule off, and the
+        # policies are compared on circle_pillar's loops
+        # (vehicles/INNER_LOOPS.md, "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}
         cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
         apc: {gain_rule: false, gain_scale: 0.1}

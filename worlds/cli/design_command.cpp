@@ -83,8 +83,8 @@ void PrintDesign(const WorldSpec& spec, int i) {
   if (cfg.law != "baseline" && cfg.gamma.size() == 0) {
     if (cfg.gain_rule)
       std::printf("gain rule: %.4g of (3.23), the largest stable on the design plant at a true delay of %.3f s, after a "
-                  "0.1 m step, without a failure%s%s%s%s; times gain_scale %.4g\n",
-                  m.gain_fraction, m.gain_test_delay_s,
+                  "%.3g m step (r_max / 10), without a failure%s%s%s%s; times gain_scale %.4g\n",
+                  m.gain_fraction, m.gain_test_delay_s, 0.1 * cfg.r_max,
                   m.gain_test_lambda < 1 ? (", rotor 1 at lambda " + std::to_string(m.gain_test_lambda).substr(0, 5)).c_str() : "",
                   m.gain_test_collective < 1
                       ? (", every rotor at lambda " + std::to_string(m.gain_test_collective).substr(0, 5)).c_str()
