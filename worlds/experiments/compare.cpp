@@ -174,10 +174,11 @@ std::string SwarmMarkdown(const CompareResult& r) {
   std::ostringstream o;
   std::string ref_label;
   const RunSummary& ref = Reference(r, &ref_label);
-  o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | formation error (norm.) | d_min [m] | "
+  o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | phase tracking error (6.11, norm.) | "
+       "formation error (norm.) | d_min [m] | "
        "departure radius [m] | vehicle collisions | obstacle collisions | failed vehicle crashed | "
        "failed vehicle down | down at [s] | collisions by class |\n";
-  o << "|---|---:|---:|---:|---:|---:|---:|---|---|---:|---|\n";
+  o << "|---|---:|---:|---:|---:|---:|---:|---:|---|---|---:|---|\n";
   std::string absent;
   for (size_t k = 0; k < r.runs.size(); ++k) {
     const RunSummary& run = r.runs[k];
@@ -188,6 +189,7 @@ std::string SwarmMarkdown(const CompareResult& r) {
     const VehicleMetrics& v = run.vehicles[fv];
     auto yes = [&](bool b) { return run.fault ? std::string("fault") : std::string(b ? "yes" : "no"); };
     o << "| " << r.labels[k] << " | " << FigureCell(run, m.tracking_error / ref.swarm.tracking_error) << " | "
+      << FigureCell(run, m.phase_tracking_error / ref.swarm.phase_tracking_error) << " | "
       << FigureCell(run, m.formation_error / ref.swarm.formation_error) << " | " << FigureCell(run, m.d_min_m) << " | "
       << FigureCell(run, m.departure_radius_m) << " | "
       << (run.fault ? "fault" : std::to_string(m.vehicle_collisions)) << " | "
@@ -198,7 +200,8 @@ std::string SwarmMarkdown(const CompareResult& r) {
       absent += "\n" + r.labels[k] + ": departure radius absent (" + m.departure_absent_reason + ").";
   }
   o << "\nNormalised by the first run without a fault (" << ref_label << "): tracking error "
-    << Cell(ref.swarm.tracking_error) << " m s^0.5, formation error " << Cell(ref.swarm.formation_error)
+    << Cell(ref.swarm.tracking_error) << " m s^0.5, phase tracking error "
+    << Cell(ref.swarm.phase_tracking_error) << " rad s^0.5, formation error " << Cell(ref.swarm.formation_error)
     << " rad s^0.5.\n";
   if (!absent.empty()) o << absent << "\n";
   o << Notes(r);
@@ -265,6 +268,8 @@ std::string CompareCsv(const CompareResult& r) {
       const std::string no_ref = "normalised by " + ref_label + ", which has none";
       row(k, "", "tracking error", m.tracking_error, "m s^0.5", "");
       row(k, "", "tracking error (norm.)", m.tracking_error / ref.tracking_error, "-", no_ref);
+      row(k, "", "phase tracking error (6.11)", m.phase_tracking_error, "rad s^0.5", "");
+      row(k, "", "phase tracking error (6.11, norm.)", m.phase_tracking_error / ref.phase_tracking_error, "-", no_ref);
       row(k, "", "formation error", m.formation_error, "rad s^0.5", "");
       row(k, "", "formation error (norm.)", m.formation_error / ref.formation_error, "-", no_ref);
       row(k, "", "d_min", m.d_min_m, "m", "no vehicle pair was measured");

@@ -120,6 +120,9 @@ void Simulation::outer_loop() {
   // Table 6.2's formation error: integral of sum_i e_i,form^2 (over the
   // vehicles the law flies: a retired vehicle's is 0).
   swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
+  for (size_t i = 0; i < N; ++i)  // (6.11) of the vehicles the law flies
+    if (!changed || changed->active.size() != N || changed->active[i])
+      swarm_.phase_tracking_error += circle_out_.e_track[i] * circle_out_.e_track[i] * dt;
 }
 
 // Every flying vehicle's inner loop (or the hover PD), mixed into rotor

@@ -212,6 +212,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   }
   s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
   s.swarm.formation_error = std::sqrt(swarm_.formation_error);
+  s.swarm.phase_tracking_error = std::sqrt(swarm_.phase_tracking_error);
   // The failed vehicle's departure radius runs to the end of the mission: a
   // wreck's or a faulted run's is absent (as FlightMetrics, metrics.h).
   if (s.swarm.enabled && s.swarm.failed_vehicle >= 0) {
@@ -395,6 +396,7 @@ nlohmann::json RunSummary::to_json() const {
     sw["failure_time_s"] = FigureJson(swarm.failure_time_s);
     sw["tracking_error"] = Tidy(swarm.tracking_error);
     sw["formation_error"] = Tidy(swarm.formation_error);
+    sw["phase_tracking_error"] = Tidy(swarm.phase_tracking_error);
     sw["d_min_m"] = FigureJson(swarm.d_min_m);
     sw["d_min_time_s"] = FigureJson(swarm.d_min_time_s);
     sw["departure_radius_m"] = FigureJson(swarm.departure_radius_m);

@@ -84,6 +84,11 @@ struct SwarmMetrics {
   double failure_time_s = NAN;
   double tracking_error = 0.0;   // sqrt(sum_i integral |p_i - cmd_i|^2 dt) [m s^0.5] (table 6.1)
   double formation_error = 0.0;  // sqrt(integral sum_i e_i,form^2 dt) [rad s^0.5] (table 6.2)
+  // sqrt(integral sum_i e_i,track^2 dt), e_i,track = theta_i - theta_i,cmd
+  // the phase error of (6.11), over the vehicles the law flies [rad s^0.5]:
+  // table 6.1's error as the thesis defines it (tracking_error above also
+  // counts a vehicle's radial excursion and its chase after a moved command).
+  double phase_tracking_error = 0.0;
   double d_min_m = INFINITY;     // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
   double d_min_time_s = NAN;
   double departure_radius_m = 0.0;  // failed vehicle's largest distance from its waypoint after the failure [m]
