@@ -1,5 +1,5 @@
-// The circle mission's outer loop under limited communication (issue 20;
-// thesis section 7.2: "the extension of the approach to the case of limited
+// The circle mission's outer loop under limited communication
+// (thesis section 7.2: "the extension of the approach to the case of limited
 // intra-UAV communication").
 //
 // formation/circle.h flies (6.8)-(6.15) as one law for the whole formation:

@@ -1,5 +1,5 @@
-// The health monitor of a health-aware mission manager (issue 20; thesis
-// section 7.2: CMRAC's "online health estimates ... passed to the mission
+// The health monitor of a health-aware mission manager (thesis section
+// 7.2: CMRAC's "online health estimates ... passed to the mission
 // manager, allowing it to decide which vehicles can perform certain tasks
 // or which vehicles need to come in for repairs").
 //

@@ -1,4 +1,4 @@
-// The health-aware mission manager (issue 20; thesis section 7.2: the
+// The health-aware mission manager (thesis section 7.2: the
 // health estimate "passed to the mission manager, allowing it to decide
 // which vehicles can perform certain tasks or which vehicles need to come in
 // for repairs"). It reads each vehicle's health decision (formation/health.h)

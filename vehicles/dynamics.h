@@ -1,4 +1,4 @@
-// How a vehicle's state is propagated (issue 15): the Bullet rigid body, or
+// How a vehicle's state is propagated: the Bullet rigid body, or
 // the thesis's own models, (3.1) and (3.2), integrated here. Everything else
 // (sensors, delay, loops, rotors, failures, prop-wash, separations, outputs)
 // is the same under every dynamics; only the step from one BodyState to the

@@ -97,7 +97,7 @@ struct InnerLoopConfig {
   // The horizontal velocities of the design state relative to the command's
   // velocity (a moving waypoint's), so that the states, which are errors to
   // the command, and the reference model, whose horizontal reference is 0,
-  // are in one frame (issue 14, cause 5). false: absolute velocities, as the
+  // are in one frame. false: absolute velocities, as the
   // waypoint-only commands of (6.8) give them.
   bool command_velocity = true;
   double lambda_bar = 0.2;        // worst effectiveness for (3.23) [-]

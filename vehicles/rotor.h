@@ -26,7 +26,7 @@ struct RotorSetModel {
   double thrust_coeff = 0.0;     // k_T in T = k_T Omega^2 [N s^2]
   std::array<Eigen::Vector3d, 4> p_B;  // rotor hubs in the body frame [m]
   std::array<double, 4> spin{};  // +1 counter-clockwise seen from above, -1 clockwise
-  // The actuators as the scenario's `actuators:` asks (issue 15): thrust
+  // The actuators as the scenario's `actuators:` asks: thrust
   // limited to [0, max_thrust_N] by the allocator and the motors, and the
   // motors' first-order lag (params.motor_tau_s). The linear model (3.2)
   // of the thesis's chapter 6 has neither; off, a rotor makes exactly (and

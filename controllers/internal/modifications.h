@@ -150,8 +150,8 @@ inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int
 // scales the outward rate by (1 - f), so a finite step dT with a large gain
 // crosses the ball; at the next step f >> 1 and (1 - f) turns the outward rate
 // into an inward one f times larger, which crosses the origin to the far side,
-// and so on, growing geometrically (theta_hat = -1.48e9 seen on the quadrotor,
-// issue 14). With this guard f <= 1 at the start of every step, so (1 - f) is in
+// and so on, growing geometrically (theta_hat = -1.48e9 once seen on the
+// quadrotor). With this guard f <= 1 at the start of every step, so (1 - f) is in
 // [0, 1] and the inward rate is never amplified. Returns true if it scaled.
 template <typename Theta>
 inline bool ClampColumn(Theta&& theta, double theta_max, double eps) {

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sweep speed (a benchmark, not a test): missions per second and real-time
 # factor of `raven sweep` on one thread and on all cores, for the workload of
-# issue 6: worlds/circle_pillar.yaml, 75% loss, the four inner/outer pairs,
+# the thesis's sweep: worlds/circle_pillar.yaml, 75% loss, the four inner/outer pairs,
 # 360 failure phases (1440 missions, each flown until 10 s after the failure).
 #
 #   worlds/bench/sweep_bench.sh [--quick] [RAVEN_BIN]

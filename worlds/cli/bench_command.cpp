@@ -15,7 +15,7 @@ void AddBenchCommand(CLI::App& app) {
   CLI::App* s = app.add_subcommand(
       "bench", "Performance harness: Bullet-only floor, the full mission step for 1-64 vehicles and their ratio, "
                "per-part and per-law costs, a sweep mission's setup cost, a sweep on 1 thread and all cores, memory, "
-               "rendering, peer workloads; in the full run also issue 17's sweep of 2880 missions on all cores "
+               "rendering, peer workloads; in the full run also the thesis's sweep of 2880 missions on all cores "
                "(minutes: 9-14 on this shared 2-core machine; it prints the sweep's progress) and raven plot of a 30 s, 3-vehicle run.");
   s->add_flag("--quick", a->quick, "Small workloads (a smoke run for CI, under 30 s); leaves out sweep2880 and plot "
                                    "unless --only names them (then 32 of the 2880 missions, extrapolated)");

@@ -42,7 +42,7 @@ struct CommandOptions {
   int budget = 1500;
   std::string out = "f16_out";
   std::string tuned;
-  // Readings (issue 21; defaults are BenchmarkOptions' own, see worlds/f16/RESULTS.md).
+  // Readings of the thesis (defaults are BenchmarkOptions' own, see worlds/f16/RESULTS.md).
   std::string forgetting_norm = rc::ForgettingNormName(BenchmarkOptions{}.forgetting_norm);
   std::string regressor = BenchmarkOptions{}.delayed_regressor ? "delayed" : "current";
   std::string lqr_error = LqrErrorName(BenchmarkOptions{}.lqr_error);
@@ -147,7 +147,8 @@ int RunTable(const CommandOptions& o) {
   const Benchmark bench = MakeBenchmark(opt.delay);
   std::string tuned_path = o.tuned.empty() ? worlds::F16TunedDir() + "/" + TunedName(opt.delay) : o.tuned;
   if (!o.tune) ReadTuned(tuned_path);  // fail early, before writing anything
-  // One writer per folder, as every other command (issue 16 item 4).
+  // One writer per folder, as every other command: two runs into one folder
+  // would mix their files.
   if (const std::string bad = cli::CheckOutDir(o.out); !bad.empty()) throw std::invalid_argument(bad);
   const RunSummary star = RunLqrStar(bench, opt, o.series);
   if (o.tune) tuned_path = TuneAll(o, bench, opt, star);
@@ -200,7 +201,8 @@ int RunMotivation(const CommandOptions& o) {
   opt40.delay = 0.04;
   opt0.validate();
   opt40.validate();
-  // One writer per folder, as every other command (issue 16 item 4).
+  // One writer per folder, as every other command: two runs into one folder
+  // would mix their files.
   if (const std::string bad = cli::CheckOutDir(o.out); !bad.empty()) throw std::invalid_argument(bad);
   const Benchmark b0 = MakeBenchmark(0.0), b40 = MakeBenchmark(0.04);
   const RunSummary star0 = RunLqrStar(b0, opt0), star40 = RunLqrStar(b40, opt40);
@@ -246,7 +248,7 @@ int RunMotivation(const CommandOptions& o) {
 const double kThesisDelays[] = {0.08, 0.25};
 
 int RunCommand(const CommandOptions& o) {
-  // Bounded work (issue 16 item 6): each run steps duration / dT times.
+  // Bounded work (a mistyped duration must not run for days): each run steps duration / dT times.
   const double steps = o.duration / o.dT;
   if (steps > kMaxSteps)
     throw std::invalid_argument("--duration " + engine::Significant(o.duration, 6) + " s at --dt " +

@@ -501,9 +501,10 @@ void RunPeers(Bench& b) {
 
 // ------------------------------------------------ a sweep mission's setup
 
-// The thesis's two sweeps as one grid (issue 17's table): circle_pillar.yaml,
-// 360 failure phases x {75%, 80%} loss x the 4 inner/outer pairs = 2880
-// missions, each flown until 10 s after its failure. `phases` < 360 spreads
+// The thesis's two sweeps as one grid (the targets' table of
+// worlds/PERFORMANCE.md): circle_pillar.yaml, 360 failure phases x {75%, 80%}
+// loss x the 4 inner/outer pairs = 2880 missions, each flown until 10 s after
+// its failure. `phases` < 360 spreads
 // fewer phases over the same circle (the --quick stand-in).
 SweepDefinition ThesisGrid(const Bench& b, int phases) {
   SweepDefinition d;
@@ -639,8 +640,8 @@ fs::path TempDir(const std::string& what) {
   return dir;
 }
 
-// Issue 17's first row: the thesis's two sweeps, 2880 missions on all cores,
-// the command a user types (a child process: its start, the grid, the
+// The targets' first row (worlds/PERFORMANCE.md): the thesis's two sweeps,
+// 2880 missions on all cores, the command a user types (a child process: its start, the grid, the
 // workers, regions.png). Minutes: one measured run, no warm-up. --quick
 // flies 4 of the 360 phases (32 missions) and extrapolates.
 void RunSweep2880(Bench& b) {
@@ -693,7 +694,7 @@ void RunSweep2880(Bench& b) {
           {(wall - missions_s) + 2880.0 * missions_s / ran}, ex);
 }
 
-// Issue 17's `raven plot` row: the figures of a 30 s, 3-vehicle run
+// The targets' `raven plot` row: the figures of a 30 s, 3-vehicle run
 // (default.yaml, the flight-test mission), drawn by gnuplot; each a child
 // process, as the user runs it (--quick: one, without the warm-up).
 void RunPlot(Bench& b) {
@@ -836,7 +837,7 @@ json CheckTargets(const Bench& b) {
     std::printf("target %-48s %10.4g (goal %s %g): %s\n", name.c_str(), v, above ? ">=" : "<=", goal,
                 met ? "met" : ("missed by a factor " + std::to_string(above ? goal / v : v / goal)).c_str());
   };
-  // Issue 17's (issue 10's were 300x, 1.5 and 10x).
+  // The targets of worlds/PERFORMANCE.md.
   target("pillar mission, 4 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 350, true);
   target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.3, false);
   target("full step / physics-only step, 64 vehicles", b.find("ratio", "full step / physics-only step, N=64"), 1.5, false);

@@ -5,7 +5,7 @@
 // step (parse, inner-loop design, hover noise, worlds), every inner-loop law,
 // a small sweep on one thread and on all cores, resident memory, rendering
 // with encoding, the workloads of the peers in worlds/PERFORMANCE.md, and
-// (full run only, child processes of this binary) issue 17's sweep of 2880
+// (full run only, child processes of this binary) the thesis's sweep of 2880
 // missions on all cores and `raven plot` of a 30 s, 3-vehicle run. Every figure is the
 // median of several repetitions after a warm-up, with min and max; the
 // table carries the load average, and the JSON carries it with every figure.

@@ -261,9 +261,9 @@ void CheckEveryPoint(const SweepDefinition& d) {
 void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* st) {
   const std::string& dir = o.out_dir;
   const std::string journal_path = dir + "/runs.journal";
-  // Before the folder, the journal or the list of indices exists (issue 16
-  // item 6: a 1e9-mission grid allocated 8 GB of indices, then left a folder
-  // that "already holds a sweep").
+  // Before the folder, the journal or the list of indices exists: a
+  // 1e9-mission grid would allocate 8 GB of indices, then leave a folder
+  // that "already holds a sweep".
   if (d.size() > kMaxSweepMissions)
     throw std::runtime_error(
         "grid: " + (d.size() == std::numeric_limits<long long>::max() ? std::string("too many")

@@ -92,7 +92,7 @@ struct RunOutput {
   std::string summary_json;
 };
 
-// One writer per output folder, as on the command line (issue 16 item 4):
+// One writer per output folder, as on the command line:
 // the folder is made writable and locked for the interpreter's life, or the
 // run is refused before it flies (RuntimeError, the command line's words).
 void TakeOutDir(const std::string& out_dir) {

@@ -42,7 +42,7 @@ YAML::Node LoadYaml(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
     // Every document: one after a '---' or '...' would otherwise be ignored
-    // without a word (issue 16, item 7); a scenario file is one document.
+    // without a word; a scenario file is one document.
     const std::vector<YAML::Node> docs = YAML::LoadAll(text);
     if (!docs.empty()) root = docs.front();
     for (size_t k = 1; k < docs.size(); ++k)

@@ -15,7 +15,7 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
     root["camera"].fail("unknown camera '" + w.camera + "' (known: birdseye, perspective, follow:NAME)");
   w.dt_s = root["dt"].number(w.dt_s, 1e-5, 0.01, "s");
   // At most an hour of flight (a quadrotor battery lasts about 20 min): the
-  // time series of a longer mission would be gigabytes (issue 16 item 6).
+  // time series of a longer mission would be gigabytes.
   w.duration_s = root["duration"].number(w.duration_s, 0.0, 3600.0, "s");
   if (!(w.duration_s > 0.0)) root["duration"].fail("must be more than 0 s (a mission of no steps flies nothing)");
   // The range --seed takes (worlds/cli/internal/common.h, kMaxSeed).

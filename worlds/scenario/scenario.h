@@ -93,18 +93,18 @@ struct FormationSpec {
   // is written. [s]
   double ramp_s = 3.0;
   // What each vehicle's outer loop hears (key formation.communication,
-  // issue 20; formation/communication.h). Default all-to-all: the law as
+  // formation/communication.h). Default all-to-all: the law as
   // the thesis writes it.
   formation::CommConfig comm;
 };
 
-// The health-aware mission manager (key mission, issue 20;
+// The health-aware mission manager (key mission,
 // formation/mission.h). Policy none (the default): the mission as written.
 struct MissionSpec {
   formation::MissionConfig manager;
 };
 
-// The health monitor (key health, issue 20; formation/health.h): each
+// The health monitor (key health, formation/health.h): each
 // vehicle's decision healthy / degraded from its inner loop's collective
 // health estimate. Absent: off, and a run's outputs are as before.
 struct HealthSpec {

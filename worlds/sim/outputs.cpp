@@ -264,7 +264,7 @@ std::vector<std::string> Simulation::log_columns() const {
                           "e_model", "crashed", "down"})
       c.push_back(n + f);
   }
-  // The health monitor and the mission manager (issue 20), when on: each
+  // The health monitor and the mission manager, when on: each
   // vehicle's decision (1 degraded), its tracking error as the monitor read
   // it [m], 1 once retired; the formation's time scale (mission.slow).
   if (spec_.health.enabled) {

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 21's readings of chapter 5 side by side: one world, one law, each
+"""The selectable readings of chapter 5 side by side: one world, one law, each
 reading of the thesis that Raven makes selectable, as a Markdown table.
 
     python3 worlds/tools/readings.py worlds/ch5_altitude_regulation.yaml --raven build/raven

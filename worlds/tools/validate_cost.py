@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """What `raven validate` costs: every built-in world with every inner loop.
 
-Issue 16 asks that `validate` of any built-in world with any law take under
-1 s and 200 MB. For each world in worlds/*.yaml and each law, this sets the
+`validate` of any built-in world with any law should take under 1 s and
+200 MB. For each world in worlds/*.yaml and each law, this sets the
 law on every listed vehicle (`--set vehicles.I.controller.type=LAW`) and
 runs `raven validate` under /usr/bin/time, one at a time, printing wall
 time, CPU time (user + system) and peak memory, then the largest of each.

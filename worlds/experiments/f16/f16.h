@@ -39,7 +39,7 @@ struct BenchmarkOptions {
   double duration = 40.0;  // s, simulated time per run
   double delay = 0.08;     // s, input delay tau
   double diverge = 10.0;   // rad (or rad/s), |state| beyond which a run is declared diverged
-  // Readings of the thesis that change tables 4.2-4.3 (issue 21; worlds/f16/RESULTS.md):
+  // Readings of the thesis that change tables 4.2-4.3 (worlds/f16/RESULTS.md):
   // (4.50)'s ||Gamma^T Gamma||, the regressor delay of MRAC/CMRAC/BGF (4.35), and e_LQR* (4.80).
   control::ForgettingNorm forgetting_norm = control::ForgettingNorm::Spectral;
   bool delayed_regressor = true;  // MRAC, CMRAC, BGF adapt with u(t - tau), phi(t - tau) as (4.35)
