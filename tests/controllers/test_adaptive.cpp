@@ -277,7 +277,7 @@ TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
   EXPECT_LT(late, 0.1 * late_d);
 }
 
-// Issue 21, item 2: the ch. 5 CMRAC (5.1)-(5.3). On a recorded step: the
+// The ch. 5 CMRAC (5.1)-(5.3). On a recorded step: the
 // control leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13); the
 // predictor is the bilinear (5.2), Y_hat = Lambda_hat (u_f - K_x x_f -
 // theta_hat^T phi_f); and Lambda_hat moves by -Gamma_Lambda gamma_c (that
@@ -336,7 +336,7 @@ TEST(Cmrac5, WithoutTheIndirectPartItIsMrac314) {
   EXPECT_EQ(b.state.Lambda_hat(0), 1.0);
 }
 
-// Issue 21, item 3: the reference model of (4.33) takes r(t - tau), that of
+// The reference model of (4.33) takes r(t - tau), that of
 // (3.11) r(t). After a step in r at t_k the delayed model stays at rest for
 // p = tau/dT steps, the undelayed one moves at once.
 TEST(ReferenceModel, TheDelayedModelWaitsTauTheUndelayedOneDoesNot) {

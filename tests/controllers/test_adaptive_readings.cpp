@@ -1,4 +1,4 @@
-// Readings of the thesis that the law makes explicit options (issue 21, items 5-6):
+// Readings of the thesis that the law makes explicit options:
 //   - ||Gamma^T Gamma|| of (4.50): spectral (default) or Frobenius, and the power
 //     iteration that gives lambda_max(Gamma) without allocation;
 //   - the regressor delay of the non-posicast laws, (4.35)'s t - tau or (3.14)'s t;

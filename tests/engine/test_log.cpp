@@ -57,7 +57,7 @@ std::string Fresh(const std::string& name) {
   return dir;
 }
 
-// Issue 16, item 2: a symbolic link planted at a temporary name is removed,
+// A symbolic link planted at a temporary name is removed,
 // never written through; the final name becomes a regular file in the folder.
 TEST(AtomicFile, ALinkAtTheTemporaryNameIsNeverWrittenThrough) {
   const std::string dir = Fresh("link"), outside = Fresh("link_outside") + "/victim";
@@ -99,7 +99,7 @@ TEST(AtomicFile, TheWritableFolderProbeDoesNotTruncateALinkTarget) {
   EXPECT_FALSE(fs::exists(fs::symlink_status(dir + "/.raven_write_test.partial")));
 }
 
-// Issue 16, item 5: a write the system refuses (here /dev/full's ENOSPC,
+// A write the system refuses (here /dev/full's ENOSPC,
 // what a full disk returns) is an error naming the file, not a silent loss.
 TEST(AtomicFile, AFullDeviceIsAnErrorNamingTheFile) {
   const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
@@ -133,7 +133,7 @@ TEST(AtomicFile, NothingUnderTheFinalNameUntilCommitted) {
   EXPECT_FALSE(fs::exists(path + ".partial"));
 }
 
-// Issue 16, item 4: one writer per folder. This process takes the lock, and
+// One writer per folder. This process takes the lock, and
 // again without harm; the lock file names its pid. (A second process being
 // refused is tested on the binary: tests/worlds/test_cli.cpp.)
 TEST(LockOutputDir, HeldByThisProcessAndNamingItsPid) {

@@ -157,7 +157,7 @@ TEST(Circle, LiteralFormationErrorSourceIsZeroForASymmetricLag) {
   EXPECT_NEAR(o2.theta_bias, 0.1, 1e-12);
 }
 
-// Issue 21, item 1: the scenario default reads (6.4) over the offsets from
+// The scenario default reads (6.4) over the offsets from
 // the slots less the formation's common offset. A lag every vehicle shares
 // gives no bias (the formation neither stalls nor drifts); one vehicle
 // behind its slot moves every command back toward it by half its lag, so

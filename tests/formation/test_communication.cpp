@@ -1,4 +1,4 @@
-// The circle outer loop under limited communication (issue 20).
+// The circle outer loop under limited communication.
 #include "formation/communication.h"
 
 #include <cmath>

@@ -90,7 +90,7 @@ TEST(MissionRenderer, BadOptionsAreRefused) {
   EXPECT_EQ(ValidateRenderOptions(spec, o), "");
 }
 
-// Issue 18: --from T skips the frames before T; the run is still simulated
+// --from T skips the frames before T; the run is still simulated
 // from 0 (the same end state), and the trails of the first frame reach back
 // before T.
 TEST(MissionRenderer, FromSkipsOnlyTheFramesBeforeIt) {
@@ -140,7 +140,7 @@ TEST(MissionRenderer, FromOutsideTheRunIsRefused) {
   for (const double good : {0.0, 0.35, spec.duration_s - 0.01}) EXPECT_EQ(ValidateRenderFrom(spec, good, 100.0), "") << good;
 }
 
-// Issue 18: a collision is marked in the scene where it happened, for
+// A collision is marked in the scene where it happened, for
 // kContactHoldS and then fading over kContactFadeS.
 TEST(MissionRenderer, ACollisionIsMarkedWhereItHappened) {
   // Vehicle a flies through the pillar (collision dynamics off: it passes, the collision is counted).
@@ -183,7 +183,7 @@ TEST(MissionRenderer, ACollisionIsMarkedWhereItHappened) {
   EXPECT_TRUE(faded.empty());
 }
 
-// Issue 18: every panel of the compare video plays to its own end, then
+// Every panel of the compare video plays to its own end, then
 // holds its last tile; failures stay aligned.
 TEST(CompareVideo, EveryPanelPlaysToItsOwnEndThenHolds) {
   const double fps = 30.0;

@@ -120,7 +120,7 @@ TEST(RenderCli, MissingFfmpegIsAnError) {
   EXPECT_FALSE(fs::exists(d / "m.mp4"));
 }
 
-// Issue 17: --aa picks the anti-aliasing; --msaa N is kept as --aa msaaN
+// --aa picks the anti-aliasing; --msaa N is kept as --aa msaaN
 // (0: off). A bad value is one line and exit 2, before simulating.
 TEST(RenderCli, BadAntiAliasingIsAOneLineErrorBeforeSimulating) {
   const fs::path d = Dir();
@@ -170,7 +170,7 @@ TEST(RenderCli, BadScenarioIsAnError) {
   EXPECT_NE(r.err.find("duration"), std::string::npos) << r.err;
 }
 
-// Issue 18: --from T starts the video at T (the run is still flown from 0):
+// --from T starts the video at T (the run is still flown from 0):
 // the frames from the first one at or after T to the end, and no earlier.
 TEST(RenderCli, FromStartsTheVideoAtItsTime) {
   const fs::path d = Dir();
@@ -231,7 +231,7 @@ TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
   EXPECT_FALSE(fs::exists(d / "m.mp4"));
 }
 
-// Issue 18: in `raven compare --render` every panel plays to its own end.
+// In `raven compare --render` every panel plays to its own end.
 // The failure is at a phase of the formation, which the two inner loops
 // reach at slightly different times: the later run is shifted to align the
 // failures, and its panel ends first, then holds. The video lasts until the
@@ -266,7 +266,7 @@ TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
       << probe << "own ends " << own_end0 << ", " << own_end1;
 }
 
-// Issue 16 item 6: `raven compare --render` streams its frames (each run is
+// `raven compare --render` streams its frames (each run is
 // flown again in lockstep with the others and every output frame goes to
 // ffmpeg as it is composed), so its peak memory does not grow with the
 // mission's length. Before, every tile of every run was kept until the end:
@@ -332,7 +332,7 @@ Result RunOneVehicle(const fs::path& d, const fs::path& run, const std::string& 
   return RunIn("run '" + w.string() + "' --out '" + run.string() + "' -q", d);
 }
 
-// Issue 18: the health estimate the time series logs (one lambda_hat per
+// The health estimate the time series logs (one lambda_hat per
 // vehicle) is drawn, dashed, beside the rotors' truth (fig. 5-3), and the
 // attitude figure's dashed command is the heading's, the only one there is.
 TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
@@ -352,7 +352,7 @@ TEST(PlotCli, TheHealthEstimateAndTheHeadingCommandAreDrawn) {
   EXPECT_NE(att.find("q1.yaw_cmd"), std::string::npos) << att;
 }
 
-// Issue 20: a run with the health monitor draws its band on the lambda
+// A run with the health monitor draws its band on the lambda
 // figure, and its decision as a mark on every figure against time.
 TEST(PlotCli, TheHealthMonitorsBandAndDecisionAreDrawn) {
   const fs::path d = Dir();
@@ -376,7 +376,7 @@ TEST(PlotCli, TheHealthMonitorsBandAndDecisionAreDrawn) {
   EXPECT_EQ(Slurp((plain / "plots" / "lambda.gp").string()).find("health:"), std::string::npos);
 }
 
-// Issue 14: a vehicle that went down is marked, at the time it did, on every
+// A vehicle that went down is marked, at the time it did, on every
 // figure against time, so no plot reads a wreck as a flight.
 TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
   const fs::path d = Dir();
@@ -410,7 +410,7 @@ std::string VideoColour(int i) {
   return b;
 }
 
-// Issue 18: every figure against time marks the failure where it happened,
+// Every figure against time marks the failure where it happened,
 // every figure's title names the run and its loops, and the trajectory marks
 // where the failure was; from the summary's events, and from the time series
 // alone when the summary is gone.
@@ -441,7 +441,7 @@ TEST(PlotCli, EveryTimeFigureMarksTheFailureAndNamesTheRun) {
   EXPECT_NEAR(failure_at(Slurp((d / "bare" / "position.gp").string())), 0.3, 0.011);
 }
 
-// Issue 18: a vehicle has the same colour in the plots as in the videos
+// A vehicle has the same colour in the plots as in the videos
 // (formation worlds too, whose time series has formation.* columns), and
 // the separation figure draws where the hulls touch.
 TEST(PlotCli, VehiclesHaveTheirVideoColoursAndSeparationShowsContact) {
@@ -465,7 +465,7 @@ TEST(PlotCli, VehiclesHaveTheirVideoColoursAndSeparationShowsContact) {
   EXPECT_NE(sep.find("inner baseline, outer baseline"), std::string::npos) << sep;
 }
 
-// Issue 16, item 1: no string reaches gnuplot as code. A folder whose name
+// No string reaches gnuplot as code. A folder whose name
 // holds a line break is refused with one line; a label with one (a run's
 // title) is drawn as text, and nothing runs.
 TEST(PlotCli, ALineBreakInAPathOrATitleNeverRunsAsCode) {
@@ -492,7 +492,7 @@ TEST(PlotCli, ALineBreakInAPathOrATitleNeverRunsAsCode) {
   EXPECT_FALSE(fs::exists(pwned));
 }
 
-// Issue 16, item 2: raven plot's figures are drawn to FILE.partial and
+// `raven plot`'s figures are drawn to FILE.partial and
 // renamed: a link planted at that name is removed, its target untouched.
 TEST(PlotCli, ALinkAtAFiguresTemporaryNameIsNotWrittenThrough) {
   const fs::path d = Dir();
@@ -514,7 +514,7 @@ TEST(PlotCli, ALinkAtAFiguresTemporaryNameIsNotWrittenThrough) {
   EXPECT_GT(raven::render::ReadPng((plots / "position.png").string()).width, 0);
 }
 
-// Issue 18: regions.png in the style of figs. 6-5/6-6: every ring says its
+// regions.png in the style of figs. 6-5/6-6: every ring says its
 // pair and collision share, each class has its colour (the same legend in
 // every panel, present or not), the failed vehicle down is an open mark apart
 // from the filled collisions, and the marks are large enough to see.
@@ -548,7 +548,7 @@ TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   EXPECT_GT(red, 3 * 2 * 40) << "three trailing marks in each panel, some 40+ pixels each";
 }
 
-// Issue 16, item 2: a link planted at regions.png.partial (gnuplot's
+// A link planted at regions.png.partial (gnuplot's
 // temporary) is removed, not written through; the figure is renamed into place.
 TEST(PlotSweep, ALinkAtTheFiguresTemporaryNameIsNotWrittenThrough) {
   const fs::path d = Dir();
@@ -564,7 +564,7 @@ TEST(PlotSweep, ALinkAtTheFiguresTemporaryNameIsNotWrittenThrough) {
   EXPECT_GT(raven::render::ReadPng(png).width, 0);
 }
 
-// Issue 18: the thrust spectrum by FFT. A sinusoid reads its frequency and
+// The thrust spectrum by FFT. A sinusoid reads its frequency and
 // amplitude at its peak (on a prime number of samples, as the time series'
 // 3001 rows), and a constant has no spectrum.
 TEST(PlotSpectrum, ASinusoidReadsItsFrequencyAndAmplitude) {
@@ -588,7 +588,7 @@ TEST(PlotSpectrum, ASinusoidReadsItsFrequencyAndAmplitude) {
   EXPECT_LT(*std::max_element(amp.begin(), amp.end()), 1e-12);
 }
 
-// Issue 16, item 1, end to end: the reproducer's folder name (a line break,
+// The reproducer's folder name (a line break,
 // a gnuplot system() call, a comment) given to run, plot and sweep never runs
 // as code: plot and sweep refuse it in one line, and the video (ffmpeg,
 // started without a shell) takes a name full of shell syntax as a name.
@@ -620,7 +620,7 @@ TEST(PlotCli, TheReproducersFolderNameRunsNothing) {
 
 }  // namespace
 
-// Issue 17: the figures draw at once, one gnuplot per core. One that fails
+// The figures draw at once, one gnuplot per core. One that fails
 // (here a gnuplot that refuses the thrusts figure) is the error, named by its
 // script, and every other figure is drawn and kept, as when they ran one by one.
 TEST(PlotCli, AFigureThatFailsIsTheErrorAndTheOthersAreKept) {

@@ -238,7 +238,7 @@ Image Uniform(int w, int h, uint8_t v) {
   return img;
 }
 
-// Issue 18: text comes from FreeType (DejaVu Sans), anti-aliased, in mixed
+// Text comes from FreeType (DejaVu Sans), anti-aliased, in mixed
 // case: a lower-case glyph is not its capital, and units read "m/s".
 TEST(Text, AntiAliasedMixedCaseWithinItsBox) {
   const int px = 18;
@@ -325,7 +325,7 @@ TEST(Renderer, OverlayTextIsAntiAliasedAndMixedCase) {
   EXPECT_GT(levels.size(), 16u);
 }
 
-// Issue 18: the top-down view tells a vehicle on the floor from one in the
+// The top-down view tells a vehicle on the floor from one in the
 // air: its drop shadow falls away from it along the light by its altitude,
 // its label gives the altitude, and a vehicle that is down is crossed out.
 TEST(Renderer, AGroundedVehicleLooksUnlikeAnAirborneOne) {
@@ -512,7 +512,7 @@ TEST(Renderer, Multisampled) {
   EXPECT_EQ(Renderer(Opts()).samples(), 0);
 }
 
-// Issue 17: the edge filter (AntiAliasing::kFxaa).
+// The edge filter (AntiAliasing::kFxaa).
 
 RendererOptions WithAa(AntiAliasing aa, int scale = 1) {
   RendererOptions o = Opts();
@@ -648,7 +648,7 @@ TEST(AntiAliasingName, ParsesTheModesAndNamesThem) {
 }  // namespace
 }  // namespace raven::render
 
-// Issue 16, items 2 and 5: a PNG goes through the one output writer: a
+// A PNG goes through the one output writer: a
 // link planted at its temporary name is not written through, and the file
 // read back is the image written.
 TEST(Png, WrittenThroughTheAtomicWriterNotThroughALink) {

@@ -1,4 +1,4 @@
-// The thesis's models as dynamics (vehicles/dynamics.h, issue 15): (3.2)
+// The thesis's models as dynamics (vehicles/dynamics.h): (3.2)
 // against its closed-form step responses, (3.1) and (3.2) against what they
 // conserve, and the floor.
 #include <gtest/gtest.h>

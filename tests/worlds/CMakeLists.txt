@@ -2,7 +2,7 @@ raven_add_test(test_scenario test_scenario.cpp raven_experiments)
 raven_add_test(test_simulation test_simulation.cpp raven_experiments)
 raven_add_test(test_cli test_cli.cpp raven_experiments)
 add_dependencies(test_cli raven)
-# The command line of issue 18: suggestions, output names, raven f16 alone, where data is read from.
+# The command line: suggestions, output names, raven f16 alone, where data is read from.
 raven_add_test(test_cli_usage test_cli_usage.cpp)
 add_dependencies(test_cli_usage raven)
 raven_add_test(test_inner_loops test_inner_loops.cpp raven_experiments)

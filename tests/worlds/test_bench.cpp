@@ -60,7 +60,7 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
   // The full run's child-process sections are not in a --quick run unless named.
   EXPECT_FALSE(sections.count("sweep2880"));
   EXPECT_FALSE(sections.count("plot"));
-  EXPECT_EQ(j["targets"].size(), 5u);  // issue 17's four and the 64-vehicle memory
+  EXPECT_EQ(j["targets"].size(), 5u);  // the four of worlds/PERFORMANCE.md and the 64-vehicle memory
   for (const auto& t : j["targets"]) EXPECT_TRUE(t["met"].is_boolean());
 }
 
@@ -98,7 +98,7 @@ TEST(Bench, SetupSectionBreaksDownASweepMission) {
   EXPECT_LT(share, 100.0);
 }
 
-// Issue 17's sweep-of-2880 and raven plot rows: run as child processes of
+// The targets' sweep-of-2880 and raven plot rows: run as child processes of
 // the same binary, each printed and written with its target. Under --quick
 // the sweep flies 32 of the 2880 missions and the target reads the
 // extrapolation. Only that the figures and targets exist and are

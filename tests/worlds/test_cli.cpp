@@ -129,7 +129,7 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
                             "/c.mp4 --size 320x240");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(Slurp(out + "/compare.md").find("| baseline | mrac |"), std::string::npos);
-  // Issue 18: compare.csv is tidy, one row per run and figure with its unit.
+  // compare.csv is tidy, one row per run and figure with its unit.
   const std::string csv = Slurp(out + "/compare.csv");
   EXPECT_EQ(csv.rfind("run,inner,outer,vehicle,figure,value,unit,status,note\n", 0), 0u) << csv;
   EXPECT_NE(csv.find("\nmrac,mrac,,q1,crashed,0,0/1,ok,\n"), std::string::npos) << csv;
@@ -146,7 +146,7 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
                             "stream=width,height,nb_read_frames -of csv=p=0 " + out + "/c.mp4 > " + out + "/probe.txt";
   ASSERT_EQ(std::system(probe.c_str()), 0);
   EXPECT_EQ(Slurp(out + "/probe.txt"), "320,240,61\n");
-  // Issue 18: every run's summary records the command that made it and the loop it flew.
+  // Every run's summary records the command that made it and the loop it flew.
   std::string js = Slurp(out + "/mrac/summary.json");
   js.erase(std::remove_if(js.begin(), js.end(), [](char c) { return c == ' ' || c == '\n'; }), js.end());
   EXPECT_NE(js.find("\"command\":[\""), std::string::npos) << js.substr(0, 400);
@@ -155,7 +155,7 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
   EXPECT_NE(js.find("\"outer_loop\":null"), std::string::npos) << js.substr(0, 400);
 }
 
-// Issue 18: a formation world's compare.csv has the single-vehicle shape:
+// A formation world's compare.csv has the single-vehicle shape:
 // the same header, a row per run and figure, the loops in their columns.
 TEST(Cli, CompareCsvOfAFormationHasTheSameTidyShape) {
   const std::string out = Dir() + "/cmp_swarm";
@@ -206,7 +206,7 @@ TEST(Cli, RunPrintsWhetherEachVehicleIsDown) {
   EXPECT_NE(summary.find("\"down\": true"), std::string::npos);
 }
 
-// Issue 16, item 7: a delay the posicast-type laws cannot be designed on
+// A delay the posicast-type laws cannot be designed on
 // (not whole controller steps) is the delay key's error, located there, in
 // validate as in compare; not the controller section's.
 TEST(Cli, ADelayTheLawCannotBeDesignedOnPointsAtTheDelay) {
@@ -221,7 +221,7 @@ TEST(Cli, ADelayTheLawCannotBeDesignedOnPointsAtTheDelay) {
   EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=baseline").code, 0);
 }
 
-// Issue 16 item 6: the posicast-type laws' regressor holds every input and
+// The posicast-type laws' regressor holds every input and
 // reference of the last tau / dT steps, so their design grows with the square
 // of the design delay (TDR with delay: 10 took 1.1 GB in validate). Past 100
 // controller steps it is refused at the key, before anything is designed; a
@@ -311,7 +311,7 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
       {"design " + w + " --vehicle x", "raven: error:", "--vehicle"},
       {"render " + w + " --size 0x0", "raven: error: --size:", "positive"},
       {"render " + w + " --fps 0", "raven: error: --fps:", "[1, 240]"},
-      // Issue 16, item 10: rates, sizes, seeds and delays out of any sane range.
+      // Rates, sizes, seeds and delays out of any sane range.
       {"render " + w + " --fps 1e-300", "raven: error: --fps:", "[1, 240]"},
       {"render " + w + " --fps 0.5", "raven: error: --fps:", "[1, 240]"},
       {"render " + w + " --size 99999x2", "raven: error: --size:", "at most 8192x8192"},
@@ -360,7 +360,7 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
   EXPECT_FALSE(std::filesystem::exists(Dir() + "/baseline"));  // compare --inner baseline,baseline flew nothing
 }
 
-// Issue 16, item 9: the run's closing line names the files it wrote, and
+// The run's closing line names the files it wrote, and
 // only those; outputs.timeseries: false writes no time series.
 TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
   const std::string p = Write("outputs.yaml", kGood);
@@ -383,7 +383,7 @@ TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
   }
 }
 
-// Issue 16, item 9: a fault at the first step leaves figures never
+// A fault at the first step leaves figures never
 // measured; they print as "-", never as the 1e300 that stands for them.
 TEST(Cli, AFaultAtTheFirstStepPrintsNoMeaninglessFigure) {
   const std::string p = Write("fault1.yaml", "duration: 1\nvehicles:\n  - position: [0, 0, 1]\ninject:\n"
@@ -405,7 +405,7 @@ TEST(Cli, AFaultAtTheFirstStepPrintsNoMeaninglessFigure) {
   EXPECT_NE(r.out.find("fault.json"), std::string::npos) << r.out;
 }
 
-// Issue 16, item 9: re-flying a sweep's row into a folder that cannot be
+// Re-flying a sweep's row into a folder that cannot be
 // written is one line and exit 2 before flying (before: "wrote" and
 // "DIFFERS"); into the sweep's own folder, whose summary.json it would
 // replace, likewise.
@@ -429,7 +429,7 @@ TEST(Cli, ASweepPointIntoAnUnwritableOrTheSweepsFolderIsRefusedBeforeFlying) {
 
 }  // namespace
 
-// ---------------------------------------------------------------- issue 16: writing outputs
+// ---------------------------------------------------------------- writing outputs
 
 namespace {
 
@@ -543,7 +543,7 @@ std::string StateHash(const std::string& summary) {
   return at == std::string::npos ? "" : s.substr(at + 15, 16);
 }
 
-// Issue 16: the no-failure hover that sizes the dead-zones (3.19) is kept on
+// The no-failure hover that sizes the dead-zones (3.19) is kept on
 // disk (engine/disk_cache.h), so `validate` and `run` of an adaptive law in
 // a new process do not fly it again. A run from the cache is the run that
 // computed it, bit for bit; the cache is really read (an edited value changes

@@ -1,4 +1,4 @@
-// The real `raven` binary's command line (issue 18): a mistyped command or
+// The real `raven` binary's command line: a mistyped command or
 // option gets its nearest names, output files must be named for their format,
 // `raven f16` with no option runs the thesis's tables, and a build tree finds
 // its data in the source tree.

@@ -1,4 +1,4 @@
-// `dynamics: bullet | nonlinear | linear` in the simulation (issue 15): the
+// `dynamics: bullet | nonlinear | linear` in the simulation: the
 // same scenario under each, the floor for the models, the actuators'
 // defaults, and the key's errors.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Issue 20's health monitor (key health; formation/health.h) on flown
+// The health monitor (key health; formation/health.h) on flown
 // missions: it decides a 50% loss within a documented time, only for the
 // vehicle that lost it, and never decides anything in the built-in worlds'
 // no-failure missions, over 10 seeds, with MRAC or CMRAC on every vehicle.

@@ -90,7 +90,7 @@ TEST(InnerLoops, WithNoFailureAdaptiveLoopsTrackTheClimbLikeTheBaseline) {
   }
 }
 
-// Issue 14: every law of table 4.1, at the gains each built-in world sets
+// Every law of table 4.1, at the gains each built-in world sets
 // (worlds/tools/gain_fraction.py's rule), flies every built-in world with
 // every outer loop: no numerical fault and no vehicle down, with the world's
 // failures and without them.
@@ -140,7 +140,7 @@ TEST(InnerLoops, CommandVelocityIsTheRampsRate) {
   EXPECT_EQ(v, Eigen::Vector2d::Zero());
 }
 
-// Issue 14, cause 5: the design state's horizontal entries are errors to the
+// The design state's horizontal entries are errors to the
 // command, and the reference model's horizontal reference is 0, so on a
 // command moving at 0.6 m/s the velocities must be relative to the
 // command's too. Then the vehicle following the ramp is at the design
@@ -243,7 +243,7 @@ TEST(InnerLoops, CmracHealthEstimateMovesTowardTheTruth) {
   EXPECT_GT(est, 0.5);
 }
 
-// Issue 21, item 7: MRAC's implied health reads the bias entry, where a
+// MRAC's implied health reads the bias entry, where a
 // collective loss mostly shows. The ideal increment for Lambda_11 = 0.75 is
 // c [K_1; m g] with c = 1/0.75 - 1, which reads as exactly 0.75; the same
 // loss learnt by the bias entry alone reads as a loss (it read as none when
@@ -278,7 +278,7 @@ TEST(InnerLoops, DeadZoneStopsParameterDriftUnderNoise) {
   EXPECT_GT(ThetaNorm(no_dz), 0.0);
 }
 
-// Issue 21, item 4: (3.19) sizes each dead-zone "just larger than the maximum
+// (3.19) sizes each dead-zone "just larger than the maximum
 // noise value present" in that error. Flown on the Bullet vehicle with the
 // flight tests' noise and delay (ch5_altitude_regulation without its
 // failure, several minutes as section 3.5 took), each component's largest
@@ -334,7 +334,7 @@ TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
   EXPECT_GT(dz.maxCoeff(), 10.0 * dz.minCoeff());
 }
 
-// Issue 21, item 2: the quadrotor's CMRAC in the form of ch. 5, on a step
+// The quadrotor's CMRAC in the form of ch. 5, on a step
 // recorded after a collective loss: u = K_x x + theta_hat^T phi (3.13), and
 // the predictor is the bilinear (5.2).
 TEST(InnerLoops, Ch5CmracPredictorIsTheBilinear52OnARecordedStep) {

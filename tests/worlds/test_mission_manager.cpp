@@ -1,4 +1,4 @@
-// Issue 20's mission manager (key mission; formation/mission.h) and limited
+// The mission manager (key mission; formation/mission.h) and limited
 // communication (key formation.communication; formation/communication.h) on
 // flown missions: what each policy does to the formation, that a policy
 // without a decision and all-to-all links fly today's mission bit for bit,

@@ -211,7 +211,7 @@ class Run(unittest.TestCase):
         self.assertEqual(len(rows) - 1, r.array.shape[0])
 
     def test_a_folder_another_raven_is_writing_is_refused(self):
-        """Issue 16 item 4: one writer per output folder, from Python as from the command line."""
+        """One writer per output folder, from Python as from the command line."""
         out = os.path.join(self.tmp.name, "py_busy")
         proc = start_cli("run", world("circle_pillar.yaml"), "-q", "--set", "duration=30", "--out", out)
         try:

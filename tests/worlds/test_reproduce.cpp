@@ -79,7 +79,7 @@ TEST(Reproduce, AChangedSummaryIsNotReproducedAndSaysSo) {
   EXPECT_NE(r.err.find("not reproduced"), std::string::npos) << r.err;
 }
 
-// Issue 16, item 9: the run being reproduced lives in its folder; a
+// The run being reproduced lives in its folder; a
 // reproduction into that folder would replace (and, killed, lose) the
 // recorded summary. It is refused before anything is removed or flown.
 TEST(Reproduce, AReproductionIntoTheSummarysOwnFolderIsRefusedAndTheSummaryKept) {
@@ -105,7 +105,7 @@ TEST(Reproduce, AReproductionIntoTheSummarysOwnFolderIsRefusedAndTheSummaryKept)
   EXPECT_NE(ok.out.find("reproduced"), std::string::npos) << ok.out;
 }
 
-// Issue 16, item 9: a summary whose scenario text was edited (a comment
+// A summary whose scenario text was edited (a comment
 // only) is not the run it reports: a located line, exit 2, nothing flown.
 TEST(Reproduce, AnEditedScenarioTextIsRefusedAgainstItsRecordedHash) {
   const std::string d = Dir();

@@ -61,7 +61,7 @@ TEST(Scenario, WrongTypeNamesTheField) {
             std::string::npos);
 }
 
-// Issue 18: a vehicle's name heads CSV columns and names files, so it is a
+// A vehicle's name heads CSV columns and names files, so it is a
 // letter then letters, digits, '_' or '-'; anything else is one located line.
 TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
   EXPECT_EQ(ErrorOf("vehicles:\n  - {name: q1}\n  - {name: lead-2_b, position: [2, 0, 1]}\n"), "");
@@ -81,7 +81,7 @@ TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
   EXPECT_NE(ErrorOf(kMinimal, {"vehicles.0.name=a;b"}).find("vehicle name 'a;b' may hold only"), std::string::npos);
 }
 
-// Issue 16, item 6: a device or a pipe that never ends is read no further
+// A device or a pipe that never ends is read no further
 // than the size limit (before: until bad_alloc), and a binary file is named.
 TEST(Scenario, AnEndlessOrBinaryFileIsRefusedWithoutReadingItAll) {
   for (const std::string dev : {"/dev/zero", "/dev/urandom"}) {
@@ -106,7 +106,7 @@ TEST(Scenario, AnEndlessOrBinaryFileIsRefusedWithoutReadingItAll) {
   }
 }
 
-// Issue 16, item 7: what follows a '---' or '...' is not silently ignored.
+// What follows a '---' or '...' is not silently ignored.
 TEST(Scenario, ASecondYamlDocumentIsAnErrorNotIgnored) {
   for (const std::string sep : {"---\n", "...\n"}) {
     const std::string e = ErrorOf(std::string(kMinimal) + sep + "duration: 5\n");
@@ -147,7 +147,7 @@ TEST(Scenario, OverrideErrorsNameTheSet) {
   EXPECT_NE(ErrorOf(kMinimal, {"nonsense"}).find("expected key=value"), std::string::npos);
 }
 
-// Issue 16, item 10: an override without a value (--set duration=, or
+// An override without a value (--set duration=, or
 // null) is an error, not the default in place of the file's value.
 TEST(Scenario, AnOverrideWithoutAValueIsAnErrorNotTheDefault) {
   const std::string file = "duration: 0.7\nvehicles:\n  - position: [0, 0, 1]\n";
@@ -162,7 +162,7 @@ TEST(Scenario, AnOverrideWithoutAValueIsAnErrorNotTheDefault) {
   EXPECT_NE(ErrorOf(file, {"duration=abc"}).find("--set duration: error: duration: expected a number"), std::string::npos);
 }
 
-// Issue 16, item 10: an error in a mapping a --set made on its way to its
+// An error in a mapping a --set made on its way to its
 // key (newkey in newkey.sub=1) names that --set, not the file's first line.
 TEST(Scenario, AnErrorInWhatAnOverrideMadeNamesTheOverride) {
   EXPECT_EQ(ErrorOf(kMinimal, {"newkey.sub=1"}).rfind("--set newkey.sub: error: newkey: unknown key 'newkey'", 0), 0u)
@@ -177,7 +177,7 @@ TEST(Scenario, AnErrorInWhatAnOverrideMadeNamesTheOverride) {
       << ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"});
 }
 
-// Issue 16, item 10: a vehicle is referred to by index or by name; names
+// A vehicle is referred to by index or by name; names
 // start with a letter (and may not hold ',' or a newline, which would break
 // timeseries.csv), so a number is always an index, never a name.
 TEST(Scenario, AVehicleNumberIsAnIndexBecauseNoNameIsANumber) {
@@ -192,7 +192,7 @@ TEST(Scenario, AVehicleNumberIsAnIndexBecauseNoNameIsANumber) {
   EXPECT_NE(ErrorOf(two + "failures:\n  - {vehicle: 2, lambda: 0.5, time: 1}\n").find("no vehicle '2'"), std::string::npos);
 }
 
-// Issue 16, item 10: the formation's circle must miss every pillar, grown
+// The formation's circle must miss every pillar, grown
 // by a vehicle's half span; a pillar off the circle (in a room's corner) is
 // no obstacle to it, and one on it is refused with the radii that clear it.
 TEST(Scenario, APillarIsRefusedOnlyOnTheCircleWithTheRadiiThatClearIt) {
@@ -224,7 +224,7 @@ TEST(Scenario, MissingFileIsAScenarioError) {
 }
 
 
-// Issue 16, item 3: geometry FCL's distance queries cannot measure is refused
+// Geometry FCL's distance queries cannot measure is refused
 // where it is written. A pillar far larger than the room (FCL's EPA aborted
 // the process on the vehicle inside it), a room larger than the queries'
 // precision, and formation slots that start the vehicles inside one another

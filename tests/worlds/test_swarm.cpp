@@ -29,7 +29,7 @@ std::string ErrorOf(const std::string& yaml) {
   return "";
 }
 
-// Issue 21, item 1: in the flight-test world (section 6.4) with the adaptive
+// In the flight-test world (section 6.4) with the adaptive
 // outer loop, after q1's failure the vehicle trailing it (q3, a third of a
 // lap behind) yields: its commanded waypoint moves clockwise for a while.
 // Under the literal reading of (6.4) over e_form the bias is zero while one
@@ -114,7 +114,7 @@ TEST(Swarm, PropWashPushesALowerVehicleDownOnlyWhenEnabled) {
 TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
   // b flies into a and stays there, 0.3 m from its centre (contact dynamics
   // off, so they overlap). They may not start inside one another: the
-  // scenario refuses that (issue 16), so the overlap begins in flight.
+  // scenario refuses that, so the overlap begins in flight.
   // a is the failed vehicle the classes are relative to; its failure (at the
   // end, and keeping all its thrust) changes no flight.
   Simulation sim(ParseScenario("duration: 4\ncollisions: {dynamics: false}\nvehicles:\n"

@@ -262,7 +262,7 @@ TEST(SweepRun, KilledHalfWayAndResumedGivesTheSameFiles) {
   EXPECT_NE(other.err.find("theta_fail_rad differs"), std::string::npos) << other.err;
 }
 
-// Issue 16, item 4: one writer per folder. While a raven holds the folder
+// One writer per folder. While a raven holds the folder
 // (this test process, by the same lock), a second sweep and a --resume are
 // refused, exit 2, one line naming the folder and the holder's pid, and the
 // journal is left as it was.
@@ -337,7 +337,7 @@ TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
 // A scenario the sweep cannot fly is named for what it lacks (before: an
 // override of the grid failed first, "failures: expected a list"), in one
 // line, and nothing is written.
-// Issue 16, items 6-7: the sweep reads its scenario through the loader that
+// The sweep reads its scenario through the loader that
 // validate and run use, so a file they refuse (too large, endless) it refuses
 // with the same located line, before any folder is made.
 TEST(SweepCli, ReadsItsScenarioWithTheLoadersLimits) {
@@ -352,7 +352,7 @@ TEST(SweepCli, ReadsItsScenarioWithTheLoadersLimits) {
   EXPECT_FALSE(fs::exists(d + "/big"));
 }
 
-// Issue 16 item 6: a grid past the 10 million missions one sweep flies is
+// A grid past the 10 million missions one sweep flies is
 // one line before anything is allocated or made (before, a 1e9-mission grid
 // allocated 8 GB of indices and left a folder that "already holds a sweep"),
 // and a product of axes past any integer does not overflow into a small one.
@@ -496,7 +496,7 @@ TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
   EXPECT_NE(Slurp(d + "/s/regions.md").find("(2 failed)"), std::string::npos);
 }
 
-// Issue 16, item 3: a mission that kills its process (here the testing aid
+// A mission that kills its process (here the testing aid
 // `inject: into: abort`, std::abort() at 3 s, as a library's failed assertion
 // would) is an error row naming the signal, with its seed, and the sweep
 // flies every other mission, exits 1 and says how many aborted; what the
@@ -577,7 +577,7 @@ TEST(SweepRun, AMissionThatAbortsItsProcessIsAnErrorRowAndTheSweepFinishes) {
   EXPECT_EQ(Slurp(dir + "/runs.csv"), runs);
 }
 
-// Issue 16, item 3, the reproducers: a pillar of radius 1e5 m (FCL's EPA
+// Two scenarios that once crashed FCL: a pillar of radius 1e5 m (FCL's EPA
 // aborted the process, exit 134) and 64 vehicles on the pillar's 1.5 m circle
 // (with collision dynamics an EPA assertion, exit 134; without, FCL's
 // 20-line error and exit 1) are refused before anything flies: exit 2, one

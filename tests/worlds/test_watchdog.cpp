@@ -81,7 +81,7 @@ TEST(Watchdog, RunawayFiniteValueIsAFaultPastItsBound) {
   EXPECT_EQ(f.bound, WatchBounds{}.velocity_mps);
 }
 
-// Issue 16, item 8: a command past the position bound (hover_pd flown to
+// A command past the position bound (hover_pd flown to
 // 1e300 m: its output is infinite) is a fault at once, not a run that ends
 // "ok" with infinite error figures; and a non-finite control output, however
 // it arose, is a fault naming the output.

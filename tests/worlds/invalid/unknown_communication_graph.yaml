@@ -1,3 +1,3 @@
 # expect: formation.communication: unknown communication graph 'star' (known: all, ring, range)
-# What each vehicle's outer loop hears (issue 20, formation/communication.h).
+# What each vehicle's outer loop hears (formation/communication.h).
 formation: {vehicles: 4, communication: star}

@@ -1,4 +1,4 @@
 # expect: mission.policy: unknown policy 'land' (known: none, widen, retire, slow)
-# The mission manager's policies (issue 20, formation/mission.h).
+# The mission manager's policies (formation/mission.h).
 formation: {vehicles: 4}
 mission: {policy: land}
