@@ -1,0 +1,27 @@
+# Rules on the shape of the sources rather than on what they compute.
+find_package(Python3 COMPONENTS Interpreter)
+find_package(Git)
+
+if(Python3_Interpreter_FOUND AND GIT_FOUND)
+  # No class or struct outside tests/ with more than 25 data members: state
+  # that large is split into cohesive parts the class owns.
+  add_test(NAME Style.DataMembers
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py members ${CMAKE_SOURCE_DIR} --max-members 25)
+  # The rule is not yet met: Simulation (worlds/sim/simulation.h),
+  # AdaptiveState and AdaptiveConfig (controllers/adaptive.h), WorldSpec
+  # (worlds/scenario/scenario.h) and VehicleState (worlds/sim/internal/
+  # vehicle.h) hold 27-43 each. `python3 tests/style/code_shape.py members .
+  # --list` prints them; enable the test once each is split.
+  set_tests_properties(Style.DataMembers PROPERTIES DISABLED TRUE)
+endif()
+
+# The tracked C++ sources are formatted as .clang-format says. Registered
+# but disabled until the one mechanical commit that formats the whole tree
+# (clang-format -i over the same files); then enable it.
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT AND GIT_FOUND)
+  add_test(NAME Style.ClangFormat
+    COMMAND sh -c "${GIT_EXECUTABLE} ls-files -z '*.h' '*.cpp' | xargs -0 ${CLANG_FORMAT} --dry-run --Werror"
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(Style.ClangFormat PROPERTIES DISABLED TRUE)
+endif()
