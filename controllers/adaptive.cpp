@@ -257,21 +257,23 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
   return s;
 }
 
-void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
-            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
-            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback) {
-  if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
-    throw std::invalid_argument("update: x, r, u must have n, q, m entries");
-  if (x_feedback && x_feedback->size() != M.n) throw std::invalid_argument("update: x_feedback must have n entries");
-  if (std::abs(dt - M.dT) > 1e-12 * M.dT) throw std::invalid_argument("update: dt must equal model.dT");
-  const long k = s.step;
-  const Eigen::Index n = M.n, m = M.m, q = M.q, p = M.p, N = M.N;
+namespace {
+
+// Reference model (4.33), exact ZOH with r(t - tau) held over the step; or
+// (3.11) with r(t) (reference_delayed false).
+void AdvanceReferenceModel(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, long k) {
+  const Eigen::Index SU = M.p + 2;
+  s.tmpn_.noalias() = M.Phi_m * s.x_m;
+  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - M.p : k, SU));
+  s.x_m = s.tmpn_;
+}
+
+// Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28),
+// written into its slot of phi_hist.
+void BuildRegressor(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+                    const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r, long k) {
+  const Eigen::Index n = M.n, m = M.m, q = M.q, p = M.p;
   const Eigen::Index SU = p + 2, SP = M.lag + 2;
-
-  // Reference history: r_k now, r(t - tau) = r_{k-p}.
-  s.r_hist.col(Slot(k, SU)) = r;
-
-  // Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28).
   auto phi = s.phi_hist.col(Slot(k, SP));
   phi.head(n) = x;
   if (cfg.regressor_deviation) phi.head(n).noalias() -= M.X_eq * r;
@@ -282,83 +284,78 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     for (Eigen::Index j = 1; j <= p; ++j, i += m) phi.segment(i, m) = s.u_hist.col(Slot(k - j, SU));
     for (Eigen::Index j = 1; j <= p; ++j, i += q) phi.segment(i, q) = s.r_hist.col(Slot(k - j, SU));
   }
+}
 
-  // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi); the ch. 5 CMRAC
-  // (bilinear) leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13).
-  if (x_feedback)
-    s.ubl_.noalias() = M.K_x * *x_feedback;
-  else
-    s.ubl_.noalias() = M.K_x * x;
-  u = s.ubl_;
-  u.noalias() += s.theta_hat.transpose() * phi;
-  if (!cfg.bilinear) u.array() /= s.Lambda_hat.array();
-  s.u_hist.col(Slot(k, SU)) = u;
-
-  if (!cfg.direct && !cfg.indirect) {  // Baseline: nothing adapts; keep x_m and e for diagnostics
-    s.e = x - s.x_m;
-    s.tmpn_.noalias() = M.Phi_m * s.x_m;
-    s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - p : k, SU));
-    s.x_m = s.tmpn_;
-    s.x_prev = x;
-    s.step = k + 1;
-    return;
-  }
-
-  const auto u_del = s.u_hist.col(Slot(k - M.lag, SU));    // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14)
-  const auto phi_lag = s.phi_hist.col(Slot(k - M.lag, SP)); // phi(t - lag)
-
-  // Filters (4.40) advanced over [t_{k-1}, t_k]; state FOH, held signals ZOH.
+// Filters (4.40) advanced over [t_{k-1}, t_k]; state FOH, held signals ZOH.
+void AdvanceFilters(const AdaptiveModel& M, AdaptiveState& s, const Eigen::Ref<const Eigen::VectorXd>& x, long k) {
+  const Eigen::Index n = M.n, p = M.p;
+  const Eigen::Index SU = p + 2, SP = M.lag + 2;
+  const auto phi_lag = s.phi_hist.col(Slot(k - M.lag, SP));  // phi(t - lag)
   const double a = M.filter_a, b = 1.0 - a;
-  if (cfg.indirect && k > 0) {
-    s.x_f = a * s.x_f + b * s.x_prev + M.filter_b * (x - s.x_prev);
-    s.u_f = a * s.u_f + b * s.u_hist.col(Slot(k - 1 - p, SU));
-    s.r_f = a * s.r_f + b * s.r_hist.col(Slot(k - 1 - p, SU));
-    const auto phi_old = s.phi_hist.col(Slot(k - 1 - M.lag, SP));
-    s.phi_f = a * s.phi_f + b * phi_old;
-    s.phi_f.head(n) += M.filter_b * (phi_lag.head(n) - phi_old.head(n));
-  }
+  s.x_f = a * s.x_f + b * s.x_prev + M.filter_b * (x - s.x_prev);
+  s.u_f = a * s.u_f + b * s.u_hist.col(Slot(k - 1 - p, SU));
+  s.r_f = a * s.r_f + b * s.r_hist.col(Slot(k - 1 - p, SU));
+  const auto phi_old = s.phi_hist.col(Slot(k - 1 - M.lag, SP));
+  s.phi_f = a * s.phi_f + b * phi_old;
+  s.phi_f.head(n) += M.filter_b * (phi_lag.head(n) - phi_old.head(n));
+}
 
-  // Tracking error e = x - x_m (4.33), dead-zone (3.19).
+// Tracking error e = x - x_m (4.33), dead-zone (3.19); s_ = B^T P e_dz (the
+// direct laws' error signal, zero without direct adaptation).
+void TrackingError(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+                   const Eigen::Ref<const Eigen::VectorXd>& x) {
+  const Eigen::Index n = M.n;
   s.e = x - s.x_m;
   for (Eigen::Index j = 0; j < n; ++j)
     s.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zones.size() ? cfg.dead_zones(j) : cfg.dead_zone);
   if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
   else s.s_.setZero();
+}
 
-  if (cfg.indirect) {
-    // Y (4.44) and the predictor (4.45) with the current estimates.
-    s.tmpn_ = cfg.lambda_f * (x - s.x_f);
-    s.tmpn_.noalias() -= M.A_m * s.x_f;
-    s.tmpn_.noalias() -= M.plant.B_c * s.r_f;
-    s.Y.noalias() = M.B_pinv * s.tmpn_;
-    if (cfg.bilinear) {
-      // (5.2): Y_hat = Lambda_hat (u_f(t - tau) + theta^T omega_f) with the thesis's
-      // theta^T omega = -(K_x x + theta_hat^T phi) of (4.28): the filtered input
-      // less the filtered control the current estimates would issue, times Lambda_hat.
-      s.v_ = s.u_f;
-      s.v_.noalias() -= M.K_x * s.phi_f.head(n);
-      s.v_.noalias() -= s.theta_hat.transpose() * s.phi_f;
-      s.Yhat_ = s.Lambda_hat.cwiseProduct(s.v_);
-    } else {  // (4.45): Lambda_hat u_f + Psi_hat^T phi_f, linear in the estimates
-      s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
-      s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
-      s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
-    }
-    s.e_Y = s.Yhat_ - s.Y;
+// The indirect laws' prediction error e_Y = Y_hat - Y: Y (4.44) and the
+// predictor (4.45), or (5.2) for the ch. 5 CMRAC, with the current estimates.
+void PredictionError(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+                     const Eigen::Ref<const Eigen::VectorXd>& x) {
+  const Eigen::Index n = M.n;
+  // Y (4.44) and the predictor (4.45) with the current estimates.
+  s.tmpn_ = cfg.lambda_f * (x - s.x_f);
+  s.tmpn_.noalias() -= M.A_m * s.x_f;
+  s.tmpn_.noalias() -= M.plant.B_c * s.r_f;
+  s.Y.noalias() = M.B_pinv * s.tmpn_;
+  if (cfg.bilinear) {
+    // (5.2): Y_hat = Lambda_hat (u_f(t - tau) + theta^T omega_f) with the thesis's
+    // theta^T omega = -(K_x x + theta_hat^T phi) of (4.28): the filtered input
+    // less the filtered control the current estimates would issue, times Lambda_hat.
+    s.v_ = s.u_f;
+    s.v_.noalias() -= M.K_x * s.phi_f.head(n);
+    s.v_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.v_);
+  } else {  // (4.45): Lambda_hat u_f + Psi_hat^T phi_f, linear in the estimates
+    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
+    s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
+    s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
   }
+  s.e_Y = s.Yhat_ - s.Y;
+}
 
-  // D = [Lambda_hat_dot (diagonal, in rows 0..m-1); theta_hat_dot (rows m..)].
-  // In the (Lambda_hat, Psi_hat) convention the gradient is
-  // G = [diag(u(t-lag) e^T P B); phi(t-lag) e^T P B] (4.35)
-  //     - gamma_c [diag(u_f e_Y^T); phi_f e_Y^T]       (4.47),
-  // Theta_dot = Gamma G (4.52), and theta_hat_dot = -Psi_hat_dot since theta_hat = Psi_0 - Psi_hat.
-  // The ch. 5 CMRAC (bilinear) shares the theta_hat row: (5.3) prints
-  // theta_dot = Gamma_theta (omega e^T P B - omega_f gamma_c e_Y^T), the signs of chapter 4's
-  // theta (u = -theta^T phi, (4.28), (4.35)); in (3.13)'s convention u = K_x x + theta_hat^T omega,
-  // where (3.14) has -Gamma omega e^T P B, the Lyapunov analysis (V = e^T P e + tr(theta_tilde^T
-  // Gamma^-1 theta_tilde Lambda)) needs both terms with the opposite sign, which is what runs:
-  // theta_hat_dot = -Gamma_theta (phi e^T P B - gamma_c phi_f e_Y^T). Read with (3.13)'s sign,
-  // the direct term of (5.3) as printed is positive feedback on e.
+// D = [Lambda_hat_dot (diagonal, in rows 0..m-1); theta_hat_dot (rows m..)].
+// In the (Lambda_hat, Psi_hat) convention the gradient is
+// G = [diag(u(t-lag) e^T P B); phi(t-lag) e^T P B] (4.35)
+//     - gamma_c [diag(u_f e_Y^T); phi_f e_Y^T]       (4.47),
+// Theta_dot = Gamma G (4.52), and theta_hat_dot = -Psi_hat_dot since theta_hat = Psi_0 - Psi_hat.
+// The ch. 5 CMRAC (bilinear) shares the theta_hat row: (5.3) prints
+// theta_dot = Gamma_theta (omega e^T P B - omega_f gamma_c e_Y^T), the signs of chapter 4's
+// theta (u = -theta^T phi, (4.28), (4.35)); in (3.13)'s convention u = K_x x + theta_hat^T omega,
+// where (3.14) has -Gamma omega e^T P B, the Lyapunov analysis (V = e^T P e + tr(theta_tilde^T
+// Gamma^-1 theta_tilde Lambda)) needs both terms with the opposite sign, which is what runs:
+// theta_hat_dot = -Gamma_theta (phi e^T P B - gamma_c phi_f e_Y^T). Read with (3.13)'s sign,
+// the direct term of (5.3) as printed is positive feedback on e.
+void EstimateRates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, long k) {
+  const Eigen::Index m = M.m, N = M.N;
+  const Eigen::Index SU = M.p + 2, SP = M.lag + 2;
+  // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14); phi(t - lag).
+  const auto u_del = s.u_hist.col(Slot(k - M.lag, SU));
+  const auto phi_lag = s.phi_hist.col(Slot(k - M.lag, SP));
   auto Dth = s.D_.bottomRows(N);
   const double gc = cfg.indirect ? cfg.gamma_c : 0.0;
   if (cfg.bgf) {
@@ -381,23 +378,33 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
       if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
     }
   }
-  // Projection (3.20)-(3.22) per column of theta_hat: the continuous-time scaling of the rate.
-  // Dth.col(j) is Gamma y_j. GammaWeighted (default): Proj_Gamma of Lavretsky & Wise, with
-  // g = Gamma_theta theta_j (the theta block of Gamma(t) with bgf; exact Lyapunov safety
-  // then needs the Lambda-theta coupling of Gamma(t) to be zero, as (4.49)'s blockdiag
-  // writes it); Plain: (3.20) on Gamma y unweighted. See internal/modifications.h.
-  if (cfg.theta_max > 0)
-    for (Eigen::Index j = 0; j < m; ++j) {
-      if (cfg.projection_form == ProjectionForm::Plain) {
-        internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
-        continue;
-      }
-      auto g = s.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
-      if (cfg.bgf) g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
-      else g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
-      internal::ProjectColumnGamma(s.theta_hat.col(j), Dth.col(j), g, cfg.theta_max, cfg.projection_epsilon);
-    }
+}
 
+// Projection (3.20)-(3.22) per column of theta_hat: the continuous-time scaling of the rate.
+// Dth.col(j) is Gamma y_j. GammaWeighted (default): Proj_Gamma of Lavretsky & Wise, with
+// g = Gamma_theta theta_j (the theta block of Gamma(t) with bgf; exact Lyapunov safety
+// then needs the Lambda-theta coupling of Gamma(t) to be zero, as (4.49)'s blockdiag
+// writes it); Plain: (3.20) on Gamma y unweighted. See internal/modifications.h.
+void Project(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s) {
+  const Eigen::Index m = M.m, N = M.N;
+  auto Dth = s.D_.bottomRows(N);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    if (cfg.projection_form == ProjectionForm::Plain) {
+      internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
+      continue;
+    }
+    auto g = s.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
+    if (cfg.bgf) g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
+    else g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
+    internal::ProjectColumnGamma(s.theta_hat.col(j), Dth.col(j), g, cfg.theta_max, cfg.projection_epsilon);
+  }
+}
+
+// Forward Euler on the estimates, then the discrete-time guards on theta_hat
+// and Lambda_hat.
+void StepEstimates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, double dt) {
+  const Eigen::Index m = M.m, N = M.N;
+  const auto Dth = s.D_.bottomRows(N);
   // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
   s.theta_hat.noalias() += dt * Dth;
   // (3.20)-(3.22) in discrete time: (3.20) bounds ||theta_hat_j|| by theta_max sqrt(1 + eps)
@@ -415,53 +422,95 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
     if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
     s.Lambda_hat(j) = l;
   }
+}
 
-  // BGF (4.49)-(4.50): R = Gamma^{-1}, R+ = e^{-rho dT} R + gamma_c (1 - e^{-rho dT})/rho w w^T.
-  // ||Gamma^T Gamma|| of (4.50) is read per cfg.forgetting_norm:
-  //   Spectral (default): the induced 2-norm the thesis writes, ||Gamma^T Gamma||_2 =
-  //     lambda_max(Gamma)^2 for SPD Gamma; lambda_max by warm-started Lanczos (SpdLambdaMax);
-  //   Frobenius: ||Gamma||_F^2 (>= lambda_max^2, so forgetting stops earlier).
-  // Bound ||Gamma|| <= gamma_0 without a clamp, for either norm |.|: the rank-one term
-  // only lowers Gamma (Gamma+ <= Gamma e^{rho dT} in the Loewner order, so every
-  // eigenvalue and hence |Gamma| grows by at most e^{rho dT}). With x = |Gamma| / gamma_0
-  // <= 1, |Gamma+| / gamma_0 <= h(x) = x e^{c (1 - x^2)}, c = rho_0 dT; h'(x) =
-  // e^{c(1-x^2)} (1 - 2 c x^2) > 0 on [0, 1] when c < 0.5 (validated), so h(x) <= h(1) = 1.
-  // Beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow. With the Lanczos
-  // estimate mu <= lambda_max (relative error delta, see SpdLambdaMax), so rho may be
-  // too large by 2 rho_0 delta and the bound holds to gamma_0 (1 + 2 rho_0 dT delta) per step
-  // at worst; delta <= power_tolerance + (lambda_1 - lambda_2)/lambda_1 once the Lanczos
-  // residual test is met (SpdLambdaMax).
-  if (cfg.bgf) {
-    double g2;
-    if (cfg.forgetting_norm == ForgettingNorm::Frobenius) {
-      g2 = s.Gamma.squaredNorm();
-      s.gamma_norm = std::sqrt(g2);
-    } else {
-      // Warm start, with a small fixed mixture so no direction's component underflows
-      // to zero (a direction that later becomes dominant is then still found).
-      s.power_v_ += 1e-4 * s.power_mix_;
-      s.power_v_.normalize();
-      s.gamma_norm = internal::SpdLambdaMax(s.Gamma, s.power_v_, s.power_V_, s.pw_, cfg.power_tolerance,
-                                            cfg.power_max_iterations, &s.power_iterations);
-      g2 = s.gamma_norm * s.gamma_norm;
-    }
-    s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);
-    const double af = std::exp(-s.rho * dt);
-    const double c = s.rho > 0 ? cfg.gamma_c * (1.0 - af) / s.rho : cfg.gamma_c * dt;
-    s.wf_.head(m) = s.u_f;
-    s.wf_.tail(N) = s.phi_f;
-    s.Gw_.noalias() = s.Gamma * s.wf_;
-    const double ca = c / af;
-    const double denom = 1.0 + ca * s.wf_.dot(s.Gw_);
-    s.Gamma.noalias() -= (ca / denom) * s.Gw_ * s.Gw_.transpose();
-    s.Gamma *= 1.0 / af;
+// BGF (4.49)-(4.50): R = Gamma^{-1}, R+ = e^{-rho dT} R + gamma_c (1 - e^{-rho dT})/rho w w^T.
+// ||Gamma^T Gamma|| of (4.50) is read per cfg.forgetting_norm:
+//   Spectral (default): the induced 2-norm the thesis writes, ||Gamma^T Gamma||_2 =
+//     lambda_max(Gamma)^2 for SPD Gamma; lambda_max by warm-started Lanczos (SpdLambdaMax);
+//   Frobenius: ||Gamma||_F^2 (>= lambda_max^2, so forgetting stops earlier).
+// Bound ||Gamma|| <= gamma_0 without a clamp, for either norm |.|: the rank-one term
+// only lowers Gamma (Gamma+ <= Gamma e^{rho dT} in the Loewner order, so every
+// eigenvalue and hence |Gamma| grows by at most e^{rho dT}). With x = |Gamma| / gamma_0
+// <= 1, |Gamma+| / gamma_0 <= h(x) = x e^{c (1 - x^2)}, c = rho_0 dT; h'(x) =
+// e^{c(1-x^2)} (1 - 2 c x^2) > 0 on [0, 1] when c < 0.5 (validated), so h(x) <= h(1) = 1.
+// Beyond gamma_0 (rounding) rho is clamped to 0 and Gamma cannot grow. With the Lanczos
+// estimate mu <= lambda_max (relative error delta, see SpdLambdaMax), so rho may be
+// too large by 2 rho_0 delta and the bound holds to gamma_0 (1 + 2 rho_0 dT delta) per step
+// at worst; delta <= power_tolerance + (lambda_1 - lambda_2)/lambda_1 once the Lanczos
+// residual test is met (SpdLambdaMax).
+void UpdateGainBgf(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, double dt) {
+  const Eigen::Index m = M.m, N = M.N;
+  double g2;
+  if (cfg.forgetting_norm == ForgettingNorm::Frobenius) {
+    g2 = s.Gamma.squaredNorm();
+    s.gamma_norm = std::sqrt(g2);
+  } else {
+    // Warm start, with a small fixed mixture so no direction's component underflows
+    // to zero (a direction that later becomes dominant is then still found).
+    s.power_v_ += 1e-4 * s.power_mix_;
+    s.power_v_.normalize();
+    s.gamma_norm = internal::SpdLambdaMax(s.Gamma, s.power_v_, s.power_V_, s.pw_, cfg.power_tolerance,
+                                          cfg.power_max_iterations, &s.power_iterations);
+    g2 = s.gamma_norm * s.gamma_norm;
+  }
+  s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);
+  const double af = std::exp(-s.rho * dt);
+  const double c = s.rho > 0 ? cfg.gamma_c * (1.0 - af) / s.rho : cfg.gamma_c * dt;
+  s.wf_.head(m) = s.u_f;
+  s.wf_.tail(N) = s.phi_f;
+  s.Gw_.noalias() = s.Gamma * s.wf_;
+  const double ca = c / af;
+  const double denom = 1.0 + ca * s.wf_.dot(s.Gw_);
+  s.Gamma.noalias() -= (ca / denom) * s.Gw_ * s.Gw_.transpose();
+  s.Gamma *= 1.0 / af;
+}
+
+}  // namespace
+
+void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
+            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
+            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback) {
+  if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
+    throw std::invalid_argument("update: x, r, u must have n, q, m entries");
+  if (x_feedback && x_feedback->size() != M.n) throw std::invalid_argument("update: x_feedback must have n entries");
+  if (std::abs(dt - M.dT) > 1e-12 * M.dT) throw std::invalid_argument("update: dt must equal model.dT");
+  const long k = s.step;
+  const Eigen::Index SU = M.p + 2, SP = M.lag + 2;
+
+  // Reference history: r_k now, r(t - tau) = r_{k-p}.
+  s.r_hist.col(Slot(k, SU)) = r;
+  BuildRegressor(cfg, M, s, x, r, k);
+  const auto phi = s.phi_hist.col(Slot(k, SP));
+
+  // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi); the ch. 5 CMRAC
+  // (bilinear) leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13).
+  if (x_feedback)
+    s.ubl_.noalias() = M.K_x * *x_feedback;
+  else
+    s.ubl_.noalias() = M.K_x * x;
+  u = s.ubl_;
+  u.noalias() += s.theta_hat.transpose() * phi;
+  if (!cfg.bilinear) u.array() /= s.Lambda_hat.array();
+  s.u_hist.col(Slot(k, SU)) = u;
+
+  if (!cfg.direct && !cfg.indirect) {  // Baseline: nothing adapts; keep x_m and e for diagnostics
+    s.e = x - s.x_m;
+    AdvanceReferenceModel(cfg, M, s, k);
+    s.x_prev = x;
+    s.step = k + 1;
+    return;
   }
 
-  // Reference model (4.33), exact ZOH with r(t - tau) held over the step; or
-  // (3.11) with r(t) (reference_delayed false).
-  s.tmpn_.noalias() = M.Phi_m * s.x_m;
-  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - p : k, SU));
-  s.x_m = s.tmpn_;
+  // Filters (4.40) advanced over [t_{k-1}, t_k].
+  if (cfg.indirect && k > 0) AdvanceFilters(M, s, x, k);
+  TrackingError(cfg, M, s, x);
+  if (cfg.indirect) PredictionError(cfg, M, s, x);
+  EstimateRates(cfg, M, s, k);
+  if (cfg.theta_max > 0) Project(cfg, M, s);
+  StepEstimates(cfg, M, s, dt);
+  if (cfg.bgf) UpdateGainBgf(cfg, M, s, dt);
+  AdvanceReferenceModel(cfg, M, s, k);
 
   s.x_prev = x;
   s.step = k + 1;
