@@ -247,15 +247,9 @@ Eigen::VectorXd PredictedHoverErrorNoise(const InnerLoopModel& m, const NoiseLev
   return peak;
 }
 
-}  // namespace
-
-InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
-                                const NoiseLevels& noise) {
-  InnerLoopModel im;
-  im.config = c;
-  im.rotors = rotors;
-  im.dT = dT;
-  const HoverModel h = LinearHoverModel(rotors.params, rotors.g_mps2);
+// The law the loop flies (table 4.1's configuration) and the readings of
+// the thesis it is flown in; the options' spellings checked.
+control::Law SelectLaw(const InnerLoopConfig& c, InnerLoopModel& im) {
   const std::string law = c.law == "baseline" ? "Baseline" : c.law;
   control::Law which;
   try {
@@ -267,7 +261,6 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // MRAC as in ch. 3 knows nothing of the delay; the laws with a delay model
   // (posicast, indirect) use the loop delay, as ch. 5 does with its 40 ms.
   im.law = control::Table41Config(which);
-  const bool delay_aware = im.law.posicast || im.law.indirect;
   if (c.cmrac_form != "ch5" && c.cmrac_form != "ch4")
     throw std::invalid_argument("controller.cmrac_form: '" + c.cmrac_form + "' is not ch5 or ch4");
   if (c.reference_model != "auto" && c.reference_model != "delayed" && c.reference_model != "undelayed")
@@ -287,6 +280,16 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
   // to Delta_r tau while the model's lags (vehicles/INNER_LOOPS.md).
   im.law.reference_delayed =
       c.reference_model == "auto" ? which != control::Law::CMRAC : c.reference_model == "delayed";
+  return which;
+}
+
+// The plant the loop is designed on: the predictor's design plant, or the
+// hover model with its output integrals (and the delay, for a law with a
+// delay model); sets im.predictive and im.delay_s. pred_delay_s_out: the
+// delay the predictor covers.
+control::DelayedPlant DesignPlant(const InnerLoopConfig& c, const RotorSetModel& rotors, const HoverModel& h,
+                                  double dT, double delay_s, InnerLoopModel& im, double& pred_delay_s_out) {
+  const bool delay_aware = im.law.posicast || im.law.indirect;
   // The predictor covers the delay the loop is told of (known_delay); with
   // none there is nothing to predict, and the loop is the LQR on the
   // measured state of (3.2).
@@ -311,9 +314,15 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     im.law.reference_delayed = c.reference_model != "undelayed";
     im.law.delayed_regressor = true;
   }
-  const Eigen::Index n = plant.n();
-  im.n_w = static_cast<int>(n - kExtendedStates);
+  pred_delay_s_out = pred_delay_s;
+  return plant;
+}
 
+// The LQR baseline (3.2) on the design plant, with the scenario's weights or
+// the defaults.
+control::LqrResult DesignLqr(const InnerLoopConfig& c, const control::DelayedPlant& plant, double delay_s,
+                             const InnerLoopModel& im) {
+  const Eigen::Index n = plant.n();
   Eigen::VectorXd Q = c.Q.size() ? c.Q : im.predictive ? PredictorQ(im.n_w, im.delay_s > 0) : DefaultQ(delay_s > 0);
   const Eigen::VectorXd R = c.R.size() ? c.R : im.predictive ? PredictorR(im.delay_s > 0) : DefaultR(delay_s > 0);
   if (c.Q.size() && c.Q.size() != kExtendedStates) throw std::invalid_argument("controller.Q: needs 16 entries");
@@ -325,29 +334,36 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     q.head(Q.size()) = Q;
     Q = q;
   }
-  const control::LqrResult lqr = control::Lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()),
-                                              Eigen::MatrixXd(R.asDiagonal()));
-  if (im.predictive) {
-    // x(t + tau) from x(t) and the inputs issued in the last tau, over one
-    // ZOH step of the design plant; the command held over the delay.
-    im.p = static_cast<int>(control::DelaySteps(pred_delay_s, dT, "plant.tau"));
-    Eigen::MatrixXd G(n, 2 * kInputs);
-    G << plant.B, plant.B_c;
-    const control::Zoh z = control::DiscretizeZoh(plant.A, G, dT);
-    im.Phi = z.Phi;
-    im.Gam = z.Gamma.leftCols(kInputs);
-    im.Gam_r = z.Gamma.rightCols(kInputs);
-    im.G_u = Eigen::MatrixXd::Zero(n, kInputs * im.p);
-    im.G_r = Eigen::MatrixXd::Zero(n, kInputs);
-    Eigen::MatrixXd Pk = Eigen::MatrixXd::Identity(n, n);  // Phi^i
-    for (int i = 0; i < im.p; ++i) {
-      im.G_u.middleCols(kInputs * (im.p - 1 - i), kInputs) = Pk * im.Gam;
-      im.G_r += Pk * im.Gam_r;
-      Pk = im.Phi * Pk;
-    }
-    im.Phi_p = Pk;
-  }
+  return control::Lqr(plant.A, plant.B, Eigen::MatrixXd(Q.asDiagonal()), Eigen::MatrixXd(R.asDiagonal()));
+}
 
+// x(t + tau) from x(t) and the inputs issued in the last tau, over one
+// ZOH step of the design plant; the command held over the delay.
+void DesignPredictor(const control::DelayedPlant& plant, double pred_delay_s, double dT, InnerLoopModel& im) {
+  const Eigen::Index n = plant.n();
+  im.p = static_cast<int>(control::DelaySteps(pred_delay_s, dT, "plant.tau"));
+  Eigen::MatrixXd G(n, 2 * kInputs);
+  G << plant.B, plant.B_c;
+  const control::Zoh z = control::DiscretizeZoh(plant.A, G, dT);
+  im.Phi = z.Phi;
+  im.Gam = z.Gamma.leftCols(kInputs);
+  im.Gam_r = z.Gamma.rightCols(kInputs);
+  im.G_u = Eigen::MatrixXd::Zero(n, kInputs * im.p);
+  im.G_r = Eigen::MatrixXd::Zero(n, kInputs);
+  Eigen::MatrixXd Pk = Eigen::MatrixXd::Identity(n, n);  // Phi^i
+  for (int i = 0; i < im.p; ++i) {
+    im.G_u.middleCols(kInputs * (im.p - 1 - i), kInputs) = Pk * im.Gam;
+    im.G_r += Pk * im.Gam_r;
+    Pk = im.Phi * Pk;
+  }
+  im.Phi_p = Pk;
+}
+
+// The regressor's coordinates and the dead-zones (3.19).
+void SetRegressorAndDeadZones(const InnerLoopConfig& c, const HoverModel& h, const control::DelayedPlant& plant,
+                              const control::LqrResult& lqr, double dT, double delay_s, const NoiseLevels& noise,
+                              InnerLoopModel& im) {
+  const Eigen::Index n = plant.n();
   // The regressor of (3.12) in deviation coordinates: [x_t - x_eq(r), 1].
   // (3.12) writes [x_t, r, 1]; with absolute coordinates the altitude, its
   // command and the altitude integrator (about -2 z at equilibrium) enter
@@ -397,12 +413,12 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     if (im.law.dead_zones.size() == 0) im.law.dead_zones = Eigen::VectorXd::Constant(n, im.law.dead_zone);
     im.law.dead_zones.tail(im.n_w).setConstant(std::numeric_limits<double>::max());
   }
-  im.pause_steps = 1 + static_cast<int>(std::ceil(delay_s / dT - 1e-9));
-  // Compile once with unit gains to get P, then set (3.23) gains. (The BGF
-  // bound gamma_0 is set below, once Gamma(0) is known.)
-  im.law.gamma_theta = 1.0;
-  if (im.law.bgf) im.law.gamma_0 = 1e300;
-  im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
+}
+
+// The adaptation gains: none for the baseline, else (3.23) (or the
+// scenario's), scaled by the gain rule and gain_scale.
+void SetGains(const InnerLoopConfig& c, control::Law which, const control::DelayedPlant& plant,
+              const control::LqrResult& lqr, double dT, const NoiseLevels& noise, InnerLoopModel& im) {
   if (which == control::Law::Baseline) {
     im.law.gamma_theta = 0.0;
     im.law.gamma_Lambda = 0.0;
@@ -455,6 +471,32 @@ InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& r
     }
     set_gains(im, scale);
   }
+}
+
+}  // namespace
+
+InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
+                                const NoiseLevels& noise) {
+  InnerLoopModel im;
+  im.config = c;
+  im.rotors = rotors;
+  im.dT = dT;
+  const HoverModel h = LinearHoverModel(rotors.params, rotors.g_mps2);
+  const control::Law which = SelectLaw(c, im);
+  double pred_delay_s = 0.0;
+  const control::DelayedPlant plant = DesignPlant(c, rotors, h, dT, delay_s, im, pred_delay_s);
+  const Eigen::Index n = plant.n();
+  im.n_w = static_cast<int>(n - kExtendedStates);
+  const control::LqrResult lqr = DesignLqr(c, plant, delay_s, im);
+  if (im.predictive) DesignPredictor(plant, pred_delay_s, dT, im);
+  SetRegressorAndDeadZones(c, h, plant, lqr, dT, delay_s, noise, im);
+  im.pause_steps = 1 + static_cast<int>(std::ceil(delay_s / dT - 1e-9));
+  // Compile once with unit gains to get P, then set (3.23) gains. (The BGF
+  // bound gamma_0 is set below, once Gamma(0) is known.)
+  im.law.gamma_theta = 1.0;
+  if (im.law.bgf) im.law.gamma_0 = 1e300;
+  im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
+  SetGains(c, which, plant, lqr, dT, noise, im);
   im.model = control::CompileAdaptive(im.law, plant, lqr.K_x, dT);
   return im;
 }
