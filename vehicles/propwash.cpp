@@ -122,24 +122,22 @@ WakeScratch& Scratch() {
   return s;
 }
 
-// The broad phase of WakeSpeedAt: per rotor its unit axis, v_h and vehicle
-// group; per group the source rotors (ascending) whose wake may reach its
-// disks. all_pairs: every pair of groups through the vehicle-level test (the
-// reference), else only those the spatial filter leaves. True if any group
-// has a source.
-bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, bool all_pairs, WakeScratch& sc) {
+// Slack of the vehicle-level pre-test, on the side of running the per-rotor
+// test (rounding) [m].
+constexpr double kSlack = 1e-9;
+
+// Per source: unit axis and v_h, computed once; per rotor its vehicle group
+// (sc.ids: the groups' vehicles in order of appearance); per group the centre
+// of its hubs and the radius rho of a sphere around its disks.
+void GroupRotors(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, WakeScratch& sc) {
   const int n = static_cast<int>(rotors.size());
-  auto &axis = sc.axis, &centre = sc.centre, &gaxis = sc.gaxis;
-  auto &v_h = sc.v_h, &rho = sc.rho, &gradius = sc.gradius, &reach = sc.reach;
+  auto &axis = sc.axis, &centre = sc.centre;
+  auto &v_h = sc.v_h, &rho = sc.rho;
   auto &group = sc.group, &ids = sc.ids, &count = sc.count;
-  auto& gsame = sc.gsame;
-  auto &members = sc.members, &sources = sc.sources;
-  auto& grid = sc.grid;
   axis.resize(n);
   v_h.resize(n);
   group.resize(n);
   ids.clear();
-  // Per source: unit axis and v_h, computed once.
   for (int j = 0; j < n; ++j) {
     axis[j] = rotors[j].axis_W.normalized();
     v_h[j] = InducedVelocity(rotors[j].thrust_N, rotors[j].radius_m, cfg.rho_kgpm3);
@@ -170,46 +168,61 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
   for (int g = 0; g < ng; ++g) centre[g] /= count[g];
   for (int i = 0; i < n; ++i)
     rho[group[i]] = std::max(rho[group[i]], (rotors[i].p_W - centre[group[i]]).norm() + rotors[i].radius_m);
-  // sources[g]: the source rotors j (ascending) whose wake may reach group g.
-  sources.resize(ng);
-  for (auto& l : sources) l.clear();
-  bool any_near = false;
-  // Vehicle-level pre-test: when all of a source group's rotors share one
-  // axis a (a rigid vehicle's do), every hub lies within rho_h of its centre,
-  // so for every rotor j of h: s_max_j <= S = -D.a + rho_h + rho_g and
-  // r_min_j >= Rm = |D - (D.a) a| - rho_h - rho_g (D = c_g - c_h). If S <= 0,
-  // or Rm clears the widest cut-off at S, the per-rotor test below would skip
-  // every rotor of h for g, so it is not run: the same sources, found in
-  // O(vehicles^2) instead of O(rotors x vehicles). kSlack keeps rounding on
-  // the side of running the per-rotor test.
-  constexpr double kSlack = 1e-9;  // [m]
+}
+
+// Per group its rotors (members), their common axis if they share one
+// (gaxis, gsame) and the largest rotor radius (gradius): what the
+// vehicle-level pre-test reads.
+//
+// Vehicle-level pre-test: when all of a source group's rotors share one
+// axis a (a rigid vehicle's do), every hub lies within rho_h of its centre,
+// so for every rotor j of h: s_max_j <= S = -D.a + rho_h + rho_g and
+// r_min_j >= Rm = |D - (D.a) a| - rho_h - rho_g (D = c_g - c_h). If S <= 0,
+// or Rm clears the widest cut-off at S, the per-rotor test below would skip
+// every rotor of h for g, so it is not run: the same sources, found in
+// O(vehicles^2) instead of O(rotors x vehicles). kSlack keeps rounding on
+// the side of running the per-rotor test.
+void GroupAxes(const std::vector<RotorDisk>& rotors, WakeScratch& sc) {
+  const int n = static_cast<int>(rotors.size());
+  const int ng = static_cast<int>(sc.ids.size());
+  auto& members = sc.members;
+  const auto& axis = sc.axis;
+  auto& gaxis = sc.gaxis;
   members.resize(ng);
   for (auto& m : members) m.clear();
   gaxis.assign(ng, Eigen::Vector3d::Zero());
-  gradius.assign(ng, 0.0);
-  gsame.assign(ng, 1);
+  sc.gradius.assign(ng, 0.0);
+  sc.gsame.assign(ng, 1);
   for (int j = 0; j < n; ++j) {
-    const int h = group[j];
+    const int h = sc.group[j];
     if (members[h].empty()) gaxis[h] = axis[j];
-    else if (axis[j] != gaxis[h]) gsame[h] = 0;
+    else if (axis[j] != gaxis[h]) sc.gsame[h] = 0;
     members[h].push_back(j);
-    gradius[h] = std::max(gradius[h], rotors[j].radius_m);
+    sc.gradius[h] = std::max(sc.gradius[h], rotors[j].radius_m);
   }
-  // Spatial filter over the vehicle-level pre-test, so that a source group
-  // is tested only against the groups horizontally near it: O(vehicles)
-  // pairs instead of O(vehicles^2). For a rigid source group h (axis a,
-  // a_z > B = k S_r) the pre-test passes only if S > 0 and |D_perp| < T,
-  // where with u = -D.a, c0 = rho_h + rho_max + slack, B = k S_r and
-  // A = k gradius_h + (B + 1) c0: S = u + c0 > 0 and T <= A + B u. Then
-  // u > -c0, and for u >= 0, u a_z = -D_z + D_perp.z < (c_h.z - z_min) + A
-  // + B u, so u < U = (c_h.z - z_min + A) / (a_z - B); tighter, as D_perp
-  // is normal to a, |D_perp.z| <= |D_perp| sin(tilt) = |D_perp| s_t, so u <
-  // U = (c_h.z - z_min + A s_t) / (a_z - B s_t) (a level vehicle's wake
-  // reaches only the vehicles below it, and beside it within c0); hence |D| <
-  // max(U, c0) (1 + B) + A = reach_h, which bounds the horizontal distance.
-  // Groups beyond reach_h fail the pre-test, so skipping them skips no
-  // source: the lists below are those of the all-pairs loop (tests/vehicles/
-  // test_propwash.cpp checks this on random configurations).
+}
+
+// Spatial filter over the vehicle-level pre-test, so that a source group
+// is tested only against the groups horizontally near it: O(vehicles)
+// pairs instead of O(vehicles^2). For a rigid source group h (axis a,
+// a_z > B = k S_r) the pre-test passes only if S > 0 and |D_perp| < T,
+// where with u = -D.a, c0 = rho_h + rho_max + slack, B = k S_r and
+// A = k gradius_h + (B + 1) c0: S = u + c0 > 0 and T <= A + B u. Then
+// u > -c0, and for u >= 0, u a_z = -D_z + D_perp.z < (c_h.z - z_min) + A
+// + B u, so u < U = (c_h.z - z_min + A) / (a_z - B); tighter, as D_perp
+// is normal to a, |D_perp.z| <= |D_perp| sin(tilt) = |D_perp| s_t, so u <
+// U = (c_h.z - z_min + A s_t) / (a_z - B s_t) (a level vehicle's wake
+// reaches only the vehicles below it, and beside it within c0); hence |D| <
+// max(U, c0) (1 + B) + A = reach_h, which bounds the horizontal distance.
+// Groups beyond reach_h fail the pre-test, so skipping them skips no
+// source: the lists are those of the all-pairs loop (tests/vehicles/
+// test_propwash.cpp checks this on random configurations). Sets sc.reach
+// (infinite: every group) and builds sc.grid when some reach is finite.
+void BoundReach(const PropwashConfig& cfg, bool all_pairs, WakeScratch& sc) {
+  const int ng = static_cast<int>(sc.ids.size());
+  const auto& centre = sc.centre;
+  const auto& rho = sc.rho;
+  auto& reach = sc.reach;
   double z_min = INFINITY, rho_max = 0.0;
   for (int g = 0; g < ng; ++g) {
     z_min = std::min(z_min, centre[g].z());
@@ -221,10 +234,10 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
   // A few vehicles test every pair faster than a grid is built.
   constexpr int kGridMinVehicles = 12;
   for (int h = 0; h < ng && !all_pairs && ng >= kGridMinVehicles; ++h) {
-    const double a_z = gaxis[h].z();
-    if (!gsame[h] || !(a_z - B > 1e-3)) continue;  // tilted past the cone's half-angle (or mixed axes): all groups
+    const double a_z = sc.gaxis[h].z();
+    if (!sc.gsame[h] || !(a_z - B > 1e-3)) continue;  // tilted past the cone's half-angle (or mixed axes): all groups
     const double c0 = rho[h] + rho_max + kSlack;
-    const double A = cfg.cutoff_widths * gradius[h] + (B + 1.0) * c0;
+    const double A = cfg.cutoff_widths * sc.gradius[h] + (B + 1.0) * c0;
     // |D_perp.z| <= |D_perp| sin(tilt), as D_perp is normal to a (s_t: sin(tilt), rounded up).
     const double s_t = std::sqrt(std::max(0.0, 1.0 - a_z * a_z)) + 1e-7;
     if (!(a_z - B * s_t > 1e-3)) continue;
@@ -232,39 +245,65 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
     reach[h] = (U * (1.0 + B) + A) * (1.0 + 1e-9) + 1e-6;  // margin over the rounding of the pre-test
     cell = std::min(cell, reach[h]);
   }
-  if (std::isfinite(cell)) grid.build(centre, cell);
-  auto test_pair = [&](int h, int g) {
-    if (g == h) return;
-    if (gsame[h]) {
-      const Eigen::Vector3d D = centre[g] - centre[h];
-      const Eigen::Vector3d& a = gaxis[h];
-      const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
-      if (S <= 0.0) return;
-      // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
-      const double T = cfg.cutoff_widths * (gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
-      if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) return;
-    }
-    for (const int j : members[h]) {
-      if (v_h[j] <= 0.0) continue;
-      const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
-      const double s_max = -d.dot(axis[j]) + rho[g];
-      if (s_max <= 0.0) continue;
-      const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
-      if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
-      sources[g].push_back(j);
-      any_near = true;
-    }
-  };
+  if (std::isfinite(cell)) sc.grid.build(centre, cell);
+}
+
+// Appends to sc.sources[g] the rotors of group h whose wake may reach group
+// g: the vehicle-level pre-test, then the per-rotor one. True if it appended.
+bool TestPair(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, int h, int g, WakeScratch& sc) {
+  if (g == h) return false;
+  const auto& centre = sc.centre;
+  const auto& rho = sc.rho;
+  const auto& axis = sc.axis;
+  if (sc.gsame[h]) {
+    const Eigen::Vector3d D = centre[g] - centre[h];
+    const Eigen::Vector3d& a = sc.gaxis[h];
+    const double S = -D.dot(a) + rho[h] + rho[g] + kSlack;
+    if (S <= 0.0) return false;
+    // Rm >= cut-off, as |D_perp|^2 >= (cut-off + rho_h + rho_g + slack)^2 (no square root).
+    const double T = cfg.cutoff_widths * (sc.gradius[h] + cfg.spreading_rate * S) + rho[h] + rho[g] + kSlack;
+    if (T > 0.0 && (D - D.dot(a) * a).squaredNorm() >= T * T) return false;
+  }
+  bool any = false;
+  for (const int j : sc.members[h]) {
+    if (sc.v_h[j] <= 0.0) continue;
+    const Eigen::Vector3d d = centre[g] - rotors[j].p_W;
+    const double s_max = -d.dot(axis[j]) + rho[g];
+    if (s_max <= 0.0) continue;
+    const double r_min = (d - d.dot(axis[j]) * axis[j]).norm() - rho[g];
+    if (r_min >= cfg.cutoff_widths * (rotors[j].radius_m + cfg.spreading_rate * s_max)) continue;
+    sc.sources[g].push_back(j);
+    any = true;
+  }
+  return any;
+}
+
+// The broad phase of WakeSpeedAt: per rotor its unit axis, v_h and vehicle
+// group; per group the source rotors (ascending) whose wake may reach its
+// disks. all_pairs: every pair of groups through the vehicle-level test (the
+// reference), else only those the spatial filter leaves. True if any group
+// has a source.
+bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors, bool all_pairs, WakeScratch& sc) {
+  GroupRotors(cfg, rotors, sc);
+  const int ng = static_cast<int>(sc.ids.size());
+  // sources[g]: the source rotors j (ascending) whose wake may reach group g.
+  auto& sources = sc.sources;
+  sources.resize(ng);
+  for (auto& l : sources) l.clear();
+  GroupAxes(rotors, sc);
+  BoundReach(cfg, all_pairs, sc);
+  bool any_near = false;
   for (int h = 0; h < ng; ++h) {
     // A group none of whose rotors blows (v_h = 0: motors off) is no source.
     bool blows = false;
-    for (const int j : members[h]) blows = blows || v_h[j] > 0.0;
+    for (const int j : sc.members[h]) blows = blows || sc.v_h[j] > 0.0;
     if (!blows) continue;
     // For each g, sources[g] receives h's rotors in ascending h, then j,
     // whatever order the groups g are visited in.
-    if (std::isfinite(reach[h])) grid.for_each_near(centre[h], reach[h], [&](int g) { test_pair(h, g); });
+    auto visit = [&](int g) { any_near = TestPair(cfg, rotors, h, g, sc) || any_near; };
+    if (std::isfinite(sc.reach[h])) sc.grid.for_each_near(sc.centre[h], sc.reach[h], visit);
     else
-      for (int g = 0; g < ng; ++g) test_pair(h, g);
+      for (int g = 0; g < ng; ++g) visit(g);
   }
   // Ascending source order, as the sums below were always taken.
   for (auto& l : sources)
