@@ -85,6 +85,80 @@ std::vector<char> CommLinks(const CommConfig& comm, const std::vector<Eigen::Vec
   return links;
 }
 
+namespace {
+
+// Sends, sender by sender, receivers in index order (the order of the drop
+// draws), each into its pair's queue; then delivers each pair's queue in the
+// order sent, every message at least comm.delay_s old.
+void SendAndDeliver(const CommConfig& comm, CommState& st, const std::vector<Eigen::Vector3d>& positions_W,
+                    const CircleSlots& sl, const Eigen::VectorXd& theta, double t_s, std::mt19937_64& rng) {
+  const int N = st.N;
+  auto on = [&](int i) { return sl.active.empty() || sl.active[i] != 0; };
+  auto pair = [N](int receiver, int sender) { return static_cast<size_t>(receiver * N + sender); };
+  const std::vector<char> links = CommLinks(comm, positions_W, sl.active);
+  for (int j = 0; j < N; ++j) {
+    if (!on(j)) continue;
+    for (int i = 0; i < N; ++i) {
+      if (!links[pair(i, j)]) continue;
+      ++st.sent;
+      if (comm.drop_rate > 0.0 && Uniform01(rng) < comm.drop_rate) {
+        ++st.dropped;
+        continue;
+      }
+      st.in_flight[pair(i, j)].push_back({theta[j], t_s, st.vehicle[static_cast<size_t>(j)].eta});
+    }
+  }
+  const size_t pairs = static_cast<size_t>(N) * static_cast<size_t>(N);
+  for (size_t p = 0; p < pairs; ++p) {
+    auto& q = st.in_flight[p];
+    while (!q.empty() && t_s >= q.front().t_sent_s + comm.delay_s - kDeliverySlack_s) {
+      st.latest[p] = q.front();
+      st.has_latest[p] = 1;
+      q.pop_front();
+    }
+  }
+}
+
+// eta consensus (header): each vehicle's eta is the least it hears, from
+// the etas all vehicles held at this step's sends.
+template <typename On, typename Fresh>
+void ConsensusEta(CommState& st, const CircleSlots& sl, double t_s, const On& on, const Fresh& fresh) {
+  const int N = st.N;
+  std::vector<double> eta_now(static_cast<size_t>(N));
+  for (int i = 0; i < N; ++i) {
+    double e = st.vehicle[static_cast<size_t>(i)].eta;
+    for (int j = 0; j < N; ++j) {
+      if (j == i || !on(j) || !fresh(i, j)) continue;
+      const CommMessage& m = st.latest[static_cast<size_t>(i * N + j)];
+      e = std::min(e, m.eta_s + sl.rate * (t_s - m.t_sent_s));
+    }
+    eta_now[static_cast<size_t>(i)] = e;
+  }
+  for (int i = 0; i < N; ++i) st.vehicle[static_cast<size_t>(i)].eta = eta_now[static_cast<size_t>(i)];
+}
+
+// The formation's figures: e_form from the true phases over the active
+// ring, at the reporting vehicle's eta; its scalars.
+template <typename On>
+void FormationFigures(const CircleConfig& cfg, const CircleSlots& sl, const Eigen::VectorXd& theta, const On& on,
+                      CommOutput& out) {
+  const int N = cfg.N;
+  CircleOutput& law = out.law;
+  int rep = 0;
+  while (!on(rep)) ++rep;  // slots.validate: at least one is active
+  std::vector<char> active(static_cast<size_t>(N));
+  for (int i = 0; i < N; ++i) active[i] = on(i);
+  law.e_form = internal::RingFormErrors(theta, internal::ThetaDes(cfg, sl, out.eta[rep]), active,
+                                        sl.phase_rad.size() != 0);
+  law.theta_bias = out.bias[rep];
+  law.theta_bias_raw = out.bias_raw[rep];
+  law.cost = out.cost[rep];
+  law.g = out.g[rep];
+  law.eta = out.eta[rep];
+}
+
+}  // namespace
+
 CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommState& st,
                        const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s,
                        std::mt19937_64& rng, const CircleSlots* slots) {
@@ -107,29 +181,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
   Eigen::VectorXd theta(N);
   for (int i = 0; i < N; ++i) theta[i] = Phase(positions_W[i]);
 
-  // Sends, sender by sender, receivers in index order (the order of the drop draws).
-  const std::vector<char> links = CommLinks(comm, positions_W, sl.active);
-  for (int j = 0; j < N; ++j) {
-    if (!on(j)) continue;
-    for (int i = 0; i < N; ++i) {
-      if (!links[pair(i, j)]) continue;
-      ++st.sent;
-      if (comm.drop_rate > 0.0 && Uniform01(rng) < comm.drop_rate) {
-        ++st.dropped;
-        continue;
-      }
-      st.in_flight[pair(i, j)].push_back({theta[j], t_s, st.vehicle[static_cast<size_t>(j)].eta});
-    }
-  }
-  // Deliveries: each pair's queue in the order sent.
-  for (size_t p = 0; p < pairs; ++p) {
-    auto& q = st.in_flight[p];
-    while (!q.empty() && t_s >= q.front().t_sent_s + comm.delay_s - kDeliverySlack_s) {
-      st.latest[p] = q.front();
-      st.has_latest[p] = 1;
-      q.pop_front();
-    }
-  }
+  SendAndDeliver(comm, st, positions_W, sl, theta, t_s, rng);
 
   CommOutput out;
   CircleOutput& law = out.law;
@@ -154,21 +206,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
   };
   std::vector<char> known(static_cast<size_t>(N));
   Eigen::VectorXd view_theta(N);
-  // eta consensus (header): each vehicle's eta is the least it hears, from
-  // the etas all vehicles held at this step's sends.
-  if (cfg.adaptive && comm.eta_consensus) {
-    std::vector<double> eta_now(static_cast<size_t>(N));
-    for (int i = 0; i < N; ++i) {
-      double e = st.vehicle[static_cast<size_t>(i)].eta;
-      for (int j = 0; j < N; ++j) {
-        if (j == i || !on(j) || !fresh(i, j)) continue;
-        const CommMessage& m = st.latest[pair(i, j)];
-        e = std::min(e, m.eta_s + sl.rate * (t_s - m.t_sent_s));
-      }
-      eta_now[static_cast<size_t>(i)] = e;
-    }
-    for (int i = 0; i < N; ++i) st.vehicle[static_cast<size_t>(i)].eta = eta_now[static_cast<size_t>(i)];
-  }
+  if (cfg.adaptive && comm.eta_consensus) ConsensusEta(st, sl, t_s, on, fresh);
   for (int i = 0; i < N; ++i) {
     CircleState& s = st.vehicle[static_cast<size_t>(i)];
     if (!cfg.adaptive) s.eta = t_s - s.lag_s;  // baseline: eta = t (less any slowing), as Step
@@ -208,19 +246,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;
   }
 
-  // The formation's figures: e_form from the true phases over the active
-  // ring, at the reporting vehicle's eta; its scalars.
-  int rep = 0;
-  while (!on(rep)) ++rep;  // slots.validate: at least one is active
-  std::vector<char> active(static_cast<size_t>(N));
-  for (int i = 0; i < N; ++i) active[i] = on(i);
-  law.e_form = internal::RingFormErrors(theta, internal::ThetaDes(cfg, sl, out.eta[rep]), active,
-                                        sl.phase_rad.size() != 0);
-  law.theta_bias = out.bias[rep];
-  law.theta_bias_raw = out.bias_raw[rep];
-  law.cost = out.cost[rep];
-  law.g = out.g[rep];
-  law.eta = out.eta[rep];
+  FormationFigures(cfg, sl, theta, on, out);
   return out;
 }
 
