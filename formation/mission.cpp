@@ -143,19 +143,14 @@ Eigen::VectorXd TargetPhases(const MissionConfig& cfg, int N, const std::vector<
   return p;
 }
 
-MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
-                            const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
-                            const std::vector<Eigen::Vector3d>& commanded) {
-  const int N = s.N;
-  if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N ||
-      static_cast<int>(commanded.size()) != N)
-    throw std::invalid_argument("UpdateMission: inputs must have N = " + std::to_string(N) + " entries");
-  MissionOutput out;
-  out.override_wp.assign(N, std::nullopt);
-  if (cfg.policy == MissionPolicy::kNone) return out;
+namespace {
 
-  Eigen::VectorXd phase, radius, phase_rate, radius_rate;
-  SlotsNow(cfg, s, t_s, phase, radius);
+// Acts on each vehicle whose health decision changed since the last step,
+// as the policy says, and logs what it did in out.actions. True if the slots
+// are to be re-spaced.
+bool ActOnDecisions(const MissionConfig& cfg, MissionState& s, double t_s, const std::vector<char>& degraded,
+                    MissionOutput& out) {
+  const int N = s.N;
   bool respace = false;
   char buf[200];
   for (int i = 0; i < N; ++i) {
@@ -204,6 +199,80 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
         break;
     }
   }
+  return respace;
+}
+
+// While slowed: a degraded vehicle stops being waited for once it has
+// tracked its command within track_ok_m for resume_dwell_s; with none left
+// waited for, the formation resumes full speed.
+void ResumeWhenTracking(const MissionConfig& cfg, MissionState& s, double t_s, const Eigen::VectorXd& track_error_m,
+                        MissionOutput& out) {
+  const int N = s.N;
+  bool waiting = false;
+  for (int i = 0; i < N; ++i) {
+    if (!s.waiting_for[i]) continue;
+    if (track_error_m[i] < cfg.track_ok_m) {
+      if (std::isnan(s.tracking_since_s[i])) s.tracking_since_s[i] = t_s;
+      if (t_s - s.tracking_since_s[i] >= cfg.resume_dwell_s - kSlack) s.waiting_for[i] = 0;
+    } else {
+      s.tracking_since_s[i] = NAN;
+    }
+    waiting = waiting || s.waiting_for[i];
+  }
+  if (!waiting) {
+    s.slowing = false;
+    out.actions.push_back({t_s, -1, "resume", "resume: every degraded vehicle tracks again; full speed"});
+  }
+}
+
+// Retired vehicles: out of the ring's active slots; each flies out in its
+// gap to land_offset_m beyond the circle, then down to land_height_m.
+void FlyRetirements(const MissionConfig& cfg, MissionState& s, double t_s, const std::vector<Eigen::Vector3d>& commanded,
+                    const Eigen::VectorXd& radius, const Eigen::VectorXd& radius_rate, MissionOutput& out) {
+  const int N = s.N;
+  char buf[200];
+  out.slots.active.resize(N);
+  if (out.slots.radius_m.size() == 0) out.slots.radius_m = radius;
+  if (out.slots.radius_rate_mps.size() == 0) out.slots.radius_rate_mps = radius_rate;
+  for (int i = 0; i < N; ++i) {
+    out.slots.active[i] = s.retired[i] ? 0 : 1;
+    if (!s.retired[i]) continue;
+    Retirement& r = s.way_out[i];
+    const double out_m = cfg.land_speed_mps * (t_s - r.t0_s);
+    if (!r.descending && out_m >= cfg.land_offset_m - 1e-12) {
+      // Out beyond the circle: the command stops where it is and goes down.
+      r.descending = true;
+      r.descent_t0_s = t_s;
+      r.from = commanded[i];
+      r.landing = Eigen::Vector3d(r.from.x(), r.from.y(), cfg.land_height_m);
+      std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre",
+                    r.landing.x(), r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
+      out.actions.push_back({t_s, i, "land", buf});
+    }
+    if (r.descending) out.override_wp[i] = Descent(r, t_s, cfg.land_speed_mps);
+    else {  // in its gap, on the way out
+      out.slots.radius_m[i] = radius[i] + out_m;
+      out.slots.radius_rate_mps[i] += cfg.land_speed_mps;
+    }
+  }
+}
+
+}  // namespace
+
+MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle, MissionState& s, double t_s,
+                            const std::vector<char>& degraded, const Eigen::VectorXd& track_error_m,
+                            const std::vector<Eigen::Vector3d>& commanded) {
+  const int N = s.N;
+  if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N ||
+      static_cast<int>(commanded.size()) != N)
+    throw std::invalid_argument("UpdateMission: inputs must have N = " + std::to_string(N) + " entries");
+  MissionOutput out;
+  out.override_wp.assign(N, std::nullopt);
+  if (cfg.policy == MissionPolicy::kNone) return out;
+
+  Eigen::VectorXd phase, radius, phase_rate, radius_rate;
+  SlotsNow(cfg, s, t_s, phase, radius);
+  const bool respace = ActOnDecisions(cfg, s, t_s, degraded, out);
   if (respace) {
     s.phase_from = phase;
     s.radius_from = radius;
@@ -216,23 +285,7 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
   }
   SlotsNow(cfg, s, t_s, phase, radius, &phase_rate, &radius_rate);
 
-  if (cfg.policy == MissionPolicy::kSlow && s.slowing) {
-    bool waiting = false;
-    for (int i = 0; i < N; ++i) {
-      if (!s.waiting_for[i]) continue;
-      if (track_error_m[i] < cfg.track_ok_m) {
-        if (std::isnan(s.tracking_since_s[i])) s.tracking_since_s[i] = t_s;
-        if (t_s - s.tracking_since_s[i] >= cfg.resume_dwell_s - kSlack) s.waiting_for[i] = 0;
-      } else {
-        s.tracking_since_s[i] = NAN;
-      }
-      waiting = waiting || s.waiting_for[i];
-    }
-    if (!waiting) {
-      s.slowing = false;
-      out.actions.push_back({t_s, -1, "resume", "resume: every degraded vehicle tracks again; full speed"});
-    }
-  }
+  if (cfg.policy == MissionPolicy::kSlow && s.slowing) ResumeWhenTracking(cfg, s, t_s, track_error_m, out);
   out.slots.rate = s.slowing ? cfg.slow_rate : 1.0;
 
   // The slots: only once the manager has moved one, so that a mission with a
@@ -243,32 +296,8 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
     out.slots.phase_rate_radps = phase_rate;
     out.slots.radius_rate_mps = radius_rate;
   }
-  if (std::any_of(s.retired.begin(), s.retired.end(), [](char r) { return r != 0; })) {
-    out.slots.active.resize(N);
-    if (out.slots.radius_m.size() == 0) out.slots.radius_m = radius;
-    if (out.slots.radius_rate_mps.size() == 0) out.slots.radius_rate_mps = radius_rate;
-    for (int i = 0; i < N; ++i) {
-      out.slots.active[i] = s.retired[i] ? 0 : 1;
-      if (!s.retired[i]) continue;
-      Retirement& r = s.way_out[i];
-      const double out_m = cfg.land_speed_mps * (t_s - r.t0_s);
-      if (!r.descending && out_m >= cfg.land_offset_m - 1e-12) {
-        // Out beyond the circle: the command stops where it is and goes down.
-        r.descending = true;
-        r.descent_t0_s = t_s;
-        r.from = commanded[i];
-        r.landing = Eigen::Vector3d(r.from.x(), r.from.y(), cfg.land_height_m);
-        std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre",
-                      r.landing.x(), r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
-        out.actions.push_back({t_s, i, "land", buf});
-      }
-      if (r.descending) out.override_wp[i] = Descent(r, t_s, cfg.land_speed_mps);
-      else {  // in its gap, on the way out
-        out.slots.radius_m[i] = radius[i] + out_m;
-        out.slots.radius_rate_mps[i] += cfg.land_speed_mps;
-      }
-    }
-  }
+  if (std::any_of(s.retired.begin(), s.retired.end(), [](char r) { return r != 0; }))
+    FlyRetirements(cfg, s, t_s, commanded, radius, radius_rate, out);
   return out;
 }
 
