@@ -3,15 +3,21 @@ find_package(Python3 COMPONENTS Interpreter)
 find_package(Git)
 
 if(Python3_Interpreter_FOUND AND GIT_FOUND)
+  # The measuring script itself, on made-up sources with known answers.
+  add_test(NAME Style.CodeShapeSelfTest COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py self-test)
+  # No function outside tests/ longer than 120 lines (signature to closing
+  # brace): a longer one is split into named passes, as Simulation::step is.
+  add_test(NAME Style.FunctionLength
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py functions ${CMAKE_SOURCE_DIR} --max-lines 120)
   # No class or struct outside tests/ with more than 25 data members: state
   # that large is split into cohesive parts the class owns.
   add_test(NAME Style.DataMembers
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py members ${CMAKE_SOURCE_DIR} --max-members 25)
-  # The rule is not yet met: Simulation (worlds/sim/simulation.h),
-  # AdaptiveState and AdaptiveConfig (controllers/adaptive.h), WorldSpec
-  # (worlds/scenario/scenario.h) and VehicleState (worlds/sim/internal/
-  # vehicle.h) hold 27-43 each. `python3 tests/style/code_shape.py members .
-  # --list` prints them; enable the test once each is split.
+  # The rule is not yet met: AdaptiveState and AdaptiveConfig
+  # (controllers/adaptive.h) and WorldSpec (worlds/scenario/scenario.h), all
+  # three fields of installed headers, and VehicleState (worlds/sim/internal/
+  # vehicle.h) hold 27-33 each. `python3 tests/style/code_shape.py members .
+  # --list` prints every class by size; enable the test once each is split.
   set_tests_properties(Style.DataMembers PROPERTIES DISABLED TRUE)
 endif()
 

@@ -3,11 +3,14 @@
 
     code_shape.py functions SOURCE_ROOT [--max-lines 120]
     code_shape.py members   SOURCE_ROOT [--max-members 25]
+    code_shape.py self-test
 
 `functions`: no function body (from the first line of its signature to its
 closing brace, lambdas inside it included) is longer than --max-lines.
 `members`: no class or struct declares more than --max-members non-static
-data members (a declaration `double a, b;` counts two).
+data members (a declaration `double a, b;` counts two). `self-test`: the
+parser on made-up sources whose function lengths and member counts are
+known.
 
 Both read every tracked .h/.cpp file outside tests/ (git ls-files) and print
 one line per offender, `path:line: name: N lines` (or members), then exit 1;
@@ -94,10 +97,10 @@ def kind_of(header):
     h = " ".join(header.split())
     if re.match(r"^(inline\s+)?namespace\b", h) or h.startswith('extern ""'):
         return "namespace"
-    if re.search(r"\b(class|struct|union)\b[^()=]*$", h) and "(" not in h.split(":")[0]:
-        return "class"
     if re.match(r"^(typedef\s+)?enum\b", h):
         return "other"
+    if re.search(r"\b(class|struct|union)\b[^()=]*$", h) and "(" not in h.split(":")[0]:
+        return "class"
     tok = last_token(h)
     top = re.sub(r"\([^()]*\)", "()", h)
     while re.search(r"\([^()]*\)", top.replace("()", "")):
@@ -169,21 +172,21 @@ def scan(path, text):
                 first = line - header.lstrip().count("\n")
                 name = name_of(header) if kind == "function" else " ".join(header.split())[:60]
                 stack.append([kind, name, first, 0, header_start])
+                if kind != "other":
+                    header_start = i + 1
             else:
                 stack.append(["block", "", line, 0, i])
-            if stack[-1][0] != "other":
-                header_start = i + 1
         elif c == "}":
             kind, name, first, members, start = stack.pop()
             if kind == "function":
                 functions.append((name, first, line - first + 1))
             elif kind == "class":
                 classes.append((name, first, members))
-            if kind in ("function", "namespace", "block") or (kind == "class"):
-                if stack[-1][0] in ("namespace", "class") and kind != "class":
-                    header_start = i + 1
-            if kind == "other" and stack[-1][0] in ("namespace", "class"):
-                pass  # an initializer: the statement goes on to its ';'
+            # After a body the next statement starts; after a class body what
+            # follows up to ';' names objects of it (`struct {...} a, b;`).
+            # After an initializer the statement goes on to its ';'.
+            if kind != "other" and stack[-1][0] in ("namespace", "class"):
+                header_start = i + 1
         elif c == ";":
             if top == "class":
                 stack[-1][3] += count_declarators(src[header_start:i])
@@ -202,7 +205,49 @@ def sources(root):
     return [f for f in files if not f.startswith("tests/")]
 
 
+def self_test():
+    """The parser on made-up sources whose answers are known."""
+    body = "\n".join("  x += %d;" % i for i in range(130))
+    members = "\n".join("  double m%d = %d;  // { a brace in a comment" % (i, i) for i in range(24))
+    text = r"""#include <map>
+#define LONG_MACRO(a) \
+  { a; }
+namespace raven {
+namespace {
+const char* kText = "a } brace in a string";
+int Long(int x) {
+BODY
+  auto f = [&](int y) { return y + '}'; };
+  return x + f(1);
+}
+}  // namespace
+struct Config {
+MEMBERS
+  double a, b;
+  std::map<int, int> table{{1, 2}};
+  static constexpr int kStatic = 3;
+  std::function<void(int)> callback;
+  int Method(int y) const { return y; }
+  enum class Kind { kA, kB };
+  struct Inner { int i; };
+  Config() : m0(1.0), table{} { m1 = 2.0; }
+};
+const char* raw = R"x(int Fake() { )x";
+}  // namespace raven
+""".replace("BODY", body).replace("MEMBERS", members)
+    functions, classes = scan("self_test.cpp", text)
+    got_f = {name: n for name, _, n in functions}
+    got_c = {name: n for name, _, n in classes}
+    want_f = {"Long": 134, "Method": 1, "Config": 1}
+    want_c = {"struct Config": 28, "struct Inner": 1}
+    print(f"functions {got_f} (want {want_f})")
+    print(f"classes {got_c} (want {want_c})")
+    return 0 if got_f == want_f and got_c == want_c else 1
+
+
 def main():
+    if sys.argv[1:2] == ["self-test"]:
+        return self_test()
     ap = argparse.ArgumentParser()
     ap.add_argument("rule", choices=["functions", "members"])
     ap.add_argument("root")
