@@ -65,8 +65,8 @@ TEST(InnerLoops, WithoutFailureAdaptiveLoopsHoverLikeTheBaseline) {
   }
 }
 
-// With no uncertainty the adaptive loop should reproduce the baseline (issue
-// 14): on the chapter 3 climb to 5 m and 1 m in x (ch3_climb_failure.yaml
+// With no uncertainty the adaptive loop should reproduce the baseline: on
+// the chapter 3 climb to 5 m and 1 m in x (ch3_climb_failure.yaml
 // with its failure removed, at the world's gains), every law of table 4.1
 // flies the whole climb, and MRAC's and CMRAC's position errors stay within
 // 1.25x the baseline's. With the regressor in absolute coordinates (3.12)

@@ -825,7 +825,7 @@ json RunSections(Bench& b, const std::vector<std::string>& only) {
   return section_s;
 }
 
-// The targets, each read off the figures; printed, and returned for the JSON.
+// The targets of worlds/PERFORMANCE.md, each read off the figures; printed, and returned for the JSON.
 json CheckTargets(const Bench& b) {
   json targets = json::array();
   auto target = [&](const std::string& name, const Figure* f, double goal, bool above) {
