@@ -103,7 +103,7 @@ Simulation::Simulation(const WorldSpec& spec, SetupProfile* setup)
       collision_rate_(engine::RateFromHz(spec.rates.collision_hz, spec.dt_s)) {
   auto t0 = std::chrono::steady_clock::now();
   add_room();
-  num_static_ = collision_.size();  // the room and obstacles come first
+  seps_.num_static = collision_.size();  // the room and obstacles come first
   bound_obstacles();
   AddSince(setup ? &setup->room_s : nullptr, t0);
   t0 = std::chrono::steady_clock::now();
@@ -111,7 +111,7 @@ Simulation::Simulation(const WorldSpec& spec, SetupProfile* setup)
   for (size_t i = 0; i < spec_.vehicles.size(); ++i) add_vehicle(static_cast<int>(i), delay_steps, setup);
   AddSince(setup ? &setup->vehicles_s : nullptr, t0);
   sq_error_sum_.assign(vehicles_.size(), 0.0);
-  centres_.resize(vehicles_.size());
+  seps_.centres.resize(vehicles_.size());
   schedule_mission();
 }
 
@@ -135,7 +135,7 @@ int Simulation::add_static(const std::string& name, const engine::ShapeSpec& sha
 // collision dynamics off, vehicles touch only the floor and walls.
 void Simulation::add_room() {
   using engine::ShapeSpec;
-  floor_id_ = add_static("floor", ShapeSpec::Plane(Eigen::Vector3d::UnitZ(), 0.0), Eigen::Vector3d::Zero(), 1);
+  seps_.floor_id = add_static("floor", ShapeSpec::Plane(Eigen::Vector3d::UnitZ(), 0.0), Eigen::Vector3d::Zero(), 1);
   if (spec_.room.walls) {
     const double hx = spec_.room.size_m.x() / 2, hy = spec_.room.size_m.y() / 2;
     add_static("wall+x", ShapeSpec::Plane(-Eigen::Vector3d::UnitX(), -hx), Eigen::Vector3d::Zero(), 1);
@@ -145,10 +145,10 @@ void Simulation::add_room() {
   }
   for (const auto& o : spec_.obstacles) {
     if (o.type == "pillar")
-      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
+      seps_.obstacle_ids.push_back(add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
                                          o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2), 4));
     else
-      obstacle_ids_.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
+      seps_.obstacle_ids.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
   }
 }
 
@@ -157,10 +157,10 @@ void Simulation::add_room() {
 // at least the distance from its centre to the segment, less both radii,
 // from the obstacle.
 void Simulation::bound_obstacles() {
-  static_bounds_.assign(num_static_, StaticBound{});
-  for (size_t k = 0; k < spec_.obstacles.size() && k < obstacle_ids_.size(); ++k) {
+  seps_.static_bounds.assign(seps_.num_static, StaticBound{});
+  for (size_t k = 0; k < spec_.obstacles.size() && k < seps_.obstacle_ids.size(); ++k) {
     const ObstacleSpec& o = spec_.obstacles[k];
-    StaticBound& b = static_bounds_[obstacle_ids_[k]];
+    StaticBound& b = seps_.static_bounds[seps_.obstacle_ids[k]];
     if (o.type == "pillar") {
       b.lo = o.position_m;
       b.hi = o.position_m + Eigen::Vector3d(0, 0, o.height_m);
@@ -219,15 +219,15 @@ void Simulation::schedule_mission() {
   if (!spec_.failures.empty()) swarm_.failed_vehicle = spec_.failures.front().vehicle;
   if (spec_.formation.enabled) {
     spec_.formation.circle.validate();
-    circle_ = formation::MakeCircleState(spec_.formation.circle, 0.0);
+    formation_.circle = formation::MakeCircleState(spec_.formation.circle, 0.0);
     if (spec_.mission.manager.policy != formation::MissionPolicy::kNone)
-      mission_ = formation::MakeMissionState(spec_.mission.manager, spec_.formation.circle);
-    comm_limited_ = !formation::IsAllToAll(spec_.formation.comm);
-    if (comm_limited_) {
-      comm_ = formation::MakeCommState(spec_.formation.circle, spec_.formation.comm, 0.0);
-      comm_rng_.seed(engine::StreamSeed(spec_.seed, "comm_drop"));
-      comm_heard_sum_.assign(vehicles_.size(), 0.0);
-      comm_max_age_s_.assign(vehicles_.size(), 0.0);
+      formation_.mission = formation::MakeMissionState(spec_.mission.manager, spec_.formation.circle);
+    formation_.comm_limited = !formation::IsAllToAll(spec_.formation.comm);
+    if (formation_.comm_limited) {
+      formation_.comm = formation::MakeCommState(spec_.formation.circle, spec_.formation.comm, 0.0);
+      formation_.comm_rng.seed(engine::StreamSeed(spec_.seed, "comm_drop"));
+      formation_.comm_heard_sum.assign(vehicles_.size(), 0.0);
+      formation_.comm_max_age_s.assign(vehicles_.size(), 0.0);
     }
   }
 }

@@ -69,23 +69,23 @@ void Simulation::outer_loop() {
       degraded[i] = s.health.degraded ? 1 : 0;
       err[i] = s.track_error_m;
       // Its last waypoint (where a retiring vehicle's way out starts).
-      commanded[i] = circle_out_.waypoints.size() == N
-                         ? Eigen::Vector3d(circle_out_.waypoints[i].x_m, circle_out_.waypoints[i].y_m,
-                                           circle_out_.waypoints[i].z_m)
+      commanded[i] = formation_.circle_out.waypoints.size() == N
+                         ? Eigen::Vector3d(formation_.circle_out.waypoints[i].x_m, formation_.circle_out.waypoints[i].y_m,
+                                           formation_.circle_out.waypoints[i].z_m)
                          : pos[i];
     }
     formation::MissionOutput mo =
-        formation::UpdateMission(spec_.mission.manager, fs.circle, mission_, t, degraded, err, commanded);
+        formation::UpdateMission(spec_.mission.manager, fs.circle, formation_.mission, t, degraded, err, commanded);
     for (formation::MissionAction& a : mo.actions) {
       events_.push_back(
           Event{t, a.vehicle >= 0 ? vehicles_[a.vehicle]->model.spec->name : "formation", "mission", a.detail});
-      mission_actions_.push_back(std::move(a));
+      formation_.mission_actions.push_back(std::move(a));
     }
     slots = std::move(mo.slots);
     changed = &slots;
     instead = std::move(mo.override_wp);
-    if (slots.rate < 1.0) slowed_s_ += dt;
-    mission_rate_ = slots.rate;
+    if (slots.rate < 1.0) formation_.slowed_s += dt;
+    formation_.mission_rate = slots.rate;
   }
   // The start's ramp: the mission's rate rises from 0 to 1 (FormationSpec::ramp_s).
   const double since = t - fs.start_s;
@@ -97,26 +97,26 @@ void Simulation::outer_loop() {
     const double u = since / fs.ramp_s;
     slots.rate *= u * u * (3.0 - 2.0 * u);
   }
-  if (comm_limited_) {
+  if (formation_.comm_limited) {
     formation::CommOutput co =
-        formation::StepLimited(fs.circle, fs.comm, comm_, pos, t - fs.start_s, dt, comm_rng_, changed);
-    circle_out_ = std::move(co.law);
-    ++comm_samples_;
+        formation::StepLimited(fs.circle, fs.comm, formation_.comm, pos, t - fs.start_s, dt, formation_.comm_rng, changed);
+    formation_.circle_out = std::move(co.law);
+    ++formation_.comm_samples;
     for (size_t i = 0; i < N; ++i) {
-      comm_heard_sum_[i] += co.heard[i];
-      comm_max_age_s_[i] = std::max(comm_max_age_s_[i], co.max_age_s[i]);
+      formation_.comm_heard_sum[i] += co.heard[i];
+      formation_.comm_max_age_s[i] = std::max(formation_.comm_max_age_s[i], co.max_age_s[i]);
     }
   } else {
-    circle_out_ = formation::Step(fs.circle, circle_, pos, t - fs.start_s, dt, changed);
+    formation_.circle_out = formation::Step(fs.circle, formation_.circle, pos, t - fs.start_s, dt, changed);
   }
   for (size_t i = 0; i < N; ++i) {
-    const formation::Waypoint& w = i < instead.size() && instead[i] ? *instead[i] : circle_out_.waypoints[i];
+    const formation::Waypoint& w = i < instead.size() && instead[i] ? *instead[i] : formation_.circle_out.waypoints[i];
     vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
     vehicles_[i]->state.cmd_v_W = Eigen::Vector2d(w.vx_mps, w.vy_mps);
   }
   // Table 6.2's formation error: integral of sum_i e_i,form^2 (over the
   // vehicles the law flies: a retired vehicle's is 0).
-  swarm_.formation_error += circle_out_.e_form.squaredNorm() * dt;
+  swarm_.formation_error += formation_.circle_out.e_form.squaredNorm() * dt;
 }
 
 // Every flying vehicle's inner loop (or the hover PD), mixed into rotor

@@ -181,18 +181,18 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
     nlohmann::json m;
     m["policy"] = formation::MissionPolicyName(mc.policy);
     m["decisions"] = nlohmann::json::array();
-    for (const formation::MissionAction& a : mission_actions_)
+    for (const formation::MissionAction& a : formation_.mission_actions)
       m["decisions"].push_back({{"t_s", Tidy(a.t_s)},
                                 {"vehicle", a.vehicle >= 0 ? spec_.vehicles[a.vehicle].name : "formation"},
                                 {"action", a.what}});
     m["retired"] = nlohmann::json::array();
     for (size_t i = 0; i < vehicles_.size(); ++i)
-      if (mission_.retired.size() == vehicles_.size() && mission_.retired[i])
-        m["retired"].push_back({{"name", spec_.vehicles[i].name}, {"t_s", Tidy(mission_.way_out[i].t0_s)}});
-    m["slowed_s"] = Tidy(slowed_s_);
+      if (formation_.mission.retired.size() == vehicles_.size() && formation_.mission.retired[i])
+        m["retired"].push_back({{"name", spec_.vehicles[i].name}, {"t_s", Tidy(formation_.mission.way_out[i].t0_s)}});
+    m["slowed_s"] = Tidy(formation_.slowed_s);
     s.mission = m;
   }
-  if (comm_limited_) {
+  if (formation_.comm_limited) {
     const formation::CommConfig& cc = spec_.formation.comm;
     nlohmann::json c;
     c["graph"] = formation::CommGraphName(cc.graph);
@@ -201,13 +201,13 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
     c["drop_rate"] = cc.drop_rate;
     c["eta_consensus"] = cc.eta_consensus;
     c["forget_s"] = cc.forget_s;
-    c["messages_sent"] = comm_.sent;
-    c["messages_dropped"] = comm_.dropped;
+    c["messages_sent"] = formation_.comm.sent;
+    c["messages_dropped"] = formation_.comm.dropped;
     c["vehicles"] = nlohmann::json::array();
     for (size_t i = 0; i < vehicles_.size(); ++i)
       c["vehicles"].push_back({{"name", spec_.vehicles[i].name},
-                               {"others_heard_mean", Tidy(comm_samples_ ? comm_heard_sum_[i] / comm_samples_ : 0.0)},
-                               {"oldest_message_s", Tidy(comm_max_age_s_[i])}});
+                               {"others_heard_mean", Tidy(formation_.comm_samples ? formation_.comm_heard_sum[i] / formation_.comm_samples : 0.0)},
+                               {"oldest_message_s", Tidy(formation_.comm_max_age_s[i])}});
     s.communication = c;
   }
   s.swarm.tracking_error = std::sqrt(swarm_.tracking_error);
@@ -278,9 +278,9 @@ std::vector<std::string> Simulation::log_columns() const {
 std::vector<double> Simulation::log_row() const {
   std::vector<double> r{time_s()};
   if (spec_.formation.enabled) {
-    r.push_back(std::isfinite(d_min_now_) ? d_min_now_ : NAN);
-    r.push_back(circle_out_.g);
-    r.push_back(circle_out_.theta_bias);
+    r.push_back(std::isfinite(seps_.d_min_now) ? seps_.d_min_now : NAN);
+    r.push_back(formation_.circle_out.g);
+    r.push_back(formation_.circle_out.theta_bias);
   }
   for (const auto& v : vehicles_) {
     const VehicleModel& m = v->model;
@@ -308,7 +308,7 @@ std::vector<double> Simulation::log_row() const {
       r.push_back(vs.track_error_m);
       r.push_back(retired(static_cast<int>(i)) ? 1.0 : 0.0);
     }
-    if (spec_.formation.enabled) r.push_back(mission_rate_);
+    if (spec_.formation.enabled) r.push_back(formation_.mission_rate);
   }
   return r;
 }

@@ -40,12 +40,12 @@ void Simulation::query_separations() {
   // pairs the broad phase leaves: every other pair would be pruned below.
   size_t k = 0;
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    for (; k < pair_candidates_.size() && pair_candidates_[k].first == i; ++k)
-      separate_vehicles(i, pair_candidates_[k].second);
+    for (; k < seps_.pair_candidates.size() && seps_.pair_candidates[k].first == i; ++k)
+      separate_vehicles(i, seps_.pair_candidates[k].second);
     separate_from_statics(i);
   }
-  if (d_min_now_ < swarm_.d_min_m) {
-    swarm_.d_min_m = d_min_now_;
+  if (seps_.d_min_now < swarm_.d_min_m) {
+    swarm_.d_min_m = seps_.d_min_now;
     swarm_.d_min_time_s = time_s();
   }
 }
@@ -55,7 +55,7 @@ void Simulation::update_collision_poses() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const Eigen::Isometry3d X = internal::Pose(vehicles_[i]->body_state(world_));
     collision_.set_pose(vehicles_[i]->model.collision_id, X);
-    centres_[i] = X.translation();
+    seps_.centres[i] = X.translation();
   }
 }
 
@@ -75,26 +75,26 @@ constexpr size_t kGridMinVehicles = 12;
 // best visited bound is below that, no unvisited pair can be smaller or
 // equal, else the reach doubles (and finally covers every pair).
 void Simulation::seed_vehicle_minimum() {
-  d_min_now_ = INFINITY;
+  seps_.d_min_now = INFINITY;
   const size_t n = vehicles_.size();
   if (n < 2) return;
   double r_max = 0.0, lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
   for (size_t i = 0; i < n; ++i) {
     r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
-    lo_x = std::min(lo_x, centres_[i].x()), hi_x = std::max(hi_x, centres_[i].x());
-    lo_y = std::min(lo_y, centres_[i].y()), hi_y = std::max(hi_y, centres_[i].y());
+    lo_x = std::min(lo_x, seps_.centres[i].x()), hi_x = std::max(hi_x, seps_.centres[i].x());
+    lo_y = std::min(lo_y, seps_.centres[i].y()), hi_y = std::max(hi_y, seps_.centres[i].y());
   }
   // About one vehicle per cell: the spacing of n points spread over their box.
   const double spacing = std::sqrt((hi_x - lo_x) * (hi_y - lo_y) / n) + (hi_x - lo_x + hi_y - lo_y) / n;
   double reach = std::max(2.0 * r_max + kSlack, spacing);
-  pair_grid_.build(centres_, n < kGridMinVehicles ? INFINITY : reach);  // a few vehicles: one cell, every pair
-  if (pair_grid_.cells() == 1) reach = INFINITY;  // one cell answers every pair at once
+  seps_.pair_grid.build(seps_.centres, n < kGridMinVehicles ? INFINITY : reach);  // a few vehicles: one cell, every pair
+  if (seps_.pair_grid.cells() == 1) reach = INFINITY;  // one cell answers every pair at once
   for (int pass = 0;; ++pass) {
     if (pass == 4 || !std::isfinite(reach)) reach = INFINITY;  // every pair
     double best = INFINITY;
     size_t bi = 0, bj = 0;
     for (size_t i = 0; i < n; ++i)
-      pair_grid_.for_each_near(centres_[i], reach, [&](int jj) {
+      seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
         const size_t j = static_cast<size_t>(jj);
         if (j <= i) return;
         const double lb = vehicle_pair_bound(i, j);
@@ -102,7 +102,7 @@ void Simulation::seed_vehicle_minimum() {
       });
     if (reach == INFINITY || best < reach - 2.0 * r_max - kSlack - kGridMargin) {
       if (std::isfinite(best))
-        d_min_now_ = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
+        seps_.d_min_now = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
       return;
     }
     reach *= 2.0;
@@ -120,29 +120,29 @@ void Simulation::seed_vehicle_minimum() {
 // r_i + r_max + slack (and a margin), so each pair that may not be pruned
 // is visited from one of its two ends; the pairs touching now are added.
 void Simulation::collect_pair_candidates() {
-  pair_candidates_.clear();
+  seps_.pair_candidates.clear();
   const size_t n = vehicles_.size();
   if (n < 2) return;
   double r_max = 0.0;
   for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
   for (size_t i = 0; i < n; ++i) {
     const VehicleMetrics& m = metrics_[i];
-    const double M = std::max({d_min_now_, m.min_vehicle_separation_m, m.min_separation_m, 0.0});
+    const double M = std::max({seps_.d_min_now, m.min_vehicle_separation_m, m.min_separation_m, 0.0});
     const double reach = M + vehicles_[i]->model.bound_radius_m + r_max + kSlack + kGridMargin;
-    pair_grid_.for_each_near(centres_[i], reach, [&](int jj) {
+    seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
       const size_t j = static_cast<size_t>(jj);
-      if (j != i) pair_candidates_.emplace_back(std::min(i, j), std::max(i, j));
+      if (j != i) seps_.pair_candidates.emplace_back(std::min(i, j), std::max(i, j));
     });
   }
-  for (const auto& p : touching_vehicles_) pair_candidates_.push_back(p);
-  std::sort(pair_candidates_.begin(), pair_candidates_.end());
-  pair_candidates_.erase(std::unique(pair_candidates_.begin(), pair_candidates_.end()), pair_candidates_.end());
+  for (const auto& p : seps_.touching_vehicles) seps_.pair_candidates.push_back(p);
+  std::sort(seps_.pair_candidates.begin(), seps_.pair_candidates.end());
+  seps_.pair_candidates.erase(std::unique(seps_.pair_candidates.begin(), seps_.pair_candidates.end()), seps_.pair_candidates.end());
 }
 
 // Lower bound of the distance between vehicles i and j: their centres'
 // distance less their bounding spheres' radii (a few flops).
 double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
-  return (centres_[i] - centres_[j]).norm() - vehicles_[i]->model.bound_radius_m -
+  return (seps_.centres[i] - seps_.centres[j]).norm() - vehicles_[i]->model.bound_radius_m -
          vehicles_[j]->model.bound_radius_m - kSlack;
 }
 
@@ -152,18 +152,18 @@ void Simulation::separate_vehicles(size_t i, size_t j) {
   const double lb = vehicle_pair_bound(i, j);
   const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
   const int a = vehicles_[i]->model.collision_id, b = vehicles_[j]->model.collision_id;
-  if (lb > 0.0 && lb >= d_min_now_ && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
+  if (lb > 0.0 && lb >= seps_.d_min_now && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
       lb >= mi.min_separation_m && lb >= mj.min_separation_m && !was_touching(a, b))
     return;
   const double d = collision_.distance(a, b);
-  d_min_now_ = std::min(d_min_now_, d);
+  seps_.d_min_now = std::min(seps_.d_min_now, d);
   metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
   metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
   record_nearest(i, b, d);
   record_nearest(j, a, d);
   record_contact(i, b, true, d);
-  if (d <= 0.0) touching_vehicles_.insert({i, j});  // as touching_[{a, b}], for collect_pair_candidates
-  else touching_vehicles_.erase({i, j});
+  if (d <= 0.0) seps_.touching_vehicles.insert({i, j});  // as seps_.touching[{a, b}], for collect_pair_candidates
+  else seps_.touching_vehicles.erase({i, j});
 }
 
 // Vehicle i against the obstacles and walls (the floor is a landing, not a
@@ -171,22 +171,22 @@ void Simulation::separate_vehicles(size_t i, size_t j) {
 // floor are planes, answered analytically, and always computed.
 void Simulation::separate_from_statics(size_t i) {
   const int a = vehicles_[i]->model.collision_id;
-  for (int o = 0; o < num_static_; ++o) {
-    const StaticBound& sb = static_bounds_[o];
+  for (int o = 0; o < seps_.num_static; ++o) {
+    const StaticBound& sb = seps_.static_bounds[o];
     if (sb.radius_m > 0.0) {
       const double lb =
-          SegmentDistance(centres_[i], sb.lo, sb.hi) - vehicles_[i]->model.bound_radius_m - sb.radius_m - kSlack;
+          SegmentDistance(seps_.centres[i], sb.lo, sb.hi) - vehicles_[i]->model.bound_radius_m - sb.radius_m - kSlack;
       if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(a, o)) continue;
     }
     const double d = collision_.distance(a, o);
     record_nearest(i, o, d);
-    if (o != floor_id_) record_contact(i, o, false, d);
+    if (o != seps_.floor_id) record_contact(i, o, false, d);
   }
 }
 
 bool Simulation::was_touching(int a, int b) const {
-  const auto it = touching_.find({a, b});
-  return it != touching_.end() && it->second;
+  const auto it = seps_.touching.find({a, b});
+  return it != seps_.touching.end() && it->second;
 }
 
 // Vehicle i's nearest object, from the distances above (every vehicle pair
@@ -202,7 +202,7 @@ void Simulation::record_nearest(size_t i, int other, double d) {
 // A collision event (and its class's count) when vehicle i starts touching
 // `other`.
 void Simulation::record_contact(size_t i, int other, bool is_vehicle, double d) {
-  bool& was = touching_[{vehicles_[i]->model.collision_id, other}];
+  bool& was = seps_.touching[{vehicles_[i]->model.collision_id, other}];
   const bool touching = d <= 0.0;
   if (touching && !was) {
     const std::string cls = collision_class(static_cast<int>(i), other);
@@ -223,8 +223,8 @@ std::string Simulation::collision_class(int a, int other_id) const {
     if (vehicles_[j]->model.collision_id == other_id) other_vehicle = static_cast<int>(j);
   if (other_vehicle < 0) {
     std::string other;
-    if (other_id == floor_id_) other = "floor";
-    else if (std::find(obstacle_ids_.begin(), obstacle_ids_.end(), other_id) != obstacle_ids_.end()) other = "pillar";
+    if (other_id == seps_.floor_id) other = "floor";
+    else if (std::find(seps_.obstacle_ids.begin(), seps_.obstacle_ids.end(), other_id) != seps_.obstacle_ids.end()) other = "pillar";
     else other = "wall";
     return (failed < 0 || a == failed) ? other : "other-" + other;
   }

@@ -33,7 +33,7 @@ bool Simulation::crashed(int i) const { return vehicles_.at(i)->state.crashed; }
 bool Simulation::down(int i) const { return vehicles_.at(i)->state.down; }
 bool Simulation::degraded(int i) const { return vehicles_.at(i)->state.health.degraded; }
 bool Simulation::retired(int i) const {
-  return i >= 0 && static_cast<size_t>(i) < mission_.retired.size() && mission_.retired[i] != 0;
+  return i >= 0 && static_cast<size_t>(i) < formation_.mission.retired.size() && formation_.mission.retired[i] != 0;
 }
 Eigen::Vector3d Simulation::command(int i) const { return vehicles_.at(i)->state.cmd.head<3>(); }
 double Simulation::health_estimate(int i) const {

@@ -238,7 +238,7 @@ class Simulation {
   const vehicles::InnerLoopState* inner_state(int i) const;
   const vehicles::InnerLoopModel* inner_model(int i) const;
   // The formation's last output (empty unless the scenario has a formation).
-  const formation::CircleOutput& formation_output() const { return circle_out_; }
+  const formation::CircleOutput& formation_output() const { return formation_.circle_out; }
   const SwarmMetrics& swarm() const { return swarm_; }
   // Vehicle i's trace at the controller rate (for metrics and plots).
   const std::vector<TraceSample>& trace(int i) const;
@@ -254,6 +254,37 @@ class Simulation {
   struct StaticBound {
     Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
     double radius_m = 0.0;
+  };
+
+  // The formation's outer loop as flown (compile.cpp sets it up, control.cpp
+  // steps it, outputs.cpp reports it): the circle law's state and last
+  // output, the mission manager, and limited communication.
+  struct FormationRun {
+    formation::CircleState circle;
+    formation::CircleOutput circle_out;
+    formation::MissionState mission;          // key mission (formation/mission.h)
+    std::vector<formation::MissionAction> mission_actions;
+    double slowed_s = 0.0;                    // time the formation flew at slow_rate [s]
+    double mission_rate = 1.0;                // the formation's time scale now (CircleSlots::rate)
+    bool comm_limited = false;                // formation.communication other than all-to-all
+    formation::CommState comm;                // then each vehicle's outer loop and the links
+    std::mt19937_64 comm_rng;                 // the links' drops (stream "comm_drop")
+    std::vector<double> comm_heard_sum, comm_max_age_s;  // per vehicle: others known, summed; oldest message used
+    long long comm_samples = 0;
+  };
+  // Separation tracking (separations.cpp; compile.cpp registers the room and
+  // the obstacles): what the FCL queries found last and what is in contact.
+  struct Separations {
+    std::map<std::pair<int, int>, bool> touching;  // collision pairs in contact now
+    double d_min_now = INFINITY;                   // vehicle-vehicle distance at the last query [m]
+    std::vector<int> obstacle_ids;                 // collision ids of obstacles
+    std::vector<StaticBound> static_bounds;        // by collision id, below num_static
+    std::vector<Eigen::Vector3d> centres;          // vehicle positions at the last query [m]
+    std::set<std::pair<size_t, size_t>> touching_vehicles;  // vehicle pairs (i < j) in contact now
+    engine::PlaneGrid pair_grid;                   // query_separations' broad phase over centres
+    std::vector<std::pair<size_t, size_t>> pair_candidates;  // its scratch: the pairs (i < j) it leaves
+    int floor_id = -1;
+    int num_static = 0;                            // collision ids below this are the room and obstacles
   };
 
   // compile.cpp: the world built from the spec.
@@ -315,28 +346,9 @@ class Simulation {
   long long step_ = 0;
   vehicles::FailureSchedule failures_;  // the specs as written and when each takes effect
   std::vector<double> last_phase_;      // for phase-crossing detection
-  formation::CircleState circle_;
-  formation::CircleOutput circle_out_;
-  formation::MissionState mission_;          // key mission (formation/mission.h)
-  std::vector<formation::MissionAction> mission_actions_;
-  double slowed_s_ = 0.0;                    // time the formation flew at slow_rate [s]
-  double mission_rate_ = 1.0;                // the formation's time scale now (CircleSlots::rate)
-  bool comm_limited_ = false;                // formation.communication other than all-to-all
-  formation::CommState comm_;                // then each vehicle's outer loop and the links
-  std::mt19937_64 comm_rng_;                 // the links' drops (stream "comm_drop")
-  std::vector<double> comm_heard_sum_, comm_max_age_s_;  // per vehicle: others known, summed; oldest message used
-  long long comm_samples_ = 0;
+  FormationRun formation_;  // the formation, its mission manager and communication
   SwarmMetrics swarm_;
-  std::map<std::pair<int, int>, bool> touching_;  // collision pairs in contact now
-  double d_min_now_ = INFINITY;                   // vehicle-vehicle distance at the last query [m]
-  std::vector<int> obstacle_ids_;                 // collision ids of obstacles
-  std::vector<StaticBound> static_bounds_;        // by collision id, below num_static_
-  std::vector<Eigen::Vector3d> centres_;          // vehicle positions at the last query [m]
-  std::set<std::pair<size_t, size_t>> touching_vehicles_;  // vehicle pairs (i < j) in contact now
-  engine::PlaneGrid pair_grid_;                   // query_separations' broad phase over centres_
-  std::vector<std::pair<size_t, size_t>> pair_candidates_;  // its scratch: the pairs (i < j) it leaves
-  int floor_id_ = -1;
-  int num_static_ = 0;                            // collision ids below this are the room and obstacles
+  Separations seps_;        // distances, contacts and collision events
   std::vector<int> first_fast_contact_;           // check_crashes' scratch: per body, its first fast contact (-1: none)
   std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/sim/watchdog.h)
   StepProfile* profile_ = nullptr;
