@@ -190,9 +190,9 @@ void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
     bd.mask = spec_.collisions.dynamics ? -1 : 1;
     m.body = world_.add_body(bd);
   }
-  s.body_model = vehicles::MakeModelState(vs.position_m, vs.yaw_rad);
+  s.modelled.body = vehicles::MakeModelState(vs.position_m, vs.yaw_rad);
   const engine::BodyState start = m.dynamics == vehicles::Dynamics::Bullet ? world_.state(m.body)
-                                                                           : vehicles::ToBodyState(s.body_model);
+                                                                           : vehicles::ToBodyState(s.modelled.body);
   m.collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(start));
   m.bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
   // Rotors start spinning at hover thrust, as a vehicle already in the air.

@@ -93,9 +93,9 @@ void Simulation::check_crashes() {
       if (!contacts.empty() && id >= 0 && id < static_cast<int>(first_fast_contact_.size()) &&
           first_fast_contact_[id] >= 0)
         cause = ContactCause(world_, contacts[first_fast_contact_[id]], v.model.body);
-    } else if (v.state.floor_impact_mps > spec_.crash.speed_mps) {  // the models' floor (vehicles/dynamics.h)
+    } else if (v.state.modelled.floor_impact_mps > spec_.crash.speed_mps) {  // the models' floor (vehicles/dynamics.h)
       char buf[96];
-      std::snprintf(buf, sizeof buf, "hit floor at %.2f m/s", v.state.floor_impact_mps);
+      std::snprintf(buf, sizeof buf, "hit floor at %.2f m/s", v.state.modelled.floor_impact_mps);
       cause = buf;
     }
     if (cause.empty()) cause = TiltCause(v.body_state(world_), spec_.crash.tilt_deg, cos_clear);

@@ -54,8 +54,9 @@ void Simulation::drive_rotors() {
       if (s.force_injected) world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
     } else {
       // The model's step (propagate_models, after the physics step) takes it.
-      s.wrench = vehicles::Resultant(m.rotors, w, m.dynamics == vehicles::Dynamics::Nonlinear);
-      s.extra_force_W = s.force_injected ? Eigen::Vector3d(body.q_WB * s.injected_force_B) : Eigen::Vector3d::Zero();
+      s.modelled.wrench = vehicles::Resultant(m.rotors, w, m.dynamics == vehicles::Dynamics::Nonlinear);
+      s.modelled.extra_force_W =
+          s.force_injected ? Eigen::Vector3d(body.q_WB * s.injected_force_B) : Eigen::Vector3d::Zero();
     }
     s.force_injected = false;
   }
@@ -70,10 +71,12 @@ void Simulation::propagate_models() {
     VehicleState& s = v->state;
     if (m.dynamics == vehicles::Dynamics::Bullet) continue;
     if (m.dynamics == vehicles::Dynamics::Nonlinear)
-      vehicles::StepNonlinear(m.spec->params, spec_.gravity_mps2, s.wrench, s.extra_force_W, spec_.dt_s, s.body_model);
+      vehicles::StepNonlinear(m.spec->params, spec_.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W, spec_.dt_s,
+                              s.modelled.body);
     else
-      vehicles::StepLinear(m.spec->params, spec_.gravity_mps2, s.wrench, s.extra_force_W, spec_.dt_s, s.body_model);
-    s.floor_impact_mps = vehicles::StopAtFloor(0.5 * m.spec->params.body_height_m, s.body_model);
+      vehicles::StepLinear(m.spec->params, spec_.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W, spec_.dt_s,
+                           s.modelled.body);
+    s.modelled.floor_impact_mps = vehicles::StopAtFloor(0.5 * m.spec->params.body_height_m, s.modelled.body);
   }
 }
 

@@ -32,6 +32,17 @@ struct VehicleModel {
   double bound_radius_m = 0.0;  // bounding sphere of the collision shape about the body origin [m]
 };
 
+// Under nonlinear and linear dynamics (vehicles/dynamics.h): the state the
+// model propagates, the rotors' wrench of this step (and a force injected
+// into it, world frame), and the speed of a touch-down on the floor in the
+// last step (0: none). Unused under bullet dynamics.
+struct ModelDynamicsState {
+  vehicles::ModelState body;
+  vehicles::BodyWrench wrench;
+  Eigen::Vector3d extra_force_W = Eigen::Vector3d::Zero();
+  double floor_impact_mps = 0.0;
+};
+
 // What a step of the run changes.
 struct VehicleState {
   vehicles::RotorSetState rotors;
@@ -62,13 +73,7 @@ struct VehicleState {
   bool law_exposed = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
-  // Under nonlinear and linear dynamics (vehicles/dynamics.h): the state the
-  // model propagates, the rotors' wrench of this step, and the speed of a
-  // touch-down on the floor in the last step (0: none).
-  vehicles::ModelState body_model;
-  vehicles::BodyWrench wrench;
-  Eigen::Vector3d extra_force_W = Eigen::Vector3d::Zero();
-  double floor_impact_mps = 0.0;
+  ModelDynamicsState modelled;  // under nonlinear and linear dynamics
 
   // The delay line full of hover thrust and vehicle `index`'s noise stream.
   VehicleState(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
@@ -88,7 +93,7 @@ struct Simulation::Vehicle {
   // state as a rigid body's.
   engine::BodyState body_state(const engine::PhysicsWorld& world) const {
     return model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
-                                                        : vehicles::ToBodyState(state.body_model);
+                                                        : vehicles::ToBodyState(state.modelled.body);
   }
 };
 
