@@ -244,16 +244,16 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& M, co
   s.e = Eigen::VectorXd::Zero(M.n);
   s.Y = Eigen::VectorXd::Zero(M.m);
   s.e_Y = Eigen::VectorXd::Zero(M.m);
-  s.s_ = Eigen::VectorXd::Zero(M.m);
-  s.ubl_ = Eigen::VectorXd::Zero(M.m);
-  s.Yhat_ = Eigen::VectorXd::Zero(M.m);
-  s.wf_ = Eigen::VectorXd::Zero(M.m + M.N);
-  s.Gw_ = Eigen::VectorXd::Zero(M.m + M.N);
-  s.tmpn_ = Eigen::VectorXd::Zero(M.n);
-  s.v_ = Eigen::VectorXd::Zero(M.m);
-  s.pw_ = Eigen::VectorXd::Zero(config.bgf ? M.m + M.N : 0);
-  s.G_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
-  s.D_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
+  s.scratch.s_ = Eigen::VectorXd::Zero(M.m);
+  s.scratch.ubl_ = Eigen::VectorXd::Zero(M.m);
+  s.scratch.Yhat_ = Eigen::VectorXd::Zero(M.m);
+  s.scratch.wf_ = Eigen::VectorXd::Zero(M.m + M.N);
+  s.scratch.Gw_ = Eigen::VectorXd::Zero(M.m + M.N);
+  s.scratch.tmpn_ = Eigen::VectorXd::Zero(M.n);
+  s.scratch.v_ = Eigen::VectorXd::Zero(M.m);
+  s.scratch.pw_ = Eigen::VectorXd::Zero(config.bgf ? M.m + M.N : 0);
+  s.scratch.G_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
+  s.scratch.D_ = Eigen::MatrixXd::Zero(M.m + M.N, M.m);
   return s;
 }
 
@@ -263,9 +263,9 @@ namespace {
 // (3.11) with r(t) (reference_delayed false).
 void AdvanceReferenceModel(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, long k) {
   const Eigen::Index SU = M.p + 2;
-  s.tmpn_.noalias() = M.Phi_m * s.x_m;
-  s.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - M.p : k, SU));
-  s.x_m = s.tmpn_;
+  s.scratch.tmpn_.noalias() = M.Phi_m * s.x_m;
+  s.scratch.tmpn_.noalias() += M.Gamma_m * s.r_hist.col(Slot(cfg.reference_delayed ? k - M.p : k, SU));
+  s.x_m = s.scratch.tmpn_;
 }
 
 // Regressor phi_k = [x; r?; 1?; u_{k-1..k-p}; r_{k-1..k-p}] (3.12), (4.28),
@@ -307,9 +307,9 @@ void TrackingError(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
   const Eigen::Index n = M.n;
   s.e = x - s.x_m;
   for (Eigen::Index j = 0; j < n; ++j)
-    s.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zones.size() ? cfg.dead_zones(j) : cfg.dead_zone);
-  if (cfg.direct) s.s_.noalias() = M.PB.transpose() * s.tmpn_;  // B^T P e_dz
-  else s.s_.setZero();
+    s.scratch.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zones.size() ? cfg.dead_zones(j) : cfg.dead_zone);
+  if (cfg.direct) s.scratch.s_.noalias() = M.PB.transpose() * s.scratch.tmpn_;  // B^T P e_dz
+  else s.scratch.s_.setZero();
 }
 
 // The indirect laws' prediction error e_Y = Y_hat - Y: Y (4.44) and the
@@ -318,24 +318,24 @@ void PredictionError(const AdaptiveConfig& cfg, const AdaptiveModel& M, Adaptive
                      const Eigen::Ref<const Eigen::VectorXd>& x) {
   const Eigen::Index n = M.n;
   // Y (4.44) and the predictor (4.45) with the current estimates.
-  s.tmpn_ = cfg.lambda_f * (x - s.x_f);
-  s.tmpn_.noalias() -= M.A_m * s.x_f;
-  s.tmpn_.noalias() -= M.plant.B_c * s.r_f;
-  s.Y.noalias() = M.B_pinv * s.tmpn_;
+  s.scratch.tmpn_ = cfg.lambda_f * (x - s.x_f);
+  s.scratch.tmpn_.noalias() -= M.A_m * s.x_f;
+  s.scratch.tmpn_.noalias() -= M.plant.B_c * s.r_f;
+  s.Y.noalias() = M.B_pinv * s.scratch.tmpn_;
   if (cfg.bilinear) {
     // (5.2): Y_hat = Lambda_hat (u_f(t - tau) + theta^T omega_f) with the thesis's
     // theta^T omega = -(K_x x + theta_hat^T phi) of (4.28): the filtered input
     // less the filtered control the current estimates would issue, times Lambda_hat.
-    s.v_ = s.u_f;
-    s.v_.noalias() -= M.K_x * s.phi_f.head(n);
-    s.v_.noalias() -= s.theta_hat.transpose() * s.phi_f;
-    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.v_);
+    s.scratch.v_ = s.u_f;
+    s.scratch.v_.noalias() -= M.K_x * s.phi_f.head(n);
+    s.scratch.v_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    s.scratch.Yhat_ = s.Lambda_hat.cwiseProduct(s.scratch.v_);
   } else {  // (4.45): Lambda_hat u_f + Psi_hat^T phi_f, linear in the estimates
-    s.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
-    s.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
-    s.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
+    s.scratch.Yhat_ = s.Lambda_hat.cwiseProduct(s.u_f);
+    s.scratch.Yhat_.noalias() -= M.K_x * s.phi_f.head(n);
+    s.scratch.Yhat_.noalias() -= s.theta_hat.transpose() * s.phi_f;
   }
-  s.e_Y = s.Yhat_ - s.Y;
+  s.e_Y = s.scratch.Yhat_ - s.Y;
 }
 
 // D = [Lambda_hat_dot (diagonal, in rows 0..m-1); theta_hat_dot (rows m..)].
@@ -356,25 +356,25 @@ void EstimateRates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
   // u(t - lag): u(t - tau) with posicast (4.35), u(t) without (3.14); phi(t - lag).
   const auto u_del = s.u_hist.col(Slot(k - M.lag, SU));
   const auto phi_lag = s.phi_hist.col(Slot(k - M.lag, SP));
-  auto Dth = s.D_.bottomRows(N);
+  auto Dth = s.scratch.D_.bottomRows(N);
   const double gc = cfg.indirect ? cfg.gamma_c : 0.0;
   if (cfg.bgf) {
-    s.G_.topRows(m).setZero();
-    for (Eigen::Index j = 0; j < m; ++j) s.G_(j, j) = u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j);
+    s.scratch.G_.topRows(m).setZero();
+    for (Eigen::Index j = 0; j < m; ++j) s.scratch.G_(j, j) = u_del(j) * s.scratch.s_(j) - gc * s.u_f(j) * s.e_Y(j);
     for (Eigen::Index j = 0; j < m; ++j) {
-      s.G_.bottomRows(N).col(j) = s.s_(j) * phi_lag;
-      if (cfg.indirect) s.G_.bottomRows(N).col(j) -= (gc * s.e_Y(j)) * s.phi_f;
+      s.scratch.G_.bottomRows(N).col(j) = s.scratch.s_(j) * phi_lag;
+      if (cfg.indirect) s.scratch.G_.bottomRows(N).col(j) -= (gc * s.e_Y(j)) * s.phi_f;
     }
-    s.D_.noalias() = s.Gamma * s.G_;
+    s.scratch.D_.noalias() = s.Gamma * s.scratch.G_;
     Dth = -Dth;
   } else {
     for (Eigen::Index j = 0; j < m; ++j) {
       // (5.3): Lambda_hat_dot = -Gamma_Lambda (u_f + theta^T omega_f) gamma_c e_Y, the
       // prediction error alone (the thesis's theta^T omega_f = -(K_x x_f + theta_hat^T phi_f)).
       // (4.47): Gamma_Lambda (u(t - lag) e^T P B - u_f gamma_c e_Y).
-      s.D_(j, j) = cfg.bilinear ? -cfg.gamma_Lambda * gc * s.v_(j) * s.e_Y(j)
-                                : cfg.gamma_Lambda * (u_del(j) * s.s_(j) - gc * s.u_f(j) * s.e_Y(j));
-      Dth.col(j) = (-s.s_(j)) * M.Gamma_theta.cwiseProduct(phi_lag);
+      s.scratch.D_(j, j) = cfg.bilinear ? -cfg.gamma_Lambda * gc * s.scratch.v_(j) * s.e_Y(j)
+                                : cfg.gamma_Lambda * (u_del(j) * s.scratch.s_(j) - gc * s.u_f(j) * s.e_Y(j));
+      Dth.col(j) = (-s.scratch.s_(j)) * M.Gamma_theta.cwiseProduct(phi_lag);
       if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
     }
   }
@@ -387,13 +387,13 @@ void EstimateRates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
 // writes it); Plain: (3.20) on Gamma y unweighted. See internal/modifications.h.
 void Project(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s) {
   const Eigen::Index m = M.m, N = M.N;
-  auto Dth = s.D_.bottomRows(N);
+  auto Dth = s.scratch.D_.bottomRows(N);
   for (Eigen::Index j = 0; j < m; ++j) {
     if (cfg.projection_form == ProjectionForm::Plain) {
       internal::ProjectColumn(s.theta_hat.col(j), Dth.col(j), cfg.theta_max, cfg.projection_epsilon);
       continue;
     }
-    auto g = s.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
+    auto g = s.scratch.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
     if (cfg.bgf) g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
     else g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
     internal::ProjectColumnGamma(s.theta_hat.col(j), Dth.col(j), g, cfg.theta_max, cfg.projection_epsilon);
@@ -404,7 +404,7 @@ void Project(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s
 // and Lambda_hat.
 void StepEstimates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s, double dt) {
   const Eigen::Index m = M.m, N = M.N;
-  const auto Dth = s.D_.bottomRows(N);
+  const auto Dth = s.scratch.D_.bottomRows(N);
   // Forward Euler on the estimates; Lambda_hat keeps only its diagonal (delta_ij), plus f (4.37).
   s.theta_hat.noalias() += dt * Dth;
   // (3.20)-(3.22) in discrete time: (3.20) bounds ||theta_hat_j|| by theta_max sqrt(1 + eps)
@@ -418,7 +418,7 @@ void StepEstimates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
   // away from 0"); a finite step can still cross zero, so the step is clamped after it at
   // Lambda_floor (the thesis states no number for the bound; Lambda_floor is ours).
   for (Eigen::Index j = 0; j < m; ++j) {
-    double l = s.Lambda_hat(j) + dt * (s.D_(j, j) + internal::LambdaPush(s.Lambda_hat(j), cfg.epsilon_Lambda));
+    double l = s.Lambda_hat(j) + dt * (s.scratch.D_(j, j) + internal::LambdaPush(s.Lambda_hat(j), cfg.epsilon_Lambda));
     if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
     s.Lambda_hat(j) = l;
   }
@@ -450,19 +450,19 @@ void UpdateGainBgf(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
     // to zero (a direction that later becomes dominant is then still found).
     s.power_v_ += 1e-4 * s.power_mix_;
     s.power_v_.normalize();
-    s.gamma_norm = internal::SpdLambdaMax(s.Gamma, s.power_v_, s.power_V_, s.pw_, cfg.power_tolerance,
+    s.gamma_norm = internal::SpdLambdaMax(s.Gamma, s.power_v_, s.power_V_, s.scratch.pw_, cfg.power_tolerance,
                                           cfg.power_max_iterations, &s.power_iterations);
     g2 = s.gamma_norm * s.gamma_norm;
   }
   s.rho = std::clamp(cfg.rho_0 * (1.0 - g2 / (cfg.gamma_0 * cfg.gamma_0)), 0.0, cfg.rho_0);
   const double af = std::exp(-s.rho * dt);
   const double c = s.rho > 0 ? cfg.gamma_c * (1.0 - af) / s.rho : cfg.gamma_c * dt;
-  s.wf_.head(m) = s.u_f;
-  s.wf_.tail(N) = s.phi_f;
-  s.Gw_.noalias() = s.Gamma * s.wf_;
+  s.scratch.wf_.head(m) = s.u_f;
+  s.scratch.wf_.tail(N) = s.phi_f;
+  s.scratch.Gw_.noalias() = s.Gamma * s.scratch.wf_;
   const double ca = c / af;
-  const double denom = 1.0 + ca * s.wf_.dot(s.Gw_);
-  s.Gamma.noalias() -= (ca / denom) * s.Gw_ * s.Gw_.transpose();
+  const double denom = 1.0 + ca * s.scratch.wf_.dot(s.scratch.Gw_);
+  s.Gamma.noalias() -= (ca / denom) * s.scratch.Gw_ * s.scratch.Gw_.transpose();
   s.Gamma *= 1.0 / af;
 }
 
@@ -486,10 +486,10 @@ void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
   // Control (*): u = Lambda_hat^{-1} (K_x x + theta_hat^T phi); the ch. 5 CMRAC
   // (bilinear) leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13).
   if (x_feedback)
-    s.ubl_.noalias() = M.K_x * *x_feedback;
+    s.scratch.ubl_.noalias() = M.K_x * *x_feedback;
   else
-    s.ubl_.noalias() = M.K_x * x;
-  u = s.ubl_;
+    s.scratch.ubl_.noalias() = M.K_x * x;
+  u = s.scratch.ubl_;
   u.noalias() += s.theta_hat.transpose() * phi;
   if (!cfg.bilinear) u.array() /= s.Lambda_hat.array();
   s.u_hist.col(Slot(k, SU)) = u;

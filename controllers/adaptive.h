@@ -169,9 +169,13 @@ struct AdaptiveState {
   Eigen::MatrixXd power_V_;       // (m+N) x 12, Lanczos basis (workspace)
   int power_iterations = 0;       // products with Gamma in the last step's Lanczos iteration (diagnostic)
   long floor_hits = 0;            // times the Lambda_floor guard acted
-  // scratch (preallocated so Update() does not allocate)
-  Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_, v_, pw_;
-  Eigen::MatrixXd G_, D_;
+  // Scratch, preallocated so that Update() does not allocate; D_ holds the
+  // last step's rates [Lambda_hat_dot (diagonal); theta_hat_dot] and s_ its
+  // B^T P e_dz.
+  struct Scratch {
+    Eigen::VectorXd s_, ubl_, Yhat_, wf_, Gw_, tmpn_, v_, pw_;
+    Eigen::MatrixXd G_, D_;
+  } scratch;
 };
 
 // Initial state: x_m = x0, Lambda_hat = I, theta_hat = 0, Gamma(0) =

@@ -173,7 +173,7 @@ TEST(Projection, InsideTheBandTheStepIsTheContinuousProjectionEulerStep) {
   for (int k = 0; k < 30000; ++k) {
     const Eigen::MatrixXd before = loop.state.theta_hat;
     loop.step(Vec1(Ref(k * dT)));
-    const Eigen::MatrixXd euler = before + dT * loop.state.D_.bottomRows(loop.model.N);
+    const Eigen::MatrixXd euler = before + dT * loop.state.scratch.D_.bottomRows(loop.model.N);
     if (euler.col(0).norm() <= c.theta_max * std::sqrt(1 + c.projection_epsilon)) {
       ASSERT_EQ(euler, loop.state.theta_hat) << "step " << k;
       if (before.col(0).norm() > c.theta_max) ++in_band;

@@ -327,8 +327,8 @@ TEST(Projection, LawUsesTheGammaWeightedFormByDefault) {
     const double r = Ref(k * dT);
     const Eigen::Vector3d phi(d.plant.x(0), r, 1.0);
     d.step(Vec1(r));
-    const Eigen::Vector3d v = -d.state.s_(0) * gam.cwiseProduct(phi);
-    const Eigen::Vector3d rate = d.state.D_.bottomRows(d.model.N).col(0);
+    const Eigen::Vector3d v = -d.state.scratch.s_(0) * gam.cwiseProduct(phi);
+    const Eigen::Vector3d rate = d.state.scratch.D_.bottomRows(d.model.N).col(0);
     const Eigen::Vector3d corr = rate - v;
     if (corr.norm() <= 1e-9 * v.norm()) continue;  // not projected at this step
     const Eigen::Vector3d gt = gam.cwiseProduct(before);
