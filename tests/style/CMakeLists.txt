@@ -13,11 +13,11 @@ if(Python3_Interpreter_FOUND AND GIT_FOUND)
   # that large is split into cohesive parts the class owns.
   add_test(NAME Style.DataMembers
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py members ${CMAKE_SOURCE_DIR} --max-members 25)
-  # The rule is not yet met: AdaptiveState and AdaptiveConfig
-  # (controllers/adaptive.h) and WorldSpec (worlds/scenario/scenario.h), all
-  # three fields of installed headers, and VehicleState (worlds/sim/internal/
-  # vehicle.h) hold 27-33 each. `python3 tests/style/code_shape.py members .
-  # --list` prints every class by size; enable the test once each is split.
+  # The rule is not yet met by two configurations whose fields are the
+  # scenario keys' and the Python module's: AdaptiveConfig
+  # (controllers/adaptive.h, 31) and WorldSpec (worlds/scenario/scenario.h,
+  # 32). `python3 tests/style/code_shape.py members . --list` prints every
+  # class by size; enable the test once both are split.
   set_tests_properties(Style.DataMembers PROPERTIES DISABLED TRUE)
 endif()
 
