@@ -8,7 +8,9 @@
 `functions`: no function body (from the first line of its signature to its
 closing brace, lambdas inside it included) is longer than --max-lines.
 `members`: no class or struct declares more than --max-members non-static
-data members (a declaration `double a, b;` counts two). `self-test`: the
+data members (a declaration `double a, b;` counts two); --except NAME=N
+names a class still allowed N (more is an error, and so is an exception no
+longer needed). `self-test`: the
 parser on made-up sources whose function lengths and member counts are
 known.
 
@@ -254,7 +256,14 @@ def main():
     ap.add_argument("--max-lines", type=int, default=120)
     ap.add_argument("--max-members", type=int, default=25)
     ap.add_argument("--list", action="store_true", help="print every function or class, longest first")
+    ap.add_argument("--except", dest="exceptions", action="append", default=[], metavar="NAME=N",
+                    help="a class still allowed N members (its own bound; stale once it is within --max-members)")
     a = ap.parse_args()
+    allowed = {}
+    for e in a.exceptions:
+        name, _, n = e.partition("=")
+        allowed[name] = int(n)
+    used = set()
     bad, seen = [], []
     for f in sources(a.root):
         with open(f"{a.root}/{f}", encoding="utf-8") as fh:
@@ -267,12 +276,21 @@ def main():
         else:
             for name, first, n in classes:
                 seen.append((n, f"{f}:{first}: {name}: {n} data members"))
-                if n > a.max_members:
+                short = name.split()[-1] if name else name
+                if short in allowed:
+                    used.add(short)
+                    if n > allowed[short]:
+                        bad.append(f"{seen[-1][1]} (allowed {allowed[short]} as an exception)")
+                    elif n <= a.max_members:
+                        bad.append(f"{seen[-1][1]}: within the bound now; drop its --except")
+                elif n > a.max_members:
                     bad.append(seen[-1][1])
     if a.list:
         for _, s in sorted(seen, reverse=True):
             print(s)
         return 0
+    for name in sorted(set(allowed) - used):
+        bad.append(f"--except {name}: no such class")
     bound = a.max_lines if a.rule == "functions" else a.max_members
     for s in bad:
         print(s)
@@ -280,7 +298,8 @@ def main():
         print(f"{len(bad)} over the bound of {bound}", file=sys.stderr)
         return 1
     what = "functions" if a.rule == "functions" else "classes"
-    print(f"{len(seen)} {what}, the largest {max(seen)[1] if seen else '-'}; none over {bound}")
+    excepted = f" but the {len(allowed)} named exceptions" if allowed else ""
+    print(f"{len(seen)} {what}, the largest {max(seen)[1] if seen else '-'}; none over {bound}{excepted}")
     return 0
 
 
