@@ -517,6 +517,56 @@ def table(rows, combos):
     return "\n".join(L)
 
 
+def write_csvs(out, worlds, walls, rows):
+    """runs.csv (one row per run) and worlds.csv (one row per world) in `out`."""
+    fields = ["world", "inner", "outer", "vehicles", "failure", "failed_vehicle", "rotor", "lambda", "thrust_to_weight",
+              "status", "ok", "fault", "healthy_down", "failed_down", "failed_down_class", "failed_down_reason",
+              "left_room", "collisions", "collision_classes", "wall_s", "fault_detail"]
+    with open(os.path.join(out, "runs.csv"), "w", newline="") as f:
+        wr = csv.writer(f)
+        wr.writerow(fields)
+        for r in rows:
+            w = r["world"]
+            wr.writerow([w["name"], r["law"], r["outer"], w["vehicles"], w["failure"],
+                         "" if w["failed_vehicle"] is None else "q%d" % (w["failed_vehicle"] + 1), w.get("rotor", ""),
+                         w["lambda"], w["thrust_to_weight"], r["status"], int(r["ok"]), int(r["fault"]),
+                         "; ".join(r["healthy_down_detail"]), int(r["failed_down"]), r["failed_down_class"],
+                         r["failed_down_reason"], "; ".join(r["left_room"]), r["collisions"], r["collision_classes"],
+                         r["wall_s"], r["fault_detail"]])
+    wkeys = ["name", "vehicles", "room", "pillar_radius", "radius", "height", "omega", "delay_s", "noise_position",
+             "noise_attitude", "sensor_hz", "failure", "failed_vehicle", "rotor", "lambda", "onset_s", "theta_fail",
+             "thrust_to_weight", "world_seed", "compare_wall_s"]
+    with open(os.path.join(out, "worlds.csv"), "w", newline="") as f:
+        wr = csv.writer(f)
+        wr.writerow(wkeys)
+        for w in worlds:
+            vals = dict(w, compare_wall_s="%.1f" % walls[w["index"]])
+            vals["room"] = "x".join("%g" % s for s in w["room"])
+            wr.writerow(["" if vals.get(k) is None else vals.get(k, "") for k in wkeys])
+
+
+def check_runs(rows):
+    """--check: 1 (after one line per run) if a run faulted, a healthy vehicle went down or a
+    vehicle left the room; else 0."""
+    def few(items):
+        return ", ".join(items[:3]) + (" and %d more" % (len(items) - 3) if len(items) > 3 else "")
+    bad = [r for r in rows if r["fault"] or r["healthy_down"] or r["left_room"]]
+    for r in bad:
+        what = []
+        if r["fault"]:
+            what.append("fault: " + r["fault_detail"][:200])
+        if r["healthy_down"]:
+            what.append("healthy down: " + few(r["healthy_down_detail"]))
+        if r["left_room"]:
+            what.append("left the room: " + few(r["left_room"]))
+        print("check: %s %s/%s: %s" % (r["world"]["name"], r["law"], r["outer"], "; ".join(what)), file=sys.stderr)
+    if bad:
+        print("check: %d of %d runs failed" % (len(bad), len(rows)), file=sys.stderr)
+        return 1
+    print("check: all %d runs passed" % len(rows), file=sys.stderr)
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=200, help="worlds in the battery (default 200)")
@@ -568,30 +618,7 @@ def main():
         for r in results[w["index"]]:
             r["world"] = w
             rows.append(r)
-    fields = ["world", "inner", "outer", "vehicles", "failure", "failed_vehicle", "rotor", "lambda", "thrust_to_weight",
-              "status", "ok", "fault", "healthy_down", "failed_down", "failed_down_class", "failed_down_reason",
-              "left_room", "collisions", "collision_classes", "wall_s", "fault_detail"]
-    with open(os.path.join(a.out, "runs.csv"), "w", newline="") as f:
-        wr = csv.writer(f)
-        wr.writerow(fields)
-        for r in rows:
-            w = r["world"]
-            wr.writerow([w["name"], r["law"], r["outer"], w["vehicles"], w["failure"],
-                         "" if w["failed_vehicle"] is None else "q%d" % (w["failed_vehicle"] + 1), w.get("rotor", ""),
-                         w["lambda"], w["thrust_to_weight"], r["status"], int(r["ok"]), int(r["fault"]),
-                         "; ".join(r["healthy_down_detail"]), int(r["failed_down"]), r["failed_down_class"],
-                         r["failed_down_reason"], "; ".join(r["left_room"]), r["collisions"], r["collision_classes"],
-                         r["wall_s"], r["fault_detail"]])
-    wkeys = ["name", "vehicles", "room", "pillar_radius", "radius", "height", "omega", "delay_s", "noise_position",
-             "noise_attitude", "sensor_hz", "failure", "failed_vehicle", "rotor", "lambda", "onset_s", "theta_fail",
-             "thrust_to_weight", "world_seed", "compare_wall_s"]
-    with open(os.path.join(a.out, "worlds.csv"), "w", newline="") as f:
-        wr = csv.writer(f)
-        wr.writerow(wkeys)
-        for w in worlds:
-            vals = dict(w, compare_wall_s="%.1f" % walls[w["index"]])
-            vals["room"] = "x".join("%g" % s for s in w["room"])
-            wr.writerow(["" if vals.get(k) is None else vals.get(k, "") for k in wkeys])
+    write_csvs(a.out, worlds, walls, rows)
     combos = [(law, o) for law in INNER for o in OUTER + ["-"]]
     tab = table(rows, combos)
     nform = sum(w["vehicles"] >= 2 for w in worlds)
@@ -621,22 +648,7 @@ def main():
     print("command: %s\nseed: %d, %d worlds\n" % (command, a.seed, count))
     print(tab)
     if a.check:
-        def few(items):
-            return ", ".join(items[:3]) + (" and %d more" % (len(items) - 3) if len(items) > 3 else "")
-        bad = [r for r in rows if r["fault"] or r["healthy_down"] or r["left_room"]]
-        for r in bad:
-            what = []
-            if r["fault"]:
-                what.append("fault: " + r["fault_detail"][:200])
-            if r["healthy_down"]:
-                what.append("healthy down: " + few(r["healthy_down_detail"]))
-            if r["left_room"]:
-                what.append("left the room: " + few(r["left_room"]))
-            print("check: %s %s/%s: %s" % (r["world"]["name"], r["law"], r["outer"], "; ".join(what)), file=sys.stderr)
-        if bad:
-            print("check: %d of %d runs failed" % (len(bad), len(rows)), file=sys.stderr)
-            return 1
-        print("check: all %d runs passed" % len(rows), file=sys.stderr)
+        return check_runs(rows)
     return 0
 
 
