@@ -5,8 +5,9 @@ find_package(Git)
 if(Python3_Interpreter_FOUND AND GIT_FOUND)
   # The measuring script itself, on made-up sources with known answers.
   add_test(NAME Style.CodeShapeSelfTest COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py self-test)
-  # No function outside tests/ longer than 120 lines (signature to closing
-  # brace): a longer one is split into named passes, as Simulation::step is.
+  # No function outside tests/ longer than 120 lines (C++: signature to
+  # closing brace; the Python tools too): a longer one is split into named
+  # passes, as Simulation::step is.
   add_test(NAME Style.FunctionLength
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/code_shape.py functions ${CMAKE_SOURCE_DIR} --max-lines 120)
   # No class or struct outside tests/ with more than 25 data members: state

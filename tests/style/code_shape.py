@@ -6,7 +6,8 @@
     code_shape.py self-test
 
 `functions`: no function body (from the first line of its signature to its
-closing brace, lambdas inside it included) is longer than --max-lines.
+closing brace, lambdas inside it included) is longer than --max-lines; the
+tracked Python files outside tests/ are measured too (by their syntax tree).
 `members`: no class or struct declares more than --max-members non-static
 data members (a declaration `double a, b;` counts two); --except NAME=N
 names a class still allowed N (more is an error, and so is an exception no
@@ -201,6 +202,19 @@ def scan(path, text):
     return functions, classes
 
 
+def python_functions(text):
+    """[(name, first line, lines)] of every Python function, nested ones included."""
+    import ast
+    return [(n.name, n.lineno, n.end_lineno - n.lineno + 1) for n in ast.walk(ast.parse(text))
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
+
+
+def python_sources(root):
+    files = subprocess.run(["git", "-C", root, "ls-files", "*.py"], check=True,
+                           capture_output=True, text=True).stdout.split()
+    return [f for f in files if not f.startswith("tests/")]
+
+
 def sources(root):
     files = subprocess.run(["git", "-C", root, "ls-files", "*.h", "*.cpp"], check=True,
                            capture_output=True, text=True).stdout.split()
@@ -285,6 +299,13 @@ def main():
                         bad.append(f"{seen[-1][1]}: within the bound now; drop its --except")
                 elif n > a.max_members:
                     bad.append(seen[-1][1])
+    if a.rule == "functions":
+        for f in python_sources(a.root):
+            with open(f"{a.root}/{f}", encoding="utf-8") as fh:
+                for name, first, n in python_functions(fh.read()):
+                    seen.append((n, f"{f}:{first}: {name}: {n} lines"))
+                    if n > a.max_lines:
+                        bad.append(seen[-1][1])
     if a.list:
         for _, s in sorted(seen, reverse=True):
             print(s)
