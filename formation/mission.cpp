@@ -227,8 +227,9 @@ void ResumeWhenTracking(const MissionConfig& cfg, MissionState& s, double t_s, c
 
 // Retired vehicles: out of the ring's active slots; each flies out in its
 // gap to land_offset_m beyond the circle, then down to land_height_m.
-void FlyRetirements(const MissionConfig& cfg, MissionState& s, double t_s, const std::vector<Eigen::Vector3d>& commanded,
-                    const Eigen::VectorXd& radius, const Eigen::VectorXd& radius_rate, MissionOutput& out) {
+void FlyRetirements(const MissionConfig& cfg, MissionState& s, double t_s,
+                    const std::vector<Eigen::Vector3d>& commanded, const Eigen::VectorXd& radius,
+                    const Eigen::VectorXd& radius_rate, MissionOutput& out) {
   const int N = s.N;
   char buf[200];
   out.slots.active.resize(N);

@@ -69,10 +69,8 @@ void Simulation::outer_loop() {
       degraded[i] = s.health.degraded ? 1 : 0;
       err[i] = s.track_error_m;
       // Its last waypoint (where a retiring vehicle's way out starts).
-      commanded[i] = formation_.circle_out.waypoints.size() == N
-                         ? Eigen::Vector3d(formation_.circle_out.waypoints[i].x_m, formation_.circle_out.waypoints[i].y_m,
-                                           formation_.circle_out.waypoints[i].z_m)
-                         : pos[i];
+      const auto& wps = formation_.circle_out.waypoints;
+      commanded[i] = wps.size() == N ? Eigen::Vector3d(wps[i].x_m, wps[i].y_m, wps[i].z_m) : pos[i];
     }
     formation::MissionOutput mo =
         formation::UpdateMission(spec_.mission.manager, fs.circle, formation_.mission, t, degraded, err, commanded);
@@ -98,8 +96,8 @@ void Simulation::outer_loop() {
     slots.rate *= u * u * (3.0 - 2.0 * u);
   }
   if (formation_.comm_limited) {
-    formation::CommOutput co =
-        formation::StepLimited(fs.circle, fs.comm, formation_.comm, pos, t - fs.start_s, dt, formation_.comm_rng, changed);
+    formation::CommOutput co = formation::StepLimited(fs.circle, fs.comm, formation_.comm, pos, t - fs.start_s, dt,
+                                                      formation_.comm_rng, changed);
     formation_.circle_out = std::move(co.law);
     ++formation_.comm_samples;
     for (size_t i = 0; i < N; ++i) {

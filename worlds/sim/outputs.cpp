@@ -204,9 +204,10 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
     c["messages_sent"] = formation_.comm.sent;
     c["messages_dropped"] = formation_.comm.dropped;
     c["vehicles"] = nlohmann::json::array();
+    const long long samples = formation_.comm_samples;
     for (size_t i = 0; i < vehicles_.size(); ++i)
       c["vehicles"].push_back({{"name", spec_.vehicles[i].name},
-                               {"others_heard_mean", Tidy(formation_.comm_samples ? formation_.comm_heard_sum[i] / formation_.comm_samples : 0.0)},
+                               {"others_heard_mean", Tidy(samples ? formation_.comm_heard_sum[i] / samples : 0.0)},
                                {"oldest_message_s", Tidy(formation_.comm_max_age_s[i])}});
     s.communication = c;
   }

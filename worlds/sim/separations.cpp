@@ -87,7 +87,8 @@ void Simulation::seed_vehicle_minimum() {
   // About one vehicle per cell: the spacing of n points spread over their box.
   const double spacing = std::sqrt((hi_x - lo_x) * (hi_y - lo_y) / n) + (hi_x - lo_x + hi_y - lo_y) / n;
   double reach = std::max(2.0 * r_max + kSlack, spacing);
-  seps_.pair_grid.build(seps_.centres, n < kGridMinVehicles ? INFINITY : reach);  // a few vehicles: one cell, every pair
+  // A few vehicles: one cell, every pair.
+  seps_.pair_grid.build(seps_.centres, n < kGridMinVehicles ? INFINITY : reach);
   if (seps_.pair_grid.cells() == 1) reach = INFINITY;  // one cell answers every pair at once
   for (int pass = 0;; ++pass) {
     if (pass == 4 || !std::isfinite(reach)) reach = INFINITY;  // every pair
@@ -136,7 +137,8 @@ void Simulation::collect_pair_candidates() {
   }
   for (const auto& p : seps_.touching_vehicles) seps_.pair_candidates.push_back(p);
   std::sort(seps_.pair_candidates.begin(), seps_.pair_candidates.end());
-  seps_.pair_candidates.erase(std::unique(seps_.pair_candidates.begin(), seps_.pair_candidates.end()), seps_.pair_candidates.end());
+  auto& candidates = seps_.pair_candidates;
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
 }
 
 // Lower bound of the distance between vehicles i and j: their centres'
@@ -224,7 +226,8 @@ std::string Simulation::collision_class(int a, int other_id) const {
   if (other_vehicle < 0) {
     std::string other;
     if (other_id == seps_.floor_id) other = "floor";
-    else if (std::find(seps_.obstacle_ids.begin(), seps_.obstacle_ids.end(), other_id) != seps_.obstacle_ids.end()) other = "pillar";
+    else if (const auto& ids = seps_.obstacle_ids; std::find(ids.begin(), ids.end(), other_id) != ids.end())
+      other = "pillar";
     else other = "wall";
     return (failed < 0 || a == failed) ? other : "other-" + other;
   }
