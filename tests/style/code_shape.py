@@ -212,13 +212,13 @@ def python_functions(text):
 def python_sources(root):
     files = subprocess.run(["git", "-C", root, "ls-files", "*.py"], check=True,
                            capture_output=True, text=True).stdout.split()
-    return [f for f in files if not f.startswith("tests/")]
+    return sorted({f for f in files if not f.startswith("tests/")})
 
 
 def sources(root):
     files = subprocess.run(["git", "-C", root, "ls-files", "*.h", "*.cpp"], check=True,
                            capture_output=True, text=True).stdout.split()
-    return [f for f in files if not f.startswith("tests/")]
+    return sorted({f for f in files if not f.startswith("tests/")})
 
 
 def self_test():

@@ -64,6 +64,7 @@ void Simulation::outer_loop() {
     std::vector<char> degraded(N);
     Eigen::VectorXd err(N);
     std::vector<Eigen::Vector3d> commanded(N);
+    std::vector<Eigen::Vector2d> commanded_v(N, Eigen::Vector2d::Zero());
     for (size_t i = 0; i < N; ++i) {
       const VehicleState& s = vehicles_[i]->state;
       degraded[i] = s.health.degraded ? 1 : 0;
@@ -71,9 +72,10 @@ void Simulation::outer_loop() {
       // Its last waypoint (where a retiring vehicle's way out starts).
       const auto& wps = formation_.circle_out.waypoints;
       commanded[i] = wps.size() == N ? Eigen::Vector3d(wps[i].x_m, wps[i].y_m, wps[i].z_m) : pos[i];
+      if (wps.size() == N) commanded_v[i] = Eigen::Vector2d(wps[i].vx_mps, wps[i].vy_mps);
     }
-    formation::MissionOutput mo =
-        formation::UpdateMission(spec_.mission.manager, fs.circle, formation_.mission, t, degraded, err, commanded);
+    formation::MissionOutput mo = formation::UpdateMission(spec_.mission.manager, fs.circle, formation_.mission, t,
+                                                           degraded, err, commanded, commanded_v);
     for (formation::MissionAction& a : mo.actions) {
       events_.push_back(
           Event{t, a.vehicle >= 0 ? vehicles_[a.vehicle]->model.spec->name : "formation", "mission", a.detail});
