@@ -1,4 +1,4 @@
-// The health-aware mission manager (issue 20; thesis section 7.2: the
+// The health-aware mission manager (thesis section 7.2: the
 // health estimate "passed to the mission manager, allowing it to decide
 // which vehicles can perform certain tasks or which vehicles need to come in
 // for repairs"). It reads each vehicle's health decision (formation/health.h)
@@ -64,7 +64,7 @@ struct MissionConfig {
   // peak acceleration of 1.5 dv / T. 3 s, as the formation start's ramp: at
   // the flight test's omega 0.4 rad/s on 1.5 m, slow and resume (0.3 m/s)
   // and the way out (0.3 m/s) ask for 0.15 m/s^2; the largest change, a
-  // retiring vehicle's stop 1.5 m outside the circle (omega 3 m tangential
+  // retiring vehicle coming to rest 1.5 m outside the circle (omega 3 m tangential
   // and 0.3 m/s outward, 1.24 m/s), for 0.62 m/s^2, a tilt of
   // atan(0.62 / g) = 3.6 deg.
   double ramp_s = 3.0;

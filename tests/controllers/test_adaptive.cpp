@@ -173,7 +173,7 @@ TEST(Projection, InsideTheBandTheStepIsTheContinuousProjectionEulerStep) {
   for (int k = 0; k < 30000; ++k) {
     const Eigen::MatrixXd before = loop.state.theta_hat;
     loop.step(Vec1(Ref(k * dT)));
-    const Eigen::MatrixXd euler = before + dT * loop.state.D_.bottomRows(loop.model.N);
+    const Eigen::MatrixXd euler = before + dT * loop.state.scratch.D_.bottomRows(loop.model.N);
     if (euler.col(0).norm() <= c.theta_max * std::sqrt(1 + c.projection_epsilon)) {
       ASSERT_EQ(euler, loop.state.theta_hat) << "step " << k;
       if (before.col(0).norm() > c.theta_max) ++in_band;
@@ -277,7 +277,7 @@ TEST(Cmrac, PredictionErrorVanishesUnderPersistentExcitation) {
   EXPECT_LT(late, 0.1 * late_d);
 }
 
-// Issue 21, item 2: the ch. 5 CMRAC (5.1)-(5.3). On a recorded step: the
+// The ch. 5 CMRAC (5.1)-(5.3). On a recorded step: the
 // control leaves Lambda_hat out, u = K_x x + theta_hat^T phi (3.13); the
 // predictor is the bilinear (5.2), Y_hat = Lambda_hat (u_f - K_x x_f -
 // theta_hat^T phi_f); and Lambda_hat moves by -Gamma_Lambda gamma_c (that
@@ -336,7 +336,7 @@ TEST(Cmrac5, WithoutTheIndirectPartItIsMrac314) {
   EXPECT_EQ(b.state.Lambda_hat(0), 1.0);
 }
 
-// Issue 21, item 3: the reference model of (4.33) takes r(t - tau), that of
+// The reference model of (4.33) takes r(t - tau), that of
 // (3.11) r(t). After a step in r at t_k the delayed model stays at rest for
 // p = tau/dT steps, the undelayed one moves at once.
 TEST(ReferenceModel, TheDelayedModelWaitsTauTheUndelayedOneDoesNot) {
