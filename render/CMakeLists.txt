@@ -19,7 +19,7 @@ if(NOT RAVEN_FONT_FILE)
 endif()
 
 add_library(raven_render STATIC
-  antialias.cpp camera.cpp image.cpp renderer.cpp video.cpp plot.cpp plot_f16.cpp plot_sweep.cpp gnuplot.cpp internal/text.cpp
+  antialias.cpp camera.cpp image.cpp renderer.cpp video.cpp plot.cpp plot_f16.cpp plot_sweep.cpp plot_compare.cpp gnuplot.cpp internal/text.cpp
   internal/figure_file.cpp)
 raven_library(raven_render)
 # OSMesa exports the GL functions itself: never link libGL as well.

@@ -316,6 +316,109 @@ TEST(PlotCli, FiguresFromARun) {
   EXPECT_EQ(Slurp((run / "plots" / "position.gp").string()).find(" down'"), std::string::npos);
 }
 
+// The binary run with `cwd` as its working folder, its output kept in `dir`.
+Result RunAt(const std::string& args, const fs::path& cwd, const fs::path& dir) {
+  return Sh("cd '" + cwd.string() + "' && '" + Bin() + "' " + args, dir.string());
+}
+
+// A run plotted from another folder than the one it was flown in: the
+// scenario file it names (relative) is not there, so the room and the pillar
+// come from the scenario text its summary keeps; with no summary at all the
+// trajectory is still drawn, and a warning says without what.
+TEST(PlotCli, ARunPlottedFromAnotherFolderKeepsItsRoomAndPillar) {
+  const fs::path d = Dir(), elsewhere = d / "elsewhere";
+  fs::create_directories(elsewhere);
+  World(d, 1.0);
+  Result r = RunAt("run world.yaml --out run -q", d, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunAt("plot '" + (d / "run").string() + "' --no-svg", elsewhere, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const std::string gp = Slurp((d / "run" / "plots" / "trajectory.gp").string());
+  EXPECT_NE(gp.find("circle at 0,0 size 0.15"), std::string::npos) << "the pillar";
+  EXPECT_NE(gp.find("rect from -4,-4 to 4,4"), std::string::npos) << "the room";
+  fs::remove(d / "run" / "summary.json");
+  r = RunAt("plot '" + (d / "run").string() + "' --no-svg --out '" + (d / "bare").string() + "'", elsewhere, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("raven: warning: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("without the room and obstacles"), std::string::npos) << r.err;
+  EXPECT_EQ(Slurp((d / "bare" / "trajectory.gp").string()).find("circle at"), std::string::npos);
+}
+
+// `raven plot` of a compare folder: a panel per run from above (each titled
+// with its label and d_min), the runs overlaid against time, and the
+// figures of compare.csv as bars, the bar heights being its values.
+TEST(PlotCli, ACompareFolderIsDrawnRunBesideRun) {
+  const fs::path d = Dir();
+  const std::string world = Src() + "/worlds/default.yaml";
+  Result r = RunAt("compare '" + world + "' --inner baseline --outer baseline,adaptive --set duration=20 --out cmp -q", d, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = RunAt("plot cmp", d, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"compare_trajectories", "compare_time", "compare_figures"}) {
+    const fs::path png = d / "cmp" / "plots" / (std::string(f) + ".png");
+    ASSERT_TRUE(fs::exists(png)) << f << "\n" << r.out;
+    EXPECT_NE(r.out.find("wrote " + (fs::path("cmp") / "plots" / (std::string(f) + ".png")).string()), std::string::npos) << r.out;
+    EXPECT_GT(raven::render::ReadPng(png.string()).width, 600) << f;
+  }
+  const std::string traj = Slurp((d / "cmp" / "plots" / "compare_trajectories.gp").string());
+  const std::string time = Slurp((d / "cmp" / "plots" / "compare_time.gp").string());
+  const std::string bars = Slurp((d / "cmp" / "plots" / "compare_figures.gp").string());
+  const std::string csv = Slurp((d / "cmp" / "compare.csv").string());
+  for (const std::string label : {"baseline/baseline", "baseline/adaptive"}) {
+    EXPECT_NE(traj.find("set title \"" + label + "\\nd_min "), std::string::npos) << label;
+    EXPECT_NE(time.find("title '" + label + "'"), std::string::npos) << label;
+    // The d_min bar of this run is compare.csv's d_min.
+    const size_t row = csv.find(label + ",baseline,");
+    ASSERT_NE(row, std::string::npos);
+    const size_t dmin = csv.find(",d_min,", row);
+    ASSERT_NE(dmin, std::string::npos);
+    const std::string value = csv.substr(dmin + 7, csv.find(',', dmin + 7) - dmin - 7);
+    EXPECT_NE(bars.find(" " + value + " "), std::string::npos) << label << " d_min " << value;
+  }
+  EXPECT_NE(traj.find("circle at 0,0 size 0.15"), std::string::npos) << "the pillar";
+  EXPECT_NE(time.find("d_min [m]"), std::string::npos);
+  EXPECT_NE(bars.find("set title 'd_min [m] (larger: safer)'"), std::string::npos);
+}
+
+// `raven plot` of a sweep folder: d_min, departure radius and collision
+// class against theta_fail (a curve per pair, a mark per mission) and the
+// rings with every phase flown on them.
+TEST(PlotCli, ASweepFolderIsDrawnAgainstThetaFail) {
+  const fs::path d = Dir();
+  const std::string world = Src() + "/worlds/default.yaml";
+  Result r = RunAt("sweep '" + world + "' --theta-fail -3.14159:3.14159:4 --combos bi-bo,ai-ao --after-failure 2 "
+                   "-q --no-plot -j 2 --out sw",
+                   d, d);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  r = RunAt("plot sw --out sw_plots", d, d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(d / "sw_plots" / "sweep_curves.png")) << r.out;
+  ASSERT_TRUE(fs::exists(d / "sw_plots" / "regions.png")) << r.out;
+  const std::string gp = Slurp((d / "sw_plots" / "sweep_curves.gp").string());
+  for (const char* pair : {"bi-bo", "ai-ao"}) EXPECT_NE(gp.find(std::string("title '") + pair + "'"), std::string::npos);
+  EXPECT_NE(gp.find("departure radius [m]"), std::string::npos);
+  // Every mission has its mark on the class row: 4 phases x 2 pairs, "y" 1 or 2.
+  int marks = 0;
+  std::istringstream lines(gp);
+  bool in_class = false;
+  for (std::string l; std::getline(lines, l);) {
+    if (l.find("collision class of each mission") != std::string::npos) in_class = true;
+    if (in_class && l.size() > 2 && (l.substr(l.size() - 2) == " 1" || l.substr(l.size() - 2) == " 2") &&
+        l.find(' ') == l.rfind(' '))
+      ++marks;
+  }
+  EXPECT_EQ(marks, 8) << gp;
+  // The rings: every phase flown is a grey dot on its ring.
+  const std::string rings = Slurp((d / "sw_plots" / "regions.gp").string());
+  EXPECT_NE(rings.find("pt 7 ps 0.35 lc rgb '#999999'"), std::string::npos);
+  // A folder of neither kind is refused, saying what it needs.
+  fs::create_directories(d / "empty");
+  r = RunAt("plot empty", d, d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("compare.csv or sweep.json"), std::string::npos) << r.err;
+}
+
 // Runs a 3 s world of one vehicle q1 hovering at 1 m with `controller` (a
 // flow mapping, or "" for the default) and a loss of every rotor to `lambda`
 // at `time`, into `run`.
@@ -521,8 +624,8 @@ TEST(PlotCli, ALinkAtAFiguresTemporaryNameIsNotWrittenThrough) {
 TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   const fs::path d = Dir();
   raven::render::RegionPanel a{"75% loss", {}}, b{"80% loss", {}};
-  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}, {-1.9, "trailing"}, {-1.8, "trailing"}, {0.5, "failed vehicle down"}}, 4, 3});
-  a.rings.push_back({"ai-ao", {}, 4, 0});
+  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}, {-1.9, "trailing"}, {-1.8, "trailing"}, {0.5, "failed vehicle down"}}, 4, 3, {}});
+  a.rings.push_back({"ai-ao", {}, 4, 0, {}});
   b.rings = a.rings;
   b.rings[1].marks = {{1.0, "pillar"}};
   b.rings[1].collided = 1;
@@ -556,7 +659,7 @@ TEST(PlotSweep, ALinkAtTheFiguresTemporaryNameIsNotWrittenThrough) {
   std::ofstream(victim) << "keep me";
   fs::create_symlink(victim, png + ".partial");
   raven::render::RegionPanel a{"75% loss", {}};
-  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}}, 1, 1});
+  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}}, 1, 1, {}});
   ASSERT_NO_THROW(raven::render::PlotRegions({a}, png));
   EXPECT_EQ(Slurp(victim), "keep me");
   EXPECT_FALSE(fs::exists(fs::symlink_status(png + ".partial")));

@@ -19,6 +19,7 @@
 #include "render/video.h"
 #include "engine/log.h"
 #include "worlds/cli/internal/common.h"
+#include "worlds/experiments/plot_folders.h"
 #include "worlds/mission_render/mission_renderer.h"
 #include "vehicles/rotor.h"
 #include "worlds/sim/simulation.h"
@@ -133,19 +134,6 @@ bool IsF16Folder(const std::string& dir) {
   return f16;
 }
 
-// The scenario summary.json in `run_dir` recorded, if that file still exists; else empty.
-std::string RecordedScenario(const std::string& run_dir) {
-  std::ifstream in(fs::path(run_dir) / "summary.json");
-  if (!in) return "";
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (j.contains("source") && j["source"].is_string() && fs::exists(j["source"].get<std::string>()))
-      return j["source"].get<std::string>();
-  } catch (const std::exception&) {
-  }
-  return "";
-}
-
 // What summary.json in `run_dir` says of the run, for the figures: which run
 // it is (scenario, loops, seed) and its events. Nothing when it is absent or
 // unreadable (the time series alone still plots).
@@ -183,8 +171,7 @@ void AddRunInfo(const std::string& run_dir, render::PlotOptions* po) {
 }
 
 // The room and the obstacles (as circles seen from above) of the scenario.
-void AddScenarioShapes(const std::string& world, const std::vector<std::string>& sets, render::PlotOptions* po) {
-  const WorldSpec spec = LoadOrFail(world, sets);
+void AddScenarioShapes(const WorldSpec& spec, render::PlotOptions* po) {
   po->room_m = spec.room.size_m.head<2>();
   for (const ObstacleSpec& o : spec.obstacles) {
     render::PlotCircle c;
@@ -214,11 +201,38 @@ void RunPlot(const PlotArgs& a) {
     }
     return;
   }
+  // A compare folder: the runs side by side; a sweep folder: its missions against theta_fail.
+  if (IsCompareFolder(a.run_dir) || IsSweepFolder(a.run_dir)) {
+    try {
+      std::optional<WorldSpec> shapes;
+      if (!a.world.empty()) shapes = LoadOrFail(a.world, a.sets);
+      const std::vector<std::string> files = IsCompareFolder(a.run_dir)
+                                                 ? PlotCompareFolder(a.run_dir, a.out, shapes ? &*shapes : nullptr)
+                                                 : PlotSweepFolder(a.run_dir, a.out);
+      for (const auto& f : files)
+        if (fs::path(f).extension() == ".png") std::printf("wrote %s\n", f.c_str());
+    } catch (const CLI::RuntimeError&) {
+      throw;
+    } catch (const std::exception& e) {
+      Fail(e.what(), 1);
+    }
+    return;
+  }
   if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
-    Fail(a.run_dir + ": no timeseries.csv here (give the folder a `raven run` or `raven f16` wrote)", 2);
-  // The scenario (given, or recorded in summary.json) supplies the room and obstacles.
-  const std::string world = a.world.empty() ? RecordedScenario(a.run_dir) : a.world;
-  if (!world.empty()) AddScenarioShapes(world, a.sets, &po);
+    Fail(a.run_dir + ": no timeseries.csv, compare.csv or sweep.json here (give a folder that `raven run`, "
+                     "`raven compare`, `raven sweep` or `raven f16` wrote)", 2);
+  // The scenario (given, or recorded in summary.json: its file, else its
+  // text) supplies the room and obstacles.
+  if (!a.world.empty()) {
+    AddScenarioShapes(LoadOrFail(a.world, a.sets), &po);
+  } else {
+    std::string why;
+    if (const std::optional<WorldSpec> spec = RecordedScenario(a.run_dir, &why))
+      AddScenarioShapes(*spec, &po);
+    else
+      std::fprintf(stderr, "raven: warning: %s; the trajectory is drawn without the room and obstacles (give --world)\n",
+                   why.c_str());
+  }
   AddRunInfo(a.run_dir, &po);
   try {
     const render::PlotResult r = render::PlotRun(po);
@@ -234,7 +248,9 @@ void RunPlot(const PlotArgs& a) {
 void AddRenderCommand(CLI::App& app) {
   auto ra = std::make_shared<RenderArgs>();
   CLI::App* r = app.add_subcommand("render", "Simulate a scenario and render it to an MP4 video (and/or PNG frames).");
-  r->add_option("world", ra->world, "Scenario file (YAML)")->required();
+  r->add_option("world", ra->world, "Scenario file (YAML), or a built-in world's name")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   r->add_option("--out", ra->out, "Video file, MP4 (H.264): a name ending in .mp4 (another extension is refused); "
                                  "default out/<scenario>/mission.mp4");
   r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
@@ -257,10 +273,13 @@ void AddRenderCommand(CLI::App& app) {
   });
 
   auto pa = std::make_shared<PlotArgs>();
-  CLI::App* p = app.add_subcommand("plot", "Draw a run's figures (PNG and SVG) from its timeseries.csv with gnuplot.");
-  p->add_option("run_dir", pa->run_dir, "Folder written by raven run (holds timeseries.csv)")->required();
+  CLI::App* p = app.add_subcommand("plot", "Draw the figures of a run (from its timeseries.csv), of a compare folder "
+                                           "(its runs side by side) or of a sweep folder (against theta_fail) with gnuplot.");
+  p->add_option("run_dir", pa->run_dir, "Folder written by raven run (timeseries.csv), raven compare (compare.csv), "
+                                        "raven sweep (sweep.json, runs.csv) or raven f16 --series")->required();
   p->add_option("--out", pa->out, "Folder for the figures (default RUN_DIR/plots)");
-  p->add_option("--world", pa->world, "Scenario for room and obstacles (default: the one in summary.json)");
+  p->add_option("--world", pa->world, "Scenario for room and obstacles (default: the one summary.json records)")
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   p->add_option("--set", pa->sets, "Scenario overrides, as for the run (repeatable)");
   p->add_flag("--no-svg", pa->no_svg, "PNG only");
   p->callback([pa]() { RunPlot(*pa); });

@@ -8,8 +8,10 @@
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 
+#include "render/plot_compare.h"
 #include "render/plot_sweep.h"
 #include "worlds/experiments/internal/sweep_figure.h"
 #include "worlds/experiments/internal/sweep_format.h"
@@ -273,6 +275,19 @@ RegionTable ComputeRegions(const SweepDefinition& d, const std::vector<SweepRow>
 
 namespace internal {
 
+// A panel's title: its loss (and --set values), from its key (the loss
+// field, then the set fields).
+static std::string PanelTitle(const SweepDefinition& d, const std::vector<std::string>& key, const std::string& own) {
+  std::string title =
+      key[0].empty() ? (own.empty() ? std::string("scenario's failure")
+                                    : "scenario's failure, " + Fmt(100 * NumOr(own, 0), "%.0f") + "% loss (lambda = " +
+                                          Fmt(1.0 - NumOr(own, 0), "%.2f") + " left)")
+                     : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") +
+                           " left)";
+  for (size_t s = 0; s < d.sets.size(); ++s) title += ", " + d.sets[s].key + " = " + key[1 + s];
+  return title;
+}
+
 std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::vector<SweepRow>& rows,
                                            const std::string& png) {
   const Cols c = internal::FindCols(RunColumns(d));
@@ -285,13 +300,9 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
     for (int s : c.sets) key.push_back(f[s]);
     if (!panel_of.count(key)) {
       render::RegionPanel p;
-      p.title = key[0].empty() ? (own.empty() ? std::string("scenario's failure")
-                                              : "scenario's failure, " + Fmt(100 * NumOr(own, 0), "%.0f") +
-                                                    "% loss (lambda = " + Fmt(1.0 - NumOr(own, 0), "%.2f") + " left)")
-                               : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + " left)";
-      for (size_t s = 0; s < d.sets.size(); ++s) p.title += ", " + d.sets[s].key + " = " + key[1 + s];
-      for (const auto& cb : d.combos) p.rings.push_back(render::RegionRing{cb.label, {}});
-      if (d.combos.empty()) p.rings.push_back(render::RegionRing{"scenario", {}});
+      p.title = PanelTitle(d, key, own);
+      for (const auto& cb : d.combos) p.rings.push_back(render::RegionRing{cb.label, {}, 0, 0, {}});
+      if (d.combos.empty()) p.rings.push_back(render::RegionRing{"scenario", {}, 0, 0, {}});
       panel_of[key] = panels.size();
       panels.push_back(p);
     }
@@ -306,11 +317,57 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
                                                                            {"other", c.other}, {"wall", c.wall},
                                                                            {"failed vehicle down", c.down}})
       if (NumOr(f[col], 0) > 0) p.rings[ring].marks.push_back({th, cls});
+    p.rings[ring].sampled.push_back(th);
     // The share printed by the ring is regions.md's "any collision".
     ++p.rings[ring].missions;
     p.rings[ring].collided += NumOr(f[c.collisions], 0) > 0;
   }
   return render::PlotRegions(panels, png);
+}
+
+std::vector<std::string> PlotSweepCurvesFigure(const SweepDefinition& d, const std::vector<SweepRow>& rows,
+                                               const std::string& title, const std::string& png) {
+  const std::vector<std::string> names = RunColumns(d);
+  const Cols c = internal::FindCols(names);
+  int departure = -1;
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == "departure_radius_m") departure = static_cast<int>(i);
+  std::vector<render::SweepCurvePanel> panels;
+  std::map<std::vector<std::string>, size_t> panel_of;
+  const std::string own = d.severity.empty() ? ScenarioLossText(d) : "";
+  for (const SweepRow& r : rows) {
+    const auto& f = r.fields;
+    std::vector<std::string> key{f[c.severity]};
+    for (int s : c.sets) key.push_back(f[s]);
+    if (!panel_of.count(key)) {
+      render::SweepCurvePanel p;
+      p.title = PanelTitle(d, key, own);
+      for (const auto& cb : d.combos) p.curves.push_back(render::SweepCurve{cb.label, {}});
+      if (d.combos.empty()) p.curves.push_back(render::SweepCurve{"scenario", {}});
+      panel_of[key] = panels.size();
+      panels.push_back(p);
+    }
+    render::SweepCurvePanel& p = panels[panel_of[key]];
+    size_t curve = 0;
+    for (size_t k = 0; k < d.combos.size(); ++k)
+      if (d.combos[k].label == f[c.combo]) curve = k;
+    render::SweepCurvePoint pt;
+    pt.theta_rad = NumOr(f[c.theta], NAN);
+    pt.ok = f[c.status] == "ok";
+    if (pt.ok) {
+      pt.d_min_m = NumOr(f[c.d_min], NAN);
+      pt.departure_m = departure >= 0 ? NumOr(f[departure], NAN) : NAN;
+      // The first class collided with, in the rings' order; else the failed vehicle down.
+      for (const auto& [cls, col] : std::vector<std::pair<std::string, int>>{{"pillar", c.pillar}, {"trailing", c.trailing},
+                                                                             {"leading", c.leading}, {"opposite", c.opposite},
+                                                                             {"other", c.other}, {"wall", c.wall}})
+        if (pt.cls.empty() && NumOr(f[col], 0) > 0) pt.cls = cls;
+      if (pt.cls.empty() && NumOr(f[c.down], 0) > 0) pt.cls = "failed vehicle down";
+    }
+    if (std::isfinite(pt.theta_rad)) p.curves[curve].points.push_back(pt);
+  }
+  if (d.theta_rad.empty()) throw std::runtime_error("the sweep has no --theta-fail axis: nothing to draw against theta_fail");
+  return render::PlotSweepCurves(panels, title, png);
 }
 
 }  // namespace internal

@@ -16,4 +16,10 @@ namespace raven::worlds::internal {
 std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::vector<SweepRow>& rows,
                                            const std::string& png);
 
+// Against theta_fail, a column per severity (and --set value), a curve per
+// combination: d_min, the departure radius and each mission's collision
+// class. Throws when the sweep has no theta_fail axis or gnuplot fails.
+std::vector<std::string> PlotSweepCurvesFigure(const SweepDefinition& d, const std::vector<SweepRow>& rows,
+                                               const std::string& title, const std::string& png);
+
 }  // namespace raven::worlds::internal
