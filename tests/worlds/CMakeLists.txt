@@ -35,7 +35,7 @@ add_dependencies(test_bench raven)
 # `raven` binary's outputs for the same scenario and seed.
 if(TARGET raven_python)
   if(RAVEN_PYTHON_HAS_PANDAS)
-    foreach(cls Run Errors Compare Sweep Readme Interrupt)
+    foreach(cls Run Errors Compare Sweep Readme Interrupt Plots)
       add_test(NAME Python.${cls}
                COMMAND ${Python3_EXECUTABLE} -m unittest -v test_python.${cls}
                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

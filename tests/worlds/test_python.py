@@ -415,16 +415,77 @@ class Readme(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="raven_py_readme_") as tmp:
             proc = start_cli("compare", world("default.yaml"), "--inner", "baseline,mrac", "--outer",
                              "baseline,adaptive", "--out", tmp, "-q")
-            example = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+            # Run where its relative paths hold (worlds/ is the source tree's), writing its figure there.
+            here = os.path.join(tmp, "example")
+            os.mkdir(here)
+            os.symlink(os.path.join(ROOT, "worlds"), os.path.join(here, "worlds"))
+            example = subprocess.run([sys.executable, "-c", code], cwd=here, capture_output=True, text=True,
                                      timeout=600)
             finish(proc)
             cli = pd.read_csv(os.path.join(tmp, "compare.csv"), keep_default_na=False, na_values={"value": [""]})
-        self.assertEqual(example.returncode, 0, example.stderr)
+            self.assertEqual(example.returncode, 0, example.stderr)
+            # The figure it saves: a PNG (its signature) of some size.
+            with open(os.path.join(here, "compare.png"), "rb") as f:
+                png = f.read()
+            self.assertEqual(png[:8], b"\x89PNG\r\n\x1a\n")
+            self.assertGreater(len(png), 50000)
         columns = ["tracking error (norm.)", "formation error (norm.)", "d_min", "departure radius",
                    "vehicle collisions", "obstacle collisions"]
         runs = list(dict.fromkeys(cli["run"]))
         expected = cli.pivot(index="run", columns="figure", values="value").loc[runs, columns].round(3).to_string()
         self.assertEqual(example.stdout.splitlines()[:len(expected.splitlines())], expected.splitlines())
+
+
+class Plots(unittest.TestCase):
+    """Run.plot(), Comparison.plot() and Sweep.plot() draw their figures with matplotlib, from the data."""
+
+    def test_a_runs_figure_has_its_trajectories_room_pillar_and_d_min(self):
+        run = raven.run(world("default.yaml"), set={"duration": 12})
+        with tempfile.TemporaryDirectory(prefix="raven_py_plot_") as tmp:
+            fig = run.plot(os.path.join(tmp, "run.png"))
+            self.assertGreater(os.path.getsize(os.path.join(tmp, "run.png")), 30000)
+        trajectories = fig.axes[0]
+        # The room's rectangle and the pillar's circle, from the summary's scenario.
+        self.assertEqual(len(trajectories.patches), 2)
+        room, pillar = trajectories.patches
+        self.assertEqual((room.get_width(), room.get_height()), (8.0, 8.0))
+        self.assertEqual((tuple(pillar.center), pillar.radius), ((0.0, 0.0), 0.15))
+        # The view holds every path with room to spare, within the room's walls.
+        lo, hi = trajectories.get_xlim()
+        for v in ("q1", "q2", "q3"):
+            self.assertLess(lo, float(np.min(run.timeseries[v + ".x"])))
+            self.assertGreater(hi, float(np.max(run.timeseries[v + ".x"])))
+        self.assertGreaterEqual(lo, -4.25)
+        d_min = [ax for ax in fig.axes if ax.get_ylabel() == "d_min [m]"]
+        self.assertEqual(len(d_min), 1)
+        ys = d_min[0].lines[0].get_ydata()
+        self.assertAlmostEqual(float(np.nanmin(ys)), run.summary["swarm"]["d_min_m"], places=9)
+
+    def test_a_comparisons_figure_has_a_panel_and_a_bar_per_run(self):
+        c = raven.compare(world("default.yaml"), inner=["baseline"], outer=["baseline", "adaptive"],
+                          set={"duration": 20})
+        self.assertEqual(sorted(c.runs), sorted(c.labels))
+        fig = c.plot()
+        titles = [ax.get_title() for ax in fig.axes]
+        for label in c.labels:
+            self.assertTrue(any(t.startswith(label + "\n") for t in titles), titles)
+        bars = [ax for ax in fig.axes if ax.get_title() == "d_min (larger: safer)"]
+        self.assertEqual(len(bars), 1)
+        heights = [p.get_height() for p in bars[0].patches]
+        self.assertEqual(heights, [c.wide().loc[label, "d_min"] for label in c.labels])
+        # The table's d_min is the summaries' to its 6 significant digits, and the failure split the runs.
+        for label in c.labels:
+            self.assertAlmostEqual(c.wide().loc[label, "d_min"], c.summaries[label]["swarm"]["d_min_m"], delta=1e-5)
+        self.assertNotEqual(heights[0], heights[1])
+
+    def test_a_sweeps_figure_has_a_curve_per_pair_and_every_mission_classed(self):
+        s = raven.sweep(world("default.yaml"), theta_fail="-3.14159:3.14159:6", combos="bi-bo,ai-ao",
+                        after_failure=3, jobs=2)
+        fig = s.plot()
+        d_min = [ax for ax in fig.axes if ax.get_ylabel() == "d_min [m]"][0]
+        self.assertEqual([line.get_label() for line in d_min.lines], ["bi-bo", "ai-ao"])
+        classes = fig.axes[2]
+        self.assertEqual(sum(len(col.get_offsets()) for col in classes.collections), len(s.rows))
 
 
 class Interrupt(unittest.TestCase):

@@ -74,6 +74,7 @@ target_link_libraries(raven_python PRIVATE raven_experiments)
 set_target_properties(raven_experiments raven_f16 raven_mission_render raven_sim raven_scenario raven_render raven_vehicles
                       raven_engine raven_formation raven_controllers PROPERTIES POSITION_INDEPENDENT_CODE ON)
 configure_file(raven/__init__.py ${CMAKE_CURRENT_BINARY_DIR}/raven/__init__.py COPYONLY)
+configure_file(raven/plots.py ${CMAKE_CURRENT_BINARY_DIR}/raven/plots.py COPYONLY)
 
 # For the tests (tests/worlds/CMakeLists.txt): the DataFrame tests need pandas.
 raven_python_imports(${Python3_EXECUTABLE} pandas has_pandas)

@@ -241,7 +241,25 @@ void BindScenario(py::module_& m) {
                                return names;
                              })
       .def_property_readonly("formation", [](const WorldSpec& w) { return w.formation.enabled; })
-      .def_property_readonly("failures", [](const WorldSpec& w) { return w.failures.size(); });
+      .def_property_readonly("failures", [](const WorldSpec& w) { return w.failures.size(); })
+      .def_property_readonly("room_size",
+                             [](const WorldSpec& w) {
+                               return std::vector<double>{w.room.size_m.x(), w.room.size_m.y(), w.room.size_m.z()};
+                             })
+      // The obstacles seen from above, as the plots draw them: a box by the
+      // circle through its corners.
+      .def_property_readonly("obstacles", [](const WorldSpec& w) {
+        py::list out;
+        for (const ObstacleSpec& o : w.obstacles) {
+          py::dict d;
+          d["type"] = o.type;
+          d["name"] = o.name;
+          d["centre"] = std::vector<double>{o.position_m.x(), o.position_m.y()};
+          d["radius"] = o.type == "box" ? 0.5 * o.size_m.head<2>().norm() : o.radius_m;
+          out.append(d);
+        }
+        return out;
+      });
 }
 
 }  // namespace

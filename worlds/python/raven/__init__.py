@@ -27,6 +27,8 @@ import numbers
 import os
 import tempfile
 
+import numpy as np
+
 from raven._raven import ScenarioError
 from raven import _raven
 
@@ -132,6 +134,13 @@ class Run:
         """False if the state watchdog stopped the run (see ``summary["fault"]``)."""
         return self.summary["status"] == "ok"
 
+    def plot(self, path=None):
+        """The run's figures with matplotlib: trajectories from above (with the room and obstacles its summary
+        records), d_min(t) for a formation, the failed vehicle's distance from its command and height.
+        Returns the Figure; ``path``: also save it there (the extension gives the format)."""
+        from raven import plots
+        return plots.plot_run(self, path)
+
     def __repr__(self):
         return (f"<raven.Run {self.summary['scenario']} seed {self.summary['seed']}: {self.summary['status']}, "
                 f"{self.array.shape[0]} rows x {self.array.shape[1]} columns>")
@@ -219,6 +228,7 @@ class Comparison:
         self.csv = result["csv"]
         self.markdown = result["markdown"]
         self.summaries = {label: json.loads(s) for label, s in zip(self.labels, result["summaries"])}
+        self.runs = {}  # label -> Run, with its time series (filled by compare())
         self._table = None
 
     @property
@@ -233,6 +243,13 @@ class Comparison:
         t = self.table
         figures = list(dict.fromkeys(t["figure"]))
         return t.pivot(index="run", columns="figure", values="value").loc[self.labels, figures]
+
+    def plot(self, path=None):
+        """The runs side by side with matplotlib, as ``raven plot`` of a compare folder draws them: each run's
+        trajectories from above, d_min(t) overlaid, the headline figures as bars. Returns the Figure;
+        ``path``: also save it there."""
+        from raven import plots
+        return plots.plot_comparison(self, path)
 
     def __repr__(self):
         return f"<raven.Comparison {self.scenario}: {', '.join(self.labels)}>"
@@ -257,9 +274,24 @@ def compare(path, inner=("baseline", "mrac", "cmrac"), outer=(), set=None, seed=
         inner = inner.split(",")
     if isinstance(outer, str):
         outer = outer.split(",") if outer else []
-    result = _raven.compare(os.fspath(path), list(inner), list(outer), _overrides(set), _seed(seed),
-                            os.fspath(out) if out is not None else "", bool(progress))
-    return Comparison(result)
+    def fly(folder):
+        c = Comparison(_raven.compare(os.fspath(path), list(inner), list(outer), _overrides(set), _seed(seed),
+                                      folder, bool(progress)))
+        # Each run's time series, for Comparison.runs and plot().
+        for label in c.labels:
+            run_dir = os.path.join(folder, label.replace("/", "-"))
+            csv = os.path.join(run_dir, "timeseries.csv")
+            if os.path.exists(csv):
+                with open(csv, encoding="utf-8") as f:
+                    columns = f.readline().strip().split(",")
+                array = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+                c.runs[label] = Run(columns, array, c.summaries[label])
+        return c
+
+    if out is not None:
+        return fly(os.fspath(out))
+    with tempfile.TemporaryDirectory(prefix="raven_compare_") as folder:
+        return fly(folder)
 
 
 class Sweep:
@@ -304,6 +336,13 @@ class Sweep:
         if self._regions is None:
             self._regions = _pandas().read_csv(io.StringIO(self.regions_csv))
         return self._regions
+
+    def plot(self, path=None):
+        """d_min, the departure radius and each mission's collision class against theta_fail with
+        matplotlib, as ``raven plot`` of a sweep folder draws them (sweep_curves.png). Returns the Figure;
+        ``path``: also save it there."""
+        from raven import plots
+        return plots.plot_sweep(self, path)
 
     def __repr__(self):
         return f"<raven.Sweep {self.total} missions ({self.ran} flown now, {self.failed} failed)>"
