@@ -6,11 +6,15 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+
+#include <nlohmann/json.hpp>
 
 #include "engine/log.h"
 #include "tests/support/run_raven.h"
@@ -362,6 +366,94 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
 
 // Issue 16, item 9: the run's closing line names the files it wrote, and
 // only those; outputs.timeseries: false writes no time series.
+// Beside timeseries.csv, timeseries.schema.json: one entry per column, in the
+// CSV's order, each with a unit and a description (and a frame where one
+// applies), the health monitor's and the formation's columns included.
+TEST(Cli, TheTimeSeriesHasItsSchemaBesideIt) {
+  const std::string out = Dir() + "/schema";
+  const Result r = RunRaven("run " + Src() + "/worlds/health_aware.yaml --set duration=1 -q --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(out + "/timeseries.schema.json"), std::string::npos) << r.out;
+  std::ifstream csv(out + "/timeseries.csv");
+  std::string header;
+  std::getline(csv, header);
+  std::vector<std::string> names;
+  std::stringstream hs(header);
+  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  const nlohmann::json j = nlohmann::json::parse(Slurp(out + "/timeseries.schema.json"));
+  ASSERT_EQ(j["columns"].size(), names.size());
+  std::map<std::string, nlohmann::json> by;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const nlohmann::json& c = j["columns"][i];
+    EXPECT_EQ(c["name"], names[i]);
+    EXPECT_FALSE(c["unit"].get<std::string>().empty()) << names[i];
+    EXPECT_FALSE(c["description"].get<std::string>().empty()) << names[i];
+    by[names[i]] = c;
+  }
+  for (const char* n : {"formation.rate", "q1.degraded", "q1.track_error", "q1.retired", "d_min"})
+    EXPECT_TRUE(by.count(n)) << n;
+  EXPECT_EQ(by["q1.vx"]["frame"], "world");
+  EXPECT_EQ(by["q1.p"]["frame"], "body");
+  EXPECT_EQ(by["q1.U4"]["unit"], "N m");
+  EXPECT_EQ(by["q1.T1"]["unit"], "N");
+  EXPECT_EQ(by["q1.track_error"]["unit"], "m");
+  EXPECT_TRUE(j["frames"].contains("world"));
+}
+
+// outputs.adaptive logs each adaptive law's theta_hat and Lambda_hat entry by
+// entry, described in the schema; logging them changes nothing of the flight
+// (the same state hash), and after a failure the estimates have moved.
+TEST(Cli, OutputsAdaptiveLogsTheLawsEstimates) {
+  // Section 5.3.1's collective loss under CMRAC, whose health estimate this world turns on.
+  const std::string w = Src() + "/worlds/ch5_altitude_regulation.yaml --set vehicles.0.controller.type=cmrac";
+  const Result plain = RunRaven("run " + w + " -q --out " + Dir() + "/adaptive0");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const Result logged = RunRaven("run " + w + " -q --set outputs.adaptive=true --out " + Dir() + "/adaptive1");
+  ASSERT_EQ(logged.code, 0) << logged.err;
+  auto hash = [](const std::string& out) {
+    const size_t at = out.find("state hash ");
+    return at == std::string::npos ? std::string() : out.substr(at + 11, 16);
+  };
+  EXPECT_FALSE(hash(plain.out).empty()) << plain.out;
+  EXPECT_EQ(hash(plain.out), hash(logged.out));
+  std::ifstream csv(Dir() + "/adaptive1/timeseries.csv");
+  std::string header, first, line, last;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  while (std::getline(csv, line)) last = line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
+    return v;
+  };
+  const std::vector<std::string> names = split(header), row0 = split(first), rowN = split(last);
+  ASSERT_EQ(names.size(), rowN.size());
+  int theta = 0, lambda = 0;
+  double moved = 0, lambda_end = 1;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i].rfind("q1.theta_hat_", 0) == 0) {
+      ++theta;
+      EXPECT_EQ(std::stod(row0[i]), 0.0) << names[i];
+      moved = std::max(moved, std::abs(std::stod(rowN[i])));
+    }
+    if (names[i].rfind("q1.Lambda_hat_", 0) == 0) {
+      ++lambda;
+      lambda_end = std::min(lambda_end, std::stod(rowN[i]));
+    }
+  }
+  EXPECT_GT(theta, 0);
+  EXPECT_EQ(lambda, 4);
+  EXPECT_GT(moved, 0.0) << "theta_hat adapted after the failure";
+  EXPECT_LT(lambda_end, 1.0) << "Lambda_hat saw the loss";
+  const std::string schema = Slurp(Dir() + "/adaptive1/timeseries.schema.json");
+  EXPECT_NE(schema.find("\"q1.theta_hat_0_0\""), std::string::npos);
+  EXPECT_NE(schema.find("\"q1.Lambda_hat_3\""), std::string::npos);
+  EXPECT_EQ(split(Slurp(Dir() + "/adaptive0/timeseries.csv").substr(0, Slurp(Dir() + "/adaptive0/timeseries.csv").find('\n'))).size() +
+                static_cast<size_t>(theta + lambda),
+            names.size());
+}
+
 TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
   const std::string p = Write("outputs.yaml", kGood);
   struct Case {

@@ -281,9 +281,10 @@ void ParseMission(const Field& mission, WorldSpec& w) {
 }
 
 void ParseOutputs(const Field& out, OutputsSpec& o) {
-  out.only_keys({"timeseries", "summary"});
+  out.only_keys({"timeseries", "summary", "adaptive"});
   o.timeseries = out["timeseries"].boolean(true);
   o.summary = out["summary"].boolean(true);
+  o.adaptive = out["adaptive"].boolean(false);
 }
 
 }  // namespace raven::worlds::scenario_internal

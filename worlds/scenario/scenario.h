@@ -127,6 +127,7 @@ struct ActuatorSpec {
 struct OutputsSpec {
   bool timeseries = true;  // write timeseries.csv
   bool summary = true;     // write summary.json
+  bool adaptive = false;   // also log every entry of each adaptive law's theta_hat and Lambda_hat
 };
 
 // Fault injection, for tests of the state watchdog (worlds/sim/watchdog.h): at

@@ -12,7 +12,7 @@ add_custom_target(raven_build_hash
   BYPRODUCTS ${RAVEN_BUILD_HASH_CPP}
   COMMENT "Recording the build's git hash")
 
-add_library(raven_sim STATIC simulation.cpp compile.cpp step.cpp control.cpp failures.cpp rotors.cpp
+add_library(raven_sim STATIC timeseries_schema.cpp simulation.cpp compile.cpp step.cpp control.cpp failures.cpp rotors.cpp
   crashes.cpp separations.cpp outputs.cpp watchdog.cpp metrics.cpp reproduce.cpp hover_noise.cpp
   ${RAVEN_BUILD_HASH_CPP})
 add_dependencies(raven_sim raven_build_hash)

@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include "worlds/sim/timeseries_schema.h"
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
@@ -73,6 +74,7 @@ RunSummary Simulation::run(const RunOptions& opts) {
     std::filesystem::remove(opts.out_dir + "/summary.json");
     std::filesystem::remove(opts.out_dir + "/timeseries.csv");
     std::filesystem::remove(opts.out_dir + "/fault.json");
+    std::filesystem::remove(opts.out_dir + "/timeseries.schema.json");
     if (spec_.outputs.timeseries)
       rec.log = std::make_unique<engine::CsvLog>(opts.out_dir + "/timeseries.csv", log_columns());
   }
@@ -82,6 +84,9 @@ RunSummary Simulation::run(const RunOptions& opts) {
   if (rec.log) {
     rec.log->close();
     s.files.push_back("timeseries.csv");
+    // Each column's unit, frame and meaning, beside the complete time series.
+    engine::WriteJsonAtomic(opts.out_dir + "/timeseries.schema.json", TimeseriesSchema(log_columns()));
+    s.files.push_back("timeseries.schema.json");
   }
   if (!opts.out_dir.empty() && spec_.outputs.summary) {
     engine::WriteJsonAtomic(opts.out_dir + "/summary.json", s.to_json());
@@ -272,6 +277,18 @@ std::vector<std::string> Simulation::log_columns() const {
       for (const char* f : {"degraded", "track_error", "retired"}) c.push_back(v->model.spec->name + "." + f);
     if (spec_.formation.enabled) c.push_back("formation.rate");
   }
+  // outputs.adaptive: each adaptive law's estimates, entry by entry
+  // (theta_hat_ROW_COL of the N x m theta_hat, Lambda_hat_I of its diagonal).
+  if (spec_.outputs.adaptive)
+    for (const auto& v : vehicles_) {
+      if (!v->model.loop) continue;
+      const control::AdaptiveState& a = v->state.loop.law;
+      const std::string n = v->model.spec->name + ".";
+      for (Eigen::Index i = 0; i < a.theta_hat.rows(); ++i)
+        for (Eigen::Index j = 0; j < a.theta_hat.cols(); ++j)
+          c.push_back(n + "theta_hat_" + std::to_string(i) + "_" + std::to_string(j));
+      for (Eigen::Index i = 0; i < a.Lambda_hat.size(); ++i) c.push_back(n + "Lambda_hat_" + std::to_string(i));
+    }
   return c;
 }
 
@@ -310,6 +327,14 @@ std::vector<double> Simulation::log_row() const {
     }
     if (spec_.formation.enabled) r.push_back(mission_rate_);
   }
+  if (spec_.outputs.adaptive)  // in log_columns()'s order
+    for (const auto& v : vehicles_) {
+      if (!v->model.loop) continue;
+      const control::AdaptiveState& a = v->state.loop.law;
+      for (Eigen::Index i = 0; i < a.theta_hat.rows(); ++i)
+        for (Eigen::Index j = 0; j < a.theta_hat.cols(); ++j) r.push_back(a.theta_hat(i, j));
+      for (Eigen::Index i = 0; i < a.Lambda_hat.size(); ++i) r.push_back(a.Lambda_hat[i]);
+    }
   return r;
 }
 
