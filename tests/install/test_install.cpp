@@ -122,6 +122,30 @@ TEST(Install, TheInstalledRavenReadsTheDataOfItsPrefix) {
   EXPECT_EQ(table, Slurp(d + "/f16_build/table_tau080.csv"));
 }
 
+// A built-in world by its name alone, from the root folder (no worlds/ there):
+// the installed raven finds it in its prefix's share/raven/worlds; a name that
+// is no built-in world stays a missing file, said as one.
+TEST(Install, TheInstalledRavenRunsABuiltInWorldByNameFromAnyFolder) {
+  const std::string d = Dir();
+  ASSERT_NO_FATAL_FAILURE(InstallInto(d + "/prefix"));
+  const std::string p = d + "/prefix";
+  auto from_root = [&](const std::string& args) {
+    return Sh("cd / && env -u RAVEN_DATA_DIR " + Q(Exe(p)) + " " + args, Dir());
+  };
+  const Result v = from_root("validate default");
+  EXPECT_EQ(v.code, 0) << v.out << v.err;
+  const Result r = from_root("run default --set duration=1 -q --out " + Q(d + "/default_run"));
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("scenario default "), std::string::npos) << r.out;
+  const std::string summary = Slurp(d + "/default_run/summary.json");
+  EXPECT_NE(summary.find(Data(p) + "/worlds/default.yaml"), std::string::npos) << "the source recorded is the installed file";
+  const Result h = from_root("run hover.yaml --set duration=1 -q --out " + Q(d + "/hover_run"));
+  EXPECT_EQ(h.code, 0) << h.out << h.err;
+  const Result bad = from_root("validate no_such_world");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("no_such_world"), std::string::npos) << bad.err;
+}
+
 TEST(Install, TheInstalledRavenNeverFallsBackOnTheSourceTree) {
   const std::string d = Dir(), p = d + "/prefix";
   ASSERT_NO_FATAL_FAILURE(InstallInto(p));

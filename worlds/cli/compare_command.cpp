@@ -246,7 +246,9 @@ void AddCompareCommand(CLI::App& app, const std::vector<std::string>& command) {
   auto a = std::make_shared<CompareArgs>();
   a->command = command;
   CLI::App* compare = app.add_subcommand("compare", "Fly a scenario once per inner loop and tabulate the figures side by side.");
-  compare->add_option("world", a->world, "Scenario file (YAML)")->required();
+  compare->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name (default, circle_pillar, ...)")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   compare->add_option("--inner", a->inner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr)")
       ->capture_default_str();
   compare->add_option("--out", a->out_dir, "Output folder (default: out/<scenario>_compare): a folder per run, "

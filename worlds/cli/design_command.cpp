@@ -115,7 +115,9 @@ void AddDesignCommand(CLI::App& app) {
   auto a = std::make_shared<DesignArgs>();
   CLI::App* design = app.add_subcommand(
       "design", "Print a vehicle's inner-loop design: LQR gains (3.10), reference-model poles (3.11), (3.23) gains.");
-  design->add_option("world", a->world, "Scenario file (YAML)")->required();
+  design->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   design->add_option("--vehicle", a->vehicle, "Vehicle index (default 0)");
   design->add_option("--set", a->sets, "Override a scenario key by dotted path (repeatable)");
   design->callback([a]() { RunDesignCommand(*a); });

@@ -40,7 +40,7 @@ struct CommandOptions {
   double dT = 0.01;
   double duration = 40.0;
   int budget = 1500;
-  std::string out = "f16_out";
+  std::string out = "out/f16";  // as every command writes under out/
   std::string tuned;
   // Readings (issue 21; defaults are BenchmarkOptions' own, see worlds/f16/RESULTS.md).
   std::string forgetting_norm = rc::ForgettingNormName(BenchmarkOptions{}.forgetting_norm);
@@ -305,7 +305,7 @@ void AddF16Command(CLI::App& app) {
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  sub->add_option("--out", opts->out, "output directory")->capture_default_str();
+  sub->add_option("--out", opts->out, "Output folder")->capture_default_str();
   sub->add_option("--tuned", opts->tuned,
                   "tuned-parameter JSON to read (default: worlds/experiments/f16/tuned/tauNNN.json in the data folder, "
                   "see raven --version)");

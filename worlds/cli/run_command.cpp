@@ -132,9 +132,11 @@ void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
   CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json. "
                                             "Exit 3 if the state watchdog finds a NaN, an infinity or a runaway "
                                             "value (diagnosis in fault.json).");
-  run->add_option("world", a->world, "Scenario file (YAML), e.g. worlds/hover.yaml, or a run's summary.json "
-                                     "to run it again exactly")->required();
-  run->add_option("--out", a->out_dir, "Output folder (default: out/<scenario name>)");
+  run->add_option("world", a->world, "Scenario file (YAML), e.g. worlds/hover.yaml, a built-in world's name "
+                                     "(default, circle_pillar, ...), or a run's summary.json to run it again exactly")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
+  run->add_option("--out", a->out_dir, "Output folder (default: out/<the scenario file's stem>)");
   CLI::Option* seed_opt = run->add_option("--seed", a->seed, "Run seed, a whole number from 0 to 2^63-1 (overrides the scenario's seed)");
   run->add_option("--set", a->sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
                                     "--set vehicles.0.mass=0.6 (repeatable)");

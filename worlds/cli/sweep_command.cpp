@@ -153,7 +153,9 @@ void AddSweepCommand(CLI::App& app) {
   CLI::App* s = app.add_subcommand(
       "sweep", "Fly a scenario over a grid of failure phases, severities, loop combinations, --set values and seeds; "
                "map where collisions happen (figs. 6-5, 6-6). Resumable; runs on all cores and under mpirun.");
-  s->add_option("world", a->world, "Scenario file (YAML) with a formation and a failure at a phase")->required();
+  s->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name, with a formation and a failure at a phase")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   s->add_option("--theta-fail", a->theta, "Failure phases [rad]: START:STOP:COUNT (COUNT points over [START, STOP)) "
                                           "or a comma list, e.g. -3.14159:3.14159:360 (default: the scenario's own "
                                           "failure phase only; the grid is printed first)");

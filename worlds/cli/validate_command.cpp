@@ -36,7 +36,9 @@ void RunValidateCommand(const ValidateArgs& a) {
 void AddValidateCommand(CLI::App& app) {
   auto a = std::make_shared<ValidateArgs>();
   CLI::App* validate = app.add_subcommand("validate", "Check a scenario file without running it.");
-  validate->add_option("world", a->world, "Scenario file (YAML)")->required();
+  validate->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name")
+      ->required()
+      ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   validate->add_option("--set", a->sets, "Override a scenario key by dotted path (repeatable)");
   validate->callback([a]() { RunValidateCommand(*a); });
 }

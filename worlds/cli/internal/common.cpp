@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/log.h"
+#include "worlds/experiments/data_paths.h"
 #include "worlds/sim/simulation.h"
 #include "worlds/sim/watchdog.h"
 
@@ -54,6 +55,19 @@ void ParseSize(const std::string& text, const std::string& option, int* width, i
          2);
   *width = std::stoi(m[1]);
   *height = std::stoi(m[2]);
+}
+
+std::string ResolveWorld(const std::string& arg) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (arg.empty() || fs::exists(arg, ec) || arg.find('/') != std::string::npos) return arg;
+  try {
+    const fs::path dir = BuiltinWorldsDir();
+    for (const fs::path& p : {dir / arg, dir / (arg + ".yaml")})
+      if (fs::is_regular_file(p, ec)) return p.string();
+  } catch (const std::exception&) {  // no data folder: the name stays a (missing) file
+  }
+  return arg;
 }
 
 std::string DefaultOutDir(const std::string& world) {
@@ -123,6 +137,29 @@ void PrintSummary(const RunSummary& s, const std::string& out_dir) {
     std::printf("%-10s %8s %10s %s %s %s  %s\n", v.name.c_str(), v.crashed ? "yes" : "no", down,
                 Figure(v.max_position_error_m, 10).c_str(), Figure(v.rms_position_error_m, 10).c_str(),
                 Figure(v.min_separation_m, 12).c_str(), measured ? v.nearest_object.c_str() : "-");
+  }
+  // The swarm's figures (tables 6.1-6.4, fig. 6-10), as summary.json's "swarm" holds them.
+  if (s.swarm.enabled) {
+    const SwarmMetrics& m = s.swarm;
+    std::printf("swarm: tracking error %.4g m s^0.5, formation error %.4g rad s^0.5", m.tracking_error, m.formation_error);
+    if (std::isfinite(m.d_min_m))
+      std::printf(", d_min %.3f m at t = %.2f s", m.d_min_m, m.d_min_time_s);
+    else
+      std::printf(", d_min -");
+    std::printf("\n");
+    if (m.failed_vehicle >= 0 && m.failed_vehicle < static_cast<int>(s.vehicles.size())) {
+      const std::string& fv = s.vehicles[m.failed_vehicle].name;
+      if (std::isfinite(m.departure_radius_m))
+        std::printf("swarm: departure radius of %s %.3f m (failure at t = %.2f s)\n", fv.c_str(), m.departure_radius_m,
+                    m.failure_time_s);
+      else
+        std::printf("swarm: departure radius of %s - (%s)\n", fv.c_str(), m.departure_absent_reason.c_str());
+    }
+    std::string classes;
+    for (const auto& [cls, n] : m.collisions) classes += (classes.empty() ? "" : ", ") + cls + " " + std::to_string(n);
+    std::printf("swarm: collisions %d vehicle-vehicle, %d with obstacles%s%s%s; %d left the room\n", m.vehicle_collisions,
+                m.obstacle_collisions, classes.empty() ? "" : " (", classes.c_str(), classes.empty() ? "" : ")",
+                m.vehicles_left_room);
   }
   for (const auto& e : s.events)
     std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());

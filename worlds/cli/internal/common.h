@@ -46,6 +46,13 @@ void CheckVideoName(const std::string& path, const std::string& option);
 // ("1280x720x", "-2x4", a number too long for an int) fails with exit 2.
 void ParseSize(const std::string& text, const std::string& option, int* width, int* height);
 
+// A world argument as a path: `arg` itself when that file exists or it names
+// a folder; else, when it is a bare name (no '/'), the built-in world of that
+// name (NAME or NAME.yaml in the data folder's worlds/, an installed raven's
+// included), so `raven run default` works from any folder; else `arg`
+// unchanged (its loader then says it is missing).
+std::string ResolveWorld(const std::string& arg);
+
 // out/<the scenario file's stem>, or out/run when it has none.
 std::string DefaultOutDir(const std::string& world);
 
