@@ -454,6 +454,27 @@ TEST(Cli, OutputsAdaptiveLogsTheLawsEstimates) {
             names.size());
 }
 
+// `raven run` of a formation world prints the swarm's figures, those of
+// summary.json's "swarm"; a world without a formation prints none.
+TEST(Cli, RunPrintsTheSwarmsFigures) {
+  const std::string out = Dir() + "/swarm";
+  const Result r = RunRaven("run " + Src() + "/worlds/default.yaml --set duration=20 -q --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json sw = nlohmann::json::parse(Slurp(out + "/summary.json"))["swarm"];
+  char line[160];
+  std::snprintf(line, sizeof line, "swarm: tracking error %.4g m s^0.5, formation error %.4g rad s^0.5, d_min %.3f m",
+                sw["tracking_error"].get<double>(), sw["formation_error"].get<double>(), sw["d_min_m"].get<double>());
+  EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
+  std::snprintf(line, sizeof line, "swarm: departure radius of q1 %.3f m", sw["departure_radius_m"].get<double>());
+  EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
+  std::snprintf(line, sizeof line, "swarm: collisions %d vehicle-vehicle, %d with obstacles",
+                sw["vehicle_collisions"].get<int>(), sw["obstacle_collisions"].get<int>());
+  EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
+  const Result single = RunRaven("run " + Write("single.yaml", kGood) + " -q --out " + Dir() + "/single");
+  ASSERT_EQ(single.code, 0) << single.err;
+  EXPECT_EQ(single.out.find("swarm:"), std::string::npos) << single.out;
+}
+
 TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
   const std::string p = Write("outputs.yaml", kGood);
   struct Case {
