@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -138,6 +142,85 @@ TEST(CliUsage, TheBuildTreeReadsTheSourceTreesData) {
       << e.out;
   ExpectOneLineError(RunIn("f16 --delay 0.08 --out " + Dir() + "/f16_bad", Dir(), "RAVEN_DATA_DIR='" + Dir() + "'"),
                      "raven f16: error: RAVEN_DATA_DIR=", "is not a Raven data folder");
+}
+
+// The command tables and `--help` agree. The reference's (docs/REFERENCE.md):
+// every option a row names is one its command takes, and every option of
+// the mission commands (run, validate, compare, sweep, design, render, plot)
+// is named in its row, an option counted once whichever of its names (-q,
+// --quiet) the row gives; the analysis commands' rows name their main
+// options and point to their documents for the rest. The README's short
+// table lists every command `raven --help` lists, and no other.
+TEST(CliUsage, TheCommandTablesMatchTheHelp) {
+  const Result top = RunRaven("--help");
+  ASSERT_EQ(top.code, 0) << top.err;
+  std::set<std::string> commands;
+  {
+    std::istringstream lines(top.out.substr(top.out.find("Subcommands:")));
+    const std::regex sub(R"(^  ([a-z0-9]+)\s)");
+    for (std::string l; std::getline(lines, l);) {
+      std::smatch m;
+      if (std::regex_search(l, m, sub)) commands.insert(m[1]);
+    }
+  }
+  ASSERT_GE(commands.size(), 12u) << top.out;
+  {
+    const std::string readme = Slurp(Src() + "/README.md");
+    const size_t at = readme.find("## The `raven` command");
+    ASSERT_NE(at, std::string::npos);
+    std::istringstream lines(readme.substr(at, readme.find("\n## ", at + 1) - at));
+    std::set<std::string> listed;
+    const std::regex row(R"(^\| `raven ([a-z0-9]+)`)");
+    for (std::string l; std::getline(lines, l);) {
+      std::smatch m;
+      if (std::regex_search(l, m, row)) listed.insert(m[1]);
+    }
+    EXPECT_EQ(listed, commands);
+  }
+  const std::string readme = Slurp(Src() + "/docs/REFERENCE.md");
+  const size_t at = readme.find("## The `raven` command");
+  ASSERT_NE(at, std::string::npos);
+  const size_t end = readme.find("\n\n", readme.find("| command |", at) + 1);
+  std::istringstream table(readme.substr(at, end - at));
+  const std::regex cmd_re(R"(^\| `raven ([a-z0-9]+))"), opt_re(R"((^|[^\w-])(--[a-z][a-z0-9-]*|-[a-zA-Z])\b)");
+  std::map<std::string, std::set<std::string>> doc;
+  for (std::string line; std::getline(table, line);) {
+    std::smatch m;
+    if (!std::regex_search(line, m, cmd_re)) continue;
+    const std::string cell = line.substr(0, line.find("` |"));
+    std::set<std::string>& opts = doc[m[1]];
+    for (auto it = std::sregex_iterator(cell.begin(), cell.end(), opt_re); it != std::sregex_iterator(); ++it)
+      opts.insert((*it)[2]);
+  }
+  for (const std::string& c : commands) EXPECT_TRUE(doc.count(c)) << "no row for raven " << c;
+  const std::set<std::string> mission = {"run", "validate", "compare", "sweep", "design", "render", "plot"};
+  for (const auto& [cmd, opts] : doc) {
+    SCOPED_TRACE(cmd);
+    const Result h = RunRaven(cmd + " --help");
+    ASSERT_EQ(h.code, 0) << h.err;
+    // Each option line of the help: "  -q,--quiet   ...", "  --out TEXT  ...".
+    std::vector<std::set<std::string>> groups;
+    std::set<std::string> known;
+    std::istringstream lines(h.out);
+    for (std::string l; std::getline(lines, l);) {
+      std::smatch m;
+      if (!std::regex_search(l, m, std::regex(R"(^  (-[-a-zA-Z0-9,]+))"))) continue;
+      std::set<std::string> g;
+      std::stringstream names(m[1].str());
+      for (std::string n; std::getline(names, n, ',');)
+        if (!n.empty() && n != "-h" && n != "--help") g.insert(n);
+      if (g.empty()) continue;
+      known.insert(g.begin(), g.end());
+      groups.push_back(g);
+    }
+    for (const std::string& o : opts) EXPECT_TRUE(known.count(o)) << "the README names " << o << ", which raven " << cmd << " does not take";
+    if (!mission.count(cmd)) continue;
+    for (const auto& g : groups) {
+      bool named = false;
+      for (const std::string& n : g) named = named || opts.count(n);
+      EXPECT_TRUE(named) << "raven " << cmd << " takes " << *g.rbegin() << ", which its README row does not name";
+    }
+  }
 }
 
 }  // namespace

@@ -233,7 +233,7 @@ void CheckCameraTarget(const Field& camera, const WorldSpec& w) {
 
 // A vehicle by name or by index from 0. A name starts with a letter
 // (BadName), so a number ("1" quoted or not) is always an index: no name
-// can be taken for one (README, "A vehicle is referred to").
+// can be taken for one (docs/REFERENCE.md, "A vehicle is referred to").
 int FindVehicle(const Field& f, const WorldSpec& w) {
   int index = -1;
   const std::string vname = f.string("0");
