@@ -1,5 +1,6 @@
 raven_add_test(test_scenario test_scenario.cpp raven_experiments)
 raven_add_test(test_simulation test_simulation.cpp raven_experiments)
+raven_add_test(test_env test_env.cpp raven_experiments)
 raven_add_test(test_cli test_cli.cpp raven_experiments)
 add_dependencies(test_cli raven)
 # The command line of issue 18: suggestions, output names, raven f16 alone, where data is read from.
@@ -35,7 +36,7 @@ add_dependencies(test_bench raven)
 # `raven` binary's outputs for the same scenario and seed.
 if(TARGET raven_python)
   if(RAVEN_PYTHON_HAS_PANDAS)
-    foreach(cls Run Errors Compare Sweep Readme Interrupt)
+    foreach(cls Run Errors Compare Sweep Readme Interrupt Env OwnController)
       add_test(NAME Python.${cls}
                COMMAND ${Python3_EXECUTABLE} -m unittest -v test_python.${cls}
                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

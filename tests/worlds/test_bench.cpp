@@ -55,7 +55,7 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
     EXPECT_TRUE(f["load1"].is_number()) << name;
     EXPECT_FALSE(f["unit"].get<std::string>().empty()) << name;
   }
-  for (const char* s : {"physics", "mission", "ratio", "parts", "setup", "laws", "sweep", "memory", "peers"})
+  for (const char* s : {"physics", "mission", "ratio", "parts", "setup", "laws", "sweep", "memory", "peers", "env"})
     EXPECT_TRUE(sections.count(s)) << s;
   // The full run's child-process sections are not in a --quick run unless named.
   EXPECT_FALSE(sections.count("sweep2880"));

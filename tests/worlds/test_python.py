@@ -455,3 +455,238 @@ class Interrupt(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+def baseline_controller(env):
+    """Raven's baseline re-implemented from its design as read through the API (K_x, the predictor's
+    matrices, the trim), flown at collective_and_torques: a closure obs -> U."""
+    d, s0 = env.design(0), env.loop_state(0)
+    K, Phi_p, G_u, G_r = d["K_x"], d["Phi_p"], d["G_u"], d["G_r"]
+    Phi, Gam, Gam_r = d["Phi"], d["Gam"], d["Gam_r"]
+    p, n_w, dT = d["p"], d["n_w"], d["dT"]
+    mg, c = d["mass_kg"] * d["g_mps2"], d["drag_torque_ratio_m"]
+    st = {"int_xy": s0["int_xy_W"].copy(), "int_zpsi": s0["x"][14:16].copy(), "w": s0["w_hat"].copy(),
+          "u_buf": s0["u_buf"].copy(), "k": int(s0["k"]), "trim": np.zeros(2), "sum": np.zeros(2), "n": 0,
+          "t": 0.0}
+
+    def control(o):
+        t = st["t"]
+        st["t"] = t + dT
+        pos, vel, rpy, w_B, cmd, cmd_v = o[0:3], o[3:6], o[6:9], o[9:12], o[12:16], o[16:18]
+        calibrating = d["calibration_s"] > 0 and t < d["calibration_s"] - 1e-9
+        if calibrating:
+            st["sum"] += rpy[:2]
+            st["n"] += 1
+        elif d["calibration_s"] > 0 and st["n"] > 0:
+            st["trim"], st["n"] = st["sum"] / st["n"], 0
+        cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
+        RT = np.array([[cy, sy], [-sy, cy]])
+        e_W = pos[:2] - cmd[:2]
+        e_h = RT @ e_W
+        v_h = RT @ (vel[:2] - cmd_v if d["command_velocity"] else vel[:2])
+        psi = cmd[3] + math.remainder(rpy[2] - cmd[3], 2 * math.pi)
+        r = np.array([0.0, 0.0, cmd[2], cmd[3]])
+        st["int_xy"] = st["int_xy"] + dT * e_W
+        st["int_zpsi"] = st["int_zpsi"] + dT * np.array([pos[2] - cmd[2], psi - cmd[3]])
+        x = np.array([e_h[0], v_h[0], e_h[1], v_h[1], pos[2], vel[2], rpy[0] - st["trim"][0], w_B[0],
+                      rpy[1] - st["trim"][1], w_B[1], psi, w_B[2], *(RT @ st["int_xy"]), *st["int_zpsi"]])
+        z = np.concatenate([x, st["w"]]) if n_w else x
+        if not d["predictive"]:
+            return np.array([mg, 0.0, 0.0, 0.0]) + np.array([1.0, 1.0, 1.0, c]) * (K @ z)
+        k, P = st["k"], p + 1
+        x_law = Phi_p @ z + G_r @ r
+        for i in range(p):
+            x_law = x_law + G_u[:, 4 * i:4 * i + 4] @ st["u_buf"][:, (k - p + i + P) % P]
+        u = K @ x_law
+        U = np.array([mg + u[0], u[1], u[2], c * u[3]])
+        st["u_buf"][:, k % P] = [U[0] - mg, U[1], U[2], U[3] / c]
+        if n_w:
+            u_now = st["u_buf"][:, (k + 1) % P]
+            st["w"] = Phi[-n_w:] @ z + Gam[-n_w:] @ u_now + Gam_r[-n_w:] @ r
+        st["k"] = k + 1
+        return U
+
+    return control
+
+
+def flight(env, act, steps=None):
+    """Steps an env to its end (or `steps`) with act(obs) -> action; the true positions and angles, per step."""
+    obs, info = env.reset()
+    rows = [info["true"][:, :9].copy()]
+    n = 0
+    while steps is None or n < steps:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        rows.append(info["true"][:, :9].copy())
+        n += 1
+        if terminated or truncated:
+            break
+    return np.array(rows), info
+
+
+class Env(unittest.TestCase):
+    """raven.Env, raven.VecEnv, env.fail and Python controllers flown by fly and compare."""
+
+    def test_builtin_env_flies_the_run(self):
+        # Stepping an Env whose vehicles fly their own laws is the run: the same final state hash.
+        env = raven.Env(world("ch3_hover_failure.yaml"), level="builtin", set={"duration": 6})
+        _, info = flight(env, lambda obs: [])
+        self.assertEqual(env.state_hash, raven.run(world("ch3_hover_failure.yaml"), set={"duration": 6}).state_hash)
+        self.assertAlmostEqual(info["t"], 6.0, places=9)
+
+    def test_baseline_reimplemented_reproduces_the_builtin_trajectory(self):
+        # Delay (40 ms), noise, calibration and a rotor failure at 4 s: the law outside Raven, from its
+        # design, flies the built-in baseline's trajectory.
+        path = world("ch3_hover_failure.yaml")
+        builtin, _ = flight(raven.Env(path, level="builtin"), lambda obs: [])
+        env = raven.Env(path, level="collective_and_torques")
+        law = [None]
+
+        def act(obs):
+            if law[0] is None:
+                law[0] = baseline_controller(env)
+            return [law[0](obs[0])]
+
+        env.reset()
+        ours, _ = flight(env, act)
+        self.assertEqual(ours.shape, builtin.shape)
+        err_p = np.abs(ours[:, 0, 0:3] - builtin[:, 0, 0:3]).max()
+        err_a = np.abs(ours[:, 0, 6:9] - builtin[:, 0, 6:9]).max()
+        print(f"\nbaseline outside Raven vs built in, {ours.shape[0]} steps: max |dp| {err_p:.3g} m, "
+              f"max |d angle| {err_a:.3g} rad", file=sys.stderr)
+        self.assertLessEqual(err_p, 1e-6)
+        self.assertLessEqual(err_a, 1e-6)
+        # Not a trivial flight: the failure moved the vehicle.
+        self.assertGreater(np.abs(builtin[:, 0, 6:8]).max(), 0.05)
+
+    def test_fail_while_flying_equals_the_scenario_failure(self):
+        text = read_text(world("ch3_hover_failure.yaml"))
+        without = text[:text.index("\nfailures:")] + "\n"
+        scenario = raven.loads(text, source="ch3", set={"duration": 6})
+        env = raven.Env(raven.loads(without, source="ch3_no_failure", set={"duration": 6}), level="builtin")
+        env.reset()
+        while env.time < 4.0 - 1e-9:
+            env.step([])
+        env.fail("q1", 1, 0.55)
+        while not env.step([])[3]:
+            pass
+        self.assertEqual(env.state_hash, scenario.run().state_hash)
+        self.assertNotEqual(env.state_hash, raven.loads(without, source="x", set={"duration": 6}).run().state_hash)
+        self.assertIn("failure", [e[2] for e in env.events])
+
+    def test_vecenv_copies_are_serial_envs_on_1_and_2_threads(self):
+        settings = {"duration": 0.3, "noise.position": 0.002, "noise.attitude": 0.003}
+        n, seed, steps = 3, 5, 45  # past the duration (30 steps): every copy resets once
+
+        def act(obs):  # rotor thrusts from the measured height, the same law for every copy
+            z, vz = obs[..., 2], obs[..., 5]
+            t = 0.5 * 9.81 / 4 + 0.5 * (2.0 * (1.0 - z) - 1.0 * vz) / 4
+            return np.repeat(t[..., None], 4, axis=-1)
+
+        serial = []
+        for k in range(n):
+            env = raven.Env(world("hover.yaml"), level="rotor_thrusts", set=settings)
+            obs, _ = env.reset(seed=seed + k)
+            rows = [obs]
+            for _ in range(steps):
+                obs, _, term, trunc, _ = env.step(act(obs))
+                if term or trunc:
+                    obs, _ = env.reset(seed=seed + k + n)
+                rows.append(obs)
+            serial.append(np.array(rows))
+        self.assertFalse(np.array_equal(serial[0], serial[1]))  # the seeds matter
+        for threads in (1, 2):
+            vec = raven.VecEnv(world("hover.yaml"), n, level="rotor_thrusts", set=settings, seed=seed,
+                               threads=threads)
+            obs, _ = vec.reset()
+            rows = [obs]
+            ended = 0
+            for _ in range(steps):
+                obs, _, term, trunc, info = vec.step(act(obs))
+                ended += int(trunc.sum() + term.sum())
+                rows.append(obs)
+            got = np.array(rows)
+            self.assertEqual(ended, n)
+            for k in range(n):
+                np.testing.assert_array_equal(got[:, k], serial[k], err_msg=f"copy {k}, {threads} threads")
+
+    def test_a_python_law_is_a_row_of_compare(self):
+        def hold(o):  # the collective that hovers, and nothing else
+            return [0.5 * 9.81, 0.0, 0.0, 0.0]
+
+        c = raven.compare(world("hover.yaml"), inner=["baseline", hold], set={"duration": 1})
+        self.assertEqual(c.labels, ["baseline", "hold"])
+        self.assertEqual(set(c.table[c.table["run"] == "hold"]["inner"]), {"hold"})
+        self.assertTrue(c.summaries["hold"]["status"] == "ok")
+        run = raven.fly(world("hover.yaml"), hold, set={"duration": 1})
+        self.assertEqual(run.state_hash, c.summaries["hold"]["state_hash"])
+
+    def test_bad_input_is_a_clear_error(self):
+        env = raven.Env(world("hover.yaml"), level="rotor_thrusts", set={"duration": 1})
+        env.reset()
+        for bad, err, words in (([1.0, 2.0, 3.0], ValueError, "expected 4 numbers"),
+                                (np.zeros((2, 4)), ValueError, "expected"),
+                                ([1.0, float("nan"), 1.0, 1.0], ValueError, "NaN"),
+                                ([1.0, 1.0, float("inf"), 1.0], ValueError, "Inf"),
+                                ("abcd", TypeError, "array of numbers"),
+                                (None, TypeError, "array of numbers"),
+                                ([[1, 2], [3]], (TypeError, ValueError), "")):
+            with self.assertRaises(err, msg=repr(bad)) as cm:
+                env.step(bad)
+            self.assertIn(words, str(cm.exception))
+        env.step([1.2, 1.2, 1.2, 1.2])  # still flying after the refusals
+        for args, words in ((("q9", 1, 0.5), "no vehicle named"), ((3, 1, 0.5), "does not exist"),
+                            ((0, 5, 0.5), "rotor 5 does not exist"), ((0, 0, 0.5), "rotor 0"),
+                            ((0, 1, 0.0), "(0, 1]"), ((0, 1, float("nan")), "(0, 1]")):
+            with self.assertRaises(ValueError) as cm:
+                env.fail(*args)
+            self.assertIn(words, str(cm.exception))
+        with self.assertRaises(ValueError):
+            raven.Env(world("hover.yaml"), level="thrust")
+        with self.assertRaises(ValueError):
+            raven.Env(world("hover.yaml"), vehicles=["q7"])
+
+        def raises(o):
+            raise ZeroDivisionError("my law's bug")
+
+        for law, words in ((raises, "ZeroDivisionError: my law's bug"), (lambda o: None, "returned NoneType"),
+                           (lambda o: "abcd", "returned str"), (lambda o: [1.0, 2.0], "returned 2 numbers"),
+                           (lambda o: [float("nan")] * 4, "non-finite")):
+            with self.assertRaises(raven.ControllerError) as cm:
+                raven.fly(world("hover.yaml"), law, set={"duration": 0.1})
+            self.assertIn(words, str(cm.exception))
+            self.assertIn("vehicle q1 at t = 0 s", str(cm.exception))
+        with self.assertRaises(raven.ControllerError):
+            raven.compare(world("hover.yaml"), inner=["baseline", raises], set={"duration": 0.1})
+        ended = raven.Env(world("hover.yaml"), level="builtin", set={"duration": 0.02})
+        ended.reset()
+        ended.step([])
+        ended.step([])
+        with self.assertRaises(RuntimeError) as cm:
+            ended.step([])
+        self.assertIn("call reset()", str(cm.exception))
+
+
+class OwnController(unittest.TestCase):
+    """The README's "Your own controller": a PD law of about 20 lines hovers and flies the circle mission."""
+
+    def test_the_readme_law_hovers_and_flies_the_circle(self):
+        readme = read_text(os.path.join(ROOT, "README.md"))
+        section = readme[readme.index("\n## Your own controller\n"):]
+        code = section[section.index("```python\n") + len("```python\n"):]
+        code = code[:code.index("```")]
+        self.assertLessEqual(len(code.strip().splitlines()), 30)
+        example = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                                 timeout=900)
+        self.assertEqual(example.returncode, 0, example.stderr)
+        out = example.stdout
+        print(out, file=sys.stderr)
+        # The example prints per world its end: "WORLD: t = T s, worst error E m, ended: REASON".
+        ends = dict(re.findall(r"^(\w+): t = ([\d.]+) s", out, re.M))
+        errors = dict(re.findall(r"^(\w+): .*worst error ([\d.]+) m", out, re.M))
+        self.assertEqual(set(ends), {"hover", "circle_pillar_flight"})
+        self.assertAlmostEqual(float(ends["hover"]), 10.0, places=6)          # flown to its end, nothing fell
+        self.assertAlmostEqual(float(ends["circle_pillar_flight"]), 30.0, places=6)
+        self.assertLess(float(errors["hover"]), 0.05)
+        self.assertLess(float(errors["circle_pillar_flight"]), 0.5)
+        self.assertRegex(out, r"(?m)^baseline\s+1\.000\s")  # the comparison, normalised by the baseline
+        self.assertRegex(out, r"(?m)^pd\s+\d+\.\d+\s")  # and the law's row

@@ -22,7 +22,7 @@ void AddBenchCommand(CLI::App& app) {
   s->add_option("--out", a->out, "Also write every figure (median, min, max, samples, load) to this JSON file "
                                 "(a name ending in .json; another extension is refused)");
   s->add_option("--only", a->only, "Comma list of sections: physics, mission, parts, setup, laws, dynamics, sweep, memory, render, "
-                                "peers, sweep2880 (the 2880-mission sweep, minutes), plot");
+                                "peers, env (Env and VecEnv), sweep2880 (the 2880-mission sweep, minutes), plot");
   s->add_option("--reps", a->reps, "Measured repetitions per figure after the warm-up (default 3)");
   s->add_option("--worlds", a->worlds,
                 "Folder with circle_pillar.yaml, hover.yaml and default.yaml (default: worlds/ of the data folder, raven --version)");

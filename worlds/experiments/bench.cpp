@@ -30,6 +30,7 @@
 #include "vehicles/quadrotor_params.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/simulation.h"
+#include "worlds/sim/env.h"
 #include "worlds/experiments/sweep.h"
 #include "render/video.h"
 #include "worlds/mission_render/mission_renderer.h"
@@ -499,6 +500,68 @@ void RunPeers(Bench& b) {
         b.repeat([&] { return PhysicsStepsPerSecond(4, steps, false); }), {{"N", 4}, {"steps", steps}});
 }
 
+// -------------------------------------------------- your own controller
+
+// Env and VecEnv (worlds/sim/env.h): n copies of hover.yaml at a 1 kHz
+// controller rate, flown at rotor_thrusts by an altitude hold computed here
+// (in C++: the Python-driven figure is worlds/tools/env_bench.py's), in
+// vehicle-steps per second on all cores; and what one Env::step costs over
+// the native Simulation::step of the same vehicle flying its own law.
+void RunEnv(Bench& b) {
+  const std::vector<std::string> at1k = {"rates.controller=1000", "rates.sensor=1000", "duration=3600"};
+  const WorldSpec spec = ParseScenario(b.read_world("hover.yaml"), "bench:env", at1k);
+  const long long steps = b.quick ? 500 : 5000;
+  auto hold = [](const double* o, double* a, size_t n) {
+    for (size_t k = 0; k < n; ++k) {
+      const double z = o[kObservationSize * k + 2], vz = o[kObservationSize * k + 5];
+      const double t = 0.5 * 9.81 / 4 + 0.5 * (2.0 * (1.0 - z) - vz) / 4;
+      for (int j = 0; j < 4; ++j) a[4 * k + j] = t;
+    }
+  };
+  EnvOptions eo;
+  eo.level = ActionLevel::kRotorThrusts;
+  for (int threads : {1, Cores()}) {
+    const int n = 64;
+    VecEnv vec(spec, n, eo, 1, threads);
+    std::vector<double> obs(n * vec.observation_size()), act(n * vec.action_size());
+    std::vector<uint8_t> te(n), tr(n);
+    vec.reset(1, obs.data());
+    b.add("env", "VecEnv, 64 x hover at 1 kHz, rotor_thrusts, " + std::to_string(vec.threads()) + " thread(s)",
+          "veh-steps/s", b.repeat([&] {
+            const auto t0 = Clock::now();
+            for (long long s = 0; s < steps; ++s) {
+              hold(obs.data(), act.data(), n);
+              vec.step(act.data(), act.size(), obs.data(), te.data(), tr.data());
+            }
+            return n * steps / Seconds(t0);
+          }),
+          {{"copies", n}, {"threads", vec.threads()}, {"steps", steps}});
+  }
+  // Env::step against Simulation::step: hover_pd flies both (the Env at
+  // builtin, so that only the stepping differs), one physics step each.
+  const long long k = b.quick ? 2000 : 20000;
+  std::vector<double> over;
+  b.repeat([&] {
+    Simulation sim(spec);
+    auto t0 = Clock::now();
+    for (long long s = 0; s < k; ++s) sim.step();
+    const double native = Seconds(t0) / k;
+    EnvOptions builtin;
+    builtin.level = ActionLevel::kBuiltin;
+    Env env(spec, builtin);
+    std::vector<double> o(env.observation_size());
+    t0 = Clock::now();
+    for (long long s = 0; s < k; ++s) {
+      env.step(nullptr, 0);
+      env.observation(o.data());
+    }
+    over.push_back(1e6 * (Seconds(t0) / k - native));
+    return 0.0;
+  });
+  over.erase(over.begin());
+  b.add("env", "Env::step + observation over Simulation::step, 1 vehicle", "us/step", over, {{"steps", k}});
+}
+
 // ------------------------------------------------ a sweep mission's setup
 
 // The thesis's two sweeps as one grid (issue 17's table): circle_pillar.yaml,
@@ -740,7 +803,7 @@ void RunPlot(Bench& b) {
 }
 
 const std::vector<std::string> kSections = {"physics", "mission", "parts", "setup", "laws", "dynamics", "sweep",
-                                            "memory", "render", "peers", "sweep2880", "plot"};
+                                            "memory", "render", "peers", "env", "sweep2880", "plot"};
 // The sections a run without --only leaves out under --quick (minutes of work, or child processes).
 const std::vector<std::string> kFullOnly = {"sweep2880", "plot"};
 
@@ -752,7 +815,7 @@ std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
     for (std::string s; std::getline(ss, s, ',');) {
       if (std::find(kSections.begin(), kSections.end(), s) == kSections.end())
         Fail("--only: unknown section '" + s +
-                 "' (physics, mission, parts, setup, laws, dynamics, sweep, memory, render, peers, sweep2880, plot)",
+                 "' (physics, mission, parts, setup, laws, dynamics, sweep, memory, render, peers, env, sweep2880, plot)",
              2);
       only.push_back(s);
     }
@@ -819,6 +882,7 @@ json RunSections(Bench& b, const std::vector<std::string>& only) {
   section("memory", [&] { RunMemory(b); });
   section("render", [&] { RunRender(b); });
   section("peers", [&] { RunPeers(b); });
+  section("env", [&] { RunEnv(b); });
   section("plot", [&] { RunPlot(b); });
   section("sweep2880", [&] { RunSweep2880(b); });
   return section_s;

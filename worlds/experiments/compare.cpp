@@ -104,7 +104,8 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
       std::vector<std::string> sets = opts.sets;
       // A formation world lists one prototype vehicle or one per slot.
       for (int i = 0; i < probe.listed_vehicles; ++i)
-        sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
+        sets.push_back("vehicles." + std::to_string(i) +
+                       ".controller.type=" + (opts.controllers.count(law) ? std::string("baseline") : law));
       if (!outer.empty()) {
         if (!probe.formation.enabled) throw ScenarioError(world + ": error: --outer needs a scenario with a formation");
         sets.push_back(std::string("formation.adaptive=") + (outer == "adaptive" ? "true" : "false"));
@@ -125,6 +126,10 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
   for (size_t k = 0; k < specs.size(); ++k) {
     if (opts.progress) std::fprintf(stderr, "compare: flying %s with %s\n", r.scenario.c_str(), r.labels[k].c_str());
     Simulation sim(specs[k]);
+    const std::string law = r.labels[k].substr(0, r.labels[k].find('/'));
+    const auto user = opts.controllers.find(law);
+    if (user != opts.controllers.end())
+      for (int i = 0; i < sim.num_vehicles(); ++i) sim.set_controller(i, user->second.level, user->second.make(i));
     RunOptions ro;
     ro.progress = opts.progress;
     if (opts.make_observer) ro.observer = opts.make_observer(k, specs[k], r.labels[k]);
@@ -136,6 +141,7 @@ CompareResult RunCompare(const std::string& world, const CompareOptions& opts) {
       ro.out_dir = opts.out_dir + "/" + sub;
     }
     r.runs.push_back(sim.run(ro));
+    if (user != opts.controllers.end()) r.runs.back().inner_loop = law;  // not the baseline it was compiled with
   }
   if (!opts.out_dir.empty()) {
     engine::WriteTextAtomic(opts.out_dir + "/compare.md", CompareMarkdown(r));

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,15 @@ struct CompareOptions {
   // Optional: an observer per run (e.g. a renderer), made before the run starts.
   std::function<std::function<void(const Simulation&)>(size_t run, const WorldSpec& spec, const std::string& label)>
       make_observer;
+  // Controllers of the user's, by the name they take in `inner`: such a run
+  // flies every vehicle with the controller `make(vehicle)` returns, at
+  // `level` (Simulation::set_controller). The scenario's vehicles are
+  // compiled with the baseline law (what kPosition's setpoints fly).
+  struct UserController {
+    ActionLevel level = ActionLevel::kCollectiveAndTorques;
+    std::function<ControllerFn(int vehicle)> make;
+  };
+  std::map<std::string, UserController> controllers;
 };
 
 struct CompareResult {

@@ -31,7 +31,9 @@
 #include "worlds/experiments/compare.h"
 #include "worlds/experiments/sweep.h"
 #include "worlds/scenario/scenario.h"
+#include "worlds/sim/env.h"
 #include "worlds/sim/simulation.h"
+#include "vehicles/inner_loop.h"
 
 namespace py = pybind11;
 
@@ -141,10 +143,27 @@ struct CompareOutput {
   std::vector<std::string> summaries_json;
 };
 
+// A user's controller in a comparison: its name (its row's label), level
+// and one callable per vehicle (kept alive by the Python caller).
+using UserLaws = std::vector<std::tuple<std::string, std::string, std::vector<py::object>>>;
+ControllerFn PythonController(PyObject* fn, std::string name);
+
 CompareOutput Compare(const std::string& world, const std::vector<std::string>& inner,
                       const std::vector<std::string>& outer, const std::vector<std::string>& sets,
-                      std::optional<long long> seed, const std::string& out_dir, bool progress) {
+                      std::optional<long long> seed, const std::string& out_dir, bool progress,
+                      const UserLaws& user = {}) {
   CompareOptions co;
+  for (const auto& [name, level, fns] : user) {
+    CompareOptions::UserController uc;
+    uc.level = ParseActionLevel(level);
+    const std::vector<py::object>* callables = &fns;
+    uc.make = [callables, name = name](int i) {
+      if (i >= static_cast<int>(callables->size()))
+        throw std::out_of_range("controller " + name + ": no callable for vehicle " + std::to_string(i));
+      return PythonController((*callables)[i].ptr(), name + "/" + std::to_string(i));
+    };
+    co.controllers[name] = uc;
+  }
   if (inner.empty()) throw py::value_error("inner: give at least one inner loop");
   for (const std::string& o : outer)
     if (o != "baseline" && o != "adaptive")
@@ -240,8 +259,348 @@ void BindScenario(py::module_& m) {
                                for (const auto& v : w.vehicles) names.push_back(v.name);
                                return names;
                              })
+      .def_property_readonly("controller_hz", [](const WorldSpec& w) { return w.rates.controller_hz; })
+      .def_property_readonly("max_thrust_N",
+                             [](const WorldSpec& w) {
+                               std::vector<double> t;  // one rotor's limit, per vehicle [N]
+                               for (const auto& v : w.vehicles) t.push_back(v.params.max_thrust_N(w.gravity_mps2));
+                               return t;
+                             })
       .def_property_readonly("formation", [](const WorldSpec& w) { return w.formation.enabled; })
       .def_property_readonly("failures", [](const WorldSpec& w) { return w.failures.size(); });
+}
+
+// --- Your own controller: Env, VecEnv, and Python callables flown by run and compare.
+
+// A user's controller failed inside a run (it raised, or returned something
+// that is not 4 finite numbers): the run unwinds and this becomes
+// raven.ControllerError with the message.
+struct ControllerFailed : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// One vehicle's observation (env.h's layout) from what a controller reads.
+py::array_t<double> ObservationOf(const ControllerInput& in) {
+  py::array_t<double> a(kObservationSize);
+  double* o = a.mutable_data();
+  Eigen::Vector3d::Map(o) = in.meas.p_W;
+  Eigen::Vector3d::Map(o + 3) = in.meas.v_W;
+  Eigen::Vector3d::Map(o + 6) = in.meas.rpy;
+  Eigen::Vector3d::Map(o + 9) = in.meas.w_B;
+  Eigen::Vector4d::Map(o + 12) = in.command;
+  Eigen::Vector2d::Map(o + 16) = in.command_v_W;
+  return a;
+}
+
+// A Python callable obs -> 4 numbers as a controller of vehicle `name`. The
+// callable is borrowed: its owner (the Python caller) keeps it alive for the
+// run, and no reference is taken or dropped without the GIL.
+ControllerFn PythonController(PyObject* fn, std::string name) {
+  return [fn, name](const ControllerInput& in) -> vehicles::Vec4 {
+    py::gil_scoped_acquire gil;
+    char when[64];
+    std::snprintf(when, sizeof when, " at t = %.6g s", in.t_s);
+    std::string what;
+    try {
+      py::object r = py::reinterpret_borrow<py::object>(fn)(ObservationOf(in));
+      py::array_t<double> a;
+      bool numbers = (py::isinstance<py::array>(r) || py::isinstance<py::sequence>(r)) &&
+                     !py::isinstance<py::str>(r) && !py::isinstance<py::bytes>(r);
+      if (numbers) {
+        a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
+        if (!a) {
+          PyErr_Clear();
+          numbers = false;
+        }
+      }
+      if (!numbers) {
+        what = "returned " + std::string(py::str(py::type::of(r).attr("__name__"))) +
+               ", not 4 numbers (a list, tuple or numpy array)";
+      } else if (a.size() != kActionSize) {
+        what = "returned " + std::to_string(a.size()) + " numbers, not 4";
+      } else {
+        vehicles::Vec4 u(a.data()[0], a.data()[1], a.data()[2], a.data()[3]);
+        if (!u.allFinite()) what = "returned a non-finite action";
+        else return u;
+      }
+    } catch (py::error_already_set& e) {
+      what = std::string("raised ") + e.what();
+    }
+    throw ControllerFailed("controller of vehicle " + name + when + ": " + what);
+  };
+}
+
+// An action from Python: any array-like of numbers, flattened; a clear
+// error for anything else (a string, None, a ragged list).
+std::vector<double> ActionFrom(const py::handle& action, const char* what) {
+  if (action.is_none() || py::isinstance<py::str>(action) || py::isinstance<py::bytes>(action))
+    throw py::type_error(std::string(what) + ": expected an array of numbers, got " +
+                         std::string(py::str(py::type::of(action).attr("__name__"))));
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(action);
+  if (!a) {
+    PyErr_Clear();
+    throw py::type_error(std::string(what) + ": expected an array of numbers, got " +
+                         std::string(py::str(py::type::of(action).attr("__name__"))));
+  }
+  return std::vector<double>(a.data(), a.data() + a.size());
+}
+
+py::array_t<double> EnvObservation(const Env& e) {
+  py::array_t<double> a({static_cast<py::ssize_t>(e.num_flown()), static_cast<py::ssize_t>(kObservationSize)});
+  e.observation(a.mutable_data());
+  return a;
+}
+
+py::array_t<double> Matrix(const Eigen::MatrixXd& M) {
+  py::array_t<double> a({static_cast<py::ssize_t>(M.rows()), static_cast<py::ssize_t>(M.cols())});
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    for (Eigen::Index j = 0; j < M.cols(); ++j) a.mutable_at(i, j) = M(i, j);
+  return a;
+}
+
+py::array_t<double> Vector(const Eigen::VectorXd& v) {
+  py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.data(), v.data() + v.size(), a.mutable_data());
+  return a;
+}
+
+// The design of vehicle i's inner loop, for a law re-implemented outside
+// Raven (the baseline: U = (m g + u1, u2, u3, c u4), u = K_x x_law).
+py::dict Design(const Simulation& sim, int i) {
+  if (i < 0 || i >= sim.num_vehicles()) throw py::index_error("vehicle " + std::to_string(i) + " does not exist");
+  const vehicles::InnerLoopModel* m = sim.inner_model(i);
+  if (!m) throw py::value_error("vehicle " + std::to_string(i) + " flies hover_pd: no designed inner loop");
+  py::dict d;
+  d["law"] = m->config.law;
+  d["K_x"] = Matrix(m->model.K_x);
+  d["dT"] = m->dT;
+  d["predictive"] = m->predictive;
+  d["p"] = m->p;
+  d["n_w"] = m->n_w;
+  d["delay_s"] = m->delay_s;
+  d["Phi"] = Matrix(m->Phi);
+  d["Gam"] = Matrix(m->Gam);
+  d["Gam_r"] = Matrix(m->Gam_r);
+  d["Phi_p"] = Matrix(m->Phi_p);
+  d["G_u"] = Matrix(m->G_u);
+  d["G_r"] = Matrix(m->G_r);
+  d["mass_kg"] = m->rotors.params.mass_kg;
+  d["g_mps2"] = m->rotors.g_mps2;
+  d["drag_torque_ratio_m"] = m->rotors.params.drag_torque_ratio_m;
+  d["max_thrust_N"] = m->rotors.max_thrust_N;
+  d["saturation"] = m->rotors.saturation;
+  d["calibration_s"] = m->config.calibration_s;
+  d["command_velocity"] = m->config.command_velocity;
+  return d;
+}
+
+// Vehicle i's inner-loop state (its start, for a re-implemented law).
+py::dict LoopState(const Simulation& sim, int i) {
+  const vehicles::InnerLoopState* s = sim.inner_state(i);
+  if (!s) throw py::value_error("vehicle " + std::to_string(i) + " flies hover_pd: no inner-loop state");
+  py::dict d;
+  d["x"] = Vector(s->x);
+  d["z"] = Vector(s->z);
+  d["w_hat"] = Vector(s->w_hat);
+  d["u_buf"] = Matrix(s->u_buf);
+  d["k"] = s->k;
+  d["int_xy_W"] = Vector(s->int_xy_W);
+  d["trim_rpy"] = Vector(s->trim_rpy);
+  return d;
+}
+
+// The true state of vehicle i: p_W, v_W, rpy, w_B, and the rotors'.
+py::dict TrueState(const Simulation& sim, int i) {
+  if (i < 0 || i >= sim.num_vehicles()) throw py::index_error("vehicle " + std::to_string(i) + " does not exist");
+  const engine::BodyState b = sim.vehicle_state(i);
+  py::dict d;
+  d["p"] = Vector(b.p_WB);
+  d["v"] = Vector(b.v_WB_W);
+  d["rpy"] = Vector(vehicles::EulerZYX(b.q_WB));
+  d["w_B"] = Vector(b.w_WB_B());
+  d["q_wxyz"] = Vector(Eigen::Vector4d(b.q_WB.w(), b.q_WB.x(), b.q_WB.y(), b.q_WB.z()));
+  d["thrust_N"] = Vector(sim.rotor_state(i).thrust_N);
+  d["lambda"] = Vector(sim.rotor_state(i).lambda);
+  d["command_N"] = Vector(sim.rotor_command(i));
+  d["crashed"] = sim.crashed(i);
+  d["down"] = sim.down(i);
+  return d;
+}
+
+EnvOptions EnvOptionsFor(const std::string& level, const std::vector<int>& vehicles, bool end_on_crash,
+                         bool end_on_down, bool end_on_collision) {
+  EnvOptions o;
+  o.level = ParseActionLevel(level);
+  o.vehicles = vehicles;
+  o.end_on_crash = end_on_crash;
+  o.end_on_down = end_on_down;
+  o.end_on_collision = end_on_collision;
+  return o;
+}
+
+void BindEnv(py::module_& m) {
+  py::class_<Env>(m, "Env", "A scenario stepped one controller period at a time (worlds/sim/env.h).")
+      .def(py::init([](const WorldSpec& spec, const std::string& level, const std::vector<int>& vehicles,
+                       bool end_on_crash, bool end_on_down, bool end_on_collision) {
+             return std::make_unique<Env>(spec, EnvOptionsFor(level, vehicles, end_on_crash, end_on_down,
+                                                              end_on_collision));
+           }),
+           py::arg("spec"), py::arg("level"), py::arg("vehicles"), py::arg("end_on_crash"), py::arg("end_on_down"),
+           py::arg("end_on_collision"))
+      .def(
+          "reset",
+          [](Env& e, std::optional<long long> seed) {
+            if (seed && *seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(*seed));
+            e.reset(seed ? std::optional<uint64_t>(static_cast<uint64_t>(*seed)) : std::nullopt);
+            return EnvObservation(e);
+          },
+          py::arg("seed"))
+      .def(
+          "step",
+          [](Env& e, py::handle action) {
+            const std::vector<double> a = ActionFrom(action, "action");
+            e.step(a.data(), a.size());
+            return py::make_tuple(EnvObservation(e), e.terminated(), e.truncated());
+          },
+          py::arg("action"))
+      .def("observation", &EnvObservation)
+      .def("fail", &Env::fail, py::arg("vehicle"), py::arg("rotor"), py::arg("lam"))
+      .def_property_readonly("time_s", [](const Env& e) { return e.sim().time_s(); })
+      .def_property_readonly("steps", [](const Env& e) { return e.sim().steps(); })
+      .def_property_readonly("state_hash", [](const Env& e) { return e.sim().state_hash(); })
+      .def_property_readonly("termination", &Env::termination)
+      .def_property_readonly("terminated", &Env::terminated)
+      .def_property_readonly("truncated", &Env::truncated)
+      .def_property_readonly("flown", &Env::flown)
+      .def_property_readonly("seed", &Env::seed)
+      .def_property_readonly("events",
+                             [](const Env& e) {
+                               py::list l;
+                               for (const Event& ev : e.sim().events())
+                                 l.append(py::make_tuple(ev.t_s, ev.vehicle, ev.kind, ev.detail));
+                               return l;
+                             })
+      .def("true_states",
+           [](const Env& e) {
+             // The flown vehicles' true p_W, v_W, rpy, w_B: a row of 12 each.
+             py::array_t<double> a({static_cast<py::ssize_t>(e.num_flown()), static_cast<py::ssize_t>(12)});
+             double* o = a.mutable_data();
+             for (int i : e.flown()) {
+               const engine::BodyState b = e.sim().vehicle_state(i);
+               Eigen::Vector3d::Map(o) = b.p_WB;
+               Eigen::Vector3d::Map(o + 3) = b.v_WB_W;
+               Eigen::Vector3d::Map(o + 6) = vehicles::EulerZYX(b.q_WB);
+               Eigen::Vector3d::Map(o + 9) = b.w_WB_B();
+               o += 12;
+             }
+             return a;
+           })
+      .def(
+          "hold",
+          [](Env& e, py::handle action, long long periods) {
+            // `periods` steps with one action, in C++ (what Env.step costs without Python).
+            const std::vector<double> a = ActionFrom(action, "action");
+            for (long long k = 0; k < periods && !e.terminated() && !e.truncated(); ++k) e.step(a.data(), a.size());
+            return EnvObservation(e);
+          },
+          py::arg("action"), py::arg("periods"))
+      .def("true_state", [](const Env& e, int i) { return TrueState(e.sim(), i); }, py::arg("vehicle"))
+      .def("design", [](const Env& e, int i) { return Design(e.sim(), i); }, py::arg("vehicle"))
+      .def("loop_state", [](const Env& e, int i) { return LoopState(e.sim(), i); }, py::arg("vehicle"));
+
+  py::class_<VecEnv>(m, "VecEnv", "n copies of a scenario stepped together on threads (worlds/sim/env.h).")
+      .def(py::init([](const WorldSpec& spec, int n, const std::string& level, const std::vector<int>& vehicles,
+                       long long seed, int threads, bool end_on_crash, bool end_on_down, bool end_on_collision) {
+             if (seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(seed));
+             const EnvOptions o = EnvOptionsFor(level, vehicles, end_on_crash, end_on_down, end_on_collision);
+             py::gil_scoped_release nogil;
+             return std::make_unique<VecEnv>(spec, n, o, static_cast<uint64_t>(seed), threads);
+           }),
+           py::arg("spec"), py::arg("n"), py::arg("level"), py::arg("vehicles"), py::arg("seed"), py::arg("threads"),
+           py::arg("end_on_crash"), py::arg("end_on_down"), py::arg("end_on_collision"))
+      .def(
+          "reset",
+          [](VecEnv& v, long long seed) {
+            if (seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(seed));
+            const py::ssize_t nv = static_cast<py::ssize_t>(v.observation_size() / kObservationSize);
+            py::array_t<double> obs({static_cast<py::ssize_t>(v.size()), nv, static_cast<py::ssize_t>(kObservationSize)});
+            double* o = obs.mutable_data();
+            {
+              py::gil_scoped_release nogil;
+              v.reset(static_cast<uint64_t>(seed), o);
+            }
+            return obs;
+          },
+          py::arg("seed"))
+      .def(
+          "step",
+          [](VecEnv& v, py::handle actions) {
+            const std::vector<double> a = ActionFrom(actions, "actions");
+            const py::ssize_t n = v.size();
+            const py::ssize_t nv = static_cast<py::ssize_t>(v.observation_size() / kObservationSize);
+            py::array_t<double> obs({n, nv, static_cast<py::ssize_t>(kObservationSize)});
+            py::array_t<bool> term(n), trunc(n);
+            double* o = obs.mutable_data();
+            auto* te = reinterpret_cast<uint8_t*>(term.mutable_data());
+            auto* tr = reinterpret_cast<uint8_t*>(trunc.mutable_data());
+            {
+              py::gil_scoped_release nogil;
+              v.step(a.data(), a.size(), o, te, tr);
+            }
+            return py::make_tuple(obs, term, trunc);
+          },
+          py::arg("actions"))
+      .def("final_observation",
+           [](const VecEnv& v, int k) {
+             const std::vector<double>& f = v.final_observation(k);
+             py::array_t<double> a({static_cast<py::ssize_t>(f.size() / kObservationSize),
+                                    static_cast<py::ssize_t>(kObservationSize)});
+             std::copy(f.begin(), f.end(), a.mutable_data());
+             return a;
+           })
+      .def("final_termination", &VecEnv::final_termination)
+      .def("state_hash", [](VecEnv& v, int k) { return v.env(k).sim().state_hash(); })
+      .def("time_s", [](VecEnv& v, int k) { return v.env(k).sim().time_s(); })
+      .def("true_state", [](VecEnv& v, int k, int i) { return TrueState(v.env(k).sim(), i); })
+      .def_property_readonly("n", &VecEnv::size)
+      .def_property_readonly("threads", &VecEnv::threads);
+
+  // A scenario flown by run() with Python controllers: [(vehicle, level, callable)].
+  m.def(
+      "run_with",
+      [](const WorldSpec& spec, const std::vector<std::tuple<int, std::string, py::object>>& controllers,
+         const std::string& out_dir) {
+        TakeOutDir(out_dir);
+        for (const auto& c : controllers)
+          if (std::get<0>(c) < 0 || std::get<0>(c) >= static_cast<int>(spec.vehicles.size()))
+            throw py::index_error("vehicle " + std::to_string(std::get<0>(c)) + " does not exist");
+        {
+          struct Flown {
+            std::vector<std::string> columns;
+            std::vector<double> values;
+            RunSummary summary;
+          };
+          Simulation sim(spec);
+          for (const auto& [i, level, fn] : controllers)
+            sim.set_controller(i, ParseActionLevel(level), PythonController(fn.ptr(), spec.vehicles[i].name));
+          const Flown f = WithoutGil([&] {
+            Flown fl;
+            fl.columns = sim.log_columns();
+            RunOptions opts;
+            opts.out_dir = out_dir;
+            opts.observer = InterruptCheck();
+            opts.on_row = [&fl](const std::vector<double>& row) { fl.values.insert(fl.values.end(), row.begin(), row.end()); };
+            fl.summary = sim.run(opts);
+            return fl;
+          });
+          const py::ssize_t ncols = static_cast<py::ssize_t>(f.columns.size());
+          py::array_t<double> rows({ncols ? static_cast<py::ssize_t>(f.values.size()) / ncols : 0, ncols});
+          std::copy(f.values.begin(), f.values.end(), rows.mutable_data());
+          return py::make_tuple(f.columns, rows, f.summary.to_json().dump());
+        }
+      },
+      py::arg("spec"), py::arg("controllers"), py::arg("out_dir"),
+      "Simulation(spec).run() with vehicles flown by Python callables obs -> action.");
 }
 
 }  // namespace
@@ -252,6 +611,8 @@ PYBIND11_MODULE(_raven, m) {
   m.doc() = "Raven's libraries (the compiled half of the raven module; use `import raven`).";
   py::register_exception<ScenarioError>(m, "ScenarioError", PyExc_ValueError);
   BindScenario(m);
+  py::register_exception<ControllerFailed>(m, "ControllerError", PyExc_RuntimeError);
+  BindEnv(m);
 
   m.def(
       "load",
@@ -284,8 +645,8 @@ PYBIND11_MODULE(_raven, m) {
       "compare",
       [](const std::string& world, const std::vector<std::string>& inner, const std::vector<std::string>& outer,
          const std::vector<std::string>& sets, std::optional<long long> seed, const std::string& out_dir,
-         bool progress) {
-        const CompareOutput r = Compare(world, inner, outer, sets, seed, out_dir, progress);
+         bool progress, const UserLaws& user) {
+        const CompareOutput r = Compare(world, inner, outer, sets, seed, out_dir, progress, user);
         py::dict d;
         d["scenario"] = r.scenario;
         d["labels"] = r.labels;
@@ -296,7 +657,7 @@ PYBIND11_MODULE(_raven, m) {
         return d;
       },
       py::arg("world"), py::arg("inner"), py::arg("outer"), py::arg("sets"), py::arg("seed"), py::arg("out_dir"),
-      py::arg("progress"), "RunCompare: the table as CompareCsv and CompareMarkdown give it, and each run's summary.");
+      py::arg("progress"), py::arg("user") = UserLaws{}, "RunCompare: the table as CompareCsv and CompareMarkdown give it, and each run's summary.");
   m.def("sweep", &Sweep, py::arg("world"), py::arg("theta"), py::arg("severity"), py::arg("combos"), py::arg("sets"),
         py::arg("seeds"), py::arg("seed"), py::arg("after_failure_s"), py::arg("jobs"), py::arg("out_dir"),
         py::arg("resume"), py::arg("progress"), py::arg("plots"),

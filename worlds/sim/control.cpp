@@ -129,6 +129,7 @@ void Simulation::control(internal::StageTimer& timer) {
     VehicleState& s = v->state;
     if (s.crashed) continue;
     s.law_good = false;  // the law's state changes now: the watchdog checks it again
+    if (s.external_level != ActionLevel::kBuiltin && external_control(*v, t)) continue;  // external.cpp
     const vehicles::Vec4 U =
         m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_v_W, t)
                : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);

@@ -34,6 +34,7 @@
 #include "engine/random.h"
 #include "engine/schedule.h"
 #include "vehicles/failures.h"
+#include "vehicles/quadrotor.h"
 #include "worlds/sim/metrics.h"
 #include "worlds/scenario/scenario.h"
 #include "worlds/sim/watchdog.h"
@@ -132,6 +133,32 @@ struct RunSummary {
 };
 
 class Simulation;
+
+// Who flies a vehicle, and what the controller hands back
+// (Simulation::set_controller, worlds/sim/external.cpp):
+//   kBuiltin: the scenario's own law; kRotorThrusts: four rotor thrusts [N]
+//   (the mixer bypassed, saturation to [0, T_max] and the motor lag still
+//   applied); kCollectiveAndTorques: U = (U1 collective [N], U2 roll [N],
+//   U3 pitch [N], U4 yaw [N m]) through the allocator (vehicles::Mix), the
+//   level at which the built-in laws command; kPosition: a setpoint (x, y,
+//   z [m], yaw [rad]) flown by the vehicle's own inner loop.
+enum class ActionLevel { kBuiltin, kRotorThrusts, kCollectiveAndTorques, kPosition };
+
+// What a controller reads at a controller update: the motion-capture
+// measurement (the world's rate, noise and bias; the loop delay acts on the
+// output), the vehicle's command now (its scenario's steps, or the
+// formation's waypoint) and the command's horizontal velocity.
+struct ControllerInput {
+  int vehicle = 0;
+  double t_s = 0.0;
+  vehicles::Measurement meas;
+  Eigen::Vector4d command = Eigen::Vector4d::Zero();      // x, y, z [m], yaw [rad]
+  Eigen::Vector2d command_v_W = Eigen::Vector2d::Zero();  // [m/s], world frame
+};
+// A controller: called at every controller update of its vehicle, returns
+// the action at its level. It may throw; the exception leaves step().
+using ControllerFn = std::function<vehicles::Vec4(const ControllerInput&)>;
+
 namespace internal {
 class StageTimer;  // worlds/sim/internal/stage_timer.h
 }  // namespace internal
@@ -246,6 +273,31 @@ class Simulation {
   std::vector<std::string> log_columns() const;
   std::vector<double> log_row() const;
 
+  // Your own controller (worlds/sim/external.cpp). set_controller: vehicle
+  // i is flown by `fn` at `level` from its next controller update on
+  // (kBuiltin or an empty fn: its own law again). A non-finite action is the
+  // built-in laws' controller_fault (the motors hold the last command, the
+  // watchdog stops the run). Throws std::out_of_range for a vehicle that
+  // does not exist.
+  void set_controller(int i, ActionLevel level, ControllerFn fn);
+  ActionLevel action_level(int i) const;
+  // True when the next step() runs the controllers (a controller update).
+  bool control_due() const;
+  // The measurement vehicle i's controller will read at the next step(),
+  // exactly (the sensor model sampled on a copy of its noise stream), and
+  // the command it will read then: exact for commands from the scenario's
+  // steps; under a formation the last waypoint (the formation law runs in
+  // the step, from all the measurements).
+  vehicles::Measurement next_measurement(int i) const;
+  Eigen::Vector4d next_command(int i, Eigen::Vector2d* velocity_W = nullptr) const;
+  // A failure while flying: from the next step on, rotor `rotor` (0-3, -1
+  // all) of vehicle i keeps `lambda` in (0, 1] of its thrust, as a scenario
+  // failure whose time is now (the same state, step for step). Throws
+  // std::out_of_range (vehicle, rotor) or std::invalid_argument (lambda).
+  void fail(int i, int rotor, double lambda);
+  // Physics steps taken.
+  long long steps() const { return step_; }
+
  private:
   struct Vehicle;   // one vehicle's model and state (worlds/sim/internal/vehicle.h)
   struct Recorder;  // the time series and the last rows of a run (outputs.cpp)
@@ -301,6 +353,9 @@ class Simulation {
   void fly(const RunOptions& opts, Recorder& rec);
   bool failure_window_over(const RunOptions& opts, double* first_failure_s) const;
   RunSummary summarize(const RunOptions& opts);
+  // external.cpp: a user's controller at a controller update; true when it
+  // set the motors' command (false: the built-in law flies, e.g. to a setpoint).
+  bool external_control(Vehicle& v, double t_s);
 
   WorldSpec spec_;
   engine::PhysicsWorld world_;

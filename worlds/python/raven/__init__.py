@@ -27,15 +27,21 @@ import numbers
 import os
 import tempfile
 
-from raven._raven import ScenarioError
+import copy
+
+from raven._raven import ControllerError, ScenarioError
 from raven import _raven
 
 ScenarioError.__module__ = "raven"
 ScenarioError.__doc__ = ("A bad scenario, override or value: the command line's one line, "
                          "'file:line:col: error: ...' (or '--set KEY: error: ...'). A ValueError.")
 
-__all__ = ["ScenarioError", "Scenario", "Run", "Comparison", "Sweep", "load", "loads", "run", "compare", "sweep",
-           "to_dataframe", "build_hash"]
+ControllerError.__module__ = "raven"
+ControllerError.__doc__ = ("A controller of yours failed inside a run: it raised, or returned something other "
+                           "than 4 finite numbers. A RuntimeError; the message names the vehicle and the time.")
+
+__all__ = ["ScenarioError", "ControllerError", "Scenario", "Run", "Comparison", "Sweep", "Env", "VecEnv", "Box",
+           "load", "loads", "run", "fly", "compare", "sweep", "to_dataframe", "build_hash", "OBSERVATION", "LEVELS"]
 
 
 def build_hash():
@@ -248,7 +254,10 @@ def compare(path, inner=("baseline", "mrac", "cmrac"), outer=(), set=None, seed=
     """Flies a scenario once per inner loop, crossed with the outer loops, as ``raven compare``.
 
     ``inner``: laws among baseline, mrac, cmrac, apc, bgf, capc, tdr (a list
-    or a comma string). ``outer``: for formation worlds, baseline and/or
+    or a comma string), or controllers of yours (callables ``obs -> action``,
+    see :func:`fly`), each a row named by its ``name`` attribute (else its
+    class's name) and flown at its ``level`` attribute (else
+    ``collective_and_torques``), every vehicle with its own copy. ``outer``: for formation worlds, baseline and/or
     adaptive. ``set``, ``seed``: applied to every run (see :func:`load`).
     ``out``: also write compare.csv, compare.md and a folder per run there.
     Returns a :class:`Comparison`; ``.table`` is the tidy DataFrame, ``.wide()`` compare.md's layout.
@@ -257,8 +266,20 @@ def compare(path, inner=("baseline", "mrac", "cmrac"), outer=(), set=None, seed=
         inner = inner.split(",")
     if isinstance(outer, str):
         outer = outer.split(",") if outer else []
-    result = _raven.compare(os.fspath(path), list(inner), list(outer), _overrides(set), _seed(seed),
-                            os.fspath(out) if out is not None else "", bool(progress))
+    names, user = [], []
+    for law in inner:
+        if isinstance(law, str):
+            names.append(law)
+            continue
+        name, level = _controller_name(law), _controller_level(law)
+        if name in names:
+            raise ValueError(f"raven: inner: two loops named {name!r} (give your controller a .name)")
+        # One copy per vehicle: a controller's state is its vehicle's own.
+        count = len(load(path, set=set).vehicles)
+        user.append((name, level, [copy.deepcopy(law) for _ in range(count)]))
+        names.append(name)
+    result = _raven.compare(os.fspath(path), names, list(outer), _overrides(set), _seed(seed),
+                            os.fspath(out) if out is not None else "", bool(progress), user)
     return Comparison(result)
 
 
@@ -379,3 +400,282 @@ def sweep(path, theta_fail=None, loss=None, combos=None, set=None, seeds=1, seed
         raise ValueError("resume: give the folder of the sweep to finish (out=)")
     with tempfile.TemporaryDirectory(prefix="raven_sweep_") as folder:
         return Sweep(*fly(folder), out=None)
+
+
+# --- Your own controller ------------------------------------------------------------------------
+
+OBSERVATION = ("x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r",
+               "cmd_x", "cmd_y", "cmd_z", "cmd_yaw", "cmd_vx", "cmd_vy")
+OBSERVATION_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "rad/s", "rad/s", "rad/s",
+                     "m", "m", "m", "rad", "m/s", "m/s")
+LEVELS = {
+    "rotor_thrusts": (("T1", "T2", "T3", "T4"), ("N", "N", "N", "N")),
+    "collective_and_torques": (("U1", "U2", "U3", "U4"), ("N", "N", "N", "N m")),
+    "position": (("x", "y", "z", "yaw"), ("m", "m", "m", "rad")),
+    "builtin": ((), ()),
+}
+
+
+class Box:
+    """A space described by shape, bounds and names (Gymnasium's Box, duck-typed: Gymnasium is not needed).
+
+    ``shape``, ``low``, ``high`` (numpy arrays of ``shape``), ``dtype``, ``names`` (of the last axis) and
+    ``units``; ``contains(x)`` and ``sample(rng)``.
+    """
+
+    def __init__(self, low, high, shape, names, units):
+        import numpy as np
+        self.shape = tuple(shape)
+        self.dtype = np.float64
+        self.low = np.broadcast_to(np.asarray(low, dtype=float), self.shape).copy()
+        self.high = np.broadcast_to(np.asarray(high, dtype=float), self.shape).copy()
+        self.names = tuple(names)
+        self.units = tuple(units)
+
+    def contains(self, x):
+        import numpy as np
+        x = np.asarray(x, dtype=float)
+        return x.shape == self.shape and bool(np.all(x >= self.low) and np.all(x <= self.high))
+
+    def sample(self, rng=None):
+        import numpy as np
+        rng = rng if rng is not None else np.random.default_rng()
+        lo = np.where(np.isfinite(self.low), self.low, -1.0)
+        hi = np.where(np.isfinite(self.high), self.high, 1.0)
+        return rng.uniform(lo, hi)
+
+    def __repr__(self):
+        return f"Box(shape={self.shape}, names={self.names})"
+
+
+def _spec(world, set, seed):
+    if isinstance(world, Scenario):
+        if set is not None or seed is not None:
+            world = loads(world.text, source=world.source, set=list(world.overrides) + _overrides(set),
+                          seed=seed if seed is not None else world.seed)
+        return world._spec
+    return load(world, set=set, seed=seed)._spec
+
+
+def _vehicle_indices(spec, vehicles):
+    names = list(spec.vehicles)
+    if vehicles is None:
+        return []
+    if isinstance(vehicles, (str, numbers.Integral)):
+        vehicles = [vehicles]
+    out = []
+    for v in vehicles:
+        out.append(_vehicle_index(names, v))
+    return out
+
+
+def _vehicle_index(names, v):
+    if isinstance(v, str):
+        if v not in names:
+            raise ValueError(f"raven: no vehicle named {v!r} (the world has {', '.join(names)})")
+        return names.index(v)
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+        raise TypeError(f"raven: a vehicle is a name or an index, got {v!r}")
+    if not 0 <= int(v) < len(names):
+        raise ValueError(f"raven: vehicle {int(v)} does not exist (the world has {len(names)}: "
+                         f"indices 0-{len(names) - 1})")
+    return int(v)
+
+
+def _ends(terminate_on):
+    known = {"crash", "down", "collision"}
+    terminate_on = set_() if terminate_on is None else set_(terminate_on)
+    bad = terminate_on - known
+    if bad:
+        raise ValueError(f"raven: terminate_on: unknown {sorted(bad)} (known: crash, down, collision)")
+    return "crash" in terminate_on, "down" in terminate_on, "collision" in terminate_on
+
+
+set_ = set  # the builtin, where a parameter named `set` hides it
+
+
+class Env:
+    """A scenario flown step by step by your controller, with Gymnasium's semantics.
+
+    ``Env(world, level="collective_and_torques", vehicles=None, set=None, seed=None, reward=None,
+    terminate_on=("crash", "down"))``: ``world`` a scenario file (or a :class:`Scenario`); ``level`` what
+    an action is (``rotor_thrusts``: T1-T4 [N], the mixer bypassed, saturation and motor lag applied;
+    ``collective_and_torques``: U1 [N], U2 [N], U3 [N], U4 [N m] through Raven's allocator, where its own
+    laws command; ``position``: a setpoint x, y, z [m], yaw [rad] flown by the vehicle's own inner loop;
+    ``builtin``: Raven's laws fly, you observe); ``vehicles`` the flown vehicles (names or indices; None:
+    all).
+
+    One step is one controller period. ``reset(seed=None, options=None) -> (obs, info)``; ``step(action)
+    -> (obs, reward, terminated, truncated, info)``. ``obs`` has a row per flown vehicle of
+    :data:`OBSERVATION` (the motion-capture measurement the controller reads, with the world's rate,
+    noise and delay, then the command); ``action`` a row of 4 per flown vehicle (any array of that many
+    numbers). ``info``: ``t`` [s], ``true`` (the true states, rows as obs's first 12 columns),
+    ``termination`` (why it ended, "" while flying). ``reward(obs, action, info) -> float`` (default 0).
+    ``terminated`` on a flown vehicle's crash or coming down (``terminate_on``), a collision event if
+    asked, or a numerical fault; ``truncated`` at the scenario's duration. ``fail(vehicle, rotor,
+    remaining)`` injects a rotor failure now.
+    """
+
+    def __init__(self, world, level="collective_and_torques", vehicles=None, set=None, seed=None, reward=None,
+                 terminate_on=("crash", "down")):
+        if level not in LEVELS:
+            raise ValueError(f"raven: level: unknown action level {level!r} (known: {', '.join(LEVELS)})")
+        spec = _spec(world, set, seed)
+        self._names = list(spec.vehicles)
+        self._env = _raven.Env(spec, level, _vehicle_indices(spec, vehicles), *_ends(terminate_on))
+        self.level = level
+        self.name = spec.name
+        self.reward = reward
+        self.dt = 1.0 / spec.controller_hz
+        n = len(self._env.flown)
+        self.vehicles = [self._names[i] for i in self._env.flown]
+        self.observation_space = Box(-math.inf, math.inf, (n, len(OBSERVATION)), OBSERVATION, OBSERVATION_UNITS)
+        names, units = LEVELS[level]
+        high = math.inf
+        low = -math.inf
+        if level == "rotor_thrusts":
+            import numpy as np
+            low = 0.0
+            high = np.repeat(np.asarray(spec.max_thrust_N)[self._env.flown][:, None], 4, axis=1)
+        self.action_space = Box(low, high, (n, len(names)), names, units)
+        self._obs = self._env.observation()
+
+    def reset(self, seed=None, options=None):
+        """A fresh flight (the scenario's seed, or ``seed``): ``(obs, info)``."""
+        self._obs = self._env.reset(_seed(seed))
+        return self._obs, self._info()
+
+    def step(self, action):
+        """One controller period with ``action``: ``(obs, reward, terminated, truncated, info)``."""
+        import numpy as np
+        a = np.asarray(action, dtype=float) if not isinstance(action, (str, bytes)) and action is not None else action
+        if self.level != "builtin" and getattr(a, "size", None) == self.action_space.shape[0] * 4 \
+                and a.shape not in (self.action_space.shape, (a.size,)):
+            raise ValueError(f"action: expected shape {self.action_space.shape} or ({a.size},), got {a.shape}")
+        obs, terminated, truncated = self._env.step(a if a is not None else action)
+        info = self._info()
+        reward = float(self.reward(obs, a, info)) if self.reward is not None else 0.0
+        self._obs = obs
+        return obs, reward, bool(terminated), bool(truncated), info
+
+    def _info(self):
+        return {"t": self._env.time_s, "true": self._env.true_states(), "termination": self._env.termination}
+
+    def fail(self, vehicle, rotor, remaining):
+        """A rotor failure now, as a scenario's ``failures:`` entry at this time gives it.
+
+        ``vehicle``: name or index; ``rotor``: 1-4 as in scenario files, or ``"all"``; ``remaining``: the
+        effectiveness lambda left, in (0, 1] (1 - remaining is the loss).
+        """
+        i = _vehicle_index(self._names, vehicle)
+        if rotor == "all":
+            k = -1
+        elif isinstance(rotor, bool) or not isinstance(rotor, numbers.Integral) or not 1 <= int(rotor) <= 4:
+            raise ValueError(f"raven: rotor {rotor!r} does not exist (1-4, or 'all')")
+        else:
+            k = int(rotor) - 1
+        if isinstance(remaining, bool) or not isinstance(remaining, numbers.Real) or \
+                not (0.0 < float(remaining) <= 1.0):
+            raise ValueError(f"raven: remaining {remaining!r}: the effectiveness left must be in (0, 1]")
+        self._env.fail(i, k, float(remaining))
+
+    time = property(lambda self: self._env.time_s, doc="Simulated time [s].")
+    state_hash = property(lambda self: self._env.state_hash, doc="The state hash (as a run's summary gives it).")
+    events = property(lambda self: list(self._env.events), doc="(t, vehicle, kind, detail) of the run so far.")
+
+    def design(self, vehicle=0):
+        """The designed inner loop of a vehicle (K_x, the predictor's matrices, trim figures): a dict."""
+        return self._env.design(_vehicle_index(self._names, vehicle))
+
+    def loop_state(self, vehicle=0):
+        """The built-in inner loop's state now (its start, right after reset): a dict."""
+        return self._env.loop_state(_vehicle_index(self._names, vehicle))
+
+    def true_state(self, vehicle=0):
+        """The true state of a vehicle: p, v, rpy, w_B, q_wxyz, rotor thrusts and effectiveness."""
+        return self._env.true_state(_vehicle_index(self._names, vehicle))
+
+    def __repr__(self):
+        return f"<raven.Env {self.vehicles} at {self.level}, t = {self.time:g} s>"
+
+
+class VecEnv:
+    """``n`` copies of a world stepped together in C++ on ``threads`` threads (0: all cores).
+
+    Copy k is seeded ``seed + k``; a copy that terminates or is truncated is reset at once (seed ``seed + k
+    + n e`` at its e-th reset), as Gymnasium's vector environments do: its row of ``obs`` is then the new
+    episode's first, the last is in ``info["final_observation"][k]``. ``reset(seed=None) -> (obs, info)``;
+    ``step(actions) -> (obs, rewards, terminated, truncated, info)`` with ``actions`` of shape (n,
+    vehicles, 4) (or anything of n x vehicles x 4 numbers), ``obs`` (n, vehicles, 18). Copy k's trajectory
+    is a serial :class:`Env`'s with seed ``seed + k``, whatever the number of threads.
+    """
+
+    def __init__(self, world, n, level="collective_and_torques", vehicles=None, set=None, seed=0, threads=0,
+                 terminate_on=("crash", "down")):
+        if level not in LEVELS:
+            raise ValueError(f"raven: level: unknown action level {level!r} (known: {', '.join(LEVELS)})")
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+            raise ValueError(f"raven: n: a VecEnv needs at least 1 copy, got {n!r}")
+        spec = _spec(world, set, None)
+        self.seed = _seed(seed)
+        self._env = _raven.VecEnv(spec, int(n), level, _vehicle_indices(spec, vehicles), self.seed, int(threads),
+                                  *_ends(terminate_on))
+        self.num_envs = int(n)
+        self.level = level
+        self.threads = self._env.threads
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self.seed = _seed(seed)
+        return self._env.reset(self.seed), {}
+
+    def step(self, actions):
+        import numpy as np
+        obs, term, trunc = self._env.step(actions)
+        info = {}
+        ended = np.flatnonzero(term | trunc)
+        if ended.size:
+            info["final_observation"] = {int(k): self._env.final_observation(int(k)) for k in ended}
+            info["termination"] = {int(k): self._env.final_termination(int(k)) for k in ended}
+        return obs, np.zeros(self.num_envs), term, trunc, info
+
+    def state_hash(self, k):
+        return self._env.state_hash(int(k))
+
+    def __repr__(self):
+        return f"<raven.VecEnv {self.num_envs} copies at {self.level} on {self.threads} threads>"
+
+
+def _controller_name(c):
+    return str(getattr(c, "name", None) or getattr(c, "__name__", None) or type(c).__name__)
+
+
+def _controller_level(c):
+    level = getattr(c, "level", "collective_and_torques")
+    if level not in LEVELS or level == "builtin":
+        raise ValueError(f"raven: controller {_controller_name(c)}: unknown level {level!r} "
+                         f"(known: rotor_thrusts, collective_and_torques, position)")
+    return level
+
+
+def fly(world, controller, level=None, vehicles=None, set=None, seed=None, out=None):
+    """Flies a scenario with your controller as ``raven run`` flies it, and returns a :class:`Run`.
+
+    ``controller``: a callable ``obs -> action``, called at every controller update of each flown vehicle
+    with that vehicle's row of :data:`OBSERVATION` (a numpy array of 18), returning 4 numbers at ``level``
+    (default: the controller's ``level`` attribute, else ``collective_and_torques``). Each flown vehicle
+    gets its own copy of it (``copy.deepcopy``); the others fly their own laws. The summary, time series
+    and state hash are a run's, with the failures, noise and delay of the world. A controller that raises
+    or returns anything but 4 finite numbers ends the run with :class:`ControllerError`.
+    """
+    if not callable(controller):
+        raise TypeError(f"raven: controller must be callable (obs -> action), got {type(controller).__name__}")
+    level = level or _controller_level(controller)
+    if level not in LEVELS or level == "builtin":
+        raise ValueError(f"raven: level: unknown action level {level!r} "
+                         f"(known: rotor_thrusts, collective_and_torques, position)")
+    spec = _spec(world, set, seed)
+    flown = _vehicle_indices(spec, vehicles) or list(range(len(spec.vehicles)))
+    copies = [(i, level, copy.deepcopy(controller)) for i in flown]
+    columns, array, summary = _raven.run_with(spec, copies, os.fspath(out) if out is not None else "")
+    return Run(columns, array, json.loads(summary))

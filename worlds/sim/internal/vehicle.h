@@ -62,6 +62,9 @@ struct VehicleState {
   bool law_exposed = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
+  // A controller of the user's (Simulation::set_controller): its level and function.
+  ActionLevel external_level = ActionLevel::kBuiltin;
+  ControllerFn external;
   // Under nonlinear and linear dynamics (vehicles/dynamics.h): the state the
   // model propagates, the rotors' wrench of this step, and the speed of a
   // touch-down on the floor in the last step (0: none).
