@@ -24,11 +24,16 @@ bool ApplyFailures(const FailureSchedule& schedule, int vehicle, double t_s, Rot
   s.lambda.setOnes();
   for (const ScheduledFailure& f : schedule) {
     if (f.spec.vehicle != vehicle || f.status.pending || t_s < f.status.onset_s) continue;
+    const double since = t_s - f.status.onset_s;
+    if (f.spec.period_s > 0 && std::fmod(since, f.spec.period_s) >= f.spec.on_s) continue;  // its healthy part
     any = true;
+    const double lambda = f.spec.ramp_s > 0 && since < f.spec.ramp_s
+                              ? 1.0 - (1.0 - f.spec.lambda) * (since / f.spec.ramp_s)
+                              : f.spec.lambda;
     if (f.spec.rotor < 0)
-      s.lambda *= f.spec.lambda;
+      s.lambda *= lambda;
     else
-      s.lambda[f.spec.rotor] *= f.spec.lambda;
+      s.lambda[f.spec.rotor] *= lambda;
   }
   return any;
 }

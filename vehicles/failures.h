@@ -21,6 +21,12 @@ struct FailureSpec {
   double lambda = 1.0;   // remaining effectiveness in (0, 1] [-]
   double time_s = 0.0;   // onset time [s]
   double phase_rad = std::numeric_limits<double>::quiet_NaN();  // onset phase [rad], NaN = by time
+  // Its profile from the onset: a ramp, the loss growing linearly to
+  // 1 - lambda over ramp_s (0: all at once); intermittent (period_s > 0), in
+  // effect for the first on_s of every period_s and healthy for the rest.
+  double ramp_s = 0.0;    // [s]
+  double period_s = 0.0;  // [s], 0: always in effect
+  double on_s = 0.0;      // [s], 0 < on_s < period_s when intermittent
 };
 
 // Where one failure stands in a run.
@@ -46,7 +52,8 @@ FailureSchedule MakeFailureSchedule(const std::vector<FailureSpec>& failures);
 void Trigger(ScheduledFailure& f, double t_s);
 
 // Applies every failure of `vehicle` in effect at t_s to s.lambda (the
-// product of their effectiveness). Returns true if any failure is active.
+// product of their effectiveness, each along its profile). Returns true if
+// any failure is active (an intermittent one in its off part is not).
 bool ApplyFailures(const FailureSchedule& schedule, int vehicle, double t_s, RotorSetState& s);
 
 // The same for specs alone: time failures whose onset has passed (phase

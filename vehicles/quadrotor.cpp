@@ -71,4 +71,13 @@ Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s
   return Vec4(U1, U2 + ka * s.rpy.x(), U3 + ka * s.rpy.y(), U4);
 }
 
+Vec4 AttitudePd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s, const Vec4& sp) {
+  const QuadrotorParams& p = m.params;
+  const double ka = p.onboard_attitude_gain;
+  const double U2 = p.Ixx_kgm2 / p.arm_m * (k.kp_att * (sp[1] - s.rpy.x()) - k.kd_att * s.w_B.x());
+  const double U3 = p.Iyy_kgm2 / p.arm_m * (k.kp_att * (sp[2] - s.rpy.y()) - k.kd_att * s.w_B.y());
+  const double U4 = p.Izz_kgm2 * k.kd_yaw * (sp[3] - s.w_B.z());
+  return Vec4(sp[0], U2 + ka * s.rpy.x(), U3 + ka * s.rpy.y(), U4);
+}
+
 }  // namespace raven::vehicles

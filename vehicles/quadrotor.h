@@ -64,4 +64,10 @@ struct HoverPdGains {
 Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& meas,
              const Eigen::Vector3d& target_W, double target_yaw_rad);
 
+// The hover PD's attitude loop alone: U for setpoints sp = (U1 collective
+// [N], roll [rad], pitch [rad], yaw rate [rad/s]), roll and pitch by
+// kp_att and kd_att (the onboard attitude stiffness cancelled, as HoverPd
+// does), the yaw rate by kd_yaw.
+Vec4 AttitudePd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& meas, const Vec4& sp);
+
 }  // namespace raven::vehicles

@@ -222,4 +222,28 @@ TEST(Install, FindPackageRavenFromAnotherProject) {
   EXPECT_NE(run.out.find("hash "), std::string::npos) << run.out;
 }
 
+// examples/cpp_controller, built against the installed package: Raven's
+// baseline re-implemented from its design as the installed API gives it,
+// flown through Env at collective_and_torques on the installed
+// ch3_hover_failure.yaml (delay, noise, calibration, a rotor failure),
+// reproduces the built-in baseline's trajectory within 1e-6 m and rad.
+TEST(Install, TheCxxControllerExampleBuildsAgainstThePackageAndFliesTheBaseline) {
+  const std::string d = Dir(), p = d + "/prefix_example";
+  ASSERT_NO_FATAL_FAILURE(InstallInto(p));
+  const std::string build = d + "/example_build";
+  const Result conf =
+      Sh(Q(RAVEN_CMAKE_COMMAND) + " -S " + Q(Src() + "/examples/cpp_controller") + " -B " + Q(build) + " -G " +
+             Q(RAVEN_CMAKE_GENERATOR) + " -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=" + Q(RAVEN_CXX_COMPILER) +
+             " -DCMAKE_PREFIX_PATH=" + Q(p) + " -DCMAKE_CXX_FLAGS=" + Q(RAVEN_CONSUMER_FLAGS) +
+             " -DCMAKE_EXE_LINKER_FLAGS=" + Q(RAVEN_CONSUMER_FLAGS),
+         d);
+  ASSERT_EQ(conf.code, 0) << conf.out << conf.err;
+  const Result make = Sh(Q(RAVEN_CMAKE_COMMAND) + " --build " + Q(build), d);
+  ASSERT_EQ(make.code, 0) << make.out << make.err;
+  const Result run = Sh(Q(build + "/baseline_outside") + " " + Q(Data(p) + "/worlds/ch3_hover_failure.yaml"), d);
+  EXPECT_EQ(run.code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("2001 steps: max |dp| "), std::string::npos) << run.out;
+  std::printf("%s", run.out.c_str());
+}
+
 }  // namespace

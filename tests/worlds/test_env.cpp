@@ -98,6 +98,68 @@ TEST(Env, FailWhileFlyingIsTheScenarioFailure) {
   EXPECT_NE(env.sim().state_hash(), none.state_hash());
 }
 
+TEST(Env, ARampedFailureWhileFlyingIsTheScenariosRamp) {
+  // The scenario's failure along a 2 s ramp; the same by Env::fail at 4 s.
+  WorldSpec with = LoadScenario(World("ch3_hover_failure.yaml"), {"duration=7", "failures.0.ramp=2"});
+  WorldSpec without = with;
+  without.failures.clear();
+  EnvOptions o;
+  o.level = ActionLevel::kBuiltin;
+  Env env(without, o);
+  Fly(env, [](const std::vector<double>&, std::vector<double>&) {}, 400);
+  env.fail(0, 0, 0.55, 2.0);
+  Fly(env, [](const std::vector<double>&, std::vector<double>&) {}, 100);  // to t = 5 s, half the ramp
+  EXPECT_NEAR(env.sim().rotor_state(0).lambda[0], 1.0 - 0.45 * 0.5, 0.45 * 0.01 + 1e-12);
+  Fly(env, [](const std::vector<double>&, std::vector<double>&) {});
+  EXPECT_EQ(env.sim().rotor_state(0).lambda[0], 0.55);
+  Simulation scenario(with);
+  scenario.run();
+  EXPECT_EQ(env.sim().state_hash(), scenario.state_hash());
+  Simulation step(LoadScenario(World("ch3_hover_failure.yaml"), {"duration=7"}));
+  step.run();
+  EXPECT_NE(scenario.state_hash(), step.state_hash());  // the ramp is not the step
+}
+
+TEST(Env, AnIntermittentFailureActsForItsOnPartOfEveryPeriod) {
+  Simulation sim(LoadScenario(World("ch3_hover_failure.yaml"),
+                              {"duration=6", "failures.0.intermittent={period: 0.5, on: 0.2}"}));
+  int on = 0, off = 0;
+  for (int k = 0; k < 6000; ++k) {
+    sim.step();
+    const double t = sim.time_s() - 0.001;  // the time of the step just taken
+    const double lambda = sim.rotor_state(0).lambda[0];
+    if (t < 4.0 - 1e-9) {
+      EXPECT_EQ(lambda, 1.0) << t;
+    } else if (std::fmod(t - 4.0 + 1e-9, 0.5) < 0.2 - 1e-6) {
+      EXPECT_EQ(lambda, 0.55) << t;
+      ++on;
+    } else if (std::fmod(t - 4.0 + 1e-9, 0.5) > 0.2 + 1e-6) {
+      EXPECT_EQ(lambda, 1.0) << t;
+      ++off;
+    }
+  }
+  EXPECT_GT(on, 700);
+  EXPECT_GT(off, 1100);
+}
+
+TEST(Env, AttitudeSetpointsAreFlown) {
+  // A roll of 0.1 rad held for 2 s by the attitude loop, at the hover
+  // collective. With the onboard rate damping the loop is overdamped, its
+  // slow pole near 3 1/s: after 2 s the roll is within a few per mille.
+  const WorldSpec spec = LoadScenario(World("hover.yaml"), {"duration=2"});
+  EnvOptions o;
+  o.level = ActionLevel::kAttitude;
+  Env env(spec, o);
+  const double mg = spec.vehicles[0].params.mass_kg * spec.gravity_mps2;
+  const double sp[4] = {mg, 0.1, 0.0, 0.0};
+  while (!env.truncated()) env.step(sp, 4);
+  const Eigen::Vector3d rpy = vehicles::EulerZYX(env.sim().vehicle_state(0).q_WB);
+  EXPECT_NEAR(rpy.x(), 0.1, 0.005);
+  EXPECT_NEAR(rpy.y(), 0.0, 0.005);
+  EXPECT_GT(-env.sim().vehicle_state(0).v_WB_W.y(), 0.05);  // rolled right: it moves towards -y
+  EXPECT_THROW(env.fail(0, 0, 0.5, -1.0), std::invalid_argument);
+}
+
 TEST(Env, VecEnvCopiesAreSerialEnvsOnOneAndTwoThreads) {
   const WorldSpec spec =
       LoadScenario(World("hover.yaml"), {"duration=0.3", "noise.position=0.002", "noise.attitude=0.003"});

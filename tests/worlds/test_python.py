@@ -457,58 +457,6 @@ if __name__ == "__main__":
     unittest.main()
 
 
-def baseline_controller(env):
-    """Raven's baseline re-implemented from its design as read through the API (K_x, the predictor's
-    matrices, the trim), flown at collective_and_torques: a closure obs -> U."""
-    d, s0 = env.design(0), env.loop_state(0)
-    K, Phi_p, G_u, G_r = d["K_x"], d["Phi_p"], d["G_u"], d["G_r"]
-    Phi, Gam, Gam_r = d["Phi"], d["Gam"], d["Gam_r"]
-    p, n_w, dT = d["p"], d["n_w"], d["dT"]
-    mg, c = d["mass_kg"] * d["g_mps2"], d["drag_torque_ratio_m"]
-    st = {"int_xy": s0["int_xy_W"].copy(), "int_zpsi": s0["x"][14:16].copy(), "w": s0["w_hat"].copy(),
-          "u_buf": s0["u_buf"].copy(), "k": int(s0["k"]), "trim": np.zeros(2), "sum": np.zeros(2), "n": 0,
-          "t": 0.0}
-
-    def control(o):
-        t = st["t"]
-        st["t"] = t + dT
-        pos, vel, rpy, w_B, cmd, cmd_v = o[0:3], o[3:6], o[6:9], o[9:12], o[12:16], o[16:18]
-        calibrating = d["calibration_s"] > 0 and t < d["calibration_s"] - 1e-9
-        if calibrating:
-            st["sum"] += rpy[:2]
-            st["n"] += 1
-        elif d["calibration_s"] > 0 and st["n"] > 0:
-            st["trim"], st["n"] = st["sum"] / st["n"], 0
-        cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
-        RT = np.array([[cy, sy], [-sy, cy]])
-        e_W = pos[:2] - cmd[:2]
-        e_h = RT @ e_W
-        v_h = RT @ (vel[:2] - cmd_v if d["command_velocity"] else vel[:2])
-        psi = cmd[3] + math.remainder(rpy[2] - cmd[3], 2 * math.pi)
-        r = np.array([0.0, 0.0, cmd[2], cmd[3]])
-        st["int_xy"] = st["int_xy"] + dT * e_W
-        st["int_zpsi"] = st["int_zpsi"] + dT * np.array([pos[2] - cmd[2], psi - cmd[3]])
-        x = np.array([e_h[0], v_h[0], e_h[1], v_h[1], pos[2], vel[2], rpy[0] - st["trim"][0], w_B[0],
-                      rpy[1] - st["trim"][1], w_B[1], psi, w_B[2], *(RT @ st["int_xy"]), *st["int_zpsi"]])
-        z = np.concatenate([x, st["w"]]) if n_w else x
-        if not d["predictive"]:
-            return np.array([mg, 0.0, 0.0, 0.0]) + np.array([1.0, 1.0, 1.0, c]) * (K @ z)
-        k, P = st["k"], p + 1
-        x_law = Phi_p @ z + G_r @ r
-        for i in range(p):
-            x_law = x_law + G_u[:, 4 * i:4 * i + 4] @ st["u_buf"][:, (k - p + i + P) % P]
-        u = K @ x_law
-        U = np.array([mg + u[0], u[1], u[2], c * u[3]])
-        st["u_buf"][:, k % P] = [U[0] - mg, U[1], U[2], U[3] / c]
-        if n_w:
-            u_now = st["u_buf"][:, (k + 1) % P]
-            st["w"] = Phi[-n_w:] @ z + Gam[-n_w:] @ u_now + Gam_r[-n_w:] @ r
-        st["k"] = k + 1
-        return U
-
-    return control
-
-
 def flight(env, act, steps=None):
     """Steps an env to its end (or `steps`) with act(obs) -> action; the true positions and angles, per step."""
     obs, info = env.reset()
@@ -521,6 +469,16 @@ def flight(env, act, steps=None):
         if terminated or truncated:
             break
     return np.array(rows), info
+
+
+def baseline_controller(env):
+    """examples/baseline_outside.py's law: Raven's baseline re-implemented from its design."""
+    sys.path.insert(0, os.path.join(ROOT, "examples"))
+    try:
+        import baseline_outside
+    finally:
+        sys.path.pop(0)
+    return baseline_outside.baseline(env)
 
 
 class Env(unittest.TestCase):
@@ -573,6 +531,22 @@ class Env(unittest.TestCase):
         self.assertNotEqual(env.state_hash, raven.loads(without, source="x", set={"duration": 6}).run().state_hash)
         self.assertIn("failure", [e[2] for e in env.events])
 
+    def test_a_ramped_failure_while_flying_equals_the_scenarios_ramp(self):
+        text = read_text(world("ch3_hover_failure.yaml"))
+        without = text[:text.index("\nfailures:")] + "\n"
+        env = raven.Env(raven.loads(without, source="ch3_no_failure", set={"duration": 7}), level="builtin")
+        env.reset()
+        while env.time < 4.0 - 1e-9:
+            env.step([])
+        env.fail(0, 1, 0.55, over_s=2.0)
+        while not env.step([])[3]:
+            pass
+        ramp = raven.loads(text, source="ch3", set={"duration": 7, "failures.0.ramp": 2}).run()
+        self.assertEqual(env.state_hash, ramp.state_hash)
+        self.assertNotEqual(ramp.state_hash, raven.loads(text, source="ch3", set={"duration": 7}).run().state_hash)
+        with self.assertRaises(ValueError):
+            env.fail(0, 1, 0.5, over_s=-1)
+
     def test_vecenv_copies_are_serial_envs_on_1_and_2_threads(self):
         settings = {"duration": 0.3, "noise.position": 0.002, "noise.attitude": 0.003}
         n, seed, steps = 3, 5, 45  # past the duration (30 steps): every copy resets once
@@ -608,6 +582,18 @@ class Env(unittest.TestCase):
             self.assertEqual(ended, n)
             for k in range(n):
                 np.testing.assert_array_equal(got[:, k], serial[k], err_msg=f"copy {k}, {threads} threads")
+
+    def test_position_setpoints_are_flown_by_the_vehicles_own_law(self):
+        env = raven.Env(world("hover.yaml"), level="position", set={"duration": 8})
+        obs, info = env.reset()
+        self.assertEqual(env.action_space.names, ("x", "y", "z", "yaw"))
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step([0.5, -0.3, 1.4, 0.0])
+            done = terminated or truncated
+        self.assertFalse(terminated)
+        self.assertLess(np.abs(info["true"][0, :3] - [0.5, -0.3, 1.4]).max(), 0.05)
+        np.testing.assert_array_equal(obs[0, 12:15], [0.0, 0.0, 1.0])  # the scenario's own command, unchanged
 
     def test_a_python_law_is_a_row_of_compare(self):
         def hold(o):  # the collective that hovers, and nothing else

@@ -464,7 +464,7 @@ void BindEnv(py::module_& m) {
           },
           py::arg("action"))
       .def("observation", &EnvObservation)
-      .def("fail", &Env::fail, py::arg("vehicle"), py::arg("rotor"), py::arg("lam"))
+      .def("fail", &Env::fail, py::arg("vehicle"), py::arg("rotor"), py::arg("lam"), py::arg("ramp_s") = 0.0)
       .def_property_readonly("time_s", [](const Env& e) { return e.sim().time_s(); })
       .def_property_readonly("steps", [](const Env& e) { return e.sim().steps(); })
       .def_property_readonly("state_hash", [](const Env& e) { return e.sim().state_hash(); })

@@ -146,7 +146,7 @@ void ParseFailures(const Field& failures, WorldSpec& w) {
   failures.expect_sequence();
   for (size_t i = 0; failures.present() && i < failures.size(); ++i) {
     const Field f = failures.at(i);
-    f.only_keys({"vehicle", "rotor", "lambda", "loss", "time", "phase"});
+    f.only_keys({"vehicle", "rotor", "lambda", "loss", "time", "phase", "ramp", "intermittent"});
     vehicles::FailureSpec s;
     s.vehicle = FindVehicle(f["vehicle"], w);
     const std::string rotor = f["rotor"].string("all");
@@ -164,6 +164,18 @@ void ParseFailures(const Field& failures, WorldSpec& w) {
     } else if (!f["time"].present()) {
       // Without an onset it would take effect at t = 0, before anything flies.
       f.fail("a failure needs its onset: time: T (s), or phase: theta_fail (rad) in a formation");
+    }
+    // Its profile: a ramp over `ramp` seconds, or on for `on` of every `period` seconds.
+    s.ramp_s = f["ramp"].number(0.0, 0.0, 1e6, "s");
+    if (f["intermittent"].present()) {
+      const Field in = f["intermittent"];
+      if (!in.node().IsMap()) in.fail("expected a mapping {period: P, on: T} (seconds)");
+      in.only_keys({"period", "on"});
+      if (!in["period"].present() || !in["on"].present()) in.fail("give both period and on (seconds)");
+      s.period_s = in["period"].positive(0.0, "s");
+      s.on_s = in["on"].number(0.0, 0.0, 1e6, "s");
+      if (!(s.on_s > 0.0 && s.on_s < s.period_s))
+        in["on"].fail("must be between 0 and the period (" + Num(s.period_s) + " s), exclusive, got " + Num(s.on_s));
     }
     w.failures.push_back(s);
     w.failure_time_where.push_back(f["time"].node().IsDefined() ? f["time"].where() : "");

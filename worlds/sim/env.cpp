@@ -18,16 +18,17 @@ std::string ActionLevelName(ActionLevel level) {
     case ActionLevel::kRotorThrusts: return "rotor_thrusts";
     case ActionLevel::kCollectiveAndTorques: return "collective_and_torques";
     case ActionLevel::kPosition: return "position";
+    case ActionLevel::kAttitude: return "attitude";
   }
   return "?";
 }
 
 ActionLevel ParseActionLevel(const std::string& name) {
   for (ActionLevel l : {ActionLevel::kBuiltin, ActionLevel::kRotorThrusts, ActionLevel::kCollectiveAndTorques,
-                        ActionLevel::kPosition})
+                        ActionLevel::kPosition, ActionLevel::kAttitude})
     if (ActionLevelName(l) == name) return l;
   throw std::invalid_argument("level: unknown action level '" + name +
-                              "' (known: rotor_thrusts, collective_and_torques, position, builtin)");
+                              "' (known: rotor_thrusts, collective_and_torques, attitude, position, builtin)");
 }
 
 Env::Env(WorldSpec spec, EnvOptions options) : spec_(std::move(spec)), options_(std::move(options)) {

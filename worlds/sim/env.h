@@ -17,8 +17,9 @@
 //   16-17 the command's horizontal velocity [m/s], world frame
 // Action of one flown vehicle, 4 numbers at the Env's ActionLevel
 // (worlds/sim/simulation.h): rotor thrusts T1-T4 [N]; or U1 [N], U2 [N],
-// U3 [N], U4 [N m]; or a setpoint x, y, z [m], yaw [rad]. kBuiltin takes
-// none (the scenario's laws fly; the Env observes).
+// U3 [N], U4 [N m]; or U1 [N], roll [rad], pitch [rad], yaw rate [rad/s];
+// or a setpoint x, y, z [m], yaw [rad]. kBuiltin takes none (the
+// scenario's laws fly; the Env observes).
 #pragma once
 
 #include <condition_variable>
@@ -38,7 +39,7 @@ constexpr int kObservationSize = 18;
 constexpr int kActionSize = 4;
 
 // The name of a level ("builtin", "rotor_thrusts", "collective_and_torques",
-// "position") and back; ParseActionLevel throws std::invalid_argument.
+// "attitude", "position") and back; ParseActionLevel throws std::invalid_argument.
 std::string ActionLevelName(ActionLevel level);
 ActionLevel ParseActionLevel(const std::string& name);
 
@@ -67,7 +68,7 @@ class Env {
   // The observation (observation_size() numbers) into out.
   void observation(double* out) const;
   // Injects a failure now (Simulation::fail): it acts from the next step.
-  void fail(int vehicle, int rotor, double lambda) { sim_->fail(vehicle, rotor, lambda); }
+  void fail(int vehicle, int rotor, double lambda, double ramp_s = 0.0) { sim_->fail(vehicle, rotor, lambda, ramp_s); }
 
   bool terminated() const { return !why_.empty(); }
   bool truncated() const { return !terminated() && sim_->steps() >= total_steps_; }

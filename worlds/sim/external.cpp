@@ -1,6 +1,6 @@
 // Your own controller: a user's function flying a vehicle in place of its
-// built-in law (at the rotors, at the allocator, or to setpoints flown by
-// the built-in law), what it will read at the next controller update, and
+// built-in law (at the rotors, at the allocator, to attitude setpoints, or
+// to position setpoints flown by the built-in law), what it will read at the next controller update, and
 // failures injected while flying. The step itself is step.cpp's; a user's
 // controller enters it in control() (control.cpp) at the controller rate,
 // where the built-in laws do.
@@ -56,14 +56,17 @@ Eigen::Vector4d Simulation::next_command(int i, Eigen::Vector2d* velocity_W) con
   return CommandAt(v.model.spec->controller, time_s(), velocity_W);
 }
 
-void Simulation::fail(int i, int rotor, double lambda) {
+void Simulation::fail(int i, int rotor, double lambda, double ramp_s) {
   CheckVehicle(i, num_vehicles());
   if (rotor < -1 || rotor > 3)
     throw std::out_of_range("rotor " + std::to_string(rotor) + " does not exist (0-3, or -1 for all four)");
   if (!(lambda > 0.0 && lambda <= 1.0))
     throw std::invalid_argument("lambda " + std::to_string(lambda) +
                                 ": the remaining effectiveness must be in (0, 1] (1 - lambda is the loss)");
+  if (!(ramp_s >= 0.0 && ramp_s <= 1e6))
+    throw std::invalid_argument("ramp " + std::to_string(ramp_s) + " s: must be in [0, 1e6] s");
   vehicles::FailureSpec f;
+  f.ramp_s = ramp_s;
   f.vehicle = i;
   f.rotor = rotor;
   f.lambda = lambda;
@@ -90,7 +93,11 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
     return false;
   }
   vehicles::Vec4 T;
-  if (s.external_level == ActionLevel::kRotorThrusts) {
+  if (s.external_level == ActionLevel::kAttitude) {
+    const vehicles::Vec4 U = vehicles::AttitudePd(m.rotors, vehicles::HoverPdGains{}, s.meas, a);
+    s.control_U = U;
+    if (U.allFinite()) T = vehicles::Mix(m.rotors, U);
+  } else if (s.external_level == ActionLevel::kRotorThrusts) {
     T = a;
     if (m.rotors.saturation) T = T.cwiseMax(0.0).cwiseMin(m.rotors.max_thrust_N);
     s.control_U = vehicles::Unmix(m.rotors, a);
@@ -98,7 +105,7 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
     s.control_U = a;
     if (a.allFinite()) T = vehicles::Mix(m.rotors, a);
   }
-  if (a.allFinite()) {
+  if (s.control_U.allFinite() && a.allFinite()) {
     s.command_N = T;
   } else if (!s.fault_reported) {
     s.fault_reported = true;

@@ -141,8 +141,11 @@ class Simulation;
 //   applied); kCollectiveAndTorques: U = (U1 collective [N], U2 roll [N],
 //   U3 pitch [N], U4 yaw [N m]) through the allocator (vehicles::Mix), the
 //   level at which the built-in laws command; kPosition: a setpoint (x, y,
-//   z [m], yaw [rad]) flown by the vehicle's own inner loop.
-enum class ActionLevel { kBuiltin, kRotorThrusts, kCollectiveAndTorques, kPosition };
+//   z [m], yaw [rad]) flown by the vehicle's own inner loop; kAttitude: a
+//   collective U1 [N] with roll and pitch [rad] and yaw rate [rad/s]
+//   setpoints, flown at the controller rate by the hover PD's attitude loop
+//   (vehicles::AttitudePd), behind the loop delay as every command.
+enum class ActionLevel { kBuiltin, kRotorThrusts, kCollectiveAndTorques, kPosition, kAttitude };
 
 // What a controller reads at a controller update: the motion-capture
 // measurement (the world's rate, noise and bias; the loop delay acts on the
@@ -291,10 +294,11 @@ class Simulation {
   vehicles::Measurement next_measurement(int i) const;
   Eigen::Vector4d next_command(int i, Eigen::Vector2d* velocity_W = nullptr) const;
   // A failure while flying: from the next step on, rotor `rotor` (0-3, -1
-  // all) of vehicle i keeps `lambda` in (0, 1] of its thrust, as a scenario
-  // failure whose time is now (the same state, step for step). Throws
-  // std::out_of_range (vehicle, rotor) or std::invalid_argument (lambda).
-  void fail(int i, int rotor, double lambda);
+  // all) of vehicle i keeps `lambda` in (0, 1] of its thrust (reached over
+  // ramp_s, 0: at once), as a scenario failure whose time is now (the same
+  // state, step for step). Throws std::out_of_range (vehicle, rotor) or
+  // std::invalid_argument (lambda, ramp_s).
+  void fail(int i, int rotor, double lambda, double ramp_s = 0.0);
   // Physics steps taken.
   long long steps() const { return step_; }
 

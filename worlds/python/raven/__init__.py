@@ -411,6 +411,7 @@ OBSERVATION_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "r
 LEVELS = {
     "rotor_thrusts": (("T1", "T2", "T3", "T4"), ("N", "N", "N", "N")),
     "collective_and_torques": (("U1", "U2", "U3", "U4"), ("N", "N", "N", "N m")),
+    "attitude": (("U1", "roll", "pitch", "yaw_rate"), ("N", "rad", "rad", "rad/s")),
     "position": (("x", "y", "z", "yaw"), ("m", "m", "m", "rad")),
     "builtin": ((), ()),
 }
@@ -501,7 +502,8 @@ class Env:
     terminate_on=("crash", "down"))``: ``world`` a scenario file (or a :class:`Scenario`); ``level`` what
     an action is (``rotor_thrusts``: T1-T4 [N], the mixer bypassed, saturation and motor lag applied;
     ``collective_and_torques``: U1 [N], U2 [N], U3 [N], U4 [N m] through Raven's allocator, where its own
-    laws command; ``position``: a setpoint x, y, z [m], yaw [rad] flown by the vehicle's own inner loop;
+    laws command; ``attitude``: U1 [N] with roll, pitch [rad] and yaw rate [rad/s] setpoints flown by the
+    hover PD's attitude loop at the controller rate; ``position``: a setpoint x, y, z [m], yaw [rad] flown by the vehicle's own inner loop;
     ``builtin``: Raven's laws fly, you observe); ``vehicles`` the flown vehicles (names or indices; None:
     all).
 
@@ -561,11 +563,12 @@ class Env:
     def _info(self):
         return {"t": self._env.time_s, "true": self._env.true_states(), "termination": self._env.termination}
 
-    def fail(self, vehicle, rotor, remaining):
+    def fail(self, vehicle, rotor, remaining, over_s=0.0):
         """A rotor failure now, as a scenario's ``failures:`` entry at this time gives it.
 
         ``vehicle``: name or index; ``rotor``: 1-4 as in scenario files, or ``"all"``; ``remaining``: the
-        effectiveness lambda left, in (0, 1] (1 - remaining is the loss).
+        effectiveness lambda left, in (0, 1] (1 - remaining is the loss); ``over_s``: reached along a ramp
+        over this many seconds (a scenario failure's ``ramp``; 0: at once).
         """
         i = _vehicle_index(self._names, vehicle)
         if rotor == "all":
@@ -577,7 +580,9 @@ class Env:
         if isinstance(remaining, bool) or not isinstance(remaining, numbers.Real) or \
                 not (0.0 < float(remaining) <= 1.0):
             raise ValueError(f"raven: remaining {remaining!r}: the effectiveness left must be in (0, 1]")
-        self._env.fail(i, k, float(remaining))
+        if isinstance(over_s, bool) or not isinstance(over_s, numbers.Real) or not 0.0 <= float(over_s) <= 1e6:
+            raise ValueError(f"raven: over_s {over_s!r}: the ramp's length must be in [0, 1e6] s")
+        self._env.fail(i, k, float(remaining), float(over_s))
 
     time = property(lambda self: self._env.time_s, doc="Simulated time [s].")
     state_hash = property(lambda self: self._env.state_hash, doc="The state hash (as a run's summary gives it).")
@@ -654,7 +659,7 @@ def _controller_level(c):
     level = getattr(c, "level", "collective_and_torques")
     if level not in LEVELS or level == "builtin":
         raise ValueError(f"raven: controller {_controller_name(c)}: unknown level {level!r} "
-                         f"(known: rotor_thrusts, collective_and_torques, position)")
+                         f"(known: rotor_thrusts, collective_and_torques, attitude, position)")
     return level
 
 
@@ -673,7 +678,7 @@ def fly(world, controller, level=None, vehicles=None, set=None, seed=None, out=N
     level = level or _controller_level(controller)
     if level not in LEVELS or level == "builtin":
         raise ValueError(f"raven: level: unknown action level {level!r} "
-                         f"(known: rotor_thrusts, collective_and_torques, position)")
+                         f"(known: rotor_thrusts, collective_and_torques, attitude, position)")
     spec = _spec(world, set, seed)
     flown = _vehicle_indices(spec, vehicles) or list(range(len(spec.vehicles)))
     copies = [(i, level, copy.deepcopy(controller)) for i in flown]
