@@ -516,3 +516,224 @@ class Interrupt(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+def flight(env, act, steps=None):
+    """Steps an env to its end (or `steps`) with act(obs) -> action; the true positions and angles, per step."""
+    obs, info = env.reset()
+    rows = [info["true"][:, :9].copy()]
+    n = 0
+    while steps is None or n < steps:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        rows.append(info["true"][:, :9].copy())
+        n += 1
+        if terminated or truncated:
+            break
+    return np.array(rows), info
+
+
+def baseline_controller(env):
+    """examples/baseline_outside.py's law: Raven's baseline re-implemented from its design."""
+    sys.path.insert(0, os.path.join(ROOT, "examples"))
+    try:
+        import baseline_outside
+    finally:
+        sys.path.pop(0)
+    return baseline_outside.baseline(env)
+
+
+class Env(unittest.TestCase):
+    """raven.Env, raven.VecEnv, env.fail and Python controllers flown by fly and compare."""
+
+    def test_builtin_env_flies_the_run(self):
+        # Stepping an Env whose vehicles fly their own laws is the run: the same final state hash.
+        env = raven.Env(world("ch3_hover_failure.yaml"), level="builtin", set={"duration": 6})
+        _, info = flight(env, lambda obs: [])
+        self.assertEqual(env.state_hash, raven.run(world("ch3_hover_failure.yaml"), set={"duration": 6}).state_hash)
+        self.assertAlmostEqual(info["t"], 6.0, places=9)
+
+    def test_baseline_reimplemented_reproduces_the_builtin_trajectory(self):
+        # Delay (40 ms), noise, calibration and a rotor failure at 4 s: the law outside Raven, from its
+        # design, flies the built-in baseline's trajectory.
+        path = world("ch3_hover_failure.yaml")
+        builtin, _ = flight(raven.Env(path, level="builtin"), lambda obs: [])
+        env = raven.Env(path, level="collective_and_torques")
+        law = [None]
+
+        def act(obs):
+            if law[0] is None:
+                law[0] = baseline_controller(env)
+            return [law[0](obs[0])]
+
+        env.reset()
+        ours, _ = flight(env, act)
+        self.assertEqual(ours.shape, builtin.shape)
+        err_p = np.abs(ours[:, 0, 0:3] - builtin[:, 0, 0:3]).max()
+        err_a = np.abs(ours[:, 0, 6:9] - builtin[:, 0, 6:9]).max()
+        print(f"\nbaseline outside Raven vs built in, {ours.shape[0]} steps: max |dp| {err_p:.3g} m, "
+              f"max |d angle| {err_a:.3g} rad", file=sys.stderr)
+        self.assertLessEqual(err_p, 1e-6)
+        self.assertLessEqual(err_a, 1e-6)
+        # Not a trivial flight: the failure moved the vehicle.
+        self.assertGreater(np.abs(builtin[:, 0, 6:8]).max(), 0.05)
+
+    def test_fail_while_flying_equals_the_scenario_failure(self):
+        text = read_text(world("ch3_hover_failure.yaml"))
+        without = text[:text.index("\nfailures:")] + "\n"
+        scenario = raven.loads(text, source="ch3", set={"duration": 6})
+        env = raven.Env(raven.loads(without, source="ch3_no_failure", set={"duration": 6}), level="builtin")
+        env.reset()
+        while env.time < 4.0 - 1e-9:
+            env.step([])
+        env.fail("q1", 1, 0.55)
+        while not env.step([])[3]:
+            pass
+        self.assertEqual(env.state_hash, scenario.run().state_hash)
+        self.assertNotEqual(env.state_hash, raven.loads(without, source="x", set={"duration": 6}).run().state_hash)
+        self.assertIn("failure", [e[2] for e in env.events])
+
+    def test_a_ramped_failure_while_flying_equals_the_scenarios_ramp(self):
+        text = read_text(world("ch3_hover_failure.yaml"))
+        without = text[:text.index("\nfailures:")] + "\n"
+        env = raven.Env(raven.loads(without, source="ch3_no_failure", set={"duration": 7}), level="builtin")
+        env.reset()
+        while env.time < 4.0 - 1e-9:
+            env.step([])
+        env.fail(0, 1, 0.55, over_s=2.0)
+        while not env.step([])[3]:
+            pass
+        ramp = raven.loads(text, source="ch3", set={"duration": 7, "failures.0.ramp": 2}).run()
+        self.assertEqual(env.state_hash, ramp.state_hash)
+        self.assertNotEqual(ramp.state_hash, raven.loads(text, source="ch3", set={"duration": 7}).run().state_hash)
+        with self.assertRaises(ValueError):
+            env.fail(0, 1, 0.5, over_s=-1)
+
+    def test_vecenv_copies_are_serial_envs_on_1_and_2_threads(self):
+        settings = {"duration": 0.3, "noise.position": 0.002, "noise.attitude": 0.003}
+        n, seed, steps = 3, 5, 45  # past the duration (30 steps): every copy resets once
+
+        def act(obs):  # rotor thrusts from the measured height, the same law for every copy
+            z, vz = obs[..., 2], obs[..., 5]
+            t = 0.5 * 9.81 / 4 + 0.5 * (2.0 * (1.0 - z) - 1.0 * vz) / 4
+            return np.repeat(t[..., None], 4, axis=-1)
+
+        serial = []
+        for k in range(n):
+            env = raven.Env(world("hover.yaml"), level="rotor_thrusts", set=settings)
+            obs, _ = env.reset(seed=seed + k)
+            rows = [obs]
+            for _ in range(steps):
+                obs, _, term, trunc, _ = env.step(act(obs))
+                if term or trunc:
+                    obs, _ = env.reset(seed=seed + k + n)
+                rows.append(obs)
+            serial.append(np.array(rows))
+        self.assertFalse(np.array_equal(serial[0], serial[1]))  # the seeds matter
+        for threads in (1, 2):
+            vec = raven.VecEnv(world("hover.yaml"), n, level="rotor_thrusts", set=settings, seed=seed,
+                               threads=threads)
+            obs, _ = vec.reset()
+            rows = [obs]
+            ended = 0
+            for _ in range(steps):
+                obs, _, term, trunc, info = vec.step(act(obs))
+                ended += int(trunc.sum() + term.sum())
+                rows.append(obs)
+            got = np.array(rows)
+            self.assertEqual(ended, n)
+            for k in range(n):
+                np.testing.assert_array_equal(got[:, k], serial[k], err_msg=f"copy {k}, {threads} threads")
+
+    def test_position_setpoints_are_flown_by_the_vehicles_own_law(self):
+        env = raven.Env(world("hover.yaml"), level="position", set={"duration": 8})
+        obs, info = env.reset()
+        self.assertEqual(env.action_space.names, ("x", "y", "z", "yaw"))
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step([0.5, -0.3, 1.4, 0.0])
+            done = terminated or truncated
+        self.assertFalse(terminated)
+        self.assertLess(np.abs(info["true"][0, :3] - [0.5, -0.3, 1.4]).max(), 0.05)
+        np.testing.assert_array_equal(obs[0, 12:15], [0.0, 0.0, 1.0])  # the scenario's own command, unchanged
+
+    def test_a_python_law_is_a_row_of_compare(self):
+        def hold(o):  # the collective that hovers, and nothing else
+            return [0.5 * 9.81, 0.0, 0.0, 0.0]
+
+        c = raven.compare(world("hover.yaml"), inner=["baseline", hold], set={"duration": 1})
+        self.assertEqual(c.labels, ["baseline", "hold"])
+        self.assertEqual(set(c.table[c.table["run"] == "hold"]["inner"]), {"hold"})
+        self.assertTrue(c.summaries["hold"]["status"] == "ok")
+        run = raven.fly(world("hover.yaml"), hold, set={"duration": 1})
+        self.assertEqual(run.state_hash, c.summaries["hold"]["state_hash"])
+
+    def test_bad_input_is_a_clear_error(self):
+        env = raven.Env(world("hover.yaml"), level="rotor_thrusts", set={"duration": 1})
+        env.reset()
+        for bad, err, words in (([1.0, 2.0, 3.0], ValueError, "expected 4 numbers"),
+                                (np.zeros((2, 4)), ValueError, "expected"),
+                                ([1.0, float("nan"), 1.0, 1.0], ValueError, "NaN"),
+                                ([1.0, 1.0, float("inf"), 1.0], ValueError, "Inf"),
+                                ("abcd", TypeError, "array of numbers"),
+                                (None, TypeError, "array of numbers"),
+                                ([[1, 2], [3]], (TypeError, ValueError), "")):
+            with self.assertRaises(err, msg=repr(bad)) as cm:
+                env.step(bad)
+            self.assertIn(words, str(cm.exception))
+        env.step([1.2, 1.2, 1.2, 1.2])  # still flying after the refusals
+        for args, words in ((("q9", 1, 0.5), "no vehicle named"), ((3, 1, 0.5), "does not exist"),
+                            ((0, 5, 0.5), "rotor 5 does not exist"), ((0, 0, 0.5), "rotor 0"),
+                            ((0, 1, 0.0), "(0, 1]"), ((0, 1, float("nan")), "(0, 1]")):
+            with self.assertRaises(ValueError) as cm:
+                env.fail(*args)
+            self.assertIn(words, str(cm.exception))
+        with self.assertRaises(ValueError):
+            raven.Env(world("hover.yaml"), level="thrust")
+        with self.assertRaises(ValueError):
+            raven.Env(world("hover.yaml"), vehicles=["q7"])
+
+        def raises(o):
+            raise ZeroDivisionError("my law's bug")
+
+        for law, words in ((raises, "ZeroDivisionError: my law's bug"), (lambda o: None, "returned NoneType"),
+                           (lambda o: "abcd", "returned str"), (lambda o: [1.0, 2.0], "returned 2 numbers"),
+                           (lambda o: [float("nan")] * 4, "non-finite")):
+            with self.assertRaises(raven.ControllerError) as cm:
+                raven.fly(world("hover.yaml"), law, set={"duration": 0.1})
+            self.assertIn(words, str(cm.exception))
+            self.assertIn("vehicle q1 at t = 0 s", str(cm.exception))
+        with self.assertRaises(raven.ControllerError):
+            raven.compare(world("hover.yaml"), inner=["baseline", raises], set={"duration": 0.1})
+        ended = raven.Env(world("hover.yaml"), level="builtin", set={"duration": 0.02})
+        ended.reset()
+        ended.step([])
+        ended.step([])
+        with self.assertRaises(RuntimeError) as cm:
+            ended.step([])
+        self.assertIn("call reset()", str(cm.exception))
+
+
+class OwnController(unittest.TestCase):
+    """The README's "Your own controller": a PD law of about 20 lines hovers and flies the circle mission."""
+
+    def test_the_readme_law_hovers_and_flies_the_circle(self):
+        readme = read_text(os.path.join(ROOT, "README.md"))
+        section = readme[readme.index("\n## Your own controller\n"):]
+        code = section[section.index("```python\n") + len("```python\n"):]
+        code = code[:code.index("```")]
+        self.assertLessEqual(len(code.strip().splitlines()), 30)
+        example = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                                 timeout=900)
+        self.assertEqual(example.returncode, 0, example.stderr)
+        out = example.stdout
+        print(out, file=sys.stderr)
+        # The example prints per world its end: "WORLD: t = T s, worst error E m, ended: REASON".
+        ends = dict(re.findall(r"^(\w+): t = ([\d.]+) s", out, re.M))
+        errors = dict(re.findall(r"^(\w+): .*worst error ([\d.]+) m", out, re.M))
+        self.assertEqual(set(ends), {"hover", "circle_pillar_flight"})
+        self.assertAlmostEqual(float(ends["hover"]), 10.0, places=6)          # flown to its end, nothing fell
+        self.assertAlmostEqual(float(ends["circle_pillar_flight"]), 30.0, places=6)
+        self.assertLess(float(errors["hover"]), 0.05)
+        self.assertLess(float(errors["circle_pillar_flight"]), 0.5)
+        self.assertRegex(out, r"(?m)^baseline\s+1\.000\s")  # the comparison, normalised by the baseline
+        self.assertRegex(out, r"(?m)^pd\s+\d+\.\d+\s")  # and the law's row

@@ -43,6 +43,13 @@ struct ModelDynamicsState {
   double floor_impact_mps = 0.0;
 };
 
+// A controller of the user's (Simulation::set_controller): its level and
+// function (kBuiltin: Raven's own loop flies the vehicle).
+struct ExternalController {
+  ActionLevel level = ActionLevel::kBuiltin;
+  ControllerFn fn;
+};
+
 // What a step of the run changes.
 struct VehicleState {
   vehicles::RotorSetState rotors;
@@ -74,6 +81,7 @@ struct VehicleState {
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
   bool force_injected = false;
   ModelDynamicsState modelled;  // under nonlinear and linear dynamics
+  ExternalController external;  // a controller of the user's (Simulation::set_controller)
 
   // The delay line full of hover thrust and vehicle `index`'s noise stream.
   VehicleState(const VehicleSpec& s, const WorldSpec& w, int delay_steps, int index)
