@@ -224,6 +224,17 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
   return s.str();
 }
 
+// The runs' failure times, sorted, those within a log period or two as one.
+std::vector<double> FailureTimes(const std::vector<LoadedRun>& runs) {
+  std::vector<double> failures;
+  for (const LoadedRun& r : runs)
+    if (std::isfinite(r.failure_s) &&
+        std::none_of(failures.begin(), failures.end(), [&](double f) { return std::abs(f - r.failure_s) < 0.05; }))
+      failures.push_back(r.failure_s);
+  std::sort(failures.begin(), failures.end());
+  return failures;
+}
+
 // The runs overlaid against time: d_min (formation worlds), the tracked
 // vehicle's distance from its command, and its height.
 std::string TimeScript(const CompareFigureOptions& o, const std::vector<LoadedRun>& runs, const std::string& png) {
@@ -233,13 +244,7 @@ std::string TimeScript(const CompareFigureOptions& o, const std::vector<LoadedRu
   const int panels = formation ? 3 : 2;
   std::ostringstream s;
   s << Header("the runs overlaid against time", png, 1300, 330 * panels + 90);
-  // The failure times, those within a log period or two as one.
-  std::vector<double> failures;
-  for (const LoadedRun& r : runs)
-    if (std::isfinite(r.failure_s) &&
-        std::none_of(failures.begin(), failures.end(), [&](double f) { return std::abs(f - r.failure_s) < 0.05; }))
-      failures.push_back(r.failure_s);
-  std::sort(failures.begin(), failures.end());
+  const std::vector<double> failures = FailureTimes(runs);
   std::string fail_text;
   for (double f : failures) fail_text += (fail_text.empty() ? "" : ", ") + Num(f, "%.2f");
   s << "set multiplot layout " << panels << ",1 title "

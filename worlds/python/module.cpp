@@ -525,7 +525,9 @@ void BindEnv(py::module_& m) {
       .def("true_state", [](const Env& e, int i) { return TrueState(e.sim(), i); }, py::arg("vehicle"))
       .def("design", [](const Env& e, int i) { return Design(e.sim(), i); }, py::arg("vehicle"))
       .def("loop_state", [](const Env& e, int i) { return LoopState(e.sim(), i); }, py::arg("vehicle"));
+}
 
+void BindVecEnv(py::module_& m) {
   py::class_<VecEnv>(m, "VecEnv", "n copies of a scenario stepped together on threads (worlds/sim/env.h).")
       .def(py::init([](const WorldSpec& spec, int n, const std::string& level, const std::vector<int>& vehicles,
                        long long seed, int threads, bool end_on_crash, bool end_on_down, bool end_on_collision) {
@@ -582,7 +584,9 @@ void BindEnv(py::module_& m) {
       .def("true_state", [](VecEnv& v, int k, int i) { return TrueState(v.env(k).sim(), i); })
       .def_property_readonly("n", &VecEnv::size)
       .def_property_readonly("threads", &VecEnv::threads);
+}
 
+void BindRunWith(py::module_& m) {
   // A scenario flown by run() with Python controllers: [(vehicle, level, callable)].
   m.def(
       "run_with",
@@ -631,6 +635,8 @@ PYBIND11_MODULE(_raven, m) {
   BindScenario(m);
   py::register_exception<ControllerFailed>(m, "ControllerError", PyExc_RuntimeError);
   BindEnv(m);
+  BindVecEnv(m);
+  BindRunWith(m);
 
   m.def(
       "load",
