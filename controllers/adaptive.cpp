@@ -12,9 +12,7 @@
 namespace raven::control {
 namespace {
 
-std::string Shape(const Eigen::MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
+std::string Shape(const Eigen::MatrixXd& M) { return std::to_string(M.rows()) + "x" + std::to_string(M.cols()); }
 
 [[noreturn]] void Bad(const std::string& field, const std::string& what, double value) {
   std::ostringstream os;
@@ -61,8 +59,7 @@ void AdaptiveConfig::validate() const {
     Bad("projection_form", "must be GammaWeighted or Plain", static_cast<int>(projection_form));
   if (Gamma_theta.size()) {
     if (Gamma_theta.rows() != Gamma_theta.cols())
-      throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be square (N x N), got " +
-                                  Shape(Gamma_theta));
+      throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be square (N x N), got " + Shape(Gamma_theta));
     const Eigen::MatrixXd off = Gamma_theta - Eigen::MatrixXd(Gamma_theta.diagonal().asDiagonal());
     if (off.cwiseAbs().maxCoeff() > 0)
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be diagonal (3.14)");
@@ -73,8 +70,7 @@ void AdaptiveConfig::validate() const {
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be square, got " + Shape(Q_lyap));
   if (indirect && !(gamma_c > 0)) Bad("gamma_c", "must be > 0 when indirect is on", gamma_c);
   if (bilinear && (!indirect || bgf))
-    throw std::invalid_argument(
-        "AdaptiveConfig.bilinear (the ch. 5 CMRAC (5.1)-(5.3)) needs indirect on and bgf off");
+    throw std::invalid_argument("AdaptiveConfig.bilinear (the ch. 5 CMRAC (5.1)-(5.3)) needs indirect on and bgf off");
   for (Eigen::Index j = 0; j < dead_zones.size(); ++j)
     if (!(dead_zones(j) >= 0) || !std::isfinite(dead_zones(j)))
       Bad("dead_zones[" + std::to_string(j) + "]", "must be finite and >= 0", dead_zones(j));
@@ -89,13 +85,20 @@ const char* ProjectionFormName(ProjectionForm f) {
 
 const char* LawName(Law law) {
   switch (law) {
-    case Law::Baseline: return "Baseline";
-    case Law::MRAC: return "MRAC";
-    case Law::APC: return "APC";
-    case Law::CMRAC: return "CMRAC";
-    case Law::BGF: return "BGF";
-    case Law::CAPC: return "CAPC";
-    case Law::TDR: return "TDR";
+    case Law::Baseline:
+      return "Baseline";
+    case Law::MRAC:
+      return "MRAC";
+    case Law::APC:
+      return "APC";
+    case Law::CMRAC:
+      return "CMRAC";
+    case Law::BGF:
+      return "BGF";
+    case Law::CAPC:
+      return "CAPC";
+    case Law::TDR:
+      return "TDR";
   }
   return "?";
 }
@@ -122,8 +125,8 @@ AdaptiveConfig Table41Config(Law law) {
   return c;
 }
 
-AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
-                               const Eigen::MatrixXd& K_x, double dT) {
+AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant, const Eigen::MatrixXd& K_x,
+                              double dT) {
   config.validate();
   plant.validate();
   AdaptiveModel M;
@@ -138,8 +141,8 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   // with u(t), phi(t) as (3.14) unless delayed_regressor asks for (4.35)'s t - tau.
   M.lag = (config.posicast || config.delayed_regressor) ? M.p : 0;
   if (K_x.rows() != M.m || K_x.cols() != M.n)
-    throw std::invalid_argument("K_x must be " + std::to_string(M.m) + "x" + std::to_string(M.n) +
-                                " (m x n), got " + Shape(K_x));
+    throw std::invalid_argument("K_x must be " + std::to_string(M.m) + "x" + std::to_string(M.n) + " (m x n), got " +
+                                Shape(K_x));
   M.K_x = K_x;
   M.n_past = M.n + (config.regressor_reference ? M.q : 0) + (config.regressor_bias ? 1 : 0);
   M.N = M.n_past + (config.posicast ? M.p * (M.m + M.q) : 0);
@@ -147,12 +150,12 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   if (M.A_m.eigenvalues().real().maxCoeff() >= 0)
     throw std::invalid_argument("K_x does not stabilise the nominal plant: A + B K_x (3.11) is not Hurwitz");
   if (config.dead_zones.size() && config.dead_zones.size() != M.n)
-    throw std::invalid_argument("AdaptiveConfig.dead_zones must have n = " + std::to_string(M.n) +
-                                " entries, got " + std::to_string(config.dead_zones.size()));
+    throw std::invalid_argument("AdaptiveConfig.dead_zones must have n = " + std::to_string(M.n) + " entries, got " +
+                                std::to_string(config.dead_zones.size()));
   M.Q_lyap = config.Q_lyap.size() ? config.Q_lyap : Eigen::MatrixXd::Identity(M.n, M.n);
   if (M.Q_lyap.rows() != M.n)
-    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be " + std::to_string(M.n) + "x" +
-                                std::to_string(M.n) + ", got " + Shape(M.Q_lyap));
+    throw std::invalid_argument("AdaptiveConfig.Q_lyap must be " + std::to_string(M.n) + "x" + std::to_string(M.n) +
+                                ", got " + Shape(M.Q_lyap));
   if (Eigen::LLT<Eigen::MatrixXd>(M.Q_lyap).info() != Eigen::Success ||
       (M.Q_lyap - M.Q_lyap.transpose()).norm() > 1e-12 * M.Q_lyap.norm())
     throw std::invalid_argument("AdaptiveConfig.Q_lyap must be symmetric positive definite");
@@ -170,8 +173,7 @@ AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& 
   Eigen::FullPivLU<Eigen::MatrixXd> lu(BtB);
   if (config.indirect && lu.rank() < M.m)
     throw std::invalid_argument("plant.B must have full column rank for the indirect part (4.44)");
-  M.B_pinv = lu.rank() == M.m ? Eigen::MatrixXd(lu.solve(plant.B.transpose()))
-                               : Eigen::MatrixXd::Zero(M.m, M.n);
+  M.B_pinv = lu.rank() == M.m ? Eigen::MatrixXd(lu.solve(plant.B.transpose())) : Eigen::MatrixXd::Zero(M.m, M.n);
   if (config.Gamma_theta.size()) {
     if (config.Gamma_theta.rows() != M.N)
       throw std::invalid_argument("AdaptiveConfig.Gamma_theta must be " + std::to_string(M.N) + "x" +
@@ -278,7 +280,10 @@ void BuildRegressor(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveS
   phi.head(n) = x;
   if (cfg.regressor_deviation) phi.head(n).noalias() -= M.X_eq * r;
   Eigen::Index i = n;
-  if (cfg.regressor_reference) { phi.segment(i, q) = r; i += q; }
+  if (cfg.regressor_reference) {
+    phi.segment(i, q) = r;
+    i += q;
+  }
   if (cfg.regressor_bias) phi(i++) = 1.0;
   if (cfg.posicast) {
     for (Eigen::Index j = 1; j <= p; ++j, i += m) phi.segment(i, m) = s.u_hist.col(Slot(k - j, SU));
@@ -308,8 +313,10 @@ void TrackingError(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
   s.e = x - s.x_m;
   for (Eigen::Index j = 0; j < n; ++j)
     s.scratch.tmpn_(j) = internal::DeadZone(s.e(j), cfg.dead_zones.size() ? cfg.dead_zones(j) : cfg.dead_zone);
-  if (cfg.direct) s.scratch.s_.noalias() = M.PB.transpose() * s.scratch.tmpn_;  // B^T P e_dz
-  else s.scratch.s_.setZero();
+  if (cfg.direct)
+    s.scratch.s_.noalias() = M.PB.transpose() * s.scratch.tmpn_;  // B^T P e_dz
+  else
+    s.scratch.s_.setZero();
 }
 
 // The indirect laws' prediction error e_Y = Y_hat - Y: Y (4.44) and the
@@ -373,7 +380,7 @@ void EstimateRates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
       // prediction error alone (the thesis's theta^T omega_f = -(K_x x_f + theta_hat^T phi_f)).
       // (4.47): Gamma_Lambda (u(t - lag) e^T P B - u_f gamma_c e_Y).
       s.scratch.D_(j, j) = cfg.bilinear ? -cfg.gamma_Lambda * gc * s.scratch.v_(j) * s.e_Y(j)
-                                : cfg.gamma_Lambda * (u_del(j) * s.scratch.s_(j) - gc * s.u_f(j) * s.e_Y(j));
+                                        : cfg.gamma_Lambda * (u_del(j) * s.scratch.s_(j) - gc * s.u_f(j) * s.e_Y(j));
       Dth.col(j) = (-s.scratch.s_(j)) * M.Gamma_theta.cwiseProduct(phi_lag);
       if (cfg.indirect) Dth.col(j) += (gc * s.e_Y(j)) * M.Gamma_theta.cwiseProduct(s.phi_f);
     }
@@ -394,8 +401,10 @@ void Project(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s
       continue;
     }
     auto g = s.scratch.Gw_.tail(N);  // scratch (Gw_ is rewritten by the BGF update below)
-    if (cfg.bgf) g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
-    else g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
+    if (cfg.bgf)
+      g.noalias() = s.Gamma.bottomRightCorner(N, N) * s.theta_hat.col(j);
+    else
+      g = M.Gamma_theta.cwiseProduct(s.theta_hat.col(j));
     internal::ProjectColumnGamma(s.theta_hat.col(j), Dth.col(j), g, cfg.theta_max, cfg.projection_epsilon);
   }
 }
@@ -419,7 +428,10 @@ void StepEstimates(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
   // Lambda_floor (the thesis states no number for the bound; Lambda_floor is ours).
   for (Eigen::Index j = 0; j < m; ++j) {
     double l = s.Lambda_hat(j) + dt * (s.scratch.D_(j, j) + internal::LambdaPush(s.Lambda_hat(j), cfg.epsilon_Lambda));
-    if (!(l >= cfg.Lambda_floor)) { l = cfg.Lambda_floor; ++s.floor_hits; }
+    if (!(l >= cfg.Lambda_floor)) {
+      l = cfg.Lambda_floor;
+      ++s.floor_hits;
+    }
     s.Lambda_hat(j) = l;
   }
 }
@@ -469,8 +481,8 @@ void UpdateGainBgf(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveSt
 }  // namespace
 
 void Update(const AdaptiveConfig& cfg, const AdaptiveModel& M, AdaptiveState& s,
-            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
-            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback) {
+            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r, double dt,
+            Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback) {
   if (x.size() != M.n || r.size() != M.q || u.size() != M.m)
     throw std::invalid_argument("update: x, r, u must have n, q, m entries");
   if (x_feedback && x_feedback->size() != M.n) throw std::invalid_argument("update: x_feedback must have n entries");
@@ -525,7 +537,7 @@ Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model,
 
 Eigen::Index AdaptiveStateCount(const AdaptiveConfig& c, const AdaptiveModel& M) {
   if (!c.direct && !c.indirect) return 0;
-  Eigen::Index count = M.n + M.m + M.N * M.m;  // x_m, Lambda_hat, theta_hat
+  Eigen::Index count = M.n + M.m + M.N * M.m;      // x_m, Lambda_hat, theta_hat
   if (c.indirect) count += M.n + M.m + M.q + M.N;  // x_f, u_f, r_f, phi_f
   if (c.bgf) count += (M.m + M.N) * (M.m + M.N + 1) / 2;
   return count;

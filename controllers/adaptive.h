@@ -49,12 +49,12 @@ const char* ProjectionFormName(ProjectionForm f);
 // time in s. Gains multiply (regressor x error) products, so their units are
 // those of the estimate divided by (regressor * error * s).
 struct AdaptiveConfig {
-  std::string name = "law";        // label for reports
+  std::string name = "law";  // label for reports
   // --- features (table 4.1) ---
-  bool direct = true;              // direct adaptation from e = x - x_m (3.14)/(4.35)
-  bool posicast = false;           // APC regressor with p = tau/dT past u and r (4.28)
-  bool indirect = false;           // composite term from e_Y (4.44)-(4.47)
-  bool bgf = false;                // time-varying Gamma(t) (4.49)-(4.51)
+  bool direct = true;                // direct adaptation from e = x - x_m (3.14)/(4.35)
+  bool posicast = false;             // APC regressor with p = tau/dT past u and r (4.28)
+  bool indirect = false;             // composite term from e_Y (4.44)-(4.47)
+  bool bgf = false;                  // time-varying Gamma(t) (4.49)-(4.51)
   bool regressor_reference = false;  // append r(t) to phi, as omega of (3.12)
   bool regressor_bias = false;       // append 1 to phi, as omega of (3.12)
   // phi starts with x - x_eq(r), the deviation from the reference model's
@@ -85,27 +85,29 @@ struct AdaptiveConfig {
   // this (worlds/experiments/f16, F16Readings::delayed_regressor).
   bool delayed_regressor = false;
   // --- gains ---
-  double gamma_theta = 0.0;        // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
-  double gamma_past = -1.0;        // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
-  double gamma_past_r = -1.0;      // Gamma_theta on the posicast past-r entries; < 0: same as gamma_past
-  Eigen::MatrixXd Gamma_theta;     // optional N x N diagonal override of Gamma_theta (empty: use scalars)
-  double gamma_Lambda = 0.0;       // Gamma_Lambda = gamma_Lambda I (>= 0); 0 keeps Lambda_hat = I
-  Eigen::MatrixXd Q_lyap;          // n x n SPD Q of (4.58); empty: identity
-  double gamma_c = 0.0;            // indirect-part gain gamma_c of (4.47) (>= 0; > 0 if indirect)
-  double lambda_f = 10.0;          // 1/s, filter constant lambda_f of (4.39) (> 0)
-  double rho_0 = 0.0;              // 1/s, maximum forgetting rate of (4.50) (>= 0, rho_0 dT < 0.5)
-  double gamma_0 = 1.0;            // bound on ||Gamma(t)|| of (4.50) (> 0, >= ||Gamma(0)||, norm below)
+  double gamma_theta = 0.0;     // Gamma_theta = gamma_theta I on the x, r, 1 entries (>= 0)
+  double gamma_past = -1.0;     // Gamma_theta on the posicast past-u entries; < 0: same as gamma_theta
+  double gamma_past_r = -1.0;   // Gamma_theta on the posicast past-r entries; < 0: same as gamma_past
+  Eigen::MatrixXd Gamma_theta;  // optional N x N diagonal override of Gamma_theta (empty: use scalars)
+  double gamma_Lambda = 0.0;    // Gamma_Lambda = gamma_Lambda I (>= 0); 0 keeps Lambda_hat = I
+  Eigen::MatrixXd Q_lyap;       // n x n SPD Q of (4.58); empty: identity
+  double gamma_c = 0.0;         // indirect-part gain gamma_c of (4.47) (>= 0; > 0 if indirect)
+  double lambda_f = 10.0;       // 1/s, filter constant lambda_f of (4.39) (> 0)
+  double rho_0 = 0.0;           // 1/s, maximum forgetting rate of (4.50) (>= 0, rho_0 dT < 0.5)
+  double gamma_0 = 1.0;         // bound on ||Gamma(t)|| of (4.50) (> 0, >= ||Gamma(0)||, norm below)
   // ||Gamma^T Gamma|| of (4.50): Spectral (default, the induced norm the thesis
   // writes) or Frobenius (||Gamma||_F^2). gamma_0 is validated in the same norm.
   ForgettingNorm forgetting_norm = ForgettingNorm::Spectral;
-  double power_tolerance = 1e-8;   // relative Ritz residual ||Gamma y - mu y|| / mu ending the Lanczos iteration for lambda_max (> 0, < 1e-3)
-  int power_max_iterations = 24;   // cap per step on products with Gamma in that iteration (>= 1); the warm start carries on
-  double epsilon_Lambda = 0.1;     // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
-  double Lambda_floor = 1e-3;      // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
-  double dead_zone = 0.0;          // dz of (3.19), per component of e (>= 0; 0: off)
-  Eigen::VectorXd dead_zones;      // n per-component dz of (3.19) (>= 0); empty: dead_zone for every one
-  double theta_max = 0.0;          // theta_j^max of (3.21) for each column of theta_hat (0: off)
-  double projection_epsilon = 0.1; // epsilon_j of (3.21) (> 0)
+  double power_tolerance =
+      1e-8;  // relative Ritz residual ||Gamma y - mu y|| / mu ending the Lanczos iteration for lambda_max (> 0, < 1e-3)
+  int power_max_iterations =
+      24;  // cap per step on products with Gamma in that iteration (>= 1); the warm start carries on
+  double epsilon_Lambda = 0.1;      // epsilon of (4.37): Lambda_hat_ii pushed up below it (> 0)
+  double Lambda_floor = 1e-3;       // numerical guard: Lambda_hat_ii never below this (> 0, < epsilon)
+  double dead_zone = 0.0;           // dz of (3.19), per component of e (>= 0; 0: off)
+  Eigen::VectorXd dead_zones;       // n per-component dz of (3.19) (>= 0); empty: dead_zone for every one
+  double theta_max = 0.0;           // theta_j^max of (3.21) for each column of theta_hat (0: off)
+  double projection_epsilon = 0.1;  // epsilon_j of (3.21) (> 0)
   // Form of the projection: GammaWeighted (default, Lyapunov-safe for any SPD
   // Gamma, Lavretsky & Wise) or Plain (the unweighted (3.20) applied to Gamma y).
   ProjectionForm projection_form = ProjectionForm::GammaWeighted;
@@ -144,31 +146,31 @@ struct AdaptiveModel {
 
 // Builds the model; throws std::invalid_argument naming the bad field
 // (config.validate(), dimensions, tau not a multiple of dT, ...).
-AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant,
-                               const Eigen::MatrixXd& K_x, double dT);
+AdaptiveModel CompileAdaptive(const AdaptiveConfig& config, const DelayedPlant& plant, const Eigen::MatrixXd& K_x,
+                              double dT);
 
 // Everything that changes: estimates, gains, filters, delay buffers, last errors.
 struct AdaptiveState {
-  long step = 0;                  // control steps taken
-  Eigen::VectorXd x_m;            // n, reference model state (4.33)
-  Eigen::VectorXd Lambda_hat;     // m, diagonal of Lambda_hat (4.36)
-  Eigen::MatrixXd theta_hat;      // N x m, adaptive increment, see (*) above
-  Eigen::MatrixXd Gamma;          // (m+N)^2, Gamma(t) of (4.49) (bgf only; else 0x0)
+  long step = 0;                         // control steps taken
+  Eigen::VectorXd x_m;                   // n, reference model state (4.33)
+  Eigen::VectorXd Lambda_hat;            // m, diagonal of Lambda_hat (4.36)
+  Eigen::MatrixXd theta_hat;             // N x m, adaptive increment, see (*) above
+  Eigen::MatrixXd Gamma;                 // (m+N)^2, Gamma(t) of (4.49) (bgf only; else 0x0)
   Eigen::VectorXd x_f, u_f, r_f, phi_f;  // filter states (4.40): x(t), u(t-tau), r(t-tau), phi(t-lag)
-  Eigen::MatrixXd u_hist;         // m x (p+2) ring of issued u
-  Eigen::MatrixXd r_hist;         // q x (p+2) ring of r
-  Eigen::MatrixXd phi_hist;       // N x (lag+2) ring of phi
-  Eigen::VectorXd x_prev;         // n, x at the previous step (FOH filter input)
+  Eigen::MatrixXd u_hist;                // m x (p+2) ring of issued u
+  Eigen::MatrixXd r_hist;                // q x (p+2) ring of r
+  Eigen::MatrixXd phi_hist;              // N x (lag+2) ring of phi
+  Eigen::VectorXd x_prev;                // n, x at the previous step (FOH filter input)
   // last-step diagnostics
-  Eigen::VectorXd e;              // n, x - x_m
-  Eigen::VectorXd Y, e_Y;         // m, (4.44) and e_Y = Y_hat - Y (indirect only)
-  double rho = 0;                 // forgetting factor (4.50) used
-  double gamma_norm = 0;          // ||Gamma|| in config.forgetting_norm, of the current Gamma (bgf only)
-  Eigen::VectorXd power_v_;       // m+N, warm-started unit eigenvector estimate of lambda_max(Gamma) (Spectral)
-  Eigen::VectorXd power_mix_;     // m+N, fixed unit vector with no zero entry, mixed into power_v_ each step
-  Eigen::MatrixXd power_V_;       // (m+N) x 12, Lanczos basis (workspace)
-  int power_iterations = 0;       // products with Gamma in the last step's Lanczos iteration (diagnostic)
-  long floor_hits = 0;            // times the Lambda_floor guard acted
+  Eigen::VectorXd e;           // n, x - x_m
+  Eigen::VectorXd Y, e_Y;      // m, (4.44) and e_Y = Y_hat - Y (indirect only)
+  double rho = 0;              // forgetting factor (4.50) used
+  double gamma_norm = 0;       // ||Gamma|| in config.forgetting_norm, of the current Gamma (bgf only)
+  Eigen::VectorXd power_v_;    // m+N, warm-started unit eigenvector estimate of lambda_max(Gamma) (Spectral)
+  Eigen::VectorXd power_mix_;  // m+N, fixed unit vector with no zero entry, mixed into power_v_ each step
+  Eigen::MatrixXd power_V_;    // (m+N) x 12, Lanczos basis (workspace)
+  int power_iterations = 0;    // products with Gamma in the last step's Lanczos iteration (diagnostic)
+  long floor_hits = 0;         // times the Lambda_floor guard acted
   // Scratch, preallocated so that Update() does not allocate; D_ holds the
   // last step's rates [Lambda_hat_dot (diagonal); theta_hat_dot] and s_ its
   // B^T P e_dz.
@@ -180,8 +182,7 @@ struct AdaptiveState {
 
 // Initial state: x_m = x0, Lambda_hat = I, theta_hat = 0, Gamma(0) =
 // blockdiag(gamma_Lambda I, Gamma_theta), x_f = x0 (z(t0) = 0 of (4.42)).
-AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& model,
-                         const Eigen::VectorXd& x0);
+AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& model, const Eigen::VectorXd& x0);
 
 // One control step at time t_k = step*dT: reads x_k (n, extended state) and
 // r_k (q), writes u_k (m) to `u`, and advances the law to t_{k+1}.
@@ -191,8 +192,8 @@ AdaptiveState MakeState(const AdaptiveConfig& config, const AdaptiveModel& model
 // over the input delay passes the prediction x(t + tau) here, and the
 // measured x(t), which the errors, the regressor and the estimators read.
 void Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,
-            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r,
-            double dt, Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback = nullptr);
+            const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& r, double dt,
+            Eigen::Ref<Eigen::VectorXd> u, const Eigen::VectorXd* x_feedback = nullptr);
 
 // Allocating convenience overload.
 Eigen::VectorXd Update(const AdaptiveConfig& config, const AdaptiveModel& model, AdaptiveState& state,

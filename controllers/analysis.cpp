@@ -67,7 +67,9 @@ StabilityVerdict ClassifyTrace(const std::vector<double>& trace, double dt, cons
   const bool growing = v.late > c.floor && v.late >= c.growth * v.early;
   const bool persisting = std::isfinite(c.persist) && v.late > c.floor && v.late >= c.persist * v.first;
   v.unstable = growing || persisting;
-  v.reason = std::string(growing ? "envelope not decaying" : persisting ? "envelope persisting" : "decaying") +
+  v.reason = std::string(growing      ? "envelope not decaying"
+                         : persisting ? "envelope persisting"
+                                      : "decaying") +
              " (late " + Num(v.late) + ", early " + Num(v.early) + ", first " + Num(v.first) + ")";
   return v;
 }
@@ -113,8 +115,10 @@ CriticalDelay FindCriticalDelay(const std::function<bool(double)>& unstable, con
   while (hi - lo > width) {
     double mid = snap(0.5 * (lo + hi));
     if (mid <= lo || mid >= hi) break;  // one quantum apart
-    if (probe(mid)) hi = mid;
-    else lo = mid;
+    if (probe(mid))
+      hi = mid;
+    else
+      lo = mid;
   }
   out.found = true;
   out.lo = lo;
@@ -139,8 +143,10 @@ FractionalDelayLti::FractionalDelayLti(const Eigen::MatrixXd& A, const Eigen::Ma
   Phi_ = DiscretizeZoh(A, B, dT).Phi;
   const Zoh late = DiscretizeZoh(A, B, (1.0 - f) * dT);
   G_late_ = late.Gamma;
-  if (f > 0) G_early_ = late.Phi * DiscretizeZoh(A, B, f * dT).Gamma;
-  else G_early_ = Eigen::MatrixXd::Zero(A.rows(), B.cols());
+  if (f > 0)
+    G_early_ = late.Phi * DiscretizeZoh(A, B, f * dT).Gamma;
+  else
+    G_early_ = Eigen::MatrixXd::Zero(A.rows(), B.cols());
   reset(Eigen::VectorXd::Zero(A.rows()));
 }
 
@@ -173,7 +179,7 @@ double FirstOrderDelayMargin(double a, double k) {
 }
 
 double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K, double w_min,
-                        double w_max) {
+                      double w_max) {
   const Eigen::Index n = A.rows();
   if (n == 0 || A.cols() != n) throw std::invalid_argument("lti_delay_margin: A must be square and non-empty");
   if (B.rows() != n || B.cols() != 1) throw std::invalid_argument("lti_delay_margin: B must be n x 1");
@@ -197,8 +203,10 @@ double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const 
       double lo = w_prev, hi = w;
       for (int it = 0; it < 100; ++it) {
         const double mid = std::sqrt(lo * hi);
-        if ((std::abs(L(mid)) - 1.0 > 0) == (m_prev > 0)) lo = mid;
-        else hi = mid;
+        if ((std::abs(L(mid)) - 1.0 > 0) == (m_prev > 0))
+          lo = mid;
+        else
+          hi = mid;
       }
       const double wc = std::sqrt(lo * hi);
       double pm = kPi + std::arg(L(wc));  // phase lag a delay tau adds: w tau
@@ -239,7 +247,7 @@ TheoryMargin ComputeTheoryMargin(const TheoryMarginInput& in) {
 }
 
 TheoryMarginInput TheoryInput(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
-                               double omega_f_bound) {
+                              double omega_f_bound) {
   TheoryMarginInput in;
   in.Q = model.Q_lyap;
   in.P = model.P;
@@ -282,15 +290,15 @@ double DescribingFunction(double A, double sigma, double gamma) {
   RequirePositive("sigma", sigma);
   RequireNonneg("gamma", gamma);
   if (!std::isfinite(A) || !(A > 0.5 * sigma))
-    Bad("A", "must be > sigma/2 = " + Num(0.5 * sigma) +
-                 " for (4.15) (for A <= sigma/2 the pi-function is always 1 and the loop is linear)",
+    Bad("A",
+        "must be > sigma/2 = " + Num(0.5 * sigma) +
+            " for (4.15) (for A <= sigma/2 the pi-function is always 1 and the loop is linear)",
         A);
   const double s = 0.5 * sigma / A;
   return 2.0 * gamma / kPi * (std::asin(s) - s * std::sqrt(1.0 - s * s));
 }
 
-double SimulatedFirstHarmonic(double A, double sigma, double gamma, double omega, int steps_per_period,
-                                int periods) {
+double SimulatedFirstHarmonic(double A, double sigma, double gamma, double omega, int steps_per_period, int periods) {
   RequirePositive("A", A);
   RequirePositive("sigma", sigma);
   RequireNonneg("gamma", gamma);
@@ -335,8 +343,10 @@ PiLoopMargins ComputePiLoopMargins(double a_m, double gamma, double sigma) {
       double lo = prev_w, hi = w;
       for (int it = 0; it < 100; ++it) {
         const double mid = std::sqrt(lo * hi);
-        if ((im(mid) < 0) == (prev < 0)) lo = mid;
-        else hi = mid;
+        if ((im(mid) < 0) == (prev < 0))
+          lo = mid;
+        else
+          hi = mid;
       }
       m.phase_crossover_rad_s = std::sqrt(lo * hi);
       break;
@@ -346,15 +356,17 @@ PiLoopMargins ComputePiLoopMargins(double a_m, double gamma, double sigma) {
   }
   if (std::isfinite(m.phase_crossover_rad_s)) {
     const double g = -pi_loop_G(a_m, m.phase_crossover_rad_s).real();  // G(j w_p) = -g
-    m.gain_margin = 1.0 / (gamma * g);  // N <= gamma: the loop meets -1/N when N = 1/g
-    if (1.0 / g < gamma) {              // N(A) = 1/g has a solution A > sigma/2 (N decreases from gamma to 0)
+    m.gain_margin = 1.0 / (gamma * g);                                 // N <= gamma: the loop meets -1/N when N = 1/g
+    if (1.0 / g < gamma) {  // N(A) = 1/g has a solution A > sigma/2 (N decreases from gamma to 0)
       m.limit_cycle = true;
       double lo = 0.5 * sigma, hi = sigma;
       while (DescribingFunction(hi, sigma, gamma) > 1.0 / g) hi *= 2.0;
       for (int it = 0; it < 200; ++it) {
         const double mid = 0.5 * (lo + hi);
-        if (DescribingFunction(mid, sigma, gamma) > 1.0 / g) lo = mid;
-        else hi = mid;
+        if (DescribingFunction(mid, sigma, gamma) > 1.0 / g)
+          lo = mid;
+        else
+          hi = mid;
       }
       m.limit_cycle_amplitude = 0.5 * (lo + hi);
       m.limit_cycle_omega = m.phase_crossover_rad_s;
@@ -380,9 +392,12 @@ DelayedLimitCycle PiDelayedLimitCycle(double a_m, double gamma, double sigma, do
   double lo = 0.0, hi = gamma;  // delay margin(lo) > tau >= delay margin(hi)
   for (int it = 0; it < 200; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if (mid > 0 && ComputePiLoopMargins(a_m, mid, sigma).delay_margin_s > tau) lo = mid;
-    else if (mid > 0) hi = mid;
-    else break;
+    if (mid > 0 && ComputePiLoopMargins(a_m, mid, sigma).delay_margin_s > tau)
+      lo = mid;
+    else if (mid > 0)
+      hi = mid;
+    else
+      break;
   }
   lc.exists = true;
   lc.gain = 0.5 * (lo + hi);
@@ -391,8 +406,10 @@ DelayedLimitCycle PiDelayedLimitCycle(double a_m, double gamma, double sigma, do
   while (DescribingFunction(ahi, sigma, gamma) > lc.gain) ahi *= 2.0;
   for (int it = 0; it < 200; ++it) {
     const double mid = 0.5 * (alo + ahi);
-    if (mid > 0.5 * sigma && DescribingFunction(mid, sigma, gamma) > lc.gain) alo = mid;
-    else ahi = mid;
+    if (mid > 0.5 * sigma && DescribingFunction(mid, sigma, gamma) > lc.gain)
+      alo = mid;
+    else
+      ahi = mid;
   }
   lc.amplitude = 0.5 * (alo + ahi);
   return lc;
@@ -452,7 +469,7 @@ PiRun SimulatePiSystem(const PiSystem& sys, double tau, double duration, double 
 // ---------------------------------------------------------------- gains (3.23)
 
 Gains323Result Gains323(const AdaptiveModel& M, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
-                         bool with_reference, bool with_bias) {
+                        bool with_reference, bool with_bias) {
   const Eigen::Index n = M.n, m = M.m, q = M.q;
   if (lambda_bar.size() != m)
     throw std::invalid_argument("lambda_bar must have m = " + std::to_string(m) + " entries, got " +

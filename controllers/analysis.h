@@ -55,8 +55,8 @@ struct InstabilityCriterion {
 
 struct StabilityVerdict {
   bool unstable = false;
-  std::string reason;           // "diverged (...)", "envelope not decaying (...)", or "decaying (...)"
-  double peak = 0;              // max s over the run (inf if not finite)
+  std::string reason;                     // "diverged (...)", "envelope not decaying (...)", or "decaying (...)"
+  double peak = 0;                        // max s over the run (inf if not finite)
   double first = 0, early = 0, late = 0;  // the three envelopes
 };
 
@@ -81,10 +81,10 @@ struct DelayProbe {
 };
 
 struct CriticalDelay {
-  bool found = false;        // a valid bracket [lo, hi] was established and refined
-  double lo = 0, hi = 0;     // lo was judged stable, hi unstable, hi - lo <= tolerance (or one quantum)
+  bool found = false;     // a valid bracket [lo, hi] was established and refined
+  double lo = 0, hi = 0;  // lo was judged stable, hi unstable, hi - lo <= tolerance (or one quantum)
   double tau_crit = std::numeric_limits<double>::quiet_NaN();  // (lo + hi) / 2 when found
-  std::string note;          // why not found: unstable at lo, or stable up to max_delay
+  std::string note;                // why not found: unstable at lo, or stable up to max_delay
   std::vector<DelayProbe> probes;  // every evaluation, in order
 };
 
@@ -126,8 +126,8 @@ double FirstOrderDelayMargin(double a, double k);
 // (one input): the smallest PM / w over the gain crossovers |L(j w)| = 1 of
 // L(s) = -K (sI - A)^-1 B, searched on a log grid of w in [w_min, w_max]
 // (refined by bisection). +inf if |L| never crosses 1. A + B K must be Hurwitz.
-double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K,
-                        double w_min = 1e-4, double w_max = 1e4);
+double LtiDelayMargin(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& K, double w_min = 1e-4,
+                      double w_max = 1e4);
 
 // ---------------------------------------------------------------- theory margin (4.74)
 // Conditions under (4.74) for the TDR law with ||Gamma(t)|| <= gamma_0:
@@ -156,7 +156,7 @@ struct TheoryMargin {
 TheoryMargin ComputeTheoryMargin(const TheoryMarginInput& in);
 // The input for a compiled law: Q, P, B from the model, gamma_0, gamma_c from the config.
 TheoryMarginInput TheoryInput(const AdaptiveConfig& config, const AdaptiveModel& model, double omega_bound,
-                               double omega_f_bound);
+                              double omega_f_bound);
 // Largest gamma_0 with tau* >= tau_design for the other inputs as given
 // (in.gamma_0 ignored); throws std::invalid_argument if even gamma_0 = 0
 // cannot reach tau_design (condition (i) with the stated omega bound).
@@ -180,19 +180,19 @@ double DescribingFunction(double A, double sigma, double gamma);
 // b1 = -(omega/pi) int_0^{2 pi} w3 cos(theta) d theta, which keeps the
 // impulses of w4 at the window edges (4.13). N = b1 / A.
 double SimulatedFirstHarmonic(double A, double sigma, double gamma, double omega, int steps_per_period = 20000,
-                                int periods = 3);
+                              int periods = 3);
 
 // G(j omega) of (4.16).
 std::complex<double> pi_loop_G(double a_m, double omega);
 
 // The approximate loop N(A) G(s) for a_m < 0, gamma > 0.
 struct PiLoopMargins {
-  bool limit_cycle = false;       // -1/N(A) (real, <= -1/gamma) meets G(j omega) at finite omega
+  bool limit_cycle = false;  // -1/N(A) (real, <= -1/gamma) meets G(j omega) at finite omega
   double limit_cycle_amplitude = 0, limit_cycle_omega = 0;  // if so (A and omega at the meeting)
-  double gain_margin = 0;         // factor on N before G(j omega) reaches -1/N; +inf if never
-  double phase_margin_deg = 0;    // worst case over A, at N = gamma (A -> sigma/2+ or linear region)
-  double crossover_rad_s = 0;     // |gamma G(j w_c)| = 1
-  double delay_margin_s = 0;      // phase margin / crossover: delay the linear loop tolerates
+  double gain_margin = 0;                                   // factor on N before G(j omega) reaches -1/N; +inf if never
+  double phase_margin_deg = 0;  // worst case over A, at N = gamma (A -> sigma/2+ or linear region)
+  double crossover_rad_s = 0;   // |gamma G(j w_c)| = 1
+  double delay_margin_s = 0;    // phase margin / crossover: delay the linear loop tolerates
   double phase_crossover_rad_s = std::numeric_limits<double>::infinity();  // where angle G = -180 deg
 };
 // The phase crossover is searched numerically on a log grid of omega in
@@ -237,11 +237,11 @@ struct Gains323Result {
   Eigen::MatrixXd theta_bar;  // regressor length x m
   Eigen::VectorXd vartheta;   // row sums
   double tau_min = 0, p_norm = 0, r_max = 0, gamma0 = 0;
-  Eigen::VectorXd gamma;      // the diagonal of Gamma
+  Eigen::VectorXd gamma;  // the diagonal of Gamma
 };
 // lambda_bar: m diagonal entries of Lambda_bar (> 0); r_max > 0; gamma0 >= 0;
 // with_reference / with_bias: whether the regressor carries r and 1 after x.
 Gains323Result Gains323(const AdaptiveModel& model, const Eigen::VectorXd& lambda_bar, double r_max, double gamma0,
-                         bool with_reference, bool with_bias);
+                        bool with_reference, bool with_bias);
 
 }  // namespace raven::control

@@ -12,19 +12,18 @@ namespace {
 
 void RequireSquare(const Eigen::MatrixXd& M, const char* name) {
   if (M.rows() != M.cols() || M.rows() == 0)
-    throw std::invalid_argument(std::string(name) + " must be square and non-empty, got " +
-                                std::to_string(M.rows()) + "x" + std::to_string(M.cols()));
+    throw std::invalid_argument(std::string(name) + " must be square and non-empty, got " + std::to_string(M.rows()) +
+                                "x" + std::to_string(M.cols()));
 }
 
 void RequireShape(const Eigen::MatrixXd& M, Eigen::Index r, Eigen::Index c, const char* name) {
   if (M.rows() != r || M.cols() != c)
-    throw std::invalid_argument(std::string(name) + " must be " + std::to_string(r) + "x" +
-                                std::to_string(c) + ", got " + std::to_string(M.rows()) + "x" +
-                                std::to_string(M.cols()));
+    throw std::invalid_argument(std::string(name) + " must be " + std::to_string(r) + "x" + std::to_string(c) +
+                                ", got " + std::to_string(M.rows()) + "x" + std::to_string(M.cols()));
 }
 
-Eigen::MatrixXd RiccatiMap(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G,
-                            const Eigen::MatrixXd& Q, const Eigen::MatrixXd& X) {
+Eigen::MatrixXd RiccatiMap(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, const Eigen::MatrixXd& Q,
+                           const Eigen::MatrixXd& X) {
   return A.transpose() * X + X * A - X * G * X + Q;
 }
 
@@ -55,25 +54,22 @@ Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q
   return 0.5 * (X + X.transpose());
 }
 
-double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
-                         const Eigen::MatrixXd& Q) {
+double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Q) {
   const double num = (A.transpose() * X + X * A + Q).norm();
   const double den = 2.0 * A.norm() * X.norm() + Q.norm();
   return den > 0 ? num / den : num;
 }
 
-double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                     const Eigen::MatrixXd& X) {
+double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                    const Eigen::MatrixXd& R, const Eigen::MatrixXd& X) {
   const Eigen::MatrixXd G = B * R.ldlt().solve(B.transpose());
   const double num = RiccatiMap(A, G, Q, X).norm();
   const double den = 2.0 * A.norm() * X.norm() + (X * G * X).norm() + Q.norm();
   return den > 0 ? num / den : num;
 }
 
-Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                           const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                           const CareOptions& options, CareSummary* summary) {
+Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                          const Eigen::MatrixXd& R, const CareOptions& options, CareSummary* summary) {
   RequireSquare(A, "A");
   const Eigen::Index n = A.rows();
   if (B.rows() != n || B.cols() == 0)
@@ -132,8 +128,7 @@ Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   return X;
 }
 
-LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-              const Eigen::MatrixXd& R) {
+LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
   LqrResult out;
   out.X = SolveCare(A, B, Q, R, {}, &out.care);
   out.K_x = -R.ldlt().solve(B.transpose() * out.X);

@@ -14,13 +14,12 @@ namespace raven::control {
 Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q);
 
 // Relative residual ||A^T X + X A + Q||_F / (2||A||_F||X||_F + ||Q||_F).
-double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X,
-                         const Eigen::MatrixXd& Q);
+double LyapunovResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Q);
 
 struct CareOptions {
-  int max_sign_iterations = 100;    // Newton iterations for the matrix sign function
-  double sign_tolerance = 1e-13;    // relative change that stops the sign iteration
-  int max_newton_refinements = 10;  // Newton-Kleinman refinement steps after the sign step
+  int max_sign_iterations = 100;      // Newton iterations for the matrix sign function
+  double sign_tolerance = 1e-13;      // relative change that stops the sign iteration
+  int max_newton_refinements = 10;    // Newton-Kleinman refinement steps after the sign step
   double residual_tolerance = 1e-13;  // relative residual that stops refinement
 };
 
@@ -34,14 +33,12 @@ struct CareSummary {
 // matrix sign function of the Hamiltonian (determinant scaling), then
 // Newton-Kleinman refinement. Requires (A,B) stabilisable and no Hamiltonian
 // eigenvalue on the imaginary axis; throws std::runtime_error otherwise.
-Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                           const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                           const CareOptions& options = {}, CareSummary* summary = nullptr);
+Eigen::MatrixXd SolveCare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                          const Eigen::MatrixXd& R, const CareOptions& options = {}, CareSummary* summary = nullptr);
 
 // Relative residual ||Ric(X)||_F / (2||A||_F||X||_F + ||X B R^-1 B^T X||_F + ||Q||_F).
-double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                     const Eigen::MatrixXd& X);
+double CareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                    const Eigen::MatrixXd& R, const Eigen::MatrixXd& X);
 
 // LQR design for xdot = A x + B u, J = int x^T Q x + u^T R u.
 struct LqrResult {
@@ -50,8 +47,7 @@ struct LqrResult {
   Eigen::MatrixXd A_m;  // n x n closed loop A + B K_x (3.11)
   CareSummary care;     // solver report
 };
-LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-              const Eigen::MatrixXd& R);
+LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R);
 
 // Exact zero-order-hold discretisation over dt of xdot = A x + G w:
 // x+ = Phi x + Gamma w with Phi = e^{A dt}, Gamma = int_0^dt e^{A s} ds G.

@@ -9,9 +9,7 @@
 
 namespace raven::control {
 namespace {
-std::string Shape(const Eigen::MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
+std::string Shape(const Eigen::MatrixXd& M) { return std::to_string(M.rows()) + "x" + std::to_string(M.cols()); }
 }  // namespace
 
 void DelayedPlant::validate() const {
@@ -22,18 +20,18 @@ void DelayedPlant::validate() const {
   if (B_c.rows() != A.rows())
     throw std::invalid_argument("plant.B_c must have " + std::to_string(A.rows()) + " rows, got " + Shape(B_c));
   if (C.cols() != A.rows() || C.rows() != B_c.cols())
-    throw std::invalid_argument("plant.C must be " + std::to_string(B_c.cols()) + "x" +
-                                std::to_string(A.rows()) + ", got " + Shape(C));
+    throw std::invalid_argument("plant.C must be " + std::to_string(B_c.cols()) + "x" + std::to_string(A.rows()) +
+                                ", got " + Shape(C));
   if (!(tau >= 0) || !std::isfinite(tau))
     throw std::invalid_argument("plant.tau must be >= 0, got " + std::to_string(tau));
 }
 
-DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
-                                     const Eigen::MatrixXd& C_p, double tau) {
+DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p, const Eigen::MatrixXd& C_p,
+                                   double tau) {
   const Eigen::Index np = A_p.rows(), m = B_p.cols(), q = C_p.rows();
   if (A_p.cols() != np || B_p.rows() != np || C_p.cols() != np)
-    throw std::invalid_argument("augment_output_integral: A_p " + Shape(A_p) + ", B_p " + Shape(B_p) +
-                                ", C_p " + Shape(C_p) + " are inconsistent");
+    throw std::invalid_argument("augment_output_integral: A_p " + Shape(A_p) + ", B_p " + Shape(B_p) + ", C_p " +
+                                Shape(C_p) + " are inconsistent");
   DelayedPlant P;
   P.A = Eigen::MatrixXd::Zero(np + q, np + q);
   P.A.topLeftCorner(np, np) = A_p;
@@ -69,12 +67,12 @@ DelayedPlantSim::DelayedPlantSim(const DelayedPlant& nominal, const PlantTruth& 
   nominal.validate();
   const Eigen::Index n = nominal.n(), m = nominal.m(), q = nominal.q();
   if (truth.Lambda.rows() != m || truth.Lambda.cols() != m)
-    throw std::invalid_argument("truth.Lambda must be " + std::to_string(m) + "x" + std::to_string(m) +
-                                ", got " + Shape(truth.Lambda));
+    throw std::invalid_argument("truth.Lambda must be " + std::to_string(m) + "x" + std::to_string(m) + ", got " +
+                                Shape(truth.Lambda));
   Eigen::MatrixXd Kp = truth.K_pert.size() ? truth.K_pert : Eigen::MatrixXd::Zero(m, n);
   if (Kp.rows() != m || Kp.cols() != n)
-    throw std::invalid_argument("truth.K_pert must be " + std::to_string(m) + "x" + std::to_string(n) +
-                                ", got " + Shape(Kp));
+    throw std::invalid_argument("truth.K_pert must be " + std::to_string(m) + "x" + std::to_string(n) + ", got " +
+                                Shape(Kp));
   p_ = ::raven::control::DelaySteps(nominal.tau, dT, "plant.tau");
   B_true_ = nominal.B * truth.Lambda;
   A_true_ = nominal.A + B_true_ * Kp;
@@ -87,8 +85,7 @@ DelayedPlantSim::DelayedPlantSim(const DelayedPlant& nominal, const PlantTruth& 
 }
 
 DelayedPlantSim::State DelayedPlantSim::initial_state(const Eigen::VectorXd& x0) const {
-  if (x0.size() != Phi_.rows())
-    throw std::invalid_argument("x0 must have " + std::to_string(Phi_.rows()) + " entries");
+  if (x0.size() != Phi_.rows()) throw std::invalid_argument("x0 must have " + std::to_string(Phi_.rows()) + " entries");
   State s;
   s.x = x0;
   s.u_hist = Eigen::MatrixXd::Zero(Gu_.cols(), p_ + 1);

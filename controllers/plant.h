@@ -25,8 +25,8 @@ struct DelayedPlant {
 // Augments xdot_p = A_p x_p + B_p Lambda u(t - tau), y = C_p x_p with the
 // integrated output error e_yI' = y - r(t - tau): A = [A_p 0; C_p 0],
 // B = [B_p; 0], B_c = [0; -I], C = [C_p 0] (4.20)-(4.23).
-DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p,
-                                     const Eigen::MatrixXd& C_p, double tau);
+DelayedPlant AugmentOutputIntegral(const Eigen::MatrixXd& A_p, const Eigen::MatrixXd& B_p, const Eigen::MatrixXd& C_p,
+                                   double tau);
 
 // The true (uncertain) plant for simulation:
 // xdot = (A + B Lambda K_pert) x + B Lambda u(t - tau) + B_c r(t - tau),
@@ -49,8 +49,7 @@ class DelayedPlantSim {
   DelayedPlantSim(const DelayedPlant& nominal, const PlantTruth& truth, double dT);
   State initial_state(const Eigen::VectorXd& x0) const;
   // Issues u_k, r_k at the current step and advances the plant by dT.
-  void step(State& s, const Eigen::Ref<const Eigen::VectorXd>& u,
-            const Eigen::Ref<const Eigen::VectorXd>& r) const;
+  void step(State& s, const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& r) const;
   Eigen::Index delay_steps() const { return p_; }
   const Eigen::MatrixXd& A_true() const { return A_true_; }
   const Eigen::MatrixXd& B_true() const { return B_true_; }

@@ -56,7 +56,7 @@ std::string BuildId(const dl_phdr_info* info) {
 
 struct Identity {
   uintptr_t function;
-  std::string own;                                   // the object holding the function
+  std::string own;                               // the object holding the function
   std::map<std::string, std::string> libraries;  // the libraries whose code the result depends on
 };
 

@@ -72,8 +72,8 @@ class DynamicsWorld final : public btDiscreteDynamicsWorld {
       if (body->getInvMass()) {
         const int flags = body->getFlags();
         if (flags & BT_ENABLE_GYROSCOPIC_FORCE_EXPLICIT)
-          turn -= body->computeGyroscopicForceExplicit(info.m_maxGyroscopicForce) *
-                  body->getInvInertiaTensorWorld() * dt;
+          turn -=
+              body->computeGyroscopicForceExplicit(info.m_maxGyroscopicForce) * body->getInvInertiaTensorWorld() * dt;
         if (flags & BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_WORLD) turn += body->computeGyroscopicImpulseImplicit_World(dt);
         if (flags & BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY) turn += body->computeGyroscopicImpulseImplicit_Body(dt);
       }
@@ -246,8 +246,7 @@ void PhysicsWorld::apply_torque_B(BodyHandle b, const Eigen::Vector3d& tau_B) {
 }
 
 void PhysicsWorld::step() {
-  for (size_t i = 0; i < impl_->bodies.size(); ++i)
-    impl_->v_before[i] = FromBt(impl_->bodies[i]->getLinearVelocity());
+  for (size_t i = 0; i < impl_->bodies.size(); ++i) impl_->v_before[i] = FromBt(impl_->bodies[i]->getLinearVelocity());
   impl_->world.stepSimulation(impl_->config.dt_s, 0);  // exactly one step of dt
   ++impl_->steps;
   for (const int id : impl_->dynamic_ids) impl_->states[id] = Impl::Read(*impl_->bodies[id]);

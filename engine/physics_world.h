@@ -25,29 +25,29 @@ struct BodyHandle {
 };
 
 struct WorldConfig {
-  double dt_s = 1e-3;            // physics step [s]
-  double gravity_mps2 = 9.81;    // magnitude of gravity along -z [m/s^2]
-  double friction = 0.6;         // contact friction coefficient [-]
-  double restitution = 0.1;      // contact restitution [-]
+  double dt_s = 1e-3;          // physics step [s]
+  double gravity_mps2 = 9.81;  // magnitude of gravity along -z [m/s^2]
+  double friction = 0.6;       // contact friction coefficient [-]
+  double restitution = 0.1;    // contact restitution [-]
 };
 
 // A body to add. mass_kg == 0 makes it static (floor, walls, pillar).
 struct BodyDef {
   std::string name;
-  double mass_kg = 0.0;                                           // [kg]
-  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();         // principal, body frame [kg m^2]
-  ShapeSpec shape;                                                // collision shape
-  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();                 // position [m]
-  Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();       // orientation
-  Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();               // velocity [m/s]
-  Eigen::Vector3d w_WB_W = Eigen::Vector3d::Zero();               // angular velocity [rad/s]
-  int group = 1;   // collision group bits of this body
-  int mask = -1;   // groups it collides with (-1: all)
+  double mass_kg = 0.0;                                      // [kg]
+  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();    // principal, body frame [kg m^2]
+  ShapeSpec shape;                                           // collision shape
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();            // position [m]
+  Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();  // orientation
+  Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();          // velocity [m/s]
+  Eigen::Vector3d w_WB_W = Eigen::Vector3d::Zero();          // angular velocity [rad/s]
+  int group = 1;                                             // collision group bits of this body
+  int mask = -1;                                             // groups it collides with (-1: all)
 };
 
 // Kinematic state of a body, world frame unless the name says _B.
 struct BodyState {
-  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();    // [m]
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  // [m]
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();  // [m/s]
   Eigen::Vector3d w_WB_W = Eigen::Vector3d::Zero();  // [rad/s]
@@ -58,7 +58,7 @@ struct BodyState {
 struct Contact {
   BodyHandle a, b;
   Eigen::Vector3d point_W = Eigen::Vector3d::Zero();  // [m]
-  double approach_speed_mps = 0.0;  // relative normal speed before the step [m/s]
+  double approach_speed_mps = 0.0;                    // relative normal speed before the step [m/s]
 };
 
 class PhysicsWorld {

@@ -57,8 +57,8 @@ class PlaneGrid {
 
   double x0_ = 0.0, y0_ = 0.0, cell_ = 1.0;
   int nx_ = 1, ny_ = 1;
-  std::vector<int> start_;  // cell c holds order_[start_[c] .. start_[c+1])
-  std::vector<int> order_;  // point indices by cell, ascending within a cell
+  std::vector<int> start_;           // cell c holds order_[start_[c] .. start_[c+1])
+  std::vector<int> order_;           // point indices by cell, ascending within a cell
   std::vector<int> cell_of_, fill_;  // build()'s scratch
 };
 

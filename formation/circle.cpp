@@ -65,7 +65,7 @@ static bool AllOf(const std::vector<char>& known) {
 
 // (6.10) over the ring of the known vehicles, as Step over the active ones.
 Eigen::VectorXd RingFormErrors(const Eigen::VectorXd& theta, const Eigen::VectorXd& theta_des,
-                           const std::vector<char>& known, bool custom_phase) {
+                               const std::vector<char>& known, bool custom_phase) {
   const int N = static_cast<int>(theta.size());
   if (!custom_phase && AllOf(known)) return PhaseFormationErrors(theta);
   Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
@@ -81,7 +81,7 @@ Eigen::VectorXd RingFormErrors(const Eigen::VectorXd& theta, const Eigen::Vector
 }
 
 CircleView EvaluateCircle(const CircleConfig& cfg, const CircleSlots& sl, const Eigen::VectorXd& theta,
-              const std::vector<char>& known, double eta, double chart) {
+                          const std::vector<char>& known, double eta, double chart) {
   const int N = cfg.N;
   const bool all_known = AllOf(known);
   const bool any_known = std::any_of(known.begin(), known.end(), [](char k) { return k != 0; });
@@ -164,13 +164,13 @@ CircleState MakeCircleState(const CircleConfig& cfg, double eta0_s) {
 
 void CircleSlots::validate(int N) const {
   if (phase_rad.size() != 0 && phase_rad.size() != N)
-    Bad("slots.phase_rad", "must be empty or have N = " + std::to_string(N) + " entries, got " +
-                               std::to_string(phase_rad.size()));
+    Bad("slots.phase_rad",
+        "must be empty or have N = " + std::to_string(N) + " entries, got " + std::to_string(phase_rad.size()));
   for (Eigen::Index i = 0; i < phase_rad.size(); ++i)
     if (!std::isfinite(phase_rad[i])) Bad("slots.phase_rad", "entry " + std::to_string(i) + " is not finite");
   if (radius_m.size() != 0 && radius_m.size() != N)
-    Bad("slots.radius_m", "must be empty or have N = " + std::to_string(N) + " entries, got " +
-                              std::to_string(radius_m.size()));
+    Bad("slots.radius_m",
+        "must be empty or have N = " + std::to_string(N) + " entries, got " + std::to_string(radius_m.size()));
   for (Eigen::Index i = 0; i < radius_m.size(); ++i)
     if (!(radius_m[i] > 0.0) || !std::isfinite(radius_m[i]))
       Bad("slots.radius_m", "entry " + std::to_string(i) + " must be > 0, got " + Num(radius_m[i]));
@@ -181,8 +181,8 @@ void CircleSlots::validate(int N) const {
     if (!v->allFinite()) Bad(name, "not finite");
   }
   if (!active.empty() && static_cast<int>(active.size()) != N)
-    Bad("slots.active", "must be empty or have N = " + std::to_string(N) + " entries, got " +
-                            std::to_string(active.size()));
+    Bad("slots.active",
+        "must be empty or have N = " + std::to_string(N) + " entries, got " + std::to_string(active.size()));
   if (!active.empty() && std::none_of(active.begin(), active.end(), [](char a) { return a != 0; }))
     Bad("slots.active", "no vehicle is active");
   if (!(rate >= 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in [0, 1], got " + Num(rate));

@@ -107,16 +107,16 @@ struct Waypoint {
 
 // One evaluation of the outer loop.
 struct CircleOutput {
-  Eigen::VectorXd theta_cmd;   // commanded phases th_i,cmd, wrapped [rad], size N (6.12)
+  Eigen::VectorXd theta_cmd;        // commanded phases th_i,cmd, wrapped [rad], size N (6.12)
   std::vector<Waypoint> waypoints;  // size N (6.8)
-  Eigen::VectorXd theta;       // measured phases [rad], size N
-  Eigen::VectorXd e_form;      // phase formation errors [rad], size N (6.10)
-  Eigen::VectorXd e_track;     // tracking errors [rad], size N (6.11)
-  double theta_bias = 0.0;     // saturated bias f [rad] (6.13)
-  double theta_bias_raw = 0.0; // bias before saturation [rad] (6.14)
-  double cost = 0.0;           // sum_i Q_i e_i,track^2 [rad^2]
-  double g = 0.0;              // velocity shaping (6.15)
-  double eta = 0.0;            // eta used for these waypoints (before the advance) [s]
+  Eigen::VectorXd theta;            // measured phases [rad], size N
+  Eigen::VectorXd e_form;           // phase formation errors [rad], size N (6.10)
+  Eigen::VectorXd e_track;          // tracking errors [rad], size N (6.11)
+  double theta_bias = 0.0;          // saturated bias f [rad] (6.13)
+  double theta_bias_raw = 0.0;      // bias before saturation [rad] (6.14)
+  double cost = 0.0;                // sum_i Q_i e_i,track^2 [rad^2]
+  double g = 0.0;                   // velocity shaping (6.15)
+  double eta = 0.0;                 // eta used for these waypoints (before the advance) [s]
 };
 
 // The waypoint (6.8) of vehicle i at the commanded phase theta_cmd, with the

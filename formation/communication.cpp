@@ -26,8 +26,7 @@ double Uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11)
 void CommConfig::validate() const {
   if (graph != CommGraph::kAll && graph != CommGraph::kRing && graph != CommGraph::kRange)
     Bad("comm.graph", "unknown graph " + std::to_string(static_cast<int>(graph)));
-  if (graph == CommGraph::kRange && !(range_m > 0.0))
-    Bad("comm.range_m", "must be > 0, got " + Num(range_m));
+  if (graph == CommGraph::kRange && !(range_m > 0.0)) Bad("comm.range_m", "must be > 0, got " + Num(range_m));
   if (!(delay_s >= 0.0) || !(delay_s <= kMaxDelay_s))
     Bad("comm.delay_s", "must be in [0, " + Num(kMaxDelay_s) + "], got " + Num(delay_s));
   if (!(drop_rate >= 0.0) || !(drop_rate < 1.0)) Bad("comm.drop_rate", "must be in [0, 1), got " + Num(drop_rate));
@@ -59,8 +58,8 @@ std::vector<char> CommLinks(const CommConfig& comm, const std::vector<Eigen::Vec
                             const std::vector<char>& active) {
   const int N = static_cast<int>(positions_W.size());
   if (!active.empty() && static_cast<int>(active.size()) != N)
-    throw std::invalid_argument("CommLinks: active has " + std::to_string(active.size()) +
-                                " entries, positions_W " + std::to_string(N));
+    throw std::invalid_argument("CommLinks: active has " + std::to_string(active.size()) + " entries, positions_W " +
+                                std::to_string(N));
   auto on = [&](int i) { return active.empty() || active[i] != 0; };
   std::vector<char> links(static_cast<size_t>(N) * static_cast<size_t>(N), 0);
   for (int i = 0; i < N; ++i) {
@@ -148,8 +147,8 @@ void FormationFigures(const CircleConfig& cfg, const CircleSlots& sl, const Eige
   while (!on(rep)) ++rep;  // slots.validate: at least one is active
   std::vector<char> active(static_cast<size_t>(N));
   for (int i = 0; i < N; ++i) active[i] = on(i);
-  law.e_form = internal::RingFormErrors(theta, internal::ThetaDes(cfg, sl, out.eta[rep]), active,
-                                        sl.phase_rad.size() != 0);
+  law.e_form =
+      internal::RingFormErrors(theta, internal::ThetaDes(cfg, sl, out.eta[rep]), active, sl.phase_rad.size() != 0);
   law.theta_bias = out.bias[rep];
   law.theta_bias_raw = out.bias_raw[rep];
   law.cost = out.cost[rep];
@@ -160,8 +159,8 @@ void FormationFigures(const CircleConfig& cfg, const CircleSlots& sl, const Eige
 }  // namespace
 
 CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommState& st,
-                       const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s,
-                       std::mt19937_64& rng, const CircleSlots* slots) {
+                       const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s, std::mt19937_64& rng,
+                       const CircleSlots* slots) {
   const int N = cfg.N;
   if (static_cast<int>(positions_W.size()) != N)
     throw std::invalid_argument("StepLimited: positions_W has " + std::to_string(positions_W.size()) +

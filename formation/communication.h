@@ -84,12 +84,12 @@ struct CommMessage {
 // them; the caller owns it. Pair tables are indexed [receiver * N + sender].
 struct CommState {
   int N = 0;
-  std::vector<CircleState> vehicle;             // each vehicle's own eta, bias chart, lag; size N
+  std::vector<CircleState> vehicle;                // each vehicle's own eta, bias chart, lag; size N
   std::vector<std::deque<CommMessage>> in_flight;  // per pair, oldest first; size N * N
-  std::vector<CommMessage> latest;              // per pair, the latest delivered; size N * N
-  std::vector<char> has_latest;                 // per pair, whether `latest` holds one; size N * N
-  std::uint64_t sent = 0;     // (sender, receiver) messages sent, dropped ones included
-  std::uint64_t dropped = 0;  // of those, lost
+  std::vector<CommMessage> latest;                 // per pair, the latest delivered; size N * N
+  std::vector<char> has_latest;                    // per pair, whether `latest` holds one; size N * N
+  std::uint64_t sent = 0;                          // (sender, receiver) messages sent, dropped ones included
+  std::uint64_t dropped = 0;                       // of those, lost
 };
 
 // Every vehicle at eta = eta0_s with no bias, nothing heard, nothing in flight.
@@ -131,7 +131,7 @@ struct CommOutput {
 // hears (keeping its last bias and cost 0 if nothing), and its waypoint is its
 // slot's. positions_W: measured, size N, world frame [m].
 CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommState& st,
-                       const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s,
-                       std::mt19937_64& rng, const CircleSlots* slots = nullptr);
+                       const std::vector<Eigen::Vector3d>& positions_W, double t_s, double dt_s, std::mt19937_64& rng,
+                       const CircleSlots* slots = nullptr);
 
 }  // namespace raven::formation

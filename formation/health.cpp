@@ -20,12 +20,12 @@ void HealthConfig::validate() const {
   if (!(track_error_above_m > 0.0))
     Bad("track_error_above_m", "must be > 0 (infinite: off), got " + Num(track_error_above_m));
   if (!(track_error_healthy_m > 0.0) || !(track_error_healthy_m <= track_error_above_m))
-    Bad("track_error_healthy_m", "must be in (0, track_error_above_m = " + Num(track_error_above_m) + "], got " +
-                                     Num(track_error_healthy_m));
+    Bad("track_error_healthy_m",
+        "must be in (0, track_error_above_m = " + Num(track_error_above_m) + "], got " + Num(track_error_healthy_m));
 }
 
-std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s,
-                                           double lambda_hat, double track_error_m) {
+std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s, double lambda_hat,
+                                           double track_error_m) {
   if (!std::isfinite(lambda_hat) || !std::isfinite(track_error_m)) {  // no evidence: both runs start again
     s.below_since_s = s.above_since_s = NAN;
     return std::nullopt;
@@ -50,8 +50,8 @@ std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState&
   if (std::isnan(since) || t_s - since < dwell - kSlack) return std::nullopt;
   s.degraded = !s.degraded;
   // by_track_error: the tracking error decided (the estimate was not below its threshold).
-  return HealthDecision{t_s, s.degraded, lambda_hat, since, track_error_m,
-                        s.degraded && off_track && !(lambda_hat < cfg.degraded_below)};
+  return HealthDecision{t_s,   s.degraded,    lambda_hat,
+                        since, track_error_m, s.degraded && off_track && !(lambda_hat < cfg.degraded_below)};
 }
 
 }  // namespace raven::formation

@@ -40,10 +40,10 @@
 namespace raven::formation {
 
 struct HealthConfig {
-  double degraded_below = 0.95;  // lambda_hat under which a vehicle is degraded [-]
-  double healthy_above = 0.97;   // lambda_hat over which it is healthy again [-]
-  double dwell_s = 0.5;          // how long below before the decision [s]
-  double clear_dwell_s = 2.0;    // how long above before it is cleared [s]
+  double degraded_below = 0.95;             // lambda_hat under which a vehicle is degraded [-]
+  double healthy_above = 0.97;              // lambda_hat over which it is healthy again [-]
+  double dwell_s = 0.5;                     // how long below before the decision [s]
+  double clear_dwell_s = 2.0;               // how long above before it is cleared [s]
   double track_error_above_m = INFINITY;    // tracking error over which a vehicle is degraded [m]
   double track_error_healthy_m = INFINITY;  // tracking error under which it may be healthy again [m]
 
@@ -63,10 +63,10 @@ struct HealthState {
 
 // A change of the decision, and the estimate that caused it.
 struct HealthDecision {
-  double t_s = 0.0;          // the sample at which the dwell completed [s]
-  bool degraded = false;     // the new decision
-  double lambda_hat = 1.0;   // the estimate at that sample
-  double since_s = 0.0;      // when the run of samples that decided began [s]
+  double t_s = 0.0;            // the sample at which the dwell completed [s]
+  bool degraded = false;       // the new decision
+  double lambda_hat = 1.0;     // the estimate at that sample
+  double since_s = 0.0;        // when the run of samples that decided began [s]
   double track_error_m = 0.0;  // the tracking error at that sample [m]
   // A degraded decision: the tracking error was over its threshold at the
   // deciding sample and the estimate was not under its own (else the
@@ -77,7 +77,7 @@ struct HealthDecision {
 // One sample of lambda_hat, and of the tracking error [m], at time t_s
 // (non-decreasing from call to call). Returns the decision when it changes
 // at this sample, else nothing. A non-finite input is no evidence either way.
-std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s,
-                                           double lambda_hat, double track_error_m = 0.0);
+std::optional<HealthDecision> UpdateHealth(const HealthConfig& cfg, HealthState& s, double t_s, double lambda_hat,
+                                           double track_error_m = 0.0);
 
 }  // namespace raven::formation

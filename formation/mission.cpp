@@ -33,7 +33,7 @@ void SlotsNow(const MissionConfig& cfg, const MissionState& s, double t_s, Eigen
     return;
   }
   const double x = std::clamp((t_s - s.respace_t0_s) / cfg.respace_s, 0.0, 1.0);
-  const double w = x * x * (3.0 - 2.0 * x);  // smoothstep: no step in the command's rate
+  const double w = x * x * (3.0 - 2.0 * x);               // smoothstep: no step in the command's rate
   const double dw = 6.0 * x * (1.0 - x) / cfg.respace_s;  // its rate [1/s]
   phase.resize(s.N);
   for (int i = 0; i < s.N; ++i) {
@@ -108,10 +108,14 @@ std::optional<MissionPolicy> ParseMissionPolicy(const std::string& n) {
 
 const char* MissionPolicyName(MissionPolicy p) {
   switch (p) {
-    case MissionPolicy::kWiden: return "widen";
-    case MissionPolicy::kRetire: return "retire";
-    case MissionPolicy::kSlow: return "slow";
-    default: return "none";
+    case MissionPolicy::kWiden:
+      return "widen";
+    case MissionPolicy::kRetire:
+      return "retire";
+    case MissionPolicy::kSlow:
+      return "slow";
+    default:
+      return "none";
   }
 }
 
@@ -230,7 +234,8 @@ bool ActOnDecisions(const MissionConfig& cfg, MissionState& s, double t_s, const
         s.tracking_since_s[i] = NAN;
         if (degraded[i] && !s.slowing) {
           s.slowing = true;
-          std::snprintf(buf, sizeof buf, "slow: the formation at %gx until this vehicle is within %g m of its command for %g s",
+          std::snprintf(buf, sizeof buf,
+                        "slow: the formation at %gx until this vehicle is within %g m of its command for %g s",
                         cfg.slow_rate, cfg.track_ok_m, cfg.resume_dwell_s);
           out.actions.push_back({t_s, i, "slow", buf});
         }
@@ -297,11 +302,12 @@ void FlyRetirements(const MissionConfig& cfg, const CircleConfig& circle, Missio
       r.from = commanded[i];
       r.v0 = v_now;
       r.landing = Eigen::Vector3d(rest.x(), rest.y(), cfg.land_height_m);
-      std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre",
-                    r.landing.x(), r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
+      std::snprintf(buf, sizeof buf, "land: going down at (%.2f, %.2f) m, %.2f m from the centre", r.landing.x(),
+                    r.landing.y(), std::hypot(r.landing.x(), r.landing.y()));
       out.actions.push_back({t_s, i, "land", buf});
     }
-    if (r.descending) out.override_wp[i] = Descent(cfg, r, t_s);
+    if (r.descending)
+      out.override_wp[i] = Descent(cfg, r, t_s);
     else {  // in its gap, on the way out
       out.slots.radius_m[i] = radius[i] + out_m;
       out.slots.radius_rate_mps[i] += cfg.land_speed_mps * Smoothstep(t_s - r.t0_s, cfg.ramp_s);
@@ -316,8 +322,7 @@ MissionOutput UpdateMission(const MissionConfig& cfg, const CircleConfig& circle
                             const std::vector<Eigen::Vector3d>& commanded,
                             const std::vector<Eigen::Vector2d>& commanded_velocity) {
   const int N = s.N;
-  if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N ||
-      static_cast<int>(commanded.size()) != N ||
+  if (static_cast<int>(degraded.size()) != N || track_error_m.size() != N || static_cast<int>(commanded.size()) != N ||
       (!commanded_velocity.empty() && static_cast<int>(commanded_velocity.size()) != N))
     throw std::invalid_argument("UpdateMission: inputs must have N = " + std::to_string(N) + " entries");
   MissionOutput out;

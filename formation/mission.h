@@ -49,15 +49,15 @@ const char* MissionPolicyName(MissionPolicy p);
 
 struct MissionConfig {
   MissionPolicy policy = MissionPolicy::kNone;
-  double widen_gap = 1.5;        // widen: a gap next to a degraded vehicle, in healthy gaps [-] (> 1)
-  double widen_radius_m = 0.0;   // widen: how far the degraded vehicle's slot moves out [m] (>= 0)
-  double respace_s = 4.0;        // widen, retire: how long a slot takes to move [s] (> 0)
-  double slow_rate = 0.5;        // slow: the formation's speed while it waits [-] in (0, 1)
-  double track_ok_m = 0.15;      // slow: within this of its command a vehicle tracks again [m] (> 0)
-  double resume_dwell_s = 1.0;   // slow: for this long before full speed [s] (>= 0)
-  double land_offset_m = 1.5;    // retire: the landing point's distance outside the circle [m] (> 0)
-  double land_speed_mps = 0.3;   // retire: the speed of the retiring vehicle's command [m/s] (> 0)
-  double land_height_m = 0.0;    // retire: the landing point's height (its command) [m]
+  double widen_gap = 1.5;       // widen: a gap next to a degraded vehicle, in healthy gaps [-] (> 1)
+  double widen_radius_m = 0.0;  // widen: how far the degraded vehicle's slot moves out [m] (>= 0)
+  double respace_s = 4.0;       // widen, retire: how long a slot takes to move [s] (> 0)
+  double slow_rate = 0.5;       // slow: the formation's speed while it waits [-] in (0, 1)
+  double track_ok_m = 0.15;     // slow: within this of its command a vehicle tracks again [m] (> 0)
+  double resume_dwell_s = 1.0;  // slow: for this long before full speed [s] (>= 0)
+  double land_offset_m = 1.5;   // retire: the landing point's distance outside the circle [m] (> 0)
+  double land_speed_mps = 0.3;  // retire: the speed of the retiring vehicle's command [m/s] (> 0)
+  double land_height_m = 0.0;   // retire: the landing point's height (its command) [m]
   // Every speed change the manager makes (slow, resume, a retiring vehicle's
   // way out, its stop and its descent) is a smoothstep over ramp_s, not a
   // step [s] (>= 0; 0: a step). A smoothstep change dv over T asks for a
@@ -75,11 +75,11 @@ struct MissionConfig {
 
 // One retiring (or retired) vehicle's way out.
 struct Retirement {
-  double t0_s = 0.0;           // the decision [s]
-  bool descending = false;     // out beyond the circle: going down
-  double descent_t0_s = NAN;   // when it began to go down [s]
-  Eigen::Vector3d from = Eigen::Vector3d::Zero();     // its command then [m]
-  Eigen::Vector2d v0 = Eigen::Vector2d::Zero();        // its command's horizontal velocity then [m/s]
+  double t0_s = 0.0;                               // the decision [s]
+  bool descending = false;                         // out beyond the circle: going down
+  double descent_t0_s = NAN;                       // when it began to go down [s]
+  Eigen::Vector3d from = Eigen::Vector3d::Zero();  // its command then [m]
+  Eigen::Vector2d v0 = Eigen::Vector2d::Zero();    // its command's horizontal velocity then [m/s]
   // Where the command comes to rest, land_offset_m outside the circle:
   // `from` plus the stop's v0 ramp_s / 2, at land_height_m [m].
   Eigen::Vector3d landing = Eigen::Vector3d::Zero();
@@ -87,12 +87,12 @@ struct Retirement {
 
 struct MissionState {
   int N = 0;
-  std::vector<char> degraded;   // the last health decision seen, per vehicle
-  std::vector<char> retired;    // per vehicle
+  std::vector<char> degraded;       // the last health decision seen, per vehicle
+  std::vector<char> retired;        // per vehicle
   std::vector<Retirement> way_out;  // per vehicle (meaningful where retired)
   // The slots' transition: from (phase, radius) at t0 to the targets.
   Eigen::VectorXd phase_from, phase_to, radius_from, radius_to;
-  double respace_t0_s = NAN;    // NaN: no transition has begun
+  double respace_t0_s = NAN;  // NaN: no transition has begun
   // slow: the vehicles the formation waits for, and since when each tracks.
   std::vector<char> waiting_for;
   std::vector<double> tracking_since_s;
@@ -113,7 +113,7 @@ struct MissionAction {
 };
 
 struct MissionOutput {
-  CircleSlots slots;   // what the circle's Step flies now
+  CircleSlots slots;  // what the circle's Step flies now
   // Per vehicle: a command that replaces the circle's waypoint (a retired
   // vehicle's descent), else nullopt.
   std::vector<std::optional<Waypoint>> override_wp;

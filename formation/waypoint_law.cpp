@@ -107,8 +107,7 @@ double TrackingCost(const Eigen::MatrixXd& E_track, const Eigen::VectorXd& q) {
   if (q.size() != 0 && q.size() != E_track.cols())
     throw std::invalid_argument("TrackingCost: q must be empty or have one weight per vehicle");
   double s = 0.0;
-  for (Eigen::Index i = 0; i < E_track.cols(); ++i)
-    s += (q.size() == 0 ? 1.0 : q[i]) * E_track.col(i).squaredNorm();
+  for (Eigen::Index i = 0; i < E_track.cols(); ++i) s += (q.size() == 0 ? 1.0 : q[i]) * E_track.col(i).squaredNorm();
   return s;
 }
 
@@ -129,11 +128,9 @@ void WaypointLawConfig::validate() const {
   if (!X_des) Bad("X_des", "desired trajectory function is required");
 }
 
-WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, const Eigen::MatrixXd& X,
-                       double dt_s) {
+WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, const Eigen::MatrixXd& X, double dt_s) {
   if (X.rows() != cfg.n || X.cols() != cfg.N)
-    throw std::invalid_argument("Step: X must be n x N = " + std::to_string(cfg.n) + " x " +
-                                std::to_string(cfg.N));
+    throw std::invalid_argument("Step: X must be n x N = " + std::to_string(cfg.n) + " x " + std::to_string(cfg.N));
   WaypointLawOutput out;
   out.eta = state.eta;
   const Eigen::MatrixXd X_des = cfg.X_des(state.eta);
@@ -145,14 +142,14 @@ WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, co
   if (cfg.adaptive) {
     Eigen::MatrixXd src = cfg.bias_source == BiasSource::kFormationErrors ? out.e_form : Eigen::MatrixXd(X - X_des);
     if (cfg.bias_source == BiasSource::kRelativeOffsets) src.colwise() -= MedianColumn(src);
-    out.X_bias = Bias(src, cfg.bias_norm);  // (6.4)
+    out.X_bias = Bias(src, cfg.bias_norm);    // (6.4)
     out.f = Saturate(out.X_bias, cfg.X_max);  // (6.5)
   }
   out.X_cmd = X_des.colwise() + out.f;  // (6.1)
   out.e_track = X - out.X_cmd;          // (6.6)
   out.cost = TrackingCost(out.e_track, cfg.Q);
   out.g = cfg.adaptive ? Sigmoid(out.cost, cfg.alpha, cfg.beta) : 0.0;  // (6.7)
-  state.eta += (1.0 - out.g) * dt_s;  // (6.1)
+  state.eta += (1.0 - out.g) * dt_s;                                    // (6.1)
   return out;
 }
 

@@ -55,8 +55,7 @@ Eigen::MatrixXd FormationErrors(const Eigen::MatrixXd& X, const Eigen::MatrixXd&
 Eigen::VectorXd Bias(const Eigen::MatrixXd& E, BiasNorm norm = BiasNorm::kEuclidean);
 
 // The largest distance max_i ||E_i - c|| in the given norm (the quantity (6.4) minimises).
-double LargestError(const Eigen::MatrixXd& E, const Eigen::VectorXd& c,
-                    BiasNorm norm = BiasNorm::kEuclidean);
+double LargestError(const Eigen::MatrixXd& E, const Eigen::VectorXd& c, BiasNorm norm = BiasNorm::kEuclidean);
 
 // (6.5): X_bias if ||X_bias|| <= X_max, else X_max X_bias / ||X_bias||.
 Eigen::VectorXd Saturate(const Eigen::VectorXd& X_bias, double X_max);
@@ -70,13 +69,13 @@ double Sigmoid(double s, double alpha, double beta);
 
 // Constant parameters of the general law.
 struct WaypointLawConfig {
-  int N = 4;                // vehicles [-]
-  int n = 3;                // dimension of the commanded space [-]
-  bool adaptive = true;     // false: baseline outer loop, f = 0 and g = 0
-  double alpha = 50.0;      // sigmoid slope at g = 0.5 [1 / cost unit] (6.7)
-  double beta = 0.04;       // cost at which g = 0.5 [cost unit = unit^2] (6.7)
-  double X_max = 1.0;       // bound on ||f|| [unit] (6.5)
-  Eigen::VectorXd Q;        // per-vehicle weights q_i (Q_i = q_i I), size N or empty = ones
+  int N = 4;             // vehicles [-]
+  int n = 3;             // dimension of the commanded space [-]
+  bool adaptive = true;  // false: baseline outer loop, f = 0 and g = 0
+  double alpha = 50.0;   // sigmoid slope at g = 0.5 [1 / cost unit] (6.7)
+  double beta = 0.04;    // cost at which g = 0.5 [cost unit = unit^2] (6.7)
+  double X_max = 1.0;    // bound on ||f|| [unit] (6.5)
+  Eigen::VectorXd Q;     // per-vehicle weights q_i (Q_i = q_i I), size N or empty = ones
   BiasNorm bias_norm = BiasNorm::kEuclidean;
   BiasSource bias_source = BiasSource::kSlotOffsets;
   // X_i,des(eta) for all vehicles, n x N. Required.
@@ -105,7 +104,6 @@ struct WaypointLawOutput {
 
 // Evaluates (6.1)-(6.7) at the state's eta with measured poses X (n x N),
 // then advances eta by (1 - g) dt (explicit Euler; g held over the step).
-WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state,
-                       const Eigen::MatrixXd& X, double dt_s);
+WaypointLawOutput Step(const WaypointLawConfig& cfg, WaypointLawState& state, const Eigen::MatrixXd& X, double dt_s);
 
 }  // namespace raven::formation

@@ -1,6 +1,5 @@
 #include "render/antialias.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -30,9 +29,12 @@ std::string ParseAntiAliasing(const std::string& text, AntiAliasing* mode, int* 
 
 std::string AntiAliasingName(AntiAliasing mode, int samples) {
   switch (mode) {
-    case AntiAliasing::kOff: return "off";
-    case AntiAliasing::kFxaa: return "fxaa";
-    case AntiAliasing::kMsaa: return "msaa" + std::to_string(samples);
+    case AntiAliasing::kOff:
+      return "off";
+    case AntiAliasing::kFxaa:
+      return "fxaa";
+    case AntiAliasing::kMsaa:
+      return "msaa" + std::to_string(samples);
   }
   return "?";
 }
@@ -40,9 +42,9 @@ std::string AntiAliasingName(AntiAliasing mode, int samples) {
 namespace {
 
 // Tuning of the edge filter (channel values 0..255).
-constexpr int kEdgeMin = 8;         // contrast below which a pixel is left alone
-constexpr int kEdgeRel = 32;        // ... or below this share (/256) of the brightest neighbour
-constexpr float kSubpixel = 0.5f;   // how much a detail smaller than a pixel is smoothed, 0..1
+constexpr int kEdgeMin = 8;        // contrast below which a pixel is left alone
+constexpr int kEdgeRel = 32;       // ... or below this share (/256) of the brightest neighbour
+constexpr float kSubpixel = 0.5f;  // how much a detail smaller than a pixel is smoothed, 0..1
 // Steps of the search along an edge for its ends [px]: ends up to 25 px away.
 constexpr int kSearch[] = {1, 1, 1, 1, 1, 2, 2, 2, 2, 4, 8};
 
@@ -88,8 +90,10 @@ void FilterPixel(const Frame& f, int x, int y, uint8_t* out) {
   sub = sub * sub * kSubpixel;
 
   // Horizontal edge (between rows) or vertical, from the second differences across each.
-  const float across_rows = std::abs(nw + sw - 2.0f * w) + 2.0f * std::abs(n + s - 2.0f * m) + std::abs(ne + se - 2.0f * e);
-  const float across_cols = std::abs(nw + ne - 2.0f * n) + 2.0f * std::abs(w + e - 2.0f * m) + std::abs(sw + se - 2.0f * s);
+  const float across_rows =
+      std::abs(nw + sw - 2.0f * w) + 2.0f * std::abs(n + s - 2.0f * m) + std::abs(ne + se - 2.0f * e);
+  const float across_cols =
+      std::abs(nw + ne - 2.0f * n) + 2.0f * std::abs(w + e - 2.0f * m) + std::abs(sw + se - 2.0f * s);
   const bool horizontal = across_rows >= across_cols;
   // The neighbour across the edge: the one that differs more.
   const float l1 = horizontal ? n : w, l2 = horizontal ? s : e;
@@ -135,8 +139,7 @@ void FilterPixel(const Frame& f, int x, int y, uint8_t* out) {
   // corner of a surface (where the edge turns, and a straight edge must stay
   // straight up to it).
   const float beyond = l(x + k_near * ax - cx, y + k_near * ay - cy);
-  const bool steps_here =
-      (e_near < 0.0f) != (m - mid < 0.0f) && std::abs(beyond - m) < std::abs(beyond - side);
+  const bool steps_here = (e_near < 0.0f) != (m - mid < 0.0f) && std::abs(beyond - m) < std::abs(beyond - side);
   float off = steps_here ? 0.5f - near / span : 0.0f;
   off = std::max(off, sub);
   if (off <= 0.0f) return;
@@ -174,8 +177,8 @@ void FilterRows(const Frame& f, int y0, int y1) {
     load(s, y + 1);
     for (int x = 1; x < f.w - 1; ++x) {
       const uint32_t a = m[x] & kAlpha;
-      on_edge[x] = ((n[x] & kAlpha) != a) | ((s[x] & kAlpha) != a) | ((m[x - 1] & kAlpha) != a) |
-                   ((m[x + 1] & kAlpha) != a);
+      on_edge[x] =
+          ((n[x] & kAlpha) != a) | ((s[x] & kAlpha) != a) | ((m[x - 1] & kAlpha) != a) | ((m[x + 1] & kAlpha) != a);
     }
     for (int x = 1; x < f.w - 1; ++x)
       if (on_edge[x]) FilterPixel(f, x, y, d + 4 * x);

@@ -54,9 +54,9 @@ Image Downsample(const Image& img, int factor);
 // has an edge (a neighbour differing by more than `edge_step` in a
 // channel); also the share of pixels that are edge pixels.
 struct EdgeError {
-  double mean_abs = 0.0;    // over edge pixels [0..255]
+  double mean_abs = 0.0;      // over edge pixels [0..255]
   double mean_abs_all = 0.0;  // over every pixel [0..255]
-  double edge_share = 0.0;  // edge pixels / pixels
+  double edge_share = 0.0;    // edge pixels / pixels
   long long edge_pixels = 0;
 };
 EdgeError EdgeErrorAgainst(const Image& reference, const Image& img, int edge_step = 24);

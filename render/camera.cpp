@@ -113,10 +113,8 @@ Camera CameraByName(const Scene& scene, const FrameState& state, const std::stri
   return BirdseyeCamera(scene, aspect);
 }
 
-std::optional<Eigen::Vector2d> ProjectToPixel(const Camera& cam, const Eigen::Vector3d& p_W, int width,
-                                              int height) {
-  const Eigen::Vector4d clip =
-      cam.projection(static_cast<double>(width) / height) * cam.view() * p_W.homogeneous();
+std::optional<Eigen::Vector2d> ProjectToPixel(const Camera& cam, const Eigen::Vector3d& p_W, int width, int height) {
+  const Eigen::Vector4d clip = cam.projection(static_cast<double>(width) / height) * cam.view() * p_W.homogeneous();
   if (clip.w() <= 0.0) return std::nullopt;
   const Eigen::Vector3d ndc = clip.head<3>() / clip.w();
   return Eigen::Vector2d((ndc.x() + 1.0) * 0.5 * width, (1.0 - ndc.y()) * 0.5 * height);

@@ -13,12 +13,12 @@
 namespace raven::render {
 
 struct Camera {
-  Eigen::Vector3d eye_W{0.0, -6.0, 4.0};   // [m]
-  Eigen::Vector3d target_W{0.0, 0.0, 1.0}; // [m]
+  Eigen::Vector3d eye_W{0.0, -6.0, 4.0};    // [m]
+  Eigen::Vector3d target_W{0.0, 0.0, 1.0};  // [m]
   Eigen::Vector3d up_W{0.0, 0.0, 1.0};
   bool orthographic = false;
-  double fov_y_deg = 50.0;        // perspective: vertical field of view [deg]
-  double ortho_half_h_m = 4.5;    // orthographic: half the visible height [m]
+  double fov_y_deg = 50.0;      // perspective: vertical field of view [deg]
+  double ortho_half_h_m = 4.5;  // orthographic: half the visible height [m]
   double near_m = 0.05, far_m = 100.0;
 
   Eigen::Matrix4d view() const;
@@ -40,7 +40,6 @@ Camera CameraByName(const Scene& scene, const FrameState& state, const std::stri
 
 // Pixel (x right, y down from the top-left corner) of a world point on a
 // width x height image, or nothing if it is behind the camera.
-std::optional<Eigen::Vector2d> ProjectToPixel(const Camera& cam, const Eigen::Vector3d& p_W, int width,
-                                              int height);
+std::optional<Eigen::Vector2d> ProjectToPixel(const Camera& cam, const Eigen::Vector3d& p_W, int width, int height);
 
 }  // namespace raven::render

@@ -16,9 +16,12 @@ using engine::WaitProcess;
 std::string GnuplotString(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
-    if (c == '\'') q += "''";
-    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) q += ' ';
-    else q += c;
+    if (c == '\'')
+      q += "''";
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      q += ' ';
+    else
+      q += c;
   }
   return q + "'";
 }
@@ -51,7 +54,8 @@ void RunGnuplotScript(const std::string& gnuplot, const std::string& script) {
   if (!e[0].empty()) throw std::runtime_error(e[0]);
 }
 
-std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts, int jobs) {
+std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts,
+                                           int jobs) {
   for (const auto& s : scripts) CheckPlainPath(s);
   jobs = std::max(1, jobs);
   std::vector<std::pair<size_t, ChildProcess>> running;  // script index, child; oldest first
@@ -75,9 +79,12 @@ std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std
   std::vector<std::string> errors(scripts.size());
   for (size_t i = 0; i < scripts.size(); ++i) {
     std::error_code ec;
-    if (i >= started) errors[i] = start_error;
-    else if (status[i] != 0) errors[i] = GnuplotFailure(scripts[i], scripts[i] + ".log");  // its log stays, named
-    else std::filesystem::remove(scripts[i] + ".log", ec);
+    if (i >= started)
+      errors[i] = start_error;
+    else if (status[i] != 0)
+      errors[i] = GnuplotFailure(scripts[i], scripts[i] + ".log");  // its log stays, named
+    else
+      std::filesystem::remove(scripts[i] + ".log", ec);
   }
   return errors;
 }

@@ -24,6 +24,7 @@ void RunGnuplotScript(const std::string& gnuplot, const std::string& script);
 // for all of them: per script "" when it drew, else the one line
 // RunGnuplotScript would throw. A figure is one process: independent
 // figures draw side by side on the cores.
-std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts, int jobs);
+std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts,
+                                           int jobs);
 
 }  // namespace raven::render

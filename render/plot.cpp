@@ -53,7 +53,8 @@ Table ReadCsv(const std::string& path) {
     std::stringstream ss(line);
     std::string cell;
     size_t c = 0;
-    while (std::getline(ss, cell, ',') && c < t.names.size()) t.columns[c++].push_back(std::strtod(cell.c_str(), nullptr));
+    while (std::getline(ss, cell, ',') && c < t.names.size())
+      t.columns[c++].push_back(std::strtod(cell.c_str(), nullptr));
     if (c != t.names.size())
       throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(t.names.size()) +
                                " columns, got " + std::to_string(c));
@@ -108,14 +109,14 @@ std::string VColour(int i) {
 }
 
 struct Series {
-  std::string file;      // data file
+  std::string file;        // data file
   int xcol = 0, ycol = 0;  // 0-based columns
   double yscale = 1.0;
-  std::string expr;      // instead of a column: a constant or expression of x
+  std::string expr;  // instead of a column: a constant or expression of x
   std::string title;
   std::string colour = "#000000";
   bool dashed = false;
-  std::string points;    // "" = lines; else "every ::a::b" for markers
+  std::string points;  // "" = lines; else "every ::a::b" for markers
   int pt = 7;
 };
 
@@ -150,11 +151,15 @@ std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
   const int rows = (static_cast<int>(f.panels.size()) + f.cols - 1) / f.cols;
   s << "set multiplot layout " << rows << "," << f.cols << " title " << Q(f.title) << " font ',12'\n";
   for (const Panel& p : f.panels) {
-    s << "unset object\nunset arrow\nunset label\nunset logscale\nset size noratio\nset autoscale\nset xrange [*:*]\nset yrange [*:*]\n";
+    s << "unset object\nunset arrow\nunset label\nunset logscale\nset size noratio\nset autoscale\nset xrange "
+         "[*:*]\nset yrange [*:*]\n";
     s << "set grid lw 0.5 lc rgb '#cccccc'\nset key top right box opaque font ',9'\n";
     s << "set xlabel " << Q(p.xlabel) << "\nset ylabel " << Q(p.ylabel) << "\n";
     s << "set title " << Q(p.title) << "\n";
-    if (p.logy) s << "set logscale y\nset format y '%.0e'\n"; else s << "set format y '%g'\n";
+    if (p.logy)
+      s << "set logscale y\nset format y '%.0e'\n";
+    else
+      s << "set format y '%g'\n";
     if (p.equal_axes) s << "set size ratio -1\n";
     for (const auto& l : p.setup) s << l << "\n";
     if (p.xlabel == "t [s]")
@@ -174,13 +179,15 @@ std::string Body(const Figure& f, const std::vector<TimeMark>& marks) {
       } else {
         // The series' own columns, inlined in the script as a datablock ($s0,
         // see PlotRun), or a file with its header.
-        s << (r.file.rfind('$', 0) == 0 ? r.file + " " : Q(r.file) + " skip 1 ") << (r.points.empty() ? "" : r.points + " ")
-          << "using " << r.xcol + 1 << ":";
+        s << (r.file.rfind('$', 0) == 0 ? r.file + " " : Q(r.file) + " skip 1 ")
+          << (r.points.empty() ? "" : r.points + " ") << "using " << r.xcol + 1 << ":";
         // A plain column when unscaled: gnuplot evaluates an expression per
         // point, which cost as much as reading it. It draws the same: a nan,
         // inf or empty field breaks the line either way.
-        if (r.yscale == 1.0) s << r.ycol + 1;
-        else s << "(column(" << r.ycol + 1 << ")*" << Num(r.yscale) << ")";
+        if (r.yscale == 1.0)
+          s << r.ycol + 1;
+        else
+          s << "(column(" << r.ycol + 1 << ")*" << Num(r.yscale) << ")";
       }
       if (r.points.empty())
         s << " with lines lw 1.6 lc rgb " << Q(r.colour) << " dt " << (r.dashed ? 2 : 1);
@@ -218,8 +225,8 @@ std::vector<std::string> Vehicles(const Table& t) {
 // 1). One mark per vehicle and kind within half a second, at most 12.
 std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vector<std::string>& veh) {
   static const std::map<std::string, std::string> kColour = {
-      {"failure", "#cc0000"}, {"crash", "#000000"}, {"down", "#7f4f24"}, {"collision", "#e67e00"},
-      {"health", "#6a3d9a"},    // the health monitor's decisions (scenario key health)
+      {"failure", "#cc0000"},   {"crash", "#000000"},  {"down", "#7f4f24"},
+      {"collision", "#e67e00"}, {"health", "#6a3d9a"},  // the health monitor's decisions (scenario key health)
       {"mission", "#1f78b4"}};  // the mission manager's (key mission): retire, land, widen, slow, resume, ...
   std::vector<TimeMark> marks;
   auto add = [&](double t_s, const std::string& v, const std::string& kind, const std::string& detail) {
@@ -233,7 +240,8 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
       if (veh[i] == v) vi = static_cast<int>(i);
     std::string label = (v.empty() ? "" : v + " ") + kind;
     if (kind == "collision" && !detail.empty()) label += " " + detail.substr(0, detail.find(' '));
-    if (kind == "health") label = (v.empty() ? "" : v + " ") + (detail.rfind("degraded", 0) == 0 ? "degraded" : "healthy");
+    if (kind == "health")
+      label = (v.empty() ? "" : v + " ") + (detail.rfind("degraded", 0) == 0 ? "degraded" : "healthy");
     if (kind == "mission") label = (v.empty() ? "" : v + " ") + detail.substr(0, detail.find(':'));  // "q1 retire"
     marks.push_back({t_s, label, c->second, vi, kind});
   };
@@ -250,7 +258,8 @@ std::vector<TimeMark> Marks(const PlotOptions& o, const Table& t, const std::vec
         return static_cast<double>(NAN);
       };
       double fail = NAN;
-      for (int r = 1; r <= 4; ++r) fail = std::fmin(fail, first("lambda" + std::to_string(r), [](double x) { return x < 1.0; }));
+      for (int r = 1; r <= 4; ++r)
+        fail = std::fmin(fail, first("lambda" + std::to_string(r), [](double x) { return x < 1.0; }));
       add(fail, v, "failure", "");
       add(first("crashed", [](double x) { return x > 0.5; }), v, "crash", "");
       add(first("down", [](double x) { return x > 0.5; }), v, "down", "");
@@ -279,7 +288,10 @@ struct Figures {
   std::vector<Figure> figs;
   std::vector<std::string>& skipped;
   void add(const Figure& f, const std::string& why_not) {
-    if (f.panels.empty()) skipped.push_back(why_not); else figs.push_back(f);
+    if (f.panels.empty())
+      skipped.push_back(why_not);
+    else
+      figs.push_back(f);
   }
 };
 
@@ -525,7 +537,7 @@ std::string InlineData(Figure& f, const Run& r, const Spectrum& sp) {
   for (Panel& p : f.panels)
     for (Series& s : p.series) {
       if (!s.expr.empty()) continue;
-      const std::vector<std::vector<double>>* cols = s.file == r.data ? &r.t.columns
+      const std::vector<std::vector<double>>* cols = s.file == r.data    ? &r.t.columns
                                                      : s.file == sp.file ? &sp.cols
                                                                          : nullptr;
       if (!cols) continue;

@@ -13,7 +13,7 @@ namespace raven::render {
 
 struct PlotCircle {
   Eigen::Vector2d centre_m = Eigen::Vector2d::Zero();  // [m]
-  double radius_m = 0.15;                               // [m]
+  double radius_m = 0.15;                              // [m]
   std::string label;
 };
 
@@ -42,7 +42,7 @@ struct PlotOptions {
   // The health monitor's thresholds (summary.json "health"), drawn on the
   // lambda figure; NaN when the run had no monitor.
   double health_degraded_below = NAN, health_healthy_above = NAN;
-  std::string gnuplot = "gnuplot";     // executable
+  std::string gnuplot = "gnuplot";  // executable
 };
 
 struct PlotResult {

@@ -128,15 +128,17 @@ std::string Header(const std::string& what, const std::string& png, int w, int h
 
 // From above: each run a panel, its vehicles in their colours, the failed
 // vehicle's path after the failure bold, the failure and collisions marked.
-std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<LoadedRun>& runs, const std::string& png) {
+std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<LoadedRun>& runs,
+                             const std::string& png) {
   const int n = static_cast<int>(runs.size());
   const int cols = n <= 3 ? n : (n == 4 ? 2 : 3);
   const int rows = (n + cols - 1) / cols;
   std::ostringstream s;
   s << Header("each run's trajectories from above", png, 620 * cols, 620 * rows + 70);
   s << "set multiplot layout " << rows << "," << cols << " title "
-    << QLines(o.title + ": trajectories from above, one panel per run\nthe failed vehicle bold after its failure; "
-                        "* where it failed, X where a vehicle collided")
+    << QLines(o.title +
+              ": trajectories from above, one panel per run\nthe failed vehicle bold after its failure; "
+              "* where it failed, X where a vehicle collided")
     << " font ',13'\n";
   // The square about the origin that holds every path and obstacle with
   // 0.5 m to spare, within the room (whose walls are drawn when in view).
@@ -175,8 +177,8 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
         << 0.5 * o.room_m.x() << "," << 0.5 * o.room_m.y() << " fs empty border lc rgb '#444444' lw 2\n";
     int obj = 2;
     for (const PlotCircle& c : o.obstacles)
-      s << "set object " << obj++ << " circle at " << c.centre_m.x() << "," << c.centre_m.y() << " size "
-        << c.radius_m << " fc rgb '#dcbd80' fs solid border lc rgb '#8a6d3b' front\n";
+      s << "set object " << obj++ << " circle at " << c.centre_m.x() << "," << c.centre_m.y() << " size " << c.radius_m
+        << " fc rgb '#dcbd80' fs solid border lc rgb '#8a6d3b' front\n";
     std::string plot = "plot ";
     bool first = true;
     const size_t stride = Stride(r.t);
@@ -199,7 +201,8 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
       plot += ", $d" + std::to_string(block++) + " using 1:2 with lines lw 3.5 lc rgb " + Q(VColour(r.tracked)) +
               " title " + Q(v + " after its failure");
       s << "$d" << block << " << EOD\n" << r.t.columns[cx][from] << " " << r.t.columns[cy][from] << "\nEOD\n";
-      plot += ", $d" + std::to_string(block++) + " using 1:2 with points pt 3 ps 3 lw 2.5 lc rgb '#cc0000' title 'failure'";
+      plot +=
+          ", $d" + std::to_string(block++) + " using 1:2 with points pt 3 ps 3 lw 2.5 lc rgb '#cc0000' title 'failure'";
     }
     // Collisions where the vehicle was, named by their class.
     std::string marks;
@@ -211,12 +214,14 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
       const size_t row = RowAt(r.t, r.tc, e.t_s);
       marks += Num(r.t.columns[cx][row]) + " " + Num(r.t.columns[cy][row]) + "\n";
       if (lab <= 6)
-        s << "set label " << lab++ << " " << Q(e.vehicle + " " + CollisionClass(e) + ", t = " + Num(e.t_s, "%.1f") + " s")
-          << " at " << r.t.columns[cx][row] << "," << r.t.columns[cy][row] << " offset 1.2,-1.2 font ',10' front\n";
+        s << "set label " << lab++ << " "
+          << Q(e.vehicle + " " + CollisionClass(e) + ", t = " + Num(e.t_s, "%.1f") + " s") << " at "
+          << r.t.columns[cx][row] << "," << r.t.columns[cy][row] << " offset 1.2,-1.2 font ',10' front\n";
     }
     if (!marks.empty()) {
       s << "$d" << block << " << EOD\n" << marks << "EOD\n";
-      plot += ", $d" + std::to_string(block++) + " using 1:2 with points pt 2 ps 3 lw 3 lc rgb '#000000' title 'collision'";
+      plot +=
+          ", $d" + std::to_string(block++) + " using 1:2 with points pt 2 ps 3 lw 3 lc rgb '#000000' title 'collision'";
     }
     s << plot << "\n";
   }
@@ -233,6 +238,15 @@ std::vector<double> FailureTimes(const std::vector<LoadedRun>& runs) {
       failures.push_back(r.failure_s);
   std::sort(failures.begin(), failures.end());
   return failures;
+}
+
+// "t 0" rows at run r's collisions that involve its vehicles: the d_min
+// panel's marks.
+std::string CollisionTimes(const LoadedRun& r) {
+  std::string m;
+  for (const PlotEvent& e : r.run->events)
+    if (e.kind == "collision" && WithVehicle(e, r.veh)) m += Num(e.t_s) + " 0\n";
+  return m;
 }
 
 // The runs overlaid against time: d_min (formation worlds), the tracked
@@ -271,7 +285,8 @@ std::string TimeScript(const CompareFigureOptions& o, const std::vector<LoadedRu
         << ", graph 1 nohead dt 2 lw 1.5 lc rgb '#cc0000'\n";
   };
   if (formation) {
-    common("d_min [m]", "smallest distance between two vehicles (0: contact); X on the axis: two vehicles collided in that run");
+    common("d_min [m]",
+           "smallest distance between two vehicles (0: contact); X on the axis: two vehicles collided in that run");
     std::string plot = "plot ", marks_plot;
     for (size_t k = 0; k < runs.size(); ++k) {
       const LoadedRun& r = runs[k];
@@ -280,9 +295,7 @@ std::string TimeScript(const CompareFigureOptions& o, const std::vector<LoadedRu
       const std::string b = series(r, [&](size_t i) { return r.t.columns[c][i]; });
       plot += std::string(k ? ", " : "") + b + " using 1:2 with lines lw 1.8 lc rgb " + Q(RunColour(k)) + " title " +
               Q(r.run->label);
-      std::string m;
-      for (const PlotEvent& e : r.run->events)
-        if (e.kind == "collision" && WithVehicle(e, r.veh)) m += Num(e.t_s) + " 0\n";
+      const std::string m = CollisionTimes(r);
       if (!m.empty()) {
         s << "$d" << block << " << EOD\n" << m << "EOD\n";
         marks_plot += ", $d" + std::to_string(block++) + " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb " +
@@ -320,8 +333,9 @@ std::string TimeScript(const CompareFigureOptions& o, const std::vector<LoadedRu
       if (!m.empty()) {
         s << "$d" << block << " << EOD\n" << m << "EOD\n";
         const std::string mb = "$d" + std::to_string(block++);
-        marks_plot += ", " + mb + " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb " + Q(RunColour(k)) + " notitle, " + mb +
-                      " using 1:2:3 with labels right offset -1.5,0 font ',9' tc rgb " + Q(RunColour(k)) + " notitle";
+        marks_plot += ", " + mb + " using 1:2 with points pt 2 ps 2.5 lw 3 lc rgb " + Q(RunColour(k)) + " notitle, " +
+                      mb + " using 1:2:3 with labels right offset -1.5,0 font ',9' tc rgb " + Q(RunColour(k)) +
+                      " notitle";
       }
     }
     s << "set yrange [0:*]\n" << plot << marks_plot << "\n";
@@ -369,9 +383,11 @@ std::string FiguresScript(const CompareFigureOptions& o, const std::vector<Loade
     << Q(o.title + ": the comparison's figures, a bar per run (no bar: absent for that run)") << " font ',13'\n";
   int block = 0;
   for (const CompareFigure& f : o.figures) {
-    s << "reset\nset style fill solid 0.85 border lc rgb '#333333'\nset boxwidth 0.7\nset grid ytics lc rgb '#e0e0e0'\n";
+    s << "reset\nset style fill solid 0.85 border lc rgb '#333333'\nset boxwidth 0.7\nset grid ytics lc rgb "
+         "'#e0e0e0'\n";
     std::string hint;
-    if (f.name == "d_min") hint = " (larger: safer)";
+    if (f.name == "d_min")
+      hint = " (larger: safer)";
     else if (f.name.find("collisions") != std::string::npos || f.name.find("error") != std::string::npos ||
              f.name == "departure radius")
       hint = " (smaller: better)";
@@ -412,11 +428,15 @@ struct ClassStyle {
   double ps;
 };
 const std::vector<ClassStyle>& ClassStyles() {
-  static const std::vector<ClassStyle> s = {
-      {"none", "#bbbbbb", 7, 0.6},     {"pillar", "#000000", 7, 1.3},   {"leading", "#1f77b4", 7, 1.3},
-      {"trailing", "#d62728", 7, 1.3}, {"opposite", "#2ca02c", 7, 1.3}, {"other", "#9467bd", 7, 1.3},
-      {"wall", "#8c564b", 5, 1.3},     {"failed vehicle down", "#7f7f7f", 6, 1.3},
-      {"not flown to its end", "#ff7f0e", 2, 1.3}};
+  static const std::vector<ClassStyle> s = {{"none", "#bbbbbb", 7, 0.6},
+                                            {"pillar", "#000000", 7, 1.3},
+                                            {"leading", "#1f77b4", 7, 1.3},
+                                            {"trailing", "#d62728", 7, 1.3},
+                                            {"opposite", "#2ca02c", 7, 1.3},
+                                            {"other", "#9467bd", 7, 1.3},
+                                            {"wall", "#8c564b", 5, 1.3},
+                                            {"failed vehicle down", "#7f7f7f", 6, 1.3},
+                                            {"not flown to its end", "#ff7f0e", 2, 1.3}};
   return s;
 }
 
@@ -494,9 +514,9 @@ std::vector<std::string> PlotSweepCurves(const std::vector<SweepCurvePanel>& pan
       const char* what;
       double SweepCurvePoint::*field;
     };
-    const Row rows[] = {{"d_min [m]", "smallest distance between two vehicles", &SweepCurvePoint::d_min_m},
-                        {"departure radius [m]", "the failed vehicle's largest distance from its slot",
-                         &SweepCurvePoint::departure_m}};
+    const Row rows[] = {
+        {"d_min [m]", "smallest distance between two vehicles", &SweepCurvePoint::d_min_m},
+        {"departure radius [m]", "the failed vehicle's largest distance from its slot", &SweepCurvePoint::departure_m}};
     for (int ri = 0; ri < 2; ++ri) {
       const Row& row = rows[ri];
       s << "reset\nset size " << w << "," << h_curve << "\nset origin " << c * w << "," << top - (ri + 1) * h_curve
@@ -530,7 +550,8 @@ std::vector<std::string> PlotSweepCurves(const std::vector<SweepCurvePanel>& pan
     s << "set xlabel 'θ_fail [rad] (0 = +x, counter-clockwise)'\nset lmargin 10\nset rmargin 12\n";
     s << "set yrange [0.4:" << p.curves.size() + 0.6 << "]\nset ytics (";
     for (size_t k = 0; k < p.curves.size(); ++k) s << (k ? ", " : "") << Q(p.curves[k].label) << " " << k + 1;
-    s << ")\nset grid ytics lc rgb '#e0e0e0'\nset title 'collision class of each mission (grey dot: none)' font ',11'\n";
+    s << ")\nset grid ytics lc rgb '#e0e0e0'\nset title 'collision class of each mission (grey dot: none)' font "
+         "',11'\n";
     s << "set key outside bottom center horizontal font ',10' samplen 1\n";
     std::map<std::string, std::string> pts;
     for (size_t k = 0; k < p.curves.size(); ++k)

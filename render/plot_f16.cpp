@@ -33,7 +33,8 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
     std::ostringstream s;
     s << (as_svg ? "set terminal svg size " : "set terminal pngcairo size ") << w << "," << h
       << " font 'sans,10'\nset output " << Q(internal::FigureTemp(file.string())) << "\nset datafile separator ','\n"
-      << "set key top right\nset grid\n" << body;
+      << "set key top right\nset grid\n"
+      << body;
     engine::WriteTextAtomic(script.string(), s.str());
     RunScript(gnuplot, script);
     internal::CommitFigure(file.string());
@@ -44,7 +45,8 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
 
 }  // namespace
 
-std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_dir, bool svg, const std::string& gnuplot) {
+std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_dir, bool svg,
+                                 const std::string& gnuplot) {
   const fs::path out = out_dir.empty() ? fs::path(dir) / "plots" : fs::path(out_dir);
   fs::create_directories(out);
   std::vector<std::string> files;
@@ -75,22 +77,24 @@ std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_
       const int rows = static_cast<int>((with_series.size() + 1) / 2);
       for (const bool elevator : {false, true}) {
         std::ostringstream b;
-        b << "set multiplot layout " << rows << ",2 title " << Q(std::string(elevator ? "Elevator deflection" : "Angle of attack")
-          + ", tau = " + delay_ms) << "\n";
+        b << "set multiplot layout " << rows << ",2 title "
+          << Q(std::string(elevator ? "Elevator deflection" : "Angle of attack") + ", tau = " + delay_ms) << "\n";
         for (const auto& l : with_series) {
           const std::string csv = (fs::path(dir) / ("series_" + l + "_tau" + tau + ".csv")).string();
           b << "set title " << Q(l) << "\nset xlabel 't [s]'\n";
           if (elevator) {
-            b << "set ylabel 'delta_e [deg]'\nplot " << Q(csv) << " using 1:6 every ::1 with lines lw 1.5 lc rgb '#1f77b4' title 'delta_e'\n";
+            b << "set ylabel 'delta_e [deg]'\nplot " << Q(csv)
+              << " using 1:6 every ::1 with lines lw 1.5 lc rgb '#1f77b4' title 'delta_e'\n";
           } else {
-            b << "set ylabel 'alpha [rad]'\nplot " << Q(csv) << " using 1:2 every ::1 with lines dt 2 lw 1.5 lc rgb 'black' title 'command', "
-              << Q(csv) << " using 1:4 every ::1 with lines dt 3 lw 1.2 lc rgb '#2ca02c' title 'reference model', "
-              << Q(csv) << " using 1:3 every ::1 with lines lw 1.5 lc rgb '#d62728' title 'alpha'\n";
+            b << "set ylabel 'alpha [rad]'\nplot " << Q(csv)
+              << " using 1:2 every ::1 with lines dt 2 lw 1.5 lc rgb 'black' title 'command', " << Q(csv)
+              << " using 1:4 every ::1 with lines dt 3 lw 1.2 lc rgb '#2ca02c' title 'reference model', " << Q(csv)
+              << " using 1:3 every ::1 with lines lw 1.5 lc rgb '#d62728' title 'alpha'\n";
           }
         }
         b << "unset multiplot\n";
-        const auto f = Draw(gnuplot, out, std::string(elevator ? "elevator" : "alpha") + "_tau" + tau, svg, b.str(), 1400,
-                            260 * rows + 60);
+        const auto f = Draw(gnuplot, out, std::string(elevator ? "elevator" : "alpha") + "_tau" + tau, svg, b.str(),
+                            1400, 260 * rows + 60);
         files.insert(files.end(), f.begin(), f.end());
       }
     }
@@ -99,17 +103,20 @@ std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_
     if (jcol >= 0) {
       const fs::path data = out / ("cost_tau" + tau + ".dat");
       std::ostringstream d;
-      for (size_t i = 0; i < laws.size() && i < table.rows(); ++i) d << i << "," << laws[i] << "," << table.columns[jcol][i] << "\n";
+      for (size_t i = 0; i < laws.size() && i < table.rows(); ++i)
+        d << i << "," << laws[i] << "," << table.columns[jcol][i] << "\n";
       engine::WriteTextAtomic(data.string(), d.str());
       std::ostringstream b;
       b << "set title " << Q("Cost J normalised by LQR*, tau = " + delay_ms) << "\nset style fill solid 0.7\n"
         << "set boxwidth 0.6\nset logscale y\nset ylabel 'J'\nset yrange [0.5:*]\nunset key\n"
-        << "plot " << Q(data.string()) << " using 1:3:xtic(2) with boxes lc rgb '#1f77b4', '' using 1:3:(sprintf('%.3g',$3)) with labels offset 0,1\n";
+        << "plot " << Q(data.string())
+        << " using 1:3:xtic(2) with boxes lc rgb '#1f77b4', '' using 1:3:(sprintf('%.3g',$3)) with labels offset 0,1\n";
       const auto f = Draw(gnuplot, out, "cost_tau" + tau, svg, b.str(), 1000, 600);
       files.insert(files.end(), f.begin(), f.end());
     }
   }
-  if (files.empty()) throw std::runtime_error(dir + ": no table_tauNNN.csv to plot (run raven f16 --delay S --series --out DIR)");
+  if (files.empty())
+    throw std::runtime_error(dir + ": no table_tauNNN.csv to plot (run raven f16 --delay S --series --out DIR)");
   return files;
 }
 

@@ -28,10 +28,13 @@ struct Style {
   double offset;
 };
 const std::vector<Style>& Styles() {
-  static const std::vector<Style> s = {
-      {"pillar", "#000000", 7, 0.30},  {"leading", "#1f77b4", 7, 0.0},    {"trailing", "#d62728", 7, 0.15},
-      {"opposite", "#2ca02c", 7, -0.15}, {"other", "#9467bd", 7, -0.25}, {"wall", "#8c564b", 5, 0.38},
-      {"failed vehicle down", "#7f7f7f", 6, -0.38}};
+  static const std::vector<Style> s = {{"pillar", "#000000", 7, 0.30},
+                                       {"leading", "#1f77b4", 7, 0.0},
+                                       {"trailing", "#d62728", 7, 0.15},
+                                       {"opposite", "#2ca02c", 7, -0.15},
+                                       {"other", "#9467bd", 7, -0.25},
+                                       {"wall", "#8c564b", 5, 0.38},
+                                       {"failed vehicle down", "#7f7f7f", 6, -0.38}};
   return s;
 }
 const Style* Find(const std::string& cls) {
@@ -64,7 +67,8 @@ std::vector<std::string> PlotRegions(const std::vector<RegionPanel>& panels, con
            "unset raxis\nunset rtics\nset trange [-pi:pi]\nset samples 400\n";
       s << "set style textbox opaque fc rgb 'white' noborder\n";
       s << "set xrange [" << -R << ":" << R << "]\nset yrange [" << -R << ":" << R << "]\n";
-      s << "set title " << Q(p.title) << " font ',14'\nset key outside bottom center horizontal maxrows 2 samplen 1 font ',11'\n";
+      s << "set title " << Q(p.title)
+        << " font ',14'\nset key outside bottom center horizontal maxrows 2 samplen 1 font ',11'\n";
       s << "set object 1 circle at 0,0 size 0.15 fc rgb '#dcbd80' fs solid border lc rgb '#8a6d3b'\n";
       s << "set label 1 'pillar' at 0,-0.4 center font 'Sans,10'\n";
       for (size_t k = 0; k < p.rings.size(); ++k) {

@@ -11,10 +11,10 @@
 namespace raven::render {
 
 struct RegionRing {
-  std::string label;                                // e.g. "bi-bo"
+  std::string label;                                  // e.g. "bi-bo"
   std::vector<std::pair<double, std::string>> marks;  // (theta_fail [rad], class)
-  int missions = 0;  // flown to their end (status ok); 0: no share printed
-  int collided = 0;  // of those, with a collision of any class (a vehicle down alone is not one)
+  int missions = 0;                                   // flown to their end (status ok); 0: no share printed
+  int collided = 0;             // of those, with a collision of any class (a vehicle down alone is not one)
   std::vector<double> sampled;  // every theta_fail [rad] flown to its end: a small grey dot on the ring
 };
 

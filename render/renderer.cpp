@@ -289,8 +289,8 @@ void EmitSilhouette(const Draw& d, const VehicleGeom& g) {
   for (int k = 0; k < 4; ++k) {
     const Eigen::Vector3d hub = g.hubs_B[k];
     const double len = hub.norm();
-    const Eigen::Vector3d size = std::abs(hub.x()) > std::abs(hub.y()) ? Eigen::Vector3d(len, 0.022, 0.018)
-                                                                       : Eigen::Vector3d(0.022, len, 0.018);
+    const Eigen::Vector3d size =
+        std::abs(hub.x()) > std::abs(hub.y()) ? Eigen::Vector3d(len, 0.022, 0.018) : Eigen::Vector3d(0.022, len, 0.018);
     d.box(0.5 * hub, size);
     d.flat(d.disk, hub + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
   }
@@ -309,8 +309,10 @@ double AltitudeM(const VehicleGeom& g, const VehicleFrame& v) {
 
 std::string AltitudeLabel(const VehicleGeom& g, const VehicleFrame& v) {
   std::string l = g.name + " " + Fixed(AltitudeM(g, v), 1) + " m";
-  if (v.crashed) l += " crashed";
-  else if (v.down) l += " down";
+  if (v.crashed)
+    l += " crashed";
+  else if (v.down)
+    l += " down";
   return l;
 }
 
@@ -586,8 +588,10 @@ void DrawRotorDisks(const Pass& p) {
     glMultMatrixd(T.data());
     for (int k = 0; k < 4; ++k) {
       const bool failed = v.lambda[k] < 1.0;
-      if (failed) Colour(p.pal.failed_rotor, 0.85f);
-      else Colour(Lighten(base, 0.35f), 0.45f);
+      if (failed)
+        Colour(p.pal.failed_rotor, 0.85f);
+      else
+        Colour(Lighten(base, 0.35f), 0.45f);
       p.ids.next_blended();
       p.d.flat(p.d.disk, g.hubs_B[k] + Eigen::Vector3d(0, 0, 0.032), g.rotor_radius_m);
     }
@@ -629,8 +633,10 @@ void DrawMarks(const Pass& p) {
   LinesKeepIds(true);
   for (int pass = 0; pass < 2; ++pass) {
     glLineWidth(pass == 0 ? 2.0f * mark_w : mark_w);
-    if (pass == 0) Colour(Rgb(0, 0, 0), 0.8f);
-    else Colour(p.pal.text, 1.0f);
+    if (pass == 0)
+      Colour(Rgb(0, 0, 0), 0.8f);
+    else
+      Colour(p.pal.text, 1.0f);
     glBegin(GL_LINES);
     for (size_t i = 0; i < p.nv; ++i) {
       const VehicleFrame& v = p.state.vehicles[i];
@@ -726,8 +732,10 @@ void DrawLegend(Image& img, const Pass& p, const Overlay& o, int left_w) {
     const VehicleFrame& v = p.state.vehicles[i];
     for (int k = 0; k < 4; ++k)
       if (v.lambda[k] < 1.0) l += "  R" + std::to_string(k + 1) + " λ " + Fixed(v.lambda[k], 2);
-    if (v.crashed) l += "  crashed";
-    else if (v.down) l += "  down";
+    if (v.crashed)
+      l += "  crashed";
+    else if (v.down)
+      l += "  down";
     legend.push_back(l);
   }
   if (legend.empty()) return;
@@ -773,7 +781,10 @@ void Renderer::Impl::begin_frame(const Palette& pal, const Camera& camera) const
   glCullFace(GL_BACK);
   if (samples > 0) glEnable(GL_MULTISAMPLE);
   // Multisampling smooths lines too; GL_LINE_SMOOTH costs llvmpipe a slow path.
-  if (samples > 0) glDisable(GL_LINE_SMOOTH); else glEnable(GL_LINE_SMOOTH);
+  if (samples > 0)
+    glDisable(GL_LINE_SMOOTH);
+  else
+    glEnable(GL_LINE_SMOOTH);
   glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_CONSTANT_ALPHA, GL_ZERO);
 
   glMatrixMode(GL_PROJECTION);

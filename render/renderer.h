@@ -14,10 +14,10 @@
 namespace raven::render {
 
 struct RendererOptions {
-  int width = 1280, height = 720;  // [px]
+  int width = 1280, height = 720;         // [px]
   AntiAliasing aa = AntiAliasing::kFxaa;  // render/antialias.h
-  int samples = 4;                 // multisamples with AntiAliasing::kMsaa (llvmpipe gives 4)
-  bool overlay = true;             // title, time, legend, FrameState::overlay lines
+  int samples = 4;                        // multisamples with AntiAliasing::kMsaa (llvmpipe gives 4)
+  bool overlay = true;                    // title, time, legend, FrameState::overlay lines
   Palette palette;
 };
 

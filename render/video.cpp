@@ -39,7 +39,6 @@ std::string ValidateVideoSize(int width, int height) {
   return "";
 }
 
-
 namespace {
 
 // BT.601 in 8-bit fixed point (Y 16..235, U and V 16..240), rounded:
@@ -74,7 +73,7 @@ void PairScalar(const uint8_t* p0, const uint8_t* p1, uint8_t* y0, uint8_t* y1, 
 // The dot products of 8 16-bit lanes (two pixels, R G B A each) with coef:
 // lanes 0 and 1 of the result hold pixel 0's and pixel 1's sum.
 inline __m128i Dot2(__m128i px16, __m128i coef) {
-  const __m128i m = _mm_madd_epi16(px16, coef);         // R k0 + G k1, B k2 + A 0, (pixel 1 the same)
+  const __m128i m = _mm_madd_epi16(px16, coef);               // R k0 + G k1, B k2 + A 0, (pixel 1 the same)
   const __m128i s = _mm_add_epi32(m, _mm_srli_epi64(m, 32));  // pairs summed into lanes 0 and 2
   return _mm_shuffle_epi32(s, _MM_SHUFFLE(3, 3, 2, 0));       // lanes 0 and 2 into 0 and 1
 }
@@ -125,8 +124,8 @@ void Convert(const Image& f, std::vector<uint8_t>* out, bool simd) {
         std::memcpy(y1 + c, &yb, 4);
         // 2 x 2 sums: the two rows added, then each pixel pair's halves.
         const __m128i s01 = _mm_add_epi16(a01, b01), s23 = _mm_add_epi16(a23, b23);
-        const __m128i q = _mm_unpacklo_epi64(_mm_add_epi16(s01, _mm_srli_si128(s01, 8)),
-                                             _mm_add_epi16(s23, _mm_srli_si128(s23, 8)));
+        const __m128i q =
+            _mm_unpacklo_epi64(_mm_add_epi16(s01, _mm_srli_si128(s01, 8)), _mm_add_epi16(s23, _mm_srli_si128(s23, 8)));
         const uint32_t us = Bytes(Dot2(q, ku), 512, 10, 128), vs = Bytes(Dot2(q, kv), 512, 10, 128);
         u[c / 2] = static_cast<uint8_t>(us);
         u[c / 2 + 1] = static_cast<uint8_t>(us >> 8);
@@ -143,7 +142,6 @@ void Convert(const Image& f, std::vector<uint8_t>* out, bool simd) {
 
 void RgbaToI420(const Image& f, std::vector<uint8_t>* out) { Convert(f, out, true); }
 void RgbaToI420Scalar(const Image& f, std::vector<uint8_t>* out) { Convert(f, out, false); }
-
 
 VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : path_(path), opts_(opts) {
   const std::string bad = ValidateVideoSize(opts.width, opts.height);
@@ -166,14 +164,48 @@ VideoEncoder::VideoEncoder(const std::string& path, const VideoOptions& opts) : 
   // that negotiates colour between its stages converts them): BT.601's
   // matrix in studio range, chroma sited at the centre of its 2 x 2 pixels,
   // and the renderer's sRGB primaries and transfer.
-  const std::vector<std::string> argv = {ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
-                                         "-pix_fmt", "yuv420p", "-color_range", "tv", "-colorspace", "smpte170m",
-                                         "-s", std::to_string(opts.width) + "x" + std::to_string(opts.height),
-                                         "-r", fps, "-i", "-", "-c:v", "libx264", "-preset", opts.preset, "-crf",
-                                         std::to_string(opts.crf), "-pix_fmt", "yuv420p", "-colorspace", "smpte170m",
-                                         "-color_range", "tv", "-color_primaries", "bt709", "-color_trc",
-                                         "iec61966-2-1", "-chroma_sample_location", "center", "-movflags",
-                                         "+faststart", "-f", "mp4", partial_};
+  const std::vector<std::string> argv = {ffmpeg,
+                                         "-hide_banner",
+                                         "-loglevel",
+                                         "error",
+                                         "-y",
+                                         "-f",
+                                         "rawvideo",
+                                         "-pix_fmt",
+                                         "yuv420p",
+                                         "-color_range",
+                                         "tv",
+                                         "-colorspace",
+                                         "smpte170m",
+                                         "-s",
+                                         std::to_string(opts.width) + "x" + std::to_string(opts.height),
+                                         "-r",
+                                         fps,
+                                         "-i",
+                                         "-",
+                                         "-c:v",
+                                         "libx264",
+                                         "-preset",
+                                         opts.preset,
+                                         "-crf",
+                                         std::to_string(opts.crf),
+                                         "-pix_fmt",
+                                         "yuv420p",
+                                         "-colorspace",
+                                         "smpte170m",
+                                         "-color_range",
+                                         "tv",
+                                         "-color_primaries",
+                                         "bt709",
+                                         "-color_trc",
+                                         "iec61966-2-1",
+                                         "-chroma_sample_location",
+                                         "center",
+                                         "-movflags",
+                                         "+faststart",
+                                         "-f",
+                                         "mp4",
+                                         partial_};
   std::signal(SIGPIPE, SIG_IGN);  // a dead ffmpeg is an error from fwrite, not a silent exit
   child_ = engine::StartProcess(argv, log_, true);
   pipe_ = child_.in;

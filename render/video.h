@@ -22,8 +22,8 @@ std::string ValidateVideoSize(int width, int height);
 struct VideoOptions {
   int width = 1280, height = 720;  // [px], both even
   double fps = 30.0;
-  int crf = 20;                    // x264 quality (lower is better)
-  std::string preset = "veryfast"; // x264 speed/size trade-off
+  int crf = 20;                     // x264 quality (lower is better)
+  std::string preset = "veryfast";  // x264 speed/size trade-off
 };
 
 // A frame as the encoder is given it: the Y plane (width x height), then the

@@ -8,9 +8,12 @@ namespace raven::vehicles {
 
 const char* DynamicsName(Dynamics d) {
   switch (d) {
-    case Dynamics::Bullet: return "bullet";
-    case Dynamics::Nonlinear: return "nonlinear";
-    case Dynamics::Linear: return "linear";
+    case Dynamics::Bullet:
+      return "bullet";
+    case Dynamics::Nonlinear:
+      return "nonlinear";
+    case Dynamics::Linear:
+      return "linear";
   }
   return "?";
 }

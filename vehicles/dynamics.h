@@ -49,9 +49,9 @@ Dynamics DynamicsFromName(const std::string& name);
 // The state of a vehicle under nonlinear or linear: position and velocity
 // (world frame), Euler angles (ZYX: roll, pitch, yaw) and their rates.
 struct ModelState {
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();    // [m]
-  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();    // [m/s]
-  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();    // phi, theta, psi [rad]
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();      // [m]
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();      // [m/s]
+  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();      // phi, theta, psi [rad]
   Eigen::Vector3d rpy_dot = Eigen::Vector3d::Zero();  // [rad/s]
 };
 
@@ -68,8 +68,8 @@ engine::BodyState ToBodyState(const ModelState& s);
 // mass, both body frame. `full`: with the rotors' gyroscopic and spin-up
 // torque (nonlinear); else thrust and drag torque only (linear).
 struct BodyWrench {
-  double thrust_N = 0.0;                           // U1 [N]
-  Eigen::Vector3d tau_B = Eigen::Vector3d::Zero(); // [N m]
+  double thrust_N = 0.0;                            // U1 [N]
+  Eigen::Vector3d tau_B = Eigen::Vector3d::Zero();  // [N m]
 };
 BodyWrench Resultant(const RotorSetModel& m, const RotorWrench& w, bool full);
 
@@ -77,8 +77,8 @@ BodyWrench Resultant(const RotorSetModel& m, const RotorWrench& w, bool full);
 // with an extra world-frame force (an injected one; zero normally).
 void StepNonlinear(const QuadrotorParams& p, double g_mps2, const BodyWrench& w, const Eigen::Vector3d& f_W,
                    double dt_s, ModelState& s);
-void StepLinear(const QuadrotorParams& p, double g_mps2, const BodyWrench& w, const Eigen::Vector3d& f_W,
-                double dt_s, ModelState& s);
+void StepLinear(const QuadrotorParams& p, double g_mps2, const BodyWrench& w, const Eigen::Vector3d& f_W, double dt_s,
+                ModelState& s);
 
 // The floor at z = 0 for a model vehicle whose collision box (half height h)
 // reaches it: the vehicle rests on it (z = h, no vertical, horizontal or

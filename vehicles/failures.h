@@ -17,9 +17,9 @@ namespace raven::vehicles {
 // `vehicle` keeps only `lambda` of its thrust.
 struct FailureSpec {
   int vehicle = 0;
-  int rotor = -1;        // 0..3 (rotor 1..4 in scenario files), -1 = all
-  double lambda = 1.0;   // remaining effectiveness in (0, 1] [-]
-  double time_s = 0.0;   // onset time [s]
+  int rotor = -1;                                               // 0..3 (rotor 1..4 in scenario files), -1 = all
+  double lambda = 1.0;                                          // remaining effectiveness in (0, 1] [-]
+  double time_s = 0.0;                                          // onset time [s]
   double phase_rad = std::numeric_limits<double>::quiet_NaN();  // onset phase [rad], NaN = by time
   // Its profile from the onset: a ramp, the loss growing linearly to
   // 1 - lambda over ramp_s (0: all at once); intermittent (period_s > 0), in

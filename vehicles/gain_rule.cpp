@@ -108,14 +108,14 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
   for (long k = 0; k < steps; ++k) {
     const double t = k * m.dT;
     if (k % hold == 0) {
-    meas.t_s = t;
-    Eigen::VectorXd y = x;
-    for (int i = 0; i < kDesignStates; ++i)
-      if (sig[i] > 0) y(i) += sig[i] * rng.gaussian();
-    meas.p_W = Eigen::Vector3d(y(kX), y(kY), y(kZ));
-    meas.v_W = Eigen::Vector3d(y(kVx), y(kVy), y(kVz));
-    meas.rpy = Eigen::Vector3d(y(kPhi), y(kTheta), y(kPsi));
-    meas.w_B = Eigen::Vector3d(y(kP), y(kQ), y(kR));
+      meas.t_s = t;
+      Eigen::VectorXd y = x;
+      for (int i = 0; i < kDesignStates; ++i)
+        if (sig[i] > 0) y(i) += sig[i] * rng.gaussian();
+      meas.p_W = Eigen::Vector3d(y(kX), y(kY), y(kZ));
+      meas.v_W = Eigen::Vector3d(y(kVx), y(kVy), y(kVz));
+      meas.rpy = Eigen::Vector3d(y(kPhi), y(kTheta), y(kPsi));
+      meas.w_B = Eigen::Vector3d(y(kP), y(kQ), y(kR));
     }
     const Eigen::Vector4d& cmd = t >= kFailAtS ? cmd1 : cmd0;
     const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, Eigen::Vector2d::Zero(), t);
@@ -218,7 +218,12 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
   }
   {
     std::ostringstream os;
-    os << std::hexfloat << key << '\n' << r.fraction << '\n' << r.test_delay_s << '\n' << r.test_lambda << '\n' << r.test_collective << '\n' << r.why;
+    os << std::hexfloat << key << '\n'
+       << r.fraction << '\n'
+       << r.test_delay_s << '\n'
+       << r.test_lambda << '\n'
+       << r.test_collective << '\n'
+       << r.why;
     engine::CacheStore("gain-rule", disk_key, code, os.str());
   }
   const std::lock_guard<std::mutex> lock(mu);

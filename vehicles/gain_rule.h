@@ -39,11 +39,11 @@
 namespace raven::vehicles {
 
 struct GainRuleResult {
-  double fraction = 1.0;    // of the (3.23) gains
-  double test_delay_s = 0;  // the true delay it was flown at
-  double test_lambda = 1;   // the failed rotor's effectiveness in the one-rotor case (1: not flown)
+  double fraction = 1.0;       // of the (3.23) gains
+  double test_delay_s = 0;     // the true delay it was flown at
+  double test_lambda = 1;      // the failed rotor's effectiveness in the one-rotor case (1: not flown)
   double test_collective = 1;  // every rotor's in the collective case (1: not flown)
-  std::string why;          // the first test the next larger fraction failed, or "" (1 passes)
+  std::string why;             // the first test the next larger fraction failed, or "" (1 passes)
 };
 
 // The rule for a compiled loop whose Gamma_theta is the full (3.23) gains

@@ -76,7 +76,7 @@ double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 Eigen::MatrixXd OnboardGain(const QuadrotorParams& p) {
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(kInputs, kDesignStates);
-  K(1, kP) = K(2, kQ) = p.onboard_rate_gain;        // U2 -= k p, U3 -= k q [N per rad/s]
+  K(1, kP) = K(2, kQ) = p.onboard_rate_gain;            // U2 -= k p, U3 -= k q [N per rad/s]
   K(1, kPhi) = K(2, kTheta) = p.onboard_attitude_gain;  // U2 -= k phi, U3 -= k theta [N per rad]
   // U4 -= k_r r [N m per rad/s], in the yaw input's thrust units u4 = U4 / c.
   K(3, kR) = p.drag_torque_ratio_m > 0 ? p.onboard_yaw_rate_gain / p.drag_torque_ratio_m : 0.0;
@@ -149,11 +149,11 @@ HoverModel LinearHoverModel(const QuadrotorParams& p, double g) {
   h.B_p = Eigen::MatrixXd::Zero(kDesignStates, kInputs);
   h.C_p = Eigen::MatrixXd::Zero(kInputs, kDesignStates);
   for (int i : {kX, kY, kZ, kPhi, kTheta, kPsi}) h.A_p(i, i + 1) = 1.0;
-  h.A_p(kVx, kTheta) = g;   // x'' = g theta
-  h.A_p(kVy, kPhi) = -g;    // y'' = -g phi
-  h.B_p(kVz, 0) = 1.0 / p.mass_kg;          // z'' = dU1 / m
-  h.B_p(kP, 1) = p.arm_m / p.Ixx_kgm2;      // phi'' = L U2 / Ixx
-  h.B_p(kQ, 2) = p.arm_m / p.Iyy_kgm2;      // theta'' = L U3 / Iyy
+  h.A_p(kVx, kTheta) = g;               // x'' = g theta
+  h.A_p(kVy, kPhi) = -g;                // y'' = -g phi
+  h.B_p(kVz, 0) = 1.0 / p.mass_kg;      // z'' = dU1 / m
+  h.B_p(kP, 1) = p.arm_m / p.Ixx_kgm2;  // phi'' = L U2 / Ixx
+  h.B_p(kQ, 2) = p.arm_m / p.Iyy_kgm2;  // theta'' = L U3 / Iyy
   // The yaw input in thrust units, u4 = U4 / c (c = k_Q/k_T): a yaw command
   // of 1 N is the differential thrust that makes it, so all four inputs and
   // their adaptive gains share one scale (without it the yaw column adapts
@@ -287,8 +287,8 @@ control::Law SelectLaw(const InnerLoopConfig& c, InnerLoopModel& im) {
 // hover model with its output integrals (and the delay, for a law with a
 // delay model); sets im.predictive and im.delay_s. pred_delay_s_out: the
 // delay the predictor covers.
-control::DelayedPlant DesignPlant(const InnerLoopConfig& c, const RotorSetModel& rotors, const HoverModel& h,
-                                  double dT, double delay_s, InnerLoopModel& im, double& pred_delay_s_out) {
+control::DelayedPlant DesignPlant(const InnerLoopConfig& c, const RotorSetModel& rotors, const HoverModel& h, double dT,
+                                  double delay_s, InnerLoopModel& im, double& pred_delay_s_out) {
   const bool delay_aware = im.law.posicast || im.law.indirect;
   // The predictor covers the delay the loop is told of (known_delay); with
   // none there is nothing to predict, and the loop is the LQR on the
@@ -297,8 +297,7 @@ control::DelayedPlant DesignPlant(const InnerLoopConfig& c, const RotorSetModel&
   // delay must be one); for the others the predictor covers the whole steps
   // of the delay, the remainder under one step left to the loop's margin.
   const double known_s = c.known_delay ? delay_s : 0.0;
-  const double pred_delay_s =
-      delay_aware ? known_s : std::floor(known_s / dT + 1e-9) * dT;
+  const double pred_delay_s = delay_aware ? known_s : std::floor(known_s / dT + 1e-9) * dT;
   im.predictive = c.predictor && pred_delay_s > 0;
   im.delay_s = im.predictive ? pred_delay_s : delay_s;
   const double tau = (!im.predictive && delay_aware && c.known_delay) ? delay_s : 0.0;
@@ -445,11 +444,10 @@ void SetGains(const InnerLoopConfig& c, control::Law which, const control::Delay
       // twice that leaves Gamma room to grow, the F-16 tuning's starting point
       // (worlds/experiments/f16/f16.cpp, gamma_0_margin = 1).
       if (t.law.bgf) {
-        const double g0 =
-            t.law.forgetting_norm == control::ForgettingNorm::Spectral
-                ? std::max(t.law.gamma_Lambda, t.law.Gamma_theta.diagonal().maxCoeff())
-                : std::sqrt(static_cast<double>(kInputs) * t.law.gamma_Lambda * t.law.gamma_Lambda +
-                            t.law.Gamma_theta.squaredNorm());
+        const double g0 = t.law.forgetting_norm == control::ForgettingNorm::Spectral
+                              ? std::max(t.law.gamma_Lambda, t.law.Gamma_theta.diagonal().maxCoeff())
+                              : std::sqrt(static_cast<double>(kInputs) * t.law.gamma_Lambda * t.law.gamma_Lambda +
+                                          t.law.Gamma_theta.squaredNorm());
         t.law.gamma_0 = 2.0 * std::max(g0, 1e-12);
       }
     };
@@ -558,8 +556,8 @@ void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Ei
 
 }  // namespace
 
-Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
-                     const Eigen::Vector4d& cmd, const Eigen::Vector2d& cmd_v_W, double t_s) {
+Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas, const Eigen::Vector4d& cmd,
+                     const Eigen::Vector2d& cmd_v_W, double t_s) {
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -585,8 +583,8 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
   const Eigen::Vector2d e_W = meas.p_W.head<2>() - cmd.head<2>();
   const Eigen::Vector2d e_h = RT * e_W;
-  const Eigen::Vector2d v_h =
-      RT * (m.config.command_velocity ? Eigen::Vector2d(meas.v_W.head<2>() - cmd_v_W) : Eigen::Vector2d(meas.v_W.head<2>()));
+  const Eigen::Vector2d v_h = RT * (m.config.command_velocity ? Eigen::Vector2d(meas.v_W.head<2>() - cmd_v_W)
+                                                              : Eigen::Vector2d(meas.v_W.head<2>()));
   const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
   const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
 

@@ -22,10 +22,10 @@
 
 namespace raven::vehicles {
 
-constexpr int kDesignStates = 12;   // x_p of (3.2)
+constexpr int kDesignStates = 12;    // x_p of (3.2)
 constexpr int kExtendedStates = 16;  // x_t of (3.7)
 constexpr int kInputs = 4;
-constexpr int kMotorStates = 4;     // w, the lagged input, with the predictor
+constexpr int kMotorStates = 4;  // w, the lagged input, with the predictor
 
 // The linear hover model (3.2) of a vehicle: x_p' = A_p x_p + B_p u, y = C_p x_p.
 struct HoverModel {
@@ -60,11 +60,11 @@ struct InnerLoopConfig {
   // world's delay; gain_scale multiplies it. gain_rule false: (3.23) times
   // gain_scale.
   bool gain_rule = true;
-  double gain_scale = 1.0;        // multiplies the default gains [-]
-  double gamma_Lambda = 0.0;      // Lambda_hat gain (CMRAC family) [-]
-  double gamma_c = 1.0;           // indirect-part weight of (5.3) [-]
-  double lambda_f = 10.0;         // filter constant of (5.1) [1/s]
-  double theta_max = 50.0;        // projection bound per column (3.21) [-]
+  double gain_scale = 1.0;    // multiplies the default gains [-]
+  double gamma_Lambda = 0.0;  // Lambda_hat gain (CMRAC family) [-]
+  double gamma_c = 1.0;       // indirect-part weight of (5.3) [-]
+  double lambda_f = 10.0;     // filter constant of (5.1) [1/s]
+  double theta_max = 50.0;    // projection bound per column (3.21) [-]
   // Dead-zone (3.19), "just larger than the maximum noise value present" in
   // each error (section 3.5): `measured` sizes each of the 16 components at
   // dead_zone_margin times the largest |e_j| of a noise-only hover of the
@@ -72,7 +72,7 @@ struct InnerLoopConfig {
   // value, dead_zone_sigmas times the largest noise sigma, on all of them.
   // The hover's largest errors come from dead_zone_noise when it is set.
   std::string dead_zone = "measured";
-  double dead_zone_margin = 1.4;   // measured: dead-zone / largest hover error per component [-]
+  double dead_zone_margin = 1.4;  // measured: dead-zone / largest hover error per component [-]
   // measured: the largest |e_j| of a flown no-failure hover, per component
   // (16; the simulator flies it: worlds/sim/hover_noise.cpp). Empty: the
   // design model's closed loop stands in (MeasureHoverErrorNoise).
@@ -92,16 +92,16 @@ struct InnerLoopConfig {
   // 5.1 names it for the direct part of the quadrotor's CMRAC, as for MRAC)
   // and (4.33) for the chapter-4 laws (APC, CAPC, BGF, TDR).
   std::string reference_model = "auto";
-  double calibration_s = 0.0;     // hover calibration of section 3.5 [s]; 0 = off
-  bool known_delay = true;        // laws with a delay model use the loop delay (ch. 5)
+  double calibration_s = 0.0;  // hover calibration of section 3.5 [s]; 0 = off
+  bool known_delay = true;     // laws with a delay model use the loop delay (ch. 5)
   // The horizontal velocities of the design state relative to the command's
   // velocity (a moving waypoint's), so that the states, which are errors to
   // the command, and the reference model, whose horizontal reference is 0,
   // are in one frame. false: absolute velocities, as the
   // waypoint-only commands of (6.8) give them.
   bool command_velocity = true;
-  double lambda_bar = 0.2;        // worst effectiveness for (3.23) [-]
-  double r_max = 1.0;             // largest reference amplitude for (3.23) [m]
+  double lambda_bar = 0.2;  // worst effectiveness for (3.23) [-]
+  double r_max = 1.0;       // largest reference amplitude for (3.23) [m]
   // Adaptation pauses while the allocator cuts the command, and for the
   // loop delay after it: the estimates do not learn from errors the
   // saturated actuators could not correct (thesis section 7).
@@ -141,9 +141,9 @@ struct InnerLoopModel {
   std::string gain_rule_why;
   double gain_test_delay_s = 0.0, gain_test_lambda = 1.0, gain_test_collective = 1.0;
   bool predictive = false;
-  int n_w = 0;          // motor-lag states (4 when the motors lag, else 0)
-  int p = 0;            // loop delay in controller steps
-  double delay_s = 0.0; // the loop delay the loop is designed for [s]
+  int n_w = 0;                      // motor-lag states (4 when the motors lag, else 0)
+  int p = 0;                        // loop delay in controller steps
+  double delay_s = 0.0;             // the loop delay the loop is designed for [s]
   Eigen::MatrixXd Phi, Gam, Gam_r;  // one controller step of the design plant (ZOH): x+ = Phi x + Gam u + Gam_r r
   Eigen::MatrixXd Phi_p;            // Phi^p
   Eigen::MatrixXd G_u;              // n x 4p: [Phi^(p-1) Gam, ..., Gam], on u_(k-p), ..., u_(k-1)
@@ -175,21 +175,21 @@ Eigen::VectorXd Gains323(const control::AdaptiveModel& m, double lambda_bar, dou
 
 struct InnerLoopState {
   control::AdaptiveState law;
-  Eigen::VectorXd x;               // 16, last extended state, measured
-  Eigen::VectorXd z;               // n, the measured x with the motors' modelled state (n_w = 4)
-  Eigen::VectorXd x_law;           // n, the state the baseline gain acted on (the prediction)
-  Eigen::Vector4d w_hat = Eigen::Vector4d::Zero();  // the motors' modelled input (n_w = 4)
-  Eigen::MatrixXd u_buf;           // 4 x (p+1), inputs issued, as the motors will make them
-  long k = 0;                      // control steps taken
+  Eigen::VectorXd x;                                   // 16, last extended state, measured
+  Eigen::VectorXd z;                                   // n, the measured x with the motors' modelled state (n_w = 4)
+  Eigen::VectorXd x_law;                               // n, the state the baseline gain acted on (the prediction)
+  Eigen::Vector4d w_hat = Eigen::Vector4d::Zero();     // the motors' modelled input (n_w = 4)
+  Eigen::MatrixXd u_buf;                               // 4 x (p+1), inputs issued, as the motors will make them
+  long k = 0;                                          // control steps taken
   Eigen::Vector2d int_xy_W = Eigen::Vector2d::Zero();  // horizontal error integrals, world frame [m s]
-  Eigen::Vector4d u = Eigen::Vector4d::Zero();  // last output (dU1, U2, U3, U4)
+  Eigen::Vector4d u = Eigen::Vector4d::Zero();         // last output (dU1, U2, U3, U4)
   Eigen::Vector3d trim_rpy = Eigen::Vector3d::Zero();  // calibrated hover attitude
   Eigen::Vector3d trim_sum = Eigen::Vector3d::Zero();
   long trim_samples = 0;
   bool calibrated = false;
-  int paused = 0;                  // controller steps of paused adaptation left
-  long paused_steps = 0;           // steps the adaptation was paused, over the run
-  Eigen::MatrixXd theta_saved;     // estimates before this step's update (pause)
+  int paused = 0;               // controller steps of paused adaptation left
+  long paused_steps = 0;        // steps the adaptation was paused, over the run
+  Eigen::MatrixXd theta_saved;  // estimates before this step's update (pause)
   Eigen::VectorXd Lambda_saved;
 };
 

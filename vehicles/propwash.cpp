@@ -30,9 +30,9 @@ double JetSpeed(const PropwashConfig& cfg, double R, double v_h, double s, doubl
   const double b = R + cfg.spreading_rate * s;
   const double k = cfg.cutoff_widths;
   const double x2 = (r * r) / (b * b);
-  if (x2 >= k * k) return 0.0;  // nothing beside the wake
+  if (x2 >= k * k) return 0.0;                                       // nothing beside the wake
   const double growth = 0.5 * (1.0 + s / std::sqrt(s * s + R * R));  // v_h at the disk -> 2 v_h
-  const double u_c = (2.0 * R * v_h / b) * growth;                     // momentum flux = T
+  const double u_c = (2.0 * R * v_h / b) * growth;                   // momentum flux = T
   const double floor = std::exp(-k * k);
   return u_c * (std::exp(-x2) - floor) / (1.0 - floor);
 }
@@ -113,8 +113,8 @@ struct WakeScratch {
   std::vector<char> gsame;
   std::vector<std::vector<int>> members, sources;
   engine::PlaneGrid grid;
-  Eigen::VectorXd w, sum;             // WakeSpeedInto's result and per-point sums
-  std::vector<Eigen::Vector3d> pts;   // a disk's sample points
+  Eigen::VectorXd w, sum;            // WakeSpeedInto's result and per-point sums
+  std::vector<Eigen::Vector3d> pts;  // a disk's sample points
 };
 
 WakeScratch& Scratch() {
@@ -195,8 +195,10 @@ void GroupAxes(const std::vector<RotorDisk>& rotors, WakeScratch& sc) {
   sc.gsame.assign(ng, 1);
   for (int j = 0; j < n; ++j) {
     const int h = sc.group[j];
-    if (members[h].empty()) gaxis[h] = axis[j];
-    else if (axis[j] != gaxis[h]) sc.gsame[h] = 0;
+    if (members[h].empty())
+      gaxis[h] = axis[j];
+    else if (axis[j] != gaxis[h])
+      sc.gsame[h] = 0;
     members[h].push_back(j);
     sc.gradius[h] = std::max(sc.gradius[h], rotors[j].radius_m);
   }
@@ -301,7 +303,8 @@ bool FindSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors
     // For each g, sources[g] receives h's rotors in ascending h, then j,
     // whatever order the groups g are visited in.
     auto visit = [&](int g) { any_near = TestPair(cfg, rotors, h, g, sc) || any_near; };
-    if (std::isfinite(sc.reach[h])) sc.grid.for_each_near(sc.centre[h], sc.reach[h], visit);
+    if (std::isfinite(sc.reach[h]))
+      sc.grid.for_each_near(sc.centre[h], sc.reach[h], visit);
     else
       for (int g = 0; g < ng; ++g) visit(g);
   }

@@ -61,7 +61,8 @@ double WakeWidth(const PropwashConfig& cfg, double radius_m, double s_m);
 double WakeSpeed(const PropwashConfig& cfg, const RotorDisk& src, const Eigen::Vector3d& q_W);
 
 // Linearly summed wake velocity at q_W (a diagnostic for plots and tests;
-// the thrust model combines wakes root-sum-square, see WakeSpeedAt) of every rotor not owned by exclude_vehicle [m/s], world frame.
+// the thrust model combines wakes root-sum-square, see WakeSpeedAt) of every rotor not owned by exclude_vehicle [m/s],
+// world frame.
 Eigen::Vector3d WakeVelocityAt(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
                                const Eigen::Vector3d& q_W, int exclude_vehicle = -1);
 

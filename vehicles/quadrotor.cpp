@@ -21,8 +21,7 @@ engine::BodyDef MakeBodyDef(const QuadrotorParams& p, const std::string& name, c
   return d;
 }
 
-void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const RotorWrench& w,
-                 const RotorSetModel& m) {
+void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const RotorWrench& w, const RotorSetModel& m) {
   for (int i = 0; i < 4; ++i) world.apply_force_B(body, w.f_B[i], m.p_B[i]);
   world.apply_torque_B(body, w.tau_B);
 }
@@ -35,8 +34,7 @@ Eigen::Vector3d EulerZYX(const Eigen::Quaterniond& q) {
   return {roll, pitch, yaw};
 }
 
-Measurement Measure(const engine::BodyState& truth, double t_s, const SensorNoise& noise,
-                    engine::RandomStream& rng) {
+Measurement Measure(const engine::BodyState& truth, double t_s, const SensorNoise& noise, engine::RandomStream& rng) {
   Measurement m;
   m.t_s = t_s;
   m.p_W = engine::Corrupt(truth.p_WB, noise.position, rng);
@@ -46,8 +44,8 @@ Measurement Measure(const engine::BodyState& truth, double t_s, const SensorNois
   return m;
 }
 
-Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s,
-             const Eigen::Vector3d& target_W, double target_yaw) {
+Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s, const Eigen::Vector3d& target_W,
+             double target_yaw) {
   const QuadrotorParams& p = m.params;
   const Eigen::Vector3d e = target_W - s.p_W;
   const double ax = k.kp_xy * e.x() - k.kd_xy * s.v_W.x();

@@ -9,22 +9,22 @@ namespace raven::vehicles {
 
 struct QuadrotorParams {
   std::string name = "draganflyer";
-  double mass_kg = 0.50;             // all-up mass with markers and battery [kg]
-  double Ixx_kgm2 = 5.0e-3;          // roll inertia [kg m^2]
-  double Iyy_kgm2 = 5.0e-3;          // pitch inertia [kg m^2]
-  double Izz_kgm2 = 9.0e-3;          // yaw inertia [kg m^2]
-  double arm_m = 0.23;               // centre to rotor hub, L in (3.1) [m]
-  double rotor_radius_m = 0.14;      // blade radius [m]
-  double thrust_to_weight = 2.0;     // 4 T_max / (m g) [-]
-  double drag_torque_ratio_m = 0.016;  // rotor drag torque / thrust, k_Q / k_T [m]
-  double rotor_inertia_kgm2 = 6.0e-5;  // J_R in (3.1), one rotor about its axis [kg m^2]
-  double motor_tau_s = 0.05;         // first-order motor lag time constant [s]
+  double mass_kg = 0.50;                   // all-up mass with markers and battery [kg]
+  double Ixx_kgm2 = 5.0e-3;                // roll inertia [kg m^2]
+  double Iyy_kgm2 = 5.0e-3;                // pitch inertia [kg m^2]
+  double Izz_kgm2 = 9.0e-3;                // yaw inertia [kg m^2]
+  double arm_m = 0.23;                     // centre to rotor hub, L in (3.1) [m]
+  double rotor_radius_m = 0.14;            // blade radius [m]
+  double thrust_to_weight = 2.0;           // 4 T_max / (m g) [-]
+  double drag_torque_ratio_m = 0.016;      // rotor drag torque / thrust, k_Q / k_T [m]
+  double rotor_inertia_kgm2 = 6.0e-5;      // J_R in (3.1), one rotor about its axis [kg m^2]
+  double motor_tau_s = 0.05;               // first-order motor lag time constant [s]
   double hover_rotor_speed_radps = 250.0;  // rotor speed at hover thrust [rad/s]
-  double body_height_m = 0.08;       // height of the collision box [m]
+  double body_height_m = 0.08;             // height of the collision box [m]
   // The onboard stability augmentation (section 3.4: the ground controller
   // "augments an onboard rate feedback controller"): rate-gyro damping that
   // runs on the vehicle at the physics rate, without the loop delay.
-  double onboard_rate_gain = 0.22;   // U2 -= k p, U3 -= k q [N per rad/s]
+  double onboard_rate_gain = 0.22;      // U2 -= k p, U3 -= k q [N per rad/s]
   double onboard_yaw_rate_gain = 0.02;  // U4 -= k_r r [N m per rad/s]
   // Onboard attitude stiffness about level, at the physics rate from the
   // vehicle's own attitude (no radio delay, no motion capture): U2 -= k phi,

@@ -12,8 +12,7 @@ RotorSetModel RotorSetModel::FromParams(const QuadrotorParams& p, double g_mps2)
   m.max_thrust_N = p.max_thrust_N(g_mps2);
   m.thrust_coeff = p.thrust_coeff(g_mps2);
   const double L = p.arm_m;
-  m.p_B = {Eigen::Vector3d(L, 0, 0), Eigen::Vector3d(0, L, 0), Eigen::Vector3d(-L, 0, 0),
-           Eigen::Vector3d(0, -L, 0)};
+  m.p_B = {Eigen::Vector3d(L, 0, 0), Eigen::Vector3d(0, L, 0), Eigen::Vector3d(-L, 0, 0), Eigen::Vector3d(0, -L, 0)};
   // The +-x pair spins clockwise, the +-y pair counter-clockwise, so that a
   // clockwise rotor's reaction torque is +z: U4 = c (T1 + T3 - T2 - T4).
   m.spin = {-1.0, 1.0, -1.0, 1.0};
@@ -27,8 +26,8 @@ RotorSetState SteadyRotors(const RotorSetModel& m, const Vec4& thrust_N) {
   return s;
 }
 
-RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const Eigen::Vector3d& w_B,
-                       double dt_s, RotorSetState& s) {
+RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const Eigen::Vector3d& w_B, double dt_s,
+                       RotorSetState& s) {
   const double tau = m.params.motor_tau_s;
   const double alpha = (tau > 0 && m.motor_lag) ? 1.0 - std::exp(-dt_s / tau) : 1.0;  // exact first-order step
   RotorWrench w;
@@ -63,8 +62,7 @@ Vec4 Unmix(const RotorSetModel& m, const Vec4& T) {
 Vec4 MixUnclamped(const RotorSetModel& m, const Vec4& U) {
   const double c = m.params.drag_torque_ratio_m;
   const double y = c > 0 ? U[3] / (4.0 * c) : 0.0;
-  return Vec4(U[0] / 4 - U[2] / 2 + y, U[0] / 4 + U[1] / 2 - y, U[0] / 4 + U[2] / 2 + y,
-              U[0] / 4 - U[1] / 2 - y);
+  return Vec4(U[0] / 4 - U[2] / 2 + y, U[0] / 4 + U[1] / 2 - y, U[0] / 4 + U[2] / 2 + y, U[0] / 4 - U[1] / 2 - y);
 }
 
 Vec4 OnboardDamping(const RotorSetModel& m, const Vec4& T, const Eigen::Vector3d& w_B, double roll_rad,

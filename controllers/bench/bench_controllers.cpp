@@ -54,8 +54,8 @@ Setup MakeSetup(int n_ext, int m, int p, double dT) {
   for (int i = 0; i < q; ++i) C_p(i, i) = 1.0;
   Setup s;
   s.plant = rc::AugmentOutputIntegral(A_p, B_p, C_p, p * dT);
-  const auto design = rc::Lqr(s.plant.A, s.plant.B, Eigen::MatrixXd::Identity(n_ext, n_ext),
-                              Eigen::MatrixXd::Identity(m, m));
+  const auto design =
+      rc::Lqr(s.plant.A, s.plant.B, Eigen::MatrixXd::Identity(n_ext, n_ext), Eigen::MatrixXd::Identity(m, m));
   s.K_x = design.K_x;
   return s;
 }

@@ -82,8 +82,7 @@ inline void ProjectColumnGamma(const Theta& theta, V&& v, const G& Gtheta, doubl
 // exp(-4k sqrt(gap / lambda_1)). No heap allocation (fixed-capacity T).
 constexpr int kLanczosBasis = 12;
 template <typename M, typename Vec, typename Basis>
-inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int max_matvec,
-                           int* matvecs = nullptr) {
+inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int max_matvec, int* matvecs = nullptr) {
   using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kLanczosBasis, kLanczosBasis>;
   using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kLanczosBasis, 1>;
   const Eigen::Index n = G.rows();
@@ -94,7 +93,10 @@ inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int
   Eigen::SelfAdjointEigenSolver<Small> es;
   while (true) {
     const double vn = v.norm();
-    if (!(vn > 0.0)) { theta = 0.0; break; }
+    if (!(vn > 0.0)) {
+      theta = 0.0;
+      break;
+    }
     V.col(0) = v / vn;
     int k = 0;
     bool invariant = false;
@@ -106,7 +108,11 @@ inline double SpdLambdaMax(const M& G, Vec& v, Basis& V, Vec& w, double tol, int
         for (int i = 0; i <= j; ++i) w -= V.col(i).dot(w) * V.col(i);
       beta(j) = w.norm();
       k = j + 1;
-      if (!(beta(j) > 1e-14 * std::max(std::abs(alpha(j)), 1e-300))) { invariant = true; beta(j) = 0.0; break; }
+      if (!(beta(j) > 1e-14 * std::max(std::abs(alpha(j)), 1e-300))) {
+        invariant = true;
+        beta(j) = 0.0;
+        break;
+      }
       // Early exit (a converged warm start needs 1-2 products): the Ritz residual of the
       // current basis, from the small tridiagonal T_k (O(k^2), no product with G).
       if (k == 1) {
@@ -164,8 +170,6 @@ inline bool ClampColumn(Theta&& theta, double theta_max, double eps) {
 }
 
 // f(lambda) of (4.37): 1/lambda - 1/eps when lambda < eps, else 0.
-inline double LambdaPush(double lambda, double eps) {
-  return lambda < eps ? 1.0 / lambda - 1.0 / eps : 0.0;
-}
+inline double LambdaPush(double lambda, double eps) { return lambda < eps ? 1.0 / lambda - 1.0 / eps : 0.0; }
 
 }  // namespace raven::control::internal

@@ -42,8 +42,8 @@ class Baseline {
     const double psi = cmd[3] + std::remainder(rpy[2] - cmd[3], 2 * M_PI);
     const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
     int_xy_ += m_.dT * e_W;
-    x_.head<12>() << e_h.x(), v_h.x(), e_h.y(), v_h.y(), p[2], v[2], rpy[0] - trim_.x(), w[0], rpy[1] - trim_.y(),
-        w[1], psi, w[2];
+    x_.head<12>() << e_h.x(), v_h.x(), e_h.y(), v_h.y(), p[2], v[2], rpy[0] - trim_.x(), w[0], rpy[1] - trim_.y(), w[1],
+        psi, w[2];
     x_.segment<2>(12) = RT * int_xy_;
     x_(14) += m_.dT * (p[2] - cmd[2]);
     x_(15) += m_.dT * (psi - cmd[3]);
@@ -116,9 +116,7 @@ int main(int argc, char** argv) {
     own.vehicles = {0};
     worlds::Env env(spec, own);
     Baseline law(*env.sim().inner_model(0), *env.sim().inner_state(0));
-    const auto got = Fly(env, [&law](const double* o, double* a, double t) {
-      Eigen::Vector4d::Map(a) = law(o, t);
-    });
+    const auto got = Fly(env, [&law](const double* o, double* a, double t) { Eigen::Vector4d::Map(a) = law(o, t); });
     if (got.size() != want.size()) {
       std::printf("the flights differ in length: %zu and %zu steps\n", got.size(), want.size());
       return 1;

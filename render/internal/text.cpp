@@ -17,14 +17,10 @@ namespace {
 // Where distributions put DejaVu Sans: Debian/Ubuntu (fonts-dejavu-core),
 // Fedora, Arch, openSUSE, FreeBSD, Homebrew.
 const char* const kFontPlaces[] = {
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/DejaVuSans.ttf",
-    "/usr/local/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/local/share/fonts/DejaVuSans.ttf",
-    "/opt/homebrew/share/fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",          "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/DejaVuSans.ttf",        "/usr/local/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/local/share/fonts/DejaVuSans.ttf",           "/opt/homebrew/share/fonts/DejaVuSans.ttf",
 };
 
 bool IsFile(const std::string& p) {
@@ -137,8 +133,10 @@ std::vector<char32_t> DecodeUtf8(const std::string& s) {
     bool ok = n >= 0 && i + n < s.size();  // the whole sequence is there
     for (int k = 1; ok && k <= n; ++k) {
       const unsigned char cb = static_cast<unsigned char>(s[i + k]);
-      if ((cb >> 6) != 0x2) ok = false;
-      else c = (c << 6) | (cb & 0x3F);
+      if ((cb >> 6) != 0x2)
+        ok = false;
+      else
+        c = (c << 6) | (cb & 0x3F);
     }
     if (!ok) {
       out.push_back(0xFFFD);

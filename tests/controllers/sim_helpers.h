@@ -14,8 +14,8 @@ struct Loop {
   AdaptiveState state;
   DelayedPlantSim sim;
   DelayedPlantSim::State plant;
-  Loop(const AdaptiveConfig& c, const DelayedPlant& nominal, const PlantTruth& truth,
-       const Eigen::MatrixXd& K_x, double dT, const Eigen::VectorXd& x0)
+  Loop(const AdaptiveConfig& c, const DelayedPlant& nominal, const PlantTruth& truth, const Eigen::MatrixXd& K_x,
+       double dT, const Eigen::VectorXd& x0)
       : config(c),
         model(CompileAdaptive(c, nominal, K_x, dT)),
         state(MakeState(c, model, x0)),

@@ -70,8 +70,10 @@ TEST(Mrac, ProjectionBoundsEstimates) {
       ASSERT_TRUE(loop.state.theta_hat.allFinite());
       max_norm = std::max(max_norm, loop.state.theta_hat.col(0).norm());
     }
-    if (proj) EXPECT_LE(max_norm, 1.0 * std::sqrt(1.2) * 1.001);
-    else EXPECT_GT(max_norm, 1.5);
+    if (proj)
+      EXPECT_LE(max_norm, 1.0 * std::sqrt(1.2) * 1.001);
+    else
+      EXPECT_GT(max_norm, 1.5);
   }
 }
 
@@ -112,7 +114,10 @@ TEST(Projection, HugeGainKeepsEveryColumnWithinTheBoundAfterEveryStep) {
     // contraction (sqrt(6) * 0.21 < 1), so held x cannot make u diverge by itself.
     c.theta_max = 0.2;
     c.projection_epsilon = 0.1;
-    if (c.bgf) { c.rho_0 = 1.0; c.gamma_0 = 1e7; }
+    if (c.bgf) {
+      c.rho_0 = 1.0;
+      c.gamma_0 = 1e7;
+    }
     OpenLoop ol(c, 0.03, 0.01);
     const double bound = c.theta_max * std::sqrt(1.0 + c.projection_epsilon);
     double max_norm = 0;
@@ -141,7 +146,10 @@ TEST(Projection, LawFarInsideItsBoundIsBitIdenticalToPlainEuler) {
       c.regressor_reference = true;
       c.regressor_bias = true;
       c.theta_max = theta_max;
-      if (c.bgf) { c.rho_0 = 1.0; c.gamma_0 = 100.0; }
+      if (c.bgf) {
+        c.rho_0 = 1.0;
+        c.gamma_0 = 100.0;
+      }
       loops.emplace_back(c, rc::testing::ScalarPlant(0.0), ScalarTruth(), kKx, 1e-3, Vec1(1.0));
     }
     double moved = 0;
@@ -153,7 +161,7 @@ TEST(Projection, LawFarInsideItsBoundIsBitIdenticalToPlainEuler) {
       ASSERT_EQ(loops[0].state.Lambda_hat, loops[1].state.Lambda_hat) << rc::LawName(law) << " step " << k;
       moved = std::max(moved, loops[1].state.theta_hat.norm());
     }
-    EXPECT_GT(moved, 0.1) << rc::LawName(law);  // it did adapt
+    EXPECT_GT(moved, 0.1) << rc::LawName(law);   // it did adapt
     EXPECT_LT(moved, 10.0) << rc::LawName(law);  // far inside 1e3
   }
 }
@@ -392,11 +400,11 @@ TEST(AllLaws, ZeroGainsReduceExactlyToBaseline) {
   const Eigen::MatrixXd A_p = Mat({{-1.0189, 0.9051}, {0.8223, -1.0774}});
   const Eigen::MatrixXd B_p = Mat({{-0.0022}, {-0.1756}});
   const rc::DelayedPlant plant = rc::AugmentOutputIntegral(A_p, B_p, Mat({{1.0, 0.0}}), 0.08);
-  const auto design = rc::Lqr(plant.A, plant.B, Eigen::Vector3d(0, 0, 100).asDiagonal(),
-                              Eigen::MatrixXd::Identity(1, 1));
+  const auto design =
+      rc::Lqr(plant.A, plant.B, Eigen::Vector3d(0, 0, 100).asDiagonal(), Eigen::MatrixXd::Identity(1, 1));
   const rc::PlantTruth truth{Mat({{0.5}}), Mat({{-4.6839, -9.8197, 0.0}})};
-  for (rc::Law law : {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC, rc::Law::BGF,
-                      rc::Law::CAPC, rc::Law::TDR}) {
+  for (rc::Law law :
+       {rc::Law::Baseline, rc::Law::MRAC, rc::Law::APC, rc::Law::CMRAC, rc::Law::BGF, rc::Law::CAPC, rc::Law::TDR}) {
     rc::AdaptiveConfig c = rc::Table41Config(law);
     c.regressor_reference = true;
     c.regressor_bias = true;

@@ -25,15 +25,13 @@ const Eigen::MatrixXd kKx = Mat({{-3.0}});
 TEST(AdaptiveConfig, NonSquareGammaNamesField) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
   c.Gamma_theta = Eigen::MatrixXd::Identity(2, 3);
-  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), kKx, 0.01); },
-                      "Gamma_theta");
+  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), kKx, 0.01); }, "Gamma_theta");
 }
 
 TEST(AdaptiveConfig, WrongSizeGammaNamesField) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
   c.Gamma_theta = Eigen::MatrixXd::Identity(3, 3);  // N = 1 here
-  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), kKx, 0.01); },
-                      "Gamma_theta");
+  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), kKx, 0.01); }, "Gamma_theta");
 }
 
 TEST(AdaptiveConfig, NegativeGainsNameField) {
@@ -51,14 +49,12 @@ TEST(AdaptiveConfig, NegativeGainsNameField) {
 
 TEST(AdaptiveConfig, DelayNotMultipleOfStepNamesTau) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::APC);
-  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0.085), kKx, 0.01); },
-                      "tau");
+  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0.085), kKx, 0.01); }, "tau");
 }
 
 TEST(AdaptiveConfig, DimensionMismatchesNameField) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
-  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), Mat({{1.0, 2.0}}), 0.01); },
-                      "K_x");
+  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), Mat({{1.0, 2.0}}), 0.01); }, "K_x");
   rc::DelayedPlant bad = rc::testing::ScalarPlant(0);
   bad.B = Mat({{1.0}, {2.0}});
   ExpectErrorNaming([&] { rc::CompileAdaptive(c, bad, kKx, 0.01); }, "plant.B");
@@ -77,8 +73,7 @@ TEST(AdaptiveConfig, BgfBoundBelowInitialGainNamesGamma0) {
 
 TEST(AdaptiveConfig, UnstableBaselineIsRejected) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::MRAC);
-  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), Mat({{0.0}}), 0.01); },
-                      "K_x");
+  ExpectErrorNaming([&] { rc::CompileAdaptive(c, rc::testing::ScalarPlant(0), Mat({{0.0}}), 0.01); }, "K_x");
 }
 
 TEST(AdaptiveConfig, Table41PresetsHaveTheFeatures) {

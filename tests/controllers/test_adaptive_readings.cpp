@@ -100,8 +100,8 @@ TEST(PowerIteration, MatchesSelfAdjointEigenSolverOnRandomSpd) {
 
 // Along a BGF run (a 2-input plant, 7 + 2 adaptive gains, forgetting on) the
 // warm-started Lanczos tracks lambda_max(Gamma) at every step within the
-// documented bound (tol, plus the spacing of the top pair when it is smaller), mostly in one pass per step, and the spectral bound
-// lambda_max(Gamma) <= gamma_0 of (4.50) holds to that bound while it is reached.
+// documented bound (tol, plus the spacing of the top pair when it is smaller), mostly in one pass per step, and the
+// spectral bound lambda_max(Gamma) <= gamma_0 of (4.50) holds to that bound while it is reached.
 TEST(Bgf, PowerIterationTracksLambdaMaxAlongARun) {
   rc::AdaptiveConfig c = rc::Table41Config(rc::Law::TDR);
   c.gamma_theta = 2.0;
@@ -129,9 +129,9 @@ TEST(Bgf, PowerIterationTracksLambdaMaxAlongARun) {
     max_ratio = std::max(max_ratio, after / c.gamma_0);
   }
   EXPECT_LE(max_excess, c.power_tolerance);
-  EXPECT_LE(max_err, 1e-6);  // and in absolute terms: accurate wherever the top pair is apart
+  EXPECT_LE(max_err, 1e-6);            // and in absolute terms: accurate wherever the top pair is apart
   EXPECT_LT(iterations / steps, 4.0);  // warm start: the early exit ends most steps in 1-3 products
-  EXPECT_GT(max_ratio, 0.9);            // the bound was approached: forgetting acted
+  EXPECT_GT(max_ratio, 0.9);           // the bound was approached: forgetting acted
   EXPECT_LE(max_ratio, 1.0 + 2 * c.rho_0 * c.power_tolerance + 1e-12);
 }
 

@@ -92,8 +92,10 @@ TEST(Bisection, BracketsAreValidAndTight) {
   EXPECT_GE(r.hi, truth);
   EXPECT_LE(r.hi - r.lo, o.tolerance);
   for (const auto& p : r.probes) {
-    if (p.unstable) EXPECT_GE(p.tau, r.hi);
-    else EXPECT_LE(p.tau, r.lo);
+    if (p.unstable)
+      EXPECT_GE(p.tau, r.hi);
+    else
+      EXPECT_LE(p.tau, r.lo);
   }
   // On a grid the bracket is one quantum wide and made of grid points.
   o.quantum = 0.01;
@@ -225,7 +227,12 @@ TEST(TheoryMargin, MonotoneInTheAdaptiveGains) {
     EXPECT_LE(t, prev) << "gamma_c = " << gc;
     prev = t;
   }
-  EXPECT_LT(prev, rc::ComputeTheoryMargin([&] { auto z = in; z.gamma_c = 0.0; return z; }()).tau_star);
+  EXPECT_LT(prev, rc::ComputeTheoryMargin([&] {
+                    auto z = in;
+                    z.gamma_c = 0.0;
+                    return z;
+                  }())
+                      .tau_star);
 }
 
 TEST(TheoryMargin, BadInputsGetClearErrors) {
@@ -234,7 +241,8 @@ TEST(TheoryMargin, BadInputsGetClearErrors) {
   in.P = Eigen::MatrixXd::Identity(1, 1);
   in.B = Eigen::MatrixXd::Identity(1, 1);
   in.omega_bound = -1.0;
-  EXPECT_NE(ErrorOf([&] { rc::ComputeTheoryMargin(in); }).find("omega bound must be finite and >= 0"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { rc::ComputeTheoryMargin(in); }).find("omega bound must be finite and >= 0"),
+            std::string::npos);
   in.omega_bound = 1.0;
   in.omega_f_bound = -2.0;
   EXPECT_NE(ErrorOf([&] { rc::ComputeTheoryMargin(in); }).find("omega_f bound"), std::string::npos);
@@ -251,8 +259,7 @@ TEST(DescribingFunction, ClosedFormProperties) {
   // A -> sigma/2+: the window covers the whole sine, N -> gamma.
   EXPECT_NEAR(rc::DescribingFunction(0.5 * sigma * (1 + 1e-12), sigma, gamma), gamma, 1e-3);
   // A = sigma / sqrt(2): s = 1/sqrt(2), asin = pi/4, s sqrt(1 - s^2) = 1/2.
-  EXPECT_NEAR(rc::DescribingFunction(sigma / std::sqrt(2.0), sigma, gamma), 2 * gamma / kPi * (kPi / 4 - 0.5),
-              1e-12);
+  EXPECT_NEAR(rc::DescribingFunction(sigma / std::sqrt(2.0), sigma, gamma), 2 * gamma / kPi * (kPi / 4 - 0.5), 1e-12);
   // Large A: N ~ (2 gamma / pi)(2/3)(sigma / 2A)^3.
   const double A = 1000.0, s = 0.5 * sigma / A;
   EXPECT_NEAR(rc::DescribingFunction(A, sigma, gamma) / (2 * gamma / kPi * 2.0 / 3.0 * s * s * s), 1.0, 1e-5);
@@ -382,9 +389,9 @@ TEST(Gains323, IngredientsByHand) {
   EXPECT_NEAR(g.vartheta(4), 1.0, 1e-12);
   for (int i = 0; i < 5; ++i)
     EXPECT_NEAR(g.gamma(i), std::abs(g.vartheta(i)) / (g.tau_min * g.p_norm * 2.0) + 1e-3, 1e-12);
-  EXPECT_NE(ErrorOf([&] { rc::Gains323(M, Eigen::VectorXd::Constant(1, -0.5), 2.0, 0, true, true); })
-                .find("lambda_bar"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { rc::Gains323(M, Eigen::VectorXd::Constant(1, -0.5), 2.0, 0, true, true); }).find("lambda_bar"),
+      std::string::npos);
   EXPECT_NE(ErrorOf([&] { rc::Gains323(M, Eigen::VectorXd::Constant(1, 0.5), 0.0, 0, true, true); }).find("r_max"),
             std::string::npos);
 }

@@ -114,9 +114,9 @@ TEST(F16, LqrErrorReadingsMeasureAgainstTheirReferenceModels) {
       own_gap = std::max(own_gap, std::abs(s_own.series.alpha_m[k] - mrac.series.alpha_m[k]));
       scale = std::max(scale, std::abs(mrac.series.alpha_m[k]));
     }
-    EXPECT_LE(diff, 1e-12 * scale) << delay;  // the same reference model
+    EXPECT_LE(diff, 1e-12 * scale) << delay;    // the same reference model
     EXPECT_GT(own_gap, 1e-3 * scale) << delay;  // LQR*'s own closed loop is another
-    EXPECT_EQ(s_own.u_norm, s_ref.u_norm);    // the run itself is the same
+    EXPECT_EQ(s_own.u_norm, s_ref.u_norm);      // the run itself is the same
     if (delay == 0.0) {
       EXPECT_LT(10 * s_own.e_norm, s_ref.e_norm);
     }

@@ -79,7 +79,8 @@ TEST(DocPaths, EveryCitedFileExists) {
     if (e.is_directory() && !Skipped(e.path())) tops.insert(e.path().filename().string());
 
   // A path: optional ../ steps, then name characters, ending in a cited extension.
-  const std::regex word(R"((^|[^A-Za-z0-9_./~$-])(/?(?:\.\./)*[A-Za-z0-9_][A-Za-z0-9_./+-]*\.(md|yaml|h|cpp|py|txt))(?![A-Za-z0-9_]))");
+  const std::regex word(
+      R"((^|[^A-Za-z0-9_./~$-])(/?(?:\.\./)*[A-Za-z0-9_][A-Za-z0-9_./+-]*\.(md|yaml|h|cpp|py|txt))(?![A-Za-z0-9_]))");
   std::vector<Problem> problems;
   int checked = 0;
   for (const fs::path& file : Files(root)) {
@@ -138,7 +139,8 @@ TEST(DocPaths, EveryCitedFileExists) {
 // The checker itself: a citation of a file outside the tree or of a missing
 // file is found (so the test above cannot pass by matching nothing).
 TEST(DocPaths, PatternFindsCitations) {
-  const std::regex word(R"((^|[^A-Za-z0-9_./~$-])(/?(?:\.\./)*[A-Za-z0-9_][A-Za-z0-9_./+-]*\.(md|yaml|h|cpp|py|txt))(?![A-Za-z0-9_]))");
+  const std::regex word(
+      R"((^|[^A-Za-z0-9_./~$-])(/?(?:\.\./)*[A-Za-z0-9_][A-Za-z0-9_./+-]*\.(md|yaml|h|cpp|py|txt))(?![A-Za-z0-9_]))");
   auto first = [&](const std::string& s) {
     std::smatch m;
     return std::regex_search(s, m, word) ? m[2].str() : std::string();

@@ -37,7 +37,7 @@ TEST(Schedule, WholeStepsAndRates) {
   EXPECT_EQ(WholeSteps(0.0405, 0.001), -1);
   EXPECT_EQ(RateFromHz(100, 0.001).period_steps, 10);
   EXPECT_EQ(RateFromHz(1000, 0.001).period_steps, 1);
-  EXPECT_EQ(RateFromHz(300, 0.001).period_steps, -1);  // 3.33 steps
+  EXPECT_EQ(RateFromHz(300, 0.001).period_steps, -1);   // 3.33 steps
   EXPECT_EQ(RateFromHz(2000, 0.001).period_steps, -1);  // faster than physics
   const Rate r = RateFromHz(100, 0.001);
   int runs = 0;

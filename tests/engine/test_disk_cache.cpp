@@ -32,8 +32,10 @@ class DiskCache : public testing::Test {
     setenv("RAVEN_CACHE_DIR", dir_.c_str(), 1);
   }
   void TearDown() override {
-    if (had_) setenv("RAVEN_CACHE_DIR", was_.c_str(), 1);
-    else unsetenv("RAVEN_CACHE_DIR");
+    if (had_)
+      setenv("RAVEN_CACHE_DIR", was_.c_str(), 1);
+    else
+      unsetenv("RAVEN_CACHE_DIR");
   }
   std::vector<fs::path> Entries() const {
     std::vector<fs::path> e;
@@ -83,9 +85,12 @@ TEST_F(DiskCache, WithoutTheVariableTheCacheIsTheUsersOwn) {
   unsetenv("RAVEN_CACHE_DIR");
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   const char* home = std::getenv("HOME");
-  if (xdg && *xdg == '/') EXPECT_EQ(CacheDir(), std::string(xdg) + "/raven");
-  else if (home && *home == '/') EXPECT_EQ(CacheDir(), std::string(home) + "/.cache/raven");
-  else EXPECT_EQ(CacheDir(), "");
+  if (xdg && *xdg == '/')
+    EXPECT_EQ(CacheDir(), std::string(xdg) + "/raven");
+  else if (home && *home == '/')
+    EXPECT_EQ(CacheDir(), std::string(home) + "/.cache/raven");
+  else
+    EXPECT_EQ(CacheDir(), "");
 }
 
 TEST_F(DiskCache, ABrokenEditedOrLinkedEntryIsAMissNeverAnError) {

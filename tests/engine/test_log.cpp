@@ -170,9 +170,28 @@ namespace {
 // before and after the change compare byte for byte.
 TEST(CsvLog, ValuesAreWrittenAsPrintfWritesThemWithNineDigits) {
   const std::string path = Fresh("printf") + "/v.csv";
-  std::vector<double> v = {0.0, -0.0, 1.0, -1.5, 0.1, 1.0 / 3.0, 9.18485099e-17, 123456789.0, 1234567890.0,
-                           1e-310, -4.9e-324, 1.7976931348623157e308, INFINITY, -INFINITY, NAN, -NAN, 1e21, 1e-5,
-                           0.0001, 999999999.5, 4.905, 1.22625};
+  std::vector<double> v = {0.0,
+                           -0.0,
+                           1.0,
+                           -1.5,
+                           0.1,
+                           1.0 / 3.0,
+                           9.18485099e-17,
+                           123456789.0,
+                           1234567890.0,
+                           1e-310,
+                           -4.9e-324,
+                           1.7976931348623157e308,
+                           INFINITY,
+                           -INFINITY,
+                           NAN,
+                           -NAN,
+                           1e21,
+                           1e-5,
+                           0.0001,
+                           999999999.5,
+                           4.905,
+                           1.22625};
   uint64_t x = 88172645463325252ull;  // xorshift: doubles from random bit patterns
   for (int i = 0; i < 2000; ++i) {
     x ^= x << 13;

@@ -38,7 +38,7 @@ TEST(PhysicsWorld, HoverForceHoldsAltitude) {
   const double f = 0.5 * 9.81 / 4;
   for (int k = 0; k < 10000; ++k) {
     for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d(-0.2, 0, 0),
-                                    Eigen::Vector3d(0, 0.2, 0), Eigen::Vector3d(0, -0.2, 0)})
+                                     Eigen::Vector3d(0, 0.2, 0), Eigen::Vector3d(0, -0.2, 0)})
       w.apply_force_B(b, Eigen::Vector3d(0, 0, f), p);
     w.step();
   }
@@ -136,9 +136,7 @@ std::string RunHash() {
   return h.hex();
 }
 
-TEST(PhysicsWorld, TwoWorldsWithContactsStepBitIdentically) {
-  EXPECT_EQ(RunHash(), RunHash());
-}
+TEST(PhysicsWorld, TwoWorldsWithContactsStepBitIdentically) { EXPECT_EQ(RunHash(), RunHash()); }
 
 }  // namespace
 }  // namespace raven::engine

@@ -30,7 +30,7 @@ const Eigen::Vector3d kHalf(0.15, 0.15, 0.05);
 struct Final {
   std::vector<btVector3> p, v, w;
   std::vector<btQuaternion> q;
-  long long free_steps = 0;  // Raven's world: steps integrated without Bullet's solver
+  long long free_steps = 0;          // Raven's world: steps integrated without Bullet's solver
   long long free_after_contact = 0;  // of them, after the first step with a contact
 };
 

@@ -38,7 +38,8 @@ TEST(PlaneGrid, FindsEveryPointTheBruteForceLoopFindsOnRandomConfigurations) {
     g.build(pts, 0.01 + 5.0 * u(rng));
     EXPECT_LE(g.cells(), 4 * n + 16 + 2 * (n + 5));  // widened, not a cell per metre of a large spread
     for (int q = 0; q < 20; ++q) {
-      const Eigen::Vector3d p = q < 10 ? pts[q % n] : Eigen::Vector3d(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5), 0);
+      const Eigen::Vector3d p =
+          q < 10 ? pts[q % n] : Eigen::Vector3d(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5), 0);
       const double r = q % 5 == 0 ? 0.0 : spread * u(rng) * 0.3;
       const std::vector<int> got = Query(g, p, r);
       const std::set<int> got_set(got.begin(), got.end());

@@ -139,8 +139,7 @@ TEST(CommDrops, AZeroDropRateDrawsNoRandomNumbers) {
     CommState st = MakeCommState(c, comm);
     std::mt19937_64 rng(11);
     const std::mt19937_64 untouched = rng;
-    for (int k = 0; k < 50; ++k)
-      StepLimited(c, comm, st, Around(c, EqualSlots(c.N), 0.01 * k), 0.01 * k, 0.01, rng);
+    for (int k = 0; k < 50; ++k) StepLimited(c, comm, st, Around(c, EqualSlots(c.N), 0.01 * k), 0.01 * k, 0.01, rng);
     EXPECT_GT(st.sent, 0u);
     EXPECT_EQ(st.dropped, 0u);
     EXPECT_TRUE(rng == untouched) << static_cast<int>(graph);
@@ -174,8 +173,7 @@ TEST(CommRing, AVehicleHearsExactlyItsTwoActiveNeighbours) {
   sl.active = {1, 1, 0, 1, 1, 1};
   CommState s2 = MakeCommState(c, comm);
   o = StepLimited(c, comm, s2, p, 0.0, 0.01, rng, &sl);
-  const std::vector<std::vector<int>> expected = {
-      {5, 0, 1}, {0, 1, 3}, {1, 3}, {1, 3, 4}, {3, 4, 5}, {4, 5, 0}};
+  const std::vector<std::vector<int>> expected = {{5, 0, 1}, {0, 1, 3}, {1, 3}, {1, 3, 4}, {3, 4, 5}, {4, 5, 0}};
   for (int i = 0; i < c.N; ++i) {
     EXPECT_EQ(o.heard[i], 2) << i;
     for (int j = 0; j < c.N; ++j) {
@@ -285,8 +283,7 @@ TEST(CommDrops, HalfTheMessagesAreLostAtRateHalfAndTheSeedDecides) {
       for (int i = 0; i < c.N; ++i) {
         cmds->push_back(o.law.theta_cmd[i]);
         for (int j = 0; j < c.N; ++j)
-          if (j != i && st.has_latest[Pair(c.N, i, j)] && st.latest[Pair(c.N, i, j)].t_sent_s == t)
-            ++delivered_now;
+          if (j != i && st.has_latest[Pair(c.N, i, j)] && st.latest[Pair(c.N, i, j)].t_sent_s == t) ++delivered_now;
       }
     }
     // Every message not dropped was delivered (no delay: the same step).
@@ -373,8 +370,8 @@ TEST(CommRing, EtaConsensusKeepsTheRingsClocksTogether) {
     return hi - lo;
   };
   const double apart = spread(false), together = spread(true);
-  EXPECT_GT(apart, 1.0);        // seconds of the mission's clock between vehicles
-  EXPECT_LT(together, 0.05);    // a hop per step: within a few steps of each other
+  EXPECT_GT(apart, 1.0);      // seconds of the mission's clock between vehicles
+  EXPECT_LT(together, 0.05);  // a hop per step: within a few steps of each other
 }
 
 // A sender not heard from for delay + forget_s is no longer known: its last

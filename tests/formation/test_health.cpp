@@ -17,8 +17,8 @@ namespace {
 constexpr double kRate = 100.0;  // Hz, the controller rate of the built-in worlds
 
 // Feeds lambda_hat(t) at kRate over [0, t_end] and returns the decisions.
-std::vector<HealthDecision> Feed(const HealthConfig& cfg, const std::function<double(double)>& lambda_hat,
-                                 double t_end, HealthState* out = nullptr) {
+std::vector<HealthDecision> Feed(const HealthConfig& cfg, const std::function<double(double)>& lambda_hat, double t_end,
+                                 HealthState* out = nullptr) {
   HealthState s;
   std::vector<HealthDecision> d;
   for (long k = 0; k <= std::lround(t_end * kRate); ++k) {
@@ -34,14 +34,17 @@ TEST(Health, AHealthyEstimateWithNoiseNeverDecides) {
   std::normal_distribution<double> n(0.0, 0.005);
   const HealthConfig cfg;
   // Noise of 0.005 about 0.998 stays far above 0.95 (10 sigma).
-  EXPECT_TRUE(Feed(cfg, [&](double) { return 0.998 + n(rng); }, 600.0).empty());
+  EXPECT_TRUE(Feed(
+                  cfg, [&](double) { return 0.998 + n(rng); }, 600.0)
+                  .empty());
 }
 
 TEST(Health, ALossIsDecidedWhenTheDwellHasPassedWithTheEstimateThatDecided) {
   const HealthConfig cfg;  // below 0.95 for 0.5 s
   // The estimate falls linearly from 1 at t = 10 s to 0.8 at t = 12 s: it
   // crosses 0.95 at 10.5 s, so the decision is at 11.0 s.
-  const auto d = Feed(cfg, [](double t) { return t < 10 ? 1.0 : std::max(0.8, 1.0 - 0.1 * (t - 10)); }, 30.0);
+  const auto d = Feed(
+      cfg, [](double t) { return t < 10 ? 1.0 : std::max(0.8, 1.0 - 0.1 * (t - 10)); }, 30.0);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_TRUE(d[0].degraded);
   EXPECT_NEAR(d[0].since_s, 10.51, 1e-9);  // the first sample strictly below 0.95
@@ -81,7 +84,8 @@ TEST(Health, InsideTheBandTheLastDecisionStands) {
   EXPECT_NEAR(d[1].t_s, 32.0, 1e-9);
   EXPECT_FALSE(s.degraded);
   // And a vehicle that never leaves the band is never decided healthy.
-  const auto stuck = Feed(cfg, [](double t) { return t < 5 ? 0.9 : 0.96; }, 100.0);
+  const auto stuck = Feed(
+      cfg, [](double t) { return t < 5 ? 0.9 : 0.96; }, 100.0);
   ASSERT_EQ(stuck.size(), 1u);
   EXPECT_TRUE(stuck[0].degraded);
 }
@@ -100,7 +104,8 @@ TEST(Health, ANonFiniteEstimateRestartsTheDwell) {
 TEST(Health, AZeroDwellDecidesAtTheFirstSampleBelow) {
   HealthConfig cfg;
   cfg.dwell_s = 0.0;
-  const auto d = Feed(cfg, [](double t) { return t < 3 ? 1.0 : 0.94; }, 5.0);
+  const auto d = Feed(
+      cfg, [](double t) { return t < 3 ? 1.0 : 0.94; }, 5.0);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_NEAR(d[0].t_s, 3.0, 1e-9);
 }
@@ -135,8 +140,7 @@ TEST(Health, BadConfigurationsNameTheirField) {
   EXPECT_EQ(message(c).rfind("track_error_above_m: must be > 0", 0), 0u) << message(c);
   c = HealthConfig{};
   c.track_error_above_m = 0.3;  // the healthy threshold (infinite) above it
-  EXPECT_EQ(message(c).rfind("track_error_healthy_m: must be in (0, track_error_above_m = 0.3]", 0), 0u)
-      << message(c);
+  EXPECT_EQ(message(c).rfind("track_error_healthy_m: must be in (0, track_error_above_m = 0.3]", 0), 0u) << message(c);
 }
 
 // Feeds a healthy estimate and the tracking error e(t) at kRate.
@@ -155,7 +159,11 @@ TEST(Health, AVehicleOffItsCommandIsDegradedEvenWithAHealthyEstimate) {
   cfg.track_error_above_m = 0.3;
   cfg.track_error_healthy_m = 0.15;
   // 0.4 m off from 4 s to 9 s, then 0.2 m (inside the band) to 14 s, then 0.05 m.
-  const auto d = FeedTrack(cfg, [](double t) { return t < 4 ? 0.05 : t < 9 ? 0.4 : t < 14 ? 0.2 : 0.05; }, 30.0);
+  const auto d = FeedTrack(
+      cfg, [](double t) { return t < 4    ? 0.05
+                                 : t < 9  ? 0.4
+                                 : t < 14 ? 0.2
+                                          : 0.05; }, 30.0);
   ASSERT_EQ(d.size(), 2u);
   EXPECT_TRUE(d[0].degraded);
   EXPECT_TRUE(d[0].by_track_error);
@@ -164,7 +172,9 @@ TEST(Health, AVehicleOffItsCommandIsDegradedEvenWithAHealthyEstimate) {
   EXPECT_FALSE(d[1].degraded);  // only once under 0.15 m for the clear dwell
   EXPECT_NEAR(d[1].t_s, 16.0, 1e-9);
   // Off (the default), the same error decides nothing.
-  EXPECT_TRUE(FeedTrack(HealthConfig{}, [](double t) { return t < 4 ? 0.05 : 0.4; }, 30.0).empty());
+  EXPECT_TRUE(FeedTrack(
+                  HealthConfig{}, [](double t) { return t < 4 ? 0.05 : 0.4; }, 30.0)
+                  .empty());
 }
 
 TEST(Health, AnEstimateBackUpIsNotHealthyWhileTheVehicleIsStillOffItsCommand) {
@@ -175,7 +185,7 @@ TEST(Health, AnEstimateBackUpIsNotHealthyWhileTheVehicleIsStillOffItsCommand) {
   std::vector<HealthDecision> d;
   for (long k = 0; k <= 3000; ++k) {
     const double t = k / kRate;
-    const double lambda = t < 5 || t > 8 ? 1.0 : 0.8;  // a loss the estimate reports from 5 s to 8 s
+    const double lambda = t < 5 || t > 8 ? 1.0 : 0.8;      // a loss the estimate reports from 5 s to 8 s
     const double e = t < 5 ? 0.05 : t < 20 ? 0.25 : 0.05;  // off its command (inside the band) until 20 s
     if (auto x = UpdateHealth(cfg, s, t, lambda, e)) d.push_back(*x);
   }

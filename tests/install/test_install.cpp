@@ -63,14 +63,14 @@ TEST(Install, LaysOutTheCommandLibrariesHeadersWorldsAndTunedParameters) {
   const std::string p = Dir() + "/prefix";
   ASSERT_NO_FATAL_FAILURE(InstallInto(p));
   EXPECT_TRUE(fs::is_regular_file(Exe(p)));
-  for (const char* lib : {"raven_controllers", "raven_formation", "raven_engine", "raven_vehicles", "raven_render",
-                          "raven_scenario", "raven_sim", "raven_mission_render", "raven_f16", "raven_experiments",
-                          "raven_cli"})
+  for (const char* lib :
+       {"raven_controllers", "raven_formation", "raven_engine", "raven_vehicles", "raven_render", "raven_scenario",
+        "raven_sim", "raven_mission_render", "raven_f16", "raven_experiments", "raven_cli"})
     EXPECT_TRUE(fs::is_regular_file(p + "/" RAVEN_INSTALL_LIBDIR "/lib" + std::string(lib) + ".a")) << lib;
   // Headers under the paths they are included by; internal/ ones and f16's search.h (NLopt) stay out.
-  for (const char* folder : {"controllers", "formation", "engine", "vehicles", "render", "worlds/scenario",
-                             "worlds/sim", "worlds/mission_render", "worlds/experiments", "worlds/experiments/f16",
-                             "worlds/cli"})
+  for (const char* folder :
+       {"controllers", "formation", "engine", "vehicles", "render", "worlds/scenario", "worlds/sim",
+        "worlds/mission_render", "worlds/experiments", "worlds/experiments/f16", "worlds/cli"})
     for (const std::string& h : PublicHeaders(folder)) {
       const bool private_header = h == "worlds/experiments/f16/search.h";
       EXPECT_EQ(fs::is_regular_file(p + "/include/" + h), !private_header) << h;
@@ -138,7 +138,8 @@ TEST(Install, TheInstalledRavenRunsABuiltInWorldByNameFromAnyFolder) {
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("scenario default "), std::string::npos) << r.out;
   const std::string summary = Slurp(d + "/default_run/summary.json");
-  EXPECT_NE(summary.find(Data(p) + "/worlds/default.yaml"), std::string::npos) << "the source recorded is the installed file";
+  EXPECT_NE(summary.find(Data(p) + "/worlds/default.yaml"), std::string::npos)
+      << "the source recorded is the installed file";
   const Result h = from_root("run hover.yaml --set duration=1 -q --out " + Q(d + "/hover_run"));
   EXPECT_EQ(h.code, 0) << h.out << h.err;
   const Result bad = from_root("validate no_such_world");

@@ -137,7 +137,8 @@ TEST(MissionRenderer, FromOutsideTheRunIsRefused) {
   const double after_last = std::floor(spec.duration_s) + 0.5;
   ASSERT_LT(after_last, spec.duration_s);
   EXPECT_NE(ValidateRenderFrom(spec, after_last, 1.0), "");
-  for (const double good : {0.0, 0.35, spec.duration_s - 0.01}) EXPECT_EQ(ValidateRenderFrom(spec, good, 100.0), "") << good;
+  for (const double good : {0.0, 0.35, spec.duration_s - 0.01})
+    EXPECT_EQ(ValidateRenderFrom(spec, good, 100.0), "") << good;
 }
 
 // A collision is marked in the scene where it happened, for

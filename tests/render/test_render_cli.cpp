@@ -53,8 +53,8 @@ TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {
     const double duration = 1.0, fps = 30.0;
     const fs::path mp4 = d / ("m" + std::to_string(static_cast<int>(dt * 1e3)) + ".mp4");
     const Result r = RunIn("render '" + World(d, duration, dt).string() + "' --out '" + mp4.string() +
-                             "' --size 320x240 --fps 30 --camera perspective -q",
-                         d);
+                               "' --size 320x240 --fps 30 --camera perspective -q",
+                           d);
     ASSERT_EQ(r.code, 0) << r.err;
     ASSERT_TRUE(fs::exists(mp4));
     EXPECT_FALSE(fs::exists(mp4.string() + ".partial"));
@@ -76,8 +76,8 @@ TEST(RenderCli, Mp4HasFrameCountSizeAndPixelFormat) {
 TEST(RenderCli, PngFramesMatchTheVideo) {
   const fs::path d = Dir();
   const Result r = RunIn("render '" + World(d, 0.5).string() + "' --out '" + (d / "v.mp4").string() +
-                           "' --frames-dir '" + (d / "frames").string() + "' --size 160x120 --fps 20 -q",
-                       d);
+                             "' --frames-dir '" + (d / "frames").string() + "' --size 160x120 --fps 20 -q",
+                         d);
   ASSERT_EQ(r.code, 0) << r.err;
   int n = 0;
   for (const auto& e : fs::directory_iterator(d / "frames")) n += e.path().extension() == ".png";
@@ -103,7 +103,8 @@ TEST(RenderCli, OddSizeIsAnErrorBeforeSimulating) {
 TEST(RenderCli, UnwritableOutputIsAnError) {
   const fs::path d = Dir();
   std::ofstream(d / "afile") << "x";
-  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
+  const Result r =
+      RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "afile" / "m.mp4").string() + "'", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("raven: error: --out", 0), 0u) << r.err;
@@ -113,7 +114,7 @@ TEST(RenderCli, MissingFfmpegIsAnError) {
   const fs::path d = Dir();
   fs::create_directories(d / "emptybin");
   const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() + "'", d,
-                       "PATH='" + (d / "emptybin").string() + "'");
+                         "PATH='" + (d / "emptybin").string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("ffmpeg"), std::string::npos) << r.err;
@@ -137,8 +138,11 @@ TEST(RenderCli, AntiAliasingModesAndTheOldMsaaOption) {
   const std::string w = World(d, 0.1).string();
   auto frame = [&](const std::string& name, const std::string& opts) {
     const fs::path dir = d / name;
-    const Result r = RunIn("render '" + w + "' --frames-dir '" + dir.string() + "' --size 320x240 --fps 10 "
-                           "--camera perspective -q " + opts, d);
+    const Result r = RunIn("render '" + w + "' --frames-dir '" + dir.string() +
+                               "' --size 320x240 --fps 10 "
+                               "--camera perspective -q " +
+                               opts,
+                           d);
     EXPECT_EQ(r.code, 0) << r.err;
     return raven::render::ReadPng((dir / "frame_000001.png").string()).rgba;
   };
@@ -154,9 +158,8 @@ TEST(RenderCli, AntiAliasingModesAndTheOldMsaaOption) {
 
 TEST(RenderCli, UnknownCameraIsAnError) {
   const fs::path d = Dir();
-  const Result r = RunIn("render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() +
-                           "' --camera follow:nobody",
-                       d);
+  const Result r = RunIn(
+      "render '" + World(d, 3600).string() + "' --out '" + (d / "m.mp4").string() + "' --camera follow:nobody", d);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("nobody"), std::string::npos) << r.err;
 }
@@ -182,8 +185,10 @@ TEST(RenderCli, FromStartsTheVideoAtItsTime) {
   ASSERT_EQ(r.code, 0) << r.err;
   const long long first = static_cast<long long>(std::ceil(from * fps - 1e-9));
   const long long expected = static_cast<long long>(std::floor(duration * fps + 1e-9)) - first + 1;
-  const std::string probe = Capture("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                                    "stream=nb_read_frames -of default=noprint_wrappers=1 '" + mp4.string() + "'");
+  const std::string probe = Capture(
+      "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+      "stream=nb_read_frames -of default=noprint_wrappers=1 '" +
+      mp4.string() + "'");
   EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(expected) + "\n"), std::string::npos) << probe;
   int pngs = 0;
   for (const auto& e : fs::directory_iterator(d / "frames")) pngs += e.path().extension() == ".png";
@@ -239,9 +244,10 @@ TEST(RenderCli, MissingFontIsAOneLineErrorNamingThePath) {
 TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
   const fs::path d = Dir();
   const fs::path out = d / "cmp", mp4 = d / "c.mp4";
-  const Result r = RunIn("compare '" + Src() + "/worlds/default.yaml' -q --inner baseline,mrac --set duration=5 "
-                         "--set formation.ramp=0 --set failures.0.phase=1.0 --out '" + out.string() + "' --render '" + mp4.string() +
-                             "' --size 320x120",
+  const Result r = RunIn("compare '" + Src() +
+                             "/worlds/default.yaml' -q --inner baseline,mrac --set duration=5 "
+                             "--set formation.ramp=0 --set failures.0.phase=1.0 --out '" +
+                             out.string() + "' --render '" + mp4.string() + "' --size 320x120",
                          d);
   ASSERT_EQ(r.code, 0) << r.err;
   const double fps = 30.0;
@@ -260,8 +266,10 @@ TEST(CompareCli, EveryPanelPlaysToItsOwnEnd) {
   const long long own_end0 = tiles[0] - (fail[0] - first_fail), own_end1 = tiles[1] - (fail[1] - first_fail);
   ASSERT_NE(own_end0, own_end1) << "the runs fail on the same frame: nothing is shifted, so this world no longer "
                                    "tells playing to the own end from stopping at the first end";
-  const std::string probe = Capture("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                                    "stream=nb_read_frames -of default=noprint_wrappers=1 '" + mp4.string() + "'");
+  const std::string probe = Capture(
+      "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+      "stream=nb_read_frames -of default=noprint_wrappers=1 '" +
+      mp4.string() + "'");
   EXPECT_NE(probe.find("nb_read_frames=" + std::to_string(std::max(own_end0, own_end1)) + "\n"), std::string::npos)
       << probe << "own ends " << own_end0 << ", " << own_end1;
 }
@@ -351,14 +359,17 @@ TEST(PlotCli, ARunPlottedFromAnotherFolderKeepsItsRoomAndPillar) {
 TEST(PlotCli, ACompareFolderIsDrawnRunBesideRun) {
   const fs::path d = Dir();
   const std::string world = Src() + "/worlds/default.yaml";
-  Result r = RunAt("compare '" + world + "' --inner baseline --outer baseline,adaptive --set duration=20 --out cmp -q", d, d);
+  Result r =
+      RunAt("compare '" + world + "' --inner baseline --outer baseline,adaptive --set duration=20 --out cmp -q", d, d);
   ASSERT_EQ(r.code, 0) << r.err;
   r = RunAt("plot cmp", d, d);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"compare_trajectories", "compare_time", "compare_figures"}) {
     const fs::path png = d / "cmp" / "plots" / (std::string(f) + ".png");
     ASSERT_TRUE(fs::exists(png)) << f << "\n" << r.out;
-    EXPECT_NE(r.out.find("wrote " + (fs::path("cmp") / "plots" / (std::string(f) + ".png")).string()), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("wrote " + (fs::path("cmp") / "plots" / (std::string(f) + ".png")).string()),
+              std::string::npos)
+        << r.out;
     EXPECT_GT(raven::render::ReadPng(png.string()).width, 600) << f;
   }
   const std::string traj = Slurp((d / "cmp" / "plots" / "compare_trajectories.gp").string());
@@ -387,8 +398,9 @@ TEST(PlotCli, ACompareFolderIsDrawnRunBesideRun) {
 TEST(PlotCli, ASweepFolderIsDrawnAgainstThetaFail) {
   const fs::path d = Dir();
   const std::string world = Src() + "/worlds/default.yaml";
-  Result r = RunAt("sweep '" + world + "' --theta-fail -3.14159:3.14159:4 --combos bi-bo,ai-ao --after-failure 2 "
-                   "-q --no-plot -j 2 --out sw",
+  Result r = RunAt("sweep '" + world +
+                       "' --theta-fail -3.14159:3.14159:4 --combos bi-bo,ai-ao --after-failure 2 "
+                       "-q --no-plot -j 2 --out sw",
                    d, d);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   r = RunAt("plot sw --out sw_plots", d, d);
@@ -396,7 +408,8 @@ TEST(PlotCli, ASweepFolderIsDrawnAgainstThetaFail) {
   ASSERT_TRUE(fs::exists(d / "sw_plots" / "sweep_curves.png")) << r.out;
   ASSERT_TRUE(fs::exists(d / "sw_plots" / "regions.png")) << r.out;
   const std::string gp = Slurp((d / "sw_plots" / "sweep_curves.gp").string());
-  for (const char* pair : {"bi-bo", "ai-ao"}) EXPECT_NE(gp.find(std::string("title '") + pair + "'"), std::string::npos);
+  for (const char* pair : {"bi-bo", "ai-ao"})
+    EXPECT_NE(gp.find(std::string("title '") + pair + "'"), std::string::npos);
   EXPECT_NE(gp.find("departure radius [m]"), std::string::npos);
   // Every mission has its mark on the class row: 4 phases x 2 pairs, "y" 1 or 2.
   int marks = 0;
@@ -422,8 +435,8 @@ TEST(PlotCli, ASweepFolderIsDrawnAgainstThetaFail) {
 // Runs a 3 s world of one vehicle q1 hovering at 1 m with `controller` (a
 // flow mapping, or "" for the default) and a loss of every rotor to `lambda`
 // at `time`, into `run`.
-Result RunOneVehicle(const fs::path& d, const fs::path& run, const std::string& controller, double lambda,
-                     double time, const std::string& extra = "") {
+Result RunOneVehicle(const fs::path& d, const fs::path& run, const std::string& controller, double lambda, double time,
+                     const std::string& extra = "") {
   const fs::path w = d / "world.yaml";
   {
     std::ofstream f(w);
@@ -494,7 +507,6 @@ TEST(PlotCli, AVehicleThatWentDownIsMarkedWhereItDid) {
     EXPECT_NE(gp.find("set arrow from "), std::string::npos) << f;
   }
 }
-
 
 // The label of the `title 'NAME'` series of a gnuplot script: its colour.
 std::string ColourOf(const std::string& gp, const std::string& title) {
@@ -624,7 +636,8 @@ TEST(PlotCli, ALinkAtAFiguresTemporaryNameIsNotWrittenThrough) {
 TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   const fs::path d = Dir();
   raven::render::RegionPanel a{"75% loss", {}}, b{"80% loss", {}};
-  a.rings.push_back({"bi-bo", {{-2.0, "trailing"}, {-1.9, "trailing"}, {-1.8, "trailing"}, {0.5, "failed vehicle down"}}, 4, 3, {}});
+  a.rings.push_back(
+      {"bi-bo", {{-2.0, "trailing"}, {-1.9, "trailing"}, {-1.8, "trailing"}, {0.5, "failed vehicle down"}}, 4, 3, {}});
   a.rings.push_back({"ai-ao", {}, 4, 0, {}});
   b.rings = a.rings;
   b.rings[1].marks = {{1.0, "pillar"}};
@@ -638,7 +651,8 @@ TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   EXPECT_NE(gp.find("'ai-ao 25%'"), std::string::npos) << gp;
   // Both panels list all seven classes.
   size_t legend = 0;
-  for (size_t at = gp.find("title 'opposite'"); at != std::string::npos; at = gp.find("title 'opposite'", at + 1)) ++legend;
+  for (size_t at = gp.find("title 'opposite'"); at != std::string::npos; at = gp.find("title 'opposite'", at + 1))
+    ++legend;
   EXPECT_EQ(legend, 2u) << gp;
   // Down: open circles (pt 6); collisions filled (pt 7); all at ps > 1.
   EXPECT_NE(gp.find("pt 6 ps 1.3 lc rgb '#7f7f7f' title 'failed vehicle down'"), std::string::npos) << gp;
@@ -647,7 +661,8 @@ TEST(PlotSweep, RegionsFigureLabelsRingsAndColoursClasses) {
   const raven::render::Image img = raven::render::ReadPng(png);
   int red = 0;
   for (size_t k = 0; k < img.rgba.size(); k += 4)
-    red += std::abs(img.rgba[k] - 0xd6) < 12 && std::abs(img.rgba[k + 1] - 0x27) < 12 && std::abs(img.rgba[k + 2] - 0x28) < 12;
+    red += std::abs(img.rgba[k] - 0xd6) < 12 && std::abs(img.rgba[k + 1] - 0x27) < 12 &&
+           std::abs(img.rgba[k + 2] - 0x28) < 12;
   EXPECT_GT(red, 3 * 2 * 40) << "three trailing marks in each panel, some 40+ pixels each";
 }
 
@@ -676,7 +691,8 @@ TEST(PlotSpectrum, ASinusoidReadsItsFrequencyAndAmplitude) {
   // On a bin of the padded grid (4096 points: 300 * fs / 4096 = 7.32 Hz) the
   // peak is the amplitude; between two bins the Hann window's scalloping
   // lowers it, by at most 9% at half a bin on this grid.
-  for (const auto& [f0, tol] : std::vector<std::pair<double, double>>{{300 * fs / 4096, 1e-3}, {300.5 * fs / 4096, 0.09}}) {
+  for (const auto& [f0, tol] :
+       std::vector<std::pair<double, double>>{{300 * fs / 4096, 1e-3}, {300.5 * fs / 4096, 0.09}}) {
     for (size_t i = 0; i < x.size(); ++i) x[i] = 2.0 + a0 * std::sin(2 * M_PI * f0 * i / fs);
     raven::render::AmplitudeSpectrum(x, fs, f, amp);
     ASSERT_FALSE(f.empty());
@@ -706,8 +722,11 @@ TEST(PlotCli, TheReproducersFolderNameRunsNothing) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("control character"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  r = RunIn("sweep '" + std::string(RAVEN_SOURCE_ROOT) + "/worlds/circle_pillar.yaml' --theta-fail 0 --after-failure 1 "
-            "-q -j 1 --out '" + D + "sweep'", d);
+  r = RunIn("sweep '" + std::string(RAVEN_SOURCE_ROOT) +
+                "/worlds/circle_pillar.yaml' --theta-fail 0 --after-failure 1 "
+                "-q -j 1 --out '" +
+                D + "sweep'",
+            d);
   EXPECT_FALSE(fs::exists(pwned)) << r.out << r.err;
   // A shell's syntax in a video's name is only a name.
   const fs::path video = d / "a'b $(touch PWNED); `touch PWNED`.mp4";

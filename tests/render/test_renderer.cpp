@@ -522,7 +522,8 @@ RendererOptions WithAa(AntiAliasing aa, int scale = 1) {
   return o;
 }
 
-// A scene of slanted outlines: the pillar and three tilted vehicles, one with a failed (red) rotor, seen in perspective.
+// A scene of slanted outlines: the pillar and three tilted vehicles, one with a failed (red) rotor, seen in
+// perspective.
 struct EdgeScene {
   Scene scene = WithPillarAndVehicle();
   FrameState state;

@@ -48,8 +48,8 @@ TEST(VideoFrames, SolidColoursHaveTheirBt601Values) {
     uint8_t r, g, b;
     int y, u, v;
   };
-  const Case cases[] = {{255, 255, 255, 235, 128, 128}, {0, 0, 0, 16, 128, 128},  {255, 0, 0, 81, 90, 240},
-                        {0, 255, 0, 145, 54, 34},       {0, 0, 255, 41, 240, 110}, {255, 255, 0, 210, 16, 146},
+  const Case cases[] = {{255, 255, 255, 235, 128, 128}, {0, 0, 0, 16, 128, 128},     {255, 0, 0, 81, 90, 240},
+                        {0, 255, 0, 145, 54, 34},       {0, 0, 255, 41, 240, 110},   {255, 255, 0, 210, 16, 146},
                         {0, 255, 255, 170, 166, 16},    {255, 0, 255, 106, 202, 222}};
   for (const Case& c : cases) {
     const std::array<int, 3> got = YuvOf(c.r, c.g, c.b);
@@ -115,8 +115,8 @@ TEST(VideoFrames, TheVideoDecodesToTheColoursDrawn) {
       const uint8_t* c = pal[(x / 32) + 4 * (y / 32)];
       Set(img, x, y, c[0], c[1], c[2]);
     }
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("raven_test_video_" + std::to_string(::getpid()) + ".mp4")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("raven_test_video_" + std::to_string(::getpid()) + ".mp4")).string();
   {
     VideoOptions o;
     o.width = w;

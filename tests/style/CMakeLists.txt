@@ -22,13 +22,11 @@ if(Python3_Interpreter_FOUND AND GIT_FOUND)
             --except AdaptiveConfig=31 --except WorldSpec=32)
 endif()
 
-# The tracked C++ sources are formatted as .clang-format says. Registered
-# but disabled until the one mechanical commit that formats the whole tree
-# (clang-format -i over the same files); then enable it.
+# The tracked C++ sources are formatted as .clang-format says
+# (`git ls-files -z '*.h' '*.cpp' | xargs -0 clang-format -i` formats them).
 find_program(CLANG_FORMAT clang-format)
 if(CLANG_FORMAT AND GIT_FOUND)
   add_test(NAME Style.ClangFormat
     COMMAND sh -c "${GIT_EXECUTABLE} ls-files -z '*.h' '*.cpp' | xargs -0 ${CLANG_FORMAT} --dry-run --Werror"
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(Style.ClangFormat PROPERTIES DISABLED TRUE)
 endif()

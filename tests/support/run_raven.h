@@ -40,8 +40,8 @@ inline int Lines(const std::string& s) {
 // The running test's own folder (files wrap it as their own Dir()) (ctest runs tests in parallel processes),
 // emptied the first time this process asks for it, kept after that.
 inline std::string TestDir(const std::string& prefix = "raven") {
-  const std::string d = ::testing::TempDir() + "/" + prefix + "_" +
-                        ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string d =
+      ::testing::TempDir() + "/" + prefix + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
   static std::set<std::string> emptied;
   if (emptied.insert(d).second) std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);

@@ -17,15 +17,18 @@ constexpr double kDt = 1e-3;
 QuadrotorParams P() { return BuiltinParams("draganflyer"); }
 
 // Hover thrust plus a step: U1 = m g + dU1, torques tau_B, held for T seconds.
-ModelState Fly(Dynamics d, double dU1, const Eigen::Vector3d& tau, double T, ModelState s = MakeModelState({0, 0, 0}, 0)) {
+ModelState Fly(Dynamics d, double dU1, const Eigen::Vector3d& tau, double T,
+               ModelState s = MakeModelState({0, 0, 0}, 0)) {
   const QuadrotorParams p = P();
   BodyWrench w;
   w.thrust_N = p.mass_kg * kG + dU1;
   w.tau_B = tau;
   const int n = static_cast<int>(std::lround(T / kDt));
   for (int k = 0; k < n; ++k) {
-    if (d == Dynamics::Linear) StepLinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, s);
-    else StepNonlinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, s);
+    if (d == Dynamics::Linear)
+      StepLinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, s);
+    else
+      StepNonlinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, s);
   }
   return s;
 }

@@ -213,7 +213,6 @@ TEST(Propwash, HubOnlySamplingAndBadConfig) {
   expect_field(b, "cutoff_widths");
 }
 
-
 // The spatial filter of WakeSpeedAt's broad phase (a horizontal grid with a
 // reach per source vehicle) must leave exactly the sources of the all-pairs
 // vehicle-level test: formations, stacks, wide and tight spreads, tilted
@@ -231,7 +230,8 @@ TEST(Propwash, SpatialFilterFindsTheSameSourcesAsAllPairs) {
     for (int v = 0; v < nv; ++v) {
       Eigen::Vector3d c(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5), height * u(rng));
       if (v > 0 && u(rng) < 0.3) {  // stacked over or under an earlier vehicle
-        c.head<2>() = rotors[4 * static_cast<int>(u(rng) * v)].p_W.head<2>() + 0.3 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
+        c.head<2>() =
+            rotors[4 * static_cast<int>(u(rng) * v)].p_W.head<2>() + 0.3 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
       }
       const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);  // some past 70 deg, some upside down
       const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *

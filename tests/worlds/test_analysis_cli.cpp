@@ -78,21 +78,23 @@ TEST(AnalysisCli, MarginF16TdrReportsTheoryMargin) {
 }
 
 TEST(AnalysisCli, MarginBadInputs) {
-  ExpectOneLineError(RunRaven("margin f16 --controller nosuch --out " + Dir()), "raven: error: --controller:",
-                     "unknown law");
+  ExpectOneLineError(RunRaven("margin f16 --controller nosuch --out " + Dir()),
+                     "raven: error: --controller:", "unknown law");
   ExpectOneLineError(RunRaven("margin f16 --controller tdr --omega-bound -1 --out " + Dir()),
                      "raven: error: --omega-bound:", "must be >= 0");
   ExpectOneLineError(RunRaven("margin f16 --controller tdr --omega-f-bound -2 --out " + Dir()),
                      "raven: error: --omega-f-bound:", "must be >= 0");
   ExpectOneLineError(RunRaven("margin f16 --controller mrac --design-delay 0.085 --out " + Dir()),
                      "raven: error: --design-delay:", "multiple");
-  ExpectOneLineError(RunRaven("margin /nonexistent/world.yaml --controller mrac"), "raven: error: PLANT_OR_WORLD:",
-                     "neither");
+  ExpectOneLineError(RunRaven("margin /nonexistent/world.yaml --controller mrac"),
+                     "raven: error: PLANT_OR_WORLD:", "neither");
 }
 
 TEST(AnalysisCli, MarginOnAQuadrotorWorld) {
-  const Result r = RunRaven("margin " + Src() + "/worlds/margin_hover.yaml --controller baseline --duration 8 "
-                            "--tolerance 0.004 --out " + Dir() + "/w");
+  const Result r = RunRaven("margin " + Src() +
+                            "/worlds/margin_hover.yaml --controller baseline --duration 8 "
+                            "--tolerance 0.004 --out " +
+                            Dir() + "/w");
   ASSERT_EQ(r.code, 0) << r.err;
   double lo = 0, hi = 0;
   ASSERT_TRUE(Bracket(r.out, lo, hi)) << r.out;
@@ -127,16 +129,19 @@ TEST(AnalysisCli, DesignDelayDecouplesTheLawFromThePlant) {
   raven::worlds::Simulation sim(spec);
   ASSERT_NE(sim.inner_model(0), nullptr);
   EXPECT_DOUBLE_EQ(sim.inner_model(0)->model.tau, 0.04);  // CMRAC models the delay: the design one
-  const raven::worlds::WorldSpec same =
-      raven::worlds::ParseScenario("duration: 1\ndelay: 0.06\nvehicles:\n  - position: [0, 0, 1]\n"
-                                   "    controller: {type: cmrac, target: [0, 0, 1]}\n", "test");
+  const raven::worlds::WorldSpec same = raven::worlds::ParseScenario(
+      "duration: 1\ndelay: 0.06\nvehicles:\n  - position: [0, 0, 1]\n"
+      "    controller: {type: cmrac, target: [0, 0, 1]}\n",
+      "test");
   EXPECT_DOUBLE_EQ(raven::worlds::DesignDelay(same), 0.06);  // default: the true delay
 }
 
 TEST(AnalysisCli, CandidatesReportUnreachableDesignsAndWriteTheFigures) {
   // omega bound 100: condition (i) caps tau* near 4 ms even with gamma_0 = 0.
-  const Result r = RunRaven("margin f16 --candidates --designs 5,1 --budget 0 --omega-bound 100 --omega-f-bound 1 "
-                            "--out " + Dir() + "/c");
+  const Result r = RunRaven(
+      "margin f16 --candidates --designs 5,1 --budget 0 --omega-bound 100 --omega-f-bound 1 "
+      "--out " +
+      Dir() + "/c");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("| 1 | 5 | - |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("out of reach: condition (i) of (4.74)"), std::string::npos) << r.out;
@@ -158,8 +163,8 @@ TEST(AnalysisCli, ACandidateFileReproducesItsMargins) {
   std::stringstream ss(row);
   for (std::string f; std::getline(ss, f, ',');) v.push_back(std::atof(f.c_str()));
   ASSERT_GE(v.size(), 10u) << row;
-  const Result r = RunRaven("margin f16 --controller tdr --tuned " + d + "/c/candidate_1.json" + bounds + " --out " +
-                            d + "/m");
+  const Result r =
+      RunRaven("margin f16 --controller tdr --tuned " + d + "/c/candidate_1.json" + bounds + " --out " + d + "/m");
   ASSERT_EQ(r.code, 0) << r.err;
   double lo = 0, hi = 0;
   ASSERT_TRUE(Bracket(r.out, lo, hi)) << r.out;

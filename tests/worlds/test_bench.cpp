@@ -48,7 +48,9 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
     ASSERT_TRUE(f["median"].is_number()) << name;
     const double med = f["median"], lo = f["min"], hi = f["max"];
     EXPECT_TRUE(std::isfinite(med) && std::isfinite(lo) && std::isfinite(hi)) << name;
-    EXPECT_GT(lo, 0.0) << name;
+    // A difference of two timings ("X over Y") may come out negative in
+    // the noise of a loaded machine; every other figure is a positive rate.
+    if (name.find(" over ") == std::string::npos) EXPECT_GT(lo, 0.0) << name;
     EXPECT_LE(lo, med) << name;
     EXPECT_LE(med, hi) << name;
     EXPECT_FALSE(f["samples"].empty()) << name;
@@ -68,9 +70,8 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
 // the parts inside the construction no larger than it, the share a percentage.
 TEST(Bench, SetupSectionBreaksDownASweepMission) {
   const std::string dir = Dir();
-  const Result r = Sh(Bin() + " bench --quick --only setup --reps 1 --out " + dir + "/setup.json --worlds " + Src() +
-                          "/worlds",
-                      dir);
+  const Result r = Sh(
+      Bin() + " bench --quick --only setup --reps 1 --out " + dir + "/setup.json --worlds " + Src() + "/worlds", dir);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const nlohmann::json j = nlohmann::json::parse(Slurp(dir + "/setup.json"));
   std::map<std::string, double> med;
@@ -81,9 +82,10 @@ TEST(Bench, SetupSectionBreaksDownASweepMission) {
     EXPECT_TRUE(std::isfinite(f["median"].get<double>())) << name;
     EXPECT_LE(f["min"].get<double>(), f["max"].get<double>()) << name;
   }
-  for (const char* k : {"parse: PointSpec", "construction: Simulation(spec), all of it", "  room: floor, walls, pillar",
-                        "  inner loops: 4 x baseline", "  inner loops: 4 x mrac", "  rest: Bullet world", "flight: steps to 10 s after the failure, summary",
-                        "setup share of a mission: (parse + construction) / all"}) {
+  for (const char* k :
+       {"parse: PointSpec", "construction: Simulation(spec), all of it", "  room: floor, walls, pillar",
+        "  inner loops: 4 x baseline", "  inner loops: 4 x mrac", "  rest: Bullet world",
+        "flight: steps to 10 s after the failure, summary", "setup share of a mission: (parse + construction) / all"}) {
     bool found = false;
     for (const auto& [name, v] : med)
       if (name.rfind(k, 0) == 0) {
@@ -105,17 +107,18 @@ TEST(Bench, SetupSectionBreaksDownASweepMission) {
 // well-formed is checked, never how fast.
 TEST(Bench, SweepOf2880AndPlotPrintTheirTargets) {
   const std::string dir = Dir();
-  const Result r = Sh(Bin() + " bench --quick --only sweep2880,plot --reps 1 --out " + dir + "/b.json --worlds " +
-                          Src() + "/worlds",
-                      dir);
+  const Result r =
+      Sh(Bin() + " bench --quick --only sweep2880,plot --reps 1 --out " + dir + "/b.json --worlds " + Src() + "/worlds",
+         dir);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("| sweep2880 | running 32 missions on"), std::string::npos) << r.out;
   const nlohmann::json j = nlohmann::json::parse(Slurp(dir + "/b.json"));
   const bool gnuplot = Sh("command -v gnuplot", dir).code == 0;
   std::map<std::string, nlohmann::json> fig;
   for (const auto& f : j["figures"]) fig[f["section"].get<std::string>() + ": " + f["name"].get<std::string>()] = f;
-  const std::string wall = "sweep2880: thesis grid, 32 missions, ", extra = "sweep2880: thesis grid, 2880 missions, "
-                                                                             "extrapolated from 32";
+  const std::string wall = "sweep2880: thesis grid, 32 missions, ", extra =
+                                                                        "sweep2880: thesis grid, 2880 missions, "
+                                                                        "extrapolated from 32";
   ASSERT_TRUE(fig.count(extra)) << r.out;
   int sweep_figures = 0;
   for (const auto& [name, f] : fig)

@@ -26,13 +26,15 @@ using namespace raven::testing_cli;
 // This test's own folder, and a command run in it.
 std::string Dir() { return raven::testing_cli::TestDir("raven_cli"); }
 Result RunRaven(const std::string& args) { return raven::testing_cli::RunIn(args, Dir()); }
-std::string Write(const std::string& name, const std::string& text) { return raven::testing_cli::WriteIn(Dir(), name, text); }
+std::string Write(const std::string& name, const std::string& text) {
+  return raven::testing_cli::WriteIn(Dir(), name, text);
+}
 
 const char* kGood = "duration: 0.5\nvehicles:\n  - position: [0, 0, 1]\n";
 
 TEST(Cli, MissingFile) {
-  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + Dir() + "/x"), "/nonexistent/w.yaml:1:1: error:",
-                     "cannot open");
+  ExpectOneLineError(RunRaven("run /nonexistent/w.yaml --out " + Dir() + "/x"),
+                     "/nonexistent/w.yaml:1:1: error:", "cannot open");
 }
 
 TEST(Cli, BrokenYaml) {
@@ -64,8 +66,9 @@ TEST(Cli, LambdaOutsideUnitInterval) {
 // A warning (WorldSpec::warnings) is one located line on stderr; validate and
 // run still succeed. validate lists each failure with both lambda and loss.
 TEST(Cli, AFailureThatCannotHoldYawIsALocatedWarningNotAnError) {
-  const std::string p = Write("yaw.yaml", "duration: 0.3\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
-                                          "  - {rotor: 3, loss: 0.6, time: 0.1}\n");
+  const std::string p = Write("yaw.yaml",
+                              "duration: 0.3\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                              "  - {rotor: 3, loss: 0.6, time: 0.1}\n");
   const std::string warning = p + ":5:22: warning: failures.0.loss: rotor 3 of vehicle 'q1' left with lambda 0.4";
   const Result v = RunRaven("validate " + p);
   EXPECT_EQ(v.code, 0) << v.err;
@@ -77,7 +80,8 @@ TEST(Cli, AFailureThatCannotHoldYawIsALocatedWarningNotAnError) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.err.rfind(warning, 0), 0u) << r.err;
   // The failure event names both.
-  EXPECT_NE(r.out.find("effectiveness now [1.00 1.00 0.40 1.00], loss [0.00 0.00 0.60 0.00]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("effectiveness now [1.00 1.00 0.40 1.00], loss [0.00 0.00 0.60 0.00]"), std::string::npos)
+      << r.out;
   // A vehicle strong enough: nothing on stderr.
   const Result ok = RunRaven("validate " + p + " --set vehicles.0.thrust_to_weight=3");
   EXPECT_EQ(ok.code, 0);
@@ -127,8 +131,9 @@ TEST(Cli, RunWritesTimeSeriesAndSummary) {
 
 TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
   const std::string out = Dir() + "/cmp";
-  const std::string p = Write("cmp.yaml", "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
-                                           "  - {rotor: all, lambda: 0.8, time: 1}\n");
+  const std::string p = Write("cmp.yaml",
+                              "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                              "  - {rotor: all, lambda: 0.8, time: 1}\n");
   const Result r = RunRaven("compare " + p + " -q --inner baseline,mrac --out " + out + " --render " + out +
                             "/c.mp4 --size 320x240");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -146,8 +151,10 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
   ASSERT_GT(md_rows, 2u);
   EXPECT_EQ(rows, 1 + 2 * (md_rows - 2)) << "every figure of the Markdown table, once per run";
   // Both runs fail at t = 1 s: nothing to shift, 2 s at 30 fps plus the first frame.
-  const std::string probe = "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                            "stream=width,height,nb_read_frames -of csv=p=0 " + out + "/c.mp4 > " + out + "/probe.txt";
+  const std::string probe =
+      "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+      "stream=width,height,nb_read_frames -of csv=p=0 " +
+      out + "/c.mp4 > " + out + "/probe.txt";
   ASSERT_EQ(std::system(probe.c_str()), 0);
   EXPECT_EQ(Slurp(out + "/probe.txt"), "320,240,61\n");
   // Every run's summary records the command that made it and the loop it flew.
@@ -163,24 +170,29 @@ TEST(Cli, CompareWritesTablesAndASynchronisedVideo) {
 // the same header, a row per run and figure, the loops in their columns.
 TEST(Cli, CompareCsvOfAFormationHasTheSameTidyShape) {
   const std::string out = Dir() + "/cmp_swarm";
-  const Result r = RunRaven("compare " + std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml -q --set duration=3 "
-                            "--inner baseline --outer baseline,adaptive --out " + out);
+  const Result r = RunRaven("compare " + std::string(RAVEN_SOURCE_ROOT) +
+                            "/worlds/default.yaml -q --set duration=3 "
+                            "--inner baseline --outer baseline,adaptive --out " +
+                            out);
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string csv = Slurp(out + "/compare.csv");
   EXPECT_EQ(csv.rfind("run,inner,outer,vehicle,figure,value,unit,status,note\n", 0), 0u) << csv;
   EXPECT_NE(csv.find("\nbaseline/adaptive,baseline,adaptive,,formation error (norm.),"), std::string::npos) << csv;
   EXPECT_NE(csv.find(",d_min,"), std::string::npos) << csv;
   // No failure within 3 s: the departure radius is absent, and says why.
-  EXPECT_NE(csv.find("\nbaseline/baseline,baseline,baseline,q1,departure radius,,m,absent,no failure by the end (3.00 s)\n"), std::string::npos)
+  EXPECT_NE(
+      csv.find("\nbaseline/baseline,baseline,baseline,q1,departure radius,,m,absent,no failure by the end (3.00 s)\n"),
+      std::string::npos)
       << csv;
 }
 
 TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {
   const std::string out = Dir() + "/cmp_fault";
   // A NaN put into the inner loop at 1.5 s: the watchdog stops both runs there.
-  const std::string p = Write("cmp_fault.yaml", "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
-                                                 "  - {rotor: all, lambda: 0.8, time: 1}\ninject:\n"
-                                                 "  - {vehicle: 0, time: 1.5, into: force}\n");
+  const std::string p = Write("cmp_fault.yaml",
+                              "duration: 2\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+                              "  - {rotor: all, lambda: 0.8, time: 1}\ninject:\n"
+                              "  - {vehicle: 0, time: 1.5, into: force}\n");
   const Result r = RunRaven("compare " + p + " -q --inner baseline,mrac --out " + out);
   EXPECT_EQ(r.code, 3) << r.err;
   const std::string md = Slurp(out + "/compare.md");
@@ -195,8 +207,9 @@ TEST(Cli, CompareShowsAFaultedRunAsFaultInEveryFigureCellAndNamesTheFault) {
 }
 
 TEST(Cli, RunPrintsWhetherEachVehicleIsDown) {
-  const std::string p = Write("cut.yaml", "duration: 4\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\n"
-                                          "failures:\n  - {rotor: all, lambda: 0.05, time: 1}\n");
+  const std::string p = Write("cut.yaml",
+                              "duration: 4\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\n"
+                              "failures:\n  - {rotor: all, lambda: 0.05, time: 1}\n");
   const Result r = RunRaven("run " + p + " -q --out " + Dir() + "/cut");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find(" crashed       down "), std::string::npos) << r.out;
@@ -217,9 +230,10 @@ TEST(Cli, ADelayTheLawCannotBeDesignedOnPointsAtTheDelay) {
   const std::string p = Write("d5.yaml", "duration: 1\ndelay: 0.005\nvehicles:\n  - {controller: {type: apc}}\n");
   ExpectOneLineError(RunRaven("validate " + p), p + ":2:8: error: delay: 0.005 s",
                      "not a whole number of controller steps (0.01 s at rates.controller 100 Hz)");
-  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,cmrac -q --out " + Dir() + "/d5"), p + ":2:8: error: delay:",
-                     "vehicles.0.controller (cmrac)");
-  const std::string q = Write("d6.yaml", "duration: 1\ndelay: 0.04\ndesign_delay: 0.015\nvehicles:\n  - {controller: {type: tdr}}\n");
+  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,cmrac -q --out " + Dir() + "/d5"),
+                     p + ":2:8: error: delay:", "vehicles.0.controller (cmrac)");
+  const std::string q =
+      Write("d6.yaml", "duration: 1\ndelay: 0.04\ndesign_delay: 0.015\nvehicles:\n  - {controller: {type: tdr}}\n");
   ExpectOneLineError(RunRaven("validate " + q), q + ":3:15: error: design_delay: 0.015 s", "(tdr)");
   // The baseline does not use the delay in its design: the same file is fine for it.
   EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=baseline").code, 0);
@@ -237,7 +251,8 @@ TEST(Cli, APosicastDesignDelayPastItsLimitIsRefusedBeforeTheDesign) {
   ExpectOneLineError(r, p + ":2:8: error: delay: 10 s is 1000 controller steps",
                      "vehicles.0.controller (tdr) is designed on at most 100");
   ExpectOneLineError(RunRaven("validate " + p + " --set rates.controller=50 --set vehicles.0.controller.type=capc"),
-                     p + ":2:8: error: delay: 10 s is 500 controller steps", "at most 100 (2 s at rates.controller 50 Hz)");
+                     p + ":2:8: error: delay: 10 s is 500 controller steps",
+                     "at most 100 (2 s at rates.controller 50 Hz)");
   EXPECT_EQ(RunRaven("validate " + p + " --set design_delay=0.04").code, 0);
   EXPECT_EQ(RunRaven("validate " + p + " --set vehicles.0.controller.type=mrac").code, 0);
   EXPECT_EQ(RunRaven("validate " + p + " --set delay=1").code, 0);  // exactly 100 steps
@@ -245,9 +260,12 @@ TEST(Cli, APosicastDesignDelayPastItsLimitIsRefusedBeforeTheDesign) {
 
 TEST(Cli, CompareRejectsUnknownLoopsBeforeFlying) {
   const std::string p = Write("cmp2.yaml", kGood);
-  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"), "raven: error: --inner:", "unknown inner loop 'lqg'");
-  ExpectOneLineError(RunRaven("compare " + p + " --outer baseline,smart"), "raven: error: --outer:", "unknown outer loop");
-  ExpectOneLineError(RunRaven("compare " + p + " --outer adaptive --out " + Dir() + "/x"), p + ": error:", "needs a scenario with a formation");
+  ExpectOneLineError(RunRaven("compare " + p + " --inner baseline,lqg"),
+                     "raven: error: --inner:", "unknown inner loop 'lqg'");
+  ExpectOneLineError(RunRaven("compare " + p + " --outer baseline,smart"),
+                     "raven: error: --outer:", "unknown outer loop");
+  ExpectOneLineError(RunRaven("compare " + p + " --outer adaptive --out " + Dir() + "/x"),
+                     p + ": error:", "needs a scenario with a formation");
 }
 
 TEST(Cli, PlotDrawsTheF16Figures) {
@@ -267,7 +285,8 @@ TEST(Cli, CompareRenderToAnUnwritablePathFailsBeforeFlying) {
   // A regular file where the video's folder should be: unwritable even as root.
   const std::string blocker = Write("not_a_folder", "x");
   std::filesystem::remove_all(Dir() + "/c3");
-  const Result r = RunRaven("compare " + p + " -q --inner baseline --out " + Dir() + "/c3 --render " + blocker + "/c.mp4");
+  const Result r =
+      RunRaven("compare " + p + " -q --inner baseline --out " + Dir() + "/c3 --render " + blocker + "/c.mp4");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(Dir() + "/c3/compare.md"));  // nothing was flown
@@ -329,8 +348,8 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
       {"render " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most"},
       {"sweep " + w + " --seed 99999999999999999999", "raven: error: --seed:", "at most"},
       {"compare " + w + " --inner baseline,baseline", "raven: error: --inner: 'baseline' is listed twice", "folder"},
-      {"compare " + w + " --inner baseline --outer adaptive,adaptive", "raven: error: --outer: 'adaptive' is listed twice",
-       "folder"},
+      {"compare " + w + " --inner baseline --outer adaptive,adaptive",
+       "raven: error: --outer: 'adaptive' is listed twice", "folder"},
       {"f16 --delay 1e300", "raven", "--delay: must be a number >= 0 and at most 1.5 s"},
       {"f16 --delay 1.6", "raven", "--delay: must be a number >= 0 and at most 1.5 s"},
       {"run " + w + " --set duration=", "--set duration: error:", "no value after '='"},
@@ -345,7 +364,8 @@ TEST(Cli, CommandLineMistakesAreOneLineUsageErrors) {
       {"plot " + Dir() + "/no_such_run", "raven: error:", "no timeseries.csv"},
       // Output folders that cannot be written (a file stands where the folder should be).
       {"run " + w + " -q --out " + blocker + "/sub", "raven: error: --out:", "cannot create folder"},
-      {"compare " + w + " -q --inner baseline --out " + blocker + "/sub", "raven: error: --out:", "cannot create folder"},
+      {"compare " + w + " -q --inner baseline --out " + blocker + "/sub",
+       "raven: error: --out:", "cannot create folder"},
       {"render " + w + " --out " + blocker + "/m.mp4", "raven: error: --out", "cannot create folder"},
       {"plot " + run_dir + " --out " + blocker + "/sub", "raven: error: --out", "cannot create folder"},
       {"f16 --delay 0.08 --out " + blocker + "/sub", "raven f16: error: --out:", "cannot create folder"},
@@ -449,9 +469,11 @@ TEST(Cli, OutputsAdaptiveLogsTheLawsEstimates) {
   const std::string schema = Slurp(Dir() + "/adaptive1/timeseries.schema.json");
   EXPECT_NE(schema.find("\"q1.theta_hat_0_0\""), std::string::npos);
   EXPECT_NE(schema.find("\"q1.Lambda_hat_3\""), std::string::npos);
-  EXPECT_EQ(split(Slurp(Dir() + "/adaptive0/timeseries.csv").substr(0, Slurp(Dir() + "/adaptive0/timeseries.csv").find('\n'))).size() +
-                static_cast<size_t>(theta + lambda),
-            names.size());
+  EXPECT_EQ(
+      split(Slurp(Dir() + "/adaptive0/timeseries.csv").substr(0, Slurp(Dir() + "/adaptive0/timeseries.csv").find('\n')))
+              .size() +
+          static_cast<size_t>(theta + lambda),
+      names.size());
 }
 
 // `raven run` of a formation world prints the swarm's figures, those of
@@ -499,8 +521,9 @@ TEST(Cli, RunSaysWhatItWroteAndWritesOnlyWhatWasAsked) {
 // A fault at the first step leaves figures never
 // measured; they print as "-", never as the 1e300 that stands for them.
 TEST(Cli, AFaultAtTheFirstStepPrintsNoMeaninglessFigure) {
-  const std::string p = Write("fault1.yaml", "duration: 1\nvehicles:\n  - position: [0, 0, 1]\ninject:\n"
-                                             "  - {vehicle: 0, time: 0, into: force}\n");
+  const std::string p = Write("fault1.yaml",
+                              "duration: 1\nvehicles:\n  - position: [0, 0, 1]\ninject:\n"
+                              "  - {vehicle: 0, time: 0, into: force}\n");
   const Result r = RunRaven("run " + p + " -q --out " + Dir() + "/fault1");
   EXPECT_EQ(r.code, 3) << r.err;
   std::istringstream lines(r.out);
@@ -525,8 +548,12 @@ TEST(Cli, AFaultAtTheFirstStepPrintsNoMeaninglessFigure) {
 TEST(Cli, ASweepPointIntoAnUnwritableOrTheSweepsFolderIsRefusedBeforeFlying) {
   const std::string s = Dir() + "/sweep";
   const std::string world = std::string(RAVEN_SOURCE_ROOT) + "/worlds/circle_pillar.yaml";
-  ASSERT_EQ(RunRaven("sweep " + world + " --theta-fail 0 --severity 0.5 --combos bi-bo --after-failure 0.5 "
-                     "--set formation.omega=0.8 -q --no-plot --out " + s).code, 0);
+  ASSERT_EQ(RunRaven("sweep " + world +
+                     " --theta-fail 0 --severity 0.5 --combos bi-bo --after-failure 0.5 "
+                     "--set formation.omega=0.8 -q --no-plot --out " +
+                     s)
+                .code,
+            0);
   const std::string sweep_summary = Slurp(s + "/summary.json");
   ASSERT_FALSE(sweep_summary.empty());
   const std::string blocker = Write("sweep_blocker", "a file where a folder should be");
@@ -554,7 +581,8 @@ std::string Pid() { return std::to_string(::getpid()); }
 bool CanMountTmpfs(const std::string& dir) {
   const std::string probe = dir + "/mnt_probe";
   std::filesystem::create_directories(probe);
-  return std::system(("unshare -rm sh -c 'mount -t tmpfs -o size=64k none \"" + probe + "\"' >/dev/null 2>&1").c_str()) == 0;
+  return std::system(
+             ("unshare -rm sh -c 'mount -t tmpfs -o size=64k none \"" + probe + "\"' >/dev/null 2>&1").c_str()) == 0;
 }
 
 // Runs `args` in a private mount namespace with a tmpfs at `mnt` filled to the last byte first.
@@ -663,7 +691,9 @@ std::string StateHash(const std::string& summary) {
 // the flight); RAVEN_CACHE_DIR=off computes and stores nothing.
 TEST(HoverCache, ARunFromTheCacheIsTheRunThatComputedIt) {
   const std::string dir = TestDir("raven_hovercache"), cache = dir + "/cache";
-  const std::string args = "run '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac --set duration=8 -q --out '" + dir;
+  const std::string args =
+      "run '" + Src() +
+      "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac --set duration=8 -q --out '" + dir;
   const std::string env = "RAVEN_CACHE_DIR='" + cache + "'";
   ASSERT_EQ(RunIn(args + "/cold'", dir, env).code, 0) << Slurp(dir + "/err.txt");
   std::vector<std::filesystem::path> entries;  // the hovers (the gain rule's results sit beside them)
@@ -678,7 +708,8 @@ TEST(HoverCache, ARunFromTheCacheIsTheRunThatComputedIt) {
   EXPECT_EQ(StateHash(dir + "/warm/summary.json"), cold);
   EXPECT_EQ(StateHash(dir + "/off/summary.json"), cold);
   // validate reads it too, and says the same.
-  const Result v = RunIn("validate '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac", dir, env);
+  const Result v =
+      RunIn("validate '" + Src() + "/worlds/ch3_hover_failure.yaml' --set vehicles.0.controller.type=mrac", dir, env);
   EXPECT_EQ(v.code, 0) << v.err;
 
   // An edited value is used as it is: proof that the warm run read the file.

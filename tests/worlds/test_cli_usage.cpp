@@ -213,7 +213,8 @@ TEST(CliUsage, TheCommandTablesMatchTheHelp) {
       known.insert(g.begin(), g.end());
       groups.push_back(g);
     }
-    for (const std::string& o : opts) EXPECT_TRUE(known.count(o)) << "the README names " << o << ", which raven " << cmd << " does not take";
+    for (const std::string& o : opts)
+      EXPECT_TRUE(known.count(o)) << "the README names " << o << ", which raven " << cmd << " does not take";
     if (!mission.count(cmd)) continue;
     for (const auto& g : groups) {
       bool named = false;

@@ -138,8 +138,8 @@ TEST(DelayDesign, TheGainRulesFractionFliesItsTestsAndTheNextLargerDoesNot) {
     if (chosen.gain_test_lambda < 1) cases.push_back(vehicles::Vec4(chosen.gain_test_lambda, 1, 1, 1));
     if (chosen.gain_test_collective < 1) cases.push_back(vehicles::Vec4::Constant(chosen.gain_test_collective));
     auto fly = [&](double fraction) {
-      const vehicles::InnerLoopModel m =
-          Compiled({type, "vehicles.0.controller.gain_rule=false", "vehicles.0.controller.gain_scale=" + std::to_string(fraction)});
+      const vehicles::InnerLoopModel m = Compiled({type, "vehicles.0.controller.gain_rule=false",
+                                                   "vehicles.0.controller.gain_scale=" + std::to_string(fraction)});
       std::string why;
       for (const auto& l : cases)
         if (why.empty()) why = vehicles::FlyDesignPlant(m, nl, chosen.gain_test_delay_s, l, 16.0);

@@ -56,10 +56,10 @@ TEST(DynamicsSim, SmallStepsAboutHoverAgreeUnderEveryDynamics) {
 // its rotors falls, hits the floor, and is down.
 TEST(DynamicsSim, AVehicleThatFallsToTheFloorIsDownUnderEveryDynamics) {
   for (const char* d : {"bullet", "nonlinear", "linear"}) {
-    Simulation sim(ParseScenario(
-        "duration: 4\nvehicles:\n  - {position: [0, 0, 1.5], controller: {type: baseline}}\n"
-        "failures: [{vehicle: 0, rotor: all, lambda: 0.1, time: 0.5}]\n",
-        "fall.yaml", {std::string("dynamics=") + d}));
+    Simulation sim(
+        ParseScenario("duration: 4\nvehicles:\n  - {position: [0, 0, 1.5], controller: {type: baseline}}\n"
+                      "failures: [{vehicle: 0, rotor: all, lambda: 0.1, time: 0.5}]\n",
+                      "fall.yaml", {std::string("dynamics=") + d}));
     const RunSummary s = sim.run();
     EXPECT_TRUE(s.vehicles[0].down) << d;
     EXPECT_TRUE(s.vehicles[0].crashed) << d;
@@ -75,10 +75,10 @@ TEST(DynamicsSim, AVehicleThatFallsToTheFloorIsDownUnderEveryDynamics) {
 // once. With actuators.saturation the limit is back.
 TEST(DynamicsSim, LinearHasNoSaturationOrMotorLagUnlessAsked) {
   auto peak = [](const std::vector<std::string>& sets) {
-    Simulation sim(ParseScenario(
-        "duration: 1\nvehicles:\n  - {position: [0, 0, 1], thrust_to_weight: 1.05,\n"
-        "     controller: {type: baseline, commands: [{time: 0.1, position: [0, 0, 3]}]}}\n",
-        "climb.yaml", sets));
+    Simulation sim(
+        ParseScenario("duration: 1\nvehicles:\n  - {position: [0, 0, 1], thrust_to_weight: 1.05,\n"
+                      "     controller: {type: baseline, commands: [{time: 0.1, position: [0, 0, 3]}]}}\n",
+                      "climb.yaml", sets));
     double peak_N = 0.0;
     for (int k = 0; k < 1000; ++k) {
       sim.step();
@@ -100,7 +100,8 @@ TEST(DynamicsSim, LinearHasNoSaturationOrMotorLagUnlessAsked) {
 TEST(DynamicsSim, BadDynamicsIsAOneLineErrorNamingTheFileLineAndField) {
   const auto dir = TestDir("raven_dynamics");
   const std::string w = WriteIn(dir, "w.yaml", "duration: 1\ndynamics: rk4\n");
-  ExpectOneLineError(RunIn("validate '" + w + "'", dir), w + ":2:", "dynamics: unknown dynamics 'rk4' (bullet, nonlinear, linear)");
+  ExpectOneLineError(RunIn("validate '" + w + "'", dir),
+                     w + ":2:", "dynamics: unknown dynamics 'rk4' (bullet, nonlinear, linear)");
   const std::string a = WriteIn(dir, "a.yaml", "duration: 1\nactuators: {saturation: maybe}\n");
   ExpectOneLineError(RunIn("validate '" + a + "'", dir), a + ":2:", "actuators.saturation");
   const std::string b = WriteIn(dir, "b.yaml", "duration: 1\nactuators: {lag: false}\n");

@@ -86,7 +86,8 @@ TEST(Env, FailWhileFlyingIsTheScenarioFailure) {
   EnvOptions o;
   o.level = ActionLevel::kBuiltin;
   Env env(without, o);
-  Fly(env, [](const std::vector<double>&, std::vector<double>&) {}, 400);  // to t = 4 s
+  Fly(
+      env, [](const std::vector<double>&, std::vector<double>&) {}, 400);  // to t = 4 s
   ASSERT_NEAR(env.sim().time_s(), 4.0, 1e-12);
   env.fail(0, 0, 0.55);
   Fly(env, [](const std::vector<double>&, std::vector<double>&) {});
@@ -106,9 +107,11 @@ TEST(Env, ARampedFailureWhileFlyingIsTheScenariosRamp) {
   EnvOptions o;
   o.level = ActionLevel::kBuiltin;
   Env env(without, o);
-  Fly(env, [](const std::vector<double>&, std::vector<double>&) {}, 400);
+  Fly(
+      env, [](const std::vector<double>&, std::vector<double>&) {}, 400);
   env.fail(0, 0, 0.55, 2.0);
-  Fly(env, [](const std::vector<double>&, std::vector<double>&) {}, 100);  // to t = 5 s, half the ramp
+  Fly(
+      env, [](const std::vector<double>&, std::vector<double>&) {}, 100);  // to t = 5 s, half the ramp
   EXPECT_NEAR(env.sim().rotor_state(0).lambda[0], 1.0 - 0.45 * 0.5, 0.45 * 0.01 + 1e-12);
   Fly(env, [](const std::vector<double>&, std::vector<double>&) {});
   EXPECT_EQ(env.sim().rotor_state(0).lambda[0], 0.55);
@@ -121,8 +124,8 @@ TEST(Env, ARampedFailureWhileFlyingIsTheScenariosRamp) {
 }
 
 TEST(Env, AnIntermittentFailureActsForItsOnPartOfEveryPeriod) {
-  Simulation sim(LoadScenario(World("ch3_hover_failure.yaml"),
-                              {"duration=6", "failures.0.intermittent={period: 0.5, on: 0.2}"}));
+  Simulation sim(
+      LoadScenario(World("ch3_hover_failure.yaml"), {"duration=6", "failures.0.intermittent={period: 0.5, on: 0.2}"}));
   int on = 0, off = 0;
   for (int k = 0; k < 6000; ++k) {
     sim.step();

@@ -49,7 +49,8 @@ TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   bool failure = false, floor_contact = false;
   for (const Event& e : sim.events()) {
     failure = failure || (e.kind == "failure" && e.vehicle == "q1");
-    floor_contact = floor_contact || (e.kind == "crash" && e.vehicle == "q1" && e.detail.find("floor") != std::string::npos);
+    floor_contact =
+        floor_contact || (e.kind == "crash" && e.vehicle == "q1" && e.detail.find("floor") != std::string::npos);
   }
   EXPECT_TRUE(failure);
   EXPECT_TRUE(floor_contact);
@@ -61,9 +62,9 @@ TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
 // start as a step, is the loop as it was before either existed: the scene
 // flown so still ends in the hash recorded then.
 TEST(Golden, WithoutThePredictorTheGainRuleAndTheRampTheSceneIsAsBefore) {
-  const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml",
-                                       {"vehicles.0.controller.predictor=false", "vehicles.0.controller.gain_rule=false",
-                                        "formation.ramp=0"});
+  const WorldSpec spec = ParseScenario(
+      kCanonical, "canonical.yaml",
+      {"vehicles.0.controller.predictor=false", "vehicles.0.controller.gain_rule=false", "formation.ramp=0"});
   Simulation sim(spec);
   for (int k = 0; k < kSteps; ++k) sim.step();
   EXPECT_EQ(sim.state_hash(), "f040f2961aea36db");

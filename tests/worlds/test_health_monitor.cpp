@@ -27,7 +27,8 @@ std::vector<Event> Fly(const WorldSpec& w) {
 std::vector<std::string> Overrides(const std::string& file, const std::string& law) {
   const WorldSpec plain = LoadScenario(World(file));
   std::vector<std::string> o{"health={}"};
-  for (int i = 0; i < plain.listed_vehicles; ++i) o.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
+  for (int i = 0; i < plain.listed_vehicles; ++i)
+    o.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
   return o;
 }
 
@@ -83,13 +84,25 @@ void NeverInNoFailureMissions(const std::string& file) {
     }
 }
 
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_climb_failure) { NeverInNoFailureMissions("ch3_climb_failure.yaml"); }
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_hover_failure) { NeverInNoFailureMissions("ch3_hover_failure.yaml"); }
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_hover_failure_50) { NeverInNoFailureMissions("ch3_hover_failure_50.yaml"); }
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch5_altitude_regulation) { NeverInNoFailureMissions("ch5_altitude_regulation.yaml"); }
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch5_altitude_steps) { NeverInNoFailureMissions("ch5_altitude_steps.yaml"); }
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_climb_failure) {
+  NeverInNoFailureMissions("ch3_climb_failure.yaml");
+}
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_hover_failure) {
+  NeverInNoFailureMissions("ch3_hover_failure.yaml");
+}
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch3_hover_failure_50) {
+  NeverInNoFailureMissions("ch3_hover_failure_50.yaml");
+}
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch5_altitude_regulation) {
+  NeverInNoFailureMissions("ch5_altitude_regulation.yaml");
+}
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_ch5_altitude_steps) {
+  NeverInNoFailureMissions("ch5_altitude_steps.yaml");
+}
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_circle_pillar) { NeverInNoFailureMissions("circle_pillar.yaml"); }
-TEST(HealthMonitor, NeverDecidesWithoutAFailure_circle_pillar_flight) { NeverInNoFailureMissions("circle_pillar_flight.yaml"); }
+TEST(HealthMonitor, NeverDecidesWithoutAFailure_circle_pillar_flight) {
+  NeverInNoFailureMissions("circle_pillar_flight.yaml");
+}
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_default) { NeverInNoFailureMissions("default.yaml"); }
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_hover) { NeverInNoFailureMissions("hover.yaml"); }
 TEST(HealthMonitor, NeverDecidesWithoutAFailure_margin_hover) { NeverInNoFailureMissions("margin_hover.yaml"); }

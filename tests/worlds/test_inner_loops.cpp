@@ -12,8 +12,9 @@ namespace {
 WorldSpec Hover(const std::string& law, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> sets = {"vehicles.0.controller.type=" + law};
   sets.insert(sets.end(), extra.begin(), extra.end());
-  return ParseScenario("duration: 10\nvehicles:\n  - position: [0, 0, 1]\n    controller: {gain_scale: 0.01, gamma_Lambda: 0.01}\n",
-                       "hover.yaml", sets);
+  return ParseScenario(
+      "duration: 10\nvehicles:\n  - position: [0, 0, 1]\n    controller: {gain_scale: 0.01, gamma_Lambda: 0.01}\n",
+      "hover.yaml", sets);
 }
 
 double ThetaNorm(const Simulation& sim) { return sim.inner_state(0)->law.theta_hat.norm(); }
@@ -41,8 +42,8 @@ TEST(InnerLoops, EveryTable41LawCompilesAndHovers) {
 }
 
 TEST(InnerLoops, StepsInEveryOutputConvergeWithoutSteadyStateError) {
-  Simulation sim(Hover("baseline", {"duration=25",
-                                    "vehicles.0.controller.commands=[{time: 1, position: [0.5, -0.4, 1.6], yaw: 0.3}]"}));
+  Simulation sim(Hover(
+      "baseline", {"duration=25", "vehicles.0.controller.commands=[{time: 1, position: [0.5, -0.4, 1.6], yaw: 0.3}]"}));
   sim.run();
   const engine::BodyState s = sim.vehicle_state(0);
   EXPECT_LT((s.p_WB - Eigen::Vector3d(0.5, -0.4, 1.6)).norm(), 0.01);
@@ -59,7 +60,8 @@ TEST(InnerLoops, WithoutFailureAdaptiveLoopsHoverLikeTheBaseline) {
     Simulation ad(Hover(law, noisy));
     ad.run();
     double max_gap = 0.0;
-    for (size_t k = 0; k < ad.trace(0).size(); ++k) max_gap = std::max(max_gap, (ad.trace(0)[k].p - base.trace(0)[k].p).norm());
+    for (size_t k = 0; k < ad.trace(0).size(); ++k)
+      max_gap = std::max(max_gap, (ad.trace(0)[k].p - base.trace(0)[k].p).norm());
     EXPECT_LT(max_gap, 0.005) << law;
     EXPECT_LT(ThetaNorm(ad), 0.01 * ad.inner_model(0)->model.K_x.norm()) << law;
   }
@@ -96,9 +98,9 @@ TEST(InnerLoops, WithNoFailureAdaptiveLoopsTrackTheClimbLikeTheBaseline) {
 // failures and without them.
 TEST(InnerLoops, EveryLawFliesEveryBuiltInWorld) {
   const std::string dir = std::string(RAVEN_SOURCE_ROOT) + "/worlds/";
-  for (const char* world : {"ch3_climb_failure", "ch3_hover_failure", "ch3_hover_failure_50",
-                            "ch5_altitude_regulation", "ch5_altitude_steps", "circle_pillar",
-                            "circle_pillar_flight", "default", "health_aware", "hover", "margin_hover"}) {
+  for (const char* world : {"ch3_climb_failure", "ch3_hover_failure", "ch3_hover_failure_50", "ch5_altitude_regulation",
+                            "ch5_altitude_steps", "circle_pillar", "circle_pillar_flight", "default", "health_aware",
+                            "hover", "margin_hover"}) {
     const WorldSpec probe = LoadScenario(dir + world + ".yaml");
     const std::vector<std::string> outers =
         probe.formation.enabled ? std::vector<std::string>{"false", "true"} : std::vector<std::string>{""};
@@ -124,7 +126,8 @@ TEST(InnerLoops, EveryLawFliesEveryBuiltInWorld) {
 // and once the ramp has arrived.
 TEST(InnerLoops, CommandVelocityIsTheRampsRate) {
   const WorldSpec spec = ParseScenario(
-      "vehicles:\n  - position: [0, 0, 1]\n    controller: {type: baseline, commands: [{time: 1, position: [3, -1.5, 1], "
+      "vehicles:\n  - position: [0, 0, 1]\n    controller: {type: baseline, commands: [{time: 1, position: [3, -1.5, "
+      "1], "
       "ramp: 5}, {time: 8, position: [0, 0, 1]}]}\n",
       "ramp.yaml");
   Eigen::Vector2d v;
@@ -228,7 +231,8 @@ TEST(InnerLoops, AdaptiveLoopRecoversAltitudeAfterCollectiveLossWithinProjection
     sim.run();
     EXPECT_NEAR(sim.vehicle_state(0).p_WB.z(), 1.0, 0.02) << law;
     const auto& th = sim.inner_state(0)->law.theta_hat;
-    const double bound = sim.inner_model(0)->law.theta_max * std::sqrt(1.0 + sim.inner_model(0)->law.projection_epsilon);
+    const double bound =
+        sim.inner_model(0)->law.theta_max * std::sqrt(1.0 + sim.inner_model(0)->law.projection_epsilon);
     for (int j = 0; j < th.cols(); ++j) EXPECT_LE(th.col(j).norm(), bound) << law << " column " << j;
     EXPECT_FALSE(sim.crashed(0));
   }
@@ -292,10 +296,10 @@ TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
       "    controller: {type: baseline, calibration: 2.0}\n",
       "hover_noise.yaml", {"seed=7"});
   // The dead-zones an adaptive loop of this vehicle gets (from the simulator's own hover).
-  const Eigen::VectorXd dz = Simulation(ParseScenario(spec.text, "hover_noise.yaml",
-                                                      {"vehicles.0.controller.type=mrac"}))
-                                 .inner_model(0)
-                                 ->law.dead_zones;
+  const Eigen::VectorXd dz =
+      Simulation(ParseScenario(spec.text, "hover_noise.yaml", {"vehicles.0.controller.type=mrac"}))
+          .inner_model(0)
+          ->law.dead_zones;
   // An independent flight (another seed) of the baseline, as long as the one that sized them.
   Simulation sim(spec);
   // With the predictor the motors' four modelled states follow x_t; the law
@@ -314,8 +318,8 @@ TEST(InnerLoops, EachDeadZoneIsAboveItsChannelsHoverNoiseAndBelowTwiceIt) {
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(16), peak = Eigen::VectorXd::Zero(16);
   for (const auto& e : rec) mean += e.head(16) / static_cast<double>(rec.size());
   for (const auto& e : rec) peak = peak.cwiseMax((e.head(16) - mean).cwiseAbs());
-  const char* names[16] = {"x", "vx", "y", "vy", "z", "vz", "phi", "p", "theta", "q", "psi", "r",
-                           "int e_x", "int e_y", "int e_z", "int e_psi"};
+  const char* names[16] = {"x",     "vx", "y",   "vy", "z",       "vz",      "phi",     "p",
+                           "theta", "q",  "psi", "r",  "int e_x", "int e_y", "int e_z", "int e_psi"};
   for (int j = 0; j < 12; ++j) {
     EXPECT_GT(peak(j), 0.0) << names[j];
     EXPECT_GT(dz(j), peak(j)) << names[j];
@@ -355,8 +359,7 @@ TEST(InnerLoops, Ch5CmracPredictorIsTheBilinear52OnARecordedStep) {
   const Eigen::VectorXd u = control::Update(m.law, m.model, s, x, r, m.dT);
   const Eigen::VectorXd u_expect = m.model.K_x * x + before.theta_hat.transpose() * phi;
   EXPECT_LT((u - u_expect).norm(), 1e-9 * (1 + u_expect.norm()));
-  const Eigen::VectorXd v =
-      s.u_f - m.model.K_x * s.phi_f.head(m.model.n) - before.theta_hat.transpose() * s.phi_f;
+  const Eigen::VectorXd v = s.u_f - m.model.K_x * s.phi_f.head(m.model.n) - before.theta_hat.transpose() * s.phi_f;
   const Eigen::VectorXd yhat = before.Lambda_hat.cwiseProduct(v);
   EXPECT_LT((s.e_Y + s.Y - yhat).norm(), 1e-9 * (1 + yhat.norm()));
 }
@@ -370,7 +373,8 @@ TEST(InnerLoops, UnknownReadingIsAOneLineError) {
     } catch (const ScenarioError& e) {
       const std::string msg = e.what();
       EXPECT_NE(msg.find(std::string("vehicles.0.controller.") + key + ": unknown value 'ch6' (known: "),
-                std::string::npos) << msg;
+                std::string::npos)
+          << msg;
       EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
     }
   }

@@ -30,9 +30,7 @@ Result Raven(const std::string& args) { return raven::testing_cli::RunIn(args, D
 
 namespace fs = std::filesystem;
 
-std::string CorpusDir() {
-  return Src() + "/tests/worlds/invalid";
-}
+std::string CorpusDir() { return Src() + "/tests/worlds/invalid"; }
 
 std::string RegexEscape(const std::string& s) {
   static const std::regex special(R"([.^$|()\[\]{}*+?\\])");
@@ -76,8 +74,8 @@ std::string Category(const std::string& path) {
   return name.substr(0, name.find('_'));
 }
 
-const std::vector<std::string> kCategories = {"syntax", "top",       "comment",   "type",          "unknown",
-                                              "range",  "nonfinite", "dangling",  "duplicate",     "missing",
+const std::vector<std::string> kCategories = {"syntax", "top",           "comment",  "type",      "unknown",
+                                              "range",  "nonfinite",     "dangling", "duplicate", "missing",
                                               "null",   "contradictory", "fuzz"};
 
 TEST(InvalidCorpus, HasAtLeastAHundredFilesAllInAKnownCategory) {

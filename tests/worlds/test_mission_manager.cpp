@@ -69,7 +69,8 @@ TEST(MissionManager, RetireLandsTheDegradedVehicleOutsideTheCircleAndReSpacesThe
   // it stopped), landed (not down: it was commanded there), and no vehicle
   // crashed or down.
   double lx = NAN, ly = NAN;
-  ASSERT_EQ(std::sscanf(mission[1]["detail"].get<std::string>().c_str(), "land: going down at (%lf, %lf)", &lx, &ly), 2);
+  ASSERT_EQ(std::sscanf(mission[1]["detail"].get<std::string>().c_str(), "land: going down at (%lf, %lf)", &lx, &ly),
+            2);
   EXPECT_GE(std::hypot(lx, ly), 3.0 - 1e-2);
   const nlohmann::json& q1 = j["vehicles"][0];
   EXPECT_NEAR(q1["final_position_m"][0].get<double>(), lx, 0.1);
@@ -144,9 +145,9 @@ TEST(Communication, AllToAllLinksFlyTodaysMissionBitForBit) {
 
 TEST(Communication, TheBaselineOuterLoopNeedsNobodysMessages) {
   const std::string plain = Fly({}, false)["state_hash"];
-  const nlohmann::json j =
-      Fly({"formation.communication.graph=ring", "formation.communication.delay=0.1", "formation.communication.drop=0.5"},
-          false);
+  const nlohmann::json j = Fly(
+      {"formation.communication.graph=ring", "formation.communication.delay=0.1", "formation.communication.drop=0.5"},
+      false);
   EXPECT_EQ(j["state_hash"], plain);
   EXPECT_GT(j["communication"]["messages_dropped"].get<double>(), 0.0);
 }

@@ -24,8 +24,9 @@ using namespace raven::testing_cli;
 std::string Dir() { return raven::testing_cli::TestDir("raven_repro"); }
 Result Raven(const std::string& args, const std::string& dir) { return raven::testing_cli::RunIn(args, dir); }
 
-const char* kWorld = "duration: 1\nnoise: {position: 0.002}\nvehicles:\n  - {position: [0, 0, 1], controller: {type: cmrac}}\n"
-                     "failures:\n  - {rotor: 2, lambda: 0.6, time: 0.2}\n";
+const char* kWorld =
+    "duration: 1\nnoise: {position: 0.002}\nvehicles:\n  - {position: [0, 0, 1], controller: {type: cmrac}}\n"
+    "failures:\n  - {rotor: 2, lambda: 0.6, time: 0.2}\n";
 
 TEST(Reproduce, SummaryRecordsWhatMadeTheRun) {
   const std::string d = Dir();
@@ -89,8 +90,9 @@ TEST(Reproduce, AReproductionIntoTheSummarysOwnFolderIsRefusedAndTheSummaryKept)
   const std::string summary = Slurp(d + "/a/summary.json"), series = Slurp(d + "/a/timeseries.csv");
   ASSERT_FALSE(summary.empty());
   // The same folder however it is spelled: as given, relative, with a trailing slash.
-  for (const std::string& cmd : std::vector<std::string>{"run " + d + "/a/summary.json -q --out " + d + "/a",
-                                                         "run a/summary.json -q --out ./a/", "run summary.json -q --out ."}) {
+  for (const std::string& cmd :
+       std::vector<std::string>{"run " + d + "/a/summary.json -q --out " + d + "/a", "run a/summary.json -q --out ./a/",
+                                "run summary.json -q --out ."}) {
     SCOPED_TRACE(cmd);
     const std::string in = cmd.find("run summary.json") == 0 ? d + "/a" : d;  // where the command runs
     const Result r = Sh("cd '" + in + "' && '" + Bin() + "' " + cmd, d);
@@ -116,15 +118,15 @@ TEST(Reproduce, AnEditedScenarioTextIsRefusedAgainstItsRecordedHash) {
   j["scenario_text"] = "# only a comment\n" + j["scenario_text"].get<std::string>();
   std::ofstream(d + "/edited.json") << j.dump(2);
   const Result r = Raven("run " + d + "/edited.json -q --out " + d + "/b", d);
-  ExpectOneLineError(r, d + "/edited.json:", "error: scenario_text: its content hash is " +
-                                                 ContentHash(j["scenario_text"].get<std::string>()));
+  ExpectOneLineError(r, d + "/edited.json:",
+                     "error: scenario_text: its content hash is " + ContentHash(j["scenario_text"].get<std::string>()));
   EXPECT_NE(r.err.find("scenario_hash '" + recorded_hash + "'"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(d + "/b"));
   // A summary without the hash cannot be checked: it is not one raven run wrote.
   j.erase("scenario_hash");
   std::ofstream(d + "/nohash.json") << j.dump(2);
-  ExpectOneLineError(Raven("run " + d + "/nohash.json -q --out " + d + "/b", d), d + "/nohash.json:1:1: error: scenario_hash:",
-                     "missing");
+  ExpectOneLineError(Raven("run " + d + "/nohash.json -q --out " + d + "/b", d),
+                     d + "/nohash.json:1:1: error: scenario_hash:", "missing");
   EXPECT_FALSE(std::filesystem::exists(d + "/b"));
 }
 

@@ -38,8 +38,9 @@ TEST(Scenario, DefaultsForEverythingNotSet) {
 }
 
 TEST(Scenario, OverridesReplaceAndAddKeys) {
-  const WorldSpec w = ParseScenario(kMinimal, "w.yaml", {"duration=2", "vehicles.0.mass=0.6", "delay=0.04",
-                                                         "failures=[{rotor: 1, lambda: 0.2, time: 1}]"});
+  const WorldSpec w =
+      ParseScenario(kMinimal, "w.yaml",
+                    {"duration=2", "vehicles.0.mass=0.6", "delay=0.04", "failures=[{rotor: 1, lambda: 0.2, time: 1}]"});
   EXPECT_DOUBLE_EQ(w.duration_s, 2.0);
   EXPECT_DOUBLE_EQ(w.vehicles[0].params.mass_kg, 0.6);
   EXPECT_DOUBLE_EQ(w.delay_s, 0.04);
@@ -65,10 +66,14 @@ TEST(Scenario, WrongTypeNamesTheField) {
 // letter then letters, digits, '_' or '-'; anything else is one located line.
 TEST(Scenario, VehicleAndObstacleNamesAreWhatACsvHeaderAndAFileNameCarry) {
   EXPECT_EQ(ErrorOf("vehicles:\n  - {name: q1}\n  - {name: lead-2_b, position: [2, 0, 1]}\n"), "");
-  const std::vector<std::pair<std::string, std::string>> bad = {
-      {"'a,b'", "may hold only letters"},   {"a b", "may hold only letters"}, {"\"x\\ny\"", "'x\\x0ay' may hold only"},
-      {"a/b", "may hold only letters"},   {"1q", "must start with a letter"}, {"\"\"", "'' is empty"},
-      {"formation", "taken by the formation's columns"}, {std::string(33, 'q'), "longer than 32"}};
+  const std::vector<std::pair<std::string, std::string>> bad = {{"'a,b'", "may hold only letters"},
+                                                                {"a b", "may hold only letters"},
+                                                                {"\"x\\ny\"", "'x\\x0ay' may hold only"},
+                                                                {"a/b", "may hold only letters"},
+                                                                {"1q", "must start with a letter"},
+                                                                {"\"\"", "'' is empty"},
+                                                                {"formation", "taken by the formation's columns"},
+                                                                {std::string(33, 'q'), "longer than 32"}};
   for (const auto& [name, why] : bad) {
     const std::string e = ErrorOf("vehicles:\n  - {name: " + name + "}\n");
     EXPECT_EQ(e.rfind("w.yaml:2:12: error: vehicles.0.name: vehicle name ", 0), 0u) << name << ": " << e;
@@ -120,8 +125,9 @@ TEST(Scenario, OutOfRangeValuesAreRejected) {
   EXPECT_NE(ErrorOf("vehicles:\n  - mass: -0.5\n").find("w.yaml:2:11: error: vehicles.0.mass: must be > 0 kg"),
             std::string::npos)
       << ErrorOf("vehicles:\n  - mass: -0.5\n");
-  EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {lambda: 1.5}\n").find("failures.0.lambda: lambda must be in (0, 1]"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf("vehicles:\n  - {}\nfailures:\n  - {lambda: 1.5}\n").find("failures.0.lambda: lambda must be in (0, 1]"),
+      std::string::npos);
   EXPECT_NE(ErrorOf("vehicles:\n  - {}\nfailures:\n  - {lambda: 0}\n").find("(0, 1]"), std::string::npos);
   EXPECT_NE(ErrorOf("vehicles:\n  - {}\nrates:\n  sensor: 300\n").find("rates.sensor: rate 300"), std::string::npos);
   EXPECT_NE(ErrorOf("vehicles:\n  - {}\ndelay: 0.0405\n").find("delay: delay 0.0405"), std::string::npos);
@@ -139,9 +145,12 @@ TEST(Scenario, BrokenYamlGivesItsPosition) {
 }
 
 TEST(Scenario, OverrideErrorsNameTheSet) {
-  EXPECT_EQ(ErrorOf(kMinimal, {"vehicles.0.mass=-1"}).rfind("--set vehicles.0.mass: error: vehicles.0.mass: must be > 0", 0), 0u)
+  EXPECT_EQ(
+      ErrorOf(kMinimal, {"vehicles.0.mass=-1"}).rfind("--set vehicles.0.mass: error: vehicles.0.mass: must be > 0", 0),
+      0u)
       << ErrorOf(kMinimal, {"vehicles.0.mass=-1"});
-  EXPECT_NE(ErrorOf(kMinimal, {"durationn=3"}).find("--set durationn: error: durationn: unknown key"), std::string::npos)
+  EXPECT_NE(ErrorOf(kMinimal, {"durationn=3"}).find("--set durationn: error: durationn: unknown key"),
+            std::string::npos)
       << ErrorOf(kMinimal, {"durationn=3"});
   EXPECT_NE(ErrorOf(kMinimal, {"vehicles.3.mass=1"}).find("not an index"), std::string::npos);
   EXPECT_NE(ErrorOf(kMinimal, {"nonsense"}).find("expected key=value"), std::string::npos);
@@ -159,7 +168,8 @@ TEST(Scenario, AnOverrideWithoutAValueIsAnErrorNotTheDefault) {
   }
   // A value is still a value: an empty list, false, 0, a quoted empty string reach their keys' checks.
   EXPECT_EQ(ErrorOf(file, {"failures=[]", "outputs.timeseries=false"}), "");
-  EXPECT_NE(ErrorOf(file, {"duration=abc"}).find("--set duration: error: duration: expected a number"), std::string::npos);
+  EXPECT_NE(ErrorOf(file, {"duration=abc"}).find("--set duration: error: duration: expected a number"),
+            std::string::npos);
 }
 
 // An error in a mapping a --set made on its way to its
@@ -167,13 +177,18 @@ TEST(Scenario, AnOverrideWithoutAValueIsAnErrorNotTheDefault) {
 TEST(Scenario, AnErrorInWhatAnOverrideMadeNamesTheOverride) {
   EXPECT_EQ(ErrorOf(kMinimal, {"newkey.sub=1"}).rfind("--set newkey.sub: error: newkey: unknown key 'newkey'", 0), 0u)
       << ErrorOf(kMinimal, {"newkey.sub=1"});
-  EXPECT_EQ(ErrorOf(kMinimal, {"vehicles.0.foo.bar=1"}).rfind("--set vehicles.0.foo.bar: error: vehicles.0.foo: unknown key", 0), 0u)
+  EXPECT_EQ(ErrorOf(kMinimal, {"vehicles.0.foo.bar=1"})
+                .rfind("--set vehicles.0.foo.bar: error: vehicles.0.foo: unknown key", 0),
+            0u)
       << ErrorOf(kMinimal, {"vehicles.0.foo.bar=1"});
   // failures.0.time on a file without failures makes a mapping where a list belongs.
-  EXPECT_EQ(ErrorOf(kMinimal, {"failures.0.time=1"}).rfind("--set failures.0.time: error: failures: expected a list", 0), 0u)
+  EXPECT_EQ(
+      ErrorOf(kMinimal, {"failures.0.time=1"}).rfind("--set failures.0.time: error: failures: expected a list", 0), 0u)
       << ErrorOf(kMinimal, {"failures.0.time=1"});
   // What the file itself says is still located in the file.
-  EXPECT_EQ(ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"}).rfind("w.yaml:1:8: error: room.sise:", 0), 0u)
+  EXPECT_EQ(ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"})
+                .rfind("w.yaml:1:8: error: room.sise:", 0),
+            0u)
       << ErrorOf("room: {sise: 1}\n" + std::string(kMinimal), {"room.walls=false"});
 }
 
@@ -183,13 +198,16 @@ TEST(Scenario, AnErrorInWhatAnOverrideMadeNamesTheOverride) {
 TEST(Scenario, AVehicleNumberIsAnIndexBecauseNoNameIsANumber) {
   const std::string two = "vehicles:\n  - {name: a, position: [0, 0, 1]}\n  - {name: b, position: [1, 0, 1]}\n";
   for (const std::string v : {"1", "\"1\"", "b"}) {
-    const WorldSpec w = ParseScenario(two + "failures:\n  - {vehicle: " + v + ", rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml");
+    const WorldSpec w =
+        ParseScenario(two + "failures:\n  - {vehicle: " + v + ", rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml");
     ASSERT_EQ(w.failures.size(), 1u);
     EXPECT_EQ(w.failures[0].vehicle, 1) << v;
   }
   for (const std::string name : {"1", "\"1\"", "\"01\""})
-    EXPECT_NE(ErrorOf("vehicles:\n  - {name: " + name + "}\n").find("must start with a letter"), std::string::npos) << name;
-  EXPECT_NE(ErrorOf(two + "failures:\n  - {vehicle: 2, lambda: 0.5, time: 1}\n").find("no vehicle '2'"), std::string::npos);
+    EXPECT_NE(ErrorOf("vehicles:\n  - {name: " + name + "}\n").find("must start with a letter"), std::string::npos)
+        << name;
+  EXPECT_NE(ErrorOf(two + "failures:\n  - {vehicle: 2, lambda: 0.5, time: 1}\n").find("no vehicle '2'"),
+            std::string::npos);
 }
 
 // The formation's circle must miss every pillar, grown
@@ -199,8 +217,8 @@ TEST(Scenario, APillarIsRefusedOnlyOnTheCircleWithTheRadiiThatClearIt) {
   const double half_span = vehicles::QuadrotorParams{}.half_span_m(), r = 0.2;
   auto world = [&](double x, double y, double radius) {
     return "room: {size: [8, 8, 4]}\nobstacles:\n  - {type: pillar, name: p, position: [" + std::to_string(x) + ", " +
-           std::to_string(y) + ", 0], radius: " + std::to_string(r) + ", height: 3}\nformation: {vehicles: 4, radius: " +
-           std::to_string(radius) + "}\n";
+           std::to_string(y) + ", 0], radius: " + std::to_string(r) +
+           ", height: 3}\nformation: {vehicles: 4, radius: " + std::to_string(radius) + "}\n";
   };
   EXPECT_EQ(ErrorOf(world(3.5, 3.5, 1.5)), "");  // in a corner, far outside the circle
   EXPECT_EQ(ErrorOf(world(0, 0, 1.5)), "");      // at the centre, well inside it
@@ -219,10 +237,7 @@ TEST(Scenario, APillarIsRefusedOnlyOnTheCircleWithTheRadiiThatClearIt) {
   EXPECT_EQ(ErrorOf(world(1.2, 1.0, d + r + half_span + 0.01)), "");  // outside it
 }
 
-TEST(Scenario, MissingFileIsAScenarioError) {
-  EXPECT_THROW(LoadScenario("/nonexistent/world.yaml"), ScenarioError);
-}
-
+TEST(Scenario, MissingFileIsAScenarioError) { EXPECT_THROW(LoadScenario("/nonexistent/world.yaml"), ScenarioError); }
 
 // Geometry FCL's distance queries cannot measure is refused
 // where it is written. A pillar far larger than the room (FCL's EPA aborted
@@ -238,9 +253,9 @@ TEST(Scenario, GeometryTheCollisionQueriesCannotMeasureIsRefused) {
   e = ErrorOf("obstacles:\n  - {type: box, position: [3.6, 0, 0], size: [1, 1, 1]}\n" + std::string(kMinimal));
   EXPECT_NE(e.find("error: obstacles.0.position: box"), std::string::npos) << e;
   // A pillar that touches the walls from inside, and a room of the largest side, are accepted.
-  EXPECT_EQ(ErrorOf("obstacles:\n  - {type: pillar, position: [3, 0, 0], radius: 1, height: 3}\n" +
-                    std::string(kMinimal)),
-            "");
+  EXPECT_EQ(
+      ErrorOf("obstacles:\n  - {type: pillar, position: [3, 0, 0], radius: 1, height: 3}\n" + std::string(kMinimal)),
+      "");
   EXPECT_EQ(ErrorOf(kMinimal, {"room.size=[1000, 1000, 4]"}), "");
   e = ErrorOf(kMinimal, {"room.size=[1000.5, 8, 4]"});
   EXPECT_NE(e.find("room.size: every side must be at most 1000 m"), std::string::npos) << e;
@@ -270,9 +285,10 @@ namespace {
 const char* kOne = "duration: 10\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n";
 
 TEST(ScenarioChecks, AFailureAfterTheEndIsAnErrorUnlessADurationOverrideCutItOff) {
-  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 12}\n")
-                .find("w.yaml:5:35: error: failures.0.time: the failure at 12 s is after the run's end (duration 10 s)"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 12}\n")
+          .find("w.yaml:5:35: error: failures.0.time: the failure at 12 s is after the run's end (duration 10 s)"),
+      std::string::npos);
   // At the end exactly, or within: fine.
   EXPECT_EQ(ErrorOf(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 10}\n"), "");
   // A --set of the failure's time past the end is the user's own contradiction: an error.
@@ -280,10 +296,12 @@ TEST(ScenarioChecks, AFailureAfterTheEndIsAnErrorUnlessADurationOverrideCutItOff
                 .find("--set failures.0.time: error: failures.0.time: the failure at 11 s is after the run's end"),
             std::string::npos);
   // A --set shortening the run (to look at its start) only warns: the failure will not happen.
-  const WorldSpec w = ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 5}\n", "w.yaml", {"duration=2"});
+  const WorldSpec w =
+      ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 5}\n", "w.yaml", {"duration=2"});
   ASSERT_EQ(w.warnings.size(), 1u);
   EXPECT_EQ(w.warnings[0].rfind("w.yaml:5:35: warning: failures.0.time: the failure at 5 s is after the run's end "
-                                "(duration 2 s): it will never happen", 0),
+                                "(duration 2 s): it will never happen",
+                                0),
             0u)
       << w.warnings[0];
 }
@@ -300,22 +318,25 @@ TEST(ScenarioChecks, LossIsWhatLambdaLeavesOut) {
   ASSERT_EQ(a.failures.size(), 1u);
   EXPECT_DOUBLE_EQ(a.failures[0].lambda, 0.25);
   // Both, agreeing: fine, and lambda is taken as written.
-  const WorldSpec b = ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, lambda: 0.25, time: 1}\n", "w.yaml");
+  const WorldSpec b =
+      ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, lambda: 0.25, time: 1}\n", "w.yaml");
   EXPECT_EQ(b.failures[0].lambda, 0.25);
   // Both, disagreeing: an error at loss.
   EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: 0.5, lambda: 0.25, time: 1}\n")
                 .find("failures.0.loss: loss 0.5 and lambda 0.25 disagree"),
             std::string::npos);
   // A --set of one replaces the file's other (raven sweep --loss sets failures.0.lambda).
-  const WorldSpec c = ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, time: 1}\n", "w.yaml",
-                                    {"failures.0.lambda=0.5"});
+  const WorldSpec c =
+      ParseScenario(std::string(kOne) + "  - {rotor: 1, loss: 0.75, time: 1}\n", "w.yaml", {"failures.0.lambda=0.5"});
   EXPECT_EQ(c.failures[0].lambda, 0.5);
-  const WorldSpec d = ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml",
-                                    {"failures.0.loss=0.2"});
+  const WorldSpec d =
+      ParseScenario(std::string(kOne) + "  - {rotor: 1, lambda: 0.5, time: 1}\n", "w.yaml", {"failures.0.loss=0.2"});
   EXPECT_DOUBLE_EQ(d.failures[0].lambda, 0.8);
-  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: 1, time: 1}\n").find("failures.0.loss: loss must be in [0, 1)"),
+  EXPECT_NE(
+      ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: 1, time: 1}\n").find("failures.0.loss: loss must be in [0, 1)"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: -0.1, time: 1}\n").find("failures.0.loss"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, loss: -0.1, time: 1}\n").find("failures.0.loss"), std::string::npos);
   EXPECT_NE(ErrorOf(std::string(kOne) + "  - {rotor: 1, time: 1}\n").find("failures.0: lambda is required"),
             std::string::npos);
 }
@@ -342,10 +363,11 @@ TEST(ScenarioChecks, ASingleRotorLossBelowOneOverLambdaWarnsThatYawIsNotHeld) {
                             {"vehicles.0.thrust_to_weight=2.6"})
                   .warnings.empty());
   // Two failures of one rotor multiply: 0.8 x 0.5 = 0.4.
-  EXPECT_EQ(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.8, time: 1}\n  - {rotor: 3, lambda: 0.5, time: 2}\n",
-                          "w.yaml")
-                .warnings.size(),
-            1u);
+  EXPECT_EQ(
+      ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.8, time: 1}\n  - {rotor: 3, lambda: 0.5, time: 2}\n",
+                    "w.yaml")
+          .warnings.size(),
+      1u);
   // A collective loss leaves the drag torques balanced; without saturation (the linear model) no limit applies.
   EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: all, lambda: 0.6, time: 1}\n", "w.yaml").warnings.empty());
   EXPECT_TRUE(ParseScenario(std::string(kOne) + "  - {rotor: 3, lambda: 0.4, time: 1}\n", "w.yaml", {"dynamics=linear"})
@@ -353,10 +375,11 @@ TEST(ScenarioChecks, ASingleRotorLossBelowOneOverLambdaWarnsThatYawIsNotHeld) {
 }
 
 TEST(ScenarioChecks, VehiclesStartInsideTheRoomAndOutsideObstacles) {
-  EXPECT_NE(ErrorOf("vehicles:\n  - position: [3.9, 0, 1]\n")
-                .find("w.yaml:2:15: error: vehicles.0.position: vehicle 'q1' at [3.9, 0, 1], 0.74 m across, does not fit "
-                      "inside the 8 x 8 x 4 m room"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf("vehicles:\n  - position: [3.9, 0, 1]\n")
+          .find("w.yaml:2:15: error: vehicles.0.position: vehicle 'q1' at [3.9, 0, 1], 0.74 m across, does not fit "
+                "inside the 8 x 8 x 4 m room"),
+      std::string::npos);
   EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, -3.7, 1]\n").find("vehicles.0.position"), std::string::npos);
   EXPECT_NE(ErrorOf("vehicles:\n  - position: [0, 0, 4.5]\n").find("starts above the room's ceiling (4 m, room.size)"),
             std::string::npos);
@@ -368,17 +391,18 @@ TEST(ScenarioChecks, VehiclesStartInsideTheRoomAndOutsideObstacles) {
   EXPECT_NE(ErrorOf(pillar + "vehicles:\n  - position: [1.3, 0, 1]\n")
                 .find("vehicles.0.position: vehicle 'q1' at [1.3, 0, 1] starts inside pillar 'p1'"),
             std::string::npos);
-  EXPECT_EQ(ErrorOf(pillar + "vehicles:\n  - position: [1.6, 0, 1]\n"), "");   // beside it
+  EXPECT_EQ(ErrorOf(pillar + "vehicles:\n  - position: [1.6, 0, 1]\n"), "");    // beside it
   EXPECT_EQ(ErrorOf(pillar + "vehicles:\n  - position: [1.3, 0, 3.5]\n"), "");  // above it
   EXPECT_NE(ErrorOf("obstacles:\n  - {type: box, name: crate, position: [2, 2, 0.5], size: [1, 1, 1]}\n"
                     "vehicles:\n  - position: [2, 1.2, 0.6]\n")
                 .find("starts inside box 'crate'"),
             std::string::npos);
   // A formation's slots: its radius is named.
-  EXPECT_NE(ErrorOf("formation: {vehicles: 3, radius: 3.8, height: 1}\nvehicles:\n  - {params: draganflyer}\n")
-                .find("error: formation.radius: vehicle 'q1' at [3.8, 0, 1], 0.74 m across, does not fit inside the 8 x 8 x "
-                      "4 m room centred on the origin (room.size): its slot is 3.8 m from the centre"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf("formation: {vehicles: 3, radius: 3.8, height: 1}\nvehicles:\n  - {params: draganflyer}\n")
+          .find("error: formation.radius: vehicle 'q1' at [3.8, 0, 1], 0.74 m across, does not fit inside the 8 x 8 x "
+                "4 m room centred on the origin (room.size): its slot is 3.8 m from the centre"),
+      std::string::npos);
   EXPECT_EQ(ErrorOf("formation: {vehicles: 3, radius: 3.5, height: 1}\nvehicles:\n  - {params: draganflyer}\n"), "");
 }
 

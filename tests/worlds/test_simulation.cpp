@@ -54,9 +54,10 @@ TEST(Simulation, MinimumSeparationsComeFromFcl) {
 
 TEST(Simulation, FallingVehicleCrashesAsAnEventNotAnAbort) {
   // Total collective loss of 90%: the vehicle falls from 2 m and hits the floor.
-  Simulation sim(ParseScenario("duration: 3\nvehicles:\n  - position: [0, 0, 2]\nfailures:\n"
-                               "  - {rotor: all, lambda: 0.1, time: 0.5}\n",
-                               "fall.yaml"));
+  Simulation sim(
+      ParseScenario("duration: 3\nvehicles:\n  - position: [0, 0, 2]\nfailures:\n"
+                    "  - {rotor: all, lambda: 0.1, time: 0.5}\n",
+                    "fall.yaml"));
   const RunSummary s = sim.run();
   ASSERT_TRUE(s.vehicles[0].crashed);
   ASSERT_EQ(s.events.size(), 3u);
@@ -69,7 +70,7 @@ TEST(Simulation, FallingVehicleCrashesAsAnEventNotAnAbort) {
   EXPECT_TRUE(s.vehicles[0].down);
   EXPECT_EQ(s.vehicles[0].down_time_s, s.vehicles[0].crash_time_s);
   EXPECT_GT(s.vehicles[0].crash_time_s, 0.5);
-  EXPECT_EQ(s.steps, 3000);  // the run went on to its end
+  EXPECT_EQ(s.steps, 3000);                       // the run went on to its end
   EXPECT_LT(sim.vehicle_state(0).p_WB.z(), 0.1);  // lying on the floor, not through it
   EXPECT_GT(sim.vehicle_state(0).p_WB.z(), 0.0);
 }
@@ -85,8 +86,9 @@ TEST(Simulation, GentleLandingIsNotACrash) {
 // Hover at 1 m, then the motors cut to 5% at 1 s. crash.speed is raised so
 // that the fall to the floor is a contact slower than the crash speed: the
 // vehicle comes down without crashing and rests there, commanded at 1 m.
-const char* kMotorsCut = "duration: 6\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
-                         "  - {rotor: all, lambda: 0.05, time: 1}\n";
+const char* kMotorsCut =
+    "duration: 6\ncrash: {speed: 8}\nvehicles:\n  - position: [0, 0, 1]\nfailures:\n"
+    "  - {rotor: all, lambda: 0.05, time: 1}\n";
 
 TEST(Simulation, VehicleWhoseMotorsAreCutIsDownAfterTheFailureThoughItDidNotCrash) {
   Simulation sim(ParseScenario(kMotorsCut, "cut.yaml"));
@@ -122,9 +124,10 @@ TEST(Simulation, VehicleWhoseMotorsAreCutIsDownAfterTheFailureThoughItDidNotCras
 
 TEST(Simulation, VehicleOnTheFloorWaitingForItsClimbIsNotDown) {
   // On the floor (box bottom at 0) with its command there for 3 s, then a climb to 1 m.
-  Simulation sim(ParseScenario("duration: 6\nvehicles:\n  - position: [0, 0, 0.04]\n    controller:\n"
-                               "      target: [0, 0, 0.04]\n      commands:\n        - {time: 3, position: [0, 0, 1]}\n",
-                               "wait.yaml"));
+  Simulation sim(
+      ParseScenario("duration: 6\nvehicles:\n  - position: [0, 0, 0.04]\n    controller:\n"
+                    "      target: [0, 0, 0.04]\n      commands:\n        - {time: 3, position: [0, 0, 1]}\n",
+                    "wait.yaml"));
   const RunSummary s = sim.run();
   EXPECT_FALSE(s.vehicles[0].down);
   EXPECT_FALSE(s.vehicles[0].crashed);
@@ -153,8 +156,8 @@ TEST(Simulation, AfterFailureFiguresAreAbsentForADownVehicleAndPresentForOneThat
   const RunSummary up = mild.run();
   const FlightMetrics& g = up.vehicles[0].flight;
   EXPECT_FALSE(up.vehicles[0].down);
-  for (double x : {g.max_roll_after_deg, g.max_pitch_after_deg, g.departure_radius_m, g.altitude_drop_m,
-                   g.error_before, g.error_transient})
+  for (double x : {g.max_roll_after_deg, g.max_pitch_after_deg, g.departure_radius_m, g.altitude_drop_m, g.error_before,
+                   g.error_transient})
     EXPECT_TRUE(std::isfinite(x)) << x;
   EXPECT_TRUE(g.absent_reason.empty()) << g.absent_reason;
   EXPECT_TRUE(ToJson(g)["absent_reason"].is_null());
@@ -178,9 +181,10 @@ TEST(Simulation, DelayShiftsTheMotorCommandsByExactlyTheDelay) {
 
 TEST(Simulation, HoverWithFlightTestDelayAndNoiseStaysCalm) {
   // 40 ms loop delay and motion-capture noise: the PD stand-in must not limit-cycle.
-  Simulation sim(ParseScenario("duration: 5\ndelay: 0.04\nnoise: {position: 0.001, attitude: 0.002}\n"
-                               "vehicles:\n  - position: [0, 0, 1]\n",
-                               "calm.yaml"));
+  Simulation sim(
+      ParseScenario("duration: 5\ndelay: 0.04\nnoise: {position: 0.001, attitude: 0.002}\n"
+                    "vehicles:\n  - position: [0, 0, 1]\n",
+                    "calm.yaml"));
   double max_rate = 0.0, max_dev = 0.0;
   for (int k = 0; k < 5000; ++k) {
     sim.step();
@@ -195,9 +199,10 @@ TEST(Simulation, HoverWithFlightTestDelayAndNoiseStaysCalm) {
 // (or passes where a wall is not) has left the room, one event per vehicle,
 // in summary.json; a flight that stays inside records nothing new.
 TEST(Simulation, AVehicleAboveTheCeilingOrPastAMissingWallHasLeftTheRoom) {
-  Simulation up(ParseScenario("duration: 4\nroom: {size: [8, 8, 2]}\nvehicles:\n  - position: [0, 0, 1]\n"
-                              "    controller: {target: [0, 0, 2.6]}\n",
-                              "ceiling.yaml"));
+  Simulation up(
+      ParseScenario("duration: 4\nroom: {size: [8, 8, 2]}\nvehicles:\n  - position: [0, 0, 1]\n"
+                    "    controller: {target: [0, 0, 2.6]}\n",
+                    "ceiling.yaml"));
   const RunSummary s = up.run();
   ASSERT_TRUE(s.vehicles[0].left_room);
   EXPECT_GT(s.vehicles[0].left_room_time_s, 0.0);
@@ -213,13 +218,15 @@ TEST(Simulation, AVehicleAboveTheCeilingOrPastAMissingWallHasLeftTheRoom) {
   EXPECT_EQ(j["vehicles"][0]["left_room"], true);
   EXPECT_EQ(j["vehicles"][0]["left_room_time_s"].get<double>(), s.vehicles[0].left_room_time_s);
 
-  Simulation out(ParseScenario("duration: 5\nroom: {size: [4, 4, 4], walls: false}\nvehicles:\n  - position: [0, 0, 1]\n"
-                               "    controller: {target: [2.8, 0, 1]}\n",
-                               "nowalls.yaml"));
+  Simulation out(
+      ParseScenario("duration: 5\nroom: {size: [4, 4, 4], walls: false}\nvehicles:\n  - position: [0, 0, 1]\n"
+                    "    controller: {target: [2.8, 0, 1]}\n",
+                    "nowalls.yaml"));
   const RunSummary o = out.run();
   ASSERT_TRUE(o.vehicles[0].left_room);
   bool past = false;
-  for (const Event& e : o.events) past = past || (e.kind == "left_room" && e.detail.find("past a wall") != std::string::npos);
+  for (const Event& e : o.events)
+    past = past || (e.kind == "left_room" && e.detail.find("past a wall") != std::string::npos);
   EXPECT_TRUE(past);
 
   Simulation stay(ParseScenario("duration: 2\nvehicles:\n  - position: [0, 0, 1]\n", "stay.yaml"));

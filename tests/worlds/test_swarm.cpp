@@ -50,8 +50,8 @@ TEST(Swarm, TheVehicleTrailingAFailedOneYieldsUnderTheDefaultBias) {
     return backward;
   };
   const double yield = backward_rad("relative_offsets"), literal = backward_rad("formation_errors");
-  EXPECT_GT(yield, 0.3);              // rad of clockwise travel of the command: about half a metre of arc
-  EXPECT_LT(literal, 0.25 * yield);   // the literal bias is zero for one vehicle off its slot; two off move it a little
+  EXPECT_GT(yield, 0.3);             // rad of clockwise travel of the command: about half a metre of arc
+  EXPECT_LT(literal, 0.25 * yield);  // the literal bias is zero for one vehicle off its slot; two off move it a little
 }
 
 TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
@@ -59,7 +59,8 @@ TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
   ASSERT_EQ(sim.num_vehicles(), 3);
   for (int i = 0; i < 3; ++i) {
     const double th = 2 * M_PI * i / 3;
-    EXPECT_NEAR((sim.vehicle_state(i).p_WB - Eigen::Vector3d(1.5 * std::cos(th), 1.5 * std::sin(th), 1.0)).norm(), 0, 1e-12);
+    EXPECT_NEAR((sim.vehicle_state(i).p_WB - Eigen::Vector3d(1.5 * std::cos(th), 1.5 * std::sin(th), 1.0)).norm(), 0,
+                1e-12);
   }
   for (int k = 0; k < 6000; ++k) sim.step();
   // After 5 s of mission at up to 0.4 rad/s the first vehicle has moved
@@ -94,8 +95,9 @@ TEST(Swarm, FailureStartsWhenTheVehicleReachesThetaFail) {
 }
 
 TEST(Swarm, PropWashPushesALowerVehicleDownOnlyWhenEnabled) {
-  const char* stack = "duration: 3\nvehicles:\n  - {name: top, position: [0, 0, 2.0]}\n"
-                      "  - {name: low, position: [0, 0, 1.4]}\nrates: {controller: 100}\n";
+  const char* stack =
+      "duration: 3\nvehicles:\n  - {name: top, position: [0, 0, 2.0]}\n"
+      "  - {name: low, position: [0, 0, 1.4]}\nrates: {controller: 100}\n";
   Simulation on(ParseScenario(stack, "s.yaml", {"propwash.enabled=true"}));
   Simulation off(ParseScenario(stack, "s.yaml", {"propwash.enabled=false"}));
   double min_on = 9, min_off = 9;
@@ -105,8 +107,8 @@ TEST(Swarm, PropWashPushesALowerVehicleDownOnlyWhenEnabled) {
     min_on = std::min(min_on, on.vehicle_state(1).p_WB.z());
     min_off = std::min(min_off, off.vehicle_state(1).p_WB.z());
   }
-  EXPECT_LT(min_on, 1.4 - 0.02);      // the lower vehicle sinks in the wake
-  EXPECT_GT(min_off, 1.4 - 1e-6);     // and holds without it
+  EXPECT_LT(min_on, 1.4 - 0.02);   // the lower vehicle sinks in the wake
+  EXPECT_GT(min_off, 1.4 - 1e-6);  // and holds without it
   EXPECT_LT(on.rotor_state(1).wake.maxCoeff(), 1.0);
   EXPECT_EQ(on.rotor_state(0).wake, Eigen::Vector4d::Ones());  // nothing above the top one
 }
@@ -117,11 +119,12 @@ TEST(Swarm, OverlappingVehiclesGiveOneCollisionEventWithAClass) {
   // scenario refuses that, so the overlap begins in flight.
   // a is the failed vehicle the classes are relative to; its failure (at the
   // end, and keeping all its thrust) changes no flight.
-  Simulation sim(ParseScenario("duration: 4\ncollisions: {dynamics: false}\nvehicles:\n"
-                               "  - {name: a, position: [0, 0, 1]}\n"
-                               "  - {name: b, position: [1.2, 0, 1], controller: {type: hover_pd, target: [0.3, 0, 1]}}\n"
-                               "failures:\n  - {vehicle: a, rotor: 1, lambda: 1, time: 4}\n",
-                               "o.yaml"));
+  Simulation sim(
+      ParseScenario("duration: 4\ncollisions: {dynamics: false}\nvehicles:\n"
+                    "  - {name: a, position: [0, 0, 1]}\n"
+                    "  - {name: b, position: [1.2, 0, 1], controller: {type: hover_pd, target: [0.3, 0, 1]}}\n"
+                    "failures:\n  - {vehicle: a, rotor: 1, lambda: 1, time: 4}\n",
+                    "o.yaml"));
   const RunSummary s = sim.run();
   int n = 0;
   for (const Event& e : s.events)
@@ -152,19 +155,24 @@ TEST(Swarm, FailedVehicleOnTheFloorIsDownAndHasNoDepartureRadius) {
 
 TEST(Swarm, BadFormationInputNamesTheField) {
   const std::string base = "obstacles:\n  - {type: pillar, position: [0, 0, 0], radius: 0.15, height: 3}\n";
-  EXPECT_NE(ErrorOf(base + "formation: {vehicles: 1}\n").find("formation.vehicles: value 1 out of range"), std::string::npos)
+  EXPECT_NE(ErrorOf(base + "formation: {vehicles: 1}\n").find("formation.vehicles: value 1 out of range"),
+            std::string::npos)
       << ErrorOf(base + "formation: {vehicles: 1}\n");
-  EXPECT_NE(ErrorOf(base + "formation: {radius: 0.3}\n").find("formation.radius: radius 0.3 m puts the vehicles inside pillar"),
+  EXPECT_NE(ErrorOf(base + "formation: {radius: 0.3}\n")
+                .find("formation.radius: radius 0.3 m puts the vehicles inside pillar"),
             std::string::npos);
   EXPECT_NE(ErrorOf(base + "formation: {alpha: 0}\n").find("formation.alpha: must be > 0"), std::string::npos);
   EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: 0, rotor: 3, lambda: 0.5, phase: 4}\n")
                 .find("failures.0.phase: value 4 out of range"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: q9, rotor: 3, lambda: 0.5, phase: 1}\n").find("no vehicle 'q9'"),
+  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: q9, rotor: 3, lambda: 0.5, phase: 1}\n")
+                .find("no vehicle 'q9'"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: 0, rotor: 7, lambda: 0.5, phase: 1}\n").find("failures.0.rotor"),
+  EXPECT_NE(ErrorOf(base + "formation: {}\nfailures:\n  - {vehicle: 0, rotor: 7, lambda: 0.5, phase: 1}\n")
+                .find("failures.0.rotor"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("vehicles: [{}]\nfailures:\n  - {lambda: 0.5, phase: 1}\n").find("needs a formation"), std::string::npos);
+  EXPECT_NE(ErrorOf("vehicles: [{}]\nfailures:\n  - {lambda: 0.5, phase: 1}\n").find("needs a formation"),
+            std::string::npos);
   EXPECT_EQ(ErrorOf(base + "formation: {alpha: 0}\n").rfind("w.yaml:3:", 0), 0u);
 }
 

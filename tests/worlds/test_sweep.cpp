@@ -33,8 +33,9 @@ namespace {
 std::string Dir() { return raven::testing_cli::TestDir("raven_sweep"); }
 
 // A short version of the pillar mission: an 8 s lap, 2 s flown after the failure.
-const char* kGrid = " --theta-fail -3.14159:3.14159:4 --severity 0.5 --combos bi-bo,ai-ao --after-failure 2 "
-                    "--set formation.omega=0.8 -q --no-plot";
+const char* kGrid =
+    " --theta-fail -3.14159:3.14159:4 --severity 0.5 --combos bi-bo,ai-ao --after-failure 2 "
+    "--set formation.omega=0.8 -q --no-plot";
 std::string World() { return Src() + "/worlds/circle_pillar.yaml"; }
 
 }  // namespace
@@ -111,8 +112,9 @@ TEST(SweepGrid, EveryIndexDecodesToItsOwnPointAndSeedsIgnoreTheCombination) {
 TEST(SweepRegions, TheScenariosOwnLossIsShownWhenTheGridHasNoLossAxis) {
   SweepDefinition d;
   d.world_path = "own.yaml";
-  d.world_text = "formation: {vehicles: 3}\nvehicles: [{params: draganflyer, thrust_to_weight: 2.5}]\n"
-                 "failures:\n  - {vehicle: 0, rotor: 3, loss: 0.5, phase: -0.79}\n";
+  d.world_text =
+      "formation: {vehicles: 3}\nvehicles: [{params: draganflyer, thrust_to_weight: 2.5}]\n"
+      "failures:\n  - {vehicle: 0, rotor: 3, loss: 0.5, phase: -0.79}\n";
   d.theta_rad = ParseThetaList("-1:1:2");
   d.combos = ParseCombos("bi-bo");
   EXPECT_EQ(ScenarioLossText(d), "0.5");
@@ -218,8 +220,9 @@ TEST(SweepRun, OneAndTwoThreadsWriteTheSameRunsAndRegions) {
 
 TEST(SweepRun, KilledHalfWayAndResumedGivesTheSameFiles) {
   const std::string d = Dir();
-  const std::string grid = std::string(" --theta-fail -3.14159:3.14159:8 --severity 0.5 --combos bi-bo,ai-ao "
-                                       "--after-failure 2 --set formation.omega=0.8 -q --no-plot -j 1");
+  const std::string grid = std::string(
+      " --theta-fail -3.14159:3.14159:8 --severity 0.5 --combos bi-bo,ai-ao "
+      "--after-failure 2 --set formation.omega=0.8 -q --no-plot -j 1");
   const Result full = Sh(Bin() + " sweep " + World() + grid + " --out " + d + "/full", d);
   ASSERT_EQ(full.code, 0) << full.err;
   // Start the same sweep, kill it (SIGKILL) once about half of its rows are in.
@@ -303,8 +306,9 @@ TEST(SweepRun, OneRowReFliesAloneToTheSameRow) {
 
 TEST(SweepCli, BadInputGetsOneLineAndExitCode2) {
   const std::string d = Dir();
-  std::ofstream(d + "/timed.yaml") << "formation: {type: circle, vehicles: 2}\nvehicles: [{controller: {type: baseline}}]\n"
-                                      "failures: [{vehicle: q1, rotor: 1, lambda: 0.5, time: 3}]\n";
+  std::ofstream(d + "/timed.yaml")
+      << "formation: {type: circle, vehicles: 2}\nvehicles: [{controller: {type: baseline}}]\n"
+         "failures: [{vehicle: q1, rotor: 1, lambda: 0.5, time: 3}]\n";
   std::ofstream(d + "/file") << "x";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {" --theta-fail 1:0:0", "--theta-fail"},
@@ -360,8 +364,11 @@ TEST(SweepCli, AGridTooLargeToFlyIsRefusedBeforeAnythingIsMade) {
   const std::string d = Dir(), w = Src() + "/worlds/circle_pillar.yaml";
   std::string seeds = "1";
   for (int k = 2; k <= 28; ++k) seeds += "," + std::to_string(k);
-  Result r = Sh(Bin() + " sweep " + w + " -q --theta-fail -3:3:1000000 --loss 0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9 "
-                "--combos all --set seed=" + seeds + " --out " + d + "/huge", d);
+  Result r = Sh(Bin() + " sweep " + w +
+                    " -q --theta-fail -3:3:1000000 --loss 0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9 "
+                    "--combos all --set seed=" +
+                    seeds + " --out " + d + "/huge",
+                d);
   ExpectOneLineError(r, "raven: error: grid: 1008000000 missions", "more than the 10000000 one sweep flies");
   EXPECT_FALSE(fs::exists(d + "/huge"));
   std::string axes;  // 2^8 values on each of 8 axes: 2^64 missions
@@ -439,10 +446,11 @@ TEST(SweepMpi, TwoRanksWriteWhatOneThreadWrites) {
   // it unloads), so LeakSanitizer would fail a sanitizer build's ranks for
   // Open MPI's leaks: leak checking is off for the ranks, ASan's other checks
   // stay on (the variable is ignored by builds without ASan).
-  const Result r = Sh("mpirun --oversubscribe --allow-run-as-root -x ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 "
-                      "-np 2 " + Bin() + " sweep " + World() + kGrid +
-                          " -j 1 --out " + d + "/mpi",
-                      d);
+  const Result r =
+      Sh("mpirun --oversubscribe --allow-run-as-root -x ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 "
+         "-np 2 " +
+             Bin() + " sweep " + World() + kGrid + " -j 1 --out " + d + "/mpi",
+         d);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(Slurp(d + "/one/runs.csv"), Slurp(d + "/mpi/runs.csv"));
   EXPECT_EQ(Slurp(d + "/one/regions.md"), Slurp(d + "/mpi/regions.md"));
@@ -457,7 +465,8 @@ TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
   const Result r = Sh(Bin() + " sweep " + World() +
                           " --theta-fail 0,1.5 --severity 0.5 --combos bi-bo --after-failure 2 "
                           "--set formation.omega=0.8 --set 'inject=[],[{vehicle: q1, time: 3, into: force}]' "
-                          "-q --no-plot --out " + d + "/s",
+                          "-q --no-plot --out " +
+                          d + "/s",
                       d);
   EXPECT_EQ(r.code, 1) << r.out << r.err;
   const std::string runs = Slurp(d + "/s/runs.csv");
@@ -505,9 +514,10 @@ TEST(SweepRun, AMissionTheWatchdogStopsIsAFailedRowAndTheSweepCarriesOn) {
 TEST(SweepRun, AMissionThatAbortsItsProcessIsAnErrorRowAndTheSweepFinishes) {
   const std::string d = Dir(), work = d + "/cwd";
   fs::create_directories(work);
-  const std::string grid = " --theta-fail 0,1.5 --severity 0.5 --combos bi-bo --after-failure 1 "
-                           "--set formation.omega=0.8 --set 'inject=[],[{vehicle: q1, time: 3, into: abort}]' "
-                           "-q --no-plot -j 2 --out s";
+  const std::string grid =
+      " --theta-fail 0,1.5 --severity 0.5 --combos bi-bo --after-failure 1 "
+      "--set formation.omega=0.8 --set 'inject=[],[{vehicle: q1, time: 3, into: abort}]' "
+      "-q --no-plot -j 2 --out s";
   const Result r = Sh("cd '" + work + "' && " + Bin() + " sweep " + World() + grid, d);
   EXPECT_EQ(r.code, 1) << r.out << r.err;
   // Nothing but the sweep's folder in the working directory (no core file).
@@ -584,9 +594,10 @@ TEST(SweepRun, AMissionThatAbortsItsProcessIsAnErrorRowAndTheSweepFinishes) {
 // located line naming the field, by run and by a sweep with them on an axis.
 TEST(SweepCli, GeometryTheCollisionQueriesCannotMeasureIsRefusedBeforeFlying) {
   const std::string d = Dir();
-  const std::string big = WriteIn(d, "big_pillar.yaml", Slurp(Src() + "/worlds/hover.yaml") +
-                                                         "obstacles:\n  - {type: pillar, position: [0, 0, 0], "
-                                                         "radius: 1e5, height: 3}\n");
+  const std::string big = WriteIn(d, "big_pillar.yaml",
+                                  Slurp(Src() + "/worlds/hover.yaml") +
+                                      "obstacles:\n  - {type: pillar, position: [0, 0, 0], "
+                                      "radius: 1e5, height: 3}\n");
   const Result p = Sh(Bin() + " run " + big + " --set duration=0.5 --out " + d + "/p", d);
   ExpectOneLineError(p, big + ":", "error: obstacles.0.radius: pillar 'pillar0' of radius 100000 m");
   for (const char* dyn : {"true", "false"}) {
@@ -597,8 +608,10 @@ TEST(SweepCli, GeometryTheCollisionQueriesCannotMeasureIsRefusedBeforeFlying) {
                        "start inside one another");
     EXPECT_FALSE(fs::exists(d + "/r/timeseries.csv"));
   }
-  const Result s = Sh(Bin() + " sweep " + World() + " --theta-fail 0 --after-failure 1 -q --no-plot "
-                          "--set formation.vehicles=4,64 --set collisions.dynamics=true --out " + d + "/s",
+  const Result s = Sh(Bin() + " sweep " + World() +
+                          " --theta-fail 0 --after-failure 1 -q --no-plot "
+                          "--set formation.vehicles=4,64 --set collisions.dynamics=true --out " +
+                          d + "/s",
                       d);
   ExpectOneLineError(s, "--set formation.vehicles: error: formation.vehicles: 64 vehicles", "inside one another");
   EXPECT_FALSE(fs::exists(d + "/s/runs.journal"));

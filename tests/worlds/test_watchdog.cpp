@@ -86,9 +86,10 @@ TEST(Watchdog, RunawayFiniteValueIsAFaultPastItsBound) {
 // "ok" with infinite error figures; and a non-finite control output, however
 // it arose, is a fault naming the output.
 TEST(Watchdog, ACommandPastTheBoundAndANonFiniteControlOutputAreFaults) {
-  Simulation sim(ParseScenario("duration: 1\nvehicles:\n  - {name: pd, position: [0, 0, 1], "
-                               "controller: {type: hover_pd, target: [1e300, 0, 1]}}\n",
-                               "pd.yaml"));
+  Simulation sim(
+      ParseScenario("duration: 1\nvehicles:\n  - {name: pd, position: [0, 0, 1], "
+                    "controller: {type: hover_pd, target: [1e300, 0, 1]}}\n",
+                    "pd.yaml"));
   const RunSummary s = sim.run();
   ASSERT_TRUE(s.fault.has_value());
   EXPECT_EQ(s.fault->variable, "command.x");
@@ -112,8 +113,8 @@ TEST(Watchdog, ACommandPastTheBoundAndANonFiniteControlOutputAreFaults) {
 TEST(Watchdog, TheRunStopsAtTheFaultAndKeepsItsResults) {
   const std::string dir = testing::TempDir() + "/raven_watchdog_run";
   std::filesystem::remove_all(dir);
-  Simulation sim(ParseScenario(std::string(kOne) + "inject:\n  - {vehicle: solo, time: 0.3, into: controller}\n",
-                               "inj.yaml"));
+  Simulation sim(
+      ParseScenario(std::string(kOne) + "inject:\n  - {vehicle: solo, time: 0.3, into: controller}\n", "inj.yaml"));
   RunOptions o;
   o.out_dir = dir;
   const RunSummary s = sim.run(o);
@@ -147,8 +148,8 @@ TEST(Watchdog, CommandExitsThreeWithADiagnosisLine) {
   const Result r = Raven("run " + w + " -q --out " + dir + "/out", dir);
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  for (const char* s : {"raven: numerical fault: vehicle solo: position.", "= \"nan\"", "t = 0.2510 s", "seed 42",
-                        "/out/fault.json"})
+  for (const char* s :
+       {"raven: numerical fault: vehicle solo: position.", "= \"nan\"", "t = 0.2510 s", "seed 42", "/out/fault.json"})
     EXPECT_NE(r.err.find(s), std::string::npos) << s << " in " << r.err;
   // The time series so far is kept, ending with the state at the fault.
   const std::string csv = Slurp(dir + "/out/timeseries.csv");

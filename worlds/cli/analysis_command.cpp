@@ -12,20 +12,24 @@ namespace raven::worlds {
 
 void AddAnalysisCommands(CLI::App& app) {
   auto ma = std::make_shared<MarginArgs>();
-  CLI::App* m = app.add_subcommand("margin", "Critical loop delay tau_crit of a controller (thesis 4.2.4), tau* (4.74)");
+  CLI::App* m =
+      app.add_subcommand("margin", "Critical loop delay tau_crit of a controller (thesis 4.2.4), tau* (4.74)");
   m->add_option("target", ma->target, "Built-in plant (f16) or a world file")->required();
   m->add_option("--controller", ma->controller, "Law: baseline, mrac, apc, cmrac, bgf, capc, tdr (f16 also lqrstar)");
   m->add_option("--out", ma->out, "Output folder (default out/margin_...)");
   m->add_option("--tuned", ma->tuned, "F-16 tuned-parameter JSON (default worlds/f16/tuned/tauNNN.json)");
-  m->add_option("--design-delay", ma->design_delay, "Delay the controller is designed for [s] (f16 default 0.08; world: its delay)");
+  m->add_option("--design-delay", ma->design_delay,
+                "Delay the controller is designed for [s] (f16 default 0.08; world: its delay)");
   m->add_option("--tolerance", ma->tolerance, "Bisection bracket width [s]")->capture_default_str();
   m->add_option("--max-delay", ma->max_delay, "Largest true delay tried [s]")->capture_default_str();
   m->add_option("--omega-bound", ma->omega_bound, "Stated bound on ||omega|| (default: measured x --omega-margin)");
-  m->add_option("--omega-f-bound", ma->omega_f_bound, "Stated bound on ||omega_f|| (default: measured x --omega-margin)");
+  m->add_option("--omega-f-bound", ma->omega_f_bound,
+                "Stated bound on ||omega_f|| (default: measured x --omega-margin)");
   m->add_option("--omega-margin", ma->omega_margin, "Factor on the measured omega bounds")->capture_default_str();
   m->add_flag("--candidates", ma->candidates, "F-16: the 8 TDR candidates of 4.2.4 (figs. 4-13, 4-14)");
   m->add_option("--designs", ma->designs, "tau_design values of the candidates [ms]")->capture_default_str();
-  m->add_option("--budget", ma->budget, "Runs per candidate design (0: the tuned TDR, only scaled)")->capture_default_str();
+  m->add_option("--budget", ma->budget, "Runs per candidate design (0: the tuned TDR, only scaled)")
+      ->capture_default_str();
   m->add_option("--tau-goal", ma->tau_goal, "tau_goal of J2 (4.81) [s]")->capture_default_str();
   m->add_option("--set", ma->sets, "World: override a scenario key (repeatable)");
   m->add_option("--duration", ma->duration, "World: run length [s] (default: the scenario's)");
@@ -47,7 +51,8 @@ void AddAnalysisCommands(CLI::App& app) {
   auto ga = std::make_shared<GainsArgs>();
   CLI::App* g = app.add_subcommand("gains", "The (3.23) adaptive gains with each ingredient");
   g->add_option("target", ga->target, "Built-in plant (f16) or a world file")->required();
-  g->add_option("--lambda-bar", ga->lambda_bar, "Worst-case effectiveness Lambda_bar (default: f16 0.5, world its lambda_bar)");
+  g->add_option("--lambda-bar", ga->lambda_bar,
+                "Worst-case effectiveness Lambda_bar (default: f16 0.5, world its lambda_bar)");
   g->add_option("--r-max", ga->r_max, "Largest reference amplitude (default: f16 0.1 rad, world its r_max)");
   g->add_option("--gamma0", ga->gamma0, "Gamma_0")->capture_default_str();
   g->add_option("--set", ga->sets, "Override a scenario key (repeatable)");

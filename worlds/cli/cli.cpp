@@ -110,8 +110,9 @@ int CliMain(int argc, char** argv) {
   app.set_version_flag("--version", [] {
     return std::string("raven 0.1.0 (build ") + worlds::BuildHash() + ")\n" + worlds::DescribeDataDir();
   });
-  app.footer("Data (built-in worlds, F-16 tuned parameters): $RAVEN_DATA_DIR, else ../share/raven beside the "
-             "executable (installed), else the source tree of a build tree; raven --version names it.");
+  app.footer(
+      "Data (built-in worlds, F-16 tuned parameters): $RAVEN_DATA_DIR, else ../share/raven beside the "
+      "executable (installed), else the source tree of a build tree; raven --version names it.");
   // The order here is the order of `raven --help`.
   worlds::AddRunCommand(app, std::vector<std::string>(argv, argv + argc));
   worlds::AddValidateCommand(app);

@@ -110,10 +110,10 @@ void PrepareVideo(const CompareArgs& a, CompareOptions* co, const std::shared_pt
 struct Replay {
   std::unique_ptr<Simulation> sim;
   std::unique_ptr<MissionRenderer> mr;
-  double end_s = 0.0;                    // where the first flight ended
-  const render::Image* last = nullptr;   // its latest tile (the renderer's, valid until the next)
+  double end_s = 0.0;                   // where the first flight ended
+  const render::Image* last = nullptr;  // its latest tile (the renderer's, valid until the next)
   bool ended = false;
-  render::Image held;                    // the last tile, marked as ended
+  render::Image held;  // the last tile, marked as ended
 
   // Steps until the next tile is rendered (true) or the run has reached
   // where its first flight ended (false), observing as Simulation::run does.
@@ -145,8 +145,7 @@ void WriteCompareVideo(const std::string& path, const VideoRuns& v, const Compar
   const size_t n = v.specs.size();
   const double fps = RenderOptions{}.fps;
   std::vector<size_t> expected(n);  // tiles from t = 0 to each run's end, one every 1/fps
-  for (size_t k = 0; k < n; ++k)
-    expected[k] = static_cast<size_t>(std::floor(r.runs[k].simulated_s * fps + 1e-6)) + 1;
+  for (size_t k = 0; k < n; ++k) expected[k] = static_cast<size_t>(std::floor(r.runs[k].simulated_s * fps + 1e-6)) + 1;
   const CompareVideoPlan plan = PlanCompareVideo(r, expected, fps);
   std::vector<Replay> runs(n);
   for (size_t k = 0; k < n; ++k) {
@@ -156,7 +155,8 @@ void WriteCompareVideo(const std::string& path, const VideoRuns& v, const Compar
     runs[k].sim = std::make_unique<Simulation>(v.specs[k]);
     runs[k].mr = std::make_unique<MissionRenderer>(v.specs[k], ro);
     runs[k].end_s = r.runs[k].simulated_s;
-    if (const render::Image* img = runs[k].mr->observe(*runs[k].sim)) runs[k].last = img;  // as run() does before the first step
+    if (const render::Image* img = runs[k].mr->observe(*runs[k].sim))
+      runs[k].last = img;  // as run() does before the first step
   }
   const int cols = n > 1 ? 2 : 1;
   std::unique_ptr<render::VideoEncoder> enc;
@@ -202,9 +202,10 @@ void WriteCompareVideo(const std::string& path, const VideoRuns& v, const Compar
   }
   if (!enc) throw std::runtime_error("compare --render: no frame to write");
   enc->finish();
-  std::printf("wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure; each plays to its own "
-              "end)\n",
-              path.c_str(), frames, width, height);
+  std::printf(
+      "wrote %s (%zu frames, %dx%d, runs side by side, synchronised on the failure; each plays to its own "
+      "end)\n",
+      path.c_str(), frames, width, height);
 }
 
 // A run the watchdog stopped is a failed run of the comparison: one line each, exit 3.
@@ -245,23 +246,29 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
 void AddCompareCommand(CLI::App& app, const std::vector<std::string>& command) {
   auto a = std::make_shared<CompareArgs>();
   a->command = command;
-  CLI::App* compare = app.add_subcommand("compare", "Fly a scenario once per inner loop and tabulate the figures side by side.");
-  compare->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name (default, circle_pillar, ...)")
+  CLI::App* compare =
+      app.add_subcommand("compare", "Fly a scenario once per inner loop and tabulate the figures side by side.");
+  compare
+      ->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name (default, circle_pillar, ...)")
       ->required()
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   compare->add_option("--inner", a->inner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr)")
       ->capture_default_str();
-  compare->add_option("--out", a->out_dir, "Output folder (default: out/<scenario>_compare): a folder per run, "
-                                           "compare.csv and compare.md");
-  compare->add_option("--outer", a->outer, "Comma-separated outer loops for formation worlds (baseline, adaptive), "
-                                           "crossed with --inner");
-  CLI::Option* seed_opt = compare->add_option("--seed", a->seed, "Run seed for every run, 0 to 2^63-1 (overrides the scenario's)");
+  compare->add_option("--out", a->out_dir,
+                      "Output folder (default: out/<scenario>_compare): a folder per run, "
+                      "compare.csv and compare.md");
+  compare->add_option("--outer", a->outer,
+                      "Comma-separated outer loops for formation worlds (baseline, adaptive), "
+                      "crossed with --inner");
+  CLI::Option* seed_opt =
+      compare->add_option("--seed", a->seed, "Run seed for every run, 0 to 2^63-1 (overrides the scenario's)");
   compare->add_option("--set", a->sets, "Override a scenario key in every run (repeatable)");
   compare->add_flag("--quiet,-q", a->quiet, "No progress lines");
-  compare->add_option("--render", a->render, "Also write one video with the runs side by side (2 columns), "
-                                             "synchronised on the failure: MP4 (H.264), a name ending in .mp4 "
-                                             "such as compare.mp4 (another extension is refused); each panel "
-                                             "plays to its own end, then holds its last frame marked 'ended at T s'");
+  compare->add_option("--render", a->render,
+                      "Also write one video with the runs side by side (2 columns), "
+                      "synchronised on the failure: MP4 (H.264), a name ending in .mp4 "
+                      "such as compare.mp4 (another extension is refused); each panel "
+                      "plays to its own end, then holds its last frame marked 'ended at T s'");
   compare->add_option("--size", a->size, "Size of that video, WIDTHxHEIGHT (default 1280x720)");
   compare->callback([a, seed_opt]() { RunCompareCommand(*a, *seed_opt); });
 }

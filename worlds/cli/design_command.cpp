@@ -37,8 +37,9 @@ void PrintDesign(const WorldSpec& spec, int i) {
   const Eigen::IOFormat fmt(4, 0, " ", "\n", "  [", "]");
   std::printf("vehicle %s: inner loop %s, controller dT %.4f s\n", v.name.c_str(), cfg.law.c_str(), m.dT);
   if (m.predictive)
-    std::printf("delay in the design %.3f s: a predictor over %d controller steps (x(t + tau) from the buffered inputs)\n",
-                m.delay_s, m.p);
+    std::printf(
+        "delay in the design %.3f s: a predictor over %d controller steps (x(t + tau) from the buffered inputs)\n",
+        m.delay_s, m.p);
   else
     std::printf("delay in the design %.3f s: none in the LQR; in the law %.3f s (controller.predictor: false)\n",
                 m.delay_s, m.model.tau);
@@ -68,35 +69,40 @@ void PrintDesign(const WorldSpec& spec, int i) {
     modes.push_back({wn > 0 ? -sk.real() / wn : 1.0, sk});
   }
   std::sort(modes.begin(), modes.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::printf("closed loop of the design model with the delay (%s), %zu modes, least damped first; "
-              "largest |z| %.6f (%s):\n",
-              m.predictive ? "LQR on the predicted state" : "LQR on the measured state", modes.size(), zmax,
-              zmax < 1.0 ? "stable" : "UNSTABLE");
+  std::printf(
+      "closed loop of the design model with the delay (%s), %zu modes, least damped first; "
+      "largest |z| %.6f (%s):\n",
+      m.predictive ? "LQR on the predicted state" : "LQR on the measured state", modes.size(), zmax,
+      zmax < 1.0 ? "stable" : "UNSTABLE");
   for (const auto& [zeta, sk] : modes)
     std::printf("  s = %9.4f %+9.4fi rad/s   %7.3f Hz   damping %6.3f\n", sk.real(), sk.imag(),
                 std::abs(sk) / (2 * M_PI), zeta);
-  if (deadbeat) std::printf("  and %d dead-beat poles, |z| < 0.01 (the delay buffer, at z = 0 in exact arithmetic)\n", deadbeat);
+  if (deadbeat)
+    std::printf("  and %d dead-beat poles, |z| < 0.01 (the delay buffer, at z = 0 in exact arithmetic)\n", deadbeat);
   if (!modes.empty()) std::printf("least damping ratio %.3f\n", modes.front().first);
   const Eigen::VectorXd g323 = vehicles::Gains323(m.model, cfg.lambda_bar, cfg.r_max, 1e-3);
-  std::printf("(3.23) gains for Lambda_bar = %.2f, r_max = %.2f m (regressor [x - x_eq(r), 1]):\n", cfg.lambda_bar, cfg.r_max);
+  std::printf("(3.23) gains for Lambda_bar = %.2f, r_max = %.2f m (regressor [x - x_eq(r), 1]):\n", cfg.lambda_bar,
+              cfg.r_max);
   std::cout << g323.transpose().format(fmt) << "\n";
   if (cfg.law != "baseline" && cfg.gamma.size() == 0) {
     if (cfg.gain_rule)
-      std::printf("gain rule: %.4g of (3.23), the largest stable on the design plant at a true delay of %.3f s, after a "
-                  "%.3g m step (r_max / 10), without a failure%s%s%s%s; times gain_scale %.4g\n",
-                  m.gain_fraction, m.gain_test_delay_s, 0.1 * cfg.r_max,
-                  m.gain_test_lambda < 1 ? (", rotor 1 at lambda " + std::to_string(m.gain_test_lambda).substr(0, 5)).c_str() : "",
-                  m.gain_test_collective < 1
-                      ? (", every rotor at lambda " + std::to_string(m.gain_test_collective).substr(0, 5)).c_str()
-                      : "",
-                  m.gain_rule_why.empty() ? "" : "; refused ", m.gain_rule_why.c_str(), cfg.gain_scale);
+      std::printf(
+          "gain rule: %.4g of (3.23), the largest stable on the design plant at a true delay of %.3f s, after a "
+          "%.3g m step (r_max / 10), without a failure%s%s%s%s; times gain_scale %.4g\n",
+          m.gain_fraction, m.gain_test_delay_s, 0.1 * cfg.r_max,
+          m.gain_test_lambda < 1 ? (", rotor 1 at lambda " + std::to_string(m.gain_test_lambda).substr(0, 5)).c_str()
+                                 : "",
+          m.gain_test_collective < 1
+              ? (", every rotor at lambda " + std::to_string(m.gain_test_collective).substr(0, 5)).c_str()
+              : "",
+          m.gain_rule_why.empty() ? "" : "; refused ", m.gain_rule_why.c_str(), cfg.gain_scale);
     else
       std::printf("gain rule off: (3.23) times gain_scale %.4g\n", cfg.gain_scale);
   }
   std::printf("gains in use (Gamma_theta diagonal):\n");
   std::cout << m.model.Gamma_theta.transpose().format(fmt) << "\n";
-  std::printf("dead-zone %.4g, theta_max %.4g, gamma_Lambda %.4g, gamma_c %.4g\n", m.law.dead_zone,
-              m.law.theta_max, m.law.gamma_Lambda, m.law.gamma_c);
+  std::printf("dead-zone %.4g, theta_max %.4g, gamma_Lambda %.4g, gamma_c %.4g\n", m.law.dead_zone, m.law.theta_max,
+              m.law.gamma_Lambda, m.law.gamma_c);
 }
 
 void RunDesignCommand(const DesignArgs& a) {

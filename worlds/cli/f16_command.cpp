@@ -19,7 +19,6 @@
 
 #include "worlds/experiments/f16/f16.h"
 
-
 namespace raven::f16 {
 namespace rc = raven::control;
 namespace fs = std::filesystem;
@@ -72,7 +71,9 @@ std::string Fmt(const Eigen::MatrixXd& M) {
 
 void PrintDesign(const Benchmark& b) {
   std::cout << "F-16 short period (4.75)-(4.76) with integrated alpha error (4.78)\n"
-            << "A =\n" << Fmt(b.nominal.A) << "\nB =\n" << Fmt(b.nominal.B) << "\n"
+            << "A =\n"
+            << Fmt(b.nominal.A) << "\nB =\n"
+            << Fmt(b.nominal.B) << "\n"
             << "LQR Q = diag(0, 0, 100), R = 1; u = K_x x (3.10)\n"
             << "K_x (Raven)  = " << std::setprecision(6) << b.lqr.K_x << "\n"
             << "K_x (thesis) = 10.8786 6.0589 10\n";
@@ -82,11 +83,12 @@ void PrintDesign(const Benchmark& b) {
             << (mine - thesis).norm() / thesis.norm() << ")\n"
             << "CARE relative residual = " << b.lqr.care.relative_residual << "\n";
   const auto range = LqrRoundingRange();
-  std::cout << "K_x range over the +-5e-5 roundings of A_p, B_p in (4.76): [" << range.first << "] .. ["
-            << range.second << "]\n"
+  std::cout << "K_x range over the +-5e-5 roundings of A_p, B_p in (4.76): [" << range.first << "] .. [" << range.second
+            << "]\n"
             << "A_m eigenvalues = " << b.lqr.A_m.eigenvalues().transpose() << "\n";
   const Eigen::MatrixXd P = rc::SolveLyapunov(b.lqr.A_m, Eigen::MatrixXd::Identity(3, 3));
-  std::cout << "P (A_m^T P + P A_m = -I, (4.58)) =\n" << Fmt(P) << "\n"
+  std::cout << "P (A_m^T P + P A_m = -I, (4.58)) =\n"
+            << Fmt(P) << "\n"
             << "Lyapunov relative residual = " << rc::LyapunovResidual(b.lqr.A_m, P, Eigen::MatrixXd::Identity(3, 3))
             << "\nLQR* (true plant) K_x = " << b.lqr_star.K_x << "\n"
             << "critical delay on the true plant (10 ms grid, |alpha| > 0.5 rad within 120 s): baseline "
@@ -108,7 +110,7 @@ std::string Num(double v) { return engine::Significant(v, 3); }
 // --tune: every law with free parameters tuned against LQR*, the set
 // written to --out; returns the file's path.
 std::string TuneAll(const CommandOptions& o, const Benchmark& bench, const BenchmarkOptions& opt,
-                     const RunSummary& star) {
+                    const RunSummary& star) {
   TunedSet set;
   TuneOptions topt;
   topt.budget = o.budget;
@@ -127,7 +129,7 @@ std::string TuneAll(const CommandOptions& o, const Benchmark& bench, const Bench
 
 // The table's files in --out: table_tauNNN.md (with build and parameter file) and table_tauNNN.csv.
 void WriteTable(const CommandOptions& o, const BenchmarkOptions& opt, const std::string& tuned_path,
-                 const std::string& md, const std::string& csv) {
+                const std::string& md, const std::string& csv) {
   const std::string stem = "table_" + TunedName(opt.delay).substr(0, 6);
   std::ostringstream head;
   head << "F-16 benchmark, tau = " << opt.delay * 1000 << " ms (normalised by LQR*, (4.80)); build "
@@ -169,23 +171,27 @@ int RunTable(const CommandOptions& o) {
        << (r.diverged ? "yes" : "no") << " |\n";
     csv << r.law << ',' << opt.delay << ',' << n.e << ',' << n.u << ',' << n.du << ',' << n.J << ','
         << (r.diverged ? 1 : 0) << ',' << r.e_norm << ',' << r.e_cmd_norm << ',' << r.e_cmd_norm / star.e_cmd_norm
-        << ',' << r.u_norm << ',' << r.du_norm << ',' << r.max_abs_u << ','
-        << r.floor_hits << '\n';
+        << ',' << r.u_norm << ',' << r.du_norm << ',' << r.max_abs_u << ',' << r.floor_hits << '\n';
   };
   for (rc::Law law : kLaws) {
     std::map<std::string, double> params;
     auto it = tuned.find(rc::LawName(law));
-    if (it != tuned.end()) params = it->second;
+    if (it != tuned.end())
+      params = it->second;
     else if (!FreeParameters(law).empty())
       std::cerr << "warning: " << rc::LawName(law) << " not in " << tuned_path << "; using defaults\n";
     const auto cfg = MakeConfig(law, params, bench, opt);
     const RunSummary r = RunLaw(bench, opt, cfg, bench.lqr.K_x, o.series);
     row(r);
-    if (o.series) WriteSeries((fs::path(o.out) / ("series_" + std::string(rc::LawName(law)) + "_" +
-                                                   TunedName(opt.delay).substr(0, 6) + ".csv")).string(), r);
+    if (o.series)
+      WriteSeries((fs::path(o.out) /
+                   ("series_" + std::string(rc::LawName(law)) + "_" + TunedName(opt.delay).substr(0, 6) + ".csv"))
+                      .string(),
+                  r);
   }
   row(star);
-  if (o.series) WriteSeries((fs::path(o.out) / ("series_LQRstar_" + TunedName(opt.delay).substr(0, 6) + ".csv")).string(), star);
+  if (o.series)
+    WriteSeries((fs::path(o.out) / ("series_LQRstar_" + TunedName(opt.delay).substr(0, 6) + ".csv")).string(), star);
   std::cout << md.str();
   WriteTable(o, opt, tuned_path, md.str(), csv.str());
   return 0;
@@ -230,10 +236,13 @@ int RunMotivation(const CommandOptions& o) {
   std::vector<Case> cases;
   cases.push_back({"LQR_tau0", RunLaw(b0, opt0, rc::Table41Config(rc::Law::Baseline), b0.lqr.K_x, true), &star0});
   cases.push_back({"MRAC_tau0", RunLaw(b0, opt0, MakeConfig(rc::Law::MRAC, mrac, b0, opt0), b0.lqr.K_x, true), &star0});
-  cases.push_back({"MRAC_tau40", RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, mrac, b40, opt40), b40.lqr.K_x, true), &star40});
-  cases.push_back({"MRAC_low_gain_tau40", RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, low, b40, opt40), b40.lqr.K_x, true), &star40});
+  cases.push_back(
+      {"MRAC_tau40", RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, mrac, b40, opt40), b40.lqr.K_x, true), &star40});
+  cases.push_back({"MRAC_low_gain_tau40",
+                   RunLaw(b40, opt40, MakeConfig(rc::Law::MRAC, low, b40, opt40), b40.lqr.K_x, true), &star40});
   std::cout << "40 ms motivational case (figs. 4-6..4-8); MRAC gains from " << tuned_path << "\n\n"
-            << "| case | e_bar | delta_e_bar | delta_e_dot_bar | max abs delta_e (deg) | diverged |\n|---|---|---|---|---|---|\n";
+            << "| case | e_bar | delta_e_bar | delta_e_dot_bar | max abs delta_e (deg) | diverged "
+               "|\n|---|---|---|---|---|---|\n";
   for (const auto& c : cases) {
     const Normalised n = Normalise(c.run, *c.star);
     std::cout << "| " << c.name << " | " << Num(n.e) << " | " << Num(n.u) << " | " << Num(n.du) << " | "
@@ -299,9 +308,10 @@ void AddF16Command(CLI::App& app) {
   auto opts = std::make_shared<CommandOptions>();
   CLI::App* sub = app.add_subcommand("f16", "F-16 short-period time-delay benchmark (thesis 4.2.3, tables 4.2-4.3)");
   sub->add_flag("--design", opts->design, "print the LQR design: K_x vs the thesis, A_m eigenvalues, P");
-  sub->add_option("--delay", opts->delay, "input delay tau in s (a multiple of --dt); prints the table for it "
-                                          "(default, without --design or --motivation: 0.08 and 0.25, tables 4.2-4.3); "
-                                          "at most 1.5 s")
+  sub->add_option("--delay", opts->delay,
+                  "input delay tau in s (a multiple of --dt); prints the table for it "
+                  "(default, without --design or --motivation: 0.08 and 0.25, tables 4.2-4.3); "
+                  "at most 1.5 s")
       ->check(NumberCheck(false, kMaxDelayS, "s (the longest delay the benchmark is flown at)"));
   sub->add_flag("--tune", opts->tune, "tune every law with NLopt first and write the tuned file to --out");
   sub->add_option("--budget", opts->budget, "objective evaluations per law when tuning")

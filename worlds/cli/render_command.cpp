@@ -45,8 +45,8 @@ WorldSpec LoadOrFail(const std::string& path, const std::vector<std::string>& se
 struct RenderArgs {
   std::string world, out, size = "1280x720", camera, frames_dir;
   double fps = 30.0, trail_s = 10.0, from_s = 0.0;
-  std::string aa;   // --aa: off, fxaa, msaa4 ...; "" = the default (fxaa)
-  int msaa = 4;     // --msaa N (kept): N > 0 is --aa msaaN, 0 is --aa off
+  std::string aa;  // --aa: off, fxaa, msaa4 ...; "" = the default (fxaa)
+  int msaa = 4;    // --msaa N (kept): N > 0 is --aa msaaN, 0 is --aa off
   bool msaa_given = false;
   std::vector<std::string> sets;
   std::string seed;  // --seed, parsed by cli::ParseSeed
@@ -69,12 +69,14 @@ RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
   ro.camera = !a.camera.empty() ? a.camera : (!spec.camera.empty() ? spec.camera : "birdseye");
   ro.frames_dir = a.frames_dir;
   ro.trail_s = a.trail_s;
-  if (!a.aa.empty() && a.msaa_given) Fail("--aa and --msaa: give one of them (--msaa N is --aa msaaN, --msaa 0 is --aa off)", 2);
+  if (!a.aa.empty() && a.msaa_given)
+    Fail("--aa and --msaa: give one of them (--msaa N is --aa msaaN, --msaa 0 is --aa off)", 2);
   if (!a.aa.empty()) {
     const std::string bad = render::ParseAntiAliasing(a.aa, &ro.aa, &ro.samples);
     if (!bad.empty()) Fail("--aa: " + bad, 2);
   } else if (a.msaa_given) {
-    if (a.msaa < 0 || a.msaa > 64) Fail("--msaa: must be 0 (off) or a number of samples up to 64, got " + std::to_string(a.msaa), 2);
+    if (a.msaa < 0 || a.msaa > 64)
+      Fail("--msaa: must be 0 (off) or a number of samples up to 64, got " + std::to_string(a.msaa), 2);
     ro.aa = a.msaa == 0 ? render::AntiAliasing::kOff : render::AntiAliasing::kMsaa;
     ro.samples = a.msaa;
   }
@@ -89,8 +91,7 @@ RenderOptions RenderOptionsFor(const RenderArgs& a, const WorldSpec& spec) {
 void PrintRenderReport(const RenderOptions& ro, const MissionRenderer& mr, const Simulation& sim, double wall) {
   std::printf("rendered %lld frames %dx%d (%s, %.4g fps of simulated time, %.1f s simulated)\n", mr.frames(), ro.width,
               ro.height, ro.camera.c_str(), ro.fps, sim.time_s());
-  if (mr.frames() > 0)
-    std::printf("frames from t = %.3f s to t = %.3f s\n", mr.first_frame_s(), mr.last_frame_s());
+  if (mr.frames() > 0) std::printf("frames from t = %.3f s to t = %.3f s\n", mr.first_frame_s(), mr.last_frame_s());
   std::printf("wall %.2f s: simulate %.2f s, render %.2f s, encode/write %.2f s; %.1f frames/s\n", wall,
               wall - mr.render_wall_s() - mr.output_wall_s(), mr.render_wall_s(), mr.output_wall_s(),
               wall > 0 ? mr.frames() / wall : 0.0);
@@ -160,8 +161,10 @@ void AddRunInfo(const std::string& run_dir, render::PlotOptions* po) {
       }
     if (j.contains("health") && j["health"].is_object() && j["health"].contains("monitor")) {
       const nlohmann::json& m = j["health"]["monitor"];
-      if (m.value("degraded_below", nlohmann::json()).is_number()) po->health_degraded_below = m["degraded_below"].get<double>();
-      if (m.value("healthy_above", nlohmann::json()).is_number()) po->health_healthy_above = m["healthy_above"].get<double>();
+      if (m.value("degraded_below", nlohmann::json()).is_number())
+        po->health_degraded_below = m["degraded_below"].get<double>();
+      if (m.value("healthy_above", nlohmann::json()).is_number())
+        po->health_healthy_above = m["healthy_above"].get<double>();
     }
   } catch (const std::exception&) {
     po->run_label.clear();
@@ -219,8 +222,10 @@ void RunPlot(const PlotArgs& a) {
     return;
   }
   if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
-    Fail(a.run_dir + ": no timeseries.csv, compare.csv or sweep.json here (give a folder that `raven run`, "
-                     "`raven compare`, `raven sweep` or `raven f16` wrote)", 2);
+    Fail(a.run_dir +
+             ": no timeseries.csv, compare.csv or sweep.json here (give a folder that `raven run`, "
+             "`raven compare`, `raven sweep` or `raven f16` wrote)",
+         2);
   // The scenario (given, or recorded in summary.json: its file, else its
   // text) supplies the room and obstacles.
   if (!a.world.empty()) {
@@ -230,7 +235,8 @@ void RunPlot(const PlotArgs& a) {
     if (const std::optional<WorldSpec> spec = RecordedScenario(a.run_dir, &why))
       AddScenarioShapes(*spec, &po);
     else
-      std::fprintf(stderr, "raven: warning: %s; the trajectory is drawn without the room and obstacles (give --world)\n",
+      std::fprintf(stderr,
+                   "raven: warning: %s; the trajectory is drawn without the room and obstacles (give --world)\n",
                    why.c_str());
   }
   AddRunInfo(a.run_dir, &po);
@@ -251,17 +257,21 @@ void AddRenderCommand(CLI::App& app) {
   r->add_option("world", ra->world, "Scenario file (YAML), or a built-in world's name")
       ->required()
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
-  r->add_option("--out", ra->out, "Video file, MP4 (H.264): a name ending in .mp4 (another extension is refused); "
-                                 "default out/<scenario>/mission.mp4");
+  r->add_option("--out", ra->out,
+                "Video file, MP4 (H.264): a name ending in .mp4 (another extension is refused); "
+                "default out/<scenario>/mission.mp4");
   r->add_option("--size", ra->size, "Frame size WIDTHxHEIGHT, both even (default 1280x720)");
   r->add_option("--fps", ra->fps, "Frames per second of simulated time, 1 to 240 (default 30)");
-  r->add_option("--camera", ra->camera, "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
+  r->add_option("--camera", ra->camera,
+                "birdseye, perspective or follow:NAME (default: the scenario's camera, else birdseye)");
   r->add_option("--frames-dir", ra->frames_dir, "Also write every frame as PNG into this folder");
-  r->add_option("--from", ra->from_s, "Start the video at this simulated time [s] (default 0): the run is still "
-                                     "simulated from 0, the frames before are skipped");
+  r->add_option("--from", ra->from_s,
+                "Start the video at this simulated time [s] (default 0): the run is still "
+                "simulated from 0, the frames before are skipped");
   r->add_option("--trail", ra->trail_s, "Trail length [s] (default 10)");
-  r->add_option("--aa", ra->aa, "Anti-aliasing: fxaa (edge filter, default), msaa4 (4x multisampling, slower), "
-                               "off");
+  r->add_option("--aa", ra->aa,
+                "Anti-aliasing: fxaa (edge filter, default), msaa4 (4x multisampling, slower), "
+                "off");
   CLI::Option* msaa_opt =
       r->add_option("--msaa", ra->msaa, "Multisample anti-aliasing samples: N is --aa msaaN, 0 is --aa off");
   CLI::Option* seed_opt = r->add_option("--seed", ra->seed, "Run seed, a whole number from 0 to 2^63-1");
@@ -273,10 +283,13 @@ void AddRenderCommand(CLI::App& app) {
   });
 
   auto pa = std::make_shared<PlotArgs>();
-  CLI::App* p = app.add_subcommand("plot", "Draw the figures of a run (from its timeseries.csv), of a compare folder "
-                                           "(its runs side by side) or of a sweep folder (against theta_fail) with gnuplot.");
-  p->add_option("run_dir", pa->run_dir, "Folder written by raven run (timeseries.csv), raven compare (compare.csv), "
-                                        "raven sweep (sweep.json, runs.csv) or raven f16 --series")->required();
+  CLI::App* p = app.add_subcommand("plot",
+                                   "Draw the figures of a run (from its timeseries.csv), of a compare folder "
+                                   "(its runs side by side) or of a sweep folder (against theta_fail) with gnuplot.");
+  p->add_option("run_dir", pa->run_dir,
+                "Folder written by raven run (timeseries.csv), raven compare (compare.csv), "
+                "raven sweep (sweep.json, runs.csv) or raven f16 --series")
+      ->required();
   p->add_option("--out", pa->out, "Folder for the figures (default RUN_DIR/plots)");
   p->add_option("--world", pa->world, "Scenario for room and obstacles (default: the one summary.json records)")
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");

@@ -69,8 +69,10 @@ std::optional<RenderOptions> RunRenderOptions(const RunArgs& a, const WorldSpec&
   RenderOptions ro;
   ro.video_path = a.render;
   cli::ParseSize(a.size, "--size", &ro.width, &ro.height);
-  if (!a.camera.empty()) ro.camera = a.camera;
-  else if (!spec.camera.empty()) ro.camera = spec.camera;
+  if (!a.camera.empty())
+    ro.camera = a.camera;
+  else if (!spec.camera.empty())
+    ro.camera = spec.camera;
   if (const std::string from = ValidateRenderFrom(spec, a.render_from_s, ro.fps); !from.empty())
     Fail("--render-from: " + from, 2);
   ro.from_s = a.render_from_s;
@@ -129,26 +131,34 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
 void AddRunCommand(CLI::App& app, const std::vector<std::string>& command) {
   auto a = std::make_shared<RunArgs>();
   a->command = command;
-  CLI::App* run = app.add_subcommand("run", "Run a scenario file; write timeseries.csv and summary.json. "
-                                            "Exit 3 if the state watchdog finds a NaN, an infinity or a runaway "
-                                            "value (diagnosis in fault.json).");
-  run->add_option("world", a->world, "Scenario file (YAML), e.g. worlds/hover.yaml, a built-in world's name "
-                                     "(default, circle_pillar, ...), or a run's summary.json to run it again exactly")
+  CLI::App* run = app.add_subcommand("run",
+                                     "Run a scenario file; write timeseries.csv and summary.json. "
+                                     "Exit 3 if the state watchdog finds a NaN, an infinity or a runaway "
+                                     "value (diagnosis in fault.json).");
+  run->add_option("world", a->world,
+                  "Scenario file (YAML), e.g. worlds/hover.yaml, a built-in world's name "
+                  "(default, circle_pillar, ...), or a run's summary.json to run it again exactly")
       ->required()
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
   run->add_option("--out", a->out_dir, "Output folder (default: out/<the scenario file's stem>)");
-  CLI::Option* seed_opt = run->add_option("--seed", a->seed, "Run seed, a whole number from 0 to 2^63-1 (overrides the scenario's seed)");
-  run->add_option("--set", a->sets, "Override a scenario key by dotted path, e.g. --set duration=2 "
-                                    "--set vehicles.0.mass=0.6 (repeatable)");
+  CLI::Option* seed_opt =
+      run->add_option("--seed", a->seed, "Run seed, a whole number from 0 to 2^63-1 (overrides the scenario's seed)");
+  run->add_option("--set", a->sets,
+                  "Override a scenario key by dotted path, e.g. --set duration=2 "
+                  "--set vehicles.0.mass=0.6 (repeatable)");
   run->add_flag("--quiet,-q", a->quiet, "No progress line");
-  run->add_option("--render", a->render, "Also render the run to this video, MP4 (H.264): a name ending in .mp4 "
-                                          "(another extension is refused), as raven render does");
+  run->add_option("--render", a->render,
+                  "Also render the run to this video, MP4 (H.264): a name ending in .mp4 "
+                  "(another extension is refused), as raven render does");
   run->add_option("--size", a->size, "Video size WIDTHxHEIGHT (default 1280x720)");
-  run->add_option("--camera", a->camera, "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
-  run->add_option("--render-from", a->render_from_s, "Start that video at this simulated time [s] (default 0), as "
-                                                     "raven render --from does");
-  run->add_option("--sweep-point", a->sweep_point, "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "
-                                                   "series, into --out, default DIR/points/INDEX) and check the row")
+  run->add_option("--camera", a->camera,
+                  "birdseye, perspective or follow:NAME (default: the scenario's, else birdseye)");
+  run->add_option("--render-from", a->render_from_s,
+                  "Start that video at this simulated time [s] (default 0), as "
+                  "raven render --from does");
+  run->add_option("--sweep-point", a->sweep_point,
+                  "DIR INDEX: re-fly row INDEX of the sweep in DIR (with its time "
+                  "series, into --out, default DIR/points/INDEX) and check the row")
       ->expected(2);
   run->callback([a, seed_opt]() { RunRunCommand(*a, *seed_opt); });
 }

@@ -69,7 +69,8 @@ void PrintSweepResult(const SweepResult& r, const std::string& out_dir) {
   for (const auto& f : r.failures) std::printf("  failed mission %s\n", f.c_str());
   std::printf("wrote %s/runs.csv, regions.csv, regions.md, timing.csv, summary.json", out_dir.c_str());
   for (const auto& p : r.plot)
-    if (p.size() > 4 && p.substr(p.size() - 4) == ".png") std::printf(", %s", std::filesystem::path(p).filename().c_str());
+    if (p.size() > 4 && p.substr(p.size() - 4) == ".png")
+      std::printf(", %s", std::filesystem::path(p).filename().c_str());
   std::printf("\n");
   if (!r.plot_error.empty()) std::fprintf(stderr, "raven sweep: no figure: %s\n", r.plot_error.c_str());
 }
@@ -151,26 +152,34 @@ int PrintPointRow(const SweepDefinition& d, const std::string& dir, long long in
 void AddSweepCommand(CLI::App& app) {
   auto a = std::make_shared<SweepArgs>();
   CLI::App* s = app.add_subcommand(
-      "sweep", "Fly a scenario over a grid of failure phases, severities, loop combinations, --set values and seeds; "
-               "map where collisions happen (figs. 6-5, 6-6). Resumable; runs on all cores and under mpirun.");
-  s->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name, with a formation and a failure at a phase")
+      "sweep",
+      "Fly a scenario over a grid of failure phases, severities, loop combinations, --set values and seeds; "
+      "map where collisions happen (figs. 6-5, 6-6). Resumable; runs on all cores and under mpirun.");
+  s->add_option("world", a->world,
+                "Scenario file (YAML), or a built-in world's name, with a formation and a failure at a phase")
       ->required()
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
-  s->add_option("--theta-fail", a->theta, "Failure phases [rad]: START:STOP:COUNT (COUNT points over [START, STOP)) "
-                                          "or a comma list, e.g. -3.14159:3.14159:360 (default: the scenario's own "
-                                          "failure phase only; the grid is printed first)");
+  s->add_option("--theta-fail", a->theta,
+                "Failure phases [rad]: START:STOP:COUNT (COUNT points over [START, STOP)) "
+                "or a comma list, e.g. -3.14159:3.14159:360 (default: the scenario's own "
+                "failure phase only; the grid is printed first)");
   s->add_option("--loss,--severity", a->severity,
                 "Thrust lost by the failed rotor(s), fractions, e.g. 0.75,0.80: 0.75 is a 75% loss, leaving "
                 "lambda = 0.25 (a scenario's failures.lambda is what remains); --severity is the old name");
-  s->add_option("--combos", a->combos, "Inner-outer pairs: all, or a list of bi-bo, bi-ao, ai-bo, ai-ao "
-                                       "(ai = mrac; or name the law: cmrac-ao)");
+  s->add_option("--combos", a->combos,
+                "Inner-outer pairs: all, or a list of bi-bo, bi-ao, ai-bo, ai-ao "
+                "(ai = mrac; or name the law: cmrac-ao)");
   s->add_option("--set", a->sets, "A scenario key crossed with the grid: key=v1,v2,... (repeatable)");
   s->add_option("--seeds", a->seeds, "Seed replicates per grid point (default 1)");
-  s->add_option("--seed", a->seed, "The sweep's seed, 0 to 2^63-1; each mission's comes from it and the point (default 1)");
-  s->add_option("--jobs,-j", a->jobs, "Worker processes, one mission each at a time (default: all cores, shared among the MPI ranks of a machine)");
+  s->add_option("--seed", a->seed,
+                "The sweep's seed, 0 to 2^63-1; each mission's comes from it and the point (default 1)");
+  s->add_option(
+      "--jobs,-j", a->jobs,
+      "Worker processes, one mission each at a time (default: all cores, shared among the MPI ranks of a machine)");
   s->add_option("--out", a->out, "Output folder (default out/<scenario>_sweep)");
-  s->add_option("--after-failure", a->after, "Seconds flown after the failure (default 10; the mission ends "
-                                             "earlier at the scenario's duration)");
+  s->add_option("--after-failure", a->after,
+                "Seconds flown after the failure (default 10; the mission ends "
+                "earlier at the scenario's duration)");
   s->add_flag("--resume", a->resume, "Finish the sweep in --out: fly only the missions it has no row for");
   s->add_flag("--quiet,-q", a->quiet, "No progress");
   s->add_flag("--no-plot", a->no_plot, "No regions.png");
@@ -182,7 +191,8 @@ int RunSweepPoint(const std::string& world, const std::string& dir, const std::s
   char* end = nullptr;
   const long long index = std::strtoll(index_text.c_str(), &end, 10);
   if (index_text.empty() || *end || index < 0) {
-    std::fprintf(stderr, "raven: error: --sweep-point: INDEX must be a whole number >= 0, got '%s'\n", index_text.c_str());
+    std::fprintf(stderr, "raven: error: --sweep-point: INDEX must be a whole number >= 0, got '%s'\n",
+                 index_text.c_str());
     return 2;
   }
   std::vector<std::string> recorded;

@@ -23,10 +23,9 @@ void RunValidateCommand(const ValidateArgs& a) {
   const WorldSpec spec = LoadScenario(a.world, a.sets);
   const Simulation compiled(spec);  // the inner loops' designs can fail too
   cli::PrintWarnings(spec);
-  std::printf("%s: ok (%zu vehicle%s, %zu obstacle%s, %zu failure%s, %.1f s)\n", a.world.c_str(),
-              spec.vehicles.size(), spec.vehicles.size() == 1 ? "" : "s", spec.obstacles.size(),
-              spec.obstacles.size() == 1 ? "" : "s", spec.failures.size(), spec.failures.size() == 1 ? "" : "s",
-              spec.duration_s);
+  std::printf("%s: ok (%zu vehicle%s, %zu obstacle%s, %zu failure%s, %.1f s)\n", a.world.c_str(), spec.vehicles.size(),
+              spec.vehicles.size() == 1 ? "" : "s", spec.obstacles.size(), spec.obstacles.size() == 1 ? "" : "s",
+              spec.failures.size(), spec.failures.size() == 1 ? "" : "s", spec.duration_s);
   for (size_t i = 0; i < spec.failures.size(); ++i)
     std::printf("  failure %zu: %s\n", i, cli::DescribeFailure(spec, i).c_str());
 }

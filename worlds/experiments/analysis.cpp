@@ -23,7 +23,6 @@
 #include "worlds/experiments/f16/f16.h"
 #include "worlds/experiments/f16/f16_margin.h"
 
-
 #include "render/gnuplot.h"
 
 namespace raven::worlds {
@@ -84,7 +83,6 @@ void PrintProbes(std::ostream& os, const rc::CriticalDelay& c) {
 }
 
 // ------------------------------------------------------------------ margin
-
 
 std::vector<double> ParseList(const std::string& field, const std::string& s) {
   std::vector<double> out;
@@ -192,9 +190,8 @@ void WriteF16MarginHeader(std::ostream& rep, const F16Law& l, const f16::MarginO
       << Ms(opt.design_delay) << " ms)\n"
       << "- run: alpha_command() for 40 s then zero command to " << opt.duration << " s\n"
       << "- unstable: |alpha - alpha_m| > " << opt.criterion.bound << " rad, or max |alpha - alpha_m| over the last "
-      << opt.criterion.window_s << " s >= " << opt.criterion.growth << " x that over the "
-      << opt.criterion.window_s << " s before (and > " << opt.criterion.floor
-      << " rad); the rule against the first window is off\n"
+      << opt.criterion.window_s << " s >= " << opt.criterion.growth << " x that over the " << opt.criterion.window_s
+      << " s before (and > " << opt.criterion.floor << " rad); the rule against the first window is off\n"
       << "- bisection tolerance " << Ms(opt.tolerance) << " ms, search up to " << Ms(opt.max_delay) << " ms\n\n";
 }
 
@@ -226,13 +223,13 @@ void ReportTheoryMargins(std::ostream& rep, const MarginArgs& a, const f16::Benc
     const rc::AdaptiveModel M = f16::CompileAt(bench, cfg, opt.design_delay, opt.dT);
     const rc::TheoryMargin t = rc::ComputeTheoryMargin(rc::TheoryInput(cfg, M, wb, wfb));
     rep << "\ntheory margin (4.74) with ||omega|| <= " << Num(wb) << ", ||omega_f|| <= " << Num(wfb)
-        << (a.omega_bound >= 0 ? " (stated)" : " (measured x " + Num(a.omega_margin) + ")") << ", gamma_0 = "
-        << Num(cfg.gamma_0) << ", gamma_c = " << Num(cfg.gamma_c) << ": tau_i = " << Ms(t.tau_i)
+        << (a.omega_bound >= 0 ? " (stated)" : " (measured x " + Num(a.omega_margin) + ")")
+        << ", gamma_0 = " << Num(cfg.gamma_0) << ", gamma_c = " << Num(cfg.gamma_c) << ": tau_i = " << Ms(t.tau_i)
         << " ms, tau_ii = " << Ms(t.tau_ii) << " ms, **tau* = " << Ms(t.tau_star) << " ms** (condition "
         << (t.binding == 1 ? "i" : "ii") << " binds)\n";
   } else {
-    rep << "\ntheory margin: (4.74) is the TDR law's (it needs the bound gamma_0 of BGF); not computed for "
-        << cfg.name << "\n";
+    rep << "\ntheory margin: (4.74) is the TDR law's (it needs the bound gamma_0 of BGF); not computed for " << cfg.name
+        << "\n";
   }
 }
 
@@ -257,8 +254,8 @@ int MarginF16(const MarginArgs& a) {
   std::ostringstream rep;
   WriteF16MarginHeader(rep, l, opt);
   const f16::MarginRun nominal = f16::RunTrueDelay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
-  rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = "
-      << Num(nominal.omega_max) << ", max ||omega_f|| = " << Num(nominal.omega_f_max) << "\n";
+  rep << "nominal run at the design delay: " << nominal.verdict.reason << "; max ||omega|| = " << Num(nominal.omega_max)
+      << ", max ||omega_f|| = " << Num(nominal.omega_f_max) << "\n";
   const f16::MarginRun at_zero = f16::RunTrueDelay(bench, l.cfg, K_x, 0.0, opt, l.star);
   rep << "run at true delay 0 (controller still built for " << Ms(opt.design_delay)
       << " ms): " << (at_zero.verdict.unstable ? "unstable" : "stable") << ", " << at_zero.verdict.reason << "\n";
@@ -295,17 +292,17 @@ std::string CandidatesHeader(const MarginArgs& a, const f16::MarginOptions& opt,
   head << "# TDR candidates designed for tau_design (thesis 4.2.4, figs. 4-13, 4-14)\n\n"
        << "- F-16 (4.75)-(4.77), design delay " << Ms(opt.design_delay) << " ms, dT " << opt.dT << " s\n"
        << "- omega bounds: ||omega|| <= " << Num(w.wb) << ", ||omega_f|| <= " << Num(w.wfb)
-       << (a.omega_bound >= 0 ? " (stated)" : " (measured on the tuned TDR of " + path + ": " +
-                                                  Num(w.nominal.omega_max) + ", " + Num(w.nominal.omega_f_max) +
-                                                  ", times " + Num(a.omega_margin) + ")")
+       << (a.omega_bound >= 0 ? " (stated)"
+                              : " (measured on the tuned TDR of " + path + ": " + Num(w.nominal.omega_max) + ", " +
+                                    Num(w.nominal.omega_f_max) + ", times " + Num(a.omega_margin) + ")")
        << (a.budget > 0 ? "\n- each candidate: J (4.79) minimised at the design delay by NLopt LN_BOBYQA (" +
                               std::to_string(a.budget) + " runs from the tuned TDR)"
                         : std::string("\n- each candidate: the tuned TDR as is (--budget 0)"))
        << " with Gamma(0) and gamma_0 scaled down so that tau* (4.74) >= tau_design\n"
        << "- tau_crit: true delay increased by bisection (tolerance " << Ms(opt.tolerance)
        << " ms), controller unchanged; unstable: |alpha - alpha_m| > " << opt.criterion.bound
-       << " rad or a non-decaying envelope over the last " << opt.criterion.window_s << " s of "
-       << opt.duration << " s\n"
+       << " rad or a non-decaying envelope over the last " << opt.criterion.window_s << " s of " << opt.duration
+       << " s\n"
        << "- J2 (4.81) with tau_bar = tau* / tau_goal, tau_goal = " << Ms(a.tau_goal) << " ms\n\n";
   return head.str();
 }
@@ -316,9 +313,10 @@ struct CandidateTables {
 };
 
 void StartCandidateTables(CandidateTables& t) {
-  t.md << "| # | tau_design (ms) | gamma_0 | gamma_c | tau* theory (ms) | tau_crit sim (ms) | bracket (ms) | J (4.79) | "
-          "J2 (4.81) | max omega | max omega_f | bounds held | nominal verdict |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  t.md
+      << "| # | tau_design (ms) | gamma_0 | gamma_c | tau* theory (ms) | tau_crit sim (ms) | bracket (ms) | J (4.79) | "
+         "J2 (4.81) | max omega | max omega_f | bounds held | nominal verdict |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   t.csv << "candidate,tau_design_s,gamma_0,gamma_c,tau_star_s,tau_i_s,tau_ii_s,tau_crit_s,tau_crit_lo_s,tau_crit_hi_s,"
            "J,J2,e_bar,u_bar,du_bar,omega_max,omega_f_max,omega_bound,omega_f_bound,bounds_held,evaluations\n";
   t.dat << "# i tau_design_ms tau_star_ms tau_crit_ms J2 J\n";
@@ -328,21 +326,21 @@ void StartCandidateTables(CandidateTables& t) {
 void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, const f16::Candidate& c,
                   const MarginArgs& a, const OmegaBounds& w, const f16::BenchmarkOptions& bo) {
   const double td = dms / 1000.0;
-  const double j2 = std::isfinite(c.J) ? rc::CostJ2(c.normalised.e, c.normalised.u, c.normalised.du,
-                                                      c.theory.tau_star, a.tau_goal)
-                                       : INFINITY;
+  const double j2 = std::isfinite(c.J)
+                        ? rc::CostJ2(c.normalised.e, c.normalised.u, c.normalised.du, c.theory.tau_star, a.tau_goal)
+                        : INFINITY;
   t.md << "| " << i << " | " << dms << " | " << Num(c.config.gamma_0) << " | " << Num(c.config.gamma_c) << " | "
        << Ms(c.theory.tau_star) << " | " << (c.crit.found ? Ms(c.crit.tau_crit) : "n/a") << " | "
-       << (c.crit.found ? Ms(c.crit.lo) + "-" + Ms(c.crit.hi) : c.crit.note) << " | " << Num(c.J) << " | "
-       << Num(j2) << " | " << Num(c.nominal.omega_max) << " | " << Num(c.nominal.omega_f_max) << " | "
+       << (c.crit.found ? Ms(c.crit.lo) + "-" + Ms(c.crit.hi) : c.crit.note) << " | " << Num(c.J) << " | " << Num(j2)
+       << " | " << Num(c.nominal.omega_max) << " | " << Num(c.nominal.omega_f_max) << " | "
        << (c.bounds_held ? "yes" : "no") << " | " << (c.nominal.verdict.unstable ? "unstable" : "stable") << " |\n";
   t.csv << i << ',' << td << ',' << c.config.gamma_0 << ',' << c.config.gamma_c << ',' << c.theory.tau_star << ','
-        << c.theory.tau_i << ',' << c.theory.tau_ii << ',' << c.crit.tau_crit << ',' << c.crit.lo << ','
-        << c.crit.hi << ',' << c.J << ',' << j2 << ',' << c.normalised.e << ',' << c.normalised.u << ','
-        << c.normalised.du << ',' << c.nominal.omega_max << ',' << c.nominal.omega_f_max << ',' << w.wb << ','
-        << w.wfb << ',' << (c.bounds_held ? 1 : 0) << ',' << c.evaluations << '\n';
-  t.dat << i << ' ' << dms << ' ' << 1000 * c.theory.tau_star << ' '
-        << (c.crit.found ? 1000 * c.crit.tau_crit : NAN) << ' ' << j2 << ' ' << c.J << '\n';
+        << c.theory.tau_i << ',' << c.theory.tau_ii << ',' << c.crit.tau_crit << ',' << c.crit.lo << ',' << c.crit.hi
+        << ',' << c.J << ',' << j2 << ',' << c.normalised.e << ',' << c.normalised.u << ',' << c.normalised.du << ','
+        << c.nominal.omega_max << ',' << c.nominal.omega_f_max << ',' << w.wb << ',' << w.wfb << ','
+        << (c.bounds_held ? 1 : 0) << ',' << c.evaluations << '\n';
+  t.dat << i << ' ' << dms << ' ' << 1000 * c.theory.tau_star << ' ' << (c.crit.found ? 1000 * c.crit.tau_crit : NAN)
+        << ' ' << j2 << ' ' << c.J << '\n';
   // The candidate as a tuned-parameter file (the constrained gains), so that
   // `raven margin f16 --controller tdr --tuned candidate_N.json` re-measures it.
   std::map<std::string, double> p = c.params;
@@ -350,7 +348,8 @@ void AddCandidate(CandidateTables& t, const fs::path& out, int i, double dms, co
   p["gamma_Lambda"] = c.config.gamma_Lambda;
   p["gamma_past"] = c.config.gamma_past;
   p["gamma_past_r"] = c.config.gamma_past_r;
-  engine::WriteTextAtomic((out / ("candidate_" + std::to_string(i) + ".json")).string(), f16::TunedJson({{"TDR", p}}, bo, a.budget));
+  engine::WriteTextAtomic((out / ("candidate_" + std::to_string(i) + ".json")).string(),
+                          f16::TunedJson({{"TDR", p}}, bo, a.budget));
 }
 
 // figs. 4-13 (J2 per candidate) and 4-14 (tau* against tau_crit), by gnuplot.
@@ -358,19 +357,19 @@ void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginO
   const fs::path gp = out / "figs.gp";
   std::ostringstream script;
   script << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
-                    << "set output " << GpPath(out / "fig4_13_j2.png") << "\n"
-                    << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay)
-                    << " ms delay (tau_{goal} " << Ms(a.tau_goal) << " ms)'\n"
-                    << "set xlabel 'tau_{design} (ms)'\nset ylabel 'J2'\nset logscale y\n"
-                    << "plot " << GpPath(out / "candidates.dat")
-                    << " using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
-                       "'J (4.79)'\n"
-                    << "unset logscale y\nset output " << GpPath(out / "fig4_14_margins.png") << "\n"
-                    << "set title 'Theory-based tau* (4.74) and simulated tau_{crit} per candidate'\n"
-                    << "set xlabel 'candidate'\nset ylabel 'delay margin (ms)'\nset xtics 1\n"
-                    << "plot " << GpPath(out / "candidates.dat")
-                    << " using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
-                       "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
+         << "set output " << GpPath(out / "fig4_13_j2.png") << "\n"
+         << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay) << " ms delay (tau_{goal} "
+         << Ms(a.tau_goal) << " ms)'\n"
+         << "set xlabel 'tau_{design} (ms)'\nset ylabel 'J2'\nset logscale y\n"
+         << "plot " << GpPath(out / "candidates.dat")
+         << " using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
+            "'J (4.79)'\n"
+         << "unset logscale y\nset output " << GpPath(out / "fig4_14_margins.png") << "\n"
+         << "set title 'Theory-based tau* (4.74) and simulated tau_{crit} per candidate'\n"
+         << "set xlabel 'candidate'\nset ylabel 'delay margin (ms)'\nset xtics 1\n"
+         << "plot " << GpPath(out / "candidates.dat")
+         << " using 1:3 with linespoints pt 7 title 'tau* (theory, = tau_{design})', '' using 1:4 with "
+            "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
   engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
 }
@@ -414,7 +413,8 @@ int MarginCandidates(const MarginArgs& a) {
   engine::WriteTextAtomic((out / "candidates.md").string(), head + t.md.str());
   engine::WriteTextAtomic((out / "candidates.csv").string(), t.csv.str());
   PlotCandidates(out, a, opt);
-  std::cout << "wrote " << (out / "candidates.md").string() << ", candidates.csv, fig4_13_j2.png, fig4_14_margins.png\n";
+  std::cout << "wrote " << (out / "candidates.md").string()
+            << ", candidates.csv, fig4_13_j2.png, fig4_14_margins.png\n";
   return 0;
 }
 
@@ -447,8 +447,10 @@ rc::StabilityVerdict WorldVerdict(const std::string& target, std::vector<std::st
     if ((k + 1) % every) continue;
     double worst = 0;
     for (int v = 0; v < sim.num_vehicles(); ++v) {
-      if (sim.crashed(v)) worst = INFINITY;
-      else worst = std::max(worst, (sim.vehicle_state(v).p_WB - sim.command(v)).norm());
+      if (sim.crashed(v))
+        worst = INFINITY;
+      else
+        worst = std::max(worst, (sim.vehicle_state(v).p_WB - sim.command(v)).norm());
     }
     trace.push_back(worst);
     if (!std::isfinite(worst) || worst > crit.bound) break;
@@ -460,7 +462,8 @@ rc::StabilityVerdict WorldVerdict(const std::string& target, std::vector<std::st
 // designed for the scenario's delay (key design_delay).
 int MarginWorld(const MarginArgs& a) {
   if (a.candidates) throw UsageError("--candidates", "the TDR candidates are an F-16 study (raven margin f16)");
-  if (a.controller.empty()) throw UsageError("--controller", "give an inner loop (baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+  if (a.controller.empty())
+    throw UsageError("--controller", "give an inner loop (baseline, mrac, cmrac, apc, bgf, capc, tdr)");
   const WorldSpec base = LoadScenario(a.target, a.sets);
   const double design = a.design_delay >= 0 ? a.design_delay : DesignDelay(base);
   const std::vector<std::string> sets = WorldProbeSets(a, base, design);
@@ -493,9 +496,9 @@ int MarginWorld(const MarginArgs& a) {
   const rc::CriticalDelay c =
       rc::FindCriticalDelay([&](double t) { return WorldVerdict(a.target, sets, t, crit).unstable; }, b);
   ReportCriticalDelay(rep, c);
-  const fs::path out = a.out.empty() ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" +
-                                                Lower(a.controller))
-                                     : fs::path(a.out);
+  const fs::path out = a.out.empty()
+                           ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" + Lower(a.controller))
+                           : fs::path(a.out);
   fs::create_directories(out);
   WriteMarginReport(out, rep.str(), c);
   return 0;
@@ -514,7 +517,6 @@ int RunMargin(const MarginArgs& a) {
 }
 
 // ------------------------------------------------------------------ df
-
 
 double PiCriticalDelay(double a_m, double gamma, double sigma, rc::CriticalDelay* detail = nullptr) {
   rc::PiSystem sys;
@@ -547,7 +549,8 @@ double PiCriticalDelay(double a_m, double gamma, double sigma, rc::CriticalDelay
 }
 
 void CheckDfArgs(const DfArgs& a) {
-  if (!(a.a_m < 0) || !std::isfinite(a.a_m)) throw UsageError("--am", "must be < 0 (a stable reference model), got " + Num(a.a_m));
+  if (!(a.a_m < 0) || !std::isfinite(a.a_m))
+    throw UsageError("--am", "must be < 0 (a stable reference model), got " + Num(a.a_m));
   if (!(a.gamma > 0) || !std::isfinite(a.gamma)) throw UsageError("--gamma", "must be > 0, got " + Num(a.gamma));
   if (!(a.sigma > 0) || !std::isfinite(a.sigma)) throw UsageError("--sigma", "must be > 0, got " + Num(a.sigma));
 }
@@ -555,8 +558,8 @@ void CheckDfArgs(const DfArgs& a) {
 // N(A) (4.15) against the simulated nonlinearity, and the approximate loop's
 // margins (4.16); returns those margins.
 rc::PiLoopMargins ReportDescribingFunction(std::ostream& rep, const DfArgs& a) {
-  rep << "# Describing function of the single pi-function loop (thesis 4.1), a_m = " << a.a_m << ", gamma = "
-      << a.gamma << ", sigma = " << a.sigma << "\n\n"
+  rep << "# Describing function of the single pi-function loop (thesis 4.1), a_m = " << a.a_m << ", gamma = " << a.gamma
+      << ", sigma = " << a.sigma << "\n\n"
       << "N(A) (4.15) against b1/A of the simulated nonlinearity (figs. 4-3/4-4; 20000 midpoint steps per "
          "period, omega = 2 rad/s):\n\n| A | N(A) (4.15) | simulated b1/A | difference |\n|---|---|---|---|\n";
   for (double r : {0.51, 0.6, 0.75, 1.0, 1.5, 2.0, 4.0, 10.0}) {
@@ -569,9 +572,9 @@ rc::PiLoopMargins ReportDescribingFunction(std::ostream& rep, const DfArgs& a) {
   rep << "\n-1/N(A) for A > sigma/2 covers (-inf, " << Num(-1.0 / a.gamma) << "] on the negative real axis.\n"
       << "G(jw) = 1/(jw (jw - a_m)) (4.16) phase crossover: "
       << (std::isfinite(m.phase_crossover_rad_s) ? Num(m.phase_crossover_rad_s) + " rad/s" : std::string("none"))
-      << "\nlimit cycle: " << (m.limit_cycle ? "yes, A = " + Num(m.limit_cycle_amplitude) + " at " +
-                                                   Num(m.limit_cycle_omega) + " rad/s"
-                                             : std::string("none (the curves do not meet)"))
+      << "\nlimit cycle: "
+      << (m.limit_cycle ? "yes, A = " + Num(m.limit_cycle_amplitude) + " at " + Num(m.limit_cycle_omega) + " rad/s"
+                        : std::string("none (the curves do not meet)"))
       << "\ngain margin: " << (std::isfinite(m.gain_margin) ? Num(m.gain_margin) : std::string("infinite"))
       << "\nphase margin (worst case N = gamma): " << Num(m.phase_margin_deg) << " deg at " << Num(m.crossover_rad_s)
       << " rad/s, i.e. a delay margin of " << Ms(m.delay_margin_s) << " ms for the approximate loop\n\n";
@@ -599,7 +602,8 @@ void ReportMarginsOverGamma(std::ostream& rep, const DfArgs& a, const std::vecto
 
 // Beyond the margin: the describing function's limit cycle against the simulation.
 void ReportBeyondMargin(std::ostream& rep, const DfArgs& a, const rc::PiLoopMargins& m) {
-  rep << "\nBeyond the margin (gamma = " << a.gamma << "): the harmonic balance N(A) G(jw) e^{-jw tau} = -1 "
+  rep << "\nBeyond the margin (gamma = " << a.gamma
+      << "): the harmonic balance N(A) G(jw) e^{-jw tau} = -1 "
          "against the simulated system (x(0) = 0.1 sigma; last quarter of 80 s: max |x|, frequency from zero "
          "crossings):\n\n| tau (ms) | tau / margin | predicted A | simulated max abs(x) | predicted w (rad/s) | "
          "simulated w (rad/s) |\n|---|---|---|---|---|---|\n";
@@ -622,8 +626,8 @@ void ReportBeyondMargin(std::ostream& rep, const DfArgs& a, const rc::PiLoopMarg
       if (i > from && (run.x[i] > 0) != (run.x[i - 1] > 0)) ++crossings;
     }
     const double w_sim = crossings / 2.0 / (T / 4.0) * 2 * 3.14159265358979;
-    rep << "| " << Ms(tau) << " | " << f << " | " << Num(lc.amplitude) << " | " << Num(peak) << " | "
-        << Num(lc.omega) << " | " << Num(w_sim) << " |\n";
+    rep << "| " << Ms(tau) << " | " << f << " | " << Num(lc.amplitude) << " | " << Num(peak) << " | " << Num(lc.omega)
+        << " | " << Num(w_sim) << " |\n";
   }
 }
 
@@ -650,23 +654,22 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
   const fs::path gp = out / "df.gp";
   std::ostringstream script;
   script << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
-                    << "set output " << GpPath(out / "fig4_5_nyquist.png") << "\n"
-                    << "set title 'Nyquist: G(jw) = 1/(jw(jw - a_m)) and -1/N(A), a_m = " << a.a_m << ", gamma = "
-                    << a.gamma << "'\nset xlabel 'Re'\nset ylabel 'Im'\n"
-                    << "set xrange [" << std::min(x0, -span) << ":" << 0.3 * span << "]\nset yrange [" << -span
-                    << ":" << 0.3 * span << "]\n"
-                    << "plot " << GpPath(out / "nyquist_G.dat") << " using 1:2 with lines lw 2 title 'G(jw), w > 0', "
-                    << GpPath(out / "nyquist_G.dat") << " using 1:(-$2) with lines dt 2 title 'G(-jw)', "
-                    << GpPath(out / "nyquist_N.dat")
-                    << " using 1:2 with lines lw 4 title '-1/N(A), A > sigma/2'\n"
-                    << "set output " << GpPath(out / "df_margins.png") << "\nset key top right\n"
-                    << "set title 'Approximate loop: phase and delay margins vs gamma (a_m = " << a.a_m << ")'\n"
-                    << "set xlabel 'gamma'\nset logscale xy\nset xrange [*:*]\nset yrange [*:*]\n"
-                    << "set ylabel 'delay margin (ms)'\nset y2label 'phase margin (deg)'\nset y2tics\nset y2range [0:90]\n"
-                    << "plot " << GpPath(out / "margins.dat")
-                    << " using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
-                       "points pt 6 ps 2 title 'simulated tau_{crit} of (4.1)-(4.5)', '' using 1:2 axes x1y2 with "
-                       "lines dt 2 title 'phase margin (right axis)'\n";
+         << "set output " << GpPath(out / "fig4_5_nyquist.png") << "\n"
+         << "set title 'Nyquist: G(jw) = 1/(jw(jw - a_m)) and -1/N(A), a_m = " << a.a_m << ", gamma = " << a.gamma
+         << "'\nset xlabel 'Re'\nset ylabel 'Im'\n"
+         << "set xrange [" << std::min(x0, -span) << ":" << 0.3 * span << "]\nset yrange [" << -span << ":"
+         << 0.3 * span << "]\n"
+         << "plot " << GpPath(out / "nyquist_G.dat") << " using 1:2 with lines lw 2 title 'G(jw), w > 0', "
+         << GpPath(out / "nyquist_G.dat") << " using 1:(-$2) with lines dt 2 title 'G(-jw)', "
+         << GpPath(out / "nyquist_N.dat") << " using 1:2 with lines lw 4 title '-1/N(A), A > sigma/2'\n"
+         << "set output " << GpPath(out / "df_margins.png") << "\nset key top right\n"
+         << "set title 'Approximate loop: phase and delay margins vs gamma (a_m = " << a.a_m << ")'\n"
+         << "set xlabel 'gamma'\nset logscale xy\nset xrange [*:*]\nset yrange [*:*]\n"
+         << "set ylabel 'delay margin (ms)'\nset y2label 'phase margin (deg)'\nset y2tics\nset y2range [0:90]\n"
+         << "plot " << GpPath(out / "margins.dat")
+         << " using 1:3 with linespoints pt 7 title 'PM / w_c (describing function)', '' using 1:4 with "
+            "points pt 6 ps 2 title 'simulated tau_{crit} of (4.1)-(4.5)', '' using 1:2 axes x1y2 with "
+            "lines dt 2 title 'phase margin (right axis)'\n";
   engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
 }
@@ -690,9 +693,8 @@ int RunDf(const DfArgs& a) {
 
 // ------------------------------------------------------------------ gains
 
-
 void PrintGains(std::ostream& os, const rc::AdaptiveModel& M, const rc::Gains323Result& g,
-                 const std::vector<std::string>& labels) {
+                const std::vector<std::string>& labels) {
   const Eigen::IOFormat fmt(5, 0, " ", "\n", "  [", "]");
   os << "K_x (u = K_x x, (3.10)):\n" << M.K_x.format(fmt) << "\n";
   os << "reference model A_m eigenvalues:";
@@ -700,7 +702,8 @@ void PrintGains(std::ostream& os, const rc::AdaptiveModel& M, const rc::Gains323
   os << "\ntau_min (smallest time constant of A_m) = " << Num(g.tau_min) << " s\n"
      << "p = ||B^T P||_2 (P from A_m^T P + P A_m = -Q (4.58)) = " << Num(g.p_norm) << "\n"
      << "r_max = " << Num(g.r_max) << "\nGamma_0 = " << Num(g.gamma0) << "\n"
-     << "theta_bar* (3.24), one column per input:\n" << g.theta_bar.format(fmt) << "\n"
+     << "theta_bar* (3.24), one column per input:\n"
+     << g.theta_bar.format(fmt) << "\n"
      << "regressor | vartheta (row sums) | Gamma (3.23)\n";
   for (Eigen::Index i = 0; i < g.gamma.size(); ++i)
     os << "  " << (i < static_cast<Eigen::Index>(labels.size()) ? labels[i] : "#" + std::to_string(i)) << " | "
@@ -708,7 +711,8 @@ void PrintGains(std::ostream& os, const rc::AdaptiveModel& M, const rc::Gains323
 }
 
 int RunGains(const GainsArgs& a) {
-  if (!std::isnan(a.lambda_bar) && !(a.lambda_bar > 0)) throw UsageError("--lambda-bar", "must be > 0, got " + Num(a.lambda_bar));
+  if (!std::isnan(a.lambda_bar) && !(a.lambda_bar > 0))
+    throw UsageError("--lambda-bar", "must be > 0, got " + Num(a.lambda_bar));
   if (!std::isnan(a.r_max) && !(a.r_max > 0)) throw UsageError("--r-max", "must be > 0, got " + Num(a.r_max));
   if (!(a.gamma0 >= 0)) throw UsageError("--gamma0", "must be >= 0, got " + Num(a.gamma0));
   if (IsF16(a.target)) {
@@ -737,12 +741,12 @@ int RunGains(const GainsArgs& a) {
     const double lb = a.lambda_bar > 0 ? a.lambda_bar : cfg.lambda_bar;
     const double rm = a.r_max > 0 ? a.r_max : cfg.r_max;
     const auto g = rc::Gains323(m.model, Eigen::VectorXd::Constant(m.model.m, lb), rm, a.gamma0, true, true);
-    std::cout << "(3.23) gains, vehicle " << v.name << " (" << cfg.law << " regressor [x_t, r, 1]); Lambda_bar = "
-              << lb << " I\n";
-    PrintGains(std::cout, m.model, g,
-                {"x", "vx", "y", "vy", "z", "vz", "phi", "p", "theta", "q", "psi", "r", "Ix", "Iy", "Iz", "Ipsi",
-                 "r_x", "r_y", "r_z", "r_psi", "1"});
-    if (++shown == 1 && spec.vehicles.size() > 1) std::cout << "(further vehicles share the design unless their params differ)\n";
+    std::cout << "(3.23) gains, vehicle " << v.name << " (" << cfg.law << " regressor [x_t, r, 1]); Lambda_bar = " << lb
+              << " I\n";
+    PrintGains(std::cout, m.model, g, {"x", "vx", "y",  "vy", "z",    "vz",  "phi", "p",   "theta", "q", "psi",
+                                       "r", "Ix", "Iy", "Iz", "Ipsi", "r_x", "r_y", "r_z", "r_psi", "1"});
+    if (++shown == 1 && spec.vehicles.size() > 1)
+      std::cout << "(further vehicles share the design unless their params differ)\n";
     break;
   }
   if (!shown) throw UsageError("PLANT_OR_WORLD", a.target + " has no vehicle with an inner loop (all hover_pd)");
@@ -753,8 +757,14 @@ int RunGains(const GainsArgs& a) {
 
 // The commands' bodies: each prints its result (or one error line) and
 // throws CommandFailed with the exit code on failure.
-void RunMarginCommand(const MarginArgs& a) { Guarded([&] { return RunMargin(a); }); }
-void RunDfCommand(const DfArgs& a) { Guarded([&] { return RunDf(a); }); }
-void RunGainsCommand(const GainsArgs& a) { Guarded([&] { return RunGains(a); }); }
+void RunMarginCommand(const MarginArgs& a) {
+  Guarded([&] { return RunMargin(a); });
+}
+void RunDfCommand(const DfArgs& a) {
+  Guarded([&] { return RunDf(a); });
+}
+void RunGainsCommand(const GainsArgs& a) {
+  Guarded([&] { return RunGains(a); });
+}
 
 }  // namespace raven::worlds

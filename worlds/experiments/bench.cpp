@@ -106,8 +106,8 @@ struct Bench {
   std::vector<Figure> figures;
   std::vector<std::string> skipped;  // figures that could not be taken, and why
 
-  Figure& add(const std::string& section, const std::string& name, const std::string& unit,
-              std::vector<double> samples, json extra = json::object()) {
+  Figure& add(const std::string& section, const std::string& name, const std::string& unit, std::vector<double> samples,
+              json extra = json::object()) {
     Figure f;
     f.section = section;
     f.name = name;
@@ -231,7 +231,8 @@ double PhysicsStepsPerSecond(int n, long long steps, bool room) {
   std::vector<engine::BodyHandle> bodies;
   for (int i = 0; i < n; ++i) {
     const double a = 2 * M_PI * i / std::max(n, 1);
-    engine::BodyDef bd = vehicles::MakeBodyDef(p, "q" + std::to_string(i), Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 1.0), 0.0);
+    engine::BodyDef bd =
+        vehicles::MakeBodyDef(p, "q" + std::to_string(i), Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 1.0), 0.0);
     bd.group = 2;
     bd.mask = 1;
     bodies.push_back(world.add_body(bd));
@@ -360,8 +361,7 @@ void RunLaws(Bench& b) {
       return 0.0;
     });
     us.erase(us.begin());
-    b.add("laws", std::string("inner loop ") + law + ", one vehicle update (100 Hz)", "us/update", us,
-          {{"law", law}});
+    b.add("laws", std::string("inner loop ") + law + ", one vehicle update (100 Hz)", "us/update", us, {{"law", law}});
   }
 }
 
@@ -407,10 +407,10 @@ void RunSweeps(Bench& b) {
       return r.ran / r.wall_s;
     });
     rt.erase(rt.begin());
-    const std::string label = std::to_string(d.size()) + " missions, " + std::to_string(jobs) + " thread" +
-                              (jobs == 1 ? "" : "s");
-    const json ex = {{"missions", d.size()}, {"jobs", jobs}, {"after_failure_s", d.after_failure_s},
-                     {"failed_missions", failed}};
+    const std::string label =
+        std::to_string(d.size()) + " missions, " + std::to_string(jobs) + " thread" + (jobs == 1 ? "" : "s");
+    const json ex = {
+        {"missions", d.size()}, {"jobs", jobs}, {"after_failure_s", d.after_failure_s}, {"failed_missions", failed}};
     b.add("sweep", "pillar grid, " + label, "missions/s", mps, ex);
     b.add("sweep", "pillar grid, " + label + ", simulated/wall", "x real time", rt, ex);
   }
@@ -423,8 +423,8 @@ void RunMemory(Bench& b) {
     const WorldSpec spec = MissionSpec(b, 64, b.quick ? 1.0 : 30.0);
     Simulation sim(spec);
     sim.run();
-    b.add("memory", "peak RSS, 64-vehicle mission of " + std::to_string(static_cast<int>(spec.duration_s)) + " s",
-          "MB", {StatusMb("VmHWM:")}, {{"peak_reset", reset}, {"simulated_s", spec.duration_s}});
+    b.add("memory", "peak RSS, 64-vehicle mission of " + std::to_string(static_cast<int>(spec.duration_s)) + " s", "MB",
+          {StatusMb("VmHWM:")}, {{"peak_reset", reset}, {"simulated_s", spec.duration_s}});
   }
   // Peak resident set of sweeps of growing size: it must not grow.
   for (int phases : {b.quick ? 2 : 4, b.quick ? 8 : 32}) {
@@ -477,13 +477,17 @@ void RunPeers(Bench& b) {
   const double t60 = b.quick ? 2.0 : 60.0;
   auto row = [&](const std::string& name, const WorldSpec& spec) {
     std::vector<double> rt;
-    b.repeat([&] {
-      rt.push_back(TimeMission(spec).realtime);
-      return 0.0;
-    }, b.quick ? 3 : 3);
+    b.repeat(
+        [&] {
+          rt.push_back(TimeMission(spec).realtime);
+          return 0.0;
+        },
+        b.quick ? 3 : 3);
     rt.erase(rt.begin());
     b.add("peers", name, "x real time", rt,
-          {{"N", spec.vehicles.size()}, {"simulated_s", spec.duration_s}, {"dt_s", spec.dt_s},
+          {{"N", spec.vehicles.size()},
+           {"simulated_s", spec.duration_s},
+           {"dt_s", spec.dt_s},
            {"controller_hz", spec.rates.controller_hz}});
   };
   row("1 vehicle hovering, 1 kHz (hover.yaml, baseline)", MissionSpec(b, 1, t60));
@@ -603,8 +607,10 @@ fs::file_time_type LatestCacheWrite() {
 void RunSetup(Bench& b) {
   const SweepDefinition d = ThesisGrid(b, 360);
   const int k = b.quick ? 4 : 16;
-  std::printf("| setup     | %d missions of the 2880 (phases, both losses, the 4 pairs), each set up and flown as a "
-              "sweep worker does\n", k);
+  std::printf(
+      "| setup     | %d missions of the 2880 (phases, both losses, the 4 pairs), each set up and flown as a "
+      "sweep worker does\n",
+      k);
   std::vector<double> parse, build, room, rest, flight, share, noise;
   std::map<std::string, std::vector<double>> loops;  // per mission, by inner law
   double first_noise = NAN;
@@ -648,8 +654,8 @@ void RunSetup(Bench& b) {
     flight.push_back(1e3 * flight_s);
     share.push_back(100.0 * (parse_s + build_s) / (parse_s + build_s + flight_s));
   }
-  const json ex = {{"missions_sampled", k}, {"grid_missions", d.size()}, {"after_failure_s", d.after_failure_s},
-                   {"vehicles", 4}};
+  const json ex = {
+      {"missions_sampled", k}, {"grid_missions", d.size()}, {"after_failure_s", d.after_failure_s}, {"vehicles", 4}};
   b.add("setup", "parse: PointSpec (YAML + grid overrides)", "ms/mission", parse, ex);
   b.add("setup", "construction: Simulation(spec), all of it", "ms/mission", build, ex);
   b.add("setup", "  room: floor, walls, pillar in Bullet and FCL", "ms/mission", room, ex);
@@ -712,10 +718,13 @@ void RunSweep2880(Bench& b) {
   const SweepDefinition d = ThesisGrid(b, phases);
   const int jobs = Cores();
   const fs::path dir = TempDir("sweep2880");
-  const std::vector<std::string> args = {"sweep", d.world_path, "--theta-fail",
-                                         "-3.14159:3.14159:" + std::to_string(phases), "--loss", "0.75,0.8",
-                                         "--combos", "all", "--jobs", std::to_string(jobs), "--after-failure", "10",
-                                         "--out", (dir / "sweep").string()};
+  const std::vector<std::string> args = {"sweep",           d.world_path,
+                                         "--theta-fail",    "-3.14159:3.14159:" + std::to_string(phases),
+                                         "--loss",          "0.75,0.8",
+                                         "--combos",        "all",
+                                         "--jobs",          std::to_string(jobs),
+                                         "--after-failure", "10",
+                                         "--out",           (dir / "sweep").string()};
   std::string cmd = "raven";
   for (const auto& a : args) cmd += " " + a;
   std::printf("| sweep2880 | running %lld missions on %d workers (%s): progress below\n", d.size(), jobs,
@@ -737,16 +746,21 @@ void RunSweep2880(Bench& b) {
     return;
   }
   const long long ran = sj["ran_now"].get<long long>();
-  const json ex = {{"missions", ran}, {"jobs", jobs}, {"after_failure_s", 10}, {"phases", phases},
-                   {"failed_missions", sj.value("failed", 0LL)}, {"sweep_wall_s", sj.value("wall_s", 0.0)},
-                   {"command", cmd}, {"extrapolated", b.quick}};
+  const json ex = {{"missions", ran},
+                   {"jobs", jobs},
+                   {"after_failure_s", 10},
+                   {"phases", phases},
+                   {"failed_missions", sj.value("failed", 0LL)},
+                   {"sweep_wall_s", sj.value("wall_s", 0.0)},
+                   {"command", cmd},
+                   {"extrapolated", b.quick}};
   const std::string label = std::to_string(ran) + " missions, " + std::to_string(jobs) + " workers";
   b.add("sweep2880", "thesis grid, " + label + ", command wall", "s", {wall}, ex);
   b.add("sweep2880", "thesis grid, " + label, "missions/s", {ran / wall}, ex);
   // Simulated over wall seconds of the missions (the sweep's own figure): the
   // real-time factor the whole machine reaches on this grid.
-  b.add("sweep2880", "thesis grid, " + label + ", simulated/wall", "x real time",
-        {sj.value("realtime_factor", 0.0)}, ex);
+  b.add("sweep2880", "thesis grid, " + label + ", simulated/wall", "x real time", {sj.value("realtime_factor", 0.0)},
+        ex);
   b.add("sweep2880", "thesis grid, " + label + ", fixed cost (command wall - sweep's)", "s",
         {std::max(1e-9, wall - sj.value("wall_s", wall))}, ex);
   // The extrapolation scales the missions' own time (the sweep's wall_s) and
@@ -771,8 +785,8 @@ void RunPlot(Bench& b) {
   const fs::path dir = TempDir("plot");
   double wall = 0;
   const std::string run_dir = (dir / "run").string();
-  const int code = RunSelf({"run", world, "--set", "duration=30", "--out", run_dir, "-q"},
-                           (dir / "run.txt").string(), &wall);
+  const int code =
+      RunSelf({"run", world, "--set", "duration=30", "--out", run_dir, "-q"}, (dir / "run.txt").string(), &wall);
   if (code != 0) {
     fs::remove_all(dir);
     std::printf("| plot      | skipped: raven run %s exited with %d\n", world.c_str(), code);
@@ -803,8 +817,8 @@ void RunPlot(Bench& b) {
         {{"simulated_s", 30}, {"vehicles", 3}, {"files", files}, {"world", "default.yaml"}});
 }
 
-const std::vector<std::string> kSections = {"physics", "mission", "parts", "setup", "laws", "dynamics", "sweep",
-                                            "memory", "render", "peers", "env", "sweep2880", "plot"};
+const std::vector<std::string> kSections = {"physics", "mission", "parts", "setup", "laws",      "dynamics", "sweep",
+                                            "memory",  "render",  "peers", "env",   "sweep2880", "plot"};
 // The sections a run without --only leaves out under --quick (minutes of work, or child processes).
 const std::vector<std::string> kFullOnly = {"sweep2880", "plot"};
 
@@ -816,7 +830,8 @@ std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
     for (std::string s; std::getline(ss, s, ',');) {
       if (std::find(kSections.begin(), kSections.end(), s) == kSections.end())
         Fail("--only: unknown section '" + s +
-                 "' (physics, mission, parts, setup, laws, dynamics, sweep, memory, render, peers, env, sweep2880, plot)",
+                 "' (physics, mission, parts, setup, laws, dynamics, sweep, memory, render, peers, env, sweep2880, "
+                 "plot)",
              2);
       only.push_back(s);
     }
@@ -832,13 +847,15 @@ std::vector<std::string> CheckBenchArgs(const BenchArgs& a) {
 
 // The run's first line (build, date, cores, load) and the table's head.
 void PrintBenchHeader(const BenchArgs& a, const Bench& b, const std::string& date, const std::string& load0) {
-  std::printf("raven bench%s: build %s, %s, %d cores, load average %s; median of %d after a warm-up; one thread "
-              "unless stated\n",
-              a.quick ? " --quick" : "", BuildHash(), date.c_str(), Cores(), load0.c_str(), b.reps);
+  std::printf(
+      "raven bench%s: build %s, %s, %d cores, load average %s; median of %d after a warm-up; one thread "
+      "unless stated\n",
+      a.quick ? " --quick" : "", BuildHash(), date.c_str(), Cores(), load0.c_str(), b.reps);
   std::printf("| %-9s | %-58s | %12s | %12s | %12s | %-14s | %5s |\n", "section", "figure", "median", "min", "max",
               "unit", "load1");
-  std::printf("|-----------|------------------------------------------------------------|--------------|-----"
-              "---------|--------------|----------------|-------|\n");
+  std::printf(
+      "|-----------|------------------------------------------------------------|--------------|-----"
+      "---------|--------------|----------------|-------|\n");
 }
 
 // The cost of each dynamics (vehicles/dynamics.h): the full step of the
@@ -847,7 +864,8 @@ void PrintBenchHeader(const BenchArgs& a, const Bench& b, const std::string& dat
 void RunDynamics(Bench& b) {
   for (vehicles::Dynamics d : {vehicles::Dynamics::Bullet, vehicles::Dynamics::Nonlinear, vehicles::Dynamics::Linear}) {
     const int n = 4;
-    const WorldSpec spec = MissionSpec(b, n, b.quick ? 1.0 : 15.0, {std::string("dynamics=") + vehicles::DynamicsName(d)});
+    const WorldSpec spec =
+        MissionSpec(b, n, b.quick ? 1.0 : 15.0, {std::string("dynamics=") + vehicles::DynamicsName(d)});
     const std::vector<double> sps = b.repeat([&] { return TimeMission(spec).steps_per_s; });
     std::vector<double> us;
     for (double s : sps) us.push_back(1e6 / (s * n));
@@ -859,8 +877,7 @@ void RunDynamics(Bench& b) {
 // Runs the wanted sections in order; returns the wall time of each [s].
 json RunSections(Bench& b, const std::vector<std::string>& only) {
   auto want = [&](const std::string& s) {
-    if (only.empty())
-      return !(b.quick && std::find(kFullOnly.begin(), kFullOnly.end(), s) != kFullOnly.end());
+    if (only.empty()) return !(b.quick && std::find(kFullOnly.begin(), kFullOnly.end(), s) != kFullOnly.end());
     return std::find(only.begin(), only.end(), s) != only.end();
   };
   json section_s = json::object();
@@ -870,7 +887,8 @@ json RunSections(Bench& b, const std::vector<std::string>& only) {
     run();
     section_s[name] = Seconds(ts);
   };
-  section("physics", [&] { RunPhysics(b); }, want("mission"));  // the ratio needs it
+  section(
+      "physics", [&] { RunPhysics(b); }, want("mission"));  // the ratio needs it
   section("mission", [&] { RunMissions(b); });
   section("parts", [&] {
     RunParts(b, 4);
@@ -896,15 +914,22 @@ json CheckTargets(const Bench& b) {
     if (!f) return;
     const double v = f->median();
     const bool met = above ? v >= goal : v <= goal;
-    targets.push_back({{"target", name}, {"figure", f->section + ": " + f->name}, {"median", v}, {"goal", goal},
-                       {"at_least", above}, {"met", met}});
+    targets.push_back({{"target", name},
+                       {"figure", f->section + ": " + f->name},
+                       {"median", v},
+                       {"goal", goal},
+                       {"at_least", above},
+                       {"met", met}});
     std::printf("target %-48s %10.4g (goal %s %g): %s\n", name.c_str(), v, above ? ">=" : "<=", goal,
                 met ? "met" : ("missed by a factor " + std::to_string(above ? goal / v : v / goal)).c_str());
   };
   // The targets of worlds/PERFORMANCE.md.
-  target("pillar mission, 4 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 350, true);
-  target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.3, false);
-  target("full step / physics-only step, 64 vehicles", b.find("ratio", "full step / physics-only step, N=64"), 1.5, false);
+  target("pillar mission, 4 vehicles, 1 kHz, x real time",
+         b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 350, true);
+  target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.3,
+         false);
+  target("full step / physics-only step, 64 vehicles", b.find("ratio", "full step / physics-only step, N=64"), 1.5,
+         false);
   target("64 vehicles, 1 kHz, x real time", b.find("mission", "real-time factor, N=64 on the circle"), 25, true);
   const Figure* m64 = nullptr;
   for (const auto& f : b.figures)
@@ -912,7 +937,8 @@ json CheckTargets(const Bench& b) {
   target("peak RSS of a 64-vehicle mission [MB]", m64, 200, false);
   const Figure* sweep = nullptr;
   for (const auto& f : b.figures)
-    if (f.section == "sweep2880" && f.name.find(b.quick ? ", extrapolated from " : ", command wall") != std::string::npos)
+    if (f.section == "sweep2880" &&
+        f.name.find(b.quick ? ", extrapolated from " : ", command wall") != std::string::npos)
       sweep = &f;  // the whole command's wall time; under --quick its extrapolation to 2880
   target(b.quick ? "sweep of 2880 missions, all cores [s] (extrapolated)" : "sweep of 2880 missions, all cores [s]",
          sweep, 120, false);
@@ -942,8 +968,14 @@ void WriteBenchJson(const BenchArgs& a, const Bench& b, const BenchRun& r) {
   j["section_wall_s"] = r.section_s;
   j["figures"] = json::array();
   for (const auto& f : b.figures)
-    j["figures"].push_back({{"section", f.section}, {"name", f.name}, {"unit", f.unit}, {"median", f.median()},
-                            {"min", f.min()}, {"max", f.max()}, {"samples", f.samples}, {"load1", f.load1},
+    j["figures"].push_back({{"section", f.section},
+                            {"name", f.name},
+                            {"unit", f.unit},
+                            {"median", f.median()},
+                            {"min", f.min()},
+                            {"max", f.max()},
+                            {"samples", f.samples},
+                            {"load1", f.load1},
                             {"params", f.extra}});
   j["targets"] = r.targets;
   j["skipped"] = b.skipped;
@@ -984,6 +1016,5 @@ void RunBench(const BenchArgs& a) {
   r.targets = CheckTargets(b);
   if (!a.out.empty()) WriteBenchJson(a, b, r);
 }
-
 
 }  // namespace raven::worlds

@@ -66,8 +66,8 @@ std::string Notes(const CompareResult& r) {
   for (size_t k = 0; k < r.runs.size(); ++k) {
     const RunSummary& s = r.runs[k];
     if (s.fault)
-      o += "\n" + r.labels[k] + ": numerical fault, the run stopped at " + Cell(s.fault->t_s) + " s: " +
-           s.fault->describe() + "; its figures are not results (see its fault.json).\n";
+      o += "\n" + r.labels[k] + ": numerical fault, the run stopped at " + Cell(s.fault->t_s) +
+           " s: " + s.fault->describe() + "; its figures are not results (see its fault.json).\n";
   }
   return o;
 }
@@ -89,7 +89,6 @@ std::string Num(double x) {
   if (!std::isfinite(x)) return "";
   return engine::Significant(x, 6);  // what the stream wrote
 }
-
 
 }  // namespace
 
@@ -180,7 +179,8 @@ std::string SwarmMarkdown(const CompareResult& r) {
   std::ostringstream o;
   std::string ref_label;
   const RunSummary& ref = Reference(r, &ref_label);
-  o << "| " << r.scenario << " (inner/outer) | tracking error (norm.) | phase tracking error (6.11, norm.) | "
+  o << "| " << r.scenario
+    << " (inner/outer) | tracking error (norm.) | phase tracking error (6.11, norm.) | "
        "formation error (norm.) | d_min [m] | "
        "departure radius [m] | vehicle collisions | obstacle collisions | failed vehicle crashed | "
        "failed vehicle down | down at [s] | collisions by class |\n";
@@ -197,18 +197,19 @@ std::string SwarmMarkdown(const CompareResult& r) {
     o << "| " << r.labels[k] << " | " << FigureCell(run, m.tracking_error / ref.swarm.tracking_error) << " | "
       << FigureCell(run, m.phase_tracking_error / ref.swarm.phase_tracking_error) << " | "
       << FigureCell(run, m.formation_error / ref.swarm.formation_error) << " | " << FigureCell(run, m.d_min_m) << " | "
-      << FigureCell(run, m.departure_radius_m) << " | "
-      << (run.fault ? "fault" : std::to_string(m.vehicle_collisions)) << " | "
-      << (run.fault ? "fault" : std::to_string(m.obstacle_collisions)) << " | " << yes(v.crashed) << " | "
+      << FigureCell(run, m.departure_radius_m) << " | " << (run.fault ? "fault" : std::to_string(m.vehicle_collisions))
+      << " | " << (run.fault ? "fault" : std::to_string(m.obstacle_collisions)) << " | " << yes(v.crashed) << " | "
       << yes(v.down) << " | " << FigureCell(run, v.down ? v.down_time_s : NAN) << " | "
-      << (run.fault ? "fault" : classes.empty() ? "-" : classes) << " |\n";
+      << (run.fault         ? "fault"
+          : classes.empty() ? "-"
+                            : classes)
+      << " |\n";
     if (!run.fault && !m.departure_absent_reason.empty())
       absent += "\n" + r.labels[k] + ": departure radius absent (" + m.departure_absent_reason + ").";
   }
   o << "\nNormalised by the first run without a fault (" << ref_label << "): tracking error "
-    << Cell(ref.swarm.tracking_error) << " m s^0.5, phase tracking error "
-    << Cell(ref.swarm.phase_tracking_error) << " rad s^0.5, formation error " << Cell(ref.swarm.formation_error)
-    << " rad s^0.5.\n";
+    << Cell(ref.swarm.tracking_error) << " m s^0.5, phase tracking error " << Cell(ref.swarm.phase_tracking_error)
+    << " rad s^0.5, formation error " << Cell(ref.swarm.formation_error) << " rad s^0.5.\n";
   if (!absent.empty()) o << absent << "\n";
   o << Notes(r);
   return o.str();
@@ -296,8 +297,8 @@ std::string CompareCsv(const CompareResult& r) {
     const VehicleMetrics& v = run.vehicles[r.vehicle];
     for (const Row& figure : Rows()) {
       const std::string why = std::string(figure.name) == "down at" ? "not down"
-                              : v.flight.absent_reason.empty() ? "not defined for this run"
-                                                               : v.flight.absent_reason;
+                              : v.flight.absent_reason.empty()      ? "not defined for this run"
+                                                                    : v.flight.absent_reason;
       row(k, v.name, figure.name, figure.get(run, r.vehicle), figure.unit, why);
     }
   }

@@ -13,10 +13,10 @@ namespace raven::worlds {
 
 struct CompareOptions {
   std::vector<std::string> inner = {"baseline", "mrac", "cmrac"};  // laws to fly
-  std::vector<std::string> outer;  // "baseline", "adaptive": crossed with `inner` (formation worlds)
-  std::vector<std::string> sets;   // --set overrides applied to every run
-  std::string out_dir;             // one sub-folder per run, plus compare.csv / compare.md
-  long long seed = -1;             // >= 0: override the scenario's seed
+  std::vector<std::string> outer;    // "baseline", "adaptive": crossed with `inner` (formation worlds)
+  std::vector<std::string> sets;     // --set overrides applied to every run
+  std::string out_dir;               // one sub-folder per run, plus compare.csv / compare.md
+  long long seed = -1;               // >= 0: override the scenario's seed
   std::vector<std::string> command;  // the command line, recorded in every run's summary.json
   bool progress = true;
   // Optional: an observer per run (e.g. a renderer), made before the run starts.
@@ -37,7 +37,7 @@ struct CompareResult {
   std::string scenario;
   std::vector<std::string> labels;  // one per run
   std::vector<RunSummary> runs;
-  int vehicle = 0;                  // the vehicle whose figures are tabulated
+  int vehicle = 0;  // the vehicle whose figures are tabulated
 };
 
 // Loads and validates every variant before flying any (a bad one fails

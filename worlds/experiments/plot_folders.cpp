@@ -86,7 +86,8 @@ std::optional<WorldSpec> RecordedScenario(const std::string& run_dir, std::strin
   const std::string hash = j->value("scenario_hash", std::string());
   // The file, when it is still the one flown; else the text the summary keeps.
   try {
-    if (!source.empty() && fs::is_regular_file(source) && (hash.empty() || ContentHash(ReadScenarioFile(source)) == hash))
+    if (!source.empty() && fs::is_regular_file(source) &&
+        (hash.empty() || ContentHash(ReadScenarioFile(source)) == hash))
       return LoadScenario(source, sets);
   } catch (const std::exception&) {
   }
@@ -100,7 +101,8 @@ std::optional<WorldSpec> RecordedScenario(const std::string& run_dir, std::strin
   return std::nullopt;
 }
 
-std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::string& out_dir, const WorldSpec* shapes) {
+std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::string& out_dir,
+                                           const WorldSpec* shapes) {
   const fs::path root(dir);
   const auto rows = ReadCsvRows(root / "compare.csv");
   const std::vector<std::string>& head = rows.front();
@@ -116,7 +118,9 @@ std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::st
   std::map<std::string, size_t> run_of, figure_of;
   for (size_t r = 1; r < rows.size(); ++r) {
     const auto& f = rows[r];
-    if (f.size() != head.size()) throw std::runtime_error((root / "compare.csv").string() + ":" + std::to_string(r + 1) + ": wrong number of fields");
+    if (f.size() != head.size())
+      throw std::runtime_error((root / "compare.csv").string() + ":" + std::to_string(r + 1) +
+                               ": wrong number of fields");
     const std::string& label = f[c_run];
     if (!run_of.count(label)) {
       run_of[label] = o.runs.size();
@@ -149,8 +153,12 @@ std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::st
   // The bars: a formation world's headline figures; else every figure some run has.
   const bool formation = figure_of.count("d_min") > 0;
   std::vector<render::CompareFigure> bars;
-  const std::vector<std::string> headline = {"d_min", "departure radius", "vehicle collisions", "obstacle collisions",
-                                             "tracking error (norm.)", "formation error (norm.)"};
+  const std::vector<std::string> headline = {"d_min",
+                                             "departure radius",
+                                             "vehicle collisions",
+                                             "obstacle collisions",
+                                             "tracking error (norm.)",
+                                             "formation error (norm.)"};
   auto present = [](const render::CompareFigure& f) {
     bool any = false;
     for (const auto& [label, v] : f.value) any = any || std::isfinite(v);
@@ -167,8 +175,10 @@ std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::st
   o.figures = bars;
   std::optional<WorldSpec> recorded;
   if (!shapes) recorded = RecordedScenario(o.runs.front().dir, nullptr);
-  if (shapes) AddShapes(*shapes, &o);
-  else if (recorded) AddShapes(*recorded, &o);
+  if (shapes)
+    AddShapes(*shapes, &o);
+  else if (recorded)
+    AddShapes(*recorded, &o);
   return render::PlotCompare(o);
 }
 
@@ -195,11 +205,13 @@ std::vector<std::string> PlotSweepFolder(const std::string& dir, const std::stri
   fs::create_directories(out, ec);
   if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
   std::string name = fs::path(d.world_path).stem().string();
-  if (const auto j = ReadJson(root / "summary.json"); j && j->is_object() && (*j).contains("scenario") && (*j)["scenario"].is_string())
+  if (const auto j = ReadJson(root / "summary.json");
+      j && j->is_object() && (*j).contains("scenario") && (*j)["scenario"].is_string())
     name = (*j)["scenario"].get<std::string>();
   std::ostringstream title;
-  title << name << ": " << rows.size() << " missions against the failure phase θ_fail, one curve per inner/outer pair"
-        << "\n(bi/ai: baseline/adaptive inner loop, bo/ao: baseline/adaptive outer loop; a curve is the mean over seeds)";
+  title
+      << name << ": " << rows.size() << " missions against the failure phase θ_fail, one curve per inner/outer pair"
+      << "\n(bi/ai: baseline/adaptive inner loop, bo/ao: baseline/adaptive outer loop; a curve is the mean over seeds)";
   std::vector<std::string> files;
   if (!d.theta_rad.empty())
     for (const auto& f : internal::PlotSweepCurvesFigure(d, rows, title.str(), (out / "sweep_curves.png").string()))

@@ -120,15 +120,21 @@ std::vector<SweepCombo> ParseCombos(const std::string& text) {
     SweepCombo c;
     c.label = item;
     const std::string in = item.substr(0, dash), outer = item.substr(dash + 1);
-    if (in == "bi") c.inner = "baseline";
-    else if (in == "ai") c.inner = "mrac";
-    else if (std::find(laws.begin(), laws.end(), in) != laws.end()) c.inner = in;
+    if (in == "bi")
+      c.inner = "baseline";
+    else if (in == "ai")
+      c.inner = "mrac";
+    else if (std::find(laws.begin(), laws.end(), in) != laws.end())
+      c.inner = in;
     else
       throw std::invalid_argument("--combos: unknown inner loop '" + in + "' in '" + item +
                                   "' (bi, ai = mrac, or baseline, mrac, cmrac, apc, bgf, capc, tdr)");
-    if (outer == "bo") c.adaptive_outer = false;
-    else if (outer == "ao") c.adaptive_outer = true;
-    else throw std::invalid_argument("--combos: unknown outer loop '" + outer + "' in '" + item + "' (bo or ao)");
+    if (outer == "bo")
+      c.adaptive_outer = false;
+    else if (outer == "ao")
+      c.adaptive_outer = true;
+    else
+      throw std::invalid_argument("--combos: unknown outer loop '" + outer + "' in '" + item + "' (bo or ao)");
     for (const auto& o : out)
       if (o.label == c.label) throw std::invalid_argument("--combos: '" + item + "' is listed twice");
     out.push_back(c);
@@ -195,7 +201,8 @@ SweepDefinition SweepDefinition::FromJson(const nlohmann::json& j) {
     std::string combos;
     for (const auto& c : j.at("combos")) combos += (combos.empty() ? "" : ",") + c.get<std::string>();
     if (!combos.empty()) d.combos = ParseCombos(combos);
-    for (const auto& a : j.at("sets")) d.sets.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
+    for (const auto& a : j.at("sets"))
+      d.sets.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
     d.seeds = j.at("seeds").get<int>();
     d.seed = j.at("seed").get<uint64_t>();
     d.after_failure_s = j.at("after_failure_s").get<double>();
@@ -287,15 +294,18 @@ std::string DescribeGrid(const SweepDefinition& d) {
                                            : " " + Fmt(*lo, "%.6g") + " rad"));
   } else {
     std::string own = "the scenario's own failure";
-    if (first && !std::isnan(first->phase_rad)) own += " phase, " + Fmt(first->phase_rad, "%.6g") + " rad";
-    else if (first) own += " time, " + Fmt(first->time_s, "%.6g") + " s";
-    else if (parsed) own = "no failure in the scenario";
+    if (first && !std::isnan(first->phase_rad))
+      own += " phase, " + Fmt(first->phase_rad, "%.6g") + " rad";
+    else if (first)
+      own += " time, " + Fmt(first->time_s, "%.6g") + " s";
+    else if (parsed)
+      own = "no failure in the scenario";
     axes.push_back("theta_fail: " + own + " (no --theta-fail; figs. 6-5/6-6 use -3.14159:3.14159:360)");
   }
   std::vector<std::string> v;
   for (double x : d.severity) v.push_back(Fmt(x, "%.6g"));
   axes.push_back(!d.severity.empty() ? "loss " + join(v, ", ")
-                 : first ? "loss: the scenario's, " + Fmt(1.0 - first->lambda, "%.6g") + " (lambda " +
+                 : first             ? "loss: the scenario's, " + Fmt(1.0 - first->lambda, "%.6g") + " (lambda " +
                                Fmt(first->lambda, "%.6g") + " left)"
                          : "loss: the scenario's");
   v.clear();

@@ -30,20 +30,20 @@ struct SweepAxis {
 
 // The whole grid and the scenario it is flown on (what sweep.json records).
 struct SweepDefinition {
-  std::string world_path;           // as given on the command line
-  std::string world_text;           // the scenario's content, read once
-  std::vector<double> theta_rad;    // failure phases; empty: the scenario's own failure
-  std::vector<double> severity;     // loss fractions (0.75: 75% loss); empty: the scenario's
-  std::vector<SweepCombo> combos;   // empty: the scenario's own controllers
-  std::vector<SweepAxis> sets;      // crossed with everything else
-  int seeds = 1;                    // seed replicates per point
-  uint64_t seed = 1;                // the sweep's seed
-  double after_failure_s = 10.0;    // each mission ends this long after the failure
+  std::string world_path;          // as given on the command line
+  std::string world_text;          // the scenario's content, read once
+  std::vector<double> theta_rad;   // failure phases; empty: the scenario's own failure
+  std::vector<double> severity;    // loss fractions (0.75: 75% loss); empty: the scenario's
+  std::vector<SweepCombo> combos;  // empty: the scenario's own controllers
+  std::vector<SweepAxis> sets;     // crossed with everything else
+  int seeds = 1;                   // seed replicates per point
+  uint64_t seed = 1;               // the sweep's seed
+  double after_failure_s = 10.0;   // each mission ends this long after the failure
 
   long long size() const;
   nlohmann::json to_json() const;
   static SweepDefinition FromJson(const nlohmann::json& j);  // throws std::runtime_error
-  std::string world_hash() const;   // FNV-1a of world_text, hex
+  std::string world_hash() const;                            // FNV-1a of world_text, hex
 };
 
 // The coordinates of one grid index and the seed of its mission.
@@ -73,6 +73,6 @@ std::string DescribeGrid(const SweepDefinition& d);
 std::vector<double> ParseThetaList(const std::string& text);     // "a:b:n" or "v1,v2,..."
 std::vector<double> ParseSeverityList(const std::string& text);  // "0.75,0.8"
 std::vector<SweepCombo> ParseCombos(const std::string& text);    // "all" or "bi-bo,ai-ao,..."
-SweepAxis ParseSetAxis(const std::string& text);                  // "key=v1,v2" (commas inside [] kept)
+SweepAxis ParseSetAxis(const std::string& text);                 // "key=v1,v2" (commas inside [] kept)
 
 }  // namespace raven::worlds

@@ -49,7 +49,8 @@ std::string NumericalFault(const RunSummary& s, uint64_t seed) {
   std::string bad;
   if (s.fault) bad = s.fault->describe() + " (seed " + std::to_string(seed) + ")";
   for (const auto& v : s.vehicles)
-    if (bad.empty() && !v.final_position_m.allFinite()) bad = "vehicle " + v.name + " position is not finite at the end";
+    if (bad.empty() && !v.final_position_m.allFinite())
+      bad = "vehicle " + v.name + " position is not finite at the end";
   if (bad.empty() && (!std::isfinite(w.tracking_error) || !std::isfinite(w.formation_error)))
     bad = "tracking or formation error is not finite";
   return bad;

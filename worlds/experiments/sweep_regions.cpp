@@ -31,9 +31,8 @@ struct RegionClass {
 };
 
 std::vector<RegionClass> RegionClasses(const Cols& c) {
-  return {{"any", c.collisions}, {"pillar", c.pillar},     {"trailing", c.trailing},
-          {"leading", c.leading}, {"opposite", c.opposite}, {"other", c.other},
-          {"wall", c.wall},       {"failed_down", c.down}};
+  return {{"any", c.collisions},    {"pillar", c.pillar}, {"trailing", c.trailing}, {"leading", c.leading},
+          {"opposite", c.opposite}, {"other", c.other},   {"wall", c.wall},         {"failed_down", c.down}};
 }
 
 using GroupKey = std::vector<std::string>;  // severity, combination, --set values
@@ -211,15 +210,16 @@ void AddClass(const SweepDefinition& d, const GroupKey& key, const Group& g, siz
                                std::to_string(g.hits[k]), Fmt(share, "%.6f"), arcs_txt})
     line.push_back(x);
   out->t.csv += CsvLine(line) + "\n";
-  (*gj)["classes"][cls.name] = {
-      {"hits", g.hits[k]}, {"share", std::isfinite(share) ? nlohmann::json(share) : nlohmann::json()}, {"arcs_rad", aj}};
+  (*gj)["classes"][cls.name] = {{"hits", g.hits[k]},
+                                {"share", std::isfinite(share) ? nlohmann::json(share) : nlohmann::json()},
+                                {"arcs_rad", aj}};
   out->md << " " << (std::isfinite(share) ? Fmt(100 * share, "%.1f") + "%" : "-") << " |";
   if (k == 0) {
     if (a.empty()) out->arcs_md << " none";
     for (size_t i = 0; i < a.size(); ++i)
-      out->arcs_md << (i ? "," : "") << " [" << Fmt(a[i].first, "%.3f") << ", " << Fmt(a[i].second, "%.3f")
-                   << "] rad (" << Fmt(a[i].first * 180 / M_PI, "%.0f") << " to "
-                   << Fmt(a[i].second * 180 / M_PI, "%.0f") << " deg)";
+      out->arcs_md << (i ? "," : "") << " [" << Fmt(a[i].first, "%.3f") << ", " << Fmt(a[i].second, "%.3f") << "] rad ("
+                   << Fmt(a[i].first * 180 / M_PI, "%.0f") << " to " << Fmt(a[i].second * 180 / M_PI, "%.0f")
+                   << " deg)";
     out->arcs_md << "\n";
   }
 }
@@ -269,7 +269,8 @@ RegionTable ComputeRegions(const SweepDefinition& d, const std::vector<SweepRow>
   for (const auto& key : groups.order) AddGroup(d, classes, arcs, key, groups.by_key.at(key), &out);
   out.t.markdown = out.md.str();
   if (!d.theta_rad.empty())
-    out.t.markdown += "\nCollision arcs of theta_fail (any class; samples where any seed collided):\n" + out.arcs_md.str();
+    out.t.markdown +=
+        "\nCollision arcs of theta_fail (any class; samples where any seed collided):\n" + out.arcs_md.str();
   return out.t;
 }
 
@@ -279,11 +280,11 @@ namespace internal {
 // field, then the set fields).
 static std::string PanelTitle(const SweepDefinition& d, const std::vector<std::string>& key, const std::string& own) {
   std::string title =
-      key[0].empty() ? (own.empty() ? std::string("scenario's failure")
-                                    : "scenario's failure, " + Fmt(100 * NumOr(own, 0), "%.0f") + "% loss (lambda = " +
-                                          Fmt(1.0 - NumOr(own, 0), "%.2f") + " left)")
-                     : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") +
-                           " left)";
+      key[0].empty()
+          ? (own.empty() ? std::string("scenario's failure")
+                         : "scenario's failure, " + Fmt(100 * NumOr(own, 0), "%.0f") +
+                               "% loss (lambda = " + Fmt(1.0 - NumOr(own, 0), "%.2f") + " left)")
+          : Fmt(100 * NumOr(key[0], 0), "%.0f") + "% loss (lambda = " + Fmt(1.0 - NumOr(key[0], 0), "%.2f") + " left)";
   for (size_t s = 0; s < d.sets.size(); ++s) title += ", " + d.sets[s].key + " = " + key[1 + s];
   return title;
 }
@@ -312,9 +313,12 @@ std::vector<std::string> PlotRegionsFigure(const SweepDefinition& d, const std::
       if (d.combos[k].label == f[c.combo]) ring = k;
     if (f[c.status] != "ok") continue;
     const double th = NumOr(f[c.theta], NAN);
-    for (const auto& [cls, col] : std::vector<std::pair<std::string, int>>{{"pillar", c.pillar}, {"trailing", c.trailing},
-                                                                           {"leading", c.leading}, {"opposite", c.opposite},
-                                                                           {"other", c.other}, {"wall", c.wall},
+    for (const auto& [cls, col] : std::vector<std::pair<std::string, int>>{{"pillar", c.pillar},
+                                                                           {"trailing", c.trailing},
+                                                                           {"leading", c.leading},
+                                                                           {"opposite", c.opposite},
+                                                                           {"other", c.other},
+                                                                           {"wall", c.wall},
                                                                            {"failed vehicle down", c.down}})
       if (NumOr(f[col], 0) > 0) p.rings[ring].marks.push_back({th, cls});
     p.rings[ring].sampled.push_back(th);
@@ -358,15 +362,19 @@ std::vector<std::string> PlotSweepCurvesFigure(const SweepDefinition& d, const s
       pt.d_min_m = NumOr(f[c.d_min], NAN);
       pt.departure_m = departure >= 0 ? NumOr(f[departure], NAN) : NAN;
       // The first class collided with, in the rings' order; else the failed vehicle down.
-      for (const auto& [cls, col] : std::vector<std::pair<std::string, int>>{{"pillar", c.pillar}, {"trailing", c.trailing},
-                                                                             {"leading", c.leading}, {"opposite", c.opposite},
-                                                                             {"other", c.other}, {"wall", c.wall}})
+      for (const auto& [cls, col] : std::vector<std::pair<std::string, int>>{{"pillar", c.pillar},
+                                                                             {"trailing", c.trailing},
+                                                                             {"leading", c.leading},
+                                                                             {"opposite", c.opposite},
+                                                                             {"other", c.other},
+                                                                             {"wall", c.wall}})
         if (pt.cls.empty() && NumOr(f[col], 0) > 0) pt.cls = cls;
       if (pt.cls.empty() && NumOr(f[c.down], 0) > 0) pt.cls = "failed vehicle down";
     }
     if (std::isfinite(pt.theta_rad)) p.curves[curve].points.push_back(pt);
   }
-  if (d.theta_rad.empty()) throw std::runtime_error("the sweep has no --theta-fail axis: nothing to draw against theta_fail");
+  if (d.theta_rad.empty())
+    throw std::runtime_error("the sweep has no --theta-fail axis: nothing to draw against theta_fail");
   return render::PlotSweepCurves(panels, title, png);
 }
 

@@ -17,10 +17,29 @@ namespace raven::worlds {
 std::vector<std::string> RunColumns(const SweepDefinition& d) {
   std::vector<std::string> c{"index", "theta_fail_rad", "loss", "combo"};
   for (const auto& a : d.sets) c.push_back("set:" + a.key);
-  for (const char* n : {"seed_rep", "seed", "status", "reason", "failure_time_s", "failed_vehicle_down", "collisions",
-                        "vehicle_collisions", "obstacle_collisions", "c_pillar", "c_trailing", "c_leading",
-                        "c_opposite", "c_other", "c_wall", "first_collision_s", "d_min_m", "d_min_time_s",
-                        "tracking_error", "formation_error", "departure_radius_m", "simulated_s", "state_hash"})
+  for (const char* n : {"seed_rep",
+                        "seed",
+                        "status",
+                        "reason",
+                        "failure_time_s",
+                        "failed_vehicle_down",
+                        "collisions",
+                        "vehicle_collisions",
+                        "obstacle_collisions",
+                        "c_pillar",
+                        "c_trailing",
+                        "c_leading",
+                        "c_opposite",
+                        "c_other",
+                        "c_wall",
+                        "first_collision_s",
+                        "d_min_m",
+                        "d_min_time_s",
+                        "tracking_error",
+                        "formation_error",
+                        "departure_radius_m",
+                        "simulated_s",
+                        "state_hash"})
     c.push_back(n);
   return c;
 }
@@ -81,9 +100,23 @@ Cols FindCols(const std::vector<std::string>& names) {
     const auto it = std::find(names.begin(), names.end(), n);
     return it == names.end() ? -1 : static_cast<int>(it - names.begin());
   };
-  Cols c{at("theta_fail_rad"), at("loss"), at("combo"), at("seed_rep"), at("status"), at("failed_vehicle_down"),
-         at("collisions"), at("c_pillar"), at("c_trailing"), at("c_leading"), at("c_opposite"), at("c_other"),
-         at("c_wall"), at("d_min_m"), at("tracking_error"), at("formation_error"), {}};
+  Cols c{at("theta_fail_rad"),
+         at("loss"),
+         at("combo"),
+         at("seed_rep"),
+         at("status"),
+         at("failed_vehicle_down"),
+         at("collisions"),
+         at("c_pillar"),
+         at("c_trailing"),
+         at("c_leading"),
+         at("c_opposite"),
+         at("c_other"),
+         at("c_wall"),
+         at("d_min_m"),
+         at("tracking_error"),
+         at("formation_error"),
+         {}};
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i].rfind("set:", 0) == 0) c.sets.push_back(static_cast<int>(i));
   return c;
@@ -93,8 +126,9 @@ Cols FindCols(const std::vector<std::string>& names) {
 
 SweepRow ParseJournalLine(const std::string& line, size_t ncols, long long size, const std::string& where) {
   std::vector<std::string> f = SplitCsvLine(line);
-  if (f.size() != ncols + 1) throw std::runtime_error(where + ": a journal line has " + std::to_string(f.size()) +
-                                                      " fields, expected " + std::to_string(ncols + 1));
+  if (f.size() != ncols + 1)
+    throw std::runtime_error(where + ": a journal line has " + std::to_string(f.size()) + " fields, expected " +
+                             std::to_string(ncols + 1));
   SweepRow r;
   char* end = nullptr;
   r.index = std::strtoll(f[0].c_str(), &end, 10);

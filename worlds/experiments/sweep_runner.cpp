@@ -64,9 +64,12 @@ std::string FormatDuration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   const long long t = std::llround(s);
   char b[32];
-  if (t >= 3600) std::snprintf(b, sizeof b, "%lldh%02lldm", t / 3600, (t / 60) % 60);
-  else if (t >= 60) std::snprintf(b, sizeof b, "%lldm%02llds", t / 60, t % 60);
-  else std::snprintf(b, sizeof b, "%llds", t);
+  if (t >= 3600)
+    std::snprintf(b, sizeof b, "%lldh%02lldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60)
+    std::snprintf(b, sizeof b, "%lldm%02llds", t / 60, t % 60);
+  else
+    std::snprintf(b, sizeof b, "%llds", t);
   return b;
 }
 
@@ -88,8 +91,8 @@ class Progress {
                    std::string(fill, '#').c_str(), std::string(w - fill, '.').c_str(), done, todo_, pct, rate,
                    FormatDuration(left).c_str());
     } else {
-      std::fprintf(stderr, "sweep: %lld/%lld missions (%.0f%%), %.1f missions/s, about %s left\n", done, todo_, pct, rate,
-                   FormatDuration(left).c_str());
+      std::fprintf(stderr, "sweep: %lld/%lld missions (%.0f%%), %.1f missions/s, about %s left\n", done, todo_, pct,
+                   rate, FormatDuration(left).c_str());
     }
     std::fflush(stderr);
   }
@@ -135,8 +138,10 @@ class Ranks {
         idle_ = true;
         return;
       }
-      std::fprintf(stderr, "raven sweep: this build has no MPI; started under mpirun with %d ranks, rank 0 runs the whole "
-                           "sweep on this machine's cores and the other ranks exit\n", env_ranks_);
+      std::fprintf(stderr,
+                   "raven sweep: this build has no MPI; started under mpirun with %d ranks, rank 0 runs the whole "
+                   "sweep on this machine's cores and the other ranks exit\n",
+                   env_ranks_);
     }
 #endif
   }
@@ -180,7 +185,8 @@ void CheckSameSweep(const std::string& dir, const std::string& def_path, const n
   } catch (const std::exception&) {
     throw std::runtime_error("--resume: " + def_path + " is missing or unreadable");
   }
-  for (const char* k : {"world_hash", "theta_fail_rad", "severity", "combos", "sets", "seeds", "seed", "after_failure_s"})
+  for (const char* k :
+       {"world_hash", "theta_fail_rad", "severity", "combos", "sets", "seeds", "seed", "after_failure_s"})
     if (old.value(k, nlohmann::json()) != def[k])
       throw std::runtime_error(std::string("--resume: ") + k + " differs from the sweep in " + dir +
                                " (see its sweep.json); give the same grid, or choose another --out");
@@ -208,14 +214,17 @@ void CheckSweepableWorld(const SweepDefinition& d) {
     return;  // the check of every point reports why
   }
   if (!base.formation.enabled && !SetsKey(d, "formation"))
-    throw ScenarioError(d.world_path + ": error: formation: this scenario has no formation; raven sweep flies the "
+    throw ScenarioError(d.world_path +
+                        ": error: formation: this scenario has no formation; raven sweep flies the "
                         "formation missions of ch. 6 (fly it with raven run or raven compare)");
   if (base.failures.empty() && !SetsKey(d, "failures")) {
     if (!d.theta_rad.empty())
-      throw ScenarioError(d.world_path + ": error: failures: this scenario has no failure; --theta-fail moves "
+      throw ScenarioError(d.world_path +
+                          ": error: failures: this scenario has no failure; --theta-fail moves "
                           "the first failure's phase");
     if (!d.severity.empty())
-      throw ScenarioError(d.world_path + ": error: failures: this scenario has no failure; --loss sets the "
+      throw ScenarioError(d.world_path +
+                          ": error: failures: this scenario has no failure; --loss sets the "
                           "first failure's loss");
   }
 }
@@ -266,8 +275,8 @@ void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* s
   // that "already holds a sweep".
   if (d.size() > kMaxSweepMissions)
     throw std::runtime_error(
-        "grid: " + (d.size() == std::numeric_limits<long long>::max() ? std::string("too many")
-                                                                     : std::to_string(d.size())) +
+        "grid: " +
+        (d.size() == std::numeric_limits<long long>::max() ? std::string("too many") : std::to_string(d.size())) +
         " missions, more than the " + std::to_string(kMaxSweepMissions) +
         " one sweep flies; split it into several sweeps (each with its own --out)");
   CheckSweepableWorld(d);
@@ -281,7 +290,8 @@ void StartOnRank0(const SweepDefinition& d, const SweepOptions& o, SweepStart* s
   nlohmann::json def = d.to_json();
   def["build"] = BuildHash();
   if (has_journal && !o.resume)
-    throw std::runtime_error("--out: " + dir + " already holds a sweep; add --resume to finish it, or choose another --out");
+    throw std::runtime_error("--out: " + dir +
+                             " already holds a sweep; add --resume to finish it, or choose another --out");
   if (o.resume && has_journal) CheckSameSweep(dir, def_path, def);
   CheckFirstFailureNotTimed(d);
   CheckEveryPoint(d);
@@ -344,16 +354,26 @@ constexpr const char* kAbortedReason = "mission aborted its process: ";
 // The name of a signal ("SIGABRT"), or "signal N".
 std::string SignalName(int sig) {
   switch (sig) {
-    case SIGABRT: return "SIGABRT";
-    case SIGSEGV: return "SIGSEGV";
-    case SIGBUS: return "SIGBUS";
-    case SIGFPE: return "SIGFPE";
-    case SIGILL: return "SIGILL";
-    case SIGKILL: return "SIGKILL";
-    case SIGTERM: return "SIGTERM";
-    case SIGPIPE: return "SIGPIPE";
-    case SIGTRAP: return "SIGTRAP";
-    default: return "signal " + std::to_string(sig);
+    case SIGABRT:
+      return "SIGABRT";
+    case SIGSEGV:
+      return "SIGSEGV";
+    case SIGBUS:
+      return "SIGBUS";
+    case SIGFPE:
+      return "SIGFPE";
+    case SIGILL:
+      return "SIGILL";
+    case SIGKILL:
+      return "SIGKILL";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGPIPE:
+      return "SIGPIPE";
+    case SIGTRAP:
+      return "SIGTRAP";
+    default:
+      return "signal " + std::to_string(sig);
   }
 }
 
@@ -501,9 +521,9 @@ class Workers {
     int task = -1, result = -1, err = -1;
     long long index = -1;  // the mission it is flying (-1: none)
     std::chrono::steady_clock::time_point t0;
-    std::string rbuf, ebuf;          // partial lines read
-    std::deque<std::string> last;    // its last lines on stderr in this mission
-    long long lines = 0;             // lines on stderr in this mission
+    std::string rbuf, ebuf;        // partial lines read
+    std::deque<std::string> last;  // its last lines on stderr in this mission
+    long long lines = 0;           // lines on stderr in this mission
   };
 
   bool Finished() const {
@@ -599,7 +619,8 @@ class Workers {
         throw std::logic_error("raven sweep: a worker sent row " + std::to_string(r.index) + " for mission " +
                                std::to_string(c->index));
       if (c->lines > 0) {
-        if (noisy_missions_++ == 0) noisy_example_ = "mission " + std::to_string(r.index) + ": " + OneLine(c->last.back());
+        if (noisy_missions_++ == 0)
+          noisy_example_ = "mission " + std::to_string(r.index) + ": " + OneLine(c->last.back());
         noisy_lines_ += c->lines;
       }
       got->push_back(std::move(r));
@@ -624,9 +645,12 @@ class Workers {
     c->pid = -1;
     if (c->index >= 0) {
       std::string why = kAbortedReason;
-      if (w < 0) why += "it ended, status unknown";
-      else if (WIFSIGNALED(status)) why += SignalName(WTERMSIG(status));
-      else why += "exit code " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+      if (w < 0)
+        why += "it ended, status unknown";
+      else if (WIFSIGNALED(status))
+        why += SignalName(WTERMSIG(status));
+      else
+        why += "exit code " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1);
       if (!c->last.empty()) why += "; its last line on stderr: " + OneLine(c->last.back());
       SweepRow r = ErrorRow(d_, c->index, why);
       r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c->t0).count();
@@ -704,7 +728,8 @@ int ReceiveRows(const SweepDefinition& d, Recorder* rec) {
     } else {
       std::string line = buf;
       while (!line.empty() && line.back() == '\n') line.pop_back();
-      rec->Record(internal::ParseJournalLine(line, rec->ncols, d.size(), "row from rank " + std::to_string(st.MPI_SOURCE)));
+      rec->Record(
+          internal::ParseJournalLine(line, rec->ncols, d.size(), "row from rank " + std::to_string(st.MPI_SOURCE)));
     }
   }
   return remote_done;
@@ -764,8 +789,8 @@ void WriteSummary(const SweepDefinition& d, const SweepResult& res, int ranks, i
 
 // Rank 0, at the end: every row sorted by index into runs.csv, timing.csv,
 // the regions, summary.json and the figure.
-void WriteOutputs(const SweepDefinition& d, const SweepOptions& o, const std::map<long long, SweepRow>& done,
-                  int ranks, int jobs, SweepResult* res) {
+void WriteOutputs(const SweepDefinition& d, const SweepOptions& o, const std::map<long long, SweepRow>& done, int ranks,
+                  int jobs, SweepResult* res) {
   const std::string& dir = o.out_dir;
   std::vector<SweepRow> rows;
   rows.reserve(done.size());
@@ -840,8 +865,9 @@ SweepResult RunSweep(const SweepDefinition& d, const SweepOptions& o) {
                  workers.noisy_missions(), workers.noisy_missions() == 1 ? "" : "s", workers.noisy_lines(),
                  workers.noisy_lines() == 1 ? "" : "s", workers.noisy_example().c_str());
   if (rank == 0 && rec.aborted > 0)
-    std::fprintf(stderr, "raven sweep: %lld mission%s aborted %s process; %s error rows with the reason, the "
-                         "sweep flew the others\n",
+    std::fprintf(stderr,
+                 "raven sweep: %lld mission%s aborted %s process; %s error rows with the reason, the "
+                 "sweep flew the others\n",
                  rec.aborted, rec.aborted == 1 ? "" : "s", rec.aborted == 1 ? "its" : "their",
                  rec.aborted == 1 ? "it is an" : "they are");
 

@@ -186,11 +186,16 @@ void MissionRenderer::note_contacts(const Simulation& sim) {
     const std::string other = OtherBody(e);
     const double hx = 0.5 * scene_.room_m.x(), hy = 0.5 * scene_.room_m.y();
     Eigen::Vector3d c = p;
-    if (other == "floor") c.z() = 0.0;
-    else if (other == "wall+x") c.x() = hx;
-    else if (other == "wall-x") c.x() = -hx;
-    else if (other == "wall+y") c.y() = hy;
-    else if (other == "wall-y") c.y() = -hy;
+    if (other == "floor")
+      c.z() = 0.0;
+    else if (other == "wall+x")
+      c.x() = hx;
+    else if (other == "wall-x")
+      c.x() = -hx;
+    else if (other == "wall+y")
+      c.y() = hy;
+    else if (other == "wall-y")
+      c.y() = -hy;
     for (size_t k = 0; k < scene_.vehicles.size() && static_cast<int>(k) < sim.num_vehicles(); ++k)
       if (scene_.vehicles[k].name == other) c = 0.5 * (p + sim.vehicle_state(static_cast<int>(k)).p_WB);
     for (size_t k = 0; k < impl_->obstacle_names.size() && k < scene_.obstacles.size(); ++k)
@@ -238,13 +243,14 @@ render::FrameState MissionRenderer::frame_state(const Simulation& sim) {
     bool any = false;
     for (int i = 0; i < n; ++i)
       if (sim.degraded(i) || sim.retired(i)) {
-        line += std::string(any ? ", " : " ") + sim.spec().vehicles[i].name +
-                (sim.retired(i) ? " retired" : " degraded");
+        line +=
+            std::string(any ? ", " : " ") + sim.spec().vehicles[i].name + (sim.retired(i) ? " retired" : " degraded");
         any = true;
       }
     if (!any) line += " all healthy";
     const formation::MissionPolicy p = sim.spec().mission.manager.policy;
-    if (p != formation::MissionPolicy::kNone) line += std::string("   mission policy: ") + formation::MissionPolicyName(p);
+    if (p != formation::MissionPolicy::kNone)
+      line += std::string("   mission policy: ") + formation::MissionPolicyName(p);
     f.overlay.push_back(line);
   }
   // The latest events, newest last.

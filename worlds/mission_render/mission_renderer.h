@@ -18,17 +18,17 @@ namespace raven::worlds {
 class Simulation;
 
 struct RenderOptions {
-  std::string video_path;            // .mp4 to write; "" = no video
-  std::string frames_dir;            // PNG per frame (frame_000000.png ...); "" = none
-  int width = 1280, height = 720;    // [px], even
-  double fps = 30.0;                 // frames per second of simulated time
-  std::string camera = "birdseye";   // birdseye, perspective, follow:NAME
-  double trail_s = 10.0;             // trail length [s of simulated time]
+  std::string video_path;                                 // .mp4 to write; "" = no video
+  std::string frames_dir;                                 // PNG per frame (frame_000000.png ...); "" = none
+  int width = 1280, height = 720;                         // [px], even
+  double fps = 30.0;                                      // frames per second of simulated time
+  std::string camera = "birdseye";                        // birdseye, perspective, follow:NAME
+  double trail_s = 10.0;                                  // trail length [s of simulated time]
   render::AntiAliasing aa = render::AntiAliasing::kFxaa;  // off, fxaa (edge filter), msaa
-  int samples = 4;                   // multisamples with AntiAliasing::kMsaa
-  double from_s = 0.0;               // first frame at or after this simulated time [s]; the run is
-                                     // still simulated from 0, only the earlier frames are skipped
-  std::vector<std::string> overlay;  // extra overlay lines (e.g. combination, theta_fail)
+  int samples = 4;                                        // multisamples with AntiAliasing::kMsaa
+  double from_s = 0.0;                                    // first frame at or after this simulated time [s]; the run is
+                                                          // still simulated from 0, only the earlier frames are skipped
+  std::vector<std::string> overlay;                       // extra overlay lines (e.g. combination, theta_fail)
 };
 
 // How long a collision or crash stays marked in the scene: fully for

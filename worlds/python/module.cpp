@@ -188,7 +188,6 @@ CompareOutput Compare(const std::string& world, const std::vector<std::string>& 
   return out;
 }
 
-
 // A sweep's definition from the command line's texts, parsed by the same
 // parsers (a bad one is a ValueError with the option's message).
 SweepDefinition SweepDefinitionFor(const std::string& world, const std::string& theta, const std::string& severity,
@@ -247,8 +246,9 @@ void BindScenario(py::module_& m) {
       .def_readonly("text", &WorldSpec::text, "The scenario's YAML as read (before overrides).")
       .def_readonly("content_hash", &WorldSpec::content_hash)
       .def_readonly("overrides", &WorldSpec::overrides, "The key=value overrides applied, in order.")
-      .def_readonly("warnings", &WorldSpec::warnings,
-                    "What will not fly as it reads, one 'file:line:col: warning: field: ...' line each (raven validate's).")
+      .def_readonly(
+          "warnings", &WorldSpec::warnings,
+          "What will not fly as it reads, one 'file:line:col: warning: field: ...' line each (raven validate's).")
       .def_readonly("duration_s", &WorldSpec::duration_s)
       .def_readonly("dt_s", &WorldSpec::dt_s)
       .def_property_readonly("seed", [](const WorldSpec& w) { return w.seed; })
@@ -322,8 +322,8 @@ ControllerFn PythonController(PyObject* fn, std::string name) {
     try {
       py::object r = py::reinterpret_borrow<py::object>(fn)(ObservationOf(in));
       py::array_t<double> a;
-      bool numbers = (py::isinstance<py::array>(r) || py::isinstance<py::sequence>(r)) &&
-                     !py::isinstance<py::str>(r) && !py::isinstance<py::bytes>(r);
+      bool numbers = (py::isinstance<py::array>(r) || py::isinstance<py::sequence>(r)) && !py::isinstance<py::str>(r) &&
+                     !py::isinstance<py::bytes>(r);
       if (numbers) {
         a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
         if (!a) {
@@ -338,8 +338,10 @@ ControllerFn PythonController(PyObject* fn, std::string name) {
         what = "returned " + std::to_string(a.size()) + " numbers, not 4";
       } else {
         vehicles::Vec4 u(a.data()[0], a.data()[1], a.data()[2], a.data()[3]);
-        if (!u.allFinite()) what = "returned a non-finite action";
-        else return u;
+        if (!u.allFinite())
+          what = "returned a non-finite action";
+        else
+          return u;
       }
     } catch (py::error_already_set& e) {
       what = std::string("raised ") + e.what();
@@ -460,15 +462,16 @@ void BindEnv(py::module_& m) {
   py::class_<Env>(m, "Env", "A scenario stepped one controller period at a time (worlds/sim/env.h).")
       .def(py::init([](const WorldSpec& spec, const std::string& level, const std::vector<int>& vehicles,
                        bool end_on_crash, bool end_on_down, bool end_on_collision) {
-             return std::make_unique<Env>(spec, EnvOptionsFor(level, vehicles, end_on_crash, end_on_down,
-                                                              end_on_collision));
+             return std::make_unique<Env>(spec,
+                                          EnvOptionsFor(level, vehicles, end_on_crash, end_on_down, end_on_collision));
            }),
            py::arg("spec"), py::arg("level"), py::arg("vehicles"), py::arg("end_on_crash"), py::arg("end_on_down"),
            py::arg("end_on_collision"))
       .def(
           "reset",
           [](Env& e, std::optional<long long> seed) {
-            if (seed && *seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(*seed));
+            if (seed && *seed < 0)
+              throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(*seed));
             e.reset(seed ? std::optional<uint64_t>(static_cast<uint64_t>(*seed)) : std::nullopt);
             return EnvObservation(e);
           },
@@ -522,9 +525,12 @@ void BindEnv(py::module_& m) {
             return EnvObservation(e);
           },
           py::arg("action"), py::arg("periods"))
-      .def("true_state", [](const Env& e, int i) { return TrueState(e.sim(), i); }, py::arg("vehicle"))
-      .def("design", [](const Env& e, int i) { return Design(e.sim(), i); }, py::arg("vehicle"))
-      .def("loop_state", [](const Env& e, int i) { return LoopState(e.sim(), i); }, py::arg("vehicle"));
+      .def(
+          "true_state", [](const Env& e, int i) { return TrueState(e.sim(), i); }, py::arg("vehicle"))
+      .def(
+          "design", [](const Env& e, int i) { return Design(e.sim(), i); }, py::arg("vehicle"))
+      .def(
+          "loop_state", [](const Env& e, int i) { return LoopState(e.sim(), i); }, py::arg("vehicle"));
 }
 
 void BindVecEnv(py::module_& m) {
@@ -543,7 +549,8 @@ void BindVecEnv(py::module_& m) {
           [](VecEnv& v, long long seed) {
             if (seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(seed));
             const py::ssize_t nv = static_cast<py::ssize_t>(v.observation_size() / kObservationSize);
-            py::array_t<double> obs({static_cast<py::ssize_t>(v.size()), nv, static_cast<py::ssize_t>(kObservationSize)});
+            py::array_t<double> obs(
+                {static_cast<py::ssize_t>(v.size()), nv, static_cast<py::ssize_t>(kObservationSize)});
             double* o = obs.mutable_data();
             {
               py::gil_scoped_release nogil;
@@ -573,8 +580,8 @@ void BindVecEnv(py::module_& m) {
       .def("final_observation",
            [](const VecEnv& v, int k) {
              const std::vector<double>& f = v.final_observation(k);
-             py::array_t<double> a({static_cast<py::ssize_t>(f.size() / kObservationSize),
-                                    static_cast<py::ssize_t>(kObservationSize)});
+             py::array_t<double> a(
+                 {static_cast<py::ssize_t>(f.size() / kObservationSize), static_cast<py::ssize_t>(kObservationSize)});
              std::copy(f.begin(), f.end(), a.mutable_data());
              return a;
            })
@@ -611,7 +618,9 @@ void BindRunWith(py::module_& m) {
             RunOptions opts;
             opts.out_dir = out_dir;
             opts.observer = InterruptCheck();
-            opts.on_row = [&fl](const std::vector<double>& row) { fl.values.insert(fl.values.end(), row.begin(), row.end()); };
+            opts.on_row = [&fl](const std::vector<double>& row) {
+              fl.values.insert(fl.values.end(), row.begin(), row.end());
+            };
             fl.summary = sim.run(opts);
             return fl;
           });
@@ -668,8 +677,8 @@ PYBIND11_MODULE(_raven, m) {
   m.def(
       "compare",
       [](const std::string& world, const std::vector<std::string>& inner, const std::vector<std::string>& outer,
-         const std::vector<std::string>& sets, std::optional<long long> seed, const std::string& out_dir,
-         bool progress, const UserLaws& user) {
+         const std::vector<std::string>& sets, std::optional<long long> seed, const std::string& out_dir, bool progress,
+         const UserLaws& user) {
         const CompareOutput r = Compare(world, inner, outer, sets, seed, out_dir, progress, user);
         py::dict d;
         d["scenario"] = r.scenario;
@@ -681,7 +690,8 @@ PYBIND11_MODULE(_raven, m) {
         return d;
       },
       py::arg("world"), py::arg("inner"), py::arg("outer"), py::arg("sets"), py::arg("seed"), py::arg("out_dir"),
-      py::arg("progress"), py::arg("user") = UserLaws{}, "RunCompare: the table as CompareCsv and CompareMarkdown give it, and each run's summary.");
+      py::arg("progress"), py::arg("user") = UserLaws{},
+      "RunCompare: the table as CompareCsv and CompareMarkdown give it, and each run's summary.");
   m.def("sweep", &Sweep, py::arg("world"), py::arg("theta"), py::arg("severity"), py::arg("combos"), py::arg("sets"),
         py::arg("seeds"), py::arg("seed"), py::arg("after_failure_s"), py::arg("jobs"), py::arg("out_dir"),
         py::arg("resume"), py::arg("progress"), py::arg("plots"),

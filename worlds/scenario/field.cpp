@@ -22,8 +22,10 @@ std::string Join(const std::vector<std::string>& v) {
 std::string OneLine(const std::string& msg) {
   std::string out;
   for (unsigned char c : msg) {
-    if (c == '\n') out += "\\n";
-    else if (c == '\r') out += "\\r";
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
     else if (c < 0x20 || c == 0x7f) {
       char hex[8];
       std::snprintf(hex, sizeof hex, "\\x%02x", c);
@@ -133,7 +135,8 @@ long long Field::integer(long long def, long long lo, long long hi) const {
   } catch (const YAML::Exception&) {
     fail("expected an integer, got " + Describe());
   }
-  if (v < lo || v > hi) fail("value " + std::to_string(v) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  if (v < lo || v > hi)
+    fail("value " + std::to_string(v) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
 }
 

@@ -29,8 +29,8 @@ std::string ReadScenarioFile(const std::string& path) {
   // refused before it is read.
   const uintmax_t size = std::filesystem::file_size(path, ec);
   if (!ec && size > kMaxScenarioBytes)
-    throw ScenarioError(path + ":1:1: error: the file is " + std::to_string(size) + " bytes; a scenario file is at most " +
-                        std::to_string(kMaxScenarioBytes) + " bytes");
+    throw ScenarioError(path + ":1:1: error: the file is " + std::to_string(size) +
+                        " bytes; a scenario file is at most " + std::to_string(kMaxScenarioBytes) + " bytes");
   // A pipe or a device (/dev/zero, /dev/urandom) has no size to ask: read at
   // most one byte past the limit, never until memory runs out.
   std::string text;

@@ -22,8 +22,7 @@ std::vector<std::string> SplitPath(const std::string& path) {
 // The node that holds the path's last part, made (as mappings) where
 // missing; what it made is recorded in src.made, so that an error found in
 // it names this --set, not the file.
-YAML::Node WalkToParent(YAML::Node& root, const std::string& path, const std::vector<std::string>& parts,
-                        Source& src) {
+YAML::Node WalkToParent(YAML::Node& root, const std::string& path, const std::vector<std::string>& parts, Source& src) {
   // yaml-cpp nodes are handles: walking with operator[] on copies edits root.
   std::vector<YAML::Node> chain{root};
   std::string walked;  // the dotted path of parts[0..i]
@@ -59,7 +58,8 @@ void RefuseControlCharacters(const std::vector<std::string>& overrides) {
   // override is read (found by the fuzzer).
   for (const std::string& kv : overrides)
     for (unsigned char c : kv)
-      if (c < 0x20 || c == 0x7f) throw ScenarioError("--set " + Clip(OneLine(kv)) + ": error: control character in the override");
+      if (c < 0x20 || c == 0x7f)
+        throw ScenarioError("--set " + Clip(OneLine(kv)) + ": error: control character in the override");
 }
 
 void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
@@ -78,9 +78,10 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
   // default without a word: the override must give one.
   if (value.IsNull()) {
     const bool empty = kv.find_first_not_of(" \t", eq + 1) == std::string::npos;
-    throw ScenarioError("--set " + Clip(path) + ": error: " +
-                        (empty ? std::string("no value after '='") : "'" + Clip(kv.substr(eq + 1)) + "' is YAML's null, not a value") +
-                        ": give the key a value; a null one would drop the file's for the default without a word");
+    throw ScenarioError(
+        "--set " + Clip(path) + ": error: " +
+        (empty ? std::string("no value after '='") : "'" + Clip(kv.substr(eq + 1)) + "' is YAML's null, not a value") +
+        ": give the key a value; a null one would drop the file's for the default without a word");
   }
   YAML::Node parent = WalkToParent(root, path, parts, src);
   const std::string& last = parts.back();
@@ -93,7 +94,8 @@ void ApplyOverride(YAML::Node& root, const std::string& kv, Source& src) {
   } else if (parent.IsMap() || parent.IsNull() || !parent.IsDefined()) {
     parent[last] = value;
   } else {
-    throw ScenarioError("--set " + Clip(path) + ": error: the parent of '" + last + "' is a single value, not a mapping");
+    throw ScenarioError("--set " + Clip(path) + ": error: the parent of '" + last +
+                        "' is a single value, not a mapping");
   }
   src.overridden.insert(path);
 }

@@ -56,7 +56,8 @@ YAML::Node LoadYaml(const std::string& text, const std::string& source) {
     throw ScenarioError(At(source, std::max(0, e.mark.line), std::max(0, e.mark.column)) +
                         ": error: invalid YAML: nested too deeply (" + std::to_string(e.depth()) + " levels)");
   } catch (const YAML::Exception& e) {
-    throw ScenarioError(At(source, std::max(0, e.mark.line), std::max(0, e.mark.column)) + ": error: invalid YAML: " + e.msg);
+    throw ScenarioError(At(source, std::max(0, e.mark.line), std::max(0, e.mark.column)) +
+                        ": error: invalid YAML: " + e.msg);
   }
   if (root.IsNull() || !root.IsDefined()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) {
@@ -72,9 +73,9 @@ WorldSpec Parse(const Field& root) {
   using namespace scenario_internal;
   WorldSpec w;
   if (!root.present()) root.fail("the scenario is empty");
-  root.only_keys({"name", "duration", "dt", "seed", "gravity", "delay", "design_delay", "room", "obstacles", "rates",
-                  "noise", "crash", "vehicles", "failures", "formation", "propwash", "collisions", "outputs", "camera",
-                  "inject", "dynamics", "actuators", "health", "mission"});
+  root.only_keys({"name",       "duration", "dt",     "seed",   "gravity",  "delay",     "design_delay", "room",
+                  "obstacles",  "rates",    "noise",  "crash",  "vehicles", "failures",  "formation",    "propwash",
+                  "collisions", "outputs",  "camera", "inject", "dynamics", "actuators", "health",       "mission"});
   ParseTopLevel(root, w);
   ParseDynamics(root, w);
   ParseRoom(root["room"], w.room);

@@ -24,8 +24,7 @@ void ParseCommunication(const Field& comm, formation::CommConfig& c) {
   if (!comm.node().IsMap()) {
     const std::string name = comm.string("all");
     c.graph = graph_of(comm, name);
-    if (c.graph == formation::CommGraph::kRange)
-      comm.fail(kRangeNeedsDistance);
+    if (c.graph == formation::CommGraph::kRange) comm.fail(kRangeNeedsDistance);
     return;
   }
   comm.only_keys({"graph", "range", "delay", "drop", "consensus", "forget"});
@@ -70,8 +69,10 @@ double FailureLambda(const Field& f) {
     if (!lam.present() || (loss.overridden() && !lam.overridden())) return 1.0 - l;
     if (lam.overridden() && !loss.overridden()) return lambda;
     if (std::abs(lambda - (1.0 - l)) > 1e-9)
-      loss.fail("loss " + Num(l) + " and lambda " + Num(lambda) + " disagree: lambda is what the rotor keeps, loss what it "
-                "loses (loss = 1 - lambda = " + Num(1.0 - lambda) + "); give one of them");
+      loss.fail("loss " + Num(l) + " and lambda " + Num(lambda) +
+                " disagree: lambda is what the rotor keeps, loss what it "
+                "loses (loss = 1 - lambda = " +
+                Num(1.0 - lambda) + "); give one of them");
   }
   return lambda;
 }
@@ -79,8 +80,8 @@ double FailureLambda(const Field& f) {
 }  // namespace
 
 void ParseFormation(const Field& form, WorldSpec& w) {
-  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start", "ramp",
-                  "bias", "communication"});
+  form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
+                  "ramp", "bias", "communication"});
   if (!form.present()) return;
   FormationSpec& fs = w.formation;
   fs.enabled = true;
@@ -107,10 +108,14 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   // off its slot); slot_offsets: the offsets themselves (a common lag feeds
   // back into the commands: the formation drifts off its schedule).
   const std::string bias = form["bias"].string("relative_offsets");
-  if (bias == "relative_offsets") c.bias_source = formation::BiasSource::kRelativeOffsets;
-  else if (bias == "formation_errors") c.bias_source = formation::BiasSource::kFormationErrors;
-  else if (bias == "slot_offsets") c.bias_source = formation::BiasSource::kSlotOffsets;
-  else form["bias"].fail("unknown bias source '" + bias + "' (known: relative_offsets, formation_errors, slot_offsets)");
+  if (bias == "relative_offsets")
+    c.bias_source = formation::BiasSource::kRelativeOffsets;
+  else if (bias == "formation_errors")
+    c.bias_source = formation::BiasSource::kFormationErrors;
+  else if (bias == "slot_offsets")
+    c.bias_source = formation::BiasSource::kSlotOffsets;
+  else
+    form["bias"].fail("unknown bias source '" + bias + "' (known: relative_offsets, formation_errors, slot_offsets)");
   ParseCommunication(form["communication"], fs.comm);
   CheckFormationFits(form, w);
 }
@@ -216,8 +221,8 @@ void ParseCollisions(const Field& col, CollisionSpec& c) {
 
 void ParseHealth(const Field& health, HealthSpec& h) {
   health.expect_map();
-  health.only_keys({"degraded_below", "healthy_above", "dwell", "clear_dwell", "track_error_above",
-                    "track_error_healthy"});
+  health.only_keys(
+      {"degraded_below", "healthy_above", "dwell", "clear_dwell", "track_error_above", "track_error_healthy"});
   h.enabled = health.present();
   formation::HealthConfig& m = h.monitor;
   const Field below = health["degraded_below"], above = health["healthy_above"];
@@ -227,8 +232,8 @@ void ParseHealth(const Field& health, HealthSpec& h) {
                Num(m.degraded_below));
   m.healthy_above = above.number(m.healthy_above, 0.0, 1.0, "");
   if (!(m.healthy_above > m.degraded_below))
-    above.fail("must be above degraded_below (" + Num(m.degraded_below) + "): the band between them is the hysteresis, got " +
-               Num(m.healthy_above));
+    above.fail("must be above degraded_below (" + Num(m.degraded_below) +
+               "): the band between them is the hysteresis, got " + Num(m.healthy_above));
   m.dwell_s = health["dwell"].number(m.dwell_s, 0.0, 3600.0, "s");
   m.clear_dwell_s = health["clear_dwell"].number(m.clear_dwell_s, 0.0, 3600.0, "s");
   // The tracking error as a second input (off when absent); the healthy

@@ -8,17 +8,45 @@
 namespace raven::worlds::scenario_internal {
 namespace {
 
-const std::vector<std::string> kParamKeys = {"mass", "Ixx", "Iyy", "Izz", "arm", "rotor_radius",
-                                             "thrust_to_weight", "drag_torque_ratio", "rotor_inertia",
-                                             "motor_tau", "hover_rotor_speed", "body_height", "onboard_rate_gain",
-                                             "onboard_yaw_rate_gain", "onboard_attitude_gain"};
+const std::vector<std::string> kParamKeys = {"mass",
+                                             "Ixx",
+                                             "Iyy",
+                                             "Izz",
+                                             "arm",
+                                             "rotor_radius",
+                                             "thrust_to_weight",
+                                             "drag_torque_ratio",
+                                             "rotor_inertia",
+                                             "motor_tau",
+                                             "hover_rotor_speed",
+                                             "body_height",
+                                             "onboard_rate_gain",
+                                             "onboard_yaw_rate_gain",
+                                             "onboard_attitude_gain"};
 
-const std::vector<std::string> kInnerKeys = {"gain_rule", "gain_scale", "gamma", "gamma_Lambda", "gamma_c", "lambda_f", "theta_max",
-                                             "dead_zone", "dead_zone_margin", "dead_zone_sigmas", "cmrac_form", "reference_model", "calibration", "known_delay", "predictor", "command_velocity", "lambda_bar", "r_max",
-                                             "Q", "R"};
+const std::vector<std::string> kInnerKeys = {"gain_rule",
+                                             "gain_scale",
+                                             "gamma",
+                                             "gamma_Lambda",
+                                             "gamma_c",
+                                             "lambda_f",
+                                             "theta_max",
+                                             "dead_zone",
+                                             "dead_zone_margin",
+                                             "dead_zone_sigmas",
+                                             "cmrac_form",
+                                             "reference_model",
+                                             "calibration",
+                                             "known_delay",
+                                             "predictor",
+                                             "command_velocity",
+                                             "lambda_bar",
+                                             "r_max",
+                                             "Q",
+                                             "R"};
 
-const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
-                                                   "bgf", "capc", "tdr"};
+const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac",
+                                                   "apc",      "bgf",      "capc", "tdr"};
 
 // Every parameter of a vehicle may be overridden by a key of its own.
 void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
@@ -91,8 +119,8 @@ void ParseCommands(const Field& cmds, ControllerSpec& cs) {
     step.ramp_s = st["ramp"].number(0.0, 0.0, 1e6, "s");
     if (!st["position"].present()) st.fail("position is required");
     step.position_m = st["position"].vector(cs.target_m, 3);
-    step.yaw_rad = st["yaw"].number(cs.commands.empty() ? cs.target_yaw_rad : cs.commands.back().yaw_rad, -10.0,
-                                    10.0, "rad");
+    step.yaw_rad =
+        st["yaw"].number(cs.commands.empty() ? cs.target_yaw_rad : cs.commands.back().yaw_rad, -10.0, 10.0, "rad");
     if (!cs.commands.empty() && step.time_s < cs.commands.back().time_s)
       st["time"].fail("command steps must be in time order");
     cs.commands.push_back(step);
@@ -169,9 +197,10 @@ void CheckRotorThrust(const Field& root, const Field& v, const VehicleSpec& s, c
       at = v[k];
       break;
     }
-  at.fail("each rotor could make " + Num(max_rotor_N) + " N (thrust_to_weight " + Num(p.thrust_to_weight) +
-          " x mass " + Num(p.mass_kg) + " kg x gravity " + Num(w.gravity_mps2) + " m/s^2 / 4), more than the " +
-          Num(vehicles::kMaxRotorThrustN) + " N a rotor may make (the watchdog's bound): Raven's vehicles are "
+  at.fail("each rotor could make " + Num(max_rotor_N) + " N (thrust_to_weight " + Num(p.thrust_to_weight) + " x mass " +
+          Num(p.mass_kg) + " kg x gravity " + Num(w.gravity_mps2) + " m/s^2 / 4), more than the " +
+          Num(vehicles::kMaxRotorThrustN) +
+          " N a rotor may make (the watchdog's bound): Raven's vehicles are "
           "quadrotors of up to about a tonne");
 }
 

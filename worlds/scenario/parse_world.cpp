@@ -30,8 +30,8 @@ void ParseTopLevel(const Field& root, WorldSpec& w) {
     w.design_delay_s = root["design_delay"].number(0.0, 0.0, 10.0, "s");
     w.design_delay_where = root["design_delay"].where();
     if (engine::WholeSteps(w.design_delay_s, w.dt_s) < 0)
-      root["design_delay"].fail("design_delay " + Num(w.design_delay_s) + " s is not a whole multiple of dt = " +
-                                Num(w.dt_s) + " s");
+      root["design_delay"].fail("design_delay " + Num(w.design_delay_s) +
+                                " s is not a whole multiple of dt = " + Num(w.dt_s) + " s");
   }
 }
 
@@ -57,7 +57,8 @@ void ParseRoom(const Field& room, RoomSpec& r) {
     if (!(r.size_m[i] > 0)) room["size"].fail("every side must be > 0 m");
   for (int i = 0; i < 3; ++i)
     if (r.size_m[i] > kMaxRoomSide_m)
-      room["size"].fail("every side must be at most " + Num(kMaxRoomSide_m) + " m (the collision queries lose "
+      room["size"].fail("every side must be at most " + Num(kMaxRoomSide_m) +
+                        " m (the collision queries lose "
                         "their precision on obstacles far larger than the vehicles)");
   r.walls = room["walls"].boolean(r.walls);
 }
@@ -68,8 +69,8 @@ void ParseRates(const Field& rates, double dt_s, RatesSpec& r) {
   auto rate = [&](const char* key, double def) {
     const double hz = rates[key].positive(def, "Hz");
     if (engine::RateFromHz(hz, dt_s).period_steps < 0)
-      rates[key].fail("rate " + Num(hz) + " Hz is not a whole divisor of the physics rate 1/dt = " +
-                      Num(1.0 / dt_s) + " Hz");
+      rates[key].fail("rate " + Num(hz) + " Hz is not a whole divisor of the physics rate 1/dt = " + Num(1.0 / dt_s) +
+                      " Hz");
     return hz;
   };
   r.sensor_hz = rate("sensor", r.sensor_hz);
@@ -101,7 +102,8 @@ void ParseObstacles(const Field& obstacles, std::vector<ObstacleSpec>& out) {
     o.only_keys({"name", "type", "position", "radius", "height", "size"});
     ObstacleSpec s;
     s.type = o["type"].string(s.type);
-    if (s.type != "pillar" && s.type != "box") o["type"].fail("unknown obstacle type '" + s.type + "' (known: pillar, box)");
+    if (s.type != "pillar" && s.type != "box")
+      o["type"].fail("unknown obstacle type '" + s.type + "' (known: pillar, box)");
     s.name = o["name"].string(s.type + std::to_string(i));
     if (const std::string bad = BadName(s.name); !bad.empty()) o["name"].fail("obstacle name " + bad);
     s.position_m = o["position"].vector(s.position_m, 3);

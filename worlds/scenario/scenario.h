@@ -34,10 +34,10 @@ struct RoomSpec {
 
 struct ObstacleSpec {
   std::string name;
-  std::string type = "pillar";  // "pillar" (vertical cylinder on the floor) or "box"
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // pillar: base centre; box: centre [m]
-  double radius_m = 0.15;                                 // pillar [m]
-  double height_m = 3.0;                                  // pillar [m]
+  std::string type = "pillar";                              // "pillar" (vertical cylinder on the floor) or "box"
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();     // pillar: base centre; box: centre [m]
+  double radius_m = 0.15;                                   // pillar [m]
+  double height_m = 3.0;                                    // pillar [m]
   Eigen::Vector3d size_m = Eigen::Vector3d::Constant(0.5);  // box full sides [m]
 };
 
@@ -49,8 +49,8 @@ struct RatesSpec {
 };
 
 struct CrashSpec {
-  double speed_mps = 2.0;   // a contact approached faster than this is a crash [m/s]
-  double tilt_deg = 80.0;   // tilt beyond this is a crash [deg]
+  double speed_mps = 2.0;  // a contact approached faster than this is a crash [m/s]
+  double tilt_deg = 80.0;  // tilt beyond this is a crash [deg]
 };
 
 // A step in the command: from `time_s` on, fly to `position_m` at `yaw_rad`,
@@ -65,11 +65,11 @@ struct CommandStep {
 struct ControllerSpec {
   std::string type = "hover_pd";  // hover_pd, or an inner loop: baseline, mrac, cmrac, apc, bgf, capc, tdr
   Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // position command before any step [m]
-  bool target_set = false;        // false: hold the initial position
-  double target_yaw_rad = 0.0;    // heading command [rad]
-  std::vector<CommandStep> commands;  // piecewise-constant steps, in time order
-  vehicles::InnerLoopConfig inner;    // gains of the thesis's inner loops
-  std::string where;                  // "file:line:col" of the controller section, for errors found later
+  bool target_set = false;                             // false: hold the initial position
+  double target_yaw_rad = 0.0;                         // heading command [rad]
+  std::vector<CommandStep> commands;                   // piecewise-constant steps, in time order
+  vehicles::InnerLoopConfig inner;                     // gains of the thesis's inner loops
+  std::string where;  // "file:line:col" of the controller section, for errors found later
 };
 
 struct VehicleSpec {
@@ -83,8 +83,8 @@ struct VehicleSpec {
 // The circle-around-the-pillar mission of ch. 6 (formation/circle.h).
 struct FormationSpec {
   bool enabled = false;
-  formation::CircleConfig circle;   // N, radius, height, omega, adaptive, alpha, beta, ...
-  double start_s = 2.0;             // the vehicles hover on their slots until then [s]
+  formation::CircleConfig circle;  // N, radius, height, omega, adaptive, alpha, beta, ...
+  double start_s = 2.0;            // the vehicles hover on their slots until then [s]
   // The mission's rate rises from 0 to 1 over this long after the start, as
   // a smoothstep 3u^2 - 2u^3 (u = time since the start / ramp_s), so the
   // slots' velocity (omega r, 0.6 m/s in the flight test) is ramped, not
@@ -142,17 +142,17 @@ struct InjectSpec {
 };
 
 struct WorldSpec {
-  std::string source = "<string>";  // file the spec came from
-  std::string text;                 // the scenario's text as read (recorded in summaries, to reproduce a run)
-  std::string content_hash;         // FNV-1a 64 of `text`, 16 hex digits
+  std::string source = "<string>";     // file the spec came from
+  std::string text;                    // the scenario's text as read (recorded in summaries, to reproduce a run)
+  std::string content_hash;            // FNV-1a 64 of `text`, 16 hex digits
   std::vector<std::string> overrides;  // the --set key=value strings applied to it
-  std::string name;                 // scenario name (file stem by default)
-  double duration_s = 10.0;         // simulated time [s]
-  double dt_s = 1e-3;               // physics step [s]
-  uint64_t seed = 1;                // run seed; every random stream derives from it
-  double gravity_mps2 = 9.81;       // [m/s^2]
-  double delay_s = 0.0;             // controller output -> actuator delay [s]
-  double design_delay_s = -1.0;     // delay the inner loops are designed for [s]; < 0: delay_s (key design_delay)
+  std::string name;                    // scenario name (file stem by default)
+  double duration_s = 10.0;            // simulated time [s]
+  double dt_s = 1e-3;                  // physics step [s]
+  uint64_t seed = 1;                   // run seed; every random stream derives from it
+  double gravity_mps2 = 9.81;          // [m/s^2]
+  double delay_s = 0.0;                // controller output -> actuator delay [s]
+  double design_delay_s = -1.0;        // delay the inner loops are designed for [s]; < 0: delay_s (key design_delay)
   // "file:line:col" of the key that sets the design delay (design_delay, else
   // delay; "" when neither is written), for errors the design finds later.
   std::string design_delay_where;
@@ -163,7 +163,8 @@ struct WorldSpec {
   CrashSpec crash;
   std::vector<VehicleSpec> vehicles;
   int listed_vehicles = 0;
-  std::string camera;               // default camera of videos: birdseye, perspective, follow:NAME ("" = birdseye)          // entries of the file's vehicles list (a formation may add more)
+  std::string camera;  // default camera of videos: birdseye, perspective, follow:NAME ("" = birdseye)          //
+                       // entries of the file's vehicles list (a formation may add more)
   std::vector<vehicles::FailureSpec> failures;
   std::vector<std::string> failure_time_where;  // per failure: file:line:col of its time key; "" when it has none
   FormationSpec formation;
@@ -175,7 +176,7 @@ struct WorldSpec {
   vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
   ActuatorSpec actuators;
   OutputsSpec outputs;
-  std::vector<InjectSpec> inject;   // testing aid: NaNs injected to exercise the watchdog
+  std::vector<InjectSpec> inject;  // testing aid: NaNs injected to exercise the watchdog
   // What the scenario asks for that it may, but that will not fly as it
   // reads (a failure that leaves a rotor unable to hold the heading), each
   // one line "file:line:col: warning: field: ...". `raven validate` and

@@ -22,8 +22,8 @@ void CheckFormationFits(const Field& form, const WorldSpec& w) {
     const double near = d - reach, far = d + reach;
     if (c.radius_m < far && c.radius_m > near)
       form["radius"].fail("radius " + Num(c.radius_m) + " m puts the vehicles inside pillar '" + o.name +
-                          "' (needs at least " + Num(far) + " m" + (near > 0 ? ", or at most " + Num(near) + " m" : "") +
-                          ")");
+                          "' (needs at least " + Num(far) + " m" +
+                          (near > 0 ? ", or at most " + Num(near) + " m" : "") + ")");
   }
   if (c.height_m > w.room.size_m.z()) form["height"].fail("above the room's height");
 }
@@ -42,10 +42,10 @@ void CheckObstaclesFitRoom(const Field& obstacles, const WorldSpec& w) {
     if (std::abs(o.position_m.x()) + ex <= hx && std::abs(o.position_m.y()) + ey <= hy) continue;
     const Field f = obstacles.at(i);
     const bool too_big = ex > hx || ey > hy;
-    const std::string what = (pillar ? "pillar '" + o.name + "' of radius " + Num(o.radius_m) + " m"
-                                     : "box '" + o.name + "' of " + Num(o.size_m.x()) + " x " + Num(o.size_m.y()) +
-                                           " m") +
-                             " at [" + Num(o.position_m.x()) + ", " + Num(o.position_m.y()) + "]";
+    const std::string what =
+        (pillar ? "pillar '" + o.name + "' of radius " + Num(o.radius_m) + " m"
+                : "box '" + o.name + "' of " + Num(o.size_m.x()) + " x " + Num(o.size_m.y()) + " m") +
+        " at [" + Num(o.position_m.x()) + ", " + Num(o.position_m.y()) + "]";
     const std::string why = " does not fit inside the " + room +
                             " room centred on the origin; an obstacle must stand inside the room (room.size), "
                             "where the collision queries are reliable";
@@ -74,8 +74,10 @@ void CheckFormationSlotsApart(const Field& form, const WorldSpec& w) {
   const double chord = 2 * R * std::sin(M_PI / static_cast<double>(w.vehicles.size()));
   form["vehicles"].fail(std::to_string(w.vehicles.size()) + " vehicles on a " + Num(R) +
                         " m circle start inside one another (neighbouring slots " + Num(chord) +
-                        " m apart, a vehicle " + Num(span) + " m across), which the collision queries cannot "
-                        "measure: give formation.radius at least " + Num(R * worst * 1.01) + " m, or fewer vehicles");
+                        " m apart, a vehicle " + Num(span) +
+                        " m across), which the collision queries cannot "
+                        "measure: give formation.radius at least " +
+                        Num(R * worst * 1.01) + " m, or fewer vehicles");
 }
 
 // The same for vehicles listed by hand (no formation): two whose collision
@@ -120,7 +122,8 @@ void CheckVehiclesStartInRoom(const Field& root, const WorldSpec& w) {
                 (slot ? ": its slot is " + Num(w.formation.circle.radius_m) + " m from the centre" : ""));
     if (p.z() + half_h > top || p.z() < 0)
       (slot ? root["formation"]["height"] : here)
-          .fail(at + " starts " + (p.z() < 0 ? "below the floor" : "above the room's ceiling (" + Num(top) + " m, room.size)"));
+          .fail(at + " starts " +
+                (p.z() < 0 ? "below the floor" : "above the room's ceiling (" + Num(top) + " m, room.size)"));
     for (const ObstacleSpec& o : w.obstacles) {
       bool inside;
       if (o.type == "pillar") {
@@ -149,8 +152,10 @@ void CheckFailuresWithinRun(const Field& root, WorldSpec& w) {
     if (!time.present() || !(f.time_s > w.duration_s)) continue;
     const std::string msg = "the failure at " + Num(f.time_s) + " s is after the run's end (duration " +
                             Num(w.duration_s) + " s): it will never happen";
-    if (root["duration"].overridden() && !time.overridden()) w.warnings.push_back(time.warning(msg));
-    else time.fail(msg + "; give a time within the run, or a longer duration");
+    if (root["duration"].overridden() && !time.overridden())
+      w.warnings.push_back(time.warning(msg));
+    else
+      time.fail(msg + "; give a time within the run, or a longer duration");
   }
 }
 
@@ -175,12 +180,15 @@ void CheckFailuresHoldYaw(const Field& failures, WorldSpec& w) {
     const double tw = v.params.thrust_to_weight;
     if (tw * lambda >= 1.0) continue;
     const bool lift = tw * (2.0 + 2.0 * lambda) < 4.0;  // nor can it carry its weight level
-    const Field here = failures.at(i)[failures.at(i)["loss"].present() && !failures.at(i)["lambda"].present() ? "loss" : "lambda"];
+    const Field here =
+        failures.at(i)[failures.at(i)["loss"].present() && !failures.at(i)["lambda"].present() ? "loss" : "lambda"];
     w.warnings.push_back(here.warning(
         "rotor " + std::to_string(f.rotor + 1) + " of vehicle '" + v.name + "' left with lambda " + Num(lambda) +
         " (loss " + Num(1.0 - lambda) + ") needs thrust_to_weight >= 1/lambda = " + Num(1.0 / lambda) +
-        " to hold its heading, and the vehicle has " + Num(tw) + ": it will not hold its heading and will spin up "
-        "(yaw is not held" + (lift ? "; below " + Num(4.0 / (2.0 + 2.0 * lambda)) + " it cannot carry its weight level either" : "") +
+        " to hold its heading, and the vehicle has " + Num(tw) +
+        ": it will not hold its heading and will spin up "
+        "(yaw is not held" +
+        (lift ? "; below " + Num(4.0 / (2.0 + 2.0 * lambda)) + " it cannot carry its weight level either" : "") +
         "; vehicles/PHYSICS.md)"));
   }
 }
@@ -219,8 +227,8 @@ void CheckFormationVehicleCount(const Field& root, const WorldSpec& w) {
   const int n = w.formation.circle.N;
   if (root["vehicles"].present() && w.vehicles.size() != 1 && static_cast<int>(w.vehicles.size()) != n)
     root["formation"]["vehicles"].fail("the formation has " + std::to_string(n) + " slots but the scenario lists " +
-                                       std::to_string(w.vehicles.size()) + " vehicles (list one, as the prototype, or " +
-                                       std::to_string(n) + ")");
+                                       std::to_string(w.vehicles.size()) +
+                                       " vehicles (list one, as the prototype, or " + std::to_string(n) + ")");
 }
 
 void CheckCameraTarget(const Field& camera, const WorldSpec& w) {

@@ -23,8 +23,8 @@ constexpr int kMaxPosicastSteps = 100;
 // The thesis's inner loop of vehicle `index`, designed for its rotors, the
 // controller rate, the design delay and the sensor noise.
 std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spec, const VehicleSpec& vs,
-                                                      const vehicles::RotorSetModel& model, size_t index,
-                                                      SetupProfile* setup) {
+                                                            const vehicles::RotorSetModel& model, size_t index,
+                                                            SetupProfile* setup) {
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma, 1.0 / spec.rates.sensor_hz};
   // The posicast-type laws (4.33) carry the last tau / dT inputs and
@@ -73,8 +73,8 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
       throw ScenarioError(spec.design_delay_where + ": error: " + (design ? "design_delay" : "delay") + ": " +
                           engine::Significant(DesignDelay(spec), 6) + " s is not a whole number of controller steps (" +
                           engine::Significant(1.0 / spec.rates.controller_hz, 6) + " s at rates.controller " +
-                          engine::Significant(spec.rates.controller_hz, 6) + " Hz), which vehicles." + std::to_string(index) +
-                          ".controller (" + vs.controller.inner.law + ") is designed on");
+                          engine::Significant(spec.rates.controller_hz, 6) + " Hz), which vehicles." +
+                          std::to_string(index) + ".controller (" + vs.controller.inner.law + ") is designed on");
     }
     throw ScenarioError((vs.controller.where.empty() ? spec.source + ":1:1" : vs.controller.where) +
                         ": error: vehicles." + std::to_string(index) + ".controller: " + e.what());
@@ -146,7 +146,7 @@ void Simulation::add_room() {
   for (const auto& o : spec_.obstacles) {
     if (o.type == "pillar")
       seps_.obstacle_ids.push_back(add_static(o.name, ShapeSpec::Cylinder(o.radius_m, o.height_m),
-                                         o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2), 4));
+                                              o.position_m + Eigen::Vector3d(0, 0, o.height_m / 2), 4));
     else
       seps_.obstacle_ids.push_back(add_static(o.name, ShapeSpec::Box(o.size_m), o.position_m, 4));
   }
@@ -191,8 +191,8 @@ void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
     m.body = world_.add_body(bd);
   }
   s.modelled.body = vehicles::MakeModelState(vs.position_m, vs.yaw_rad);
-  const engine::BodyState start = m.dynamics == vehicles::Dynamics::Bullet ? world_.state(m.body)
-                                                                           : vehicles::ToBodyState(s.modelled.body);
+  const engine::BodyState start =
+      m.dynamics == vehicles::Dynamics::Bullet ? world_.state(m.body) : vehicles::ToBodyState(s.modelled.body);
   m.collision_id = collision_.add(vs.name, vehicles::CollisionShape(vs.params), internal::Pose(start));
   m.bound_radius_m = 0.5 * vehicles::CollisionShape(vs.params).size_m.norm();  // a box centred on the origin
   // Rotors start spinning at hover thrust, as a vehicle already in the air.

@@ -20,7 +20,8 @@ Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* 
     const double frac = st.ramp_s > 0 ? std::min(1.0, (t_s - st.time_s) / st.ramp_s) : 1.0;
     // d/dt of cmd + frac (to - cmd): the ramp's rate while it runs (a later
     // step replaces the command, and with it the velocity).
-    v = ramping ? Eigen::Vector2d((1.0 - frac) * v + (to - cmd).head<2>() / st.ramp_s) : Eigen::Vector2d((1.0 - frac) * v);
+    v = ramping ? Eigen::Vector2d((1.0 - frac) * v + (to - cmd).head<2>() / st.ramp_s)
+                : Eigen::Vector2d((1.0 - frac) * v);
     cmd += frac * (to - cmd);
   }
   if (velocity_W) *velocity_W = v;
@@ -184,18 +185,22 @@ void Simulation::record_traces() {
         if (d->degraded) {
           ++vm.degraded_decisions;
           if (std::isnan(vm.first_degraded_s)) vm.first_degraded_s = t;
-          if (!s.failure_reported) ++vm.false_detections;
-          else if (std::isnan(vm.detection_delay_s)) vm.detection_delay_s = t - s.failure_time_s;
+          if (!s.failure_reported)
+            ++vm.false_detections;
+          else if (std::isnan(vm.detection_delay_s))
+            vm.detection_delay_s = t - s.failure_time_s;
         }
         char buf[200];
         if (d->degraded && d->by_track_error)
-          std::snprintf(buf, sizeof buf, "degraded: tracking error %.3f m, over %g m since t = %.2f s (lambda_hat %.4f)",
+          std::snprintf(buf, sizeof buf,
+                        "degraded: tracking error %.3f m, over %g m since t = %.2f s (lambda_hat %.4f)",
                         d->track_error_m, hc.track_error_above_m, d->since_s, d->lambda_hat);
         else if (d->degraded)
           std::snprintf(buf, sizeof buf, "degraded: lambda_hat %.4f, below %g since t = %.2f s", d->lambda_hat,
                         hc.degraded_below, d->since_s);
         else if (std::isfinite(hc.track_error_above_m))
-          std::snprintf(buf, sizeof buf, "healthy again: lambda_hat %.4f above %g and tracking error %.3f m under %g m since t = %.2f s",
+          std::snprintf(buf, sizeof buf,
+                        "healthy again: lambda_hat %.4f above %g and tracking error %.3f m under %g m since t = %.2f s",
                         d->lambda_hat, hc.healthy_above, d->track_error_m, hc.track_error_healthy_m, d->since_s);
         else
           std::snprintf(buf, sizeof buf, "healthy again: lambda_hat %.4f, above %g since t = %.2f s", d->lambda_hat,

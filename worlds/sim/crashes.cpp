@@ -134,16 +134,16 @@ void Simulation::check_down() {
       if (t - s.low_since_s < kDownHoldS - 0.5 * spec_.dt_s) continue;
       since = s.low_since_s;
       char buf[96];
-      std::snprintf(buf, sizeof buf, "resting on the floor at z = %.3f m (command z = %.2f m) for %.1f s", z,
-                    s.cmd.z(), kDownHoldS);
+      std::snprintf(buf, sizeof buf, "resting on the floor at z = %.3f m (command z = %.2f m) for %.1f s", z, s.cmd.z(),
+                    kDownHoldS);
       detail = buf;
     }
     s.down = true;
     metrics_[i].down = true;
     metrics_[i].down_time_s = since;
     // The event at the moment it became down, in time order among the others.
-    const auto at = std::upper_bound(events_.begin(), events_.end(), since,
-                                     [](double x, const Event& e) { return x < e.t_s; });
+    const auto at =
+        std::upper_bound(events_.begin(), events_.end(), since, [](double x, const Event& e) { return x < e.t_s; });
     events_.insert(at, Event{since, v.model.spec->name, "down", detail});
   }
 }
@@ -159,7 +159,7 @@ void Simulation::check_room() {
     if (metrics_[i].left_room) continue;
     const Vehicle& v = *vehicles_[i];
     const Eigen::Vector3d p = v.body_state(world_).p_WB;
-    const char* where = p.z() > top                               ? "above the ceiling"
+    const char* where = p.z() > top                                    ? "above the ceiling"
                         : std::abs(p.x()) > hx || std::abs(p.y()) > hy ? "past a wall"
                                                                        : nullptr;
     if (!where) continue;  // a NaN is the watchdog's, not a departure

@@ -14,11 +14,16 @@ namespace raven::worlds {
 
 std::string ActionLevelName(ActionLevel level) {
   switch (level) {
-    case ActionLevel::kBuiltin: return "builtin";
-    case ActionLevel::kRotorThrusts: return "rotor_thrusts";
-    case ActionLevel::kCollectiveAndTorques: return "collective_and_torques";
-    case ActionLevel::kPosition: return "position";
-    case ActionLevel::kAttitude: return "attitude";
+    case ActionLevel::kBuiltin:
+      return "builtin";
+    case ActionLevel::kRotorThrusts:
+      return "rotor_thrusts";
+    case ActionLevel::kCollectiveAndTorques:
+      return "collective_and_torques";
+    case ActionLevel::kPosition:
+      return "position";
+    case ActionLevel::kAttitude:
+      return "attitude";
   }
   return "?";
 }
@@ -62,8 +67,8 @@ void Env::reset(std::optional<uint64_t> seed) {
 
 void Env::step(const double* action, size_t size) {
   if (terminated() || truncated())
-    throw std::logic_error("step: the episode has ended (" + (terminated() ? why_ : std::string("truncated at the duration")) +
-                           "); call reset()");
+    throw std::logic_error("step: the episode has ended (" +
+                           (terminated() ? why_ : std::string("truncated at the duration")) + "); call reset()");
   if (size != action_size())
     throw std::invalid_argument("action: expected " + std::to_string(action_size()) + " numbers (" +
                                 std::to_string(flown_.size()) + " vehicles x " +
@@ -73,7 +78,9 @@ void Env::step(const double* action, size_t size) {
     if (!std::isfinite(action[j]))
       throw std::invalid_argument("action: entry " + std::to_string(j % kActionSize) + " of vehicle " +
                                   spec_.vehicles[flown_[j / kActionSize]].name + " is " +
-                                  (std::isnan(action[j]) ? "NaN" : action[j] > 0 ? "+Inf" : "-Inf") +
+                                  (std::isnan(action[j]) ? "NaN"
+                                   : action[j] > 0       ? "+Inf"
+                                                         : "-Inf") +
                                   "; actions must be finite");
   for (size_t k = 0; k < actions_.size() && size; ++k)
     actions_[k] = Eigen::Map<const Eigen::Vector4d>(action + kActionSize * k);
@@ -89,8 +96,10 @@ void Env::check_end() {
     return;
   }
   for (int i : flown_) {
-    if (options_.end_on_crash && sim_->crashed(i)) why_ = "crash: " + spec_.vehicles[i].name;
-    else if (options_.end_on_down && sim_->down(i)) why_ = "down: " + spec_.vehicles[i].name;
+    if (options_.end_on_crash && sim_->crashed(i))
+      why_ = "crash: " + spec_.vehicles[i].name;
+    else if (options_.end_on_down && sim_->down(i))
+      why_ = "down: " + spec_.vehicles[i].name;
     if (!why_.empty()) return;
   }
   const auto& ev = sim_->events();
@@ -124,7 +133,8 @@ void Env::observation(double* out) const {
 
 VecEnv::VecEnv(const WorldSpec& spec, int n, const EnvOptions& options, uint64_t seed, int threads) : seed_(seed) {
   if (n < 1) throw std::invalid_argument("n: a VecEnv needs at least 1 copy, got " + std::to_string(n));
-  if (threads < 0) throw std::invalid_argument("threads: must be at least 1 (or 0: all cores), got " + std::to_string(threads));
+  if (threads < 0)
+    throw std::invalid_argument("threads: must be at least 1 (or 0: all cores), got " + std::to_string(threads));
   for (int k = 0; k < n; ++k) {
     WorldSpec s = spec;
     s.seed = seed + k;
@@ -135,7 +145,8 @@ VecEnv::VecEnv(const WorldSpec& spec, int n, const EnvOptions& options, uint64_t
   final_why_.assign(n, std::string());
   errors_.assign(n, std::string());
   const int t = std::min(n, threads > 0 ? threads : std::max(1, engine::CoresAvailable()));
-  for (int w = 1; w < t; ++w) workers_.emplace_back([this, w] {
+  for (int w = 1; w < t; ++w)
+    workers_.emplace_back([this, w] {
       long long seen = 0;
       for (;;) {
         {

@@ -109,7 +109,8 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
     s.command_N = T;
   } else if (!s.fault_reported) {
     s.fault_reported = true;
-    events_.push_back(Event{t_s, m.spec->name, "controller_fault", "non-finite control output; holding the last command"});
+    events_.push_back(
+        Event{t_s, m.spec->name, "controller_fault", "non-finite control output; holding the last command"});
   }
   return true;
 }

@@ -24,9 +24,9 @@
 namespace raven::worlds {
 namespace {
 
-constexpr double kSettleS = 3.0;     // after the calibration, before recording [s]
-constexpr double kRecordS = 300.0;   // "several minutes" of hover, at the controller rate [s]
-constexpr uint64_t kSeed = 0x3519;   // the hover's own noise stream, not the mission's
+constexpr double kSettleS = 3.0;    // after the calibration, before recording [s]
+constexpr double kRecordS = 300.0;  // "several minutes" of hover, at the controller rate [s]
+constexpr uint64_t kSeed = 0x3519;  // the hover's own noise stream, not the mission's
 
 // Everything the hover's error depends on, written exactly.
 std::string Key(const WorldSpec& w, const VehicleSpec& v) {
@@ -39,8 +39,8 @@ std::string Key(const WorldSpec& w, const VehicleSpec& v) {
     os << d << ',';
   for (const engine::NoiseConfig* n : {&w.noise.position, &w.noise.attitude, &w.noise.velocity, &w.noise.rate})
     os << n->sigma << ',' << n->bias << ',';
-  os << w.dt_s << ',' << w.gravity_mps2 << ',' << w.delay_s << ',' << DesignDelay(w) << ',' << w.rates.sensor_hz
-     << ',' << w.rates.controller_hz << ',' << static_cast<int>(w.dynamics) << ',' << w.actuators.saturation
+  os << w.dt_s << ',' << w.gravity_mps2 << ',' << w.delay_s << ',' << DesignDelay(w) << ',' << w.rates.sensor_hz << ','
+     << w.rates.controller_hz << ',' << static_cast<int>(w.dynamics) << ',' << w.actuators.saturation
      << w.actuators.motor_lag << ',' << std::max(v.position_m.z(), 1.0) << ',';
   const vehicles::InnerLoopConfig& c = v.controller.inner;
   for (Eigen::Index i = 0; i < c.Q.size(); ++i) os << c.Q[i] << ',';
@@ -106,8 +106,10 @@ Eigen::VectorXd Decode(const std::string& text) {
     if (end == p || !std::isfinite(d) || d < 0) return {};
     x.push_back(d);
     p = end;
-    if (*p == ',') ++p;
-    else if (*p) return {};
+    if (*p == ',')
+      ++p;
+    else if (*p)
+      return {};
   }
   return Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
 }

@@ -93,9 +93,9 @@ RunSummary Simulation::run(const RunOptions& opts) {
     s.files.push_back("summary.json");
   }
   if (!opts.out_dir.empty() && fault_) {
-    engine::WriteJsonAtomic(opts.out_dir + "/fault.json",
-                            FaultJson(*fault_, s, log_columns(),
-                                      std::vector<std::vector<double>>(rec.recent.begin(), rec.recent.end())));
+    engine::WriteJsonAtomic(
+        opts.out_dir + "/fault.json",
+        FaultJson(*fault_, s, log_columns(), std::vector<std::vector<double>>(rec.recent.begin(), rec.recent.end())));
     s.files.push_back("fault.json");
   }
   return s;
@@ -138,8 +138,7 @@ bool Simulation::failure_window_over(const RunOptions& opts, double* first_failu
         *first_failure_s = e.t_s;
         break;
       }
-  return !std::isnan(*first_failure_s) &&
-         time_s() >= *first_failure_s + opts.stop_after_failure_s - 0.5 * spec_.dt_s;
+  return !std::isnan(*first_failure_s) && time_s() >= *first_failure_s + opts.stop_after_failure_s - 0.5 * spec_.dt_s;
 }
 
 // The run's summary: what reproduces it, where it ended, every vehicle's
@@ -174,8 +173,8 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     metrics_[i].final_position_m = vehicles_[i]->body_state(world_).p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
-    metrics_[i].flight = ComputeMetrics(vehicles_[i]->state.trace, {},
-                                        FlightEnd{metrics_[i].down_time_s, fault_ ? fault_->t_s : NAN});
+    metrics_[i].flight =
+        ComputeMetrics(vehicles_[i]->state.trace, {}, FlightEnd{metrics_[i].down_time_s, fault_ ? fault_->t_s : NAN});
   }
   s.vehicles = metrics_;
   s.events = events_;
@@ -226,9 +225,12 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
     s.swarm.failed_vehicle_down = fv.down;
     s.swarm.failed_vehicle_down_time_s = fv.down_time_s;
     char b[80] = "";
-    if (fault_) std::snprintf(b, sizeof b, "numerical fault at %.2f s", fault_->t_s);
-    else if (fv.down) std::snprintf(b, sizeof b, "vehicle down at %.2f s", fv.down_time_s);
-    else if (std::isnan(swarm_.failure_time_s)) std::snprintf(b, sizeof b, "no failure by the end (%.2f s)", time_s());
+    if (fault_)
+      std::snprintf(b, sizeof b, "numerical fault at %.2f s", fault_->t_s);
+    else if (fv.down)
+      std::snprintf(b, sizeof b, "vehicle down at %.2f s", fv.down_time_s);
+    else if (std::isnan(swarm_.failure_time_s))
+      std::snprintf(b, sizeof b, "no failure by the end (%.2f s)", time_s());
     if (b[0]) {
       s.swarm.departure_radius_m = NAN;
       s.swarm.departure_absent_reason = b;
@@ -265,10 +267,12 @@ std::vector<std::string> Simulation::log_columns() const {
   }
   for (const auto& v : vehicles_) {
     const std::string n = v->model.spec->name + ".";
-    for (const char* f : {"x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r", "x_cmd", "y_cmd",
-                          "z_cmd", "yaw_cmd", "T1", "T2", "T3", "T4", "T1_applied", "T2_applied", "T3_applied", "T4_applied",
-                          "lambda1", "lambda2", "lambda3", "lambda4", "lambda_hat", "U1", "U2", "U3", "U4",
-                          "e_model", "crashed", "down"})
+    for (const char* f :
+         {"x",       "y",       "z",       "roll",    "pitch",      "yaw",        "vx",         "vy",
+          "vz",      "p",       "q",       "r",       "x_cmd",      "y_cmd",      "z_cmd",      "yaw_cmd",
+          "T1",      "T2",      "T3",      "T4",      "T1_applied", "T2_applied", "T3_applied", "T4_applied",
+          "lambda1", "lambda2", "lambda3", "lambda4", "lambda_hat", "U1",         "U2",         "U3",
+          "U4",      "e_model", "crashed", "down"})
       c.push_back(n + f);
   }
   // The health monitor and the mission manager, when on: each
@@ -314,10 +318,42 @@ std::vector<double> Simulation::log_row() const {
     const vehicles::Vec4 T = vs.rotors.effective_thrust();
     const vehicles::Vec4& A = vs.applied_N;
     const vehicles::Vec4& L = vs.rotors.lambda;
-    for (double x : {s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), rpy.x(), rpy.y(), rpy.z(), s.v_WB_W.x(), s.v_WB_W.y(),
-                     s.v_WB_W.z(), w.x(), w.y(), w.z(), tgt.x(), tgt.y(), tgt.z(), vs.cmd[3], T[0], T[1], T[2], T[3], A[0], A[1],
-                     A[2], A[3], L[0], L[1], L[2], L[3], lhat, U[0], U[1], U[2], U[3], e_model,
-                     vs.crashed ? 1.0 : 0.0, vs.down ? 1.0 : 0.0})
+    for (double x : {s.p_WB.x(),
+                     s.p_WB.y(),
+                     s.p_WB.z(),
+                     rpy.x(),
+                     rpy.y(),
+                     rpy.z(),
+                     s.v_WB_W.x(),
+                     s.v_WB_W.y(),
+                     s.v_WB_W.z(),
+                     w.x(),
+                     w.y(),
+                     w.z(),
+                     tgt.x(),
+                     tgt.y(),
+                     tgt.z(),
+                     vs.cmd[3],
+                     T[0],
+                     T[1],
+                     T[2],
+                     T[3],
+                     A[0],
+                     A[1],
+                     A[2],
+                     A[3],
+                     L[0],
+                     L[1],
+                     L[2],
+                     L[3],
+                     lhat,
+                     U[0],
+                     U[1],
+                     U[2],
+                     U[3],
+                     e_model,
+                     vs.crashed ? 1.0 : 0.0,
+                     vs.down ? 1.0 : 0.0})
       r.push_back(x);
   }
   if (spec_.health.enabled) {

@@ -71,8 +71,8 @@ void Simulation::propagate_models() {
     VehicleState& s = v->state;
     if (m.dynamics == vehicles::Dynamics::Bullet) continue;
     if (m.dynamics == vehicles::Dynamics::Nonlinear)
-      vehicles::StepNonlinear(m.spec->params, spec_.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W, spec_.dt_s,
-                              s.modelled.body);
+      vehicles::StepNonlinear(m.spec->params, spec_.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W,
+                              spec_.dt_s, s.modelled.body);
     else
       vehicles::StepLinear(m.spec->params, spec_.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W, spec_.dt_s,
                            s.modelled.body);

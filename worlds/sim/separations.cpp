@@ -164,8 +164,10 @@ void Simulation::separate_vehicles(size_t i, size_t j) {
   record_nearest(i, b, d);
   record_nearest(j, a, d);
   record_contact(i, b, true, d);
-  if (d <= 0.0) seps_.touching_vehicles.insert({i, j});  // as seps_.touching[{a, b}], for collect_pair_candidates
-  else seps_.touching_vehicles.erase({i, j});
+  if (d <= 0.0)
+    seps_.touching_vehicles.insert({i, j});  // as seps_.touching[{a, b}], for collect_pair_candidates
+  else
+    seps_.touching_vehicles.erase({i, j});
 }
 
 // Vehicle i against the obstacles and walls (the floor is a landing, not a
@@ -225,10 +227,12 @@ std::string Simulation::collision_class(int a, int other_id) const {
     if (vehicles_[j]->model.collision_id == other_id) other_vehicle = static_cast<int>(j);
   if (other_vehicle < 0) {
     std::string other;
-    if (other_id == seps_.floor_id) other = "floor";
+    if (other_id == seps_.floor_id)
+      other = "floor";
     else if (const auto& ids = seps_.obstacle_ids; std::find(ids.begin(), ids.end(), other_id) != ids.end())
       other = "pillar";
-    else other = "wall";
+    else
+      other = "wall";
     return (failed < 0 || a == failed) ? other : "other-" + other;
   }
   if (failed < 0 || (a != failed && other_vehicle != failed)) return "other";

@@ -45,7 +45,8 @@ namespace raven::worlds {
 struct Event {
   double t_s = 0.0;
   std::string vehicle;
-  std::string kind;    // "crash", "collision", "failure", "down", "left_room" (worlds/sim/crashes.cpp), "health" (control.cpp)
+  std::string
+      kind;  // "crash", "collision", "failure", "down", "left_room" (worlds/sim/crashes.cpp), "health" (control.cpp)
   std::string detail;  // human-readable cause
 };
 
@@ -63,19 +64,19 @@ struct VehicleMetrics {
   // has walls but no ceiling) or past a wall (a room without walls, or a
   // body through one), at left_room_time_s (worlds/sim/crashes.cpp).
   bool left_room = false;
-  double left_room_time_s = NAN;  // [s]
-  double max_position_error_m = 0.0;  // |target - p| over the run [m]
-  double rms_position_error_m = 0.0;  // [m]
-  double min_separation_m = 1e300;    // to any other object (FCL, signed) [m]
-  std::string nearest_object;         // the object of min_separation
+  double left_room_time_s = NAN;            // [s]
+  double max_position_error_m = 0.0;        // |target - p| over the run [m]
+  double rms_position_error_m = 0.0;        // [m]
+  double min_separation_m = 1e300;          // to any other object (FCL, signed) [m]
+  std::string nearest_object;               // the object of min_separation
   double min_vehicle_separation_m = 1e300;  // to another vehicle [m]
   Eigen::Vector3d final_position_m = Eigen::Vector3d::Zero();
   FlightMetrics flight;  // ch. 3/5 figures from the controller-rate trace
   // The health monitor's decisions (scenario key health; else none).
   int degraded_decisions = 0;
-  int false_detections = 0;          // degraded decisions before any failure of this vehicle
-  double first_degraded_s = NAN;     // the first degraded decision [s]
-  double detection_delay_s = NAN;    // the first one at or after its failure, less the failure's time [s]
+  int false_detections = 0;        // degraded decisions before any failure of this vehicle
+  double first_degraded_s = NAN;   // the first degraded decision [s]
+  double detection_delay_s = NAN;  // the first one at or after its failure, less the failure's time [s]
 };
 
 // Figures of a formation mission (ch. 6).
@@ -90,17 +91,17 @@ struct SwarmMetrics {
   // table 6.1's error as the thesis defines it (tracking_error above also
   // counts a vehicle's radial excursion and its chase after a moved command).
   double phase_tracking_error = 0.0;
-  double d_min_m = INFINITY;     // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
+  double d_min_m = INFINITY;  // smallest vehicle-vehicle distance over the run (fig. 6-10) [m]
   double d_min_time_s = NAN;
-  double departure_radius_m = 0.0;  // failed vehicle's largest distance from its waypoint after the failure [m]
-                                    // (NaN when the vehicle went down or the run faulted: not a wreck's figure)
+  double departure_radius_m = 0.0;      // failed vehicle's largest distance from its waypoint after the failure [m]
+                                        // (NaN when the vehicle went down or the run faulted: not a wreck's figure)
   std::string departure_absent_reason;  // why departure_radius_m is absent ("" if present)
   bool failed_vehicle_down = false;     // the failed vehicle is down (crashed or resting on the floor)
   double failed_vehicle_down_time_s = NAN;
   std::map<std::string, int> collisions;  // by class: leading, trailing, opposite, pillar, wall, floor, other
-  int vehicle_collisions = 0;    // vehicle-vehicle contacts (any pair)
-  int obstacle_collisions = 0;   // vehicle-obstacle contacts
-  int vehicles_left_room = 0;    // vehicles that left the room (VehicleMetrics::left_room)
+  int vehicle_collisions = 0;             // vehicle-vehicle contacts (any pair)
+  int obstacle_collisions = 0;            // vehicle-obstacle contacts
+  int vehicles_left_room = 0;             // vehicles that left the room (VehicleMetrics::left_room)
 };
 
 struct RunSummary {
@@ -186,7 +187,7 @@ struct StepProfile {
   double separations_s = 0.0;  // FCL queries and collision events, at the collision rate
   double metrics_s = 0.0;      // running tracking-error figures
   long long steps = 0;
-  long long law_updates = 0;   // vehicle inner-loop updates
+  long long law_updates = 0;  // vehicle inner-loop updates
   long long separation_queries = 0;
 };
 
@@ -206,12 +207,12 @@ struct SetupProfile {
 };
 
 struct RunOptions {
-  std::string out_dir;          // empty: write nothing
+  std::string out_dir;  // empty: write nothing
   // Called after every physics step (and once before the first), e.g. to
   // render frames; it may read the simulation, never change it.
   std::function<void(const Simulation&)> observer;
-  bool progress = false;        // progress line on stderr
-  std::string scenario_path;    // recorded in the summary
+  bool progress = false;      // progress line on stderr
+  std::string scenario_path;  // recorded in the summary
   // >= 0: end the run this long after the first failure takes effect (or at
   // duration_s, whichever is first). Sweeps use it to fly only the failure
   // and its recovery; a run without a failure flies its whole duration.
@@ -323,29 +324,29 @@ class Simulation {
   struct FormationRun {
     formation::CircleState circle;
     formation::CircleOutput circle_out;
-    formation::MissionState mission;          // key mission (formation/mission.h)
+    formation::MissionState mission;  // key mission (formation/mission.h)
     std::vector<formation::MissionAction> mission_actions;
-    double slowed_s = 0.0;                    // time the formation flew at slow_rate [s]
-    double mission_rate = 1.0;                // the formation's time scale now (CircleSlots::rate)
-    bool comm_limited = false;                // formation.communication other than all-to-all
-    formation::CommState comm;                // then each vehicle's outer loop and the links
-    std::mt19937_64 comm_rng;                 // the links' drops (stream "comm_drop")
+    double slowed_s = 0.0;                               // time the formation flew at slow_rate [s]
+    double mission_rate = 1.0;                           // the formation's time scale now (CircleSlots::rate)
+    bool comm_limited = false;                           // formation.communication other than all-to-all
+    formation::CommState comm;                           // then each vehicle's outer loop and the links
+    std::mt19937_64 comm_rng;                            // the links' drops (stream "comm_drop")
     std::vector<double> comm_heard_sum, comm_max_age_s;  // per vehicle: others known, summed; oldest message used
     long long comm_samples = 0;
   };
   // Separation tracking (separations.cpp; compile.cpp registers the room and
   // the obstacles): what the FCL queries found last and what is in contact.
   struct Separations {
-    std::map<std::pair<int, int>, bool> touching;  // collision pairs in contact now
-    double d_min_now = INFINITY;                   // vehicle-vehicle distance at the last query [m]
-    std::vector<int> obstacle_ids;                 // collision ids of obstacles
-    std::vector<StaticBound> static_bounds;        // by collision id, below num_static
-    std::vector<Eigen::Vector3d> centres;          // vehicle positions at the last query [m]
-    std::set<std::pair<size_t, size_t>> touching_vehicles;  // vehicle pairs (i < j) in contact now
-    engine::PlaneGrid pair_grid;                   // query_separations' broad phase over centres
+    std::map<std::pair<int, int>, bool> touching;            // collision pairs in contact now
+    double d_min_now = INFINITY;                             // vehicle-vehicle distance at the last query [m]
+    std::vector<int> obstacle_ids;                           // collision ids of obstacles
+    std::vector<StaticBound> static_bounds;                  // by collision id, below num_static
+    std::vector<Eigen::Vector3d> centres;                    // vehicle positions at the last query [m]
+    std::set<std::pair<size_t, size_t>> touching_vehicles;   // vehicle pairs (i < j) in contact now
+    engine::PlaneGrid pair_grid;                             // query_separations' broad phase over centres
     std::vector<std::pair<size_t, size_t>> pair_candidates;  // its scratch: the pairs (i < j) it leaves
     int floor_id = -1;
-    int num_static = 0;                            // collision ids below this are the room and obstacles
+    int num_static = 0;  // collision ids below this are the room and obstacles
   };
 
   // compile.cpp: the world built from the spec.
@@ -410,11 +411,11 @@ class Simulation {
   long long step_ = 0;
   vehicles::FailureSchedule failures_;  // the specs as written and when each takes effect
   std::vector<double> last_phase_;      // for phase-crossing detection
-  FormationRun formation_;  // the formation, its mission manager and communication
+  FormationRun formation_;              // the formation, its mission manager and communication
   SwarmMetrics swarm_;
-  Separations seps_;        // distances, contacts and collision events
-  std::vector<int> first_fast_contact_;           // check_crashes' scratch: per body, its first fast contact (-1: none)
-  std::optional<Fault> fault_;                    // the watchdog's verdict (worlds/sim/watchdog.h)
+  Separations seps_;                     // distances, contacts and collision events
+  std::vector<int> first_fast_contact_;  // check_crashes' scratch: per body, its first fast contact (-1: none)
+  std::optional<Fault> fault_;           // the watchdog's verdict (worlds/sim/watchdog.h)
   StepProfile* profile_ = nullptr;
 };
 

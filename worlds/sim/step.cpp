@@ -67,9 +67,12 @@ void Simulation::apply_injections() {
       inject_force(in.vehicle, Eigen::Vector3d(0.0, 0.0, NAN));
     } else if (vehicles::InnerLoopState* s = mutable_inner_state(in.vehicle)) {
       // An adaptive parameter if the law has any, else the reference model.
-      if (s->law.theta_hat.size() > 0) s->law.theta_hat(0, 0) = NAN;
-      else if (s->law.x_m.size() > 0) s->law.x_m[0] = NAN;
-      else s->u[0] = NAN;
+      if (s->law.theta_hat.size() > 0)
+        s->law.theta_hat(0, 0) = NAN;
+      else if (s->law.x_m.size() > 0)
+        s->law.x_m[0] = NAN;
+      else
+        s->u[0] = NAN;
     }
   }
 }
@@ -83,7 +86,7 @@ std::optional<Fault> Simulation::check_state() const {
     // controller rate) is good again: read as hover_pd's absent state, which
     // CheckVehicle treats exactly as a law state without a bad entry.
     const bool law_known_good = vs.law_good && !vs.law_exposed;
-    const VehicleReading r{body, rotor_state(i), rotor_command(i), law_known_good ? nullptr : inner_state(i),
+    const VehicleReading r{body,         rotor_state(i), rotor_command(i), law_known_good ? nullptr : inner_state(i),
                            vs.control_U, vs.cmd};
     if (auto f = CheckVehicle(i, spec_.vehicles[i].name, r, time_s(), step)) return f;
     vs.law_good = true;

@@ -17,13 +17,19 @@ struct Column {
 const std::map<std::string, Column>& SwarmColumns() {
   static const std::map<std::string, Column> c = {
       {"t", {"s", "", "simulated time of the row"}},
-      {"d_min", {"m", "", "smallest distance between two vehicles at this row (FCL's signed distance of their "
-                          "collision boxes); NaN before the first separation query (the row at t = 0)"}},
-      {"formation.g", {"1", "", "g of the adaptive outer loop (6.15), in [0, 1]: 1 halts the mission; 0 under "
-                                "the baseline outer loop"}},
+      {"d_min",
+       {"m", "",
+        "smallest distance between two vehicles at this row (FCL's signed distance of their "
+        "collision boxes); NaN before the first separation query (the row at t = 0)"}},
+      {"formation.g",
+       {"1", "",
+        "g of the adaptive outer loop (6.15), in [0, 1]: 1 halts the mission; 0 under "
+        "the baseline outer loop"}},
       {"formation.bias", {"rad", "", "the saturated bias f of the adaptive outer loop (6.13); 0 under the baseline"}},
-      {"formation.rate", {"1", "", "the mission's time scale set by the mission manager (policy slow): 1 full "
-                                   "speed"}},
+      {"formation.rate",
+       {"1", "",
+        "the mission's time scale set by the mission manager (policy slow): 1 full "
+        "speed"}},
   };
   return c;
 }
@@ -59,17 +65,23 @@ const std::map<std::string, Column>& VehicleColumns() {
       {"lambda2", {"1", "", "effectiveness of rotor 2"}},
       {"lambda3", {"1", "", "effectiveness of rotor 3"}},
       {"lambda4", {"1", "", "effectiveness of rotor 4"}},
-      {"lambda_hat", {"1", "", "the inner loop's collective health estimate (CMRAC family); 1 for a law "
-                               "without one"}},
+      {"lambda_hat",
+       {"1", "",
+        "the inner loop's collective health estimate (CMRAC family); 1 for a law "
+        "without one"}},
       {"U1", {"N", "body +z", "controller output, collective thrust (the commanded thrusts unmixed, (3.1))"}},
       {"U2", {"N", "body", "controller output, roll thrust difference T2 - T4"}},
       {"U3", {"N", "body", "controller output, pitch thrust difference T3 - T1"}},
       {"U4", {"N m", "body", "controller output, yaw torque c (T1 + T3 - T2 - T4)"}},
-      {"e_model", {"mixed", "", "|x - x_m|, the Euclidean norm of the adaptive law's state error against its "
-                                "reference model (entries in m, m/s, rad, rad/s); 0 without an adaptive law"}},
+      {"e_model",
+       {"mixed", "",
+        "|x - x_m|, the Euclidean norm of the adaptive law's state error against its "
+        "reference model (entries in m, m/s, rad, rad/s); 0 without an adaptive law"}},
       {"crashed", {"0/1", "", "1 from the step the vehicle crashed"}},
-      {"down", {"0/1", "", "1 from the step a rest on the floor under a flight command is confirmed, or from "
-                           "the crash"}},
+      {"down",
+       {"0/1", "",
+        "1 from the step a rest on the floor under a flight command is confirmed, or from "
+        "the crash"}},
       {"degraded", {"0/1", "", "the health monitor's decision: 1 degraded"}},
       {"track_error", {"m", "world", "the distance from its command as the health monitor read it"}},
       {"retired", {"0/1", "", "1 once the mission manager retired the vehicle"}},
@@ -90,13 +102,18 @@ nlohmann::json TimeseriesSchema(const std::vector<std::string>& columns) {
       const std::string field = name.substr(dot + 1);
       const auto jt = VehicleColumns().find(field);
       // outputs.adaptive's entries: theta_hat_ROW_COL, Lambda_hat_I.
-      static const Column theta{"mixed", "", "entry (row, column) of the adaptive law's theta_hat, the N x m "
-                                             "adaptive increment of the feedback gains (outputs.adaptive)"};
-      static const Column lambda{"1", "", "entry I of the diagonal of the adaptive law's Lambda_hat, its "
-                                          "estimate of the control effectiveness (outputs.adaptive)"};
-      if (jt != VehicleColumns().end()) c = &jt->second;
-      else if (field.rfind("theta_hat_", 0) == 0) c = &theta;
-      else if (field.rfind("Lambda_hat_", 0) == 0) c = &lambda;
+      static const Column theta{"mixed", "",
+                                "entry (row, column) of the adaptive law's theta_hat, the N x m "
+                                "adaptive increment of the feedback gains (outputs.adaptive)"};
+      static const Column lambda{"1", "",
+                                 "entry I of the diagonal of the adaptive law's Lambda_hat, its "
+                                 "estimate of the control effectiveness (outputs.adaptive)"};
+      if (jt != VehicleColumns().end())
+        c = &jt->second;
+      else if (field.rfind("theta_hat_", 0) == 0)
+        c = &theta;
+      else if (field.rfind("Lambda_hat_", 0) == 0)
+        c = &lambda;
       if (c) vehicle = name.substr(0, dot);
     }
     if (!c) throw std::invalid_argument("timeseries schema: no description of column '" + name + "'");

@@ -6,7 +6,6 @@
 #include <limits>
 #include <type_traits>
 
-
 namespace raven::worlds {
 namespace {
 
@@ -136,8 +135,10 @@ std::optional<Fault> CheckVehicle(int index, const std::string& name, const Vehi
   const Checker c{out, index, name, t_s, step};
   ForEachChecked(v, b, [&](const char* what, const auto& x, const char* const* names, double bound) {
     using X = std::decay_t<decltype(x)>;
-    if constexpr (X::SizeAtCompileTime != Eigen::Dynamic) return c.named(what, x, names, bound);
-    else return c.matrix(what, x, bound);
+    if constexpr (X::SizeAtCompileTime != Eigen::Dynamic)
+      return c.named(what, x, names, bound);
+    else
+      return c.matrix(what, x, bound);
   });
   return out;
 }

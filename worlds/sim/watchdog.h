@@ -36,21 +36,21 @@ constexpr size_t kFaultRows = 20;
 // Bounds past which a value is a numerical fault, not physics (README.md,
 // "Numerical faults"). Each applies to the absolute value of every entry.
 struct WatchBounds {
-  double position_m = 1e3;    // position per axis (rooms are a few metres)
-  double velocity_mps = 1e3;  // linear velocity per axis
-  double rate_radps = 1e4;    // angular velocity per axis
+  double position_m = 1e3;                       // position per axis (rooms are a few metres)
+  double velocity_mps = 1e3;                     // linear velocity per axis
+  double rate_radps = 1e4;                       // angular velocity per axis
   double thrust_N = vehicles::kMaxRotorThrustN;  // rotor thrust (state and command) and rotor speed / 10 per rotor
-  double parameter = 1e9;     // any entry of an adaptive law's state (theta_hat, Lambda_hat, x_m, Gamma, filters)
+  double parameter = 1e9;  // any entry of an adaptive law's state (theta_hat, Lambda_hat, x_m, Gamma, filters)
 };
 
 struct Fault {
-  int vehicle = -1;          // index in the scenario's vehicle list
+  int vehicle = -1;  // index in the scenario's vehicle list
   std::string vehicle_name;
-  std::string variable;      // e.g. "velocity.z", "rotor_command.T2", "controller.theta_hat(3,0)"
-  double value = 0.0;        // the offending value (NaN, +-inf or past the bound)
-  double bound = 0.0;        // the bound it broke (inf: it was not finite)
-  double t_s = 0.0;          // simulated time of the step that produced it [s]
-  long long step = 0;        // physics step
+  std::string variable;  // e.g. "velocity.z", "rotor_command.T2", "controller.theta_hat(3,0)"
+  double value = 0.0;    // the offending value (NaN, +-inf or past the bound)
+  double bound = 0.0;    // the bound it broke (inf: it was not finite)
+  double t_s = 0.0;      // simulated time of the step that produced it [s]
+  long long step = 0;    // physics step
   // One line: "vehicle q1: controller.theta_hat(0,0) = nan at t = 0.5 s (step 500)".
   std::string describe() const;
 };
@@ -59,8 +59,8 @@ struct Fault {
 struct VehicleReading {
   const engine::BodyState& body;
   const vehicles::RotorSetState& rotors;
-  const vehicles::Vec4& rotor_command;       // thrusts last commanded by the controller [N]
-  const vehicles::InnerLoopState* inner;     // the adaptive law's state; null for hover_pd
+  const vehicles::Vec4& rotor_command;    // thrusts last commanded by the controller [N]
+  const vehicles::InnerLoopState* inner;  // the adaptive law's state; null for hover_pd
   // The controller's last output U1..U4 (collective thrust and torques, before
   // mixing; hover_pd's too) and the command it flew to (x, y, z, yaw): a
   // non-finite output or a command past the position bound is a fault, not

@@ -50,8 +50,8 @@ void ParseSize(const std::string& text, const std::string& option, int* width, i
   std::smatch m;
   static const std::regex kSize("^([0-9]{1,5})x([0-9]{1,5})$");
   if (!std::regex_match(text, m, kSize))
-    Fail(option + ": expected WIDTHxHEIGHT such as 1280x720, got '" + (text.size() > 40 ? text.substr(0, 40) + "..." : text) +
-             "'",
+    Fail(option + ": expected WIDTHxHEIGHT such as 1280x720, got '" +
+             (text.size() > 40 ? text.substr(0, 40) + "..." : text) + "'",
          2);
   *width = std::stoi(m[1]);
   *height = std::stoi(m[2]);
@@ -99,8 +99,10 @@ namespace {
 // null there.
 std::string Figure(double v, int width) {
   char b[64];
-  if (FigureJson(v).is_null()) std::snprintf(b, sizeof b, "%*s", width, "-");
-  else std::snprintf(b, sizeof b, "%*.4f", width, v);
+  if (FigureJson(v).is_null())
+    std::snprintf(b, sizeof b, "%*s", width, "-");
+  else
+    std::snprintf(b, sizeof b, "%*.4f", width, v);
   return b;
 }
 
@@ -113,9 +115,11 @@ void PrintWarnings(const WorldSpec& spec) {
 std::string DescribeFailure(const WorldSpec& spec, size_t i) {
   const vehicles::FailureSpec& f = spec.failures[i];
   char b[200];
-  const std::string who = spec.vehicles[f.vehicle].name + (f.rotor < 0 ? " all rotors" : " rotor " + std::to_string(f.rotor + 1));
+  const std::string who =
+      spec.vehicles[f.vehicle].name + (f.rotor < 0 ? " all rotors" : " rotor " + std::to_string(f.rotor + 1));
   if (std::isnan(f.phase_rad))
-    std::snprintf(b, sizeof b, "%s: lambda %g left (loss %g) at t = %g s", who.c_str(), f.lambda, 1 - f.lambda, f.time_s);
+    std::snprintf(b, sizeof b, "%s: lambda %g left (loss %g) at t = %g s", who.c_str(), f.lambda, 1 - f.lambda,
+                  f.time_s);
   else
     std::snprintf(b, sizeof b, "%s: lambda %g left (loss %g) at formation phase %g rad", who.c_str(), f.lambda,
                   1 - f.lambda, f.phase_rad);
@@ -125,8 +129,8 @@ std::string DescribeFailure(const WorldSpec& spec, size_t i) {
 void PrintSummary(const RunSummary& s, const std::string& out_dir) {
   std::printf("scenario %s  seed %llu  build %s\n", s.scenario.c_str(), static_cast<unsigned long long>(s.seed),
               s.build.c_str());
-  std::printf("simulated %.2f s in %.2f s wall (%.1fx real time), %lld steps, state hash %s\n", s.simulated_s,
-              s.wall_s, s.wall_s > 0 ? s.simulated_s / s.wall_s : 0.0, s.steps, s.state_hash.c_str());
+  std::printf("simulated %.2f s in %.2f s wall (%.1fx real time), %lld steps, state hash %s\n", s.simulated_s, s.wall_s,
+              s.wall_s > 0 ? s.simulated_s / s.wall_s : 0.0, s.steps, s.state_hash.c_str());
   // down: crashed, or resting on the floor under a flight command (worlds/sim/crashes.cpp), with its time.
   std::printf("%-10s %8s %10s %10s %10s %12s  %s\n", "vehicle", "crashed", "down", "max err m", "rms err m",
               "min sep m", "nearest");
@@ -141,7 +145,8 @@ void PrintSummary(const RunSummary& s, const std::string& out_dir) {
   // The swarm's figures (tables 6.1-6.4, fig. 6-10), as summary.json's "swarm" holds them.
   if (s.swarm.enabled) {
     const SwarmMetrics& m = s.swarm;
-    std::printf("swarm: tracking error %.4g m s^0.5, formation error %.4g rad s^0.5", m.tracking_error, m.formation_error);
+    std::printf("swarm: tracking error %.4g m s^0.5, formation error %.4g rad s^0.5", m.tracking_error,
+                m.formation_error);
     if (std::isfinite(m.d_min_m))
       std::printf(", d_min %.3f m at t = %.2f s", m.d_min_m, m.d_min_time_s);
     else
@@ -157,9 +162,9 @@ void PrintSummary(const RunSummary& s, const std::string& out_dir) {
     }
     std::string classes;
     for (const auto& [cls, n] : m.collisions) classes += (classes.empty() ? "" : ", ") + cls + " " + std::to_string(n);
-    std::printf("swarm: collisions %d vehicle-vehicle, %d with obstacles%s%s%s; %d left the room\n", m.vehicle_collisions,
-                m.obstacle_collisions, classes.empty() ? "" : " (", classes.c_str(), classes.empty() ? "" : ")",
-                m.vehicles_left_room);
+    std::printf("swarm: collisions %d vehicle-vehicle, %d with obstacles%s%s%s; %d left the room\n",
+                m.vehicle_collisions, m.obstacle_collisions, classes.empty() ? "" : " (", classes.c_str(),
+                classes.empty() ? "" : ")", m.vehicles_left_room);
   }
   for (const auto& e : s.events)
     std::printf("  t = %7.3f s  %-9s %-8s %s\n", e.t_s, e.vehicle.c_str(), e.kind.c_str(), e.detail.c_str());

@@ -14,7 +14,7 @@ class Option;
 namespace raven::worlds {
 struct RunSummary;
 struct WorldSpec;
-}
+}  // namespace raven::worlds
 
 namespace raven::worlds::cli {
 

@@ -136,7 +136,7 @@ RunSummary Simulate(const rc::DelayedPlant& nominal, const rc::PlantTruth& truth
 }  // namespace
 
 RunSummary RunLaw(const Benchmark& bench, const BenchmarkOptions& opt, const rc::AdaptiveConfig& config,
-                   const Eigen::MatrixXd& K_x, bool record) {
+                  const Eigen::MatrixXd& K_x, bool record) {
   return Simulate(bench.nominal, bench.truth, opt, config, K_x, record);
 }
 
@@ -181,8 +181,8 @@ double CriticalDelay(bool lqr_star, double step, double max_delay, double durati
     opt.duration = duration;
     opt.diverge = 0.5;
     const Benchmark b = MakeBenchmark(opt.delay);
-    const RunSummary r = lqr_star ? RunLqrStar(b, opt)
-                                  : RunLaw(b, opt, rc::Table41Config(rc::Law::Baseline), b.lqr.K_x);
+    const RunSummary r =
+        lqr_star ? RunLqrStar(b, opt) : RunLaw(b, opt, rc::Table41Config(rc::Law::Baseline), b.lqr.K_x);
     if (r.diverged) return opt.delay;
   }
   return -1.0;
@@ -224,9 +224,9 @@ std::pair<double, double> ParameterBounds(const std::string& name) {
   if (name == "gamma_past") return {-4.0, 6.0};
   if (name == "gamma_past_r") return {-4.0, 8.0};
   if (name == "gamma_c") return {-4.0, 4.0};
-  if (name == "lambda_f") return {-1.0, 2.0};                 // 0.1 .. 100 1/s
-  if (name == "rho_0") return {-3.0, std::log10(40.0)};       // rho_0 dT < 0.5 at dT = 0.01
-  if (name == "gamma_0_margin") return {-2.0, 3.0};           // gamma_0 = ||Gamma(0)||_F (1 + margin)
+  if (name == "lambda_f") return {-1.0, 2.0};            // 0.1 .. 100 1/s
+  if (name == "rho_0") return {-3.0, std::log10(40.0)};  // rho_0 dT < 0.5 at dT = 0.01
+  if (name == "gamma_0_margin") return {-2.0, 3.0};      // gamma_0 = ||Gamma(0)||_F (1 + margin)
   throw std::invalid_argument("unknown parameter " + name);
 }
 
@@ -250,7 +250,7 @@ rc::AdaptiveConfig ResolveGamma0(rc::AdaptiveConfig c, const Benchmark& bench, c
 }  // namespace
 
 rc::AdaptiveConfig MakeConfig(rc::Law law, const std::map<std::string, double>& params, const Benchmark& bench,
-                               const BenchmarkOptions& opt) {
+                              const BenchmarkOptions& opt) {
   rc::AdaptiveConfig c = rc::Table41Config(law);
   auto get = [&](const char* n, double def) {
     auto it = params.find(n);
@@ -265,7 +265,7 @@ rc::AdaptiveConfig MakeConfig(rc::Law law, const std::map<std::string, double>& 
   c.rho_0 = get("rho_0", c.rho_0);
   c.forgetting_norm = opt.forgetting_norm;      // (4.50)'s norm
   c.delayed_regressor = opt.delayed_regressor;  // (4.35)'s t - tau for MRAC, CMRAC, BGF
-  c.gamma_0 = get("gamma_0_margin", 1.0);  // resolved against ||Gamma(0)|| below
+  c.gamma_0 = get("gamma_0_margin", 1.0);       // resolved against ||Gamma(0)|| below
   return ResolveGamma0(c, bench, opt);
 }
 
@@ -416,8 +416,8 @@ std::string TunedMismatch(const std::string& path, const BenchmarkOptions& opt) 
   const nlohmann::json rd = j.contains("readings") ? j["readings"] : nlohmann::json::object();
   auto reading = [&](const char* key, const std::string& old_value, const std::string& want) {
     std::string have = old_value;
-    if (rd.contains(key)) have = rd[key].is_boolean() ? (rd[key].get<bool>() ? "true" : "false")
-                                                      : rd[key].get<std::string>();
+    if (rd.contains(key))
+      have = rd[key].is_boolean() ? (rd[key].get<bool>() ? "true" : "false") : rd[key].get<std::string>();
     if (have != want) os << " " << key << " " << have << " (running " << want << ");";
   };
   reading("forgetting_norm", "frobenius", rc::ForgettingNormName(opt.forgetting_norm));

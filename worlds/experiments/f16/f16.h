@@ -44,15 +44,15 @@ struct BenchmarkOptions {
   control::ForgettingNorm forgetting_norm = control::ForgettingNorm::Spectral;
   bool delayed_regressor = true;  // MRAC, CMRAC, BGF adapt with u(t - tau), phi(t - tau) as (4.35)
   LqrError lqr_error = LqrError::Own;
-  void validate() const;   // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 // The constant benchmark model: nominal and true plants, the LQR and LQR* designs.
 struct Benchmark {
-  control::DelayedPlant nominal;   // (4.76) + (4.78), Lambda = 1
-  control::PlantTruth truth;       // (4.77): Lambda = 0.5, K_pert = [-4.6839 -9.8197 0]
-  control::LqrResult lqr;          // Q = diag(0,0,100), R = 1 on the nominal plant
-  control::LqrResult lqr_star;     // same weights on the true plant (LQR*)
+  control::DelayedPlant nominal;  // (4.76) + (4.78), Lambda = 1
+  control::PlantTruth truth;      // (4.77): Lambda = 0.5, K_pert = [-4.6839 -9.8197 0]
+  control::LqrResult lqr;         // Q = diag(0,0,100), R = 1 on the nominal plant
+  control::LqrResult lqr_star;    // same weights on the true plant (LQR*)
   Eigen::MatrixXd Q_lqr, R_lqr;
 };
 Benchmark MakeBenchmark(double delay);
@@ -65,18 +65,18 @@ struct Series {
 struct RunSummary {
   std::string law;
   bool diverged = false;
-  double e_norm = 0;       // ||alpha - alpha_m||_2 over the run, alpha_m of the reference model (4.33) (rad s^1/2)
-  double e_cmd_norm = 0;   // ||alpha - alpha_cmd||_2, the raw command-following error (rad s^1/2)
-  double u_norm = 0;       // ||delta_e||_2 (deg s^1/2)
-  double du_norm = 0;      // ||d delta_e / dt||_2 (deg s^-1/2)
-  double max_abs_u = 0;    // deg
-  long floor_hits = 0;     // Lambda_floor guard activations
+  double e_norm = 0;      // ||alpha - alpha_m||_2 over the run, alpha_m of the reference model (4.33) (rad s^1/2)
+  double e_cmd_norm = 0;  // ||alpha - alpha_cmd||_2, the raw command-following error (rad s^1/2)
+  double u_norm = 0;      // ||delta_e||_2 (deg s^1/2)
+  double du_norm = 0;     // ||d delta_e / dt||_2 (deg s^-1/2)
+  double max_abs_u = 0;   // deg
+  long floor_hits = 0;    // Lambda_floor guard activations
   Series series;
 };
 
 // Simulates one law (config) with baseline gain K_x on the true delayed plant.
 RunSummary RunLaw(const Benchmark& bench, const BenchmarkOptions& opt, const control::AdaptiveConfig& config,
-                   const Eigen::MatrixXd& K_x, bool record = false);
+                  const Eigen::MatrixXd& K_x, bool record = false);
 
 // LQR*: the baseline designed with perfect knowledge of the uncertainty.
 RunSummary RunLqrStar(const Benchmark& bench, const BenchmarkOptions& opt, bool record = false);
@@ -101,13 +101,13 @@ std::vector<std::string> FreeParameters(control::Law law);
 // Builds the config of `law` from named parameter values (missing ones: defaults);
 // gamma_0 = ||Gamma(0)|| (1 + gamma_0_margin), in opt.forgetting_norm, is resolved against the regressor at opt.delay.
 control::AdaptiveConfig MakeConfig(control::Law law, const std::map<std::string, double>& params,
-                                    const Benchmark& bench, const BenchmarkOptions& opt);
+                                   const Benchmark& bench, const BenchmarkOptions& opt);
 // Default start point of the tuner for each parameter (also used when no tuned file exists).
 std::map<std::string, double> DefaultParameters(control::Law law);
 
 struct TuneOptions {
-  int budget = 1500;              // objective evaluations per law (fixed, shared by the restarts)
-  bool verbose = true;            // print progress every 10 evaluations
+  int budget = 1500;    // objective evaluations per law (fixed, shared by the restarts)
+  bool verbose = true;  // print progress every 10 evaluations
 };
 struct TuneResult {
   std::map<std::string, double> params;

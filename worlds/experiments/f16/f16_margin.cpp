@@ -31,7 +31,7 @@ rc::AdaptiveModel CompileAt(const Benchmark& bench, const rc::AdaptiveConfig& co
 }
 
 MarginRun RunTrueDelay(const Benchmark& bench, const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
-                         double true_delay, const MarginOptions& opt, bool lqr_star) {
+                       double true_delay, const MarginOptions& opt, bool lqr_star) {
   opt.validate();
   if (!(true_delay >= 0) || !std::isfinite(true_delay))
     throw std::invalid_argument("true delay must be >= 0 s, got " + std::to_string(true_delay));
@@ -71,7 +71,8 @@ MarginRun RunTrueDelay(const Benchmark& bench, const rc::AdaptiveConfig& config,
     const double w2 = u.squaredNorm() + st.phi_hist.col(k % SP).squaredNorm();
     ring[k % ring.size()] = w2;
     if (k >= model.lag) out.omega_max = std::max(out.omega_max, std::sqrt(ring[(k - model.lag) % ring.size()]));
-    if (config.indirect) out.omega_f_max = std::max(out.omega_f_max, std::sqrt(st.u_f.squaredNorm() + st.phi_f.squaredNorm()));
+    if (config.indirect)
+      out.omega_f_max = std::max(out.omega_f_max, std::sqrt(st.u_f.squaredNorm() + st.phi_f.squaredNorm()));
     if (k < table_steps) {
       se += e * e;
       const double ec = x(0) - r(0);
@@ -100,8 +101,8 @@ MarginRun RunTrueDelay(const Benchmark& bench, const rc::AdaptiveConfig& config,
   return out;
 }
 
-rc::CriticalDelay CriticalDelayOf(const Benchmark& bench, const rc::AdaptiveConfig& config,
-                                    const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star) {
+rc::CriticalDelay CriticalDelayOf(const Benchmark& bench, const rc::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
+                                  const MarginOptions& opt, bool lqr_star) {
   rc::BisectionOptions b;
   // Upwards from the design delay (4.2.4); if the loop is already unstable
   // there, between 0 and the design delay.
@@ -119,7 +120,7 @@ rc::CriticalDelay CriticalDelayOf(const Benchmark& bench, const rc::AdaptiveConf
 }
 
 rc::AdaptiveConfig ConstrainToMargin(rc::AdaptiveConfig c, const rc::AdaptiveModel& model, double tau_design,
-                                       double omega_bound, double omega_f_bound) {
+                                     double omega_bound, double omega_f_bound) {
   const rc::TheoryMarginInput in = rc::TheoryInput(c, model, omega_bound, omega_f_bound);
   const double g0_max = rc::Gamma0ForMargin(in, tau_design);
   if (c.gamma_0 > g0_max) {
@@ -175,9 +176,8 @@ double CandidateObjective(unsigned n, const double* v, double*, void* data) {
 
 // The candidate's margins and costs: tau* (4.74), J (4.79) on the table run,
 // the omega bounds on the nominal run, and tau_crit by bisection.
-void MeasureCandidate(Candidate& cand, const Benchmark& bench, const RunSummary& lqr_star,
-                       const BenchmarkOptions& bo, double omega_bound, double omega_f_bound,
-                       const MarginOptions& opt) {
+void MeasureCandidate(Candidate& cand, const Benchmark& bench, const RunSummary& lqr_star, const BenchmarkOptions& bo,
+                      double omega_bound, double omega_f_bound, const MarginOptions& opt) {
   const rc::AdaptiveModel M = CompileAt(bench, cand.config, bo.delay, bo.dT);
   cand.theory = rc::ComputeTheoryMargin(rc::TheoryInput(cand.config, M, omega_bound, omega_f_bound));
   const RunSummary table = RunLaw(bench, bo, cand.config, bench.lqr.K_x);
@@ -191,8 +191,8 @@ void MeasureCandidate(Candidate& cand, const Benchmark& bench, const RunSummary&
 }  // namespace
 
 Candidate DesignCandidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
-                           const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
-                           const MarginOptions& opt, int budget) {
+                          const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
+                          const MarginOptions& opt, int budget) {
   const rc::Law law = rc::Law::TDR;
   const auto names = FreeParameters(law);
   BenchmarkOptions bo;

@@ -27,9 +27,9 @@ struct MarginOptions {
   // stable with a 58 s decay time (poles -0.017 +- 0.68i), which that rule
   // would call unstable.
   control::InstabilityCriterion criterion{0.5, 10.0, 0.995, std::numeric_limits<double>::infinity(), 1e-6};
-  double tolerance = 0.002;    // s, bisection bracket width
-  double max_delay = 2.0;      // s, give up above this
-  void validate() const;       // throws std::invalid_argument naming the field
+  double tolerance = 0.002;  // s, bisection bracket width
+  double max_delay = 2.0;    // s, give up above this
+  void validate() const;     // throws std::invalid_argument naming the field
 };
 
 struct MarginRun {
@@ -44,44 +44,44 @@ struct MarginRun {
 // (any value >= 0, exact ZOH with a fractional delay); the integrator (4.78)
 // keeps r(t - design_delay). lqr_star: the LQR* design on the true plant.
 MarginRun RunTrueDelay(const Benchmark& bench, const control::AdaptiveConfig& config, const Eigen::MatrixXd& K_x,
-                         double true_delay, const MarginOptions& opt, bool lqr_star = false);
+                       double true_delay, const MarginOptions& opt, bool lqr_star = false);
 
 // tau_crit of `config` by bisection: upwards from the design delay (doubled
 // until unstable, then bisection to opt.tolerance); if the loop is unstable at
 // the design delay, bisection between 0 (must be stable) and it.
 control::CriticalDelay CriticalDelayOf(const Benchmark& bench, const control::AdaptiveConfig& config,
-                                         const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star = false);
+                                       const Eigen::MatrixXd& K_x, const MarginOptions& opt, bool lqr_star = false);
 
 // The compiled model of `config` at the design delay (for P, B, Gamma(0)).
 control::AdaptiveModel CompileAt(const Benchmark& bench, const control::AdaptiveConfig& config, double delay,
-                                  double dT);
+                                 double dT);
 
 // A TDR candidate for tau_design: parameters (FreeParameters(TDR)) are
 // shrunk so that tau* (4.74) >= tau_design for the stated bounds.
 struct Candidate {
-  double tau_design = 0;               // s
+  double tau_design = 0;  // s
   std::map<std::string, double> params;
   control::AdaptiveConfig config;
-  control::TheoryMargin theory;        // with the stated bounds
-  double J = 0;                        // (4.79) at the design delay
+  control::TheoryMargin theory;  // with the stated bounds
+  double J = 0;                  // (4.79) at the design delay
   Normalised normalised;
-  MarginRun nominal;                   // the run at the design delay
-  bool bounds_held = false;            // nominal.omega_max <= omega_bound and omega_f_max <= omega_f_bound
-  control::CriticalDelay crit;         // simulated tau_crit
+  MarginRun nominal;            // the run at the design delay
+  bool bounds_held = false;     // nominal.omega_max <= omega_bound and omega_f_max <= omega_f_bound
+  control::CriticalDelay crit;  // simulated tau_crit
   int evaluations = 0;
 };
 
 // Enforces tau* >= tau_design: scales Gamma(0) (gamma_theta, gamma_Lambda,
 // gamma_past, gamma_past_r) and gamma_0 by one factor s <= 1.
 control::AdaptiveConfig ConstrainToMargin(control::AdaptiveConfig c, const control::AdaptiveModel& model,
-                                            double tau_design, double omega_bound, double omega_f_bound);
+                                          double tau_design, double omega_bound, double omega_f_bound);
 
 // Minimises J (4.79) at the design delay under the constraint (NLopt
 // LN_BOBYQA on log10 parameters, `budget` runs, start at `start`), then
 // measures the nominal run and tau_crit. budget 0: no tuning, the start
 // point scaled by the constraint (a one-parameter family in gamma_0).
 Candidate DesignCandidate(const Benchmark& bench, const RunSummary& lqr_star, double tau_design,
-                           const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
-                           const MarginOptions& opt, int budget);
+                          const std::map<std::string, double>& start, double omega_bound, double omega_f_bound,
+                          const MarginOptions& opt, int budget);
 
 }  // namespace raven::f16

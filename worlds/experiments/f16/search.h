@@ -24,7 +24,7 @@ struct LogBox {
 // The box of `names` with the start point taken from `start` (else
 // `defaults`), clamped into the box.
 inline LogBox MakeLogBox(const std::vector<std::string>& names, const std::map<std::string, double>& start,
-                      const std::map<std::string, double>& defaults) {
+                         const std::map<std::string, double>& defaults) {
   LogBox b;
   b.x.resize(names.size());
   b.lb.resize(names.size());

@@ -85,8 +85,8 @@ int main(int argc, char** argv) {
   const render::Scene& scene = mr.scene();
   std::printf("%s: %zu frames at t =", world.c_str(), states.size());
   for (const auto& f : states) std::printf(" %.2f", f.t_s);
-  std::printf(" s, %dx%d, reference %dx%d with 4x MSAA averaged down; load average %s", w, h, kFactor * w,
-              kFactor * h, "");
+  std::printf(" s, %dx%d, reference %dx%d with 4x MSAA averaged down; load average %s", w, h, kFactor * w, kFactor * h,
+              "");
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {
     double l1 = 0, l5 = 0, l15 = 0;
     if (std::fscanf(f, "%lf %lf %lf", &l1, &l5, &l15) == 3) std::printf("%.2f %.2f %.2f", l1, l5, l15);
@@ -111,8 +111,8 @@ int main(int argc, char** argv) {
         refs.push_back(render::Downsample(r.render(scene, f, cam), kFactor));
       }
     }
-    std::printf("\n%-12s %-6s %14s %14s %12s %12s\n", cam_name.c_str(), "mode", "edge MAE", "all MAE",
-                "CPU ms/frame", "wall ms/frame");
+    std::printf("\n%-12s %-6s %14s %14s %12s %12s\n", cam_name.c_str(), "mode", "edge MAE", "all MAE", "CPU ms/frame",
+                "wall ms/frame");
     for (const Mode& mode : modes) {
       render::RendererOptions o;
       o.width = w;

@@ -55,18 +55,19 @@ struct VehicleState {
   vehicles::RotorSetState rotors;
   vehicles::Measurement meas;
   vehicles::Vec4 command_N = vehicles::Vec4::Zero();  // latest controller output (rotor thrusts)
-  vehicles::Vec4 control_U = vehicles::Vec4::Zero();  // that output before mixing, finite or not (the watchdog reads it)
+  vehicles::Vec4 control_U =
+      vehicles::Vec4::Zero();  // that output before mixing, finite or not (the watchdog reads it)
   vehicles::Vec4 applied_N = vehicles::Vec4::Zero();  // what reached the motors this step
   formation::HealthState health;                      // the health monitor's (key health)
   engine::DelayLine<vehicles::Vec4> delay;            // the commands on their way to the motors
   engine::RandomStream noise_rng;
-  vehicles::InnerLoopState loop;                   // the inner loop's state (unused for hover_pd)
-  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();   // x, y, z [m], yaw [rad] now
+  vehicles::InnerLoopState loop;                      // the inner loop's state (unused for hover_pd)
+  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();      // x, y, z [m], yaw [rad] now
   Eigen::Vector2d cmd_v_W = Eigen::Vector2d::Zero();  // its horizontal velocity [m/s] (a ramp's, a slot's)
-  std::vector<TraceSample> trace;                  // at the controller rate
+  std::vector<TraceSample> trace;                     // at the controller rate
   bool crashed = false;
-  bool down = false;           // crashed, or resting on the floor while commanded to fly (crashes.cpp)
-  double low_since_s = NAN;    // start of the current stretch on the floor under a flight command [s]
+  bool down = false;         // crashed, or resting on the floor while commanded to fly (crashes.cpp)
+  double low_since_s = NAN;  // start of the current stretch on the floor under a flight command [s]
   bool failure_reported = false;
   double failure_time_s = NAN;  // when failure_reported became true [s]
   double track_error_m = 0.0;   // |measured position - command| at the last trace sample [m]
