@@ -50,7 +50,9 @@ TEST(Bench, QuickRunWritesTableAndWellFormedJson) {
     EXPECT_TRUE(std::isfinite(med) && std::isfinite(lo) && std::isfinite(hi)) << name;
     // A difference of two timings ("X over Y") may come out negative in
     // the noise of a loaded machine; every other figure is a positive rate.
-    if (name.find(" over ") == std::string::npos) EXPECT_GT(lo, 0.0) << name;
+    if (name.find(" over ") == std::string::npos) {
+      EXPECT_GT(lo, 0.0) << name;
+    }
     EXPECT_LE(lo, med) << name;
     EXPECT_LE(med, hi) << name;
     EXPECT_FALSE(f["samples"].empty()) << name;
