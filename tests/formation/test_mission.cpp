@@ -254,8 +254,12 @@ TEST(Mission, SlowAndResumeRampTheFormationsSpeed) {
     if (!m.actions.empty() && m.actions[0].what == "resume") resumed = t;
     biggest = std::max(biggest, std::abs(m.slots.rate - last));
     last = m.slots.rate;
-    if (t > 5.0 + T + 1e-9 && t < 9.0) EXPECT_EQ(m.slots.rate, f.cfg.slow_rate) << t;
-    if (!std::isnan(resumed) && t > resumed + T + 1e-9) EXPECT_EQ(m.slots.rate, 1.0) << t;
+    if (t > 5.0 + T + 1e-9 && t < 9.0) {
+      EXPECT_EQ(m.slots.rate, f.cfg.slow_rate) << t;
+    }
+    if (!std::isnan(resumed) && t > resumed + T + 1e-9) {
+      EXPECT_EQ(m.slots.rate, 1.0) << t;
+    }
   }
   EXPECT_FALSE(std::isnan(resumed));
   EXPECT_LE(biggest, max_step);

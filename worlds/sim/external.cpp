@@ -92,7 +92,7 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
     s.cmd_v_W.setZero();
     return false;
   }
-  vehicles::Vec4 T;
+  vehicles::Vec4 T = vehicles::Vec4::Zero();  // set below wherever it is used
   if (s.external.level == ActionLevel::kAttitude) {
     const vehicles::Vec4 U = vehicles::AttitudePd(m.rotors, vehicles::HoverPdGains{}, s.meas, a);
     s.control_U = U;
