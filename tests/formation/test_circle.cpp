@@ -114,6 +114,36 @@ TEST(Circle, BaselineHasNoBiasNoSlowdown) {
   EXPECT_DOUBLE_EQ(s.eta, 1.01);
 }
 
+// The readings the thesis's errors are made of: (6.11) is a phase error, so
+// a vehicle off its slot radially but on its phase has none, where its
+// distance to the waypoint is the radial offset; (6.10) compares phase
+// differences, so a lag every vehicle shares gives no formation error while
+// each vehicle's (6.11) error is that lag.
+TEST(Circle, ARadialOffsetOnTheSlotsPhaseHasNoTrackingErrorAndACommonLagNoFormationError) {
+  for (bool adaptive : {false, true}) {
+    CircleConfig c;
+    c.adaptive = adaptive;
+    CircleState s = MakeCircleState(c);
+    std::vector<Eigen::Vector3d> p = Slots(c, 1.0);
+    p[1] *= 2.0 / c.radius_m;  // 2 m out on its slot's phase, 0.5 m from its waypoint
+    p[1].z() = c.height_m;
+    const CircleOutput o = Step(c, s, p, 1.0, 0.01);
+    for (int i = 0; i < c.N; ++i) EXPECT_NEAR(o.e_track[i], 0.0, 1e-12) << i << " adaptive " << adaptive;
+    for (int i = 0; i < c.N; ++i) EXPECT_NEAR(o.e_form[i], 0.0, 1e-12) << i << " adaptive " << adaptive;
+    const Waypoint& w = o.waypoints[1];
+    EXPECT_NEAR(std::hypot(p[1].x() - w.x_m, p[1].y() - w.y_m), 0.5, 1e-9);
+
+    CircleState s2 = MakeCircleState(c);
+    const CircleOutput lag = Step(c, s2, Slots(c, 1.0, {-0.3, -0.3, -0.3, -0.3}), 1.0, 0.01);
+    for (int i = 0; i < c.N; ++i) {
+      EXPECT_NEAR(lag.e_form[i], 0.0, 1e-12) << i << " adaptive " << adaptive;
+      if (!adaptive) {
+        EXPECT_NEAR(lag.e_track[i], -0.3, 1e-12) << i;
+      }
+    }
+  }
+}
+
 TEST(Circle, OneLaggingVehicleBiasShrinksTheLargestFormationError) {
   CircleConfig c;
   c.beta = 10.0;  // keep g ~ 0 so only the bias acts
