@@ -98,16 +98,6 @@ namespace {
 
 const char* kRotorColours[] = {"#e6194b", "#3cb44b", "#4363d8", "#f58231"};
 
-// Vehicle i's colour: the videos' (VehiclePalette), so q2 is the same green
-// in the plots and in the mission video.
-std::string VColour(int i) {
-  const Rgb c = VehiclePalette(i);
-  char b[8];
-  auto byte = [](float x) { return static_cast<int>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255.0f)); };
-  std::snprintf(b, sizeof b, "#%02x%02x%02x", byte(c.x()), byte(c.y()), byte(c.z()));
-  return b;
-}
-
 struct Series {
   std::string file;        // data file
   int xcol = 0, ycol = 0;  // 0-based columns
@@ -313,11 +303,12 @@ void StateFigure(const Run& r, Figures& out, const std::string& name, const std:
     for (size_t i = 0; i < r.veh.size(); ++i) {
       const int c = r.col(r.veh[i], q);
       if (c < 0) continue;
-      p.series.push_back({r.data, r.tc, c, scale, "", r.veh[i] + "." + q, VColour(static_cast<int>(i)), false, "", 7});
+      p.series.push_back(
+          {r.data, r.tc, c, scale, "", r.veh[i] + "." + q, VehiclePaletteHex(static_cast<int>(i)), false, "", 7});
       const int cc = r.col(r.veh[i], q + "_cmd");
       if (cc >= 0)
-        p.series.push_back(
-            {r.data, r.tc, cc, scale, "", r.veh[i] + "." + q + "_cmd", VColour(static_cast<int>(i)), true, "", 7});
+        p.series.push_back({r.data, r.tc, cc, scale, "", r.veh[i] + "." + q + "_cmd",
+                            VehiclePaletteHex(static_cast<int>(i)), true, "", 7});
     }
     if (!p.series.empty()) f.panels.push_back(p);
   }
@@ -368,10 +359,11 @@ void TrajectoryFigure(const Run& r, Figures& out) {
   for (size_t i = 0; i < r.veh.size(); ++i) {
     const int cx = r.col(r.veh[i], "x"), cy = r.col(r.veh[i], "y");
     if (cx < 0 || cy < 0) continue;
-    p.series.push_back({r.data, cx, cy, 1.0, "", r.veh[i], VColour(static_cast<int>(i)), false, "", 7});
+    p.series.push_back({r.data, cx, cy, 1.0, "", r.veh[i], VehiclePaletteHex(static_cast<int>(i)), false, "", 7});
     const int cxc = r.col(r.veh[i], "x_cmd"), cyc = r.col(r.veh[i], "y_cmd");
     if (cxc >= 0 && cyc >= 0)
-      p.series.push_back({r.data, cxc, cyc, 1.0, "", r.veh[i] + " command", VColour(static_cast<int>(i)), true, "", 7});
+      p.series.push_back(
+          {r.data, cxc, cyc, 1.0, "", r.veh[i] + " command", VehiclePaletteHex(static_cast<int>(i)), true, "", 7});
     p.series.push_back({r.data, cx, cy, 1.0, "", i == 0 ? "start" : "", "#000000", false, "every ::0::0", 6});
     p.series.push_back(
         {r.data, cx, cy, 1.0, "", i == 0 ? "end" : "", "#000000", false, "every ::" + last + "::" + last, 2});

@@ -50,15 +50,6 @@ const char* RunColour(size_t k) {
   return c[k % (sizeof c / sizeof c[0])];
 }
 
-// Vehicle i's colour, as in the videos and the per-run plots.
-std::string VColour(int i) {
-  const Rgb c = VehiclePalette(i);
-  char b[8];
-  auto byte = [](float x) { return static_cast<int>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255.0f)); };
-  std::snprintf(b, sizeof b, "#%02x%02x%02x", byte(c.x()), byte(c.y()), byte(c.z()));
-  return b;
-}
-
 // Vehicle names: the prefixes NAME of columns NAME.x, in order.
 std::vector<std::string> Vehicles(const Table& t) {
   std::vector<std::string> v;
@@ -188,7 +179,7 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
       for (size_t k = 0; k < r.t.rows(); k += stride) s << r.t.columns[cx][k] << " " << r.t.columns[cy][k] << "\n";
       s << "EOD\n";
       plot += std::string(first ? "" : ", ") + "$d" + std::to_string(block++) + " using 1:2 with lines lw 1.2 lc rgb " +
-              Q(VColour(static_cast<int>(i))) + " title " + Q(r.veh[i]);
+              Q(VehiclePaletteHex(static_cast<int>(i))) + " title " + Q(r.veh[i]);
       first = false;
     }
     if (std::isfinite(r.failure_s) && r.tracked < static_cast<int>(r.veh.size())) {
@@ -198,8 +189,8 @@ std::string TrajectoryScript(const CompareFigureOptions& o, const std::vector<Lo
       s << "$d" << block << " << EOD\n";
       for (size_t k = from; k < r.t.rows(); k += stride) s << r.t.columns[cx][k] << " " << r.t.columns[cy][k] << "\n";
       s << "EOD\n";
-      plot += ", $d" + std::to_string(block++) + " using 1:2 with lines lw 3.5 lc rgb " + Q(VColour(r.tracked)) +
-              " title " + Q(v + " after its failure");
+      plot += ", $d" + std::to_string(block++) + " using 1:2 with lines lw 3.5 lc rgb " +
+              Q(VehiclePaletteHex(r.tracked)) + " title " + Q(v + " after its failure");
       s << "$d" << block << " << EOD\n" << r.t.columns[cx][from] << " " << r.t.columns[cy][from] << "\nEOD\n";
       plot +=
           ", $d" + std::to_string(block++) + " using 1:2 with points pt 3 ps 3 lw 2.5 lc rgb '#cc0000' title 'failure'";

@@ -30,6 +30,14 @@ Rgb VehiclePalette(int i) {
   return kColours[((i % n) + n) % n];
 }
 
+std::string VehiclePaletteHex(int i) {
+  const Rgb c = VehiclePalette(i);
+  char b[8];
+  auto byte = [](float x) { return static_cast<int>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255.0f)); };
+  std::snprintf(b, sizeof b, "#%02x%02x%02x", byte(c.x()), byte(c.y()), byte(c.z()));
+  return b;
+}
+
 std::array<Eigen::Vector3d, 4> PlusHubs(double arm_m) {
   return {Eigen::Vector3d(arm_m, 0, 0), Eigen::Vector3d(0, arm_m, 0), Eigen::Vector3d(-arm_m, 0, 0),
           Eigen::Vector3d(0, -arm_m, 0)};

@@ -85,6 +85,9 @@ struct Palette {
 
 // Distinct colours for vehicle i (none of them red: red means a failed rotor).
 Rgb VehiclePalette(int i);
+// The same colour as "#rrggbb", for the plots: q2 is the same green in the
+// plots as in the mission video.
+std::string VehiclePaletteHex(int i);
 
 // "+" layout hubs for an arm length [m].
 std::array<Eigen::Vector3d, 4> PlusHubs(double arm_m);
