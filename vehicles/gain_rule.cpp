@@ -12,6 +12,7 @@
 
 #include "controllers/linalg.h"
 #include "engine/disk_cache.h"
+#include "engine/format.h"
 #include "engine/random.h"
 
 namespace raven::vehicles {
@@ -28,6 +29,7 @@ constexpr double kMaxOffsetM = 10.0;  // from the command: diverged
 constexpr double kGrowth = 2.0;       // late RMS error over early RMS error that counts as growing
 constexpr double kHoverZ = 1.0;       // the test's altitude [m]
 constexpr double kStepOfRmax = 0.1;   // the command step in x, y and z, of r_max [-]
+constexpr double kLegS = 2.0;         // each leg of the velocity case's command [s]
 
 // Everything the rule's answer depends on, written exactly.
 std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
@@ -37,8 +39,8 @@ std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
   const QuadrotorParams& p = m.rotors.params;
   os << c.law << ',' << c.cmrac_form << ',' << c.reference_model << ',' << c.dead_zone << ',' << c.known_delay
      << c.command_velocity << c.pause_when_saturated << c.predictor << ',' << c.calibration_s << ',';
-  for (double d : {c.gamma_Lambda, c.gamma_c, c.lambda_f, c.theta_max, c.lambda_bar, c.r_max, c.dead_zone_margin,
-                   c.dead_zone_sigmas})
+  for (double d : {c.gamma_Lambda, c.gamma_c, c.lambda_f, c.theta_max, c.lambda_bar, c.r_max, c.v_max,
+                   c.dead_zone_margin, c.dead_zone_sigmas})
     os << d << ',';
   for (double d : {p.mass_kg, p.Ixx_kgm2, p.Iyy_kgm2, p.Izz_kgm2, p.arm_m, p.rotor_radius_m, p.thrust_to_weight,
                    p.drag_torque_ratio_m, p.rotor_inertia_kgm2, p.motor_tau_s, p.hover_rotor_speed_radps,
@@ -73,7 +75,7 @@ InnerLoopModel Scaled(const InnerLoopModel& full, double f) {
 }  // namespace
 
 std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, const Vec4& lambda,
-                           double duration_s) {
+                           double duration_s, double v_step_mps) {
   const QuadrotorParams& P = m.rotors.params;
   const double g = m.rotors.g_mps2, mg = P.mass_kg * g, c = P.drag_torque_ratio_m;
   const HoverModel h = LinearHoverModel(P, g);
@@ -94,9 +96,25 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
   std::vector<Vec4> ring(static_cast<size_t>(pd + 1), T);
   // The excitation: a command step of a tenth of r_max in x, y and z at
   // kFailAtS (the adaptation must meet a reference change, not only the
-  // noise).
+  // noise); or, with v_step_mps, a command that moves along the horizontal
+  // diagonal at v_step / 2 for kLegS, back at v_step / 2 for kLegS, and
+  // stops, its velocity fed forward as a moving waypoint's: velocity steps
+  // of v_step / 2, v_step and v_step / 2.
   const double step = kStepOfRmax * m.config.r_max;
   const Eigen::Vector4d cmd0(0.0, 0.0, kHoverZ, 0.0), cmd1(step, step, kHoverZ + step, 0.0);
+  const double v_axis = 0.5 * v_step_mps / std::sqrt(2.0);  // per axis, v_step / 2 along the diagonal
+  auto command = [&](double t, Eigen::Vector2d& v) -> Eigen::Vector4d {
+    v.setZero();
+    if (t < kFailAtS) return cmd0;
+    if (v_step_mps <= 0.0) return cmd1;
+    const double u = t - kFailAtS;
+    const double along = u < kLegS ? u : u < 2.0 * kLegS ? 2.0 * kLegS - u : 0.0;  // leg time out and back
+    if (u < kLegS)
+      v.setConstant(v_axis);
+    else if (u < 2.0 * kLegS)
+      v.setConstant(-v_axis);
+    return Eigen::Vector4d(v_axis * along, v_axis * along, kHoverZ, 0.0);
+  };
   InnerLoopState s = MakeInnerLoopState(m, Eigen::Vector4d(0.0, 0.0, kHoverZ, 0.0));
   const long steps = std::lround(duration_s / m.dT);
   // The motion capture's samples, held between them at the world's period
@@ -117,8 +135,9 @@ std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, do
       meas.rpy = Eigen::Vector3d(y(kPhi), y(kTheta), y(kPsi));
       meas.w_B = Eigen::Vector3d(y(kP), y(kQ), y(kR));
     }
-    const Eigen::Vector4d& cmd = t >= kFailAtS ? cmd1 : cmd0;
-    const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, Eigen::Vector2d::Zero(), t);
+    Eigen::Vector2d cmd_v;
+    const Eigen::Vector4d cmd = command(t, cmd_v);
+    const Vec4 U = UpdateInnerLoop(m, s, meas, cmd, cmd_v, t);
     if (!U.allFinite()) return "non-finite command";
     const Vec4 T_cmd = Mix(m.rotors, U);
     const Vec4 lam = t >= kFailAtS ? lambda : Vec4::Ones();
@@ -162,13 +181,14 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
   const void* code = reinterpret_cast<const void*>(&SafeGainFraction);
   if (auto hit = engine::CacheLoad("gain-rule", disk_key, code)) {
     std::istringstream is(*hit);
-    std::string k, f, d, l, c;
+    std::string k, f, d, l, c, v;
     if (std::getline(is, k) && k == key && std::getline(is, f) && std::getline(is, d) && std::getline(is, l) &&
-        std::getline(is, c)) {
+        std::getline(is, c) && std::getline(is, v)) {
       r.fraction = std::strtod(f.c_str(), nullptr);
       r.test_delay_s = std::strtod(d.c_str(), nullptr);
       r.test_lambda = std::strtod(l.c_str(), nullptr);
       r.test_collective = std::strtod(c.c_str(), nullptr);
+      r.test_v_step = std::strtod(v.c_str(), nullptr);
       std::getline(is, r.why);
       const std::lock_guard<std::mutex> lock(mu);
       cache.emplace(key, r);
@@ -194,16 +214,34 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
     }
     return std::nullopt;
   };
-  std::vector<Vec4> cases = {Vec4::Ones()};
+  struct Case {
+    Vec4 lambda;
+    double v_step;
+  };
+  std::vector<Case> cases = {{Vec4::Ones(), 0.0}};
   r.test_lambda = 1.0;
-  if (auto l = flown_by_baseline(true)) cases.push_back(*l), r.test_lambda = (*l)[0];
-  if (auto l = flown_by_baseline(false)) cases.push_back(*l), r.test_collective = (*l)[0];
+  if (auto l = flown_by_baseline(true)) cases.push_back({*l, 0.0}), r.test_lambda = (*l)[0];
+  if (auto l = flown_by_baseline(false)) cases.push_back({*l, 0.0}), r.test_collective = (*l)[0];
+  // The world's largest step in the command's velocity (a tour's corner, a
+  // formation's start without a ramp), halved (at most three times) until
+  // the baseline flies it on this plant, as the failures are.
+  r.test_v_step = 0.0;
+  double v = full.config.v_max;
+  for (int i = 0; v > 0.0 && i < 4; ++i, v *= 0.5)
+    if (FlyDesignPlant(base, noise, r.test_delay_s, Vec4::Ones(), kDurationS, v).empty()) {
+      cases.push_back({Vec4::Ones(), v});
+      r.test_v_step = v;
+      break;
+    }
   r.fraction = -1.0;
   for (double f : kGrid) {
     const InnerLoopModel m = Scaled(full, f);
     std::string why;
-    for (const Vec4& l : cases)
-      if (why.empty()) why = FlyDesignPlant(m, noise, r.test_delay_s, l, kDurationS);
+    for (const Case& c : cases) {
+      if (!why.empty()) break;
+      why = FlyDesignPlant(m, noise, r.test_delay_s, c.lambda, kDurationS, c.v_step);
+      if (!why.empty() && c.v_step > 0.0) why += " (velocity step " + engine::Significant(c.v_step, 3) + " m/s)";
+    }
     if (why.empty()) {
       r.fraction = f;
       break;
@@ -223,6 +261,7 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
        << r.test_delay_s << '\n'
        << r.test_lambda << '\n'
        << r.test_collective << '\n'
+       << r.test_v_step << '\n'
        << r.why;
     engine::CacheStore("gain-rule", disk_key, code, os.str());
   }

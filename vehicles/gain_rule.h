@@ -22,6 +22,13 @@
 // after a collective loss of the same lambda on every rotor; each failure
 // halved toward 1 until the loop without adaptation flies it (a loss the
 // baseline does not fly on this plant tells nothing of the adaptation).
+// Where the world's commands step their velocity (InnerLoopConfig::v_max:
+// a tour's linear ramps turning a corner, a formation started without a
+// ramp), a fourth case flies a command moving out and back at half that
+// step, so that the velocity steps, v_max at the turn, saturate the rotors
+// as the world's will (a 0.1 m position step saturates nothing, and the
+// laws with a prediction-error term diverged on worlds whose first ramp
+// did); halved as the failures are until the baseline flies it.
 // None passing, the adaptation is off (fraction 0: the law is its baseline).
 // `gain_scale` multiplies the rule's result.
 //
@@ -43,6 +50,7 @@ struct GainRuleResult {
   double test_delay_s = 0;     // the true delay it was flown at
   double test_lambda = 1;      // the failed rotor's effectiveness in the one-rotor case (1: not flown)
   double test_collective = 1;  // every rotor's in the collective case (1: not flown)
+  double test_v_step = 0;      // the velocity case's step [m/s] (0: not flown)
   std::string why;             // the first test the next larger fraction failed, or "" (1 passes)
 };
 
@@ -52,8 +60,9 @@ struct GainRuleResult {
 GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& noise);
 
 // One candidate flown: "" when stable, else why not (the tests above).
-// lambda: each rotor's effectiveness from the failure's onset on.
+// lambda: each rotor's effectiveness from the failure's onset on;
+// v_step_mps > 0: the velocity case's command instead of the step.
 std::string FlyDesignPlant(const InnerLoopModel& m, const NoiseLevels& noise, double true_delay_s, const Vec4& lambda,
-                           double duration_s);
+                           double duration_s, double v_step_mps = 0.0);
 
 }  // namespace raven::vehicles

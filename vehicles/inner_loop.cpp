@@ -465,6 +465,7 @@ void SetGains(const InnerLoopConfig& c, control::Law which, const control::Delay
         im.gain_test_delay_s = rr.test_delay_s;
         im.gain_test_lambda = rr.test_lambda;
         im.gain_test_collective = rr.test_collective;
+        im.gain_test_v_step = rr.test_v_step;
         scale = rr.fraction;
       }
       scale *= c.gain_scale;

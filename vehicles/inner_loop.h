@@ -102,6 +102,11 @@ struct InnerLoopConfig {
   bool command_velocity = true;
   double lambda_bar = 0.2;  // worst effectiveness for (3.23) [-]
   double r_max = 1.0;       // largest reference amplitude for (3.23) [m]
+  // The largest step in the command's horizontal velocity the world makes
+  // (a tour's corner, a formation started without a ramp), which the gain
+  // rule's velocity case flies (vehicles/gain_rule.h) [m/s]. Negative:
+  // from the world's commands (worlds::CommandVelocityStep); 0: no case.
+  double v_max = -1.0;
   // Adaptation pauses while the allocator cuts the command, and for the
   // loop delay after it: the estimates do not learn from errors the
   // saturated actuators could not correct (thesis section 7).
@@ -135,11 +140,11 @@ struct InnerLoopModel {
   // The predictor (config.predictor): n = 16 + n_w design states.
   // The gain rule's result (gain_rule): the fraction of (3.23) carried
   // (before gain_scale), the test flights' true delay, failed rotor and
-  // collective loss (1: that case not flown), and
+  // collective loss (1: that case not flown), the velocity case's step (0: not flown), and
   // why the next larger fraction was refused ("" when none was).
   double gain_fraction = 1.0;
   std::string gain_rule_why;
-  double gain_test_delay_s = 0.0, gain_test_lambda = 1.0, gain_test_collective = 1.0;
+  double gain_test_delay_s = 0.0, gain_test_lambda = 1.0, gain_test_collective = 1.0, gain_test_v_step = 0.0;
   bool predictive = false;
   int n_w = 0;                      // motor-lag states (4 when the motors lag, else 0)
   int p = 0;                        // loop delay in controller steps

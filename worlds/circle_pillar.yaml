@@ -35,13 +35,11 @@ vehicles:
       tuning:
         # This world has no loop delay and starts the mission with the thesis's step
         # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
-        # CMRAC and CAPC (0.3 of (3.23)) take every vehicle through the ceiling at 9-11 s,
-        # before the failure: the step's model-following error (0.87 just after it) drives
-        # their estimates into a burst 6 s later; with the default
-        # 3 s ramp they fly the mission at the rule's gains. BGF and TDR (1 of (3.23)) take
-        # the failed vehicle through the ceiling at 17 s: its 75% loss is beyond the rule's
-        # one-rotor case (lambda 0.61), which is as far as the baseline flies on the design
-        # plant. So the fractions searched for this world stay, the rule off, so that the sweeps of
+        # MRAC, APC, BGF and TDR fly it; CMRAC and CAPC (0.3 of (3.23)) take every vehicle
+        # through the ceiling at 9.4-10.2 s, before the failure, after a departure in yaw that
+        # the rule's linear test plant (3.2) cannot show (under dynamics: linear the same loop
+        # flies); with the default 3 s ramp they fly the mission at the rule's gains. So the
+        # fractions searched for this world stay, the rule off, so that the sweeps of
         # worlds/SWEEP.md and health_aware.yaml compare on the same loops
         # (vehicles/INNER_LOOPS.md, "The gain rule").
         mrac: {gain_rule: false, gain_scale: 0.1}

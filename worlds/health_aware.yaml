@@ -62,11 +62,10 @@ vehicles:
         # This world has no loop delay and starts the mission with the thesis's step
         # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
         # CMRAC and CAPC (0.3 of (3.23)) take every vehicle through the ceiling at 9-11 s,
-        # before the failure: the step's model-following error (0.87 just after it) drives
-        # their estimates into a burst 6 s later; with the default
-        # 3 s ramp they fly the mission at the rule's gains. BGF and TDR fly this world at
-        # the rule's 1 of (3.23) (retire takes the failed vehicle out of the formation), not
-        # circle_pillar's mission (circle_pillar.yaml says why). So the fractions searched
+        # before the failure, after a departure in yaw that the rule's linear test plant
+        # cannot show (circle_pillar.yaml); with the default
+        # 3 s ramp they fly the mission at the rule's gains. MRAC, APC, BGF and TDR fly
+        # circle_pillar at the rule's gains. So the fractions searched
         # for circle_pillar stay, the rule off, and the
         # policies are compared on circle_pillar's loops
         # (vehicles/INNER_LOOPS.md, "The gain rule").

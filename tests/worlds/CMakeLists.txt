@@ -66,5 +66,13 @@ if(Python3_EXECUTABLE)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/worlds/tools/battery.py --subset 6 --seed 1 --check
                    --jobs 2 --raven $<TARGET_FILE:raven> --out ${CMAKE_CURRENT_BINARY_DIR}/battery)
   set_tests_properties(Battery.Subset PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  # The six worlds of seed 1 that had a bad run before the gain rule flew
+  # the world's velocity steps (vehicles/INNER_LOOPS.md, "A battery of
+  # generated worlds"): five without a loop delay, one at 30 ms.
+  add_test(NAME Battery.VelocitySteps
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/worlds/tools/battery.py --worlds 65,83,117,126,167,188
+                   --seed 1 --check --jobs 2 --raven $<TARGET_FILE:raven>
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/battery_velocity)
+  set_tests_properties(Battery.VelocitySteps PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 raven_add_test(test_delay_design test_delay_design.cpp raven_experiments)

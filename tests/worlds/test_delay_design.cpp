@@ -137,12 +137,19 @@ TEST(DelayDesign, TheGainRulesFractionFliesItsTestsAndTheNextLargerDoesNot) {
     std::vector<vehicles::Vec4> cases = {vehicles::Vec4::Ones()};
     if (chosen.gain_test_lambda < 1) cases.push_back(vehicles::Vec4(chosen.gain_test_lambda, 1, 1, 1));
     if (chosen.gain_test_collective < 1) cases.push_back(vehicles::Vec4::Constant(chosen.gain_test_collective));
+    // The formation's slots move at omega r: the velocity case flies it.
+    EXPECT_DOUBLE_EQ(chosen.gain_test_v_step,
+                     std::abs(spec.formation.circle.omega_radps) * spec.formation.circle.radius_m)
+        << law;
     auto fly = [&](double fraction) {
       const vehicles::InnerLoopModel m = Compiled({type, "vehicles.0.controller.gain_rule=false",
                                                    "vehicles.0.controller.gain_scale=" + std::to_string(fraction)});
       std::string why;
       for (const auto& l : cases)
         if (why.empty()) why = vehicles::FlyDesignPlant(m, nl, chosen.gain_test_delay_s, l, 16.0);
+      if (why.empty())
+        why = vehicles::FlyDesignPlant(m, nl, chosen.gain_test_delay_s, vehicles::Vec4::Ones(), 16.0,
+                                       chosen.gain_test_v_step);
       return why;
     };
     EXPECT_EQ(fly(f), "") << law << " at " << f;

@@ -408,5 +408,43 @@ TEST(ScenarioChecks, VehiclesStartInsideTheRoomAndOutsideObstacles) {
   EXPECT_EQ(ErrorOf("formation: {vehicles: 3, radius: 3.5, height: 1}\nvehicles:\n  - {params: draganflyer}\n"), "");
 }
 
+// The world's largest step in a vehicle's commanded horizontal velocity,
+// which the gain rule's velocity case flies: a square tour of linear ramps
+// starts at |d| / ramp, turns each corner by |v_next - v_prev|, and stops.
+TEST(Scenario, TheCommandsVelocityStepIsTheLargestJumpOfTheRamps) {
+  const char* tour =
+      "duration: 20\n"
+      "vehicles:\n"
+      "  - position: [1, 0, 1]\n"
+      "    controller:\n"
+      "      type: mrac\n"
+      "      commands:\n"
+      "        - {time: 2, position: [0, 1, 1], ramp: 2}\n"
+      "        - {time: 4, position: [-1, 0, 1], ramp: 2}\n"
+      "        - {time: 8, position: [-1, 0.5, 1], ramp: 1}\n";
+  const WorldSpec w = ParseScenario(tour, "tour.yaml");
+  // Legs: (-0.5, 0.5) m/s from 2 s, (-0.5, -0.5) from 4 s, stop at 6 s,
+  // (0, 0.5) from 8 s to 9 s. The corner at 4 s changes vy by 1 m/s.
+  EXPECT_NEAR(CommandVelocityStep(w, 0), 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(w.vehicles[0].controller.inner.v_max, -1.0);  // auto
+  // Steps without ramps move the position, not the velocity (r_max's case).
+  const WorldSpec steps = ParseScenario(
+      "vehicles:\n  - position: [0, 0, 1]\n    controller:\n      commands:\n        - {time: 1, position: [1, 0, "
+      "1]}\n",
+      "steps.yaml");
+  EXPECT_DOUBLE_EQ(CommandVelocityStep(steps, 0), 0.0);
+  // A formation's slots move at omega r, which (6.15)'s g switches on and off.
+  const WorldSpec f = ParseScenario(
+      "formation: {type: circle, vehicles: 3, radius: 2, omega: -0.3}\nvehicles:\n  - controller: {type: mrac}\n",
+      "f.yaml");
+  for (size_t i = 0; i < f.vehicles.size(); ++i) EXPECT_NEAR(CommandVelocityStep(f, i), 0.6, 1e-12);
+  // Set by hand, and `auto`; out of range named.
+  EXPECT_DOUBLE_EQ(
+      ParseScenario(kMinimal, "w.yaml", {"vehicles.0.controller.v_max=0.4"}).vehicles[0].controller.inner.v_max, 0.4);
+  EXPECT_DOUBLE_EQ(
+      ParseScenario(kMinimal, "w.yaml", {"vehicles.0.controller.v_max=auto"}).vehicles[0].controller.inner.v_max, -1.0);
+  EXPECT_NE(ErrorOf(kMinimal, {"vehicles.0.controller.v_max=-2"}).find("v_max"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace raven::worlds

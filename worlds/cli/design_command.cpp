@@ -29,6 +29,7 @@ void PrintDesign(const WorldSpec& spec, int i) {
   const VehicleSpec& v = spec.vehicles[i];
   vehicles::InnerLoopConfig cfg = v.controller.inner;
   if (v.controller.type == "hover_pd") cfg.law = "baseline";
+  if (cfg.v_max < 0.0) cfg.v_max = CommandVelocityStep(spec, static_cast<size_t>(i));
   const vehicles::RotorSetModel rotors = vehicles::RotorSetModel::FromParams(v.params, spec.physics.gravity_mps2);
   const vehicles::NoiseLevels nl{spec.noise.position.sigma, spec.noise.velocity.sigma, spec.noise.attitude.sigma,
                                  spec.noise.rate.sigma, 1.0 / spec.rates.sensor_hz};
@@ -88,12 +89,15 @@ void PrintDesign(const WorldSpec& spec, int i) {
     if (cfg.gain_rule)
       std::printf(
           "gain rule: %.4g of (3.23), the largest stable on the design plant at a true delay of %.3f s, after a "
-          "%.3g m step (r_max / 10), without a failure%s%s%s%s; times gain_scale %.4g\n",
+          "%.3g m step (r_max / 10), without a failure%s%s%s%s%s; times gain_scale %.4g\n",
           m.gain_fraction, m.gain_test_delay_s, 0.1 * cfg.r_max,
           m.gain_test_lambda < 1 ? (", rotor 1 at lambda " + std::to_string(m.gain_test_lambda).substr(0, 5)).c_str()
                                  : "",
           m.gain_test_collective < 1
               ? (", every rotor at lambda " + std::to_string(m.gain_test_collective).substr(0, 5)).c_str()
+              : "",
+          m.gain_test_v_step > 0
+              ? (", a command velocity step of " + std::to_string(m.gain_test_v_step).substr(0, 5) + " m/s").c_str()
               : "",
           m.gain_rule_why.empty() ? "" : "; refused ", m.gain_rule_why.c_str(), cfg.gain_scale);
     else

@@ -3,10 +3,11 @@
 # field (the located YAML reader), overrides, parse (the order of sections),
 # parse_world / parse_vehicles / parse_mission (the sections), validate
 # (checks across sections), load (files and the hash), resolved (the
-# WorldSpec written back as YAML, every key filled in).
+# WorldSpec written back as YAML, every key filled in), commands (a
+# controller's command in time).
 add_library(raven_scenario STATIC
   field.cpp overrides.cpp parse.cpp parse_world.cpp parse_vehicles.cpp parse_mission.cpp parse_air.cpp validate.cpp load.cpp
-  resolved.cpp)
+  resolved.cpp commands.cpp)
 raven_library(raven_scenario)
 target_link_libraries(raven_scenario
   PUBLIC raven_vehicles raven_formation raven_engine

@@ -42,6 +42,7 @@ const std::vector<std::string> kInnerKeys = {"gain_rule",
                                              "command_velocity",
                                              "lambda_bar",
                                              "r_max",
+                                             "v_max",
                                              "Q",
                                              "R"};
 
@@ -102,6 +103,11 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.command_velocity = c["command_velocity"].boolean(in.command_velocity);
   in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
   in.r_max = c["r_max"].positive(in.r_max, "m");
+  // `auto` (the default): from the world's commands (CommandVelocityStep).
+  if (c["v_max"].present() && c["v_max"].node().IsScalar() && c["v_max"].node().Scalar() == "auto")
+    in.v_max = -1.0;
+  else if (c["v_max"].present())
+    in.v_max = c["v_max"].number(0.0, 0.0, 100.0, "m/s (or auto)");
   if (c["Q"].present()) in.Q = c["Q"].vector(Eigen::VectorXd(), 16);
   if (c["R"].present()) in.R = c["R"].vector(Eigen::VectorXd(), 4);
   for (int k = 0; k < in.Q.size(); ++k)

@@ -183,6 +183,7 @@ void WriteInnerKeys(Writer& y, int in, const vehicles::InnerLoopConfig& c) {
   y.key(in, "command_velocity", Bool(c.command_velocity));
   y.key(in, "lambda_bar", Number(c.lambda_bar));
   y.key(in, "r_max", Number(c.r_max));
+  y.key(in, "v_max", c.v_max < 0 ? std::string("auto") : Number(c.v_max));
   if (c.Q.size()) y.key(in, "Q", List(c.Q));
   if (c.R.size()) y.key(in, "R", List(c.R));
 }

@@ -228,6 +228,17 @@ std::string ContentHash(const std::string& text);
 // (a list index is a number: vehicles.0.mass=0.6).
 WorldSpec ParseScenario(const std::string& yaml_text, const std::string& source,
                         const std::vector<std::string>& overrides = {});
+// The command (x, y, z [m], yaw [rad]) of a controller at time t, and, if
+// asked, its horizontal velocity (world frame [m/s]: a ramp's while it moves,
+// zero on a step or at rest).
+Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* velocity_W = nullptr);
+
+// The largest step in vehicle i's commanded horizontal velocity over the
+// run [m/s]: where a ramp starts, turns into the next or stops, and a
+// formation's omega r (its start without a ramp, the switches of (6.15)'s g). The gain rule's velocity case
+// (vehicles/gain_rule.h) flies it when the controller's v_max is not set.
+double CommandVelocityStep(const WorldSpec& w, size_t vehicle);
+
 // The delay the inner loops are designed for: design_delay_s if set, else delay_s.
 inline double DesignDelay(const WorldSpec& w) {
   return w.loop_delay.design_delay_s >= 0 ? w.loop_delay.design_delay_s : w.loop_delay.delay_s;

@@ -50,6 +50,7 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
   }
   try {
     vehicles::InnerLoopConfig cfg = vs.controller.inner;
+    if (cfg.v_max < 0.0) cfg.v_max = CommandVelocityStep(spec, index);  // the gain rule's velocity case
     // (3.19) per component from the vehicle's own hover (section 3.5); the
     // baseline does not adapt and needs none.
     if (cfg.dead_zone == "measured" && cfg.law != "baseline" && cfg.dead_zone_noise.size() == 0) {

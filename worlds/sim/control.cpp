@@ -9,25 +9,6 @@
 
 namespace raven::worlds {
 
-Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* velocity_W) {
-  Eigen::Vector4d cmd(c.target_m.x(), c.target_m.y(), c.target_m.z(), c.target_yaw_rad);
-  Eigen::Vector2d v = Eigen::Vector2d::Zero();
-  for (const CommandStep& st : c.commands) {
-    if (st.time_s > t_s) break;
-    Eigen::Vector4d to;
-    to << st.position_m, st.yaw_rad;
-    const bool ramping = st.ramp_s > 0 && t_s - st.time_s < st.ramp_s;
-    const double frac = st.ramp_s > 0 ? std::min(1.0, (t_s - st.time_s) / st.ramp_s) : 1.0;
-    // d/dt of cmd + frac (to - cmd): the ramp's rate while it runs (a later
-    // step replaces the command, and with it the velocity).
-    v = ramping ? Eigen::Vector2d((1.0 - frac) * v + (to - cmd).head<2>() / st.ramp_s)
-                : Eigen::Vector2d((1.0 - frac) * v);
-    cmd += frac * (to - cmd);
-  }
-  if (velocity_W) *velocity_W = v;
-  return cmd;
-}
-
 // Every vehicle's measurement, at the sensor rate.
 void Simulation::sense() {
   if (!sensor_rate_.due(step_)) return;

@@ -20,6 +20,7 @@ std::vector<std::string> GainNotes(const Simulation& sim, int i) {
   std::string tested = "  stable at a true delay of " + Exact(m->gain_test_delay_s) + " s without a failure";
   if (m->gain_test_lambda < 1) tested += ", rotor 1 at lambda " + Exact(m->gain_test_lambda);
   if (m->gain_test_collective < 1) tested += ", every rotor at lambda " + Exact(m->gain_test_collective);
+  if (m->gain_test_v_step > 0) tested += ", a command velocity step of " + Exact(m->gain_test_v_step) + " m/s";
   notes.push_back(tested);
   if (!m->gain_rule_why.empty()) notes.push_back("  the next larger fraction refused: " + m->gain_rule_why);
   return notes;

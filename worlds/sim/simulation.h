@@ -460,11 +460,6 @@ class Simulation {
   StepProfile* profile_ = nullptr;
 };
 
-// The command (x, y, z [m], yaw [rad]) of a controller at time t, and, if
-// asked, its horizontal velocity (world frame [m/s]: a ramp's while it moves,
-// zero on a step or at rest).
-Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* velocity_W = nullptr);
-
 // Build identification (git hash) compiled into the binary.
 const char* BuildHash();
 
