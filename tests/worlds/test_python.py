@@ -714,6 +714,48 @@ class Env(unittest.TestCase):
         run = raven.fly(world("hover.yaml"), hold, set={"duration": 1})
         self.assertEqual(run.state_hash, c.summaries["hold"]["state_hash"])
 
+    def test_a_python_law_is_a_sweeps_combination(self):
+        class Creep:  # the command, raised by a little more at every call: a law with state of its own
+            name, level = "creep", "position"
+
+            def __init__(self):
+                self.calls = 0
+
+            def __call__(self, o):
+                self.calls += 1
+                return [o[12], o[13], o[14] + 1e-4 * min(self.calls, 300), o[15]]
+
+        law = Creep()
+        with tempfile.TemporaryDirectory(prefix="raven_py_sweep_user_") as tmp:
+            s = raven.sweep(world("circle_pillar.yaml"), theta_fail=[-2.06, 0.5], inner=law, after_failure=0.5,
+                            jobs=2, out=tmp)
+            self.assertEqual(sorted(set(s.rows["combo"])),
+                             ["ai-ao", "ai-bo", "bi-ao", "bi-bo", "creep-ao", "creep-bo"])
+            self.assertEqual(set(s.rows["status"]), {"ok"})
+            self.assertTrue(set(s.regions["combo"]) >= {"creep-bo", "creep-ao"})
+            self.assertEqual(law.calls, 0)  # the missions flew copies, in the workers
+            # Every mission starts from a fresh copy: a mission flown alone, on one
+            # worker, is the same row as among the others.
+            alone = raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.5], combos=["creep-ao"], inner=Creep(),
+                                after_failure=0.5, jobs=1)
+            row = s.rows[(s.rows["combo"] == "creep-ao") & (s.rows["theta_fail_rad"] == 0.5)]
+            self.assertEqual(list(row["state_hash"]), list(alone.rows["state_hash"]))
+            # The law flies: its rows are not the baseline's, which it would be without it.
+            bi = s.rows[s.rows["combo"] == "bi-ao"]["state_hash"].tolist()
+            self.assertNotEqual(s.rows[s.rows["combo"] == "creep-ao"]["state_hash"].tolist(), bi)
+            # Resumed without the law: a clear error, nothing flown.
+            with self.assertRaises(ValueError) as cm:
+                raven.sweep(world("circle_pillar.yaml"), theta_fail=[-2.06, 0.5], after_failure=0.5, out=tmp,
+                            resume=True, combos=["bi-bo", "bi-ao", "ai-bo", "ai-ao", "creep-bo", "creep-ao"])
+            self.assertIn("raven.sweep(..., inner=...)", str(cm.exception))
+            again = raven.sweep(world("circle_pillar.yaml"), theta_fail=[-2.06, 0.5], inner=Creep(),
+                                after_failure=0.5, out=tmp, resume=True)
+            self.assertEqual((again.ran, again.reused), (0, len(s.rows)))
+        with self.assertRaises(ValueError):
+            raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.5], inner=lambda o: o)  # no name to give it
+        with self.assertRaises(TypeError):
+            raven.sweep(world("circle_pillar.yaml"), theta_fail=[0.5], inner=3)
+
     def test_bad_input_is_a_clear_error(self):
         env = raven.Env(world("hover.yaml"), level="rotor_thrusts", set={"duration": 1})
         env.reset()

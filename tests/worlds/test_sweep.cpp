@@ -511,6 +511,71 @@ TEST(SweepShared, AHeldFailureTakenAtItsPhaseIsTheMissionFlownFromZero) {
   }
 }
 
+// A controller of the user's flies a combination of its own through the
+// library (SweepDefinition::controllers): a law with state (it raises the
+// command by a little more at every call) gives the same rows from shared
+// flights, where each mission's copy is forked with the flight's, as from
+// t = 0, where each mission makes its own; and its rows are its own.
+TEST(SweepShared, AUsersControllerFliesItsCombinationAndSharesFlights) {
+  const std::string dir = Dir();
+  SweepDefinition d;
+  d.world_path = World();
+  d.world_text = ReadScenarioFile(World());
+  d.theta_rad = {-2.06, 0.5, 2.5};
+  d.combos = ParseCombos("bi-ao,creep-ao", {"creep"});
+  d.after_failure_s = 1.0;
+  UserController creep;
+  creep.level = ActionLevel::kPosition;
+  creep.make = [](int) -> ControllerFn {
+    auto calls = std::make_shared<int>(0);
+    return [calls](const ControllerInput& in) -> raven::vehicles::Vec4 {
+      ++*calls;
+      raven::vehicles::Vec4 a = in.command;
+      a[2] += 1e-4 * std::min(*calls, 300);
+      return a;
+    };
+  };
+  d.controllers["creep"] = creep;
+  std::string runs[2];
+  for (int share = 0; share < 2; ++share) {
+    SweepOptions o;
+    o.out_dir = dir + (share ? "/shared" : "/zero");
+    o.jobs = 2;
+    o.progress = false;
+    o.plots = false;
+    o.share_prefix = share == 1;
+    const SweepResult r = RunSweep(d, o);
+    ASSERT_EQ(r.failed, 0) << (r.failures.empty() ? "" : r.failures[0]);
+    EXPECT_EQ(r.shared_flights > 0, share == 1);
+    runs[share] = Slurp(o.out_dir + "/runs.csv");
+    EXPECT_NE(Slurp(o.out_dir + "/sweep.json").find("\"user_controllers\""), std::string::npos);
+  }
+  EXPECT_EQ(runs[1], runs[0]);
+  EXPECT_EQ(Lines(runs[0]), 1 + 6);
+  // The law's rows are not the baseline's: column by column, the state hash differs.
+  std::stringstream ss(runs[0]);
+  std::string line;
+  std::getline(ss, line);
+  const std::vector<std::string> head = SplitCsvLine(line);
+  const size_t h = std::find(head.begin(), head.end(), "state_hash") - head.begin();
+  std::vector<std::string> hashes;
+  while (std::getline(ss, line)) hashes.push_back(SplitCsvLine(line).at(h));
+  for (int k = 0; k < 3; ++k) EXPECT_NE(hashes[k], hashes[k + 3]) << k;
+  // Without the controller the sweep does not start, and says why.
+  SweepDefinition without = d;
+  without.controllers.clear();
+  SweepOptions o;
+  o.out_dir = dir + "/without";
+  o.progress = false;
+  o.plots = false;
+  try {
+    RunSweep(without, o);
+    ADD_FAILURE() << "a sweep without its user's controller started";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("a controller of yours"), std::string::npos) << e.what();
+  }
+}
+
 // The whole sweep with shared flights (the default) and with every mission
 // from t = 0 (--no-share-prefix): the same runs.csv byte for byte, on one and
 // two workers, over losses, loop pairs, a --set axis, and a duration that

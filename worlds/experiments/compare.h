@@ -26,10 +26,7 @@ struct CompareOptions {
   // flies every vehicle with the controller `make(vehicle)` returns, at
   // `level` (Simulation::set_controller). The scenario's vehicles are
   // compiled with the baseline law (what kPosition's setpoints fly).
-  struct UserController {
-    ActionLevel level = ActionLevel::kCollectiveAndTorques;
-    std::function<ControllerFn(int vehicle)> make;
-  };
+  using UserController = worlds::UserController;
   std::map<std::string, UserController> controllers;
 };
 

@@ -106,7 +106,7 @@ std::vector<double> ParseSeverityList(const std::string& text) {
   return v;
 }
 
-std::vector<SweepCombo> ParseCombos(const std::string& text) {
+std::vector<SweepCombo> ParseCombos(const std::string& text, const std::vector<std::string>& user) {
   static const std::vector<std::string> laws = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"};
   std::vector<SweepCombo> out;
   const std::string t = Trim(text);
@@ -120,7 +120,10 @@ std::vector<SweepCombo> ParseCombos(const std::string& text) {
     SweepCombo c;
     c.label = item;
     const std::string in = item.substr(0, dash), outer = item.substr(dash + 1);
-    if (in == "bi")
+    if (std::find(user.begin(), user.end(), in) != user.end()) {
+      c.inner = in;
+      c.user = true;
+    } else if (in == "bi")
       c.inner = "baseline";
     else if (in == "ai")
       c.inner = "mrac";
@@ -128,7 +131,8 @@ std::vector<SweepCombo> ParseCombos(const std::string& text) {
       c.inner = in;
     else
       throw std::invalid_argument("--combos: unknown inner loop '" + in + "' in '" + item +
-                                  "' (bi, ai = mrac, or baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+                                  "' (bi, ai = mrac, or baseline, mrac, cmrac, apc, bgf, capc, tdr; a controller "
+                                  "of yours flies in a sweep from Python: raven.sweep(..., inner=...))");
     if (outer == "bo")
       c.adaptive_outer = false;
     else if (outer == "ao")
@@ -182,6 +186,10 @@ nlohmann::json SweepDefinition::to_json() const {
   j["severity"] = severity;
   j["combos"] = nlohmann::json::array();
   for (const auto& c : combos) j["combos"].push_back(c.label);
+  std::vector<std::string> user;
+  for (const auto& c : combos)
+    if (c.user && std::find(user.begin(), user.end(), c.inner) == user.end()) user.push_back(c.inner);
+  if (!user.empty()) j["user_controllers"] = user;
   j["sets"] = nlohmann::json::array();
   for (const auto& a : sets) j["sets"].push_back({{"key", a.key}, {"values", a.values}});
   j["seeds"] = seeds;
@@ -200,7 +208,9 @@ SweepDefinition SweepDefinition::FromJson(const nlohmann::json& j) {
     d.severity = j.at("severity").get<std::vector<double>>();
     std::string combos;
     for (const auto& c : j.at("combos")) combos += (combos.empty() ? "" : ",") + c.get<std::string>();
-    if (!combos.empty()) d.combos = ParseCombos(combos);
+    std::vector<std::string> user;
+    if (j.contains("user_controllers")) user = j.at("user_controllers").get<std::vector<std::string>>();
+    if (!combos.empty()) d.combos = ParseCombos(combos, user);
     for (const auto& a : j.at("sets"))
       d.sets.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
     d.seeds = j.at("seeds").get<int>();
@@ -251,7 +261,10 @@ WorldSpec PointSpec(const SweepDefinition& d, const SweepPoint& p) {
   if (p.combo >= 0) {
     const SweepCombo& c = d.combos[p.combo];
     const int listed = ListedVehicles(d);
-    for (int i = 0; i < listed; ++i) sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + c.inner);
+    // A controller of the user's flies vehicles compiled with the baseline
+    // (AttachControllers), as compare's do.
+    const std::string type = c.user ? "baseline" : c.inner;
+    for (int i = 0; i < listed; ++i) sets.push_back("vehicles." + std::to_string(i) + ".controller.type=" + type);
     sets.push_back(std::string("formation.adaptive=") + (c.adaptive_outer ? "true" : "false"));
   }
   WorldSpec spec = ParseScenario(d.world_text, d.world_path, sets);

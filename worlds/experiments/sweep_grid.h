@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "worlds/scenario/scenario.h"
+#include "worlds/sim/simulation.h"
 
 namespace raven::worlds {
 
@@ -18,8 +19,9 @@ namespace raven::worlds {
 // inner law outright.
 struct SweepCombo {
   std::string label;  // as written: bi-bo, ai-ao, cmrac-bo, ...
-  std::string inner;  // controller type of every vehicle
+  std::string inner;  // controller type of every vehicle, or the name of a controller of the user's
   bool adaptive_outer = false;
+  bool user = false;  // `inner` names one of SweepDefinition::controllers
 };
 
 // One --set axis: a scenario key and the values it takes.
@@ -39,6 +41,12 @@ struct SweepDefinition {
   int seeds = 1;                   // seed replicates per point
   uint64_t seed = 1;               // the sweep's seed
   double after_failure_s = 10.0;   // each mission ends this long after the failure
+  // Controllers of the user's, by the inner name their combinations carry
+  // ("mylaw-bo"): each mission's vehicles are compiled with the baseline
+  // law and flown by `make(i)` (AttachControllers). sweep.json records
+  // the names (user_controllers); a resume or a re-run of such a mission
+  // needs the same controllers given again.
+  std::map<std::string, UserController> controllers;
 
   long long size() const;
   nlohmann::json to_json() const;
@@ -72,7 +80,8 @@ std::string DescribeGrid(const SweepDefinition& d);
 // message naming the option.
 std::vector<double> ParseThetaList(const std::string& text);     // "a:b:n" or "v1,v2,..."
 std::vector<double> ParseSeverityList(const std::string& text);  // "0.75,0.8"
-std::vector<SweepCombo> ParseCombos(const std::string& text);    // "all" or "bi-bo,ai-ao,..."
-SweepAxis ParseSetAxis(const std::string& text);                 // "key=v1,v2" (commas inside [] kept)
+// "all" or "bi-bo,ai-ao,..."; `user`: inner names that are the user's controllers.
+std::vector<SweepCombo> ParseCombos(const std::string& text, const std::vector<std::string>& user = {});
+SweepAxis ParseSetAxis(const std::string& text);  // "key=v1,v2" (commas inside [] kept)
 
 }  // namespace raven::worlds

@@ -105,6 +105,18 @@ void AppendOutcome(const RunSummary& s, uint64_t seed, std::vector<std::string>*
 
 }  // namespace
 
+void AttachControllers(const SweepDefinition& d, long long index, Simulation& sim) {
+  const SweepPoint p = DecodePoint(d, index);
+  if (p.combo < 0 || !d.combos[p.combo].user) return;
+  const SweepCombo& c = d.combos[p.combo];
+  const auto it = d.controllers.find(c.inner);
+  if (it == d.controllers.end())
+    throw std::runtime_error(
+        "combination '" + c.label + "' flies '" + c.inner +
+        "', a controller of yours: give it again (raven.sweep(..., inner=...)) to fly this mission");
+  for (int i = 0; i < sim.num_vehicles(); ++i) sim.set_controller(i, it->second.level, it->second.make(i));
+}
+
 SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& extra) {
   const auto t0 = std::chrono::steady_clock::now();
   SweepRow row;
@@ -112,6 +124,7 @@ SweepRow RunPoint(const SweepDefinition& d, long long index, const RunOptions& e
     WorldSpec spec = PointSpec(d, DecodePoint(d, index));
     if (!extra.out_dir.empty()) spec.outputs.timeseries = spec.outputs.summary = true;
     Simulation sim(spec);
+    AttachControllers(d, index, sim);
     RunOptions ro = extra;
     ro.stop_after_failure_s = d.after_failure_s;
     ro.progress = false;

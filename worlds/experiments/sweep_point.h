@@ -10,6 +10,11 @@
 
 namespace raven::worlds {
 
+// Hands every vehicle of a mission's simulation to the user's controller
+// when grid point `index`'s combination names one (SweepDefinition::
+// controllers); throws std::runtime_error when it is not given.
+void AttachControllers(const SweepDefinition& d, long long index, Simulation& sim);
+
 // Flies one grid point; never throws for a failing mission (its status and
 // reason say what happened). With extra.out_dir set the mission also writes
 // its time series and summary there (the row is the same).

@@ -354,6 +354,7 @@ bool SharedFlight::Fly(const WorldSpec& spec) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     sim_ = std::make_unique<Simulation>(spec);
+    AttachControllers(d_, targets_[0].index, *sim_);
   } catch (const std::exception&) {
     // What each mission alone says of it.
     for (const Target& t : targets_)

@@ -251,6 +251,11 @@ void CheckFirstFailureNotTimed(const SweepDefinition& d) {
 // Every distinct point apart from theta is parsed and compiled now: a bad
 // --set value fails before any mission is flown.
 void CheckEveryPoint(const SweepDefinition& d) {
+  for (const SweepCombo& c : d.combos)
+    if (c.user && !d.controllers.count(c.inner))
+      throw ScenarioError(d.world_path + ": error: combos: '" + c.label + "' flies '" + c.inner +
+                          "', a controller of yours: give it again (raven.sweep(..., inner=...)) to fly or resume "
+                          "this sweep");
   std::set<std::vector<int>> checked;
   const long long stride = std::max<long long>(1, static_cast<long long>(d.theta_rad.size()));
   for (long long i = 0; i < d.size(); i += stride) {

@@ -157,6 +157,8 @@ struct CompareOutput {
 // A user's controller in a comparison: its name (its row's label), level
 // and one callable per vehicle (kept alive by the Python caller).
 using UserLaws = std::vector<std::tuple<std::string, std::string, std::vector<py::object>>>;
+// In a sweep: its name, level and one prototype, copied for every vehicle of every mission.
+using SweepLaws = std::vector<std::tuple<std::string, std::string, py::object>>;
 ControllerFn PythonController(PyObject* fn, std::string name);
 
 CompareOutput Compare(const std::string& world, const std::vector<std::string>& inner,
@@ -216,14 +218,15 @@ CompareOutput Compare(const std::string& world, const std::vector<std::string>& 
 // parsers (a bad one is a ValueError with the option's message).
 SweepDefinition SweepDefinitionFor(const std::string& world, const std::string& theta, const std::string& severity,
                                    const std::string& combos, const std::vector<std::string>& sets, int seeds,
-                                   long long seed, double after_failure_s) {
+                                   long long seed, double after_failure_s,
+                                   const std::vector<std::string>& user_names = {}) {
   RefuseNul(world, "world");
   SweepDefinition d;
   d.world_path = world;
   d.world_text = ReadScenarioFile(world);  // the loader's own reading, limits included
   if (!theta.empty()) d.theta_rad = ParseThetaList(theta);
   if (!severity.empty()) d.severity = ParseSeverityList(severity);
-  if (!combos.empty()) d.combos = ParseCombos(combos);
+  if (!combos.empty()) d.combos = ParseCombos(combos, user_names);
   for (const std::string& s : sets) d.sets.push_back(ParseSetAxis(s));
   if (seeds < 1) throw py::value_error("seeds: must be at least 1, got " + std::to_string(seeds));
   if (seed < 0) throw py::value_error("seed: must be a whole number >= 0, got " + std::to_string(seed));
@@ -237,8 +240,33 @@ SweepDefinition SweepDefinitionFor(const std::string& world, const std::string& 
 
 py::dict Sweep(const std::string& world, const std::string& theta, const std::string& severity,
                const std::string& combos, const std::vector<std::string>& sets, int seeds, long long seed,
-               double after_failure_s, int jobs, const std::string& out_dir, bool resume, bool progress, bool plots) {
-  const SweepDefinition d = SweepDefinitionFor(world, theta, severity, combos, sets, seeds, seed, after_failure_s);
+               double after_failure_s, int jobs, const std::string& out_dir, bool resume, bool progress, bool plots,
+               const SweepLaws& user) {
+  std::vector<std::string> names;
+  for (const auto& [name, level, prototype] : user) names.push_back(name);
+  SweepDefinition d = SweepDefinitionFor(world, theta, severity, combos, sets, seeds, seed, after_failure_s, names);
+  for (const auto& [name, level, prototype] : user) {
+    UserController uc;
+    uc.level = ParseActionLevel(level);
+    // A fresh copy of the prototype per vehicle and mission (missions fly
+    // in forked worker processes, where the copy is made), released under
+    // the GIL.
+    PyObject* proto = prototype.ptr();
+    uc.make = [proto, name = name](int i) -> ControllerFn {
+      std::shared_ptr<PyObject> fn;
+      {
+        py::gil_scoped_acquire gil;
+        py::object copy = py::module_::import("copy").attr("deepcopy")(py::reinterpret_borrow<py::object>(proto));
+        fn = std::shared_ptr<PyObject>(copy.release().ptr(), [](PyObject* o) {
+          py::gil_scoped_acquire g;
+          Py_DECREF(o);
+        });
+      }
+      ControllerFn call = PythonController(fn.get(), name + "/" + std::to_string(i));
+      return [fn, call](const ControllerInput& in) { return call(in); };
+    };
+    d.controllers[name] = uc;
+  }
   if (jobs < 0) throw py::value_error("jobs: must be at least 1 (or 0: all cores), got " + std::to_string(jobs));
   if (out_dir.empty()) throw py::value_error("out: a sweep needs a folder");
   RefuseNul(out_dir, "out");
@@ -727,7 +755,7 @@ PYBIND11_MODULE(_raven, m) {
       "RunCompare: the table as CompareCsv and CompareMarkdown give it, and each run's summary.");
   m.def("sweep", &Sweep, py::arg("world"), py::arg("theta"), py::arg("severity"), py::arg("combos"), py::arg("sets"),
         py::arg("seeds"), py::arg("seed"), py::arg("after_failure_s"), py::arg("jobs"), py::arg("out_dir"),
-        py::arg("resume"), py::arg("progress"), py::arg("plots"),
+        py::arg("resume"), py::arg("progress"), py::arg("plots"), py::arg("user") = SweepLaws{},
         "RunSweep into out_dir (runs.csv, regions.csv, ...): the totals and runs.csv's columns.");
   m.def("build_hash", &BuildHash, "The build's git hash, as every summary records it.");
 }

@@ -170,6 +170,13 @@ struct ControllerInput {
 // A controller: called at every controller update of its vehicle, returns
 // the action at its level. It may throw; the exception leaves step().
 using ControllerFn = std::function<vehicles::Vec4(const ControllerInput&)>;
+// A controller of the user's flown by compare and sweep: each run (each
+// mission) flies vehicle i with the controller `make(i)` returns, at
+// `level`; a run needs a fresh one (its state is its own).
+struct UserController {
+  ActionLevel level = ActionLevel::kCollectiveAndTorques;
+  std::function<ControllerFn(int vehicle)> make;
+};
 
 namespace internal {
 class StageTimer;  // worlds/sim/internal/stage_timer.h

@@ -401,7 +401,7 @@ def _set_axes(set):
 
 
 def sweep(path, theta_fail=None, loss=None, combos=None, set=None, seeds=1, seed=1, after_failure=10.0, jobs=0,
-          out=None, resume=False, progress=False, plot=False, severity=None):
+          out=None, resume=False, progress=False, plot=False, severity=None, inner=None):
     """Flies a scenario over a grid, as ``raven sweep`` does; returns a :class:`Sweep`.
 
     ``theta_fail``: failure phases [rad], numbers or the command line's
@@ -416,7 +416,34 @@ def sweep(path, theta_fail=None, loss=None, combos=None, set=None, seeds=1, seed
     one, removed afterwards); ``resume``: finish the sweep in ``out``.
     ``plot``: regions.png with gnuplot. Every row is the same as the command
     line's for the same grid and seed. Ctrl-C does not stop a sweep.
+
+    ``inner``: controllers of yours (one, or a list; callables ``obs -> action``
+    as for :func:`compare`, named by their ``name`` attribute, flown at their
+    ``level``), each a combination's inner loop: ``NAME-bo`` and ``NAME-ao``
+    beside the four of ``combos="all"`` when ``combos`` is not given, or
+    wherever ``combos`` names them. Every vehicle of every mission flies its
+    own ``copy.deepcopy`` of it, made in the worker process that flies the
+    mission (missions fly in forked processes: what a controller records
+    there does not reach this one; keep the results in the rows). A resumed
+    sweep needs the same controllers again.
     """
+    user = []
+    if inner is not None:
+        laws = list(inner) if isinstance(inner, (list, tuple)) else [inner]
+        for law in laws:
+            if not callable(law):
+                raise TypeError(f"raven: inner: a controller must be callable (obs -> action), "
+                                f"got {type(law).__name__}")
+            name = _controller_name(law)
+            if not name.replace("_", "").isalnum() or name in ("bi", "ai", "baseline", "mrac", "cmrac", "apc",
+                                                                 "bgf", "capc", "tdr"):
+                raise ValueError(f"raven: inner: {name!r} cannot name a combination's inner loop (letters, "
+                                 f"digits and _, not a built-in law's name; give your controller a .name)")
+            if any(name == u[0] for u in user):
+                raise ValueError(f"raven: inner: two controllers named {name!r} (give each a .name)")
+            user.append((name, _controller_level(law), law))
+        if combos is None:
+            combos = ["bi-bo", "bi-ao", "ai-bo", "ai-ao"] + [f"{u[0]}-{o}" for u in user for o in ("bo", "ao")]
     if isinstance(combos, (list, tuple)):
         combos = ",".join(combos)
     if severity is not None:
@@ -427,7 +454,7 @@ def sweep(path, theta_fail=None, loss=None, combos=None, set=None, seeds=1, seed
             int(seeds), int(seed), float(after_failure), int(jobs))
 
     def fly(folder):
-        result = _raven.sweep(os.fspath(path), *args, folder, bool(resume), bool(progress), bool(plot))
+        result = _raven.sweep(os.fspath(path), *args, folder, bool(resume), bool(progress), bool(plot), user)
         with open(os.path.join(folder, "runs.csv"), encoding="utf-8") as f:
             runs_csv = f.read()
         with open(os.path.join(folder, "regions.csv"), encoding="utf-8") as f:
