@@ -36,9 +36,9 @@ vehicles:
         # This world has no loop delay and starts the mission with the thesis's step
         # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
         # MRAC, APC, BGF and TDR fly it; CMRAC and CAPC (0.3 of (3.23)) take every vehicle
-        # through the ceiling at 9.4-10.2 s, before the failure, after a departure in yaw that
-        # the rule's linear test plant (3.2) cannot show (under dynamics: linear the same loop
-        # flies); with the default 3 s ramp they fly the mission at the rule's gains. So the
+        # through the ceiling at 9.4-10.2 s, before the failure, after a growing 2 Hz roll
+        # oscillation that the rule's linear test plant (3.2) cannot show (under dynamics:
+        # linear the same loop flies); with the default 3 s ramp they fly the mission at the rule's gains. So the
         # fractions searched for this world stay, the rule off, so that the sweeps of
         # worlds/SWEEP.md and health_aware.yaml compare on the same loops
         # (vehicles/INNER_LOOPS.md, "The gain rule").

@@ -62,8 +62,8 @@ vehicles:
         # This world has no loop delay and starts the mission with the thesis's step
         # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
         # CMRAC and CAPC (0.3 of (3.23)) take every vehicle through the ceiling at 9-11 s,
-        # before the failure, after a departure in yaw that the rule's linear test plant
-        # cannot show (circle_pillar.yaml); with the default
+        # before the failure, after a growing roll oscillation that the rule's linear test
+        # plant cannot show (circle_pillar.yaml); with the default
         # 3 s ramp they fly the mission at the rule's gains. MRAC, APC, BGF and TDR fly
         # circle_pillar at the rule's gains. So the fractions searched
         # for circle_pillar stay, the rule off, and the
