@@ -21,15 +21,16 @@ namespace {
 enum : int { kX = 0, kVx, kY, kVy, kZ, kVz, kPhi, kP, kTheta, kQ, kPsi, kR };
 
 constexpr double kGrid[] = {1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001, 3e-4, 1e-4};
-constexpr double kFailAtS = 1.0;      // the failure case's onset, and the start of the first error window [s]
-constexpr double kDurationS = 16.0;   // each test flight [s]
-constexpr double kWindowS = 4.0;      // the error windows compared [s]
-constexpr double kMaxTiltRad = 0.5;   // beyond it the linear plant says nothing
-constexpr double kMaxOffsetM = 10.0;  // from the command: diverged
-constexpr double kGrowth = 2.0;       // late RMS error over early RMS error that counts as growing
-constexpr double kHoverZ = 1.0;       // the test's altitude [m]
-constexpr double kStepOfRmax = 0.1;   // the command step in x, y and z, of r_max [-]
-constexpr double kLegS = 2.0;         // each leg of the velocity case's command [s]
+constexpr double kFailAtS = 1.0;         // the failure case's onset, and the start of the first error window [s]
+constexpr double kDurationS = 16.0;      // each test flight [s]
+constexpr double kWindowS = 4.0;         // the error windows compared [s]
+constexpr double kMaxTiltRad = 0.5;      // beyond it the linear plant says nothing
+constexpr double kMaxOffsetM = 10.0;     // from the command: diverged
+constexpr double kGrowth = 2.0;          // late RMS error over early RMS error that counts as growing
+constexpr double kHoverZ = 1.0;          // the test's altitude [m]
+constexpr double kStepOfRmax = 0.1;      // the command step in x, y and z, of r_max [-]
+constexpr double kLegS = 2.0;            // each leg of the velocity case's command [s]
+constexpr double kMinTestDelayS = 1e-3;  // the test delay's floor: one step of the test plant [s]
 
 // Everything the rule's answer depends on, written exactly.
 std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
@@ -195,7 +196,14 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
       return r;
     }
   }
-  r.test_delay_s = 2.0 * full.delay_s;
+  // Twice a zero delay is no margin at all: a world without a delay is
+  // tested at one step of the test plant, the smallest delay it can hold,
+  // as well as at none (measured: without the floor the rule passed 0.3 of
+  // (3.23) for CMRAC on a T/W 5.5 vehicle whose loop then rang at 10 Hz
+  // under (3.1) and Bullet and spun up in yaw; with the floor alone it
+  // passed fractions that failed at no delay, vehicles/INNER_LOOPS.md).
+  r.test_delay_s = std::max(2.0 * full.delay_s, kMinTestDelayS);
+  const bool also_undelayed = full.delay_s == 0.0;
   const double tw = full.rotors.params.thrust_to_weight;
   // The failure cases: one rotor at the most severe loss the vehicle holds
   // its heading through (lambda = 1.25 / (T/W)), and every rotor at the
@@ -240,6 +248,10 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
     for (const Case& c : cases) {
       if (!why.empty()) break;
       why = FlyDesignPlant(m, noise, r.test_delay_s, c.lambda, kDurationS, c.v_step);
+      if (why.empty() && also_undelayed) {
+        why = FlyDesignPlant(m, noise, 0.0, c.lambda, kDurationS, c.v_step);
+        if (!why.empty()) why += " (at no delay)";
+      }
       if (!why.empty() && c.v_step > 0.0) why += " (velocity step " + engine::Significant(c.v_step, 3) + " m/s)";
     }
     if (why.empty()) {

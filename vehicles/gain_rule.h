@@ -10,7 +10,9 @@
 // (3.2), the onboard stabilisation, the motor lag, the allocator's thrust
 // limits) with the world's sensor noise and controller rate, stays stable
 // when the true loop delay is twice the world's (the simulated critical
-// delay of section 4.2.4 at least 2 tau), its motion capture sampled at the
+// delay of section 4.2.4 at least 2 tau; a world without a delay, where
+// twice zero would leave no margin, at 1 ms, one step of the test plant,
+// and at none), its motion capture sampled at the
 // world's rate and held between samples, after a command step in x, y and
 // z of a tenth of r_max (the largest reference amplitude (3.23) sizes the
 // gains for: 0.1 m at the default 1 m; the adaptation's rate grows with

@@ -33,20 +33,8 @@ vehicles:
     controller:
       type: baseline
       tuning:
-        # This world has no loop delay and starts the mission with the thesis's step
-        # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
-        # MRAC, APC, BGF and TDR fly it; CMRAC and CAPC (0.3 of (3.23)) take every vehicle
-        # through the ceiling at 9.4-10.2 s, before the failure, after a growing 2 Hz roll
-        # oscillation that the rule's linear test plant (3.2) cannot show (under dynamics:
-        # linear the same loop flies); with the default 3 s ramp they fly the mission at the rule's gains. So the
-        # fractions searched for this world stay, the rule off, so that the sweeps of
-        # worlds/SWEEP.md and health_aware.yaml compare on the same loops
-        # (vehicles/INNER_LOOPS.md, "The gain rule").
-        mrac: {gain_rule: false, gain_scale: 0.1}
-        cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
-        apc: {gain_rule: false, gain_scale: 0.1}
-        bgf: {gain_rule: false, gain_scale: 0.3}
-        capc: {gain_rule: false, gain_scale: 0.03}
-        tdr: {gain_rule: false, gain_scale: 0.3}
+        # gamma_Lambda, the health estimate's gain, is not part of (3.23) and is
+        # not set by the gain rule (vehicles/gain_rule.h): 0 by default (no estimate).
+        cmrac: {gamma_Lambda: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.25, phase: -2.06}

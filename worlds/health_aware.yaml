@@ -54,26 +54,12 @@ vehicles:
     thrust_to_weight: 5.5   # as circle_pillar.yaml (worlds/SWEEP.md)
     controller:
       type: baseline
-      # circle_pillar.yaml's fractions, not this world's own by the rule of
-      # vehicles/INNER_LOOPS.md: the policies are compared on the same inner
-      # loops as the mission without a manager (the table there says why
-      # the rule would choose less here).
+      # The gain rule's defaults (vehicles/INNER_LOOPS.md, "The gain rule"), the
+      # same loops as circle_pillar.yaml's, so that the policies compare with
+      # the mission without a manager.
       tuning:
-        # This world has no loop delay and starts the mission with the thesis's step
-        # (formation.ramp 0). Under the gain rule's defaults (vehicles/gain_rule.h), measured:
-        # CMRAC and CAPC (0.3 of (3.23)) take every vehicle through the ceiling at 9-11 s,
-        # before the failure, after a growing roll oscillation that the rule's linear test
-        # plant cannot show (circle_pillar.yaml); with the default
-        # 3 s ramp they fly the mission at the rule's gains. MRAC, APC, BGF and TDR fly
-        # circle_pillar at the rule's gains. So the fractions searched
-        # for circle_pillar stay, the rule off, and the
-        # policies are compared on circle_pillar's loops
-        # (vehicles/INNER_LOOPS.md, "The gain rule").
-        mrac: {gain_rule: false, gain_scale: 0.1}
-        cmrac: {gain_rule: false, gain_scale: 0.03, gamma_Lambda: 0.01}
-        apc: {gain_rule: false, gain_scale: 0.1}
-        bgf: {gain_rule: false, gain_scale: 0.3}
-        capc: {gain_rule: false, gain_scale: 0.03}
-        tdr: {gain_rule: false, gain_scale: 0.3}
+        # gamma_Lambda, the health estimate's gain, is not part of (3.23) and is
+        # not set by the gain rule (vehicles/gain_rule.h): 0 by default (no estimate).
+        cmrac: {gamma_Lambda: 0.01}
 failures:
   - {vehicle: q1, rotor: 3, lambda: 0.25, phase: -2.06}

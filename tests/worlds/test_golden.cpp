@@ -36,7 +36,7 @@ collisions: {dynamics: true}
 constexpr int kSteps = 1500;
 // The scene's hash. How to re-record it is at the top of this file; the
 // commit that does says which model change moved it.
-constexpr const char* kGoldenHash = "f5e25a580bb71a0a";
+constexpr const char* kGoldenHash = "11e8827739dc3335";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");

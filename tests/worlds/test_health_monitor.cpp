@@ -23,12 +23,19 @@ std::vector<Event> Fly(const WorldSpec& w) {
   return sim.events();
 }
 
-// The law set on every vehicle the file lists, the monitor on.
+// The law set on every vehicle the file lists, the monitor on. The monitor
+// is judged on loops of fixed gains, 0.1 of (3.23) (the gain rule's
+// default for circle_pillar, 0.03 for MRAC, reads the loss more slowly: the
+// half-lost rotor is decided 2.8 s after the failure).
 std::vector<std::string> Overrides(const std::string& file, const std::string& law) {
   const WorldSpec plain = LoadScenario(World(file));
   std::vector<std::string> o{"health={}"};
-  for (int i = 0; i < plain.listed_vehicles; ++i)
-    o.push_back("vehicles." + std::to_string(i) + ".controller.type=" + law);
+  for (int i = 0; i < plain.listed_vehicles; ++i) {
+    const std::string c = "vehicles." + std::to_string(i) + ".controller.";
+    o.push_back(c + "type=" + law);
+    o.push_back(c + "gain_rule=false");
+    o.push_back(c + "gain_scale=0.1");
+  }
   return o;
 }
 
