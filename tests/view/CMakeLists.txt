@@ -10,7 +10,7 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME View.Fly COMMAND ${Python3_EXECUTABLE} -m unittest -v test_view.Fly
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   add_test(NAME View.Pages
-           COMMAND ${Python3_EXECUTABLE} -m unittest -v test_view.Compare test_view.Sweep test_view.BadFolders
+           COMMAND ${Python3_EXECUTABLE} -m unittest -v test_view.Compare test_view.Collisions test_view.Sweep test_view.BadFolders
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(View.Fly View.Pages PROPERTIES ENVIRONMENT "${env}" TIMEOUT 300)
   set_tests_properties(View.Fly PROPERTIES FIXTURES_SETUP view_outputs)

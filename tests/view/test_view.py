@@ -50,7 +50,11 @@ def free_port():
 class Browser:
     """One headless Chromium session over chromedriver's W3C WebDriver API."""
 
-    def __init__(self):
+    ARGS = ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,900",
+            "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+            "--no-first-run", "--disable-extensions"]
+
+    def __init__(self, extra_args=()):
         self.port = free_port()
         self.driver = subprocess.Popen([CHROMEDRIVER, "--port=%d" % self.port], stdout=subprocess.DEVNULL,
                                        stderr=subprocess.DEVNULL)
@@ -63,10 +67,7 @@ class Browser:
                 time.sleep(0.1)
         caps = {"capabilities": {"alwaysMatch": {
             "browserName": "chrome",
-            "goog:chromeOptions": {"binary": CHROMIUM, "args": [
-                "--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,900",
-                "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
-                "--no-first-run", "--disable-extensions"]},
+            "goog:chromeOptions": {"binary": CHROMIUM, "args": self.ARGS + list(extra_args)},
             "goog:loggingPrefs": {"browser": "ALL"}}}}
         self.session = self._call("POST", "/session", caps)["sessionId"]
 
@@ -93,7 +94,7 @@ class Browser:
     def js(self, script, *args):
         return self.s("POST", "/execute/sync", {"script": script, "args": list(args)})
 
-    def wait(self, condition, timeout=30.0):
+    def wait(self, condition, timeout=30.0, poll=0.1):
         t0 = time.time()
         while time.time() - t0 < timeout:
             try:
@@ -101,7 +102,7 @@ class Browser:
                     return True
             except AssertionError:
                 pass  # the page is between two documents
-            time.sleep(0.1)
+            time.sleep(poll)
         raise AssertionError("timed out waiting for: " + condition)
 
     def logs(self):
@@ -260,12 +261,136 @@ class Compare(unittest.TestCase):
                    "document.getElementById('camera').value = 'free';"
                    "document.getElementById('camera').dispatchEvent(new Event('change'))")
 
+    def test_plot_cursors_follow_the_clock_and_a_click_on_a_plot_sets_it(self):
+        B().js("raven.setTime(0)")
+        for tau in (3.0, 12.5, 21.75):
+            B().js("raven.setTime(arguments[0])", tau)
+            cursors = B().js("return raven.plotCursors()")
+            self.assertGreaterEqual(len(cursors), 3)
+            for c in cursors:  # a cursor is a whole pixel: within a pixel's worth of time
+                self.assertAlmostEqual(c["time"], tau, delta=B().js("return raven.duration") / 300, msg=c["title"])
+        # A click a quarter of the way along the first plot's time axis.
+        t = B().js("const c = document.querySelector('#plots .plot .cursor'), r = c.getBoundingClientRect();"
+                   "const p = raven.plotCursors()[0];"
+                   "c.dispatchEvent(new MouseEvent('click', {clientX: r.left + 44 + 0.25 * (r.width - 50), clientY: r.top + 40, bubbles: true}));"
+                   "return raven.time")
+        self.assertAlmostEqual(t, 0.25 * B().js("return raven.duration"), delta=B().js("return raven.duration") / 100)
+
+    def test_the_propwash_region_is_drawn_when_asked(self):
+        B().js("raven.setTime(5.0)")
+        self.assertTrue(all(r["propwash"] is None for r in B().js("return raven.drawn()")))
+        B().js("document.getElementById('propwash').checked = true;"
+               "document.getElementById('propwash').dispatchEvent(new Event('change'))")
+        try:
+            for run in B().js("return raven.drawn()"):
+                # A region under each rotor of each vehicle, from the rotors down to the floor.
+                self.assertEqual(run["propwash"]["regions"], 4 * len(run["vehicles"]), run["label"])
+                top = max(v["z"] for v in run["vehicles"])
+                self.assertAlmostEqual(run["propwash"]["z_min"], 0.0, delta=0.1)
+                self.assertLess(run["propwash"]["z_max"], top + 0.1)
+                self.assertGreater(run["propwash"]["z_max"], top - 0.1)
+            self.assertEqual(B().js("return raven.errors"), [])
+        finally:
+            B().js("document.getElementById('propwash').checked = false;"
+                   "document.getElementById('propwash').dispatchEvent(new Event('change'))")
+
     def test_the_table_and_plots_are_shown(self):
         rows = B().js("return document.querySelectorAll('#table tr').length")
         with open(os.path.join(COMPARE, "compare.csv")) as f:
             figures = {(r["figure"], r["vehicle"]) for r in csv.DictReader(f)}
         self.assertEqual(rows, len(figures) + 1)  # a row per figure, and the header
         self.assertGreaterEqual(B().js("return document.querySelectorAll('#plots .plot').length"), 3)
+
+
+def hex_colour(css):
+    """'rgb(r, g, b)' or '#rrggbb' as '#rrggbb'."""
+    css = css.strip().lower()
+    if css.startswith("#"):
+        return css
+    r, g, b = (int(float(x)) for x in css[css.index("(") + 1:css.index(")")].split(",")[:3])
+    return "#%02x%02x%02x" % (r, g, b)
+
+
+class Collisions(unittest.TestCase):
+    """Collisions marked with their class, on the timeline and in the 3D
+    scene, in one colour per class that the legend names. The baseline run
+    of the compare, with collisions of other classes added to its
+    summary.json's events beside its own (as Simulation::record_contact
+    writes them: kind collision, detail "CLASS (OBJECT)")."""
+
+    ADDED = [(5.0, "q1", "leading (q2)"), (9.5, "q3", "wall (wall)"), (12.25, "q2", "other-wall (wall)"),
+             (14.0, "q2", "opposite (q1)")]
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = os.path.join(WORK, "classes")
+        shutil.rmtree(cls.dir, ignore_errors=True)
+        shutil.copytree(os.path.join(COMPARE, "baseline"), cls.dir, ignore=shutil.ignore_patterns("view"))
+        path = os.path.join(cls.dir, "summary.json")
+        with open(path) as f:
+            summary = json.load(f)
+        for t, vehicle, detail in cls.ADDED:
+            summary["events"].append({"t_s": t, "vehicle": vehicle, "kind": "collision", "detail": detail})
+        summary["events"].sort(key=lambda e: e["t_s"])
+        with open(path, "w") as f:
+            json.dump(summary, f)
+        cls.collisions = [(e["t_s"], e["vehicle"], e["detail"].split(" (")[0]) for e in summary["events"]
+                          if e["kind"] == "collision"]
+        raven("view", cls.dir)
+        B().open(file_url(os.path.join(cls.dir, "view", "index.html")))
+
+    @staticmethod
+    def page_class(cls):
+        return "other" if cls.startswith("other") else cls
+
+    def legend(self):
+        """The legend as drawn: key -> colour."""
+        rows = B().js("return [...document.querySelectorAll('#legend3d div[data-key]')].map(d => "
+                      "[d.dataset.key, getComputedStyle(d.querySelector('span')).backgroundColor])")
+        return {k: hex_colour(c) for k, c in rows}
+
+    def test_timeline_marks_have_their_class_colour_and_legend(self):
+        self.assertEqual(B().js("return raven.errors.concat(raven.problems)"), [])
+        marks = B().js("return [...document.querySelectorAll('#marks div.collision')].map(m => "
+                       "[parseFloat(m.dataset.t), m.dataset.class, getComputedStyle(m).backgroundColor])")
+        legend = self.legend()
+        # A mark per collision (none of them at the same moment), at its time, with its class.
+        self.assertEqual(sorted((round(t, 6), c) for t, c, _ in marks),
+                         sorted((round(t, 6), self.page_class(c)) for t, _, c in self.collisions))
+        # Its colour is its class's in the legend, and the legend names exactly the classes there are.
+        for t, c, colour in marks:
+            self.assertEqual(hex_colour(colour), legend["collision:" + c], "%s at %.2f" % (c, t))
+        classes = {self.page_class(c) for _, _, c in self.collisions}
+        self.assertEqual({k for k in legend if k.startswith("collision:")}, {"collision:" + c for c in classes})
+        self.assertEqual(len({legend["collision:" + c] for c in classes}), len(classes), legend)
+        # The events list says each collision's class.
+        items = B().js("return [...document.querySelectorAll('#events li')].map(li => li.textContent)")
+        for t, vehicle, c in self.collisions:
+            self.assertTrue(any(("collision %s at %.2f s" % (vehicle, t)) in li and c in li for li in items), (t, c, items))
+
+    def test_scene_rings_are_where_the_vehicle_was_in_its_class_colour(self):
+        legend = self.legend()
+        series = read_series(self.dir)
+        for t, vehicle, c in self.collisions:
+            B().js("raven.setTime(arguments[0])", t - 0.05)
+            (before,) = B().js("return raven.drawn()")
+            self.assertFalse(any(abs(m["t"] - t) < 1e-9 for m in before["marks"]), (t, before["marks"]))
+            B().js("raven.setTime(arguments[0])", t + 0.5)
+            (after,) = B().js("return raven.drawn()")
+            ring = [m for m in after["marks"] if abs(m["t"] - t) < 1e-9 and m["vehicle"] == vehicle]
+            self.assertEqual(len(ring), 1, (t, after["marks"]))
+            self.assertEqual(ring[0]["colour"], legend["collision:" + self.page_class(c)])
+            for axis in "xyz":
+                self.assertAlmostEqual(ring[0][axis], at(series, vehicle + "." + axis, t), delta=TOLERANCE_M)
+        # Two rings at once: the wall's and the other-wall's (9.5 s and 12.25 s, each shown 5 s).
+        B().js("raven.setTime(13.0)")
+        (run,) = B().js("return raven.drawn()")
+        self.assertGreaterEqual(len({m["colour"] for m in run["marks"]}), 2, run["marks"])
+        B().js("document.getElementById('camera').value = 'birdseye';"
+               "document.getElementById('camera').dispatchEvent(new Event('change'))")
+        time.sleep(0.3)
+        self.assertEqual(B().js("return raven.errors"), [])
+        B().screenshot("collisions_by_class")
 
 
 class Sweep(unittest.TestCase):

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +119,32 @@ json Scaled(double x, double scale) {
   return static_cast<long long>(std::llround(x * scale));
 }
 
+// Values as the page reads them: little-endian float32, base64 ({"f32":
+// "..."}). The page views the decoded bytes as a Float32Array without
+// parsing a number; a value that is not finite stays NaN. float32 keeps 7
+// digits: 2 um at 16 m, far below what is drawn.
+json Float32Base64(const std::vector<double>& values) {
+  static const char* const kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<unsigned char> bytes(values.size() * 4);
+  for (size_t i = 0; i < values.size(); ++i) {
+    const float f = std::isfinite(values[i]) ? static_cast<float>(values[i]) : std::numeric_limits<float>::quiet_NaN();
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    for (int b = 0; b < 4; ++b) bytes[i * 4 + b] = static_cast<unsigned char>(u >> (8 * b));
+  }
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const uint32_t n = (uint32_t(bytes[i]) << 16) | (i + 1 < bytes.size() ? uint32_t(bytes[i + 1]) << 8 : 0) |
+                       (i + 2 < bytes.size() ? uint32_t(bytes[i + 2]) : 0);
+    out += kAlphabet[(n >> 18) & 63];
+    out += kAlphabet[(n >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(n >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[n & 63] : '=';
+  }
+  return {{"f32", out}};
+}
+
 // `colours`: each vehicle's "#rrggbb", that of the videos and plots (VehiclePaletteHex of its index in the scenario).
 json SceneJson(const render::Scene& s, const std::vector<std::string>& colours) {
   json j;
@@ -189,20 +218,21 @@ std::vector<size_t> KeptRows(const std::vector<std::vector<double>>& rows, doubl
   return kept;
 }
 
-// The per-vehicle series of the page, integers at the scales the page
-// divides by (json "scale"): positions in mm, angles in 1e-4 rad (yaw
-// unwrapped, so that it interpolates), thrusts in mN, lambda in 1e-3.
+// The per-vehicle series of the page, float32 in SI units (Float32Base64),
+// row after row: positions [m], angles [rad] (yaw unwrapped, so that it
+// interpolates), thrusts [N], effectiveness and its estimate [1].
 json VehicleSeries(const std::string& name, const std::vector<std::string>& head,
                    const std::vector<std::vector<double>>& rows, const std::vector<size_t>& kept) {
   auto col = [&](const std::string& f) -> int {
     const auto it = std::find(head.begin(), head.end(), name + "." + f);
     return it == head.end() ? -1 : static_cast<int>(it - head.begin());
   };
-  auto series = [&](const std::vector<std::string>& fields, double scale, bool unwrap_last) {
+  auto series = [&](const std::vector<std::string>& fields, bool unwrap_last) {
     std::vector<int> cols;
     for (const auto& f : fields) cols.push_back(col(f));
     if (std::find(cols.begin(), cols.end(), -1) != cols.end()) return json();
-    json a = json::array();
+    std::vector<double> a;
+    a.reserve(kept.size() * cols.size());
     double prev = NAN, offset = 0.0;
     for (size_t r : kept)
       for (size_t k = 0; k < cols.size(); ++k) {
@@ -212,18 +242,18 @@ json VehicleSeries(const std::string& name, const std::vector<std::string>& head
           x += offset;
           prev = x;
         }
-        a.push_back(Scaled(x, scale));
+        a.push_back(x);
       }
-    return a;
+    return Float32Base64(a);
   };
   json v;
   v["name"] = name;
-  v["pos"] = series({"x", "y", "z"}, 1000.0, false);
-  v["att"] = series({"roll", "pitch", "yaw"}, 1e4, true);
-  v["lambda"] = series({"lambda1", "lambda2", "lambda3", "lambda4"}, 1000.0, false);
-  v["thrust"] = series({"T1", "T2", "T3", "T4"}, 1000.0, false);
-  v["lambda_hat"] = series({"lambda_hat"}, 1000.0, false);
-  v["cmd"] = series({"x_cmd", "y_cmd", "z_cmd"}, 1000.0, false);
+  v["pos"] = series({"x", "y", "z"}, false);
+  v["att"] = series({"roll", "pitch", "yaw"}, true);
+  v["lambda"] = series({"lambda1", "lambda2", "lambda3", "lambda4"}, false);
+  v["thrust"] = series({"T1", "T2", "T3", "T4"}, false);
+  v["lambda_hat"] = series({"lambda_hat"}, false);
+  v["cmd"] = series({"x_cmd", "y_cmd", "z_cmd"}, false);
   // The first row at which it is down or crashed (the time series' flags).
   for (const char* flag : {"down", "crashed"}) {
     const int c = col(flag);
@@ -243,10 +273,19 @@ json EventsJson(const json& summary) {
   if (summary.contains("events") && summary["events"].is_array())
     for (const auto& e : summary["events"]) {
       if (!e.is_object() || !e.contains("t_s") || !e["t_s"].is_number()) continue;
-      events.push_back({{"t", e["t_s"].get<double>()},
-                        {"vehicle", e.value("vehicle", std::string())},
-                        {"kind", e.value("kind", std::string())},
-                        {"detail", e.value("detail", std::string())}});
+      json ev = {{"t", e["t_s"].get<double>()},
+                 {"vehicle", e.value("vehicle", std::string())},
+                 {"kind", e.value("kind", std::string())},
+                 {"detail", e.value("detail", std::string())}};
+      // A collision's detail is "CLASS (OBJECT)" (Simulation::record_contact):
+      // pillar, wall, floor, leading, trailing, opposite, other, other-pillar, ...
+      if (ev["kind"] == "collision") {
+        const std::string d = ev["detail"];
+        const size_t paren = d.find(" (");
+        ev["class"] = d.substr(0, paren);
+        ev["with"] = paren == std::string::npos || d.back() != ')' ? "" : d.substr(paren + 2, d.size() - paren - 3);
+      }
+      events.push_back(ev);
     }
   return events;
 }
@@ -331,13 +370,11 @@ json RunJson(const fs::path& dir, const std::string& label, const ViewOptions& o
   run["t"] = t;
   run["rows"] = rows.size();
   run["stride"] = stride;
-  run["scale"] = {{"pos", 1000},        {"att", 1e4},  {"lambda", 1000}, {"thrust", 1000},
-                  {"lambda_hat", 1000}, {"cmd", 1000}, {"d_min", 1000}};
   const auto dmin = std::find(head.begin(), head.end(), "d_min");
   if (dmin != head.end()) {
-    json d = json::array();
-    for (size_t r : kept) d.push_back(Scaled(rows[r][static_cast<size_t>(dmin - head.begin())], 1000.0));
-    run["d_min"] = d;
+    std::vector<double> d;
+    for (size_t r : kept) d.push_back(rows[r][static_cast<size_t>(dmin - head.begin())]);
+    run["d_min"] = Float32Base64(d);
   }
   run["vehicles"] = json::array();
   for (const auto& n : names) run["vehicles"].push_back(VehicleSeries(n, head, rows, kept));

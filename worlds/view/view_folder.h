@@ -10,7 +10,9 @@
 // and a folder per run) and a sweep folder (sweep.json, runs.csv) each have
 // their page. The time series is decimated to at most `rate_hz` rows per
 // second and, for a large swarm, fewer: a budget of vehicle-rows keeps a
-// 64-vehicle 30 s run a few MB of script.
+// 64-vehicle 30 s run a few MB of script. Its series are base64 of
+// little-endian float32 (the page views them as Float32Arrays, parsing no
+// number); a collision event carries its class (and the object hit).
 #pragma once
 
 #include <string>

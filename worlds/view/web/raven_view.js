@@ -18,6 +18,21 @@
     failure: '#ff3b30', down: '#ff9500', crash: '#ff9500', collision: '#ffd60a', left_room: '#bf5af2',
     health: '#64d2ff',
   };
+  // Collisions by class (Simulation::collision_class), as the sweep map's
+  // regions colours them; a pillar's black would vanish on the dark page, so
+  // it is the pillar's own colour here. other-pillar, other-wall and
+  // other-floor (two vehicles that are not the failed one) are "other".
+  const COLLISION_CLASSES = {
+    pillar: ['#dcbd80', 'pillar'], leading: ['#1f77b4', 'leading neighbour'], trailing: ['#d62728', 'trailing neighbour'],
+    opposite: ['#2ca02c', 'opposite vehicle'], other: ['#9467bd', 'other (not the failed vehicle)'], wall: ['#8c564b', 'wall'],
+    floor: ['#17becf', 'floor'], unknown: ['#ffd60a', 'collision (class not given)'],
+  };
+  const collisionClass = (e) => {
+    const c = e.class || '';
+    if (c.startsWith('other')) return 'other';
+    return COLLISION_CLASSES[c] ? c : 'unknown';
+  };
+  const eventColour = (e) => (e.kind === 'collision' ? COLLISION_CLASSES[collisionClass(e)][0] : EVENT_COLOURS[e.kind] || '#dddddd');
   const OUTCOME = {  // the classes of render/plot_sweep.cpp's regions figure
     none: ['#bbbbbb', 'no collision'], pillar: ['#000000', 'pillar'], leading: ['#1f77b4', 'leading'],
     trailing: ['#d62728', 'trailing'], opposite: ['#2ca02c', 'opposite'], other: ['#9467bd', 'other'],
@@ -54,22 +69,26 @@
 
   // ------------------------------------------------------------ run data
 
-  // A run's series as typed arrays in SI units (the script holds integers at d.scale).
+  // A series of the script ({f32: base64 of little-endian float32}) as a
+  // Float32Array over its bytes: nothing parsed number by number.
+  function decode(a) {
+    if (!a || typeof a.f32 !== 'string') return null;
+    const bin = atob(a.f32), n = bin.length, bytes = new Uint8Array(n);
+    for (let i = 0; i < n; ++i) bytes[i] = bin.charCodeAt(i);
+    return new Float32Array(bytes.buffer, 0, n >> 2);
+  }
+
+  // A run's series as typed arrays in SI units.
   function prepareRun(d, entry, k) {
     const n = d.t.length;
-    const num = (a, scale) => {
-      if (!a) return null;
-      const out = new Float32Array(a.length);
-      for (let i = 0; i < a.length; ++i) out[i] = a[i] === null ? NaN : a[i] / scale;
-      return out;
-    };
+    const num = decode;
     const run = {
       k, label: d.label, shift: entry.shift || 0, d, n, t: Float64Array.from(d.t), end: d.end_t,
       colour: RUN_COLOURS[k % RUN_COLOURS.length], events: d.events || [], failure: d.failure_t,
-      dmin: num(d.d_min, d.scale.d_min),
+      dmin: num(d.d_min),
       vehicles: d.vehicles.map((v, i) => ({
-        name: v.name, i, pos: num(v.pos, d.scale.pos), att: num(v.att, d.scale.att), lambda: num(v.lambda, d.scale.lambda),
-        thrust: num(v.thrust, d.scale.thrust), lambda_hat: num(v.lambda_hat, d.scale.lambda_hat), cmd: num(v.cmd, d.scale.cmd),
+        name: v.name, i, pos: num(v.pos), att: num(v.att), lambda: num(v.lambda),
+        thrust: num(v.thrust), lambda_hat: num(v.lambda_hat), cmd: num(v.cmd),
         down_t: v.down_t, crashed_t: v.crashed_t,
         colour: (d.scene.vehicles[i] || {}).colour || '#4e9af1', geom: d.scene.vehicles[i],
       })),
@@ -134,49 +153,160 @@
     }
   }
 
-  // A vehicle: body, arms, a disc per rotor (red while its lambda < 1), the
-  // prop-wash region under each rotor, its trail and its command marker.
-  function buildVehicle(run, v) {
-    const g = v.geom || { arm: 0.23, rotor_radius: 0.14, body_height: 0.08, hubs: [[0.23, 0, 0], [0, 0.23, 0], [-0.23, 0, 0], [0, -0.23, 0]] };
-    const group = new THREE.Group();
-    const colour = new THREE.Color(v.colour);
-    const bodyMat = new THREE.MeshLambertMaterial({ color: colour });
-    const body = new THREE.Mesh(new THREE.BoxBufferGeometry(0.12, 0.12, g.body_height), bodyMat);
-    group.add(body);
-    const nose = new THREE.Mesh(new THREE.BoxBufferGeometry(0.06, 0.03, 0.03), new THREE.MeshLambertMaterial({ color: 0xffffff }));
-    nose.position.set(0.09, 0, 0);
-    group.add(nose);
-    const armMat = new THREE.MeshLambertMaterial({ color: 0x30343b });
-    for (const axis of [0, 1]) {
-      const arm = new THREE.Mesh(new THREE.BoxBufferGeometry(axis ? 0.02 : 2 * g.arm, axis ? 2 * g.arm : 0.02, 0.015), armMat);
-      group.add(arm);
-    }
-    const discs = [], wakes = [];
-    g.hubs.forEach((h) => {
-      const mat = new THREE.MeshBasicMaterial({ color: colour, transparent: true, opacity: 0.45, side: THREE.DoubleSide });
-      const disc = new THREE.Mesh(new THREE.CircleBufferGeometry(g.rotor_radius, 28), mat);
-      disc.position.set(h[0], h[1], h[2] + g.body_height / 2 + 0.01);
-      group.add(disc);
-      discs.push(disc);
-      const wake = new THREE.Mesh(new THREE.CylinderBufferGeometry(1, 1, 1, 24, 1, true),
-        new THREE.MeshBasicMaterial({ color: 0x7fd1ff, transparent: true, opacity: 0.12, side: THREE.DoubleSide, depthWrite: false }));
-      wake.visible = false;
-      wake.userData.hub = h;
-      group.add(wake);
-      wakes.push(wake);
-    });
-    // The trail: every kept row's position, drawn over the last seconds.
-    const tg = new THREE.BufferGeometry();
-    tg.setAttribute('position', new THREE.BufferAttribute(v.pos, 3));
-    const trail = new THREE.Line(tg, new THREE.LineBasicMaterial({ color: colour }));
-    trail.frustumCulled = false;
-    const cmd = new THREE.Mesh(new THREE.SphereBufferGeometry(0.03, 10, 8), new THREE.MeshBasicMaterial({ color: colour, wireframe: true }));
-    cmd.visible = false;
-    v.obj = { group, body, bodyMat, discs, wakes, trail, cmd, colour };
-    return v.obj;
+  // A material whose instances each have a colour (instColor) and opacity
+  // (instAlpha), as three.js r111's InstancedMesh has only the matrix. A
+  // vertex's own colour is kept where its `tint` is 0 (a vehicle's nose and
+  // arms), multiplied by the instance's where it is 1 (the body).
+  function instanced(material, tinted) {
+    material.onBeforeCompile = (shader) => {
+      shader.vertexShader = 'attribute vec3 instColor;\nattribute float instAlpha;\nvarying vec3 vInstColor;\nvarying float vInstAlpha;\n' +
+        (tinted ? 'attribute float tint;\nvarying float vTint;\n' : '') +
+        shader.vertexShader.replace('#include <begin_vertex>',
+          '#include <begin_vertex>\n  vInstColor = instColor;\n  vInstAlpha = instAlpha;\n' + (tinted ? '  vTint = tint;\n' : ''));
+      shader.fragmentShader = 'varying vec3 vInstColor;\nvarying float vInstAlpha;\n' + (tinted ? 'varying float vTint;\n' : '') +
+        shader.fragmentShader.replace('#include <color_fragment>',
+          '#include <color_fragment>\n  diffuseColor.rgb *= ' + (tinted ? 'mix(vec3(1.0), vInstColor, vTint)' : 'vInstColor') + ';\n  diffuseColor.a *= vInstAlpha;\n');
+    };
+    return material;
   }
 
-  // Collision and crash marks: a ring where the vehicle was, for 5 s after.
+  // Non-indexed copies of geometries merged into one, each part's vertices
+  // coloured `colour` and tinted by the instance colour when `tint`.
+  function merged(parts) {
+    const pos = [], nor = [], col = [], tint = [];
+    for (const { geom, at, colour, tinted } of parts) {
+      const g = geom.index ? geom.toNonIndexed() : geom;
+      if (at) g.translate(at[0], at[1], at[2]);
+      const p = g.attributes.position.array, n = g.attributes.normal.array;
+      const c = new THREE.Color(colour);
+      for (let i = 0; i < p.length; i += 3) {
+        pos.push(p[i], p[i + 1], p[i + 2]); nor.push(n[i], n[i + 1], n[i + 2]);
+        col.push(c.r, c.g, c.b); tint.push(tinted ? 1 : 0);
+      }
+    }
+    const out = new THREE.BufferGeometry();
+    out.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+    out.setAttribute('normal', new THREE.Float32BufferAttribute(nor, 3));
+    out.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
+    out.setAttribute('tint', new THREE.Float32BufferAttribute(tint, 1));
+    return out;
+  }
+
+  function instancedMesh(geom, material, count) {
+    const colours = new THREE.InstancedBufferAttribute(new Float32Array(count * 3).fill(1), 3);
+    const alphas = new THREE.InstancedBufferAttribute(new Float32Array(count).fill(1), 1);
+    geom.setAttribute('instColor', colours);
+    geom.setAttribute('instAlpha', alphas);
+    const m = new THREE.InstancedMesh(geom, material, count);
+    m.frustumCulled = false;  // its bounding sphere is one instance's
+    m.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    colours.setUsage(THREE.DynamicDrawUsage);
+    return m;
+  }
+
+  const DEFAULT_GEOM = { arm: 0.23, rotor_radius: 0.14, body_height: 0.08, hubs: [[0.23, 0, 0], [0, 0.23, 0], [-0.23, 0, 0], [0, -0.23, 0]] };
+
+  // A run's vehicles as a few draw calls whatever their number: per vehicle
+  // class (the same arm, rotor radius, body height and hubs) one instanced
+  // mesh of bodies (body, nose and arms merged), one of rotor discs and one
+  // of failed rotors' discs (red, more opaque); the trails of every vehicle
+  // one line geometry whose window of time is a uniform; the commands one
+  // set of points; the prop-wash regions one geometry, written only while
+  // shown. Nothing is allocated per frame.
+  function buildFleet(run) {
+    const classes = new Map();
+    for (const v of run.vehicles) {
+      const g = v.geom || DEFAULT_GEOM;
+      v.g = g;
+      const key = JSON.stringify([g.arm, g.rotor_radius, g.body_height, g.hubs]);
+      if (!classes.has(key)) classes.set(key, { g, vehicles: [] });
+      const c = classes.get(key);
+      v.slot = c.vehicles.length;
+      v.cls = c;
+      c.vehicles.push(v);
+      v.pose = new THREE.Object3D();
+      v.pose.rotation.order = 'ZYX';
+      v.colour3 = new THREE.Color(v.colour);
+      // Rotors that fail at some time: their discs get a slot among the failed ones.
+      v.failSlot = [];
+    }
+    const bodyMat = instanced(new THREE.MeshLambertMaterial({ vertexColors: THREE.VertexColors }), true);
+    const discMat = instanced(new THREE.MeshBasicMaterial({ transparent: true, opacity: 0.45, side: THREE.DoubleSide, depthWrite: false }), false);
+    const failMat = instanced(new THREE.MeshBasicMaterial({ transparent: true, opacity: 0.9, side: THREE.DoubleSide, depthWrite: false }), false);
+    const objects = [];
+    for (const c of classes.values()) {
+      const g = c.g, n = c.vehicles.length;
+      const body = merged([
+        { geom: new THREE.BoxBufferGeometry(0.12, 0.12, g.body_height), colour: 0xffffff, tinted: true },
+        { geom: new THREE.BoxBufferGeometry(0.06, 0.03, 0.03), at: [0.09, 0, 0], colour: 0xffffff },
+        { geom: new THREE.BoxBufferGeometry(2 * g.arm, 0.02, 0.015), colour: 0x30343b },
+        { geom: new THREE.BoxBufferGeometry(0.02, 2 * g.arm, 0.015), colour: 0x30343b },
+      ]);
+      c.bodies = instancedMesh(body, bodyMat, n);
+      c.hubMatrices = g.hubs.map((h) => new THREE.Matrix4().makeTranslation(h[0], h[1], h[2] + g.body_height / 2 + 0.01));
+      c.discs = instancedMesh(new THREE.CircleBufferGeometry(g.rotor_radius, 24), discMat, n * g.hubs.length);
+      let failing = 0;
+      for (const v of c.vehicles)
+        g.hubs.forEach((h, r) => {
+          let fails = false;
+          if (v.lambda) for (let i = r; i < v.lambda.length; i += 4) if (v.lambda[i] < 0.999) { fails = true; break; }
+          v.failSlot[r] = fails ? failing++ : -1;
+        });
+      c.failed = failing ? instancedMesh(new THREE.CircleBufferGeometry(g.rotor_radius, 24), failMat, failing) : null;
+      if (c.failed) for (let k = 0; k < failing; ++k) c.failed.geometry.attributes.instColor.setXYZ(k, 0.949, 0.078, 0.063);
+      objects.push(c.bodies, c.discs);
+      if (c.failed) objects.push(c.failed);
+    }
+    run.classes = [...classes.values()];
+    // Trails: one line geometry, laid out time-major (segment j of every
+    // vehicle, then segment j + 1, ...), so that the trail of the last
+    // TRAIL_S seconds is one contiguous draw range, nothing written per
+    // frame. Segment j joins kept rows j * ts and (j + 1) * ts: a large
+    // swarm's trail keeps every ts-th row, at most TRAIL_SEGMENTS segments drawn.
+    const nv = run.vehicles.length;
+    const perS = run.n > 1 ? (run.n - 1) / Math.max(1e-9, run.t[run.n - 1] - run.t[0]) : 1;
+    const ts = Math.max(1, Math.ceil(nv * perS * TRAIL_S / TRAIL_SEGMENTS));
+    const segs = Math.max(0, Math.floor((run.n - 1) / ts));
+    const tp = new Float32Array(nv * segs * 6), tc = new Float32Array(nv * segs * 6);
+    run.vehicles.forEach((v, k) => {
+      for (let j = 0; j < segs; ++j) {
+        const o = (j * nv + k) * 6, a = j * ts * 3, b = (j + 1) * ts * 3;
+        for (let c = 0; c < 3; ++c) { tp[o + c] = v.pos[a + c]; tp[o + 3 + c] = v.pos[b + c]; }
+      }
+    });
+    const tg = new THREE.BufferGeometry();
+    tg.setAttribute('position', new THREE.BufferAttribute(tp, 3));
+    tg.setAttribute('color', new THREE.BufferAttribute(tc, 3));
+    tg.setDrawRange(0, 0);
+    const trails = new THREE.LineSegments(tg, new THREE.LineBasicMaterial({ vertexColors: THREE.VertexColors }));
+    trails.frustumCulled = false;
+    trails.userData = { ts, segs, nv };
+    // Commands: a point per vehicle.
+    const cg = new THREE.BufferGeometry();
+    cg.setAttribute('position', new THREE.BufferAttribute(new Float32Array(nv * 3), 3).setUsage(THREE.DynamicDrawUsage));
+    cg.setAttribute('color', new THREE.BufferAttribute(new Float32Array(nv * 3), 3));
+    const cmds = new THREE.Points(cg, new THREE.PointsMaterial({ size: 7, sizeAttenuation: false, vertexColors: THREE.VertexColors }));
+    cmds.frustumCulled = false;
+    cmds.visible = false;
+    // Prop-wash regions: a truncated cone of WAKE_SEGMENTS sides per rotor.
+    const rotors = run.vehicles.reduce((s, v) => s + v.g.hubs.length, 0);
+    const wg = new THREE.BufferGeometry();
+    wg.setAttribute('position', new THREE.BufferAttribute(new Float32Array(rotors * WAKE_SEGMENTS * 18), 3).setUsage(THREE.DynamicDrawUsage));
+    const wakes = new THREE.Mesh(wg, new THREE.MeshBasicMaterial({ color: 0x7fd1ff, transparent: true, opacity: 0.12, side: THREE.DoubleSide, depthWrite: false }));
+    wakes.frustumCulled = false;
+    wakes.visible = false;
+    run.fleet = { objects: objects.concat([trails, cmds, wakes]), trails, cmds, wakes };
+  }
+  const WAKE_SEGMENTS = 20, TRAIL_S = 10, TRAIL_SEGMENTS = 8000;
+
+  // Collision and crash marks: a ring where the vehicle was, for 5 s after,
+  // a collision's in the colour of its class (COLLISION_CLASSES).
+  const ringGeometry = () => (ringGeometry.g = ringGeometry.g || new THREE.RingBufferGeometry(0.18, 0.25, 32));
+  const ringMaterials = {};
+  function ringMaterial(colour) {
+    if (!ringMaterials[colour]) ringMaterials[colour] = new THREE.MeshBasicMaterial({ color: colour, side: THREE.DoubleSide, transparent: true, opacity: 0.95, depthWrite: false });
+    return ringMaterials[colour];
+  }
   function buildMarks(run) {
     run.marks = [];
     for (const e of run.events) {
@@ -184,87 +314,132 @@
       const v = run.vehicles.find((x) => x.name === e.vehicle);
       if (!v) continue;
       const [i, f] = locate(run, e.t);
-      const ring = new THREE.Mesh(new THREE.RingBufferGeometry(0.18, 0.24, 32),
-        new THREE.MeshBasicMaterial({ color: 0xff1a14, side: THREE.DoubleSide, transparent: true, opacity: 0.9 }));
+      const colour = eventColour(e);
+      const ring = new THREE.Mesh(ringGeometry(), ringMaterial(colour));
       ring.position.set(sample(v.pos, 3, i, f, 0), sample(v.pos, 3, i, f, 1), sample(v.pos, 3, i, f, 2));
       ring.visible = false;
-      run.marks.push({ t: e.t, ring });
+      run.marks.push({ t: e.t, ring, kind: e.kind, cls: e.class || null, vehicle: e.vehicle, colour });
     }
   }
 
   function placeRunObjects() {
     for (const run of R.runs) {
       const scene = overlay ? scenes[0] : scenes[run.k];
-      for (const v of run.vehicles) {
-        for (const o of [v.obj.group, v.obj.trail, v.obj.cmd]) scene.add(o);
-        const c = new THREE.Color(overlay ? run.colour : v.colour);
-        v.obj.colour = c;
-        v.obj.bodyMat.color.copy(c);
-        v.obj.trail.material.color.copy(c);
-      }
+      for (const o of run.fleet.objects) scene.add(o);
       for (const m of run.marks) scene.add(m.ring);
+      const runColour = new THREE.Color(run.colour);
+      const tc = run.fleet.trails.geometry.attributes.color, cc = run.fleet.cmds.geometry.attributes.color;
+      const { segs, nv } = run.fleet.trails.userData;
+      run.vehicles.forEach((v, k) => {
+        v.drawColour = overlay ? runColour : v.colour3;
+        const c = v.drawColour;
+        for (let j = 0; j < segs; ++j) { tc.setXYZ((j * nv + k) * 2, c.r, c.g, c.b); tc.setXYZ((j * nv + k) * 2 + 1, c.r, c.g, c.b); }
+        cc.setXYZ(k, c.r, c.g, c.b);
+      });
+      tc.needsUpdate = cc.needsUpdate = true;
+      for (const v of run.vehicles) v.shownState = null;  // colours written again on the next pose
     }
     dirty = true;
   }
 
-  // Poses of every run at the page's time.
+  const tmpMatrix = new THREE.Matrix4();
+  const DOWN_TINT = new THREE.Color(0x661111);
+
+  // Poses of every run at the page's time: the instances' matrices, the
+  // colours of the discs and bodies where they change, the trails' window.
   function updatePoses() {
-    const trailS = $('trails').checked ? 10 : 0, showWake = $('propwash').checked, showCmd = $('commands').checked;
+    const trailS = $('trails').checked ? TRAIL_S : 0, showWake = $('propwash').checked, showCmd = $('commands').checked;
     for (const run of R.runs) {
       const tl = localTime(run, R.time);
       run.localTime = tl;
       const [i, f] = locate(run, tl);
-      const [i0] = locate(run, tl - trailS);
-      for (const v of run.vehicles) {
-        const o = v.obj;
-        o.group.position.set(sample(v.pos, 3, i, f, 0), sample(v.pos, 3, i, f, 1), sample(v.pos, 3, i, f, 2));
-        if (v.att) o.group.rotation.set(sample(v.att, 3, i, f, 0), sample(v.att, 3, i, f, 1), sample(v.att, 3, i, f, 2), 'ZYX');
-        o.discs.forEach((disc, r) => {
-          const lam = v.lambda ? v.lambda[i * 4 + r] : 1;
-          disc.material.color.set(lam < 0.999 ? FAILED : o.colour);
-          disc.material.opacity = lam < 0.999 ? 0.9 : 0.45;
-        });
-        const down = v.down_t !== null && v.down_t !== undefined && tl >= v.down_t;
-        o.body.material.emissive.setHex(down ? 0x661111 : 0x000000);
-        o.trail.visible = trailS > 0;
-        o.trail.geometry.setDrawRange(i0, Math.max(0, i - i0 + 1));
-        o.cmd.visible = showCmd && !!v.cmd;
-        if (v.cmd) o.cmd.position.set(v.cmd[i * 3], v.cmd[i * 3 + 1], v.cmd[i * 3 + 2]);
-        updateWakes(run, v, showWake);
+      const fl = run.fleet;
+      // The trail: the segments from TRAIL_S before to the kept row at or before now.
+      const tu = fl.trails.userData;
+      fl.trails.visible = trailS > 0;
+      if (trailS > 0) {
+        const [i0] = locate(run, tl - trailS);
+        const j0 = Math.ceil(i0 / tu.ts), j1 = Math.min(tu.segs, Math.floor(i / tu.ts));
+        fl.trails.geometry.setDrawRange(j0 * tu.nv * 2, Math.max(0, j1 - j0) * tu.nv * 2);
       }
+      const cp = fl.cmds.geometry.attributes.position;
+      fl.cmds.visible = showCmd;
+      run.vehicles.forEach((v, k) => {
+        const pose = v.pose, c = v.cls;
+        pose.position.set(sample(v.pos, 3, i, f, 0), sample(v.pos, 3, i, f, 1), sample(v.pos, 3, i, f, 2));
+        if (v.att) pose.rotation.set(sample(v.att, 3, i, f, 0), sample(v.att, 3, i, f, 1), sample(v.att, 3, i, f, 2), 'ZYX');
+        pose.updateMatrix();
+        c.bodies.setMatrixAt(v.slot, pose.matrix);
+        const down = v.down_t !== null && v.down_t !== undefined && tl >= v.down_t;
+        const nr = v.g.hubs.length;
+        // The state whose colours are drawn: down, and each rotor failed or not.
+        let state = down ? 1 : 0;
+        for (let r = 0; r < nr; ++r) if (v.lambda && v.lambda[i * 4 + r] < 0.999) state |= 2 << r;
+        for (let r = 0; r < nr; ++r) {
+          tmpMatrix.multiplyMatrices(pose.matrix, c.hubMatrices[r]);
+          const failedNow = (state & (2 << r)) !== 0, fs = v.failSlot[r];
+          c.discs.setMatrixAt(v.slot * nr + r, tmpMatrix);
+          if (fs >= 0) {
+            if (failedNow) c.failed.setMatrixAt(fs, tmpMatrix); else c.failed.setMatrixAt(fs, ZERO);
+          }
+        }
+        if (state !== v.shownState) {
+          v.shownState = state;
+          const col = v.drawColour;
+          const bc = c.bodies.geometry.attributes.instColor;
+          if (down) bc.setXYZ(v.slot, 0.35 * col.r + DOWN_TINT.r, 0.35 * col.g + DOWN_TINT.g, 0.35 * col.b + DOWN_TINT.b);
+          else bc.setXYZ(v.slot, col.r, col.g, col.b);
+          bc.needsUpdate = true;
+          const dc = c.discs.geometry.attributes.instColor, da = c.discs.geometry.attributes.instAlpha;
+          for (let r = 0; r < nr; ++r) {
+            const failedNow = (state & (2 << r)) !== 0;
+            dc.setXYZ(v.slot * nr + r, col.r, col.g, col.b);
+            // A failed rotor's disc is drawn by the failed mesh (red), not here.
+            da.setX(v.slot * nr + r, failedNow && v.failSlot[r] >= 0 ? 0 : 1);
+          }
+          dc.needsUpdate = da.needsUpdate = true;
+        }
+        if (v.cmd && showCmd) cp.setXYZ(k, v.cmd[i * 3], v.cmd[i * 3 + 1], v.cmd[i * 3 + 2]);
+      });
+      cp.needsUpdate = showCmd;
+      for (const c of run.classes) {
+        c.bodies.instanceMatrix.needsUpdate = c.discs.instanceMatrix.needsUpdate = true;
+        if (c.failed) c.failed.instanceMatrix.needsUpdate = true;
+      }
+      updateWakes(run, showWake);
       for (const m of run.marks) m.ring.visible = tl >= m.t && tl < m.t + 5;
     }
     dirty = true;
   }
+  const ZERO = new THREE.Matrix4().makeScale(0, 0, 0);
 
   // The prop-wash region of worlds' model (vehicles/propwash.h): under each
   // rotor along its axis, out to cutoff_widths wake widths, a width of
   // R + spreading_rate * s at distance s; drawn down to the floor.
-  function updateWakes(run, v, show) {
+  const wakeP = new THREE.Vector3();
+  function updateWakes(run, show) {
     const pw = run.d.propwash;
-    const on = show && pw && pw.enabled;
-    const R0 = (v.geom || {}).rotor_radius || 0.14;
-    for (const w of v.obj.wakes) {
-      w.visible = !!on;
-      if (!on) continue;
-      const h = w.userData.hub;
-      const len = Math.max(0.05, v.obj.group.position.z);
+    const on = !!(show && pw && pw.enabled);
+    const w = run.fleet.wakes;
+    w.visible = on;
+    if (!on) return;
+    const p = w.geometry.attributes.position, a = p.array;
+    let o = 0;
+    const put = (m, x, y, z) => { wakeP.set(x, y, z).applyMatrix4(m); a[o++] = wakeP.x; a[o++] = wakeP.y; a[o++] = wakeP.z; };
+    for (const v of run.vehicles) {
+      const R0 = v.g.rotor_radius, m = v.pose.matrix;
+      const len = Math.max(0.05, v.pose.position.z);
       const top = pw.cutoff_widths * R0, bottom = pw.cutoff_widths * (R0 + pw.spreading_rate * len);
-      const g = w.geometry;
-      if (!g.userData.base) g.userData.base = Float32Array.from(g.attributes.position.array);
-      const base = g.userData.base, p = g.attributes.position.array;
-      for (let j = 0; j < p.length; j += 3) {
-        const isTop = base[j + 1] > 0;  // the cylinder's axis is y, top at +0.5
-        const r = isTop ? top : bottom;
-        p[j] = base[j] * r;
-        p[j + 2] = base[j + 2] * r;
-        p[j + 1] = isTop ? 0 : -len;
-      }
-      g.attributes.position.needsUpdate = true;
-      g.computeBoundingSphere();
-      w.rotation.x = Math.PI / 2;  // y (the cylinder's axis) onto the body's z
-      w.position.set(h[0], h[1], h[2]);
+      for (const h of v.g.hubs)
+        for (let s = 0; s < WAKE_SEGMENTS; ++s) {
+          const a0 = 2 * Math.PI * s / WAKE_SEGMENTS, a1 = 2 * Math.PI * (s + 1) / WAKE_SEGMENTS;
+          const c0 = Math.cos(a0), s0 = Math.sin(a0), c1 = Math.cos(a1), s1 = Math.sin(a1);
+          const z0 = h[2], z1 = h[2] - len;
+          put(m, h[0] + top * c0, h[1] + top * s0, z0); put(m, h[0] + bottom * c0, h[1] + bottom * s0, z1); put(m, h[0] + top * c1, h[1] + top * s1, z0);
+          put(m, h[0] + top * c1, h[1] + top * s1, z0); put(m, h[0] + bottom * c0, h[1] + bottom * s0, z1); put(m, h[0] + bottom * c1, h[1] + bottom * s1, z1);
+        }
     }
+    p.needsUpdate = true;
   }
 
   // ------------------------------------------------------------ cameras
@@ -311,7 +486,7 @@
   function followCamera(run) {
     const name = cameraMode.slice(7);
     const v = run.vehicles.find((x) => x.name === name) || run.vehicles[0];
-    const p = v.obj.group.position, yaw = v.obj.group.rotation.z;
+    const p = v.pose.position, yaw = v.pose.rotation.z;
     camera.up.set(0, 0, 1);
     camera.position.set(p.x - 1.6 * Math.cos(yaw), p.y - 1.6 * Math.sin(yaw), p.z + 0.9);
     camera.lookAt(p.x, p.y, p.z);
@@ -333,11 +508,13 @@
   function render() {
     const c = renderer.domElement;
     const W = c.clientWidth, H = c.clientHeight;
-    if (c.width !== Math.floor(W * devicePixelRatio) || c.height !== Math.floor(H * devicePixelRatio)) renderer.setSize(W, H, false);
-    renderer.setScissorTest(true);
-    const tiles = $('tiles');
+    const pr = renderer.getPixelRatio();
+    if (c.width !== Math.floor(W * pr) || c.height !== Math.floor(H * pr)) renderer.setSize(W, H, false);
     const vps = viewports();
-    const labels = [];
+    // Scissors only for tiles: a scissored clear of the whole canvas is a
+    // drawn quad in software rendering, not a fast clear.
+    renderer.setScissorTest(vps.length > 1);
+    let calls = 0, triangles = 0;
     for (const vp of vps) {
       const run = R.runs[vp.k];
       renderer.setViewport(vp.x, vp.H - vp.y - vp.h, vp.w, vp.h);
@@ -346,17 +523,33 @@
       camera.updateProjectionMatrix();
       if (cameraMode.startsWith('follow:')) followCamera(run);
       renderer.render(scenes[vp.k], camera);
-      const runsHere = overlay ? R.runs : [run];
-      const text = runsHere.map((r) => {
-        const ended = r.localTime >= r.end && R.time + r.shift > r.end;
-        return '<span style="color:' + r.colour + '">\u25a0</span> ' + esc(r.label) + ' t = ' + r.localTime.toFixed(2) + ' s' +
-          (ended ? ' <span class="ended">(ended at ' + r.end.toFixed(2) + ' s)</span>' : '');
-      }).join('<br>');
-      labels.push('<div style="left:' + (vp.x + 4) + 'px;top:' + (vp.y + 4) + 'px">' + text + '</div>');
+      calls += renderer.info.render.calls; triangles += renderer.info.render.triangles;
     }
-    tiles.innerHTML = labels.join('');
+    R.lastCalls = calls; R.lastTriangles = triangles;
+    if (!R.playing) updateTileLabels(vps);
     dirty = false;
   }
+  // The label of each tile: written again only when its text changes (a
+  // page's layout per frame costs more than the frame in software rendering).
+  let tileKey = '';
+  function updateTileLabels(vps) {
+    const runsOf = (vp) => (overlay ? R.runs : [R.runs[vp.k]]);
+    const key = vps.map((vp) => vp.x + ',' + vp.y + ':' + runsOf(vp).map((r) => r.k + (r.localTime >= r.end && R.time + r.shift > r.end ? 'e' : '')).join('/')).join(';');
+    if (key !== tileKey) {
+      tileKey = key;
+      $('tiles').innerHTML = vps.map((vp) => '<div style="left:' + (vp.x + 4) + 'px;top:' + (vp.y + 4) + 'px">' + runsOf(vp).map((r) => {
+        const ended = r.localTime >= r.end && R.time + r.shift > r.end;
+        return '<span style="color:' + r.colour + '">\u25a0</span> ' + esc(r.label) + ' t = <span class="tt" data-k="' + r.k + '"></span> s' +
+          (ended ? ' <span class="ended">(ended at ' + r.end.toFixed(2) + ' s)</span>' : '');
+      }).join('<br>') + '</div>').join('');
+      tileTimes = [...$('tiles').querySelectorAll('.tt')].map((el) => [el, R.runs[parseInt(el.dataset.k, 10)], '']);
+    }
+    for (const tt of tileTimes) {
+      const text = tt[1].localTime.toFixed(2);
+      if (text !== tt[2]) { tt[0].textContent = text; tt[2] = text; }
+    }
+  }
+  let tileTimes = [];
   const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
 
   // ------------------------------------------------------------ timeline
@@ -366,34 +559,64 @@
     for (const run of R.runs) if (run.n > 1) dt = Math.min(dt, (run.t[run.n - 1] - run.t[0]) / (run.n - 1));
     return isFinite(dt) ? dt : 0.1;
   }
-  function setTime(tau) {
-    R.time = Math.min(Math.max(tau, 0), R.duration);
+  // The page's text, slider and plot cursors follow the clock at most
+  // DOM_HZ times a second while it plays (each change is a layout and a
+  // repaint of the page, which in software rendering costs more than the 3D
+  // frame), at once when it is set (scrubbed, stepped, paused).
+  const DOM_HZ = 10;
+  let domShown = -Infinity;
+  function updateDom(now) {
+    domShown = now;
     $('scrub').value = R.time;
     const parts = R.runs.length > 1 ? ' (failure-aligned clock)' : '';
     $('clock').textContent = 't = ' + R.time.toFixed(2) + ' / ' + R.duration.toFixed(2) + ' s' + parts;
-    updatePoses();
     drawCursors();
+    updateTileLabels(viewports());
+  }
+  function setTime(tau, playing) {
+    R.time = Math.min(Math.max(tau, 0), R.duration);
+    updatePoses();
+    const now = performance.now();
+    if (!playing || now - domShown >= 1000 / DOM_HZ) updateDom(now);
   }
   R.setTime = setTime;
   // Milliseconds to pose and draw one frame at time tau (the benchmark's figure).
   R.frameCost = (tau) => { const t0 = performance.now(); setTime(tau); render(); renderer.getContext().finish(); return performance.now() - t0; };
   R.play = () => { R.playing = true; $('play').innerHTML = '&#10074;&#10074;'; lastFrame = performance.now(); };
-  R.pause = () => { R.playing = false; $('play').innerHTML = '&#9654;'; };
+  R.pause = () => { R.playing = false; $('play').innerHTML = '&#9654;'; if (R.runs.length) updateDom(performance.now()); };
   R.step = (n) => { R.pause(); setTime(R.time + n * frameStep()); };
-  // What is drawn: each run's vehicles where their meshes are now.
+  // What is drawn: each run's vehicles where their instances are now (read
+  // back from the instanced meshes' matrices), and the collision marks shown.
   R.drawn = () => R.runs.map((run) => ({
     label: run.label, time: run.localTime, shift: run.shift,
     vehicles: run.vehicles.map((v) => {
-      const p = v.obj.group.position, r = v.obj.group.rotation;
-      return { name: v.name, x: p.x, y: p.y, z: p.z, roll: r.x, pitch: r.y, yaw: r.z };
+      const m = v.cls.bodies.instanceMatrix.array, o = v.slot * 16, r = v.pose.rotation;
+      return { name: v.name, x: m[o + 12], y: m[o + 13], z: m[o + 14], roll: r.x, pitch: r.y, yaw: r.z };
     }),
+    propwash: wakeExtent(run),
+    marks: run.marks.filter((mk) => mk.ring.visible && mk.ring.parent).map((mk) => ({
+      kind: mk.kind, class: mk.cls, vehicle: mk.vehicle, t: mk.t, colour: '#' + mk.ring.material.color.getHexString(),
+      x: mk.ring.position.x, y: mk.ring.position.y, z: mk.ring.position.z,
+    })),
   }));
+  // The prop-wash regions drawn: how many, and the lowest and highest
+  // points of their geometry (null while hidden).
+  function wakeExtent(run) {
+    const w = run.fleet.wakes;
+    if (!w.visible) return null;
+    const a = w.geometry.attributes.position.array;
+    let lo = Infinity, hi = -Infinity;
+    for (let j = 2; j < a.length; j += 3) { lo = Math.min(lo, a[j]); hi = Math.max(hi, a[j]); }
+    return { regions: a.length / (WAKE_SEGMENTS * 18), z_min: lo, z_max: hi };
+  }
+  // Draw calls and triangles of the last frame (the benchmark prints them).
+  R.renderInfo = () => ({ calls: R.lastCalls, triangles: R.lastTriangles });
 
   let lastFrame = 0;
   function loop(now) {
     if (R.playing) {
       const dt = Math.min(0.1, (now - lastFrame) / 1000) * parseFloat($('speed').value);
-      if (R.time + dt >= R.duration) { setTime(R.duration); R.pause(); } else setTime(R.time + dt);
+      if (R.time + dt >= R.duration) { setTime(R.duration); R.pause(); } else setTime(R.time + dt, true);
     }
     lastFrame = now;
     if (dirty) render();
@@ -405,7 +628,7 @@
     const s = $('scrub');
     s.max = R.duration;
     s.step = 'any';
-    s.addEventListener('input', () => { R.pause(); setTime(parseFloat(s.value)); });
+    s.addEventListener('input', () => { const tau = parseFloat(s.value); R.pause(); setTime(tau); });
     $('play').addEventListener('click', () => (R.playing ? R.pause() : R.play()));
     $('step-back').addEventListener('click', () => R.step(-1));
     $('step-fwd').addEventListener('click', () => R.step(1));
@@ -421,11 +644,12 @@
     all.sort((a, b) => a.tau - b.tau);
     const titleOf = ({ run, e }) => (R.runs.length > 1 ? run.label + ': ' : '') + e.kind + ' ' + e.vehicle + ' at ' +
       e.t.toFixed(2) + ' s' + (e.detail ? ' \u2014 ' + e.detail : '');
+    const kindOf = (e) => (e.kind === 'collision' ? 'collision:' + collisionClass(e) : e.kind);
     // One mark per moment and kind on the timeline (the runs' failures
     // coincide on the aligned clock); every event in the list.
     const byMoment = new Map();
     for (const ev of all) {
-      const key = ev.e.kind + '@' + ev.tau.toFixed(3);
+      const key = kindOf(ev.e) + '@' + ev.tau.toFixed(3);
       if (!byMoment.has(key)) byMoment.set(key, []);
       byMoment.get(key).push(ev);
     }
@@ -434,21 +658,49 @@
       if (tau > R.duration + 1e-9) continue;  // after the rows there are (a time series cut short)
       const m = document.createElement('div');
       m.style.left = (100 * tau / Math.max(R.duration, 1e-9)) + '%';
-      m.style.background = EVENT_COLOURS[e.kind] || '#dddddd';
+      m.style.background = eventColour(e);
       m.title = evs.map(titleOf).join('\n');
       m.dataset.t = tau;
       m.dataset.kind = e.kind;
+      if (e.kind === 'collision') { m.dataset.class = collisionClass(e); m.classList.add('collision'); }
       m.addEventListener('click', () => { R.pause(); setTime(tau); });
       marks.appendChild(m);
     }
     for (const ev of all) {
       const li = document.createElement('li');
       const late = ev.tau > R.duration + 1e-9 ? ' (after the end of the time series)' : '';
-      li.innerHTML = '<span style="color:' + (EVENT_COLOURS[ev.e.kind] || '#ddd') + '">\u25cf</span> ' + esc(titleOf(ev) + late);
+      li.innerHTML = '<span style="color:' + eventColour(ev.e) + '">\u25cf</span> ' + esc(titleOf(ev) + late);
       li.addEventListener('click', () => { R.pause(); setTime(ev.tau); });
       list.appendChild(li);
     }
     if (!all.length) list.innerHTML = '<li>none</li>';
+    // What the page drew: a mark per moment, the collisions with their class.
+    R.timelineMarks = [...marks.children].map((m) => ({ t: parseFloat(m.dataset.t), kind: m.dataset.kind, class: m.dataset.class || null, colour: m.style.background }));
+    R.collisions = all.filter((ev) => ev.e.kind === 'collision').map((ev) => ({
+      run: ev.run.label, vehicle: ev.e.vehicle, t: ev.e.t, tau: ev.tau, class: collisionClass(ev.e), detail_class: ev.e.class || null,
+      with: ev.e.with || null, colour: eventColour(ev.e),
+    }));
+    buildLegend(all);
+  }
+
+  // The legend of the marks' colours (timeline and 3D rings): the kinds of
+  // event there are, a collision's by class.
+  function buildLegend(all) {
+    const host = $('legend3d');
+    const entries = [];
+    const seen = new Set();
+    for (const { e } of all) {
+      const key = e.kind === 'collision' ? 'collision:' + collisionClass(e) : e.kind;
+      if (seen.has(key)) continue;
+      seen.add(key);
+      const text = e.kind === 'collision' ? 'collision: ' + COLLISION_CLASSES[collisionClass(e)][1] : e.kind.replace('_', ' ');
+      entries.push({ key, colour: eventColour(e), text, collision: e.kind === 'collision' });
+    }
+    entries.sort((a, b) => (a.collision - b.collision) || a.key.localeCompare(b.key));
+    R.legend = entries.map((x) => ({ key: x.key, colour: x.colour, text: x.text }));
+    host.hidden = !entries.length;
+    host.innerHTML = '<b>marks</b>' + entries.map((x) => '<div data-key="' + esc(x.key) + '"><span style="background:' + x.colour + '"></span>' + esc(x.text) + '</div>').join('') +
+      (entries.some((x) => x.collision) ? '<div class="note">rings: where a collision or crash was, for 5 s</div>' : '');
   }
 
   // ------------------------------------------------------------ plots
@@ -465,7 +717,18 @@
     list.push({ title: 'd_min', unit: 'm', series: R.runs.filter((x) => x.dmin).map((x) => ({ run: x, y: (i) => x.dmin[i], colour: x.colour, label: x.label })) });
     if (v && v.att) list.push({ title: 'attitude of ' + v.name + ' (' + r.label + ')', unit: 'deg', series: ['roll', 'pitch', 'yaw'].map((n, c) => ({ run: r, y: (i) => v.att[i * 3 + c] * deg, colour: ['#ff6b6b', '#51cf66', '#74c0fc'][c], label: n })) });
     if (v && v.thrust) list.push({ title: 'thrusts of ' + v.name + ' (' + r.label + ')', unit: 'N', series: [0, 1, 2, 3].map((c) => ({ run: r, y: (i) => v.thrust[i * 4 + c], colour: ['#ffa94d', '#63e6be', '#f783ac', '#a5d8ff'][c], label: 'T' + (c + 1) })) });
-    if (r.vehicles.some((x) => x.lambda_hat)) list.push({ title: '\u03bb\u0302 (' + r.label + ')', unit: '1', series: r.vehicles.filter((x) => x.lambda_hat).map((x) => ({ run: r, y: (i) => x.lambda_hat[i], colour: x.colour, label: x.name })) });
+    const est = r.vehicles.filter((x) => x.lambda_hat);
+    if (est.length > 8) {
+      // A swarm's estimates: the band from the lowest to the highest, and the
+      // plotted vehicle's line (64 lines would be a smear, and slow to draw).
+      const lo = new Float32Array(r.n).fill(Infinity), hi = new Float32Array(r.n).fill(-Infinity);
+      for (const x of est) for (let i = 0; i < r.n; ++i) { const y = x.lambda_hat[i]; if (y < lo[i]) lo[i] = y; if (y > hi[i]) hi[i] = y; }
+      const series = [{ run: r, band: true, y: (i) => lo[i], y2: (i) => hi[i], colour: 'rgba(160,160,160,0.45)', label: est.length + ' vehicles (min\u2013max)' }];
+      if (v && v.lambda_hat) series.push({ run: r, y: (i) => v.lambda_hat[i], colour: v.colour, label: v.name });
+      list.push({ title: '\u03bb\u0302 (' + r.label + ')', unit: '1', series });
+    } else if (est.length) {
+      list.push({ title: '\u03bb\u0302 (' + r.label + ')', unit: '1', series: est.map((x) => ({ run: r, y: (i) => x.lambda_hat[i], colour: x.colour, label: x.name })) });
+    }
     return list;
   }
 
@@ -474,19 +737,22 @@
     host.innerHTML = '';
     plots.length = 0;
     for (const spec of plotSeries()) {
-      // The curves drawn once on one canvas, the cursor on another above it
-      // (no read-back of pixels, which software rendering makes slow).
+      // The curves drawn once on a canvas, the cursor a line above it moved
+      // by a transform (nothing drawn again per frame).
       const wrap = document.createElement('div');
       wrap.className = 'plot';
-      const c = document.createElement('canvas'), cursor = document.createElement('canvas');
+      const c = document.createElement('canvas'), cursor = document.createElement('div'), line = document.createElement('div');
+      cursor.className = 'cursor';
+      line.className = 'line';
+      cursor.appendChild(line);
       cursor.title = spec.title + ' [' + spec.unit + ']; click: go to that time';
       wrap.appendChild(c);
       wrap.appendChild(cursor);
       host.appendChild(wrap);
-      const p = { spec, canvas: c, cursor };
+      const p = { spec, canvas: c, cursor, line, shownX: null };
       cursor.addEventListener('click', (e) => {
         const rect = cursor.getBoundingClientRect();
-        const x = (e.clientX - rect.left) * (cursor.width / rect.width);
+        const x = (e.clientX - rect.left) * (c.width / rect.width);
         R.pause();
         setTime(p.t0 + (x - p.left) / (p.w) * (p.t1 - p.t0));
       });
@@ -498,19 +764,23 @@
   function drawPlots() {
     for (const p of plots) {
       const c = p.canvas;
-      c.width = p.cursor.width = c.clientWidth || 380;
-      c.height = p.cursor.height = c.clientHeight || 130;
-      const g = c.getContext('2d');
+      c.width = c.clientWidth || 380;
+      c.height = c.clientHeight || 130;
+      // A canvas drawn once and rastered on the CPU (willReadFrequently):
+      // in software rendering a GPU canvas's paths go through SwiftShader,
+      // seconds for a swarm's.
+      const g = c.getContext('2d', { willReadFrequently: true });
       const left = 44, right = 6, bottom = 16;
       g.font = '10px DejaVu Sans, sans-serif';
       // The legend beside the title when it fits, else on a line of its own.
       const titleText = p.spec.title + ' [' + p.spec.unit + ']';
-      const legendW = p.spec.series.reduce((w, s) => w + g.measureText(s.label).width + 14, 0);
+      const legend = p.spec.series;
+      const legendW = legend.reduce((w, s) => w + g.measureText(s.label).width + 14, 0);
       const twoLines = left + g.measureText(titleText).width + 12 + legendW > c.width - right;
       const top = twoLines ? 28 : 16;
       p.left = left; p.w = c.width - left - right; p.t0 = 0; p.t1 = R.duration;
       let lo = Infinity, hi = -Infinity;
-      for (const s of p.spec.series) for (let i = 0; i < s.run.n; ++i) { const y = s.y(i); if (isFinite(y)) { lo = Math.min(lo, y); hi = Math.max(hi, y); } }
+      for (const s of p.spec.series) for (const f of s.band ? [s.y, s.y2] : [s.y]) for (let i = 0; i < s.run.n; ++i) { const y = f(i); if (isFinite(y)) { lo = Math.min(lo, y); hi = Math.max(hi, y); } }
       if (!isFinite(lo)) { lo = 0; hi = 1; }
       if (hi - lo < 1e-9) { lo -= 0.5; hi += 0.5; }
       const pad = 0.05 * (hi - lo); lo -= pad; hi += pad;
@@ -523,11 +793,18 @@
       g.fillText(titleText, left, 11);
       let lx = c.width - right;
       const ly = twoLines ? 16 : 4;
-      for (const s of p.spec.series.slice().reverse()) {
+      for (const s of legend.slice().reverse()) {
         const w = g.measureText(s.label).width + 14; lx -= w;
         g.fillStyle = s.colour; g.fillRect(lx, ly, 8, 8); g.fillStyle = '#ccc'; g.fillText(s.label, lx + 10, ly + 7);
       }
       for (const s of p.spec.series) {
+        if (s.band) {
+          g.fillStyle = s.colour; g.beginPath();
+          for (let i = 0; i < s.run.n; ++i) g.lineTo(X(s.run.t[i] - s.run.shift), Y(isFinite(s.y2(i)) ? s.y2(i) : lo));
+          for (let i = s.run.n - 1; i >= 0; --i) g.lineTo(X(s.run.t[i] - s.run.shift), Y(isFinite(s.y(i)) ? s.y(i) : lo));
+          g.fill();
+          continue;
+        }
         g.strokeStyle = s.colour; g.lineWidth = 1.2; g.beginPath();
         let pen = false;
         for (let i = 0; i < s.run.n; ++i) {
@@ -540,19 +817,23 @@
         g.stroke();
       }
       p.X = X;
-      p.top = top; p.bottom = c.height - bottom;
+      p.top = top; p.bottom = c.height - bottom; p.shownX = null;
     }
     drawCursors();
   }
   function drawCursors() {
     for (const p of plots) {
       if (!p.X) continue;
-      const g = p.cursor.getContext('2d');
-      g.clearRect(0, 0, p.cursor.width, p.cursor.height);
-      g.strokeStyle = '#ffffff'; g.lineWidth = 1; g.beginPath();
-      const x = p.X(R.time); g.moveTo(x, p.top); g.lineTo(x, p.bottom); g.stroke();
+      const x = Math.round(p.X(R.time));
+      if (x === p.shownX) continue;
+      p.shownX = x;
+      p.line.style.top = p.top + 'px';
+      p.line.style.height = (p.bottom - p.top) + 'px';
+      p.line.style.transform = 'translateX(' + x + 'px)';
     }
   }
+  // Each plot's cursor: its time on the page's clock (the tests read it).
+  R.plotCursors = () => plots.map((p) => ({ title: p.spec.title, x: p.shownX, time: p.t0 + (p.shownX - p.left) / p.w * (p.t1 - p.t0) }));
 
   // ------------------------------------------------------------ compare table
 
@@ -573,18 +854,34 @@
 
   // ------------------------------------------------------------ run / compare page
 
-  function softwareRendering() {
+  // The 3D view's WebGL context, and whether it renders in software
+  // (SwiftShader, llvmpipe): there it is made without multisampling, which
+  // costs most of a frame, at a pixel ratio of 1. One context is made (a
+  // context costs a second in software), without multisampling; on a GPU,
+  // where a context is cheap, it is made again on a fresh canvas with it.
+  function makeRenderer() {
+    // An opaque canvas (alpha: false): the compositor copies it instead of
+    // blending it over the page, a large part of a frame in software.
+    const attrs = { alpha: false, antialias: false, depth: true, stencil: false, premultipliedAlpha: true, preserveDrawingBuffer: false };
+    let canvas = $('view3d');
+    let gl = canvas.getContext('webgl', attrs);
+    let name = '';
     try {
-      const gl = document.createElement('canvas').getContext('webgl');
       const ext = gl && gl.getExtension('WEBGL_debug_renderer_info');
-      const name = ext ? String(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : '';
-      const lose = gl && gl.getExtension('WEBGL_lose_context');
-      if (lose) lose.loseContext();
-      R.gpu = name;
-      return /swiftshader|llvmpipe|softpipe|software/i.test(name);
-    } catch (e) {
-      return false;
+      name = ext ? String(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : '';
+    } catch (e) { name = ''; }
+    R.gpu = name;
+    R.software = /swiftshader|llvmpipe|softpipe|software/i.test(name);
+    if (gl && !R.software) {
+      const fresh = document.createElement('canvas');
+      fresh.id = 'view3d';
+      canvas.replaceWith(fresh);
+      canvas = fresh;
+      gl = canvas.getContext('webgl', Object.assign({}, attrs, { antialias: true })) || canvas.getContext('webgl', attrs);
     }
+    const r = new THREE.WebGLRenderer({ canvas, context: gl || undefined, alpha: false, antialias: !R.software });
+    r.setPixelRatio(R.software ? 1 : window.devicePixelRatio || 1);
+    return r;
   }
 
   async function initRuns(m) {
@@ -617,19 +914,16 @@
     document.title = 'Raven view: ' + $('title').textContent;
     if (m.back) { const a = $('back'); a.hidden = false; a.href = m.back.href; a.textContent = '\u2190 ' + m.back.label; }
 
-    // Multisampling only on a GPU: in software rendering (SwiftShader, llvmpipe)
-    // it costs most of the frame.
-    R.software = softwareRendering();
-    renderer = new THREE.WebGLRenderer({ canvas: $('view3d'), antialias: !R.software });
-    renderer.setPixelRatio(R.software ? 1 : window.devicePixelRatio || 1);
+    renderer = makeRenderer();
     camera = new THREE.PerspectiveCamera(50, 1, 0.05, 100);
+    R.three = { renderer, scenes, get camera() { return camera; } };
     controls = new THREE.OrbitControls(camera, renderer.domElement);
     controls.addEventListener('change', () => { dirty = true; });
     for (const run of R.runs) {
       const scene = new THREE.Scene();
       buildRoom(scene, run.d.scene);
       scenes.push(scene);
-      for (const v of run.vehicles) buildVehicle(run, v);
+      buildFleet(run);
       buildMarks(run);
     }
     if (R.runs.length > 1) {
@@ -658,8 +952,6 @@
     $('focus-vehicle').addEventListener('change', buildPlots);
     for (const id of ['trails', 'propwash', 'commands']) $(id).addEventListener('change', updatePoses);
     if (!R.runs.some((r) => r.d.propwash && r.d.propwash.enabled)) $('propwash').parentNode.hidden = true;
-    // A large swarm's trails cost more than its vehicles to draw: off to start with, a click away.
-    if (R.runs.reduce((n, r) => n + r.vehicles.length, 0) > 24) $('trails').checked = false;
     buildTable(m.table, m.runs.map((e) => e.label));
     mark('tabled');
     buildTimeline();
@@ -673,6 +965,10 @@
     render();
     mark('drawn');
     requestAnimationFrame(loop);
+    // Ready when the first frame is on the screen: two animation frames on
+    // (the browser's GPU side may still be working when the calls return).
+    await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve)));
+    mark('shown');
     return true;
   }
 
