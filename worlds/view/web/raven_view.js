@@ -156,7 +156,10 @@
   // A material whose instances each have a colour (instColor) and opacity
   // (instAlpha), as three.js r111's InstancedMesh has only the matrix. A
   // vertex's own colour is kept where its `tint` is 0 (a vehicle's nose and
-  // arms), multiplied by the instance's where it is 1 (the body).
+  // arms), multiplied by the instance's where it is 1 (the body). three.js
+  // r111 keys its compiled programs by the material type and the text of
+  // onBeforeCompile, not by `tinted`: tinted is only given to the Lambert
+  // bodies, so two materials of one type never differ by it.
   function instanced(material, tinted) {
     material.onBeforeCompile = (shader) => {
       shader.vertexShader = 'attribute vec3 instColor;\nattribute float instAlpha;\nvarying vec3 vInstColor;\nvarying float vInstAlpha;\n' +
