@@ -7,6 +7,9 @@ add_dependencies(test_cli raven)
 # The command line: suggestions, output names, raven f16 alone, where data is read from.
 raven_add_test(test_cli_usage test_cli_usage.cpp)
 add_dependencies(test_cli_usage raven)
+# Families of mistakes over every instance the binary has: numeric options, outputs, fallbacks.
+raven_add_test(test_cli_families test_cli_families.cpp)
+add_dependencies(test_cli_families raven)
 raven_add_test(test_inner_loops test_inner_loops.cpp raven_experiments)
 raven_add_test(test_swarm test_swarm.cpp raven_experiments)
 raven_add_test(test_health_monitor test_health_monitor.cpp raven_experiments)

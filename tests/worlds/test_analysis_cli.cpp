@@ -51,7 +51,7 @@ TEST(AnalysisCli, DfReportsNoLimitCycleAndInfiniteGainMargin) {
 }
 
 TEST(AnalysisCli, DfBadInputs) {
-  ExpectOneLineError(RunRaven("df --am 1 --no-sim --out " + Dir()), "raven: error: --am:", "must be < 0");
+  ExpectOneLineError(RunRaven("df --am 1 --no-sim --out " + Dir()), "raven: error: --am:", "and < 0");
   ExpectOneLineError(RunRaven("df --sigma -1 --no-sim --out " + Dir()), "raven: error: --sigma:", "> 0");
   ExpectOneLineError(RunRaven("df --gammas 1,x --no-sim --out " + Dir()), "raven: error: --gammas:", "list");
 }

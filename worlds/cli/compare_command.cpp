@@ -233,7 +233,10 @@ void RunCompareCommand(const CompareArgs& a, const CLI::Option& seed_opt) {
   co.command = a.command;
   co.out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) + "_compare" : a.out_dir;
   auto video = std::make_shared<VideoRuns>();
-  if (!a.render.empty()) PrepareVideo(a, &co, video);  // its options checked before the output folder is made
+  if (!a.render.empty()) {  // its options checked before the output folder is made, and that folder's possibility
+    if (const std::string bad = cli::CheckDirCanBeMade(co.out_dir, "--out"); !bad.empty()) Fail(bad, 2);
+    PrepareVideo(a, &co, video);
+  }
   if (const std::string bad = cli::CheckOutDir(co.out_dir, "compare"); !bad.empty()) Fail(bad, 2);
   const CompareResult r = RunCompare(a.world, co);
   std::printf("%s", CompareMarkdown(r).c_str());

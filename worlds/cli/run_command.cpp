@@ -104,6 +104,8 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
   const std::string out_dir = a.out_dir.empty() ? cli::DefaultOutDir(a.world) : a.out_dir;
   if (recorded)
     cli::RefuseInputsFolder(out_dir, a.world, "the run being reproduced, which this run's summary.json would replace");
+  if (!a.render.empty())  // the video's folder is made next: not for a run that cannot be written
+    if (const std::string bad = cli::CheckDirCanBeMade(out_dir, "--out"); !bad.empty()) Fail(bad, 2);
   const std::optional<RenderOptions> render = RunRenderOptions(a, spec);
   if (const std::string bad = cli::CheckOutDir(out_dir, "run"); !bad.empty()) Fail(bad, 2);
   Simulation sim(spec);

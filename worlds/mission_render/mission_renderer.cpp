@@ -60,20 +60,31 @@ std::string ValidateRenderOptions(const WorldSpec& spec, const RenderOptions& o)
     return "--fps: must be in [1, 240] frames per second, got " + engine::Significant(o.fps, 6);
   bad = render::ValidateCameraName(SceneFromSpec(spec), o.camera);
   if (!bad.empty()) return "--camera: " + bad;
+  bad = ValidateRenderFrom(spec, o.from_s, o.fps);
+  if (!bad.empty()) return "--from: " + bad;
+  bad = render::CheckFont();
+  if (!bad.empty()) return bad;
+  if (!o.video_path.empty() && render::FindExecutable("ffmpeg").empty())
+    return "ffmpeg not found on PATH; it is needed for " + o.video_path + " (apt-get install ffmpeg)";
+  // The outputs last, as checking them creates their folders; when the
+  // frames' folder is refused, the video's folders made for it go again.
+  std::vector<fs::path> made;  // the video's folders that are not there yet, deepest first
+  std::error_code ec;
+  if (!o.video_path.empty())
+    for (fs::path p = fs::absolute(o.video_path, ec).parent_path(); !p.empty() && !fs::exists(p, ec);
+         p = p.parent_path())
+      made.push_back(p);
   if (!o.video_path.empty()) {
-    if (render::FindExecutable("ffmpeg").empty())
-      return "ffmpeg not found on PATH; it is needed for " + o.video_path + " (apt-get install ffmpeg)";
     bad = engine::CheckWritableFile(o.video_path, "--out");
     if (!bad.empty()) return bad;
   }
   if (!o.frames_dir.empty()) {
     bad = engine::CheckWritableDir(o.frames_dir, "--frames-dir");
-    if (!bad.empty()) return bad;
+    if (!bad.empty()) {
+      for (const fs::path& p : made) fs::remove(p, ec);  // only an empty folder goes
+      return bad;
+    }
   }
-  bad = ValidateRenderFrom(spec, o.from_s, o.fps);
-  if (!bad.empty()) return "--from: " + bad;
-  bad = render::CheckFont();
-  if (!bad.empty()) return bad;
   return "";
 }
 

@@ -6,8 +6,11 @@
 #include <filesystem>
 #include <regex>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 
+#include "engine/format.h"
 #include "engine/log.h"
 #include "worlds/experiments/data_paths.h"
 #include "worlds/sim/simulation.h"
@@ -23,6 +26,19 @@ void Fail(const std::string& msg, int code) {
 std::string CheckOutDir(const std::string& dir, const std::string& kind) {
   const std::string bad = engine::CheckWritableDir(dir, "--out");
   return bad.empty() ? engine::LockOutputDir(dir, kind) : bad;
+}
+
+std::string CheckDirCanBeMade(const std::string& dir, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path there = fs::absolute(dir, ec);
+  while (!fs::exists(there, ec) && there.has_relative_path()) there = there.parent_path();
+  const std::string cannot = what + ": cannot create folder '" + dir + "'";
+  if (!fs::is_directory(there, ec)) return cannot + ": Not a directory";
+  const fs::path probe = there / (".raven_probe." + std::to_string(::getpid()));
+  if (!fs::create_directory(probe, ec) || ec) return cannot + (ec ? ": " + ec.message() : "");
+  fs::remove(probe, ec);
+  return "";
 }
 
 void RefuseInputsFolder(const std::string& out_dir, const std::string& input, const std::string& what) {
@@ -74,6 +90,44 @@ std::string DefaultOutDir(const std::string& world) {
   std::string stem = std::filesystem::path(world).stem().string();
   return "out/" + (stem.empty() ? std::string("run") : stem);
 }
+
+CLI::Validator Number(double lo, double hi, const std::string& unit, bool lo_open, bool hi_open, bool whole) {
+  const std::string range = !std::isfinite(lo) && !std::isfinite(hi)
+                          ? "a finite number"
+                          : std::string(whole ? "a whole number " : "") + (lo_open ? "> " : ">= ") +
+                                engine::Significant(lo, 6) + (hi_open ? " and < " : " and at most ") +
+                                engine::Significant(hi, 6) + (unit.empty() ? "" : " " + unit);
+  return CLI::Validator(
+      [=](std::string& in) -> std::string {
+        try {
+          size_t used = 0;
+          const double v = std::stod(in, &used);
+          const bool ok = used == in.size() && std::isfinite(v) && (lo_open ? v > lo : v >= lo) &&
+                          (hi_open ? v < hi : v <= hi) && (!whole || v == std::floor(v));
+          if (ok) return {};
+        } catch (const std::exception&) {  // not a number at all, or out of double's range
+        }
+        return "must be " + range + ", got '" + (in.size() > 40 ? in.substr(0, 40) + "..." : in) + "'";
+      },
+      "", "NUMBER");
+}
+
+CLI::Validator NumberList(double lo, double hi, const std::string& unit, bool lo_open) {
+  const CLI::Validator one = Number(lo, hi, unit, lo_open);
+  return CLI::Validator(
+      [one](std::string& in) -> std::string {
+        std::string rest = in + ",";
+        for (size_t at = 0, comma; (comma = rest.find(',', at)) != std::string::npos; at = comma + 1) {
+          std::string item = rest.substr(at, comma - at);
+          if (std::string why = one(item); !why.empty())
+            return "each value of the comma-separated list " + why;
+        }
+        return {};
+      },
+      "", "NUMBERS");
+}
+
+CLI::Validator WholeNumber(double lo, double hi) { return Number(lo, hi, "", false, false, true); }
 
 std::optional<uint64_t> GivenSeed(const CLI::Option& opt, const std::string& seed) {
   if (opt.count() == 0) return std::nullopt;

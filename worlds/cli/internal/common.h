@@ -7,9 +7,8 @@
 #include <optional>
 #include <string>
 
-namespace CLI {
-class Option;
-}
+#include <CLI/CLI.hpp>
+
 
 namespace raven::worlds {
 struct RunSummary;
@@ -26,6 +25,13 @@ namespace raven::worlds::cli {
 // as a writer of `kind` ("run", "compare", "sweep"; "" for plots and
 // benchmarks, which check no kind), else why not.
 std::string CheckOutDir(const std::string& dir, const std::string& kind = "");
+
+// Empty if the folder `dir` is there or can be made, else why not, one
+// line as CheckOutDir's; creates nothing (a folder made in its deepest
+// existing folder is removed at once). For a command with two outputs (a
+// run's folder and its video): the second is known to be possible before
+// the first's folder is made.
+std::string CheckDirCanBeMade(const std::string& dir, const std::string& what);
 
 // Fails with exit 2 if `out_dir` is the folder that holds `input` (what a
 // run reads: the summary.json it reproduces, the sweep it re-flies), whose
@@ -60,6 +66,20 @@ std::string DefaultOutDir(const std::string& world);
 // The largest seed a command line takes: the largest signed 64-bit whole
 // number, the range of the sweep's mission seeds (worlds/experiments/sweep_grid.cpp).
 inline constexpr uint64_t kMaxSeed = 9223372036854775807ULL;
+
+// A check of the number given to an option (Option::check), one line on
+// failure: the whole text is a finite number, at least `lo` (more than `lo`
+// when `lo_open`) and at most `hi` (less than `hi` when `hi_open`), in
+// `unit` ("s", "m" or ""), and a whole number when `whole` (with lo and hi
+// infinite: any finite number). CLI11 prefixes
+// the option's name, so the line is `raven: error: --tolerance: must be > 0
+// and at most 1 s, got 'nan'`.
+CLI::Validator Number(double lo, double hi, const std::string& unit, bool lo_open = false, bool hi_open = false,
+                      bool whole = false);
+// Number for each item of a comma-separated list (at least one).
+CLI::Validator NumberList(double lo, double hi, const std::string& unit, bool lo_open = false);
+// Number for a whole number in [lo, hi].
+CLI::Validator WholeNumber(double lo, double hi);
 
 // The --seed a command was given (as text), if it was; see ParseSeed.
 std::optional<uint64_t> GivenSeed(const CLI::Option& opt, const std::string& seed);
