@@ -46,18 +46,33 @@ Table ReadCsv(const std::string& path) {
     }
   }
   t.columns.assign(t.names.size(), {});
+  // A row of a 64-vehicle run is about 30 kB; a line past 1 MiB is no row.
+  constexpr size_t kMaxLine = 1 << 20;
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
-    if (line.empty() || line == "\r") continue;
+    const std::string at = path + ":" + std::to_string(lineno) + ": ";
+    if (line.size() > kMaxLine) throw std::runtime_error(at + "a line of more than 1 MiB: not a row of this table");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
     std::stringstream ss(line);
     std::string cell;
     size_t c = 0;
-    while (std::getline(ss, cell, ',') && c < t.names.size())
-      t.columns[c++].push_back(std::strtod(cell.c_str(), nullptr));
+    while (std::getline(ss, cell, ',')) {
+      if (c == t.names.size()) {  // a field more than the header has
+        ++c;
+        break;
+      }
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || *end != '\0')
+        throw std::runtime_error(at + t.names[c] + ": '" + (cell.size() > 40 ? cell.substr(0, 40) + "..." : cell) +
+                                 "' is not a number");
+      t.columns[c++].push_back(v);
+    }
     if (c != t.names.size())
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(t.names.size()) +
-                               " columns, got " + std::to_string(c));
+      throw std::runtime_error(at + "expected " + std::to_string(t.names.size()) + " columns, got " +
+                               (c > t.names.size() ? "more" : std::to_string(c)));
   }
   return t;
 }
@@ -604,6 +619,12 @@ PlotResult PlotRun(const PlotOptions& o) {
   const int tc = t.index("t");
   if (tc < 0) throw std::runtime_error(csv.string() + ": no 't' column");
   if (t.rows() < 2) throw std::runtime_error(csv.string() + ": fewer than two rows");
+  // Any other figure may be NaN (not measured yet: d_min before a second
+  // body), but time is a finite number that never goes back.
+  for (size_t i = 0; i < t.rows(); ++i)
+    if (!std::isfinite(t.columns[tc][i]) || (i > 0 && t.columns[tc][i] < t.columns[tc][i - 1]))
+      throw std::runtime_error(csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
+                               (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
   const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);
   std::error_code ec;
   fs::create_directories(out, ec);

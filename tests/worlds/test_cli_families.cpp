@@ -412,4 +412,94 @@ TEST(Families, EveryFallbackIsTakenWhenItShouldBeAndDoesWhatItSays) {
   std::printf("fallbacks: %d cases\n", n);
 }
 
+// Family: every file raven reads back is checked as strictly as a scenario.
+// Each damage of a run's timeseries.csv (read by `plot` and `view`) and of
+// an F-16 tuned-parameter file (read by `f16 --tuned` and `margin --tuned`)
+// is one line on stderr naming the file, a non-zero exit, and no figure or
+// table written. (A damaged summary.json: Reproduce.* for `run`, the view's
+// BadFolders in tests/view; runs.csv and the journal: SweepRun.*.)
+TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
+  namespace fs = std::filesystem;
+  const std::string dir = Dir(), good = dir + "/good";
+  ASSERT_EQ(Raven("run '" + Src() + "/worlds/hover.yaml' -q --set duration=0.3 --out " + good).code, 0);
+  const std::string csv = Slurp(good + "/timeseries.csv");
+  const size_t header_end = csv.find('\n'), row1_end = csv.find('\n', header_end + 1);
+  const size_t row2_end = csv.find('\n', row1_end + 1), row3_end = csv.find('\n', row2_end + 1);
+  ASSERT_NE(row3_end, std::string::npos);
+  const std::string head = csv.substr(0, header_end + 1), rest = csv.substr(row3_end + 1);
+  const std::string r1 = csv.substr(header_end + 1, row1_end - header_end);
+  const std::string r2 = csv.substr(row1_end + 1, row2_end - row1_end);
+  const std::string r3 = csv.substr(row2_end + 1, row3_end - row2_end);
+  auto with_t = [](const std::string& row, const std::string& t) { return t + row.substr(row.find(',')); };
+  auto with_x = [](const std::string& row, const std::string& x) {
+    const size_t a = row.find(','), b = row.find(',', a + 1);
+    return row.substr(0, a + 1) + x + row.substr(b);
+  };
+  const std::vector<std::pair<std::string, std::string>> series = {
+      {"cut in a row", csv.substr(0, row2_end + 1) + r3.substr(0, r3.size() / 2)},
+      {"no t column", "time" + csv.substr(1)},
+      {"t not a number", head + r1 + with_t(r2, "nan") + r3 + rest},
+      {"t going back", head + r1 + r2 + with_t(r3, "0") + rest},
+      {"a word for a number", head + r1 + with_x(r2, "abc") + r3 + rest},
+      {"a field more", head + r1 + r2.substr(0, r2.size() - 1) + ",1\n" + r3 + rest},
+      {"a 2 MB line", head + r1 + std::string(2 << 20, '1') + "\n" + r2 + r3 + rest},
+      {"empty", ""},
+  };
+  int n = 0;
+  for (const auto& [what, text] : series)
+    for (const std::string& command : {"plot", "view"}) {
+      SCOPED_TRACE(std::string(command) + " of a time series: " + what);
+      const std::string run = dir + "/ts";
+      fs::remove_all(run);
+      fs::copy(good, run);
+      fs::remove(run + "/.raven.lock");
+      WriteIn(run, "timeseries.csv", text);
+      const Result r = Raven(std::string(command) + " " + run + " --out " + run + "/figures");
+      EXPECT_NE(r.code, 0);
+      EXPECT_EQ(Lines(r.err), 1) << r.err;
+      EXPECT_NE(r.err.find(run + "/timeseries.csv"), std::string::npos) << r.err;
+      // No figure: the folder was made (and locked) when --out was checked,
+      // before the time series was read; view's page lists the problem.
+      if (std::string(command) == "plot" && fs::exists(run + "/figures"))
+        for (const auto& e : fs::directory_iterator(run + "/figures"))
+          EXPECT_EQ(e.path().filename().string()[0], '.') << "written: " << e.path();
+      ++n;
+    }
+
+  const std::string tuned = Slurp(Src() + "/worlds/experiments/f16/tuned/tau080.json");
+  const size_t g = tuned.find("\"gamma_Lambda\": ");
+  ASSERT_NE(g, std::string::npos);
+  const size_t g_end = tuned.find_first_of(",\n", g);
+  auto gamma = [&](const std::string& v) { return tuned.substr(0, g + 16) + v + tuned.substr(g_end); };
+  const size_t laws = tuned.find("\"laws\": {") + 9;
+  auto law = [&](const std::string& entry) { return tuned.substr(0, laws) + entry + "," + tuned.substr(laws); };
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"cut short", tuned.substr(0, tuned.size() / 2)},
+      {"a NaN", gamma("NaN")},
+      {"a word for a number", gamma("\"nan\"")},
+      {"a number past a double", gamma("1e999")},
+      {"a negative gain", gamma("-5")},
+      {"no laws", "{\"delay\": 0.08}"},
+      {"a list", "[1, 2]"},
+      {"an unknown law", law("\"XYZ\": {}")},
+      {"an unknown parameter", law("\"Baseline\": {\"bogus\": 1}")},
+      {"a law that is not an object", law("\"Baseline\": [1]")},
+      {"2 MB", tuned.substr(0, tuned.size() - 2) + ", \"pad\": \"" + std::string(2 << 20, 'x') + "\"}\n"},
+  };
+  for (const auto& [what, text] : files)
+    for (const std::string& command : {"f16 --delay 0.08", "margin f16 --controller mrac"}) {
+      SCOPED_TRACE(command + " of a tuned file: " + what);
+      const std::string file = WriteIn(dir, "tuned.json", text), out = dir + "/tuned_out";
+      fs::remove_all(out);
+      const Result r = Raven(command + " --tuned " + file + " --out " + out);
+      EXPECT_EQ(r.code, 2) << r.err;
+      EXPECT_EQ(Lines(r.err), 1) << r.err;
+      EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(out)) << "written before the file was read";
+      ++n;
+    }
+  std::printf("files read back: %zu damaged time series x 2 readers, %zu damaged tuned files x 2 readers: %d cases\n",
+              series.size(), files.size(), n);
+}
+
 }  // namespace

@@ -289,9 +289,20 @@ json RunJson(const fs::path& dir, const std::string& label, const ViewOptions& o
   std::vector<std::vector<double>> rows;
   for (size_t r = 1; r < text.size(); ++r) {
     std::vector<double> row;
-    for (const auto& f : text[r]) row.push_back(Number(f));
-    if (!std::isfinite(row[0])) {
-      run["problem"] = (dir / "timeseries.csv").string() + ":" + std::to_string(r + 1) + ": t is not a number";
+    std::string bad;  // why the row is not one of a time series
+    for (size_t c = 0; c < text[r].size(); ++c) {
+      const std::string& f = text[r][c];
+      char* end = nullptr;
+      row.push_back(f.empty() ? NAN : std::strtod(f.c_str(), &end));
+      // A figure may be NaN (d_min before it is measured), written "nan"; text is no figure.
+      if (bad.empty() && (f.empty() || *end != '\0'))
+        bad = (c < head.size() ? head[c] : "a field") + ": '" + (f.size() > 40 ? f.substr(0, 40) + "..." : f) +
+              "' is not a number";
+    }
+    if (bad.empty() && !std::isfinite(row[0])) bad = "t is not a number";
+    if (bad.empty() && !rows.empty() && row[0] < rows.back()[0]) bad = "t is less than the row before's";
+    if (!bad.empty()) {
+      run["problem"] = (dir / "timeseries.csv").string() + ":" + std::to_string(r + 1) + ": " + bad;
       problems->push_back(run["problem"].get<std::string>());
       return run;
     }

@@ -1,5 +1,6 @@
 #include "worlds/experiments/f16/f16.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -376,19 +377,49 @@ std::string TunedJson(const TunedSet& set, const BenchmarkOptions& opt, int budg
 }
 
 TunedSet ReadTuned(const std::string& path) {
-  std::ifstream f(path);
+  std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error("cannot read tuned-parameter file " + path);
+  // A tuned file is a few hundred bytes a law; past 1 MiB (a scenario's
+  // limit) it is not one, and is not read further.
+  constexpr std::streamsize kMaxBytes = 1 << 20;
+  std::string text(static_cast<size_t>(kMaxBytes) + 1, '\0');
+  f.read(text.data(), kMaxBytes + 1);
+  text.resize(static_cast<size_t>(f.gcount()));
+  if (static_cast<std::streamsize>(text.size()) > kMaxBytes)
+    throw std::runtime_error(path + ": more than 1 MiB: not a tuned-parameter file");
   nlohmann::json j;
   try {
-    f >> j;
+    j = nlohmann::json::parse(text);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
   TunedSet s;
-  if (!j.contains("laws")) throw std::runtime_error(path + ": missing \"laws\"");
+  if (!j.is_object() || !j.contains("laws")) throw std::runtime_error(path + ": missing \"laws\"");
+  if (!j["laws"].is_object()) throw std::runtime_error(path + ": laws: expected an object of laws");
+  // Every law a known one, every parameter one it has, every value a gain (> 0).
   for (auto it = j["laws"].begin(); it != j["laws"].end(); ++it) {
-    rc::LawFromName(it.key());  // validates the name
-    s[it.key()] = it.value().get<std::map<std::string, double>>();
+    const std::string at = path + ": laws." + it.key();
+    const rc::Law law = [&] {
+      try {
+        return rc::LawFromName(it.key());
+      } catch (const std::exception& e) {
+        throw std::runtime_error(at + ": " + e.what());
+      }
+    }();
+    if (!it.value().is_object()) throw std::runtime_error(at + ": expected an object of parameters");
+    const std::vector<std::string> known = FreeParameters(law);
+    std::map<std::string, double>& params = s[it.key()];
+    for (auto p = it.value().begin(); p != it.value().end(); ++p) {
+      if (std::find(known.begin(), known.end(), p.key()) == known.end()) {
+        std::string names;
+        for (const std::string& n : known) names += (names.empty() ? "" : ", ") + n;
+        throw std::runtime_error(at + "." + p.key() + ": not a parameter of " + it.key() +
+                                 (names.empty() ? " (it has none)" : " (it has " + names + ")"));
+      }
+      if (!p.value().is_number() || !(p.value().get<double>() > 0) || !std::isfinite(p.value().get<double>()))
+        throw std::runtime_error(at + "." + p.key() + ": expected a number > 0, got " + p.value().dump().substr(0, 40));
+      params[p.key()] = p.value().get<double>();
+    }
   }
   return s;
 }
