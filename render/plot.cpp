@@ -623,8 +623,9 @@ PlotResult PlotRun(const PlotOptions& o) {
   // body), but time is a finite number that never goes back.
   for (size_t i = 0; i < t.rows(); ++i)
     if (!std::isfinite(t.columns[tc][i]) || (i > 0 && t.columns[tc][i] < t.columns[tc][i - 1]))
-      throw std::runtime_error(csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
-                               (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
+      throw std::runtime_error(
+          csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
+          (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
   const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);
   std::error_code ec;
   fs::create_directories(out, ec);

@@ -72,8 +72,8 @@ struct NumericCase {
 // Options that hold numbers as text (a seed past a double's precision, a
 // list): not found by their type, so named here and checked to exist.
 const std::set<std::pair<std::string, std::string>> kNumbersAsText = {
-    {"run", "--seed"},        {"compare", "--seed"}, {"render", "--seed"},   {"sweep", "--seed"},
-    {"sweep", "--theta-fail"}, {"sweep", "--loss"},  {"margin", "--designs"}, {"df", "--gammas"},
+    {"run", "--seed"},         {"compare", "--seed"}, {"render", "--seed"},    {"sweep", "--seed"},
+    {"sweep", "--theta-fail"}, {"sweep", "--loss"},   {"margin", "--designs"}, {"df", "--gammas"},
 };
 
 std::vector<NumericCase> NumericCases(const std::string& out) {
@@ -147,8 +147,8 @@ TEST(Families, EveryNumericOptionOfEveryCommandIsValidated) {
     for (const auto& [option, type] : ValueOptions(cmd)) {
       if (Numeric(type)) {
         found.insert({cmd, option});
-        EXPECT_TRUE(listed.count({cmd, option})) << "raven " << cmd << " " << option << " (" << type
-                                                 << ") takes a number: add it to NumericCases";
+        EXPECT_TRUE(listed.count({cmd, option}))
+            << "raven " << cmd << " " << option << " (" << type << ") takes a number: add it to NumericCases";
       }
       if (kNumbersAsText.count({cmd, option})) found.insert({cmd, option});
     }
@@ -268,7 +268,8 @@ TEST(Families, EveryCommandChecksItCanWriteItsOutputsBeforeItWorks) {
                 std::set<std::string> c;
                 for (const auto& l : listed) c.insert(l.first);
                 return c;
-              }()).size(),
+              }())
+                  .size(),
               cases.size(), n);
 }
 

@@ -92,11 +92,9 @@ std::string DefaultOutDir(const std::string& world) {
 }
 
 CLI::Validator Number(double lo, double hi, const std::string& unit, bool lo_open, bool hi_open, bool whole) {
-  const std::string range = !std::isfinite(lo) && !std::isfinite(hi)
-                          ? "a finite number"
-                          : std::string(whole ? "a whole number " : "") + (lo_open ? "> " : ">= ") +
-                                engine::Significant(lo, 6) + (hi_open ? " and < " : " and at most ") +
-                                engine::Significant(hi, 6) + (unit.empty() ? "" : " " + unit);
+  const std::string range = std::string(whole ? "a whole number " : "") + (lo_open ? "> " : ">= ") +
+                            engine::Significant(lo, 6) + (hi_open ? " and < " : " and at most ") +
+                            engine::Significant(hi, 6) + (unit.empty() ? "" : " " + unit);
   return CLI::Validator(
       [=](std::string& in) -> std::string {
         try {
@@ -119,8 +117,7 @@ CLI::Validator NumberList(double lo, double hi, const std::string& unit, bool lo
         std::string rest = in + ",";
         for (size_t at = 0, comma; (comma = rest.find(',', at)) != std::string::npos; at = comma + 1) {
           std::string item = rest.substr(at, comma - at);
-          if (std::string why = one(item); !why.empty())
-            return "each value of the comma-separated list " + why;
+          if (std::string why = one(item); !why.empty()) return "each value of the comma-separated list " + why;
         }
         return {};
       },

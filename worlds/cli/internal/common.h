@@ -1,6 +1,6 @@
 // Helpers shared by the `raven` commands in worlds/cli/ (not for use outside
-// this folder): the one-line failure, the output folder, the seed option and
-// the printed run summary.
+// this folder): the one-line failure, the output folder, the seed option,
+// the checks of numbers given to options and the printed run summary.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +8,6 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
-
 
 namespace raven::worlds {
 struct RunSummary;
@@ -70,8 +69,7 @@ inline constexpr uint64_t kMaxSeed = 9223372036854775807ULL;
 // A check of the number given to an option (Option::check), one line on
 // failure: the whole text is a finite number, at least `lo` (more than `lo`
 // when `lo_open`) and at most `hi` (less than `hi` when `hi_open`), in
-// `unit` ("s", "m" or ""), and a whole number when `whole` (with lo and hi
-// infinite: any finite number). CLI11 prefixes
+// `unit` ("s", "m" or ""), and a whole number when `whole`. CLI11 prefixes
 // the option's name, so the line is `raven: error: --tolerance: must be > 0
 // and at most 1 s, got 'nan'`.
 CLI::Validator Number(double lo, double hi, const std::string& unit, bool lo_open = false, bool hi_open = false,
