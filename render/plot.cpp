@@ -31,7 +31,7 @@ int Table::index(const std::string& name) const {
   return -1;
 }
 
-Table ReadCsv(const std::string& path) {
+Table ReadCsv(const std::string& path, bool numbers_only) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
   Table t;
@@ -65,7 +65,7 @@ Table ReadCsv(const std::string& path) {
       }
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || *end != '\0')
+      if (numbers_only && (cell.empty() || *end != '\0'))
         throw std::runtime_error(at + t.names[c] + ": '" + (cell.size() > 40 ? cell.substr(0, 40) + "..." : cell) +
                                  "' is not a number");
       t.columns[c++].push_back(v);
@@ -615,7 +615,7 @@ PlotResult PlotRun(const PlotOptions& o) {
   const fs::path run(o.run_dir);
   const fs::path csv = run / "timeseries.csv";
   if (!fs::exists(csv)) throw std::runtime_error(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
-  const Table t = ReadCsv(csv.string());
+  const Table t = ReadCsv(csv.string(), true);
   const int tc = t.index("t");
   if (tc < 0) throw std::runtime_error(csv.string() + ": no 't' column");
   if (t.rows() < 2) throw std::runtime_error(csv.string() + ": fewer than two rows");

@@ -57,8 +57,12 @@ struct Table {
   int index(const std::string& name) const;  // -1 if absent
   size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
 };
-// Reads a numeric CSV with one header line. Throws std::runtime_error.
-Table ReadCsv(const std::string& path);
+// Reads a CSV with one header line: every row has the header's fields, no
+// line is longer than 1 MiB. With `numbers_only` (a time series) every
+// field is a number (nan and inf included: a figure not measured yet); else
+// a field that is not one reads as 0 (an F-16 table's law names). Throws
+// std::runtime_error naming the file and line.
+Table ReadCsv(const std::string& path, bool numbers_only = false);
 
 // Amplitude spectrum of a uniformly sampled signal (mean removed, Hann
 // window, zero-padded to a power of two; Eigen's FFT): frequencies [Hz] and

@@ -452,7 +452,7 @@ std::vector<std::string> PlotCompare(const CompareFigureOptions& o) {
   for (const CompareRun& c : o.runs) {
     LoadedRun r;
     r.run = &c;
-    r.t = ReadCsv((fs::path(c.dir) / "timeseries.csv").string());
+    r.t = ReadCsv((fs::path(c.dir) / "timeseries.csv").string(), true);
     r.tc = r.t.index("t");
     if (r.tc < 0 || r.t.rows() < 2)
       throw std::runtime_error(c.dir + "/timeseries.csv: no 't' column or fewer than two rows");
