@@ -448,7 +448,7 @@ TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
   };
   int n = 0;
   for (const auto& [what, text] : series)
-    for (const std::string& command : {"plot", "view"}) {
+    for (const char* command : {"plot", "view"}) {
       SCOPED_TRACE(std::string(command) + " of a time series: " + what);
       const std::string run = dir + "/ts";
       fs::remove_all(run);
@@ -461,9 +461,10 @@ TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
       EXPECT_NE(r.err.find(run + "/timeseries.csv"), std::string::npos) << r.err;
       // No figure: the folder was made (and locked) when --out was checked,
       // before the time series was read; view's page lists the problem.
-      if (std::string(command) == "plot" && fs::exists(run + "/figures"))
+      if (std::string(command) == "plot" && fs::exists(run + "/figures")) {
         for (const auto& e : fs::directory_iterator(run + "/figures"))
           EXPECT_EQ(e.path().filename().string()[0], '.') << "written: " << e.path();
+      }
       ++n;
     }
 
@@ -488,7 +489,8 @@ TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
       {"2 MB", tuned.substr(0, tuned.size() - 2) + ", \"pad\": \"" + std::string(2 << 20, 'x') + "\"}\n"},
   };
   for (const auto& [what, text] : files)
-    for (const std::string& command : {"f16 --delay 0.08", "margin f16 --controller mrac"}) {
+    for (const char* c : {"f16 --delay 0.08", "margin f16 --controller mrac"}) {
+      const std::string command = c;
       SCOPED_TRACE(command + " of a tuned file: " + what);
       const std::string file = WriteIn(dir, "tuned.json", text), out = dir + "/tuned_out";
       fs::remove_all(out);
