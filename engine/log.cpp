@@ -421,6 +421,35 @@ void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) {
   WriteTextAtomic(path, j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 }
 
+std::optional<nlohmann::json> ReadJsonObject(const std::string& path, std::string* why) {
+  namespace fs = std::filesystem;
+  auto fail = [&](const std::string& w) -> std::optional<nlohmann::json> {
+    if (why) *why = path + " " + w;
+    return std::nullopt;
+  };
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return fail("is missing");
+  if (!fs::is_regular_file(st)) return fail("is not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (ec) return fail("cannot be read");
+  if (size > kMaxJsonFileBytes)
+    return fail("is " + std::to_string(size) + " bytes, more than the " + std::to_string(kMaxJsonFileBytes) +
+                " a summary can be");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return fail("cannot be read");
+  std::string text(static_cast<size_t>(size), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(size));
+  text.resize(static_cast<size_t>(in.gcount()));
+  try {
+    nlohmann::json j = nlohmann::json::parse(text);
+    if (!j.is_object()) return fail("is not a JSON object");
+    return j;
+  } catch (const std::exception& e) {
+    return fail("does not parse (" + std::string(e.what()) + "): it is cut short or damaged");
+  }
+}
+
 std::string CheckWritableFile(const std::string& path, const std::string& what) {
   namespace fs = std::filesystem;
   const fs::path p(path);

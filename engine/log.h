@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -158,6 +159,16 @@ class CsvLog {
 void WriteTextAtomic(const std::string& path, const std::string& text);
 // Writes `j` (pretty-printed) to `path` atomically.
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j);
+
+// The largest JSON file Raven reads back (a run's or a sweep's
+// summary.json): its two copies of a scenario are at most 1 MiB each, and
+// what is left is the run's events; 64 MiB bounds the memory a damaged or
+// hostile file can take.
+constexpr size_t kMaxJsonFileBytes = size_t{64} << 20;
+// A JSON object read from a regular file of at most kMaxJsonFileBytes;
+// nullopt with `why` (one phrase naming the file: missing, not a regular
+// file, too large, does not parse, not an object) otherwise.
+std::optional<nlohmann::json> ReadJsonObject(const std::string& path, std::string* why);
 
 // Empty if a file can be created at `path` (its folder is created if need
 // be), else one line "WHAT: ..." saying why not. For checking output

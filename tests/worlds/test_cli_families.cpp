@@ -4,6 +4,7 @@
 // from the binary itself (`raven --help`, `raven CMD --help`), so a new
 // option or command is either covered or fails here until it is added to
 // the table beside its test.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -501,8 +502,46 @@ TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
       EXPECT_FALSE(fs::exists(out)) << "written before the file was read";
       ++n;
     }
-  std::printf("files read back: %zu damaged time series x 2 readers, %zu damaged tuned files x 2 readers: %d cases\n",
-              series.size(), files.size(), n);
+  // A run's summary.json in place of the real one: larger than any summary
+  // can be (a sparse file, so the test writes nothing), a FIFO (an open
+  // that would wait for a writer forever), not an object. plot draws the
+  // time series without it and says why in one warning; view writes its
+  // page listing the problem and exits 2; neither blocks or reads it whole.
+  const std::vector<std::string> summaries = {"too large", "a FIFO", "a list"};
+  int ns = 0;
+  for (const std::string& what : summaries)
+    for (const char* command : {"plot", "view"}) {
+      SCOPED_TRACE(std::string(command) + " of a summary.json: " + what);
+      const std::string run = dir + "/sum";
+      fs::remove_all(run);
+      fs::copy(good, run);
+      fs::remove(run + "/.raven.lock");
+      const std::string summary = run + "/summary.json";
+      fs::remove(summary);
+      if (what == "too large") {
+        WriteIn(run, "summary.json", "{}");
+        fs::resize_file(summary, (size_t{64} << 20) + 1);
+      } else if (what == "a FIFO") {
+        ASSERT_EQ(::mkfifo(summary.c_str(), 0600), 0);
+      } else {
+        WriteIn(run, "summary.json", "[1, 2]");
+      }
+      const Result r = Raven(std::string(command) + " " + run + " --out " + run + "/out");
+      EXPECT_NE(r.code, 124) << "blocked on " << summary;
+      EXPECT_EQ(r.code, std::string(command) == "plot" ? 0 : 2) << r.err;
+      EXPECT_EQ(Lines(r.err), 1) << r.err;
+      EXPECT_NE(r.err.find(summary), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find(what == "too large" ? "bytes, more than"
+                           : what == "a FIFO"  ? "not a regular file"
+                                               : "not a JSON object"),
+                std::string::npos)
+          << r.err;
+      ++ns;
+    }
+  std::printf(
+      "files read back: %zu damaged time series x 2 readers, %zu damaged tuned files x 2 readers, %zu damaged "
+      "summaries x 2 readers: %d cases\n",
+      series.size(), files.size(), summaries.size(), n + ns);
 }
 
 }  // namespace

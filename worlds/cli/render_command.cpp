@@ -145,10 +145,11 @@ bool IsF16Folder(const std::string& dir) {
 // it is (scenario, loops, seed) and its events. Nothing when it is absent or
 // unreadable (the time series alone still plots).
 void AddRunInfo(const std::string& run_dir, render::PlotOptions* po) {
-  std::ifstream in(fs::path(run_dir) / "summary.json");
-  if (!in) return;
+  const std::optional<nlohmann::json> read =
+      engine::ReadJsonObject((fs::path(run_dir) / "summary.json").string(), nullptr);
+  if (!read) return;
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json& j = *read;
     std::string label = j.value("scenario", std::string());
     std::string loops;
     if (j.contains("inner_loop") && j["inner_loop"].is_string()) loops = "inner " + j["inner_loop"].get<std::string>();

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/log.h"
 #include "render/plot_compare.h"
 #include "worlds/experiments/internal/sweep_figure.h"
 #include "worlds/experiments/sweep_grid.h"
@@ -22,15 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::optional<nlohmann::json> ReadJson(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) return std::nullopt;
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-}
+std::optional<nlohmann::json> ReadJson(const fs::path& p) { return engine::ReadJsonObject(p.string(), nullptr); }
 
 std::vector<std::vector<std::string>> ReadCsvRows(const fs::path& p) {
   std::ifstream in(p);
@@ -72,9 +65,11 @@ bool IsSweepFolder(const std::string& dir) {
 }
 
 std::optional<WorldSpec> RecordedScenario(const std::string& run_dir, std::string* why) {
-  const std::optional<nlohmann::json> j = ReadJson(fs::path(run_dir) / "summary.json");
-  if (!j || !j->is_object()) {
-    if (why) *why = run_dir + "/summary.json is missing or unreadable";
+  std::string not_read;
+  const std::optional<nlohmann::json> j =
+      engine::ReadJsonObject((fs::path(run_dir) / "summary.json").string(), &not_read);
+  if (!j) {
+    if (why) *why = not_read;
     return std::nullopt;
   }
   std::vector<std::string> sets;

@@ -91,19 +91,7 @@ std::vector<std::vector<std::string>> ReadCsv(const fs::path& path, std::string*
 }
 
 std::optional<json> ReadJsonFile(const fs::path& path, std::string* why) {
-  std::ifstream in(path);
-  if (!in) {
-    *why = path.string() + " is missing";
-    return std::nullopt;
-  }
-  try {
-    json j = json::parse(in);
-    if (!j.is_object()) throw std::runtime_error("not a JSON object");
-    return j;
-  } catch (const std::exception& e) {
-    *why = path.string() + " does not parse (" + std::string(e.what()) + "): it is cut short or damaged";
-    return std::nullopt;
-  }
+  return engine::ReadJsonObject(path.string(), why);
 }
 
 double Number(const std::string& s) {
