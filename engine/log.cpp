@@ -243,17 +243,25 @@ void OutputLock::release() {
   remove_.clear();
 }
 
+namespace {
+
+// Whether this process already holds `dir`'s lock (registered under
+// `key`): true with `*refusal` empty when it holds it for `kind` (or no
+// kind), and with the refusal when it holds it for another kind.
+bool HeldHere(const std::string& key, const std::string& dir, const std::string& kind, std::string* refusal) {
+  const std::lock_guard<std::mutex> g(RegistryMutex());
+  const auto it = Claimed().find(key);
+  if (it == Claimed().end()) return false;
+  *refusal = kind.empty() || it->second.empty() || it->second == kind ? "" : KindRefusal(dir, it->second, kind);
+  return true;
+}
+
+}  // namespace
+
 std::string TakeOutputLock(const std::string& dir, const std::string& kind, OutputLock* lock) {
   lock->release();
   const std::string key = Canonical(dir);
-  {
-    const std::lock_guard<std::mutex> g(RegistryMutex());
-    const auto it = Claimed().find(key);
-    if (it != Claimed().end()) {
-      if (kind.empty() || it->second.empty() || it->second == kind) return "";
-      return KindRefusal(dir, it->second, kind);
-    }
-  }
+  if (std::string refusal; HeldHere(key, dir, kind, &refusal)) return refusal;
   const std::string path = (fs::path(dir) / ".raven.lock").string();
   int fd = -1;
   struct stat st {};
@@ -294,14 +302,7 @@ std::string TakeFileLock(const std::string& path, OutputLock* lock) {
 
 std::string LockOutputDir(const std::string& dir, const std::string& kind) {
   const std::string key = Canonical(dir);
-  {
-    const std::lock_guard<std::mutex> g(RegistryMutex());
-    const auto it = Claimed().find(key);
-    if (it != Claimed().end()) {
-      if (kind.empty() || it->second.empty() || it->second == kind) return "";
-      return KindRefusal(dir, it->second, kind);
-    }
-  }
+  if (std::string refusal; HeldHere(key, dir, kind, &refusal)) return refusal;
   auto held = std::make_unique<OutputLock>();  // held to the end of the process
   if (std::string bad = TakeOutputLock(dir, kind, held.get()); !bad.empty()) return bad;
   const std::lock_guard<std::mutex> g(RegistryMutex());
@@ -435,7 +436,7 @@ std::optional<nlohmann::json> ReadJsonObject(const std::string& path, std::strin
   if (ec) return fail("cannot be read");
   if (size > kMaxJsonFileBytes)
     return fail("is " + std::to_string(size) + " bytes, more than the " + std::to_string(kMaxJsonFileBytes) +
-                " a summary can be");
+                " raven reads back");
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail("cannot be read");
   std::string text(static_cast<size_t>(size), '\0');

@@ -23,8 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::optional<nlohmann::json> ReadJson(const fs::path& p) { return engine::ReadJsonObject(p.string(), nullptr); }
-
 std::vector<std::vector<std::string>> ReadCsvRows(const fs::path& p) {
   std::ifstream in(p);
   if (!in) throw std::runtime_error(p.string() + ": cannot be read");
@@ -126,7 +124,7 @@ std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::st
       cr.dir = (root / sub).string();
       if (!fs::is_regular_file(fs::path(cr.dir) / "timeseries.csv"))
         throw std::runtime_error(cr.dir + ": no timeseries.csv (the run " + label + " of " + dir + ")");
-      if (const auto j = ReadJson(fs::path(cr.dir) / "summary.json")) {
+      if (const auto j = engine::ReadJsonObject((fs::path(cr.dir) / "summary.json").string(), nullptr)) {
         cr.events = Events(*j);
         if (o.title.empty()) o.title = j->value("scenario", std::string());
       }
@@ -179,7 +177,7 @@ std::vector<std::string> PlotCompareFolder(const std::string& dir, const std::st
 
 std::vector<std::string> PlotSweepFolder(const std::string& dir, const std::string& out_dir) {
   const fs::path root(dir);
-  const std::optional<nlohmann::json> def = ReadJson(root / "sweep.json");
+  const std::optional<nlohmann::json> def = engine::ReadJsonObject((root / "sweep.json").string(), nullptr);
   if (!def) throw std::runtime_error((root / "sweep.json").string() + ": missing or unreadable");
   const SweepDefinition d = SweepDefinition::FromJson(*def);
   const auto csv = ReadCsvRows(root / "runs.csv");
@@ -200,7 +198,7 @@ std::vector<std::string> PlotSweepFolder(const std::string& dir, const std::stri
   fs::create_directories(out, ec);
   if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
   std::string name = fs::path(d.world_path).stem().string();
-  if (const auto j = ReadJson(root / "summary.json");
+  if (const auto j = engine::ReadJsonObject((root / "summary.json").string(), nullptr);
       j && j->is_object() && (*j).contains("scenario") && (*j)["scenario"].is_string())
     name = (*j)["scenario"].get<std::string>();
   std::ostringstream title;

@@ -90,10 +90,6 @@ std::vector<std::vector<std::string>> ReadCsv(const fs::path& path, std::string*
   return rows;
 }
 
-std::optional<json> ReadJsonFile(const fs::path& path, std::string* why) {
-  return engine::ReadJsonObject(path.string(), why);
-}
-
 double Number(const std::string& s) {
   if (s.empty()) return NAN;
   char* end = nullptr;
@@ -295,7 +291,7 @@ json RunJson(const fs::path& dir, const std::string& label, const ViewOptions& o
   run["label"] = label;
   run["dir"] = dir.string();
   std::string why;
-  const std::optional<json> summary = ReadJsonFile(dir / "summary.json", &why);
+  const std::optional<json> summary = engine::ReadJsonObject((dir / "summary.json").string(), &why);
   if (!summary) problems->push_back(why + ": the run's events and scenario are not known");
   run["events"] = summary ? EventsJson(*summary) : json::array();
   run["figures"] = summary ? SummaryFigures(*summary) : json::object();
@@ -453,7 +449,7 @@ std::string Relative(const fs::path& to, const fs::path& from_dir) {
 json SweepJson(const fs::path& dir, const fs::path& out_dir, const ViewOptions& o, std::vector<std::string>* problems) {
   json sweep;
   std::string why;
-  const std::optional<json> def = ReadJsonFile(dir / "sweep.json", &why);
+  const std::optional<json> def = engine::ReadJsonObject((dir / "sweep.json").string(), &why);
   if (!def) throw Problem(why);
   sweep["dir"] = fs::absolute(dir).lexically_normal().string();
   sweep["world"] = def->value("world_path", std::string());
