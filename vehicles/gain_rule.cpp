@@ -231,8 +231,8 @@ GainRuleResult SafeGainFraction(const InnerLoopModel& full, const NoiseLevels& n
   if (auto l = flown_by_baseline(true)) cases.push_back({*l, 0.0}), r.test_lambda = (*l)[0];
   if (auto l = flown_by_baseline(false)) cases.push_back({*l, 0.0}), r.test_collective = (*l)[0];
   // The world's largest step in the command's velocity (a tour's corner, a
-  // formation's start without a ramp), halved (at most three times) until
-  // the baseline flies it on this plant, as the failures are.
+  // formation's omega r), halved (at most three times) until the baseline
+  // flies it on this plant, as the failures are.
   r.test_v_step = 0.0;
   double v = full.config.v_max;
   for (int i = 0; v > 0.0 && i < 4; ++i, v *= 0.5)
