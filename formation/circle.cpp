@@ -192,8 +192,9 @@ void CircleSlots::validate(int N) const {
   if (!(rate >= 0.0) || !(rate <= 1.0)) Bad("slots.rate", "must be in [0, 1], got " + Num(rate));
 }
 
-Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& sl, int i, double theta_cmd, double g) {
-  const double rate = sl.rate * cfg.omega_radps * (1.0 - g);
+Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& sl, int i, double theta_cmd, double g,
+                      double bias_rate) {
+  const double rate = sl.rate * cfg.omega_radps * (1.0 - g) + bias_rate;
   const double c = std::cos(theta_cmd), s = std::sin(theta_cmd);
   const double r = sl.radius_m.size() ? sl.radius_m[i] : cfg.radius_m;
   Waypoint w;
@@ -204,11 +205,15 @@ Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& sl, int i, dou
   if (sl.phase_rate_radps.size() == 0 && sl.radius_rate_mps.size() == 0) {
     w.vx_mps = -r * s * rate;
     w.vy_mps = r * c * rate;
+    w.ax_mps2 = -r * c * rate * rate;
+    w.ay_mps2 = -r * s * rate * rate;
   } else {  // the slot's own motion too
     const double dth = rate + (sl.phase_rate_radps.size() ? sl.phase_rate_radps[i] : 0.0);
     const double dr = sl.radius_rate_mps.size() ? sl.radius_rate_mps[i] : 0.0;
     w.vx_mps = -r * s * dth + c * dr;
     w.vy_mps = r * c * dth + s * dr;
+    w.ax_mps2 = -r * c * dth * dth;
+    w.ay_mps2 = -r * s * dth * dth;
   }
   return w;
 }
@@ -232,6 +237,7 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
   // (formation/communication.cpp) runs per vehicle over what it has heard.
   std::vector<char> active(static_cast<size_t>(N));
   for (int i = 0; i < N; ++i) active[i] = sl.active.empty() || sl.active[i] != 0;
+  const double bias_before = state.theta_bias;
   const internal::CircleView v =
       internal::EvaluateCircle(cfg, sl, out.theta, active, state.eta, state.theta_bias, dt_s);
   out.e_form = v.e_form;
@@ -245,7 +251,8 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
 
   // Waypoints (6.8) with the slot's feed-forward velocity.
   out.waypoints.resize(N);
-  for (int i = 0; i < N; ++i) out.waypoints[i] = SlotWaypoint(cfg, sl, i, out.theta_cmd[i], out.g);
+  const double bias_rate = cfg.bias_velocity && dt_s > 0 ? Wrap(out.theta_bias - bias_before) / dt_s : 0.0;
+  for (int i = 0; i < N; ++i) out.waypoints[i] = SlotWaypoint(cfg, sl, i, out.theta_cmd[i], out.g, bias_rate);
 
   state.eta += sl.rate * (1.0 - out.g) * dt_s;  // (6.12)
   if (!cfg.adaptive) state.lag_s += (1.0 - sl.rate) * dt_s;

@@ -63,6 +63,11 @@ struct CircleConfig {
   // kSlotOffsets (default): min-max over each vehicle's phase offset from its
   // unbiased slot; kFormationErrors: over the e_i,form of (6.10) literally.
   BiasSource bias_source = BiasSource::kSlotOffsets;
+  // The bias's own rate of change in the slots' feed-forward velocity (and
+  // centripetal acceleration): a command moved by f moves at r df/dt, and a
+  // vehicle fed only omega (1 - g) r follows it from its errors. false: the
+  // feed-forward is the unbiased slot's.
+  bool bias_velocity = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -111,6 +116,10 @@ struct Waypoint {
   double x_m = 0.0, y_m = 0.0, z_m = 0.0;  // position [m]
   double psi_rad = 0.0;                    // heading [rad]
   double vx_mps = 0.0, vy_mps = 0.0;       // feed-forward velocity of the slot, omega (1 - g) r [m/s]
+  // The slot's centripetal acceleration, -r (omega (1 - g))^2 toward the
+  // centre [m/s^2]. Its tangential acceleration (where g switches, or the
+  // start's ramp) is left out: g's sigmoid makes it a step.
+  double ax_mps2 = 0.0, ay_mps2 = 0.0;
 };
 
 // One evaluation of the outer loop.
@@ -130,7 +139,10 @@ struct CircleOutput {
 // The waypoint (6.8) of vehicle i at the commanded phase theta_cmd, with the
 // slot's feed-forward velocity: rate omega (1 - g) tangent to the circle,
 // plus the slot's own motion when the slots give it.
-Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& slots, int i, double theta_cmd_rad, double g);
+// bias_rate_radps: how fast f moved over the last step, added to the phase
+// rate (CircleConfig::bias_velocity).
+Waypoint SlotWaypoint(const CircleConfig& cfg, const CircleSlots& slots, int i, double theta_cmd_rad, double g,
+                      double bias_rate_radps = 0.0);
 
 // Evaluates the outer loop for measured positions (size N, world frame, m) and
 // advances the state by dt_s. Adaptive: eta from the state, advanced by

@@ -225,8 +225,10 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
       }
       out.known(i, j) = known[j];
     }
+    const double bias_before = s.theta_bias;
     const internal::CircleView v = internal::EvaluateCircle(cfg, sl, view_theta, known, s.eta, s.theta_bias, dt_s);
     s.theta_bias = v.bias;
+    const double bias_rate = cfg.bias_velocity && dt_s > 0 ? Wrap(v.bias - bias_before) / dt_s : 0.0;
 
     out.eta[i] = s.eta;
     out.bias[i] = v.bias;
@@ -239,7 +241,7 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     law.e_track[i] = Wrap(theta[i] - law.theta_cmd[i]);
 
     // Waypoint (6.8) with the slot's feed-forward velocity, as Step.
-    law.waypoints[static_cast<size_t>(i)] = SlotWaypoint(cfg, sl, i, law.theta_cmd[i], v.g);
+    law.waypoints[static_cast<size_t>(i)] = SlotWaypoint(cfg, sl, i, law.theta_cmd[i], v.g, bias_rate);
 
     s.eta += sl.rate * (1.0 - v.g) * dt_s;  // (6.12)
     if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;

@@ -544,9 +544,9 @@ void Predict(const InnerLoopModel& m, InnerLoopState& s, const Eigen::Vector4d& 
 // After the step's command U: the buffer takes the input the motors will
 // make (after the allocator's limits), and the motors' modelled state
 // advances by the input that reaches them now, u_(k-p).
-void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Eigen::Vector4d& r) {
+void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Eigen::Vector4d& r, const Vec4& U_ff) {
   const QuadrotorParams& p = m.rotors.params;
-  const Vec4 Ua = m.rotors.saturation ? Unmix(m.rotors, Mix(m.rotors, U)) : U;
+  const Vec4 Ua = (m.rotors.saturation ? Unmix(m.rotors, Mix(m.rotors, U)) : U) - U_ff;
   const double c = p.drag_torque_ratio_m;
   const long P = m.p + 1;
   s.u_buf.col(s.k % P) = Eigen::Vector4d(Ua[0] - p.mass_kg * m.rotors.g_mps2, Ua[1], Ua[2], c > 0 ? Ua[3] / c : 0.0);
@@ -560,7 +560,7 @@ void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Ei
 }  // namespace
 
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas, const Eigen::Vector4d& cmd,
-                     const Eigen::Vector2d& cmd_v_W, double t_s) {
+                     const Eigen::Vector2d& cmd_v_W, double t_s, const Eigen::Vector2d& cmd_a_W) {
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -590,6 +590,18 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
                                                               : Eigen::Vector2d(meas.v_W.head<2>()));
   const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
   const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
+  // The tilt that makes the command's acceleration (x'' = g theta, y'' =
+  // -g phi in (3.2)), in the measured heading's frame, and the moments the
+  // onboard stiffness takes from it (v = u - K_onb x_p): the roll and pitch
+  // below are relative to it, U2 and U3 carry the moments.
+  double phi_ff = 0.0, theta_ff = 0.0;
+  if (m.config.acceleration_feed_forward) {
+    const Eigen::Vector2d a_h = RT * cmd_a_W;
+    theta_ff = a_h.x() / m.rotors.g_mps2;
+    phi_ff = -a_h.y() / m.rotors.g_mps2;
+  }
+  const double ka = m.rotors.params.onboard_attitude_gain;
+  const Vec4 U_ff(0.0, ka * phi_ff, ka * theta_ff, 0.0);
 
   Eigen::VectorXd& x = s.x;
   x(kX) = e_h.x();
@@ -598,9 +610,9 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   x(kVy) = v_h.y();
   x(kZ) = meas.p_W.z();
   x(kVz) = meas.v_W.z();
-  x(kPhi) = meas.rpy.x() - s.trim_rpy.x();
+  x(kPhi) = meas.rpy.x() - s.trim_rpy.x() - phi_ff;
   x(kP) = meas.w_B.x();
-  x(kTheta) = meas.rpy.y() - s.trim_rpy.y();
+  x(kTheta) = meas.rpy.y() - s.trim_rpy.y() - theta_ff;
   x(kQ) = meas.w_B.y();
   x(kPsi) = psi;
   x(kR) = meas.w_B.z();
@@ -641,12 +653,13 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   }
   s.u = u;
   const QuadrotorParams& p = m.rotors.params;
-  const Vec4 U(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
+  Vec4 U(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
+  if (m.config.acceleration_feed_forward) U += U_ff;
   // Saturation as the allocator will meet it: a rotor outside [0, T_max] in
   // the unclamped mix means the command is cut (vehicles::Mix).
   const Vec4 T = MixUnclamped(m.rotors, U);
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
-  if (m.predictive) Advance(m, s, U, r);
+  if (m.predictive) Advance(m, s, U, r, U_ff);
   return U;
 }
 

@@ -100,6 +100,14 @@ struct InnerLoopConfig {
   // are in one frame. false: absolute velocities, as the
   // waypoint-only commands of (6.8) give them.
   bool command_velocity = true;
+  // The command's horizontal acceleration (a slot's centripetal one on the
+  // circle) fed forward as the tilt that makes it: the design state's roll
+  // and pitch taken relative to that tilt, and the moments the onboard
+  // attitude stiffness takes from it added to U2, U3. A vehicle on a
+  // moving slot then sits at the design state's equilibrium, as
+  // command_velocity does for its velocity. false: the loop makes the tilt
+  // from its errors and integrators, as waypoint-only commands (6.8) need.
+  bool acceleration_feed_forward = false;
   double lambda_bar = 0.2;  // worst effectiveness for (3.23) [-]
   double r_max = 1.0;       // largest reference amplitude for (3.23) [m]
   // The largest step in the command's horizontal velocity the world makes
@@ -202,11 +210,13 @@ struct InnerLoopState {
 // heading frame x, y [m], altitude z [m], heading psi [rad]).
 InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d& y0);
 
-// One control step: measurement, command (x, y, z [m], psi [rad]) and the
+// One control step: measurement, command (x, y, z [m], psi [rad]), the
 // command's horizontal velocity (world frame [m/s]; zero for a fixed point)
-// in, U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
+// and acceleration (world frame [m/s^2]; read only with
+// acceleration_feed_forward) in, U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
-                     const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s);
+                     const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s,
+                     const Eigen::Vector2d& command_acceleration_W = Eigen::Vector2d::Zero());
 
 // Collective health Lambda_11 as the law sees it: Lambda_hat for the
 // CMRAC family, and for MRAC the implied estimate 1 / (1 + c), c the least-

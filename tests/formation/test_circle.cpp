@@ -254,6 +254,35 @@ TEST(Circle, ABiasRateBoundThatIsNotReachedChangesNothing) {
   }
 }
 
+TEST(Circle, TheSlotsAccelerationIsCentripetalAndTheBiasRateIsFedForwardWhenAsked) {
+  // A lag that grows at 0.1 rad/s moves the relative-offset bias at -0.05
+  // rad/s (half of it, N = 4). With bias_velocity the waypoints' velocity
+  // is that of the moved command, r (omega + df/dt) along the circle.
+  for (bool fed : {false, true}) {
+    CircleConfig c;
+    c.N = 4;
+    c.beta = 10.0;  // g = 0: the clock runs at omega
+    c.bias_source = BiasSource::kRelativeOffsets;
+    c.bias_velocity = fed;
+    CircleState s = MakeCircleState(c, 1.0);
+    CircleOutput o;
+    for (int k = 0; k < 10; ++k) {
+      const double t = 1.0 + 0.01 * k;
+      o = Step(c, s, Slots(c, t, {0.0, 0.0, -0.001 * k, 0.0}), t, 0.01);
+    }
+    const double rate = c.omega_radps + (fed ? -0.05 : 0.0);
+    for (int i = 0; i < c.N; ++i) {
+      const double th = o.theta_cmd[i];
+      const Waypoint& w = o.waypoints[i];
+      EXPECT_NEAR(w.vx_mps, -c.radius_m * std::sin(th) * rate, 1e-9) << "vehicle " << i << " fed " << fed;
+      EXPECT_NEAR(w.vy_mps, c.radius_m * std::cos(th) * rate, 1e-9) << "vehicle " << i << " fed " << fed;
+      // Toward the centre at r rate^2, the slot's own turn.
+      EXPECT_NEAR(w.ax_mps2, -c.radius_m * std::cos(th) * rate * rate, 1e-9);
+      EXPECT_NEAR(w.ay_mps2, -c.radius_m * std::sin(th) * rate * rate, 1e-9);
+    }
+  }
+}
+
 TEST(Circle, BiasIsSaturatedAtThetaMax) {
   CircleConfig c;
   c.beta = 10.0;

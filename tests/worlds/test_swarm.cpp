@@ -73,6 +73,35 @@ TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
   EXPECT_NEAR(p.head<2>().norm(), 1.5, 0.2);
 }
 
+// A vehicle on a moving slot is fed its velocity; without the slot's
+// centripetal acceleration the loop makes the turning tilt from its errors
+// and flies ahead of its command (the lead vehicles/INNER_LOOPS.md measures);
+// fed forward, that tilt is the design state's equilibrium and most of the
+// lead is gone.
+TEST(Swarm, TheSlotsAccelerationFedForwardRemovesMostOfTheSteadyLead) {
+  auto lead_rad = [](bool fed) {
+    Simulation sim(ParseScenario(kCircle, "c.yaml",
+                                 {"failures=[]", "formation.adaptive=false", "dynamics=linear", "duration=12",
+                                  std::string("vehicles.0.controller.acceleration_feed_forward=") +
+                                      (fed ? "true" : "false")}));
+    double sum = 0.0;
+    long n = 0;
+    while (sim.time_s() < 12.0 - 1e-9) {
+      sim.step();
+      if (sim.time_s() < 8.0) continue;
+      for (int i = 0; i < sim.num_vehicles(); ++i) {
+        const Eigen::Vector3d p = sim.vehicle_state(i).p_WB, c = sim.command(i);
+        sum += std::remainder(std::atan2(p.y(), p.x()) - std::atan2(c.y(), c.x()), 2 * M_PI);
+        ++n;
+      }
+    }
+    return sum / n;
+  };
+  const double without = lead_rad(false), with = lead_rad(true);
+  EXPECT_GT(without, 0.01);  // rad ahead of the command, every vehicle
+  EXPECT_LT(std::abs(with), 0.4 * without);
+}
+
 TEST(Swarm, FailureStartsWhenTheVehicleReachesThetaFail) {
   Simulation sim(ParseScenario(kCircle, "c.yaml"));
   const RunSummary s = sim.run();

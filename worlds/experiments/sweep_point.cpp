@@ -78,7 +78,7 @@ void AppendOutcome(const RunSummary& s, uint64_t seed, std::vector<std::string>*
   if (!bad.empty()) {
     // A mission the watchdog stopped has no figures: its partial counts and
     // errors would read as results. Where it stopped and its hash remain.
-    for (int k = 0; k < 16; ++k) f.push_back("");
+    for (int k = 0; k < 17; ++k) f.push_back("");
     f.push_back(Fmt(s.simulated_s));
     f.push_back(s.state_hash);
     return;
@@ -97,6 +97,7 @@ void AppendOutcome(const RunSummary& s, uint64_t seed, std::vector<std::string>*
   f.push_back(Fmt(w.d_min_m));
   f.push_back(Fmt(w.d_min_time_s));
   f.push_back(Fmt(w.tracking_error));
+  f.push_back(Fmt(w.phase_tracking_error));
   f.push_back(Fmt(w.formation_error));
   f.push_back(Fmt(w.departure_radius_m));
   f.push_back(Fmt(s.simulated_s));

@@ -43,7 +43,7 @@ struct Group {
   long long missions = 0, failed = 0;
   std::vector<long long> hits;
   std::map<int, std::vector<bool>> theta_hit;  // theta index -> per class: any seed hit
-  double d_min = INFINITY, tracking = 0, formation = 0;
+  double d_min = INFINITY, tracking = 0, phase_tracking = 0, formation = 0;
   long long n_ok = 0;
 };
 
@@ -70,6 +70,7 @@ void AddOkRow(const Cols& c, const std::vector<RegionClass>& classes, const std:
   }
   g->d_min = std::min(g->d_min, NumOr(f[c.d_min], INFINITY));
   g->tracking += NumOr(f[c.tracking], 0);
+  g->phase_tracking += NumOr(f[c.phase_tracking], 0);
   g->formation += NumOr(f[c.formation], 0);
 }
 
@@ -177,9 +178,9 @@ std::string MarkdownHeader(const SweepDefinition& d) {
   md << "| loss (lambda left) | combo |";
   for (const auto& a : d.sets) md << " " << a.key << " |";
   md << " missions | any collision | pillar | trailing | leading | opposite | other | wall | failed vehicle down "
-        "| min d_min m | mean tracking err | mean formation err |\n|---|---|";
+        "| min d_min m | mean tracking err | mean phase tracking err (6.11) | mean formation err (6.10) |\n|---|---|";
   for (size_t s = 0; s < d.sets.size(); ++s) md << "---|";
-  md << "---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   return md.str();
 }
 
@@ -248,8 +249,14 @@ void AddGroup(const SweepDefinition& d, const std::vector<RegionClass>& classes,
   out->arcs_md << "- " << label << ":";
   for (size_t k = 0; k < classes.size(); ++k) AddClass(d, key, g, k, classes[k], arcs.arcs(g, k), &gj, out);
   md << " " << (std::isfinite(g.d_min) ? Fmt(g.d_min, "%.3f") : "-") << " | "
-     << (g.n_ok ? Fmt(g.tracking / g.n_ok, "%.3f") : "-") << " | " << (g.n_ok ? Fmt(g.formation / g.n_ok, "%.3f") : "-")
-     << " |\n";
+     << (g.n_ok ? Fmt(g.tracking / g.n_ok, "%.3f") : "-") << " | "
+     << (g.n_ok ? Fmt(g.phase_tracking / g.n_ok, "%.3f") : "-") << " | "
+     << (g.n_ok ? Fmt(g.formation / g.n_ok, "%.3f") : "-") << " |\n";
+  if (g.n_ok) {
+    gj["mean_tracking_error"] = g.tracking / g.n_ok;
+    gj["mean_phase_tracking_error"] = g.phase_tracking / g.n_ok;
+    gj["mean_formation_error"] = g.formation / g.n_ok;
+  }
   out->t.json.push_back(gj);
 }
 

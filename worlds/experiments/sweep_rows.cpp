@@ -36,6 +36,7 @@ std::vector<std::string> RunColumns(const SweepDefinition& d) {
                         "d_min_m",
                         "d_min_time_s",
                         "tracking_error",
+                        "phase_tracking_error",
                         "formation_error",
                         "departure_radius_m",
                         "simulated_s",
@@ -115,6 +116,7 @@ Cols FindCols(const std::vector<std::string>& names) {
          at("c_wall"),
          at("d_min_m"),
          at("tracking_error"),
+         at("phase_tracking_error"),
          at("formation_error"),
          {}};
   for (size_t i = 0; i < names.size(); ++i)

@@ -40,6 +40,7 @@ const std::vector<std::string> kInnerKeys = {"gain_rule",
                                              "known_delay",
                                              "predictor",
                                              "command_velocity",
+                                             "acceleration_feed_forward",
                                              "lambda_bar",
                                              "r_max",
                                              "v_max",
@@ -101,6 +102,7 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.known_delay = c["known_delay"].boolean(in.known_delay);
   in.predictor = c["predictor"].boolean(in.predictor);
   in.command_velocity = c["command_velocity"].boolean(in.command_velocity);
+  in.acceleration_feed_forward = c["acceleration_feed_forward"].boolean(in.acceleration_feed_forward);
   in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
   in.r_max = c["r_max"].positive(in.r_max, "m");
   // `auto` (the default): from the world's commands (CommandVelocityStep).

@@ -153,6 +153,8 @@ void WriteFormation(Writer& y, const FormationSpec& f) {
   y.key(2, "start", Number(f.start_s));
   y.key(2, "ramp", Number(f.ramp_s));
   y.key(2, "bias", BiasName(c.bias_source));
+  y.key(2, "bias_rate", Number(c.bias_rate_radps));
+  y.key(2, "bias_velocity", Bool(c.bias_velocity));
   const formation::CommConfig& m = f.comm;
   y.section(2, "communication");
   y.key(4, "graph", formation::CommGraphName(m.graph));
@@ -181,6 +183,7 @@ void WriteInnerKeys(Writer& y, int in, const vehicles::InnerLoopConfig& c) {
   y.key(in, "known_delay", Bool(c.known_delay));
   y.key(in, "predictor", Bool(c.predictor));
   y.key(in, "command_velocity", Bool(c.command_velocity));
+  y.key(in, "acceleration_feed_forward", Bool(c.acceleration_feed_forward));
   y.key(in, "lambda_bar", Number(c.lambda_bar));
   y.key(in, "r_max", Number(c.r_max));
   y.key(in, "v_max", c.v_max < 0 ? std::string("auto") : Number(c.v_max));

@@ -95,6 +95,7 @@ void Simulation::outer_loop() {
     const formation::Waypoint& w = i < instead.size() && instead[i] ? *instead[i] : formation_.circle_out.waypoints[i];
     vehicles_[i]->state.cmd = Eigen::Vector4d(w.x_m, w.y_m, w.z_m, w.psi_rad);
     vehicles_[i]->state.cmd_v_W = Eigen::Vector2d(w.vx_mps, w.vy_mps);
+    vehicles_[i]->state.cmd_a_W = Eigen::Vector2d(w.ax_mps2, w.ay_mps2);
   }
   // Table 6.2's formation error: integral of sum_i e_i,form^2 (over the
   // vehicles the law flies: a retired vehicle's is 0).
@@ -116,7 +117,7 @@ void Simulation::control(internal::StageTimer& timer) {
     s.law_good = false;  // the law's state changes now: the watchdog checks it again
     if (s.external.level != ActionLevel::kBuiltin && external_control(*v, t)) continue;  // external.cpp
     const vehicles::Vec4 U =
-        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_v_W, t)
+        m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_v_W, t, s.cmd_a_W)
                : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
     timer.lap(&StepProfile::inner_law_s);
     timer.count(&StepProfile::law_updates);

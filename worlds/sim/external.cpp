@@ -91,6 +91,7 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
     // a non-finite setpoint is the law's fault, as a diverged law's).
     s.cmd = a;
     s.cmd_v_W.setZero();
+    s.cmd_a_W.setZero();
     return false;
   }
   vehicles::Vec4 T = vehicles::Vec4::Zero();  // set below wherever it is used

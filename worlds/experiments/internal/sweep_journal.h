@@ -16,7 +16,7 @@ constexpr const char* kJournalHeader = "# raven sweep journal v1";
 // Column positions used by the regions table and the figure.
 struct Cols {
   int theta, severity, combo, seed_rep, status, down, collisions, pillar, trailing, leading, opposite, other, wall,
-      d_min, tracking, formation;
+      d_min, tracking, phase_tracking, formation;
   std::vector<int> sets;
 };
 Cols FindCols(const std::vector<std::string>& names);

@@ -67,6 +67,7 @@ struct VehicleState {
   vehicles::InnerLoopState loop;                      // the inner loop's state (unused for hover_pd)
   Eigen::Vector4d cmd = Eigen::Vector4d::Zero();      // x, y, z [m], yaw [rad] now
   Eigen::Vector2d cmd_v_W = Eigen::Vector2d::Zero();  // its horizontal velocity [m/s] (a ramp's, a slot's)
+  Eigen::Vector2d cmd_a_W = Eigen::Vector2d::Zero();  // its horizontal acceleration [m/s^2] (a slot's centripetal one)
   std::vector<TraceSample> trace;                     // at the controller rate
   bool crashed = false;
   bool down = false;         // crashed, or resting on the floor while commanded to fly (crashes.cpp)
