@@ -33,10 +33,10 @@ int Table::index(const std::string& name) const {
 
 Table ReadCsv(const std::string& path, bool numbers_only) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
+  if (!in) throw BadInput("cannot read " + path);
   Table t;
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file");
+  if (!std::getline(in, line)) throw BadInput(path + ": empty file");
   {
     std::stringstream ss(line);
     std::string cell;
@@ -52,7 +52,7 @@ Table ReadCsv(const std::string& path, bool numbers_only) {
   while (std::getline(in, line)) {
     ++lineno;
     const std::string at = path + ":" + std::to_string(lineno) + ": ";
-    if (line.size() > kMaxLine) throw std::runtime_error(at + "a line of more than 1 MiB: not a row of this table");
+    if (line.size() > kMaxLine) throw BadInput(at + "a line of more than 1 MiB: not a row of this table");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     std::stringstream ss(line);
@@ -66,12 +66,12 @@ Table ReadCsv(const std::string& path, bool numbers_only) {
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
       if (numbers_only && (cell.empty() || *end != '\0'))
-        throw std::runtime_error(at + t.names[c] + ": '" + (cell.size() > 40 ? cell.substr(0, 40) + "..." : cell) +
+        throw BadInput(at + t.names[c] + ": '" + (cell.size() > 40 ? cell.substr(0, 40) + "..." : cell) +
                                  "' is not a number");
       t.columns[c++].push_back(v);
     }
     if (c != t.names.size())
-      throw std::runtime_error(at + "expected " + std::to_string(t.names.size()) + " columns, got " +
+      throw BadInput(at + "expected " + std::to_string(t.names.size()) + " columns, got " +
                                (c > t.names.size() ? "more" : std::to_string(c)));
   }
   return t;
@@ -614,16 +614,16 @@ PlotResult PlotRun(const PlotOptions& o) {
   CheckPlainPath(o.out_dir);
   const fs::path run(o.run_dir);
   const fs::path csv = run / "timeseries.csv";
-  if (!fs::exists(csv)) throw std::runtime_error(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
+  if (!fs::exists(csv)) throw BadInput(csv.string() + ": no such file (is " + o.run_dir + " a run folder?)");
   const Table t = ReadCsv(csv.string(), true);
   const int tc = t.index("t");
-  if (tc < 0) throw std::runtime_error(csv.string() + ": no 't' column");
-  if (t.rows() < 2) throw std::runtime_error(csv.string() + ": fewer than two rows");
+  if (tc < 0) throw BadInput(csv.string() + ": no 't' column");
+  if (t.rows() < 2) throw BadInput(csv.string() + ": fewer than two rows");
   // Any other figure may be NaN (not measured yet: d_min before a second
   // body), but time is a finite number that never goes back.
   for (size_t i = 0; i < t.rows(); ++i)
     if (!std::isfinite(t.columns[tc][i]) || (i > 0 && t.columns[tc][i] < t.columns[tc][i - 1]))
-      throw std::runtime_error(
+      throw BadInput(
           csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
           (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
   const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,12 @@ struct PlotResult {
   std::vector<std::string> skipped;  // "figure: why" for figures without data
 };
 
+// A file read back that is not what raven wrote (missing, cut short, a
+// word for a number, time going back): bad input, not a failure to plot.
+struct BadInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // A CSV table: header names and numeric columns.
 struct Table {
   std::vector<std::string> names;
@@ -61,7 +68,7 @@ struct Table {
 // line is longer than 1 MiB. With `numbers_only` (a time series) every
 // field is a number (nan and inf included: a figure not measured yet); else
 // a field that is not one reads as 0 (an F-16 table's law names). Throws
-// std::runtime_error naming the file and line.
+// BadInput naming the file and line.
 Table ReadCsv(const std::string& path, bool numbers_only = false);
 
 // Amplitude spectrum of a uniformly sampled signal (mean removed, Hann
@@ -70,8 +77,8 @@ Table ReadCsv(const std::string& path, bool numbers_only = false);
 void AmplitudeSpectrum(const std::vector<double>& x, double sample_hz, std::vector<double>& f_hz,
                        std::vector<double>& amp);
 
-// Writes the figures; throws std::runtime_error if the CSV is missing or
-// gnuplot fails.
+// Writes the figures; throws BadInput if the CSV is missing or not a time
+// series, std::runtime_error if gnuplot or a write fails.
 PlotResult PlotRun(const PlotOptions& opts);
 
 }  // namespace raven::render

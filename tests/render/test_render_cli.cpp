@@ -773,3 +773,36 @@ TEST(PlotCli, AFigureThatFailsIsTheErrorAndTheOthersAreKept) {
   for (const char* f : {"position.png", "attitude.png", "trajectory.png"})
     EXPECT_TRUE(fs::exists(d / "plots" / f)) << f;
 }
+
+namespace {
+
+// A time series raven did not write (a word for a number, time going back,
+// cut in a row) or a folder with nothing to plot is bad input: exit 2 and
+// one line naming the file, and an --out folder the plot would have made
+// is not left behind. An --out folder that was there stays, with its files.
+TEST(PlotCli, BadInputExitsTwoAndLeavesNoOutFolderBehind) {
+  const fs::path d = Dir() / "bad_input";
+  fs::remove_all(d);
+  fs::create_directories(d / "empty");
+  const std::vector<std::pair<std::string, std::string>> series = {
+      {"word", "t,q1.x\n0,1\nabc,2\n"}, {"back", "t,q1.x\n0,1\n1,2\n0.5,3\n"}, {"cut", "t,q1.x,q1.y\n0,1,2\n1,2\n"}};
+  for (const auto& [name, text] : series) {
+    fs::create_directories(d / name);
+    std::ofstream(d / name / "timeseries.csv") << text;
+    const fs::path out = d / (name + "_plots");
+    const Result r = RunIn("plot '" + (d / name).string() + "' --out '" + out.string() + "'", d);
+    EXPECT_EQ(r.code, 2) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("timeseries.csv"), std::string::npos) << name << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << name;
+  }
+  const Result none = RunIn("plot '" + (d / "empty").string() + "' --out '" + (d / "none_plots").string() + "'", d);
+  EXPECT_EQ(none.code, 2) << none.err;
+  EXPECT_FALSE(fs::exists(d / "none_plots"));
+  fs::create_directories(d / "kept");
+  std::ofstream(d / "kept" / "notes.txt") << "mine\n";
+  const Result kept = RunIn("plot '" + (d / "word").string() + "' --out '" + (d / "kept").string() + "'", d);
+  EXPECT_EQ(kept.code, 2) << kept.err;
+  EXPECT_TRUE(fs::exists(d / "kept" / "notes.txt"));
+}
+
+}  // namespace

@@ -192,49 +192,28 @@ void AddScenarioShapes(const WorldSpec& spec, render::PlotOptions* po) {
   }
 }
 
-void RunPlot(const PlotArgs& a) {
+// What RunPlot does once the input is known to be a folder it can plot.
+void PlotInto(const PlotArgs& a) {
   render::PlotOptions po;
   po.run_dir = a.run_dir;
   po.out_dir = a.out;
   po.svg = !a.no_svg;
-  if (!a.out.empty()) {  // an unwritable --out is a usage error, found before any plotting
-    const std::string bad = cli::CheckOutDir(a.out);
-    if (!bad.empty()) Fail(bad, 2);
-  } else if (fs::is_directory(a.run_dir)) {  // the figures go into the run's folder: one writer there too
-    if (const std::string busy = engine::LockOutputDir(a.run_dir); !busy.empty()) Fail(busy, 2);
-  }
-  if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
   // An F-16 benchmark folder: figs. 4-6 to 4-10.
   if (IsF16Folder(a.run_dir) && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) {
-    try {
-      for (const auto& f : render::PlotF16(a.run_dir, a.out, !a.no_svg)) std::printf("wrote %s\n", f.c_str());
-    } catch (const std::exception& e) {
-      Fail(e.what(), 1);
-    }
+    for (const auto& f : render::PlotF16(a.run_dir, a.out, !a.no_svg)) std::printf("wrote %s\n", f.c_str());
     return;
   }
   // A compare folder: the runs side by side; a sweep folder: its missions against theta_fail.
   if (IsCompareFolder(a.run_dir) || IsSweepFolder(a.run_dir)) {
-    try {
-      std::optional<WorldSpec> shapes;
-      if (!a.world.empty()) shapes = LoadOrFail(a.world, a.sets);
-      const std::vector<std::string> files = IsCompareFolder(a.run_dir)
-                                                 ? PlotCompareFolder(a.run_dir, a.out, shapes ? &*shapes : nullptr)
-                                                 : PlotSweepFolder(a.run_dir, a.out);
-      for (const auto& f : files)
-        if (fs::path(f).extension() == ".png") std::printf("wrote %s\n", f.c_str());
-    } catch (const CLI::RuntimeError&) {
-      throw;
-    } catch (const std::exception& e) {
-      Fail(e.what(), 1);
-    }
+    std::optional<WorldSpec> shapes;
+    if (!a.world.empty()) shapes = LoadOrFail(a.world, a.sets);
+    const std::vector<std::string> files = IsCompareFolder(a.run_dir)
+                                               ? PlotCompareFolder(a.run_dir, a.out, shapes ? &*shapes : nullptr)
+                                               : PlotSweepFolder(a.run_dir, a.out);
+    for (const auto& f : files)
+      if (fs::path(f).extension() == ".png") std::printf("wrote %s\n", f.c_str());
     return;
   }
-  if (!fs::exists(fs::path(a.run_dir) / "timeseries.csv"))
-    Fail(a.run_dir +
-             ": no timeseries.csv, compare.csv or sweep.json here (give a folder that `raven run`, "
-             "`raven compare`, `raven sweep` or `raven f16` wrote)",
-         2);
   // The scenario (given, or recorded in summary.json: its file, else its
   // text) supplies the room and obstacles.
   if (!a.world.empty()) {
@@ -249,11 +228,51 @@ void RunPlot(const PlotArgs& a) {
                    why.c_str());
   }
   AddRunInfo(a.run_dir, &po);
+  const render::PlotResult r = render::PlotRun(po);
+  for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());
+  for (const auto& s : r.skipped) std::printf("skipped %s\n", s.c_str());
+}
+
+// Exit 2 for input that is not what raven wrote (a folder of another kind,
+// a time series cut short or edited), 1 for a failure to plot or write;
+// either way an --out folder this command created is removed again, so a
+// failed plot leaves nothing behind.
+void RunPlot(const PlotArgs& a) {
+  const bool plottable = (IsF16Folder(a.run_dir) && !fs::exists(fs::path(a.run_dir) / "timeseries.csv")) ||
+                         IsCompareFolder(a.run_dir) || IsSweepFolder(a.run_dir) ||
+                         fs::exists(fs::path(a.run_dir) / "timeseries.csv");
+  if (!plottable)
+    Fail(a.run_dir +
+             ": no timeseries.csv, compare.csv or sweep.json here (give a folder that `raven run`, "
+             "`raven compare`, `raven sweep` or `raven f16` wrote)",
+         2);
+  bool created = false;
+  if (!a.out.empty()) {  // an unwritable --out is a usage error, found before any plotting
+    std::error_code ec;
+    created = !fs::exists(fs::symlink_status(a.out, ec));
+    const std::string bad = cli::CheckOutDir(a.out);
+    if (!bad.empty()) Fail(bad, 2);
+  } else if (fs::is_directory(a.run_dir)) {  // the figures go into the run's folder: one writer there too
+    if (const std::string busy = engine::LockOutputDir(a.run_dir); !busy.empty()) Fail(busy, 2);
+  }
+  auto undo = [&]() {
+    if (!created) return;
+    std::error_code ec;
+    fs::remove(fs::path(a.out) / ".raven.lock", ec);
+    fs::remove(fs::path(a.out) / ".raven-kind", ec);
+    fs::remove(a.out, ec);  // only if nothing else is in it
+  };
   try {
-    const render::PlotResult r = render::PlotRun(po);
-    for (const auto& f : r.files) std::printf("wrote %s\n", f.c_str());
-    for (const auto& s : r.skipped) std::printf("skipped %s\n", s.c_str());
+    if (render::FindExecutable("gnuplot").empty()) Fail("gnuplot not found on PATH (apt-get install gnuplot-nox)", 2);
+    PlotInto(a);
+  } catch (const CLI::RuntimeError&) {
+    undo();
+    throw;
+  } catch (const render::BadInput& e) {
+    undo();
+    Fail(e.what(), 2);
   } catch (const std::exception& e) {
+    undo();
     Fail(e.what(), 1);
   }
 }
