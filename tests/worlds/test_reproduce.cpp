@@ -5,10 +5,14 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -140,6 +144,63 @@ TEST(Reproduce, NotASummaryIsABadInputLine) {
   const Result r2 = Raven("run " + d + "/broken.json -q --out " + d + "/b", d);
   EXPECT_EQ(r2.code, 2);
   EXPECT_EQ(r2.err.rfind(d + "/broken.json:2:", 0), 0u) << r2.err;
+}
+
+}  // namespace
+}  // namespace raven::worlds
+
+namespace raven::worlds {
+namespace {
+
+// The family: every field of a summary that describes the run, edited
+// alone, is caught by `raven run SUMMARY`: a located error (the scenario's
+// text or its hash, a bad override or seed), or "not reproduced" (the state
+// hash, or the first field of the new summary that differs). The fields
+// left out name the invocation and the machine, not the run (wall_s,
+// realtime_factor, command, build), or are names the summary gives it that
+// the reproduction carries over (scenario: the file's stem; source: its
+// path).
+TEST(Reproduce, EveryFieldThatDescribesTheRunIsCompared) {
+  const std::string d = Dir();
+  std::ofstream(d + "/f.yaml") << "duration: 0.6\nformation: {type: circle, vehicles: 2, radius: 1.5, start: 0.1}\n"
+                                  "vehicles:\n  - {controller: {type: mrac}}\n"
+                                  "failures:\n  - {vehicle: q1, rotor: 2, lambda: 0.5, time: 0.3}\n";
+  ASSERT_EQ(Raven("run " + d + "/f.yaml -q --out " + d + "/a", d).code, 0);
+  const nlohmann::json j = ReadJson(d + "/a/summary.json");
+  const nlohmann::json flat = j.flatten();
+  const std::vector<std::string> not_the_run = {"/wall_s", "/realtime_factor", "/command", "/build", "/scenario",
+                                                "/source"};
+  int cases = 0;
+  for (auto it = flat.begin(); it != flat.end(); ++it) {
+    const std::string& ptr = it.key();
+    const std::string top = ptr.substr(0, ptr.find('/', 1));
+    if (std::find(not_the_run.begin(), not_the_run.end(), top) != not_the_run.end()) continue;
+    nlohmann::json edited = flat;
+    const nlohmann::json& v = it.value();
+    if (v.is_boolean())
+      edited[ptr] = !v.get<bool>();
+    else if (v.is_number())
+      edited[ptr] = v.get<double>() * 1.5 + 1.0;
+    else if (v.is_string())
+      edited[ptr] = v.get<std::string>() + (top == "/overrides" ? "0" : "x");
+    else if (v.is_null())
+      edited[ptr] = 1.0;
+    else if (v.is_array())  // an empty list (no overrides, no events)
+      edited[ptr] = top == "/overrides" ? nlohmann::json::array({"duration=0.5"}) : nlohmann::json::array({1});
+    else
+      continue;
+    ++cases;
+    SCOPED_TRACE(ptr);
+    std::ofstream(d + "/edited.json") << edited.unflatten().dump(1);
+    std::filesystem::remove_all(d + "/b");
+    const Result r = Raven("run " + d + "/edited.json -q --out " + d + "/b", d);
+    EXPECT_NE(r.code, 0) << r.out;
+    EXPECT_TRUE(r.err.find("not reproduced") != std::string::npos || r.err.find("error:") != std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.out.find("reproduced " + d + "/edited.json"), std::string::npos) << r.out;
+  }
+  EXPECT_GT(cases, 60);  // the run's figures, per vehicle and for the swarm, and its events
+  std::printf("reproduction family: %d fields edited, each caught\n", cases);
 }
 
 }  // namespace

@@ -83,15 +83,25 @@ std::optional<RenderOptions> RunRenderOptions(const RunArgs& a, const WorldSpec&
   return ro;
 }
 
-// A summary.json run again unchanged must end in the recorded state hash (else exit 1).
-void CheckReproduced(const std::string& world, const RunSummary& s, const RecordedRun& recorded) {
+// A summary.json run again unchanged must end in the recorded state hash,
+// and its summary (out_dir/summary.json, as written) must be the recorded
+// one in every field that describes the run (SummaryDifference); else exit 1.
+void CheckReproduced(const std::string& world, const RunSummary& s, const RecordedRun& recorded,
+                     const std::string& out_dir) {
   if (s.state_hash != recorded.state_hash) {
     std::fprintf(stderr, "raven: error: not reproduced: state hash %s, %s recorded %s (build %s, now %s)\n",
                  s.state_hash.c_str(), world.c_str(), recorded.state_hash.c_str(), recorded.build.c_str(),
                  s.build.c_str());
     throw CLI::RuntimeError(1);
   }
-  std::printf("reproduced %s: same state hash %s\n", world.c_str(), s.state_hash.c_str());
+  std::string why;
+  const std::optional<nlohmann::json> now = engine::ReadJsonObject(out_dir + "/summary.json", &why);
+  if (!now) Fail("not reproduced: " + why, 1);
+  if (const std::string d = SummaryDifference(recorded.summary, *now); !d.empty())
+    Fail("not reproduced: the same state hash " + s.state_hash + ", but " + d + " (" + world + " against " + out_dir +
+             "/summary.json; build " + recorded.build + ", now " + s.build + ")",
+         1);
+  std::printf("reproduced %s: same state hash %s and the same summary\n", world.c_str(), s.state_hash.c_str());
 }
 
 void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
@@ -127,7 +137,7 @@ void RunRunCommand(const RunArgs& a, const CLI::Option& seed_opt) {
                  s.fault->describe().c_str(), static_cast<unsigned long long>(s.seed), out_dir.c_str());
     throw CLI::RuntimeError(3);
   }
-  if (recorded && a.sets.empty() && seed_opt.count() == 0) CheckReproduced(a.world, s, *recorded);
+  if (recorded && a.sets.empty() && seed_opt.count() == 0) CheckReproduced(a.world, s, *recorded, out_dir);
 }
 
 }  // namespace

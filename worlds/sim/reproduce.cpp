@@ -1,6 +1,9 @@
 #include "worlds/sim/reproduce.h"
 
+#include <algorithm>
 #include <fstream>
+#include <iterator>
+#include <vector>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -89,7 +92,49 @@ RecordedRun LoadRunSummary(const std::string& path) {
   if (j.contains("state_hash") && j["state_hash"].is_string()) r.state_hash = j["state_hash"].get<std::string>();
   if (j.contains("build") && j["build"].is_string()) r.build = j["build"].get<std::string>();
   if (j.contains("steps") && j["steps"].is_number_integer()) r.steps = j["steps"].get<long long>();
+  r.summary = std::move(j);
   return r;
+}
+
+namespace {
+
+std::string Shown(const nlohmann::json& v) {
+  if (v.is_null()) return "absent";
+  std::string s = v.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+std::string Difference(const nlohmann::json& a, const nlohmann::json& b, const std::string& path, bool top) {
+  static const char* kNotTheRun[] = {"wall_s", "realtime_factor", "command", "build"};
+  if (a.is_object() && b.is_object()) {
+    std::vector<std::string> keys;
+    for (auto it = a.begin(); it != a.end(); ++it) keys.push_back(it.key());
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (!a.contains(it.key())) keys.push_back(it.key());
+    for (const std::string& k : keys) {
+      if (top && std::find(std::begin(kNotTheRun), std::end(kNotTheRun), k) != std::end(kNotTheRun)) continue;
+      const std::string p = path.empty() ? k : path + "." + k;
+      const nlohmann::json none;
+      const std::string d = Difference(a.contains(k) ? a[k] : none, b.contains(k) ? b[k] : none, p, false);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array() && b.is_array() && a.size() == b.size()) {
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string d = Difference(a[i], b[i], path + "." + std::to_string(i), false);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a == b) return "";
+  return path + " recorded " + Shown(a) + ", now " + Shown(b);
+}
+
+}  // namespace
+
+std::string SummaryDifference(const nlohmann::json& recorded, const nlohmann::json& now) {
+  return Difference(recorded, now, "", true);
 }
 
 }  // namespace raven::worlds
