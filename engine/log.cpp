@@ -258,8 +258,28 @@ bool HeldHere(const std::string& key, const std::string& dir, const std::string&
 
 }  // namespace
 
+std::string RefuseLinkedFolder(const std::string& dir) {
+  std::string d = dir;
+  while (d.size() > 1 && d.back() == '/') d.pop_back();  // "out/" names the link "out" too
+  struct stat st {};
+  if (d.empty() || ::lstat(d.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return "";
+  std::error_code ec;
+  const fs::path to = fs::read_symlink(d, ec);
+  return dir + " is a symbolic link" + (ec ? std::string() : " to " + to.string()) +
+         ": raven writes no result through a link; give the folder itself";
+}
+
+std::string MakeOutputFolder(const std::string& dir) {
+  if (std::string bad = RefuseLinkedFolder(dir); !bad.empty()) return bad;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec)) return "cannot create folder " + dir + (ec ? ": " + ec.message() : "");
+  return "";
+}
+
 std::string TakeOutputLock(const std::string& dir, const std::string& kind, OutputLock* lock) {
   lock->release();
+  if (std::string bad = RefuseLinkedFolder(dir); !bad.empty()) return bad;
   const std::string key = Canonical(dir);
   if (std::string refusal; HeldHere(key, dir, kind, &refusal)) return refusal;
   const std::string path = (fs::path(dir) / ".raven.lock").string();
@@ -471,6 +491,7 @@ std::string CheckWritableFile(const std::string& path, const std::string& what) 
 
 std::string CheckWritableDir(const std::string& dir, const std::string& what) {
   namespace fs = std::filesystem;
+  if (std::string bad = RefuseLinkedFolder(dir); !bad.empty()) return what + ": " + bad;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))

@@ -85,7 +85,19 @@ class OutputLock {
   std::string remove_;  // a file lock's lock file, removed while still held
 };
 
+// Raven writes no result through a symbolic link at an output folder's
+// own name (a run's folder, RUN/plots, DIR/view and its data/, a compare's
+// runs, a sweep's points): "" if DIR is not one, else one line saying so
+// and where it points. A link further up the path is the user's layout and
+// is followed.
+std::string RefuseLinkedFolder(const std::string& dir);
+
+// RefuseLinkedFolder, then DIR created with its parents: "" on success,
+// else one line (the link, or why it cannot be created).
+std::string MakeOutputFolder(const std::string& dir);
+
 // Takes DIR's lock for a writer of `kind` ("" checks no kind) into *lock,
+// refusing a DIR that is a symbolic link (RefuseLinkedFolder),
 // held until *lock is released or destroyed. Empty on success, else one
 // line: "DIR is being written by another raven (pid N)", or "DIR holds a
 // KIND's results; a KIND2 does not write into it". When this process holds

@@ -1,5 +1,7 @@
 #include "render/gnuplot.h"
 
+#include "render/internal/figure_file.h"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -88,5 +90,8 @@ std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std
   }
   return errors;
 }
+
+std::string FigureOutput(const std::string& file) { return internal::FigureTemp(file); }
+void CommitFigureOutput(const std::string& file) { internal::CommitFigure(file); }
 
 }  // namespace raven::render

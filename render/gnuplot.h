@@ -27,4 +27,13 @@ void RunGnuplotScript(const std::string& gnuplot, const std::string& script);
 std::vector<std::string> RunGnuplotScripts(const std::string& gnuplot, const std::vector<std::string>& scripts,
                                            int jobs);
 
+// A figure gnuplot writes itself goes through the write-then-rename rule of
+// every output (engine/log.h): `set output` names FigureOutput(file)
+// (file.partial, created afresh: an entry there, a link included, is
+// removed, never written through), and CommitFigureOutput(file) renames it
+// over `file` once complete (a PNG ends in IEND, an SVG in </svg>; else it
+// throws naming `file`). A link at `file` is replaced, never written through.
+std::string FigureOutput(const std::string& file);
+void CommitFigureOutput(const std::string& file);
+
 }  // namespace raven::render

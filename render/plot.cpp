@@ -627,9 +627,7 @@ PlotResult PlotRun(const PlotOptions& o) {
           csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
           (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
   const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::runtime_error(bad);
   const std::vector<std::string> veh = Vehicles(t);
   const Run r{o, t, tc, fs::absolute(csv).string(), veh, Marks(o, t, veh)};
   PlotResult result;

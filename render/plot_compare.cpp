@@ -444,9 +444,7 @@ const char* CurveColour(const std::string& label, size_t k) {
 std::vector<std::string> PlotCompare(const CompareFigureOptions& o) {
   if (o.runs.empty()) throw std::runtime_error("no runs to compare");
   CheckPlainPath(o.out_dir);
-  std::error_code ec;
-  fs::create_directories(o.out_dir, ec);
-  if (ec) throw std::runtime_error("cannot create " + o.out_dir + ": " + ec.message());
+  if (const std::string bad = engine::MakeOutputFolder(o.out_dir); !bad.empty()) throw std::runtime_error(bad);
   std::vector<LoadedRun> runs;
   runs.reserve(o.runs.size());
   for (const CompareRun& c : o.runs) {

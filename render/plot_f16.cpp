@@ -48,7 +48,7 @@ std::vector<std::string> Draw(const std::string& gnuplot, const fs::path& out, c
 std::vector<std::string> PlotF16(const std::string& dir, const std::string& out_dir, bool svg,
                                  const std::string& gnuplot) {
   const fs::path out = out_dir.empty() ? fs::path(dir) / "plots" : fs::path(out_dir);
-  fs::create_directories(out);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::runtime_error(bad);
   std::vector<std::string> files;
   static const std::regex kTable("table_tau([0-9]+)\\.csv");
   for (const auto& entry : fs::directory_iterator(dir)) {

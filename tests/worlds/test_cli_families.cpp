@@ -545,3 +545,101 @@ TEST(Families, EveryFileReadBackIsCheckedAsStrictlyAsAScenario) {
 }
 
 }  // namespace
+
+namespace {
+
+// How a planted link at one name raven writes is made.
+enum class Link { kSymlinkToFile, kDanglingSymlink, kHardLink, kSymlinkToFolder };
+
+// Family: every file and folder raven writes is safe against links of
+// every kind. Each command is run once into a fresh folder to list what
+// it writes (every file and folder under its output; the lock and kind
+// files, which item 18 of RELIABILITY.md covers, left out); then, for each
+// name, a fresh output folder gets a link at that name alone (a file's
+// name: a symbolic link to a file of the test's, a dangling one into a
+// folder of the test's, a hard link to a file of the test's; a folder's
+// name: a symbolic link to a folder of the test's) and the command runs
+// again. Whatever it does, what the links point to is unchanged and the
+// dangling link's target never appears; when it succeeds, the name is no
+// longer a link; when it refuses, it says so in one line.
+TEST(Families, EveryFileAndFolderRavenWritesIsSafeAgainstLinks) {
+  namespace fs = std::filesystem;
+  const std::string dir = Dir() + "/links", w = "'" + Src() + "/worlds/hover.yaml'";
+  const std::string pillar = "'" + Src() + "/worlds/circle_pillar.yaml'";
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/victim_dir");
+  const std::string flown = dir + "/flown";
+  ASSERT_EQ(Raven("run " + w + " -q --set duration=0.2 --out " + flown).code, 0);
+  const std::string victim = WriteIn(dir, "victim.txt", "the test's own file\n");
+  WriteIn(dir + "/victim_dir", "keep.txt", "kept\n");
+  const std::string dangling_target = dir + "/victim_dir/created_through_a_link";
+  // '@' is the output folder.
+  const std::vector<std::string> lines = {
+      "run " + w + " -q --set duration=0.2 --out @",
+      "compare " + w + " -q --set duration=0.2 --inner baseline --out @",
+      "sweep " + pillar + " --theta-fail 0 --set duration=3 --after-failure 0.5 -q --out @",
+      "plot " + flown + " --out @",
+      "view " + flown + " --out @",
+      "render " + w + " --set duration=0.1 --size 64x48 -q --out @/v.mp4 --frames-dir @/frames",
+      "f16 --delay 0.08 --out @",
+      "df --no-sim --out @",
+  };
+  int cases = 0, names = 0;
+  for (const std::string& line : lines) {
+    auto at = [&](const std::string& root) {
+      std::string l = line;
+      for (size_t p; (p = l.find('@')) != std::string::npos;) l.replace(p, 1, root);
+      return l;
+    };
+    const std::string first = dir + "/first";
+    fs::remove_all(first);
+    const Result r0 = Raven(at(first));
+    ASSERT_EQ(r0.code, 0) << line << ": " << r0.err;
+    std::vector<std::pair<std::string, bool>> written;  // name, is a folder
+    for (const std::string& e : Tree(first)) {
+      const std::string leaf = fs::path(e).filename().string();
+      if (leaf == ".raven.lock" || leaf == ".raven-kind" || (leaf.size() > 5 && leaf.substr(leaf.size() - 5) == ".lock"))
+        continue;
+      written.push_back({e, fs::is_directory(first + "/" + e)});
+    }
+    names += static_cast<int>(written.size());
+    for (const auto& [name, folder] : written) {
+      const std::vector<Link> kinds = folder ? std::vector<Link>{Link::kSymlinkToFolder}
+                                             : std::vector<Link>{Link::kSymlinkToFile, Link::kDanglingSymlink,
+                                                                 Link::kHardLink};
+      for (const Link k : kinds) {
+        const std::string root = dir + "/case";
+        fs::remove_all(root);
+        const fs::path p = fs::path(root) / name;
+        fs::create_directories(p.parent_path());
+        if (k == Link::kSymlinkToFile) fs::create_symlink(victim, p);
+        if (k == Link::kDanglingSymlink) fs::create_symlink(dangling_target, p);
+        if (k == Link::kHardLink) fs::create_hard_link(victim, p);
+        if (k == Link::kSymlinkToFolder) fs::create_directory_symlink(dir + "/victim_dir", p);
+        SCOPED_TRACE(line + ": a link at " + name + " (kind " + std::to_string(static_cast<int>(k)) + ")");
+        const Result r = Raven(at(root));
+        EXPECT_NE(r.code, 124) << "timed out";
+        EXPECT_TRUE(Slurp(victim) == "the test's own file\n") << "written through the link";
+        EXPECT_TRUE(Tree(dir + "/victim_dir") == std::set<std::string>{"keep.txt"}) << "written into the linked folder";
+        EXPECT_FALSE(fs::exists(fs::symlink_status(dangling_target))) << "created through the dangling link";
+        // The next case starts from the test's own files again.
+        WriteIn(dir, "victim.txt", "the test's own file\n");
+        for (const std::string& e : Tree(dir + "/victim_dir"))
+          if (e != "keep.txt") fs::remove_all(dir + "/victim_dir/" + e);
+        if (r.code == 0) {
+          if (k != Link::kHardLink) {
+            EXPECT_FALSE(fs::is_symlink(p)) << "the link is still there";
+          }
+        } else {
+          EXPECT_EQ(Lines(r.err), 1) << r.err;
+          EXPECT_NE(r.err.find("link"), std::string::npos) << r.err;
+        }
+        ++cases;
+      }
+    }
+  }
+  EXPECT_GT(names, 40);
+  std::printf("links: %zu commands, %d names they write, %d cases\n", lines.size(), names, cases);
+}
+
+}  // namespace

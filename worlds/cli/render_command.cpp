@@ -253,6 +253,8 @@ void RunPlot(const PlotArgs& a) {
     const std::string bad = cli::CheckOutDir(a.out);
     if (!bad.empty()) Fail(bad, 2);
   } else if (fs::is_directory(a.run_dir)) {  // the figures go into the run's folder: one writer there too
+    if (const std::string bad = engine::RefuseLinkedFolder((fs::path(a.run_dir) / "plots").string()); !bad.empty())
+      Fail(bad, 2);
     if (const std::string busy = engine::LockOutputDir(a.run_dir); !busy.empty()) Fail(busy, 2);
   }
   auto undo = [&]() {

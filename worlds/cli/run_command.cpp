@@ -38,6 +38,8 @@ void RunSweepPointCommand(const RunArgs& a, const CLI::Option& seed_opt) {
     Fail("--sweep-point: the sweep fixes the scenario and seed; drop --set and --seed", 2);
   const std::string& dir = a.sweep_point[0];
   const std::string out = a.out_dir.empty() ? dir + "/points/" + a.sweep_point[1] : a.out_dir;
+  if (a.out_dir.empty())
+    if (const std::string bad = engine::RefuseLinkedFolder(dir + "/points"); !bad.empty()) Fail(bad, 2);
   cli::RefuseInputsFolder(out, dir + "/sweep.json",
                           "the sweep being re-flown, whose summary.json this run's would replace");
   if (const int code = RunSweepPoint(a.world, dir, a.sweep_point[1], out)) throw CLI::RuntimeError(code);

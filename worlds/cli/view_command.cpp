@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "engine/log.h"
 #include "worlds/cli/commands.h"
 #include "worlds/cli/internal/common.h"
 #include "worlds/view/serve.h"
@@ -54,6 +55,9 @@ void RunView(const ViewArgs& a) {
   o.out_dir = a.out_dir.empty() ? (fs::path(a.in_dir) / "view").string() : a.out_dir;
   o.rate_hz = a.rate_hz;
   if (const std::string bad = cli::CheckOutDir(o.out_dir); !bad.empty()) Fail(bad, 2);
+  for (const char* sub : {"data", "lib"})
+    if (const std::string bad = engine::RefuseLinkedFolder((fs::path(o.out_dir) / sub).string()); !bad.empty())
+      Fail(bad, 2);
   ViewResult r;
   try {
     r = WriteViewFolder(o);

@@ -250,7 +250,7 @@ int MarginF16(const MarginArgs& a) {
   const F16Law l = ResolveF16Law(a, bench, opt);
   const Eigen::MatrixXd K_x = l.star ? bench.lqr_star.K_x : bench.lqr.K_x;
   const fs::path out = a.out.empty() ? fs::path("out/margin_f16_" + Lower(a.controller)) : fs::path(a.out);
-  fs::create_directories(out);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
   std::ostringstream rep;
   WriteF16MarginHeader(rep, l, opt);
   const f16::MarginRun nominal = f16::RunTrueDelay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
@@ -357,14 +357,14 @@ void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginO
   const fs::path gp = out / "figs.gp";
   std::ostringstream script;
   script << "set terminal pngcairo size 900,600\nset grid\nset key top left\n"
-         << "set output " << GpPath(out / "fig4_13_j2.png") << "\n"
+         << "set output " << GpPath(render::FigureOutput((out / "fig4_13_j2.png").string())) << "\n"
          << "set title 'J2 (4.81) of the TDR candidates at " << Ms(opt.design_delay) << " ms delay (tau_{goal} "
          << Ms(a.tau_goal) << " ms)'\n"
          << "set xlabel 'tau_{design} (ms)'\nset ylabel 'J2'\nset logscale y\n"
          << "plot " << GpPath(out / "candidates.dat")
          << " using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
             "'J (4.79)'\n"
-         << "unset logscale y\nset output " << GpPath(out / "fig4_14_margins.png") << "\n"
+         << "unset logscale y\nset output " << GpPath(render::FigureOutput((out / "fig4_14_margins.png").string())) << "\n"
          << "set title 'Theory-based tau* (4.74) and simulated tau_{crit} per candidate'\n"
          << "set xlabel 'candidate'\nset ylabel 'delay margin (ms)'\nset xtics 1\n"
          << "plot " << GpPath(out / "candidates.dat")
@@ -372,6 +372,7 @@ void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginO
             "linespoints pt 5 title 'tau_{crit} (simulation)'\n";
   engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
+  for (const char* f : {"fig4_13_j2.png", "fig4_14_margins.png"}) render::CommitFigureOutput((out / f).string());
 }
 
 int MarginCandidates(const MarginArgs& a) {
@@ -389,7 +390,7 @@ int MarginCandidates(const MarginArgs& a) {
   const auto start = set.at("TDR");
   const OmegaBounds w = CandidateBounds(a, bench, bo, start, opt);
   const fs::path out = a.out.empty() ? fs::path("out/margin_candidates") : fs::path(a.out);
-  fs::create_directories(out);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
   const std::string head = CandidatesHeader(a, opt, path, w);
   std::cout << head << std::flush;
   CandidateTables t;
@@ -499,7 +500,7 @@ int MarginWorld(const MarginArgs& a) {
   const fs::path out = a.out.empty()
                            ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" + Lower(a.controller))
                            : fs::path(a.out);
-  fs::create_directories(out);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
   WriteMarginReport(out, rep.str(), c);
   return 0;
 }
@@ -654,7 +655,7 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
   const fs::path gp = out / "df.gp";
   std::ostringstream script;
   script << "set terminal pngcairo size 900,700\nset grid\nset key bottom left\n"
-         << "set output " << GpPath(out / "fig4_5_nyquist.png") << "\n"
+         << "set output " << GpPath(render::FigureOutput((out / "fig4_5_nyquist.png").string())) << "\n"
          << "set title 'Nyquist: G(jw) = 1/(jw(jw - a_m)) and -1/N(A), a_m = " << a.a_m << ", gamma = " << a.gamma
          << "'\nset xlabel 'Re'\nset ylabel 'Im'\n"
          << "set xrange [" << std::min(x0, -span) << ":" << 0.3 * span << "]\nset yrange [" << -span << ":"
@@ -662,7 +663,7 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
          << "plot " << GpPath(out / "nyquist_G.dat") << " using 1:2 with lines lw 2 title 'G(jw), w > 0', "
          << GpPath(out / "nyquist_G.dat") << " using 1:(-$2) with lines dt 2 title 'G(-jw)', "
          << GpPath(out / "nyquist_N.dat") << " using 1:2 with lines lw 4 title '-1/N(A), A > sigma/2'\n"
-         << "set output " << GpPath(out / "df_margins.png") << "\nset key top right\n"
+         << "set output " << GpPath(render::FigureOutput((out / "df_margins.png").string())) << "\nset key top right\n"
          << "set title 'Approximate loop: phase and delay margins vs gamma (a_m = " << a.a_m << ")'\n"
          << "set xlabel 'gamma'\nset logscale xy\nset xrange [*:*]\nset yrange [*:*]\n"
          << "set ylabel 'delay margin (ms)'\nset y2label 'phase margin (deg)'\nset y2tics\nset y2range [0:90]\n"
@@ -672,13 +673,14 @@ void PlotDf(const fs::path& out, const DfArgs& a) {
             "lines dt 2 title 'phase margin (right axis)'\n";
   engine::WriteTextAtomic(gp.string(), script.str());
   RunGnuplot(gp);
+  for (const char* f : {"fig4_5_nyquist.png", "df_margins.png"}) render::CommitFigureOutput((out / f).string());
 }
 
 int RunDf(const DfArgs& a) {
   CheckDfArgs(a);
   const std::vector<double> gammas = ParseList("--gammas", a.gammas);
   const fs::path out(a.out);
-  fs::create_directories(out);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
   std::ostringstream rep;
   const rc::PiLoopMargins m = ReportDescribingFunction(rep, a);
   ReportMarginsOverGamma(rep, a, gammas, out);

@@ -194,9 +194,7 @@ std::vector<std::string> PlotSweepFolder(const std::string& dir, const std::stri
   }
   if (rows.empty()) throw std::runtime_error((root / "runs.csv").string() + ": no missions");
   const fs::path out = out_dir.empty() ? root / "plots" : fs::path(out_dir);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) throw std::runtime_error("cannot create " + out.string() + ": " + ec.message());
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::runtime_error(bad);
   std::string name = fs::path(d.world_path).stem().string();
   if (const auto j = engine::ReadJsonObject((root / "summary.json").string(), nullptr);
       j && j->is_object() && (*j).contains("scenario") && (*j)["scenario"].is_string())

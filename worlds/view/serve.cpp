@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/log.h"
 #include "engine/process.h"
 #include "worlds/view/view_folder.h"
 
@@ -101,8 +102,8 @@ void Fly(int fd, const ServeOptions& o, const std::string& query) {
     return fail(400, "index must be a whole number, got '" + index + "'");
   const fs::path point = fs::path(o.sweep_dir) / "points" / index;
   if (!fs::is_regular_file(point / "timeseries.csv")) {
-    std::error_code ec;
-    fs::create_directories(point.parent_path(), ec);
+    if (const std::string bad = engine::MakeOutputFolder(point.parent_path().string()); !bad.empty())
+      return fail(500, bad);
     const std::string log = (point.parent_path() / (index + ".log")).string();
     std::fprintf(stderr, "raven view: flying point %s of %s\n", index.c_str(), o.sweep_dir.c_str());
     // An empty scenario: the copy the sweep keeps of the one it flew (sweep.json), not the file, which may have

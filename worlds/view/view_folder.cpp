@@ -500,10 +500,15 @@ json SweepJson(const fs::path& dir, const fs::path& out_dir, const ViewOptions& 
   return sweep;
 }
 
+// Written afresh and renamed over `to` (engine::WriteTextAtomic): a link
+// at `to` is replaced, never written through.
 void CopyFile(const fs::path& from, const fs::path& to) {
-  std::error_code ec;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw std::runtime_error("cannot copy " + from.string() + " to " + to.string() + ": " + ec.message());
+  std::ifstream in(from, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in.good() && !in.eof()) throw std::runtime_error("cannot copy " + from.string() + " to " + to.string());
+  if (!in) throw std::runtime_error("cannot read " + from.string());
+  engine::WriteTextAtomic(to.string(), text.str());
 }
 
 void WriteScript(const fs::path& path, const std::string& name, const json& j) {
@@ -561,10 +566,10 @@ ViewResult WriteViewFolder(const ViewOptions& o) {
   const fs::path in(o.in_dir);
   const fs::path out = o.out_dir.empty() ? in / "view" : fs::path(o.out_dir);
   const ViewAssets assets = FindViewAssets();
+  for (const fs::path& d : {out, out / "data", out / "lib"})
+    if (const std::string bad = engine::MakeOutputFolder(d.string()); !bad.empty())
+      throw std::runtime_error("raven view: " + bad);
   std::error_code ec;
-  fs::create_directories(out / "data", ec);
-  fs::create_directories(out / "lib", ec);
-  if (ec) throw std::runtime_error("raven view: cannot create " + (out / "data").string() + ": " + ec.message());
   for (const char* f : {"index.html", "raven_view.js", "raven_view.css"})
     CopyFile(fs::path(assets.page_dir) / f, out / f);
   CopyFile(assets.three_js, out / "lib" / "three.min.js");
