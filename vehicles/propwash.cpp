@@ -384,6 +384,97 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
   return sc.w;
 }
 
+namespace {
+
+// Margin of the vehicle-level test over rounding (positions, unit axes and
+// ring points to a few ulps of metres) [m].
+constexpr double kVehicleSlack = 1e-6;
+
+// False only if no wake of src's rotors is nonzero at a sample point of
+// dst's disks. For rotor j of src (hub p_j within hub_offset of c_s, axis a)
+// and a point q within rho_d = hub_offset + rotor_radius of c_d, with
+// D = c_d - c_s: s = -(q - p_j).a <= -D.a + rho and r >= |D - (D.a) a| - rho
+// (rho = hub_offset_s + rho_d). JetSpeed is 0 unless s > 0 and r < k (R + S
+// s), so the wake is nowhere on dst if -D.a + rho <= 0 or |D_perp| - rho >=
+// k (R + S (-D.a + rho)). A comparison with a NaN says "may reach".
+bool MayReach(const PropwashConfig& cfg, const WakeVehicle& src, const WakeVehicle& dst) {
+  const double rho = src.hub_offset_m + dst.hub_offset_m + dst.rotor_radius_m + kVehicleSlack;
+  const Eigen::Vector3d D = dst.centre_W - src.centre_W;
+  const double along = D.dot(src.axis_W);
+  const double s_max = rho - along;
+  if (s_max <= 0.0) return false;
+  const double T = cfg.cutoff_widths * (src.rotor_radius_m + cfg.spreading_rate * s_max) + rho;
+  return !((D - along * src.axis_W).squaredNorm() >= T * T);
+}
+
+struct NeighbourScratch {
+  std::vector<Eigen::Vector3d> centres;
+  engine::PlaneGrid grid;
+};
+
+}  // namespace
+
+// From 12 vehicles on, a source is tested only against the vehicles within
+// its reach, found through a horizontal grid. With u = -D.a, B = k S, rho =
+// hub_offset_s + max(hub_offset + rotor_radius) + slack and A = k R + (B + 1)
+// rho, MayReach passes only if u > -rho and |D_perp| < A + B u; every centre
+// is at least z_min high, so D_z >= z_min - c_s.z, and as D_perp is normal to
+// a, |D_perp.z| <= |D_perp| sin(tilt) = |D_perp| s_t: u (a_z - B s_t) <
+// c_s.z - z_min + A s_t. For a source tilted less than the wake cone's
+// half-angle (a_z > B s_t) that bounds u < U, hence |D| < max(U, rho) (1 +
+// B) + A, its reach; a vehicle farther away horizontally fails MayReach.
+// Others (tilted further) are tested against every vehicle.
+bool WakeNeighbours(const PropwashConfig& cfg, const std::vector<WakeVehicle>& vehicles, std::vector<char>& involved) {
+  const int n = static_cast<int>(vehicles.size());
+  involved.assign(n, 0);
+  if (!cfg.enabled || n < 2) return false;
+  bool any = false;
+  auto test = [&](int h, int g) {
+    if (g == h || (involved[h] && involved[g]) || !MayReach(cfg, vehicles[h], vehicles[g])) return;
+    involved[h] = involved[g] = 1;
+    any = true;
+  };
+  constexpr int kGridMinVehicles = 12;
+  if (n < kGridMinVehicles) {
+    for (int h = 0; h < n; ++h)
+      if (vehicles[h].blows)
+        for (int g = 0; g < n; ++g) test(h, g);
+    return any;
+  }
+  thread_local NeighbourScratch sc;
+  sc.centres.resize(n);
+  double z_min = INFINITY, rho_d = 0.0;
+  bool finite = true;  // else one cell: every pair (a NaN height would escape z_min)
+  for (int g = 0; g < n; ++g) {
+    sc.centres[g] = vehicles[g].centre_W;
+    finite = finite && vehicles[g].centre_W.allFinite();
+    z_min = std::min(z_min, vehicles[g].centre_W.z());
+    rho_d = std::max(rho_d, vehicles[g].hub_offset_m + vehicles[g].rotor_radius_m);
+  }
+  const double B = cfg.cutoff_widths * cfg.spreading_rate;
+  thread_local std::vector<double> reach;
+  reach.assign(n, INFINITY);
+  double cell = INFINITY;
+  for (int h = 0; h < n; ++h) {
+    const WakeVehicle& v = vehicles[h];
+    if (!v.blows) continue;
+    const double a_z = v.axis_W.z();
+    const double s_t = std::sqrt(std::max(0.0, 1.0 - a_z * a_z)) + 1e-7;  // sin(tilt), rounded up
+    if (!(a_z - B * s_t > 1e-3)) continue;
+    const double rho = v.hub_offset_m + rho_d + kVehicleSlack;
+    const double A = cfg.cutoff_widths * v.rotor_radius_m + (B + 1.0) * rho;
+    const double U = std::max((v.centre_W.z() - z_min + A * s_t) / (a_z - B * s_t), rho);
+    reach[h] = (U * (1.0 + B) + A) * (1.0 + 1e-9) + 1e-6;  // margin over the rounding of MayReach
+    cell = std::min(cell, reach[h]);
+  }
+  sc.grid.build(sc.centres, finite ? cell : INFINITY);  // not finite: one cell, every pair
+  for (int h = 0; h < n; ++h) {
+    if (!vehicles[h].blows) continue;
+    sc.grid.for_each_near(vehicles[h].centre_W, reach[h], [&](int g) { test(h, g); });
+  }
+  return any;
+}
+
 double ThrustFactor(double w, double v_h) {
   if (!(w > 0.0) || !(v_h > 0.0)) return 1.0;
   // x (x + y)^2 = 1 with x = v_i / v_h, y = w / v_h; f is increasing and

@@ -82,6 +82,29 @@ Eigen::VectorXd WakeSpeedAt(const PropwashConfig& cfg, const std::vector<RotorDi
 std::vector<std::vector<int>> WakeSources(const PropwashConfig& cfg, const std::vector<RotorDisk>& rotors,
                                           bool all_pairs = false);
 
+// A vehicle as the vehicle-level broad phase sees it: every rotor hub lies
+// within hub_offset_m of centre_W, every rotor has radius rotor_radius_m and
+// thrust axis axis_W (unit, up to rounding), and the disks' sample points lie
+// within hub_offset_m + rotor_radius_m of centre_W.
+struct WakeVehicle {
+  Eigen::Vector3d centre_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis_W = Eigen::Vector3d::UnitZ();
+  double hub_offset_m = 0.0;
+  double rotor_radius_m = 0.0;
+  bool blows = true;  // false only if no rotor makes thrust (every thrust <= 0): no source
+};
+
+// The vehicles ThrustFactors needs: involved[v] (resized) is 1 for each
+// vehicle that a wake of another vehicle's rotors may reach, and for each
+// source vehicle whose wake may reach one; true if any is. A vehicle left at
+// 0 has thrust factors of exactly 1, and ThrustFactors of the involved
+// vehicles' rotors alone (in the same order) gives them exactly the factors
+// of all rotors: every wake it leaves out is zero at every sample point of
+// every disk it would reach (a bound over spheres, with a margin over
+// rounding). O(vehicles) pairs for a formation (a horizontal grid from 12
+// vehicles on), every pair below.
+bool WakeNeighbours(const PropwashConfig& cfg, const std::vector<WakeVehicle>& vehicles, std::vector<char>& involved);
+
 // T'/T of a rotor with hover induced velocity v_h in an axial inflow w >= 0,
 // constant shaft power (momentum theory in climb): in (0, 1], 1 at w = 0.
 double ThrustFactor(double w_mps, double v_h_mps);

@@ -251,5 +251,61 @@ TEST(Propwash, SpatialFilterFindsTheSameSourcesAsAllPairs) {
   EXPECT_GT(with_sources, 400);  // the configurations do put vehicles in others' wakes
 }
 
+// The vehicle-level broad phase: the thrust factors of the involved
+// vehicles' rotors alone are bit for bit those of all rotors, and every other
+// factor is exactly 1 (random formations, stacks, tilted and upside-down
+// vehicles, motors off; fewer and more than the grid's 12 vehicles).
+TEST(Propwash, WakeNeighboursLeaveOutOnlyFactorsOfOne) {
+  std::mt19937_64 rng(2203);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const PropwashConfig cfg;
+  int reduced = 0, wakes = 0, none = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const int nv = 2 + static_cast<int>(u(rng) * (trial % 2 == 0 ? 10 : 60));
+    const double spread = trial % 4 == 0 ? 1.0 : trial % 4 == 1 ? 4.0 : trial % 4 == 2 ? 15.0 : 50.0;
+    const double height = trial % 3 == 0 ? 0.2 : trial % 3 == 1 ? 3.0 : 12.0;
+    std::vector<RotorDisk> rotors;
+    std::vector<WakeVehicle> hulls;
+    for (int v = 0; v < nv; ++v) {
+      Eigen::Vector3d c(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5), height * u(rng));
+      if (v > 0 && u(rng) < 0.3)  // stacked over or under an earlier vehicle
+        c.head<2>() =
+            hulls[static_cast<int>(u(rng) * v)].centre_W.head<2>() + 0.5 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
+      const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);  // some past 70 deg, some upside down
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
+      const Eigen::Matrix3d R = q.toRotationMatrix();
+      const double arm = 0.1 + 0.3 * u(rng), radius = 0.05 + 0.2 * u(rng);
+      const bool off = u(rng) < 0.1;
+      const Eigen::Vector3d arms[4] = {{arm, 0, 0}, {0, arm, 0}, {-arm, 0, 0}, {0, -arm, 0}};
+      for (int k = 0; k < 4; ++k)
+        rotors.push_back(RotorDisk{c + R * arms[k], R.col(2), off ? 0.0 : 1.0 + 5.0 * u(rng), radius, v});
+      hulls.push_back(WakeVehicle{c, q * Eigen::Vector3d::UnitZ(), arm, radius, !off});
+    }
+    const std::vector<double> all = ThrustFactors(cfg, rotors);
+    std::vector<char> involved;
+    const bool any = WakeNeighbours(cfg, hulls, involved);
+    ASSERT_EQ(involved.size(), hulls.size());
+    std::vector<RotorDisk> some;
+    for (const RotorDisk& d : rotors)
+      if (involved[d.vehicle]) some.push_back(d);
+    EXPECT_EQ(any, !some.empty());
+    const std::vector<double> f = ThrustFactors(cfg, some);
+    size_t r = 0;
+    for (size_t i = 0; i < rotors.size(); ++i) {
+      const double expected = involved[rotors[i].vehicle] ? f[r++] : 1.0;
+      ASSERT_EQ(all[i], expected) << "trial " << trial << ", rotor " << i << " of " << nv << " vehicles";
+      wakes += all[i] < 1.0;
+    }
+    reduced += some.size() < rotors.size();
+    none += !any;
+  }
+  // The configurations put rotors in wakes, leave some vehicles out and
+  // some trials without any vehicle in a wake.
+  EXPECT_GT(wakes, 500);
+  EXPECT_GT(reduced, 300);
+  EXPECT_GT(none, 20);
+}
+
 }  // namespace
 }  // namespace raven::vehicles

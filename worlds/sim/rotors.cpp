@@ -1,18 +1,43 @@
 // Rotors: prop-wash between vehicles, then for each vehicle the delay line,
 // the onboard rate damping, the rotor dynamics and the wrench on its body.
+#include <algorithm>
+
 #include "worlds/sim/internal/vehicle.h"
 
 namespace raven::worlds {
 
 // Each rotor's thrust factor in the wakes of the other vehicles' rotors.
+// A vehicle-level broad phase first (vehicles::WakeNeighbours): the rotor
+// disks, and the rotor-level model, only for the vehicles some wake may
+// reach and their sources; every other factor is exactly 1, as the model
+// over all rotors would give it.
 void Simulation::apply_propwash() {
   if (!spec_.propwash.enabled || vehicles_.size() < 2) return;
   // Reused from step to step (one set per thread: sweeps fly missions on
   // several), so the step allocates nothing here.
+  thread_local std::vector<vehicles::WakeVehicle> hulls;
+  thread_local std::vector<char> involved;
   thread_local std::vector<vehicles::RotorDisk> disks;
   thread_local std::vector<double> f;
+  hulls.resize(vehicles_.size());
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Vehicle& v = *vehicles_[i];
+    const engine::BodyState s = v.body_state(world_);
+    const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
+    double hub = 0.0;
+    for (int k = 0; k < 4; ++k) hub = std::max(hub, v.model.rotors.p_B[k].norm());
+    vehicles::WakeVehicle& h = hulls[i];
+    h.centre_W = s.p_WB;
+    h.axis_W = s.q_WB * Eigen::Vector3d::UnitZ();
+    h.hub_offset_m = hub;
+    h.rotor_radius_m = v.model.rotors.params.rotor_radius_m;
+    h.blows = !(T.array() <= 0.0).all();
+  }
+  for (auto& v : vehicles_) v->state.rotors.wake.setOnes();
+  if (!vehicles::WakeNeighbours(spec_.propwash, hulls, involved)) return;
   disks.clear();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
+    if (!involved[i]) continue;
     const Vehicle& v = *vehicles_[i];
     const engine::BodyState s = v.body_state(world_);
     const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
@@ -22,8 +47,10 @@ void Simulation::apply_propwash() {
                                           v.model.rotors.params.rotor_radius_m, static_cast<int>(i)});
   }
   vehicles::ThrustFactors(spec_.propwash, disks, f);
+  size_t r = 0;
   for (size_t i = 0; i < vehicles_.size(); ++i)
-    for (int k = 0; k < 4; ++k) vehicles_[i]->state.rotors.wake[k] = f[4 * i + k];
+    if (involved[i])
+      for (int k = 0; k < 4; ++k) vehicles_[i]->state.rotors.wake[k] = f[r++];
 }
 
 // The controller's output reaches the motors `delay` later; a crashed
