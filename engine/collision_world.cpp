@@ -146,6 +146,68 @@ double CollisionWorld::distance(int a, int b) const {
 }
 
 namespace {
+
+// Half the width of convex shape s's projection on the unit direction n
+// (pose X): max over s of n . (x - centre). A box's own face normal k may be
+// given as face = k, whose half-width is its half side.
+double Extent(const ShapeSpec& s, const Eigen::Isometry3d& X, const Eigen::Vector3d& n, int face = -1) {
+  if (s.type == ShapeType::kBox && face >= 0) return 0.5 * s.size_m[face];
+  const Eigen::Vector3d n_S = X.linear().transpose() * n;  // n in the shape frame
+  switch (s.type) {
+    case ShapeType::kBox:
+      return 0.5 * (s.size_m.cwiseProduct(n_S.cwiseAbs())).sum();
+    case ShapeType::kSphere:
+      return s.radius_m;
+    case ShapeType::kCylinder:
+      return std::abs(n_S.z()) * 0.5 * s.height_m + std::hypot(n_S.x(), n_S.y()) * s.radius_m;
+    case ShapeType::kPlane:
+      break;
+  }
+  throw std::logic_error("no extent of a plane");
+}
+
+}  // namespace
+
+// The gap of two convex shapes along a unit direction n is |n . D| (D: from
+// centre to centre) less both half-widths; the shapes are at least that far
+// apart. Tried: the centre line (exact for spheres, and for boxes whose
+// nearest features face each other along it), each box's face normals
+// (exact for faces side by side), a cylinder's axis and the direction from
+// its axis to the other centre (a box beside a pillar).
+double CollisionWorld::separation_bound(int a, int b) const {
+  impl_->obj(a);
+  impl_->obj(b);
+  if (impl_->is_plane(a) && impl_->is_plane(b)) return -INFINITY;
+  if (impl_->is_plane(a)) return impl_->plane_distance(a, b);  // exact, as distance() computes it
+  if (impl_->is_plane(b)) return impl_->plane_distance(b, a);
+  const ShapeSpec* sh[2] = {&impl_->shapes[a], &impl_->shapes[b]};
+  const Eigen::Isometry3d* X[2] = {&impl_->poses[a], &impl_->poses[b]};
+  const Eigen::Vector3d D = X[1]->translation() - X[0]->translation();
+  double best = -INFINITY;
+  auto gap = [&](const Eigen::Vector3d& n, int owner, int face) {
+    const double ea = Extent(*sh[0], *X[0], n, owner == 0 ? face : -1);
+    const double eb = Extent(*sh[1], *X[1], n, owner == 1 ? face : -1);
+    best = std::max(best, std::abs(n.dot(D)) - ea - eb);
+  };
+  const double len = D.norm();
+  if (len > 0.0) gap(D / len, -1, -1);
+  for (int o = 0; o < 2; ++o) {
+    const Eigen::Matrix3d R = X[o]->linear();
+    if (sh[o]->type == ShapeType::kBox) {
+      for (int k = 0; k < 3; ++k) gap(Eigen::Vector3d(R.col(k)), o, k);
+    } else if (sh[o]->type == ShapeType::kCylinder) {
+      const Eigen::Vector3d w = R.col(2);
+      gap(w, -1, -1);
+      const Eigen::Vector3d d = X[1 - o]->translation() - X[o]->translation();
+      const Eigen::Vector3d radial = d - d.dot(w) * w;
+      const double r = radial.norm();
+      if (r > 0.0) gap(radial / r, -1, -1);
+    }
+  }
+  return best;
+}
+
+namespace {
 struct NearestData {
   const fcl::CollisionObjectd* self;
   const std::vector<int>* ignore;

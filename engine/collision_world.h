@@ -40,6 +40,14 @@ class CollisionWorld {
   bool collide(int a, int b) const;
   // Signed distance between two objects [m] (negative: penetration depth).
   double distance(int a, int b) const;
+  // A lower bound of distance(a, b) when it is positive (a separating-axis
+  // gap: the largest, over the centre line, each box's face normals and each
+  // cylinder's axis and radial direction, of the gap between the shapes'
+  // projections), in closed form and far cheaper than distance(); zero or
+  // negative says nothing. Exact arithmetic would make it at most the true
+  // distance; it differs from distance() by rounding and FCL's tolerance
+  // (1e-6), which a caller pruning on it allows for. Two planes: -infinity.
+  double separation_bound(int a, int b) const;
   // Minimum signed distance from `id` to every other registered object,
   // found through the broadphase tree (objects in `ignore` are skipped).
   NearestResult nearest(int id, const std::vector<int>& ignore = {}) const;

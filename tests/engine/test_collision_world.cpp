@@ -52,6 +52,48 @@ TEST(CollisionWorld, BoxCylinderDistanceAtRandomPoses) {
   }
 }
 
+// separation_bound: never above FCL's distance (beyond FCL's tolerance) for
+// boxes, cylinders and spheres at random poses, and for separated shapes
+// mostly close to it (the centre line or a face normal separates them).
+TEST(CollisionWorld, SeparationBoundIsALowerBoundOfTheDistance) {
+  RandomStream rng(11, "test");
+  int separated = 0, close = 0, tight_boxes = 0;
+  for (int k = 0; k < 600; ++k) {
+    CollisionWorld cw;
+    auto shape = [&](int kind) {
+      if (kind == 0)
+        return ShapeSpec::Box(Eigen::Vector3d(rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0), rng.uniform(0.05, 0.5)));
+      if (kind == 1) return ShapeSpec::Cylinder(rng.uniform(0.05, 0.4), rng.uniform(0.2, 3.0));
+      return ShapeSpec::Sphere(rng.uniform(0.05, 0.5));
+    };
+    auto pose = [&](double spread, bool level) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      const Eigen::Vector3d axis(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      X.linear() = level ? Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()).toRotationMatrix()
+                         : Eigen::AngleAxisd(rng.uniform(0, M_PI), axis.normalized()).toRotationMatrix();
+      X.translation() = Eigen::Vector3d(rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(-1, 1));
+      return X;
+    };
+    const int kind_a = k % 3, kind_b = (k / 3) % 3;
+    const double spread = k % 4 == 0 ? 0.3 : 1.5;
+    const bool level = k % 2 == 0;  // yawed only, as vehicles and pillars mostly are
+    const int a = cw.add("a", shape(kind_a), pose(spread, level));
+    const int b = cw.add("b", shape(kind_b), pose(spread, level));
+    const double d = cw.distance(a, b), lb = cw.separation_bound(a, b);
+    if (lb > 0.0) {
+      EXPECT_LE(lb, d + 1e-5) << "case " << k;
+    }
+    if (d > 0.0) {
+      ++separated;
+      close += lb > 0.95 * d;
+      tight_boxes += kind_a == 0 && kind_b == 0 && level && lb > 0.95 * d;
+    }
+  }
+  EXPECT_GT(separated, 300);
+  EXPECT_GT(close, separated / 3);
+  EXPECT_GT(tight_boxes, 20);
+}
+
 TEST(CollisionWorld, BoxAboveCylinderAndPenetration) {
   CollisionWorld cw;
   const int cyl = cw.add("pillar", ShapeSpec::Cylinder(0.15, 2.0), At({0, 0, 1.0}));

@@ -76,6 +76,7 @@ constexpr size_t kGridMinVehicles = 12;
 // equal, else the reach doubles (and finally covers every pair).
 void Simulation::seed_vehicle_minimum() {
   seps_.d_min_now = INFINITY;
+  seps_.seed_m = NAN;
   const size_t n = vehicles_.size();
   if (n < 2) return;
   double r_max = 0.0, lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
@@ -102,8 +103,11 @@ void Simulation::seed_vehicle_minimum() {
         if (lb < best || (lb == best && (i < bi || (i == bi && j < bj)))) best = lb, bi = i, bj = j;
       });
     if (reach == INFINITY || best < reach - 2.0 * r_max - kSlack - kGridMargin) {
-      if (std::isfinite(best))
+      if (std::isfinite(best)) {
         seps_.d_min_now = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
+        seps_.seed_pair = {bi, bj};  // separate_vehicles takes its distance from here
+        seps_.seed_m = seps_.d_min_now;
+      }
       return;
     }
     reach *= 2.0;
@@ -149,15 +153,23 @@ double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
 }
 
 // Vehicles i and j: pruned if no figure could change (d_min now, both
-// vehicles' minima so far), else their distance into every figure.
+// vehicles' minima so far), else their distance into every figure. The
+// bound is the bounding spheres', then, where that does not prune, the
+// hulls' separating-axis gap (CollisionWorld::separation_bound, less the
+// slack): both at most the distance FCL would find, so a pair either prunes
+// is one whose distance would change nothing.
 void Simulation::separate_vehicles(size_t i, size_t j) {
-  const double lb = vehicle_pair_bound(i, j);
   const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
   const int a = vehicles_[i]->model.collision_id, b = vehicles_[j]->model.collision_id;
-  if (lb > 0.0 && lb >= seps_.d_min_now && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
-      lb >= mi.min_separation_m && lb >= mj.min_separation_m && !was_touching(a, b))
+  auto prunes = [&](double lb) {
+    return lb > 0.0 && lb >= seps_.d_min_now && lb >= mi.min_vehicle_separation_m &&
+           lb >= mj.min_vehicle_separation_m && lb >= mi.min_separation_m && lb >= mj.min_separation_m;
+  };
+  if (!was_touching(a, b) && (prunes(vehicle_pair_bound(i, j)) || prunes(collision_.separation_bound(a, b) - kSlack)))
     return;
-  const double d = collision_.distance(a, b);
+  // The seed pair's distance was computed for this query already (the same poses).
+  const bool seed = !std::isnan(seps_.seed_m) && seps_.seed_pair == std::make_pair(i, j);
+  const double d = seed ? seps_.seed_m : collision_.distance(a, b);
   seps_.d_min_now = std::min(seps_.d_min_now, d);
   metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
   metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
@@ -177,10 +189,12 @@ void Simulation::separate_from_statics(size_t i) {
   const int a = vehicles_[i]->model.collision_id;
   for (int o = 0; o < seps_.num_static; ++o) {
     const StaticBound& sb = seps_.static_bounds[o];
-    if (sb.radius_m > 0.0) {
+    if (sb.radius_m > 0.0 && !was_touching(a, o)) {
+      // The bounding spheres' bound, then the separating-axis gap (as for two vehicles).
+      auto prunes = [&](double lb) { return lb > 0.0 && lb >= metrics_[i].min_separation_m; };
       const double lb =
           SegmentDistance(seps_.centres[i], sb.lo, sb.hi) - vehicles_[i]->model.bound_radius_m - sb.radius_m - kSlack;
-      if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(a, o)) continue;
+      if (prunes(lb) || prunes(collision_.separation_bound(a, o) - kSlack)) continue;
     }
     const double d = collision_.distance(a, o);
     record_nearest(i, o, d);

@@ -383,6 +383,8 @@ class Simulation {
     std::set<std::pair<size_t, size_t>> touching_vehicles;   // vehicle pairs (i < j) in contact now
     engine::PlaneGrid pair_grid;                             // query_separations' broad phase over centres
     std::vector<std::pair<size_t, size_t>> pair_candidates;  // its scratch: the pairs (i < j) it leaves
+    std::pair<size_t, size_t> seed_pair{0, 0};               // the pair whose distance seeded d_min_now
+    double seed_m = NAN;                                     // that distance (NaN: no seed this query) [m]
     int floor_id = -1;
     int num_static = 0;  // collision ids below this are the room and obstacles
   };
