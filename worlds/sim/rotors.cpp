@@ -1,6 +1,7 @@
 // Rotors: prop-wash between vehicles, then for each vehicle the delay line,
 // the onboard rate damping, the rotor dynamics and the wrench on its body.
 #include <algorithm>
+#include <cmath>
 
 #include "worlds/sim/internal/vehicle.h"
 
@@ -70,9 +71,11 @@ void Simulation::drive_rotors() {
     if (!s.crashed) {
       double roll = 0.0, pitch = 0.0;
       if (m.rotors.params.onboard_attitude_gain > 0) {
-        const Eigen::Vector3d rpy = vehicles::EulerZYX(body.q_WB);
-        roll = rpy.x();
-        pitch = rpy.y();
+        // vehicles::EulerZYX's roll and pitch, computed as it computes them,
+        // without its yaw (an arc tangent nothing here reads).
+        const Eigen::Matrix3d R = body.q_WB.toRotationMatrix();
+        pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+        roll = std::atan2(R(2, 1), R(2, 2));
       }
       s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B(), roll, pitch);
     }
