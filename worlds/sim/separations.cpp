@@ -14,6 +14,7 @@
 // (collect_pair_candidates, seed_vehicle_minimum).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "worlds/sim/internal/vehicle.h"
 
@@ -30,11 +31,67 @@ double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const
   return (p - (a + u * ab)).norm();
 }
 
+// Distances taken ahead of the pair loop in one query (one query at a time
+// per thread): the seed pair's, and for each vehicle whose vehicle minimum
+// is not known yet (the first query) the exact distance to its nearest
+// neighbour by bound. A vehicle's minima after the query are at most the
+// distances it is recorded with, so `upper` bounds them from above, and a
+// pair whose bound is at least the smaller of a minimum so far and `upper`
+// cannot change it either: the first query then prunes as later ones do,
+// instead of computing every pair (O(N^2) FCL distances). Each such pair is
+// recorded in the loop (never pruned), which `upper` relies on.
+struct AheadScratch {
+  std::vector<std::pair<std::pair<size_t, size_t>, double>> known;  // (i < j) and its distance, sorted
+  std::vector<double> upper;                                        // per vehicle [m] (infinite: none)
+  const double* find(size_t i, size_t j) const {
+    const auto it = std::lower_bound(known.begin(), known.end(),
+                                     std::make_pair(std::make_pair(i, j), -std::numeric_limits<double>::infinity()));
+    return it != known.end() && it->first == std::make_pair(i, j) ? &it->second : nullptr;
+  }
+};
+
+AheadScratch& Ahead() {
+  thread_local AheadScratch s;
+  return s;
+}
+
 }  // namespace
 
 void Simulation::query_separations() {
   update_collision_poses();
   seed_vehicle_minimum();
+  // The distances ahead of the loop (AheadScratch).
+  const size_t n = vehicles_.size();
+  AheadScratch& ah = Ahead();
+  ah.known.clear();
+  ah.upper.assign(n, INFINITY);
+  auto take = [&](size_t i, size_t j, double d) {
+    ah.known.push_back({{i, j}, d});
+    ah.upper[i] = std::min(ah.upper[i], d);
+    ah.upper[j] = std::min(ah.upper[j], d);
+  };
+  if (!std::isnan(seps_.seed_m)) take(seps_.seed_pair.first, seps_.seed_pair.second, seps_.seed_m);
+  double r_max = 0.0;
+  for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
+  for (size_t i = 0; i < n && n >= 2; ++i) {
+    if (metrics_[i].min_vehicle_separation_m < 1e300 || std::isfinite(ah.upper[i])) continue;
+    // Its nearest by bound among those the grid finds within a few bounding
+    // radii (every vehicle when the grid is one cell); none: no upper bound.
+    double best = INFINITY;
+    size_t bj = i;
+    seps_.pair_grid.for_each_near(seps_.centres[i], 4.0 * r_max + kSlack, [&](int jj) {
+      const size_t j = static_cast<size_t>(jj);
+      if (j == i) return;
+      const double lb = vehicle_pair_bound(i, j);
+      if (lb < best || (lb == best && j < bj)) best = lb, bj = j;
+    });
+    if (bj == i) continue;
+    // A pair is taken once: its two vehicles' bounds are finite after it.
+    const size_t a = std::min(i, bj), b = std::max(i, bj);
+    if (std::isnan(seps_.seed_m) || seps_.seed_pair != std::make_pair(a, b))
+      take(a, b, collision_.distance(vehicles_[a]->model.collision_id, vehicles_[b]->model.collision_id));
+  }
+  std::sort(ah.known.begin(), ah.known.end());
   collect_pair_candidates();
   // The all-pairs loop's order (i, then j > i, then i's statics), over the
   // pairs the broad phase leaves: every other pair would be pruned below.
@@ -132,7 +189,9 @@ void Simulation::collect_pair_candidates() {
   for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
   for (size_t i = 0; i < n; ++i) {
     const VehicleMetrics& m = metrics_[i];
-    const double M = std::max({seps_.d_min_now, m.min_vehicle_separation_m, m.min_separation_m, 0.0});
+    const double up = Ahead().upper[i];
+    const double M =
+        std::max({seps_.d_min_now, std::min(m.min_vehicle_separation_m, up), std::min(m.min_separation_m, up), 0.0});
     const double reach = M + vehicles_[i]->model.bound_radius_m + r_max + kSlack + kGridMargin;
     seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
       const size_t j = static_cast<size_t>(jj);
@@ -140,6 +199,7 @@ void Simulation::collect_pair_candidates() {
     });
   }
   for (const auto& p : seps_.touching_vehicles) seps_.pair_candidates.push_back(p);
+  for (const auto& k : Ahead().known) seps_.pair_candidates.push_back(k.first);  // recorded, never pruned
   std::sort(seps_.pair_candidates.begin(), seps_.pair_candidates.end());
   auto& candidates = seps_.pair_candidates;
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
@@ -161,15 +221,19 @@ double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
 void Simulation::separate_vehicles(size_t i, size_t j) {
   const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
   const int a = vehicles_[i]->model.collision_id, b = vehicles_[j]->model.collision_id;
+  const AheadScratch& ah = Ahead();
+  const double up_i = ah.upper[i], up_j = ah.upper[j];
   auto prunes = [&](double lb) {
-    return lb > 0.0 && lb >= seps_.d_min_now && lb >= mi.min_vehicle_separation_m &&
-           lb >= mj.min_vehicle_separation_m && lb >= mi.min_separation_m && lb >= mj.min_separation_m;
+    return lb > 0.0 && lb >= seps_.d_min_now && lb >= std::min(mi.min_vehicle_separation_m, up_i) &&
+           lb >= std::min(mj.min_vehicle_separation_m, up_j) && lb >= std::min(mi.min_separation_m, up_i) &&
+           lb >= std::min(mj.min_separation_m, up_j);
   };
-  if (!was_touching(a, b) && (prunes(vehicle_pair_bound(i, j)) || prunes(collision_.separation_bound(a, b) - kSlack)))
+  // A distance taken ahead (the same poses) is recorded as computed here.
+  const double* known = ah.find(i, j);
+  if (!known && !was_touching(a, b) &&
+      (prunes(vehicle_pair_bound(i, j)) || prunes(collision_.separation_bound(a, b) - kSlack)))
     return;
-  // The seed pair's distance was computed for this query already (the same poses).
-  const bool seed = !std::isnan(seps_.seed_m) && seps_.seed_pair == std::make_pair(i, j);
-  const double d = seed ? seps_.seed_m : collision_.distance(a, b);
+  const double d = known ? *known : collision_.distance(a, b);
   seps_.d_min_now = std::min(seps_.d_min_now, d);
   metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
   metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
