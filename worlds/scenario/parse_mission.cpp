@@ -92,7 +92,7 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   const std::string type = form["type"].string("circle");
   if (type != "circle") form["type"].fail("unknown formation '" + type + "' (known: circle)");
   formation::CircleConfig& c = fs.circle;
-  c.N = static_cast<int>(form["vehicles"].integer(c.N, 2, 64));
+  c.N = static_cast<int>(form["vehicles"].integer(c.N, 2, 1024));
   c.radius_m = form["radius"].positive(c.radius_m, "m");
   c.height_m = form["height"].positive(c.height_m, "m");
   c.omega_radps = form["omega"].number(c.omega_radps, -10.0, 10.0, "rad/s");
