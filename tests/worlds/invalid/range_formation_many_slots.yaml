@@ -1,2 +1,2 @@
-# expect: formation.vehicles: value 100 out of range
-formation: {vehicles: 100}
+# expect: formation.vehicles: value 2000 out of range
+formation: {vehicles: 2000}
