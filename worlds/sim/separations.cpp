@@ -14,6 +14,7 @@
 // (collect_pair_candidates, seed_vehicle_minimum).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "worlds/sim/internal/vehicle.h"
 
@@ -30,11 +31,67 @@ double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const
   return (p - (a + u * ab)).norm();
 }
 
+// Distances taken ahead of the pair loop in one query (one query at a time
+// per thread): the seed pair's, and for each vehicle whose vehicle minimum
+// is not known yet (the first query) the exact distance to its nearest
+// neighbour by bound. A vehicle's minima after the query are at most the
+// distances it is recorded with, so `upper` bounds them from above, and a
+// pair whose bound is at least the smaller of a minimum so far and `upper`
+// cannot change it either: the first query then prunes as later ones do,
+// instead of computing every pair (O(N^2) FCL distances). Each such pair is
+// recorded in the loop (never pruned), which `upper` relies on.
+struct AheadScratch {
+  std::vector<std::pair<std::pair<size_t, size_t>, double>> known;  // (i < j) and its distance, sorted
+  std::vector<double> upper;                                        // per vehicle [m] (infinite: none)
+  const double* find(size_t i, size_t j) const {
+    const auto it = std::lower_bound(known.begin(), known.end(),
+                                     std::make_pair(std::make_pair(i, j), -std::numeric_limits<double>::infinity()));
+    return it != known.end() && it->first == std::make_pair(i, j) ? &it->second : nullptr;
+  }
+};
+
+AheadScratch& Ahead() {
+  thread_local AheadScratch s;
+  return s;
+}
+
 }  // namespace
 
 void Simulation::query_separations() {
   update_collision_poses();
   seed_vehicle_minimum();
+  // The distances ahead of the loop (AheadScratch).
+  const size_t n = vehicles_.size();
+  AheadScratch& ah = Ahead();
+  ah.known.clear();
+  ah.upper.assign(n, INFINITY);
+  auto take = [&](size_t i, size_t j, double d) {
+    ah.known.push_back({{i, j}, d});
+    ah.upper[i] = std::min(ah.upper[i], d);
+    ah.upper[j] = std::min(ah.upper[j], d);
+  };
+  if (!std::isnan(seps_.seed_m)) take(seps_.seed_pair.first, seps_.seed_pair.second, seps_.seed_m);
+  double r_max = 0.0;
+  for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
+  for (size_t i = 0; i < n && n >= 2; ++i) {
+    if (metrics_[i].min_vehicle_separation_m < 1e300 || std::isfinite(ah.upper[i])) continue;
+    // Its nearest by bound among those the grid finds within a few bounding
+    // radii (every vehicle when the grid is one cell); none: no upper bound.
+    double best = INFINITY;
+    size_t bj = i;
+    seps_.pair_grid.for_each_near(seps_.centres[i], 4.0 * r_max + kSlack, [&](int jj) {
+      const size_t j = static_cast<size_t>(jj);
+      if (j == i) return;
+      const double lb = vehicle_pair_bound(i, j);
+      if (lb < best || (lb == best && j < bj)) best = lb, bj = j;
+    });
+    if (bj == i) continue;
+    // A pair is taken once: its two vehicles' bounds are finite after it.
+    const size_t a = std::min(i, bj), b = std::max(i, bj);
+    if (std::isnan(seps_.seed_m) || seps_.seed_pair != std::make_pair(a, b))
+      take(a, b, collision_.distance(vehicles_[a]->model.collision_id, vehicles_[b]->model.collision_id));
+  }
+  std::sort(ah.known.begin(), ah.known.end());
   collect_pair_candidates();
   // The all-pairs loop's order (i, then j > i, then i's statics), over the
   // pairs the broad phase leaves: every other pair would be pruned below.
@@ -76,6 +133,7 @@ constexpr size_t kGridMinVehicles = 12;
 // equal, else the reach doubles (and finally covers every pair).
 void Simulation::seed_vehicle_minimum() {
   seps_.d_min_now = INFINITY;
+  seps_.seed_m = NAN;
   const size_t n = vehicles_.size();
   if (n < 2) return;
   double r_max = 0.0, lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
@@ -102,8 +160,11 @@ void Simulation::seed_vehicle_minimum() {
         if (lb < best || (lb == best && (i < bi || (i == bi && j < bj)))) best = lb, bi = i, bj = j;
       });
     if (reach == INFINITY || best < reach - 2.0 * r_max - kSlack - kGridMargin) {
-      if (std::isfinite(best))
+      if (std::isfinite(best)) {
         seps_.d_min_now = collision_.distance(vehicles_[bi]->model.collision_id, vehicles_[bj]->model.collision_id);
+        seps_.seed_pair = {bi, bj};  // separate_vehicles takes its distance from here
+        seps_.seed_m = seps_.d_min_now;
+      }
       return;
     }
     reach *= 2.0;
@@ -128,7 +189,9 @@ void Simulation::collect_pair_candidates() {
   for (size_t i = 0; i < n; ++i) r_max = std::max(r_max, vehicles_[i]->model.bound_radius_m);
   for (size_t i = 0; i < n; ++i) {
     const VehicleMetrics& m = metrics_[i];
-    const double M = std::max({seps_.d_min_now, m.min_vehicle_separation_m, m.min_separation_m, 0.0});
+    const double up = Ahead().upper[i];
+    const double M =
+        std::max({seps_.d_min_now, std::min(m.min_vehicle_separation_m, up), std::min(m.min_separation_m, up), 0.0});
     const double reach = M + vehicles_[i]->model.bound_radius_m + r_max + kSlack + kGridMargin;
     seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
       const size_t j = static_cast<size_t>(jj);
@@ -136,6 +199,7 @@ void Simulation::collect_pair_candidates() {
     });
   }
   for (const auto& p : seps_.touching_vehicles) seps_.pair_candidates.push_back(p);
+  for (const auto& k : Ahead().known) seps_.pair_candidates.push_back(k.first);  // recorded, never pruned
   std::sort(seps_.pair_candidates.begin(), seps_.pair_candidates.end());
   auto& candidates = seps_.pair_candidates;
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
@@ -149,15 +213,27 @@ double Simulation::vehicle_pair_bound(size_t i, size_t j) const {
 }
 
 // Vehicles i and j: pruned if no figure could change (d_min now, both
-// vehicles' minima so far), else their distance into every figure.
+// vehicles' minima so far), else their distance into every figure. The
+// bound is the bounding spheres', then, where that does not prune, the
+// hulls' separating-axis gap (CollisionWorld::separation_bound, less the
+// slack): both at most the distance FCL would find, so a pair either prunes
+// is one whose distance would change nothing.
 void Simulation::separate_vehicles(size_t i, size_t j) {
-  const double lb = vehicle_pair_bound(i, j);
   const VehicleMetrics &mi = metrics_[i], &mj = metrics_[j];
   const int a = vehicles_[i]->model.collision_id, b = vehicles_[j]->model.collision_id;
-  if (lb > 0.0 && lb >= seps_.d_min_now && lb >= mi.min_vehicle_separation_m && lb >= mj.min_vehicle_separation_m &&
-      lb >= mi.min_separation_m && lb >= mj.min_separation_m && !was_touching(a, b))
+  const AheadScratch& ah = Ahead();
+  const double up_i = ah.upper[i], up_j = ah.upper[j];
+  auto prunes = [&](double lb) {
+    return lb > 0.0 && lb >= seps_.d_min_now && lb >= std::min(mi.min_vehicle_separation_m, up_i) &&
+           lb >= std::min(mj.min_vehicle_separation_m, up_j) && lb >= std::min(mi.min_separation_m, up_i) &&
+           lb >= std::min(mj.min_separation_m, up_j);
+  };
+  // A distance taken ahead (the same poses) is recorded as computed here.
+  const double* known = ah.find(i, j);
+  if (!known && !was_touching(a, b) &&
+      (prunes(vehicle_pair_bound(i, j)) || prunes(collision_.separation_bound(a, b) - kSlack)))
     return;
-  const double d = collision_.distance(a, b);
+  const double d = known ? *known : collision_.distance(a, b);
   seps_.d_min_now = std::min(seps_.d_min_now, d);
   metrics_[i].min_vehicle_separation_m = std::min(metrics_[i].min_vehicle_separation_m, d);
   metrics_[j].min_vehicle_separation_m = std::min(metrics_[j].min_vehicle_separation_m, d);
@@ -177,10 +253,12 @@ void Simulation::separate_from_statics(size_t i) {
   const int a = vehicles_[i]->model.collision_id;
   for (int o = 0; o < seps_.num_static; ++o) {
     const StaticBound& sb = seps_.static_bounds[o];
-    if (sb.radius_m > 0.0) {
+    if (sb.radius_m > 0.0 && !was_touching(a, o)) {
+      // The bounding spheres' bound, then the separating-axis gap (as for two vehicles).
+      auto prunes = [&](double lb) { return lb > 0.0 && lb >= metrics_[i].min_separation_m; };
       const double lb =
           SegmentDistance(seps_.centres[i], sb.lo, sb.hi) - vehicles_[i]->model.bound_radius_m - sb.radius_m - kSlack;
-      if (lb > 0.0 && lb >= metrics_[i].min_separation_m && !was_touching(a, o)) continue;
+      if (prunes(lb) || prunes(collision_.separation_bound(a, o) - kSlack)) continue;
     }
     const double d = collision_.distance(a, o);
     record_nearest(i, o, d);
