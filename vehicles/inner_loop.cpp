@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 #include <stdexcept>
@@ -478,6 +479,13 @@ void SetGains(const InnerLoopConfig& c, control::Law which, const control::Delay
 
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
                                 const NoiseLevels& noise) {
+  if (c.law == "ftc") {  // the law before the takeover, with the takeover armed
+    InnerLoopConfig b = c;
+    b.law = c.ftc.before;
+    b.ftc.enabled = true;
+    if (b.law == "ftc") throw std::invalid_argument("controller.ftc.before: must be another inner loop");
+    return CompileInnerLoop(b, rotors, dT, delay_s, noise);
+  }
   InnerLoopModel im;
   im.config = c;
   im.rotors = rotors;
@@ -561,6 +569,7 @@ void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Ei
 
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas, const Eigen::Vector4d& cmd,
                      const Eigen::Vector2d& cmd_v_W, double t_s) {
+  if (s.ftc_model) return UpdateFtc(*s.ftc_model, s.ftc, meas, cmd, cmd_v_W, t_s);
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -648,6 +657,26 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
   if (m.predictive) Advance(m, s, U, r);
   return U;
+}
+
+std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
+                      double t_s) {
+  if (!m.config.ftc.enabled || s.ftc_model || !std::isnan(s.ftc.t_engaged_s)) return "";
+  const std::array<bool, 4> lost = LostRotors(m.rotors, lambda);
+  if (std::none_of(lost.begin(), lost.end(), [](bool l) { return l; })) return "";
+  s.ftc.t_engaged_s = t_s;  // tried once: a failure it cannot fly is not retried
+  std::string why;
+  auto f = CompileFtc(m.config.ftc, m.rotors, aero, lost, m.dT, m.delay_s, &why);
+  if (!f) return "no relaxed hover (" + why + "); " + (m.config.ftc.before) + " flies on";
+  const RelaxedHover& h = f->hover;
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "relaxed hover on thrusts [%.3f %.3f %.3f %.3f] N: spin %.2f rad/s, tilt %.1f deg, margin %.0f%% of T_max",
+                h.thrust_N[0], h.thrust_N[1], h.thrust_N[2], h.thrust_N[3], h.w_B.z(), h.tilt_rad * 180 / M_PI,
+                100 * h.margin);
+  s.ftc = MakeFtcState(*f, t_s);
+  s.ftc_model = std::move(f);
+  return buf;
 }
 
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {

@@ -18,6 +18,7 @@
 #include <Eigen/Dense>
 
 #include "controllers/adaptive.h"
+#include "vehicles/ftc.h"
 #include "vehicles/quadrotor.h"
 
 namespace raven::vehicles {
@@ -121,6 +122,9 @@ struct InnerLoopConfig {
   // last tau. false: the laws on the measured state, the delay in the laws
   // with a delay model (APC, CAPC, BGF, TDR, CMRAC's predictor) only.
   bool predictor = true;
+  // `ftc` (vehicles/ftc.h): the law above flies until a failure leaves a
+  // rotor unable to hold the heading, then the relaxed-hover loop.
+  FtcConfig ftc;
 };
 
 // Noise levels the dead-zone is sized from, and how often they are sampled.
@@ -196,6 +200,9 @@ struct InnerLoopState {
   long paused_steps = 0;        // steps the adaptation was paused, over the run
   Eigen::MatrixXd theta_saved;  // estimates before this step's update (pause)
   Eigen::VectorXd Lambda_saved;
+  // The fault-tolerant loop once it has taken over (null before).
+  std::shared_ptr<const FtcModel> ftc_model;
+  FtcState ftc;
 };
 
 // State in trim at rest with y0 = (horizontal error to the command in the
@@ -207,6 +214,14 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
 // in, U = (U1 [N], U2 [N], U3 [N], U4 [N m]) out.
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
                      const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s);
+
+// The fault-tolerant loop takes over (m.config.ftc.enabled, not yet
+// engaged) when the rotors' effectiveness `lambda` leaves one unable to hold
+// the heading (LostRotors). Returns "" when it does not apply, else the
+// event's text: the relaxed hover it flies, or why it cannot (then the law
+// flies on).
+std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
+                      double t_s);
 
 // Collective health Lambda_11 as the law sees it: Lambda_hat for the
 // CMRAC family, and for MRAC the implied estimate 1 / (1 + c), c the least-

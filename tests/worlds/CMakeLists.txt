@@ -31,6 +31,8 @@ raven_add_test(test_resolved test_resolved.cpp raven_experiments)
 add_dependencies(test_resolved raven)
 # A rotor's complete loss (lambda 0) flown to the end: down, not a fault.
 raven_add_test(test_complete_loss test_complete_loss.cpp raven_experiments)
+# The fault-tolerant loop (vehicles/ftc.h) through a rotor's complete loss.
+raven_add_test(test_ftc test_ftc.cpp raven_experiments)
 raven_add_test(test_dynamics_sim test_dynamics_sim.cpp raven_experiments)
 add_dependencies(test_dynamics_sim raven)
 raven_add_test(test_reproduce test_reproduce.cpp raven_experiments)

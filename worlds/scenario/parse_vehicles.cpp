@@ -46,8 +46,20 @@ const std::vector<std::string> kInnerKeys = {"gain_rule",
                                              "Q",
                                              "R"};
 
-const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac",
-                                                   "apc",      "bgf",      "capc", "tdr"};
+const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
+                                                   "bgf",      "capc",     "tdr",  "ftc"};
+
+// controller.ftc: the fault-tolerant loop's takeover and landing (vehicles/ftc.h).
+void ParseFtc(const Field& f, vehicles::FtcConfig& c) {
+  f.only_keys({"before", "land_after", "land_rate", "reserve"});
+  c.before = f["before"].string(c.before);
+  if (c.before == "ftc" || c.before == "hover_pd" ||
+      std::find(kControllerTypes.begin(), kControllerTypes.end(), c.before) == kControllerTypes.end())
+    f["before"].fail("unknown inner loop '" + c.before + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+  if (f["land_after"].present()) c.land_after_s = f["land_after"].number(0.0, 0.0, 1e6, "s");
+  c.land_rate_mps = f["land_rate"].number(c.land_rate_mps, 0.01, 2.0, "m/s");
+  c.reserve = f["reserve"].number(c.reserve, 0.0, 0.9, "");
+}
 
 // Every parameter of a vehicle may be overridden by a key of its own.
 void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
@@ -138,7 +150,7 @@ void ParseCommands(const Field& cmds, ControllerSpec& cs) {
 // A vehicle's controller section; the target defaults to the initial pose.
 void ParseController(const Field& v, VehicleSpec& s) {
   const Field c = v["controller"];
-  std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning"};
+  std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning", "ftc"};
   ckeys.insert(ckeys.end(), kInnerKeys.begin(), kInnerKeys.end());
   c.only_keys(ckeys);
   ControllerSpec& cs = s.controller;
@@ -167,6 +179,11 @@ void ParseController(const Field& v, VehicleSpec& s) {
     cs.tuning[law] = tuned;
     if (law == cs.type) cs.inner = tuned;
   }
+  if (c["ftc"].present() && cs.type != "ftc") c["ftc"].fail("only a controller of type ftc has an ftc section");
+  vehicles::FtcConfig ftc;
+  if (c["ftc"].present()) ParseFtc(c["ftc"], ftc);
+  cs.inner.ftc = cs.base.ftc = ftc;
+  for (auto& [law, tuned] : cs.tuning) tuned.ftc = ftc;
 }
 
 // Entry i of the vehicles list.

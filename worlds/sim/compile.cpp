@@ -50,6 +50,10 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
   }
   try {
     vehicles::InnerLoopConfig cfg = vs.controller.inner;
+    if (cfg.law == "ftc") {  // the law before the takeover, designed as that law (vehicles/ftc.h)
+      cfg.law = cfg.ftc.before;
+      cfg.ftc.enabled = true;
+    }
     if (cfg.v_max < 0.0) cfg.v_max = CommandVelocityStep(spec, index);  // the gain rule's velocity case
     // (3.19) per component from the vehicle's own hover (section 3.5); the
     // baseline does not adapt and needs none.

@@ -5,7 +5,8 @@
 // Down: a vehicle whose flight ended in a crash, or one that came down to
 // the floor without crashing (a contact slower than crash.speed, e.g. motors
 // too weak to hold it up) and stays there while its command asks it to fly.
-// Once down, a vehicle stays down for the rest of the run.
+// Once down, a vehicle stays down for the rest of the run. A vehicle that a
+// fault-tolerant loop landed (motors off on the floor) is landed, not down.
 //
 // Left the room: a vehicle whose centre is outside the room's box (above
 // its height, which no ceiling enforces, or past a wall's plane), once.
@@ -125,6 +126,18 @@ void Simulation::check_down() {
         }
     } else {
       const double z = v.body_state(world_).p_WB.z();
+      // A fault-tolerant loop that landed the vehicle (vehicles/ftc.h) was
+      // commanded down by its own landing: landed, once, not down.
+      if (s.loop.ftc_model && s.loop.ftc.landed) {
+        if (!s.loop.ftc.landed_reported) {
+          s.loop.ftc.landed_reported = true;
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "landed at [%.2f, %.2f] m, motors off", v.body_state(world_).p_WB.x(),
+                        v.body_state(world_).p_WB.y());
+          events_.push_back(Event{t, v.model.spec->name, "landed", buf});
+        }
+        continue;
+      }
       const bool low = z - 0.5 * v.model.spec->params.body_height_m < kDownHeightM && s.cmd.z() > kDownCommandM;
       if (!low) {
         s.low_since_s = NAN;

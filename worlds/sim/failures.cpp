@@ -85,6 +85,13 @@ void Simulation::apply_failures() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     VehicleState& s = vehicles_[i]->state;
     const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, s.rotors);
+    // A fault-tolerant loop (controller type ftc) knows of the failure when
+    // it happens and takes over if it leaves a rotor unable to hold the heading.
+    const VehicleModel& vm = vehicles_[i]->model;
+    if (failed && vm.loop && vm.loop->config.ftc.enabled && !s.loop.ftc_model && !s.crashed) {
+      const std::string took = vehicles::EngageFtc(*vm.loop, s.loop, s.rotors.lambda, vm.aero ? &vm.aero_c : nullptr, t);
+      if (!took.empty()) events_.push_back(Event{t, vm.spec->name, "ftc", took});
+    }
     if (!failed || s.failure_reported) continue;
     s.failure_reported = true;
     s.failure_time_s = t;

@@ -39,8 +39,9 @@ void Simulation::drive_rotors() {
     const engine::BodyState body = v->body_state(world_);
     // The onboard stabilisation (rate damping, attitude stiffness) acts on
     // the delayed command, undelayed itself, from the vehicle's own gyros
-    // and attitude.
-    if (!s.crashed) {
+    // and attitude. Off once a fault-tolerant loop has taken over: designed
+    // about a level hover, it would spend the rotors on fighting the spin.
+    if (!s.crashed && !s.loop.ftc_model) {
       double roll = 0.0, pitch = 0.0;
       if (m.rotors.params.onboard_attitude_gain > 0) {
         const Eigen::Vector3d rpy = vehicles::EulerZYX(body.q_WB);
