@@ -13,11 +13,11 @@ namespace raven::vehicles {
 namespace {
 
 // LQR weights on (dp, dq, dn_x, dn_y) and on each attitude input: a
-// direction error of 0.03 (1.8 deg) weighs like a rate error of 1 rad/s and
-// an input of 0.3 N. (Of 100 and 1000 on the direction, 1000 loses less
-// height and position in the transient after a rotor's loss: measured,
-// vehicles/FTC.md.)
-constexpr double kQRate = 1.0, kQDir = 1000.0, kRInput = 10.0;
+// direction error of 0.06 (3.3 deg) weighs like a rate error of 1 rad/s and
+// an input of 0.3 N. Chosen from a grid (vehicles/FTC.md) as the weights
+// that fly the draganflyer at T/W 2.5 through rotor 1's loss with loop
+// delays of 0, 10 and 20 ms.
+constexpr double kQRate = 1.0, kQDir = 300.0, kRInput = 10.0;
 // Gain-schedule points from 0.2 to 1.25 times the relaxed hover's rate.
 // Not at r = 0: there, with two rotors, the spin's coupling of pitch to roll
 // is gone and q - (J_R Omega_R / Iyy) n_y is conserved, an uncontrollable mode.
@@ -73,8 +73,8 @@ void LinearisedAttitude(const RotorSetModel& rotors, const AeroCoefficients* aer
 }
 
 std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetModel& rotors,
-                                           const AeroCoefficients* aero, const std::array<bool, 4>& lost,
-                                           double dT, double delay_s, std::string* why) {
+                                           const AeroCoefficients* aero, const std::array<bool, 4>& lost, double dT,
+                                           double delay_s, std::string* why) {
   auto m = std::make_shared<FtcModel>();
   m->config = c;
   m->rotors = rotors;

@@ -59,8 +59,8 @@ struct FtcModel {
   RotorSetModel rotors;
   RelaxedHover hover;
   double dT = 0.01;
-  int p = 0;                // loop delay in controller steps
-  Eigen::MatrixXd B_u;      // 4 x k: attitude inputs to thrust changes (zero sum)
+  int p = 0;                   // loop delay in controller steps
+  Eigen::MatrixXd B_u;         // 4 x k: attitude inputs to thrust changes (zero sum)
   std::vector<double> r_grid;  // yaw rates the gains are designed at [rad/s]
   // Per grid point: the discrete design plant (state, with the motors' lag) and the LQR gain.
   std::vector<Eigen::MatrixXd> Phi, Gam, K;
@@ -72,13 +72,13 @@ struct FtcModel {
 struct FtcState {
   double t_engaged_s = NAN;
   long k = 0;
-  Eigen::MatrixXd u_buf;                               // k x (p+1): attitude inputs issued
-  Eigen::VectorXd w_hat;                               // the motors' modelled lagged inputs
-  Eigen::Vector2d int_xy = Eigen::Vector2d::Zero();    // [m s]
-  double int_z = 0.0;                                  // [m s]
-  double z_land_cmd = NAN;                             // the landing's altitude command [m]
-  bool landed = false;                                 // the motors are off on the floor
-  bool landed_reported = false;                        // the simulation has told of it
+  Eigen::MatrixXd u_buf;                             // k x (p+1): attitude inputs issued
+  Eigen::VectorXd w_hat;                             // the motors' modelled lagged inputs
+  Eigen::Vector2d int_xy = Eigen::Vector2d::Zero();  // [m s]
+  double int_z = 0.0;                                // [m s]
+  double z_land_cmd = NAN;                           // the landing's altitude command [m]
+  bool landed = false;                               // the motors are off on the floor
+  bool landed_reported = false;                      // the simulation has told of it
 };
 
 // Compiles the loop for the rotors `lost` of vehicle `rotors` (aero: its

@@ -670,10 +670,10 @@ std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& la
   if (!f) return "no relaxed hover (" + why + "); " + (m.config.ftc.before) + " flies on";
   const RelaxedHover& h = f->hover;
   char buf[240];
-  std::snprintf(buf, sizeof buf,
-                "relaxed hover on thrusts [%.3f %.3f %.3f %.3f] N: spin %.2f rad/s, tilt %.1f deg, margin %.0f%% of T_max",
-                h.thrust_N[0], h.thrust_N[1], h.thrust_N[2], h.thrust_N[3], h.w_B.z(), h.tilt_rad * 180 / M_PI,
-                100 * h.margin);
+  std::snprintf(
+      buf, sizeof buf,
+      "relaxed hover on thrusts [%.3f %.3f %.3f %.3f] N: spin %.2f rad/s, tilt %.1f deg, margin %.0f%% of T_max",
+      h.thrust_N[0], h.thrust_N[1], h.thrust_N[2], h.thrust_N[3], h.w_B.z(), h.tilt_rad * 180 / M_PI, 100 * h.margin);
   s.ftc = MakeFtcState(*f, t_s);
   s.ftc_model = std::move(f);
   return buf;

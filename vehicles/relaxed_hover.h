@@ -39,16 +39,16 @@ namespace raven::vehicles {
 
 struct RelaxedHover {
   bool feasible = false;
-  std::string why;                                // infeasible: the reason; feasible: ""
-  std::array<bool, 4> lost{};                     // the rotors given up (commanded 0)
-  double rho = 0.0;                               // opposite rotor's thrust over a neighbour's
-  Vec4 thrust_N = Vec4::Zero();                   // each rotor's thrust [N]
-  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();  // body rates p, q, r [rad/s]
-  Eigen::Vector3d n_B = Eigen::Vector3d::UnitZ(); // the world's vertical in the body frame (unit)
-  double tilt_rad = 0.0;                          // angle between n_B and the body z axis [rad]
-  double orbit_radius_m = 0.0;                    // radius of the centre of mass's circle [m]
-  double margin = 0.0;                            // 1 - (largest thrust) / T_max [-]
-  double residual = 0.0;                          // |angular acceleration| at the solution [rad/s^2]
+  std::string why;                                 // infeasible: the reason; feasible: ""
+  std::array<bool, 4> lost{};                      // the rotors given up (commanded 0)
+  double rho = 0.0;                                // opposite rotor's thrust over a neighbour's
+  Vec4 thrust_N = Vec4::Zero();                    // each rotor's thrust [N]
+  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();   // body rates p, q, r [rad/s]
+  Eigen::Vector3d n_B = Eigen::Vector3d::UnitZ();  // the world's vertical in the body frame (unit)
+  double tilt_rad = 0.0;                           // angle between n_B and the body z axis [rad]
+  double orbit_radius_m = 0.0;                     // radius of the centre of mass's circle [m]
+  double margin = 0.0;                             // 1 - (largest thrust) / T_max [-]
+  double residual = 0.0;                           // |angular acceleration| at the solution [rad/s^2]
 };
 
 // The body's angular acceleration [rad/s^2] at rates w_B, in still air at

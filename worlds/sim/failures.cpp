@@ -89,7 +89,8 @@ void Simulation::apply_failures() {
     // it happens and takes over if it leaves a rotor unable to hold the heading.
     const VehicleModel& vm = vehicles_[i]->model;
     if (failed && vm.loop && vm.loop->config.ftc.enabled && !s.loop.ftc_model && !s.crashed) {
-      const std::string took = vehicles::EngageFtc(*vm.loop, s.loop, s.rotors.lambda, vm.aero ? &vm.aero_c : nullptr, t);
+      const std::string took =
+          vehicles::EngageFtc(*vm.loop, s.loop, s.rotors.lambda, vm.aero ? &vm.aero_c : nullptr, t);
       if (!took.empty()) events_.push_back(Event{t, vm.spec->name, "ftc", took});
     }
     if (!failed || s.failure_reported) continue;
