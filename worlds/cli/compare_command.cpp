@@ -41,12 +41,12 @@ struct CompareArgs {
 
 // --inner: a comma list of known inner loops, at least one.
 std::vector<std::string> ParseInnerLoops(const std::string& list) {
-  static const std::vector<std::string> known = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"};
+  static const std::vector<std::string> known = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr", "ftc"};
   std::vector<std::string> inner;
   std::stringstream ss(list);
   for (std::string item; std::getline(ss, item, ',');) {
     if (std::find(known.begin(), known.end(), item) == known.end())
-      Fail("--inner: unknown inner loop '" + item + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)", 2);
+      Fail("--inner: unknown inner loop '" + item + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr, ftc)", 2);
     // Each run has its folder, named for its loop: one loop twice would write both runs into one.
     if (std::find(inner.begin(), inner.end(), item) != inner.end())
       Fail("--inner: '" + item + "' is listed twice (each loop is flown once, into a folder named for it)", 2);
@@ -256,7 +256,8 @@ void AddCompareCommand(CLI::App& app, const std::vector<std::string>& command) {
       ->add_option("world", a->world, "Scenario file (YAML), or a built-in world's name (default, circle_pillar, ...)")
       ->required()
       ->transform([](std::string w) { return cli::ResolveWorld(w); }, "", "");
-  compare->add_option("--inner", a->inner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr)")
+  compare
+      ->add_option("--inner", a->inner, "Comma-separated inner loops (baseline, mrac, cmrac, apc, bgf, capc, tdr, ftc)")
       ->capture_default_str();
   compare->add_option("--out", a->out_dir,
                       "Output folder (default: out/<scenario>_compare): a folder per run, "

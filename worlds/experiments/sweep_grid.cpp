@@ -107,7 +107,7 @@ std::vector<double> ParseSeverityList(const std::string& text) {
 }
 
 std::vector<SweepCombo> ParseCombos(const std::string& text, const std::vector<std::string>& user) {
-  static const std::vector<std::string> laws = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr"};
+  static const std::vector<std::string> laws = {"baseline", "mrac", "cmrac", "apc", "bgf", "capc", "tdr", "ftc"};
   std::vector<SweepCombo> out;
   const std::string t = Trim(text);
   const std::vector<std::string> items =
@@ -131,7 +131,7 @@ std::vector<SweepCombo> ParseCombos(const std::string& text, const std::vector<s
       c.inner = in;
     else
       throw std::invalid_argument("--combos: unknown inner loop '" + in + "' in '" + item +
-                                  "' (bi, ai = mrac, or baseline, mrac, cmrac, apc, bgf, capc, tdr; a controller "
+                                  "' (bi, ai = mrac, or baseline, mrac, cmrac, apc, bgf, capc, tdr, ftc; a controller "
                                   "of yours flies in a sweep from Python: raven.sweep(..., inner=...))");
     if (outer == "bo")
       c.adaptive_outer = false;
