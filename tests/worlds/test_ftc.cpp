@@ -95,6 +95,18 @@ TEST(Ftc, WithoutAerodynamicsThereIsNoRelaxedHoverAndTheLawFliesOn) {
   EXPECT_TRUE(said);
 }
 
+TEST(Ftc, TheResolvedScenarioKeepsTheFtcSection) {
+  const WorldSpec spec =
+      ParseScenario(World("{type: ftc, ftc: {before: mrac, land_after: 7, land_rate: 0.3, reserve: 0.2}}"), "ftc.yaml");
+  const WorldSpec again = ParseScenario(ResolvedScenarioYaml(spec), "resolved.yaml");
+  const vehicles::FtcConfig& f = again.vehicles[0].controller.inner.ftc;
+  EXPECT_EQ(again.vehicles[0].controller.type, "ftc");
+  EXPECT_EQ(f.before, "mrac");
+  EXPECT_EQ(f.land_after_s, 7.0);
+  EXPECT_EQ(f.land_rate_mps, 0.3);
+  EXPECT_EQ(f.reserve, 0.2);
+}
+
 TEST(Ftc, BadFtcSectionsAreRefused) {
   EXPECT_THROW(ParseScenario(World("{type: mrac, ftc: {land_after: 3}}"), "bad.yaml"), ScenarioError);
   EXPECT_THROW(ParseScenario(World("{type: ftc, ftc: {before: ftc}}"), "bad.yaml"), ScenarioError);

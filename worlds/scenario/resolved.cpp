@@ -193,6 +193,14 @@ void WriteController(Writer& y, const ControllerSpec& c, const std::vector<std::
   y.key(6, "type", Str(c.type));
   y.key(6, "target", List(c.target_m));
   y.key(6, "yaw", Number(c.target_yaw_rad));
+  if (c.type == "ftc") {  // the fault-tolerant loop's own section (vehicles/ftc.h)
+    const vehicles::FtcConfig& f = c.inner.ftc;
+    y.section(6, "ftc");
+    y.key(8, "before", Str(f.before));
+    if (std::isfinite(f.land_after_s)) y.key(8, "land_after", Number(f.land_after_s));
+    y.key(8, "land_rate", Number(f.land_rate_mps));
+    y.key(8, "reserve", Number(f.reserve));
+  }
   if (c.commands.empty())
     y.key(6, "commands", "[]");
   else
