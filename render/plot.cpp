@@ -67,12 +67,12 @@ Table ReadCsv(const std::string& path, bool numbers_only) {
       const double v = std::strtod(cell.c_str(), &end);
       if (numbers_only && (cell.empty() || *end != '\0'))
         throw BadInput(at + t.names[c] + ": '" + (cell.size() > 40 ? cell.substr(0, 40) + "..." : cell) +
-                                 "' is not a number");
+                       "' is not a number");
       t.columns[c++].push_back(v);
     }
     if (c != t.names.size())
       throw BadInput(at + "expected " + std::to_string(t.names.size()) + " columns, got " +
-                               (c > t.names.size() ? "more" : std::to_string(c)));
+                     (c > t.names.size() ? "more" : std::to_string(c)));
   }
   return t;
 }
@@ -623,9 +623,8 @@ PlotResult PlotRun(const PlotOptions& o) {
   // body), but time is a finite number that never goes back.
   for (size_t i = 0; i < t.rows(); ++i)
     if (!std::isfinite(t.columns[tc][i]) || (i > 0 && t.columns[tc][i] < t.columns[tc][i - 1]))
-      throw BadInput(
-          csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
-          (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
+      throw BadInput(csv.string() + ": data row " + std::to_string(i + 1) + ": t is " +
+                     (std::isfinite(t.columns[tc][i]) ? "less than the row before's" : "not a finite number"));
   const fs::path out = o.out_dir.empty() ? run / "plots" : fs::path(o.out_dir);
   if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::runtime_error(bad);
   const std::vector<std::string> veh = Vehicles(t);

@@ -39,7 +39,7 @@ std::string Key(const InnerLoopModel& m, const NoiseLevels& n) {
   const InnerLoopConfig& c = m.config;
   const QuadrotorParams& p = m.rotors.params;
   os << c.law << ',' << c.cmrac_form << ',' << c.reference_model << ',' << c.dead_zone << ',' << c.known_delay
-     << c.command_velocity << c.pause_when_saturated << c.predictor << ',' << c.calibration_s << ',';
+     << c.feed_forward.velocity << c.pause_when_saturated << c.predictor << ',' << c.calibration_s << ',';
   for (double d : {c.gamma_Lambda, c.gamma_c, c.lambda_f, c.theta_max, c.lambda_bar, c.r_max, c.v_max,
                    c.dead_zone_margin, c.dead_zone_sigmas})
     os << d << ',';

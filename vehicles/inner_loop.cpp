@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 #include <stdexcept>
@@ -478,6 +479,13 @@ void SetGains(const InnerLoopConfig& c, control::Law which, const control::Delay
 
 InnerLoopModel CompileInnerLoop(const InnerLoopConfig& c, const RotorSetModel& rotors, double dT, double delay_s,
                                 const NoiseLevels& noise) {
+  if (c.law == "ftc") {  // the law before the takeover, with the takeover armed
+    InnerLoopConfig b = c;
+    b.law = c.ftc.before;
+    b.ftc.enabled = true;
+    if (b.law == "ftc") throw std::invalid_argument("controller.ftc.before: must be another inner loop");
+    return CompileInnerLoop(b, rotors, dT, delay_s, noise);
+  }
   InnerLoopModel im;
   im.config = c;
   im.rotors = rotors;
@@ -561,6 +569,7 @@ void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Ei
 
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas, const Eigen::Vector4d& cmd,
                      const Eigen::Vector2d& cmd_v_W, double t_s, const Eigen::Vector2d& cmd_a_W) {
+  if (s.ftc_model) return UpdateFtc(*s.ftc_model, s.ftc, meas, cmd, cmd_v_W, t_s);
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -586,8 +595,8 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
   const Eigen::Vector2d e_W = meas.p_W.head<2>() - cmd.head<2>();
   const Eigen::Vector2d e_h = RT * e_W;
-  const Eigen::Vector2d v_h = RT * (m.config.command_velocity ? Eigen::Vector2d(meas.v_W.head<2>() - cmd_v_W)
-                                                              : Eigen::Vector2d(meas.v_W.head<2>()));
+  const Eigen::Vector2d v_h = RT * (m.config.feed_forward.velocity ? Eigen::Vector2d(meas.v_W.head<2>() - cmd_v_W)
+                                                                   : Eigen::Vector2d(meas.v_W.head<2>()));
   const double psi = cmd[3] + Wrap(meas.rpy.z() - cmd[3]);
   const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
   // The tilt that makes the command's acceleration (x'' = g theta, y'' =
@@ -595,7 +604,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // onboard stiffness takes from it (v = u - K_onb x_p): the roll and pitch
   // below are relative to it, U2 and U3 carry the moments.
   double phi_ff = 0.0, theta_ff = 0.0;
-  if (m.config.acceleration_feed_forward) {
+  if (m.config.feed_forward.acceleration) {
     const Eigen::Vector2d a_h = RT * cmd_a_W;
     theta_ff = a_h.x() / m.rotors.g_mps2;
     phi_ff = -a_h.y() / m.rotors.g_mps2;
@@ -654,13 +663,33 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   s.u = u;
   const QuadrotorParams& p = m.rotors.params;
   Vec4 U(p.mass_kg * m.rotors.g_mps2 + u[0], u[1], u[2], p.drag_torque_ratio_m * u[3]);
-  if (m.config.acceleration_feed_forward) U += U_ff;
+  if (m.config.feed_forward.acceleration) U += U_ff;
   // Saturation as the allocator will meet it: a rotor outside [0, T_max] in
   // the unclamped mix means the command is cut (vehicles::Mix).
   const Vec4 T = MixUnclamped(m.rotors, U);
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
   if (m.predictive) Advance(m, s, U, r, U_ff);
   return U;
+}
+
+std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
+                      double t_s) {
+  if (!m.config.ftc.enabled || s.ftc_model || !std::isnan(s.ftc.t_engaged_s)) return "";
+  const std::array<bool, 4> lost = LostRotors(m.rotors, lambda);
+  if (std::none_of(lost.begin(), lost.end(), [](bool l) { return l; })) return "";
+  s.ftc.t_engaged_s = t_s;  // tried once: a failure it cannot fly is not retried
+  std::string why;
+  auto f = CompileFtc(m.config.ftc, m.rotors, aero, lost, m.dT, m.delay_s, &why);
+  if (!f) return "no relaxed hover (" + why + "); " + (m.config.ftc.before) + " flies on";
+  const RelaxedHover& h = f->hover;
+  char buf[240];
+  std::snprintf(
+      buf, sizeof buf,
+      "relaxed hover on thrusts [%.3f %.3f %.3f %.3f] N: spin %.2f rad/s, tilt %.1f deg, margin %.0f%% of T_max",
+      h.thrust_N[0], h.thrust_N[1], h.thrust_N[2], h.thrust_N[3], h.w_B.z(), h.tilt_rad * 180 / M_PI, 100 * h.margin);
+  s.ftc = MakeFtcState(*f, t_s);
+  s.ftc_model = std::move(f);
+  return buf;
 }
 
 double CollectiveHealthEstimate(const InnerLoopModel& m, const InnerLoopState& s) {

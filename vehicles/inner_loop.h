@@ -18,6 +18,7 @@
 #include <Eigen/Dense>
 
 #include "controllers/adaptive.h"
+#include "vehicles/ftc.h"
 #include "vehicles/quadrotor.h"
 
 namespace raven::vehicles {
@@ -94,20 +95,24 @@ struct InnerLoopConfig {
   std::string reference_model = "auto";
   double calibration_s = 0.0;  // hover calibration of section 3.5 [s]; 0 = off
   bool known_delay = true;     // laws with a delay model use the loop delay (ch. 5)
-  // The horizontal velocities of the design state relative to the command's
-  // velocity (a moving waypoint's), so that the states, which are errors to
-  // the command, and the reference model, whose horizontal reference is 0,
-  // are in one frame. false: absolute velocities, as the
-  // waypoint-only commands of (6.8) give them.
-  bool command_velocity = true;
-  // The command's horizontal acceleration (a slot's centripetal one on the
-  // circle) fed forward as the tilt that makes it: the design state's roll
-  // and pitch taken relative to that tilt, and the moments the onboard
-  // attitude stiffness takes from it added to U2, U3. A vehicle on a
-  // moving slot then sits at the design state's equilibrium, as
-  // command_velocity does for its velocity. false: the loop makes the tilt
-  // from its errors and integrators, as waypoint-only commands (6.8) need.
-  bool acceleration_feed_forward = false;
+  // What of the command's motion is fed forward (scenario keys
+  // controller.command_velocity and controller.acceleration_feed_forward).
+  struct FeedForward {
+    // The horizontal velocities of the design state relative to the
+    // command's velocity (a moving waypoint's), so that the states, which
+    // are errors to the command, and the reference model, whose horizontal
+    // reference is 0, are in one frame. false: absolute velocities, as the
+    // waypoint-only commands of (6.8) give them.
+    bool velocity = true;
+    // The command's horizontal acceleration (a slot's centripetal one on the
+    // circle) fed forward as the tilt that makes it: the design state's roll
+    // and pitch taken relative to that tilt, and the moments the onboard
+    // attitude stiffness takes from it added to U2, U3. A vehicle on a
+    // moving slot then sits at the design state's equilibrium, as the
+    // velocity does for its velocity. false: the loop makes the tilt from
+    // its errors and integrators, as waypoint-only commands (6.8) need.
+    bool acceleration = false;
+  } feed_forward;
   double lambda_bar = 0.2;  // worst effectiveness for (3.23) [-]
   double r_max = 1.0;       // largest reference amplitude for (3.23) [m]
   // The largest step in the command's horizontal velocity the world makes
@@ -129,6 +134,9 @@ struct InnerLoopConfig {
   // last tau. false: the laws on the measured state, the delay in the laws
   // with a delay model (APC, CAPC, BGF, TDR, CMRAC's predictor) only.
   bool predictor = true;
+  // `ftc` (vehicles/ftc.h): the law above flies until a failure leaves a
+  // rotor unable to hold the heading, then the relaxed-hover loop.
+  FtcConfig ftc;
 };
 
 // Noise levels the dead-zone is sized from, and how often they are sampled.
@@ -204,6 +212,9 @@ struct InnerLoopState {
   long paused_steps = 0;        // steps the adaptation was paused, over the run
   Eigen::MatrixXd theta_saved;  // estimates before this step's update (pause)
   Eigen::VectorXd Lambda_saved;
+  // The fault-tolerant loop once it has taken over (null before).
+  std::shared_ptr<const FtcModel> ftc_model;
+  FtcState ftc;
 };
 
 // State in trim at rest with y0 = (horizontal error to the command in the
@@ -217,6 +228,14 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas,
                      const Eigen::Vector4d& command, const Eigen::Vector2d& command_velocity_W, double t_s,
                      const Eigen::Vector2d& command_acceleration_W = Eigen::Vector2d::Zero());
+
+// The fault-tolerant loop takes over (m.config.ftc.enabled, not yet
+// engaged) when the rotors' effectiveness `lambda` leaves one unable to hold
+// the heading (LostRotors). Returns "" when it does not apply, else the
+// event's text: the relaxed hover it flies, or why it cannot (then the law
+// flies on).
+std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
+                      double t_s);
 
 // Collective health Lambda_11 as the law sees it: Lambda_hat for the
 // CMRAC family, and for MRAC the implied estimate 1 / (1 + c), c the least-

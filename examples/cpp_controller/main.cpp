@@ -37,8 +37,9 @@ class Baseline {
     RT << c, s, -s, c;
     const Eigen::Vector2d e_W(p[0] - cmd[0], p[1] - cmd[1]);
     const Eigen::Vector2d e_h = RT * e_W;
-    const Eigen::Vector2d v_h = RT * (m_.config.command_velocity ? Eigen::Vector2d(v[0] - cmd_v[0], v[1] - cmd_v[1])
-                                                                 : Eigen::Vector2d(v[0], v[1]));
+    const Eigen::Vector2d v_h =
+        RT * (m_.config.feed_forward.velocity ? Eigen::Vector2d(v[0] - cmd_v[0], v[1] - cmd_v[1])
+                                              : Eigen::Vector2d(v[0], v[1]));
     const double psi = cmd[3] + std::remainder(rpy[2] - cmd[3], 2 * M_PI);
     const Eigen::Vector4d r(0.0, 0.0, cmd[2], cmd[3]);
     int_xy_ += m_.dT * e_W;

@@ -598,15 +598,16 @@ TEST(Families, EveryFileAndFolderRavenWritesIsSafeAgainstLinks) {
     std::vector<std::pair<std::string, bool>> written;  // name, is a folder
     for (const std::string& e : Tree(first)) {
       const std::string leaf = fs::path(e).filename().string();
-      if (leaf == ".raven.lock" || leaf == ".raven-kind" || (leaf.size() > 5 && leaf.substr(leaf.size() - 5) == ".lock"))
+      if (leaf == ".raven.lock" || leaf == ".raven-kind" ||
+          (leaf.size() > 5 && leaf.substr(leaf.size() - 5) == ".lock"))
         continue;
       written.push_back({e, fs::is_directory(first + "/" + e)});
     }
     names += static_cast<int>(written.size());
     for (const auto& [name, folder] : written) {
-      const std::vector<Link> kinds = folder ? std::vector<Link>{Link::kSymlinkToFolder}
-                                             : std::vector<Link>{Link::kSymlinkToFile, Link::kDanglingSymlink,
-                                                                 Link::kHardLink};
+      const std::vector<Link> kinds =
+          folder ? std::vector<Link>{Link::kSymlinkToFolder}
+                 : std::vector<Link>{Link::kSymlinkToFile, Link::kDanglingSymlink, Link::kHardLink};
       for (const Link k : kinds) {
         const std::string root = dir + "/case";
         fs::remove_all(root);

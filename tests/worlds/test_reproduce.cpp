@@ -168,8 +168,8 @@ TEST(Reproduce, EveryFieldThatDescribesTheRunIsCompared) {
   ASSERT_EQ(Raven("run " + d + "/f.yaml -q --out " + d + "/a", d).code, 0);
   const nlohmann::json j = ReadJson(d + "/a/summary.json");
   const nlohmann::json flat = j.flatten();
-  const std::vector<std::string> not_the_run = {"/wall_s", "/realtime_factor", "/command", "/build", "/scenario",
-                                                "/source"};
+  const std::vector<std::string> not_the_run = {"/wall_s", "/realtime_factor", "/command",
+                                                "/build",  "/scenario",        "/source"};
   int cases = 0;
   for (auto it = flat.begin(); it != flat.end(); ++it) {
     const std::string& ptr = it.key();

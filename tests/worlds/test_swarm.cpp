@@ -80,10 +80,10 @@ TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {
 // lead is gone.
 TEST(Swarm, TheSlotsAccelerationFedForwardRemovesMostOfTheSteadyLead) {
   auto lead_rad = [](bool fed) {
-    Simulation sim(ParseScenario(kCircle, "c.yaml",
-                                 {"failures=[]", "formation.adaptive=false", "dynamics=linear", "duration=12",
-                                  std::string("vehicles.0.controller.acceleration_feed_forward=") +
-                                      (fed ? "true" : "false")}));
+    Simulation sim(
+        ParseScenario(kCircle, "c.yaml",
+                      {"failures=[]", "formation.adaptive=false", "dynamics=linear", "duration=12",
+                       std::string("vehicles.0.controller.acceleration_feed_forward=") + (fed ? "true" : "false")}));
     double sum = 0.0;
     long n = 0;
     while (sim.time_s() < 12.0 - 1e-9) {

@@ -250,7 +250,8 @@ int MarginF16(const MarginArgs& a) {
   const F16Law l = ResolveF16Law(a, bench, opt);
   const Eigen::MatrixXd K_x = l.star ? bench.lqr_star.K_x : bench.lqr.K_x;
   const fs::path out = a.out.empty() ? fs::path("out/margin_f16_" + Lower(a.controller)) : fs::path(a.out);
-  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty())
+    throw std::invalid_argument("--out: " + bad);
   std::ostringstream rep;
   WriteF16MarginHeader(rep, l, opt);
   const f16::MarginRun nominal = f16::RunTrueDelay(bench, l.cfg, K_x, opt.design_delay, opt, l.star);
@@ -364,7 +365,8 @@ void PlotCandidates(const fs::path& out, const MarginArgs& a, const f16::MarginO
          << "plot " << GpPath(out / "candidates.dat")
          << " using 2:5 with linespoints pt 7 title 'J2', '' using 2:6 with linespoints pt 5 title "
             "'J (4.79)'\n"
-         << "unset logscale y\nset output " << GpPath(render::FigureOutput((out / "fig4_14_margins.png").string())) << "\n"
+         << "unset logscale y\nset output " << GpPath(render::FigureOutput((out / "fig4_14_margins.png").string()))
+         << "\n"
          << "set title 'Theory-based tau* (4.74) and simulated tau_{crit} per candidate'\n"
          << "set xlabel 'candidate'\nset ylabel 'delay margin (ms)'\nset xtics 1\n"
          << "plot " << GpPath(out / "candidates.dat")
@@ -390,7 +392,8 @@ int MarginCandidates(const MarginArgs& a) {
   const auto start = set.at("TDR");
   const OmegaBounds w = CandidateBounds(a, bench, bo, start, opt);
   const fs::path out = a.out.empty() ? fs::path("out/margin_candidates") : fs::path(a.out);
-  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty())
+    throw std::invalid_argument("--out: " + bad);
   const std::string head = CandidatesHeader(a, opt, path, w);
   std::cout << head << std::flush;
   CandidateTables t;
@@ -500,7 +503,8 @@ int MarginWorld(const MarginArgs& a) {
   const fs::path out = a.out.empty()
                            ? fs::path("out/margin_" + fs::path(a.target).stem().string() + "_" + Lower(a.controller))
                            : fs::path(a.out);
-  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty())
+    throw std::invalid_argument("--out: " + bad);
   WriteMarginReport(out, rep.str(), c);
   return 0;
 }
@@ -680,7 +684,8 @@ int RunDf(const DfArgs& a) {
   CheckDfArgs(a);
   const std::vector<double> gammas = ParseList("--gammas", a.gammas);
   const fs::path out(a.out);
-  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty()) throw std::invalid_argument("--out: " + bad);
+  if (const std::string bad = engine::MakeOutputFolder(out.string()); !bad.empty())
+    throw std::invalid_argument("--out: " + bad);
   std::ostringstream rep;
   const rc::PiLoopMargins m = ReportDescribingFunction(rep, a);
   ReportMarginsOverGamma(rep, a, gammas, out);

@@ -101,24 +101,15 @@ Cols FindCols(const std::vector<std::string>& names) {
     const auto it = std::find(names.begin(), names.end(), n);
     return it == names.end() ? -1 : static_cast<int>(it - names.begin());
   };
-  Cols c{at("theta_fail_rad"),
-         at("loss"),
-         at("combo"),
-         at("seed_rep"),
-         at("status"),
-         at("failed_vehicle_down"),
-         at("collisions"),
-         at("c_pillar"),
-         at("c_trailing"),
-         at("c_leading"),
-         at("c_opposite"),
-         at("c_other"),
-         at("c_wall"),
-         at("d_min_m"),
-         at("tracking_error"),
-         at("phase_tracking_error"),
-         at("formation_error"),
-         {}};
+  Cols c{at("theta_fail_rad"),  at("loss"),
+         at("combo"),           at("seed_rep"),
+         at("status"),          at("failed_vehicle_down"),
+         at("collisions"),      at("c_pillar"),
+         at("c_trailing"),      at("c_leading"),
+         at("c_opposite"),      at("c_other"),
+         at("c_wall"),          at("d_min_m"),
+         at("tracking_error"),  at("phase_tracking_error"),
+         at("formation_error"), {}};
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i].rfind("set:", 0) == 0) c.sets.push_back(static_cast<int>(i));
   return c;

@@ -469,7 +469,7 @@ py::dict Design(const Simulation& sim, int i) {
   d["max_thrust_N"] = m->rotors.max_thrust_N;
   d["saturation"] = m->rotors.saturation;
   d["calibration_s"] = m->config.calibration_s;
-  d["command_velocity"] = m->config.command_velocity;
+  d["command_velocity"] = m->config.feed_forward.velocity;
   return d;
 }
 

@@ -47,8 +47,20 @@ const std::vector<std::string> kInnerKeys = {"gain_rule",
                                              "Q",
                                              "R"};
 
-const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac",
-                                                   "apc",      "bgf",      "capc", "tdr"};
+const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac", "cmrac", "apc",
+                                                   "bgf",      "capc",     "tdr",  "ftc"};
+
+// controller.ftc: the fault-tolerant loop's takeover and landing (vehicles/ftc.h).
+void ParseFtc(const Field& f, vehicles::FtcConfig& c) {
+  f.only_keys({"before", "land_after", "land_rate", "reserve"});
+  c.before = f["before"].string(c.before);
+  if (c.before == "ftc" || c.before == "hover_pd" ||
+      std::find(kControllerTypes.begin(), kControllerTypes.end(), c.before) == kControllerTypes.end())
+    f["before"].fail("unknown inner loop '" + c.before + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+  if (f["land_after"].present()) c.land_after_s = f["land_after"].number(0.0, 0.0, 1e6, "s");
+  c.land_rate_mps = f["land_rate"].number(c.land_rate_mps, 0.01, 2.0, "m/s");
+  c.reserve = f["reserve"].number(c.reserve, 0.0, 0.9, "");
+}
 
 // Every parameter of a vehicle may be overridden by a key of its own.
 void ParseParams(const Field& v, vehicles::QuadrotorParams& p) {
@@ -101,8 +113,8 @@ void ParseInnerKeys(const Field& c, vehicles::InnerLoopConfig& in) {
   in.calibration_s = c["calibration"].number(in.calibration_s, 0.0, 60.0, "s");
   in.known_delay = c["known_delay"].boolean(in.known_delay);
   in.predictor = c["predictor"].boolean(in.predictor);
-  in.command_velocity = c["command_velocity"].boolean(in.command_velocity);
-  in.acceleration_feed_forward = c["acceleration_feed_forward"].boolean(in.acceleration_feed_forward);
+  in.feed_forward.velocity = c["command_velocity"].boolean(in.feed_forward.velocity);
+  in.feed_forward.acceleration = c["acceleration_feed_forward"].boolean(in.feed_forward.acceleration);
   in.lambda_bar = c["lambda_bar"].number(in.lambda_bar, 1e-3, 1.0, "");
   in.r_max = c["r_max"].positive(in.r_max, "m");
   // `auto` (the default): from the world's commands (CommandVelocityStep).
@@ -140,7 +152,7 @@ void ParseCommands(const Field& cmds, ControllerSpec& cs) {
 // A vehicle's controller section; the target defaults to the initial pose.
 void ParseController(const Field& v, VehicleSpec& s) {
   const Field c = v["controller"];
-  std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning"};
+  std::vector<std::string> ckeys = {"type", "target", "yaw", "commands", "tuning", "ftc"};
   ckeys.insert(ckeys.end(), kInnerKeys.begin(), kInnerKeys.end());
   c.only_keys(ckeys);
   ControllerSpec& cs = s.controller;
@@ -169,6 +181,11 @@ void ParseController(const Field& v, VehicleSpec& s) {
     cs.tuning[law] = tuned;
     if (law == cs.type) cs.inner = tuned;
   }
+  if (c["ftc"].present() && cs.type != "ftc") c["ftc"].fail("only a controller of type ftc has an ftc section");
+  vehicles::FtcConfig ftc;
+  if (c["ftc"].present()) ParseFtc(c["ftc"], ftc);
+  cs.inner.ftc = cs.base.ftc = ftc;
+  for (auto& [law, tuned] : cs.tuning) tuned.ftc = ftc;
 }
 
 // Entry i of the vehicles list.

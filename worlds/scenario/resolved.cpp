@@ -182,8 +182,8 @@ void WriteInnerKeys(Writer& y, int in, const vehicles::InnerLoopConfig& c) {
   y.key(in, "calibration", Number(c.calibration_s));
   y.key(in, "known_delay", Bool(c.known_delay));
   y.key(in, "predictor", Bool(c.predictor));
-  y.key(in, "command_velocity", Bool(c.command_velocity));
-  y.key(in, "acceleration_feed_forward", Bool(c.acceleration_feed_forward));
+  y.key(in, "command_velocity", Bool(c.feed_forward.velocity));
+  y.key(in, "acceleration_feed_forward", Bool(c.feed_forward.acceleration));
   y.key(in, "lambda_bar", Number(c.lambda_bar));
   y.key(in, "r_max", Number(c.r_max));
   y.key(in, "v_max", c.v_max < 0 ? std::string("auto") : Number(c.v_max));
@@ -196,6 +196,14 @@ void WriteController(Writer& y, const ControllerSpec& c, const std::vector<std::
   y.key(6, "type", Str(c.type));
   y.key(6, "target", List(c.target_m));
   y.key(6, "yaw", Number(c.target_yaw_rad));
+  if (c.type == "ftc") {  // the fault-tolerant loop's own section (vehicles/ftc.h)
+    const vehicles::FtcConfig& f = c.inner.ftc;
+    y.section(6, "ftc");
+    y.key(8, "before", Str(f.before));
+    if (std::isfinite(f.land_after_s)) y.key(8, "land_after", Number(f.land_after_s));
+    y.key(8, "land_rate", Number(f.land_rate_mps));
+    y.key(8, "reserve", Number(f.reserve));
+  }
   if (c.commands.empty())
     y.key(6, "commands", "[]");
   else

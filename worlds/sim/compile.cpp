@@ -50,6 +50,10 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
   }
   try {
     vehicles::InnerLoopConfig cfg = vs.controller.inner;
+    if (cfg.law == "ftc") {  // the law before the takeover, designed as that law (vehicles/ftc.h)
+      cfg.law = cfg.ftc.before;
+      cfg.ftc.enabled = true;
+    }
     if (cfg.v_max < 0.0) cfg.v_max = CommandVelocityStep(spec, index);  // the gain rule's velocity case
     // (3.19) per component from the vehicle's own hover (section 3.5); the
     // baseline does not adapt and needs none.
@@ -203,7 +207,7 @@ void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
       vehicles::SteadyRotors(m.rotors, vehicles::Vec4::Constant(vs.params.mass_kg * spec_.physics.gravity_mps2 / 4));
   s.command_N = s.rotors.thrust_N;
   s.meas = vehicles::Measure(start, 0.0, spec_.noise, s.noise_rng);
-  s.cmd = CommandAt(vs.controller, 0.0, &s.cmd_v_W);
+  s.cmd = CommandAt(vs.controller, 0.0, &s.cmd_motion.v_W);
   if (vs.controller.type != "hover_pd") {
     m.loop = CompileLoop(spec_, vs, m.rotors, i, setup);
     s.loop = StartLoop(*m.loop, vs, s.cmd);

@@ -50,7 +50,7 @@ Eigen::Vector4d Simulation::next_command(int i, Eigen::Vector2d* velocity_W) con
   CheckVehicle(i, num_vehicles());
   const Vehicle& v = *vehicles_[i];
   if (spec_.formation.enabled || !controller_rate_.due(step_)) {
-    if (velocity_W) *velocity_W = v.state.cmd_v_W;
+    if (velocity_W) *velocity_W = v.state.cmd_motion.v_W;
     return v.state.cmd;
   }
   return CommandAt(v.model.spec->controller, time_s(), velocity_W);
@@ -84,14 +84,14 @@ bool Simulation::external_control(Vehicle& v, double t_s) {
   in.t_s = t_s;
   in.meas = s.meas;
   in.command = s.cmd;
-  in.command_v_W = s.cmd_v_W;
+  in.command_v_W = s.cmd_motion.v_W;
   const vehicles::Vec4 a = s.external.fn(in);
   if (s.external.level == ActionLevel::kPosition) {
     // A setpoint for the vehicle's own law, flown now (a finite one only:
     // a non-finite setpoint is the law's fault, as a diverged law's).
     s.cmd = a;
-    s.cmd_v_W.setZero();
-    s.cmd_a_W.setZero();
+    s.cmd_motion.v_W.setZero();
+    s.cmd_motion.a_W.setZero();
     return false;
   }
   vehicles::Vec4 T = vehicles::Vec4::Zero();  // set below wherever it is used

@@ -64,11 +64,13 @@ struct VehicleState {
   formation::HealthState health;                      // the health monitor's (key health)
   engine::DelayLine<vehicles::Vec4> delay;            // the commands on their way to the motors
   engine::RandomStream noise_rng;
-  vehicles::InnerLoopState loop;                      // the inner loop's state (unused for hover_pd)
-  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();      // x, y, z [m], yaw [rad] now
-  Eigen::Vector2d cmd_v_W = Eigen::Vector2d::Zero();  // its horizontal velocity [m/s] (a ramp's, a slot's)
-  Eigen::Vector2d cmd_a_W = Eigen::Vector2d::Zero();  // its horizontal acceleration [m/s^2] (a slot's centripetal one)
-  std::vector<TraceSample> trace;                     // at the controller rate
+  vehicles::InnerLoopState loop;                  // the inner loop's state (unused for hover_pd)
+  Eigen::Vector4d cmd = Eigen::Vector4d::Zero();  // x, y, z [m], yaw [rad] now
+  struct CommandMotion {
+    Eigen::Vector2d v_W = Eigen::Vector2d::Zero();  // horizontal velocity [m/s] (a ramp's, a slot's)
+    Eigen::Vector2d a_W = Eigen::Vector2d::Zero();  // horizontal acceleration [m/s^2] (a slot's centripetal one)
+  } cmd_motion;                                     // the command's motion, fed forward
+  std::vector<TraceSample> trace;                   // at the controller rate
   bool crashed = false;
   bool down = false;         // crashed, or resting on the floor while commanded to fly (crashes.cpp)
   double low_since_s = NAN;  // start of the current stretch on the floor under a flight command [s]
