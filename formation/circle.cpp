@@ -123,11 +123,23 @@ CircleView EvaluateCircle(const CircleConfig& cfg, const CircleSlots& sl, const 
     if (std::abs(step) > max_step) v.bias = Wrap(chart + std::copysign(max_step, step));
   }
 
+  // The vehicle the others yield to keeps its unbiased slot (bias_self false).
+  if (cfg.adaptive && any_known && !cfg.bias_self) {
+    Eigen::VectorXd d(N);
+    for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
+    const double m = MedianColumn(rows(d).transpose())[0];
+    double worst = -1.0;
+    for (int i = 0; i < N; ++i)
+      if (known[i] && std::abs(Wrap(d[i] - m)) > worst) {
+        worst = std::abs(Wrap(d[i] - m));
+        v.unbiased = i;
+      }
+  }
   // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
   v.theta_cmd.resize(N);
   v.e_track.resize(N);
   for (int i = 0; i < N; ++i) {
-    v.theta_cmd[i] = Wrap(v.bias + v.theta_des[i]);
+    v.theta_cmd[i] = Wrap((i == v.unbiased ? 0.0 : v.bias) + v.theta_des[i]);
     v.e_track[i] = Wrap(theta[i] - v.theta_cmd[i]);
   }
   if (all_known) {
@@ -252,7 +264,8 @@ CircleOutput Step(const CircleConfig& cfg, CircleState& state, const std::vector
   // Waypoints (6.8) with the slot's feed-forward velocity.
   out.waypoints.resize(N);
   const double bias_rate = cfg.bias_velocity && dt_s > 0 ? Wrap(out.theta_bias - bias_before) / dt_s : 0.0;
-  for (int i = 0; i < N; ++i) out.waypoints[i] = SlotWaypoint(cfg, sl, i, out.theta_cmd[i], out.g, bias_rate);
+  for (int i = 0; i < N; ++i)
+    out.waypoints[i] = SlotWaypoint(cfg, sl, i, out.theta_cmd[i], out.g, i == v.unbiased ? 0.0 : bias_rate);
 
   state.eta += sl.rate * (1.0 - out.g) * dt_s;  // (6.12)
   if (!cfg.adaptive) state.lag_s += (1.0 - sl.rate) * dt_s;

@@ -68,6 +68,12 @@ struct CircleConfig {
   // vehicle fed only omega (1 - g) r follows it from its errors. false: the
   // feed-forward is the unbiased slot's.
   bool bias_velocity = false;
+  // false: the vehicle furthest from the others (its offset from its slot
+  // the furthest from their median, among the vehicles the law flies) keeps
+  // its unbiased slot, and only the others' commands move by f toward it, so
+  // that its own error, which its inner loop (and an adaptive one's
+  // estimates) acts on, is not halved. true: f moves every command (6.12).
+  bool bias_self = true;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;

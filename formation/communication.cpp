@@ -241,7 +241,8 @@ CommOutput StepLimited(const CircleConfig& cfg, const CommConfig& comm, CommStat
     law.e_track[i] = Wrap(theta[i] - law.theta_cmd[i]);
 
     // Waypoint (6.8) with the slot's feed-forward velocity, as Step.
-    law.waypoints[static_cast<size_t>(i)] = SlotWaypoint(cfg, sl, i, law.theta_cmd[i], v.g, bias_rate);
+    law.waypoints[static_cast<size_t>(i)] =
+        SlotWaypoint(cfg, sl, i, law.theta_cmd[i], v.g, i == v.unbiased ? 0.0 : bias_rate);
 
     s.eta += sl.rate * (1.0 - v.g) * dt_s;  // (6.12)
     if (!cfg.adaptive) s.lag_s += (1.0 - sl.rate) * dt_s;

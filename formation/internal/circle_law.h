@@ -15,6 +15,7 @@ namespace raven::formation::internal {
 struct CircleView {
   Eigen::VectorXd theta_des, e_form, theta_cmd, e_track;
   double bias_raw = 0.0, bias = 0.0, cost = 0.0, g = 0.0;
+  int unbiased = -1;  // the vehicle whose command keeps its unbiased slot (CircleConfig::bias_self false), or -1
 };
 
 // th_i,des(eta) of (6.9), the slots' phases or 2 pi i / N.

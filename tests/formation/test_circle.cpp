@@ -216,6 +216,26 @@ TEST(Circle, RelativeOffsetBiasYieldsToOneLaggingVehicleAndIgnoresACommonLag) {
   EXPECT_NEAR(Step(lit, sl, Slots(lit, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01).theta_bias, 0.0, 1e-12);
 }
 
+// bias_self false: the vehicle the others yield to (the one furthest from
+// their median offset) keeps its unbiased slot; the others move by f.
+TEST(Circle, WithoutBiasSelfTheVehicleTheOthersYieldToKeepsItsOwnSlot) {
+  for (bool self : {true, false}) {
+    CircleConfig c;
+    c.N = 4;
+    c.beta = 10.0;
+    c.bias_source = BiasSource::kRelativeOffsets;
+    c.bias_self = self;
+    CircleState s = MakeCircleState(c, 1.0);
+    const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01);
+    EXPECT_NEAR(o.theta_bias, -0.2, 1e-12);
+    for (int i = 0; i < c.N; ++i) {
+      const double slot = c.omega_radps * 1.0 + 2 * kPi * i / c.N;
+      const double moved = Wrap(o.theta_cmd[i] - slot);
+      EXPECT_NEAR(moved, (i == 2 && !self) ? 0.0 : -0.2, 1e-12) << "vehicle " << i << " self " << self;
+    }
+  }
+}
+
 TEST(Circle, TheBiasJumpsWhereOneVehiclesOffsetCrossesPiUnlessItsRateIsBounded) {
   // Vehicle 2 is left behind by almost half a lap and falls further back,
   // through -pi, while the others hold their slots: the min-max centre

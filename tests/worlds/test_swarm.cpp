@@ -34,11 +34,15 @@ std::string ErrorOf(const std::string& yaml) {
 // lap behind) yields: its commanded waypoint moves clockwise for a while.
 // Under the literal reading of (6.4) over e_form the bias is zero while one
 // vehicle is off its slot, so its command only advances or stops, but for
-// the small back-steps a second vehicle's offset gives.
+// the small back-steps a second vehicle's offset gives. When q1 keeps its
+// own slot (bias_self false) q1 returns sooner and q3 yields for a shorter
+// while than when every command moves with the bias (bias_self true, the
+// printed (6.12), the default).
 TEST(Swarm, TheVehicleTrailingAFailedOneYieldsUnderTheDefaultBias) {
-  auto backward_rad = [](const std::string& bias) {
+  auto backward_rad = [](const std::string& bias, bool self) {
     Simulation sim(LoadScenario(std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml",
-                                {"formation.adaptive=true", "formation.bias=" + bias, "duration=24"}));
+                                {"formation.adaptive=true", "formation.bias=" + bias, "duration=24",
+                                 std::string("formation.bias_self=") + (self ? "true" : "false")}));
     double prev = NAN, backward = 0.0;
     while (sim.time_s() < 24.0 - 1e-9) {
       sim.step();
@@ -49,9 +53,11 @@ TEST(Swarm, TheVehicleTrailingAFailedOneYieldsUnderTheDefaultBias) {
     }
     return backward;
   };
-  const double yield = backward_rad("relative_offsets"), literal = backward_rad("formation_errors");
-  EXPECT_GT(yield, 0.3);             // rad of clockwise travel of the command: about half a metre of arc
-  EXPECT_LT(literal, 0.25 * yield);  // the literal bias is zero for one vehicle off its slot; two off move it a little
+  const double yield = backward_rad("relative_offsets", false), every = backward_rad("relative_offsets", true);
+  const double literal = backward_rad("formation_errors", false);
+  EXPECT_GT(yield, 0.1);            // rad of clockwise travel of the command: 15 cm of arc or more
+  EXPECT_GT(every, 0.3);            // about half a metre when q1's command moves with the others
+  EXPECT_LT(literal, 0.5 * yield);  // the literal bias is zero for one vehicle off its slot; two off move it a little
 }
 
 TEST(Swarm, VehiclesStartOnTheirSlotsAndCircle) {

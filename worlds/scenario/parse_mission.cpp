@@ -85,7 +85,7 @@ double FailureLambda(const Field& f) {
 
 void ParseFormation(const Field& form, WorldSpec& w) {
   form.only_keys({"type", "vehicles", "radius", "height", "omega", "adaptive", "alpha", "beta", "theta_max", "start",
-                  "ramp", "bias", "bias_rate", "bias_velocity", "communication"});
+                  "ramp", "bias", "bias_rate", "bias_velocity", "bias_self", "communication"});
   if (!form.present()) return;
   FormationSpec& fs = w.formation;
   fs.enabled = true;
@@ -107,7 +107,10 @@ void ParseFormation(const Field& form, WorldSpec& w) {
   // bias moves at most 0.66 rad/s against 0.8); it binds where the min-max
   // centre jumps. `bias_rate: 1e9` flies (6.13)-(6.14) as written.
   c.bias_rate_radps = form["bias_rate"].number(2.0 * std::abs(c.omega_radps), 1e-6, 1e9, "rad/s");
+  // Two readings of (6.12), measured in worlds/SWARM.md ("Who the bias
+  // moves"); the defaults fly it as printed.
   c.bias_velocity = form["bias_velocity"].boolean(c.bias_velocity);
+  c.bias_self = form["bias_self"].boolean(c.bias_self);
   fs.start_s = form["start"].number(fs.start_s, 0.0, 1e6, "s");
   fs.ramp_s = form["ramp"].number(fs.ramp_s, 0.0, 1e6, "s");
   // What the bias (6.4) is the min-max centre of (formation/README.md):

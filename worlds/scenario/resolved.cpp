@@ -155,6 +155,7 @@ void WriteFormation(Writer& y, const FormationSpec& f) {
   y.key(2, "bias", BiasName(c.bias_source));
   y.key(2, "bias_rate", Number(c.bias_rate_radps));
   y.key(2, "bias_velocity", Bool(c.bias_velocity));
+  y.key(2, "bias_self", Bool(c.bias_self));
   const formation::CommConfig& m = f.comm;
   y.section(2, "communication");
   y.key(4, "graph", formation::CommGraphName(m.graph));
