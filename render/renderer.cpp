@@ -720,6 +720,32 @@ int DrawTitleBlock(Image& img, const Pass& p, const Overlay& o, const std::strin
   left.push_back(p.scene.title + "   t = " + Fixed(p.state.t_s, 2) + " s");
   if (!camera_label.empty()) left.push_back("camera: " + camera_label);
   for (const std::string& l : p.state.overlay) left.push_back(l);
+  // A line wider than the frame (a long event) is wrapped at its spaces,
+  // the continuation indented, so that nothing is cut off at the edge.
+  const int room = img.width - 2 * o.margin - 2 * o.pad;
+  std::vector<std::string> fitted;
+  for (const std::string& l : left) {
+    if (TextWidth(l, o.px) <= room) {
+      fitted.push_back(l);
+      continue;
+    }
+    std::string line;
+    size_t at = 0;
+    while (at < l.size()) {
+      const size_t sp = l.find(' ', at + 1);
+      const std::string word = l.substr(at, sp == std::string::npos ? std::string::npos : sp - at);
+      if (!line.empty() && line != "    " && TextWidth(line + word, o.px) > room) {
+        fitted.push_back(line);
+        line = "    ";
+        at += word.size() && word[0] == ' ' ? 1 : 0;  // the space that broke the line
+        continue;
+      }
+      line += word;
+      at = sp == std::string::npos ? l.size() : sp;
+    }
+    if (!line.empty() && line != "    ") fitted.push_back(line);
+  }
+  left = std::move(fitted);
   int wmax = 0;
   for (const auto& l : left) wmax = std::max(wmax, TextWidth(l, o.px));
   const int left_w = wmax + 2 * o.pad;

@@ -481,6 +481,32 @@ TEST(Renderer, ComposedTilesKeepTheirTextApart) {
   EXPECT_EQ(std::memcmp(plain_grid.pixel(kW, 5), bare.pixel(0, 5), 4), 0);
 }
 
+// An overlay line wider than the frame (a long event) is wrapped, not cut
+// off: the right edge stays the scene's, and the text takes more rows.
+TEST(Renderer, AnOverlayLineWiderThanTheFrameIsWrapped) {
+  const Scene s = WithPillarAndVehicle();
+  FrameState f = VehicleAt(Eigen::Vector3d(-2.0, -1.0, 1.0), 0.5);
+  std::string long_event = "2.00 s  q1  ftc:";
+  for (int k = 0; k < 40; ++k) long_event += " word" + std::to_string(k);
+  ASSERT_GT(TextWidth(long_event, OverlayFontPx(kH)), 2 * kW);
+  const Camera cam = BirdseyeCamera(s, double(kW) / kH);
+  Renderer text(Opts(true)), plain(Opts(false));
+  FrameState short_f = f;
+  short_f.overlay = {"2.00 s  q1  ftc: word0"};
+  f.overlay = {long_event};
+  const Image a = text.render(s, f, cam, "birdseye"), b = text.render(s, short_f, cam, "birdseye");
+  const Image bare = plain.render(s, f, cam);
+  for (int y = 0; y < kH; ++y)
+    ASSERT_EQ(std::memcmp(a.pixel(kW - 1, y), bare.pixel(kW - 1, y), 4), 0) << "right edge, row " << y;
+  // The rows the overlay box covers, down the left margin's first text column.
+  auto box_rows = [&](const Image& img) {
+    int rows = 0;
+    for (int y = 0; y < kH; ++y) rows += std::memcmp(img.pixel(kW / 8, y), bare.pixel(kW / 8, y), 4) != 0;
+    return rows;
+  };
+  EXPECT_GT(box_rows(a), box_rows(b) + 2 * TextHeight(OverlayFontPx(kH)));
+}
+
 // A held tile (its run has ended) is dimmed and says so across its middle.
 TEST(Renderer, HeldTileIsDimmedAndMarked) {
   const Scene s = WithPillarAndVehicle();
