@@ -136,7 +136,7 @@ TEST(Bench, SweepOf2880AndPlotPrintTheirTargets) {
   for (const auto& t : j["targets"]) target[t["target"].get<std::string>()] = t;
   ASSERT_TRUE(target.count("sweep of 2880 missions, all cores [s] (extrapolated)")) << j["targets"].dump();
   const auto& ts = target["sweep of 2880 missions, all cores [s] (extrapolated)"];
-  EXPECT_EQ(ts["goal"], 120);
+  EXPECT_EQ(ts["goal"], 60);
   EXPECT_FALSE(ts["at_least"].get<bool>());
   EXPECT_EQ(ts["figure"], extra);
   EXPECT_TRUE(ts["met"].is_boolean());

@@ -925,7 +925,7 @@ json CheckTargets(const Bench& b) {
   };
   // The targets of worlds/PERFORMANCE.md.
   target("pillar mission, 4 vehicles, 1 kHz, x real time",
-         b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 350, true);
+         b.find("mission", "real-time factor, circle_pillar.yaml as written (4 veh.)"), 500, true);
   target("full step / physics-only step, 4 vehicles", b.find("ratio", "full step / physics-only step, N=4"), 1.3,
          false);
   target("full step / physics-only step, 64 vehicles", b.find("ratio", "full step / physics-only step, N=64"), 1.5,
@@ -941,7 +941,7 @@ json CheckTargets(const Bench& b) {
         f.name.find(b.quick ? ", extrapolated from " : ", command wall") != std::string::npos)
       sweep = &f;  // the whole command's wall time; under --quick its extrapolation to 2880
   target(b.quick ? "sweep of 2880 missions, all cores [s] (extrapolated)" : "sweep of 2880 missions, all cores [s]",
-         sweep, 120, false);
+         sweep, 60, false);
   target("raven plot, 30 s, 3 vehicles [s]", b.find("plot", "raven plot of a 30 s, 3-vehicle run (default.yaml)"), 2,
          false);
   return targets;
