@@ -213,6 +213,24 @@ TEST(Propwash, HubOnlySamplingAndBadConfig) {
   expect_field(b, "cutoff_widths");
 }
 
+// One random vehicle of the broad-phase tests at centre c: yawed, tilted
+// (some past 70 deg, some upside down), of random arm and rotor radius, a
+// tenth with its motors off; its four rotors appended to `rotors`, its hull
+// returned.
+WakeVehicle AddRandomVehicle(const Eigen::Vector3d& c, int v, std::mt19937_64& rng, std::vector<RotorDisk>& rotors) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
+  const Eigen::Matrix3d R = q.toRotationMatrix();
+  const double arm = 0.1 + 0.3 * u(rng), radius = 0.05 + 0.2 * u(rng);
+  const bool off = u(rng) < 0.1;
+  const Eigen::Vector3d arms[4] = {{arm, 0, 0}, {0, arm, 0}, {-arm, 0, 0}, {0, -arm, 0}};
+  for (int k = 0; k < 4; ++k)
+    rotors.push_back(RotorDisk{c + R * arms[k], R.col(2), off ? 0.0 : 1.0 + 5.0 * u(rng), radius, v});
+  return WakeVehicle{c, q * Eigen::Vector3d::UnitZ(), arm, radius, !off};
+}
+
 // The spatial filter of WakeSpeedAt's broad phase (a horizontal grid with a
 // reach per source vehicle) must leave exactly the sources of the all-pairs
 // vehicle-level test: formations, stacks, wide and tight spreads, tilted
@@ -233,15 +251,7 @@ TEST(Propwash, SpatialFilterFindsTheSameSourcesAsAllPairs) {
         c.head<2>() =
             rotors[4 * static_cast<int>(u(rng) * v)].p_W.head<2>() + 0.3 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
       }
-      const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);  // some past 70 deg, some upside down
-      const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
-      const Eigen::Matrix3d R = q.toRotationMatrix();
-      const double arm = 0.1 + 0.3 * u(rng), radius = 0.05 + 0.2 * u(rng);
-      const bool off = u(rng) < 0.1;
-      const Eigen::Vector3d arms[4] = {{arm, 0, 0}, {0, arm, 0}, {-arm, 0, 0}, {0, -arm, 0}};
-      for (int k = 0; k < 4; ++k)
-        rotors.push_back(RotorDisk{c + R * arms[k], R.col(2), off ? 0.0 : 1.0 + 5.0 * u(rng), radius, v});
+      AddRandomVehicle(c, v, rng, rotors);
     }
     if (trial % 10 == 9) std::shuffle(rotors.begin(), rotors.end(), rng);  // a vehicle's rotors not together
     const auto filtered = WakeSources(cfg, rotors), all = WakeSources(cfg, rotors, true);
@@ -271,16 +281,7 @@ TEST(Propwash, WakeNeighboursLeaveOutOnlyFactorsOfOne) {
       if (v > 0 && u(rng) < 0.3)  // stacked over or under an earlier vehicle
         c.head<2>() =
             hulls[static_cast<int>(u(rng) * v)].centre_W.head<2>() + 0.5 * Eigen::Vector2d(u(rng) - 0.5, u(rng) - 0.5);
-      const double tilt = u(rng) < 0.8 ? 0.4 * u(rng) : M_PI * u(rng);  // some past 70 deg, some upside down
-      const Eigen::Quaterniond q(Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
-      const Eigen::Matrix3d R = q.toRotationMatrix();
-      const double arm = 0.1 + 0.3 * u(rng), radius = 0.05 + 0.2 * u(rng);
-      const bool off = u(rng) < 0.1;
-      const Eigen::Vector3d arms[4] = {{arm, 0, 0}, {0, arm, 0}, {-arm, 0, 0}, {0, -arm, 0}};
-      for (int k = 0; k < 4; ++k)
-        rotors.push_back(RotorDisk{c + R * arms[k], R.col(2), off ? 0.0 : 1.0 + 5.0 * u(rng), radius, v});
-      hulls.push_back(WakeVehicle{c, q * Eigen::Vector3d::UnitZ(), arm, radius, !off});
+      hulls.push_back(AddRandomVehicle(c, v, rng, rotors));
     }
     const std::vector<double> all = ThrustFactors(cfg, rotors);
     std::vector<char> involved;
