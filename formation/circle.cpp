@@ -123,23 +123,29 @@ CircleView EvaluateCircle(const CircleConfig& cfg, const CircleSlots& sl, const 
     if (std::abs(step) > max_step) v.bias = Wrap(chart + std::copysign(max_step, step));
   }
 
-  // The vehicle the others yield to keeps its unbiased slot (bias_self false).
+  // The vehicle the others yield to keeps its unbiased slot (bias_self
+  // false): the one furthest from the median offset, if any vehicle is off
+  // it at all (with every offset the same nobody is yielded to). It moves
+  // by the offset all share where the bias counts that (kSlotOffsets: the
+  // median), so that a common lag moves every command alike.
   if (cfg.adaptive && any_known && !cfg.bias_self) {
     Eigen::VectorXd d(N);
     for (int i = 0; i < N; ++i) d[i] = Wrap(theta[i] - v.theta_des[i]);
     const double m = MedianColumn(rows(d).transpose())[0];
-    double worst = -1.0;
+    double worst = 0.0;
     for (int i = 0; i < N; ++i)
       if (known[i] && std::abs(Wrap(d[i] - m)) > worst) {
         worst = std::abs(Wrap(d[i] - m));
         v.unbiased = i;
       }
+    if (cfg.bias_source == BiasSource::kSlotOffsets)
+      v.unbiased_shift = std::clamp(m, -cfg.theta_max_rad, cfg.theta_max_rad);
   }
   // Commands (6.12), tracking errors (6.11), velocity shaping (6.15).
   v.theta_cmd.resize(N);
   v.e_track.resize(N);
   for (int i = 0; i < N; ++i) {
-    v.theta_cmd[i] = Wrap((i == v.unbiased ? 0.0 : v.bias) + v.theta_des[i]);
+    v.theta_cmd[i] = Wrap((i == v.unbiased ? v.unbiased_shift : v.bias) + v.theta_des[i]);
     v.e_track[i] = Wrap(theta[i] - v.theta_cmd[i]);
   }
   if (all_known) {

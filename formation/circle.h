@@ -64,16 +64,21 @@ struct CircleConfig {
   // unbiased slot; kFormationErrors: over the e_i,form of (6.10) literally.
   BiasSource bias_source = BiasSource::kSlotOffsets;
   // The bias's own rate of change in the slots' feed-forward velocity (and
-  // centripetal acceleration): a command moved by f moves at r df/dt, and a
-  // vehicle fed only omega (1 - g) r follows it from its errors. false: the
-  // feed-forward is the unbiased slot's.
-  bool bias_velocity = false;
+  // centripetal acceleration): a command moved by f moves at r df/dt, so the
+  // velocity fed forward is the command's own. false: the unbiased slot's,
+  // and a vehicle follows the bias's motion from its errors alone. f's rate
+  // steps the fed velocity by up to r bias_rate_radps beyond the slot's own
+  // steps; the inner loops' gain rule designs for both
+  // (worlds::CommandVelocityStep).
+  bool bias_velocity = true;
   // false: the vehicle furthest from the others (its offset from its slot
   // the furthest from their median, among the vehicles the law flies) keeps
   // its unbiased slot, and only the others' commands move by f toward it, so
   // that its own error, which its inner loop (and an adaptive one's
-  // estimates) acts on, is not halved. true: f moves every command (6.12).
-  bool bias_self = true;
+  // estimates) acts on, is not halved: section 6.4's "forces the other
+  // vehicles to take evasive action". true: f moves every command, the
+  // failed vehicle's too ((6.12) read literally).
+  bool bias_self = false;
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;

@@ -109,21 +109,21 @@ void StepNonlinear(const QuadrotorParams& p, double g, const BodyWrench& w, cons
 }
 
 void StepLinear(const QuadrotorParams& p, double g, const BodyWrench& w, const Eigen::Vector3d& f_W, double dt,
-                ModelState& s) {
+                ModelState& s, bool heading_frame) {
   // Angular accelerations (3.2), held over the step: each angle is a
   // quadratic in time, and x, y (driven by g theta, -g phi) quartics.
   const Eigen::Vector3d alpha(w.tau_B.x() / p.Ixx_kgm2, w.tau_B.y() / p.Iyy_kgm2, w.tau_B.z() / p.Izz_kgm2);
   const Eigen::Vector3d a0 = f_W / p.mass_kg + Eigen::Vector3d(0, 0, w.thrust_N / p.mass_kg - g);
   const double h2 = dt * dt / 2, h3 = h2 * dt / 3, h4 = h3 * dt / 4;
-  // Thrust vectoring in the heading frame: x_h'' = g theta(t), y_h'' = -g phi(t),
-  // theta(t) = theta0 + q0 t + alpha t^2 / 2. (3.2) is written about psi = 0;
-  // Raven's inner loops act in the measured heading's frame, so the model
-  // vectors the thrust in the heading's frame too (held at its value at the
-  // start of the step). With psi = 0 this is (3.2) exactly.
+  // Thrust vectoring x_h'' = g theta(t), y_h'' = -g phi(t), theta(t) =
+  // theta0 + q0 t + alpha t^2 / 2. (3.2) is written in the world frame: a
+  // heading changes nothing but psi. With heading_frame the vectoring is in
+  // the frame of the heading at the step's start (the inner loops then act
+  // in the measured heading's frame too); at psi = 0 the two are the same.
   const double th0 = s.rpy.y(), q0 = s.rpy_dot.y(), ph0 = s.rpy.x(), p0 = s.rpy_dot.x();
   const Eigen::Vector2d dp_h(g * (th0 * h2 + q0 * h3 + alpha.y() * h4), -g * (ph0 * h2 + p0 * h3 + alpha.x() * h4));
   const Eigen::Vector2d dv_h(g * (th0 * dt + q0 * h2 + alpha.y() * h3), -g * (ph0 * dt + p0 * h2 + alpha.x() * h3));
-  const double c = std::cos(s.rpy.z()), sn = std::sin(s.rpy.z());
+  const double c = heading_frame ? std::cos(s.rpy.z()) : 1.0, sn = heading_frame ? std::sin(s.rpy.z()) : 0.0;
   const Eigen::Matrix2d R = (Eigen::Matrix2d() << c, -sn, sn, c).finished();
   s.p_W.head<2>() += s.v_W.head<2>() * dt + a0.head<2>() * h2 + R * dp_h;
   s.v_W.head<2>() += a0.head<2>() * dt + R * dv_h;

@@ -16,10 +16,11 @@
 //              where tau holds L U2, L U3, U4 and the rotors' gyroscopic
 //              term J_R Omega_R (rotor.h's wrench). RK4 over each step with
 //              the wrench held.
-//   linear     (3.2) about hover: x'' = g theta, y'' = -g phi (in the
-//              frame of the heading psi, which (3.2) takes as 0; Raven's
-//              inner loops act in the measured heading's frame),
-//              z'' = (U1 - m g)/m, phi'' = tau_x / Ix, theta'' = tau_y / Iy,
+//   linear     (3.2) about hover: x'' = g theta, y'' = -g phi in the world
+//              frame, as (3.2) is written (the heading enters only psi's own
+//              row), or, with the heading frame (scenario key linear.frame:
+//              heading), in the frame of the measured heading psi, where
+//              Raven's inner loops then act too; z'' = (U1 - m g)/m, phi'' = tau_x / Ix, theta'' = tau_y / Iy,
 //              psi'' = tau_z / Iz with tau from the rotors' thrusts and drag
 //              only (no gyroscopic or spin-up torque), integrated exactly
 //              over each step (the inputs are held, so every state is a
@@ -75,10 +76,12 @@ BodyWrench Resultant(const RotorSetModel& m, const RotorWrench& w, bool full);
 
 // One step of (3.1) (RK4, wrench held) and of (3.2) (exact, wrench held),
 // with an extra world-frame force (an injected one; zero normally).
+// heading_frame: (3.2)'s thrust vectoring in the frame of the heading at the
+// step's start; false: in the world frame, as (3.2) is written.
 void StepNonlinear(const QuadrotorParams& p, double g_mps2, const BodyWrench& w, const Eigen::Vector3d& f_W,
                    double dt_s, ModelState& s);
 void StepLinear(const QuadrotorParams& p, double g_mps2, const BodyWrench& w, const Eigen::Vector3d& f_W, double dt_s,
-                ModelState& s);
+                ModelState& s, bool heading_frame = false);
 
 // The floor at z = 0 for a model vehicle whose collision box (half height h)
 // reaches it: the vehicle rests on it (z = h, no vertical, horizontal or

@@ -526,7 +526,7 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   s.x.tail<4>() = K_I.fullPivLu().solve(-K_p * s.x.head(kDesignStates));
   // The horizontal integrals in the world frame (the heading frame at rest is
   // rotated by y0's heading psi0).
-  const double c = std::cos(y0[3]), sn = std::sin(y0[3]);
+  const double c = m.heading_frame ? std::cos(y0[3]) : 1.0, sn = m.heading_frame ? std::sin(y0[3]) : 0.0;
   s.int_xy_W = Eigen::Matrix2d((Eigen::Matrix2d() << c, -sn, sn, c).finished()) * s.x.segment<2>(kDesignStates);
   // The motors in trim (w = 0) and nothing issued yet beyond trim.
   s.x_law = Eigen::VectorXd::Zero(m.model.n);
@@ -585,13 +585,15 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   // and expressed in the frame of the MEASURED heading, so that pitch and
   // roll act along the axes they act on even when the heading drifts (after
   // a single-rotor loss the drag torques no longer cancel and the yaw may
-  // not be holdable: vehicles/PHYSICS.md). The horizontal reference is then 0.
+  // not be holdable: vehicles/PHYSICS.md); in the world frame when the
+  // plant's tilts act there (heading_frame false). The horizontal reference
+  // is then 0.
   // The velocities are taken relative to the command's, so that e_h' = v_h
   // and a vehicle that follows a moving waypoint sits at the design state's
   // equilibrium, where the reference model (horizontal reference 0) is: with
   // absolute velocities a vehicle flying the circle at 0.6 m/s carries a
   // persistent model error e = x - x_m that the adaptation learns as a bias.
-  const double c = std::cos(meas.rpy.z()), sn = std::sin(meas.rpy.z());
+  const double c = m.heading_frame ? std::cos(meas.rpy.z()) : 1.0, sn = m.heading_frame ? std::sin(meas.rpy.z()) : 0.0;
   const Eigen::Matrix2d RT = (Eigen::Matrix2d() << c, sn, -sn, c).finished();
   const Eigen::Vector2d e_W = meas.p_W.head<2>() - cmd.head<2>();
   const Eigen::Vector2d e_h = RT * e_W;

@@ -153,6 +153,11 @@ struct InnerLoopModel {
   RotorSetModel rotors;
   double dT = 0.01;
   int pause_steps = 1;  // controller steps adaptation stays paused after a saturated command
+  // The horizontal errors, velocities and integrals in the frame of the
+  // measured heading, where the tilts act on a rigid body. false: in the
+  // world frame, for a plant whose tilts act there whatever the heading
+  // ((3.2) as written: dynamics linear, linear.frame world).
+  bool heading_frame = true;
   // The predictor (config.predictor): n = 16 + n_w design states.
   // The gain rule's result (gain_rule): the fraction of (3.23) carried
   // (before gain_scale), the test flights' true delay, failed rotor and

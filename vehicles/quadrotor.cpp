@@ -51,8 +51,8 @@ Vec4 HoverPd(const RotorSetModel& m, const HoverPdGains& k, const Measurement& s
   const double ax = k.kp_xy * e.x() - k.kd_xy * s.v_W.x();
   const double ay = k.kp_xy * e.y() - k.kd_xy * s.v_W.y();
   const double az = k.kp_z * e.z() - k.kd_z * s.v_W.z();
-  // (3.2): x'' = g theta, y'' = -g phi, in the heading frame.
-  const double cy = std::cos(s.rpy.z()), sy = std::sin(s.rpy.z());
+  // (3.2): x'' = g theta, y'' = -g phi, in the heading frame (or the world's).
+  const double cy = k.heading_frame ? std::cos(s.rpy.z()) : 1.0, sy = k.heading_frame ? std::sin(s.rpy.z()) : 0.0;
   const double ax_h = cy * ax + sy * ay, ay_h = -sy * ax + cy * ay;
   const double pitch_d = std::clamp(ax_h / m.g_mps2, -k.max_tilt_rad, k.max_tilt_rad);
   const double roll_d = std::clamp(-ay_h / m.g_mps2, -k.max_tilt_rad, k.max_tilt_rad);

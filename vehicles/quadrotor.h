@@ -57,6 +57,9 @@ struct HoverPdGains {
   double kp_yaw = 4.0,
          kd_yaw = 2.0;  // [1/s^2], [1/s]; higher gains limit-cycle with 40 ms delay and the rotors' spin-up torque
   double max_tilt_rad = 0.35;  // [rad]
+  // The horizontal accelerations made as tilts in the measured heading's
+  // frame; false: in the world frame ((3.2) as written).
+  bool heading_frame = true;
 };
 
 // U = (U1 [N], U2 [N], U3 [N], U4 [N m]) for the target position and yaw.

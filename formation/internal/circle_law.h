@@ -16,6 +16,10 @@ struct CircleView {
   Eigen::VectorXd theta_des, e_form, theta_cmd, e_track;
   double bias_raw = 0.0, bias = 0.0, cost = 0.0, g = 0.0;
   int unbiased = -1;  // the vehicle whose command keeps its unbiased slot (CircleConfig::bias_self false), or -1
+  // What that vehicle's command moves by instead of f: the offset every
+  // vehicle shares, where the bias source counts it (the median slot offset
+  // for kSlotOffsets; 0 where the bias is relative to it).
+  double unbiased_shift = 0.0;
 };
 
 // th_i,des(eta) of (6.9), the slots' phases or 2 pi i / N.

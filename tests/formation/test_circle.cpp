@@ -148,7 +148,8 @@ TEST(Circle, ARadialOffsetOnTheSlotsPhaseHasNoTrackingErrorAndACommonLagNoFormat
 
 TEST(Circle, OneLaggingVehicleBiasShrinksTheLargestFormationError) {
   CircleConfig c;
-  c.beta = 10.0;  // keep g ~ 0 so only the bias acts
+  c.beta = 10.0;       // keep g ~ 0 so only the bias acts
+  c.bias_self = true;  // (6.12) literally: the lagging vehicle's command moves too
   CircleState s = MakeCircleState(c, 1.0);
   const double delta = 0.4;
   const auto p = Slots(c, 1.0, {0.0, 0.0, -delta, 0.0});
@@ -236,6 +237,30 @@ TEST(Circle, WithoutBiasSelfTheVehicleTheOthersYieldToKeepsItsOwnSlot) {
   }
 }
 
+// An offset every vehicle shares yields to nobody: under the slot-offset
+// bias every command moves by it with bias_self false as with true, and no
+// vehicle keeps a tracking error; with one vehicle further off, that one
+// moves by the shared offset only, the others by f.
+TEST(Circle, ACommonOffsetMovesEveryCommandAlikeWithOrWithoutBiasSelf) {
+  for (bool self : {true, false}) {
+    CircleConfig c;
+    c.N = 4;
+    c.beta = 10.0;
+    c.bias_source = BiasSource::kSlotOffsets;
+    c.bias_self = self;
+    CircleState s = MakeCircleState(c, 1.0);
+    const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.3, 0.3, 0.3, 0.3}), 1.0, 0.01);
+    for (int i = 0; i < c.N; ++i) EXPECT_NEAR(o.e_track[i], 0.0, 1e-12) << "vehicle " << i << " self " << self;
+    CircleState s2 = MakeCircleState(c, 1.0);
+    const CircleOutput one = Step(c, s2, Slots(c, 1.0, {0.3, 0.3, -0.1, 0.3}), 1.0, 0.01);
+    EXPECT_NEAR(one.theta_bias, 0.1, 1e-12);  // the min-max centre of 0.3 and -0.1
+    for (int i = 0; i < c.N; ++i) {
+      const double moved = Wrap(one.theta_cmd[i] - (c.omega_radps * 1.0 + 2 * kPi * i / c.N));
+      EXPECT_NEAR(moved, (i == 2 && !self) ? 0.3 : 0.1, 1e-12) << "vehicle " << i << " self " << self;
+    }
+  }
+}
+
 TEST(Circle, TheBiasJumpsWhereOneVehiclesOffsetCrossesPiUnlessItsRateIsBounded) {
   // Vehicle 2 is left behind by almost half a lap and falls further back,
   // through -pi, while the others hold their slots: the min-max centre
@@ -284,6 +309,7 @@ TEST(Circle, TheSlotsAccelerationIsCentripetalAndTheBiasRateIsFedForwardWhenAske
     c.beta = 10.0;  // g = 0: the clock runs at omega
     c.bias_source = BiasSource::kRelativeOffsets;
     c.bias_velocity = fed;
+    c.bias_self = true;  // every command moves with f, the lagging vehicle's too
     CircleState s = MakeCircleState(c, 1.0);
     CircleOutput o;
     for (int k = 0; k < 10; ++k) {

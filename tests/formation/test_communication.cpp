@@ -326,10 +326,11 @@ TEST(CommRing, OnlyTheNeighboursOfALaggingVehicleRespondAtFirst) {
   }
   for (int near : {1, 5}) {
     // K = {0, near, far side}: offsets (-0.6, 0, 0), median 0, f = -0.3;
-    // the three tracking errors -0.3, +0.3, +0.3.
+    // vehicle 0, whom the others yield to, keeps its slot (bias_self
+    // false): the three tracking errors -0.6, +0.3, +0.3.
     EXPECT_NEAR(o_lag.bias[near], -0.3, 1e-12) << near;
-    EXPECT_NEAR(o_lag.cost[near], 3 * 0.09, 1e-12) << near;
-    EXPECT_NEAR(o_lag.g[near], Sigmoid(0.27, c.alpha, c.beta), 1e-12) << near;
+    EXPECT_NEAR(o_lag.cost[near], 0.36 + 2 * 0.09, 1e-12) << near;
+    EXPECT_NEAR(o_lag.g[near], Sigmoid(0.54, c.alpha, c.beta), 1e-12) << near;
     EXPECT_GT(o_lag.g[near], o_calm.g[near] + 0.5) << near;
     EXPECT_LT(s_lag.vehicle[near].eta, s_calm.vehicle[near].eta) << near;
   }

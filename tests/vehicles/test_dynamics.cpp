@@ -71,6 +71,27 @@ TEST(Dynamics, LinearMatchesTheClosedFormStepResponsesOf32) {
   }
 }
 
+// (3.2) as written vectors the thrust in the world frame: a pitch input at
+// a heading of 0.7 rad moves the vehicle along world x as at heading 0.
+// In the heading's frame it moves along the heading instead, by as much.
+TEST(Dynamics, LinearVectorsTheThrustInTheWorldFrameOrTheHeadingsWhenAsked) {
+  const QuadrotorParams p = P();
+  BodyWrench w;
+  w.thrust_N = p.mass_kg * kG;
+  w.tau_B = Eigen::Vector3d(0, 2e-4, 0);
+  ModelState world = MakeModelState({0, 0, 1}, 0.7), heading = world;
+  for (int k = 0; k < 1000; ++k) {
+    StepLinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, world);
+    StepLinear(p, kG, w, Eigen::Vector3d::Zero(), kDt, heading, true);
+  }
+  const double a = 2e-4 / p.Iyy_kgm2, x = kG * a / 24;  // x = g a t^4 / 24 at t = 1 s
+  EXPECT_NEAR(world.p_W.x(), x, 1e-9);
+  EXPECT_NEAR(world.p_W.y(), 0.0, 1e-12);
+  EXPECT_NEAR(heading.p_W.x(), x * std::cos(0.7), 1e-9);
+  EXPECT_NEAR(heading.p_W.y(), x * std::sin(0.7), 1e-9);
+  EXPECT_NEAR(world.rpy.z(), 0.7, 1e-12);
+}
+
 // (3.1) and (3.2) agree to first order: for a small pitch input the
 // responses differ by a fraction of the response that shrinks with it.
 TEST(Dynamics, NonlinearAgreesWithLinearToFirstOrder) {

@@ -137,10 +137,17 @@ TEST(DelayDesign, TheGainRulesFractionFliesItsTestsAndTheNextLargerDoesNot) {
     std::vector<vehicles::Vec4> cases = {vehicles::Vec4::Ones()};
     if (chosen.gain_test_lambda < 1) cases.push_back(vehicles::Vec4(chosen.gain_test_lambda, 1, 1, 1));
     if (chosen.gain_test_collective < 1) cases.push_back(vehicles::Vec4::Constant(chosen.gain_test_collective));
-    // The formation's slots move at omega r: the velocity case flies it.
-    EXPECT_DOUBLE_EQ(chosen.gain_test_v_step,
-                     std::abs(spec.formation.circle.omega_radps) * spec.formation.circle.radius_m)
-        << law;
+    // The formation's slots move at omega r, and f's fed-forward rate by up
+    // to r bias_rate more: the velocity case flies the sum, halved as the
+    // failures are until the baseline flies it.
+    const formation::CircleConfig& cc = spec.formation.circle;
+    ASSERT_TRUE(cc.bias_velocity);
+    const double v_step = std::abs(cc.omega_radps) * cc.radius_m +
+                          std::min(cc.bias_rate_radps, 2 * std::abs(cc.omega_radps)) * cc.radius_m;
+    ASSERT_GT(chosen.gain_test_v_step, 0.0) << law;
+    const double halvings = std::log2(v_step / chosen.gain_test_v_step);
+    EXPECT_NEAR(halvings, std::round(halvings), 1e-9) << law;
+    EXPECT_GE(std::round(halvings), 0.0) << law;
     auto fly = [&](double fraction) {
       const vehicles::InnerLoopModel m = Compiled({type, "vehicles.0.controller.gain_rule=false",
                                                    "vehicles.0.controller.gain_scale=" + std::to_string(fraction)});

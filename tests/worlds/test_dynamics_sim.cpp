@@ -97,6 +97,41 @@ TEST(DynamicsSim, LinearHasNoSaturationOrMotorLagUnlessAsked) {
   EXPECT_TRUE(ParseScenario("dynamics: nonlinear\n" + one, "w.yaml").physics.actuators.saturation);
 }
 
+// (3.2) as written has no heading in its horizontal rows, and the loop
+// then takes its errors in the world frame: under dynamics linear a step
+// in x flown at a heading of 1.2 rad follows the world path of the same
+// step at heading 0; at heading 0 the two frames are one. (In the
+// heading's frame the loop turns with the measured heading, noise and all,
+// so its path at 1.2 rad is the same only to within that noise. What the
+// frames change is a heading that turns under a tilted vehicle: (3.2)
+// keeps the tilt in the world frame, a rigid body turns it with itself;
+// tests/vehicles/test_dynamics.cpp checks the model's rows.)
+TEST(DynamicsSim, UnderLinearAsWrittenTheHeadingDoesNotEnterTheHorizontalMotion) {
+  auto path = [](double yaw, const std::string& frame) {
+    const std::string y = std::to_string(yaw);
+    const std::string yaml = "duration: 3\ndynamics: linear\nlinear: {frame: " + frame +
+                             "}\nvehicles:\n  - position: [0, 0, 1]\n    yaw: " + y +
+                             "\n    controller: {type: baseline, yaw: " + y +
+                             ", commands: [{time: 0.2, position: [0.5, 0, 1], yaw: " + y + "}]}\n";
+    Simulation sim(ParseScenario(yaml, "turn.yaml"));
+    sim.run();
+    std::vector<Eigen::Vector3d> out;  // x, y, heading
+    for (const TraceSample& s : sim.trace(0)) out.emplace_back(s.p.x(), s.p.y(), s.rpy.z());
+    return out;
+  };
+  auto gap = [](const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+    double g = 0.0;
+    for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) g = std::max(g, (a[k] - b[k]).head<2>().norm());
+    return g;
+  };
+  const auto level = path(0.0, "world"), turned = path(1.2, "world");
+  ASSERT_GT(level.size(), 200u);
+  EXPECT_NEAR(turned.back().z(), 1.2, 1e-6);  // flown at that heading
+  EXPECT_GT(level.back().x(), 0.4);           // and the vehicle did move
+  EXPECT_LT(gap(level, turned), 1e-9);
+  EXPECT_LT(gap(level, path(0.0, "heading")), 1e-12);
+}
+
 TEST(DynamicsSim, BadDynamicsIsAOneLineErrorNamingTheFileLineAndField) {
   const auto dir = TestDir("raven_dynamics");
   const std::string w = WriteIn(dir, "w.yaml", "duration: 1\ndynamics: rk4\n");
@@ -106,6 +141,10 @@ TEST(DynamicsSim, BadDynamicsIsAOneLineErrorNamingTheFileLineAndField) {
   ExpectOneLineError(RunIn("validate '" + a + "'", dir), a + ":2:", "actuators.saturation");
   const std::string b = WriteIn(dir, "b.yaml", "duration: 1\nactuators: {lag: false}\n");
   ExpectOneLineError(RunIn("validate '" + b + "'", dir), b + ":2:", "lag");
+  const std::string f = WriteIn(dir, "f.yaml", "duration: 1\ndynamics: linear\nlinear: {frame: body}\n");
+  ExpectOneLineError(RunIn("validate '" + f + "'", dir), f + ":3:", "linear.frame: unknown frame 'body'");
+  const std::string k = WriteIn(dir, "k.yaml", "duration: 1\nlinear: {heading: true}\n");
+  ExpectOneLineError(RunIn("validate '" + k + "'", dir), k + ":2:", "heading");
   const std::string ok = WriteIn(dir, "ok.yaml", "duration: 1\nvehicles:\n  - {position: [0, 0, 1]}\n");
   EXPECT_EQ(RunIn("validate '" + ok + "' --set dynamics=linear", dir).code, 0);
 }

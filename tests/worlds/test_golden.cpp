@@ -36,7 +36,7 @@ collisions: {dynamics: true}
 constexpr int kSteps = 1500;
 // The scene's hash. How to re-record it is at the top of this file; the
 // commit that does says which model change moved it.
-constexpr const char* kGoldenHash = "11e8827739dc3335";
+constexpr const char* kGoldenHash = "c38ea3349778a2c1";
 
 TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   const WorldSpec spec = ParseScenario(kCanonical, "canonical.yaml");
@@ -58,13 +58,15 @@ TEST(Golden, CanonicalSceneHashesToTheRecordedValue) {
   EXPECT_EQ(sim.state_hash(), kGoldenHash) << "the canonical scene's results changed; see the top of this file";
 }
 
-// The loop without the predictor and the gain rule, and the formation's
-// start as a step, is the loop as it was before either existed: the scene
-// flown so still ends in the hash recorded then.
+// The loop without the predictor and the gain rule, the formation's start
+// as a step, and the outer loop's bias moving every command with the
+// unbiased slot's velocity, is the loop as it was before any of them
+// existed: the scene flown so still ends in the hash recorded then.
 TEST(Golden, WithoutThePredictorTheGainRuleAndTheRampTheSceneIsAsBefore) {
-  const WorldSpec spec = ParseScenario(
-      kCanonical, "canonical.yaml",
-      {"vehicles.0.controller.predictor=false", "vehicles.0.controller.gain_rule=false", "formation.ramp=0"});
+  const WorldSpec spec =
+      ParseScenario(kCanonical, "canonical.yaml",
+                    {"vehicles.0.controller.predictor=false", "vehicles.0.controller.gain_rule=false",
+                     "formation.ramp=0", "formation.bias_self=true", "formation.bias_velocity=false"});
   Simulation sim(spec);
   for (int k = 0; k < kSteps; ++k) sim.step();
   EXPECT_EQ(sim.state_hash(), "f040f2961aea36db");

@@ -433,11 +433,18 @@ TEST(Scenario, TheCommandsVelocityStepIsTheLargestJumpOfTheRamps) {
       "1]}\n",
       "steps.yaml");
   EXPECT_DOUBLE_EQ(CommandVelocityStep(steps, 0), 0.0);
-  // A formation's slots move at omega r, which (6.15)'s g switches on and off.
-  const WorldSpec f = ParseScenario(
-      "formation: {type: circle, vehicles: 3, radius: 2, omega: -0.3}\nvehicles:\n  - controller: {type: mrac}\n",
-      "f.yaml");
-  for (size_t i = 0; i < f.vehicles.size(); ++i) EXPECT_NEAR(CommandVelocityStep(f, i), 0.6, 1e-12);
+  // A formation's slots move at omega r, which (6.15)'s g switches on and
+  // off; with the bias's rate fed forward (the default) f's motion adds up
+  // to r times its rate bound (by default 2 |omega|): 0.6 + 1.2 m/s.
+  const std::string form =
+      "formation: {type: circle, vehicles: 3, radius: 2, omega: -0.3}\nvehicles:\n  - controller: {type: mrac}\n";
+  const WorldSpec f = ParseScenario(form, "f.yaml");
+  for (size_t i = 0; i < f.vehicles.size(); ++i) EXPECT_NEAR(CommandVelocityStep(f, i), 1.8, 1e-12);
+  const WorldSpec f0 = ParseScenario(form, "f.yaml", {"formation.bias_velocity=false"});
+  for (size_t i = 0; i < f0.vehicles.size(); ++i) EXPECT_NEAR(CommandVelocityStep(f0, i), 0.6, 1e-12);
+  // A tighter bound counts as itself; a looser one up to 2 |omega|.
+  EXPECT_NEAR(CommandVelocityStep(ParseScenario(form, "f.yaml", {"formation.bias_rate=0.1"}), 0), 0.8, 1e-12);
+  EXPECT_NEAR(CommandVelocityStep(ParseScenario(form, "f.yaml", {"formation.bias_rate=1e9"}), 0), 1.8, 1e-12);
   // Set by hand, and `auto`; out of range named.
   EXPECT_DOUBLE_EQ(
       ParseScenario(kMinimal, "w.yaml", {"vehicles.0.controller.v_max=0.4"}).vehicles[0].controller.inner.v_max, 0.4);

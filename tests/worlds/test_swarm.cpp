@@ -35,9 +35,9 @@ std::string ErrorOf(const std::string& yaml) {
 // Under the literal reading of (6.4) over e_form the bias is zero while one
 // vehicle is off its slot, so its command only advances or stops, but for
 // the small back-steps a second vehicle's offset gives. When q1 keeps its
-// own slot (bias_self false) q1 returns sooner and q3 yields for a shorter
-// while than when every command moves with the bias (bias_self true, the
-// printed (6.12), the default).
+// own slot (bias_self false, the default) q1 returns sooner and q3 yields
+// for a shorter while than when every command moves with the bias
+// (bias_self true, (6.12) read literally).
 TEST(Swarm, TheVehicleTrailingAFailedOneYieldsUnderTheDefaultBias) {
   auto backward_rad = [](const std::string& bias, bool self) {
     Simulation sim(LoadScenario(std::string(RAVEN_SOURCE_ROOT) + "/worlds/default.yaml",

@@ -50,8 +50,16 @@ double CommandVelocityStep(const WorldSpec& w, size_t vehicle) {
   // velocity is omega (1 - g) r). Either outer loop can fly a formation
   // world (compare's combinations), and the inner loop's gains must not
   // differ between the two, so every formation counts it.
-  if (w.formation.enabled)
-    step = std::max(step, std::abs(w.formation.circle.omega_radps) * w.formation.circle.radius_m);
+  // With the bias's rate fed forward (bias_velocity), f's motion adds up to
+  // r bias_rate_radps on top (f can start and stop moving within a step),
+  // counted up to the scenarios' default bound 2 |omega|: a larger bound
+  // (1e9, the law as written) has no step a loop could be designed for.
+  if (w.formation.enabled) {
+    const formation::CircleConfig& c = w.formation.circle;
+    double slot = std::abs(c.omega_radps) * c.radius_m;
+    if (c.bias_velocity) slot += std::min(c.bias_rate_radps, 2.0 * std::abs(c.omega_radps)) * c.radius_m;
+    step = std::max(step, slot);
+  }
   return step;
 }
 

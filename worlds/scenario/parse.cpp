@@ -145,7 +145,7 @@ WorldSpec Parse(const Field& root) {
   root.only_keys({"name",      "duration",  "dt",         "seed",    "gravity", "delay",    "design_delay",
                   "room",      "obstacles", "rates",      "noise",   "crash",   "vehicles", "failures",
                   "formation", "propwash",  "collisions", "outputs", "camera",  "inject",   "dynamics",
-                  "actuators", "health",    "mission",    "aero",    "wind"});
+                  "actuators", "health",    "mission",    "aero",    "wind",    "linear"});
   ParseTopLevel(root, w);
   ParseDynamics(root, w);
   ParseRoom(root["room"], w.room);

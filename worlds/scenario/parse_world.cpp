@@ -56,6 +56,14 @@ void ParseDynamics(const Field& root, WorldSpec& w) {
   const bool thesis_linear = w.physics.dynamics == vehicles::Dynamics::Linear;
   w.physics.actuators.saturation = a["saturation"].boolean(!thesis_linear);
   w.physics.actuators.motor_lag = a["motor_lag"].boolean(!thesis_linear);
+  // linear.frame: where (3.2)'s tilts act; read under every dynamics, so
+  // that a sweep over dynamics can carry it, and used under linear only.
+  const Field lin = root["linear"];
+  lin.only_keys({"frame"});
+  const std::string frame = lin["frame"].string("world");
+  if (frame != "world" && frame != "heading")
+    lin["frame"].fail("unknown frame '" + frame + "' (world: (3.2) as written, heading: the vehicle's heading)");
+  w.physics.linear_heading_frame = frame == "heading";
 }
 
 void ParseRoom(const Field& room, RoomSpec& r) {

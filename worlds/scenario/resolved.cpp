@@ -80,6 +80,8 @@ void WriteWorld(Writer& y, const WorldSpec& w) {
   y.key(0, "delay", Number(w.loop_delay.delay_s));
   y.key(0, "design_delay", Number(DesignDelay(w)));
   y.key(0, "dynamics", vehicles::DynamicsName(w.physics.dynamics));
+  y.section(0, "linear");
+  y.key(2, "frame", w.physics.linear_heading_frame ? "heading" : "world");
   y.section(0, "actuators");
   y.key(2, "saturation", Bool(w.physics.actuators.saturation));
   y.key(2, "motor_lag", Bool(w.physics.actuators.motor_lag));

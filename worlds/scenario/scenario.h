@@ -180,6 +180,14 @@ struct PhysicsSpec {
   double gravity_mps2 = 9.81;  // [m/s^2]
   // How the vehicles' states are propagated (key dynamics; vehicles/dynamics.h).
   vehicles::Dynamics dynamics = vehicles::Dynamics::Bullet;
+  // Under dynamics linear (key linear.frame): the tilts vector the thrust in
+  // the frame of the vehicle's heading (`heading`), or in the world frame,
+  // as (3.2) is written (`world`, the default). The inner loops act in the
+  // frame the tilts act in.
+  bool linear_heading_frame = false;
+  // Whether the tilts act in the vehicle's heading frame (every dynamics but
+  // linear with linear.frame world).
+  bool tilts_in_heading_frame() const { return dynamics != vehicles::Dynamics::Linear || linear_heading_frame; }
   ActuatorSpec actuators;
   CollisionSpec collisions;
 };
@@ -235,7 +243,9 @@ Eigen::Vector4d CommandAt(const ControllerSpec& c, double t_s, Eigen::Vector2d* 
 
 // The largest step in vehicle i's commanded horizontal velocity over the
 // run [m/s]: where a ramp starts, turns into the next or stops, and a
-// formation's omega r (its start without a ramp, the switches of (6.15)'s g). The gain rule's velocity case
+// formation's omega r (its start without a ramp, the switches of (6.15)'s
+// g), plus r times the bias's rate bound (up to 2 |omega|) when that rate is
+// fed forward (bias_velocity). The gain rule's velocity case
 // (vehicles/gain_rule.h) flies it when the controller's v_max is not set.
 double CommandVelocityStep(const WorldSpec& w, size_t vehicle);
 

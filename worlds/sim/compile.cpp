@@ -63,8 +63,10 @@ std::unique_ptr<const vehicles::InnerLoopModel> CompileLoop(const WorldSpec& spe
       AddSince(setup ? &setup->hover_noise_s : nullptr, t0);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    auto loop = std::make_unique<const vehicles::InnerLoopModel>(
-        vehicles::CompileInnerLoop(cfg, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl));
+    vehicles::InnerLoopModel compiled =
+        vehicles::CompileInnerLoop(cfg, model, 1.0 / spec.rates.controller_hz, DesignDelay(spec), nl);
+    compiled.heading_frame = spec.physics.tilts_in_heading_frame();
+    auto loop = std::make_unique<const vehicles::InnerLoopModel>(std::move(compiled));
     if (setup) {
       AddSince(&setup->loops_s, t0);
       ++setup->loops;

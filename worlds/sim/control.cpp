@@ -105,6 +105,13 @@ void Simulation::outer_loop() {
       swarm_.phase_tracking_error += formation_.circle_out.e_track[i] * formation_.circle_out.e_track[i] * dt;
 }
 
+// The hover PD's gains, acting in the frame the tilts act in.
+static vehicles::HoverPdGains HoverGains(const PhysicsSpec& physics) {
+  vehicles::HoverPdGains k;
+  k.heading_frame = physics.tilts_in_heading_frame();
+  return k;
+}
+
 // Every flying vehicle's inner loop (or the hover PD), mixed into rotor
 // thrust commands, at the controller rate.
 void Simulation::control(internal::StageTimer& timer) {
@@ -118,7 +125,7 @@ void Simulation::control(internal::StageTimer& timer) {
     if (s.external.level != ActionLevel::kBuiltin && external_control(*v, t)) continue;  // external.cpp
     const vehicles::Vec4 U =
         m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_motion.v_W, t, s.cmd_motion.a_W)
-               : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
+               : vehicles::HoverPd(m.rotors, HoverGains(spec_.physics), s.meas, s.cmd.head<3>(), s.cmd[3]);
     timer.lap(&StepProfile::inner_law_s);
     timer.count(&StepProfile::law_updates);
     s.control_U = U;

@@ -122,7 +122,7 @@ void Simulation::propagate_models() {
                               spec_.dt_s, s.modelled.body);
     else
       vehicles::StepLinear(m.spec->params, spec_.physics.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W,
-                           spec_.dt_s, s.modelled.body);
+                           spec_.dt_s, s.modelled.body, spec_.physics.linear_heading_frame);
     s.modelled.floor_impact_mps = vehicles::StopAtFloor(0.5 * m.spec->params.body_height_m, s.modelled.body);
   }
 }
