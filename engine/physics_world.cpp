@@ -245,6 +245,14 @@ void PhysicsWorld::apply_torque_B(BodyHandle b, const Eigen::Vector3d& tau_B) {
   body.applyTorque(body.getWorldTransform().getBasis() * ToBt(tau_B));
 }
 
+void PhysicsWorld::apply_wrench_B(BodyHandle b, const Eigen::Vector3d* f_B, const Eigen::Vector3d* p_B, int n,
+                                  const Eigen::Vector3d& tau_B) {
+  btRigidBody& body = impl_->body(b);
+  const btMatrix3x3& R = body.getWorldTransform().getBasis();
+  for (int k = 0; k < n; ++k) body.applyForce(R * ToBt(f_B[k]), R * ToBt(p_B[k]));
+  body.applyTorque(R * ToBt(tau_B));
+}
+
 void PhysicsWorld::step() {
   for (size_t i = 0; i < impl_->bodies.size(); ++i) impl_->v_before[i] = FromBt(impl_->bodies[i]->getLinearVelocity());
   impl_->world.stepSimulation(impl_->config.dt_s, 0);  // exactly one step of dt

@@ -77,6 +77,11 @@ class PhysicsWorld {
   void apply_force_B(BodyHandle b, const Eigen::Vector3d& f_B, const Eigen::Vector3d& p_B);
   // Torque in the body frame; accumulates until the next step.
   void apply_torque_B(BodyHandle b, const Eigen::Vector3d& tau_B);
+  // Forces f_B[k] at points p_B[k] (k < n), then the torque tau_B: exactly
+  // what n calls of apply_force_B and one of apply_torque_B accumulate, in
+  // that order, with one look-up of the body (a vehicle's rotors, each step).
+  void apply_wrench_B(BodyHandle b, const Eigen::Vector3d* f_B, const Eigen::Vector3d* p_B, int n,
+                      const Eigen::Vector3d& tau_B);
 
   // Advances exactly one dt. Contacts of this step are then in contacts().
   void step();

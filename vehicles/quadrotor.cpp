@@ -22,8 +22,7 @@ engine::BodyDef MakeBodyDef(const QuadrotorParams& p, const std::string& name, c
 }
 
 void ApplyWrench(engine::PhysicsWorld& world, engine::BodyHandle body, const RotorWrench& w, const RotorSetModel& m) {
-  for (int i = 0; i < 4; ++i) world.apply_force_B(body, w.f_B[i], m.p_B[i]);
-  world.apply_torque_B(body, w.tau_B);
+  world.apply_wrench_B(body, w.f_B.data(), m.p_B.data(), 4, w.tau_B);
 }
 
 Eigen::Vector3d EulerZYX(const Eigen::Quaterniond& q) {

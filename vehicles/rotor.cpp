@@ -29,7 +29,19 @@ RotorSetState SteadyRotors(const RotorSetModel& m, const Vec4& thrust_N) {
 RotorWrench StepRotors(const RotorSetModel& m, const Vec4& thrust_cmd_N, const Eigen::Vector3d& w_B, double dt_s,
                        RotorSetState& s) {
   const double tau = m.params.motor_tau_s;
-  const double alpha = (tau > 0 && m.motor_lag) ? 1.0 - std::exp(-dt_s / tau) : 1.0;  // exact first-order step
+  // The exact first-order step's factor, 1 - exp(-dt/tau): the same for
+  // every call of a run, so the last one is kept (per thread) and reused
+  // when tau and dt are those it was computed for.
+  thread_local double memo_tau = NAN, memo_dt = NAN, memo_alpha = 1.0;
+  double alpha = 1.0;
+  if (tau > 0 && m.motor_lag) {
+    if (tau != memo_tau || dt_s != memo_dt) {
+      memo_tau = tau;
+      memo_dt = dt_s;
+      memo_alpha = 1.0 - std::exp(-dt_s / tau);
+    }
+    alpha = memo_alpha;
+  }
   RotorWrench w;
   double spin_momentum = 0.0;  // sum of signed rotor speeds, Omega_R of (3.1) [rad/s]
   double spinup_torque = 0.0;  // reaction of the rotors' angular acceleration [N m]

@@ -218,7 +218,7 @@ void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
   VehicleMetrics metrics;
   metrics.name = vs.name;
   metrics_.push_back(metrics);
-  vehicles_.push_back(std::make_unique<Vehicle>(std::move(m), std::move(s)));
+  vehicles_.push_back(std::make_unique<Vehicle>(std::move(m), std::move(s), world_));
 }
 
 // The failure schedule (phase failures wait until their vehicle's phase

@@ -13,8 +13,7 @@ namespace raven::worlds {
 void Simulation::sense() {
   if (!sensor_rate_.due(step_)) return;
   const double t = time_s();
-  for (auto& v : vehicles_)
-    v->state.meas = vehicles::Measure(v->body_state(world_), t, spec_.noise, v->state.noise_rng);
+  for (auto& v : vehicles_) v->state.meas = vehicles::Measure(v->body_state(), t, spec_.noise, v->state.noise_rng);
 }
 
 // Every vehicle's command now, at the controller rate: its own, then the
@@ -144,7 +143,7 @@ void Simulation::record_traces() {
     Vehicle& v = *vehicles_[i];
     const VehicleModel& m = v.model;
     VehicleState& s = v.state;
-    const engine::BodyState st = v.body_state(world_);
+    const engine::BodyState& st = v.body_state();
     TraceSample ts;
     ts.t = t;
     ts.p = st.p_WB;

@@ -99,7 +99,7 @@ void Simulation::check_crashes() {
       std::snprintf(buf, sizeof buf, "hit floor at %.2f m/s", v.state.modelled.floor_impact_mps);
       cause = buf;
     }
-    if (cause.empty()) cause = TiltCause(v.body_state(world_), spec_.crash.tilt_deg, cos_clear);
+    if (cause.empty()) cause = TiltCause(v.body_state(), spec_.crash.tilt_deg, cos_clear);
     if (cause.empty()) continue;
     v.state.crashed = true;  // the flight ends: motors off, the body stays in the world
     v.state.command_N.setZero();
@@ -125,15 +125,15 @@ void Simulation::check_down() {
           break;
         }
     } else {
-      const double z = v.body_state(world_).p_WB.z();
+      const double z = v.body_state().p_WB.z();
       // A fault-tolerant loop that landed the vehicle (vehicles/ftc.h) was
       // commanded down by its own landing: landed, once, not down.
       if (s.loop.ftc_model && s.loop.ftc.landed) {
         if (!s.loop.ftc.landed_reported) {
           s.loop.ftc.landed_reported = true;
           char buf[96];
-          std::snprintf(buf, sizeof buf, "landed at [%.2f, %.2f] m, motors off", v.body_state(world_).p_WB.x(),
-                        v.body_state(world_).p_WB.y());
+          std::snprintf(buf, sizeof buf, "landed at [%.2f, %.2f] m, motors off", v.body_state().p_WB.x(),
+                        v.body_state().p_WB.y());
           events_.push_back(Event{t, v.model.spec->name, "landed", buf});
         }
         continue;
@@ -171,7 +171,7 @@ void Simulation::check_room() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     if (metrics_[i].left_room) continue;
     const Vehicle& v = *vehicles_[i];
-    const Eigen::Vector3d p = v.body_state(world_).p_WB;
+    const Eigen::Vector3d p = v.body_state().p_WB;
     const char* where = p.z() > top                                    ? "above the ceiling"
                         : std::abs(p.x()) > hx || std::abs(p.y()) > hy ? "past a wall"
                                                                        : nullptr;

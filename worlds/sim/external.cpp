@@ -43,7 +43,7 @@ vehicles::Measurement Simulation::next_measurement(int i) const {
   // sense() at the next step draws from this stream in this state: a copy
   // draws the same numbers, and the body does not move before it.
   engine::RandomStream rng = v.state.noise_rng;
-  return vehicles::Measure(v.body_state(world_), time_s(), spec_.noise, rng);
+  return vehicles::Measure(v.body_state(), time_s(), spec_.noise, rng);
 }
 
 Eigen::Vector4d Simulation::next_command(int i, Eigen::Vector2d* velocity_W) const {

@@ -203,7 +203,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
   s.steps = step_;
   s.state_hash = state_hash();
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    metrics_[i].final_position_m = vehicles_[i]->body_state(world_).p_WB;
+    metrics_[i].final_position_m = vehicles_[i]->body_state().p_WB;
     metrics_[i].rms_position_error_m = std::sqrt(sq_error_sum_[i] / std::max(1LL, error_samples_));
     metrics_[i].flight =
         ComputeMetrics(vehicles_[i]->state.trace, {}, FlightEnd{metrics_[i].down_time_s, fault_ ? fault_->t_s : NAN});
@@ -274,7 +274,7 @@ RunSummary Simulation::summarize(const RunOptions& opts) {
 std::string Simulation::state_hash() const {
   engine::StateHasher h;
   for (const auto& v : vehicles_) {
-    const engine::BodyState s = v->body_state(world_);
+    const engine::BodyState& s = v->body_state();
     h.add_all(s.p_WB);
     h.add_all(s.q_WB.coeffs());
     h.add_all(s.v_WB_W);
@@ -344,7 +344,7 @@ std::vector<double> Simulation::log_row() const {
   for (const auto& v : vehicles_) {
     const VehicleModel& m = v->model;
     const VehicleState& vs = v->state;
-    const engine::BodyState s = v->body_state(world_);
+    const engine::BodyState& s = v->body_state();
     const Eigen::Vector3d rpy = vehicles::EulerZYX(s.q_WB);
     const Eigen::Vector3d w = s.w_WB_B();
     const Eigen::Vector3d tgt = vs.cmd.head<3>();

@@ -23,7 +23,7 @@ void Simulation::apply_propwash() {
   hulls.resize(vehicles_.size());
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     const Vehicle& v = *vehicles_[i];
-    const engine::BodyState s = v.body_state(world_);
+    const engine::BodyState& s = v.body_state();
     const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
     double hub = 0.0;
     for (int k = 0; k < 4; ++k) hub = std::max(hub, v.model.rotors.p_B[k].norm());
@@ -40,7 +40,7 @@ void Simulation::apply_propwash() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
     if (!involved[i]) continue;
     const Vehicle& v = *vehicles_[i];
-    const engine::BodyState s = v.body_state(world_);
+    const engine::BodyState& s = v.body_state();
     const Eigen::Matrix3d R = s.q_WB.toRotationMatrix();
     const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
     for (int k = 0; k < 4; ++k)
@@ -64,7 +64,8 @@ void Simulation::drive_rotors() {
     VehicleState& s = v->state;
     s.applied_N = s.delay.push(s.command_N);
     if (s.crashed) s.applied_N.setZero();
-    const engine::BodyState body = v->body_state(world_);
+    const engine::BodyState& body = v->body_state();
+    const Eigen::Vector3d w_B = body.w_WB_B();
     // The onboard stabilisation (rate damping, attitude stiffness) acts on
     // the delayed command, undelayed itself, from the vehicle's own gyros
     // and attitude. Off once a fault-tolerant loop has taken over: designed
@@ -78,16 +79,15 @@ void Simulation::drive_rotors() {
         pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
         roll = std::atan2(R(2, 1), R(2, 2));
       }
-      s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, body.w_WB_B(), roll, pitch);
+      s.applied_N = vehicles::OnboardDamping(m.rotors, s.applied_N, w_B, roll, pitch);
     }
-    const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, body.w_WB_B(), spec_.dt_s, s.rotors);
+    const vehicles::RotorWrench w = vehicles::StepRotors(m.rotors, s.applied_N, w_B, spec_.dt_s, s.rotors);
     // The wind at the vehicle during this step, and the aerodynamics of the
     // body's motion through it (the rotors' state just stepped).
     const Eigen::Vector3d wind_W = winds_.empty() ? Eigen::Vector3d::Zero() : winds_[i].advance(time_s());
     vehicles::AeroWrench aero;
     if (m.aero)
-      aero = vehicles::Aerodynamics(m.rotors, m.aero_c, s.rotors, body.q_WB.conjugate() * (body.v_WB_W - wind_W),
-                                    body.w_WB_B());
+      aero = vehicles::Aerodynamics(m.rotors, m.aero_c, s.rotors, body.q_WB.conjugate() * (body.v_WB_W - wind_W), w_B);
     if (m.dynamics == vehicles::Dynamics::Bullet) {
       vehicles::ApplyWrench(world_, m.body, w, m.rotors);
       if (s.force_injected) world_.apply_force_B(m.body, s.injected_force_B, Eigen::Vector3d::Zero());
@@ -112,11 +112,15 @@ void Simulation::drive_rotors() {
 // Under nonlinear and linear dynamics each vehicle's state advances by its
 // model over the step, with the wrench of drive_rotors() held; the floor
 // stops it (vehicles/dynamics.h). Bullet's vehicles moved in world_.step().
+// Then every vehicle's body state is read once for the stages that follow.
 void Simulation::propagate_models() {
   for (auto& v : vehicles_) {
     const VehicleModel& m = v->model;
     VehicleState& s = v->state;
-    if (m.dynamics == vehicles::Dynamics::Bullet) continue;
+    if (m.dynamics == vehicles::Dynamics::Bullet) {
+      v->read_body(world_);
+      continue;
+    }
     if (m.dynamics == vehicles::Dynamics::Nonlinear)
       vehicles::StepNonlinear(m.spec->params, spec_.physics.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W,
                               spec_.dt_s, s.modelled.body);
@@ -124,6 +128,7 @@ void Simulation::propagate_models() {
       vehicles::StepLinear(m.spec->params, spec_.physics.gravity_mps2, s.modelled.wrench, s.modelled.extra_force_W,
                            spec_.dt_s, s.modelled.body);
     s.modelled.floor_impact_mps = vehicles::StopAtFloor(0.5 * m.spec->params.body_height_m, s.modelled.body);
+    v->read_body(world_);
   }
 }
 

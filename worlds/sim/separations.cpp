@@ -110,7 +110,7 @@ void Simulation::query_separations() {
 // The vehicles' collision shapes where their bodies are now.
 void Simulation::update_collision_poses() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const Eigen::Isometry3d X = internal::Pose(vehicles_[i]->body_state(world_));
+    const Eigen::Isometry3d X = internal::Pose(vehicles_[i]->body_state());
     collision_.set_pose(vehicles_[i]->model.collision_id, X);
     seps_.centres[i] = X.translation();
   }

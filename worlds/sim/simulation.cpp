@@ -22,7 +22,7 @@ vehicles::InnerLoopState* Simulation::mutable_inner_state(int i) {
   vehicles_[i]->state.law_exposed = true;  // it may change at any time from now: the watchdog checks it every step
   return &vehicles_[i]->state.loop;
 }
-engine::BodyState Simulation::vehicle_state(int i) const { return vehicles_.at(i)->body_state(world_); }
+engine::BodyState Simulation::vehicle_state(int i) const { return vehicles_.at(i)->body_state(); }
 const vehicles::RotorSetState& Simulation::rotor_state(int i) const { return vehicles_.at(i)->state.rotors; }
 const std::vector<TraceSample>& Simulation::trace(int i) const { return vehicles_.at(i)->state.trace; }
 const vehicles::InnerLoopState* Simulation::inner_state(int i) const {

@@ -78,17 +78,18 @@ void Simulation::apply_injections() {
 }
 
 std::optional<Fault> Simulation::check_state() const {
-  const long long step = std::llround(time_s() / spec_.dt_s);
-  for (int i = 0; i < num_vehicles(); ++i) {
-    const engine::BodyState body = vehicle_state(i);
+  const double t = time_s();
+  const long long step = std::llround(t / spec_.dt_s);
+  for (size_t i = 0; i < vehicles_.size(); ++i) {
+    const Vehicle& v = *vehicles_[i];
     VehicleState& vs = vehicles_[i]->state;  // the law_good memo only (internal/vehicle.h)
     // A law state found good and not written since (the law runs at the
     // controller rate) is good again: read as hover_pd's absent state, which
     // CheckVehicle treats exactly as a law state without a bad entry.
     const bool law_known_good = vs.law_good && !vs.law_exposed;
-    const VehicleReading r{body,         rotor_state(i), rotor_command(i), law_known_good ? nullptr : inner_state(i),
-                           vs.control_U, vs.cmd};
-    if (auto f = CheckVehicle(i, spec_.vehicles[i].name, r, time_s(), step)) return f;
+    const vehicles::InnerLoopState* law = law_known_good || !v.model.loop ? nullptr : &vs.loop;
+    const VehicleReading r{v.body_state(), vs.rotors, vs.command_N, law, vs.control_U, vs.cmd};
+    if (auto f = CheckVehicle(static_cast<int>(i), spec_.vehicles[i].name, r, t, step)) return f;
     vs.law_good = true;
   }
   return std::nullopt;
@@ -98,7 +99,7 @@ std::optional<Fault> Simulation::check_state() const {
 // (and the swarm's tracking error and departure radius, ch. 6).
 void Simulation::update_errors() {
   for (size_t i = 0; i < vehicles_.size(); ++i) {
-    const double e = (vehicles_[i]->state.cmd.head<3>() - vehicles_[i]->body_state(world_).p_WB).norm();
+    const double e = (vehicles_[i]->state.cmd.head<3>() - vehicles_[i]->body_state().p_WB).norm();
     metrics_[i].max_position_error_m = std::max(metrics_[i].max_position_error_m, e);
     sq_error_sum_[i] += e * e;
     if (swarm_.enabled) {

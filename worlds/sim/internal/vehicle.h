@@ -97,19 +97,28 @@ struct VehicleState {
 };
 
 // One vehicle of the simulation: its model, never changed after compile,
-// and its state.
+// its state, and its rigid-body state as of the last physics step.
 struct Simulation::Vehicle {
   const VehicleModel model;
   VehicleState state;
 
-  Vehicle(VehicleModel m, VehicleState s) : model(std::move(m)), state(std::move(s)) {}
+  Vehicle(VehicleModel m, VehicleState s, const engine::PhysicsWorld& world)
+      : model(std::move(m)), state(std::move(s)) {
+    read_body(world);
+  }
 
   // Its rigid-body state under any dynamics: Bullet's body, or the model's
-  // state as a rigid body's.
-  engine::BodyState body_state(const engine::PhysicsWorld& world) const {
-    return model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
-                                                        : vehicles::ToBodyState(state.modelled.body);
+  // state as a rigid body's. Read once per physics step (read_body) and
+  // used by every stage of the next, which read it several times each; the
+  // state changes only in the physics step (world.step(), propagate_models).
+  const engine::BodyState& body_state() const { return body_; }
+  void read_body(const engine::PhysicsWorld& world) {
+    body_ = model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
+                                                         : vehicles::ToBodyState(state.modelled.body);
   }
+
+ private:
+  engine::BodyState body_;
 };
 
 namespace internal {
