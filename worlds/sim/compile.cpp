@@ -1,6 +1,7 @@
 // Compile: the world built from a WorldSpec. The room and obstacles come
 // first (in Bullet and FCL), then the vehicles with their rotors, sensors
 // and inner loops, then the failure schedule and the formation.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -189,6 +190,7 @@ void Simulation::add_vehicle(int i, int delay_steps, SetupProfile* setup) {
   m.rotors = vehicles::RotorSetModel::FromParams(vs.params, spec_.physics.gravity_mps2);
   m.rotors.saturation = spec_.physics.actuators.saturation;
   m.rotors.motor_lag = spec_.physics.actuators.motor_lag;
+  for (int k = 0; k < 4; ++k) m.hub_offset_m = std::max(m.hub_offset_m, m.rotors.p_B[k].norm());
   m.dynamics = spec_.physics.dynamics;
   VehicleState s(vs, spec_, delay_steps, i);
   if (m.dynamics == vehicles::Dynamics::Bullet) {

@@ -25,12 +25,10 @@ void Simulation::apply_propwash() {
     const Vehicle& v = *vehicles_[i];
     const engine::BodyState& s = v.body_state();
     const vehicles::Vec4 T = v.state.rotors.lambda.cwiseProduct(v.state.rotors.thrust_N);
-    double hub = 0.0;
-    for (int k = 0; k < 4; ++k) hub = std::max(hub, v.model.rotors.p_B[k].norm());
     vehicles::WakeVehicle& h = hulls[i];
     h.centre_W = s.p_WB;
     h.axis_W = s.q_WB * Eigen::Vector3d::UnitZ();
-    h.hub_offset_m = hub;
+    h.hub_offset_m = v.model.hub_offset_m;
     h.rotor_radius_m = v.model.rotors.params.rotor_radius_m;
     h.blows = !(T.array() <= 0.0).all();
   }

@@ -85,10 +85,12 @@ std::optional<Fault> Simulation::check_state() const {
     VehicleState& vs = vehicles_[i]->state;  // the law_good memo only (internal/vehicle.h)
     // A law state found good and not written since (the law runs at the
     // controller rate) is good again: read as hover_pd's absent state, which
-    // CheckVehicle treats exactly as a law state without a bad entry.
+    // CheckVehicle treats exactly as a law state without a bad entry. The
+    // controller's output and rotor command, written only where control()
+    // clears law_good, are good again too.
     const bool law_known_good = vs.law_good && !vs.law_exposed;
     const vehicles::InnerLoopState* law = law_known_good || !v.model.loop ? nullptr : &vs.loop;
-    const VehicleReading r{v.body_state(), vs.rotors, vs.command_N, law, vs.control_U, vs.cmd};
+    const VehicleReading r{v.body_state(), vs.rotors, vs.command_N, law, vs.control_U, vs.cmd, vs.law_good};
     if (auto f = CheckVehicle(static_cast<int>(i), spec_.vehicles[i].name, r, t, step)) return f;
     vs.law_good = true;
   }

@@ -88,7 +88,7 @@ void ForEachChecked(const VehicleReading& v, const WatchBounds& b, Check&& check
       check("angular_velocity", s.w_WB_W, kXyz, b.rate_radps) || check("attitude", s.q_WB.coeffs(), kXyzw, 1.5) ||
       check("rotor_thrust", r.thrust_N, kRotors, b.thrust_N) ||
       check("rotor_speed", r.speed_radps, kRotors, 10.0 * b.thrust_N) ||
-      check("rotor_command", v.rotor_command, kRotors, b.thrust_N))
+      (!v.outputs_known_good && check("rotor_command", v.rotor_command, kRotors, b.thrust_N)))
     return;
   if (const vehicles::InnerLoopState* ls = v.inner) {
     const control::AdaptiveState& a = ls->law;
@@ -101,7 +101,7 @@ void ForEachChecked(const VehicleReading& v, const WatchBounds& b, Check&& check
         check("controller.x", ls->x, none, p) || check("controller.u", ls->u, none, p))
       return;
   }
-  check("control_output", v.control_output, kOutputs, 4.0 * b.thrust_N) ||
+  (!v.outputs_known_good && check("control_output", v.control_output, kOutputs, 4.0 * b.thrust_N)) ||
       check("command", v.command, kCommand, b.position_m);
 }
 

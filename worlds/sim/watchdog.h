@@ -67,6 +67,9 @@ struct VehicleReading {
   // an event a run ends "ok" with.
   const vehicles::Vec4& control_output;
   const Eigen::Vector4d& command;
+  // rotor_command and control_output are those a check already found good
+  // (they change only when the controller runs): not read again.
+  bool outputs_known_good = false;
 };
 
 // The first bad entry of vehicle `index` (named `name`) at time t_s, step

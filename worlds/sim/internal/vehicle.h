@@ -31,6 +31,7 @@ struct VehicleModel {
   engine::BodyHandle body;  // its Bullet body (bullet dynamics only; else invalid)
   int collision_id = -1;
   double bound_radius_m = 0.0;        // bounding sphere of the collision shape about the body origin [m]
+  double hub_offset_m = 0.0;          // the farthest rotor hub from the body origin (prop-wash's hull) [m]
   bool aero = false;                  // the scenario's aero section is on
   vehicles::AeroCoefficients aero_c;  // its coefficients for this vehicle
 };
@@ -80,9 +81,11 @@ struct VehicleState {
   bool fault_reported = false;
   // The watchdog's memo of the inner loop's state (step.cpp, check_state):
   // law_good once a check found it good, cleared whenever the law runs
-  // (control.cpp); law_exposed once mutable_inner_state() handed it out, after
-  // which it is checked every step. While law_good and not exposed, the
-  // state is the one already found good, so the check of it is skipped.
+  // (control.cpp, before it writes control_U and command_N); law_exposed once
+  // mutable_inner_state() handed it out, after which it is checked every step.
+  // While law_good and not exposed, the state is the one already found good,
+  // so the check of it is skipped; while law_good, control_U and command_N
+  // are too.
   bool law_good = false;
   bool law_exposed = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
