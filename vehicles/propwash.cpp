@@ -470,15 +470,9 @@ bool WakeNeighbours(const PropwashConfig& cfg, const std::vector<WakeVehicle>& v
   sc.grid.build(sc.centres, finite ? cell : INFINITY);  // not finite: one cell, every pair
   for (int h = 0; h < n; ++h) {
     if (!vehicles[h].blows) continue;
-    // The grid answers whole cells; a vehicle outside the square it promises
-    // (x and y within reach, as rounded there) fails MayReach, so it is left
-    // out before the test. A comparison with a NaN keeps it, as MayReach would.
-    const Eigen::Vector3d& p = vehicles[h].centre_W;
-    const double x0 = p.x() - reach[h], x1 = p.x() + reach[h], y0 = p.y() - reach[h], y1 = p.y() + reach[h];
-    sc.grid.for_each_near(p, reach[h], [&](int g) {
-      const Eigen::Vector3d& c = sc.centres[g];
-      if (!(c.x() < x0 || c.x() > x1 || c.y() < y0 || c.y() > y1)) test(h, g);
-    });
+    // Only the square the grid promises: a vehicle of its cells outside it
+    // fails MayReach (a NaN is kept, as MayReach would pass it).
+    sc.grid.for_each_in_square(sc.centres, vehicles[h].centre_W, reach[h], [&](int g) { test(h, g); });
   }
   return any;
 }

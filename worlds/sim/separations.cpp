@@ -127,10 +127,11 @@ constexpr size_t kGridMinVehicles = 12;
 // d_min(t) starts from the pair with the smallest bound (an exact distance,
 // so an upper bound of the minimum that prunes from the start): the first
 // such pair in (i, j) order, as the all-pairs loop found it, found through a
-// horizontal grid of the centres. A pair the grid does not visit is more
-// than `reach` apart, so its bound exceeds reach - 2 r_max - slack; once the
-// best visited bound is below that, no unvisited pair can be smaller or
-// equal, else the reach doubles (and finally covers every pair).
+// horizontal grid of the centres. A pair outside the square of half-side
+// `reach` the grid promises (for_each_in_square) is more than `reach`
+// apart, so its bound exceeds reach - 2 r_max - slack; once the best
+// visited bound is below that, no unvisited pair can be smaller or equal,
+// else the reach doubles (and finally covers every pair).
 void Simulation::seed_vehicle_minimum() {
   seps_.d_min_now = INFINITY;
   seps_.seed_m = NAN;
@@ -153,7 +154,7 @@ void Simulation::seed_vehicle_minimum() {
     double best = INFINITY;
     size_t bi = 0, bj = 0;
     for (size_t i = 0; i < n; ++i)
-      seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
+      seps_.pair_grid.for_each_in_square(seps_.centres, seps_.centres[i], reach, [&](int jj) {
         const size_t j = static_cast<size_t>(jj);
         if (j <= i) return;
         const double lb = vehicle_pair_bound(i, j);
@@ -179,8 +180,9 @@ void Simulation::seed_vehicle_minimum() {
 // comes; such a pair has centres at least max(d_min, M_i, M_j, 0) + r_i +
 // r_j + slack apart (M: the larger of a vehicle's two minima). The grid
 // visits, from each vehicle i, every vehicle within max(d_min, M_i, 0) +
-// r_i + r_max + slack (and a margin), so each pair that may not be pruned
-// is visited from one of its two ends; the pairs touching now are added.
+// r_i + r_max + slack (and a margin) in x and in y, and only those
+// (for_each_in_square), so each pair that may not be pruned is visited from
+// one of its two ends; the pairs touching now are added.
 void Simulation::collect_pair_candidates() {
   seps_.pair_candidates.clear();
   const size_t n = vehicles_.size();
@@ -193,7 +195,7 @@ void Simulation::collect_pair_candidates() {
     const double M =
         std::max({seps_.d_min_now, std::min(m.min_vehicle_separation_m, up), std::min(m.min_separation_m, up), 0.0});
     const double reach = M + vehicles_[i]->model.bound_radius_m + r_max + kSlack + kGridMargin;
-    seps_.pair_grid.for_each_near(seps_.centres[i], reach, [&](int jj) {
+    seps_.pair_grid.for_each_in_square(seps_.centres, seps_.centres[i], reach, [&](int jj) {
       const size_t j = static_cast<size_t>(jj);
       if (j != i) seps_.pair_candidates.emplace_back(std::min(i, j), std::max(i, j));
     });
