@@ -1,5 +1,6 @@
 #include "engine/plane_grid.h"
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -45,6 +46,16 @@ TEST(PlaneGrid, FindsEveryPointTheBruteForceLoopFindsOnRandomConfigurations) {
       const std::set<int> got_set(got.begin(), got.end());
       EXPECT_EQ(got_set.size(), got.size()) << "each point once";
       for (int j : BruteForce(pts, p, r)) EXPECT_TRUE(got_set.count(j)) << "trial " << trial << " point " << j;
+      // for_each_in_square: for_each_near's points in its order, less only
+      // those outside the square as its bounds are rounded.
+      std::vector<int> in_square, kept;
+      g.for_each_in_square(pts, p, r, [&](int j) { in_square.push_back(j); });
+      for (int j : got)
+        if (pts[j].x() >= p.x() - r && pts[j].x() <= p.x() + r && pts[j].y() >= p.y() - r && pts[j].y() <= p.y() + r)
+          kept.push_back(j);
+      EXPECT_EQ(in_square, kept) << "trial " << trial;
+      for (int j : BruteForce(pts, p, r))
+        EXPECT_TRUE(std::count(in_square.begin(), in_square.end(), j)) << "trial " << trial << " point " << j;
     }
   }
 }
@@ -55,10 +66,16 @@ TEST(PlaneGrid, InfiniteRadiusAndNonFiniteInputsAnswerEveryPoint) {
   g.build(pts, 1.0);
   EXPECT_EQ(Query(g, Eigen::Vector3d::Zero(), INFINITY).size(), pts.size());
   EXPECT_EQ(Query(g, Eigen::Vector3d(NAN, 0, 0), 1.0).size(), pts.size());
+  int n_square = 0;
+  g.for_each_in_square(pts, Eigen::Vector3d(NAN, 0, 0), 1.0, [&](int) { ++n_square; });
+  EXPECT_EQ(n_square, 4) << "a NaN query point keeps every point";
   pts[2].x() = NAN;
   g.build(pts, 1.0);
   EXPECT_EQ(g.cells(), 1);
   EXPECT_EQ(Query(g, Eigen::Vector3d::Zero(), 0.1).size(), pts.size());
+  std::vector<int> near_origin;
+  g.for_each_in_square(pts, Eigen::Vector3d::Zero(), 0.1, [&](int j) { near_origin.push_back(j); });
+  EXPECT_EQ(near_origin, (std::vector<int>{0, 2})) << "the point itself, and the NaN one kept";
   g.build(pts, 0.0);  // a bad cell size: one cell
   EXPECT_EQ(g.cells(), 1);
   g.build({}, 1.0);
