@@ -44,17 +44,24 @@ class PlaneGrid {
       }
   }
 
-  // for_each_near less the points of its cells outside that square: f(j)
-  // for each point j (of `points`, as passed to build) whose x is not below
-  // p.x - r nor above p.x + r and whose y likewise, those bounds rounded as
-  // for_each_near rounds them, so that every point it promises is kept. A
-  // comparison with a NaN keeps the point. Same order.
+  // for_each_near less the finite points of its cells outside that square:
+  // f(j) for each point j (of `points`, as passed to build) whose x is not
+  // below p.x - r nor above p.x + r and whose y likewise, those bounds
+  // rounded as for_each_near rounds them, so that every point it promises
+  // is kept; a point with a non-finite x or y is kept, and every point when
+  // a bound is not finite. Same order.
   template <typename F>
   void for_each_in_square(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& p, double r, F&& f) const {
     const double x0 = p.x() - r, x1 = p.x() + r, y0 = p.y() - r, y1 = p.y() + r;
+    if (!(std::isfinite(x0) && std::isfinite(x1) && std::isfinite(y0) && std::isfinite(y1))) {
+      for_each_near(p, r, f);
+      return;
+    }
     for_each_near(p, r, [&](int j) {
       const Eigen::Vector3d& c = points[j];
-      if (!(c.x() < x0 || c.x() > x1 || c.y() < y0 || c.y() > y1)) f(j);
+      if (!(c.x() >= x0 && c.x() <= x1 && c.y() >= y0 && c.y() <= y1) && std::isfinite(c.x()) && std::isfinite(c.y()))
+        return;
+      f(j);
     });
   }
   int cells() const { return nx_ * ny_; }

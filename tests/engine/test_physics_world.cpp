@@ -1,6 +1,10 @@
 // Physics checks against closed forms.
 #include "engine/physics_world.h"
 
+#include <array>
+#include <cmath>
+#include <cstring>
+
 #include <gtest/gtest.h>
 
 #include "engine/log.h"
@@ -66,6 +70,38 @@ TEST(PhysicsWorld, BodyFrameForceIsRotated) {
   w.step();
   EXPECT_NEAR(w.state(b).v_WB_W.y(), 1e-3, 1e-12);
   EXPECT_NEAR(w.state(b).v_WB_W.x(), 0.0, 1e-12);
+}
+
+// apply_wrench_B accumulates exactly what the single calls do, in their
+// order: two worlds, one driven each way, step bit for bit alike (a tilted
+// spinning body, thrusts at four hubs, zeros and signed zeros among them).
+TEST(PhysicsWorld, WrenchInOneCallMatchesTheSingleCallsBitForBit) {
+  const std::array<Eigen::Vector3d, 4> p_B = {Eigen::Vector3d(0.2, 0, 0.01), Eigen::Vector3d(0, 0.2, 0.01),
+                                              Eigen::Vector3d(-0.2, 0, 0.01), Eigen::Vector3d(0, -0.2, 0.01)};
+  auto make = [](PhysicsWorld& w) {
+    BodyDef d = Box(0.5, {0.3, -0.2, 1.0});
+    d.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+    d.w_WB_W = Eigen::Vector3d(0.4, -0.7, 1.1);
+    return w.add_body(d);
+  };
+  PhysicsWorld a, b;
+  const BodyHandle ha = make(a), hb = make(b);
+  for (int k = 0; k < 300; ++k) {
+    std::array<Eigen::Vector3d, 4> f;
+    for (int i = 0; i < 4; ++i) f[i] = Eigen::Vector3d(0, k % 7 == 0 ? -0.0 : 0.0, (k % 5 == i) ? 0.0 : 1.2 + 0.1 * i);
+    const Eigen::Vector3d tau(0.001 * (k % 3), -0.002, 0.003 * std::sin(k));
+    for (int i = 0; i < 4; ++i) a.apply_force_B(ha, f[i], p_B[i]);
+    a.apply_torque_B(ha, tau);
+    b.apply_wrench_B(hb, f.data(), p_B.data(), 4, tau);
+    a.step();
+    b.step();
+    const BodyState sa = a.state(ha), sb = b.state(hb);
+    ASSERT_EQ(0, std::memcmp(sa.p_WB.data(), sb.p_WB.data(), sizeof(double) * 3)) << "step " << k;
+    ASSERT_EQ(0, std::memcmp(sa.q_WB.coeffs().data(), sb.q_WB.coeffs().data(), sizeof(double) * 4)) << "step " << k;
+    ASSERT_EQ(0, std::memcmp(sa.v_WB_W.data(), sb.v_WB_W.data(), sizeof(double) * 3)) << "step " << k;
+    ASSERT_EQ(0, std::memcmp(sa.w_WB_W.data(), sb.w_WB_W.data(), sizeof(double) * 3)) << "step " << k;
+  }
+  EXPECT_GT((a.state(ha).p_WB - Eigen::Vector3d(0.3, -0.2, 1.0)).norm(), 0.01) << "the wrench moved the body";
 }
 
 TEST(PhysicsWorld, TorqueFreeSpinKeepsAngularMomentum) {

@@ -53,6 +53,7 @@ TEST(PlaneGrid, FindsEveryPointTheBruteForceLoopFindsOnRandomConfigurations) {
       for (int j : got)
         if (pts[j].x() >= p.x() - r && pts[j].x() <= p.x() + r && pts[j].y() >= p.y() - r && pts[j].y() <= p.y() + r)
           kept.push_back(j);
+      EXPECT_LE(in_square.size(), got.size());
       EXPECT_EQ(in_square, kept) << "trial " << trial;
       for (int j : BruteForce(pts, p, r))
         EXPECT_TRUE(std::count(in_square.begin(), in_square.end(), j)) << "trial " << trial << " point " << j;
@@ -76,6 +77,11 @@ TEST(PlaneGrid, InfiniteRadiusAndNonFiniteInputsAnswerEveryPoint) {
   std::vector<int> near_origin;
   g.for_each_in_square(pts, Eigen::Vector3d::Zero(), 0.1, [&](int j) { near_origin.push_back(j); });
   EXPECT_EQ(near_origin, (std::vector<int>{0, 2})) << "the point itself, and the NaN one kept";
+  pts[2].x() = -INFINITY;
+  g.build(pts, 1.0);
+  near_origin.clear();
+  g.for_each_in_square(pts, Eigen::Vector3d::Zero(), 0.1, [&](int j) { near_origin.push_back(j); });
+  EXPECT_EQ(near_origin, (std::vector<int>{0, 2})) << "an infinite point kept too";
   g.build(pts, 0.0);  // a bad cell size: one cell
   EXPECT_EQ(g.cells(), 1);
   g.build({}, 1.0);
