@@ -470,7 +470,9 @@ bool WakeNeighbours(const PropwashConfig& cfg, const std::vector<WakeVehicle>& v
   sc.grid.build(sc.centres, finite ? cell : INFINITY);  // not finite: one cell, every pair
   for (int h = 0; h < n; ++h) {
     if (!vehicles[h].blows) continue;
-    sc.grid.for_each_near(vehicles[h].centre_W, reach[h], [&](int g) { test(h, g); });
+    // Only the square the grid promises: a vehicle of its cells outside it
+    // fails MayReach (a NaN is kept, as MayReach would pass it).
+    sc.grid.for_each_in_square(sc.centres, vehicles[h].centre_W, reach[h], [&](int g) { test(h, g); });
   }
   return any;
 }

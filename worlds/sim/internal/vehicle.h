@@ -31,6 +31,7 @@ struct VehicleModel {
   engine::BodyHandle body;  // its Bullet body (bullet dynamics only; else invalid)
   int collision_id = -1;
   double bound_radius_m = 0.0;        // bounding sphere of the collision shape about the body origin [m]
+  double hub_offset_m = 0.0;          // the farthest rotor hub from the body origin (prop-wash's hull) [m]
   bool aero = false;                  // the scenario's aero section is on
   vehicles::AeroCoefficients aero_c;  // its coefficients for this vehicle
 };
@@ -80,9 +81,11 @@ struct VehicleState {
   bool fault_reported = false;
   // The watchdog's memo of the inner loop's state (step.cpp, check_state):
   // law_good once a check found it good, cleared whenever the law runs
-  // (control.cpp); law_exposed once mutable_inner_state() handed it out, after
-  // which it is checked every step. While law_good and not exposed, the
-  // state is the one already found good, so the check of it is skipped.
+  // (control.cpp, before it writes control_U and command_N); law_exposed once
+  // mutable_inner_state() handed it out, after which it is checked every step.
+  // While law_good and not exposed, the state is the one already found good,
+  // so the check of it is skipped; while law_good, control_U and command_N
+  // are too.
   bool law_good = false;
   bool law_exposed = false;
   Eigen::Vector3d injected_force_B = Eigen::Vector3d::Zero();  // inject_force(), for one step
@@ -97,19 +100,28 @@ struct VehicleState {
 };
 
 // One vehicle of the simulation: its model, never changed after compile,
-// and its state.
+// its state, and its rigid-body state as of the last physics step.
 struct Simulation::Vehicle {
   const VehicleModel model;
   VehicleState state;
 
-  Vehicle(VehicleModel m, VehicleState s) : model(std::move(m)), state(std::move(s)) {}
+  Vehicle(VehicleModel m, VehicleState s, const engine::PhysicsWorld& world)
+      : model(std::move(m)), state(std::move(s)) {
+    read_body(world);
+  }
 
   // Its rigid-body state under any dynamics: Bullet's body, or the model's
-  // state as a rigid body's.
-  engine::BodyState body_state(const engine::PhysicsWorld& world) const {
-    return model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
-                                                        : vehicles::ToBodyState(state.modelled.body);
+  // state as a rigid body's. Read once per physics step (read_body) and
+  // used by every stage of the next, which read it several times each; the
+  // state changes only in the physics step (world.step(), propagate_models).
+  const engine::BodyState& body_state() const { return body_; }
+  void read_body(const engine::PhysicsWorld& world) {
+    body_ = model.dynamics == vehicles::Dynamics::Bullet ? world.state(model.body)
+                                                         : vehicles::ToBodyState(state.modelled.body);
   }
+
+ private:
+  engine::BodyState body_;
 };
 
 namespace internal {
