@@ -25,6 +25,17 @@ constexpr int kGridPoints = 11;
 constexpr double kGridBottom = 0.2, kGridTop = 1.25;
 // Within this of the floor (the collision box's bottom) a landing ends [m].
 constexpr double kTouchdownM = 0.05;
+// The detector decides on this many consecutive samples under the
+// threshold. A complete loss is a residual of T_k d_k at once (about 56
+// rad/s^2 in pitch on the draganflyer), so it is read at the first sample
+// after the failure, unfiltered: measured (vehicles/FTC.md), every further
+// 10 ms before the takeover makes the relaxed hover's transient worse (20
+// ms: 1.74 m off and down to 0.29 m; 30 ms: tilted beyond 90 deg), while
+// the healthy flights' largest deficit stays far under the threshold.
+constexpr int kDetectDwell = 1;
+// A rotor commanded under this fraction of T_max tells little of its
+// effectiveness: its estimate is held.
+constexpr double kDetectMinThrust = 0.1;
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& rpy) {
   return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
@@ -38,6 +49,58 @@ std::array<bool, 4> LostRotors(const RotorSetModel& rotors, const Vec4& lambda) 
   std::array<bool, 4> lost{};
   for (int i = 0; i < 4; ++i) lost[i] = lambda[i] < 1.0 / rotors.params.thrust_to_weight;
   return lost;
+}
+
+FtcDetector MakeFtcDetector(const RotorSetModel& rotors, int p) {
+  FtcDetector d;
+  const double hover = rotors.params.mass_kg * rotors.g_mps2 / 4.0;
+  d.sent = Eigen::MatrixXd::Constant(4, p + 1, hover);
+  d.T_hat = Vec4::Constant(hover);
+  return d;
+}
+
+bool ObserveFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas) {
+  if (d.rotor >= 0) return false;
+  if (d.k++ == 0) return false;                              // nothing predicted yet
+  const Eigen::Vector3d resid = (meas.w_B - d.w_pred) / dT;  // [rad/s^2]
+  const QuadrotorParams& P = rotors.params;
+  const Eigen::Vector3d I(P.Ixx_kgm2, P.Iyy_kgm2, P.Izz_kgm2);
+  const double threshold = 1.0 / P.thrust_to_weight;
+  int worst = -1;
+  for (int i = 0; i < 4; ++i) {
+    // One newton on rotor i: its moment at the hub and its drag torque.
+    const Eigen::Vector3d tau =
+        rotors.p_B[i].cross(Eigen::Vector3d::UnitZ()) + Eigen::Vector3d(0, 0, -rotors.spin[i] * P.drag_torque_ratio_m);
+    const Eigen::Vector3d di = tau.cwiseQuotient(I);
+    const double deficit = -di.dot(resid) / di.squaredNorm();
+    if (d.T_mean[i] < kDetectMinThrust * rotors.max_thrust_N) continue;
+    d.deficit_N[i] = deficit;
+    d.lambda_hat[i] = 1.0 - d.deficit_N[i] / d.T_mean[i];
+    if (d.lambda_hat[i] < threshold && (worst < 0 || d.lambda_hat[i] < d.lambda_hat[worst])) worst = i;
+  }
+  d.below = worst >= 0 ? d.below + 1 : 0;
+  if (d.below < kDetectDwell) return false;
+  d.rotor = worst;
+  d.t_s = meas.t_s;
+  return true;
+}
+
+void PredictFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas,
+                        const Vec4& command_N) {
+  const long P = d.sent.cols();
+  d.sent.col(d.k % P) = command_N;
+  // The command reaching the motors over the next step: the one sent p steps ago.
+  Vec4 T_cmd = d.sent.col((d.k + 1) % P);
+  T_cmd = OnboardDamping(rotors, T_cmd, meas.w_B, meas.rpy.x(), meas.rpy.y());
+  if (rotors.saturation) T_cmd = T_cmd.cwiseMax(0.0).cwiseMin(rotors.max_thrust_N);
+  // The motors' lag (exact first order), and the thrust's mean over the step.
+  const double tau = rotors.params.motor_tau_s;
+  const bool lag = rotors.motor_lag && tau > 0;
+  const double e = lag ? std::exp(-dT / tau) : 0.0;
+  const double mean_w = lag ? tau / dT * (1.0 - e) : 0.0;  // weight of the old thrust in the mean
+  d.T_mean = T_cmd + mean_w * (d.T_hat - T_cmd);
+  d.T_hat = T_cmd + e * (d.T_hat - T_cmd);
+  d.w_pred = meas.w_B + dT * AngularAcceleration(rotors, nullptr, d.T_mean, Vec4::Ones(), meas.w_B);
 }
 
 void LinearisedAttitude(const RotorSetModel& rotors, const AeroCoefficients* aero, const RelaxedHover& h,

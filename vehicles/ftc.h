@@ -48,9 +48,13 @@ namespace raven::vehicles {
 struct FtcConfig {
   bool enabled = false;             // the loop is `ftc`: it takes over on a failure
   std::string before = "baseline";  // the law flown until then
-  double land_after_s = NAN;        // after the takeover, start landing [s]; NaN: hold
-  double land_rate_mps = 0.2;       // descent rate of the landing [m/s]
-  double reserve = 0.1;             // fraction of T_max kept for the attitude loop [-]
+  // What starts the takeover: `known`, the failure itself when it happens
+  // (the simulation tells the loop); `estimate`, the loop's own detection
+  // from its measurements (FtcDetector below), told of nothing.
+  std::string takeover = "known";
+  double land_after_s = NAN;   // after the takeover, start landing [s]; NaN: hold
+  double land_rate_mps = 0.2;  // descent rate of the landing [m/s]
+  double reserve = 0.1;        // fraction of T_max kept for the attitude loop [-]
 };
 
 // The compiled loop about one relaxed hover.
@@ -80,6 +84,45 @@ struct FtcState {
   bool landed = false;                               // the motors are off on the floor
   bool landed_reported = false;                      // the simulation has told of it
 };
+
+// The takeover from the estimate (`takeover: estimate`): a per-rotor
+// effectiveness estimate from the commanded against the measured angular
+// acceleration. The loop models the thrusts its rotors make from the
+// commands it sent (the loop delay, the onboard stabilisation from the
+// measured rates and attitude, the motors' lag and limits) and predicts the
+// body rates one controller step ahead with Raven's rotor and rigid-body
+// terms (AngularAcceleration, no aerodynamics). A rotor k that makes only
+// lambda_k of its thrust T_k leaves an angular acceleration residual
+// -(1 - lambda_k) T_k d_k, d_k the angular acceleration of one newton on
+// rotor k (its moment arm in roll and pitch, its drag torque in yaw): the
+// residual's projection on each d_k is that rotor's thrust deficit, and lambda_hat_k = 1 - deficit_k / T_k. The
+// decision is the known takeover's own rule (LostRotors): lambda_hat_k < 1 / (T/W), where the vehicle cannot hold its
+// heading, for kDetectDwell consecutive samples. The rotor so decided is the lost one the relaxed hover is computed
+// for.
+struct FtcDetector {
+  Eigen::MatrixXd sent;                              // 4 x (p+1): thrust commands issued [N]
+  Vec4 T_hat = Vec4::Zero();                         // the thrusts the motors make, modelled [N]
+  Eigen::Vector3d w_pred = Eigen::Vector3d::Zero();  // the body rates predicted for this sample [rad/s]
+  Vec4 deficit_N = Vec4::Zero();                     // per rotor, at the last sample [N]
+  Vec4 lambda_hat = Vec4::Ones();                    // per rotor [-]
+  Vec4 T_mean = Vec4::Zero();                        // the modelled thrust over the last step [N]
+  long k = 0;                                        // samples taken
+  int below = 0;                                     // consecutive samples under the threshold
+  int rotor = -1;                                    // the rotor decided lost (-1: none yet)
+  double t_s = NAN;                                  // when [s]
+};
+
+// Starts the detector of a loop with controller step dT and loop delay p steps.
+FtcDetector MakeFtcDetector(const RotorSetModel& rotors, int p);
+
+// The sample's measurement against the prediction: the per-rotor estimate
+// and the decision. Returns true at the sample that decides (d.rotor set).
+bool ObserveFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas);
+
+// After the law's output: the thrust command issued now (the mix of U) and
+// the rates predicted for the next sample.
+void PredictFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas,
+                        const Vec4& command_N);
 
 // Compiles the loop for the rotors `lost` of vehicle `rotors` (aero: its
 // coefficients; null has no relaxed hover). Returns null with `why` set if

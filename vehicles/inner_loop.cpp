@@ -534,6 +534,7 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   s.z = s.x_law;
   s.u_buf = Eigen::MatrixXd::Zero(kInputs, m.p + 1);
   s.law = control::MakeState(m.law, m.model, s.x_law);
+  if (DetectsLoss(m)) s.ftc_detect = MakeFtcDetector(m.rotors, static_cast<int>(std::floor(m.delay_s / m.dT + 1e-9)));
   return s;
 }
 
@@ -570,6 +571,10 @@ void Advance(const InnerLoopModel& m, InnerLoopState& s, const Vec4& U, const Ei
 Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measurement& meas, const Eigen::Vector4d& cmd,
                      const Eigen::Vector2d& cmd_v_W, double t_s, const Eigen::Vector2d& cmd_a_W) {
   if (s.ftc_model) return UpdateFtc(*s.ftc_model, s.ftc, meas, cmd, cmd_v_W, t_s);
+  // The fault-tolerant loop's own detection (takeover: estimate) reads each
+  // sample before the law flies it; the caller engages it when it decides.
+  const bool detect = DetectsLoss(m) && std::isnan(s.ftc.t_engaged_s);
+  if (detect) ObserveFtcDetector(m.rotors, m.dT, s.ftc_detect, meas);
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -669,8 +674,11 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   const Vec4 T = MixUnclamped(m.rotors, U);
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
   if (m.predictive) Advance(m, s, U, r, U_ff);
+  if (detect && s.ftc_detect.rotor < 0) PredictFtcDetector(m.rotors, m.dT, s.ftc_detect, meas, Mix(m.rotors, U));
   return U;
 }
+
+bool DetectsLoss(const InnerLoopModel& m) { return m.config.ftc.enabled && m.config.ftc.takeover == "estimate"; }
 
 std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
                       double t_s) {

@@ -215,6 +215,7 @@ struct InnerLoopState {
   // The fault-tolerant loop once it has taken over (null before).
   std::shared_ptr<const FtcModel> ftc_model;
   FtcState ftc;
+  FtcDetector ftc_detect;  // its detection of a lost rotor (takeover: estimate)
 };
 
 // State in trim at rest with y0 = (horizontal error to the command in the
@@ -234,6 +235,11 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
 // the heading (LostRotors). Returns "" when it does not apply, else the
 // event's text: the relaxed hover it flies, or why it cannot (then the law
 // flies on).
+// The loop is `ftc` with `takeover: estimate`: UpdateInnerLoop runs its
+// detector (FtcDetector) until it takes over, and the caller engages it
+// (EngageFtc) at the sample where ftc_detect.rotor is first set.
+bool DetectsLoss(const InnerLoopModel& m);
+
 std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& lambda, const AeroCoefficients* aero,
                       double t_s);
 

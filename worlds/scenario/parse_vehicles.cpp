@@ -52,11 +52,14 @@ const std::vector<std::string> kControllerTypes = {"hover_pd", "baseline", "mrac
 
 // controller.ftc: the fault-tolerant loop's takeover and landing (vehicles/ftc.h).
 void ParseFtc(const Field& f, vehicles::FtcConfig& c) {
-  f.only_keys({"before", "land_after", "land_rate", "reserve"});
+  f.only_keys({"before", "takeover", "land_after", "land_rate", "reserve"});
   c.before = f["before"].string(c.before);
   if (c.before == "ftc" || c.before == "hover_pd" ||
       std::find(kControllerTypes.begin(), kControllerTypes.end(), c.before) == kControllerTypes.end())
     f["before"].fail("unknown inner loop '" + c.before + "' (known: baseline, mrac, cmrac, apc, bgf, capc, tdr)");
+  c.takeover = f["takeover"].string(c.takeover);
+  if (c.takeover != "known" && c.takeover != "estimate")
+    f["takeover"].fail("unknown takeover '" + c.takeover + "' (known: known, estimate)");
   if (f["land_after"].present()) c.land_after_s = f["land_after"].number(0.0, 0.0, 1e6, "s");
   c.land_rate_mps = f["land_rate"].number(c.land_rate_mps, 0.01, 2.0, "m/s");
   c.reserve = f["reserve"].number(c.reserve, 0.0, 0.9, "");

@@ -201,6 +201,7 @@ void WriteController(Writer& y, const ControllerSpec& c, const std::vector<std::
     const vehicles::FtcConfig& f = c.inner.ftc;
     y.section(6, "ftc");
     y.key(8, "before", Str(f.before));
+    y.key(8, "takeover", Str(f.takeover));
     if (std::isfinite(f.land_after_s)) y.key(8, "land_after", Number(f.land_after_s));
     y.key(8, "land_rate", Number(f.land_rate_mps));
     y.key(8, "reserve", Number(f.reserve));

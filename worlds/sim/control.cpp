@@ -116,9 +116,24 @@ void Simulation::control(internal::StageTimer& timer) {
     if (s.crashed) continue;
     s.law_good = false;  // the law's state changes now: the watchdog checks it again
     if (s.external.level != ActionLevel::kBuiltin && external_control(*v, t)) continue;  // external.cpp
-    const vehicles::Vec4 U =
+    vehicles::Vec4 U =
         m.loop ? vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_motion.v_W, t, s.cmd_motion.a_W)
                : vehicles::HoverPd(m.rotors, vehicles::HoverPdGains{}, s.meas, s.cmd.head<3>(), s.cmd[3]);
+    // A fault-tolerant loop's detector (takeover: estimate, vehicles/ftc.h)
+    // decided at this sample that a rotor is lost: the loop takes over for
+    // that rotor and flies this sample already; an "ftc" event says what it read.
+    if (m.loop && s.loop.ftc_detect.rotor >= 0 && std::isnan(s.loop.ftc.t_engaged_s)) {
+      const vehicles::FtcDetector& d = s.loop.ftc_detect;
+      vehicles::Vec4 lambda = vehicles::Vec4::Ones();
+      lambda[d.rotor] = 0.0;
+      const std::string took = vehicles::EngageFtc(*m.loop, s.loop, lambda, m.aero ? &m.aero_c : nullptr, t);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "; rotor %d estimated lost: lambda_hat [%.2f %.2f %.2f %.2f] under 1/(T/W) %.2f",
+                    d.rotor + 1, d.lambda_hat[0], d.lambda_hat[1], d.lambda_hat[2], d.lambda_hat[3],
+                    1.0 / m.rotors.params.thrust_to_weight);
+      events_.push_back(Event{t, m.spec->name, "ftc", took + buf});
+      if (s.loop.ftc_model) U = vehicles::UpdateInnerLoop(*m.loop, s.loop, s.meas, s.cmd, s.cmd_motion.v_W, t);
+    }
     timer.lap(&StepProfile::inner_law_s);
     timer.count(&StepProfile::law_updates);
     s.control_U = U;

@@ -86,9 +86,11 @@ void Simulation::apply_failures() {
     VehicleState& s = vehicles_[i]->state;
     const bool failed = vehicles::ApplyFailures(failures_, static_cast<int>(i), t, s.rotors);
     // A fault-tolerant loop (controller type ftc) knows of the failure when
-    // it happens and takes over if it leaves a rotor unable to hold the heading.
+    // it happens and takes over if it leaves a rotor unable to hold the
+    // heading; with takeover: estimate it is told nothing (control.cpp).
     const VehicleModel& vm = vehicles_[i]->model;
-    if (failed && vm.loop && vm.loop->config.ftc.enabled && !s.loop.ftc_model && !s.crashed) {
+    if (failed && vm.loop && vm.loop->config.ftc.enabled && !vehicles::DetectsLoss(*vm.loop) && !s.loop.ftc_model &&
+        !s.crashed) {
       const std::string took =
           vehicles::EngageFtc(*vm.loop, s.loop, s.rotors.lambda, vm.aero ? &vm.aero_c : nullptr, t);
       if (!took.empty()) events_.push_back(Event{t, vm.spec->name, "ftc", took});
