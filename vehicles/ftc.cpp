@@ -60,8 +60,7 @@ FtcDetector MakeFtcDetector(const RotorSetModel& rotors, int p) {
 }
 
 bool ObserveFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas) {
-  if (d.rotor >= 0) return false;
-  if (d.k++ == 0) return false;                              // nothing predicted yet
+  if (d.rotor >= 0 || d.k == 0) return false;                // decided, or nothing predicted yet
   const Eigen::Vector3d resid = (meas.w_B - d.w_pred) / dT;  // [rad/s^2]
   const QuadrotorParams& P = rotors.params;
   const Eigen::Vector3d I(P.Ixx_kgm2, P.Iyy_kgm2, P.Izz_kgm2);
@@ -101,6 +100,7 @@ void PredictFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, 
   d.T_mean = T_cmd + mean_w * (d.T_hat - T_cmd);
   d.T_hat = T_cmd + e * (d.T_hat - T_cmd);
   d.w_pred = meas.w_B + dT * AngularAcceleration(rotors, nullptr, d.T_mean, Vec4::Ones(), meas.w_B);
+  ++d.k;
 }
 
 void LinearisedAttitude(const RotorSetModel& rotors, const AeroCoefficients* aero, const RelaxedHover& h,
@@ -183,9 +183,29 @@ std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetMod
     } else {
       B.topRows(4) = B4;
     }
+    // The predictor's plant: every rotor's thrust, lagged, from its command
+    // (the deviations from the relaxed hover's), so that what the loop did
+    // not command is predicted too: the commands of the law before it still
+    // on their way at the takeover, the stopped rotor's spin-down, the
+    // collective. The lost rotors' thrust acts on nothing.
+    Eigen::MatrixXd A4f, B4f;
+    LinearisedAttitude(rotors, aero, m->hover, Eigen::MatrixXd::Identity(4, 4), r, A4f, B4f);
+    for (int i = 0; i < 4; ++i)
+      if (lost[i]) B4f.col(i).setZero();
+    const int nf = lag ? 8 : 4;
+    Eigen::MatrixXd Af = Eigen::MatrixXd::Zero(nf, nf), Bf = Eigen::MatrixXd::Zero(nf, 4);
+    Af.topLeftCorner(4, 4) = A4f;
+    if (lag) {
+      const double al = 1.0 / rotors.params.motor_tau_s;
+      Af.topRightCorner(4, 4) = B4f;
+      Af.bottomRightCorner(4, 4) = -al * Eigen::MatrixXd::Identity(4, 4);
+      Bf.bottomRows(4) = al * Eigen::MatrixXd::Identity(4, 4);
+    } else {
+      Bf = B4f;
+    }
     try {
       const control::LqrResult l = control::Lqr(A, B, Q, R);
-      const control::Zoh z = control::DiscretizeZoh(A, B, dT);
+      const control::Zoh z = control::DiscretizeZoh(Af, Bf, dT);
       m->r_grid.push_back(r);
       m->K.push_back(l.K_x);
       m->Phi.push_back(z.Phi);
@@ -195,14 +215,24 @@ std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetMod
       return nullptr;
     }
   }
+  m->B_pinv = m->B_u.completeOrthogonalDecomposition().pseudoInverse();
   return m;
 }
 
-FtcState MakeFtcState(const FtcModel& m, double t_s) {
+FtcState MakeFtcState(const FtcModel& m, double t_s, const FtcDetector* before) {
   FtcState s;
   s.t_engaged_s = t_s;
-  s.u_buf = Eigen::MatrixXd::Zero(m.B_u.cols(), m.p + 1);
-  s.w_hat = Eigen::VectorXd::Zero(m.Phi.front().rows() - 4);
+  const int P = m.p + 1;
+  s.c_buf = Eigen::MatrixXd::Zero(4, P);
+  s.T_dev = Vec4::Zero();
+  if (before && before->sent.cols() == P) {
+    // The commands the law before sent in the last delay reach the motors
+    // over the loop's first p steps (read at columns (i - p) mod P), and the
+    // motors start where that law's model of them is.
+    for (int i = 0; i < m.p; ++i)
+      s.c_buf.col((i - m.p + P) % P) = before->sent.col((before->k - m.p + i + P) % P) - m.hover.thrust_N;
+    s.T_dev = before->T_hat - m.hover.thrust_N;
+  }
   return s;
 }
 
@@ -240,23 +270,28 @@ Vec4 UpdateFtc(const FtcModel& m, FtcState& s, const Measurement& meas, const Ei
 
   // Reduced attitude: the desired direction seen from the body, against the relaxed hover's n.
   const Eigen::Vector3d n_B = Rotation(meas.rpy).transpose() * n_des_W;
-  const int nx = static_cast<int>(m.Phi.front().rows());
-  Eigen::VectorXd x(nx);
-  x.head<4>() << meas.w_B.x() - m.hover.w_B.x(), meas.w_B.y() - m.hover.w_B.y(), n_B.x() - m.hover.n_B.x(),
-      n_B.y() - m.hover.n_B.y();
-  if (nx > 4) x.tail(nx - 4) = s.w_hat;
+  const Eigen::Vector4d x(meas.w_B.x() - m.hover.w_B.x(), meas.w_B.y() - m.hover.w_B.y(), n_B.x() - m.hover.n_B.x(),
+                          n_B.y() - m.hover.n_B.y());
   // The schedule's point nearest the measured yaw rate.
   size_t j = 0;
   for (size_t i = 1; i < m.r_grid.size(); ++i)
     if (std::abs(m.r_grid[i] - meas.w_B.z()) < std::abs(m.r_grid[j] - meas.w_B.z())) j = i;
-  // Predicted one delay ahead: the inputs on their way reach the motors in order.
+  // Predicted one delay ahead: the commands on their way reach the motors in order.
+  const int nf = static_cast<int>(m.Phi[j].rows());
   const long Pn = m.p + 1;
-  Eigen::VectorXd xp = x;
-  for (int i = 0; i < m.p; ++i) xp = m.Phi[j] * xp + m.Gam[j] * s.u_buf.col((s.k - m.p + i + Pn) % Pn);
+  Eigen::VectorXd xf(nf);
+  xf.head<4>() = x;
+  if (nf > 4) xf.tail<4>() = s.T_dev;
+  const Eigen::VectorXd x_now = xf;
+  for (int i = 0; i < m.p; ++i) xf = m.Phi[j] * xf + m.Gam[j] * s.c_buf.col((s.k - m.p + i + Pn) % Pn);
+  s.s_pred = xf.head<4>();
+  s.s_meas = x;
+  // The design state: the rates and direction, and the attitude inputs the motors make.
+  const int nx = static_cast<int>(m.K[j].cols());
+  Eigen::VectorXd xp(nx);
+  xp.head<4>() = xf.head<4>();
+  if (nx > 4) xp.tail(nx - 4) = m.B_pinv * xf.tail<4>();
   const Eigen::VectorXd u = m.K[j] * xp;
-  s.u_buf.col(s.k % Pn) = u;
-  if (nx > 4) s.w_hat = (m.Phi[j] * x + m.Gam[j] * s.u_buf.col((s.k + 1) % Pn)).tail(nx - 4);
-  ++s.k;
   // Attitude before collective (as vehicles::Mix): the collective is cut
   // (bisection on its scale) until the attitude inputs fit under T_max.
   const Vec4 dT_att = m.B_u * u;
@@ -271,6 +306,9 @@ Vec4 UpdateFtc(const FtcModel& m, FtcState& s, const Measurement& meas, const Ei
   for (int i = 0; i < 4; ++i)
     if (!(m.hover.thrust_N[i] > 0)) T[i] = 0.0;
   T = T.cwiseMax(0.0).cwiseMin(m.rotors.max_thrust_N);
+  s.c_buf.col(s.k % Pn) = T - m.hover.thrust_N;
+  if (nf > 4) s.T_dev = (m.Phi[j] * x_now + m.Gam[j] * s.c_buf.col((s.k + 1) % Pn)).tail<4>();
+  ++s.k;
   return Unmix(m.rotors, T);
 }
 

@@ -66,8 +66,13 @@ struct FtcModel {
   int p = 0;                   // loop delay in controller steps
   Eigen::MatrixXd B_u;         // 4 x k: attitude inputs to thrust changes (zero sum)
   std::vector<double> r_grid;  // yaw rates the gains are designed at [rad/s]
-  // Per grid point: the discrete design plant (state, with the motors' lag) and the LQR gain.
+  // Per grid point: the LQR gain on (dp, dq, dn_x, dn_y) and, with the
+  // motors' lag, the attitude inputs the motors make; and the predictor's
+  // discrete plant, whose state is (dp, dq, dn_x, dn_y) and every rotor's
+  // thrust deviation from the relaxed hover's (with the lag), whose input is
+  // every rotor's commanded deviation.
   std::vector<Eigen::MatrixXd> Phi, Gam, K;
+  Eigen::MatrixXd B_pinv;                           // k x 4: the attitude inputs in a set of thrust deviations
   double kp_xy = 0.64, kd_xy = 1.28, ki_xy = 0.05;  // [1/s^2], [1/s], [1/s^3]
   double kp_z = 2.25, kd_z = 2.4, ki_z = 0.5;
   double max_tilt_rad = 0.3;  // of the commanded thrust direction from the spin axis [rad]
@@ -76,8 +81,10 @@ struct FtcModel {
 struct FtcState {
   double t_engaged_s = NAN;
   long k = 0;
-  Eigen::MatrixXd u_buf;                             // k x (p+1): attitude inputs issued
-  Eigen::VectorXd w_hat;                             // the motors' modelled lagged inputs
+  Eigen::MatrixXd c_buf;                             // 4 x (p+1): thrust commands sent, less the relaxed hover's [N]
+  Vec4 T_dev = Vec4::Zero();                         // the motors' modelled thrusts, less the relaxed hover's [N]
+  Eigen::Vector4d s_pred = Eigen::Vector4d::Zero();  // (dp, dq, dn_x, dn_y) predicted one delay ahead
+  Eigen::Vector4d s_meas = Eigen::Vector4d::Zero();  // (dp, dq, dn_x, dn_y) measured at the last step
   Eigen::Vector2d int_xy = Eigen::Vector2d::Zero();  // [m s]
   double int_z = 0.0;                                // [m s]
   double z_land_cmd = NAN;                           // the landing's altitude command [m]
@@ -98,7 +105,8 @@ struct FtcState {
 // residual's projection on each d_k is that rotor's thrust deficit, and lambda_hat_k = 1 - deficit_k / T_k. The
 // decision is the known takeover's own rule (LostRotors): lambda_hat_k < 1 / (T/W), where the vehicle cannot hold its
 // heading, for kDetectDwell consecutive samples. The rotor so decided is the lost one the relaxed hover is computed
-// for.
+// for. Every ftc loop keeps one (PredictFtcDetector) for the commands it sent and its model of the motors, which the
+// predictor carries on from at the takeover (MakeFtcState); only `takeover: estimate` reads its decision.
 struct FtcDetector {
   Eigen::MatrixXd sent;                              // 4 x (p+1): thrust commands issued [N]
   Vec4 T_hat = Vec4::Zero();                         // the thrusts the motors make, modelled [N]
@@ -106,7 +114,7 @@ struct FtcDetector {
   Vec4 deficit_N = Vec4::Zero();                     // per rotor, at the last sample [N]
   Vec4 lambda_hat = Vec4::Ones();                    // per rotor [-]
   Vec4 T_mean = Vec4::Zero();                        // the modelled thrust over the last step [N]
-  long k = 0;                                        // samples taken
+  long k = 0;                                        // commands sent
   int below = 0;                                     // consecutive samples under the threshold
   int rotor = -1;                                    // the rotor decided lost (-1: none yet)
   double t_s = NAN;                                  // when [s]
@@ -134,7 +142,10 @@ std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetMod
 // The rotors a failure leaves unable to hold the heading: lambda < 1 / (T/W).
 std::array<bool, 4> LostRotors(const RotorSetModel& rotors, const Vec4& lambda);
 
-FtcState MakeFtcState(const FtcModel& m, double t_s);
+// The loop's state at the takeover; `before` (may be null): the commands
+// the law before it sent in the last delay and its model of the motors,
+// which the predictor carries on from.
+FtcState MakeFtcState(const FtcModel& m, double t_s, const FtcDetector* before);
 
 // One control step: U = (U1, U2, U3, U4) whose exact mix is the rotor
 // thrusts the loop wants (the lost rotors and any the relaxed hover stops at 0).

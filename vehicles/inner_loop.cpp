@@ -534,7 +534,8 @@ InnerLoopState MakeInnerLoopState(const InnerLoopModel& m, const Eigen::Vector4d
   s.z = s.x_law;
   s.u_buf = Eigen::MatrixXd::Zero(kInputs, m.p + 1);
   s.law = control::MakeState(m.law, m.model, s.x_law);
-  if (DetectsLoss(m)) s.ftc_detect = MakeFtcDetector(m.rotors, static_cast<int>(std::floor(m.delay_s / m.dT + 1e-9)));
+  if (m.config.ftc.enabled)
+    s.ftc_detect = MakeFtcDetector(m.rotors, static_cast<int>(std::floor(m.delay_s / m.dT + 1e-9)));
   return s;
 }
 
@@ -573,8 +574,9 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   if (s.ftc_model) return UpdateFtc(*s.ftc_model, s.ftc, meas, cmd, cmd_v_W, t_s);
   // The fault-tolerant loop's own detection (takeover: estimate) reads each
   // sample before the law flies it; the caller engages it when it decides.
-  const bool detect = DetectsLoss(m) && std::isnan(s.ftc.t_engaged_s);
-  if (detect) ObserveFtcDetector(m.rotors, m.dT, s.ftc_detect, meas);
+  // Every ftc loop models the thrusts it sends: its predictor starts from them.
+  const bool before_ftc = m.config.ftc.enabled && std::isnan(s.ftc.t_engaged_s);
+  if (before_ftc && DetectsLoss(m)) ObserveFtcDetector(m.rotors, m.dT, s.ftc_detect, meas);
   // Hover calibration (section 3.5): average the attitude over the first
   // calibration_s of hover, then re-centre the errors on it.
   const bool calibrating = m.config.calibration_s > 0 && t_s < m.config.calibration_s;
@@ -674,7 +676,7 @@ Vec4 UpdateInnerLoop(const InnerLoopModel& m, InnerLoopState& s, const Measureme
   const Vec4 T = MixUnclamped(m.rotors, U);
   if (m.rotors.saturation && (T.minCoeff() < 0.0 || T.maxCoeff() > m.rotors.max_thrust_N)) s.paused = m.pause_steps;
   if (m.predictive) Advance(m, s, U, r, U_ff);
-  if (detect && s.ftc_detect.rotor < 0) PredictFtcDetector(m.rotors, m.dT, s.ftc_detect, meas, Mix(m.rotors, U));
+  if (before_ftc && s.ftc_detect.rotor < 0) PredictFtcDetector(m.rotors, m.dT, s.ftc_detect, meas, Mix(m.rotors, U));
   return U;
 }
 
@@ -695,7 +697,7 @@ std::string EngageFtc(const InnerLoopModel& m, InnerLoopState& s, const Vec4& la
       buf, sizeof buf,
       "relaxed hover on thrusts [%.3f %.3f %.3f %.3f] N: spin %.2f rad/s, tilt %.1f deg, margin %.0f%% of T_max",
       h.thrust_N[0], h.thrust_N[1], h.thrust_N[2], h.thrust_N[3], h.w_B.z(), h.tilt_rad * 180 / M_PI, 100 * h.margin);
-  s.ftc = MakeFtcState(*f, t_s);
+  s.ftc = MakeFtcState(*f, t_s, s.ftc_detect.sent.size() ? &s.ftc_detect : nullptr);
   s.ftc_model = std::move(f);
   return buf;
 }

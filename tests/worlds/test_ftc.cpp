@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -221,6 +222,52 @@ TEST(Ftc, TheEstimateLeavesAPartialLossTheBeforeLawHoldsAndTakesOverOneItCannot)
   EXPECT_GT(weak.t_s, 2.0);
   EXPECT_LE(weak.t_s, 2.01 + 1e-9);
   EXPECT_NE(weak.detail.find("rotor 1 estimated lost"), std::string::npos) << weak.detail;
+}
+
+// The predictor (vehicles/ftc.h): with a 20 ms loop delay (the largest the
+// law flies, vehicles/FTC.md) and no noise, the state predicted one delay
+// ahead against the state measured one delay later. Over the hold (from 4
+// s after the failure) it is that state to within a tenth of the state's
+// own size (the closed loop settles about (-0.26, 0.46, 0.05, -0.06), off
+// the relaxed hover). It is not better than taking the state now for the
+// state then, in the hold nor in the transient: printed, and
+// vehicles/FTC.md says why ("Loop delay").
+TEST(Ftc, ThePredictedStateIsTheStateOneDelayLater) {
+  std::string w = World("{type: ftc}");
+  w.replace(w.find("delay: 0"), 8, "delay: 0.02");
+  const std::string noise = "noise: {position: 0.001, attitude: 0.002}";
+  w.replace(w.find(noise), noise.size(), "noise: {position: 0, attitude: 0}");
+  const WorldSpec spec = ParseScenario(w, "predictor.yaml");
+  Simulation sim(spec);
+  const int p = 2;  // 20 ms at 100 Hz
+  std::vector<Eigen::Vector4d> pred, meas;
+  std::vector<double> when;
+  long last_k = -1;
+  while (sim.time_s() < 12.0 - 1e-9 && !sim.fault()) {
+    sim.step();
+    const vehicles::InnerLoopState* s = sim.inner_state(0);
+    if (!s->ftc_model || s->ftc.k == last_k) continue;
+    last_k = s->ftc.k;
+    pred.push_back(s->ftc.s_pred);
+    meas.push_back(s->ftc.s_meas);
+    when.push_back(sim.time_s());
+  }
+  ASSERT_FALSE(sim.fault());
+  ASSERT_EQ(sim.inner_model(0)->delay_s, 0.02);
+  ASSERT_GT(pred.size(), 800u);
+  double err_hold = 0, move_hold = 0, err_tr = 0, move_tr = 0, size_hold = 1e300;
+  for (size_t i = 0; i + p < pred.size(); ++i) {
+    const double e = (pred[i] - meas[i + p]).norm(), mv = (meas[i] - meas[i + p]).norm();
+    if (when[i] >= 6.0)
+      err_hold = std::max(err_hold, e), move_hold = std::max(move_hold, mv),
+      size_hold = std::min(size_hold, meas[i + p].norm());
+    if (when[i] < 3.0) err_tr = std::max(err_tr, e), move_tr = std::max(move_tr, mv);
+  }
+  std::printf(
+      "predictor, 20 ms: largest error %.4f against the state's own change %.4f over the hold; %.3f against %.3f "
+      "in the transient\n",
+      err_hold, move_hold, err_tr, move_tr);
+  EXPECT_LT(err_hold, 0.1 * size_hold);
 }
 
 TEST(Ftc, TheOtherLawsComeDownInTheSameWorld) {
