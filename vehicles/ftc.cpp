@@ -25,6 +25,17 @@ constexpr int kGridPoints = 11;
 constexpr double kGridBottom = 0.2, kGridTop = 1.25;
 // Within this of the floor (the collision box's bottom) a landing ends [m].
 constexpr double kTouchdownM = 0.05;
+// The detector decides on this many consecutive samples under the
+// threshold. A complete loss is a residual of T_k d_k at once (about 56
+// rad/s^2 in pitch on the draganflyer), so it is read at the first sample
+// after the failure, unfiltered: measured (vehicles/FTC.md), every further
+// 10 ms before the takeover makes the relaxed hover's transient worse (20
+// ms: 1.74 m off and down to 0.29 m; 30 ms: tilted beyond 90 deg), while
+// the healthy flights' largest deficit stays far under the threshold.
+constexpr int kDetectDwell = 1;
+// A rotor commanded under this fraction of T_max tells little of its
+// effectiveness: its estimate is held.
+constexpr double kDetectMinThrust = 0.1;
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& rpy) {
   return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
@@ -38,6 +49,58 @@ std::array<bool, 4> LostRotors(const RotorSetModel& rotors, const Vec4& lambda) 
   std::array<bool, 4> lost{};
   for (int i = 0; i < 4; ++i) lost[i] = lambda[i] < 1.0 / rotors.params.thrust_to_weight;
   return lost;
+}
+
+FtcDetector MakeFtcDetector(const RotorSetModel& rotors, int p) {
+  FtcDetector d;
+  const double hover = rotors.params.mass_kg * rotors.g_mps2 / 4.0;
+  d.sent = Eigen::MatrixXd::Constant(4, p + 1, hover);
+  d.T_hat = Vec4::Constant(hover);
+  return d;
+}
+
+bool ObserveFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas) {
+  if (d.rotor >= 0 || d.k == 0) return false;                // decided, or nothing predicted yet
+  const Eigen::Vector3d resid = (meas.w_B - d.w_pred) / dT;  // [rad/s^2]
+  const QuadrotorParams& P = rotors.params;
+  const Eigen::Vector3d I(P.Ixx_kgm2, P.Iyy_kgm2, P.Izz_kgm2);
+  const double threshold = 1.0 / P.thrust_to_weight;
+  int worst = -1;
+  for (int i = 0; i < 4; ++i) {
+    // One newton on rotor i: its moment at the hub and its drag torque.
+    const Eigen::Vector3d tau =
+        rotors.p_B[i].cross(Eigen::Vector3d::UnitZ()) + Eigen::Vector3d(0, 0, -rotors.spin[i] * P.drag_torque_ratio_m);
+    const Eigen::Vector3d di = tau.cwiseQuotient(I);
+    const double deficit = -di.dot(resid) / di.squaredNorm();
+    if (d.T_mean[i] < kDetectMinThrust * rotors.max_thrust_N) continue;
+    d.deficit_N[i] = deficit;
+    d.lambda_hat[i] = 1.0 - d.deficit_N[i] / d.T_mean[i];
+    if (d.lambda_hat[i] < threshold && (worst < 0 || d.lambda_hat[i] < d.lambda_hat[worst])) worst = i;
+  }
+  d.below = worst >= 0 ? d.below + 1 : 0;
+  if (d.below < kDetectDwell) return false;
+  d.rotor = worst;
+  d.t_s = meas.t_s;
+  return true;
+}
+
+void PredictFtcDetector(const RotorSetModel& rotors, double dT, FtcDetector& d, const Measurement& meas,
+                        const Vec4& command_N) {
+  const long P = d.sent.cols();
+  d.sent.col(d.k % P) = command_N;
+  // The command reaching the motors over the next step: the one sent p steps ago.
+  Vec4 T_cmd = d.sent.col((d.k + 1) % P);
+  T_cmd = OnboardDamping(rotors, T_cmd, meas.w_B, meas.rpy.x(), meas.rpy.y());
+  if (rotors.saturation) T_cmd = T_cmd.cwiseMax(0.0).cwiseMin(rotors.max_thrust_N);
+  // The motors' lag (exact first order), and the thrust's mean over the step.
+  const double tau = rotors.params.motor_tau_s;
+  const bool lag = rotors.motor_lag && tau > 0;
+  const double e = lag ? std::exp(-dT / tau) : 0.0;
+  const double mean_w = lag ? tau / dT * (1.0 - e) : 0.0;  // weight of the old thrust in the mean
+  d.T_mean = T_cmd + mean_w * (d.T_hat - T_cmd);
+  d.T_hat = T_cmd + e * (d.T_hat - T_cmd);
+  d.w_pred = meas.w_B + dT * AngularAcceleration(rotors, nullptr, d.T_mean, Vec4::Ones(), meas.w_B);
+  ++d.k;
 }
 
 void LinearisedAttitude(const RotorSetModel& rotors, const AeroCoefficients* aero, const RelaxedHover& h,
@@ -120,9 +183,29 @@ std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetMod
     } else {
       B.topRows(4) = B4;
     }
+    // The predictor's plant: every rotor's thrust, lagged, from its command
+    // (the deviations from the relaxed hover's), so that what the loop did
+    // not command is predicted too: the commands of the law before it still
+    // on their way at the takeover, the stopped rotor's spin-down, the
+    // collective. The lost rotors' thrust acts on nothing.
+    Eigen::MatrixXd A4f, B4f;
+    LinearisedAttitude(rotors, aero, m->hover, Eigen::MatrixXd::Identity(4, 4), r, A4f, B4f);
+    for (int i = 0; i < 4; ++i)
+      if (lost[i]) B4f.col(i).setZero();
+    const int nf = lag ? 8 : 4;
+    Eigen::MatrixXd Af = Eigen::MatrixXd::Zero(nf, nf), Bf = Eigen::MatrixXd::Zero(nf, 4);
+    Af.topLeftCorner(4, 4) = A4f;
+    if (lag) {
+      const double al = 1.0 / rotors.params.motor_tau_s;
+      Af.topRightCorner(4, 4) = B4f;
+      Af.bottomRightCorner(4, 4) = -al * Eigen::MatrixXd::Identity(4, 4);
+      Bf.bottomRows(4) = al * Eigen::MatrixXd::Identity(4, 4);
+    } else {
+      Bf = B4f;
+    }
     try {
       const control::LqrResult l = control::Lqr(A, B, Q, R);
-      const control::Zoh z = control::DiscretizeZoh(A, B, dT);
+      const control::Zoh z = control::DiscretizeZoh(Af, Bf, dT);
       m->r_grid.push_back(r);
       m->K.push_back(l.K_x);
       m->Phi.push_back(z.Phi);
@@ -132,14 +215,24 @@ std::shared_ptr<const FtcModel> CompileFtc(const FtcConfig& c, const RotorSetMod
       return nullptr;
     }
   }
+  m->B_pinv = m->B_u.completeOrthogonalDecomposition().pseudoInverse();
   return m;
 }
 
-FtcState MakeFtcState(const FtcModel& m, double t_s) {
+FtcState MakeFtcState(const FtcModel& m, double t_s, const FtcDetector* before) {
   FtcState s;
   s.t_engaged_s = t_s;
-  s.u_buf = Eigen::MatrixXd::Zero(m.B_u.cols(), m.p + 1);
-  s.w_hat = Eigen::VectorXd::Zero(m.Phi.front().rows() - 4);
+  const int P = m.p + 1;
+  s.c_buf = Eigen::MatrixXd::Zero(4, P);
+  s.T_dev = Vec4::Zero();
+  if (before && before->sent.cols() == P) {
+    // The commands the law before sent in the last delay reach the motors
+    // over the loop's first p steps (read at columns (i - p) mod P), and the
+    // motors start where that law's model of them is.
+    for (int i = 0; i < m.p; ++i)
+      s.c_buf.col((i - m.p + P) % P) = before->sent.col((before->k - m.p + i + P) % P) - m.hover.thrust_N;
+    s.T_dev = before->T_hat - m.hover.thrust_N;
+  }
   return s;
 }
 
@@ -177,23 +270,28 @@ Vec4 UpdateFtc(const FtcModel& m, FtcState& s, const Measurement& meas, const Ei
 
   // Reduced attitude: the desired direction seen from the body, against the relaxed hover's n.
   const Eigen::Vector3d n_B = Rotation(meas.rpy).transpose() * n_des_W;
-  const int nx = static_cast<int>(m.Phi.front().rows());
-  Eigen::VectorXd x(nx);
-  x.head<4>() << meas.w_B.x() - m.hover.w_B.x(), meas.w_B.y() - m.hover.w_B.y(), n_B.x() - m.hover.n_B.x(),
-      n_B.y() - m.hover.n_B.y();
-  if (nx > 4) x.tail(nx - 4) = s.w_hat;
+  const Eigen::Vector4d x(meas.w_B.x() - m.hover.w_B.x(), meas.w_B.y() - m.hover.w_B.y(), n_B.x() - m.hover.n_B.x(),
+                          n_B.y() - m.hover.n_B.y());
   // The schedule's point nearest the measured yaw rate.
   size_t j = 0;
   for (size_t i = 1; i < m.r_grid.size(); ++i)
     if (std::abs(m.r_grid[i] - meas.w_B.z()) < std::abs(m.r_grid[j] - meas.w_B.z())) j = i;
-  // Predicted one delay ahead: the inputs on their way reach the motors in order.
+  // Predicted one delay ahead: the commands on their way reach the motors in order.
+  const int nf = static_cast<int>(m.Phi[j].rows());
   const long Pn = m.p + 1;
-  Eigen::VectorXd xp = x;
-  for (int i = 0; i < m.p; ++i) xp = m.Phi[j] * xp + m.Gam[j] * s.u_buf.col((s.k - m.p + i + Pn) % Pn);
+  Eigen::VectorXd xf(nf);
+  xf.head<4>() = x;
+  if (nf > 4) xf.tail<4>() = s.T_dev;
+  const Eigen::VectorXd x_now = xf;
+  for (int i = 0; i < m.p; ++i) xf = m.Phi[j] * xf + m.Gam[j] * s.c_buf.col((s.k - m.p + i + Pn) % Pn);
+  s.s_pred = xf.head<4>();
+  s.s_meas = x;
+  // The design state: the rates and direction, and the attitude inputs the motors make.
+  const int nx = static_cast<int>(m.K[j].cols());
+  Eigen::VectorXd xp(nx);
+  xp.head<4>() = xf.head<4>();
+  if (nx > 4) xp.tail(nx - 4) = m.B_pinv * xf.tail<4>();
   const Eigen::VectorXd u = m.K[j] * xp;
-  s.u_buf.col(s.k % Pn) = u;
-  if (nx > 4) s.w_hat = (m.Phi[j] * x + m.Gam[j] * s.u_buf.col((s.k + 1) % Pn)).tail(nx - 4);
-  ++s.k;
   // Attitude before collective (as vehicles::Mix): the collective is cut
   // (bisection on its scale) until the attitude inputs fit under T_max.
   const Vec4 dT_att = m.B_u * u;
@@ -208,6 +306,9 @@ Vec4 UpdateFtc(const FtcModel& m, FtcState& s, const Measurement& meas, const Ei
   for (int i = 0; i < 4; ++i)
     if (!(m.hover.thrust_N[i] > 0)) T[i] = 0.0;
   T = T.cwiseMax(0.0).cwiseMin(m.rotors.max_thrust_N);
+  s.c_buf.col(s.k % Pn) = T - m.hover.thrust_N;
+  if (nf > 4) s.T_dev = (m.Phi[j] * x_now + m.Gam[j] * s.c_buf.col((s.k + 1) % Pn)).tail<4>();
+  ++s.k;
   return Unmix(m.rotors, T);
 }
 
