@@ -217,15 +217,21 @@ TEST(Circle, RelativeOffsetBiasYieldsToOneLaggingVehicleAndIgnoresACommonLag) {
   EXPECT_NEAR(Step(lit, sl, Slots(lit, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01).theta_bias, 0.0, 1e-12);
 }
 
+// Four vehicles, g held at 0 (only the bias acts), the bias from `source`.
+CircleConfig BiasOnly(BiasSource source, bool self) {
+  CircleConfig c;
+  c.N = 4;
+  c.beta = 10.0;
+  c.bias_source = source;
+  c.bias_self = self;
+  return c;
+}
+
 // bias_self false: the vehicle the others yield to (the one furthest from
 // their median offset) keeps its unbiased slot; the others move by f.
 TEST(Circle, WithoutBiasSelfTheVehicleTheOthersYieldToKeepsItsOwnSlot) {
   for (bool self : {true, false}) {
-    CircleConfig c;
-    c.N = 4;
-    c.beta = 10.0;
-    c.bias_source = BiasSource::kRelativeOffsets;
-    c.bias_self = self;
+    const CircleConfig c = BiasOnly(BiasSource::kRelativeOffsets, self);
     CircleState s = MakeCircleState(c, 1.0);
     const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.0, 0.0, -0.4, 0.0}), 1.0, 0.01);
     EXPECT_NEAR(o.theta_bias, -0.2, 1e-12);
@@ -243,11 +249,7 @@ TEST(Circle, WithoutBiasSelfTheVehicleTheOthersYieldToKeepsItsOwnSlot) {
 // moves by the shared offset only, the others by f.
 TEST(Circle, ACommonOffsetMovesEveryCommandAlikeWithOrWithoutBiasSelf) {
   for (bool self : {true, false}) {
-    CircleConfig c;
-    c.N = 4;
-    c.beta = 10.0;
-    c.bias_source = BiasSource::kSlotOffsets;
-    c.bias_self = self;
+    const CircleConfig c = BiasOnly(BiasSource::kSlotOffsets, self);
     CircleState s = MakeCircleState(c, 1.0);
     const CircleOutput o = Step(c, s, Slots(c, 1.0, {0.3, 0.3, 0.3, 0.3}), 1.0, 0.01);
     for (int i = 0; i < c.N; ++i) EXPECT_NEAR(o.e_track[i], 0.0, 1e-12) << "vehicle " << i << " self " << self;

@@ -35,6 +35,30 @@ failures:
 )";
 }
 
+// Flies to 25 s, and over the hold (from 4 s after the failure, the
+// transient's end, vehicles/FTC.md, until the landing starts 12 s after it)
+// the mean body rate and the largest horizontal and height offsets.
+struct Hold {
+  Eigen::Vector3d w_mean = Eigen::Vector3d::Zero();
+  double worst_xy = 0, worst_z = 0;
+  int samples = 0;
+};
+Hold FlyHold(Simulation& sim) {
+  Hold h;
+  while (sim.time_s() < 25.0 - 1e-9 && !sim.fault()) {
+    sim.step();
+    const double t = sim.time_s();
+    if (t < 6.0 || t > 14.0) continue;
+    const engine::BodyState s = sim.vehicle_state(0);
+    h.w_mean += s.w_WB_B();
+    ++h.samples;
+    h.worst_xy = std::max(h.worst_xy, s.p_WB.head<2>().norm());
+    h.worst_z = std::max(h.worst_z, std::abs(s.p_WB.z() - 1.0));
+  }
+  if (h.samples > 0) h.w_mean /= h.samples;
+  return h;
+}
+
 TEST(Ftc, FliesTheRelaxedHoverHoldsPositionAndLands) {
   const WorldSpec spec = ParseScenario(World("{type: ftc, ftc: {land_after: 12}}"), "ftc.yaml");
   Simulation sim(spec);
@@ -42,24 +66,11 @@ TEST(Ftc, FliesTheRelaxedHoverHoldsPositionAndLands) {
   const vehicles::AeroCoefficients c = vehicles::ResolveAero(spec.air.aero, spec.vehicles[0].params, 9.81);
   const vehicles::RelaxedHover h = vehicles::SolveRelaxedHover(m, &c, {true, false, false, false}, 0.0);
   ASSERT_TRUE(h.feasible) << h.why;
-  // The hold: from 4 s after the failure (the transient's, vehicles/FTC.md)
-  // until the landing starts 12 s after it.
-  Eigen::Vector3d w_sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  double worst_xy = 0, worst_z = 0;
-  while (sim.time_s() < 25.0 - 1e-9 && !sim.fault()) {
-    sim.step();
-    const double t = sim.time_s();
-    if (t < 6.0 || t > 14.0) continue;
-    const engine::BodyState s = sim.vehicle_state(0);
-    w_sum += s.w_WB_B();
-    ++n;
-    worst_xy = std::max(worst_xy, s.p_WB.head<2>().norm());
-    worst_z = std::max(worst_z, std::abs(s.p_WB.z() - 1.0));
-  }
+  const Hold hold = FlyHold(sim);
   ASSERT_FALSE(sim.fault());
-  ASSERT_GT(n, 0);
-  const Eigen::Vector3d w = w_sum / n;
+  ASSERT_GT(hold.samples, 0);
+  const Eigen::Vector3d w = hold.w_mean;
+  const double worst_xy = hold.worst_xy, worst_z = hold.worst_z;
   // The spin (rate and axis: the body-rate vector) within 10% of the solver's.
   EXPECT_NEAR(w.z() / h.w_B.z(), 1.0, 0.1) << w.transpose();
   EXPECT_LT((w - h.w_B).norm(), 0.1 * h.w_B.norm()) << w.transpose() << " vs " << h.w_B.transpose();
@@ -119,15 +130,8 @@ TEST(Ftc, TheEstimateDetectsACompleteLossAtTheFirstSampleAndFliesOn) {
       ParseScenario(World("{type: ftc, ftc: {takeover: estimate, land_after: 12}}"), "estimate.yaml");
   const double dT = 1.0 / spec.rates.controller_hz;
   Simulation sim(spec);
-  double worst_xy = 0, worst_z = 0;
-  while (sim.time_s() < 25.0 - 1e-9 && !sim.fault()) {
-    sim.step();
-    const double t = sim.time_s();
-    if (t < 6.0 || t > 14.0) continue;
-    const engine::BodyState s = sim.vehicle_state(0);
-    worst_xy = std::max(worst_xy, s.p_WB.head<2>().norm());
-    worst_z = std::max(worst_z, std::abs(s.p_WB.z() - 1.0));
-  }
+  const Hold hold = FlyHold(sim);
+  const double worst_xy = hold.worst_xy, worst_z = hold.worst_z;
   ASSERT_FALSE(sim.fault());
   double t_ftc = -1, t_fail = -1;
   std::string detail;
